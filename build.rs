@@ -1,0 +1,70 @@
+//! Compiles every shader under `glsl/` (not `glsl/include/`) to SPIR-V with shaderc
+//! and embeds the result: `OUT_DIR/shaders.rs` holds one `(name, bytes)` entry per file.
+//! A GLSL error fails the build with the compiler's `file:line: message` lines.
+
+use std::fs;
+use std::path::{Path, PathBuf};
+
+fn kind_of(path: &Path) -> Option<shaderc::ShaderKind> {
+    match path.extension()?.to_str()? {
+        "vert" => Some(shaderc::ShaderKind::Vertex),
+        "frag" => Some(shaderc::ShaderKind::Fragment),
+        "comp" => Some(shaderc::ShaderKind::Compute),
+        _ => None,
+    }
+}
+
+fn main() {
+    let root = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").expect("cargo sets CARGO_MANIFEST_DIR"));
+    let glsl = root.join("glsl");
+    let include = glsl.join("include");
+    let out = PathBuf::from(std::env::var("OUT_DIR").expect("cargo sets OUT_DIR"));
+    println!("cargo:rerun-if-changed=glsl");
+
+    let mut files: Vec<PathBuf> = fs::read_dir(&glsl)
+        .expect("glsl/ exists")
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| kind_of(p).is_some())
+        .collect();
+    files.sort();
+    for entry in fs::read_dir(&include).expect("glsl/include/ exists").flatten() {
+        println!("cargo:rerun-if-changed={}", entry.path().display());
+    }
+
+    let compiler = shaderc::Compiler::new().expect("shaderc initialises");
+    let mut table = String::from("/// Every embedded shader: (file name, SPIR-V bytes).\npub static SHADERS: &[(&str, &[u8])] = &[\n");
+    let mut failed = false;
+    for path in &files {
+        let name = path.file_name().and_then(|n| n.to_str()).expect("utf-8 shader name").to_string();
+        let source = fs::read_to_string(path).expect("shader readable");
+        let mut options = shaderc::CompileOptions::new().expect("shaderc options");
+        options.set_target_env(shaderc::TargetEnv::Vulkan, shaderc::EnvVersion::Vulkan1_3 as u32);
+        options.set_optimization_level(shaderc::OptimizationLevel::Performance);
+        options.set_generate_debug_info();
+        options.set_warnings_as_errors();
+        let include_dir = include.clone();
+        options.set_include_callback(move |requested, _ty, _from, _depth| {
+            let p = include_dir.join(requested);
+            fs::read_to_string(&p)
+                .map(|content| shaderc::ResolvedInclude { resolved_name: p.display().to_string(), content })
+                .map_err(|e| format!("{}: {e}", p.display()))
+        });
+        let display = format!("glsl/{name}");
+        match compiler.compile_into_spirv(&source, kind_of(path).expect("filtered"), &display, "main", Some(&options)) {
+            Ok(artifact) => {
+                let spv = out.join(format!("{name}.spv"));
+                fs::write(&spv, artifact.as_binary_u8()).expect("OUT_DIR writable");
+                table.push_str(&format!("    ({name:?}, include_bytes!({:?})),\n", spv.display().to_string()));
+            }
+            Err(e) => {
+                eprintln!("error: shader compilation failed:\n{e}");
+                failed = true;
+            }
+        }
+    }
+    if failed {
+        std::process::exit(1);
+    }
+    table.push_str("];\n");
+    fs::write(out.join("shaders.rs"), table).expect("OUT_DIR writable");
+}

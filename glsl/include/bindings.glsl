@@ -1,0 +1,58 @@
+// Descriptor bindings, uniform blocks and vertex inputs shared by every kagami shader.
+// The Rust side defines the same numbers and structs once in src/render/gpu.rs; a test
+// reflects the SPIR-V and checks that both agree (set, binding, type, size, offsets).
+#ifndef KAGAMI_BINDINGS_GLSL
+#define KAGAMI_BINDINGS_GLSL
+
+// HLSL b0/b1 -> set 0; t0..t2 and s0 -> set 1 (see DESIGN.md, Bindings).
+#define SET_FRAME 0
+#define BINDING_MODEL_CB 0
+#define BINDING_LIGHT_CB 1
+#define SET_MATERIAL 1
+#define BINDING_ALBEDO 0
+#define BINDING_NORMAL 1
+#define BINDING_METALLIC_SMOOTH 2
+#define BINDING_SAMPLER 3
+
+// Upper bound of directional lights in LightCb. The book uses 4; the scaling
+// benchmarks go to 64. The loop runs numLights times, not MAX_LIGHTS.
+#define MAX_LIGHTS 64
+
+// Vertex input locations (src/scene/mod.rs, Vertex).
+#define LOC_POSITION 0
+#define LOC_NORMAL 1
+#define LOC_UV 2
+#define LOC_TANGENT 3
+#define LOC_BINORMAL 4
+
+struct DirectionalLight {
+    vec4 direction; // xyz: from the light into the scene (the book's convention); w unused
+    vec4 color;     // rgb: colour times intensity; a unused
+};
+
+// b0: per-instance transforms, bound with a dynamic offset per draw.
+layout(std140, set = SET_FRAME, binding = BINDING_MODEL_CB) uniform ModelCb {
+    mat4 modelToWorld;
+    mat4 normalToWorld; // inverse transpose of modelToWorld's upper 3x3, in a mat4
+    mat4 worldToView;
+    mat4 viewToClip;
+} modelCb;
+
+// b1: lights, eye and ambient.
+layout(std140, set = SET_FRAME, binding = BINDING_LIGHT_CB) uniform LightCb {
+    DirectionalLight lights[MAX_LIGHTS];
+    vec4 eyePosition; // xyz: world-space eye
+    vec4 ambient;     // rgb: ambient light
+    uint numLights;
+} lightCb;
+
+// Per-draw material constants (push constants).
+layout(push_constant, std430) uniform MaterialPc {
+    vec4 albedoFactor;
+    float metallicFactor;
+    float smoothnessFactor;
+    float normalScale;
+    uint flags;
+} materialPc;
+
+#endif

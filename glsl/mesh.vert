@@ -1,0 +1,27 @@
+#version 450
+// Forward pass, vertex stage: transforms to clip space and hands the world-space
+// position, normal, tangent and binormal to the fragment stage.
+#include "bindings.glsl"
+
+layout(location = LOC_POSITION) in vec3 inPosition;
+layout(location = LOC_NORMAL) in vec3 inNormal;
+layout(location = LOC_UV) in vec2 inUv;
+layout(location = LOC_TANGENT) in vec3 inTangent;
+layout(location = LOC_BINORMAL) in vec3 inBinormal;
+
+layout(location = 0) out vec3 outWorldPos;
+layout(location = 1) out vec3 outNormal;
+layout(location = 2) out vec2 outUv;
+layout(location = 3) out vec3 outTangent;
+layout(location = 4) out vec3 outBinormal;
+
+void main() {
+    vec4 world = modelCb.modelToWorld * vec4(inPosition, 1.0);
+    outWorldPos = world.xyz;
+    // Not normalized here: the fragment stage normalizes after interpolation.
+    outNormal = mat3(modelCb.normalToWorld) * inNormal;
+    outTangent = mat3(modelCb.modelToWorld) * inTangent;
+    outBinormal = mat3(modelCb.modelToWorld) * inBinormal;
+    outUv = inUv;
+    gl_Position = modelCb.viewToClip * (modelCb.worldToView * world);
+}

@@ -1,0 +1,238 @@
+//! Command-line definitions and the small value parsers they use.
+
+use crate::brdf::ShadingModel;
+use crate::render::ColorMode;
+use crate::vk::DeviceChoice;
+use clap::{Args, Parser, Subcommand};
+use glam::Vec3;
+use std::path::PathBuf;
+
+#[derive(Parser, Debug)]
+#[command(name = "kagami", version, about = "A physically based renderer on raw Vulkan: the textbook's PBR chapter as exact ports, then corrected")]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Render a scene offscreen to PNG (and optionally EXR).
+    Render(RenderArgs),
+    /// List Vulkan devices, which one `--device auto` picks, and why.
+    Devices(DevicesArgs),
+    /// Check (or with --update, rewrite) the golden images listed in a manifest.
+    Golden(GoldenArgs),
+}
+
+#[derive(Args, Debug, Clone, Default)]
+pub struct DeviceArgs {
+    /// auto (prefer a real GPU, else lavapipe), cpu, gpu, or an index from `kagami devices`.
+    #[arg(long, default_value = "auto", value_parser = parse_device)]
+    pub device: DeviceArgValue,
+    /// Run under VK_LAYER_KHRONOS_validation with synchronization validation; any
+    /// validation error or warning makes the command exit with status 3.
+    #[arg(long)]
+    pub validation: bool,
+}
+
+#[derive(Clone, Copy, Debug)]
+pub struct DeviceArgValue(pub DeviceChoice);
+
+impl Default for DeviceArgValue {
+    fn default() -> Self {
+        DeviceArgValue(DeviceChoice::Auto)
+    }
+}
+
+fn parse_device(s: &str) -> Result<DeviceArgValue, String> {
+    s.parse().map(DeviceArgValue)
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct RenderArgs {
+    /// A built-in scene: spheres (default) or sphere.
+    pub scene: Option<String>,
+    /// Shading model: lambert (07_01), simple (07_02), disney (07_03), standard (corrected).
+    #[arg(long, default_value = "standard", value_parser = parse_shading)]
+    pub shading: ShadingModel,
+    /// Colour handling: book (UNORM in, clamped UNORM out; default for the book's models)
+    /// or linear (sRGB textures decoded, PBR Neutral tonemap, sRGB out; default for standard).
+    #[arg(long, value_parser = parse_color)]
+    pub color: Option<ColorMode>,
+    /// Frame size.
+    #[arg(long, default_value = "1280x720", value_parser = parse_size)]
+    pub size: (u32, u32),
+    /// The PNG to write.
+    #[arg(long, default_value = "frame.png")]
+    pub out: PathBuf,
+    /// Also write the linear frame as a 32-bit float EXR.
+    #[arg(long)]
+    pub exr: Option<PathBuf>,
+    /// Colour target precision: f16 or f32. Default: f32 when --exr is given (the EXR then
+    /// holds the shader's fp32 value exactly), else f16.
+    #[arg(long, value_parser = parse_target)]
+    pub target: Option<crate::vk::ColorFormat>,
+    #[command(flatten)]
+    pub device: DeviceArgs,
+    /// Replace the scene's lights (repeatable): dir=x,y,z,color=r,g,b (direction from the light into the scene).
+    #[arg(long = "light", value_parser = parse_light)]
+    pub lights: Vec<crate::scene::DirectionalLight>,
+    /// Ambient light r,g,b (or one grey value).
+    #[arg(long, value_parser = parse_rgb)]
+    pub ambient: Option<Vec3>,
+    /// Override every material's albedo with r,g,b (or one grey value).
+    #[arg(long, value_parser = parse_rgb)]
+    pub albedo: Option<Vec3>,
+    /// Override every material's metallic value.
+    #[arg(long)]
+    pub metallic: Option<f32>,
+    /// Override every material's smoothness value.
+    #[arg(long)]
+    pub smoothness: Option<f32>,
+    /// Camera: eye=x,y,z,target=x,y,z[,up=x,y,z].
+    #[arg(long, value_parser = parse_camera)]
+    pub camera: Option<CameraArg>,
+    /// Vertical field of view in degrees.
+    #[arg(long)]
+    pub fov: Option<f32>,
+    /// Print the time of each phase and what was built and uploaded.
+    #[arg(long)]
+    pub stats: bool,
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct DevicesArgs {
+    /// Which choice to explain (as for --device).
+    #[arg(long, default_value = "auto", value_parser = parse_device)]
+    pub device: DeviceArgValue,
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct GoldenArgs {
+    /// The manifest: a JSON list of cases (name, render arguments, tolerances).
+    #[arg(long, default_value = "tests/golden/cases.json")]
+    pub manifest: PathBuf,
+    /// Re-render every case and overwrite its golden PNG.
+    #[arg(long)]
+    pub update: bool,
+    /// Only cases whose name contains this.
+    #[arg(long)]
+    pub filter: Option<String>,
+    /// Where the rendered frames and diff images go.
+    #[arg(long, default_value = "out/golden")]
+    pub out: PathBuf,
+    #[command(flatten)]
+    pub device: DeviceArgs,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CameraArg {
+    pub eye: Vec3,
+    pub target: Vec3,
+    pub up: Option<Vec3>,
+}
+
+fn parse_shading(s: &str) -> Result<ShadingModel, String> {
+    s.parse()
+}
+
+fn parse_color(s: &str) -> Result<ColorMode, String> {
+    s.parse()
+}
+
+fn parse_target(s: &str) -> Result<crate::vk::ColorFormat, String> {
+    match s {
+        "f16" => Ok(crate::vk::ColorFormat::Rgba16f),
+        "f32" => Ok(crate::vk::ColorFormat::Rgba32f),
+        _ => Err(format!("'{s}' is not f16 or f32")),
+    }
+}
+
+pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
+    let (w, h) = s.split_once(['x', 'X']).ok_or_else(|| format!("'{s}' is not WxH"))?;
+    let w: u32 = w.trim().parse().map_err(|_| format!("width '{w}' is not a whole number"))?;
+    let h: u32 = h.trim().parse().map_err(|_| format!("height '{h}' is not a whole number"))?;
+    if w == 0 || h == 0 || w > 16384 || h > 16384 {
+        return Err(format!("size {w}x{h} is outside 1..=16384"));
+    }
+    Ok((w, h))
+}
+
+fn finite(v: f32, what: &str) -> Result<f32, String> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(format!("{what} must be finite"))
+    }
+}
+
+fn parse_numbers(s: &str, what: &str) -> Result<Vec<f32>, String> {
+    s.split(',')
+        .map(|t| t.trim().parse::<f32>().map_err(|_| format!("{what}: '{t}' is not a number")).and_then(|v| finite(v, what)))
+        .collect()
+}
+
+pub fn parse_rgb(s: &str) -> Result<Vec3, String> {
+    match parse_numbers(s, "colour")?.as_slice() {
+        [g] => Ok(Vec3::splat(*g)),
+        [r, g, b] => Ok(Vec3::new(*r, *g, *b)),
+        _ => Err(format!("'{s}' is not r,g,b or a single grey value")),
+    }
+}
+
+fn parse_vec3(s: &str, what: &str) -> Result<Vec3, String> {
+    match parse_numbers(s, what)?.as_slice() {
+        [x, y, z] => Ok(Vec3::new(*x, *y, *z)),
+        _ => Err(format!("{what}: '{s}' is not x,y,z")),
+    }
+}
+
+/// Splits `key=a,b,c,key2=d,e` into (key, "a,b,c") pairs.
+fn keyed(s: &str) -> Result<Vec<(String, String)>, String> {
+    let mut out: Vec<(String, String)> = Vec::new();
+    for token in s.split(',') {
+        if let Some((k, v)) = token.split_once('=') {
+            out.push((k.trim().to_string(), v.to_string()));
+        } else if let Some(last) = out.last_mut() {
+            last.1.push(',');
+            last.1.push_str(token);
+        } else {
+            return Err(format!("'{s}' must start with key=value"));
+        }
+    }
+    Ok(out)
+}
+
+pub fn parse_light(s: &str) -> Result<crate::scene::DirectionalLight, String> {
+    let mut dir = None;
+    let mut color = Vec3::ONE;
+    for (k, v) in keyed(s)? {
+        match k.as_str() {
+            "dir" | "direction" => dir = Some(parse_vec3(&v, "light direction")?),
+            "color" | "colour" => color = parse_rgb(&v)?,
+            _ => return Err(format!("unknown light key '{k}' (use dir= and color=)")),
+        }
+    }
+    let direction = dir.ok_or("a light needs dir=x,y,z")?;
+    if direction.length_squared() == 0.0 {
+        return Err("light direction must not be zero".into());
+    }
+    Ok(crate::scene::DirectionalLight { direction, color })
+}
+
+pub fn parse_camera(s: &str) -> Result<CameraArg, String> {
+    let (mut eye, mut target, mut up) = (None, None, None);
+    for (k, v) in keyed(s)? {
+        match k.as_str() {
+            "eye" => eye = Some(parse_vec3(&v, "camera eye")?),
+            "target" => target = Some(parse_vec3(&v, "camera target")?),
+            "up" => up = Some(parse_vec3(&v, "camera up")?),
+            _ => return Err(format!("unknown camera key '{k}' (use eye=, target=, up=)")),
+        }
+    }
+    let (eye, target) = (eye.ok_or("camera needs eye=x,y,z")?, target.ok_or("camera needs target=x,y,z")?);
+    if (eye - target).length_squared() == 0.0 {
+        return Err("camera eye and target must differ".into());
+    }
+    Ok(CameraArg { eye, target, up })
+}

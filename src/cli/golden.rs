@@ -1,0 +1,135 @@
+//! Golden images as data: `tests/golden/cases.json` lists each case's render arguments
+//! and tolerances; `kagami golden` re-renders them and compares, `--update` rewrites
+//! them, and every run writes the frames and amplified diff images to `--out`.
+
+use super::args::{Cli, Command, GoldenArgs, RenderArgs};
+use super::render::build_scene;
+use super::{with_context, Failure};
+use crate::render::{self, ColorMode, FrameSettings};
+use crate::vk::ColorFormat;
+use clap::Parser;
+use std::path::{Path, PathBuf};
+
+/// One golden case.
+#[derive(serde::Deserialize, Debug, Clone)]
+pub struct Case {
+    pub name: String,
+    /// Arguments of `kagami render` (without the program name and `render`).
+    pub args: Vec<String>,
+    /// Largest allowed difference of any channel of any pixel, in 1/255 steps.
+    pub max_channel_diff: u8,
+    /// Largest allowed fraction of pixels that differ at all.
+    pub max_differing_fraction: f64,
+}
+
+/// How a frame compares with its golden.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Comparison {
+    pub max_channel_diff: u8,
+    pub differing_pixels: usize,
+    pub pixels: usize,
+}
+
+impl Comparison {
+    pub fn differing_fraction(&self) -> f64 {
+        self.differing_pixels as f64 / self.pixels.max(1) as f64
+    }
+    pub fn passes(&self, case: &Case) -> bool {
+        self.max_channel_diff <= case.max_channel_diff && self.differing_fraction() <= case.max_differing_fraction
+    }
+}
+
+/// Compares two RGBA8 images of equal size; also returns a diff image (|a-b| × 16, alpha 255).
+pub fn compare(a: &[u8], b: &[u8]) -> (Comparison, Vec<u8>) {
+    let mut cmp = Comparison { max_channel_diff: 0, differing_pixels: 0, pixels: a.len() / 4 };
+    let mut diff = Vec::with_capacity(a.len());
+    for (pa, pb) in a.chunks_exact(4).zip(b.chunks_exact(4)) {
+        let d: Vec<u8> = pa.iter().zip(pb).map(|(x, y)| x.abs_diff(*y)).collect();
+        let m = d.iter().copied().max().unwrap_or(0);
+        cmp.max_channel_diff = cmp.max_channel_diff.max(m);
+        if m > 0 {
+            cmp.differing_pixels += 1;
+        }
+        // Amplified so that a 1/255 difference is visible.
+        diff.extend_from_slice(&[d[0].saturating_mul(16), d[1].saturating_mul(16), d[2].saturating_mul(16), 255]);
+    }
+    (cmp, diff)
+}
+
+fn load_manifest(path: &Path) -> Result<Vec<Case>, Failure> {
+    let text = std::fs::read_to_string(path).map_err(|e| Failure::bad_input(format!("{}: {e}", path.display())))?;
+    serde_json::from_str(&text).map_err(|e| Failure::bad_input(format!("{}: {e}", path.display())))
+}
+
+fn render_args(case: &Case) -> Result<RenderArgs, Failure> {
+    let argv = ["kagami", "render"].into_iter().map(String::from).chain(case.args.iter().cloned());
+    match Cli::try_parse_from(argv) {
+        Ok(Cli { command: Command::Render(a) }) => Ok(a),
+        Ok(_) => Err(Failure::bad_input(format!("case {}: not a render command", case.name))),
+        Err(e) => Err(Failure::bad_input(format!("case {}: {e}", case.name))),
+    }
+}
+
+fn save(path: &Path, w: u32, h: u32, rgba: &[u8]) -> Result<(), Failure> {
+    image::save_buffer(path, rgba, w, h, image::ColorType::Rgba8).map_err(|e| Failure::other(format!("{}: {e}", path.display())))
+}
+
+pub fn run(args: &GoldenArgs) -> Result<(), Failure> {
+    let cases = load_manifest(&args.manifest)?;
+    let dir = args.manifest.parent().map(Path::to_path_buf).unwrap_or_else(|| PathBuf::from("."));
+    std::fs::create_dir_all(&args.out).map_err(|e| Failure::other(format!("{}: {e}", args.out.display())))?;
+    let selected: Vec<&Case> = cases.iter().filter(|c| args.filter.as_ref().is_none_or(|f| c.name.contains(f.as_str()))).collect();
+    if selected.is_empty() {
+        return Err(Failure::bad_input(format!("{}: no case matches", args.manifest.display())));
+    }
+    with_context(&args.device, |ctx| {
+        let mut failed = Vec::new();
+        for case in selected {
+            let ra = render_args(case)?;
+            let scene = build_scene(&ra)?;
+            let color = ra.color.unwrap_or(match ra.shading {
+                crate::brdf::ShadingModel::Standard => ColorMode::Linear,
+                _ => ColorMode::Book,
+            });
+            let settings = FrameSettings { shading: ra.shading, color, width: ra.size.0, height: ra.size.1, target: ra.target.unwrap_or(ColorFormat::Rgba16f) };
+            let (frame, _) = render::render_offscreen(ctx, &scene, &settings)?;
+            let rgba = crate::output::display_rgba8(&frame, color);
+            let golden_path = dir.join(format!("{}.png", case.name));
+            save(&args.out.join(format!("{}.png", case.name)), frame.width, frame.height, &rgba)?;
+            if args.update {
+                save(&golden_path, frame.width, frame.height, &rgba)?;
+                println!("{}: golden written to {}", case.name, golden_path.display());
+                continue;
+            }
+            let golden = image::open(&golden_path).map_err(|e| Failure::bad_input(format!("{}: {e} (run `kagami golden --update` to create it)", golden_path.display())))?;
+            let golden = golden.to_rgba8();
+            if golden.dimensions() != (frame.width, frame.height) {
+                failed.push(format!("{}: golden is {:?}, frame is {}x{}", case.name, golden.dimensions(), frame.width, frame.height));
+                continue;
+            }
+            let (cmp, diff) = compare(&rgba, golden.as_raw());
+            let diff_path = args.out.join(format!("{}-diff.png", case.name));
+            save(&diff_path, frame.width, frame.height, &diff)?;
+            let verdict = if cmp.passes(case) { "ok" } else { "FAILED" };
+            println!(
+                "{}: {verdict}: max channel diff {}/255 (allowed {}), {} of {} pixels differ ({:.4}%, allowed {:.4}%); diff image {}",
+                case.name,
+                cmp.max_channel_diff,
+                case.max_channel_diff,
+                cmp.differing_pixels,
+                cmp.pixels,
+                cmp.differing_fraction() * 100.0,
+                case.max_differing_fraction * 100.0,
+                diff_path.display()
+            );
+            if !cmp.passes(case) {
+                failed.push(case.name.clone());
+            }
+        }
+        if failed.is_empty() {
+            Ok(())
+        } else {
+            Err(Failure::other(format!("golden images differ: {}", failed.join(", "))))
+        }
+    })
+}

@@ -1,0 +1,98 @@
+//! The command line: argument parsing, the offscreen job, device listing, goldens.
+
+pub mod args;
+mod golden;
+mod render;
+
+pub use args::{Cli, Command};
+
+use std::process::ExitCode;
+
+/// Exit statuses: 0 ok, 1 other failure, 2 bad arguments or input, 3 validation messages.
+pub const EXIT_FAILURE: u8 = 1;
+pub const EXIT_BAD_INPUT: u8 = 2;
+pub const EXIT_VALIDATION: u8 = 3;
+
+/// A failed command: what to print and the exit status.
+#[derive(Debug)]
+pub struct Failure {
+    pub code: u8,
+    pub message: String,
+}
+
+impl Failure {
+    pub fn bad_input(message: impl Into<String>) -> Failure {
+        Failure { code: EXIT_BAD_INPUT, message: message.into() }
+    }
+    pub fn other(message: impl Into<String>) -> Failure {
+        Failure { code: EXIT_FAILURE, message: message.into() }
+    }
+}
+
+impl From<crate::scene::Error> for Failure {
+    fn from(e: crate::scene::Error) -> Self {
+        Failure::bad_input(e.to_string())
+    }
+}
+
+impl From<crate::render::Error> for Failure {
+    fn from(e: crate::render::Error) -> Self {
+        use crate::render::Error as R;
+        use crate::vk::Error as V;
+        match &e {
+            R::Vk(V::NoSuchDevice { .. }) => Failure::bad_input(e.to_string()),
+            _ => Failure::other(e.to_string()),
+        }
+    }
+}
+
+impl From<crate::vk::Error> for Failure {
+    fn from(e: crate::vk::Error) -> Self {
+        Failure::from(crate::render::Error::Vk(e))
+    }
+}
+
+impl From<crate::output::Error> for Failure {
+    fn from(e: crate::output::Error) -> Self {
+        Failure::other(e.to_string())
+    }
+}
+
+/// Parses the process arguments and runs the command.
+pub fn main() -> ExitCode {
+    use clap::Parser;
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            let code = if e.use_stderr() { EXIT_BAD_INPUT } else { 0 };
+            let _ = e.print();
+            return ExitCode::from(code);
+        }
+    };
+    let result = match cli.command {
+        Command::Render(a) => render::run(&a),
+        Command::Devices(a) => render::devices(&a),
+        Command::Golden(a) => golden::run(&a),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(f) => {
+            eprintln!("kagami: {}", f.message);
+            ExitCode::from(f.code)
+        }
+    }
+}
+
+/// Runs `body` with a Vulkan context, then checks the validation counts after every
+/// Vulkan object (the context included) is gone, so messages raised at destruction count.
+pub fn with_context<T>(device: &args::DeviceArgs, body: impl FnOnce(&crate::render::Context) -> Result<T, Failure>) -> Result<T, Failure> {
+    let ctx = crate::render::Context::new(device.validation, device.device.0)?;
+    let counts = ctx.instance.message_counts();
+    let value = body(&ctx);
+    drop(ctx);
+    let n = counts.validation_total();
+    if device.validation && n > 0 {
+        return Err(Failure { code: EXIT_VALIDATION, message: format!("{n} validation message(s) reported (see above)") });
+    }
+    value
+}

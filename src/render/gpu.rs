@@ -1,0 +1,115 @@
+//! The Rust side of `glsl/include/bindings.glsl`: binding numbers, uniform structs in
+//! std140 layout, push constants and the vertex layout. Defined once here; a test
+//! reflects the SPIR-V and checks both sides agree.
+
+use crate::scene::Vertex;
+use ash::vk;
+use bytemuck::{Pod, Zeroable};
+use glam::{Mat4, Vec3};
+
+pub const SET_FRAME: u32 = 0;
+pub const BINDING_MODEL_CB: u32 = 0;
+pub const BINDING_LIGHT_CB: u32 = 1;
+pub const SET_MATERIAL: u32 = 1;
+pub const BINDING_ALBEDO: u32 = 0;
+pub const BINDING_NORMAL: u32 = 1;
+pub const BINDING_METALLIC_SMOOTH: u32 = 2;
+pub const BINDING_SAMPLER: u32 = 3;
+pub const MAX_LIGHTS: usize = 64;
+
+/// Specialization constant ids (mesh.frag).
+pub const SPEC_SHADING_MODEL: u32 = 0;
+pub const SPEC_OUTPUT_MAX: u32 = 1;
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct GpuDirectionalLight {
+    pub direction: [f32; 4],
+    pub color: [f32; 4],
+}
+
+/// b0. std140: four column-major mat4, 64 bytes each.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct ModelCb {
+    pub model_to_world: [[f32; 4]; 4],
+    pub normal_to_world: [[f32; 4]; 4],
+    pub world_to_view: [[f32; 4]; 4],
+    pub view_to_clip: [[f32; 4]; 4],
+}
+
+impl ModelCb {
+    pub fn new(model_to_world: Mat4, world_to_view: Mat4, view_to_clip: Mat4) -> ModelCb {
+        // Normals transform with the inverse transpose of the linear part; a singular
+        // model matrix (scale 0) keeps the plain matrix so nothing becomes NaN.
+        let lin = glam::Mat3::from_mat4(model_to_world);
+        let det = lin.determinant();
+        let n = if det.abs() > f32::MIN_POSITIVE && det.is_finite() { lin.inverse().transpose() } else { lin };
+        ModelCb {
+            model_to_world: model_to_world.to_cols_array_2d(),
+            normal_to_world: Mat4::from_mat3(n).to_cols_array_2d(),
+            world_to_view: world_to_view.to_cols_array_2d(),
+            view_to_clip: view_to_clip.to_cols_array_2d(),
+        }
+    }
+}
+
+/// b1. std140: an array of 2×vec4 structs (stride 32), then three vec4-sized members.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct LightCb {
+    pub lights: [GpuDirectionalLight; MAX_LIGHTS],
+    pub eye_position: [f32; 4],
+    pub ambient: [f32; 4],
+    pub num_lights: u32,
+    pub _pad: [u32; 3],
+}
+
+impl LightCb {
+    /// Directions are normalized here, as the book's C++ did before upload.
+    pub fn new(lights: &[crate::scene::DirectionalLight], eye: Vec3, ambient: Vec3) -> LightCb {
+        let mut cb = LightCb::zeroed();
+        let n = lights.len().min(MAX_LIGHTS);
+        for (dst, l) in cb.lights.iter_mut().zip(&lights[..n]) {
+            let d = l.direction.normalize_or_zero();
+            dst.direction = [d.x, d.y, d.z, 0.0];
+            dst.color = [l.color.x, l.color.y, l.color.z, 0.0];
+        }
+        cb.num_lights = n as u32;
+        cb.eye_position = [eye.x, eye.y, eye.z, 1.0];
+        cb.ambient = [ambient.x, ambient.y, ambient.z, 0.0];
+        cb
+    }
+}
+
+/// Per-draw material constants (push constants, std430).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct MaterialPc {
+    pub albedo_factor: [f32; 4],
+    pub metallic_factor: f32,
+    pub smoothness_factor: f32,
+    pub normal_scale: f32,
+    pub flags: u32,
+}
+
+pub const PUSH_STAGES: vk::ShaderStageFlags = vk::ShaderStageFlags::FRAGMENT;
+
+/// Vertex attributes: (location, format, offset), matching LOC_* in bindings.glsl.
+pub fn vertex_attributes() -> [(u32, vk::Format, u32); 5] {
+    use std::mem::offset_of;
+    [
+        (0, vk::Format::R32G32B32_SFLOAT, offset_of!(Vertex, position) as u32),
+        (1, vk::Format::R32G32B32_SFLOAT, offset_of!(Vertex, normal) as u32),
+        (2, vk::Format::R32G32_SFLOAT, offset_of!(Vertex, uv) as u32),
+        (3, vk::Format::R32G32B32_SFLOAT, offset_of!(Vertex, tangent) as u32),
+        (4, vk::Format::R32G32B32_SFLOAT, offset_of!(Vertex, binormal) as u32),
+    ]
+}
+
+pub const VERTEX_STRIDE: u32 = std::mem::size_of::<Vertex>() as u32;
+
+const _: () = assert!(std::mem::size_of::<ModelCb>() == 256);
+const _: () = assert!(std::mem::size_of::<LightCb>() == MAX_LIGHTS * 32 + 48);
+const _: () = assert!(std::mem::size_of::<MaterialPc>() == 32);
+const _: () = assert!(std::mem::size_of::<Vertex>() == 56);

@@ -1,0 +1,301 @@
+//! The frame: pipelines per material variant, the forward pass, and targets.
+//! Headless and windowed rendering differ only in the target they draw into.
+
+pub mod gpu;
+mod resources;
+
+pub use resources::{ColorMode, SceneResources, UploadStats};
+
+use crate::brdf::ShadingModel;
+use crate::scene::Scene;
+use crate::vk::{
+    self, Buffer, ColorFormat, DescriptorPool, DescriptorSetLayout, Device, DeviceChoice, GraphicsPipeline, GraphicsPipelineDesc, Instance,
+    InstanceDesc, LayoutBinding, OffscreenTarget, PipelineLayout, Readback, ShaderModule, SpecConstants, Submitter, TimestampPool,
+};
+use ash::vk as raw;
+use gpu_allocator::MemoryLocation;
+use std::collections::HashMap;
+use std::sync::Arc;
+use std::time::Instant;
+
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    #[error(transparent)]
+    Vk(#[from] vk::Error),
+    #[error("{0}")]
+    Unsupported(String),
+    #[error("shader '{0}' is not embedded in this build")]
+    MissingShader(String),
+}
+
+pub type Result<V, E = Error> = std::result::Result<V, E>;
+
+/// The Vulkan instance and device, created once per process.
+pub struct Context {
+    pub instance: Arc<Instance>,
+    pub device: Arc<Device>,
+    /// Why this device was chosen (printed by `kagami devices` and `--stats`).
+    pub device_reason: String,
+    pub instance_ms: f64,
+    pub device_ms: f64,
+}
+
+impl Context {
+    pub fn new(validation: bool, choice: DeviceChoice) -> Result<Context> {
+        let t0 = Instant::now();
+        let instance = Instance::new(&InstanceDesc { validation, ..Default::default() })?;
+        let t1 = Instant::now();
+        let (device, device_reason) = Device::new(instance.clone(), choice, &[])?;
+        let t2 = Instant::now();
+        Ok(Context { instance, device, device_reason, instance_ms: ms(t0, t1), device_ms: ms(t1, t2) })
+    }
+
+    /// Validation errors and warnings seen so far.
+    pub fn validation_messages(&self) -> u32 {
+        self.instance.messages().validation_total()
+    }
+}
+
+pub fn ms(a: Instant, b: Instant) -> f64 {
+    (b - a).as_secs_f64() * 1e3
+}
+
+/// What decides a pipeline: one pipeline is built per distinct key the scene uses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct VariantKey {
+    pub shading: ShadingModel,
+    pub target: ColorFormat,
+}
+
+impl VariantKey {
+    /// Packs the key into specialization constants (the only place that does).
+    pub fn spec_constants(&self) -> SpecConstants {
+        let output_max = match self.target {
+            // fp16's largest finite value: larger results saturate instead of becoming +Inf.
+            ColorFormat::Rgba16f => 65504.0f32,
+            ColorFormat::Rgba32f => f32::MAX,
+        };
+        SpecConstants(vec![(gpu::SPEC_SHADING_MODEL, self.shading.id()), (gpu::SPEC_OUTPUT_MAX, output_max.to_bits())])
+    }
+}
+
+/// Settings of one frame.
+#[derive(Clone, Copy, Debug)]
+pub struct FrameSettings {
+    pub shading: ShadingModel,
+    pub color: ColorMode,
+    pub width: u32,
+    pub height: u32,
+    pub target: ColorFormat,
+}
+
+/// Timings of a rendered frame, for `--stats`.
+#[derive(Clone, Debug, Default)]
+pub struct FrameStats {
+    pub pipelines_ms: f64,
+    pub upload_ms: f64,
+    pub draw_ms: f64,
+    pub gpu_draw_ms: Option<f64>,
+    pub readback_ms: f64,
+    pub pipelines_built: Vec<String>,
+    pub upload: UploadStats,
+}
+
+/// Layouts and pipelines of the forward pass.
+pub struct Renderer {
+    device: Arc<Device>,
+    frame_layout: DescriptorSetLayout,
+    material_layout: DescriptorSetLayout,
+    pipeline_layout: PipelineLayout,
+    vertex: ShaderModule,
+    fragment: ShaderModule,
+    pipelines: HashMap<VariantKey, GraphicsPipeline>,
+}
+
+fn shader(device: &Arc<Device>, name: &str) -> Result<ShaderModule> {
+    let spv = crate::shaders::get(name).ok_or_else(|| Error::MissingShader(name.into()))?;
+    Ok(ShaderModule::new(device, name, spv)?)
+}
+
+impl Renderer {
+    pub fn new(device: &Arc<Device>) -> Result<Renderer> {
+        let vf = raw::ShaderStageFlags::VERTEX | raw::ShaderStageFlags::FRAGMENT;
+        let frame_layout = DescriptorSetLayout::new(
+            device,
+            &[
+                LayoutBinding { binding: gpu::BINDING_MODEL_CB, ty: raw::DescriptorType::UNIFORM_BUFFER_DYNAMIC, stages: vf },
+                LayoutBinding { binding: gpu::BINDING_LIGHT_CB, ty: raw::DescriptorType::UNIFORM_BUFFER, stages: vf },
+            ],
+        )?;
+        let fs = raw::ShaderStageFlags::FRAGMENT;
+        let material_layout = DescriptorSetLayout::new(
+            device,
+            &[
+                LayoutBinding { binding: gpu::BINDING_ALBEDO, ty: raw::DescriptorType::SAMPLED_IMAGE, stages: fs },
+                LayoutBinding { binding: gpu::BINDING_NORMAL, ty: raw::DescriptorType::SAMPLED_IMAGE, stages: fs },
+                LayoutBinding { binding: gpu::BINDING_METALLIC_SMOOTH, ty: raw::DescriptorType::SAMPLED_IMAGE, stages: fs },
+                LayoutBinding { binding: gpu::BINDING_SAMPLER, ty: raw::DescriptorType::SAMPLER, stages: fs },
+            ],
+        )?;
+        let pipeline_layout = PipelineLayout::new(
+            device,
+            &[&frame_layout, &material_layout],
+            std::mem::size_of::<gpu::MaterialPc>() as u32,
+            gpu::PUSH_STAGES,
+        )?;
+        Ok(Renderer {
+            device: device.clone(),
+            vertex: shader(device, "mesh.vert")?,
+            fragment: shader(device, "mesh.frag")?,
+            frame_layout,
+            material_layout,
+            pipeline_layout,
+            pipelines: HashMap::new(),
+        })
+    }
+
+    pub fn material_layout(&self) -> &DescriptorSetLayout {
+        &self.material_layout
+    }
+
+    /// Builds the pipeline for `key` unless it exists. Returns whether it was built.
+    pub fn prepare(&mut self, key: VariantKey) -> Result<bool> {
+        if self.pipelines.contains_key(&key) {
+            return Ok(false);
+        }
+        let spec = key.spec_constants();
+        let attributes = gpu::vertex_attributes();
+        let p = GraphicsPipeline::new(
+            &self.device,
+            &GraphicsPipelineDesc {
+                vertex: &self.vertex,
+                fragment: &self.fragment,
+                spec: &spec,
+                layout: &self.pipeline_layout,
+                vertex_stride: gpu::VERTEX_STRIDE,
+                attributes: &attributes,
+                color_format: key.target.vk(),
+                depth_format: Some(vk::target::DEPTH_FORMAT),
+                cull: raw::CullModeFlags::BACK,
+            },
+        )?;
+        self.pipelines.insert(key, p);
+        Ok(true)
+    }
+}
+
+/// Per-frame uniform data: every instance's ModelCb (dynamic offsets) and the LightCb.
+pub struct FrameData {
+    model_cb: Buffer,
+    light_cb: Buffer,
+    stride: u64,
+    _pool: DescriptorPool,
+    set: raw::DescriptorSet,
+}
+
+impl FrameData {
+    pub fn new(device: &Arc<Device>, renderer: &Renderer, instances: usize) -> Result<FrameData> {
+        let align = device.info.min_uniform_buffer_offset_alignment.max(1);
+        let stride = (std::mem::size_of::<gpu::ModelCb>() as u64).next_multiple_of(align);
+        let model_cb = Buffer::new(device, "ModelCb", stride * instances.max(1) as u64, raw::BufferUsageFlags::UNIFORM_BUFFER, MemoryLocation::CpuToGpu)?;
+        let light_cb = Buffer::new(device, "LightCb", std::mem::size_of::<gpu::LightCb>() as u64, raw::BufferUsageFlags::UNIFORM_BUFFER, MemoryLocation::CpuToGpu)?;
+        let pool = DescriptorPool::new(device, 1, 2)?;
+        let set = pool.allocate(&renderer.frame_layout)?;
+        pool.write_buffer(set, gpu::BINDING_MODEL_CB, raw::DescriptorType::UNIFORM_BUFFER_DYNAMIC, &model_cb, std::mem::size_of::<gpu::ModelCb>() as u64);
+        pool.write_buffer(set, gpu::BINDING_LIGHT_CB, raw::DescriptorType::UNIFORM_BUFFER, &light_cb, std::mem::size_of::<gpu::LightCb>() as u64);
+        Ok(FrameData { model_cb, light_cb, stride, _pool: pool, set })
+    }
+
+    /// Writes the scene's transforms, lights and camera for a `width`×`height` frame.
+    pub fn update(&mut self, scene: &Scene, width: u32, height: u32) -> Result<()> {
+        let aspect = width as f32 / height.max(1) as f32;
+        let view = scene.camera.world_to_view();
+        let proj = scene.camera.view_to_clip(aspect);
+        for (i, inst) in scene.instances.iter().enumerate() {
+            let cb = gpu::ModelCb::new(inst.model_to_world, view, proj);
+            self.model_cb.write(i * self.stride as usize, bytemuck::bytes_of(&cb))?;
+        }
+        let lights = gpu::LightCb::new(&scene.lights, scene.camera.eye, scene.ambient);
+        self.light_cb.write(0, bytemuck::bytes_of(&lights))?;
+        Ok(())
+    }
+}
+
+/// Records the forward pass of `scene` into the current rendering scope.
+pub fn record_draws(rec: &mut vk::CommandRecorder, renderer: &Renderer, key: VariantKey, frame: &FrameData, scene: &Scene, res: &SceneResources) -> Result<()> {
+    let pipeline = renderer.pipelines.get(&key).ok_or_else(|| Error::Unsupported(format!("pipeline {key:?} was not prepared")))?;
+    rec.bind_graphics_pipeline(pipeline);
+    for (i, inst) in scene.instances.iter().enumerate() {
+        let (Some(mesh), Some(&set)) = (res.meshes.get(inst.mesh), res.material_sets.get(inst.material)) else {
+            continue;
+        };
+        if mesh.index_count == 0 {
+            continue;
+        }
+        let m = &scene.materials[inst.material];
+        let pc = gpu::MaterialPc {
+            albedo_factor: m.albedo_factor,
+            metallic_factor: m.metallic_factor,
+            smoothness_factor: m.smoothness_factor,
+            normal_scale: 1.0,
+            flags: 0,
+        };
+        let offset = (i as u64 * frame.stride) as u32;
+        rec.bind_descriptor_set(raw::PipelineBindPoint::GRAPHICS, &renderer.pipeline_layout, gpu::SET_FRAME, frame.set, &[offset]);
+        rec.bind_descriptor_set(raw::PipelineBindPoint::GRAPHICS, &renderer.pipeline_layout, gpu::SET_MATERIAL, set, &[]);
+        rec.push_constants(&renderer.pipeline_layout, gpu::PUSH_STAGES, bytemuck::bytes_of(&pc));
+        rec.bind_vertex_buffer(&mesh.vertices);
+        rec.bind_index_buffer(&mesh.indices);
+        rec.draw_indexed(mesh.index_count, 0);
+    }
+    Ok(())
+}
+
+/// Background colour of every frame (linear, alpha 0 marks uncovered pixels).
+pub const CLEAR_COLOR: [f32; 4] = [0.0, 0.0, 0.0, 0.0];
+
+/// Renders one frame of `scene` offscreen and reads it back.
+pub fn render_offscreen(ctx: &Context, scene: &Scene, settings: &FrameSettings) -> Result<(Readback, FrameStats)> {
+    let device = &ctx.device;
+    let mut stats = FrameStats::default();
+    let t0 = Instant::now();
+    let mut renderer = Renderer::new(device)?;
+    let key = VariantKey { shading: settings.shading, target: settings.target };
+    if renderer.prepare(key)? {
+        stats.pipelines_built.push(format!("{:?}/{:?}", key.shading, key.target));
+    }
+    let t1 = Instant::now();
+    let mut submitter = Submitter::new(device)?;
+    let res = SceneResources::upload(device, &mut submitter, scene, renderer.material_layout(), settings.color)?;
+    stats.upload = res.stats.clone();
+    let mut frame = FrameData::new(device, &renderer, scene.instances.len())?;
+    frame.update(scene, settings.width, settings.height)?;
+    let target = OffscreenTarget::new(device, settings.width, settings.height, settings.target)?;
+    let t2 = Instant::now();
+    let timestamps = if device.info.timestamps { Some(TimestampPool::new(device, 2)?) } else { None };
+    submitter.run(|rec| {
+        if let Some(q) = &timestamps {
+            rec.reset_queries(q);
+            rec.write_timestamp(q, raw::PipelineStageFlags2::TOP_OF_PIPE, 0);
+        }
+        target.begin(rec, CLEAR_COLOR);
+        record_draws(rec, &renderer, key, &frame, scene, &res).map_err(|e| vk::Error::Other(e.to_string()))?;
+        target.end_and_copy(rec);
+        if let Some(q) = &timestamps {
+            rec.write_timestamp(q, raw::PipelineStageFlags2::ALL_COMMANDS, 1);
+        }
+        Ok(())
+    })?;
+    let t3 = Instant::now();
+    if let Some(q) = &timestamps {
+        let ticks = q.read()?;
+        stats.gpu_draw_ms = Some(q.elapsed_ms(&ticks, 0, 1));
+    }
+    let image = target.read()?;
+    let t4 = Instant::now();
+    stats.pipelines_ms = ms(t0, t1);
+    stats.upload_ms = ms(t1, t2);
+    stats.draw_ms = ms(t2, t3);
+    stats.readback_ms = ms(t3, t4);
+    Ok((image, stats))
+}

@@ -1,0 +1,199 @@
+//! Scene data on the GPU: meshes, textures, material descriptor sets. Everything is
+//! uploaded in one submission through one staging buffer.
+
+use super::gpu;
+use super::{Error, Result};
+use crate::scene::{Scene, Texture, TextureFormat, TextureUsage};
+use crate::vk::{self, Buffer, DescriptorPool, DescriptorSetLayout, Device, Image, ImageDesc, Sampler, SamplerDesc, Submitter};
+use ash::vk as raw;
+use gpu_allocator::MemoryLocation;
+use std::collections::HashMap;
+use std::sync::Arc;
+
+/// How colour textures are read: `Book` as UNORM (the samples' gamma-naive reading),
+/// `Linear` decoded from sRGB by the sampler.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum ColorMode {
+    Book,
+    Linear,
+}
+
+impl std::str::FromStr for ColorMode {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        match s {
+            "book" => Ok(ColorMode::Book),
+            "linear" => Ok(ColorMode::Linear),
+            _ => Err(format!("'{s}' is not book or linear")),
+        }
+    }
+}
+
+pub struct GpuMesh {
+    pub vertices: Buffer,
+    pub indices: Buffer,
+    pub index_count: u32,
+}
+
+/// Upload statistics for `--stats`.
+#[derive(Clone, Debug, Default)]
+pub struct UploadStats {
+    pub textures: usize,
+    pub texture_bytes: u64,
+    pub mesh_bytes: u64,
+    pub triangles: u64,
+}
+
+pub struct SceneResources {
+    pub meshes: Vec<GpuMesh>,
+    pub material_sets: Vec<raw::DescriptorSet>,
+    _images: Vec<Image>,
+    _sampler: Sampler,
+    _pool: DescriptorPool,
+    pub stats: UploadStats,
+}
+
+fn vk_format(format: TextureFormat, usage: TextureUsage, color: ColorMode) -> raw::Format {
+    let srgb = usage == TextureUsage::Color && color == ColorMode::Linear;
+    match (format, srgb) {
+        (TextureFormat::Rgba8, false) => raw::Format::R8G8B8A8_UNORM,
+        (TextureFormat::Rgba8, true) => raw::Format::R8G8B8A8_SRGB,
+        (TextureFormat::Bc1, false) => raw::Format::BC1_RGBA_UNORM_BLOCK,
+        (TextureFormat::Bc1, true) => raw::Format::BC1_RGBA_SRGB_BLOCK,
+        (TextureFormat::Bc3, false) => raw::Format::BC3_UNORM_BLOCK,
+        (TextureFormat::Bc3, true) => raw::Format::BC3_SRGB_BLOCK,
+        (TextureFormat::Bc5, _) => raw::Format::BC5_UNORM_BLOCK,
+        (TextureFormat::Bc7, false) => raw::Format::BC7_UNORM_BLOCK,
+        (TextureFormat::Bc7, true) => raw::Format::BC7_SRGB_BLOCK,
+    }
+}
+
+/// Staging: every byte to upload, with the copies to record once it is on the GPU.
+#[derive(Default)]
+struct Staging {
+    bytes: Vec<u8>,
+}
+
+impl Staging {
+    /// Appends `data` at an offset aligned to 16 bytes (a multiple of every texel block size).
+    fn push(&mut self, data: &[u8]) -> u64 {
+        let offset = self.bytes.len().next_multiple_of(16);
+        self.bytes.resize(offset, 0);
+        self.bytes.extend_from_slice(data);
+        offset as u64
+    }
+}
+
+struct PendingImage {
+    image: Image,
+    level_offsets: Vec<u64>,
+}
+
+impl SceneResources {
+    pub fn upload(device: &Arc<Device>, submitter: &mut Submitter, scene: &Scene, material_layout: &DescriptorSetLayout, color: ColorMode) -> Result<SceneResources> {
+        let mut staging = Staging::default();
+        let mut stats = UploadStats::default();
+
+        // Meshes: vertex and index data go to device-local buffers.
+        let mut mesh_offsets = Vec::new();
+        for mesh in &scene.meshes {
+            let v = staging.push(bytemuck::cast_slice(&mesh.vertices));
+            let i = staging.push(bytemuck::cast_slice(&mesh.indices));
+            stats.mesh_bytes += (mesh.vertices.len() * std::mem::size_of::<crate::scene::Vertex>() + mesh.indices.len() * 4) as u64;
+            stats.triangles += mesh.indices.len() as u64 / 3;
+            mesh_offsets.push((v, i));
+        }
+
+        // Textures: each distinct one once (materials share them through Arc), plus
+        // the shared defaults for absent slots.
+        let defaults = [
+            Arc::new(Texture::solid("default white albedo", TextureUsage::Color, [255, 255, 255, 255])),
+            Arc::new(Texture::solid("default flat normal", TextureUsage::Data, [128, 128, 255, 255])),
+            Arc::new(Texture::solid("default zero metallic-smooth", TextureUsage::Data, [0, 0, 0, 0])),
+        ];
+        let mut index_of: HashMap<*const Texture, usize> = HashMap::new();
+        let mut pending: Vec<PendingImage> = Vec::new();
+        let mut slot_images: Vec<[usize; 3]> = Vec::new();
+        for material in &scene.materials {
+            let slots = [&material.albedo, &material.normal, &material.metallic_smooth];
+            let mut ids = [0usize; 3];
+            for (k, slot) in slots.iter().enumerate() {
+                let tex = slot.as_ref().unwrap_or(&defaults[k]);
+                let key = Arc::as_ptr(tex);
+                if let Some(&i) = index_of.get(&key) {
+                    ids[k] = i;
+                    continue;
+                }
+                let format = vk_format(tex.format, tex.usage, color);
+                if !device.supports_sampled(format) {
+                    return Err(Error::Unsupported(format!(
+                        "texture '{}': device '{}' cannot sample {format:?} (decode it to RGBA8 first)",
+                        tex.name, device.info.name
+                    )));
+                }
+                let max = device.info.max_image_dimension_2d;
+                if tex.width > max || tex.height > max {
+                    return Err(Error::Unsupported(format!("texture '{}' is {}x{}, above the device's {max}", tex.name, tex.width, tex.height)));
+                }
+                let image = Image::new(device, &tex.name, ImageDesc::texture(tex.width, tex.height, format, tex.levels.len() as u32))?;
+                let level_offsets = tex.levels.iter().map(|l| staging.push(l)).collect();
+                stats.textures += 1;
+                stats.texture_bytes += tex.levels.iter().map(|l| l.len() as u64).sum::<u64>();
+                index_of.insert(key, pending.len());
+                ids[k] = pending.len();
+                pending.push(PendingImage { image, level_offsets });
+            }
+            slot_images.push(ids);
+        }
+
+        let staging_buffer = Buffer::with_data(device, "staging", raw::BufferUsageFlags::TRANSFER_SRC, &staging.bytes)?;
+        let mut meshes = Vec::new();
+        for (mesh, &(v, i)) in scene.meshes.iter().zip(&mesh_offsets) {
+            let vb_size = (mesh.vertices.len() * std::mem::size_of::<crate::scene::Vertex>()) as u64;
+            let ib_size = (mesh.indices.len() * 4) as u64;
+            let vertices = Buffer::new(device, &format!("{} vertices", mesh.name), vb_size, raw::BufferUsageFlags::VERTEX_BUFFER | raw::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuOnly)?;
+            let indices = Buffer::new(device, &format!("{} indices", mesh.name), ib_size, raw::BufferUsageFlags::INDEX_BUFFER | raw::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuOnly)?;
+            meshes.push((GpuMesh { vertices, indices, index_count: mesh.indices.len() as u32 }, v, i, vb_size, ib_size));
+        }
+        submitter.run(|rec| {
+            for (m, v, i, vb, ib) in &meshes {
+                rec.copy_buffer(&staging_buffer, *v, &m.vertices, *vb);
+                rec.copy_buffer(&staging_buffer, *i, &m.indices, *ib);
+            }
+            for p in &pending {
+                rec.transition(&p.image, vk::Transition::UNDEFINED_TO_TRANSFER_DST);
+                rec.copy_buffer_to_image_levels(&staging_buffer, &p.image, &p.level_offsets);
+                rec.transition(&p.image, vk::Transition::TRANSFER_DST_TO_SHADER_READ);
+            }
+            rec.memory_barrier(
+                raw::PipelineStageFlags2::COPY,
+                raw::AccessFlags2::TRANSFER_WRITE,
+                raw::PipelineStageFlags2::VERTEX_INPUT,
+                raw::AccessFlags2::VERTEX_ATTRIBUTE_READ | raw::AccessFlags2::INDEX_READ,
+            );
+            Ok(())
+        })?;
+        drop(staging_buffer);
+
+        let sampler = Sampler::new(device, SamplerDesc::linear_wrap())?;
+        let n = scene.materials.len() as u32;
+        let pool = DescriptorPool::new(device, n, n * 3)?;
+        let mut material_sets = Vec::new();
+        for ids in &slot_images {
+            let set = pool.allocate(material_layout)?;
+            pool.write_sampled_image(set, gpu::BINDING_ALBEDO, &pending[ids[0]].image);
+            pool.write_sampled_image(set, gpu::BINDING_NORMAL, &pending[ids[1]].image);
+            pool.write_sampled_image(set, gpu::BINDING_METALLIC_SMOOTH, &pending[ids[2]].image);
+            pool.write_sampler(set, gpu::BINDING_SAMPLER, &sampler);
+            material_sets.push(set);
+        }
+        Ok(SceneResources {
+            meshes: meshes.into_iter().map(|(m, ..)| m).collect(),
+            material_sets,
+            _images: pending.into_iter().map(|p| p.image).collect(),
+            _sampler: sampler,
+            _pool: pool,
+            stats,
+        })
+    }
+}

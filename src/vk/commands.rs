@@ -1,0 +1,291 @@
+//! Command recording and submission. `CommandRecorder` is the only way code above
+//! `vk/` records GPU work; its methods are thin, checked wrappers.
+
+use super::{Buffer, Device, GraphicsPipeline, Image, PipelineLayout, Result, TimestampPool, VkContext, ComputePipeline};
+use ash::vk;
+use std::sync::Arc;
+
+/// A command pool with one primary command buffer and a fence, reused submit after submit.
+pub struct Submitter {
+    device: Arc<Device>,
+    pool: vk::CommandPool,
+    cmd: vk::CommandBuffer,
+    fence: vk::Fence,
+}
+
+impl Submitter {
+    pub fn new(device: &Arc<Device>) -> Result<Submitter> {
+        let info = vk::CommandPoolCreateInfo::default()
+            .queue_family_index(device.queue_family)
+            .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER);
+        // SAFETY: the device is alive.
+        let pool = unsafe { device.raw.create_command_pool(&info, None) }.ctx("creating a command pool")?;
+        let mut s = Submitter { device: device.clone(), pool, cmd: vk::CommandBuffer::null(), fence: vk::Fence::null() };
+        let alloc = vk::CommandBufferAllocateInfo::default().command_pool(pool).level(vk::CommandBufferLevel::PRIMARY).command_buffer_count(1);
+        // SAFETY: `pool` is a live pool of this device.
+        s.cmd = unsafe { device.raw.allocate_command_buffers(&alloc) }.ctx("allocating a command buffer")?[0];
+        // SAFETY: the device is alive.
+        s.fence = unsafe { device.raw.create_fence(&vk::FenceCreateInfo::default(), None) }.ctx("creating a fence")?;
+        Ok(s)
+    }
+
+    /// Records with `record`, submits, and waits for the GPU to finish.
+    pub fn run<T>(&mut self, record: impl FnOnce(&mut CommandRecorder) -> Result<T>) -> Result<T> {
+        let d = &self.device.raw;
+        // SAFETY: the previous submission (if any) was waited for, so the buffer is not pending.
+        unsafe {
+            d.reset_command_buffer(self.cmd, vk::CommandBufferResetFlags::empty()).ctx("resetting a command buffer")?;
+            d.begin_command_buffer(self.cmd, &vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT))
+                .ctx("beginning a command buffer")?;
+        }
+        let mut rec = CommandRecorder { device: &self.device, cmd: self.cmd };
+        let value = record(&mut rec);
+        // SAFETY: recording started above; ending is valid even if `record` failed midway.
+        let ended = unsafe { d.end_command_buffer(self.cmd) }.ctx("ending a command buffer");
+        let value = value?;
+        ended?;
+        let cmds = [vk::CommandBufferSubmitInfo::default().command_buffer(self.cmd)];
+        let submit = [vk::SubmitInfo2::default().command_buffer_infos(&cmds)];
+        // SAFETY: the command buffer is fully recorded; the fence is unsignalled (reset after each wait).
+        unsafe {
+            d.queue_submit2(self.device.queue, &submit, self.fence).ctx("submitting commands")?;
+            d.wait_for_fences(&[self.fence], true, u64::MAX).ctx("waiting for the GPU")?;
+            d.reset_fences(&[self.fence]).ctx("resetting a fence")?;
+        }
+        Ok(value)
+    }
+}
+
+impl Drop for Submitter {
+    fn drop(&mut self) {
+        // SAFETY: `run` waits for every submission, so nothing is pending.
+        unsafe {
+            self.device.raw.destroy_fence(self.fence, None);
+            self.device.raw.destroy_command_pool(self.pool, None);
+        }
+    }
+}
+
+/// Records into a command buffer that is in the recording state.
+pub struct CommandRecorder<'a> {
+    device: &'a Arc<Device>,
+    cmd: vk::CommandBuffer,
+}
+
+/// A layout transition of a whole image, with the stages and accesses on both sides.
+#[derive(Clone, Copy, Debug)]
+pub struct Transition {
+    pub from: vk::ImageLayout,
+    pub to: vk::ImageLayout,
+    pub src_stage: vk::PipelineStageFlags2,
+    pub src_access: vk::AccessFlags2,
+    pub dst_stage: vk::PipelineStageFlags2,
+    pub dst_access: vk::AccessFlags2,
+}
+
+impl Transition {
+    pub const UNDEFINED_TO_TRANSFER_DST: Transition = Transition {
+        from: vk::ImageLayout::UNDEFINED,
+        to: vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+        src_stage: vk::PipelineStageFlags2::NONE,
+        src_access: vk::AccessFlags2::NONE,
+        dst_stage: vk::PipelineStageFlags2::COPY,
+        dst_access: vk::AccessFlags2::TRANSFER_WRITE,
+    };
+    pub const TRANSFER_DST_TO_SHADER_READ: Transition = Transition {
+        from: vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+        to: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+        src_stage: vk::PipelineStageFlags2::COPY,
+        src_access: vk::AccessFlags2::TRANSFER_WRITE,
+        dst_stage: vk::PipelineStageFlags2::from_raw(vk::PipelineStageFlags2::FRAGMENT_SHADER.as_raw() | vk::PipelineStageFlags2::COMPUTE_SHADER.as_raw()),
+        dst_access: vk::AccessFlags2::SHADER_SAMPLED_READ,
+    };
+    pub const UNDEFINED_TO_COLOR: Transition = Transition {
+        from: vk::ImageLayout::UNDEFINED,
+        to: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+        src_stage: vk::PipelineStageFlags2::COPY,
+        src_access: vk::AccessFlags2::TRANSFER_READ,
+        dst_stage: vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
+        dst_access: vk::AccessFlags2::from_raw(vk::AccessFlags2::COLOR_ATTACHMENT_WRITE.as_raw() | vk::AccessFlags2::COLOR_ATTACHMENT_READ.as_raw()),
+    };
+    pub const UNDEFINED_TO_DEPTH: Transition = Transition {
+        from: vk::ImageLayout::UNDEFINED,
+        to: vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL,
+        src_stage: vk::PipelineStageFlags2::from_raw(vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS.as_raw() | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS.as_raw()),
+        src_access: vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE,
+        dst_stage: vk::PipelineStageFlags2::from_raw(vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS.as_raw() | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS.as_raw()),
+        dst_access: vk::AccessFlags2::from_raw(vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE.as_raw() | vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_READ.as_raw()),
+    };
+    pub const COLOR_TO_TRANSFER_SRC: Transition = Transition {
+        from: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+        to: vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+        src_stage: vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
+        src_access: vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
+        dst_stage: vk::PipelineStageFlags2::COPY,
+        dst_access: vk::AccessFlags2::TRANSFER_READ,
+    };
+}
+
+impl CommandRecorder<'_> {
+    pub fn raw(&self) -> vk::CommandBuffer {
+        self.cmd
+    }
+
+    pub fn transition(&mut self, image: &Image, t: Transition) {
+        let barrier = [vk::ImageMemoryBarrier2::default()
+            .src_stage_mask(t.src_stage)
+            .src_access_mask(t.src_access)
+            .dst_stage_mask(t.dst_stage)
+            .dst_access_mask(t.dst_access)
+            .old_layout(t.from)
+            .new_layout(t.to)
+            .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+            .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+            .image(image.raw)
+            .subresource_range(image.desc.full_range())];
+        let dep = vk::DependencyInfo::default().image_memory_barriers(&barrier);
+        // SAFETY: the command buffer is recording; the image is alive until the submission completes.
+        unsafe { self.device.raw.cmd_pipeline_barrier2(self.cmd, &dep) };
+    }
+
+    /// A global memory barrier (buffer writes made visible to later stages).
+    pub fn memory_barrier(&mut self, src_stage: vk::PipelineStageFlags2, src_access: vk::AccessFlags2, dst_stage: vk::PipelineStageFlags2, dst_access: vk::AccessFlags2) {
+        let barrier = [vk::MemoryBarrier2::default()
+            .src_stage_mask(src_stage)
+            .src_access_mask(src_access)
+            .dst_stage_mask(dst_stage)
+            .dst_access_mask(dst_access)];
+        let dep = vk::DependencyInfo::default().memory_barriers(&barrier);
+        // SAFETY: the command buffer is recording.
+        unsafe { self.device.raw.cmd_pipeline_barrier2(self.cmd, &dep) };
+    }
+
+    /// Copies `size` bytes from `src` at `src_offset` to the start of `dst`.
+    pub fn copy_buffer(&mut self, src: &Buffer, src_offset: u64, dst: &Buffer, size: u64) {
+        if size == 0 {
+            return;
+        }
+        let region = [vk::BufferCopy { src_offset, dst_offset: 0, size }];
+        // SAFETY: recording; both ranges lie within the buffers (sized by the caller).
+        unsafe { self.device.raw.cmd_copy_buffer(self.cmd, src.raw, dst.raw, &region) };
+    }
+
+    /// Copies tightly packed mip levels from `src` (at the given byte offsets) into `dst`,
+    /// which must be in TRANSFER_DST_OPTIMAL.
+    pub fn copy_buffer_to_image_levels(&mut self, src: &Buffer, dst: &Image, offsets: &[u64]) {
+        let regions: Vec<vk::BufferImageCopy> = offsets
+            .iter()
+            .enumerate()
+            .map(|(level, &offset)| {
+                vk::BufferImageCopy::default()
+                    .buffer_offset(offset)
+                    .image_subresource(vk::ImageSubresourceLayers::default().aspect_mask(vk::ImageAspectFlags::COLOR).mip_level(level as u32).layer_count(1))
+                    .image_extent(vk::Extent3D {
+                        width: (dst.desc.width >> level).max(1),
+                        height: (dst.desc.height >> level).max(1),
+                        depth: 1,
+                    })
+            })
+            .collect();
+        // SAFETY: recording; the regions lie within both resources (sizes computed from the same desc).
+        unsafe { self.device.raw.cmd_copy_buffer_to_image(self.cmd, src.raw, dst.raw, vk::ImageLayout::TRANSFER_DST_OPTIMAL, &regions) };
+    }
+
+    /// Copies mip 0 of `src` (in TRANSFER_SRC_OPTIMAL) into `dst`, tightly packed.
+    pub fn copy_image_to_buffer(&mut self, src: &Image, dst: &Buffer) {
+        let region = [vk::BufferImageCopy::default()
+            .image_subresource(vk::ImageSubresourceLayers::default().aspect_mask(src.desc.aspect).layer_count(1))
+            .image_extent(vk::Extent3D { width: src.desc.width, height: src.desc.height, depth: 1 })];
+        // SAFETY: recording; the buffer was sized for the full level by the caller.
+        unsafe { self.device.raw.cmd_copy_image_to_buffer(self.cmd, src.raw, vk::ImageLayout::TRANSFER_SRC_OPTIMAL, dst.raw, &region) };
+    }
+
+    /// Begins dynamic rendering into `color` (cleared to `clear`) and optionally `depth` (cleared to 1).
+    pub fn begin_rendering(&mut self, color: &Image, clear: [f32; 4], depth: Option<&Image>) {
+        let color_att = [vk::RenderingAttachmentInfo::default()
+            .image_view(color.view)
+            .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
+            .load_op(vk::AttachmentLoadOp::CLEAR)
+            .store_op(vk::AttachmentStoreOp::STORE)
+            .clear_value(vk::ClearValue { color: vk::ClearColorValue { float32: clear } })];
+        let depth_att = depth.map(|d| {
+            vk::RenderingAttachmentInfo::default()
+                .image_view(d.view)
+                .image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
+                .load_op(vk::AttachmentLoadOp::CLEAR)
+                .store_op(vk::AttachmentStoreOp::DONT_CARE)
+                .clear_value(vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 1.0, stencil: 0 } })
+        });
+        let extent = vk::Extent2D { width: color.desc.width, height: color.desc.height };
+        let mut info = vk::RenderingInfo::default()
+            .render_area(vk::Rect2D { offset: vk::Offset2D::default(), extent })
+            .layer_count(1)
+            .color_attachments(&color_att);
+        if let Some(d) = depth_att.as_ref() {
+            info = info.depth_attachment(d);
+        }
+        let viewport = [vk::Viewport { x: 0.0, y: 0.0, width: extent.width as f32, height: extent.height as f32, min_depth: 0.0, max_depth: 1.0 }];
+        let scissor = [vk::Rect2D { offset: vk::Offset2D::default(), extent }];
+        // SAFETY: recording; the attachments are in the layouts named above (callers transition first).
+        unsafe {
+            self.device.raw.cmd_begin_rendering(self.cmd, &info);
+            self.device.raw.cmd_set_viewport(self.cmd, 0, &viewport);
+            self.device.raw.cmd_set_scissor(self.cmd, 0, &scissor);
+        }
+    }
+
+    pub fn end_rendering(&mut self) {
+        // SAFETY: paired with begin_rendering by the caller.
+        unsafe { self.device.raw.cmd_end_rendering(self.cmd) };
+    }
+
+    pub fn bind_graphics_pipeline(&mut self, p: &GraphicsPipeline) {
+        // SAFETY: recording; the pipeline outlives the submission.
+        unsafe { self.device.raw.cmd_bind_pipeline(self.cmd, vk::PipelineBindPoint::GRAPHICS, p.raw) };
+    }
+
+    pub fn bind_compute_pipeline(&mut self, p: &ComputePipeline) {
+        // SAFETY: recording; the pipeline outlives the submission.
+        unsafe { self.device.raw.cmd_bind_pipeline(self.cmd, vk::PipelineBindPoint::COMPUTE, p.raw) };
+    }
+
+    pub fn bind_descriptor_set(&mut self, bind_point: vk::PipelineBindPoint, layout: &PipelineLayout, set: u32, descriptor: vk::DescriptorSet, dynamic_offsets: &[u32]) {
+        // SAFETY: recording; the set was allocated from a layout compatible with `layout` at `set`.
+        unsafe { self.device.raw.cmd_bind_descriptor_sets(self.cmd, bind_point, layout.raw, set, &[descriptor], dynamic_offsets) };
+    }
+
+    pub fn push_constants(&mut self, layout: &PipelineLayout, stages: vk::ShaderStageFlags, bytes: &[u8]) {
+        // SAFETY: recording; the layout declares a push-constant range covering these bytes.
+        unsafe { self.device.raw.cmd_push_constants(self.cmd, layout.raw, stages, 0, bytes) };
+    }
+
+    pub fn bind_vertex_buffer(&mut self, buffer: &Buffer) {
+        // SAFETY: recording; the buffer outlives the submission.
+        unsafe { self.device.raw.cmd_bind_vertex_buffers(self.cmd, 0, &[buffer.raw], &[0]) };
+    }
+
+    pub fn bind_index_buffer(&mut self, buffer: &Buffer) {
+        // SAFETY: recording; the buffer holds u32 indices.
+        unsafe { self.device.raw.cmd_bind_index_buffer(self.cmd, buffer.raw, 0, vk::IndexType::UINT32) };
+    }
+
+    pub fn draw_indexed(&mut self, index_count: u32, first_index: u32) {
+        // SAFETY: recording inside a render pass instance with a bound pipeline.
+        unsafe { self.device.raw.cmd_draw_indexed(self.cmd, index_count, 1, first_index, 0, 0) };
+    }
+
+    pub fn dispatch(&mut self, x: u32, y: u32, z: u32) {
+        // SAFETY: recording with a bound compute pipeline.
+        unsafe { self.device.raw.cmd_dispatch(self.cmd, x, y, z) };
+    }
+
+    pub fn reset_queries(&mut self, pool: &TimestampPool) {
+        // SAFETY: recording outside a render pass; the range lies within the pool.
+        unsafe { self.device.raw.cmd_reset_query_pool(self.cmd, pool.raw, 0, pool.count) };
+    }
+
+    pub fn write_timestamp(&mut self, pool: &TimestampPool, stage: vk::PipelineStageFlags2, query: u32) {
+        // SAFETY: recording; the query index is within the pool and was reset.
+        unsafe { self.device.raw.cmd_write_timestamp2(self.cmd, stage, pool.raw, query) };
+    }
+}

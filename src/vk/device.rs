@@ -1,0 +1,322 @@
+//! Physical-device choice, the logical device, its one queue and the memory allocator.
+
+use super::{Error, Instance, Result, VkContext};
+use ash::vk;
+use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
+use std::mem::ManuallyDrop;
+use std::sync::{Arc, Mutex};
+
+/// Which device `--device` asked for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DeviceChoice {
+    /// A real GPU if there is one, else the CPU driver (lavapipe).
+    Auto,
+    /// The CPU driver.
+    Cpu,
+    /// A real GPU (discrete, integrated or virtual).
+    Gpu,
+    /// The n-th device as `kagami devices` lists it.
+    Index(usize),
+}
+
+impl std::str::FromStr for DeviceChoice {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        match s {
+            "auto" => Ok(DeviceChoice::Auto),
+            "cpu" => Ok(DeviceChoice::Cpu),
+            "gpu" => Ok(DeviceChoice::Gpu),
+            n => n.parse().map(DeviceChoice::Index).map_err(|_| format!("'{s}' is not auto, cpu, gpu or a device index")),
+        }
+    }
+}
+
+/// One physical device as listed by `kagami devices`.
+#[derive(Clone, Debug)]
+pub struct PhysicalDeviceSummary {
+    pub index: usize,
+    pub name: String,
+    pub kind: vk::PhysicalDeviceType,
+    pub api_version: u32,
+    pub driver: String,
+    /// Why the device cannot be used, if it cannot.
+    pub unsuitable: Option<String>,
+}
+
+impl PhysicalDeviceSummary {
+    pub fn kind_name(&self) -> &'static str {
+        match self.kind {
+            vk::PhysicalDeviceType::DISCRETE_GPU => "discrete GPU",
+            vk::PhysicalDeviceType::INTEGRATED_GPU => "integrated GPU",
+            vk::PhysicalDeviceType::VIRTUAL_GPU => "virtual GPU",
+            vk::PhysicalDeviceType::CPU => "CPU",
+            _ => "other",
+        }
+    }
+    pub fn api_string(&self) -> String {
+        let v = self.api_version;
+        format!("{}.{}.{}", vk::api_version_major(v), vk::api_version_minor(v), vk::api_version_patch(v))
+    }
+    fn auto_rank(&self) -> u32 {
+        match self.kind {
+            vk::PhysicalDeviceType::DISCRETE_GPU => 0,
+            vk::PhysicalDeviceType::INTEGRATED_GPU => 1,
+            vk::PhysicalDeviceType::VIRTUAL_GPU => 2,
+            vk::PhysicalDeviceType::CPU => 3,
+            _ => 4,
+        }
+    }
+}
+
+/// Facts about the chosen device that the renderer needs.
+#[derive(Clone, Debug)]
+pub struct DeviceInfo {
+    pub name: String,
+    pub kind: &'static str,
+    pub driver: String,
+    /// Nanoseconds per timestamp tick.
+    pub timestamp_period_ns: f64,
+    pub timestamps: bool,
+    pub max_image_dimension_2d: u32,
+    pub min_uniform_buffer_offset_alignment: u64,
+    pub bc_textures: bool,
+    pub shader_float64: bool,
+}
+
+pub struct Device {
+    pub(crate) instance: Arc<Instance>,
+    pub(crate) physical: vk::PhysicalDevice,
+    pub(crate) raw: ash::Device,
+    pub(crate) queue: vk::Queue,
+    pub(crate) queue_family: u32,
+    pub(crate) allocator: ManuallyDrop<Mutex<Allocator>>,
+    pub info: DeviceInfo,
+}
+
+fn summarize(instance: &Instance, index: usize, pd: vk::PhysicalDevice) -> PhysicalDeviceSummary {
+    let raw = instance.raw();
+    // SAFETY: `pd` was enumerated from this live instance.
+    let props = unsafe { raw.get_physical_device_properties(pd) };
+    let mut driver_props = vk::PhysicalDeviceDriverProperties::default();
+    let mut props2 = vk::PhysicalDeviceProperties2::default().push_next(&mut driver_props);
+    // SAFETY: as above; the chain points at a local that outlives the call.
+    unsafe { raw.get_physical_device_properties2(pd, &mut props2) };
+    let name = props.device_name_as_c_str().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let driver = format!(
+        "{} {}",
+        driver_props.driver_name_as_c_str().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default(),
+        driver_props.driver_info_as_c_str().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default()
+    );
+    let unsuitable = check_suitable(instance, pd, props.api_version).err();
+    PhysicalDeviceSummary { index, name, kind: props.device_type, api_version: props.api_version, driver, unsuitable }
+}
+
+/// Vulkan 1.3 with dynamic rendering and synchronization2, and a graphics+compute queue.
+fn check_suitable(instance: &Instance, pd: vk::PhysicalDevice, api: u32) -> std::result::Result<(), String> {
+    if api < vk::API_VERSION_1_3 {
+        return Err(format!(
+            "Vulkan {}.{} < 1.3 (kagami needs dynamic rendering and synchronization2)",
+            vk::api_version_major(api),
+            vk::api_version_minor(api)
+        ));
+    }
+    let raw = instance.raw();
+    let mut f13 = vk::PhysicalDeviceVulkan13Features::default();
+    let mut f2 = vk::PhysicalDeviceFeatures2::default().push_next(&mut f13);
+    // SAFETY: `pd` belongs to this instance; the chain points at locals.
+    unsafe { raw.get_physical_device_features2(pd, &mut f2) };
+    if f13.dynamic_rendering == vk::FALSE {
+        return Err("the dynamicRendering feature is missing".into());
+    }
+    if f13.synchronization2 == vk::FALSE {
+        return Err("the synchronization2 feature is missing".into());
+    }
+    if find_queue_family(instance, pd).is_none() {
+        return Err("no queue family with graphics and compute".into());
+    }
+    Ok(())
+}
+
+fn find_queue_family(instance: &Instance, pd: vk::PhysicalDevice) -> Option<u32> {
+    // SAFETY: `pd` belongs to this instance.
+    let families = unsafe { instance.raw().get_physical_device_queue_family_properties(pd) };
+    families
+        .iter()
+        .position(|f| f.queue_flags.contains(vk::QueueFlags::GRAPHICS | vk::QueueFlags::COMPUTE))
+        .map(|i| i as u32)
+}
+
+/// Lists every physical device, in the loader's order.
+pub fn enumerate(instance: &Instance) -> Result<Vec<(vk::PhysicalDevice, PhysicalDeviceSummary)>> {
+    // SAFETY: the instance is alive for the call.
+    let pds = unsafe { instance.raw().enumerate_physical_devices() }.map_err(|result| match result {
+        vk::Result::ERROR_INITIALIZATION_FAILED => Error::NoDevice,
+        result => Error::Vk { what: "enumerating physical devices", result },
+    })?;
+    Ok(pds.into_iter().enumerate().map(|(i, pd)| (pd, summarize(instance, i, pd))).collect())
+}
+
+/// Chooses a device and says why. Returns the index into `devices`.
+pub fn choose(devices: &[(vk::PhysicalDevice, PhysicalDeviceSummary)], choice: DeviceChoice) -> Result<(usize, String)> {
+    if devices.is_empty() {
+        return Err(Error::NoDevice);
+    }
+    let usable = |s: &PhysicalDeviceSummary| s.unsuitable.is_none();
+    let pick = |want: &dyn Fn(&PhysicalDeviceSummary) -> bool, kind: &'static str| -> Result<usize> {
+        devices
+            .iter()
+            .enumerate()
+            .filter(|(_, (_, s))| want(s) && usable(s))
+            .min_by_key(|(_, (_, s))| s.auto_rank())
+            .map(|(i, _)| i)
+            .ok_or(Error::NoDeviceOfKind { kind })
+    };
+    let is_cpu = |s: &PhysicalDeviceSummary| s.kind == vk::PhysicalDeviceType::CPU;
+    match choice {
+        DeviceChoice::Index(index) => {
+            let (_, s) = devices.get(index).ok_or(Error::NoSuchDevice { index, count: devices.len() })?;
+            if let Some(reason) = &s.unsuitable {
+                return Err(Error::Unsuitable { device: s.name.clone(), reason: reason.clone() });
+            }
+            Ok((index, format!("device {index} was asked for")))
+        }
+        DeviceChoice::Cpu => pick(&is_cpu, "CPU").map(|i| (i, "the CPU driver was asked for".into())),
+        DeviceChoice::Gpu => pick(&|s| !is_cpu(s), "GPU").map(|i| (i, "a GPU was asked for".into())),
+        DeviceChoice::Auto => {
+            if let Ok(i) = pick(&|s| !is_cpu(s), "GPU") {
+                return Ok((i, format!("auto prefers a real GPU; this is the best usable one ({})", devices[i].1.kind_name())));
+            }
+            match pick(&is_cpu, "CPU") {
+                Ok(i) => Ok((i, "auto found no usable GPU and fell back to the CPU driver".into())),
+                Err(_) => {
+                    let reasons: Vec<String> = devices
+                        .iter()
+                        .filter_map(|(_, s)| s.unsuitable.as_ref().map(|r| format!("{}: {r}", s.name)))
+                        .collect();
+                    Err(Error::Unsuitable { device: "every device".into(), reason: reasons.join("; ") })
+                }
+            }
+        }
+    }
+}
+
+impl Device {
+    /// Creates the logical device on the chosen physical device.
+    pub fn new(instance: Arc<Instance>, choice: DeviceChoice, device_extensions: &[*const std::ffi::c_char]) -> Result<(Arc<Device>, String)> {
+        let devices = enumerate(&instance)?;
+        let (index, why) = choose(&devices, choice)?;
+        let (pd, summary) = &devices[index];
+        let pd = *pd;
+        let raw_instance = instance.raw();
+        let queue_family = find_queue_family(&instance, pd).ok_or_else(|| Error::Unsuitable {
+            device: summary.name.clone(),
+            reason: "no graphics+compute queue".into(),
+        })?;
+        // SAFETY: `pd` belongs to this live instance.
+        let props = unsafe { raw_instance.get_physical_device_properties(pd) };
+        // SAFETY: as above.
+        let families = unsafe { raw_instance.get_physical_device_queue_family_properties(pd) };
+        let mut f12 = vk::PhysicalDeviceVulkan12Features::default();
+        let mut f13 = vk::PhysicalDeviceVulkan13Features::default();
+        let mut supported = vk::PhysicalDeviceFeatures2::default().push_next(&mut f12).push_next(&mut f13);
+        // SAFETY: the chain points at locals that outlive the call.
+        unsafe { raw_instance.get_physical_device_features2(pd, &mut supported) };
+        let base = supported.features;
+
+        let priorities = [1.0f32];
+        let queue_info = [vk::DeviceQueueCreateInfo::default().queue_family_index(queue_family).queue_priorities(&priorities)];
+        let features = vk::PhysicalDeviceFeatures::default()
+            .texture_compression_bc(base.texture_compression_bc == vk::TRUE)
+            .shader_float64(base.shader_float64 == vk::TRUE)
+            .sampler_anisotropy(base.sampler_anisotropy == vk::TRUE)
+            .fill_mode_non_solid(base.fill_mode_non_solid == vk::TRUE);
+        let mut enable12 = vk::PhysicalDeviceVulkan12Features::default().host_query_reset(f12.host_query_reset == vk::TRUE);
+        let mut enable13 = vk::PhysicalDeviceVulkan13Features::default().dynamic_rendering(true).synchronization2(true);
+        let info = vk::DeviceCreateInfo::default()
+            .queue_create_infos(&queue_info)
+            .enabled_features(&features)
+            .enabled_extension_names(device_extensions)
+            .push_next(&mut enable12)
+            .push_next(&mut enable13);
+        // SAFETY: the features enabled were checked as supported above; pointers refer to locals.
+        let raw = unsafe { raw_instance.create_device(pd, &info, None) }.ctx("creating the logical device")?;
+        // SAFETY: queue 0 of the family was requested in `info`.
+        let queue = unsafe { raw.get_device_queue(queue_family, 0) };
+        let allocator = Allocator::new(&AllocatorCreateDesc {
+            instance: raw_instance.clone(),
+            device: raw.clone(),
+            physical_device: pd,
+            debug_settings: Default::default(),
+            buffer_device_address: false,
+            allocation_sizes: Default::default(),
+        });
+        let allocator = match allocator {
+            Ok(a) => a,
+            Err(source) => {
+                // SAFETY: nothing was created from the device yet.
+                unsafe { raw.destroy_device(None) };
+                return Err(Error::Alloc { what: "the allocator".into(), source });
+            }
+        };
+        let info = DeviceInfo {
+            name: summary.name.clone(),
+            kind: summary.kind_name(),
+            driver: summary.driver.clone(),
+            timestamp_period_ns: props.limits.timestamp_period as f64,
+            timestamps: families[queue_family as usize].timestamp_valid_bits > 0,
+            max_image_dimension_2d: props.limits.max_image_dimension2_d,
+            min_uniform_buffer_offset_alignment: props.limits.min_uniform_buffer_offset_alignment,
+            bc_textures: base.texture_compression_bc == vk::TRUE,
+            shader_float64: base.shader_float64 == vk::TRUE,
+        };
+        let device = Device { instance, physical: pd, raw, queue, queue_family, allocator: ManuallyDrop::new(Mutex::new(allocator)), info };
+        Ok((Arc::new(device), why))
+    }
+
+    pub fn raw(&self) -> &ash::Device {
+        &self.raw
+    }
+
+    pub fn instance(&self) -> &Arc<Instance> {
+        &self.instance
+    }
+
+    pub fn queue_family(&self) -> u32 {
+        self.queue_family
+    }
+
+    pub fn physical(&self) -> vk::PhysicalDevice {
+        self.physical
+    }
+
+    /// Locks the allocator. A poisoned lock only means another thread panicked while
+    /// allocating; the allocator's state is still consistent, so keep going.
+    pub(crate) fn allocator(&self) -> std::sync::MutexGuard<'_, Allocator> {
+        self.allocator.lock().unwrap_or_else(|p| p.into_inner())
+    }
+
+    /// Waits until the device has finished all work.
+    pub fn wait_idle(&self) -> Result<()> {
+        // SAFETY: the device is alive; waiting has no other precondition.
+        unsafe { self.raw.device_wait_idle() }.ctx("waiting for the device")
+    }
+
+    /// Whether `format` can be sampled from an optimal-tiling image with linear filtering.
+    pub fn supports_sampled(&self, format: vk::Format) -> bool {
+        // SAFETY: the physical device belongs to the live instance.
+        let p = unsafe { self.instance.raw().get_physical_device_format_properties(self.physical, format) };
+        p.optimal_tiling_features.contains(vk::FormatFeatureFlags::SAMPLED_IMAGE | vk::FormatFeatureFlags::SAMPLED_IMAGE_FILTER_LINEAR)
+    }
+}
+
+impl Drop for Device {
+    fn drop(&mut self) {
+        // SAFETY: every child object holds an Arc<Device>, so none is alive; the allocator
+        // is dropped (freeing its memory blocks) before the device that owns them.
+        unsafe {
+            let _ = self.raw.device_wait_idle();
+            ManuallyDrop::drop(&mut self.allocator);
+            self.raw.destroy_device(None);
+        }
+    }
+}

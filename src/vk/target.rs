@@ -1,0 +1,95 @@
+//! The offscreen render target: an HDR colour image, a depth image, and a host buffer
+//! that the colour image is copied into for readback.
+
+use super::commands::Transition;
+use super::{Buffer, CommandRecorder, Device, Error, Image, ImageDesc, Result};
+use ash::vk;
+use gpu_allocator::MemoryLocation;
+use std::sync::Arc;
+
+/// Colour target precision. RGBA16F is what a display path needs; RGBA32F keeps the
+/// fragment shader's fp32 value exactly, which error measurements (EXR) require.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum ColorFormat {
+    Rgba16f,
+    Rgba32f,
+}
+
+impl ColorFormat {
+    pub fn vk(self) -> vk::Format {
+        match self {
+            ColorFormat::Rgba16f => vk::Format::R16G16B16A16_SFLOAT,
+            ColorFormat::Rgba32f => vk::Format::R32G32B32A32_SFLOAT,
+        }
+    }
+    fn texel_bytes(self) -> u64 {
+        match self {
+            ColorFormat::Rgba16f => 8,
+            ColorFormat::Rgba32f => 16,
+        }
+    }
+}
+
+pub const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
+
+pub struct OffscreenTarget {
+    pub color: Image,
+    pub depth: Image,
+    readback: Buffer,
+    pub format: ColorFormat,
+}
+
+/// A frame read back to host memory: linear RGBA, f32, rows top to bottom.
+#[derive(Clone, Debug)]
+pub struct Readback {
+    pub width: u32,
+    pub height: u32,
+    pub rgba: Vec<f32>,
+}
+
+impl OffscreenTarget {
+    pub fn new(device: &Arc<Device>, width: u32, height: u32, format: ColorFormat) -> Result<OffscreenTarget> {
+        let max = device.info.max_image_dimension_2d;
+        if width == 0 || height == 0 || width > max || height > max {
+            return Err(Error::Other(format!("frame size {width}x{height} is outside 1..={max} that device '{}' allows", device.info.name)));
+        }
+        let color = Image::new(device, "colour target", ImageDesc::color_target(width, height, format.vk()))?;
+        let depth = Image::new(device, "depth target", ImageDesc::depth_target(width, height, DEPTH_FORMAT))?;
+        let bytes = width as u64 * height as u64 * format.texel_bytes();
+        let readback = Buffer::new(device, "readback", bytes, vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu)?;
+        Ok(OffscreenTarget { color, depth, readback, format })
+    }
+
+    pub fn width(&self) -> u32 {
+        self.color.desc.width
+    }
+
+    pub fn height(&self) -> u32 {
+        self.color.desc.height
+    }
+
+    /// Transitions both attachments for rendering (contents discarded).
+    pub fn begin(&self, rec: &mut CommandRecorder, clear: [f32; 4]) {
+        rec.transition(&self.color, Transition::UNDEFINED_TO_COLOR);
+        rec.transition(&self.depth, Transition::UNDEFINED_TO_DEPTH);
+        rec.begin_rendering(&self.color, clear, Some(&self.depth));
+    }
+
+    /// Ends rendering and records the copy of the colour image into the readback buffer.
+    pub fn end_and_copy(&self, rec: &mut CommandRecorder) {
+        rec.end_rendering();
+        rec.transition(&self.color, Transition::COLOR_TO_TRANSFER_SRC);
+        rec.copy_image_to_buffer(&self.color, &self.readback);
+        rec.memory_barrier(vk::PipelineStageFlags2::COPY, vk::AccessFlags2::TRANSFER_WRITE, vk::PipelineStageFlags2::HOST, vk::AccessFlags2::HOST_READ);
+    }
+
+    /// Converts the readback buffer's contents (after the copy's submission completed).
+    pub fn read(&self) -> Result<Readback> {
+        let bytes = self.readback.mapped()?;
+        let rgba = match self.format {
+            ColorFormat::Rgba32f => bytes.chunks_exact(4).map(|c| f32::from_ne_bytes([c[0], c[1], c[2], c[3]])).collect(),
+            ColorFormat::Rgba16f => bytes.chunks_exact(2).map(|c| half::f16::from_ne_bytes([c[0], c[1]]).to_f32()).collect(),
+        };
+        Ok(Readback { width: self.width(), height: self.height(), rgba })
+    }
+}
