@@ -1,6 +1,8 @@
 //! kagami: a physically based renderer on raw Vulkan that reproduces, then corrects,
 //! the PBR chapter of a shader textbook.
 
+// TEMPORARY while the BRDF module is written: the stub keeps the core building.
+#[path = "brdf_stub.rs"]
 pub mod brdf;
 pub mod cli;
 pub mod output;

@@ -95,7 +95,7 @@ pub fn run(args: &GoldenArgs) -> Result<(), Failure> {
             let (frame, _) = render::render_offscreen(ctx, &scene, &settings)?;
             let rgba = crate::output::display_rgba8(&frame, color);
             let golden_path = dir.join(format!("{}.png", case.name));
-            save(&args.out.join(format!("{}.png", case.name)), frame.width, frame.height, &rgba)?;
+            save(&args.out.join(format!("{}-actual.png", case.name)), frame.width, frame.height, &rgba)?;
             if args.update {
                 save(&golden_path, frame.width, frame.height, &rgba)?;
                 println!("{}: golden written to {}", case.name, golden_path.display());

@@ -1,0 +1,128 @@
+//! The analytic probe: a unit sphere under directional light, shaded with `lambert`,
+//! checked pixel by pixel against albedo·color·max(0, N·L)/π evaluated with the exact
+//! sphere normal where the pixel centre's ray meets the sphere.
+
+mod common;
+use common::*;
+use std::f64::consts::PI;
+
+/// Angular step of the probe sphere's tessellation (256 segments, 128 rings: both π/128).
+const STEP: f64 = PI / 128.0;
+
+/// Largest gap between a facet and the sphere: a facet's vertices lie on a circle of
+/// angular radius at most half the quad's diagonal, √2·STEP/2, so the gap is at most
+/// 1 − cos(STEP/√2) ≈ 1.5e-4.
+fn max_facet_gap() -> f64 {
+    1.0 - (STEP / 2f64.sqrt()).cos()
+}
+
+/// fp32 rounding through the transforms, interpolation and shading: a few hundred ulps
+/// of values near 1, far below the tessellation error it is added to.
+const FP32_SLACK: f64 = 2e-5;
+
+/// Pixels whose exact N·V is below this are the silhouette band: coverage there depends
+/// on the facets, not the sphere, so they are only checked for being finite and bounded.
+/// At N·V = 0.2, tan γ ≈ 4.9 keeps the normal error under 8e-4 rad.
+const MIN_COS_VIEW: f64 = 0.2;
+
+/// Rays passing farther than this outside the unit sphere must hit nothing: the polygon
+/// lies inside the sphere, and one pixel at 512² spans ~0.003 at the sphere's distance.
+const BACKGROUND_MARGIN: f64 = 0.01;
+
+struct Case<'a> {
+    name: &'a str,
+    size: u32,
+    albedo: [f64; 3],
+    light_dir: [f64; 3],
+    color: [f64; 3],
+}
+
+fn check(case: &Case) {
+    let dir = scratch(case.name);
+    let exr = dir.join("sphere.exr");
+    let png = dir.join("sphere.png");
+    let size = format!("{0}x{0}", case.size);
+    let light = format!(
+        "dir={},{},{},color={},{},{}",
+        case.light_dir[0], case.light_dir[1], case.light_dir[2], case.color[0], case.color[1], case.color[2]
+    );
+    let albedo = format!("{},{},{}", case.albedo[0], case.albedo[1], case.albedo[2]);
+    run_ok(&[
+        "render", "sphere", "--shading", "lambert", "--size", &size, "--albedo", &albedo, "--light", &light, "--exr",
+        exr.to_str().unwrap(), "--out", png.to_str().unwrap(),
+    ]);
+    let f = read_exr(&exr);
+    assert_eq!((f.width, f.height), (case.size, case.size));
+
+    let l = glam::DVec3::from(case.light_dir).normalize() * -1.0;
+    let eye = glam::DVec3::new(0.0, 0.0, 3.0);
+    let tan_half = (45f64.to_radians() / 2.0).tan();
+    let (w, h) = (f.width as f64, f.height as f64);
+    let gap = max_facet_gap();
+    let mut checked = 0;
+    let mut worst = 0.0f64;
+    for y in 0..f.height {
+        for x in 0..f.width {
+            let ndc_x = (x as f64 + 0.5) / w * 2.0 - 1.0;
+            let ndc_y = 1.0 - (y as f64 + 0.5) / h * 2.0;
+            let d = glam::DVec3::new(ndc_x * tan_half * (w / h), ndc_y * tan_half, -1.0).normalize();
+            // Ray eye + t d against the unit sphere.
+            let b = eye.dot(d);
+            let disc = b * b - (eye.length_squared() - 1.0);
+            let px = f.px(x, y);
+            assert!(px.iter().all(|v| v.is_finite()), "pixel ({x},{y}) is not finite: {px:?}");
+            let miss_distance = (eye - d * b).length(); // closest approach to the centre
+            if disc < 0.0 {
+                if miss_distance > 1.0 + BACKGROUND_MARGIN {
+                    assert_eq!(px, [0.0; 4], "background pixel ({x},{y}) is not the clear value");
+                }
+                continue;
+            }
+            let t = -b - disc.sqrt();
+            let n = (eye + d * t).normalize();
+            let cos_view = n.dot(-d);
+            let nl = n.dot(l).max(0.0);
+            let scale: Vec<f64> = (0..3).map(|c| case.albedo[c] * case.color[c] / PI).collect();
+            if cos_view < MIN_COS_VIEW {
+                for c in 0..3 {
+                    let v = px[c] as f64;
+                    assert!(v >= 0.0 && v <= scale[c] * (1.0 + 1e-3), "silhouette pixel ({x},{y}) out of bounds: {px:?}");
+                }
+                continue;
+            }
+            assert_eq!(px[3], 1.0, "pixel ({x},{y}) with N·V = {cos_view:.3} is not covered");
+            let tan_view = (1.0 - cos_view * cos_view).sqrt() / cos_view;
+            for c in 0..3 {
+                let expected = scale[c] * nl;
+                let tol = scale[c] * (gap * tan_view + FP32_SLACK);
+                let err = (px[c] as f64 - expected).abs();
+                worst = worst.max(err / tol);
+                assert!(err <= tol, "pixel ({x},{y}) channel {c}: {} vs {expected} (err {err:.3e} > tol {tol:.3e})", px[c]);
+            }
+            checked += 1;
+        }
+    }
+    eprintln!("{}: {checked} interior pixels checked, worst error {:.2} of its tolerance", case.name, worst);
+    assert!(checked > (case.size * case.size) as usize / 5, "too few pixels checked: {checked}");
+}
+
+#[test]
+fn lambert_sphere_head_on_light() {
+    check(&Case { name: "head_on", size: 512, albedo: [1.0; 3], light_dir: [0.0, 0.0, -1.0], color: [1.0; 3] });
+    // The centre pixel: N = L = V (up to half a pixel), so the value is 1/π.
+    let f = read_exr(&scratch_path("head_on").join("sphere.exr"));
+    let c = f.px(256, 256);
+    for v in &c[..3] {
+        let rel = ((*v as f64) - 1.0 / PI).abs() * PI;
+        assert!(rel < 1e-4, "centre pixel {v} is not 1/π within 1e-4 (relative {rel:.2e})");
+    }
+}
+
+#[test]
+fn lambert_sphere_oblique_coloured_light() {
+    check(&Case { name: "oblique", size: 384, albedo: [0.25, 0.5, 0.9], light_dir: [1.0, -1.0, -1.0], color: [2.0, 1.0, 0.5] });
+}
+
+fn scratch_path(name: &str) -> std::path::PathBuf {
+    std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name)
+}

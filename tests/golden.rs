@@ -1,0 +1,38 @@
+//! Golden images: `kagami golden` re-renders every case of tests/golden/cases.json under
+//! validation and compares with the stored PNGs (tolerances are in the manifest).
+//! To regenerate after an intended change: `cargo run --release -- golden --update`.
+
+mod common;
+use common::*;
+
+#[test]
+fn goldens_match() {
+    let out_dir = scratch("golden");
+    let manifest = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/golden/cases.json");
+    let out = run_ok(&["golden", "--manifest", manifest, "--out", out_dir.to_str().unwrap()]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains(": ok:"), "{stdout}");
+}
+
+/// The comparison itself must be able to fail: a frame compared with a shifted copy.
+#[test]
+fn golden_comparison_detects_a_change() {
+    let out_dir = scratch("golden-negative");
+    let manifest = out_dir.join("cases.json");
+    std::fs::write(
+        &manifest,
+        r#"[{"name": "tiny", "args": ["sphere", "--shading", "lambert", "--size", "32x32"], "max_channel_diff": 5, "max_differing_fraction": 0.001}]"#,
+    )
+    .unwrap();
+    run_ok(&["golden", "--manifest", manifest.to_str().unwrap(), "--out", out_dir.to_str().unwrap(), "--update"]);
+    // Same case, different light: the golden must now fail.
+    std::fs::write(
+        &manifest,
+        r#"[{"name": "tiny", "args": ["sphere", "--shading", "lambert", "--size", "32x32", "--light", "dir=1,0,0"], "max_channel_diff": 5, "max_differing_fraction": 0.001}]"#,
+    )
+    .unwrap();
+    let out = run(&["golden", "--manifest", manifest.to_str().unwrap(), "--out", out_dir.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("FAILED"));
+    assert!(out_dir.join("tiny-diff.png").exists());
+}
