@@ -5,8 +5,8 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bash ci/setup.sh
 export PATH="$HOME/.cargo/bin:$PATH"
-# CI has no GPU; make sure the CPU driver is what the tests meet even where a GPU exists.
-export KAGAMI_TEST_DEVICE="${KAGAMI_TEST_DEVICE:-auto}"
+# KAGAMI_TEST_DEVICE=gpu (or cpu, or an index) picks the device the render tests use;
+# unset, they use --device auto (lavapipe in CI, which has no GPU).
 start=$(date +%s)
 cargo build --release --locked
 cargo test --release --locked -- --test-threads=2

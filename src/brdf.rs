@@ -391,7 +391,9 @@ pub fn BRDF_Standard_lobes(n: DVec3, l: DVec3, v: DVec3, albedo: DVec3, metallic
     let Vis = V_SmithGGXCorrelated(NoV, NoL, a);
     let F = F_Schlick3(f0, LoH);
     let Fr = (D * Vis) * F;
-    let Fd = diffuseColor * (Fd_DisneyFrostbite(NoL, NoV, LoH, roughness) * Fd_Lambert());
+    let mut Fd = diffuseColor * (Fd_DisneyFrostbite(NoL, NoV, LoH, roughness) * Fd_Lambert());
+    // Energy coupling, symmetric in l and v (see the GLSL).
+    Fd *= (DVec3::ONE - F_Schlick3(f0, NoL)) * (DVec3::ONE - F_Schlick3(f0, NoV));
     (Fd, Fr)
 }
 

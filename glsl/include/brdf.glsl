@@ -283,7 +283,8 @@ vec3 shade_disney(Surface s, vec3 L, vec3 lightColor) {
 
 // The corrected BRDF f(l, v) (no cosine), for unit n, l, v with N.L > 0:
 // GGX D, height-correlated Smith V, Schlick F with f0 = lerp(0.04, albedo,
-// metallic), plus Disney/Frostbite diffuse of colour albedo (1 - metallic) / pi.
+// metallic), plus Disney/Frostbite diffuse of colour albedo (1 - metallic) / pi
+// weighted by the Fresnel transmission (1 - F(N.L)) (1 - F(N.V)).
 // Albedo, metallic and smoothness are clamped to [0,1] (bad input).
 vec3 BRDF_Standard(vec3 n, vec3 l, vec3 v, vec3 albedo, float metallic, float smoothness) {
     vec3 baseColor = vec3(brdf_saturate(albedo.r), brdf_saturate(albedo.g), brdf_saturate(albedo.b));
@@ -308,6 +309,12 @@ vec3 BRDF_Standard(vec3 n, vec3 l, vec3 v, vec3 albedo, float metallic, float sm
     vec3 F = F_Schlick3(f0, LoH);
     vec3 Fr = (D * Vis) * F;
     vec3 Fd = diffuseColor * (Fd_DisneyFrostbite(NoL, NoV, LoH, roughness) * Fd_Lambert());
+    // Energy coupling: the diffuse lobe gets only what the specular interface
+    // transmits, in and out (Ashikhmin & Shirley 2000; Kelemen & Szirmay-Kalos
+    // 2001), a factor symmetric in l and v. Without it Disney/Frostbite diffuse +
+    // GGX reflect up to 1.098 of the light at grazing views (roughness 1, N.V =
+    // 0.01) and 1.031 at roughness 0.045 (docs/energy.md).
+    Fd *= (vec3(1.0) - F_Schlick3(f0, NoL)) * (vec3(1.0) - F_Schlick3(f0, NoV));
     return Fd + Fr;
 }
 

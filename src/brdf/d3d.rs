@@ -150,7 +150,9 @@ fn standard_light(s: &Surface, L: DVec3, lightColor: DVec3) -> DVec3 {
     let Vis = 0.5 / (GGXV + GGXL);
     let F = f0 + (DVec3::ONE - f0) * (1.0 - LoH).powf(5.0);
     let Fr = (D * Vis) * F;
-    let Fd = diffuseColor * (DisneyFrostbite(NoL, NoV, LoH, roughness) * (1.0 / std::f64::consts::PI));
+    let mut Fd = diffuseColor * (DisneyFrostbite(NoL, NoV, LoH, roughness) * (1.0 / std::f64::consts::PI));
+    let schlick = |c: f64| f0 + (DVec3::ONE - f0) * (1.0 - c).powf(5.0);
+    Fd *= (DVec3::ONE - schlick(NoL)) * (DVec3::ONE - schlick(NoV));
     (Fd + Fr) * lightColor * NoL_raw
 }
 

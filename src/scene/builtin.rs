@@ -134,7 +134,7 @@ pub fn spheres() -> Scene {
         meshes,
         materials,
         instances,
-        camera: Camera { eye: Vec3::new(0.0, 3.0, 7.5), target: Vec3::new(0.0, 2.4, 0.0), up: Vec3::Y, fov_y_deg: 60.0, near: 0.1, far: 100.0 },
+        camera: Camera { eye: Vec3::new(0.0, 2.8, 5.8), target: Vec3::new(0.0, 2.5, 0.0), up: Vec3::Y, fov_y_deg: 60.0, near: 0.1, far: 100.0 },
         lights,
         ambient: Vec3::splat(0.4),
     }

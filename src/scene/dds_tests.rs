@@ -89,7 +89,8 @@ fn book_textures_parse_with_all_levels() {
     assert!(white.levels[0].chunks(4).all(|t| t[0] > 225 && t[3] == 255), "{:?}", &white.levels[0][..8]);
     let flat = decode_to_rgba8(&load_dds(&dir.join("preset/NullNormalMap.DDS"), TextureUsage::Data).unwrap()).unwrap();
     for t in flat.levels[0].chunks(4) {
-        assert!((t[0] as i32 - 128).abs() <= 2 && (t[1] as i32 - 128).abs() <= 2 && t[2] == 255, "{t:?}");
+        // (0.5, 0.5, 1) at BC1's 5:6:5 precision: 0x841F is (132, 130, 255).
+        assert_eq!(t, [132, 130, 255, 255]);
     }
 }
 

@@ -55,7 +55,8 @@ pub fn rebuild(
     let mut binormals = vec![Vec3::ZERO; n];
     for t in triangles.iter().filter(valid) {
         let [p0, p1, p2] = t.map(|i| positions[i as usize]);
-        let face = (p1 - p0).cross(p2 - p0).normalize_or_zero();
+        let (e1, e2) = (rescaled(p1 - p0), rescaled(p2 - p0));
+        let face = unit(e1.cross(e2));
         let (tangent, binormal) = uv_axes([p0, p1, p2], t.map(uv));
         for &i in t {
             normals[i as usize] += face;
@@ -95,16 +96,39 @@ pub fn rebuild(
 /// multiplying by its sign: the result is normalized anyway, and no tiny determinant
 /// can overflow it.
 fn uv_axes(p: [Vec3; 3], uv: [Vec2; 3]) -> (Vec3, Vec3) {
-    let (e1, e2) = (p[1] - p[0], p[2] - p[0]);
-    let (d1, d2) = (uv[1] - uv[0], uv[2] - uv[0]);
+    // One scale for both edges (and one for both UV deltas) keeps the directions.
+    let (e1, e2) = rescaled_pair(p[1] - p[0], p[2] - p[0]);
+    let (d1, d2) = rescaled_pair((uv[1] - uv[0]).extend(0.0), (uv[2] - uv[0]).extend(0.0));
+    let (d1, d2) = (d1.truncate(), d2.truncate());
     let det = d1.x * d2.y - d2.x * d1.y;
     if det == 0.0 || !det.is_finite() {
         return (Vec3::ZERO, Vec3::ZERO);
     }
     let s = det.signum();
-    let tangent = ((e1 * d2.y - e2 * d1.y) * s).normalize_or_zero();
-    let binormal = ((e2 * d1.x - e1 * d2.x) * s).normalize_or_zero();
+    let tangent = unit((e1 * d2.y - e2 * d1.y) * s);
+    let binormal = unit((e2 * d1.x - e1 * d2.x) * s);
     (tangent, binormal)
+}
+
+/// Scales by a power of two (exact) when products of the components could overflow or
+/// underflow f32; leaves ordinary values bit for bit as the book computes them.
+/// Unit vector, or zero, for any finite input however large or small.
+fn unit(v: Vec3) -> Vec3 {
+    rescaled(v).normalize_or_zero()
+}
+
+fn rescaled(v: Vec3) -> Vec3 {
+    rescaled_pair(v, Vec3::ZERO).0
+}
+
+fn rescaled_pair(a: Vec3, b: Vec3) -> (Vec3, Vec3) {
+    let m = a.abs().max_element().max(b.abs().max_element());
+    if m.is_finite() && m > 0.0 && !(1e-15..=1e15).contains(&m) {
+        let s = (-m.log2().floor()).exp2();
+        (a * s, b * s)
+    } else {
+        (a, b)
+    }
 }
 
 /// The book's second pass over vertices sharing an exact position. Reads the first-pass
@@ -200,14 +224,18 @@ mod tests {
 
     #[test]
     fn degenerate_input_gives_finite_orthonormal_fallbacks() {
-        let p = [Vec3::ZERO, Vec3::ZERO, Vec3::ZERO, Vec3::new(1., 0., 0.), Vec3::new(0., 1., 0.), Vec3::new(f32::MAX, 0., 0.)];
+        // Triangle 0 has no area; triangle 1 is so large that its cross product
+        // overflows f32 unless rescaled; triangle 2 names a vertex that does not exist.
+        let h = f32::MAX / 2.0;
+        let p = [Vec3::ZERO, Vec3::ZERO, Vec3::ZERO, Vec3::new(h, 0., 0.), Vec3::new(0., h, 0.), Vec3::new(-h, 0., 0.)];
         let uv = [Vec2::ZERO; 6];
-        let tris = [[0, 1, 2], [3, 4, 0], [5, 3, 4], [0, 9, 1]];
+        let tris = [[0, 1, 2], [3, 4, 5], [0, 9, 1]];
         let (frames, fb) = rebuild(&p, &uv, &[Vec3::ZERO, Vec3::new(0., 0., 2.)], &tris, true);
-        assert_eq!(fb.tangent_frames, 6);
-        assert_eq!(fb.normals, 2, "vertices 1 and 2 are only in a degenerate triangle");
+        assert_eq!(fb.tangent_frames, 6, "all UVs are equal");
+        assert_eq!(fb.normals, 3, "vertices 0, 1, 2 are only in the zero-area triangle");
+        assert_eq!(frames[0].normal, Vec3::Y, "no stored normal: +Y");
         assert_eq!(frames[1].normal, Vec3::Z, "stored normal used when the rebuilt one is zero");
-        assert_eq!(frames[2].normal, Vec3::Y, "no stored normal either: +Y");
+        assert_eq!(frames[3].normal, Vec3::Z, "huge triangle still has its normal");
         for f in frames {
             for v in [f.normal, f.tangent, f.binormal] {
                 assert!(v.is_finite() && (v.length() - 1.0).abs() < 1e-5, "{f:?}");

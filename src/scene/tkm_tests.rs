@@ -172,15 +172,21 @@ fn book_lantern_conversion_is_the_mirror_of_the_books_own_frames() {
         let pos: Vec<Vec3> = part.vertices.iter().map(|v| v.position).collect();
         let uv: Vec<Vec2> = part.vertices.iter().map(|v| v.uv).collect();
         let tris: Vec<[u32; 3]> = part.triangles.iter().flatten().copied().collect();
-        let (book, _) = tangents::rebuild(&pos, &uv, &[], &tris, !raw.flat_shading);
+        let (book, book_fb) = tangents::rebuild(&pos, &uv, &[], &tris, !raw.flat_shading);
         let mesh = &meshes[0];
-        let mut mismatched = 0;
-        for (v, b) in mesh.vertices.iter().zip(&book) {
-            assert_eq!(v.position, lh_to_rh(pos[mesh.vertices.iter().position(|x| x == v).unwrap_or(0)]).max(v.position).min(v.position));
-            let ok = close(v.normal, lh_to_rh(b.normal)) && close(v.tangent, lh_to_rh(b.tangent)) && close(v.binormal, lh_to_rh(b.binormal));
-            mismatched += !ok as usize;
+        // Every vertex is the mirror of the book's, except where the UVs are degenerate
+        // and both sides made up a frame: those follow kagami's handedness instead.
+        let mut made_up = 0;
+        for (i, (v, b)) in mesh.vertices.iter().zip(&book).enumerate() {
+            assert_eq!(v.position, lh_to_rh(pos[i]));
+            assert!(close(v.normal, lh_to_rh(b.normal)), "{name} vertex {i}");
+            if !(close(v.tangent, lh_to_rh(b.tangent)) && close(v.binormal, lh_to_rh(b.binormal))) {
+                assert!(close(v.tangent.cross(v.binormal), -v.normal), "{name} vertex {i}: {v:?}");
+                made_up += 1;
+            }
         }
-        assert_eq!(mismatched, 0, "{name}");
+        eprintln!("{name}: {made_up} vertices with made-up tangent frames (degenerate UVs)");
+        assert_eq!(made_up, book_fb.tangent_frames, "{name}");
         // Winding reversed: (a, b, c) stored becomes (a, c, b).
         assert_eq!(&mesh.indices[..3], &[tris[0][0], tris[0][2], tris[0][1]]);
     }
@@ -244,7 +250,7 @@ fn malformed_files_name_what_is_wrong() {
     let vertex = |v: usize, field: usize| 42 + 56 * v + 4 * field;
     let mut bad = good.clone();
     bad[vertex(2, 1)..vertex(2, 1) + 4].copy_from_slice(&f32::NAN.to_le_bytes());
-    assert_eq!(err(&bad), "mesh part 0 vertex 2: position [0, NaN, 0] is not finite");
+    assert_eq!(err(&bad), "mesh part 0 vertex 2: position [1, NaN, 0] is not finite");
     let mut bad = good.clone();
     bad[vertex(3, 7)..vertex(3, 7) + 4].copy_from_slice(&f32::INFINITY.to_le_bytes());
     assert!(err(&bad).contains("vertex 3: UV"));
@@ -310,16 +316,17 @@ fn textures_are_found_case_insensitively_shared_and_missing_ones_warned_once() {
 
 #[test]
 fn flat_flag_keeps_face_normals_at_shared_positions() {
-    // Two quads folded along x = 0 with duplicated edge vertices.
+    // Two triangles meeting at 45° along x = 0, edge vertices duplicated. In kagami's
+    // world their normals are +Z and (-1, 0, 1)/√2: dot > 0, so they are averaged.
     let vertices = vec![
         ([0., 0., 0.], [0., 0.]), ([0., 1., 0.], [0., 1.]), ([1., 1., 0.], [1., 1.]),
-        ([0., 0., 0.], [0., 0.]), ([0., 1., 0.], [0., 1.]), ([0., 1., 1.], [1., 1.]),
+        ([0., 0., 0.], [0., 0.]), ([0., 1., 0.], [0., 1.]), ([1., 0., -1.], [1., 1.]),
     ];
-    let part = PartSpec { materials: vec![["", "", "", "", ""]], vertices, index_size: 2, triangles: vec![vec![[1, 2, 3], [4, 6, 5]]] };
+    let part = PartSpec { materials: vec![["", "", "", "", ""]], vertices, index_size: 2, triangles: vec![vec![[1, 2, 3], [4, 5, 6]]] };
     let normal0 = |flat| build_meshes(&parse_tkm(&tkm_file(flat, &[part.clone()]), p()).unwrap(), "f").0[0].vertices[0].normal;
     let (flat, smooth) = (normal0(true), normal0(false));
     assert!(close(flat, Vec3::Z), "{flat}");
-    assert!(close(smooth, Vec3::new(-1., 0., 1.).normalize()), "{smooth}");
+    assert!(close(smooth, (Vec3::Z + Vec3::new(-1., 0., 1.).normalize()).normalize()), "{smooth}");
 }
 
 #[test]

@@ -27,6 +27,11 @@ pub fn run(args: &[&str]) -> Output {
 pub fn run_ok(args: &[&str]) -> Output {
     let mut full = args.to_vec();
     full.push("--validation");
+    // KAGAMI_TEST_DEVICE runs the render tests on another device (e.g. `gpu` on a GPU machine).
+    let device = std::env::var("KAGAMI_TEST_DEVICE").ok();
+    if let Some(d) = device.as_deref() {
+        full.extend(["--device", d]);
+    }
     let out = run(&full);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(!stderr.contains("validation ERROR") && !stderr.contains("validation WARNING"), "validation messages:\n{stderr}");

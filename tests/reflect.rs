@@ -1,0 +1,632 @@
+//! Habit 7: bindings.glsl and src/render/gpu.rs each define the binding numbers and the
+//! uniform structs once; this test reads the embedded SPIR-V (a small reader of the
+//! binary below, no reflection crate) and checks that both sides agree: set, binding,
+//! descriptor type, block size, member names, offsets, sizes, strides, vertex inputs.
+//! The last tests feed the checks wrong input to prove that they can fail.
+
+use ash::vk;
+use kagami::render::gpu::{self, GpuDirectionalLight, LightCb, MaterialPc, ModelCb};
+use std::collections::HashMap;
+use std::mem::{offset_of, size_of};
+
+// ---------------------------------------------------------------------------------------
+// SPIR-V reader: the header, then instructions `(word_count << 16) | opcode`.
+// Numbers are from the SPIR-V specification, section 3 (binary form) and 3.x (enums).
+
+const MAGIC: u32 = 0x0723_0203;
+const HEADER_WORDS: usize = 5;
+
+mod op {
+    pub const NAME: u32 = 5;
+    pub const MEMBER_NAME: u32 = 6;
+    pub const ENTRY_POINT: u32 = 15;
+    pub const TYPE_BOOL: u32 = 20;
+    pub const TYPE_INT: u32 = 21;
+    pub const TYPE_FLOAT: u32 = 22;
+    pub const TYPE_VECTOR: u32 = 23;
+    pub const TYPE_MATRIX: u32 = 24;
+    pub const TYPE_IMAGE: u32 = 25;
+    pub const TYPE_SAMPLER: u32 = 26;
+    pub const TYPE_ARRAY: u32 = 28;
+    pub const TYPE_STRUCT: u32 = 30;
+    pub const TYPE_POINTER: u32 = 32;
+    pub const CONSTANT: u32 = 43;
+    pub const SPEC_CONSTANT: u32 = 50;
+    pub const VARIABLE: u32 = 59;
+    pub const DECORATE: u32 = 71;
+    pub const MEMBER_DECORATE: u32 = 72;
+}
+
+mod deco {
+    pub const BLOCK: u32 = 2;
+    pub const ROW_MAJOR: u32 = 4;
+    pub const ARRAY_STRIDE: u32 = 6;
+    pub const MATRIX_STRIDE: u32 = 7;
+    pub const BUILT_IN: u32 = 11;
+    pub const LOCATION: u32 = 30;
+    pub const BINDING: u32 = 33;
+    pub const DESCRIPTOR_SET: u32 = 34;
+    pub const OFFSET: u32 = 35;
+}
+
+mod storage {
+    pub const UNIFORM_CONSTANT: u32 = 0;
+    pub const INPUT: u32 = 1;
+    pub const UNIFORM: u32 = 2;
+    pub const PUSH_CONSTANT: u32 = 9;
+}
+
+const DIM_2D: u32 = 1;
+const SAMPLED_WITH_SAMPLER: u32 = 1;
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Scalar {
+    Bool,
+    Float,
+    UInt,
+    SInt,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+enum Type {
+    Scalar { kind: Scalar, width: u32 },
+    Vector { elem: u32, count: u32 },
+    Matrix { column: u32, columns: u32 },
+    Array { elem: u32, length: u32 }, // length: id of an OpConstant
+    Struct { members: Vec<u32> },
+    Image { dim: u32, depth: u32, arrayed: u32, ms: u32, sampled: u32 },
+    Sampler,
+    Pointer { storage: u32, pointee: u32 },
+}
+
+#[derive(Clone, Debug)]
+struct Variable {
+    id: u32,
+    pointee: u32,
+    storage: u32,
+}
+
+type Decorations = Vec<(u32, Vec<u32>)>;
+
+#[derive(Default, Debug)]
+struct Module {
+    execution_models: Vec<u32>,
+    names: HashMap<u32, String>,
+    member_names: HashMap<(u32, u32), String>,
+    decorations: HashMap<u32, Decorations>,
+    member_decorations: HashMap<(u32, u32), Decorations>,
+    types: HashMap<u32, Type>,
+    constants: HashMap<u32, u32>, // first (low) word of the value
+    variables: Vec<Variable>,
+}
+
+fn words_of(bytes: &[u8]) -> Vec<u32> {
+    assert_eq!(bytes.len() % 4, 0, "SPIR-V is a whole number of 32-bit words");
+    bytes.chunks_exact(4).map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect()
+}
+
+/// A literal string: UTF-8, NUL-terminated, packed little-endian into words.
+fn literal_string(words: &[u32]) -> String {
+    let bytes: Vec<u8> = words.iter().flat_map(|w| w.to_le_bytes()).take_while(|&b| b != 0).collect();
+    String::from_utf8_lossy(&bytes).into_owned()
+}
+
+impl Module {
+    fn parse(words: &[u32]) -> Result<Module, String> {
+        if words.len() < HEADER_WORDS || words[0] != MAGIC {
+            return Err(format!("not SPIR-V: {} words, magic {:#x?}", words.len(), words.first()));
+        }
+        let mut m = Module::default();
+        let mut at = HEADER_WORDS;
+        while at < words.len() {
+            let (count, opcode) = ((words[at] >> 16) as usize, words[at] & 0xffff);
+            if count == 0 || at + count > words.len() {
+                return Err(format!("bad instruction at word {at}: count {count}, opcode {opcode}"));
+            }
+            let o = &words[at + 1..at + count];
+            at += count;
+            let need = |n: usize| if o.len() < n { Err(format!("opcode {opcode} with {} operands", o.len())) } else { Ok(()) };
+            match opcode {
+                op::NAME => { need(1)?; m.names.insert(o[0], literal_string(&o[1..])); }
+                op::MEMBER_NAME => { need(2)?; m.member_names.insert((o[0], o[1]), literal_string(&o[2..])); }
+                op::ENTRY_POINT => { need(1)?; m.execution_models.push(o[0]); }
+                op::TYPE_BOOL => { need(1)?; m.types.insert(o[0], Type::Scalar { kind: Scalar::Bool, width: 32 }); }
+                op::TYPE_INT => {
+                    need(3)?;
+                    let kind = if o[2] == 1 { Scalar::SInt } else { Scalar::UInt };
+                    m.types.insert(o[0], Type::Scalar { kind, width: o[1] });
+                }
+                op::TYPE_FLOAT => { need(2)?; m.types.insert(o[0], Type::Scalar { kind: Scalar::Float, width: o[1] }); }
+                op::TYPE_VECTOR => { need(3)?; m.types.insert(o[0], Type::Vector { elem: o[1], count: o[2] }); }
+                op::TYPE_MATRIX => { need(3)?; m.types.insert(o[0], Type::Matrix { column: o[1], columns: o[2] }); }
+                op::TYPE_IMAGE => {
+                    need(7)?;
+                    m.types.insert(o[0], Type::Image { dim: o[2], depth: o[3], arrayed: o[4], ms: o[5], sampled: o[6] });
+                }
+                op::TYPE_SAMPLER => { need(1)?; m.types.insert(o[0], Type::Sampler); }
+                op::TYPE_ARRAY => { need(3)?; m.types.insert(o[0], Type::Array { elem: o[1], length: o[2] }); }
+                op::TYPE_STRUCT => { need(1)?; m.types.insert(o[0], Type::Struct { members: o[1..].to_vec() }); }
+                op::TYPE_POINTER => { need(3)?; m.types.insert(o[0], Type::Pointer { storage: o[1], pointee: o[2] }); }
+                op::CONSTANT | op::SPEC_CONSTANT => { need(3)?; m.constants.insert(o[1], o[2]); }
+                op::VARIABLE => {
+                    need(3)?;
+                    let pointee = match m.types.get(&o[0]) {
+                        Some(Type::Pointer { pointee, .. }) => *pointee,
+                        other => return Err(format!("variable %{} of non-pointer type {other:?}", o[1])),
+                    };
+                    m.variables.push(Variable { id: o[1], pointee, storage: o[2] });
+                }
+                op::DECORATE => { need(2)?; m.decorations.entry(o[0]).or_default().push((o[1], o[2..].to_vec())); }
+                op::MEMBER_DECORATE => {
+                    need(3)?;
+                    m.member_decorations.entry((o[0], o[1])).or_default().push((o[2], o[3..].to_vec()));
+                }
+                _ => {}
+            }
+        }
+        Ok(m)
+    }
+
+    fn find(list: Option<&Decorations>, d: u32) -> Option<&[u32]> {
+        list?.iter().find(|(k, _)| *k == d).map(|(_, v)| v.as_slice())
+    }
+    fn decoration(&self, id: u32, d: u32) -> Option<u32> {
+        Self::find(self.decorations.get(&id), d).map(|v| v.first().copied().unwrap_or(0))
+    }
+    fn has_decoration(&self, id: u32, d: u32) -> bool {
+        Self::find(self.decorations.get(&id), d).is_some()
+    }
+    fn member_decoration(&self, st: u32, member: u32, d: u32) -> Option<u32> {
+        Self::find(self.member_decorations.get(&(st, member)), d).map(|v| v.first().copied().unwrap_or(0))
+    }
+    fn name(&self, id: u32) -> String {
+        self.names.get(&id).cloned().unwrap_or_else(|| format!("%{id}"))
+    }
+    fn ty(&self, id: u32) -> Result<&Type, String> {
+        self.types.get(&id).ok_or_else(|| format!("%{id} is not a type this reader knows"))
+    }
+
+    /// Bytes a value of `ty` takes. Matrices and arrays take their strides from the
+    /// decorations (`matrix` carries the member's MatrixStride and RowMajor).
+    fn size_of(&self, ty: u32, matrix: Option<(u32, bool)>) -> Result<u32, String> {
+        Ok(match self.ty(ty)? {
+            Type::Scalar { width, .. } => width / 8,
+            Type::Vector { elem, count } => count * self.size_of(*elem, None)?,
+            Type::Matrix { column, columns } => {
+                let rows = match self.ty(*column)? { Type::Vector { count, .. } => *count, t => return Err(format!("matrix of {t:?}")) };
+                match matrix {
+                    Some((stride, false)) => columns * stride,
+                    Some((stride, true)) => rows * stride,
+                    None => columns * self.size_of(*column, None)?,
+                }
+            }
+            Type::Array { elem, length } => {
+                let n = *self.constants.get(length).ok_or_else(|| format!("array length %{length} is not a constant"))?;
+                let stride = match self.decoration(ty, deco::ARRAY_STRIDE) { Some(s) => s, None => self.size_of(*elem, matrix)? };
+                n * stride
+            }
+            Type::Struct { .. } => self.block(ty)?.size,
+            t => return Err(format!("{t:?} has no size")),
+        })
+    }
+
+    /// The layout of struct `st` as the SPIR-V decorations give it.
+    fn block(&self, st: u32) -> Result<Block, String> {
+        let Type::Struct { members } = self.ty(st)? else { return Err(format!("%{st} is not a struct")) };
+        let mut out = Block { name: self.name(st), size: 0, members: Vec::new() };
+        for (i, &ty) in members.iter().enumerate() {
+            let i = i as u32;
+            let name = self.member_names.get(&(st, i)).cloned().unwrap_or_else(|| format!("member{i}"));
+            let offset = self.member_decoration(st, i, deco::OFFSET).ok_or_else(|| format!("{}.{name} has no Offset", out.name))?;
+            let matrix_stride = self.member_decoration(st, i, deco::MATRIX_STRIDE);
+            let row_major = self.member_decoration(st, i, deco::ROW_MAJOR).is_some();
+            let size = self.size_of(ty, matrix_stride.map(|s| (s, row_major)))?;
+            // The block ends where its furthest member ends (for GLSL's increasing
+            // offsets, the last member's offset plus its size).
+            out.size = out.size.max(offset + size);
+            out.members.push(Member { name, ty, offset, size, matrix_stride, row_major });
+        }
+        Ok(out)
+    }
+
+    fn scalar_of(&self, ty: u32) -> Option<(Scalar, u32)> {
+        match self.types.get(&ty)? {
+            Type::Scalar { kind, width } => Some((*kind, *width)),
+            Type::Vector { elem, .. } | Type::Array { elem, .. } => self.scalar_of(*elem),
+            Type::Matrix { column, .. } => self.scalar_of(*column),
+            _ => None,
+        }
+    }
+
+    fn descriptor(&self, set: u32, binding: u32) -> Option<&Variable> {
+        self.variables.iter().find(|v| {
+            self.decoration(v.id, deco::DESCRIPTOR_SET) == Some(set) && self.decoration(v.id, deco::BINDING) == Some(binding)
+        })
+    }
+}
+
+#[derive(Clone, Debug, PartialEq)]
+struct Member {
+    name: String,
+    ty: u32,
+    offset: u32,
+    size: u32,
+    matrix_stride: Option<u32>,
+    row_major: bool,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+struct Block {
+    name: String,
+    size: u32,
+    members: Vec<Member>,
+}
+
+// ---------------------------------------------------------------------------------------
+// The Rust side, described field by field.
+
+struct RustField {
+    name: &'static str,
+    offset: usize,
+    size: usize,
+    ty: &'static str,
+}
+
+fn field_info<T, F>(_: impl Fn(&T) -> &F) -> (usize, &'static str) {
+    (size_of::<F>(), std::any::type_name::<F>())
+}
+
+/// Every field of a `#[repr(C)]` struct, in declaration order.
+macro_rules! fields {
+    ($t:ty { $($f:ident),* $(,)? }) => {
+        vec![$({
+            let (size, ty) = field_info(|s: &$t| &s.$f);
+            RustField { name: stringify!($f), offset: offset_of!($t, $f), size, ty }
+        }),*]
+    };
+}
+
+/// `modelToWorld` -> `model_to_world`.
+fn snake_case(glsl: &str) -> String {
+    let mut s = String::new();
+    for c in glsl.chars() {
+        if c.is_ascii_uppercase() {
+            s.push('_');
+            s.push(c.to_ascii_lowercase());
+        } else {
+            s.push(c);
+        }
+    }
+    s
+}
+
+/// The innermost element of a Rust type name: `[[f32; 4]; 4]` -> `f32`.
+fn rust_scalar(type_name: &str) -> &str {
+    type_name.rsplit('[').next().unwrap_or(type_name).split(';').next().unwrap_or(type_name).trim()
+}
+
+fn spirv_scalar_name(s: (Scalar, u32)) -> String {
+    match s {
+        (Scalar::Float, w) => format!("f{w}"),
+        (Scalar::UInt, w) => format!("u{w}"),
+        (Scalar::SInt, w) => format!("i{w}"),
+        (Scalar::Bool, _) => "bool".into(),
+    }
+}
+
+/// Every way `block` (from SPIR-V) and the Rust struct disagree; empty when they agree.
+/// Rust may end with `_`-named padding fields past the block's end (std140 rounds a
+/// struct up to 16 bytes; a buffer larger than the block is legal).
+fn compare_block(m: &Module, block: &Block, rust_name: &str, rust_size: usize, rust: &[RustField]) -> Vec<String> {
+    let mut bad = Vec::new();
+    let (real, padding): (Vec<&RustField>, Vec<&RustField>) = rust.iter().partition(|f| !f.name.starts_with('_'));
+    if block.members.len() != real.len() {
+        bad.push(format!("{}: {} members in GLSL, {} fields in {rust_name}", block.name, block.members.len(), real.len()));
+    }
+    for (g, r) in block.members.iter().zip(&real) {
+        let here = format!("{}.{} vs {rust_name}::{}", block.name, g.name, r.name);
+        if snake_case(&g.name) != r.name {
+            bad.push(format!("{here}: names differ (expected Rust field {})", snake_case(&g.name)));
+        }
+        if g.offset as usize != r.offset {
+            bad.push(format!("{here}: offset {} in SPIR-V, {} in Rust", g.offset, r.offset));
+        }
+        if g.size as usize != r.size {
+            bad.push(format!("{here}: size {} in SPIR-V, {} in Rust", g.size, r.size));
+        }
+        if let Some(s) = m.scalar_of(g.ty) {
+            if spirv_scalar_name(s) != rust_scalar(r.ty) {
+                bad.push(format!("{here}: scalar {} in SPIR-V, {} in Rust ({})", spirv_scalar_name(s), rust_scalar(r.ty), r.ty));
+            }
+        }
+    }
+    if rust_size < block.size as usize {
+        bad.push(format!("{}: {} bytes in SPIR-V, size_of::<{rust_name}>() = {rust_size}", block.name, block.size));
+    }
+    let real_end = real.iter().map(|f| f.offset + f.size).max().unwrap_or(0);
+    if real_end != block.size as usize {
+        bad.push(format!("{}: block ends at {} in SPIR-V, the last non-padding field of {rust_name} at {real_end}", block.name, block.size));
+    }
+    if let Some(p) = padding.iter().find(|p| p.offset < block.size as usize) {
+        bad.push(format!("{rust_name}::{} is padding but lies inside the block (offset {})", p.name, p.offset));
+    }
+    bad
+}
+
+// ---------------------------------------------------------------------------------------
+// The embedded shaders.
+
+const SHADERS: [&str; 2] = ["mesh.vert", "mesh.frag"];
+
+fn module(name: &str) -> Module {
+    let bytes = kagami::shaders::get(name).unwrap_or_else(|| panic!("{name} is not embedded"));
+    Module::parse(&words_of(bytes)).unwrap_or_else(|e| panic!("{name}: {e}"))
+}
+
+fn modules() -> Vec<(&'static str, Module)> {
+    SHADERS.iter().map(|&n| (n, module(n))).collect()
+}
+
+/// The uniform block at (set, binding) in every shader that keeps it (the optimizer drops
+/// unused ones); all of them must agree. Panics if no shader declares it.
+fn uniform_block(mods: &[(&str, Module)], set: u32, binding: u32) -> (usize, Block) {
+    let mut found: Vec<(usize, Block)> = Vec::new();
+    for (i, (name, m)) in mods.iter().enumerate() {
+        let Some(v) = m.descriptor(set, binding) else { continue };
+        assert_eq!(v.storage, storage::UNIFORM, "{name}: set {set} binding {binding} is not in Uniform storage");
+        assert!(m.has_decoration(v.pointee, deco::BLOCK), "{name}: set {set} binding {binding} is not a Block");
+        found.push((i, m.block(v.pointee).unwrap_or_else(|e| panic!("{name}: {e}"))));
+    }
+    assert!(!found.is_empty(), "no shader declares a uniform block at set {set} binding {binding}");
+    for (i, b) in &found[1..] {
+        assert_eq!(*b, found[0].1, "{} and {} disagree on set {set} binding {binding}", mods[found[0].0].0, mods[*i].0);
+    }
+    found.swap_remove(0)
+}
+
+fn assert_agree(bad: Vec<String>) {
+    assert!(bad.is_empty(), "GLSL and Rust disagree:\n  {}", bad.join("\n  "));
+}
+
+#[test]
+fn model_cb_matches_gpu_rs() {
+    let mods = modules();
+    let (i, block) = uniform_block(&mods, gpu::SET_FRAME, gpu::BINDING_MODEL_CB);
+    let m = &mods[i].1;
+    assert_eq!(block.name, "ModelCb");
+    for member in &block.members {
+        assert_eq!(member.matrix_stride, Some(16), "ModelCb.{}: column-major mat4, 16-byte columns", member.name);
+        assert!(!member.row_major, "ModelCb.{}: glam and bindings.glsl are column-major", member.name);
+    }
+    let rust = fields!(ModelCb { model_to_world, normal_to_world, world_to_view, view_to_clip });
+    assert_agree(compare_block(m, &block, "ModelCb", size_of::<ModelCb>(), &rust));
+    assert_eq!(block.size as usize, size_of::<ModelCb>());
+}
+
+#[test]
+fn light_cb_matches_gpu_rs() {
+    let mods = modules();
+    let (i, block) = uniform_block(&mods, gpu::SET_FRAME, gpu::BINDING_LIGHT_CB);
+    let m = &mods[i].1;
+    assert_eq!(block.name, "LightCb");
+    let rust = fields!(LightCb { lights, eye_position, ambient, num_lights, _pad });
+    assert_agree(compare_block(m, &block, "LightCb", size_of::<LightCb>(), &rust));
+
+    let lights = &block.members[0];
+    let Ok(Type::Array { elem, length }) = m.ty(lights.ty) else { panic!("LightCb.lights is not an array") };
+    assert_eq!(m.constants.get(length).copied(), Some(gpu::MAX_LIGHTS as u32), "MAX_LIGHTS");
+    assert_eq!(m.decoration(lights.ty, deco::ARRAY_STRIDE), Some(size_of::<GpuDirectionalLight>() as u32), "lights stride");
+    let light = m.block(*elem).unwrap();
+    assert_eq!(light.name, "DirectionalLight");
+    let rust = fields!(GpuDirectionalLight { direction, color });
+    assert_agree(compare_block(m, &light, "GpuDirectionalLight", size_of::<GpuDirectionalLight>(), &rust));
+}
+
+#[test]
+fn material_push_constants_match_gpu_rs() {
+    let mods = modules();
+    let mut found = Vec::new();
+    for (name, m) in &mods {
+        for v in m.variables.iter().filter(|v| v.storage == storage::PUSH_CONSTANT) {
+            let stage = match m.execution_models[..] {
+                [0] => vk::ShaderStageFlags::VERTEX,
+                [4] => vk::ShaderStageFlags::FRAGMENT,
+                ref e => panic!("{name}: execution models {e:?}"),
+            };
+            assert!(gpu::PUSH_STAGES.contains(stage), "{name} reads push constants but PUSH_STAGES = {:?}", gpu::PUSH_STAGES);
+            let block = m.block(v.pointee).unwrap();
+            assert_eq!(block.name, "MaterialPc", "{name}");
+            let rust = fields!(MaterialPc { albedo_factor, metallic_factor, smoothness_factor, normal_scale, flags });
+            assert_agree(compare_block(m, &block, "MaterialPc", size_of::<MaterialPc>(), &rust));
+            assert_eq!(block.size as usize, size_of::<MaterialPc>());
+            // maxPushConstantsSize is at least 128 on every Vulkan device.
+            assert!(block.size <= 128, "MaterialPc is {} bytes", block.size);
+            found.push(*name);
+        }
+    }
+    assert!(found.contains(&"mesh.frag"), "mesh.frag has no push-constant block");
+}
+
+#[test]
+fn material_textures_and_sampler_match_gpu_rs() {
+    let m = module("mesh.frag");
+    for (binding, what) in [(gpu::BINDING_ALBEDO, "albedo"), (gpu::BINDING_NORMAL, "normal"), (gpu::BINDING_METALLIC_SMOOTH, "metallic/smoothness")] {
+        let v = m.descriptor(gpu::SET_MATERIAL, binding).unwrap_or_else(|| panic!("no {what} texture at set 1 binding {binding}"));
+        assert_eq!(v.storage, storage::UNIFORM_CONSTANT, "{what}");
+        match m.ty(v.pointee).unwrap() {
+            Type::Image { dim: DIM_2D, depth: 0, arrayed: 0, ms: 0, sampled: SAMPLED_WITH_SAMPLER } => {}
+            t => panic!("{what} (binding {binding}, {}) is {t:?}, not a sampled 2D image", m.name(v.id)),
+        }
+    }
+    let v = m.descriptor(gpu::SET_MATERIAL, gpu::BINDING_SAMPLER).expect("no sampler at set 1 BINDING_SAMPLER");
+    assert_eq!(v.storage, storage::UNIFORM_CONSTANT);
+    assert_eq!(m.ty(v.pointee).unwrap(), &Type::Sampler, "{} is not a sampler", m.name(v.id));
+    // Nothing else lives in set 1 that gpu.rs does not know about.
+    let known = [gpu::BINDING_ALBEDO, gpu::BINDING_NORMAL, gpu::BINDING_METALLIC_SMOOTH, gpu::BINDING_SAMPLER];
+    for v in &m.variables {
+        if m.decoration(v.id, deco::DESCRIPTOR_SET) == Some(gpu::SET_MATERIAL) {
+            let b = m.decoration(v.id, deco::BINDING).unwrap();
+            assert!(known.contains(&b), "{} at set 1 binding {b} is unknown to gpu.rs", m.name(v.id));
+        }
+    }
+}
+
+/// (components, bytes) of the vertex formats gpu.rs uses.
+fn format_layout(f: vk::Format) -> (u32, u32) {
+    match f {
+        vk::Format::R32_SFLOAT => (1, 4),
+        vk::Format::R32G32_SFLOAT => (2, 8),
+        vk::Format::R32G32B32_SFLOAT => (3, 12),
+        vk::Format::R32G32B32A32_SFLOAT => (4, 16),
+        f => panic!("format {f:?} unknown to this test"),
+    }
+}
+
+/// Every way the vertex shader's inputs and `vertex_attributes()` disagree.
+fn compare_vertex_inputs(m: &Module, attributes: &[(u32, vk::Format, u32)], stride: u32) -> Vec<String> {
+    let mut bad = Vec::new();
+    let mut inputs: HashMap<u32, (String, u32, u32)> = HashMap::new(); // location -> (name, components, bytes)
+    for v in m.variables.iter().filter(|v| v.storage == storage::INPUT && !m.has_decoration(v.id, deco::BUILT_IN)) {
+        let Some(loc) = m.decoration(v.id, deco::LOCATION) else { bad.push(format!("input {} has no Location", m.name(v.id))); continue };
+        let components = match m.ty(v.pointee) { Ok(Type::Vector { count, .. }) => *count, _ => 1 };
+        if m.scalar_of(v.pointee) != Some((Scalar::Float, 32)) {
+            bad.push(format!("input {} is not 32-bit float", m.name(v.id)));
+        }
+        let bytes = m.size_of(v.pointee, None).unwrap_or(0);
+        inputs.insert(loc, (m.name(v.id), components, bytes));
+    }
+    let mut by_offset: Vec<_> = attributes.to_vec();
+    by_offset.sort_by_key(|a| a.2);
+    for (k, &(loc, format, offset)) in by_offset.iter().enumerate() {
+        let (fc, fb) = format_layout(format);
+        let Some((name, ic, ib)) = inputs.remove(&loc) else { bad.push(format!("attribute at location {loc} has no shader input")); continue };
+        if (fc, fb) != (ic, ib) {
+            bad.push(format!("location {loc} ({name}): {ic} components / {ib} bytes in GLSL, {format:?} in Rust"));
+        }
+        let next = by_offset.get(k + 1).map_or(stride, |a| a.2);
+        if next - offset != ib {
+            bad.push(format!("location {loc} ({name}): {ib} bytes in GLSL, but the next attribute starts {} bytes later", next - offset));
+        }
+    }
+    for (loc, (name, ..)) in inputs {
+        bad.push(format!("input {name} at location {loc} has no vertex attribute"));
+    }
+    bad
+}
+
+#[test]
+fn vertex_inputs_match_gpu_rs() {
+    let m = module("mesh.vert");
+    assert_agree(compare_vertex_inputs(&m, &gpu::vertex_attributes(), gpu::VERTEX_STRIDE));
+}
+
+// ---------------------------------------------------------------------------------------
+// The checks must be able to fail.
+
+/// A copy of `words` with the Offset of member `member` of the struct named `st` set to `to`.
+fn with_offset(words: &[u32], m: &Module, st: &str, member: u32, to: u32) -> Vec<u32> {
+    let id = m.names.iter().find(|(_, n)| *n == st).map(|(id, _)| *id).expect("struct name");
+    let mut w = words.to_vec();
+    let mut at = HEADER_WORDS;
+    while at < w.len() {
+        let count = (w[at] >> 16) as usize;
+        if w[at] & 0xffff == op::MEMBER_DECORATE && w[at + 1] == id && w[at + 2] == member && w[at + 3] == deco::OFFSET {
+            w[at + 4] = to;
+            return w;
+        }
+        at += count;
+    }
+    panic!("no Offset decoration on {st} member {member}");
+}
+
+#[test]
+fn a_moved_offset_is_reported() {
+    let words = words_of(kagami::shaders::get("mesh.vert").unwrap());
+    let real = Module::parse(&words).unwrap();
+    let mutated = Module::parse(&with_offset(&words, &real, "ModelCb", 1, 68)).unwrap();
+    let (_, block) = uniform_block(&[("mesh.vert (mutated)", mutated)], gpu::SET_FRAME, gpu::BINDING_MODEL_CB);
+    let rust = fields!(ModelCb { model_to_world, normal_to_world, world_to_view, view_to_clip });
+    let bad = compare_block(&real, &block, "ModelCb", size_of::<ModelCb>(), &rust);
+    assert!(bad.iter().any(|b| b.contains("normalToWorld") && b.contains("offset 68")), "{bad:?}");
+}
+
+/// Assembles one instruction.
+fn inst(opcode: u32, operands: &[u32]) -> Vec<u32> {
+    let mut v = vec![((operands.len() as u32 + 1) << 16) | opcode];
+    v.extend_from_slice(operands);
+    v
+}
+
+fn string_words(s: &str) -> Vec<u32> {
+    let mut b = s.as_bytes().to_vec();
+    b.resize(b.len() / 4 * 4 + 4, 0); // at least one NUL
+    b.chunks_exact(4).map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect()
+}
+
+/// `layout(std140, set = 0, binding = 7) uniform Tiny { vec4 colorFactor; uint count; }`
+/// plus `layout(location = 0) in vec2 inUv;`, assembled by hand.
+fn tiny_module() -> Vec<u32> {
+    let named = |id: u32, s: &str| [&[id][..], &string_words(s)].concat();
+    let member = |st: u32, i: u32, s: &str| [&[st, i][..], &string_words(s)].concat();
+    [
+        vec![MAGIC, 0x0001_0000, 0, 20, 0],
+        inst(op::NAME, &named(4, "Tiny")),
+        inst(op::MEMBER_NAME, &member(4, 0, "colorFactor")),
+        inst(op::MEMBER_NAME, &member(4, 1, "count")),
+        inst(op::NAME, &named(11, "inUv")),
+        inst(op::DECORATE, &[4, deco::BLOCK]),
+        inst(op::MEMBER_DECORATE, &[4, 0, deco::OFFSET, 0]),
+        inst(op::MEMBER_DECORATE, &[4, 1, deco::OFFSET, 16]),
+        inst(op::DECORATE, &[6, deco::DESCRIPTOR_SET, 0]),
+        inst(op::DECORATE, &[6, deco::BINDING, 7]),
+        inst(op::DECORATE, &[11, deco::LOCATION, 0]),
+        inst(op::TYPE_FLOAT, &[1, 32]),
+        inst(op::TYPE_VECTOR, &[2, 1, 4]),
+        inst(op::TYPE_INT, &[3, 32, 0]),
+        inst(op::TYPE_STRUCT, &[4, 2, 3]),
+        inst(op::TYPE_POINTER, &[5, storage::UNIFORM, 4]),
+        inst(op::VARIABLE, &[5, 6, storage::UNIFORM]),
+        inst(op::TYPE_VECTOR, &[9, 1, 2]),
+        inst(op::TYPE_POINTER, &[10, storage::INPUT, 9]),
+        inst(op::VARIABLE, &[10, 11, storage::INPUT]),
+    ]
+    .concat()
+}
+
+#[repr(C)]
+struct TinyRight {
+    color_factor: [f32; 4],
+    count: u32,
+    _pad: [u32; 3],
+}
+
+#[repr(C)]
+struct TinyWrong {
+    color_factor: [f32; 3],
+    count: f32,
+}
+
+#[test]
+fn hand_built_module_is_read_and_mismatches_are_reported() {
+    let m = Module::parse(&tiny_module()).unwrap();
+    let v = m.descriptor(0, 7).expect("Tiny at set 0 binding 7");
+    let block = m.block(v.pointee).unwrap();
+    assert_eq!((block.name.as_str(), block.size), ("Tiny", 20));
+    assert_eq!(block.members.iter().map(|m| (m.name.as_str(), m.offset, m.size)).collect::<Vec<_>>(), [("colorFactor", 0, 16), ("count", 16, 4)]);
+
+    let right = fields!(TinyRight { color_factor, count, _pad });
+    assert_agree(compare_block(&m, &block, "TinyRight", size_of::<TinyRight>(), &right));
+
+    let wrong = fields!(TinyWrong { color_factor, count });
+    let bad = compare_block(&m, &block, "TinyWrong", size_of::<TinyWrong>(), &wrong);
+    assert!(bad.iter().any(|b| b.contains("colorFactor") && b.contains("size 16 in SPIR-V, 12")), "{bad:?}");
+    assert!(bad.iter().any(|b| b.contains("count") && b.contains("offset 16 in SPIR-V, 12")), "{bad:?}");
+    assert!(bad.iter().any(|b| b.contains("scalar u32 in SPIR-V, f32")), "{bad:?}");
+    assert!(bad.iter().any(|b| b.contains("16 bytes") || b.contains("20 bytes in SPIR-V")), "{bad:?}");
+
+    // Vertex side: a vec2 input against a vec3 attribute, and a missing location.
+    assert_agree(compare_vertex_inputs(&m, &[(0, vk::Format::R32G32_SFLOAT, 0)], 8));
+    let bad = compare_vertex_inputs(&m, &[(0, vk::Format::R32G32B32_SFLOAT, 0), (1, vk::Format::R32_SFLOAT, 12)], 16);
+    assert!(bad.iter().any(|b| b.contains("location 0 (inUv)") && b.contains("R32G32B32_SFLOAT")), "{bad:?}");
+    assert!(bad.iter().any(|b| b.contains("location 1 has no shader input")), "{bad:?}");
+}
