@@ -38,6 +38,7 @@ mod op {
 }
 
 mod deco {
+    pub const SPEC_ID: u32 = 1;
     pub const BLOCK: u32 = 2;
     pub const ROW_MAJOR: u32 = 4;
     pub const ARRAY_STRIDE: u32 = 6;
@@ -97,6 +98,7 @@ struct Module {
     member_decorations: HashMap<(u32, u32), Decorations>,
     types: HashMap<u32, Type>,
     constants: HashMap<u32, u32>, // first (low) word of the value
+    constant_types: HashMap<u32, u32>,
     variables: Vec<Variable>,
 }
 
@@ -147,7 +149,11 @@ impl Module {
                 op::TYPE_ARRAY => { need(3)?; m.types.insert(o[0], Type::Array { elem: o[1], length: o[2] }); }
                 op::TYPE_STRUCT => { need(1)?; m.types.insert(o[0], Type::Struct { members: o[1..].to_vec() }); }
                 op::TYPE_POINTER => { need(3)?; m.types.insert(o[0], Type::Pointer { storage: o[1], pointee: o[2] }); }
-                op::CONSTANT | op::SPEC_CONSTANT => { need(3)?; m.constants.insert(o[1], o[2]); }
+                op::CONSTANT | op::SPEC_CONSTANT => {
+                    need(3)?;
+                    m.constants.insert(o[1], o[2]);
+                    m.constant_types.insert(o[1], o[0]);
+                }
                 op::VARIABLE => {
                     need(3)?;
                     let pointee = match m.types.get(&o[0]) {
@@ -468,6 +474,16 @@ fn material_textures_and_sampler_match_gpu_rs() {
             let b = m.decoration(v.id, deco::BINDING).unwrap();
             assert!(known.contains(&b), "{} at set 1 binding {b} is unknown to gpu.rs", m.name(v.id));
         }
+    }
+}
+
+#[test]
+fn specialization_ids_match_gpu_rs() {
+    let m = module("mesh.frag");
+    for (name, id, scalar) in [("SHADING_MODEL", gpu::SPEC_SHADING_MODEL, Scalar::UInt), ("OUTPUT_MAX", gpu::SPEC_OUTPUT_MAX, Scalar::Float)] {
+        let c = m.names.iter().find(|(_, n)| *n == name).map(|(c, _)| *c).unwrap_or_else(|| panic!("no {name} in mesh.frag"));
+        assert_eq!(m.decoration(c, deco::SPEC_ID), Some(id), "SpecId of {name}");
+        assert_eq!(m.constant_types.get(&c).and_then(|t| m.scalar_of(*t)), Some((scalar, 32)), "type of {name}");
     }
 }
 
