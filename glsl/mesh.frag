@@ -41,10 +41,12 @@ void main() {
     float smoothness = 0.0;
     if (SHADING_MODEL != SHADING_LAMBERT) {
         // The samples' tangent-space normal map: (tex - 0.5) * 2 in the tangent frame.
-        vec3 t = texture(sampler2D(g_normalMap, g_sampler), inUv).xyz;
-        vec3 local = (t - 0.5) * 2.0;
-        local.xy *= materialPc.normalScale;
-        N = safe_normalize(inTangent * local.x + inBinormal * local.y + geomN * local.z, geomN);
+        if ((materialPc.flags & MATERIAL_HAS_NORMAL_MAP) != 0u) {
+            vec3 t = texture(sampler2D(g_normalMap, g_sampler), inUv).xyz;
+            vec3 local = (t - 0.5) * 2.0;
+            local.xy *= materialPc.normalScale;
+            N = safe_normalize(inTangent * local.x + inBinormal * local.y + geomN * local.z, geomN);
+        }
         vec4 ms = texture(sampler2D(g_metallicSmoothMap, g_sampler), inUv);
         metallic = ms.r * materialPc.metallicFactor;
         smoothness = ms.a * materialPc.smoothnessFactor;

@@ -1,11 +1,10 @@
 //! kagami: a physically based renderer on raw Vulkan that reproduces, then corrects,
 //! the PBR chapter of a shader textbook.
 
-// TEMPORARY while the BRDF module is written: the stub keeps the core building.
-#[path = "brdf_stub.rs"]
 pub mod brdf;
 pub mod cli;
 pub mod output;
+pub mod probe;
 pub mod render;
 pub mod scene;
 pub mod vk;

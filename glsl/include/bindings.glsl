@@ -46,6 +46,11 @@ layout(std140, set = SET_FRAME, binding = BINDING_LIGHT_CB) uniform LightCb {
     uint numLights;
 } lightCb;
 
+// MaterialPc.flags bits.
+// The material has a normal map: without one the interpolated normal is used as is
+// (an 8-bit "flat" texel, 128/255, would decode to 0.0039, not 0, and tilt it).
+#define MATERIAL_HAS_NORMAL_MAP 1u
+
 // Per-draw material constants (push constants).
 layout(push_constant, std430) uniform MaterialPc {
     vec4 albedoFactor;

@@ -18,6 +18,11 @@ const LEGENDRE_NEWTON_TOL: f64 = 4.0 * f64::EPSILON;
 /// this bound only stops a pathological loop.
 const LEGENDRE_NEWTON_MAX_ITER: usize = 100;
 
+/// cos(theta) nodes for the diffuse lobe in directional_albedo_standard_split:
+/// Disney/Frostbite diffuse is smooth on the hemisphere; 256 nodes converge it
+/// to 1e-9 at every view tested (the specular lobe needs far more).
+const DIFFUSE_NODES: usize = 256;
+
 /// Gauss-Legendre nodes and weights on [-1, 1], n >= 1, nodes descending:
 /// Newton's method on P_n (three-term recurrence), started from Tricomi's
 /// asymptotic guess cos(pi (i + 3/4) / (n + 1/2)); w_i = 2 / ((1 - x_i^2) P_n'(x_i)^2).
@@ -114,7 +119,8 @@ pub fn directional_albedo(
 /// (cos^2 theta_h = (1 - xi) / (1 + (alpha^2 - 1) xi), density D N.H), with
 /// Gauss-Legendre in xi and the midpoint rule in phi_h. With d(omega_l) =
 /// 4 V.H d(omega_h) the integrand is f_s N.L 4 V.H / (D N.H): D cancels, so the
-/// integrand is smooth at any alpha. Returns (diffuse, specular).
+/// integrand is smooth at any alpha. The diffuse lobe, smooth, uses a fixed
+/// DIFFUSE_NODES x 2 DIFFUSE_NODES nodes. Returns (diffuse, specular).
 pub fn directional_albedo_standard_split(
     smoothness: f64,
     metallic: f64,
@@ -125,7 +131,7 @@ pub fn directional_albedo_standard_split(
 ) -> (f64, f64) {
     let s = albedo_surface(smoothness, metallic, albedo, mu);
     let (n, v) = (s.N, s.V);
-    let diffuse: f64 = hemisphere_quadrature(n_theta, n_phi)
+    let diffuse: f64 = hemisphere_quadrature(DIFFUSE_NODES, 2 * DIFFUSE_NODES)
         .iter()
         .map(|&(l, w)| w * BRDF_Standard_lobes(n, l, v, s.albedo, metallic, smoothness).0.x * l.z)
         .sum();

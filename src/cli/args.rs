@@ -22,6 +22,8 @@ pub enum Command {
     Devices(DevicesArgs),
     /// Check (or with --update, rewrite) the golden images listed in a manifest.
     Golden(GoldenArgs),
+    /// Evaluate every BRDF term and model on the GPU and compare with the f64 mirror.
+    Probe(ProbeArgs),
 }
 
 #[derive(Args, Debug, Clone, Default)]
@@ -121,6 +123,15 @@ pub struct GoldenArgs {
     /// Where the rendered frames and diff images go.
     #[arg(long, default_value = "out/golden")]
     pub out: PathBuf,
+    #[command(flatten)]
+    pub device: DeviceArgs,
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct ProbeArgs {
+    /// Print one JSON object instead of the table.
+    #[arg(long)]
+    pub json: bool,
     #[command(flatten)]
     pub device: DeviceArgs,
 }

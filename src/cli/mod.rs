@@ -2,6 +2,7 @@
 
 pub mod args;
 mod golden;
+mod probe;
 mod render;
 
 pub use args::{Cli, Command};
@@ -73,6 +74,7 @@ pub fn main() -> ExitCode {
         Command::Render(a) => render::run(&a),
         Command::Devices(a) => render::devices(&a),
         Command::Golden(a) => golden::run(&a),
+        Command::Probe(a) => probe::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -82,6 +82,9 @@ impl LightCb {
     }
 }
 
+/// MaterialPc.flags: the material has a normal map (bindings.glsl).
+pub const MATERIAL_HAS_NORMAL_MAP: u32 = 1;
+
 /// Per-draw material constants (push constants, std430).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]

@@ -238,7 +238,7 @@ pub fn record_draws(rec: &mut vk::CommandRecorder, renderer: &Renderer, key: Var
             metallic_factor: m.metallic_factor,
             smoothness_factor: m.smoothness_factor,
             normal_scale: 1.0,
-            flags: 0,
+            flags: if m.normal.is_some() { gpu::MATERIAL_HAS_NORMAL_MAP } else { 0 },
         };
         let offset = (i as u64 * frame.stride) as u32;
         rec.bind_descriptor_set(raw::PipelineBindPoint::GRAPHICS, &renderer.pipeline_layout, gpu::SET_FRAME, frame.set, &[offset]);

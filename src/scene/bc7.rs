@@ -21,6 +21,7 @@ struct Mode {
     index2_bits: u32,
 }
 
+#[allow(clippy::too_many_arguments)] // one row of the specification's mode table
 const fn mode(
     subsets: usize,
     partition_bits: u32,
@@ -243,8 +244,8 @@ pub fn decode_block(block: &[u8; 16]) -> [[u8; 4]; 16] {
     }
     for subset in endpoints.iter_mut() {
         for end in subset.iter_mut() {
-            for c in 0..3 {
-                end[c] = expand(end[c], color_bits);
+            for c in end.iter_mut().take(3) {
+                *c = expand(*c, color_bits);
             }
             end[3] = if alpha_bits > 0 { expand(end[3], alpha_bits) } else { 255 };
         }

@@ -50,8 +50,8 @@ fn encode(s: &Spec) -> [u8; 16] {
         w.put(1, p);
     }
     let (_, anchor) = layout(m.subsets, s.partition as usize);
-    for i in 0..16 {
-        w.put(m.index_bits - anchor[i] as u32, s.idx[i]);
+    for (&index, &is_anchor) in s.idx.iter().zip(&anchor) {
+        w.put(m.index_bits - is_anchor as u32, index);
     }
     if m.index2_bits > 0 {
         for i in 0..16 {
@@ -71,9 +71,22 @@ fn every_mode_fills_exactly_128_bits() {
     for (i, m) in MODES.iter().enumerate() {
         let ns = m.subsets as u32;
         let channels = 3 * m.color_bits + m.alpha_bits;
-        let pbits = if m.endpoint_pbits { 2 * ns } else if m.shared_pbits { ns } else { 0 };
+        let pbits = if m.endpoint_pbits {
+            2 * ns
+        } else if m.shared_pbits {
+            ns
+        } else {
+            0
+        };
         let indices = 16 * m.index_bits - ns + if m.index2_bits > 0 { 16 * m.index2_bits - 1 } else { 0 };
-        let total = i as u32 + 1 + m.partition_bits + m.rotation_bits + m.index_selection_bits + 2 * ns * channels + pbits + indices;
+        let total = i as u32
+            + 1
+            + m.partition_bits
+            + m.rotation_bits
+            + m.index_selection_bits
+            + 2 * ns * channels
+            + pbits
+            + indices;
         assert_eq!(total, 128, "mode {i}");
     }
 }
@@ -114,7 +127,11 @@ fn reserved_mode_is_transparent_black() {
 #[test]
 fn mode0_three_subsets_with_endpoint_pbits() {
     // Partition 0: subsets 0,0,1,1 / 0,0,1,1 / 0,2,2,1 / 2,2,2,2; anchors 0, 3, 15.
-    let mut s = spec(0, vec![[[15, 0, 0, 0], [0; 4]], [[0, 15, 0, 0], [0; 4]], [[0, 0, 15, 0], [0; 4]]], vec![1, 0, 0, 0, 1, 0]);
+    let mut s = spec(
+        0,
+        vec![[[15, 0, 0, 0], [0; 4]], [[0, 15, 0, 0], [0; 4]], [[0, 0, 15, 0], [0; 4]]],
+        vec![1, 0, 0, 0, 1, 0],
+    );
     s.idx[1] = 7;
     s.idx[4] = 4;
     let t = decode_block(&encode(&s));
@@ -154,7 +171,7 @@ fn mode2_three_subsets_without_pbits() {
     s.idx[3] = 1; // anchor of subset 1: one bit
     let t = decode_block(&encode(&s));
     assert_eq!(t[0], [255, 0, 132, 255]); // 16 -> 10000 -> 132
-    // weight 43: R (21*255 + 32) >> 6 = 84, B (21*132 + 32) >> 6 = 43.
+                                          // weight 43: R (21*255 + 32) >> 6 = 84, B (21*132 + 32) >> 6 = 43.
     assert_eq!(t[1], [84, 0, 43, 255]);
     // weight 21 toward G 255: (21*255 + 32) >> 6 = 84.
     assert_eq!(t[3], [0, 84, 0, 255]);

@@ -62,7 +62,10 @@ pub fn load_dds(path: &Path, usage: TextureUsage) -> Result<Texture> {
 /// Parses DDS bytes; `path` only names the file in errors and gives the texture its name.
 pub fn parse_dds(bytes: &[u8], path: &Path, usage: TextureUsage) -> Result<Texture> {
     if bytes.len() < DATA_OFFSET {
-        return Err(invalid(path, format!("file is {} bytes, shorter than the {DATA_OFFSET}-byte DDS header", bytes.len())));
+        return Err(invalid(
+            path,
+            format!("file is {} bytes, shorter than the {DATA_OFFSET}-byte DDS header", bytes.len()),
+        ));
     }
     if &bytes[0..4] != MAGIC {
         return Err(invalid(path, format!("not a DDS file: magic {:02x?}, expected \"DDS \"", &bytes[0..4])));
@@ -119,7 +122,8 @@ pub fn parse_dds(bytes: &[u8], path: &Path, usage: TextureUsage) -> Result<Textu
         Layout::Direct(f) => f,
         Layout::Bgra | Layout::NoAlpha { .. } => TextureFormat::Rgba8,
     };
-    let sizes: Vec<u64> = (0..mip_count).map(|i| level_bytes(format, level_dim(width, i), level_dim(height, i))).collect();
+    let sizes: Vec<u64> =
+        (0..mip_count).map(|i| level_bytes(format, level_dim(width, i), level_dim(height, i))).collect();
     let needed: u64 = sizes.iter().sum();
     let available = (bytes.len() - data_offset.min(bytes.len())) as u64;
     if available < needed {
@@ -198,13 +202,19 @@ fn dx10_layout(bytes: &[u8], path: &Path) -> Result<Layout> {
             4 => "3D",
             _ => "unknown",
         };
-        return Err(invalid(path, format!("resource dimension {dimension} ({what}) is not supported (only 2D textures)")));
+        return Err(invalid(
+            path,
+            format!("resource dimension {dimension} ({what}) is not supported (only 2D textures)"),
+        ));
     }
     if misc & D3D10_RESOURCE_MISC_TEXTURECUBE != 0 {
         return Err(invalid(path, "cube maps are not supported (only 2D textures)".into()));
     }
     if array_size != 1 {
-        return Err(invalid(path, format!("texture arrays (array size {array_size}) are not supported (only single 2D textures)")));
+        return Err(invalid(
+            path,
+            format!("texture arrays (array size {array_size}) are not supported (only single 2D textures)"),
+        ));
     }
     Ok(match dxgi {
         70..=72 => Layout::Direct(TextureFormat::Bc1),
@@ -260,7 +270,8 @@ pub fn decode_to_rgba8(tex: &Texture) -> Result<Texture> {
         let (w, h) = (level_dim(tex.width, i as u32), level_dim(tex.height, i as u32));
         let expected = level_bytes(tex.format, w, h);
         if level.len() as u64 != expected {
-            let msg = format!("mip level {i} ({w}×{h} {:?}) holds {} bytes, expected {expected}", tex.format, level.len());
+            let msg =
+                format!("mip level {i} ({w}×{h} {:?}) holds {} bytes, expected {expected}", tex.format, level.len());
             return Err(Error::Invalid { path: tex.name.clone().into(), msg });
         }
         levels.push(match tex.format {
@@ -309,7 +320,9 @@ pub fn decode_block(format: TextureFormat, block: &[u8]) -> [[u8; 4]; 16] {
             std::array::from_fn(|i| [r[i], g[i], 0, 255])
         }
         TextureFormat::Bc7 => bc7::decode_block(&b),
-        TextureFormat::Rgba8 => std::array::from_fn(|i| [b[i % 4 * 4], b[i % 4 * 4 + 1], b[i % 4 * 4 + 2], b[i % 4 * 4 + 3]]),
+        TextureFormat::Rgba8 => {
+            std::array::from_fn(|i| [b[i % 4 * 4], b[i % 4 * 4 + 1], b[i % 4 * 4 + 2], b[i % 4 * 4 + 3]])
+        }
     }
 }
 
@@ -331,7 +344,7 @@ fn decode_bc1(b: &[u8], four_colour_only: bool) -> [[u8; 4]; 16] {
     let palette = if c0 > c1 || four_colour_only {
         [mix(&|a, _| a), mix(&|_, b| b), mix(&|a, b| (2 * a + b + 1) / 3), mix(&|a, b| (a + 2 * b + 1) / 3)]
     } else {
-        [mix(&|a, _| a), mix(&|_, b| b), mix(&|a, b| (a + b + 1) / 2), [0, 0, 0, 0]]
+        [mix(&|a, _| a), mix(&|_, b| b), mix(&|a, b| (a + b).div_ceil(2)), [0, 0, 0, 0]]
     };
     let indices = u32::from_le_bytes([b[4], b[5], b[6], b[7]]);
     std::array::from_fn(|i| palette[(indices >> (2 * i)) as usize & 3])

@@ -18,7 +18,14 @@ pub(crate) fn book_assets(test: &str) -> Option<PathBuf> {
 
 /// A DDS file: `pf` is (flags, FourCC, bit count, masks), `dx10` the extension header's
 /// (format, dimension, misc, array size).
-pub(crate) fn dds_file(w: u32, h: u32, mips: u32, pf: (u32, &[u8; 4], u32, [u32; 4]), dx10: Option<[u32; 4]>, data: &[u8]) -> Vec<u8> {
+pub(crate) fn dds_file(
+    w: u32,
+    h: u32,
+    mips: u32,
+    pf: (u32, &[u8; 4], u32, [u32; 4]),
+    dx10: Option<[u32; 4]>,
+    data: &[u8],
+) -> Vec<u8> {
     let mut f = Vec::new();
     let mut put = |v: u32| f.extend_from_slice(&v.to_le_bytes());
     put(u32::from_le_bytes(*b"DDS "));
@@ -85,7 +92,8 @@ fn book_textures_parse_with_all_levels() {
             assert_eq!(l.len(), format.level_size((size >> i).max(1), (size >> i).max(1)), "{name} level {i}");
         }
     }
-    let white = decode_to_rgba8(&load_dds(&dir.join("preset/NullAlbedoMap.DDS"), TextureUsage::Color).unwrap()).unwrap();
+    let white =
+        decode_to_rgba8(&load_dds(&dir.join("preset/NullAlbedoMap.DDS"), TextureUsage::Color).unwrap()).unwrap();
     assert!(white.levels[0].chunks(4).all(|t| t[0] > 225 && t[3] == 255), "{:?}", &white.levels[0][..8]);
     let flat = decode_to_rgba8(&load_dds(&dir.join("preset/NullNormalMap.DDS"), TextureUsage::Data).unwrap()).unwrap();
     for t in flat.levels[0].chunks(4) {
@@ -111,7 +119,8 @@ fn book_bc7_specular_decodes_plausibly() {
     // A smoothness map: varied, not saturated garbage, not a constant.
     assert!(hi > lo + 32, "alpha range {lo}..{hi}");
     // Neighbouring texels of a photographic map are close: garbage decoding is not.
-    let diffs = top.chunks(4).zip(top.chunks(4).skip(1)).filter(|(a, b)| (a[0] as i32 - b[0] as i32).abs() > 96).count();
+    let diffs =
+        top.chunks(4).zip(top.chunks(4).skip(1)).filter(|(a, b)| (a[0] as i32 - b[0] as i32).abs() > 96).count();
     assert!(diffs < top.len() / 4 / 50, "{diffs} abrupt neighbours");
     // The last level is close to the mean of the first (mips were made by filtering).
     let last = &rgba.levels[9];
@@ -157,7 +166,7 @@ fn bc4_eight_and_six_value_modes() {
 fn decode_crops_partial_blocks_on_every_level() {
     // 5×3 BC1, 3 levels (5×3, 2×1, 1×1): 2×1 blocks, then 1, then 1.
     let red = [0x00, 0xF8, 0x00, 0xF8, 0, 0, 0, 0];
-    let data: Vec<u8> = std::iter::repeat(red).take(4).flatten().collect();
+    let data: Vec<u8> = std::iter::repeat_n(red, 4).flatten().collect();
     let t = parse_dds(&fourcc_file(b"DXT1", 5, 3, 3, &data), p(), TextureUsage::Color).unwrap();
     let d = decode_to_rgba8(&t).unwrap();
     assert_eq!(d.levels.iter().map(Vec::len).collect::<Vec<_>>(), [5 * 3 * 4, 2 * 4, 4]);
@@ -170,9 +179,11 @@ fn decode_crops_partial_blocks_on_every_level() {
 #[test]
 fn uncompressed_layouts_by_masks_and_dxgi() {
     let px = [10u8, 20, 30, 40];
-    let rgba = dds_file(1, 1, 1, (DDPF_RGB | DDPF_ALPHAPIXELS, &[0; 4], 32, [0xff, 0xff00, 0xff0000, 0xff000000]), None, &px);
+    let rgba =
+        dds_file(1, 1, 1, (DDPF_RGB | DDPF_ALPHAPIXELS, &[0; 4], 32, [0xff, 0xff00, 0xff0000, 0xff000000]), None, &px);
     assert_eq!(parse_dds(&rgba, p(), TextureUsage::Color).unwrap().levels[0], [10, 20, 30, 40]);
-    let bgra = dds_file(1, 1, 1, (DDPF_RGB | DDPF_ALPHAPIXELS, &[0; 4], 32, [0xff0000, 0xff00, 0xff, 0xff000000]), None, &px);
+    let bgra =
+        dds_file(1, 1, 1, (DDPF_RGB | DDPF_ALPHAPIXELS, &[0; 4], 32, [0xff0000, 0xff00, 0xff, 0xff000000]), None, &px);
     assert_eq!(parse_dds(&bgra, p(), TextureUsage::Color).unwrap().levels[0], [30, 20, 10, 40]);
     let bgrx = dds_file(1, 1, 1, (DDPF_RGB, &[0; 4], 32, [0xff0000, 0xff00, 0xff, 0]), None, &px);
     assert_eq!(parse_dds(&bgrx, p(), TextureUsage::Color).unwrap().levels[0], [30, 20, 10, 255]);
@@ -186,12 +197,25 @@ fn uncompressed_layouts_by_masks_and_dxgi() {
 fn mip_count_zero_means_one_and_dx10_formats_map() {
     let t = parse_dds(&fourcc_file(b"DXT5", 8, 8, 0, &[0; 64]), p(), TextureUsage::Color).unwrap();
     assert_eq!(t.levels.len(), 1);
-    for (code, f) in [(71, TextureFormat::Bc1), (72, TextureFormat::Bc1), (77, TextureFormat::Bc3), (83, TextureFormat::Bc5), (98, TextureFormat::Bc7), (99, TextureFormat::Bc7)] {
+    for (code, f) in [
+        (71, TextureFormat::Bc1),
+        (72, TextureFormat::Bc1),
+        (77, TextureFormat::Bc3),
+        (83, TextureFormat::Bc5),
+        (98, TextureFormat::Bc7),
+        (99, TextureFormat::Bc7),
+    ] {
         let t = parse_dds(&dx10_file(code, 4, 4, 1, &[0; 16]), p(), TextureUsage::Data).unwrap();
         assert_eq!(t.format, f, "DXGI {code}");
     }
-    assert_eq!(parse_dds(&fourcc_file(b"ATI2", 4, 4, 1, &[0; 16]), p(), TextureUsage::Data).unwrap().format, TextureFormat::Bc5);
-    assert_eq!(parse_dds(&fourcc_file(b"BC5U", 4, 4, 1, &[0; 16]), p(), TextureUsage::Data).unwrap().format, TextureFormat::Bc5);
+    assert_eq!(
+        parse_dds(&fourcc_file(b"ATI2", 4, 4, 1, &[0; 16]), p(), TextureUsage::Data).unwrap().format,
+        TextureFormat::Bc5
+    );
+    assert_eq!(
+        parse_dds(&fourcc_file(b"BC5U", 4, 4, 1, &[0; 16]), p(), TextureUsage::Data).unwrap().format,
+        TextureFormat::Bc5
+    );
 }
 
 #[test]

@@ -3,7 +3,10 @@
 //! 5,000 inputs each in the normal run; 100,000 each with
 //! `cargo test --release -- --ignored`.
 
-use super::super::dds::{self, tests::{book_assets, dds_file, dx10_file, fourcc_file}};
+use super::super::dds::{
+    self,
+    tests::{book_assets, dds_file, dx10_file, fourcc_file},
+};
 use super::tests::{book_quad, tkm_file, PartSpec};
 use super::*;
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -31,7 +34,11 @@ impl Rng {
     /// Values that make counts and sizes interesting.
     fn nasty_u32(&mut self) -> u32 {
         const V: [u32; 10] = [0, 1, 2, 3, 4, 0xFF, 0xFFFF, 0x7FFF_FFFF, 0x8000_0000, 0xFFFF_FFFF];
-        if self.below(3) == 0 { self.next() as u32 } else { V[self.below(V.len())] }
+        if self.below(3) == 0 {
+            self.next() as u32
+        } else {
+            V[self.below(V.len())]
+        }
     }
 }
 
@@ -99,7 +106,14 @@ fn random_dds(rng: &mut Rng) -> Vec<u8> {
         3 => {
             // Valid-looking header, random everything that matters.
             let dx10 = [rng.nasty_u32(), rng.below(6) as u32, rng.nasty_u32() & 7, rng.nasty_u32()];
-            dds_file(rng.nasty_u32(), rng.nasty_u32(), rng.nasty_u32(), (rng.nasty_u32(), b"DX10", 32, [0; 4]), Some(dx10), &data)
+            dds_file(
+                rng.nasty_u32(),
+                rng.nasty_u32(),
+                rng.nasty_u32(),
+                (rng.nasty_u32(), b"DX10", 32, [0; 4]),
+                Some(dx10),
+                &data,
+            )
         }
         _ => {
             // A valid BC7 texture of random blocks: exercises every mode in decode.
@@ -115,7 +129,16 @@ fn random_dds(rng: &mut Rng) -> Vec<u8> {
 
 /// Runs `check` on `count` inputs; panics (failing the test) with the case that panicked,
 /// after writing it to a file for a regression test. Returns (ok, err) counts.
-fn run(name: &str, count: usize, seed: u64, make: &mut dyn FnMut(&mut Rng) -> Vec<u8>, check: &dyn Fn(&[u8]) -> bool) -> (usize, usize) {
+fn run(
+    name: &str,
+    count: usize,
+    seed: u64,
+    make: &mut dyn FnMut(&mut Rng) -> Vec<u8>,
+    check: &dyn Fn(&[u8]) -> bool,
+) -> (usize, usize) {
+    // KAGAMI_FUZZ_SEED explores other inputs; the default keeps CI deterministic.
+    let extra = std::env::var("KAGAMI_FUZZ_SEED").ok().and_then(|s| s.parse::<u64>().ok()).unwrap_or(0);
+    let seed = seed ^ extra.wrapping_mul(0x9E37_79B9_7F4A_7C15);
     let mut rng = Rng(seed);
     let (mut ok, mut err) = (0, 0);
     let start = std::time::Instant::now();
@@ -127,7 +150,11 @@ fn run(name: &str, count: usize, seed: u64, make: &mut dyn FnMut(&mut Rng) -> Ve
             Err(_) => {
                 let file = std::env::temp_dir().join(format!("{name}-crash-{case}.bin"));
                 let _ = std::fs::write(&file, &input);
-                panic!("{name}: case {case} (seed {seed}) panicked; input ({} bytes) saved to {}", input.len(), file.display());
+                panic!(
+                    "{name}: case {case} (seed {seed}) panicked; input ({} bytes) saved to {}",
+                    input.len(),
+                    file.display()
+                );
             }
         }
     }
@@ -136,7 +163,8 @@ fn run(name: &str, count: usize, seed: u64, make: &mut dyn FnMut(&mut Rng) -> Ve
 }
 
 fn tkm_inputs(count: usize) -> (usize, usize) {
-    let lantern = book_assets("fuzz parse_tkm (real-file mutations only)").and_then(|d| std::fs::read(d.join("lantern.tkm")).ok());
+    let lantern = book_assets("fuzz parse_tkm (real-file mutations only)")
+        .and_then(|d| std::fs::read(d.join("lantern.tkm")).ok());
     let quad = tkm_file(false, &[book_quad(["a.png", "", "", "", ""], 2)]);
     let mut make = |rng: &mut Rng| match rng.below(20) {
         0 => match &lantern {
@@ -148,7 +176,9 @@ fn tkm_inputs(count: usize) -> (usize, usize) {
             // Header and part header with random counts, random tail.
             let mut b = vec![TKM_VERSION, rng.below(2) as u8];
             b.extend_from_slice(&(rng.nasty_u32() as u16).to_le_bytes());
-            [rng.nasty_u32(), rng.nasty_u32(), rng.nasty_u32()].iter().for_each(|v| b.extend_from_slice(&v.to_le_bytes()));
+            [rng.nasty_u32(), rng.nasty_u32(), rng.nasty_u32()]
+                .iter()
+                .for_each(|v| b.extend_from_slice(&v.to_le_bytes()));
             b.extend(rng.up_to_bytes(400));
             b
         }
@@ -163,7 +193,10 @@ fn tkm_inputs(count: usize) -> (usize, usize) {
             let (meshes, _, _) = build_meshes(&raw, "fuzz");
             for m in &meshes {
                 assert!(m.indices.iter().all(|&i| (i as usize) < m.vertices.len()));
-                assert!(m.vertices.iter().all(|v| v.normal.is_finite() && v.tangent.is_finite() && v.binormal.is_finite()));
+                assert!(m
+                    .vertices
+                    .iter()
+                    .all(|v| v.normal.is_finite() && v.tangent.is_finite() && v.binormal.is_finite()));
             }
             true
         }
@@ -174,7 +207,12 @@ fn tkm_inputs(count: usize) -> (usize, usize) {
 
 fn dds_inputs(count: usize) -> (usize, usize) {
     let real: Vec<Vec<u8>> = book_assets("fuzz parse_dds (real-file mutations only)")
-        .map(|d| ["preset/NullAlbedoMap.DDS", "preset/NullNormalMap.DDS", "bg/teapot.DDS", "Old_lantern_UV_SPecular.DDS"].iter().filter_map(|n| std::fs::read(d.join(n)).ok()).collect())
+        .map(|d| {
+            ["preset/NullAlbedoMap.DDS", "preset/NullNormalMap.DDS", "bg/teapot.DDS", "Old_lantern_UV_SPecular.DDS"]
+                .iter()
+                .filter_map(|n| std::fs::read(d.join(n)).ok())
+                .collect()
+        })
         .unwrap_or_default();
     let mut make = |rng: &mut Rng| match rng.below(10) {
         0 if !real.is_empty() => {

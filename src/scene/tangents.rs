@@ -207,9 +207,15 @@ mod tests {
         // Two triangles meeting at a 90° edge, vertices duplicated along it; a third
         // triangle facing the opposite way shares vertex positions too.
         let p = [
-            Vec3::new(0., 0., 0.), Vec3::new(1., 0., 0.), Vec3::new(0., 1., 0.), // faces +Z
-            Vec3::new(0., 0., 0.), Vec3::new(0., 1., 0.), Vec3::new(0., 0., -1.), // faces -X
-            Vec3::new(0., 0., 0.), Vec3::new(0., 1., 0.), Vec3::new(1., 0., 0.), // faces -Z
+            Vec3::new(0., 0., 0.),
+            Vec3::new(1., 0., 0.),
+            Vec3::new(0., 1., 0.), // faces +Z
+            Vec3::new(0., 0., 0.),
+            Vec3::new(0., 1., 0.),
+            Vec3::new(0., 0., -1.), // faces -X
+            Vec3::new(0., 0., 0.),
+            Vec3::new(0., 1., 0.),
+            Vec3::new(1., 0., 0.), // faces -Z
         ];
         let tris = [[0, 1, 2], [3, 4, 5], [6, 7, 8]];
         let (flat, _) = rebuild(&p, &[], &[], &tris, false);

@@ -102,7 +102,8 @@ impl<'a> Reader<'a> {
 
     fn take(&mut self, n: u64, what: &dyn Fn() -> String) -> Result<&'a [u8]> {
         if n > self.remaining() {
-            let msg = format!("{}: needs {n} bytes at offset {} but only {} remain", what(), self.pos, self.remaining());
+            let msg =
+                format!("{}: needs {n} bytes at offset {} but only {} remain", what(), self.pos, self.remaining());
             return Err(self.error(msg));
         }
         let start = self.pos;
@@ -398,7 +399,9 @@ impl TextureSet {
             None => Err(format!("not found (named '{name}')")),
             Some(found) => match self.loaded.get(&(found.clone(), usage)) {
                 Some(t) => return Some(t.clone()),
-                None => dds::load_dds(&found, usage).map(|t| (found, Arc::new(t))).map_err(|e| format!("could not be loaded: {e}")),
+                None => dds::load_dds(&found, usage)
+                    .map(|t| (found, Arc::new(t)))
+                    .map_err(|e| format!("could not be loaded: {e}")),
             },
         };
         match result {

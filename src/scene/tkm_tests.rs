@@ -51,7 +51,12 @@ pub(crate) fn tkm_file(flat: bool, parts: &[PartSpec]) -> Vec<u8> {
 pub(crate) fn book_quad(names: [&'static str; 5], index_size: u8) -> PartSpec {
     PartSpec {
         materials: vec![names],
-        vertices: vec![([0., 0., 0.], [0., 1.]), ([0., 1., 0.], [0., 0.]), ([1., 1., 0.], [1., 0.]), ([1., 0., 0.], [1., 1.])],
+        vertices: vec![
+            ([0., 0., 0.], [0., 1.]),
+            ([0., 1., 0.], [0., 0.]),
+            ([1., 1., 0.], [1., 0.]),
+            ([1., 0., 0.], [1., 1.]),
+        ],
         index_size,
         triangles: vec![vec![[1, 2, 3], [1, 3, 4]]],
     }
@@ -83,7 +88,8 @@ fn temp_dir(test: &str) -> PathBuf {
 fn book_models_parse_to_their_last_byte() {
     let Some(dir) = book_assets("book_models_parse_to_their_last_byte") else { return };
     // (file, parts, vertices, triangles, flat) — monster and human as measured here.
-    let expect: [(&str, usize, Option<usize>, Option<usize>, bool); 5] = [
+    type Expect<'a> = (&'a str, usize, Option<usize>, Option<usize>, bool);
+    let expect: [Expect; 5] = [
         ("lantern.tkm", 1, Some(4620), Some(1540), true),
         ("Shield.tkm", 1, Some(2463), Some(2226), false),
         ("monster.tkm", 1, None, None, false),
@@ -97,7 +103,11 @@ fn book_models_parse_to_their_last_byte() {
         let v: usize = raw.parts.iter().map(|p| p.vertices.len()).sum();
         let t: usize = raw.parts.iter().flat_map(|p| &p.triangles).map(Vec::len).sum();
         let m: usize = raw.parts.iter().map(|p| p.materials.len()).sum();
-        eprintln!("{name}: {} parts, {m} materials, {v} vertices, {t} triangles, flat {}", raw.parts.len(), raw.flat_shading);
+        eprintln!(
+            "{name}: {} parts, {m} materials, {v} vertices, {t} triangles, flat {}",
+            raw.parts.len(),
+            raw.flat_shading
+        );
         assert!(raw.parts.len() >= parts.min(1), "{name}");
         if parts > 1 {
             assert_eq!(raw.parts.len(), parts, "{name}");
@@ -308,7 +318,11 @@ fn textures_are_found_case_insensitively_shared_and_missing_ones_warned_once() {
     assert!(a.metallic_smooth.is_none() && c.albedo.is_none() && c.metallic_smooth.is_none());
     assert_eq!(model.warnings.len(), 3, "{:#?}", model.warnings);
     let w = model.warnings.join("\n");
-    assert!(w.contains("missing.dds not found (named 'missing.png')") && w.contains("mesh part 0 material 0 specular (metallic-smooth) map (and 1 more slots)"), "{w}");
+    assert!(
+        w.contains("missing.dds not found (named 'missing.png')")
+            && w.contains("mesh part 0 material 0 specular (metallic-smooth) map (and 1 more slots)"),
+        "{w}"
+    );
     assert!(w.contains("broken.dds could not be loaded") && w.contains("shorter than the 128-byte DDS header"), "{w}");
     assert!(w.contains("noext.dds not found") && w.starts_with("model.tkm: "), "{w}");
     let _ = std::fs::remove_dir_all(&dir);
@@ -319,11 +333,23 @@ fn flat_flag_keeps_face_normals_at_shared_positions() {
     // Two triangles meeting at 45° along x = 0, edge vertices duplicated. In kagami's
     // world their normals are +Z and (-1, 0, 1)/√2: dot > 0, so they are averaged.
     let vertices = vec![
-        ([0., 0., 0.], [0., 0.]), ([0., 1., 0.], [0., 1.]), ([1., 1., 0.], [1., 1.]),
-        ([0., 0., 0.], [0., 0.]), ([0., 1., 0.], [0., 1.]), ([1., 0., -1.], [1., 1.]),
+        ([0., 0., 0.], [0., 0.]),
+        ([0., 1., 0.], [0., 1.]),
+        ([1., 1., 0.], [1., 1.]),
+        ([0., 0., 0.], [0., 0.]),
+        ([0., 1., 0.], [0., 1.]),
+        ([1., 0., -1.], [1., 1.]),
     ];
-    let part = PartSpec { materials: vec![["", "", "", "", ""]], vertices, index_size: 2, triangles: vec![vec![[1, 2, 3], [4, 5, 6]]] };
-    let normal0 = |flat| build_meshes(&parse_tkm(&tkm_file(flat, &[part.clone()]), p()).unwrap(), "f").0[0].vertices[0].normal;
+    let part = PartSpec {
+        materials: vec![["", "", "", "", ""]],
+        vertices,
+        index_size: 2,
+        triangles: vec![vec![[1, 2, 3], [4, 5, 6]]],
+    };
+    let normal0 = |flat| {
+        build_meshes(&parse_tkm(&tkm_file(flat, std::slice::from_ref(&part)), p()).unwrap(), "f").0[0].vertices[0]
+            .normal
+    };
     let (flat, smooth) = (normal0(true), normal0(false));
     assert!(close(flat, Vec3::Z), "{flat}");
     assert!(close(smooth, (Vec3::Z + Vec3::new(-1., 0., 1.).normalize()).normalize()), "{smooth}");

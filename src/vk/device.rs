@@ -231,7 +231,12 @@ impl Device {
             .sampler_anisotropy(base.sampler_anisotropy == vk::TRUE)
             .fill_mode_non_solid(base.fill_mode_non_solid == vk::TRUE);
         let mut enable12 = vk::PhysicalDeviceVulkan12Features::default().host_query_reset(f12.host_query_reset == vk::TRUE);
-        let mut enable13 = vk::PhysicalDeviceVulkan13Features::default().dynamic_rendering(true).synchronization2(true);
+        // maintenance4 is required by Vulkan 1.3; shaderc's SPIR-V for 1.3 declares workgroup
+        // sizes with LocalSizeId, which needs it enabled.
+        let mut enable13 = vk::PhysicalDeviceVulkan13Features::default()
+            .dynamic_rendering(true)
+            .synchronization2(true)
+            .maintenance4(f13.maintenance4 == vk::TRUE);
         let info = vk::DeviceCreateInfo::default()
             .queue_create_infos(&queue_info)
             .enabled_features(&features)

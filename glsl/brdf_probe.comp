@@ -1,0 +1,59 @@
+#version 450
+// The GPU probe: evaluates every term and every model of brdf.glsl for a list of
+// input records, so that tests can compare the fp32 GPU values with the f64 mirror
+// (src/brdf.rs). Inputs and outputs are laid out by src/probe.rs.
+#include "brdf.glsl"
+
+// One workgroup covers this many records (a multiple of common SIMD widths: 32, 64).
+layout(local_size_x = 64) in;
+
+struct ProbeIn {
+    vec4 L;      // xyz: direction toward the light; w: light intensity (grey)
+    vec4 V;      // xyz: direction toward the eye
+    vec4 N;      // xyz: shading normal
+    vec4 albedo; // rgb: albedo
+    vec4 dots;   // N·L, N·V, N·H, V·H for the scalar terms
+    vec4 params; // L·H, smoothness (also the scalar f0), metallic, roughness parameter (m, α or r)
+};
+
+// Outputs per record; the order is PROBE_OUTPUT_NAMES in src/probe.rs.
+#define PROBE_OUTPUTS 32
+
+layout(std430, set = 0, binding = 0) readonly buffer Inputs { ProbeIn inputs[]; };
+layout(std430, set = 0, binding = 1) writeonly buffer Outputs { float outputs[]; };
+layout(push_constant, std430) uniform ProbePc { uint count; } probePc;
+
+void main() {
+    uint i = gl_GlobalInvocationID.x;
+    if (i >= probePc.count) {
+        return;
+    }
+    ProbeIn p = inputs[i];
+    float NoL = p.dots.x, NoV = p.dots.y, NoH = p.dots.z, VoH = p.dots.w;
+    float LoH = p.params.x, smoothness = p.params.y, metallic = p.params.z, r = p.params.w;
+    uint o = i * PROBE_OUTPUTS;
+    outputs[o + 0] = D_Beckmann(NoH, r);
+    outputs[o + 1] = D_GGX(NoH, 1.0 - NoH * NoH, r);
+    outputs[o + 2] = F_Schlick(smoothness, VoH);
+    outputs[o + 3] = G_CookTorranceBook(NoH, NoV, NoL, VoH);
+    outputs[o + 4] = V_SmithGGXCorrelated(NoV, NoL, r);
+    outputs[o + 5] = Fd_SimpleFresnel(NoL, NoV);
+    outputs[o + 6] = Fd_DisneyFrostbite(NoL, NoV, LoH, r);
+    outputs[o + 7] = CookTorrance_Book(p.L.xyz, p.V.xyz, p.N.xyz, smoothness);
+    Surface s;
+    s.N = p.N.xyz;
+    s.V = p.V.xyz;
+    s.albedo = p.albedo.rgb;
+    s.metallic = metallic;
+    s.smoothness = smoothness;
+    for (uint m = 0u; m < 4u; ++m) {
+        vec3 c = shade_light(m, s, p.L.xyz, vec3(p.L.w));
+        vec3 a = shade_ambient(m, s, vec3(1.0));
+        outputs[o + 8u + 3u * m + 0u] = c.r;
+        outputs[o + 8u + 3u * m + 1u] = c.g;
+        outputs[o + 8u + 3u * m + 2u] = c.b;
+        outputs[o + 20u + 3u * m + 0u] = a.r;
+        outputs[o + 20u + 3u * m + 1u] = a.g;
+        outputs[o + 20u + 3u * m + 2u] = a.b;
+    }
+}

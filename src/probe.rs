@@ -1,0 +1,260 @@
+//! The GPU probe: runs `glsl/brdf_probe.comp` over a grid of inputs and compares every
+//! output with the f64 mirror in `crate::brdf`, function by function.
+
+use crate::brdf::{self, ShadingModel, Surface};
+use crate::render::Context;
+use crate::vk::{Buffer, ComputePipeline, DescriptorPool, DescriptorSetLayout, LayoutBinding, PipelineLayout, ShaderModule, SpecConstants, Submitter};
+use ash::vk as raw;
+use glam::{DVec3, Vec3, Vec4};
+use gpu_allocator::MemoryLocation;
+
+/// Outputs per record, in the order brdf_probe.comp writes them.
+pub const PROBE_OUTPUTS: usize = 32;
+const WORKGROUP: u32 = 64;
+
+/// One input record (std430, six vec4).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct ProbeIn {
+    pub l: Vec4,
+    pub v: Vec4,
+    pub n: Vec4,
+    pub albedo: Vec4,
+    pub dots: Vec4,
+    pub params: Vec4,
+}
+
+/// What each output is, for reports.
+pub fn output_names() -> Vec<String> {
+    let mut names: Vec<String> = [
+        "D_Beckmann",
+        "D_GGX",
+        "F_Schlick",
+        "G_CookTorranceBook",
+        "V_SmithGGXCorrelated",
+        "Fd_SimpleFresnel",
+        "Fd_DisneyFrostbite",
+        "CookTorrance_Book",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    for kind in ["shade_light", "shade_ambient"] {
+        for m in ShadingModel::ALL {
+            for c in ["r", "g", "b"] {
+                names.push(format!("{kind}({}).{c}", m.name()));
+            }
+        }
+    }
+    names
+}
+
+fn d(v: Vec3) -> DVec3 {
+    v.as_dvec3()
+}
+
+/// The mirror's value of every output for one record, from the record's exact fp32 inputs.
+pub fn mirror(p: &ProbeIn) -> [f64; PROBE_OUTPUTS] {
+    let (nol, nov, noh, voh) = (p.dots.x as f64, p.dots.y as f64, p.dots.z as f64, p.dots.w as f64);
+    let (loh, smooth, metallic, r) = (p.params.x as f64, p.params.y as f64, p.params.z as f64, p.params.w as f64);
+    let (l, v, n) = (d(p.l.truncate()), d(p.v.truncate()), d(p.n.truncate()));
+    let mut out = [0.0; PROBE_OUTPUTS];
+    // 1 − N·H² as the shader computes it: in fp32.
+    let one_minus = (1.0f32 - p.dots.z * p.dots.z) as f64;
+    out[0] = brdf::D_Beckmann(noh, r);
+    out[1] = brdf::D_GGX(noh, one_minus, r);
+    out[2] = brdf::F_Schlick(smooth, voh);
+    out[3] = brdf::G_CookTorranceBook(noh, nov, nol, voh);
+    out[4] = brdf::V_SmithGGXCorrelated(nov, nol, r);
+    out[5] = brdf::Fd_SimpleFresnel(nol, nov);
+    out[6] = brdf::Fd_DisneyFrostbite(nol, nov, loh, r);
+    out[7] = brdf::CookTorrance_Book(l, v, n, smooth);
+    let s = Surface { N: n, V: v, albedo: d(p.albedo.truncate()), metallic, smoothness: smooth };
+    for (m, model) in ShadingModel::ALL.iter().enumerate() {
+        let c = brdf::shade_light(*model, &s, l, DVec3::splat(p.l.w as f64));
+        let a = brdf::shade_ambient(*model, &s, DVec3::ONE);
+        for k in 0..3 {
+            out[8 + 3 * m + k] = c[k];
+            out[20 + 3 * m + k] = a[k];
+        }
+    }
+    out
+}
+
+/// Dot-product values of the grid: both ends exactly, and points crowding toward 0 and
+/// 1, where the models' singularities and cancellations live.
+pub const GRID_DOTS: [f32; 11] = [0.0, 1e-3, 0.01, 0.05, 0.1, 0.3, 0.5, 0.7, 0.9, 0.99, 1.0];
+pub const GRID_SMOOTHNESS: [f32; 5] = [0.0, 0.25, 0.5, 0.75, 1.0];
+pub const GRID_METALLIC: [f32; 3] = [0.0, 0.5, 1.0];
+/// Roughness-like parameters: α of GGX, m of Beckmann (0.76 is the book's), r of Disney.
+pub const GRID_ROUGHNESS: [f32; 5] = [0.01, 0.1, 0.3, 0.76, 1.0];
+
+fn unit_from(cos: f32, phi: f32) -> Vec3 {
+    let sin = (1.0 - cos * cos).max(0.0).sqrt();
+    Vec3::new(sin * phi.cos(), sin * phi.sin(), cos)
+}
+
+/// The dense grid: every (N·L, N·V, N·H, V·H) of GRID_DOTS with each roughness, and the
+/// smoothness/metallic values cycled through; vectors consistent with N·L, N·V and an
+/// azimuth taken from the V·H index, plus the degenerate configurations.
+pub fn grid() -> Vec<ProbeIn> {
+    let mut out = Vec::new();
+    let mut k = 0usize;
+    for &nol in &GRID_DOTS {
+        for &nov in &GRID_DOTS {
+            for &noh in &GRID_DOTS {
+                for (iv, &voh) in GRID_DOTS.iter().enumerate() {
+                    for &r in &GRID_ROUGHNESS {
+                        let smooth = GRID_SMOOTHNESS[k % GRID_SMOOTHNESS.len()];
+                        let metallic = GRID_METALLIC[(k / GRID_SMOOTHNESS.len()) % GRID_METALLIC.len()];
+                        k += 1;
+                        let phi = iv as f32 * std::f32::consts::PI / 10.0;
+                        let l = unit_from(nol, phi);
+                        let v = unit_from(nov, 0.0);
+                        let h = (l + v).normalize_or_zero();
+                        out.push(ProbeIn {
+                            l: l.extend(1.0),
+                            v: v.extend(0.0),
+                            n: Vec3::Z.extend(0.0),
+                            albedo: Vec4::new(0.9, 0.5, 0.1, 0.0),
+                            dots: Vec4::new(nol, nov, noh, voh),
+                            params: Vec4::new(l.dot(h), smooth, metallic, r),
+                        });
+                    }
+                }
+            }
+        }
+    }
+    out.extend(degenerate_cases());
+    out
+}
+
+/// The configurations where a literal port goes wrong: L = −V, L = V = N, grazing eye,
+/// light behind, a zero normal, non-unit vectors, material values outside [0,1],
+/// extreme intensities.
+pub fn degenerate_cases() -> Vec<ProbeIn> {
+    let n = Vec3::Z;
+    let v45 = Vec3::new(0.7071068, 0.0, 0.7071068);
+    let mut cases = vec![
+        (Vec3::new(-0.7071068, 0.0, -0.7071068), v45, n), // L = −V
+        (n, n, n),                                         // L = V = N
+        (v45, Vec3::X, n),                                 // eye on the horizon: N·V = 0
+        (Vec3::X, v45, n),                                 // light on the horizon: N·L = 0
+        (Vec3::new(0.0, 0.6, -0.8), v45, n),              // light behind the surface
+        (v45, v45, Vec3::ZERO),                            // zero normal
+        (v45 * 3.0, v45, n * 0.5),                         // non-unit L and N
+        (Vec3::new(1.0, 0.0, 1e-5).normalize(), Vec3::new(-1.0, 0.0, 1e-5).normalize(), n), // grazing mirror
+    ];
+    cases.push((Vec3::new(0.3, 0.2, 0.9).normalize(), Vec3::new(-0.3, 0.1, 0.95).normalize(), n));
+    let mut out = Vec::new();
+    for (l, v, nn) in cases {
+        for &(smooth, metallic) in &[(0.0f32, 0.0f32), (1.0, 1.0), (0.5, 0.5), (-0.5, 1.5), (1.5, -0.5)] {
+            for &intensity in &[1e-6f32, 1.0, 1e6] {
+                for albedo in [Vec3::ZERO, Vec3::ONE] {
+                    let h = (l.normalize_or_zero() + v.normalize_or_zero()).normalize_or_zero();
+                    let nu = nn.normalize_or_zero();
+                    out.push(ProbeIn {
+                        l: l.extend(intensity),
+                        v: v.extend(0.0),
+                        n: nn.extend(0.0),
+                        albedo: albedo.extend(0.0),
+                        dots: Vec4::new(nu.dot(l), nu.dot(v), nu.dot(h), v.dot(h)),
+                        params: Vec4::new(l.dot(h), smooth, metallic, 0.5),
+                    });
+                }
+            }
+        }
+    }
+    out
+}
+
+/// Runs the probe shader over `inputs` and returns PROBE_OUTPUTS floats per record.
+pub fn run_gpu(ctx: &Context, inputs: &[ProbeIn]) -> Result<Vec<f32>, crate::render::Error> {
+    let device = &ctx.device;
+    let spv = crate::shaders::get("brdf_probe.comp").ok_or_else(|| crate::render::Error::MissingShader("brdf_probe.comp".into()))?;
+    let module = ShaderModule::new(device, "brdf_probe.comp", spv)?;
+    let cs = raw::ShaderStageFlags::COMPUTE;
+    let set_layout = DescriptorSetLayout::new(
+        device,
+        &[
+            LayoutBinding { binding: 0, ty: raw::DescriptorType::STORAGE_BUFFER, stages: cs },
+            LayoutBinding { binding: 1, ty: raw::DescriptorType::STORAGE_BUFFER, stages: cs },
+        ],
+    )?;
+    let layout = PipelineLayout::new(device, &[&set_layout], 4, cs)?;
+    let pipeline = ComputePipeline::new(device, &module, &SpecConstants::default(), &layout)?;
+    let input = Buffer::with_data(device, "probe inputs", raw::BufferUsageFlags::STORAGE_BUFFER, bytemuck::cast_slice(inputs))?;
+    let out_bytes = (inputs.len() * PROBE_OUTPUTS * 4) as u64;
+    let output = Buffer::new(device, "probe outputs", out_bytes, raw::BufferUsageFlags::STORAGE_BUFFER, MemoryLocation::GpuToCpu)?;
+    let pool = DescriptorPool::new(device, 1, 2)?;
+    let set = pool.allocate(&set_layout)?;
+    pool.write_buffer(set, 0, raw::DescriptorType::STORAGE_BUFFER, &input, input.size);
+    pool.write_buffer(set, 1, raw::DescriptorType::STORAGE_BUFFER, &output, out_bytes);
+    let mut submitter = Submitter::new(device)?;
+    let count = inputs.len() as u32;
+    submitter.run(|rec| {
+        rec.bind_compute_pipeline(&pipeline);
+        rec.bind_descriptor_set(raw::PipelineBindPoint::COMPUTE, &layout, 0, set, &[]);
+        rec.push_constants(&layout, cs, &count.to_ne_bytes());
+        rec.dispatch(count.div_ceil(WORKGROUP), 1, 1);
+        rec.memory_barrier(raw::PipelineStageFlags2::COMPUTE_SHADER, raw::AccessFlags2::SHADER_STORAGE_WRITE, raw::PipelineStageFlags2::HOST, raw::AccessFlags2::HOST_READ);
+        Ok(())
+    })?;
+    let bytes = output.mapped()?;
+    Ok(bytemuck::cast_slice::<u8, f32>(&bytes[..out_bytes as usize]).to_vec())
+}
+
+/// Error statistics of one output.
+#[derive(Clone, Debug, Default)]
+pub struct ErrorStats {
+    pub name: String,
+    pub max_abs: f64,
+    pub max_rel: f64,
+    /// Records whose GPU value is NaN or infinite.
+    pub non_finite: usize,
+    /// Records outside the bound (relative above `REL_FLOOR`, absolute below it).
+    pub violations: usize,
+    pub worst_record: Option<usize>,
+}
+
+/// Values whose mirror magnitude exceeds this are judged relatively, smaller ones absolutely.
+pub const REL_FLOOR: f64 = 1e-3;
+/// fp32 has a 2^-24 ≈ 6e-8 unit round-off; a chain of tens of operations with
+/// cancellation-free arithmetic stays well inside 1e-4 relative.
+pub const MAX_REL: f64 = 1e-4;
+/// Below REL_FLOOR: 1e-6 absolute, a thousandth of the floor.
+pub const MAX_ABS: f64 = 1e-6;
+
+/// Compares GPU outputs with the mirror, per output.
+pub fn compare(inputs: &[ProbeIn], gpu: &[f32]) -> Vec<ErrorStats> {
+    let names = output_names();
+    let mut stats: Vec<ErrorStats> = names.into_iter().map(|name| ErrorStats { name, ..Default::default() }).collect();
+    for (i, p) in inputs.iter().enumerate() {
+        let want = mirror(p);
+        for (k, st) in stats.iter_mut().enumerate() {
+            let got = gpu[i * PROBE_OUTPUTS + k] as f64;
+            let w = want[k];
+            if !got.is_finite() {
+                st.non_finite += 1;
+                st.worst_record.get_or_insert(i);
+                continue;
+            }
+            let abs = (got - w).abs();
+            let bad = if w.abs() > REL_FLOOR {
+                let rel = abs / w.abs();
+                st.max_rel = st.max_rel.max(rel);
+                rel > MAX_REL
+            } else {
+                st.max_abs = st.max_abs.max(abs);
+                abs > MAX_ABS
+            };
+            if bad {
+                if st.violations == 0 {
+                    st.worst_record = Some(i);
+                }
+                st.violations += 1;
+            }
+        }
+    }
+    stats
+}
