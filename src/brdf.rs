@@ -31,6 +31,7 @@ use std::str::FromStr;
 /// pi (the GLSL has it to float precision).
 pub const BRDF_PI: f64 = std::f64::consts::PI;
 /// The samples' literal `3.1415926f`, kept in the book models.
+#[allow(clippy::approx_constant)] // deliberately the book's truncated pi
 pub const BOOK_PI: f64 = 3.1415926;
 /// Beckmann roughness fixed by Sample_07_02/03 [quirk].
 pub const BOOK_BECKMANN_M: f64 = 0.76;
@@ -150,7 +151,9 @@ pub fn shade_ambient(model: ShadingModel, s: &Surface, ambient: DVec3) -> DVec3 
     match model {
         ShadingModel::Lambert => DVec3::ZERO,
         ShadingModel::Simple | ShadingModel::Disney => ambient * s.albedo,
-        ShadingModel::Standard => ambient * (saturate3(s.albedo) * (1.0 - brdf_saturate(s.metallic))),
+        ShadingModel::Standard => {
+            ambient * (saturate3(s.albedo) * (1.0 - brdf_saturate(s.metallic)))
+        }
     }
 }
 
@@ -158,7 +161,9 @@ pub fn shade_ambient(model: ShadingModel, s: &Surface, ambient: DVec3) -> DVec3 
 /// with N as given for the book models, with N and L normalized for standard.
 pub fn cosine_factor(model: ShadingModel, s: &Surface, L: DVec3) -> f64 {
     match model {
-        ShadingModel::Standard => brdf_saturate(brdf_safe_normalize(s.N).dot(brdf_safe_normalize(L))),
+        ShadingModel::Standard => {
+            brdf_saturate(brdf_safe_normalize(s.N).dot(brdf_safe_normalize(L)))
+        }
         _ => brdf_saturate(s.N.dot(L)),
     }
 }
@@ -371,7 +376,14 @@ pub fn shade_disney(s: &Surface, L: DVec3, lightColor: DVec3) -> DVec3 {
 }
 
 /// The corrected BRDF's two lobes (diffuse, specular), no cosine; unit n, l, v.
-pub fn BRDF_Standard_lobes(n: DVec3, l: DVec3, v: DVec3, albedo: DVec3, metallic: f64, smoothness: f64) -> (DVec3, DVec3) {
+pub fn BRDF_Standard_lobes(
+    n: DVec3,
+    l: DVec3,
+    v: DVec3,
+    albedo: DVec3,
+    metallic: f64,
+    smoothness: f64,
+) -> (DVec3, DVec3) {
     let baseColor = saturate3(albedo);
     let metal = brdf_saturate(metallic);
     let roughness = (1.0 - brdf_saturate(smoothness)).max(MIN_PERCEPTUAL_ROUGHNESS);
@@ -398,7 +410,14 @@ pub fn BRDF_Standard_lobes(n: DVec3, l: DVec3, v: DVec3, albedo: DVec3, metallic
 }
 
 /// The corrected BRDF f(l, v), no cosine; unit n, l, v.
-pub fn BRDF_Standard(n: DVec3, l: DVec3, v: DVec3, albedo: DVec3, metallic: f64, smoothness: f64) -> DVec3 {
+pub fn BRDF_Standard(
+    n: DVec3,
+    l: DVec3,
+    v: DVec3,
+    albedo: DVec3,
+    metallic: f64,
+    smoothness: f64,
+) -> DVec3 {
     let (Fd, Fr) = BRDF_Standard_lobes(n, l, v, albedo, metallic, smoothness);
     Fd + Fr
 }
@@ -409,7 +428,8 @@ pub fn shade_standard(s: &Surface, L: DVec3, lightColor: DVec3) -> DVec3 {
     let l = brdf_safe_normalize(L);
     let v = brdf_safe_normalize(s.V);
     let NoL = brdf_saturate(n.dot(l));
-    if !(NoL > 0.0) {
+    if NoL <= 0.0 {
+        // brdf_saturate never returns NaN, so this is the GLSL's !(NoL > 0.0).
         return DVec3::ZERO;
     }
     let f = BRDF_Standard(n, l, v, s.albedo, s.metallic, s.smoothness);

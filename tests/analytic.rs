@@ -126,3 +126,116 @@ fn lambert_sphere_oblique_coloured_light() {
 fn scratch_path(name: &str) -> std::path::PathBuf {
     std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name)
 }
+
+// ---------------------------------------------------------------------------------
+// Every model against the f64 mirror on the same sphere.
+
+use kagami::brdf::{self, ShadingModel, Surface};
+
+/// Relative fp32 slack of a whole shading evaluation: the probe bound (src/probe.rs).
+const SHADE_REL: f64 = 1e-4;
+/// Absolute floor of the comparison, as in the probe.
+const SHADE_ABS: f64 = 1e-6;
+/// The mirror is evaluated at normals tilted by the worst tessellation error in four
+/// directions; the largest change, times this margin for the curvature that a linear
+/// estimate misses, bounds the pixel's error.
+const PERTURBATION_MARGIN: f64 = 2.0;
+
+struct Light {
+    dir: glam::DVec3,
+    color: glam::DVec3,
+}
+
+fn shade(model: ShadingModel, s: &Surface, lights: &[Light], ambient: glam::DVec3) -> glam::DVec3 {
+    let mut c = brdf::shade_ambient(model, s, ambient);
+    for l in lights {
+        c += brdf::shade_light(model, s, -l.dir.normalize(), l.color);
+    }
+    c
+}
+
+fn tilt(n: glam::DVec3, axis: glam::DVec3, angle: f64) -> glam::DVec3 {
+    (n * angle.cos() + axis * angle.sin()).normalize()
+}
+
+fn check_model(model: ShadingModel, albedo: [f64; 3], metallic: f64, smoothness: f64) {
+    let size = 256u32;
+    let lights = [
+        Light { dir: glam::DVec3::new(0.3, -0.4, -1.0), color: glam::DVec3::new(1.0, 0.9, 0.8) },
+        Light { dir: glam::DVec3::new(-1.0, 0.2, -0.3), color: glam::DVec3::new(0.3, 0.4, 0.9) },
+    ];
+    let ambient = glam::DVec3::splat(0.1);
+    let name = format!("model-{}-{metallic}-{smoothness}", model.name());
+    let dir = scratch(&name);
+    let exr = dir.join("f.exr");
+    let png = dir.join("f.png");
+    let light_args: Vec<String> = lights
+        .iter()
+        .map(|l| format!("dir={},{},{},color={},{},{}", l.dir.x, l.dir.y, l.dir.z, l.color.x, l.color.y, l.color.z))
+        .collect();
+    let (size_s, albedo_s, m_s, s_s) = (format!("{size}x{size}"), format!("{},{},{}", albedo[0], albedo[1], albedo[2]), metallic.to_string(), smoothness.to_string());
+    let mut args = vec![
+        "render", "sphere", "--shading", model.name(), "--size", &size_s, "--albedo", &albedo_s, "--metallic", &m_s, "--smoothness", &s_s,
+        "--ambient", "0.1", "--exr", exr.to_str().unwrap(), "--out", png.to_str().unwrap(),
+    ];
+    for l in &light_args {
+        args.extend(["--light", l.as_str()]);
+    }
+    run_ok(&args);
+    let f = read_exr(&exr);
+    let eye = glam::DVec3::new(0.0, 0.0, 3.0);
+    let tan_half = (45f64.to_radians() / 2.0).tan();
+    let gap = max_facet_gap();
+    let (mut checked, mut worst) = (0, 0.0f64);
+    for y in 0..size {
+        for x in 0..size {
+            let px = f.px(x, y);
+            assert!(px.iter().all(|v| v.is_finite()), "{name}: pixel ({x},{y}) not finite");
+            let ndc_x = (x as f64 + 0.5) / size as f64 * 2.0 - 1.0;
+            let ndc_y = 1.0 - (y as f64 + 0.5) / size as f64 * 2.0;
+            let d = glam::DVec3::new(ndc_x * tan_half, ndc_y * tan_half, -1.0).normalize();
+            let b = eye.dot(d);
+            let disc = b * b - (eye.length_squared() - 1.0);
+            if disc < 0.0 {
+                continue;
+            }
+            let p = eye + d * (-b - disc.sqrt());
+            let n = p.normalize();
+            let cos_view = n.dot(-d);
+            if cos_view < MIN_COS_VIEW {
+                continue;
+            }
+            assert_eq!(px[3], 1.0, "{name}: pixel ({x},{y}) not covered");
+            let v = (eye - p).normalize();
+            let s = Surface { N: n, V: v, albedo: glam::DVec3::from(albedo), metallic, smoothness };
+            let want = shade(model, &s, &lights, ambient);
+            let tan_view = (1.0 - cos_view * cos_view).sqrt() / cos_view;
+            let eps = gap * tan_view + FP32_SLACK;
+            let t1 = n.cross(glam::DVec3::Y).normalize_or(glam::DVec3::X);
+            let t2 = n.cross(t1);
+            let mut spread = glam::DVec3::ZERO;
+            for axis in [t1, -t1, t2, -t2] {
+                let sp = Surface { N: tilt(n, axis, eps), ..s };
+                spread = spread.max((shade(model, &sp, &lights, ambient) - want).abs());
+            }
+            for c in 0..3 {
+                let tol = PERTURBATION_MARGIN * spread[c] + SHADE_REL * want[c].abs() + SHADE_ABS;
+                let err = (px[c] as f64 - want[c]).abs();
+                worst = worst.max(err / tol);
+                assert!(err <= tol, "{name}: pixel ({x},{y}) channel {c}: gpu {} vs mirror {} (err {err:.3e} > tol {tol:.3e})", px[c], want[c]);
+            }
+            checked += 1;
+        }
+    }
+    eprintln!("{name}: {checked} pixels checked against the mirror, worst error {worst:.2} of its tolerance");
+    assert!(checked > 10_000);
+}
+
+#[test]
+fn every_model_matches_the_mirror_on_the_sphere() {
+    for model in ShadingModel::ALL {
+        check_model(model, [0.8, 0.6, 0.4], 0.0, 0.3);
+        check_model(model, [0.95, 0.7, 0.3], 1.0, 0.8);
+        check_model(model, [0.5, 0.5, 0.5], 0.5, 0.0);
+    }
+}

@@ -76,7 +76,10 @@ pub fn CookTorranceSpecular(L: DVec3, V: DVec3, N: DVec3, metallic: f64) -> f64 
     let NdotV = saturate(N.dot(V));
     let D = Beckmann(microfacet, NdotH);
     let F = SpcFresnel(f0, VdotH);
-    let G = min(1.0, min(2.0 * NdotH * NdotV / VdotH, 2.0 * NdotH * NdotL / VdotH));
+    let G = min(
+        1.0,
+        min(2.0 * NdotH * NdotV / VdotH, 2.0 * NdotH * NdotL / VdotH),
+    );
     let m = PI * NdotV * NdotH;
     max(F * D * G / m, 0.0)
 }
@@ -126,13 +129,16 @@ fn standard_light(s: &Surface, L: DVec3, lightColor: DVec3) -> DVec3 {
     let l = normalize(L);
     let v = normalize(s.V);
     let NoL_raw = saturate(n.dot(l));
-    if !(NoL_raw > 0.0) {
+    if NoL_raw <= 0.0 {
         return DVec3::ZERO;
     }
     let sat3 = |c: DVec3| DVec3::new(saturate(c.x), saturate(c.y), saturate(c.z));
     let baseColor = sat3(s.albedo);
     let metal = saturate(s.metallic);
-    let roughness = max(1.0 - saturate(s.smoothness), super::MIN_PERCEPTUAL_ROUGHNESS);
+    let roughness = max(
+        1.0 - saturate(s.smoothness),
+        super::MIN_PERCEPTUAL_ROUGHNESS,
+    );
     let a = roughness * roughness;
     let f0 = lerp3(DVec3::splat(0.04), baseColor, metal);
     let diffuseColor = baseColor * (1.0 - metal);
@@ -150,7 +156,8 @@ fn standard_light(s: &Surface, L: DVec3, lightColor: DVec3) -> DVec3 {
     let Vis = 0.5 / (GGXV + GGXL);
     let F = f0 + (DVec3::ONE - f0) * (1.0 - LoH).powf(5.0);
     let Fr = (D * Vis) * F;
-    let mut Fd = diffuseColor * (DisneyFrostbite(NoL, NoV, LoH, roughness) * (1.0 / std::f64::consts::PI));
+    let mut Fd =
+        diffuseColor * (DisneyFrostbite(NoL, NoV, LoH, roughness) * (1.0 / std::f64::consts::PI));
     let schlick = |c: f64| f0 + (DVec3::ONE - f0) * (1.0 - c).powf(5.0);
     Fd *= (DVec3::ONE - schlick(NoL)) * (DVec3::ONE - schlick(NoV));
     (Fd + Fr) * lightColor * NoL_raw
@@ -161,8 +168,12 @@ pub fn shade_light(model: ShadingModel, s: &Surface, L: DVec3, lightColor: DVec3
     match model {
         // Sample_07_01: lightColor * saturate(dot(N, L)) / PI, times the albedo.
         ShadingModel::Lambert => s.albedo * (lightColor * saturate(s.N.dot(L)) / PI),
-        ShadingModel::Simple => book_light(s, L, lightColor, CalcDiffuseFromFresnel_07_02(s.N, L, s.V)),
-        ShadingModel::Disney => book_light(s, L, lightColor, CalcDiffuseFromFresnel_07_03(s.N, L, s.V)),
+        ShadingModel::Simple => {
+            book_light(s, L, lightColor, CalcDiffuseFromFresnel_07_02(s.N, L, s.V))
+        }
+        ShadingModel::Disney => {
+            book_light(s, L, lightColor, CalcDiffuseFromFresnel_07_03(s.N, L, s.V))
+        }
         ShadingModel::Standard => standard_light(s, L, lightColor),
     }
 }

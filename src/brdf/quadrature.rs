@@ -7,7 +7,9 @@
 //! at each node L_i with colour w_i (its solid-angle weight) gives a pixel of
 //! sum_i shade_light(L_i, w_i) = E(mu), since shade_light already contains N.L.
 
-use super::{shade_light, BRDF_Standard_lobes, ShadingModel, Surface, D_GGX, MIN_PERCEPTUAL_ROUGHNESS};
+use super::{
+    shade_light, BRDF_Standard_lobes, ShadingModel, Surface, D_GGX, MIN_PERCEPTUAL_ROUGHNESS,
+};
 use glam::DVec3;
 use std::f64::consts::PI;
 
@@ -133,7 +135,12 @@ pub fn directional_albedo_standard_split(
     let (n, v) = (s.N, s.V);
     let diffuse: f64 = hemisphere_quadrature(DIFFUSE_NODES, 2 * DIFFUSE_NODES)
         .iter()
-        .map(|&(l, w)| w * BRDF_Standard_lobes(n, l, v, s.albedo, metallic, smoothness).0.x * l.z)
+        .map(|&(l, w)| {
+            w * BRDF_Standard_lobes(n, l, v, s.albedo, metallic, smoothness)
+                .0
+                .x
+                * l.z
+        })
         .sum();
 
     let roughness = (1.0 - smoothness.clamp(0.0, 1.0)).max(MIN_PERCEPTUAL_ROUGHNESS);
@@ -155,7 +162,9 @@ pub fn directional_albedo_standard_split(
             }
             let l = l.normalize();
             let pdf = D_GGX(ct, st * st, a) * ct;
-            let fs = BRDF_Standard_lobes(n, l, v, s.albedo, metallic, smoothness).1.x;
+            let fs = BRDF_Standard_lobes(n, l, v, s.albedo, metallic, smoothness)
+                .1
+                .x;
             specular += 0.5 * wx * wphi * fs * l.z * 4.0 * voh / pdf;
         }
     }

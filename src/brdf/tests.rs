@@ -80,7 +80,11 @@ fn gauss_legendre_is_exact_for_polynomials() {
         let nodes = gauss_legendre(n);
         assert_eq!(nodes.len(), n);
         for k in 0..2 * n {
-            let exact = if k % 2 == 0 { 2.0 / (k as f64 + 1.0) } else { 0.0 };
+            let exact = if k % 2 == 0 {
+                2.0 / (k as f64 + 1.0)
+            } else {
+                0.0
+            };
             let q: f64 = nodes.iter().map(|&(x, w)| w * x.powi(k as i32)).sum();
             assert!((q - exact).abs() < 1e-13, "n={n} k={k}: {q} vs {exact}");
         }
@@ -97,7 +101,9 @@ fn hemisphere_weights_are_solid_angles() {
     let wc: f64 = q.iter().map(|p| p.1 * p.0.z).sum();
     assert!((w - 2.0 * std::f64::consts::PI).abs() < 1e-12, "{w}");
     assert!((wc - std::f64::consts::PI).abs() < 1e-12, "{wc}");
-    assert!(q.iter().all(|p| (p.0.length() - 1.0).abs() < 1e-14 && p.0.z > 0.0));
+    assert!(q
+        .iter()
+        .all(|p| (p.0.length() - 1.0).abs() < 1e-14 && p.0.z > 0.0));
 }
 
 #[test]
@@ -117,18 +123,29 @@ fn lambert_integrates_to_albedo() {
 fn directional_albedo_table() {
     println!("\nE(mu), albedo 1; columns mu = {MUS:?}; (quadrature error bound)");
     for model in ShadingModel::ALL {
-        let metals: &[f64] = if model == ShadingModel::Standard { &[0.0, 1.0] } else { &[0.0] };
+        let metals: &[f64] = if model == ShadingModel::Standard {
+            &[0.0, 1.0]
+        } else {
+            &[0.0]
+        };
         for &m in metals {
             for (i, &s) in SMOOTHNESS.iter().enumerate() {
                 let mut line = format!("{:8} metallic {m} smoothness {s:4}:", model.name());
                 for (j, &mu) in MUS.iter().enumerate() {
                     let (e, err) = estimate(model, s, m, mu);
                     line += &format!(" {e:.6} ({err:.0e})");
-                    assert!(err < QUAD_TOL, "{model} s={s} m={m} mu={mu}: not converged, {err:e}");
+                    assert!(
+                        err < QUAD_TOL,
+                        "{model} s={s} m={m} mu={mu}: not converged, {err:e}"
+                    );
                     match model {
                         ShadingModel::Lambert => assert!((e - 1.0).abs() < QUAD_TOL),
-                        ShadingModel::Simple => assert!((e - SIMPLE_E[i][j]).abs() < RECORD_TOL, "{e}"),
-                        ShadingModel::Disney => assert!((e - DISNEY_E[i][j]).abs() < RECORD_TOL, "{e}"),
+                        ShadingModel::Simple => {
+                            assert!((e - SIMPLE_E[i][j]).abs() < RECORD_TOL, "{e}")
+                        }
+                        ShadingModel::Disney => {
+                            assert!((e - DISNEY_E[i][j]).abs() < RECORD_TOL, "{e}")
+                        }
                         ShadingModel::Standard => assert!(e <= 1.0 + QUAD_TOL, "{s} {m} {mu}: {e}"),
                     }
                 }
@@ -152,7 +169,11 @@ fn split_quadrature_agrees_with_hemisphere_quadrature() {
         for mu in [1.0, 0.7, 0.3] {
             let plain = directional_albedo(ShadingModel::Standard, 0.5, m, 1.0, mu, 256, 512);
             let (d, s) = directional_albedo_standard_split(0.5, m, 1.0, mu, 512, 1024);
-            assert!((plain - d - s).abs() < QUAD_TOL, "m={m} mu={mu}: {plain} vs {}", d + s);
+            assert!(
+                (plain - d - s).abs() < QUAD_TOL,
+                "m={m} mu={mu}: {plain} vs {}",
+                d + s
+            );
         }
     }
 }
@@ -184,7 +205,13 @@ fn reciprocity_residual(model: ShadingModel, pairs: usize) -> f64 {
         let (l, v) = (rng.upper_dir(), rng.upper_dir());
         let albedo = DVec3::new(rng.next_f64(), rng.next_f64(), rng.next_f64());
         let (metallic, smoothness) = (rng.next_f64(), rng.next_f64());
-        let a = Surface { N: DVec3::Z, V: v, albedo, metallic, smoothness };
+        let a = Surface {
+            N: DVec3::Z,
+            V: v,
+            albedo,
+            metallic,
+            smoothness,
+        };
         let b = Surface { V: l, ..a };
         let (f, g) = (brdf_eval(model, &a, l), brdf_eval(model, &b, v));
         let scale = f.abs().max(g.abs()).max_element();
@@ -240,8 +267,19 @@ fn guards_finite_and_equal_to_d3d() {
     let unit = grid_dirs();
     let mut lights = unit.clone();
     // Non-unit: longer, shorter, zero, and one with V.(L+V) = 0 for V = (0.6,0,0.8).
-    lights.extend([2.0 * DVec3::new(0.6, 0.0, 0.8), 0.5 * DVec3::Z, DVec3::ZERO, DVec3::new(-5.0 / 3.0, 0.0, 0.0)]);
-    let normals = [DVec3::Z, DVec3::ZERO, 2.0 * DVec3::Z, 0.5 * DVec3::Z, DVec3::new(0.6, 0.0, 0.8)];
+    lights.extend([
+        2.0 * DVec3::new(0.6, 0.0, 0.8),
+        0.5 * DVec3::Z,
+        DVec3::ZERO,
+        DVec3::new(-5.0 / 3.0, 0.0, 0.0),
+    ]);
+    let normals = [
+        DVec3::Z,
+        DVec3::ZERO,
+        2.0 * DVec3::Z,
+        0.5 * DVec3::Z,
+        DVec3::new(0.6, 0.0, 0.8),
+    ];
     let params = [0.0, 1.0, -0.5, 1.5, 0.5];
     let albedos = [DVec3::ZERO, DVec3::ONE, DVec3::new(0.2, 0.5, 0.9)];
     let intensities = [1e-6, 1.0, 1e6];
@@ -254,7 +292,13 @@ fn guards_finite_and_equal_to_d3d() {
                     for &smoothness in &params {
                         for &metallic in &params[..4] {
                             for &albedo in &albedos {
-                                let s = Surface { N, V, albedo, metallic, smoothness };
+                                let s = Surface {
+                                    N,
+                                    V,
+                                    albedo,
+                                    metallic,
+                                    smoothness,
+                                };
                                 let amb = shade_ambient(model, &s, DVec3::splat(0.4));
                                 assert!(amb.is_finite(), "{model} ambient {s:?}");
                                 for &k in &intensities {
@@ -298,12 +342,17 @@ fn beckmann_guard_covers_the_fp32_overflow() {
     };
     assert!(literal32(1e-10).is_nan() && literal32(0.0).is_nan());
     assert!(d3d::Beckmann(BOOK_BECKMANN_M, 0.0).is_nan());
-    for t in [0.0, 1e-300, 1e-10, 2e-10, 1e-5, 0.01, 0.04, 0.0479, 0.048, 0.05, 0.1, 0.5, 0.99, 1.0] {
+    for t in [
+        0.0, 1e-300, 1e-10, 2e-10, 1e-5, 0.01, 0.04, 0.0479, 0.048, 0.05, 0.1, 0.5, 0.99, 1.0,
+    ] {
         let g = D_Beckmann(t, BOOK_BECKMANN_M);
         assert!(g.is_finite() && g >= 0.0);
         let d = d3d::Beckmann(BOOK_BECKMANN_M, t);
         if d.is_finite() {
-            assert!((g - d).abs() <= GUARD_REL_TOL * d.abs() || (g - d).abs() < GUARD_ABS_FLOOR, "t={t}: {g} vs {d}");
+            assert!(
+                (g - d).abs() <= GUARD_REL_TOL * d.abs() || (g - d).abs() < GUARD_ABS_FLOOR,
+                "t={t}: {g} vs {d}"
+            );
         }
     }
     // The guard returns 0 only where exp() of the exponent is already exactly 0.

@@ -1,6 +1,8 @@
 //! Scene description: meshes, materials, textures, camera, lights. No Vulkan here.
 
 pub mod builtin;
+pub mod dds;
+pub mod tkm;
 
 use glam::{Mat4, Vec2, Vec3};
 use std::path::PathBuf;
@@ -86,7 +88,7 @@ pub struct Texture {
     pub height: u32,
     pub format: TextureFormat,
     pub usage: TextureUsage,
-    /// Level 0 first; each level is `format.level_size(w >> i, h >> i)` bytes.
+    /// Level 0 first; each level is `format.level_size(max(1, w >> i), max(1, h >> i))` bytes.
     pub levels: Vec<Vec<u8>>,
 }
 
