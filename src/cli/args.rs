@@ -24,6 +24,9 @@ pub enum Command {
     Golden(GoldenArgs),
     /// Evaluate every BRDF term and model on the GPU and compare with the f64 mirror.
     Probe(ProbeArgs),
+    /// Print what a model file contains: meshes, vertex and triangle counts, materials,
+    /// textures found and missing, bounds.
+    Inspect(InspectArgs),
 }
 
 #[derive(Args, Debug, Clone, Default)]
@@ -52,18 +55,24 @@ fn parse_device(s: &str) -> Result<DeviceArgValue, String> {
 
 #[derive(Args, Debug, Clone)]
 pub struct RenderArgs {
-    /// A built-in scene: spheres (default) or sphere.
+    /// A built-in scene (spheres, the default, or sphere) or a model file (.tkm).
     pub scene: Option<String>,
+    /// A sample of the chapter: 07_01, 07_02 or 07_03 sets the shading model, the sample's
+    /// lights, ambient and camera for the model (monster, human, lantern), 1280x720 and
+    /// book colour. Explicit flags still win.
+    #[arg(long, value_parser = parse_preset)]
+    pub preset: Option<crate::scene::presets::Preset>,
     /// Shading model: lambert (07_01), simple (07_02), disney (07_03), standard (corrected).
-    #[arg(long, default_value = "standard", value_parser = parse_shading)]
-    pub shading: ShadingModel,
+    /// Default: standard, or the preset's.
+    #[arg(long, value_parser = parse_shading)]
+    pub shading: Option<ShadingModel>,
     /// Colour handling: book (UNORM in, clamped UNORM out; default for the book's models)
     /// or linear (sRGB textures decoded, PBR Neutral tonemap, sRGB out; default for standard).
     #[arg(long, value_parser = parse_color)]
     pub color: Option<ColorMode>,
-    /// Frame size.
-    #[arg(long, default_value = "1280x720", value_parser = parse_size)]
-    pub size: (u32, u32),
+    /// Frame size [default: 1280x720, the book's].
+    #[arg(long, value_parser = parse_size)]
+    pub size: Option<(u32, u32)>,
     /// The PNG to write.
     #[arg(long, default_value = "frame.png")]
     pub out: PathBuf,
@@ -128,6 +137,12 @@ pub struct GoldenArgs {
 }
 
 #[derive(Args, Debug, Clone)]
+pub struct InspectArgs {
+    /// The model file.
+    pub file: PathBuf,
+}
+
+#[derive(Args, Debug, Clone)]
 pub struct ProbeArgs {
     /// Print one JSON object instead of the table.
     #[arg(long)]
@@ -141,6 +156,10 @@ pub struct CameraArg {
     pub eye: Vec3,
     pub target: Vec3,
     pub up: Option<Vec3>,
+}
+
+fn parse_preset(s: &str) -> Result<crate::scene::presets::Preset, String> {
+    s.parse()
 }
 
 fn parse_shading(s: &str) -> Result<ShadingModel, String> {

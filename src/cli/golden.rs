@@ -3,10 +3,9 @@
 //! them, and every run writes the frames and amplified diff images to `--out`.
 
 use super::args::{Cli, Command, GoldenArgs, RenderArgs};
-use super::render::build_scene;
+use super::render::{resolve, Resolved};
 use super::{with_context, Failure};
-use crate::render::{self, ColorMode, FrameSettings};
-use crate::vk::ColorFormat;
+use crate::render;
 use clap::Parser;
 use std::path::{Path, PathBuf};
 
@@ -86,12 +85,8 @@ pub fn run(args: &GoldenArgs) -> Result<(), Failure> {
         let mut failed = Vec::new();
         for case in selected {
             let ra = render_args(case)?;
-            let scene = build_scene(&ra)?;
-            let color = ra.color.unwrap_or(match ra.shading {
-                crate::brdf::ShadingModel::Standard => ColorMode::Linear,
-                _ => ColorMode::Book,
-            });
-            let settings = FrameSettings { shading: ra.shading, color, width: ra.size.0, height: ra.size.1, target: ra.target.unwrap_or(ColorFormat::Rgba16f) };
+            let Resolved { scene, settings } = resolve(&ra)?;
+            let color = settings.color;
             let (frame, _) = render::render_offscreen(ctx, &scene, &settings)?;
             let rgba = crate::output::display_rgba8(&frame, color);
             let golden_path = dir.join(format!("{}.png", case.name));

@@ -75,6 +75,7 @@ pub fn main() -> ExitCode {
         Command::Devices(a) => render::devices(&a),
         Command::Golden(a) => golden::run(&a),
         Command::Probe(a) => probe::run(&a),
+        Command::Inspect(a) => render::inspect(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,6 +1,6 @@
 //! `kagami render` and `kagami devices`.
 
-use super::args::{DevicesArgs, RenderArgs};
+use super::args::{DevicesArgs, InspectArgs, RenderArgs};
 use super::{with_context, Failure};
 use crate::render::{self, ColorMode, FrameSettings};
 use crate::scene::{self, Scene, Texture, TextureUsage};
@@ -8,10 +8,58 @@ use crate::vk::ColorFormat;
 use std::sync::Arc;
 use std::time::Instant;
 
-/// Builds the scene that `args` describe, overrides applied.
+/// Prints loader warnings, each once.
+pub fn print_warnings(warnings: &[String]) {
+    for w in warnings {
+        eprintln!("kagami: warning: {w}");
+    }
+}
+
+/// A built-in scene by name, else a model file.
+pub fn load_scene(name: &str) -> Result<Scene, Failure> {
+    if scene::builtin::NAMES.contains(&name) {
+        return Ok(scene::builtin::by_name(name)?);
+    }
+    let path = std::path::Path::new(name);
+    if path.extension().is_none() && !path.exists() {
+        // Neither a built-in name nor a file: say both.
+        return Ok(scene::builtin::by_name(name)?);
+    }
+    let loaded = scene::load::load_model(path)?;
+    print_warnings(&loaded.warnings);
+    Ok(loaded.scene)
+}
+
+/// What the render arguments resolve to, presets and defaults applied.
+pub struct Resolved {
+    pub scene: Scene,
+    pub settings: FrameSettings,
+}
+
+/// Builds the scene and frame settings that `args` describe: explicit flags win over
+/// the preset, the preset over the defaults.
+pub fn resolve(args: &RenderArgs) -> Result<Resolved, Failure> {
+    let scene = build_scene(args)?;
+    let shading = args.shading.or(args.preset.map(|p| p.shading())).unwrap_or(crate::brdf::ShadingModel::Standard);
+    let color = args.color.unwrap_or(match (args.preset, shading) {
+        (Some(_), _) => ColorMode::Book,
+        (None, crate::brdf::ShadingModel::Standard) => ColorMode::Linear,
+        (None, _) => ColorMode::Book,
+    });
+    let (width, height) = args.size.unwrap_or(scene::presets::BOOK_SIZE);
+    let target = args.target.unwrap_or(if args.exr.is_some() { ColorFormat::Rgba32f } else { ColorFormat::Rgba16f });
+    Ok(Resolved { scene, settings: FrameSettings { shading, color, width, height, target } })
+}
+
+/// Builds the scene that `args` describe, preset and overrides applied.
 pub fn build_scene(args: &RenderArgs) -> Result<Scene, Failure> {
     let name = args.scene.as_deref().unwrap_or("spheres");
-    let mut scene = scene::builtin::by_name(name)?;
+    let mut scene = load_scene(name)?;
+    if let Some(p) = args.preset {
+        if let Some(note) = p.apply(&mut scene) {
+            eprintln!("kagami: note: {note}");
+        }
+    }
     if !args.lights.is_empty() {
         scene.lights = args.lights.clone();
     }
@@ -52,15 +100,11 @@ pub fn build_scene(args: &RenderArgs) -> Result<Scene, Failure> {
 
 pub fn run(args: &RenderArgs) -> Result<(), Failure> {
     let t_start = Instant::now();
-    let scene = build_scene(args)?;
-    let color = args.color.unwrap_or(match args.shading {
-        crate::brdf::ShadingModel::Standard => ColorMode::Linear,
-        _ => ColorMode::Book,
-    });
-    let target = args.target.unwrap_or(if args.exr.is_some() { ColorFormat::Rgba32f } else { ColorFormat::Rgba16f });
-    let settings = FrameSettings { shading: args.shading, color, width: args.size.0, height: args.size.1, target };
+    let Resolved { scene, settings } = resolve(args)?;
+    let (color, target) = (settings.color, settings.target);
     with_context(&args.device, |ctx| {
         let (frame, stats) = render::render_offscreen(ctx, &scene, &settings)?;
+        print_warnings(&stats.upload.warnings);
         let t_encode = Instant::now();
         crate::output::write_png(&args.out, &frame, color)?;
         if let Some(exr) = &args.exr {
@@ -103,5 +147,29 @@ pub fn devices(args: &DevicesArgs) -> Result<(), Failure> {
         Ok((i, why)) => println!("--device {:?} picks {}: {} ({why})", args.device.0, i, devices[i].1.name),
         Err(e) => return Err(Failure::from(e)),
     }
+    Ok(())
+}
+
+pub fn inspect(args: &InspectArgs) -> Result<(), Failure> {
+    let loaded = scene::load::load_model(&args.file)?;
+    let s = &loaded.scene;
+    println!("{}: {} meshes, {} materials, {} instances", args.file.display(), s.meshes.len(), s.materials.len(), s.instances.len());
+    for (i, m) in s.meshes.iter().enumerate() {
+        println!("  mesh {i} '{}': {} vertices, {} triangles", m.name, m.vertices.len(), m.indices.len() / 3);
+    }
+    let tex = |t: &Option<Arc<Texture>>| match t {
+        Some(t) => format!("{} ({}x{} {:?}, {} mips)", t.name, t.width, t.height, t.format, t.levels.len()),
+        None => "missing (default)".to_string(),
+    };
+    for (i, m) in s.materials.iter().enumerate() {
+        println!("  material {i} '{}':", m.name);
+        println!("    albedo:          {}", tex(&m.albedo));
+        println!("    normal:          {}", tex(&m.normal));
+        println!("    metallic-smooth: {}", tex(&m.metallic_smooth));
+    }
+    if let Some((lo, hi)) = scene::load::bounds(s) {
+        println!("  bounds: min {lo:?} max {hi:?} (kagami's right-handed world)");
+    }
+    print_warnings(&loaded.warnings);
     Ok(())
 }

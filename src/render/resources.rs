@@ -42,6 +42,8 @@ pub struct UploadStats {
     pub texture_bytes: u64,
     pub mesh_bytes: u64,
     pub triangles: u64,
+    /// What the upload had to change (CPU decode, downscaling), to tell the user.
+    pub warnings: Vec<String>,
 }
 
 pub struct SceneResources {
@@ -124,21 +126,34 @@ impl SceneResources {
                     ids[k] = i;
                     continue;
                 }
-                let format = vk_format(tex.format, tex.usage, color);
+                let mut format = vk_format(tex.format, tex.usage, color);
+                let decoded;
+                let mut tex: &Texture = tex;
+                if !device.supports_sampled(format) && tex.format != TextureFormat::Rgba8 {
+                    // No block-compression support: decode on the CPU, all mip levels.
+                    decoded = crate::scene::dds::decode_to_rgba8(tex).map_err(|e| Error::Unsupported(e.to_string()))?;
+                    stats.warnings.push(format!("texture '{}': device cannot sample {format:?}; decoded to RGBA8 on the CPU", tex.name));
+                    tex = &decoded;
+                    format = vk_format(tex.format, tex.usage, color);
+                }
                 if !device.supports_sampled(format) {
-                    return Err(Error::Unsupported(format!(
-                        "texture '{}': device '{}' cannot sample {format:?} (decode it to RGBA8 first)",
-                        tex.name, device.info.name
-                    )));
+                    return Err(Error::Unsupported(format!("texture '{}': device '{}' cannot sample {format:?}", tex.name, device.info.name)));
                 }
+                // Larger than the device allows: start at the first mip level that fits.
                 let max = device.info.max_image_dimension_2d;
-                if tex.width > max || tex.height > max {
-                    return Err(Error::Unsupported(format!("texture '{}' is {}x{}, above the device's {max}", tex.name, tex.width, tex.height)));
+                let skip = (0..tex.levels.len()).find(|&i| (tex.width >> i).max(1) <= max && (tex.height >> i).max(1) <= max);
+                let Some(skip) = skip.filter(|_| !tex.levels.is_empty()) else {
+                    return Err(Error::Unsupported(format!("texture '{}' is {}x{}, above the device's {max}, and has no mip level that fits", tex.name, tex.width, tex.height)));
+                };
+                if skip > 0 {
+                    stats.warnings.push(format!("texture '{}' is {}x{}, above the device's limit {max}: downscaled to mip level {skip}", tex.name, tex.width, tex.height));
                 }
-                let image = Image::new(device, &tex.name, ImageDesc::texture(tex.width, tex.height, format, tex.levels.len() as u32))?;
-                let level_offsets = tex.levels.iter().map(|l| staging.push(l)).collect();
+                let (w, h) = ((tex.width >> skip).max(1), (tex.height >> skip).max(1));
+                let levels = &tex.levels[skip..];
+                let image = Image::new(device, &tex.name, ImageDesc::texture(w, h, format, levels.len() as u32))?;
+                let level_offsets = levels.iter().map(|l| staging.push(l)).collect();
                 stats.textures += 1;
-                stats.texture_bytes += tex.levels.iter().map(|l| l.len() as u64).sum::<u64>();
+                stats.texture_bytes += levels.iter().map(|l| l.len() as u64).sum::<u64>();
                 index_of.insert(key, pending.len());
                 ids[k] = pending.len();
                 pending.push(PendingImage { image, level_offsets });

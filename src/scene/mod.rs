@@ -2,6 +2,8 @@
 
 pub mod builtin;
 pub mod dds;
+pub mod load;
+pub mod presets;
 pub mod tkm;
 
 use glam::{Mat4, Vec2, Vec3};

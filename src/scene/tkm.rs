@@ -4,13 +4,16 @@
 //! loader does after reading (normals and tangents rebuilt, see `tangents.rs`), converts
 //! to kagami's world and attaches the DDS textures.
 //!
-//! World conversion. TKM is left-handed (Direct3D, +Y up); kagami is right-handed (+Y up,
-//! glTF). `lh_to_rh` mirrors Z; positions are mirrored and triangles reversed, (a, b, c)
+//! World conversion. The book's world is left-handed (Direct3D, +Y up) and its model files
+//! are Z-up (the engine applies a -90° X bias rotation when it draws them); kagami is
+//! right-handed (+Y up, glTF). `model_to_world` maps a file point (x, y, z) to (x, z, y)
+//! (bias, then the mirror `lh_to_rh`, which alone applies to the samples' cameras and
+//! lights). The map has determinant -1: positions are mapped and triangles reversed, (a, b, c)
 //! becoming (a, c, b), so that a front face stays a front face (counter-clockwise in
 //! kagami). Normal, tangent and binormal are then rebuilt from the converted data with
 //! the book's own formulas, which gives exactly the mirror of the book's vectors:
 //! normal' = M normal, tangent' = M tangent (= dP'/du), binormal' = M binormal (= dP'/dv),
-//! M = diag(1, 1, -1). The book's shader perturbs with `T*x + B*y + N*z`; applied to the
+//! M the (orthogonal, determinant -1) map. The book's shader perturbs with `T*x + B*y + N*z`; applied to the
 //! mirrored vectors it gives M times the book's perturbed normal, which is the right
 //! answer in the mirrored world. So use the stored binormal as it is. Note the sign this
 //! leaves: tangent × binormal = -normal in kagami's world for an unmirrored UV layout
@@ -36,6 +39,15 @@ const MIN_MATERIAL_BYTES: u64 = 5 * 4 + 4;
 /// cameras and light directions of the book's samples too.
 pub fn lh_to_rh(v: Vec3) -> Vec3 {
     Vec3::new(v.x, v.y, -v.z)
+}
+
+/// A model vertex of the file to kagami's world. The book's engine draws its (Z-up)
+/// models with a bias rotation of -90° about X (its default model up axis is Z), so in
+/// the book's left-handed Y-up world a file point (x, y, z) lands at (x, z, -y); the
+/// mirror to kagami's right-handed world then gives (x, z, y). Like `lh_to_rh` this has
+/// determinant -1, so triangles are reversed to keep their front faces.
+pub fn model_to_world(v: Vec3) -> Vec3 {
+    Vec3::new(v.x, v.z, v.y)
 }
 
 /// A TKM file as stored: left-handed, stored normals, 0-based indices, file winding.
@@ -254,9 +266,9 @@ fn parse_name(r: &mut Reader, what: &dyn Fn() -> String) -> Result<String> {
 pub fn build_meshes(raw: &RawTkm, model: &str) -> (Vec<Mesh>, Vec<(usize, usize)>, Vec<String>) {
     let (mut meshes, mut owners, mut warnings) = (Vec::new(), Vec::new(), Vec::new());
     for (p, part) in raw.parts.iter().enumerate() {
-        let positions: Vec<Vec3> = part.vertices.iter().map(|v| lh_to_rh(v.position)).collect();
+        let positions: Vec<Vec3> = part.vertices.iter().map(|v| model_to_world(v.position)).collect();
         let uvs: Vec<Vec2> = part.vertices.iter().map(|v| v.uv).collect();
-        let stored: Vec<Vec3> = part.vertices.iter().map(|v| lh_to_rh(v.normal)).collect();
+        let stored: Vec<Vec3> = part.vertices.iter().map(|v| model_to_world(v.normal)).collect();
         let reversed: Vec<Vec<[u32; 3]>> =
             part.triangles.iter().map(|list| list.iter().map(|&[a, b, c]| [a, c, b]).collect()).collect();
         let all: Vec<[u32; 3]> = reversed.iter().flatten().copied().collect();

@@ -188,9 +188,9 @@ fn book_lantern_conversion_is_the_mirror_of_the_books_own_frames() {
         // and both sides made up a frame: those follow kagami's handedness instead.
         let mut made_up = 0;
         for (i, (v, b)) in mesh.vertices.iter().zip(&book).enumerate() {
-            assert_eq!(v.position, lh_to_rh(pos[i]));
-            assert!(close(v.normal, lh_to_rh(b.normal)), "{name} vertex {i}");
-            if !(close(v.tangent, lh_to_rh(b.tangent)) && close(v.binormal, lh_to_rh(b.binormal))) {
+            assert_eq!(v.position, model_to_world(pos[i]));
+            assert!(close(v.normal, model_to_world(b.normal)), "{name} vertex {i}");
+            if !(close(v.tangent, model_to_world(b.tangent)) && close(v.binormal, model_to_world(b.binormal))) {
                 assert!(close(v.tangent.cross(v.binormal), -v.normal), "{name} vertex {i}: {v:?}");
                 made_up += 1;
             }
@@ -209,18 +209,20 @@ fn converted_quad_faces_plus_z_counter_clockwise_and_normal_maps_mirror() {
     let (meshes, owners, warnings) = build_meshes(&raw, "quad");
     assert!(warnings.is_empty() && owners == [(0, 0)]);
     let m = &meshes[0];
+    // The book's quad faces its -Z; in kagami's world that is model_to_world(-Z) = -Y.
+    let (normal, tangent, binormal) = (model_to_world(-Vec3::Z), model_to_world(Vec3::X), model_to_world(-Vec3::Y));
     for t in m.indices.chunks(3) {
         let [a, b, c] = [0, 1, 2].map(|k| m.vertices[t[k] as usize].position);
         let n = (b - a).cross(c - a);
-        assert!(n.z > 0.0, "counter-clockwise seen from +Z, toward the glTF-style camera");
+        assert!(n.dot(normal) > 0.0, "counter-clockwise seen from the side the face points to");
     }
     for v in &m.vertices {
-        assert!(close(v.normal, Vec3::Z) && close(v.tangent, Vec3::X) && close(v.binormal, -Vec3::Y), "{v:?}");
+        assert!(close(v.normal, normal) && close(v.tangent, tangent) && close(v.binormal, binormal), "{v:?}");
         // A normal-map texel (x, y, z) in the book's world and in kagami's.
         let map = Vec3::new(0.5, 0.3, 0.8);
         let book = Vec3::X * map.x + -Vec3::Y * map.y + -Vec3::Z * map.z; // T, B, N in the book's world
         let ours = v.tangent * map.x + v.binormal * map.y + v.normal * map.z;
-        assert!(close(ours, lh_to_rh(book)));
+        assert!(close(ours, model_to_world(book)));
         assert!(close(v.tangent.cross(v.binormal), -v.normal), "documented handedness");
     }
 }
@@ -291,7 +293,7 @@ fn several_materials_split_a_part_into_compact_meshes() {
     assert_eq!(warnings, ["split: mesh part 0 material 1 has no triangles; skipped"]);
     assert_eq!(meshes[1].vertices.len(), 3);
     assert_eq!(meshes[1].indices, [0, 1, 2]);
-    assert_eq!(meshes[1].vertices[1].position, lh_to_rh(Vec3::new(1., 0., 0.)), "reversed: (1,3,4) -> (1,4,3)");
+    assert_eq!(meshes[1].vertices[1].position, model_to_world(Vec3::new(1., 0., 0.)), "reversed: (1,3,4) -> (1,4,3)");
 }
 
 #[test]
@@ -331,7 +333,8 @@ fn textures_are_found_case_insensitively_shared_and_missing_ones_warned_once() {
 #[test]
 fn flat_flag_keeps_face_normals_at_shared_positions() {
     // Two triangles meeting at 45° along x = 0, edge vertices duplicated. In kagami's
-    // world their normals are +Z and (-1, 0, 1)/√2: dot > 0, so they are averaged.
+    // world (model_to_world) their normals are -Y and (-1, -1, 0)/√2: dot > 0, so they
+    // are averaged.
     let vertices = vec![
         ([0., 0., 0.], [0., 0.]),
         ([0., 1., 0.], [0., 1.]),
@@ -351,8 +354,8 @@ fn flat_flag_keeps_face_normals_at_shared_positions() {
             .normal
     };
     let (flat, smooth) = (normal0(true), normal0(false));
-    assert!(close(flat, Vec3::Z), "{flat}");
-    assert!(close(smooth, (Vec3::Z + Vec3::new(-1., 0., 1.).normalize()).normalize()), "{smooth}");
+    assert!(close(flat, -Vec3::Y), "{flat}");
+    assert!(close(smooth, (-Vec3::Y + Vec3::new(-1., -1., 0.).normalize()).normalize()), "{smooth}");
 }
 
 #[test]

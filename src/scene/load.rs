@@ -1,0 +1,83 @@
+//! Scenes from files: picks the loader by extension, composes a Scene with a camera that
+//! frames the model and default lights, and returns the loader's warnings.
+
+use super::{tkm, Camera, DirectionalLight, Error, Instance, Result, Scene};
+use glam::{Mat4, Vec3};
+use std::path::Path;
+
+/// A scene with what the loader had to say about it.
+pub struct Loaded {
+    pub scene: Scene,
+    pub warnings: Vec<String>,
+}
+
+/// The book's camera lens (all samples): vertical FOV 60°, near 1, far 5000.
+pub const BOOK_FOV_Y_DEG: f32 = 60.0;
+pub const BOOK_NEAR: f32 = 1.0;
+pub const BOOK_FAR: f32 = 5000.0;
+
+/// Sample_07_02's lights, in kagami's right-handed world (book directions, z negated).
+pub fn book_07_02_lights() -> Vec<DirectionalLight> {
+    vec![
+        DirectionalLight { direction: tkm::lh_to_rh(Vec3::new(2.0, -1.0, 3.0)).normalize(), color: Vec3::splat(3.0) },
+        DirectionalLight { direction: tkm::lh_to_rh(Vec3::new(0.0, 0.0, -1.0)), color: Vec3::splat(1.5) },
+    ]
+}
+
+/// World-space bounds of every instance's vertices.
+pub fn bounds(scene: &Scene) -> Option<(Vec3, Vec3)> {
+    let mut lo = Vec3::splat(f32::INFINITY);
+    let mut hi = Vec3::splat(f32::NEG_INFINITY);
+    for inst in &scene.instances {
+        for v in scene.meshes.get(inst.mesh).map(|m| m.vertices.as_slice()).unwrap_or(&[]) {
+            let p = inst.model_to_world.transform_point3(v.position);
+            lo = lo.min(p);
+            hi = hi.max(p);
+        }
+    }
+    (lo.x <= hi.x).then_some((lo, hi))
+}
+
+/// A camera that fits the scene's bounding sphere, looking along `-front` at its centre.
+pub fn frame_camera(scene: &Scene, front: Vec3, fov_y_deg: f32) -> Camera {
+    let (lo, hi) = bounds(scene).unwrap_or((Vec3::splat(-1.0), Vec3::splat(1.0)));
+    let centre = (lo + hi) * 0.5;
+    let radius = ((hi - lo).length() * 0.5).max(1e-3);
+    // Distance at which the bounding sphere fills the vertical field of view, plus 10%.
+    let distance = radius / (fov_y_deg.to_radians() * 0.5).sin() * 1.1;
+    Camera {
+        eye: centre + front.normalize() * distance,
+        target: centre,
+        up: Vec3::Y,
+        fov_y_deg,
+        near: (distance - radius).max(distance * 1e-3),
+        far: distance + radius * 2.0,
+    }
+}
+
+/// Loads a model file: `.tkm` (the book's format) for now.
+pub fn load_model(path: &Path) -> Result<Loaded> {
+    let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).unwrap_or_default();
+    match ext.as_str() {
+        "tkm" => load_tkm_scene(path),
+        _ => Err(Error::Invalid { path: path.to_path_buf(), msg: format!("unsupported model format '.{ext}' (kagami reads .tkm)") }),
+    }
+}
+
+fn load_tkm_scene(path: &Path) -> Result<Loaded> {
+    let model = tkm::load_tkm(path)?;
+    let instances = model.parts.iter().map(|&(mesh, material)| Instance { mesh, material, model_to_world: Mat4::IDENTITY }).collect();
+    let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let mut scene = Scene {
+        name,
+        meshes: model.meshes,
+        materials: model.materials,
+        instances,
+        camera: Camera { eye: Vec3::Z, target: Vec3::ZERO, up: Vec3::Y, fov_y_deg: BOOK_FOV_Y_DEG, near: BOOK_NEAR, far: BOOK_FAR },
+        lights: book_07_02_lights(),
+        ambient: Vec3::splat(0.4),
+    };
+    // The book's models face the book's camera at +Z of its left-handed world: -Z here.
+    scene.camera = frame_camera(&scene, Vec3::NEG_Z, BOOK_FOV_Y_DEG);
+    Ok(Loaded { scene, warnings: model.warnings })
+}
