@@ -212,9 +212,12 @@ pub struct ErrorStats {
     pub max_rel: f64,
     /// Records whose GPU value is NaN or infinite.
     pub non_finite: usize,
+    /// The record with the largest error among those outside the bound.
     /// Records outside the bound (relative above `REL_FLOOR`, absolute below it).
     pub violations: usize,
     pub worst_record: Option<usize>,
+    /// Records where the input-rounding spread exceeds the plain bound (ill-conditioned).
+    pub ill_conditioned: usize,
 }
 
 /// Values whose mirror magnitude exceeds this are judged relatively, smaller ones absolutely.
@@ -225,13 +228,80 @@ pub const MAX_REL: f64 = 1e-4;
 /// Below REL_FLOOR: 1e-6 absolute, a thousandth of the floor.
 pub const MAX_ABS: f64 = 1e-6;
 
-/// Compares GPU outputs with the mirror, per output.
+/// fp32 unit round-off, 2^-24.
+pub const UNIT_ROUNDOFF: f64 = f32::EPSILON as f64 / 2.0;
+/// The shader normalizes L, V and N in fp32, which moves each by up to about one unit
+/// round-off per component: the mirror is re-evaluated with L and V turned by this
+/// many round-offs in two perpendicular directions each.
+const ROUNDING_TURN_ULPS: f64 = 4.0;
+/// The spread of those re-evaluations is a first-order estimate of what fp32 rounding
+/// of the inputs can do; this margin covers the curvature it misses.
+const ROUNDING_SPREAD_MARGIN: f64 = 2.0;
+
+fn turned(v: Vec4, axis: DVec3, angle: f64) -> Vec4 {
+    let dv = d(v.truncate());
+    let len = dv.length();
+    if len == 0.0 {
+        return v;
+    }
+    let u = dv / len;
+    let a = (axis - u * axis.dot(u)).normalize_or_zero();
+    ((u * angle.cos() + a * angle.sin()) * len).as_vec3().extend(v.w)
+}
+
+/// How much the mirror's outputs move when L and V are turned by a few fp32 round-offs:
+/// where the model is ill-conditioned (L ≈ −V makes H = normalize(L+V) lose most of its
+/// digits: the grazing mirror configuration) no fp32 evaluation can do better.
+pub fn rounding_spread(p: &ProbeIn) -> [f64; PROBE_OUTPUTS] {
+    let base = mirror(p);
+    let mut spread = [0.0f64; PROBE_OUTPUTS];
+    let angle = ROUNDING_TURN_ULPS * UNIT_ROUNDOFF;
+    for axis in [DVec3::X, DVec3::Y, DVec3::Z] {
+        for which in 0..2 {
+            let mut q = *p;
+            if which == 0 {
+                q.l = turned(p.l, axis, angle);
+            } else {
+                q.v = turned(p.v, axis, angle);
+            }
+            // Only the vector inputs move; the scalar terms read `dots` and `params`.
+            for (s, (a, b)) in spread.iter_mut().zip(mirror(&q).iter().zip(base.iter())) {
+                *s = s.max((a - b).abs());
+            }
+        }
+    }
+    // The rounding of normalize() also changes the lengths of l and v by about ε, which
+    // moves l + v along l and v themselves: a turn cannot show that, and the mirror's own
+    // normalization would undo a scaled input. So the corrected BRDF (which takes l and
+    // v as given) is evaluated with each scaled by 1 ± a few round-offs.
+    let (n, l, v) = (d(p.n.truncate()).normalize_or_zero(), d(p.l.truncate()).normalize_or_zero(), d(p.v.truncate()).normalize_or_zero());
+    let nol = n.dot(l);
+    if nol > 0.0 {
+        let albedo = d(p.albedo.truncate());
+        let (metallic, smooth) = (p.params.z as f64, p.params.y as f64);
+        let eval = |l: DVec3, v: DVec3| brdf::BRDF_Standard(n, l, v, albedo, metallic, smooth) * nol * p.l.w as f64;
+        let centre = eval(l, v);
+        let k = 8 + 3 * ShadingModel::Standard.id() as usize;
+        for (sl, sv) in [(1.0, 0.0), (-1.0, 0.0), (0.0, 1.0), (0.0, -1.0)] {
+            let f = eval(l * (1.0 + sl * angle), v * (1.0 + sv * angle));
+            for c in 0..3 {
+                spread[k + c] = spread[k + c].max((f[c] - centre[c]).abs());
+            }
+        }
+    }
+    spread
+}
+
+/// Compares GPU outputs with the mirror, per output: an error passes when it is within
+/// MAX_REL (or MAX_ABS below REL_FLOOR) plus the input-rounding spread.
 pub fn compare(inputs: &[ProbeIn], gpu: &[f32]) -> Vec<ErrorStats> {
     let names = output_names();
     let mut stats: Vec<ErrorStats> = names.into_iter().map(|name| ErrorStats { name, ..Default::default() }).collect();
     for (i, p) in inputs.iter().enumerate() {
         let want = mirror(p);
+        let spread = rounding_spread(p);
         for (k, st) in stats.iter_mut().enumerate() {
+            let slack = ROUNDING_SPREAD_MARGIN * spread[k];
             let got = gpu[i * PROBE_OUTPUTS + k] as f64;
             let w = want[k];
             if !got.is_finite() {
@@ -240,16 +310,21 @@ pub fn compare(inputs: &[ProbeIn], gpu: &[f32]) -> Vec<ErrorStats> {
                 continue;
             }
             let abs = (got - w).abs();
-            let bad = if w.abs() > REL_FLOOR {
+            let (bad, worst) = if w.abs() > REL_FLOOR {
                 let rel = abs / w.abs();
+                let worst = rel > st.max_rel;
                 st.max_rel = st.max_rel.max(rel);
-                rel > MAX_REL
+                (abs > MAX_REL * w.abs() + slack, worst)
             } else {
+                let worst = abs > st.max_abs;
                 st.max_abs = st.max_abs.max(abs);
-                abs > MAX_ABS
+                (abs > MAX_ABS + slack, worst)
             };
+            if slack > MAX_REL * w.abs().max(REL_FLOOR) {
+                st.ill_conditioned += 1;
+            }
             if bad {
-                if st.violations == 0 {
+                if worst || st.worst_record.is_none() {
                     st.worst_record = Some(i);
                 }
                 st.violations += 1;

@@ -2,6 +2,7 @@
 //! Headless and windowed rendering differ only in the target they draw into.
 
 pub mod gpu;
+pub mod present;
 mod resources;
 
 pub use resources::{ColorMode, SceneResources, UploadStats};
@@ -156,6 +157,18 @@ impl Renderer {
 
     pub fn material_layout(&self) -> &DescriptorSetLayout {
         &self.material_layout
+    }
+
+    /// Swaps in new forward-pass shader code (hot reload) and drops every pipeline; the
+    /// next `prepare` rebuilds them. On error the old modules and pipelines stay. The
+    /// caller makes sure no submitted frame still uses the old pipelines.
+    pub fn replace_shaders(&mut self, vertex_spv: &[u8], fragment_spv: &[u8]) -> Result<()> {
+        let vertex = ShaderModule::new(&self.device, "mesh.vert", vertex_spv)?;
+        let fragment = ShaderModule::new(&self.device, "mesh.frag", fragment_spv)?;
+        self.pipelines.clear();
+        self.vertex = vertex;
+        self.fragment = fragment;
+        Ok(())
     }
 
     /// Builds the pipeline for `key` unless it exists. Returns whether it was built.

@@ -1,1 +1,511 @@
-//! placeholder
+//! glTF 2.0 (`.gltf` with external or `data:` buffers, `.glb`) into kagami's scene types.
+//!
+//! The `gltf` crate parses and validates the JSON (every index in range, enums known);
+//! everything that touches bytes is done here, so that each range is checked with a
+//! message naming the accessor, the buffer view and the sizes. Images are decoded with
+//! `image`, not through the crate's `import` (it would bring a second `image`).
+//!
+//! World. glTF is right-handed, +Y up, metres, counter-clockwise front faces: kagami's
+//! own convention, so nothing is converted. UV (0, 0) is the image's top-left corner in
+//! both.
+//!
+//! Materials map onto the t0–t2 convention (see `gltf_material.rs`); what kagami does
+//! not shade yet (occlusion, emissive, samplers, normal scale) is kept in
+//! `GltfScene::extras`, one entry per material.
+
+use super::{Camera, DirectionalLight, Error, Instance, Material, Mesh, Result};
+use glam::{Mat4, Vec3};
+use gltf::accessor::{DataType, Dimensions};
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+#[path = "gltf_material.rs"]
+mod material;
+#[path = "gltf_mesh.rs"]
+mod mesh;
+#[doc(hidden)]
+#[path = "gltf_testgen.rs"]
+pub mod testgen;
+
+pub use material::{Filter, MaterialExtras, SamplerDesc, Wrap};
+
+/// Extensions a file may list in `extensionsRequired`. Any other one there is an error:
+/// the file says it cannot be drawn right without it.
+pub const SUPPORTED_REQUIRED_EXTENSIONS: &[&str] = &["KHR_lights_punctual", "KHR_materials_emissive_strength"];
+
+/// An accessor without a buffer view reads as zeros; past this many elements it is
+/// refused, since nothing in the file bounds the allocation it asks for.
+pub const MAX_ELEMENTS_WITHOUT_DATA: usize = 1 << 20;
+
+/// What a glTF file's default scene contains, in kagami's types.
+#[derive(Clone, Debug)]
+pub struct GltfScene {
+    /// One per drawn primitive (shared by every node that uses the glTF mesh).
+    pub meshes: Vec<Mesh>,
+    /// One per glTF material, in file order, then one for primitives without a material.
+    pub materials: Vec<Material>,
+    /// `extras[i]` is what `materials[i]` does not hold yet.
+    pub extras: Vec<MaterialExtras>,
+    pub instances: Vec<Instance>,
+    pub cameras: Vec<Camera>,
+    pub lights: Vec<DirectionalLight>,
+    pub warnings: Vec<String>,
+    /// World-space (min, max) of every drawn vertex; both zero when nothing is drawn.
+    pub bounds: (Vec3, Vec3),
+}
+
+/// Reads and loads a `.gltf` or `.glb` file; relative URIs resolve against its folder.
+pub fn load_gltf(path: &Path) -> Result<GltfScene> {
+    let bytes = std::fs::read(path).map_err(|source| Error::Io { path: path.to_path_buf(), source })?;
+    let base = path.parent().unwrap_or(Path::new(""));
+    load_gltf_slice(&bytes, base, path)
+}
+
+/// Loads glTF JSON or GLB bytes. Relative URIs resolve against `base`;
+/// `path_for_messages` names the file in errors and warnings.
+pub fn load_gltf_slice(bytes: &[u8], base: &Path, path_for_messages: &Path) -> Result<GltfScene> {
+    let cx = Cx {
+        path: path_for_messages.to_path_buf(),
+        base: base.to_path_buf(),
+        model: path_for_messages.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default(),
+    };
+    let parsed = gltf::Gltf::from_slice_without_validation(bytes).map_err(|e| cx.invalid(parse_message(&e)))?;
+    let json = parsed.document.into_json();
+    check_extensions(&cx, &json)?;
+    let doc = gltf::Document::from_json(json).map_err(|e| cx.invalid(parse_message(&e)))?;
+    let buffers = load_buffers(&cx, &doc, parsed.blob)?;
+    let mut warnings = Vec::new();
+    for ext in doc.extensions_used() {
+        if !SUPPORTED_REQUIRED_EXTENSIONS.contains(&ext) {
+            warnings.push(format!("{}: extension {ext} is used but not supported; ignored", cx.model));
+        }
+    }
+    let data = Data { cx: &cx, buffers: &buffers };
+    let (materials, extras, material_warnings) = material::load_all(&data, &doc);
+    warnings.extend(material_warnings);
+    let mut walk = Walk {
+        data: &data,
+        materials_with_normal_maps: doc.materials().map(|m| m.normal_texture().is_some()).collect(),
+        default_material: materials.len() - 1,
+        meshes: Vec::new(),
+        primitive_meshes: HashMap::new(),
+        instances: Vec::new(),
+        cameras: Vec::new(),
+        lights: Vec::new(),
+        warnings,
+    };
+    walk.scene(&doc)?;
+    let bounds = world_bounds(&walk.meshes, &walk.instances);
+    Ok(GltfScene {
+        meshes: walk.meshes,
+        materials,
+        extras,
+        instances: walk.instances,
+        cameras: walk.cameras,
+        lights: walk.lights,
+        warnings: walk.warnings,
+        bounds,
+    })
+}
+
+/// The file being loaded, for messages and relative URIs.
+struct Cx {
+    path: PathBuf,
+    base: PathBuf,
+    model: String,
+}
+
+impl Cx {
+    fn invalid(&self, msg: String) -> Error {
+        Error::Invalid { path: self.path.clone(), msg }
+    }
+}
+
+fn parse_message(e: &gltf::Error) -> String {
+    match e {
+        gltf::Error::Deserialize(e) => format!("malformed glTF JSON: {e}"),
+        gltf::Error::Binary(e) => format!("malformed GLB container: {e}"),
+        gltf::Error::Validation(problems) => {
+            let shown: Vec<String> = problems.iter().take(5).map(|(path, what)| format!("{path}: {what}")).collect();
+            let more = if problems.len() > 5 { format!(" (and {} more)", problems.len() - 5) } else { String::new() };
+            format!("invalid glTF: {}{more}", shown.join("; "))
+        }
+        other => format!("could not be parsed as glTF: {other}"),
+    }
+}
+
+fn check_extensions(cx: &Cx, json: &gltf::json::Root) -> Result<()> {
+    let missing: Vec<&str> = json
+        .extensions_required
+        .iter()
+        .map(String::as_str)
+        .filter(|e| !SUPPORTED_REQUIRED_EXTENSIONS.contains(e))
+        .collect();
+    if missing.is_empty() {
+        return Ok(());
+    }
+    Err(cx.invalid(format!(
+        "requires extension {}, which kagami does not support (supported: {}); re-export the file without it",
+        missing.join(", "),
+        SUPPORTED_REQUIRED_EXTENSIONS.join(", ")
+    )))
+}
+
+/// Every buffer's bytes, at least `byteLength` long each.
+fn load_buffers(cx: &Cx, doc: &gltf::Document, mut blob: Option<Vec<u8>>) -> Result<Vec<Vec<u8>>> {
+    let mut out = Vec::with_capacity(doc.buffers().len());
+    for buffer in doc.buffers() {
+        let i = buffer.index();
+        let (bytes, name) = match buffer.source() {
+            gltf::buffer::Source::Bin => match blob.take() {
+                Some(b) => (b, "the GLB binary chunk".to_string()),
+                None => {
+                    return Err(cx.invalid(format!("buffer {i} refers to a GLB binary chunk, which this file lacks")))
+                }
+            },
+            gltf::buffer::Source::Uri(uri) => match uri.strip_prefix("data:") {
+                Some(data) => {
+                    let bytes = decode_data_uri(data).map_err(|why| cx.invalid(format!("buffer {i}: data URI {why}")))?;
+                    (bytes, "its data URI".to_string())
+                }
+                None => {
+                    let file = resolve_uri(&cx.base, uri);
+                    let bytes = std::fs::read(&file).map_err(|source| Error::Io { path: file.clone(), source })?;
+                    (bytes, file.display().to_string())
+                }
+            },
+        };
+        if bytes.len() < buffer.length() {
+            return Err(cx.invalid(format!(
+                "buffer {i}: byteLength is {} but {name} holds only {} bytes (truncated?)",
+                buffer.length(),
+                bytes.len()
+            )));
+        }
+        out.push(bytes);
+    }
+    Ok(out)
+}
+
+/// The file a relative URI names: percent-decoded, relative to `base`.
+fn resolve_uri(base: &Path, uri: &str) -> PathBuf {
+    base.join(String::from_utf8_lossy(&percent_decode(uri)).as_ref())
+}
+
+fn percent_decode(s: &str) -> Vec<u8> {
+    let bytes = s.as_bytes();
+    let mut out = Vec::with_capacity(bytes.len());
+    let mut i = 0;
+    while i < bytes.len() {
+        let hex = |k: usize| bytes.get(k).and_then(|&b| (b as char).to_digit(16));
+        match (bytes[i], hex(i + 1), hex(i + 2)) {
+            (b'%', Some(h), Some(l)) => {
+                out.push((h * 16 + l) as u8);
+                i += 3;
+            }
+            (b, _, _) => {
+                out.push(b);
+                i += 1;
+            }
+        }
+    }
+    out
+}
+
+/// The bytes of a `data:` URI (the part after `data:`), base64 or percent-encoded.
+fn decode_data_uri(data: &str) -> std::result::Result<Vec<u8>, String> {
+    let (header, payload) = data.split_once(',').ok_or("has no ',' before its data")?;
+    if !header.ends_with(";base64") {
+        return Ok(percent_decode(payload));
+    }
+    let mut out = Vec::with_capacity(payload.len() / 4 * 3);
+    let (mut acc, mut bits) = (0u32, 0u32);
+    for (k, c) in payload.bytes().enumerate() {
+        let v = match c {
+            b'A'..=b'Z' => c - b'A',
+            b'a'..=b'z' => c - b'a' + 26,
+            b'0'..=b'9' => c - b'0' + 52,
+            b'+' | b'-' => 62,
+            b'/' | b'_' => 63,
+            b'=' => break,
+            _ => return Err(format!("has the byte {c:#04x} at {k}, which is not base64")),
+        };
+        acc = (acc << 6) | v as u32;
+        bits += 6;
+        if bits >= 8 {
+            bits -= 8;
+            out.push((acc >> bits) as u8);
+        }
+    }
+    Ok(out)
+}
+
+/// Checked access to the file's bytes.
+struct Data<'a> {
+    cx: &'a Cx,
+    buffers: &'a [Vec<u8>],
+}
+
+impl Data<'_> {
+    fn view_bytes(&self, view: &gltf::buffer::View, what: &str) -> Result<&[u8]> {
+        let data = &self.buffers[view.buffer().index()];
+        match view.offset().checked_add(view.length()) {
+            Some(end) if end <= data.len() => Ok(&data[view.offset()..end]),
+            _ => Err(self.cx.invalid(format!(
+                "{what}: buffer view {} (bytes {}.., {} long) runs past the end of buffer {} ({} bytes)",
+                view.index(),
+                view.offset(),
+                view.length(),
+                view.buffer().index(),
+                data.len()
+            ))),
+        }
+    }
+
+    /// `count` elements of `elem` bytes, `stride` apart from `offset`, tightly packed.
+    fn strided(&self, bytes: &[u8], offset: usize, stride: usize, elem: usize, count: usize, what: &str) -> Result<Vec<u8>> {
+        if count == 0 {
+            return Ok(Vec::new());
+        }
+        let need = (count - 1).checked_mul(stride).and_then(|n| n.checked_add(elem)).and_then(|n| n.checked_add(offset));
+        if need.is_none_or(|n| n > bytes.len()) {
+            let need = need.map_or("more than 2^64".to_string(), |n| n.to_string());
+            return Err(self.cx.invalid(format!(
+                "{what}: {count} elements of {elem} bytes, {stride} apart from offset {offset}, need {need} bytes but the buffer view has {}",
+                bytes.len()
+            )));
+        }
+        let mut out = Vec::with_capacity(count * elem);
+        for i in 0..count {
+            out.extend_from_slice(&bytes[offset + i * stride..][..elem]);
+        }
+        Ok(out)
+    }
+
+    /// An accessor's elements, tightly packed, sparse substitution applied.
+    fn packed(&self, acc: &gltf::Accessor, what: &str) -> Result<Vec<u8>> {
+        let (elem, count) = (acc.size(), acc.count());
+        let mut out = match acc.view() {
+            None if count > MAX_ELEMENTS_WITHOUT_DATA => {
+                return Err(self.cx.invalid(format!(
+                    "{what}: has no buffer view and claims {count} elements; at most {MAX_ELEMENTS_WITHOUT_DATA} are accepted without data"
+                )))
+            }
+            None => vec![0u8; count * elem],
+            Some(view) => {
+                let stride = view.stride().unwrap_or(elem);
+                if stride < elem {
+                    return Err(self.cx.invalid(format!(
+                        "{what}: byteStride {stride} of buffer view {} is less than the element size {elem}",
+                        view.index()
+                    )));
+                }
+                self.strided(self.view_bytes(&view, what)?, acc.offset(), stride, elem, count, what)?
+            }
+        };
+        if let Some(sparse) = acc.sparse() {
+            let n = sparse.count();
+            let (ind, val) = (sparse.indices(), sparse.values());
+            let isize = match ind.index_type() {
+                gltf::accessor::sparse::IndexType::U8 => 1,
+                gltf::accessor::sparse::IndexType::U16 => 2,
+                gltf::accessor::sparse::IndexType::U32 => 4,
+            };
+            let what_i = format!("{what} sparse indices");
+            let ib = self.strided(self.view_bytes(&ind.view(), &what_i)?, ind.offset(), isize, isize, n, &what_i)?;
+            let what_v = format!("{what} sparse values");
+            let vb = self.strided(self.view_bytes(&val.view(), &what_v)?, val.offset(), elem, elem, n, &what_v)?;
+            for (k, target) in ib.chunks_exact(isize).enumerate() {
+                let mut le = [0u8; 4];
+                le[..isize].copy_from_slice(target);
+                let t = u32::from_le_bytes(le) as usize;
+                if t >= count {
+                    return Err(self.cx.invalid(format!("{what}: sparse index {t} is past the accessor's {count} elements")));
+                }
+                out[t * elem..][..elem].copy_from_slice(&vb[k * elem..][..elem]);
+            }
+        }
+        Ok(out)
+    }
+
+    fn check_dims(&self, acc: &gltf::Accessor, dims: Dimensions, what: &str) -> Result<()> {
+        if acc.dimensions() != dims {
+            return Err(self.cx.invalid(format!("{what}: is {:?}, expected {dims:?}", acc.dimensions())));
+        }
+        Ok(())
+    }
+
+    /// Float components of a `dims` accessor, normalized integers scaled as glTF says.
+    fn floats(&self, acc: &gltf::Accessor, dims: Dimensions, what: &str) -> Result<Vec<f32>> {
+        self.check_dims(acc, dims, what)?;
+        let (ty, norm) = (acc.data_type(), acc.normalized());
+        let bytes = self.packed(acc, what)?;
+        Ok(bytes.chunks_exact(ty.size()).map(|c| component_f32(c, ty, norm)).collect())
+    }
+
+    fn indices(&self, acc: &gltf::Accessor, what: &str) -> Result<Vec<u32>> {
+        self.check_dims(acc, Dimensions::Scalar, what)?;
+        let ty = acc.data_type();
+        if !matches!(ty, DataType::U8 | DataType::U16 | DataType::U32) {
+            return Err(self.cx.invalid(format!("{what}: component type {ty:?}, expected an unsigned integer")));
+        }
+        let bytes = self.packed(acc, what)?;
+        Ok(bytes.chunks_exact(ty.size()).map(|c| c.iter().rev().fold(0u32, |v, &b| (v << 8) | b as u32)).collect())
+    }
+}
+
+fn component_f32(c: &[u8], ty: DataType, normalized: bool) -> f32 {
+    let scale = |v: f32, max: f32| if normalized { (v / max).max(-1.0) } else { v };
+    match (ty, c) {
+        (DataType::F32, &[a, b, c, d]) => f32::from_le_bytes([a, b, c, d]),
+        (DataType::U32, &[a, b, c, d]) => u32::from_le_bytes([a, b, c, d]) as f32,
+        (DataType::U16, &[a, b]) => scale(u16::from_le_bytes([a, b]) as f32, 65535.0),
+        (DataType::I16, &[a, b]) => scale(i16::from_le_bytes([a, b]) as f32, 32767.0),
+        (DataType::U8, &[a]) => scale(a as f32, 255.0),
+        (DataType::I8, &[a]) => scale(a as i8 as f32, 127.0),
+        _ => 0.0,
+    }
+}
+
+/// The scene graph walk: instances, cameras and lights with world transforms.
+struct Walk<'a> {
+    data: &'a Data<'a>,
+    materials_with_normal_maps: Vec<bool>,
+    default_material: usize,
+    meshes: Vec<Mesh>,
+    /// (glTF mesh, primitive) → kagami mesh; `None` when the primitive was skipped.
+    primitive_meshes: HashMap<(usize, usize), Option<usize>>,
+    instances: Vec<Instance>,
+    cameras: Vec<Camera>,
+    lights: Vec<DirectionalLight>,
+    warnings: Vec<String>,
+}
+
+impl Walk<'_> {
+    fn warn(&mut self, msg: String) {
+        self.warnings.push(format!("{}: {msg}", self.data.cx.model));
+    }
+
+    /// The default scene, else scene 0, else every node that is no node's child.
+    fn scene(&mut self, doc: &gltf::Document) -> Result<()> {
+        let roots: Vec<gltf::Node> = match doc.default_scene().or_else(|| doc.scenes().next()) {
+            Some(scene) => scene.nodes().collect(),
+            None => {
+                let mut child = vec![false; doc.nodes().len()];
+                doc.nodes().flat_map(|n| n.children()).for_each(|c| child[c.index()] = true);
+                doc.nodes().filter(|n| !child[n.index()]).collect()
+            }
+        };
+        // Iterative, with a visited mark: a cyclic or shared hierarchy (both invalid
+        // glTF that the crate does not reject) can neither recurse forever nor blow up.
+        let mut visited = vec![false; doc.nodes().len()];
+        let mut stack: Vec<(gltf::Node, Mat4)> = roots.into_iter().rev().map(|n| (n, Mat4::IDENTITY)).collect();
+        while let Some((node, parent)) = stack.pop() {
+            let i = node.index();
+            if std::mem::replace(&mut visited[i], true) {
+                self.warn(format!("node {i} is reached twice in the scene graph (cycle or shared child); skipped the second time"));
+                continue;
+            }
+            let world = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
+            if !world.is_finite() {
+                self.warn(format!("node {i}: world transform is not finite; node and children skipped"));
+                continue;
+            }
+            self.node(&node, world)?;
+            let children: Vec<gltf::Node> = node.children().collect();
+            stack.extend(children.into_iter().rev().map(|c| (c, world)));
+        }
+        Ok(())
+    }
+
+    fn node(&mut self, node: &gltf::Node, world: Mat4) -> Result<()> {
+        let i = node.index();
+        if let Some(gmesh) = node.mesh() {
+            for prim in gmesh.primitives() {
+                let key = (gmesh.index(), prim.index());
+                let material = prim.material().index();
+                let mesh = match self.primitive_meshes.get(&key) {
+                    Some(&m) => m,
+                    None => {
+                        let normal_mapped = material.is_some_and(|m| self.materials_with_normal_maps[m]);
+                        let built = mesh::build(self.data, &prim, gmesh.index(), gmesh.name(), normal_mapped)?;
+                        self.warnings.extend(built.warnings);
+                        let index = built.mesh.map(|m| {
+                            self.meshes.push(m);
+                            self.meshes.len() - 1
+                        });
+                        self.primitive_meshes.insert(key, index);
+                        index
+                    }
+                };
+                if let Some(mesh) = mesh {
+                    let material = material.unwrap_or(self.default_material);
+                    self.instances.push(Instance { mesh, material, model_to_world: world });
+                }
+            }
+        }
+        if let Some(camera) = node.camera() {
+            match camera.projection() {
+                gltf::camera::Projection::Perspective(p) => match perspective_camera(world, p.yfov(), p.znear(), p.zfar()) {
+                    Some(c) => self.cameras.push(c),
+                    None => self.warn(format!("camera {} on node {i}: degenerate (yfov {}, znear {}, or axes); skipped", camera.index(), p.yfov(), p.znear())),
+                },
+                gltf::camera::Projection::Orthographic(_) => {
+                    self.warn(format!("camera {} on node {i}: orthographic cameras are not supported; skipped", camera.index()))
+                }
+            }
+        }
+        if let Some(light) = node.light() {
+            use gltf::khr_lights_punctual::Kind;
+            match light.kind() {
+                Kind::Directional => {
+                    // glTF lights shine along the node's -Z; intensity (lux) times colour
+                    // gives the radiance scale kagami multiplies its BRDF by, unconverted.
+                    let direction = world.transform_vector3(Vec3::NEG_Z).normalize_or_zero();
+                    let color = Vec3::from(light.color()) * light.intensity();
+                    if direction == Vec3::ZERO || !color.is_finite() {
+                        self.warn(format!("light {} on node {i}: degenerate direction or colour; skipped", light.index()));
+                    } else {
+                        self.lights.push(DirectionalLight { direction, color });
+                    }
+                }
+                Kind::Point => self.warn(format!("light {} on node {i}: point lights are not supported yet; skipped", light.index())),
+                Kind::Spot { .. } => self.warn(format!("light {} on node {i}: spot lights are not supported yet; skipped", light.index())),
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Far plane used when the file gives none (glTF's infinite projection), as a multiple of near.
+pub const FAR_OVER_NEAR_WHEN_INFINITE: f32 = 1.0e5;
+
+fn perspective_camera(world: Mat4, yfov: f32, znear: f32, zfar: Option<f32>) -> Option<Camera> {
+    let eye = world.transform_point3(Vec3::ZERO);
+    let forward = world.transform_vector3(Vec3::NEG_Z).normalize_or_zero();
+    let up = world.transform_vector3(Vec3::Y).normalize_or_zero();
+    let far = zfar.unwrap_or(znear * FAR_OVER_NEAR_WHEN_INFINITE);
+    let ok = yfov > 0.0 && yfov < std::f32::consts::PI && znear > 0.0 && far > znear && far.is_finite();
+    let axes = forward != Vec3::ZERO && up != Vec3::ZERO && forward.cross(up).length() > 1e-4;
+    (ok && axes && eye.is_finite()).then(|| Camera { eye, target: eye + forward, up, fov_y_deg: yfov.to_degrees(), near: znear, far })
+}
+
+fn world_bounds(meshes: &[Mesh], instances: &[Instance]) -> (Vec3, Vec3) {
+    let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
+    for inst in instances {
+        for v in &meshes[inst.mesh].vertices {
+            let p = inst.model_to_world.transform_point3(v.position);
+            lo = lo.min(p);
+            hi = hi.max(p);
+        }
+    }
+    if lo.x > hi.x {
+        (Vec3::ZERO, Vec3::ZERO)
+    } else {
+        (lo, hi)
+    }
+}
+
+#[cfg(test)]
+#[path = "gltf_tests.rs"]
+mod tests;

@@ -126,6 +126,14 @@ impl Transition {
     };
 }
 
+impl<'a> CommandRecorder<'a> {
+    /// A recorder for `cmd`, which must be in the recording state (for other vk/ types
+    /// that own command buffers, such as the window's per-frame commands).
+    pub(crate) fn from_raw(device: &'a Arc<Device>, cmd: vk::CommandBuffer) -> CommandRecorder<'a> {
+        CommandRecorder { device, cmd }
+    }
+}
+
 impl CommandRecorder<'_> {
     pub fn raw(&self) -> vk::CommandBuffer {
         self.cmd
@@ -272,6 +280,12 @@ impl CommandRecorder<'_> {
     pub fn draw_indexed(&mut self, index_count: u32, first_index: u32) {
         // SAFETY: recording inside a render pass instance with a bound pipeline.
         unsafe { self.device.raw.cmd_draw_indexed(self.cmd, index_count, 1, first_index, 0, 0) };
+    }
+
+    /// A non-indexed draw of `vertex_count` vertices (a fullscreen triangle, say).
+    pub fn draw(&mut self, vertex_count: u32) {
+        // SAFETY: recording inside a render pass instance with a bound pipeline.
+        unsafe { self.device.raw.cmd_draw(self.cmd, vertex_count, 1, 0, 0) };
     }
 
     pub fn dispatch(&mut self, x: u32, y: u32, z: u32) {

@@ -11,6 +11,9 @@ mod instance;
 mod pipeline;
 mod query;
 pub mod target;
+pub mod frame;
+pub mod surface;
+pub mod swapchain;
 
 pub use buffer::Buffer;
 pub use commands::{CommandRecorder, Submitter, Transition};
@@ -21,6 +24,9 @@ pub use instance::{Instance, InstanceDesc, MessageCounts};
 pub use pipeline::{GraphicsPipeline, GraphicsPipelineDesc, PipelineLayout, ShaderModule, SpecConstants, ComputePipeline};
 pub use query::TimestampPool;
 pub use target::{OffscreenTarget, ColorFormat, Readback};
+pub use frame::{FrameSlot, Semaphore};
+pub use surface::Surface;
+pub use swapchain::{Acquired, PresentMode, Swapchain};
 
 pub use ash::vk::Format;
 

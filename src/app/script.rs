@@ -1,0 +1,154 @@
+//! Replayed input for tests and demos (`--script FILE`): one command per line,
+//! `at FRAME COMMAND ARGS...`, `#` starts a comment. Frames count loop iterations,
+//! drawn or not (a minimized window counts frames without drawing them).
+
+use super::{Action, Error, Result};
+use crate::brdf::ShadingModel;
+use std::path::{Path, PathBuf};
+
+/// What a script line does.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Step {
+    /// Something a person could do with keyboard, mouse or window.
+    Act(Action),
+    /// Hold the frame counter (frames keep drawing) until the file exists.
+    WaitFile(PathBuf),
+    /// Hold the frame counter until the shader watcher has finished a reload attempt
+    /// (successful or not) that it started after the previous wait-reload.
+    WaitReload,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Event {
+    pub frame: u64,
+    pub step: Step,
+}
+
+/// A parsed script, in frame order (lines of one frame keep their order).
+#[derive(Clone, Debug, Default)]
+pub struct Script {
+    events: Vec<Event>,
+    next: usize,
+}
+
+pub const HELP: &str = "\
+Script commands (one per line: `at FRAME COMMAND`):
+  orbit YAW PITCH     orbit the camera about its target (degrees)
+  dolly FACTOR        multiply the camera's distance to its target
+  pan DX DY           pan by DX, DY pixels
+  lights DEGREES      rotate every light about Y
+  next-model          switch to the next SCENE (camera reset)
+  shading N|NAME      1 lambert, 2 simple, 3 disney, 4 standard
+  color               toggle book/linear colour
+  reset-camera        the scene's own camera
+  resize WxH          resize the window
+  minimize | restore  zero-size (nothing drawn) and back
+  screenshot PATH     write the frame drawn at this frame as PNG
+  wait-file PATH      hold the frame count until PATH exists (30 s at most)
+  wait-reload         hold until the shader watcher finished its next reload
+  quit                exit (status 0)";
+
+fn parse_step(cmd: &str, args: &[&str]) -> std::result::Result<Step, String> {
+    let num = |i: usize| -> std::result::Result<f32, String> {
+        let s = args.get(i).ok_or_else(|| format!("{cmd} needs {} argument(s)", i + 1))?;
+        s.parse::<f32>().ok().filter(|v| v.is_finite()).ok_or_else(|| format!("'{s}' is not a number"))
+    };
+    let path = || -> std::result::Result<PathBuf, String> { args.first().map(PathBuf::from).ok_or_else(|| format!("{cmd} needs a path")) };
+    let act = Step::Act;
+    Ok(match cmd {
+        "orbit" => act(Action::Orbit { yaw_deg: num(0)?, pitch_deg: num(1)? }),
+        "dolly" => act(Action::Dolly(num(0)?)),
+        "pan" => act(Action::Pan { dx: num(0)?, dy: num(1)? }),
+        "lights" => act(Action::RotateLights(num(0)?)),
+        "next-model" => act(Action::NextModel),
+        "shading" => {
+            let a = args.first().ok_or("shading needs 1-4 or a model name")?;
+            let model = match *a {
+                "1" => ShadingModel::Lambert,
+                "2" => ShadingModel::Simple,
+                "3" => ShadingModel::Disney,
+                "4" => ShadingModel::Standard,
+                name => name.parse()?,
+            };
+            act(Action::Shading(model))
+        }
+        "color" | "colour" => act(Action::ToggleColor),
+        "reset-camera" => act(Action::ResetCamera),
+        "resize" => {
+            let (w, h) = crate::cli::args::parse_size(args.first().ok_or("resize needs WxH")?)?;
+            act(Action::Resize(w, h))
+        }
+        "minimize" => act(Action::Minimize),
+        "restore" => act(Action::Restore),
+        "screenshot" => act(Action::Screenshot(Some(path()?))),
+        "wait-file" => Step::WaitFile(path()?),
+        "wait-reload" => Step::WaitReload,
+        "quit" => act(Action::Quit),
+        _ => return Err(format!("unknown command '{cmd}'")),
+    })
+}
+
+impl Script {
+    pub fn parse(text: &str, file: &Path) -> Result<Script> {
+        let mut events = Vec::new();
+        for (n, line) in text.lines().enumerate() {
+            let line = line.split('#').next().unwrap_or("").trim();
+            if line.is_empty() {
+                continue;
+            }
+            let err = |msg: String| Error::Script { file: file.display().to_string(), line: n + 1, msg };
+            let words: Vec<&str> = line.split_whitespace().collect();
+            let (frame, cmd, args) = match words.as_slice() {
+                ["at", frame, cmd, args @ ..] => (frame, cmd, args),
+                _ => return Err(err("expected `at FRAME COMMAND ...`".into())),
+            };
+            let frame: u64 = frame.parse().map_err(|_| err(format!("'{frame}' is not a frame number")))?;
+            let step = parse_step(cmd, args).map_err(err)?;
+            events.push(Event { frame, step });
+        }
+        // Stable: lines of the same frame keep the file's order.
+        events.sort_by_key(|e| e.frame);
+        Ok(Script { events, next: 0 })
+    }
+
+    pub fn load(path: &Path) -> Result<Script> {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::Io { path: path.display().to_string(), msg: e.to_string() })?;
+        Script::parse(&text, path)
+    }
+
+    /// The next step due at or before `frame`, without consuming it.
+    pub fn peek(&self, frame: u64) -> Option<&Step> {
+        self.events.get(self.next).filter(|e| e.frame <= frame).map(|e| &e.step)
+    }
+
+    /// Consumes the step `peek` returned.
+    pub fn advance(&mut self) {
+        self.next += 1;
+    }
+
+    /// The last frame any step is scheduled at.
+    pub fn last_frame(&self) -> Option<u64> {
+        self.events.last().map(|e| e.frame)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parses_every_command_and_reports_bad_lines() {
+        let text = "# demo\nat 10 orbit 30 -5\nat 5 resize 640x480\nat 20 minimize\nat 30 restore\nat 40 next-model\n\
+                    at 50 shading 2\nat 51 shading disney\nat 60 color\nat 70 lights 45\nat 80 screenshot a.png\nat 81 wait-file f\nat 82 wait-reload\n";
+        let mut s = Script::parse(text, Path::new("t.script")).unwrap();
+        assert_eq!(s.peek(4), None);
+        assert_eq!(s.peek(5), Some(&Step::Act(Action::Resize(640, 480))));
+        s.advance();
+        assert_eq!(s.peek(10), Some(&Step::Act(Action::Orbit { yaw_deg: 30.0, pitch_deg: -5.0 })));
+        assert_eq!(s.last_frame(), Some(82));
+        let e = Script::parse("at 1 orbit 1 0\nat x orbit\n", Path::new("t.script")).unwrap_err();
+        assert_eq!(e.to_string(), "t.script:2: 'x' is not a frame number");
+        let e = Script::parse("at 3 fly\n", Path::new("t.script")).unwrap_err();
+        assert!(e.to_string().contains("unknown command 'fly'"), "{e}");
+    }
+}

@@ -1,0 +1,254 @@
+//! One glTF primitive → one kagami `Mesh`: attributes read and checked, normals and
+//! tangent frames completed so that no vertex carries a NaN or a zero vector.
+//!
+//! Tangent frame. kagami's shader perturbs with `N' = T*x + B*y + N*z`, (x, y, z) read
+//! from the normal map, so `B` must point where the map's green channel points. glTF
+//! normal maps are OpenGL-style: green = +Y = up in the image. Both glTF and kagami put
+//! UV (0, 0) at the image's top-left, so "up in the image" is -V, i.e. B ≈ -dP/dv (not
+//! the book's +dP/dv: its maps are Direct3D-style, green down). glTF defines exactly
+//! that vector as `B = cross(N, T.xyz) * T.w` for stored tangents, so we use it as is.
+//! MikkTSpace, given UVs, builds its bitangent along +dP/dv of what it is given; it is
+//! fed (u, 1 - v) so that its sign w matches what glTF exporters store (three.js gets
+//! the same by negating w), and B is then built with glTF's formula.
+
+use super::Data;
+use crate::scene::{Mesh, Result, Vertex};
+use gltf::accessor::Dimensions;
+use gltf::mesh::{Mode, Semantic};
+use glam::{Vec2, Vec3, Vec4};
+use std::collections::HashMap;
+
+pub(super) struct Built {
+    pub mesh: Option<Mesh>,
+    pub warnings: Vec<String>,
+}
+
+/// Cosine above which two MikkTSpace tangents of one vertex count as the same.
+const SAME_TANGENT_COS: f32 = 0.999;
+
+pub(super) fn build(
+    data: &Data,
+    prim: &gltf::Primitive,
+    mesh_index: usize,
+    mesh_name: Option<&str>,
+    normal_mapped: bool,
+) -> Result<Built> {
+    let who = format!("mesh {mesh_index} primitive {}", prim.index());
+    let mut warnings = Vec::new();
+    let mut warn = |msg: String| warnings.push(format!("{}: {who}: {msg}", data.cx.model));
+    if prim.mode() != Mode::Triangles {
+        warn(format!("mode {:?} is not supported (triangles only); skipped", prim.mode()));
+        return Ok(Built { mesh: None, warnings });
+    }
+    let attr = |sem: Semantic, dims: Dimensions, name: &str| -> Result<Option<Vec<f32>>> {
+        prim.get(&sem).map(|acc| data.floats(&acc, dims, &format!("{who} {name} (accessor {})", acc.index()))).transpose()
+    };
+    let Some(positions) = attr(Semantic::Positions, Dimensions::Vec3, "POSITION")? else {
+        warn("has no POSITION; skipped".into());
+        return Ok(Built { mesh: None, warnings });
+    };
+    let positions: Vec<Vec3> = positions.chunks_exact(3).map(Vec3::from_slice).collect();
+    let n = positions.len();
+    if let Some(bad) = positions.iter().position(|p| !p.is_finite()) {
+        warn(format!("vertex {bad} has a non-finite position {}; primitive skipped", positions[bad]));
+        return Ok(Built { mesh: None, warnings });
+    }
+    let count_check = |len: usize, name: &str| -> Result<()> {
+        if len == n {
+            return Ok(());
+        }
+        Err(data.cx.invalid(format!("{who}: {name} has {len} elements but POSITION has {n}")))
+    };
+    let normals = attr(Semantic::Normals, Dimensions::Vec3, "NORMAL")?
+        .map(|v| v.chunks_exact(3).map(Vec3::from_slice).collect::<Vec<_>>());
+    let mut uvs = attr(Semantic::TexCoords(0), Dimensions::Vec2, "TEXCOORD_0")?
+        .map(|v| v.chunks_exact(2).map(Vec2::from_slice).collect::<Vec<_>>());
+    let tangents = attr(Semantic::Tangents, Dimensions::Vec4, "TANGENT")?
+        .map(|v| v.chunks_exact(4).map(Vec4::from_slice).collect::<Vec<_>>());
+    normals.as_ref().map_or(Ok(()), |v| count_check(v.len(), "NORMAL"))?;
+    uvs.as_ref().map_or(Ok(()), |v| count_check(v.len(), "TEXCOORD_0"))?;
+    tangents.as_ref().map_or(Ok(()), |v| count_check(v.len(), "TANGENT"))?;
+    if let Some(uvs) = uvs.as_mut() {
+        let bad = uvs.iter_mut().filter(|uv| !uv.is_finite()).map(|uv| *uv = Vec2::ZERO).count();
+        if bad > 0 {
+            warn(format!("{bad} non-finite TEXCOORD_0 values replaced by (0, 0)"));
+        }
+    }
+
+    let mut indices = match prim.indices() {
+        Some(acc) => {
+            let what = format!("{who} indices (accessor {})", acc.index());
+            let idx = data.indices(&acc, &what)?;
+            if let Some(k) = idx.iter().position(|&i| i as usize >= n) {
+                return Err(data.cx.invalid(format!("{what}: index {k} has value {}, past the {n} vertices", idx[k])));
+            }
+            idx
+        }
+        None => (0..n as u32).collect(),
+    };
+    if indices.len() % 3 != 0 {
+        warn(format!("{} indices is not a multiple of 3; the last {} ignored", indices.len(), indices.len() % 3));
+        indices.truncate(indices.len() / 3 * 3);
+    }
+    if indices.is_empty() {
+        warn("has no triangles; skipped".into());
+        return Ok(Built { mesh: None, warnings });
+    }
+
+    let uv = |i: usize| uvs.as_ref().map_or(Vec2::ZERO, |u| u[i]);
+    let mut vertices: Vec<Vertex>;
+    let mut stored_tangents: Option<Vec<Vec4>> = None;
+    match &normals {
+        Some(normals) => {
+            vertices = (0..n).map(|i| Vertex { position: positions[i], normal: normals[i], uv: uv(i), ..Vertex::default() }).collect();
+            let fixed = repair_normals(&mut vertices, &indices);
+            if fixed > 0 {
+                warn(format!("{fixed} zero-length or non-finite normals replaced by the surrounding face normals"));
+            }
+            stored_tangents = tangents;
+        }
+        None => {
+            // Flat shading: every triangle gets its own three vertices and its face normal.
+            vertices = Vec::with_capacity(indices.len());
+            for tri in indices.chunks_exact(3) {
+                let [a, b, c] = [0, 1, 2].map(|k| positions[tri[k] as usize]);
+                let normal = face_normal(a, b, c).unwrap_or(Vec3::Z);
+                for &i in tri {
+                    vertices.push(Vertex { position: positions[i as usize], normal, uv: uv(i as usize), ..Vertex::default() });
+                }
+            }
+            stored_tangents = tangents.map(|t| indices.iter().map(|&i| t[i as usize]).collect());
+            indices = (0..vertices.len() as u32).collect();
+        }
+    }
+
+    let mut frames: Vec<Option<Vec4>> = match stored_tangents {
+        Some(t) => t.into_iter().map(Some).collect(),
+        None if normal_mapped && uvs.is_some() => mikktspace(&mut vertices, &mut indices),
+        None if normal_mapped => {
+            warn("has a normal map but no TEXCOORD_0; the normal map cannot be oriented".into());
+            vec![None; vertices.len()]
+        }
+        None => vec![None; vertices.len()],
+    };
+    frames.resize(vertices.len(), None);
+    let mut fallbacks = 0;
+    for (v, frame) in vertices.iter_mut().zip(frames) {
+        let (t, w) = match frame.map(|f| (orthogonal_unit(f.truncate(), v.normal), f.w)) {
+            Some((Some(t), w)) if w.is_finite() => (t, if w < 0.0 { -1.0 } else { 1.0 }),
+            other => {
+                fallbacks += usize::from(normal_mapped || other.is_some());
+                (v.normal.any_orthonormal_vector(), 1.0)
+            }
+        };
+        v.tangent = t;
+        v.binormal = v.normal.cross(t) * w;
+    }
+    if fallbacks > 0 {
+        warn(format!("{fallbacks} vertices had no usable tangent (degenerate UVs or tangents); an arbitrary frame is used"));
+    }
+    let name = match mesh_name {
+        Some(name) => format!("{name} primitive {}", prim.index()),
+        None => who.clone(),
+    };
+    Ok(Built { mesh: Some(Mesh { name, vertices, indices }), warnings })
+}
+
+fn face_normal(a: Vec3, b: Vec3, c: Vec3) -> Option<Vec3> {
+    let n = (b - a).cross(c - a);
+    // Tiny triangles: rescale before normalizing so that the cross product cannot underflow.
+    let n = if n.length_squared() < 1e-30 { ((b - a) * 1e10).cross((c - a) * 1e10) } else { n };
+    let n = n.normalize_or_zero();
+    (n != Vec3::ZERO && n.is_finite()).then_some(n)
+}
+
+/// `v` minus its component along `n`, normalized; `None` if nothing is left.
+fn orthogonal_unit(v: Vec3, n: Vec3) -> Option<Vec3> {
+    let t = (v - n * v.dot(n)).normalize_or_zero();
+    (t != Vec3::ZERO && t.is_finite()).then_some(t)
+}
+
+/// Normalizes stored normals; unusable ones become the sum of the face normals around
+/// the vertex, or +Z for a vertex in no proper triangle. Returns how many were replaced.
+fn repair_normals(vertices: &mut [Vertex], indices: &[u32]) -> usize {
+    let mut bad: Vec<bool> = vertices.iter().map(|v| !v.normal.is_finite() || v.normal.length_squared() < 1e-20).collect();
+    let count = bad.iter().filter(|&&b| b).count();
+    for v in vertices.iter_mut().zip(&bad).filter(|(_, &b)| !b).map(|(v, _)| v) {
+        v.normal = v.normal.normalize();
+    }
+    if count == 0 {
+        return 0;
+    }
+    let mut sums = vec![Vec3::ZERO; vertices.len()];
+    for tri in indices.chunks_exact(3) {
+        let [a, b, c] = [0, 1, 2].map(|k| vertices[tri[k] as usize].position);
+        if let Some(f) = face_normal(a, b, c) {
+            tri.iter().for_each(|&i| sums[i as usize] += f);
+        }
+    }
+    for (i, v) in vertices.iter_mut().enumerate() {
+        if std::mem::take(&mut bad[i]) {
+            let s = sums[i].normalize_or_zero();
+            v.normal = if s == Vec3::ZERO || !s.is_finite() { Vec3::Z } else { s };
+        }
+    }
+    count
+}
+
+struct Mikk<'a> {
+    vertices: &'a [Vertex],
+    indices: &'a [u32],
+    corners: Vec<Option<[f32; 4]>>,
+}
+
+impl bevy_mikktspace::Geometry for Mikk<'_> {
+    fn num_faces(&self) -> usize {
+        self.indices.len() / 3
+    }
+    fn num_vertices_of_face(&self, _face: usize) -> usize {
+        3
+    }
+    fn position(&self, face: usize, vert: usize) -> [f32; 3] {
+        self.vertices[self.indices[face * 3 + vert] as usize].position.into()
+    }
+    fn normal(&self, face: usize, vert: usize) -> [f32; 3] {
+        self.vertices[self.indices[face * 3 + vert] as usize].normal.into()
+    }
+    fn tex_coord(&self, face: usize, vert: usize) -> [f32; 2] {
+        let uv = self.vertices[self.indices[face * 3 + vert] as usize].uv;
+        [uv.x, 1.0 - uv.y] // see the module docs: V flipped so that w follows glTF
+    }
+    fn set_tangent(&mut self, t: Option<bevy_mikktspace::TangentSpace>, face: usize, vert: usize) {
+        self.corners[face * 3 + vert] = t.map(|t| t.tangent_encoded());
+    }
+}
+
+/// MikkTSpace tangents (xyz, w) per vertex. MikkTSpace answers per triangle corner; a
+/// vertex whose corners disagree (a UV seam or mirror) is split into copies.
+fn mikktspace(vertices: &mut Vec<Vertex>, indices: &mut [u32]) -> Vec<Option<Vec4>> {
+    let corners = {
+        let mut m = Mikk { vertices, indices, corners: vec![None; indices.len()] };
+        // The crate's error type has no variants: this cannot fail.
+        let _ = bevy_mikktspace::generate_tangents::<_, bevy_mikktspace::StdOps>(&mut m);
+        m.corners
+    };
+    let mut frames: Vec<Option<Vec4>> = vec![None; vertices.len()];
+    let mut copies: HashMap<(u32, [u32; 4]), u32> = HashMap::new();
+    for (c, t) in corners.into_iter().enumerate() {
+        let Some(t) = t.map(Vec4::from).filter(|t| t.is_finite()) else { continue };
+        let v = indices[c] as usize;
+        match frames[v] {
+            None => frames[v] = Some(t),
+            Some(f) if f.w == t.w && f.truncate().dot(t.truncate()) > SAME_TANGENT_COS => {}
+            Some(_) => {
+                let key = (indices[c], t.to_array().map(f32::to_bits));
+                indices[c] = *copies.entry(key).or_insert_with(|| {
+                    vertices.push(vertices[v]);
+                    frames.push(Some(t));
+                    (vertices.len() - 1) as u32
+                });
+            }
+        }
+    }
+    frames
+}
