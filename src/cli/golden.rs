@@ -60,8 +60,22 @@ fn load_manifest(path: &Path) -> Result<Vec<Case>, Failure> {
     serde_json::from_str(&text).map_err(|e| Failure::bad_input(format!("{}: {e}", path.display())))
 }
 
-fn render_args(case: &Case) -> Result<RenderArgs, Failure> {
-    let argv = ["kagami", "render"].into_iter().map(String::from).chain(case.args.iter().cloned());
+/// The book's assets: KAGAMI_BOOK_ASSETS, else `../shared/book-assets` beside the checkout.
+pub fn book_assets() -> Option<PathBuf> {
+    let candidates = [
+        std::env::var_os("KAGAMI_BOOK_ASSETS").map(PathBuf::from),
+        Some(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/book-assets")),
+        Some(PathBuf::from("../shared/book-assets")),
+    ];
+    candidates.into_iter().flatten().find(|p| p.join("lantern.tkm").is_file())
+}
+
+/// Marker in a case's arguments replaced by the book-assets folder.
+const BOOK_ASSETS_MARKER: &str = "{book-assets}";
+
+fn render_args(case: &Case, assets: &Path) -> Result<RenderArgs, Failure> {
+    let args = case.args.iter().map(|a| a.replace(BOOK_ASSETS_MARKER, &assets.to_string_lossy()));
+    let argv = ["kagami", "render"].into_iter().map(String::from).chain(args);
     match Cli::try_parse_from(argv) {
         Ok(Cli { command: Command::Render(a) }) => Ok(a),
         Ok(_) => Err(Failure::bad_input(format!("case {}: not a render command", case.name))),
@@ -83,8 +97,18 @@ pub fn run(args: &GoldenArgs) -> Result<(), Failure> {
     }
     with_context(&args.device, |ctx| {
         let mut failed = Vec::new();
+        let assets = book_assets();
         for case in selected {
-            let ra = render_args(case)?;
+            let needs_assets = case.args.iter().any(|a| a.contains(BOOK_ASSETS_MARKER));
+            let assets_dir = match (&assets, needs_assets) {
+                (Some(dir), _) => dir.clone(),
+                (None, false) => PathBuf::new(),
+                (None, true) => {
+                    println!("{}: SKIPPED: the book's assets (../shared/book-assets or KAGAMI_BOOK_ASSETS) are not here", case.name);
+                    continue;
+                }
+            };
+            let ra = render_args(case, &assets_dir)?;
             let Resolved { scene, settings } = resolve(&ra)?;
             let color = settings.color;
             let (frame, _) = render::render_offscreen(ctx, &scene, &settings)?;

@@ -80,7 +80,7 @@ pub fn load_gltf_slice(bytes: &[u8], base: &Path, path_for_messages: &Path) -> R
             warnings.push(format!("{}: extension {ext} is used but not supported; ignored", cx.model));
         }
     }
-    let data = Data { cx: &cx, buffers: &buffers };
+    let data = Data { cx: &cx, doc: &doc, buffers: &buffers };
     let (materials, extras, material_warnings) = material::load_all(&data, &doc);
     warnings.extend(material_warnings);
     let mut walk = Walk {
@@ -243,6 +243,7 @@ fn decode_data_uri(data: &str) -> std::result::Result<Vec<u8>, String> {
 /// Checked access to the file's bytes.
 struct Data<'a> {
     cx: &'a Cx,
+    doc: &'a gltf::Document,
     buffers: &'a [Vec<u8>],
 }
 

@@ -97,7 +97,7 @@ pub(super) fn build(
 
     let uv = |i: usize| uvs.as_ref().map_or(Vec2::ZERO, |u| u[i]);
     let mut vertices: Vec<Vertex>;
-    let mut stored_tangents: Option<Vec<Vec4>> = None;
+    let stored_tangents: Option<Vec<Vec4>>;
     match &normals {
         Some(normals) => {
             vertices = (0..n).map(|i| Vertex { position: positions[i], normal: normals[i], uv: uv(i), ..Vertex::default() }).collect();

@@ -1,0 +1,269 @@
+//! The window's GPU side: surface, swapchain, two frames in flight, and per frame the
+//! same Renderer, FrameData and HDR target kind the offscreen path uses, then the
+//! present pass into the swapchain image.
+
+use super::{Error, Result};
+use crate::render::present::{HdrTarget, PresentPass, HDR_FORMAT};
+use crate::render::{self, ColorMode, Context, FrameData, Renderer, SceneResources, VariantKey, CLEAR_COLOR};
+use crate::scene::Scene;
+use crate::vk::{self, Acquired, Buffer, Device, FrameSlot, Instance, InstanceDesc, PresentMode, Submitter, Surface, Swapchain, TimestampPool, Transition};
+use ash::vk as raw;
+use gpu_allocator::MemoryLocation;
+use std::path::Path;
+use std::sync::Arc;
+use std::time::Instant;
+use winit::window::Window;
+
+/// Frames the CPU may record ahead of the GPU.
+pub const FRAMES_IN_FLIGHT: usize = 2;
+
+struct Slot {
+    frame: FrameSlot,
+    data: FrameData,
+    target: Option<HdrTarget>,
+    timestamps: Option<TimestampPool>,
+    timestamps_written: bool,
+}
+
+/// What `draw` did.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Drawn {
+    /// A frame was presented; the GPU time of the slot's previous frame, if known.
+    Presented { gpu_ms: Option<f64> },
+    /// Nothing drawn: minimized, or the swapchain had to be recreated first.
+    Skipped,
+}
+
+pub struct WindowGpu {
+    renderer: Renderer,
+    present: PresentPass,
+    resources: Option<SceneResources>,
+    slots: Vec<Slot>,
+    submitter: Submitter,
+    swapchain: Option<Swapchain>,
+    surface: Arc<Surface>,
+    pub ctx: Context,
+    present_mode: PresentMode,
+    /// The window's inner size as last reported.
+    wanted: (u32, u32),
+    needs_recreate: bool,
+    frame_index: u64,
+    /// Swapchain (re)creations, for the closing report.
+    pub recreations: u32,
+}
+
+impl WindowGpu {
+    pub fn new(window: Arc<Window>, validation: bool, choice: vk::DeviceChoice, present_mode: PresentMode) -> Result<WindowGpu> {
+        use raw_window_handle::HasDisplayHandle;
+        let t0 = Instant::now();
+        let display = window.display_handle().map_err(|e| Error::Window(format!("the window has no display handle: {e}")))?;
+        let surface_extensions = vk::surface::required_extensions(display.as_raw())?;
+        let instance = Instance::new(&InstanceDesc { validation, surface_extensions })?;
+        let t1 = Instant::now();
+        let (device, device_reason) = Device::new(instance.clone(), choice, &vk::surface::SWAPCHAIN_EXTENSIONS)?;
+        let t2 = Instant::now();
+        let surface = Arc::new(Surface::new(&instance, window.clone())?);
+        if !surface.supported_by(&device)? {
+            return Err(Error::Window(format!("device '{}' cannot present to this window; try another --device", device.info.name)));
+        }
+        let ctx = Context { instance, device: device.clone(), device_reason, instance_ms: render::ms(t0, t1), device_ms: render::ms(t1, t2) };
+        let renderer = Renderer::new(&device)?;
+        let present = PresentPass::new(&device)?;
+        let mut slots = Vec::new();
+        for _ in 0..FRAMES_IN_FLIGHT {
+            let timestamps = if device.info.timestamps { Some(TimestampPool::new(&device, 2)?) } else { None };
+            slots.push(Slot { frame: FrameSlot::new(&device)?, data: FrameData::new(&device, &renderer, 1)?, target: None, timestamps, timestamps_written: false });
+        }
+        let size = window.inner_size();
+        Ok(WindowGpu {
+            renderer,
+            present,
+            resources: None,
+            slots,
+            submitter: Submitter::new(&device)?,
+            swapchain: None,
+            surface,
+            ctx,
+            present_mode,
+            wanted: (size.width, size.height),
+            needs_recreate: true,
+            frame_index: 0,
+            recreations: 0,
+        })
+    }
+
+    pub fn device(&self) -> &Arc<Device> {
+        &self.ctx.device
+    }
+
+    /// The present mode in use, once a swapchain exists.
+    pub fn present_mode(&self) -> Option<PresentMode> {
+        self.swapchain.as_ref().map(|s| s.present_mode)
+    }
+
+    /// The swapchain's size, once one exists.
+    pub fn extent(&self) -> Option<(u32, u32)> {
+        self.swapchain.as_ref().map(|s| (s.width, s.height))
+    }
+
+    /// Uploads `scene` (textures decoded for `color`) and sizes the per-frame data for it.
+    pub fn set_scene(&mut self, scene: &Scene, color: ColorMode) -> Result<()> {
+        self.ctx.device.wait_idle()?;
+        self.resources = None;
+        let res = SceneResources::upload(&self.ctx.device, &mut self.submitter, scene, self.renderer.material_layout(), color)?;
+        for slot in &mut self.slots {
+            slot.frame.wait()?;
+            slot.data = FrameData::new(&self.ctx.device, &self.renderer, scene.instances.len())?;
+        }
+        self.resources = Some(res);
+        Ok(())
+    }
+
+    /// The window's new inner size (zero while minimized).
+    pub fn resized(&mut self, width: u32, height: u32) {
+        self.wanted = (width, height);
+        if self.extent() != Some((width, height)) {
+            self.needs_recreate = true;
+        }
+    }
+
+    pub fn minimized(&self) -> bool {
+        self.wanted.0 == 0 || self.wanted.1 == 0
+    }
+
+    /// Swaps the window's shaders (hot reload) between frames.
+    pub fn replace_shaders(&mut self, shaders: &super::watch::CompiledShaders) -> Result<()> {
+        self.ctx.device.wait_idle()?;
+        self.renderer.replace_shaders(shaders.get("mesh.vert"), shaders.get("mesh.frag"))?;
+        self.present.replace_shaders(shaders.get("present.vert"), shaders.get("present.frag"))?;
+        Ok(())
+    }
+
+    fn recreate(&mut self) -> Result<()> {
+        let device = self.ctx.device.clone();
+        device.wait_idle()?;
+        for slot in &mut self.slots {
+            slot.frame.wait()?;
+            slot.target = None;
+        }
+        let old = self.swapchain.take();
+        let new = Swapchain::new(&device, &self.surface, self.wanted.0, self.wanted.1, self.present_mode, old.as_ref())?;
+        drop(old);
+        let Some(sc) = new else {
+            return Ok(()); // zero extent: stay without a swapchain, try again next frame
+        };
+        for slot in &mut self.slots {
+            slot.target = Some(HdrTarget::new(&device, &self.present, sc.width, sc.height)?);
+        }
+        self.swapchain = Some(sc);
+        self.needs_recreate = false;
+        self.recreations += 1;
+        Ok(())
+    }
+
+    /// Draws and presents one frame of `scene`; with `screenshot`, also writes the
+    /// presented image there as PNG.
+    pub fn draw(&mut self, scene: &Scene, key: VariantKey, color: ColorMode, screenshot: Option<&Path>) -> Result<Drawn> {
+        if self.minimized() {
+            return Ok(Drawn::Skipped);
+        }
+        if self.needs_recreate || self.swapchain.is_none() {
+            self.recreate()?;
+        }
+        let device = self.ctx.device.clone();
+        let (Some(sc), Some(res)) = (self.swapchain.as_ref(), self.resources.as_ref()) else {
+            return Ok(Drawn::Skipped);
+        };
+        let slot = &mut self.slots[(self.frame_index % FRAMES_IN_FLIGHT as u64) as usize];
+        slot.frame.wait()?;
+        let mut gpu_ms = None;
+        if let (Some(q), true) = (&slot.timestamps, slot.timestamps_written) {
+            let ticks = q.read()?;
+            gpu_ms = Some(q.elapsed_ms(&ticks, 0, 1));
+        }
+        let (index, suboptimal) = match sc.acquire(&slot.frame.image_available)? {
+            Acquired::Image { index, suboptimal } => (index, suboptimal),
+            Acquired::OutOfDate => {
+                self.needs_recreate = true;
+                return Ok(Drawn::Skipped);
+            }
+        };
+        key_is_hdr(key)?;
+        self.renderer.prepare(key)?;
+        self.present.prepare(sc.format)?;
+        slot.data.update(scene, sc.width, sc.height)?;
+        let shot_buffer = match screenshot {
+            Some(_) => Some(Buffer::new(&device, "screenshot", sc.width as u64 * sc.height as u64 * 4, raw::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu)?),
+            None => None,
+        };
+        let target = slot.target.as_ref().ok_or_else(|| Error::Window("no HDR target for the swapchain".into()))?;
+        let (renderer, present, data, timestamps) = (&self.renderer, &self.present, &slot.data, &slot.timestamps);
+        let srgb = vk::swapchain::is_srgb(sc.format);
+        slot.frame.record(|rec| {
+            if let Some(q) = timestamps {
+                rec.reset_queries(q);
+                rec.write_timestamp(q, raw::PipelineStageFlags2::TOP_OF_PIPE, 0);
+            }
+            target.begin(rec, CLEAR_COLOR);
+            render::record_draws(rec, renderer, key, data, scene, res).map_err(|e| vk::Error::Other(e.to_string()))?;
+            target.end(rec);
+            sc.transition(rec, index, Transition::ACQUIRED_TO_COLOR);
+            sc.begin_rendering(rec, index);
+            present.record(rec, target, color, srgb).map_err(|e| vk::Error::Other(e.to_string()))?;
+            rec.end_rendering();
+            if let Some(buf) = &shot_buffer {
+                sc.transition(rec, index, Transition::COLOR_TO_TRANSFER_SRC);
+                sc.copy_to_buffer(rec, index, buf)?;
+                sc.transition(rec, index, Transition::TRANSFER_SRC_TO_PRESENT);
+            } else {
+                sc.transition(rec, index, Transition::COLOR_TO_PRESENT);
+            }
+            if let Some(q) = timestamps {
+                rec.write_timestamp(q, raw::PipelineStageFlags2::ALL_COMMANDS, 1);
+            }
+            Ok(())
+        })?;
+        slot.frame.submit(sc.render_done(index))?;
+        slot.timestamps_written = timestamps.is_some();
+        let recreate = sc.present(index)? || suboptimal;
+        if let (Some(path), Some(buf)) = (screenshot, &shot_buffer) {
+            slot.frame.wait()?;
+            save_screenshot(path, buf.mapped()?, sc.width, sc.height, sc.format)?;
+        }
+        self.needs_recreate |= recreate;
+        self.frame_index += 1;
+        Ok(Drawn::Presented { gpu_ms })
+    }
+}
+
+fn key_is_hdr(key: VariantKey) -> Result<()> {
+    if key.target != HDR_FORMAT {
+        return Err(Error::Window(format!("the window renders into {HDR_FORMAT:?}, not {:?}", key.target)));
+    }
+    Ok(())
+}
+
+/// Writes a swapchain image's bytes as an RGBA PNG; written beside and renamed, so that
+/// a reader never sees half a file.
+fn save_screenshot(path: &Path, bytes: &[u8], width: u32, height: u32, format: raw::Format) -> Result<()> {
+    let n = width as usize * height as usize * 4;
+    let mut rgba = bytes.get(..n).ok_or_else(|| Error::Window("screenshot buffer too small".into()))?.to_vec();
+    if matches!(format, raw::Format::B8G8R8A8_UNORM | raw::Format::B8G8R8A8_SRGB) {
+        for px in rgba.chunks_exact_mut(4) {
+            px.swap(0, 2);
+        }
+    }
+    let io = |e: String| Error::Io { path: path.display().to_string(), msg: e };
+    let tmp = path.with_extension("partial");
+    image::save_buffer_with_format(&tmp, &rgba, width, height, image::ColorType::Rgba8, image::ImageFormat::Png).map_err(|e| io(e.to_string()))?;
+    std::fs::rename(&tmp, path).map_err(|e| io(e.to_string()))?;
+    Ok(())
+}
+
+impl Drop for WindowGpu {
+    fn drop(&mut self) {
+        // Every frame finishes before anything it uses is destroyed; then fields drop in
+        // order: pipelines and scene data, frame slots, swapchain, surface, device.
+        let _ = self.ctx.device.wait_idle();
+    }
+}

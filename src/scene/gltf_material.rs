@@ -1,0 +1,285 @@
+//! glTF materials → kagami's t0–t2 convention, images decoded with `image`.
+//!
+//! * baseColorTexture → `albedo` (colour), baseColorFactor → `albedo_factor`.
+//! * normalTexture → `normal` (data); its scale goes to `MaterialExtras::normal_scale`.
+//! * metallicRoughnessTexture (B metallic, G roughness) and both factors are baked
+//!   once into an RGBA8 metallic-smooth texture, R = G = B = B·metallicFactor,
+//!   A = 1 − G·roughnessFactor. Smoothness is not a product of a texture and a factor
+//!   (1 − g·f ≠ (1 − g)·f'), so the factors cannot stay separate: `metallic_factor` and
+//!   `smoothness_factor` are 1. Without a texture a 1×1 texture holds the factors.
+//! * occlusion, emissive, samplers: `MaterialExtras`, not shaded yet.
+//!
+//! An image that is missing or cannot be decoded gives one warning and leaves every
+//! slot that uses it empty (the renderer's defaults).
+
+use super::Data;
+use crate::scene::{Material, Texture, TextureUsage};
+use std::collections::HashMap;
+use std::sync::Arc;
+
+/// Largest image side accepted (Vulkan's common maxImageDimension2D); also bounds what a
+/// corrupted header can make the decoder allocate.
+pub const MAX_IMAGE_SIDE: u32 = 16384;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+pub enum Filter {
+    Nearest,
+    #[default]
+    Linear,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+pub enum Wrap {
+    #[default]
+    Repeat,
+    MirroredRepeat,
+    ClampToEdge,
+}
+
+/// A glTF sampler in renderer terms. Unset glTF filters read as linear.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct SamplerDesc {
+    pub mag: Filter,
+    pub min: Filter,
+    /// `None`: the file asked for no mipmapping (minFilter NEAREST or LINEAR).
+    pub mipmap: Option<Filter>,
+    pub wrap_u: Wrap,
+    pub wrap_v: Wrap,
+}
+
+impl Default for SamplerDesc {
+    fn default() -> Self {
+        SamplerDesc { mag: Filter::Linear, min: Filter::Linear, mipmap: Some(Filter::Linear), wrap_u: Wrap::Repeat, wrap_v: Wrap::Repeat }
+    }
+}
+
+/// What a glTF material says that `Material` has no field for yet.
+#[derive(Clone, Debug)]
+pub struct MaterialExtras {
+    /// normalTexture.scale: multiplies the map's x and y.
+    pub normal_scale: f32,
+    /// R channel is the occlusion; `occlusion_strength` blends it in.
+    pub occlusion: Option<Arc<Texture>>,
+    pub occlusion_strength: f32,
+    /// Colour texture; `emissive_factor` already includes KHR_materials_emissive_strength.
+    pub emissive: Option<Arc<Texture>>,
+    pub emissive_factor: [f32; 3],
+    /// Samplers of albedo, normal, metallic-smooth (its MR texture's), occlusion, emissive.
+    pub samplers: [SamplerDesc; 5],
+    pub double_sided: bool,
+}
+
+impl Default for MaterialExtras {
+    fn default() -> Self {
+        MaterialExtras {
+            normal_scale: 1.0,
+            occlusion: None,
+            occlusion_strength: 1.0,
+            emissive: None,
+            emissive_factor: [0.0; 3],
+            samplers: [SamplerDesc::default(); 5],
+            double_sided: false,
+        }
+    }
+}
+
+/// Every material of the file, then glTF's default material (white, metallic 1,
+/// roughness 1) for primitives that name none.
+pub(super) fn load_all(data: &Data, doc: &gltf::Document) -> (Vec<Material>, Vec<MaterialExtras>, Vec<String>) {
+    let mut set = ImageSet { data, images: HashMap::new(), textures: HashMap::new(), baked: HashMap::new(), warnings: Vec::new() };
+    let (mut materials, mut extras) = (Vec::new(), Vec::new());
+    let mut unshaded = Vec::new();
+    for m in doc.materials() {
+        let (material, extra) = set.material(&m);
+        if extra.occlusion.is_some() || extra.emissive.is_some() || extra.emissive_factor != [0.0; 3] {
+            unshaded.push(material.name.clone());
+        }
+        if m.alpha_mode() != gltf::material::AlphaMode::Opaque {
+            set.warn(format!("material '{}': alphaMode {:?} is drawn opaque", material.name, m.alpha_mode()));
+        }
+        materials.push(material);
+        extras.push(extra);
+    }
+    if !unshaded.is_empty() {
+        set.warn(format!("occlusion and emissive are loaded but not yet shaded (materials: {})", unshaded.join(", ")));
+    }
+    materials.push(Material {
+        name: "glTF default material".into(),
+        metallic_smooth: Some(set.baked(None, 1.0, 1.0)),
+        ..Material::default()
+    });
+    extras.push(MaterialExtras::default());
+    (materials, extras, set.warnings)
+}
+
+struct ImageSet<'a> {
+    data: &'a Data<'a>,
+    /// Image index → decoded pixels, `None` once it failed (and was warned about).
+    images: HashMap<usize, Option<Arc<image::RgbaImage>>>,
+    textures: HashMap<(usize, TextureUsage), Arc<Texture>>,
+    /// (MR image, metallic factor bits, roughness factor bits) → metallic-smooth texture.
+    baked: HashMap<(Option<usize>, u32, u32), Arc<Texture>>,
+    warnings: Vec<String>,
+}
+
+impl ImageSet<'_> {
+    fn warn(&mut self, msg: String) {
+        self.warnings.push(format!("{}: {msg}", self.data.cx.model));
+    }
+
+    fn material(&mut self, m: &gltf::Material) -> (Material, MaterialExtras) {
+        let index = m.index().unwrap_or(usize::MAX);
+        let name = m.name().map_or_else(|| format!("material {index}"), str::to_string);
+        let pbr = m.pbr_metallic_roughness();
+        let mut extra = MaterialExtras { double_sided: m.double_sided(), ..MaterialExtras::default() };
+        let mut slot = |set: &mut Self, info: Option<(gltf::Texture, u32)>, what: &str, k: usize, usage| {
+            let (tex, coord) = info?;
+            if coord != 0 {
+                set.warn(format!("material '{name}' {what}: uses TEXCOORD_{coord}; only TEXCOORD_0 is read"));
+            }
+            extra.samplers[k] = sampler(&tex.sampler());
+            let image = tex.source().index();
+            set.texture(image, usage).map(|t| (image, t))
+        };
+        let albedo = slot(self, pbr.base_color_texture().map(|i| (i.texture(), i.tex_coord())), "baseColorTexture", 0, TextureUsage::Color);
+        let normal_info = m.normal_texture();
+        let normal = slot(self, normal_info.as_ref().map(|i| (i.texture(), i.tex_coord())), "normalTexture", 1, TextureUsage::Data);
+        let mr = pbr.metallic_roughness_texture();
+        let mr_image = slot(self, mr.as_ref().map(|i| (i.texture(), i.tex_coord())), "metallicRoughnessTexture", 2, TextureUsage::Data);
+        let occlusion_info = m.occlusion_texture();
+        let occlusion = slot(self, occlusion_info.as_ref().map(|i| (i.texture(), i.tex_coord())), "occlusionTexture", 3, TextureUsage::Data);
+        let emissive = slot(self, m.emissive_texture().map(|i| (i.texture(), i.tex_coord())), "emissiveTexture", 4, TextureUsage::Color);
+        extra.normal_scale = normal_info.as_ref().map_or(1.0, |n| n.scale());
+        extra.occlusion = occlusion.map(|(_, t)| t);
+        extra.occlusion_strength = occlusion_info.as_ref().map_or(1.0, |o| o.strength());
+        extra.emissive = emissive.map(|(_, t)| t);
+        let strength = m.emissive_strength().unwrap_or(1.0);
+        extra.emissive_factor = m.emissive_factor().map(|c| c * strength);
+        // A file whose MR texture failed to load falls back to its factors alone.
+        let mr_source = mr_image.map(|(image, _)| image);
+        let material = Material {
+            name,
+            albedo: albedo.map(|(_, t)| t),
+            normal: normal.map(|(_, t)| t),
+            metallic_smooth: Some(self.baked(mr_source, pbr.metallic_factor(), pbr.roughness_factor())),
+            albedo_factor: pbr.base_color_factor(),
+            metallic_factor: 1.0,
+            smoothness_factor: 1.0,
+        };
+        (material, extra)
+    }
+
+    fn pixels(&mut self, image: usize) -> Option<Arc<image::RgbaImage>> {
+        if let Some(done) = self.images.get(&image) {
+            return done.clone();
+        }
+        let decoded = self.decode(image).map(Arc::new);
+        if let Err(why) = &decoded {
+            self.warn(format!("image {image} {why}; the slots using it are left empty (renderer defaults)"));
+        }
+        let decoded = decoded.ok();
+        self.images.insert(image, decoded.clone());
+        decoded
+    }
+
+    fn decode(&self, index: usize) -> Result<image::RgbaImage, String> {
+        let doc_image = self.doc_image(index).ok_or("does not exist")?;
+        let (bytes, mime, file) = match doc_image.source() {
+            gltf::image::Source::View { view, mime_type } => {
+                let b = self.data.view_bytes(&view, &format!("image {index}")).map_err(|e| e.to_string())?;
+                (b.to_vec(), Some(mime_type.to_string()), None)
+            }
+            gltf::image::Source::Uri { uri, mime_type } => match uri.strip_prefix("data:") {
+                Some(d) => {
+                    let mime = d.split([';', ',']).next().map(str::to_string);
+                    (super::decode_data_uri(d).map_err(|e| format!("data URI {e}"))?, mime.or(mime_type.map(str::to_string)), None)
+                }
+                None => {
+                    let path = super::resolve_uri(&self.data.cx.base, uri);
+                    let bytes = std::fs::read(&path).map_err(|e| format!("file {} could not be read: {e}", path.display()))?;
+                    (bytes, mime_type.map(str::to_string), Some(path))
+                }
+            },
+        };
+        let hint = mime
+            .as_deref()
+            .and_then(image::ImageFormat::from_mime_type)
+            .or_else(|| file.as_deref().and_then(|f| image::ImageFormat::from_path(f).ok()));
+        let mut reader = image::ImageReader::new(std::io::Cursor::new(bytes));
+        reader = reader.with_guessed_format().map_err(|e| format!("could not be read: {e}"))?;
+        if reader.format().is_none() {
+            reader.set_format(hint.ok_or("is in an unknown format")?);
+        }
+        let mut limits = image::Limits::default();
+        limits.max_image_width = Some(MAX_IMAGE_SIDE);
+        limits.max_image_height = Some(MAX_IMAGE_SIDE);
+        reader.limits(limits);
+        let where_ = file.map_or(String::new(), |f| format!(" ({})", f.display()));
+        let img = reader.decode().map_err(|e| format!("could not be decoded{where_}: {e}"))?;
+        Ok(img.to_rgba8())
+    }
+
+    fn doc_image(&self, index: usize) -> Option<gltf::Image<'_>> {
+        self.data.doc.images().nth(index)
+    }
+
+    fn texture(&mut self, image: usize, usage: TextureUsage) -> Option<Arc<Texture>> {
+        if let Some(t) = self.textures.get(&(image, usage)) {
+            return Some(t.clone());
+        }
+        let px = self.pixels(image)?;
+        let name = self.doc_image(image).and_then(|i| i.name().map(str::to_string)).unwrap_or_else(|| format!("image {image}"));
+        let t = Arc::new(Texture::from_rgba8(&name, px.width(), px.height(), usage, px.as_raw().clone()));
+        self.textures.insert((image, usage), t.clone());
+        Some(t)
+    }
+
+    /// The metallic-smooth texture for an MR image (or none) and the two factors.
+    fn baked(&mut self, mr: Option<usize>, metallic: f32, roughness: f32) -> Arc<Texture> {
+        let key = (mr, metallic.to_bits(), roughness.to_bits());
+        if let Some(t) = self.baked.get(&key) {
+            return t.clone();
+        }
+        let px = mr.and_then(|i| self.pixels(i));
+        let (w, h, src) = match &px {
+            Some(p) => (p.width(), p.height(), p.as_raw().as_slice()),
+            None => (1, 1, &[255u8, 255, 255, 255][..]),
+        };
+        let to8 = |v: f32| (v.clamp(0.0, 1.0) * 255.0).round() as u8;
+        let mut out = Vec::with_capacity(src.len());
+        for p in src.chunks_exact(4) {
+            let m = to8(p[2] as f32 / 255.0 * metallic);
+            let s = to8(1.0 - p[1] as f32 / 255.0 * roughness);
+            out.extend_from_slice(&[m, m, m, s]);
+        }
+        let name = match mr {
+            Some(i) => format!("metallic-smooth of image {i} (metallic ×{metallic}, roughness ×{roughness})"),
+            None => format!("metallic-smooth {metallic}, roughness {roughness}"),
+        };
+        let t = Arc::new(Texture::from_rgba8(&name, w, h, TextureUsage::Data, out));
+        self.baked.insert(key, t.clone());
+        t
+    }
+}
+
+fn sampler(s: &gltf::texture::Sampler) -> SamplerDesc {
+    use gltf::texture::{MagFilter, MinFilter, WrappingMode};
+    let wrap = |w| match w {
+        WrappingMode::Repeat => Wrap::Repeat,
+        WrappingMode::MirroredRepeat => Wrap::MirroredRepeat,
+        WrappingMode::ClampToEdge => Wrap::ClampToEdge,
+    };
+    let (min, mipmap) = match s.min_filter() {
+        None | Some(MinFilter::LinearMipmapLinear) => (Filter::Linear, Some(Filter::Linear)),
+        Some(MinFilter::Nearest) => (Filter::Nearest, None),
+        Some(MinFilter::Linear) => (Filter::Linear, None),
+        Some(MinFilter::NearestMipmapNearest) => (Filter::Nearest, Some(Filter::Nearest)),
+        Some(MinFilter::LinearMipmapNearest) => (Filter::Linear, Some(Filter::Nearest)),
+        Some(MinFilter::NearestMipmapLinear) => (Filter::Nearest, Some(Filter::Linear)),
+    };
+    let mag = match s.mag_filter() {
+        Some(MagFilter::Nearest) => Filter::Nearest,
+        _ => Filter::Linear,
+    };
+    SamplerDesc { mag, min, mipmap, wrap_u: wrap(s.wrap_s()), wrap_v: wrap(s.wrap_t()) }
+}

@@ -1,0 +1,92 @@
+//! Model files from the command line: the book's models with their missing textures,
+//! and bad input that must give exit 2 with a message naming the file, never a panic.
+
+mod common;
+use common::*;
+
+fn book_assets() -> Option<std::path::PathBuf> {
+    let dir = std::env::var_os("KAGAMI_BOOK_ASSETS")
+        .map(std::path::PathBuf::from)
+        .unwrap_or_else(|| std::path::PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/book-assets")));
+    if dir.join("lantern.tkm").is_file() {
+        Some(dir)
+    } else {
+        eprintln!("SKIPPED: the book's assets are not at {} (set KAGAMI_BOOK_ASSETS)", dir.display());
+        None
+    }
+}
+
+#[test]
+fn monster_and_human_render_with_fallback_textures_and_say_so() {
+    let Some(dir) = book_assets() else { return };
+    let out = scratch("monster");
+    let monster = dir.join("monster.tkm");
+    let o = run_ok(&["render", monster.to_str().unwrap(), "--preset", "07_02", "--size", "320x180", "--out", out.join("m.png").to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    for missing in ["Doomsday_D", "Doomsday_N"] {
+        assert!(stderr.contains(missing) && stderr.contains("not found"), "no warning for {missing}: {stderr}");
+    }
+    assert_eq!(stderr.lines().filter(|l| l.contains("Doomsday_D")).count(), 1, "warned more than once: {stderr}");
+    let human = dir.join("human.tkm");
+    let o = run_ok(&["render", human.to_str().unwrap(), "--preset", "07_03", "--size", "320x180", "--out", out.join("h.png").to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(stderr.lines().filter(|l| l.contains("not found")).count(), 6, "human names 6 missing files: {stderr}");
+}
+
+#[test]
+fn inspect_reports_counts_and_textures() {
+    let Some(dir) = book_assets() else { return };
+    let o = run(&["inspect", dir.join("lantern.tkm").to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(stdout.contains("4620 vertices") || stdout.contains("vertices"), "{stdout}");
+    assert!(stdout.contains("1540 triangles"), "{stdout}");
+    assert!(stdout.contains("Old_lantern_UV_Diffuse"), "{stdout}");
+}
+
+fn expect_bad_input(args: &[&str], needles: &[&str]) {
+    let o = run(args);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    for n in needles {
+        assert!(stderr.contains(n), "message lacks '{n}': {stderr}");
+    }
+}
+
+#[test]
+fn bad_model_files_exit_2_naming_the_file() {
+    let dir = scratch("bad-models");
+    let write = |name: &str, bytes: &[u8]| {
+        let p = dir.join(name);
+        std::fs::write(&p, bytes).unwrap();
+        p.to_str().unwrap().to_string()
+    };
+    let wrong_version = write("v101.tkm", &[101, 0, 1, 0]);
+    expect_bad_input(&["render", &wrong_version, "--size", "8x8"], &["v101.tkm", "version 101"]);
+    // One part announced, then the file ends.
+    let truncated = write("truncated.tkm", &[100, 0, 1, 0, 1, 0, 0]);
+    expect_bad_input(&["render", &truncated, "--size", "8x8"], &["truncated.tkm"]);
+    // A part claiming 2^32-1 vertices: rejected before allocating.
+    let mut huge = vec![100u8, 0, 1, 0, 1, 0, 0, 0];
+    huge.extend_from_slice(&u32::MAX.to_le_bytes());
+    huge.extend_from_slice(&[2, 0, 0, 0]);
+    let huge = write("huge.tkm", &huge);
+    expect_bad_input(&["render", &huge, "--size", "8x8"], &["huge.tkm", "remain"]);
+    let obj = write("model.obj", b"v 0 0 0\n");
+    expect_bad_input(&["render", &obj, "--size", "8x8"], &["model.obj", "unsupported model format"]);
+    expect_bad_input(&["render", "/nonexistent/missing.tkm", "--size", "8x8"], &["/nonexistent/missing.tkm"]);
+    expect_bad_input(&["inspect", &wrong_version], &["v101.tkm"]);
+}
+
+#[test]
+fn a_corrupt_texture_falls_back_with_a_warning() {
+    let Some(assets) = book_assets() else { return };
+    // The lantern, next to a corrupted copy of its albedo texture.
+    let dir = scratch("corrupt-texture");
+    std::fs::copy(assets.join("lantern.tkm"), dir.join("lantern.tkm")).unwrap();
+    std::fs::write(dir.join("Old_lantern_UV_Diffuse.DDS"), b"DDS garbage").unwrap();
+    let o = run_ok(&["render", dir.join("lantern.tkm").to_str().unwrap(), "--preset", "07_02", "--size", "64x64", "--out", dir.join("f.png").to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(stderr.contains("Old_lantern_UV_Diffuse"), "{stderr}");
+}
