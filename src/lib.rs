@@ -4,6 +4,7 @@
 pub mod brdf;
 pub mod cli;
 pub mod output;
+pub mod furnace;
 pub mod probe;
 pub mod render;
 pub mod scene;

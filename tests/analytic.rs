@@ -124,7 +124,7 @@ fn lambert_sphere_oblique_coloured_light() {
 }
 
 fn scratch_path(name: &str) -> std::path::PathBuf {
-    std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name)
+    std::env::var_os("KAGAMI_TEST_TMP").map(std::path::PathBuf::from).unwrap_or_else(|| std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR"))).join(name)
 }
 
 // ---------------------------------------------------------------------------------

@@ -8,8 +8,8 @@ use common::*;
 #[test]
 fn goldens_match() {
     let out_dir = scratch("golden");
-    let manifest = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/golden/cases.json");
-    let out = run_ok(&["golden", "--manifest", manifest, "--out", out_dir.to_str().unwrap()]);
+    let manifest = repo_path("tests/golden/cases.json");
+    let out = run_ok(&["golden", "--manifest", manifest.to_str().unwrap(), "--out", out_dir.to_str().unwrap()]);
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(stdout.contains(": ok:"), "{stdout}");
 }

@@ -24,6 +24,9 @@ pub enum Command {
     Golden(GoldenArgs),
     /// Evaluate every BRDF term and model on the GPU and compare with the f64 mirror.
     Probe(ProbeArgs),
+    /// The white furnace: directional albedo E(mu) on the CPU mirror and the GPU, energy
+    /// gain flagged, and the reciprocity residual.
+    Furnace(FurnaceArgs),
     /// Print what a model file contains: meshes, vertex and triangle counts, materials,
     /// textures found and missing, bounds.
     Inspect(InspectArgs),
@@ -140,6 +143,29 @@ pub struct GoldenArgs {
 pub struct InspectArgs {
     /// The model file.
     pub file: PathBuf,
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct FurnaceArgs {
+    /// One model (default: all four).
+    #[arg(long, value_parser = parse_shading)]
+    pub shading: Option<ShadingModel>,
+    #[arg(long, default_value_t = 0.5)]
+    pub smoothness: f64,
+    #[arg(long, default_value_t = 0.0)]
+    pub metallic: f64,
+    /// Grey albedo.
+    #[arg(long, default_value_t = 1.0)]
+    pub albedo: f64,
+    /// Quadrature nodes THETAxPHI (Gauss-Legendre in cos theta x midpoint in phi); the
+    /// GPU renders one light per node.
+    #[arg(long, default_value = "64x128", value_parser = parse_size)]
+    pub nodes: (u32, u32),
+    /// Print one JSON object.
+    #[arg(long)]
+    pub json: bool,
+    #[command(flatten)]
+    pub device: DeviceArgs,
 }
 
 #[derive(Args, Debug, Clone)]

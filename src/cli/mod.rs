@@ -1,6 +1,7 @@
 //! The command line: argument parsing, the offscreen job, device listing, goldens.
 
 pub mod args;
+mod furnace;
 mod golden;
 mod probe;
 mod render;
@@ -75,6 +76,7 @@ pub fn main() -> ExitCode {
         Command::Devices(a) => render::devices(&a),
         Command::Golden(a) => golden::run(&a),
         Command::Probe(a) => probe::run(&a),
+        Command::Furnace(a) => furnace::run(&a),
         Command::Inspect(a) => render::inspect(&a),
     };
     match result {

@@ -267,48 +267,85 @@ pub fn record_draws(rec: &mut vk::CommandRecorder, renderer: &Renderer, key: Var
 /// Background colour of every frame (linear, alpha 0 marks uncovered pixels).
 pub const CLEAR_COLOR: [f32; 4] = [0.0, 0.0, 0.0, 0.0];
 
+/// An offscreen renderer for one scene: pipelines, uploaded resources, per-frame data and
+/// the target, kept so that several frames (a benchmark, the furnace's light batches)
+/// pay the set-up once. Lights, camera and transforms may change between frames;
+/// meshes and materials may not.
+pub struct Offscreen {
+    renderer: Renderer,
+    submitter: Submitter,
+    res: SceneResources,
+    frame: FrameData,
+    target: OffscreenTarget,
+    timestamps: Option<TimestampPool>,
+    key: VariantKey,
+    settings: FrameSettings,
+    /// Set-up timings and what was built, for `--stats`.
+    pub stats: FrameStats,
+}
+
+impl Offscreen {
+    pub fn new(ctx: &Context, scene: &Scene, settings: &FrameSettings) -> Result<Offscreen> {
+        let device = &ctx.device;
+        let mut stats = FrameStats::default();
+        let t0 = Instant::now();
+        let mut renderer = Renderer::new(device)?;
+        let key = VariantKey { shading: settings.shading, target: settings.target };
+        if renderer.prepare(key)? {
+            stats.pipelines_built.push(format!("{:?}/{:?}", key.shading, key.target));
+        }
+        let t1 = Instant::now();
+        let mut submitter = Submitter::new(device)?;
+        let res = SceneResources::upload(device, &mut submitter, scene, renderer.material_layout(), settings.color)?;
+        stats.upload = res.stats.clone();
+        let frame = FrameData::new(device, &renderer, scene.instances.len())?;
+        let target = OffscreenTarget::new(device, settings.width, settings.height, settings.target)?;
+        let timestamps = if device.info.timestamps { Some(TimestampPool::new(device, 2)?) } else { None };
+        stats.pipelines_ms = ms(t0, t1);
+        stats.upload_ms = ms(t1, Instant::now());
+        Ok(Offscreen { renderer, submitter, res, frame, target, timestamps, key, settings: *settings, stats })
+    }
+
+    /// Draws `scene` (the one given to `new`, possibly with other lights or camera) and
+    /// reads the frame back. Returns the frame, the GPU time of the pass if the device
+    /// has timestamps, and the wall times of draw (record + submit + wait) and readback.
+    pub fn draw(&mut self, scene: &Scene) -> Result<(Readback, Option<f64>, f64, f64)> {
+        let t0 = Instant::now();
+        self.frame.update(scene, self.settings.width, self.settings.height)?;
+        let (renderer, key, frame, res, target, timestamps) = (&self.renderer, self.key, &self.frame, &self.res, &self.target, &self.timestamps);
+        self.submitter.run(|rec| {
+            if let Some(q) = timestamps {
+                rec.reset_queries(q);
+                rec.write_timestamp(q, raw::PipelineStageFlags2::TOP_OF_PIPE, 0);
+            }
+            target.begin(rec, CLEAR_COLOR);
+            record_draws(rec, renderer, key, frame, scene, res).map_err(|e| vk::Error::Other(e.to_string()))?;
+            target.end_and_copy(rec);
+            if let Some(q) = timestamps {
+                rec.write_timestamp(q, raw::PipelineStageFlags2::ALL_COMMANDS, 1);
+            }
+            Ok(())
+        })?;
+        let t1 = Instant::now();
+        let gpu = match &self.timestamps {
+            Some(q) => {
+                let ticks = q.read()?;
+                Some(q.elapsed_ms(&ticks, 0, 1))
+            }
+            None => None,
+        };
+        let image = self.target.read()?;
+        Ok((image, gpu, ms(t0, t1), ms(t1, Instant::now())))
+    }
+}
+
 /// Renders one frame of `scene` offscreen and reads it back.
 pub fn render_offscreen(ctx: &Context, scene: &Scene, settings: &FrameSettings) -> Result<(Readback, FrameStats)> {
-    let device = &ctx.device;
-    let mut stats = FrameStats::default();
-    let t0 = Instant::now();
-    let mut renderer = Renderer::new(device)?;
-    let key = VariantKey { shading: settings.shading, target: settings.target };
-    if renderer.prepare(key)? {
-        stats.pipelines_built.push(format!("{:?}/{:?}", key.shading, key.target));
-    }
-    let t1 = Instant::now();
-    let mut submitter = Submitter::new(device)?;
-    let res = SceneResources::upload(device, &mut submitter, scene, renderer.material_layout(), settings.color)?;
-    stats.upload = res.stats.clone();
-    let mut frame = FrameData::new(device, &renderer, scene.instances.len())?;
-    frame.update(scene, settings.width, settings.height)?;
-    let target = OffscreenTarget::new(device, settings.width, settings.height, settings.target)?;
-    let t2 = Instant::now();
-    let timestamps = if device.info.timestamps { Some(TimestampPool::new(device, 2)?) } else { None };
-    submitter.run(|rec| {
-        if let Some(q) = &timestamps {
-            rec.reset_queries(q);
-            rec.write_timestamp(q, raw::PipelineStageFlags2::TOP_OF_PIPE, 0);
-        }
-        target.begin(rec, CLEAR_COLOR);
-        record_draws(rec, &renderer, key, &frame, scene, &res).map_err(|e| vk::Error::Other(e.to_string()))?;
-        target.end_and_copy(rec);
-        if let Some(q) = &timestamps {
-            rec.write_timestamp(q, raw::PipelineStageFlags2::ALL_COMMANDS, 1);
-        }
-        Ok(())
-    })?;
-    let t3 = Instant::now();
-    if let Some(q) = &timestamps {
-        let ticks = q.read()?;
-        stats.gpu_draw_ms = Some(q.elapsed_ms(&ticks, 0, 1));
-    }
-    let image = target.read()?;
-    let t4 = Instant::now();
-    stats.pipelines_ms = ms(t0, t1);
-    stats.upload_ms = ms(t1, t2);
-    stats.draw_ms = ms(t2, t3);
-    stats.readback_ms = ms(t3, t4);
+    let mut off = Offscreen::new(ctx, scene, settings)?;
+    let (image, gpu, draw_ms, readback_ms) = off.draw(scene)?;
+    let mut stats = off.stats.clone();
+    stats.gpu_draw_ms = gpu;
+    stats.draw_ms = draw_ms;
+    stats.readback_ms = readback_ms;
     Ok((image, stats))
 }

@@ -4,13 +4,27 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+/// The binary under test: KAGAMI_BIN (to run prebuilt tests on another machine), else
+/// the one cargo built.
 pub fn kagami() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_kagami"))
+    Command::new(std::env::var_os("KAGAMI_BIN").unwrap_or_else(|| env!("CARGO_BIN_EXE_kagami").into()))
+}
+
+/// A path in the source tree: the compile-time checkout, else relative to the working
+/// directory (prebuilt tests run from another copy of the repository).
+pub fn repo_path(rel: &str) -> PathBuf {
+    let built = Path::new(env!("CARGO_MANIFEST_DIR")).join(rel);
+    if built.exists() {
+        built
+    } else {
+        PathBuf::from(rel)
+    }
 }
 
 /// A fresh scratch folder for one test.
 pub fn scratch(name: &str) -> PathBuf {
-    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let base = std::env::var_os("KAGAMI_TEST_TMP").map(PathBuf::from).unwrap_or_else(|| PathBuf::from(env!("CARGO_TARGET_TMPDIR")));
+    let dir = base.join(name);
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).expect("scratch dir");
     dir
