@@ -30,7 +30,12 @@ pub enum Command {
     /// Print what a model file contains: meshes, vertex and triangle counts, materials,
     /// textures found and missing, bounds.
     Inspect(InspectArgs),
+    /// Repack material textures between workflows: gltf-mr (G roughness, B metallic),
+    /// unity-ms (R metallic, A smoothness), separate (a metallic and a roughness image),
+    /// with roughness = 1 - smoothness. Writes PNG.
+    Convert(ConvertArgs),
 }
+
 
 #[derive(Args, Debug, Clone, Default)]
 pub struct DeviceArgs {
@@ -58,7 +63,7 @@ fn parse_device(s: &str) -> Result<DeviceArgValue, String> {
 
 #[derive(Args, Debug, Clone)]
 pub struct RenderArgs {
-    /// A built-in scene (spheres, the default, or sphere) or a model file (.tkm).
+    /// A built-in scene (spheres, the default, or sphere) or a model file (.tkm, .gltf, .glb).
     pub scene: Option<String>,
     /// A sample of the chapter: 07_01, 07_02 or 07_03 sets the shading model, the sample's
     /// lights, ambient and camera for the model (monster, human, lantern), 1280x720 and
@@ -109,9 +114,16 @@ pub struct RenderArgs {
     /// Vertical field of view in degrees.
     #[arg(long)]
     pub fov: Option<f32>,
+    /// Use the glTF file's camera N instead of the automatic framing.
+    #[arg(long)]
+    pub camera_index: Option<usize>,
     /// Print the time of each phase and what was built and uploaded.
     #[arg(long)]
     pub stats: bool,
+    /// Segments around each sphere of the built-in scenes (rings: half as many); each
+    /// sphere then has K·(K−2) triangles. Defaults: 64 (spheres), 256 (sphere).
+    #[arg(long, value_name = "K", value_parser = clap::value_parser!(u32).range(4..=4096))]
+    pub tessellation: Option<u32>,
 }
 
 #[derive(Args, Debug, Clone)]
@@ -137,6 +149,22 @@ pub struct GoldenArgs {
     pub out: PathBuf,
     #[command(flatten)]
     pub device: DeviceArgs,
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct ConvertArgs {
+    /// Input image(s): one for gltf-mr and unity-ms, metallic then roughness for separate.
+    #[arg(required = true)]
+    pub inputs: Vec<PathBuf>,
+    /// The inputs' workflow: gltf-mr, unity-ms or separate.
+    #[arg(long)]
+    pub from: String,
+    /// The outputs' workflow: gltf-mr, unity-ms or separate.
+    #[arg(long)]
+    pub to: String,
+    /// Output PNG(s), as many as the target workflow has images (repeatable).
+    #[arg(long = "out", short = 'o', required = true)]
+    pub outputs: Vec<PathBuf>,
 }
 
 #[derive(Args, Debug, Clone)]

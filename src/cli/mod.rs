@@ -1,8 +1,8 @@
 //! The command line: argument parsing, the offscreen job, device listing, goldens.
 
 pub mod args;
-mod furnace;
-mod golden;
+pub mod furnace;
+pub mod golden;
 mod probe;
 mod render;
 
@@ -78,6 +78,7 @@ pub fn main() -> ExitCode {
         Command::Probe(a) => probe::run(&a),
         Command::Furnace(a) => furnace::run(&a),
         Command::Inspect(a) => render::inspect(&a),
+        Command::Convert(a) => render::convert(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,6 +1,6 @@
 //! `kagami render` and `kagami devices`.
 
-use super::args::{DevicesArgs, InspectArgs, RenderArgs};
+use super::args::{ConvertArgs, DevicesArgs, InspectArgs, RenderArgs};
 use super::{with_context, Failure};
 use crate::render::{self, ColorMode, FrameSettings};
 use crate::scene::{self, Scene, Texture, TextureUsage};
@@ -13,6 +13,27 @@ pub fn print_warnings(warnings: &[String]) {
     for w in warnings {
         eprintln!("kagami: warning: {w}");
     }
+}
+
+/// A built-in scene by name, else a model file, with the file's camera `camera_index`.
+pub fn load_scene_with_camera(name: &str, camera_index: Option<usize>) -> Result<Scene, Failure> {
+    if scene::builtin::NAMES.contains(&name) || std::path::Path::new(name).extension().is_none() {
+        if camera_index.is_some() {
+            return Err(Failure::bad_input(format!("--camera-index: '{name}' is not a glTF file")));
+        }
+        return load_scene(name);
+    }
+    let path = std::path::Path::new(name);
+    let loaded = scene::load::load_model(path)?;
+    print_warnings(&loaded.warnings);
+    let mut scene = loaded.scene;
+    if let Some(i) = camera_index {
+        let cam = loaded.cameras.get(i).ok_or_else(|| {
+            Failure::bad_input(format!("{}: --camera-index {i}, but the file has {} camera(s)", path.display(), loaded.cameras.len()))
+        })?;
+        scene.camera = *cam;
+    }
+    Ok(scene)
 }
 
 /// A built-in scene by name, else a model file.
@@ -54,7 +75,7 @@ pub fn resolve(args: &RenderArgs) -> Result<Resolved, Failure> {
 /// Builds the scene that `args` describe, preset and overrides applied.
 pub fn build_scene(args: &RenderArgs) -> Result<Scene, Failure> {
     let name = args.scene.as_deref().unwrap_or("spheres");
-    let mut scene = load_scene(name)?;
+    let mut scene = load_scene_with_camera(name, args.camera_index)?;
     if let Some(p) = args.preset {
         if let Some(note) = p.apply(&mut scene) {
             eprintln!("kagami: note: {note}");
@@ -72,6 +93,9 @@ pub fn build_scene(args: &RenderArgs) -> Result<Scene, Failure> {
         if let Some(up) = c.up {
             scene.camera.up = up;
         }
+    }
+    if let Some(k) = args.tessellation {
+        retessellate(&mut scene, name, k)?;
     }
     if let Some(f) = args.fov {
         if !(f > 0.0 && f < 180.0) {
@@ -96,6 +120,18 @@ pub fn build_scene(args: &RenderArgs) -> Result<Scene, Failure> {
         }
     }
     Ok(scene)
+}
+
+/// Swaps the spheres of a built-in scene for ones with `k` segments and `k / 2` rings.
+fn retessellate(scene: &mut Scene, name: &str, k: u32) -> Result<(), Failure> {
+    let rings = k / 2;
+    match name {
+        "spheres" => scene.meshes[0] = scene::builtin::spheres_with(k, rings).meshes.swap_remove(0),
+        // The analytic probe is a unit sphere.
+        "sphere" => scene.meshes[0] = scene::builtin::uv_sphere("sphere", 1.0, k, rings),
+        _ => return Err(Failure::bad_input(format!("--tessellation applies to the built-in scenes spheres and sphere, not '{name}'"))),
+    }
+    Ok(())
 }
 
 pub fn run(args: &RenderArgs) -> Result<(), Failure> {
@@ -171,5 +207,16 @@ pub fn inspect(args: &InspectArgs) -> Result<(), Failure> {
         println!("  bounds: min {lo:?} max {hi:?} (kagami's right-handed world)");
     }
     print_warnings(&loaded.warnings);
+    Ok(())
+}
+
+pub fn convert(args: &ConvertArgs) -> Result<(), Failure> {
+    use scene::convert::Workflow;
+    let from: Workflow = args.from.parse().map_err(|e: scene::Error| Failure::bad_input(format!("--from: {e}")))?;
+    let to: Workflow = args.to.parse().map_err(|e: scene::Error| Failure::bad_input(format!("--to: {e}")))?;
+    scene::convert::convert(&args.inputs, from, to, &args.outputs)?;
+    for o in &args.outputs {
+        println!("wrote {}", o.display());
+    }
     Ok(())
 }

@@ -250,7 +250,7 @@ pub fn record_draws(rec: &mut vk::CommandRecorder, renderer: &Renderer, key: Var
             albedo_factor: m.albedo_factor,
             metallic_factor: m.metallic_factor,
             smoothness_factor: m.smoothness_factor,
-            normal_scale: 1.0,
+            normal_scale: m.normal_scale,
             flags: if m.normal.is_some() { gpu::MATERIAL_HAS_NORMAL_MAP } else { 0 },
         };
         let offset = (i as u64 * frame.stride) as u32;

@@ -94,7 +94,12 @@ const GRID: usize = 5;
 /// The default scene: a 5×5 grid of spheres (metallic 0→1 left to right, smoothness
 /// 0→1 bottom to top) standing over a tiled floor, lit by Sample_07_02's two lights.
 pub fn spheres() -> Scene {
-    let mut meshes = vec![uv_sphere("grid sphere", 0.4, 64, 32), floor_quad("floor", 12.0, 6.0)];
+    spheres_with(64, 32)
+}
+
+/// The default scene with `segments` × `rings` spheres (`kagami bench --tessellation`).
+pub fn spheres_with(segments: u32, rings: u32) -> Scene {
+    let mut meshes = vec![uv_sphere("grid sphere", 0.4, segments, rings), floor_quad("floor", 12.0, 6.0)];
     meshes[1].name = "floor".into();
     let sphere_albedo = Arc::new(sphere_albedo_texture());
     let mut materials = Vec::new();

@@ -72,6 +72,7 @@ pub fn load_gltf_slice(bytes: &[u8], base: &Path, path_for_messages: &Path) -> R
     let parsed = gltf::Gltf::from_slice_without_validation(bytes).map_err(|e| cx.invalid(parse_message(&e)))?;
     let json = parsed.document.into_json();
     check_extensions(&cx, &json)?;
+    check_crate_assumptions(&cx, &json)?;
     let doc = gltf::Document::from_json(json).map_err(|e| cx.invalid(parse_message(&e)))?;
     let buffers = load_buffers(&cx, &doc, parsed.blob)?;
     let mut warnings = Vec::new();
@@ -151,6 +152,34 @@ fn check_extensions(cx: &Cx, json: &gltf::json::Root) -> Result<()> {
     )))
 }
 
+/// What the `gltf` crate (1.4) indexes or unwraps without checking first; each was
+/// found by the fuzzer (`tests/gltf_fuzz.rs`) as a panic inside the crate.
+fn check_crate_assumptions(cx: &Cx, json: &gltf::json::Root) -> Result<()> {
+    use gltf::json::validation::Checked;
+    for (m, mesh) in json.meshes.iter().enumerate() {
+        for (p, prim) in mesh.primitives.iter().enumerate() {
+            let pos = prim.attributes.get(&Checked::Valid(gltf::Semantic::Positions));
+            if let Some(a) = pos.filter(|a| a.value() >= json.accessors.len()) {
+                let msg = format!(
+                    "mesh {m} primitive {p}: POSITION names accessor {}, but there are {}",
+                    a.value(),
+                    json.accessors.len()
+                );
+                return Err(cx.invalid(msg));
+            }
+        }
+    }
+    for (i, image) in json.images.iter().enumerate() {
+        let msg = match (&image.uri, &image.buffer_view, &image.mime_type) {
+            (None, None, _) => format!("image {i} has neither a uri nor a bufferView"),
+            (_, Some(_), None) => format!("image {i} is in a bufferView but has no mimeType (glTF requires one)"),
+            _ => continue,
+        };
+        return Err(cx.invalid(msg));
+    }
+    Ok(())
+}
+
 /// Every buffer's bytes, at least `byteLength` long each.
 fn load_buffers(cx: &Cx, doc: &gltf::Document, mut blob: Option<Vec<u8>>) -> Result<Vec<Vec<u8>>> {
     let mut out = Vec::with_capacity(doc.buffers().len());
@@ -165,7 +194,8 @@ fn load_buffers(cx: &Cx, doc: &gltf::Document, mut blob: Option<Vec<u8>>) -> Res
             },
             gltf::buffer::Source::Uri(uri) => match uri.strip_prefix("data:") {
                 Some(data) => {
-                    let bytes = decode_data_uri(data).map_err(|why| cx.invalid(format!("buffer {i}: data URI {why}")))?;
+                    let bytes =
+                        decode_data_uri(data).map_err(|why| cx.invalid(format!("buffer {i}: data URI {why}")))?;
                     (bytes, "its data URI".to_string())
                 }
                 None => {
@@ -264,11 +294,20 @@ impl Data<'_> {
     }
 
     /// `count` elements of `elem` bytes, `stride` apart from `offset`, tightly packed.
-    fn strided(&self, bytes: &[u8], offset: usize, stride: usize, elem: usize, count: usize, what: &str) -> Result<Vec<u8>> {
+    fn strided(
+        &self,
+        bytes: &[u8],
+        offset: usize,
+        stride: usize,
+        elem: usize,
+        count: usize,
+        what: &str,
+    ) -> Result<Vec<u8>> {
         if count == 0 {
             return Ok(Vec::new());
         }
-        let need = (count - 1).checked_mul(stride).and_then(|n| n.checked_add(elem)).and_then(|n| n.checked_add(offset));
+        let need =
+            (count - 1).checked_mul(stride).and_then(|n| n.checked_add(elem)).and_then(|n| n.checked_add(offset));
         if need.is_none_or(|n| n > bytes.len()) {
             let need = need.map_or("more than 2^64".to_string(), |n| n.to_string());
             return Err(self.cx.invalid(format!(
@@ -321,7 +360,9 @@ impl Data<'_> {
                 le[..isize].copy_from_slice(target);
                 let t = u32::from_le_bytes(le) as usize;
                 if t >= count {
-                    return Err(self.cx.invalid(format!("{what}: sparse index {t} is past the accessor's {count} elements")));
+                    return Err(self
+                        .cx
+                        .invalid(format!("{what}: sparse index {t} is past the accessor's {count} elements")));
                 }
                 out[t * elem..][..elem].copy_from_slice(&vb[k * elem..][..elem]);
             }
@@ -404,7 +445,9 @@ impl Walk<'_> {
         while let Some((node, parent)) = stack.pop() {
             let i = node.index();
             if std::mem::replace(&mut visited[i], true) {
-                self.warn(format!("node {i} is reached twice in the scene graph (cycle or shared child); skipped the second time"));
+                self.warn(format!(
+                    "node {i} is reached twice in the scene graph (cycle or shared child); skipped the second time"
+                ));
                 continue;
             }
             let world = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
@@ -447,13 +490,21 @@ impl Walk<'_> {
         }
         if let Some(camera) = node.camera() {
             match camera.projection() {
-                gltf::camera::Projection::Perspective(p) => match perspective_camera(world, p.yfov(), p.znear(), p.zfar()) {
-                    Some(c) => self.cameras.push(c),
-                    None => self.warn(format!("camera {} on node {i}: degenerate (yfov {}, znear {}, or axes); skipped", camera.index(), p.yfov(), p.znear())),
-                },
-                gltf::camera::Projection::Orthographic(_) => {
-                    self.warn(format!("camera {} on node {i}: orthographic cameras are not supported; skipped", camera.index()))
+                gltf::camera::Projection::Perspective(p) => {
+                    match perspective_camera(world, p.yfov(), p.znear(), p.zfar()) {
+                        Some(c) => self.cameras.push(c),
+                        None => self.warn(format!(
+                            "camera {} on node {i}: degenerate (yfov {}, znear {}, or axes); skipped",
+                            camera.index(),
+                            p.yfov(),
+                            p.znear()
+                        )),
+                    }
                 }
+                gltf::camera::Projection::Orthographic(_) => self.warn(format!(
+                    "camera {} on node {i}: orthographic cameras are not supported; skipped",
+                    camera.index()
+                )),
             }
         }
         if let Some(light) = node.light() {
@@ -465,13 +516,18 @@ impl Walk<'_> {
                     let direction = world.transform_vector3(Vec3::NEG_Z).normalize_or_zero();
                     let color = Vec3::from(light.color()) * light.intensity();
                     if direction == Vec3::ZERO || !color.is_finite() {
-                        self.warn(format!("light {} on node {i}: degenerate direction or colour; skipped", light.index()));
+                        self.warn(format!(
+                            "light {} on node {i}: degenerate direction or colour; skipped",
+                            light.index()
+                        ));
                     } else {
                         self.lights.push(DirectionalLight { direction, color });
                     }
                 }
-                Kind::Point => self.warn(format!("light {} on node {i}: point lights are not supported yet; skipped", light.index())),
-                Kind::Spot { .. } => self.warn(format!("light {} on node {i}: spot lights are not supported yet; skipped", light.index())),
+                Kind::Point => self
+                    .warn(format!("light {} on node {i}: point lights are not supported yet; skipped", light.index())),
+                Kind::Spot { .. } => self
+                    .warn(format!("light {} on node {i}: spot lights are not supported yet; skipped", light.index())),
             }
         }
         Ok(())
@@ -488,7 +544,14 @@ fn perspective_camera(world: Mat4, yfov: f32, znear: f32, zfar: Option<f32>) -> 
     let far = zfar.unwrap_or(znear * FAR_OVER_NEAR_WHEN_INFINITE);
     let ok = yfov > 0.0 && yfov < std::f32::consts::PI && znear > 0.0 && far > znear && far.is_finite();
     let axes = forward != Vec3::ZERO && up != Vec3::ZERO && forward.cross(up).length() > 1e-4;
-    (ok && axes && eye.is_finite()).then(|| Camera { eye, target: eye + forward, up, fov_y_deg: yfov.to_degrees(), near: znear, far })
+    (ok && axes && eye.is_finite()).then(|| Camera {
+        eye,
+        target: eye + forward,
+        up,
+        fov_y_deg: yfov.to_degrees(),
+        near: znear,
+        far,
+    })
 }
 
 fn world_bounds(meshes: &[Mesh], instances: &[Instance]) -> (Vec3, Vec3) {

@@ -49,7 +49,13 @@ pub struct SamplerDesc {
 
 impl Default for SamplerDesc {
     fn default() -> Self {
-        SamplerDesc { mag: Filter::Linear, min: Filter::Linear, mipmap: Some(Filter::Linear), wrap_u: Wrap::Repeat, wrap_v: Wrap::Repeat }
+        SamplerDesc {
+            mag: Filter::Linear,
+            min: Filter::Linear,
+            mipmap: Some(Filter::Linear),
+            wrap_u: Wrap::Repeat,
+            wrap_v: Wrap::Repeat,
+        }
     }
 }
 
@@ -86,7 +92,13 @@ impl Default for MaterialExtras {
 /// Every material of the file, then glTF's default material (white, metallic 1,
 /// roughness 1) for primitives that name none.
 pub(super) fn load_all(data: &Data, doc: &gltf::Document) -> (Vec<Material>, Vec<MaterialExtras>, Vec<String>) {
-    let mut set = ImageSet { data, images: HashMap::new(), textures: HashMap::new(), baked: HashMap::new(), warnings: Vec::new() };
+    let mut set = ImageSet {
+        data,
+        images: HashMap::new(),
+        textures: HashMap::new(),
+        baked: HashMap::new(),
+        warnings: Vec::new(),
+    };
     let (mut materials, mut extras) = (Vec::new(), Vec::new());
     let mut unshaded = Vec::new();
     for m in doc.materials() {
@@ -141,14 +153,44 @@ impl ImageSet<'_> {
             let image = tex.source().index();
             set.texture(image, usage).map(|t| (image, t))
         };
-        let albedo = slot(self, pbr.base_color_texture().map(|i| (i.texture(), i.tex_coord())), "baseColorTexture", 0, TextureUsage::Color);
+        let albedo = slot(
+            self,
+            pbr.base_color_texture().map(|i| (i.texture(), i.tex_coord())),
+            "baseColorTexture",
+            0,
+            TextureUsage::Color,
+        );
         let normal_info = m.normal_texture();
-        let normal = slot(self, normal_info.as_ref().map(|i| (i.texture(), i.tex_coord())), "normalTexture", 1, TextureUsage::Data);
+        let normal = slot(
+            self,
+            normal_info.as_ref().map(|i| (i.texture(), i.tex_coord())),
+            "normalTexture",
+            1,
+            TextureUsage::Data,
+        );
         let mr = pbr.metallic_roughness_texture();
-        let mr_image = slot(self, mr.as_ref().map(|i| (i.texture(), i.tex_coord())), "metallicRoughnessTexture", 2, TextureUsage::Data);
+        let mr_image = slot(
+            self,
+            mr.as_ref().map(|i| (i.texture(), i.tex_coord())),
+            "metallicRoughnessTexture",
+            2,
+            TextureUsage::Data,
+        );
         let occlusion_info = m.occlusion_texture();
-        let occlusion = slot(self, occlusion_info.as_ref().map(|i| (i.texture(), i.tex_coord())), "occlusionTexture", 3, TextureUsage::Data);
-        let emissive = slot(self, m.emissive_texture().map(|i| (i.texture(), i.tex_coord())), "emissiveTexture", 4, TextureUsage::Color);
+        let occlusion = slot(
+            self,
+            occlusion_info.as_ref().map(|i| (i.texture(), i.tex_coord())),
+            "occlusionTexture",
+            3,
+            TextureUsage::Data,
+        );
+        let emissive = slot(
+            self,
+            m.emissive_texture().map(|i| (i.texture(), i.tex_coord())),
+            "emissiveTexture",
+            4,
+            TextureUsage::Color,
+        );
         extra.normal_scale = normal_info.as_ref().map_or(1.0, |n| n.scale());
         extra.occlusion = occlusion.map(|(_, t)| t);
         extra.occlusion_strength = occlusion_info.as_ref().map_or(1.0, |o| o.strength());
@@ -165,6 +207,7 @@ impl ImageSet<'_> {
             albedo_factor: pbr.base_color_factor(),
             metallic_factor: 1.0,
             smoothness_factor: 1.0,
+            normal_scale: extra.normal_scale,
         };
         (material, extra)
     }
@@ -192,11 +235,16 @@ impl ImageSet<'_> {
             gltf::image::Source::Uri { uri, mime_type } => match uri.strip_prefix("data:") {
                 Some(d) => {
                     let mime = d.split([';', ',']).next().map(str::to_string);
-                    (super::decode_data_uri(d).map_err(|e| format!("data URI {e}"))?, mime.or(mime_type.map(str::to_string)), None)
+                    (
+                        super::decode_data_uri(d).map_err(|e| format!("data URI {e}"))?,
+                        mime.or(mime_type.map(str::to_string)),
+                        None,
+                    )
                 }
                 None => {
                     let path = super::resolve_uri(&self.data.cx.base, uri);
-                    let bytes = std::fs::read(&path).map_err(|e| format!("file {} could not be read: {e}", path.display()))?;
+                    let bytes =
+                        std::fs::read(&path).map_err(|e| format!("file {} could not be read: {e}", path.display()))?;
                     (bytes, mime_type.map(str::to_string), Some(path))
                 }
             },
@@ -228,7 +276,10 @@ impl ImageSet<'_> {
             return Some(t.clone());
         }
         let px = self.pixels(image)?;
-        let name = self.doc_image(image).and_then(|i| i.name().map(str::to_string)).unwrap_or_else(|| format!("image {image}"));
+        let name = self
+            .doc_image(image)
+            .and_then(|i| i.name().map(str::to_string))
+            .unwrap_or_else(|| format!("image {image}"));
         let t = Arc::new(Texture::from_rgba8(&name, px.width(), px.height(), usage, px.as_raw().clone()));
         self.textures.insert((image, usage), t.clone());
         Some(t)

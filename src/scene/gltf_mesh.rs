@@ -13,9 +13,9 @@
 
 use super::Data;
 use crate::scene::{Mesh, Result, Vertex};
+use glam::{Vec2, Vec3, Vec4};
 use gltf::accessor::Dimensions;
 use gltf::mesh::{Mode, Semantic};
-use glam::{Vec2, Vec3, Vec4};
 use std::collections::HashMap;
 
 pub(super) struct Built {
@@ -41,7 +41,9 @@ pub(super) fn build(
         return Ok(Built { mesh: None, warnings });
     }
     let attr = |sem: Semantic, dims: Dimensions, name: &str| -> Result<Option<Vec<f32>>> {
-        prim.get(&sem).map(|acc| data.floats(&acc, dims, &format!("{who} {name} (accessor {})", acc.index()))).transpose()
+        prim.get(&sem)
+            .map(|acc| data.floats(&acc, dims, &format!("{who} {name} (accessor {})", acc.index())))
+            .transpose()
     };
     let Some(positions) = attr(Semantic::Positions, Dimensions::Vec3, "POSITION")? else {
         warn("has no POSITION; skipped".into());
@@ -100,7 +102,9 @@ pub(super) fn build(
     let stored_tangents: Option<Vec<Vec4>>;
     match &normals {
         Some(normals) => {
-            vertices = (0..n).map(|i| Vertex { position: positions[i], normal: normals[i], uv: uv(i), ..Vertex::default() }).collect();
+            vertices = (0..n)
+                .map(|i| Vertex { position: positions[i], normal: normals[i], uv: uv(i), ..Vertex::default() })
+                .collect();
             let fixed = repair_normals(&mut vertices, &indices);
             if fixed > 0 {
                 warn(format!("{fixed} zero-length or non-finite normals replaced by the surrounding face normals"));
@@ -114,7 +118,12 @@ pub(super) fn build(
                 let [a, b, c] = [0, 1, 2].map(|k| positions[tri[k] as usize]);
                 let normal = face_normal(a, b, c).unwrap_or(Vec3::Z);
                 for &i in tri {
-                    vertices.push(Vertex { position: positions[i as usize], normal, uv: uv(i as usize), ..Vertex::default() });
+                    vertices.push(Vertex {
+                        position: positions[i as usize],
+                        normal,
+                        uv: uv(i as usize),
+                        ..Vertex::default()
+                    });
                 }
             }
             stored_tangents = tangents.map(|t| indices.iter().map(|&i| t[i as usize]).collect());
@@ -145,7 +154,9 @@ pub(super) fn build(
         v.binormal = v.normal.cross(t) * w;
     }
     if fallbacks > 0 {
-        warn(format!("{fallbacks} vertices had no usable tangent (degenerate UVs or tangents); an arbitrary frame is used"));
+        warn(format!(
+            "{fallbacks} vertices had no usable tangent (degenerate UVs or tangents); an arbitrary frame is used"
+        ));
     }
     let name = match mesh_name {
         Some(name) => format!("{name} primitive {}", prim.index()),
@@ -171,7 +182,8 @@ fn orthogonal_unit(v: Vec3, n: Vec3) -> Option<Vec3> {
 /// Normalizes stored normals; unusable ones become the sum of the face normals around
 /// the vertex, or +Z for a vertex in no proper triangle. Returns how many were replaced.
 fn repair_normals(vertices: &mut [Vertex], indices: &[u32]) -> usize {
-    let mut bad: Vec<bool> = vertices.iter().map(|v| !v.normal.is_finite() || v.normal.length_squared() < 1e-20).collect();
+    let mut bad: Vec<bool> =
+        vertices.iter().map(|v| !v.normal.is_finite() || v.normal.length_squared() < 1e-20).collect();
     let count = bad.iter().filter(|&&b| b).count();
     for v in vertices.iter_mut().zip(&bad).filter(|(_, &b)| !b).map(|(v, _)| v) {
         v.normal = v.normal.normalize();

@@ -9,6 +9,8 @@ use std::path::Path;
 pub struct Loaded {
     pub scene: Scene,
     pub warnings: Vec<String>,
+    /// Cameras the file defines (glTF); the scene's camera frames the model.
+    pub cameras: Vec<Camera>,
 }
 
 /// The book's camera lens (all samples): vertical FOV 60°, near 1, far 5000.
@@ -55,13 +57,32 @@ pub fn frame_camera(scene: &Scene, front: Vec3, fov_y_deg: f32) -> Camera {
     }
 }
 
-/// Loads a model file: `.tkm` (the book's format) for now.
+/// Loads a model file: `.tkm` (the book's format), `.gltf` or `.glb`.
 pub fn load_model(path: &Path) -> Result<Loaded> {
     let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).unwrap_or_default();
     match ext.as_str() {
         "tkm" => load_tkm_scene(path),
-        _ => Err(Error::Invalid { path: path.to_path_buf(), msg: format!("unsupported model format '.{ext}' (kagami reads .tkm)") }),
+        "gltf" | "glb" => load_gltf_scene(path),
+        _ => Err(Error::Invalid { path: path.to_path_buf(), msg: format!("unsupported model format '.{ext}' (kagami reads .tkm, .gltf and .glb)") }),
     }
+}
+
+fn load_gltf_scene(path: &Path) -> Result<Loaded> {
+    let g = super::gltf::load_gltf(path)?;
+    let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let mut scene = Scene {
+        name,
+        meshes: g.meshes,
+        materials: g.materials,
+        instances: g.instances,
+        camera: Camera { eye: Vec3::Z, target: Vec3::ZERO, up: Vec3::Y, fov_y_deg: 45.0, near: 0.1, far: 100.0 },
+        // The file's directional lights, else the book's 07_02 pair.
+        lights: if g.lights.is_empty() { book_07_02_lights() } else { g.lights },
+        ambient: Vec3::splat(0.1),
+    };
+    // glTF's front is +Z (the asset's forward faces the default camera looking down -Z).
+    scene.camera = frame_camera(&scene, Vec3::Z, 45.0);
+    Ok(Loaded { scene, warnings: g.warnings, cameras: g.cameras })
 }
 
 fn load_tkm_scene(path: &Path) -> Result<Loaded> {
@@ -79,5 +100,5 @@ fn load_tkm_scene(path: &Path) -> Result<Loaded> {
     };
     // The book's models face the book's camera at +Z of its left-handed world: -Z here.
     scene.camera = frame_camera(&scene, Vec3::NEG_Z, BOOK_FOV_Y_DEG);
-    Ok(Loaded { scene, warnings: model.warnings })
+    Ok(Loaded { scene, warnings: model.warnings, cameras: Vec::new() })
 }

@@ -1,7 +1,9 @@
 //! Scene description: meshes, materials, textures, camera, lights. No Vulkan here.
 
 pub mod builtin;
+pub mod convert;
 pub mod dds;
+pub mod gltf;
 pub mod load;
 pub mod presets;
 pub mod tkm;
@@ -143,6 +145,8 @@ pub struct Material {
     pub albedo_factor: [f32; 4],
     pub metallic_factor: f32,
     pub smoothness_factor: f32,
+    /// glTF normalTexture.scale: multiplies the map's x and y.
+    pub normal_scale: f32,
 }
 
 impl Default for Material {
@@ -155,6 +159,7 @@ impl Default for Material {
             albedo_factor: [1.0; 4],
             metallic_factor: 1.0,
             smoothness_factor: 1.0,
+            normal_scale: 1.0,
         }
     }
 }
