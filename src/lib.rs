@@ -1,6 +1,7 @@
 //! kagami: a physically based renderer on raw Vulkan that reproduces, then corrects,
 //! the PBR chapter of a shader textbook.
 
+pub mod app;
 pub mod brdf;
 pub mod cli;
 pub mod output;

@@ -31,22 +31,7 @@ pub struct Script {
     next: usize,
 }
 
-pub const HELP: &str = "\
-Script commands (one per line: `at FRAME COMMAND`):
-  orbit YAW PITCH     orbit the camera about its target (degrees)
-  dolly FACTOR        multiply the camera's distance to its target
-  pan DX DY           pan by DX, DY pixels
-  lights DEGREES      rotate every light about Y
-  next-model          switch to the next SCENE (camera reset)
-  shading N|NAME      1 lambert, 2 simple, 3 disney, 4 standard
-  color               toggle book/linear colour
-  reset-camera        the scene's own camera
-  resize WxH          resize the window
-  minimize | restore  zero-size (nothing drawn) and back
-  screenshot PATH     write the frame drawn at this frame as PNG
-  wait-file PATH      hold the frame count until PATH exists (30 s at most)
-  wait-reload         hold until the shader watcher finished its next reload
-  quit                exit (status 0)";
+// The commands are listed for users in `kagami view --help` (src/cli/view.rs).
 
 fn parse_step(cmd: &str, args: &[&str]) -> std::result::Result<Step, String> {
     let num = |i: usize| -> std::result::Result<f32, String> {

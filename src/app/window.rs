@@ -28,8 +28,10 @@ struct Slot {
 /// What `draw` did.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Drawn {
-    /// A frame was presented; the GPU time of the slot's previous frame, if known.
-    Presented { gpu_ms: Option<f64> },
+    /// A frame was presented. `gpu_ms`: the GPU time of the slot's previous frame, if
+    /// known; `cpu_ms`: CPU time spent on this frame (update, record, submit), waits
+    /// for the GPU, the swapchain image and the present call excluded.
+    Presented { gpu_ms: Option<f64>, cpu_ms: f64 },
     /// Nothing drawn: minimized, or the swapchain had to be recreated first.
     Skipped,
 }
@@ -155,6 +157,9 @@ impl WindowGpu {
         for slot in &mut self.slots {
             slot.target = Some(HdrTarget::new(&device, &self.present, sc.width, sc.height)?);
         }
+        if sc.present_mode != self.present_mode && self.recreations == 0 {
+            eprintln!("kagami view: present mode {} is not supported here; using fifo", self.present_mode.name());
+        }
         self.swapchain = Some(sc);
         self.needs_recreate = false;
         self.recreations += 1;
@@ -188,6 +193,7 @@ impl WindowGpu {
                 return Ok(Drawn::Skipped);
             }
         };
+        let t_cpu = Instant::now();
         key_is_hdr(key)?;
         self.renderer.prepare(key)?;
         self.present.prepare(sc.format)?;
@@ -225,6 +231,8 @@ impl WindowGpu {
         })?;
         slot.frame.submit(sc.render_done(index))?;
         slot.timestamps_written = timestamps.is_some();
+        // Before present: lavapipe's present waits for the frame and copies it on the CPU.
+        let cpu_ms = render::ms(t_cpu, Instant::now());
         let recreate = sc.present(index)? || suboptimal;
         if let (Some(path), Some(buf)) = (screenshot, &shot_buffer) {
             slot.frame.wait()?;
@@ -232,7 +240,7 @@ impl WindowGpu {
         }
         self.needs_recreate |= recreate;
         self.frame_index += 1;
-        Ok(Drawn::Presented { gpu_ms })
+        Ok(Drawn::Presented { gpu_ms, cpu_ms })
     }
 }
 

@@ -34,8 +34,12 @@ pub enum Command {
     /// unity-ms (R metallic, A smoothness), separate (a metallic and a roughness image),
     /// with roughness = 1 - smoothness. Writes PNG.
     Convert(ConvertArgs),
+    /// Open an interactive window: orbit, rotate the lights, switch model and shading,
+    /// hot-reload shaders (controls: `kagami view --help`).
+    View(ViewArgs),
 }
 
+pub use super::view::ViewArgs;
 
 #[derive(Args, Debug, Clone, Default)]
 pub struct DeviceArgs {

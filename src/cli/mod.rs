@@ -5,6 +5,7 @@ pub mod furnace;
 pub mod golden;
 mod probe;
 mod render;
+mod view;
 
 pub use args::{Cli, Command};
 
@@ -79,6 +80,7 @@ pub fn main() -> ExitCode {
         Command::Furnace(a) => furnace::run(&a),
         Command::Inspect(a) => render::inspect(&a),
         Command::Convert(a) => render::convert(&a),
+        Command::View(a) => view::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,0 +1,555 @@
+//! `kagami view`: the interactive window. The event loop (winit), input and script
+//! handling, shader hot reload; the GPU side is in `window.rs`.
+
+pub mod gamepad;
+pub mod input;
+pub mod script;
+pub mod watch;
+pub mod window;
+
+use crate::brdf::ShadingModel;
+use crate::render::present::HDR_FORMAT;
+use crate::render::{ColorMode, VariantKey};
+use crate::scene::Scene;
+use crate::vk::{DeviceChoice, MessageCounts, PresentMode};
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+use winit::application::ApplicationHandler;
+use winit::dpi::PhysicalSize;
+use winit::event::{ElementState, MouseButton, MouseScrollDelta, WindowEvent};
+use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop};
+use winit::keyboard::{KeyCode, PhysicalKey};
+use winit::window::{Window, WindowId};
+
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    #[error(transparent)]
+    Render(#[from] crate::render::Error),
+    #[error(transparent)]
+    Vk(#[from] crate::vk::Error),
+    #[error("{0}")]
+    Window(String),
+    #[error("{file}:{line}: {msg}")]
+    Script { file: String, line: usize, msg: String },
+    #[error("{path}: {msg}")]
+    Io { path: String, msg: String },
+    #[error("{0}")]
+    Scene(String),
+}
+
+pub type Result<V, E = Error> = std::result::Result<V, E>;
+
+/// One thing a person (or a script, or a gamepad) does to the view.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Action {
+    Orbit { yaw_deg: f32, pitch_deg: f32 },
+    Dolly(f32),
+    Pan { dx: f32, dy: f32 },
+    RotateLights(f32),
+    NextModel,
+    Shading(ShadingModel),
+    ToggleColor,
+    ResetCamera,
+    /// A PNG of the next drawn frame, at the path or a generated name.
+    Screenshot(Option<PathBuf>),
+    Resize(u32, u32),
+    Minimize,
+    Restore,
+    Quit,
+}
+
+/// Loads a SCENE argument (a built-in name or a model file).
+pub type SceneLoader = Box<dyn Fn(&str) -> Result<Scene, String>>;
+
+/// Everything `kagami view` was asked for.
+pub struct ViewOptions {
+    /// The model list (Space/Tab cycles through it); never empty.
+    pub models: Vec<String>,
+    pub shading: ShadingModel,
+    /// None: the shading model's default (linear for standard, book otherwise).
+    pub color: Option<ColorMode>,
+    pub size: (u32, u32),
+    pub device: DeviceChoice,
+    pub validation: bool,
+    pub present_mode: PresentMode,
+    /// The shader folder to watch and recompile, with --watch.
+    pub watch: Option<PathBuf>,
+    pub frames: Option<u64>,
+    pub screenshot: Option<PathBuf>,
+    pub script: Option<script::Script>,
+}
+
+/// In `--frames` mode resident memory is printed every this many frames (frames 100
+/// and 300 are what the leak test compares).
+pub const RSS_EVERY: u64 = 100;
+/// How often the title bar is refreshed.
+const TITLE_INTERVAL: Duration = Duration::from_millis(250);
+/// How long a script's wait-file / wait-reload may hold the frame counter.
+const SCRIPT_WAIT_LIMIT: Duration = Duration::from_secs(30);
+/// Kept samples for the closing medians (a ring, so a long session stays bounded).
+const MAX_SAMPLES: usize = 4096;
+
+/// The window's resident memory in kB (VmRSS of /proc/self/status), where available.
+pub fn resident_kb() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmRSS:"))?;
+    line.split_whitespace().nth(1)?.parse().ok()
+}
+
+fn median(v: &[f64]) -> Option<f64> {
+    let mut s: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
+    if s.is_empty() {
+        return None;
+    }
+    s.sort_by(f64::total_cmp);
+    Some(s[s.len() / 2])
+}
+
+fn push_sample(v: &mut Vec<f64>, x: f64) {
+    if v.len() >= MAX_SAMPLES {
+        v.remove(0);
+    }
+    v.push(x);
+}
+
+#[derive(Default)]
+struct Timings {
+    gpu_ms: Vec<f64>,
+    cpu_ms: Vec<f64>,
+    interval_ms: Vec<f64>,
+    last_frame: Option<Instant>,
+    title_at: Option<Instant>,
+    title_frames: u32,
+    title_gpu: f64,
+    title_gpu_n: u32,
+}
+
+struct App {
+    opts: ViewOptions,
+    loader: SceneLoader,
+    window: Option<Arc<Window>>,
+    gpu: Option<window::WindowGpu>,
+    counts: Option<Arc<MessageCounts>>,
+    scene: Option<Scene>,
+    /// The current model's own camera (R returns to it).
+    home_camera: Option<crate::scene::Camera>,
+    model: usize,
+    shading: ShadingModel,
+    color: ColorMode,
+    pointer: input::Pointer,
+    gamepad: gamepad::Gamepad,
+    watcher: Option<watch::Watcher>,
+    reload_attempts: u64,
+    reloads_seen: u64,
+    wait_since: Option<Instant>,
+    frame: u64,
+    /// Frames actually drawn and presented (a minimized window counts frames only).
+    drawn: u64,
+    pending_shot: Option<PathBuf>,
+    times: Timings,
+    error: Option<Error>,
+    quitting: bool,
+}
+
+fn default_color(shading: ShadingModel) -> ColorMode {
+    match shading {
+        ShadingModel::Standard => ColorMode::Linear,
+        _ => ColorMode::Book,
+    }
+}
+
+impl App {
+    fn load_model(&mut self, index: usize) -> Result<()> {
+        let name = &self.opts.models[index];
+        let scene = (self.loader)(name).map_err(Error::Scene)?;
+        if let Some(gpu) = &mut self.gpu {
+            gpu.set_scene(&scene, self.color)?;
+        }
+        self.model = index;
+        self.home_camera = Some(scene.camera);
+        self.scene = Some(scene);
+        Ok(())
+    }
+
+    fn start(&mut self, el: &ActiveEventLoop) -> Result<()> {
+        let (w, h) = self.opts.size;
+        let attrs = Window::default_attributes().with_title("kagami").with_inner_size(PhysicalSize::new(w, h));
+        let window = Arc::new(el.create_window(attrs).map_err(|e| Error::Window(format!("cannot open a window: {e}")))?);
+        let gpu = window::WindowGpu::new(window.clone(), self.opts.validation, self.opts.device, self.opts.present_mode)?;
+        self.counts = Some(gpu.ctx.instance.message_counts());
+        eprintln!("kagami view: device {} ({}, {})", gpu.ctx.device.info.name, gpu.ctx.device.info.kind, gpu.ctx.device_reason);
+        self.gpu = Some(gpu);
+        self.window = Some(window);
+        if let Some(dir) = self.opts.watch.clone() {
+            let watcher = watch::Watcher::new(&dir).map_err(Error::Window)?;
+            // The folder may already differ from the embedded shaders: start from it.
+            self.watcher = Some(watcher);
+            self.reload();
+            // That compile was the start, not a reload a script waits for.
+            self.reloads_seen = self.reload_attempts;
+        }
+        self.load_model(0)
+    }
+
+    fn reload(&mut self) {
+        let (Some(watcher), Some(gpu)) = (&self.watcher, &mut self.gpu) else { return };
+        self.reload_attempts += 1;
+        match watcher.compile() {
+            Ok(shaders) => match gpu.replace_shaders(&shaders) {
+                Ok(()) => eprintln!("kagami view: shaders reloaded"),
+                Err(e) => eprintln!("kagami view: shader reload failed, keeping the previous pipelines: {e}"),
+            },
+            Err(msg) => eprintln!("kagami view: shader compilation failed, keeping the previous pipelines:\n{msg}"),
+        }
+    }
+
+    fn act(&mut self, action: Action, el: &ActiveEventLoop) -> Result<()> {
+        let height = self.gpu.as_ref().and_then(|g| g.extent()).map_or(self.opts.size.1, |e| e.1);
+        let window = self.window.clone();
+        match action {
+            Action::Orbit { yaw_deg, pitch_deg } => self.with_camera(|c| input::orbit(c, yaw_deg, pitch_deg)),
+            Action::Dolly(f) => self.with_camera(|c| input::dolly(c, f)),
+            Action::Pan { dx, dy } => self.with_camera(|c| input::pan(c, dx, dy, height)),
+            Action::RotateLights(deg) => {
+                if let Some(s) = &mut self.scene {
+                    input::rotate_lights(&mut s.lights, deg);
+                }
+            }
+            Action::NextModel => self.load_model((self.model + 1) % self.opts.models.len())?,
+            Action::Shading(s) => self.shading = s,
+            Action::ToggleColor => {
+                self.color = match self.color {
+                    ColorMode::Book => ColorMode::Linear,
+                    ColorMode::Linear => ColorMode::Book,
+                };
+                // Colour textures are decoded differently per mode: upload again, keeping the view.
+                if let (Some(gpu), Some(scene)) = (&mut self.gpu, &self.scene) {
+                    gpu.set_scene(scene, self.color)?;
+                }
+            }
+            Action::ResetCamera => {
+                if let Some(home) = self.home_camera {
+                    self.with_camera(|c| *c = home);
+                }
+            }
+            Action::Screenshot(path) => {
+                let path = path.unwrap_or_else(|| PathBuf::from(format!("kagami-{}-{}.png", std::process::id(), self.frame)));
+                self.pending_shot = Some(path);
+            }
+            Action::Resize(w, h) => {
+                if let Some(win) = &window {
+                    if let Some(size) = win.request_inner_size(PhysicalSize::new(w, h)) {
+                        self.resized(size.width, size.height);
+                    }
+                }
+            }
+            Action::Minimize => {
+                if let Some(win) = &window {
+                    win.set_minimized(true);
+                }
+                // Some window systems report no size change on minimize (X11 without a
+                // window manager does nothing at all): treat it as the zero extent it is.
+                self.resized(0, 0);
+            }
+            Action::Restore => {
+                if let Some(win) = &window {
+                    win.set_minimized(false);
+                    let s = win.inner_size();
+                    self.resized(s.width, s.height);
+                }
+            }
+            Action::Quit => self.quit(el),
+        }
+        Ok(())
+    }
+
+    fn with_camera(&mut self, f: impl FnOnce(&mut crate::scene::Camera)) {
+        if let Some(s) = &mut self.scene {
+            f(&mut s.camera);
+        }
+    }
+
+    fn resized(&mut self, w: u32, h: u32) {
+        if let Some(gpu) = &mut self.gpu {
+            gpu.resized(w, h);
+        }
+    }
+
+    fn quit(&mut self, el: &ActiveEventLoop) {
+        // --screenshot without --frames: the last frame before quitting.
+        if let (Some(path), None) = (self.opts.screenshot.clone(), self.opts.frames) {
+            if !self.quitting {
+                self.quitting = true;
+                self.pending_shot = Some(path);
+                return;
+            }
+        }
+        el.exit();
+    }
+
+    /// Runs the script steps due at this frame; false while a wait holds the counter.
+    fn run_script(&mut self, el: &ActiveEventLoop) -> Result<bool> {
+        loop {
+            let Some(step) = self.opts.script.as_ref().and_then(|s| s.peek(self.frame)).cloned() else { return Ok(true) };
+            let ready = match &step {
+                script::Step::Act(a) => {
+                    self.act(a.clone(), el)?;
+                    true
+                }
+                script::Step::WaitFile(p) => p.exists(),
+                script::Step::WaitReload => {
+                    let done = self.reload_attempts > self.reloads_seen;
+                    if done {
+                        self.reloads_seen = self.reload_attempts;
+                    }
+                    done
+                }
+            };
+            if !ready {
+                let since = *self.wait_since.get_or_insert_with(Instant::now);
+                if since.elapsed() > SCRIPT_WAIT_LIMIT {
+                    return Err(Error::Window(format!("script: {step:?} still waiting after {} s", SCRIPT_WAIT_LIMIT.as_secs())));
+                }
+                return Ok(false);
+            }
+            self.wait_since = None;
+            if let Some(s) = &mut self.opts.script {
+                s.advance();
+            }
+        }
+    }
+
+    fn tick(&mut self, el: &ActiveEventLoop) -> Result<()> {
+        let now = Instant::now();
+        let dt = self.times.last_frame.map_or(0.0, |t| (now - t).as_secs_f32()).min(0.25);
+        if let Some(t) = self.times.last_frame {
+            push_sample(&mut self.times.interval_ms, (now - t).as_secs_f64() * 1e3);
+        }
+        self.times.last_frame = Some(now);
+        if self.watcher.as_mut().is_some_and(|w| w.changed()) {
+            self.reload();
+        }
+        let advance = self.run_script(el)?;
+        if let Some(a) = self.gamepad.poll(dt) {
+            for action in a {
+                self.act(action, el)?;
+            }
+        }
+        let rate = self.pointer.held_light_rate();
+        if rate != 0.0 {
+            self.act(Action::RotateLights(rate * dt), el)?;
+        }
+        let last = self.opts.frames.is_some_and(|n| self.frame + 1 >= n);
+        if last {
+            if let Some(p) = &self.opts.screenshot {
+                self.pending_shot = Some(p.clone());
+            }
+        }
+        let key = VariantKey { shading: self.shading, target: HDR_FORMAT };
+        let (Some(gpu), Some(scene)) = (&mut self.gpu, &self.scene) else { return Ok(()) };
+        let drawn = gpu.draw(scene, key, self.color, self.pending_shot.as_deref())?;
+        match drawn {
+            window::Drawn::Presented { gpu_ms, cpu_ms } => {
+                push_sample(&mut self.times.cpu_ms, cpu_ms);
+                if let Some(g) = gpu_ms {
+                    push_sample(&mut self.times.gpu_ms, g);
+                    self.times.title_gpu += g;
+                    self.times.title_gpu_n += 1;
+                }
+                self.times.title_frames += 1;
+                self.drawn += 1;
+                if let Some(p) = self.pending_shot.take() {
+                    eprintln!("kagami view: screenshot {}", p.display());
+                }
+                if self.quitting {
+                    el.exit();
+                }
+            }
+            window::Drawn::Skipped => std::thread::sleep(Duration::from_millis(5)),
+        }
+        self.update_title(now);
+        if advance {
+            self.frame += 1;
+            if self.opts.frames.is_some() && self.frame.is_multiple_of(RSS_EVERY) {
+                eprintln!("kagami view: frame {}: VmRSS {} kB", self.frame, resident_kb().unwrap_or(0));
+            }
+            if last {
+                el.exit();
+            }
+        }
+        Ok(())
+    }
+
+    fn update_title(&mut self, now: Instant) {
+        let t = &mut self.times;
+        let since = *t.title_at.get_or_insert(now);
+        let elapsed = now - since;
+        if elapsed < TITLE_INTERVAL {
+            return;
+        }
+        let fps = t.title_frames as f64 / elapsed.as_secs_f64();
+        let gpu = if t.title_gpu_n > 0 { format!("GPU {:.2} ms", t.title_gpu / t.title_gpu_n as f64) } else { "GPU -".into() };
+        let model = self.scene.as_ref().map_or("", |s| s.name.as_str());
+        let color = match self.color {
+            ColorMode::Book => "book",
+            ColorMode::Linear => "linear",
+        };
+        if let Some(w) = &self.window {
+            w.set_title(&format!("kagami — {model} — {} ({color}) — {gpu} — {fps:.1} fps", self.shading.name()));
+        }
+        t.title_at = Some(now);
+        t.title_frames = 0;
+        t.title_gpu = 0.0;
+        t.title_gpu_n = 0;
+    }
+
+    fn fail(&mut self, el: &ActiveEventLoop, e: Error) {
+        if self.error.is_none() {
+            self.error = Some(e);
+        }
+        el.exit();
+    }
+}
+
+impl ApplicationHandler for App {
+    fn resumed(&mut self, el: &ActiveEventLoop) {
+        if self.window.is_none() {
+            if let Err(e) = self.start(el) {
+                self.fail(el, e);
+            }
+        }
+    }
+
+    fn window_event(&mut self, el: &ActiveEventLoop, _id: WindowId, event: WindowEvent) {
+        let result = match event {
+            WindowEvent::CloseRequested => {
+                self.quit(el);
+                Ok(())
+            }
+            WindowEvent::Resized(size) => {
+                self.resized(size.width, size.height);
+                Ok(())
+            }
+            WindowEvent::ModifiersChanged(m) => {
+                self.pointer.shift = m.state().shift_key();
+                Ok(())
+            }
+            WindowEvent::KeyboardInput { event, .. } => {
+                let pressed = event.state == ElementState::Pressed;
+                match event.physical_key {
+                    PhysicalKey::Code(KeyCode::ArrowLeft) => self.pointer.left_key = pressed,
+                    PhysicalKey::Code(KeyCode::ArrowRight) => self.pointer.right_key = pressed,
+                    PhysicalKey::Code(code) if pressed && !event.repeat => {
+                        if let Some(a) = input::key_action(code) {
+                            if let Err(e) = self.act(a, el) {
+                                self.fail(el, e);
+                            }
+                        }
+                    }
+                    _ => {}
+                }
+                Ok(())
+            }
+            WindowEvent::MouseInput { state, button, .. } => {
+                let down = state == ElementState::Pressed;
+                match button {
+                    MouseButton::Left => self.pointer.left = down,
+                    MouseButton::Right => self.pointer.right = down,
+                    _ => {}
+                }
+                Ok(())
+            }
+            WindowEvent::CursorMoved { position, .. } => match self.pointer.moved(position.x, position.y) {
+                Some(a) => self.act(a, el),
+                None => Ok(()),
+            },
+            WindowEvent::MouseWheel { delta, .. } => {
+                let lines = match delta {
+                    MouseScrollDelta::LineDelta(_, y) => y,
+                    MouseScrollDelta::PixelDelta(p) => p.y as f32 / 40.0,
+                };
+                self.act(Action::Dolly(input::DOLLY_PER_LINE.powf(lines)), el)
+            }
+            _ => Ok(()),
+        };
+        if let Err(e) = result {
+            self.fail(el, e);
+        }
+    }
+
+    fn about_to_wait(&mut self, el: &ActiveEventLoop) {
+        if self.error.is_some() || self.gpu.is_none() {
+            return;
+        }
+        if let Err(e) = self.tick(el) {
+            self.fail(el, e);
+        }
+    }
+}
+
+/// What a finished `kagami view` reports.
+pub struct ViewReport {
+    /// Messages the validation layer reported (read after every Vulkan object is gone).
+    pub counts: Option<Arc<MessageCounts>>,
+    pub frames: u64,
+    pub drawn: u64,
+    pub gpu_median_ms: Option<f64>,
+    pub cpu_median_ms: Option<f64>,
+    pub interval_median_ms: Option<f64>,
+    pub swapchains: u32,
+}
+
+/// Opens the window and runs until Esc, the window closing, `--frames` or `quit`.
+pub fn run(opts: ViewOptions, loader: SceneLoader) -> Result<ViewReport> {
+    let event_loop = EventLoop::new().map_err(|e| {
+        Error::Window(format!("cannot connect to a display: {e} (is DISPLAY set? without a screen run `xvfb-run -a kagami view ...`)"))
+    })?;
+    event_loop.set_control_flow(ControlFlow::Poll);
+    let color = opts.color.unwrap_or(default_color(opts.shading));
+    let mut app = App {
+        shading: opts.shading,
+        color,
+        opts,
+        loader,
+        window: None,
+        gpu: None,
+        counts: None,
+        scene: None,
+        home_camera: None,
+        model: 0,
+        pointer: input::Pointer::default(),
+        gamepad: gamepad::Gamepad::new(),
+        watcher: None,
+        reload_attempts: 0,
+        reloads_seen: 0,
+        wait_since: None,
+        frame: 0,
+        drawn: 0,
+        pending_shot: None,
+        times: Timings::default(),
+        error: None,
+        quitting: false,
+    };
+    let ran = event_loop.run_app(&mut app);
+    let swapchains = app.gpu.as_ref().map_or(0, |g| g.recreations);
+    // Destroy every Vulkan object (device idle first) before the window goes.
+    app.gpu = None;
+    app.window = None;
+    if let Some(e) = app.error.take() {
+        return Err(e);
+    }
+    ran.map_err(|e| Error::Window(format!("the event loop failed: {e}")))?;
+    if let Some(p) = &app.pending_shot {
+        return Err(Error::Window(format!("{}: not written: no frame was drawn after the screenshot was asked for (minimized?)", p.display())));
+    }
+    Ok(ViewReport {
+        counts: app.counts.clone(),
+        frames: app.frame,
+        drawn: app.drawn,
+        gpu_median_ms: median(&app.times.gpu_ms),
+        cpu_median_ms: median(&app.times.cpu_ms),
+        interval_median_ms: median(&app.times.interval_ms),
+        swapchains,
+    })
+}

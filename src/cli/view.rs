@@ -1,0 +1,161 @@
+//! `kagami view`: the interactive window (src/app/), its flags and controls.
+
+use super::args::{parse_size, DeviceArgs};
+use super::{Failure, EXIT_VALIDATION};
+use crate::app::{self, script::Script, ViewOptions};
+use crate::brdf::ShadingModel;
+use crate::render::ColorMode;
+use crate::vk::PresentMode;
+use clap::Args;
+use std::path::PathBuf;
+
+#[derive(Args, Debug, Clone)]
+#[command(after_long_help = HELP_TEXT)]
+pub struct ViewArgs {
+    /// Models to cycle through with Space/Tab: built-in scenes (spheres, sphere) or
+    /// model files. Default: spheres.
+    pub scenes: Vec<String>,
+    /// Shading model at start: lambert, simple, disney, standard (keys 1-4).
+    #[arg(long, default_value = "standard", value_parser = parse_shading)]
+    pub shading: ShadingModel,
+    /// Colour handling at start: book or linear (key C). Default: linear for standard,
+    /// book for the book's models.
+    #[arg(long, value_parser = parse_color)]
+    pub color: Option<ColorMode>,
+    // `--preset` (the chapter's samples) will be added here: it sets the model list,
+    // shading, lights and camera before the flags above override them.
+    /// Initial window size (inner, in pixels).
+    #[arg(long, default_value = "1280x720", value_parser = parse_size)]
+    pub size: (u32, u32),
+    #[command(flatten)]
+    pub device: DeviceArgs,
+    /// fifo (default, waits for vertical blank), mailbox or immediate; an unsupported
+    /// mode falls back to fifo with a note.
+    #[arg(long, default_value = "fifo", value_parser = parse_present_mode)]
+    pub present_mode: PresentMode,
+    /// Watch the shader folder and recompile changed shaders while running; a compile
+    /// error is printed (file:line: message) and the previous pipelines stay.
+    #[arg(long)]
+    pub watch: bool,
+    /// The shader folder --watch recompiles from (with its include/). Default: ./glsl if
+    /// it exists, else the source tree's glsl/.
+    #[arg(long)]
+    pub shader_dir: Option<PathBuf>,
+    /// Draw this many frames, then exit with status 0.
+    #[arg(long)]
+    pub frames: Option<u64>,
+    /// Write the last presented frame as PNG.
+    #[arg(long)]
+    pub screenshot: Option<PathBuf>,
+    /// Replay input from a file of `at FRAME COMMAND` lines (see below).
+    #[arg(long)]
+    pub script: Option<PathBuf>,
+}
+
+/// The controls and the script commands (`kagami view --help`).
+const HELP_TEXT: &str = concat!(
+    "Controls:\n",
+    "  left drag            orbit the camera about its target\n",
+    "  wheel                dolly towards / away from the target\n",
+    "  right drag, Shift+left drag\n",
+    "                       pan\n",
+    "  Left / Right         rotate every light about Y (90°/s while held)\n",
+    "  Space, Tab           next model (the SCENE list); the camera resets to its own\n",
+    "  1 2 3 4              shading: lambert, simple, disney, standard\n",
+    "  C                    toggle book / linear colour\n",
+    "  R                    reset the camera\n",
+    "  P, F12               write a screenshot PNG (kagami-PID-FRAME.png)\n",
+    "  Esc                  quit\n",
+    "Gamepad (builds with `--features gamepad`): left stick orbits and pitches, D-pad\n",
+    "Left/Right rotates the lights, A switches model.\n\n",
+    "The title bar shows the model, the shading model and colour, the GPU frame time (from\n",
+    "timestamp queries) and the frame rate, four times a second.\n\n",
+    "Automation: --frames N draws N frames and exits 0; --screenshot PATH writes the last\n",
+    "presented frame; --script FILE replays input at given frames. In --frames mode the\n",
+    "resident memory (VmRSS) is printed every 100 frames, and frame-time medians at\n",
+    "exit. With --validation any validation message makes the exit status 3.\n\n",
+    "Script commands (one per line: `at FRAME COMMAND`, # starts a comment):\n",
+    "  orbit YAW PITCH     orbit the camera about its target (degrees)\n",
+    "  dolly FACTOR        multiply the camera's distance to its target\n",
+    "  pan DX DY           pan by DX, DY pixels\n",
+    "  lights DEGREES      rotate every light about Y\n",
+    "  next-model          switch to the next SCENE (camera reset)\n",
+    "  shading N|NAME      1 lambert, 2 simple, 3 disney, 4 standard\n",
+    "  color               toggle book/linear colour\n",
+    "  reset-camera        the scene's own camera\n",
+    "  resize WxH          resize the window\n",
+    "  minimize | restore  zero size (counted, nothing drawn) and back\n",
+    "  screenshot PATH     write the frame drawn at this frame as PNG\n",
+    "  wait-file PATH      hold the frame count until PATH exists (30 s at most)\n",
+    "  wait-reload         hold until the shader watcher finished its next reload\n",
+    "  quit                exit (status 0)\n",
+);
+
+fn parse_shading(s: &str) -> Result<ShadingModel, String> {
+    s.parse()
+}
+
+fn parse_color(s: &str) -> Result<ColorMode, String> {
+    s.parse()
+}
+
+fn parse_present_mode(s: &str) -> Result<PresentMode, String> {
+    s.parse()
+}
+
+fn default_shader_dir() -> PathBuf {
+    let local = PathBuf::from("glsl");
+    if local.join("include").is_dir() {
+        local
+    } else {
+        PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/glsl"))
+    }
+}
+
+pub fn run(args: &ViewArgs) -> Result<(), Failure> {
+    let models = if args.scenes.is_empty() { vec!["spheres".to_string()] } else { args.scenes.clone() };
+    // Load every model once up front, so that a bad name fails before a window opens.
+    for m in &models {
+        super::render::load_scene(m)?;
+    }
+    let script = match &args.script {
+        Some(p) => Some(Script::load(p).map_err(|e| Failure::bad_input(e.to_string()))?),
+        None => None,
+    };
+    let opts = ViewOptions {
+        models,
+        shading: args.shading,
+        color: args.color,
+        size: args.size,
+        device: args.device.device.0,
+        validation: args.device.validation,
+        present_mode: args.present_mode,
+        watch: args.watch.then(|| args.shader_dir.clone().unwrap_or_else(default_shader_dir)),
+        frames: args.frames,
+        screenshot: args.screenshot.clone(),
+        script,
+    };
+    let loader: app::SceneLoader = Box::new(|name| super::render::load_scene(name).map_err(|f| f.message));
+    let report = app::run(opts, loader).map_err(|e| match e {
+        app::Error::Render(r) => Failure::from(r),
+        app::Error::Vk(v) => Failure::from(v),
+        e => Failure::other(e.to_string()),
+    })?;
+    if args.frames.is_some() {
+        let f = |v: Option<f64>| v.map_or("-".to_string(), |x| format!("{x:.3} ms"));
+        eprintln!(
+            "kagami view: {} frames, {} drawn; median GPU {}, CPU {}, frame interval {}; {} swapchain(s) created",
+            report.frames,
+            report.drawn,
+            f(report.gpu_median_ms),
+            f(report.cpu_median_ms),
+            f(report.interval_median_ms),
+            report.swapchains
+        );
+    }
+    let n = report.counts.as_ref().map_or(0, |c| c.validation_total());
+    if args.device.validation && n > 0 {
+        return Err(Failure { code: EXIT_VALIDATION, message: format!("{n} validation message(s) reported (see above)") });
+    }
+    Ok(())
+}

@@ -1,0 +1,210 @@
+//! `kagami view` in a real window: each test starts its own X server (`xvfb-run -a`)
+//! and runs the binary under the Khronos validation layer; any validation message fails.
+//! The tests run one at a time (one X server and one lavapipe frame at a time on a
+//! 2-core machine, and `xvfb-run -a` picks display numbers racily).
+
+mod common;
+use common::scratch;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+
+static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
+
+/// Allowed growth of resident memory between frame 100 and frame 300 of the scripted
+/// run. Frames 0-99 already went through every operation of the cycle once (each
+/// shading model's pipeline, both models, every window size), so what remains is what
+/// a leak would add. lavapipe's device memory is malloc'd; glibc raises its mmap
+/// threshold after such blocks are freed, and later ones then stay resident in the heap
+/// at random (jumps of up to 5 MiB in one run, none in the next). The run fixes the
+/// threshold (MALLOC_MMAP_THRESHOLD_), and RSS then tracks live memory: growth measured
+/// 0.4-0.7 MiB over five runs. Frames 100..300 recreate the swapchain 12 times; leaking
+/// the two frames' HDR colour + depth targets each time grew it by 41 MiB when tried on
+/// purpose. 4 MiB is several times the noise and a tenth of that leak.
+const RSS_GROWTH_BOUND_KB: u64 = 4 * 1024;
+
+/// The golden tolerance (tests/golden/cases.json, Filament's): at most 5/255 in any
+/// channel on at most 0.1% of the pixels.
+const MAX_CHANNEL_DIFF: u8 = 5;
+const MAX_DIFFERING_FRACTION: f64 = 0.001;
+
+fn xvfb_kagami(args: &[&str]) -> Command {
+    let mut c = Command::new("xvfb-run");
+    // A screen larger than any window the tests open.
+    c.args(["-a", "-s", "-screen 0 1920x1200x24", env!("CARGO_BIN_EXE_kagami")]);
+    c.args(args).arg("--validation");
+    if let Ok(d) = std::env::var("KAGAMI_TEST_DEVICE") {
+        c.args(["--device", &d]);
+    }
+    c
+}
+
+fn check_ok(args: &[&str], out: &Output) -> String {
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    eprintln!("$ kagami {}\nstatus: {:?}\nstderr:\n{stderr}", args.join(" "), out.status.code());
+    assert!(!stderr.contains("validation ERROR") && !stderr.contains("validation WARNING"), "validation messages:\n{stderr}");
+    assert_eq!(out.status.code(), Some(0), "kagami {} failed:\n{stderr}", args.join(" "));
+    stderr
+}
+
+fn run_view(args: &[&str]) -> String {
+    let out = xvfb_kagami(args).output().expect("xvfb-run runs (apt-get install xvfb xauth)");
+    check_ok(args, &out)
+}
+
+fn rgba(path: &Path) -> (u32, u32, Vec<u8>) {
+    let img = image::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display())).to_rgba8();
+    (img.width(), img.height(), img.into_raw())
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().expect("utf-8 path")
+}
+
+#[test]
+fn window_matches_offscreen_render() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|p| p.into_inner());
+    let dir = scratch("window-vs-render");
+    let (shot, png) = (dir.join("view.png"), dir.join("render.png"));
+    // The default scene, camera and size (1280x720) of both commands.
+    run_view(&["view", "--frames", "3", "--screenshot", s(&shot)]);
+    common::run_ok(&["render", "--out", s(&png)]);
+    let (vw, vh, view) = rgba(&shot);
+    let (rw, rh, render) = rgba(&png);
+    assert_eq!((vw, vh), (rw, rh));
+    assert_eq!((vw, vh), (1280, 720));
+    let (cmp, _) = kagami::cli::golden::compare(&view, &render);
+    eprintln!("window vs render: max channel diff {}, {} of {} pixels differ", cmp.max_channel_diff, cmp.differing_pixels, cmp.pixels);
+    assert!(cmp.max_channel_diff <= MAX_CHANNEL_DIFF && cmp.differing_fraction() <= MAX_DIFFERING_FRACTION, "{cmp:?}");
+}
+
+/// One 50-frame cycle of everything a person does; repeated, so that frames 100..300
+/// repeat what frames 0..100 did.
+fn cycle(base: u64) -> String {
+    let steps = [
+        (2, "orbit 30 5"),
+        (5, "resize 400x300"),
+        (10, "minimize"),
+        (15, "restore"),
+        (18, "resize 256x200"),
+        (22, "next-model"),
+        (24, "shading 1"),
+        (27, "shading 2"),
+        (30, "shading 3"),
+        (33, "color"),
+        (36, "shading 4"),
+        (38, "color"),
+        (40, "lights 45"),
+        (42, "dolly 0.9"),
+        (44, "pan 5 3"),
+        (46, "resize 320x240"),
+    ];
+    steps.iter().map(|(f, cmd)| format!("at {} {cmd}\n", base + f)).collect()
+}
+
+fn rss_at(stderr: &str, frame: u64) -> u64 {
+    let tag = format!("frame {frame}: VmRSS ");
+    let line = stderr.lines().find(|l| l.contains(&tag)).unwrap_or_else(|| panic!("no VmRSS line for frame {frame}:\n{stderr}"));
+    line.split(&tag).nth(1).and_then(|r| r.split_whitespace().next()).and_then(|n| n.parse().ok()).expect("VmRSS number")
+}
+
+#[test]
+fn scripted_session_resizes_minimizes_and_does_not_leak() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|p| p.into_inner());
+    let dir = scratch("window-script");
+    let script = dir.join("session.script");
+    let text: String = (0..6).map(|c| cycle(c * 50)).collect();
+    std::fs::write(&script, text).unwrap();
+    let args = ["view", "spheres", "sphere", "--size", "320x240", "--present-mode", "immediate", "--frames", "320", "--script", s(&script)];
+    let out = xvfb_kagami(&args).env("MALLOC_MMAP_THRESHOLD_", "131072").output().expect("xvfb-run runs");
+    let stderr = check_ok(&args, &out);
+    let (a, b) = (rss_at(&stderr, 100), rss_at(&stderr, 300));
+    eprintln!("VmRSS frame 100: {a} kB, frame 300: {b} kB, growth {} kB (bound {RSS_GROWTH_BOUND_KB} kB)", b as i64 - a as i64);
+    assert!(b < a + RSS_GROWTH_BOUND_KB, "resident memory grew from {a} kB to {b} kB");
+    // Frames 10..15 of each cycle are minimized: counted, not drawn.
+    let drawn: u64 = stderr
+        .lines()
+        .find_map(|l| l.strip_prefix("kagami view: 320 frames, ").and_then(|r| r.split(' ').next()).and_then(|n| n.parse().ok()))
+        .unwrap_or_else(|| panic!("no frame summary:\n{stderr}"));
+    assert!(drawn <= 320 - 6 * 5, "{drawn} of 320 frames drawn although 30 were minimized");
+}
+
+fn wait_for(path: &Path, child: &mut Child) {
+    let start = Instant::now();
+    while !path.exists() {
+        if let Ok(Some(status)) = child.try_wait() {
+            panic!("kagami exited ({status}) before writing {}", path.display());
+        }
+        assert!(start.elapsed() < Duration::from_secs(40), "{} did not appear", path.display());
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
+/// Replaces a file in one step, so the watcher never sees it half written.
+fn replace(path: &Path, text: &str) {
+    let tmp = path.with_extension("tmp-edit");
+    std::fs::write(&tmp, text).unwrap();
+    std::fs::rename(&tmp, path).unwrap();
+}
+
+fn copy_dir(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for e in std::fs::read_dir(from).unwrap().flatten() {
+        let p = e.path();
+        if p.is_dir() {
+            copy_dir(&p, &to.join(e.file_name()));
+        } else {
+            std::fs::copy(&p, to.join(e.file_name())).unwrap();
+        }
+    }
+}
+
+#[test]
+fn hot_reload_changes_the_image_and_survives_a_syntax_error() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|p| p.into_inner());
+    let dir = scratch("window-reload");
+    let glsl = dir.join("glsl");
+    copy_dir(&PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/glsl")), &glsl);
+    let (a, b, c) = (dir.join("a.png"), dir.join("b.png"), dir.join("c.png"));
+    let (flag1, flag2) = (dir.join("edit1.done"), dir.join("edit2.done"));
+    let script = dir.join("reload.script");
+    std::fs::write(
+        &script,
+        format!(
+            "at 3 screenshot {}\nat 4 wait-file {}\nat 5 wait-reload\nat 6 screenshot {}\nat 7 wait-file {}\nat 8 wait-reload\nat 9 screenshot {}\nat 10 quit\n",
+            s(&a),
+            s(&flag1),
+            s(&b),
+            s(&flag2),
+            s(&c)
+        ),
+    )
+    .unwrap();
+    let args = ["view", "--size", "160x120", "--watch", "--shader-dir", s(&glsl), "--frames", "100000", "--script", s(&script)];
+    let mut child = xvfb_kagami(&args).stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().expect("xvfb-run runs");
+
+    let tonemap = glsl.join("include/tonemap.glsl");
+    let original = std::fs::read_to_string(&tonemap).unwrap();
+    wait_for(&a, &mut child);
+    // A variant that halves the exposure before the tonemap: visibly darker.
+    let darker = original.replace("vec3 t = pbr_neutral(hdr);", "vec3 t = pbr_neutral(hdr * 0.5);");
+    assert_ne!(darker, original, "tonemap.glsl no longer has the line this test edits");
+    replace(&tonemap, &darker);
+    std::fs::write(&flag1, "").unwrap();
+    wait_for(&b, &mut child);
+    // A syntax error on line 4 of the include.
+    let mut lines: Vec<&str> = darker.lines().collect();
+    lines.insert(3, "this is not glsl");
+    replace(&tonemap, &(lines.join("\n") + "\n"));
+    std::fs::write(&flag2, "").unwrap();
+    let out = child.wait_with_output().unwrap();
+    let stderr = check_ok(&args, &out);
+
+    assert!(stderr.contains("tonemap.glsl:4:"), "no file:line for the syntax error:\n{stderr}");
+    assert!(stderr.contains("keeping the previous pipelines"), "{stderr}");
+    let (ra, rb, rc) = (rgba(&a).2, rgba(&b).2, rgba(&c).2);
+    let (ab, _) = kagami::cli::golden::compare(&ra, &rb);
+    assert!(ab.max_channel_diff > 20 && ab.differing_fraction() > 0.1, "the edit did not change the image: {ab:?}");
+    assert_eq!(rb, rc, "the image changed although the shader failed to compile");
+}
