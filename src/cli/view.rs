@@ -15,15 +15,20 @@ pub struct ViewArgs {
     /// Models to cycle through with Space/Tab: built-in scenes (spheres, sphere) or
     /// model files. Default: spheres.
     pub scenes: Vec<String>,
-    /// Shading model at start: lambert, simple, disney, standard (keys 1-4).
-    #[arg(long, default_value = "standard", value_parser = parse_shading)]
-    pub shading: ShadingModel,
+    /// Shading model at start: lambert, simple, disney, standard (keys 1-4). Default:
+    /// standard, or the preset's.
+    #[arg(long, value_parser = parse_shading)]
+    pub shading: Option<ShadingModel>,
     /// Colour handling at start: book or linear (key C). Default: linear for standard,
     /// book for the book's models.
     #[arg(long, value_parser = parse_color)]
     pub color: Option<ColorMode>,
-    // `--preset` (the chapter's samples) will be added here: it sets the model list,
-    // shading, lights and camera before the flags above override them.
+    /// A sample of the chapter (07_01, 07_02, 07_03): its shading model, book colour, and
+    /// for every model of the list the sample's lights, ambient and camera (Space/Tab
+    /// resets to it). `kagami view --preset 07_02 monster.tkm human.tkm lantern.tkm` is
+    /// Sample_07_02 with its A button.
+    #[arg(long, value_parser = parse_preset)]
+    pub preset: Option<crate::scene::presets::Preset>,
     /// Initial window size (inner, in pixels).
     #[arg(long, default_value = "1280x720", value_parser = parse_size)]
     pub size: (u32, u32),
@@ -99,6 +104,10 @@ fn parse_color(s: &str) -> Result<ColorMode, String> {
     s.parse()
 }
 
+fn parse_preset(s: &str) -> Result<crate::scene::presets::Preset, String> {
+    s.parse()
+}
+
 fn parse_present_mode(s: &str) -> Result<PresentMode, String> {
     s.parse()
 }
@@ -114,9 +123,19 @@ fn default_shader_dir() -> PathBuf {
 
 pub fn run(args: &ViewArgs) -> Result<(), Failure> {
     let models = if args.scenes.is_empty() { vec!["spheres".to_string()] } else { args.scenes.clone() };
+    let preset = args.preset;
+    let load = move |name: &str| -> Result<crate::scene::Scene, Failure> {
+        let mut scene = super::render::load_scene(name)?;
+        if let Some(p) = preset {
+            if let Some(note) = p.apply(&mut scene) {
+                eprintln!("kagami: note: {note}");
+            }
+        }
+        Ok(scene)
+    };
     // Load every model once up front, so that a bad name fails before a window opens.
     for m in &models {
-        super::render::load_scene(m)?;
+        load(m)?;
     }
     let script = match &args.script {
         Some(p) => Some(Script::load(p).map_err(|e| Failure::bad_input(e.to_string()))?),
@@ -124,8 +143,8 @@ pub fn run(args: &ViewArgs) -> Result<(), Failure> {
     };
     let opts = ViewOptions {
         models,
-        shading: args.shading,
-        color: args.color,
+        shading: args.shading.or(preset.map(|p| p.shading())).unwrap_or(ShadingModel::Standard),
+        color: args.color.or(preset.map(|_| ColorMode::Book)),
         size: args.size,
         device: args.device.device.0,
         validation: args.device.validation,
@@ -135,7 +154,7 @@ pub fn run(args: &ViewArgs) -> Result<(), Failure> {
         screenshot: args.screenshot.clone(),
         script,
     };
-    let loader: app::SceneLoader = Box::new(|name| super::render::load_scene(name).map_err(|f| f.message));
+    let loader: app::SceneLoader = Box::new(move |name| load(name).map_err(|f| f.message));
     let report = app::run(opts, loader).map_err(|e| match e {
         app::Error::Render(r) => Failure::from(r),
         app::Error::Vk(v) => Failure::from(v),
