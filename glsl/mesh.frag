@@ -9,6 +9,16 @@ layout(constant_id = 0) const uint SHADING_MODEL = SHADING_LAMBERT;
 // Largest value written to the colour target: 65504 (the fp16 maximum) for an RGBA16F
 // target, so that overflow saturates instead of becoming +Inf; 3.4e38 for RGBA32F.
 layout(constant_id = 1) const float OUTPUT_MAX = 65504.0;
+// Which of t0–t2 the material has. A map that is absent is not sampled; its constant is
+// used (albedo: the factor; normal: the interpolated normal; metallic-smooth: zero), the
+// values the shared default textures give, so the all-features pipeline (all true, absent
+// maps bound to the defaults) draws the same image.
+layout(constant_id = 2) const bool HAS_ALBEDO_MAP = true;
+layout(constant_id = 3) const bool HAS_NORMAL_MAP = true;
+layout(constant_id = 4) const bool HAS_METALLIC_SMOOTH_MAP = true;
+// The number of lights the loop runs, known when the pipeline is built; -1: the
+// all-features loop over LightCb.numLights.
+layout(constant_id = 5) const int LIGHT_COUNT = -1;
 
 layout(set = SET_MATERIAL, binding = BINDING_ALBEDO) uniform texture2D g_albedo;
 layout(set = SET_MATERIAL, binding = BINDING_NORMAL) uniform texture2D g_normalMap;
@@ -34,22 +44,27 @@ vec3 safe_normalize(vec3 v, vec3 fallback) {
 
 void main() {
     vec3 geomN = safe_normalize(inNormal, vec3(0.0, 0.0, 1.0));
-    vec4 albedo = texture(sampler2D(g_albedo, g_sampler), inUv) * materialPc.albedoFactor;
+    vec4 albedo = materialPc.albedoFactor;
+    if (HAS_ALBEDO_MAP) {
+        albedo *= texture(sampler2D(g_albedo, g_sampler), inUv);
+    }
 
     vec3 N = geomN;
     float metallic = 0.0;
     float smoothness = 0.0;
     if (SHADING_MODEL != SHADING_LAMBERT) {
         // The samples' tangent-space normal map: (tex - 0.5) * 2 in the tangent frame.
-        if ((materialPc.flags & MATERIAL_HAS_NORMAL_MAP) != 0u) {
+        if (HAS_NORMAL_MAP && (materialPc.flags & MATERIAL_HAS_NORMAL_MAP) != 0u) {
             vec3 t = texture(sampler2D(g_normalMap, g_sampler), inUv).xyz;
             vec3 local = (t - 0.5) * 2.0;
             local.xy *= materialPc.normalScale;
             N = safe_normalize(inTangent * local.x + inBinormal * local.y + geomN * local.z, geomN);
         }
-        vec4 ms = texture(sampler2D(g_metallicSmoothMap, g_sampler), inUv);
-        metallic = ms.r * materialPc.metallicFactor;
-        smoothness = ms.a * materialPc.smoothnessFactor;
+        if (HAS_METALLIC_SMOOTH_MAP) {
+            vec4 ms = texture(sampler2D(g_metallicSmoothMap, g_sampler), inUv);
+            metallic = ms.r * materialPc.metallicFactor;
+            smoothness = ms.a * materialPc.smoothnessFactor;
+        }
     }
 
     Surface s;
@@ -60,7 +75,7 @@ void main() {
     s.smoothness = smoothness;
 
     vec3 lig = vec3(0.0);
-    uint n = min(lightCb.numLights, uint(MAX_LIGHTS));
+    uint n = LIGHT_COUNT >= 0 ? uint(LIGHT_COUNT) : min(lightCb.numLights, uint(MAX_LIGHTS));
     for (uint i = 0u; i < n; ++i) {
         lig += shade_light(SHADING_MODEL, s, -lightCb.lights[i].direction.xyz, lightCb.lights[i].color.rgb);
     }

@@ -124,6 +124,10 @@ pub struct RenderArgs {
     /// Print the time of each phase and what was built and uploaded.
     #[arg(long)]
     pub stats: bool,
+    /// Build only the all-features pipeline (every map sampled, the light loop over
+    /// LightCb.numLights) instead of one specialized to each material and the light count.
+    #[arg(long)]
+    pub no_specialize: bool,
     /// Segments around each sphere of the built-in scenes (rings: half as many); each
     /// sphere then has K·(K−2) triangles. Defaults: 64 (spheres), 256 (sphere).
     #[arg(long, value_name = "K", value_parser = clap::value_parser!(u32).range(4..=4096))]

@@ -20,6 +20,10 @@ pub const MAX_LIGHTS: usize = 64;
 /// Specialization constant ids (mesh.frag).
 pub const SPEC_SHADING_MODEL: u32 = 0;
 pub const SPEC_OUTPUT_MAX: u32 = 1;
+pub const SPEC_HAS_ALBEDO_MAP: u32 = 2;
+pub const SPEC_HAS_NORMAL_MAP: u32 = 3;
+pub const SPEC_HAS_METALLIC_SMOOTH_MAP: u32 = 4;
+pub const SPEC_LIGHT_COUNT: u32 = 5;
 
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]

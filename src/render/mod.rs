@@ -68,15 +68,64 @@ pub struct VariantKey {
     pub target: ColorFormat,
 }
 
-impl VariantKey {
+/// Which of t0–t2 a material has: a specialized pipeline samples only those and uses the
+/// factor (white, flat or zero) for the others.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct MaterialVariant {
+    pub albedo_map: bool,
+    pub normal_map: bool,
+    pub metallic_smooth_map: bool,
+}
+
+impl MaterialVariant {
+    /// The all-features variant: every map sampled (absent ones bound to the defaults).
+    pub const ALL: MaterialVariant = MaterialVariant { albedo_map: true, normal_map: true, metallic_smooth_map: true };
+
+    pub fn of(m: &crate::scene::Material) -> MaterialVariant {
+        MaterialVariant { albedo_map: m.albedo.is_some(), normal_map: m.normal.is_some(), metallic_smooth_map: m.metallic_smooth.is_some() }
+    }
+}
+
+/// A pipeline: the frame's key, the material's maps, and the light count the loop is
+/// unrolled for (`None`: the all-features loop over LightCb.numLights).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct PipelineKey {
+    pub frame: VariantKey,
+    pub material: MaterialVariant,
+    pub lights: Option<u32>,
+}
+
+impl PipelineKey {
+    /// The all-features pipeline of a frame key (`--no-specialize`, the window's default).
+    pub fn generic(frame: VariantKey) -> PipelineKey {
+        PipelineKey { frame, material: MaterialVariant::ALL, lights: None }
+    }
+
     /// Packs the key into specialization constants (the only place that does).
     pub fn spec_constants(&self) -> SpecConstants {
-        let output_max = match self.target {
+        let output_max = match self.frame.target {
             // fp16's largest finite value: larger results saturate instead of becoming +Inf.
             ColorFormat::Rgba16f => 65504.0f32,
             ColorFormat::Rgba32f => f32::MAX,
         };
-        SpecConstants(vec![(gpu::SPEC_SHADING_MODEL, self.shading.id()), (gpu::SPEC_OUTPUT_MAX, output_max.to_bits())])
+        let m = self.material;
+        // -1: loop over LightCb.numLights (mesh.frag, LIGHT_COUNT).
+        let lights = self.lights.map_or(-1i32, |n| n.min(gpu::MAX_LIGHTS as u32) as i32);
+        SpecConstants(vec![
+            (gpu::SPEC_SHADING_MODEL, self.frame.shading.id()),
+            (gpu::SPEC_OUTPUT_MAX, output_max.to_bits()),
+            (gpu::SPEC_HAS_ALBEDO_MAP, m.albedo_map as u32),
+            (gpu::SPEC_HAS_NORMAL_MAP, m.normal_map as u32),
+            (gpu::SPEC_HAS_METALLIC_SMOOTH_MAP, m.metallic_smooth_map as u32),
+            (gpu::SPEC_LIGHT_COUNT, lights as u32),
+        ])
+    }
+
+    pub fn describe(&self) -> String {
+        let m = self.material;
+        let maps: Vec<&str> = [(m.albedo_map, "t0"), (m.normal_map, "t1"), (m.metallic_smooth_map, "t2")].iter().filter(|(on, _)| *on).map(|(_, n)| *n).collect();
+        let lights = self.lights.map_or("n lights (loop)".to_string(), |n| format!("{n} lights"));
+        format!("{}/{:?} maps [{}] {lights}", self.frame.shading.name(), self.frame.target, maps.join(" "))
     }
 }
 
@@ -88,6 +137,9 @@ pub struct FrameSettings {
     pub width: u32,
     pub height: u32,
     pub target: ColorFormat,
+    /// Build pipelines specialized to each material's maps and the light count (the
+    /// default), or only the all-features one (`--no-specialize`).
+    pub specialize: bool,
 }
 
 /// Timings of a rendered frame, for `--stats`.
@@ -110,7 +162,7 @@ pub struct Renderer {
     pipeline_layout: PipelineLayout,
     vertex: ShaderModule,
     fragment: ShaderModule,
-    pipelines: HashMap<VariantKey, GraphicsPipeline>,
+    pipelines: HashMap<PipelineKey, GraphicsPipeline>,
 }
 
 fn shader(device: &Arc<Device>, name: &str) -> Result<ShaderModule> {
@@ -171,8 +223,38 @@ impl Renderer {
         Ok(())
     }
 
-    /// Builds the pipeline for `key` unless it exists. Returns whether it was built.
+    /// Builds the all-features pipeline of `key` unless it exists (every scene can be drawn
+    /// with it). Returns whether it was built.
     pub fn prepare(&mut self, key: VariantKey) -> Result<bool> {
+        self.build(PipelineKey::generic(key))
+    }
+
+    /// The specialized pipeline an instance of `material` in `scene` is drawn with.
+    pub fn specialized_key(key: VariantKey, scene: &Scene, material: &crate::scene::Material) -> PipelineKey {
+        PipelineKey { frame: key, material: MaterialVariant::of(material), lights: Some(scene.lights.len().min(gpu::MAX_LIGHTS) as u32) }
+    }
+
+    /// Builds the pipelines `scene` uses: one per distinct specialized key of its
+    /// instances, or the all-features one when `specialize` is off. Returns the ones built.
+    pub fn prepare_scene(&mut self, key: VariantKey, scene: &Scene, specialize: bool) -> Result<Vec<PipelineKey>> {
+        let mut built = Vec::new();
+        if !specialize {
+            if self.prepare(key)? {
+                built.push(PipelineKey::generic(key));
+            }
+            return Ok(built);
+        }
+        for inst in &scene.instances {
+            let Some(m) = scene.materials.get(inst.material) else { continue };
+            let pk = Renderer::specialized_key(key, scene, m);
+            if self.build(pk)? {
+                built.push(pk);
+            }
+        }
+        Ok(built)
+    }
+
+    fn build(&mut self, key: PipelineKey) -> Result<bool> {
         if self.pipelines.contains_key(&key) {
             return Ok(false);
         }
@@ -187,7 +269,7 @@ impl Renderer {
                 layout: &self.pipeline_layout,
                 vertex_stride: gpu::VERTEX_STRIDE,
                 attributes: &attributes,
-                color_format: key.target.vk(),
+                color_format: key.frame.target.vk(),
                 depth_format: Some(vk::target::DEPTH_FORMAT),
                 cull: raw::CullModeFlags::BACK,
             },
@@ -234,18 +316,27 @@ impl FrameData {
     }
 }
 
-/// Records the forward pass of `scene` into the current rendering scope.
+/// Records the forward pass of `scene` into the current rendering scope. Each instance is
+/// drawn with its specialized pipeline when one was prepared, else the all-features one.
 pub fn record_draws(rec: &mut vk::CommandRecorder, renderer: &Renderer, key: VariantKey, frame: &FrameData, scene: &Scene, res: &SceneResources) -> Result<()> {
-    let pipeline = renderer.pipelines.get(&key).ok_or_else(|| Error::Unsupported(format!("pipeline {key:?} was not prepared")))?;
-    rec.bind_graphics_pipeline(pipeline);
+    let generic = renderer.pipelines.get(&PipelineKey::generic(key));
+    let mut bound: Option<PipelineKey> = None;
     for (i, inst) in scene.instances.iter().enumerate() {
-        let (Some(mesh), Some(&set)) = (res.meshes.get(inst.mesh), res.material_sets.get(inst.material)) else {
+        let (Some(mesh), Some(&set), Some(m)) = (res.meshes.get(inst.mesh), res.material_sets.get(inst.material), scene.materials.get(inst.material)) else {
             continue;
         };
         if mesh.index_count == 0 {
             continue;
         }
-        let m = &scene.materials[inst.material];
+        let special = Renderer::specialized_key(key, scene, m);
+        let (pk, pipeline) = match renderer.pipelines.get(&special) {
+            Some(p) => (special, p),
+            None => (PipelineKey::generic(key), generic.ok_or_else(|| Error::Unsupported(format!("no pipeline prepared for {}", special.describe())))?),
+        };
+        if bound != Some(pk) {
+            rec.bind_graphics_pipeline(pipeline);
+            bound = Some(pk);
+        }
         let pc = gpu::MaterialPc {
             albedo_factor: m.albedo_factor,
             metallic_factor: m.metallic_factor,
@@ -291,8 +382,8 @@ impl Offscreen {
         let t0 = Instant::now();
         let mut renderer = Renderer::new(device)?;
         let key = VariantKey { shading: settings.shading, target: settings.target };
-        if renderer.prepare(key)? {
-            stats.pipelines_built.push(format!("{:?}/{:?}", key.shading, key.target));
+        for pk in renderer.prepare_scene(key, scene, settings.specialize)? {
+            stats.pipelines_built.push(pk.describe());
         }
         let t1 = Instant::now();
         let mut submitter = Submitter::new(device)?;
@@ -311,6 +402,10 @@ impl Offscreen {
     /// has timestamps, and the wall times of draw (record + submit + wait) and readback.
     pub fn draw(&mut self, scene: &Scene) -> Result<(Readback, Option<f64>, f64, f64)> {
         let t0 = Instant::now();
+        // A changed light count needs its own specialized pipeline (built once).
+        for pk in self.renderer.prepare_scene(self.key, scene, self.settings.specialize)? {
+            self.stats.pipelines_built.push(pk.describe());
+        }
         self.frame.update(scene, self.settings.width, self.settings.height)?;
         let (renderer, key, frame, res, target, timestamps) = (&self.renderer, self.key, &self.frame, &self.res, &self.target, &self.timestamps);
         self.submitter.run(|rec| {
