@@ -37,9 +37,13 @@ pub enum Command {
     /// Open an interactive window: orbit, rotate the lights, switch model and shading,
     /// hot-reload shaders (controls: `kagami view --help`).
     View(ViewArgs),
+    /// Time frames of a scene: GPU time from timestamps, wall time with readback, and the
+    /// start-up phases (median, min, max; --json for one object).
+    Bench(BenchArgs),
 }
 
 pub use super::view::ViewArgs;
+pub use super::bench::BenchArgs;
 
 #[derive(Args, Debug, Clone, Default)]
 pub struct DeviceArgs {

@@ -1,6 +1,7 @@
 //! The command line: argument parsing, the offscreen job, device listing, goldens.
 
 pub mod args;
+mod bench;
 pub mod furnace;
 pub mod golden;
 mod probe;
@@ -81,6 +82,7 @@ pub fn main() -> ExitCode {
         Command::Inspect(a) => render::inspect(&a),
         Command::Convert(a) => render::convert(&a),
         Command::View(a) => view::run(&a),
+        Command::Bench(a) => bench::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,6 +1,7 @@
 //! The frame: pipelines per material variant, the forward pass, and targets.
 //! Headless and windowed rendering differ only in the target they draw into.
 
+pub mod bench;
 pub mod gpu;
 pub mod present;
 mod resources;

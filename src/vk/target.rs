@@ -77,7 +77,18 @@ impl OffscreenTarget {
 
     /// Ends rendering and records the copy of the colour image into the readback buffer.
     pub fn end_and_copy(&self, rec: &mut CommandRecorder) {
+        self.end(rec);
+        self.copy_to_host(rec);
+    }
+
+    /// Ends rendering (the first half of `end_and_copy`, for timing the pass alone).
+    pub fn end(&self, rec: &mut CommandRecorder) {
         rec.end_rendering();
+    }
+
+    /// Records the copy of the rendered colour image into the readback buffer (the second
+    /// half of `end_and_copy`).
+    pub fn copy_to_host(&self, rec: &mut CommandRecorder) {
         rec.transition(&self.color, Transition::COLOR_TO_TRANSFER_SRC);
         rec.copy_image_to_buffer(&self.color, &self.readback);
         rec.memory_barrier(vk::PipelineStageFlags2::COPY, vk::AccessFlags2::TRANSFER_WRITE, vk::PipelineStageFlags2::HOST, vk::AccessFlags2::HOST_READ);
@@ -88,8 +99,24 @@ impl OffscreenTarget {
         let bytes = self.readback.mapped()?;
         let rgba = match self.format {
             ColorFormat::Rgba32f => bytes.chunks_exact(4).map(|c| f32::from_ne_bytes([c[0], c[1], c[2], c[3]])).collect(),
-            ColorFormat::Rgba16f => bytes.chunks_exact(2).map(|c| half::f16::from_ne_bytes([c[0], c[1]]).to_f32()).collect(),
+            ColorFormat::Rgba16f => f16_to_f32(bytes),
         };
         Ok(Readback { width: self.width(), height: self.height(), rgba })
+    }
+}
+
+/// Converts native-endian f16 bytes to f32. Through `half`'s slice conversion, which
+/// uses F16C where the CPU has it: per value, the conversion cost a 512×512 frame about
+/// 1.8 ms on lavapipe's host, a quarter of the whole frame (`kagami bench`).
+fn f16_to_f32(bytes: &[u8]) -> Vec<f32> {
+    use half::slice::{HalfBitsSliceExt, HalfFloatSliceExt};
+    match bytemuck::try_cast_slice::<u8, u16>(bytes) {
+        Ok(bits) => {
+            let mut out = vec![0f32; bits.len()];
+            bits.reinterpret_cast::<half::f16>().convert_to_f32_slice(&mut out);
+            out
+        }
+        // Mapped memory is aligned; this only guards against a driver that maps oddly.
+        Err(_) => bytes.chunks_exact(2).map(|c| half::f16::from_ne_bytes([c[0], c[1]]).to_f32()).collect(),
     }
 }

@@ -1,0 +1,149 @@
+//! `kagami bench`: GPU and wall time per frame, and the start-up phases, for one scene.
+
+use super::args::RenderArgs;
+use super::render::{resolve, Resolved};
+use super::{with_context, Failure};
+use crate::render::bench::{self, BenchConfig, BenchResult, Startup, Summary};
+use crate::render::{gpu::MAX_LIGHTS, ms, FrameSettings};
+use crate::scene::Scene;
+use clap::Args;
+use std::time::Instant;
+
+#[derive(Args, Debug, Clone)]
+pub struct BenchArgs {
+    /// The scene and frame, as for `kagami render` (--out, --exr and --stats write
+    /// nothing here; --exr still selects the f32 target, as --target does).
+    #[command(flatten)]
+    pub render: RenderArgs,
+    /// Measured frames.
+    #[arg(long, default_value_t = 50, value_parser = clap::value_parser!(u32).range(1..=100_000))]
+    pub frames: u32,
+    /// Unmeasured frames before them (the first one compiles what the driver compiles lazily).
+    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(0..=100_000))]
+    pub warmup: u32,
+    /// Replace the scene's lights with N white directional lights spread over the upper
+    /// hemisphere (the same N gives the same lights; total intensity stays 3).
+    #[arg(long = "lights", value_name = "N", value_parser = clap::value_parser!(u32).range(1..=MAX_LIGHTS as i64))]
+    pub light_count: Option<u32>,
+    /// Print one JSON object instead of the table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// What `--json` prints.
+#[derive(serde::Serialize)]
+struct Report {
+    device: String,
+    device_kind: String,
+    scene: String,
+    size: Size,
+    shading: String,
+    frames: usize,
+    warmup: u32,
+    triangles: u64,
+    lights: usize,
+    /// Timestamps around the forward pass; null on a device without timestamps.
+    gpu_ms: Option<Summary>,
+    /// Timestamps around the copy of the frame into host memory.
+    gpu_copy_ms: Option<Summary>,
+    /// Wall time of a whole frame, readback to host memory and conversion to f32 included.
+    frame_ms: Summary,
+    /// The host's share of the readback: converting the frame to f32 (part of frame_ms).
+    convert_ms: Summary,
+    startup_ms: StartupMs,
+    /// 1, 5 and 15 minute load averages when the command ran (CPU drivers share the CPU).
+    load_average: Option<[f64; 3]>,
+}
+
+#[derive(serde::Serialize)]
+struct Size {
+    width: u32,
+    height: u32,
+}
+
+#[derive(serde::Serialize)]
+struct StartupMs {
+    /// Building or loading the scene on the CPU.
+    scene: f64,
+    #[serde(flatten)]
+    phases: Startup,
+    /// From the command's start to the end of the first frame.
+    total: f64,
+}
+
+pub fn run(args: &BenchArgs) -> Result<(), Failure> {
+    let t_start = Instant::now();
+    let Resolved { mut scene, settings } = resolve(&args.render)?;
+    let name = args.render.scene.clone().unwrap_or_else(|| "spheres".into());
+    if let Some(n) = args.light_count {
+        scene.lights = bench::hemisphere_lights(n as usize);
+    }
+    let scene_ms = ms(t_start, Instant::now());
+    let cfg = BenchConfig { warmup: args.warmup, frames: args.frames };
+    with_context(&args.render.device, |ctx| {
+        let result = bench::run(ctx, &scene, &settings, cfg)?;
+        let total = ms(t_start, result.first_frame_end.unwrap_or_else(Instant::now));
+        let startup = StartupMs { scene: scene_ms, phases: result.startup, total };
+        let report = report(ctx, &name, &scene, &settings, args, &result, startup)?;
+        if args.json {
+            let text = serde_json::to_string_pretty(&report).map_err(|e| Failure::other(format!("encoding the report: {e}")))?;
+            println!("{text}");
+        } else {
+            print_table(&report);
+        }
+        Ok(())
+    })
+}
+
+fn report(ctx: &crate::render::Context, name: &str, scene: &Scene, settings: &FrameSettings, args: &BenchArgs, r: &BenchResult, startup: StartupMs) -> Result<Report, Failure> {
+    let frame_ms = Summary::of(&r.frame_ms).ok_or_else(|| Failure::other("no frame was measured"))?;
+    Ok(Report {
+        device: ctx.device.info.name.clone(),
+        device_kind: ctx.device.info.kind.to_string(),
+        scene: name.to_string(),
+        size: Size { width: settings.width, height: settings.height },
+        shading: format!("{:?}", settings.shading).to_lowercase(),
+        frames: r.frame_ms.len(),
+        warmup: args.warmup,
+        triangles: r.triangles,
+        lights: scene.lights.len().min(MAX_LIGHTS),
+        gpu_ms: Summary::of(&r.gpu_ms),
+        gpu_copy_ms: Summary::of(&r.gpu_copy_ms),
+        frame_ms,
+        convert_ms: Summary::of(&r.convert_ms).unwrap_or_default(),
+        startup_ms: startup,
+        load_average: load_average(),
+    })
+}
+
+/// The system's load averages (Linux), so a reader can judge a CPU driver's numbers.
+fn load_average() -> Option<[f64; 3]> {
+    let text = std::fs::read_to_string("/proc/loadavg").ok()?;
+    let mut it = text.split_whitespace().map(|t| t.parse::<f64>().ok());
+    Some([it.next()??, it.next()??, it.next()??])
+}
+
+fn print_table(r: &Report) {
+    println!("device:   {} ({})", r.device, r.device_kind);
+    println!("scene:    {}, {}x{}, {} shading, {} triangles, {} lights", r.scene, r.size.width, r.size.height, r.shading, r.triangles, r.lights);
+    println!("frames:   {} measured after {} warm-up", r.frames, r.warmup);
+    let s = &r.startup_ms;
+    println!(
+        "start-up: scene {:.1} ms, instance {:.1}, device {:.1}, pipelines {:.1}, upload {:.1}, first frame {:.1}; total {:.1} ms",
+        s.scene, s.phases.instance, s.phases.device, s.phases.pipelines, s.phases.upload, s.phases.first_frame, s.total
+    );
+    if let Some(l) = r.load_average {
+        println!("load:     {:.2} {:.2} {:.2}", l[0], l[1], l[2]);
+    }
+    println!("{:<24}{:>10}{:>10}{:>10}", "ms per frame", "median", "min", "max");
+    let row = |label: &str, s: &Summary| println!("{label:<24}{:>10.3}{:>10.3}{:>10.3}", s.median, s.min, s.max);
+    match (&r.gpu_ms, &r.gpu_copy_ms) {
+        (Some(g), Some(c)) => {
+            row("GPU pass (timestamps)", g);
+            row("GPU copy to host", c);
+        }
+        _ => println!("GPU: the device has no timestamps"),
+    }
+    row("  host: pixels to f32", &r.convert_ms);
+    row("frame (wall, readback)", &r.frame_ms);
+}

@@ -1,0 +1,207 @@
+//! The benchmark loop behind `kagami bench`: start-up phases timed once, then warm-up
+//! frames, then measured frames. Each frame does what a frame dump pays for: update
+//! the uniforms, record the pass between timestamps, copy the colour image to host
+//! memory, submit and wait, and convert the pixels to f32.
+
+use super::{ms, record_draws, Context, FrameData, FrameSettings, Renderer, Result, SceneResources, VariantKey, CLEAR_COLOR};
+use crate::scene::{DirectionalLight, Scene};
+use crate::vk::{self, OffscreenTarget, Submitter, TimestampPool};
+use ash::vk as raw;
+use glam::Vec3;
+use std::time::Instant;
+
+/// Median, minimum and maximum of a series of milliseconds.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
+pub struct Summary {
+    pub median: f64,
+    pub min: f64,
+    pub max: f64,
+}
+
+impl Summary {
+    /// `None` for an empty series. The median of an even count is the mean of the middle two.
+    pub fn of(samples: &[f64]) -> Option<Summary> {
+        if samples.is_empty() {
+            return None;
+        }
+        let mut s = samples.to_vec();
+        s.sort_by(f64::total_cmp);
+        let n = s.len();
+        let median = if n % 2 == 1 { s[n / 2] } else { (s[n / 2 - 1] + s[n / 2]) * 0.5 };
+        Some(Summary { median, min: s[0], max: s[n - 1] })
+    }
+}
+
+/// Wall time of each start-up phase, in milliseconds.
+#[derive(Clone, Copy, Debug, Default, serde::Serialize)]
+pub struct Startup {
+    pub instance: f64,
+    pub device: f64,
+    /// Layouts, shader modules and the frame's pipeline.
+    pub pipelines: f64,
+    /// Meshes and textures, uniform buffers, the offscreen target.
+    pub upload: f64,
+    /// The first frame (a warm-up frame, or the first measured one with no warm-up):
+    /// drivers that compile shader variants at first draw (llvmpipe) pay that here.
+    pub first_frame: f64,
+}
+
+/// How many frames to run.
+#[derive(Clone, Copy, Debug)]
+pub struct BenchConfig {
+    pub warmup: u32,
+    pub frames: u32,
+}
+
+/// Per-frame timings of the measured frames.
+#[derive(Clone, Debug, Default)]
+pub struct BenchResult {
+    pub startup: Startup,
+    /// Timestamp delta around the forward pass (clear, draws, end of rendering).
+    pub gpu_ms: Vec<f64>,
+    /// Timestamp delta of the copy into the host-visible readback buffer.
+    pub gpu_copy_ms: Vec<f64>,
+    /// Wall time of the whole frame: uniforms, recording, submit, wait, conversion to f32.
+    pub frame_ms: Vec<f64>,
+    /// Wall time of the host's part of the readback: the pixels converted to f32.
+    pub convert_ms: Vec<f64>,
+    /// Triangles drawn per frame (every instance counted).
+    pub triangles: u64,
+    /// Whether the device has timestamps; without them `gpu_ms` stays empty.
+    pub timestamps: bool,
+    /// When the first frame's pixels were in host memory (the end of start-up).
+    pub first_frame_end: Option<Instant>,
+}
+
+/// Triangles one frame draws: each instance's mesh, counted per instance.
+pub fn drawn_triangles(scene: &Scene) -> u64 {
+    scene.instances.iter().filter_map(|i| scene.meshes.get(i.mesh)).map(|m| m.indices.len() as u64 / 3).sum()
+}
+
+/// `n` white directional lights from the upper hemisphere (+Y up), on a Fibonacci spiral
+/// so that any count spreads evenly and the same `n` always gives the same lights. The
+/// total intensity stays 3 whatever `n`, so the frame's exposure does not change.
+pub fn hemisphere_lights(n: usize) -> Vec<DirectionalLight> {
+    let golden_angle = std::f32::consts::PI * (3.0 - 5f32.sqrt());
+    (0..n)
+        .map(|i| {
+            // Heights in (0, 1): no light at the horizon, none exactly overhead twice.
+            let y = (i as f32 + 0.5) / n as f32;
+            let r = (1.0 - y * y).sqrt();
+            let phi = i as f32 * golden_angle;
+            let towards_light = Vec3::new(r * phi.cos(), y, r * phi.sin());
+            DirectionalLight { direction: -towards_light, color: Vec3::splat(3.0 / n as f32) }
+        })
+        .collect()
+}
+
+/// Timestamp slots of one frame.
+const TS_BEGIN: u32 = 0;
+const TS_PASS_END: u32 = 1;
+const TS_COPY_END: u32 = 2;
+const TS_COUNT: u32 = 3;
+
+/// Builds everything `scene` needs, then runs `cfg.warmup` unmeasured and `cfg.frames`
+/// measured frames. `instance` and `device` of the start-up come from `ctx`.
+pub fn run(ctx: &Context, scene: &Scene, settings: &FrameSettings, cfg: BenchConfig) -> Result<BenchResult> {
+    let device = &ctx.device;
+    let mut out = BenchResult { triangles: drawn_triangles(scene), timestamps: device.info.timestamps, ..Default::default() };
+    out.startup.instance = ctx.instance_ms;
+    out.startup.device = ctx.device_ms;
+
+    let t0 = Instant::now();
+    let mut renderer = Renderer::new(device)?;
+    let key = VariantKey { shading: settings.shading, target: settings.target };
+    renderer.prepare(key)?;
+    let t1 = Instant::now();
+    let mut submitter = Submitter::new(device)?;
+    let res = SceneResources::upload(device, &mut submitter, scene, renderer.material_layout(), settings.color)?;
+    let mut frame = FrameData::new(device, &renderer, scene.instances.len())?;
+    let target = OffscreenTarget::new(device, settings.width, settings.height, settings.target)?;
+    let timestamps = if device.info.timestamps { Some(TimestampPool::new(device, TS_COUNT)?) } else { None };
+    let t2 = Instant::now();
+    out.startup.pipelines = ms(t0, t1);
+    out.startup.upload = ms(t1, t2);
+
+    let mut one_frame = || -> Result<(Option<(f64, f64)>, f64, f64)> {
+        let start = Instant::now();
+        frame.update(scene, settings.width, settings.height)?;
+        submitter.run(|rec| {
+            if let Some(q) = &timestamps {
+                rec.reset_queries(q);
+                rec.write_timestamp(q, raw::PipelineStageFlags2::TOP_OF_PIPE, TS_BEGIN);
+            }
+            target.begin(rec, CLEAR_COLOR);
+            record_draws(rec, &renderer, key, &frame, scene, &res).map_err(|e| vk::Error::Other(e.to_string()))?;
+            target.end(rec);
+            if let Some(q) = &timestamps {
+                rec.write_timestamp(q, raw::PipelineStageFlags2::ALL_GRAPHICS, TS_PASS_END);
+            }
+            target.copy_to_host(rec);
+            if let Some(q) = &timestamps {
+                rec.write_timestamp(q, raw::PipelineStageFlags2::ALL_COMMANDS, TS_COPY_END);
+            }
+            Ok(())
+        })?;
+        let waited = Instant::now();
+        let image = target.read()?;
+        let end = Instant::now();
+        let (wall, convert) = (ms(start, end), ms(waited, end));
+        // Keeps the conversion from being optimized away.
+        std::hint::black_box(&image.rgba);
+        let gpu = match &timestamps {
+            Some(q) => {
+                let ticks = q.read()?;
+                let t = |a: u32, b: u32| q.elapsed_ms(&ticks, a as usize, b as usize);
+                Some((t(TS_BEGIN, TS_PASS_END), t(TS_PASS_END, TS_COPY_END)))
+            }
+            None => None,
+        };
+        Ok((gpu, wall, convert))
+    };
+
+    for i in 0..cfg.warmup + cfg.frames {
+        let (gpu, wall, convert) = one_frame()?;
+        if i == 0 {
+            out.startup.first_frame = wall;
+            out.first_frame_end = Some(Instant::now());
+        }
+        if i < cfg.warmup {
+            continue;
+        }
+        if let Some((pass, copy)) = gpu {
+            out.gpu_ms.push(pass);
+            out.gpu_copy_ms.push(copy);
+        }
+        out.frame_ms.push(wall);
+        out.convert_ms.push(convert);
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn summary_of_odd_and_even_series() {
+        assert_eq!(Summary::of(&[3.0, 1.0, 2.0]), Some(Summary { median: 2.0, min: 1.0, max: 3.0 }));
+        assert_eq!(Summary::of(&[4.0, 1.0, 2.0, 3.0]), Some(Summary { median: 2.5, min: 1.0, max: 4.0 }));
+        assert_eq!(Summary::of(&[]), None);
+    }
+
+    #[test]
+    fn hemisphere_lights_are_deterministic_unit_and_from_above() {
+        for n in [1, 2, 7, 64] {
+            let a = hemisphere_lights(n);
+            assert_eq!(a.len(), n);
+            let total: f32 = a.iter().map(|l| l.color.x).sum();
+            assert!((total - 3.0).abs() < 1e-4, "total intensity {total}");
+            for (l, m) in a.iter().zip(hemisphere_lights(n)) {
+                assert_eq!(l.direction, m.direction);
+                assert!((l.direction.length() - 1.0).abs() < 1e-5);
+                assert!(l.direction.y < 0.0, "light {l:?} does not shine downwards");
+            }
+        }
+    }
+}
