@@ -112,7 +112,7 @@ pub fn run(ctx: &Context, scene: &Scene, settings: &FrameSettings, cfg: BenchCon
     let t0 = Instant::now();
     let mut renderer = Renderer::new(device)?;
     let key = VariantKey { shading: settings.shading, target: settings.target };
-    renderer.prepare(key)?;
+    renderer.prepare_scene(key, scene, settings.specialize)?;
     let t1 = Instant::now();
     let mut submitter = Submitter::new(device)?;
     let res = SceneResources::upload(device, &mut submitter, scene, renderer.material_layout(), settings.color)?;
