@@ -16,6 +16,8 @@ layout(constant_id = 1) const float OUTPUT_MAX = 65504.0;
 layout(constant_id = 2) const bool HAS_ALBEDO_MAP = true;
 layout(constant_id = 3) const bool HAS_NORMAL_MAP = true;
 layout(constant_id = 4) const bool HAS_METALLIC_SMOOTH_MAP = true;
+layout(constant_id = 6) const bool HAS_OCCLUSION_MAP = true;
+layout(constant_id = 7) const bool HAS_EMISSIVE_MAP = true;
 // The number of lights the loop runs, known when the pipeline is built; -1: the
 // all-features loop over LightCb.numLights.
 layout(constant_id = 5) const int LIGHT_COUNT = -1;
@@ -24,12 +26,18 @@ layout(set = SET_MATERIAL, binding = BINDING_ALBEDO) uniform texture2D g_albedo;
 layout(set = SET_MATERIAL, binding = BINDING_NORMAL) uniform texture2D g_normalMap;
 layout(set = SET_MATERIAL, binding = BINDING_METALLIC_SMOOTH) uniform texture2D g_metallicSmoothMap;
 layout(set = SET_MATERIAL, binding = BINDING_SAMPLER) uniform sampler g_sampler;
+layout(set = SET_MATERIAL, binding = BINDING_OCCLUSION) uniform texture2D g_occlusionMap;
+layout(set = SET_MATERIAL, binding = BINDING_EMISSIVE) uniform texture2D g_emissiveMap;
 
-layout(location = 0) in vec3 inWorldPos;
-layout(location = 1) in vec3 inNormal;
-layout(location = 2) in vec2 inUv;
-layout(location = 3) in vec3 inTangent;
-layout(location = 4) in vec3 inBinormal;
+// centroid: under MSAA a pixel on a silhouette is shaded once, at its centre even when
+// only other samples are covered; centroid moves that point inside the triangle, so the
+// normal is not extrapolated past the silhouette (grazing N·V < 0). Without MSAA the
+// one sample is the centre and nothing changes.
+layout(location = 0) centroid in vec3 inWorldPos;
+layout(location = 1) centroid in vec3 inNormal;
+layout(location = 2) centroid in vec2 inUv;
+layout(location = 3) centroid in vec3 inTangent;
+layout(location = 4) centroid in vec3 inBinormal;
 
 layout(location = 0) out vec4 outColor;
 
@@ -79,7 +87,22 @@ void main() {
     for (uint i = 0u; i < n; ++i) {
         lig += shade_light(SHADING_MODEL, s, -lightCb.lights[i].direction.xyz, lightCb.lights[i].color.rgb);
     }
-    lig += shade_ambient(SHADING_MODEL, s, lightCb.ambient.rgb);
+    vec3 ambient = shade_ambient(SHADING_MODEL, s, lightCb.ambient.rgb);
+    if (SHADING_MODEL == SHADING_STANDARD) {
+        // glTF occlusion darkens the ambient (indirect) light only, blended by strength;
+        // emission is added as is. The book's models have neither.
+        float strength = materialPc.emissiveOcclusion.a;
+        if (HAS_OCCLUSION_MAP) {
+            float ao = texture(sampler2D(g_occlusionMap, g_sampler), inUv).r;
+            ambient *= 1.0 + strength * (ao - 1.0);
+        }
+        vec3 emissive = materialPc.emissiveOcclusion.rgb;
+        if (HAS_EMISSIVE_MAP) {
+            emissive *= texture(sampler2D(g_emissiveMap, g_sampler), inUv).rgb;
+        }
+        lig += emissive;
+    }
+    lig += ambient;
 
     // A NaN must never reach the frame: the models guard every singular case, and this
     // last line keeps a bad input (NaN light colour, say) from spreading.

@@ -87,7 +87,7 @@ fn furnace_scene(m: FurnaceMaterial, mu: f64) -> Scene {
 
 /// E(μ) on the GPU for every μ of `mus`, same nodes as `cpu`.
 pub fn gpu(ctx: &Context, model: ShadingModel, m: FurnaceMaterial, mus: &[f64], nodes: Nodes) -> Result<Vec<f64>, crate::render::Error> {
-    let settings = FrameSettings { shading: model, color: ColorMode::Book, width: 1, height: 1, target: ColorFormat::Rgba32f, specialize: false };
+    let settings = FrameSettings { shading: model, color: ColorMode::Book, width: 1, height: 1, target: ColorFormat::Rgba32f, specialize: false, samples: 1 };
     let lights: Vec<DirectionalLight> = quadrature::hemisphere_quadrature(nodes.theta, nodes.phi)
         .into_iter()
         .map(|(l, w)| DirectionalLight { direction: (-to_world(l)).as_vec3(), color: Vec3::splat(w as f32) })

@@ -8,6 +8,7 @@ pub mod output;
 pub mod furnace;
 pub mod probe;
 pub mod render;
+pub mod report;
 pub mod scene;
 pub mod vk;
 

@@ -442,7 +442,7 @@ fn material_push_constants_match_gpu_rs() {
             assert!(gpu::PUSH_STAGES.contains(stage), "{name} reads push constants but PUSH_STAGES = {:?}", gpu::PUSH_STAGES);
             let block = m.block(v.pointee).unwrap();
             assert_eq!(block.name, "MaterialPc", "{name}");
-            let rust = fields!(MaterialPc { albedo_factor, metallic_factor, smoothness_factor, normal_scale, flags });
+            let rust = fields!(MaterialPc { albedo_factor, emissive_occlusion, metallic_factor, smoothness_factor, normal_scale, flags });
             assert_agree(compare_block(m, &block, "MaterialPc", size_of::<MaterialPc>(), &rust));
             assert_eq!(block.size as usize, size_of::<MaterialPc>());
             // maxPushConstantsSize is at least 128 on every Vulkan device.
@@ -456,7 +456,13 @@ fn material_push_constants_match_gpu_rs() {
 #[test]
 fn material_textures_and_sampler_match_gpu_rs() {
     let m = module("mesh.frag");
-    for (binding, what) in [(gpu::BINDING_ALBEDO, "albedo"), (gpu::BINDING_NORMAL, "normal"), (gpu::BINDING_METALLIC_SMOOTH, "metallic/smoothness")] {
+    for (binding, what) in [
+        (gpu::BINDING_ALBEDO, "albedo"),
+        (gpu::BINDING_NORMAL, "normal"),
+        (gpu::BINDING_METALLIC_SMOOTH, "metallic/smoothness"),
+        (gpu::BINDING_OCCLUSION, "occlusion"),
+        (gpu::BINDING_EMISSIVE, "emissive"),
+    ] {
         let v = m.descriptor(gpu::SET_MATERIAL, binding).unwrap_or_else(|| panic!("no {what} texture at set 1 binding {binding}"));
         assert_eq!(v.storage, storage::UNIFORM_CONSTANT, "{what}");
         match m.ty(v.pointee).unwrap() {
@@ -468,7 +474,7 @@ fn material_textures_and_sampler_match_gpu_rs() {
     assert_eq!(v.storage, storage::UNIFORM_CONSTANT);
     assert_eq!(m.ty(v.pointee).unwrap(), &Type::Sampler, "{} is not a sampler", m.name(v.id));
     // Nothing else lives in set 1 that gpu.rs does not know about.
-    let known = [gpu::BINDING_ALBEDO, gpu::BINDING_NORMAL, gpu::BINDING_METALLIC_SMOOTH, gpu::BINDING_SAMPLER];
+    let known = [gpu::BINDING_ALBEDO, gpu::BINDING_NORMAL, gpu::BINDING_METALLIC_SMOOTH, gpu::BINDING_SAMPLER, gpu::BINDING_OCCLUSION, gpu::BINDING_EMISSIVE];
     for v in &m.variables {
         if m.decoration(v.id, deco::DESCRIPTOR_SET) == Some(gpu::SET_MATERIAL) {
             let b = m.decoration(v.id, deco::BINDING).unwrap();
@@ -480,10 +486,25 @@ fn material_textures_and_sampler_match_gpu_rs() {
 #[test]
 fn specialization_ids_match_gpu_rs() {
     let m = module("mesh.frag");
-    for (name, id, scalar) in [("SHADING_MODEL", gpu::SPEC_SHADING_MODEL, Scalar::UInt), ("OUTPUT_MAX", gpu::SPEC_OUTPUT_MAX, Scalar::Float)] {
+    for (name, id, scalar) in [
+        ("SHADING_MODEL", gpu::SPEC_SHADING_MODEL, Scalar::UInt),
+        ("OUTPUT_MAX", gpu::SPEC_OUTPUT_MAX, Scalar::Float),
+        ("LIGHT_COUNT", gpu::SPEC_LIGHT_COUNT, Scalar::SInt),
+    ] {
         let c = m.names.iter().find(|(_, n)| *n == name).map(|(c, _)| *c).unwrap_or_else(|| panic!("no {name} in mesh.frag"));
         assert_eq!(m.decoration(c, deco::SPEC_ID), Some(id), "SpecId of {name}");
         assert_eq!(m.constant_types.get(&c).and_then(|t| m.scalar_of(*t)), Some((scalar, 32)), "type of {name}");
+    }
+    // The boolean map switches (OpSpecConstantTrue): their ids, by name.
+    for (name, id) in [
+        ("HAS_ALBEDO_MAP", gpu::SPEC_HAS_ALBEDO_MAP),
+        ("HAS_NORMAL_MAP", gpu::SPEC_HAS_NORMAL_MAP),
+        ("HAS_METALLIC_SMOOTH_MAP", gpu::SPEC_HAS_METALLIC_SMOOTH_MAP),
+        ("HAS_OCCLUSION_MAP", gpu::SPEC_HAS_OCCLUSION_MAP),
+        ("HAS_EMISSIVE_MAP", gpu::SPEC_HAS_EMISSIVE_MAP),
+    ] {
+        let c = m.names.iter().find(|(_, n)| *n == name).map(|(c, _)| *c).unwrap_or_else(|| panic!("no {name} in mesh.frag"));
+        assert_eq!(m.decoration(c, deco::SPEC_ID), Some(id), "SpecId of {name}");
     }
 }
 

@@ -13,6 +13,9 @@
 #define BINDING_NORMAL 1
 #define BINDING_METALLIC_SMOOTH 2
 #define BINDING_SAMPLER 3
+// What glTF adds and the corrected model shades: t3 occlusion (R), t4 emissive.
+#define BINDING_OCCLUSION 4
+#define BINDING_EMISSIVE 5
 
 // Upper bound of directional lights in LightCb. The book uses 4; the scaling
 // benchmarks go to 64. The loop runs numLights times, not MAX_LIGHTS.
@@ -54,6 +57,7 @@ layout(std140, set = SET_FRAME, binding = BINDING_LIGHT_CB) uniform LightCb {
 // Per-draw material constants (push constants).
 layout(push_constant, std430) uniform MaterialPc {
     vec4 albedoFactor;
+    vec4 emissiveOcclusion; // rgb: emissive factor; a: occlusion strength
     float metallicFactor;
     float smoothnessFactor;
     float normalScale;

@@ -346,7 +346,7 @@ impl App {
                 self.pending_shot = Some(p.clone());
             }
         }
-        let key = VariantKey { shading: self.shading, target: HDR_FORMAT };
+        let key = VariantKey::new(self.shading, HDR_FORMAT);
         let (Some(gpu), Some(scene)) = (&mut self.gpu, &self.scene) else { return Ok(()) };
         let drawn = gpu.draw(scene, key, self.color, self.pending_shot.as_deref())?;
         match drawn {

@@ -40,6 +40,11 @@ pub enum Command {
     /// Time frames of a scene: GPU time from timestamps, wall time with readback, and the
     /// start-up phases (median, min, max; --json for one object).
     Bench(BenchArgs),
+    /// Error against run time: for every shading model and quality setting (MSAA 1/2/4/8,
+    /// supersampling 2x2-4x4), GPU time per frame and error against an 8x8 supersampled
+    /// fp32 reference (RMSE, max, FLIP) and of the shading arithmetic against the f64
+    /// mirror; writes report.md, report.csv and report.png.
+    Report(super::report::ReportArgs),
 }
 
 pub use super::view::ViewArgs;
@@ -136,6 +141,10 @@ pub struct RenderArgs {
     /// sphere then has K·(K−2) triangles. Defaults: 64 (spheres), 256 (sphere).
     #[arg(long, value_name = "K", value_parser = clap::value_parser!(u32).range(4..=4096))]
     pub tessellation: Option<u32>,
+    /// MSAA: 1 (off, the default), 2, 4 or 8 samples per pixel, resolved by averaging;
+    /// the device must support the count for colour and depth (`kagami devices`).
+    #[arg(long, value_name = "N", value_parser = parse_msaa)]
+    pub msaa: Option<u32>,
 }
 
 #[derive(Args, Debug, Clone)]
@@ -224,6 +233,13 @@ pub struct CameraArg {
     pub up: Option<Vec3>,
 }
 
+fn parse_msaa(s: &str) -> Result<u32, String> {
+    match s.trim().parse::<u32>() {
+        Ok(n @ (1 | 2 | 4 | 8)) => Ok(n),
+        _ => Err(format!("'{s}' is not 1, 2, 4 or 8")),
+    }
+}
+
 fn parse_preset(s: &str) -> Result<crate::scene::presets::Preset, String> {
     s.parse()
 }
@@ -236,7 +252,7 @@ fn parse_color(s: &str) -> Result<ColorMode, String> {
     s.parse()
 }
 
-fn parse_target(s: &str) -> Result<crate::vk::ColorFormat, String> {
+pub fn parse_target(s: &str) -> Result<crate::vk::ColorFormat, String> {
     match s {
         "f16" => Ok(crate::vk::ColorFormat::Rgba16f),
         "f32" => Ok(crate::vk::ColorFormat::Rgba32f),

@@ -6,6 +6,7 @@ pub mod furnace;
 pub mod golden;
 mod probe;
 mod render;
+mod report;
 mod view;
 
 pub use args::{Cli, Command};
@@ -83,6 +84,7 @@ pub fn main() -> ExitCode {
         Command::Convert(a) => render::convert(&a),
         Command::View(a) => view::run(&a),
         Command::Bench(a) => bench::run(&a),
+        Command::Report(a) => report::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

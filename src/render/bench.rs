@@ -71,6 +71,8 @@ pub struct BenchResult {
     pub timestamps: bool,
     /// When the first frame's pixels were in host memory (the end of start-up).
     pub first_frame_end: Option<Instant>,
+    /// The last frame's pixels (what `kagami report` measures the error of).
+    pub last_frame: Option<vk::Readback>,
 }
 
 /// Triangles one frame draws: each instance's mesh, counted per instance.
@@ -111,18 +113,19 @@ pub fn run(ctx: &Context, scene: &Scene, settings: &FrameSettings, cfg: BenchCon
 
     let t0 = Instant::now();
     let mut renderer = Renderer::new(device)?;
-    let key = VariantKey { shading: settings.shading, target: settings.target };
+    let key = VariantKey::of(settings);
     renderer.prepare_scene(key, scene, settings.specialize)?;
     let t1 = Instant::now();
     let mut submitter = Submitter::new(device)?;
     let res = SceneResources::upload(device, &mut submitter, scene, renderer.material_layout(), settings.color)?;
     let mut frame = FrameData::new(device, &renderer, scene.instances.len())?;
-    let target = OffscreenTarget::new(device, settings.width, settings.height, settings.target)?;
+    let target = OffscreenTarget::with_samples(device, settings.width, settings.height, settings.target, settings.samples)?;
     let timestamps = if device.info.timestamps { Some(TimestampPool::new(device, TS_COUNT)?) } else { None };
     let t2 = Instant::now();
     out.startup.pipelines = ms(t0, t1);
     out.startup.upload = ms(t1, t2);
 
+    let mut last_frame = None;
     let mut one_frame = || -> Result<(Option<(f64, f64)>, f64, f64)> {
         let start = Instant::now();
         frame.update(scene, settings.width, settings.height)?;
@@ -149,6 +152,7 @@ pub fn run(ctx: &Context, scene: &Scene, settings: &FrameSettings, cfg: BenchCon
         let (wall, convert) = (ms(start, end), ms(waited, end));
         // Keeps the conversion from being optimized away.
         std::hint::black_box(&image.rgba);
+        last_frame = Some(image);
         let gpu = match &timestamps {
             Some(q) => {
                 let ticks = q.read()?;
@@ -176,6 +180,7 @@ pub fn run(ctx: &Context, scene: &Scene, settings: &FrameSettings, cfg: BenchCon
         out.frame_ms.push(wall);
         out.convert_ms.push(convert);
     }
+    out.last_frame = last_frame;
     Ok(out)
 }
 

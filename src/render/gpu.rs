@@ -15,6 +15,8 @@ pub const BINDING_ALBEDO: u32 = 0;
 pub const BINDING_NORMAL: u32 = 1;
 pub const BINDING_METALLIC_SMOOTH: u32 = 2;
 pub const BINDING_SAMPLER: u32 = 3;
+pub const BINDING_OCCLUSION: u32 = 4;
+pub const BINDING_EMISSIVE: u32 = 5;
 pub const MAX_LIGHTS: usize = 64;
 
 /// Specialization constant ids (mesh.frag).
@@ -24,6 +26,8 @@ pub const SPEC_HAS_ALBEDO_MAP: u32 = 2;
 pub const SPEC_HAS_NORMAL_MAP: u32 = 3;
 pub const SPEC_HAS_METALLIC_SMOOTH_MAP: u32 = 4;
 pub const SPEC_LIGHT_COUNT: u32 = 5;
+pub const SPEC_HAS_OCCLUSION_MAP: u32 = 6;
+pub const SPEC_HAS_EMISSIVE_MAP: u32 = 7;
 
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
@@ -94,6 +98,8 @@ pub const MATERIAL_HAS_NORMAL_MAP: u32 = 1;
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
 pub struct MaterialPc {
     pub albedo_factor: [f32; 4],
+    /// rgb: emissive factor; a: occlusion strength.
+    pub emissive_occlusion: [f32; 4],
     pub metallic_factor: f32,
     pub smoothness_factor: f32,
     pub normal_scale: f32,
@@ -118,5 +124,5 @@ pub const VERTEX_STRIDE: u32 = std::mem::size_of::<Vertex>() as u32;
 
 const _: () = assert!(std::mem::size_of::<ModelCb>() == 256);
 const _: () = assert!(std::mem::size_of::<LightCb>() == MAX_LIGHTS * 32 + 48);
-const _: () = assert!(std::mem::size_of::<MaterialPc>() == 32);
+const _: () = assert!(std::mem::size_of::<MaterialPc>() == 48);
 const _: () = assert!(std::mem::size_of::<Vertex>() == 56);

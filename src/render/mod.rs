@@ -67,6 +67,20 @@ pub fn ms(a: Instant, b: Instant) -> f64 {
 pub struct VariantKey {
     pub shading: ShadingModel,
     pub target: ColorFormat,
+    /// Rasterization samples per pixel (1: no MSAA).
+    pub samples: u32,
+}
+
+impl VariantKey {
+    /// A single-sample key.
+    pub fn new(shading: ShadingModel, target: ColorFormat) -> VariantKey {
+        VariantKey { shading, target, samples: 1 }
+    }
+
+    /// The key a frame with `settings` is drawn with.
+    pub fn of(settings: &FrameSettings) -> VariantKey {
+        VariantKey { shading: settings.shading, target: settings.target, samples: settings.samples }
+    }
 }
 
 /// Which of t0–t2 a material has: a specialized pipeline samples only those and uses the
@@ -76,14 +90,22 @@ pub struct MaterialVariant {
     pub albedo_map: bool,
     pub normal_map: bool,
     pub metallic_smooth_map: bool,
+    pub occlusion_map: bool,
+    pub emissive_map: bool,
 }
 
 impl MaterialVariant {
     /// The all-features variant: every map sampled (absent ones bound to the defaults).
-    pub const ALL: MaterialVariant = MaterialVariant { albedo_map: true, normal_map: true, metallic_smooth_map: true };
+    pub const ALL: MaterialVariant = MaterialVariant { albedo_map: true, normal_map: true, metallic_smooth_map: true, occlusion_map: true, emissive_map: true };
 
     pub fn of(m: &crate::scene::Material) -> MaterialVariant {
-        MaterialVariant { albedo_map: m.albedo.is_some(), normal_map: m.normal.is_some(), metallic_smooth_map: m.metallic_smooth.is_some() }
+        MaterialVariant {
+            albedo_map: m.albedo.is_some(),
+            normal_map: m.normal.is_some(),
+            metallic_smooth_map: m.metallic_smooth.is_some(),
+            occlusion_map: m.occlusion.is_some(),
+            emissive_map: m.emissive.is_some(),
+        }
     }
 }
 
@@ -119,14 +141,17 @@ impl PipelineKey {
             (gpu::SPEC_HAS_NORMAL_MAP, m.normal_map as u32),
             (gpu::SPEC_HAS_METALLIC_SMOOTH_MAP, m.metallic_smooth_map as u32),
             (gpu::SPEC_LIGHT_COUNT, lights as u32),
+            (gpu::SPEC_HAS_OCCLUSION_MAP, m.occlusion_map as u32),
+            (gpu::SPEC_HAS_EMISSIVE_MAP, m.emissive_map as u32),
         ])
     }
 
     pub fn describe(&self) -> String {
         let m = self.material;
-        let maps: Vec<&str> = [(m.albedo_map, "t0"), (m.normal_map, "t1"), (m.metallic_smooth_map, "t2")].iter().filter(|(on, _)| *on).map(|(_, n)| *n).collect();
+        let maps: Vec<&str> = [(m.albedo_map, "t0"), (m.normal_map, "t1"), (m.metallic_smooth_map, "t2"), (m.occlusion_map, "t3"), (m.emissive_map, "t4")].iter().filter(|(on, _)| *on).map(|(_, n)| *n).collect();
         let lights = self.lights.map_or("n lights (loop)".to_string(), |n| format!("{n} lights"));
-        format!("{}/{:?} maps [{}] {lights}", self.frame.shading.name(), self.frame.target, maps.join(" "))
+        let msaa = if self.frame.samples > 1 { format!(" msaa {}", self.frame.samples) } else { String::new() };
+        format!("{}/{:?}{msaa} maps [{}] {lights}", self.frame.shading.name(), self.frame.target, maps.join(" "))
     }
 }
 
@@ -141,6 +166,8 @@ pub struct FrameSettings {
     /// Build pipelines specialized to each material's maps and the light count (the
     /// default), or only the all-features one (`--no-specialize`).
     pub specialize: bool,
+    /// MSAA samples per pixel: 1 (off), 2, 4 or 8, as the device supports.
+    pub samples: u32,
 }
 
 /// Timings of a rendered frame, for `--stats`.
@@ -189,6 +216,8 @@ impl Renderer {
                 LayoutBinding { binding: gpu::BINDING_NORMAL, ty: raw::DescriptorType::SAMPLED_IMAGE, stages: fs },
                 LayoutBinding { binding: gpu::BINDING_METALLIC_SMOOTH, ty: raw::DescriptorType::SAMPLED_IMAGE, stages: fs },
                 LayoutBinding { binding: gpu::BINDING_SAMPLER, ty: raw::DescriptorType::SAMPLER, stages: fs },
+                LayoutBinding { binding: gpu::BINDING_OCCLUSION, ty: raw::DescriptorType::SAMPLED_IMAGE, stages: fs },
+                LayoutBinding { binding: gpu::BINDING_EMISSIVE, ty: raw::DescriptorType::SAMPLED_IMAGE, stages: fs },
             ],
         )?;
         let pipeline_layout = PipelineLayout::new(
@@ -273,6 +302,7 @@ impl Renderer {
                 color_format: key.frame.target.vk(),
                 depth_format: Some(vk::target::DEPTH_FORMAT),
                 cull: raw::CullModeFlags::BACK,
+                samples: key.frame.samples,
             },
         )?;
         self.pipelines.insert(key, p);
@@ -338,8 +368,10 @@ pub fn record_draws(rec: &mut vk::CommandRecorder, renderer: &Renderer, key: Var
             rec.bind_graphics_pipeline(pipeline);
             bound = Some(pk);
         }
+        let e = m.emissive_factor;
         let pc = gpu::MaterialPc {
             albedo_factor: m.albedo_factor,
+            emissive_occlusion: [e[0], e[1], e[2], m.occlusion_strength],
             metallic_factor: m.metallic_factor,
             smoothness_factor: m.smoothness_factor,
             normal_scale: m.normal_scale,
@@ -382,7 +414,7 @@ impl Offscreen {
         let mut stats = FrameStats::default();
         let t0 = Instant::now();
         let mut renderer = Renderer::new(device)?;
-        let key = VariantKey { shading: settings.shading, target: settings.target };
+        let key = VariantKey::of(settings);
         for pk in renderer.prepare_scene(key, scene, settings.specialize)? {
             stats.pipelines_built.push(pk.describe());
         }
@@ -391,7 +423,7 @@ impl Offscreen {
         let res = SceneResources::upload(device, &mut submitter, scene, renderer.material_layout(), settings.color)?;
         stats.upload = res.stats.clone();
         let frame = FrameData::new(device, &renderer, scene.instances.len())?;
-        let target = OffscreenTarget::new(device, settings.width, settings.height, settings.target)?;
+        let target = OffscreenTarget::with_samples(device, settings.width, settings.height, settings.target, settings.samples)?;
         let timestamps = if device.info.timestamps { Some(TimestampPool::new(device, 2)?) } else { None };
         stats.pipelines_ms = ms(t0, t1);
         stats.upload_ms = ms(t1, Instant::now());

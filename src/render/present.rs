@@ -63,6 +63,7 @@ impl PresentPass {
                 mipmap: raw::SamplerMipmapMode::NEAREST,
                 wrap_u: raw::SamplerAddressMode::CLAMP_TO_EDGE,
                 wrap_v: raw::SamplerAddressMode::CLAMP_TO_EDGE,
+                mipmaps: false,
             },
         )?;
         Ok(PresentPass {
@@ -105,6 +106,7 @@ impl PresentPass {
                 color_format: format,
                 depth_format: None,
                 cull: raw::CullModeFlags::NONE,
+                samples: 1,
             },
         )?;
         self.pipeline = Some((format, p));

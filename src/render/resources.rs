@@ -50,7 +50,7 @@ pub struct SceneResources {
     pub meshes: Vec<GpuMesh>,
     pub material_sets: Vec<raw::DescriptorSet>,
     _images: Vec<Image>,
-    _sampler: Sampler,
+    _samplers: Vec<Sampler>,
     _pool: DescriptorPool,
     pub stats: UploadStats,
 }
@@ -67,6 +67,25 @@ fn vk_format(format: TextureFormat, usage: TextureUsage, color: ColorMode) -> ra
         (TextureFormat::Bc5, _) => raw::Format::BC5_UNORM_BLOCK,
         (TextureFormat::Bc7, false) => raw::Format::BC7_UNORM_BLOCK,
         (TextureFormat::Bc7, true) => raw::Format::BC7_SRGB_BLOCK,
+    }
+}
+
+/// The Vulkan sampler state of a material's sampler.
+fn sampler_desc(s: &crate::scene::TextureSampler) -> SamplerDesc {
+    use crate::scene::TextureWrap;
+    let filter = |linear: bool| if linear { raw::Filter::LINEAR } else { raw::Filter::NEAREST };
+    let wrap = |w: TextureWrap| match w {
+        TextureWrap::Repeat => raw::SamplerAddressMode::REPEAT,
+        TextureWrap::MirroredRepeat => raw::SamplerAddressMode::MIRRORED_REPEAT,
+        TextureWrap::ClampToEdge => raw::SamplerAddressMode::CLAMP_TO_EDGE,
+    };
+    SamplerDesc {
+        mag: filter(s.mag_linear),
+        min: filter(s.min_linear),
+        mipmap: if s.mipmap_linear == Some(true) { raw::SamplerMipmapMode::LINEAR } else { raw::SamplerMipmapMode::NEAREST },
+        wrap_u: wrap(s.wrap_u),
+        wrap_v: wrap(s.wrap_v),
+        mipmaps: s.mipmap_linear.is_some(),
     }
 }
 
@@ -112,13 +131,16 @@ impl SceneResources {
             Arc::new(Texture::solid("default white albedo", TextureUsage::Color, [255, 255, 255, 255])),
             Arc::new(Texture::solid("default flat normal", TextureUsage::Data, [128, 128, 255, 255])),
             Arc::new(Texture::solid("default zero metallic-smooth", TextureUsage::Data, [0, 0, 0, 0])),
+            Arc::new(Texture::solid("default white occlusion", TextureUsage::Data, [255, 255, 255, 255])),
+            // White: the emissive factor alone then gives the emission.
+            Arc::new(Texture::solid("default white emissive", TextureUsage::Color, [255, 255, 255, 255])),
         ];
         let mut index_of: HashMap<*const Texture, usize> = HashMap::new();
         let mut pending: Vec<PendingImage> = Vec::new();
-        let mut slot_images: Vec<[usize; 3]> = Vec::new();
+        let mut slot_images: Vec<[usize; 5]> = Vec::new();
         for material in &scene.materials {
-            let slots = [&material.albedo, &material.normal, &material.metallic_smooth];
-            let mut ids = [0usize; 3];
+            let slots = [&material.albedo, &material.normal, &material.metallic_smooth, &material.occlusion, &material.emissive];
+            let mut ids = [0usize; 5];
             for (k, slot) in slots.iter().enumerate() {
                 let tex = slot.as_ref().unwrap_or(&defaults[k]);
                 let key = Arc::as_ptr(tex);
@@ -190,23 +212,34 @@ impl SceneResources {
         })?;
         drop(staging_buffer);
 
-        let sampler = Sampler::new(device, SamplerDesc::linear_wrap())?;
+        // One sampler per distinct sampler state the materials use.
+        let mut samplers: HashMap<SamplerDesc, Sampler> = HashMap::new();
+        for m in &scene.materials {
+            let desc = sampler_desc(&m.sampler);
+            if !samplers.contains_key(&desc) {
+                samplers.insert(desc, Sampler::new(device, desc)?);
+            }
+        }
         let n = scene.materials.len() as u32;
-        let pool = DescriptorPool::new(device, n, n * 3)?;
+        let pool = DescriptorPool::new(device, n, n * 5)?;
         let mut material_sets = Vec::new();
-        for ids in &slot_images {
+        for (ids, m) in slot_images.iter().zip(&scene.materials) {
             let set = pool.allocate(material_layout)?;
             pool.write_sampled_image(set, gpu::BINDING_ALBEDO, &pending[ids[0]].image);
             pool.write_sampled_image(set, gpu::BINDING_NORMAL, &pending[ids[1]].image);
             pool.write_sampled_image(set, gpu::BINDING_METALLIC_SMOOTH, &pending[ids[2]].image);
-            pool.write_sampler(set, gpu::BINDING_SAMPLER, &sampler);
+            pool.write_sampled_image(set, gpu::BINDING_OCCLUSION, &pending[ids[3]].image);
+            pool.write_sampled_image(set, gpu::BINDING_EMISSIVE, &pending[ids[4]].image);
+            if let Some(sampler) = samplers.get(&sampler_desc(&m.sampler)) {
+                pool.write_sampler(set, gpu::BINDING_SAMPLER, sampler);
+            }
             material_sets.push(set);
         }
         Ok(SceneResources {
             meshes: meshes.into_iter().map(|(m, ..)| m).collect(),
             material_sets,
             _images: pending.into_iter().map(|p| p.image).collect(),
-            _sampler: sampler,
+            _samplers: samplers.into_values().collect(),
             _pool: pool,
             stats,
         })

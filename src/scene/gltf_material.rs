@@ -100,20 +100,13 @@ pub(super) fn load_all(data: &Data, doc: &gltf::Document) -> (Vec<Material>, Vec
         warnings: Vec::new(),
     };
     let (mut materials, mut extras) = (Vec::new(), Vec::new());
-    let mut unshaded = Vec::new();
     for m in doc.materials() {
         let (material, extra) = set.material(&m);
-        if extra.occlusion.is_some() || extra.emissive.is_some() || extra.emissive_factor != [0.0; 3] {
-            unshaded.push(material.name.clone());
-        }
         if m.alpha_mode() != gltf::material::AlphaMode::Opaque {
             set.warn(format!("material '{}': alphaMode {:?} is drawn opaque", material.name, m.alpha_mode()));
         }
         materials.push(material);
         extras.push(extra);
-    }
-    if !unshaded.is_empty() {
-        set.warn(format!("occlusion and emissive are loaded but not yet shaded (materials: {})", unshaded.join(", ")));
     }
     materials.push(Material {
         name: "glTF default material".into(),
@@ -122,6 +115,28 @@ pub(super) fn load_all(data: &Data, doc: &gltf::Document) -> (Vec<Material>, Vec
     });
     extras.push(MaterialExtras::default());
     (materials, extras, set.warnings)
+}
+
+/// The sampler of the material's first texture (albedo, normal, metallic-roughness,
+/// occlusion, emissive), else the default.
+fn first_sampler(extra: &MaterialExtras) -> SamplerDesc {
+    let present = [true, true, true, extra.occlusion.is_some(), extra.emissive.is_some()];
+    extra.samplers.iter().zip(present).find(|(s, p)| *p && **s != SamplerDesc::default()).map(|(s, _)| *s).unwrap_or_default()
+}
+
+fn to_scene_sampler(s: SamplerDesc) -> crate::scene::TextureSampler {
+    let wrap = |w: Wrap| match w {
+        Wrap::Repeat => crate::scene::TextureWrap::Repeat,
+        Wrap::MirroredRepeat => crate::scene::TextureWrap::MirroredRepeat,
+        Wrap::ClampToEdge => crate::scene::TextureWrap::ClampToEdge,
+    };
+    crate::scene::TextureSampler {
+        mag_linear: s.mag == Filter::Linear,
+        min_linear: s.min == Filter::Linear,
+        mipmap_linear: s.mipmap.map(|m| m == Filter::Linear),
+        wrap_u: wrap(s.wrap_u),
+        wrap_v: wrap(s.wrap_v),
+    }
 }
 
 struct ImageSet<'a> {
@@ -208,7 +223,15 @@ impl ImageSet<'_> {
             metallic_factor: 1.0,
             smoothness_factor: 1.0,
             normal_scale: extra.normal_scale,
+            occlusion: extra.occlusion.clone(),
+            occlusion_strength: extra.occlusion_strength,
+            emissive: extra.emissive.clone(),
+            emissive_factor: extra.emissive_factor,
+            sampler: to_scene_sampler(first_sampler(&extra)),
         };
+        if extra.samplers.iter().any(|&s| s != first_sampler(&extra)) {
+            self.warn(format!("material '{}': its textures use different samplers; kagami's shaders have one (s0) and use the first texture's", material.name));
+        }
         (material, extra)
     }
 

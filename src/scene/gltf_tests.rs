@@ -176,7 +176,7 @@ fn transforms_cameras_lights_and_bounds() {
     assert!(sun.direction.abs_diff_eq(Quat::from_rotation_x(-std::f32::consts::FRAC_PI_4) * Vec3::NEG_Z, EPS));
     assert!(sun.color.abs_diff_eq(Vec3::new(3.0, 2.7, 2.4), EPS));
     assert!(s.warnings.iter().any(|w| w.contains("light 1 on node 5: point lights are not supported yet; skipped")));
-    assert!(s.warnings.iter().any(|w| w.contains("loaded but not yet shaded")));
+    assert!(!s.warnings.iter().any(|w| w.contains("loaded but not yet shaded")));
     let half = 0.5 * std::f32::consts::SQRT_2; // the cube's XZ corner radius after scale 0.5 and 45°
     assert!(s.bounds.0.abs_diff_eq(Vec3::new(-2.5, -1.0, -3.0 - half), EPS), "{:?}", s.bounds);
     assert!(s.bounds.1.abs_diff_eq(Vec3::new(1.5 + half, 1.0, -3.0 + half), EPS), "{:?}", s.bounds);

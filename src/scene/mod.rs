@@ -132,10 +132,37 @@ impl Texture {
     }
 }
 
+/// How a material's textures are filtered and wrapped (glTF samplers; the book uses
+/// linear filtering and wrap).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct TextureSampler {
+    pub mag_linear: bool,
+    pub min_linear: bool,
+    /// `None`: no mipmapping; `Some(linear)`: mip levels blended or nearest.
+    pub mipmap_linear: Option<bool>,
+    pub wrap_u: TextureWrap,
+    pub wrap_v: TextureWrap,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum TextureWrap {
+    Repeat,
+    MirroredRepeat,
+    ClampToEdge,
+}
+
+impl Default for TextureSampler {
+    /// The book's s0: linear, mipmapped, wrapping.
+    fn default() -> Self {
+        TextureSampler { mag_linear: true, min_linear: true, mipmap_linear: Some(true), wrap_u: TextureWrap::Repeat, wrap_v: TextureWrap::Repeat }
+    }
+}
+
 /// A material in the book's convention: t0 albedo, t1 tangent-space normal map,
-/// t2 metallic-smooth map (R metallic, A smoothness). Absent textures use the
-/// renderer's shared defaults (white, flat normal, zero). Factors multiply the
-/// texture values; the book's models have all factors 1.
+/// t2 metallic-smooth map (R metallic, A smoothness), plus what glTF adds and the
+/// corrected model shades: t3 occlusion (R) and t4 emissive. Absent textures use the
+/// renderer's shared defaults (white, flat normal, zero, white, white). Factors multiply
+/// the texture values; the book's models have all factors 1 and no emission.
 #[derive(Clone, Debug)]
 pub struct Material {
     pub name: String,
@@ -147,6 +174,14 @@ pub struct Material {
     pub smoothness_factor: f32,
     /// glTF normalTexture.scale: multiplies the map's x and y.
     pub normal_scale: f32,
+    /// Ambient occlusion in R (glTF occlusionTexture), blended in by `occlusion_strength`.
+    pub occlusion: Option<Arc<Texture>>,
+    pub occlusion_strength: f32,
+    /// Emitted radiance: texture (colour) times factor; the factor is 0 unless the file says.
+    pub emissive: Option<Arc<Texture>>,
+    pub emissive_factor: [f32; 3],
+    /// One sampler for all of the material's textures (the shaders have one, s0).
+    pub sampler: TextureSampler,
 }
 
 impl Default for Material {
@@ -160,6 +195,11 @@ impl Default for Material {
             metallic_factor: 1.0,
             smoothness_factor: 1.0,
             normal_scale: 1.0,
+            occlusion: None,
+            occlusion_strength: 1.0,
+            emissive: None,
+            emissive_factor: [0.0; 3],
+            sampler: TextureSampler::default(),
         }
     }
 }

@@ -108,6 +108,16 @@ impl Transition {
         dst_stage: vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
         dst_access: vk::AccessFlags2::from_raw(vk::AccessFlags2::COLOR_ATTACHMENT_WRITE.as_raw() | vk::AccessFlags2::COLOR_ATTACHMENT_READ.as_raw()),
     };
+    /// A multisampled colour attachment, whose last use (the previous frame) was as an
+    /// attachment that the resolve read.
+    pub const MS_UNDEFINED_TO_COLOR: Transition = Transition {
+        from: vk::ImageLayout::UNDEFINED,
+        to: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+        src_stage: vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
+        src_access: vk::AccessFlags2::from_raw(vk::AccessFlags2::COLOR_ATTACHMENT_WRITE.as_raw() | vk::AccessFlags2::COLOR_ATTACHMENT_READ.as_raw()),
+        dst_stage: vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
+        dst_access: vk::AccessFlags2::from_raw(vk::AccessFlags2::COLOR_ATTACHMENT_WRITE.as_raw() | vk::AccessFlags2::COLOR_ATTACHMENT_READ.as_raw()),
+    };
     pub const UNDEFINED_TO_DEPTH: Transition = Transition {
         from: vk::ImageLayout::UNDEFINED,
         to: vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL,
@@ -210,12 +220,27 @@ impl CommandRecorder<'_> {
 
     /// Begins dynamic rendering into `color` (cleared to `clear`) and optionally `depth` (cleared to 1).
     pub fn begin_rendering(&mut self, color: &Image, clear: [f32; 4], depth: Option<&Image>) {
-        let color_att = [vk::RenderingAttachmentInfo::default()
+        self.begin_rendering_resolved(color, None, clear, depth);
+    }
+
+    /// As `begin_rendering`; with `resolve`, `color` is multisampled and is averaged into
+    /// the single-sample `resolve` (in COLOR_ATTACHMENT_OPTIMAL) when rendering ends: the
+    /// samples themselves are not stored.
+    pub fn begin_rendering_resolved(&mut self, color: &Image, resolve: Option<&Image>, clear: [f32; 4], depth: Option<&Image>) {
+        let mut att = vk::RenderingAttachmentInfo::default()
             .image_view(color.view)
             .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
             .load_op(vk::AttachmentLoadOp::CLEAR)
             .store_op(vk::AttachmentStoreOp::STORE)
-            .clear_value(vk::ClearValue { color: vk::ClearColorValue { float32: clear } })];
+            .clear_value(vk::ClearValue { color: vk::ClearColorValue { float32: clear } });
+        if let Some(r) = resolve {
+            att = att
+                .store_op(vk::AttachmentStoreOp::DONT_CARE)
+                .resolve_mode(vk::ResolveModeFlags::AVERAGE)
+                .resolve_image_view(r.view)
+                .resolve_image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL);
+        }
+        let color_att = [att];
         let depth_att = depth.map(|d| {
             vk::RenderingAttachmentInfo::default()
                 .image_view(d.view)

@@ -81,6 +81,22 @@ pub struct DeviceInfo {
     pub min_uniform_buffer_offset_alignment: u64,
     pub bc_textures: bool,
     pub shader_float64: bool,
+    /// Sample counts usable for a pass with colour and depth attachments (bit n: 2^n samples).
+    pub framebuffer_sample_counts: u32,
+    /// The Vulkan 1.2 shaderFloat16 feature (fp16 arithmetic in shaders).
+    pub shader_float16: bool,
+}
+
+impl DeviceInfo {
+    /// Whether a pass with colour and depth attachments may use `samples` samples per pixel.
+    pub fn supports_samples(&self, samples: u32) -> bool {
+        samples.is_power_of_two() && self.framebuffer_sample_counts & samples != 0
+    }
+
+    /// The sample counts `supports_samples` accepts, ascending.
+    pub fn sample_counts(&self) -> Vec<u32> {
+        (0..7).map(|b| 1u32 << b).filter(|&n| self.supports_samples(n)).collect()
+    }
 }
 
 pub struct Device {
@@ -273,6 +289,8 @@ impl Device {
             min_uniform_buffer_offset_alignment: props.limits.min_uniform_buffer_offset_alignment,
             bc_textures: base.texture_compression_bc == vk::TRUE,
             shader_float64: base.shader_float64 == vk::TRUE,
+            framebuffer_sample_counts: (props.limits.framebuffer_color_sample_counts & props.limits.framebuffer_depth_sample_counts).as_raw(),
+            shader_float16: f12.shader_float16 == vk::TRUE,
         };
         let device = Device { instance, physical: pd, raw, queue, queue_family, allocator: ManuallyDrop::new(Mutex::new(allocator)), info };
         Ok((Arc::new(device), why))

@@ -15,6 +15,8 @@ pub struct ImageDesc {
     pub mip_levels: u32,
     pub usage: vk::ImageUsageFlags,
     pub aspect: vk::ImageAspectFlags,
+    /// Samples per texel: 1, or 2, 4, 8 for a multisampled attachment.
+    pub samples: u32,
 }
 
 impl ImageDesc {
@@ -26,6 +28,7 @@ impl ImageDesc {
             mip_levels,
             usage: vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
             aspect: vk::ImageAspectFlags::COLOR,
+            samples: 1,
         }
     }
     pub fn color_target(width: u32, height: u32, format: vk::Format) -> ImageDesc {
@@ -36,6 +39,7 @@ impl ImageDesc {
             mip_levels: 1,
             usage: vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
             aspect: vk::ImageAspectFlags::COLOR,
+            samples: 1,
         }
     }
     pub fn depth_target(width: u32, height: u32, format: vk::Format) -> ImageDesc {
@@ -46,11 +50,26 @@ impl ImageDesc {
             mip_levels: 1,
             usage: vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
             aspect: vk::ImageAspectFlags::DEPTH,
+            samples: 1,
         }
+    }
+    /// A multisampled colour attachment: rendered into, then resolved into a
+    /// single-sample `color_target` at the end of the pass, never read otherwise.
+    pub fn color_target_ms(width: u32, height: u32, format: vk::Format, samples: u32) -> ImageDesc {
+        ImageDesc { usage: vk::ImageUsageFlags::COLOR_ATTACHMENT, samples, ..ImageDesc::color_target(width, height, format) }
+    }
+    /// A depth attachment with `samples` samples per texel.
+    pub fn depth_target_ms(width: u32, height: u32, format: vk::Format, samples: u32) -> ImageDesc {
+        ImageDesc { samples, ..ImageDesc::depth_target(width, height, format) }
     }
     pub fn full_range(&self) -> vk::ImageSubresourceRange {
         vk::ImageSubresourceRange::default().aspect_mask(self.aspect).level_count(self.mip_levels).layer_count(1)
     }
+}
+
+/// The flag of a sample count (1, 2, 4, 8, ...: the flags' bits are the counts themselves).
+pub(crate) fn sample_count_flag(samples: u32) -> vk::SampleCountFlags {
+    vk::SampleCountFlags::from_raw(samples.max(1))
 }
 
 pub struct Image {
@@ -71,7 +90,7 @@ impl Image {
             .extent(vk::Extent3D { width: desc.width, height: desc.height, depth: 1 })
             .mip_levels(desc.mip_levels)
             .array_layers(1)
-            .samples(vk::SampleCountFlags::TYPE_1)
+            .samples(sample_count_flag(desc.samples))
             .tiling(vk::ImageTiling::OPTIMAL)
             .usage(desc.usage)
             .sharing_mode(vk::SharingMode::EXCLUSIVE)
@@ -143,6 +162,8 @@ pub struct SamplerDesc {
     pub mipmap: vk::SamplerMipmapMode,
     pub wrap_u: vk::SamplerAddressMode,
     pub wrap_v: vk::SamplerAddressMode,
+    /// false: sample mip level 0 only.
+    pub mipmaps: bool,
 }
 
 impl SamplerDesc {
@@ -154,6 +175,7 @@ impl SamplerDesc {
             mipmap: vk::SamplerMipmapMode::LINEAR,
             wrap_u: vk::SamplerAddressMode::REPEAT,
             wrap_v: vk::SamplerAddressMode::REPEAT,
+            mipmaps: true,
         }
     }
 }
@@ -173,7 +195,7 @@ impl Sampler {
             .address_mode_u(desc.wrap_u)
             .address_mode_v(desc.wrap_v)
             .address_mode_w(vk::SamplerAddressMode::REPEAT)
-            .max_lod(vk::LOD_CLAMP_NONE);
+            .max_lod(if desc.mipmaps { vk::LOD_CLAMP_NONE } else { 0.0 });
         // SAFETY: the device is alive; no anisotropy or compare is enabled.
         let raw = unsafe { device.raw.create_sampler(&info, None) }.ctx("creating a sampler")?;
         Ok(Sampler { device: device.clone(), raw, desc })

@@ -85,6 +85,8 @@ pub struct GraphicsPipelineDesc<'a> {
     pub color_format: vk::Format,
     pub depth_format: Option<vk::Format>,
     pub cull: vk::CullModeFlags,
+    /// Rasterization samples: 1, or 2, 4, 8 for MSAA (the attachments must match).
+    pub samples: u32,
 }
 
 pub struct GraphicsPipeline {
@@ -114,7 +116,7 @@ impl GraphicsPipeline {
             .cull_mode(desc.cull)
             .front_face(vk::FrontFace::COUNTER_CLOCKWISE)
             .line_width(1.0);
-        let multisample = vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(vk::SampleCountFlags::TYPE_1);
+        let multisample = vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(super::image::sample_count_flag(desc.samples));
         let depth = vk::PipelineDepthStencilStateCreateInfo::default()
             .depth_test_enable(desc.depth_format.is_some())
             .depth_write_enable(desc.depth_format.is_some())

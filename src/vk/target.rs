@@ -33,7 +33,10 @@ impl ColorFormat {
 pub const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
 
 pub struct OffscreenTarget {
+    /// The single-sample colour image that is read back (the resolve target under MSAA).
     pub color: Image,
+    /// Under MSAA: the multisampled colour image drawn into (`depth` then has as many samples).
+    pub color_ms: Option<Image>,
     pub depth: Image,
     readback: Buffer,
     pub format: ColorFormat,
@@ -49,15 +52,37 @@ pub struct Readback {
 
 impl OffscreenTarget {
     pub fn new(device: &Arc<Device>, width: u32, height: u32, format: ColorFormat) -> Result<OffscreenTarget> {
+        OffscreenTarget::with_samples(device, width, height, format, 1)
+    }
+
+    /// A target rendered with `samples` samples per pixel (1: no MSAA), resolved by
+    /// averaging into the single-sample colour image at the end of the pass.
+    pub fn with_samples(device: &Arc<Device>, width: u32, height: u32, format: ColorFormat, samples: u32) -> Result<OffscreenTarget> {
         let max = device.info.max_image_dimension_2d;
         if width == 0 || height == 0 || width > max || height > max {
             return Err(Error::Other(format!("frame size {width}x{height} is outside 1..={max} that device '{}' allows", device.info.name)));
         }
+        if !device.info.supports_samples(samples) {
+            return Err(Error::Other(format!(
+                "{samples} samples per pixel: device '{}' supports {:?} for colour and depth attachments together",
+                device.info.name,
+                device.info.sample_counts()
+            )));
+        }
         let color = Image::new(device, "colour target", ImageDesc::color_target(width, height, format.vk()))?;
-        let depth = Image::new(device, "depth target", ImageDesc::depth_target(width, height, DEPTH_FORMAT))?;
+        let color_ms = match samples {
+            1 => None,
+            n => Some(Image::new(device, "multisampled colour target", ImageDesc::color_target_ms(width, height, format.vk(), n))?),
+        };
+        let depth = Image::new(device, "depth target", ImageDesc::depth_target_ms(width, height, DEPTH_FORMAT, samples))?;
         let bytes = width as u64 * height as u64 * format.texel_bytes();
         let readback = Buffer::new(device, "readback", bytes, vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu)?;
-        Ok(OffscreenTarget { color, depth, readback, format })
+        Ok(OffscreenTarget { color, color_ms, depth, readback, format })
+    }
+
+    /// Samples per pixel of the pass.
+    pub fn samples(&self) -> u32 {
+        self.depth.desc.samples
     }
 
     pub fn width(&self) -> u32 {
@@ -72,7 +97,14 @@ impl OffscreenTarget {
     pub fn begin(&self, rec: &mut CommandRecorder, clear: [f32; 4]) {
         rec.transition(&self.color, Transition::UNDEFINED_TO_COLOR);
         rec.transition(&self.depth, Transition::UNDEFINED_TO_DEPTH);
-        rec.begin_rendering(&self.color, clear, Some(&self.depth));
+        match &self.color_ms {
+            None => rec.begin_rendering(&self.color, clear, Some(&self.depth)),
+            Some(ms) => {
+                // The resolve writes `color` at COLOR_ATTACHMENT_OUTPUT, as a plain pass would.
+                rec.transition(ms, Transition::MS_UNDEFINED_TO_COLOR);
+                rec.begin_rendering_resolved(ms, Some(&self.color), clear, Some(&self.depth));
+            }
+        }
     }
 
     /// Ends rendering and records the copy of the colour image into the readback buffer.

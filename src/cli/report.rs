@@ -1,0 +1,110 @@
+//! `kagami report`: error against run time for every shading model and quality setting.
+
+use super::args::{parse_size, parse_target, DeviceArgs};
+use crate::vk::ColorFormat;
+use super::render::load_scene;
+use super::{with_context, Failure};
+use crate::render::bench::BenchConfig;
+use crate::report::{self, ReportConfig};
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+use std::path::PathBuf;
+
+#[derive(Args, Debug, Clone)]
+pub struct ReportArgs {
+    /// Scenes to measure: built-in names (spheres, sphere) or model files [default: spheres].
+    pub scenes: Vec<String>,
+    /// Frame size of every setting (supersampling renders k times larger in each direction;
+    /// the reference 8 times).
+    #[arg(long, default_value = "320x180", value_parser = parse_size)]
+    pub size: (u32, u32),
+    /// Measured frames per (model, setting); the GPU time is their median.
+    #[arg(long, default_value_t = 20, value_parser = clap::value_parser!(u32).range(1..=100_000))]
+    pub frames: u32,
+    /// Unmeasured frames before them.
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(0..=100_000))]
+    pub warmup: u32,
+    /// Colour target of the measured settings: f16 (the renderer's default) or f32; the
+    /// reference is always f32.
+    #[arg(long, default_value = "f16", value_parser = parse_target)]
+    pub target: ColorFormat,
+    /// Also write each setting's frame (PNG, as displayed) and its error map against the
+    /// reference (white: 0.05 or more, linear) into OUT/images.
+    #[arg(long)]
+    pub images: bool,
+    /// Where report.md, report.csv and report.png go (created if missing).
+    #[arg(long, default_value = "out/report")]
+    pub out: PathBuf,
+    #[command(flatten)]
+    pub device: DeviceArgs,
+}
+
+impl From<report::Error> for Failure {
+    fn from(e: report::Error) -> Self {
+        match e {
+            report::Error::Render(r) => Failure::from(r),
+            e => Failure::other(e.to_string()),
+        }
+    }
+}
+
+/// The progress bar on stderr, and the notes printed above it (kept for report.md).
+struct Bar {
+    bar: ProgressBar,
+    notes: Vec<String>,
+}
+
+impl report::Progress for Bar {
+    fn step(&mut self, done: &str) {
+        self.bar.set_message(done.to_string());
+        self.bar.inc(1);
+    }
+    fn note(&mut self, note: &str) {
+        if !self.notes.iter().any(|n| n == note) {
+            // Suspended so that the note is printed even when the bar is hidden (no terminal).
+            self.bar.suspend(|| eprintln!("kagami report: note: {note}"));
+            self.notes.push(note.to_string());
+        }
+    }
+}
+
+pub fn run(args: &ReportArgs) -> Result<(), Failure> {
+    let names = if args.scenes.is_empty() { vec!["spheres".to_string()] } else { args.scenes.clone() };
+    let scenes = names.iter().map(|n| Ok((n.clone(), load_scene(n)?))).collect::<Result<Vec<_>, Failure>>()?;
+    let (width, height) = args.size;
+    let cfg = ReportConfig { width, height, bench: BenchConfig { warmup: args.warmup, frames: args.frames }, target: args.target, images: None };
+    let mut cfg = cfg;
+    let dir = if args.images { args.out.join("images") } else { args.out.clone() };
+    std::fs::create_dir_all(&dir).map_err(|e| Failure::other(format!("{}: {e}", dir.display())))?;
+    cfg.images = args.images.then_some(dir);
+    let command = format!("kagami {}", std::env::args().skip(1).collect::<Vec<_>>().join(" "));
+    with_context(&args.device, |ctx| {
+        let bar = ProgressBar::new(report::step_count(scenes.len()));
+        bar.set_style(ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} {msg}").unwrap_or_else(|_| ProgressStyle::default_bar()).progress_chars("=> "));
+        let mut progress = Bar { bar, notes: Vec::new() };
+        let rows = report::run(ctx, &scenes, &cfg, &mut progress);
+        progress.bar.finish_and_clear();
+        let rows = rows?;
+        let info = &ctx.device.info;
+        let device = format!("{} ({}, driver {})", info.name, info.kind, info.driver.trim());
+        let mut notes = progress.notes;
+        if let Some(load) = load_average() {
+            notes.push(format!("load average when the report finished (1, 5, 15 min): {load}"));
+        }
+        let header = report::write::Header { device: &device, command: &command, target: if args.target == ColorFormat::Rgba32f { "RGBA32F" } else { "RGBA16F" }, notes: &notes };
+        let (md, csv, png) = (args.out.join("report.md"), args.out.join("report.csv"), args.out.join("report.png"));
+        report::write_markdown(&md, &rows, &header)?;
+        report::write_csv(&csv, &rows)?;
+        report::plot(&png, &rows, &format!("kagami: error against GPU time ({}, {width}x{height})", info.name))?;
+        for p in [&md, &csv, &png] {
+            println!("wrote {}", p.display());
+        }
+        Ok(())
+    })
+}
+
+/// /proc/loadavg's three load averages (CPU drivers share the CPU with everything else).
+fn load_average() -> Option<String> {
+    let s = std::fs::read_to_string("/proc/loadavg").ok()?;
+    Some(s.split_whitespace().take(3).collect::<Vec<_>>().join(", "))
+}

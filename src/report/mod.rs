@@ -1,0 +1,227 @@
+//! `kagami report`: for every shading model and quality setting, the GPU time per frame
+//! against the error of the frame (against an 8×8 supersampled fp32 reference) and of the
+//! shading arithmetic (against the f64 mirror, through the probe).
+
+pub mod metrics;
+mod plot;
+pub mod write;
+
+pub use plot::plot;
+pub use write::{write_csv, write_markdown};
+
+use crate::brdf::ShadingModel;
+use crate::render::bench::{self, BenchConfig, Summary};
+use crate::render::{ColorMode, Context, FrameSettings, Offscreen};
+use crate::scene::Scene;
+use crate::vk::{ColorFormat, Readback};
+use std::time::Instant;
+
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    #[error(transparent)]
+    Render(#[from] crate::render::Error),
+    #[error("{path}: {msg}")]
+    Write { path: String, msg: String },
+    #[error("{0}")]
+    Plot(String),
+    #[error("{0}")]
+    Other(String),
+}
+
+pub type Result<V, E = Error> = std::result::Result<V, E>;
+
+/// Supersampling factor of the reference: 8×8 samples per pixel, box-filtered.
+pub const REFERENCE_SUPERSAMPLING: u32 = 8;
+
+/// A quality setting the renderer offers.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Setting {
+    /// MSAA with this many samples per pixel (1: off), resolved by averaging.
+    Msaa(u32),
+    /// k×k supersampling: rendered at k·W × k·H, box-filtered on the CPU.
+    Supersample(u32),
+}
+
+impl Setting {
+    /// Every setting `kagami report` measures, cheapest first.
+    pub const ALL: [Setting; 7] =
+        [Setting::Msaa(1), Setting::Msaa(2), Setting::Msaa(4), Setting::Msaa(8), Setting::Supersample(2), Setting::Supersample(3), Setting::Supersample(4)];
+
+    pub fn name(self) -> String {
+        match self {
+            Setting::Msaa(n) => format!("msaa{n}"),
+            Setting::Supersample(k) => format!("ssaa{k}x{k}"),
+        }
+    }
+
+    /// Samples per pixel: what each setting pays for.
+    pub fn samples_per_pixel(self) -> u32 {
+        match self {
+            Setting::Msaa(n) => n,
+            Setting::Supersample(k) => k * k,
+        }
+    }
+}
+
+/// What to measure.
+#[derive(Clone, Debug)]
+pub struct ReportConfig {
+    pub width: u32,
+    pub height: u32,
+    pub bench: BenchConfig,
+    /// Colour target of the measured settings (the reference is always RGBA32F).
+    pub target: ColorFormat,
+    /// Also write every frame, the reference and an error map here (`--images`).
+    pub images: Option<std::path::PathBuf>,
+}
+
+/// One row of the report: a (scene, model, setting).
+#[derive(Clone, Debug)]
+pub struct Row {
+    pub scene: String,
+    pub model: ShadingModel,
+    pub setting: Setting,
+    /// GPU time of the forward pass (timestamps, MSAA resolve included); `None` on a
+    /// device without timestamps.
+    pub gpu_ms: Option<Summary>,
+    /// CPU time of supersampling's box filter (0 for MSAA), not part of `gpu_ms`.
+    pub downsample_ms: f64,
+    pub error: metrics::LinearError,
+    /// Mean FLIP of the displayed (8-bit) frame against the displayed reference.
+    pub flip_mean: f64,
+    /// Largest relative error of the model's shade_light outputs against the f64 mirror.
+    pub arithmetic_max_rel: f64,
+}
+
+/// Progress of a report: called once per finished step with what comes next.
+pub trait Progress {
+    fn step(&mut self, done: &str);
+    fn note(&mut self, note: &str);
+}
+
+/// Steps `run` reports for `scenes` scenes: the probe, then per scene and model the
+/// reference and each setting.
+pub fn step_count(scenes: usize) -> u64 {
+    1 + (scenes * ShadingModel::ALL.len() * (1 + Setting::ALL.len())) as u64
+}
+
+/// The colour handling `kagami render` defaults to for `model`: the book's for its
+/// models, linear (tonemapped) for the corrected one.
+pub fn default_color(model: ShadingModel) -> ColorMode {
+    match model {
+        ShadingModel::Standard => ColorMode::Linear,
+        _ => ColorMode::Book,
+    }
+}
+
+/// Per-model maximum relative error of the GPU's shade_light against the f64 mirror.
+pub fn arithmetic_errors(ctx: &Context) -> Result<Vec<(ShadingModel, f64)>> {
+    let inputs = crate::probe::grid();
+    let gpu = crate::probe::run_gpu(ctx, &inputs)?;
+    let stats = crate::probe::compare(&inputs, &gpu);
+    Ok(ShadingModel::ALL
+        .iter()
+        .map(|&m| {
+            let prefix = format!("shade_light({})", m.name());
+            let worst = stats.iter().filter(|s| s.name.starts_with(&prefix)).map(|s| s.max_rel).fold(0.0, f64::max);
+            (m, worst)
+        })
+        .collect())
+}
+
+/// Measures every model and setting on each of `scenes` (name, scene).
+pub fn run(ctx: &Context, scenes: &[(String, Scene)], cfg: &ReportConfig, progress: &mut dyn Progress) -> Result<Vec<Row>> {
+    let arithmetic = arithmetic_errors(ctx)?;
+    progress.step("probe: GPU shading against the f64 mirror");
+    let supported = ctx.device.info.sample_counts();
+    if !ctx.device.info.shader_float16 {
+        progress.note(&format!("fp16 shading: device '{}' lacks shaderFloat16; not measured", ctx.device.info.name));
+    } else {
+        progress.note("fp16 shading: the device has shaderFloat16, but kagami has no fp16 shader variant yet; not measured");
+    }
+    let mut rows = Vec::new();
+    for (name, scene) in scenes {
+        for &(model, arith) in &arithmetic {
+            let color = default_color(model);
+            let reference = reference(ctx, scene, model, color, cfg)?;
+            let reference_rgb = metrics::display_rgb8(&reference, color);
+            progress.step(&format!("{name}/{}: 8x8 fp32 reference", model.name()));
+            for setting in Setting::ALL {
+                if let Setting::Msaa(n) = setting {
+                    if !supported.contains(&n) {
+                        progress.note(&format!("{}: device supports {supported:?} samples; skipped", setting.name()));
+                        progress.step(&format!("{name}/{}/{}: skipped", model.name(), setting.name()));
+                        continue;
+                    }
+                }
+                let (frame, gpu_ms, downsample_ms) = measure(ctx, scene, model, color, setting, cfg)?;
+                let rgb = metrics::display_rgb8(&frame, color);
+                if let Some(dir) = &cfg.images {
+                    let stem = dir.join(format!("{name}_{}_{}", model.name(), setting.name()));
+                    write_images(&stem, &frame, &reference, color)?;
+                }
+                rows.push(Row {
+                    scene: name.clone(),
+                    model,
+                    setting,
+                    gpu_ms,
+                    downsample_ms,
+                    error: metrics::linear_error(&frame, &reference),
+                    flip_mean: metrics::flip_mean(&reference_rgb, &rgb, cfg.width, cfg.height),
+                    arithmetic_max_rel: arith,
+                });
+                progress.step(&format!("{name}/{}/{}", model.name(), setting.name()));
+            }
+        }
+    }
+    Ok(rows)
+}
+
+fn settings(model: ShadingModel, color: ColorMode, width: u32, height: u32, target: ColorFormat, samples: u32) -> FrameSettings {
+    FrameSettings { shading: model, color, width, height, target, specialize: true, samples }
+}
+
+/// The 8×8 supersampled fp32 frame of `scene` with `model`, box-filtered to the report's size.
+fn reference(ctx: &Context, scene: &Scene, model: ShadingModel, color: ColorMode, cfg: &ReportConfig) -> Result<Readback> {
+    let k = REFERENCE_SUPERSAMPLING;
+    let s = settings(model, color, cfg.width * k, cfg.height * k, ColorFormat::Rgba32f, 1);
+    let mut off = Offscreen::new(ctx, scene, &s)?;
+    let (frame, ..) = off.draw(scene)?;
+    Ok(metrics::downsample(&frame, k))
+}
+
+/// Times `setting` (warm-up, then measured frames) and returns its last frame at the
+/// report's size, the GPU time and the CPU time of the downsample.
+fn measure(ctx: &Context, scene: &Scene, model: ShadingModel, color: ColorMode, setting: Setting, cfg: &ReportConfig) -> Result<(Readback, Option<Summary>, f64)> {
+    let (k, samples) = match setting {
+        Setting::Msaa(n) => (1, n),
+        Setting::Supersample(k) => (k, 1),
+    };
+    let s = settings(model, color, cfg.width * k, cfg.height * k, cfg.target, samples);
+    let result = bench::run(ctx, scene, &s, cfg.bench)?;
+    let frame = result.last_frame.ok_or_else(|| Error::Other("the benchmark measured no frame (--frames 0?)".into()))?;
+    let t0 = Instant::now();
+    let frame = metrics::downsample(&frame, k);
+    let downsample_ms = if k > 1 { crate::render::ms(t0, Instant::now()) } else { 0.0 };
+    Ok((frame, Summary::of(&result.gpu_ms), downsample_ms))
+}
+
+/// Writes `frame` as `STEM.png` (displayed) and `STEM_error.png`: the largest linear colour
+/// difference against `reference` per pixel, ERROR_MAP_FULL_SCALE and above white.
+fn write_images(stem: &std::path::Path, frame: &Readback, reference: &Readback, color: ColorMode) -> Result<()> {
+    const ERROR_MAP_FULL_SCALE: f32 = 0.05;
+    let out = |e: crate::output::Error| Error::Write { path: stem.display().to_string(), msg: e.to_string() };
+    crate::output::write_png(&stem.with_extension("png"), frame, color).map_err(out)?;
+    let rgba: Vec<f32> = frame
+        .rgba
+        .chunks_exact(4)
+        .zip(reference.rgba.chunks_exact(4))
+        .flat_map(|(t, r)| {
+            let e = (0..3).map(|c| (t[c] - r[c]).abs()).fold(0.0, f32::max) / ERROR_MAP_FULL_SCALE;
+            [e, e, e, 1.0]
+        })
+        .collect();
+    let map = Readback { width: frame.width, height: frame.height, rgba };
+    let path = std::path::PathBuf::from(format!("{}_error.png", stem.display()));
+    crate::output::write_png(&path, &map, ColorMode::Book).map_err(out)
+}

@@ -1,0 +1,106 @@
+//! The report's plot: RMSE against GPU time, log-log, one curve per (scene,) model.
+
+use super::{Error, Result, Row};
+use plotters::prelude::*;
+use std::path::Path;
+
+/// The font the plot's text is drawn with (Debian's fonts-dejavu-core).
+pub const FONT_PATH: &str = "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf";
+const FONT_FAMILY: &str = "sans-serif";
+const SIZE: (u32, u32) = (1000, 640);
+
+/// Loads the font once per process (plotters keeps a `'static` reference to it).
+fn register_font() -> Result<()> {
+    static DONE: std::sync::OnceLock<std::result::Result<(), String>> = std::sync::OnceLock::new();
+    DONE.get_or_init(|| {
+        let bytes = std::fs::read(FONT_PATH).map_err(|e| format!("{FONT_PATH}: {e}: the plot needs DejaVu Sans; install it with `apt-get install fonts-dejavu-core`"))?;
+        let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
+        plotters::style::register_font(FONT_FAMILY, FontStyle::Normal, bytes).map_err(|_| format!("{FONT_PATH}: not a TrueType font plotters can read"))
+    })
+    .clone()
+    .map_err(Error::Plot)
+}
+
+/// A range spanning `values` with a margin of a fifth of a decade on either side.
+fn log_range(values: impl Iterator<Item = f64>) -> std::ops::Range<f64> {
+    let (lo, hi) = values.fold((f64::INFINITY, 0f64), |(lo, hi), v| (lo.min(v), hi.max(v)));
+    if !lo.is_finite() || hi <= 0.0 {
+        return 0.1..1.0;
+    }
+    let m = 10f64.powf(0.2);
+    lo / m..hi * m
+}
+
+/// Writes the plot of `rows` (those with a GPU time and a positive RMSE) to `path` (PNG).
+pub fn plot(path: &Path, rows: &[Row], title: &str) -> Result<()> {
+    register_font()?;
+    // Drawn into memory and encoded with the `image` crate kagami already uses (plotters'
+    // own encoder would pull in a second version of it).
+    let mut pixels = vec![0u8; (SIZE.0 * SIZE.1 * 3) as usize];
+    draw(&mut pixels, rows, title).map_err(|e| Error::Plot(format!("{}: {e}", path.display())))?;
+    image::save_buffer(path, &pixels, SIZE.0, SIZE.1, image::ColorType::Rgb8).map_err(|e| Error::Write { path: path.display().to_string(), msg: e.to_string() })
+}
+
+fn draw(pixels: &mut [u8], rows: &[Row], title: &str) -> std::result::Result<(), String> {
+    let pts: Vec<(&Row, f64, f64)> =
+        rows.iter().filter_map(|r| Some((r, r.gpu_ms?.median, r.error.rmse))).filter(|(_, t, e)| *t > 0.0 && *e > 0.0 && e.is_finite()).collect();
+    let err = |e: &dyn std::fmt::Display| e.to_string();
+    let root = BitMapBackend::with_buffer(pixels, SIZE).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(&e))?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, (FONT_FAMILY, 20))
+        .margin(16)
+        .x_label_area_size(48)
+        .y_label_area_size(72)
+        .build_cartesian_2d(log_range(pts.iter().map(|p| p.1)).log_scale(), log_range(pts.iter().map(|p| p.2)).log_scale())
+        .map_err(|e| err(&e))?;
+    chart
+        .configure_mesh()
+        .x_desc("GPU time per frame (ms, median, log scale)")
+        .y_desc("RMSE against 8x8 SSAA fp32 (linear, log scale)")
+        .label_style((FONT_FAMILY, 14))
+        .axis_desc_style((FONT_FAMILY, 16))
+        .draw()
+        .map_err(|e| err(&e))?;
+    let mut curves: Vec<String> = Vec::new();
+    for (r, ..) in &pts {
+        let name = curve_name(r, rows);
+        if !curves.contains(&name) {
+            curves.push(name);
+        }
+    }
+    for (i, name) in curves.iter().enumerate() {
+        let colour = Palette99::pick(i).to_rgba();
+        let mut curve: Vec<(&Row, f64, f64)> = pts.iter().filter(|p| &curve_name(p.0, rows) == name).copied().collect();
+        curve.sort_by(|a, b| a.1.total_cmp(&b.1));
+        let line: Vec<(f64, f64)> = curve.iter().map(|p| (p.1, p.2)).collect();
+        chart
+            .draw_series(LineSeries::new(line.clone(), colour.stroke_width(2)))
+            .map_err(|e| err(&e))?
+            .label(name.as_str())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], colour.stroke_width(2)));
+        chart.draw_series(line.iter().map(|&p| Circle::new(p, 4, colour.filled()))).map_err(|e| err(&e))?;
+        // Each point named by its setting, beside it.
+        chart
+            .draw_series(curve.iter().map(|p| Text::new(p.0.setting.name(), (p.1, p.2), (FONT_FAMILY, 11).into_font().color(&colour))))
+            .map_err(|e| err(&e))?;
+    }
+    chart
+        .configure_series_labels()
+        .label_font((FONT_FAMILY, 14))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()
+        .map_err(|e| err(&e))?;
+    root.present().map_err(|e| err(&e))
+}
+
+/// The model's name, prefixed with the scene's when the report covers several scenes.
+fn curve_name(r: &Row, rows: &[Row]) -> String {
+    if rows.iter().any(|o| o.scene != r.scene) {
+        format!("{}/{}", r.scene, r.model.name())
+    } else {
+        r.model.name().to_string()
+    }
+}

@@ -1,0 +1,70 @@
+//! `kagami report` on a small scene: it completes under validation, its CSV has one row
+//! per model and setting with finite numbers, the plot exists, and MSAA reduces the error
+//! on the sphere's silhouette.
+
+mod common;
+
+use std::collections::HashMap;
+
+/// Settings the report measures; MSAA counts a device lacks are skipped (with a note).
+const SETTINGS: [&str; 7] = ["msaa1", "msaa2", "msaa4", "msaa8", "ssaa2x2", "ssaa3x3", "ssaa4x4"];
+const MODELS: [&str; 4] = ["lambert", "simple", "disney", "standard"];
+
+#[test]
+fn report_on_the_sphere_measures_every_model_and_setting() {
+    let dir = common::scratch("report_sphere");
+    let out = dir.to_str().unwrap();
+    let run = common::run_ok(&["report", "sphere", "--size", "64x64", "--frames", "3", "--out", out]);
+    let stderr = String::from_utf8_lossy(&run.stderr);
+
+    let csv = std::fs::read_to_string(dir.join("report.csv")).expect("report.csv");
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().expect("header line").split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap_or_else(|| panic!("no column {name} in {header:?}"));
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+
+    // One row per model × setting the device supports; a skipped setting is noted.
+    let measured: Vec<&str> = SETTINGS.iter().copied().filter(|s| !stderr.contains(&format!("{s}: device supports"))).collect();
+    assert!(measured.contains(&"msaa1") && measured.contains(&"msaa4"), "MSAA 1 and 4 are required of every Vulkan device");
+    assert_eq!(rows.len(), MODELS.len() * measured.len(), "rows:\n{csv}");
+    for m in MODELS {
+        for s in &measured {
+            let n = rows.iter().filter(|r| r[col("model")] == m && r[col("setting")] == *s).count();
+            assert_eq!(n, 1, "{m}/{s} appears {n} times");
+        }
+    }
+    for r in &rows {
+        assert_eq!(r.len(), header.len(), "{r:?}");
+        for name in ["gpu_ms_median", "downsample_ms", "rmse", "max_abs", "silhouette_rmse", "flip_mean", "arithmetic_max_rel"] {
+            let v: f64 = r[col(name)].parse().unwrap_or_else(|_| panic!("{name} = '{}' is not a number", r[col(name)]));
+            assert!(v.is_finite() && v >= 0.0, "{name} = {v} in {r:?}");
+        }
+        let flip: f64 = r[col("flip_mean")].parse().unwrap();
+        assert!(flip <= 1.0, "FLIP {flip} > 1");
+    }
+
+    // The sphere against black: its silhouette is where MSAA acts. Each model's silhouette
+    // error with 4 samples must fall below the single-sample one.
+    let value = |m: &str, s: &str, name: &str| -> f64 {
+        let r = rows.iter().find(|r| r[col("model")] == m && r[col("setting")] == s).unwrap();
+        r[col(name)].parse().unwrap()
+    };
+    let mut ratios = HashMap::new();
+    for m in MODELS {
+        let (one, four) = (value(m, "msaa1", "silhouette_rmse"), value(m, "msaa4", "silhouette_rmse"));
+        assert!(four < one, "{m}: silhouette RMSE with MSAA 4 ({four}) is not below MSAA 1 ({one})");
+        ratios.insert(m, four / one);
+    }
+    // Where the silhouette is bright (lambert: N·L lit rim) it dominates the whole frame's error too.
+    assert!(value("lambert", "msaa4", "rmse") < value("lambert", "msaa1", "rmse"), "lambert RMSE: MSAA 4 not below MSAA 1");
+    // Supersampling 4×4 is closer to the 8×8 reference than 2×2.
+    for m in MODELS {
+        assert!(value(m, "ssaa4x4", "rmse") < value(m, "ssaa2x2", "rmse"), "{m}: ssaa4x4 RMSE not below ssaa2x2");
+    }
+    eprintln!("silhouette RMSE ratio MSAA 4 / MSAA 1: {ratios:?}");
+
+    let png = image::open(dir.join("report.png")).expect("report.png is a PNG");
+    assert!(png.width() >= 640 && png.height() >= 400);
+    let md = std::fs::read_to_string(dir.join("report.md")).expect("report.md");
+    assert!(md.contains("| lambert | msaa1 |"), "{md}");
+}
