@@ -28,3 +28,25 @@ fn specialized_pipelines_draw_what_the_all_features_pipeline_draws() {
         }
     }
 }
+
+#[test]
+fn the_pipeline_cache_is_written_reused_and_a_foreign_one_ignored() {
+    let dir = scratch("pipeline-cache");
+    let cache = dir.join("cache.bin");
+    let png = dir.join("f.png");
+    let args = |c: &std::path::Path| {
+        vec!["render".to_string(), "sphere".into(), "--size".into(), "32x32".into(), "--stats".into(), "--pipeline-cache".into(), c.to_str().unwrap().into(), "--out".into(), png.to_str().unwrap().into()]
+    };
+    let run_args = |a: Vec<String>| {
+        let refs: Vec<&str> = a.iter().map(|s| s.as_str()).collect();
+        String::from_utf8_lossy(&run_ok(&refs).stdout).into_owned()
+    };
+    assert!(run_args(args(&cache)).contains("(new)"));
+    assert!(cache.exists(), "the cache was not written");
+    assert!(run_args(args(&cache)).contains("(loaded)"), "the cache was not used");
+    // A file of another device or garbage: ignored, no validation message.
+    std::fs::write(&cache, vec![7u8; 64]).unwrap();
+    assert!(run_args(args(&cache)).contains("(new)"));
+    let none = std::path::PathBuf::from("none");
+    assert!(run_args(args(&none)).contains("pipeline cache off"));
+}

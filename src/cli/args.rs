@@ -59,6 +59,11 @@ pub struct DeviceArgs {
     /// validation error or warning makes the command exit with status 3.
     #[arg(long)]
     pub validation: bool,
+    /// The pipeline cache file (read at start when it matches the device and driver,
+    /// written at exit): default $XDG_CACHE_HOME/kagami/ or ~/.cache/kagami/, one file per
+    /// device; `none` turns it off.
+    #[arg(long, value_name = "PATH|none")]
+    pub pipeline_cache: Option<PathBuf>,
 }
 
 #[derive(Clone, Copy, Debug)]

@@ -95,12 +95,35 @@ pub fn main() -> ExitCode {
     }
 }
 
+thread_local! {
+    /// What happened to the pipeline cache of the current command (for `--stats`).
+    pub static PIPELINE_CACHE_NOTE: std::cell::RefCell<String> = const { std::cell::RefCell::new(String::new()) };
+}
+
 /// Runs `body` with a Vulkan context, then checks the validation counts after every
 /// Vulkan object (the context included) is gone, so messages raised at destruction count.
 pub fn with_context<T>(device: &args::DeviceArgs, body: impl FnOnce(&crate::render::Context) -> Result<T, Failure>) -> Result<T, Failure> {
     let ctx = crate::render::Context::new(device.validation, device.device.0)?;
     let counts = ctx.instance.message_counts();
+    let cache_path = match &device.pipeline_cache {
+        Some(p) if p.as_os_str() == "none" => None,
+        Some(p) => Some(p.clone()),
+        None => crate::vk::cache::default_path(&ctx.device),
+    };
+    let used = ctx.device.load_pipeline_cache(cache_path.as_deref())?;
+    PIPELINE_CACHE_NOTE.with(|n| {
+        *n.borrow_mut() = match &cache_path {
+            Some(p) if used => format!("pipeline cache {} (loaded)", p.display()),
+            Some(p) => format!("pipeline cache {} (new)", p.display()),
+            None => "pipeline cache off".to_string(),
+        }
+    });
     let value = body(&ctx);
+    if let Some(p) = &cache_path {
+        if let Err(e) = ctx.device.save_pipeline_cache(p) {
+            eprintln!("kagami: warning: the pipeline cache was not saved: {e}");
+        }
+    }
     drop(ctx);
     let n = counts.validation_total();
     if device.validation && n > 0 {

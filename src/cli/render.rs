@@ -154,6 +154,7 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
             println!("instance:  {:8.2} ms", ctx.instance_ms);
             println!("device:    {:8.2} ms", ctx.device_ms);
             println!("pipelines: {:8.2} ms  built: {}", stats.pipelines_ms, stats.pipelines_built.join(", "));
+            println!("           {}", super::PIPELINE_CACHE_NOTE.with(|n| n.borrow().clone()));
             println!(
                 "upload:    {:8.2} ms  {} textures ({} bytes), {} mesh bytes, {} triangles",
                 stats.upload_ms, stats.upload.textures, stats.upload.texture_bytes, stats.upload.mesh_bytes, stats.upload.triangles
@@ -163,6 +164,8 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
                 None => println!("draw:      {:8.2} ms", stats.draw_ms),
             }
             println!("readback:  {:8.2} ms", stats.readback_ms);
+            let (allocated, reserved) = stats.gpu_memory;
+            println!("memory:    {allocated} bytes allocated on the device, in {reserved} bytes of memory blocks (target, textures, meshes, uniforms)");
             println!("encode:    {encode_ms:8.2} ms");
             println!("total:     {:8.2} ms", render::ms(t_start, Instant::now()));
         }

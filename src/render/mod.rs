@@ -179,6 +179,9 @@ pub struct FrameStats {
     pub gpu_draw_ms: Option<f64>,
     pub readback_ms: f64,
     pub pipelines_built: Vec<String>,
+    /// Device memory in live allocations and in the allocator's blocks once the scene,
+    /// the target and the uniforms exist.
+    pub gpu_memory: (u64, u64),
     pub upload: UploadStats,
 }
 
@@ -427,6 +430,7 @@ impl Offscreen {
         let timestamps = if device.info.timestamps { Some(TimestampPool::new(device, 2)?) } else { None };
         stats.pipelines_ms = ms(t0, t1);
         stats.upload_ms = ms(t1, Instant::now());
+        stats.gpu_memory = device.memory_in_use();
         Ok(Offscreen { renderer, submitter, res, frame, target, timestamps, key, settings: *settings, stats })
     }
 

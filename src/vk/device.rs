@@ -106,6 +106,7 @@ pub struct Device {
     pub(crate) queue: vk::Queue,
     pub(crate) queue_family: u32,
     pub(crate) allocator: ManuallyDrop<Mutex<Allocator>>,
+    pub(crate) pipeline_cache: Mutex<vk::PipelineCache>,
     pub info: DeviceInfo,
 }
 
@@ -292,7 +293,7 @@ impl Device {
             framebuffer_sample_counts: (props.limits.framebuffer_color_sample_counts & props.limits.framebuffer_depth_sample_counts).as_raw(),
             shader_float16: f12.shader_float16 == vk::TRUE,
         };
-        let device = Device { instance, physical: pd, raw, queue, queue_family, allocator: ManuallyDrop::new(Mutex::new(allocator)), info };
+        let device = Device { instance, physical: pd, raw, queue, queue_family, allocator: ManuallyDrop::new(Mutex::new(allocator)), pipeline_cache: Mutex::new(vk::PipelineCache::null()), info };
         Ok((Arc::new(device), why))
     }
 
@@ -338,6 +339,10 @@ impl Drop for Device {
         // is dropped (freeing its memory blocks) before the device that owns them.
         unsafe {
             let _ = self.raw.device_wait_idle();
+            let cache = *self.pipeline_cache.get_mut().unwrap_or_else(|p| p.into_inner());
+            if cache != vk::PipelineCache::null() {
+                self.raw.destroy_pipeline_cache(cache, None);
+            }
             ManuallyDrop::drop(&mut self.allocator);
             self.raw.destroy_device(None);
         }

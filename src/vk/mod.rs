@@ -3,6 +3,7 @@
 //! follows from ownership.
 
 mod buffer;
+pub mod cache;
 pub mod commands;
 mod descriptor;
 pub mod device;

@@ -142,7 +142,7 @@ impl GraphicsPipeline {
             .layout(desc.layout.raw)
             .push_next(&mut rendering);
         // SAFETY: every state struct above outlives the call; modules and layout are alive.
-        let raw = unsafe { device.raw.create_graphics_pipelines(vk::PipelineCache::null(), &[info], None) }
+        let raw = unsafe { device.raw.create_graphics_pipelines(device.pipeline_cache(), &[info], None) }
             .map_err(|(_, result)| Error::Vk { what: "creating a graphics pipeline", result })?[0];
         Ok(GraphicsPipeline { device: device.clone(), raw })
     }
@@ -167,7 +167,7 @@ impl ComputePipeline {
         let stage = vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::COMPUTE).module(module.raw).name(c"main").specialization_info(&spec_info);
         let info = vk::ComputePipelineCreateInfo::default().stage(stage).layout(layout.raw);
         // SAFETY: module and layout are alive; the spec data outlives the call.
-        let raw = unsafe { device.raw.create_compute_pipelines(vk::PipelineCache::null(), &[info], None) }
+        let raw = unsafe { device.raw.create_compute_pipelines(device.pipeline_cache(), &[info], None) }
             .map_err(|(_, result)| Error::Vk { what: "creating a compute pipeline", result })?[0];
         Ok(ComputePipeline { device: device.clone(), raw })
     }
