@@ -320,7 +320,9 @@ pub fn compare(inputs: &[ProbeIn], gpu: &[f32]) -> Vec<ErrorStats> {
                 st.max_abs = st.max_abs.max(abs);
                 (abs > MAX_ABS + slack, worst)
             };
-            if slack > MAX_REL * w.abs().max(REL_FLOOR) {
+            // Counted in the relative regime only: below REL_FLOOR the absolute bound is
+            // not scaled by the light's intensity, so any spread would count there.
+            if w.abs() > REL_FLOOR && slack > MAX_REL * w.abs() {
                 st.ill_conditioned += 1;
             }
             if bad {
