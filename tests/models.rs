@@ -90,3 +90,29 @@ fn a_corrupt_texture_falls_back_with_a_warning() {
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert!(stderr.contains("Old_lantern_UV_Diffuse"), "{stderr}");
 }
+
+#[test]
+fn convert_repacks_workflows_from_the_command_line() {
+    let dir = scratch("convert-cli");
+    // glTF metallic-roughness: G roughness, B metallic.
+    let mut px = Vec::new();
+    for i in 0..16u8 {
+        px.extend_from_slice(&[0, i * 16, 255 - i * 16, 255]);
+    }
+    let mr = dir.join("mr.png");
+    image::save_buffer(&mr, &px, 4, 4, image::ColorType::Rgba8).unwrap();
+    let ms = dir.join("ms.png");
+    let o = run(&["convert", mr.to_str().unwrap(), "--from", "gltf-mr", "--to", "unity-ms", "-o", ms.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let img = image::open(&ms).unwrap().to_rgba8();
+    for (i, p) in img.pixels().enumerate() {
+        let (rough, metal) = (i as u8 * 16, 255 - i as u8 * 16);
+        assert_eq!((p[0], p[3]), (metal, 255 - rough), "texel {i}: R metallic, A smoothness = 1 - roughness");
+    }
+    let o = run(&["convert", mr.to_str().unwrap(), "--from", "blender", "--to", "unity-ms", "-o", ms.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("blender"));
+    let o = run(&["convert", "/nonexistent/mr.png", "--from", "gltf-mr", "--to", "unity-ms", "-o", ms.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("/nonexistent/mr.png"));
+}
