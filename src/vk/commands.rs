@@ -150,6 +150,12 @@ impl CommandRecorder<'_> {
     }
 
     pub fn transition(&mut self, image: &Image, t: Transition) {
+        self.transition_raw(image.raw, image.desc.full_range(), t);
+    }
+
+    /// A layout transition of `range` of an image this module does not own (a swapchain
+    /// image); the caller keeps the image alive until the submission completes.
+    pub(crate) fn transition_raw(&mut self, image: vk::Image, range: vk::ImageSubresourceRange, t: Transition) {
         let barrier = [vk::ImageMemoryBarrier2::default()
             .src_stage_mask(t.src_stage)
             .src_access_mask(t.src_access)
@@ -159,10 +165,11 @@ impl CommandRecorder<'_> {
             .new_layout(t.to)
             .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
             .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-            .image(image.raw)
-            .subresource_range(image.desc.full_range())];
+            .image(image)
+            .subresource_range(range)];
         let dep = vk::DependencyInfo::default().image_memory_barriers(&barrier);
-        // SAFETY: the command buffer is recording; the image is alive until the submission completes.
+        // SAFETY: the command buffer is recording; callers keep the image alive until the
+        // submission completes.
         unsafe { self.device.raw.cmd_pipeline_barrier2(self.cmd, &dep) };
     }
 

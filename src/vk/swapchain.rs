@@ -208,20 +208,7 @@ impl Swapchain {
 
     /// Records a layout transition of image `index`.
     pub fn transition(&self, rec: &mut CommandRecorder, index: u32, t: Transition) {
-        let barrier = [vk::ImageMemoryBarrier2::default()
-            .src_stage_mask(t.src_stage)
-            .src_access_mask(t.src_access)
-            .dst_stage_mask(t.dst_stage)
-            .dst_access_mask(t.dst_access)
-            .old_layout(t.from)
-            .new_layout(t.to)
-            .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-            .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-            .image(self.images[index as usize])
-            .subresource_range(color_range())];
-        let dep = vk::DependencyInfo::default().image_memory_barriers(&barrier);
-        // SAFETY: recording; the image belongs to this live swapchain.
-        unsafe { self.device.raw.cmd_pipeline_barrier2(rec.raw(), &dep) };
+        rec.transition_raw(self.images[index as usize], color_range(), t);
     }
 
     /// Begins dynamic rendering into image `index` (in COLOR_ATTACHMENT_OPTIMAL; its
