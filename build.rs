@@ -14,6 +14,9 @@ fn kind_of(path: &Path) -> Option<shaderc::ShaderKind> {
     }
 }
 
+/// Shaders also built with KAGAMI_FP16 (fp16 shading arithmetic).
+const FP16_VARIANTS: &[&str] = &["mesh.frag", "brdf_probe.comp"];
+
 fn main() {
     let root = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").expect("cargo sets CARGO_MANIFEST_DIR"));
     let glsl = root.join("glsl");
@@ -34,10 +37,23 @@ fn main() {
     let compiler = shaderc::Compiler::new().expect("shaderc initialises");
     let mut table = String::from("/// Every embedded shader: (file name, SPIR-V bytes).\npub static SHADERS: &[(&str, &[u8])] = &[\n");
     let mut failed = false;
+    // Every shader once as written, and the shading shaders a second time in fp16
+    // (brdf.glsl's KAGAMI_FP16), embedded as `NAME.fp16.EXT`.
+    let mut jobs: Vec<(&PathBuf, String, Option<&str>)> = Vec::new();
     for path in &files {
         let name = path.file_name().and_then(|n| n.to_str()).expect("utf-8 shader name").to_string();
+        if FP16_VARIANTS.contains(&name.as_str()) {
+            let (stem, ext) = name.rsplit_once('.').expect("shader names have an extension");
+            jobs.push((path, format!("{stem}.fp16.{ext}"), Some("KAGAMI_FP16")));
+        }
+        jobs.push((path, name, None));
+    }
+    for (path, name, define) in jobs {
         let source = fs::read_to_string(path).expect("shader readable");
         let mut options = shaderc::CompileOptions::new().expect("shaderc options");
+        if let Some(d) = define {
+            options.add_macro_definition(d, Some("1"));
+        }
         options.set_target_env(shaderc::TargetEnv::Vulkan, shaderc::EnvVersion::Vulkan1_3 as u32);
         options.set_optimization_level(shaderc::OptimizationLevel::Performance);
         options.set_generate_debug_info();
@@ -49,7 +65,10 @@ fn main() {
                 .map(|content| shaderc::ResolvedInclude { resolved_name: p.display().to_string(), content })
                 .map_err(|e| format!("{}: {e}", p.display()))
         });
-        let display = format!("glsl/{name}");
+        let display = match define {
+            Some(d) => format!("glsl/{} (with {d})", path.file_name().and_then(|n| n.to_str()).unwrap_or("?")),
+            None => format!("glsl/{name}"),
+        };
         match compiler.compile_into_spirv(&source, kind_of(path).expect("filtered"), &display, "main", Some(&options)) {
             Ok(artifact) => {
                 let spv = out.join(format!("{name}.spv"));

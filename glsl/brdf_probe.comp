@@ -1,4 +1,7 @@
 #version 450
+#ifdef KAGAMI_FP16
+#extension GL_EXT_shader_explicit_arithmetic_types_float16 : require
+#endif
 // The GPU probe: evaluates every term and every model of brdf.glsl for a list of
 // input records, so that tests can compare the fp32 GPU values with the f64 mirror
 // (src/brdf.rs). Inputs and outputs are laid out by src/probe.rs.
@@ -29,26 +32,29 @@ void main() {
         return;
     }
     ProbeIn p = inputs[i];
-    float NoL = p.dots.x, NoV = p.dots.y, NoH = p.dots.z, VoH = p.dots.w;
-    float LoH = p.params.x, smoothness = p.params.y, metallic = p.params.z, r = p.params.w;
+    // Inputs rounded to the shading precision first (a no-op in fp32), as the forward
+    // pass rounds its fp32 interpolants.
+    real NoL = real(p.dots.x), NoV = real(p.dots.y), NoH = real(p.dots.z), VoH = real(p.dots.w);
+    real LoH = real(p.params.x), smoothness = real(p.params.y), metallic = real(p.params.z), r = real(p.params.w);
+    real3 L = real3(p.L.xyz), V = real3(p.V.xyz), N = real3(p.N.xyz);
     uint o = i * PROBE_OUTPUTS;
-    outputs[o + 0] = D_Beckmann(NoH, r);
-    outputs[o + 1] = D_GGX(NoH, 1.0 - NoH * NoH, r);
-    outputs[o + 2] = F_Schlick(smoothness, VoH);
-    outputs[o + 3] = G_CookTorranceBook(NoH, NoV, NoL, VoH);
-    outputs[o + 4] = V_SmithGGXCorrelated(NoV, NoL, r);
-    outputs[o + 5] = Fd_SimpleFresnel(NoL, NoV);
-    outputs[o + 6] = Fd_DisneyFrostbite(NoL, NoV, LoH, r);
-    outputs[o + 7] = CookTorrance_Book(p.L.xyz, p.V.xyz, p.N.xyz, smoothness);
+    outputs[o + 0] = float(D_Beckmann(NoH, r));
+    outputs[o + 1] = float(D_GGX(NoH, real(1.0 - p.dots.z * p.dots.z), r));
+    outputs[o + 2] = float(F_Schlick(smoothness, VoH));
+    outputs[o + 3] = float(G_CookTorranceBook(NoH, NoV, NoL, VoH));
+    outputs[o + 4] = V_SmithGGXCorrelated(float(NoV), float(NoL), float(r));
+    outputs[o + 5] = float(Fd_SimpleFresnel(NoL, NoV));
+    outputs[o + 6] = float(Fd_DisneyFrostbite(NoL, NoV, LoH, r));
+    outputs[o + 7] = float(CookTorrance_Book(L, V, N, smoothness));
     Surface s;
-    s.N = p.N.xyz;
-    s.V = p.V.xyz;
-    s.albedo = p.albedo.rgb;
+    s.N = N;
+    s.V = V;
+    s.albedo = real3(p.albedo.rgb);
     s.metallic = metallic;
     s.smoothness = smoothness;
     for (uint m = 0u; m < 4u; ++m) {
-        vec3 c = shade_light(m, s, p.L.xyz, vec3(p.L.w));
-        vec3 a = shade_ambient(m, s, vec3(1.0));
+        vec3 c = light_radiance(m, s, p.L.xyz, vec3(p.L.w));
+        vec3 a = ambient_radiance(m, s, vec3(1.0));
         outputs[o + 8u + 3u * m + 0u] = c.r;
         outputs[o + 8u + 3u * m + 1u] = c.g;
         outputs[o + 8u + 3u * m + 2u] = c.b;

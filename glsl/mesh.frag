@@ -1,4 +1,7 @@
 #version 450
+#ifdef KAGAMI_FP16
+#extension GL_EXT_shader_explicit_arithmetic_types_float16 : require
+#endif
 // Forward pass, fragment stage: the chapter's shading models over the scene's
 // directional lights (Sample_07_01..07_03 as ports, and the corrected model).
 #include "bindings.glsl"
@@ -76,18 +79,18 @@ void main() {
     }
 
     Surface s;
-    s.N = N;
-    s.V = safe_normalize(lightCb.eyePosition.xyz - inWorldPos, N);
-    s.albedo = albedo.rgb;
-    s.metallic = metallic;
-    s.smoothness = smoothness;
+    s.N = real3(N);
+    s.V = real3(safe_normalize(lightCb.eyePosition.xyz - inWorldPos, N));
+    s.albedo = real3(albedo.rgb);
+    s.metallic = real(metallic);
+    s.smoothness = real(smoothness);
 
     vec3 lig = vec3(0.0);
     uint n = LIGHT_COUNT >= 0 ? uint(LIGHT_COUNT) : min(lightCb.numLights, uint(MAX_LIGHTS));
     for (uint i = 0u; i < n; ++i) {
-        lig += shade_light(SHADING_MODEL, s, -lightCb.lights[i].direction.xyz, lightCb.lights[i].color.rgb);
+        lig += light_radiance(SHADING_MODEL, s, -lightCb.lights[i].direction.xyz, lightCb.lights[i].color.rgb);
     }
-    vec3 ambient = shade_ambient(SHADING_MODEL, s, lightCb.ambient.rgb);
+    vec3 ambient = ambient_radiance(SHADING_MODEL, s, lightCb.ambient.rgb);
     if (SHADING_MODEL == SHADING_STANDARD) {
         // glTF occlusion darkens the ambient (indirect) light only, blended by strength;
         // emission is added as is. The book's models have neither.

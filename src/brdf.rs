@@ -290,8 +290,12 @@ pub fn G_CookTorranceBook(NoH: f64, NoV: f64, NoL: f64, VoH: f64) -> f64 {
     c / VoH
 }
 
-/// Heitz 2014 height-correlated Smith GGX, as visibility G2 / (4 NoL NoV).
+/// Heitz 2014 height-correlated Smith GGX, as visibility G2 / (4 NoL NoV); 0 for a
+/// direction below the horizon (where the two products of mixed sign would cancel).
 pub fn V_SmithGGXCorrelated(NoV: f64, NoL: f64, a: f64) -> f64 {
+    if !(NoV > 0.0 && NoL > 0.0) {
+        return 0.0;
+    }
     let a2 = a * a;
     let GGXV = NoL * (NoV * NoV * (1.0 - a2) + a2).sqrt();
     let GGXL = NoV * (NoL * NoL * (1.0 - a2) + a2).sqrt();

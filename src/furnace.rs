@@ -60,6 +60,17 @@ pub fn cpu_reference(model: ShadingModel, m: FurnaceMaterial, mu: f64) -> f64 {
 /// E above 1 by more than this is an energy gain: the reference quadrature's accuracy.
 pub const ENERGY_TOLERANCE: f64 = 1e-4;
 
+/// The furnace's one pixel sees the plane through this field of view. The shaded
+/// point is the plane position interpolated at the pixel centre, and rasterizers snap
+/// vertices to a sub-pixel grid (NVIDIA: 1/256 pixel) before interpolating, which moves
+/// that point by the snap step times the pixel's footprint. At 10° the footprint is
+/// 0.5 units and the view direction moved by 3e-4 rad on an H100 (E(0.7) off by 2e-5);
+/// at 0.01° it is 5e-4 units and the error 1000 times smaller.
+const FURNACE_FOV_DEG: f32 = 0.01;
+/// Side of the furnace plane: it only has to contain the origin, where the pixel
+/// centre's ray lands; a small plane keeps the interpolated positions small too.
+const FURNACE_PLANE_SIZE: f32 = 1.0;
+
 fn furnace_scene(m: FurnaceMaterial, mu: f64) -> Scene {
     let v = to_world(DVec3::new((1.0 - mu * mu).max(0.0).sqrt(), 0.0, mu));
     // Overridden channels are constants: white textures times the factors.
@@ -67,7 +78,7 @@ fn furnace_scene(m: FurnaceMaterial, mu: f64) -> Scene {
     let a = m.albedo as f32;
     Scene {
         name: "furnace".into(),
-        meshes: vec![builtin::floor_quad("furnace plane", 20.0, 1.0)],
+        meshes: vec![builtin::floor_quad("furnace plane", FURNACE_PLANE_SIZE, 1.0)],
         materials: vec![Material {
             name: "furnace".into(),
             metallic_smooth: Some(white),
@@ -79,7 +90,7 @@ fn furnace_scene(m: FurnaceMaterial, mu: f64) -> Scene {
         instances: vec![Instance { mesh: 0, material: 0, model_to_world: Mat4::IDENTITY }],
         // The 1×1 frame's one pixel centre looks exactly along the axis, at the origin.
         // Up is +Z, never parallel to the view (which lies in the XY plane).
-        camera: Camera { eye: (v * 3.0).as_vec3(), target: Vec3::ZERO, up: Vec3::Z, fov_y_deg: 10.0, near: 0.01, far: 100.0 },
+        camera: Camera { eye: (v * 3.0).as_vec3(), target: Vec3::ZERO, up: Vec3::Z, fov_y_deg: FURNACE_FOV_DEG, near: 0.01, far: 100.0 },
         lights: Vec::new(),
         ambient: Vec3::ZERO,
     }
@@ -87,7 +98,7 @@ fn furnace_scene(m: FurnaceMaterial, mu: f64) -> Scene {
 
 /// E(μ) on the GPU for every μ of `mus`, same nodes as `cpu`.
 pub fn gpu(ctx: &Context, model: ShadingModel, m: FurnaceMaterial, mus: &[f64], nodes: Nodes) -> Result<Vec<f64>, crate::render::Error> {
-    let settings = FrameSettings { shading: model, color: ColorMode::Book, width: 1, height: 1, target: ColorFormat::Rgba32f, specialize: false, samples: 1 };
+    let settings = FrameSettings { shading: model, color: ColorMode::Book, width: 1, height: 1, target: ColorFormat::Rgba32f, specialize: false, samples: 1, precision: crate::render::Precision::F32 };
     let lights: Vec<DirectionalLight> = quadrature::hemisphere_quadrature(nodes.theta, nodes.phi)
         .into_iter()
         .map(|(l, w)| DirectionalLight { direction: (-to_world(l)).as_vec3(), color: Vec3::splat(w as f32) })

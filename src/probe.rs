@@ -169,10 +169,13 @@ pub fn degenerate_cases() -> Vec<ProbeIn> {
 }
 
 /// Runs the probe shader over `inputs` and returns PROBE_OUTPUTS floats per record.
-pub fn run_gpu(ctx: &Context, inputs: &[ProbeIn]) -> Result<Vec<f32>, crate::render::Error> {
+/// `precision` picks the probe compiled with fp32 or fp16 shading arithmetic.
+pub fn run_gpu(ctx: &Context, inputs: &[ProbeIn], precision: crate::render::Precision) -> Result<Vec<f32>, crate::render::Error> {
     let device = &ctx.device;
-    let spv = crate::shaders::get("brdf_probe.comp").ok_or_else(|| crate::render::Error::MissingShader("brdf_probe.comp".into()))?;
-    let module = ShaderModule::new(device, "brdf_probe.comp", spv)?;
+    precision.check(&device.info)?;
+    let name = precision.shader_name("brdf_probe.comp");
+    let spv = crate::shaders::get(&name).ok_or_else(|| crate::render::Error::MissingShader(name.clone()))?;
+    let module = ShaderModule::new(device, &name, spv)?;
     let cs = raw::ShaderStageFlags::COMPUTE;
     let set_layout = DescriptorSetLayout::new(
         device,
@@ -218,6 +221,10 @@ pub struct ErrorStats {
     pub worst_record: Option<usize>,
     /// Records where the input-rounding spread exceeds the plain bound (ill-conditioned).
     pub ill_conditioned: usize,
+    /// Median and 99th percentile of the relative error over the records judged
+    /// relatively (|f64| > REL_FLOOR): the typical error, where max_rel is the worst.
+    pub median_rel: f64,
+    pub p99_rel: f64,
 }
 
 /// Values whose mirror magnitude exceeds this are judged relatively, smaller ones absolutely.
@@ -297,6 +304,7 @@ pub fn rounding_spread(p: &ProbeIn) -> [f64; PROBE_OUTPUTS] {
 pub fn compare(inputs: &[ProbeIn], gpu: &[f32]) -> Vec<ErrorStats> {
     let names = output_names();
     let mut stats: Vec<ErrorStats> = names.into_iter().map(|name| ErrorStats { name, ..Default::default() }).collect();
+    let mut rels: Vec<Vec<f64>> = vec![Vec::new(); stats.len()];
     for (i, p) in inputs.iter().enumerate() {
         let want = mirror(p);
         let spread = rounding_spread(p);
@@ -312,6 +320,7 @@ pub fn compare(inputs: &[ProbeIn], gpu: &[f32]) -> Vec<ErrorStats> {
             let abs = (got - w).abs();
             let (bad, worst) = if w.abs() > REL_FLOOR {
                 let rel = abs / w.abs();
+                rels[k].push(rel);
                 let worst = rel > st.max_rel;
                 st.max_rel = st.max_rel.max(rel);
                 (abs > MAX_REL * w.abs() + slack, worst)
@@ -332,6 +341,12 @@ pub fn compare(inputs: &[ProbeIn], gpu: &[f32]) -> Vec<ErrorStats> {
                 st.violations += 1;
             }
         }
+    }
+    for (st, r) in stats.iter_mut().zip(rels.iter_mut()) {
+        r.sort_by(f64::total_cmp);
+        let at = |q: f64| r.get(((r.len() as f64 - 1.0) * q).round() as usize).copied().unwrap_or(0.0);
+        st.median_rel = at(0.5);
+        st.p99_rel = at(0.99);
     }
     stats
 }

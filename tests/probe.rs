@@ -13,3 +13,23 @@ fn probe_matches_mirror() {
     assert!(stdout.contains("D_Beckmann"), "{stdout}");
     assert!(stdout.contains("all within bounds"), "{stdout}");
 }
+
+/// The fp16 variant of the same probe: never a NaN or Inf (the fp16 guards), and a
+/// typical error of the order of fp16's unit round-off (2^-11 = 4.9e-4): the median
+/// relative error of every model output is above fp32's (it really is fp16) and below
+/// 4e-3 (eight round-offs).
+#[test]
+fn fp16_probe_is_finite_and_typically_within_a_few_roundoffs() {
+    let out = run_ok(&["probe", "--precision", "f16", "--json"]);
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    assert_eq!(v["precision"], "f16");
+    let rows = v["functions"].as_array().expect("functions");
+    for r in rows {
+        assert_eq!(r["non_finite"].as_u64(), Some(0), "{r}");
+        let name = r["name"].as_str().unwrap();
+        if name.starts_with("shade_light(") {
+            let median = r["median_rel"].as_f64().unwrap();
+            assert!(median > 1e-5 && median < 4e-3, "{name}: median relative error {median}");
+        }
+    }
+}

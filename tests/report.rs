@@ -6,8 +6,9 @@ mod common;
 
 use std::collections::HashMap;
 
-/// Settings the report measures; MSAA counts a device lacks are skipped (with a note).
-const SETTINGS: [&str; 7] = ["msaa1", "msaa2", "msaa4", "msaa8", "ssaa2x2", "ssaa3x3", "ssaa4x4"];
+/// Settings the report measures; MSAA counts a device lacks are skipped (with a note), and
+/// fp16 on a device without shaderFloat16.
+const SETTINGS: [&str; 8] = ["msaa1", "fp16", "msaa2", "msaa4", "msaa8", "ssaa2x2", "ssaa3x3", "ssaa4x4"];
 const MODELS: [&str; 4] = ["lambert", "simple", "disney", "standard"];
 
 #[test]
@@ -24,7 +25,7 @@ fn report_on_the_sphere_measures_every_model_and_setting() {
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
 
     // One row per model × setting the device supports; a skipped setting is noted.
-    let measured: Vec<&str> = SETTINGS.iter().copied().filter(|s| !stderr.contains(&format!("{s}: device supports"))).collect();
+    let measured: Vec<&str> = SETTINGS.iter().copied().filter(|s| !stderr.contains(&format!("{s}: device "))).collect();
     assert!(measured.contains(&"msaa1") && measured.contains(&"msaa4"), "MSAA 1 and 4 are required of every Vulkan device");
     assert_eq!(rows.len(), MODELS.len() * measured.len(), "rows:\n{csv}");
     for m in MODELS {
@@ -35,7 +36,7 @@ fn report_on_the_sphere_measures_every_model_and_setting() {
     }
     for r in &rows {
         assert_eq!(r.len(), header.len(), "{r:?}");
-        for name in ["gpu_ms_median", "downsample_ms", "rmse", "max_abs", "silhouette_rmse", "flip_mean", "arithmetic_max_rel"] {
+        for name in ["gpu_ms_median", "downsample_ms", "rmse", "max_abs", "silhouette_rmse", "flip_mean", "arithmetic_max_rel", "arithmetic_median_rel"] {
             let v: f64 = r[col(name)].parse().unwrap_or_else(|_| panic!("{name} = '{}' is not a number", r[col(name)]));
             assert!(v.is_finite() && v >= 0.0, "{name} = {v} in {r:?}");
         }
@@ -49,6 +50,14 @@ fn report_on_the_sphere_measures_every_model_and_setting() {
         let r = rows.iter().find(|r| r[col("model")] == m && r[col("setting")] == s).unwrap();
         r[col(name)].parse().unwrap()
     };
+    // fp16 shading really is fp16: its typical arithmetic error is above fp32's and of
+    // the order of fp16's unit round-off (2^-11 = 4.9e-4), far below 1e-2.
+    if measured.contains(&"fp16") {
+        for m in MODELS {
+            let (f32_median, f16_median) = (value(m, "msaa1", "arithmetic_median_rel"), value(m, "fp16", "arithmetic_median_rel"));
+            assert!(f16_median > f32_median && f16_median > 1e-5 && f16_median < 1e-2, "{m}: median rel error fp32 {f32_median}, fp16 {f16_median}");
+        }
+    }
     let mut ratios = HashMap::new();
     for m in MODELS {
         let (one, four) = (value(m, "msaa1", "silhouette_rmse"), value(m, "msaa4", "silhouette_rmse"));

@@ -59,9 +59,30 @@ fn mirror_bound(model: ShadingModel, albedo: f64, metallic: f64, smoothness: f64
     max
 }
 
+/// Margin on the bound for fp16 shading: about 40 fp16 unit round-offs (2^-11 each), for
+/// the tens of fp16 operations of a model (the probe measures a median relative error
+/// of 6e-4 to 1.6e-3). The fp16 variant's larger guards (minimum roughness 0.089,
+/// divisors >= 2^-14) only lower values.
+const FP16_BOUND_MARGIN: f64 = 2e-2;
+/// Below fp16's smallest normal (6.1e-5) values lie on the subnormal grid of spacing 2^-24
+/// (6e-8), so the fp16 BRDF of a unit light (the light colour is multiplied in fp32
+/// afterwards) carries an absolute error of a few such steps: four, times the intensity.
+const FP16_ABS_STEPS: f64 = 4.0 / 16_777_216.0;
+
 #[test]
 fn extreme_inputs_never_reach_the_frame_as_nan_or_inf() {
-    let dir = scratch("stability");
+    extreme_renders("stability", "f32", BOUND_MARGIN, 0.0);
+}
+
+#[test]
+fn extreme_inputs_in_fp16_shading_never_reach_the_frame_as_nan_or_inf() {
+    extreme_renders("stability-fp16", "f16", FP16_BOUND_MARGIN, FP16_ABS_STEPS);
+}
+
+/// Renders every model × light × intensity × material at `precision`; every value must be
+/// finite and below the mirror's bound times (1 + margin) plus abs_per_intensity × intensity.
+fn extreme_renders(name: &str, precision: &str, margin: f64, abs_per_intensity: f64) {
+    let dir = scratch(name);
     // Back-lit (the light comes from behind the sphere: only the grazing rim is lit) and
     // oblique (every N·L from 1 to below 0 on one frame). Intensity 1 is covered by the
     // analytic tests.
@@ -79,7 +100,7 @@ fn extreme_inputs_never_reach_the_frame_as_nan_or_inf() {
                     let (a, m, s) = (format!("--albedo={albedo}"), format!("--metallic={metallic}"), format!("--smoothness={smoothness}"));
                     run_ok(&[
                         "render", "sphere", "--shading", model.name(), "--size", "48x48", "--light", &light_arg, &a, &m, &s, "--exr",
-                        exr.to_str().unwrap(), "--out", png.to_str().unwrap(),
+                        exr.to_str().unwrap(), "--out", png.to_str().unwrap(), "--precision", precision,
                     ]);
                     let f = read_exr(&exr);
                     let bound = mirror_bound(model, albedo, metallic, smoothness, *light, intensity);
@@ -87,7 +108,7 @@ fn extreme_inputs_never_reach_the_frame_as_nan_or_inf() {
                     for (i, v) in f.rgba.iter().enumerate() {
                         assert!(v.is_finite(), "{}: value {i} is {v}", exr.display());
                         if i % 4 != 3 {
-                            assert!((*v as f64) <= bound * (1.0 + BOUND_MARGIN) + 1e-30, "{}: {v} above the mirror's bound {bound}", exr.display());
+                            assert!((*v as f64) <= bound * (1.0 + margin) + abs_per_intensity * intensity + 1e-30, "{}: {v} above the mirror's bound {bound}", exr.display());
                         }
                     }
                     renders += 1;

@@ -50,3 +50,30 @@ fn the_pipeline_cache_is_written_reused_and_a_foreign_one_ignored() {
     let none = std::path::PathBuf::from("none");
     assert!(run_args(args(&none)).contains("pipeline cache off"));
 }
+
+/// The fp16 shading variant draws the default scene as the fp32 one does, to within 8-bit
+/// rounding: fp16's median relative error (~1e-3, the probe) moves a displayed value by
+/// about a quarter of a step, so a pixel rarely differs by more than one step. Measured on
+/// lavapipe at 320x180: at most 0.017% of pixels more than 1/255 apart, 4/255 at most.
+/// The corrected model is compared at smoothness 0.5: above 0.911 fp16 clamps the
+/// roughness to 0.089 (against 0.045) by design, which changes mirror highlights.
+#[test]
+fn fp16_shading_matches_fp32_within_display_rounding() {
+    let dir = scratch("fp16-vs-fp32");
+    for (model, extra) in [("lambert", None), ("simple", None), ("disney", None), ("standard", Some("--smoothness=0.5"))] {
+        let mut frames = Vec::new();
+        for precision in ["f32", "f16"] {
+            let png = dir.join(format!("{model}-{precision}.png"));
+            let mut args = vec!["render", "spheres", "--shading", model, "--size", "320x180", "--precision", precision, "--out", png.to_str().unwrap()];
+            args.extend(extra);
+            run_ok(&args);
+            frames.push(image::open(&png).expect("PNG").to_rgb8().into_raw());
+        }
+        let (a, b) = (&frames[0], &frames[1]);
+        let diffs: Vec<u8> = a.chunks(3).zip(b.chunks(3)).map(|(p, q)| (0..3).map(|c| p[c].abs_diff(q[c])).max().unwrap()).collect();
+        let over_one = diffs.iter().filter(|&&d| d > 1).count() as f64 / diffs.len() as f64;
+        let max = *diffs.iter().max().unwrap();
+        assert!(over_one <= 1e-3 && max <= 8, "{model}: {:.3}% of pixels differ by more than 1/255, max {max}/255", over_one * 100.0);
+        assert!(diffs.iter().any(|&d| d > 0), "{model}: fp16 and fp32 frames are identical: is the fp16 variant built?");
+    }
+}

@@ -150,6 +150,10 @@ pub struct RenderArgs {
     /// the device must support the count for colour and depth (`kagami devices`).
     #[arg(long, value_name = "N", value_parser = parse_msaa)]
     pub msaa: Option<u32>,
+    /// Shading arithmetic: f32 (default) or f16 (the BRDF in fp16, light colours in fp32;
+    /// needs the device's shaderFloat16 feature; a device without it is an error).
+    #[arg(long, default_value = "f32")]
+    pub precision: crate::render::Precision,
 }
 
 #[derive(Args, Debug, Clone)]
@@ -227,6 +231,10 @@ pub struct ProbeArgs {
     /// Print one JSON object instead of the table.
     #[arg(long)]
     pub json: bool,
+    /// The shading arithmetic probed: f32 (judged against the bounds) or f16 (errors
+    /// reported; only a NaN or Inf output fails).
+    #[arg(long, default_value = "f32")]
+    pub precision: crate::render::Precision,
     #[command(flatten)]
     pub device: DeviceArgs,
 }

@@ -70,7 +70,7 @@ pub fn resolve(args: &RenderArgs) -> Result<Resolved, Failure> {
     let (width, height) = args.size.unwrap_or(scene::presets::BOOK_SIZE);
     let target = args.target.unwrap_or(if args.exr.is_some() { ColorFormat::Rgba32f } else { ColorFormat::Rgba16f });
     let samples = args.msaa.unwrap_or(1);
-    Ok(Resolved { scene, settings: FrameSettings { shading, color, width, height, target, specialize: !args.no_specialize, samples } })
+    Ok(Resolved { scene, settings: FrameSettings { shading, color, width, height, target, specialize: !args.no_specialize, samples, precision: args.precision } })
 }
 
 /// Builds the scene that `args` describe, preset and overrides applied.

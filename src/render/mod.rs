@@ -62,6 +62,53 @@ pub fn ms(a: Instant, b: Instant) -> f64 {
     (b - a).as_secs_f64() * 1e3
 }
 
+/// The arithmetic precision of the shading (brdf.glsl's `real`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+pub enum Precision {
+    /// fp32 throughout (the default; what the mirror checks to 1e-4).
+    #[default]
+    F32,
+    /// fp16 BRDF arithmetic (`mesh.fp16.frag`), with light colours, the Smith visibility
+    /// and D·Vis in fp32; needs the device's shaderFloat16.
+    F16,
+}
+
+impl Precision {
+    pub fn name(self) -> &'static str {
+        match self {
+            Precision::F32 => "f32",
+            Precision::F16 => "f16",
+        }
+    }
+
+    /// The embedded name of `shader` (e.g. "mesh.frag") compiled at this precision.
+    pub fn shader_name(self, shader: &str) -> String {
+        match (self, shader.rsplit_once('.')) {
+            (Precision::F16, Some((stem, ext))) => format!("{stem}.fp16.{ext}"),
+            _ => shader.to_string(),
+        }
+    }
+
+    /// Fails on a device that cannot run this precision.
+    pub fn check(self, info: &vk::DeviceInfo) -> Result<()> {
+        if self == Precision::F16 && !info.shader_float16 {
+            return Err(Error::Unsupported(format!("--precision f16 needs the shaderFloat16 feature, which device '{}' lacks", info.name)));
+        }
+        Ok(())
+    }
+}
+
+impl std::str::FromStr for Precision {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        match s {
+            "f32" | "fp32" => Ok(Precision::F32),
+            "f16" | "fp16" => Ok(Precision::F16),
+            _ => Err(format!("'{s}' is not f32 or f16")),
+        }
+    }
+}
+
 /// What decides a pipeline: one pipeline is built per distinct key the scene uses.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct VariantKey {
@@ -69,17 +116,19 @@ pub struct VariantKey {
     pub target: ColorFormat,
     /// Rasterization samples per pixel (1: no MSAA).
     pub samples: u32,
+    /// Shading arithmetic precision.
+    pub precision: Precision,
 }
 
 impl VariantKey {
-    /// A single-sample key.
+    /// A single-sample fp32 key.
     pub fn new(shading: ShadingModel, target: ColorFormat) -> VariantKey {
-        VariantKey { shading, target, samples: 1 }
+        VariantKey { shading, target, samples: 1, precision: Precision::F32 }
     }
 
     /// The key a frame with `settings` is drawn with.
     pub fn of(settings: &FrameSettings) -> VariantKey {
-        VariantKey { shading: settings.shading, target: settings.target, samples: settings.samples }
+        VariantKey { shading: settings.shading, target: settings.target, samples: settings.samples, precision: settings.precision }
     }
 }
 
@@ -151,7 +200,8 @@ impl PipelineKey {
         let maps: Vec<&str> = [(m.albedo_map, "t0"), (m.normal_map, "t1"), (m.metallic_smooth_map, "t2"), (m.occlusion_map, "t3"), (m.emissive_map, "t4")].iter().filter(|(on, _)| *on).map(|(_, n)| *n).collect();
         let lights = self.lights.map_or("n lights (loop)".to_string(), |n| format!("{n} lights"));
         let msaa = if self.frame.samples > 1 { format!(" msaa {}", self.frame.samples) } else { String::new() };
-        format!("{}/{:?}{msaa} maps [{}] {lights}", self.frame.shading.name(), self.frame.target, maps.join(" "))
+        let fp16 = if self.frame.precision == Precision::F16 { " fp16" } else { "" };
+        format!("{}/{:?}{msaa}{fp16} maps [{}] {lights}", self.frame.shading.name(), self.frame.target, maps.join(" "))
     }
 }
 
@@ -168,6 +218,8 @@ pub struct FrameSettings {
     pub specialize: bool,
     /// MSAA samples per pixel: 1 (off), 2, 4 or 8, as the device supports.
     pub samples: u32,
+    /// Shading arithmetic precision (`--precision`).
+    pub precision: Precision,
 }
 
 /// Timings of a rendered frame, for `--stats`.
@@ -193,6 +245,8 @@ pub struct Renderer {
     pipeline_layout: PipelineLayout,
     vertex: ShaderModule,
     fragment: ShaderModule,
+    /// The fp16 fragment shader, created when a pipeline first needs it.
+    fragment_fp16: Option<ShaderModule>,
     pipelines: HashMap<PipelineKey, GraphicsPipeline>,
 }
 
@@ -233,6 +287,7 @@ impl Renderer {
             device: device.clone(),
             vertex: shader(device, "mesh.vert")?,
             fragment: shader(device, "mesh.frag")?,
+            fragment_fp16: None,
             frame_layout,
             material_layout,
             pipeline_layout,
@@ -253,6 +308,7 @@ impl Renderer {
         self.pipelines.clear();
         self.vertex = vertex;
         self.fragment = fragment;
+        self.fragment_fp16 = None;
         Ok(())
     }
 
@@ -293,11 +349,21 @@ impl Renderer {
         }
         let spec = key.spec_constants();
         let attributes = gpu::vertex_attributes();
+        let fragment = match key.frame.precision {
+            Precision::F32 => &self.fragment,
+            Precision::F16 => {
+                key.frame.precision.check(&self.device.info)?;
+                if self.fragment_fp16.is_none() {
+                    self.fragment_fp16 = Some(shader(&self.device, &Precision::F16.shader_name("mesh.frag"))?);
+                }
+                self.fragment_fp16.as_ref().expect("created above")
+            }
+        };
         let p = GraphicsPipeline::new(
             &self.device,
             &GraphicsPipelineDesc {
                 vertex: &self.vertex,
-                fragment: &self.fragment,
+                fragment,
                 spec: &spec,
                 layout: &self.pipeline_layout,
                 vertex_stride: gpu::VERTEX_STRIDE,

@@ -11,7 +11,7 @@ pub use write::{write_csv, write_markdown};
 
 use crate::brdf::ShadingModel;
 use crate::render::bench::{self, BenchConfig, Summary};
-use crate::render::{ColorMode, Context, FrameSettings, Offscreen};
+use crate::render::{ColorMode, Context, FrameSettings, Offscreen, Precision};
 use crate::scene::Scene;
 use crate::vk::{ColorFormat, Readback};
 use std::time::Instant;
@@ -40,17 +40,27 @@ pub enum Setting {
     Msaa(u32),
     /// k×k supersampling: rendered at k·W × k·H, box-filtered on the CPU.
     Supersample(u32),
+    /// One sample per pixel with the fp16 shading variant (`--precision f16`).
+    Fp16,
 }
 
 impl Setting {
-    /// Every setting `kagami report` measures, cheapest first.
-    pub const ALL: [Setting; 7] =
-        [Setting::Msaa(1), Setting::Msaa(2), Setting::Msaa(4), Setting::Msaa(8), Setting::Supersample(2), Setting::Supersample(3), Setting::Supersample(4)];
+    /// Every setting `kagami report` measures.
+    pub const ALL: [Setting; 8] =
+        [Setting::Msaa(1), Setting::Fp16, Setting::Msaa(2), Setting::Msaa(4), Setting::Msaa(8), Setting::Supersample(2), Setting::Supersample(3), Setting::Supersample(4)];
 
     pub fn name(self) -> String {
         match self {
             Setting::Msaa(n) => format!("msaa{n}"),
             Setting::Supersample(k) => format!("ssaa{k}x{k}"),
+            Setting::Fp16 => "fp16".into(),
+        }
+    }
+
+    pub fn precision(self) -> Precision {
+        match self {
+            Setting::Fp16 => Precision::F16,
+            _ => Precision::F32,
         }
     }
 
@@ -59,6 +69,7 @@ impl Setting {
         match self {
             Setting::Msaa(n) => n,
             Setting::Supersample(k) => k * k,
+            Setting::Fp16 => 1,
         }
     }
 }
@@ -89,8 +100,10 @@ pub struct Row {
     pub error: metrics::LinearError,
     /// Mean FLIP of the displayed (8-bit) frame against the displayed reference.
     pub flip_mean: f64,
-    /// Largest relative error of the model's shade_light outputs against the f64 mirror.
+    /// Largest and median relative error of the model's shade_light outputs against the
+    /// f64 mirror, at the setting's precision.
     pub arithmetic_max_rel: f64,
+    pub arithmetic_median_rel: f64,
 }
 
 /// Progress of a report: called once per finished step with what comes next.
@@ -114,39 +127,53 @@ pub fn default_color(model: ShadingModel) -> ColorMode {
     }
 }
 
-/// Per-model maximum relative error of the GPU's shade_light against the f64 mirror.
-pub fn arithmetic_errors(ctx: &Context) -> Result<Vec<(ShadingModel, f64)>> {
+/// The probe's errors of one model's shade_light: (max, median) relative error over its
+/// three outputs (the largest of each).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Arithmetic {
+    pub max_rel: f64,
+    pub median_rel: f64,
+}
+
+/// Per model, the relative error of the GPU's shade_light against the f64 mirror at
+/// `precision`.
+pub fn arithmetic_errors(ctx: &Context, precision: Precision) -> Result<Vec<(ShadingModel, Arithmetic)>> {
     let inputs = crate::probe::grid();
-    let gpu = crate::probe::run_gpu(ctx, &inputs)?;
+    let gpu = crate::probe::run_gpu(ctx, &inputs, precision)?;
     let stats = crate::probe::compare(&inputs, &gpu);
     Ok(ShadingModel::ALL
         .iter()
         .map(|&m| {
             let prefix = format!("shade_light({})", m.name());
-            let worst = stats.iter().filter(|s| s.name.starts_with(&prefix)).map(|s| s.max_rel).fold(0.0, f64::max);
-            (m, worst)
+            let of = |f: fn(&crate::probe::ErrorStats) -> f64| stats.iter().filter(|s| s.name.starts_with(&prefix)).map(f).fold(0.0, f64::max);
+            (m, Arithmetic { max_rel: of(|s| s.max_rel), median_rel: of(|s| s.median_rel) })
         })
         .collect())
 }
 
 /// Measures every model and setting on each of `scenes` (name, scene).
 pub fn run(ctx: &Context, scenes: &[(String, Scene)], cfg: &ReportConfig, progress: &mut dyn Progress) -> Result<Vec<Row>> {
-    let arithmetic = arithmetic_errors(ctx)?;
+    let arithmetic = arithmetic_errors(ctx, Precision::F32)?;
+    let fp16 = ctx.device.info.shader_float16;
+    let arithmetic16 = if fp16 { arithmetic_errors(ctx, Precision::F16)? } else { Vec::new() };
     progress.step("probe: GPU shading against the f64 mirror");
     let supported = ctx.device.info.sample_counts();
-    if !ctx.device.info.shader_float16 {
-        progress.note(&format!("fp16 shading: device '{}' lacks shaderFloat16; not measured", ctx.device.info.name));
-    } else {
-        progress.note("fp16 shading: the device has shaderFloat16, but kagami has no fp16 shader variant yet; not measured");
+    if !fp16 {
+        progress.note(&format!("fp16: device '{}' lacks shaderFloat16; not measured", ctx.device.info.name));
     }
     let mut rows = Vec::new();
     for (name, scene) in scenes {
-        for &(model, arith) in &arithmetic {
+        for (i, &(model, arith32)) in arithmetic.iter().enumerate() {
             let color = default_color(model);
             let reference = reference(ctx, scene, model, color, cfg)?;
             let reference_rgb = metrics::display_rgb8(&reference, color);
             progress.step(&format!("{name}/{}: 8x8 fp32 reference", model.name()));
             for setting in Setting::ALL {
+                if setting == Setting::Fp16 && !fp16 {
+                    progress.step(&format!("{name}/{}/fp16: skipped", model.name()));
+                    continue;
+                }
+                let arith = if setting == Setting::Fp16 { arithmetic16[i].1 } else { arith32 };
                 if let Setting::Msaa(n) = setting {
                     if !supported.contains(&n) {
                         progress.note(&format!("{}: device supports {supported:?} samples; skipped", setting.name()));
@@ -168,7 +195,8 @@ pub fn run(ctx: &Context, scenes: &[(String, Scene)], cfg: &ReportConfig, progre
                     downsample_ms,
                     error: metrics::linear_error(&frame, &reference),
                     flip_mean: metrics::flip_mean(&reference_rgb, &rgb, cfg.width, cfg.height),
-                    arithmetic_max_rel: arith,
+                    arithmetic_max_rel: arith.max_rel,
+                    arithmetic_median_rel: arith.median_rel,
                 });
                 progress.step(&format!("{name}/{}/{}", model.name(), setting.name()));
             }
@@ -177,14 +205,14 @@ pub fn run(ctx: &Context, scenes: &[(String, Scene)], cfg: &ReportConfig, progre
     Ok(rows)
 }
 
-fn settings(model: ShadingModel, color: ColorMode, width: u32, height: u32, target: ColorFormat, samples: u32) -> FrameSettings {
-    FrameSettings { shading: model, color, width, height, target, specialize: true, samples }
+fn settings(model: ShadingModel, color: ColorMode, width: u32, height: u32, target: ColorFormat, samples: u32, precision: Precision) -> FrameSettings {
+    FrameSettings { shading: model, color, width, height, target, specialize: true, samples, precision }
 }
 
 /// The 8×8 supersampled fp32 frame of `scene` with `model`, box-filtered to the report's size.
 fn reference(ctx: &Context, scene: &Scene, model: ShadingModel, color: ColorMode, cfg: &ReportConfig) -> Result<Readback> {
     let k = REFERENCE_SUPERSAMPLING;
-    let s = settings(model, color, cfg.width * k, cfg.height * k, ColorFormat::Rgba32f, 1);
+    let s = settings(model, color, cfg.width * k, cfg.height * k, ColorFormat::Rgba32f, 1, Precision::F32);
     let mut off = Offscreen::new(ctx, scene, &s)?;
     let (frame, ..) = off.draw(scene)?;
     Ok(metrics::downsample(&frame, k))
@@ -196,8 +224,9 @@ fn measure(ctx: &Context, scene: &Scene, model: ShadingModel, color: ColorMode, 
     let (k, samples) = match setting {
         Setting::Msaa(n) => (1, n),
         Setting::Supersample(k) => (k, 1),
+        Setting::Fp16 => (1, 1),
     };
-    let s = settings(model, color, cfg.width * k, cfg.height * k, cfg.target, samples);
+    let s = settings(model, color, cfg.width * k, cfg.height * k, cfg.target, samples, setting.precision());
     let result = bench::run(ctx, scene, &s, cfg.bench)?;
     let frame = result.last_frame.ok_or_else(|| Error::Other("the benchmark measured no frame (--frames 0?)".into()))?;
     let t0 = Instant::now();

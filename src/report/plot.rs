@@ -4,18 +4,37 @@ use super::{Error, Result, Row};
 use plotters::prelude::*;
 use std::path::Path;
 
-/// The font the plot's text is drawn with (Debian's fonts-dejavu-core).
-pub const FONT_PATH: &str = "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf";
+/// The font the plot's text is drawn with: `KAGAMI_FONT` if set, else the first of
+/// these that exists (Debian's fonts-dejavu-core first; any DejaVu Sans or Liberation
+/// Sans a system has otherwise).
+pub const FONT_ENV: &str = "KAGAMI_FONT";
+pub const FONT_PATHS: &[&str] = &[
+    "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
+    "/usr/share/fonts/dejavu/DejaVuSans.ttf",
+    "/usr/share/fonts/TTF/DejaVuSans.ttf",
+    "/usr/share/fonts/truetype/liberation/LiberationSans-Regular.ttf",
+];
 const FONT_FAMILY: &str = "sans-serif";
 const SIZE: (u32, u32) = (1000, 640);
+
+fn font_path() -> std::result::Result<std::path::PathBuf, String> {
+    if let Some(p) = std::env::var_os(FONT_ENV) {
+        return Ok(p.into());
+    }
+    FONT_PATHS.iter().map(std::path::PathBuf::from).find(|p| p.is_file()).ok_or_else(|| {
+        format!("no font for the plot: none of {} exists; install DejaVu Sans (`apt-get install fonts-dejavu-core`) or set {FONT_ENV} to a TrueType file", FONT_PATHS.join(", "))
+    })
+}
 
 /// Loads the font once per process (plotters keeps a `'static` reference to it).
 fn register_font() -> Result<()> {
     static DONE: std::sync::OnceLock<std::result::Result<(), String>> = std::sync::OnceLock::new();
     DONE.get_or_init(|| {
-        let bytes = std::fs::read(FONT_PATH).map_err(|e| format!("{FONT_PATH}: {e}: the plot needs DejaVu Sans; install it with `apt-get install fonts-dejavu-core`"))?;
+        let path = font_path()?;
+        let shown = path.display();
+        let bytes = std::fs::read(&path).map_err(|e| format!("{shown}: {e}: the plot needs a TrueType font ({FONT_ENV})"))?;
         let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
-        plotters::style::register_font(FONT_FAMILY, FontStyle::Normal, bytes).map_err(|_| format!("{FONT_PATH}: not a TrueType font plotters can read"))
+        plotters::style::register_font(FONT_FAMILY, FontStyle::Normal, bytes).map_err(|_| format!("{shown}: not a TrueType font plotters can read"))
     })
     .clone()
     .map_err(Error::Plot)

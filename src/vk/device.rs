@@ -247,7 +247,10 @@ impl Device {
             .shader_float64(base.shader_float64 == vk::TRUE)
             .sampler_anisotropy(base.sampler_anisotropy == vk::TRUE)
             .fill_mode_non_solid(base.fill_mode_non_solid == vk::TRUE);
-        let mut enable12 = vk::PhysicalDeviceVulkan12Features::default().host_query_reset(f12.host_query_reset == vk::TRUE);
+        // shaderFloat16 when the device has it: the fp16 shading variant (`--precision f16`).
+        let mut enable12 = vk::PhysicalDeviceVulkan12Features::default()
+            .host_query_reset(f12.host_query_reset == vk::TRUE)
+            .shader_float16(f12.shader_float16 == vk::TRUE);
         // maintenance4 is required by Vulkan 1.3; shaderc's SPIR-V for 1.3 declares workgroup
         // sizes with LocalSizeId, which needs it enabled.
         let mut enable13 = vk::PhysicalDeviceVulkan13Features::default()
