@@ -11,7 +11,9 @@ fn goldens_match() {
     let manifest = repo_path("tests/golden/cases.json");
     let out = run_ok(&["golden", "--manifest", manifest.to_str().unwrap(), "--out", out_dir.to_str().unwrap()]);
     let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(stdout.contains(": ok:"), "{stdout}");
+    // ": ok:" on lavapipe (the goldens' device), ": ok (cross-device):" elsewhere.
+    assert!(stdout.contains(": ok:") || stdout.contains(": ok (cross-device):"), "{stdout}");
+    assert!(!stdout.contains("FAILED"), "{stdout}");
 }
 
 /// The comparison itself must be able to fail: a frame compared with a shifted copy.
@@ -35,4 +37,8 @@ fn golden_comparison_detects_a_change() {
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stdout).contains("FAILED"));
     assert!(out_dir.join("tiny-diff.png").exists());
+    // The looser cross-device criterion (used on GPUs other than lavapipe) must fail it too.
+    let out = run(&["golden", "--manifest", manifest.to_str().unwrap(), "--out", out_dir.to_str().unwrap(), "--cross-device"]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("FAILED (cross-device)"));
 }

@@ -177,6 +177,11 @@ pub struct GoldenArgs {
     /// Where the rendered frames and diff images go.
     #[arg(long, default_value = "out/golden")]
     pub out: PathBuf,
+    /// Judge by the cross-device criterion (at most 1% of pixels off by more than 5/255,
+    /// mean difference at most 1/255) instead of each case's tolerance; automatic on any
+    /// device but lavapipe, where the goldens are made.
+    #[arg(long)]
+    pub cross_device: bool,
     #[command(flatten)]
     pub device: DeviceArgs,
 }

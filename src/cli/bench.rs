@@ -38,6 +38,8 @@ struct Report {
     scene: String,
     size: Size,
     shading: String,
+    /// Shading arithmetic: "f32" or "f16" (`--precision`).
+    precision: String,
     frames: usize,
     warmup: u32,
     triangles: u64,
@@ -103,6 +105,7 @@ fn report(ctx: &crate::render::Context, name: &str, scene: &Scene, settings: &Fr
         scene: name.to_string(),
         size: Size { width: settings.width, height: settings.height },
         shading: format!("{:?}", settings.shading).to_lowercase(),
+        precision: settings.precision.name().to_string(),
         frames: r.frame_ms.len(),
         warmup: args.warmup,
         triangles: r.triangles,
@@ -125,7 +128,7 @@ fn load_average() -> Option<[f64; 3]> {
 
 fn print_table(r: &Report) {
     println!("device:   {} ({})", r.device, r.device_kind);
-    println!("scene:    {}, {}x{}, {} shading, {} triangles, {} lights", r.scene, r.size.width, r.size.height, r.shading, r.triangles, r.lights);
+    println!("scene:    {}, {}x{}, {} shading ({}), {} triangles, {} lights", r.scene, r.size.width, r.size.height, r.shading, r.precision, r.triangles, r.lights);
     println!("frames:   {} measured after {} warm-up", r.frames, r.warmup);
     let s = &r.startup_ms;
     println!(

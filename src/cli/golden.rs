@@ -27,7 +27,32 @@ pub struct Comparison {
     pub max_channel_diff: u8,
     pub differing_pixels: usize,
     pub pixels: usize,
+    /// Pixels whose largest channel difference exceeds CROSS_DEVICE_STEP.
+    pub over_step_pixels: usize,
+    /// Sum over pixels of the largest channel difference (for the mean).
+    pub diff_sum: u64,
 }
+
+/// The goldens are rendered on lavapipe (llvmpipe), the device CI has. On any other
+/// device the frame is compared by the cross-device criterion below instead of the
+/// case's own tolerance: Vulkan leaves texture filtering precision (sub-texel and mip
+/// LOD bits, the LOD formula's approximation) and block-compressed texture decoding to
+/// the implementation, so textured pixels legitimately differ between vendors by more
+/// than a same-device regression allows.
+pub const GOLDEN_DEVICE: &str = "llvmpipe";
+/// Cross-device: a pixel counts as changed when a channel differs by more than this
+/// many 1/255 steps (Filament's per-channel tolerance) ...
+pub const CROSS_DEVICE_STEP: u8 = 5;
+/// ... and at most this fraction of the pixels may change. On an H100 against the
+/// lavapipe goldens the worst case had 0.50% (spheres-simple: the book's mirror-like
+/// dielectric highlights on the tiles' normal-mapped bevels, where the filtered normal
+/// differs); 1% leaves twice that.
+pub const CROSS_DEVICE_MAX_FRACTION: f64 = 0.01;
+/// ... and the mean of every pixel's largest channel difference may be at most this
+/// many 1/255 steps. Worst on the H100: 0.74 (shield-07_01: its BC-compressed textures,
+/// decoded by the GPU's own decoder). A changed light, model or material moves the
+/// mean by many steps.
+pub const CROSS_DEVICE_MAX_MEAN: f64 = 1.0;
 
 impl Comparison {
     pub fn differing_fraction(&self) -> f64 {
@@ -36,11 +61,20 @@ impl Comparison {
     pub fn passes(&self, case: &Case) -> bool {
         self.max_channel_diff <= case.max_channel_diff && self.differing_fraction() <= case.max_differing_fraction
     }
+    pub fn over_step_fraction(&self) -> f64 {
+        self.over_step_pixels as f64 / self.pixels.max(1) as f64
+    }
+    pub fn mean_diff(&self) -> f64 {
+        self.diff_sum as f64 / self.pixels.max(1) as f64
+    }
+    pub fn passes_cross_device(&self) -> bool {
+        self.over_step_fraction() <= CROSS_DEVICE_MAX_FRACTION && self.mean_diff() <= CROSS_DEVICE_MAX_MEAN
+    }
 }
 
 /// Compares two RGBA8 images of equal size; also returns a diff image (|a-b| × 16, alpha 255).
 pub fn compare(a: &[u8], b: &[u8]) -> (Comparison, Vec<u8>) {
-    let mut cmp = Comparison { max_channel_diff: 0, differing_pixels: 0, pixels: a.len() / 4 };
+    let mut cmp = Comparison { max_channel_diff: 0, differing_pixels: 0, pixels: a.len() / 4, over_step_pixels: 0, diff_sum: 0 };
     let mut diff = Vec::with_capacity(a.len());
     for (pa, pb) in a.chunks_exact(4).zip(b.chunks_exact(4)) {
         let d: Vec<u8> = pa.iter().zip(pb).map(|(x, y)| x.abs_diff(*y)).collect();
@@ -49,6 +83,10 @@ pub fn compare(a: &[u8], b: &[u8]) -> (Comparison, Vec<u8>) {
         if m > 0 {
             cmp.differing_pixels += 1;
         }
+        if m > CROSS_DEVICE_STEP {
+            cmp.over_step_pixels += 1;
+        }
+        cmp.diff_sum += m as u64;
         // Amplified so that a 1/255 difference is visible.
         diff.extend_from_slice(&[d[0].saturating_mul(16), d[1].saturating_mul(16), d[2].saturating_mul(16), 255]);
     }
@@ -96,6 +134,14 @@ pub fn run(args: &GoldenArgs) -> Result<(), Failure> {
         return Err(Failure::bad_input(format!("{}: no case matches", args.manifest.display())));
     }
     with_context(&args.device, |ctx| {
+        let cross_device = args.cross_device || !ctx.device.info.name.contains(GOLDEN_DEVICE);
+        if cross_device && !args.update {
+            println!(
+                "cross-device comparison: '{}' is not the goldens' device ({GOLDEN_DEVICE}); a case passes when at most {:.1}% of pixels differ by more than {CROSS_DEVICE_STEP}/255 and the mean difference is at most {CROSS_DEVICE_MAX_MEAN}/255",
+                ctx.device.info.name,
+                CROSS_DEVICE_MAX_FRACTION * 100.0
+            );
+        }
         let mut failed = Vec::new();
         let assets = book_assets();
         for case in selected {
@@ -129,19 +175,33 @@ pub fn run(args: &GoldenArgs) -> Result<(), Failure> {
             let (cmp, diff) = compare(&rgba, golden.as_raw());
             let diff_path = args.out.join(format!("{}-diff.png", case.name));
             save(&diff_path, frame.width, frame.height, &diff)?;
-            let verdict = if cmp.passes(case) { "ok" } else { "FAILED" };
-            println!(
-                "{}: {verdict}: max channel diff {}/255 (allowed {}), {} of {} pixels differ ({:.4}%, allowed {:.4}%); diff image {}",
-                case.name,
-                cmp.max_channel_diff,
-                case.max_channel_diff,
-                cmp.differing_pixels,
-                cmp.pixels,
-                cmp.differing_fraction() * 100.0,
-                case.max_differing_fraction * 100.0,
-                diff_path.display()
-            );
-            if !cmp.passes(case) {
+            let passed = if cross_device { cmp.passes_cross_device() } else { cmp.passes(case) };
+            let verdict = if passed { "ok" } else { "FAILED" };
+            if cross_device {
+                println!(
+                    "{}: {verdict} (cross-device): {:.3}% of pixels differ by more than {CROSS_DEVICE_STEP}/255 (allowed {:.1}%), mean diff {:.3}/255 (allowed {CROSS_DEVICE_MAX_MEAN}), max {}/255, {:.3}% differ at all; diff image {}",
+                    case.name,
+                    cmp.over_step_fraction() * 100.0,
+                    CROSS_DEVICE_MAX_FRACTION * 100.0,
+                    cmp.mean_diff(),
+                    cmp.max_channel_diff,
+                    cmp.differing_fraction() * 100.0,
+                    diff_path.display()
+                );
+            } else {
+                println!(
+                    "{}: {verdict}: max channel diff {}/255 (allowed {}), {} of {} pixels differ ({:.4}%, allowed {:.4}%); diff image {}",
+                    case.name,
+                    cmp.max_channel_diff,
+                    case.max_channel_diff,
+                    cmp.differing_pixels,
+                    cmp.pixels,
+                    cmp.differing_fraction() * 100.0,
+                    case.max_differing_fraction * 100.0,
+                    diff_path.display()
+                );
+            }
+            if !passed {
                 failed.push(case.name.clone());
             }
         }
