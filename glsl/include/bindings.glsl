@@ -21,6 +21,25 @@
 // benchmarks go to 64. The loop runs numLights times, not MAX_LIGHTS.
 #define MAX_LIGHTS 64
 
+// The compute path (gbuffer.frag writes, shade.glsl reads): one RGBA32F image per
+// G-buffer target, so the shading pass sees exactly the fp32 values mesh.frag shades.
+// Each number is both the fragment output location in the G-buffer pass and the
+// storage image binding in SET_GBUFFER of the shading pass.
+#define GBUFFER_NORMAL 0   // xyz: shading normal N; w: GBUFFER_COVERED (the clear 0: no triangle)
+#define GBUFFER_VIEW 1     // xyz: V, surface to eye; w: metallic
+#define GBUFFER_ALBEDO 2   // rgb: albedo; a: smoothness
+#define GBUFFER_EMISSIVE 3 // rgb: emission; a: the ambient term's occlusion factor
+#define GBUFFER_TARGETS 4
+// What the G-buffer pass writes into GBUFFER_NORMAL's w where it draws; the target is
+// cleared to 0, so any other value means no triangle covered the pixel.
+#define GBUFFER_COVERED 1.0
+// The shading pass's pipeline layout: set 0 is the frame's (it reads LightCb only),
+// set 1 this one: the G-buffer images, then the colour target it writes.
+#define SET_GBUFFER 1
+#define BINDING_SHADE_OUTPUT 4
+// Pixels per side of the shading pass's square workgroups (see shade.glsl).
+#define SHADE_GROUP_SIZE 8
+
 // Vertex input locations (src/scene/mod.rs, Vertex).
 #define LOC_POSITION 0
 #define LOC_NORMAL 1

@@ -1,0 +1,19 @@
+#version 450
+// The compute path's G-buffer pass, fragment stage: everything mesh.frag computes before
+// its light loop (surface.glsl), stored at fp32 for the compute shading pass
+// (shade.glsl), which runs the loop. Same vertex stage, rasterization and depth test as
+// the forward pass, so the same fragment lands in each pixel.
+#include "surface.glsl"
+
+layout(location = GBUFFER_NORMAL) out vec4 outNormal;
+layout(location = GBUFFER_VIEW) out vec4 outView;
+layout(location = GBUFFER_ALBEDO) out vec4 outAlbedo;
+layout(location = GBUFFER_EMISSIVE) out vec4 outEmissive;
+
+void main() {
+    ShadingInputs si = shading_inputs();
+    outNormal = vec4(si.s.N, GBUFFER_COVERED);
+    outView = vec4(si.s.V, si.s.metallic);
+    outAlbedo = vec4(si.s.albedo, si.s.smoothness);
+    outEmissive = vec4(si.emissive, si.occlusion);
+}

@@ -1,0 +1,38 @@
+// The light loop and the output guards, shared by the forward pass (mesh.frag) and the
+// compute path's shading pass (shade.glsl): the same sums in the same order, so that
+// both paths turn the same shading inputs into the same fp32 value.
+#ifndef KAGAMI_LIGHTING_GLSL
+#define KAGAMI_LIGHTING_GLSL
+
+#include "bindings.glsl"
+#include "brdf.glsl"
+#include "specialization.glsl"
+
+// Alpha of a covered pixel: opaque. The EXR keeps it (1 covered, the clear colour's 0
+// elsewhere), so a reader can tell geometry from background.
+const float COVERED_ALPHA = 1.0;
+
+// Radiance toward the eye: every directional light of LightCb, then the emission, then
+// the ambient term darkened by `occlusion` (see ShadingInputs in surface.glsl), NaN
+// removed and clamped to what the colour target holds.
+vec3 shade_lit(Surface s, vec3 emissive, float occlusion) {
+    vec3 lig = vec3(0.0);
+    uint n = LIGHT_COUNT >= 0 ? uint(LIGHT_COUNT) : min(lightCb.numLights, uint(MAX_LIGHTS));
+    for (uint i = 0u; i < n; ++i) {
+        lig += shade_light(SHADING_MODEL, s, -lightCb.lights[i].direction.xyz, lightCb.lights[i].color.rgb);
+    }
+    vec3 ambient = shade_ambient(SHADING_MODEL, s, lightCb.ambient.rgb);
+    if (SHADING_MODEL == SHADING_STANDARD) {
+        ambient *= occlusion;
+        lig += emissive;
+    }
+    lig += ambient;
+
+    // A NaN must never reach the frame: the models guard every singular case, and this
+    // last line keeps a bad input (NaN light colour, say) from spreading.
+    bvec3 bad = isnan(lig);
+    lig = vec3(bad.x ? 0.0 : lig.x, bad.y ? 0.0 : lig.y, bad.z ? 0.0 : lig.z);
+    return min(lig, vec3(OUTPUT_MAX));
+}
+
+#endif

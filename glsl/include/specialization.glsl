@@ -1,0 +1,38 @@
+// Specialization constants of every kagami shader that shades or feeds shading
+// (mesh.frag, gbuffer.frag, the shading pass shade.glsl). The ids are defined once
+// more in src/render/gpu.rs (SPEC_*) and packed by PipelineKey::spec_constants; a
+// test reflects the SPIR-V and checks both agree. A shader that does not use a
+// constant simply ignores its value.
+#ifndef KAGAMI_SPECIALIZATION_GLSL
+#define KAGAMI_SPECIALIZATION_GLSL
+
+#include "brdf.glsl"
+
+// Which model shades: SHADING_LAMBERT, SHADING_SIMPLE, SHADING_DISNEY or SHADING_STANDARD.
+layout(constant_id = 0) const uint SHADING_MODEL = SHADING_LAMBERT;
+// Largest value written to the colour target: 65504 (the fp16 maximum) for an RGBA16F
+// target, so that overflow saturates instead of becoming +Inf; 3.4e38 for RGBA32F.
+layout(constant_id = 1) const float OUTPUT_MAX = 65504.0;
+// Which of t0–t4 the material has. A map that is absent is not sampled; its constant is
+// used (albedo: the factor; normal: the interpolated normal; metallic-smooth: zero;
+// occlusion: none; emissive: the factor), the values the shared default textures give,
+// so the all-features pipeline (all true, absent maps bound to the defaults) draws the
+// same image.
+layout(constant_id = 2) const bool HAS_ALBEDO_MAP = true;
+layout(constant_id = 3) const bool HAS_NORMAL_MAP = true;
+layout(constant_id = 4) const bool HAS_METALLIC_SMOOTH_MAP = true;
+layout(constant_id = 6) const bool HAS_OCCLUSION_MAP = true;
+layout(constant_id = 7) const bool HAS_EMISSIVE_MAP = true;
+// The number of lights the loop runs, known when the pipeline is built; -1: the
+// all-features loop over LightCb.numLights.
+layout(constant_id = 5) const int LIGHT_COUNT = -1;
+// The colour of pixels no triangle covers (CLEAR_COLOR in src/render/mod.rs): the
+// forward pass clears its target to it; the compute shading pass, which writes every
+// pixel itself, stores it where the G-buffer has no coverage. Defaults: transparent
+// black, CLEAR_COLOR's value when this was written.
+layout(constant_id = 8) const float CLEAR_RED = 0.0;
+layout(constant_id = 9) const float CLEAR_GREEN = 0.0;
+layout(constant_id = 10) const float CLEAR_BLUE = 0.0;
+layout(constant_id = 11) const float CLEAR_ALPHA = 0.0;
+
+#endif

@@ -1,0 +1,98 @@
+// The shading inputs of one fragment: the material's maps sampled at the interpolants,
+// the normal map applied, the view vector, emission and ambient occlusion — all that
+// shading needs before the light loop. Shared by the forward pass (mesh.frag, which
+// shades them at once) and the compute path's G-buffer pass (gbuffer.frag, which stores
+// them for shade.glsl), so both paths start from the same fp32 values.
+#ifndef KAGAMI_SURFACE_GLSL
+#define KAGAMI_SURFACE_GLSL
+
+#include "bindings.glsl"
+#include "brdf.glsl"
+#include "specialization.glsl"
+
+layout(set = SET_MATERIAL, binding = BINDING_ALBEDO) uniform texture2D g_albedo;
+layout(set = SET_MATERIAL, binding = BINDING_NORMAL) uniform texture2D g_normalMap;
+layout(set = SET_MATERIAL, binding = BINDING_METALLIC_SMOOTH) uniform texture2D g_metallicSmoothMap;
+layout(set = SET_MATERIAL, binding = BINDING_SAMPLER) uniform sampler g_sampler;
+layout(set = SET_MATERIAL, binding = BINDING_OCCLUSION) uniform texture2D g_occlusionMap;
+layout(set = SET_MATERIAL, binding = BINDING_EMISSIVE) uniform texture2D g_emissiveMap;
+
+// centroid: under MSAA a pixel on a silhouette is shaded once, at its centre even when
+// only other samples are covered; centroid moves that point inside the triangle, so the
+// normal is not extrapolated past the silhouette (grazing N·V < 0). Without MSAA the
+// one sample is the centre and nothing changes.
+layout(location = 0) centroid in vec3 inWorldPos;
+layout(location = 1) centroid in vec3 inNormal;
+layout(location = 2) centroid in vec2 inUv;
+layout(location = 3) centroid in vec3 inTangent;
+layout(location = 4) centroid in vec3 inBinormal;
+
+// Squared length under which a vector counts as zero and cannot be normalized: far
+// below any real interpolated normal (|n|^2 ~ 1), far above fp32 denormals.
+const float MIN_LENGTH_SQ = 1e-12;
+
+vec3 safe_normalize(vec3 v, vec3 fallback) {
+    float l2 = dot(v, v);
+    return l2 > MIN_LENGTH_SQ ? v * inversesqrt(l2) : fallback;
+}
+
+// What the light loop shades, and the two terms added after it.
+struct ShadingInputs {
+    Surface s;
+    // Emission (standard only; zero for the book's models, which have none).
+    vec3 emissive;
+    // Factor on the ambient term: glTF occlusion blended by its strength (standard with
+    // an occlusion map only; exactly 1 otherwise, which leaves the ambient unchanged).
+    float occlusion;
+};
+
+ShadingInputs shading_inputs() {
+    vec3 geomN = safe_normalize(inNormal, vec3(0.0, 0.0, 1.0));
+    vec4 albedo = materialPc.albedoFactor;
+    if (HAS_ALBEDO_MAP) {
+        albedo *= texture(sampler2D(g_albedo, g_sampler), inUv);
+    }
+
+    vec3 N = geomN;
+    float metallic = 0.0;
+    float smoothness = 0.0;
+    if (SHADING_MODEL != SHADING_LAMBERT) {
+        // The samples' tangent-space normal map: (tex - 0.5) * 2 in the tangent frame.
+        if (HAS_NORMAL_MAP && (materialPc.flags & MATERIAL_HAS_NORMAL_MAP) != 0u) {
+            vec3 t = texture(sampler2D(g_normalMap, g_sampler), inUv).xyz;
+            vec3 local = (t - 0.5) * 2.0;
+            local.xy *= materialPc.normalScale;
+            N = safe_normalize(inTangent * local.x + inBinormal * local.y + geomN * local.z, geomN);
+        }
+        if (HAS_METALLIC_SMOOTH_MAP) {
+            vec4 ms = texture(sampler2D(g_metallicSmoothMap, g_sampler), inUv);
+            metallic = ms.r * materialPc.metallicFactor;
+            smoothness = ms.a * materialPc.smoothnessFactor;
+        }
+    }
+
+    ShadingInputs si;
+    si.s.N = N;
+    si.s.V = safe_normalize(lightCb.eyePosition.xyz - inWorldPos, N);
+    si.s.albedo = albedo.rgb;
+    si.s.metallic = metallic;
+    si.s.smoothness = smoothness;
+    si.emissive = vec3(0.0);
+    si.occlusion = 1.0;
+    if (SHADING_MODEL == SHADING_STANDARD) {
+        // glTF occlusion darkens the ambient (indirect) light only, blended by strength;
+        // emission is added as is. The book's models have neither.
+        float strength = materialPc.emissiveOcclusion.a;
+        if (HAS_OCCLUSION_MAP) {
+            float ao = texture(sampler2D(g_occlusionMap, g_sampler), inUv).r;
+            si.occlusion = 1.0 + strength * (ao - 1.0);
+        }
+        si.emissive = materialPc.emissiveOcclusion.rgb;
+        if (HAS_EMISSIVE_MAP) {
+            si.emissive *= texture(sampler2D(g_emissiveMap, g_sampler), inUv).rgb;
+        }
+    }
+    return si;
+}
+
+#endif
