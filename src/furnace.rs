@@ -5,7 +5,7 @@
 //! MAX_LIGHTS frames, summed in f64.
 
 use crate::brdf::{self, quadrature, ShadingModel, Surface};
-use crate::render::{gpu::MAX_LIGHTS, ColorMode, Context, FrameSettings, Offscreen};
+use crate::render::{gpu::MAX_LIGHTS, ColorMode, Context, FrameSettings, Offscreen, RenderPath};
 use crate::scene::{builtin, Camera, DirectionalLight, Instance, Material, Scene, Texture, TextureUsage};
 use crate::vk::ColorFormat;
 use glam::{DVec3, Mat4, Vec3};
@@ -87,7 +87,7 @@ fn furnace_scene(m: FurnaceMaterial, mu: f64) -> Scene {
 
 /// E(μ) on the GPU for every μ of `mus`, same nodes as `cpu`.
 pub fn gpu(ctx: &Context, model: ShadingModel, m: FurnaceMaterial, mus: &[f64], nodes: Nodes) -> Result<Vec<f64>, crate::render::Error> {
-    let settings = FrameSettings { shading: model, color: ColorMode::Book, width: 1, height: 1, target: ColorFormat::Rgba32f, specialize: false, samples: 1 };
+    let settings = FrameSettings { shading: model, color: ColorMode::Book, width: 1, height: 1, target: ColorFormat::Rgba32f, specialize: false, samples: 1, path: RenderPath::Forward };
     let lights: Vec<DirectionalLight> = quadrature::hemisphere_quadrature(nodes.theta, nodes.phi)
         .into_iter()
         .map(|(l, w)| DirectionalLight { direction: (-to_world(l)).as_vec3(), color: Vec3::splat(w as f32) })

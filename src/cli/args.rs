@@ -35,7 +35,8 @@ pub enum Command {
     /// with roughness = 1 - smoothness. Writes PNG.
     Convert(ConvertArgs),
     /// Open an interactive window: orbit, rotate the lights, switch model and shading,
-    /// hot-reload shaders (controls: `kagami view --help`).
+    /// hot-reload shaders (controls: `kagami view --help`). Forward path only: the compute
+    /// path (--path compute) is offered by `render` and `bench`.
     View(ViewArgs),
     /// Time frames of a scene: GPU time from timestamps, wall time with readback, and the
     /// start-up phases (median, min, max; --json for one object).
@@ -150,6 +151,11 @@ pub struct RenderArgs {
     /// the device must support the count for colour and depth (`kagami devices`).
     #[arg(long, value_name = "N", value_parser = parse_msaa)]
     pub msaa: Option<u32>,
+    /// Shading path: forward (one pass; the fragment shader runs the light loop) or
+    /// compute (a G-buffer pass of RGBA32F targets, then the light loop in a compute
+    /// shader; single-sample, so not with --msaa; `kagami view` is forward only).
+    #[arg(long, default_value = "forward", value_name = "forward|compute", value_parser = parse_path)]
+    pub path: crate::render::RenderPath,
 }
 
 #[derive(Args, Debug, Clone)]
@@ -243,6 +249,10 @@ fn parse_msaa(s: &str) -> Result<u32, String> {
         Ok(n @ (1 | 2 | 4 | 8)) => Ok(n),
         _ => Err(format!("'{s}' is not 1, 2, 4 or 8")),
     }
+}
+
+fn parse_path(s: &str) -> Result<crate::render::RenderPath, String> {
+    s.parse()
 }
 
 fn parse_preset(s: &str) -> Result<crate::scene::presets::Preset, String> {

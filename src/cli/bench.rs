@@ -38,12 +38,19 @@ struct Report {
     scene: String,
     size: Size,
     shading: String,
+    /// forward, or compute (G-buffer pass + compute shading pass).
+    path: String,
     frames: usize,
     warmup: u32,
     triangles: u64,
     lights: usize,
-    /// Timestamps around the forward pass; null on a device without timestamps.
+    /// Timestamps around the frame's passes (forward: the forward pass; compute: the
+    /// G-buffer and shading passes); null on a device without timestamps.
     gpu_ms: Option<Summary>,
+    /// The compute path's parts of gpu_ms: the G-buffer pass, and the shading pass with
+    /// its barriers; null on the forward path.
+    gpu_gbuffer_ms: Option<Summary>,
+    gpu_shade_ms: Option<Summary>,
     /// Timestamps around the copy of the frame into host memory.
     gpu_copy_ms: Option<Summary>,
     /// Wall time of a whole frame, readback to host memory and conversion to f32 included.
@@ -103,11 +110,14 @@ fn report(ctx: &crate::render::Context, name: &str, scene: &Scene, settings: &Fr
         scene: name.to_string(),
         size: Size { width: settings.width, height: settings.height },
         shading: format!("{:?}", settings.shading).to_lowercase(),
+        path: settings.path.name().to_string(),
         frames: r.frame_ms.len(),
         warmup: args.warmup,
         triangles: r.triangles,
         lights: scene.lights.len().min(MAX_LIGHTS),
         gpu_ms: Summary::of(&r.gpu_ms),
+        gpu_gbuffer_ms: Summary::of(&r.gpu_gbuffer_ms),
+        gpu_shade_ms: Summary::of(&r.gpu_shade_ms),
         gpu_copy_ms: Summary::of(&r.gpu_copy_ms),
         frame_ms,
         convert_ms: Summary::of(&r.convert_ms).unwrap_or_default(),
@@ -126,6 +136,7 @@ fn load_average() -> Option<[f64; 3]> {
 fn print_table(r: &Report) {
     println!("device:   {} ({})", r.device, r.device_kind);
     println!("scene:    {}, {}x{}, {} shading, {} triangles, {} lights", r.scene, r.size.width, r.size.height, r.shading, r.triangles, r.lights);
+    println!("path:     {}", r.path);
     println!("frames:   {} measured after {} warm-up", r.frames, r.warmup);
     let s = &r.startup_ms;
     println!(
@@ -140,6 +151,10 @@ fn print_table(r: &Report) {
     match (&r.gpu_ms, &r.gpu_copy_ms) {
         (Some(g), Some(c)) => {
             row("GPU pass (timestamps)", g);
+            if let (Some(gb), Some(sh)) = (&r.gpu_gbuffer_ms, &r.gpu_shade_ms) {
+                row("  G-buffer pass", gb);
+                row("  compute shading pass", sh);
+            }
             row("GPU copy to host", c);
         }
         _ => println!("GPU: the device has no timestamps"),

@@ -2,7 +2,7 @@
 
 use super::args::{ConvertArgs, DevicesArgs, InspectArgs, RenderArgs};
 use super::{with_context, Failure};
-use crate::render::{self, ColorMode, FrameSettings};
+use crate::render::{self, ColorMode, FrameSettings, RenderPath};
 use crate::scene::{self, Scene, Texture, TextureUsage};
 use crate::vk::ColorFormat;
 use std::sync::Arc;
@@ -70,7 +70,12 @@ pub fn resolve(args: &RenderArgs) -> Result<Resolved, Failure> {
     let (width, height) = args.size.unwrap_or(scene::presets::BOOK_SIZE);
     let target = args.target.unwrap_or(if args.exr.is_some() { ColorFormat::Rgba32f } else { ColorFormat::Rgba16f });
     let samples = args.msaa.unwrap_or(1);
-    Ok(Resolved { scene, settings: FrameSettings { shading, color, width, height, target, specialize: !args.no_specialize, samples } })
+    if args.path == RenderPath::Compute && samples > 1 {
+        return Err(Failure::bad_input(format!(
+            "--path compute shades one sample per pixel and cannot be combined with --msaa {samples}: use --path forward --msaa {samples}, or --path compute without --msaa"
+        )));
+    }
+    Ok(Resolved { scene, settings: FrameSettings { shading, color, width, height, target, specialize: !args.no_specialize, samples, path: args.path } })
 }
 
 /// Builds the scene that `args` describe, preset and overrides applied.
@@ -151,6 +156,7 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
         if args.stats {
             println!("device:    {} ({}, {})", ctx.device.info.name, ctx.device.info.kind, ctx.device_reason);
             println!("frame:     {}x{} {:?} shading, {:?} colour, {:?} target", settings.width, settings.height, settings.shading, color, target);
+            println!("path:      {}", path_description(settings.path));
             println!("instance:  {:8.2} ms", ctx.instance_ms);
             println!("device:    {:8.2} ms", ctx.device_ms);
             println!("pipelines: {:8.2} ms  built: {}", stats.pipelines_ms, stats.pipelines_built.join(", "));
@@ -166,11 +172,27 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
             println!("readback:  {:8.2} ms", stats.readback_ms);
             let (allocated, reserved) = stats.gpu_memory;
             println!("memory:    {allocated} bytes allocated on the device, in {reserved} bytes of memory blocks (target, textures, meshes, uniforms)");
+            if settings.path == RenderPath::Compute {
+                println!("           of which G-buffer: {} bytes ({} bytes per pixel)", stats.gbuffer_bytes, render::compute::GBUFFER_BYTES_PER_PIXEL);
+            }
             println!("encode:    {encode_ms:8.2} ms");
             println!("total:     {:8.2} ms", render::ms(t_start, Instant::now()));
         }
         Ok(())
     })
+}
+
+/// What `--stats` says of the path's passes.
+fn path_description(path: RenderPath) -> String {
+    match path {
+        RenderPath::Forward => "forward (one pass: mesh.frag samples the material and runs the light loop)".into(),
+        RenderPath::Compute => format!(
+            "compute (G-buffer pass: gbuffer.frag into {} RGBA32F targets, {} bytes per pixel; then the light loop in a compute pass, shade.glsl, {g}x{g} workgroups)",
+            render::gpu::GBUFFER_TARGETS,
+            render::compute::GBUFFER_BYTES_PER_PIXEL,
+            g = render::gpu::SHADE_GROUP_SIZE
+        ),
+    }
 }
 
 pub fn devices(args: &DevicesArgs) -> Result<(), Failure> {

@@ -79,6 +79,8 @@ const HELP_TEXT: &str = concat!(
     "presented frame; --script FILE replays input at given frames. In --frames mode the\n",
     "resident memory (VmRSS) is printed every 100 frames, and frame-time medians at\n",
     "exit. With --validation any validation message makes the exit status 3.\n\n",
+    "The window draws with the forward pass only; the compute-shaded path (--path compute)\n",
+    "is offered by `kagami render` and `kagami bench`.\n\n",
     "Script commands (one per line: `at FRAME COMMAND`, # starts a comment):\n",
     "  orbit YAW PITCH     orbit the camera about its target (degrees)\n",
     "  dolly FACTOR        multiply the camera's distance to its target\n",

@@ -1,11 +1,12 @@
 //! The benchmark loop behind `kagami bench`: start-up phases timed once, then warm-up
 //! frames, then measured frames. Each frame does what a frame dump pays for: update
 //! the uniforms, record the pass between timestamps, copy the colour image to host
-//! memory, submit and wait, and convert the pixels to f32.
+//! memory, submit and wait, and convert the pixels to f32. On the compute path the pass
+//! is the G-buffer pass and the shading pass together, with a timestamp between them.
 
-use super::{ms, record_draws, Context, FrameData, FrameSettings, Renderer, Result, SceneResources, VariantKey, CLEAR_COLOR};
+use super::{ms, offscreen_target, record_frame, Context, FrameData, FrameSettings, RenderPath, Renderer, Result, SceneResources, VariantKey};
 use crate::scene::{DirectionalLight, Scene};
-use crate::vk::{self, OffscreenTarget, Submitter, TimestampPool};
+use crate::vk::{self, Submitter, TimestampPool};
 use ash::vk as raw;
 use glam::Vec3;
 use std::time::Instant;
@@ -57,8 +58,13 @@ pub struct BenchConfig {
 #[derive(Clone, Debug, Default)]
 pub struct BenchResult {
     pub startup: Startup,
-    /// Timestamp delta around the forward pass (clear, draws, end of rendering).
+    /// Timestamp delta around the frame's passes: the forward pass (clear, draws, end of
+    /// rendering), or the G-buffer pass and the compute shading pass.
     pub gpu_ms: Vec<f64>,
+    /// The compute path's two parts of `gpu_ms`: the G-buffer pass, then the shading pass
+    /// (its barriers included). Empty on the forward path.
+    pub gpu_gbuffer_ms: Vec<f64>,
+    pub gpu_shade_ms: Vec<f64>,
     /// Timestamp delta of the copy into the host-visible readback buffer.
     pub gpu_copy_ms: Vec<f64>,
     /// Wall time of the whole frame: uniforms, recording, submit, wait, conversion to f32.
@@ -97,11 +103,37 @@ pub fn hemisphere_lights(n: usize) -> Vec<DirectionalLight> {
         .collect()
 }
 
-/// Timestamp slots of one frame.
+/// Timestamp slots of one frame. TS_GBUFFER_END, between the compute path's two passes,
+/// exists on that path only (a query that is reset but never written cannot be read).
 const TS_BEGIN: u32 = 0;
 const TS_PASS_END: u32 = 1;
 const TS_COPY_END: u32 = 2;
-const TS_COUNT: u32 = 3;
+const TS_GBUFFER_END: u32 = 3;
+
+/// Timestamps a frame on `path` writes.
+fn timestamp_count(path: RenderPath) -> u32 {
+    match path {
+        RenderPath::Forward => 3,
+        RenderPath::Compute => 4,
+    }
+}
+
+/// The stage the pass-end timestamp waits for: the last pass is graphics on the forward
+/// path, compute on the other.
+fn pass_end_stage(path: RenderPath) -> raw::PipelineStageFlags2 {
+    match path {
+        RenderPath::Forward => raw::PipelineStageFlags2::ALL_GRAPHICS,
+        RenderPath::Compute => raw::PipelineStageFlags2::COMPUTE_SHADER,
+    }
+}
+
+/// GPU milliseconds of one frame: the passes, the copy, and on the compute path the
+/// G-buffer and shading parts of the passes.
+struct GpuTimes {
+    pass: f64,
+    copy: f64,
+    split: Option<(f64, f64)>,
+}
 
 /// Builds everything `scene` needs, then runs `cfg.warmup` unmeasured and `cfg.frames`
 /// measured frames. `instance` and `device` of the start-up come from `ctx`.
@@ -119,14 +151,17 @@ pub fn run(ctx: &Context, scene: &Scene, settings: &FrameSettings, cfg: BenchCon
     let mut submitter = Submitter::new(device)?;
     let res = SceneResources::upload(device, &mut submitter, scene, renderer.material_layout(), settings.color)?;
     let mut frame = FrameData::new(device, &renderer, scene.instances.len())?;
-    let target = OffscreenTarget::with_samples(device, settings.width, settings.height, settings.target, settings.samples)?;
-    let timestamps = if device.info.timestamps { Some(TimestampPool::new(device, TS_COUNT)?) } else { None };
+    let (target, mut compute) = offscreen_target(device, &renderer, settings)?;
+    let timestamps = if device.info.timestamps { Some(TimestampPool::new(device, timestamp_count(settings.path))?) } else { None };
     let t2 = Instant::now();
-    out.startup.pipelines = ms(t0, t1);
+    if let Some(pass) = &mut compute {
+        pass.prepare(key, scene, settings.specialize)?;
+    }
+    out.startup.pipelines = ms(t0, t1) + ms(t2, Instant::now());
     out.startup.upload = ms(t1, t2);
 
     let mut last_frame = None;
-    let mut one_frame = || -> Result<(Option<(f64, f64)>, f64, f64)> {
+    let mut one_frame = || -> Result<(Option<GpuTimes>, f64, f64)> {
         let start = Instant::now();
         frame.update(scene, settings.width, settings.height)?;
         submitter.run(|rec| {
@@ -134,11 +169,14 @@ pub fn run(ctx: &Context, scene: &Scene, settings: &FrameSettings, cfg: BenchCon
                 rec.reset_queries(q);
                 rec.write_timestamp(q, raw::PipelineStageFlags2::TOP_OF_PIPE, TS_BEGIN);
             }
-            target.begin(rec, CLEAR_COLOR);
-            record_draws(rec, &renderer, key, &frame, scene, &res).map_err(|e| vk::Error::Other(e.to_string()))?;
-            target.end(rec);
+            let between = |rec: &mut vk::CommandRecorder| {
+                if let Some(q) = &timestamps {
+                    rec.write_timestamp(q, raw::PipelineStageFlags2::ALL_GRAPHICS, TS_GBUFFER_END);
+                }
+            };
+            record_frame(rec, &renderer, compute.as_ref(), key, &frame, scene, &res, &target, between).map_err(|e| vk::Error::Other(e.to_string()))?;
             if let Some(q) = &timestamps {
-                rec.write_timestamp(q, raw::PipelineStageFlags2::ALL_GRAPHICS, TS_PASS_END);
+                rec.write_timestamp(q, pass_end_stage(settings.path), TS_PASS_END);
             }
             target.copy_to_host(rec);
             if let Some(q) = &timestamps {
@@ -157,7 +195,8 @@ pub fn run(ctx: &Context, scene: &Scene, settings: &FrameSettings, cfg: BenchCon
             Some(q) => {
                 let ticks = q.read()?;
                 let t = |a: u32, b: u32| q.elapsed_ms(&ticks, a as usize, b as usize);
-                Some((t(TS_BEGIN, TS_PASS_END), t(TS_PASS_END, TS_COPY_END)))
+                let split = (settings.path == RenderPath::Compute).then(|| (t(TS_BEGIN, TS_GBUFFER_END), t(TS_GBUFFER_END, TS_PASS_END)));
+                Some(GpuTimes { pass: t(TS_BEGIN, TS_PASS_END), copy: t(TS_PASS_END, TS_COPY_END), split })
             }
             None => None,
         };
@@ -173,9 +212,13 @@ pub fn run(ctx: &Context, scene: &Scene, settings: &FrameSettings, cfg: BenchCon
         if i < cfg.warmup {
             continue;
         }
-        if let Some((pass, copy)) = gpu {
-            out.gpu_ms.push(pass);
-            out.gpu_copy_ms.push(copy);
+        if let Some(g) = gpu {
+            out.gpu_ms.push(g.pass);
+            out.gpu_copy_ms.push(g.copy);
+            if let Some((gbuffer, shade)) = g.split {
+                out.gpu_gbuffer_ms.push(gbuffer);
+                out.gpu_shade_ms.push(shade);
+            }
         }
         out.frame_ms.push(wall);
         out.convert_ms.push(convert);

@@ -19,7 +19,24 @@ pub const BINDING_OCCLUSION: u32 = 4;
 pub const BINDING_EMISSIVE: u32 = 5;
 pub const MAX_LIGHTS: usize = 64;
 
-/// Specialization constant ids (mesh.frag).
+/// The compute path's G-buffer: each number is the G-buffer pass's output location and
+/// the shading pass's storage-image binding in SET_GBUFFER (bindings.glsl says what each
+/// target holds).
+pub const GBUFFER_NORMAL: u32 = 0;
+pub const GBUFFER_VIEW: u32 = 1;
+pub const GBUFFER_ALBEDO: u32 = 2;
+pub const GBUFFER_EMISSIVE: u32 = 3;
+pub const GBUFFER_TARGETS: usize = 4;
+/// Every G-buffer target is RGBA32F: the shading pass reads the fp32 values the forward
+/// pass would have shaded, unrounded.
+pub const GBUFFER_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
+/// The shading pass's set: the G-buffer, then the colour target it writes.
+pub const SET_GBUFFER: u32 = 1;
+pub const BINDING_SHADE_OUTPUT: u32 = 4;
+/// Pixels per side of the shading pass's workgroups (local_size_x and _y).
+pub const SHADE_GROUP_SIZE: u32 = 8;
+
+/// Specialization constant ids (specialization.glsl).
 pub const SPEC_SHADING_MODEL: u32 = 0;
 pub const SPEC_OUTPUT_MAX: u32 = 1;
 pub const SPEC_HAS_ALBEDO_MAP: u32 = 2;
@@ -28,6 +45,8 @@ pub const SPEC_HAS_METALLIC_SMOOTH_MAP: u32 = 4;
 pub const SPEC_LIGHT_COUNT: u32 = 5;
 pub const SPEC_HAS_OCCLUSION_MAP: u32 = 6;
 pub const SPEC_HAS_EMISSIVE_MAP: u32 = 7;
+/// The clear colour, r g b a (CLEAR_COLOR), which the shading pass writes where nothing was drawn.
+pub const SPEC_CLEAR_COLOR: [u32; 4] = [8, 9, 10, 11];
 
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]

@@ -1,7 +1,9 @@
-//! The frame: pipelines per material variant, the forward pass, and targets.
-//! Headless and windowed rendering differ only in the target they draw into.
+//! The frame: pipelines per material variant, the forward pass (or the compute path's
+//! G-buffer and shading passes), and targets. Headless and windowed rendering differ
+//! only in the target they draw into.
 
 pub mod bench;
+pub mod compute;
 pub mod gpu;
 pub mod present;
 mod resources;
@@ -62,6 +64,37 @@ pub fn ms(a: Instant, b: Instant) -> f64 {
     (b - a).as_secs_f64() * 1e3
 }
 
+/// How a frame is shaded.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum RenderPath {
+    /// One pass: the fragment shader samples the material and runs the light loop.
+    #[default]
+    Forward,
+    /// A G-buffer pass (the fragment shader stores the shading inputs) and a compute pass
+    /// that runs the light loop once per pixel (`compute`). Single-sample, offscreen.
+    Compute,
+}
+
+impl RenderPath {
+    pub fn name(self) -> &'static str {
+        match self {
+            RenderPath::Forward => "forward",
+            RenderPath::Compute => "compute",
+        }
+    }
+}
+
+impl std::str::FromStr for RenderPath {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        match s {
+            "forward" => Ok(RenderPath::Forward),
+            "compute" => Ok(RenderPath::Compute),
+            _ => Err(format!("'{s}' is not forward or compute")),
+        }
+    }
+}
+
 /// What decides a pipeline: one pipeline is built per distinct key the scene uses.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct VariantKey {
@@ -69,17 +102,19 @@ pub struct VariantKey {
     pub target: ColorFormat,
     /// Rasterization samples per pixel (1: no MSAA).
     pub samples: u32,
+    /// Forward: the key's graphics pipelines shade. Compute: they fill the G-buffer.
+    pub path: RenderPath,
 }
 
 impl VariantKey {
-    /// A single-sample key.
+    /// A single-sample forward key.
     pub fn new(shading: ShadingModel, target: ColorFormat) -> VariantKey {
-        VariantKey { shading, target, samples: 1 }
+        VariantKey { shading, target, samples: 1, path: RenderPath::Forward }
     }
 
     /// The key a frame with `settings` is drawn with.
     pub fn of(settings: &FrameSettings) -> VariantKey {
-        VariantKey { shading: settings.shading, target: settings.target, samples: settings.samples }
+        VariantKey { shading: settings.shading, target: settings.target, samples: settings.samples, path: settings.path }
     }
 }
 
@@ -143,6 +178,10 @@ impl PipelineKey {
             (gpu::SPEC_LIGHT_COUNT, lights as u32),
             (gpu::SPEC_HAS_OCCLUSION_MAP, m.occlusion_map as u32),
             (gpu::SPEC_HAS_EMISSIVE_MAP, m.emissive_map as u32),
+            (gpu::SPEC_CLEAR_COLOR[0], CLEAR_COLOR[0].to_bits()),
+            (gpu::SPEC_CLEAR_COLOR[1], CLEAR_COLOR[1].to_bits()),
+            (gpu::SPEC_CLEAR_COLOR[2], CLEAR_COLOR[2].to_bits()),
+            (gpu::SPEC_CLEAR_COLOR[3], CLEAR_COLOR[3].to_bits()),
         ])
     }
 
@@ -151,7 +190,11 @@ impl PipelineKey {
         let maps: Vec<&str> = [(m.albedo_map, "t0"), (m.normal_map, "t1"), (m.metallic_smooth_map, "t2"), (m.occlusion_map, "t3"), (m.emissive_map, "t4")].iter().filter(|(on, _)| *on).map(|(_, n)| *n).collect();
         let lights = self.lights.map_or("n lights (loop)".to_string(), |n| format!("{n} lights"));
         let msaa = if self.frame.samples > 1 { format!(" msaa {}", self.frame.samples) } else { String::new() };
-        format!("{}/{:?}{msaa} maps [{}] {lights}", self.frame.shading.name(), self.frame.target, maps.join(" "))
+        match self.frame.path {
+            RenderPath::Forward => format!("{}/{:?}{msaa} maps [{}] {lights}", self.frame.shading.name(), self.frame.target, maps.join(" ")),
+            // The G-buffer pass has no light loop and does not write the target.
+            RenderPath::Compute => format!("gbuffer {} maps [{}]", self.frame.shading.name(), maps.join(" ")),
+        }
     }
 }
 
@@ -168,6 +211,8 @@ pub struct FrameSettings {
     pub specialize: bool,
     /// MSAA samples per pixel: 1 (off), 2, 4 or 8, as the device supports.
     pub samples: u32,
+    /// Forward, or the G-buffer + compute shading path (single-sample only).
+    pub path: RenderPath,
 }
 
 /// Timings of a rendered frame, for `--stats`.
@@ -182,6 +227,8 @@ pub struct FrameStats {
     /// Device memory in live allocations and in the allocator's blocks once the scene,
     /// the target and the uniforms exist.
     pub gpu_memory: (u64, u64),
+    /// Of that, the compute path's G-buffer images (0 on the forward path).
+    pub gbuffer_bytes: u64,
     pub upload: UploadStats,
 }
 
@@ -193,6 +240,8 @@ pub struct Renderer {
     pipeline_layout: PipelineLayout,
     vertex: ShaderModule,
     fragment: ShaderModule,
+    /// The compute path's G-buffer fragment stage, loaded when a compute key is first built.
+    gbuffer_fragment: Option<ShaderModule>,
     pipelines: HashMap<PipelineKey, GraphicsPipeline>,
 }
 
@@ -208,7 +257,8 @@ impl Renderer {
             device,
             &[
                 LayoutBinding { binding: gpu::BINDING_MODEL_CB, ty: raw::DescriptorType::UNIFORM_BUFFER_DYNAMIC, stages: vf },
-                LayoutBinding { binding: gpu::BINDING_LIGHT_CB, ty: raw::DescriptorType::UNIFORM_BUFFER, stages: vf },
+                // The compute path's shading pass reads the lights too.
+                LayoutBinding { binding: gpu::BINDING_LIGHT_CB, ty: raw::DescriptorType::UNIFORM_BUFFER, stages: vf | raw::ShaderStageFlags::COMPUTE },
             ],
         )?;
         let fs = raw::ShaderStageFlags::FRAGMENT;
@@ -233,6 +283,7 @@ impl Renderer {
             device: device.clone(),
             vertex: shader(device, "mesh.vert")?,
             fragment: shader(device, "mesh.frag")?,
+            gbuffer_fragment: None,
             frame_layout,
             material_layout,
             pipeline_layout,
@@ -262,9 +313,15 @@ impl Renderer {
         self.build(PipelineKey::generic(key))
     }
 
-    /// The specialized pipeline an instance of `material` in `scene` is drawn with.
+    /// The specialized pipeline an instance of `material` in `scene` is drawn with. The
+    /// compute path's G-buffer pass has no light loop: one pipeline per material whatever
+    /// the light count.
     pub fn specialized_key(key: VariantKey, scene: &Scene, material: &crate::scene::Material) -> PipelineKey {
-        PipelineKey { frame: key, material: MaterialVariant::of(material), lights: Some(scene.lights.len().min(gpu::MAX_LIGHTS) as u32) }
+        let lights = match key.path {
+            RenderPath::Forward => Some(scene.lights.len().min(gpu::MAX_LIGHTS) as u32),
+            RenderPath::Compute => None,
+        };
+        PipelineKey { frame: key, material: MaterialVariant::of(material), lights }
     }
 
     /// Builds the pipelines `scene` uses: one per distinct specialized key of its
@@ -291,18 +348,30 @@ impl Renderer {
         if self.pipelines.contains_key(&key) {
             return Ok(false);
         }
+        if key.frame.path == RenderPath::Compute {
+            compute::check_samples(key.frame.samples)?;
+            if self.gbuffer_fragment.is_none() {
+                self.gbuffer_fragment = Some(shader(&self.device, "gbuffer.frag")?);
+            }
+        }
+        let target = [key.frame.target.vk()];
+        let gbuffer = [gpu::GBUFFER_FORMAT; gpu::GBUFFER_TARGETS];
+        let (fragment, color_formats): (&ShaderModule, &[raw::Format]) = match (key.frame.path, &self.gbuffer_fragment) {
+            (RenderPath::Compute, Some(g)) => (g, &gbuffer),
+            _ => (&self.fragment, &target),
+        };
         let spec = key.spec_constants();
         let attributes = gpu::vertex_attributes();
         let p = GraphicsPipeline::new(
             &self.device,
             &GraphicsPipelineDesc {
                 vertex: &self.vertex,
-                fragment: &self.fragment,
+                fragment,
                 spec: &spec,
                 layout: &self.pipeline_layout,
                 vertex_stride: gpu::VERTEX_STRIDE,
                 attributes: &attributes,
-                color_format: key.frame.target.vk(),
+                color_formats,
                 depth_format: Some(vk::target::DEPTH_FORMAT),
                 cull: raw::CullModeFlags::BACK,
                 samples: key.frame.samples,
@@ -394,6 +463,47 @@ pub fn record_draws(rec: &mut vk::CommandRecorder, renderer: &Renderer, key: Var
 /// Background colour of every frame (linear, alpha 0 marks uncovered pixels).
 pub const CLEAR_COLOR: [f32; 4] = [0.0, 0.0, 0.0, 0.0];
 
+/// The target a frame with `settings` draws into: a colour attachment for the forward
+/// pass, a storage image for the compute path (with the path's G-buffer and shading
+/// pass, whose pipeline the caller prepares).
+pub fn offscreen_target(device: &Arc<Device>, renderer: &Renderer, settings: &FrameSettings) -> Result<(OffscreenTarget, Option<compute::ComputePass>)> {
+    match settings.path {
+        RenderPath::Forward => Ok((OffscreenTarget::with_samples(device, settings.width, settings.height, settings.target, settings.samples)?, None)),
+        RenderPath::Compute => {
+            compute::check_samples(settings.samples)?;
+            let target = OffscreenTarget::for_compute(device, settings.width, settings.height, settings.target)?;
+            let pass = compute::ComputePass::new(device, renderer, &target)?;
+            Ok((target, Some(pass)))
+        }
+    }
+}
+
+/// Records the passes that leave the finished frame in `target`'s colour image, ready for
+/// `copy_to_host`: the forward pass, or with `compute` the G-buffer pass, `between` (a
+/// timestamp, say; not called on the forward path) and the shading pass.
+#[allow(clippy::too_many_arguments)]
+pub fn record_frame(
+    rec: &mut vk::CommandRecorder,
+    renderer: &Renderer,
+    compute: Option<&compute::ComputePass>,
+    key: VariantKey,
+    frame: &FrameData,
+    scene: &Scene,
+    res: &SceneResources,
+    target: &OffscreenTarget,
+    between: impl FnOnce(&mut vk::CommandRecorder),
+) -> Result<()> {
+    match compute {
+        None => {
+            target.begin(rec, CLEAR_COLOR);
+            record_draws(rec, renderer, key, frame, scene, res)?;
+            target.end(rec);
+            Ok(())
+        }
+        Some(pass) => pass.record(rec, renderer, key, frame, scene, res, target, between),
+    }
+}
+
 /// An offscreen renderer for one scene: pipelines, uploaded resources, per-frame data and
 /// the target, kept so that several frames (a benchmark, the furnace's light batches)
 /// pay the set-up once. Lights, camera and transforms may change between frames;
@@ -404,6 +514,7 @@ pub struct Offscreen {
     res: SceneResources,
     frame: FrameData,
     target: OffscreenTarget,
+    compute: Option<compute::ComputePass>,
     timestamps: Option<TimestampPool>,
     key: VariantKey,
     settings: FrameSettings,
@@ -426,12 +537,17 @@ impl Offscreen {
         let res = SceneResources::upload(device, &mut submitter, scene, renderer.material_layout(), settings.color)?;
         stats.upload = res.stats.clone();
         let frame = FrameData::new(device, &renderer, scene.instances.len())?;
-        let target = OffscreenTarget::with_samples(device, settings.width, settings.height, settings.target, settings.samples)?;
+        let (target, mut compute) = offscreen_target(device, &renderer, settings)?;
         let timestamps = if device.info.timestamps { Some(TimestampPool::new(device, 2)?) } else { None };
-        stats.pipelines_ms = ms(t0, t1);
-        stats.upload_ms = ms(t1, Instant::now());
+        let t2 = Instant::now();
+        if let Some(pass) = &mut compute {
+            stats.pipelines_built.extend(pass.prepare(key, scene, settings.specialize)?);
+            stats.gbuffer_bytes = pass.gbuffer_bytes();
+        }
+        stats.pipelines_ms = ms(t0, t1) + ms(t2, Instant::now());
+        stats.upload_ms = ms(t1, t2);
         stats.gpu_memory = device.memory_in_use();
-        Ok(Offscreen { renderer, submitter, res, frame, target, timestamps, key, settings: *settings, stats })
+        Ok(Offscreen { renderer, submitter, res, frame, target, compute, timestamps, key, settings: *settings, stats })
     }
 
     /// Draws `scene` (the one given to `new`, possibly with other lights or camera) and
@@ -443,16 +559,18 @@ impl Offscreen {
         for pk in self.renderer.prepare_scene(self.key, scene, self.settings.specialize)? {
             self.stats.pipelines_built.push(pk.describe());
         }
+        if let Some(pass) = &mut self.compute {
+            self.stats.pipelines_built.extend(pass.prepare(self.key, scene, self.settings.specialize)?);
+        }
         self.frame.update(scene, self.settings.width, self.settings.height)?;
-        let (renderer, key, frame, res, target, timestamps) = (&self.renderer, self.key, &self.frame, &self.res, &self.target, &self.timestamps);
+        let (renderer, compute, key, frame, res, target, timestamps) = (&self.renderer, self.compute.as_ref(), self.key, &self.frame, &self.res, &self.target, &self.timestamps);
         self.submitter.run(|rec| {
             if let Some(q) = timestamps {
                 rec.reset_queries(q);
                 rec.write_timestamp(q, raw::PipelineStageFlags2::TOP_OF_PIPE, 0);
             }
-            target.begin(rec, CLEAR_COLOR);
-            record_draws(rec, renderer, key, frame, scene, res).map_err(|e| vk::Error::Other(e.to_string()))?;
-            target.end_and_copy(rec);
+            record_frame(rec, renderer, compute, key, frame, scene, res, target, |_| {}).map_err(|e| vk::Error::Other(e.to_string()))?;
+            target.copy_to_host(rec);
             if let Some(q) = timestamps {
                 rec.write_timestamp(q, raw::PipelineStageFlags2::ALL_COMMANDS, 1);
             }

@@ -103,7 +103,7 @@ impl PresentPass {
                 layout: &self.layout,
                 vertex_stride: 0,
                 attributes: &[],
-                color_format: format,
+                color_formats: &[format],
                 depth_format: None,
                 cull: raw::CullModeFlags::NONE,
                 samples: 1,

@@ -11,7 +11,7 @@ pub use write::{write_csv, write_markdown};
 
 use crate::brdf::ShadingModel;
 use crate::render::bench::{self, BenchConfig, Summary};
-use crate::render::{ColorMode, Context, FrameSettings, Offscreen};
+use crate::render::{ColorMode, Context, FrameSettings, Offscreen, RenderPath};
 use crate::scene::Scene;
 use crate::vk::{ColorFormat, Readback};
 use std::time::Instant;
@@ -178,7 +178,7 @@ pub fn run(ctx: &Context, scenes: &[(String, Scene)], cfg: &ReportConfig, progre
 }
 
 fn settings(model: ShadingModel, color: ColorMode, width: u32, height: u32, target: ColorFormat, samples: u32) -> FrameSettings {
-    FrameSettings { shading: model, color, width, height, target, specialize: true, samples }
+    FrameSettings { shading: model, color, width, height, target, specialize: true, samples, path: RenderPath::Forward }
 }
 
 /// The 8×8 supersampled fp32 frame of `scene` with `model`, box-filtered to the report's size.

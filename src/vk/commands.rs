@@ -66,6 +66,16 @@ impl Drop for Submitter {
     }
 }
 
+/// A colour attachment in COLOR_ATTACHMENT_OPTIMAL, cleared to `clear` and stored.
+fn color_attachment(image: &Image, clear: [f32; 4]) -> vk::RenderingAttachmentInfo<'static> {
+    vk::RenderingAttachmentInfo::default()
+        .image_view(image.view)
+        .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
+        .load_op(vk::AttachmentLoadOp::CLEAR)
+        .store_op(vk::AttachmentStoreOp::STORE)
+        .clear_value(vk::ClearValue { color: vk::ClearColorValue { float32: clear } })
+}
+
 /// Records into a command buffer that is in the recording state.
 pub struct CommandRecorder<'a> {
     device: &'a Arc<Device>,
@@ -125,6 +135,44 @@ impl Transition {
         src_access: vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE,
         dst_stage: vk::PipelineStageFlags2::from_raw(vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS.as_raw() | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS.as_raw()),
         dst_access: vk::AccessFlags2::from_raw(vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE.as_raw() | vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_READ.as_raw()),
+    };
+    /// A G-buffer target of the compute path, whose last use (the previous frame) was a
+    /// read by the compute shading pass.
+    pub const GBUFFER_UNDEFINED_TO_COLOR: Transition = Transition {
+        from: vk::ImageLayout::UNDEFINED,
+        to: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+        src_stage: vk::PipelineStageFlags2::COMPUTE_SHADER,
+        src_access: vk::AccessFlags2::SHADER_STORAGE_READ,
+        dst_stage: vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
+        dst_access: vk::AccessFlags2::from_raw(vk::AccessFlags2::COLOR_ATTACHMENT_WRITE.as_raw() | vk::AccessFlags2::COLOR_ATTACHMENT_READ.as_raw()),
+    };
+    /// A rendered G-buffer target, made readable as a storage image by a compute shader.
+    pub const COLOR_TO_COMPUTE_READ: Transition = Transition {
+        from: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+        to: vk::ImageLayout::GENERAL,
+        src_stage: vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
+        src_access: vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
+        dst_stage: vk::PipelineStageFlags2::COMPUTE_SHADER,
+        dst_access: vk::AccessFlags2::SHADER_STORAGE_READ,
+    };
+    /// A colour target that a compute shader writes as a storage image, whose last use
+    /// (the previous frame) was the copy to host memory.
+    pub const UNDEFINED_TO_COMPUTE_WRITE: Transition = Transition {
+        from: vk::ImageLayout::UNDEFINED,
+        to: vk::ImageLayout::GENERAL,
+        src_stage: vk::PipelineStageFlags2::COPY,
+        src_access: vk::AccessFlags2::TRANSFER_READ,
+        dst_stage: vk::PipelineStageFlags2::COMPUTE_SHADER,
+        dst_access: vk::AccessFlags2::SHADER_STORAGE_WRITE,
+    };
+    /// A colour target written by a compute shader, then copied out.
+    pub const COMPUTE_WRITE_TO_TRANSFER_SRC: Transition = Transition {
+        from: vk::ImageLayout::GENERAL,
+        to: vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+        src_stage: vk::PipelineStageFlags2::COMPUTE_SHADER,
+        src_access: vk::AccessFlags2::SHADER_STORAGE_WRITE,
+        dst_stage: vk::PipelineStageFlags2::COPY,
+        dst_access: vk::AccessFlags2::TRANSFER_READ,
     };
     pub const COLOR_TO_TRANSFER_SRC: Transition = Transition {
         from: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
@@ -234,12 +282,7 @@ impl CommandRecorder<'_> {
     /// the single-sample `resolve` (in COLOR_ATTACHMENT_OPTIMAL) when rendering ends: the
     /// samples themselves are not stored.
     pub fn begin_rendering_resolved(&mut self, color: &Image, resolve: Option<&Image>, clear: [f32; 4], depth: Option<&Image>) {
-        let mut att = vk::RenderingAttachmentInfo::default()
-            .image_view(color.view)
-            .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
-            .load_op(vk::AttachmentLoadOp::CLEAR)
-            .store_op(vk::AttachmentStoreOp::STORE)
-            .clear_value(vk::ClearValue { color: vk::ClearColorValue { float32: clear } });
+        let mut att = color_attachment(color, clear);
         if let Some(r) = resolve {
             att = att
                 .store_op(vk::AttachmentStoreOp::DONT_CARE)
@@ -247,7 +290,21 @@ impl CommandRecorder<'_> {
                 .resolve_image_view(r.view)
                 .resolve_image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL);
         }
-        let color_att = [att];
+        self.begin_rendering_attachments(&[att], color, depth);
+    }
+
+    /// Begins dynamic rendering into several single-sample colour images of one size (a
+    /// G-buffer), each cleared to `clear` and stored, and optionally `depth`.
+    pub fn begin_rendering_targets(&mut self, colors: &[&Image], clear: [f32; 4], depth: Option<&Image>) {
+        let atts: Vec<_> = colors.iter().map(|c| color_attachment(c, clear)).collect();
+        if let Some(first) = colors.first() {
+            self.begin_rendering_attachments(&atts, first, depth);
+        }
+    }
+
+    /// Begins rendering over the whole of `sized` (whose size every attachment shares),
+    /// with viewport and scissor set to it.
+    fn begin_rendering_attachments(&mut self, color_att: &[vk::RenderingAttachmentInfo], sized: &Image, depth: Option<&Image>) {
         let depth_att = depth.map(|d| {
             vk::RenderingAttachmentInfo::default()
                 .image_view(d.view)
@@ -256,11 +313,11 @@ impl CommandRecorder<'_> {
                 .store_op(vk::AttachmentStoreOp::DONT_CARE)
                 .clear_value(vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 1.0, stencil: 0 } })
         });
-        let extent = vk::Extent2D { width: color.desc.width, height: color.desc.height };
+        let extent = vk::Extent2D { width: sized.desc.width, height: sized.desc.height };
         let mut info = vk::RenderingInfo::default()
             .render_area(vk::Rect2D { offset: vk::Offset2D::default(), extent })
             .layer_count(1)
-            .color_attachments(&color_att);
+            .color_attachments(color_att);
         if let Some(d) = depth_att.as_ref() {
             info = info.depth_attachment(d);
         }

@@ -51,6 +51,7 @@ impl DescriptorPool {
             vk::DescriptorType::UNIFORM_BUFFER,
             vk::DescriptorType::UNIFORM_BUFFER_DYNAMIC,
             vk::DescriptorType::STORAGE_BUFFER,
+            vk::DescriptorType::STORAGE_IMAGE,
             vk::DescriptorType::SAMPLED_IMAGE,
             vk::DescriptorType::SAMPLER,
             vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
@@ -82,6 +83,15 @@ impl DescriptorPool {
     pub fn write_sampled_image(&self, set: vk::DescriptorSet, binding: u32, image: &Image) {
         let info = [vk::DescriptorImageInfo { sampler: vk::Sampler::null(), image_view: image.view, image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL }];
         let write = [vk::WriteDescriptorSet::default().dst_set(set).dst_binding(binding).descriptor_type(vk::DescriptorType::SAMPLED_IMAGE).image_info(&info)];
+        // SAFETY: as in write_buffer.
+        unsafe { self.device.raw.update_descriptor_sets(&write, &[]) };
+    }
+
+    /// Points `binding` of `set` at `image` as a storage image (read or written by a
+    /// compute shader in the GENERAL layout).
+    pub fn write_storage_image(&self, set: vk::DescriptorSet, binding: u32, image: &Image) {
+        let info = [vk::DescriptorImageInfo { sampler: vk::Sampler::null(), image_view: image.view, image_layout: vk::ImageLayout::GENERAL }];
+        let write = [vk::WriteDescriptorSet::default().dst_set(set).dst_binding(binding).descriptor_type(vk::DescriptorType::STORAGE_IMAGE).image_info(&info)];
         // SAFETY: as in write_buffer.
         unsafe { self.device.raw.update_descriptor_sets(&write, &[]) };
     }

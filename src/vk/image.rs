@@ -42,6 +42,15 @@ impl ImageDesc {
             samples: 1,
         }
     }
+    /// A colour target that a compute shader writes (storage image) and that is then
+    /// copied out; never a render attachment.
+    pub fn storage_target(width: u32, height: u32, format: vk::Format) -> ImageDesc {
+        ImageDesc { usage: vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_SRC, ..ImageDesc::color_target(width, height, format) }
+    }
+    /// A G-buffer target: rendered into, then read by a compute shader as a storage image.
+    pub fn gbuffer_target(width: u32, height: u32, format: vk::Format) -> ImageDesc {
+        ImageDesc { usage: vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::STORAGE, ..ImageDesc::color_target(width, height, format) }
+    }
     pub fn depth_target(width: u32, height: u32, format: vk::Format) -> ImageDesc {
         ImageDesc {
             width,

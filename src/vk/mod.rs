@@ -24,7 +24,7 @@ pub use image::{Image, ImageDesc, Sampler, SamplerDesc};
 pub use instance::{Instance, InstanceDesc, MessageCounts};
 pub use pipeline::{GraphicsPipeline, GraphicsPipelineDesc, PipelineLayout, ShaderModule, SpecConstants, ComputePipeline};
 pub use query::TimestampPool;
-pub use target::{OffscreenTarget, ColorFormat, Readback};
+pub use target::{OffscreenTarget, ColorFormat, ColorWriter, Readback};
 pub use frame::{FrameSlot, Semaphore};
 pub use surface::Surface;
 pub use swapchain::{Acquired, PresentMode, Swapchain};

@@ -82,7 +82,9 @@ pub struct GraphicsPipelineDesc<'a> {
     pub layout: &'a PipelineLayout,
     pub vertex_stride: u32,
     pub attributes: &'a [VertexAttribute],
-    pub color_format: vk::Format,
+    /// One format per colour attachment, in attachment order (the fragment shader's
+    /// output locations).
+    pub color_formats: &'a [vk::Format],
     pub depth_format: Option<vk::Format>,
     pub cull: vk::CullModeFlags,
     /// Rasterization samples: 1, or 2, 4, 8 for MSAA (the attachments must match).
@@ -121,13 +123,12 @@ impl GraphicsPipeline {
             .depth_test_enable(desc.depth_format.is_some())
             .depth_write_enable(desc.depth_format.is_some())
             .depth_compare_op(vk::CompareOp::LESS);
-        let blend_att = [vk::PipelineColorBlendAttachmentState::default().color_write_mask(vk::ColorComponentFlags::RGBA)];
+        let blend_att = vec![vk::PipelineColorBlendAttachmentState::default().color_write_mask(vk::ColorComponentFlags::RGBA); desc.color_formats.len()];
         let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend_att);
         let dynamic_states = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
         let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic_states);
-        let color_formats = [desc.color_format];
         let mut rendering = vk::PipelineRenderingCreateInfo::default()
-            .color_attachment_formats(&color_formats)
+            .color_attachment_formats(desc.color_formats)
             .depth_attachment_format(desc.depth_format.unwrap_or(vk::Format::UNDEFINED));
         let info = vk::GraphicsPipelineCreateInfo::default()
             .stages(&stages)

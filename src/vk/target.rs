@@ -32,6 +32,14 @@ impl ColorFormat {
 
 pub const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
 
+/// What writes the colour image: the forward pass's colour attachment (or its MSAA
+/// resolve), or a compute shader through a storage image.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ColorWriter {
+    Attachment,
+    Compute,
+}
+
 pub struct OffscreenTarget {
     /// The single-sample colour image that is read back (the resolve target under MSAA).
     pub color: Image,
@@ -40,6 +48,7 @@ pub struct OffscreenTarget {
     pub depth: Image,
     readback: Buffer,
     pub format: ColorFormat,
+    pub writer: ColorWriter,
 }
 
 /// A frame read back to host memory: linear RGBA, f32, rows top to bottom.
@@ -58,10 +67,7 @@ impl OffscreenTarget {
     /// A target rendered with `samples` samples per pixel (1: no MSAA), resolved by
     /// averaging into the single-sample colour image at the end of the pass.
     pub fn with_samples(device: &Arc<Device>, width: u32, height: u32, format: ColorFormat, samples: u32) -> Result<OffscreenTarget> {
-        let max = device.info.max_image_dimension_2d;
-        if width == 0 || height == 0 || width > max || height > max {
-            return Err(Error::Other(format!("frame size {width}x{height} is outside 1..={max} that device '{}' allows", device.info.name)));
-        }
+        check_size(device, width, height)?;
         if !device.info.supports_samples(samples) {
             return Err(Error::Other(format!(
                 "{samples} samples per pixel: device '{}' supports {:?} for colour and depth attachments together",
@@ -75,9 +81,24 @@ impl OffscreenTarget {
             n => Some(Image::new(device, "multisampled colour target", ImageDesc::color_target_ms(width, height, format.vk(), n))?),
         };
         let depth = Image::new(device, "depth target", ImageDesc::depth_target_ms(width, height, DEPTH_FORMAT, samples))?;
-        let bytes = width as u64 * height as u64 * format.texel_bytes();
-        let readback = Buffer::new(device, "readback", bytes, vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu)?;
-        Ok(OffscreenTarget { color, color_ms, depth, readback, format })
+        let readback = readback_buffer(device, width, height, format)?;
+        Ok(OffscreenTarget { color, color_ms, depth, readback, format, writer: ColorWriter::Attachment })
+    }
+
+    /// A single-sample target whose colour image a compute shader writes (a storage image,
+    /// not an attachment); the depth image serves the pass that feeds that shader.
+    pub fn for_compute(device: &Arc<Device>, width: u32, height: u32, format: ColorFormat) -> Result<OffscreenTarget> {
+        check_size(device, width, height)?;
+        let color = Image::new(device, "colour target (storage)", ImageDesc::storage_target(width, height, format.vk()))?;
+        let depth = Image::new(device, "depth target", ImageDesc::depth_target(width, height, DEPTH_FORMAT))?;
+        let readback = readback_buffer(device, width, height, format)?;
+        Ok(OffscreenTarget { color, color_ms: None, depth, readback, format, writer: ColorWriter::Compute })
+    }
+
+    /// Makes the colour image of a `for_compute` target writable by the compute shader
+    /// (contents discarded).
+    pub fn begin_compute(&self, rec: &mut CommandRecorder) {
+        rec.transition(&self.color, Transition::UNDEFINED_TO_COMPUTE_WRITE);
     }
 
     /// Samples per pixel of the pass.
@@ -121,7 +142,11 @@ impl OffscreenTarget {
     /// Records the copy of the rendered colour image into the readback buffer (the second
     /// half of `end_and_copy`).
     pub fn copy_to_host(&self, rec: &mut CommandRecorder) {
-        rec.transition(&self.color, Transition::COLOR_TO_TRANSFER_SRC);
+        let t = match self.writer {
+            ColorWriter::Attachment => Transition::COLOR_TO_TRANSFER_SRC,
+            ColorWriter::Compute => Transition::COMPUTE_WRITE_TO_TRANSFER_SRC,
+        };
+        rec.transition(&self.color, t);
         rec.copy_image_to_buffer(&self.color, &self.readback);
         rec.memory_barrier(vk::PipelineStageFlags2::COPY, vk::AccessFlags2::TRANSFER_WRITE, vk::PipelineStageFlags2::HOST, vk::AccessFlags2::HOST_READ);
     }
@@ -135,6 +160,20 @@ impl OffscreenTarget {
         };
         Ok(Readback { width: self.width(), height: self.height(), rgba })
     }
+}
+
+fn check_size(device: &Device, width: u32, height: u32) -> Result<()> {
+    let max = device.info.max_image_dimension_2d;
+    if width == 0 || height == 0 || width > max || height > max {
+        return Err(Error::Other(format!("frame size {width}x{height} is outside 1..={max} that device '{}' allows", device.info.name)));
+    }
+    Ok(())
+}
+
+/// The host-visible buffer a `width`×`height` frame of `format` is copied into.
+fn readback_buffer(device: &Arc<Device>, width: u32, height: u32, format: ColorFormat) -> Result<Buffer> {
+    let bytes = width as u64 * height as u64 * format.texel_bytes();
+    Buffer::new(device, "readback", bytes, vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu)
 }
 
 /// Converts native-endian f16 bytes to f32. Through `half`'s slice conversion, which

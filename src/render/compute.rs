@@ -1,0 +1,148 @@
+//! The compute-shaded path. A G-buffer pass draws the scene with the forward pass's vertex
+//! stage, rasterization and depth test, and a fragment stage (gbuffer.frag) that stores
+//! each pixel's shading inputs in RGBA32F targets instead of shading them; its pipelines,
+//! one per material variant, are built by `Renderer` like the forward ones. Then a compute
+//! pass (shade_f16.comp or shade_f32.comp, by target format) runs the light loop once
+//! per pixel and writes the colour target as a storage image. Both stages share their
+//! GLSL with mesh.frag (surface.glsl, lighting.glsl), so the frame equals the forward one.
+
+use super::{gpu, record_draws, Error, FrameData, PipelineKey, Renderer, Result, SceneResources, VariantKey};
+use crate::scene::Scene;
+use crate::vk::{self, CommandRecorder, ComputePipeline, DescriptorPool, DescriptorSetLayout, Device, Image, ImageDesc, LayoutBinding, OffscreenTarget, PipelineLayout, Transition};
+use ash::vk as raw;
+use std::collections::HashMap;
+use std::sync::Arc;
+
+/// What every G-buffer target is cleared to: a zero coverage marker (GBUFFER_COVERED in
+/// bindings.glsl is 1) tells the shading pass that no triangle covered the pixel.
+const GBUFFER_CLEAR: [f32; 4] = [0.0; 4];
+
+/// Bytes of G-buffer per pixel: four RGBA32F texels.
+pub const GBUFFER_BYTES_PER_PIXEL: u64 = gpu::GBUFFER_TARGETS as u64 * 16;
+
+/// The compute path shades one sample per pixel: MSAA would need the G-buffer per sample
+/// and a resolve after shading, which this path does not have.
+pub fn check_samples(samples: u32) -> Result<()> {
+    if samples > 1 {
+        return Err(Error::Unsupported(format!(
+            "the compute path (--path compute) shades one sample per pixel; --msaa {samples} needs --path forward"
+        )));
+    }
+    Ok(())
+}
+
+/// The shading pass and the G-buffer it reads, for one target.
+pub struct ComputePass {
+    device: Arc<Device>,
+    module: vk::ShaderModule,
+    _set_layout: DescriptorSetLayout,
+    layout: PipelineLayout,
+    pipelines: HashMap<PipelineKey, ComputePipeline>,
+    /// The shading pipeline of the scene as last prepared.
+    current: Option<PipelineKey>,
+    gbuffer: Vec<Image>,
+    _pool: DescriptorPool,
+    set: raw::DescriptorSet,
+    width: u32,
+    height: u32,
+}
+
+impl ComputePass {
+    /// The shading pass's shader and layout for `target`'s format, and a G-buffer of its
+    /// size, bound with the target's colour image in the pass's descriptor set.
+    pub fn new(device: &Arc<Device>, renderer: &Renderer, target: &OffscreenTarget) -> Result<ComputePass> {
+        check_samples(target.samples())?;
+        if target.writer != vk::ColorWriter::Compute {
+            return Err(Error::Unsupported("the compute path needs a target made with OffscreenTarget::for_compute".into()));
+        }
+        let name = match target.format {
+            vk::ColorFormat::Rgba16f => "shade_f16.comp",
+            vk::ColorFormat::Rgba32f => "shade_f32.comp",
+        };
+        let module = super::shader(device, name)?;
+        let cs = raw::ShaderStageFlags::COMPUTE;
+        let storage = |binding| LayoutBinding { binding, ty: raw::DescriptorType::STORAGE_IMAGE, stages: cs };
+        let bindings = [storage(gpu::GBUFFER_NORMAL), storage(gpu::GBUFFER_VIEW), storage(gpu::GBUFFER_ALBEDO), storage(gpu::GBUFFER_EMISSIVE), storage(gpu::BINDING_SHADE_OUTPUT)];
+        let set_layout = DescriptorSetLayout::new(device, &bindings)?;
+        // Set 0 is the frame's set (LightCb); no push constants.
+        let layout = PipelineLayout::new(device, &[&renderer.frame_layout, &set_layout], 0, cs)?;
+
+        let (width, height) = (target.width(), target.height());
+        let names = ["G-buffer normal", "G-buffer view", "G-buffer albedo", "G-buffer emissive"];
+        let gbuffer = names.iter().map(|n| Image::new(device, n, ImageDesc::gbuffer_target(width, height, gpu::GBUFFER_FORMAT))).collect::<vk::Result<Vec<_>>>()?;
+        let pool = DescriptorPool::new(device, 1, bindings.len() as u32)?;
+        let set = pool.allocate(&set_layout)?;
+        for (binding, image) in [gpu::GBUFFER_NORMAL, gpu::GBUFFER_VIEW, gpu::GBUFFER_ALBEDO, gpu::GBUFFER_EMISSIVE].into_iter().zip(&gbuffer) {
+            pool.write_storage_image(set, binding, image);
+        }
+        pool.write_storage_image(set, gpu::BINDING_SHADE_OUTPUT, &target.color);
+        Ok(ComputePass { device: device.clone(), module, _set_layout: set_layout, layout, pipelines: HashMap::new(), current: None, gbuffer, _pool: pool, set, width, height })
+    }
+
+    /// Device memory of the G-buffer images.
+    pub fn gbuffer_bytes(&self) -> u64 {
+        self.gbuffer.iter().map(|i| i.bytes).sum()
+    }
+
+    /// Makes the shading pipeline of `scene` current: its light loop unrolled for the
+    /// scene's light count (LIGHT_COUNT), or the loop over LightCb.numLights when
+    /// `specialize` is off. Returns its description when it had to be built.
+    pub fn prepare(&mut self, key: VariantKey, scene: &Scene, specialize: bool) -> Result<Option<String>> {
+        let lights = specialize.then(|| scene.lights.len().min(gpu::MAX_LIGHTS) as u32);
+        // The material maps do not reach this pass; ALL leaves their constants at the
+        // shader's defaults and keys the pipeline by frame and light count alone.
+        let pk = PipelineKey { frame: key, material: super::MaterialVariant::ALL, lights };
+        self.current = Some(pk);
+        if self.pipelines.contains_key(&pk) {
+            return Ok(None);
+        }
+        let pipeline = ComputePipeline::new(&self.device, &self.module, &pk.spec_constants(), &self.layout)?;
+        self.pipelines.insert(pk, pipeline);
+        Ok(Some(describe(&pk)))
+    }
+
+    /// Records the G-buffer pass into the G-buffer and `target`'s depth, then `between`
+    /// (a timestamp, say), then the shading pass into `target`'s colour image, which it
+    /// leaves for `OffscreenTarget::copy_to_host`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn record(
+        &self,
+        rec: &mut CommandRecorder,
+        renderer: &Renderer,
+        key: VariantKey,
+        frame: &FrameData,
+        scene: &Scene,
+        res: &SceneResources,
+        target: &OffscreenTarget,
+        between: impl FnOnce(&mut CommandRecorder),
+    ) -> Result<()> {
+        let pipeline = self.current.and_then(|k| self.pipelines.get(&k)).ok_or_else(|| Error::Unsupported("the compute path's shading pipeline was not prepared".into()))?;
+        for image in &self.gbuffer {
+            rec.transition(image, Transition::GBUFFER_UNDEFINED_TO_COLOR);
+        }
+        rec.transition(&target.depth, Transition::UNDEFINED_TO_DEPTH);
+        let colors: Vec<&Image> = self.gbuffer.iter().collect();
+        rec.begin_rendering_targets(&colors, GBUFFER_CLEAR, Some(&target.depth));
+        record_draws(rec, renderer, key, frame, scene, res)?;
+        rec.end_rendering();
+        between(rec);
+
+        for image in &self.gbuffer {
+            rec.transition(image, Transition::COLOR_TO_COMPUTE_READ);
+        }
+        target.begin_compute(rec);
+        rec.bind_compute_pipeline(pipeline);
+        // ModelCb's dynamic offset: any in-range value, the shading pass does not read it.
+        rec.bind_descriptor_set(raw::PipelineBindPoint::COMPUTE, &self.layout, gpu::SET_FRAME, frame.set, &[0]);
+        rec.bind_descriptor_set(raw::PipelineBindPoint::COMPUTE, &self.layout, gpu::SET_GBUFFER, self.set, &[]);
+        rec.dispatch(self.width.div_ceil(gpu::SHADE_GROUP_SIZE), self.height.div_ceil(gpu::SHADE_GROUP_SIZE), 1);
+        Ok(())
+    }
+}
+
+/// What `--stats` lists for a shading pipeline.
+fn describe(key: &PipelineKey) -> String {
+    let lights = key.lights.map_or("n lights (loop)".to_string(), |n| format!("{n} lights"));
+    let g = gpu::SHADE_GROUP_SIZE;
+    format!("shade {}/{:?} {lights} (compute, {g}x{g} groups)", key.frame.shading.name(), key.frame.target)
+}
