@@ -20,12 +20,16 @@ fn gltf_three_forms_render_identically_and_match_the_golden() {
     assert_eq!(frames[0], frames[2], ".gltf+.bin and .glb differ");
     assert!(frames[0].iter().any(|&v| v > 0.0), "the frame is empty");
 
-    // The golden, through the manifest machinery (tolerances beside the case).
+    // The golden, through the manifest machinery (tolerances beside the case), drawn by
+    // the forward pass and by the compute path.
     let manifest = dir.join("cases.json");
     let scene = paths[2].to_str().unwrap().replace('\\', "/");
     std::fs::write(
         &manifest,
-        format!(r#"[{{"name": "gltf-testgen", "args": ["{scene}", "--size", "320x240"], "max_channel_diff": 5, "max_differing_fraction": 0.001}}]"#),
+        format!(
+            r#"[{{"name": "gltf-testgen", "args": ["{scene}", "--size", "320x240"], "max_channel_diff": 5, "max_differing_fraction": 0.001}},
+               {{"name": "gltf-testgen-compute", "golden": "gltf-testgen", "args": ["{scene}", "--size", "320x240", "--path", "compute"], "max_channel_diff": 5, "max_differing_fraction": 0.001}}]"#
+        ),
     )
     .unwrap();
     let golden = repo_path("tests/golden/gltf-testgen.png");

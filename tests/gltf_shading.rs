@@ -1,5 +1,7 @@
 //! glTF occlusion and emission as the corrected model shades them: emission adds the
-//! factor; occlusion scales the ambient term only, blended by its strength.
+//! factor; occlusion scales the ambient term only, blended by its strength. The compute
+//! path (which stores both in its G-buffer) must shade every frame here as the forward
+//! pass does.
 
 mod common;
 use common::*;
@@ -45,13 +47,21 @@ fn quad_gltf(dir: &std::path::Path, name: &str, material: &str) -> std::path::Pa
     path
 }
 
+/// The centre pixel of the forward frame, after checking that the compute path draws the
+/// same frame (common::assert_paths_agree).
 fn centre(dir: &std::path::Path, gltf: &std::path::Path, extra: &[&str]) -> [f32; 4] {
-    let exr = dir.join("c.exr");
-    let png = dir.join("c.png");
-    let mut args = vec!["render", gltf.to_str().unwrap(), "--shading", "standard", "--size", "16x16", "--exr", exr.to_str().unwrap(), "--out", png.to_str().unwrap()];
-    args.extend_from_slice(extra);
-    run_ok(&args);
-    read_exr(&exr).px(8, 8)
+    let mut frames = Vec::new();
+    let mut lavapipe = false;
+    for path in ["forward", "compute"] {
+        let exr = dir.join(format!("c-{path}.exr"));
+        let png = dir.join("c.png");
+        let mut args = vec!["render", gltf.to_str().unwrap(), "--shading", "standard", "--size", "16x16", "--exr", exr.to_str().unwrap(), "--out", png.to_str().unwrap(), "--path", path, "--stats"];
+        args.extend_from_slice(extra);
+        lavapipe = ran_on_lavapipe(&String::from_utf8_lossy(&run_ok(&args).stdout));
+        frames.push(read_exr(&exr));
+    }
+    assert_paths_agree(&frames[0], &frames[1], lavapipe, &gltf.display().to_string());
+    frames[0].px(8, 8)
 }
 
 #[test]

@@ -36,3 +36,30 @@ fn golden_comparison_detects_a_change() {
     assert!(String::from_utf8_lossy(&out.stdout).contains("FAILED"));
     assert!(out_dir.join("tiny-diff.png").exists());
 }
+
+/// A case with `"golden"` compares with that case's PNG: it passes when it draws the same
+/// frame (the compute path), fails when it does not, and `--update` leaves the PNG alone.
+#[test]
+fn a_case_compares_with_the_golden_it_names() {
+    let out_dir = scratch("golden-named");
+    let manifest = out_dir.join("cases.json");
+    let tiny = r#"{"name": "tiny", "args": ["sphere", "--shading", "lambert", "--size", "32x32"], "max_channel_diff": 5, "max_differing_fraction": 0.001}"#;
+    std::fs::write(&manifest, format!("[{tiny}]")).unwrap();
+    let m = manifest.to_str().unwrap();
+    let o = out_dir.to_str().unwrap();
+    run_ok(&["golden", "--manifest", m, "--out", o, "--update"]);
+    let golden = std::fs::read(out_dir.join("tiny.png")).unwrap();
+
+    let same = r#"{"name": "tiny-compute", "golden": "tiny", "args": ["sphere", "--shading", "lambert", "--size", "32x32", "--path", "compute"], "max_channel_diff": 5, "max_differing_fraction": 0.001}"#;
+    std::fs::write(&manifest, format!("[{same}]")).unwrap();
+    let out = run_ok(&["golden", "--manifest", m, "--out", o, "--update"]);
+    assert!(String::from_utf8_lossy(&out.stdout).contains("tiny-compute (against tiny.png): ok"), "{}", String::from_utf8_lossy(&out.stdout));
+    assert!(!out_dir.join("tiny-compute.png").exists(), "--update wrote a golden for a case that borrows one");
+    assert_eq!(std::fs::read(out_dir.join("tiny.png")).unwrap(), golden, "--update rewrote another case's golden");
+
+    let other = r#"{"name": "tiny-compute", "golden": "tiny", "args": ["sphere", "--shading", "lambert", "--size", "32x32", "--path", "compute", "--light", "dir=1,0,0"], "max_channel_diff": 5, "max_differing_fraction": 0.001}"#;
+    std::fs::write(&manifest, format!("[{other}]")).unwrap();
+    let out = run(&["golden", "--manifest", m, "--out", o]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("tiny-compute (against tiny.png): FAILED"));
+}

@@ -19,6 +19,23 @@ pub struct Case {
     pub max_channel_diff: u8,
     /// Largest allowed fraction of pixels that differ at all.
     pub max_differing_fraction: f64,
+    /// The golden PNG to compare with (without `.png`), when it is another case's: a case
+    /// that must draw what another draws (the compute path against the forward pass)
+    /// shares its golden, and `--update` does not rewrite it. Default: the case's name.
+    #[serde(default)]
+    pub golden: Option<String>,
+}
+
+impl Case {
+    /// The name of the golden PNG this case compares with.
+    pub fn golden_name(&self) -> &str {
+        self.golden.as_deref().unwrap_or(&self.name)
+    }
+
+    /// Whether the golden belongs to another case (and `--update` leaves it alone).
+    pub fn borrows_golden(&self) -> bool {
+        self.golden_name() != self.name
+    }
 }
 
 /// How a frame compares with its golden.
@@ -113,9 +130,9 @@ pub fn run(args: &GoldenArgs) -> Result<(), Failure> {
             let color = settings.color;
             let (frame, _) = render::render_offscreen(ctx, &scene, &settings)?;
             let rgba = crate::output::display_rgba8(&frame, color);
-            let golden_path = dir.join(format!("{}.png", case.name));
+            let golden_path = dir.join(format!("{}.png", case.golden_name()));
             save(&args.out.join(format!("{}-actual.png", case.name)), frame.width, frame.height, &rgba)?;
-            if args.update {
+            if args.update && !case.borrows_golden() {
                 save(&golden_path, frame.width, frame.height, &rgba)?;
                 println!("{}: golden written to {}", case.name, golden_path.display());
                 continue;
@@ -130,8 +147,9 @@ pub fn run(args: &GoldenArgs) -> Result<(), Failure> {
             let diff_path = args.out.join(format!("{}-diff.png", case.name));
             save(&diff_path, frame.width, frame.height, &diff)?;
             let verdict = if cmp.passes(case) { "ok" } else { "FAILED" };
+            let against = if case.borrows_golden() { format!(" (against {}.png)", case.golden_name()) } else { String::new() };
             println!(
-                "{}: {verdict}: max channel diff {}/255 (allowed {}), {} of {} pixels differ ({:.4}%, allowed {:.4}%); diff image {}",
+                "{}{against}: {verdict}: max channel diff {}/255 (allowed {}), {} of {} pixels differ ({:.4}%, allowed {:.4}%); diff image {}",
                 case.name,
                 cmp.max_channel_diff,
                 case.max_channel_diff,

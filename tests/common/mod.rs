@@ -71,3 +71,37 @@ pub fn read_exr(path: &Path) -> Frame {
     let f = kagami::output::read_exr(path).expect("EXR readable");
     Frame { width: f.width, height: f.height, rgba: f.rgba }
 }
+
+/// Whether `kagami render --stats` output says the frame ran on lavapipe (llvmpipe).
+pub fn ran_on_lavapipe(stats: &str) -> bool {
+    stats.lines().any(|l| l.starts_with("device:") && l.contains("llvmpipe"))
+}
+
+/// How far the compute path may be from the forward pass, value by value, on a device
+/// other than lavapipe. Both paths run the same GLSL (surface.glsl, lighting.glsl) on the
+/// same fp32 inputs: the G-buffer stores them unrounded (RGBA32F), and the light loop,
+/// emission, ambient, NaN guard and clamp come in the same order. What a driver may still
+/// do differently in two pipelines is contract a multiply and an add into an fma (SPIR-V
+/// allows it without NoContraction), which changes a result by an ulp or so per
+/// operation: 1e-5 relative is about 80 fp32 ulps, room for a chain of them through the
+/// BRDF and a 64-light sum; the absolute 1e-7 covers values that cancel to near zero.
+pub const COMPUTE_PATH_REL: f32 = 1e-5;
+pub const COMPUTE_PATH_ABS: f32 = 1e-7;
+
+/// Checks a compute-path frame against the forward frame: bitwise equal on lavapipe
+/// (measured: one LLVM back end compiles both pipelines with the same code for the shared
+/// functions), within COMPUTE_PATH_REL elsewhere. Returns the largest absolute difference.
+pub fn assert_paths_agree(forward: &Frame, compute: &Frame, lavapipe: bool, what: &str) -> f32 {
+    assert_eq!((forward.width, forward.height), (compute.width, compute.height), "{what}: sizes differ");
+    let mut worst = 0.0f32;
+    for (i, (f, c)) in forward.rgba.iter().zip(&compute.rgba).enumerate() {
+        let d = (f - c).abs();
+        worst = worst.max(d);
+        if lavapipe {
+            assert!(f.to_bits() == c.to_bits(), "{what}: value {i} (pixel {}): forward {f:e}, compute {c:e}: not bitwise equal on lavapipe", i / 4);
+        } else {
+            assert!(d <= COMPUTE_PATH_REL * f.abs().max(c.abs()) + COMPUTE_PATH_ABS, "{what}: value {i} (pixel {}): forward {f:e}, compute {c:e}", i / 4);
+        }
+    }
+    worst
+}
