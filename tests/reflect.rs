@@ -20,6 +20,10 @@ mod op {
     pub const NAME: u32 = 5;
     pub const MEMBER_NAME: u32 = 6;
     pub const ENTRY_POINT: u32 = 15;
+    pub const EXECUTION_MODE: u32 = 16;
+    pub const EXECUTION_MODE_ID: u32 = 331;
+    pub const SPEC_CONSTANT_TRUE: u32 = 48;
+    pub const SPEC_CONSTANT_FALSE: u32 = 49;
     pub const TYPE_BOOL: u32 = 20;
     pub const TYPE_INT: u32 = 21;
     pub const TYPE_FLOAT: u32 = 22;
@@ -50,15 +54,30 @@ mod deco {
     pub const OFFSET: u32 = 35;
 }
 
+/// Execution modes: LocalSize (literal sizes, OpExecutionMode) and LocalSizeId (ids of
+/// constants, OpExecutionModeId, which glslang emits for SPIR-V 1.6).
+const MODE_LOCAL_SIZE: u32 = 17;
+const MODE_LOCAL_SIZE_ID: u32 = 38;
+/// Execution models (OpEntryPoint).
+const MODEL_VERTEX: u32 = 0;
+const MODEL_FRAGMENT: u32 = 4;
+const MODEL_GL_COMPUTE: u32 = 5;
+
 mod storage {
     pub const UNIFORM_CONSTANT: u32 = 0;
     pub const INPUT: u32 = 1;
     pub const UNIFORM: u32 = 2;
+    pub const OUTPUT: u32 = 3;
     pub const PUSH_CONSTANT: u32 = 9;
 }
 
 const DIM_2D: u32 = 1;
 const SAMPLED_WITH_SAMPLER: u32 = 1;
+/// OpTypeImage's Sampled operand of a storage image (read and written without a sampler).
+const SAMPLED_STORAGE: u32 = 2;
+/// OpTypeImage's Image Format operand (SPIR-V 3.11).
+const FORMAT_RGBA32F: u32 = 1;
+const FORMAT_RGBA16F: u32 = 2;
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Scalar {
@@ -75,7 +94,7 @@ enum Type {
     Matrix { column: u32, columns: u32 },
     Array { elem: u32, length: u32 }, // length: id of an OpConstant
     Struct { members: Vec<u32> },
-    Image { dim: u32, depth: u32, arrayed: u32, ms: u32, sampled: u32 },
+    Image { dim: u32, depth: u32, arrayed: u32, ms: u32, sampled: u32, format: u32 },
     Sampler,
     Pointer { storage: u32, pointee: u32 },
 }
@@ -92,6 +111,7 @@ type Decorations = Vec<(u32, Vec<u32>)>;
 #[derive(Default, Debug)]
 struct Module {
     execution_models: Vec<u32>,
+    execution_modes: Vec<(u32, Vec<u32>)>, // (mode, literals or ids)
     names: HashMap<u32, String>,
     member_names: HashMap<(u32, u32), String>,
     decorations: HashMap<u32, Decorations>,
@@ -132,6 +152,12 @@ impl Module {
                 op::NAME => { need(1)?; m.names.insert(o[0], literal_string(&o[1..])); }
                 op::MEMBER_NAME => { need(2)?; m.member_names.insert((o[0], o[1]), literal_string(&o[2..])); }
                 op::ENTRY_POINT => { need(1)?; m.execution_models.push(o[0]); }
+                op::EXECUTION_MODE | op::EXECUTION_MODE_ID => { need(2)?; m.execution_modes.push((o[1], o[2..].to_vec())); }
+                op::SPEC_CONSTANT_TRUE | op::SPEC_CONSTANT_FALSE => {
+                    need(2)?;
+                    m.constants.insert(o[1], (opcode == op::SPEC_CONSTANT_TRUE) as u32);
+                    m.constant_types.insert(o[1], o[0]);
+                }
                 op::TYPE_BOOL => { need(1)?; m.types.insert(o[0], Type::Scalar { kind: Scalar::Bool, width: 32 }); }
                 op::TYPE_INT => {
                     need(3)?;
@@ -142,8 +168,8 @@ impl Module {
                 op::TYPE_VECTOR => { need(3)?; m.types.insert(o[0], Type::Vector { elem: o[1], count: o[2] }); }
                 op::TYPE_MATRIX => { need(3)?; m.types.insert(o[0], Type::Matrix { column: o[1], columns: o[2] }); }
                 op::TYPE_IMAGE => {
-                    need(7)?;
-                    m.types.insert(o[0], Type::Image { dim: o[2], depth: o[3], arrayed: o[4], ms: o[5], sampled: o[6] });
+                    need(8)?;
+                    m.types.insert(o[0], Type::Image { dim: o[2], depth: o[3], arrayed: o[4], ms: o[5], sampled: o[6], format: o[7] });
                 }
                 op::TYPE_SAMPLER => { need(1)?; m.types.insert(o[0], Type::Sampler); }
                 op::TYPE_ARRAY => { need(3)?; m.types.insert(o[0], Type::Array { elem: o[1], length: o[2] }); }
@@ -362,7 +388,11 @@ fn compare_block(m: &Module, block: &Block, rust_name: &str, rust_size: usize, r
 // ---------------------------------------------------------------------------------------
 // The embedded shaders.
 
-const SHADERS: [&str; 2] = ["mesh.vert", "mesh.frag"];
+const SHADERS: [&str; 5] = ["mesh.vert", "mesh.frag", "gbuffer.frag", "shade_f16.comp", "shade_f32.comp"];
+/// The shaders that sample the material (set 1): the forward pass and the G-buffer pass.
+const MATERIAL_SHADERS: [&str; 2] = ["mesh.frag", "gbuffer.frag"];
+/// The compute path's shading passes and the target format each writes.
+const SHADE_SHADERS: [(&str, u32); 2] = [("shade_f16.comp", FORMAT_RGBA16F), ("shade_f32.comp", FORMAT_RGBA32F)];
 
 fn module(name: &str) -> Module {
     let bytes = kagami::shaders::get(name).unwrap_or_else(|| panic!("{name} is not embedded"));
@@ -384,8 +414,10 @@ fn uniform_block(mods: &[(&str, Module)], set: u32, binding: u32) -> (usize, Blo
         found.push((i, m.block(v.pointee).unwrap_or_else(|e| panic!("{name}: {e}"))));
     }
     assert!(!found.is_empty(), "no shader declares a uniform block at set {set} binding {binding}");
+    // Type ids are local to a module: compare what the layout is made of.
+    let layout = |b: &Block| (b.name.clone(), b.size, b.members.iter().map(|m| (m.name.clone(), m.offset, m.size, m.matrix_stride, m.row_major)).collect::<Vec<_>>());
     for (i, b) in &found[1..] {
-        assert_eq!(*b, found[0].1, "{} and {} disagree on set {set} binding {binding}", mods[found[0].0].0, mods[*i].0);
+        assert_eq!(layout(b), layout(&found[0].1), "{} and {} disagree on set {set} binding {binding}", mods[found[0].0].0, mods[*i].0);
     }
     found.swap_remove(0)
 }
@@ -435,8 +467,9 @@ fn material_push_constants_match_gpu_rs() {
     for (name, m) in &mods {
         for v in m.variables.iter().filter(|v| v.storage == storage::PUSH_CONSTANT) {
             let stage = match m.execution_models[..] {
-                [0] => vk::ShaderStageFlags::VERTEX,
-                [4] => vk::ShaderStageFlags::FRAGMENT,
+                [MODEL_VERTEX] => vk::ShaderStageFlags::VERTEX,
+                [MODEL_FRAGMENT] => vk::ShaderStageFlags::FRAGMENT,
+                [MODEL_GL_COMPUTE] => vk::ShaderStageFlags::COMPUTE,
                 ref e => panic!("{name}: execution models {e:?}"),
             };
             assert!(gpu::PUSH_STAGES.contains(stage), "{name} reads push constants but PUSH_STAGES = {:?}", gpu::PUSH_STAGES);
@@ -450,12 +483,20 @@ fn material_push_constants_match_gpu_rs() {
             found.push(*name);
         }
     }
-    assert!(found.contains(&"mesh.frag"), "mesh.frag has no push-constant block");
+    for name in MATERIAL_SHADERS {
+        assert!(found.contains(&name), "{name} has no push-constant block");
+    }
 }
 
 #[test]
 fn material_textures_and_sampler_match_gpu_rs() {
-    let m = module("mesh.frag");
+    for name in MATERIAL_SHADERS {
+        material_textures_and_sampler_of(name);
+    }
+}
+
+fn material_textures_and_sampler_of(shader: &str) {
+    let m = module(shader);
     for (binding, what) in [
         (gpu::BINDING_ALBEDO, "albedo"),
         (gpu::BINDING_NORMAL, "normal"),
@@ -463,14 +504,14 @@ fn material_textures_and_sampler_match_gpu_rs() {
         (gpu::BINDING_OCCLUSION, "occlusion"),
         (gpu::BINDING_EMISSIVE, "emissive"),
     ] {
-        let v = m.descriptor(gpu::SET_MATERIAL, binding).unwrap_or_else(|| panic!("no {what} texture at set 1 binding {binding}"));
-        assert_eq!(v.storage, storage::UNIFORM_CONSTANT, "{what}");
+        let v = m.descriptor(gpu::SET_MATERIAL, binding).unwrap_or_else(|| panic!("{shader}: no {what} texture at set 1 binding {binding}"));
+        assert_eq!(v.storage, storage::UNIFORM_CONSTANT, "{shader}: {what}");
         match m.ty(v.pointee).unwrap() {
-            Type::Image { dim: DIM_2D, depth: 0, arrayed: 0, ms: 0, sampled: SAMPLED_WITH_SAMPLER } => {}
-            t => panic!("{what} (binding {binding}, {}) is {t:?}, not a sampled 2D image", m.name(v.id)),
+            Type::Image { dim: DIM_2D, depth: 0, arrayed: 0, ms: 0, sampled: SAMPLED_WITH_SAMPLER, .. } => {}
+            t => panic!("{shader}: {what} (binding {binding}, {}) is {t:?}, not a sampled 2D image", m.name(v.id)),
         }
     }
-    let v = m.descriptor(gpu::SET_MATERIAL, gpu::BINDING_SAMPLER).expect("no sampler at set 1 BINDING_SAMPLER");
+    let v = m.descriptor(gpu::SET_MATERIAL, gpu::BINDING_SAMPLER).unwrap_or_else(|| panic!("{shader}: no sampler at set 1 BINDING_SAMPLER"));
     assert_eq!(v.storage, storage::UNIFORM_CONSTANT);
     assert_eq!(m.ty(v.pointee).unwrap(), &Type::Sampler, "{} is not a sampler", m.name(v.id));
     // Nothing else lives in set 1 that gpu.rs does not know about.
@@ -478,34 +519,98 @@ fn material_textures_and_sampler_match_gpu_rs() {
     for v in &m.variables {
         if m.decoration(v.id, deco::DESCRIPTOR_SET) == Some(gpu::SET_MATERIAL) {
             let b = m.decoration(v.id, deco::BINDING).unwrap();
-            assert!(known.contains(&b), "{} at set 1 binding {b} is unknown to gpu.rs", m.name(v.id));
+            assert!(known.contains(&b), "{shader}: {} at set 1 binding {b} is unknown to gpu.rs", m.name(v.id));
+        }
+    }
+}
+
+/// The constant named `name` in `shader`: its SpecId and its type's scalar.
+fn spec_constant(shader: &str, m: &Module, name: &str) -> (Option<u32>, Option<(Scalar, u32)>) {
+    let c = m.names.iter().find(|(_, n)| *n == name).map(|(c, _)| *c).unwrap_or_else(|| panic!("no {name} in {shader}"));
+    (m.decoration(c, deco::SPEC_ID), m.constant_types.get(&c).and_then(|t| m.scalar_of(*t)))
+}
+
+#[test]
+fn specialization_ids_match_gpu_rs() {
+    let shading = ("SHADING_MODEL", gpu::SPEC_SHADING_MODEL, Scalar::UInt);
+    let output_max = ("OUTPUT_MAX", gpu::SPEC_OUTPUT_MAX, Scalar::Float);
+    let light_count = ("LIGHT_COUNT", gpu::SPEC_LIGHT_COUNT, Scalar::SInt);
+    // The boolean map switches (OpSpecConstantTrue).
+    let maps = [
+        ("HAS_ALBEDO_MAP", gpu::SPEC_HAS_ALBEDO_MAP, Scalar::Bool),
+        ("HAS_NORMAL_MAP", gpu::SPEC_HAS_NORMAL_MAP, Scalar::Bool),
+        ("HAS_METALLIC_SMOOTH_MAP", gpu::SPEC_HAS_METALLIC_SMOOTH_MAP, Scalar::Bool),
+        ("HAS_OCCLUSION_MAP", gpu::SPEC_HAS_OCCLUSION_MAP, Scalar::Bool),
+        ("HAS_EMISSIVE_MAP", gpu::SPEC_HAS_EMISSIVE_MAP, Scalar::Bool),
+    ];
+    let clear = ["CLEAR_RED", "CLEAR_GREEN", "CLEAR_BLUE", "CLEAR_ALPHA"].into_iter().zip(gpu::SPEC_CLEAR_COLOR).map(|(n, id)| (n, id, Scalar::Float));
+    // What each shader must be specialized by: mesh.frag everything but the clear
+    // colour; the G-buffer pass the model and the maps; the shading pass the model, the
+    // clamp, the loop and the clear colour (it writes uncovered pixels itself).
+    let forward: Vec<_> = [shading, output_max, light_count].into_iter().chain(maps).collect();
+    let gbuffer: Vec<_> = [shading].into_iter().chain(maps).collect();
+    let shade: Vec<_> = [shading, output_max, light_count].into_iter().chain(clear).collect();
+    let mut expected = vec![("mesh.frag", forward), ("gbuffer.frag", gbuffer)];
+    expected.extend(SHADE_SHADERS.iter().map(|(n, _)| (*n, shade.clone())));
+    for (shader, constants) in expected {
+        let m = module(shader);
+        for (name, id, scalar) in constants {
+            let (spec_id, ty) = spec_constant(shader, &m, name);
+            assert_eq!(spec_id, Some(id), "{shader}: SpecId of {name}");
+            assert_eq!(ty, Some((scalar, 32)), "{shader}: type of {name}");
         }
     }
 }
 
 #[test]
-fn specialization_ids_match_gpu_rs() {
-    let m = module("mesh.frag");
-    for (name, id, scalar) in [
-        ("SHADING_MODEL", gpu::SPEC_SHADING_MODEL, Scalar::UInt),
-        ("OUTPUT_MAX", gpu::SPEC_OUTPUT_MAX, Scalar::Float),
-        ("LIGHT_COUNT", gpu::SPEC_LIGHT_COUNT, Scalar::SInt),
-    ] {
-        let c = m.names.iter().find(|(_, n)| *n == name).map(|(c, _)| *c).unwrap_or_else(|| panic!("no {name} in mesh.frag"));
-        assert_eq!(m.decoration(c, deco::SPEC_ID), Some(id), "SpecId of {name}");
-        assert_eq!(m.constant_types.get(&c).and_then(|t| m.scalar_of(*t)), Some((scalar, 32)), "type of {name}");
+fn shading_pass_images_and_workgroup_match_gpu_rs() {
+    let gbuffer = [gpu::GBUFFER_NORMAL, gpu::GBUFFER_VIEW, gpu::GBUFFER_ALBEDO, gpu::GBUFFER_EMISSIVE];
+    assert_eq!(gbuffer.len(), gpu::GBUFFER_TARGETS);
+    assert_eq!(format_layout(gpu::GBUFFER_FORMAT), (4, 16), "GBUFFER_FORMAT is not RGBA32F");
+    for (shader, target_format) in SHADE_SHADERS {
+        let m = module(shader);
+        assert_eq!(m.execution_models, [MODEL_GL_COMPUTE], "{shader}");
+        let expected: Vec<(u32, u32)> = gbuffer.iter().map(|&b| (b, FORMAT_RGBA32F)).chain([(gpu::BINDING_SHADE_OUTPUT, target_format)]).collect();
+        for &(binding, format) in &expected {
+            let v = m.descriptor(gpu::SET_GBUFFER, binding).unwrap_or_else(|| panic!("{shader}: nothing at set {} binding {binding}", gpu::SET_GBUFFER));
+            assert_eq!(v.storage, storage::UNIFORM_CONSTANT, "{shader}: binding {binding}");
+            match m.ty(v.pointee).unwrap() {
+                Type::Image { dim: DIM_2D, depth: 0, arrayed: 0, ms: 0, sampled: SAMPLED_STORAGE, format: f } if *f == format => {}
+                t => panic!("{shader}: binding {binding} ({}) is {t:?}, not a 2D storage image of format {format}", m.name(v.id)),
+            }
+        }
+        for v in &m.variables {
+            if m.decoration(v.id, deco::DESCRIPTOR_SET) == Some(gpu::SET_GBUFFER) {
+                let b = m.decoration(v.id, deco::BINDING).unwrap();
+                assert!(expected.iter().any(|&(e, _)| e == b), "{shader}: {} at set {} binding {b} is unknown to gpu.rs", m.name(v.id), gpu::SET_GBUFFER);
+            }
+        }
+        let g = gpu::SHADE_GROUP_SIZE;
+        let local = m.execution_modes.iter().find_map(|(mode, l)| match *mode {
+            MODE_LOCAL_SIZE => Some(l.clone()),
+            MODE_LOCAL_SIZE_ID => Some(l.iter().map(|id| m.constants.get(id).copied().unwrap_or(0)).collect()),
+            _ => None,
+        });
+        assert_eq!(local, Some(vec![g, g, 1]), "{shader}: workgroup size against SHADE_GROUP_SIZE (the dispatch divides by it)");
     }
-    // The boolean map switches (OpSpecConstantTrue): their ids, by name.
-    for (name, id) in [
-        ("HAS_ALBEDO_MAP", gpu::SPEC_HAS_ALBEDO_MAP),
-        ("HAS_NORMAL_MAP", gpu::SPEC_HAS_NORMAL_MAP),
-        ("HAS_METALLIC_SMOOTH_MAP", gpu::SPEC_HAS_METALLIC_SMOOTH_MAP),
-        ("HAS_OCCLUSION_MAP", gpu::SPEC_HAS_OCCLUSION_MAP),
-        ("HAS_EMISSIVE_MAP", gpu::SPEC_HAS_EMISSIVE_MAP),
-    ] {
-        let c = m.names.iter().find(|(_, n)| *n == name).map(|(c, _)| *c).unwrap_or_else(|| panic!("no {name} in mesh.frag"));
-        assert_eq!(m.decoration(c, deco::SPEC_ID), Some(id), "SpecId of {name}");
+}
+
+#[test]
+fn gbuffer_outputs_match_gpu_rs() {
+    let m = module("gbuffer.frag");
+    let mut locations: Vec<u32> = Vec::new();
+    for v in m.variables.iter().filter(|v| v.storage == storage::OUTPUT) {
+        let loc = m.decoration(v.id, deco::LOCATION).unwrap_or_else(|| panic!("output {} has no Location", m.name(v.id)));
+        assert!(matches!(m.ty(v.pointee), Ok(Type::Vector { count: 4, .. })), "output {} is not a vec4", m.name(v.id));
+        assert_eq!(m.scalar_of(v.pointee), Some((Scalar::Float, 32)), "output {}", m.name(v.id));
+        locations.push(loc);
     }
+    locations.sort();
+    let mut expected = vec![gpu::GBUFFER_NORMAL, gpu::GBUFFER_VIEW, gpu::GBUFFER_ALBEDO, gpu::GBUFFER_EMISSIVE];
+    expected.sort();
+    // The pipeline has GBUFFER_TARGETS attachments, attachment k at location k.
+    assert_eq!(locations, expected);
+    assert_eq!(expected, (0..gpu::GBUFFER_TARGETS as u32).collect::<Vec<_>>());
 }
 
 /// (components, bytes) of the vertex formats gpu.rs uses.
