@@ -1,13 +1,13 @@
 //! `kagami report` on a small scene: it completes under validation, its CSV has one row
 //! per model and setting with finite numbers, the plot exists, and MSAA reduces the error
-//! on the sphere's silhouette.
+//! on the sphere's silhouette; the compute path's row has msaa1's error (the same frame).
 
 mod common;
 
 use std::collections::HashMap;
 
 /// Settings the report measures; MSAA counts a device lacks are skipped (with a note).
-const SETTINGS: [&str; 7] = ["msaa1", "msaa2", "msaa4", "msaa8", "ssaa2x2", "ssaa3x3", "ssaa4x4"];
+const SETTINGS: [&str; 8] = ["msaa1", "compute", "msaa2", "msaa4", "msaa8", "ssaa2x2", "ssaa3x3", "ssaa4x4"];
 const MODELS: [&str; 4] = ["lambert", "simple", "disney", "standard"];
 
 #[test]
@@ -62,6 +62,12 @@ fn report_on_the_sphere_measures_every_model_and_setting() {
         assert!(value(m, "ssaa4x4", "rmse") < value(m, "ssaa2x2", "rmse"), "{m}: ssaa4x4 RMSE not below ssaa2x2");
     }
     eprintln!("silhouette RMSE ratio MSAA 4 / MSAA 1: {ratios:?}");
+    // The compute path draws msaa1's frame: the same error, to within what its values may
+    // differ by (common::COMPUTE_PATH_REL; 0 on lavapipe, where the frames are bitwise equal).
+    for m in MODELS {
+        let (forward, compute) = (value(m, "msaa1", "rmse"), value(m, "compute", "rmse"));
+        assert!((forward - compute).abs() <= common::COMPUTE_PATH_REL as f64 * forward, "{m}: RMSE forward {forward}, compute {compute}");
+    }
 
     let png = image::open(dir.join("report.png")).expect("report.png is a PNG");
     assert!(png.width() >= 640 && png.height() >= 400);

@@ -40,17 +40,29 @@ pub enum Setting {
     Msaa(u32),
     /// k×k supersampling: rendered at k·W × k·H, box-filtered on the CPU.
     Supersample(u32),
+    /// One sample per pixel through the compute-shaded path (G-buffer pass, then the light
+    /// loop in a compute pass): msaa1's frame, at that path's cost.
+    Compute,
 }
 
 impl Setting {
     /// Every setting `kagami report` measures, cheapest first.
-    pub const ALL: [Setting; 7] =
-        [Setting::Msaa(1), Setting::Msaa(2), Setting::Msaa(4), Setting::Msaa(8), Setting::Supersample(2), Setting::Supersample(3), Setting::Supersample(4)];
+    pub const ALL: [Setting; 8] = [
+        Setting::Msaa(1),
+        Setting::Compute,
+        Setting::Msaa(2),
+        Setting::Msaa(4),
+        Setting::Msaa(8),
+        Setting::Supersample(2),
+        Setting::Supersample(3),
+        Setting::Supersample(4),
+    ];
 
     pub fn name(self) -> String {
         match self {
             Setting::Msaa(n) => format!("msaa{n}"),
             Setting::Supersample(k) => format!("ssaa{k}x{k}"),
+            Setting::Compute => "compute".to_string(),
         }
     }
 
@@ -59,6 +71,7 @@ impl Setting {
         match self {
             Setting::Msaa(n) => n,
             Setting::Supersample(k) => k * k,
+            Setting::Compute => 1,
         }
     }
 }
@@ -177,14 +190,14 @@ pub fn run(ctx: &Context, scenes: &[(String, Scene)], cfg: &ReportConfig, progre
     Ok(rows)
 }
 
-fn settings(model: ShadingModel, color: ColorMode, width: u32, height: u32, target: ColorFormat, samples: u32) -> FrameSettings {
-    FrameSettings { shading: model, color, width, height, target, specialize: true, samples, path: RenderPath::Forward }
+fn settings(model: ShadingModel, color: ColorMode, width: u32, height: u32, target: ColorFormat, samples: u32, path: RenderPath) -> FrameSettings {
+    FrameSettings { shading: model, color, width, height, target, specialize: true, samples, path }
 }
 
 /// The 8×8 supersampled fp32 frame of `scene` with `model`, box-filtered to the report's size.
 fn reference(ctx: &Context, scene: &Scene, model: ShadingModel, color: ColorMode, cfg: &ReportConfig) -> Result<Readback> {
     let k = REFERENCE_SUPERSAMPLING;
-    let s = settings(model, color, cfg.width * k, cfg.height * k, ColorFormat::Rgba32f, 1);
+    let s = settings(model, color, cfg.width * k, cfg.height * k, ColorFormat::Rgba32f, 1, RenderPath::Forward);
     let mut off = Offscreen::new(ctx, scene, &s)?;
     let (frame, ..) = off.draw(scene)?;
     Ok(metrics::downsample(&frame, k))
@@ -193,11 +206,12 @@ fn reference(ctx: &Context, scene: &Scene, model: ShadingModel, color: ColorMode
 /// Times `setting` (warm-up, then measured frames) and returns its last frame at the
 /// report's size, the GPU time and the CPU time of the downsample.
 fn measure(ctx: &Context, scene: &Scene, model: ShadingModel, color: ColorMode, setting: Setting, cfg: &ReportConfig) -> Result<(Readback, Option<Summary>, f64)> {
-    let (k, samples) = match setting {
-        Setting::Msaa(n) => (1, n),
-        Setting::Supersample(k) => (k, 1),
+    let (k, samples, path) = match setting {
+        Setting::Msaa(n) => (1, n, RenderPath::Forward),
+        Setting::Supersample(k) => (k, 1, RenderPath::Forward),
+        Setting::Compute => (1, 1, RenderPath::Compute),
     };
-    let s = settings(model, color, cfg.width * k, cfg.height * k, cfg.target, samples);
+    let s = settings(model, color, cfg.width * k, cfg.height * k, cfg.target, samples, path);
     let result = bench::run(ctx, scene, &s, cfg.bench)?;
     let frame = result.last_frame.ok_or_else(|| Error::Other("the benchmark measured no frame (--frames 0?)".into()))?;
     let t0 = Instant::now();
