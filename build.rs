@@ -15,7 +15,7 @@ fn kind_of(path: &Path) -> Option<shaderc::ShaderKind> {
 }
 
 /// Shaders also built with KAGAMI_FP16 (fp16 shading arithmetic).
-const FP16_VARIANTS: &[&str] = &["mesh.frag", "brdf_probe.comp"];
+const FP16_VARIANTS: &[&str] = &["mesh.frag", "brdf_probe.comp", "shade_rgba16f.comp", "shade_rgba32f.comp"];
 
 fn main() {
     let root = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").expect("cargo sets CARGO_MANIFEST_DIR"));

@@ -19,6 +19,23 @@ pub struct Case {
     pub max_channel_diff: u8,
     /// Largest allowed fraction of pixels that differ at all.
     pub max_differing_fraction: f64,
+    /// The golden PNG to compare with (without `.png`), when it is another case's: a case
+    /// that must draw what another draws (the compute path against the forward pass)
+    /// shares its golden, and `--update` does not rewrite it. Default: the case's name.
+    #[serde(default)]
+    pub golden: Option<String>,
+}
+
+impl Case {
+    /// The name of the golden PNG this case compares with.
+    pub fn golden_name(&self) -> &str {
+        self.golden.as_deref().unwrap_or(&self.name)
+    }
+
+    /// Whether the golden belongs to another case (and `--update` leaves it alone).
+    pub fn borrows_golden(&self) -> bool {
+        self.golden_name() != self.name
+    }
 }
 
 /// How a frame compares with its golden.
@@ -159,9 +176,9 @@ pub fn run(args: &GoldenArgs) -> Result<(), Failure> {
             let color = settings.color;
             let (frame, _) = render::render_offscreen(ctx, &scene, &settings)?;
             let rgba = crate::output::display_rgba8(&frame, color);
-            let golden_path = dir.join(format!("{}.png", case.name));
+            let golden_path = dir.join(format!("{}.png", case.golden_name()));
             save(&args.out.join(format!("{}-actual.png", case.name)), frame.width, frame.height, &rgba)?;
-            if args.update {
+            if args.update && !case.borrows_golden() {
                 save(&golden_path, frame.width, frame.height, &rgba)?;
                 println!("{}: golden written to {}", case.name, golden_path.display());
                 continue;
@@ -175,11 +192,12 @@ pub fn run(args: &GoldenArgs) -> Result<(), Failure> {
             let (cmp, diff) = compare(&rgba, golden.as_raw());
             let diff_path = args.out.join(format!("{}-diff.png", case.name));
             save(&diff_path, frame.width, frame.height, &diff)?;
+            let against = if case.borrows_golden() { format!(" (against {}.png)", case.golden_name()) } else { String::new() };
             let passed = if cross_device { cmp.passes_cross_device() } else { cmp.passes(case) };
             let verdict = if passed { "ok" } else { "FAILED" };
             if cross_device {
                 println!(
-                    "{}: {verdict} (cross-device): {:.3}% of pixels differ by more than {CROSS_DEVICE_STEP}/255 (allowed {:.1}%), mean diff {:.3}/255 (allowed {CROSS_DEVICE_MAX_MEAN}), max {}/255, {:.3}% differ at all; diff image {}",
+                    "{}{against}: {verdict} (cross-device): {:.3}% of pixels differ by more than {CROSS_DEVICE_STEP}/255 (allowed {:.1}%), mean diff {:.3}/255 (allowed {CROSS_DEVICE_MAX_MEAN}), max {}/255, {:.3}% differ at all; diff image {}",
                     case.name,
                     cmp.over_step_fraction() * 100.0,
                     CROSS_DEVICE_MAX_FRACTION * 100.0,
@@ -190,7 +208,7 @@ pub fn run(args: &GoldenArgs) -> Result<(), Failure> {
                 );
             } else {
                 println!(
-                    "{}: {verdict}: max channel diff {}/255 (allowed {}), {} of {} pixels differ ({:.4}%, allowed {:.4}%); diff image {}",
+                    "{}{against}: {verdict}: max channel diff {}/255 (allowed {}), {} of {} pixels differ ({:.4}%, allowed {:.4}%); diff image {}",
                     case.name,
                     cmp.max_channel_diff,
                     case.max_channel_diff,
