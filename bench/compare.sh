@@ -2,7 +2,8 @@
 # Side-by-side GPU times of kagami variants on one scene: every variant runs once per
 # round, rounds one after another, so that a change in the machine's load spreads over
 # every variant. Prints a Markdown table: median of the rounds' GPU medians, the
-# smallest frame seen, the wall frame, and each variant's ratio to the first.
+# smallest frame seen, the compute path's two passes, the wall frame, and each
+# variant's ratio to the first.
 # Usage: bench/compare.sh "SCENE ARGS" [ROUNDS] [FRAMES] -- "VARIANT FLAGS" "VARIANT FLAGS"...
 #   e.g. bench/compare.sh "spheres --size 1920x1080 --lights 64 --shading standard" 3 50 -- \
 #        "--precision f32" "--precision f16"
@@ -33,8 +34,8 @@ for round in $(seq "$ROUNDS"); do
 done
 echo "scene: \`$BASE\`; device: $(jq -r '.device' <"$TMP/0.jsonl" | head -1); $ROUNDS rounds of $FRAMES frames (after 5 warm-up); load average $(uptime | sed 's/.*load average: //')"
 echo
-echo "| variant | GPU ms (median of round medians) | GPU min | frame ms (wall, median) | GPU ratio to the first |"
-echo "|---|---|---|---|---|"
+echo "| variant | GPU ms (median of round medians) | GPU min | G-buffer / shading ms (compute path) | frame ms (wall, median) | GPU ratio to the first |"
+echo "|---|---|---|---|---|---|"
 first=""
 for i in "${!VARIANTS[@]}"; do
     med=$(jq -s 'def med: sort | if length % 2 == 1 then .[length / 2 | floor] else (.[length / 2 - 1] + .[length / 2]) / 2 end; map(.gpu_ms.median) | med' "$TMP/$i.jsonl")
@@ -42,6 +43,7 @@ for i in "${!VARIANTS[@]}"; do
     jq -s -r --arg v "${VARIANTS[$i]}" --argjson med "$med" --argjson first "$first" '
         def med: sort | if length % 2 == 1 then .[length / 2 | floor] else (.[length / 2 - 1] + .[length / 2]) / 2 end;
         def r3: . * 1000 | round / 1000;
-        "| `\($v)` | \($med | r3) | \(map(.gpu_ms.min) | min | r3) | \(map(.frame_ms.median) | med | r3) | \($med / $first | r3) |"
+        def split: if .[0].gpu_gbuffer_ms == null then "–" else "\(map(.gpu_gbuffer_ms.median) | med | r3) / \(map(.gpu_shade_ms.median) | med | r3)" end;
+        "| `\($v)` | \($med | r3) | \(map(.gpu_ms.min) | min | r3) | \(split) | \(map(.frame_ms.median) | med | r3) | \($med / $first | r3) |"
     ' "$TMP/$i.jsonl"
 done
