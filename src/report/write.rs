@@ -75,7 +75,7 @@ pub fn write_markdown(path: &Path, rows: &[Row], header: &Header) -> Result<()> 
         s,
         "Errors are against an 8×8 supersampled render to an RGBA32F target; the settings render to the {} target. \
 RMSE, max abs and silhouette RMSE (pixels the reference covers partly) are over linear R, G, B; FLIP (mean, LDR) \
-is on the displayed 8-bit image. GPU ms is the median forward pass (timestamps; MSAA resolve included); \
+is on the displayed 8-bit image. GPU ms is the median GPU time of the frame's passes (timestamps; the forward pass with its MSAA resolve, or the `compute` setting's G-buffer and compute shading passes together); \
 supersampling's CPU box filter is listed apart. Arithmetic max / median rel: shade_light of the model on the GPU against \
 the f64 mirror over the probe grid, at the setting's precision (fp32 for all but `fp16`, the fp16 shading variant \
 at one sample per pixel).\n",
