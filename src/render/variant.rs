@@ -1,0 +1,191 @@
+//! What decides a pipeline: the shading precision, the render path, the frame's key,
+//! the material's maps and the light count, and how a key becomes specialization
+//! constants.
+
+use super::{gpu, Error, FrameSettings, Result, CLEAR_COLOR};
+use crate::brdf::ShadingModel;
+use crate::vk::{self, ColorFormat, SpecConstants};
+
+/// The arithmetic precision of the shading (brdf.glsl's `real`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+pub enum Precision {
+    /// fp32 throughout (the default; what the mirror checks to 1e-4).
+    #[default]
+    F32,
+    /// fp16 BRDF arithmetic (`mesh.fp16.frag`), with light colours, the Smith visibility
+    /// and D·Vis in fp32; needs the device's shaderFloat16.
+    F16,
+}
+
+impl Precision {
+    pub fn name(self) -> &'static str {
+        match self {
+            Precision::F32 => "f32",
+            Precision::F16 => "f16",
+        }
+    }
+
+    /// The embedded name of `shader` (e.g. "mesh.frag") compiled at this precision.
+    pub fn shader_name(self, shader: &str) -> String {
+        match (self, shader.rsplit_once('.')) {
+            (Precision::F16, Some((stem, ext))) => format!("{stem}.fp16.{ext}"),
+            _ => shader.to_string(),
+        }
+    }
+
+    /// Fails on a device that cannot run this precision.
+    pub fn check(self, info: &vk::DeviceInfo) -> Result<()> {
+        if self == Precision::F16 && !info.shader_float16 {
+            return Err(Error::Unsupported(format!("--precision f16 needs the shaderFloat16 feature, which device '{}' lacks", info.name)));
+        }
+        Ok(())
+    }
+}
+
+impl std::str::FromStr for Precision {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        match s {
+            "f32" | "fp32" => Ok(Precision::F32),
+            "f16" | "fp16" => Ok(Precision::F16),
+            _ => Err(format!("'{s}' is not f32 or f16")),
+        }
+    }
+}
+
+/// How a frame is shaded.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum RenderPath {
+    /// One pass: the fragment shader samples the material and runs the light loop.
+    #[default]
+    Forward,
+    /// A G-buffer pass (the fragment shader stores the shading inputs) and a compute pass
+    /// that runs the light loop once per pixel (`compute`). Single-sample, offscreen.
+    Compute,
+}
+
+impl RenderPath {
+    pub fn name(self) -> &'static str {
+        match self {
+            RenderPath::Forward => "forward",
+            RenderPath::Compute => "compute",
+        }
+    }
+}
+
+impl std::str::FromStr for RenderPath {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        match s {
+            "forward" => Ok(RenderPath::Forward),
+            "compute" => Ok(RenderPath::Compute),
+            _ => Err(format!("'{s}' is not forward or compute")),
+        }
+    }
+}
+
+/// What decides a pipeline: one pipeline is built per distinct key the scene uses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct VariantKey {
+    pub shading: ShadingModel,
+    pub target: ColorFormat,
+    /// Rasterization samples per pixel (1: no MSAA).
+    pub samples: u32,
+    /// Shading arithmetic precision.
+    pub precision: Precision,
+    /// Forward: the key's graphics pipelines shade. Compute: they fill the G-buffer.
+    pub path: RenderPath,
+}
+
+impl VariantKey {
+    /// A single-sample fp32 forward key.
+    pub fn new(shading: ShadingModel, target: ColorFormat) -> VariantKey {
+        VariantKey { shading, target, samples: 1, precision: Precision::F32, path: RenderPath::Forward }
+    }
+
+    /// The key a frame with `settings` is drawn with.
+    pub fn of(settings: &FrameSettings) -> VariantKey {
+        VariantKey { shading: settings.shading, target: settings.target, samples: settings.samples, precision: settings.precision, path: settings.path }
+    }
+}
+
+/// Which of t0–t2 a material has: a specialized pipeline samples only those and uses the
+/// factor (white, flat or zero) for the others.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct MaterialVariant {
+    pub albedo_map: bool,
+    pub normal_map: bool,
+    pub metallic_smooth_map: bool,
+    pub occlusion_map: bool,
+    pub emissive_map: bool,
+}
+
+impl MaterialVariant {
+    /// The all-features variant: every map sampled (absent ones bound to the defaults).
+    pub const ALL: MaterialVariant = MaterialVariant { albedo_map: true, normal_map: true, metallic_smooth_map: true, occlusion_map: true, emissive_map: true };
+
+    pub fn of(m: &crate::scene::Material) -> MaterialVariant {
+        MaterialVariant {
+            albedo_map: m.albedo.is_some(),
+            normal_map: m.normal.is_some(),
+            metallic_smooth_map: m.metallic_smooth.is_some(),
+            occlusion_map: m.occlusion.is_some(),
+            emissive_map: m.emissive.is_some(),
+        }
+    }
+}
+
+/// A pipeline: the frame's key, the material's maps, and the light count the loop is
+/// unrolled for (`None`: the all-features loop over LightCb.numLights).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct PipelineKey {
+    pub frame: VariantKey,
+    pub material: MaterialVariant,
+    pub lights: Option<u32>,
+}
+
+impl PipelineKey {
+    /// The all-features pipeline of a frame key (`--no-specialize`, the window's default).
+    pub fn generic(frame: VariantKey) -> PipelineKey {
+        PipelineKey { frame, material: MaterialVariant::ALL, lights: None }
+    }
+
+    /// Packs the key into specialization constants (the only place that does).
+    pub fn spec_constants(&self) -> SpecConstants {
+        let output_max = match self.frame.target {
+            // fp16's largest finite value: larger results saturate instead of becoming +Inf.
+            ColorFormat::Rgba16f => 65504.0f32,
+            ColorFormat::Rgba32f => f32::MAX,
+        };
+        let m = self.material;
+        // -1: loop over LightCb.numLights (mesh.frag, LIGHT_COUNT).
+        let lights = self.lights.map_or(-1i32, |n| n.min(gpu::MAX_LIGHTS as u32) as i32);
+        SpecConstants(vec![
+            (gpu::SPEC_SHADING_MODEL, self.frame.shading.id()),
+            (gpu::SPEC_OUTPUT_MAX, output_max.to_bits()),
+            (gpu::SPEC_HAS_ALBEDO_MAP, m.albedo_map as u32),
+            (gpu::SPEC_HAS_NORMAL_MAP, m.normal_map as u32),
+            (gpu::SPEC_HAS_METALLIC_SMOOTH_MAP, m.metallic_smooth_map as u32),
+            (gpu::SPEC_LIGHT_COUNT, lights as u32),
+            (gpu::SPEC_HAS_OCCLUSION_MAP, m.occlusion_map as u32),
+            (gpu::SPEC_HAS_EMISSIVE_MAP, m.emissive_map as u32),
+            (gpu::SPEC_CLEAR_COLOR[0], CLEAR_COLOR[0].to_bits()),
+            (gpu::SPEC_CLEAR_COLOR[1], CLEAR_COLOR[1].to_bits()),
+            (gpu::SPEC_CLEAR_COLOR[2], CLEAR_COLOR[2].to_bits()),
+            (gpu::SPEC_CLEAR_COLOR[3], CLEAR_COLOR[3].to_bits()),
+        ])
+    }
+
+    pub fn describe(&self) -> String {
+        let m = self.material;
+        let maps: Vec<&str> = [(m.albedo_map, "t0"), (m.normal_map, "t1"), (m.metallic_smooth_map, "t2"), (m.occlusion_map, "t3"), (m.emissive_map, "t4")].iter().filter(|(on, _)| *on).map(|(_, n)| *n).collect();
+        let lights = self.lights.map_or("n lights (loop)".to_string(), |n| format!("{n} lights"));
+        let msaa = if self.frame.samples > 1 { format!(" msaa {}", self.frame.samples) } else { String::new() };
+        let fp16 = if self.frame.precision == Precision::F16 { " fp16" } else { "" };
+        match self.frame.path {
+            RenderPath::Forward => format!("{}/{:?}{msaa}{fp16} maps [{}] {lights}", self.frame.shading.name(), self.frame.target, maps.join(" ")),
+            // The G-buffer pass has no light loop and does not write the target.
+            RenderPath::Compute => format!("gbuffer {} maps [{}]", self.frame.shading.name(), maps.join(" ")),
+        }
+    }
+}
