@@ -4,9 +4,9 @@
 //! memory, submit and wait, and convert the pixels to f32. On the compute path the pass
 //! is the G-buffer pass and the shading pass together, with a timestamp between them.
 
-use super::{ms, offscreen_target, record_frame, Context, FrameData, FrameSettings, RenderPath, Renderer, Result, SceneResources, VariantKey};
+use super::{ms, record_frame, Context, FrameSettings, Offscreen, RenderPath, Result};
 use crate::scene::{DirectionalLight, Scene};
-use crate::vk::{self, Submitter, TimestampPool};
+use crate::vk;
 use ash::vk as raw;
 use glam::Vec3;
 use std::time::Instant;
@@ -143,22 +143,10 @@ pub fn run(ctx: &Context, scene: &Scene, settings: &FrameSettings, cfg: BenchCon
     out.startup.instance = ctx.instance_ms;
     out.startup.device = ctx.device_ms;
 
-    let t0 = Instant::now();
-    let mut renderer = Renderer::new(device)?;
-    let key = VariantKey::of(settings);
-    renderer.prepare_scene(key, scene, settings.specialize)?;
-    let t1 = Instant::now();
-    let mut submitter = Submitter::new(device)?;
-    let res = SceneResources::upload(device, &mut submitter, scene, renderer.material_layout(), settings.color)?;
-    let mut frame = FrameData::new(device, &renderer, scene.instances.len())?;
-    let (target, mut compute) = offscreen_target(device, &renderer, settings)?;
-    let timestamps = if device.info.timestamps { Some(TimestampPool::new(device, timestamp_count(settings.path))?) } else { None };
-    let t2 = Instant::now();
-    if let Some(pass) = &mut compute {
-        pass.prepare(key, scene, settings.specialize)?;
-    }
-    out.startup.pipelines = ms(t0, t1) + ms(t2, Instant::now());
-    out.startup.upload = ms(t1, t2);
+    let off = Offscreen::with_timestamp_slots(ctx, scene, settings, timestamp_count(settings.path))?;
+    out.startup.pipelines = off.stats.pipelines_ms;
+    out.startup.upload = off.stats.upload_ms;
+    let Offscreen { renderer, mut submitter, res, mut frame, target, compute, timestamps, key, .. } = off;
 
     let mut last_frame = None;
     let mut one_frame = || -> Result<(Option<GpuTimes>, f64, f64)> {

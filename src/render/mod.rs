@@ -390,21 +390,30 @@ pub fn record_frame(
 /// pay the set-up once. Lights, camera and transforms may change between frames;
 /// meshes and materials may not.
 pub struct Offscreen {
-    renderer: Renderer,
-    submitter: Submitter,
-    res: SceneResources,
-    frame: FrameData,
-    target: OffscreenTarget,
-    compute: Option<compute::ComputePass>,
-    timestamps: Option<TimestampPool>,
-    key: VariantKey,
+    pub(crate) renderer: Renderer,
+    pub(crate) submitter: Submitter,
+    pub(crate) res: SceneResources,
+    pub(crate) frame: FrameData,
+    pub(crate) target: OffscreenTarget,
+    pub(crate) compute: Option<compute::ComputePass>,
+    pub(crate) timestamps: Option<TimestampPool>,
+    pub(crate) key: VariantKey,
     settings: FrameSettings,
     /// Set-up timings and what was built, for `--stats`.
     pub stats: FrameStats,
 }
 
+/// Timestamp slots `Offscreen::draw` writes: before the frame and after its copy.
+const DRAW_TIMESTAMPS: u32 = 2;
+
 impl Offscreen {
     pub fn new(ctx: &Context, scene: &Scene, settings: &FrameSettings) -> Result<Offscreen> {
+        Offscreen::with_timestamp_slots(ctx, scene, settings, DRAW_TIMESTAMPS)
+    }
+
+    /// `new` with a timestamp pool of `slots` queries (the benchmark writes more than
+    /// `draw` does; `draw` needs exactly DRAW_TIMESTAMPS, as it reads every slot).
+    pub(crate) fn with_timestamp_slots(ctx: &Context, scene: &Scene, settings: &FrameSettings, slots: u32) -> Result<Offscreen> {
         let device = &ctx.device;
         let mut stats = FrameStats::default();
         let t0 = Instant::now();
@@ -419,7 +428,7 @@ impl Offscreen {
         stats.upload = res.stats.clone();
         let frame = FrameData::new(device, &renderer, scene.instances.len())?;
         let (target, mut compute) = offscreen_target(device, &renderer, settings)?;
-        let timestamps = if device.info.timestamps { Some(TimestampPool::new(device, 2)?) } else { None };
+        let timestamps = if device.info.timestamps { Some(TimestampPool::new(device, slots)?) } else { None };
         let t2 = Instant::now();
         if let Some(pass) = &mut compute {
             stats.pipelines_built.extend(pass.prepare(key, scene, settings.specialize)?);
