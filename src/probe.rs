@@ -200,7 +200,7 @@ pub fn run_gpu(ctx: &Context, inputs: &[ProbeIn], precision: crate::render::Prec
         rec.bind_descriptor_set(raw::PipelineBindPoint::COMPUTE, &layout, 0, set, &[]);
         rec.push_constants(&layout, cs, &count.to_ne_bytes());
         rec.dispatch(count.div_ceil(WORKGROUP), 1, 1);
-        rec.memory_barrier(raw::PipelineStageFlags2::COMPUTE_SHADER, raw::AccessFlags2::SHADER_STORAGE_WRITE, raw::PipelineStageFlags2::HOST, raw::AccessFlags2::HOST_READ);
+        rec.memory(crate::vk::MemoryAccess::COMPUTE_WRITE, crate::vk::MemoryAccess::HOST_READ);
         Ok(())
     })?;
     let bytes = output.mapped()?;

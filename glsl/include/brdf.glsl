@@ -389,6 +389,45 @@ real3 shade_standard(Surface s, real3 L, real3 lightColor) {
     return f * lightColor * NoL;
 }
 
+// ---------------------------------------------------------------- environment
+
+// The split sum (Karis 2013) with the DFG table's two terms at (N.V, roughness):
+// dfg.x = int (1 - Fc) G_vis, dfg.y = int Fc G_vis over the GGX lobe, Fc = (1 - V.H)^5,
+// so the directional albedo of the single-scatter specular for f0 (f90 = 1) is
+// E_ss = f0 dfg.x + dfg.y. Evaluated in fp32 in both precisions (radiance-scaled values).
+vec3 ibl_fss_ess(vec3 f0, vec2 dfg) {
+    return f0 * dfg.x + vec3(dfg.y);
+}
+
+// Fdez-Aguera 2019, "A multiple-scattering microfacet model for real-time image based
+// lighting", eq. 15-18: the energy the single-scatter lobe loses (E_ms = 1 - E_ss of a
+// white conductor), re-emitted with the average Fresnel F_avg = f0 + (1 - f0)/21 (the
+// cosine-weighted hemispherical mean of Schlick's F) and its series of bounces.
+// Added to ibl_fss_ess when multi-scatter compensation is on.
+vec3 ibl_fms_ems(vec3 f0, vec2 dfg) {
+    vec3 fssEss = ibl_fss_ess(f0, dfg);
+    float ems = 1.0 - (dfg.x + dfg.y);
+    vec3 favg = f0 + (vec3(1.0) - f0) * (1.0 / 21.0);
+    return fssEss * favg * ems / (vec3(1.0) - favg * ems);
+}
+
+// The environment's light on the glTF BRDF, as the Khronos sample renderer combines it:
+// the dielectric mixes the diffuse and the specular light by the (multi-scatter)
+// Fresnel-weighted albedo k, k = E_ss(0.04) [+ E_ms term]; the metal is the specular
+// light times k of f0 = base colour; the two mix linearly by metallic (glTF spec,
+// Appendix B). diffuseLight = E(n)/pi (irradiance as radiance), specLight the
+// prefiltered radiance along the reflection. Inputs clamped like BRDF_Standard's.
+vec3 ibl_standard(vec3 albedo, float metallic, vec3 diffuseLight, vec3 specLight, vec2 dfg, bool multiscatter) {
+    vec3 base = clamp(albedo, vec3(0.0), vec3(1.0));
+    float metal = clamp(metallic, 0.0, 1.0);
+    vec3 f0d = vec3(float(DIELECTRIC_F0));
+    vec3 kd = ibl_fss_ess(f0d, dfg) + (multiscatter ? ibl_fms_ems(f0d, dfg) : vec3(0.0));
+    vec3 km = ibl_fss_ess(base, dfg) + (multiscatter ? ibl_fms_ems(base, dfg) : vec3(0.0));
+    vec3 dielectric = diffuseLight * base * (vec3(1.0) - kd) + specLight * kd;
+    vec3 metalLight = specLight * km;
+    return dielectric + metal * (metalLight - dielectric);
+}
+
 // ---------------------------------------------------------------- interface
 
 // Radiance contribution of one directional light (L toward the light).

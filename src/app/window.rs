@@ -4,9 +4,9 @@
 
 use super::{Error, Result};
 use crate::render::present::{HdrTarget, PresentPass, HDR_FORMAT};
-use crate::render::{self, ColorMode, Context, FrameData, Renderer, SceneResources, VariantKey, CLEAR_COLOR};
+use crate::render::{self, ColorMode, Context, FrameData, Renderer, SceneResources, VariantKey};
 use crate::scene::Scene;
-use crate::vk::{self, Acquired, Buffer, Device, FrameSlot, Instance, InstanceDesc, PresentMode, Submitter, Surface, Swapchain, TimestampPool, Transition};
+use crate::vk::{self, Acquired, Buffer, Device, FrameSlot, Instance, InstanceDesc, PresentMode, Submitter, Surface, Swapchain, TimestampPool, Access};
 use ash::vk as raw;
 use gpu_allocator::MemoryLocation;
 use std::path::Path;
@@ -210,20 +210,26 @@ impl WindowGpu {
                 rec.reset_queries(q);
                 rec.write_timestamp(q, raw::PipelineStageFlags2::TOP_OF_PIPE, 0);
             }
-            target.begin(rec, CLEAR_COLOR);
-            render::record_draws(rec, renderer, key, data, scene, res).map_err(|e| vk::Error::Other(e.to_string()))?;
-            target.end(rec);
-            sc.transition(rec, index, Transition::ACQUIRED_TO_COLOR);
-            sc.begin_rendering(rec, index);
-            present.record(rec, target, color, srgb).map_err(|e| vk::Error::Other(e.to_string()))?;
-            rec.end_rendering();
-            if let Some(buf) = &shot_buffer {
-                sc.transition(rec, index, Transition::COLOR_TO_TRANSFER_SRC);
-                sc.copy_to_buffer(rec, index, buf)?;
-                sc.transition(rec, index, Transition::TRANSFER_SRC_TO_PRESENT);
-            } else {
-                sc.transition(rec, index, Transition::COLOR_TO_PRESENT);
-            }
+            let inp = render::FrameInputs { renderer, compute: None, key, frame: data, scene, res };
+            let images = render::TargetImages { color: &target.color, color_ms: None, depth: &target.depth };
+            let shot = shot_buffer.as_ref();
+            render::record_frame(rec, inp, images, |_| {}, |g| {
+                // The present pass samples the HDR frame and draws into the swapchain image
+                // (which the swapchain tracks itself: it is not one of our images).
+                g.pass("present", vec![render::ImageUse::keep(&target.color, Access::FragmentSampled)], move |rec| {
+                    sc.access(rec, index, Access::ColorAttachment);
+                    sc.begin_rendering(rec, index);
+                    present.record(rec, target, color, srgb)?;
+                    rec.end_rendering();
+                    if let Some(buf) = shot {
+                        sc.access(rec, index, Access::TransferSrc);
+                        sc.copy_to_buffer(rec, index, buf)?;
+                    }
+                    sc.access(rec, index, Access::Present);
+                    Ok(())
+                });
+            })
+            .map_err(|e| vk::Error::Other(e.to_string()))?;
             if let Some(q) = timestamps {
                 rec.write_timestamp(q, raw::PipelineStageFlags2::ALL_COMMANDS, 1);
             }

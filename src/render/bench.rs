@@ -4,7 +4,7 @@
 //! memory, submit and wait, and convert the pixels to f32. On the compute path the pass
 //! is the G-buffer pass and the shading pass together, with a timestamp between them.
 
-use super::{ms, record_frame, Context, FrameSettings, Offscreen, RenderPath, Result};
+use super::{ms, readback_pass, record_frame, Context, FrameInputs, FrameSettings, Offscreen, RenderPath, Result, TargetImages};
 use crate::scene::{DirectionalLight, Scene};
 use crate::vk;
 use ash::vk as raw;
@@ -157,19 +157,31 @@ pub fn run(ctx: &Context, scene: &Scene, settings: &FrameSettings, cfg: BenchCon
                 rec.reset_queries(q);
                 rec.write_timestamp(q, raw::PipelineStageFlags2::TOP_OF_PIPE, TS_BEGIN);
             }
-            let between = |rec: &mut vk::CommandRecorder| {
-                if let Some(q) = &timestamps {
+            let ts = &timestamps;
+            let pass_end = pass_end_stage(settings.path);
+            let between = move |rec: &mut vk::CommandRecorder| {
+                if let Some(q) = ts {
                     rec.write_timestamp(q, raw::PipelineStageFlags2::ALL_GRAPHICS, TS_GBUFFER_END);
                 }
             };
-            record_frame(rec, &renderer, compute.as_ref(), key, &frame, scene, &res, &target, between).map_err(|e| vk::Error::Other(e.to_string()))?;
-            if let Some(q) = &timestamps {
-                rec.write_timestamp(q, pass_end_stage(settings.path), TS_PASS_END);
-            }
-            target.copy_to_host(rec);
-            if let Some(q) = &timestamps {
-                rec.write_timestamp(q, raw::PipelineStageFlags2::ALL_COMMANDS, TS_COPY_END);
-            }
+            let inp = FrameInputs { renderer: &renderer, compute: compute.as_ref(), key, frame: &frame, scene, res: &res };
+            let tgt = &target;
+            record_frame(rec, inp, TargetImages::of(tgt), between, |g| {
+                g.pass("timestamp", vec![], move |rec| {
+                    if let Some(q) = ts {
+                        rec.write_timestamp(q, pass_end, TS_PASS_END);
+                    }
+                    Ok(())
+                });
+                readback_pass(g, tgt);
+                g.pass("timestamp", vec![], move |rec| {
+                    if let Some(q) = ts {
+                        rec.write_timestamp(q, raw::PipelineStageFlags2::ALL_COMMANDS, TS_COPY_END);
+                    }
+                    Ok(())
+                });
+            })
+            .map_err(|e| vk::Error::Other(e.to_string()))?;
             Ok(())
         })?;
         let waited = Instant::now();

@@ -6,9 +6,9 @@
 //! per pixel and writes the colour target as a storage image. Both stages share their
 //! GLSL with mesh.frag (surface.glsl, lighting.glsl), so the frame equals the forward one.
 
-use super::{gpu, record_draws, Error, FrameData, PipelineKey, Renderer, Result, SceneResources, VariantKey};
+use super::{gpu, record_draws, Error, ImageUse, PipelineKey, Renderer, Result, VariantKey};
 use crate::scene::Scene;
-use crate::vk::{self, CommandRecorder, ComputePipeline, DescriptorPool, DescriptorSetLayout, Device, Image, ImageDesc, LayoutBinding, OffscreenTarget, PipelineLayout, Transition};
+use crate::vk::{self, CommandRecorder, ComputePipeline, DescriptorPool, DescriptorSetLayout, Device, Image, ImageDesc, LayoutBinding, OffscreenTarget, PipelineLayout, Access};
 use ash::vk as raw;
 use std::collections::HashMap;
 use std::sync::Arc;
@@ -103,42 +103,30 @@ impl ComputePass {
         Ok(Some(describe(&pk)))
     }
 
-    /// Records the G-buffer pass into the G-buffer and `target`'s depth, then `between`
-    /// (a timestamp, say), then the shading pass into `target`'s colour image, which it
-    /// leaves for `OffscreenTarget::copy_to_host`.
-    #[allow(clippy::too_many_arguments)]
-    pub fn record(
-        &self,
-        rec: &mut CommandRecorder,
-        renderer: &Renderer,
-        key: VariantKey,
-        frame: &FrameData,
-        scene: &Scene,
-        res: &SceneResources,
-        target: &OffscreenTarget,
-        between: impl FnOnce(&mut CommandRecorder),
-    ) -> Result<()> {
-        let pipeline = self.current.and_then(|k| self.pipelines.get(&k)).ok_or_else(|| Error::Unsupported("the compute path's shading pipeline was not prepared".into()))?;
-        for image in &self.gbuffer {
-            rec.transition(image, Transition::GBUFFER_UNDEFINED_TO_COLOR);
-        }
-        rec.transition(&target.depth, Transition::UNDEFINED_TO_DEPTH);
-        let colors: Vec<&Image> = self.gbuffer.iter().collect();
-        rec.begin_rendering_targets(&colors, GBUFFER_CLEAR, Some(&target.depth));
-        record_draws(rec, renderer, key, frame, scene, res)?;
-        rec.end_rendering();
-        between(rec);
-
-        for image in &self.gbuffer {
-            rec.transition(image, Transition::COLOR_TO_COMPUTE_READ);
-        }
-        target.begin_compute(rec);
-        rec.bind_compute_pipeline(pipeline);
-        // ModelCb's dynamic offset: any in-range value, the shading pass does not read it.
-        rec.bind_descriptor_set(raw::PipelineBindPoint::COMPUTE, &self.layout, gpu::SET_FRAME, frame.set, &[0]);
-        rec.bind_descriptor_set(raw::PipelineBindPoint::COMPUTE, &self.layout, gpu::SET_GBUFFER, self.set, &[]);
-        rec.dispatch(self.width.div_ceil(gpu::SHADE_GROUP_SIZE), self.height.div_ceil(gpu::SHADE_GROUP_SIZE), 1);
-        Ok(())
+    /// Appends the G-buffer pass (into the G-buffer and the target's depth), `between`
+    /// (a timestamp, say) and the shading pass (into the target's colour image).
+    pub fn passes<'a>(&'a self, graph: &mut super::graph::Frame<'a>, inp: super::FrameInputs<'a>, targets: super::TargetImages<'a>, between: impl FnOnce(&mut CommandRecorder) + 'a) {
+        let mut uses: Vec<ImageUse> = self.gbuffer.iter().map(|i| ImageUse::overwrite(i, Access::ColorAttachment)).collect();
+        uses.push(ImageUse::overwrite(targets.depth, Access::DepthAttachment));
+        graph.pass("gbuffer", uses, move |rec| {
+            let colors: Vec<&Image> = self.gbuffer.iter().collect();
+            rec.begin_rendering_targets(&colors, GBUFFER_CLEAR, Some(targets.depth));
+            record_draws(rec, inp.renderer, inp.key, inp.frame, inp.scene, inp.res)?;
+            rec.end_rendering();
+            between(rec);
+            Ok(())
+        });
+        let mut uses: Vec<ImageUse> = self.gbuffer.iter().map(|i| ImageUse::keep(i, Access::ComputeStorageRead)).collect();
+        uses.push(ImageUse::overwrite(targets.color, Access::ComputeStorageWrite));
+        graph.pass("shade", uses, move |rec| {
+            let pipeline = self.current.and_then(|k| self.pipelines.get(&k)).ok_or_else(|| Error::Unsupported("the compute path's shading pipeline was not prepared".into()))?;
+            rec.bind_compute_pipeline(pipeline);
+            // ModelCb's dynamic offset: any in-range value, the shading pass does not read it.
+            rec.bind_descriptor_set(raw::PipelineBindPoint::COMPUTE, &self.layout, gpu::SET_FRAME, inp.frame.set, &[0]);
+            rec.bind_descriptor_set(raw::PipelineBindPoint::COMPUTE, &self.layout, gpu::SET_GBUFFER, self.set, &[]);
+            rec.dispatch(self.width.div_ceil(gpu::SHADE_GROUP_SIZE), self.height.div_ceil(gpu::SHADE_GROUP_SIZE), 1);
+            Ok(())
+        });
     }
 }
 

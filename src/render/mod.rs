@@ -5,12 +5,14 @@
 pub mod bench;
 pub mod compute;
 pub mod gpu;
+pub mod graph;
 pub mod present;
 mod resources;
 mod variant;
 
 pub use resources::{ColorMode, SceneResources, UploadStats};
 pub use variant::{MaterialVariant, PipelineKey, Precision, RenderPath, VariantKey};
+pub use graph::ImageUse;
 
 use crate::brdf::ShadingModel;
 use crate::scene::Scene;
@@ -359,30 +361,86 @@ pub fn offscreen_target(device: &Arc<Device>, renderer: &Renderer, settings: &Fr
     }
 }
 
-/// Records the passes that leave the finished frame in `target`'s colour image, ready for
-/// `copy_to_host`: the forward pass, or with `compute` the G-buffer pass, `between` (a
-/// timestamp, say; not called on the forward path) and the shading pass.
-#[allow(clippy::too_many_arguments)]
-pub fn record_frame(
-    rec: &mut vk::CommandRecorder,
-    renderer: &Renderer,
-    compute: Option<&compute::ComputePass>,
-    key: VariantKey,
-    frame: &FrameData,
-    scene: &Scene,
-    res: &SceneResources,
-    target: &OffscreenTarget,
-    between: impl FnOnce(&mut vk::CommandRecorder),
-) -> Result<()> {
-    match compute {
-        None => {
-            target.begin(rec, CLEAR_COLOR);
-            record_draws(rec, renderer, key, frame, scene, res)?;
-            target.end(rec);
-            Ok(())
-        }
-        Some(pass) => pass.record(rec, renderer, key, frame, scene, res, target, between),
+/// The images a frame draws into, whichever target owns them (the offscreen target, the
+/// window's HDR target).
+#[derive(Clone, Copy)]
+pub struct TargetImages<'a> {
+    /// The single-sample colour image the frame ends in (the resolve target under MSAA,
+    /// the storage image on the compute path).
+    pub color: &'a vk::Image,
+    /// Under MSAA, the multisampled image drawn into.
+    pub color_ms: Option<&'a vk::Image>,
+    pub depth: &'a vk::Image,
+}
+
+impl<'a> TargetImages<'a> {
+    pub fn of(target: &'a OffscreenTarget) -> TargetImages<'a> {
+        TargetImages { color: &target.color, color_ms: target.color_ms.as_ref(), depth: &target.depth }
     }
+}
+
+/// What the scene passes of a frame read.
+#[derive(Clone, Copy)]
+pub struct FrameInputs<'a> {
+    pub renderer: &'a Renderer,
+    /// The compute path's G-buffer and shading pass (None: forward).
+    pub compute: Option<&'a compute::ComputePass>,
+    pub key: VariantKey,
+    pub frame: &'a FrameData,
+    pub scene: &'a Scene,
+    pub res: &'a SceneResources,
+}
+
+/// Appends the passes that leave the finished frame in `targets.color`: the forward pass,
+/// or the G-buffer pass, `between` (a timestamp, say; not called on the forward path) and
+/// the compute shading pass.
+pub fn scene_passes<'a>(graph: &mut graph::Frame<'a>, inp: FrameInputs<'a>, targets: TargetImages<'a>, between: impl FnOnce(&mut vk::CommandRecorder) + 'a) {
+    match inp.compute {
+        None => {
+            let mut uses = vec![ImageUse::overwrite(targets.depth, vk::Access::DepthAttachment), ImageUse::overwrite(targets.color, vk::Access::ColorAttachment)];
+            if let Some(ms) = targets.color_ms {
+                uses.push(ImageUse::overwrite(ms, vk::Access::ColorAttachment));
+            }
+            graph.pass("forward", uses, move |rec| {
+                match targets.color_ms {
+                    None => rec.begin_rendering(targets.color, CLEAR_COLOR, Some(targets.depth)),
+                    // The resolve writes `color` at COLOR_ATTACHMENT_OUTPUT, as a plain pass would.
+                    Some(ms) => rec.begin_rendering_resolved(ms, Some(targets.color), CLEAR_COLOR, Some(targets.depth)),
+                }
+                record_draws(rec, inp.renderer, inp.key, inp.frame, inp.scene, inp.res)?;
+                rec.end_rendering();
+                Ok(())
+            });
+            // `between` marks the G-buffer/shading boundary, which the forward path lacks.
+            drop(between);
+        }
+        Some(pass) => pass.passes(graph, inp, targets, between),
+    }
+}
+
+/// Records a whole frame: the scene passes, then what `output` appends (the readback of
+/// an offscreen target, the window's present pass), with every barrier derived from the
+/// passes' declared accesses. The offscreen, benchmark, window and compute paths all
+/// record through here.
+pub fn record_frame<'a>(
+    rec: &mut vk::CommandRecorder,
+    inp: FrameInputs<'a>,
+    targets: TargetImages<'a>,
+    between: impl FnOnce(&mut vk::CommandRecorder) + 'a,
+    output: impl FnOnce(&mut graph::Frame<'a>),
+) -> Result<()> {
+    let mut g = graph::Frame::new();
+    scene_passes(&mut g, inp, targets, between);
+    output(&mut g);
+    g.record(rec)
+}
+
+/// The readback pass of an offscreen target: its colour image copied to host memory.
+pub fn readback_pass<'a>(graph: &mut graph::Frame<'a>, target: &'a OffscreenTarget) {
+    graph.pass("readback", vec![ImageUse::keep(&target.color, vk::Access::TransferSrc)], move |rec| {
+        target.copy_to_host(rec);
+        Ok(())
+    });
 }
 
 /// An offscreen renderer for one scene: pipelines, uploaded resources, per-frame data and
@@ -453,14 +511,14 @@ impl Offscreen {
             self.stats.pipelines_built.extend(pass.prepare(self.key, scene, self.settings.specialize)?);
         }
         self.frame.update(scene, self.settings.width, self.settings.height)?;
-        let (renderer, compute, key, frame, res, target, timestamps) = (&self.renderer, self.compute.as_ref(), self.key, &self.frame, &self.res, &self.target, &self.timestamps);
+        let inp = FrameInputs { renderer: &self.renderer, compute: self.compute.as_ref(), key: self.key, frame: &self.frame, scene, res: &self.res };
+        let (target, timestamps) = (&self.target, &self.timestamps);
         self.submitter.run(|rec| {
             if let Some(q) = timestamps {
                 rec.reset_queries(q);
                 rec.write_timestamp(q, raw::PipelineStageFlags2::TOP_OF_PIPE, 0);
             }
-            record_frame(rec, renderer, compute, key, frame, scene, res, target, |_| {}).map_err(|e| vk::Error::Other(e.to_string()))?;
-            target.copy_to_host(rec);
+            record_frame(rec, inp, TargetImages::of(target), |_| {}, |g| readback_pass(g, target)).map_err(|e| vk::Error::Other(e.to_string()))?;
             if let Some(q) = timestamps {
                 rec.write_timestamp(q, raw::PipelineStageFlags2::ALL_COMMANDS, 1);
             }

@@ -5,7 +5,7 @@
 use super::{Error, Result, ColorMode};
 use crate::vk::{
     self, ColorFormat, CommandRecorder, DescriptorPool, DescriptorSetLayout, Device, GraphicsPipeline, GraphicsPipelineDesc, Image, ImageDesc,
-    LayoutBinding, PipelineLayout, Sampler, SamplerDesc, ShaderModule, SpecConstants, Transition,
+    LayoutBinding, PipelineLayout, Sampler, SamplerDesc, ShaderModule, SpecConstants,
 };
 use ash::vk as raw;
 use std::sync::Arc;
@@ -161,18 +161,5 @@ impl HdrTarget {
 
     pub fn height(&self) -> u32 {
         self.color.desc.height
-    }
-
-    /// Transitions both attachments and begins rendering (contents discarded).
-    pub fn begin(&self, rec: &mut CommandRecorder, clear: [f32; 4]) {
-        rec.transition(&self.color, Transition::SAMPLED_TO_COLOR);
-        rec.transition(&self.depth, Transition::UNDEFINED_TO_DEPTH);
-        rec.begin_rendering(&self.color, clear, Some(&self.depth));
-    }
-
-    /// Ends rendering and makes the colour image readable by the present pass.
-    pub fn end(&self, rec: &mut CommandRecorder) {
-        rec.end_rendering();
-        rec.transition(&self.color, Transition::COLOR_TO_SHADER_READ);
     }
 }

@@ -198,16 +198,11 @@ impl SceneResources {
                 rec.copy_buffer(&staging_buffer, *i, &m.indices, *ib);
             }
             for p in &pending {
-                rec.transition(&p.image, vk::Transition::UNDEFINED_TO_TRANSFER_DST);
+                rec.access_discard(&p.image, vk::Access::TransferDst);
                 rec.copy_buffer_to_image_levels(&staging_buffer, &p.image, &p.level_offsets);
-                rec.transition(&p.image, vk::Transition::TRANSFER_DST_TO_SHADER_READ);
+                rec.access(&p.image, vk::Access::AnyShaderSampled);
             }
-            rec.memory_barrier(
-                raw::PipelineStageFlags2::COPY,
-                raw::AccessFlags2::TRANSFER_WRITE,
-                raw::PipelineStageFlags2::VERTEX_INPUT,
-                raw::AccessFlags2::VERTEX_ATTRIBUTE_READ | raw::AccessFlags2::INDEX_READ,
-            );
+            rec.memory(vk::MemoryAccess::TRANSFER_WRITE, vk::MemoryAccess::VERTEX_INPUT);
             Ok(())
         })?;
         drop(staging_buffer);

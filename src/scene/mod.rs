@@ -3,6 +3,7 @@
 pub mod builtin;
 pub mod convert;
 pub mod dds;
+pub mod env;
 pub mod gltf;
 pub mod load;
 pub mod presets;

@@ -1,6 +1,7 @@
 //! Command recording and submission. `CommandRecorder` is the only way code above
 //! `vk/` records GPU work; its methods are thin, checked wrappers.
 
+use super::sync::{image_barrier, Access, MemoryAccess};
 use super::{Buffer, Device, GraphicsPipeline, Image, PipelineLayout, Result, TimestampPool, VkContext, ComputePipeline};
 use ash::vk;
 use std::sync::Arc;
@@ -76,112 +77,28 @@ fn color_attachment(image: &Image, clear: [f32; 4]) -> vk::RenderingAttachmentIn
         .clear_value(vk::ClearValue { color: vk::ClearColorValue { float32: clear } })
 }
 
+/// The image barrier from `prev` to `next` on `range`, if one is needed.
+fn barrier_of(image: vk::Image, range: vk::ImageSubresourceRange, prev: Access, next: Access, discard: bool) -> Option<vk::ImageMemoryBarrier2<'static>> {
+    let (src, dst, old) = image_barrier(prev, next, discard)?;
+    Some(
+        vk::ImageMemoryBarrier2::default()
+            .src_stage_mask(src.stages)
+            .src_access_mask(src.access)
+            .dst_stage_mask(dst.stages)
+            .dst_access_mask(dst.access)
+            .old_layout(old)
+            .new_layout(dst.layout)
+            .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+            .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+            .image(image)
+            .subresource_range(range),
+    )
+}
+
 /// Records into a command buffer that is in the recording state.
 pub struct CommandRecorder<'a> {
     device: &'a Arc<Device>,
     cmd: vk::CommandBuffer,
-}
-
-/// A layout transition of a whole image, with the stages and accesses on both sides.
-#[derive(Clone, Copy, Debug)]
-pub struct Transition {
-    pub from: vk::ImageLayout,
-    pub to: vk::ImageLayout,
-    pub src_stage: vk::PipelineStageFlags2,
-    pub src_access: vk::AccessFlags2,
-    pub dst_stage: vk::PipelineStageFlags2,
-    pub dst_access: vk::AccessFlags2,
-}
-
-impl Transition {
-    pub const UNDEFINED_TO_TRANSFER_DST: Transition = Transition {
-        from: vk::ImageLayout::UNDEFINED,
-        to: vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-        src_stage: vk::PipelineStageFlags2::NONE,
-        src_access: vk::AccessFlags2::NONE,
-        dst_stage: vk::PipelineStageFlags2::COPY,
-        dst_access: vk::AccessFlags2::TRANSFER_WRITE,
-    };
-    pub const TRANSFER_DST_TO_SHADER_READ: Transition = Transition {
-        from: vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-        to: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-        src_stage: vk::PipelineStageFlags2::COPY,
-        src_access: vk::AccessFlags2::TRANSFER_WRITE,
-        dst_stage: vk::PipelineStageFlags2::from_raw(vk::PipelineStageFlags2::FRAGMENT_SHADER.as_raw() | vk::PipelineStageFlags2::COMPUTE_SHADER.as_raw()),
-        dst_access: vk::AccessFlags2::SHADER_SAMPLED_READ,
-    };
-    pub const UNDEFINED_TO_COLOR: Transition = Transition {
-        from: vk::ImageLayout::UNDEFINED,
-        to: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-        src_stage: vk::PipelineStageFlags2::COPY,
-        src_access: vk::AccessFlags2::TRANSFER_READ,
-        dst_stage: vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
-        dst_access: vk::AccessFlags2::from_raw(vk::AccessFlags2::COLOR_ATTACHMENT_WRITE.as_raw() | vk::AccessFlags2::COLOR_ATTACHMENT_READ.as_raw()),
-    };
-    /// A multisampled colour attachment, whose last use (the previous frame) was as an
-    /// attachment that the resolve read.
-    pub const MS_UNDEFINED_TO_COLOR: Transition = Transition {
-        from: vk::ImageLayout::UNDEFINED,
-        to: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-        src_stage: vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
-        src_access: vk::AccessFlags2::from_raw(vk::AccessFlags2::COLOR_ATTACHMENT_WRITE.as_raw() | vk::AccessFlags2::COLOR_ATTACHMENT_READ.as_raw()),
-        dst_stage: vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
-        dst_access: vk::AccessFlags2::from_raw(vk::AccessFlags2::COLOR_ATTACHMENT_WRITE.as_raw() | vk::AccessFlags2::COLOR_ATTACHMENT_READ.as_raw()),
-    };
-    pub const UNDEFINED_TO_DEPTH: Transition = Transition {
-        from: vk::ImageLayout::UNDEFINED,
-        to: vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL,
-        src_stage: vk::PipelineStageFlags2::from_raw(vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS.as_raw() | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS.as_raw()),
-        src_access: vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE,
-        dst_stage: vk::PipelineStageFlags2::from_raw(vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS.as_raw() | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS.as_raw()),
-        dst_access: vk::AccessFlags2::from_raw(vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE.as_raw() | vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_READ.as_raw()),
-    };
-    /// A G-buffer target of the compute path, whose last use (the previous frame) was a
-    /// read by the compute shading pass.
-    pub const GBUFFER_UNDEFINED_TO_COLOR: Transition = Transition {
-        from: vk::ImageLayout::UNDEFINED,
-        to: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-        src_stage: vk::PipelineStageFlags2::COMPUTE_SHADER,
-        src_access: vk::AccessFlags2::SHADER_STORAGE_READ,
-        dst_stage: vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
-        dst_access: vk::AccessFlags2::from_raw(vk::AccessFlags2::COLOR_ATTACHMENT_WRITE.as_raw() | vk::AccessFlags2::COLOR_ATTACHMENT_READ.as_raw()),
-    };
-    /// A rendered G-buffer target, made readable as a storage image by a compute shader.
-    pub const COLOR_TO_COMPUTE_READ: Transition = Transition {
-        from: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-        to: vk::ImageLayout::GENERAL,
-        src_stage: vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
-        src_access: vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
-        dst_stage: vk::PipelineStageFlags2::COMPUTE_SHADER,
-        dst_access: vk::AccessFlags2::SHADER_STORAGE_READ,
-    };
-    /// A colour target that a compute shader writes as a storage image, whose last use
-    /// (the previous frame) was the copy to host memory.
-    pub const UNDEFINED_TO_COMPUTE_WRITE: Transition = Transition {
-        from: vk::ImageLayout::UNDEFINED,
-        to: vk::ImageLayout::GENERAL,
-        src_stage: vk::PipelineStageFlags2::COPY,
-        src_access: vk::AccessFlags2::TRANSFER_READ,
-        dst_stage: vk::PipelineStageFlags2::COMPUTE_SHADER,
-        dst_access: vk::AccessFlags2::SHADER_STORAGE_WRITE,
-    };
-    /// A colour target written by a compute shader, then copied out.
-    pub const COMPUTE_WRITE_TO_TRANSFER_SRC: Transition = Transition {
-        from: vk::ImageLayout::GENERAL,
-        to: vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-        src_stage: vk::PipelineStageFlags2::COMPUTE_SHADER,
-        src_access: vk::AccessFlags2::SHADER_STORAGE_WRITE,
-        dst_stage: vk::PipelineStageFlags2::COPY,
-        dst_access: vk::AccessFlags2::TRANSFER_READ,
-    };
-    pub const COLOR_TO_TRANSFER_SRC: Transition = Transition {
-        from: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-        to: vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-        src_stage: vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
-        src_access: vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
-        dst_stage: vk::PipelineStageFlags2::COPY,
-        dst_access: vk::AccessFlags2::TRANSFER_READ,
-    };
 }
 
 impl<'a> CommandRecorder<'a> {
@@ -197,32 +114,67 @@ impl CommandRecorder<'_> {
         self.cmd
     }
 
-    pub fn transition(&mut self, image: &Image, t: Transition) {
-        self.transition_raw(image.raw, image.desc.full_range(), t);
+    /// Declares that the commands recorded next use every mip of `image` with `next`:
+    /// records the barrier from the image's last recorded access, if one is needed.
+    pub fn access(&mut self, image: &Image, next: Access) {
+        self.access_mips(image, 0, image.desc.mip_levels, next, false);
     }
 
-    /// A layout transition of `range` of an image this module does not own (a swapchain
-    /// image); the caller keeps the image alive until the submission completes.
-    pub(crate) fn transition_raw(&mut self, image: vk::Image, range: vk::ImageSubresourceRange, t: Transition) {
-        let barrier = [vk::ImageMemoryBarrier2::default()
-            .src_stage_mask(t.src_stage)
-            .src_access_mask(t.src_access)
-            .dst_stage_mask(t.dst_stage)
-            .dst_access_mask(t.dst_access)
-            .old_layout(t.from)
-            .new_layout(t.to)
-            .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-            .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-            .image(image)
-            .subresource_range(range)];
-        let dep = vk::DependencyInfo::default().image_memory_barriers(&barrier);
-        // SAFETY: the command buffer is recording; callers keep the image alive until the
+    /// As `access`, for a use that overwrites the whole image (old contents discarded).
+    pub fn access_discard(&mut self, image: &Image, next: Access) {
+        self.access_mips(image, 0, image.desc.mip_levels, next, true);
+    }
+
+    /// As `access`, for mips `first..first + count` (every layer).
+    pub fn access_mips(&mut self, image: &Image, first: u32, count: u32, next: Access, discard: bool) {
+        let mut state = image.state.lock().unwrap_or_else(|p| p.into_inner());
+        let end = (first + count).min(image.desc.mip_levels);
+        let mut barriers = Vec::new();
+        let mut level = first;
+        while level < end {
+            let prev = state[level as usize];
+            let mut run = level + 1;
+            while run < end && state[run as usize] == prev {
+                run += 1;
+            }
+            if let Some(b) = barrier_of(image.raw, image.desc.mip_range(level, run - level), prev, next, discard) {
+                barriers.push(b);
+            }
+            for l in level..run {
+                state[l as usize] = next;
+            }
+            level = run;
+        }
+        drop(state);
+        self.image_barriers(&barriers);
+    }
+
+    /// The barrier from `prev` to `next` on `range` of an image this module does not own
+    /// (a swapchain image, whose owner keeps its state); the caller keeps the image alive
+    /// until the submission completes.
+    pub(crate) fn access_raw(&mut self, image: vk::Image, range: vk::ImageSubresourceRange, prev: Access, next: Access, discard: bool) {
+        if let Some(b) = barrier_of(image, range, prev, next, discard) {
+            self.image_barriers(&[b]);
+        }
+    }
+
+    fn image_barriers(&mut self, barriers: &[vk::ImageMemoryBarrier2]) {
+        if barriers.is_empty() {
+            return;
+        }
+        let dep = vk::DependencyInfo::default().image_memory_barriers(barriers);
+        // SAFETY: the command buffer is recording; callers keep the images alive until the
         // submission completes.
         unsafe { self.device.raw.cmd_pipeline_barrier2(self.cmd, &dep) };
     }
 
+    /// A global memory barrier from `src` to `dst` (buffer writes made visible).
+    pub fn memory(&mut self, src: MemoryAccess, dst: MemoryAccess) {
+        self.memory_barrier(src.stages, src.access, dst.stages, dst.access);
+    }
+
     /// A global memory barrier (buffer writes made visible to later stages).
-    pub fn memory_barrier(&mut self, src_stage: vk::PipelineStageFlags2, src_access: vk::AccessFlags2, dst_stage: vk::PipelineStageFlags2, dst_access: vk::AccessFlags2) {
+    fn memory_barrier(&mut self, src_stage: vk::PipelineStageFlags2, src_access: vk::AccessFlags2, dst_stage: vk::PipelineStageFlags2, dst_access: vk::AccessFlags2) {
         let barrier = [vk::MemoryBarrier2::default()
             .src_stage_mask(src_stage)
             .src_access_mask(src_access)
@@ -252,7 +204,7 @@ impl CommandRecorder<'_> {
             .map(|(level, &offset)| {
                 vk::BufferImageCopy::default()
                     .buffer_offset(offset)
-                    .image_subresource(vk::ImageSubresourceLayers::default().aspect_mask(vk::ImageAspectFlags::COLOR).mip_level(level as u32).layer_count(1))
+                    .image_subresource(vk::ImageSubresourceLayers::default().aspect_mask(vk::ImageAspectFlags::COLOR).mip_level(level as u32).layer_count(dst.desc.layers))
                     .image_extent(vk::Extent3D {
                         width: (dst.desc.width >> level).max(1),
                         height: (dst.desc.height >> level).max(1),
@@ -262,6 +214,50 @@ impl CommandRecorder<'_> {
             .collect();
         // SAFETY: recording; the regions lie within both resources (sizes computed from the same desc).
         unsafe { self.device.raw.cmd_copy_buffer_to_image(self.cmd, src.raw, dst.raw, vk::ImageLayout::TRANSFER_DST_OPTIMAL, &regions) };
+    }
+
+    /// Copies the given mips of `src` (in TRANSFER_SRC_OPTIMAL), every layer, into `dst`
+    /// at the given byte offsets, tightly packed (the inverse of
+    /// `copy_buffer_to_image_levels`).
+    pub fn copy_image_levels_to_buffer(&mut self, src: &Image, dst: &Buffer, offsets: &[u64]) {
+        let regions: Vec<vk::BufferImageCopy> = offsets
+            .iter()
+            .enumerate()
+            .map(|(level, &offset)| {
+                let (w, h) = src.desc.mip_size(level as u32);
+                vk::BufferImageCopy::default()
+                    .buffer_offset(offset)
+                    .image_subresource(vk::ImageSubresourceLayers::default().aspect_mask(src.desc.aspect).mip_level(level as u32).layer_count(src.desc.layers))
+                    .image_extent(vk::Extent3D { width: w, height: h, depth: 1 })
+            })
+            .collect();
+        // SAFETY: recording; the regions lie within both resources (sizes from the same desc).
+        unsafe { self.device.raw.cmd_copy_image_to_buffer(self.cmd, src.raw, vk::ImageLayout::TRANSFER_SRC_OPTIMAL, dst.raw, &regions) };
+    }
+
+    /// Averages mip `level - 1` of `image` (in TRANSFER_SRC_OPTIMAL) into mip `level` (in
+    /// TRANSFER_DST_OPTIMAL), every layer, with a linear blit: a 2x2 box filter for
+    /// power-of-two sizes.
+    pub fn blit_down(&mut self, image: &Image, level: u32) {
+        let (sw, sh) = image.desc.mip_size(level - 1);
+        let (dw, dh) = image.desc.mip_size(level);
+        let layers = |mip| vk::ImageSubresourceLayers::default().aspect_mask(image.desc.aspect).mip_level(mip).layer_count(image.desc.layers);
+        let region = [vk::ImageBlit2::default()
+            .src_subresource(layers(level - 1))
+            .src_offsets([vk::Offset3D::default(), vk::Offset3D { x: sw as i32, y: sh as i32, z: 1 }])
+            .dst_subresource(layers(level))
+            .dst_offsets([vk::Offset3D::default(), vk::Offset3D { x: dw as i32, y: dh as i32, z: 1 }])];
+        let info = vk::BlitImageInfo2::default()
+            .src_image(image.raw)
+            .src_image_layout(vk::ImageLayout::TRANSFER_SRC_OPTIMAL)
+            .dst_image(image.raw)
+            .dst_image_layout(vk::ImageLayout::TRANSFER_DST_OPTIMAL)
+            .regions(&region)
+            .filter(vk::Filter::LINEAR);
+        // SAFETY: recording; the two mips are distinct subresources in the layouts named
+        // (callers declare the accesses first), and the format supports linear blits
+        // (checked by the caller).
+        unsafe { self.device.raw.cmd_blit_image2(self.cmd, &info) };
     }
 
     /// Copies mip 0 of `src` (in TRANSFER_SRC_OPTIMAL) into `dst`, tightly packed.

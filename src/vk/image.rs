@@ -1,4 +1,6 @@
-//! 2D images with one view, and samplers.
+//! 2D images (and cube maps, layered) with a view of the whole image and, for storage
+//! images with several mips, one view per mip; samplers. Each image remembers the
+//! access it was last used with, per mip (vk/sync.rs), so that barriers are derived.
 
 use super::{Device, Error, Result, VkContext};
 use ash::vk;
@@ -17,6 +19,10 @@ pub struct ImageDesc {
     pub aspect: vk::ImageAspectFlags,
     /// Samples per texel: 1, or 2, 4, 8 for a multisampled attachment.
     pub samples: u32,
+    /// Array layers: 1, or 6 for a cube map.
+    pub layers: u32,
+    /// A cube map (6 layers, viewed as a cube for sampling).
+    pub cube: bool,
 }
 
 impl ImageDesc {
@@ -29,6 +35,25 @@ impl ImageDesc {
             usage: vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
             aspect: vk::ImageAspectFlags::COLOR,
             samples: 1,
+            layers: 1,
+            cube: false,
+        }
+    }
+    /// A cube map of `size`² faces that compute shaders write (storage, one view per
+    /// mip) and shaders sample; also a copy source and destination (the cache).
+    pub fn storage_cube(size: u32, format: vk::Format, mip_levels: u32) -> ImageDesc {
+        ImageDesc {
+            usage: vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_SRC | vk::ImageUsageFlags::TRANSFER_DST,
+            layers: 6,
+            cube: true,
+            ..ImageDesc::texture(size, size, format, mip_levels)
+        }
+    }
+    /// A 2D image that compute shaders write and shaders sample (a lookup table).
+    pub fn storage_texture(width: u32, height: u32, format: vk::Format) -> ImageDesc {
+        ImageDesc {
+            usage: vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::STORAGE | vk::ImageUsageFlags::TRANSFER_SRC | vk::ImageUsageFlags::TRANSFER_DST,
+            ..ImageDesc::texture(width, height, format, 1)
         }
     }
     pub fn color_target(width: u32, height: u32, format: vk::Format) -> ImageDesc {
@@ -40,6 +65,8 @@ impl ImageDesc {
             usage: vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
             aspect: vk::ImageAspectFlags::COLOR,
             samples: 1,
+            layers: 1,
+            cube: false,
         }
     }
     /// A colour target that a compute shader writes (storage image) and that is then
@@ -60,6 +87,8 @@ impl ImageDesc {
             usage: vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
             aspect: vk::ImageAspectFlags::DEPTH,
             samples: 1,
+            layers: 1,
+            cube: false,
         }
     }
     /// A multisampled colour attachment: rendered into, then resolved into a
@@ -72,7 +101,15 @@ impl ImageDesc {
         ImageDesc { samples, ..ImageDesc::depth_target(width, height, format) }
     }
     pub fn full_range(&self) -> vk::ImageSubresourceRange {
-        vk::ImageSubresourceRange::default().aspect_mask(self.aspect).level_count(self.mip_levels).layer_count(1)
+        self.mip_range(0, self.mip_levels)
+    }
+    /// `count` mips from `first`, every layer.
+    pub fn mip_range(&self, first: u32, count: u32) -> vk::ImageSubresourceRange {
+        vk::ImageSubresourceRange::default().aspect_mask(self.aspect).base_mip_level(first).level_count(count).layer_count(self.layers)
+    }
+    /// Width and height of mip `level`.
+    pub fn mip_size(&self, level: u32) -> (u32, u32) {
+        ((self.width >> level).max(1), (self.height >> level).max(1))
     }
 }
 
@@ -85,10 +122,16 @@ pub struct Image {
     device: Arc<Device>,
     pub(crate) raw: vk::Image,
     pub(crate) view: vk::ImageView,
+    /// Per mip, a view of that mip alone (every layer, as a 2D array for a cube): what a
+    /// compute shader writes one level of a storage image through. Empty for images with
+    /// one mip and one layer, or without STORAGE usage.
+    pub(crate) mip_views: Vec<vk::ImageView>,
     allocation: Option<Allocation>,
     pub desc: ImageDesc,
     /// Bytes of device memory the image occupies.
     pub bytes: u64,
+    /// The access each mip was last recorded with (vk/sync.rs).
+    pub(crate) state: std::sync::Mutex<Vec<super::sync::Access>>,
 }
 
 impl Image {
@@ -98,7 +141,8 @@ impl Image {
             .format(desc.format)
             .extent(vk::Extent3D { width: desc.width, height: desc.height, depth: 1 })
             .mip_levels(desc.mip_levels)
-            .array_layers(1)
+            .array_layers(desc.layers)
+            .flags(if desc.cube { vk::ImageCreateFlags::CUBE_COMPATIBLE } else { vk::ImageCreateFlags::empty() })
             .samples(sample_count_flag(desc.samples))
             .tiling(vk::ImageTiling::OPTIMAL)
             .usage(desc.usage)
@@ -123,19 +167,46 @@ impl Image {
                 return Err(Error::Alloc { what: format!("image '{name}' ({}x{})", desc.width, desc.height), source });
             }
         };
-        let mut image = Image { device: device.clone(), raw, view: vk::ImageView::null(), allocation: None, desc, bytes: requirements.size };
+        let mut image = Image {
+            device: device.clone(),
+            raw,
+            view: vk::ImageView::null(),
+            mip_views: Vec::new(),
+            allocation: None,
+            desc,
+            bytes: requirements.size,
+            state: std::sync::Mutex::new(vec![super::sync::Access::Nothing; desc.mip_levels as usize]),
+        };
         // SAFETY: the allocation satisfies this image's requirements and is bound once.
         let bound = unsafe { device.raw.bind_image_memory(raw, allocation.memory(), allocation.offset()) };
         image.allocation = Some(allocation);
         bound.ctx("binding image memory")?;
-        let view_info = vk::ImageViewCreateInfo::default()
-            .image(raw)
-            .view_type(vk::ImageViewType::TYPE_2D)
-            .format(desc.format)
-            .subresource_range(desc.full_range());
-        // SAFETY: the image is bound to memory and the range lies within it.
-        image.view = unsafe { device.raw.create_image_view(&view_info, None) }.ctx("creating an image view")?;
+        let whole = match (desc.cube, desc.layers) {
+            (true, _) => vk::ImageViewType::CUBE,
+            (false, 1) => vk::ImageViewType::TYPE_2D,
+            (false, _) => vk::ImageViewType::TYPE_2D_ARRAY,
+        };
+        image.view = image.make_view(whole, desc.full_range())?;
+        if desc.usage.contains(vk::ImageUsageFlags::STORAGE) && (desc.mip_levels > 1 || desc.layers > 1) {
+            let per_mip = if desc.layers > 1 { vk::ImageViewType::TYPE_2D_ARRAY } else { vk::ImageViewType::TYPE_2D };
+            for level in 0..desc.mip_levels {
+                let v = image.make_view(per_mip, desc.mip_range(level, 1))?;
+                image.mip_views.push(v);
+            }
+        }
         Ok(image)
+    }
+
+    fn make_view(&self, ty: vk::ImageViewType, range: vk::ImageSubresourceRange) -> Result<vk::ImageView> {
+        let info = vk::ImageViewCreateInfo::default().image(self.raw).view_type(ty).format(self.desc.format).subresource_range(range);
+        // SAFETY: the image is bound to memory and the range lies within it.
+        unsafe { self.device.raw.create_image_view(&info, None) }.ctx("creating an image view")
+    }
+
+    /// The view of mip `level` alone (every layer): the whole view for an image of one
+    /// mip and one layer.
+    pub fn mip_view(&self, level: u32) -> vk::ImageView {
+        self.mip_views.get(level as usize).copied().unwrap_or(self.view)
     }
 
     pub fn raw(&self) -> vk::Image {
@@ -152,6 +223,9 @@ impl Drop for Image {
         // SAFETY: GPU work using the image has completed (owners wait on fences first);
         // the view goes before the image, the memory after it.
         unsafe {
+            for &v in &self.mip_views {
+                self.device.raw.destroy_image_view(v, None);
+            }
             if self.view != vk::ImageView::null() {
                 self.device.raw.destroy_image_view(self.view, None);
             }

@@ -15,9 +15,11 @@ pub mod target;
 pub mod frame;
 pub mod surface;
 pub mod swapchain;
+pub mod sync;
 
 pub use buffer::Buffer;
-pub use commands::{CommandRecorder, Submitter, Transition};
+pub use commands::{CommandRecorder, Submitter};
+pub use sync::{Access, MemoryAccess};
 pub use descriptor::{DescriptorPool, DescriptorSetLayout, LayoutBinding};
 pub use device::{DeviceChoice, DeviceInfo, Device, PhysicalDeviceSummary};
 pub use image::{Image, ImageDesc, Sampler, SamplerDesc};

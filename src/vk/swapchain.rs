@@ -4,7 +4,8 @@
 //! draw into and copy from a swapchain image.
 
 use super::frame::Semaphore;
-use super::{Buffer, CommandRecorder, Device, Error, Result, Surface, Transition, VkContext};
+use super::sync::Access;
+use super::{Buffer, CommandRecorder, Device, Error, Result, Surface, VkContext};
 use ash::vk;
 use std::sync::Arc;
 
@@ -71,6 +72,8 @@ pub struct Swapchain {
     pub present_mode: PresentMode,
     /// Whether images can be copied out (screenshots).
     pub transfer_src: bool,
+    /// The access each image was last recorded with (Acquired once acquired).
+    state: std::sync::Mutex<Vec<Access>>,
 }
 
 fn choose_format(formats: &[vk::SurfaceFormatKHR]) -> Option<vk::SurfaceFormatKHR> {
@@ -155,6 +158,7 @@ impl Swapchain {
             height: extent.height,
             present_mode,
             transfer_src,
+            state: std::sync::Mutex::new(Vec::new()),
         };
         // SAFETY: `raw` is the live swapchain just created.
         sc.images = unsafe { sc.loader.get_swapchain_images(raw) }.ctx("reading the swapchain images")?;
@@ -180,7 +184,14 @@ impl Swapchain {
         // SAFETY: the swapchain is alive; `signal` is unsignalled with no pending wait (its
         // slot's previous submission, which waited on it, has completed).
         match unsafe { self.loader.acquire_next_image(self.raw, u64::MAX, signal.raw, vk::Fence::null()) } {
-            Ok((index, suboptimal)) => Ok(Acquired::Image { index, suboptimal }),
+            Ok((index, suboptimal)) => {
+                let mut state = self.state.lock().unwrap_or_else(|p| p.into_inner());
+                if state.len() < self.images.len() {
+                    state.resize(self.images.len(), Access::Acquired);
+                }
+                state[index as usize] = Access::Acquired;
+                Ok(Acquired::Image { index, suboptimal })
+            }
             Err(vk::Result::ERROR_OUT_OF_DATE_KHR) => Ok(Acquired::OutOfDate),
             Err(result) => Err(Error::Vk { what: "acquiring a swapchain image", result }),
         }
@@ -206,9 +217,13 @@ impl Swapchain {
         }
     }
 
-    /// Records a layout transition of image `index`.
-    pub fn transition(&self, rec: &mut CommandRecorder, index: u32, t: Transition) {
-        rec.transition_raw(self.images[index as usize], color_range(), t);
+    /// Declares the next use of image `index` and records the barrier from its last one
+    /// (`Access::Acquired` after acquisition; an acquired image's contents are discarded).
+    pub fn access(&self, rec: &mut CommandRecorder, index: u32, next: Access) {
+        let mut state = self.state.lock().unwrap_or_else(|p| p.into_inner());
+        let prev = state[index as usize];
+        rec.access_raw(self.images[index as usize], color_range(), prev, next, prev == Access::Acquired);
+        state[index as usize] = next;
     }
 
     /// Begins dynamic rendering into image `index` (in COLOR_ATTACHMENT_OPTIMAL; its
@@ -245,7 +260,7 @@ impl Swapchain {
             .image_extent(vk::Extent3D { width: self.width, height: self.height, depth: 1 })];
         // SAFETY: recording; the buffer holds the whole image (checked above).
         unsafe { self.device.raw.cmd_copy_image_to_buffer(rec.raw(), self.images[index as usize], vk::ImageLayout::TRANSFER_SRC_OPTIMAL, dst.raw, &region) };
-        rec.memory_barrier(vk::PipelineStageFlags2::COPY, vk::AccessFlags2::TRANSFER_WRITE, vk::PipelineStageFlags2::HOST, vk::AccessFlags2::HOST_READ);
+        rec.memory(super::MemoryAccess::TRANSFER_WRITE, super::MemoryAccess::HOST_READ);
         Ok(())
     }
 }
@@ -266,53 +281,4 @@ impl Drop for Swapchain {
             self.loader.destroy_swapchain(self.raw, None);
         }
     }
-}
-
-/// The transitions a frame makes on its swapchain image.
-impl Transition {
-    /// Acquired image (contents discarded) to colour attachment. The stage matches the
-    /// acquire semaphore's wait stage, which orders this after the presentation engine.
-    pub const ACQUIRED_TO_COLOR: Transition = Transition {
-        from: vk::ImageLayout::UNDEFINED,
-        to: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-        src_stage: vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
-        src_access: vk::AccessFlags2::NONE,
-        dst_stage: vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
-        dst_access: vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
-    };
-    pub const COLOR_TO_PRESENT: Transition = Transition {
-        from: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-        to: vk::ImageLayout::PRESENT_SRC_KHR,
-        src_stage: vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
-        src_access: vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
-        dst_stage: vk::PipelineStageFlags2::NONE,
-        dst_access: vk::AccessFlags2::NONE,
-    };
-    pub const TRANSFER_SRC_TO_PRESENT: Transition = Transition {
-        from: vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-        to: vk::ImageLayout::PRESENT_SRC_KHR,
-        src_stage: vk::PipelineStageFlags2::COPY,
-        src_access: vk::AccessFlags2::NONE,
-        dst_stage: vk::PipelineStageFlags2::NONE,
-        dst_access: vk::AccessFlags2::NONE,
-    };
-    /// The HDR colour target, written, to be sampled by the present pass.
-    pub const COLOR_TO_SHADER_READ: Transition = Transition {
-        from: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-        to: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-        src_stage: vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
-        src_access: vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
-        dst_stage: vk::PipelineStageFlags2::FRAGMENT_SHADER,
-        dst_access: vk::AccessFlags2::SHADER_SAMPLED_READ,
-    };
-    /// The HDR colour target, sampled last frame in this slot (contents discarded), to
-    /// colour attachment.
-    pub const SAMPLED_TO_COLOR: Transition = Transition {
-        from: vk::ImageLayout::UNDEFINED,
-        to: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-        src_stage: vk::PipelineStageFlags2::FRAGMENT_SHADER,
-        src_access: vk::AccessFlags2::NONE,
-        dst_stage: vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
-        dst_access: vk::AccessFlags2::from_raw(vk::AccessFlags2::COLOR_ATTACHMENT_WRITE.as_raw() | vk::AccessFlags2::COLOR_ATTACHMENT_READ.as_raw()),
-    };
 }

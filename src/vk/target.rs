@@ -1,7 +1,7 @@
 //! The offscreen render target: an HDR colour image, a depth image, and a host buffer
 //! that the colour image is copied into for readback.
 
-use super::commands::Transition;
+use super::sync::MemoryAccess;
 use super::{Buffer, CommandRecorder, Device, Error, Image, ImageDesc, Result};
 use ash::vk;
 use gpu_allocator::MemoryLocation;
@@ -95,12 +95,6 @@ impl OffscreenTarget {
         Ok(OffscreenTarget { color, color_ms: None, depth, readback, format, writer: ColorWriter::Compute })
     }
 
-    /// Makes the colour image of a `for_compute` target writable by the compute shader
-    /// (contents discarded).
-    pub fn begin_compute(&self, rec: &mut CommandRecorder) {
-        rec.transition(&self.color, Transition::UNDEFINED_TO_COMPUTE_WRITE);
-    }
-
     /// Samples per pixel of the pass.
     pub fn samples(&self) -> u32 {
         self.depth.desc.samples
@@ -114,41 +108,11 @@ impl OffscreenTarget {
         self.color.desc.height
     }
 
-    /// Transitions both attachments for rendering (contents discarded).
-    pub fn begin(&self, rec: &mut CommandRecorder, clear: [f32; 4]) {
-        rec.transition(&self.color, Transition::UNDEFINED_TO_COLOR);
-        rec.transition(&self.depth, Transition::UNDEFINED_TO_DEPTH);
-        match &self.color_ms {
-            None => rec.begin_rendering(&self.color, clear, Some(&self.depth)),
-            Some(ms) => {
-                // The resolve writes `color` at COLOR_ATTACHMENT_OUTPUT, as a plain pass would.
-                rec.transition(ms, Transition::MS_UNDEFINED_TO_COLOR);
-                rec.begin_rendering_resolved(ms, Some(&self.color), clear, Some(&self.depth));
-            }
-        }
-    }
-
-    /// Ends rendering and records the copy of the colour image into the readback buffer.
-    pub fn end_and_copy(&self, rec: &mut CommandRecorder) {
-        self.end(rec);
-        self.copy_to_host(rec);
-    }
-
-    /// Ends rendering (the first half of `end_and_copy`, for timing the pass alone).
-    pub fn end(&self, rec: &mut CommandRecorder) {
-        rec.end_rendering();
-    }
-
-    /// Records the copy of the rendered colour image into the readback buffer (the second
-    /// half of `end_and_copy`).
+    /// Records the copy of the rendered colour image (declared TransferSrc by the pass that
+    /// calls this: render::readback_pass) into the readback buffer.
     pub fn copy_to_host(&self, rec: &mut CommandRecorder) {
-        let t = match self.writer {
-            ColorWriter::Attachment => Transition::COLOR_TO_TRANSFER_SRC,
-            ColorWriter::Compute => Transition::COMPUTE_WRITE_TO_TRANSFER_SRC,
-        };
-        rec.transition(&self.color, t);
         rec.copy_image_to_buffer(&self.color, &self.readback);
-        rec.memory_barrier(vk::PipelineStageFlags2::COPY, vk::AccessFlags2::TRANSFER_WRITE, vk::PipelineStageFlags2::HOST, vk::AccessFlags2::HOST_READ);
+        rec.memory(MemoryAccess::TRANSFER_WRITE, MemoryAccess::HOST_READ);
     }
 
     /// Converts the readback buffer's contents (after the copy's submission completed).
