@@ -5,7 +5,7 @@
 //! MAX_LIGHTS frames, summed in f64.
 
 use crate::brdf::{self, quadrature, ShadingModel, Surface};
-use crate::render::{gpu::MAX_LIGHTS, ColorMode, Context, FrameSettings, Offscreen, RenderPath};
+use crate::render::{gpu::MAX_LIGHTS, ColorMode, Context, FrameSettings, Offscreen};
 use crate::scene::{builtin, Camera, DirectionalLight, Instance, Material, Scene, Texture, TextureUsage};
 use crate::vk::ColorFormat;
 use glam::{DVec3, Mat4, Vec3};
@@ -93,12 +93,13 @@ fn furnace_scene(m: FurnaceMaterial, mu: f64) -> Scene {
         camera: Camera { eye: (v * 3.0).as_vec3(), target: Vec3::ZERO, up: Vec3::Z, fov_y_deg: FURNACE_FOV_DEG, near: 0.01, far: 100.0 },
         lights: Vec::new(),
         ambient: Vec3::ZERO,
+        environment: None,
     }
 }
 
 /// E(μ) on the GPU for every μ of `mus`, same nodes as `cpu`.
 pub fn gpu(ctx: &Context, model: ShadingModel, m: FurnaceMaterial, mus: &[f64], nodes: Nodes) -> Result<Vec<f64>, crate::render::Error> {
-    let settings = FrameSettings { shading: model, color: ColorMode::Book, width: 1, height: 1, target: ColorFormat::Rgba32f, specialize: false, samples: 1, path: RenderPath::Forward, precision: crate::render::Precision::F32 };
+    let settings = FrameSettings { specialize: false, multiscatter: false, ..FrameSettings::new(model, ColorMode::Book, 1, 1, ColorFormat::Rgba32f) };
     let lights: Vec<DirectionalLight> = quadrature::hemisphere_quadrature(nodes.theta, nodes.phi)
         .into_iter()
         .map(|(l, w)| DirectionalLight { direction: (-to_world(l)).as_vec3(), color: Vec3::splat(w as f32) })

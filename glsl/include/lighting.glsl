@@ -7,21 +7,101 @@
 #include "bindings.glsl"
 #include "brdf.glsl"
 #include "specialization.glsl"
+#define KAGAMI_IBL_SHADING
+#include "ibl.glsl"
 
 // Alpha of a covered pixel: opaque. The EXR keeps it (1 covered, the clear colour's 0
 // elsewhere), so a reader can tell geometry from background.
 const float COVERED_ALPHA = 1.0;
 
+// Pixels' Monte Carlo streams (--ibl reference): the hash of pixel and sample index.
+uint sample_seed(uvec2 pixel, uint i) {
+    return pcg_hash(pixel.x ^ pcg_hash(pixel.y ^ pcg_hash(i)));
+}
+
+// The environment's light by per-pixel Monte Carlo integration of the unfiltered
+// environment (iblCb.sampling: this frame's first sample index and sample count; the
+// frames' mean is the estimate). Two samples per index, one from the GGX lobe and one
+// from the cosine lobe, combined by the balance heuristic: each contributes
+// f L cos / (p_ggx + p_cos), which is unbiased for any BRDF. The book models' ambient
+// term (ambient x albedo with ambient = E/pi) is estimated by cosine sampling alone.
+vec3 env_reference(Surface s, uvec2 pixel) {
+    vec3 n = normalize(vec3(s.N));
+    vec3 v = normalize(vec3(s.V));
+    vec3 t, b;
+    basis_of(n, t, b);
+    float rough = max(1.0 - clamp(float(s.smoothness), 0.0, 1.0), float(MIN_PERCEPTUAL_ROUGHNESS));
+    float alpha = rough * rough;
+    uint first = iblCb.sampling.x;
+    uint count = iblCb.sampling.y;
+    vec3 acc = vec3(0.0);
+    for (uint i = 0u; i < count; ++i) {
+        uint h0 = sample_seed(pixel, first + i);
+        uint h1 = pcg_hash(h0);
+        uint h2 = pcg_hash(h1);
+        uint h3 = pcg_hash(h2);
+        // Cosine-distributed direction (Malley's method).
+        float r = sqrt(hash_unit(h0));
+        float phi = 2.0 * IBL_PI * hash_unit(h1);
+        vec3 lc = t * (r * cos(phi)) + b * (r * sin(phi)) + n * sqrt(max(1.0 - r * r, 0.0));
+        if (SHADING_MODEL != SHADING_STANDARD) {
+            // E/pi = mean of L over cosine-distributed directions.
+            acc += env_radiance(lc);
+            continue;
+        }
+        vec3 hg = sample_ggx_half(vec2(hash_unit(h2), hash_unit(h3)), n, alpha);
+        vec3 lg = reflect(-v, hg);
+        vec3 dirs[2] = vec3[2](lg, lc);
+        for (int k = 0; k < 2; ++k) {
+            vec3 l = dirs[k];
+            float NoL = dot(n, l);
+            if (!(NoL > 0.0)) continue;
+            vec3 hh = normalize(l + v);
+            float NoH = max(dot(n, hh), 0.0);
+            float VoH = max(dot(v, hh), 1e-8);
+            float pg = ggx_d(NoH, alpha) * NoH / (4.0 * VoH);
+            float pc = NoL / IBL_PI;
+            acc += light_radiance(SHADING_MODEL, s, l, env_radiance(l)) / (pg + pc);
+        }
+    }
+    vec3 mean = acc / float(max(count, 1u));
+    return SHADING_MODEL == SHADING_STANDARD ? mean : vec3(s.albedo) * mean;
+}
+
+// The environment's light by the split sum and SH irradiance. The book models read
+// the irradiance as their ambient (ambient x albedo with ambient = E/pi; lambert, which
+// has no ambient in 07_01, gets albedo E/pi so a white furnace reads 1); the corrected
+// model gets the glTF BRDF's split sum (ibl_standard in brdf.glsl).
+vec3 env_split_sum(Surface s) {
+    vec3 n = normalize(vec3(s.N));
+    vec3 diffuseLight = sh_irradiance(n) * (1.0 / IBL_PI);
+    if (SHADING_MODEL != SHADING_STANDARD) {
+        return vec3(s.albedo) * diffuseLight;
+    }
+    vec3 v = normalize(vec3(s.V));
+    float rough = max(1.0 - clamp(float(s.smoothness), 0.0, 1.0), float(MIN_PERCEPTUAL_ROUGHNESS));
+    float NoV = max(clamp(dot(n, v), 0.0, 1.0), float(MIN_N_DOT_V));
+    vec3 specLight = prefiltered_radiance(reflect(-v, n), rough);
+    vec2 dfg = dfg_lookup(NoV, rough);
+    return ibl_standard(vec3(s.albedo), float(s.metallic), diffuseLight, specLight, dfg, MULTISCATTER);
+}
+
 // Radiance toward the eye: every directional light of LightCb, then the emission, then
-// the ambient term darkened by `occlusion` (see ShadingInputs in surface.glsl), NaN
-// removed and clamped to what the colour target holds.
-vec3 shade_lit(Surface s, vec3 emissive, float occlusion) {
+// the ambient term (or with HAS_ENV the environment's light) darkened by `occlusion`
+// (see ShadingInputs in surface.glsl), NaN removed and clamped to what the colour
+// target holds. `pixel` seeds the reference's random streams.
+vec3 shade_lit(Surface s, vec3 emissive, float occlusion, uvec2 pixel) {
     vec3 lig = vec3(0.0);
     uint n = LIGHT_COUNT >= 0 ? uint(LIGHT_COUNT) : min(lightCb.numLights, uint(MAX_LIGHTS));
     for (uint i = 0u; i < n; ++i) {
         lig += light_radiance(SHADING_MODEL, s, -lightCb.lights[i].direction.xyz, lightCb.lights[i].color.rgb);
     }
-    vec3 ambient = ambient_radiance(SHADING_MODEL, s, lightCb.ambient.rgb);
+    vec3 ambient;
+    if (HAS_ENV) {
+        ambient = IBL_REFERENCE ? env_reference(s, pixel) : env_split_sum(s);
+    } else {
+        ambient = ambient_radiance(SHADING_MODEL, s, lightCb.ambient.rgb);
+    }
     if (SHADING_MODEL == SHADING_STANDARD) {
         ambient *= occlusion;
         lig += emissive;

@@ -44,7 +44,7 @@ void main() {
     s.albedo = real3(albedo.rgb);
     s.metallic = real(view.w);
     s.smoothness = real(albedo.a);
-    imageStore(outColor, pixel, vec4(shade_lit(s, emissive.rgb, emissive.a), COVERED_ALPHA));
+    imageStore(outColor, pixel, vec4(shade_lit(s, emissive.rgb, emissive.a, uvec2(pixel)), COVERED_ALPHA));
 }
 
 #endif

@@ -34,5 +34,13 @@ layout(constant_id = 8) const float CLEAR_RED = 0.0;
 layout(constant_id = 9) const float CLEAR_GREEN = 0.0;
 layout(constant_id = 10) const float CLEAR_BLUE = 0.0;
 layout(constant_id = 11) const float CLEAR_ALPHA = 0.0;
+// Image-based light (ibl.glsl, SET_ENV): the environment lights the scene. Off: the
+// constant ambient of LightCb, as before environments existed, and no IBL code runs.
+layout(constant_id = 12) const bool HAS_ENV = false;
+// Multi-scatter energy compensation of the corrected model's specular (Fdez-Aguera 2019).
+layout(constant_id = 13) const bool MULTISCATTER = true;
+// With HAS_ENV: instead of the split sum, per-pixel Monte Carlo integration of the
+// unfiltered environment with the model's own BRDF (`--ibl reference`).
+layout(constant_id = 14) const bool IBL_REFERENCE = false;
 
 #endif

@@ -66,6 +66,10 @@ pub type SceneLoader = Box<dyn Fn(&str) -> Result<Scene, String>>;
 pub struct ViewOptions {
     /// The model list (Space/Tab cycles through it); never empty.
     pub models: Vec<String>,
+    /// `--background` (None: env when the scene has an environment, else transparent).
+    pub background: Option<crate::render::Background>,
+    /// `--multiscatter`.
+    pub multiscatter: bool,
     pub shading: ShadingModel,
     /// None: the shading model's default (linear for standard, book otherwise).
     pub color: Option<ColorMode>,
@@ -176,7 +180,9 @@ impl App {
         let (w, h) = self.opts.size;
         let attrs = Window::default_attributes().with_title("kagami").with_inner_size(PhysicalSize::new(w, h));
         let window = Arc::new(el.create_window(attrs).map_err(|e| Error::Window(format!("cannot open a window: {e}")))?);
-        let gpu = window::WindowGpu::new(window.clone(), self.opts.validation, self.opts.device, self.opts.present_mode)?;
+        let mut gpu = window::WindowGpu::new(window.clone(), self.opts.validation, self.opts.device, self.opts.present_mode)?;
+        gpu.background = self.opts.background;
+        gpu.multiscatter = self.opts.multiscatter;
         self.counts = Some(gpu.ctx.instance.message_counts());
         eprintln!("kagami view: device {} ({}, {})", gpu.ctx.device.info.name, gpu.ctx.device.info.kind, gpu.ctx.device_reason);
         self.gpu = Some(gpu);

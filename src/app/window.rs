@@ -21,6 +21,8 @@ struct Slot {
     frame: FrameSlot,
     data: FrameData,
     target: Option<HdrTarget>,
+    /// The background pass over `target`'s colour image (None: transparent).
+    background: Option<render::background::BackgroundPass>,
     timestamps: Option<TimestampPool>,
     timestamps_written: bool,
 }
@@ -40,6 +42,14 @@ pub struct WindowGpu {
     renderer: Renderer,
     present: PresentPass,
     resources: Option<SceneResources>,
+    /// The scene's environment (the black stand-in without one).
+    env: Option<render::ibl::GpuEnvironment>,
+    /// `--background`; None: env when the scene has an environment, else transparent.
+    pub background: Option<render::Background>,
+    /// `--multiscatter`.
+    pub multiscatter: bool,
+    /// The background of the current scene.
+    scene_background: render::Background,
     slots: Vec<Slot>,
     submitter: Submitter,
     swapchain: Option<Swapchain>,
@@ -74,13 +84,17 @@ impl WindowGpu {
         let mut slots = Vec::new();
         for _ in 0..FRAMES_IN_FLIGHT {
             let timestamps = if device.info.timestamps { Some(TimestampPool::new(&device, 2)?) } else { None };
-            slots.push(Slot { frame: FrameSlot::new(&device)?, data: FrameData::new(&device, &renderer, 1)?, target: None, timestamps, timestamps_written: false });
+            slots.push(Slot { frame: FrameSlot::new(&device)?, data: FrameData::new(&device, &renderer, 1)?, target: None, background: None, timestamps, timestamps_written: false });
         }
         let size = window.inner_size();
         Ok(WindowGpu {
             renderer,
             present,
             resources: None,
+            env: None,
+            background: None,
+            multiscatter: true,
+            scene_background: render::Background::Transparent,
             slots,
             submitter: Submitter::new(&device)?,
             swapchain: None,
@@ -113,12 +127,30 @@ impl WindowGpu {
         self.ctx.device.wait_idle()?;
         self.resources = None;
         let res = SceneResources::upload(&self.ctx.device, &mut self.submitter, scene, self.renderer.material_layout(), color)?;
+        let had_env = self.env.as_ref().map(|e| e.present);
+        let settings = render::FrameSettings {
+            ibl: if scene.environment.is_some() { render::IblMode::SplitSum } else { render::IblMode::Off },
+            background: self.background_for(scene),
+            ..render::FrameSettings::new(crate::brdf::ShadingModel::Standard, color, 1, 1, HDR_FORMAT)
+        };
+        self.env = None;
+        self.env = Some(render::environment(&self.ctx.device, &mut self.submitter, &self.renderer, scene, &settings)?);
         for slot in &mut self.slots {
             slot.frame.wait()?;
             slot.data = FrameData::new(&self.ctx.device, &self.renderer, scene.instances.len())?;
         }
         self.resources = Some(res);
+        // The background pass binds the target and depends on the environment: rebuild.
+        if had_env != Some(scene.environment.is_some()) || self.background.is_some() {
+            self.needs_recreate = true;
+        }
+        self.scene_background = self.background_for(scene);
         Ok(())
+    }
+
+    /// The background of `scene`: --background, else env when it has an environment.
+    fn background_for(&self, scene: &Scene) -> render::Background {
+        self.background.unwrap_or(if scene.environment.is_some() { render::Background::Env } else { render::Background::Transparent })
     }
 
     /// The window's new inner size (zero while minimized).
@@ -155,7 +187,10 @@ impl WindowGpu {
             return Ok(()); // zero extent: stay without a swapchain, try again next frame
         };
         for slot in &mut self.slots {
-            slot.target = Some(HdrTarget::new(&device, &self.present, sc.width, sc.height)?);
+            slot.background = None;
+            let target = HdrTarget::new(&device, &self.present, sc.width, sc.height)?;
+            slot.background = render::background::BackgroundPass::new(&device, self.renderer.env_layout(), &target.color, HDR_FORMAT, self.scene_background)?;
+            slot.target = Some(target);
         }
         if sc.present_mode != self.present_mode && self.recreations == 0 {
             eprintln!("kagami view: present mode {} is not supported here; using fifo", self.present_mode.name());
@@ -176,9 +211,12 @@ impl WindowGpu {
             self.recreate()?;
         }
         let device = self.ctx.device.clone();
-        let (Some(sc), Some(res)) = (self.swapchain.as_ref(), self.resources.as_ref()) else {
+        let (Some(sc), Some(res), Some(env)) = (self.swapchain.as_ref(), self.resources.as_ref(), self.env.as_ref()) else {
             return Ok(Drawn::Skipped);
         };
+        let mut key = key;
+        key.ibl = if env.present { render::IblMode::SplitSum } else { render::IblMode::Off };
+        key.multiscatter = self.multiscatter;
         let slot = &mut self.slots[(self.frame_index % FRAMES_IN_FLIGHT as u64) as usize];
         slot.frame.wait()?;
         let mut gpu_ms = None;
@@ -203,14 +241,14 @@ impl WindowGpu {
             None => None,
         };
         let target = slot.target.as_ref().ok_or_else(|| Error::Window("no HDR target for the swapchain".into()))?;
-        let (renderer, present, data, timestamps) = (&self.renderer, &self.present, &slot.data, &slot.timestamps);
+        let (renderer, present, data, timestamps, slot_bg) = (&self.renderer, &self.present, &slot.data, &slot.timestamps, slot.background.as_ref());
         let srgb = vk::swapchain::is_srgb(sc.format);
         slot.frame.record(|rec| {
             if let Some(q) = timestamps {
                 rec.reset_queries(q);
                 rec.write_timestamp(q, raw::PipelineStageFlags2::TOP_OF_PIPE, 0);
             }
-            let inp = render::FrameInputs { renderer, compute: None, key, frame: data, scene, res };
+            let inp = render::FrameInputs { renderer, compute: None, key, frame: data, scene, res, env, background: slot_bg };
             let images = render::TargetImages { color: &target.color, color_ms: None, depth: &target.depth };
             let shot = shot_buffer.as_ref();
             render::record_frame(rec, inp, images, |_| {}, |g| {

@@ -160,6 +160,79 @@ pub struct RenderArgs {
     /// shader; single-sample, so not with --msaa; `kagami view` is forward only).
     #[arg(long, default_value = "forward", value_name = "forward|compute", value_parser = parse_path)]
     pub path: crate::render::RenderPath,
+    #[command(flatten)]
+    pub env: EnvArgs,
+}
+
+/// Image-based light: the environment, how it is drawn, and its precompute.
+#[derive(Args, Debug, Clone, Default)]
+pub struct EnvArgs {
+    /// The environment that lights the scene: an equirectangular Radiance .hdr or OpenEXR
+    /// .exr file, `studio` (built in: a sky gradient and soft boxes), `uniform=R,G,B` (one
+    /// radiance everywhere), or `none` (the constant --ambient only). Default: studio for
+    /// the built-in `spheres` scene and for glTF files; none for the analytic `sphere`, the
+    /// book's TKM models and the presets, which keep the book's constant ambient exactly.
+    /// Given with a preset (or a book model), the ambient term reads the environment's
+    /// irradiance instead of the constant.
+    #[arg(long, value_name = "PATH|studio|uniform=R,G,B|none")]
+    pub env: Option<String>,
+    /// Multiplies the environment's radiance.
+    #[arg(long, default_value_t = 1.0, value_name = "K")]
+    pub env_intensity: f32,
+    /// Turns the environment about +Y by this many degrees.
+    #[arg(long, default_value_t = 0.0, value_name = "DEG")]
+    pub env_rotation: f32,
+    /// What is drawn behind the scene, in a pass of its own: env (the environment), blur
+    /// (its prefiltered radiance at roughness 0.5), color=R,G,B, or transparent (alpha 0).
+    /// The EXR's alpha stays the coverage either way. Default: env when the scene has an
+    /// environment, else transparent.
+    #[arg(long, value_name = "env|blur|color=R,G,B|transparent")]
+    pub background: Option<crate::render::Background>,
+    /// How the environment lights: split-sum (prefiltered specular + SH irradiance, the
+    /// default) or reference[=N] (per-pixel Monte Carlo integration of the unfiltered
+    /// environment with the same BRDF, N samples per pixel accumulated over frames with
+    /// fixed seeds; default N = 1024).
+    #[arg(long, value_name = "split-sum|reference[=N]", value_parser = parse_ibl)]
+    pub ibl: Option<(crate::render::IblMode, Option<u32>)>,
+    /// Multi-scatter energy compensation of the corrected model's environment specular
+    /// (Fdez-Aguera 2019): on (default) or off.
+    #[arg(long, default_value = "on", value_name = "on|off", value_parser = parse_on_off)]
+    pub multiscatter: bool,
+    /// Folder of the prefiltered-environment cache (keyed by the image's content hash, the
+    /// parameters, the shaders and the device), or `none`. Default:
+    /// $XDG_CACHE_HOME/kagami/ibl or ~/.cache/kagami/ibl.
+    #[arg(long, value_name = "DIR|none")]
+    pub ibl_cache: Option<PathBuf>,
+    /// Face size of the prefiltered cube's first mip (a power of two; default: the
+    /// source's face size, at most 256).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=4096))]
+    pub ibl_size: Option<u32>,
+    /// Mips (roughness levels) of the prefiltered cube [default: 5].
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=16))]
+    pub ibl_levels: Option<u32>,
+    /// Importance samples per prefiltered texel [default: 256].
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=65536))]
+    pub ibl_samples: Option<u32>,
+}
+
+fn parse_on_off(s: &str) -> Result<bool, String> {
+    match s {
+        "on" => Ok(true),
+        "off" => Ok(false),
+        _ => Err(format!("'{s}' is not on or off")),
+    }
+}
+
+fn parse_ibl(s: &str) -> Result<(crate::render::IblMode, Option<u32>), String> {
+    use crate::render::IblMode;
+    match s {
+        "split-sum" => Ok((IblMode::SplitSum, None)),
+        "reference" => Ok((IblMode::Reference, None)),
+        _ => match s.strip_prefix("reference=").map(|n| n.parse::<u32>()) {
+            Some(Ok(n)) if (1..=1 << 20).contains(&n) => Ok((IblMode::Reference, Some(n))),
+            _ => Err(format!("'{s}' is not split-sum, reference or reference=N (N from 1 to 1048576 samples per pixel)")),
+        },
+    }
 }
 
 #[derive(Args, Debug, Clone)]

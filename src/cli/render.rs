@@ -75,7 +75,84 @@ pub fn resolve(args: &RenderArgs) -> Result<Resolved, Failure> {
             "--path compute shades one sample per pixel and cannot be combined with --msaa {samples}: use --path forward --msaa {samples}, or --path compute without --msaa"
         )));
     }
-    Ok(Resolved { scene, settings: FrameSettings { shading, color, width, height, target, specialize: !args.no_specialize, samples, path: args.path, precision: args.precision } })
+    let mut scene = scene;
+    let (ibl, reference_samples) = apply_env(&args.env, args.preset, args.scene.as_deref().unwrap_or("spheres"), &mut scene)?;
+    let background = args.env.background.unwrap_or(if scene.environment.is_some() { render::Background::Env } else { render::Background::Transparent });
+    if matches!(background, render::Background::Env | render::Background::Blur) && scene.environment.is_none() {
+        return Err(Failure::bad_input("--background env and blur draw the environment, but there is none (--env none, or a scene without a default one): give --env".to_string()));
+    }
+    let mut ibl_params = render::ibl::IblParams::default();
+    if let Some(n) = args.env.ibl_size {
+        ibl_params.size = n;
+    }
+    if let Some(n) = args.env.ibl_levels {
+        ibl_params.levels = n;
+    }
+    if let Some(n) = args.env.ibl_samples {
+        ibl_params.samples = n;
+    }
+    Ok(Resolved {
+        scene,
+        settings: FrameSettings {
+            specialize: !args.no_specialize,
+            samples,
+            path: args.path,
+            precision: args.precision,
+            ibl,
+            multiscatter: args.env.multiscatter,
+            background,
+            ibl_params,
+            reference_samples: reference_samples.unwrap_or(render::DEFAULT_REFERENCE_SAMPLES),
+            ..FrameSettings::new(shading, color, width, height, target)
+        },
+    })
+}
+
+/// Whether the scene is one whose default environment is the studio: the built-in
+/// `spheres` scene and glTF files, unless a preset asks for the book's lighting.
+fn studio_by_default(preset: Option<crate::scene::presets::Preset>, name: &str) -> bool {
+    if preset.is_some() {
+        return false;
+    }
+    let ext = std::path::Path::new(name).extension().and_then(|e| e.to_str()).map(|e| e.to_ascii_lowercase());
+    name == "spheres" || matches!(ext.as_deref(), Some("gltf" | "glb"))
+}
+
+/// Sets the scene (named `name`)'s environment from --env (or the default), and the IBL
+/// cache folder. Returns the lighting mode and --ibl reference's sample count.
+pub fn apply_env(e: &super::args::EnvArgs, preset: Option<crate::scene::presets::Preset>, name: &str, scene: &mut Scene) -> Result<(render::IblMode, Option<u32>), Failure> {
+    if !(e.env_intensity.is_finite() && e.env_intensity >= 0.0) {
+        return Err(Failure::bad_input(format!("--env-intensity {}: must be finite and >= 0", e.env_intensity)));
+    }
+    if !e.env_rotation.is_finite() {
+        return Err(Failure::bad_input(format!("--env-rotation {}: must be finite", e.env_rotation)));
+    }
+    match e.ibl_cache.as_deref() {
+        Some(p) if p.as_os_str() == "none" => render::ibl::set_cache_dir(None),
+        Some(p) => render::ibl::set_cache_dir(Some(p.to_path_buf())),
+        None => {}
+    }
+    let source = match e.env.as_deref() {
+        Some("none") => None,
+        Some(s) => Some(scene::env::EnvSource::parse(s).map_err(|m| Failure::bad_input(format!("--env {m}")))?),
+        None if studio_by_default(preset, name) => Some(scene::env::EnvSource::Studio),
+        None => None,
+    };
+    if let Some(scene::env::EnvSource::File(p)) = &source {
+        if !p.exists() {
+            return Err(Failure::bad_input(format!("--env {}: no such file", p.display())));
+        }
+    }
+    let transform = scene::env::EnvTransform { intensity: e.env_intensity, rotation_deg: e.env_rotation };
+    scene.environment = source.map(|source| scene::env::SceneEnvironment { source, transform });
+    let (mode, n) = e.ibl.unwrap_or((render::IblMode::SplitSum, None));
+    if scene.environment.is_none() {
+        if mode == render::IblMode::Reference {
+            return Err(Failure::bad_input("--ibl reference integrates an environment, but there is none: give --env".to_string()));
+        }
+        return Ok((render::IblMode::Off, None));
+    }
+    Ok((mode, n))
 }
 
 /// Builds the scene that `args` describe, preset and overrides applied.

@@ -55,6 +55,8 @@ pub struct ViewArgs {
     /// Replay input from a file of `at FRAME COMMAND` lines (see below).
     #[arg(long)]
     pub script: Option<PathBuf>,
+    #[command(flatten)]
+    pub env: super::args::EnvArgs,
 }
 
 /// The controls and the script commands (`kagami view --help`).
@@ -126,6 +128,10 @@ fn default_shader_dir() -> PathBuf {
 pub fn run(args: &ViewArgs) -> Result<(), Failure> {
     let models = if args.scenes.is_empty() { vec!["spheres".to_string()] } else { args.scenes.clone() };
     let preset = args.preset;
+    if args.env.ibl.is_some_and(|(m, _)| m == crate::render::IblMode::Reference) {
+        return Err(Failure::bad_input("kagami view lights with the split sum; --ibl reference is offered by render and report".to_string()));
+    }
+    let env_args = args.env.clone();
     let load = move |name: &str| -> Result<crate::scene::Scene, Failure> {
         let mut scene = super::render::load_scene(name)?;
         if let Some(p) = preset {
@@ -133,6 +139,7 @@ pub fn run(args: &ViewArgs) -> Result<(), Failure> {
                 eprintln!("kagami: note: {note}");
             }
         }
+        super::render::apply_env(&env_args, preset, name, &mut scene)?;
         Ok(scene)
     };
     // Load every model once up front, so that a bad name fails before a window opens.
@@ -155,6 +162,8 @@ pub fn run(args: &ViewArgs) -> Result<(), Failure> {
         frames: args.frames,
         screenshot: args.screenshot.clone(),
         script,
+        background: args.env.background,
+        multiscatter: args.env.multiscatter,
     };
     let loader: app::SceneLoader = Box::new(move |name| load(name).map_err(|f| f.message));
     let report = app::run(opts, loader).map_err(|e| match e {

@@ -146,7 +146,7 @@ pub fn run(ctx: &Context, scene: &Scene, settings: &FrameSettings, cfg: BenchCon
     let off = Offscreen::with_timestamp_slots(ctx, scene, settings, timestamp_count(settings.path))?;
     out.startup.pipelines = off.stats.pipelines_ms;
     out.startup.upload = off.stats.upload_ms;
-    let Offscreen { renderer, mut submitter, res, mut frame, target, compute, timestamps, key, .. } = off;
+    let Offscreen { renderer, mut submitter, res, mut frame, target, compute, timestamps, key, env, background, .. } = off;
 
     let mut last_frame = None;
     let mut one_frame = || -> Result<(Option<GpuTimes>, f64, f64)> {
@@ -164,7 +164,7 @@ pub fn run(ctx: &Context, scene: &Scene, settings: &FrameSettings, cfg: BenchCon
                     rec.write_timestamp(q, raw::PipelineStageFlags2::ALL_GRAPHICS, TS_GBUFFER_END);
                 }
             };
-            let inp = FrameInputs { renderer: &renderer, compute: compute.as_ref(), key, frame: &frame, scene, res: &res };
+            let inp = FrameInputs { renderer: &renderer, compute: compute.as_ref(), key, frame: &frame, scene, res: &res, env: &env, background: background.as_ref() };
             let tgt = &target;
             record_frame(rec, inp, TargetImages::of(tgt), between, |g| {
                 g.pass("timestamp", vec![], move |rec| {

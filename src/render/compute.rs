@@ -67,7 +67,7 @@ impl ComputePass {
         let bindings = [storage(gpu::GBUFFER_NORMAL), storage(gpu::GBUFFER_VIEW), storage(gpu::GBUFFER_ALBEDO), storage(gpu::GBUFFER_EMISSIVE), storage(gpu::BINDING_SHADE_OUTPUT)];
         let set_layout = DescriptorSetLayout::new(device, &bindings)?;
         // Set 0 is the frame's set (LightCb); no push constants.
-        let layout = PipelineLayout::new(device, &[&renderer.frame_layout, &set_layout], 0, cs)?;
+        let layout = PipelineLayout::new(device, &[&renderer.frame_layout, &set_layout, &renderer.env_layout], 0, cs)?;
 
         let (width, height) = (target.width(), target.height());
         let names = ["G-buffer normal", "G-buffer view", "G-buffer albedo", "G-buffer emissive"];
@@ -108,22 +108,25 @@ impl ComputePass {
     pub fn passes<'a>(&'a self, graph: &mut super::graph::Frame<'a>, inp: super::FrameInputs<'a>, targets: super::TargetImages<'a>, between: impl FnOnce(&mut CommandRecorder) + 'a) {
         let mut uses: Vec<ImageUse> = self.gbuffer.iter().map(|i| ImageUse::overwrite(i, Access::ColorAttachment)).collect();
         uses.push(ImageUse::overwrite(targets.depth, Access::DepthAttachment));
+        uses.extend(inp.env.images().map(|i| ImageUse::keep(i, Access::FragmentSampled)));
         graph.pass("gbuffer", uses, move |rec| {
             let colors: Vec<&Image> = self.gbuffer.iter().collect();
             rec.begin_rendering_targets(&colors, GBUFFER_CLEAR, Some(targets.depth));
-            record_draws(rec, inp.renderer, inp.key, inp.frame, inp.scene, inp.res)?;
+            record_draws(rec, inp.renderer, inp.key, inp.frame, inp.scene, inp.res, inp.env)?;
             rec.end_rendering();
             between(rec);
             Ok(())
         });
         let mut uses: Vec<ImageUse> = self.gbuffer.iter().map(|i| ImageUse::keep(i, Access::ComputeStorageRead)).collect();
         uses.push(ImageUse::overwrite(targets.color, Access::ComputeStorageWrite));
+        uses.extend(inp.env.images().map(|i| ImageUse::keep(i, Access::ComputeSampled)));
         graph.pass("shade", uses, move |rec| {
             let pipeline = self.current.and_then(|k| self.pipelines.get(&k)).ok_or_else(|| Error::Unsupported("the compute path's shading pipeline was not prepared".into()))?;
             rec.bind_compute_pipeline(pipeline);
             // ModelCb's dynamic offset: any in-range value, the shading pass does not read it.
             rec.bind_descriptor_set(raw::PipelineBindPoint::COMPUTE, &self.layout, gpu::SET_FRAME, inp.frame.set, &[0]);
             rec.bind_descriptor_set(raw::PipelineBindPoint::COMPUTE, &self.layout, gpu::SET_GBUFFER, self.set, &[]);
+            rec.bind_descriptor_set(raw::PipelineBindPoint::COMPUTE, &self.layout, gpu::SET_ENV, inp.env.set, &[]);
             rec.dispatch(self.width.div_ceil(gpu::SHADE_GROUP_SIZE), self.height.div_ceil(gpu::SHADE_GROUP_SIZE), 1);
             Ok(())
         });

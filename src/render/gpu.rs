@@ -36,6 +36,14 @@ pub const BINDING_SHADE_OUTPUT: u32 = 4;
 /// Pixels per side of the shading pass's workgroups (local_size_x and _y).
 pub const SHADE_GROUP_SIZE: u32 = 8;
 
+/// The environment's set (ibl.glsl): bound with every scene pipeline (a black stand-in
+/// without an environment). The compute shading pass binds it at the same number.
+pub const SET_ENV: u32 = 2;
+pub const BINDING_IBL_CB: u32 = 0;
+pub const BINDING_PREFILTERED: u32 = 1;
+pub const BINDING_DFG: u32 = 2;
+pub const BINDING_ENV_MAP: u32 = 3;
+
 /// Specialization constant ids (specialization.glsl).
 pub const SPEC_SHADING_MODEL: u32 = 0;
 pub const SPEC_OUTPUT_MAX: u32 = 1;
@@ -47,6 +55,12 @@ pub const SPEC_HAS_OCCLUSION_MAP: u32 = 6;
 pub const SPEC_HAS_EMISSIVE_MAP: u32 = 7;
 /// The clear colour, r g b a (CLEAR_COLOR), which the shading pass writes where nothing was drawn.
 pub const SPEC_CLEAR_COLOR: [u32; 4] = [8, 9, 10, 11];
+/// The environment lights the scene (split sum, or the Monte Carlo reference).
+pub const SPEC_HAS_ENV: u32 = 12;
+/// Multi-scatter energy compensation (`--multiscatter`).
+pub const SPEC_MULTISCATTER: u32 = 13;
+/// `--ibl reference`: Monte Carlo integration of the unfiltered environment.
+pub const SPEC_IBL_REFERENCE: u32 = 14;
 
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]

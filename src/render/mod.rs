@@ -5,13 +5,15 @@
 pub mod bench;
 pub mod compute;
 pub mod gpu;
+pub mod background;
 pub mod graph;
+pub mod ibl;
 pub mod present;
 mod resources;
 mod variant;
 
 pub use resources::{ColorMode, SceneResources, UploadStats};
-pub use variant::{MaterialVariant, PipelineKey, Precision, RenderPath, VariantKey};
+pub use variant::{IblMode, MaterialVariant, PipelineKey, Precision, RenderPath, VariantKey};
 pub use graph::ImageUse;
 
 use crate::brdf::ShadingModel;
@@ -34,6 +36,9 @@ pub enum Error {
     Unsupported(String),
     #[error("shader '{0}' is not embedded in this build")]
     MissingShader(String),
+    /// Bad input data (an environment file, say): the message names the file.
+    #[error("{0}")]
+    Input(String),
 }
 
 pub type Result<V, E = Error> = std::result::Result<V, E>;
@@ -85,6 +90,84 @@ pub struct FrameSettings {
     pub precision: Precision,
     /// Forward, or the G-buffer + compute shading path (single-sample only).
     pub path: RenderPath,
+    /// Environment lighting (the scene's `environment` says which one).
+    pub ibl: IblMode,
+    /// Multi-scatter energy compensation (`--multiscatter`).
+    pub multiscatter: bool,
+    /// What is drawn where the scene does not cover the frame.
+    pub background: Background,
+    /// Precompute parameters of the environment.
+    pub ibl_params: ibl::IblParams,
+    /// `--ibl reference`: samples per pixel in all (accumulated over frames).
+    pub reference_samples: u32,
+}
+
+impl FrameSettings {
+    /// Settings of a `width`x`height` single-sample fp32-shaded forward frame of
+    /// `shading`, specialized, with no environment.
+    pub fn new(shading: ShadingModel, color: ColorMode, width: u32, height: u32, target: ColorFormat) -> FrameSettings {
+        FrameSettings {
+            shading,
+            color,
+            width,
+            height,
+            target,
+            specialize: true,
+            samples: 1,
+            precision: Precision::F32,
+            path: RenderPath::Forward,
+            ibl: IblMode::Off,
+            multiscatter: true,
+            background: Background::Transparent,
+            ibl_params: ibl::IblParams::default(),
+            reference_samples: DEFAULT_REFERENCE_SAMPLES,
+        }
+    }
+}
+
+/// `--ibl reference` without a count: 1024 samples per pixel (two directions each, GGX
+/// and cosine), where the Monte Carlo noise of a rough surface under the sample sky is
+/// below the split sum's error (docs/ibl.md).
+pub const DEFAULT_REFERENCE_SAMPLES: u32 = 1024;
+/// Samples per pixel one reference frame takes (more per frame: fewer submissions, but a
+/// longer single dispatch, which a desktop driver's watchdog may stop).
+pub const REFERENCE_SAMPLES_PER_FRAME: u32 = 64;
+
+/// `--background`: what the background pass draws behind the scene (alpha keeps the
+/// coverage either way).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub enum Background {
+    /// Nothing: the clear colour, transparent black (the PNG keeps alpha 0 there).
+    #[default]
+    Transparent,
+    /// The environment, unfiltered.
+    Env,
+    /// The environment's prefiltered radiance at BLUR_ROUGHNESS.
+    Blur,
+    /// A constant linear colour.
+    Color([f32; 3]),
+}
+
+impl std::str::FromStr for Background {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        match s {
+            "env" => Ok(Background::Env),
+            "blur" => Ok(Background::Blur),
+            "transparent" => Ok(Background::Transparent),
+            _ => {
+                let Some(c) = s.strip_prefix("color=") else {
+                    return Err(format!("'{s}' is not env, blur, transparent or color=r,g,b"));
+                };
+                let v: std::result::Result<Vec<f32>, _> = c.split(',').map(|x| x.trim().parse::<f32>()).collect();
+                match v.as_deref() {
+                    Ok([g]) if g.is_finite() && *g >= 0.0 => Ok(Background::Color([*g; 3])),
+                    Ok([r, g, b]) if [r, g, b].iter().all(|x| x.is_finite() && **x >= 0.0) => Ok(Background::Color([*r, *g, *b])),
+                    _ => Err(format!("'{s}': color= takes one grey value or r,g,b, finite and >= 0")),
+                }
+            }
+        }
+    }
 }
 
 /// Timings of a rendered frame, for `--stats`.
@@ -102,6 +185,32 @@ pub struct FrameStats {
     /// Of that, the compute path's G-buffer images (0 on the forward path).
     pub gbuffer_bytes: u64,
     pub upload: UploadStats,
+    /// The environment's precompute (or cache load).
+    pub ibl: Option<ibl::IblStats>,
+    /// `--ibl reference`: the frames accumulated.
+    pub reference_frames: u32,
+}
+
+/// The GPU environment of `scene` under `settings`: its prefiltered maps when the frame
+/// has environment lighting or an environment background, else the black stand-in.
+pub fn environment(device: &Arc<Device>, submitter: &mut Submitter, renderer: &Renderer, scene: &Scene, settings: &FrameSettings) -> Result<ibl::GpuEnvironment> {
+    let needs = settings.ibl != IblMode::Off || matches!(settings.background, Background::Env | Background::Blur);
+    let cache = ibl::cache_dir();
+    let source = match (&scene.environment, needs) {
+        (Some(e), true) => Some(e),
+        (None, true) => return Err(Error::Unsupported("environment lighting or an environment background was asked for, but the scene has no environment (--env)".into())),
+        (_, false) => None,
+    };
+    match source {
+        None => ibl::GpuEnvironment::new(device, submitter, renderer.env_layout(), None, Default::default(), settings.ibl_params, cache.as_deref()),
+        Some(e) => {
+            let img = crate::scene::env::EnvImage::load(&e.source, device.info.max_image_dimension_2d).map_err(|err| Error::Input(err.to_string()))?;
+            for w in &img.warnings {
+                eprintln!("kagami: warning: environment {}: {w}", img.name);
+            }
+            ibl::GpuEnvironment::new(device, submitter, renderer.env_layout(), Some(&img), e.transform, settings.ibl_params, cache.as_deref())
+        }
+    }
 }
 
 /// Layouts and pipelines of the forward pass.
@@ -109,6 +218,8 @@ pub struct Renderer {
     device: Arc<Device>,
     frame_layout: DescriptorSetLayout,
     material_layout: DescriptorSetLayout,
+    /// The environment's set (ibl.rs), set SET_ENV of the scene and shading layouts.
+    env_layout: DescriptorSetLayout,
     pipeline_layout: PipelineLayout,
     vertex: ShaderModule,
     fragment: ShaderModule,
@@ -147,9 +258,10 @@ impl Renderer {
                 LayoutBinding { binding: gpu::BINDING_EMISSIVE, ty: raw::DescriptorType::SAMPLED_IMAGE, stages: fs },
             ],
         )?;
+        let env_layout = ibl::env_set_layout(device)?;
         let pipeline_layout = PipelineLayout::new(
             device,
-            &[&frame_layout, &material_layout],
+            &[&frame_layout, &material_layout, &env_layout],
             std::mem::size_of::<gpu::MaterialPc>() as u32,
             gpu::PUSH_STAGES,
         )?;
@@ -161,6 +273,7 @@ impl Renderer {
             gbuffer_fragment: None,
             frame_layout,
             material_layout,
+            env_layout,
             pipeline_layout,
             pipelines: HashMap::new(),
         })
@@ -168,6 +281,10 @@ impl Renderer {
 
     pub fn material_layout(&self) -> &DescriptorSetLayout {
         &self.material_layout
+    }
+
+    pub fn env_layout(&self) -> &DescriptorSetLayout {
+        &self.env_layout
     }
 
     /// Swaps in new forward-pass shader code (hot reload) and drops every pipeline; the
@@ -304,8 +421,9 @@ impl FrameData {
 
 /// Records the forward pass of `scene` into the current rendering scope. Each instance is
 /// drawn with its specialized pipeline when one was prepared, else the all-features one.
-pub fn record_draws(rec: &mut vk::CommandRecorder, renderer: &Renderer, key: VariantKey, frame: &FrameData, scene: &Scene, res: &SceneResources) -> Result<()> {
+pub fn record_draws(rec: &mut vk::CommandRecorder, renderer: &Renderer, key: VariantKey, frame: &FrameData, scene: &Scene, res: &SceneResources, env: &ibl::GpuEnvironment) -> Result<()> {
     let generic = renderer.pipelines.get(&PipelineKey::generic(key));
+    rec.bind_descriptor_set(raw::PipelineBindPoint::GRAPHICS, &renderer.pipeline_layout, gpu::SET_ENV, env.set, &[]);
     let mut bound: Option<PipelineKey> = None;
     for (i, inst) in scene.instances.iter().enumerate() {
         let (Some(mesh), Some(&set), Some(m)) = (res.meshes.get(inst.mesh), res.material_sets.get(inst.material), scene.materials.get(inst.material)) else {
@@ -389,6 +507,10 @@ pub struct FrameInputs<'a> {
     pub frame: &'a FrameData,
     pub scene: &'a Scene,
     pub res: &'a SceneResources,
+    /// The environment (the black stand-in without one).
+    pub env: &'a ibl::GpuEnvironment,
+    /// The background pass, when the frame has one.
+    pub background: Option<&'a background::BackgroundPass>,
 }
 
 /// Appends the passes that leave the finished frame in `targets.color`: the forward pass,
@@ -401,13 +523,14 @@ pub fn scene_passes<'a>(graph: &mut graph::Frame<'a>, inp: FrameInputs<'a>, targ
             if let Some(ms) = targets.color_ms {
                 uses.push(ImageUse::overwrite(ms, vk::Access::ColorAttachment));
             }
+            uses.extend(inp.env.images().map(|i| ImageUse::keep(i, vk::Access::FragmentSampled)));
             graph.pass("forward", uses, move |rec| {
                 match targets.color_ms {
                     None => rec.begin_rendering(targets.color, CLEAR_COLOR, Some(targets.depth)),
                     // The resolve writes `color` at COLOR_ATTACHMENT_OUTPUT, as a plain pass would.
                     Some(ms) => rec.begin_rendering_resolved(ms, Some(targets.color), CLEAR_COLOR, Some(targets.depth)),
                 }
-                record_draws(rec, inp.renderer, inp.key, inp.frame, inp.scene, inp.res)?;
+                record_draws(rec, inp.renderer, inp.key, inp.frame, inp.scene, inp.res, inp.env)?;
                 rec.end_rendering();
                 Ok(())
             });
@@ -415,6 +538,9 @@ pub fn scene_passes<'a>(graph: &mut graph::Frame<'a>, inp: FrameInputs<'a>, targ
             drop(between);
         }
         Some(pass) => pass.passes(graph, inp, targets, between),
+    }
+    if let Some(bg) = inp.background {
+        bg.pass(graph, inp, targets.color);
     }
 }
 
@@ -456,6 +582,8 @@ pub struct Offscreen {
     pub(crate) compute: Option<compute::ComputePass>,
     pub(crate) timestamps: Option<TimestampPool>,
     pub(crate) key: VariantKey,
+    pub(crate) env: ibl::GpuEnvironment,
+    pub(crate) background: Option<background::BackgroundPass>,
     settings: FrameSettings,
     /// Set-up timings and what was built, for `--stats`.
     pub stats: FrameStats,
@@ -485,7 +613,10 @@ impl Offscreen {
         let res = SceneResources::upload(device, &mut submitter, scene, renderer.material_layout(), settings.color)?;
         stats.upload = res.stats.clone();
         let frame = FrameData::new(device, &renderer, scene.instances.len())?;
+        let env = environment(device, &mut submitter, &renderer, scene, settings)?;
+        stats.ibl = Some(env.stats.clone());
         let (target, mut compute) = offscreen_target(device, &renderer, settings)?;
+        let background = background::BackgroundPass::new(device, renderer.env_layout(), &target.color, settings.target, settings.background)?;
         let timestamps = if device.info.timestamps { Some(TimestampPool::new(device, slots)?) } else { None };
         let t2 = Instant::now();
         if let Some(pass) = &mut compute {
@@ -495,13 +626,52 @@ impl Offscreen {
         stats.pipelines_ms = ms(t0, t1) + ms(t2, Instant::now());
         stats.upload_ms = ms(t1, t2);
         stats.gpu_memory = device.memory_in_use();
-        Ok(Offscreen { renderer, submitter, res, frame, target, compute, timestamps, key, settings: *settings, stats })
+        Ok(Offscreen { renderer, submitter, res, frame, target, compute, timestamps, key, env, background, settings: *settings, stats })
     }
 
     /// Draws `scene` (the one given to `new`, possibly with other lights or camera) and
     /// reads the frame back. Returns the frame, the GPU time of the pass if the device
     /// has timestamps, and the wall times of draw (record + submit + wait) and readback.
     pub fn draw(&mut self, scene: &Scene) -> Result<(Readback, Option<f64>, f64, f64)> {
+        if self.settings.ibl != IblMode::Reference {
+            return self.draw_once(scene);
+        }
+        // The reference: frames of REFERENCE_SAMPLES_PER_FRAME samples each, averaged.
+        let total = self.settings.reference_samples.max(1);
+        let per = REFERENCE_SAMPLES_PER_FRAME.min(total);
+        let frames = total.div_ceil(per);
+        let mut sum: Vec<f64> = Vec::new();
+        let (mut gpu_sum, mut draw_sum, mut read_sum) = (None::<f64>, 0.0, 0.0);
+        let mut last = None;
+        for f in 0..frames {
+            let n = per.min(total - f * per);
+            self.env.set_sampling(f * per, n)?;
+            let (img, gpu, d, r) = self.draw_once(scene)?;
+            if sum.is_empty() {
+                sum = vec![0.0; img.rgba.len()];
+            }
+            // Weighted by the frame's sample count (the last frame may take fewer).
+            for (acc, v) in sum.iter_mut().zip(&img.rgba) {
+                *acc += *v as f64 * n as f64;
+            }
+            gpu_sum = match (gpu_sum, gpu) {
+                (Some(a), Some(b)) => Some(a + b),
+                (None, Some(b)) if f == 0 => Some(b),
+                _ => None,
+            };
+            draw_sum += d;
+            read_sum += r;
+            last = Some(img);
+        }
+        self.stats.reference_frames = frames;
+        let mut img = last.ok_or_else(|| Error::Unsupported("no reference frame was drawn".into()))?;
+        for (dst, acc) in img.rgba.iter_mut().zip(&sum) {
+            *dst = (*acc / total as f64) as f32;
+        }
+        Ok((img, gpu_sum, draw_sum, read_sum))
+    }
+
+    fn draw_once(&mut self, scene: &Scene) -> Result<(Readback, Option<f64>, f64, f64)> {
         let t0 = Instant::now();
         // A changed light count needs its own specialized pipeline (built once).
         for pk in self.renderer.prepare_scene(self.key, scene, self.settings.specialize)? {
@@ -511,7 +681,16 @@ impl Offscreen {
             self.stats.pipelines_built.extend(pass.prepare(self.key, scene, self.settings.specialize)?);
         }
         self.frame.update(scene, self.settings.width, self.settings.height)?;
-        let inp = FrameInputs { renderer: &self.renderer, compute: self.compute.as_ref(), key: self.key, frame: &self.frame, scene, res: &self.res };
+        let inp = FrameInputs {
+            renderer: &self.renderer,
+            compute: self.compute.as_ref(),
+            key: self.key,
+            frame: &self.frame,
+            scene,
+            res: &self.res,
+            env: &self.env,
+            background: self.background.as_ref(),
+        };
         let (target, timestamps) = (&self.target, &self.timestamps);
         self.submitter.run(|rec| {
             if let Some(q) = timestamps {
@@ -534,6 +713,16 @@ impl Offscreen {
         };
         let image = self.target.read()?;
         Ok((image, gpu, ms(t0, t1), ms(t1, Instant::now())))
+    }
+
+    /// The environment this renderer lights with.
+    pub fn environment(&self) -> &ibl::GpuEnvironment {
+        &self.env
+    }
+
+    /// The device and submitter (reading the environment back, in tests).
+    pub fn read_environment(&mut self, device: &Arc<Device>) -> Result<(Vec<Vec<f32>>, Vec<f32>)> {
+        self.env.read_back(device, &mut self.submitter)
     }
 }
 

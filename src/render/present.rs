@@ -145,7 +145,8 @@ pub struct HdrTarget {
 impl HdrTarget {
     pub fn new(device: &Arc<Device>, pass: &PresentPass, width: u32, height: u32) -> Result<HdrTarget> {
         let mut desc = ImageDesc::color_target(width, height, HDR_FORMAT.vk());
-        desc.usage |= raw::ImageUsageFlags::SAMPLED;
+        // Sampled by the present pass; read and written by the background pass.
+        desc.usage |= raw::ImageUsageFlags::SAMPLED | raw::ImageUsageFlags::STORAGE;
         let color = Image::new(device, "window HDR colour", desc)?;
         let depth = Image::new(device, "window depth", ImageDesc::depth_target(width, height, vk::target::DEPTH_FORMAT))?;
         let pool = DescriptorPool::new(device, 1, 1)?;

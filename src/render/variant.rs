@@ -84,6 +84,28 @@ impl std::str::FromStr for RenderPath {
     }
 }
 
+/// How the environment lights a frame.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum IblMode {
+    /// No environment: the scene's constant ambient (and no IBL code in the pipelines).
+    #[default]
+    Off,
+    /// Split-sum specular and SH irradiance.
+    SplitSum,
+    /// Per-pixel Monte Carlo integration of the unfiltered environment (`--ibl reference`).
+    Reference,
+}
+
+impl IblMode {
+    pub fn name(self) -> &'static str {
+        match self {
+            IblMode::Off => "off",
+            IblMode::SplitSum => "split-sum",
+            IblMode::Reference => "reference",
+        }
+    }
+}
+
 /// What decides a pipeline: one pipeline is built per distinct key the scene uses.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct VariantKey {
@@ -95,17 +117,29 @@ pub struct VariantKey {
     pub precision: Precision,
     /// Forward: the key's graphics pipelines shade. Compute: they fill the G-buffer.
     pub path: RenderPath,
+    /// Environment lighting.
+    pub ibl: IblMode,
+    /// Multi-scatter energy compensation.
+    pub multiscatter: bool,
 }
 
 impl VariantKey {
     /// A single-sample fp32 forward key.
     pub fn new(shading: ShadingModel, target: ColorFormat) -> VariantKey {
-        VariantKey { shading, target, samples: 1, precision: Precision::F32, path: RenderPath::Forward }
+        VariantKey { shading, target, samples: 1, precision: Precision::F32, path: RenderPath::Forward, ibl: IblMode::Off, multiscatter: true }
     }
 
     /// The key a frame with `settings` is drawn with.
     pub fn of(settings: &FrameSettings) -> VariantKey {
-        VariantKey { shading: settings.shading, target: settings.target, samples: settings.samples, precision: settings.precision, path: settings.path }
+        VariantKey {
+            shading: settings.shading,
+            target: settings.target,
+            samples: settings.samples,
+            precision: settings.precision,
+            path: settings.path,
+            ibl: settings.ibl,
+            multiscatter: settings.multiscatter,
+        }
     }
 }
 
@@ -173,6 +207,9 @@ impl PipelineKey {
             (gpu::SPEC_CLEAR_COLOR[1], CLEAR_COLOR[1].to_bits()),
             (gpu::SPEC_CLEAR_COLOR[2], CLEAR_COLOR[2].to_bits()),
             (gpu::SPEC_CLEAR_COLOR[3], CLEAR_COLOR[3].to_bits()),
+            (gpu::SPEC_HAS_ENV, (self.frame.ibl != IblMode::Off) as u32),
+            (gpu::SPEC_MULTISCATTER, self.frame.multiscatter as u32),
+            (gpu::SPEC_IBL_REFERENCE, (self.frame.ibl == IblMode::Reference) as u32),
         ])
     }
 
@@ -182,6 +219,11 @@ impl PipelineKey {
         let lights = self.lights.map_or("n lights (loop)".to_string(), |n| format!("{n} lights"));
         let msaa = if self.frame.samples > 1 { format!(" msaa {}", self.frame.samples) } else { String::new() };
         let fp16 = if self.frame.precision == Precision::F16 { " fp16" } else { "" };
+        let ibl = match self.frame.ibl {
+            IblMode::Off => String::new(),
+            m => format!(" ibl {}", m.name()),
+        };
+        let fp16 = format!("{fp16}{ibl}{}", if self.frame.multiscatter { "" } else { " no-multiscatter" });
         match self.frame.path {
             RenderPath::Forward => format!("{}/{:?}{msaa}{fp16} maps [{}] {lights}", self.frame.shading.name(), self.frame.target, maps.join(" ")),
             // The G-buffer pass has no light loop and does not write the target.

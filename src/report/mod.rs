@@ -219,7 +219,7 @@ pub fn run(ctx: &Context, scenes: &[(String, Scene)], cfg: &ReportConfig, progre
 }
 
 fn settings(model: ShadingModel, color: ColorMode, width: u32, height: u32, target: ColorFormat, samples: u32, path: RenderPath, precision: Precision) -> FrameSettings {
-    FrameSettings { shading: model, color, width, height, target, specialize: true, samples, path, precision }
+    FrameSettings { samples, path, precision, ..FrameSettings::new(model, color, width, height, target) }
 }
 
 /// The 8×8 supersampled fp32 frame of `scene` with `model`, box-filtered to the report's size.

@@ -85,6 +85,7 @@ pub fn sphere() -> Scene {
         camera: Camera { eye: Vec3::new(0.0, 0.0, 3.0), target: Vec3::ZERO, up: Vec3::Y, fov_y_deg: 45.0, near: 0.1, far: 100.0 },
         lights: vec![DirectionalLight { direction: Vec3::new(0.0, 0.0, -1.0), color: Vec3::ONE }],
         ambient: Vec3::ZERO,
+        environment: None,
     }
 }
 
@@ -142,6 +143,7 @@ pub fn spheres_with(segments: u32, rings: u32) -> Scene {
         camera: Camera { eye: Vec3::new(0.0, 2.8, 5.8), target: Vec3::new(0.0, 2.5, 0.0), up: Vec3::Y, fov_y_deg: 60.0, near: 0.1, far: 100.0 },
         lights,
         ambient: Vec3::splat(0.4),
+        environment: None,
     }
 }
 

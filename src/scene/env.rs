@@ -56,6 +56,27 @@ impl EnvSource {
     }
 }
 
+/// How the environment's settings rotate and scale it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EnvTransform {
+    pub intensity: f32,
+    /// Degrees about +Y (counter-clockwise seen from above).
+    pub rotation_deg: f32,
+}
+
+impl Default for EnvTransform {
+    fn default() -> EnvTransform {
+        EnvTransform { intensity: 1.0, rotation_deg: 0.0 }
+    }
+}
+
+/// A scene's environment: where it comes from and how it is turned and scaled.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SceneEnvironment {
+    pub source: EnvSource,
+    pub transform: EnvTransform,
+}
+
 /// An equirectangular environment ready for upload: linear RGBA f32 (alpha 1), rows top
 /// to bottom, every texel finite, >= 0 and <= ENV_MAX.
 #[derive(Clone, Debug)]

@@ -79,6 +79,7 @@ fn load_gltf_scene(path: &Path) -> Result<Loaded> {
         // The file's directional lights, else the book's 07_02 pair.
         lights: if g.lights.is_empty() { book_07_02_lights() } else { g.lights },
         ambient: Vec3::splat(0.1),
+        environment: None,
     };
     // glTF's front is +Z (the asset's forward faces the default camera looking down -Z).
     scene.camera = frame_camera(&scene, Vec3::Z, 45.0);
@@ -97,6 +98,7 @@ fn load_tkm_scene(path: &Path) -> Result<Loaded> {
         camera: Camera { eye: Vec3::Z, target: Vec3::ZERO, up: Vec3::Y, fov_y_deg: BOOK_FOV_Y_DEG, near: BOOK_NEAR, far: BOOK_FAR },
         lights: book_07_02_lights(),
         ambient: Vec3::splat(0.4),
+        environment: None,
     };
     // The book's models face the book's camera at +Z of its left-handed world: -Z here.
     scene.camera = frame_camera(&scene, Vec3::NEG_Z, BOOK_FOV_Y_DEG);

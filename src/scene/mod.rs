@@ -256,4 +256,6 @@ pub struct Scene {
     pub camera: Camera,
     pub lights: Vec<DirectionalLight>,
     pub ambient: Vec3,
+    /// The HDR environment that lights the scene (None: the constant ambient alone).
+    pub environment: Option<env::SceneEnvironment>,
 }

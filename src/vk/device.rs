@@ -329,6 +329,14 @@ impl Device {
     }
 
     /// Whether `format` can be sampled from an optimal-tiling image with linear filtering.
+    /// Whether `format` (optimal tiling) can be the source and destination of a blit with
+    /// linear filtering (mip generation).
+    pub fn supports_linear_blit(&self, format: vk::Format) -> bool {
+        // SAFETY: the physical device belongs to the live instance.
+        let p = unsafe { self.instance.raw().get_physical_device_format_properties(self.physical, format) };
+        p.optimal_tiling_features.contains(vk::FormatFeatureFlags::BLIT_SRC | vk::FormatFeatureFlags::BLIT_DST | vk::FormatFeatureFlags::SAMPLED_IMAGE_FILTER_LINEAR)
+    }
+
     pub fn supports_sampled(&self, format: vk::Format) -> bool {
         // SAFETY: the physical device belongs to the live instance.
         let p = unsafe { self.instance.raw().get_physical_device_format_properties(self.physical, format) };

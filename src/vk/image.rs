@@ -56,13 +56,15 @@ impl ImageDesc {
             ..ImageDesc::texture(width, height, format, 1)
         }
     }
+    /// A colour target: rendered into (or its MSAA resolve), read and written by the
+    /// background pass (storage), copied out.
     pub fn color_target(width: u32, height: u32, format: vk::Format) -> ImageDesc {
         ImageDesc {
             width,
             height,
             format,
             mip_levels: 1,
-            usage: vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
+            usage: vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC | vk::ImageUsageFlags::STORAGE,
             aspect: vk::ImageAspectFlags::COLOR,
             samples: 1,
             layers: 1,
@@ -260,6 +262,17 @@ impl SamplerDesc {
             wrap_v: vk::SamplerAddressMode::REPEAT,
             mipmaps: true,
         }
+    }
+}
+
+impl SamplerDesc {
+    /// Linear filtering and mips, clamped: lookup tables and cube maps.
+    pub fn linear_clamp() -> SamplerDesc {
+        SamplerDesc { wrap_u: vk::SamplerAddressMode::CLAMP_TO_EDGE, wrap_v: vk::SamplerAddressMode::CLAMP_TO_EDGE, ..SamplerDesc::linear_wrap() }
+    }
+    /// An equirectangular image: longitude wraps, the poles clamp.
+    pub fn equirect() -> SamplerDesc {
+        SamplerDesc { wrap_v: vk::SamplerAddressMode::CLAMP_TO_EDGE, ..SamplerDesc::linear_wrap() }
     }
 }
 
