@@ -18,7 +18,7 @@ layout(push_constant) uniform Pc {
     float roughness;  // perceptual roughness of this mip (0: the mirror, a plain lookup)
     float srcSize;    // face size of the source's mip 0
     float srcMaxLod;  // the source's last mip
-    float mipBias;    // added to the PDF-based source lod (Karis' +1: a slightly blurrier, alias-free read)
+    float mipBias;    // added to the PDF-based source lod (Karis uses +1, a blurrier read; kagami 0)
 } pc;
 
 void main() {

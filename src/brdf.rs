@@ -14,6 +14,7 @@
 #![allow(non_snake_case)]
 
 pub mod d3d;
+pub mod ibl;
 pub mod quadrature;
 #[cfg(test)]
 mod tests;

@@ -14,6 +14,11 @@ fn render(dir: &std::path::Path, name: &str, args: &[&str]) -> (Frame, String) {
     let exr = dir.join(format!("{name}.exr"));
     let png = dir.join(format!("{name}.png"));
     let mut full = vec!["render", "spheres", "--size", SIZE, "--exr", exr.to_str().unwrap(), "--out", png.to_str().unwrap(), "--stats"];
+    // The path's own arithmetic: no environment unless the case asks for one (its
+    // texture filtering is compared separately, below).
+    if !args.contains(&"--env") {
+        full.extend_from_slice(&["--env", "none"]);
+    }
     full.extend_from_slice(args);
     let out = run_ok(&full);
     (read_exr(&exr), String::from_utf8_lossy(&out.stdout).into_owned())
@@ -32,6 +37,25 @@ fn compute_path_draws_the_forward_frame_for_every_model() {
         assert!(forward.rgba.chunks_exact(4).any(|p| p[0] > 0.01), "{shading}: the frame is dark");
         let worst = assert_paths_agree(&forward, &compute, ran_on_lavapipe(&stats), shading);
         eprintln!("{shading}: largest |forward - compute| = {worst:e}");
+    }
+}
+
+/// Under an environment the shading also filters textures (the prefiltered cube, the DFG
+/// table), and lavapipe's fragment and compute stages filter with code that may round
+/// the last bit differently (measured: 1 ulp on a few hundred values of the standard
+/// model's frame, none for the SH-only book models). So on every device the paths must
+/// agree within COMPUTE_PATH_REL, the tolerance other devices already have.
+#[test]
+fn compute_path_draws_the_forward_frame_under_an_environment() {
+    let dir = scratch("compute-path-env");
+    for shading in ["lambert", "standard"] {
+        let env = ["--shading", shading, "--env", "studio", "--background", "env"];
+        let (forward, _) = render(&dir, &format!("{shading}-forward"), &env);
+        let mut c = env.to_vec();
+        c.extend_from_slice(&["--path", "compute"]);
+        let (compute, _) = render(&dir, &format!("{shading}-compute"), &c);
+        let worst = assert_paths_agree(&forward, &compute, false, &format!("{shading} under the studio"));
+        eprintln!("{shading} under the studio: largest |forward - compute| = {worst:e}");
     }
 }
 

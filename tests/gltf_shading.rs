@@ -70,7 +70,7 @@ fn emission_adds_its_factor() {
     // Black base colour: only emission and nothing else (no light, no ambient).
     let black = r#"{"pbrMetallicRoughness": {"baseColorFactor": [0, 0, 0, 1], "metallicFactor": 0}}"#;
     let emissive = r#"{"pbrMetallicRoughness": {"baseColorFactor": [0, 0, 0, 1], "metallicFactor": 0}, "emissiveFactor": [0.25, 0.5, 0.75]}"#;
-    let no_light = ["--light", "dir=0,0,1,color=0", "--ambient", "0"];
+    let no_light = ["--light", "dir=0,0,1,color=0", "--ambient", "0", "--env", "none"];
     let a = centre(&dir, &quad_gltf(&dir, "black", black), &no_light);
     let b = centre(&dir, &quad_gltf(&dir, "emissive", emissive), &no_light);
     assert_eq!(&a[..3], &[0.0, 0.0, 0.0], "{a:?}");
@@ -98,7 +98,7 @@ fn occlusion_scales_the_ambient_term_by_its_strength_and_leaves_direct_light_alo
         p
     };
     let plain = quad_gltf(&dir, "plain", r#"{"pbrMetallicRoughness": {"baseColorFactor": [1, 1, 1, 1], "metallicFactor": 0}}"#.to_string().as_str());
-    let ambient_only = ["--light", "dir=0,0,1,color=0", "--ambient", "1"];
+    let ambient_only = ["--light", "dir=0,0,1,color=0", "--ambient", "1", "--env", "none"];
     let base = centre(&dir, &plain, &ambient_only)[0];
     for strength in [1.0f32, 0.5] {
         let got = centre(&dir, &with_image(&format!("ao{strength}"), material(strength)), &ambient_only)[0];
@@ -106,7 +106,7 @@ fn occlusion_scales_the_ambient_term_by_its_strength_and_leaves_direct_light_alo
         assert!((got - want).abs() < 1e-5 * base.max(1e-3), "strength {strength}: {got} vs {want} (unoccluded {base})");
     }
     // Direct light only: occlusion changes nothing.
-    let direct = ["--light", "dir=0,0,-1,color=1", "--ambient", "0"];
+    let direct = ["--light", "dir=0,0,-1,color=1", "--ambient", "0", "--env", "none"];
     let lit = centre(&dir, &plain, &direct)[0];
     let lit_ao = centre(&dir, &with_image("ao-direct", material(1.0)), &direct)[0];
     assert!(lit > 0.0 && (lit - lit_ao).abs() < 1e-6, "{lit} vs {lit_ao}");

@@ -112,6 +112,23 @@ vec3 sample_ggx_half(vec2 xi, vec3 n, float alpha) {
     return normalize(t * (sinT * cos(phi)) + b * (sinT * sin(phi)) + n * cosT);
 }
 
+// A half vector distributed as GGX's visible normals for view v, in the tangent frame
+// where the normal is +Z (Heitz 2018, listing 1, isotropic alpha).
+vec3 sample_ggx_vndf(vec2 xi, vec3 v, float alpha) {
+    vec3 vh = normalize(vec3(alpha * v.x, alpha * v.y, v.z));
+    float lensq = vh.x * vh.x + vh.y * vh.y;
+    vec3 t1 = lensq > 0.0 ? vec3(-vh.y, vh.x, 0.0) * inversesqrt(lensq) : vec3(1.0, 0.0, 0.0);
+    vec3 t2 = cross(vh, t1);
+    float r = sqrt(xi.x);
+    float phi = 2.0 * IBL_PI * xi.y;
+    float p1 = r * cos(phi);
+    float p2 = r * sin(phi);
+    float s = 0.5 * (1.0 + vh.z);
+    p2 = (1.0 - s) * sqrt(max(1.0 - p1 * p1, 0.0)) + s * p2;
+    vec3 nh = p1 * t1 + p2 * t2 + sqrt(max(0.0, 1.0 - p1 * p1 - p2 * p2)) * vh;
+    return normalize(vec3(alpha * nh.x, alpha * nh.y, max(0.0, nh.z)));
+}
+
 // GGX D, in fp32 for the precompute and the reference (brdf.glsl's D_GGX is in the
 // shading precision and takes 1 - (N.H)^2 separately).
 float ggx_d(float NoH, float alpha) {

@@ -196,7 +196,7 @@ pub struct EnvArgs {
     pub ibl: Option<(crate::render::IblMode, Option<u32>)>,
     /// Multi-scatter energy compensation of the corrected model's environment specular
     /// (Fdez-Aguera 2019): on (default) or off.
-    #[arg(long, default_value = "on", value_name = "on|off", value_parser = parse_on_off)]
+    #[arg(long, default_value = "on", value_name = "on|off", value_parser = parse_on_off, action = clap::ArgAction::Set)]
     pub multiscatter: bool,
     /// Folder of the prefiltered-environment cache (keyed by the image's content hash, the
     /// parameters, the shaders and the device), or `none`. Default:
@@ -210,7 +210,7 @@ pub struct EnvArgs {
     /// Mips (roughness levels) of the prefiltered cube [default: 5].
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=16))]
     pub ibl_levels: Option<u32>,
-    /// Importance samples per prefiltered texel [default: 256].
+    /// Importance samples per prefiltered texel [default: 1024].
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=65536))]
     pub ibl_samples: Option<u32>,
 }

@@ -45,7 +45,7 @@ impl From<crate::render::Error> for Failure {
         use crate::render::Error as R;
         use crate::vk::Error as V;
         match &e {
-            R::Vk(V::NoSuchDevice { .. }) => Failure::bad_input(e.to_string()),
+            R::Vk(V::NoSuchDevice { .. }) | R::Input(_) => Failure::bad_input(e.to_string()),
             _ => Failure::other(e.to_string()),
         }
     }

@@ -246,6 +246,27 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
                 Some(g) => println!("draw:      {:8.2} ms  (GPU {g:.3} ms from timestamps)", stats.draw_ms),
                 None => println!("draw:      {:8.2} ms", stats.draw_ms),
             }
+            if let Some(i) = &stats.ibl {
+                match i.cache {
+                    "none" => println!("ibl:       none (constant ambient); DFG table cache {}", i.dfg_cache),
+                    c => {
+                        let gpu = i.gpu_ms.map_or(String::new(), |g| format!(", GPU {g:.3} ms"));
+                        println!(
+                            "ibl:       {:8.2} ms  {} lighting; source cube {}², prefiltered {}² x {} levels, {} samples/texel; cache {c}{gpu}; DFG table cache {}",
+                            i.precompute_ms,
+                            settings.ibl.name(),
+                            i.source_face,
+                            i.prefiltered_face,
+                            i.levels,
+                            i.samples,
+                            i.dfg_cache
+                        );
+                    }
+                }
+            }
+            if stats.reference_frames > 0 {
+                println!("reference: {} samples per pixel in {} frames", settings.reference_samples, stats.reference_frames);
+            }
             println!("readback:  {:8.2} ms", stats.readback_ms);
             let (allocated, reserved) = stats.gpu_memory;
             println!("memory:    {allocated} bytes allocated on the device, in {reserved} bytes of memory blocks (target, textures, meshes, uniforms)");

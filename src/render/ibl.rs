@@ -54,7 +54,8 @@ pub struct IblParams {
     pub levels: u32,
     /// Importance samples per prefiltered texel.
     pub samples: u32,
-    /// Added to the PDF-based source lod (Karis 2013 uses +1).
+    /// Added to the PDF-based source lod (Karis 2013 uses +1; kagami 0, which measured
+    /// closer to the lobe integral).
     pub mip_bias: f32,
     /// Nodes per side of the DFG table and samples per node.
     pub dfg_size: u32,
@@ -63,10 +64,13 @@ pub struct IblParams {
 
 impl Default for IblParams {
     fn default() -> IblParams {
-        // 5 levels of 256^2 (Filament's and Vulkan-glTF-PBR's usual set-up); 256 samples
-        // per texel suffice with PDF-based mip selection (docs/ibl.md measures the error
-        // against 1024). The DFG table: 128^2 nodes of 1024 samples.
-        IblParams { size: 0, levels: 5, samples: 256, mip_bias: 1.0, dfg_size: 128, dfg_samples: 1024 }
+        // 5 levels of 256^2 (Filament's and Vulkan-glTF-PBR's usual set-up) at 1024
+        // samples, with PDF-based mip selection and no extra bias: against the exact lobe
+        // integral (tests/ibl.rs, studio environment, lavapipe) the worst relative error
+        // per level (roughness 0.25 .. 1) is 0.006 0.007 0.010 0.023; Karis' +1 bias gives
+        // 0.027 0.029 0.038 0.080 (a blurrier read than the lobe), and 256 samples without
+        // it 0.033 0.031 0.037 0.082. The DFG table: 128^2 nodes of 1024 VNDF samples.
+        IblParams { size: 0, levels: 5, samples: 1024, mip_bias: 0.0, dfg_size: 128, dfg_samples: 1024 }
     }
 }
 

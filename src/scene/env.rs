@@ -102,9 +102,11 @@ pub const ENV_MAX: f32 = 65504.0;
 /// Size of the generated studio environment (2:1, like a file's).
 const STUDIO_WIDTH: u32 = 512;
 const STUDIO_HEIGHT: u32 = 256;
-/// A uniform environment needs no resolution: every texel is the same.
-const UNIFORM_WIDTH: u32 = 64;
-const UNIFORM_HEIGHT: u32 = 32;
+/// A uniform environment needs little resolution (every texel is the same), but the SH
+/// projection integrates sin(theta) over its rows by the midpoint rule, whose relative
+/// error (pi/H)^2/24 is 2.5e-5 at 128 rows: the furnace tests' 1e-3 needs that.
+const UNIFORM_WIDTH: u32 = 256;
+const UNIFORM_HEIGHT: u32 = 128;
 
 impl EnvImage {
     /// Loads or generates `source`, downsampled (by 2x2 averaging) until neither side

@@ -1,0 +1,71 @@
+//! The f64 mirror of brdf.glsl's environment terms (ibl_fss_ess, ibl_fms_ems,
+//! ibl_standard), function for function.
+
+use super::DIELECTRIC_F0;
+use glam::DVec3;
+
+/// Single-scatter directional albedo of the specular lobe for `f0` (f90 = 1) from the
+/// split-sum table's two terms.
+pub fn ibl_fss_ess(f0: DVec3, dfg: (f64, f64)) -> DVec3 {
+    f0 * dfg.0 + DVec3::splat(dfg.1)
+}
+
+/// Fdez-Aguera 2019's multiple-scattering term (eq. 15-18).
+pub fn ibl_fms_ems(f0: DVec3, dfg: (f64, f64)) -> DVec3 {
+    let fss_ess = ibl_fss_ess(f0, dfg);
+    let ems = 1.0 - (dfg.0 + dfg.1);
+    let favg = f0 + (DVec3::ONE - f0) / 21.0;
+    fss_ess * favg * ems / (DVec3::ONE - favg * ems)
+}
+
+/// The environment's light on the glTF BRDF: dielectric (diffuse and specular mixed by the
+/// Fresnel-weighted albedo) and metal, mixed by metallic.
+pub fn ibl_standard(albedo: DVec3, metallic: f64, diffuse_light: DVec3, spec_light: DVec3, dfg: (f64, f64), multiscatter: bool) -> DVec3 {
+    let base = albedo.clamp(DVec3::ZERO, DVec3::ONE);
+    let metal = metallic.clamp(0.0, 1.0);
+    let f0d = DVec3::splat(DIELECTRIC_F0);
+    let ms = |f0: DVec3| if multiscatter { ibl_fms_ems(f0, dfg) } else { DVec3::ZERO };
+    let kd = ibl_fss_ess(f0d, dfg) + ms(f0d);
+    let km = ibl_fss_ess(base, dfg) + ms(base);
+    let dielectric = diffuse_light * base * (DVec3::ONE - kd) + spec_light * kd;
+    let metal_light = spec_light * km;
+    dielectric + metal * (metal_light - dielectric)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Any table entry with A + B <= 1: a white conductor under a uniform environment
+    /// reflects exactly all of it with compensation, and E_ss = A + B without.
+    #[test]
+    fn white_furnace_is_one_with_compensation() {
+        for &(a, b) in &[(0.9, 0.05), (0.5, 0.1), (0.2, 0.05), (0.95, 0.04)] {
+            let with = ibl_standard(DVec3::ONE, 1.0, DVec3::ONE, DVec3::ONE, (a, b), true);
+            let without = ibl_standard(DVec3::ONE, 1.0, DVec3::ONE, DVec3::ONE, (a, b), false);
+            assert!((with - DVec3::ONE).abs().max_element() < 1e-12, "{with:?}");
+            assert!((without - DVec3::splat(a + b)).abs().max_element() < 1e-12);
+        }
+    }
+
+    /// A white dielectric under a uniform environment conserves energy exactly (the
+    /// diffuse gets what the specular does not take), with or without compensation.
+    #[test]
+    fn white_dielectric_furnace_is_one() {
+        for ms in [false, true] {
+            let v = ibl_standard(DVec3::ONE, 0.0, DVec3::ONE, DVec3::ONE, (0.6, 0.1), ms);
+            assert!((v - DVec3::ONE).abs().max_element() < 1e-12, "{v:?}");
+        }
+    }
+
+    /// The spec's linear mix by metallic.
+    #[test]
+    fn metallic_mixes_linearly() {
+        let (d, s, t) = (DVec3::new(0.3, 0.5, 0.7), DVec3::new(1.5, 1.0, 0.5), (0.7, 0.08));
+        let a = DVec3::new(0.8, 0.4, 0.2);
+        let m0 = ibl_standard(a, 0.0, d, s, t, true);
+        let m1 = ibl_standard(a, 1.0, d, s, t, true);
+        let mh = ibl_standard(a, 0.3, d, s, t, true);
+        assert!((mh - (m0 * 0.7 + m1 * 0.3)).abs().max_element() < 1e-12);
+    }
+}
