@@ -20,7 +20,9 @@ struct ProbeIn {
 };
 
 // Outputs per record; the order is PROBE_OUTPUT_NAMES in src/probe.rs.
-#define PROBE_OUTPUTS 32
+#define PROBE_OUTPUTS 41
+// Shading models probed: SHADING_LAMBERT .. SHADING_FROSTBITE.
+#define PROBE_MODELS 5u
 
 layout(std430, set = 0, binding = 0) readonly buffer Inputs { ProbeIn inputs[]; };
 layout(std430, set = 0, binding = 1) writeonly buffer Outputs { float outputs[]; };
@@ -46,20 +48,27 @@ void main() {
     outputs[o + 5] = float(Fd_SimpleFresnel(NoL, NoV));
     outputs[o + 6] = float(Fd_DisneyFrostbite(NoL, NoV, LoH, r));
     outputs[o + 7] = float(CookTorrance_Book(L, V, N, smoothness));
+    // The glTF 2.0 parts: the specular lobe, and the two Fresnel combinations with the
+    // albedo's red as base / f0 and the smoothness as the layer's value.
+    outputs[o + 8] = specular_brdf(NoH, real(1.0 - p.dots.z * p.dots.z), NoV, NoL, r);
+    outputs[o + 9] = float(fresnel_mix(DIELECTRIC_IOR, real3(p.albedo.rgb), real3(smoothness), VoH).r);
+    outputs[o + 10] = float(conductor_fresnel(real3(p.albedo.rgb), real3(smoothness), VoH).r);
     Surface s;
     s.N = N;
     s.V = V;
     s.albedo = real3(p.albedo.rgb);
     s.metallic = metallic;
     s.smoothness = smoothness;
-    for (uint m = 0u; m < 4u; ++m) {
+    for (uint m = 0u; m < PROBE_MODELS; ++m) {
         vec3 c = light_radiance(m, s, p.L.xyz, vec3(p.L.w));
         vec3 a = ambient_radiance(m, s, vec3(1.0));
-        outputs[o + 8u + 3u * m + 0u] = c.r;
-        outputs[o + 8u + 3u * m + 1u] = c.g;
-        outputs[o + 8u + 3u * m + 2u] = c.b;
-        outputs[o + 20u + 3u * m + 0u] = a.r;
-        outputs[o + 20u + 3u * m + 1u] = a.g;
-        outputs[o + 20u + 3u * m + 2u] = a.b;
+        uint light = o + 11u + 3u * m;
+        uint ambient = o + 11u + 3u * PROBE_MODELS + 3u * m;
+        outputs[light + 0u] = c.r;
+        outputs[light + 1u] = c.g;
+        outputs[light + 2u] = c.b;
+        outputs[ambient + 0u] = a.r;
+        outputs[ambient + 1u] = a.g;
+        outputs[ambient + 2u] = a.b;
     }
 }

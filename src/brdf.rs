@@ -1,5 +1,5 @@
 //! The f64 CPU reference of `glsl/include/brdf.glsl`: every BRDF term and the
-//! four shading models, function for function with the same names, so that the
+//! five shading models, function for function with the same names, so that the
 //! GPU's fp32 output can be checked against it.
 //!
 //! * The guarded functions here compute what the GLSL computes, in f64: the same
@@ -43,8 +43,10 @@ pub const FROSTBITE_ENERGY_BIAS_MAX: f64 = 0.5;
 pub const FROSTBITE_ENERGY_FACTOR_MIN: f64 = 1.0 / 1.51;
 /// Burley 2012: Fd90 = bias + 2 roughness cos^2(theta_d).
 pub const DISNEY_FD90_SCALE: f64 = 2.0;
-/// 4% normal-incidence reflectance of dielectrics (IOR 1.5).
+/// 4% normal-incidence reflectance of dielectrics (IOR 1.5): frostbite's f0.
 pub const DIELECTRIC_F0: f64 = 0.04;
+/// glTF 2.0's dielectric index of refraction without KHR_materials_ior (Appendix B).
+pub const DIELECTRIC_IOR: f64 = 1.5;
 /// Smallest perceptual roughness of the corrected model: keeps D_GGX finite
 /// (a delta at 0) with a peak 1/(pi alpha^2) = 7.9e4, and alpha^2 = 4.1e-6 well
 /// above fp32's epsilon. Filament's fp32 value.
@@ -71,13 +73,22 @@ pub enum ShadingModel {
     Simple,
     /// Sample_07_03, quirks kept.
     Disney,
-    /// The corrected model.
+    /// The glTF 2.0 reference BRDF (spec Appendix B).
     Standard,
+    /// The first corrected model (GGX, Smith, Frostbite-renormalized Disney diffuse
+    /// weighted by the Fresnel transmission), kept for its energy table.
+    Frostbite,
 }
 
 impl ShadingModel {
     /// Every model, in id order.
-    pub const ALL: [ShadingModel; 4] = [Self::Lambert, Self::Simple, Self::Disney, Self::Standard];
+    pub const ALL: [ShadingModel; 5] = [Self::Lambert, Self::Simple, Self::Disney, Self::Standard, Self::Frostbite];
+
+    /// The models past the book's three: they shade glTF's emission and occlusion
+    /// (the GLSL `SHADING_IS_GLTF`), with linear colour by default.
+    pub fn is_gltf(self) -> bool {
+        matches!(self, Self::Standard | Self::Frostbite)
+    }
 
     /// The value of the GLSL `SHADING_*` define.
     pub fn id(self) -> u32 {
@@ -86,6 +97,7 @@ impl ShadingModel {
             Self::Simple => 1,
             Self::Disney => 2,
             Self::Standard => 3,
+            Self::Frostbite => 4,
         }
     }
 
@@ -96,6 +108,7 @@ impl ShadingModel {
             Self::Simple => "simple",
             Self::Disney => "disney",
             Self::Standard => "standard",
+            Self::Frostbite => "frostbite",
         }
     }
 }
@@ -114,8 +127,9 @@ impl FromStr for ShadingModel {
             "simple" | "07_02" => Ok(Self::Simple),
             "disney" | "07_03" => Ok(Self::Disney),
             "standard" => Ok(Self::Standard),
+            "frostbite" => Ok(Self::Frostbite),
             _ => Err(format!(
-                "unknown shading model '{s}': expected lambert (07_01), simple (07_02), disney (07_03) or standard"
+                "unknown shading model '{s}': expected lambert (07_01), simple (07_02), disney (07_03), standard or frostbite"
             )),
         }
     }
@@ -143,6 +157,7 @@ pub fn shade_light(model: ShadingModel, s: &Surface, L: DVec3, light_color: DVec
         ShadingModel::Simple => shade_simple(s, L, light_color),
         ShadingModel::Disney => shade_disney(s, L, light_color),
         ShadingModel::Standard => shade_standard(s, L, light_color),
+        ShadingModel::Frostbite => shade_frostbite(s, L, light_color),
     }
 }
 
@@ -151,17 +166,18 @@ pub fn shade_ambient(model: ShadingModel, s: &Surface, ambient: DVec3) -> DVec3 
     match model {
         ShadingModel::Lambert => DVec3::ZERO,
         ShadingModel::Simple | ShadingModel::Disney => ambient * s.albedo,
-        ShadingModel::Standard => {
+        ShadingModel::Standard | ShadingModel::Frostbite => {
             ambient * (saturate3(s.albedo) * (1.0 - brdf_saturate(s.metallic)))
         }
     }
 }
 
 /// The cosine each model's shade_light multiplies its BRDF by: saturate(N.L)
-/// with N as given for the book models, with N and L normalized for standard.
+/// with N as given for the book models, with N and L normalized for standard and
+/// frostbite.
 pub fn cosine_factor(model: ShadingModel, s: &Surface, L: DVec3) -> f64 {
     match model {
-        ShadingModel::Standard => {
+        ShadingModel::Standard | ShadingModel::Frostbite => {
             brdf_saturate(brdf_safe_normalize(s.N).dot(brdf_safe_normalize(L)))
         }
         _ => brdf_saturate(s.N.dot(L)),
@@ -379,8 +395,157 @@ pub fn shade_disney(s: &Surface, L: DVec3, lightColor: DVec3) -> DVec3 {
     shade_book(s, L, lightColor, dff)
 }
 
-/// The corrected BRDF's two lobes (diffuse, specular), no cosine; unit n, l, v.
+// ------------------------------------------------------------------ glTF 2.0
+// The spec's Appendix B, part for part (see the GLSL):
+// material = mix(fresnel_mix(1.5, diffuse_brdf(c), specular_brdf(a)),
+//                conductor_fresnel(c, specular_brdf(a)), metallic).
+
+/// ((ior - 1) / (ior + 1))^2.
+pub fn f0_from_ior(ior: f64) -> f64 {
+    let r = (ior - 1.0) / (ior + 1.0);
+    r * r
+}
+
+/// V * D: GGX times the height-correlated Smith visibility; clamped to fp32's
+/// largest value as the shader clamps (never reached in f64 by real inputs).
+pub fn specular_brdf(NoH: f64, oneMinusNoHSquared: f64, NoV: f64, NoL: f64, a: f64) -> f64 {
+    let D = D_GGX(NoH, oneMinusNoHSquared, a);
+    let Vis = V_SmithGGXCorrelated(NoV, NoL, a);
+    (D * Vis).min(f32::MAX as f64)
+}
+
+/// Lambert: color / pi.
+pub fn diffuse_brdf(color: DVec3) -> DVec3 {
+    color * Fd_Lambert()
+}
+
+/// The dielectric: mix(base, layer, F_Schlick(f0_from_ior(ior), VoH)).
+pub fn fresnel_mix(ior: f64, base: DVec3, layer: DVec3, VoH: f64) -> DVec3 {
+    let fr = F_Schlick(f0_from_ior(ior), VoH);
+    glsl_mix3(base, layer, fr)
+}
+
+/// The metal: bsdf * F_Schlick3(f0, VoH).
+pub fn conductor_fresnel(f0: DVec3, bsdf: DVec3, VoH: f64) -> DVec3 {
+    bsdf * F_Schlick3(f0, VoH)
+}
+
+/// GLSL's mix(x, y, a) = x (1 - a) + y a.
+pub fn glsl_mix3(x: DVec3, y: DVec3, a: f64) -> DVec3 {
+    x * (1.0 - a) + y * a
+}
+
+/// standard's two lobes (diffuse, specular), no cosine; unit n, l, v. The diffuse
+/// is (1 - metallic) (1 - F) c / pi, the specular the rest; their sum is the GLSL's
+/// BRDF_Standard up to rounding (the GLSL mixes the two materials, not the lobes).
 pub fn BRDF_Standard_lobes(
+    n: DVec3,
+    l: DVec3,
+    v: DVec3,
+    albedo: DVec3,
+    metallic: f64,
+    smoothness: f64,
+) -> (DVec3, DVec3) {
+    let baseColor = saturate3(albedo);
+    let metal = brdf_saturate(metallic);
+    let roughness = (1.0 - brdf_saturate(smoothness)).max(MIN_PERCEPTUAL_ROUGHNESS);
+    let a = roughness * roughness;
+
+    let NoL = brdf_saturate(n.dot(l)).max(MIN_N_DOT_V);
+    let NoV = brdf_saturate(n.dot(v)).max(MIN_N_DOT_V);
+    let h = brdf_safe_normalize(l + v);
+    let NoH = brdf_saturate(n.dot(h));
+    let VoH = brdf_saturate(v.dot(h));
+    let NxH = n.cross(h);
+    let oneMinusNoHSquared = if h.dot(h) > 0.0 { NxH.dot(NxH) } else { 1.0 };
+
+    let specular = DVec3::splat(specular_brdf(NoH, oneMinusNoHSquared, NoV, NoL, a));
+    let fr = F_Schlick(f0_from_ior(DIELECTRIC_IOR), VoH);
+    let diffuse = diffuse_brdf(baseColor) * ((1.0 - fr) * (1.0 - metal));
+    let spec = specular * (fr * (1.0 - metal)) + conductor_fresnel(baseColor, specular, VoH) * metal;
+    (diffuse, spec)
+}
+
+/// The glTF 2.0 BRDF f(l, v), no cosine; unit n, l, v: the GLSL's BRDF_Standard in
+/// its operation order.
+pub fn BRDF_Standard(
+    n: DVec3,
+    l: DVec3,
+    v: DVec3,
+    albedo: DVec3,
+    metallic: f64,
+    smoothness: f64,
+) -> DVec3 {
+    let baseColor = saturate3(albedo);
+    let metal = brdf_saturate(metallic);
+    let roughness = (1.0 - brdf_saturate(smoothness)).max(MIN_PERCEPTUAL_ROUGHNESS);
+    let a = roughness * roughness;
+
+    let NoL = brdf_saturate(n.dot(l)).max(MIN_N_DOT_V);
+    let NoV = brdf_saturate(n.dot(v)).max(MIN_N_DOT_V);
+    let h = brdf_safe_normalize(l + v);
+    let NoH = brdf_saturate(n.dot(h));
+    let VoH = brdf_saturate(v.dot(h));
+    let NxH = n.cross(h);
+    let oneMinusNoHSquared = if h.dot(h) > 0.0 { NxH.dot(NxH) } else { 1.0 };
+
+    let specular = DVec3::splat(specular_brdf(NoH, oneMinusNoHSquared, NoV, NoL, a));
+    let dielectric = fresnel_mix(DIELECTRIC_IOR, diffuse_brdf(baseColor), specular, VoH);
+    let metalBrdf = conductor_fresnel(baseColor, specular, VoH);
+    glsl_mix3(dielectric, metalBrdf, metal)
+}
+
+/// standard: BRDF_Standard * lightColor * N.L.
+pub fn shade_standard(s: &Surface, L: DVec3, lightColor: DVec3) -> DVec3 {
+    let n = brdf_safe_normalize(s.N);
+    let l = brdf_safe_normalize(L);
+    let v = brdf_safe_normalize(s.V);
+    let NoL = brdf_saturate(n.dot(l));
+    if NoL <= 0.0 {
+        return DVec3::ZERO;
+    }
+    let f = BRDF_Standard(n, l, v, s.albedo, s.metallic, s.smoothness);
+    f * lightColor * NoL
+}
+
+/// The BRDF (no cosine, unit vectors) of standard or frostbite; zero for the book's
+/// models, which have no such form.
+pub fn brdf_corrected(
+    model: ShadingModel,
+    n: DVec3,
+    l: DVec3,
+    v: DVec3,
+    albedo: DVec3,
+    metallic: f64,
+    smoothness: f64,
+) -> DVec3 {
+    match model {
+        ShadingModel::Standard => BRDF_Standard(n, l, v, albedo, metallic, smoothness),
+        ShadingModel::Frostbite => BRDF_Frostbite(n, l, v, albedo, metallic, smoothness),
+        _ => DVec3::ZERO,
+    }
+}
+
+/// The (diffuse, specular) lobes of standard or frostbite.
+pub fn brdf_corrected_lobes(
+    model: ShadingModel,
+    n: DVec3,
+    l: DVec3,
+    v: DVec3,
+    albedo: DVec3,
+    metallic: f64,
+    smoothness: f64,
+) -> (DVec3, DVec3) {
+    match model {
+        ShadingModel::Frostbite => BRDF_Frostbite_lobes(n, l, v, albedo, metallic, smoothness),
+        _ => BRDF_Standard_lobes(n, l, v, albedo, metallic, smoothness),
+    }
+}
+
+// ------------------------------------------------------------------ frostbite
+
+/// frostbite's two lobes (diffuse, specular), no cosine; unit n, l, v.
+pub fn BRDF_Frostbite_lobes(
     n: DVec3,
     l: DVec3,
     v: DVec3,
@@ -413,8 +578,8 @@ pub fn BRDF_Standard_lobes(
     (Fd, Fr)
 }
 
-/// The corrected BRDF f(l, v), no cosine; unit n, l, v.
-pub fn BRDF_Standard(
+/// frostbite's BRDF f(l, v), no cosine; unit n, l, v.
+pub fn BRDF_Frostbite(
     n: DVec3,
     l: DVec3,
     v: DVec3,
@@ -422,12 +587,12 @@ pub fn BRDF_Standard(
     metallic: f64,
     smoothness: f64,
 ) -> DVec3 {
-    let (Fd, Fr) = BRDF_Standard_lobes(n, l, v, albedo, metallic, smoothness);
+    let (Fd, Fr) = BRDF_Frostbite_lobes(n, l, v, albedo, metallic, smoothness);
     Fd + Fr
 }
 
-/// The corrected model: BRDF_Standard * lightColor * N.L.
-pub fn shade_standard(s: &Surface, L: DVec3, lightColor: DVec3) -> DVec3 {
+/// frostbite: BRDF_Frostbite * lightColor * N.L.
+pub fn shade_frostbite(s: &Surface, L: DVec3, lightColor: DVec3) -> DVec3 {
     let n = brdf_safe_normalize(s.N);
     let l = brdf_safe_normalize(L);
     let v = brdf_safe_normalize(s.V);
@@ -436,6 +601,6 @@ pub fn shade_standard(s: &Surface, L: DVec3, lightColor: DVec3) -> DVec3 {
         // brdf_saturate never returns NaN, so this is the GLSL's !(NoL > 0.0).
         return DVec3::ZERO;
     }
-    let f = BRDF_Standard(n, l, v, s.albedo, s.metallic, s.smoothness);
+    let f = BRDF_Frostbite(n, l, v, s.albedo, s.metallic, s.smoothness);
     f * lightColor * NoL
 }

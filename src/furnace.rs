@@ -49,8 +49,8 @@ pub const REFERENCE_NODES: Nodes = Nodes { theta: 256, phi: 512 };
 pub fn cpu_reference(model: ShadingModel, m: FurnaceMaterial, mu: f64) -> f64 {
     let n = REFERENCE_NODES;
     match model {
-        ShadingModel::Standard => {
-            let (d, s) = quadrature::directional_albedo_standard_split(m.smoothness, m.metallic, m.albedo, mu, n.theta, n.phi);
+        ShadingModel::Standard | ShadingModel::Frostbite => {
+            let (d, s) = quadrature::directional_albedo_split(model, m.smoothness, m.metallic, m.albedo, mu, n.theta, n.phi);
             d + s
         }
         _ => cpu(model, m, mu, n),

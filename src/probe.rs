@@ -9,7 +9,9 @@ use glam::{DVec3, Vec3, Vec4};
 use gpu_allocator::MemoryLocation;
 
 /// Outputs per record, in the order brdf_probe.comp writes them.
-pub const PROBE_OUTPUTS: usize = 32;
+pub const PROBE_OUTPUTS: usize = 41;
+/// The first model output: after the eight book/GGX terms and the three glTF parts.
+const FIRST_MODEL_OUTPUT: usize = 11;
 const WORKGROUP: u32 = 64;
 
 /// One input record (std430, six vec4).
@@ -35,6 +37,9 @@ pub fn output_names() -> Vec<String> {
         "Fd_SimpleFresnel",
         "Fd_DisneyFrostbite",
         "CookTorrance_Book",
+        "specular_brdf",
+        "fresnel_mix.r",
+        "conductor_fresnel.r",
     ]
     .iter()
     .map(|s| s.to_string())
@@ -69,13 +74,19 @@ pub fn mirror(p: &ProbeIn) -> [f64; PROBE_OUTPUTS] {
     out[5] = brdf::Fd_SimpleFresnel(nol, nov);
     out[6] = brdf::Fd_DisneyFrostbite(nol, nov, loh, r);
     out[7] = brdf::CookTorrance_Book(l, v, n, smooth);
-    let s = Surface { N: n, V: v, albedo: d(p.albedo.truncate()), metallic, smoothness: smooth };
+    // As the shader: fp32 D * Vis clamped to fp32's max (never reached in f64).
+    out[8] = brdf::specular_brdf(noh, one_minus, nov, nol, r);
+    let albedo = d(p.albedo.truncate());
+    out[9] = brdf::fresnel_mix(brdf::DIELECTRIC_IOR, albedo, DVec3::splat(smooth), voh).x;
+    out[10] = brdf::conductor_fresnel(albedo, DVec3::splat(smooth), voh).x;
+    let s = Surface { N: n, V: v, albedo, metallic, smoothness: smooth };
+    let models = ShadingModel::ALL.len();
     for (m, model) in ShadingModel::ALL.iter().enumerate() {
         let c = brdf::shade_light(*model, &s, l, DVec3::splat(p.l.w as f64));
         let a = brdf::shade_ambient(*model, &s, DVec3::ONE);
         for k in 0..3 {
-            out[8 + 3 * m + k] = c[k];
-            out[20 + 3 * m + k] = a[k];
+            out[FIRST_MODEL_OUTPUT + 3 * m + k] = c[k];
+            out[FIRST_MODEL_OUTPUT + 3 * models + 3 * m + k] = a[k];
         }
     }
     out
@@ -286,13 +297,15 @@ pub fn rounding_spread(p: &ProbeIn) -> [f64; PROBE_OUTPUTS] {
     if nol > 0.0 {
         let albedo = d(p.albedo.truncate());
         let (metallic, smooth) = (p.params.z as f64, p.params.y as f64);
-        let eval = |l: DVec3, v: DVec3| brdf::BRDF_Standard(n, l, v, albedo, metallic, smooth) * nol * p.l.w as f64;
-        let centre = eval(l, v);
-        let k = 8 + 3 * ShadingModel::Standard.id() as usize;
-        for (sl, sv) in [(1.0, 0.0), (-1.0, 0.0), (0.0, 1.0), (0.0, -1.0)] {
-            let f = eval(l * (1.0 + sl * angle), v * (1.0 + sv * angle));
-            for c in 0..3 {
-                spread[k + c] = spread[k + c].max((f[c] - centre[c]).abs());
+        for model in [ShadingModel::Standard, ShadingModel::Frostbite] {
+            let eval = |l: DVec3, v: DVec3| brdf::brdf_corrected(model, n, l, v, albedo, metallic, smooth) * nol * p.l.w as f64;
+            let centre = eval(l, v);
+            let k = FIRST_MODEL_OUTPUT + 3 * model.id() as usize;
+            for (sl, sv) in [(1.0, 0.0), (-1.0, 0.0), (0.0, 1.0), (0.0, -1.0)] {
+                let f = eval(l * (1.0 + sl * angle), v * (1.0 + sv * angle));
+                for c in 0..3 {
+                    spread[k + c] = spread[k + c].max((f[c] - centre[c]).abs());
+                }
             }
         }
     }

@@ -22,7 +22,7 @@ fn render(dir: &std::path::Path, name: &str, args: &[&str]) -> (Frame, String) {
 #[test]
 fn compute_path_draws_the_forward_frame_for_every_model() {
     let dir = scratch("compute-path");
-    for shading in ["lambert", "simple", "disney", "standard"] {
+    for shading in ["lambert", "simple", "disney", "standard", "frostbite"] {
         let (forward, _) = render(&dir, &format!("{shading}-forward"), &["--shading", shading]);
         let (compute, stats) = render(&dir, &format!("{shading}-compute"), &["--shading", shading, "--path", "compute"]);
         // The comparison means something only if the frame has both geometry and

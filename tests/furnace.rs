@@ -29,7 +29,7 @@ fn rows(v: &serde_json::Value) -> Vec<(f64, f64, f64, f64, f64)> {
 
 #[test]
 fn gpu_furnace_agrees_with_the_mirror() {
-    for model in ["lambert", "simple", "disney", "standard"] {
+    for model in ["lambert", "simple", "disney", "standard", "frostbite"] {
         for smoothness in [0.25, 0.5, 0.75] {
             let v = furnace(model, smoothness);
             for (mu, cpu, gpu, same, node_error) in rows(&v) {
@@ -47,12 +47,24 @@ fn the_chapters_energy_claims() {
     for (_, cpu, gpu, ..) in rows(&furnace("lambert", 0.5)) {
         assert!((cpu - 1.0).abs() < 1e-4 && (gpu - 1.0).abs() < 1e-4);
     }
-    // The corrected model never reflects more than arrives.
+    // frostbite (the first corrected model) never reflects more than arrives.
     for s in [0.25, 0.5, 0.75] {
-        for (mu, cpu, ..) in rows(&furnace("standard", s)) {
-            assert!(cpu <= 1.0 + 1e-4, "standard s={s} mu={mu}: E = {cpu}");
+        for (mu, cpu, ..) in rows(&furnace("frostbite", s)) {
+            assert!(cpu <= 1.0 + 1e-4, "frostbite s={s} mu={mu}: E = {cpu}");
         }
     }
+    // standard is the glTF 2.0 BRDF as the spec writes it: a rough white dielectric
+    // facing the view keeps 97% (Lambert minus the 4% Fresnel, plus what the specular
+    // lobe returns), 1.6x frostbite's; and at grazing views it reflects more than arrives,
+    // because fresnel_mix weights the Lambert base by 1 - F(V.H) per light direction while
+    // the specular lobe reflects the grazing Fresnel (docs/energy.md records the table).
+    let rough = rows(&furnace("standard", 0.25));
+    let frost = rows(&furnace("frostbite", 0.25));
+    assert!((rough[0].1 - 0.9850).abs() < 1e-3 && (rough[0].2 - 0.9850).abs() < 1e-3, "{:?}", rough[0]);
+    assert!(rough[0].1 / frost[0].1 > 1.4, "standard {} vs frostbite {}", rough[0].1, frost[0].1);
+    let smooth = rows(&furnace("standard", 0.75));
+    let at = |mu: f64| smooth.iter().find(|r| r.0 == mu).map(|r| r.1).expect("mu row");
+    assert!((at(0.1) - 1.3517).abs() < 1e-3, "{}", at(0.1));
     // Sample_07_03 (Disney diffuse, Frostbite renormalization, fixed roughness 0.5) gains
     // energy at grazing views: recorded values at smoothness 0.5.
     let disney = rows(&furnace("disney", 0.5));

@@ -9,7 +9,7 @@ use std::collections::HashMap;
 /// Settings the report measures; MSAA counts a device lacks are skipped (with a note), and
 /// fp16 on a device without shaderFloat16.
 const SETTINGS: [&str; 9] = ["msaa1", "fp16", "compute", "msaa2", "msaa4", "msaa8", "ssaa2x2", "ssaa3x3", "ssaa4x4"];
-const MODELS: [&str; 4] = ["lambert", "simple", "disney", "standard"];
+const MODELS: [&str; 5] = ["lambert", "simple", "disney", "standard", "frostbite"];
 
 #[test]
 fn report_on_the_sphere_measures_every_model_and_setting() {

@@ -116,7 +116,7 @@ fn extreme_renders(name: &str, precision: &str, margin: f64, abs_per_intensity: 
             }
         }
     }
-    assert_eq!(renders, 4 * 2 * 2 * 4);
+    assert_eq!(renders, ShadingModel::ALL.len() * 2 * 2 * 4);
 }
 
 #[test]

@@ -12,7 +12,7 @@ const SPECIALIZED_REL: f32 = 1e-5;
 #[test]
 fn specialized_pipelines_draw_what_the_all_features_pipeline_draws() {
     let dir = scratch("variants");
-    for shading in ["lambert", "simple", "disney", "standard"] {
+    for shading in ["lambert", "simple", "disney", "standard", "frostbite"] {
         let a = dir.join(format!("{shading}-special.exr"));
         let b = dir.join(format!("{shading}-generic.exr"));
         let out = run_ok(&["render", "spheres", "--shading", shading, "--size", "320x180", "--exr", a.to_str().unwrap(), "--out", dir.join("a.png").to_str().unwrap(), "--stats"]);
@@ -60,7 +60,7 @@ fn the_pipeline_cache_is_written_reused_and_a_foreign_one_ignored() {
 #[test]
 fn fp16_shading_matches_fp32_within_display_rounding() {
     let dir = scratch("fp16-vs-fp32");
-    for (model, extra) in [("lambert", None), ("simple", None), ("disney", None), ("standard", Some("--smoothness=0.5"))] {
+    for (model, extra) in [("lambert", None), ("simple", None), ("disney", None), ("standard", Some("--smoothness=0.5")), ("frostbite", Some("--smoothness=0.5"))] {
         let mut frames = Vec::new();
         for precision in ["f32", "f16"] {
             let png = dir.join(format!("{model}-{precision}.png"));

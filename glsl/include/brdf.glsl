@@ -1,4 +1,4 @@
-// brdf.glsl — every BRDF term of kagami and its four shading models.
+// brdf.glsl — every BRDF term of kagami and its five shading models.
 //
 // Mirrored function for function, with the same names, in f64 by src/brdf/mod.rs;
 // that mirror is the reference the GPU output is checked against, so any change
@@ -48,7 +48,12 @@
 #define SHADING_LAMBERT  0u   // Sample_07_01
 #define SHADING_SIMPLE   1u   // Sample_07_02, quirks kept
 #define SHADING_DISNEY   2u   // Sample_07_03, quirks kept
-#define SHADING_STANDARD 3u   // corrected model
+#define SHADING_STANDARD 3u   // the glTF 2.0 reference BRDF (spec, Appendix B)
+#define SHADING_FROSTBITE 4u  // the first corrected model (Frostbite diffuse), kept for its energy table
+
+// The models past the book's three, which read glTF's emission and occlusion. A macro,
+// not a function, so that on a specialization constant it stays a constant expression.
+#define SHADING_IS_GLTF(model) ((model) == SHADING_STANDARD || (model) == SHADING_FROSTBITE)
 
 struct Surface {
     real3 N;          // unit shading normal (may be zero/non-unit on bad input: guarded)
@@ -80,8 +85,12 @@ const real FROSTBITE_ENERGY_FACTOR_MIN = R(1.0 / 1.51);
 // the grazing retro-reflection of the MERL measurements.
 const real DISNEY_FD90_SCALE = R(2.0);
 // Normal-incidence reflectance of dielectrics: 4%, i.e. an index of refraction of
-// 1.5 ((n-1)/(n+1))^2, the usual value for non-metals in the metallic workflow.
+// 1.5 ((n-1)/(n+1))^2, the usual value for non-metals in the metallic workflow
+// (frostbite's f0; standard derives its f0 from DIELECTRIC_IOR).
 const real DIELECTRIC_F0 = R(0.04);
+// glTF 2.0's index of refraction of a dielectric without KHR_materials_ior (spec,
+// Appendix B: "ior = 1.5"); f0_from_ior turns it into the 4% above.
+const real DIELECTRIC_IOR = R(1.5);
 #ifdef KAGAMI_FP16
 // fp16: Filament's mobile (mediump) bound. alpha = 0.089^2 = 0.00792 and alpha^2 =
 // 6.3e-5 stay above fp16's smallest normal (6.1e-5), so D_GGX's divisor
@@ -337,12 +346,103 @@ real3 shade_disney(Surface s, real3 L, real3 lightColor) {
     return shade_book(s, L, lightColor, dff);
 }
 
-// The corrected BRDF f(l, v) (no cosine), for unit n, l, v with N.L > 0:
+// ---------------------------------------------------------------- glTF 2.0
+
+// The glTF 2.0 specification, Appendix B ("BRDF Implementation"), as the Khronos
+// glTF-Sample-Renderer implements it: each function is one of the spec's named
+// parts, so that layers (multi-scatter compensation, KHR_materials_*) can be put on
+// top of them.
+//
+//   material        = mix(dielectric_brdf, metal_brdf, metallic)
+//   metal_brdf      = conductor_fresnel(f0 = baseColor, bsdf = specular_brdf(alpha))
+//   dielectric_brdf = fresnel_mix(ior = 1.5, base = diffuse_brdf(baseColor),
+//                                 layer = specular_brdf(alpha))
+
+// Normal-incidence reflectance of an interface from vacuum into a medium of index
+// `ior` (Fresnel's equations at 0 degrees): ((ior - 1) / (ior + 1))^2.
+real f0_from_ior(real ior) {
+    real r = (ior - R(1.0)) / (ior + R(1.0));
+    return r * r;
+}
+
+// specular_brdf(alpha) = V * D: GGX distribution (Walter et al. 2007) times the
+// height-correlated Smith visibility (Heitz 2014), which includes 1/(4 N.L N.V) and
+// the spec's Heaviside terms (0 below the horizon). In fp32 in both precisions, and
+// clamped to the largest finite `real` (fp16: the grazing mirror reaches 1e7) so that
+// no Inf reaches the Fresnel products.
+float specular_brdf(real NoH, real oneMinusNoHSquared, real NoV, real NoL, real a) {
+    real D = D_GGX(NoH, oneMinusNoHSquared, a);
+    float Vis = V_SmithGGXCorrelated(float(NoV), float(NoL), float(a));
+    return min(float(D) * Vis, REAL_MAX);
+}
+
+// diffuse_brdf(color) = (1 / pi) * color: Lambert.
+real3 diffuse_brdf(real3 color) {
+    return color * Fd_Lambert();
+}
+
+// fresnel_mix(ior, base, layer): the dielectric. The specular layer reflects the
+// Schlick Fresnel fr of the interface (f0 from ior, f90 = 1, at V.H); the base
+// (diffuse) gets the rest: mix(base, layer, fr) = (1 - fr) base + fr layer.
+real3 fresnel_mix(real ior, real3 base, real3 layer, real VoH) {
+    real fr = F_Schlick(f0_from_ior(ior), VoH);
+    return mix(base, layer, fr);
+}
+
+// conductor_fresnel(f0, bsdf): the metal. The specular bsdf tinted by the Schlick
+// Fresnel with the base colour as f0 (f90 = 1, at V.H).
+real3 conductor_fresnel(real3 f0, real3 bsdf, real VoH) {
+    return bsdf * F_Schlick3(f0, VoH);
+}
+
+// standard: the glTF 2.0 BRDF f(l, v) (no cosine) for unit n, l, v with N.L > 0, the
+// metallic-roughness material (roughness = 1 - smoothness, alpha = roughness^2).
+// Albedo, metallic and smoothness are clamped to [0,1] (bad input); the roughness is
+// kept >= MIN_PERCEPTUAL_ROUGHNESS and both cosines >= MIN_N_DOT_V (see there).
+// Linear in metallic: a metallic m shades as (1 - m) * metallic 0 + m * metallic 1.
+real3 BRDF_Standard(real3 n, real3 l, real3 v, real3 albedo, real metallic, real smoothness) {
+    real3 baseColor = real3(brdf_saturate(albedo.r), brdf_saturate(albedo.g), brdf_saturate(albedo.b));
+    real metal = brdf_saturate(metallic);
+    real roughness = max(R(1.0) - brdf_saturate(smoothness), MIN_PERCEPTUAL_ROUGHNESS);
+    real a = roughness * roughness;
+
+    real NoL = max(brdf_saturate(dot(n, l)), MIN_N_DOT_V);
+    real NoV = max(brdf_saturate(dot(n, v)), MIN_N_DOT_V);
+    real3 h = brdf_safe_normalize(l + v);
+    real NoH = brdf_saturate(dot(n, h));
+    real VoH = brdf_saturate(dot(v, h));
+    real3 NxH = cross(n, h);
+    // h = 0 (l = -v, seen from below): use the values of an h perpendicular to n,
+    // as D3D's saturate(NaN) = 0 would for N.H.
+    real oneMinusNoHSquared = (dot(h, h) > R(0.0)) ? dot(NxH, NxH) : R(1.0);
+
+    real3 specular = real3(real(specular_brdf(NoH, oneMinusNoHSquared, NoV, NoL, a)));
+    real3 dielectric = fresnel_mix(DIELECTRIC_IOR, diffuse_brdf(baseColor), specular, VoH);
+    real3 metalBrdf = conductor_fresnel(baseColor, specular, VoH);
+    return mix(dielectric, metalBrdf, metal);
+}
+
+// standard: BRDF_Standard * lightColor * N.L, with N, L, V normalized (zero on
+// degenerate input) and 0 when the light is behind the surface.
+real3 shade_standard(Surface s, real3 L, real3 lightColor) {
+    real3 n = brdf_safe_normalize(s.N);
+    real3 l = brdf_safe_normalize(L);
+    real3 v = brdf_safe_normalize(s.V);
+    real NoL = brdf_saturate(dot(n, l));
+    // Light behind the surface, or a zero normal / light direction.
+    if (!(NoL > R(0.0))) return real3(0.0);
+    real3 f = BRDF_Standard(n, l, v, s.albedo, s.metallic, s.smoothness);
+    return f * lightColor * NoL;
+}
+
+// ---------------------------------------------------------------- frostbite
+
+// frostbite: the first corrected BRDF f(l, v) (no cosine), for unit n, l, v with N.L > 0:
 // GGX D, height-correlated Smith V, Schlick F with f0 = lerp(0.04, albedo,
 // metallic), plus Disney/Frostbite diffuse of colour albedo (1 - metallic) / pi
 // weighted by the Fresnel transmission (1 - F(N.L)) (1 - F(N.V)).
 // Albedo, metallic and smoothness are clamped to [0,1] (bad input).
-real3 BRDF_Standard(real3 n, real3 l, real3 v, real3 albedo, real metallic, real smoothness) {
+real3 BRDF_Frostbite(real3 n, real3 l, real3 v, real3 albedo, real metallic, real smoothness) {
     real3 baseColor = real3(brdf_saturate(albedo.r), brdf_saturate(albedo.g), brdf_saturate(albedo.b));
     real metal = brdf_saturate(metallic);
     real roughness = max(R(1.0) - brdf_saturate(smoothness), MIN_PERCEPTUAL_ROUGHNESS);
@@ -376,16 +476,16 @@ real3 BRDF_Standard(real3 n, real3 l, real3 v, real3 albedo, real metallic, real
     return Fd + Fr;
 }
 
-// The corrected model: BRDF_Standard * lightColor * N.L, with N, L, V normalized
+// frostbite: BRDF_Frostbite * lightColor * N.L, with N, L, V normalized
 // (zero on degenerate input) and 0 when the light is behind the surface.
-real3 shade_standard(Surface s, real3 L, real3 lightColor) {
+real3 shade_frostbite(Surface s, real3 L, real3 lightColor) {
     real3 n = brdf_safe_normalize(s.N);
     real3 l = brdf_safe_normalize(L);
     real3 v = brdf_safe_normalize(s.V);
     real NoL = brdf_saturate(dot(n, l));
     // Light behind the surface, or a zero normal / light direction.
     if (!(NoL > R(0.0))) return real3(0.0);
-    real3 f = BRDF_Standard(n, l, v, s.albedo, s.metallic, s.smoothness);
+    real3 f = BRDF_Frostbite(n, l, v, s.albedo, s.metallic, s.smoothness);
     return f * lightColor * NoL;
 }
 
@@ -396,6 +496,7 @@ real3 shade_light(uint model, Surface s, real3 L, real3 lightColor) {
     if (model == SHADING_LAMBERT) return shade_lambert(s, L, lightColor);
     if (model == SHADING_SIMPLE) return shade_simple(s, L, lightColor);
     if (model == SHADING_DISNEY) return shade_disney(s, L, lightColor);
+    if (model == SHADING_FROSTBITE) return shade_frostbite(s, L, lightColor);
     return shade_standard(s, L, lightColor);
 }
 

@@ -22,7 +22,7 @@ vec3 shade_lit(Surface s, vec3 emissive, float occlusion) {
         lig += light_radiance(SHADING_MODEL, s, -lightCb.lights[i].direction.xyz, lightCb.lights[i].color.rgb);
     }
     vec3 ambient = ambient_radiance(SHADING_MODEL, s, lightCb.ambient.rgb);
-    if (SHADING_MODEL == SHADING_STANDARD) {
+    if (SHADING_IS_GLTF(SHADING_MODEL)) {
         ambient *= occlusion;
         lig += emissive;
     }

@@ -8,7 +8,8 @@
 
 #include "brdf.glsl"
 
-// Which model shades: SHADING_LAMBERT, SHADING_SIMPLE, SHADING_DISNEY or SHADING_STANDARD.
+// Which model shades: SHADING_LAMBERT, SHADING_SIMPLE, SHADING_DISNEY, SHADING_STANDARD or
+// SHADING_FROSTBITE.
 layout(constant_id = 0) const uint SHADING_MODEL = SHADING_LAMBERT;
 // Largest value written to the colour target: 65504 (the fp16 maximum) for an RGBA16F
 // target, so that overflow saturates instead of becoming +Inf; 3.4e38 for RGBA32F.

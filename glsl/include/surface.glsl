@@ -39,9 +39,9 @@ vec3 safe_normalize(vec3 v, vec3 fallback) {
 // What the light loop shades, and the two terms added after it.
 struct ShadingInputs {
     Surface s;
-    // Emission (standard only; zero for the book's models, which have none).
+    // Emission (standard and frostbite only; zero for the book's models, which have none).
     vec3 emissive;
-    // Factor on the ambient term: glTF occlusion blended by its strength (standard with
+    // Factor on the ambient term: glTF occlusion blended by its strength (standard/frostbite with
     // an occlusion map only; exactly 1 otherwise, which leaves the ambient unchanged).
     float occlusion;
 };
@@ -80,7 +80,7 @@ ShadingInputs shading_inputs() {
     si.s.smoothness = real(smoothness);
     si.emissive = vec3(0.0);
     si.occlusion = 1.0;
-    if (SHADING_MODEL == SHADING_STANDARD) {
+    if (SHADING_IS_GLTF(SHADING_MODEL)) {
         // glTF occlusion darkens the ambient (indirect) light only, blended by strength;
         // emission is added as is. The book's models have neither.
         float strength = materialPc.emissiveOcclusion.a;

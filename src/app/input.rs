@@ -71,6 +71,7 @@ pub fn key_action(code: KeyCode) -> Option<Action> {
         KeyCode::Digit2 | KeyCode::Numpad2 => Action::Shading(ShadingModel::Simple),
         KeyCode::Digit3 | KeyCode::Numpad3 => Action::Shading(ShadingModel::Disney),
         KeyCode::Digit4 | KeyCode::Numpad4 => Action::Shading(ShadingModel::Standard),
+        KeyCode::Digit5 | KeyCode::Numpad5 => Action::Shading(ShadingModel::Frostbite),
         KeyCode::KeyC => Action::ToggleColor,
         KeyCode::KeyR => Action::ResetCamera,
         KeyCode::KeyP | KeyCode::F12 => Action::Screenshot(None),

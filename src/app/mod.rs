@@ -154,7 +154,7 @@ struct App {
 
 fn default_color(shading: ShadingModel) -> ColorMode {
     match shading {
-        ShadingModel::Standard => ColorMode::Linear,
+        ShadingModel::Standard | ShadingModel::Frostbite => ColorMode::Linear,
         _ => ColorMode::Book,
     }
 }

@@ -47,12 +47,13 @@ fn parse_step(cmd: &str, args: &[&str]) -> std::result::Result<Step, String> {
         "lights" => act(Action::RotateLights(num(0)?)),
         "next-model" => act(Action::NextModel),
         "shading" => {
-            let a = args.first().ok_or("shading needs 1-4 or a model name")?;
+            let a = args.first().ok_or("shading needs 1-5 or a model name")?;
             let model = match *a {
                 "1" => ShadingModel::Lambert,
                 "2" => ShadingModel::Simple,
                 "3" => ShadingModel::Disney,
                 "4" => ShadingModel::Standard,
+                "5" => ShadingModel::Frostbite,
                 name => name.parse()?,
             };
             act(Action::Shading(model))

@@ -122,9 +122,46 @@ fn book_light(s: &Surface, L: DVec3, lightColor: DVec3, diffuseFromFresnel: f64)
     diffuse * (1.0 - s.smoothness) + spec
 }
 
-/// The corrected model read literally: same formulas as the guarded one, no
-/// guards (normalize(0) = NaN, no zero-divisor checks).
+/// The glTF 2.0 BRDF read literally from the spec's Appendix B, no guards
+/// (normalize(0) = NaN, no zero-divisor checks, pow for the fifth powers):
+/// mix(fresnel_mix(1.5, c / pi, V D), V D (c + (1 - c)(1 - V.H)^5), metallic).
 fn standard_light(s: &Surface, L: DVec3, lightColor: DVec3) -> DVec3 {
+    let n = normalize(s.N);
+    let l = normalize(L);
+    let v = normalize(s.V);
+    let NoL_raw = saturate(n.dot(l));
+    if NoL_raw <= 0.0 {
+        return DVec3::ZERO;
+    }
+    let sat3 = |c: DVec3| DVec3::new(saturate(c.x), saturate(c.y), saturate(c.z));
+    let c = sat3(s.albedo);
+    let metallic = saturate(s.metallic);
+    let roughness = max(1.0 - saturate(s.smoothness), super::MIN_PERCEPTUAL_ROUGHNESS);
+    let alpha = roughness * roughness;
+    let NoL = max(saturate(n.dot(l)), 1e-4);
+    let NoV = max(saturate(n.dot(v)), 1e-4);
+    let h = normalize(l + v);
+    let NoH = saturate(n.dot(h));
+    let VoH = saturate(v.dot(h));
+    // D = alpha^2 / (pi ((N.H)^2 (alpha^2 - 1) + 1)^2), the denominator's
+    // 1 - (N.H)^2 taken as |N x H|^2 as the port does (the same number, without
+    // the cancellation near N.H = 1).
+    let NxH = n.cross(h);
+    let k = alpha / (NxH.dot(NxH) + (NoH * alpha) * (NoH * alpha));
+    let D = k * k / std::f64::consts::PI;
+    let a2 = alpha * alpha;
+    let Vis = 0.5 / (NoL * (NoV * NoV * (1.0 - a2) + a2).sqrt() + NoV * (NoL * NoL * (1.0 - a2) + a2).sqrt());
+    let specular = DVec3::splat(Vis * D);
+    let f0 = ((1.5f64 - 1.0) / (1.5 + 1.0)).powf(2.0);
+    let fr = f0 + (1.0 - f0) * (1.0 - VoH).powf(5.0);
+    let dielectric = (c / std::f64::consts::PI) * (1.0 - fr) + specular * fr;
+    let metal = specular * (c + (DVec3::ONE - c) * (1.0 - VoH).powf(5.0));
+    (dielectric * (1.0 - metallic) + metal * metallic) * lightColor * NoL_raw
+}
+
+/// frostbite read literally: same formulas as the guarded one, no
+/// guards (normalize(0) = NaN, no zero-divisor checks).
+fn frostbite_light(s: &Surface, L: DVec3, lightColor: DVec3) -> DVec3 {
     let n = normalize(s.N);
     let l = normalize(L);
     let v = normalize(s.V);
@@ -175,5 +212,6 @@ pub fn shade_light(model: ShadingModel, s: &Surface, L: DVec3, lightColor: DVec3
             book_light(s, L, lightColor, CalcDiffuseFromFresnel_07_03(s.N, L, s.V))
         }
         ShadingModel::Standard => standard_light(s, L, lightColor),
+        ShadingModel::Frostbite => frostbite_light(s, L, lightColor),
     }
 }

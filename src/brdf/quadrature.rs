@@ -7,9 +7,7 @@
 //! at each node L_i with colour w_i (its solid-angle weight) gives a pixel of
 //! sum_i shade_light(L_i, w_i) = E(mu), since shade_light already contains N.L.
 
-use super::{
-    shade_light, BRDF_Standard_lobes, ShadingModel, Surface, D_GGX, MIN_PERCEPTUAL_ROUGHNESS,
-};
+use super::{brdf_corrected_lobes, shade_light, ShadingModel, Surface, D_GGX, MIN_PERCEPTUAL_ROUGHNESS};
 use glam::DVec3;
 use std::f64::consts::PI;
 
@@ -20,9 +18,10 @@ const LEGENDRE_NEWTON_TOL: f64 = 4.0 * f64::EPSILON;
 /// this bound only stops a pathological loop.
 const LEGENDRE_NEWTON_MAX_ITER: usize = 100;
 
-/// cos(theta) nodes for the diffuse lobe in directional_albedo_standard_split:
-/// Disney/Frostbite diffuse is smooth on the hemisphere; 256 nodes converge it
-/// to 1e-9 at every view tested (the specular lobe needs far more).
+/// cos(theta) nodes for the diffuse lobe in directional_albedo_split: the
+/// diffuse lobes (Lambert weighted by 1 - F(V.H), Disney/Frostbite) are smooth on
+/// the hemisphere; 256 nodes converge them to 1e-9 at every view tested (the
+/// specular lobe needs far more).
 const DIFFUSE_NODES: usize = 256;
 
 /// Gauss-Legendre nodes and weights on [-1, 1], n >= 1, nodes descending:
@@ -114,7 +113,7 @@ pub fn directional_albedo(
         .sum()
 }
 
-/// E(mu) of the corrected model with a quadrature adapted to its specular lobe,
+/// E(mu) of a corrected model (standard or frostbite) with a quadrature adapted to its specular lobe,
 /// for smoothness near 1 where the lobe (width ~ alpha = 0.002 rad at the bound)
 /// falls between the hemisphere nodes: the diffuse lobe on the hemisphere nodes,
 /// the specular one over half vectors warped by GGX's own distribution
@@ -123,7 +122,8 @@ pub fn directional_albedo(
 /// 4 V.H d(omega_h) the integrand is f_s N.L 4 V.H / (D N.H): D cancels, so the
 /// integrand is smooth at any alpha. The diffuse lobe, smooth, uses a fixed
 /// DIFFUSE_NODES x 2 DIFFUSE_NODES nodes. Returns (diffuse, specular).
-pub fn directional_albedo_standard_split(
+pub fn directional_albedo_split(
+    model: ShadingModel,
     smoothness: f64,
     metallic: f64,
     albedo: f64,
@@ -136,7 +136,7 @@ pub fn directional_albedo_standard_split(
     let diffuse: f64 = hemisphere_quadrature(DIFFUSE_NODES, 2 * DIFFUSE_NODES)
         .iter()
         .map(|&(l, w)| {
-            w * BRDF_Standard_lobes(n, l, v, s.albedo, metallic, smoothness)
+            w * brdf_corrected_lobes(model, n, l, v, s.albedo, metallic, smoothness)
                 .0
                 .x
                 * l.z
@@ -162,7 +162,7 @@ pub fn directional_albedo_standard_split(
             }
             let l = l.normalize();
             let pdf = D_GGX(ct, st * st, a) * ct;
-            let fs = BRDF_Standard_lobes(n, l, v, s.albedo, metallic, smoothness)
+            let fs = brdf_corrected_lobes(model, n, l, v, s.albedo, metallic, smoothness)
                 .1
                 .x;
             specular += 0.5 * wx * wphi * fs * l.z * 4.0 * voh / pdf;

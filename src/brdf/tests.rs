@@ -3,7 +3,7 @@
 //! against the literal Direct3D reading. `cargo test --release brdf -- --nocapture`
 //! prints the tables that docs/energy.md records.
 
-use super::quadrature::{albedo_surface, directional_albedo_standard_split};
+use super::quadrature::{albedo_surface, directional_albedo_split};
 use super::*;
 
 /// Accuracy the brief asks of E(mu): a quadrature and the same one at twice the
@@ -34,8 +34,8 @@ const SMOOTHNESS: [f64; 5] = [0.0, 0.25, 0.5, 0.75, 1.0];
 ///   grazing views, has a lobe narrower than the hemisphere nodes: the
 ///   GGX-warped half-vector quadrature resolves it.
 fn estimate(model: ShadingModel, s: f64, m: f64, mu: f64) -> (f64, f64) {
-    let split = model == ShadingModel::Standard && (s >= 1.0 || (s >= 0.75 && mu <= 0.1));
-    let standard = model == ShadingModel::Standard;
+    let standard = model.is_gltf();
+    let split = standard && (s >= 1.0 || (s >= 0.75 && mu <= 0.1));
     let n = match model {
         ShadingModel::Lambert => 32,
         _ if split && mu <= 0.01 && s < 1.0 => 2048,
@@ -47,7 +47,7 @@ fn estimate(model: ShadingModel, s: f64, m: f64, mu: f64) -> (f64, f64) {
     };
     let e = |n: usize| {
         if split {
-            let (d, sp) = directional_albedo_standard_split(s, m, 1.0, mu, n, 2 * n);
+            let (d, sp) = directional_albedo_split(model, s, m, 1.0, mu, n, 2 * n);
             d + sp
         } else {
             directional_albedo(model, s, m, 1.0, mu, n, 2 * n)
@@ -72,6 +72,39 @@ const DISNEY_E: [[f64; 5]; 5] = [
     [0.772164, 0.865357, 0.987942, 1.043993, 1.080630],
     [0.745118, 0.883988, 1.056951, 1.123227, 1.157902],
     [0.718071, 0.902619, 1.125961, 1.202462, 1.235174],
+];
+
+/// E(mu) of frostbite (the first corrected model), albedo 1, [metallic 0, 1][smoothness][mu].
+const FROSTBITE_E: [[[f64; 5]; 5]; 2] = [
+    [
+        [0.609325, 0.611257, 0.583280, 0.379057, 0.122577],
+        [0.688234, 0.688591, 0.625669, 0.383587, 0.150729],
+        [0.763599, 0.763857, 0.684421, 0.429069, 0.245683],
+        [0.828330, 0.827887, 0.775697, 0.618583, 0.529988],
+        [0.877287, 0.875623, 0.789641, 0.760904, 0.927580],
+    ],
+    [
+        [0.306853, 0.378888, 0.560099, 0.760210, 0.953849],
+        [0.626886, 0.636447, 0.721728, 0.848356, 0.971950],
+        [0.915812, 0.885336, 0.837906, 0.891622, 0.981968],
+        [0.995688, 0.993168, 0.971596, 0.896779, 0.966653],
+        [0.999996, 0.999994, 0.999975, 0.999783, 0.975662],
+    ],
+];
+/// E(mu) of standard (the glTF 2.0 BRDF), albedo 1, [metallic 0, 1][smoothness][mu].
+/// The metal rows equal frostbite's (the same conductor lobe); the dielectric rows
+/// exceed 1 at grazing views: the spec's fresnel_mix weights the Lambert base by
+/// 1 - F(V.H) per light direction, which stays near 0.96 for most of them while the
+/// specular lobe reflects up to F(N.V) of a grazing view.
+const STANDARD_E: [[[f64; 5]; 5]; 2] = [
+    [
+        [0.972228, 0.974283, 0.980069, 0.993156, 1.012948],
+        [0.985043, 0.986048, 0.999976, 1.024249, 1.047940],
+        [0.996580, 0.998055, 1.045826, 1.109605, 1.152141],
+        [0.999752, 1.001131, 1.133393, 1.351664, 1.447978],
+        [0.999921, 1.000599, 1.150882, 1.546082, 1.856648],
+    ],
+    FROSTBITE_E[1],
 ];
 
 #[test]
@@ -123,12 +156,12 @@ fn lambert_integrates_to_albedo() {
 fn directional_albedo_table() {
     println!("\nE(mu), albedo 1; columns mu = {MUS:?}; (quadrature error bound)");
     for model in ShadingModel::ALL {
-        let metals: &[f64] = if model == ShadingModel::Standard {
+        let metals: &[f64] = if model.is_gltf() {
             &[0.0, 1.0]
         } else {
             &[0.0]
         };
-        for &m in metals {
+        for (mi, &m) in metals.iter().enumerate() {
             for (i, &s) in SMOOTHNESS.iter().enumerate() {
                 let mut line = format!("{:8} metallic {m} smoothness {s:4}:", model.name());
                 for (j, &mu) in MUS.iter().enumerate() {
@@ -146,7 +179,14 @@ fn directional_albedo_table() {
                         ShadingModel::Disney => {
                             assert!((e - DISNEY_E[i][j]).abs() < RECORD_TOL, "{e}")
                         }
-                        ShadingModel::Standard => assert!(e <= 1.0 + QUAD_TOL, "{s} {m} {mu}: {e}"),
+                        // The spec's BRDF as written: not bounded by 1 (see STANDARD_E).
+                        ShadingModel::Standard => {
+                            assert!((e - STANDARD_E[mi][i][j]).abs() < RECORD_TOL, "{s} {m} {mu}: {e}")
+                        }
+                        ShadingModel::Frostbite => {
+                            assert!((e - FROSTBITE_E[mi][i][j]).abs() < RECORD_TOL, "{s} {m} {mu}: {e}");
+                            assert!(e <= 1.0 + QUAD_TOL, "{s} {m} {mu}: {e}")
+                        }
                     }
                 }
                 println!("{line}");
@@ -165,15 +205,17 @@ fn directional_albedo_table() {
 fn split_quadrature_agrees_with_hemisphere_quadrature() {
     // Where both resolve the lobe (alpha = 0.25), the lobe-adapted quadrature
     // used at smoothness >= 0.75 must give the hemisphere quadrature's value.
-    for m in [0.0, 1.0] {
-        for mu in [1.0, 0.7, 0.3] {
-            let plain = directional_albedo(ShadingModel::Standard, 0.5, m, 1.0, mu, 256, 512);
-            let (d, s) = directional_albedo_standard_split(0.5, m, 1.0, mu, 512, 1024);
-            assert!(
-                (plain - d - s).abs() < QUAD_TOL,
-                "m={m} mu={mu}: {plain} vs {}",
-                d + s
-            );
+    for model in [ShadingModel::Standard, ShadingModel::Frostbite] {
+        for m in [0.0, 1.0] {
+            for mu in [1.0, 0.7, 0.3] {
+                let plain = directional_albedo(model, 0.5, m, 1.0, mu, 256, 512);
+                let (d, s) = directional_albedo_split(model, 0.5, m, 1.0, mu, 512, 1024);
+                assert!(
+                    (plain - d - s).abs() < QUAD_TOL,
+                    "{model} m={m} mu={mu}: {plain} vs {}",
+                    d + s
+                );
+            }
         }
     }
 }
@@ -237,7 +279,10 @@ fn reciprocity() {
     }
     for (model, r) in residuals {
         let bound = match model {
-            ShadingModel::Lambert | ShadingModel::Standard => RECIPROCITY_TOL,
+            ShadingModel::Lambert | ShadingModel::Frostbite => RECIPROCITY_TOL,
+            // V.H in the Fresnel where frostbite has L.H: f(v, l) reads L.H, the same
+            // number up to the rounding of two dot products.
+            ShadingModel::Standard => RECIPROCITY_TOL,
             ShadingModel::Simple | ShadingModel::Disney => 1e-12,
         };
         assert!(r < bound, "{model}: {r:e}");
@@ -367,6 +412,7 @@ fn shading_model_ids_names_and_aliases() {
         (ShadingModel::Simple, 1, Some("07_02")),
         (ShadingModel::Disney, 2, Some("07_03")),
         (ShadingModel::Standard, 3, None),
+        (ShadingModel::Frostbite, 4, None),
     ] {
         assert_eq!(model.id(), id);
         assert_eq!(model.name().parse::<ShadingModel>(), Ok(model));
@@ -381,4 +427,35 @@ fn shading_model_ids_names_and_aliases() {
 fn albedo_surface_views_along_xz() {
     let s = albedo_surface(0.5, 0.0, 1.0, 0.3);
     assert!((s.V.length() - 1.0).abs() < 1e-15 && (s.V.z - 0.3).abs() < 1e-15 && s.V.y == 0.0);
+}
+
+/// The rows of the Markdown table that follows `heading` in docs/energy.md, for a
+/// metallic value, as numbers (bold marks stripped).
+fn doc_table(doc: &str, heading: &str, metallic: &str) -> Vec<Vec<f64>> {
+    let start = doc.find(heading).unwrap_or_else(|| panic!("docs/energy.md has no '{heading}'"));
+    doc[start..]
+        .lines()
+        .skip_while(|l| !l.starts_with('|'))
+        .take_while(|l| l.starts_with('|'))
+        .filter_map(|l| {
+            let cells: Vec<&str> = l.trim_matches('|').split('|').map(|c| c.trim().trim_matches('*')).collect();
+            (cells.len() == 7 && cells[0] == metallic).then(|| cells[2..].iter().map(|c| c.parse().expect("a number")).collect())
+        })
+        .collect()
+}
+
+#[test]
+fn docs_energy_tables_are_the_asserted_ones() {
+    let doc = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/docs/energy.md")).expect("docs/energy.md");
+    for (heading, table) in [("### standard", &STANDARD_E), ("### frostbite", &FROSTBITE_E)] {
+        for (mi, m) in ["0", "1"].iter().enumerate() {
+            let rows = doc_table(&doc, heading, m);
+            assert_eq!(rows.len(), 5, "{heading} metallic {m}: {rows:?}");
+            for (i, row) in rows.iter().enumerate() {
+                for (j, v) in row.iter().enumerate() {
+                    assert_eq!(*v, table[mi][i][j], "{heading} metallic {m} row {i} column {j}");
+                }
+            }
+        }
+    }
 }

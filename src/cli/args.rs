@@ -89,12 +89,13 @@ pub struct RenderArgs {
     /// book colour. Explicit flags still win.
     #[arg(long, value_parser = parse_preset)]
     pub preset: Option<crate::scene::presets::Preset>,
-    /// Shading model: lambert (07_01), simple (07_02), disney (07_03), standard (corrected).
+    /// Shading model: lambert (07_01), simple (07_02), disney (07_03), standard (glTF 2.0
+    /// reference BRDF), frostbite (the first corrected model, Frostbite diffuse).
     /// Default: standard, or the preset's.
     #[arg(long, value_parser = parse_shading)]
     pub shading: Option<ShadingModel>,
     /// Colour handling: book (UNORM in, clamped UNORM out; default for the book's models)
-    /// or linear (sRGB textures decoded, PBR Neutral tonemap, sRGB out; default for standard).
+    /// or linear (sRGB textures decoded, PBR Neutral tonemap, sRGB out; default for standard and frostbite).
     #[arg(long, value_parser = parse_color)]
     pub color: Option<ColorMode>,
     /// Frame size [default: 1280x720, the book's].

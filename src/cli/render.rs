@@ -64,7 +64,7 @@ pub fn resolve(args: &RenderArgs) -> Result<Resolved, Failure> {
     let shading = args.shading.or(args.preset.map(|p| p.shading())).unwrap_or(crate::brdf::ShadingModel::Standard);
     let color = args.color.unwrap_or(match (args.preset, shading) {
         (Some(_), _) => ColorMode::Book,
-        (None, crate::brdf::ShadingModel::Standard) => ColorMode::Linear,
+        (None, m) if m.is_gltf() => ColorMode::Linear,
         (None, _) => ColorMode::Book,
     });
     let (width, height) = args.size.unwrap_or(scene::presets::BOOK_SIZE);

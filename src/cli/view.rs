@@ -15,7 +15,7 @@ pub struct ViewArgs {
     /// Models to cycle through with Space/Tab: built-in scenes (spheres, sphere) or
     /// model files. Default: spheres.
     pub scenes: Vec<String>,
-    /// Shading model at start: lambert, simple, disney, standard (keys 1-4). Default:
+    /// Shading model at start: lambert, simple, disney, standard, frostbite (keys 1-5). Default:
     /// standard, or the preset's.
     #[arg(long, value_parser = parse_shading)]
     pub shading: Option<ShadingModel>,

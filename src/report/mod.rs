@@ -135,7 +135,7 @@ pub fn step_count(scenes: usize) -> u64 {
 /// models, linear (tonemapped) for the corrected one.
 pub fn default_color(model: ShadingModel) -> ColorMode {
     match model {
-        ShadingModel::Standard => ColorMode::Linear,
+        ShadingModel::Standard | ShadingModel::Frostbite => ColorMode::Linear,
         _ => ColorMode::Book,
     }
 }
