@@ -103,6 +103,13 @@ pub fn build_scene(args: &RenderArgs) -> Result<Scene, Failure> {
     if let Some(k) = args.tessellation {
         retessellate(&mut scene, name, k)?;
     }
+    // A hand-placed eye: near and far from the scene's bounds as seen from it.
+    if args.camera.is_some() {
+        if let Some((near, far)) = scene::load::fit_near_far(&scene, &scene.camera) {
+            scene.camera.near = near;
+            scene.camera.far = far;
+        }
+    }
     if let Some(f) = args.fov {
         if !(f > 0.0 && f < 180.0) {
             return Err(Failure::bad_input(format!("--fov {f} is outside (0, 180) degrees")));

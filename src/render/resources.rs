@@ -150,7 +150,15 @@ impl SceneResources {
                 }
                 let mut format = vk_format(tex.format, tex.usage, color);
                 let decoded;
+                let relinearized;
                 let mut tex: &Texture = tex;
+                // Read through an sRGB view: generated mips averaged in linear space.
+                if format == raw::Format::R8G8B8A8_SRGB {
+                    if let Some(t) = tex.with_linear_mips() {
+                        relinearized = t;
+                        tex = &relinearized;
+                    }
+                }
                 if !device.supports_sampled(format) && tex.format != TextureFormat::Rgba8 {
                     // No block-compression support: decode on the CPU, all mip levels.
                     decoded = crate::scene::dds::decode_to_rgba8(tex).map_err(|e| Error::Unsupported(e.to_string()))?;

@@ -57,6 +57,42 @@ pub fn frame_camera(scene: &Scene, front: Vec3, fov_y_deg: f32) -> Camera {
     }
 }
 
+/// The near plane is kept at least this fraction of the far plane when the eye is inside
+/// the bounds (where the nearest geometry can be at distance 0): a 32-bit float depth
+/// buffer resolves a range of 1e4 easily, and nothing in front of far·1e-4 is clipped
+/// that a user could notice at the frame's resolution.
+const MIN_NEAR_OVER_FAR: f32 = 1e-4;
+/// Near and far are pulled back by this fraction of the depth range, so that geometry
+/// exactly on the bounds (a corner facing the eye) is not clipped by fp32 rounding.
+const DEPTH_RANGE_MARGIN: f32 = 0.01;
+
+/// Near and far planes for `camera`'s actual eye and view direction, from the scene's
+/// bounds: the nearest and farthest depth of the bounding box's corners along the view
+/// axis. A camera placed by hand (`--camera`) closer than the automatic framing would
+/// otherwise clip the model with that framing's planes. `None` when the scene is empty
+/// or entirely behind the eye (the camera's planes are left alone).
+pub fn fit_near_far(scene: &Scene, camera: &Camera) -> Option<(f32, f32)> {
+    let (lo, hi) = bounds(scene)?;
+    let forward = (camera.target - camera.eye).normalize_or_zero();
+    if forward == Vec3::ZERO {
+        return None;
+    }
+    let (mut dmin, mut dmax) = (f32::INFINITY, f32::NEG_INFINITY);
+    for i in 0..8 {
+        let corner = Vec3::new(if i & 1 == 0 { lo.x } else { hi.x }, if i & 2 == 0 { lo.y } else { hi.y }, if i & 4 == 0 { lo.z } else { hi.z });
+        let d = (corner - camera.eye).dot(forward);
+        dmin = dmin.min(d);
+        dmax = dmax.max(d);
+    }
+    if !(dmax > 0.0) || !dmax.is_finite() {
+        return None;
+    }
+    let margin = (dmax - dmin).max(dmax * MIN_NEAR_OVER_FAR) * DEPTH_RANGE_MARGIN;
+    let far = dmax + margin;
+    let near = (dmin - margin).max(far * MIN_NEAR_OVER_FAR);
+    Some((near, far))
+}
+
 /// Loads a model file: `.tkm` (the book's format), `.gltf` or `.glb`.
 pub fn load_model(path: &Path) -> Result<Loaded> {
     let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).unwrap_or_default();

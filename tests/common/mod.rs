@@ -1,6 +1,8 @@
 //! Helpers shared by the integration tests: run the kagami binary, read its output.
 #![allow(dead_code)]
 
+pub mod gltf_builder;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
