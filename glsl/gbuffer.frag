@@ -12,7 +12,9 @@ layout(location = GBUFFER_EMISSIVE) out vec4 outEmissive;
 
 void main() {
     ShadingInputs si = shading_inputs();
-    outNormal = vec4(si.s.N, GBUFFER_COVERED);
+    // With point or spot lights the shading pass needs the position: the eye distance.
+    float w = HAS_PUNCTUAL_LIGHTS ? max(length(lightCb.eyePosition.xyz - inWorldPos), GBUFFER_MIN_DISTANCE) : GBUFFER_COVERED;
+    outNormal = vec4(si.s.N, w);
     outView = vec4(si.s.V, si.s.metallic);
     outAlbedo = vec4(si.s.albedo, si.s.smoothness);
     outEmissive = vec4(si.emissive, si.occlusion);

@@ -11,5 +11,5 @@ layout(location = 0) out vec4 outColor;
 
 void main() {
     ShadingInputs si = shading_inputs();
-    outColor = vec4(shade_lit(si.s, si.emissive, si.occlusion), COVERED_ALPHA);
+    outColor = vec4(shade_lit(si.s, inWorldPos, si.emissive, si.occlusion), COVERED_ALPHA);
 }

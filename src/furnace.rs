@@ -6,7 +6,7 @@
 
 use crate::brdf::{self, quadrature, ShadingModel, Surface};
 use crate::render::{gpu::MAX_LIGHTS, ColorMode, Context, FrameSettings, Offscreen, RenderPath};
-use crate::scene::{builtin, Camera, DirectionalLight, Instance, Material, Scene, Texture, TextureUsage};
+use crate::scene::{builtin, Camera, Light, Instance, Material, Scene, Texture, TextureUsage};
 use crate::vk::ColorFormat;
 use glam::{DVec3, Mat4, Vec3};
 use std::sync::Arc;
@@ -99,9 +99,9 @@ fn furnace_scene(m: FurnaceMaterial, mu: f64) -> Scene {
 /// E(μ) on the GPU for every μ of `mus`, same nodes as `cpu`.
 pub fn gpu(ctx: &Context, model: ShadingModel, m: FurnaceMaterial, mus: &[f64], nodes: Nodes) -> Result<Vec<f64>, crate::render::Error> {
     let settings = FrameSettings { shading: model, color: ColorMode::Book, width: 1, height: 1, target: ColorFormat::Rgba32f, specialize: false, samples: 1, path: RenderPath::Forward, precision: crate::render::Precision::F32 };
-    let lights: Vec<DirectionalLight> = quadrature::hemisphere_quadrature(nodes.theta, nodes.phi)
+    let lights: Vec<Light> = quadrature::hemisphere_quadrature(nodes.theta, nodes.phi)
         .into_iter()
-        .map(|(l, w)| DirectionalLight { direction: (-to_world(l)).as_vec3(), color: Vec3::splat(w as f32) })
+        .map(|(l, w)| Light::directional((-to_world(l)).as_vec3(), Vec3::splat(w as f32)))
         .collect();
     let mut scene = furnace_scene(m, mus.first().copied().unwrap_or(1.0));
     let mut off = Offscreen::new(ctx, &scene, &settings)?;

@@ -5,7 +5,7 @@
 //! The last tests feed the checks wrong input to prove that they can fail.
 
 use ash::vk;
-use kagami::render::gpu::{self, GpuDirectionalLight, LightCb, MaterialPc, ModelCb};
+use kagami::render::gpu::{self, GpuLight, LightCb, MaterialPc, ModelCb};
 use std::collections::HashMap;
 use std::mem::{offset_of, size_of};
 
@@ -453,11 +453,11 @@ fn light_cb_matches_gpu_rs() {
     let lights = &block.members[0];
     let Ok(Type::Array { elem, length }) = m.ty(lights.ty) else { panic!("LightCb.lights is not an array") };
     assert_eq!(m.constants.get(length).copied(), Some(gpu::MAX_LIGHTS as u32), "MAX_LIGHTS");
-    assert_eq!(m.decoration(lights.ty, deco::ARRAY_STRIDE), Some(size_of::<GpuDirectionalLight>() as u32), "lights stride");
+    assert_eq!(m.decoration(lights.ty, deco::ARRAY_STRIDE), Some(size_of::<GpuLight>() as u32), "lights stride");
     let light = m.block(*elem).unwrap();
-    assert_eq!(light.name, "DirectionalLight");
-    let rust = fields!(GpuDirectionalLight { direction, color });
-    assert_agree(compare_block(m, &light, "GpuDirectionalLight", size_of::<GpuDirectionalLight>(), &rust));
+    assert_eq!(light.name, "Light");
+    let rust = fields!(GpuLight { direction, color, position, kind, range, spot_scale, spot_offset, _pad });
+    assert_agree(compare_block(m, &light, "GpuLight", size_of::<GpuLight>(), &rust));
 }
 
 #[test]
@@ -543,13 +543,14 @@ fn specialization_ids_match_gpu_rs() {
         ("HAS_OCCLUSION_MAP", gpu::SPEC_HAS_OCCLUSION_MAP, Scalar::Bool),
         ("HAS_EMISSIVE_MAP", gpu::SPEC_HAS_EMISSIVE_MAP, Scalar::Bool),
     ];
+    let punctual = ("HAS_PUNCTUAL_LIGHTS", gpu::SPEC_HAS_PUNCTUAL_LIGHTS, Scalar::Bool);
     let clear = ["CLEAR_RED", "CLEAR_GREEN", "CLEAR_BLUE", "CLEAR_ALPHA"].into_iter().zip(gpu::SPEC_CLEAR_COLOR).map(|(n, id)| (n, id, Scalar::Float));
     // What each shader must be specialized by: mesh.frag everything but the clear
     // colour; the G-buffer pass the model and the maps; the shading pass the model, the
     // clamp, the loop and the clear colour (it writes uncovered pixels itself).
-    let forward: Vec<_> = [shading, output_max, light_count].into_iter().chain(maps).collect();
-    let gbuffer: Vec<_> = [shading].into_iter().chain(maps).collect();
-    let shade: Vec<_> = [shading, output_max, light_count].into_iter().chain(clear).collect();
+    let forward: Vec<_> = [shading, output_max, light_count, punctual].into_iter().chain(maps).collect();
+    let gbuffer: Vec<_> = [shading, punctual].into_iter().chain(maps).collect();
+    let shade: Vec<_> = [shading, output_max, light_count, punctual].into_iter().chain(clear).collect();
     let mut expected = vec![("mesh.frag", forward), ("gbuffer.frag", gbuffer)];
     expected.extend(SHADE_SHADERS.iter().map(|(n, _)| (*n, shade.clone())));
     for (shader, constants) in expected {

@@ -17,7 +17,7 @@
 #define BINDING_OCCLUSION 4
 #define BINDING_EMISSIVE 5
 
-// Upper bound of directional lights in LightCb. The book uses 4; the scaling
+// Upper bound of lights in LightCb. The book uses 4; the scaling
 // benchmarks go to 64. The loop runs numLights times, not MAX_LIGHTS.
 #define MAX_LIGHTS 64
 
@@ -25,14 +25,19 @@
 // G-buffer target, so the shading pass sees exactly the fp32 values mesh.frag shades.
 // Each number is both the fragment output location in the G-buffer pass and the
 // storage image binding in SET_GBUFFER of the shading pass.
-#define GBUFFER_NORMAL 0   // xyz: shading normal N; w: GBUFFER_COVERED (the clear 0: no triangle)
+#define GBUFFER_NORMAL 0   // xyz: shading normal N; w: > 0 where covered (the clear 0: no triangle): the eye distance with punctual lights, else GBUFFER_COVERED
 #define GBUFFER_VIEW 1     // xyz: V, surface to eye; w: metallic
 #define GBUFFER_ALBEDO 2   // rgb: albedo; a: smoothness
 #define GBUFFER_EMISSIVE 3 // rgb: emission; a: the ambient term's occlusion factor
 #define GBUFFER_TARGETS 4
-// What the G-buffer pass writes into GBUFFER_NORMAL's w where it draws; the target is
-// cleared to 0, so any other value means no triangle covered the pixel.
+// What the G-buffer pass writes into GBUFFER_NORMAL's w where it draws when the scene
+// has no point or spot light. With them it writes the distance from the eye instead
+// (at least GBUFFER_MIN_DISTANCE), from which the shading pass rebuilds the position as
+// eye - V * distance. The target is cleared to 0: w > 0 means a triangle covered it.
 #define GBUFFER_COVERED 1.0
+// fp32's smallest normal number: a covered pixel's distance is never stored as 0 (an
+// eye on the surface), which would read as uncovered.
+#define GBUFFER_MIN_DISTANCE 1.17549435e-38
 // The shading pass's pipeline layout: set 0 is the frame's (it reads LightCb only),
 // set 1 this one: the G-buffer images, then the colour target it writes.
 #define SET_GBUFFER 1
@@ -47,9 +52,20 @@
 #define LOC_TANGENT 3
 #define LOC_BINORMAL 4
 
-struct DirectionalLight {
-    vec4 direction; // xyz: from the light into the scene (the book's convention); w unused
-    vec4 color;     // rgb: colour times intensity; a unused
+// Light.type: KHR_lights_punctual's three kinds (src/render/gpu.rs LIGHT_*).
+#define LIGHT_DIRECTIONAL 0u
+#define LIGHT_POINT 1u
+#define LIGHT_SPOT 2u
+
+struct Light {
+    vec4 direction;    // xyz: from the light into the scene (the book's convention; spot: its axis); w unused
+    vec4 color;        // rgb: colour times intensity (directional: lux; point, spot: candela); a unused
+    vec3 position;     // world position (point, spot)
+    uint type;         // LIGHT_*
+    float range;       // where the range falloff reaches 0; 0: none
+    float spotScale;   // spot: 1 / (cos inner - cos outer)
+    float spotOffset;  // spot: -cos outer * spotScale
+    float pad;
 };
 
 // b0: per-instance transforms, bound with a dynamic offset per draw.
@@ -62,7 +78,7 @@ layout(std140, set = SET_FRAME, binding = BINDING_MODEL_CB) uniform ModelCb {
 
 // b1: lights, eye and ambient.
 layout(std140, set = SET_FRAME, binding = BINDING_LIGHT_CB) uniform LightCb {
-    DirectionalLight lights[MAX_LIGHTS];
+    Light lights[MAX_LIGHTS];
     vec4 eyePosition; // xyz: world-space eye
     vec4 ambient;     // rgb: ambient light
     uint numLights;

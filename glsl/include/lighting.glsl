@@ -7,19 +7,26 @@
 #include "bindings.glsl"
 #include "brdf.glsl"
 #include "specialization.glsl"
+#include "punctual.glsl"
 
 // Alpha of a covered pixel: opaque. The EXR keeps it (1 covered, the clear colour's 0
 // elsewhere), so a reader can tell geometry from background.
 const float COVERED_ALPHA = 1.0;
 
-// Radiance toward the eye: every directional light of LightCb, then the emission, then
-// the ambient term darkened by `occlusion` (see ShadingInputs in surface.glsl), NaN
-// removed and clamped to what the colour target holds.
-vec3 shade_lit(Surface s, vec3 emissive, float occlusion) {
+// Radiance toward the eye: every light of LightCb, then the emission, then the ambient
+// term darkened by `occlusion` (see ShadingInputs in surface.glsl), NaN removed and
+// clamped to what the colour target holds. `worldPos` is the shaded point, read only
+// for point and spot lights (HAS_PUNCTUAL_LIGHTS).
+vec3 shade_lit(Surface s, vec3 worldPos, vec3 emissive, float occlusion) {
     vec3 lig = vec3(0.0);
     uint n = LIGHT_COUNT >= 0 ? uint(LIGHT_COUNT) : min(lightCb.numLights, uint(MAX_LIGHTS));
     for (uint i = 0u; i < n; ++i) {
-        lig += light_radiance(SHADING_MODEL, s, -lightCb.lights[i].direction.xyz, lightCb.lights[i].color.rgb);
+        vec3 L = -lightCb.lights[i].direction.xyz;
+        vec3 color = lightCb.lights[i].color.rgb;
+        if (HAS_PUNCTUAL_LIGHTS && lightCb.lights[i].type != LIGHT_DIRECTIONAL) {
+            punctual_light(lightCb.lights[i], worldPos, L, color);
+        }
+        lig += light_radiance(SHADING_MODEL, s, L, color);
     }
     vec3 ambient = ambient_radiance(SHADING_MODEL, s, lightCb.ambient.rgb);
     if (SHADING_IS_GLTF(SHADING_MODEL)) {

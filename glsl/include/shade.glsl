@@ -31,7 +31,8 @@ void main() {
         return;
     }
     vec4 normal = imageLoad(gNormal, pixel);
-    if (normal.w != GBUFFER_COVERED) {
+    // Covered pixels have w > 0 (GBUFFER_COVERED or the eye distance); the clear is 0.
+    if (!(normal.w > 0.0)) {
         imageStore(outColor, pixel, vec4(CLEAR_RED, CLEAR_GREEN, CLEAR_BLUE, CLEAR_ALPHA));
         return;
     }
@@ -44,7 +45,9 @@ void main() {
     s.albedo = real3(albedo.rgb);
     s.metallic = real(view.w);
     s.smoothness = real(albedo.a);
-    imageStore(outColor, pixel, vec4(shade_lit(s, emissive.rgb, emissive.a), COVERED_ALPHA));
+    // The shaded point, from the eye distance (only read with point or spot lights).
+    vec3 worldPos = lightCb.eyePosition.xyz - view.xyz * normal.w;
+    imageStore(outColor, pixel, vec4(shade_lit(s, worldPos, emissive.rgb, emissive.a), COVERED_ALPHA));
 }
 
 #endif

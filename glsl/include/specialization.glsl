@@ -35,5 +35,10 @@ layout(constant_id = 8) const float CLEAR_RED = 0.0;
 layout(constant_id = 9) const float CLEAR_GREEN = 0.0;
 layout(constant_id = 10) const float CLEAR_BLUE = 0.0;
 layout(constant_id = 11) const float CLEAR_ALPHA = 0.0;
+// Ids 12-19 belong to the image-based lighting; the glTF features start at 20.
+// Whether any light is a point or spot light. False: the loop treats every light as
+// directional and needs no surface position, today's code exactly. True (and the
+// all-features default): it branches on Light.type.
+layout(constant_id = 20) const bool HAS_PUNCTUAL_LIGHTS = true;
 
 #endif

@@ -3,7 +3,7 @@
 
 use super::Action;
 use crate::brdf::ShadingModel;
-use crate::scene::{Camera, DirectionalLight};
+use crate::scene::{Camera, Light};
 use glam::{Quat, Vec3};
 use winit::keyboard::KeyCode;
 
@@ -56,7 +56,7 @@ pub fn pan(cam: &mut Camera, dx: f32, dy: f32, height: u32) {
 }
 
 /// Rotates every light's direction about +Y.
-pub fn rotate_lights(lights: &mut [DirectionalLight], deg: f32) {
+pub fn rotate_lights(lights: &mut [Light], deg: f32) {
     let q = Quat::from_rotation_y(deg.to_radians());
     for l in lights {
         l.direction = q * l.direction;
@@ -138,7 +138,7 @@ mod tests {
         assert!((c.eye.z - 2.5).abs() < 1e-5);
         pan(&mut c, 10.0, 0.0, 100);
         assert!(c.target.x < 0.0 && (c.eye - c.target).z > 0.0);
-        let mut l = [DirectionalLight { direction: Vec3::X, color: Vec3::ONE }];
+        let mut l = [Light::directional(Vec3::X, Vec3::ONE)];
         rotate_lights(&mut l, 90.0);
         assert!((l[0].direction - Vec3::new(0.0, 0.0, -1.0)).length() < 1e-5);
     }

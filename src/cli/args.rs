@@ -113,9 +113,11 @@ pub struct RenderArgs {
     pub target: Option<crate::vk::ColorFormat>,
     #[command(flatten)]
     pub device: DeviceArgs,
-    /// Replace the scene's lights (repeatable): dir=x,y,z,color=r,g,b (direction from the light into the scene).
+    /// Replace the scene's lights (repeatable): dir=x,y,z,color=r,g,b (directional, from the
+    /// light into the scene), point=x,y,z,color=..[,range=r], or
+    /// spot=x,y,z,dir=x,y,z,color=..[,inner=deg][,outer=deg][,range=r] (candela).
     #[arg(long = "light", value_parser = parse_light)]
-    pub lights: Vec<crate::scene::DirectionalLight>,
+    pub lights: Vec<crate::scene::Light>,
     /// Ambient light r,g,b (or one grey value).
     #[arg(long, value_parser = parse_rgb)]
     pub ambient: Option<Vec3>,
@@ -344,21 +346,64 @@ fn keyed(s: &str) -> Result<Vec<(String, String)>, String> {
     Ok(out)
 }
 
-pub fn parse_light(s: &str) -> Result<crate::scene::DirectionalLight, String> {
-    let mut dir = None;
+/// KHR_lights_punctual's default cone of a spot light: inner 0, outer π/4.
+const SPOT_DEFAULT_OUTER_DEG: f32 = 45.0;
+
+/// `--light`: `dir=x,y,z` (directional, from the light into the scene),
+/// `point=x,y,z` (a point light there) or `spot=x,y,z,dir=x,y,z` (a spot light there,
+/// shining along dir), each with `color=r,g,b` (or one grey value; candela for point and
+/// spot lights), and for point and spot `range=r`, for spot `inner=deg` and `outer=deg`.
+pub fn parse_light(s: &str) -> Result<crate::scene::Light, String> {
+    use crate::scene::{Light, LightKind};
+    let (mut dir, mut point, mut spot) = (None, None, None);
+    let (mut range, mut inner, mut outer) = (None, None, None);
     let mut color = Vec3::ONE;
+    let degrees = |v: &str, what: &str| -> Result<f32, String> {
+        match parse_numbers(v, what)?.as_slice() {
+            [d] if d.is_finite() => Ok(*d),
+            _ => Err(format!("{what}: '{v}' is not one angle in degrees")),
+        }
+    };
     for (k, v) in keyed(s)? {
         match k.as_str() {
             "dir" | "direction" => dir = Some(parse_vec3(&v, "light direction")?),
+            "point" => point = Some(parse_vec3(&v, "point light position")?),
+            "spot" => spot = Some(parse_vec3(&v, "spot light position")?),
             "color" | "colour" => color = parse_rgb(&v)?,
-            _ => return Err(format!("unknown light key '{k}' (use dir= and color=)")),
+            "range" => match parse_numbers(&v, "light range")?.as_slice() {
+                [r] if *r > 0.0 && r.is_finite() => range = Some(*r),
+                _ => return Err(format!("light range: '{v}' is not one positive number")),
+            },
+            "inner" => inner = Some(degrees(&v, "spot inner cone")?),
+            "outer" => outer = Some(degrees(&v, "spot outer cone")?),
+            _ => return Err(format!("unknown light key '{k}' (use dir=, point= or spot=, color=, range=, inner=, outer=)")),
         }
     }
-    let direction = dir.ok_or("a light needs dir=x,y,z")?;
-    if direction.length_squared() == 0.0 {
-        return Err("light direction must not be zero".into());
+    let nonzero = |d: Vec3| if d.length_squared() == 0.0 { Err("light direction must not be zero".to_string()) } else { Ok(d) };
+    match (point, spot) {
+        (Some(_), Some(_)) => Err("a light is point= or spot=, not both".into()),
+        (None, None) => {
+            if range.is_some() || inner.is_some() || outer.is_some() {
+                return Err("range=, inner= and outer= belong to point= and spot= lights".into());
+            }
+            Ok(Light::directional(nonzero(dir.ok_or("a light needs dir=x,y,z, point=x,y,z or spot=x,y,z")?)?, color))
+        }
+        (Some(position), None) => {
+            if dir.is_some() || inner.is_some() || outer.is_some() {
+                return Err("a point light has no dir=, inner= or outer=".into());
+            }
+            Ok(Light { kind: LightKind::Point, direction: Vec3::ZERO, color, position, range })
+        }
+        (None, Some(position)) => {
+            let direction = nonzero(dir.ok_or("a spot light needs dir=x,y,z (where it shines)")?)?;
+            let (i, o) = (inner.unwrap_or(0.0), outer.unwrap_or(SPOT_DEFAULT_OUTER_DEG));
+            // KHR_lights_punctual: 0 <= inner < outer <= pi/2.
+            if !(0.0 <= i && i < o && o <= 90.0) {
+                return Err(format!("spot cone inner={i} outer={o}: needs 0 <= inner < outer <= 90 degrees"));
+            }
+            Ok(Light { kind: LightKind::Spot { inner_cone: i.to_radians(), outer_cone: o.to_radians() }, direction, color, position, range })
+        }
     }
-    Ok(crate::scene::DirectionalLight { direction, color })
 }
 
 pub fn parse_camera(s: &str) -> Result<CameraArg, String> {

@@ -5,7 +5,7 @@
 //! is the G-buffer pass and the shading pass together, with a timestamp between them.
 
 use super::{ms, record_frame, Context, FrameSettings, Offscreen, RenderPath, Result};
-use crate::scene::{DirectionalLight, Scene};
+use crate::scene::{Light, Scene};
 use crate::vk;
 use ash::vk as raw;
 use glam::Vec3;
@@ -89,7 +89,7 @@ pub fn drawn_triangles(scene: &Scene) -> u64 {
 /// `n` white directional lights from the upper hemisphere (+Y up), on a Fibonacci spiral
 /// so that any count spreads evenly and the same `n` always gives the same lights. The
 /// total intensity stays 3 whatever `n`, so the frame's exposure does not change.
-pub fn hemisphere_lights(n: usize) -> Vec<DirectionalLight> {
+pub fn hemisphere_lights(n: usize) -> Vec<Light> {
     let golden_angle = std::f32::consts::PI * (3.0 - 5f32.sqrt());
     (0..n)
         .map(|i| {
@@ -98,7 +98,7 @@ pub fn hemisphere_lights(n: usize) -> Vec<DirectionalLight> {
             let r = (1.0 - y * y).sqrt();
             let phi = i as f32 * golden_angle;
             let towards_light = Vec3::new(r * phi.cos(), y, r * phi.sin());
-            DirectionalLight { direction: -towards_light, color: Vec3::splat(3.0 / n as f32) }
+            Light::directional(-towards_light, Vec3::splat(3.0 / n as f32))
         })
         .collect()
 }

@@ -93,7 +93,7 @@ impl ComputePass {
         let lights = specialize.then(|| scene.lights.len().min(gpu::MAX_LIGHTS) as u32);
         // The material maps do not reach this pass; ALL leaves their constants at the
         // shader's defaults and keys the pipeline by frame and light count alone.
-        let pk = PipelineKey { frame: key, material: super::MaterialVariant::ALL, lights };
+        let pk = PipelineKey { frame: key, material: super::MaterialVariant::ALL, lights, punctual: !specialize || scene.has_punctual_lights() };
         self.current = Some(pk);
         if self.pipelines.contains_key(&pk) {
             return Ok(None);

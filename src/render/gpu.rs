@@ -47,12 +47,37 @@ pub const SPEC_HAS_OCCLUSION_MAP: u32 = 6;
 pub const SPEC_HAS_EMISSIVE_MAP: u32 = 7;
 /// The clear colour, r g b a (CLEAR_COLOR), which the shading pass writes where nothing was drawn.
 pub const SPEC_CLEAR_COLOR: [u32; 4] = [8, 9, 10, 11];
+/// Ids 12-19 are the image-based lighting's (issue 11); glTF features start at 20.
+/// Whether any light is a point or spot light: without, the loop is the directional one.
+pub const SPEC_HAS_PUNCTUAL_LIGHTS: u32 = 20;
 
+/// Light.type (bindings.glsl LIGHT_*).
+pub const LIGHT_DIRECTIONAL: u32 = 0;
+pub const LIGHT_POINT: u32 = 1;
+pub const LIGHT_SPOT: u32 = 2;
+/// KHR_lights_punctual's guard on a spot's cone: cos(inner) − cos(outer) is kept at
+/// least this, so that the angle scale 1 / (cos inner − cos outer) stays finite.
+pub const SPOT_MIN_COS_DIFFERENCE: f32 = 0.001;
+
+/// One light of LightCb (std140, 64 bytes).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
-pub struct GpuDirectionalLight {
+pub struct GpuLight {
+    /// xyz: from the light into the scene (directional, spot).
     pub direction: [f32; 4],
+    /// rgb: colour times intensity.
     pub color: [f32; 4],
+    /// World position (point, spot).
+    pub position: [f32; 3],
+    /// LIGHT_DIRECTIONAL, LIGHT_POINT or LIGHT_SPOT.
+    pub kind: u32,
+    /// Where the range falloff reaches 0; 0: none (inverse square alone).
+    pub range: f32,
+    /// Spot: the angular attenuation is saturate(cos · scale + offset)², with
+    /// scale = 1 / (cos inner − cos outer) and offset = −cos outer · scale.
+    pub spot_scale: f32,
+    pub spot_offset: f32,
+    pub _pad: f32,
 }
 
 /// b0. std140: four column-major mat4, 64 bytes each.
@@ -81,11 +106,11 @@ impl ModelCb {
     }
 }
 
-/// b1. std140: an array of 2×vec4 structs (stride 32), then three vec4-sized members.
+/// b1. std140: an array of 4×vec4 structs (stride 64), then three vec4-sized members.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
 pub struct LightCb {
-    pub lights: [GpuDirectionalLight; MAX_LIGHTS],
+    pub lights: [GpuLight; MAX_LIGHTS],
     pub eye_position: [f32; 4],
     pub ambient: [f32; 4],
     pub num_lights: u32,
@@ -94,13 +119,26 @@ pub struct LightCb {
 
 impl LightCb {
     /// Directions are normalized here, as the book's C++ did before upload.
-    pub fn new(lights: &[crate::scene::DirectionalLight], eye: Vec3, ambient: Vec3) -> LightCb {
+    pub fn new(lights: &[crate::scene::Light], eye: Vec3, ambient: Vec3) -> LightCb {
         let mut cb = LightCb::zeroed();
         let n = lights.len().min(MAX_LIGHTS);
         for (dst, l) in cb.lights.iter_mut().zip(&lights[..n]) {
+            use crate::scene::LightKind;
             let d = l.direction.normalize_or_zero();
             dst.direction = [d.x, d.y, d.z, 0.0];
             dst.color = [l.color.x, l.color.y, l.color.z, 0.0];
+            dst.position = l.position.to_array();
+            dst.range = l.range.unwrap_or(0.0);
+            dst.kind = match l.kind {
+                LightKind::Directional => LIGHT_DIRECTIONAL,
+                LightKind::Point => LIGHT_POINT,
+                LightKind::Spot { inner_cone, outer_cone } => {
+                    let (ci, co) = (inner_cone.cos(), outer_cone.cos());
+                    dst.spot_scale = 1.0 / (ci - co).max(SPOT_MIN_COS_DIFFERENCE);
+                    dst.spot_offset = -co * dst.spot_scale;
+                    LIGHT_SPOT
+                }
+            };
         }
         cb.num_lights = n as u32;
         cb.eye_position = [eye.x, eye.y, eye.z, 1.0];
@@ -142,6 +180,7 @@ pub fn vertex_attributes() -> [(u32, vk::Format, u32); 5] {
 pub const VERTEX_STRIDE: u32 = std::mem::size_of::<Vertex>() as u32;
 
 const _: () = assert!(std::mem::size_of::<ModelCb>() == 256);
-const _: () = assert!(std::mem::size_of::<LightCb>() == MAX_LIGHTS * 32 + 48);
+const _: () = assert!(std::mem::size_of::<GpuLight>() == 64);
+const _: () = assert!(std::mem::size_of::<LightCb>() == MAX_LIGHTS * 64 + 48);
 const _: () = assert!(std::mem::size_of::<MaterialPc>() == 48);
 const _: () = assert!(std::mem::size_of::<Vertex>() == 56);

@@ -195,7 +195,7 @@ impl Renderer {
             RenderPath::Forward => Some(scene.lights.len().min(gpu::MAX_LIGHTS) as u32),
             RenderPath::Compute => None,
         };
-        PipelineKey { frame: key, material: MaterialVariant::of(material), lights }
+        PipelineKey { frame: key, material: MaterialVariant::of(material), lights, punctual: scene.has_punctual_lights() }
     }
 
     /// Builds the pipelines `scene` uses: one per distinct specialized key of its

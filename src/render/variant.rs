@@ -135,19 +135,21 @@ impl MaterialVariant {
     }
 }
 
-/// A pipeline: the frame's key, the material's maps, and the light count the loop is
-/// unrolled for (`None`: the all-features loop over LightCb.numLights).
+/// A pipeline: the frame's key, the material's maps, the light count the loop is
+/// unrolled for (`None`: the all-features loop over LightCb.numLights), and whether the
+/// loop handles point and spot lights (false: directional lights only).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct PipelineKey {
     pub frame: VariantKey,
     pub material: MaterialVariant,
     pub lights: Option<u32>,
+    pub punctual: bool,
 }
 
 impl PipelineKey {
     /// The all-features pipeline of a frame key (`--no-specialize`, the window's default).
     pub fn generic(frame: VariantKey) -> PipelineKey {
-        PipelineKey { frame, material: MaterialVariant::ALL, lights: None }
+        PipelineKey { frame, material: MaterialVariant::ALL, lights: None, punctual: true }
     }
 
     /// Packs the key into specialization constants (the only place that does).
@@ -173,19 +175,23 @@ impl PipelineKey {
             (gpu::SPEC_CLEAR_COLOR[1], CLEAR_COLOR[1].to_bits()),
             (gpu::SPEC_CLEAR_COLOR[2], CLEAR_COLOR[2].to_bits()),
             (gpu::SPEC_CLEAR_COLOR[3], CLEAR_COLOR[3].to_bits()),
+            (gpu::SPEC_HAS_PUNCTUAL_LIGHTS, self.punctual as u32),
         ])
     }
 
     pub fn describe(&self) -> String {
         let m = self.material;
         let maps: Vec<&str> = [(m.albedo_map, "t0"), (m.normal_map, "t1"), (m.metallic_smooth_map, "t2"), (m.occlusion_map, "t3"), (m.emissive_map, "t4")].iter().filter(|(on, _)| *on).map(|(_, n)| *n).collect();
-        let lights = self.lights.map_or("n lights (loop)".to_string(), |n| format!("{n} lights"));
+        let mut lights = self.lights.map_or("n lights (loop)".to_string(), |n| format!("{n} lights"));
+        if self.punctual && self.lights.is_some() {
+            lights += " (point/spot)";
+        }
         let msaa = if self.frame.samples > 1 { format!(" msaa {}", self.frame.samples) } else { String::new() };
         let fp16 = if self.frame.precision == Precision::F16 { " fp16" } else { "" };
         match self.frame.path {
             RenderPath::Forward => format!("{}/{:?}{msaa}{fp16} maps [{}] {lights}", self.frame.shading.name(), self.frame.target, maps.join(" ")),
             // The G-buffer pass has no light loop and does not write the target.
-            RenderPath::Compute => format!("gbuffer {} maps [{}]", self.frame.shading.name(), maps.join(" ")),
+            RenderPath::Compute => format!("gbuffer {} maps [{}]{}", self.frame.shading.name(), maps.join(" "), if self.punctual { " (eye distance)" } else { "" }),
         }
     }
 }

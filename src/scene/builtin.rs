@@ -2,7 +2,7 @@
 //! `sphere`: the analytic probe. `spheres`: the default scene, a metallic × smoothness
 //! grid on a floor, with every texture generated here.
 
-use super::{Camera, DirectionalLight, Error, Instance, Material, Mesh, Result, Scene, Texture, TextureUsage, Vertex};
+use super::{Camera, Light, Error, Instance, Material, Mesh, Result, Scene, Texture, TextureUsage, Vertex};
 use glam::{Mat4, Vec2, Vec3};
 use std::f32::consts::PI;
 use std::sync::Arc;
@@ -83,7 +83,7 @@ pub fn sphere() -> Scene {
         materials: vec![Material { name: "white".into(), ..Default::default() }],
         instances: vec![Instance { mesh: 0, material: 0, model_to_world: Mat4::IDENTITY }],
         camera: Camera { eye: Vec3::new(0.0, 0.0, 3.0), target: Vec3::ZERO, up: Vec3::Y, fov_y_deg: 45.0, near: 0.1, far: 100.0 },
-        lights: vec![DirectionalLight { direction: Vec3::new(0.0, 0.0, -1.0), color: Vec3::ONE }],
+        lights: vec![Light::directional(Vec3::new(0.0, 0.0, -1.0), Vec3::ONE)],
         ambient: Vec3::ZERO,
     }
 }
@@ -131,8 +131,8 @@ pub fn spheres_with(segments: u32, rings: u32) -> Scene {
     instances.push(Instance { mesh: 1, material: materials.len() - 1, model_to_world: Mat4::from_translation(Vec3::new(0.0, -0.05, 0.0)) });
     // Sample_07_02's lights, converted from the book's left-handed world (z negated).
     let lights = vec![
-        DirectionalLight { direction: Vec3::new(2.0, -1.0, -3.0).normalize(), color: Vec3::splat(3.0) },
-        DirectionalLight { direction: Vec3::new(0.0, 0.0, 1.0), color: Vec3::splat(1.5) },
+        Light::directional(Vec3::new(2.0, -1.0, -3.0).normalize(), Vec3::splat(3.0)),
+        Light::directional(Vec3::new(0.0, 0.0, 1.0), Vec3::splat(1.5)),
     ];
     Scene {
         name: "spheres".into(),

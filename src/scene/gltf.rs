@@ -13,7 +13,7 @@
 //! not shade yet (occlusion, emissive, samplers, normal scale) is kept in
 //! `GltfScene::extras`, one entry per material.
 
-use super::{Camera, DirectionalLight, Error, Instance, Material, Mesh, Result};
+use super::{Camera, Error, Instance, Light, LightKind, Material, Mesh, Result};
 use glam::{Mat4, Vec3};
 use gltf::accessor::{DataType, Dimensions};
 use std::collections::HashMap;
@@ -48,7 +48,7 @@ pub struct GltfScene {
     pub extras: Vec<MaterialExtras>,
     pub instances: Vec<Instance>,
     pub cameras: Vec<Camera>,
-    pub lights: Vec<DirectionalLight>,
+    pub lights: Vec<Light>,
     pub warnings: Vec<String>,
     /// World-space (min, max) of every drawn vertex; both zero when nothing is drawn.
     pub bounds: (Vec3, Vec3),
@@ -419,7 +419,7 @@ struct Walk<'a> {
     primitive_meshes: HashMap<(usize, usize), Option<usize>>,
     instances: Vec<Instance>,
     cameras: Vec<Camera>,
-    lights: Vec<DirectionalLight>,
+    lights: Vec<Light>,
     warnings: Vec<String>,
 }
 
@@ -521,13 +521,37 @@ impl Walk<'_> {
                             light.index()
                         ));
                     } else {
-                        self.lights.push(DirectionalLight { direction, color });
+                        self.lights.push(Light::directional(direction, color));
                     }
                 }
-                Kind::Point => self
-                    .warn(format!("light {} on node {i}: point lights are not supported yet; skipped", light.index())),
-                Kind::Spot { .. } => self
-                    .warn(format!("light {} on node {i}: spot lights are not supported yet; skipped", light.index())),
+                Kind::Point | Kind::Spot { .. } => {
+                    // Candela times colour; at the node's origin, a spot shining along -Z.
+                    let position = world.transform_point3(Vec3::ZERO);
+                    let direction = world.transform_vector3(Vec3::NEG_Z).normalize_or_zero();
+                    let color = Vec3::from(light.color()) * light.intensity();
+                    // The spec: range > 0 when present; infinite when absent.
+                    let range = light.range().filter(|r| *r > 0.0 && r.is_finite());
+                    let kind = match light.kind() {
+                        Kind::Spot { inner_cone_angle, outer_cone_angle } => {
+                            LightKind::Spot { inner_cone: inner_cone_angle, outer_cone: outer_cone_angle }
+                        }
+                        _ => LightKind::Point,
+                    };
+                    let cone_ok = match kind {
+                        LightKind::Spot { inner_cone, outer_cone } => {
+                            0.0 <= inner_cone && inner_cone < outer_cone && outer_cone <= std::f32::consts::FRAC_PI_2
+                        }
+                        _ => true,
+                    };
+                    if !position.is_finite() || !color.is_finite() || (light.range().is_some() && range.is_none()) || !cone_ok || (direction == Vec3::ZERO && kind != LightKind::Point) {
+                        self.warn(format!(
+                            "light {} on node {i}: degenerate position, colour, range or cone; skipped",
+                            light.index()
+                        ));
+                    } else {
+                        self.lights.push(Light { kind, direction, color, position, range });
+                    }
+                }
             }
         }
         Ok(())

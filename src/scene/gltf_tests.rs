@@ -171,11 +171,15 @@ fn transforms_cameras_lights_and_bounds() {
         cam.eye.abs_diff_eq(Vec3::new(0.0, 1.0, 5.0), EPS) && cam.target.abs_diff_eq(Vec3::new(0.0, 1.0, 4.0), EPS)
     );
     assert!((cam.fov_y_deg - 0.8f32.to_degrees()).abs() < EPS && cam.near == 0.1 && cam.far == 100.0);
-    assert_eq!(s.lights.len(), 1);
+    assert_eq!(s.lights.len(), 2);
     let sun = s.lights[0];
     assert!(sun.direction.abs_diff_eq(Quat::from_rotation_x(-std::f32::consts::FRAC_PI_4) * Vec3::NEG_Z, EPS));
     assert!(sun.color.abs_diff_eq(Vec3::new(3.0, 2.7, 2.4), EPS));
-    assert!(s.warnings.iter().any(|w| w.contains("light 1 on node 5: point lights are not supported yet; skipped")));
+    // The bulb: a point light of 10 cd (white by default) at its node, no range.
+    let bulb = s.lights[1];
+    assert_eq!(bulb.kind, super::LightKind::Point);
+    assert!(bulb.position.abs_diff_eq(Vec3::new(0.0, 2.0, 0.0), EPS) && bulb.color.abs_diff_eq(Vec3::splat(10.0), EPS) && bulb.range.is_none());
+    assert!(!s.warnings.iter().any(|w| w.contains("light")), "{:?}", s.warnings);
     assert!(!s.warnings.iter().any(|w| w.contains("loaded but not yet shaded")));
     let half = 0.5 * std::f32::consts::SQRT_2; // the cube's XZ corner radius after scale 0.5 and 45°
     assert!(s.bounds.0.abs_diff_eq(Vec3::new(-2.5, -1.0, -3.0 - half), EPS), "{:?}", s.bounds);

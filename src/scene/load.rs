@@ -1,7 +1,7 @@
 //! Scenes from files: picks the loader by extension, composes a Scene with a camera that
 //! frames the model and default lights, and returns the loader's warnings.
 
-use super::{tkm, Camera, DirectionalLight, Error, Instance, Result, Scene};
+use super::{tkm, Camera, Light, Error, Instance, Result, Scene};
 use glam::{Mat4, Vec3};
 use std::path::Path;
 
@@ -19,10 +19,10 @@ pub const BOOK_NEAR: f32 = 1.0;
 pub const BOOK_FAR: f32 = 5000.0;
 
 /// Sample_07_02's lights, in kagami's right-handed world (book directions, z negated).
-pub fn book_07_02_lights() -> Vec<DirectionalLight> {
+pub fn book_07_02_lights() -> Vec<Light> {
     vec![
-        DirectionalLight { direction: tkm::lh_to_rh(Vec3::new(2.0, -1.0, 3.0)).normalize(), color: Vec3::splat(3.0) },
-        DirectionalLight { direction: tkm::lh_to_rh(Vec3::new(0.0, 0.0, -1.0)), color: Vec3::splat(1.5) },
+        Light::directional(tkm::lh_to_rh(Vec3::new(2.0, -1.0, 3.0)).normalize(), Vec3::splat(3.0)),
+        Light::directional(tkm::lh_to_rh(Vec3::new(0.0, 0.0, -1.0)), Vec3::splat(1.5)),
     ]
 }
 

@@ -272,11 +272,41 @@ pub struct Instance {
     pub model_to_world: Mat4,
 }
 
-/// A directional light. `direction` points from the light into the scene, as in the book.
+/// What kind of light (KHR_lights_punctual's types).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct DirectionalLight {
+pub enum LightKind {
+    /// The book's lights and glTF's directional: `color` is the illuminance scale (lux).
+    Directional,
+    /// At `position`, shining in all directions; `color` is the intensity (candela).
+    Point,
+    /// At `position`, shining along `direction`, full within `inner_cone` radians of it
+    /// and falling smoothly to zero at `outer_cone`; `color` is the intensity (candela).
+    Spot { inner_cone: f32, outer_cone: f32 },
+}
+
+/// A light. `direction` points from the light into the scene, as in the book
+/// (directional and spot lights); `position` places point and spot lights; `range`
+/// (point, spot) is where KHR_lights_punctual's falloff reaches zero, `None` for the
+/// inverse square law alone.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Light {
+    pub kind: LightKind,
     pub direction: Vec3,
     pub color: Vec3,
+    pub position: Vec3,
+    pub range: Option<f32>,
+}
+
+impl Light {
+    /// A directional light, the book's kind.
+    pub fn directional(direction: Vec3, color: Vec3) -> Light {
+        Light { kind: LightKind::Directional, direction, color, position: Vec3::ZERO, range: None }
+    }
+
+    /// Whether the light has a position (point, spot): its light falls off with distance.
+    pub fn is_punctual(&self) -> bool {
+        !matches!(self.kind, LightKind::Directional)
+    }
 }
 
 /// A pinhole camera, right-handed, looking from `eye` to `target`.
@@ -313,8 +343,16 @@ pub struct Scene {
     pub materials: Vec<Material>,
     pub instances: Vec<Instance>,
     pub camera: Camera,
-    pub lights: Vec<DirectionalLight>,
+    pub lights: Vec<Light>,
     pub ambient: Vec3,
+}
+
+impl Scene {
+    /// Whether any light is a point or spot light (the light loop then needs the shaded
+    /// point's position; specialized pipelines without them compile none of it).
+    pub fn has_punctual_lights(&self) -> bool {
+        self.lights.iter().any(Light::is_punctual)
+    }
 }
 
 #[cfg(test)]

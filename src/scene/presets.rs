@@ -2,7 +2,7 @@
 //! frame size and colour handling, from the samples' main.cpp (book-assets/README.md).
 
 use super::load::{book_07_02_lights, BOOK_FAR, BOOK_FOV_Y_DEG, BOOK_NEAR};
-use super::{tkm::lh_to_rh, Camera, DirectionalLight, Scene};
+use super::{tkm::lh_to_rh, Camera, Light, Scene};
 use crate::brdf::ShadingModel;
 use glam::{Mat4, Vec3};
 
@@ -59,7 +59,7 @@ impl Preset {
                 scene.lights = dirs
                     .iter()
                     .zip(colors)
-                    .map(|(d, c)| DirectionalLight { direction: lh_to_rh(*d).normalize(), color: Vec3::splat(c) })
+                    .map(|(d, c)| Light::directional(lh_to_rh(*d).normalize(), Vec3::splat(c)))
                     .collect();
                 // Declared by the sample; its shader does not add it.
                 scene.ambient = Vec3::splat(0.6);
