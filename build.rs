@@ -16,6 +16,9 @@ fn kind_of(path: &Path) -> Option<shaderc::ShaderKind> {
 
 /// Shaders also built with KAGAMI_FP16 (fp16 shading arithmetic).
 const FP16_VARIANTS: &[&str] = &["mesh.frag", "brdf_probe.comp", "shade_rgba16f.comp", "shade_rgba32f.comp"];
+/// Shaders also built with KAGAMI_VERTEX_COLOR (glTF COLOR_0: one more vertex input and
+/// interpolant, which meshes without colours do not pay for), as `NAME.vcolor.EXT`.
+const VERTEX_COLOR_VARIANTS: &[&str] = &["mesh.vert", "mesh.frag", "gbuffer.frag"];
 
 fn main() {
     let root = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").expect("cargo sets CARGO_MANIFEST_DIR"));
@@ -39,19 +42,27 @@ fn main() {
     let mut failed = false;
     // Every shader once as written, and the shading shaders a second time in fp16
     // (brdf.glsl's KAGAMI_FP16), embedded as `NAME.fp16.EXT`.
-    let mut jobs: Vec<(&PathBuf, String, Option<&str>)> = Vec::new();
+    let mut jobs: Vec<(&PathBuf, String, Vec<&str>)> = Vec::new();
     for path in &files {
         let name = path.file_name().and_then(|n| n.to_str()).expect("utf-8 shader name").to_string();
-        if FP16_VARIANTS.contains(&name.as_str()) {
-            let (stem, ext) = name.rsplit_once('.').expect("shader names have an extension");
-            jobs.push((path, format!("{stem}.fp16.{ext}"), Some("KAGAMI_FP16")));
+        let (stem, ext) = name.rsplit_once('.').expect("shader names have an extension");
+        let fp16 = FP16_VARIANTS.contains(&name.as_str());
+        let vcolor = VERTEX_COLOR_VARIANTS.contains(&name.as_str());
+        if fp16 {
+            jobs.push((path, format!("{stem}.fp16.{ext}"), vec!["KAGAMI_FP16"]));
         }
-        jobs.push((path, name, None));
+        if vcolor {
+            jobs.push((path, format!("{stem}.vcolor.{ext}"), vec!["KAGAMI_VERTEX_COLOR"]));
+        }
+        if fp16 && vcolor {
+            jobs.push((path, format!("{stem}.vcolor.fp16.{ext}"), vec!["KAGAMI_VERTEX_COLOR", "KAGAMI_FP16"]));
+        }
+        jobs.push((path, name.clone(), Vec::new()));
     }
-    for (path, name, define) in jobs {
+    for (path, name, defines) in jobs {
         let source = fs::read_to_string(path).expect("shader readable");
         let mut options = shaderc::CompileOptions::new().expect("shaderc options");
-        if let Some(d) = define {
+        for d in &defines {
             options.add_macro_definition(d, Some("1"));
         }
         options.set_target_env(shaderc::TargetEnv::Vulkan, shaderc::EnvVersion::Vulkan1_3 as u32);
@@ -65,9 +76,9 @@ fn main() {
                 .map(|content| shaderc::ResolvedInclude { resolved_name: p.display().to_string(), content })
                 .map_err(|e| format!("{}: {e}", p.display()))
         });
-        let display = match define {
-            Some(d) => format!("glsl/{} (with {d})", path.file_name().and_then(|n| n.to_str()).unwrap_or("?")),
-            None => format!("glsl/{name}"),
+        let display = match defines.is_empty() {
+            false => format!("glsl/{} (with {})", path.file_name().and_then(|n| n.to_str()).unwrap_or("?"), defines.join(", ")),
+            true => format!("glsl/{name}"),
         };
         match compiler.compile_into_spirv(&source, kind_of(path).expect("filtered"), &display, "main", Some(&options)) {
             Ok(artifact) => {

@@ -12,8 +12,23 @@ layout(location = GBUFFER_EMISSIVE) out vec4 outEmissive;
 
 void main() {
     ShadingInputs si = shading_inputs();
+    // alphaMode MASK: below the cutoff the fragment does not exist. (BLEND is drawn
+    // opaque on this path: a G-buffer holds one surface per pixel.)
+    if (ALPHA_MODE == ALPHA_MASK && si.alpha < materialPc.alphaParams.x) {
+        discard;
+    }
     // With point or spot lights the shading pass needs the position: the eye distance.
     float w = HAS_PUNCTUAL_LIGHTS ? max(length(lightCb.eyePosition.xyz - inWorldPos), GBUFFER_MIN_DISTANCE) : GBUFFER_COVERED;
+    if (UNLIT) {
+        // KHR_materials_unlit: a zero normal and black albedo make every light and the
+        // ambient term 0 (the models' zero-normal guards), and the base colour goes in
+        // as the emission, which the glTF models add as is.
+        si.emissive = vec3(si.s.albedo);
+        si.s.N = real3(0.0);
+        si.s.albedo = real3(0.0);
+        si.s.metallic = real(0.0);
+        si.occlusion = 1.0;
+    }
     outNormal = vec4(si.s.N, w);
     outView = vec4(si.s.V, si.s.metallic);
     outAlbedo = vec4(si.s.albedo, si.s.smoothness);

@@ -2,8 +2,8 @@
 #ifdef KAGAMI_FP16
 #extension GL_EXT_shader_explicit_arithmetic_types_float16 : require
 #endif
-// Forward pass, fragment stage: the chapter's shading models over the scene's
-// directional lights (Sample_07_01..07_03 as ports, and the corrected model).
+// Forward pass, fragment stage: the chapter's shading models over the scene's lights
+// (Sample_07_01..07_03 as ports, and the corrected models), with glTF's alpha modes.
 #include "surface.glsl"
 #include "lighting.glsl"
 
@@ -11,5 +11,13 @@ layout(location = 0) out vec4 outColor;
 
 void main() {
     ShadingInputs si = shading_inputs();
-    outColor = vec4(shade_lit(si.s, inWorldPos, si.emissive, si.occlusion), COVERED_ALPHA);
+    // alphaMode MASK: below the cutoff the fragment does not exist.
+    if (ALPHA_MODE == ALPHA_MASK && si.alpha < materialPc.alphaParams.x) {
+        discard;
+    }
+    vec3 radiance = UNLIT ? unlit_radiance(si.s) : shade_lit(si.s, inWorldPos, si.emissive, si.occlusion);
+    // alphaMode BLEND: premultiplied, for the pipeline's ONE, ONE_MINUS_SRC_ALPHA blend
+    // (the EXR's alpha then holds coverage x alpha).
+    float a = clamp(si.alpha, 0.0, 1.0);
+    outColor = ALPHA_MODE == ALPHA_BLEND ? vec4(radiance * a, a) : vec4(radiance, COVERED_ALPHA);
 }

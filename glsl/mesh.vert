@@ -14,6 +14,10 @@ layout(location = 1) out vec3 outNormal;
 layout(location = 2) out vec2 outUv;
 layout(location = 3) out vec3 outTangent;
 layout(location = 4) out vec3 outBinormal;
+#ifdef KAGAMI_VERTEX_COLOR
+layout(location = LOC_COLOR) in vec4 inColor;
+layout(location = 5) out vec4 outColor;
+#endif
 
 void main() {
     vec4 world = modelCb.modelToWorld * vec4(inPosition, 1.0);
@@ -23,5 +27,8 @@ void main() {
     outTangent = mat3(modelCb.modelToWorld) * inTangent;
     outBinormal = mat3(modelCb.modelToWorld) * inBinormal;
     outUv = inUv;
+#ifdef KAGAMI_VERTEX_COLOR
+    outColor = inColor;
+#endif
     gl_Position = modelCb.viewToClip * (modelCb.worldToView * world);
 }

@@ -456,7 +456,7 @@ fn light_cb_matches_gpu_rs() {
     assert_eq!(m.decoration(lights.ty, deco::ARRAY_STRIDE), Some(size_of::<GpuLight>() as u32), "lights stride");
     let light = m.block(*elem).unwrap();
     assert_eq!(light.name, "Light");
-    let rust = fields!(GpuLight { direction, color, position, kind, range, spot_scale, spot_offset, _pad });
+    let rust = fields!(GpuLight { direction, color, position, kind, range, spot_scale, spot_offset, pad });
     assert_agree(compare_block(m, &light, "GpuLight", size_of::<GpuLight>(), &rust));
 }
 
@@ -475,7 +475,7 @@ fn material_push_constants_match_gpu_rs() {
             assert!(gpu::PUSH_STAGES.contains(stage), "{name} reads push constants but PUSH_STAGES = {:?}", gpu::PUSH_STAGES);
             let block = m.block(v.pointee).unwrap();
             assert_eq!(block.name, "MaterialPc", "{name}");
-            let rust = fields!(MaterialPc { albedo_factor, emissive_occlusion, metallic_factor, smoothness_factor, normal_scale, flags });
+            let rust = fields!(MaterialPc { albedo_factor, emissive_occlusion, metallic_factor, smoothness_factor, normal_scale, flags, alpha_params });
             assert_agree(compare_block(m, &block, "MaterialPc", size_of::<MaterialPc>(), &rust));
             assert_eq!(block.size as usize, size_of::<MaterialPc>());
             // maxPushConstantsSize is at least 128 on every Vulkan device.
@@ -544,12 +544,17 @@ fn specialization_ids_match_gpu_rs() {
         ("HAS_EMISSIVE_MAP", gpu::SPEC_HAS_EMISSIVE_MAP, Scalar::Bool),
     ];
     let punctual = ("HAS_PUNCTUAL_LIGHTS", gpu::SPEC_HAS_PUNCTUAL_LIGHTS, Scalar::Bool);
+    let gltf = [
+        ("DOUBLE_SIDED", gpu::SPEC_DOUBLE_SIDED, Scalar::Bool),
+        ("ALPHA_MODE", gpu::SPEC_ALPHA_MODE, Scalar::UInt),
+        ("UNLIT", gpu::SPEC_UNLIT, Scalar::Bool),
+    ];
     let clear = ["CLEAR_RED", "CLEAR_GREEN", "CLEAR_BLUE", "CLEAR_ALPHA"].into_iter().zip(gpu::SPEC_CLEAR_COLOR).map(|(n, id)| (n, id, Scalar::Float));
     // What each shader must be specialized by: mesh.frag everything but the clear
     // colour; the G-buffer pass the model and the maps; the shading pass the model, the
     // clamp, the loop and the clear colour (it writes uncovered pixels itself).
-    let forward: Vec<_> = [shading, output_max, light_count, punctual].into_iter().chain(maps).collect();
-    let gbuffer: Vec<_> = [shading, punctual].into_iter().chain(maps).collect();
+    let forward: Vec<_> = [shading, output_max, light_count, punctual].into_iter().chain(maps).chain(gltf).collect();
+    let gbuffer: Vec<_> = [shading, punctual].into_iter().chain(maps).chain(gltf).collect();
     let shade: Vec<_> = [shading, output_max, light_count, punctual].into_iter().chain(clear).collect();
     let mut expected = vec![("mesh.frag", forward), ("gbuffer.frag", gbuffer)];
     expected.extend(SHADE_SHADERS.iter().map(|(n, _)| (*n, shade.clone())));

@@ -51,8 +51,11 @@
 #define LOC_UV 2
 #define LOC_TANGENT 3
 #define LOC_BINORMAL 4
+// glTF COLOR_0, its own vertex stream (binding 1), in the KAGAMI_VERTEX_COLOR shaders only.
+#define LOC_COLOR 5
+#define VERTEX_COLOR_BINDING 1
 
-// Light.type: KHR_lights_punctual's three kinds (src/render/gpu.rs LIGHT_*).
+// Light.kind: KHR_lights_punctual's three kinds (src/render/gpu.rs LIGHT_*).
 #define LIGHT_DIRECTIONAL 0u
 #define LIGHT_POINT 1u
 #define LIGHT_SPOT 2u
@@ -61,11 +64,11 @@ struct Light {
     vec4 direction;    // xyz: from the light into the scene (the book's convention; spot: its axis); w unused
     vec4 color;        // rgb: colour times intensity (directional: lux; point, spot: candela); a unused
     vec3 position;     // world position (point, spot)
-    uint type;         // LIGHT_*
+    uint kind;         // LIGHT_*
     float range;       // where the range falloff reaches 0; 0: none
     float spotScale;   // spot: 1 / (cos inner - cos outer)
     float spotOffset;  // spot: -cos outer * spotScale
-    float pad;
+    float pad;         // unused (the struct is 64 bytes either way)
 };
 
 // b0: per-instance transforms, bound with a dynamic offset per draw.
@@ -97,6 +100,7 @@ layout(push_constant, std430) uniform MaterialPc {
     float smoothnessFactor;
     float normalScale;
     uint flags;
+    vec4 alphaParams; // x: alphaCutoff (alphaMode MASK); yzw unused
 } materialPc;
 
 #endif

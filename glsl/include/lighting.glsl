@@ -23,7 +23,7 @@ vec3 shade_lit(Surface s, vec3 worldPos, vec3 emissive, float occlusion) {
     for (uint i = 0u; i < n; ++i) {
         vec3 L = -lightCb.lights[i].direction.xyz;
         vec3 color = lightCb.lights[i].color.rgb;
-        if (HAS_PUNCTUAL_LIGHTS && lightCb.lights[i].type != LIGHT_DIRECTIONAL) {
+        if (HAS_PUNCTUAL_LIGHTS && lightCb.lights[i].kind != LIGHT_DIRECTIONAL) {
             punctual_light(lightCb.lights[i], worldPos, L, color);
         }
         lig += light_radiance(SHADING_MODEL, s, L, color);
@@ -40,6 +40,15 @@ vec3 shade_lit(Surface s, vec3 worldPos, vec3 emissive, float occlusion) {
     bvec3 bad = isnan(lig);
     lig = vec3(bad.x ? 0.0 : lig.x, bad.y ? 0.0 : lig.y, bad.z ? 0.0 : lig.z);
     return min(lig, vec3(OUTPUT_MAX));
+}
+
+// KHR_materials_unlit: the base colour (albedo) is the radiance, NaN removed and clamped
+// as shade_lit's is.
+vec3 unlit_radiance(Surface s) {
+    vec3 c = vec3(s.albedo);
+    bvec3 bad = isnan(c);
+    c = vec3(bad.x ? 0.0 : c.x, bad.y ? 0.0 : c.y, bad.z ? 0.0 : c.z);
+    return min(max(c, vec3(0.0)), vec3(OUTPUT_MAX));
 }
 
 #endif

@@ -41,7 +41,7 @@ void punctual_light(Light light, vec3 worldPos, out vec3 L, out vec3 color) {
     // At the light's own position there is no direction: any unit vector, no light.
     L = distanceSq > 0.0 ? toLight * inversesqrt(distanceSq) : vec3(0.0, 0.0, 1.0);
     float attenuation = distanceSq > 0.0 ? punctual_distance_attenuation(distanceSq, light.range) : 0.0;
-    if (light.type == LIGHT_SPOT) {
+    if (light.kind == LIGHT_SPOT) {
         attenuation *= spot_angular_attenuation(light.direction.xyz, -L, light.spotScale, light.spotOffset);
     }
     color = light.color.rgb * attenuation;

@@ -38,7 +38,17 @@ layout(constant_id = 11) const float CLEAR_ALPHA = 0.0;
 // Ids 12-19 belong to the image-based lighting; the glTF features start at 20.
 // Whether any light is a point or spot light. False: the loop treats every light as
 // directional and needs no surface position, today's code exactly. True (and the
-// all-features default): it branches on Light.type.
+// all-features default): it branches on Light.kind.
 layout(constant_id = 20) const bool HAS_PUNCTUAL_LIGHTS = true;
+// glTF doubleSided: the pipeline culls nothing and back faces flip their normal frame.
+layout(constant_id = 21) const bool DOUBLE_SIDED = false;
+// glTF alphaMode: ALPHA_OPAQUE (alpha ignored), ALPHA_MASK (discard below the cutoff),
+// ALPHA_BLEND (premultiplied output for the blending pipeline).
+#define ALPHA_OPAQUE 0u
+#define ALPHA_MASK 1u
+#define ALPHA_BLEND 2u
+layout(constant_id = 22) const uint ALPHA_MODE = ALPHA_OPAQUE;
+// KHR_materials_unlit: the base colour is the output radiance (no light loop).
+layout(constant_id = 23) const bool UNLIT = false;
 
 #endif

@@ -26,6 +26,9 @@ layout(location = 1) centroid in vec3 inNormal;
 layout(location = 2) centroid in vec2 inUv;
 layout(location = 3) centroid in vec3 inTangent;
 layout(location = 4) centroid in vec3 inBinormal;
+#ifdef KAGAMI_VERTEX_COLOR
+layout(location = 5) centroid in vec4 inColor;
+#endif
 
 // Squared length under which a vector counts as zero and cannot be normalized: far
 // below any real interpolated normal (|n|^2 ~ 1), far above fp32 denormals.
@@ -44,14 +47,29 @@ struct ShadingInputs {
     // Factor on the ambient term: glTF occlusion blended by its strength (standard/frostbite with
     // an occlusion map only; exactly 1 otherwise, which leaves the ambient unchanged).
     float occlusion;
+    // The base colour's alpha (factor x texture x vertex colour): glTF alphaMode's input.
+    float alpha;
 };
 
 ShadingInputs shading_inputs() {
     vec3 geomN = safe_normalize(inNormal, vec3(0.0, 0.0, 1.0));
+    vec3 tangent = inTangent;
+    vec3 binormal = inBinormal;
+    // glTF doubleSided: a back face is shaded as the front of a surface facing the other
+    // way, its whole normal frame flipped (so a normal map bumps the same way on both).
+    if (DOUBLE_SIDED && !gl_FrontFacing) {
+        geomN = -geomN;
+        tangent = -tangent;
+        binormal = -binormal;
+    }
     vec4 albedo = materialPc.albedoFactor;
     if (HAS_ALBEDO_MAP) {
         albedo *= texture(sampler2D(g_albedo, g_sampler), inUv);
     }
+#ifdef KAGAMI_VERTEX_COLOR
+    // glTF COLOR_0 multiplies the base colour (and its alpha).
+    albedo *= inColor;
+#endif
 
     vec3 N = geomN;
     float metallic = 0.0;
@@ -62,7 +80,7 @@ ShadingInputs shading_inputs() {
             vec3 t = texture(sampler2D(g_normalMap, g_sampler), inUv).xyz;
             vec3 local = (t - 0.5) * 2.0;
             local.xy *= materialPc.normalScale;
-            N = safe_normalize(inTangent * local.x + inBinormal * local.y + geomN * local.z, geomN);
+            N = safe_normalize(tangent * local.x + binormal * local.y + geomN * local.z, geomN);
         }
         if (HAS_METALLIC_SMOOTH_MAP) {
             vec4 ms = texture(sampler2D(g_metallicSmoothMap, g_sampler), inUv);
@@ -80,6 +98,7 @@ ShadingInputs shading_inputs() {
     si.s.smoothness = real(smoothness);
     si.emissive = vec3(0.0);
     si.occlusion = 1.0;
+    si.alpha = albedo.a;
     if (SHADING_IS_GLTF(SHADING_MODEL)) {
         // glTF occlusion darkens the ambient (indirect) light only, blended by strength;
         // emission is added as is. The book's models have neither.

@@ -195,7 +195,7 @@ impl WindowGpu {
         };
         let t_cpu = Instant::now();
         key_is_hdr(key)?;
-        self.renderer.prepare(key)?;
+        self.renderer.prepare_scene(key, scene, false)?;
         self.present.prepare(sc.format)?;
         slot.data.update(scene, sc.width, sc.height)?;
         let shot_buffer = match screenshot {

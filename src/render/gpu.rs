@@ -50,8 +50,22 @@ pub const SPEC_CLEAR_COLOR: [u32; 4] = [8, 9, 10, 11];
 /// Ids 12-19 are the image-based lighting's (issue 11); glTF features start at 20.
 /// Whether any light is a point or spot light: without, the loop is the directional one.
 pub const SPEC_HAS_PUNCTUAL_LIGHTS: u32 = 20;
+/// glTF doubleSided (back faces flip their normal frame; the pipeline culls nothing).
+pub const SPEC_DOUBLE_SIDED: u32 = 21;
+/// glTF alphaMode: ALPHA_OPAQUE, ALPHA_MASK, ALPHA_BLEND.
+pub const SPEC_ALPHA_MODE: u32 = 22;
+/// KHR_materials_unlit.
+pub const SPEC_UNLIT: u32 = 23;
+pub const ALPHA_OPAQUE: u32 = 0;
+pub const ALPHA_MASK: u32 = 1;
+pub const ALPHA_BLEND: u32 = 2;
+/// glTF COLOR_0's vertex stream: location and binding (bindings.glsl LOC_COLOR,
+/// VERTEX_COLOR_BINDING), one RGBA32F per vertex.
+pub const LOC_COLOR: u32 = 5;
+pub const VERTEX_COLOR_BINDING: u32 = 1;
+pub const VERTEX_COLOR_STRIDE: u32 = 16;
 
-/// Light.type (bindings.glsl LIGHT_*).
+/// Light.kind (bindings.glsl LIGHT_*).
 pub const LIGHT_DIRECTIONAL: u32 = 0;
 pub const LIGHT_POINT: u32 = 1;
 pub const LIGHT_SPOT: u32 = 2;
@@ -77,7 +91,8 @@ pub struct GpuLight {
     /// scale = 1 / (cos inner − cos outer) and offset = −cos outer · scale.
     pub spot_scale: f32,
     pub spot_offset: f32,
-    pub _pad: f32,
+    /// Unused (bindings.glsl's `pad`).
+    pub pad: f32,
 }
 
 /// b0. std140: four column-major mat4, 64 bytes each.
@@ -161,6 +176,8 @@ pub struct MaterialPc {
     pub smoothness_factor: f32,
     pub normal_scale: f32,
     pub flags: u32,
+    /// x: alphaCutoff (alphaMode MASK); yzw unused.
+    pub alpha_params: [f32; 4],
 }
 
 pub const PUSH_STAGES: vk::ShaderStageFlags = vk::ShaderStageFlags::FRAGMENT;
@@ -182,5 +199,5 @@ pub const VERTEX_STRIDE: u32 = std::mem::size_of::<Vertex>() as u32;
 const _: () = assert!(std::mem::size_of::<ModelCb>() == 256);
 const _: () = assert!(std::mem::size_of::<GpuLight>() == 64);
 const _: () = assert!(std::mem::size_of::<LightCb>() == MAX_LIGHTS * 64 + 48);
-const _: () = assert!(std::mem::size_of::<MaterialPc>() == 48);
+const _: () = assert!(std::mem::size_of::<MaterialPc>() == 64);
 const _: () = assert!(std::mem::size_of::<Vertex>() == 56);

@@ -114,6 +114,8 @@ pub struct Renderer {
     fragment_fp16: Option<ShaderModule>,
     /// The compute path's G-buffer fragment stage, loaded when a compute key is first built.
     gbuffer_fragment: Option<ShaderModule>,
+    /// The `.vcolor` shader variants (glTF COLOR_0), loaded when a pipeline first needs one.
+    vertex_color_modules: HashMap<String, ShaderModule>,
     pipelines: HashMap<PipelineKey, GraphicsPipeline>,
 }
 
@@ -157,6 +159,7 @@ impl Renderer {
             fragment: shader(device, "mesh.frag")?,
             fragment_fp16: None,
             gbuffer_fragment: None,
+            vertex_color_modules: HashMap::new(),
             frame_layout,
             material_layout,
             pipeline_layout,
@@ -178,6 +181,7 @@ impl Renderer {
         self.vertex = vertex;
         self.fragment = fragment;
         self.fragment_fp16 = None;
+        self.vertex_color_modules.clear();
         Ok(())
     }
 
@@ -190,12 +194,20 @@ impl Renderer {
     /// The specialized pipeline an instance of `material` in `scene` is drawn with. The
     /// compute path's G-buffer pass has no light loop: one pipeline per material whatever
     /// the light count.
-    pub fn specialized_key(key: VariantKey, scene: &Scene, material: &crate::scene::Material) -> PipelineKey {
+    pub fn specialized_key(key: VariantKey, scene: &Scene, inst: &crate::scene::Instance) -> Option<PipelineKey> {
+        let material = scene.materials.get(inst.material)?;
         let lights = match key.path {
             RenderPath::Forward => Some(scene.lights.len().min(gpu::MAX_LIGHTS) as u32),
             RenderPath::Compute => None,
         };
-        PipelineKey { frame: key, material: MaterialVariant::of(material), lights, punctual: scene.has_punctual_lights() }
+        Some(PipelineKey { frame: key, material: MaterialVariant::of(material, scene.meshes.get(inst.mesh)), lights, punctual: scene.has_punctual_lights() })
+    }
+
+    /// The all-features pipeline an instance falls back to: every map, the loop over
+    /// LightCb, and the instance's material state (culling, blending, shader variant).
+    pub fn generic_key(key: VariantKey, scene: &Scene, inst: &crate::scene::Instance) -> PipelineKey {
+        let state = scene.materials.get(inst.material).map(|m| variant::MaterialState::of(m, scene.meshes.get(inst.mesh))).unwrap_or_default();
+        PipelineKey::generic_with(key, state)
     }
 
     /// Builds the pipelines `scene` uses: one per distinct specialized key of its
@@ -206,11 +218,16 @@ impl Renderer {
             if self.prepare(key)? {
                 built.push(PipelineKey::generic(key));
             }
+            for inst in &scene.instances {
+                let pk = Renderer::generic_key(key, scene, inst);
+                if self.build(pk)? {
+                    built.push(pk);
+                }
+            }
             return Ok(built);
         }
         for inst in &scene.instances {
-            let Some(m) = scene.materials.get(inst.material) else { continue };
-            let pk = Renderer::specialized_key(key, scene, m);
+            let Some(pk) = Renderer::specialized_key(key, scene, inst) else { continue };
             if self.build(pk)? {
                 built.push(pk);
             }
@@ -232,21 +249,42 @@ impl Renderer {
         if key.frame.path == RenderPath::Forward && key.frame.precision == Precision::F16 && self.fragment_fp16.is_none() {
             self.fragment_fp16 = Some(shader(&self.device, &Precision::F16.shader_name("mesh.frag"))?);
         }
+        let state = key.material.state;
+        let vcolor_names = match (key.frame.path, key.frame.precision) {
+            (RenderPath::Compute, _) => "gbuffer.vcolor.frag".to_string(),
+            (RenderPath::Forward, p) => p.shader_name("mesh.vcolor.frag"),
+        };
+        if state.vertex_color {
+            for name in ["mesh.vcolor.vert".to_string(), vcolor_names.clone()] {
+                if !self.vertex_color_modules.contains_key(&name) {
+                    let m = shader(&self.device, &name)?;
+                    self.vertex_color_modules.insert(name, m);
+                }
+            }
+        }
         let target = [key.frame.target.vk()];
         let gbuffer = [gpu::GBUFFER_FORMAT; gpu::GBUFFER_TARGETS];
         // The G-buffer pass computes no BRDF, so it is the same at either precision; the
         // compute shading pass picks its precision (compute.rs).
-        let (fragment, color_formats): (&ShaderModule, &[raw::Format]) = match (key.frame.path, key.frame.precision) {
+        let (mut fragment, color_formats): (&ShaderModule, &[raw::Format]) = match (key.frame.path, key.frame.precision) {
             (RenderPath::Compute, _) => (self.gbuffer_fragment.as_ref().expect("created above"), &gbuffer),
             (RenderPath::Forward, Precision::F32) => (&self.fragment, &target),
             (RenderPath::Forward, Precision::F16) => (self.fragment_fp16.as_ref().expect("created above"), &target),
         };
+        let mut vertex = &self.vertex;
+        let color_stream = [(gpu::LOC_COLOR, gpu::VERTEX_COLOR_BINDING, raw::Format::R32G32B32A32_SFLOAT, gpu::VERTEX_COLOR_STRIDE)];
+        let mut extra_streams: &[(u32, u32, raw::Format, u32)] = &[];
+        if state.vertex_color {
+            vertex = self.vertex_color_modules.get("mesh.vcolor.vert").expect("loaded above");
+            fragment = self.vertex_color_modules.get(&vcolor_names).expect("loaded above");
+            extra_streams = &color_stream;
+        }
         let spec = key.spec_constants();
         let attributes = gpu::vertex_attributes();
         let p = GraphicsPipeline::new(
             &self.device,
             &GraphicsPipelineDesc {
-                vertex: &self.vertex,
+                vertex,
                 fragment,
                 spec: &spec,
                 layout: &self.pipeline_layout,
@@ -254,8 +292,11 @@ impl Renderer {
                 attributes: &attributes,
                 color_formats,
                 depth_format: Some(vk::target::DEPTH_FORMAT),
-                cull: raw::CullModeFlags::BACK,
+                // glTF doubleSided: both faces drawn.
+                cull: if state.double_sided { raw::CullModeFlags::NONE } else { raw::CullModeFlags::BACK },
                 samples: key.frame.samples,
+                blend_over: state.blends(key.frame.path),
+                extra_streams,
             },
         )?;
         self.pipelines.insert(key, p);
@@ -303,25 +344,50 @@ impl FrameData {
 /// Records the forward pass of `scene` into the current rendering scope. Each instance is
 /// drawn with its specialized pipeline when one was prepared, else the all-features one.
 pub fn record_draws(rec: &mut vk::CommandRecorder, renderer: &Renderer, key: VariantKey, frame: &FrameData, scene: &Scene, res: &SceneResources) -> Result<()> {
-    let generic = renderer.pipelines.get(&PipelineKey::generic(key));
+    // Opaque and masked instances in scene order, then blended ones (glTF alphaMode
+    // BLEND) back to front: by the view depth of their bounding box centre, farthest
+    // first, the usual per-object approximation of the order "over" needs.
+    let blends = |inst: &crate::scene::Instance| scene.materials.get(inst.material).is_some_and(|m| variant::MaterialState::of(m, None).blends(key.path));
+    let mut order: Vec<usize> = (0..scene.instances.len()).filter(|&i| !blends(&scene.instances[i])).collect();
+    let mut blended: Vec<(f32, usize)> = (0..scene.instances.len())
+        .filter(|&i| blends(&scene.instances[i]))
+        .map(|i| {
+            let inst = &scene.instances[i];
+            let centre = res.meshes.get(inst.mesh).map_or(glam::Vec3::ZERO, |m| m.centre);
+            let view = scene.camera.world_to_view().transform_point3(inst.model_to_world.transform_point3(centre));
+            // Right-handed view space looks down -Z: the farthest has the most negative z.
+            (view.z, i)
+        })
+        .collect();
+    blended.sort_by(|a, b| a.0.total_cmp(&b.0));
+    order.extend(blended.into_iter().map(|(_, i)| i));
+
     let mut bound: Option<PipelineKey> = None;
-    for (i, inst) in scene.instances.iter().enumerate() {
+    for i in order {
+        let inst = &scene.instances[i];
         let (Some(mesh), Some(&set), Some(m)) = (res.meshes.get(inst.mesh), res.material_sets.get(inst.material), scene.materials.get(inst.material)) else {
             continue;
         };
         if mesh.index_count == 0 {
             continue;
         }
-        let special = Renderer::specialized_key(key, scene, m);
+        let Some(special) = Renderer::specialized_key(key, scene, inst) else { continue };
         let (pk, pipeline) = match renderer.pipelines.get(&special) {
             Some(p) => (special, p),
-            None => (PipelineKey::generic(key), generic.ok_or_else(|| Error::Unsupported(format!("no pipeline prepared for {}", special.describe())))?),
+            None => {
+                let generic = Renderer::generic_key(key, scene, inst);
+                (generic, renderer.pipelines.get(&generic).ok_or_else(|| Error::Unsupported(format!("no pipeline prepared for {}", special.describe())))?)
+            }
         };
         if bound != Some(pk) {
             rec.bind_graphics_pipeline(pipeline);
             bound = Some(pk);
         }
         let e = m.emissive_factor;
+        let cutoff = match m.alpha_mode {
+            crate::scene::AlphaMode::Mask { cutoff } => cutoff,
+            _ => 0.0,
+        };
         let pc = gpu::MaterialPc {
             albedo_factor: m.albedo_factor,
             emissive_occlusion: [e[0], e[1], e[2], m.occlusion_strength],
@@ -329,12 +395,18 @@ pub fn record_draws(rec: &mut vk::CommandRecorder, renderer: &Renderer, key: Var
             smoothness_factor: m.smoothness_factor,
             normal_scale: m.normal_scale,
             flags: if m.normal.is_some() { gpu::MATERIAL_HAS_NORMAL_MAP } else { 0 },
+            alpha_params: [cutoff, 0.0, 0.0, 0.0],
         };
         let offset = (i as u64 * frame.stride) as u32;
         rec.bind_descriptor_set(raw::PipelineBindPoint::GRAPHICS, &renderer.pipeline_layout, gpu::SET_FRAME, frame.set, &[offset]);
         rec.bind_descriptor_set(raw::PipelineBindPoint::GRAPHICS, &renderer.pipeline_layout, gpu::SET_MATERIAL, set, &[]);
         rec.push_constants(&renderer.pipeline_layout, gpu::PUSH_STAGES, bytemuck::bytes_of(&pc));
         rec.bind_vertex_buffer(&mesh.vertices);
+        if pk.material.state.vertex_color {
+            if let Some(colors) = &mesh.colors {
+                rec.bind_vertex_buffer_at(gpu::VERTEX_COLOR_BINDING, colors);
+            }
+        }
         rec.bind_index_buffer(&mesh.indices);
         rec.draw_indexed(mesh.index_count, 0);
     }

@@ -107,6 +107,8 @@ impl PresentPass {
                 depth_format: None,
                 cull: raw::CullModeFlags::NONE,
                 samples: 1,
+                blend_over: false,
+                extra_streams: &[],
             },
         )?;
         self.pipeline = Some((format, p));

@@ -33,6 +33,11 @@ pub struct GpuMesh {
     pub vertices: Buffer,
     pub indices: Buffer,
     pub index_count: u32,
+    /// glTF COLOR_0 (vertex binding 1), when the mesh has it.
+    pub colors: Option<Buffer>,
+    /// Centre of the mesh's bounding box (model space): blended instances are sorted
+    /// back to front by it.
+    pub centre: glam::Vec3,
 }
 
 /// Upload statistics for `--stats`.
@@ -117,9 +122,14 @@ impl SceneResources {
 
         // Meshes: vertex and index data go to device-local buffers.
         let mut mesh_offsets = Vec::new();
+        let mut color_offsets = Vec::new();
         for mesh in &scene.meshes {
             let v = staging.push(bytemuck::cast_slice(&mesh.vertices));
             let i = staging.push(bytemuck::cast_slice(&mesh.indices));
+            color_offsets.push(mesh.colors.as_ref().map(|c| {
+                stats.mesh_bytes += (c.len() * 16) as u64;
+                staging.push(bytemuck::cast_slice(c))
+            }));
             stats.mesh_bytes += (mesh.vertices.len() * std::mem::size_of::<crate::scene::Vertex>() + mesh.indices.len() * 4) as u64;
             stats.triangles += mesh.indices.len() as u64 / 3;
             mesh_offsets.push((v, i));
@@ -193,17 +203,27 @@ impl SceneResources {
 
         let staging_buffer = Buffer::with_data(device, "staging", raw::BufferUsageFlags::TRANSFER_SRC, &staging.bytes)?;
         let mut meshes = Vec::new();
-        for (mesh, &(v, i)) in scene.meshes.iter().zip(&mesh_offsets) {
+        for ((mesh, &(v, i)), &c) in scene.meshes.iter().zip(&mesh_offsets).zip(&color_offsets) {
             let vb_size = (mesh.vertices.len() * std::mem::size_of::<crate::scene::Vertex>()) as u64;
             let ib_size = (mesh.indices.len() * 4) as u64;
             let vertices = Buffer::new(device, &format!("{} vertices", mesh.name), vb_size, raw::BufferUsageFlags::VERTEX_BUFFER | raw::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuOnly)?;
             let indices = Buffer::new(device, &format!("{} indices", mesh.name), ib_size, raw::BufferUsageFlags::INDEX_BUFFER | raw::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuOnly)?;
-            meshes.push((GpuMesh { vertices, indices, index_count: mesh.indices.len() as u32 }, v, i, vb_size, ib_size));
+            let cb_size = (mesh.vertices.len() * 16) as u64;
+            let colors = match (c, &mesh.colors) {
+                (Some(_), Some(_)) if cb_size > 0 => Some(Buffer::new(device, &format!("{} colours", mesh.name), cb_size, raw::BufferUsageFlags::VERTEX_BUFFER | raw::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuOnly)?),
+                _ => None,
+            };
+            let (lo, hi) = mesh.vertices.iter().fold((glam::Vec3::splat(f32::INFINITY), glam::Vec3::splat(f32::NEG_INFINITY)), |(lo, hi), v| (lo.min(v.position), hi.max(v.position)));
+            let centre = if lo.x <= hi.x { (lo + hi) * 0.5 } else { glam::Vec3::ZERO };
+            meshes.push((GpuMesh { vertices, indices, index_count: mesh.indices.len() as u32, colors, centre }, v, i, vb_size, ib_size, c, cb_size));
         }
         submitter.run(|rec| {
-            for (m, v, i, vb, ib) in &meshes {
+            for (m, v, i, vb, ib, c, cb) in &meshes {
                 rec.copy_buffer(&staging_buffer, *v, &m.vertices, *vb);
                 rec.copy_buffer(&staging_buffer, *i, &m.indices, *ib);
+                if let (Some(buf), Some(off)) = (&m.colors, c) {
+                    rec.copy_buffer(&staging_buffer, *off, buf, *cb);
+                }
             }
             for p in &pending {
                 rec.transition(&p.image, vk::Transition::UNDEFINED_TO_TRANSFER_DST);

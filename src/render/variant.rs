@@ -109,8 +109,43 @@ impl VariantKey {
     }
 }
 
+/// What decides a pipeline's fixed-function state and shader variant beyond the maps:
+/// glTF's doubleSided (no culling), alphaMode (blending), unlit, and whether the mesh
+/// has a COLOR_0 stream (the `.vcolor` shaders). Every pipeline has these, the
+/// all-features one included: they change what is drawn, not only how fast.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+pub struct MaterialState {
+    pub double_sided: bool,
+    /// gpu::ALPHA_OPAQUE, ALPHA_MASK or ALPHA_BLEND.
+    pub alpha_mode: u32,
+    pub unlit: bool,
+    pub vertex_color: bool,
+}
+
+impl MaterialState {
+    pub fn of(m: &crate::scene::Material, mesh: Option<&crate::scene::Mesh>) -> MaterialState {
+        use crate::scene::AlphaMode;
+        MaterialState {
+            double_sided: m.double_sided,
+            alpha_mode: match m.alpha_mode {
+                AlphaMode::Opaque => gpu::ALPHA_OPAQUE,
+                AlphaMode::Mask { .. } => gpu::ALPHA_MASK,
+                AlphaMode::Blend => gpu::ALPHA_BLEND,
+            },
+            unlit: m.unlit,
+            vertex_color: mesh.is_some_and(|m| m.colors.is_some()),
+        }
+    }
+
+    /// Blended after the opaque geometry (the forward pass only: the compute path's
+    /// G-buffer holds one surface per pixel and draws BLEND as opaque).
+    pub fn blends(&self, path: RenderPath) -> bool {
+        self.alpha_mode == gpu::ALPHA_BLEND && path == RenderPath::Forward
+    }
+}
+
 /// Which of t0–t2 a material has: a specialized pipeline samples only those and uses the
-/// factor (white, flat or zero) for the others.
+/// factor (white, flat or zero) for the others; and the material's state.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct MaterialVariant {
     pub albedo_map: bool,
@@ -118,20 +153,29 @@ pub struct MaterialVariant {
     pub metallic_smooth_map: bool,
     pub occlusion_map: bool,
     pub emissive_map: bool,
+    pub state: MaterialState,
 }
 
 impl MaterialVariant {
-    /// The all-features variant: every map sampled (absent ones bound to the defaults).
-    pub const ALL: MaterialVariant = MaterialVariant { albedo_map: true, normal_map: true, metallic_smooth_map: true, occlusion_map: true, emissive_map: true };
+    /// The all-features variant: every map sampled (absent ones bound to the defaults),
+    /// opaque, single-sided, lit, no vertex colours.
+    pub const ALL: MaterialVariant =
+        MaterialVariant { albedo_map: true, normal_map: true, metallic_smooth_map: true, occlusion_map: true, emissive_map: true, state: MaterialState { double_sided: false, alpha_mode: gpu::ALPHA_OPAQUE, unlit: false, vertex_color: false } };
 
-    pub fn of(m: &crate::scene::Material) -> MaterialVariant {
+    pub fn of(m: &crate::scene::Material, mesh: Option<&crate::scene::Mesh>) -> MaterialVariant {
         MaterialVariant {
             albedo_map: m.albedo.is_some(),
             normal_map: m.normal.is_some(),
             metallic_smooth_map: m.metallic_smooth.is_some(),
             occlusion_map: m.occlusion.is_some(),
             emissive_map: m.emissive.is_some(),
+            state: MaterialState::of(m, mesh),
         }
+    }
+
+    /// The all-features maps with `state`.
+    pub fn all_with(state: MaterialState) -> MaterialVariant {
+        MaterialVariant { state, ..MaterialVariant::ALL }
     }
 }
 
@@ -149,7 +193,12 @@ pub struct PipelineKey {
 impl PipelineKey {
     /// The all-features pipeline of a frame key (`--no-specialize`, the window's default).
     pub fn generic(frame: VariantKey) -> PipelineKey {
-        PipelineKey { frame, material: MaterialVariant::ALL, lights: None, punctual: true }
+        PipelineKey::generic_with(frame, MaterialState::default())
+    }
+
+    /// The all-features pipeline for materials of `state`.
+    pub fn generic_with(frame: VariantKey, state: MaterialState) -> PipelineKey {
+        PipelineKey { frame, material: MaterialVariant::all_with(state), lights: None, punctual: true }
     }
 
     /// Packs the key into specialization constants (the only place that does).
@@ -176,6 +225,9 @@ impl PipelineKey {
             (gpu::SPEC_CLEAR_COLOR[2], CLEAR_COLOR[2].to_bits()),
             (gpu::SPEC_CLEAR_COLOR[3], CLEAR_COLOR[3].to_bits()),
             (gpu::SPEC_HAS_PUNCTUAL_LIGHTS, self.punctual as u32),
+            (gpu::SPEC_DOUBLE_SIDED, m.state.double_sided as u32),
+            (gpu::SPEC_ALPHA_MODE, m.state.alpha_mode),
+            (gpu::SPEC_UNLIT, m.state.unlit as u32),
         ])
     }
 
@@ -188,10 +240,19 @@ impl PipelineKey {
         }
         let msaa = if self.frame.samples > 1 { format!(" msaa {}", self.frame.samples) } else { String::new() };
         let fp16 = if self.frame.precision == Precision::F16 { " fp16" } else { "" };
+        let st = m.state;
+        let mut gltf: String = [(st.double_sided, " double-sided"), (st.alpha_mode == gpu::ALPHA_MASK, " mask"), (st.alpha_mode == gpu::ALPHA_BLEND, " blend"), (st.unlit, " unlit"), (st.vertex_color, " vertex-colour")]
+            .iter()
+            .filter(|(on, _)| *on)
+            .map(|(_, n)| *n)
+            .collect();
+        if !gltf.is_empty() {
+            gltf = format!(" [{}]", gltf.trim());
+        }
         match self.frame.path {
-            RenderPath::Forward => format!("{}/{:?}{msaa}{fp16} maps [{}] {lights}", self.frame.shading.name(), self.frame.target, maps.join(" ")),
+            RenderPath::Forward => format!("{}/{:?}{msaa}{fp16} maps [{}] {lights}{gltf}", self.frame.shading.name(), self.frame.target, maps.join(" ")),
             // The G-buffer pass has no light loop and does not write the target.
-            RenderPath::Compute => format!("gbuffer {} maps [{}]{}", self.frame.shading.name(), maps.join(" "), if self.punctual { " (eye distance)" } else { "" }),
+            RenderPath::Compute => format!("gbuffer {} maps [{}]{}{gltf}", self.frame.shading.name(), maps.join(" "), if self.punctual { " (eye distance)" } else { "" }),
         }
     }
 }

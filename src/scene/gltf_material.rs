@@ -102,9 +102,6 @@ pub(super) fn load_all(data: &Data, doc: &gltf::Document) -> (Vec<Material>, Vec
     let (mut materials, mut extras) = (Vec::new(), Vec::new());
     for m in doc.materials() {
         let (material, extra) = set.material(&m);
-        if m.alpha_mode() != gltf::material::AlphaMode::Opaque {
-            set.warn(format!("material '{}': alphaMode {:?} is drawn opaque", material.name, m.alpha_mode()));
-        }
         materials.push(material);
         extras.push(extra);
     }
@@ -228,6 +225,14 @@ impl ImageSet<'_> {
             emissive: extra.emissive.clone(),
             emissive_factor: extra.emissive_factor,
             sampler: to_scene_sampler(first_sampler(&extra)),
+            double_sided: m.double_sided(),
+            alpha_mode: match m.alpha_mode() {
+                gltf::material::AlphaMode::Opaque => crate::scene::AlphaMode::Opaque,
+                // The spec's default cutoff is 0.5.
+                gltf::material::AlphaMode::Mask => crate::scene::AlphaMode::Mask { cutoff: m.alpha_cutoff().unwrap_or(0.5) },
+                gltf::material::AlphaMode::Blend => crate::scene::AlphaMode::Blend,
+            },
+            unlit: m.unlit(),
         };
         if extra.samplers.iter().any(|&s| s != first_sampler(&extra)) {
             self.warn(format!("material '{}': its textures use different samplers; kagami's shaders have one (s0) and use the first texture's", material.name));

@@ -67,6 +67,22 @@ pub(super) fn build(
         .map(|v| v.chunks_exact(2).map(Vec2::from_slice).collect::<Vec<_>>());
     let tangents = attr(Semantic::Tangents, Dimensions::Vec4, "TANGENT")?
         .map(|v| v.chunks_exact(4).map(Vec4::from_slice).collect::<Vec<_>>());
+    // COLOR_0: vec3 or vec4 of float or normalized u8/u16 (floats() scales those), RGB
+    // read with alpha 1; non-finite values become white (no tint).
+    let colors = match prim.get(&Semantic::Colors(0)) {
+        None => None,
+        Some(acc) => {
+            let what = format!("{who} COLOR_0 (accessor {})", acc.index());
+            let (dims, k) = match acc.dimensions() {
+                Dimensions::Vec3 => (Dimensions::Vec3, 3),
+                _ => (Dimensions::Vec4, 4),
+            };
+            let v = data.floats(&acc, dims, &what)?;
+            let c: Vec<[f32; 4]> = v.chunks_exact(k).map(|c| [c[0], c[1], c[2], if k == 4 { c[3] } else { 1.0 }]).map(|c| if c.iter().all(|x| x.is_finite()) { c } else { [1.0; 4] }).collect();
+            count_check(c.len(), "COLOR_0")?;
+            Some(c)
+        }
+    };
     normals.as_ref().map_or(Ok(()), |v| count_check(v.len(), "NORMAL"))?;
     uvs.as_ref().map_or(Ok(()), |v| count_check(v.len(), "TEXCOORD_0"))?;
     tangents.as_ref().map_or(Ok(()), |v| count_check(v.len(), "TANGENT"))?;
@@ -98,6 +114,7 @@ pub(super) fn build(
     }
 
     let uv = |i: usize| uvs.as_ref().map_or(Vec2::ZERO, |u| u[i]);
+    let mut colors = colors;
     let mut vertices: Vec<Vertex>;
     let stored_tangents: Option<Vec<Vec4>>;
     match &normals {
@@ -127,13 +144,14 @@ pub(super) fn build(
                 }
             }
             stored_tangents = tangents.map(|t| indices.iter().map(|&i| t[i as usize]).collect());
+            colors = colors.map(|c| indices.iter().map(|&i| c[i as usize]).collect());
             indices = (0..vertices.len() as u32).collect();
         }
     }
 
     let mut frames: Vec<Option<Vec4>> = match stored_tangents {
         Some(t) => t.into_iter().map(Some).collect(),
-        None if normal_mapped && uvs.is_some() => mikktspace(&mut vertices, &mut indices),
+        None if normal_mapped && uvs.is_some() => mikktspace(&mut vertices, &mut indices, colors.as_mut()),
         None if normal_mapped => {
             warn("has a normal map but no TEXCOORD_0; the normal map cannot be oriented".into());
             vec![None; vertices.len()]
@@ -162,7 +180,7 @@ pub(super) fn build(
         Some(name) => format!("{name} primitive {}", prim.index()),
         None => who.clone(),
     };
-    Ok(Built { mesh: Some(Mesh { name, vertices, indices }), warnings })
+    Ok(Built { mesh: Some(Mesh { name, vertices, indices, colors }), warnings })
 }
 
 fn face_normal(a: Vec3, b: Vec3, c: Vec3) -> Option<Vec3> {
@@ -237,7 +255,9 @@ impl bevy_mikktspace::Geometry for Mikk<'_> {
 
 /// MikkTSpace tangents (xyz, w) per vertex. MikkTSpace answers per triangle corner; a
 /// vertex whose corners disagree (a UV seam or mirror) is split into copies.
-fn mikktspace(vertices: &mut Vec<Vertex>, indices: &mut [u32]) -> Vec<Option<Vec4>> {
+/// Tangents by MikkTSpace; a vertex whose corners need different tangents is copied (with
+/// its colour, when the mesh has colours).
+fn mikktspace(vertices: &mut Vec<Vertex>, indices: &mut [u32], mut colors: Option<&mut Vec<[f32; 4]>>) -> Vec<Option<Vec4>> {
     let corners = {
         let mut m = Mikk { vertices, indices, corners: vec![None; indices.len()] };
         // The crate's error type has no variants: this cannot fail.
@@ -256,6 +276,9 @@ fn mikktspace(vertices: &mut Vec<Vertex>, indices: &mut [u32]) -> Vec<Option<Vec
                 let key = (indices[c], t.to_array().map(f32::to_bits));
                 indices[c] = *copies.entry(key).or_insert_with(|| {
                     vertices.push(vertices[v]);
+                    if let Some(c) = colors.as_deref_mut() {
+                        c.push(c[v]);
+                    }
                     frames.push(Some(t));
                     (vertices.len() - 1) as u32
                 });

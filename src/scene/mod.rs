@@ -47,6 +47,9 @@ pub struct Mesh {
     pub name: String,
     pub vertices: Vec<Vertex>,
     pub indices: Vec<u32>,
+    /// glTF COLOR_0, linear RGBA per vertex (RGB read as A = 1), multiplying the base
+    /// colour; a separate vertex stream, bound only by pipelines of meshes that have it.
+    pub colors: Option<Vec<[f32; 4]>>,
 }
 
 /// Pixel layout of a CPU-side texture. Block-compressed formats keep their blocks.
@@ -242,6 +245,25 @@ pub struct Material {
     pub emissive_factor: [f32; 3],
     /// One sampler for all of the material's textures (the shaders have one, s0).
     pub sampler: TextureSampler,
+    /// glTF doubleSided: back faces drawn, shaded with the normal flipped.
+    pub double_sided: bool,
+    /// glTF alphaMode (the base colour's alpha: factor × texture × vertex colour).
+    pub alpha_mode: AlphaMode,
+    /// KHR_materials_unlit: the base colour is the radiance; no light, no BRDF.
+    pub unlit: bool,
+}
+
+/// glTF's alphaMode.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub enum AlphaMode {
+    /// Alpha ignored, fully opaque.
+    #[default]
+    Opaque,
+    /// Opaque where alpha >= the cutoff, not drawn elsewhere.
+    Mask { cutoff: f32 },
+    /// Composited over what is behind (premultiplied "over", after the opaque geometry,
+    /// back to front).
+    Blend,
 }
 
 impl Default for Material {
@@ -260,6 +282,9 @@ impl Default for Material {
             emissive: None,
             emissive_factor: [0.0; 3],
             sampler: TextureSampler::default(),
+            double_sided: false,
+            alpha_mode: AlphaMode::Opaque,
+            unlit: false,
         }
     }
 }

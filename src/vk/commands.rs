@@ -357,8 +357,13 @@ impl CommandRecorder<'_> {
     }
 
     pub fn bind_vertex_buffer(&mut self, buffer: &Buffer) {
+        self.bind_vertex_buffer_at(0, buffer);
+    }
+
+    /// Binds `buffer` as vertex binding `binding`, offset 0.
+    pub fn bind_vertex_buffer_at(&mut self, binding: u32, buffer: &Buffer) {
         // SAFETY: recording; the buffer outlives the submission.
-        unsafe { self.device.raw.cmd_bind_vertex_buffers(self.cmd, 0, &[buffer.raw], &[0]) };
+        unsafe { self.device.raw.cmd_bind_vertex_buffers(self.cmd, binding, &[buffer.raw], &[0]) };
     }
 
     pub fn bind_index_buffer(&mut self, buffer: &Buffer) {

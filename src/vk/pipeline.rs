@@ -89,6 +89,11 @@ pub struct GraphicsPipelineDesc<'a> {
     pub cull: vk::CullModeFlags,
     /// Rasterization samples: 1, or 2, 4, 8 for MSAA (the attachments must match).
     pub samples: u32,
+    /// Premultiplied "over" blending (colour and alpha: ONE, ONE_MINUS_SRC_ALPHA) with
+    /// the depth test kept and depth writes off: glTF alphaMode BLEND.
+    pub blend_over: bool,
+    /// Vertex streams besides binding 0: (location, binding, format, stride), offset 0.
+    pub extra_streams: &'a [(u32, u32, vk::Format, u32)],
 }
 
 pub struct GraphicsPipeline {
@@ -104,12 +109,16 @@ impl GraphicsPipeline {
             vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::VERTEX).module(desc.vertex.raw).name(c"main").specialization_info(&spec),
             vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::FRAGMENT).module(desc.fragment.raw).name(c"main").specialization_info(&spec),
         ];
-        let bindings = [vk::VertexInputBindingDescription { binding: 0, stride: desc.vertex_stride, input_rate: vk::VertexInputRate::VERTEX }];
-        let attributes: Vec<_> = desc
+        let mut bindings = vec![vk::VertexInputBindingDescription { binding: 0, stride: desc.vertex_stride, input_rate: vk::VertexInputRate::VERTEX }];
+        let mut attributes: Vec<_> = desc
             .attributes
             .iter()
             .map(|&(location, format, offset)| vk::VertexInputAttributeDescription { location, binding: 0, format, offset })
             .collect();
+        for &(location, binding, format, stride) in desc.extra_streams {
+            bindings.push(vk::VertexInputBindingDescription { binding, stride, input_rate: vk::VertexInputRate::VERTEX });
+            attributes.push(vk::VertexInputAttributeDescription { location, binding, format, offset: 0 });
+        }
         let vertex_input = vk::PipelineVertexInputStateCreateInfo::default().vertex_binding_descriptions(&bindings).vertex_attribute_descriptions(&attributes);
         let assembly = vk::PipelineInputAssemblyStateCreateInfo::default().topology(vk::PrimitiveTopology::TRIANGLE_LIST);
         let viewport = vk::PipelineViewportStateCreateInfo::default().viewport_count(1).scissor_count(1);
@@ -121,9 +130,20 @@ impl GraphicsPipeline {
         let multisample = vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(super::image::sample_count_flag(desc.samples));
         let depth = vk::PipelineDepthStencilStateCreateInfo::default()
             .depth_test_enable(desc.depth_format.is_some())
-            .depth_write_enable(desc.depth_format.is_some())
+            .depth_write_enable(desc.depth_format.is_some() && !desc.blend_over)
             .depth_compare_op(vk::CompareOp::LESS);
-        let blend_att = vec![vk::PipelineColorBlendAttachmentState::default().color_write_mask(vk::ColorComponentFlags::RGBA); desc.color_formats.len()];
+        let mut att = vk::PipelineColorBlendAttachmentState::default().color_write_mask(vk::ColorComponentFlags::RGBA);
+        if desc.blend_over {
+            att = att
+                .blend_enable(true)
+                .src_color_blend_factor(vk::BlendFactor::ONE)
+                .dst_color_blend_factor(vk::BlendFactor::ONE_MINUS_SRC_ALPHA)
+                .color_blend_op(vk::BlendOp::ADD)
+                .src_alpha_blend_factor(vk::BlendFactor::ONE)
+                .dst_alpha_blend_factor(vk::BlendFactor::ONE_MINUS_SRC_ALPHA)
+                .alpha_blend_op(vk::BlendOp::ADD);
+        }
+        let blend_att = vec![att; desc.color_formats.len()];
         let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend_att);
         let dynamic_states = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
         let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic_states);
