@@ -81,3 +81,137 @@ fn a_hand_placed_camera_gets_near_and_far_from_its_own_eye() {
     assert!(left[0] > 0.99 && left[1] < 1e-6, "near quad clipped: {left:?}");
     assert!(right[1] > 0.99 && right[0] < 1e-6, "far quad clipped: {right:?}");
 }
+
+
+/// The light colour that makes `lambert`'s pixel the albedo under normal incidence.
+const UNIT_LAMBERT_LIGHT: &str = "dir=0,0,-1,color=3.1415926";
+/// fp32 shading of one light and one texture read: a few ulps of values near 1.
+const SHADE_TOL: f32 = 1e-5;
+
+fn near(a: f32, b: f32) -> bool {
+    (a - b).abs() <= SHADE_TOL * b.abs().max(1.0)
+}
+
+#[test]
+fn a_double_sided_back_face_is_drawn_and_lit_with_its_normal_flipped() {
+    let dir = scratch("gltf-double-sided");
+    let mut g = Gltf::default();
+    let two = g.material(json!({"pbrMetallicRoughness": {"baseColorFactor": [0.6, 0.4, 0.2, 1], "metallicFactor": 0.0}, "doubleSided": true}));
+    let one = g.material(json!({"pbrMetallicRoughness": {"baseColorFactor": [0.6, 0.4, 0.2, 1], "metallicFactor": 0.0}}));
+    // Both show the camera their back; the light shines on that side.
+    g.quad_facing((-1.0, -1.0, 0.0, 1.0), 0.0, two, &[], true);
+    g.quad_facing((0.0, -1.0, 1.0, 1.0), 0.0, one, &[], true);
+    let path = dir.join("double-sided.gltf");
+    g.write(&path);
+    for p in ["forward", "compute"] {
+        let f = render_square(&dir, &path, 16, &["--shading", "lambert", "--color", "linear", "--light", UNIT_LAMBERT_LIGHT, "--path", p]);
+        let (left, right) = (f.px(4, 8), f.px(12, 8));
+        assert!(left[3] == 1.0 && near(left[0], 0.6) && near(left[1], 0.4) && near(left[2], 0.2), "{p}: double-sided back face {left:?}");
+        assert_eq!(right[3], 0.0, "{p}: a single-sided back face must be culled: {right:?}");
+    }
+}
+
+#[test]
+fn alpha_mask_cuts_at_the_cutoff() {
+    let dir = scratch("gltf-alpha-mask");
+    let mut g = Gltf::default();
+    // Four texels of alpha 0.2, 0.4, 0.6, 0.8 (bytes 51, 102, 153, 204) across the quad,
+    // read nearest: with the cutoff 0.5 the left half is cut.
+    let px: Vec<u8> = [51u8, 102, 153, 204].iter().flat_map(|&a| [255, 255, 255, a]).collect();
+    let tex = g.texture(4, 1, px, json!({"magFilter": 9728, "minFilter": 9728}));
+    let m = g.material(json!({"pbrMetallicRoughness": {"baseColorTexture": {"index": tex}, "baseColorFactor": [0.5, 0.5, 0.5, 1], "metallicFactor": 0.0}, "alphaMode": "MASK", "alphaCutoff": 0.5}));
+    g.quad((-1.0, -1.0, 1.0, 1.0), 0.0, m, &[]);
+    let path = dir.join("mask.gltf");
+    g.write(&path);
+    for p in ["forward", "compute"] {
+        let f = render_square(&dir, &path, 16, &["--shading", "lambert", "--color", "linear", "--light", UNIT_LAMBERT_LIGHT, "--path", p]);
+        for x in 0..16 {
+            let v = f.px(x, 8);
+            if x < 8 {
+                assert_eq!(v[3], 0.0, "{p}: column {x} is below the cutoff: {v:?}");
+            } else {
+                assert!(v[3] == 1.0 && near(v[0], 0.5), "{p}: column {x} is above the cutoff, opaque: {v:?}");
+            }
+        }
+    }
+}
+
+#[test]
+fn blended_quads_are_composited_back_to_front_premultiplied() {
+    let dir = scratch("gltf-alpha-blend");
+    let mut g = Gltf::default();
+    let mat = |g: &mut Gltf, c: [f32; 3]| g.material(json!({"pbrMetallicRoughness": {"baseColorFactor": [c[0], c[1], c[2], 0.5], "metallicFactor": 0.0}, "alphaMode": "BLEND"}));
+    let (red, green, blue) = (mat(&mut g, [1.0, 0.0, 0.0]), mat(&mut g, [0.0, 1.0, 0.0]), mat(&mut g, [0.0, 0.0, 1.0]));
+    // In the file: front (blue), back (red), middle (green); each covers the whole view.
+    g.quad((-5.0, -5.0, 5.0, 5.0), 0.5, blue, &[]);
+    g.quad((-5.0, -5.0, 5.0, 5.0), -0.5, red, &[]);
+    g.quad((-5.0, -5.0, 5.0, 5.0), 0.0, green, &[]);
+    let path = dir.join("blend.gltf");
+    g.write(&path);
+    let f = render_square(&dir, &path, 8, &["--shading", "lambert", "--color", "linear", "--light", UNIT_LAMBERT_LIGHT]);
+    // "over", back to front, from the clear (0,0,0,0): red, then green, then blue at 0.5.
+    let mut want = [0.0f32; 4];
+    for c in [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]] {
+        for k in 0..3 {
+            want[k] = c[k] * 0.5 + want[k] * 0.5;
+        }
+        want[3] = 0.5 + want[3] * 0.5;
+    }
+    assert_eq!(want, [0.125, 0.25, 0.5, 0.875]);
+    for y in 0..8 {
+        for x in 0..8 {
+            let v = f.px(x, y);
+            assert!((0..4).all(|k| near(v[k], want[k])), "pixel ({x},{y}): {v:?}, composited back to front {want:?}");
+        }
+    }
+}
+
+#[test]
+fn vertex_colours_multiply_the_base_colour_in_every_encoding() {
+    let dir = scratch("gltf-color0");
+    let mut g = Gltf::default();
+    let m = g.material(json!({"pbrMetallicRoughness": {"baseColorFactor": [0.5, 1.0, 1.0, 1], "metallicFactor": 0.0}}));
+    // Normalized u8 RGBA (255, 102, 51, 255), normalized u16 RGBA, float RGB.
+    let u8s: Vec<u8> = [255u8, 102, 51, 255].repeat(4);
+    let c8 = g.normalized(&u8s, 5121, "VEC4", 4);
+    let u16s: Vec<u8> = [65535u16, 13107, 52428, 65535].repeat(4).iter().flat_map(|v| v.to_le_bytes()).collect();
+    let c16 = g.normalized(&u16s, 5123, "VEC4", 4);
+    let cf = g.floats(&[0.25f32, 0.75, 1.0].repeat(4), "VEC3", 3);
+    g.quad((-1.0, -1.0, -0.4, 1.0), 0.0, m, &[("COLOR_0", c8)]);
+    g.quad((-0.3, -1.0, 0.3, 1.0), 0.0, m, &[("COLOR_0", c16)]);
+    g.quad((0.4, -1.0, 1.0, 1.0), 0.0, m, &[("COLOR_0", cf)]);
+    let path = dir.join("color0.gltf");
+    g.write(&path);
+    let want = [[0.5, 0.4, 0.2], [0.5, 0.2, 0.8], [0.125, 0.75, 1.0]];
+    for p in ["forward", "compute"] {
+        let f = render_square(&dir, &path, 20, &["--shading", "lambert", "--color", "linear", "--light", UNIT_LAMBERT_LIGHT, "--path", p, "--stats"]);
+        for (x, w) in [(3u32, want[0]), (10, want[1]), (17, want[2])] {
+            let v = f.px(x, 10);
+            assert!(v[3] == 1.0 && (0..3).all(|k| near(v[k], w[k])), "{p}: column {x}: {v:?}, want {w:?}");
+        }
+    }
+}
+
+#[test]
+fn unlit_and_emissive_strength_give_their_colour_whatever_the_light() {
+    let dir = scratch("gltf-unlit-emissive");
+    let mut g = Gltf::default();
+    let unlit = g.material(json!({"pbrMetallicRoughness": {"baseColorFactor": [0.3, 0.6, 0.9, 1]}, "extensions": {"KHR_materials_unlit": {}}}));
+    let glow = g.material(json!({"pbrMetallicRoughness": {"baseColorFactor": [0, 0, 0, 1], "metallicFactor": 0.0},
+        "emissiveFactor": [1.0, 0.5, 0.25], "extensions": {"KHR_materials_emissive_strength": {"emissiveStrength": 4.0}}}));
+    g.quad((-1.0, -1.0, 0.0, 1.0), 0.0, unlit, &[]);
+    g.quad((0.0, -1.0, 1.0, 1.0), 0.0, glow, &[]);
+    g.extensions_used = vec!["KHR_materials_unlit".into(), "KHR_materials_emissive_strength".into()];
+    let path = dir.join("unlit.gltf");
+    g.write(&path);
+    for p in ["forward", "compute"] {
+        // A strong light and ambient: unlit ignores both. The emissive quad is black with
+        // no light (its dielectric specular would add to the emission).
+        let f = render_square(&dir, &path, 16, &["--shading", "standard", "--light", "dir=0.3,0.2,-1,color=5", "--ambient", "0.5", "--path", p]);
+        let v = f.px(4, 8);
+        assert!(near(v[0], 0.3) && near(v[1], 0.6) && near(v[2], 0.9), "{p}: unlit {v:?}");
+        let f = render_square(&dir, &path, 16, &["--shading", "standard", "--light", "dir=0,0,-1,color=0", "--ambient", "0", "--path", p]);
+        let v = f.px(12, 8);
+        assert!(near(v[0], 4.0) && near(v[1], 2.0) && near(v[2], 1.0), "{p}: emission x strength 4: {v:?}");
+    }
+}

@@ -151,6 +151,11 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
     let t_start = Instant::now();
     let Resolved { scene, settings } = resolve(args)?;
     let (color, target) = (settings.color, settings.target);
+    if settings.path == RenderPath::Compute {
+        for m in scene.materials.iter().filter(|m| m.alpha_mode == scene::AlphaMode::Blend) {
+            eprintln!("kagami: warning: material '{}': alphaMode BLEND is drawn opaque on --path compute (its G-buffer holds one surface per pixel); use --path forward", m.name);
+        }
+    }
     with_context(&args.device, |ctx| {
         let (frame, stats) = render::render_offscreen(ctx, &scene, &settings)?;
         print_warnings(&stats.upload.warnings);

@@ -63,12 +63,19 @@ impl Gltf {
     /// An axis-aligned quad in the plane z = `z`, from (x0, y0) to (x1, y1), facing +Z,
     /// UV (0,0) at (x0, y1) and (1,1) at (x1, y0) (glTF's UV origin is top left), with
     /// `extra` attributes (name, accessor) added.
-    pub fn quad(&mut self, (x0, y0, x1, y1): (f32, f32, f32, f32), z: f32, material: usize, extra: &[(&str, usize)]) -> usize {
+    pub fn quad(&mut self, rect: (f32, f32, f32, f32), z: f32, material: usize, extra: &[(&str, usize)]) -> usize {
+        self.quad_facing(rect, z, material, extra, false)
+    }
+
+    /// `quad`, or with `back` its mirror facing −Z (reversed winding, normal −Z): seen
+    /// from +Z it shows its back face.
+    pub fn quad_facing(&mut self, (x0, y0, x1, y1): (f32, f32, f32, f32), z: f32, material: usize, extra: &[(&str, usize)], back: bool) -> usize {
         let pos = [x0, y0, z, x1, y0, z, x1, y1, z, x0, y1, z];
-        let nrm = [0.0, 0.0, 1.0f32].repeat(4);
+        let nz = if back { -1.0 } else { 1.0 };
+        let nrm = [0.0, 0.0, nz].repeat(4);
         let uv = [0.0, 1.0, 1.0, 1.0, 1.0, 0.0, 0.0, 0.0f32];
         let (p, n, t) = (self.floats(&pos, "VEC3", 3), self.floats(&nrm, "VEC3", 3), self.floats(&uv, "VEC2", 2));
-        let i = self.indices(&[0, 1, 2, 0, 2, 3]);
+        let i = self.indices(if back { &[0, 2, 1, 0, 3, 2] } else { &[0, 1, 2, 0, 2, 3] });
         let mut attrs = json!({"POSITION": p, "NORMAL": n, "TEXCOORD_0": t});
         for (name, acc) in extra {
             attrs[*name] = json!(acc);
