@@ -6,7 +6,7 @@
 
 use crate::brdf::{self, quadrature, ShadingModel, Surface};
 use crate::render::{gpu::MAX_LIGHTS, ColorMode, Context, FrameSettings, Offscreen};
-use crate::scene::{builtin, Camera, DirectionalLight, Instance, Material, Scene, Texture, TextureUsage};
+use crate::scene::{builtin, Camera, Light, Instance, Material, Scene, Texture, TextureUsage};
 use crate::vk::ColorFormat;
 use glam::{DVec3, Mat4, Vec3};
 use std::sync::Arc;
@@ -49,8 +49,8 @@ pub const REFERENCE_NODES: Nodes = Nodes { theta: 256, phi: 512 };
 pub fn cpu_reference(model: ShadingModel, m: FurnaceMaterial, mu: f64) -> f64 {
     let n = REFERENCE_NODES;
     match model {
-        ShadingModel::Standard => {
-            let (d, s) = quadrature::directional_albedo_standard_split(m.smoothness, m.metallic, m.albedo, mu, n.theta, n.phi);
+        ShadingModel::Standard | ShadingModel::Frostbite => {
+            let (d, s) = quadrature::directional_albedo_split(model, m.smoothness, m.metallic, m.albedo, mu, n.theta, n.phi);
             d + s
         }
         _ => cpu(model, m, mu, n),
@@ -100,9 +100,9 @@ fn furnace_scene(m: FurnaceMaterial, mu: f64) -> Scene {
 /// E(μ) on the GPU for every μ of `mus`, same nodes as `cpu`.
 pub fn gpu(ctx: &Context, model: ShadingModel, m: FurnaceMaterial, mus: &[f64], nodes: Nodes) -> Result<Vec<f64>, crate::render::Error> {
     let settings = FrameSettings { specialize: false, multiscatter: false, ..FrameSettings::new(model, ColorMode::Book, 1, 1, ColorFormat::Rgba32f) };
-    let lights: Vec<DirectionalLight> = quadrature::hemisphere_quadrature(nodes.theta, nodes.phi)
+    let lights: Vec<Light> = quadrature::hemisphere_quadrature(nodes.theta, nodes.phi)
         .into_iter()
-        .map(|(l, w)| DirectionalLight { direction: (-to_world(l)).as_vec3(), color: Vec3::splat(w as f32) })
+        .map(|(l, w)| Light::directional((-to_world(l)).as_vec3(), Vec3::splat(w as f32)))
         .collect();
     let mut scene = furnace_scene(m, mus.first().copied().unwrap_or(1.0));
     let mut off = Offscreen::new(ctx, &scene, &settings)?;

@@ -9,6 +9,7 @@
 #include "specialization.glsl"
 #define KAGAMI_IBL_SHADING
 #include "ibl.glsl"
+#include "punctual.glsl"
 
 // Alpha of a covered pixel: opaque. The EXR keeps it (1 covered, the clear colour's 0
 // elsewhere), so a reader can tell geometry from background.
@@ -44,7 +45,7 @@ vec3 env_reference(Surface s, uvec2 pixel) {
         float r = sqrt(hash_unit(h0));
         float phi = 2.0 * IBL_PI * hash_unit(h1);
         vec3 lc = t * (r * cos(phi)) + b * (r * sin(phi)) + n * sqrt(max(1.0 - r * r, 0.0));
-        if (SHADING_MODEL != SHADING_STANDARD) {
+        if (!SHADING_IS_GLTF(SHADING_MODEL)) {
             // E/pi = mean of L over cosine-distributed directions.
             acc += env_radiance(lc);
             continue;
@@ -65,7 +66,7 @@ vec3 env_reference(Surface s, uvec2 pixel) {
         }
     }
     vec3 mean = acc / float(max(count, 1u));
-    return SHADING_MODEL == SHADING_STANDARD ? mean : vec3(s.albedo) * mean;
+    return SHADING_IS_GLTF(SHADING_MODEL) ? mean : vec3(s.albedo) * mean;
 }
 
 // The environment's light by the split sum and SH irradiance. The book models read
@@ -75,7 +76,7 @@ vec3 env_reference(Surface s, uvec2 pixel) {
 vec3 env_split_sum(Surface s) {
     vec3 n = normalize(vec3(s.N));
     vec3 diffuseLight = sh_irradiance(n) * (1.0 / IBL_PI);
-    if (SHADING_MODEL != SHADING_STANDARD) {
+    if (!SHADING_IS_GLTF(SHADING_MODEL)) {
         return vec3(s.albedo) * diffuseLight;
     }
     vec3 v = normalize(vec3(s.V));
@@ -86,15 +87,21 @@ vec3 env_split_sum(Surface s) {
     return ibl_standard(vec3(s.albedo), float(s.metallic), diffuseLight, specLight, dfg, MULTISCATTER);
 }
 
-// Radiance toward the eye: every directional light of LightCb, then the emission, then
-// the ambient term (or with HAS_ENV the environment's light) darkened by `occlusion`
-// (see ShadingInputs in surface.glsl), NaN removed and clamped to what the colour
-// target holds. `pixel` seeds the reference's random streams.
-vec3 shade_lit(Surface s, vec3 emissive, float occlusion, uvec2 pixel) {
+// Radiance toward the eye: every light of LightCb, then the emission, then the ambient
+// term (or with HAS_ENV the environment's light) darkened by `occlusion` (see
+// ShadingInputs in surface.glsl), NaN removed and clamped to what the colour target
+// holds. `worldPos` is the shaded point, read only for point and spot lights
+// (HAS_PUNCTUAL_LIGHTS); `pixel` seeds the reference's random streams.
+vec3 shade_lit(Surface s, vec3 worldPos, vec3 emissive, float occlusion, uvec2 pixel) {
     vec3 lig = vec3(0.0);
     uint n = LIGHT_COUNT >= 0 ? uint(LIGHT_COUNT) : min(lightCb.numLights, uint(MAX_LIGHTS));
     for (uint i = 0u; i < n; ++i) {
-        lig += light_radiance(SHADING_MODEL, s, -lightCb.lights[i].direction.xyz, lightCb.lights[i].color.rgb);
+        vec3 L = -lightCb.lights[i].direction.xyz;
+        vec3 color = lightCb.lights[i].color.rgb;
+        if (HAS_PUNCTUAL_LIGHTS && lightCb.lights[i].kind != LIGHT_DIRECTIONAL) {
+            punctual_light(lightCb.lights[i], worldPos, L, color);
+        }
+        lig += light_radiance(SHADING_MODEL, s, L, color);
     }
     vec3 ambient;
     if (HAS_ENV) {
@@ -102,7 +109,7 @@ vec3 shade_lit(Surface s, vec3 emissive, float occlusion, uvec2 pixel) {
     } else {
         ambient = ambient_radiance(SHADING_MODEL, s, lightCb.ambient.rgb);
     }
-    if (SHADING_MODEL == SHADING_STANDARD) {
+    if (SHADING_IS_GLTF(SHADING_MODEL)) {
         ambient *= occlusion;
         lig += emissive;
     }
@@ -113,6 +120,15 @@ vec3 shade_lit(Surface s, vec3 emissive, float occlusion, uvec2 pixel) {
     bvec3 bad = isnan(lig);
     lig = vec3(bad.x ? 0.0 : lig.x, bad.y ? 0.0 : lig.y, bad.z ? 0.0 : lig.z);
     return min(lig, vec3(OUTPUT_MAX));
+}
+
+// KHR_materials_unlit: the base colour (albedo) is the radiance, NaN removed and clamped
+// as shade_lit's is.
+vec3 unlit_radiance(Surface s) {
+    vec3 c = vec3(s.albedo);
+    bvec3 bad = isnan(c);
+    c = vec3(bad.x ? 0.0 : c.x, bad.y ? 0.0 : c.y, bad.z ? 0.0 : c.z);
+    return min(max(c, vec3(0.0)), vec3(OUTPUT_MAX));
 }
 
 #endif

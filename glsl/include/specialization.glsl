@@ -8,7 +8,8 @@
 
 #include "brdf.glsl"
 
-// Which model shades: SHADING_LAMBERT, SHADING_SIMPLE, SHADING_DISNEY or SHADING_STANDARD.
+// Which model shades: SHADING_LAMBERT, SHADING_SIMPLE, SHADING_DISNEY, SHADING_STANDARD or
+// SHADING_FROSTBITE.
 layout(constant_id = 0) const uint SHADING_MODEL = SHADING_LAMBERT;
 // Largest value written to the colour target: 65504 (the fp16 maximum) for an RGBA16F
 // target, so that overflow saturates instead of becoming +Inf; 3.4e38 for RGBA32F.
@@ -42,5 +43,20 @@ layout(constant_id = 13) const bool MULTISCATTER = true;
 // With HAS_ENV: instead of the split sum, per-pixel Monte Carlo integration of the
 // unfiltered environment with the model's own BRDF (`--ibl reference`).
 layout(constant_id = 14) const bool IBL_REFERENCE = false;
+// Ids 15-19 are free; the glTF features start at 20.
+// Whether any light is a point or spot light. False: the loop treats every light as
+// directional and needs no surface position, today's code exactly. True (and the
+// all-features default): it branches on Light.kind.
+layout(constant_id = 20) const bool HAS_PUNCTUAL_LIGHTS = true;
+// glTF doubleSided: the pipeline culls nothing and back faces flip their normal frame.
+layout(constant_id = 21) const bool DOUBLE_SIDED = false;
+// glTF alphaMode: ALPHA_OPAQUE (alpha ignored), ALPHA_MASK (discard below the cutoff),
+// ALPHA_BLEND (premultiplied output for the blending pipeline).
+#define ALPHA_OPAQUE 0u
+#define ALPHA_MASK 1u
+#define ALPHA_BLEND 2u
+layout(constant_id = 22) const uint ALPHA_MODE = ALPHA_OPAQUE;
+// KHR_materials_unlit: the base colour is the output radiance (no light loop).
+layout(constant_id = 23) const bool UNLIT = false;
 
 #endif

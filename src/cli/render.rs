@@ -64,7 +64,7 @@ pub fn resolve(args: &RenderArgs) -> Result<Resolved, Failure> {
     let shading = args.shading.or(args.preset.map(|p| p.shading())).unwrap_or(crate::brdf::ShadingModel::Standard);
     let color = args.color.unwrap_or(match (args.preset, shading) {
         (Some(_), _) => ColorMode::Book,
-        (None, crate::brdf::ShadingModel::Standard) => ColorMode::Linear,
+        (None, m) if m.is_gltf() => ColorMode::Linear,
         (None, _) => ColorMode::Book,
     });
     let (width, height) = args.size.unwrap_or(scene::presets::BOOK_SIZE);
@@ -180,6 +180,13 @@ pub fn build_scene(args: &RenderArgs) -> Result<Scene, Failure> {
     if let Some(k) = args.tessellation {
         retessellate(&mut scene, name, k)?;
     }
+    // A hand-placed eye: near and far from the scene's bounds as seen from it.
+    if args.camera.is_some() {
+        if let Some((near, far)) = scene::load::fit_near_far(&scene, &scene.camera) {
+            scene.camera.near = near;
+            scene.camera.far = far;
+        }
+    }
     if let Some(f) = args.fov {
         if !(f > 0.0 && f < 180.0) {
             return Err(Failure::bad_input(format!("--fov {f} is outside (0, 180) degrees")));
@@ -221,6 +228,11 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
     let t_start = Instant::now();
     let Resolved { scene, settings } = resolve(args)?;
     let (color, target) = (settings.color, settings.target);
+    if settings.path == RenderPath::Compute {
+        for m in scene.materials.iter().filter(|m| m.alpha_mode == scene::AlphaMode::Blend) {
+            eprintln!("kagami: warning: material '{}': alphaMode BLEND is drawn opaque on --path compute (its G-buffer holds one surface per pixel); use --path forward", m.name);
+        }
+    }
     with_context(&args.device, |ctx| {
         let (frame, stats) = render::render_offscreen(ctx, &scene, &settings)?;
         print_warnings(&stats.upload.warnings);

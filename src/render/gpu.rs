@@ -61,12 +61,52 @@ pub const SPEC_HAS_ENV: u32 = 12;
 pub const SPEC_MULTISCATTER: u32 = 13;
 /// `--ibl reference`: Monte Carlo integration of the unfiltered environment.
 pub const SPEC_IBL_REFERENCE: u32 = 14;
+/// Ids 15-19 are free; glTF features start at 20.
+/// Whether any light is a point or spot light: without, the loop is the directional one.
+pub const SPEC_HAS_PUNCTUAL_LIGHTS: u32 = 20;
+/// glTF doubleSided (back faces flip their normal frame; the pipeline culls nothing).
+pub const SPEC_DOUBLE_SIDED: u32 = 21;
+/// glTF alphaMode: ALPHA_OPAQUE, ALPHA_MASK, ALPHA_BLEND.
+pub const SPEC_ALPHA_MODE: u32 = 22;
+/// KHR_materials_unlit.
+pub const SPEC_UNLIT: u32 = 23;
+pub const ALPHA_OPAQUE: u32 = 0;
+pub const ALPHA_MASK: u32 = 1;
+pub const ALPHA_BLEND: u32 = 2;
+/// glTF COLOR_0's vertex stream: location and binding (bindings.glsl LOC_COLOR,
+/// VERTEX_COLOR_BINDING), one RGBA32F per vertex.
+pub const LOC_COLOR: u32 = 5;
+pub const VERTEX_COLOR_BINDING: u32 = 1;
+pub const VERTEX_COLOR_STRIDE: u32 = 16;
 
+/// Light.kind (bindings.glsl LIGHT_*).
+pub const LIGHT_DIRECTIONAL: u32 = 0;
+pub const LIGHT_POINT: u32 = 1;
+pub const LIGHT_SPOT: u32 = 2;
+/// KHR_lights_punctual's guard on a spot's cone: cos(inner) − cos(outer) is kept at
+/// least this, so that the angle scale 1 / (cos inner − cos outer) stays finite.
+pub const SPOT_MIN_COS_DIFFERENCE: f32 = 0.001;
+
+/// One light of LightCb (std140, 64 bytes).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
-pub struct GpuDirectionalLight {
+pub struct GpuLight {
+    /// xyz: from the light into the scene (directional, spot).
     pub direction: [f32; 4],
+    /// rgb: colour times intensity.
     pub color: [f32; 4],
+    /// World position (point, spot).
+    pub position: [f32; 3],
+    /// LIGHT_DIRECTIONAL, LIGHT_POINT or LIGHT_SPOT.
+    pub kind: u32,
+    /// Where the range falloff reaches 0; 0: none (inverse square alone).
+    pub range: f32,
+    /// Spot: the angular attenuation is saturate(cos · scale + offset)², with
+    /// scale = 1 / (cos inner − cos outer) and offset = −cos outer · scale.
+    pub spot_scale: f32,
+    pub spot_offset: f32,
+    /// Unused (bindings.glsl's `pad`).
+    pub pad: f32,
 }
 
 /// b0. std140: four column-major mat4, 64 bytes each.
@@ -95,11 +135,11 @@ impl ModelCb {
     }
 }
 
-/// b1. std140: an array of 2×vec4 structs (stride 32), then three vec4-sized members.
+/// b1. std140: an array of 4×vec4 structs (stride 64), then three vec4-sized members.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
 pub struct LightCb {
-    pub lights: [GpuDirectionalLight; MAX_LIGHTS],
+    pub lights: [GpuLight; MAX_LIGHTS],
     pub eye_position: [f32; 4],
     pub ambient: [f32; 4],
     pub num_lights: u32,
@@ -108,13 +148,26 @@ pub struct LightCb {
 
 impl LightCb {
     /// Directions are normalized here, as the book's C++ did before upload.
-    pub fn new(lights: &[crate::scene::DirectionalLight], eye: Vec3, ambient: Vec3) -> LightCb {
+    pub fn new(lights: &[crate::scene::Light], eye: Vec3, ambient: Vec3) -> LightCb {
         let mut cb = LightCb::zeroed();
         let n = lights.len().min(MAX_LIGHTS);
         for (dst, l) in cb.lights.iter_mut().zip(&lights[..n]) {
+            use crate::scene::LightKind;
             let d = l.direction.normalize_or_zero();
             dst.direction = [d.x, d.y, d.z, 0.0];
             dst.color = [l.color.x, l.color.y, l.color.z, 0.0];
+            dst.position = l.position.to_array();
+            dst.range = l.range.unwrap_or(0.0);
+            dst.kind = match l.kind {
+                LightKind::Directional => LIGHT_DIRECTIONAL,
+                LightKind::Point => LIGHT_POINT,
+                LightKind::Spot { inner_cone, outer_cone } => {
+                    let (ci, co) = (inner_cone.cos(), outer_cone.cos());
+                    dst.spot_scale = 1.0 / (ci - co).max(SPOT_MIN_COS_DIFFERENCE);
+                    dst.spot_offset = -co * dst.spot_scale;
+                    LIGHT_SPOT
+                }
+            };
         }
         cb.num_lights = n as u32;
         cb.eye_position = [eye.x, eye.y, eye.z, 1.0];
@@ -137,6 +190,8 @@ pub struct MaterialPc {
     pub smoothness_factor: f32,
     pub normal_scale: f32,
     pub flags: u32,
+    /// x: alphaCutoff (alphaMode MASK); yzw unused.
+    pub alpha_params: [f32; 4],
 }
 
 pub const PUSH_STAGES: vk::ShaderStageFlags = vk::ShaderStageFlags::FRAGMENT;
@@ -156,6 +211,7 @@ pub fn vertex_attributes() -> [(u32, vk::Format, u32); 5] {
 pub const VERTEX_STRIDE: u32 = std::mem::size_of::<Vertex>() as u32;
 
 const _: () = assert!(std::mem::size_of::<ModelCb>() == 256);
-const _: () = assert!(std::mem::size_of::<LightCb>() == MAX_LIGHTS * 32 + 48);
-const _: () = assert!(std::mem::size_of::<MaterialPc>() == 48);
+const _: () = assert!(std::mem::size_of::<GpuLight>() == 64);
+const _: () = assert!(std::mem::size_of::<LightCb>() == MAX_LIGHTS * 64 + 48);
+const _: () = assert!(std::mem::size_of::<MaterialPc>() == 64);
 const _: () = assert!(std::mem::size_of::<Vertex>() == 56);

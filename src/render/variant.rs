@@ -143,8 +143,43 @@ impl VariantKey {
     }
 }
 
+/// What decides a pipeline's fixed-function state and shader variant beyond the maps:
+/// glTF's doubleSided (no culling), alphaMode (blending), unlit, and whether the mesh
+/// has a COLOR_0 stream (the `.vcolor` shaders). Every pipeline has these, the
+/// all-features one included: they change what is drawn, not only how fast.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+pub struct MaterialState {
+    pub double_sided: bool,
+    /// gpu::ALPHA_OPAQUE, ALPHA_MASK or ALPHA_BLEND.
+    pub alpha_mode: u32,
+    pub unlit: bool,
+    pub vertex_color: bool,
+}
+
+impl MaterialState {
+    pub fn of(m: &crate::scene::Material, mesh: Option<&crate::scene::Mesh>) -> MaterialState {
+        use crate::scene::AlphaMode;
+        MaterialState {
+            double_sided: m.double_sided,
+            alpha_mode: match m.alpha_mode {
+                AlphaMode::Opaque => gpu::ALPHA_OPAQUE,
+                AlphaMode::Mask { .. } => gpu::ALPHA_MASK,
+                AlphaMode::Blend => gpu::ALPHA_BLEND,
+            },
+            unlit: m.unlit,
+            vertex_color: mesh.is_some_and(|m| m.colors.is_some()),
+        }
+    }
+
+    /// Blended after the opaque geometry (the forward pass only: the compute path's
+    /// G-buffer holds one surface per pixel and draws BLEND as opaque).
+    pub fn blends(&self, path: RenderPath) -> bool {
+        self.alpha_mode == gpu::ALPHA_BLEND && path == RenderPath::Forward
+    }
+}
+
 /// Which of t0–t2 a material has: a specialized pipeline samples only those and uses the
-/// factor (white, flat or zero) for the others.
+/// factor (white, flat or zero) for the others; and the material's state.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct MaterialVariant {
     pub albedo_map: bool,
@@ -152,36 +187,52 @@ pub struct MaterialVariant {
     pub metallic_smooth_map: bool,
     pub occlusion_map: bool,
     pub emissive_map: bool,
+    pub state: MaterialState,
 }
 
 impl MaterialVariant {
-    /// The all-features variant: every map sampled (absent ones bound to the defaults).
-    pub const ALL: MaterialVariant = MaterialVariant { albedo_map: true, normal_map: true, metallic_smooth_map: true, occlusion_map: true, emissive_map: true };
+    /// The all-features variant: every map sampled (absent ones bound to the defaults),
+    /// opaque, single-sided, lit, no vertex colours.
+    pub const ALL: MaterialVariant =
+        MaterialVariant { albedo_map: true, normal_map: true, metallic_smooth_map: true, occlusion_map: true, emissive_map: true, state: MaterialState { double_sided: false, alpha_mode: gpu::ALPHA_OPAQUE, unlit: false, vertex_color: false } };
 
-    pub fn of(m: &crate::scene::Material) -> MaterialVariant {
+    pub fn of(m: &crate::scene::Material, mesh: Option<&crate::scene::Mesh>) -> MaterialVariant {
         MaterialVariant {
             albedo_map: m.albedo.is_some(),
             normal_map: m.normal.is_some(),
             metallic_smooth_map: m.metallic_smooth.is_some(),
             occlusion_map: m.occlusion.is_some(),
             emissive_map: m.emissive.is_some(),
+            state: MaterialState::of(m, mesh),
         }
+    }
+
+    /// The all-features maps with `state`.
+    pub fn all_with(state: MaterialState) -> MaterialVariant {
+        MaterialVariant { state, ..MaterialVariant::ALL }
     }
 }
 
-/// A pipeline: the frame's key, the material's maps, and the light count the loop is
-/// unrolled for (`None`: the all-features loop over LightCb.numLights).
+/// A pipeline: the frame's key, the material's maps, the light count the loop is
+/// unrolled for (`None`: the all-features loop over LightCb.numLights), and whether the
+/// loop handles point and spot lights (false: directional lights only).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct PipelineKey {
     pub frame: VariantKey,
     pub material: MaterialVariant,
     pub lights: Option<u32>,
+    pub punctual: bool,
 }
 
 impl PipelineKey {
     /// The all-features pipeline of a frame key (`--no-specialize`, the window's default).
     pub fn generic(frame: VariantKey) -> PipelineKey {
-        PipelineKey { frame, material: MaterialVariant::ALL, lights: None }
+        PipelineKey::generic_with(frame, MaterialState::default())
+    }
+
+    /// The all-features pipeline for materials of `state`.
+    pub fn generic_with(frame: VariantKey, state: MaterialState) -> PipelineKey {
+        PipelineKey { frame, material: MaterialVariant::all_with(state), lights: None, punctual: true }
     }
 
     /// Packs the key into specialization constants (the only place that does).
@@ -210,24 +261,40 @@ impl PipelineKey {
             (gpu::SPEC_HAS_ENV, (self.frame.ibl != IblMode::Off) as u32),
             (gpu::SPEC_MULTISCATTER, self.frame.multiscatter as u32),
             (gpu::SPEC_IBL_REFERENCE, (self.frame.ibl == IblMode::Reference) as u32),
+            (gpu::SPEC_HAS_PUNCTUAL_LIGHTS, self.punctual as u32),
+            (gpu::SPEC_DOUBLE_SIDED, m.state.double_sided as u32),
+            (gpu::SPEC_ALPHA_MODE, m.state.alpha_mode),
+            (gpu::SPEC_UNLIT, m.state.unlit as u32),
         ])
     }
 
     pub fn describe(&self) -> String {
         let m = self.material;
         let maps: Vec<&str> = [(m.albedo_map, "t0"), (m.normal_map, "t1"), (m.metallic_smooth_map, "t2"), (m.occlusion_map, "t3"), (m.emissive_map, "t4")].iter().filter(|(on, _)| *on).map(|(_, n)| *n).collect();
-        let lights = self.lights.map_or("n lights (loop)".to_string(), |n| format!("{n} lights"));
+        let mut lights = self.lights.map_or("n lights (loop)".to_string(), |n| format!("{n} lights"));
+        if self.punctual && self.lights.is_some() {
+            lights += " (point/spot)";
+        }
         let msaa = if self.frame.samples > 1 { format!(" msaa {}", self.frame.samples) } else { String::new() };
         let fp16 = if self.frame.precision == Precision::F16 { " fp16" } else { "" };
+        let st = m.state;
+        let mut gltf: String = [(st.double_sided, " double-sided"), (st.alpha_mode == gpu::ALPHA_MASK, " mask"), (st.alpha_mode == gpu::ALPHA_BLEND, " blend"), (st.unlit, " unlit"), (st.vertex_color, " vertex-colour")]
+            .iter()
+            .filter(|(on, _)| *on)
+            .map(|(_, n)| *n)
+            .collect();
+        if !gltf.is_empty() {
+            gltf = format!(" [{}]", gltf.trim());
+        }
         let ibl = match self.frame.ibl {
             IblMode::Off => String::new(),
             m => format!(" ibl {}", m.name()),
         };
-        let fp16 = format!("{fp16}{ibl}{}", if self.frame.multiscatter { "" } else { " no-multiscatter" });
+        let fp16 = format!("{fp16}{ibl}{}{gltf}", if self.frame.multiscatter { "" } else { " no-multiscatter" });
         match self.frame.path {
-            RenderPath::Forward => format!("{}/{:?}{msaa}{fp16} maps [{}] {lights}", self.frame.shading.name(), self.frame.target, maps.join(" ")),
+            RenderPath::Forward => format!("{}/{:?}{msaa}{fp16} maps [{}] {lights}{gltf}", self.frame.shading.name(), self.frame.target, maps.join(" ")),
             // The G-buffer pass has no light loop and does not write the target.
-            RenderPath::Compute => format!("gbuffer {} maps [{}]", self.frame.shading.name(), maps.join(" ")),
+            RenderPath::Compute => format!("gbuffer {} maps [{}]{}{gltf}", self.frame.shading.name(), maps.join(" "), if self.punctual { " (eye distance)" } else { "" }),
         }
     }
 }

@@ -1,7 +1,7 @@
 //! Scenes from files: picks the loader by extension, composes a Scene with a camera that
 //! frames the model and default lights, and returns the loader's warnings.
 
-use super::{tkm, Camera, DirectionalLight, Error, Instance, Result, Scene};
+use super::{tkm, Camera, Light, Error, Instance, Result, Scene};
 use glam::{Mat4, Vec3};
 use std::path::Path;
 
@@ -19,10 +19,10 @@ pub const BOOK_NEAR: f32 = 1.0;
 pub const BOOK_FAR: f32 = 5000.0;
 
 /// Sample_07_02's lights, in kagami's right-handed world (book directions, z negated).
-pub fn book_07_02_lights() -> Vec<DirectionalLight> {
+pub fn book_07_02_lights() -> Vec<Light> {
     vec![
-        DirectionalLight { direction: tkm::lh_to_rh(Vec3::new(2.0, -1.0, 3.0)).normalize(), color: Vec3::splat(3.0) },
-        DirectionalLight { direction: tkm::lh_to_rh(Vec3::new(0.0, 0.0, -1.0)), color: Vec3::splat(1.5) },
+        Light::directional(tkm::lh_to_rh(Vec3::new(2.0, -1.0, 3.0)).normalize(), Vec3::splat(3.0)),
+        Light::directional(tkm::lh_to_rh(Vec3::new(0.0, 0.0, -1.0)), Vec3::splat(1.5)),
     ]
 }
 
@@ -55,6 +55,42 @@ pub fn frame_camera(scene: &Scene, front: Vec3, fov_y_deg: f32) -> Camera {
         near: (distance - radius).max(distance * 1e-3),
         far: distance + radius * 2.0,
     }
+}
+
+/// The near plane is kept at least this fraction of the far plane when the eye is inside
+/// the bounds (where the nearest geometry can be at distance 0): a 32-bit float depth
+/// buffer resolves a range of 1e4 easily, and nothing in front of far·1e-4 is clipped
+/// that a user could notice at the frame's resolution.
+const MIN_NEAR_OVER_FAR: f32 = 1e-4;
+/// Near and far are pulled back by this fraction of the depth range, so that geometry
+/// exactly on the bounds (a corner facing the eye) is not clipped by fp32 rounding.
+const DEPTH_RANGE_MARGIN: f32 = 0.01;
+
+/// Near and far planes for `camera`'s actual eye and view direction, from the scene's
+/// bounds: the nearest and farthest depth of the bounding box's corners along the view
+/// axis. A camera placed by hand (`--camera`) closer than the automatic framing would
+/// otherwise clip the model with that framing's planes. `None` when the scene is empty
+/// or entirely behind the eye (the camera's planes are left alone).
+pub fn fit_near_far(scene: &Scene, camera: &Camera) -> Option<(f32, f32)> {
+    let (lo, hi) = bounds(scene)?;
+    let forward = (camera.target - camera.eye).normalize_or_zero();
+    if forward == Vec3::ZERO {
+        return None;
+    }
+    let (mut dmin, mut dmax) = (f32::INFINITY, f32::NEG_INFINITY);
+    for i in 0..8 {
+        let corner = Vec3::new(if i & 1 == 0 { lo.x } else { hi.x }, if i & 2 == 0 { lo.y } else { hi.y }, if i & 4 == 0 { lo.z } else { hi.z });
+        let d = (corner - camera.eye).dot(forward);
+        dmin = dmin.min(d);
+        dmax = dmax.max(d);
+    }
+    if !(dmax > 0.0) || !dmax.is_finite() {
+        return None;
+    }
+    let margin = (dmax - dmin).max(dmax * MIN_NEAR_OVER_FAR) * DEPTH_RANGE_MARGIN;
+    let far = dmax + margin;
+    let near = (dmin - margin).max(far * MIN_NEAR_OVER_FAR);
+    Some((near, far))
 }
 
 /// Loads a model file: `.tkm` (the book's format), `.gltf` or `.glb`.
