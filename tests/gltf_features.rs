@@ -24,6 +24,11 @@ fn render_square(dir: &std::path::Path, gltf: &std::path::Path, size: u32, extra
     ];
     let png = dir.join("f.png");
     args.push(png.to_str().unwrap());
+    // These scenes' expected pixels are closed forms of their lights alone: no
+    // environment (glTF files otherwise get the studio).
+    if !extra.contains(&"--env") {
+        args.extend_from_slice(&["--env", "none"]);
+    }
     args.extend_from_slice(extra);
     run_ok(&args);
     read_exr(&exr)

@@ -49,7 +49,7 @@ fn render(dir: &std::path::Path, name: &str, light: &str, path: &str) -> (Frame,
     let albedo = ALBEDO.to_string();
     let out = run_ok(&[
         "render", gltf.to_str().unwrap(), "--shading", "lambert", "--size", &format!("{SIZE}x{SIZE}"), "--camera", "eye=0,0,2,target=0,0,0,up=0,1,0", "--fov", "90", "--albedo",
-        &albedo, "--ambient", "0", "--light", light, "--path", path, "--exr", exr.to_str().unwrap(), "--out", dir.join("f.png").to_str().unwrap(), "--stats",
+        &albedo, "--ambient", "0", "--env", "none", "--light", light, "--path", path, "--exr", exr.to_str().unwrap(), "--out", dir.join("f.png").to_str().unwrap(), "--stats",
     ]);
     (read_exr(&exr), String::from_utf8_lossy(&out.stdout).into_owned())
 }

@@ -28,6 +28,74 @@ pub struct BenchArgs {
     /// Print one JSON object instead of the table.
     #[arg(long)]
     pub json: bool,
+    /// Time the environment's precompute instead of frames: N runs (after one warm-up
+    /// run) of the cube, mip chain, prefilter and SH passes with the cache off, GPU time
+    /// from timestamps and wall time, median/min/max. Needs an environment (--env).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=10_000))]
+    pub precompute: Option<u32>,
+}
+
+/// `bench --precompute`: what one object of --json holds.
+#[derive(serde::Serialize)]
+struct PrecomputeReport {
+    device: String,
+    environment: String,
+    source_face: u32,
+    prefiltered_face: u32,
+    levels: u32,
+    samples: u32,
+    runs: usize,
+    gpu_ms: Option<Summary>,
+    wall_ms: Summary,
+}
+
+fn run_precompute(args: &BenchArgs, runs: u32) -> Result<(), Failure> {
+    let Resolved { scene, settings } = resolve(&args.render)?;
+    let env = scene.environment.clone().ok_or_else(|| Failure::bad_input("bench --precompute times an environment's precompute: give --env".to_string()))?;
+    with_context(&args.render.device, |ctx| {
+        let device = &ctx.device;
+        let img = crate::scene::env::EnvImage::load(&env.source, device.info.max_image_dimension_2d).map_err(|e| Failure::bad_input(e.to_string()))?;
+        let layout = crate::render::ibl::env_set_layout(device)?;
+        let mut submitter = crate::vk::Submitter::new(device)?;
+        let (mut gpu, mut wall) = (Vec::new(), Vec::new());
+        let mut last = None;
+        for i in 0..=runs {
+            let t0 = Instant::now();
+            let e = crate::render::ibl::GpuEnvironment::new(device, &mut submitter, &layout, Some(&img), env.transform, settings.ibl_params, None)?;
+            // Run 0 warms up (pipeline creation, first-use costs); it is not counted.
+            if i > 0 {
+                wall.push(ms(t0, Instant::now()));
+                if let Some(g) = e.stats.gpu_ms {
+                    gpu.push(g);
+                }
+            }
+            last = Some(e.stats.clone());
+        }
+        let st = last.unwrap_or_default();
+        let r = PrecomputeReport {
+            device: device.info.name.clone(),
+            environment: img.name.clone(),
+            source_face: st.source_face,
+            prefiltered_face: st.prefiltered_face,
+            levels: st.levels,
+            samples: st.samples,
+            runs: wall.len(),
+            gpu_ms: Summary::of(&gpu),
+            wall_ms: Summary::of(&wall).unwrap_or_default(),
+        };
+        if args.json {
+            println!("{}", serde_json::to_string_pretty(&r).map_err(|e| Failure::other(format!("encoding the report: {e}")))?);
+        } else {
+            println!("device:      {}", r.device);
+            println!("environment: {} ({}x{}), source cube {}², prefiltered {}² x {} levels, {} samples/texel", r.environment, img.width, img.height, r.source_face, r.prefiltered_face, r.levels, r.samples);
+            println!("{:<24}{:>10}{:>10}{:>10}", format!("ms per run ({})", r.runs), "median", "min", "max");
+            if let Some(g) = &r.gpu_ms {
+                println!("{:<24}{:>10.3}{:>10.3}{:>10.3}", "GPU (timestamps)", g.median, g.min, g.max);
+            }
+            println!("{:<24}{:>10.3}{:>10.3}{:>10.3}", "wall (incl. upload)", r.wall_ms.median, r.wall_ms.min, r.wall_ms.max);
+        }
+        Ok(())
+    })
 }
 
 /// What `--json` prints.
@@ -81,6 +149,9 @@ struct StartupMs {
 }
 
 pub fn run(args: &BenchArgs) -> Result<(), Failure> {
+    if let Some(n) = args.precompute {
+        return run_precompute(args, n);
+    }
     let t_start = Instant::now();
     let Resolved { mut scene, settings } = resolve(&args.render)?;
     let name = args.render.scene.clone().unwrap_or_else(|| "spheres".into());

@@ -37,6 +37,14 @@ pub struct ReportArgs {
     pub out: PathBuf,
     #[command(flatten)]
     pub device: DeviceArgs,
+    /// Also measure environment light: the corrected model under this environment (a
+    /// .hdr/.exr file or `studio`), split sum at several prefilter sizes and sample counts
+    /// and Monte Carlo at fewer samples, each against the Monte Carlo reference.
+    #[arg(long, value_name = "PATH|studio")]
+    pub env: Option<String>,
+    /// Samples per pixel of the environment rows' Monte Carlo reference.
+    #[arg(long, default_value_t = 1024, value_parser = clap::value_parser!(u32).range(16..=1_048_576))]
+    pub env_reference_samples: u32,
 }
 
 impl From<report::Error> for Failure {
@@ -72,14 +80,26 @@ pub fn run(args: &ReportArgs) -> Result<(), Failure> {
     let names = if args.scenes.is_empty() { vec!["spheres".to_string()] } else { args.scenes.clone() };
     let scenes = names.iter().map(|n| Ok((n.clone(), load_scene(n)?))).collect::<Result<Vec<_>, Failure>>()?;
     let (width, height) = args.size;
-    let cfg = ReportConfig { width, height, bench: BenchConfig { warmup: args.warmup, frames: args.frames }, target: args.target, images: None };
+    let env = match args.env.as_deref() {
+        None => None,
+        Some(e) => {
+            let source = crate::scene::env::EnvSource::parse(e).map_err(|m| Failure::bad_input(format!("--env {m}")))?;
+            if let crate::scene::env::EnvSource::File(p) = &source {
+                if !p.exists() {
+                    return Err(Failure::bad_input(format!("--env {}: no such file", p.display())));
+                }
+            }
+            Some((crate::scene::env::SceneEnvironment { source, transform: Default::default() }, args.env_reference_samples))
+        }
+    };
+    let cfg = ReportConfig { width, height, bench: BenchConfig { warmup: args.warmup, frames: args.frames }, target: args.target, images: None, env };
     let mut cfg = cfg;
     let dir = if args.images { args.out.join("images") } else { args.out.clone() };
     std::fs::create_dir_all(&dir).map_err(|e| Failure::other(format!("{}: {e}", dir.display())))?;
     cfg.images = args.images.then_some(dir);
     let command = format!("kagami {}", std::env::args().skip(1).collect::<Vec<_>>().join(" "));
     with_context(&args.device, |ctx| {
-        let bar = ProgressBar::new(report::step_count(scenes.len()));
+        let bar = ProgressBar::new(report::step_count(scenes.len(), cfg.env.is_some()));
         bar.set_style(ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} {msg}").unwrap_or_else(|_| ProgressStyle::default_bar()).progress_chars("=> "));
         let mut progress = Bar { bar, notes: Vec::new() };
         let rows = report::run(ctx, &scenes, &cfg, &mut progress);

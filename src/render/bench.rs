@@ -79,6 +79,8 @@ pub struct BenchResult {
     pub first_frame_end: Option<Instant>,
     /// The last frame's pixels (what `kagami report` measures the error of).
     pub last_frame: Option<vk::Readback>,
+    /// The environment's precompute (or cache load), when the scene has one.
+    pub ibl: Option<super::ibl::IblStats>,
 }
 
 /// Triangles one frame draws: each instance's mesh, counted per instance.
@@ -146,6 +148,7 @@ pub fn run(ctx: &Context, scene: &Scene, settings: &FrameSettings, cfg: BenchCon
     let off = Offscreen::with_timestamp_slots(ctx, scene, settings, timestamp_count(settings.path))?;
     out.startup.pipelines = off.stats.pipelines_ms;
     out.startup.upload = off.stats.upload_ms;
+    out.ibl = off.stats.ibl.clone();
     let Offscreen { renderer, mut submitter, res, mut frame, target, compute, timestamps, key, env, background, .. } = off;
 
     let mut last_frame = None;

@@ -2,6 +2,7 @@
 //! against the error of the frame (against an 8×8 supersampled fp32 reference) and of the
 //! shading arithmetic (against the f64 mirror, through the probe).
 
+pub mod env;
 pub mod metrics;
 mod plot;
 pub mod write;
@@ -45,6 +46,12 @@ pub enum Setting {
     /// One sample per pixel through the compute-shaded path (G-buffer pass, then the light
     /// loop in a compute pass): msaa1's frame, at that path's cost.
     Compute,
+    /// Environment light by the split sum, prefiltered at (face size, samples per texel),
+    /// against the Monte Carlo reference of the same environment (report/env.rs).
+    EnvSplitSum(u32, u32),
+    /// Environment light by Monte Carlo integration with this many samples per pixel,
+    /// against the reference (its noise floor).
+    EnvReference(u32),
 }
 
 impl Setting {
@@ -67,6 +74,8 @@ impl Setting {
             Setting::Supersample(k) => format!("ssaa{k}x{k}"),
             Setting::Fp16 => "fp16".into(),
             Setting::Compute => "compute".to_string(),
+            Setting::EnvSplitSum(size, n) => format!("env split-sum {size}² {n}spt"),
+            Setting::EnvReference(n) => format!("env MC {n}spp"),
         }
     }
 
@@ -82,8 +91,14 @@ impl Setting {
         match self {
             Setting::Msaa(n) => n,
             Setting::Supersample(k) => k * k,
-            Setting::Fp16 | Setting::Compute => 1,
+            Setting::Fp16 | Setting::Compute | Setting::EnvSplitSum(..) => 1,
+            Setting::EnvReference(n) => n,
         }
+    }
+
+    /// Whether the row measures environment light (against the Monte Carlo reference).
+    pub fn is_env(self) -> bool {
+        matches!(self, Setting::EnvSplitSum(..) | Setting::EnvReference(_))
     }
 }
 
@@ -97,6 +112,8 @@ pub struct ReportConfig {
     pub target: ColorFormat,
     /// Also write every frame, the reference and an error map here (`--images`).
     pub images: Option<std::path::PathBuf>,
+    /// Environment rows: the environment, and the reference's samples per pixel.
+    pub env: Option<(crate::scene::env::SceneEnvironment, u32)>,
 }
 
 /// One row of the report: a (scene, model, setting).
@@ -117,6 +134,8 @@ pub struct Row {
     /// f64 mirror, at the setting's precision.
     pub arithmetic_max_rel: f64,
     pub arithmetic_median_rel: f64,
+    /// Environment rows: the GPU time of the environment's precompute (timestamps).
+    pub precompute_ms: Option<f64>,
 }
 
 /// Progress of a report: called once per finished step with what comes next.
@@ -127,8 +146,8 @@ pub trait Progress {
 
 /// Steps `run` reports for `scenes` scenes: the probe, then per scene and model the
 /// reference and each setting.
-pub fn step_count(scenes: usize) -> u64 {
-    1 + (scenes * ShadingModel::ALL.len() * (1 + Setting::ALL.len())) as u64
+pub fn step_count(scenes: usize, env: bool) -> u64 {
+    1 + (scenes * ShadingModel::ALL.len() * (1 + Setting::ALL.len())) as u64 + if env { scenes as u64 * env::step_count() } else { 0 }
 }
 
 /// The colour handling `kagami render` defaults to for `model`: the book's for its
@@ -210,8 +229,12 @@ pub fn run(ctx: &Context, scenes: &[(String, Scene)], cfg: &ReportConfig, progre
                     flip_mean: metrics::flip_mean(&reference_rgb, &rgb, cfg.width, cfg.height),
                     arithmetic_max_rel: arith.max_rel,
                     arithmetic_median_rel: arith.median_rel,
+                    precompute_ms: None,
                 });
                 progress.step(&format!("{name}/{}/{}", model.name(), setting.name()));
+            }
+            if model == ShadingModel::Standard {
+                rows.extend(env::rows(ctx, name, scene, cfg, arith32, progress)?);
             }
         }
     }
@@ -239,6 +262,7 @@ fn measure(ctx: &Context, scene: &Scene, model: ShadingModel, color: ColorMode, 
         Setting::Supersample(k) => (k, 1, RenderPath::Forward),
         Setting::Fp16 => (1, 1, RenderPath::Forward),
         Setting::Compute => (1, 1, RenderPath::Compute),
+        Setting::EnvSplitSum(..) | Setting::EnvReference(_) => return Err(Error::Other("environment rows are measured by report::env".into())),
     };
     let s = settings(model, color, cfg.width * k, cfg.height * k, cfg.target, samples, path, setting.precision());
     let result = bench::run(ctx, scene, &s, cfg.bench)?;

@@ -117,9 +117,11 @@ fn draw(pixels: &mut [u8], rows: &[Row], title: &str) -> std::result::Result<(),
 
 /// The model's name, prefixed with the scene's when the report covers several scenes.
 fn curve_name(r: &Row, rows: &[Row]) -> String {
+    // Environment rows are their own curve: their reference is the Monte Carlo one.
+    let model = if r.setting.is_env() { format!("{} (environment)", r.model.name()) } else { r.model.name().to_string() };
     if rows.iter().any(|o| o.scene != r.scene) {
-        format!("{}/{}", r.scene, r.model.name())
+        format!("{}/{model}", r.scene)
     } else {
-        r.model.name().to_string()
+        model
     }
 }

@@ -27,7 +27,7 @@ fn sig(v: f64) -> String {
 
 /// CSV column names, in order.
 pub const CSV_HEADER: &str =
-    "scene,model,setting,samples_per_pixel,gpu_ms_median,gpu_ms_min,gpu_ms_max,downsample_ms,rmse,max_abs,silhouette_rmse,silhouette_pixels,flip_mean,arithmetic_max_rel,arithmetic_median_rel";
+    "scene,model,setting,samples_per_pixel,gpu_ms_median,gpu_ms_min,gpu_ms_max,downsample_ms,rmse,max_abs,silhouette_rmse,silhouette_pixels,flip_mean,arithmetic_max_rel,arithmetic_median_rel,precompute_gpu_ms";
 
 /// One line per row, header first. A device without timestamps leaves the GPU columns empty.
 pub fn write_csv(path: &Path, rows: &[Row]) -> Result<()> {
@@ -37,7 +37,7 @@ pub fn write_csv(path: &Path, rows: &[Row]) -> Result<()> {
         let g = |f: fn(&bench::Summary) -> f64| r.gpu_ms.as_ref().map_or(String::new(), |s| format!("{}", f(s)));
         let _ = writeln!(
             s,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             r.scene,
             r.model.name(),
             r.setting.name(),
@@ -52,7 +52,8 @@ pub fn write_csv(path: &Path, rows: &[Row]) -> Result<()> {
             r.error.silhouette_pixels,
             r.flip_mean,
             r.arithmetic_max_rel,
-            r.arithmetic_median_rel
+            r.arithmetic_median_rel,
+            r.precompute_ms.map_or(String::new(), |v| format!("{v}"))
         );
     }
     save(path, &s)
@@ -89,7 +90,7 @@ at one sample per pixel).\n",
     }
     s.push_str("| scene | model | setting | GPU ms | CPU downsample ms | RMSE | max abs | silhouette RMSE | FLIP mean | arithmetic max rel | arithmetic median rel |\n");
     s.push_str("|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n");
-    for r in rows {
+    for r in rows.iter().filter(|r| !r.setting.is_env()) {
         let gpu = gpu_median(r).map_or("n/a".to_string(), |g| format!("{g:.3}"));
         let down = if r.downsample_ms > 0.0 { format!("{:.2}", r.downsample_ms) } else { "–".into() };
         let _ = writeln!(
@@ -105,6 +106,21 @@ at one sample per pixel).\n",
             sig(r.arithmetic_max_rel),
             sig(r.arithmetic_median_rel)
         );
+    }
+    let env: Vec<&Row> = rows.iter().filter(|r| r.setting.is_env()).collect();
+    if !env.is_empty() {
+        s.push_str(
+            "\n## Environment light\n\nThe corrected model under the environment, one sample per pixel, against a Monte Carlo \
+reference of the same environment and BRDF (`--ibl reference`, GGX and cosine sampling by multiple importance sampling, \
+single scatter in both): the split sum at prefiltered face sizes and samples per texel, and Monte Carlo at fewer samples \
+(its noise). GPU ms is the frame's; precompute ms the GPU time of the environment's cube, mips, prefilter and SH.\n\n",
+        );
+        s.push_str("| scene | setting | GPU ms | precompute GPU ms | RMSE | max abs | FLIP mean |\n|---|---|---:|---:|---:|---:|---:|\n");
+        for r in env {
+            let gpu = gpu_median(r).map_or("n/a".to_string(), |g| format!("{g:.3}"));
+            let pre = r.precompute_ms.map_or("–".to_string(), |g| format!("{g:.2}"));
+            let _ = writeln!(s, "| {} | {} | {gpu} | {pre} | {} | {} | {} |", r.scene, r.setting.name(), sig(r.error.rmse), sig(r.error.max_abs), sig(r.flip_mean));
+        }
     }
     save(path, &s)
 }
