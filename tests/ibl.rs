@@ -68,17 +68,19 @@ fn furnace_render(name: &str, extra: &[&str]) -> Frame {
 #[test]
 fn furnace_lambert_white_reads_one_everywhere() {
     let f = furnace_render("ibl-furnace-lambert", &["--shading", "lambert", "--albedo", "1"]);
-    let mut n = 0;
+    let (mut n, mut worst) = (0, 0.0f64);
     for (x, y, cos_view, _) in sphere_pixels(&f) {
         if cos_view < MIN_COS_VIEW {
             continue;
         }
         let p = f.px(x, y);
         for c in 0..3 {
+            worst = worst.max((p[c] as f64 - 1.0).abs());
             assert!((p[c] as f64 - 1.0).abs() < 1e-3, "lambert furnace pixel ({x},{y}) = {p:?}");
         }
         n += 1;
     }
+    eprintln!("lambert furnace: worst |pixel - 1| = {worst:.2e} over {n} pixels");
     assert!(n > 2000, "{n} pixels checked");
 }
 
@@ -103,11 +105,12 @@ fn furnace_white_metal_with_compensation_reads_one() {
 
 /// Without compensation the pixel is the single-scatter albedo E(N·V) that `kagami
 /// furnace` integrates on the CPU mirror: the DFG table's x + y. The table is sampled
-/// (1024 Hammersley points per node) and linearly interpolated between 128 nodes; the
-/// bound is what that measured on lavapipe (worst 2.1e-3 at roughness 1), with margin.
+/// (1024 points per node) and linearly interpolated between 128 nodes; measured on
+/// lavapipe: worst 2.5e-4 (roughness 0.5); the bound has 4x margin for devices that
+/// filter with fewer bits of weight.
 #[test]
 fn furnace_white_metal_without_compensation_shows_the_single_scatter_loss() {
-    const BOUND: f64 = 5e-3;
+    const BOUND: f64 = 1e-3;
     for (s, smooth) in [("0.5", 0.5), ("0", 0.0)] {
         let f = furnace_render(&format!("ibl-furnace-ss-{s}"), &["--shading", "standard", "--albedo", "1", "--metallic", "1", "--smoothness", s, "--multiscatter", "off"]);
         let m = kagami::furnace::FurnaceMaterial { albedo: 1.0, metallic: 1.0, smoothness: smooth };
@@ -254,12 +257,11 @@ fn exact_irradiance(img: &EnvImage, n: DVec3) -> [f64; 3] {
 }
 
 /// SH irradiance of the sample sky against its exact irradiance. Nine coefficients
-/// cannot represent the sun (a few texels at up to 65504): the band-limit error is the
-/// difference between the clamped cosine and its 3-band expansion, at worst 9% of the
-/// irradiance the sun alone gives for a sun-sized source (Ramamoorthi & Hanrahan's bound
-/// for a point light is about 0.09 of its peak), and the sky's own smooth part is
-/// represented to well under 1%. Measured over 26 normals on lavapipe: worst error 3.1%
-/// of the largest irradiance; the bound below is 6% of it.
+/// cannot represent the sun (a few texels at up to 65504): for a point source of
+/// irradiance E0 the 3-band irradiance is E0 (1/4 + cos/2 + 5/16 P2(cos)), which is off
+/// by 0.0625 E0 facing it and behind it and by 0.094 E0 at 90 degrees: at most 9.4% of
+/// the sun's share, and the sky's smooth rest is represented far better. So the bound
+/// is 10% of the peak irradiance; measured over 26 normals on lavapipe: 5.8%.
 #[test]
 fn sh_irradiance_of_the_sample_sky_is_within_the_band_limit_error() {
     let Some(path) = sample_sky() else { return };
@@ -287,7 +289,7 @@ fn sh_irradiance_of_the_sample_sky_is_within_the_band_limit_error() {
         }
     }
     eprintln!("sample sky: SH irradiance vs exact, worst error {:.2}% of the peak irradiance {peak:.1}", worst * 100.0);
-    assert!(worst < 0.06, "SH irradiance error {worst} of the peak exceeds the band-limit bound");
+    assert!(worst < 0.10, "SH irradiance error {worst} of the peak exceeds the band-limit bound");
 }
 
 /// The prefiltered value of direction n at GGX alpha, brute force: the radiance
@@ -511,19 +513,20 @@ fn split_sum_is_close_to_the_monte_carlo_reference() {
     let rel = sum / base;
     eprintln!("split sum vs reference (256 spp): mean relative difference {rel:.4} over {n} pixels");
     assert!(n > 1000);
-    // Measured 0.043 on lavapipe (noise of 256 samples included); a split sum that lost
-    // its specular or irradiance term is off by 30% or more.
+    // Measured 0.053 on lavapipe (the noise of 256 samples included); a split sum that
+    // lost its specular or irradiance term, or a reference with another BRDF (the
+    // Frostbite diffuse before the glTF BRDF landed: 0.24), is off by far more.
     assert!(rel < 0.08, "split sum and reference differ by {rel} on average");
 }
 
 /// The DFG table against the mirror's own quadrature of the directional albedo (not
 /// the importance-sampled estimator the table uses): x + y is a white conductor's E(N·V),
 /// y that of a conductor with f0 = 0 (kagami furnace's integral, accurate to 1e-4). The
-/// bound is what lavapipe measured (worst 1.6e-3, at roughness 0.25 and grazing N·V)
-/// with margin: 1024 Hammersley samples per node.
+/// table takes 1024 visible-normal samples per node: measured on lavapipe, worst 6.1e-4;
+/// the bound has 2.5x margin (sampling D alone, the same nodes were 7e-3 off).
 #[test]
 fn dfg_table_matches_the_mirror_quadrature() {
-    const BOUND: f64 = 4e-3;
+    const BOUND: f64 = 1.5e-3;
     let mut gpu = Gpu::new();
     let img = EnvImage::load(&envmod::EnvSource::Uniform([1.0; 3]), 16384).unwrap();
     let env = gpu.env(&img, IblParams { levels: 1, ..IblParams::default() });
