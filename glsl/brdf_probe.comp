@@ -20,7 +20,7 @@ struct ProbeIn {
 };
 
 // Outputs per record; the order is PROBE_OUTPUT_NAMES in src/probe.rs.
-#define PROBE_OUTPUTS 41
+#define PROBE_OUTPUTS 47
 // Shading models probed: SHADING_LAMBERT .. SHADING_FROSTBITE.
 #define PROBE_MODELS 5u
 
@@ -70,5 +70,15 @@ void main() {
         outputs[ambient + 0u] = a.r;
         outputs[ambient + 1u] = a.g;
         outputs[ambient + 2u] = a.b;
+    }
+    // The environment's split-sum combination (fp32 in both precisions): N.L and N.V
+    // stand for the table's two terms, the light's intensity for the diffuse light and
+    // half of it for the prefiltered radiance; multi-scatter compensation on, then off.
+    uint env = o + 11u + 6u * PROBE_MODELS;
+    for (uint k = 0u; k < 2u; ++k) {
+        vec3 e = ibl_standard(p.albedo.rgb, p.params.z, vec3(p.L.w), vec3(0.5 * p.L.w), p.dots.xy, k == 0u);
+        outputs[env + 3u * k + 0u] = e.r;
+        outputs[env + 3u * k + 1u] = e.g;
+        outputs[env + 3u * k + 2u] = e.b;
     }
 }

@@ -9,7 +9,7 @@ use glam::{DVec3, Vec3, Vec4};
 use gpu_allocator::MemoryLocation;
 
 /// Outputs per record, in the order brdf_probe.comp writes them.
-pub const PROBE_OUTPUTS: usize = 41;
+pub const PROBE_OUTPUTS: usize = 47;
 /// The first model output: after the eight book/GGX terms and the three glTF parts.
 const FIRST_MODEL_OUTPUT: usize = 11;
 const WORKGROUP: u32 = 64;
@@ -51,6 +51,11 @@ pub fn output_names() -> Vec<String> {
             }
         }
     }
+    for ms in ["multiscatter", "single scatter"] {
+        for c in ["r", "g", "b"] {
+            names.push(format!("ibl_standard({ms}).{c}"));
+        }
+    }
     names
 }
 
@@ -87,6 +92,16 @@ pub fn mirror(p: &ProbeIn) -> [f64; PROBE_OUTPUTS] {
         for k in 0..3 {
             out[FIRST_MODEL_OUTPUT + 3 * m + k] = c[k];
             out[FIRST_MODEL_OUTPUT + 3 * models + 3 * m + k] = a[k];
+        }
+    }
+    let env = FIRST_MODEL_OUTPUT + 6 * models;
+    let light = p.l.w as f64;
+    // 0.5 * intensity as the shader computes it: in fp32.
+    let half = (0.5f32 * p.l.w) as f64;
+    for (k, ms) in [true, false].into_iter().enumerate() {
+        let e = brdf::ibl::ibl_standard(albedo, metallic, DVec3::splat(light), DVec3::splat(half), (nol, nov), ms);
+        for c in 0..3 {
+            out[env + 3 * k + c] = e[c];
         }
     }
     out

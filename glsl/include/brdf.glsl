@@ -504,11 +504,15 @@ vec3 ibl_fss_ess(vec3 f0, vec2 dfg) {
 // white conductor), re-emitted with the average Fresnel F_avg = f0 + (1 - f0)/21 (the
 // cosine-weighted hemispherical mean of Schlick's F) and its series of bounces.
 // Added to ibl_fss_ess when multi-scatter compensation is on.
+// The lost energy is clamped to [0, 1] (a sampled table can put x + y a hair above 1),
+// and the series' divisor 1 - F_avg E_ms kept >= IBL_MS_MIN_DIVISOR: it reaches 0 only
+// for E_ss = 0 with F_avg = 1, which no table entry has (E_ss >= 0.4 everywhere).
+const float IBL_MS_MIN_DIVISOR = 1e-4;
 vec3 ibl_fms_ems(vec3 f0, vec2 dfg) {
     vec3 fssEss = ibl_fss_ess(f0, dfg);
-    float ems = 1.0 - (dfg.x + dfg.y);
+    float ems = clamp(1.0 - (dfg.x + dfg.y), 0.0, 1.0);
     vec3 favg = f0 + (vec3(1.0) - f0) * (1.0 / 21.0);
-    return fssEss * favg * ems / (vec3(1.0) - favg * ems);
+    return fssEss * favg * ems / max(vec3(1.0) - favg * ems, vec3(IBL_MS_MIN_DIVISOR));
 }
 
 // The environment's light on the glTF BRDF, as the Khronos sample renderer combines it:

@@ -10,12 +10,15 @@ pub fn ibl_fss_ess(f0: DVec3, dfg: (f64, f64)) -> DVec3 {
     f0 * dfg.0 + DVec3::splat(dfg.1)
 }
 
-/// Fdez-Aguera 2019's multiple-scattering term (eq. 15-18).
+/// brdf.glsl's IBL_MS_MIN_DIVISOR.
+pub const IBL_MS_MIN_DIVISOR: f64 = 1e-4;
+
+/// Fdez-Aguera 2019's multiple-scattering term (eq. 15-18), E_ms clamped to [0, 1].
 pub fn ibl_fms_ems(f0: DVec3, dfg: (f64, f64)) -> DVec3 {
     let fss_ess = ibl_fss_ess(f0, dfg);
-    let ems = 1.0 - (dfg.0 + dfg.1);
+    let ems = (1.0 - (dfg.0 + dfg.1)).clamp(0.0, 1.0);
     let favg = f0 + (DVec3::ONE - f0) / 21.0;
-    fss_ess * favg * ems / (DVec3::ONE - favg * ems)
+    fss_ess * favg * ems / (DVec3::ONE - favg * ems).max(DVec3::splat(IBL_MS_MIN_DIVISOR))
 }
 
 /// The environment's light on the glTF BRDF: dielectric (diffuse and specular mixed by the
