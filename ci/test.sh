@@ -8,6 +8,18 @@ export PATH="$HOME/.cargo/bin:$PATH"
 # KAGAMI_TEST_DEVICE=gpu (or cpu, or an index) picks the device the render tests use;
 # unset, they use --device auto (lavapipe in CI, which has no GPU).
 start=$(date +%s)
+# Tests whose data is missing append a line here (and fail instead under CI=true).
+export KAGAMI_SKIP_LOG="$PWD/target/skipped-tests.log"
+mkdir -p target && : > "$KAGAMI_SKIP_LOG"
 cargo build --release --locked
-cargo test --release --locked -- --test-threads=2
+status=0
+cargo test --release --locked -- --test-threads=2 || status=$?
+skipped=$(wc -l < "$KAGAMI_SKIP_LOG")
+if [ "$skipped" -gt 0 ]; then
+    echo "ci/test.sh: $skipped test(s) SKIPPED for missing data:"
+    sed 's/^/  /' "$KAGAMI_SKIP_LOG"
+else
+    echo "ci/test.sh: 0 tests skipped"
+fi
 echo "ci/test.sh: suite finished in $(( $(date +%s) - start )) s"
+exit $status

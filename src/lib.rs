@@ -10,6 +10,7 @@ pub mod probe;
 pub mod render;
 pub mod report;
 pub mod scene;
+pub mod testdata;
 pub mod vk;
 
 /// SPIR-V of every shader under `glsl/`, compiled by build.rs.

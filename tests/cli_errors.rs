@@ -48,17 +48,10 @@ fn no_vulkan_driver_is_one_clear_sentence() {
 
 #[test]
 fn missing_validation_layer_is_reported() {
+    // VK_LAYER_PATH replaces the loader's search path for explicit layers, so the
+    // system-wide copy is not found either.
     let env = [("VK_LAYER_PATH", "/nonexistent"), ("VK_ADD_LAYER_PATH", "/nonexistent")];
-    let out = kagami().args(["render", "--size", "8x8", "--validation"]).envs(env).output().expect("runs");
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    // Where the layer is also installed system-wide the loader may still find it; then
-    // the run must simply succeed under validation.
-    match out.status.code() {
-        Some(0) => eprintln!("layer still found through the system path; run succeeded"),
-        Some(1) => assert!(stderr.contains("vulkan-validationlayers"), "{stderr}"),
-        other => panic!("unexpected status {other:?}: {stderr}"),
-    }
-    assert!(!stderr.contains("panicked"));
+    expect_failure(&["render", "--size", "8x8", "--validation"], &env, 1, "vulkan-validationlayers");
 }
 
 #[test]
@@ -71,5 +64,13 @@ fn devices_lists_lavapipe_and_the_auto_choice() {
     let out = run(&["devices"]);
     assert_eq!(out.status.code(), Some(0));
     let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(stdout.contains("--device Auto picks"), "{stdout}");
+    // CI has no GPU: lavapipe is listed, usable, and what auto picks there.
+    let lavapipe = stdout.lines().find(|l| l.contains("llvmpipe")).unwrap_or_else(|| panic!("no llvmpipe line: {stdout}"));
+    assert!(lavapipe.contains("(usable"), "{lavapipe}");
+    // The MSAA counts that `--msaa --help` sends people to look up (lavapipe: 1 and 4).
+    assert!(lavapipe.contains("MSAA 1, 4"), "{lavapipe}");
+    let pick = stdout.lines().find(|l| l.starts_with("--device auto picks")).unwrap_or_else(|| panic!("{stdout}"));
+    if std::env::var("KAGAMI_TEST_DEVICE").is_err() && !stdout.contains("discrete GPU") && !stdout.contains("integrated GPU") {
+        assert!(pick.contains("llvmpipe"), "{pick}");
+    }
 }

@@ -9,11 +9,19 @@ use common::*;
 fn goldens_match() {
     let out_dir = scratch("golden");
     let manifest = repo_path("tests/golden/cases.json");
+    let cases: Vec<serde_json::Value> = serde_json::from_str(&std::fs::read_to_string(&manifest).unwrap()).unwrap();
     let out = run_ok(&["golden", "--manifest", manifest.to_str().unwrap(), "--out", out_dir.to_str().unwrap()]);
     let stdout = String::from_utf8_lossy(&out.stdout);
-    // ": ok:" on lavapipe (the goldens' device), ": ok (cross-device):" elsewhere.
-    assert!(stdout.contains(": ok:") || stdout.contains(": ok (cross-device):"), "{stdout}");
     assert!(!stdout.contains("FAILED"), "{stdout}");
+    // Every case is judged: ": ok:" on lavapipe (the goldens' device), ": ok (cross-device):"
+    // elsewhere. A case skipped for missing assets is reported as a skip (a failure under CI).
+    let ok = stdout.lines().filter(|l| l.contains(": ok:") || l.contains(": ok (cross-device):")).count();
+    let skipped: Vec<&str> = stdout.lines().filter(|l| l.contains(": SKIPPED")).collect();
+    for line in &skipped {
+        kagami::testdata::skip("goldens_match", line);
+    }
+    assert_eq!(ok + skipped.len(), cases.len(), "{stdout}");
+    assert!(ok > 0, "{stdout}");
 }
 
 /// The comparison itself must be able to fail: a frame compared with a shifted copy.

@@ -4,21 +4,9 @@
 mod common;
 use common::*;
 
-fn book_assets() -> Option<std::path::PathBuf> {
-    let dir = std::env::var_os("KAGAMI_BOOK_ASSETS")
-        .map(std::path::PathBuf::from)
-        .unwrap_or_else(|| std::path::PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/book-assets")));
-    if dir.join("lantern.tkm").is_file() {
-        Some(dir)
-    } else {
-        eprintln!("SKIPPED: the book's assets are not at {} (set KAGAMI_BOOK_ASSETS)", dir.display());
-        None
-    }
-}
-
 #[test]
 fn monster_and_human_render_with_fallback_textures_and_say_so() {
-    let Some(dir) = book_assets() else { return };
+    let Some(dir) = kagami::testdata::book_assets_or_skip("monster_and_human_render_with_fallback_textures_and_say_so") else { return };
     let out = scratch("monster");
     let monster = dir.join("monster.tkm");
     let o = run_ok(&["render", monster.to_str().unwrap(), "--preset", "07_02", "--size", "320x180", "--out", out.join("m.png").to_str().unwrap()]);
@@ -35,11 +23,11 @@ fn monster_and_human_render_with_fallback_textures_and_say_so() {
 
 #[test]
 fn inspect_reports_counts_and_textures() {
-    let Some(dir) = book_assets() else { return };
+    let Some(dir) = kagami::testdata::book_assets_or_skip("inspect_reports_counts_and_textures") else { return };
     let o = run(&["inspect", dir.join("lantern.tkm").to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(0));
     let stdout = String::from_utf8_lossy(&o.stdout);
-    assert!(stdout.contains("4620 vertices") || stdout.contains("vertices"), "{stdout}");
+    assert!(stdout.contains("4620 vertices"), "{stdout}");
     assert!(stdout.contains("1540 triangles"), "{stdout}");
     assert!(stdout.contains("Old_lantern_UV_Diffuse"), "{stdout}");
 }
@@ -81,7 +69,7 @@ fn bad_model_files_exit_2_naming_the_file() {
 
 #[test]
 fn a_corrupt_texture_falls_back_with_a_warning() {
-    let Some(assets) = book_assets() else { return };
+    let Some(assets) = kagami::testdata::book_assets_or_skip("a_corrupt_texture_falls_back_with_a_warning") else { return };
     // The lantern, next to a corrupted copy of its albedo texture.
     let dir = scratch("corrupt-texture");
     std::fs::copy(assets.join("lantern.tkm"), dir.join("lantern.tkm")).unwrap();

@@ -115,15 +115,7 @@ fn load_manifest(path: &Path) -> Result<Vec<Case>, Failure> {
     serde_json::from_str(&text).map_err(|e| Failure::bad_input(format!("{}: {e}", path.display())))
 }
 
-/// The book's assets: KAGAMI_BOOK_ASSETS, else `../shared/book-assets` beside the checkout.
-pub fn book_assets() -> Option<PathBuf> {
-    let candidates = [
-        std::env::var_os("KAGAMI_BOOK_ASSETS").map(PathBuf::from),
-        Some(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/book-assets")),
-        Some(PathBuf::from("../shared/book-assets")),
-    ];
-    candidates.into_iter().flatten().find(|p| p.join("lantern.tkm").is_file())
-}
+pub use crate::testdata::book_assets;
 
 /// Marker in a case's arguments replaced by the book-assets folder.
 const BOOK_ASSETS_MARKER: &str = "{book-assets}";

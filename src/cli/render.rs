@@ -203,10 +203,11 @@ pub fn devices(args: &DevicesArgs) -> Result<(), Failure> {
             None => "usable".to_string(),
             Some(r) => format!("not usable: {r}"),
         };
-        println!("{}: {} [{}] Vulkan {} driver {} ({usable})", d.index, d.name, d.kind_name(), d.api_string(), d.driver.trim());
+        let msaa: Vec<String> = d.sample_counts().iter().map(u32::to_string).collect();
+        println!("{}: {} [{}] Vulkan {} driver {} ({usable}; MSAA {})", d.index, d.name, d.kind_name(), d.api_string(), d.driver.trim(), msaa.join(", "));
     }
     match crate::vk::device::choose(&devices, args.device.0) {
-        Ok((i, why)) => println!("--device {:?} picks {}: {} ({why})", args.device.0, i, devices[i].1.name),
+        Ok((i, why)) => println!("--device {} picks {}: {} ({why})", args.device.0, i, devices[i].1.name),
         Err(e) => return Err(Failure::from(e)),
     }
     Ok(())

@@ -1,19 +1,9 @@
 use super::*;
 use std::path::PathBuf;
 
-/// The book's assets, or None with the reason printed (the caller returns: skipped).
+/// The book's assets, or None after the skip was reported (the caller returns).
 pub(crate) fn book_assets(test: &str) -> Option<PathBuf> {
-    let manifest = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-    let candidates = [
-        std::env::var_os("KAGAMI_BOOK_ASSETS").map(PathBuf::from),
-        Some(manifest.join("../shared/book-assets")),
-        Some(manifest.join("../../shared/book-assets")),
-    ];
-    let found = candidates.into_iter().flatten().find(|p| p.join("lantern.tkm").is_file());
-    if found.is_none() {
-        eprintln!("SKIPPED {test}: book assets not found (set KAGAMI_BOOK_ASSETS or place ../shared/book-assets)");
-    }
-    found
+    crate::testdata::book_assets_or_skip(test)
 }
 
 /// A DDS file: `pf` is (flags, FourCC, bit count, masks), `dx10` the extension header's
@@ -102,29 +92,45 @@ fn book_textures_parse_with_all_levels() {
     }
 }
 
+/// 64-bit FNV-1a of a byte string (the reference hashes below were computed the same way).
+fn fnv1a(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| (h ^ b as u64).wrapping_mul(0x0100_0000_01b3))
+}
+
+/// The book's BC7 textures against another decoder: BC7 decoding is bit-exact by the
+/// format's definition (6-bit weights, `((64 - w) a + w b + 32) >> 6`), so the top level
+/// must equal Pillow 12.3's DDS decoder byte for byte. The hashes are FNV-1a over
+/// Pillow's RGBA8 rows (`Image.open(p).convert("RGBA").tobytes()`), computed once and
+/// written here; a few texels from the same decode make a mismatch readable.
 #[test]
-fn book_bc7_specular_decodes_plausibly() {
-    let Some(dir) = book_assets("book_bc7_specular_decodes_plausibly") else { return };
-    let t = load_dds(&dir.join("Old_lantern_UV_SPecular.DDS"), TextureUsage::Data).unwrap();
-    let rgba = decode_to_rgba8(&t).unwrap();
-    assert_eq!(rgba.levels.len(), 10);
-    for (i, l) in rgba.levels.iter().enumerate() {
-        assert_eq!(l.len(), ((512 >> i) * (512 >> i) * 4) as usize);
+fn book_bc7_textures_match_an_independent_decoder() {
+    let Some(dir) = book_assets("book_bc7_textures_match_an_independent_decoder") else { return };
+    let cases: [(&str, u32, u64, &[((u32, u32), [u8; 4])]); 2] = [
+        (
+            "Old_lantern_UV_SPecular.DDS",
+            512,
+            0xd484_2ca1_70d3_c0c6,
+            &[((0, 0), [255, 255, 255, 8]), ((100, 37), [255, 255, 255, 19]), ((255, 255), [255, 255, 255, 33]), ((300, 400), [255, 255, 255, 24])],
+        ),
+        ("Doomsday_S.DDS", 1024, 0x37c4_9afc_9e58_5bf8, &[]),
+    ];
+    for (name, size, hash, texels) in cases {
+        let t = load_dds(&dir.join(name), TextureUsage::Data).unwrap();
+        assert_eq!(t.format, TextureFormat::Bc7, "{name}");
+        let rgba = decode_to_rgba8(&t).unwrap();
+        let top = &rgba.levels[0];
+        assert_eq!(top.len(), (size * size * 4) as usize, "{name}");
+        for &((x, y), want) in texels {
+            let i = ((y * size + x) * 4) as usize;
+            assert_eq!(top[i..i + 4], want, "{name} texel ({x}, {y})");
+        }
+        assert_eq!(fnv1a(top), hash, "{name}: the decoded top level differs from Pillow's");
+        // Every level has its size (the chain down to 1x1).
+        for (i, l) in rgba.levels.iter().enumerate() {
+            let s = (size >> i).max(1) as usize;
+            assert_eq!(l.len(), s * s * 4, "{name} level {i}");
+        }
     }
-    let top = &rgba.levels[0];
-    let alpha: Vec<u8> = top.chunks(4).map(|t| t[3]).collect();
-    let (lo, hi) = (*alpha.iter().min().unwrap(), *alpha.iter().max().unwrap());
-    let mean = alpha.iter().map(|&a| a as f64).sum::<f64>() / alpha.len() as f64;
-    eprintln!("lantern specular alpha (smoothness): min {lo} max {hi} mean {mean:.1}");
-    // A smoothness map: varied, not saturated garbage, not a constant.
-    assert!(hi > lo + 32, "alpha range {lo}..{hi}");
-    // Neighbouring texels of a photographic map are close: garbage decoding is not.
-    let diffs =
-        top.chunks(4).zip(top.chunks(4).skip(1)).filter(|(a, b)| (a[0] as i32 - b[0] as i32).abs() > 96).count();
-    assert!(diffs < top.len() / 4 / 50, "{diffs} abrupt neighbours");
-    // The last level is close to the mean of the first (mips were made by filtering).
-    let last = &rgba.levels[9];
-    assert!((last[3] as f64 - mean).abs() < 24.0, "1×1 alpha {} vs mean {mean}", last[3]);
 }
 
 #[test]

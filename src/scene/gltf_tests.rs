@@ -389,15 +389,14 @@ fn data_uri_decoding() {
     assert_eq!(resolve_uri(Path::new("d"), "normal%20map.png"), Path::new("d/normal map.png"));
 }
 
-/// glTF files shipped inside crates on this machine (the registry sources), if any.
+/// Every Khronos conformance model in ../shared/gltf-samples loads, or (one that
+/// requires an extension kagami lacks) is refused with the message naming it; never
+/// another error or a panic. Skipped, visibly, without the models.
 #[test]
-fn bundled_samples_load_without_panic() {
-    let home = std::env::var_os("CARGO_HOME")
-        .map(PathBuf::from)
-        .or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".cargo")));
-    let Some(src) = home.map(|h| h.join("registry/src")) else { return };
+fn conformance_models_load() {
+    let Some(root) = crate::testdata::gltf_samples_or_skip("conformance_models_load") else { return };
     let mut files = Vec::new();
-    let mut stack = vec![src];
+    let mut stack = vec![root.clone()];
     while let Some(dir) = stack.pop() {
         for entry in std::fs::read_dir(&dir).into_iter().flatten().flatten() {
             let p = entry.path();
@@ -408,18 +407,15 @@ fn bundled_samples_load_without_panic() {
             }
         }
     }
-    let (mut ok, mut err) = (0, 0);
+    assert!(files.len() >= 10, "{}: only {} glTF files", root.display(), files.len());
     for f in &files {
         match std::panic::catch_unwind(|| load_gltf(f)) {
-            Ok(Ok(_)) => ok += 1,
-            Ok(Err(e)) => {
-                eprintln!("{e}");
-                err += 1
-            }
+            Ok(Ok(_)) => {}
+            Ok(Err(e)) if e.to_string().contains("which kagami does not support") => eprintln!("refused: {e}"),
+            Ok(Err(e)) => panic!("{} does not load: {e}", f.display()),
             Err(_) => panic!("{} panicked", f.display()),
         }
     }
-    eprintln!("bundled samples: {} files, {ok} loaded, {err} rejected", files.len());
 }
 
 /// Load time of a large generated scene: an n × n grid (normal-mapped, no stored

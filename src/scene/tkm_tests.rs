@@ -171,6 +171,10 @@ fn book_models_load_with_textures_and_finite_frames() {
     }
 }
 
+/// The converted frames against the book's construction written out here from
+/// book-assets/README.md (per triangle, unit dP/du and dP/dv from positions and UVs, summed
+/// per vertex and normalized), in f32 as the book's C++ computes it, in the book's own
+/// world, then mirrored: not through `tangents::rebuild`, which the conversion itself uses.
 #[test]
 fn book_lantern_conversion_is_the_mirror_of_the_books_own_frames() {
     let Some(dir) = book_assets("book_lantern_conversion_is_the_mirror_of_the_books_own_frames") else { return };
@@ -178,25 +182,43 @@ fn book_lantern_conversion_is_the_mirror_of_the_books_own_frames() {
         let raw = parse_tkm(&std::fs::read(dir.join(name)).unwrap(), p()).unwrap();
         let (meshes, _, _) = build_meshes(&raw, name);
         let part = &raw.parts[0];
-        // The book's computation, in its own world and winding.
         let pos: Vec<Vec3> = part.vertices.iter().map(|v| v.position).collect();
-        let uv: Vec<Vec2> = part.vertices.iter().map(|v| v.uv).collect();
         let tris: Vec<[u32; 3]> = part.triangles.iter().flatten().copied().collect();
-        let (book, book_fb) = tangents::rebuild(&pos, &uv, &[], &tris, !raw.flat_shading);
+        let (mut tsum, mut bsum) = (vec![Vec3::ZERO; pos.len()], vec![Vec3::ZERO; pos.len()]);
+        for t in &tris {
+            let [a, b, c] = t.map(|i| i as usize);
+            let (e1, e2) = (pos[b] - pos[a], pos[c] - pos[a]);
+            let [ua, ub, uc] = [a, b, c].map(|i| part.vertices[i].uv);
+            let (d1, d2) = (ub - ua, uc - ua);
+            let det = d1.x * d2.y - d2.x * d1.y;
+            if det == 0.0 {
+                continue;
+            }
+            let tangent = ((e1 * d2.y - e2 * d1.y) / det).normalize_or_zero();
+            let binormal = ((e2 * d1.x - e1 * d2.x) / det).normalize_or_zero();
+            for i in [a, b, c] {
+                tsum[i] += tangent;
+                bsum[i] += binormal;
+            }
+        }
         let mesh = &meshes[0];
-        // Every vertex is the mirror of the book's, except where the UVs are degenerate
-        // and both sides made up a frame: those follow kagami's handedness instead.
+        let mirror = |v: Vec3| model_to_world(v.normalize());
         let mut made_up = 0;
-        for (i, (v, b)) in mesh.vertices.iter().zip(&book).enumerate() {
-            assert_eq!(v.position, model_to_world(pos[i]));
-            assert!(close(v.normal, model_to_world(b.normal)), "{name} vertex {i}");
-            if !(close(v.tangent, model_to_world(b.tangent)) && close(v.binormal, model_to_world(b.binormal))) {
+        for (i, v) in mesh.vertices.iter().enumerate() {
+            assert_eq!(v.position, model_to_world(part.vertices[i].position));
+            let usable = |s: Vec3| s.length() > 1e-6 && s.normalize().cross(v.normal).length_squared() > 1e-12;
+            if usable(tsum[i]) && usable(bsum[i]) {
+                assert!(close(v.tangent, mirror(tsum[i])), "{name} vertex {i}: tangent {:?}, book {:?}", v.tangent, mirror(tsum[i]));
+                assert!(close(v.binormal, mirror(bsum[i])), "{name} vertex {i}: binormal {:?}, book {:?}", v.binormal, mirror(bsum[i]));
+            } else {
+                // Degenerate UVs: the book has no frame here; kagami makes one up with
+                // its own handedness.
                 assert!(close(v.tangent.cross(v.binormal), -v.normal), "{name} vertex {i}: {v:?}");
                 made_up += 1;
             }
         }
-        eprintln!("{name}: {made_up} vertices with made-up tangent frames (degenerate UVs)");
-        assert_eq!(made_up, book_fb.tangent_frames, "{name}");
+        eprintln!("{name}: {made_up} of {} vertices with made-up tangent frames (degenerate UVs)", mesh.vertices.len());
+        assert!(made_up * 100 < mesh.vertices.len(), "{name}: {made_up} made-up frames");
         // Winding reversed: (a, b, c) stored becomes (a, c, b).
         assert_eq!(&mesh.indices[..3], &[tris[0][0], tris[0][2], tris[0][1]]);
     }

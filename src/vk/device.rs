@@ -31,6 +31,18 @@ impl std::str::FromStr for DeviceChoice {
     }
 }
 
+/// As the user writes it on the command line (`auto`, `cpu`, `gpu`, an index).
+impl std::fmt::Display for DeviceChoice {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            DeviceChoice::Auto => f.write_str("auto"),
+            DeviceChoice::Cpu => f.write_str("cpu"),
+            DeviceChoice::Gpu => f.write_str("gpu"),
+            DeviceChoice::Index(i) => write!(f, "{i}"),
+        }
+    }
+}
+
 /// One physical device as listed by `kagami devices`.
 #[derive(Clone, Debug)]
 pub struct PhysicalDeviceSummary {
@@ -41,6 +53,9 @@ pub struct PhysicalDeviceSummary {
     pub driver: String,
     /// Why the device cannot be used, if it cannot.
     pub unsuitable: Option<String>,
+    /// Sample counts usable for colour and depth together (bit n: 2^n samples), as
+    /// `DeviceInfo::framebuffer_sample_counts`.
+    pub framebuffer_sample_counts: u32,
 }
 
 impl PhysicalDeviceSummary {
@@ -56,6 +71,10 @@ impl PhysicalDeviceSummary {
     pub fn api_string(&self) -> String {
         let v = self.api_version;
         format!("{}.{}.{}", vk::api_version_major(v), vk::api_version_minor(v), vk::api_version_patch(v))
+    }
+    /// The `--msaa` counts this device accepts, ascending.
+    pub fn sample_counts(&self) -> Vec<u32> {
+        (0..7).map(|b| 1u32 << b).filter(|&n| self.framebuffer_sample_counts & n != 0).collect()
     }
     fn auto_rank(&self) -> u32 {
         match self.kind {
@@ -125,7 +144,8 @@ fn summarize(instance: &Instance, index: usize, pd: vk::PhysicalDevice) -> Physi
         driver_props.driver_info_as_c_str().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default()
     );
     let unsuitable = check_suitable(instance, pd, props.api_version).err();
-    PhysicalDeviceSummary { index, name, kind: props.device_type, api_version: props.api_version, driver, unsuitable }
+    let framebuffer_sample_counts = (props.limits.framebuffer_color_sample_counts & props.limits.framebuffer_depth_sample_counts).as_raw();
+    PhysicalDeviceSummary { index, name, kind: props.device_type, api_version: props.api_version, driver, unsuitable, framebuffer_sample_counts }
 }
 
 /// Vulkan 1.3 with dynamic rendering and synchronization2, and a graphics+compute queue.
