@@ -28,7 +28,7 @@ fn bad_arguments_exit_2() {
     expect_failure(&["render", "--light", "dir=1,nan,0"], &[], 2, "must be finite");
     expect_failure(&["render", "--camera", "eye=1,2,3,target=1,2,3"], &[], 2, "must differ");
     expect_failure(&["render", "--shading", "phong"], &[], 2, "phong");
-    expect_failure(&["render", "--fov", "190"], &[], 2, "--fov 190");
+    expect_failure(&["render", "--fov", "190"], &[], 2, "'190' for '--fov");
     expect_failure(&["render", "--device", "banana"], &[], 2, "banana");
     expect_failure(&["frobnicate"], &[], 2, "frobnicate");
 }
@@ -73,4 +73,104 @@ fn devices_lists_lavapipe_and_the_auto_choice() {
     if std::env::var("KAGAMI_TEST_DEVICE").is_err() && !stdout.contains("discrete GPU") && !stdout.contains("integrated GPU") {
         assert!(pick.contains("llvmpipe"), "{pick}");
     }
+}
+
+/// No Vulkan driver at all: a check that passes here ran before any Vulkan work.
+const NO_DRIVER: [(&str, &str); 2] = [("VK_ICD_FILENAMES", "/nonexistent/icd.json"), ("VK_DRIVER_FILES", "/nonexistent/icd.json")];
+
+#[test]
+fn output_paths_are_checked_before_rendering() {
+    let dir = scratch("out-paths");
+    let jpg = dir.join("frame.jpg");
+    expect_failure(&["render", "--size", "8x8", "--out", jpg.to_str().unwrap()], &NO_DRIVER, 2, "not .jpg");
+    assert!(!jpg.exists(), "a file was left behind");
+    let bare = dir.join("frame");
+    expect_failure(&["render", "--size", "8x8", "--out", bare.to_str().unwrap()], &NO_DRIVER, 2, "has no extension");
+    let folder = format!("{}/", dir.display());
+    expect_failure(&["render", "--size", "8x8", "--out", &folder], &NO_DRIVER, 2, "is a folder");
+    expect_failure(&["render", "--size", "8x8", "--out", dir.to_str().unwrap()], &NO_DRIVER, 2, "is a folder");
+    let exr = dir.join("frame.png");
+    expect_failure(&["render", "--size", "8x8", "--exr", exr.to_str().unwrap(), "--out", dir.join("f.png").to_str().unwrap()], &NO_DRIVER, 2, "--exr");
+    expect_failure(&["render", "--size", "8x8", "--out", "/nonexistent-dir/frame.png"], &NO_DRIVER, 1, "/nonexistent-dir");
+    assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 0, "nothing may be written");
+}
+
+#[test]
+fn every_numeric_flag_has_one_range_rule() {
+    for (args, needle) in [
+        (vec!["render", "--metallic", "2"], "in [0, 1]"),
+        (vec!["render", "--smoothness=-1"], "in [0, 1]"),
+        (vec!["render", "--albedo=-1"], "in [0, 1]"),
+        (vec!["render", "--albedo", "0.5,1.5,0"], "in [0, 1]"),
+        (vec!["render", "--light", "dir=0,0,-1,color=-1"], "at least 0"),
+        (vec!["render", "--metallic", "nan"], "finite"),
+        (vec!["render", "--ambient", "nan"], "finite"),
+        (vec!["render", "--ambient=-0.5"], "at least 0"),
+        (vec!["render", "--fov", "0"], "(0, 180)"),
+        (vec!["furnace", "--albedo", "nan"], "finite"),
+        (vec!["furnace", "--smoothness", "1.5"], "in [0, 1]"),
+        (vec!["render", "--orbit", "0,200,3"], "orbit phi"),
+        (vec!["render", "--orbit", "0,90,0"], "radius"),
+    ] {
+        expect_failure(&args, &NO_DRIVER, 2, needle);
+    }
+}
+
+#[test]
+fn flags_a_command_would_ignore_are_refused() {
+    let mut lights = vec!["render", "--size", "8x8"];
+    for _ in 0..65 {
+        lights.extend(["--light", "dir=0,-1,0"]);
+    }
+    expect_failure(&lights, &NO_DRIVER, 2, "65 --light flags: kagami draws at most 64");
+    for flag in [vec!["--out", "x.png"], vec!["--exr", "x.exr"], vec!["--stats"], vec!["-q"]] {
+        let mut args = vec!["bench", "--size", "8x8"];
+        args.extend(flag.iter().copied());
+        expect_failure(&args, &NO_DRIVER, 2, "belong(s) to `kagami render`");
+    }
+    expect_failure(&["view", "--frames", "0"], &NO_DRIVER, 2, "--frames");
+}
+
+#[test]
+fn a_camera_without_an_image_orientation_is_refused() {
+    expect_failure(&["render", "--camera", "eye=0,0,3,target=0,0,0,up=0,0,1"], &NO_DRIVER, 2, "parallel to the view direction");
+    expect_failure(&["render", "--camera", "eye=0,0,3,target=0,0,0,up=0,0,0"], &NO_DRIVER, 2, "up vector is zero");
+    expect_failure(&["render", "sphere", "--orbit", "0,0,3"], &NO_DRIVER, 2, "parallel to the view direction");
+}
+
+#[test]
+fn a_huge_frame_says_how_much_memory_it_needs_first() {
+    // 16384x16384 with the f16 target: 8 + 4 + 28 bytes per pixel = 10.7 GB; the note
+    // comes before the device is looked for.
+    expect_failure(&["render", "--size", "16384x16384"], &NO_DRIVER, 1, "needs about 10.7 GB");
+}
+
+#[test]
+fn a_folder_is_not_a_model_format() {
+    let dir = scratch("model-folder");
+    expect_failure(&["render", dir.to_str().unwrap()], &NO_DRIVER, 2, "is a folder, not a model file");
+}
+
+#[test]
+fn an_msaa_count_the_device_lacks_is_bad_input() {
+    // lavapipe supports 1 and 4 samples; on another device pick a count it lacks.
+    let devices = String::from_utf8_lossy(&run(&["devices"]).stdout).to_string();
+    if !devices.lines().any(|l| l.starts_with("--device auto picks") && l.contains("llvmpipe")) || std::env::var("KAGAMI_TEST_DEVICE").is_ok() {
+        kagami::testdata::skip("an_msaa_count_the_device_lacks_is_bad_input", "auto does not pick lavapipe here");
+        return;
+    }
+    expect_failure(&["render", "--size", "8x8", "--msaa", "2", "--out", scratch("msaa2").join("f.png").to_str().unwrap()], &[], 2, "supports 1, 4 samples");
+}
+
+#[test]
+fn render_says_what_it_wrote_in_one_line_unless_quiet() {
+    let dir = scratch("one-line");
+    let png = dir.join("f.png");
+    let out = run_ok(&["render", "sphere", "--size", "16x8", "--shading", "lambert", "--out", png.to_str().unwrap()]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let lines: Vec<&str> = stdout.lines().collect();
+    assert_eq!(lines.len(), 1, "{stdout}");
+    assert!(lines[0].starts_with(&format!("wrote {} 16x8, lambert, ", png.display())) && lines[0].ends_with(" ms"), "{stdout}");
+    let out = run_ok(&["render", "sphere", "--size", "16x8", "--out", png.to_str().unwrap(), "-q"]);
+    assert!(out.stdout.is_empty() && out.stderr.is_empty(), "-q printed something");
 }

@@ -1,6 +1,7 @@
 //! Stiff and extreme cases through full renders: every model, back-lit and grazing
-//! configurations (the sphere's silhouette is grazing everywhere), material values at and
-//! outside [0,1], albedo 0 and 1, light intensities from 1e-6 to 1e6. No NaN or Inf may
+//! configurations (the sphere's silhouette is grazing everywhere), material values at the
+//! ends of [0,1] (values outside it are refused by the command line's range rule;
+//! `kagami probe` feeds them to the BRDF on the GPU), albedo 0 and 1, light intensities from 1e-6 to 1e6. No NaN or Inf may
 //! reach the frame, and every pixel stays under the bound the mirror gives.
 
 mod common;
@@ -87,7 +88,7 @@ fn extreme_renders(name: &str, precision: &str, margin: f64, abs_per_intensity: 
     // oblique (every N·L from 1 to below 0 on one frame). Intensity 1 is covered by the
     // analytic tests.
     let lights = [DVec3::new(0.0, 0.0, 1.0), DVec3::new(0.3, -0.2, -1.0)];
-    let materials = [(0.0, 0.0, 0.0), (1.0, 1.0, 1.0), (1.0, -0.5, 1.5), (0.5, 1.5, -0.5)];
+    let materials = [(0.0, 0.0, 0.0), (1.0, 1.0, 1.0), (1.0, 0.0, 1.0), (0.5, 1.0, 0.0)];
     let mut renders = 0;
     for model in ShadingModel::ALL {
         for (li, light) in lights.iter().enumerate() {

@@ -100,9 +100,9 @@ pub struct RenderArgs {
     /// Frame size [default: 1280x720, the book's].
     #[arg(long, value_parser = parse_size)]
     pub size: Option<(u32, u32)>,
-    /// The PNG to write.
-    #[arg(long, default_value = "frame.png")]
-    pub out: PathBuf,
+    /// The PNG to write [default: frame.png].
+    #[arg(long)]
+    pub out: Option<PathBuf>,
     /// Also write the linear frame as a 32-bit float EXR.
     #[arg(long)]
     pub exr: Option<PathBuf>,
@@ -115,30 +115,41 @@ pub struct RenderArgs {
     /// Replace the scene's lights (repeatable): dir=x,y,z,color=r,g,b (direction from the light into the scene).
     #[arg(long = "light", value_parser = parse_light)]
     pub lights: Vec<crate::scene::DirectionalLight>,
-    /// Ambient light r,g,b (or one grey value).
+    /// Ambient light r,g,b (or one grey value), each at least 0.
     #[arg(long, value_parser = parse_rgb)]
     pub ambient: Option<Vec3>,
-    /// Override every material's albedo with r,g,b (or one grey value).
-    #[arg(long, value_parser = parse_rgb)]
+    /// Override every material's albedo with r,g,b (or one grey value), each in [0, 1].
+    #[arg(long, value_parser = parse_albedo)]
     pub albedo: Option<Vec3>,
-    /// Override every material's metallic value.
-    #[arg(long)]
+    /// Override every material's metallic value (0 to 1).
+    #[arg(long, value_parser = parse_unit)]
     pub metallic: Option<f32>,
-    /// Override every material's smoothness value.
-    #[arg(long)]
+    /// Override every material's smoothness value (0 to 1).
+    #[arg(long, value_parser = parse_unit)]
     pub smoothness: Option<f32>,
     /// Camera: eye=x,y,z,target=x,y,z[,up=x,y,z].
     #[arg(long, value_parser = parse_camera)]
     pub camera: Option<CameraArg>,
-    /// Vertical field of view in degrees.
-    #[arg(long)]
+    /// Vertical field of view in degrees, in (0, 180).
+    #[arg(long, value_parser = parse_fov)]
     pub fov: Option<f32>,
+    /// Orbit camera (the Khronos render-fidelity convention): theta degrees about +Y from
+    /// +Z, phi degrees from +Y, radius from the target; replaces --camera's eye.
+    #[arg(long, value_name = "THETA,PHI,RADIUS", value_parser = parse_orbit)]
+    pub orbit: Option<Orbit>,
+    /// The point the camera looks at (with --orbit, the orbit's centre) [default: the
+    /// scene's target]. (The scenario files' `target`; `--target` is the colour target.)
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_point)]
+    pub look_at: Option<Vec3>,
     /// Use the glTF file's camera N instead of the automatic framing.
     #[arg(long)]
     pub camera_index: Option<usize>,
     /// Print the time of each phase and what was built and uploaded.
     #[arg(long)]
     pub stats: bool,
+    /// Print nothing on success (no "wrote ..." line).
+    #[arg(long, short = 'q')]
+    pub quiet: bool,
     /// Build only the all-features pipeline (every map sampled, the light loop over
     /// LightCb.numLights) instead of one specialized to each material and the light count.
     #[arg(long)]
@@ -219,12 +230,14 @@ pub struct FurnaceArgs {
     /// One model (default: all four).
     #[arg(long, value_parser = parse_shading)]
     pub shading: Option<ShadingModel>,
-    #[arg(long, default_value_t = 0.5)]
+    /// Smoothness, 0 to 1.
+    #[arg(long, default_value_t = 0.5, value_parser = parse_unit_f64)]
     pub smoothness: f64,
-    #[arg(long, default_value_t = 0.0)]
+    /// Metallic, 0 to 1.
+    #[arg(long, default_value_t = 0.0, value_parser = parse_unit_f64)]
     pub metallic: f64,
-    /// Grey albedo.
-    #[arg(long, default_value_t = 1.0)]
+    /// Grey albedo, 0 to 1.
+    #[arg(long, default_value_t = 1.0, value_parser = parse_unit_f64)]
     pub albedo: f64,
     /// Quadrature nodes THETAxPHI (Gauss-Legendre in cos theta x midpoint in phi); the
     /// GPU renders one light per node.
@@ -312,12 +325,86 @@ fn parse_numbers(s: &str, what: &str) -> Result<Vec<f32>, String> {
         .collect()
 }
 
-pub fn parse_rgb(s: &str) -> Result<Vec3, String> {
-    match parse_numbers(s, "colour")?.as_slice() {
+/// The one rule for every numeric flag: a number, finite, and inside the flag's range
+/// (`hi` may be infinite: no upper bound). Every message names the range.
+pub fn number_in(s: &str, what: &str, lo: f64, hi: f64) -> Result<f64, String> {
+    let v: f64 = s.trim().parse().map_err(|_| format!("{what}: '{s}' is not a number"))?;
+    if !v.is_finite() {
+        return Err(format!("{what} must be finite, not {s}"));
+    }
+    if v < lo || v > hi {
+        let range = if hi.is_infinite() { format!("at least {lo}") } else { format!("in [{lo}, {hi}]") };
+        return Err(format!("{what} {v} is outside its range: it must be {range}"));
+    }
+    Ok(v)
+}
+
+fn parse_unit(s: &str) -> Result<f32, String> {
+    number_in(s, "value", 0.0, 1.0).map(|v| v as f32)
+}
+
+fn parse_unit_f64(s: &str) -> Result<f64, String> {
+    number_in(s, "value", 0.0, 1.0)
+}
+
+fn parse_fov(s: &str) -> Result<f32, String> {
+    let v = number_in(s, "field of view", 0.0, 180.0)?;
+    if v == 0.0 || v == 180.0 {
+        return Err(format!("field of view {v} is outside (0, 180) degrees"));
+    }
+    Ok(v as f32)
+}
+
+/// Three numbers, each by `number_in`; one number means grey.
+fn rgb_in(s: &str, what: &str, lo: f64, hi: f64) -> Result<Vec3, String> {
+    let v: Vec<f32> = s.split(',').map(|t| number_in(t, what, lo, hi).map(|v| v as f32)).collect::<Result<_, _>>()?;
+    match v.as_slice() {
         [g] => Ok(Vec3::splat(*g)),
         [r, g, b] => Ok(Vec3::new(*r, *g, *b)),
         _ => Err(format!("'{s}' is not r,g,b or a single grey value")),
     }
+}
+
+/// A light or ambient colour: radiance scale, at least 0 in each channel.
+pub fn parse_rgb(s: &str) -> Result<Vec3, String> {
+    rgb_in(s, "colour", 0.0, f64::INFINITY)
+}
+
+/// A reflectance: each channel in [0, 1].
+fn parse_albedo(s: &str) -> Result<Vec3, String> {
+    rgb_in(s, "albedo", 0.0, 1.0)
+}
+
+fn parse_point(s: &str) -> Result<Vec3, String> {
+    parse_vec3(s, "point")
+}
+
+/// `--orbit theta,phi,radius`, degrees and scene units.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Orbit {
+    pub theta_deg: f32,
+    pub phi_deg: f32,
+    pub radius: f32,
+}
+
+impl Orbit {
+    /// The eye position about `target`: theta about +Y from +Z, phi from +Y.
+    pub fn eye(&self, target: Vec3) -> Vec3 {
+        let (t, p) = (self.theta_deg.to_radians(), self.phi_deg.to_radians());
+        target + self.radius * Vec3::new(p.sin() * t.sin(), p.cos(), p.sin() * t.cos())
+    }
+}
+
+fn parse_orbit(s: &str) -> Result<Orbit, String> {
+    let v: Vec<&str> = s.split(',').collect();
+    let [t, p, r] = v.as_slice() else { return Err(format!("'{s}' is not theta,phi,radius")) };
+    let theta = number_in(t, "orbit theta", -360.0, 360.0)? as f32;
+    let phi = number_in(p, "orbit phi", 0.0, 180.0)? as f32;
+    let radius = number_in(r, "orbit radius", 0.0, f64::INFINITY)? as f32;
+    if radius == 0.0 {
+        return Err("orbit radius must be above 0".into());
+    }
+    Ok(Orbit { theta_deg: theta, phi_deg: phi, radius })
 }
 
 fn parse_vec3(s: &str, what: &str) -> Result<Vec3, String> {

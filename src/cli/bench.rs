@@ -11,8 +11,9 @@ use std::time::Instant;
 
 #[derive(Args, Debug, Clone)]
 pub struct BenchArgs {
-    /// The scene and frame, as for `kagami render` (--out, --exr and --stats write
-    /// nothing here; --exr still selects the f32 target, as --target does).
+    /// The scene and frame, as for `kagami render` (its output flags --out, --exr,
+    /// --stats and -q are refused: bench writes no image; --target f32 selects the
+    /// f32 target).
     #[command(flatten)]
     pub render: RenderArgs,
     /// Measured frames.
@@ -80,7 +81,24 @@ struct StartupMs {
     total: f64,
 }
 
+/// `render`'s output flags, which `bench` would otherwise accept and ignore.
+fn refuse_output_flags(r: &RenderArgs) -> Result<(), Failure> {
+    let given: Vec<&str> = [("--out", r.out.is_some()), ("--exr", r.exr.is_some()), ("--stats", r.stats), ("-q/--quiet", r.quiet)]
+        .into_iter()
+        .filter_map(|(f, on)| on.then_some(f))
+        .collect();
+    if given.is_empty() {
+        Ok(())
+    } else {
+        Err(Failure::bad_input(format!(
+            "bench writes no image and prints its own timings: {} belong(s) to `kagami render` (for the f32 target use --target f32)",
+            given.join(", ")
+        )))
+    }
+}
+
 pub fn run(args: &BenchArgs) -> Result<(), Failure> {
+    refuse_output_flags(&args.render)?;
     let t_start = Instant::now();
     let Resolved { mut scene, settings } = resolve(&args.render)?;
     let name = args.render.scene.clone().unwrap_or_else(|| "spheres".into());
@@ -90,6 +108,7 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
     let scene_ms = ms(t_start, Instant::now());
     let cfg = BenchConfig { warmup: args.warmup, frames: args.frames };
     with_context(&args.render.device, |ctx| {
+        super::render::check_device(ctx, &settings)?;
         let result = bench::run(ctx, &scene, &settings, cfg)?;
         let total = ms(t_start, result.first_frame_end.unwrap_or_else(Instant::now));
         let startup = StartupMs { scene: scene_ms, phases: result.startup, total };

@@ -2,7 +2,7 @@
 
 use super::args::{ConvertArgs, DevicesArgs, InspectArgs, RenderArgs};
 use super::{with_context, Failure};
-use crate::render::{self, ColorMode, FrameSettings, RenderPath};
+use crate::render::{self, gpu::MAX_LIGHTS, ColorMode, FrameSettings, RenderPath};
 use crate::scene::{self, Scene, Texture, TextureUsage};
 use crate::vk::ColorFormat;
 use std::sync::Arc;
@@ -15,17 +15,24 @@ pub fn print_warnings(warnings: &[String]) {
     }
 }
 
-/// A built-in scene by name, else a model file, with the file's camera `camera_index`.
-pub fn load_scene_with_camera(name: &str, camera_index: Option<usize>) -> Result<Scene, Failure> {
-    if scene::builtin::NAMES.contains(&name) || std::path::Path::new(name).extension().is_none() {
+/// A scene by name: a built-in scene (`spheres`, `sphere`), else a model file, with the
+/// file's camera `camera_index` when given. The loader's warnings are returned, not
+/// printed, so that a caller loading a file twice (`view`) can print them once.
+/// Used by `render`, `bench`, `golden`, `batch`, `report` and `view`.
+pub fn load_scene(name: &str, camera_index: Option<usize>) -> Result<(Scene, Vec<String>), Failure> {
+    let path = std::path::Path::new(name);
+    let builtin = scene::builtin::NAMES.contains(&name) || (path.extension().is_none() && !path.exists());
+    if builtin {
         if camera_index.is_some() {
             return Err(Failure::bad_input(format!("--camera-index: '{name}' is not a glTF file")));
         }
-        return load_scene(name);
+        // An unknown name without an extension: the error names the built-in scenes.
+        return Ok((scene::builtin::by_name(name)?, Vec::new()));
     }
-    let path = std::path::Path::new(name);
+    if path.is_dir() {
+        return Err(Failure::bad_input(format!("{name} is a folder, not a model file (kagami reads .tkm, .gltf and .glb)")));
+    }
     let loaded = scene::load::load_model(path)?;
-    print_warnings(&loaded.warnings);
     let mut scene = loaded.scene;
     if let Some(i) = camera_index {
         let cam = loaded.cameras.get(i).ok_or_else(|| {
@@ -33,22 +40,29 @@ pub fn load_scene_with_camera(name: &str, camera_index: Option<usize>) -> Result
         })?;
         scene.camera = *cam;
     }
-    Ok(scene)
+    Ok((scene, loaded.warnings))
 }
 
-/// A built-in scene by name, else a model file.
-pub fn load_scene(name: &str) -> Result<Scene, Failure> {
-    if scene::builtin::NAMES.contains(&name) {
-        return Ok(scene::builtin::by_name(name)?);
+/// `load_scene` with the preset applied (its note printed), as `render` and `view`
+/// start from.
+pub fn load_with_preset(name: &str, camera_index: Option<usize>, preset: Option<scene::presets::Preset>) -> Result<(Scene, Vec<String>), Failure> {
+    let (mut scene, warnings) = load_scene(name, camera_index)?;
+    if let Some(p) = preset {
+        if let Some(note) = p.apply(&mut scene) {
+            eprintln!("kagami: note: {note}");
+        }
     }
-    let path = std::path::Path::new(name);
-    if path.extension().is_none() && !path.exists() {
-        // Neither a built-in name nor a file: say both.
-        return Ok(scene::builtin::by_name(name)?);
+    Ok((scene, warnings))
+}
+
+/// The colour handling a frame gets when `--color` is not given: the book's models and
+/// presets are shown as the samples did (UNORM, no tonemap), `standard` in linear colour.
+pub fn default_color(preset: bool, shading: crate::brdf::ShadingModel) -> ColorMode {
+    match (preset, shading) {
+        (true, _) => ColorMode::Book,
+        (false, crate::brdf::ShadingModel::Standard) => ColorMode::Linear,
+        (false, _) => ColorMode::Book,
     }
-    let loaded = scene::load::load_model(path)?;
-    print_warnings(&loaded.warnings);
-    Ok(loaded.scene)
 }
 
 /// What the render arguments resolve to, presets and defaults applied.
@@ -62,11 +76,7 @@ pub struct Resolved {
 pub fn resolve(args: &RenderArgs) -> Result<Resolved, Failure> {
     let scene = build_scene(args)?;
     let shading = args.shading.or(args.preset.map(|p| p.shading())).unwrap_or(crate::brdf::ShadingModel::Standard);
-    let color = args.color.unwrap_or(match (args.preset, shading) {
-        (Some(_), _) => ColorMode::Book,
-        (None, crate::brdf::ShadingModel::Standard) => ColorMode::Linear,
-        (None, _) => ColorMode::Book,
-    });
+    let color = args.color.unwrap_or(default_color(args.preset.is_some(), shading));
     let (width, height) = args.size.unwrap_or(scene::presets::BOOK_SIZE);
     let target = args.target.unwrap_or(if args.exr.is_some() { ColorFormat::Rgba32f } else { ColorFormat::Rgba16f });
     let samples = args.msaa.unwrap_or(1);
@@ -81,11 +91,10 @@ pub fn resolve(args: &RenderArgs) -> Result<Resolved, Failure> {
 /// Builds the scene that `args` describe, preset and overrides applied.
 pub fn build_scene(args: &RenderArgs) -> Result<Scene, Failure> {
     let name = args.scene.as_deref().unwrap_or("spheres");
-    let mut scene = load_scene_with_camera(name, args.camera_index)?;
-    if let Some(p) = args.preset {
-        if let Some(note) = p.apply(&mut scene) {
-            eprintln!("kagami: note: {note}");
-        }
+    let (mut scene, warnings) = load_with_preset(name, args.camera_index, args.preset)?;
+    print_warnings(&warnings);
+    if args.lights.len() > MAX_LIGHTS {
+        return Err(Failure::bad_input(format!("{} --light flags: kagami draws at most {MAX_LIGHTS} lights", args.lights.len())));
     }
     if !args.lights.is_empty() {
         scene.lights = args.lights.clone();
@@ -100,13 +109,24 @@ pub fn build_scene(args: &RenderArgs) -> Result<Scene, Failure> {
             scene.camera.up = up;
         }
     }
+    if let Some(t) = args.look_at {
+        // The eye keeps its offset from the target unless an orbit places it.
+        scene.camera.eye += t - scene.camera.target;
+        scene.camera.target = t;
+    }
+    if let Some(o) = args.orbit {
+        scene.camera.eye = o.eye(scene.camera.target);
+        // Depth range: the scene's bounding sphere seen from the orbit's distance.
+        let size = scene::load::bounds(&scene).map_or(1.0, |(lo, hi)| (hi - lo).length() * 0.5);
+        let distance = (scene.camera.target - scene.camera.eye).length();
+        scene.camera.near = (distance - size * 2.0).max(distance * 1e-3);
+        scene.camera.far = distance + size * 2.0;
+    }
+    check_up(&scene.camera)?;
     if let Some(k) = args.tessellation {
         retessellate(&mut scene, name, k)?;
     }
     if let Some(f) = args.fov {
-        if !(f > 0.0 && f < 180.0) {
-            return Err(Failure::bad_input(format!("--fov {f} is outside (0, 180) degrees")));
-        }
         scene.camera.fov_y_deg = f;
     }
     if args.albedo.is_some() || args.metallic.is_some() || args.smoothness.is_some() {
@@ -128,6 +148,25 @@ pub fn build_scene(args: &RenderArgs) -> Result<Scene, Failure> {
     Ok(scene)
 }
 
+/// A camera whose up vector is zero or parallel to its view direction has no image
+/// orientation (the view matrix is NaN: a black frame): refuse it.
+fn check_up(c: &scene::Camera) -> Result<(), Failure> {
+    let view = (c.target - c.eye).normalize_or_zero();
+    let up = c.up.normalize_or_zero();
+    if up == glam::Vec3::ZERO {
+        return Err(Failure::bad_input("camera up vector is zero: give up=x,y,z, e.g. up=0,1,0"));
+    }
+    // sin of the angle between them; below 1e-3 (0.06°) the image's roll is noise.
+    if view.cross(up).length() < 1e-3 {
+        return Err(Failure::bad_input(format!(
+            "camera up {:?} is parallel to the view direction {:?}: give another up=x,y,z (an orbit with phi 0 or 180 looks straight along +-Y: use phi in (0, 180))",
+            c.up.to_array(),
+            view.to_array()
+        )));
+    }
+    Ok(())
+}
+
 /// Swaps the spheres of a built-in scene for ones with `k` segments and `k / 2` rings.
 fn retessellate(scene: &mut Scene, name: &str, k: u32) -> Result<(), Failure> {
     let rings = k / 2;
@@ -140,15 +179,100 @@ fn retessellate(scene: &mut Scene, name: &str, k: u32) -> Result<(), Failure> {
     Ok(())
 }
 
+/// The PNG `render` writes: `--out`, else frame.png.
+pub const DEFAULT_OUT: &str = "frame.png";
+
+/// Checks an output path before any rendering: a file name (not a folder) whose
+/// extension is `ext` (the only format written there), in a folder that exists.
+/// A wrong name or format is bad input (2); a missing folder an unwritable output (1).
+pub fn check_output_path(path: &std::path::Path, ext: &str, flag: &str) -> Result<(), Failure> {
+    let shown = path.display();
+    let format = ext.to_ascii_uppercase();
+    if path.as_os_str().to_string_lossy().ends_with('/') || path.is_dir() {
+        return Err(Failure::bad_input(format!("{flag} {shown} is a folder: give a file name ending in .{ext}")));
+    }
+    match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase) {
+        Some(e) if e == ext => {}
+        Some(e) => {
+            let hint = if ext == "png" { " (and EXR with --exr PATH)" } else { "" };
+            return Err(Failure::bad_input(format!("{flag} {shown}: kagami writes {format} here, not .{e}: use a name ending in .{ext}{hint}")));
+        }
+        None => return Err(Failure::bad_input(format!("{flag} {shown} has no extension: use a name ending in .{ext} ({format})"))),
+    }
+    let parent = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
+    if !parent.is_dir() {
+        return Err(Failure::other(format!("{flag} {shown}: the folder {} does not exist", parent.display())));
+    }
+    Ok(())
+}
+
+/// Memory a frame of `settings` needs, in bytes, device and host together: the colour
+/// target (and its multisampled twin), depth, the G-buffer on the compute path, the
+/// readback buffer, the host's f32 copy and the 8-bit PNG rows.
+pub fn frame_memory_bytes(settings: &FrameSettings) -> u64 {
+    let pixels = settings.width as u64 * settings.height as u64;
+    let texel = match settings.target {
+        ColorFormat::Rgba16f => 8,
+        ColorFormat::Rgba32f => 16,
+    };
+    let samples = settings.samples as u64;
+    let msaa_colour = if samples > 1 { texel * samples } else { 0 };
+    let gbuffer = if settings.path == RenderPath::Compute { render::compute::GBUFFER_BYTES_PER_PIXEL as u64 } else { 0 };
+    let depth = 4 * samples;
+    let host = texel + 16 + 4;
+    pixels * (texel + msaa_colour + depth + gbuffer + host)
+}
+
+/// Above this, `render` says how much memory the frame needs before starting (1 GiB).
+pub const MEMORY_NOTE_BYTES: u64 = 1 << 30;
+
+/// The note printed before a frame that needs more than MEMORY_NOTE_BYTES.
+pub fn memory_note(settings: &FrameSettings) -> Option<String> {
+    let bytes = frame_memory_bytes(settings);
+    (bytes > MEMORY_NOTE_BYTES).then(|| {
+        format!(
+            "a {}x{} frame needs about {:.1} GB of memory (device and host); on a CPU driver this takes tens of seconds",
+            settings.width,
+            settings.height,
+            bytes as f64 / 1e9
+        )
+    })
+}
+
+/// Refuses settings the device cannot draw, before any pipeline is built: an MSAA count
+/// it lacks is bad input (the message lists what it has).
+pub fn check_device(ctx: &render::Context, settings: &FrameSettings) -> Result<(), Failure> {
+    let info = &ctx.device.info;
+    if !info.supports_samples(settings.samples) {
+        let counts: Vec<String> = info.sample_counts().iter().map(u32::to_string).collect();
+        return Err(Failure::bad_input(format!(
+            "--msaa {}: {} supports {} samples per pixel for colour and depth together (see `kagami devices`)",
+            settings.samples,
+            info.name,
+            counts.join(", ")
+        )));
+    }
+    Ok(())
+}
+
 pub fn run(args: &RenderArgs) -> Result<(), Failure> {
     let t_start = Instant::now();
+    let out = args.out.clone().unwrap_or_else(|| DEFAULT_OUT.into());
+    check_output_path(&out, "png", "--out")?;
+    if let Some(exr) = &args.exr {
+        check_output_path(exr, "exr", "--exr")?;
+    }
     let Resolved { scene, settings } = resolve(args)?;
+    if let Some(note) = memory_note(&settings) {
+        eprintln!("kagami: note: {note}");
+    }
     let (color, target) = (settings.color, settings.target);
     with_context(&args.device, |ctx| {
+        check_device(ctx, &settings)?;
         let (frame, stats) = render::render_offscreen(ctx, &scene, &settings)?;
         print_warnings(&stats.upload.warnings);
         let t_encode = Instant::now();
-        crate::output::write_png(&args.out, &frame, color)?;
+        crate::output::write_png(&out, &frame, color)?;
         if let Some(exr) = &args.exr {
             crate::output::write_exr(exr, &frame)?;
         }
@@ -177,6 +301,18 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
             }
             println!("encode:    {encode_ms:8.2} ms");
             println!("total:     {:8.2} ms", render::ms(t_start, Instant::now()));
+        }
+        if !args.quiet {
+            let exr = args.exr.as_ref().map(|p| format!(" and {}", p.display())).unwrap_or_default();
+            println!(
+                "wrote {}{exr} {}x{}, {}, {}, {:.0} ms",
+                out.display(),
+                settings.width,
+                settings.height,
+                settings.shading.name(),
+                ctx.device.info.name,
+                render::ms(t_start, Instant::now())
+            );
         }
         Ok(())
     })

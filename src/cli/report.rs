@@ -70,7 +70,12 @@ impl report::Progress for Bar {
 
 pub fn run(args: &ReportArgs) -> Result<(), Failure> {
     let names = if args.scenes.is_empty() { vec!["spheres".to_string()] } else { args.scenes.clone() };
-    let scenes = names.iter().map(|n| Ok((n.clone(), load_scene(n)?))).collect::<Result<Vec<_>, Failure>>()?;
+    let load = |n: &String| -> Result<(String, crate::scene::Scene), Failure> {
+        let (scene, warnings) = load_scene(n, None)?;
+        super::render::print_warnings(&warnings);
+        Ok((n.clone(), scene))
+    };
+    let scenes = names.iter().map(load).collect::<Result<Vec<_>, Failure>>()?;
     let (width, height) = args.size;
     let cfg = ReportConfig { width, height, bench: BenchConfig { warmup: args.warmup, frames: args.frames }, target: args.target, images: None };
     let mut cfg = cfg;

@@ -46,8 +46,8 @@ pub struct ViewArgs {
     /// it exists, else the source tree's glsl/.
     #[arg(long)]
     pub shader_dir: Option<PathBuf>,
-    /// Draw this many frames, then exit with status 0.
-    #[arg(long)]
+    /// Draw this many frames (at least 1), then exit with status 0.
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
     pub frames: Option<u64>,
     /// Write the last presented frame as PNG.
     #[arg(long)]
@@ -126,13 +126,12 @@ fn default_shader_dir() -> PathBuf {
 pub fn run(args: &ViewArgs) -> Result<(), Failure> {
     let models = if args.scenes.is_empty() { vec!["spheres".to_string()] } else { args.scenes.clone() };
     let preset = args.preset;
+    // The window loads a model again when it is switched to: each warning is printed once.
+    let printed = std::cell::RefCell::new(std::collections::HashSet::<String>::new());
     let load = move |name: &str| -> Result<crate::scene::Scene, Failure> {
-        let mut scene = super::render::load_scene(name)?;
-        if let Some(p) = preset {
-            if let Some(note) = p.apply(&mut scene) {
-                eprintln!("kagami: note: {note}");
-            }
-        }
+        let (scene, warnings) = super::render::load_with_preset(name, None, preset)?;
+        let fresh: Vec<String> = warnings.into_iter().filter(|w| printed.borrow_mut().insert(w.clone())).collect();
+        super::render::print_warnings(&fresh);
         Ok(scene)
     };
     // Load every model once up front, so that a bad name fails before a window opens.
