@@ -46,6 +46,10 @@ pub enum Command {
     /// fp32 reference (RMSE, max, FLIP) and of the shading arithmetic against the f64
     /// mirror; writes report.md, report.csv and report.png.
     Report(super::report::ReportArgs),
+    /// Render a suite of scenarios (a JSON file in the Khronos render-fidelity shape) in one
+    /// process and judge each against its golden by a tolerance preset; writes the frames,
+    /// report.md, report.html and JUnit XML. Exit 0 all passed, 4 some failed, 2 bad input.
+    Batch(super::batch::BatchArgs),
 }
 
 pub use super::view::ViewArgs;

@@ -1,6 +1,7 @@
 //! The command line: argument parsing, the offscreen job, device listing, goldens.
 
 pub mod args;
+pub mod batch;
 mod bench;
 pub mod furnace;
 pub mod golden;
@@ -85,6 +86,7 @@ pub fn main() -> ExitCode {
         Command::View(a) => view::run(&a),
         Command::Bench(a) => bench::run(&a),
         Command::Report(a) => report::run(&a),
+        Command::Batch(a) => batch::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

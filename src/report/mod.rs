@@ -2,6 +2,7 @@
 //! against the error of the frame (against an 8×8 supersampled fp32 reference) and of the
 //! shading arithmetic (against the f64 mirror, through the probe).
 
+pub mod compare;
 pub mod metrics;
 mod plot;
 pub mod write;

@@ -1,0 +1,537 @@
+//! `kagami batch SCENARIOS.json`: a regression suite in one process. The file has the
+//! shape of the Khronos glTF Render Fidelity configuration; each scenario becomes the
+//! argument vector `kagami render` parses (so every render flag works here), is rendered
+//! with one shared Vulkan context and pipeline cache, and is judged against its golden
+//! by a tolerance preset (report/compare.rs). Writes each frame (PNG, EXR), report.md,
+//! a self-contained report.html and, with --junit, JUnit XML.
+
+use super::args::{Cli, Command, DeviceArgs, RenderArgs};
+use super::render::{check_device, resolve, Resolved};
+use super::{with_context, Failure};
+use crate::render;
+use crate::report::compare::{self, Metrics, Tolerance};
+use clap::{Args, Parser};
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Exit status when some scenario failed its tolerance (0: all passed, 2: bad input).
+pub const EXIT_SOME_FAILED: u8 = 4;
+
+#[derive(Args, Debug, Clone)]
+pub struct BatchArgs {
+    /// The scenario file (`{"scenarios": [...]}`), or the name of one kagami ships:
+    /// builtin (the built-in scenes), book (the chapter's samples), gltf-samples.
+    pub scenarios: String,
+    /// Where the frames, difference images and reports go.
+    #[arg(long, default_value = "out/batch")]
+    pub out: PathBuf,
+    /// The golden PNGs, NAME.png [default: goldens/ beside the scenario file].
+    #[arg(long)]
+    pub goldens: Option<PathBuf>,
+    /// Write every scenario's frame as its golden and exit 0.
+    #[arg(long)]
+    pub update: bool,
+    /// Also write JUnit XML here (one testcase per scenario).
+    #[arg(long, value_name = "FILE")]
+    pub junit: Option<PathBuf>,
+    /// Only scenarios whose name contains this.
+    #[arg(long)]
+    pub filter: Option<String>,
+    #[command(flatten)]
+    pub device: DeviceArgs,
+}
+
+/// The scenario files kagami ships (assets/scenarios/), embedded so that `kagami batch
+/// builtin` works without the source tree. Relative model paths in them resolve against
+/// assets/scenarios/ of the checkout (the book's and the conformance models live in
+/// ../shared beside it).
+const SHIPPED: [(&str, &str); 3] = [
+    ("builtin", include_str!("../../assets/scenarios/builtin.json")),
+    ("book", include_str!("../../assets/scenarios/book.json")),
+    ("gltf-samples", include_str!("../../assets/scenarios/gltf-samples.json")),
+];
+
+#[derive(Deserialize, Debug, Clone, Copy)]
+#[serde(deny_unknown_fields)]
+struct Dimensions {
+    width: u32,
+    height: u32,
+}
+
+#[derive(Deserialize, Debug, Clone, Copy)]
+#[serde(deny_unknown_fields)]
+struct Point {
+    x: f32,
+    y: f32,
+    z: f32,
+}
+
+#[derive(Deserialize, Debug, Clone, Copy)]
+#[serde(deny_unknown_fields)]
+struct Orbit {
+    theta: f32,
+    phi: f32,
+    radius: f32,
+}
+
+#[derive(Deserialize, Debug, Clone)]
+#[serde(deny_unknown_fields)]
+struct Light {
+    direction: [f32; 3],
+    #[serde(default)]
+    color: Option<[f32; 3]>,
+}
+
+/// One scenario: the Khronos configuration's fields, then kagami's.
+#[derive(Deserialize, Debug, Clone)]
+#[serde(deny_unknown_fields, rename_all = "camelCase")]
+struct Scenario {
+    name: String,
+    model: String,
+    #[serde(default)]
+    lighting: Option<String>,
+    #[serde(default)]
+    dimensions: Option<Dimensions>,
+    #[serde(default)]
+    target: Option<Point>,
+    #[serde(default)]
+    orbit: Option<Orbit>,
+    #[serde(default, rename = "verticalFoV")]
+    vertical_fov: Option<f32>,
+    #[serde(default)]
+    render_skybox: Option<bool>,
+    // kagami's own fields.
+    #[serde(default)]
+    preset: Option<String>,
+    #[serde(default)]
+    shading: Option<String>,
+    #[serde(default)]
+    color: Option<String>,
+    #[serde(default)]
+    lights: Option<Vec<Light>>,
+    #[serde(default)]
+    precision: Option<String>,
+    #[serde(default)]
+    path: Option<String>,
+    #[serde(default)]
+    msaa: Option<u32>,
+    #[serde(default)]
+    tolerance: Option<serde_json::Value>,
+    /// Another scenario's golden to compare with (the compute path against the forward
+    /// pass); `--update` does not write it.
+    #[serde(default)]
+    golden: Option<String>,
+}
+
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+struct ScenarioFile {
+    /// The tolerance of every scenario that names none [default: renderdiff].
+    #[serde(default)]
+    tolerance: Option<serde_json::Value>,
+    scenarios: Vec<Scenario>,
+}
+
+/// Reads a scenario file (or a shipped one by name); returns it and the folder its
+/// relative paths resolve against.
+fn load(arg: &str) -> Result<(ScenarioFile, PathBuf, String), Failure> {
+    let path = Path::new(arg);
+    let (text, dir, shown) = if path.is_file() {
+        let text = std::fs::read_to_string(path).map_err(|e| Failure::bad_input(format!("{arg}: {e}")))?;
+        (text, path.parent().map(Path::to_path_buf).unwrap_or_default(), arg.to_string())
+    } else if let Some((_, text)) = SHIPPED.iter().find(|(n, _)| *n == arg) {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios");
+        let dir = if dir.is_dir() { dir } else { PathBuf::from("assets/scenarios") };
+        (text.to_string(), dir, format!("assets/scenarios/{arg}.json"))
+    } else {
+        let names: Vec<&str> = SHIPPED.iter().map(|(n, _)| *n).collect();
+        return Err(Failure::bad_input(format!("{arg}: no such scenario file (or shipped suite: {})", names.join(", "))));
+    };
+    let file: ScenarioFile = serde_json::from_str(&text).map_err(|e| Failure::bad_input(format!("{shown}: {e}")))?;
+    let mut seen = std::collections::HashSet::new();
+    for s in &file.scenarios {
+        if !seen.insert(s.name.as_str()) {
+            return Err(Failure::bad_input(format!("{shown}: two scenarios are named '{}'", s.name)));
+        }
+    }
+    Ok((file, dir, shown))
+}
+
+/// The `kagami render` arguments a scenario stands for (without the program name).
+fn to_argv(s: &Scenario, dir: &Path) -> Vec<String> {
+    let model = if crate::scene::builtin::NAMES.contains(&s.model.as_str()) || Path::new(&s.model).is_absolute() {
+        s.model.clone()
+    } else {
+        dir.join(&s.model).to_string_lossy().into_owned()
+    };
+    let mut a: Vec<String> = vec![model];
+    let mut flag = |f: &str, v: String| {
+        a.push(format!("--{f}"));
+        a.push(v);
+    };
+    if let Some(l) = &s.lighting {
+        let p = Path::new(l);
+        flag("env", if p.is_absolute() || l == "studio" || l == "none" { l.clone() } else { dir.join(p).to_string_lossy().into_owned() });
+    }
+    if let Some(d) = s.dimensions {
+        flag("size", format!("{}x{}", d.width, d.height));
+    }
+    if let Some(t) = s.target {
+        flag("look-at", format!("{},{},{}", t.x, t.y, t.z));
+    }
+    if let Some(o) = s.orbit {
+        flag("orbit", format!("{},{},{}", o.theta, o.phi, o.radius));
+    }
+    if let Some(f) = s.vertical_fov {
+        flag("fov", f.to_string());
+    }
+    if s.render_skybox == Some(true) {
+        flag("background", "env".into());
+    }
+    for (f, v) in [("preset", &s.preset), ("shading", &s.shading), ("color", &s.color), ("precision", &s.precision), ("path", &s.path)] {
+        if let Some(v) = v {
+            flag(f, v.clone());
+        }
+    }
+    if let Some(n) = s.msaa {
+        flag("msaa", n.to_string());
+    }
+    for l in s.lights.iter().flatten() {
+        let [x, y, z] = l.direction;
+        let [r, g, b] = l.color.unwrap_or([1.0; 3]);
+        flag("light", format!("dir={x},{y},{z},color={r},{g},{b}"));
+    }
+    a
+}
+
+/// Parses a scenario's argument vector as `kagami render` does.
+fn render_args(s: &Scenario, argv: &[String], shown: &str) -> Result<RenderArgs, Failure> {
+    let full = ["kagami", "render"].into_iter().map(String::from).chain(argv.iter().cloned());
+    match Cli::try_parse_from(full) {
+        Ok(Cli { command: Command::Render(a) }) => Ok(a),
+        Ok(_) => Err(Failure::bad_input(format!("{shown}: scenario '{}': not a render", s.name))),
+        Err(e) => {
+            let unknown = e.kind() == clap::error::ErrorKind::UnknownArgument;
+            for (field, used, flag) in [("lighting", s.lighting.is_some(), "--env"), ("renderSkybox", s.render_skybox == Some(true), "--background")] {
+                if used && unknown && e.to_string().contains(flag) {
+                    return Err(Failure::bad_input(format!(
+                        "{shown}: scenario '{}': field '{field}' needs `kagami render {flag}`, which this build does not have (image-based lighting)",
+                        s.name
+                    )));
+                }
+            }
+            let msg = e.to_string();
+            let first = msg.lines().next().unwrap_or("").trim_start_matches("error: ");
+            Err(Failure::bad_input(format!("{shown}: scenario '{}' (kagami render {}): {first}", s.name, argv.join(" "))))
+        }
+    }
+}
+
+/// One scenario's result, for the reports.
+struct Outcome {
+    name: String,
+    tolerance: Tolerance,
+    metrics: Option<Metrics>,
+    passed: bool,
+    /// The scenario could not be rendered (its model or settings were refused): bad input.
+    error: bool,
+    /// Why it failed without metrics (no golden, wrong size), or a note.
+    note: Option<String>,
+    seconds: f64,
+    files: Files,
+}
+
+#[derive(Default)]
+struct Files {
+    actual: Option<PathBuf>,
+    golden: Option<PathBuf>,
+    heat: Option<PathBuf>,
+    flip: Option<PathBuf>,
+}
+
+fn save(path: &Path, w: u32, h: u32, rgba: &[u8]) -> Result<(), Failure> {
+    image::save_buffer(path, rgba, w, h, image::ColorType::Rgba8).map_err(|e| Failure::other(format!("{}: {e}", path.display())))
+}
+
+/// The frame as the PNG shows it, alpha = coverage (0 where the background shows), so a
+/// golden written by `--update` carries the fidelity metric's domain.
+fn display_with_coverage(frame: &crate::vk::Readback, color: render::ColorMode) -> Vec<u8> {
+    let mut rgba = crate::output::display_rgba8(frame, color);
+    for (px, src) in rgba.chunks_exact_mut(4).zip(frame.rgba.chunks_exact(4)) {
+        px[3] = if src[3] > 0.0 { 255 } else { 0 };
+    }
+    rgba
+}
+
+pub fn run(args: &BatchArgs) -> Result<(), Failure> {
+    let t_start = Instant::now();
+    let (file, dir, shown) = load(&args.scenarios)?;
+    let default_tolerance = match &file.tolerance {
+        Some(v) => Tolerance::from_json(v).map_err(|e| Failure::bad_input(format!("{shown}: {e}")))?,
+        None => Tolerance::preset("renderdiff").map_err(Failure::bad_input)?,
+    };
+    let goldens = args.goldens.clone().unwrap_or_else(|| dir.join("goldens"));
+    // Every scenario is turned into render arguments and resolved before the device
+    // starts: a bad field fails the run with exit 2 before any frame.
+    let mut jobs = Vec::new();
+    for s in file.scenarios.iter().filter(|s| args.filter.as_ref().is_none_or(|f| s.name.contains(f.as_str()))) {
+        let tolerance = match &s.tolerance {
+            Some(v) => Tolerance::from_json(v).map_err(|e| Failure::bad_input(format!("{shown}: scenario '{}': {e}", s.name)))?,
+            None => default_tolerance,
+        };
+        let argv = to_argv(s, &dir);
+        let ra = render_args(s, &argv, &shown)?;
+        jobs.push((s, tolerance, ra));
+    }
+    if jobs.is_empty() {
+        return Err(Failure::bad_input(format!("{shown}: no scenario to run")));
+    }
+    std::fs::create_dir_all(&args.out).map_err(|e| Failure::other(format!("{}: {e}", args.out.display())))?;
+    if args.update {
+        std::fs::create_dir_all(&goldens).map_err(|e| Failure::other(format!("{}: {e}", goldens.display())))?;
+    }
+    let device_name = std::cell::RefCell::new(String::new());
+    let outcomes = with_context(&args.device, |ctx| {
+        *device_name.borrow_mut() = ctx.device.info.name.clone();
+        let mut outcomes = Vec::new();
+        for (s, tolerance, ra) in &jobs {
+            let t0 = Instant::now();
+            let mut o = Outcome { name: s.name.clone(), tolerance: *tolerance, metrics: None, passed: false, error: false, note: None, seconds: 0.0, files: Files::default() };
+            // A model the loader refuses, or settings the device lacks, fail this scenario
+            // (an error in the reports, exit 2 at the end) and the suite goes on.
+            let resolved = resolve(ra).and_then(|r| check_device(ctx, &r.settings).map(|_| r));
+            let Resolved { scene, settings } = match resolved {
+                Ok(r) => r,
+                Err(f) if f.code == super::EXIT_BAD_INPUT => {
+                    o.error = true;
+                    o.note = Some(f.message);
+                    o.seconds = t0.elapsed().as_secs_f64();
+                    println!("{}", summary_line(&o));
+                    outcomes.push(o);
+                    continue;
+                }
+                Err(f) => return Err(f),
+            };
+            let (frame, stats) = render::render_offscreen(ctx, &scene, &settings)?;
+            super::render::print_warnings(&stats.upload.warnings);
+            let rgba = display_with_coverage(&frame, settings.color);
+            let (w, h) = (frame.width, frame.height);
+            let actual = args.out.join(format!("{}.png", s.name));
+            save(&actual, w, h, &rgba)?;
+            crate::output::write_exr(&args.out.join(format!("{}.exr", s.name)), &frame)?;
+            let golden_name = s.golden.clone().unwrap_or_else(|| s.name.clone());
+            let golden_path = goldens.join(format!("{golden_name}.png"));
+            o.files.actual = Some(actual);
+            if args.update {
+                if s.golden.is_none() {
+                    save(&golden_path, w, h, &rgba)?;
+                    o.note = Some(format!("golden written to {}", golden_path.display()));
+                } else {
+                    o.note = Some(format!("compares with {golden_name}.png, not written"));
+                }
+                o.passed = true;
+            } else {
+                match image::open(&golden_path) {
+                    Err(e) => o.note = Some(format!("no golden {}: {e} (run with --update to create it)", golden_path.display())),
+                    Ok(g) => {
+                        let g = g.to_rgba8();
+                        if g.dimensions() != (w, h) {
+                            o.note = Some(format!("golden {} is {}x{}, frame is {w}x{h}", golden_path.display(), g.width(), g.height()));
+                        } else {
+                            let m = compare::measure(&rgba, g.as_raw(), w, h);
+                            let heat = args.out.join(format!("{}-diff.png", s.name));
+                            save(&heat, w, h, &compare::heat_map(&rgba, g.as_raw()))?;
+                            let flip = args.out.join(format!("{}-flip.png", s.name));
+                            save(&flip, w, h, &compare::flip_map(&rgba, g.as_raw(), w, h))?;
+                            o.passed = m.passes(tolerance);
+                            o.metrics = Some(m);
+                            o.files.golden = Some(golden_path.clone());
+                            o.files.heat = Some(heat);
+                            o.files.flip = Some(flip);
+                        }
+                    }
+                }
+            }
+            o.seconds = t0.elapsed().as_secs_f64();
+            println!("{}", summary_line(&o));
+            outcomes.push(o);
+        }
+        Ok(outcomes)
+    })?;
+    let total = t_start.elapsed().as_secs_f64();
+    let device = device_name.into_inner();
+    let failed = outcomes.iter().filter(|o| !o.passed).count();
+    write_markdown(&args.out.join("report.md"), &outcomes, &shown, &device, total)?;
+    write_html(&args.out.join("report.html"), &outcomes, &shown, &device, total)?;
+    if let Some(j) = &args.junit {
+        write_junit(j, &outcomes, total)?;
+    }
+    println!("{} scenario(s), {} passed, {failed} failed, {total:.2} s on {device}; report {}", outcomes.len(), outcomes.len() - failed, args.out.join("report.html").display());
+    let errors = outcomes.iter().filter(|o| o.error).count();
+    if errors > 0 {
+        let why: Vec<String> = outcomes.iter().filter(|o| o.error).map(|o| format!("scenario '{}': {}", o.name, o.note.as_deref().unwrap_or(""))).collect();
+        Err(Failure::bad_input(format!("{errors} scenario(s) could not be rendered:\n  {}", why.join("\n  "))))
+    } else if failed == 0 {
+        Ok(())
+    } else {
+        let names: Vec<&str> = outcomes.iter().filter(|o| !o.passed).map(|o| o.name.as_str()).collect();
+        Err(Failure { code: EXIT_SOME_FAILED, message: format!("{failed} scenario(s) failed: {}", names.join(", ")) })
+    }
+}
+
+fn verdict(o: &Outcome) -> &'static str {
+    if o.error {
+        "ERROR"
+    } else if o.passed {
+        "ok"
+    } else {
+        "FAILED"
+    }
+}
+
+fn metrics_text(m: &Metrics) -> String {
+    format!(
+        "max {}/255, {:.3}% differ, {:.3}% over 5/255, mean {:.3}/255, fidelity {:.1} dB, FLIP {:.4}",
+        m.max_channel_diff,
+        m.differing_pixels as f64 / m.pixels.max(1) as f64 * 100.0,
+        m.pixels_over(compare::RENDERDIFF_CHANNEL) as f64 / m.pixels.max(1) as f64 * 100.0,
+        m.mean_max_diff,
+        m.fidelity_db,
+        m.flip_mean
+    )
+}
+
+fn summary_line(o: &Outcome) -> String {
+    let detail = match (&o.metrics, &o.note) {
+        (Some(m), _) => format!("{} [{}]", metrics_text(m), o.tolerance.describe()),
+        (None, Some(n)) => n.clone(),
+        (None, None) => String::new(),
+    };
+    format!("{}: {}: {detail} ({:.2} s)", o.name, verdict(o), o.seconds)
+}
+
+fn write_text(path: &Path, text: &str) -> Result<(), Failure> {
+    std::fs::write(path, text).map_err(|e| Failure::other(format!("{}: {e}", path.display())))
+}
+
+fn write_markdown(path: &Path, outcomes: &[Outcome], shown: &str, device: &str, total: f64) -> Result<(), Failure> {
+    let mut md = format!("# kagami batch {shown}\n\nDevice: {device}. {} scenario(s) in {total:.2} s.\n\n", outcomes.len());
+    md.push_str("| scenario | result | tolerance | measures |\n|---|---|---|---|\n");
+    for o in outcomes {
+        let m = o.metrics.as_ref().map(metrics_text).or(o.note.clone()).unwrap_or_default();
+        md.push_str(&format!("| {} | {} | {} | {m} |\n", o.name, verdict(o), o.tolerance.describe()));
+    }
+    md.push_str("\nfidelity: 10 log10(mean pixelmatch YIQ delta / 35215) over the pixels covered in the frame or the golden (the RMS YIQ distance relative to its maximum, in dB).\n");
+    write_text(path, &md)
+}
+
+/// Standard base64 (RFC 4648), for images embedded in report.html.
+fn base64(bytes: &[u8]) -> String {
+    const A: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    let mut out = String::with_capacity(bytes.len().div_ceil(3) * 4);
+    for c in bytes.chunks(3) {
+        let n = (c[0] as u32) << 16 | (*c.get(1).unwrap_or(&0) as u32) << 8 | *c.get(2).unwrap_or(&0) as u32;
+        for i in 0..4 {
+            if i <= c.len() {
+                out.push(A[(n >> (18 - 6 * i) & 63) as usize] as char);
+            } else {
+                out.push('=');
+            }
+        }
+    }
+    out
+}
+
+fn escape(s: &str) -> String {
+    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
+}
+
+fn img_tag(path: &Option<PathBuf>, alt: &str) -> String {
+    match path.as_ref().and_then(|p| std::fs::read(p).ok()) {
+        Some(bytes) => format!("<img alt=\"{alt}\" title=\"{alt}\" src=\"data:image/png;base64,{}\">", base64(&bytes)),
+        None => format!("<span class=\"none\">no {alt}</span>"),
+    }
+}
+
+fn write_html(path: &Path, outcomes: &[Outcome], shown: &str, device: &str, total: f64) -> Result<(), Failure> {
+    let failed = outcomes.iter().filter(|o| !o.passed).count();
+    let mut h = format!(
+        "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>kagami batch {t}</title><style>\
+         body{{font-family:sans-serif;margin:1em}} td{{vertical-align:top;padding:4px}} img{{max-width:320px;image-rendering:pixelated}}\
+         .ok{{color:#070}} .FAILED{{color:#b00;font-weight:bold}} .none{{color:#888}}</style></head><body>\
+         <h1>kagami batch {t}</h1><p>Device: {d}. {n} scenario(s), {failed} failed, {total:.2} s.</p>\
+         <table><tr><th>scenario</th><th>actual</th><th>golden</th><th>difference (full scale {fs}/255)</th><th>FLIP</th></tr>\n",
+        t = escape(shown),
+        d = escape(device),
+        n = outcomes.len(),
+        fs = compare::HEAT_FULL_SCALE
+    );
+    for o in outcomes {
+        let m = o.metrics.as_ref().map(metrics_text).or(o.note.clone()).unwrap_or_default();
+        h.push_str(&format!(
+            "<tr><td><b>{}</b><br><span class=\"{v}\">{v}</span><br>{}<br><small>{}</small></td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
+            escape(&o.name),
+            escape(&m),
+            escape(&o.tolerance.describe()),
+            img_tag(&o.files.actual, "actual"),
+            img_tag(&o.files.golden, "golden"),
+            img_tag(&o.files.heat, "difference"),
+            img_tag(&o.files.flip, "FLIP map"),
+            v = verdict(o)
+        ));
+    }
+    h.push_str("</table></body></html>\n");
+    write_text(path, &h)
+}
+
+fn write_junit(path: &Path, outcomes: &[Outcome], total: f64) -> Result<(), Failure> {
+    let failed = outcomes.iter().filter(|o| !o.passed).count();
+    let errors = outcomes.iter().filter(|o| o.error).count();
+    let mut x = format!(
+        "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<testsuites><testsuite name=\"kagami batch\" tests=\"{}\" failures=\"{}\" errors=\"{errors}\" time=\"{total:.3}\">\n",
+        outcomes.len(),
+        failed - errors
+    );
+    for o in outcomes {
+        x.push_str(&format!("  <testcase classname=\"kagami.batch\" name=\"{}\" time=\"{:.3}\"", escape(&o.name), o.seconds));
+        if o.passed {
+            x.push_str("/>\n");
+        } else if o.error {
+            x.push_str(&format!(">\n    <error message=\"{}\"/>\n  </testcase>\n", escape(&summary_line(o))));
+        } else {
+            x.push_str(&format!(">\n    <failure message=\"{}\"/>\n  </testcase>\n", escape(&summary_line(o))));
+        }
+    }
+    x.push_str("</testsuite></testsuites>\n");
+    write_text(path, &x)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn base64_matches_rfc_4648_examples() {
+        for (i, o) in [("", ""), ("f", "Zg=="), ("fo", "Zm8="), ("foo", "Zm9v"), ("foob", "Zm9vYg=="), ("fooba", "Zm9vYmE="), ("foobar", "Zm9vYmFy")] {
+            assert_eq!(base64(i.as_bytes()), o);
+        }
+    }
+
+    #[test]
+    fn a_scenario_becomes_render_arguments() {
+        let s: Scenario = serde_json::from_value(serde_json::json!({
+            "name": "n", "model": "m.glb", "dimensions": {"width": 64, "height": 32},
+            "target": {"x": 0, "y": 1, "z": 0}, "orbit": {"theta": 30, "phi": 60, "radius": 4},
+            "verticalFoV": 45, "lights": [{"direction": [0, -1, 0], "color": [2, 2, 2]}], "msaa": 4
+        }))
+        .unwrap();
+        let argv = to_argv(&s, Path::new("/d"));
+        assert_eq!(
+            argv,
+            ["/d/m.glb", "--size", "64x32", "--look-at", "0,1,0", "--orbit", "30,60,4", "--fov", "45", "--msaa", "4", "--light", "dir=0,-1,0,color=2,2,2"]
+        );
+        let e = serde_json::from_value::<Scenario>(serde_json::json!({"name": "n", "model": "m", "fov": 3})).unwrap_err();
+        assert!(e.to_string().contains("unknown field `fov`"), "{e}");
+    }
+}

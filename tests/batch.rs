@@ -1,0 +1,119 @@
+//! `kagami batch`: scenario files rendered in one process and judged by tolerance presets.
+//! The built-in scenes' suite (assets/scenarios/builtin.json) against the goldens that
+//! `kagami golden` checks (same frames, so batch must go through render's code path), the
+//! book's suite, a changed frame failing every preset, bad scenario files, the reports.
+
+mod common;
+use common::*;
+
+fn write(path: &std::path::Path, text: &str) -> String {
+    std::fs::write(path, text).unwrap();
+    path.to_str().unwrap().to_string()
+}
+
+#[test]
+fn the_builtin_suite_matches_the_goldens_in_one_process() {
+    let out = scratch("batch-builtin");
+    let junit = out.join("junit.xml");
+    let suite = repo_path("assets/scenarios/builtin.json");
+    let o = run_ok(&["batch", suite.to_str().unwrap(), "--goldens", repo_path("tests/golden").to_str().unwrap(), "--out", out.to_str().unwrap(), "--junit", junit.to_str().unwrap()]);
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(stdout.lines().filter(|l| l.contains(": ok: ")).count(), 8, "{stdout}");
+    let xml = std::fs::read_to_string(&junit).unwrap();
+    assert!(xml.contains("tests=\"8\" failures=\"0\" errors=\"0\""), "{xml}");
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    // Self-contained: actual, golden, difference and FLIP map of each scenario inline.
+    assert_eq!(html.matches("src=\"data:image/png;base64,").count(), 8 * 4, "images in report.html");
+    assert!(!html.contains("src=\"/") && !html.contains("src=\"file:"));
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(md.contains("| spheres-standard-compute | ok |"), "{md}");
+    assert!(out.join("spheres-disney.exr").is_file() && out.join("spheres-disney-flip.png").is_file());
+}
+
+#[test]
+fn the_book_suite_matches_the_goldens() {
+    let Some(assets) = kagami::testdata::book_assets_or_skip("the_book_suite_matches_the_goldens") else { return };
+    // The shipped file names ../shared relative to itself; point a copy at wherever the
+    // assets are.
+    let out = scratch("batch-book");
+    let text = std::fs::read_to_string(repo_path("assets/scenarios/book.json")).unwrap().replace("../../../shared/book-assets", assets.to_str().unwrap());
+    let suite = write(&out.join("book.json"), &text);
+    let o = run_ok(&["batch", &suite, "--goldens", repo_path("tests/golden").to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(stdout.lines().filter(|l| l.contains(": ok: ")).count(), 10, "{stdout}");
+}
+
+#[test]
+fn the_conformance_suite_renders_and_compares_with_itself() {
+    let Some(samples) = kagami::testdata::gltf_samples_or_skip("the_conformance_suite_renders_and_compares_with_itself") else { return };
+    let out = scratch("batch-gltf");
+    let text = std::fs::read_to_string(repo_path("assets/scenarios/gltf-samples.json")).unwrap().replace("../../../shared/gltf-samples", samples.to_str().unwrap());
+    let suite = write(&out.join("s.json"), &text);
+    let goldens = out.join("goldens");
+    let (s, g, o) = (suite.as_str(), goldens.to_str().unwrap(), out.to_str().unwrap());
+    run_ok(&["batch", s, "--goldens", g, "--out", o, "--update"]);
+    let again = run_ok(&["batch", s, "--goldens", g, "--out", o]);
+    let stdout = String::from_utf8_lossy(&again.stdout);
+    assert_eq!(stdout.lines().filter(|l| l.contains(": ok: max 0/255")).count(), 12, "{stdout}");
+}
+
+/// A tiny scene, its golden, then the same scene with another light: every preset must
+/// pass the first and fail the second.
+#[test]
+fn a_changed_frame_fails_every_preset() {
+    let dir = scratch("batch-presets");
+    let goldens = dir.join("goldens");
+    let (g, o) = (goldens.to_str().unwrap().to_string(), dir.to_str().unwrap().to_string());
+    let scenario = |tolerance: &str, light: &str| {
+        format!(r#"{{"tolerance": {tolerance}, "scenarios": [{{"name": "tiny", "model": "sphere", "shading": "lambert", "dimensions": {{"width": 48, "height": 48}}, "lights": [{{"direction": {light}, "color": [3, 3, 3]}}]}}]}}"#)
+    };
+    let file = write(&dir.join("s.json"), &scenario("\"exact\"", "[0, 0, -1]"));
+    run_ok(&["batch", &file, "--goldens", &g, "--out", &o, "--update"]);
+    assert!(goldens.join("tiny.png").is_file());
+    for preset in ["\"exact\"", "\"renderdiff\"", "\"fidelity\"", "\"flip\"", "\"golden\"", "\"cross-device\"", r#"{"preset": "fidelity", "threshold_db": -40}"#] {
+        let same = write(&dir.join("s.json"), &scenario(preset, "[0, 0, -1]"));
+        run_ok(&["batch", &same, "--goldens", &g, "--out", &o]);
+        let changed = write(&dir.join("s.json"), &scenario(preset, "[1, 0, -1]"));
+        let junit = dir.join("j.xml");
+        let out = run(&["batch", &changed, "--goldens", &g, "--out", &o, "--junit", junit.to_str().unwrap(), "--validation"]);
+        assert_eq!(out.status.code(), Some(4), "preset {preset} let a changed light through");
+        assert!(String::from_utf8_lossy(&out.stdout).contains("tiny: FAILED"));
+        assert!(std::fs::read_to_string(&junit).unwrap().contains("<failure message=\"tiny: FAILED"));
+    }
+}
+
+#[test]
+fn bad_scenario_files_exit_2_naming_the_scenario_and_field() {
+    let dir = scratch("batch-bad");
+    let expect = |text: &str, needles: &[&str]| {
+        let f = write(&dir.join("s.json"), text);
+        let out = run(&["batch", &f, "--out", dir.to_str().unwrap()]);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{text}: {stderr}");
+        assert!(!stderr.contains("panicked"), "{stderr}");
+        for n in needles {
+            assert!(stderr.contains(n), "{text}: message lacks '{n}': {stderr}");
+        }
+    };
+    expect(r#"{"scenarios": [{"name": "a", "model": "sphere", "fov": 40}]}"#, &["s.json", "unknown field `fov`"]);
+    expect(r#"{"scenarios": [{"name": "sky", "model": "sphere", "lighting": "sky.hdr"}]}"#, &["scenario 'sky'", "'lighting'", "--env"]);
+    expect(r#"{"scenarios": [{"name": "m", "model": "sphere", "shading": "phong"}]}"#, &["scenario 'm'", "phong"]);
+    expect(r#"{"scenarios": [{"name": "t", "model": "sphere", "tolerance": "psnr"}]}"#, &["scenario 't'", "psnr"]);
+    expect(r#"{"scenarios": [{"name": "d", "model": "sphere"}, {"name": "d", "model": "spheres"}]}"#, &["two scenarios are named 'd'"]);
+    expect(r#"{"scenarios": [{"name": "x", "model": "missing.glb"}]}"#, &["missing.glb"]);
+}
+
+/// The orbit camera's convention by a closed form: theta 90 (about +Y from +Z), phi 90
+/// (from +Y), radius 3 about the origin is the eye at (3, 0, 0).
+#[test]
+fn orbit_places_the_eye_by_the_render_fidelity_convention() {
+    let dir = scratch("orbit");
+    let (a, b) = (dir.join("a.png"), dir.join("b.png"));
+    run_ok(&["render", "sphere", "--size", "32x32", "--orbit", "90,90,3", "--look-at", "0,0,0", "--out", a.to_str().unwrap()]);
+    run_ok(&["render", "sphere", "--size", "32x32", "--camera", "eye=3,0,0,target=0,0,0", "--out", b.to_str().unwrap()]);
+    let (ia, ib) = (image::open(&a).unwrap().to_rgba8(), image::open(&b).unwrap().to_rgba8());
+    assert_eq!(ia.as_raw(), ib.as_raw(), "orbit 90,90,3 is not the eye at +X");
+    // And it is not the default view (the sphere's light comes from one side).
+    run_ok(&["render", "sphere", "--size", "32x32", "--out", b.to_str().unwrap()]);
+    assert_ne!(ia.as_raw(), image::open(&b).unwrap().to_rgba8().as_raw());
+}
