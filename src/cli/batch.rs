@@ -238,6 +238,9 @@ struct Outcome {
     error: bool,
     /// Why it failed without metrics (no golden, wrong size), or a note.
     note: Option<String>,
+    /// Load, set-up, draw and readback of the frame.
+    render_s: f64,
+    /// render_s plus writing and judging it.
     seconds: f64,
     files: Files,
 }
@@ -262,6 +265,67 @@ fn display_with_coverage(frame: &crate::vk::Readback, color: render::ColorMode) 
         px[3] = if src[3] > 0.0 { 255 } else { 0 };
     }
     rgba
+}
+
+/// What the rendering loop hands the judging thread.
+enum Judge<'a> {
+    /// A scenario already decided (it could not be rendered).
+    Done(Outcome),
+    Frame { scenario: &'a Scenario, tolerance: Tolerance, frame: crate::vk::Readback, color: render::ColorMode, render_s: f64 },
+}
+
+impl Outcome {
+    fn new(s: &Scenario, tolerance: Tolerance) -> Outcome {
+        Outcome { name: s.name.clone(), tolerance, metrics: None, passed: false, error: false, note: None, render_s: 0.0, seconds: 0.0, files: Files::default() }
+    }
+}
+
+/// Writes a scenario's frame (PNG, EXR) and judges it against its golden, or with
+/// `--update` writes the golden.
+fn judge(args: &BatchArgs, goldens: &Path, s: &Scenario, tolerance: Tolerance, frame: &crate::vk::Readback, color: render::ColorMode, render_s: f64) -> Result<Outcome, Failure> {
+    let t0 = Instant::now();
+    let mut o = Outcome::new(s, tolerance);
+    let rgba = display_with_coverage(frame, color);
+    let (w, h) = (frame.width, frame.height);
+    let actual = args.out.join(format!("{}.png", s.name));
+    save(&actual, w, h, &rgba)?;
+    crate::output::write_exr(&args.out.join(format!("{}.exr", s.name)), frame)?;
+    let golden_name = s.golden.clone().unwrap_or_else(|| s.name.clone());
+    let golden_path = goldens.join(format!("{golden_name}.png"));
+    o.files.actual = Some(actual);
+    if args.update {
+        if s.golden.is_none() {
+            save(&golden_path, w, h, &rgba)?;
+            o.note = Some(format!("golden written to {}", golden_path.display()));
+        } else {
+            o.note = Some(format!("compares with {golden_name}.png, not written"));
+        }
+        o.passed = true;
+    } else {
+        match image::open(&golden_path) {
+            Err(e) => o.note = Some(format!("no golden {}: {e} (run with --update to create it)", golden_path.display())),
+            Ok(g) => {
+                let g = g.to_rgba8();
+                if g.dimensions() != (w, h) {
+                    o.note = Some(format!("golden {} is {}x{}, frame is {w}x{h}", golden_path.display(), g.width(), g.height()));
+                } else {
+                    let (m, flip_map) = compare::measure_with_flip_map(&rgba, g.as_raw(), w, h);
+                    let heat = args.out.join(format!("{}-diff.png", s.name));
+                    save(&heat, w, h, &compare::heat_map(&rgba, g.as_raw()))?;
+                    let flip = args.out.join(format!("{}-flip.png", s.name));
+                    save(&flip, w, h, &flip_map)?;
+                    o.passed = m.passes(&tolerance);
+                    o.metrics = Some(m);
+                    o.files.golden = Some(golden_path.clone());
+                    o.files.heat = Some(heat);
+                    o.files.flip = Some(flip);
+                }
+            }
+        }
+    }
+    o.render_s = render_s;
+    o.seconds = render_s + t0.elapsed().as_secs_f64();
+    Ok(o)
 }
 
 pub fn run(args: &BatchArgs) -> Result<(), Failure> {
@@ -294,70 +358,50 @@ pub fn run(args: &BatchArgs) -> Result<(), Failure> {
     let device_name = std::cell::RefCell::new(String::new());
     let outcomes = with_context(&args.device, |ctx| {
         *device_name.borrow_mut() = ctx.device.info.name.clone();
-        let mut outcomes = Vec::new();
-        for (s, tolerance, ra) in &jobs {
-            let t0 = Instant::now();
-            let mut o = Outcome { name: s.name.clone(), tolerance: *tolerance, metrics: None, passed: false, error: false, note: None, seconds: 0.0, files: Files::default() };
-            // A model the loader refuses, or settings the device lacks, fail this scenario
-            // (an error in the reports, exit 2 at the end) and the suite goes on.
-            let resolved = resolve(ra).and_then(|r| check_device(ctx, &r.settings).map(|_| r));
-            let Resolved { scene, settings } = match resolved {
-                Ok(r) => r,
-                Err(f) if f.code == super::EXIT_BAD_INPUT => {
-                    o.error = true;
-                    o.note = Some(f.message);
-                    o.seconds = t0.elapsed().as_secs_f64();
+        // The frames are judged (encoded, compared, FLIP) on a second thread while the
+        // next scenario renders; results come back in the file's order.
+        std::thread::scope(|scope| {
+            let (send, receive) = std::sync::mpsc::channel::<Judge>();
+            let goldens = &goldens;
+            let worker = scope.spawn(move || -> Result<Vec<Outcome>, Failure> {
+                let mut outcomes = Vec::new();
+                for job in receive {
+                    let o = match job {
+                        Judge::Done(o) => o,
+                        Judge::Frame { scenario, tolerance, frame, color, render_s } => judge(args, goldens, scenario, tolerance, &frame, color, render_s)?,
+                    };
                     println!("{}", summary_line(&o));
                     outcomes.push(o);
-                    continue;
                 }
-                Err(f) => return Err(f),
-            };
-            let (frame, stats) = render::render_offscreen(ctx, &scene, &settings)?;
-            super::render::print_warnings(&stats.upload.warnings);
-            let rgba = display_with_coverage(&frame, settings.color);
-            let (w, h) = (frame.width, frame.height);
-            let actual = args.out.join(format!("{}.png", s.name));
-            save(&actual, w, h, &rgba)?;
-            crate::output::write_exr(&args.out.join(format!("{}.exr", s.name)), &frame)?;
-            let golden_name = s.golden.clone().unwrap_or_else(|| s.name.clone());
-            let golden_path = goldens.join(format!("{golden_name}.png"));
-            o.files.actual = Some(actual);
-            if args.update {
-                if s.golden.is_none() {
-                    save(&golden_path, w, h, &rgba)?;
-                    o.note = Some(format!("golden written to {}", golden_path.display()));
-                } else {
-                    o.note = Some(format!("compares with {golden_name}.png, not written"));
-                }
-                o.passed = true;
-            } else {
-                match image::open(&golden_path) {
-                    Err(e) => o.note = Some(format!("no golden {}: {e} (run with --update to create it)", golden_path.display())),
-                    Ok(g) => {
-                        let g = g.to_rgba8();
-                        if g.dimensions() != (w, h) {
-                            o.note = Some(format!("golden {} is {}x{}, frame is {w}x{h}", golden_path.display(), g.width(), g.height()));
-                        } else {
-                            let m = compare::measure(&rgba, g.as_raw(), w, h);
-                            let heat = args.out.join(format!("{}-diff.png", s.name));
-                            save(&heat, w, h, &compare::heat_map(&rgba, g.as_raw()))?;
-                            let flip = args.out.join(format!("{}-flip.png", s.name));
-                            save(&flip, w, h, &compare::flip_map(&rgba, g.as_raw(), w, h))?;
-                            o.passed = m.passes(tolerance);
-                            o.metrics = Some(m);
-                            o.files.golden = Some(golden_path.clone());
-                            o.files.heat = Some(heat);
-                            o.files.flip = Some(flip);
-                        }
+                Ok(outcomes)
+            });
+            for (s, tolerance, ra) in &jobs {
+                let t0 = Instant::now();
+                // A model the loader refuses, or settings the device lacks, fail this
+                // scenario (an error in the reports, exit 2 at the end); the suite goes on.
+                let resolved = resolve(ra).and_then(|r| check_device(ctx, &r.settings).map(|_| r));
+                let Resolved { scene, settings } = match resolved {
+                    Ok(r) => r,
+                    Err(f) if f.code == super::EXIT_BAD_INPUT => {
+                        let mut o = Outcome::new(s, *tolerance);
+                        o.error = true;
+                        o.note = Some(f.message);
+                        o.seconds = t0.elapsed().as_secs_f64();
+                        let _ = send.send(Judge::Done(o));
+                        continue;
                     }
+                    Err(f) => return Err(f),
+                };
+                let (frame, stats) = render::render_offscreen(ctx, &scene, &settings)?;
+                super::render::print_warnings(&stats.upload.warnings);
+                let job = Judge::Frame { scenario: s, tolerance: *tolerance, frame, color: settings.color, render_s: t0.elapsed().as_secs_f64() };
+                if send.send(job).is_err() {
+                    break; // the worker stopped on an error: it is returned below
                 }
             }
-            o.seconds = t0.elapsed().as_secs_f64();
-            println!("{}", summary_line(&o));
-            outcomes.push(o);
-        }
-        Ok(outcomes)
+            drop(send);
+            worker.join().map_err(|_| Failure::other("the comparison thread panicked"))?
+        })
     })?;
     let total = t_start.elapsed().as_secs_f64();
     let device = device_name.into_inner();
@@ -408,7 +452,7 @@ fn summary_line(o: &Outcome) -> String {
         (None, Some(n)) => n.clone(),
         (None, None) => String::new(),
     };
-    format!("{}: {}: {detail} ({:.2} s)", o.name, verdict(o), o.seconds)
+    format!("{}: {}: {detail} ({:.2} s, of which rendering {:.2} s)", o.name, verdict(o), o.seconds, o.render_s)
 }
 
 fn write_text(path: &Path, text: &str) -> Result<(), Failure> {

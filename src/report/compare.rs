@@ -199,6 +199,12 @@ fn golden_has_coverage(golden: &[u8]) -> bool {
 
 /// Measures `actual` against `golden` (RGBA8 rows of `width`×`height`).
 pub fn measure(actual: &[u8], golden: &[u8], width: u32, height: u32) -> Metrics {
+    measure_with_flip_map(actual, golden, width, height).0
+}
+
+/// `measure`, and the FLIP error map in FLIP's magma colour scale (RGBA8), from one FLIP
+/// evaluation.
+pub fn measure_with_flip_map(actual: &[u8], golden: &[u8], width: u32, height: u32) -> (Metrics, Vec<u8>) {
     assert_eq!(actual.len(), golden.len(), "images of different sizes");
     let coverage = golden_has_coverage(golden);
     let mut m = Metrics {
@@ -228,8 +234,12 @@ pub fn measure(actual: &[u8], golden: &[u8], width: u32, height: u32) -> Metrics
     m.mean_max_diff = sum_max as f64 / m.pixels.max(1) as f64;
     m.fidelity_db = if m.covered_pixels == 0 { f64::NEG_INFINITY } else { 10.0 * (sum_yiq / m.covered_pixels as f64 / YIQ_MAX_DELTA).log10() };
     let rgb = |img: &[u8]| -> Vec<u8> { img.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect() };
-    m.flip_mean = super::metrics::flip_mean(&rgb(golden), &rgb(actual), width, height);
-    m
+    let r = nv_flip::FlipImageRgb8::with_data(width, height, &rgb(golden));
+    let t = nv_flip::FlipImageRgb8::with_data(width, height, &rgb(actual));
+    let flip = nv_flip::flip(r, t, super::metrics::PIXELS_PER_DEGREE);
+    m.flip_mean = nv_flip::FlipPool::from_image(&flip).mean() as f64;
+    let map = flip.apply_color_lut(&nv_flip::magma_lut()).to_vec().chunks_exact(3).flat_map(|p| [p[0], p[1], p[2], 255]).collect();
+    (m, map)
 }
 
 /// Heat map of the largest channel difference per pixel: black where equal, then red,
@@ -249,15 +259,6 @@ pub fn heat_map(actual: &[u8], golden: &[u8]) -> Vec<u8> {
 
 /// The heat map's full scale: 32/255, where a change is plainly visible.
 pub const HEAT_FULL_SCALE: f32 = 32.0;
-
-/// The FLIP error map in FLIP's own magma colour scale (RGBA8).
-pub fn flip_map(actual: &[u8], golden: &[u8], width: u32, height: u32) -> Vec<u8> {
-    let rgb = |img: &[u8]| -> Vec<u8> { img.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect() };
-    let r = nv_flip::FlipImageRgb8::with_data(width, height, &rgb(golden));
-    let t = nv_flip::FlipImageRgb8::with_data(width, height, &rgb(actual));
-    let map = nv_flip::flip(r, t, super::metrics::PIXELS_PER_DEGREE).apply_color_lut(&nv_flip::magma_lut());
-    map.to_vec().chunks_exact(3).flat_map(|p| [p[0], p[1], p[2], 255]).collect()
-}
 
 #[cfg(test)]
 mod tests {
