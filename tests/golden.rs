@@ -9,7 +9,8 @@ use common::*;
 fn goldens_match() {
     let out_dir = scratch("golden");
     let manifest = repo_path("tests/golden/cases.json");
-    let cases: Vec<serde_json::Value> = serde_json::from_str(&std::fs::read_to_string(&manifest).unwrap()).unwrap();
+    let manifest_json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&manifest).unwrap()).unwrap();
+    let cases = manifest_json["cases"].as_array().expect("cases.json: {\"tolerance\", \"cases\"}");
     let out = run_ok(&["golden", "--manifest", manifest.to_str().unwrap(), "--out", out_dir.to_str().unwrap()]);
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(!stdout.contains("FAILED"), "{stdout}");
@@ -48,7 +49,26 @@ fn golden_comparison_detects_a_change() {
     // The looser cross-device criterion (used on GPUs other than lavapipe) must fail it too.
     let out = run(&["golden", "--manifest", manifest.to_str().unwrap(), "--out", out_dir.to_str().unwrap(), "--cross-device"]);
     assert_eq!(out.status.code(), Some(1));
-    assert!(String::from_utf8_lossy(&out.stdout).contains("FAILED (cross-device)"));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("FAILED (cross-device)"));
+    // On the goldens' own device the header says why the criterion applies, truthfully.
+    if stdout.contains("llvmpipe") {
+        assert!(stdout.contains("--cross-device was given") && !stdout.contains("is not the goldens' device"), "{stdout}");
+    }
+    // The manifest's tolerance applies to a case that sets none; a case may override it.
+    std::fs::write(
+        &manifest,
+        r#"{"tolerance": {"max_channel_diff": 255, "max_differing_fraction": 1.0}, "cases": [{"name": "tiny", "args": ["sphere", "--shading", "lambert", "--size", "32x32", "--light", "dir=1,0,0"]}]}"#,
+    )
+    .unwrap();
+    run_ok(&["golden", "--manifest", manifest.to_str().unwrap(), "--out", out_dir.to_str().unwrap()]);
+    std::fs::write(
+        &manifest,
+        r#"{"tolerance": {"max_channel_diff": 255, "max_differing_fraction": 1.0}, "cases": [{"name": "tiny", "args": ["sphere", "--shading", "lambert", "--size", "32x32", "--light", "dir=1,0,0"], "max_channel_diff": 5}]}"#,
+    )
+    .unwrap();
+    let out = run(&["golden", "--manifest", manifest.to_str().unwrap(), "--out", out_dir.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(1), "the case's own max_channel_diff did not apply");
 }
 
 /// A case with `"golden"` compares with that case's PNG: it passes when it draws the same

@@ -11,19 +11,41 @@ use std::path::{Path, PathBuf};
 
 /// One golden case.
 #[derive(serde::Deserialize, Debug, Clone)]
+#[serde(deny_unknown_fields)]
 pub struct Case {
     pub name: String,
     /// Arguments of `kagami render` (without the program name and `render`).
     pub args: Vec<String>,
-    /// Largest allowed difference of any channel of any pixel, in 1/255 steps.
-    pub max_channel_diff: u8,
-    /// Largest allowed fraction of pixels that differ at all.
-    pub max_differing_fraction: f64,
+    /// Largest allowed difference of any channel of any pixel, in 1/255 steps
+    /// [default: the manifest's tolerance].
+    #[serde(default)]
+    pub max_channel_diff: Option<u8>,
+    /// Largest allowed fraction of pixels that differ at all [default: the manifest's].
+    #[serde(default)]
+    pub max_differing_fraction: Option<f64>,
     /// The golden PNG to compare with (without `.png`), when it is another case's: a case
     /// that must draw what another draws (the compute path against the forward pass)
     /// shares its golden, and `--update` does not rewrite it. Default: the case's name.
     #[serde(default)]
     pub golden: Option<String>,
+}
+
+/// The same-device tolerance of every case that sets none: `{"max_channel_diff": 5,
+/// "max_differing_fraction": 0.001}` in the manifest, Filament's numbers.
+#[derive(serde::Deserialize, Debug, Clone, Copy)]
+#[serde(deny_unknown_fields)]
+pub struct CaseTolerance {
+    pub max_channel_diff: u8,
+    pub max_differing_fraction: f64,
+}
+
+/// A manifest: `{"tolerance": {...}, "cases": [...]}`, or a bare list of cases that each
+/// carry their tolerance.
+#[derive(serde::Deserialize, Debug)]
+#[serde(untagged)]
+enum Manifest {
+    WithTolerance { tolerance: CaseTolerance, cases: Vec<Case> },
+    List(Vec<Case>),
 }
 
 impl Case {
@@ -75,8 +97,8 @@ impl Comparison {
     pub fn differing_fraction(&self) -> f64 {
         self.differing_pixels as f64 / self.pixels.max(1) as f64
     }
-    pub fn passes(&self, case: &Case) -> bool {
-        self.max_channel_diff <= case.max_channel_diff && self.differing_fraction() <= case.max_differing_fraction
+    pub fn passes(&self, t: &CaseTolerance) -> bool {
+        self.max_channel_diff <= t.max_channel_diff && self.differing_fraction() <= t.max_differing_fraction
     }
     pub fn over_step_fraction(&self) -> f64 {
         self.over_step_pixels as f64 / self.pixels.max(1) as f64
@@ -110,9 +132,27 @@ pub fn compare(a: &[u8], b: &[u8]) -> (Comparison, Vec<u8>) {
     (cmp, diff)
 }
 
-fn load_manifest(path: &Path) -> Result<Vec<Case>, Failure> {
+/// The cases with each one's tolerance resolved (its own, else the manifest's).
+fn load_manifest(path: &Path) -> Result<Vec<(Case, CaseTolerance)>, Failure> {
     let text = std::fs::read_to_string(path).map_err(|e| Failure::bad_input(format!("{}: {e}", path.display())))?;
-    serde_json::from_str(&text).map_err(|e| Failure::bad_input(format!("{}: {e}", path.display())))
+    let manifest: Manifest = serde_json::from_str(&text).map_err(|e| {
+        Failure::bad_input(format!("{}: {e} (expected {{\"tolerance\": {{...}}, \"cases\": [...]}} or a list of cases)", path.display()))
+    })?;
+    let (default, cases) = match manifest {
+        Manifest::WithTolerance { tolerance, cases } => (Some(tolerance), cases),
+        Manifest::List(cases) => (None, cases),
+    };
+    cases
+        .into_iter()
+        .map(|c| {
+            let t = match (c.max_channel_diff, c.max_differing_fraction, default) {
+                (Some(m), Some(f), _) => CaseTolerance { max_channel_diff: m, max_differing_fraction: f },
+                (m, f, Some(d)) => CaseTolerance { max_channel_diff: m.unwrap_or(d.max_channel_diff), max_differing_fraction: f.unwrap_or(d.max_differing_fraction) },
+                _ => return Err(Failure::bad_input(format!("{}: case {} has no tolerance and the manifest none for it", path.display(), c.name))),
+            };
+            Ok((c, t))
+        })
+        .collect()
 }
 
 pub use crate::testdata::book_assets;
@@ -138,22 +178,26 @@ pub fn run(args: &GoldenArgs) -> Result<(), Failure> {
     let cases = load_manifest(&args.manifest)?;
     let dir = args.manifest.parent().map(Path::to_path_buf).unwrap_or_else(|| PathBuf::from("."));
     std::fs::create_dir_all(&args.out).map_err(|e| Failure::other(format!("{}: {e}", args.out.display())))?;
-    let selected: Vec<&Case> = cases.iter().filter(|c| args.filter.as_ref().is_none_or(|f| c.name.contains(f.as_str()))).collect();
+    let selected: Vec<&(Case, CaseTolerance)> = cases.iter().filter(|(c, _)| args.filter.as_ref().is_none_or(|f| c.name.contains(f.as_str()))).collect();
     if selected.is_empty() {
         return Err(Failure::bad_input(format!("{}: no case matches", args.manifest.display())));
     }
     with_context(&args.device, |ctx| {
         let cross_device = args.cross_device || !ctx.device.info.name.contains(GOLDEN_DEVICE);
         if cross_device && !args.update {
+            let why = if ctx.device.info.name.contains(GOLDEN_DEVICE) {
+                format!("--cross-device was given ('{}' is the goldens' device, {GOLDEN_DEVICE})", ctx.device.info.name)
+            } else {
+                format!("'{}' is not the goldens' device ({GOLDEN_DEVICE})", ctx.device.info.name)
+            };
             println!(
-                "cross-device comparison: '{}' is not the goldens' device ({GOLDEN_DEVICE}); a case passes when at most {:.1}% of pixels differ by more than {CROSS_DEVICE_STEP}/255 and the mean difference is at most {CROSS_DEVICE_MAX_MEAN}/255",
-                ctx.device.info.name,
+                "cross-device comparison: {why}; a case passes when at most {:.1}% of pixels differ by more than {CROSS_DEVICE_STEP}/255 and the mean difference is at most {CROSS_DEVICE_MAX_MEAN}/255",
                 CROSS_DEVICE_MAX_FRACTION * 100.0
             );
         }
         let mut failed = Vec::new();
         let assets = book_assets();
-        for case in selected {
+        for (case, tolerance) in selected {
             let needs_assets = case.args.iter().any(|a| a.contains(BOOK_ASSETS_MARKER));
             let assets_dir = match (&assets, needs_assets) {
                 (Some(dir), _) => dir.clone(),
@@ -185,7 +229,7 @@ pub fn run(args: &GoldenArgs) -> Result<(), Failure> {
             let diff_path = args.out.join(format!("{}-diff.png", case.name));
             save(&diff_path, frame.width, frame.height, &diff)?;
             let against = if case.borrows_golden() { format!(" (against {}.png)", case.golden_name()) } else { String::new() };
-            let passed = if cross_device { cmp.passes_cross_device() } else { cmp.passes(case) };
+            let passed = if cross_device { cmp.passes_cross_device() } else { cmp.passes(tolerance) };
             let verdict = if passed { "ok" } else { "FAILED" };
             if cross_device {
                 println!(
@@ -203,11 +247,11 @@ pub fn run(args: &GoldenArgs) -> Result<(), Failure> {
                     "{}{against}: {verdict}: max channel diff {}/255 (allowed {}), {} of {} pixels differ ({:.4}%, allowed {:.4}%); diff image {}",
                     case.name,
                     cmp.max_channel_diff,
-                    case.max_channel_diff,
+                    tolerance.max_channel_diff,
                     cmp.differing_pixels,
                     cmp.pixels,
                     cmp.differing_fraction() * 100.0,
-                    case.max_differing_fraction * 100.0,
+                    tolerance.max_differing_fraction * 100.0,
                     diff_path.display()
                 );
             }
