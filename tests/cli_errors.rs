@@ -174,3 +174,28 @@ fn render_says_what_it_wrote_in_one_line_unless_quiet() {
     let out = run_ok(&["render", "sphere", "--size", "16x8", "--out", png.to_str().unwrap(), "-q"]);
     assert!(out.stdout.is_empty() && out.stderr.is_empty(), "-q printed something");
 }
+
+#[test]
+fn internal_names_stay_out_of_messages() {
+    let dir = scratch("plain-words");
+    // A file where the pipeline cache's folder should be.
+    let blocker = dir.join("blocker");
+    std::fs::write(&blocker, b"").unwrap();
+    let cache = blocker.join("cache.bin");
+    let out = run(&["render", "--size", "8x8", "--out", dir.join("f.png").to_str().unwrap(), "--pipeline-cache", cache.to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains(&format!("{} is a file, not a folder", blocker.display())) && !stderr.contains("os error"), "{stderr}");
+    // A damaged PNG: the decoder's structs are not shown.
+    let mut png = Vec::new();
+    image::RgbaImage::new(4, 4).write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png).unwrap();
+    let at = png.windows(4).position(|w| w == b"IDAT").unwrap();
+    png[at + 3] ^= 0xff;
+    let bad = dir.join("bad.png");
+    std::fs::write(&bad, &png).unwrap();
+    expect_failure(&["convert", bad.to_str().unwrap(), "--from", "gltf-mr", "--to", "unity-ms", "-o", dir.join("o.png").to_str().unwrap()], &[], 2, "PNG data is damaged");
+    // Workflows by the names the command line takes.
+    let ok = dir.join("ok.png");
+    image::RgbaImage::new(4, 4).save(&ok).unwrap();
+    let ok = ok.to_str().unwrap();
+    expect_failure(&["convert", ok, ok, "--from", "gltf-mr", "--to", "unity-ms", "-o", dir.join("o.png").to_str().unwrap()], &[], 2, "workflow gltf-mr takes 1");
+}

@@ -309,7 +309,7 @@ impl App {
             if !ready {
                 let since = *self.wait_since.get_or_insert_with(Instant::now);
                 if since.elapsed() > SCRIPT_WAIT_LIMIT {
-                    return Err(Error::Window(format!("script: {step:?} still waiting after {} s", SCRIPT_WAIT_LIMIT.as_secs())));
+                    return Err(Error::Window(format!("script: {step} still waiting after {} s", SCRIPT_WAIT_LIMIT.as_secs())));
                 }
                 return Ok(false);
             }

@@ -18,6 +18,17 @@ pub enum Step {
     WaitReload,
 }
 
+impl std::fmt::Display for Step {
+    /// As the script file writes it.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Step::Act(a) => write!(f, "{a:?}"),
+            Step::WaitFile(p) => write!(f, "wait-file {}", p.display()),
+            Step::WaitReload => f.write_str("wait-reload"),
+        }
+    }
+}
+
 #[derive(Clone, Debug, PartialEq)]
 pub struct Event {
     pub frame: u64,

@@ -29,6 +29,15 @@ impl Workflow {
     /// The names `FromStr` accepts, for the command line's help.
     pub const NAMES: [&'static str; 3] = ["gltf-mr", "unity-ms", "separate"];
 
+    /// The name the command line uses for it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Workflow::GltfMr => "gltf-mr",
+            Workflow::UnityMs => "unity-ms",
+            Workflow::Separate => "separate",
+        }
+    }
+
     /// How many images the workflow takes or writes.
     pub fn images(self) -> usize {
         match self {
@@ -76,14 +85,14 @@ fn check_count(paths: &[PathBuf], w: Workflow, what: &str) -> Result<()> {
         return Ok(());
     }
     let which = if w == Workflow::Separate { " (metallic, then roughness)" } else { "" };
-    Err(Error::Unknown(format!("workflow {w:?} takes {} {what} image(s){which}, got {}", w.images(), paths.len())))
+    Err(Error::Unknown(format!("workflow {} takes {} {what} image(s){which}, got {}", w.name(), w.images(), paths.len())))
 }
 
 fn read_rgba(path: &Path) -> Result<image::RgbaImage> {
     let bytes = std::fs::read(path).map_err(|source| Error::Io { path: path.to_path_buf(), source })?;
     let img = image::load_from_memory(&bytes).map_err(|e| Error::Invalid {
         path: path.to_path_buf(),
-        msg: format!("could not be decoded as an image: {e}"),
+        msg: format!("could not be decoded as an image: {}", super::image_error_words(&e)),
     })?;
     Ok(img.to_rgba8())
 }
@@ -178,7 +187,7 @@ mod tests {
     fn bad_arguments_and_files_are_named() {
         let dir = temp_dir("bad");
         let e = convert(&[dir.join("a.png")], Workflow::Separate, Workflow::GltfMr, &[dir.join("o.png")]).unwrap_err();
-        assert_eq!(e.to_string(), "workflow Separate takes 2 input image(s) (metallic, then roughness), got 1");
+        assert_eq!(e.to_string(), "workflow separate takes 2 input image(s) (metallic, then roughness), got 1");
         let e =
             convert(&[dir.join("missing.png")], Workflow::GltfMr, Workflow::UnityMs, &[dir.join("o.png")]).unwrap_err();
         assert!(matches!(&e, Error::Io { path, .. } if path.ends_with("missing.png")), "{e}");

@@ -200,7 +200,8 @@ fn load_buffers(cx: &Cx, doc: &gltf::Document, mut blob: Option<Vec<u8>>) -> Res
                 }
                 None => {
                     let file = resolve_uri(&cx.base, uri);
-                    let bytes = std::fs::read(&file).map_err(|source| Error::Io { path: file.clone(), source })?;
+                    // Named with the glTF that refers to it: the .bin alone says nothing.
+                    let bytes = std::fs::read(&file).map_err(|e| cx.invalid(format!("buffer {i}: {}: {e}", file.display())))?;
                     (bytes, file.display().to_string())
                 }
             },

@@ -286,7 +286,7 @@ impl ImageSet<'_> {
         limits.max_image_height = Some(MAX_IMAGE_SIDE);
         reader.limits(limits);
         let where_ = file.map_or(String::new(), |f| format!(" ({})", f.display()));
-        let img = reader.decode().map_err(|e| format!("could not be decoded{where_}: {e}"))?;
+        let img = reader.decode().map_err(|e| format!("could not be decoded{where_}: {}", crate::scene::image_error_words(&e)))?;
         Ok(img.to_rgba8())
     }
 

@@ -256,10 +256,11 @@ fn missing_and_short_buffers() {
         other => panic!("{:?}", other.map(|_| ())),
     }
     std::fs::remove_file(dir.join("scene.bin")).unwrap();
+    // A missing buffer names the glTF that needs it, and the file it looked for.
     match load_gltf(&paths[0]) {
-        Err(Error::Io { path, source }) => {
-            assert_eq!(path, dir.join("scene.bin"));
-            assert_eq!(source.kind(), std::io::ErrorKind::NotFound);
+        Err(Error::Invalid { path, msg }) => {
+            assert_eq!(path, paths[0]);
+            assert!(msg.contains("buffer 0") && msg.contains(&dir.join("scene.bin").display().to_string()), "{msg}");
         }
         other => panic!("{:?}", other.map(|_| ())),
     }

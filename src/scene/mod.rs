@@ -256,3 +256,37 @@ pub struct Scene {
     pub lights: Vec<DirectionalLight>,
     pub ambient: Vec3,
 }
+
+/// An image decoder's error in a user's words: the decoder's own text where it is plain,
+/// a plain sentence where it would print its internal structures (the png crate writes
+/// `ChunkType { type: …, critical: true, … }` for a damaged chunk).
+pub fn image_error_words(e: &image::ImageError) -> String {
+    let text = e.to_string();
+    if text.contains('{') {
+        let format = match e {
+            image::ImageError::Decoding(d) => format!("{:?}", d.format_hint()),
+            _ => String::new(),
+        };
+        let format = format.trim_start_matches("Exact(").trim_end_matches(')').to_ascii_uppercase();
+        let format = if format.is_empty() || format.contains("UNKNOWN") { "image".to_string() } else { format };
+        format!("the {format} data is damaged (a chunk or block of it does not parse)")
+    } else {
+        text
+    }
+}
+
+#[cfg(test)]
+mod image_error_tests {
+    #[test]
+    fn a_damaged_png_chunk_is_described_without_the_decoders_structs() {
+        let mut png = Vec::new();
+        image::RgbaImage::new(8, 8).write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png).unwrap();
+        // The first chunk after IHDR is IDAT; damage its type.
+        let at = png.windows(4).position(|w| w == b"IDAT").unwrap();
+        png[at + 3] ^= 0xff;
+        let e = image::load_from_memory(&png).unwrap_err();
+        assert!(e.to_string().contains("ChunkType"), "the decoder's words changed: {e}");
+        let words = super::image_error_words(&e);
+        assert!(!words.contains('{') && words.contains("PNG data is damaged"), "{words}");
+    }
+}

@@ -63,7 +63,12 @@ impl Device {
         // SAFETY: the cache is alive; no pipeline is being created on another thread.
         let data = unsafe { self.raw.get_pipeline_cache_data(cache) }.map_err(|e| format!("reading the pipeline cache: {e}"))?;
         if let Some(dir) = path.parent() {
-            std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+            // A file where a folder of the path should be: say which (the OS says only
+            // "File exists" or "Not a directory").
+            if let Some(file) = dir.ancestors().find(|a| a.exists()).filter(|a| !a.is_dir()) {
+                return Err(format!("cannot make the folder {}: {} is a file, not a folder (use --pipeline-cache PATH, or none)", dir.display(), file.display()));
+            }
+            std::fs::create_dir_all(dir).map_err(|e| format!("cannot make the folder {}: {e}", dir.display()))?;
         }
         // Write then rename, so that a concurrent run never reads half a file.
         let tmp = path.with_extension(format!("tmp{}", std::process::id()));
