@@ -30,6 +30,12 @@ fn inspect_reports_counts_and_textures() {
     assert!(stdout.contains("4620 vertices"), "{stdout}");
     assert!(stdout.contains("1540 triangles"), "{stdout}");
     assert!(stdout.contains("Old_lantern_UV_Diffuse"), "{stdout}");
+    // A missing texture is named, as the file names it.
+    let o = run(&["inspect", dir.join("monster.tkm").to_str().unwrap()]);
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(stdout.contains("albedo:          MISSING 'Doomsday_D.tga'"), "{stdout}");
+    assert!(stdout.contains("normal:          MISSING 'Doomsday_N.tga'"), "{stdout}");
+    assert!(stdout.contains("metallic-smooth: Doomsday_S.DDS"), "{stdout}");
 }
 
 fn expect_bad_input(args: &[&str], needles: &[&str]) {

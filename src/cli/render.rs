@@ -352,19 +352,28 @@ pub fn devices(args: &DevicesArgs) -> Result<(), Failure> {
 pub fn inspect(args: &InspectArgs) -> Result<(), Failure> {
     let loaded = scene::load::load_model(&args.file)?;
     let s = &loaded.scene;
-    println!("{}: {} meshes, {} materials, {} instances", args.file.display(), s.meshes.len(), s.materials.len(), s.instances.len());
+    let used = s.instances.iter().map(|i| i.material).collect::<std::collections::BTreeSet<_>>().len();
+    println!("{}: {} meshes, {used} materials, {} instances", args.file.display(), s.meshes.len(), s.instances.len());
     for (i, m) in s.meshes.iter().enumerate() {
         println!("  mesh {i} '{}': {} vertices, {} triangles", m.name, m.vertices.len(), m.indices.len() / 3);
     }
-    let tex = |t: &Option<Arc<Texture>>| match t {
+    let used: std::collections::BTreeSet<usize> = s.instances.iter().map(|i| i.material).collect();
+    let tex = |i: usize, slot: &str, t: &Option<Arc<Texture>>| match t {
         Some(t) => format!("{} ({}x{} {:?}, {} mips)", t.name, t.width, t.height, t.format, t.levels.len()),
-        None => "missing (default)".to_string(),
+        None => match loaded.missing_textures.iter().find(|(m, sl, _)| *m == i && *sl == slot) {
+            Some((_, _, name)) => format!("MISSING '{name}' (not found or unreadable; the renderer's default)"),
+            None => "none (the renderer's default)".to_string(),
+        },
     };
     for (i, m) in s.materials.iter().enumerate() {
+        // A material no instance uses (a loader's fallback) says nothing about the file.
+        if !used.contains(&i) {
+            continue;
+        }
         println!("  material {i} '{}':", m.name);
-        println!("    albedo:          {}", tex(&m.albedo));
-        println!("    normal:          {}", tex(&m.normal));
-        println!("    metallic-smooth: {}", tex(&m.metallic_smooth));
+        println!("    albedo:          {}", tex(i, "albedo", &m.albedo));
+        println!("    normal:          {}", tex(i, "normal", &m.normal));
+        println!("    metallic-smooth: {}", tex(i, "metallic-smooth", &m.metallic_smooth));
     }
     if let Some((lo, hi)) = scene::load::bounds(s) {
         println!("  bounds: min {lo:?} max {hi:?} (kagami's right-handed world)");

@@ -11,6 +11,8 @@ pub struct Loaded {
     pub warnings: Vec<String>,
     /// Cameras the file defines (glTF); the scene's camera frames the model.
     pub cameras: Vec<Camera>,
+    /// Texture files named but not loaded: (material index, slot, name in the file).
+    pub missing_textures: Vec<(usize, &'static str, String)>,
 }
 
 /// The book's camera lens (all samples): vertical FOV 60°, near 1, far 5000.
@@ -82,7 +84,7 @@ fn load_gltf_scene(path: &Path) -> Result<Loaded> {
     };
     // glTF's front is +Z (the asset's forward faces the default camera looking down -Z).
     scene.camera = frame_camera(&scene, Vec3::Z, 45.0);
-    Ok(Loaded { scene, warnings: g.warnings, cameras: g.cameras })
+    Ok(Loaded { scene, warnings: g.warnings, cameras: g.cameras, missing_textures: Vec::new() })
 }
 
 fn load_tkm_scene(path: &Path) -> Result<Loaded> {
@@ -100,5 +102,5 @@ fn load_tkm_scene(path: &Path) -> Result<Loaded> {
     };
     // The book's models face the book's camera at +Z of its left-handed world: -Z here.
     scene.camera = frame_camera(&scene, Vec3::NEG_Z, BOOK_FOV_Y_DEG);
-    Ok(Loaded { scene, warnings: model.warnings, cameras: Vec::new() })
+    Ok(Loaded { scene, warnings: model.warnings, cameras: Vec::new(), missing_textures: model.missing_textures })
 }

@@ -95,6 +95,9 @@ pub struct TkmModel {
     pub parts: Vec<(usize, usize)>,
     pub warnings: Vec<String>,
     pub flat_shading: bool,
+    /// Texture files the model names but that could not be loaded: (material index,
+    /// slot, the name as the file gives it), for `kagami inspect`.
+    pub missing_textures: Vec<(usize, &'static str, String)>,
 }
 
 struct Reader<'a> {
@@ -333,21 +336,29 @@ pub fn load_tkm(path: &Path) -> Result<TkmModel> {
     let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
     let mut textures = TextureSet::new(dir);
     let mut materials = Vec::with_capacity(owners.len());
+    let mut missing_textures = Vec::new();
     for &(p, m) in &owners {
         let raw_mat = &raw.parts[p].materials[m];
         let who = format!("mesh part {p} material {m}");
-        let mut slot = |name: &str, what: &str, usage| textures.get(name, &format!("{who} {what}"), usage);
+        let index = materials.len();
+        let mut slot = |name: &str, slot: &'static str, what: &str, usage| {
+            let t = textures.get(name, &format!("{who} {what}"), usage);
+            if t.is_none() && !name.is_empty() {
+                missing_textures.push((index, slot, name.to_string()));
+            }
+            t
+        };
         materials.push(Material {
             name: format!("{model} part {p} material {m}"),
-            albedo: slot(&raw_mat.albedo, "albedo", TextureUsage::Color),
-            normal: slot(&raw_mat.normal, "normal map", TextureUsage::Data),
-            metallic_smooth: slot(&raw_mat.specular, "specular (metallic-smooth) map", TextureUsage::Data),
+            albedo: slot(&raw_mat.albedo, "albedo", "albedo", TextureUsage::Color),
+            normal: slot(&raw_mat.normal, "normal", "normal map", TextureUsage::Data),
+            metallic_smooth: slot(&raw_mat.specular, "metallic-smooth", "specular (metallic-smooth) map", TextureUsage::Data),
             ..Material::default()
         });
     }
     warnings.extend(textures.warnings(&model));
     let parts = (0..meshes.len()).map(|i| (i, i)).collect();
-    Ok(TkmModel { meshes, materials, parts, warnings, flat_shading: raw.flat_shading })
+    Ok(TkmModel { meshes, materials, parts, warnings, flat_shading: raw.flat_shading, missing_textures })
 }
 
 /// Textures of one model, each file loaded once per usage; failures remembered and
