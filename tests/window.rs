@@ -208,3 +208,30 @@ fn hot_reload_changes_the_image_and_survives_a_syntax_error() {
     assert!(ab.max_channel_diff > 20 && ab.differing_fraction() > 0.1, "the edit did not change the image: {ab:?}");
     assert_eq!(rb, rc, "the image changed although the shader failed to compile");
 }
+
+/// `view --orbit` starts where `render --orbit` looks from (the shared camera flags).
+#[test]
+fn window_orbit_matches_render_orbit() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|p| p.into_inner());
+    let dir = scratch("window-orbit");
+    let (shot, png, plain) = (dir.join("view.png"), dir.join("render.png"), dir.join("plain.png"));
+    let orbit = ["--orbit", "40,70,3.5", "--look-at", "0,0.2,0"];
+    let mut view = vec!["view", "sphere", "--size", "160x120", "--frames", "3", "--screenshot", s(&shot)];
+    view.extend(orbit);
+    run_view(&view);
+    let mut render = vec!["render", "sphere", "--size", "160x120", "--out", s(&png)];
+    render.extend(orbit);
+    common::run_ok(&render);
+    common::run_ok(&["render", "sphere", "--size", "160x120", "--out", s(&plain)]);
+    let ((_, _, v), (_, _, r), (_, _, p)) = (rgba(&shot), rgba(&png), rgba(&plain));
+    let (cmp, _) = kagami::cli::golden::compare(&v, &r);
+    assert!(cmp.max_channel_diff <= MAX_CHANNEL_DIFF && cmp.differing_fraction() <= MAX_DIFFERING_FRACTION, "{cmp:?}");
+    assert_ne!(r, p, "the orbit did not move the camera");
+}
+
+#[test]
+fn view_help_tells_the_truth_about_the_gamepad() {
+    let out = Command::new(env!("CARGO_BIN_EXE_kagami")).args(["view", "--help"]).output().unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("in the default build") && !text.contains("builds with `--features gamepad`"), "{text}");
+}

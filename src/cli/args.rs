@@ -379,7 +379,7 @@ fn parse_albedo(s: &str) -> Result<Vec3, String> {
     rgb_in(s, "albedo", 0.0, 1.0)
 }
 
-fn parse_point(s: &str) -> Result<Vec3, String> {
+pub fn parse_point(s: &str) -> Result<Vec3, String> {
     parse_vec3(s, "point")
 }
 
@@ -399,7 +399,7 @@ impl Orbit {
     }
 }
 
-fn parse_orbit(s: &str) -> Result<Orbit, String> {
+pub fn parse_orbit(s: &str) -> Result<Orbit, String> {
     let v: Vec<&str> = s.split(',').collect();
     let [t, p, r] = v.as_slice() else { return Err(format!("'{s}' is not theta,phi,radius")) };
     let theta = number_in(t, "orbit theta", -360.0, 360.0)? as f32;

@@ -102,27 +102,7 @@ pub fn build_scene(args: &RenderArgs) -> Result<Scene, Failure> {
     if let Some(a) = args.ambient {
         scene.ambient = a;
     }
-    if let Some(c) = args.camera {
-        scene.camera.eye = c.eye;
-        scene.camera.target = c.target;
-        if let Some(up) = c.up {
-            scene.camera.up = up;
-        }
-    }
-    if let Some(t) = args.look_at {
-        // The eye keeps its offset from the target unless an orbit places it.
-        scene.camera.eye += t - scene.camera.target;
-        scene.camera.target = t;
-    }
-    if let Some(o) = args.orbit {
-        scene.camera.eye = o.eye(scene.camera.target);
-        // Depth range: the scene's bounding sphere seen from the orbit's distance.
-        let size = scene::load::bounds(&scene).map_or(1.0, |(lo, hi)| (hi - lo).length() * 0.5);
-        let distance = (scene.camera.target - scene.camera.eye).length();
-        scene.camera.near = (distance - size * 2.0).max(distance * 1e-3);
-        scene.camera.far = distance + size * 2.0;
-    }
-    check_up(&scene.camera)?;
+    place_camera(&mut scene, args.camera, args.look_at, args.orbit)?;
     if let Some(k) = args.tessellation {
         retessellate(&mut scene, name, k)?;
     }
@@ -146,6 +126,33 @@ pub fn build_scene(args: &RenderArgs) -> Result<Scene, Failure> {
         }
     }
     Ok(scene)
+}
+
+/// Applies the camera flags `render` and `view` share: `--camera`, then `--look-at`
+/// (the eye keeps its offset from the target), then `--orbit` about the target; the
+/// depth range follows an orbit so that the scene's bounding sphere stays inside it.
+pub fn place_camera(scene: &mut Scene, camera: Option<super::args::CameraArg>, look_at: Option<glam::Vec3>, orbit: Option<super::args::Orbit>) -> Result<(), Failure> {
+    if let Some(c) = camera {
+        scene.camera.eye = c.eye;
+        scene.camera.target = c.target;
+        if let Some(up) = c.up {
+            scene.camera.up = up;
+        }
+    }
+    if let Some(t) = look_at {
+        scene.camera.eye += t - scene.camera.target;
+        scene.camera.target = t;
+    }
+    if let Some(o) = orbit {
+        scene.camera.eye = o.eye(scene.camera.target);
+        let (lo, hi) = scene::load::bounds(scene).unwrap_or((glam::Vec3::splat(-1.0), glam::Vec3::splat(1.0)));
+        let (centre, radius) = ((lo + hi) * 0.5, (hi - lo).length() * 0.5);
+        // 1% beyond the sphere so that its front and back are not clipped by rounding.
+        let d = (scene.camera.eye - centre).length();
+        scene.camera.near = (d - radius * 1.01).max(d * 1e-3).max(1e-4);
+        scene.camera.far = d + radius * 1.01;
+    }
+    check_up(&scene.camera)
 }
 
 /// A camera whose up vector is zero or parallel to its view direction has no image

@@ -46,6 +46,13 @@ pub struct ViewArgs {
     /// it exists, else the source tree's glsl/.
     #[arg(long)]
     pub shader_dir: Option<PathBuf>,
+    /// Start the camera on an orbit: theta degrees about +Y from +Z, phi degrees from +Y,
+    /// radius from the target (as `kagami render --orbit`; R resets to it).
+    #[arg(long, value_name = "THETA,PHI,RADIUS", value_parser = super::args::parse_orbit)]
+    pub orbit: Option<super::args::Orbit>,
+    /// The point the camera looks at [default: the scene's target].
+    #[arg(long, value_name = "X,Y,Z", value_parser = super::args::parse_point)]
+    pub look_at: Option<glam::Vec3>,
     /// Draw this many frames (at least 1), then exit with status 0.
     #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
     pub frames: Option<u64>,
@@ -71,7 +78,7 @@ const HELP_TEXT: &str = concat!(
     "  R                    reset the camera\n",
     "  P, F12               write a screenshot PNG (kagami-PID-FRAME.png)\n",
     "  Esc                  quit\n",
-    "Gamepad (builds with `--features gamepad`): left stick orbits and pitches, D-pad\n",
+    "Gamepad (gilrs, in the default build; `--no-default-features` leaves it out): left\nstick orbits and pitches, D-pad ",
     "Left/Right rotates the lights, A switches model.\n\n",
     "The title bar shows the model, the shading model and colour, the GPU frame time (from\n",
     "timestamp queries) and the frame rate, four times a second.\n\n",
@@ -126,10 +133,12 @@ fn default_shader_dir() -> PathBuf {
 pub fn run(args: &ViewArgs) -> Result<(), Failure> {
     let models = if args.scenes.is_empty() { vec!["spheres".to_string()] } else { args.scenes.clone() };
     let preset = args.preset;
+    let (orbit, look_at) = (args.orbit, args.look_at);
     // The window loads a model again when it is switched to: each warning is printed once.
     let printed = std::cell::RefCell::new(std::collections::HashSet::<String>::new());
     let load = move |name: &str| -> Result<crate::scene::Scene, Failure> {
-        let (scene, warnings) = super::render::load_with_preset(name, None, preset)?;
+        let (mut scene, warnings) = super::render::load_with_preset(name, None, preset)?;
+        super::render::place_camera(&mut scene, None, look_at, orbit)?;
         let fresh: Vec<String> = warnings.into_iter().filter(|w| printed.borrow_mut().insert(w.clone())).collect();
         super::render::print_warnings(&fresh);
         Ok(scene)
