@@ -110,3 +110,18 @@ fn convert_repacks_workflows_from_the_command_line() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("/nonexistent/mr.png"));
 }
+
+/// The cave (bg/bg.tkm) is 10,000 wide, 670 high and 7,090 deep: framed from the front
+/// it was an edge-on strip (rows covered: about 670/10,000 of the width-fitted frame). The
+/// automatic framing now looks at the bounds' largest face, from above.
+#[test]
+fn a_flat_scene_is_framed_by_its_largest_face() {
+    let Some(dir) = kagami::testdata::book_assets_or_skip("a_flat_scene_is_framed_by_its_largest_face") else { return };
+    let out = scratch("bg-framing");
+    let exr = out.join("bg.exr");
+    run_ok(&["render", dir.join("bg/bg.tkm").to_str().unwrap(), "--size", "320x180", "--exr", exr.to_str().unwrap(), "--out", out.join("bg.png").to_str().unwrap()]);
+    let f = read_exr(&exr);
+    let covered_rows: Vec<u32> = (0..f.height).filter(|&y| (0..f.width).any(|x| f.px(x, y)[3] > 0.0)).collect();
+    let span = covered_rows.last().unwrap() - covered_rows.first().unwrap() + 1;
+    assert!(span * 4 >= f.height, "the cave spans {span} of {} rows: still edge-on", f.height);
+}

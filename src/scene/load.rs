@@ -42,9 +42,37 @@ pub fn bounds(scene: &Scene) -> Option<(Vec3, Vec3)> {
     (lo.x <= hi.x).then_some((lo, hi))
 }
 
-/// A camera that fits the scene's bounding sphere, looking along `-front` at its centre.
+/// Below this ratio of the front face's area to the bounds' largest face, the automatic
+/// framing looks at the largest face instead: a model that is mostly flat seen from its
+/// front (the book's cave, bg/bg.tkm: 10,000 wide, 670 high, 7,090 deep) would show as an
+/// edge-on strip. At 1/2 a model at least half as broad from the front keeps the
+/// front view its file was made for (the lantern: 0.61; the shield: the largest).
+pub const FRONT_FACE_MIN_RATIO: f32 = 0.5;
+
+/// The direction the automatic camera looks from, and its up: `front` unless the bounds'
+/// face seen from there is under FRONT_FACE_MIN_RATIO of the largest face; then from the
+/// positive side of the largest face's axis, with up pointing away from `front`'s viewer
+/// when that axis is +Y (a view from above), else +Y.
+pub fn framing_direction(lo: Vec3, hi: Vec3, front: Vec3) -> (Vec3, Vec3) {
+    let e = (hi - lo).max(Vec3::splat(1e-6));
+    let area = [e.y * e.z, e.x * e.z, e.x * e.y];
+    let f = front.abs();
+    let axis_of_front = if f.x >= f.y && f.x >= f.z { 0 } else if f.y >= f.z { 1 } else { 2 };
+    let (largest, max_area) = area.iter().copied().enumerate().fold((0, 0.0f32), |b, (i, a)| if a > b.1 { (i, a) } else { b });
+    if area[axis_of_front] >= FRONT_FACE_MIN_RATIO * max_area {
+        return (front, Vec3::Y);
+    }
+    let mut dir = Vec3::ZERO;
+    dir[largest] = 1.0;
+    let up = if largest == 1 { -front.normalize() } else { Vec3::Y };
+    (dir, up)
+}
+
+/// A camera that fits the scene's bounding sphere, looking at its centre along `-front`
+/// (or at the bounds' largest face: `framing_direction`).
 pub fn frame_camera(scene: &Scene, front: Vec3, fov_y_deg: f32) -> Camera {
     let (lo, hi) = bounds(scene).unwrap_or((Vec3::splat(-1.0), Vec3::splat(1.0)));
+    let (front, up) = framing_direction(lo, hi, front);
     let centre = (lo + hi) * 0.5;
     let radius = ((hi - lo).length() * 0.5).max(1e-3);
     // Distance at which the bounding sphere fills the vertical field of view, plus 10%.
@@ -52,10 +80,29 @@ pub fn frame_camera(scene: &Scene, front: Vec3, fov_y_deg: f32) -> Camera {
     Camera {
         eye: centre + front.normalize() * distance,
         target: centre,
-        up: Vec3::Y,
+        up,
         fov_y_deg,
         near: (distance - radius).max(distance * 1e-3),
         far: distance + radius * 2.0,
+    }
+}
+
+#[cfg(test)]
+mod framing_tests {
+    use super::*;
+
+    #[test]
+    fn a_flat_model_is_framed_by_its_largest_face() {
+        // The cave's bounds (bg/bg.tkm in kagami's world): seen from -Z it is 10,000 x 670,
+        // from +Y 10,000 x 7,090: viewed from above, up away from the front viewer (+Z).
+        let (lo, hi) = (Vec3::new(-9487.15, -40.07, -585.73), Vec3::new(509.86, 630.71, 6503.47));
+        assert_eq!(framing_direction(lo, hi, Vec3::NEG_Z), (Vec3::Y, Vec3::Z));
+        // The lantern (43 x 114 x 70): front face 0.61 of the largest: kept.
+        let (lo, hi) = (Vec3::new(-21.58, -0.70, -35.37), Vec3::new(21.42, 113.86, 35.17));
+        assert_eq!(framing_direction(lo, hi, Vec3::NEG_Z), (Vec3::NEG_Z, Vec3::Y));
+        // A wide, shallow-but-tall wall seen edge-on from +Z is turned to face +X.
+        let (lo, hi) = (Vec3::new(0.0, 0.0, 0.0), Vec3::new(0.1, 5.0, 8.0));
+        assert_eq!(framing_direction(lo, hi, Vec3::Z), (Vec3::X, Vec3::Y));
     }
 }
 
