@@ -52,14 +52,30 @@ fn to_u8(v: f32) -> u8 {
     (v * 255.0 + 0.5) as u8
 }
 
+/// One pixel as a person sees it, before 8-bit rounding: book colour as computed (the
+/// PNG clamps it), linear colour tonemapped and sRGB-encoded.
+pub fn display_value(rgb: [f32; 3], color: ColorMode) -> [f32; 3] {
+    match color {
+        ColorMode::Book => rgb,
+        ColorMode::Linear => pbr_neutral(rgb).map(srgb_encode),
+    }
+}
+
+/// The displayed value of every pixel, clamped to [0, 1] as the PNG clamps it (NaN as 0),
+/// unrounded: packed RGB.
+pub fn display_rgb_f32(frame: &Readback, color: ColorMode) -> Vec<f32> {
+    frame
+        .rgba
+        .chunks_exact(4)
+        .flat_map(|px| display_value([px[0], px[1], px[2]], color).map(|v| if v.is_nan() { 0.0 } else { v.clamp(0.0, 1.0) }))
+        .collect()
+}
+
 /// The 8-bit image a person sees.
 pub fn display_rgba8(frame: &Readback, color: ColorMode) -> Vec<u8> {
     let mut out = Vec::with_capacity(frame.rgba.len());
     for px in frame.rgba.chunks_exact(4) {
-        let rgb = match color {
-            ColorMode::Book => [px[0], px[1], px[2]],
-            ColorMode::Linear => pbr_neutral([px[0], px[1], px[2]]).map(srgb_encode),
-        };
+        let rgb = display_value([px[0], px[1], px[2]], color);
         out.extend_from_slice(&[to_u8(rgb[0]), to_u8(rgb[1]), to_u8(rgb[2]), 255]);
     }
     out

@@ -36,7 +36,7 @@ fn report_on_the_sphere_measures_every_model_and_setting() {
     }
     for r in &rows {
         assert_eq!(r.len(), header.len(), "{r:?}");
-        for name in ["gpu_ms_median", "downsample_ms", "rmse", "max_abs", "silhouette_rmse", "flip_mean", "arithmetic_max_rel", "arithmetic_median_rel"] {
+        for name in ["gpu_ms_median", "downsample_ms", "display_rmse", "rmse", "max_abs", "silhouette_rmse", "flip_mean", "arithmetic_max_rel", "arithmetic_median_rel"] {
             let v: f64 = r[col(name)].parse().unwrap_or_else(|_| panic!("{name} = '{}' is not a number", r[col(name)]));
             assert!(v.is_finite() && v >= 0.0, "{name} = {v} in {r:?}");
         }
@@ -71,6 +71,13 @@ fn report_on_the_sphere_measures_every_model_and_setting() {
         assert!(value(m, "ssaa4x4", "rmse") < value(m, "ssaa2x2", "rmse"), "{m}: ssaa4x4 RMSE not below ssaa2x2");
     }
     eprintln!("silhouette RMSE ratio MSAA 4 / MSAA 1: {ratios:?}");
+    // The displayed image's error falls with supersampling for every model (MSAA does
+    // not shade more samples: on `simple` its resolve moves the error, see the
+    // silhouette check above, rather than lowering it).
+    for m in MODELS {
+        let d = |s| value(m, s, "display_rmse");
+        assert!(d("ssaa4x4") < d("ssaa2x2") && d("ssaa2x2") < d("msaa1"), "{m}: display RMSE does not fall with supersampling");
+    }
     // The compute path draws msaa1's frame: the same error, to within what its values may
     // differ by (common::COMPUTE_PATH_REL; 0 on lavapipe, where the frames are bitwise equal).
     for m in MODELS {
@@ -82,4 +89,27 @@ fn report_on_the_sphere_measures_every_model_and_setting() {
     assert!(png.width() >= 640 && png.height() >= 400);
     let md = std::fs::read_to_string(dir.join("report.md")).expect("report.md");
     assert!(md.contains("| lambert | msaa1 |"), "{md}");
+}
+
+/// The case: `standard` on the spheres, where a few mirror-highlight pixels (HDR
+/// values in the hundreds, which a sample hits or misses) made the linear RMSE rise with
+/// quality (msaa1 0.18, msaa4 1.18, ssaa3x3 2.87). The error the report leads with, on the
+/// displayed image, falls with every step of supersampling.
+#[test]
+fn the_reported_error_falls_with_quality_on_the_spheres() {
+    let dir = common::scratch("report_spheres");
+    common::run_ok(&["report", "spheres", "--size", "160x90", "--frames", "1", "--warmup", "0", "--out", dir.to_str().unwrap()]);
+    let csv = std::fs::read_to_string(dir.join("report.csv")).expect("report.csv");
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |n: &str| header.iter().position(|h| *h == n).unwrap();
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    let d = |s: &str| -> f64 {
+        rows.iter().find(|r| r[col("model")] == "standard" && r[col("setting")] == s).map(|r| r[col("display_rmse")].parse().unwrap()).unwrap()
+    };
+    let chain = [d("msaa1"), d("ssaa2x2"), d("ssaa3x3"), d("ssaa4x4")];
+    assert!(chain.windows(2).all(|w| w[1] < w[0]), "standard display RMSE msaa1, ssaa2x2..4x4: {chain:?}");
+    assert!(d("msaa4") < d("msaa1"));
+    let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    assert!(md.contains("display RMSE") && md.contains("it falls as quality rises"), "report.md does not say which error it reports");
 }

@@ -87,6 +87,18 @@ pub fn display_rgb8(frame: &Readback, color: ColorMode) -> Vec<u8> {
     crate::output::display_rgba8(frame, color).chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect()
 }
 
+/// RMSE of the displayed image: over R, G and B of every pixel of the frames as a person
+/// sees them (`output::display_rgb_f32`: clamped, tonemapped in linear colour), before
+/// the 8-bit rounding (whose ±1/510 would put a floor under small errors), in units of
+/// full scale (0 to 1). Bounded per pixel, so that a few HDR highlights cannot outweigh
+/// the rest of the frame as they do in the linear RMSE (a mirror highlight of 500
+/// against a converged 20).
+pub fn display_rmse(test: &[f32], reference: &[f32]) -> f64 {
+    assert_eq!(test.len(), reference.len(), "images of different sizes");
+    let sum: f64 = test.iter().zip(reference).map(|(&t, &r)| (t as f64 - r as f64).powi(2)).sum();
+    (sum / test.len().max(1) as f64).sqrt()
+}
+
 /// Mean LDR-FLIP of `test` against `reference` (packed 8-bit sRGB-encoded RGB of the
 /// same `width`×`height`), through NVIDIA's reference implementation (the `nv-flip` crate):
 /// 0 for identical images, at most 1.
@@ -130,6 +142,15 @@ mod tests {
         assert_eq!(e.silhouette_pixels, 1);
         assert!((e.silhouette_rmse - (0.09f64 / 3.0).sqrt()).abs() < 1e-7);
         assert_eq!(linear_error(&r, &r).rmse, 0.0);
+    }
+
+    #[test]
+    fn display_rmse_by_hand() {
+        // Two pixels; one channel off by 0.2 of full scale: sqrt(0.2² / 6) = 0.0816497.
+        let r = [0.1f32, 0.2, 0.3, 0.4, 0.5, 0.6];
+        let t = [0.1f32, 0.4, 0.3, 0.4, 0.5, 0.6];
+        assert!((display_rmse(&t, &r) - (0.04f64 / 6.0).sqrt()).abs() < 1e-8);
+        assert_eq!(display_rmse(&r, &r), 0.0);
     }
 
     #[test]

@@ -112,6 +112,9 @@ pub struct Row {
     /// CPU time of supersampling's box filter (0 for MSAA), not part of `gpu_ms`.
     pub downsample_ms: f64,
     pub error: metrics::LinearError,
+    /// RMSE of the displayed frame against the displayed reference (0 to 1, before 8-bit
+    /// rounding): the error the report leads with and plots.
+    pub display_rmse: f64,
     /// Mean FLIP of the displayed (8-bit) frame against the displayed reference.
     pub flip_mean: f64,
     /// Largest and median relative error of the model's shade_light outputs against the
@@ -181,6 +184,7 @@ pub fn run(ctx: &Context, scenes: &[(String, Scene)], cfg: &ReportConfig, progre
             let color = default_color(model);
             let reference = reference(ctx, scene, model, color, cfg)?;
             let reference_rgb = metrics::display_rgb8(&reference, color);
+            let reference_display = crate::output::display_rgb_f32(&reference, color);
             progress.step(&format!("{name}/{}: 8x8 fp32 reference", model.name()));
             for setting in Setting::ALL {
                 if setting == Setting::Fp16 && !fp16 {
@@ -208,6 +212,7 @@ pub fn run(ctx: &Context, scenes: &[(String, Scene)], cfg: &ReportConfig, progre
                     gpu_ms,
                     downsample_ms,
                     error: metrics::linear_error(&frame, &reference),
+                    display_rmse: metrics::display_rmse(&crate::output::display_rgb_f32(&frame, color), &reference_display),
                     flip_mean: metrics::flip_mean(&reference_rgb, &rgb, cfg.width, cfg.height),
                     arithmetic_max_rel: arith.max_rel,
                     arithmetic_median_rel: arith.median_rel,

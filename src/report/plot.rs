@@ -62,7 +62,7 @@ pub fn plot(path: &Path, rows: &[Row], title: &str) -> Result<()> {
 
 fn draw(pixels: &mut [u8], rows: &[Row], title: &str) -> std::result::Result<(), String> {
     let pts: Vec<(&Row, f64, f64)> =
-        rows.iter().filter_map(|r| Some((r, r.gpu_ms?.median, r.error.rmse))).filter(|(_, t, e)| *t > 0.0 && *e > 0.0 && e.is_finite()).collect();
+        rows.iter().filter_map(|r| Some((r, r.gpu_ms?.median, r.display_rmse))).filter(|(_, t, e)| *t > 0.0 && *e > 0.0 && e.is_finite()).collect();
     let err = |e: &dyn std::fmt::Display| e.to_string();
     let root = BitMapBackend::with_buffer(pixels, SIZE).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(&e))?;
@@ -76,7 +76,7 @@ fn draw(pixels: &mut [u8], rows: &[Row], title: &str) -> std::result::Result<(),
     chart
         .configure_mesh()
         .x_desc("GPU time per frame (ms, median, log scale)")
-        .y_desc("RMSE against 8x8 SSAA fp32 (linear, log scale)")
+        .y_desc("RMSE of the displayed image against 8x8 SSAA fp32 (log scale)")
         .label_style((FONT_FAMILY, 14))
         .axis_desc_style((FONT_FAMILY, 16))
         .draw()

@@ -27,7 +27,7 @@ fn sig(v: f64) -> String {
 
 /// CSV column names, in order.
 pub const CSV_HEADER: &str =
-    "scene,model,setting,samples_per_pixel,gpu_ms_median,gpu_ms_min,gpu_ms_max,downsample_ms,rmse,max_abs,silhouette_rmse,silhouette_pixels,flip_mean,arithmetic_max_rel,arithmetic_median_rel";
+    "scene,model,setting,samples_per_pixel,gpu_ms_median,gpu_ms_min,gpu_ms_max,downsample_ms,display_rmse,rmse,max_abs,silhouette_rmse,silhouette_pixels,flip_mean,arithmetic_max_rel,arithmetic_median_rel";
 
 /// One line per row, header first. A device without timestamps leaves the GPU columns empty.
 pub fn write_csv(path: &Path, rows: &[Row]) -> Result<()> {
@@ -37,7 +37,7 @@ pub fn write_csv(path: &Path, rows: &[Row]) -> Result<()> {
         let g = |f: fn(&bench::Summary) -> f64| r.gpu_ms.as_ref().map_or(String::new(), |s| format!("{}", f(s)));
         let _ = writeln!(
             s,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             r.scene,
             r.model.name(),
             r.setting.name(),
@@ -46,6 +46,7 @@ pub fn write_csv(path: &Path, rows: &[Row]) -> Result<()> {
             g(|s| s.min),
             g(|s| s.max),
             r.downsample_ms,
+            r.display_rmse,
             r.error.rmse,
             r.error.max_abs,
             r.error.silhouette_rmse,
@@ -74,8 +75,11 @@ pub fn write_markdown(path: &Path, rows: &[Row], header: &Header) -> Result<()> 
     let _ = writeln!(
         s,
         "Errors are against an 8×8 supersampled render to an RGBA32F target; the settings render to the {} target. \
-RMSE, max abs and silhouette RMSE (pixels the reference covers partly) are over linear R, G, B; FLIP (mean, LDR) \
-is on the displayed 8-bit image. GPU ms is the median GPU time of the frame's passes (timestamps; the forward pass with its MSAA resolve, or the `compute` setting's G-buffer and compute shading passes together); \
+Display RMSE, the error this report leads with and plots, is over R, G, B of the displayed image (what the PNG shows: \
+book colour clamped, linear colour tonemapped and sRGB-encoded; before 8-bit rounding), in units of full scale: it falls as quality rises. \
+Linear RMSE, max abs and silhouette RMSE (pixels the reference covers partly) are over the linear R, G, B the shader computed, \
+unbounded: a few mirror highlights (hundreds in linear units, their value hinging on where one sample lands) can dominate \
+them and make them rise with quality. FLIP (mean, LDR) is on the displayed 8-bit image. GPU ms is the median GPU time of the frame's passes (timestamps; the forward pass with its MSAA resolve, or the `compute` setting's G-buffer and compute shading passes together); \
 supersampling's CPU box filter is listed apart. Arithmetic max / median rel: shade_light of the model on the GPU against \
 the f64 mirror over the probe grid, at the setting's precision (fp32 for all but `fp16`, the fp16 shading variant \
 at one sample per pixel).\n",
@@ -87,17 +91,18 @@ at one sample per pixel).\n",
     if !header.notes.is_empty() {
         s.push('\n');
     }
-    s.push_str("| scene | model | setting | GPU ms | CPU downsample ms | RMSE | max abs | silhouette RMSE | FLIP mean | arithmetic max rel | arithmetic median rel |\n");
-    s.push_str("|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+    s.push_str("| scene | model | setting | GPU ms | CPU downsample ms | display RMSE | linear RMSE | max abs | silhouette RMSE | FLIP mean | arithmetic max rel | arithmetic median rel |\n");
+    s.push_str("|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
     for r in rows {
         let gpu = gpu_median(r).map_or("n/a".to_string(), |g| format!("{g:.3}"));
         let down = if r.downsample_ms > 0.0 { format!("{:.2}", r.downsample_ms) } else { "–".into() };
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {gpu} | {down} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {gpu} | {down} | {} | {} | {} | {} | {} | {} | {} |",
             r.scene,
             r.model.name(),
             r.setting.name(),
+            sig(r.display_rmse),
             sig(r.error.rmse),
             sig(r.error.max_abs),
             sig(r.error.silhouette_rmse),
