@@ -122,14 +122,9 @@ pub fn gpu(ctx: &Context, model: ShadingModel, m: FurnaceMaterial, mus: &[f64], 
 /// max |f(l,v) − f(v,l)| of the effective BRDF over `pairs` random direction pairs in the
 /// upper hemisphere (fixed seed), relative to the larger of the two values.
 pub fn reciprocity_residual(model: ShadingModel, m: FurnaceMaterial, pairs: usize) -> (f64, f64) {
-    let mut state = 0x9E37_79B9_7F4A_7C15u64;
-    let mut next = || {
-        // xorshift64*: enough for spreading directions; fixed seed for repeatability.
-        state ^= state >> 12;
-        state ^= state << 25;
-        state ^= state >> 27;
-        (state.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64
-    };
+    // Fixed seed for repeatability.
+    let mut rng = crate::rng::XorShift64Star::new(0x9E37_79B9_7F4A_7C15);
+    let mut next = || rng.next_f64();
     let mut dir = || {
         let z: f64 = next().max(1e-3);
         let phi = 2.0 * std::f64::consts::PI * next();

@@ -52,6 +52,18 @@ fn to_u8(v: f32) -> u8 {
     (v * 255.0 + 0.5) as u8
 }
 
+/// The colour handling a frame gets when none is asked for (`--color`): the book's
+/// presets and models are shown as the samples showed them (UNORM, no tonemap), the
+/// corrected `standard` model in linear colour. The one rule render, view, report and
+/// batch apply.
+pub fn default_color(preset: bool, shading: crate::brdf::ShadingModel) -> ColorMode {
+    match (preset, shading) {
+        (true, _) => ColorMode::Book,
+        (false, crate::brdf::ShadingModel::Standard) => ColorMode::Linear,
+        (false, _) => ColorMode::Book,
+    }
+}
+
 /// One pixel as a person sees it, before 8-bit rounding: book colour as computed (the
 /// PNG clamps it), linear colour tonemapped and sRGB-encoded.
 pub fn display_value(rgb: [f32; 3], color: ColorMode) -> [f32; 3] {

@@ -9,18 +9,15 @@ use serde_json::{json, Value};
 use std::path::Path;
 use std::time::Instant;
 
-struct Rng(u64);
+/// kagami's stream (kagami::rng).
+struct Rng(kagami::rng::XorShift64Star);
 
 impl Rng {
     fn next(&mut self) -> u64 {
-        // xorshift64*
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        self.0.wrapping_mul(0x2545_f491_4f6c_dd1d)
+        self.0.next_u64()
     }
     fn below(&mut self, n: usize) -> usize {
-        (self.next() % n.max(1) as u64) as usize
+        self.0.below(n)
     }
 }
 
@@ -140,7 +137,7 @@ fn run(inputs: usize, seed: u64) {
     let mut ptrs = Vec::new();
     pointers(&json, String::new(), &mut ptrs);
     let seeds = Seeds { glb: testgen::glb_bytes(), embedded: testgen::embedded_bytes(), json, bin, pointers: ptrs };
-    let mut rng = Rng(seed);
+    let mut rng = Rng(kagami::rng::XorShift64Star::new(seed));
     let (mut ok, mut invalid, mut io, mut panics) = (0usize, 0usize, 0usize, Vec::new());
     let start = Instant::now();
     let base = std::env::temp_dir().join("kagami-gltf-fuzz-empty-dir");

@@ -97,13 +97,11 @@ pub fn resident_kb() -> Option<u64> {
     line.split_whitespace().nth(1)?.parse().ok()
 }
 
+/// The median of the finite samples, by the definition the benchmark uses
+/// (`render::bench::Summary`: the mean of the middle two for an even count).
 fn median(v: &[f64]) -> Option<f64> {
-    let mut s: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
-    if s.is_empty() {
-        return None;
-    }
-    s.sort_by(f64::total_cmp);
-    Some(s[s.len() / 2])
+    let finite: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
+    crate::render::bench::Summary::of(&finite).map(|s| s.median)
 }
 
 fn push_sample(v: &mut Vec<f64>, x: f64) {
@@ -150,13 +148,6 @@ struct App {
     times: Timings,
     error: Option<Error>,
     quitting: bool,
-}
-
-fn default_color(shading: ShadingModel) -> ColorMode {
-    match shading {
-        ShadingModel::Standard => ColorMode::Linear,
-        _ => ColorMode::Book,
-    }
 }
 
 impl App {
@@ -506,7 +497,8 @@ pub fn run(opts: ViewOptions, loader: SceneLoader) -> Result<ViewReport> {
         Error::Window(format!("cannot connect to a display: {e} (is DISPLAY set? without a screen run `xvfb-run -a kagami view ...`)"))
     })?;
     event_loop.set_control_flow(ControlFlow::Poll);
-    let color = opts.color.unwrap_or(default_color(opts.shading));
+    // A preset sets `opts.color` (book) itself; else the shared rule.
+    let color = opts.color.unwrap_or(crate::output::default_color(false, opts.shading));
     let mut app = App {
         shading: opts.shading,
         color,

@@ -71,7 +71,7 @@ fn parse_step(cmd: &str, args: &[&str]) -> std::result::Result<Step, String> {
         "color" | "colour" => act(Action::ToggleColor),
         "reset-camera" => act(Action::ResetCamera),
         "resize" => {
-            let (w, h) = crate::cli::args::parse_size(args.first().ok_or("resize needs WxH")?)?;
+            let (w, h) = crate::parse::parse_size(args.first().ok_or("resize needs WxH")?)?;
             act(Action::Resize(w, h))
         }
         "minimize" => act(Action::Minimize),

@@ -178,15 +178,11 @@ fn split_quadrature_agrees_with_hemisphere_quadrature() {
     }
 }
 
-/// xorshift64* (Vigna 2016): a fixed-seed stream with no crate.
-struct XorShift(u64);
+/// The project's stream (crate::rng) with the directions these tests draw.
+struct XorShift(crate::rng::XorShift64Star);
 impl XorShift {
     fn next_f64(&mut self) -> f64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        let r = self.0.wrapping_mul(0x2545_F491_4F6C_DD1D);
-        (r >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+        self.0.next_f64()
     }
     /// A unit direction of the upper hemisphere about +Z (cos theta uniform in (0, 1]).
     fn upper_dir(&mut self) -> DVec3 {
@@ -199,7 +195,7 @@ impl XorShift {
 
 /// Largest relative residual |f(l,v) - f(v,l)| / max|f| over random pairs and materials.
 fn reciprocity_residual(model: ShadingModel, pairs: usize) -> f64 {
-    let mut rng = XorShift(0x9E37_79B9_7F4A_7C15);
+    let mut rng = XorShift(crate::rng::XorShift64Star::new(0x9E37_79B9_7F4A_7C15));
     let mut worst: f64 = 0.0;
     for _ in 0..pairs {
         let (l, v) = (rng.upper_dir(), rng.upper_dir());

@@ -79,19 +79,7 @@ pub struct Comparison {
 /// the implementation, so textured pixels legitimately differ between vendors by more
 /// than a same-device regression allows.
 pub const GOLDEN_DEVICE: &str = "llvmpipe";
-/// Cross-device: a pixel counts as changed when a channel differs by more than this
-/// many 1/255 steps (Filament's per-channel tolerance) ...
-pub const CROSS_DEVICE_STEP: u8 = 5;
-/// ... and at most this fraction of the pixels may change. On an H100 against the
-/// lavapipe goldens the worst case had 0.50% (spheres-simple: the book's mirror-like
-/// dielectric highlights on the tiles' normal-mapped bevels, where the filtered normal
-/// differs); 1% leaves twice that.
-pub const CROSS_DEVICE_MAX_FRACTION: f64 = 0.01;
-/// ... and the mean of every pixel's largest channel difference may be at most this
-/// many 1/255 steps. Worst on the H100: 0.74 (shield-07_01: its BC-compressed textures,
-/// decoded by the GPU's own decoder). A changed light, model or material moves the
-/// mean by many steps.
-pub const CROSS_DEVICE_MAX_MEAN: f64 = 1.0;
+pub use crate::report::compare::{CROSS_DEVICE_MAX_FRACTION, CROSS_DEVICE_MAX_MEAN, CROSS_DEVICE_STEP};
 
 impl Comparison {
     pub fn differing_fraction(&self) -> f64 {

@@ -2,7 +2,7 @@
 
 use super::args::{ConvertArgs, DevicesArgs, InspectArgs, RenderArgs};
 use super::{with_context, Failure};
-use crate::render::{self, gpu::MAX_LIGHTS, ColorMode, FrameSettings, RenderPath};
+use crate::render::{self, gpu::MAX_LIGHTS, FrameSettings, RenderPath};
 use crate::scene::{self, Scene, Texture, TextureUsage};
 use crate::vk::ColorFormat;
 use std::sync::Arc;
@@ -55,15 +55,7 @@ pub fn load_with_preset(name: &str, camera_index: Option<usize>, preset: Option<
     Ok((scene, warnings))
 }
 
-/// The colour handling a frame gets when `--color` is not given: the book's models and
-/// presets are shown as the samples did (UNORM, no tonemap), `standard` in linear colour.
-pub fn default_color(preset: bool, shading: crate::brdf::ShadingModel) -> ColorMode {
-    match (preset, shading) {
-        (true, _) => ColorMode::Book,
-        (false, crate::brdf::ShadingModel::Standard) => ColorMode::Linear,
-        (false, _) => ColorMode::Book,
-    }
-}
+pub use crate::output::default_color;
 
 /// What the render arguments resolve to, presets and defaults applied.
 pub struct Resolved {

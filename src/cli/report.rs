@@ -1,6 +1,7 @@
 //! `kagami report`: error against run time for every shading model and quality setting.
 
-use super::args::{parse_size, parse_target, DeviceArgs};
+use super::args::DeviceArgs;
+use crate::parse::{parse_size, parse_target};
 use crate::vk::ColorFormat;
 use super::render::load_scene;
 use super::{with_context, Failure};

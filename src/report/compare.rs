@@ -40,6 +40,22 @@ pub const YIQ_MAX_DELTA: f64 = 35215.0;
 /// 1/255 in the worst channel) and far below what a changed light gives (0.1 and up).
 pub const FLIP_MAX_MEAN: f64 = 0.01;
 
+/// `kagami golden`'s cross-device criterion (the goldens are rendered on lavapipe;
+/// another device's texture filtering and block decoding legitimately differ).
+/// Cross-device: a pixel counts as changed when a channel differs by more than this
+/// many 1/255 steps (Filament's per-channel tolerance) ...
+pub const CROSS_DEVICE_STEP: u8 = 5;
+/// ... and at most this fraction of the pixels may change. On an H100 against the
+/// lavapipe goldens the worst case had 0.50% (spheres-simple: the book's mirror-like
+/// dielectric highlights on the tiles' normal-mapped bevels, where the filtered normal
+/// differs); 1% leaves twice that.
+pub const CROSS_DEVICE_MAX_FRACTION: f64 = 0.01;
+/// ... and the mean of every pixel's largest channel difference may be at most this
+/// many 1/255 steps. Worst on the H100: 0.74 (shield-07_01: its BC-compressed textures,
+/// decoded by the GPU's own decoder). A changed light, model or material moves the
+/// mean by many steps.
+pub const CROSS_DEVICE_MAX_MEAN: f64 = 1.0;
+
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct ToleranceObject {
@@ -117,9 +133,9 @@ impl Tolerance {
             }
             Tolerance::CrossDevice => format!(
                 "cross-device: at most {:.1}% of pixels off by more than {}/255, mean at most {}/255",
-                crate::cli::golden::CROSS_DEVICE_MAX_FRACTION * 100.0,
-                crate::cli::golden::CROSS_DEVICE_STEP,
-                crate::cli::golden::CROSS_DEVICE_MAX_MEAN
+                CROSS_DEVICE_MAX_FRACTION * 100.0,
+                CROSS_DEVICE_STEP,
+                CROSS_DEVICE_MAX_MEAN
             ),
         }
     }
@@ -167,8 +183,7 @@ impl Metrics {
                 self.max_channel_diff <= max_channel_diff && self.differing_pixels as f64 / n <= max_differing_fraction
             }
             Tolerance::CrossDevice => {
-                use crate::cli::golden::{CROSS_DEVICE_MAX_FRACTION, CROSS_DEVICE_MAX_MEAN};
-                self.over_renderdiff_pixels as f64 / n <= CROSS_DEVICE_MAX_FRACTION && self.mean_max_diff <= CROSS_DEVICE_MAX_MEAN
+                self.pixels_over(CROSS_DEVICE_STEP) as f64 / n <= CROSS_DEVICE_MAX_FRACTION && self.mean_max_diff <= CROSS_DEVICE_MAX_MEAN
             }
         }
     }

@@ -135,13 +135,9 @@ pub fn step_count(scenes: usize) -> u64 {
     1 + (scenes * ShadingModel::ALL.len() * (1 + Setting::ALL.len())) as u64
 }
 
-/// The colour handling `kagami render` defaults to for `model`: the book's for its
-/// models, linear (tonemapped) for the corrected one.
+/// The colour handling `kagami render` defaults to for `model` without a preset.
 pub fn default_color(model: ShadingModel) -> ColorMode {
-    match model {
-        ShadingModel::Standard => ColorMode::Linear,
-        _ => ColorMode::Book,
-    }
+    crate::output::default_color(false, model)
 }
 
 /// The probe's errors of one model's shade_light: (max, median) relative error over its

@@ -11,18 +11,15 @@ use super::tests::{book_quad, tkm_file, PartSpec};
 use super::*;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
-/// xorshift64*: small, deterministic, good enough to pick mutations.
-struct Rng(u64);
+/// The project's stream (crate::rng), with the shapes of input the fuzzers draw.
+struct Rng(crate::rng::XorShift64Star);
 
 impl Rng {
     fn next(&mut self) -> u64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        self.0.wrapping_mul(0x2545_F491_4F6C_DD1D)
+        self.0.next_u64()
     }
     fn below(&mut self, n: usize) -> usize {
-        (self.next() % n.max(1) as u64) as usize
+        self.0.below(n)
     }
     fn bytes(&mut self, n: usize) -> Vec<u8> {
         (0..n).map(|_| self.next() as u8).collect()
@@ -139,7 +136,7 @@ fn run(
     // KAGAMI_FUZZ_SEED explores other inputs; the default keeps CI deterministic.
     let extra = std::env::var("KAGAMI_FUZZ_SEED").ok().and_then(|s| s.parse::<u64>().ok()).unwrap_or(0);
     let seed = seed ^ extra.wrapping_mul(0x9E37_79B9_7F4A_7C15);
-    let mut rng = Rng(seed);
+    let mut rng = Rng(crate::rng::XorShift64Star::new(seed));
     let (mut ok, mut err) = (0, 0);
     let start = std::time::Instant::now();
     for case in 0..count {
