@@ -125,3 +125,17 @@ fn a_flat_scene_is_framed_by_its_largest_face() {
     let span = covered_rows.last().unwrap() - covered_rows.first().unwrap() + 1;
     assert!(span * 4 >= f.height, "the cave spans {span} of {} rows: still edge-on", f.height);
 }
+
+/// inspect lists the materials the meshes use: not the glTF default material the loader
+/// keeps for primitives without one, when no primitive needs it.
+#[test]
+fn inspect_lists_only_used_materials() {
+    let Some(samples) = kagami::testdata::gltf_samples_or_skip("inspect_lists_only_used_materials") else { return };
+    let o = run(&["inspect", samples.join("OrientationTest/glTF-Binary/OrientationTest.glb").to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(!stdout.contains("glTF default material"), "{stdout}");
+    let listed = stdout.lines().filter(|l| l.starts_with("  material ")).count();
+    assert!(stdout.lines().next().unwrap().contains(&format!(", {listed} materials,")), "{stdout}");
+    assert!(listed > 0);
+}
