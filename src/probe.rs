@@ -8,6 +8,11 @@ use ash::vk as raw;
 use glam::{DVec3, Vec3, Vec4};
 use gpu_allocator::MemoryLocation;
 
+/// brdf_probe.comp's bindings (set 0): the input records and the outputs, both storage
+/// buffers; tests/reflect.rs checks the SPIR-V against them.
+pub const BINDING_PROBE_INPUTS: u32 = 0;
+pub const BINDING_PROBE_OUTPUTS: u32 = 1;
+
 /// Outputs per record, in the order brdf_probe.comp writes them.
 pub const PROBE_OUTPUTS: usize = 32;
 const WORKGROUP: u32 = 64;
@@ -180,8 +185,8 @@ pub fn run_gpu(ctx: &Context, inputs: &[ProbeIn], precision: crate::render::Prec
     let set_layout = DescriptorSetLayout::new(
         device,
         &[
-            LayoutBinding { binding: 0, ty: raw::DescriptorType::STORAGE_BUFFER, stages: cs },
-            LayoutBinding { binding: 1, ty: raw::DescriptorType::STORAGE_BUFFER, stages: cs },
+            LayoutBinding { binding: BINDING_PROBE_INPUTS, ty: raw::DescriptorType::STORAGE_BUFFER, stages: cs },
+            LayoutBinding { binding: BINDING_PROBE_OUTPUTS, ty: raw::DescriptorType::STORAGE_BUFFER, stages: cs },
         ],
     )?;
     let layout = PipelineLayout::new(device, &[&set_layout], 4, cs)?;
@@ -191,8 +196,8 @@ pub fn run_gpu(ctx: &Context, inputs: &[ProbeIn], precision: crate::render::Prec
     let output = Buffer::new(device, "probe outputs", out_bytes, raw::BufferUsageFlags::STORAGE_BUFFER, MemoryLocation::GpuToCpu)?;
     let pool = DescriptorPool::new(device, 1, 2)?;
     let set = pool.allocate(&set_layout)?;
-    pool.write_buffer(set, 0, raw::DescriptorType::STORAGE_BUFFER, &input, input.size);
-    pool.write_buffer(set, 1, raw::DescriptorType::STORAGE_BUFFER, &output, out_bytes);
+    pool.write_buffer(set, BINDING_PROBE_INPUTS, raw::DescriptorType::STORAGE_BUFFER, &input, input.size);
+    pool.write_buffer(set, BINDING_PROBE_OUTPUTS, raw::DescriptorType::STORAGE_BUFFER, &output, out_bytes);
     let mut submitter = Submitter::new(device)?;
     let count = inputs.len() as u32;
     submitter.run(|rec| {

@@ -69,6 +69,7 @@ mod storage {
     pub const UNIFORM: u32 = 2;
     pub const OUTPUT: u32 = 3;
     pub const PUSH_CONSTANT: u32 = 9;
+    pub const STORAGE_BUFFER: u32 = 12;
 }
 
 const DIM_2D: u32 = 1;
@@ -771,4 +772,52 @@ fn hand_built_module_is_read_and_mismatches_are_reported() {
     let bad = compare_vertex_inputs(&m, &[(0, vk::Format::R32G32B32_SFLOAT, 0), (1, vk::Format::R32_SFLOAT, 12)], 16);
     assert!(bad.iter().any(|b| b.contains("location 0 (inUv)") && b.contains("R32G32B32_SFLOAT")), "{bad:?}");
     assert!(bad.iter().any(|b| b.contains("location 1 has no shader input")), "{bad:?}");
+}
+
+/// Every variable of `m` in descriptor set `set`, as (binding, name).
+fn set_members(m: &Module, set: u32) -> Vec<(u32, String)> {
+    let mut v: Vec<(u32, String)> = m
+        .variables
+        .iter()
+        .filter(|v| m.decoration(v.id, deco::DESCRIPTOR_SET) == Some(set))
+        .map(|v| (m.decoration(v.id, deco::BINDING).unwrap_or(u32::MAX), m.name(v.id)))
+        .collect();
+    v.sort();
+    v
+}
+
+/// present.frag samples the HDR frame at the bindings render/present.rs builds its set
+/// layout with.
+#[test]
+fn present_pass_bindings_match_present_rs() {
+    use kagami::render::present::{BINDING_HDR_FRAME, BINDING_HDR_SAMPLER};
+    let m = module("present.frag");
+    let frame = m.descriptor(0, BINDING_HDR_FRAME).unwrap_or_else(|| panic!("present.frag: nothing at set 0 binding {BINDING_HDR_FRAME}"));
+    match m.ty(frame.pointee).unwrap() {
+        Type::Image { dim: DIM_2D, depth: 0, arrayed: 0, ms: 0, sampled: SAMPLED_WITH_SAMPLER, .. } => {}
+        t => panic!("present.frag: binding {BINDING_HDR_FRAME} is {t:?}, not a sampled 2D image"),
+    }
+    let sampler = m.descriptor(0, BINDING_HDR_SAMPLER).unwrap_or_else(|| panic!("present.frag: nothing at set 0 binding {BINDING_HDR_SAMPLER}"));
+    assert_eq!(m.ty(sampler.pointee).unwrap(), &Type::Sampler);
+    let bindings: Vec<u32> = set_members(&m, 0).into_iter().map(|(b, _)| b).collect();
+    assert_eq!(bindings, [BINDING_HDR_FRAME, BINDING_HDR_SAMPLER], "present.frag's set 0 has bindings present.rs does not create");
+}
+
+/// brdf_probe.comp reads and writes the storage buffers at the bindings src/probe.rs
+/// binds (both precisions).
+#[test]
+fn probe_bindings_match_probe_rs() {
+    use kagami::probe::{BINDING_PROBE_INPUTS, BINDING_PROBE_OUTPUTS};
+    let names: Vec<&str> = kagami::shaders::SHADERS.iter().map(|(n, _)| *n).filter(|n| n.starts_with("brdf_probe")).collect();
+    assert!(!names.is_empty(), "no brdf_probe shader embedded");
+    for name in names {
+        let m = module(name);
+        for b in [BINDING_PROBE_INPUTS, BINDING_PROBE_OUTPUTS] {
+            let v = m.descriptor(0, b).unwrap_or_else(|| panic!("{name}: nothing at set 0 binding {b}"));
+            assert_eq!(v.storage, storage::STORAGE_BUFFER, "{name}: binding {b} is not a storage buffer");
+            assert!(m.has_decoration(v.pointee, deco::BLOCK), "{name}: binding {b} is not a Block");
+        }
+        let bindings: Vec<u32> = set_members(&m, 0).into_iter().map(|(b, _)| b).collect();
+        assert_eq!(bindings, [BINDING_PROBE_INPUTS, BINDING_PROBE_OUTPUTS], "{name}: set 0 against probe.rs");
+    }
 }
