@@ -230,7 +230,7 @@ pub fn memory_note(settings: &FrameSettings) -> Option<String> {
     let bytes = frame_memory_bytes(settings);
     (bytes > MEMORY_NOTE_BYTES).then(|| {
         format!(
-            "a {}x{} frame needs about {:.1} GB of memory (device and host); on a CPU driver this takes tens of seconds",
+            "a {}x{} frame needs about {:.1} GB of memory (device and host); on a CPU driver this takes seconds to minutes",
             settings.width,
             settings.height,
             bytes as f64 / 1e9
@@ -262,17 +262,28 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
         check_output_path(exr, "exr", "--exr")?;
     }
     let Resolved { scene, settings } = resolve(args)?;
-    if let Some(note) = memory_note(&settings) {
+    // A frame this large takes tens of seconds on a CPU driver: say so, and say which
+    // phase it is in (nothing else on stderr moves meanwhile).
+    let large = memory_note(&settings);
+    let phase = |what: &str| {
+        if large.is_some() && !args.quiet {
+            eprintln!("kagami: {what} ({:.1} s)", t_start.elapsed().as_secs_f64());
+        }
+    };
+    if let Some(note) = &large {
         eprintln!("kagami: note: {note}");
     }
     let (color, target) = (settings.color, settings.target);
     with_context(&args.device, |ctx| {
         check_device(ctx, &settings)?;
+        phase("rendering and reading back the frame");
         let (frame, stats) = render::render_offscreen(ctx, &scene, &settings)?;
         print_warnings(&stats.upload.warnings);
         let t_encode = Instant::now();
+        phase(&format!("writing {}", out.display()));
         crate::output::write_png(&out, &frame, color)?;
         if let Some(exr) = &args.exr {
+            phase(&format!("writing {}", exr.display()));
             crate::output::write_exr(exr, &frame)?;
         }
         let encode_ms = render::ms(t_encode, Instant::now());
