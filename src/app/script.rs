@@ -133,6 +133,12 @@ mod tests {
     use super::*;
 
     #[test]
+    fn waiting_steps_read_as_the_script_writes_them() {
+        assert_eq!(Step::WaitFile(PathBuf::from("/tmp/go")).to_string(), "wait-file /tmp/go");
+        assert_eq!(Step::WaitReload.to_string(), "wait-reload");
+    }
+
+    #[test]
     fn parses_every_command_and_reports_bad_lines() {
         let text = "# demo\nat 10 orbit 30 -5\nat 5 resize 640x480\nat 20 minimize\nat 30 restore\nat 40 next-model\n\
                     at 50 shading 2\nat 51 shading disney\nat 60 color\nat 70 lights 45\nat 80 screenshot a.png\nat 81 wait-file f\nat 82 wait-reload\n";
