@@ -117,3 +117,15 @@ fn orbit_places_the_eye_by_the_render_fidelity_convention() {
     run_ok(&["render", "sphere", "--size", "32x32", "--out", b.to_str().unwrap()]);
     assert_ne!(ia.as_raw(), image::open(&b).unwrap().to_rgba8().as_raw());
 }
+
+/// The suites kagami ships are embedded: `kagami batch builtin` needs no file path.
+#[test]
+fn a_shipped_suite_runs_by_name() {
+    let out = scratch("batch-named");
+    let o = run_ok(&["batch", "builtin", "--filter", "lambert", "--goldens", repo_path("tests/golden").to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(stdout.lines().filter(|l| l.starts_with("spheres-lambert") && l.contains(": ok: max 0/255")).count(), 2, "{stdout}");
+    let o = run(&["batch", "no-such-suite"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("builtin, book, gltf-samples"));
+}
