@@ -502,7 +502,7 @@ fn write_html(path: &Path, outcomes: &[Outcome], shown: &str, device: &str, tota
     let failed = outcomes.iter().filter(|o| !o.passed).count();
     let mut h = format!(
         "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>kagami batch {t}</title><style>\
-         body{{font-family:sans-serif;margin:1em}} td{{vertical-align:top;padding:4px}} img{{max-width:320px;image-rendering:pixelated}}\
+         body{{font-family:sans-serif;margin:1em}} td{{vertical-align:top;padding:4px}} img{{max-width:320px;image-rendering:pixelated;background:#000}}\
          .ok{{color:#070}} .FAILED{{color:#b00;font-weight:bold}} .none{{color:#888}}</style></head><body>\
          <h1>kagami batch {t}</h1><p>Device: {d}. {n} scenario(s), {failed} failed, {total:.2} s.</p>\
          <table><tr><th>scenario</th><th>actual</th><th>golden</th><th>difference (full scale {fs}/255)</th><th>FLIP</th></tr>\n",
