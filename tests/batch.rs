@@ -113,6 +113,11 @@ fn orbit_places_the_eye_by_the_render_fidelity_convention() {
     run_ok(&["render", "sphere", "--size", "32x32", "--camera", "eye=3,0,0,target=0,0,0", "--out", b.to_str().unwrap()]);
     let (ia, ib) = (image::open(&a).unwrap().to_rgba8(), image::open(&b).unwrap().to_rgba8());
     assert_eq!(ia.as_raw(), ib.as_raw(), "orbit 90,90,3 is not the eye at +X");
+    // A missing component keeps the scene's own: the sphere's camera is at (0, 0, 3),
+    // phi 90 and radius 3, so theta 90 alone is the same eye.
+    let c = dir.join("c.png");
+    run_ok(&["render", "sphere", "--size", "32x32", "--orbit", "90,,", "--out", c.to_str().unwrap()]);
+    assert_eq!(image::open(&c).unwrap().to_rgba8().as_raw(), ia.as_raw(), "orbit 90,, did not keep the scene's phi and radius");
     // And it is not the default view (the sphere's light comes from one side).
     run_ok(&["render", "sphere", "--size", "32x32", "--out", b.to_str().unwrap()]);
     assert_ne!(ia.as_raw(), image::open(&b).unwrap().to_rgba8().as_raw());

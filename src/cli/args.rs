@@ -367,32 +367,44 @@ pub fn parse_point(s: &str) -> Result<Vec3, String> {
     parse_vec3(s, "point")
 }
 
-/// `--orbit theta,phi,radius`, degrees and scene units.
+/// `--orbit theta,phi,radius`, degrees and scene units; an empty component keeps the
+/// scene's own (`--orbit 30,,` turns the scene's camera to theta 30 at its phi and
+/// distance), as a scenario's missing orbit field does.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Orbit {
-    pub theta_deg: f32,
-    pub phi_deg: f32,
-    pub radius: f32,
+    pub theta_deg: Option<f32>,
+    pub phi_deg: Option<f32>,
+    pub radius: Option<f32>,
 }
 
 impl Orbit {
-    /// The eye position about `target`: theta about +Y from +Z, phi from +Y.
-    pub fn eye(&self, target: Vec3) -> Vec3 {
-        let (t, p) = (self.theta_deg.to_radians(), self.phi_deg.to_radians());
-        target + self.radius * Vec3::new(p.sin() * t.sin(), p.cos(), p.sin() * t.cos())
+    /// The eye about `target`, theta about +Y from +Z, phi from +Y; the components not
+    /// given are those of `eye` (the current camera) about `target`.
+    pub fn eye(&self, target: Vec3, eye: Vec3) -> Vec3 {
+        let d = eye - target;
+        let r0 = d.length();
+        let phi0 = if r0 > 0.0 { (d.y / r0).clamp(-1.0, 1.0).acos().to_degrees() } else { 90.0 };
+        let theta0 = d.x.atan2(d.z).to_degrees();
+        let (t, p) = (self.theta_deg.unwrap_or(theta0).to_radians(), self.phi_deg.unwrap_or(phi0).to_radians());
+        target + self.radius.unwrap_or(r0) * Vec3::new(p.sin() * t.sin(), p.cos(), p.sin() * t.cos())
     }
 }
 
 pub fn parse_orbit(s: &str) -> Result<Orbit, String> {
     let v: Vec<&str> = s.split(',').collect();
-    let [t, p, r] = v.as_slice() else { return Err(format!("'{s}' is not theta,phi,radius")) };
-    let theta = number_in(t, "orbit theta", -360.0, 360.0)? as f32;
-    let phi = number_in(p, "orbit phi", 0.0, 180.0)? as f32;
-    let radius = number_in(r, "orbit radius", 0.0, f64::INFINITY)? as f32;
-    if radius == 0.0 {
+    let [t, p, r] = v.as_slice() else { return Err(format!("'{s}' is not theta,phi,radius (a component may be empty)")) };
+    let part = |x: &str, what: &str, lo: f64, hi: f64| -> Result<Option<f32>, String> {
+        if x.trim().is_empty() {
+            Ok(None)
+        } else {
+            number_in(x, what, lo, hi).map(|v| Some(v as f32))
+        }
+    };
+    let radius = part(r, "orbit radius", 0.0, f64::INFINITY)?;
+    if radius == Some(0.0) {
         return Err("orbit radius must be above 0".into());
     }
-    Ok(Orbit { theta_deg: theta, phi_deg: phi, radius })
+    Ok(Orbit { theta_deg: part(t, "orbit theta", -360.0, 360.0)?, phi_deg: part(p, "orbit phi", 0.0, 180.0)?, radius })
 }
 
 fn parse_vec3(s: &str, what: &str) -> Result<Vec3, String> {

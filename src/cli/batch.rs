@@ -67,12 +67,16 @@ struct Point {
     z: f32,
 }
 
+/// Each component optional: a missing one keeps the scene's own framing.
 #[derive(Deserialize, Debug, Clone, Copy)]
 #[serde(deny_unknown_fields)]
 struct Orbit {
-    theta: f32,
-    phi: f32,
-    radius: f32,
+    #[serde(default)]
+    theta: Option<f32>,
+    #[serde(default)]
+    phi: Option<f32>,
+    #[serde(default)]
+    radius: Option<f32>,
 }
 
 #[derive(Deserialize, Debug, Clone)]
@@ -181,7 +185,8 @@ fn to_argv(s: &Scenario, dir: &Path) -> Vec<String> {
         flag("look-at", format!("{},{},{}", t.x, t.y, t.z));
     }
     if let Some(o) = s.orbit {
-        flag("orbit", format!("{},{},{}", o.theta, o.phi, o.radius));
+        let c = |v: Option<f32>| v.map(|x| x.to_string()).unwrap_or_default();
+        flag("orbit", format!("{},{},{}", c(o.theta), c(o.phi), c(o.radius)));
     }
     if let Some(f) = s.vertical_fov {
         flag("fov", f.to_string());
@@ -575,6 +580,8 @@ mod tests {
             argv,
             ["/d/m.glb", "--size", "64x32", "--look-at", "0,1,0", "--orbit", "30,60,4", "--fov", "45", "--msaa", "4", "--light", "dir=0,-1,0,color=2,2,2"]
         );
+        let partial: Scenario = serde_json::from_value(serde_json::json!({"name": "n", "model": "sphere", "orbit": {"theta": 30}})).unwrap();
+        assert_eq!(to_argv(&partial, Path::new("/d")), ["sphere", "--orbit", "30,,"]);
         let e = serde_json::from_value::<Scenario>(serde_json::json!({"name": "n", "model": "m", "fov": 3})).unwrap_err();
         assert!(e.to_string().contains("unknown field `fov`"), "{e}");
     }

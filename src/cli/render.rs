@@ -136,7 +136,7 @@ pub fn place_camera(scene: &mut Scene, camera: Option<super::args::CameraArg>, l
         scene.camera.target = t;
     }
     if let Some(o) = orbit {
-        scene.camera.eye = o.eye(scene.camera.target);
+        scene.camera.eye = o.eye(scene.camera.target, scene.camera.eye);
         let (lo, hi) = scene::load::bounds(scene).unwrap_or((glam::Vec3::splat(-1.0), glam::Vec3::splat(1.0)));
         let (centre, radius) = ((lo + hi) * 0.5, (hi - lo).length() * 0.5);
         // 1% beyond the sphere so that its front and back are not clipped by rounding.
