@@ -6,10 +6,13 @@ pub mod brdf;
 pub mod cli;
 pub mod output;
 pub mod furnace;
+pub mod parse;
 pub mod probe;
 pub mod render;
 pub mod report;
+pub mod rng;
 pub mod scene;
+pub mod testdata;
 pub mod vk;
 
 /// SPIR-V of every shader under `glsl/`, compiled by build.rs.

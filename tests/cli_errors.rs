@@ -28,7 +28,7 @@ fn bad_arguments_exit_2() {
     expect_failure(&["render", "--light", "dir=1,nan,0"], &[], 2, "must be finite");
     expect_failure(&["render", "--camera", "eye=1,2,3,target=1,2,3"], &[], 2, "must differ");
     expect_failure(&["render", "--shading", "phong"], &[], 2, "phong");
-    expect_failure(&["render", "--fov", "190"], &[], 2, "--fov 190");
+    expect_failure(&["render", "--fov", "190"], &[], 2, "'190' for '--fov");
     expect_failure(&["render", "--device", "banana"], &[], 2, "banana");
     expect_failure(&["frobnicate"], &[], 2, "frobnicate");
 }
@@ -48,17 +48,10 @@ fn no_vulkan_driver_is_one_clear_sentence() {
 
 #[test]
 fn missing_validation_layer_is_reported() {
+    // VK_LAYER_PATH replaces the loader's search path for explicit layers, so the
+    // system-wide copy is not found either.
     let env = [("VK_LAYER_PATH", "/nonexistent"), ("VK_ADD_LAYER_PATH", "/nonexistent")];
-    let out = kagami().args(["render", "--size", "8x8", "--validation"]).envs(env).output().expect("runs");
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    // Where the layer is also installed system-wide the loader may still find it; then
-    // the run must simply succeed under validation.
-    match out.status.code() {
-        Some(0) => eprintln!("layer still found through the system path; run succeeded"),
-        Some(1) => assert!(stderr.contains("vulkan-validationlayers"), "{stderr}"),
-        other => panic!("unexpected status {other:?}: {stderr}"),
-    }
-    assert!(!stderr.contains("panicked"));
+    expect_failure(&["render", "--size", "8x8", "--validation"], &env, 1, "vulkan-validationlayers");
 }
 
 #[test]
@@ -71,5 +64,138 @@ fn devices_lists_lavapipe_and_the_auto_choice() {
     let out = run(&["devices"]);
     assert_eq!(out.status.code(), Some(0));
     let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(stdout.contains("--device Auto picks"), "{stdout}");
+    // CI has no GPU: lavapipe is listed, usable, and what auto picks there.
+    let lavapipe = stdout.lines().find(|l| l.contains("llvmpipe")).unwrap_or_else(|| panic!("no llvmpipe line: {stdout}"));
+    assert!(lavapipe.contains("(usable"), "{lavapipe}");
+    // The MSAA counts that `--msaa --help` sends people to look up (lavapipe: 1 and 4).
+    assert!(lavapipe.contains("MSAA 1, 4"), "{lavapipe}");
+    let pick = stdout.lines().find(|l| l.starts_with("--device auto picks")).unwrap_or_else(|| panic!("{stdout}"));
+    if std::env::var("KAGAMI_TEST_DEVICE").is_err() && !stdout.contains("discrete GPU") && !stdout.contains("integrated GPU") {
+        assert!(pick.contains("llvmpipe"), "{pick}");
+    }
+}
+
+/// No Vulkan driver at all: a check that passes here ran before any Vulkan work.
+const NO_DRIVER: [(&str, &str); 2] = [("VK_ICD_FILENAMES", "/nonexistent/icd.json"), ("VK_DRIVER_FILES", "/nonexistent/icd.json")];
+
+#[test]
+fn output_paths_are_checked_before_rendering() {
+    let dir = scratch("out-paths");
+    let jpg = dir.join("frame.jpg");
+    expect_failure(&["render", "--size", "8x8", "--out", jpg.to_str().unwrap()], &NO_DRIVER, 2, "not .jpg");
+    assert!(!jpg.exists(), "a file was left behind");
+    let bare = dir.join("frame");
+    expect_failure(&["render", "--size", "8x8", "--out", bare.to_str().unwrap()], &NO_DRIVER, 2, "has no extension");
+    let folder = format!("{}/", dir.display());
+    expect_failure(&["render", "--size", "8x8", "--out", &folder], &NO_DRIVER, 2, "is a folder");
+    expect_failure(&["render", "--size", "8x8", "--out", dir.to_str().unwrap()], &NO_DRIVER, 2, "is a folder");
+    let exr = dir.join("frame.png");
+    expect_failure(&["render", "--size", "8x8", "--exr", exr.to_str().unwrap(), "--out", dir.join("f.png").to_str().unwrap()], &NO_DRIVER, 2, "--exr");
+    expect_failure(&["render", "--size", "8x8", "--out", "/nonexistent-dir/frame.png"], &NO_DRIVER, 1, "/nonexistent-dir");
+    assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 0, "nothing may be written");
+}
+
+#[test]
+fn every_numeric_flag_has_one_range_rule() {
+    for (args, needle) in [
+        (vec!["render", "--metallic", "2"], "in [0, 1]"),
+        (vec!["render", "--smoothness=-1"], "in [0, 1]"),
+        (vec!["render", "--albedo=-1"], "in [0, 1]"),
+        (vec!["render", "--albedo", "0.5,1.5,0"], "in [0, 1]"),
+        (vec!["render", "--light", "dir=0,0,-1,color=-1"], "at least 0"),
+        (vec!["render", "--metallic", "nan"], "finite"),
+        (vec!["render", "--ambient", "nan"], "finite"),
+        (vec!["render", "--ambient=-0.5"], "at least 0"),
+        (vec!["render", "--fov", "0"], "(0, 180)"),
+        (vec!["furnace", "--albedo", "nan"], "finite"),
+        (vec!["furnace", "--smoothness", "1.5"], "in [0, 1]"),
+        (vec!["render", "--orbit", "0,200,3"], "orbit phi"),
+        (vec!["render", "--orbit", "0,90,0"], "radius"),
+    ] {
+        expect_failure(&args, &NO_DRIVER, 2, needle);
+    }
+}
+
+#[test]
+fn flags_a_command_would_ignore_are_refused() {
+    let mut lights = vec!["render", "--size", "8x8"];
+    for _ in 0..65 {
+        lights.extend(["--light", "dir=0,-1,0"]);
+    }
+    expect_failure(&lights, &NO_DRIVER, 2, "65 --light flags: kagami draws at most 64");
+    for flag in [vec!["--out", "x.png"], vec!["--exr", "x.exr"], vec!["--stats"], vec!["-q"]] {
+        let mut args = vec!["bench", "--size", "8x8"];
+        args.extend(flag.iter().copied());
+        expect_failure(&args, &NO_DRIVER, 2, "belong(s) to `kagami render`");
+    }
+    expect_failure(&["view", "--frames", "0"], &NO_DRIVER, 2, "--frames");
+}
+
+#[test]
+fn a_camera_without_an_image_orientation_is_refused() {
+    expect_failure(&["render", "--camera", "eye=0,0,3,target=0,0,0,up=0,0,1"], &NO_DRIVER, 2, "parallel to the view direction");
+    expect_failure(&["render", "--camera", "eye=0,0,3,target=0,0,0,up=0,0,0"], &NO_DRIVER, 2, "up vector is zero");
+    expect_failure(&["render", "sphere", "--orbit", "0,0,3"], &NO_DRIVER, 2, "parallel to the view direction");
+}
+
+#[test]
+fn a_huge_frame_says_how_much_memory_it_needs_first() {
+    // 16384x16384 with the f16 target: 8 + 4 + 28 bytes per pixel = 10.7 GB; the note
+    // comes before the device is looked for.
+    expect_failure(&["render", "--size", "16384x16384"], &NO_DRIVER, 1, "needs about 10.7 GB");
+}
+
+#[test]
+fn a_folder_is_not_a_model_format() {
+    let dir = scratch("model-folder");
+    expect_failure(&["render", dir.to_str().unwrap()], &NO_DRIVER, 2, "is a folder, not a model file");
+}
+
+#[test]
+fn an_msaa_count_the_device_lacks_is_bad_input() {
+    // lavapipe supports 1 and 4 samples; on another device pick a count it lacks.
+    let devices = String::from_utf8_lossy(&run(&["devices"]).stdout).to_string();
+    if !devices.lines().any(|l| l.starts_with("--device auto picks") && l.contains("llvmpipe")) || std::env::var("KAGAMI_TEST_DEVICE").is_ok() {
+        kagami::testdata::skip("an_msaa_count_the_device_lacks_is_bad_input", "auto does not pick lavapipe here");
+        return;
+    }
+    expect_failure(&["render", "--size", "8x8", "--msaa", "2", "--out", scratch("msaa2").join("f.png").to_str().unwrap()], &[], 2, "supports 1, 4 samples");
+}
+
+#[test]
+fn render_says_what_it_wrote_in_one_line_unless_quiet() {
+    let dir = scratch("one-line");
+    let png = dir.join("f.png");
+    let out = run_ok(&["render", "sphere", "--size", "16x8", "--shading", "lambert", "--out", png.to_str().unwrap()]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let lines: Vec<&str> = stdout.lines().collect();
+    assert_eq!(lines.len(), 1, "{stdout}");
+    assert!(lines[0].starts_with(&format!("wrote {} 16x8, lambert, ", png.display())) && lines[0].ends_with(" ms"), "{stdout}");
+    let out = run_ok(&["render", "sphere", "--size", "16x8", "--out", png.to_str().unwrap(), "-q"]);
+    assert!(out.stdout.is_empty() && out.stderr.is_empty(), "-q printed something");
+}
+
+#[test]
+fn internal_names_stay_out_of_messages() {
+    let dir = scratch("plain-words");
+    // A file where the pipeline cache's folder should be.
+    let blocker = dir.join("blocker");
+    std::fs::write(&blocker, b"").unwrap();
+    let cache = blocker.join("cache.bin");
+    let out = run(&["render", "--size", "8x8", "--out", dir.join("f.png").to_str().unwrap(), "--pipeline-cache", cache.to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains(&format!("{} is a file, not a folder", blocker.display())) && !stderr.contains("os error"), "{stderr}");
+    // A damaged PNG: the decoder's structs are not shown.
+    let mut png = Vec::new();
+    image::RgbaImage::new(4, 4).write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png).unwrap();
+    let at = png.windows(4).position(|w| w == b"IDAT").unwrap();
+    png[at + 3] ^= 0xff;
+    let bad = dir.join("bad.png");
+    std::fs::write(&bad, &png).unwrap();
+    expect_failure(&["convert", bad.to_str().unwrap(), "--from", "gltf-mr", "--to", "unity-ms", "-o", dir.join("o.png").to_str().unwrap()], &[], 2, "PNG data is damaged");
+    // Workflows by the names the command line takes.
+    let ok = dir.join("ok.png");
+    image::RgbaImage::new(4, 4).save(&ok).unwrap();
+    let ok = ok.to_str().unwrap();
+    expect_failure(&["convert", ok, ok, "--from", "gltf-mr", "--to", "unity-ms", "-o", dir.join("o.png").to_str().unwrap()], &[], 2, "workflow gltf-mr takes 1");
 }

@@ -4,21 +4,9 @@
 mod common;
 use common::*;
 
-fn book_assets() -> Option<std::path::PathBuf> {
-    let dir = std::env::var_os("KAGAMI_BOOK_ASSETS")
-        .map(std::path::PathBuf::from)
-        .unwrap_or_else(|| std::path::PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/book-assets")));
-    if dir.join("lantern.tkm").is_file() {
-        Some(dir)
-    } else {
-        eprintln!("SKIPPED: the book's assets are not at {} (set KAGAMI_BOOK_ASSETS)", dir.display());
-        None
-    }
-}
-
 #[test]
 fn monster_and_human_render_with_fallback_textures_and_say_so() {
-    let Some(dir) = book_assets() else { return };
+    let Some(dir) = kagami::testdata::book_assets_or_skip("monster_and_human_render_with_fallback_textures_and_say_so") else { return };
     let out = scratch("monster");
     let monster = dir.join("monster.tkm");
     let o = run_ok(&["render", monster.to_str().unwrap(), "--preset", "07_02", "--size", "320x180", "--out", out.join("m.png").to_str().unwrap()]);
@@ -35,13 +23,19 @@ fn monster_and_human_render_with_fallback_textures_and_say_so() {
 
 #[test]
 fn inspect_reports_counts_and_textures() {
-    let Some(dir) = book_assets() else { return };
+    let Some(dir) = kagami::testdata::book_assets_or_skip("inspect_reports_counts_and_textures") else { return };
     let o = run(&["inspect", dir.join("lantern.tkm").to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(0));
     let stdout = String::from_utf8_lossy(&o.stdout);
-    assert!(stdout.contains("4620 vertices") || stdout.contains("vertices"), "{stdout}");
+    assert!(stdout.contains("4620 vertices"), "{stdout}");
     assert!(stdout.contains("1540 triangles"), "{stdout}");
     assert!(stdout.contains("Old_lantern_UV_Diffuse"), "{stdout}");
+    // A missing texture is named, as the file names it.
+    let o = run(&["inspect", dir.join("monster.tkm").to_str().unwrap()]);
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(stdout.contains("albedo:          MISSING 'Doomsday_D.tga'"), "{stdout}");
+    assert!(stdout.contains("normal:          MISSING 'Doomsday_N.tga'"), "{stdout}");
+    assert!(stdout.contains("metallic-smooth: Doomsday_S.DDS"), "{stdout}");
 }
 
 fn expect_bad_input(args: &[&str], needles: &[&str]) {
@@ -81,7 +75,7 @@ fn bad_model_files_exit_2_naming_the_file() {
 
 #[test]
 fn a_corrupt_texture_falls_back_with_a_warning() {
-    let Some(assets) = book_assets() else { return };
+    let Some(assets) = kagami::testdata::book_assets_or_skip("a_corrupt_texture_falls_back_with_a_warning") else { return };
     // The lantern, next to a corrupted copy of its albedo texture.
     let dir = scratch("corrupt-texture");
     std::fs::copy(assets.join("lantern.tkm"), dir.join("lantern.tkm")).unwrap();
@@ -115,4 +109,33 @@ fn convert_repacks_workflows_from_the_command_line() {
     let o = run(&["convert", "/nonexistent/mr.png", "--from", "gltf-mr", "--to", "unity-ms", "-o", ms.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("/nonexistent/mr.png"));
+}
+
+/// The cave (bg/bg.tkm) is 10,000 wide, 670 high and 7,090 deep: framed from the front
+/// it was an edge-on strip (rows covered: about 670/10,000 of the width-fitted frame). The
+/// automatic framing now looks at the bounds' largest face, from above.
+#[test]
+fn a_flat_scene_is_framed_by_its_largest_face() {
+    let Some(dir) = kagami::testdata::book_assets_or_skip("a_flat_scene_is_framed_by_its_largest_face") else { return };
+    let out = scratch("bg-framing");
+    let exr = out.join("bg.exr");
+    run_ok(&["render", dir.join("bg/bg.tkm").to_str().unwrap(), "--size", "320x180", "--exr", exr.to_str().unwrap(), "--out", out.join("bg.png").to_str().unwrap()]);
+    let f = read_exr(&exr);
+    let covered_rows: Vec<u32> = (0..f.height).filter(|&y| (0..f.width).any(|x| f.px(x, y)[3] > 0.0)).collect();
+    let span = covered_rows.last().unwrap() - covered_rows.first().unwrap() + 1;
+    assert!(span * 4 >= f.height, "the cave spans {span} of {} rows: still edge-on", f.height);
+}
+
+/// inspect lists the materials the meshes use: not the glTF default material the loader
+/// keeps for primitives without one, when no primitive needs it.
+#[test]
+fn inspect_lists_only_used_materials() {
+    let Some(samples) = kagami::testdata::gltf_samples_or_skip("inspect_lists_only_used_materials") else { return };
+    let o = run(&["inspect", samples.join("OrientationTest/glTF-Binary/OrientationTest.glb").to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(!stdout.contains("glTF default material"), "{stdout}");
+    let listed = stdout.lines().filter(|l| l.starts_with("  material ")).count();
+    assert!(stdout.lines().next().unwrap().contains(&format!(", {listed} materials,")), "{stdout}");
+    assert!(listed > 0);
 }

@@ -18,6 +18,17 @@ pub enum Step {
     WaitReload,
 }
 
+impl std::fmt::Display for Step {
+    /// As the script file writes it.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Step::Act(a) => write!(f, "{a:?}"),
+            Step::WaitFile(p) => write!(f, "wait-file {}", p.display()),
+            Step::WaitReload => f.write_str("wait-reload"),
+        }
+    }
+}
+
 #[derive(Clone, Debug, PartialEq)]
 pub struct Event {
     pub frame: u64,
@@ -61,7 +72,7 @@ fn parse_step(cmd: &str, args: &[&str]) -> std::result::Result<Step, String> {
         "color" | "colour" => act(Action::ToggleColor),
         "reset-camera" => act(Action::ResetCamera),
         "resize" => {
-            let (w, h) = crate::cli::args::parse_size(args.first().ok_or("resize needs WxH")?)?;
+            let (w, h) = crate::parse::parse_size(args.first().ok_or("resize needs WxH")?)?;
             act(Action::Resize(w, h))
         }
         "minimize" => act(Action::Minimize),
@@ -121,6 +132,12 @@ impl Script {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn waiting_steps_read_as_the_script_writes_them() {
+        assert_eq!(Step::WaitFile(PathBuf::from("/tmp/go")).to_string(), "wait-file /tmp/go");
+        assert_eq!(Step::WaitReload.to_string(), "wait-reload");
+    }
 
     #[test]
     fn parses_every_command_and_reports_bad_lines() {

@@ -46,6 +46,10 @@ pub enum Command {
     /// fp32 reference (RMSE, max, FLIP) and of the shading arithmetic against the f64
     /// mirror; writes report.md, report.csv and report.png.
     Report(super::report::ReportArgs),
+    /// Render a suite of scenarios (a JSON file in the Khronos render-fidelity shape) in one
+    /// process and judge each against its golden by a tolerance preset; writes the frames,
+    /// report.md, report.html and JUnit XML. Exit 0 all passed, 4 some failed, 2 bad input.
+    Batch(super::batch::BatchArgs),
 }
 
 pub use super::view::ViewArgs;
@@ -101,9 +105,9 @@ pub struct RenderArgs {
     /// Frame size [default: 1280x720, the book's].
     #[arg(long, value_parser = parse_size)]
     pub size: Option<(u32, u32)>,
-    /// The PNG to write.
-    #[arg(long, default_value = "frame.png")]
-    pub out: PathBuf,
+    /// The PNG to write [default: frame.png].
+    #[arg(long)]
+    pub out: Option<PathBuf>,
     /// Also write the linear frame as a 32-bit float EXR.
     #[arg(long)]
     pub exr: Option<PathBuf>,
@@ -118,30 +122,41 @@ pub struct RenderArgs {
     /// spot=x,y,z,dir=x,y,z,color=..[,inner=deg][,outer=deg][,range=r] (candela).
     #[arg(long = "light", value_parser = parse_light)]
     pub lights: Vec<crate::scene::Light>,
-    /// Ambient light r,g,b (or one grey value).
+    /// Ambient light r,g,b (or one grey value), each at least 0.
     #[arg(long, value_parser = parse_rgb)]
     pub ambient: Option<Vec3>,
-    /// Override every material's albedo with r,g,b (or one grey value).
-    #[arg(long, value_parser = parse_rgb)]
+    /// Override every material's albedo with r,g,b (or one grey value), each in [0, 1].
+    #[arg(long, value_parser = parse_albedo)]
     pub albedo: Option<Vec3>,
-    /// Override every material's metallic value.
-    #[arg(long)]
+    /// Override every material's metallic value (0 to 1).
+    #[arg(long, value_parser = parse_unit)]
     pub metallic: Option<f32>,
-    /// Override every material's smoothness value.
-    #[arg(long)]
+    /// Override every material's smoothness value (0 to 1).
+    #[arg(long, value_parser = parse_unit)]
     pub smoothness: Option<f32>,
     /// Camera: eye=x,y,z,target=x,y,z[,up=x,y,z].
     #[arg(long, value_parser = parse_camera)]
     pub camera: Option<CameraArg>,
-    /// Vertical field of view in degrees.
-    #[arg(long)]
+    /// Vertical field of view in degrees, in (0, 180).
+    #[arg(long, value_parser = parse_fov)]
     pub fov: Option<f32>,
+    /// Orbit camera (the Khronos render-fidelity convention): theta degrees about +Y from
+    /// +Z, phi degrees from +Y, radius from the target; replaces --camera's eye.
+    #[arg(long, value_name = "THETA,PHI,RADIUS", value_parser = parse_orbit)]
+    pub orbit: Option<Orbit>,
+    /// The point the camera looks at (with --orbit, the orbit's centre) [default: the
+    /// scene's target]. (The scenario files' `target`; `--target` is the colour target.)
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_point)]
+    pub look_at: Option<Vec3>,
     /// Use the glTF file's camera N instead of the automatic framing.
     #[arg(long)]
     pub camera_index: Option<usize>,
     /// Print the time of each phase and what was built and uploaded.
     #[arg(long)]
     pub stats: bool,
+    /// Print nothing on success (no "wrote ..." line).
+    #[arg(long, short = 'q')]
+    pub quiet: bool,
     /// Build only the all-features pipeline (every map sampled, the light loop over
     /// LightCb.numLights) instead of one specialized to each material and the light count.
     #[arg(long)]
@@ -295,12 +310,14 @@ pub struct FurnaceArgs {
     /// One model (default: all four).
     #[arg(long, value_parser = parse_shading)]
     pub shading: Option<ShadingModel>,
-    #[arg(long, default_value_t = 0.5)]
+    /// Smoothness, 0 to 1.
+    #[arg(long, default_value_t = 0.5, value_parser = parse_unit_f64)]
     pub smoothness: f64,
-    #[arg(long, default_value_t = 0.0)]
+    /// Metallic, 0 to 1.
+    #[arg(long, default_value_t = 0.0, value_parser = parse_unit_f64)]
     pub metallic: f64,
-    /// Grey albedo.
-    #[arg(long, default_value_t = 1.0)]
+    /// Grey albedo, 0 to 1.
+    #[arg(long, default_value_t = 1.0, value_parser = parse_unit_f64)]
     pub albedo: f64,
     /// Quadrature nodes THETAxPHI (Gauss-Legendre in cos theta x midpoint in phi); the
     /// GPU renders one light per node.
@@ -356,23 +373,7 @@ fn parse_color(s: &str) -> Result<ColorMode, String> {
     s.parse()
 }
 
-pub fn parse_target(s: &str) -> Result<crate::vk::ColorFormat, String> {
-    match s {
-        "f16" => Ok(crate::vk::ColorFormat::Rgba16f),
-        "f32" => Ok(crate::vk::ColorFormat::Rgba32f),
-        _ => Err(format!("'{s}' is not f16 or f32")),
-    }
-}
-
-pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
-    let (w, h) = s.split_once(['x', 'X']).ok_or_else(|| format!("'{s}' is not WxH"))?;
-    let w: u32 = w.trim().parse().map_err(|_| format!("width '{w}' is not a whole number"))?;
-    let h: u32 = h.trim().parse().map_err(|_| format!("height '{h}' is not a whole number"))?;
-    if w == 0 || h == 0 || w > 16384 || h > 16384 {
-        return Err(format!("size {w}x{h} is outside 1..=16384"));
-    }
-    Ok((w, h))
-}
+pub use crate::parse::{parse_size, parse_target};
 
 fn finite(v: f32, what: &str) -> Result<f32, String> {
     if v.is_finite() {
@@ -388,12 +389,98 @@ fn parse_numbers(s: &str, what: &str) -> Result<Vec<f32>, String> {
         .collect()
 }
 
-pub fn parse_rgb(s: &str) -> Result<Vec3, String> {
-    match parse_numbers(s, "colour")?.as_slice() {
+/// The one rule for every numeric flag: a number, finite, and inside the flag's range
+/// (`hi` may be infinite: no upper bound). Every message names the range.
+pub fn number_in(s: &str, what: &str, lo: f64, hi: f64) -> Result<f64, String> {
+    let v: f64 = s.trim().parse().map_err(|_| format!("{what}: '{s}' is not a number"))?;
+    if !v.is_finite() {
+        return Err(format!("{what} must be finite, not {s}"));
+    }
+    if v < lo || v > hi {
+        let range = if hi.is_infinite() { format!("at least {lo}") } else { format!("in [{lo}, {hi}]") };
+        return Err(format!("{what} {v} is outside its range: it must be {range}"));
+    }
+    Ok(v)
+}
+
+fn parse_unit(s: &str) -> Result<f32, String> {
+    number_in(s, "value", 0.0, 1.0).map(|v| v as f32)
+}
+
+fn parse_unit_f64(s: &str) -> Result<f64, String> {
+    number_in(s, "value", 0.0, 1.0)
+}
+
+fn parse_fov(s: &str) -> Result<f32, String> {
+    let v = number_in(s, "field of view", 0.0, 180.0)?;
+    if v == 0.0 || v == 180.0 {
+        return Err(format!("field of view {v} is outside (0, 180) degrees"));
+    }
+    Ok(v as f32)
+}
+
+/// Three numbers, each by `number_in`; one number means grey.
+fn rgb_in(s: &str, what: &str, lo: f64, hi: f64) -> Result<Vec3, String> {
+    let v: Vec<f32> = s.split(',').map(|t| number_in(t, what, lo, hi).map(|v| v as f32)).collect::<Result<_, _>>()?;
+    match v.as_slice() {
         [g] => Ok(Vec3::splat(*g)),
         [r, g, b] => Ok(Vec3::new(*r, *g, *b)),
         _ => Err(format!("'{s}' is not r,g,b or a single grey value")),
     }
+}
+
+/// A light or ambient colour: radiance scale, at least 0 in each channel.
+pub fn parse_rgb(s: &str) -> Result<Vec3, String> {
+    rgb_in(s, "colour", 0.0, f64::INFINITY)
+}
+
+/// A reflectance: each channel in [0, 1].
+fn parse_albedo(s: &str) -> Result<Vec3, String> {
+    rgb_in(s, "albedo", 0.0, 1.0)
+}
+
+pub fn parse_point(s: &str) -> Result<Vec3, String> {
+    parse_vec3(s, "point")
+}
+
+/// `--orbit theta,phi,radius`, degrees and scene units; an empty component keeps the
+/// scene's own (`--orbit 30,,` turns the scene's camera to theta 30 at its phi and
+/// distance), as a scenario's missing orbit field does.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Orbit {
+    pub theta_deg: Option<f32>,
+    pub phi_deg: Option<f32>,
+    pub radius: Option<f32>,
+}
+
+impl Orbit {
+    /// The eye about `target`, theta about +Y from +Z, phi from +Y; the components not
+    /// given are those of `eye` (the current camera) about `target`.
+    pub fn eye(&self, target: Vec3, eye: Vec3) -> Vec3 {
+        let d = eye - target;
+        let r0 = d.length();
+        let phi0 = if r0 > 0.0 { (d.y / r0).clamp(-1.0, 1.0).acos().to_degrees() } else { 90.0 };
+        let theta0 = d.x.atan2(d.z).to_degrees();
+        let (t, p) = (self.theta_deg.unwrap_or(theta0).to_radians(), self.phi_deg.unwrap_or(phi0).to_radians());
+        target + self.radius.unwrap_or(r0) * Vec3::new(p.sin() * t.sin(), p.cos(), p.sin() * t.cos())
+    }
+}
+
+pub fn parse_orbit(s: &str) -> Result<Orbit, String> {
+    let v: Vec<&str> = s.split(',').collect();
+    let [t, p, r] = v.as_slice() else { return Err(format!("'{s}' is not theta,phi,radius (a component may be empty)")) };
+    let part = |x: &str, what: &str, lo: f64, hi: f64| -> Result<Option<f32>, String> {
+        if x.trim().is_empty() {
+            Ok(None)
+        } else {
+            number_in(x, what, lo, hi).map(|v| Some(v as f32))
+        }
+    };
+    let radius = part(r, "orbit radius", 0.0, f64::INFINITY)?;
+    if radius == Some(0.0) {
+        return Err("orbit radius must be above 0".into());
+    }
+    Ok(Orbit { theta_deg: part(t, "orbit theta", -360.0, 360.0)?, phi_deg: part(p, "orbit phi", 0.0, 180.0)?, radius })
 }
 
 fn parse_vec3(s: &str, what: &str) -> Result<Vec3, String> {

@@ -2,7 +2,7 @@
 
 use super::args::{ConvertArgs, DevicesArgs, InspectArgs, RenderArgs};
 use super::{with_context, Failure};
-use crate::render::{self, ColorMode, FrameSettings, RenderPath};
+use crate::render::{self, gpu::MAX_LIGHTS, FrameSettings, RenderPath};
 use crate::scene::{self, Scene, Texture, TextureUsage};
 use crate::vk::ColorFormat;
 use std::sync::Arc;
@@ -15,17 +15,24 @@ pub fn print_warnings(warnings: &[String]) {
     }
 }
 
-/// A built-in scene by name, else a model file, with the file's camera `camera_index`.
-pub fn load_scene_with_camera(name: &str, camera_index: Option<usize>) -> Result<Scene, Failure> {
-    if scene::builtin::NAMES.contains(&name) || std::path::Path::new(name).extension().is_none() {
+/// A scene by name: a built-in scene (`spheres`, `sphere`), else a model file, with the
+/// file's camera `camera_index` when given. The loader's warnings are returned, not
+/// printed, so that a caller loading a file twice (`view`) can print them once.
+/// Used by `render`, `bench`, `golden`, `batch`, `report` and `view`.
+pub fn load_scene(name: &str, camera_index: Option<usize>) -> Result<(Scene, Vec<String>), Failure> {
+    let path = std::path::Path::new(name);
+    let builtin = scene::builtin::NAMES.contains(&name) || (path.extension().is_none() && !path.exists());
+    if builtin {
         if camera_index.is_some() {
             return Err(Failure::bad_input(format!("--camera-index: '{name}' is not a glTF file")));
         }
-        return load_scene(name);
+        // An unknown name without an extension: the error names the built-in scenes.
+        return Ok((scene::builtin::by_name(name)?, Vec::new()));
     }
-    let path = std::path::Path::new(name);
+    if path.is_dir() {
+        return Err(Failure::bad_input(format!("{name} is a folder, not a model file (kagami reads .tkm, .gltf and .glb)")));
+    }
     let loaded = scene::load::load_model(path)?;
-    print_warnings(&loaded.warnings);
     let mut scene = loaded.scene;
     if let Some(i) = camera_index {
         let cam = loaded.cameras.get(i).ok_or_else(|| {
@@ -33,23 +40,22 @@ pub fn load_scene_with_camera(name: &str, camera_index: Option<usize>) -> Result
         })?;
         scene.camera = *cam;
     }
-    Ok(scene)
+    Ok((scene, loaded.warnings))
 }
 
-/// A built-in scene by name, else a model file.
-pub fn load_scene(name: &str) -> Result<Scene, Failure> {
-    if scene::builtin::NAMES.contains(&name) {
-        return Ok(scene::builtin::by_name(name)?);
+/// `load_scene` with the preset applied (its note printed), as `render` and `view`
+/// start from.
+pub fn load_with_preset(name: &str, camera_index: Option<usize>, preset: Option<scene::presets::Preset>) -> Result<(Scene, Vec<String>), Failure> {
+    let (mut scene, warnings) = load_scene(name, camera_index)?;
+    if let Some(p) = preset {
+        if let Some(note) = p.apply(&mut scene) {
+            eprintln!("kagami: note: {note}");
+        }
     }
-    let path = std::path::Path::new(name);
-    if path.extension().is_none() && !path.exists() {
-        // Neither a built-in name nor a file: say both.
-        return Ok(scene::builtin::by_name(name)?);
-    }
-    let loaded = scene::load::load_model(path)?;
-    print_warnings(&loaded.warnings);
-    Ok(loaded.scene)
+    Ok((scene, warnings))
 }
+
+pub use crate::output::default_color;
 
 /// What the render arguments resolve to, presets and defaults applied.
 pub struct Resolved {
@@ -62,11 +68,7 @@ pub struct Resolved {
 pub fn resolve(args: &RenderArgs) -> Result<Resolved, Failure> {
     let scene = build_scene(args)?;
     let shading = args.shading.or(args.preset.map(|p| p.shading())).unwrap_or(crate::brdf::ShadingModel::Standard);
-    let color = args.color.unwrap_or(match (args.preset, shading) {
-        (Some(_), _) => ColorMode::Book,
-        (None, m) if m.is_gltf() => ColorMode::Linear,
-        (None, _) => ColorMode::Book,
-    });
+    let color = args.color.unwrap_or(default_color(args.preset.is_some(), shading));
     let (width, height) = args.size.unwrap_or(scene::presets::BOOK_SIZE);
     let target = args.target.unwrap_or(if args.exr.is_some() { ColorFormat::Rgba32f } else { ColorFormat::Rgba16f });
     let samples = args.msaa.unwrap_or(1);
@@ -158,11 +160,10 @@ pub fn apply_env(e: &super::args::EnvArgs, preset: Option<crate::scene::presets:
 /// Builds the scene that `args` describe, preset and overrides applied.
 pub fn build_scene(args: &RenderArgs) -> Result<Scene, Failure> {
     let name = args.scene.as_deref().unwrap_or("spheres");
-    let mut scene = load_scene_with_camera(name, args.camera_index)?;
-    if let Some(p) = args.preset {
-        if let Some(note) = p.apply(&mut scene) {
-            eprintln!("kagami: note: {note}");
-        }
+    let (mut scene, warnings) = load_with_preset(name, args.camera_index, args.preset)?;
+    print_warnings(&warnings);
+    if args.lights.len() > MAX_LIGHTS {
+        return Err(Failure::bad_input(format!("{} --light flags: kagami draws at most {MAX_LIGHTS} lights", args.lights.len())));
     }
     if !args.lights.is_empty() {
         scene.lights = args.lights.clone();
@@ -170,13 +171,7 @@ pub fn build_scene(args: &RenderArgs) -> Result<Scene, Failure> {
     if let Some(a) = args.ambient {
         scene.ambient = a;
     }
-    if let Some(c) = args.camera {
-        scene.camera.eye = c.eye;
-        scene.camera.target = c.target;
-        if let Some(up) = c.up {
-            scene.camera.up = up;
-        }
-    }
+    place_camera(&mut scene, args.camera, args.look_at, args.orbit)?;
     if let Some(k) = args.tessellation {
         retessellate(&mut scene, name, k)?;
     }
@@ -188,9 +183,6 @@ pub fn build_scene(args: &RenderArgs) -> Result<Scene, Failure> {
         }
     }
     if let Some(f) = args.fov {
-        if !(f > 0.0 && f < 180.0) {
-            return Err(Failure::bad_input(format!("--fov {f} is outside (0, 180) degrees")));
-        }
         scene.camera.fov_y_deg = f;
     }
     if args.albedo.is_some() || args.metallic.is_some() || args.smoothness.is_some() {
@@ -212,6 +204,52 @@ pub fn build_scene(args: &RenderArgs) -> Result<Scene, Failure> {
     Ok(scene)
 }
 
+/// Applies the camera flags `render` and `view` share: `--camera`, then `--look-at`
+/// (the eye keeps its offset from the target), then `--orbit` about the target; the
+/// depth range follows an orbit so that the scene's bounding sphere stays inside it.
+pub fn place_camera(scene: &mut Scene, camera: Option<super::args::CameraArg>, look_at: Option<glam::Vec3>, orbit: Option<super::args::Orbit>) -> Result<(), Failure> {
+    if let Some(c) = camera {
+        scene.camera.eye = c.eye;
+        scene.camera.target = c.target;
+        if let Some(up) = c.up {
+            scene.camera.up = up;
+        }
+    }
+    if let Some(t) = look_at {
+        scene.camera.eye += t - scene.camera.target;
+        scene.camera.target = t;
+    }
+    if let Some(o) = orbit {
+        scene.camera.eye = o.eye(scene.camera.target, scene.camera.eye);
+        let (lo, hi) = scene::load::bounds(scene).unwrap_or((glam::Vec3::splat(-1.0), glam::Vec3::splat(1.0)));
+        let (centre, radius) = ((lo + hi) * 0.5, (hi - lo).length() * 0.5);
+        // 1% beyond the sphere so that its front and back are not clipped by rounding.
+        let d = (scene.camera.eye - centre).length();
+        scene.camera.near = (d - radius * 1.01).max(d * 1e-3).max(1e-4);
+        scene.camera.far = d + radius * 1.01;
+    }
+    check_up(&scene.camera)
+}
+
+/// A camera whose up vector is zero or parallel to its view direction has no image
+/// orientation (the view matrix is NaN: a black frame): refuse it.
+fn check_up(c: &scene::Camera) -> Result<(), Failure> {
+    let view = (c.target - c.eye).normalize_or_zero();
+    let up = c.up.normalize_or_zero();
+    if up == glam::Vec3::ZERO {
+        return Err(Failure::bad_input("camera up vector is zero: give up=x,y,z, e.g. up=0,1,0"));
+    }
+    // sin of the angle between them; below 1e-3 (0.06°) the image's roll is noise.
+    if view.cross(up).length() < 1e-3 {
+        return Err(Failure::bad_input(format!(
+            "camera up {:?} is parallel to the view direction {:?}: give another up=x,y,z (an orbit with phi 0 or 180 looks straight along +-Y: use phi in (0, 180))",
+            c.up.to_array(),
+            view.to_array()
+        )));
+    }
+    Ok(())
+}
+
 /// Swaps the spheres of a built-in scene for ones with `k` segments and `k / 2` rings.
 fn retessellate(scene: &mut Scene, name: &str, k: u32) -> Result<(), Failure> {
     let rings = k / 2;
@@ -224,9 +262,101 @@ fn retessellate(scene: &mut Scene, name: &str, k: u32) -> Result<(), Failure> {
     Ok(())
 }
 
+/// The PNG `render` writes: `--out`, else frame.png.
+pub const DEFAULT_OUT: &str = "frame.png";
+
+/// Checks an output path before any rendering: a file name (not a folder) whose
+/// extension is `ext` (the only format written there), in a folder that exists.
+/// A wrong name or format is bad input (2); a missing folder an unwritable output (1).
+pub fn check_output_path(path: &std::path::Path, ext: &str, flag: &str) -> Result<(), Failure> {
+    let shown = path.display();
+    let format = ext.to_ascii_uppercase();
+    if path.as_os_str().to_string_lossy().ends_with('/') || path.is_dir() {
+        return Err(Failure::bad_input(format!("{flag} {shown} is a folder: give a file name ending in .{ext}")));
+    }
+    match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase) {
+        Some(e) if e == ext => {}
+        Some(e) => {
+            let hint = if ext == "png" { " (and EXR with --exr PATH)" } else { "" };
+            return Err(Failure::bad_input(format!("{flag} {shown}: kagami writes {format} here, not .{e}: use a name ending in .{ext}{hint}")));
+        }
+        None => return Err(Failure::bad_input(format!("{flag} {shown} has no extension: use a name ending in .{ext} ({format})"))),
+    }
+    let parent = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
+    if !parent.is_dir() {
+        return Err(Failure::other(format!("{flag} {shown}: the folder {} does not exist", parent.display())));
+    }
+    Ok(())
+}
+
+/// Memory a frame of `settings` needs, in bytes, device and host together: the colour
+/// target (and its multisampled twin), depth, the G-buffer on the compute path, the
+/// readback buffer, the host's f32 copy and the 8-bit PNG rows.
+pub fn frame_memory_bytes(settings: &FrameSettings) -> u64 {
+    let pixels = settings.width as u64 * settings.height as u64;
+    let texel = match settings.target {
+        ColorFormat::Rgba16f => 8,
+        ColorFormat::Rgba32f => 16,
+    };
+    let samples = settings.samples as u64;
+    let msaa_colour = if samples > 1 { texel * samples } else { 0 };
+    let gbuffer = if settings.path == RenderPath::Compute { render::compute::GBUFFER_BYTES_PER_PIXEL as u64 } else { 0 };
+    let depth = 4 * samples;
+    let host = texel + 16 + 4;
+    pixels * (texel + msaa_colour + depth + gbuffer + host)
+}
+
+/// Above this, `render` says how much memory the frame needs before starting (1 GiB).
+pub const MEMORY_NOTE_BYTES: u64 = 1 << 30;
+
+/// The note printed before a frame that needs more than MEMORY_NOTE_BYTES.
+pub fn memory_note(settings: &FrameSettings) -> Option<String> {
+    let bytes = frame_memory_bytes(settings);
+    (bytes > MEMORY_NOTE_BYTES).then(|| {
+        format!(
+            "a {}x{} frame needs about {:.1} GB of memory (device and host); on a CPU driver this takes seconds to minutes",
+            settings.width,
+            settings.height,
+            bytes as f64 / 1e9
+        )
+    })
+}
+
+/// Refuses settings the device cannot draw, before any pipeline is built: an MSAA count
+/// it lacks is bad input (the message lists what it has).
+pub fn check_device(ctx: &render::Context, settings: &FrameSettings) -> Result<(), Failure> {
+    let info = &ctx.device.info;
+    if !info.supports_samples(settings.samples) {
+        let counts: Vec<String> = info.sample_counts().iter().map(u32::to_string).collect();
+        return Err(Failure::bad_input(format!(
+            "--msaa {}: {} supports {} samples per pixel for colour and depth together (see `kagami devices`)",
+            settings.samples,
+            info.name,
+            counts.join(", ")
+        )));
+    }
+    Ok(())
+}
+
 pub fn run(args: &RenderArgs) -> Result<(), Failure> {
     let t_start = Instant::now();
+    let out = args.out.clone().unwrap_or_else(|| DEFAULT_OUT.into());
+    check_output_path(&out, "png", "--out")?;
+    if let Some(exr) = &args.exr {
+        check_output_path(exr, "exr", "--exr")?;
+    }
     let Resolved { scene, settings } = resolve(args)?;
+    // A frame this large takes tens of seconds on a CPU driver: say so, and say which
+    // phase it is in (nothing else on stderr moves meanwhile).
+    let large = memory_note(&settings);
+    let phase = |what: &str| {
+        if large.is_some() && !args.quiet {
+            eprintln!("kagami: {what} ({:.1} s)", t_start.elapsed().as_secs_f64());
+        }
+    };
+    if let Some(note) = &large {
+        eprintln!("kagami: note: {note}");
+    }
     let (color, target) = (settings.color, settings.target);
     if settings.path == RenderPath::Compute {
         for m in scene.materials.iter().filter(|m| m.alpha_mode == scene::AlphaMode::Blend) {
@@ -234,11 +364,15 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
         }
     }
     with_context(&args.device, |ctx| {
+        check_device(ctx, &settings)?;
+        phase("rendering and reading back the frame");
         let (frame, stats) = render::render_offscreen(ctx, &scene, &settings)?;
         print_warnings(&stats.upload.warnings);
         let t_encode = Instant::now();
-        crate::output::write_png(&args.out, &frame, color)?;
+        phase(&format!("writing {}", out.display()));
+        crate::output::write_png(&out, &frame, color)?;
         if let Some(exr) = &args.exr {
+            phase(&format!("writing {}", exr.display()));
             crate::output::write_exr(exr, &frame)?;
         }
         let encode_ms = render::ms(t_encode, Instant::now());
@@ -288,6 +422,18 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
             println!("encode:    {encode_ms:8.2} ms");
             println!("total:     {:8.2} ms", render::ms(t_start, Instant::now()));
         }
+        if !args.quiet {
+            let exr = args.exr.as_ref().map(|p| format!(" and {}", p.display())).unwrap_or_default();
+            println!(
+                "wrote {}{exr} {}x{}, {}, {}, {:.0} ms",
+                out.display(),
+                settings.width,
+                settings.height,
+                settings.shading.name(),
+                ctx.device.info.name,
+                render::ms(t_start, Instant::now())
+            );
+        }
         Ok(())
     })
 }
@@ -313,10 +459,11 @@ pub fn devices(args: &DevicesArgs) -> Result<(), Failure> {
             None => "usable".to_string(),
             Some(r) => format!("not usable: {r}"),
         };
-        println!("{}: {} [{}] Vulkan {} driver {} ({usable})", d.index, d.name, d.kind_name(), d.api_string(), d.driver.trim());
+        let msaa: Vec<String> = d.sample_counts().iter().map(u32::to_string).collect();
+        println!("{}: {} [{}] Vulkan {} driver {} ({usable}; MSAA {})", d.index, d.name, d.kind_name(), d.api_string(), d.driver.trim(), msaa.join(", "));
     }
     match crate::vk::device::choose(&devices, args.device.0) {
-        Ok((i, why)) => println!("--device {:?} picks {}: {} ({why})", args.device.0, i, devices[i].1.name),
+        Ok((i, why)) => println!("--device {} picks {}: {} ({why})", args.device.0, i, devices[i].1.name),
         Err(e) => return Err(Failure::from(e)),
     }
     Ok(())
@@ -325,19 +472,28 @@ pub fn devices(args: &DevicesArgs) -> Result<(), Failure> {
 pub fn inspect(args: &InspectArgs) -> Result<(), Failure> {
     let loaded = scene::load::load_model(&args.file)?;
     let s = &loaded.scene;
-    println!("{}: {} meshes, {} materials, {} instances", args.file.display(), s.meshes.len(), s.materials.len(), s.instances.len());
+    let used = s.instances.iter().map(|i| i.material).collect::<std::collections::BTreeSet<_>>().len();
+    println!("{}: {} meshes, {used} materials, {} instances", args.file.display(), s.meshes.len(), s.instances.len());
     for (i, m) in s.meshes.iter().enumerate() {
         println!("  mesh {i} '{}': {} vertices, {} triangles", m.name, m.vertices.len(), m.indices.len() / 3);
     }
-    let tex = |t: &Option<Arc<Texture>>| match t {
+    let used: std::collections::BTreeSet<usize> = s.instances.iter().map(|i| i.material).collect();
+    let tex = |i: usize, slot: &str, t: &Option<Arc<Texture>>| match t {
         Some(t) => format!("{} ({}x{} {:?}, {} mips)", t.name, t.width, t.height, t.format, t.levels.len()),
-        None => "missing (default)".to_string(),
+        None => match loaded.missing_textures.iter().find(|(m, sl, _)| *m == i && *sl == slot) {
+            Some((_, _, name)) => format!("MISSING '{name}' (not found or unreadable; the renderer's default)"),
+            None => "none (the renderer's default)".to_string(),
+        },
     };
     for (i, m) in s.materials.iter().enumerate() {
+        // A material no instance uses (a loader's fallback) says nothing about the file.
+        if !used.contains(&i) {
+            continue;
+        }
         println!("  material {i} '{}':", m.name);
-        println!("    albedo:          {}", tex(&m.albedo));
-        println!("    normal:          {}", tex(&m.normal));
-        println!("    metallic-smooth: {}", tex(&m.metallic_smooth));
+        println!("    albedo:          {}", tex(i, "albedo", &m.albedo));
+        println!("    normal:          {}", tex(i, "normal", &m.normal));
+        println!("    metallic-smooth: {}", tex(i, "metallic-smooth", &m.metallic_smooth));
     }
     if let Some((lo, hi)) = scene::load::bounds(s) {
         println!("  bounds: min {lo:?} max {hi:?} (kagami's right-handed world)");

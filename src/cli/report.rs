@@ -1,6 +1,7 @@
 //! `kagami report`: error against run time for every shading model and quality setting.
 
-use super::args::{parse_size, parse_target, DeviceArgs};
+use super::args::DeviceArgs;
+use crate::parse::{parse_size, parse_target};
 use crate::vk::ColorFormat;
 use super::render::load_scene;
 use super::{with_context, Failure};
@@ -78,7 +79,12 @@ impl report::Progress for Bar {
 
 pub fn run(args: &ReportArgs) -> Result<(), Failure> {
     let names = if args.scenes.is_empty() { vec!["spheres".to_string()] } else { args.scenes.clone() };
-    let scenes = names.iter().map(|n| Ok((n.clone(), load_scene(n)?))).collect::<Result<Vec<_>, Failure>>()?;
+    let load = |n: &String| -> Result<(String, crate::scene::Scene), Failure> {
+        let (scene, warnings) = load_scene(n, None)?;
+        super::render::print_warnings(&warnings);
+        Ok((n.clone(), scene))
+    };
+    let scenes = names.iter().map(load).collect::<Result<Vec<_>, Failure>>()?;
     let (width, height) = args.size;
     let env = match args.env.as_deref() {
         None => None,

@@ -46,8 +46,15 @@ pub struct ViewArgs {
     /// it exists, else the source tree's glsl/.
     #[arg(long)]
     pub shader_dir: Option<PathBuf>,
-    /// Draw this many frames, then exit with status 0.
-    #[arg(long)]
+    /// Start the camera on an orbit: theta degrees about +Y from +Z, phi degrees from +Y,
+    /// radius from the target (as `kagami render --orbit`; R resets to it).
+    #[arg(long, value_name = "THETA,PHI,RADIUS", value_parser = super::args::parse_orbit)]
+    pub orbit: Option<super::args::Orbit>,
+    /// The point the camera looks at [default: the scene's target].
+    #[arg(long, value_name = "X,Y,Z", value_parser = super::args::parse_point)]
+    pub look_at: Option<glam::Vec3>,
+    /// Draw this many frames (at least 1), then exit with status 0.
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
     pub frames: Option<u64>,
     /// Write the last presented frame as PNG.
     #[arg(long)]
@@ -73,7 +80,7 @@ const HELP_TEXT: &str = concat!(
     "  R                    reset the camera\n",
     "  P, F12               write a screenshot PNG (kagami-PID-FRAME.png)\n",
     "  Esc                  quit\n",
-    "Gamepad (builds with `--features gamepad`): left stick orbits and pitches, D-pad\n",
+    "Gamepad (gilrs, in the default build; `--no-default-features` leaves it out): left\nstick orbits and pitches, D-pad ",
     "Left/Right rotates the lights, A switches model.\n\n",
     "The title bar shows the model, the shading model and colour, the GPU frame time (from\n",
     "timestamp queries) and the frame rate, four times a second.\n\n",
@@ -132,13 +139,14 @@ pub fn run(args: &ViewArgs) -> Result<(), Failure> {
         return Err(Failure::bad_input("kagami view lights with the split sum; --ibl reference is offered by render and report".to_string()));
     }
     let env_args = args.env.clone();
+    let (orbit, look_at) = (args.orbit, args.look_at);
+    // The window loads a model again when it is switched to: each warning is printed once.
+    let printed = std::cell::RefCell::new(std::collections::HashSet::<String>::new());
     let load = move |name: &str| -> Result<crate::scene::Scene, Failure> {
-        let mut scene = super::render::load_scene(name)?;
-        if let Some(p) = preset {
-            if let Some(note) = p.apply(&mut scene) {
-                eprintln!("kagami: note: {note}");
-            }
-        }
+        let (mut scene, warnings) = super::render::load_with_preset(name, None, preset)?;
+        super::render::place_camera(&mut scene, None, look_at, orbit)?;
+        let fresh: Vec<String> = warnings.into_iter().filter(|w| printed.borrow_mut().insert(w.clone())).collect();
+        super::render::print_warnings(&fresh);
         super::render::apply_env(&env_args, preset, name, &mut scene)?;
         Ok(scene)
     };

@@ -46,6 +46,7 @@ pub fn rows(ctx: &Context, name: &str, scene: &Scene, cfg: &ReportConfig, arith:
     let mut off = Offscreen::new(ctx, &scene, &settings(cfg, IblMode::Reference, 0, 1024, *spp))?;
     let (reference, ..) = off.draw(&scene)?;
     let reference_rgb = metrics::display_rgb8(&reference, color);
+    let reference_display = crate::output::display_rgb_f32(&reference, color);
     progress.step(&format!("{name}/standard: environment reference, {spp} spp"));
     let mut out = Vec::new();
     let row = |setting: Setting, frame: &crate::vk::Readback, gpu_ms: Option<Summary>, precompute_ms: Option<f64>| Row {
@@ -55,6 +56,7 @@ pub fn rows(ctx: &Context, name: &str, scene: &Scene, cfg: &ReportConfig, arith:
         gpu_ms,
         downsample_ms: 0.0,
         error: metrics::linear_error(frame, &reference),
+        display_rmse: metrics::display_rmse(&crate::output::display_rgb_f32(frame, color), &reference_display),
         flip_mean: metrics::flip_mean(&reference_rgb, &metrics::display_rgb8(frame, color), cfg.width, cfg.height),
         arithmetic_max_rel: arith.max_rel,
         arithmetic_median_rel: arith.median_rel,

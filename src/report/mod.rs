@@ -3,6 +3,7 @@
 //! shading arithmetic (against the f64 mirror, through the probe).
 
 pub mod env;
+pub mod compare;
 pub mod metrics;
 mod plot;
 pub mod write;
@@ -128,6 +129,9 @@ pub struct Row {
     /// CPU time of supersampling's box filter (0 for MSAA), not part of `gpu_ms`.
     pub downsample_ms: f64,
     pub error: metrics::LinearError,
+    /// RMSE of the displayed frame against the displayed reference (0 to 1, before 8-bit
+    /// rounding): the error the report leads with and plots.
+    pub display_rmse: f64,
     /// Mean FLIP of the displayed (8-bit) frame against the displayed reference.
     pub flip_mean: f64,
     /// Largest and median relative error of the model's shade_light outputs against the
@@ -150,13 +154,9 @@ pub fn step_count(scenes: usize, env: bool) -> u64 {
     1 + (scenes * ShadingModel::ALL.len() * (1 + Setting::ALL.len())) as u64 + if env { scenes as u64 * env::step_count() } else { 0 }
 }
 
-/// The colour handling `kagami render` defaults to for `model`: the book's for its
-/// models, linear (tonemapped) for the corrected one.
+/// The colour handling `kagami render` defaults to for `model` without a preset.
 pub fn default_color(model: ShadingModel) -> ColorMode {
-    match model {
-        ShadingModel::Standard | ShadingModel::Frostbite => ColorMode::Linear,
-        _ => ColorMode::Book,
-    }
+    crate::output::default_color(false, model)
 }
 
 /// The probe's errors of one model's shade_light: (max, median) relative error over its
@@ -199,6 +199,7 @@ pub fn run(ctx: &Context, scenes: &[(String, Scene)], cfg: &ReportConfig, progre
             let color = default_color(model);
             let reference = reference(ctx, scene, model, color, cfg)?;
             let reference_rgb = metrics::display_rgb8(&reference, color);
+            let reference_display = crate::output::display_rgb_f32(&reference, color);
             progress.step(&format!("{name}/{}: 8x8 fp32 reference", model.name()));
             for setting in Setting::ALL {
                 if setting == Setting::Fp16 && !fp16 {
@@ -226,6 +227,7 @@ pub fn run(ctx: &Context, scenes: &[(String, Scene)], cfg: &ReportConfig, progre
                     gpu_ms,
                     downsample_ms,
                     error: metrics::linear_error(&frame, &reference),
+                    display_rmse: metrics::display_rmse(&crate::output::display_rgb_f32(&frame, color), &reference_display),
                     flip_mean: metrics::flip_mean(&reference_rgb, &rgb, cfg.width, cfg.height),
                     arithmetic_max_rel: arith.max_rel,
                     arithmetic_median_rel: arith.median_rel,
