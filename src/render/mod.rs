@@ -200,14 +200,14 @@ impl Renderer {
             RenderPath::Forward => Some(scene.lights.len().min(gpu::MAX_LIGHTS) as u32),
             RenderPath::Compute => None,
         };
-        Some(PipelineKey { frame: key, material: MaterialVariant::of(material, scene.meshes.get(inst.mesh)), lights, punctual: scene.has_punctual_lights() })
+        let variant = MaterialVariant { state: variant::MaterialState::of_instance(scene, inst), ..MaterialVariant::of(material, scene.meshes.get(inst.mesh)) };
+        Some(PipelineKey { frame: key, material: variant, lights, punctual: scene.has_punctual_lights() })
     }
 
     /// The all-features pipeline an instance falls back to: every map, the loop over
     /// LightCb, and the instance's material state (culling, blending, shader variant).
     pub fn generic_key(key: VariantKey, scene: &Scene, inst: &crate::scene::Instance) -> PipelineKey {
-        let state = scene.materials.get(inst.material).map(|m| variant::MaterialState::of(m, scene.meshes.get(inst.mesh))).unwrap_or_default();
-        PipelineKey::generic_with(key, state)
+        PipelineKey::generic_with(key, variant::MaterialState::of_instance(scene, inst))
     }
 
     /// Builds the pipelines `scene` uses: one per distinct specialized key of its
@@ -297,6 +297,7 @@ impl Renderer {
                 samples: key.frame.samples,
                 blend_over: state.blends(key.frame.path),
                 extra_streams,
+                front_face_clockwise: state.mirrored,
             },
         )?;
         self.pipelines.insert(key, p);

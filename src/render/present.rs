@@ -109,6 +109,7 @@ impl PresentPass {
                 samples: 1,
                 blend_over: false,
                 extra_streams: &[],
+                front_face_clockwise: false,
             },
         )?;
         self.pipeline = Some((format, p));

@@ -120,9 +120,19 @@ pub struct MaterialState {
     pub alpha_mode: u32,
     pub unlit: bool,
     pub vertex_color: bool,
+    /// The instance's transform mirrors (negative determinant): its triangles wind
+    /// clockwise on screen, so the pipeline's front face is clockwise.
+    pub mirrored: bool,
 }
 
 impl MaterialState {
+    /// The state of an instance: its material's, its mesh's streams, its transform's handedness.
+    pub fn of_instance(scene: &crate::scene::Scene, inst: &crate::scene::Instance) -> MaterialState {
+        let Some(m) = scene.materials.get(inst.material) else { return MaterialState::default() };
+        let mirrored = glam::Mat3::from_mat4(inst.model_to_world).determinant() < 0.0;
+        MaterialState { mirrored, ..MaterialState::of(m, scene.meshes.get(inst.mesh)) }
+    }
+
     pub fn of(m: &crate::scene::Material, mesh: Option<&crate::scene::Mesh>) -> MaterialState {
         use crate::scene::AlphaMode;
         MaterialState {
@@ -134,6 +144,7 @@ impl MaterialState {
             },
             unlit: m.unlit,
             vertex_color: mesh.is_some_and(|m| m.colors.is_some()),
+            mirrored: false,
         }
     }
 
@@ -160,7 +171,7 @@ impl MaterialVariant {
     /// The all-features variant: every map sampled (absent ones bound to the defaults),
     /// opaque, single-sided, lit, no vertex colours.
     pub const ALL: MaterialVariant =
-        MaterialVariant { albedo_map: true, normal_map: true, metallic_smooth_map: true, occlusion_map: true, emissive_map: true, state: MaterialState { double_sided: false, alpha_mode: gpu::ALPHA_OPAQUE, unlit: false, vertex_color: false } };
+        MaterialVariant { albedo_map: true, normal_map: true, metallic_smooth_map: true, occlusion_map: true, emissive_map: true, state: MaterialState { double_sided: false, alpha_mode: gpu::ALPHA_OPAQUE, unlit: false, vertex_color: false, mirrored: false } };
 
     pub fn of(m: &crate::scene::Material, mesh: Option<&crate::scene::Mesh>) -> MaterialVariant {
         MaterialVariant {
@@ -241,7 +252,7 @@ impl PipelineKey {
         let msaa = if self.frame.samples > 1 { format!(" msaa {}", self.frame.samples) } else { String::new() };
         let fp16 = if self.frame.precision == Precision::F16 { " fp16" } else { "" };
         let st = m.state;
-        let mut gltf: String = [(st.double_sided, " double-sided"), (st.alpha_mode == gpu::ALPHA_MASK, " mask"), (st.alpha_mode == gpu::ALPHA_BLEND, " blend"), (st.unlit, " unlit"), (st.vertex_color, " vertex-colour")]
+        let mut gltf: String = [(st.double_sided, " double-sided"), (st.alpha_mode == gpu::ALPHA_MASK, " mask"), (st.alpha_mode == gpu::ALPHA_BLEND, " blend"), (st.unlit, " unlit"), (st.vertex_color, " vertex-colour"), (st.mirrored, " mirrored")]
             .iter()
             .filter(|(on, _)| *on)
             .map(|(_, n)| *n)

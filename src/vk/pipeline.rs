@@ -94,6 +94,8 @@ pub struct GraphicsPipelineDesc<'a> {
     pub blend_over: bool,
     /// Vertex streams besides binding 0: (location, binding, format, stride), offset 0.
     pub extra_streams: &'a [(u32, u32, vk::Format, u32)],
+    /// Front faces wind clockwise (a mirroring model transform); else counter-clockwise.
+    pub front_face_clockwise: bool,
 }
 
 pub struct GraphicsPipeline {
@@ -125,7 +127,7 @@ impl GraphicsPipeline {
         let raster = vk::PipelineRasterizationStateCreateInfo::default()
             .polygon_mode(vk::PolygonMode::FILL)
             .cull_mode(desc.cull)
-            .front_face(vk::FrontFace::COUNTER_CLOCKWISE)
+            .front_face(if desc.front_face_clockwise { vk::FrontFace::CLOCKWISE } else { vk::FrontFace::COUNTER_CLOCKWISE })
             .line_width(1.0);
         let multisample = vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(super::image::sample_count_flag(desc.samples));
         let depth = vk::PipelineDepthStencilStateCreateInfo::default()
