@@ -511,11 +511,14 @@ fn material_textures_and_sampler_of(shader: &str) {
             t => panic!("{shader}: {what} (binding {binding}, {}) is {t:?}, not a sampled 2D image", m.name(v.id)),
         }
     }
-    let v = m.descriptor(gpu::SET_MATERIAL, gpu::BINDING_SAMPLER).unwrap_or_else(|| panic!("{shader}: no sampler at set 1 BINDING_SAMPLER"));
-    assert_eq!(v.storage, storage::UNIFORM_CONSTANT);
-    assert_eq!(m.ty(v.pointee).unwrap(), &Type::Sampler, "{} is not a sampler", m.name(v.id));
+    for binding in gpu::MATERIAL_SAMPLER_BINDINGS {
+        let v = m.descriptor(gpu::SET_MATERIAL, binding).unwrap_or_else(|| panic!("{shader}: no sampler at set 1 binding {binding}"));
+        assert_eq!(v.storage, storage::UNIFORM_CONSTANT);
+        assert_eq!(m.ty(v.pointee).unwrap(), &Type::Sampler, "{} is not a sampler", m.name(v.id));
+    }
     // Nothing else lives in set 1 that gpu.rs does not know about.
-    let known = [gpu::BINDING_ALBEDO, gpu::BINDING_NORMAL, gpu::BINDING_METALLIC_SMOOTH, gpu::BINDING_SAMPLER, gpu::BINDING_OCCLUSION, gpu::BINDING_EMISSIVE];
+    let mut known = vec![gpu::BINDING_ALBEDO, gpu::BINDING_NORMAL, gpu::BINDING_METALLIC_SMOOTH, gpu::BINDING_OCCLUSION, gpu::BINDING_EMISSIVE];
+    known.extend(gpu::MATERIAL_SAMPLER_BINDINGS);
     for v in &m.variables {
         if m.decoration(v.id, deco::DESCRIPTOR_SET) == Some(gpu::SET_MATERIAL) {
             let b = m.decoration(v.id, deco::BINDING).unwrap();

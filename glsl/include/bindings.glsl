@@ -16,6 +16,12 @@
 // What glTF adds and the corrected model shades: t3 occlusion (R), t4 emissive.
 #define BINDING_OCCLUSION 4
 #define BINDING_EMISSIVE 5
+// One sampler per texture, as glTF gives each texture its own: s0 (BINDING_SAMPLER) is
+// the albedo's (the book's one sampler), these the other four maps'.
+#define BINDING_NORMAL_SAMPLER 6
+#define BINDING_METALLIC_SMOOTH_SAMPLER 7
+#define BINDING_OCCLUSION_SAMPLER 8
+#define BINDING_EMISSIVE_SAMPLER 9
 
 // Upper bound of lights in LightCb. The book uses 4; the scaling
 // benchmarks go to 64. The loop runs numLights times, not MAX_LIGHTS.

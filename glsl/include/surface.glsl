@@ -16,6 +16,10 @@ layout(set = SET_MATERIAL, binding = BINDING_METALLIC_SMOOTH) uniform texture2D 
 layout(set = SET_MATERIAL, binding = BINDING_SAMPLER) uniform sampler g_sampler;
 layout(set = SET_MATERIAL, binding = BINDING_OCCLUSION) uniform texture2D g_occlusionMap;
 layout(set = SET_MATERIAL, binding = BINDING_EMISSIVE) uniform texture2D g_emissiveMap;
+layout(set = SET_MATERIAL, binding = BINDING_NORMAL_SAMPLER) uniform sampler g_normalSampler;
+layout(set = SET_MATERIAL, binding = BINDING_METALLIC_SMOOTH_SAMPLER) uniform sampler g_metallicSmoothSampler;
+layout(set = SET_MATERIAL, binding = BINDING_OCCLUSION_SAMPLER) uniform sampler g_occlusionSampler;
+layout(set = SET_MATERIAL, binding = BINDING_EMISSIVE_SAMPLER) uniform sampler g_emissiveSampler;
 
 // centroid: under MSAA a pixel on a silhouette is shaded once, at its centre even when
 // only other samples are covered; centroid moves that point inside the triangle, so the
@@ -77,13 +81,13 @@ ShadingInputs shading_inputs() {
     if (SHADING_MODEL != SHADING_LAMBERT) {
         // The samples' tangent-space normal map: (tex - 0.5) * 2 in the tangent frame.
         if (HAS_NORMAL_MAP && (materialPc.flags & MATERIAL_HAS_NORMAL_MAP) != 0u) {
-            vec3 t = texture(sampler2D(g_normalMap, g_sampler), inUv).xyz;
+            vec3 t = texture(sampler2D(g_normalMap, g_normalSampler), inUv).xyz;
             vec3 local = (t - 0.5) * 2.0;
             local.xy *= materialPc.normalScale;
             N = safe_normalize(tangent * local.x + binormal * local.y + geomN * local.z, geomN);
         }
         if (HAS_METALLIC_SMOOTH_MAP) {
-            vec4 ms = texture(sampler2D(g_metallicSmoothMap, g_sampler), inUv);
+            vec4 ms = texture(sampler2D(g_metallicSmoothMap, g_metallicSmoothSampler), inUv);
             metallic = ms.r * materialPc.metallicFactor;
             smoothness = ms.a * materialPc.smoothnessFactor;
         }
@@ -104,12 +108,12 @@ ShadingInputs shading_inputs() {
         // emission is added as is. The book's models have neither.
         float strength = materialPc.emissiveOcclusion.a;
         if (HAS_OCCLUSION_MAP) {
-            float ao = texture(sampler2D(g_occlusionMap, g_sampler), inUv).r;
+            float ao = texture(sampler2D(g_occlusionMap, g_occlusionSampler), inUv).r;
             si.occlusion = 1.0 + strength * (ao - 1.0);
         }
         si.emissive = materialPc.emissiveOcclusion.rgb;
         if (HAS_EMISSIVE_MAP) {
-            si.emissive *= texture(sampler2D(g_emissiveMap, g_sampler), inUv).rgb;
+            si.emissive *= texture(sampler2D(g_emissiveMap, g_emissiveSampler), inUv).rgb;
         }
     }
     return si;

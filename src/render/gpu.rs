@@ -17,6 +17,13 @@ pub const BINDING_METALLIC_SMOOTH: u32 = 2;
 pub const BINDING_SAMPLER: u32 = 3;
 pub const BINDING_OCCLUSION: u32 = 4;
 pub const BINDING_EMISSIVE: u32 = 5;
+/// The samplers of t1-t4 (t0's is BINDING_SAMPLER): one per texture.
+pub const BINDING_NORMAL_SAMPLER: u32 = 6;
+pub const BINDING_METALLIC_SMOOTH_SAMPLER: u32 = 7;
+pub const BINDING_OCCLUSION_SAMPLER: u32 = 8;
+pub const BINDING_EMISSIVE_SAMPLER: u32 = 9;
+/// Sampler bindings of albedo, normal, metallic-smooth, occlusion, emissive, in that order.
+pub const MATERIAL_SAMPLER_BINDINGS: [u32; 5] = [BINDING_SAMPLER, BINDING_NORMAL_SAMPLER, BINDING_METALLIC_SMOOTH_SAMPLER, BINDING_OCCLUSION_SAMPLER, BINDING_EMISSIVE_SAMPLER];
 pub const MAX_LIGHTS: usize = 64;
 
 /// The compute path's G-buffer: each number is the G-buffer pass's output location and

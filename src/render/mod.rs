@@ -145,6 +145,10 @@ impl Renderer {
                 LayoutBinding { binding: gpu::BINDING_SAMPLER, ty: raw::DescriptorType::SAMPLER, stages: fs },
                 LayoutBinding { binding: gpu::BINDING_OCCLUSION, ty: raw::DescriptorType::SAMPLED_IMAGE, stages: fs },
                 LayoutBinding { binding: gpu::BINDING_EMISSIVE, ty: raw::DescriptorType::SAMPLED_IMAGE, stages: fs },
+                LayoutBinding { binding: gpu::BINDING_NORMAL_SAMPLER, ty: raw::DescriptorType::SAMPLER, stages: fs },
+                LayoutBinding { binding: gpu::BINDING_METALLIC_SMOOTH_SAMPLER, ty: raw::DescriptorType::SAMPLER, stages: fs },
+                LayoutBinding { binding: gpu::BINDING_OCCLUSION_SAMPLER, ty: raw::DescriptorType::SAMPLER, stages: fs },
+                LayoutBinding { binding: gpu::BINDING_EMISSIVE_SAMPLER, ty: raw::DescriptorType::SAMPLER, stages: fs },
             ],
         )?;
         let pipeline_layout = PipelineLayout::new(

@@ -243,9 +243,11 @@ impl SceneResources {
         // One sampler per distinct sampler state the materials use.
         let mut samplers: HashMap<SamplerDesc, Sampler> = HashMap::new();
         for m in &scene.materials {
-            let desc = sampler_desc(&m.sampler);
-            if !samplers.contains_key(&desc) {
-                samplers.insert(desc, Sampler::new(device, desc)?);
+            for s in &m.samplers {
+                let desc = sampler_desc(s);
+                if !samplers.contains_key(&desc) {
+                    samplers.insert(desc, Sampler::new(device, desc)?);
+                }
             }
         }
         let n = scene.materials.len() as u32;
@@ -258,8 +260,10 @@ impl SceneResources {
             pool.write_sampled_image(set, gpu::BINDING_METALLIC_SMOOTH, &pending[ids[2]].image);
             pool.write_sampled_image(set, gpu::BINDING_OCCLUSION, &pending[ids[3]].image);
             pool.write_sampled_image(set, gpu::BINDING_EMISSIVE, &pending[ids[4]].image);
-            if let Some(sampler) = samplers.get(&sampler_desc(&m.sampler)) {
-                pool.write_sampler(set, gpu::BINDING_SAMPLER, sampler);
+            for (binding, s) in gpu::MATERIAL_SAMPLER_BINDINGS.into_iter().zip(&m.samplers) {
+                if let Some(sampler) = samplers.get(&sampler_desc(s)) {
+                    pool.write_sampler(set, binding, sampler);
+                }
             }
             material_sets.push(set);
         }

@@ -114,13 +114,6 @@ pub(super) fn load_all(data: &Data, doc: &gltf::Document) -> (Vec<Material>, Vec
     (materials, extras, set.warnings)
 }
 
-/// The sampler of the material's first texture (albedo, normal, metallic-roughness,
-/// occlusion, emissive), else the default.
-fn first_sampler(extra: &MaterialExtras) -> SamplerDesc {
-    let present = [true, true, true, extra.occlusion.is_some(), extra.emissive.is_some()];
-    extra.samplers.iter().zip(present).find(|(s, p)| *p && **s != SamplerDesc::default()).map(|(s, _)| *s).unwrap_or_default()
-}
-
 fn to_scene_sampler(s: SamplerDesc) -> crate::scene::TextureSampler {
     let wrap = |w: Wrap| match w {
         Wrap::Repeat => crate::scene::TextureWrap::Repeat,
@@ -224,7 +217,7 @@ impl ImageSet<'_> {
             occlusion_strength: extra.occlusion_strength,
             emissive: extra.emissive.clone(),
             emissive_factor: extra.emissive_factor,
-            sampler: to_scene_sampler(first_sampler(&extra)),
+            samplers: extra.samplers.map(to_scene_sampler),
             double_sided: m.double_sided(),
             alpha_mode: match m.alpha_mode() {
                 gltf::material::AlphaMode::Opaque => crate::scene::AlphaMode::Opaque,
@@ -234,9 +227,6 @@ impl ImageSet<'_> {
             },
             unlit: m.unlit(),
         };
-        if extra.samplers.iter().any(|&s| s != first_sampler(&extra)) {
-            self.warn(format!("material '{}': its textures use different samplers; kagami's shaders have one (s0) and use the first texture's", material.name));
-        }
         (material, extra)
     }
 

@@ -243,8 +243,9 @@ pub struct Material {
     /// Emitted radiance: texture (colour) times factor; the factor is 0 unless the file says.
     pub emissive: Option<Arc<Texture>>,
     pub emissive_factor: [f32; 3],
-    /// One sampler for all of the material's textures (the shaders have one, s0).
-    pub sampler: TextureSampler,
+    /// The samplers of albedo, normal, metallic-smooth, occlusion and emissive (glTF gives
+    /// each texture its own; the book has one, s0, for all).
+    pub samplers: [TextureSampler; 5],
     /// glTF doubleSided: back faces drawn, shaded with the normal flipped.
     pub double_sided: bool,
     /// glTF alphaMode (the base colour's alpha: factor × texture × vertex colour).
@@ -281,7 +282,7 @@ impl Default for Material {
             occlusion_strength: 1.0,
             emissive: None,
             emissive_factor: [0.0; 3],
-            sampler: TextureSampler::default(),
+            samplers: [TextureSampler::default(); 5],
             double_sided: false,
             alpha_mode: AlphaMode::Opaque,
             unlit: false,
