@@ -19,6 +19,9 @@ const FP16_VARIANTS: &[&str] = &["mesh.frag", "brdf_probe.comp", "shade_rgba16f.
 /// Shaders also built with KAGAMI_VERTEX_COLOR (glTF COLOR_0: one more vertex input and
 /// interpolant, which meshes without colours do not pay for), as `NAME.vcolor.EXT`.
 const VERTEX_COLOR_VARIANTS: &[&str] = &["mesh.vert", "mesh.frag", "gbuffer.frag"];
+/// Shaders also built with KAGAMI_TEXCOORD1 (glTF TEXCOORD_1, for textures whose texCoord
+/// is 1), as `NAME.uv1.EXT`.
+const TEXCOORD1_VARIANTS: &[&str] = &["mesh.vert", "mesh.frag", "gbuffer.frag"];
 
 fn main() {
     let root = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").expect("cargo sets CARGO_MANIFEST_DIR"));
@@ -43,21 +46,22 @@ fn main() {
     // Every shader once as written, and the shading shaders a second time in fp16
     // (brdf.glsl's KAGAMI_FP16), embedded as `NAME.fp16.EXT`.
     let mut jobs: Vec<(&PathBuf, String, Vec<&str>)> = Vec::new();
+    // Every subset of the variants a shader has, in this order (fp16 last, so that
+    // Precision::shader_name can append it): NAME.vcolor.uv1.fp16.EXT and the rest.
+    let variants: [(&str, &str, &[&str]); 3] = [
+        ("vcolor", "KAGAMI_VERTEX_COLOR", VERTEX_COLOR_VARIANTS),
+        ("uv1", "KAGAMI_TEXCOORD1", TEXCOORD1_VARIANTS),
+        ("fp16", "KAGAMI_FP16", FP16_VARIANTS),
+    ];
     for path in &files {
         let name = path.file_name().and_then(|n| n.to_str()).expect("utf-8 shader name").to_string();
         let (stem, ext) = name.rsplit_once('.').expect("shader names have an extension");
-        let fp16 = FP16_VARIANTS.contains(&name.as_str());
-        let vcolor = VERTEX_COLOR_VARIANTS.contains(&name.as_str());
-        if fp16 {
-            jobs.push((path, format!("{stem}.fp16.{ext}"), vec!["KAGAMI_FP16"]));
+        let own: Vec<(&str, &str)> = variants.iter().filter(|v| v.2.contains(&name.as_str())).map(|v| (v.0, v.1)).collect();
+        for mask in 0..(1u32 << own.len()) {
+            let chosen: Vec<(&str, &str)> = own.iter().enumerate().filter(|(k, _)| mask & (1 << k) != 0).map(|(_, v)| *v).collect();
+            let full = if chosen.is_empty() { name.clone() } else { format!("{stem}.{}.{ext}", chosen.iter().map(|c| c.0).collect::<Vec<_>>().join(".")) };
+            jobs.push((path, full, chosen.iter().map(|c| c.1).collect()));
         }
-        if vcolor {
-            jobs.push((path, format!("{stem}.vcolor.{ext}"), vec!["KAGAMI_VERTEX_COLOR"]));
-        }
-        if fp16 && vcolor {
-            jobs.push((path, format!("{stem}.vcolor.fp16.{ext}"), vec!["KAGAMI_VERTEX_COLOR", "KAGAMI_FP16"]));
-        }
-        jobs.push((path, name.clone(), Vec::new()));
     }
     for (path, name, defines) in jobs {
         let source = fs::read_to_string(path).expect("shader readable");

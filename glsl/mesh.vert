@@ -18,6 +18,10 @@ layout(location = 4) out vec3 outBinormal;
 layout(location = LOC_COLOR) in vec4 inColor;
 layout(location = 5) out vec4 outColor;
 #endif
+#ifdef KAGAMI_TEXCOORD1
+layout(location = LOC_UV1) in vec2 inUv1;
+layout(location = 6) out vec2 outUv1;
+#endif
 
 void main() {
     vec4 world = modelCb.modelToWorld * vec4(inPosition, 1.0);
@@ -29,6 +33,9 @@ void main() {
     outUv = inUv;
 #ifdef KAGAMI_VERTEX_COLOR
     outColor = inColor;
+#endif
+#ifdef KAGAMI_TEXCOORD1
+    outUv1 = inUv1;
 #endif
     gl_Position = modelCb.viewToClip * (modelCb.worldToView * world);
 }

@@ -215,3 +215,64 @@ fn unlit_and_emissive_strength_give_their_colour_whatever_the_light() {
         assert!(near(v[0], 4.0) && near(v[1], 2.0) && near(v[2], 1.0), "{p}: emission x strength 4: {v:?}");
     }
 }
+
+/// A 4×4 texture whose texel (column c, row r) is (60c + 10, 60r + 10, 100)/255, read
+/// nearest, so each pixel of a 4-pixel frame shows one texel exactly (UNORM in book
+/// colour: byte/255).
+fn texel_grid(g: &mut Gltf) -> usize {
+    let px: Vec<u8> = (0..16u8).flat_map(|i| [60 * (i % 4) + 10, 60 * (i / 4) + 10, 100, 255]).collect();
+    g.texture(4, 4, px, json!({"magFilter": 9728, "minFilter": 9728, "wrapS": 33071, "wrapT": 33071}))
+}
+
+/// Checks that pixel (x, y) of a 4×4 frame shows texel `texel(x, y)` = (column, row).
+fn assert_texels(name: &str, f: &Frame, texel: impl Fn(u32, u32) -> (u32, u32)) {
+    for y in 0..4 {
+        for x in 0..4 {
+            let (c, r) = texel(x, y);
+            let want = [(60 * c + 10) as f32 / 255.0, (60 * r + 10) as f32 / 255.0, 100.0 / 255.0];
+            let v = f.px(x, y);
+            assert!(v[3] == 1.0 && (0..3).all(|k| near(v[k], want[k])), "{name}: pixel ({x},{y}) is {v:?}, texel ({c},{r}) is {want:?}");
+        }
+    }
+}
+
+#[test]
+fn texture_transforms_map_known_texels() {
+    let dir = scratch("gltf-texture-transform");
+    for (name, transform, texel) in [
+        // Scale 1/2, offset (1/2, 0): the texture's top-right quarter fills the frame.
+        ("scale-offset", json!({"scale": [0.5, 0.5], "offset": [0.5, 0.0]}), (|x: u32, y: u32| (2 + x / 2, y / 2)) as fn(u32, u32) -> (u32, u32)),
+        // Rotation pi/2 with offset (0, 1): uv' = (v, 1 - u).
+        ("rotation", json!({"rotation": std::f64::consts::FRAC_PI_2, "offset": [0.0, 1.0]}), |x, y| (y, 3 - x)),
+    ] {
+        let mut g = Gltf::default();
+        let tex = texel_grid(&mut g);
+        let m = g.material(json!({"pbrMetallicRoughness": {"baseColorTexture": {"index": tex, "extensions": {"KHR_texture_transform": transform}}, "metallicFactor": 0.0}}));
+        g.quad((-1.0, -1.0, 1.0, 1.0), 0.0, m, &[]);
+        g.extensions_used = vec!["KHR_texture_transform".into()];
+        g.extensions_required = vec!["KHR_texture_transform".into()];
+        let path = dir.join(format!("{name}.gltf"));
+        g.write(&path);
+        for p in ["forward", "compute"] {
+            let f = render_square(&dir, &path, 4, &["--shading", "lambert", "--color", "book", "--light", UNIT_LAMBERT_LIGHT, "--path", p]);
+            assert_texels(&format!("{name} {p}"), &f, texel);
+        }
+    }
+}
+
+#[test]
+fn a_texture_can_read_texcoord_1() {
+    let dir = scratch("gltf-texcoord1");
+    let mut g = Gltf::default();
+    let tex = texel_grid(&mut g);
+    let m = g.material(json!({"pbrMetallicRoughness": {"baseColorTexture": {"index": tex, "texCoord": 1}, "metallicFactor": 0.0}}));
+    // TEXCOORD_1 mirrors TEXCOORD_0 in u: (1 - u, v).
+    let uv1 = g.floats(&[1.0, 1.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0], "VEC2", 2);
+    g.quad((-1.0, -1.0, 1.0, 1.0), 0.0, m, &[("TEXCOORD_1", uv1)]);
+    let path = dir.join("texcoord1.gltf");
+    g.write(&path);
+    for p in ["forward", "compute"] {
+        let f = render_square(&dir, &path, 4, &["--shading", "lambert", "--color", "book", "--light", UNIT_LAMBERT_LIGHT, "--path", p]);
+        assert_texels(&format!("texcoord1 {p}"), &f, |x, y| (3 - x, y));
+    }
+}

@@ -5,7 +5,7 @@
 //! The last tests feed the checks wrong input to prove that they can fail.
 
 use ash::vk;
-use kagami::render::gpu::{self, GpuLight, LightCb, MaterialPc, ModelCb};
+use kagami::render::gpu::{self, GpuLight, LightCb, MaterialPc, MaterialUb, ModelCb};
 use std::collections::HashMap;
 use std::mem::{offset_of, size_of};
 
@@ -461,6 +461,17 @@ fn light_cb_matches_gpu_rs() {
 }
 
 #[test]
+fn material_ub_matches_gpu_rs() {
+    let mods = modules();
+    let (i, block) = uniform_block(&mods, gpu::SET_MATERIAL, gpu::BINDING_MATERIAL_UB);
+    let m = &mods[i].1;
+    assert_eq!(block.name, "MaterialUb");
+    let rust = fields!(MaterialUb { uv_transform, tex_coord });
+    assert_agree(compare_block(m, &block, "MaterialUb", size_of::<MaterialUb>(), &rust));
+    assert_eq!(block.size as usize, size_of::<MaterialUb>());
+}
+
+#[test]
 fn material_push_constants_match_gpu_rs() {
     let mods = modules();
     let mut found = Vec::new();
@@ -519,6 +530,7 @@ fn material_textures_and_sampler_of(shader: &str) {
     // Nothing else lives in set 1 that gpu.rs does not know about.
     let mut known = vec![gpu::BINDING_ALBEDO, gpu::BINDING_NORMAL, gpu::BINDING_METALLIC_SMOOTH, gpu::BINDING_OCCLUSION, gpu::BINDING_EMISSIVE];
     known.extend(gpu::MATERIAL_SAMPLER_BINDINGS);
+    known.push(gpu::BINDING_MATERIAL_UB);
     for v in &m.variables {
         if m.decoration(v.id, deco::DESCRIPTOR_SET) == Some(gpu::SET_MATERIAL) {
             let b = m.decoration(v.id, deco::BINDING).unwrap();
@@ -551,6 +563,7 @@ fn specialization_ids_match_gpu_rs() {
         ("DOUBLE_SIDED", gpu::SPEC_DOUBLE_SIDED, Scalar::Bool),
         ("ALPHA_MODE", gpu::SPEC_ALPHA_MODE, Scalar::UInt),
         ("UNLIT", gpu::SPEC_UNLIT, Scalar::Bool),
+        ("HAS_TEXTURE_TRANSFORM", gpu::SPEC_HAS_TEXTURE_TRANSFORM, Scalar::Bool),
     ];
     let clear = ["CLEAR_RED", "CLEAR_GREEN", "CLEAR_BLUE", "CLEAR_ALPHA"].into_iter().zip(gpu::SPEC_CLEAR_COLOR).map(|(n, id)| (n, id, Scalar::Float));
     // What each shader must be specialized by: mesh.frag everything but the clear

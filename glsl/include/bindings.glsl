@@ -22,6 +22,14 @@
 #define BINDING_METALLIC_SMOOTH_SAMPLER 7
 #define BINDING_OCCLUSION_SAMPLER 8
 #define BINDING_EMISSIVE_SAMPLER 9
+// Per material: each texture's texCoord set and KHR_texture_transform (MaterialUb).
+#define BINDING_MATERIAL_UB 10
+// Textures in MaterialUb's order.
+#define TEX_ALBEDO 0
+#define TEX_NORMAL 1
+#define TEX_METALLIC_SMOOTH 2
+#define TEX_OCCLUSION 3
+#define TEX_EMISSIVE 4
 
 // Upper bound of lights in LightCb. The book uses 4; the scaling
 // benchmarks go to 64. The loop runs numLights times, not MAX_LIGHTS.
@@ -60,6 +68,9 @@
 // glTF COLOR_0, its own vertex stream (binding 1), in the KAGAMI_VERTEX_COLOR shaders only.
 #define LOC_COLOR 5
 #define VERTEX_COLOR_BINDING 1
+// glTF TEXCOORD_1, its own vertex stream (binding 2), in the KAGAMI_TEXCOORD1 shaders only.
+#define LOC_UV1 6
+#define UV1_BINDING 2
 
 // Light.kind: KHR_lights_punctual's three kinds (src/render/gpu.rs LIGHT_*).
 #define LIGHT_DIRECTIONAL 0u
@@ -97,6 +108,14 @@ layout(std140, set = SET_FRAME, binding = BINDING_LIGHT_CB) uniform LightCb {
 // The material has a normal map: without one the interpolated normal is used as is
 // (an 8-bit "flat" texel, 128/255, would decode to 0.0039, not 0, and tilt it).
 #define MATERIAL_HAS_NORMAL_MAP 1u
+
+// Per material (set 1): texture k's UV is uv' = (dot(uvTransform[2k].xyz, (uv, 1)),
+// dot(uvTransform[2k+1].xyz, (uv, 1))), KHR_texture_transform's offset * rotation * scale
+// (identity rows without it), of TEXCOORD_1 where bit k of texCoord.x is set.
+layout(std140, set = SET_MATERIAL, binding = BINDING_MATERIAL_UB) uniform MaterialUb {
+    vec4 uvTransform[10];
+    uvec4 texCoord;
+} materialUb;
 
 // Per-draw material constants (push constants).
 layout(push_constant, std430) uniform MaterialPc {

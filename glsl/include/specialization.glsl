@@ -50,5 +50,8 @@ layout(constant_id = 21) const bool DOUBLE_SIDED = false;
 layout(constant_id = 22) const uint ALPHA_MODE = ALPHA_OPAQUE;
 // KHR_materials_unlit: the base colour is the output radiance (no light loop).
 layout(constant_id = 23) const bool UNLIT = false;
+// KHR_texture_transform: a texture's UV goes through MaterialUb's transform (false:
+// the UVs are read as they are; the all-features pipeline is true, with identity rows).
+layout(constant_id = 24) const bool HAS_TEXTURE_TRANSFORM = true;
 
 #endif

@@ -33,6 +33,9 @@ layout(location = 4) centroid in vec3 inBinormal;
 #ifdef KAGAMI_VERTEX_COLOR
 layout(location = 5) centroid in vec4 inColor;
 #endif
+#ifdef KAGAMI_TEXCOORD1
+layout(location = 6) centroid in vec2 inUv1;
+#endif
 
 // Squared length under which a vector counts as zero and cannot be normalized: far
 // below any real interpolated normal (|n|^2 ~ 1), far above fp32 denormals.
@@ -55,6 +58,21 @@ struct ShadingInputs {
     float alpha;
 };
 
+// The UV texture `k` (TEX_*) is read at: its texCoord set, through its transform.
+vec2 tex_uv(int k) {
+    vec2 uv = inUv;
+#ifdef KAGAMI_TEXCOORD1
+    if ((materialUb.texCoord.x & (1u << uint(k))) != 0u) {
+        uv = inUv1;
+    }
+#endif
+    if (HAS_TEXTURE_TRANSFORM) {
+        vec3 h = vec3(uv, 1.0);
+        uv = vec2(dot(materialUb.uvTransform[2 * k].xyz, h), dot(materialUb.uvTransform[2 * k + 1].xyz, h));
+    }
+    return uv;
+}
+
 ShadingInputs shading_inputs() {
     vec3 geomN = safe_normalize(inNormal, vec3(0.0, 0.0, 1.0));
     vec3 tangent = inTangent;
@@ -68,7 +86,7 @@ ShadingInputs shading_inputs() {
     }
     vec4 albedo = materialPc.albedoFactor;
     if (HAS_ALBEDO_MAP) {
-        albedo *= texture(sampler2D(g_albedo, g_sampler), inUv);
+        albedo *= texture(sampler2D(g_albedo, g_sampler), tex_uv(TEX_ALBEDO));
     }
 #ifdef KAGAMI_VERTEX_COLOR
     // glTF COLOR_0 multiplies the base colour (and its alpha).
@@ -81,13 +99,13 @@ ShadingInputs shading_inputs() {
     if (SHADING_MODEL != SHADING_LAMBERT) {
         // The samples' tangent-space normal map: (tex - 0.5) * 2 in the tangent frame.
         if (HAS_NORMAL_MAP && (materialPc.flags & MATERIAL_HAS_NORMAL_MAP) != 0u) {
-            vec3 t = texture(sampler2D(g_normalMap, g_normalSampler), inUv).xyz;
+            vec3 t = texture(sampler2D(g_normalMap, g_normalSampler), tex_uv(TEX_NORMAL)).xyz;
             vec3 local = (t - 0.5) * 2.0;
             local.xy *= materialPc.normalScale;
             N = safe_normalize(tangent * local.x + binormal * local.y + geomN * local.z, geomN);
         }
         if (HAS_METALLIC_SMOOTH_MAP) {
-            vec4 ms = texture(sampler2D(g_metallicSmoothMap, g_metallicSmoothSampler), inUv);
+            vec4 ms = texture(sampler2D(g_metallicSmoothMap, g_metallicSmoothSampler), tex_uv(TEX_METALLIC_SMOOTH));
             metallic = ms.r * materialPc.metallicFactor;
             smoothness = ms.a * materialPc.smoothnessFactor;
         }
@@ -108,12 +126,12 @@ ShadingInputs shading_inputs() {
         // emission is added as is. The book's models have neither.
         float strength = materialPc.emissiveOcclusion.a;
         if (HAS_OCCLUSION_MAP) {
-            float ao = texture(sampler2D(g_occlusionMap, g_occlusionSampler), inUv).r;
+            float ao = texture(sampler2D(g_occlusionMap, g_occlusionSampler), tex_uv(TEX_OCCLUSION)).r;
             si.occlusion = 1.0 + strength * (ao - 1.0);
         }
         si.emissive = materialPc.emissiveOcclusion.rgb;
         if (HAS_EMISSIVE_MAP) {
-            si.emissive *= texture(sampler2D(g_emissiveMap, g_emissiveSampler), inUv).rgb;
+            si.emissive *= texture(sampler2D(g_emissiveMap, g_emissiveSampler), tex_uv(TEX_EMISSIVE)).rgb;
         }
     }
     return si;

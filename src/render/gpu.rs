@@ -63,6 +63,8 @@ pub const SPEC_DOUBLE_SIDED: u32 = 21;
 pub const SPEC_ALPHA_MODE: u32 = 22;
 /// KHR_materials_unlit.
 pub const SPEC_UNLIT: u32 = 23;
+/// KHR_texture_transform (MaterialUb's rows applied to the UVs).
+pub const SPEC_HAS_TEXTURE_TRANSFORM: u32 = 24;
 pub const ALPHA_OPAQUE: u32 = 0;
 pub const ALPHA_MASK: u32 = 1;
 pub const ALPHA_BLEND: u32 = 2;
@@ -71,6 +73,36 @@ pub const ALPHA_BLEND: u32 = 2;
 pub const LOC_COLOR: u32 = 5;
 pub const VERTEX_COLOR_BINDING: u32 = 1;
 pub const VERTEX_COLOR_STRIDE: u32 = 16;
+/// glTF TEXCOORD_1's vertex stream (LOC_UV1, UV1_BINDING), one RG32F per vertex.
+pub const LOC_UV1: u32 = 6;
+pub const UV1_BINDING: u32 = 2;
+pub const UV1_STRIDE: u32 = 8;
+/// Set 1's per-material uniform buffer (MaterialUb).
+pub const BINDING_MATERIAL_UB: u32 = 10;
+
+/// Per material (set 1, std140): texture k's UV transform rows 2k and 2k+1 acting on
+/// (u, v, 1), and in tex_coord[0] bit k set where texture k reads TEXCOORD_1.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct MaterialUb {
+    pub uv_transform: [[f32; 4]; 10],
+    pub tex_coord: [u32; 4],
+}
+
+impl MaterialUb {
+    pub fn new(m: &crate::scene::Material) -> MaterialUb {
+        let mut ub = MaterialUb::zeroed();
+        for k in 0..5 {
+            let rows = m.uv_transforms[k].unwrap_or([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]);
+            ub.uv_transform[2 * k] = [rows[0][0], rows[0][1], rows[0][2], 0.0];
+            ub.uv_transform[2 * k + 1] = [rows[1][0], rows[1][1], rows[1][2], 0.0];
+            if m.tex_coords[k] == 1 {
+                ub.tex_coord[0] |= 1 << k;
+            }
+        }
+        ub
+    }
+}
 
 /// Light.kind (bindings.glsl LIGHT_*).
 pub const LIGHT_DIRECTIONAL: u32 = 0;
@@ -207,4 +239,5 @@ const _: () = assert!(std::mem::size_of::<ModelCb>() == 256);
 const _: () = assert!(std::mem::size_of::<GpuLight>() == 64);
 const _: () = assert!(std::mem::size_of::<LightCb>() == MAX_LIGHTS * 64 + 48);
 const _: () = assert!(std::mem::size_of::<MaterialPc>() == 64);
+const _: () = assert!(std::mem::size_of::<MaterialUb>() == 176);
 const _: () = assert!(std::mem::size_of::<Vertex>() == 56);

@@ -149,6 +149,7 @@ impl Renderer {
                 LayoutBinding { binding: gpu::BINDING_METALLIC_SMOOTH_SAMPLER, ty: raw::DescriptorType::SAMPLER, stages: fs },
                 LayoutBinding { binding: gpu::BINDING_OCCLUSION_SAMPLER, ty: raw::DescriptorType::SAMPLER, stages: fs },
                 LayoutBinding { binding: gpu::BINDING_EMISSIVE_SAMPLER, ty: raw::DescriptorType::SAMPLER, stages: fs },
+                LayoutBinding { binding: gpu::BINDING_MATERIAL_UB, ty: raw::DescriptorType::UNIFORM_BUFFER, stages: fs },
             ],
         )?;
         let pipeline_layout = PipelineLayout::new(
@@ -254,15 +255,20 @@ impl Renderer {
             self.fragment_fp16 = Some(shader(&self.device, &Precision::F16.shader_name("mesh.frag"))?);
         }
         let state = key.material.state;
-        let vcolor_names = match (key.frame.path, key.frame.precision) {
-            (RenderPath::Compute, _) => "gbuffer.vcolor.frag".to_string(),
-            (RenderPath::Forward, p) => p.shader_name("mesh.vcolor.frag"),
-        };
-        if state.vertex_color {
-            for name in ["mesh.vcolor.vert".to_string(), vcolor_names.clone()] {
-                if !self.vertex_color_modules.contains_key(&name) {
-                    let m = shader(&self.device, &name)?;
-                    self.vertex_color_modules.insert(name, m);
+        // The vertex-stream variants (build.rs): NAME.vcolor.uv1(.fp16).EXT and subsets.
+        let tags: String = [(state.vertex_color, ".vcolor"), (state.uv1, ".uv1")].iter().filter(|t| t.0).map(|t| t.1).collect();
+        let variant_names = (!tags.is_empty()).then(|| {
+            let fragment = match (key.frame.path, key.frame.precision) {
+                (RenderPath::Compute, _) => format!("gbuffer{tags}.frag"),
+                (RenderPath::Forward, p) => p.shader_name(&format!("mesh{tags}.frag")),
+            };
+            (format!("mesh{tags}.vert"), fragment)
+        });
+        if let Some((v, f)) = &variant_names {
+            for name in [v, f] {
+                if !self.vertex_color_modules.contains_key(name) {
+                    let m = shader(&self.device, name)?;
+                    self.vertex_color_modules.insert(name.clone(), m);
                 }
             }
         }
@@ -276,13 +282,18 @@ impl Renderer {
             (RenderPath::Forward, Precision::F16) => (self.fragment_fp16.as_ref().expect("created above"), &target),
         };
         let mut vertex = &self.vertex;
-        let color_stream = [(gpu::LOC_COLOR, gpu::VERTEX_COLOR_BINDING, raw::Format::R32G32B32A32_SFLOAT, gpu::VERTEX_COLOR_STRIDE)];
-        let mut extra_streams: &[(u32, u32, raw::Format, u32)] = &[];
+        let mut extra_streams = Vec::new();
         if state.vertex_color {
-            vertex = self.vertex_color_modules.get("mesh.vcolor.vert").expect("loaded above");
-            fragment = self.vertex_color_modules.get(&vcolor_names).expect("loaded above");
-            extra_streams = &color_stream;
+            extra_streams.push((gpu::LOC_COLOR, gpu::VERTEX_COLOR_BINDING, raw::Format::R32G32B32A32_SFLOAT, gpu::VERTEX_COLOR_STRIDE));
         }
+        if state.uv1 {
+            extra_streams.push((gpu::LOC_UV1, gpu::UV1_BINDING, raw::Format::R32G32_SFLOAT, gpu::UV1_STRIDE));
+        }
+        if let Some((v, f)) = &variant_names {
+            vertex = self.vertex_color_modules.get(v).expect("loaded above");
+            fragment = self.vertex_color_modules.get(f).expect("loaded above");
+        }
+        let extra_streams = extra_streams.as_slice();
         let spec = key.spec_constants();
         let attributes = gpu::vertex_attributes();
         let p = GraphicsPipeline::new(
@@ -410,6 +421,11 @@ pub fn record_draws(rec: &mut vk::CommandRecorder, renderer: &Renderer, key: Var
         if pk.material.state.vertex_color {
             if let Some(colors) = &mesh.colors {
                 rec.bind_vertex_buffer_at(gpu::VERTEX_COLOR_BINDING, colors);
+            }
+        }
+        if pk.material.state.uv1 {
+            if let Some(uv1) = &mesh.uv1 {
+                rec.bind_vertex_buffer_at(gpu::UV1_BINDING, uv1);
             }
         }
         rec.bind_index_buffer(&mesh.indices);

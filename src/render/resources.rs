@@ -35,6 +35,8 @@ pub struct GpuMesh {
     pub index_count: u32,
     /// glTF COLOR_0 (vertex binding 1), when the mesh has it.
     pub colors: Option<Buffer>,
+    /// glTF TEXCOORD_1 (vertex binding 2), when the mesh has it.
+    pub uv1: Option<Buffer>,
     /// Centre of the mesh's bounding box (model space): blended instances are sorted
     /// back to front by it.
     pub centre: glam::Vec3,
@@ -56,6 +58,7 @@ pub struct SceneResources {
     pub material_sets: Vec<raw::DescriptorSet>,
     _images: Vec<Image>,
     _samplers: Vec<Sampler>,
+    _material_ubs: Vec<Buffer>,
     _pool: DescriptorPool,
     pub stats: UploadStats,
 }
@@ -123,12 +126,17 @@ impl SceneResources {
         // Meshes: vertex and index data go to device-local buffers.
         let mut mesh_offsets = Vec::new();
         let mut color_offsets = Vec::new();
+        let mut uv1_offsets = Vec::new();
         for mesh in &scene.meshes {
             let v = staging.push(bytemuck::cast_slice(&mesh.vertices));
             let i = staging.push(bytemuck::cast_slice(&mesh.indices));
             color_offsets.push(mesh.colors.as_ref().map(|c| {
                 stats.mesh_bytes += (c.len() * 16) as u64;
                 staging.push(bytemuck::cast_slice(c))
+            }));
+            uv1_offsets.push(mesh.uv1.as_ref().map(|u| {
+                stats.mesh_bytes += (u.len() * 8) as u64;
+                staging.push(bytemuck::cast_slice(u))
             }));
             stats.mesh_bytes += (mesh.vertices.len() * std::mem::size_of::<crate::scene::Vertex>() + mesh.indices.len() * 4) as u64;
             stats.triangles += mesh.indices.len() as u64 / 3;
@@ -203,7 +211,7 @@ impl SceneResources {
 
         let staging_buffer = Buffer::with_data(device, "staging", raw::BufferUsageFlags::TRANSFER_SRC, &staging.bytes)?;
         let mut meshes = Vec::new();
-        for ((mesh, &(v, i)), &c) in scene.meshes.iter().zip(&mesh_offsets).zip(&color_offsets) {
+        for (((mesh, &(v, i)), &c), &u) in scene.meshes.iter().zip(&mesh_offsets).zip(&color_offsets).zip(&uv1_offsets) {
             let vb_size = (mesh.vertices.len() * std::mem::size_of::<crate::scene::Vertex>()) as u64;
             let ib_size = (mesh.indices.len() * 4) as u64;
             let vertices = Buffer::new(device, &format!("{} vertices", mesh.name), vb_size, raw::BufferUsageFlags::VERTEX_BUFFER | raw::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuOnly)?;
@@ -213,12 +221,20 @@ impl SceneResources {
                 (Some(_), Some(_)) if cb_size > 0 => Some(Buffer::new(device, &format!("{} colours", mesh.name), cb_size, raw::BufferUsageFlags::VERTEX_BUFFER | raw::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuOnly)?),
                 _ => None,
             };
+            let ub_size = (mesh.vertices.len() * 8) as u64;
+            let uv1 = match (u, &mesh.uv1) {
+                (Some(_), Some(_)) if ub_size > 0 => Some(Buffer::new(device, &format!("{} texcoord1", mesh.name), ub_size, raw::BufferUsageFlags::VERTEX_BUFFER | raw::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuOnly)?),
+                _ => None,
+            };
             let (lo, hi) = mesh.vertices.iter().fold((glam::Vec3::splat(f32::INFINITY), glam::Vec3::splat(f32::NEG_INFINITY)), |(lo, hi), v| (lo.min(v.position), hi.max(v.position)));
             let centre = if lo.x <= hi.x { (lo + hi) * 0.5 } else { glam::Vec3::ZERO };
-            meshes.push((GpuMesh { vertices, indices, index_count: mesh.indices.len() as u32, colors, centre }, v, i, vb_size, ib_size, c, cb_size));
+            meshes.push((GpuMesh { vertices, indices, index_count: mesh.indices.len() as u32, colors, uv1, centre }, v, i, vb_size, ib_size, c, cb_size, u, ub_size));
         }
         submitter.run(|rec| {
-            for (m, v, i, vb, ib, c, cb) in &meshes {
+            for (m, v, i, vb, ib, c, cb, u, ub) in &meshes {
+                if let (Some(buf), Some(off)) = (&m.uv1, u) {
+                    rec.copy_buffer(&staging_buffer, *off, buf, *ub);
+                }
                 rec.copy_buffer(&staging_buffer, *v, &m.vertices, *vb);
                 rec.copy_buffer(&staging_buffer, *i, &m.indices, *ib);
                 if let (Some(buf), Some(off)) = (&m.colors, c) {
@@ -253,6 +269,7 @@ impl SceneResources {
         let n = scene.materials.len() as u32;
         let pool = DescriptorPool::new(device, n, n * 5)?;
         let mut material_sets = Vec::new();
+        let mut material_ubs = Vec::new();
         for (ids, m) in slot_images.iter().zip(&scene.materials) {
             let set = pool.allocate(material_layout)?;
             pool.write_sampled_image(set, gpu::BINDING_ALBEDO, &pending[ids[0]].image);
@@ -260,6 +277,9 @@ impl SceneResources {
             pool.write_sampled_image(set, gpu::BINDING_METALLIC_SMOOTH, &pending[ids[2]].image);
             pool.write_sampled_image(set, gpu::BINDING_OCCLUSION, &pending[ids[3]].image);
             pool.write_sampled_image(set, gpu::BINDING_EMISSIVE, &pending[ids[4]].image);
+            let ub = Buffer::with_data(device, &format!("{} MaterialUb", m.name), raw::BufferUsageFlags::UNIFORM_BUFFER, bytemuck::bytes_of(&gpu::MaterialUb::new(m)))?;
+            pool.write_buffer(set, gpu::BINDING_MATERIAL_UB, raw::DescriptorType::UNIFORM_BUFFER, &ub, std::mem::size_of::<gpu::MaterialUb>() as u64);
+            material_ubs.push(ub);
             for (binding, s) in gpu::MATERIAL_SAMPLER_BINDINGS.into_iter().zip(&m.samplers) {
                 if let Some(sampler) = samplers.get(&sampler_desc(s)) {
                     pool.write_sampler(set, binding, sampler);
@@ -272,6 +292,7 @@ impl SceneResources {
             material_sets,
             _images: pending.into_iter().map(|p| p.image).collect(),
             _samplers: samplers.into_values().collect(),
+            _material_ubs: material_ubs,
             _pool: pool,
             stats,
         })

@@ -120,6 +120,8 @@ pub struct MaterialState {
     pub alpha_mode: u32,
     pub unlit: bool,
     pub vertex_color: bool,
+    /// A texture reads TEXCOORD_1 and the mesh has it (the `.uv1` shaders, binding 2).
+    pub uv1: bool,
     /// The instance's transform mirrors (negative determinant): its triangles wind
     /// clockwise on screen, so the pipeline's front face is clockwise.
     pub mirrored: bool,
@@ -144,6 +146,7 @@ impl MaterialState {
             },
             unlit: m.unlit,
             vertex_color: mesh.is_some_and(|m| m.colors.is_some()),
+            uv1: mesh.is_some_and(|m| m.uv1.is_some()) && m.tex_coords.contains(&1),
             mirrored: false,
         }
     }
@@ -165,13 +168,16 @@ pub struct MaterialVariant {
     pub occlusion_map: bool,
     pub emissive_map: bool,
     pub state: MaterialState,
+    /// A texture has a KHR_texture_transform (true in the all-features pipeline, whose
+    /// identity rows leave the UVs exactly as they are).
+    pub texture_transform: bool,
 }
 
 impl MaterialVariant {
     /// The all-features variant: every map sampled (absent ones bound to the defaults),
     /// opaque, single-sided, lit, no vertex colours.
     pub const ALL: MaterialVariant =
-        MaterialVariant { albedo_map: true, normal_map: true, metallic_smooth_map: true, occlusion_map: true, emissive_map: true, state: MaterialState { double_sided: false, alpha_mode: gpu::ALPHA_OPAQUE, unlit: false, vertex_color: false, mirrored: false } };
+        MaterialVariant { albedo_map: true, normal_map: true, metallic_smooth_map: true, occlusion_map: true, emissive_map: true, state: MaterialState { double_sided: false, alpha_mode: gpu::ALPHA_OPAQUE, unlit: false, vertex_color: false, uv1: false, mirrored: false }, texture_transform: true };
 
     pub fn of(m: &crate::scene::Material, mesh: Option<&crate::scene::Mesh>) -> MaterialVariant {
         MaterialVariant {
@@ -181,6 +187,7 @@ impl MaterialVariant {
             occlusion_map: m.occlusion.is_some(),
             emissive_map: m.emissive.is_some(),
             state: MaterialState::of(m, mesh),
+            texture_transform: m.uv_transforms.iter().any(Option::is_some),
         }
     }
 
@@ -239,6 +246,7 @@ impl PipelineKey {
             (gpu::SPEC_DOUBLE_SIDED, m.state.double_sided as u32),
             (gpu::SPEC_ALPHA_MODE, m.state.alpha_mode),
             (gpu::SPEC_UNLIT, m.state.unlit as u32),
+            (gpu::SPEC_HAS_TEXTURE_TRANSFORM, m.texture_transform as u32),
         ])
     }
 
@@ -252,7 +260,7 @@ impl PipelineKey {
         let msaa = if self.frame.samples > 1 { format!(" msaa {}", self.frame.samples) } else { String::new() };
         let fp16 = if self.frame.precision == Precision::F16 { " fp16" } else { "" };
         let st = m.state;
-        let mut gltf: String = [(st.double_sided, " double-sided"), (st.alpha_mode == gpu::ALPHA_MASK, " mask"), (st.alpha_mode == gpu::ALPHA_BLEND, " blend"), (st.unlit, " unlit"), (st.vertex_color, " vertex-colour"), (st.mirrored, " mirrored")]
+        let mut gltf: String = [(st.double_sided, " double-sided"), (st.alpha_mode == gpu::ALPHA_MASK, " mask"), (st.alpha_mode == gpu::ALPHA_BLEND, " blend"), (st.unlit, " unlit"), (st.vertex_color, " vertex-colour"), (st.uv1, " texcoord1"), (st.mirrored, " mirrored"), (m.texture_transform && self.lights.is_some(), " uv-transform")]
             .iter()
             .filter(|(on, _)| *on)
             .map(|(_, n)| *n)

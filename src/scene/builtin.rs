@@ -53,7 +53,7 @@ pub fn uv_sphere(name: &str, radius: f32, segments: u32, rings: u32) -> Mesh {
             }
         }
     }
-    Mesh { name: name.into(), vertices, indices, colors: None }
+    Mesh { name: name.into(), vertices, indices, colors: None, uv1: None }
 }
 
 /// A square in the XZ plane facing +Y, `size` wide, UVs repeating `uv_repeat` times.
@@ -71,7 +71,7 @@ pub fn floor_quad(name: &str, size: f32, uv_repeat: f32) -> Mesh {
         })
         .collect();
     // Counter-clockwise seen from above (+Y).
-    Mesh { name: name.into(), vertices, indices: vec![0, 2, 1, 0, 3, 2], colors: None }
+    Mesh { name: name.into(), vertices, indices: vec![0, 2, 1, 0, 3, 2], colors: None, uv1: None }
 }
 
 /// The analytic probe: a unit sphere, white, one light straight from the camera.

@@ -114,6 +114,39 @@ pub(super) fn load_all(data: &Data, doc: &gltf::Document) -> (Vec<Material>, Vec
     (materials, extras, set.warnings)
 }
 
+/// A texture info's KHR_texture_transform, which the crate parses itself, as the JSON
+/// object `texture_transform` reads (normal and occlusion infos have no typed accessor;
+/// their extension is read from the raw extensions).
+fn info_transform(i: &gltf::texture::Info) -> Option<serde_json::Value> {
+    i.texture_transform().map(|t| {
+        let mut v = serde_json::json!({"offset": t.offset(), "rotation": t.rotation(), "scale": t.scale()});
+        if let Some(c) = t.tex_coord() {
+            v["texCoord"] = serde_json::json!(c);
+        }
+        v
+    })
+}
+
+/// The extension's key in a texture info.
+const TEXTURE_TRANSFORM: &str = "KHR_texture_transform";
+
+/// KHR_texture_transform's object: its matrix rows (defaults: offset 0, rotation 0, scale
+/// 1; a malformed member reads as its default) and its texCoord override.
+fn texture_transform(v: &serde_json::Value) -> ([[f32; 3]; 2], Option<u32>) {
+    let pair = |key: &str, default: [f32; 2]| -> [f32; 2] {
+        match v.get(key).and_then(|a| a.as_array()).map(|a| a.iter().map(|x| x.as_f64()).collect::<Vec<_>>()) {
+            Some(a) if a.len() == 2 => match (a[0], a[1]) {
+                (Some(x), Some(y)) if x.is_finite() && y.is_finite() => [x as f32, y as f32],
+                _ => default,
+            },
+            _ => default,
+        }
+    };
+    let rotation = v.get("rotation").and_then(|r| r.as_f64()).filter(|r| r.is_finite()).unwrap_or(0.0) as f32;
+    let tex_coord = v.get("texCoord").and_then(|t| t.as_u64()).map(|t| t.min(u32::MAX as u64) as u32);
+    (crate::scene::uv_transform_rows(pair("offset", [0.0, 0.0]), rotation, pair("scale", [1.0, 1.0])), tex_coord)
+}
+
 fn to_scene_sampler(s: SamplerDesc) -> crate::scene::TextureSampler {
     let wrap = |w: Wrap| match w {
         Wrap::Repeat => crate::scene::TextureWrap::Repeat,
@@ -149,18 +182,28 @@ impl ImageSet<'_> {
         let name = m.name().map_or_else(|| format!("material {index}"), str::to_string);
         let pbr = m.pbr_metallic_roughness();
         let mut extra = MaterialExtras { double_sided: m.double_sided(), ..MaterialExtras::default() };
-        let mut slot = |set: &mut Self, info: Option<(gltf::Texture, u32)>, what: &str, k: usize, usage| {
-            let (tex, coord) = info?;
-            if coord != 0 {
-                set.warn(format!("material '{name}' {what}: uses TEXCOORD_{coord}; only TEXCOORD_0 is read"));
+        let mut coords = [0u32; 5];
+        let mut transforms: [Option<[[f32; 3]; 2]>; 5] = [None; 5];
+        let mut slot = |set: &mut Self, info: Option<(gltf::Texture, u32, Option<serde_json::Value>)>, what: &str, k: usize, usage| {
+            let (tex, mut coord, transform) = info?;
+            if let Some(t) = transform {
+                let (rows, tex_coord) = texture_transform(&t);
+                transforms[k] = Some(rows);
+                // KHR_texture_transform's texCoord overrides the texture info's.
+                coord = tex_coord.unwrap_or(coord);
             }
+            if coord > 1 {
+                set.warn(format!("material '{name}' {what}: uses TEXCOORD_{coord}; kagami reads TEXCOORD_0 and TEXCOORD_1, TEXCOORD_0 used"));
+                coord = 0;
+            }
+            coords[k] = coord;
             extra.samplers[k] = sampler(&tex.sampler());
             let image = tex.source().index();
             set.texture(image, usage).map(|t| (image, t))
         };
         let albedo = slot(
             self,
-            pbr.base_color_texture().map(|i| (i.texture(), i.tex_coord())),
+            pbr.base_color_texture().map(|i| (i.texture(), i.tex_coord(), info_transform(&i))),
             "baseColorTexture",
             0,
             TextureUsage::Color,
@@ -168,7 +211,7 @@ impl ImageSet<'_> {
         let normal_info = m.normal_texture();
         let normal = slot(
             self,
-            normal_info.as_ref().map(|i| (i.texture(), i.tex_coord())),
+            normal_info.as_ref().map(|i| (i.texture(), i.tex_coord(), i.extension_value(TEXTURE_TRANSFORM).cloned())),
             "normalTexture",
             1,
             TextureUsage::Data,
@@ -176,7 +219,7 @@ impl ImageSet<'_> {
         let mr = pbr.metallic_roughness_texture();
         let mr_image = slot(
             self,
-            mr.as_ref().map(|i| (i.texture(), i.tex_coord())),
+            mr.as_ref().map(|i| (i.texture(), i.tex_coord(), info_transform(i))),
             "metallicRoughnessTexture",
             2,
             TextureUsage::Data,
@@ -184,14 +227,14 @@ impl ImageSet<'_> {
         let occlusion_info = m.occlusion_texture();
         let occlusion = slot(
             self,
-            occlusion_info.as_ref().map(|i| (i.texture(), i.tex_coord())),
+            occlusion_info.as_ref().map(|i| (i.texture(), i.tex_coord(), i.extension_value(TEXTURE_TRANSFORM).cloned())),
             "occlusionTexture",
             3,
             TextureUsage::Data,
         );
         let emissive = slot(
             self,
-            m.emissive_texture().map(|i| (i.texture(), i.tex_coord())),
+            m.emissive_texture().map(|i| (i.texture(), i.tex_coord(), info_transform(&i))),
             "emissiveTexture",
             4,
             TextureUsage::Color,
@@ -226,6 +269,8 @@ impl ImageSet<'_> {
                 gltf::material::AlphaMode::Blend => crate::scene::AlphaMode::Blend,
             },
             unlit: m.unlit(),
+            tex_coords: coords,
+            uv_transforms: transforms,
         };
         (material, extra)
     }

@@ -113,6 +113,9 @@ pub(super) fn build(
         return Ok(Built { mesh: None, warnings });
     }
 
+    let mut uv1 = attr(Semantic::TexCoords(1), Dimensions::Vec2, "TEXCOORD_1")?
+        .map(|v| v.chunks_exact(2).map(|c| { let p = Vec2::from_slice(c); if p.is_finite() { p } else { Vec2::ZERO } }).collect::<Vec<_>>());
+    uv1.as_ref().map_or(Ok(()), |v| count_check(v.len(), "TEXCOORD_1"))?;
     let uv = |i: usize| uvs.as_ref().map_or(Vec2::ZERO, |u| u[i]);
     let mut colors = colors;
     let mut vertices: Vec<Vertex>;
@@ -145,13 +148,14 @@ pub(super) fn build(
             }
             stored_tangents = tangents.map(|t| indices.iter().map(|&i| t[i as usize]).collect());
             colors = colors.map(|c| indices.iter().map(|&i| c[i as usize]).collect());
+            uv1 = uv1.map(|c| indices.iter().map(|&i| c[i as usize]).collect());
             indices = (0..vertices.len() as u32).collect();
         }
     }
 
     let mut frames: Vec<Option<Vec4>> = match stored_tangents {
         Some(t) => t.into_iter().map(Some).collect(),
-        None if normal_mapped && uvs.is_some() => mikktspace(&mut vertices, &mut indices, colors.as_mut()),
+        None if normal_mapped && uvs.is_some() => mikktspace(&mut vertices, &mut indices, colors.as_mut(), uv1.as_mut()),
         None if normal_mapped => {
             warn("has a normal map but no TEXCOORD_0; the normal map cannot be oriented".into());
             vec![None; vertices.len()]
@@ -180,7 +184,7 @@ pub(super) fn build(
         Some(name) => format!("{name} primitive {}", prim.index()),
         None => who.clone(),
     };
-    Ok(Built { mesh: Some(Mesh { name, vertices, indices, colors }), warnings })
+    Ok(Built { mesh: Some(Mesh { name, vertices, indices, colors, uv1 }), warnings })
 }
 
 fn face_normal(a: Vec3, b: Vec3, c: Vec3) -> Option<Vec3> {
@@ -257,7 +261,7 @@ impl bevy_mikktspace::Geometry for Mikk<'_> {
 /// vertex whose corners disagree (a UV seam or mirror) is split into copies.
 /// Tangents by MikkTSpace; a vertex whose corners need different tangents is copied (with
 /// its colour, when the mesh has colours).
-fn mikktspace(vertices: &mut Vec<Vertex>, indices: &mut [u32], mut colors: Option<&mut Vec<[f32; 4]>>) -> Vec<Option<Vec4>> {
+fn mikktspace(vertices: &mut Vec<Vertex>, indices: &mut [u32], mut colors: Option<&mut Vec<[f32; 4]>>, mut uv1: Option<&mut Vec<Vec2>>) -> Vec<Option<Vec4>> {
     let corners = {
         let mut m = Mikk { vertices, indices, corners: vec![None; indices.len()] };
         // The crate's error type has no variants: this cannot fail.
@@ -278,6 +282,9 @@ fn mikktspace(vertices: &mut Vec<Vertex>, indices: &mut [u32], mut colors: Optio
                     vertices.push(vertices[v]);
                     if let Some(c) = colors.as_deref_mut() {
                         c.push(c[v]);
+                    }
+                    if let Some(u) = uv1.as_deref_mut() {
+                        u.push(u[v]);
                     }
                     frames.push(Some(t));
                     (vertices.len() - 1) as u32

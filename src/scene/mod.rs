@@ -50,6 +50,8 @@ pub struct Mesh {
     /// glTF COLOR_0, linear RGBA per vertex (RGB read as A = 1), multiplying the base
     /// colour; a separate vertex stream, bound only by pipelines of meshes that have it.
     pub colors: Option<Vec<[f32; 4]>>,
+    /// glTF TEXCOORD_1, for textures whose texCoord is 1; a separate vertex stream too.
+    pub uv1: Option<Vec<Vec2>>,
 }
 
 /// Pixel layout of a CPU-side texture. Block-compressed formats keep their blocks.
@@ -252,6 +254,18 @@ pub struct Material {
     pub alpha_mode: AlphaMode,
     /// KHR_materials_unlit: the base colour is the radiance; no light, no BRDF.
     pub unlit: bool,
+    /// Each texture's UV set (glTF texCoord, 0 or 1), in `samplers`' order.
+    pub tex_coords: [u32; 5],
+    /// Each texture's KHR_texture_transform as the two rows of a 2×3 matrix applied to
+    /// (u, v, 1); `None`: the UVs as they are.
+    pub uv_transforms: [Option<[[f32; 3]; 2]>; 5],
+}
+
+/// KHR_texture_transform's matrix, translation × rotation × scale, as two rows acting on
+/// (u, v, 1): (cos·sx, sin·sy, ox) and (−sin·sx, cos·sy, oy).
+pub fn uv_transform_rows(offset: [f32; 2], rotation: f32, scale: [f32; 2]) -> [[f32; 3]; 2] {
+    let (s, c) = rotation.sin_cos();
+    [[c * scale[0], s * scale[1], offset[0]], [-s * scale[0], c * scale[1], offset[1]]]
 }
 
 /// glTF's alphaMode.
@@ -286,6 +300,8 @@ impl Default for Material {
             double_sided: false,
             alpha_mode: AlphaMode::Opaque,
             unlit: false,
+            tex_coords: [0; 5],
+            uv_transforms: [None; 5],
         }
     }
 }
