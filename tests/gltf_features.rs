@@ -236,23 +236,38 @@ fn assert_texels(name: &str, f: &Frame, texel: impl Fn(u32, u32) -> (u32, u32)) 
     }
 }
 
+/// KHR_texture_transform: translation * rotation * scale applied to (u, v, 1), the
+/// rotation's rows (cos, sin) and (-sin, cos), the direction in which the Khronos
+/// TextureTransformTest model's arrows point at its green markers (rendered and checked
+/// by eye against the model's README: the other direction points them at the red ones).
+fn spec_texture_transform(offset: [f64; 2], rotation: f64, scale: [f64; 2], uv: [f64; 2]) -> [f64; 2] {
+    let (s, c) = rotation.sin_cos();
+    let (u, v) = (uv[0] * scale[0], uv[1] * scale[1]);
+    [c * u + s * v + offset[0], -s * u + c * v + offset[1]]
+}
+
 #[test]
 fn texture_transforms_map_known_texels() {
     let dir = scratch("gltf-texture-transform");
-    for (name, transform, texel) in [
-        // Scale 1/2, offset (1/2, 0): the texture's top-right quarter fills the frame.
-        ("scale-offset", json!({"scale": [0.5, 0.5], "offset": [0.5, 0.0]}), (|x: u32, y: u32| (2 + x / 2, y / 2)) as fn(u32, u32) -> (u32, u32)),
-        // Rotation pi/2 with offset (0, 1): uv' = (v, 1 - u).
-        ("rotation", json!({"rotation": std::f64::consts::FRAC_PI_2, "offset": [0.0, 1.0]}), |x, y| (y, 3 - x)),
-    ] {
+    // (offset, rotation, scale): the top-right quarter; a quarter turn (and back into
+    // [0,1]); the conformance model's 22.5 degrees with a shift.
+    let cases = [("scale-offset", [0.5, 0.0], 0.0, [0.5, 0.5]), ("quarter-turn", [0.0, 1.0], std::f64::consts::FRAC_PI_2, [1.0, 1.0]), ("rotation", [0.2, -0.1], 0.392699, [0.8, 0.8])];
+    for (name, offset, rotation, scale) in cases {
         let mut g = Gltf::default();
         let tex = texel_grid(&mut g);
+        let transform = json!({"offset": offset, "rotation": rotation, "scale": scale});
         let m = g.material(json!({"pbrMetallicRoughness": {"baseColorTexture": {"index": tex, "extensions": {"KHR_texture_transform": transform}}, "metallicFactor": 0.0}}));
         g.quad((-1.0, -1.0, 1.0, 1.0), 0.0, m, &[]);
         g.extensions_used = vec!["KHR_texture_transform".into()];
         g.extensions_required = vec!["KHR_texture_transform".into()];
         let path = dir.join(format!("{name}.gltf"));
         g.write(&path);
+        // The texel each pixel centre lands on (the sampler clamps to the edge).
+        let texel = |x: u32, y: u32| {
+            let t = spec_texture_transform(offset, rotation, scale, [(x as f64 + 0.5) / 4.0, (y as f64 + 0.5) / 4.0]);
+            let cell = |c: f64| ((c * 4.0).floor() as i64).clamp(0, 3) as u32;
+            (cell(t[0]), cell(t[1]))
+        };
         for p in ["forward", "compute"] {
             let f = render_square(&dir, &path, 4, &["--shading", "lambert", "--color", "book", "--light", UNIT_LAMBERT_LIGHT, "--path", p]);
             assert_texels(&format!("{name} {p}"), &f, texel);

@@ -262,7 +262,11 @@ pub struct Material {
 }
 
 /// KHR_texture_transform's matrix, translation × rotation × scale, as two rows acting on
-/// (u, v, 1): (cos·sx, sin·sy, ox) and (−sin·sx, cos·sy, oy).
+/// (u, v, 1): (cos·sx, sin·sy, ox) and (−sin·sx, cos·sy, oy). The extension's README
+/// lists the rotation as mat3(cos, sin, 0, −sin, cos, 0, 0, 0, 1), and these are those
+/// numbers read as rows: the Khronos TextureTransformTest model confirms this direction
+/// (its arrows point at the green "correct" markers; with the listing read column-major,
+/// as GLSL would, they point at the red "rotated the opposite way" ones).
 pub fn uv_transform_rows(offset: [f32; 2], rotation: f32, scale: [f32; 2]) -> [[f32; 3]; 2] {
     let (s, c) = rotation.sin_cos();
     [[c * scale[0], s * scale[1], offset[0]], [-s * scale[0], c * scale[1], offset[1]]]
