@@ -15,7 +15,13 @@ void main() {
     if (ALPHA_MODE == ALPHA_MASK && si.alpha < materialPc.alphaParams.x) {
         discard;
     }
-    vec3 radiance = UNLIT ? unlit_radiance(si.s) : shade_lit(si.s, inWorldPos, si.emissive, si.occlusion);
+    Dielectric dielectric = dielectric_default();
+    if (HAS_DIELECTRIC_PARAMS) {
+        dielectric.ior = materialUb.dielectric.x;
+        dielectric.specularColor = materialUb.specular.rgb;
+        dielectric.specularWeight = materialUb.specular.a;
+    }
+    vec3 radiance = UNLIT ? unlit_radiance(si.s) : shade_lit(si.s, inWorldPos, si.emissive, si.occlusion, dielectric);
     // alphaMode BLEND: premultiplied, for the pipeline's ONE, ONE_MINUS_SRC_ALPHA blend
     // (the EXR's alpha then holds coverage x alpha).
     float a = clamp(si.alpha, 0.0, 1.0);

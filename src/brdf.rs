@@ -430,6 +430,34 @@ pub fn conductor_fresnel(f0: DVec3, bsdf: DVec3, VoH: f64) -> DVec3 {
     bsdf * F_Schlick3(f0, VoH)
 }
 
+/// KHR_materials_ior / _specular's dielectric: f0 = min(f0_from_ior(ior) specularColor, 1)
+/// specularWeight, f90 = specularWeight, mixed per channel.
+pub fn fresnel_mix_specular(ior: f64, specularColor: DVec3, specularWeight: f64, base: DVec3, layer: DVec3, VoH: f64) -> DVec3 {
+    let f0 = (DVec3::splat(f0_from_ior(ior)) * specularColor).min(DVec3::ONE) * specularWeight;
+    let fr = f0 + (DVec3::splat(specularWeight) - f0) * pow5(1.0 - VoH);
+    base * (DVec3::ONE - fr) + layer * fr
+}
+
+/// BRDF_Standard with the dielectric of fresnel_mix_specular.
+#[allow(clippy::too_many_arguments)]
+pub fn BRDF_Standard_dielectric(n: DVec3, l: DVec3, v: DVec3, albedo: DVec3, metallic: f64, smoothness: f64, ior: f64, specularColor: DVec3, specularWeight: f64) -> DVec3 {
+    let baseColor = saturate3(albedo);
+    let metal = brdf_saturate(metallic);
+    let roughness = (1.0 - brdf_saturate(smoothness)).max(MIN_PERCEPTUAL_ROUGHNESS);
+    let a = roughness * roughness;
+    let NoL = brdf_saturate(n.dot(l)).max(MIN_N_DOT_V);
+    let NoV = brdf_saturate(n.dot(v)).max(MIN_N_DOT_V);
+    let h = brdf_safe_normalize(l + v);
+    let NoH = brdf_saturate(n.dot(h));
+    let VoH = brdf_saturate(v.dot(h));
+    let NxH = n.cross(h);
+    let oneMinusNoHSquared = if h.dot(h) > 0.0 { NxH.dot(NxH) } else { 1.0 };
+    let specular = DVec3::splat(specular_brdf(NoH, oneMinusNoHSquared, NoV, NoL, a));
+    let dielectric = fresnel_mix_specular(ior, specularColor, specularWeight, diffuse_brdf(baseColor), specular, VoH);
+    let metalBrdf = conductor_fresnel(baseColor, specular, VoH);
+    glsl_mix3(dielectric, metalBrdf, metal)
+}
+
 /// GLSL's mix(x, y, a) = x (1 - a) + y a.
 pub fn glsl_mix3(x: DVec3, y: DVec3, a: f64) -> DVec3 {
     x * (1.0 - a) + y * a

@@ -291,3 +291,41 @@ fn a_texture_can_read_texcoord_1() {
         assert_texels(&format!("texcoord1 {p}"), &f, |x, y| (3 - x, y));
     }
 }
+
+#[test]
+fn ior_and_specular_scale_the_dielectric_f0() {
+    // A black dielectric (no diffuse) seen and lit head on through a 10-degree view: every
+    // pixel is F(V.H ~ 1) D Vis, so with everything else equal the ratio of two renders is
+    // the ratio of their f0: KHR_materials_ior 2.0 gives (1/3)^2 / 0.04; specular weight
+    // 0.5 with colour (1, 0.5, 0.25) gives 0.5 x the colour. (1 - V.H)^5 < 1e-12 here.
+    let dir = scratch("gltf-ior-specular");
+    let mut renders = Vec::new();
+    for (name, ext) in [
+        ("default", json!({})),
+        ("ior", json!({"KHR_materials_ior": {"ior": 2.0}})),
+        ("specular", json!({"KHR_materials_specular": {"specularFactor": 0.5, "specularColorFactor": [1.0, 0.5, 0.25]}})),
+    ] {
+        let mut g = Gltf::default();
+        let m = g.material(json!({"pbrMetallicRoughness": {"baseColorFactor": [0, 0, 0, 1], "metallicFactor": 0.0, "roughnessFactor": 0.5}, "extensions": ext}));
+        g.quad((-1.0, -1.0, 1.0, 1.0), 0.0, m, &[]);
+        g.extensions_used = vec!["KHR_materials_ior".into(), "KHR_materials_specular".into()];
+        let path = dir.join(format!("{name}.gltf"));
+        g.write(&path);
+        let exr = dir.join(format!("{name}.exr"));
+        run_ok(&[
+            "render", path.to_str().unwrap(), "--shading", "standard", "--size", "8x8", "--camera", "eye=0,0,2,target=0,0,0,up=0,1,0", "--fov", "10", "--light", "dir=0,0,-1,color=2",
+            "--ambient", "0", "--exr", exr.to_str().unwrap(), "--out", dir.join("f.png").to_str().unwrap(),
+        ]);
+        renders.push(read_exr(&exr));
+    }
+    let want = [[(1.0f64 / 9.0) / 0.04; 3], [0.5, 0.25, 0.125]];
+    for (k, w) in want.iter().enumerate() {
+        for i in 0..64 {
+            for c in 0..3 {
+                let (a, b) = (renders[0].rgba[4 * i + c] as f64, renders[k + 1].rgba[4 * i + c] as f64);
+                assert!(a > 1e-3, "pixel {i}: no highlight to compare ({a})");
+                assert!((b / a - w[c]).abs() < 1e-5 * w[c], "case {k} pixel {i} channel {c}: ratio {} vs f0 ratio {}", b / a, w[c]);
+            }
+        }
+    }
+}

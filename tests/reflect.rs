@@ -466,7 +466,7 @@ fn material_ub_matches_gpu_rs() {
     let (i, block) = uniform_block(&mods, gpu::SET_MATERIAL, gpu::BINDING_MATERIAL_UB);
     let m = &mods[i].1;
     assert_eq!(block.name, "MaterialUb");
-    let rust = fields!(MaterialUb { uv_transform, tex_coord });
+    let rust = fields!(MaterialUb { uv_transform, tex_coord, specular, dielectric });
     assert_agree(compare_block(m, &block, "MaterialUb", size_of::<MaterialUb>(), &rust));
     assert_eq!(block.size as usize, size_of::<MaterialUb>());
 }
@@ -565,11 +565,12 @@ fn specialization_ids_match_gpu_rs() {
         ("UNLIT", gpu::SPEC_UNLIT, Scalar::Bool),
         ("HAS_TEXTURE_TRANSFORM", gpu::SPEC_HAS_TEXTURE_TRANSFORM, Scalar::Bool),
     ];
+    let dielectric = ("HAS_DIELECTRIC_PARAMS", gpu::SPEC_HAS_DIELECTRIC_PARAMS, Scalar::Bool);
     let clear = ["CLEAR_RED", "CLEAR_GREEN", "CLEAR_BLUE", "CLEAR_ALPHA"].into_iter().zip(gpu::SPEC_CLEAR_COLOR).map(|(n, id)| (n, id, Scalar::Float));
     // What each shader must be specialized by: mesh.frag everything but the clear
     // colour; the G-buffer pass the model and the maps; the shading pass the model, the
     // clamp, the loop and the clear colour (it writes uncovered pixels itself).
-    let forward: Vec<_> = [shading, output_max, light_count, punctual].into_iter().chain(maps).chain(gltf).collect();
+    let forward: Vec<_> = [shading, output_max, light_count, punctual, dielectric].into_iter().chain(maps).chain(gltf).collect();
     let gbuffer: Vec<_> = [shading, punctual].into_iter().chain(maps).chain(gltf).collect();
     let shade: Vec<_> = [shading, output_max, light_count, punctual].into_iter().chain(clear).collect();
     let mut expected = vec![("mesh.frag", forward), ("gbuffer.frag", gbuffer)];

@@ -115,6 +115,8 @@ layout(std140, set = SET_FRAME, binding = BINDING_LIGHT_CB) uniform LightCb {
 layout(std140, set = SET_MATERIAL, binding = BINDING_MATERIAL_UB) uniform MaterialUb {
     vec4 uvTransform[10];
     uvec4 texCoord;
+    vec4 specular;    // rgb: KHR_materials_specular colour; a: its weight (specularFactor)
+    vec4 dielectric;  // x: KHR_materials_ior's ior; yzw unused
 } materialUb;
 
 // Per-draw material constants (push constants).

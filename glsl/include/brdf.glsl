@@ -395,6 +395,46 @@ real3 conductor_fresnel(real3 f0, real3 bsdf, real VoH) {
     return bsdf * F_Schlick3(f0, VoH);
 }
 
+// KHR_materials_ior and KHR_materials_specular: the dielectric's Fresnel with a coloured
+// f0 = min(f0_from_ior(ior) * specularColor, 1) * specularWeight and f90 = specularWeight,
+// mixed per channel: (1 - fr) base + fr layer. With ior 1.5 and white weight 1 it is
+// fresnel_mix.
+real3 fresnel_mix_specular(real ior, real3 specularColor, real specularWeight, real3 base, real3 layer, real VoH) {
+    real3 f0 = min(real3(f0_from_ior(ior)) * specularColor, real3(1.0)) * specularWeight;
+    real3 fr = f0 + (real3(specularWeight) - f0) * pow5(R(1.0) - VoH);
+    return mix(base, layer, fr);
+}
+
+// standard with KHR_materials_ior / _specular: BRDF_Standard with its dielectric built by
+// fresnel_mix_specular.
+real3 BRDF_Standard_dielectric(real3 n, real3 l, real3 v, real3 albedo, real metallic, real smoothness, real ior, real3 specularColor, real specularWeight) {
+    real3 baseColor = real3(brdf_saturate(albedo.r), brdf_saturate(albedo.g), brdf_saturate(albedo.b));
+    real metal = brdf_saturate(metallic);
+    real roughness = max(R(1.0) - brdf_saturate(smoothness), MIN_PERCEPTUAL_ROUGHNESS);
+    real a = roughness * roughness;
+    real NoL = max(brdf_saturate(dot(n, l)), MIN_N_DOT_V);
+    real NoV = max(brdf_saturate(dot(n, v)), MIN_N_DOT_V);
+    real3 h = brdf_safe_normalize(l + v);
+    real NoH = brdf_saturate(dot(n, h));
+    real VoH = brdf_saturate(dot(v, h));
+    real3 NxH = cross(n, h);
+    real oneMinusNoHSquared = (dot(h, h) > R(0.0)) ? dot(NxH, NxH) : R(1.0);
+    real3 specular = real3(real(specular_brdf(NoH, oneMinusNoHSquared, NoV, NoL, a)));
+    real3 dielectric = fresnel_mix_specular(ior, specularColor, specularWeight, diffuse_brdf(baseColor), specular, VoH);
+    real3 metalBrdf = conductor_fresnel(baseColor, specular, VoH);
+    return mix(dielectric, metalBrdf, metal);
+}
+
+// shade_standard with the dielectric parameters.
+real3 shade_standard_dielectric(Surface s, real3 L, real3 lightColor, real ior, real3 specularColor, real specularWeight) {
+    real3 n = brdf_safe_normalize(s.N);
+    real3 l = brdf_safe_normalize(L);
+    real3 v = brdf_safe_normalize(s.V);
+    real NoL = brdf_saturate(dot(n, l));
+    if (!(NoL > R(0.0))) return real3(0.0);
+    return BRDF_Standard_dielectric(n, l, v, s.albedo, s.metallic, s.smoothness, ior, specularColor, specularWeight) * lightColor * NoL;
+}
+
 // standard: the glTF 2.0 BRDF f(l, v) (no cosine) for unit n, l, v with N.L > 0, the
 // metallic-roughness material (roughness = 1 - smoothness, alpha = roughness^2).
 // Albedo, metallic and smoothness are clamped to [0,1] (bad input); the roughness is
@@ -521,6 +561,16 @@ vec3 light_radiance(uint model, Surface s, vec3 L, vec3 lightColor) {
     return vec3(shade_light(model, s, real3(L), real3(1.0))) * lightColor;
 #else
     return shade_light(model, s, L, lightColor);
+#endif
+}
+
+// One light's radiance under standard with KHR_materials_ior / _specular (colours fp32 as
+// in light_radiance).
+vec3 light_radiance_dielectric(Surface s, vec3 L, vec3 lightColor, float ior, vec3 specularColor, float specularWeight) {
+#ifdef KAGAMI_FP16
+    return vec3(shade_standard_dielectric(s, real3(L), real3(1.0), real(ior), real3(specularColor), real(specularWeight))) * lightColor;
+#else
+    return shade_standard_dielectric(s, L, lightColor, ior, specularColor, specularWeight);
 #endif
 }
 

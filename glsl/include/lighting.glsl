@@ -13,11 +13,28 @@
 // elsewhere), so a reader can tell geometry from background.
 const float COVERED_ALPHA = 1.0;
 
+// KHR_materials_ior / _specular parameters of standard's dielectric.
+struct Dielectric {
+    float ior;
+    vec3 specularColor;
+    float specularWeight;
+};
+
+// glTF's defaults: IOR 1.5, white, weight 1 (shade_lit then shades as fresnel_mix does).
+Dielectric dielectric_default() {
+    Dielectric d;
+    d.ior = float(DIELECTRIC_IOR);
+    d.specularColor = vec3(1.0);
+    d.specularWeight = 1.0;
+    return d;
+}
+
 // Radiance toward the eye: every light of LightCb, then the emission, then the ambient
 // term darkened by `occlusion` (see ShadingInputs in surface.glsl), NaN removed and
 // clamped to what the colour target holds. `worldPos` is the shaded point, read only
-// for point and spot lights (HAS_PUNCTUAL_LIGHTS).
-vec3 shade_lit(Surface s, vec3 worldPos, vec3 emissive, float occlusion) {
+// for point and spot lights (HAS_PUNCTUAL_LIGHTS); `dielectric` only with
+// HAS_DIELECTRIC_PARAMS under standard.
+vec3 shade_lit(Surface s, vec3 worldPos, vec3 emissive, float occlusion, Dielectric dielectric) {
     vec3 lig = vec3(0.0);
     uint n = LIGHT_COUNT >= 0 ? uint(LIGHT_COUNT) : min(lightCb.numLights, uint(MAX_LIGHTS));
     for (uint i = 0u; i < n; ++i) {
@@ -26,7 +43,13 @@ vec3 shade_lit(Surface s, vec3 worldPos, vec3 emissive, float occlusion) {
         if (HAS_PUNCTUAL_LIGHTS && lightCb.lights[i].kind != LIGHT_DIRECTIONAL) {
             punctual_light(lightCb.lights[i], worldPos, L, color);
         }
-        lig += light_radiance(SHADING_MODEL, s, L, color);
+        // KHR_materials_ior / _specular (forward only) replace standard's dielectric;
+        // the plain call stays as it was, so that without them both paths shade alike.
+        vec3 radiance = light_radiance(SHADING_MODEL, s, L, color);
+        if (HAS_DIELECTRIC_PARAMS && SHADING_MODEL == SHADING_STANDARD) {
+            radiance = light_radiance_dielectric(s, L, color, dielectric.ior, dielectric.specularColor, dielectric.specularWeight);
+        }
+        lig += radiance;
     }
     vec3 ambient = ambient_radiance(SHADING_MODEL, s, lightCb.ambient.rgb);
     if (SHADING_IS_GLTF(SHADING_MODEL)) {

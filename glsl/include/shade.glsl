@@ -47,7 +47,7 @@ void main() {
     s.smoothness = real(albedo.a);
     // The shaded point, from the eye distance (only read with point or spot lights).
     vec3 worldPos = lightCb.eyePosition.xyz - view.xyz * normal.w;
-    imageStore(outColor, pixel, vec4(shade_lit(s, worldPos, emissive.rgb, emissive.a), COVERED_ALPHA));
+    imageStore(outColor, pixel, vec4(shade_lit(s, worldPos, emissive.rgb, emissive.a, dielectric_default()), COVERED_ALPHA));
 }
 
 #endif

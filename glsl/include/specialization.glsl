@@ -53,5 +53,9 @@ layout(constant_id = 23) const bool UNLIT = false;
 // KHR_texture_transform: a texture's UV goes through MaterialUb's transform (false:
 // the UVs are read as they are; the all-features pipeline is true, with identity rows).
 layout(constant_id = 24) const bool HAS_TEXTURE_TRANSFORM = true;
+// KHR_materials_ior / KHR_materials_specular: standard's dielectric Fresnel from
+// MaterialUb's ior and specular colour and weight (false: IOR 1.5, white, weight 1, the
+// plain fresnel_mix). Forward pass only: the G-buffer has no room for them.
+layout(constant_id = 25) const bool HAS_DIELECTRIC_PARAMS = false;
 
 #endif

@@ -459,3 +459,18 @@ fn docs_energy_tables_are_the_asserted_ones() {
         }
     }
 }
+
+#[test]
+fn the_specular_dielectric_with_glTF_defaults_is_fresnel_mix() {
+    let mut rng = XorShift(7);
+    for _ in 0..10_000 {
+        let (l, v) = (rng.upper_dir(), rng.upper_dir());
+        let albedo = DVec3::new(rng.next_f64(), rng.next_f64(), rng.next_f64());
+        let (m, s) = (rng.next_f64(), rng.next_f64());
+        let a = BRDF_Standard(DVec3::Z, l, v, albedo, m, s);
+        let b = BRDF_Standard_dielectric(DVec3::Z, l, v, albedo, m, s, DIELECTRIC_IOR, DVec3::ONE, 1.0);
+        assert!((a - b).abs().max_element() <= 1e-14 * a.abs().max_element().max(1.0), "{a} vs {b}");
+    }
+    // At normal incidence f0 scales as the extension says: ior 2 gives (1/3)^2.
+    assert!((fresnel_mix_specular(2.0, DVec3::ONE, 1.0, DVec3::ZERO, DVec3::ONE, 1.0).x - 1.0 / 9.0).abs() < 1e-15);
+}

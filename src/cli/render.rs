@@ -155,6 +155,9 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
         for m in scene.materials.iter().filter(|m| m.alpha_mode == scene::AlphaMode::Blend) {
             eprintln!("kagami: warning: material '{}': alphaMode BLEND is drawn opaque on --path compute (its G-buffer holds one surface per pixel); use --path forward", m.name);
         }
+        for m in scene.materials.iter().filter(|m| m.has_dielectric_params()) {
+            eprintln!("kagami: warning: material '{}': KHR_materials_ior/_specular are shaded on the forward path only; --path compute uses IOR 1.5", m.name);
+        }
     }
     with_context(&args.device, |ctx| {
         let (frame, stats) = render::render_offscreen(ctx, &scene, &settings)?;

@@ -65,6 +65,8 @@ pub const SPEC_ALPHA_MODE: u32 = 22;
 pub const SPEC_UNLIT: u32 = 23;
 /// KHR_texture_transform (MaterialUb's rows applied to the UVs).
 pub const SPEC_HAS_TEXTURE_TRANSFORM: u32 = 24;
+/// KHR_materials_ior / KHR_materials_specular (forward pass, standard).
+pub const SPEC_HAS_DIELECTRIC_PARAMS: u32 = 25;
 pub const ALPHA_OPAQUE: u32 = 0;
 pub const ALPHA_MASK: u32 = 1;
 pub const ALPHA_BLEND: u32 = 2;
@@ -87,11 +89,18 @@ pub const BINDING_MATERIAL_UB: u32 = 10;
 pub struct MaterialUb {
     pub uv_transform: [[f32; 4]; 10],
     pub tex_coord: [u32; 4],
+    /// rgb: KHR_materials_specular colour; a: its weight.
+    pub specular: [f32; 4],
+    /// x: KHR_materials_ior's ior.
+    pub dielectric: [f32; 4],
 }
 
 impl MaterialUb {
     pub fn new(m: &crate::scene::Material) -> MaterialUb {
         let mut ub = MaterialUb::zeroed();
+        let c = m.specular_color;
+        ub.specular = [c[0], c[1], c[2], m.specular_weight];
+        ub.dielectric = [m.ior, 0.0, 0.0, 0.0];
         for k in 0..5 {
             let rows = m.uv_transforms[k].unwrap_or([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]);
             ub.uv_transform[2 * k] = [rows[0][0], rows[0][1], rows[0][2], 0.0];
@@ -239,5 +248,5 @@ const _: () = assert!(std::mem::size_of::<ModelCb>() == 256);
 const _: () = assert!(std::mem::size_of::<GpuLight>() == 64);
 const _: () = assert!(std::mem::size_of::<LightCb>() == MAX_LIGHTS * 64 + 48);
 const _: () = assert!(std::mem::size_of::<MaterialPc>() == 64);
-const _: () = assert!(std::mem::size_of::<MaterialUb>() == 176);
+const _: () = assert!(std::mem::size_of::<MaterialUb>() == 208);
 const _: () = assert!(std::mem::size_of::<Vertex>() == 56);

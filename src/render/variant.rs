@@ -125,6 +125,10 @@ pub struct MaterialState {
     /// The instance's transform mirrors (negative determinant): its triangles wind
     /// clockwise on screen, so the pipeline's front face is clockwise.
     pub mirrored: bool,
+    /// KHR_materials_ior / _specular differ from glTF's defaults (forward, standard). A
+    /// state rather than a map switch: the all-features pipeline of default materials
+    /// keeps the plain fresnel_mix, and so the compute path's exact frame.
+    pub dielectric: bool,
 }
 
 impl MaterialState {
@@ -148,6 +152,7 @@ impl MaterialState {
             vertex_color: mesh.is_some_and(|m| m.colors.is_some()),
             uv1: mesh.is_some_and(|m| m.uv1.is_some()) && m.tex_coords.contains(&1),
             mirrored: false,
+            dielectric: m.has_dielectric_params(),
         }
     }
 
@@ -177,7 +182,7 @@ impl MaterialVariant {
     /// The all-features variant: every map sampled (absent ones bound to the defaults),
     /// opaque, single-sided, lit, no vertex colours.
     pub const ALL: MaterialVariant =
-        MaterialVariant { albedo_map: true, normal_map: true, metallic_smooth_map: true, occlusion_map: true, emissive_map: true, state: MaterialState { double_sided: false, alpha_mode: gpu::ALPHA_OPAQUE, unlit: false, vertex_color: false, uv1: false, mirrored: false }, texture_transform: true };
+        MaterialVariant { albedo_map: true, normal_map: true, metallic_smooth_map: true, occlusion_map: true, emissive_map: true, state: MaterialState { double_sided: false, alpha_mode: gpu::ALPHA_OPAQUE, unlit: false, vertex_color: false, uv1: false, mirrored: false, dielectric: false }, texture_transform: true };
 
     pub fn of(m: &crate::scene::Material, mesh: Option<&crate::scene::Mesh>) -> MaterialVariant {
         MaterialVariant {
@@ -247,6 +252,7 @@ impl PipelineKey {
             (gpu::SPEC_ALPHA_MODE, m.state.alpha_mode),
             (gpu::SPEC_UNLIT, m.state.unlit as u32),
             (gpu::SPEC_HAS_TEXTURE_TRANSFORM, m.texture_transform as u32),
+            (gpu::SPEC_HAS_DIELECTRIC_PARAMS, m.state.dielectric as u32),
         ])
     }
 
@@ -260,7 +266,7 @@ impl PipelineKey {
         let msaa = if self.frame.samples > 1 { format!(" msaa {}", self.frame.samples) } else { String::new() };
         let fp16 = if self.frame.precision == Precision::F16 { " fp16" } else { "" };
         let st = m.state;
-        let mut gltf: String = [(st.double_sided, " double-sided"), (st.alpha_mode == gpu::ALPHA_MASK, " mask"), (st.alpha_mode == gpu::ALPHA_BLEND, " blend"), (st.unlit, " unlit"), (st.vertex_color, " vertex-colour"), (st.uv1, " texcoord1"), (st.mirrored, " mirrored"), (m.texture_transform && self.lights.is_some(), " uv-transform")]
+        let mut gltf: String = [(st.double_sided, " double-sided"), (st.alpha_mode == gpu::ALPHA_MASK, " mask"), (st.alpha_mode == gpu::ALPHA_BLEND, " blend"), (st.unlit, " unlit"), (st.vertex_color, " vertex-colour"), (st.uv1, " texcoord1"), (st.mirrored, " mirrored"), (m.texture_transform && self.lights.is_some(), " uv-transform"), (st.dielectric, " ior/specular")]
             .iter()
             .filter(|(on, _)| *on)
             .map(|(_, n)| *n)

@@ -271,7 +271,16 @@ impl ImageSet<'_> {
             unlit: m.unlit(),
             tex_coords: coords,
             uv_transforms: transforms,
+            // The spec allows ior 0 (a value that marks "no dielectric Fresnel") and >= 1.
+            ior: m.ior().filter(|i| i.is_finite() && (*i == 0.0 || *i >= 1.0)).unwrap_or(1.5),
+            specular_color: m.specular().map_or([1.0; 3], |s| s.specular_color_factor()),
+            specular_weight: m.specular().map_or(1.0, |s| s.specular_factor()),
         };
+        if let Some(s) = m.specular() {
+            if s.specular_texture().is_some() || s.specular_color_texture().is_some() {
+                self.warn(format!("material '{}': KHR_materials_specular textures are not read (its factors are)", material.name));
+            }
+        }
         (material, extra)
     }
 

@@ -259,6 +259,19 @@ pub struct Material {
     /// Each texture's KHR_texture_transform as the two rows of a 2×3 matrix applied to
     /// (u, v, 1); `None`: the UVs as they are.
     pub uv_transforms: [Option<[[f32; 3]; 2]>; 5],
+    /// KHR_materials_ior (1.5 without it): the dielectric's f0 = ((ior − 1)/(ior + 1))².
+    pub ior: f32,
+    /// KHR_materials_specular's specularColorFactor and specularFactor (white and 1
+    /// without it): f0 scaled by the colour, f0 and f90 by the weight.
+    pub specular_color: [f32; 3],
+    pub specular_weight: f32,
+}
+
+impl Material {
+    /// Whether the dielectric differs from glTF's default (IOR 1.5, white, weight 1).
+    pub fn has_dielectric_params(&self) -> bool {
+        self.ior != 1.5 || self.specular_color != [1.0; 3] || self.specular_weight != 1.0
+    }
 }
 
 /// KHR_texture_transform's matrix, translation × rotation × scale, as two rows acting on
@@ -306,6 +319,9 @@ impl Default for Material {
             unlit: false,
             tex_coords: [0; 5],
             uv_transforms: [None; 5],
+            ior: 1.5,
+            specular_color: [1.0; 3],
+            specular_weight: 1.0,
         }
     }
 }
