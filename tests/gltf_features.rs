@@ -220,3 +220,117 @@ fn unlit_and_emissive_strength_give_their_colour_whatever_the_light() {
         assert!(near(v[0], 4.0) && near(v[1], 2.0) && near(v[2], 1.0), "{p}: emission x strength 4: {v:?}");
     }
 }
+
+/// A 4×4 texture whose texel (column c, row r) is (60c + 10, 60r + 10, 100)/255, read
+/// nearest, so each pixel of a 4-pixel frame shows one texel exactly (UNORM in book
+/// colour: byte/255).
+fn texel_grid(g: &mut Gltf) -> usize {
+    let px: Vec<u8> = (0..16u8).flat_map(|i| [60 * (i % 4) + 10, 60 * (i / 4) + 10, 100, 255]).collect();
+    g.texture(4, 4, px, json!({"magFilter": 9728, "minFilter": 9728, "wrapS": 33071, "wrapT": 33071}))
+}
+
+/// Checks that pixel (x, y) of a 4×4 frame shows texel `texel(x, y)` = (column, row).
+fn assert_texels(name: &str, f: &Frame, texel: impl Fn(u32, u32) -> (u32, u32)) {
+    for y in 0..4 {
+        for x in 0..4 {
+            let (c, r) = texel(x, y);
+            let want = [(60 * c + 10) as f32 / 255.0, (60 * r + 10) as f32 / 255.0, 100.0 / 255.0];
+            let v = f.px(x, y);
+            assert!(v[3] == 1.0 && (0..3).all(|k| near(v[k], want[k])), "{name}: pixel ({x},{y}) is {v:?}, texel ({c},{r}) is {want:?}");
+        }
+    }
+}
+
+/// KHR_texture_transform: translation * rotation * scale applied to (u, v, 1), the
+/// rotation's rows (cos, sin) and (-sin, cos), the direction in which the Khronos
+/// TextureTransformTest model's arrows point at its green markers (rendered and checked
+/// by eye against the model's README: the other direction points them at the red ones).
+fn spec_texture_transform(offset: [f64; 2], rotation: f64, scale: [f64; 2], uv: [f64; 2]) -> [f64; 2] {
+    let (s, c) = rotation.sin_cos();
+    let (u, v) = (uv[0] * scale[0], uv[1] * scale[1]);
+    [c * u + s * v + offset[0], -s * u + c * v + offset[1]]
+}
+
+#[test]
+fn texture_transforms_map_known_texels() {
+    let dir = scratch("gltf-texture-transform");
+    // (offset, rotation, scale): the top-right quarter; a quarter turn (and back into
+    // [0,1]); the conformance model's 22.5 degrees with a shift.
+    let cases = [("scale-offset", [0.5, 0.0], 0.0, [0.5, 0.5]), ("quarter-turn", [0.0, 1.0], std::f64::consts::FRAC_PI_2, [1.0, 1.0]), ("rotation", [0.2, -0.1], 0.392699, [0.8, 0.8])];
+    for (name, offset, rotation, scale) in cases {
+        let mut g = Gltf::default();
+        let tex = texel_grid(&mut g);
+        let transform = json!({"offset": offset, "rotation": rotation, "scale": scale});
+        let m = g.material(json!({"pbrMetallicRoughness": {"baseColorTexture": {"index": tex, "extensions": {"KHR_texture_transform": transform}}, "metallicFactor": 0.0}}));
+        g.quad((-1.0, -1.0, 1.0, 1.0), 0.0, m, &[]);
+        g.extensions_used = vec!["KHR_texture_transform".into()];
+        g.extensions_required = vec!["KHR_texture_transform".into()];
+        let path = dir.join(format!("{name}.gltf"));
+        g.write(&path);
+        // The texel each pixel centre lands on (the sampler clamps to the edge).
+        let texel = |x: u32, y: u32| {
+            let t = spec_texture_transform(offset, rotation, scale, [(x as f64 + 0.5) / 4.0, (y as f64 + 0.5) / 4.0]);
+            let cell = |c: f64| ((c * 4.0).floor() as i64).clamp(0, 3) as u32;
+            (cell(t[0]), cell(t[1]))
+        };
+        for p in ["forward", "compute"] {
+            let f = render_square(&dir, &path, 4, &["--shading", "lambert", "--color", "book", "--light", UNIT_LAMBERT_LIGHT, "--path", p]);
+            assert_texels(&format!("{name} {p}"), &f, texel);
+        }
+    }
+}
+
+#[test]
+fn a_texture_can_read_texcoord_1() {
+    let dir = scratch("gltf-texcoord1");
+    let mut g = Gltf::default();
+    let tex = texel_grid(&mut g);
+    let m = g.material(json!({"pbrMetallicRoughness": {"baseColorTexture": {"index": tex, "texCoord": 1}, "metallicFactor": 0.0}}));
+    // TEXCOORD_1 mirrors TEXCOORD_0 in u: (1 - u, v).
+    let uv1 = g.floats(&[1.0, 1.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0], "VEC2", 2);
+    g.quad((-1.0, -1.0, 1.0, 1.0), 0.0, m, &[("TEXCOORD_1", uv1)]);
+    let path = dir.join("texcoord1.gltf");
+    g.write(&path);
+    for p in ["forward", "compute"] {
+        let f = render_square(&dir, &path, 4, &["--shading", "lambert", "--color", "book", "--light", UNIT_LAMBERT_LIGHT, "--path", p]);
+        assert_texels(&format!("texcoord1 {p}"), &f, |x, y| (3 - x, y));
+    }
+}
+
+#[test]
+fn ior_and_specular_scale_the_dielectric_f0() {
+    // A black dielectric (no diffuse) seen and lit head on through a 10-degree view: every
+    // pixel is F(V.H ~ 1) D Vis, so with everything else equal the ratio of two renders is
+    // the ratio of their f0: KHR_materials_ior 2.0 gives (1/3)^2 / 0.04; specular weight
+    // 0.5 with colour (1, 0.5, 0.25) gives 0.5 x the colour. (1 - V.H)^5 < 1e-12 here.
+    let dir = scratch("gltf-ior-specular");
+    let mut renders = Vec::new();
+    for (name, ext) in [
+        ("default", json!({})),
+        ("ior", json!({"KHR_materials_ior": {"ior": 2.0}})),
+        ("specular", json!({"KHR_materials_specular": {"specularFactor": 0.5, "specularColorFactor": [1.0, 0.5, 0.25]}})),
+    ] {
+        let mut g = Gltf::default();
+        let m = g.material(json!({"pbrMetallicRoughness": {"baseColorFactor": [0, 0, 0, 1], "metallicFactor": 0.0, "roughnessFactor": 0.5}, "extensions": ext}));
+        g.quad((-1.0, -1.0, 1.0, 1.0), 0.0, m, &[]);
+        g.extensions_used = vec!["KHR_materials_ior".into(), "KHR_materials_specular".into()];
+        let path = dir.join(format!("{name}.gltf"));
+        g.write(&path);
+        let exr = dir.join(format!("{name}.exr"));
+        run_ok(&[
+            "render", path.to_str().unwrap(), "--shading", "standard", "--size", "8x8", "--camera", "eye=0,0,2,target=0,0,0,up=0,1,0", "--fov", "10", "--light", "dir=0,0,-1,color=2",
+            "--ambient", "0", "--exr", exr.to_str().unwrap(), "--out", dir.join("f.png").to_str().unwrap(),
+        ]);
+        renders.push(read_exr(&exr));
+    }
+    let want = [[(1.0f64 / 9.0) / 0.04; 3], [0.5, 0.25, 0.125]];
+    for (k, w) in want.iter().enumerate() {
+        for i in 0..64 {
+            for c in 0..3 {
+                let (a, b) = (renders[0].rgba[4 * i + c] as f64, renders[k + 1].rgba[4 * i + c] as f64);
+                assert!(a > 1e-3, "pixel {i}: no highlight to compare ({a})");
+                assert!((b / a - w[c]).abs() < 1e-5 * w[c], "case {k} pixel {i} channel {c}: ratio {} vs f0 ratio {}", b / a, w[c]);
+            }
+        }
+    }
+}

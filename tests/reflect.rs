@@ -5,7 +5,7 @@
 //! The last tests feed the checks wrong input to prove that they can fail.
 
 use ash::vk;
-use kagami::render::gpu::{self, GpuLight, LightCb, MaterialPc, ModelCb};
+use kagami::render::gpu::{self, GpuLight, LightCb, MaterialPc, MaterialUb, ModelCb};
 use std::collections::HashMap;
 use std::mem::{offset_of, size_of};
 
@@ -462,6 +462,17 @@ fn light_cb_matches_gpu_rs() {
 }
 
 #[test]
+fn material_ub_matches_gpu_rs() {
+    let mods = modules();
+    let (i, block) = uniform_block(&mods, gpu::SET_MATERIAL, gpu::BINDING_MATERIAL_UB);
+    let m = &mods[i].1;
+    assert_eq!(block.name, "MaterialUb");
+    let rust = fields!(MaterialUb { uv_transform, tex_coord, specular, dielectric });
+    assert_agree(compare_block(m, &block, "MaterialUb", size_of::<MaterialUb>(), &rust));
+    assert_eq!(block.size as usize, size_of::<MaterialUb>());
+}
+
+#[test]
 fn material_push_constants_match_gpu_rs() {
     let mods = modules();
     let mut found = Vec::new();
@@ -512,11 +523,15 @@ fn material_textures_and_sampler_of(shader: &str) {
             t => panic!("{shader}: {what} (binding {binding}, {}) is {t:?}, not a sampled 2D image", m.name(v.id)),
         }
     }
-    let v = m.descriptor(gpu::SET_MATERIAL, gpu::BINDING_SAMPLER).unwrap_or_else(|| panic!("{shader}: no sampler at set 1 BINDING_SAMPLER"));
-    assert_eq!(v.storage, storage::UNIFORM_CONSTANT);
-    assert_eq!(m.ty(v.pointee).unwrap(), &Type::Sampler, "{} is not a sampler", m.name(v.id));
+    for binding in gpu::MATERIAL_SAMPLER_BINDINGS {
+        let v = m.descriptor(gpu::SET_MATERIAL, binding).unwrap_or_else(|| panic!("{shader}: no sampler at set 1 binding {binding}"));
+        assert_eq!(v.storage, storage::UNIFORM_CONSTANT);
+        assert_eq!(m.ty(v.pointee).unwrap(), &Type::Sampler, "{} is not a sampler", m.name(v.id));
+    }
     // Nothing else lives in set 1 that gpu.rs does not know about.
-    let known = [gpu::BINDING_ALBEDO, gpu::BINDING_NORMAL, gpu::BINDING_METALLIC_SMOOTH, gpu::BINDING_SAMPLER, gpu::BINDING_OCCLUSION, gpu::BINDING_EMISSIVE];
+    let mut known = vec![gpu::BINDING_ALBEDO, gpu::BINDING_NORMAL, gpu::BINDING_METALLIC_SMOOTH, gpu::BINDING_OCCLUSION, gpu::BINDING_EMISSIVE];
+    known.extend(gpu::MATERIAL_SAMPLER_BINDINGS);
+    known.push(gpu::BINDING_MATERIAL_UB);
     for v in &m.variables {
         if m.decoration(v.id, deco::DESCRIPTOR_SET) == Some(gpu::SET_MATERIAL) {
             let b = m.decoration(v.id, deco::BINDING).unwrap();
@@ -549,12 +564,14 @@ fn specialization_ids_match_gpu_rs() {
         ("DOUBLE_SIDED", gpu::SPEC_DOUBLE_SIDED, Scalar::Bool),
         ("ALPHA_MODE", gpu::SPEC_ALPHA_MODE, Scalar::UInt),
         ("UNLIT", gpu::SPEC_UNLIT, Scalar::Bool),
+        ("HAS_TEXTURE_TRANSFORM", gpu::SPEC_HAS_TEXTURE_TRANSFORM, Scalar::Bool),
     ];
+    let dielectric = ("HAS_DIELECTRIC_PARAMS", gpu::SPEC_HAS_DIELECTRIC_PARAMS, Scalar::Bool);
     let clear = ["CLEAR_RED", "CLEAR_GREEN", "CLEAR_BLUE", "CLEAR_ALPHA"].into_iter().zip(gpu::SPEC_CLEAR_COLOR).map(|(n, id)| (n, id, Scalar::Float));
     // What each shader must be specialized by: mesh.frag everything but the clear
     // colour; the G-buffer pass the model and the maps; the shading pass the model, the
     // clamp, the loop and the clear colour (it writes uncovered pixels itself).
-    let forward: Vec<_> = [shading, output_max, light_count, punctual].into_iter().chain(maps).chain(gltf).collect();
+    let forward: Vec<_> = [shading, output_max, light_count, punctual, dielectric].into_iter().chain(maps).chain(gltf).collect();
     let gbuffer: Vec<_> = [shading, punctual].into_iter().chain(maps).chain(gltf).collect();
     let shade: Vec<_> = [shading, output_max, light_count, punctual].into_iter().chain(clear).collect();
     let mut expected = vec![("mesh.frag", forward), ("gbuffer.frag", gbuffer)];

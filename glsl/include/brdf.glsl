@@ -395,6 +395,46 @@ real3 conductor_fresnel(real3 f0, real3 bsdf, real VoH) {
     return bsdf * F_Schlick3(f0, VoH);
 }
 
+// KHR_materials_ior and KHR_materials_specular: the dielectric's Fresnel with a coloured
+// f0 = min(f0_from_ior(ior) * specularColor, 1) * specularWeight and f90 = specularWeight,
+// mixed per channel: (1 - fr) base + fr layer. With ior 1.5 and white weight 1 it is
+// fresnel_mix.
+real3 fresnel_mix_specular(real ior, real3 specularColor, real specularWeight, real3 base, real3 layer, real VoH) {
+    real3 f0 = min(real3(f0_from_ior(ior)) * specularColor, real3(1.0)) * specularWeight;
+    real3 fr = f0 + (real3(specularWeight) - f0) * pow5(R(1.0) - VoH);
+    return mix(base, layer, fr);
+}
+
+// standard with KHR_materials_ior / _specular: BRDF_Standard with its dielectric built by
+// fresnel_mix_specular.
+real3 BRDF_Standard_dielectric(real3 n, real3 l, real3 v, real3 albedo, real metallic, real smoothness, real ior, real3 specularColor, real specularWeight) {
+    real3 baseColor = real3(brdf_saturate(albedo.r), brdf_saturate(albedo.g), brdf_saturate(albedo.b));
+    real metal = brdf_saturate(metallic);
+    real roughness = max(R(1.0) - brdf_saturate(smoothness), MIN_PERCEPTUAL_ROUGHNESS);
+    real a = roughness * roughness;
+    real NoL = max(brdf_saturate(dot(n, l)), MIN_N_DOT_V);
+    real NoV = max(brdf_saturate(dot(n, v)), MIN_N_DOT_V);
+    real3 h = brdf_safe_normalize(l + v);
+    real NoH = brdf_saturate(dot(n, h));
+    real VoH = brdf_saturate(dot(v, h));
+    real3 NxH = cross(n, h);
+    real oneMinusNoHSquared = (dot(h, h) > R(0.0)) ? dot(NxH, NxH) : R(1.0);
+    real3 specular = real3(real(specular_brdf(NoH, oneMinusNoHSquared, NoV, NoL, a)));
+    real3 dielectric = fresnel_mix_specular(ior, specularColor, specularWeight, diffuse_brdf(baseColor), specular, VoH);
+    real3 metalBrdf = conductor_fresnel(baseColor, specular, VoH);
+    return mix(dielectric, metalBrdf, metal);
+}
+
+// shade_standard with the dielectric parameters.
+real3 shade_standard_dielectric(Surface s, real3 L, real3 lightColor, real ior, real3 specularColor, real specularWeight) {
+    real3 n = brdf_safe_normalize(s.N);
+    real3 l = brdf_safe_normalize(L);
+    real3 v = brdf_safe_normalize(s.V);
+    real NoL = brdf_saturate(dot(n, l));
+    if (!(NoL > R(0.0))) return real3(0.0);
+    return BRDF_Standard_dielectric(n, l, v, s.albedo, s.metallic, s.smoothness, ior, specularColor, specularWeight) * lightColor * NoL;
+}
+
 // standard: the glTF 2.0 BRDF f(l, v) (no cosine) for unit n, l, v with N.L > 0, the
 // metallic-roughness material (roughness = 1 - smoothness, alpha = roughness^2).
 // Albedo, metallic and smoothness are clamped to [0,1] (bad input); the roughness is
@@ -493,43 +533,50 @@ real3 shade_frostbite(Surface s, real3 L, real3 lightColor) {
 
 // The split sum (Karis 2013) with the DFG table's two terms at (N.V, roughness):
 // dfg.x = int (1 - Fc) G_vis, dfg.y = int Fc G_vis over the GGX lobe, Fc = (1 - V.H)^5,
-// so the directional albedo of the single-scatter specular for f0 (f90 = 1) is
-// E_ss = f0 dfg.x + dfg.y. Evaluated in fp32 in both precisions (radiance-scaled values).
-vec3 ibl_fss_ess(vec3 f0, vec2 dfg) {
-    return f0 * dfg.x + vec3(dfg.y);
+// so the directional albedo of the single-scatter specular for f0 and f90 is
+// E_ss = f0 dfg.x + f90 dfg.y. Evaluated in fp32 in both precisions (radiance-scaled
+// values).
+vec3 ibl_fss_ess(vec3 f0, float f90, vec2 dfg) {
+    return f0 * dfg.x + vec3(f90 * dfg.y);
 }
 
 // Fdez-Aguera 2019, "A multiple-scattering microfacet model for real-time image based
 // lighting", eq. 15-18: the energy the single-scatter lobe loses (E_ms = 1 - E_ss of a
-// white conductor), re-emitted with the average Fresnel F_avg = f0 + (1 - f0)/21 (the
+// white conductor), re-emitted with the average Fresnel F_avg = f0 + (f90 - f0)/21 (the
 // cosine-weighted hemispherical mean of Schlick's F) and its series of bounces.
-// Added to ibl_fss_ess when multi-scatter compensation is on.
-// The lost energy is clamped to [0, 1] (a sampled table can put x + y a hair above 1),
-// and the series' divisor 1 - F_avg E_ms kept >= IBL_MS_MIN_DIVISOR: it reaches 0 only
-// for E_ss = 0 with F_avg = 1, which no table entry has (E_ss >= 0.4 everywhere).
+// Added to ibl_fss_ess when multi-scatter compensation is on. The lost energy is
+// clamped to [0, 1] (a sampled table can put x + y a hair above 1), and the series'
+// divisor 1 - F_avg E_ms kept >= IBL_MS_MIN_DIVISOR: it reaches 0 only for E_ss = 0
+// with F_avg = 1, which no table entry has (E_ss >= 0.4 everywhere).
 const float IBL_MS_MIN_DIVISOR = 1e-4;
-vec3 ibl_fms_ems(vec3 f0, vec2 dfg) {
-    vec3 fssEss = ibl_fss_ess(f0, dfg);
+vec3 ibl_fms_ems(vec3 f0, float f90, vec2 dfg) {
+    vec3 fssEss = ibl_fss_ess(f0, f90, dfg);
     float ems = clamp(1.0 - (dfg.x + dfg.y), 0.0, 1.0);
-    vec3 favg = f0 + (vec3(1.0) - f0) * (1.0 / 21.0);
+    vec3 favg = f0 + (vec3(f90) - f0) * (1.0 / 21.0);
     return fssEss * favg * ems / max(vec3(1.0) - favg * ems, vec3(IBL_MS_MIN_DIVISOR));
 }
 
 // The environment's light on the glTF BRDF, as the Khronos sample renderer combines it:
 // the dielectric mixes the diffuse and the specular light by the (multi-scatter)
-// Fresnel-weighted albedo k, k = E_ss(0.04) [+ E_ms term]; the metal is the specular
-// light times k of f0 = base colour; the two mix linearly by metallic (glTF spec,
-// Appendix B). diffuseLight = E(n)/pi (irradiance as radiance), specLight the
-// prefiltered radiance along the reflection. Inputs clamped like BRDF_Standard's.
-vec3 ibl_standard(vec3 albedo, float metallic, vec3 diffuseLight, vec3 specLight, vec2 dfg, bool multiscatter) {
+// Fresnel-weighted albedo k = E_ss(f0d, f90d) [+ E_ms term]; the metal is the specular
+// light times k of f0 = base colour, f90 = 1; the two mix linearly by metallic (glTF
+// spec, Appendix B). f0d, f90d: the dielectric's Fresnel (0.04 and 1 for IOR 1.5;
+// KHR_materials_ior / _specular change them as fresnel_mix_specular does).
+// diffuseLight = E(n)/pi (irradiance as radiance), specLight the prefiltered radiance
+// along the reflection. Inputs clamped like BRDF_Standard's.
+vec3 ibl_standard_dielectric(vec3 albedo, float metallic, vec3 f0d, float f90d, vec3 diffuseLight, vec3 specLight, vec2 dfg, bool multiscatter) {
     vec3 base = clamp(albedo, vec3(0.0), vec3(1.0));
     float metal = clamp(metallic, 0.0, 1.0);
-    vec3 f0d = vec3(float(DIELECTRIC_F0));
-    vec3 kd = ibl_fss_ess(f0d, dfg) + (multiscatter ? ibl_fms_ems(f0d, dfg) : vec3(0.0));
-    vec3 km = ibl_fss_ess(base, dfg) + (multiscatter ? ibl_fms_ems(base, dfg) : vec3(0.0));
+    vec3 kd = ibl_fss_ess(f0d, f90d, dfg) + (multiscatter ? ibl_fms_ems(f0d, f90d, dfg) : vec3(0.0));
+    vec3 km = ibl_fss_ess(base, 1.0, dfg) + (multiscatter ? ibl_fms_ems(base, 1.0, dfg) : vec3(0.0));
     vec3 dielectric = diffuseLight * base * (vec3(1.0) - kd) + specLight * kd;
     vec3 metalLight = specLight * km;
     return dielectric + metal * (metalLight - dielectric);
+}
+
+// ibl_standard_dielectric for glTF's default dielectric (IOR 1.5: f0 0.04, f90 1).
+vec3 ibl_standard(vec3 albedo, float metallic, vec3 diffuseLight, vec3 specLight, vec2 dfg, bool multiscatter) {
+    return ibl_standard_dielectric(albedo, metallic, vec3(float(f0_from_ior(DIELECTRIC_IOR))), 1.0, diffuseLight, specLight, dfg, multiscatter);
 }
 
 // ---------------------------------------------------------------- interface
@@ -564,6 +611,16 @@ vec3 light_radiance(uint model, Surface s, vec3 L, vec3 lightColor) {
     return vec3(shade_light(model, s, real3(L), real3(1.0))) * lightColor;
 #else
     return shade_light(model, s, L, lightColor);
+#endif
+}
+
+// One light's radiance under standard with KHR_materials_ior / _specular (colours fp32 as
+// in light_radiance).
+vec3 light_radiance_dielectric(Surface s, vec3 L, vec3 lightColor, float ior, vec3 specularColor, float specularWeight) {
+#ifdef KAGAMI_FP16
+    return vec3(shade_standard_dielectric(s, real3(L), real3(1.0), real(ior), real3(specularColor), real(specularWeight))) * lightColor;
+#else
+    return shade_standard_dielectric(s, L, lightColor, ior, specularColor, specularWeight);
 #endif
 }
 

@@ -15,6 +15,22 @@
 // elsewhere), so a reader can tell geometry from background.
 const float COVERED_ALPHA = 1.0;
 
+// KHR_materials_ior / _specular parameters of standard's dielectric.
+struct Dielectric {
+    float ior;
+    vec3 specularColor;
+    float specularWeight;
+};
+
+// glTF's defaults: IOR 1.5, white, weight 1 (shade_lit then shades as fresnel_mix does).
+Dielectric dielectric_default() {
+    Dielectric d;
+    d.ior = float(DIELECTRIC_IOR);
+    d.specularColor = vec3(1.0);
+    d.specularWeight = 1.0;
+    return d;
+}
+
 // Pixels' Monte Carlo streams (--ibl reference): the hash of pixel and sample index.
 uint sample_seed(uvec2 pixel, uint i) {
     return pcg_hash(pixel.x ^ pcg_hash(pixel.y ^ pcg_hash(i)));
@@ -73,7 +89,7 @@ vec3 env_reference(Surface s, uvec2 pixel) {
 // the irradiance as their ambient (ambient x albedo with ambient = E/pi; lambert, which
 // has no ambient in 07_01, gets albedo E/pi so a white furnace reads 1); the corrected
 // model gets the glTF BRDF's split sum (ibl_standard in brdf.glsl).
-vec3 env_split_sum(Surface s) {
+vec3 env_split_sum(Surface s, Dielectric dielectric) {
     vec3 n = normalize(vec3(s.N));
     vec3 diffuseLight = sh_irradiance(n) * (1.0 / IBL_PI);
     if (!SHADING_IS_GLTF(SHADING_MODEL)) {
@@ -84,6 +100,11 @@ vec3 env_split_sum(Surface s) {
     float NoV = max(clamp(dot(n, v), 0.0, 1.0), float(MIN_N_DOT_V));
     vec3 specLight = prefiltered_radiance(reflect(-v, n), rough);
     vec2 dfg = dfg_lookup(NoV, rough);
+    if (HAS_DIELECTRIC_PARAMS && SHADING_MODEL == SHADING_STANDARD) {
+        // KHR_materials_ior / _specular, as fresnel_mix_specular builds the dielectric.
+        vec3 f0 = min(vec3(float(f0_from_ior(real(dielectric.ior)))) * dielectric.specularColor, vec3(1.0)) * dielectric.specularWeight;
+        return ibl_standard_dielectric(vec3(s.albedo), float(s.metallic), f0, dielectric.specularWeight, diffuseLight, specLight, dfg, MULTISCATTER);
+    }
     return ibl_standard(vec3(s.albedo), float(s.metallic), diffuseLight, specLight, dfg, MULTISCATTER);
 }
 
@@ -91,8 +112,9 @@ vec3 env_split_sum(Surface s) {
 // term (or with HAS_ENV the environment's light) darkened by `occlusion` (see
 // ShadingInputs in surface.glsl), NaN removed and clamped to what the colour target
 // holds. `worldPos` is the shaded point, read only for point and spot lights
-// (HAS_PUNCTUAL_LIGHTS); `pixel` seeds the reference's random streams.
-vec3 shade_lit(Surface s, vec3 worldPos, vec3 emissive, float occlusion, uvec2 pixel) {
+// (HAS_PUNCTUAL_LIGHTS); `dielectric` only with HAS_DIELECTRIC_PARAMS under standard;
+// `pixel` seeds the reference's random streams.
+vec3 shade_lit(Surface s, vec3 worldPos, vec3 emissive, float occlusion, Dielectric dielectric, uvec2 pixel) {
     vec3 lig = vec3(0.0);
     uint n = LIGHT_COUNT >= 0 ? uint(LIGHT_COUNT) : min(lightCb.numLights, uint(MAX_LIGHTS));
     for (uint i = 0u; i < n; ++i) {
@@ -101,11 +123,17 @@ vec3 shade_lit(Surface s, vec3 worldPos, vec3 emissive, float occlusion, uvec2 p
         if (HAS_PUNCTUAL_LIGHTS && lightCb.lights[i].kind != LIGHT_DIRECTIONAL) {
             punctual_light(lightCb.lights[i], worldPos, L, color);
         }
-        lig += light_radiance(SHADING_MODEL, s, L, color);
+        // KHR_materials_ior / _specular (forward only) replace standard's dielectric;
+        // the plain call stays as it was, so that without them both paths shade alike.
+        vec3 radiance = light_radiance(SHADING_MODEL, s, L, color);
+        if (HAS_DIELECTRIC_PARAMS && SHADING_MODEL == SHADING_STANDARD) {
+            radiance = light_radiance_dielectric(s, L, color, dielectric.ior, dielectric.specularColor, dielectric.specularWeight);
+        }
+        lig += radiance;
     }
     vec3 ambient;
     if (HAS_ENV) {
-        ambient = IBL_REFERENCE ? env_reference(s, pixel) : env_split_sum(s);
+        ambient = IBL_REFERENCE ? env_reference(s, pixel) : env_split_sum(s, dielectric);
     } else {
         ambient = ambient_radiance(SHADING_MODEL, s, lightCb.ambient.rgb);
     }

@@ -58,5 +58,12 @@ layout(constant_id = 21) const bool DOUBLE_SIDED = false;
 layout(constant_id = 22) const uint ALPHA_MODE = ALPHA_OPAQUE;
 // KHR_materials_unlit: the base colour is the output radiance (no light loop).
 layout(constant_id = 23) const bool UNLIT = false;
+// KHR_texture_transform: a texture's UV goes through MaterialUb's transform (false:
+// the UVs are read as they are; the all-features pipeline is true, with identity rows).
+layout(constant_id = 24) const bool HAS_TEXTURE_TRANSFORM = true;
+// KHR_materials_ior / KHR_materials_specular: standard's dielectric Fresnel from
+// MaterialUb's ior and specular colour and weight (false: IOR 1.5, white, weight 1, the
+// plain fresnel_mix). Forward pass only: the G-buffer has no room for them.
+layout(constant_id = 25) const bool HAS_DIELECTRIC_PARAMS = false;
 
 #endif

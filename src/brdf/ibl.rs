@@ -1,35 +1,40 @@
 //! The f64 mirror of brdf.glsl's environment terms (ibl_fss_ess, ibl_fms_ems,
 //! ibl_standard), function for function.
 
-use super::DIELECTRIC_F0;
+
 use glam::DVec3;
 
-/// Single-scatter directional albedo of the specular lobe for `f0` (f90 = 1) from the
+/// Single-scatter directional albedo of the specular lobe for `f0` and `f90` from the
 /// split-sum table's two terms.
-pub fn ibl_fss_ess(f0: DVec3, dfg: (f64, f64)) -> DVec3 {
-    f0 * dfg.0 + DVec3::splat(dfg.1)
+pub fn ibl_fss_ess(f0: DVec3, f90: f64, dfg: (f64, f64)) -> DVec3 {
+    f0 * dfg.0 + DVec3::splat(f90 * dfg.1)
 }
 
 /// brdf.glsl's IBL_MS_MIN_DIVISOR.
 pub const IBL_MS_MIN_DIVISOR: f64 = 1e-4;
 
 /// Fdez-Aguera 2019's multiple-scattering term (eq. 15-18), E_ms clamped to [0, 1].
-pub fn ibl_fms_ems(f0: DVec3, dfg: (f64, f64)) -> DVec3 {
-    let fss_ess = ibl_fss_ess(f0, dfg);
+pub fn ibl_fms_ems(f0: DVec3, f90: f64, dfg: (f64, f64)) -> DVec3 {
+    let fss_ess = ibl_fss_ess(f0, f90, dfg);
     let ems = (1.0 - (dfg.0 + dfg.1)).clamp(0.0, 1.0);
-    let favg = f0 + (DVec3::ONE - f0) / 21.0;
+    let favg = f0 + (DVec3::splat(f90) - f0) / 21.0;
     fss_ess * favg * ems / (DVec3::ONE - favg * ems).max(DVec3::splat(IBL_MS_MIN_DIVISOR))
 }
 
 /// The environment's light on the glTF BRDF: dielectric (diffuse and specular mixed by the
 /// Fresnel-weighted albedo) and metal, mixed by metallic.
 pub fn ibl_standard(albedo: DVec3, metallic: f64, diffuse_light: DVec3, spec_light: DVec3, dfg: (f64, f64), multiscatter: bool) -> DVec3 {
+    ibl_standard_dielectric(albedo, metallic, DVec3::splat(super::f0_from_ior(super::DIELECTRIC_IOR)), 1.0, diffuse_light, spec_light, dfg, multiscatter)
+}
+
+/// ibl_standard with the dielectric's Fresnel f0, f90 (KHR_materials_ior / _specular).
+#[allow(clippy::too_many_arguments)]
+pub fn ibl_standard_dielectric(albedo: DVec3, metallic: f64, f0d: DVec3, f90d: f64, diffuse_light: DVec3, spec_light: DVec3, dfg: (f64, f64), multiscatter: bool) -> DVec3 {
     let base = albedo.clamp(DVec3::ZERO, DVec3::ONE);
     let metal = metallic.clamp(0.0, 1.0);
-    let f0d = DVec3::splat(DIELECTRIC_F0);
-    let ms = |f0: DVec3| if multiscatter { ibl_fms_ems(f0, dfg) } else { DVec3::ZERO };
-    let kd = ibl_fss_ess(f0d, dfg) + ms(f0d);
-    let km = ibl_fss_ess(base, dfg) + ms(base);
+    let ms = |f0: DVec3, f90: f64| if multiscatter { ibl_fms_ems(f0, f90, dfg) } else { DVec3::ZERO };
+    let kd = ibl_fss_ess(f0d, f90d, dfg) + ms(f0d, f90d);
+    let km = ibl_fss_ess(base, 1.0, dfg) + ms(base, 1.0);
     let dielectric = diffuse_light * base * (DVec3::ONE - kd) + spec_light * kd;
     let metal_light = spec_light * km;
     dielectric + metal * (metal_light - dielectric)

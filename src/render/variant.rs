@@ -154,9 +154,25 @@ pub struct MaterialState {
     pub alpha_mode: u32,
     pub unlit: bool,
     pub vertex_color: bool,
+    /// A texture reads TEXCOORD_1 and the mesh has it (the `.uv1` shaders, binding 2).
+    pub uv1: bool,
+    /// The instance's transform mirrors (negative determinant): its triangles wind
+    /// clockwise on screen, so the pipeline's front face is clockwise.
+    pub mirrored: bool,
+    /// KHR_materials_ior / _specular differ from glTF's defaults (forward, standard). A
+    /// state rather than a map switch: the all-features pipeline of default materials
+    /// keeps the plain fresnel_mix, and so the compute path's exact frame.
+    pub dielectric: bool,
 }
 
 impl MaterialState {
+    /// The state of an instance: its material's, its mesh's streams, its transform's handedness.
+    pub fn of_instance(scene: &crate::scene::Scene, inst: &crate::scene::Instance) -> MaterialState {
+        let Some(m) = scene.materials.get(inst.material) else { return MaterialState::default() };
+        let mirrored = glam::Mat3::from_mat4(inst.model_to_world).determinant() < 0.0;
+        MaterialState { mirrored, ..MaterialState::of(m, scene.meshes.get(inst.mesh)) }
+    }
+
     pub fn of(m: &crate::scene::Material, mesh: Option<&crate::scene::Mesh>) -> MaterialState {
         use crate::scene::AlphaMode;
         MaterialState {
@@ -168,6 +184,9 @@ impl MaterialState {
             },
             unlit: m.unlit,
             vertex_color: mesh.is_some_and(|m| m.colors.is_some()),
+            uv1: mesh.is_some_and(|m| m.uv1.is_some()) && m.tex_coords.contains(&1),
+            mirrored: false,
+            dielectric: m.has_dielectric_params(),
         }
     }
 
@@ -188,13 +207,16 @@ pub struct MaterialVariant {
     pub occlusion_map: bool,
     pub emissive_map: bool,
     pub state: MaterialState,
+    /// A texture has a KHR_texture_transform (true in the all-features pipeline, whose
+    /// identity rows leave the UVs exactly as they are).
+    pub texture_transform: bool,
 }
 
 impl MaterialVariant {
     /// The all-features variant: every map sampled (absent ones bound to the defaults),
     /// opaque, single-sided, lit, no vertex colours.
     pub const ALL: MaterialVariant =
-        MaterialVariant { albedo_map: true, normal_map: true, metallic_smooth_map: true, occlusion_map: true, emissive_map: true, state: MaterialState { double_sided: false, alpha_mode: gpu::ALPHA_OPAQUE, unlit: false, vertex_color: false } };
+        MaterialVariant { albedo_map: true, normal_map: true, metallic_smooth_map: true, occlusion_map: true, emissive_map: true, state: MaterialState { double_sided: false, alpha_mode: gpu::ALPHA_OPAQUE, unlit: false, vertex_color: false, uv1: false, mirrored: false, dielectric: false }, texture_transform: true };
 
     pub fn of(m: &crate::scene::Material, mesh: Option<&crate::scene::Mesh>) -> MaterialVariant {
         MaterialVariant {
@@ -204,6 +226,7 @@ impl MaterialVariant {
             occlusion_map: m.occlusion.is_some(),
             emissive_map: m.emissive.is_some(),
             state: MaterialState::of(m, mesh),
+            texture_transform: m.uv_transforms.iter().any(Option::is_some),
         }
     }
 
@@ -265,6 +288,8 @@ impl PipelineKey {
             (gpu::SPEC_DOUBLE_SIDED, m.state.double_sided as u32),
             (gpu::SPEC_ALPHA_MODE, m.state.alpha_mode),
             (gpu::SPEC_UNLIT, m.state.unlit as u32),
+            (gpu::SPEC_HAS_TEXTURE_TRANSFORM, m.texture_transform as u32),
+            (gpu::SPEC_HAS_DIELECTRIC_PARAMS, m.state.dielectric as u32),
         ])
     }
 
@@ -278,7 +303,7 @@ impl PipelineKey {
         let msaa = if self.frame.samples > 1 { format!(" msaa {}", self.frame.samples) } else { String::new() };
         let fp16 = if self.frame.precision == Precision::F16 { " fp16" } else { "" };
         let st = m.state;
-        let mut gltf: String = [(st.double_sided, " double-sided"), (st.alpha_mode == gpu::ALPHA_MASK, " mask"), (st.alpha_mode == gpu::ALPHA_BLEND, " blend"), (st.unlit, " unlit"), (st.vertex_color, " vertex-colour")]
+        let mut gltf: String = [(st.double_sided, " double-sided"), (st.alpha_mode == gpu::ALPHA_MASK, " mask"), (st.alpha_mode == gpu::ALPHA_BLEND, " blend"), (st.unlit, " unlit"), (st.vertex_color, " vertex-colour"), (st.uv1, " texcoord1"), (st.mirrored, " mirrored"), (m.texture_transform && self.lights.is_some(), " uv-transform"), (st.dielectric, " ior/specular")]
             .iter()
             .filter(|(on, _)| *on)
             .map(|(_, n)| *n)

@@ -51,6 +51,8 @@ pub struct Mesh {
     /// glTF COLOR_0, linear RGBA per vertex (RGB read as A = 1), multiplying the base
     /// colour; a separate vertex stream, bound only by pipelines of meshes that have it.
     pub colors: Option<Vec<[f32; 4]>>,
+    /// glTF TEXCOORD_1, for textures whose texCoord is 1; a separate vertex stream too.
+    pub uv1: Option<Vec<Vec2>>,
 }
 
 /// Pixel layout of a CPU-side texture. Block-compressed formats keep their blocks.
@@ -244,14 +246,44 @@ pub struct Material {
     /// Emitted radiance: texture (colour) times factor; the factor is 0 unless the file says.
     pub emissive: Option<Arc<Texture>>,
     pub emissive_factor: [f32; 3],
-    /// One sampler for all of the material's textures (the shaders have one, s0).
-    pub sampler: TextureSampler,
+    /// The samplers of albedo, normal, metallic-smooth, occlusion and emissive (glTF gives
+    /// each texture its own; the book has one, s0, for all).
+    pub samplers: [TextureSampler; 5],
     /// glTF doubleSided: back faces drawn, shaded with the normal flipped.
     pub double_sided: bool,
     /// glTF alphaMode (the base colour's alpha: factor × texture × vertex colour).
     pub alpha_mode: AlphaMode,
     /// KHR_materials_unlit: the base colour is the radiance; no light, no BRDF.
     pub unlit: bool,
+    /// Each texture's UV set (glTF texCoord, 0 or 1), in `samplers`' order.
+    pub tex_coords: [u32; 5],
+    /// Each texture's KHR_texture_transform as the two rows of a 2×3 matrix applied to
+    /// (u, v, 1); `None`: the UVs as they are.
+    pub uv_transforms: [Option<[[f32; 3]; 2]>; 5],
+    /// KHR_materials_ior (1.5 without it): the dielectric's f0 = ((ior − 1)/(ior + 1))².
+    pub ior: f32,
+    /// KHR_materials_specular's specularColorFactor and specularFactor (white and 1
+    /// without it): f0 scaled by the colour, f0 and f90 by the weight.
+    pub specular_color: [f32; 3],
+    pub specular_weight: f32,
+}
+
+impl Material {
+    /// Whether the dielectric differs from glTF's default (IOR 1.5, white, weight 1).
+    pub fn has_dielectric_params(&self) -> bool {
+        self.ior != 1.5 || self.specular_color != [1.0; 3] || self.specular_weight != 1.0
+    }
+}
+
+/// KHR_texture_transform's matrix, translation × rotation × scale, as two rows acting on
+/// (u, v, 1): (cos·sx, sin·sy, ox) and (−sin·sx, cos·sy, oy). The extension's README
+/// lists the rotation as mat3(cos, sin, 0, −sin, cos, 0, 0, 0, 1), and these are those
+/// numbers read as rows: the Khronos TextureTransformTest model confirms this direction
+/// (its arrows point at the green "correct" markers; with the listing read column-major,
+/// as GLSL would, they point at the red "rotated the opposite way" ones).
+pub fn uv_transform_rows(offset: [f32; 2], rotation: f32, scale: [f32; 2]) -> [[f32; 3]; 2] {
+    let (s, c) = rotation.sin_cos();
+    [[c * scale[0], s * scale[1], offset[0]], [-s * scale[0], c * scale[1], offset[1]]]
 }
 
 /// glTF's alphaMode.
@@ -282,10 +314,15 @@ impl Default for Material {
             occlusion_strength: 1.0,
             emissive: None,
             emissive_factor: [0.0; 3],
-            sampler: TextureSampler::default(),
+            samplers: [TextureSampler::default(); 5],
             double_sided: false,
             alpha_mode: AlphaMode::Opaque,
             unlit: false,
+            tex_coords: [0; 5],
+            uv_transforms: [None; 5],
+            ior: 1.5,
+            specular_color: [1.0; 3],
+            specular_weight: 1.0,
         }
     }
 }
