@@ -20,7 +20,7 @@ struct ProbeIn {
 };
 
 // Outputs per record; the order is PROBE_OUTPUT_NAMES in src/probe.rs.
-#define PROBE_OUTPUTS 47
+#define PROBE_OUTPUTS 50
 // Shading models probed: SHADING_LAMBERT .. SHADING_FROSTBITE.
 #define PROBE_MODELS 5u
 
@@ -81,4 +81,10 @@ void main() {
         outputs[env + 3u * k + 1u] = e.g;
         outputs[env + 3u * k + 2u] = e.b;
     }
+    // Multi-scatter compensation of a punctual light (standard_ms_extra), for a white
+    // conductor albedo E = 0.5 + 0.5 N.L (the table's range) and glTF's default dielectric.
+    vec3 ms = standard_ms_extra(s, p.L.xyz, vec3(0.04), 1.0, 0.5 + 0.5 * p.dots.x) * p.L.w;
+    outputs[env + 6u] = ms.r;
+    outputs[env + 7u] = ms.g;
+    outputs[env + 8u] = ms.b;
 }

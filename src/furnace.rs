@@ -97,9 +97,15 @@ fn furnace_scene(m: FurnaceMaterial, mu: f64) -> Scene {
     }
 }
 
-/// E(μ) on the GPU for every μ of `mus`, same nodes as `cpu`.
+/// E(μ) on the GPU for every μ of `mus`, same nodes as `cpu`: the BRDF as it is (single
+/// scatter), which is what the mirror integrates.
 pub fn gpu(ctx: &Context, model: ShadingModel, m: FurnaceMaterial, mus: &[f64], nodes: Nodes) -> Result<Vec<f64>, crate::render::Error> {
-    let settings = FrameSettings { specialize: false, multiscatter: false, ..FrameSettings::new(model, ColorMode::Book, 1, 1, ColorFormat::Rgba32f) };
+    gpu_with(ctx, model, m, mus, nodes, false)
+}
+
+/// `gpu` with or without the multi-scatter compensation of punctual lights (standard).
+pub fn gpu_with(ctx: &Context, model: ShadingModel, m: FurnaceMaterial, mus: &[f64], nodes: Nodes, multiscatter: bool) -> Result<Vec<f64>, crate::render::Error> {
+    let settings = FrameSettings { specialize: false, multiscatter, ..FrameSettings::new(model, ColorMode::Book, 1, 1, ColorFormat::Rgba32f) };
     let lights: Vec<Light> = quadrature::hemisphere_quadrature(nodes.theta, nodes.phi)
         .into_iter()
         .map(|(l, w)| Light::directional((-to_world(l)).as_vec3(), Vec3::splat(w as f32)))

@@ -14,7 +14,7 @@ pub const BINDING_PROBE_INPUTS: u32 = 0;
 pub const BINDING_PROBE_OUTPUTS: u32 = 1;
 
 /// Outputs per record, in the order brdf_probe.comp writes them.
-pub const PROBE_OUTPUTS: usize = 47;
+pub const PROBE_OUTPUTS: usize = 50;
 /// The first model output: after the eight book/GGX terms and the three glTF parts.
 const FIRST_MODEL_OUTPUT: usize = 11;
 const WORKGROUP: u32 = 64;
@@ -60,6 +60,9 @@ pub fn output_names() -> Vec<String> {
         for c in ["r", "g", "b"] {
             names.push(format!("ibl_standard({ms}).{c}"));
         }
+    }
+    for c in ["r", "g", "b"] {
+        names.push(format!("standard_ms_extra.{c}"));
     }
     names
 }
@@ -108,6 +111,12 @@ pub fn mirror(p: &ProbeIn) -> [f64; PROBE_OUTPUTS] {
         for c in 0..3 {
             out[env + 3 * k + c] = e[c];
         }
+    }
+    // E = 0.5 + 0.5 N.L as the shader computes it: in fp32.
+    let ess = (0.5f32 + 0.5f32 * p.dots.x) as f64;
+    let ms = brdf::ibl::standard_ms_extra(&s, l, DVec3::splat(0.04), 1.0, ess) * p.l.w as f64;
+    for c in 0..3 {
+        out[env + 6 + c] = ms[c];
     }
     out
 }
@@ -326,6 +335,17 @@ pub fn rounding_spread(p: &ProbeIn) -> [f64; PROBE_OUTPUTS] {
                 for c in 0..3 {
                     spread[k + c] = spread[k + c].max((f[c] - centre[c]).abs());
                 }
+            }
+        }
+        // The multi-scatter extra takes the same normalized l and v.
+        let ess = (0.5f32 + 0.5f32 * p.dots.x) as f64;
+        let eval = |l: DVec3, v: DVec3| brdf::ibl::standard_ms_extra_lv(n, l, v, albedo, metallic, smooth, DVec3::splat(0.04), 1.0, ess) * p.l.w as f64;
+        let centre = eval(l, v);
+        let k = FIRST_MODEL_OUTPUT + 6 * ShadingModel::ALL.len() + 6;
+        for (sl, sv) in [(1.0, 0.0), (-1.0, 0.0), (0.0, 1.0), (0.0, -1.0)] {
+            let f = eval(l * (1.0 + sl * angle), v * (1.0 + sv * angle));
+            for c in 0..3 {
+                spread[k + c] = spread[k + c].max((f[c] - centre[c]).abs());
             }
         }
     }

@@ -177,6 +177,9 @@ fn check_model(model: ShadingModel, albedo: [f64; 3], metallic: f64, smoothness:
     let mut args = vec![
         "render", "sphere", "--shading", model.name(), "--size", &size_s, "--albedo", &albedo_s, "--metallic", &m_s, "--smoothness", &s_s,
         "--ambient", "0.1", "--exr", exr.to_str().unwrap(), "--out", png.to_str().unwrap(),
+        // The mirror integrates the BRDF as it is; the multi-scatter compensation reads the
+        // DFG table and is checked by tests/ibl.rs against the furnace.
+        "--multiscatter", "off",
     ];
     for l in &light_args {
         args.extend(["--light", l.as_str()]);

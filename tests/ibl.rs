@@ -549,3 +549,31 @@ fn dfg_table_matches_the_mirror_quadrature() {
     }
     eprintln!("DFG table vs mirror quadrature: worst {worst:.2e}");
 }
+
+/// Multi-scatter compensation of punctual lights: `kagami furnace`'s GPU integral of a
+/// white metal under the quadrature's directional lights, with compensation, reads 1:
+/// the lobe is scaled by 1/E_ss(N·V) from the DFG table, so the integral is the
+/// quadrature's E_ss over the table's. Rough and medium surfaces, where the 64x128 node
+/// set resolves the lobe (its own error is under 1e-3 there); bound 1%, measured below.
+/// Without compensation the same integral is the single-scatter loss (< 0.9 at roughness 1).
+#[test]
+fn punctual_multiscatter_compensation_restores_a_white_metals_energy() {
+    let ctx = kagami::render::Context::new(true, kagami::vk::DeviceChoice::Auto).expect("a Vulkan device");
+    let nodes = kagami::furnace::Nodes { theta: 64, phi: 128 };
+    let mus = [1.0, 0.7, 0.3];
+    let mut worst = 0.0f64;
+    for smooth in [0.0, 0.25, 0.5] {
+        let m = kagami::furnace::FurnaceMaterial { albedo: 1.0, metallic: 1.0, smoothness: smooth };
+        let on = kagami::furnace::gpu_with(&ctx, kagami::brdf::ShadingModel::Standard, m, &mus, nodes, true).unwrap();
+        let off = kagami::furnace::gpu_with(&ctx, kagami::brdf::ShadingModel::Standard, m, &mus, nodes, false).unwrap();
+        for ((e_on, e_off), mu) in on.iter().zip(&off).zip(mus) {
+            worst = worst.max((e_on - 1.0).abs());
+            assert!((e_on - 1.0).abs() < 0.01, "smoothness {smooth}, mu {mu}: compensated E = {e_on} (uncompensated {e_off})");
+            if smooth == 0.0 {
+                assert!(*e_off < 0.9, "smoothness 0, mu {mu}: uncompensated E = {e_off} shows no loss");
+            }
+        }
+    }
+    eprintln!("punctual multi-scatter compensation: worst |E - 1| = {worst:.2e}");
+    assert_eq!(ctx.validation_messages(), 0);
+}

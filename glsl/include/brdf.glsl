@@ -579,6 +579,41 @@ vec3 ibl_standard(vec3 albedo, float metallic, vec3 diffuseLight, vec3 specLight
     return ibl_standard_dielectric(albedo, metallic, vec3(float(f0_from_ior(DIELECTRIC_IOR))), 1.0, diffuseLight, specLight, dfg, multiscatter);
 }
 
+// Multi-scatter energy compensation for punctual lights (Fdez-Aguera 2019; Filament's
+// "energy compensation"): a single-scatter GGX lobe of f0 reflects E_ss, the rest is
+// lost between microfacets; scaling the lobe by 1 + f0 (1/E - 1), E = E_ss of a white
+// conductor at (N.V, roughness), puts that energy back (a white metal reflects 1).
+// Returned as the extra radiance this adds to shade_standard's (for a unit light, times
+// N.L): the specular part of each of the glTF mix's two BRDFs, times its f0 (1/E - 1).
+// f0d, f90d: the dielectric's Fresnel (IOR 1.5: 0.04, 1). E below IBL_MIN_E_SS (never:
+// the table's smallest is 0.4) is held there so the factor stays finite.
+const float IBL_MIN_E_SS = 1e-2;
+vec3 standard_ms_extra(Surface s, vec3 L, vec3 f0d, float f90d, float Ess) {
+    vec3 n = vec3(brdf_safe_normalize(s.N));
+    vec3 l = vec3(brdf_safe_normalize(real3(L)));
+    vec3 v = vec3(brdf_safe_normalize(s.V));
+    float NoL = float(brdf_saturate(real(dot(n, l))));
+    if (!(NoL > 0.0)) return vec3(0.0);
+    vec3 base = clamp(vec3(s.albedo), vec3(0.0), vec3(1.0));
+    float metal = clamp(float(s.metallic), 0.0, 1.0);
+    float roughness = max(1.0 - clamp(float(s.smoothness), 0.0, 1.0), float(MIN_PERCEPTUAL_ROUGHNESS));
+    float a = roughness * roughness;
+    float cl = max(NoL, float(MIN_N_DOT_V));
+    float NoV = max(clamp(dot(n, v), 0.0, 1.0), float(MIN_N_DOT_V));
+    vec3 h = vec3(brdf_safe_normalize(real3(l + v)));
+    float NoH = clamp(dot(n, h), 0.0, 1.0);
+    float VoH = clamp(dot(v, h), 0.0, 1.0);
+    vec3 NxH = cross(n, h);
+    float oneMinusNoHSquared = dot(h, h) > 0.0 ? dot(NxH, NxH) : 1.0;
+    float spec = specular_brdf(real(NoH), real(oneMinusNoHSquared), real(NoV), real(cl), real(a));
+    float fc = float(pow5(real(1.0 - VoH)));
+    vec3 frD = f0d + (vec3(f90d) - f0d) * fc;
+    vec3 frM = base + (vec3(1.0) - base) * fc;
+    float inv = 1.0 / max(Ess, IBL_MIN_E_SS) - 1.0;
+    vec3 extra = spec * ((1.0 - metal) * frD * (f0d * inv) + metal * frM * (base * inv));
+    return extra * NoL;
+}
+
 // ---------------------------------------------------------------- interface
 
 // Radiance contribution of one directional light (L toward the light).

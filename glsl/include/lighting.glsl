@@ -43,8 +43,8 @@ uint sample_seed(uvec2 pixel, uint i) {
 // f L cos / (p_ggx + p_cos), which is unbiased for any BRDF. The book models' ambient
 // term (ambient x albedo with ambient = E/pi) is estimated by cosine sampling alone.
 vec3 env_reference(Surface s, uvec2 pixel) {
-    vec3 n = normalize(vec3(s.N));
-    vec3 v = normalize(vec3(s.V));
+    vec3 n = vec3(brdf_safe_normalize(s.N));
+    vec3 v = vec3(brdf_safe_normalize(s.V));
     vec3 t, b;
     basis_of(n, t, b);
     float rough = max(1.0 - clamp(float(s.smoothness), 0.0, 1.0), float(MIN_PERCEPTUAL_ROUGHNESS));
@@ -90,12 +90,12 @@ vec3 env_reference(Surface s, uvec2 pixel) {
 // has no ambient in 07_01, gets albedo E/pi so a white furnace reads 1); the corrected
 // model gets the glTF BRDF's split sum (ibl_standard in brdf.glsl).
 vec3 env_split_sum(Surface s, Dielectric dielectric) {
-    vec3 n = normalize(vec3(s.N));
+    vec3 n = vec3(brdf_safe_normalize(s.N));
     vec3 diffuseLight = sh_irradiance(n) * (1.0 / IBL_PI);
     if (!SHADING_IS_GLTF(SHADING_MODEL)) {
         return vec3(s.albedo) * diffuseLight;
     }
-    vec3 v = normalize(vec3(s.V));
+    vec3 v = vec3(brdf_safe_normalize(s.V));
     float rough = max(1.0 - clamp(float(s.smoothness), 0.0, 1.0), float(MIN_PERCEPTUAL_ROUGHNESS));
     float NoV = max(clamp(dot(n, v), 0.0, 1.0), float(MIN_N_DOT_V));
     vec3 specLight = prefiltered_radiance(reflect(-v, n), rough);
@@ -117,6 +117,24 @@ vec3 env_split_sum(Surface s, Dielectric dielectric) {
 vec3 shade_lit(Surface s, vec3 worldPos, vec3 emissive, float occlusion, Dielectric dielectric, uvec2 pixel) {
     vec3 lig = vec3(0.0);
     uint n = LIGHT_COUNT >= 0 ? uint(LIGHT_COUNT) : min(lightCb.numLights, uint(MAX_LIGHTS));
+    // Multi-scatter compensation of standard's punctual lights (standard_ms_extra): the
+    // white conductor's single-scatter albedo at this pixel's N.V and roughness, read
+    // once from the DFG table, and the dielectric's Fresnel.
+    bool compensate = MULTISCATTER && SHADING_MODEL == SHADING_STANDARD;
+    float ess = 1.0;
+    vec3 f0d = vec3(float(f0_from_ior(DIELECTRIC_IOR)));
+    float f90d = 1.0;
+    if (compensate) {
+        vec3 nn = vec3(brdf_safe_normalize(s.N));
+        float rough = max(1.0 - clamp(float(s.smoothness), 0.0, 1.0), float(MIN_PERCEPTUAL_ROUGHNESS));
+        float NoV = max(clamp(dot(nn, vec3(brdf_safe_normalize(s.V))), 0.0, 1.0), float(MIN_N_DOT_V));
+        vec2 dfg = dfg_lookup(NoV, rough);
+        ess = dfg.x + dfg.y;
+        if (HAS_DIELECTRIC_PARAMS) {
+            f0d = min(vec3(float(f0_from_ior(real(dielectric.ior)))) * dielectric.specularColor, vec3(1.0)) * dielectric.specularWeight;
+            f90d = dielectric.specularWeight;
+        }
+    }
     for (uint i = 0u; i < n; ++i) {
         vec3 L = -lightCb.lights[i].direction.xyz;
         vec3 color = lightCb.lights[i].color.rgb;
@@ -128,6 +146,9 @@ vec3 shade_lit(Surface s, vec3 worldPos, vec3 emissive, float occlusion, Dielect
         vec3 radiance = light_radiance(SHADING_MODEL, s, L, color);
         if (HAS_DIELECTRIC_PARAMS && SHADING_MODEL == SHADING_STANDARD) {
             radiance = light_radiance_dielectric(s, L, color, dielectric.ior, dielectric.specularColor, dielectric.specularWeight);
+        }
+        if (compensate) {
+            radiance += standard_ms_extra(s, L, f0d, f90d, ess) * color;
         }
         lig += radiance;
     }

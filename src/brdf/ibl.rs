@@ -40,6 +40,44 @@ pub fn ibl_standard_dielectric(albedo: DVec3, metallic: f64, f0d: DVec3, f90d: f
     dielectric + metal * (metal_light - dielectric)
 }
 
+/// brdf.glsl's IBL_MIN_E_SS.
+pub const IBL_MIN_E_SS: f64 = 1e-2;
+
+/// brdf.glsl's standard_ms_extra: the radiance (unit light, times N·L) that multi-scatter
+/// compensation adds to shade_standard for light direction `l`, with `ess` the white
+/// conductor's single-scatter albedo at the pixel's N·V and roughness.
+pub fn standard_ms_extra(s: &super::Surface, l: DVec3, f0d: DVec3, f90d: f64, ess: f64) -> DVec3 {
+    use super::brdf_safe_normalize;
+    standard_ms_extra_lv(brdf_safe_normalize(s.N), brdf_safe_normalize(l), brdf_safe_normalize(s.V), s.albedo, s.metallic, s.smoothness, f0d, f90d, ess)
+}
+
+/// standard_ms_extra for n, l, v taken as given (the probe's rounding spread scales them).
+#[allow(clippy::too_many_arguments)]
+pub fn standard_ms_extra_lv(n: DVec3, l: DVec3, v: DVec3, albedo: DVec3, metallic: f64, smoothness: f64, f0d: DVec3, f90d: f64, ess: f64) -> DVec3 {
+    use super::*;
+    let nol = brdf_saturate(n.dot(l));
+    if !(nol > 0.0) {
+        return DVec3::ZERO;
+    }
+    let base = albedo.clamp(DVec3::ZERO, DVec3::ONE);
+    let metal = metallic.clamp(0.0, 1.0);
+    let roughness = (1.0 - smoothness.clamp(0.0, 1.0)).max(MIN_PERCEPTUAL_ROUGHNESS);
+    let a = roughness * roughness;
+    let cl = nol.max(MIN_N_DOT_V);
+    let nov = n.dot(v).clamp(0.0, 1.0).max(MIN_N_DOT_V);
+    let h = brdf_safe_normalize(l + v);
+    let noh = n.dot(h).clamp(0.0, 1.0);
+    let voh = v.dot(h).clamp(0.0, 1.0);
+    let nxh = n.cross(h);
+    let one_minus = if h.dot(h) > 0.0 { nxh.dot(nxh) } else { 1.0 };
+    let spec = specular_brdf(noh, one_minus, nov, cl, a);
+    let fc = pow5(1.0 - voh);
+    let fr_d = f0d + (DVec3::splat(f90d) - f0d) * fc;
+    let fr_m = base + (DVec3::ONE - base) * fc;
+    let inv = 1.0 / ess.max(IBL_MIN_E_SS) - 1.0;
+    spec * ((1.0 - metal) * fr_d * (f0d * inv) + metal * fr_m * (base * inv)) * nol
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
