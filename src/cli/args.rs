@@ -323,6 +323,11 @@ pub struct FurnaceArgs {
     /// GPU renders one light per node.
     #[arg(long, default_value = "64x128", value_parser = parse_size)]
     pub nodes: (u32, u32),
+    /// The GPU column with standard's multi-scatter compensation of punctual lights (on:
+    /// a white metal then reads 1 instead of its single-scatter loss; the mirror's column
+    /// stays the BRDF as it is).
+    #[arg(long, default_value = "off", value_name = "on|off", value_parser = parse_on_off, action = clap::ArgAction::Set)]
+    pub multiscatter: bool,
     /// Print one JSON object.
     #[arg(long)]
     pub json: bool,

@@ -24,7 +24,7 @@ pub fn run(args: &FurnaceArgs) -> Result<(), Failure> {
     with_context(&args.device, |ctx| {
         let mut json_models = Vec::new();
         for &model in &models {
-            let gpu = furnace::gpu(ctx, model, m, &MUS, nodes)?;
+            let gpu = furnace::gpu_with(ctx, model, m, &MUS, nodes, args.multiscatter)?;
             let (rec_abs, rec_rel) = furnace::reciprocity_residual(model, m, RECIPROCITY_PAIRS);
             if !args.json {
                 println!(
