@@ -22,6 +22,9 @@ void main() {
         dielectric.specularWeight = materialUb.specular.a;
     }
     vec3 radiance = UNLIT ? unlit_radiance(si.s) : shade_lit(si.s, inWorldPos, si.emissive, si.occlusion, dielectric);
+    if (HAS_CLEARCOAT && !UNLIT) {
+        radiance = apply_clearcoat(radiance, si.clearcoatN, vec3(si.s.V), inWorldPos, si.clearcoat, si.clearcoatRoughness);
+    }
     // alphaMode BLEND: premultiplied, for the pipeline's ONE, ONE_MINUS_SRC_ALPHA blend
     // (the EXR's alpha then holds coverage x alpha).
     float a = clamp(si.alpha, 0.0, 1.0);

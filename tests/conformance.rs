@@ -21,7 +21,7 @@ struct Model {
 
 const MODELS: &[Model] = &[
     Model { name: "AlphaBlendModeTest", file: "glTF-Binary/AlphaBlendModeTest.glb", known_gaps: &[], no_red: false },
-    Model { name: "ClearCoatTest", file: "glTF-Binary/ClearCoatTest.glb", known_gaps: &["KHR_materials_clearcoat is used but not supported"], no_red: false },
+    Model { name: "ClearCoatTest", file: "glTF-Binary/ClearCoatTest.glb", known_gaps: &[], no_red: false },
     Model { name: "EmissiveStrengthTest", file: "glTF-Binary/EmissiveStrengthTest.glb", known_gaps: &[], no_red: false },
     Model { name: "LightsPunctualLamp", file: "glTF/LightsPunctualLamp.gltf", known_gaps: &["KHR_materials_transmission is used but not supported"], no_red: false },
     Model { name: "MultiUVTest", file: "glTF-Binary/MultiUVTest.glb", known_gaps: &[], no_red: false },

@@ -329,3 +329,42 @@ fn ior_and_specular_scale_the_dielectric_f0() {
         }
     }
 }
+
+#[test]
+fn clearcoat_over_a_black_base_and_over_a_white_one() {
+    // Seen and lit head on at the centre pixel of a 3x3 frame (its ray is the view axis, so
+    // N = V = L = H there): the coat (IOR 1.5, f0 0.04, roughness 0.5: alpha 0.25) reflects
+    // c * 0.04 * D(1) Vis(1, 1) * E = c * 0.04 * (1 / (pi alpha^2)) * (1/4) * E, and lets
+    // through the base times 1 - c * 0.04.
+    let dir = scratch("gltf-clearcoat");
+    let (c, alpha, e) = (0.8f64, 0.25f64, 2.0f64);
+    let coat = c * 0.04 * (1.0 / (std::f64::consts::PI * alpha * alpha)) * 0.25 * e;
+    let mut centre = Vec::new();
+    for (name, base, coated) in [("black", json!([0, 0, 0, 1]), true), ("white", json!([1, 1, 1, 1]), false), ("white-coated", json!([1, 1, 1, 1]), true)] {
+        let mut g = Gltf::default();
+        // The black base is a metal of f0 0: F(V.H = 1) = 0, nothing of its own.
+        let metallic = if name == "black" { 1.0 } else { 0.0 };
+        let mut m = json!({"pbrMetallicRoughness": {"baseColorFactor": base, "metallicFactor": metallic, "roughnessFactor": 1.0}});
+        if coated {
+            m["extensions"] = json!({"KHR_materials_clearcoat": {"clearcoatFactor": c, "clearcoatRoughnessFactor": 0.5}});
+            g.extensions_used = vec!["KHR_materials_clearcoat".into()];
+        }
+        let mat = g.material(m);
+        g.quad((-1.0, -1.0, 1.0, 1.0), 0.0, mat, &[]);
+        let path = dir.join(format!("{name}.gltf"));
+        g.write(&path);
+        let exr = dir.join(format!("{name}.exr"));
+        run_ok(&[
+            "render", path.to_str().unwrap(), "--shading", "standard", "--size", "3x3", "--camera", "eye=0,0,2,target=0,0,0,up=0,1,0", "--fov", "2", "--light", "dir=0,0,-1,color=2",
+            "--ambient", "0", "--exr", exr.to_str().unwrap(), "--out", dir.join("f.png").to_str().unwrap(),
+        ]);
+        centre.push(read_exr(&exr).px(1, 1));
+    }
+    for k in 0..3 {
+        let black = centre[0][k] as f64;
+        assert!((black - coat).abs() <= 1e-4 * coat, "channel {k}: coat over black {black}, closed form {coat}");
+        let (white, coated) = (centre[1][k] as f64, centre[2][k] as f64);
+        let want = white * (1.0 - c * 0.04) + coat;
+        assert!((coated - want).abs() <= 1e-4 * want, "channel {k}: coated white {coated}, want {want} (uncoated {white})");
+    }
+}

@@ -30,6 +30,16 @@
 #define TEX_METALLIC_SMOOTH 2
 #define TEX_OCCLUSION 3
 #define TEX_EMISSIVE 4
+#define TEX_CLEARCOAT 5
+#define TEX_CLEARCOAT_ROUGHNESS 6
+#define TEX_CLEARCOAT_NORMAL 7
+// KHR_materials_clearcoat's maps (intensity R, roughness G, normal) and their samplers.
+#define BINDING_CLEARCOAT 11
+#define BINDING_CLEARCOAT_ROUGHNESS 12
+#define BINDING_CLEARCOAT_NORMAL 13
+#define BINDING_CLEARCOAT_SAMPLER 14
+#define BINDING_CLEARCOAT_ROUGHNESS_SAMPLER 15
+#define BINDING_CLEARCOAT_NORMAL_SAMPLER 16
 
 // Upper bound of lights in LightCb. The book uses 4; the scaling
 // benchmarks go to 64. The loop runs numLights times, not MAX_LIGHTS.
@@ -109,14 +119,15 @@ layout(std140, set = SET_FRAME, binding = BINDING_LIGHT_CB) uniform LightCb {
 // (an 8-bit "flat" texel, 128/255, would decode to 0.0039, not 0, and tilt it).
 #define MATERIAL_HAS_NORMAL_MAP 1u
 
-// Per material (set 1): texture k's UV is uv' = (dot(uvTransform[2k].xyz, (uv, 1)),
+// Per material (set 1, TEX_* order): texture k's UV is uv' = (dot(uvTransform[2k].xyz, (uv, 1)),
 // dot(uvTransform[2k+1].xyz, (uv, 1))), KHR_texture_transform's offset * rotation * scale
 // (identity rows without it), of TEXCOORD_1 where bit k of texCoord.x is set.
 layout(std140, set = SET_MATERIAL, binding = BINDING_MATERIAL_UB) uniform MaterialUb {
-    vec4 uvTransform[10];
+    vec4 uvTransform[16];
     uvec4 texCoord;
     vec4 specular;    // rgb: KHR_materials_specular colour; a: its weight (specularFactor)
     vec4 dielectric;  // x: KHR_materials_ior's ior; yzw unused
+    vec4 clearcoat;   // KHR_materials_clearcoat: x factor, y roughness, z normal scale, w 1 with a coat normal map
 } materialUb;
 
 // Per-draw material constants (push constants).

@@ -57,5 +57,7 @@ layout(constant_id = 24) const bool HAS_TEXTURE_TRANSFORM = true;
 // MaterialUb's ior and specular colour and weight (false: IOR 1.5, white, weight 1, the
 // plain fresnel_mix). Forward pass only: the G-buffer has no room for them.
 layout(constant_id = 25) const bool HAS_DIELECTRIC_PARAMS = false;
+// KHR_materials_clearcoat: a second GGX lobe over the base (forward pass only).
+layout(constant_id = 26) const bool HAS_CLEARCOAT = false;
 
 #endif

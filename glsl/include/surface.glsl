@@ -20,6 +20,12 @@ layout(set = SET_MATERIAL, binding = BINDING_NORMAL_SAMPLER) uniform sampler g_n
 layout(set = SET_MATERIAL, binding = BINDING_METALLIC_SMOOTH_SAMPLER) uniform sampler g_metallicSmoothSampler;
 layout(set = SET_MATERIAL, binding = BINDING_OCCLUSION_SAMPLER) uniform sampler g_occlusionSampler;
 layout(set = SET_MATERIAL, binding = BINDING_EMISSIVE_SAMPLER) uniform sampler g_emissiveSampler;
+layout(set = SET_MATERIAL, binding = BINDING_CLEARCOAT) uniform texture2D g_clearcoatMap;
+layout(set = SET_MATERIAL, binding = BINDING_CLEARCOAT_ROUGHNESS) uniform texture2D g_clearcoatRoughnessMap;
+layout(set = SET_MATERIAL, binding = BINDING_CLEARCOAT_NORMAL) uniform texture2D g_clearcoatNormalMap;
+layout(set = SET_MATERIAL, binding = BINDING_CLEARCOAT_SAMPLER) uniform sampler g_clearcoatSampler;
+layout(set = SET_MATERIAL, binding = BINDING_CLEARCOAT_ROUGHNESS_SAMPLER) uniform sampler g_clearcoatRoughnessSampler;
+layout(set = SET_MATERIAL, binding = BINDING_CLEARCOAT_NORMAL_SAMPLER) uniform sampler g_clearcoatNormalSampler;
 
 // centroid: under MSAA a pixel on a silhouette is shaded once, at its centre even when
 // only other samples are covered; centroid moves that point inside the triangle, so the
@@ -56,6 +62,12 @@ struct ShadingInputs {
     float occlusion;
     // The base colour's alpha (factor x texture x vertex colour): glTF alphaMode's input.
     float alpha;
+    // KHR_materials_clearcoat (HAS_CLEARCOAT): intensity, perceptual roughness, and the
+    // coat's normal (its own map, else the geometric normal: the base's map does not
+    // reach the coat).
+    float clearcoat;
+    float clearcoatRoughness;
+    vec3 clearcoatN;
 };
 
 // The UV texture `k` (TEX_*) is read at: its texCoord set, through its transform.
@@ -121,6 +133,18 @@ ShadingInputs shading_inputs() {
     si.emissive = vec3(0.0);
     si.occlusion = 1.0;
     si.alpha = albedo.a;
+    si.clearcoat = 0.0;
+    si.clearcoatRoughness = 0.0;
+    si.clearcoatN = geomN;
+    if (HAS_CLEARCOAT) {
+        si.clearcoat = materialUb.clearcoat.x * texture(sampler2D(g_clearcoatMap, g_clearcoatSampler), tex_uv(TEX_CLEARCOAT)).r;
+        si.clearcoatRoughness = materialUb.clearcoat.y * texture(sampler2D(g_clearcoatRoughnessMap, g_clearcoatRoughnessSampler), tex_uv(TEX_CLEARCOAT_ROUGHNESS)).g;
+        if (materialUb.clearcoat.w > 0.0) {
+            vec3 local = (texture(sampler2D(g_clearcoatNormalMap, g_clearcoatNormalSampler), tex_uv(TEX_CLEARCOAT_NORMAL)).xyz - 0.5) * 2.0;
+            local.xy *= materialUb.clearcoat.z;
+            si.clearcoatN = safe_normalize(tangent * local.x + binormal * local.y + geomN * local.z, geomN);
+        }
+    }
     if (SHADING_IS_GLTF(SHADING_MODEL)) {
         // glTF occlusion darkens the ambient (indirect) light only, blended by strength;
         // emission is added as is. The book's models have neither.

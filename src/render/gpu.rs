@@ -22,8 +22,26 @@ pub const BINDING_NORMAL_SAMPLER: u32 = 6;
 pub const BINDING_METALLIC_SMOOTH_SAMPLER: u32 = 7;
 pub const BINDING_OCCLUSION_SAMPLER: u32 = 8;
 pub const BINDING_EMISSIVE_SAMPLER: u32 = 9;
-/// Sampler bindings of albedo, normal, metallic-smooth, occlusion, emissive, in that order.
-pub const MATERIAL_SAMPLER_BINDINGS: [u32; 5] = [BINDING_SAMPLER, BINDING_NORMAL_SAMPLER, BINDING_METALLIC_SMOOTH_SAMPLER, BINDING_OCCLUSION_SAMPLER, BINDING_EMISSIVE_SAMPLER];
+/// KHR_materials_clearcoat's textures (intensity R, roughness G, normal) and samplers.
+pub const BINDING_CLEARCOAT: u32 = 11;
+pub const BINDING_CLEARCOAT_ROUGHNESS: u32 = 12;
+pub const BINDING_CLEARCOAT_NORMAL: u32 = 13;
+pub const BINDING_CLEARCOAT_SAMPLER: u32 = 14;
+pub const BINDING_CLEARCOAT_ROUGHNESS_SAMPLER: u32 = 15;
+pub const BINDING_CLEARCOAT_NORMAL_SAMPLER: u32 = 16;
+/// Texture and sampler bindings in scene::MATERIAL_TEXTURES order (albedo, normal,
+/// metallic-smooth, occlusion, emissive, clearcoat, clearcoat roughness, clearcoat normal).
+pub const MATERIAL_TEXTURE_BINDINGS: [u32; 8] = [BINDING_ALBEDO, BINDING_NORMAL, BINDING_METALLIC_SMOOTH, BINDING_OCCLUSION, BINDING_EMISSIVE, BINDING_CLEARCOAT, BINDING_CLEARCOAT_ROUGHNESS, BINDING_CLEARCOAT_NORMAL];
+pub const MATERIAL_SAMPLER_BINDINGS: [u32; 8] = [
+    BINDING_SAMPLER,
+    BINDING_NORMAL_SAMPLER,
+    BINDING_METALLIC_SMOOTH_SAMPLER,
+    BINDING_OCCLUSION_SAMPLER,
+    BINDING_EMISSIVE_SAMPLER,
+    BINDING_CLEARCOAT_SAMPLER,
+    BINDING_CLEARCOAT_ROUGHNESS_SAMPLER,
+    BINDING_CLEARCOAT_NORMAL_SAMPLER,
+];
 pub const MAX_LIGHTS: usize = 64;
 
 /// The compute path's G-buffer: each number is the G-buffer pass's output location and
@@ -67,6 +85,8 @@ pub const SPEC_UNLIT: u32 = 23;
 pub const SPEC_HAS_TEXTURE_TRANSFORM: u32 = 24;
 /// KHR_materials_ior / KHR_materials_specular (forward pass, standard).
 pub const SPEC_HAS_DIELECTRIC_PARAMS: u32 = 25;
+/// KHR_materials_clearcoat (forward pass).
+pub const SPEC_HAS_CLEARCOAT: u32 = 26;
 pub const ALPHA_OPAQUE: u32 = 0;
 pub const ALPHA_MASK: u32 = 1;
 pub const ALPHA_BLEND: u32 = 2;
@@ -87,12 +107,14 @@ pub const BINDING_MATERIAL_UB: u32 = 10;
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
 pub struct MaterialUb {
-    pub uv_transform: [[f32; 4]; 10],
+    pub uv_transform: [[f32; 4]; 16],
     pub tex_coord: [u32; 4],
     /// rgb: KHR_materials_specular colour; a: its weight.
     pub specular: [f32; 4],
     /// x: KHR_materials_ior's ior.
     pub dielectric: [f32; 4],
+    /// KHR_materials_clearcoat: x factor, y roughness, z normal scale, w 1 with a coat normal map.
+    pub clearcoat: [f32; 4],
 }
 
 impl MaterialUb {
@@ -101,7 +123,8 @@ impl MaterialUb {
         let c = m.specular_color;
         ub.specular = [c[0], c[1], c[2], m.specular_weight];
         ub.dielectric = [m.ior, 0.0, 0.0, 0.0];
-        for k in 0..5 {
+        ub.clearcoat = [m.clearcoat_factor, m.clearcoat_roughness_factor, m.clearcoat_normal_scale, if m.clearcoat_normal.is_some() { 1.0 } else { 0.0 }];
+        for k in 0..crate::scene::MATERIAL_TEXTURES {
             let rows = m.uv_transforms[k].unwrap_or([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]);
             ub.uv_transform[2 * k] = [rows[0][0], rows[0][1], rows[0][2], 0.0];
             ub.uv_transform[2 * k + 1] = [rows[1][0], rows[1][1], rows[1][2], 0.0];
@@ -248,5 +271,5 @@ const _: () = assert!(std::mem::size_of::<ModelCb>() == 256);
 const _: () = assert!(std::mem::size_of::<GpuLight>() == 64);
 const _: () = assert!(std::mem::size_of::<LightCb>() == MAX_LIGHTS * 64 + 48);
 const _: () = assert!(std::mem::size_of::<MaterialPc>() == 64);
-const _: () = assert!(std::mem::size_of::<MaterialUb>() == 208);
+const _: () = assert!(std::mem::size_of::<MaterialUb>() == 320);
 const _: () = assert!(std::mem::size_of::<Vertex>() == 56);

@@ -150,6 +150,12 @@ impl Renderer {
                 LayoutBinding { binding: gpu::BINDING_OCCLUSION_SAMPLER, ty: raw::DescriptorType::SAMPLER, stages: fs },
                 LayoutBinding { binding: gpu::BINDING_EMISSIVE_SAMPLER, ty: raw::DescriptorType::SAMPLER, stages: fs },
                 LayoutBinding { binding: gpu::BINDING_MATERIAL_UB, ty: raw::DescriptorType::UNIFORM_BUFFER, stages: fs },
+                LayoutBinding { binding: gpu::BINDING_CLEARCOAT, ty: raw::DescriptorType::SAMPLED_IMAGE, stages: fs },
+                LayoutBinding { binding: gpu::BINDING_CLEARCOAT_ROUGHNESS, ty: raw::DescriptorType::SAMPLED_IMAGE, stages: fs },
+                LayoutBinding { binding: gpu::BINDING_CLEARCOAT_NORMAL, ty: raw::DescriptorType::SAMPLED_IMAGE, stages: fs },
+                LayoutBinding { binding: gpu::BINDING_CLEARCOAT_SAMPLER, ty: raw::DescriptorType::SAMPLER, stages: fs },
+                LayoutBinding { binding: gpu::BINDING_CLEARCOAT_ROUGHNESS_SAMPLER, ty: raw::DescriptorType::SAMPLER, stages: fs },
+                LayoutBinding { binding: gpu::BINDING_CLEARCOAT_NORMAL_SAMPLER, ty: raw::DescriptorType::SAMPLER, stages: fs },
             ],
         )?;
         let pipeline_layout = PipelineLayout::new(

@@ -152,13 +152,26 @@ impl SceneResources {
             Arc::new(Texture::solid("default white occlusion", TextureUsage::Data, [255, 255, 255, 255])),
             // White: the emissive factor alone then gives the emission.
             Arc::new(Texture::solid("default white emissive", TextureUsage::Color, [255, 255, 255, 255])),
+            // White: the clearcoat factors alone (intensity in R, roughness in G).
+            Arc::new(Texture::solid("default white clearcoat", TextureUsage::Data, [255, 255, 255, 255])),
+            Arc::new(Texture::solid("default white clearcoat roughness", TextureUsage::Data, [255, 255, 255, 255])),
+            Arc::new(Texture::solid("default flat clearcoat normal", TextureUsage::Data, [128, 128, 255, 255])),
         ];
         let mut index_of: HashMap<*const Texture, usize> = HashMap::new();
         let mut pending: Vec<PendingImage> = Vec::new();
-        let mut slot_images: Vec<[usize; 5]> = Vec::new();
+        let mut slot_images: Vec<[usize; crate::scene::MATERIAL_TEXTURES]> = Vec::new();
         for material in &scene.materials {
-            let slots = [&material.albedo, &material.normal, &material.metallic_smooth, &material.occlusion, &material.emissive];
-            let mut ids = [0usize; 5];
+            let slots = [
+                &material.albedo,
+                &material.normal,
+                &material.metallic_smooth,
+                &material.occlusion,
+                &material.emissive,
+                &material.clearcoat,
+                &material.clearcoat_roughness,
+                &material.clearcoat_normal,
+            ];
+            let mut ids = [0usize; crate::scene::MATERIAL_TEXTURES];
             for (k, slot) in slots.iter().enumerate() {
                 let tex = slot.as_ref().unwrap_or(&defaults[k]);
                 let key = Arc::as_ptr(tex);
@@ -267,16 +280,14 @@ impl SceneResources {
             }
         }
         let n = scene.materials.len() as u32;
-        let pool = DescriptorPool::new(device, n, n * 5)?;
+        let pool = DescriptorPool::new(device, n, n * crate::scene::MATERIAL_TEXTURES as u32)?;
         let mut material_sets = Vec::new();
         let mut material_ubs = Vec::new();
         for (ids, m) in slot_images.iter().zip(&scene.materials) {
             let set = pool.allocate(material_layout)?;
-            pool.write_sampled_image(set, gpu::BINDING_ALBEDO, &pending[ids[0]].image);
-            pool.write_sampled_image(set, gpu::BINDING_NORMAL, &pending[ids[1]].image);
-            pool.write_sampled_image(set, gpu::BINDING_METALLIC_SMOOTH, &pending[ids[2]].image);
-            pool.write_sampled_image(set, gpu::BINDING_OCCLUSION, &pending[ids[3]].image);
-            pool.write_sampled_image(set, gpu::BINDING_EMISSIVE, &pending[ids[4]].image);
+            for (binding, &id) in gpu::MATERIAL_TEXTURE_BINDINGS.iter().zip(ids.iter()) {
+                pool.write_sampled_image(set, *binding, &pending[id].image);
+            }
             let ub = Buffer::with_data(device, &format!("{} MaterialUb", m.name), raw::BufferUsageFlags::UNIFORM_BUFFER, bytemuck::bytes_of(&gpu::MaterialUb::new(m)))?;
             pool.write_buffer(set, gpu::BINDING_MATERIAL_UB, raw::DescriptorType::UNIFORM_BUFFER, &ub, std::mem::size_of::<gpu::MaterialUb>() as u64);
             material_ubs.push(ub);

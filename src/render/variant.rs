@@ -129,6 +129,8 @@ pub struct MaterialState {
     /// state rather than a map switch: the all-features pipeline of default materials
     /// keeps the plain fresnel_mix, and so the compute path's exact frame.
     pub dielectric: bool,
+    /// KHR_materials_clearcoat (forward).
+    pub clearcoat: bool,
 }
 
 impl MaterialState {
@@ -153,6 +155,7 @@ impl MaterialState {
             uv1: mesh.is_some_and(|m| m.uv1.is_some()) && m.tex_coords.contains(&1),
             mirrored: false,
             dielectric: m.has_dielectric_params(),
+            clearcoat: m.has_clearcoat(),
         }
     }
 
@@ -182,7 +185,7 @@ impl MaterialVariant {
     /// The all-features variant: every map sampled (absent ones bound to the defaults),
     /// opaque, single-sided, lit, no vertex colours.
     pub const ALL: MaterialVariant =
-        MaterialVariant { albedo_map: true, normal_map: true, metallic_smooth_map: true, occlusion_map: true, emissive_map: true, state: MaterialState { double_sided: false, alpha_mode: gpu::ALPHA_OPAQUE, unlit: false, vertex_color: false, uv1: false, mirrored: false, dielectric: false }, texture_transform: true };
+        MaterialVariant { albedo_map: true, normal_map: true, metallic_smooth_map: true, occlusion_map: true, emissive_map: true, state: MaterialState { double_sided: false, alpha_mode: gpu::ALPHA_OPAQUE, unlit: false, vertex_color: false, uv1: false, mirrored: false, dielectric: false, clearcoat: false }, texture_transform: true };
 
     pub fn of(m: &crate::scene::Material, mesh: Option<&crate::scene::Mesh>) -> MaterialVariant {
         MaterialVariant {
@@ -253,6 +256,7 @@ impl PipelineKey {
             (gpu::SPEC_UNLIT, m.state.unlit as u32),
             (gpu::SPEC_HAS_TEXTURE_TRANSFORM, m.texture_transform as u32),
             (gpu::SPEC_HAS_DIELECTRIC_PARAMS, m.state.dielectric as u32),
+            (gpu::SPEC_HAS_CLEARCOAT, m.state.clearcoat as u32),
         ])
     }
 
@@ -266,7 +270,7 @@ impl PipelineKey {
         let msaa = if self.frame.samples > 1 { format!(" msaa {}", self.frame.samples) } else { String::new() };
         let fp16 = if self.frame.precision == Precision::F16 { " fp16" } else { "" };
         let st = m.state;
-        let mut gltf: String = [(st.double_sided, " double-sided"), (st.alpha_mode == gpu::ALPHA_MASK, " mask"), (st.alpha_mode == gpu::ALPHA_BLEND, " blend"), (st.unlit, " unlit"), (st.vertex_color, " vertex-colour"), (st.uv1, " texcoord1"), (st.mirrored, " mirrored"), (m.texture_transform && self.lights.is_some(), " uv-transform"), (st.dielectric, " ior/specular")]
+        let mut gltf: String = [(st.double_sided, " double-sided"), (st.alpha_mode == gpu::ALPHA_MASK, " mask"), (st.alpha_mode == gpu::ALPHA_BLEND, " blend"), (st.unlit, " unlit"), (st.vertex_color, " vertex-colour"), (st.uv1, " texcoord1"), (st.mirrored, " mirrored"), (m.texture_transform && self.lights.is_some(), " uv-transform"), (st.dielectric, " ior/specular"), (st.clearcoat, " clearcoat")]
             .iter()
             .filter(|(on, _)| *on)
             .map(|(_, n)| *n)

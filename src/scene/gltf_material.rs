@@ -71,7 +71,7 @@ pub struct MaterialExtras {
     pub emissive: Option<Arc<Texture>>,
     pub emissive_factor: [f32; 3],
     /// Samplers of albedo, normal, metallic-smooth (its MR texture's), occlusion, emissive.
-    pub samplers: [SamplerDesc; 5],
+    pub samplers: [SamplerDesc; crate::scene::MATERIAL_TEXTURES],
     pub double_sided: bool,
 }
 
@@ -83,7 +83,7 @@ impl Default for MaterialExtras {
             occlusion_strength: 1.0,
             emissive: None,
             emissive_factor: [0.0; 3],
-            samplers: [SamplerDesc::default(); 5],
+            samplers: [SamplerDesc::default(); crate::scene::MATERIAL_TEXTURES],
             double_sided: false,
         }
     }
@@ -182,8 +182,8 @@ impl ImageSet<'_> {
         let name = m.name().map_or_else(|| format!("material {index}"), str::to_string);
         let pbr = m.pbr_metallic_roughness();
         let mut extra = MaterialExtras { double_sided: m.double_sided(), ..MaterialExtras::default() };
-        let mut coords = [0u32; 5];
-        let mut transforms: [Option<[[f32; 3]; 2]>; 5] = [None; 5];
+        let mut coords = [0u32; crate::scene::MATERIAL_TEXTURES];
+        let mut transforms: [Option<[[f32; 3]; 2]>; crate::scene::MATERIAL_TEXTURES] = [None; crate::scene::MATERIAL_TEXTURES];
         let mut slot = |set: &mut Self, info: Option<(gltf::Texture, u32, Option<serde_json::Value>)>, what: &str, k: usize, usage| {
             let (tex, mut coord, transform) = info?;
             if let Some(t) = transform {
@@ -239,6 +239,24 @@ impl ImageSet<'_> {
             4,
             TextureUsage::Color,
         );
+        // KHR_materials_clearcoat (no typed accessor in the crate: read from the JSON).
+        let cc = m.extension_value("KHR_materials_clearcoat").cloned();
+        let cc_info = |key: &str| -> Option<(gltf::Texture, u32, Option<serde_json::Value>)> {
+            let info = cc.as_ref()?.get(key)?;
+            let index = info.get("index")?.as_u64()? as usize;
+            let tex = self.data.doc.textures().nth(index)?;
+            let coord = info.get("texCoord").and_then(|c| c.as_u64()).unwrap_or(0) as u32;
+            Some((tex, coord, info.get("extensions").and_then(|e| e.get(TEXTURE_TRANSFORM)).cloned()))
+        };
+        let (cc_tex, cc_rough_tex, cc_normal_tex) = (cc_info("clearcoatTexture"), cc_info("clearcoatRoughnessTexture"), cc_info("clearcoatNormalTexture"));
+        let cc_normal_scale = cc.as_ref().and_then(|c| c.get("clearcoatNormalTexture")).and_then(|n| n.get("scale")).and_then(|s| s.as_f64()).unwrap_or(1.0) as f32;
+        let factor = |key: &str, default: f64| cc.as_ref().and_then(|c| c.get(key)).and_then(|v| v.as_f64()).filter(|v| v.is_finite()).unwrap_or(default).clamp(0.0, 1.0) as f32;
+        let (cc_factor, cc_rough) = (factor("clearcoatFactor", 0.0), factor("clearcoatRoughnessFactor", 0.0));
+        let clearcoat_maps = [
+            slot(self, cc_tex, "clearcoatTexture", 5, TextureUsage::Data),
+            slot(self, cc_rough_tex, "clearcoatRoughnessTexture", 6, TextureUsage::Data),
+            slot(self, cc_normal_tex, "clearcoatNormalTexture", 7, TextureUsage::Data),
+        ];
         extra.normal_scale = normal_info.as_ref().map_or(1.0, |n| n.scale());
         extra.occlusion = occlusion.map(|(_, t)| t);
         extra.occlusion_strength = occlusion_info.as_ref().map_or(1.0, |o| o.strength());
@@ -275,6 +293,12 @@ impl ImageSet<'_> {
             ior: m.ior().filter(|i| i.is_finite() && (*i == 0.0 || *i >= 1.0)).unwrap_or(1.5),
             specular_color: m.specular().map_or([1.0; 3], |s| s.specular_color_factor()),
             specular_weight: m.specular().map_or(1.0, |s| s.specular_factor()),
+            clearcoat: clearcoat_maps[0].clone().map(|(_, t)| t),
+            clearcoat_roughness: clearcoat_maps[1].clone().map(|(_, t)| t),
+            clearcoat_normal: clearcoat_maps[2].clone().map(|(_, t)| t),
+            clearcoat_factor: cc_factor,
+            clearcoat_roughness_factor: cc_rough,
+            clearcoat_normal_scale: cc_normal_scale,
         };
         if let Some(s) = m.specular() {
             if s.specular_texture().is_some() || s.specular_color_texture().is_some() {

@@ -245,9 +245,19 @@ pub struct Material {
     /// Emitted radiance: texture (colour) times factor; the factor is 0 unless the file says.
     pub emissive: Option<Arc<Texture>>,
     pub emissive_factor: [f32; 3],
-    /// The samplers of albedo, normal, metallic-smooth, occlusion and emissive (glTF gives
-    /// each texture its own; the book has one, s0, for all).
-    pub samplers: [TextureSampler; 5],
+    /// KHR_materials_clearcoat's textures: intensity (R), roughness (G), normal.
+    pub clearcoat: Option<Arc<Texture>>,
+    pub clearcoat_roughness: Option<Arc<Texture>>,
+    pub clearcoat_normal: Option<Arc<Texture>>,
+    /// KHR_materials_clearcoat's factors: intensity (0: no coat), roughness, and the coat
+    /// normal map's scale.
+    pub clearcoat_factor: f32,
+    pub clearcoat_roughness_factor: f32,
+    pub clearcoat_normal_scale: f32,
+    /// The samplers of albedo, normal, metallic-smooth, occlusion, emissive and the three
+    /// clearcoat textures, in MATERIAL_TEXTURES order (glTF gives each texture its own; the
+    /// book has one, s0, for all).
+    pub samplers: [TextureSampler; MATERIAL_TEXTURES],
     /// glTF doubleSided: back faces drawn, shaded with the normal flipped.
     pub double_sided: bool,
     /// glTF alphaMode (the base colour's alpha: factor × texture × vertex colour).
@@ -255,10 +265,10 @@ pub struct Material {
     /// KHR_materials_unlit: the base colour is the radiance; no light, no BRDF.
     pub unlit: bool,
     /// Each texture's UV set (glTF texCoord, 0 or 1), in `samplers`' order.
-    pub tex_coords: [u32; 5],
+    pub tex_coords: [u32; MATERIAL_TEXTURES],
     /// Each texture's KHR_texture_transform as the two rows of a 2×3 matrix applied to
     /// (u, v, 1); `None`: the UVs as they are.
-    pub uv_transforms: [Option<[[f32; 3]; 2]>; 5],
+    pub uv_transforms: [Option<[[f32; 3]; 2]>; MATERIAL_TEXTURES],
     /// KHR_materials_ior (1.5 without it): the dielectric's f0 = ((ior − 1)/(ior + 1))².
     pub ior: f32,
     /// KHR_materials_specular's specularColorFactor and specularFactor (white and 1
@@ -268,6 +278,11 @@ pub struct Material {
 }
 
 impl Material {
+    /// Whether the material has a KHR_materials_clearcoat layer.
+    pub fn has_clearcoat(&self) -> bool {
+        self.clearcoat_factor > 0.0
+    }
+
     /// Whether the dielectric differs from glTF's default (IOR 1.5, white, weight 1).
     pub fn has_dielectric_params(&self) -> bool {
         self.ior != 1.5 || self.specular_color != [1.0; 3] || self.specular_weight != 1.0
@@ -284,6 +299,10 @@ pub fn uv_transform_rows(offset: [f32; 2], rotation: f32, scale: [f32; 2]) -> [[
     let (s, c) = rotation.sin_cos();
     [[c * scale[0], s * scale[1], offset[0]], [-s * scale[0], c * scale[1], offset[1]]]
 }
+
+/// Texture slots of a material: albedo, normal, metallic-smooth, occlusion, emissive,
+/// clearcoat, clearcoat roughness, clearcoat normal (bindings.glsl TEX_*).
+pub const MATERIAL_TEXTURES: usize = 8;
 
 /// glTF's alphaMode.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
@@ -313,12 +332,18 @@ impl Default for Material {
             occlusion_strength: 1.0,
             emissive: None,
             emissive_factor: [0.0; 3],
-            samplers: [TextureSampler::default(); 5],
+            clearcoat: None,
+            clearcoat_roughness: None,
+            clearcoat_normal: None,
+            clearcoat_factor: 0.0,
+            clearcoat_roughness_factor: 0.0,
+            clearcoat_normal_scale: 1.0,
+            samplers: [TextureSampler::default(); MATERIAL_TEXTURES],
             double_sided: false,
             alpha_mode: AlphaMode::Opaque,
             unlit: false,
-            tex_coords: [0; 5],
-            uv_transforms: [None; 5],
+            tex_coords: [0; MATERIAL_TEXTURES],
+            uv_transforms: [None; MATERIAL_TEXTURES],
             ior: 1.5,
             specular_color: [1.0; 3],
             specular_weight: 1.0,
