@@ -22,6 +22,9 @@ void main() {
         dielectric.specularWeight = materialUb.specular.a;
     }
     vec3 radiance = UNLIT ? unlit_radiance(si.s) : shade_lit(si.s, inWorldPos, si.emissive, si.occlusion, dielectric);
+    if (HAS_SHEEN && !UNLIT) {
+        radiance = apply_sheen(radiance, si.emissive, vec3(si.s.N), vec3(si.s.V), inWorldPos, si.sheenColor, si.sheenRoughness);
+    }
     if (HAS_CLEARCOAT && !UNLIT) {
         radiance = apply_clearcoat(radiance, si.clearcoatN, vec3(si.s.V), inWorldPos, si.clearcoat, si.clearcoatRoughness);
     }

@@ -27,7 +27,7 @@ const MODELS: &[Model] = &[
     Model { name: "MultiUVTest", file: "glTF-Binary/MultiUVTest.glb", known_gaps: &[], no_red: false },
     Model { name: "NegativeScaleTest", file: "glTF-Binary/NegativeScaleTest.glb", known_gaps: &[], no_red: true },
     Model { name: "OrientationTest", file: "glTF-Binary/OrientationTest.glb", known_gaps: &[], no_red: false },
-    Model { name: "SheenCloth", file: "glTF/SheenCloth.gltf", known_gaps: &["KHR_materials_sheen is used but not supported"], no_red: false },
+    Model { name: "SheenCloth", file: "glTF/SheenCloth.gltf", known_gaps: &[], no_red: false },
     Model { name: "TextureCoordinateTest", file: "glTF-Binary/TextureCoordinateTest.glb", known_gaps: &[], no_red: false },
     Model { name: "TextureEncodingTest", file: "glTF-Binary/TextureEncodingTest.glb", known_gaps: &[], no_red: false },
     Model { name: "TextureSettingsTest", file: "glTF-Binary/TextureSettingsTest.glb", known_gaps: &[], no_red: true },

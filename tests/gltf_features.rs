@@ -368,3 +368,66 @@ fn clearcoat_over_a_black_base_and_over_a_white_one() {
         assert!((coated - want).abs() <= 1e-4 * want, "channel {k}: coated white {coated}, want {want} (uncoated {white})");
     }
 }
+
+/// KHR_materials_sheen's README formulas in f64: the Charlie distribution, the visibility
+/// through the Lambda curve fit, and the directional-albedo fit of the albedo scaling.
+mod sheen_reference {
+    use std::f64::consts::PI;
+    pub fn d_charlie(noh: f64, alpha: f64) -> f64 {
+        (2.0 + 1.0 / alpha) * (1.0 - noh * noh).max(0.0).powf(0.5 / alpha) / (2.0 * PI)
+    }
+    fn l(x: f64, alpha: f64) -> f64 {
+        let t = (1.0 - alpha) * (1.0 - alpha);
+        let mix = |a: f64, b: f64| a + (b - a) * t;
+        let (a, b, c, d, e) = (mix(21.5473, 25.3245), mix(3.82987, 3.32435), mix(0.19823, 0.16801), mix(-1.97760, -1.27393), mix(-4.32054, -4.85967));
+        a / (1.0 + b * x.powf(c)) + d * x + e
+    }
+    fn lambda(cos: f64, alpha: f64) -> f64 {
+        if cos < 0.5 { l(cos, alpha).exp() } else { (2.0 * l(0.5, alpha) - l(1.0 - cos, alpha)).exp() }
+    }
+    pub fn v_charlie(nov: f64, nol: f64, alpha: f64) -> f64 {
+        1.0 / ((1.0 + lambda(nov, alpha) + lambda(nol, alpha)) * 4.0 * nov * nol)
+    }
+    pub fn albedo(nov: f64, alpha: f64) -> f64 {
+        let c = 1.0 - nov;
+        0.65584461 * c * c * c + 1.0 / (4.16526551 + (-7.97291361 * alpha.sqrt() + 6.33516894).exp())
+    }
+}
+
+#[test]
+fn sheen_adds_the_charlie_lobe_over_the_albedo_scaled_base() {
+    // The centre pixel of a head-on 3x3 view (N = V), a light 60 degrees off the normal:
+    // N.L = 1/2, N.H = cos 30. With sheen colour c and roughness 0.5 (alpha 0.25) the pixel
+    // is the sheen-less render x (1 - max(c) E(1)) + c D(N.H) V(1, 1/2) E_light N.L.
+    let dir = scratch("gltf-sheen");
+    let (alpha, e, nol) = (0.25f64, 2.0f64, 0.5f64);
+    let sheen_color = [1.0f64, 0.5, 0.25];
+    let mut centre = Vec::new();
+    for (name, sheen) in [("plain", false), ("sheen", true)] {
+        let mut g = Gltf::default();
+        let mut m = json!({"pbrMetallicRoughness": {"baseColorFactor": [0.5, 0.5, 0.5, 1], "metallicFactor": 0.0, "roughnessFactor": 1.0}});
+        if sheen {
+            m["extensions"] = json!({"KHR_materials_sheen": {"sheenColorFactor": sheen_color, "sheenRoughnessFactor": 0.5}});
+            g.extensions_used = vec!["KHR_materials_sheen".into()];
+        }
+        let mat = g.material(m);
+        g.quad((-1.0, -1.0, 1.0, 1.0), 0.0, mat, &[]);
+        let path = dir.join(format!("{name}.gltf"));
+        g.write(&path);
+        let exr = dir.join(format!("{name}.exr"));
+        run_ok(&[
+            "render", path.to_str().unwrap(), "--shading", "standard", "--size", "3x3", "--camera", "eye=0,0,2,target=0,0,0,up=0,1,0", "--fov", "2", "--light",
+            "dir=-0.8660254,0,-0.5,color=2", "--ambient", "0", "--exr", exr.to_str().unwrap(), "--out", dir.join("f.png").to_str().unwrap(),
+        ]);
+        centre.push(read_exr(&exr).px(1, 1));
+    }
+    let noh = 30f64.to_radians().cos();
+    let lobe = sheen_reference::d_charlie(noh, alpha) * sheen_reference::v_charlie(1.0, nol, alpha) * e * nol;
+    let scale = 1.0 - sheen_reference::albedo(1.0, alpha);
+    assert!(lobe > 1e-3, "the configuration should show the sheen lobe: {lobe}");
+    for k in 0..3 {
+        let want = centre[0][k] as f64 * scale + sheen_color[k] * lobe;
+        let got = centre[1][k] as f64;
+        assert!((got - want).abs() <= 1e-4 * want, "channel {k}: {got} vs {want} (base {}, lobe {})", centre[0][k], sheen_color[k] * lobe);
+    }
+}

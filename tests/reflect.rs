@@ -466,7 +466,7 @@ fn material_ub_matches_gpu_rs() {
     let (i, block) = uniform_block(&mods, gpu::SET_MATERIAL, gpu::BINDING_MATERIAL_UB);
     let m = &mods[i].1;
     assert_eq!(block.name, "MaterialUb");
-    let rust = fields!(MaterialUb { uv_transform, tex_coord, specular, dielectric, clearcoat });
+    let rust = fields!(MaterialUb { uv_transform, tex_coord, specular, dielectric, clearcoat, sheen });
     assert_agree(compare_block(m, &block, "MaterialUb", size_of::<MaterialUb>(), &rust));
     assert_eq!(block.size as usize, size_of::<MaterialUb>());
 }
@@ -517,9 +517,11 @@ fn material_textures_and_sampler_of(shader: &str) {
         (gpu::BINDING_CLEARCOAT, "clearcoat"),
         (gpu::BINDING_CLEARCOAT_ROUGHNESS, "clearcoat roughness"),
         (gpu::BINDING_CLEARCOAT_NORMAL, "clearcoat normal"),
+        (gpu::BINDING_SHEEN_COLOR, "sheen colour"),
+        (gpu::BINDING_SHEEN_ROUGHNESS, "sheen roughness"),
     ] {
-        // The G-buffer pass stores no clearcoat (forward only): its reads are dead there.
-        let clearcoat = [gpu::BINDING_CLEARCOAT, gpu::BINDING_CLEARCOAT_ROUGHNESS, gpu::BINDING_CLEARCOAT_NORMAL].contains(&binding);
+        // The G-buffer pass stores no clearcoat or sheen (forward only): their reads are dead there.
+        let clearcoat = [gpu::BINDING_CLEARCOAT, gpu::BINDING_CLEARCOAT_ROUGHNESS, gpu::BINDING_CLEARCOAT_NORMAL, gpu::BINDING_SHEEN_COLOR, gpu::BINDING_SHEEN_ROUGHNESS].contains(&binding);
         if clearcoat && shader.starts_with("gbuffer") {
             assert!(m.descriptor(gpu::SET_MATERIAL, binding).is_none(), "{shader}: reads the {what} map it cannot store");
             continue;
@@ -532,7 +534,7 @@ fn material_textures_and_sampler_of(shader: &str) {
         }
     }
     for binding in gpu::MATERIAL_SAMPLER_BINDINGS {
-        let clearcoat = [gpu::BINDING_CLEARCOAT_SAMPLER, gpu::BINDING_CLEARCOAT_ROUGHNESS_SAMPLER, gpu::BINDING_CLEARCOAT_NORMAL_SAMPLER].contains(&binding);
+        let clearcoat = [gpu::BINDING_CLEARCOAT_SAMPLER, gpu::BINDING_CLEARCOAT_ROUGHNESS_SAMPLER, gpu::BINDING_CLEARCOAT_NORMAL_SAMPLER, gpu::BINDING_SHEEN_COLOR_SAMPLER, gpu::BINDING_SHEEN_ROUGHNESS_SAMPLER].contains(&binding);
         if clearcoat && shader.starts_with("gbuffer") {
             continue;
         }
@@ -580,11 +582,12 @@ fn specialization_ids_match_gpu_rs() {
     ];
     let dielectric = ("HAS_DIELECTRIC_PARAMS", gpu::SPEC_HAS_DIELECTRIC_PARAMS, Scalar::Bool);
     let clearcoat = ("HAS_CLEARCOAT", gpu::SPEC_HAS_CLEARCOAT, Scalar::Bool);
+    let sheen = ("HAS_SHEEN", gpu::SPEC_HAS_SHEEN, Scalar::Bool);
     let clear = ["CLEAR_RED", "CLEAR_GREEN", "CLEAR_BLUE", "CLEAR_ALPHA"].into_iter().zip(gpu::SPEC_CLEAR_COLOR).map(|(n, id)| (n, id, Scalar::Float));
     // What each shader must be specialized by: mesh.frag everything but the clear
     // colour; the G-buffer pass the model and the maps; the shading pass the model, the
     // clamp, the loop and the clear colour (it writes uncovered pixels itself).
-    let forward: Vec<_> = [shading, output_max, light_count, punctual, dielectric, clearcoat].into_iter().chain(maps).chain(gltf).collect();
+    let forward: Vec<_> = [shading, output_max, light_count, punctual, dielectric, clearcoat, sheen].into_iter().chain(maps).chain(gltf).collect();
     let gbuffer: Vec<_> = [shading, punctual].into_iter().chain(maps).chain(gltf).collect();
     let shade: Vec<_> = [shading, output_max, light_count, punctual].into_iter().chain(clear).collect();
     let mut expected = vec![("mesh.frag", forward), ("gbuffer.frag", gbuffer)];

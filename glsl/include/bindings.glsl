@@ -33,6 +33,8 @@
 #define TEX_CLEARCOAT 5
 #define TEX_CLEARCOAT_ROUGHNESS 6
 #define TEX_CLEARCOAT_NORMAL 7
+#define TEX_SHEEN_COLOR 8
+#define TEX_SHEEN_ROUGHNESS 9
 // KHR_materials_clearcoat's maps (intensity R, roughness G, normal) and their samplers.
 #define BINDING_CLEARCOAT 11
 #define BINDING_CLEARCOAT_ROUGHNESS 12
@@ -40,6 +42,11 @@
 #define BINDING_CLEARCOAT_SAMPLER 14
 #define BINDING_CLEARCOAT_ROUGHNESS_SAMPLER 15
 #define BINDING_CLEARCOAT_NORMAL_SAMPLER 16
+// KHR_materials_sheen's maps (colour RGB, roughness A) and their samplers.
+#define BINDING_SHEEN_COLOR 17
+#define BINDING_SHEEN_ROUGHNESS 18
+#define BINDING_SHEEN_COLOR_SAMPLER 19
+#define BINDING_SHEEN_ROUGHNESS_SAMPLER 20
 
 // Upper bound of lights in LightCb. The book uses 4; the scaling
 // benchmarks go to 64. The loop runs numLights times, not MAX_LIGHTS.
@@ -123,11 +130,12 @@ layout(std140, set = SET_FRAME, binding = BINDING_LIGHT_CB) uniform LightCb {
 // dot(uvTransform[2k+1].xyz, (uv, 1))), KHR_texture_transform's offset * rotation * scale
 // (identity rows without it), of TEXCOORD_1 where bit k of texCoord.x is set.
 layout(std140, set = SET_MATERIAL, binding = BINDING_MATERIAL_UB) uniform MaterialUb {
-    vec4 uvTransform[16];
+    vec4 uvTransform[20];
     uvec4 texCoord;
     vec4 specular;    // rgb: KHR_materials_specular colour; a: its weight (specularFactor)
     vec4 dielectric;  // x: KHR_materials_ior's ior; yzw unused
     vec4 clearcoat;   // KHR_materials_clearcoat: x factor, y roughness, z normal scale, w 1 with a coat normal map
+    vec4 sheen;       // KHR_materials_sheen: rgb colour factor, a roughness factor
 } materialUb;
 
 // Per-draw material constants (push constants).

@@ -65,6 +65,80 @@ vec3 shade_lit(Surface s, vec3 worldPos, vec3 emissive, float occlusion, Dielect
     return min(lig, vec3(OUTPUT_MAX));
 }
 
+// KHR_materials_sheen (the extension's README, "Theory"): the Charlie distribution of
+// Estevez & Kulla 2017, D = (2 + 1/alpha) sin(theta_h)^(1/alpha) / (2 pi), alpha =
+// roughness^2 ...
+float D_Charlie(float NoH, float alpha) {
+    float invAlpha = 1.0 / alpha;
+    float sin2h = max(1.0 - NoH * NoH, 0.0);
+    return (2.0 + invAlpha) * pow(sin2h, 0.5 * invAlpha) / (2.0 * float(BRDF_PI));
+}
+
+// ... their visibility through the curve fit of Lambda, V = 1 / ((1 + Lambda(N.V) +
+// Lambda(N.L)) 4 N.V N.L), the fit's coefficients interpolated by (1 - alpha)^2 ...
+float sheen_L(float x, float alpha) {
+    float t = (1.0 - alpha) * (1.0 - alpha);
+    float a = mix(21.5473, 25.3245, t);
+    float b = mix(3.82987, 3.32435, t);
+    float c = mix(0.19823, 0.16801, t);
+    float d = mix(-1.97760, -1.27393, t);
+    float e = mix(-4.32054, -4.85967, t);
+    return a / (1.0 + b * pow(x, c)) + d * x + e;
+}
+float sheen_lambda(float cosTheta, float alpha) {
+    return cosTheta < 0.5 ? exp(sheen_L(cosTheta, alpha)) : exp(2.0 * sheen_L(0.5, alpha) - sheen_L(1.0 - cosTheta, alpha));
+}
+float V_Charlie(float NoV, float NoL, float alpha) {
+    return 1.0 / ((1.0 + sheen_lambda(NoV, alpha) + sheen_lambda(NoL, alpha)) * (4.0 * NoV * NoL));
+}
+
+// ... and the README's fit of the sheen lobe's directional albedo, which scales the base
+// down by 1 - max(sheen colour) E(N.V) (the albedo-scaling layer).
+float sheen_albedo(float NoV, float alpha) {
+    float c = 1.0 - NoV;
+    return 0.65584461 * c * c * c + 1.0 / (4.16526551 + exp(-7.97291361 * sqrt(alpha) + 6.33516894));
+}
+
+// The smallest sheen roughness: alpha = 1e-3 keeps 1/alpha and the pow exponent finite
+// (a smoother sheen is a delta at grazing angles that no pixel resolves).
+const float MIN_SHEEN_ROUGHNESS = 0.0316;
+
+// KHR_materials_sheen over the lit base `base` (emission `emissive` kept out of the
+// scaling): base scaled by 1 - max(sheenColor) E(N.V), plus the sum over the lights of
+// sheenColor D V E N.L. No ambient term for the sheen.
+vec3 apply_sheen(vec3 base, vec3 emissive, vec3 N, vec3 V, vec3 worldPos, vec3 sheenColor, float roughness) {
+    float peak = max(sheenColor.r, max(sheenColor.g, sheenColor.b));
+    if (!(peak > 0.0)) {
+        return base;
+    }
+    float r = max(clamp(roughness, 0.0, 1.0), MIN_SHEEN_ROUGHNESS);
+    float alpha = r * r;
+    float NoV = max(clamp(dot(N, V), 0.0, 1.0), float(MIN_N_DOT_V));
+    vec3 sheen = vec3(0.0);
+    uint n = LIGHT_COUNT >= 0 ? uint(LIGHT_COUNT) : min(lightCb.numLights, uint(MAX_LIGHTS));
+    for (uint i = 0u; i < n; ++i) {
+        vec3 L = -lightCb.lights[i].direction.xyz;
+        vec3 color = lightCb.lights[i].color.rgb;
+        if (HAS_PUNCTUAL_LIGHTS && lightCb.lights[i].kind != LIGHT_DIRECTIONAL) {
+            punctual_light(lightCb.lights[i], worldPos, L, color);
+        }
+        float NoLraw = dot(N, L);
+        if (!(NoLraw > 0.0)) {
+            continue;
+        }
+        float NoL = max(NoLraw, float(MIN_N_DOT_V));
+        vec3 hv = L + V;
+        float h2 = dot(hv, hv);
+        vec3 H = h2 > float(BRDF_MIN_DIVISOR) ? hv * inversesqrt(h2) : N;
+        float NoH = clamp(dot(N, H), 0.0, 1.0);
+        sheen += sheenColor * (D_Charlie(NoH, alpha) * V_Charlie(NoV, NoL, alpha)) * color * NoLraw;
+    }
+    vec3 lig = (base - emissive) * (1.0 - peak * sheen_albedo(NoV, alpha)) + emissive + sheen;
+    bvec3 bad = isnan(lig);
+    lig = vec3(bad.x ? 0.0 : lig.x, bad.y ? 0.0 : lig.y, bad.z ? 0.0 : lig.z);
+    return clamp(lig, vec3(0.0), vec3(OUTPUT_MAX));
+}
+
 // KHR_materials_clearcoat over the base radiance `base`: the coat, a dielectric of IOR
 // 1.5 (f0 4%) with its own normal `Nc` and roughness, reflects
 // c * sum over the lights of specular_brdf(alpha_c) F(V.H) E N_c.L, and lets through

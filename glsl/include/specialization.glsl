@@ -59,5 +59,7 @@ layout(constant_id = 24) const bool HAS_TEXTURE_TRANSFORM = true;
 layout(constant_id = 25) const bool HAS_DIELECTRIC_PARAMS = false;
 // KHR_materials_clearcoat: a second GGX lobe over the base (forward pass only).
 layout(constant_id = 26) const bool HAS_CLEARCOAT = false;
+// KHR_materials_sheen: the Charlie sheen lobe over the albedo-scaled base (forward only).
+layout(constant_id = 27) const bool HAS_SHEEN = false;
 
 #endif

@@ -26,6 +26,10 @@ layout(set = SET_MATERIAL, binding = BINDING_CLEARCOAT_NORMAL) uniform texture2D
 layout(set = SET_MATERIAL, binding = BINDING_CLEARCOAT_SAMPLER) uniform sampler g_clearcoatSampler;
 layout(set = SET_MATERIAL, binding = BINDING_CLEARCOAT_ROUGHNESS_SAMPLER) uniform sampler g_clearcoatRoughnessSampler;
 layout(set = SET_MATERIAL, binding = BINDING_CLEARCOAT_NORMAL_SAMPLER) uniform sampler g_clearcoatNormalSampler;
+layout(set = SET_MATERIAL, binding = BINDING_SHEEN_COLOR) uniform texture2D g_sheenColorMap;
+layout(set = SET_MATERIAL, binding = BINDING_SHEEN_ROUGHNESS) uniform texture2D g_sheenRoughnessMap;
+layout(set = SET_MATERIAL, binding = BINDING_SHEEN_COLOR_SAMPLER) uniform sampler g_sheenColorSampler;
+layout(set = SET_MATERIAL, binding = BINDING_SHEEN_ROUGHNESS_SAMPLER) uniform sampler g_sheenRoughnessSampler;
 
 // centroid: under MSAA a pixel on a silhouette is shaded once, at its centre even when
 // only other samples are covered; centroid moves that point inside the triangle, so the
@@ -68,6 +72,9 @@ struct ShadingInputs {
     float clearcoat;
     float clearcoatRoughness;
     vec3 clearcoatN;
+    // KHR_materials_sheen (HAS_SHEEN): colour and perceptual roughness.
+    vec3 sheenColor;
+    float sheenRoughness;
 };
 
 // The UV texture `k` (TEX_*) is read at: its texCoord set, through its transform.
@@ -136,6 +143,12 @@ ShadingInputs shading_inputs() {
     si.clearcoat = 0.0;
     si.clearcoatRoughness = 0.0;
     si.clearcoatN = geomN;
+    si.sheenColor = vec3(0.0);
+    si.sheenRoughness = 0.0;
+    if (HAS_SHEEN) {
+        si.sheenColor = materialUb.sheen.rgb * texture(sampler2D(g_sheenColorMap, g_sheenColorSampler), tex_uv(TEX_SHEEN_COLOR)).rgb;
+        si.sheenRoughness = materialUb.sheen.a * texture(sampler2D(g_sheenRoughnessMap, g_sheenRoughnessSampler), tex_uv(TEX_SHEEN_ROUGHNESS)).a;
+    }
     if (HAS_CLEARCOAT) {
         si.clearcoat = materialUb.clearcoat.x * texture(sampler2D(g_clearcoatMap, g_clearcoatSampler), tex_uv(TEX_CLEARCOAT)).r;
         si.clearcoatRoughness = materialUb.clearcoat.y * texture(sampler2D(g_clearcoatRoughnessMap, g_clearcoatRoughnessSampler), tex_uv(TEX_CLEARCOAT_ROUGHNESS)).g;

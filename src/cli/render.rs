@@ -155,6 +155,9 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
         for m in scene.materials.iter().filter(|m| m.alpha_mode == scene::AlphaMode::Blend) {
             eprintln!("kagami: warning: material '{}': alphaMode BLEND is drawn opaque on --path compute (its G-buffer holds one surface per pixel); use --path forward", m.name);
         }
+        for m in scene.materials.iter().filter(|m| m.has_sheen()) {
+            eprintln!("kagami: warning: material '{}': KHR_materials_sheen is shaded on the forward path only; --path compute draws the base alone", m.name);
+        }
         for m in scene.materials.iter().filter(|m| m.has_clearcoat()) {
             eprintln!("kagami: warning: material '{}': KHR_materials_clearcoat is shaded on the forward path only; --path compute draws the base alone", m.name);
         }

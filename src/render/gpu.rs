@@ -29,10 +29,26 @@ pub const BINDING_CLEARCOAT_NORMAL: u32 = 13;
 pub const BINDING_CLEARCOAT_SAMPLER: u32 = 14;
 pub const BINDING_CLEARCOAT_ROUGHNESS_SAMPLER: u32 = 15;
 pub const BINDING_CLEARCOAT_NORMAL_SAMPLER: u32 = 16;
+/// KHR_materials_sheen's textures (colour RGB, roughness A) and samplers.
+pub const BINDING_SHEEN_COLOR: u32 = 17;
+pub const BINDING_SHEEN_ROUGHNESS: u32 = 18;
+pub const BINDING_SHEEN_COLOR_SAMPLER: u32 = 19;
+pub const BINDING_SHEEN_ROUGHNESS_SAMPLER: u32 = 20;
 /// Texture and sampler bindings in scene::MATERIAL_TEXTURES order (albedo, normal,
 /// metallic-smooth, occlusion, emissive, clearcoat, clearcoat roughness, clearcoat normal).
-pub const MATERIAL_TEXTURE_BINDINGS: [u32; 8] = [BINDING_ALBEDO, BINDING_NORMAL, BINDING_METALLIC_SMOOTH, BINDING_OCCLUSION, BINDING_EMISSIVE, BINDING_CLEARCOAT, BINDING_CLEARCOAT_ROUGHNESS, BINDING_CLEARCOAT_NORMAL];
-pub const MATERIAL_SAMPLER_BINDINGS: [u32; 8] = [
+pub const MATERIAL_TEXTURE_BINDINGS: [u32; 10] = [
+    BINDING_ALBEDO,
+    BINDING_NORMAL,
+    BINDING_METALLIC_SMOOTH,
+    BINDING_OCCLUSION,
+    BINDING_EMISSIVE,
+    BINDING_CLEARCOAT,
+    BINDING_CLEARCOAT_ROUGHNESS,
+    BINDING_CLEARCOAT_NORMAL,
+    BINDING_SHEEN_COLOR,
+    BINDING_SHEEN_ROUGHNESS,
+];
+pub const MATERIAL_SAMPLER_BINDINGS: [u32; 10] = [
     BINDING_SAMPLER,
     BINDING_NORMAL_SAMPLER,
     BINDING_METALLIC_SMOOTH_SAMPLER,
@@ -41,6 +57,8 @@ pub const MATERIAL_SAMPLER_BINDINGS: [u32; 8] = [
     BINDING_CLEARCOAT_SAMPLER,
     BINDING_CLEARCOAT_ROUGHNESS_SAMPLER,
     BINDING_CLEARCOAT_NORMAL_SAMPLER,
+    BINDING_SHEEN_COLOR_SAMPLER,
+    BINDING_SHEEN_ROUGHNESS_SAMPLER,
 ];
 pub const MAX_LIGHTS: usize = 64;
 
@@ -87,6 +105,8 @@ pub const SPEC_HAS_TEXTURE_TRANSFORM: u32 = 24;
 pub const SPEC_HAS_DIELECTRIC_PARAMS: u32 = 25;
 /// KHR_materials_clearcoat (forward pass).
 pub const SPEC_HAS_CLEARCOAT: u32 = 26;
+/// KHR_materials_sheen (forward pass).
+pub const SPEC_HAS_SHEEN: u32 = 27;
 pub const ALPHA_OPAQUE: u32 = 0;
 pub const ALPHA_MASK: u32 = 1;
 pub const ALPHA_BLEND: u32 = 2;
@@ -107,7 +127,7 @@ pub const BINDING_MATERIAL_UB: u32 = 10;
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
 pub struct MaterialUb {
-    pub uv_transform: [[f32; 4]; 16],
+    pub uv_transform: [[f32; 4]; 20],
     pub tex_coord: [u32; 4],
     /// rgb: KHR_materials_specular colour; a: its weight.
     pub specular: [f32; 4],
@@ -115,6 +135,8 @@ pub struct MaterialUb {
     pub dielectric: [f32; 4],
     /// KHR_materials_clearcoat: x factor, y roughness, z normal scale, w 1 with a coat normal map.
     pub clearcoat: [f32; 4],
+    /// KHR_materials_sheen: rgb colour factor, a roughness factor.
+    pub sheen: [f32; 4],
 }
 
 impl MaterialUb {
@@ -124,6 +146,8 @@ impl MaterialUb {
         ub.specular = [c[0], c[1], c[2], m.specular_weight];
         ub.dielectric = [m.ior, 0.0, 0.0, 0.0];
         ub.clearcoat = [m.clearcoat_factor, m.clearcoat_roughness_factor, m.clearcoat_normal_scale, if m.clearcoat_normal.is_some() { 1.0 } else { 0.0 }];
+        let s = m.sheen_color_factor;
+        ub.sheen = [s[0], s[1], s[2], m.sheen_roughness_factor];
         for k in 0..crate::scene::MATERIAL_TEXTURES {
             let rows = m.uv_transforms[k].unwrap_or([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]);
             ub.uv_transform[2 * k] = [rows[0][0], rows[0][1], rows[0][2], 0.0];
@@ -271,5 +295,5 @@ const _: () = assert!(std::mem::size_of::<ModelCb>() == 256);
 const _: () = assert!(std::mem::size_of::<GpuLight>() == 64);
 const _: () = assert!(std::mem::size_of::<LightCb>() == MAX_LIGHTS * 64 + 48);
 const _: () = assert!(std::mem::size_of::<MaterialPc>() == 64);
-const _: () = assert!(std::mem::size_of::<MaterialUb>() == 320);
+const _: () = assert!(std::mem::size_of::<MaterialUb>() == 400);
 const _: () = assert!(std::mem::size_of::<Vertex>() == 56);

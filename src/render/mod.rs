@@ -156,6 +156,10 @@ impl Renderer {
                 LayoutBinding { binding: gpu::BINDING_CLEARCOAT_SAMPLER, ty: raw::DescriptorType::SAMPLER, stages: fs },
                 LayoutBinding { binding: gpu::BINDING_CLEARCOAT_ROUGHNESS_SAMPLER, ty: raw::DescriptorType::SAMPLER, stages: fs },
                 LayoutBinding { binding: gpu::BINDING_CLEARCOAT_NORMAL_SAMPLER, ty: raw::DescriptorType::SAMPLER, stages: fs },
+                LayoutBinding { binding: gpu::BINDING_SHEEN_COLOR, ty: raw::DescriptorType::SAMPLED_IMAGE, stages: fs },
+                LayoutBinding { binding: gpu::BINDING_SHEEN_ROUGHNESS, ty: raw::DescriptorType::SAMPLED_IMAGE, stages: fs },
+                LayoutBinding { binding: gpu::BINDING_SHEEN_COLOR_SAMPLER, ty: raw::DescriptorType::SAMPLER, stages: fs },
+                LayoutBinding { binding: gpu::BINDING_SHEEN_ROUGHNESS_SAMPLER, ty: raw::DescriptorType::SAMPLER, stages: fs },
             ],
         )?;
         let pipeline_layout = PipelineLayout::new(

@@ -156,6 +156,9 @@ impl SceneResources {
             Arc::new(Texture::solid("default white clearcoat", TextureUsage::Data, [255, 255, 255, 255])),
             Arc::new(Texture::solid("default white clearcoat roughness", TextureUsage::Data, [255, 255, 255, 255])),
             Arc::new(Texture::solid("default flat clearcoat normal", TextureUsage::Data, [128, 128, 255, 255])),
+            // White: the sheen factors alone.
+            Arc::new(Texture::solid("default white sheen colour", TextureUsage::Color, [255, 255, 255, 255])),
+            Arc::new(Texture::solid("default white sheen roughness", TextureUsage::Data, [255, 255, 255, 255])),
         ];
         let mut index_of: HashMap<*const Texture, usize> = HashMap::new();
         let mut pending: Vec<PendingImage> = Vec::new();
@@ -170,6 +173,8 @@ impl SceneResources {
                 &material.clearcoat,
                 &material.clearcoat_roughness,
                 &material.clearcoat_normal,
+                &material.sheen_color,
+                &material.sheen_roughness,
             ];
             let mut ids = [0usize; crate::scene::MATERIAL_TEXTURES];
             for (k, slot) in slots.iter().enumerate() {

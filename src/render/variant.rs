@@ -131,6 +131,8 @@ pub struct MaterialState {
     pub dielectric: bool,
     /// KHR_materials_clearcoat (forward).
     pub clearcoat: bool,
+    /// KHR_materials_sheen (forward).
+    pub sheen: bool,
 }
 
 impl MaterialState {
@@ -156,6 +158,7 @@ impl MaterialState {
             mirrored: false,
             dielectric: m.has_dielectric_params(),
             clearcoat: m.has_clearcoat(),
+            sheen: m.has_sheen(),
         }
     }
 
@@ -185,7 +188,7 @@ impl MaterialVariant {
     /// The all-features variant: every map sampled (absent ones bound to the defaults),
     /// opaque, single-sided, lit, no vertex colours.
     pub const ALL: MaterialVariant =
-        MaterialVariant { albedo_map: true, normal_map: true, metallic_smooth_map: true, occlusion_map: true, emissive_map: true, state: MaterialState { double_sided: false, alpha_mode: gpu::ALPHA_OPAQUE, unlit: false, vertex_color: false, uv1: false, mirrored: false, dielectric: false, clearcoat: false }, texture_transform: true };
+        MaterialVariant { albedo_map: true, normal_map: true, metallic_smooth_map: true, occlusion_map: true, emissive_map: true, state: MaterialState { double_sided: false, alpha_mode: gpu::ALPHA_OPAQUE, unlit: false, vertex_color: false, uv1: false, mirrored: false, dielectric: false, clearcoat: false, sheen: false }, texture_transform: true };
 
     pub fn of(m: &crate::scene::Material, mesh: Option<&crate::scene::Mesh>) -> MaterialVariant {
         MaterialVariant {
@@ -257,6 +260,7 @@ impl PipelineKey {
             (gpu::SPEC_HAS_TEXTURE_TRANSFORM, m.texture_transform as u32),
             (gpu::SPEC_HAS_DIELECTRIC_PARAMS, m.state.dielectric as u32),
             (gpu::SPEC_HAS_CLEARCOAT, m.state.clearcoat as u32),
+            (gpu::SPEC_HAS_SHEEN, m.state.sheen as u32),
         ])
     }
 
@@ -270,7 +274,7 @@ impl PipelineKey {
         let msaa = if self.frame.samples > 1 { format!(" msaa {}", self.frame.samples) } else { String::new() };
         let fp16 = if self.frame.precision == Precision::F16 { " fp16" } else { "" };
         let st = m.state;
-        let mut gltf: String = [(st.double_sided, " double-sided"), (st.alpha_mode == gpu::ALPHA_MASK, " mask"), (st.alpha_mode == gpu::ALPHA_BLEND, " blend"), (st.unlit, " unlit"), (st.vertex_color, " vertex-colour"), (st.uv1, " texcoord1"), (st.mirrored, " mirrored"), (m.texture_transform && self.lights.is_some(), " uv-transform"), (st.dielectric, " ior/specular"), (st.clearcoat, " clearcoat")]
+        let mut gltf: String = [(st.double_sided, " double-sided"), (st.alpha_mode == gpu::ALPHA_MASK, " mask"), (st.alpha_mode == gpu::ALPHA_BLEND, " blend"), (st.unlit, " unlit"), (st.vertex_color, " vertex-colour"), (st.uv1, " texcoord1"), (st.mirrored, " mirrored"), (m.texture_transform && self.lights.is_some(), " uv-transform"), (st.dielectric, " ior/specular"), (st.clearcoat, " clearcoat"), (st.sheen, " sheen")]
             .iter()
             .filter(|(on, _)| *on)
             .map(|(_, n)| *n)

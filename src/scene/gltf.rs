@@ -31,7 +31,7 @@ pub use material::{Filter, MaterialExtras, SamplerDesc, Wrap};
 
 /// Extensions a file may list in `extensionsRequired`. Any other one there is an error:
 /// the file says it cannot be drawn right without it.
-pub const SUPPORTED_REQUIRED_EXTENSIONS: &[&str] = &["KHR_lights_punctual", "KHR_materials_emissive_strength", "KHR_materials_unlit", "KHR_texture_transform", "KHR_materials_ior", "KHR_materials_specular", "KHR_materials_clearcoat"];
+pub const SUPPORTED_REQUIRED_EXTENSIONS: &[&str] = &["KHR_lights_punctual", "KHR_materials_emissive_strength", "KHR_materials_unlit", "KHR_texture_transform", "KHR_materials_ior", "KHR_materials_specular", "KHR_materials_clearcoat", "KHR_materials_sheen"];
 
 /// An accessor without a buffer view reads as zeros; past this many elements it is
 /// refused, since nothing in the file bounds the allocation it asks for.

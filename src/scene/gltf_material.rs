@@ -252,6 +252,25 @@ impl ImageSet<'_> {
         let cc_normal_scale = cc.as_ref().and_then(|c| c.get("clearcoatNormalTexture")).and_then(|n| n.get("scale")).and_then(|s| s.as_f64()).unwrap_or(1.0) as f32;
         let factor = |key: &str, default: f64| cc.as_ref().and_then(|c| c.get(key)).and_then(|v| v.as_f64()).filter(|v| v.is_finite()).unwrap_or(default).clamp(0.0, 1.0) as f32;
         let (cc_factor, cc_rough) = (factor("clearcoatFactor", 0.0), factor("clearcoatRoughnessFactor", 0.0));
+        // KHR_materials_sheen (read from the JSON too).
+        let sh = m.extension_value("KHR_materials_sheen").cloned();
+        let sh_info = |key: &str| -> Option<(gltf::Texture, u32, Option<serde_json::Value>)> {
+            let info = sh.as_ref()?.get(key)?;
+            let index = info.get("index")?.as_u64()? as usize;
+            let tex = self.data.doc.textures().nth(index)?;
+            let coord = info.get("texCoord").and_then(|c| c.as_u64()).unwrap_or(0) as u32;
+            Some((tex, coord, info.get("extensions").and_then(|e| e.get(TEXTURE_TRANSFORM)).cloned()))
+        };
+        let (sh_color_tex, sh_rough_tex) = (sh_info("sheenColorTexture"), sh_info("sheenRoughnessTexture"));
+        let sh_color: [f32; 3] = sh
+            .as_ref()
+            .and_then(|s| s.get("sheenColorFactor"))
+            .and_then(|v| v.as_array())
+            .filter(|a| a.len() == 3)
+            .map(|a| [0, 1, 2].map(|k| a[k].as_f64().filter(|x| x.is_finite()).unwrap_or(0.0).clamp(0.0, 1.0) as f32))
+            .unwrap_or([0.0; 3]);
+        let sh_rough = sh.as_ref().and_then(|s| s.get("sheenRoughnessFactor")).and_then(|v| v.as_f64()).filter(|v| v.is_finite()).unwrap_or(0.0).clamp(0.0, 1.0) as f32;
+        let sheen_maps = [slot(self, sh_color_tex, "sheenColorTexture", 8, TextureUsage::Color), slot(self, sh_rough_tex, "sheenRoughnessTexture", 9, TextureUsage::Data)];
         let clearcoat_maps = [
             slot(self, cc_tex, "clearcoatTexture", 5, TextureUsage::Data),
             slot(self, cc_rough_tex, "clearcoatRoughnessTexture", 6, TextureUsage::Data),
@@ -299,6 +318,10 @@ impl ImageSet<'_> {
             clearcoat_factor: cc_factor,
             clearcoat_roughness_factor: cc_rough,
             clearcoat_normal_scale: cc_normal_scale,
+            sheen_color: sheen_maps[0].clone().map(|(_, t)| t),
+            sheen_roughness: sheen_maps[1].clone().map(|(_, t)| t),
+            sheen_color_factor: sh_color,
+            sheen_roughness_factor: sh_rough,
         };
         if let Some(s) = m.specular() {
             if s.specular_texture().is_some() || s.specular_color_texture().is_some() {

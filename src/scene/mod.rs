@@ -254,6 +254,12 @@ pub struct Material {
     pub clearcoat_factor: f32,
     pub clearcoat_roughness_factor: f32,
     pub clearcoat_normal_scale: f32,
+    /// KHR_materials_sheen: colour (sRGB RGB) and roughness (A) textures and factors; a
+    /// black colour factor is no sheen.
+    pub sheen_color: Option<Arc<Texture>>,
+    pub sheen_roughness: Option<Arc<Texture>>,
+    pub sheen_color_factor: [f32; 3],
+    pub sheen_roughness_factor: f32,
     /// The samplers of albedo, normal, metallic-smooth, occlusion, emissive and the three
     /// clearcoat textures, in MATERIAL_TEXTURES order (glTF gives each texture its own; the
     /// book has one, s0, for all).
@@ -278,6 +284,11 @@ pub struct Material {
 }
 
 impl Material {
+    /// Whether the material has a KHR_materials_sheen layer.
+    pub fn has_sheen(&self) -> bool {
+        self.sheen_color_factor.iter().any(|&c| c > 0.0)
+    }
+
     /// Whether the material has a KHR_materials_clearcoat layer.
     pub fn has_clearcoat(&self) -> bool {
         self.clearcoat_factor > 0.0
@@ -301,8 +312,9 @@ pub fn uv_transform_rows(offset: [f32; 2], rotation: f32, scale: [f32; 2]) -> [[
 }
 
 /// Texture slots of a material: albedo, normal, metallic-smooth, occlusion, emissive,
-/// clearcoat, clearcoat roughness, clearcoat normal (bindings.glsl TEX_*).
-pub const MATERIAL_TEXTURES: usize = 8;
+/// clearcoat, clearcoat roughness, clearcoat normal, sheen colour, sheen roughness
+/// (bindings.glsl TEX_*).
+pub const MATERIAL_TEXTURES: usize = 10;
 
 /// glTF's alphaMode.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
@@ -338,6 +350,10 @@ impl Default for Material {
             clearcoat_factor: 0.0,
             clearcoat_roughness_factor: 0.0,
             clearcoat_normal_scale: 1.0,
+            sheen_color: None,
+            sheen_roughness: None,
+            sheen_color_factor: [0.0; 3],
+            sheen_roughness_factor: 0.0,
             samplers: [TextureSampler::default(); MATERIAL_TEXTURES],
             double_sided: false,
             alpha_mode: AlphaMode::Opaque,
