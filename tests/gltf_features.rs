@@ -25,9 +25,13 @@ fn render_square(dir: &std::path::Path, gltf: &std::path::Path, size: u32, extra
     let png = dir.join("f.png");
     args.push(png.to_str().unwrap());
     // These scenes' expected pixels are closed forms of their lights alone: no
-    // environment (glTF files otherwise get the studio).
+    // environment (glTF files otherwise get the studio), and the single-scatter BRDF as
+    // the spec writes it (the multi-scatter compensation is tests/ibl.rs's).
     if !extra.contains(&"--env") {
         args.extend_from_slice(&["--env", "none"]);
+    }
+    if !extra.contains(&"--multiscatter") {
+        args.extend_from_slice(&["--multiscatter", "off"]);
     }
     args.extend_from_slice(extra);
     run_ok(&args);
@@ -319,7 +323,7 @@ fn ior_and_specular_scale_the_dielectric_f0() {
         let exr = dir.join(format!("{name}.exr"));
         run_ok(&[
             "render", path.to_str().unwrap(), "--shading", "standard", "--size", "8x8", "--camera", "eye=0,0,2,target=0,0,0,up=0,1,0", "--fov", "10", "--light", "dir=0,0,-1,color=2",
-            "--ambient", "0", "--exr", exr.to_str().unwrap(), "--out", dir.join("f.png").to_str().unwrap(),
+            "--ambient", "0", "--env", "none", "--multiscatter", "off", "--exr", exr.to_str().unwrap(), "--out", dir.join("f.png").to_str().unwrap(),
         ]);
         renders.push(read_exr(&exr));
     }
@@ -361,7 +365,7 @@ fn clearcoat_over_a_black_base_and_over_a_white_one() {
         let exr = dir.join(format!("{name}.exr"));
         run_ok(&[
             "render", path.to_str().unwrap(), "--shading", "standard", "--size", "3x3", "--camera", "eye=0,0,2,target=0,0,0,up=0,1,0", "--fov", "2", "--light", "dir=0,0,-1,color=2",
-            "--ambient", "0", "--exr", exr.to_str().unwrap(), "--out", dir.join("f.png").to_str().unwrap(),
+            "--ambient", "0", "--env", "none", "--multiscatter", "off", "--exr", exr.to_str().unwrap(), "--out", dir.join("f.png").to_str().unwrap(),
         ]);
         centre.push(read_exr(&exr).px(1, 1));
     }
@@ -422,7 +426,7 @@ fn sheen_adds_the_charlie_lobe_over_the_albedo_scaled_base() {
         let exr = dir.join(format!("{name}.exr"));
         run_ok(&[
             "render", path.to_str().unwrap(), "--shading", "standard", "--size", "3x3", "--camera", "eye=0,0,2,target=0,0,0,up=0,1,0", "--fov", "2", "--light",
-            "dir=-0.8660254,0,-0.5,color=2", "--ambient", "0", "--exr", exr.to_str().unwrap(), "--out", dir.join("f.png").to_str().unwrap(),
+            "dir=-0.8660254,0,-0.5,color=2", "--ambient", "0", "--env", "none", "--multiscatter", "off", "--exr", exr.to_str().unwrap(), "--out", dir.join("f.png").to_str().unwrap(),
         ]);
         centre.push(read_exr(&exr).px(1, 1));
     }
