@@ -577,3 +577,17 @@ fn punctual_multiscatter_compensation_restores_a_white_metals_energy() {
     eprintln!("punctual multi-scatter compensation: worst |E - 1| = {worst:.2e}");
     assert_eq!(ctx.validation_messages(), 0);
 }
+
+/// `kagami golden --env` renders every case under that environment: the spheres goldens
+/// were made under the default studio, so `--env studio` matches them and `--env none`
+/// (the constant ambient) must not.
+#[test]
+fn golden_env_applies_to_every_case() {
+    let dir = scratch("ibl-golden-env");
+    let manifest = repo_path("tests/golden/cases.json");
+    let m = manifest.to_str().unwrap();
+    let out = dir.to_str().unwrap();
+    run_ok(&["golden", "--manifest", m, "--filter", "spheres-lambert", "--env", "studio", "--out", out]);
+    let bad = run(&["golden", "--manifest", m, "--filter", "spheres-lambert", "--env", "none", "--out", out]);
+    assert_ne!(bad.status.code(), Some(0), "the goldens made under the studio matched a frame without it");
+}

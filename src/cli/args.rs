@@ -279,6 +279,11 @@ pub struct GoldenArgs {
     /// device but lavapipe, where the goldens are made.
     #[arg(long)]
     pub cross_device: bool,
+    /// Render every case under this environment (`--env` of `kagami render`: a file,
+    /// `studio`, `uniform=R,G,B` or `none`) unless the case's own arguments name one; with
+    /// --update the goldens are written under it.
+    #[arg(long, value_name = "PATH|studio|none")]
+    pub env: Option<String>,
     #[command(flatten)]
     pub device: DeviceArgs,
 }

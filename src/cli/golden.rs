@@ -148,8 +148,13 @@ pub use crate::testdata::book_assets;
 /// Marker in a case's arguments replaced by the book-assets folder.
 const BOOK_ASSETS_MARKER: &str = "{book-assets}";
 
-fn render_args(case: &Case, assets: &Path) -> Result<RenderArgs, Failure> {
-    let args = case.args.iter().map(|a| a.replace(BOOK_ASSETS_MARKER, &assets.to_string_lossy()));
+fn render_args(case: &Case, assets: &Path, env: Option<&str>) -> Result<RenderArgs, Failure> {
+    let mut args: Vec<String> = case.args.iter().map(|a| a.replace(BOOK_ASSETS_MARKER, &assets.to_string_lossy())).collect();
+    if let Some(e) = env {
+        if !args.iter().any(|a| a == "--env") {
+            args.extend(["--env".to_string(), e.to_string()]);
+        }
+    }
     let argv = ["kagami", "render"].into_iter().map(String::from).chain(args);
     match Cli::try_parse_from(argv) {
         Ok(Cli { command: Command::Render(a) }) => Ok(a),
@@ -195,7 +200,7 @@ pub fn run(args: &GoldenArgs) -> Result<(), Failure> {
                     continue;
                 }
             };
-            let ra = render_args(case, &assets_dir)?;
+            let ra = render_args(case, &assets_dir, args.env.as_deref())?;
             let Resolved { scene, settings } = resolve(&ra)?;
             let color = settings.color;
             let (frame, _) = render::render_offscreen(ctx, &scene, &settings)?;
