@@ -54,7 +54,7 @@ fn the_conformance_suite_renders_and_compares_with_itself() {
     run_ok(&["batch", s, "--goldens", g, "--out", o, "--update"]);
     let again = run_ok(&["batch", s, "--goldens", g, "--out", o]);
     let stdout = String::from_utf8_lossy(&again.stdout);
-    assert_eq!(stdout.lines().filter(|l| l.contains(": ok: max 0/255")).count(), 12, "{stdout}");
+    assert_eq!(stdout.lines().filter(|l| l.contains(": ok: max 0/255")).count(), 14, "{stdout}");
 }
 
 /// A tiny scene, its golden, then the same scene with another light: every preset must
