@@ -439,20 +439,43 @@ pub fn fresnel_mix_specular(ior: f64, specularColor: DVec3, specularWeight: f64,
     base * (DVec3::ONE - fr) + layer * fr
 }
 
+/// brdf.glsl's GgxGeometry: what every GGX model derives from unit n, l, v and the
+/// material, with the corrected models' clamps.
+pub struct GgxGeometry {
+    pub baseColor: DVec3,
+    pub metal: f64,
+    pub roughness: f64,
+    pub a: f64,
+    pub NoL: f64,
+    pub NoV: f64,
+    pub NoH: f64,
+    pub VoH: f64,
+    pub LoH: f64,
+    pub oneMinusNoHSquared: f64,
+}
+
+pub fn ggx_geometry(n: DVec3, l: DVec3, v: DVec3, albedo: DVec3, metallic: f64, smoothness: f64) -> GgxGeometry {
+    let roughness = (1.0 - brdf_saturate(smoothness)).max(MIN_PERCEPTUAL_ROUGHNESS);
+    let h = brdf_safe_normalize(l + v);
+    let NxH = n.cross(h);
+    GgxGeometry {
+        baseColor: saturate3(albedo),
+        metal: brdf_saturate(metallic),
+        roughness,
+        a: roughness * roughness,
+        NoL: brdf_saturate(n.dot(l)).max(MIN_N_DOT_V),
+        NoV: brdf_saturate(n.dot(v)).max(MIN_N_DOT_V),
+        NoH: brdf_saturate(n.dot(h)),
+        VoH: brdf_saturate(v.dot(h)),
+        LoH: brdf_saturate(l.dot(h)),
+        oneMinusNoHSquared: if h.dot(h) > 0.0 { NxH.dot(NxH) } else { 1.0 },
+    }
+}
+
 /// BRDF_Standard with the dielectric of fresnel_mix_specular.
 #[allow(clippy::too_many_arguments)]
 pub fn BRDF_Standard_dielectric(n: DVec3, l: DVec3, v: DVec3, albedo: DVec3, metallic: f64, smoothness: f64, ior: f64, specularColor: DVec3, specularWeight: f64) -> DVec3 {
-    let baseColor = saturate3(albedo);
-    let metal = brdf_saturate(metallic);
-    let roughness = (1.0 - brdf_saturate(smoothness)).max(MIN_PERCEPTUAL_ROUGHNESS);
-    let a = roughness * roughness;
-    let NoL = brdf_saturate(n.dot(l)).max(MIN_N_DOT_V);
-    let NoV = brdf_saturate(n.dot(v)).max(MIN_N_DOT_V);
-    let h = brdf_safe_normalize(l + v);
-    let NoH = brdf_saturate(n.dot(h));
-    let VoH = brdf_saturate(v.dot(h));
-    let NxH = n.cross(h);
-    let oneMinusNoHSquared = if h.dot(h) > 0.0 { NxH.dot(NxH) } else { 1.0 };
+    let GgxGeometry { baseColor, metal, a, NoL, NoV, NoH, VoH, oneMinusNoHSquared, .. } = ggx_geometry(n, l, v, albedo, metallic, smoothness);
     let specular = DVec3::splat(specular_brdf(NoH, oneMinusNoHSquared, NoV, NoL, a));
     let dielectric = fresnel_mix_specular(ior, specularColor, specularWeight, diffuse_brdf(baseColor), specular, VoH);
     let metalBrdf = conductor_fresnel(baseColor, specular, VoH);
@@ -475,18 +498,7 @@ pub fn BRDF_Standard_lobes(
     metallic: f64,
     smoothness: f64,
 ) -> (DVec3, DVec3) {
-    let baseColor = saturate3(albedo);
-    let metal = brdf_saturate(metallic);
-    let roughness = (1.0 - brdf_saturate(smoothness)).max(MIN_PERCEPTUAL_ROUGHNESS);
-    let a = roughness * roughness;
-
-    let NoL = brdf_saturate(n.dot(l)).max(MIN_N_DOT_V);
-    let NoV = brdf_saturate(n.dot(v)).max(MIN_N_DOT_V);
-    let h = brdf_safe_normalize(l + v);
-    let NoH = brdf_saturate(n.dot(h));
-    let VoH = brdf_saturate(v.dot(h));
-    let NxH = n.cross(h);
-    let oneMinusNoHSquared = if h.dot(h) > 0.0 { NxH.dot(NxH) } else { 1.0 };
+    let GgxGeometry { baseColor, metal, a, NoL, NoV, NoH, VoH, oneMinusNoHSquared, .. } = ggx_geometry(n, l, v, albedo, metallic, smoothness);
 
     let specular = DVec3::splat(specular_brdf(NoH, oneMinusNoHSquared, NoV, NoL, a));
     let fr = F_Schlick(f0_from_ior(DIELECTRIC_IOR), VoH);
@@ -505,18 +517,7 @@ pub fn BRDF_Standard(
     metallic: f64,
     smoothness: f64,
 ) -> DVec3 {
-    let baseColor = saturate3(albedo);
-    let metal = brdf_saturate(metallic);
-    let roughness = (1.0 - brdf_saturate(smoothness)).max(MIN_PERCEPTUAL_ROUGHNESS);
-    let a = roughness * roughness;
-
-    let NoL = brdf_saturate(n.dot(l)).max(MIN_N_DOT_V);
-    let NoV = brdf_saturate(n.dot(v)).max(MIN_N_DOT_V);
-    let h = brdf_safe_normalize(l + v);
-    let NoH = brdf_saturate(n.dot(h));
-    let VoH = brdf_saturate(v.dot(h));
-    let NxH = n.cross(h);
-    let oneMinusNoHSquared = if h.dot(h) > 0.0 { NxH.dot(NxH) } else { 1.0 };
+    let GgxGeometry { baseColor, metal, a, NoL, NoV, NoH, VoH, oneMinusNoHSquared, .. } = ggx_geometry(n, l, v, albedo, metallic, smoothness);
 
     let specular = DVec3::splat(specular_brdf(NoH, oneMinusNoHSquared, NoV, NoL, a));
     let dielectric = fresnel_mix(DIELECTRIC_IOR, diffuse_brdf(baseColor), specular, VoH);
@@ -582,20 +583,9 @@ pub fn BRDF_Frostbite_lobes(
     metallic: f64,
     smoothness: f64,
 ) -> (DVec3, DVec3) {
-    let baseColor = saturate3(albedo);
-    let metal = brdf_saturate(metallic);
-    let roughness = (1.0 - brdf_saturate(smoothness)).max(MIN_PERCEPTUAL_ROUGHNESS);
-    let a = roughness * roughness;
+    let GgxGeometry { baseColor, metal, roughness, a, NoL, NoV, NoH, LoH, oneMinusNoHSquared, .. } = ggx_geometry(n, l, v, albedo, metallic, smoothness);
     let f0 = brdf_lerp3(DVec3::splat(DIELECTRIC_F0), baseColor, metal);
     let diffuseColor = baseColor * (1.0 - metal);
-
-    let NoL = brdf_saturate(n.dot(l)).max(MIN_N_DOT_V);
-    let NoV = brdf_saturate(n.dot(v)).max(MIN_N_DOT_V);
-    let h = brdf_safe_normalize(l + v);
-    let NoH = brdf_saturate(n.dot(h));
-    let LoH = brdf_saturate(l.dot(h));
-    let NxH = n.cross(h);
-    let oneMinusNoHSquared = if h.dot(h) > 0.0 { NxH.dot(NxH) } else { 1.0 };
 
     let D = D_GGX(NoH, oneMinusNoHSquared, a);
     let Vis = V_SmithGGXCorrelated(NoV, NoL, a);

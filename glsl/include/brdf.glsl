@@ -405,24 +405,50 @@ real3 fresnel_mix_specular(real ior, real3 specularColor, real specularWeight, r
     return mix(base, layer, fr);
 }
 
+// What every GGX model here derives from unit n, l, v and the material, with the
+// corrected models' clamps: base colour, metallic and smoothness to [0, 1], the
+// roughness to >= MIN_PERCEPTUAL_ROUGHNESS (alpha = roughness^2), both cosines to
+// >= MIN_N_DOT_V; 1 - (N.H)^2 as |N x H|^2 (see D_GGX), and for h = 0 (l = -v, seen
+// from below) the values of an h perpendicular to n, as D3D's saturate(NaN) = 0 would
+// give for N.H.
+struct GgxGeometry {
+    real3 baseColor;
+    real metal;
+    real roughness;
+    real a;
+    real NoL;
+    real NoV;
+    real NoH;
+    real VoH;
+    real LoH;
+    real oneMinusNoHSquared;
+};
+
+GgxGeometry ggx_geometry(real3 n, real3 l, real3 v, real3 albedo, real metallic, real smoothness) {
+    GgxGeometry g;
+    g.baseColor = real3(brdf_saturate(albedo.r), brdf_saturate(albedo.g), brdf_saturate(albedo.b));
+    g.metal = brdf_saturate(metallic);
+    g.roughness = max(R(1.0) - brdf_saturate(smoothness), MIN_PERCEPTUAL_ROUGHNESS);
+    g.a = g.roughness * g.roughness;
+    g.NoL = max(brdf_saturate(dot(n, l)), MIN_N_DOT_V);
+    g.NoV = max(brdf_saturate(dot(n, v)), MIN_N_DOT_V);
+    real3 h = brdf_safe_normalize(l + v);
+    g.NoH = brdf_saturate(dot(n, h));
+    g.VoH = brdf_saturate(dot(v, h));
+    g.LoH = brdf_saturate(dot(l, h));
+    real3 NxH = cross(n, h);
+    g.oneMinusNoHSquared = (dot(h, h) > R(0.0)) ? dot(NxH, NxH) : R(1.0);
+    return g;
+}
+
 // standard with KHR_materials_ior / _specular: BRDF_Standard with its dielectric built by
 // fresnel_mix_specular.
 real3 BRDF_Standard_dielectric(real3 n, real3 l, real3 v, real3 albedo, real metallic, real smoothness, real ior, real3 specularColor, real specularWeight) {
-    real3 baseColor = real3(brdf_saturate(albedo.r), brdf_saturate(albedo.g), brdf_saturate(albedo.b));
-    real metal = brdf_saturate(metallic);
-    real roughness = max(R(1.0) - brdf_saturate(smoothness), MIN_PERCEPTUAL_ROUGHNESS);
-    real a = roughness * roughness;
-    real NoL = max(brdf_saturate(dot(n, l)), MIN_N_DOT_V);
-    real NoV = max(brdf_saturate(dot(n, v)), MIN_N_DOT_V);
-    real3 h = brdf_safe_normalize(l + v);
-    real NoH = brdf_saturate(dot(n, h));
-    real VoH = brdf_saturate(dot(v, h));
-    real3 NxH = cross(n, h);
-    real oneMinusNoHSquared = (dot(h, h) > R(0.0)) ? dot(NxH, NxH) : R(1.0);
-    real3 specular = real3(real(specular_brdf(NoH, oneMinusNoHSquared, NoV, NoL, a)));
-    real3 dielectric = fresnel_mix_specular(ior, specularColor, specularWeight, diffuse_brdf(baseColor), specular, VoH);
-    real3 metalBrdf = conductor_fresnel(baseColor, specular, VoH);
-    return mix(dielectric, metalBrdf, metal);
+    GgxGeometry g = ggx_geometry(n, l, v, albedo, metallic, smoothness);
+    real3 specular = real3(real(specular_brdf(g.NoH, g.oneMinusNoHSquared, g.NoV, g.NoL, g.a)));
+    real3 dielectric = fresnel_mix_specular(ior, specularColor, specularWeight, diffuse_brdf(g.baseColor), specular, g.VoH);
+    real3 metalBrdf = conductor_fresnel(g.baseColor, specular, g.VoH);
+    return mix(dielectric, metalBrdf, g.metal);
 }
 
 // shade_standard with the dielectric parameters.
@@ -441,25 +467,11 @@ real3 shade_standard_dielectric(Surface s, real3 L, real3 lightColor, real ior, 
 // kept >= MIN_PERCEPTUAL_ROUGHNESS and both cosines >= MIN_N_DOT_V (see there).
 // Linear in metallic: a metallic m shades as (1 - m) * metallic 0 + m * metallic 1.
 real3 BRDF_Standard(real3 n, real3 l, real3 v, real3 albedo, real metallic, real smoothness) {
-    real3 baseColor = real3(brdf_saturate(albedo.r), brdf_saturate(albedo.g), brdf_saturate(albedo.b));
-    real metal = brdf_saturate(metallic);
-    real roughness = max(R(1.0) - brdf_saturate(smoothness), MIN_PERCEPTUAL_ROUGHNESS);
-    real a = roughness * roughness;
-
-    real NoL = max(brdf_saturate(dot(n, l)), MIN_N_DOT_V);
-    real NoV = max(brdf_saturate(dot(n, v)), MIN_N_DOT_V);
-    real3 h = brdf_safe_normalize(l + v);
-    real NoH = brdf_saturate(dot(n, h));
-    real VoH = brdf_saturate(dot(v, h));
-    real3 NxH = cross(n, h);
-    // h = 0 (l = -v, seen from below): use the values of an h perpendicular to n,
-    // as D3D's saturate(NaN) = 0 would for N.H.
-    real oneMinusNoHSquared = (dot(h, h) > R(0.0)) ? dot(NxH, NxH) : R(1.0);
-
-    real3 specular = real3(real(specular_brdf(NoH, oneMinusNoHSquared, NoV, NoL, a)));
-    real3 dielectric = fresnel_mix(DIELECTRIC_IOR, diffuse_brdf(baseColor), specular, VoH);
-    real3 metalBrdf = conductor_fresnel(baseColor, specular, VoH);
-    return mix(dielectric, metalBrdf, metal);
+    GgxGeometry g = ggx_geometry(n, l, v, albedo, metallic, smoothness);
+    real3 specular = real3(real(specular_brdf(g.NoH, g.oneMinusNoHSquared, g.NoV, g.NoL, g.a)));
+    real3 dielectric = fresnel_mix(DIELECTRIC_IOR, diffuse_brdf(g.baseColor), specular, g.VoH);
+    real3 metalBrdf = conductor_fresnel(g.baseColor, specular, g.VoH);
+    return mix(dielectric, metalBrdf, g.metal);
 }
 
 // standard: BRDF_Standard * lightColor * N.L, with N, L, V normalized (zero on
@@ -483,22 +495,18 @@ real3 shade_standard(Surface s, real3 L, real3 lightColor) {
 // weighted by the Fresnel transmission (1 - F(N.L)) (1 - F(N.V)).
 // Albedo, metallic and smoothness are clamped to [0,1] (bad input).
 real3 BRDF_Frostbite(real3 n, real3 l, real3 v, real3 albedo, real metallic, real smoothness) {
-    real3 baseColor = real3(brdf_saturate(albedo.r), brdf_saturate(albedo.g), brdf_saturate(albedo.b));
-    real metal = brdf_saturate(metallic);
-    real roughness = max(R(1.0) - brdf_saturate(smoothness), MIN_PERCEPTUAL_ROUGHNESS);
-    real a = roughness * roughness;
+    GgxGeometry g = ggx_geometry(n, l, v, albedo, metallic, smoothness);
+    real3 baseColor = g.baseColor;
+    real metal = g.metal;
+    real roughness = g.roughness;
+    real a = g.a;
     real3 f0 = brdf_lerp3(real3(DIELECTRIC_F0), baseColor, metal);
     real3 diffuseColor = baseColor * (R(1.0) - metal);
-
-    real NoL = max(brdf_saturate(dot(n, l)), MIN_N_DOT_V);
-    real NoV = max(brdf_saturate(dot(n, v)), MIN_N_DOT_V);
-    real3 h = brdf_safe_normalize(l + v);
-    real NoH = brdf_saturate(dot(n, h));
-    real LoH = brdf_saturate(dot(l, h));
-    real3 NxH = cross(n, h);
-    // h = 0 (l = -v, seen from below): use the values of an h perpendicular to n,
-    // as D3D's saturate(NaN) = 0 would for N.H.
-    real oneMinusNoHSquared = (dot(h, h) > R(0.0)) ? dot(NxH, NxH) : R(1.0);
+    real NoL = g.NoL;
+    real NoV = g.NoV;
+    real NoH = g.NoH;
+    real LoH = g.LoH;
+    real oneMinusNoHSquared = g.oneMinusNoHSquared;
 
     real D = D_GGX(NoH, oneMinusNoHSquared, a);
     float Vis = V_SmithGGXCorrelated(float(NoV), float(NoL), float(a));
@@ -589,23 +597,16 @@ vec3 ibl_standard(vec3 albedo, float metallic, vec3 diffuseLight, vec3 specLight
 // the table's smallest is 0.4) is held there so the factor stays finite.
 const float IBL_MIN_E_SS = 1e-2;
 vec3 standard_ms_extra(Surface s, vec3 L, vec3 f0d, float f90d, float Ess) {
-    vec3 n = vec3(brdf_safe_normalize(s.N));
-    vec3 l = vec3(brdf_safe_normalize(real3(L)));
-    vec3 v = vec3(brdf_safe_normalize(s.V));
-    float NoL = float(brdf_saturate(real(dot(n, l))));
+    real3 n = brdf_safe_normalize(s.N);
+    real3 l = brdf_safe_normalize(real3(L));
+    real3 v = brdf_safe_normalize(s.V);
+    float NoL = float(brdf_saturate(dot(n, l)));
     if (!(NoL > 0.0)) return vec3(0.0);
-    vec3 base = clamp(vec3(s.albedo), vec3(0.0), vec3(1.0));
-    float metal = clamp(float(s.metallic), 0.0, 1.0);
-    float roughness = max(1.0 - clamp(float(s.smoothness), 0.0, 1.0), float(MIN_PERCEPTUAL_ROUGHNESS));
-    float a = roughness * roughness;
-    float cl = max(NoL, float(MIN_N_DOT_V));
-    float NoV = max(clamp(dot(n, v), 0.0, 1.0), float(MIN_N_DOT_V));
-    vec3 h = vec3(brdf_safe_normalize(real3(l + v)));
-    float NoH = clamp(dot(n, h), 0.0, 1.0);
-    float VoH = clamp(dot(v, h), 0.0, 1.0);
-    vec3 NxH = cross(n, h);
-    float oneMinusNoHSquared = dot(h, h) > 0.0 ? dot(NxH, NxH) : 1.0;
-    float spec = specular_brdf(real(NoH), real(oneMinusNoHSquared), real(NoV), real(cl), real(a));
+    GgxGeometry g = ggx_geometry(n, l, v, s.albedo, s.metallic, s.smoothness);
+    vec3 base = vec3(g.baseColor);
+    float metal = float(g.metal);
+    float VoH = float(g.VoH);
+    float spec = specular_brdf(g.NoH, g.oneMinusNoHSquared, g.NoV, g.NoL, g.a);
     float fc = float(pow5(real(1.0 - VoH)));
     vec3 frD = f0d + (vec3(f90d) - f0d) * fc;
     vec3 frM = base + (vec3(1.0) - base) * fc;

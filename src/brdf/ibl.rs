@@ -59,18 +59,9 @@ pub fn standard_ms_extra_lv(n: DVec3, l: DVec3, v: DVec3, albedo: DVec3, metalli
     if !(nol > 0.0) {
         return DVec3::ZERO;
     }
-    let base = albedo.clamp(DVec3::ZERO, DVec3::ONE);
-    let metal = metallic.clamp(0.0, 1.0);
-    let roughness = (1.0 - smoothness.clamp(0.0, 1.0)).max(MIN_PERCEPTUAL_ROUGHNESS);
-    let a = roughness * roughness;
-    let cl = nol.max(MIN_N_DOT_V);
-    let nov = n.dot(v).clamp(0.0, 1.0).max(MIN_N_DOT_V);
-    let h = brdf_safe_normalize(l + v);
-    let noh = n.dot(h).clamp(0.0, 1.0);
-    let voh = v.dot(h).clamp(0.0, 1.0);
-    let nxh = n.cross(h);
-    let one_minus = if h.dot(h) > 0.0 { nxh.dot(nxh) } else { 1.0 };
-    let spec = specular_brdf(noh, one_minus, nov, cl, a);
+    let g = ggx_geometry(n, l, v, albedo, metallic, smoothness);
+    let (base, metal, voh) = (g.baseColor, g.metal, g.VoH);
+    let spec = specular_brdf(g.NoH, g.oneMinusNoHSquared, g.NoV, g.NoL, g.a);
     let fc = pow5(1.0 - voh);
     let fr_d = f0d + (DVec3::splat(f90d) - f0d) * fc;
     let fr_m = base + (DVec3::ONE - base) * fc;
