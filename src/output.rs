@@ -15,14 +15,25 @@ pub enum Error {
 
 pub type Result<V, E = Error> = std::result::Result<V, E>;
 
+/// PBR Neutral: where highlight compression begins.
+pub const PBR_NEUTRAL_START_COMPRESSION: f32 = 0.8 - 0.04;
+/// PBR Neutral: how fast compressed highlights go to white.
+pub const PBR_NEUTRAL_DESATURATION: f32 = 0.15;
+/// PBR Neutral's toe: below this darkest channel the offset is x - TOE_SCALE x²,
+/// above it MAX_OFFSET (the two meet at x = 0.08).
+pub const PBR_NEUTRAL_TOE_END: f32 = 0.08;
+pub const PBR_NEUTRAL_TOE_SCALE: f32 = 6.25;
+pub const PBR_NEUTRAL_MAX_OFFSET: f32 = 0.04;
+
 /// Khronos PBR Neutral tone mapping (Khronos 3D Commerce working group, 2024): leaves
-/// colours below ~0.76 untouched apart from a small toe, compresses highlights.
+/// colours below ~0.76 untouched apart from a small toe, compresses highlights. The GPU's
+/// display pass (glsl/include/display.glsl) repeats it operation for operation.
 pub fn pbr_neutral(c: [f32; 3]) -> [f32; 3] {
-    const START_COMPRESSION: f32 = 0.8 - 0.04; // where highlight compression begins
-    const DESATURATION: f32 = 0.15; // how fast compressed highlights go to white
+    const START_COMPRESSION: f32 = PBR_NEUTRAL_START_COMPRESSION;
+    const DESATURATION: f32 = PBR_NEUTRAL_DESATURATION;
     let x = c[0].min(c[1]).min(c[2]);
     // The toe removes a small offset from dark colours (at most 0.04).
-    let offset = if x < 0.08 { x - 6.25 * x * x } else { 0.04 };
+    let offset = if x < PBR_NEUTRAL_TOE_END { x - PBR_NEUTRAL_TOE_SCALE * x * x } else { PBR_NEUTRAL_MAX_OFFSET };
     let mut col = [c[0] - offset, c[1] - offset, c[2] - offset];
     let peak = col[0].max(col[1]).max(col[2]);
     if peak < START_COMPRESSION {
@@ -83,6 +94,44 @@ pub fn display_rgb_f32(frame: &Readback, color: ColorMode) -> Vec<f32> {
         .collect()
 }
 
+/// The 8-bit value of one channel whose display input (after the tonemap, before the sRGB
+/// encode in linear colour; the value itself in book colour) is `t`.
+pub fn display_channel_u8(t: f32, color: ColorMode) -> u8 {
+    match color {
+        ColorMode::Book => to_u8(t),
+        ColorMode::Linear => to_u8(srgb_encode(t)),
+    }
+}
+
+/// The steps of `display_channel_u8` as a function of `t`: entry k (1..=255) is the least
+/// f32 whose 8-bit value is at least k (entry 0 is unused, -inf). The function is monotone
+/// (a correctly rounded multiply and add, then truncation; in linear colour after
+/// `powf`, which the test `display_steps_reproduce_every_f32_in_0_1` checks exhaustively),
+/// so the 8-bit value of any t is the number of steps at or below it: what the GPU's display
+/// pass computes, with no pow or rounding of its own.
+pub fn display_steps(color: ColorMode) -> [f32; 256] {
+    let mut steps = [f32::NEG_INFINITY; 256];
+    for (k, step) in steps.iter_mut().enumerate().skip(1) {
+        // Non-negative floats order as their bits; f(0) = 0 < k <= 255 = f(1).
+        let (mut lo, mut hi) = (0u32, 1.0f32.to_bits());
+        while hi - lo > 1 {
+            let mid = lo + (hi - lo) / 2;
+            if (display_channel_u8(f32::from_bits(mid), color) as usize) >= k {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        *step = f32::from_bits(hi);
+    }
+    steps
+}
+
+/// The number of `steps` (display_steps) at or below `t`: the GPU's quantization, on the CPU.
+pub fn quantize_by_steps(t: f32, steps: &[f32; 256]) -> u8 {
+    steps[1..].iter().filter(|s| t >= **s).count() as u8
+}
+
 /// The 8-bit image a person sees.
 pub fn display_rgba8(frame: &Readback, color: ColorMode) -> Vec<u8> {
     let mut out = Vec::with_capacity(frame.rgba.len());
@@ -113,5 +162,32 @@ pub fn write_exr(path: &Path, frame: &Readback) -> Result<()> {
 pub fn read_exr(path: &Path) -> Result<Readback> {
     let img = image::open(path).map_err(|e| Error::Read { path: path.display().to_string(), msg: e.to_string() })?;
     let img = img.to_rgba32f();
-    Ok(Readback { width: img.width(), height: img.height(), rgba: img.into_raw() })
+    Ok(Readback { width: img.width(), height: img.height(), rgba: img.into_raw(), display: None })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The step tables give display_channel_u8's value for every f32 in [0, 1] (walked in
+    /// order, so each value costs one comparison), and for the values outside it.
+    #[test]
+    fn display_steps_reproduce_every_f32_in_0_1() {
+        for color in [ColorMode::Book, ColorMode::Linear] {
+            let steps = display_steps(color);
+            assert!(steps[1..].windows(2).all(|w| w[0] <= w[1]), "{color:?}: steps ascend");
+            let mut n = 0usize;
+            for bits in 0..=1.0f32.to_bits() {
+                let t = f32::from_bits(bits);
+                while n < 255 && t >= steps[n + 1] {
+                    n += 1;
+                }
+                let want = display_channel_u8(t, color);
+                assert_eq!(n, want as usize, "{color:?}: t = {t:e} ({bits:#x})");
+            }
+            for t in [-0.0, -1e-30, -1.0, -f32::MAX, f32::NEG_INFINITY, 1.0 + f32::EPSILON, 2.0, 65504.0, f32::MAX, f32::INFINITY, f32::NAN] {
+                assert_eq!(quantize_by_steps(t, &steps), display_channel_u8(t, color), "{color:?}: t = {t:e}");
+            }
+        }
+    }
 }

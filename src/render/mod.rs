@@ -6,6 +6,7 @@ pub mod bench;
 pub mod compute;
 pub mod gpu;
 pub mod background;
+pub mod display;
 pub mod graph;
 pub mod ibl;
 pub mod present;
@@ -100,6 +101,9 @@ pub struct FrameSettings {
     pub ibl_params: ibl::IblParams,
     /// `--ibl reference`: samples per pixel in all (accumulated over frames).
     pub reference_samples: u32,
+    /// What the frame is read back as: None, the linear colour image copied as it is
+    /// (converted on the CPU); Some, what the GPU's display pass writes (render/display.rs).
+    pub outputs: Option<display::Outputs>,
 }
 
 impl FrameSettings {
@@ -121,6 +125,7 @@ impl FrameSettings {
             background: Background::Transparent,
             ibl_params: ibl::IblParams::default(),
             reference_samples: DEFAULT_REFERENCE_SAMPLES,
+            outputs: None,
         }
     }
 }
@@ -656,6 +661,8 @@ pub struct Offscreen {
     pub(crate) key: VariantKey,
     pub(crate) env: ibl::GpuEnvironment,
     pub(crate) background: Option<background::BackgroundPass>,
+    /// The display pass, when `settings.outputs` asks for one (it replaces the readback).
+    pub(crate) display: Option<display::DisplayPass>,
     settings: FrameSettings,
     /// Set-up timings and what was built, for `--stats`.
     pub stats: FrameStats,
@@ -689,6 +696,10 @@ impl Offscreen {
         stats.ibl = Some(env.stats.clone());
         let (target, mut compute) = offscreen_target(device, &renderer, settings)?;
         let background = background::BackgroundPass::new(device, renderer.env_layout(), &target.color, settings.target, settings.background)?;
+        let display = match settings.outputs {
+            Some(o) => Some(display::DisplayPass::new(device, &target.color, settings.target, settings.color, o, 1)?),
+            None => None,
+        };
         let timestamps = if device.info.timestamps { Some(TimestampPool::new(device, slots)?) } else { None };
         let t2 = Instant::now();
         if let Some(pass) = &mut compute {
@@ -698,7 +709,7 @@ impl Offscreen {
         stats.pipelines_ms = ms(t0, t1) + ms(t2, Instant::now());
         stats.upload_ms = ms(t1, t2);
         stats.gpu_memory = device.memory_in_use();
-        Ok(Offscreen { renderer, submitter, res, frame, target, compute, timestamps, key, env, background, settings: *settings, stats })
+        Ok(Offscreen { renderer, submitter, res, frame, target, compute, timestamps, key, env, background, display, settings: *settings, stats })
     }
 
     /// Draws `scene` (the one given to `new`, possibly with other lights or camera) and
@@ -763,13 +774,17 @@ impl Offscreen {
             env: &self.env,
             background: self.background.as_ref(),
         };
-        let (target, timestamps) = (&self.target, &self.timestamps);
+        let (target, timestamps, display) = (&self.target, &self.timestamps, self.display.as_ref());
         self.submitter.run(|rec| {
             if let Some(q) = timestamps {
                 rec.reset_queries(q);
                 rec.write_timestamp(q, raw::PipelineStageFlags2::TOP_OF_PIPE, 0);
             }
-            record_frame(rec, inp, TargetImages::of(target), |_| {}, |g| readback_pass(g, target)).map_err(|e| vk::Error::Other(e.to_string()))?;
+            record_frame(rec, inp, TargetImages::of(target), |_| {}, |g| match display {
+                Some(d) => d.pass(g, &target.color, 0),
+                None => readback_pass(g, target),
+            })
+            .map_err(|e| vk::Error::Other(e.to_string()))?;
             if let Some(q) = timestamps {
                 rec.write_timestamp(q, raw::PipelineStageFlags2::ALL_COMMANDS, 1);
             }
@@ -783,7 +798,10 @@ impl Offscreen {
             }
             None => None,
         };
-        let image = self.target.read()?;
+        let image = match &self.display {
+            Some(d) => Readback { width: self.target.width(), height: self.target.height(), rgba: d.read_linear(0)?.unwrap_or_default(), display: d.read_rgba8(0)? },
+            None => self.target.read()?,
+        };
         Ok((image, gpu, ms(t0, t1), ms(t1, Instant::now())))
     }
 

@@ -56,7 +56,11 @@ pub struct OffscreenTarget {
 pub struct Readback {
     pub width: u32,
     pub height: u32,
+    /// Linear RGBA, f32 (empty when the frame was drawn for its RGBA8 alone).
     pub rgba: Vec<f32>,
+    /// The RGBA8 image the PNG holds, when the GPU's display pass made it
+    /// (render/display.rs); None: convert `rgba` with `output::display_rgba8`.
+    pub display: Option<Vec<u8>>,
 }
 
 impl OffscreenTarget {
@@ -122,7 +126,7 @@ impl OffscreenTarget {
             ColorFormat::Rgba32f => bytes.chunks_exact(4).map(|c| f32::from_ne_bytes([c[0], c[1], c[2], c[3]])).collect(),
             ColorFormat::Rgba16f => f16_to_f32(bytes),
         };
-        Ok(Readback { width: self.width(), height: self.height(), rgba })
+        Ok(Readback { width: self.width(), height: self.height(), rgba, display: None })
     }
 }
 

@@ -1,0 +1,151 @@
+#ifndef KAGAMI_DISPLAY_GLSL
+#define KAGAMI_DISPLAY_GLSL
+// The display pass (src/render/display.rs): the frame's linear colour turned into exactly
+// what the PNG and EXR writers store, so that only that is read back.
+//
+// Exactness against the CPU conversion (src/output.rs, display_rgba8):
+// * Every add, subtract and multiply is `precise` (no contraction into FMA, no
+//   reassociation) and in the order the CPU writes it; Vulkan requires these to be
+//   correctly rounded in fp32, so they give the CPU's bits.
+// * Division, which Vulkan lets be 2.5 ULP off, is done in integers (div_exact): correctly
+//   rounded to nearest even, as the CPU's is.
+// * min/max follow Rust's f32::min/max (NaN loses) rather than GLSL's (undefined on NaN).
+// * The tonemap's constants come from Rust through push constants, so they are the CPU's
+//   f32 values bit for bit (glslang folds constant expressions in double).
+// * pow and the rounding to 8 bits are not done here at all: the 8-bit value of a channel
+//   is a monotone step function of its display input (the clamped value, or the tonemapped
+//   value before sRGB encoding), so it is the number of the function's 255 steps at or below
+//   the input. The steps are computed on the CPU from output.rs's own functions
+//   (display::display_steps, its test checks every f32 in [0, 1]); comparing floats is exact
+//   on every device.
+// * Denormals, which a device may flush: the tonemap never divides by or into one, and a
+//   flushed operand (below 2^-126) cannot move a result that lands near one of the steps
+//   (the lowest is above 1e-4) by an ulp.
+
+#include "tonemap.glsl"
+
+layout(local_size_x = 8, local_size_y = 8) in;
+
+layout(set = 0, binding = 0, DISPLAY_FORMAT) uniform readonly image2D frameImage;
+// RGBA8 per pixel, R in the low byte (the PNG's byte order on a little-endian host).
+layout(set = 0, binding = 1, std430) writeonly buffer DisplayOut { uint rgba8[]; };
+// The linear value, f32 (EXR).
+layout(set = 0, binding = 2, std430) writeonly buffer LinearOut { vec4 linearRgba[]; };
+// Two tables of 256 steps: [mode * 256 + k] is the least input whose 8-bit value is >= k
+// (k = 1..255; entry 0 unused).
+layout(set = 0, binding = 3, std430) readonly buffer Steps { float steps[]; };
+
+// Flags of DisplayPc.flags (display.rs's FLAG_*).
+#define DISPLAY_WRITE_RGBA8 1u
+#define DISPLAY_WRITE_LINEAR 2u
+#define DISPLAY_ALPHA_COVERAGE 4u
+
+layout(push_constant) uniform DisplayPc {
+    uint width;
+    uint height;
+    uint colorMode;
+    uint flags;
+    // output.rs's PBR Neutral constants, as f32.
+    float startCompression;
+    float desaturation;
+    float toeEnd;
+    float toeScale;
+    float maxOffset;
+} pc;
+
+// Rust's f32::min / f32::max: a NaN operand loses.
+float min_rs(float a, float b) { return isnan(a) ? b : (isnan(b) ? a : (b < a ? b : a)); }
+float max_rs(float a, float b) { return isnan(a) ? b : (isnan(b) ? a : (b > a ? b : a)); }
+
+// a / b correctly rounded to nearest even, for a and b positive normal, infinite or NaN (the
+// tonemap's divisions: numerators 0.0576, 1 or the new peak >= 0.76, denominators >= 0.24).
+// A quotient below the normal range is returned as 0: there the CPU's denormal quotient only
+// ever scales a term that is then multiplied by 1 - g == 0, or is subtracted from 1.
+float div_exact(float a, float b) {
+    if (isnan(a) || isnan(b) || (isinf(a) && isinf(b))) {
+        return uintBitsToFloat(0x7fc00000u);
+    }
+    if (isinf(a)) return a;
+    if (isinf(b)) return 0.0;
+    uint ba = floatBitsToUint(a), bb = floatBitsToUint(b);
+    int e = int(ba >> 23) - int(bb >> 23);
+    uint ma = (ba & 0x7fffffu) | 0x800000u;
+    uint mb = (bb & 0x7fffffu) | 0x800000u;
+    if (ma < mb) {
+        ma <<= 1;
+        e -= 1;
+    }
+    // ma / mb in [1, 2): 24 quotient bits by long division, then guard and sticky bits.
+    uint q = 0u, r = ma;
+    for (int i = 0; i < 24; i++) {
+        q <<= 1;
+        if (r >= mb) {
+            r -= mb;
+            q |= 1u;
+        }
+        r <<= 1;
+    }
+    bool guard = r >= mb;
+    bool sticky = (guard ? r - mb : r) != 0u;
+    if (guard && (sticky || (q & 1u) != 0u)) {
+        q += 1u;
+        if (q == 0x1000000u) {
+            q = 0x800000u;
+            e += 1;
+        }
+    }
+    int biased = e + 127;
+    if (biased <= 0) return 0.0;
+    if (biased >= 255) return uintBitsToFloat(0x7f800000u);
+    return uintBitsToFloat((uint(biased) << 23) | (q & 0x7fffffu));
+}
+
+// output.rs's pbr_neutral, operation for operation.
+vec3 pbr_neutral_exact(vec3 c) {
+    precise float x = min_rs(min_rs(c.r, c.g), c.b);
+    precise float offset = x < pc.toeEnd ? x - pc.toeScale * x * x : pc.maxOffset;
+    precise vec3 col = c - vec3(offset);
+    precise float peak = max_rs(max_rs(col.r, col.g), col.b);
+    if (peak < pc.startCompression) {
+        return col;
+    }
+    precise float d = 1.0 - pc.startCompression;
+    precise float newPeak = 1.0 - div_exact(d * d, peak + d - pc.startCompression);
+    precise float scale = div_exact(newPeak, peak);
+    col = col * scale;
+    precise float g = 1.0 - div_exact(1.0, pc.desaturation * (peak - newPeak) + 1.0);
+    precise vec3 outc = col * (1.0 - g) + vec3(newPeak * g);
+    return outc;
+}
+
+// The 8-bit value of display input `v` in table `mode`: the number of steps at or below v
+// (binary search; a NaN passes none and gives 0, as the CPU's NaN-to-0 rule does).
+uint quantize(float v, uint mode) {
+    uint base = mode * 256u;
+    uint n = 0u;
+    for (uint s = 128u; s > 0u; s >>= 1) {
+        if (v >= steps[base + n + s]) {
+            n += s;
+        }
+    }
+    return n;
+}
+
+void main() {
+    uvec2 p = gl_GlobalInvocationID.xy;
+    if (p.x >= pc.width || p.y >= pc.height) {
+        return;
+    }
+    vec4 c = imageLoad(frameImage, ivec2(p));
+    uint i = p.y * pc.width + p.x;
+    if ((pc.flags & DISPLAY_WRITE_LINEAR) != 0u) {
+        linearRgba[i] = c;
+    }
+    if ((pc.flags & DISPLAY_WRITE_RGBA8) != 0u) {
+        vec3 t = pc.colorMode == COLOR_MODE_LINEAR ? pbr_neutral_exact(c.rgb) : c.rgb;
+        uint a = ((pc.flags & DISPLAY_ALPHA_COVERAGE) != 0u && !(c.a > 0.0)) ? 0u : 255u;
+        rgba8[i] = quantize(t.r, pc.colorMode) | (quantize(t.g, pc.colorMode) << 8) | (quantize(t.b, pc.colorMode) << 16) | (a << 24);
+    }
+}
+
+#endif

@@ -1,0 +1,193 @@
+//! The display pass (glsl/include/display.glsl): a compute shader turns the frame's linear
+//! colour into exactly what is written, the PNG's RGBA8 (bit for bit what
+//! `output::display_rgba8` computes on the CPU) and the EXR's f32, straight into
+//! host-visible buffers, so a frame is read back already converted. It keeps `SLOTS`
+//! sets of output buffers so that a frame can be drawn into one while another is read.
+
+use super::graph::{Frame, ImageUse};
+use super::{gpu, ColorMode, Error, Result};
+use crate::vk::{Access, Buffer, ColorFormat, ComputePipeline, DescriptorPool, DescriptorSetLayout, Device, Image, LayoutBinding, MemoryAccess, PipelineLayout, ShaderModule, SpecConstants};
+use ash::vk as raw;
+use gpu_allocator::MemoryLocation;
+use std::sync::Arc;
+
+/// display.glsl's set 0.
+pub const BINDING_FRAME: u32 = 0;
+pub const BINDING_RGBA8: u32 = 1;
+pub const BINDING_LINEAR: u32 = 2;
+pub const BINDING_STEPS: u32 = 3;
+
+/// display.glsl's DISPLAY_* flags.
+const FLAG_WRITE_RGBA8: u32 = 1;
+const FLAG_WRITE_LINEAR: u32 = 2;
+const FLAG_ALPHA_COVERAGE: u32 = 4;
+
+/// display.glsl's push constants.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct DisplayPc {
+    pub width: u32,
+    pub height: u32,
+    pub color_mode: u32,
+    pub flags: u32,
+    pub start_compression: f32,
+    pub desaturation: f32,
+    pub toe_end: f32,
+    pub toe_scale: f32,
+    pub max_offset: f32,
+}
+
+/// The alpha the RGBA8 image carries.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Alpha {
+    /// 255 everywhere (`output::display_rgba8`, the `render` PNG).
+    Opaque,
+    /// 255 where the frame's alpha is above 0, else 0 (batch's PNGs and goldens).
+    Coverage,
+}
+
+/// What the pass writes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Outputs {
+    /// The PNG's RGBA8, with this alpha.
+    pub rgba8: Option<Alpha>,
+    /// The linear f32 RGBA (EXR, metrics).
+    pub linear: bool,
+}
+
+/// One frame's output buffers and the set that points at them.
+struct Slot {
+    set: raw::DescriptorSet,
+    rgba8: Buffer,
+    linear: Buffer,
+}
+
+pub struct DisplayPass {
+    _set_layout: DescriptorSetLayout,
+    layout: PipelineLayout,
+    pipeline: ComputePipeline,
+    _pool: DescriptorPool,
+    _steps: Buffer,
+    slots: Vec<Slot>,
+    pc: DisplayPc,
+    outputs: Outputs,
+}
+
+/// Bytes a pixel costs in host memory for `outputs`.
+pub fn host_bytes_per_pixel(outputs: Outputs) -> u64 {
+    outputs.rgba8.map_or(0, |_| 4) + if outputs.linear { 16 } else { 0 }
+}
+
+impl DisplayPass {
+    /// The pass over `frame` (a single-sample colour image of `format` with storage usage),
+    /// with `slots` sets of output buffers.
+    pub fn new(device: &Arc<Device>, frame: &Image, format: ColorFormat, color: ColorMode, outputs: Outputs, slots: usize) -> Result<DisplayPass> {
+        if !frame.desc.usage.contains(raw::ImageUsageFlags::STORAGE) || frame.desc.samples != 1 {
+            return Err(Error::Unsupported("the display pass needs a single-sample colour image with storage usage".into()));
+        }
+        let name = match format {
+            ColorFormat::Rgba16f => "display_rgba16f.comp",
+            ColorFormat::Rgba32f => "display_rgba32f.comp",
+        };
+        let spv = crate::shaders::get(name).ok_or_else(|| Error::MissingShader(name.into()))?;
+        let module = ShaderModule::new(device, name, spv)?;
+        let cs = raw::ShaderStageFlags::COMPUTE;
+        let sb = raw::DescriptorType::STORAGE_BUFFER;
+        let set_layout = DescriptorSetLayout::new(
+            device,
+            &[
+                LayoutBinding { binding: BINDING_FRAME, ty: raw::DescriptorType::STORAGE_IMAGE, stages: cs },
+                LayoutBinding { binding: BINDING_RGBA8, ty: sb, stages: cs },
+                LayoutBinding { binding: BINDING_LINEAR, ty: sb, stages: cs },
+                LayoutBinding { binding: BINDING_STEPS, ty: sb, stages: cs },
+            ],
+        )?;
+        let layout = PipelineLayout::new(device, &[&set_layout], std::mem::size_of::<DisplayPc>() as u32, cs)?;
+        let pipeline = ComputePipeline::new(device, &module, &SpecConstants::default(), &layout)?;
+        // Table `color_mode_id(c)` at [id * 256].
+        let mut steps = Vec::with_capacity(512);
+        for c in [ColorMode::Book, ColorMode::Linear] {
+            debug_assert_eq!(steps.len(), super::present::color_mode_id(c) as usize * 256);
+            steps.extend(crate::output::display_steps(c));
+        }
+        let steps = Buffer::with_data(device, "display steps", raw::BufferUsageFlags::STORAGE_BUFFER, bytemuck::cast_slice(&steps))?;
+        let slots = slots.max(1);
+        let pool = DescriptorPool::new(device, slots as u32, 3 * slots as u32)?;
+        let pixels = frame.desc.width as u64 * frame.desc.height as u64;
+        let mut made = Vec::with_capacity(slots);
+        for _ in 0..slots {
+            let set = pool.allocate(&set_layout)?;
+            // An output not asked for gets a 16-byte stand-in the shader never writes.
+            let rgba8 = Buffer::new(device, "display rgba8", outputs.rgba8.map_or(16, |_| pixels * 4), raw::BufferUsageFlags::STORAGE_BUFFER, MemoryLocation::GpuToCpu)?;
+            let linear = Buffer::new(device, "display linear", if outputs.linear { pixels * 16 } else { 16 }, raw::BufferUsageFlags::STORAGE_BUFFER, MemoryLocation::GpuToCpu)?;
+            pool.write_storage_image(set, BINDING_FRAME, frame);
+            pool.write_buffer(set, BINDING_RGBA8, sb, &rgba8, rgba8.size);
+            pool.write_buffer(set, BINDING_LINEAR, sb, &linear, linear.size);
+            pool.write_buffer(set, BINDING_STEPS, sb, &steps, steps.size);
+            made.push(Slot { set, rgba8, linear });
+        }
+        let flags = outputs.rgba8.map_or(0, |a| FLAG_WRITE_RGBA8 | if a == Alpha::Coverage { FLAG_ALPHA_COVERAGE } else { 0 }) | if outputs.linear { FLAG_WRITE_LINEAR } else { 0 };
+        let pc = DisplayPc {
+            width: frame.desc.width,
+            height: frame.desc.height,
+            color_mode: super::present::color_mode_id(color),
+            flags,
+            start_compression: crate::output::PBR_NEUTRAL_START_COMPRESSION,
+            desaturation: crate::output::PBR_NEUTRAL_DESATURATION,
+            toe_end: crate::output::PBR_NEUTRAL_TOE_END,
+            toe_scale: crate::output::PBR_NEUTRAL_TOE_SCALE,
+            max_offset: crate::output::PBR_NEUTRAL_MAX_OFFSET,
+        };
+        Ok(DisplayPass { _set_layout: set_layout, layout, pipeline, _pool: pool, _steps: steps, slots: made, pc, outputs })
+    }
+
+    fn pixels(&self) -> usize {
+        self.pc.width as usize * self.pc.height as usize
+    }
+
+    pub fn outputs(&self) -> Outputs {
+        self.outputs
+    }
+
+    pub fn slots(&self) -> usize {
+        self.slots.len()
+    }
+
+    /// Appends the pass that converts `frame` (the image given to `new`) into slot `slot`'s
+    /// buffers, made visible to the host.
+    pub fn pass<'a>(&'a self, graph: &mut Frame<'a>, frame: &'a Image, slot: usize) {
+        let s = &self.slots[slot % self.slots.len()];
+        graph.pass("display", vec![ImageUse::keep(frame, Access::ComputeStorageRead)], move |rec| {
+            rec.bind_compute_pipeline(&self.pipeline);
+            rec.bind_descriptor_set(raw::PipelineBindPoint::COMPUTE, &self.layout, 0, s.set, &[]);
+            rec.push_constants(&self.layout, raw::ShaderStageFlags::COMPUTE, bytemuck::bytes_of(&self.pc));
+            rec.dispatch(self.pc.width.div_ceil(gpu::SHADE_GROUP_SIZE), self.pc.height.div_ceil(gpu::SHADE_GROUP_SIZE), 1);
+            rec.memory(MemoryAccess::COMPUTE_WRITE, MemoryAccess::HOST_READ);
+            Ok(())
+        });
+    }
+
+    /// Slot `slot`'s RGBA8 image (after the submission that wrote it completed).
+    pub fn read_rgba8(&self, slot: usize) -> Result<Option<Vec<u8>>> {
+        if self.outputs.rgba8.is_none() {
+            return Ok(None);
+        }
+        let n = self.pixels() * 4;
+        let bytes = self.slots[slot % self.slots.len()].rgba8.mapped()?;
+        Ok(Some(bytes.get(..n).ok_or_else(|| Error::Unsupported("display buffer smaller than the frame".into()))?.to_vec()))
+    }
+
+    /// Slot `slot`'s linear RGBA (after the submission that wrote it completed).
+    pub fn read_linear(&self, slot: usize) -> Result<Option<Vec<f32>>> {
+        if !self.outputs.linear {
+            return Ok(None);
+        }
+        let n = self.pixels() * 16;
+        let bytes = self.slots[slot % self.slots.len()].linear.mapped()?;
+        let bytes = bytes.get(..n).ok_or_else(|| Error::Unsupported("linear buffer smaller than the frame".into()))?;
+        Ok(Some(match bytemuck::try_cast_slice::<u8, f32>(bytes) {
+            Ok(v) => v.to_vec(),
+            Err(_) => bytes.chunks_exact(4).map(|c| f32::from_ne_bytes([c[0], c[1], c[2], c[3]])).collect(),
+        }))
+    }
+}

@@ -1,0 +1,189 @@
+//! The GPU's display pass (render/display.rs) against the CPU conversion it replaces
+//! (`output::display_rgba8`, and batch's coverage alpha): bit for bit, for both colour
+//! modes, both target formats and both alpha rules, on frames holding every f16 value,
+//! values outside [0, 1], extremes, the tonemap's branch points and inputs on either side
+//! of every 8-bit rounding step. Under validation.
+
+use kagami::render::display::{Alpha, DisplayPass, Outputs};
+use kagami::render::graph::{Frame, ImageUse};
+use kagami::render::{ColorMode, Context};
+use kagami::vk::{Access, Buffer, ColorFormat, DeviceChoice, Image, ImageDesc, Readback, Submitter};
+use half::f16;
+
+const WIDTH: u32 = 512;
+
+use kagami::rng::XorShift64Star as Rng;
+
+/// Every finite or infinite f16 (no NaN), in bit order.
+fn all_f16() -> Vec<f32> {
+    (0..=u16::MAX).map(|b| f16::from_bits(b)).filter(|h| !h.is_nan()).map(f16::to_f32).collect()
+}
+
+/// A grey input whose tonemapped value is the least f32 at or above `t` (bisection over
+/// the monotone grey curve of pbr_neutral).
+fn grey_for_tonemapped(t: f32) -> f32 {
+    let f = |c: f32| kagami::output::pbr_neutral([c; 3])[0];
+    let (mut lo, mut hi) = (0.0f32, 1.0e4f32);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if f(mid) >= t {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    hi
+}
+
+fn neighbours(v: f32, n: i32) -> impl Iterator<Item = f32> {
+    (-n..=n).map(move |d| f32::from_bits((v.to_bits() as i64 + d as i64).max(0) as u32)).filter(|x| x.is_finite())
+}
+
+/// The test frame's pixels (RGBA), before rounding to the target format.
+fn pixels(format: ColorFormat) -> Vec<[f32; 4]> {
+    let alphas = [0.0, 1.0, 0.5, 0.25, -0.0, 1.0e-3];
+    let mut px = Vec::new();
+    let h = all_f16();
+    let n = h.len();
+    for (i, &v) in h.iter().enumerate() {
+        px.push([v, v, v, alphas[i % alphas.len()]]);
+        // Channels that differ: the tonemap's min and max pick different ones.
+        px.push([v, h[(i * 40503) % n], h[(i * 9973 + 12345) % n], alphas[(i / 7) % alphas.len()]]);
+    }
+    // Either side of every 8-bit step: book colour on the value itself, linear colour on
+    // the tonemapped value.
+    for color in [ColorMode::Book, ColorMode::Linear] {
+        let steps = kagami::output::display_steps(color);
+        for &s in &steps[1..] {
+            let c = if color == ColorMode::Book { s } else { grey_for_tonemapped(s) };
+            for v in neighbours(c, 3) {
+                px.push([v, v, v, 1.0]);
+                px.push([v, 0.2, 3.0, 1.0]);
+            }
+        }
+    }
+    // The tonemap's branch points: the toe's end and the start of compression.
+    for c in [0.08f32, 0.76, 0.8, 0.04] {
+        for v in neighbours(c, 4) {
+            px.push([v, v, v, 1.0]);
+            px.push([v, v + 0.5, v * 2.0, 1.0]);
+        }
+    }
+    // Extremes (finite; NaN-free).
+    let big = match format {
+        ColorFormat::Rgba16f => 65504.0,
+        ColorFormat::Rgba32f => f32::MAX,
+    };
+    for e in [big, -big, 1.0e-30, -1.0e-30, 0.0, -0.0, 1.0e30, -1.0e30, 1.0e37, 1.0e38] {
+        px.push([e, e, e, 1.0]);
+        px.push([e, 0.5, -e, 0.5]);
+        px.push([0.9, e, 0.1, 0.0]);
+    }
+    // Random values: uniform in [-1, 4] and over the whole exponent range.
+    let mut rng = Rng::new(0x9e37_79b9_7f4a_7c15);
+    for _ in 0..20000 {
+        let u = |r: &mut Rng| (r.next_u64() >> 40) as f32 / (1u64 << 24) as f32 * 5.0 - 1.0;
+        px.push([u(&mut rng), u(&mut rng), u(&mut rng), u(&mut rng)]);
+        let w = |r: &mut Rng| {
+            let x = f32::from_bits((r.next_u64() >> 32) as u32);
+            if x.is_finite() {
+                x
+            } else {
+                1.0
+            }
+        };
+        px.push([w(&mut rng), w(&mut rng), w(&mut rng), 1.0]);
+    }
+    // Round to the target's precision (what the GPU frame holds).
+    if format == ColorFormat::Rgba16f {
+        for p in &mut px {
+            *p = p.map(|v| f16::from_f32(v).to_f32());
+        }
+    }
+    px
+}
+
+fn bytes_of(format: ColorFormat, px: &[[f32; 4]]) -> Vec<u8> {
+    match format {
+        ColorFormat::Rgba32f => px.iter().flat_map(|p| p.iter().flat_map(|v| v.to_ne_bytes())).collect(),
+        ColorFormat::Rgba16f => px.iter().flat_map(|p| p.iter().flat_map(|v| f16::from_f32(*v).to_ne_bytes())).collect(),
+    }
+}
+
+/// The GPU's RGBA8 and linear output for `px` through the display pass.
+fn gpu_display(ctx: &Context, format: ColorFormat, color: ColorMode, alpha: Alpha, px: &[[f32; 4]]) -> (Vec<u8>, Vec<f32>) {
+    let height = (px.len() as u32).div_ceil(WIDTH);
+    let mut padded = px.to_vec();
+    padded.resize((WIDTH * height) as usize, [0.0; 4]);
+    let mut desc = ImageDesc::storage_target(WIDTH, height, format.vk());
+    desc.usage |= ash::vk::ImageUsageFlags::TRANSFER_DST;
+    let image = Image::new(&ctx.device, "display test frame", desc).unwrap();
+    let staging = Buffer::with_data(&ctx.device, "display test staging", ash::vk::BufferUsageFlags::TRANSFER_SRC, &bytes_of(format, &padded)).unwrap();
+    let pass = DisplayPass::new(&ctx.device, &image, format, color, Outputs { rgba8: Some(alpha), linear: true }, 1).unwrap();
+    let mut submitter = Submitter::new(&ctx.device).unwrap();
+    submitter
+        .run(|rec| {
+            let mut g = Frame::new();
+            g.pass("upload", vec![ImageUse::overwrite(&image, Access::TransferDst)], |rec| {
+                rec.copy_buffer_to_image_levels(&staging, &image, &[0]);
+                Ok(())
+            });
+            pass.pass(&mut g, &image, 0);
+            g.record(rec).map_err(|e| kagami::vk::Error::Other(e.to_string()))
+        })
+        .unwrap();
+    let n = px.len();
+    let rgba8 = pass.read_rgba8(0).unwrap().unwrap();
+    let linear = pass.read_linear(0).unwrap().unwrap();
+    (rgba8[..n * 4].to_vec(), linear[..n * 4].to_vec())
+}
+
+/// The CPU's conversion: display_rgba8, with batch's coverage alpha when asked.
+fn cpu_display(color: ColorMode, alpha: Alpha, px: &[[f32; 4]]) -> Vec<u8> {
+    let frame = Readback { width: px.len() as u32, height: 1, rgba: px.iter().flatten().copied().collect(), display: None };
+    let mut out = kagami::output::display_rgba8(&frame, color);
+    if alpha == Alpha::Coverage {
+        for (o, p) in out.chunks_exact_mut(4).zip(px) {
+            o[3] = if p[3] > 0.0 { 255 } else { 0 };
+        }
+    }
+    out
+}
+
+#[test]
+fn gpu_display_pass_equals_the_cpu_conversion_bit_for_bit() {
+    let ctx = Context::new(true, DeviceChoice::Auto).expect("a Vulkan device");
+    for format in [ColorFormat::Rgba16f, ColorFormat::Rgba32f] {
+        let px = pixels(format);
+        for color in [ColorMode::Book, ColorMode::Linear] {
+            for alpha in [Alpha::Opaque, Alpha::Coverage] {
+                let (gpu, linear) = gpu_display(&ctx, format, color, alpha, &px);
+                let cpu = cpu_display(color, alpha, &px);
+                let bad: Vec<String> = (0..px.len())
+                    .filter(|&i| gpu[4 * i..4 * i + 4] != cpu[4 * i..4 * i + 4])
+                    .take(8)
+                    .map(|i| format!("{:?} ({:x?}): GPU {:?}, CPU {:?}", px[i], px[i].map(f32::to_bits), &gpu[4 * i..4 * i + 4], &cpu[4 * i..4 * i + 4]))
+                    .collect();
+                assert!(bad.is_empty(), "{format:?} {color:?} {alpha:?}: {} pixels, first differences:\n{}", px.len(), bad.join("\n"));
+                // The linear output is the frame's value, exactly (f16 widens exactly).
+                let want: Vec<f32> = px.iter().flatten().copied().collect();
+                assert!(linear.iter().zip(&want).all(|(a, b)| a.to_bits() == b.to_bits() || (*a == 0.0 && *b == 0.0)), "{format:?}: linear output differs");
+                eprintln!("{format:?} {color:?} {alpha:?}: {} pixels equal", px.len());
+            }
+        }
+    }
+    assert_eq!(ctx.validation_messages(), 0, "validation messages were reported");
+}
+
+/// The check can fail: a frame whose values differ from the one converted on the CPU by one
+/// ulp at a step gives different bytes (the comparison sees single-step differences).
+#[test]
+fn an_ulp_below_a_step_changes_the_byte() {
+    let steps = kagami::output::display_steps(ColorMode::Linear);
+    for k in [1usize, 100, 255] {
+        let s = steps[k];
+        let below = f32::from_bits(s.to_bits() - 1);
+        assert_eq!(kagami::output::display_channel_u8(s, ColorMode::Linear) as usize, k);
+        assert_eq!(kagami::output::display_channel_u8(below, ColorMode::Linear) as usize, k - 1);
+    }
+}
