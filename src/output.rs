@@ -142,10 +142,43 @@ pub fn display_rgba8(frame: &Readback, color: ColorMode) -> Vec<u8> {
     out
 }
 
+/// Writes the frame's PNG: the GPU's RGBA8 when the display pass made it, else the CPU's
+/// conversion of the linear frame.
 pub fn write_png(path: &Path, frame: &Readback, color: ColorMode) -> Result<()> {
-    let rgba = display_rgba8(frame, color);
-    image::save_buffer(path, &rgba, frame.width, frame.height, image::ColorType::Rgba8)
-        .map_err(|e| Error::Write { path: path.display().to_string(), msg: e.to_string() })
+    match &frame.display {
+        Some(rgba) => write_png_rgba8(path, frame.width, frame.height, rgba),
+        None => write_png_rgba8(path, frame.width, frame.height, &display_rgba8(frame, color)),
+    }
+}
+
+/// How PNGs are deflated: `png`'s fast (fdeflate) compressor with the Paeth filter on
+/// every row. Measured on a 1280x720 default-scene frame on the 2-core development machine
+/// (tests/display.rs `png_compression_levels`, ignored): fast + adaptive (image's default)
+/// 12.7 ms, 400.6 kB; fast + Paeth 3.3 ms, 407.2 kB (+1.7 %); balanced + adaptive 69.5 ms,
+/// 318.8 kB; uncompressed 2.9 ms, 3.69 MB.
+pub const PNG_COMPRESSION: (image::codecs::png::CompressionType, image::codecs::png::FilterType) =
+    (image::codecs::png::CompressionType::Fast, image::codecs::png::FilterType::Paeth);
+
+/// Writes `rgba` (width x height RGBA8) as a PNG with `PNG_COMPRESSION`.
+pub fn write_png_rgba8(path: &Path, width: u32, height: u32, rgba: &[u8]) -> Result<()> {
+    let err = |msg: String| Error::Write { path: path.display().to_string(), msg };
+    let file = std::fs::File::create(path).map_err(|e| err(e.to_string()))?;
+    let w = std::io::BufWriter::new(file);
+    encode_png(w, width, height, rgba, PNG_COMPRESSION).map_err(err)
+}
+
+/// Encodes `rgba` as a PNG into `w` with the given compression and filter.
+pub fn encode_png<W: std::io::Write>(
+    w: W,
+    width: u32,
+    height: u32,
+    rgba: &[u8],
+    (compression, filter): (image::codecs::png::CompressionType, image::codecs::png::FilterType),
+) -> std::result::Result<(), String> {
+    use image::ImageEncoder;
+    image::codecs::png::PngEncoder::new_with_quality(w, compression, filter)
+        .write_image(rgba, width, height, image::ExtendedColorType::Rgba8)
+        .map_err(|e| e.to_string())
 }
 
 /// Writes the frame's linear RGBA (alpha: 1 where covered, 0 where background) as a

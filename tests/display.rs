@@ -187,3 +187,41 @@ fn an_ulp_below_a_step_changes_the_byte() {
         assert_eq!(kagami::output::display_channel_u8(below, ColorMode::Linear) as usize, k - 1);
     }
 }
+
+/// Size against speed of the PNG encoder's settings on a rendered frame (prints a table;
+/// run with `cargo test --release --test display png_compression_levels -- --ignored --nocapture`).
+#[test]
+#[ignore]
+fn png_compression_levels() {
+    use image::codecs::png::{CompressionType as C, FilterType as F};
+    let dir = std::env::temp_dir().join("kagami-png-levels");
+    std::fs::create_dir_all(&dir).unwrap();
+    let png = dir.join("frame.png");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_kagami")).args(["render", "--size", "1280x720", "--out"]).arg(&png).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let img = image::open(&png).unwrap().to_rgba8();
+    let (w, h) = img.dimensions();
+    let settings = [
+        ("fast, adaptive (image's default)", C::Fast, F::Adaptive),
+        ("fast, up", C::Fast, F::Up),
+        ("fast, sub", C::Fast, F::Sub),
+        ("fast, paeth", C::Fast, F::Paeth),
+        ("fast, none", C::Fast, F::NoFilter),
+        ("level 1, up", C::Level(1), F::Up),
+        ("balanced, adaptive", C::Default, F::Adaptive),
+        ("uncompressed", C::Uncompressed, F::NoFilter),
+    ];
+    println!("{w}x{h} frame, RGBA8 {} bytes", w * h * 4);
+    for (name, c, f) in settings {
+        let mut best = f64::MAX;
+        let mut size = 0;
+        for _ in 0..5 {
+            let mut buf = Vec::new();
+            let t = std::time::Instant::now();
+            kagami::output::encode_png(&mut buf, w, h, img.as_raw(), (c, f)).unwrap();
+            best = best.min(t.elapsed().as_secs_f64() * 1e3);
+            size = buf.len();
+        }
+        println!("{name:36} {:9} bytes  {best:7.2} ms", size);
+    }
+}

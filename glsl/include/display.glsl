@@ -12,10 +12,10 @@
 // * min/max follow Rust's f32::min/max (NaN loses) rather than GLSL's (undefined on NaN).
 // * The tonemap's constants come from Rust through push constants, so they are the CPU's
 //   f32 values bit for bit (glslang folds constant expressions in double).
-// * pow and the rounding to 8 bits are not done here at all: the 8-bit value of a channel
-//   is a monotone step function of its display input (the clamped value, or the tonemapped
-//   value before sRGB encoding), so it is the number of the function's 255 steps at or below
-//   the input. The steps are computed on the CPU from output.rs's own functions
+// * pow and the rounding to 8 bits only guess: the 8-bit value of a channel is a monotone
+//   step function of its display input (the clamped value, or the tonemapped value before
+//   sRGB encoding), so it is the number of the function's 255 steps at or below the input,
+//   which quantize() finds from the guess. The steps are computed on the CPU from output.rs's own functions
 //   (display::display_steps, its test checks every f32 in [0, 1]); comparing floats is exact
 //   on every device.
 // * Denormals, which a device may flush: the tonemap never divides by or into one, and a
@@ -118,15 +118,20 @@ vec3 pbr_neutral_exact(vec3 c) {
     return outc;
 }
 
-// The 8-bit value of display input `v` in table `mode`: the number of steps at or below v
-// (binary search; a NaN passes none and gives 0, as the CPU's NaN-to-0 rule does).
+// The 8-bit value of display input `v` in table `mode`: the number of steps at or below v.
+// A first guess comes from the formula (exact in book colour; in linear colour the GPU's pow
+// may put it a step off), then the two loops move it to the exact count: they stop only
+// where steps[n] <= v < steps[n + 1], whatever the guess, so the guess decides the speed
+// alone (two table reads instead of a binary search's eight). A NaN passes no step: 0.
 uint quantize(float v, uint mode) {
     uint base = mode * 256u;
-    uint n = 0u;
-    for (uint s = 128u; s > 0u; s >>= 1) {
-        if (v >= steps[base + n + s]) {
-            n += s;
-        }
+    float e = mode == COLOR_MODE_LINEAR ? srgb_encode(v) : v;
+    uint n = uint(saturate_nan0(e) * 255.0 + 0.5);
+    while (n > 0u && !(v >= steps[base + n])) {
+        n--;
+    }
+    while (n < 255u && v >= steps[base + n + 1u]) {
+        n++;
     }
     return n;
 }

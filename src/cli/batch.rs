@@ -254,12 +254,16 @@ struct Files {
 }
 
 fn save(path: &Path, w: u32, h: u32, rgba: &[u8]) -> Result<(), Failure> {
-    image::save_buffer(path, rgba, w, h, image::ColorType::Rgba8).map_err(|e| Failure::other(format!("{}: {e}", path.display())))
+    crate::output::write_png_rgba8(path, w, h, rgba).map_err(|e| Failure::other(e.to_string()))
 }
 
 /// The frame as the PNG shows it, alpha = coverage (0 where the background shows), so a
 /// golden written by `--update` carries the fidelity metric's domain.
 fn display_with_coverage(frame: &crate::vk::Readback, color: render::ColorMode) -> Vec<u8> {
+    // The GPU's display pass made it already (with render::display::Alpha::Coverage).
+    if let Some(rgba) = &frame.display {
+        return rgba.clone();
+    }
     let mut rgba = crate::output::display_rgba8(frame, color);
     for (px, src) in rgba.chunks_exact_mut(4).zip(frame.rgba.chunks_exact(4)) {
         px[3] = if src[3] > 0.0 { 255 } else { 0 };
@@ -380,7 +384,7 @@ pub fn run(args: &BatchArgs) -> Result<(), Failure> {
                 // A model the loader refuses, or settings the device lacks, fail this
                 // scenario (an error in the reports, exit 2 at the end); the suite goes on.
                 let resolved = resolve(ra).and_then(|r| check_device(ctx, &r.settings).map(|_| r));
-                let Resolved { scene, settings } = match resolved {
+                let Resolved { scene, mut settings } = match resolved {
                     Ok(r) => r,
                     Err(f) if f.code == super::EXIT_BAD_INPUT => {
                         let mut o = Outcome::new(s, *tolerance);
@@ -392,6 +396,8 @@ pub fn run(args: &BatchArgs) -> Result<(), Failure> {
                     }
                     Err(f) => return Err(f),
                 };
+                // The PNG's RGBA8 (coverage alpha) and the EXR's f32 come from the GPU.
+                settings.outputs = Some(render::display::Outputs { rgba8: Some(render::display::Alpha::Coverage), linear: true });
                 let (frame, stats) = render::render_offscreen(ctx, &scene, &settings)?;
                 super::render::print_warnings(&stats.upload.warnings);
                 let job = Judge::Frame { scenario: s, tolerance: *tolerance, frame, color: settings.color, render_s: t0.elapsed().as_secs_f64() };

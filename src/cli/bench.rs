@@ -29,6 +29,14 @@ pub struct BenchArgs {
     /// Print one JSON object instead of the table.
     #[arg(long)]
     pub json: bool,
+    /// Frames in flight: with 2 or more the GPU draws the next frame while the host reads
+    /// and encodes the last one; 1 runs each frame to the end before the next.
+    #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u32).range(1..=8))]
+    pub ring: u32,
+    /// What each frame reads back: png (the display pass's RGBA8, PNG-encoded in memory:
+    /// a frame dump less the disk), rgba8 (not encoded), linear (f32, as `report` does).
+    #[arg(long, default_value = "png", value_parser = ["png", "rgba8", "linear"])]
+    pub readback: String,
     /// Time the environment's precompute instead of frames: N runs (after one warm-up
     /// run) of the cube, mip chain, prefilter and SH passes with the cache off, GPU time
     /// from timestamps and wall time, median/min/max. Needs an environment (--env).
@@ -122,12 +130,22 @@ struct Report {
     /// its barriers; null on the forward path.
     gpu_gbuffer_ms: Option<Summary>,
     gpu_shade_ms: Option<Summary>,
-    /// Timestamps around the copy of the frame into host memory.
+    /// Timestamps around the display pass, which writes the output into host memory.
     gpu_copy_ms: Option<Summary>,
-    /// Wall time of a whole frame, readback to host memory and conversion to f32 included.
+    /// Frames in flight (--ring).
+    ring: usize,
+    /// What was read back: png, rgba8 or linear (--readback).
+    readback: String,
+    /// Wall time per frame in the steady state (from one frame's output in host memory,
+    /// encoded, to the next's); with --ring 1, the whole frame.
     frame_ms: Summary,
-    /// The host's share of the readback: converting the frame to f32 (part of frame_ms).
+    /// The host waiting for the frame's fence.
+    wait_ms: Summary,
+    /// The host copying the output out of mapped memory (no per-pixel conversion).
     convert_ms: Summary,
+    /// PNG encoding in memory (--readback png), and the PNG's size.
+    encode_ms: Option<Summary>,
+    png_bytes: Option<usize>,
     startup_ms: StartupMs,
     /// 1, 5 and 15 minute load averages when the command ran (CPU drivers share the CPU).
     load_average: Option<[f64; 3]>,
@@ -177,7 +195,12 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
         scene.lights = bench::hemisphere_lights(n as usize);
     }
     let scene_ms = ms(t_start, Instant::now());
-    let cfg = BenchConfig { warmup: args.warmup, frames: args.frames };
+    let output = match args.readback.as_str() {
+        "rgba8" => bench::BenchOutput::Rgba8,
+        "linear" => bench::BenchOutput::Linear,
+        _ => bench::BenchOutput::Png,
+    };
+    let cfg = BenchConfig { warmup: args.warmup, frames: args.frames, ring: args.ring as usize, output };
     with_context(&args.render.device, |ctx| {
         super::render::check_device(ctx, &settings)?;
         let result = bench::run(ctx, &scene, &settings, cfg)?;
@@ -212,8 +235,13 @@ fn report(ctx: &crate::render::Context, name: &str, scene: &Scene, settings: &Fr
         gpu_gbuffer_ms: Summary::of(&r.gpu_gbuffer_ms),
         gpu_shade_ms: Summary::of(&r.gpu_shade_ms),
         gpu_copy_ms: Summary::of(&r.gpu_copy_ms),
+        ring: args.ring as usize,
+        readback: args.readback.clone(),
         frame_ms,
+        wait_ms: Summary::of(&r.wait_ms).unwrap_or_default(),
         convert_ms: Summary::of(&r.convert_ms).unwrap_or_default(),
+        encode_ms: Summary::of(&r.encode_ms),
+        png_bytes: r.png_bytes,
         startup_ms: startup,
         load_average: load_average(),
     })
@@ -230,7 +258,7 @@ fn print_table(r: &Report) {
     println!("device:   {} ({})", r.device, r.device_kind);
     println!("scene:    {}, {}x{}, {} shading ({}), {} triangles, {} lights", r.scene, r.size.width, r.size.height, r.shading, r.precision, r.triangles, r.lights);
     println!("path:     {}", r.path);
-    println!("frames:   {} measured after {} warm-up", r.frames, r.warmup);
+    println!("frames:   {} measured after {} warm-up, {} in flight, read back as {}", r.frames, r.warmup, r.ring, r.readback);
     let s = &r.startup_ms;
     println!(
         "start-up: scene {:.1} ms, instance {:.1}, device {:.1}, pipelines {:.1}, upload {:.1}, first frame {:.1}; total {:.1} ms",
@@ -248,10 +276,17 @@ fn print_table(r: &Report) {
                 row("  G-buffer pass", gb);
                 row("  compute shading pass", sh);
             }
-            row("GPU copy to host", c);
+            row("GPU display pass", c);
         }
         _ => println!("GPU: the device has no timestamps"),
     }
-    row("  host: pixels to f32", &r.convert_ms);
-    row("frame (wall, readback)", &r.frame_ms);
+    row("  host: wait for fence", &r.wait_ms);
+    row("  host: read output", &r.convert_ms);
+    if let Some(e) = &r.encode_ms {
+        row("  host: PNG encode", e);
+    }
+    row("frame (wall, steady)", &r.frame_ms);
+    if let Some(b) = r.png_bytes {
+        println!("PNG:      {b} bytes");
+    }
 }

@@ -345,7 +345,9 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
     if let Some(exr) = &args.exr {
         check_output_path(exr, "exr", "--exr")?;
     }
-    let Resolved { scene, settings } = resolve(args)?;
+    let Resolved { scene, mut settings } = resolve(args)?;
+    // The PNG's RGBA8 comes from the GPU's display pass; the linear frame only for --exr.
+    settings.outputs = Some(render::display::Outputs { rgba8: Some(render::display::Alpha::Opaque), linear: args.exr.is_some() });
     // A frame this large takes tens of seconds on a CPU driver: say so, and say which
     // phase it is in (nothing else on stderr moves meanwhile).
     let large = memory_note(&settings);

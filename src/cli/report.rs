@@ -98,7 +98,7 @@ pub fn run(args: &ReportArgs) -> Result<(), Failure> {
             Some((crate::scene::env::SceneEnvironment { source, transform: Default::default() }, args.env_reference_samples))
         }
     };
-    let cfg = ReportConfig { width, height, bench: BenchConfig { warmup: args.warmup, frames: args.frames }, target: args.target, images: None, env };
+    let cfg = ReportConfig { width, height, bench: BenchConfig::linear(args.warmup, args.frames), target: args.target, images: None, env };
     let mut cfg = cfg;
     let dir = if args.images { args.out.join("images") } else { args.out.clone() };
     std::fs::create_dir_all(&dir).map_err(|e| Failure::other(format!("{}: {e}", dir.display())))?;

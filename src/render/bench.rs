@@ -1,10 +1,15 @@
 //! The benchmark loop behind `kagami bench`: start-up phases timed once, then warm-up
-//! frames, then measured frames. Each frame does what a frame dump pays for: update
-//! the uniforms, record the pass between timestamps, copy the colour image to host
-//! memory, submit and wait, and convert the pixels to f32. On the compute path the pass
-//! is the G-buffer pass and the shading pass together, with a timestamp between them.
+//! frames, then measured frames. Each frame does what a frame dump pays for: record the
+//! passes between timestamps, the display pass writing the output (RGBA8, or linear f32)
+//! into host-visible memory, submit; then wait, read the output and (PNG) encode it. With
+//! a ring of N frames in flight the GPU draws frame i+1.. while the host reads and encodes
+//! frame i (one submitter, timestamp pool and output slot per frame in flight; the image
+//! barriers between frames come from the recorded accesses, in submission order). On the
+//! compute path the pass is the G-buffer pass and the shading pass together, with a
+//! timestamp between them.
 
-use super::{ms, readback_pass, record_frame, Context, FrameInputs, FrameSettings, Offscreen, RenderPath, Result, TargetImages};
+use super::display::{Alpha, DisplayPass, Outputs};
+use super::{ms, record_frame, Context, FrameInputs, FrameSettings, Offscreen, RenderPath, Result, TargetImages};
 use crate::scene::{Light, Scene};
 use crate::vk;
 use ash::vk as raw;
@@ -47,11 +52,43 @@ pub struct Startup {
     pub first_frame: f64,
 }
 
-/// How many frames to run.
+/// What each measured frame reads back.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BenchOutput {
+    /// The linear frame as f32 (what `kagami report` measures), from the display pass.
+    Linear,
+    /// The PNG's RGBA8 from the display pass.
+    Rgba8,
+    /// The RGBA8, then encoded as a PNG in memory (what a frame dump pays, minus the disk).
+    Png,
+}
+
+impl BenchOutput {
+    pub fn name(self) -> &'static str {
+        match self {
+            BenchOutput::Linear => "linear",
+            BenchOutput::Rgba8 => "rgba8",
+            BenchOutput::Png => "png",
+        }
+    }
+}
+
+/// How many frames to run, and how.
 #[derive(Clone, Copy, Debug)]
 pub struct BenchConfig {
     pub warmup: u32,
     pub frames: u32,
+    /// Frames in flight: with 2 or more the GPU draws frame N+1 while the host reads (and
+    /// encodes) frame N; 1 submits, waits and reads each frame in turn.
+    pub ring: usize,
+    pub output: BenchOutput,
+}
+
+impl BenchConfig {
+    /// One frame at a time, read back linear (what `kagami report` measures).
+    pub fn linear(warmup: u32, frames: u32) -> BenchConfig {
+        BenchConfig { warmup, frames, ring: 1, output: BenchOutput::Linear }
+    }
 }
 
 /// Per-frame timings of the measured frames.
@@ -65,19 +102,28 @@ pub struct BenchResult {
     /// (its barriers included). Empty on the forward path.
     pub gpu_gbuffer_ms: Vec<f64>,
     pub gpu_shade_ms: Vec<f64>,
-    /// Timestamp delta of the copy into the host-visible readback buffer.
+    /// Timestamp delta of the display pass, which writes the output into host-visible memory.
     pub gpu_copy_ms: Vec<f64>,
-    /// Wall time of the whole frame: uniforms, recording, submit, wait, conversion to f32.
+    /// Wall time per frame in the steady state: from one frame's output being in host
+    /// memory (and encoded) to the next's. With a ring of 1 this is the whole frame
+    /// (uniforms, recording, submit, wait, read, encode).
     pub frame_ms: Vec<f64>,
-    /// Wall time of the host's part of the readback: the pixels converted to f32.
+    /// The host waiting for the frame's fence.
+    pub wait_ms: Vec<f64>,
+    /// The host copying the frame's output out of mapped memory.
     pub convert_ms: Vec<f64>,
+    /// PNG encoding (BenchOutput::Png).
+    pub encode_ms: Vec<f64>,
+    /// The last PNG's size in bytes (BenchOutput::Png).
+    pub png_bytes: Option<usize>,
     /// Triangles drawn per frame (every instance counted).
     pub triangles: u64,
     /// Whether the device has timestamps; without them `gpu_ms` stays empty.
     pub timestamps: bool,
     /// When the first frame's pixels were in host memory (the end of start-up).
     pub first_frame_end: Option<Instant>,
-    /// The last frame's pixels (what `kagami report` measures the error of).
+    /// The last frame's pixels (what `kagami report` measures the error of); linear f32
+    /// for BenchOutput::Linear, else its RGBA8 in `display`.
     pub last_frame: Option<vk::Readback>,
     /// The environment's precompute (or cache load), when the scene has one.
     pub ibl: Option<super::ibl::IblStats>,
@@ -137,38 +183,132 @@ struct GpuTimes {
     split: Option<(f64, f64)>,
 }
 
+/// One frame's host-side timings, as `collect` measured them.
+struct Collected {
+    gpu: Option<GpuTimes>,
+    wait: f64,
+    read: f64,
+    encode: Option<(f64, usize)>,
+    image: vk::Readback,
+}
+
+/// Waits for the frame in `slot`, reads its output and (BenchOutput::Png) encodes it.
+fn collect(submitter: &mut vk::Submitter, pool: Option<&vk::TimestampPool>, display: &DisplayPass, slot: usize, settings: &FrameSettings, output: BenchOutput) -> Result<Collected> {
+    let t0 = Instant::now();
+    submitter.wait()?;
+    let t1 = Instant::now();
+    let (rgba, rgba8) = match output {
+        BenchOutput::Linear => (display.read_linear(slot)?.unwrap_or_default(), None),
+        BenchOutput::Rgba8 | BenchOutput::Png => (Vec::new(), display.read_rgba8(slot)?),
+    };
+    let t2 = Instant::now();
+    let encode = match (&rgba8, output) {
+        (Some(px), BenchOutput::Png) => {
+            let mut buf = Vec::new();
+            crate::output::encode_png(&mut buf, settings.width, settings.height, px, crate::output::PNG_COMPRESSION).map_err(super::Error::Unsupported)?;
+            Some((ms(t2, Instant::now()), buf.len()))
+        }
+        _ => None,
+    };
+    let gpu = match pool {
+        Some(q) => {
+            let ticks = q.read()?;
+            let t = |a: u32, b: u32| q.elapsed_ms(&ticks, a as usize, b as usize);
+            let split = (settings.path == RenderPath::Compute).then(|| (t(TS_BEGIN, TS_GBUFFER_END), t(TS_GBUFFER_END, TS_PASS_END)));
+            Some(GpuTimes { pass: t(TS_BEGIN, TS_PASS_END), copy: t(TS_PASS_END, TS_COPY_END), split })
+        }
+        None => None,
+    };
+    let image = vk::Readback { width: settings.width, height: settings.height, rgba, display: rgba8 };
+    Ok(Collected { gpu, wait: ms(t0, t1), read: ms(t1, t2), encode, image })
+}
+
 /// Builds everything `scene` needs, then runs `cfg.warmup` unmeasured and `cfg.frames`
-/// measured frames. `instance` and `device` of the start-up come from `ctx`.
+/// measured frames, `cfg.ring` of them in flight. `instance` and `device` of the start-up
+/// come from `ctx`.
 pub fn run(ctx: &Context, scene: &Scene, settings: &FrameSettings, cfg: BenchConfig) -> Result<BenchResult> {
     let device = &ctx.device;
     let mut out = BenchResult { triangles: drawn_triangles(scene), timestamps: device.info.timestamps, ..Default::default() };
     out.startup.instance = ctx.instance_ms;
     out.startup.device = ctx.device_ms;
 
-    let off = Offscreen::with_timestamp_slots(ctx, scene, settings, timestamp_count(settings.path))?;
+    // The benchmark makes its own display pass, with a slot per frame in flight.
+    let mut own = *settings;
+    own.outputs = None;
+    let off = Offscreen::with_timestamp_slots(ctx, scene, &own, timestamp_count(settings.path))?;
     out.startup.pipelines = off.stats.pipelines_ms;
     out.startup.upload = off.stats.upload_ms;
     out.ibl = off.stats.ibl.clone();
-    let Offscreen { renderer, mut submitter, res, mut frame, target, compute, timestamps, key, env, background, .. } = off;
+    let ring = cfg.ring.max(1);
+    let outputs = match cfg.output {
+        BenchOutput::Linear => Outputs { rgba8: None, linear: true },
+        BenchOutput::Rgba8 | BenchOutput::Png => Outputs { rgba8: Some(Alpha::Opaque), linear: false },
+    };
+    let display = DisplayPass::new(device, &off.target.color, settings.target, settings.color, outputs, ring)?;
+    let Offscreen { renderer, submitter, res, mut frame, target, compute, timestamps, key, env, background, .. } = off;
+    let mut submitters = vec![submitter];
+    let mut pools = vec![timestamps];
+    for _ in 1..ring {
+        submitters.push(vk::Submitter::new(device)?);
+        pools.push(if device.info.timestamps { Some(vk::TimestampPool::new(device, timestamp_count(settings.path))?) } else { None });
+    }
+    // The uniforms do not change between frames: written once, before any frame is in
+    // flight (the host never writes memory a pending frame reads).
+    frame.update(scene, settings.width, settings.height)?;
 
-    let mut last_frame = None;
-    let mut one_frame = || -> Result<(Option<GpuTimes>, f64, f64)> {
-        let start = Instant::now();
-        frame.update(scene, settings.width, settings.height)?;
-        submitter.run(|rec| {
-            if let Some(q) = &timestamps {
+    let total = (cfg.warmup + cfg.frames) as usize;
+    let mut last_done = Instant::now();
+    let record = |i: usize, out: &mut BenchResult, c: Collected, last_done: &mut Instant| {
+        let now = Instant::now();
+        let wall = ms(*last_done, now);
+        *last_done = now;
+        if i == 0 {
+            out.startup.first_frame = wall;
+            out.first_frame_end = Some(now);
+        }
+        if i + 1 == total {
+            out.last_frame = Some(c.image);
+        }
+        if i < cfg.warmup as usize {
+            return;
+        }
+        if let Some(g) = c.gpu {
+            out.gpu_ms.push(g.pass);
+            out.gpu_copy_ms.push(g.copy);
+            if let Some((gbuffer, shade)) = g.split {
+                out.gpu_gbuffer_ms.push(gbuffer);
+                out.gpu_shade_ms.push(shade);
+            }
+        }
+        out.frame_ms.push(wall);
+        out.wait_ms.push(c.wait);
+        out.convert_ms.push(c.read);
+        if let Some((e, bytes)) = c.encode {
+            out.encode_ms.push(e);
+            out.png_bytes = Some(bytes);
+        }
+    };
+    for i in 0..total {
+        let slot = i % ring;
+        if i >= ring {
+            // The slot's previous frame: read before its buffers are written again.
+            let c = collect(&mut submitters[slot], pools[slot].as_ref(), &display, slot, settings, cfg.output)?;
+            record(i - ring, &mut out, c, &mut last_done);
+        }
+        let ts = &pools[slot];
+        let inp = FrameInputs { renderer: &renderer, compute: compute.as_ref(), key, frame: &frame, scene, res: &res, env: &env, background: background.as_ref() };
+        let (tgt, disp) = (&target, &display);
+        submitters[slot].submit(|rec| {
+            if let Some(q) = ts {
                 rec.reset_queries(q);
                 rec.write_timestamp(q, raw::PipelineStageFlags2::TOP_OF_PIPE, TS_BEGIN);
             }
-            let ts = &timestamps;
             let pass_end = pass_end_stage(settings.path);
             let between = move |rec: &mut vk::CommandRecorder| {
                 if let Some(q) = ts {
                     rec.write_timestamp(q, raw::PipelineStageFlags2::ALL_GRAPHICS, TS_GBUFFER_END);
                 }
             };
-            let inp = FrameInputs { renderer: &renderer, compute: compute.as_ref(), key, frame: &frame, scene, res: &res, env: &env, background: background.as_ref() };
-            let tgt = &target;
             record_frame(rec, inp, TargetImages::of(tgt), between, |g| {
                 g.pass("timestamp", vec![], move |rec| {
                     if let Some(q) = ts {
@@ -176,7 +316,7 @@ pub fn run(ctx: &Context, scene: &Scene, settings: &FrameSettings, cfg: BenchCon
                     }
                     Ok(())
                 });
-                readback_pass(g, tgt);
+                disp.pass(g, &tgt.color, slot);
                 g.pass("timestamp", vec![], move |rec| {
                     if let Some(q) = ts {
                         rec.write_timestamp(q, raw::PipelineStageFlags2::ALL_COMMANDS, TS_COPY_END);
@@ -187,46 +327,12 @@ pub fn run(ctx: &Context, scene: &Scene, settings: &FrameSettings, cfg: BenchCon
             .map_err(|e| vk::Error::Other(e.to_string()))?;
             Ok(())
         })?;
-        let waited = Instant::now();
-        let image = target.read()?;
-        let end = Instant::now();
-        let (wall, convert) = (ms(start, end), ms(waited, end));
-        // Keeps the conversion from being optimized away.
-        std::hint::black_box(&image.rgba);
-        last_frame = Some(image);
-        let gpu = match &timestamps {
-            Some(q) => {
-                let ticks = q.read()?;
-                let t = |a: u32, b: u32| q.elapsed_ms(&ticks, a as usize, b as usize);
-                let split = (settings.path == RenderPath::Compute).then(|| (t(TS_BEGIN, TS_GBUFFER_END), t(TS_GBUFFER_END, TS_PASS_END)));
-                Some(GpuTimes { pass: t(TS_BEGIN, TS_PASS_END), copy: t(TS_PASS_END, TS_COPY_END), split })
-            }
-            None => None,
-        };
-        Ok((gpu, wall, convert))
-    };
-
-    for i in 0..cfg.warmup + cfg.frames {
-        let (gpu, wall, convert) = one_frame()?;
-        if i == 0 {
-            out.startup.first_frame = wall;
-            out.first_frame_end = Some(Instant::now());
-        }
-        if i < cfg.warmup {
-            continue;
-        }
-        if let Some(g) = gpu {
-            out.gpu_ms.push(g.pass);
-            out.gpu_copy_ms.push(g.copy);
-            if let Some((gbuffer, shade)) = g.split {
-                out.gpu_gbuffer_ms.push(gbuffer);
-                out.gpu_shade_ms.push(shade);
-            }
-        }
-        out.frame_ms.push(wall);
-        out.convert_ms.push(convert);
     }
-    out.last_frame = last_frame;
+    for i in total.saturating_sub(ring)..total {
+        let slot = i % ring;
+        let c = collect(&mut submitters[slot], pools[slot].as_ref(), &display, slot, settings, cfg.output)?;
+        record(i, &mut out, c, &mut last_done);
+    }
     Ok(out)
 }
 

@@ -696,7 +696,8 @@ impl Offscreen {
         stats.ibl = Some(env.stats.clone());
         let (target, mut compute) = offscreen_target(device, &renderer, settings)?;
         let background = background::BackgroundPass::new(device, renderer.env_layout(), &target.color, settings.target, settings.background)?;
-        let display = match settings.outputs {
+        // The reference accumulates linear frames on the CPU: it reads them back as they are.
+        let display = match settings.outputs.filter(|_| settings.ibl != IblMode::Reference) {
             Some(o) => Some(display::DisplayPass::new(device, &target.color, settings.target, settings.color, o, 1)?),
             None => None,
         };

@@ -7,11 +7,15 @@ use ash::vk;
 use std::sync::Arc;
 
 /// A command pool with one primary command buffer and a fence, reused submit after submit.
+/// `run` submits and waits; `submit` and `wait` split the two, so that several submitters
+/// (a ring) keep frames in flight while the host reads earlier ones.
 pub struct Submitter {
     device: Arc<Device>,
     pool: vk::CommandPool,
     cmd: vk::CommandBuffer,
     fence: vk::Fence,
+    /// A submission whose fence was not waited for yet.
+    pending: bool,
 }
 
 impl Submitter {
@@ -21,7 +25,7 @@ impl Submitter {
             .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER);
         // SAFETY: the device is alive.
         let pool = unsafe { device.raw.create_command_pool(&info, None) }.ctx("creating a command pool")?;
-        let mut s = Submitter { device: device.clone(), pool, cmd: vk::CommandBuffer::null(), fence: vk::Fence::null() };
+        let mut s = Submitter { device: device.clone(), pool, cmd: vk::CommandBuffer::null(), fence: vk::Fence::null(), pending: false };
         let alloc = vk::CommandBufferAllocateInfo::default().command_pool(pool).level(vk::CommandBufferLevel::PRIMARY).command_buffer_count(1);
         // SAFETY: `pool` is a live pool of this device.
         s.cmd = unsafe { device.raw.allocate_command_buffers(&alloc) }.ctx("allocating a command buffer")?[0];
@@ -32,6 +36,31 @@ impl Submitter {
 
     /// Records with `record`, submits, and waits for the GPU to finish.
     pub fn run<T>(&mut self, record: impl FnOnce(&mut CommandRecorder) -> Result<T>) -> Result<T> {
+        let value = self.submit(record)?;
+        self.wait()?;
+        Ok(value)
+    }
+
+    /// Waits for the last submission, if one is pending.
+    pub fn wait(&mut self) -> Result<()> {
+        if !self.pending {
+            return Ok(());
+        }
+        let d = &self.device.raw;
+        // SAFETY: the fence was submitted with the pending submission; it is reset only after
+        // it signalled.
+        unsafe {
+            d.wait_for_fences(&[self.fence], true, u64::MAX).ctx("waiting for the GPU")?;
+            d.reset_fences(&[self.fence]).ctx("resetting a fence")?;
+        }
+        self.pending = false;
+        Ok(())
+    }
+
+    /// Waits for the previous submission (the command buffer is reused), then records with
+    /// `record` and submits without waiting: `wait` (or the next `submit`/`run`) waits.
+    pub fn submit<T>(&mut self, record: impl FnOnce(&mut CommandRecorder) -> Result<T>) -> Result<T> {
+        self.wait()?;
         let d = &self.device.raw;
         // SAFETY: the previous submission (if any) was waited for, so the buffer is not pending.
         unsafe {
@@ -48,18 +77,24 @@ impl Submitter {
         let cmds = [vk::CommandBufferSubmitInfo::default().command_buffer(self.cmd)];
         let submit = [vk::SubmitInfo2::default().command_buffer_infos(&cmds)];
         // SAFETY: the command buffer is fully recorded; the fence is unsignalled (reset after each wait).
-        unsafe {
-            d.queue_submit2(self.device.queue, &submit, self.fence).ctx("submitting commands")?;
-            d.wait_for_fences(&[self.fence], true, u64::MAX).ctx("waiting for the GPU")?;
-            d.reset_fences(&[self.fence]).ctx("resetting a fence")?;
-        }
+        unsafe { d.queue_submit2(self.device.queue, &submit, self.fence) }.ctx("submitting commands")?;
+        self.pending = true;
         Ok(value)
     }
 }
 
 impl Drop for Submitter {
     fn drop(&mut self) {
-        // SAFETY: `run` waits for every submission, so nothing is pending.
+        if self.pending {
+            // SAFETY: the fence belongs to the pending submission; a failed wait (device
+            // lost) leaves nothing better to do than to wait for the whole device.
+            unsafe {
+                if self.device.raw.wait_for_fences(&[self.fence], true, u64::MAX).is_err() {
+                    let _ = self.device.raw.device_wait_idle();
+                }
+            }
+        }
+        // SAFETY: nothing submitted from this pool is pending (waited for above).
         unsafe {
             self.device.raw.destroy_fence(self.fence, None);
             self.device.raw.destroy_command_pool(self.pool, None);
