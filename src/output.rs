@@ -191,11 +191,26 @@ pub fn write_exr(path: &Path, frame: &Readback) -> Result<()> {
         .map_err(|e| Error::Write { path: path.display().to_string(), msg: e.to_string() })
 }
 
+/// Writes linear RGBA f16 bits (`Readback::half`) as a 16-bit half float EXR.
+pub fn write_exr_half(path: &Path, width: u32, height: u32, half_bits: &[u16]) -> Result<()> {
+    let err = |msg: String| Error::Write { path: path.display().to_string(), msg };
+    if half_bits.len() != width as usize * height as usize * 4 {
+        return Err(err("frame size does not match its pixels".into()));
+    }
+    let w = width as usize;
+    let h = |i: usize| half::f16::from_bits(half_bits[i]);
+    exr::prelude::write_rgba_file(path, w, height as usize, |x, y| {
+        let i = 4 * (y * w + x);
+        (h(i), h(i + 1), h(i + 2), h(i + 3))
+    })
+    .map_err(|e| err(e.to_string()))
+}
+
 /// Reads an EXR back as linear RGBA f32 (for tests and error measurements).
 pub fn read_exr(path: &Path) -> Result<Readback> {
     let img = image::open(path).map_err(|e| Error::Read { path: path.display().to_string(), msg: e.to_string() })?;
     let img = img.to_rgba32f();
-    Ok(Readback { width: img.width(), height: img.height(), rgba: img.into_raw(), display: None })
+    Ok(Readback { width: img.width(), height: img.height(), rgba: img.into_raw(), display: None, half: None })
 }
 
 #[cfg(test)]

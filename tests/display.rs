@@ -10,6 +10,8 @@ use kagami::render::{ColorMode, Context};
 use kagami::vk::{Access, Buffer, ColorFormat, DeviceChoice, Image, ImageDesc, Readback, Submitter};
 use half::f16;
 
+mod common;
+
 const WIDTH: u32 = 512;
 
 use kagami::rng::XorShift64Star as Rng;
@@ -110,8 +112,8 @@ fn bytes_of(format: ColorFormat, px: &[[f32; 4]]) -> Vec<u8> {
     }
 }
 
-/// The GPU's RGBA8 and linear output for `px` through the display pass.
-fn gpu_display(ctx: &Context, format: ColorFormat, color: ColorMode, alpha: Alpha, px: &[[f32; 4]]) -> (Vec<u8>, Vec<f32>) {
+/// `px` through a display pass with `outputs` (run to completion; its buffers hold the result).
+fn run_pass(ctx: &Context, format: ColorFormat, color: ColorMode, outputs: Outputs, px: &[[f32; 4]]) -> DisplayPass {
     let height = (px.len() as u32).div_ceil(WIDTH);
     let mut padded = px.to_vec();
     padded.resize((WIDTH * height) as usize, [0.0; 4]);
@@ -119,7 +121,7 @@ fn gpu_display(ctx: &Context, format: ColorFormat, color: ColorMode, alpha: Alph
     desc.usage |= ash::vk::ImageUsageFlags::TRANSFER_DST;
     let image = Image::new(&ctx.device, "display test frame", desc).unwrap();
     let staging = Buffer::with_data(&ctx.device, "display test staging", ash::vk::BufferUsageFlags::TRANSFER_SRC, &bytes_of(format, &padded)).unwrap();
-    let pass = DisplayPass::new(&ctx.device, &image, format, color, Outputs { rgba8: Some(alpha), linear: true }, 1).unwrap();
+    let pass = DisplayPass::new(&ctx.device, &image, format, color, outputs, 1).unwrap();
     let mut submitter = Submitter::new(&ctx.device).unwrap();
     submitter
         .run(|rec| {
@@ -132,6 +134,12 @@ fn gpu_display(ctx: &Context, format: ColorFormat, color: ColorMode, alpha: Alph
             g.record(rec).map_err(|e| kagami::vk::Error::Other(e.to_string()))
         })
         .unwrap();
+    pass
+}
+
+/// The GPU's RGBA8 and linear output for `px` through the display pass.
+fn gpu_display(ctx: &Context, format: ColorFormat, color: ColorMode, alpha: Alpha, px: &[[f32; 4]]) -> (Vec<u8>, Vec<f32>) {
+    let pass = run_pass(ctx, format, color, Outputs { rgba8: Some(alpha), linear: true, half: false }, px);
     let n = px.len();
     let rgba8 = pass.read_rgba8(0).unwrap().unwrap();
     let linear = pass.read_linear(0).unwrap().unwrap();
@@ -140,7 +148,7 @@ fn gpu_display(ctx: &Context, format: ColorFormat, color: ColorMode, alpha: Alph
 
 /// The CPU's conversion: display_rgba8, with batch's coverage alpha when asked.
 fn cpu_display(color: ColorMode, alpha: Alpha, px: &[[f32; 4]]) -> Vec<u8> {
-    let frame = Readback { width: px.len() as u32, height: 1, rgba: px.iter().flatten().copied().collect(), display: None };
+    let frame = Readback { width: px.len() as u32, height: 1, rgba: px.iter().flatten().copied().collect(), display: None, half: None };
     let mut out = kagami::output::display_rgba8(&frame, color);
     if alpha == Alpha::Coverage {
         for (o, p) in out.chunks_exact_mut(4).zip(px) {
@@ -171,6 +179,41 @@ fn gpu_display_pass_equals_the_cpu_conversion_bit_for_bit() {
                 eprintln!("{format:?} {color:?} {alpha:?}: {} pixels equal", px.len());
             }
         }
+    }
+    assert_eq!(ctx.validation_messages(), 0, "validation messages were reported");
+}
+
+/// `--exr-half`: the GPU's f16 output is half::f16::from_f32 (round to nearest even) of
+/// every value, for an f32 frame of values of every magnitude (f16 overflow, subnormals,
+/// ties) and an f16 frame (exactly its values).
+#[test]
+fn gpu_half_output_rounds_to_nearest_even() {
+    let ctx = Context::new(true, DeviceChoice::Auto).expect("a Vulkan device");
+    for format in [ColorFormat::Rgba32f, ColorFormat::Rgba16f] {
+        let mut px = pixels(format);
+        if format == ColorFormat::Rgba32f {
+            // Ties and near-ties of f16 rounding, normal and subnormal, and the overflow edge.
+            for h in (0u16..0x7c00).step_by(7) {
+                let v = f16::from_bits(h).to_f32();
+                let next = f16::from_bits(h + 1).to_f32();
+                let mid = 0.5 * (v + next);
+                for x in neighbours(mid, 1) {
+                    px.push([x, -x, mid, 1.0]);
+                }
+            }
+            px.push([65504.0, 65519.0, 65520.0, 1.0e6]);
+        }
+        let pass = run_pass(&ctx, format, ColorMode::Linear, Outputs { rgba8: None, linear: true, half: true }, &px);
+        let got = pass.read_linear_half(0).unwrap().unwrap();
+        let bad: Vec<String> = px
+            .iter()
+            .flatten()
+            .zip(&got)
+            .filter(|(v, g)| f16::from_f32(**v).to_bits() != **g)
+            .take(8)
+            .map(|(v, g)| format!("{v:e} ({:#x}): GPU {g:#06x}, CPU {:#06x}", v.to_bits(), f16::from_f32(*v).to_bits()))
+            .collect();
+        assert!(bad.is_empty(), "{format:?}: first differences:\n{}", bad.join("\n"));
     }
     assert_eq!(ctx.validation_messages(), 0, "validation messages were reported");
 }
@@ -224,4 +267,21 @@ fn png_compression_levels() {
         }
         println!("{name:36} {:9} bytes  {best:7.2} ms", size);
     }
+}
+
+/// `render --exr-half` of an f16 frame holds exactly the values `--exr` (f32) holds, and
+/// the PNG is the same file content either way.
+#[test]
+fn exr_half_holds_the_f16_frame_exactly() {
+    let dir = common::scratch("exr-half");
+    let p = |n: &str| dir.join(n).to_str().unwrap().to_string();
+    common::run_ok(&["render", "--size", "96x64", "--target", "f16", "--out", &p("h.png"), "--exr", &p("h.exr"), "--exr-half"]);
+    common::run_ok(&["render", "--size", "96x64", "--target", "f16", "--out", &p("f.png"), "--exr", &p("f.exr")]);
+    let h = kagami::output::read_exr(std::path::Path::new(&p("h.exr"))).unwrap();
+    let f = kagami::output::read_exr(std::path::Path::new(&p("f.exr"))).unwrap();
+    assert_eq!((h.width, h.height), (96, 64));
+    assert!(f.rgba.iter().any(|v| *v > 0.0 && *v != 1.0), "the frame has content");
+    assert!(h.rgba.iter().zip(&f.rgba).all(|(a, b)| a.to_bits() == b.to_bits()), "half EXR differs from the f32 EXR of the same f16 frame");
+    assert_eq!(std::fs::read(p("h.png")).unwrap(), std::fs::read(p("f.png")).unwrap());
+    assert!(std::fs::metadata(p("h.exr")).unwrap().len() < std::fs::metadata(p("f.exr")).unwrap().len());
 }

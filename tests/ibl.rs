@@ -471,7 +471,7 @@ fn nan_inf_negative_texels_are_clamped_counted_and_warned() {
     rgba[0] = f32::NAN;
     rgba[5] = f32::INFINITY;
     rgba[10] = -2.0;
-    let frame = kagami::vk::Readback { width: w, height: h, rgba, display: None };
+    let frame = kagami::vk::Readback { width: w, height: h, rgba, display: None, half: None };
     kagami::output::write_exr(&exr, &frame).unwrap();
     let out_exr = dir.join("out.exr");
     let out = run_ok(&["render", "--size", "64x64", "--env", exr.to_str().unwrap(), "--exr", out_exr.to_str().unwrap(), "--out", dir.join("o.png").to_str().unwrap(), "--ibl-cache", "none"]);

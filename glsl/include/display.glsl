@@ -29,8 +29,9 @@ layout(local_size_x = 8, local_size_y = 8) in;
 layout(set = 0, binding = 0, DISPLAY_FORMAT) uniform readonly image2D frameImage;
 // RGBA8 per pixel, R in the low byte (the PNG's byte order on a little-endian host).
 layout(set = 0, binding = 1, std430) writeonly buffer DisplayOut { uint rgba8[]; };
-// The linear value, f32 (EXR).
-layout(set = 0, binding = 2, std430) writeonly buffer LinearOut { vec4 linearRgba[]; };
+// The linear value (EXR): four f32 words per pixel, or (DISPLAY_LINEAR_HALF) two words of
+// f16 pairs, R in the low half.
+layout(set = 0, binding = 2, std430) writeonly buffer LinearOut { uint linearWords[]; };
 // Two tables of 256 steps: [mode * 256 + k] is the least input whose 8-bit value is >= k
 // (k = 1..255; entry 0 unused).
 layout(set = 0, binding = 3, std430) readonly buffer Steps { float steps[]; };
@@ -39,6 +40,7 @@ layout(set = 0, binding = 3, std430) readonly buffer Steps { float steps[]; };
 #define DISPLAY_WRITE_RGBA8 1u
 #define DISPLAY_WRITE_LINEAR 2u
 #define DISPLAY_ALPHA_COVERAGE 4u
+#define DISPLAY_LINEAR_HALF 8u
 
 layout(push_constant) uniform DisplayPc {
     uint width;
@@ -100,6 +102,44 @@ float div_exact(float a, float b) {
     return uintBitsToFloat((uint(biased) << 23) | (q & 0x7fffffu));
 }
 
+// f32 -> f16 bits, rounded to nearest even (IEEE 754, as half::f16::from_f32), in integers:
+// packHalf2x16 leaves the rounding to the implementation. NaN stays a (quiet) NaN.
+uint f32_to_f16_rne(float f) {
+    uint x = floatBitsToUint(f);
+    uint sign = (x >> 16) & 0x8000u;
+    uint e = (x >> 23) & 0xffu;
+    uint m = x & 0x7fffffu;
+    if (e == 0xffu) {
+        return sign | 0x7c00u | (m != 0u ? (0x200u | (m >> 13)) : 0u);
+    }
+    int ex = int(e) - 127 + 15;
+    if (ex >= 31) {
+        return sign | 0x7c00u;
+    }
+    if (ex >= 1) {
+        uint h = (uint(ex) << 10) | (m >> 13);
+        uint rem = m & 0x1fffu;
+        // A carry out of the mantissa moves to the next exponent (or to infinity), as it should.
+        if (rem > 0x1000u || (rem == 0x1000u && (h & 1u) != 0u)) {
+            h += 1u;
+        }
+        return sign | h;
+    }
+    // Subnormal (or zero) result: the full significand shifted down, rounded.
+    int shift = 14 - ex;
+    if (shift > 24) {
+        return sign;
+    }
+    uint full = m | (e != 0u ? 0x800000u : 0u);
+    uint h = full >> uint(shift);
+    uint rem = full & ((1u << uint(shift)) - 1u);
+    uint half_ = 1u << uint(shift - 1);
+    if (rem > half_ || (rem == half_ && (h & 1u) != 0u)) {
+        h += 1u;
+    }
+    return sign | h;
+}
+
 // output.rs's pbr_neutral, operation for operation.
 vec3 pbr_neutral_exact(vec3 c) {
     precise float x = min_rs(min_rs(c.r, c.g), c.b);
@@ -144,7 +184,16 @@ void main() {
     vec4 c = imageLoad(frameImage, ivec2(p));
     uint i = p.y * pc.width + p.x;
     if ((pc.flags & DISPLAY_WRITE_LINEAR) != 0u) {
-        linearRgba[i] = c;
+        if ((pc.flags & DISPLAY_LINEAR_HALF) != 0u) {
+            linearWords[2u * i] = f32_to_f16_rne(c.r) | (f32_to_f16_rne(c.g) << 16);
+            linearWords[2u * i + 1u] = f32_to_f16_rne(c.b) | (f32_to_f16_rne(c.a) << 16);
+        } else {
+            uvec4 w = floatBitsToUint(c);
+            linearWords[4u * i] = w.r;
+            linearWords[4u * i + 1u] = w.g;
+            linearWords[4u * i + 2u] = w.b;
+            linearWords[4u * i + 3u] = w.a;
+        }
     }
     if ((pc.flags & DISPLAY_WRITE_RGBA8) != 0u) {
         vec3 t = pc.colorMode == COLOR_MODE_LINEAR ? pbr_neutral_exact(c.rgb) : c.rgb;

@@ -111,6 +111,10 @@ pub struct RenderArgs {
     /// Also write the linear frame as a 32-bit float EXR.
     #[arg(long)]
     pub exr: Option<PathBuf>,
+    /// Write the --exr file with 16-bit half floats instead (converted on the GPU, rounded
+    /// to nearest even; exact for the default f16 target).
+    #[arg(long, requires = "exr")]
+    pub exr_half: bool,
     /// Colour target precision: f16 or f32. Default: f32 when --exr is given (the EXR then
     /// holds the shader's fp32 value exactly), else f16.
     #[arg(long, value_parser = parse_target)]

@@ -397,7 +397,7 @@ pub fn run(args: &BatchArgs) -> Result<(), Failure> {
                     Err(f) => return Err(f),
                 };
                 // The PNG's RGBA8 (coverage alpha) and the EXR's f32 come from the GPU.
-                settings.outputs = Some(render::display::Outputs { rgba8: Some(render::display::Alpha::Coverage), linear: true });
+                settings.outputs = Some(render::display::Outputs { rgba8: Some(render::display::Alpha::Coverage), linear: true, half: false });
                 let (frame, stats) = render::render_offscreen(ctx, &scene, &settings)?;
                 super::render::print_warnings(&stats.upload.warnings);
                 let job = Judge::Frame { scenario: s, tolerance: *tolerance, frame, color: settings.color, render_s: t0.elapsed().as_secs_f64() };

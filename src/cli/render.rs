@@ -347,7 +347,7 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
     }
     let Resolved { scene, mut settings } = resolve(args)?;
     // The PNG's RGBA8 comes from the GPU's display pass; the linear frame only for --exr.
-    settings.outputs = Some(render::display::Outputs { rgba8: Some(render::display::Alpha::Opaque), linear: args.exr.is_some() });
+    settings.outputs = Some(render::display::Outputs { rgba8: Some(render::display::Alpha::Opaque), linear: args.exr.is_some(), half: args.exr_half });
     // A frame this large takes tens of seconds on a CPU driver: say so, and say which
     // phase it is in (nothing else on stderr moves meanwhile).
     let large = memory_note(&settings);
@@ -375,7 +375,10 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
         crate::output::write_png(&out, &frame, color)?;
         if let Some(exr) = &args.exr {
             phase(&format!("writing {}", exr.display()));
-            crate::output::write_exr(exr, &frame)?;
+            match &frame.half {
+                Some(h) => crate::output::write_exr_half(exr, frame.width, frame.height, h)?,
+                None => crate::output::write_exr(exr, &frame)?,
+            }
         }
         let encode_ms = render::ms(t_encode, Instant::now());
         if args.stats {

@@ -219,7 +219,7 @@ fn collect(submitter: &mut vk::Submitter, pool: Option<&vk::TimestampPool>, disp
         }
         None => None,
     };
-    let image = vk::Readback { width: settings.width, height: settings.height, rgba, display: rgba8 };
+    let image = vk::Readback { width: settings.width, height: settings.height, rgba, display: rgba8, half: None };
     Ok(Collected { gpu, wait: ms(t0, t1), read: ms(t1, t2), encode, image })
 }
 
@@ -241,8 +241,8 @@ pub fn run(ctx: &Context, scene: &Scene, settings: &FrameSettings, cfg: BenchCon
     out.ibl = off.stats.ibl.clone();
     let ring = cfg.ring.max(1);
     let outputs = match cfg.output {
-        BenchOutput::Linear => Outputs { rgba8: None, linear: true },
-        BenchOutput::Rgba8 | BenchOutput::Png => Outputs { rgba8: Some(Alpha::Opaque), linear: false },
+        BenchOutput::Linear => Outputs { rgba8: None, linear: true, half: false },
+        BenchOutput::Rgba8 | BenchOutput::Png => Outputs { rgba8: Some(Alpha::Opaque), linear: false, half: false },
     };
     let display = DisplayPass::new(device, &off.target.color, settings.target, settings.color, outputs, ring)?;
     let Offscreen { renderer, submitter, res, mut frame, target, compute, timestamps, key, env, background, .. } = off;

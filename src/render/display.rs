@@ -21,6 +21,7 @@ pub const BINDING_STEPS: u32 = 3;
 const FLAG_WRITE_RGBA8: u32 = 1;
 const FLAG_WRITE_LINEAR: u32 = 2;
 const FLAG_ALPHA_COVERAGE: u32 = 4;
+const FLAG_LINEAR_HALF: u32 = 8;
 
 /// display.glsl's push constants.
 #[repr(C)]
@@ -51,8 +52,21 @@ pub enum Alpha {
 pub struct Outputs {
     /// The PNG's RGBA8, with this alpha.
     pub rgba8: Option<Alpha>,
-    /// The linear f32 RGBA (EXR, metrics).
+    /// The linear RGBA (EXR, metrics).
     pub linear: bool,
+    /// The linear RGBA as f16, rounded to nearest even (`--exr-half`), instead of f32.
+    pub half: bool,
+}
+
+impl Outputs {
+    /// Bytes per pixel of the linear output.
+    fn linear_bytes(&self) -> u64 {
+        if self.half {
+            8
+        } else {
+            16
+        }
+    }
 }
 
 /// One frame's output buffers and the set that points at them.
@@ -75,7 +89,7 @@ pub struct DisplayPass {
 
 /// Bytes a pixel costs in host memory for `outputs`.
 pub fn host_bytes_per_pixel(outputs: Outputs) -> u64 {
-    outputs.rgba8.map_or(0, |_| 4) + if outputs.linear { 16 } else { 0 }
+    outputs.rgba8.map_or(0, |_| 4) + if outputs.linear { outputs.linear_bytes() } else { 0 }
 }
 
 impl DisplayPass {
@@ -119,14 +133,15 @@ impl DisplayPass {
             let set = pool.allocate(&set_layout)?;
             // An output not asked for gets a 16-byte stand-in the shader never writes.
             let rgba8 = Buffer::new(device, "display rgba8", outputs.rgba8.map_or(16, |_| pixels * 4), raw::BufferUsageFlags::STORAGE_BUFFER, MemoryLocation::GpuToCpu)?;
-            let linear = Buffer::new(device, "display linear", if outputs.linear { pixels * 16 } else { 16 }, raw::BufferUsageFlags::STORAGE_BUFFER, MemoryLocation::GpuToCpu)?;
+            let linear = Buffer::new(device, "display linear", if outputs.linear { pixels * outputs.linear_bytes() } else { 16 }, raw::BufferUsageFlags::STORAGE_BUFFER, MemoryLocation::GpuToCpu)?;
             pool.write_storage_image(set, BINDING_FRAME, frame);
             pool.write_buffer(set, BINDING_RGBA8, sb, &rgba8, rgba8.size);
             pool.write_buffer(set, BINDING_LINEAR, sb, &linear, linear.size);
             pool.write_buffer(set, BINDING_STEPS, sb, &steps, steps.size);
             made.push(Slot { set, rgba8, linear });
         }
-        let flags = outputs.rgba8.map_or(0, |a| FLAG_WRITE_RGBA8 | if a == Alpha::Coverage { FLAG_ALPHA_COVERAGE } else { 0 }) | if outputs.linear { FLAG_WRITE_LINEAR } else { 0 };
+        let flags = outputs.rgba8.map_or(0, |a| FLAG_WRITE_RGBA8 | if a == Alpha::Coverage { FLAG_ALPHA_COVERAGE } else { 0 }) | if outputs.linear { FLAG_WRITE_LINEAR } else { 0 }
+            | if outputs.linear && outputs.half { FLAG_LINEAR_HALF } else { 0 };
         let pc = DisplayPc {
             width: frame.desc.width,
             height: frame.desc.height,
@@ -177,9 +192,23 @@ impl DisplayPass {
         Ok(Some(bytes.get(..n).ok_or_else(|| Error::Unsupported("display buffer smaller than the frame".into()))?.to_vec()))
     }
 
+    /// Slot `slot`'s linear RGBA as f16 bits (`Outputs::half`).
+    pub fn read_linear_half(&self, slot: usize) -> Result<Option<Vec<u16>>> {
+        if !(self.outputs.linear && self.outputs.half) {
+            return Ok(None);
+        }
+        let n = self.pixels() * 8;
+        let bytes = self.slots[slot % self.slots.len()].linear.mapped()?;
+        let bytes = bytes.get(..n).ok_or_else(|| Error::Unsupported("linear buffer smaller than the frame".into()))?;
+        Ok(Some(match bytemuck::try_cast_slice::<u8, u16>(bytes) {
+            Ok(v) => v.to_vec(),
+            Err(_) => bytes.chunks_exact(2).map(|c| u16::from_ne_bytes([c[0], c[1]])).collect(),
+        }))
+    }
+
     /// Slot `slot`'s linear RGBA (after the submission that wrote it completed).
     pub fn read_linear(&self, slot: usize) -> Result<Option<Vec<f32>>> {
-        if !self.outputs.linear {
+        if !self.outputs.linear || self.outputs.half {
             return Ok(None);
         }
         let n = self.pixels() * 16;

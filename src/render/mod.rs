@@ -800,7 +800,13 @@ impl Offscreen {
             None => None,
         };
         let image = match &self.display {
-            Some(d) => Readback { width: self.target.width(), height: self.target.height(), rgba: d.read_linear(0)?.unwrap_or_default(), display: d.read_rgba8(0)? },
+            Some(d) => Readback {
+                width: self.target.width(),
+                height: self.target.height(),
+                rgba: d.read_linear(0)?.unwrap_or_default(),
+                display: d.read_rgba8(0)?,
+                half: d.read_linear_half(0)?,
+            },
             None => self.target.read()?,
         };
         Ok((image, gpu, ms(t0, t1), ms(t1, Instant::now())))

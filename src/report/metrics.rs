@@ -34,7 +34,7 @@ pub fn downsample(frame: &Readback, k: u32) -> Readback {
             }
         }
     }
-    Readback { width: w, height: h, rgba, display: None }
+    Readback { width: w, height: h, rgba, display: None, half: None }
 }
 
 /// Error of a frame against the reference, on linear values.
@@ -115,7 +115,7 @@ mod tests {
 
     fn frame(width: u32, height: u32, f: impl Fn(u32, u32) -> [f32; 4]) -> Readback {
         let rgba = (0..height).flat_map(|y| (0..width).map(move |x| (x, y))).flat_map(|(x, y)| f(x, y)).collect();
-        Readback { width, height, rgba, display: None }
+        Readback { width, height, rgba, display: None, half: None }
     }
 
     #[test]

@@ -290,7 +290,7 @@ fn write_images(stem: &std::path::Path, frame: &Readback, reference: &Readback, 
             [e, e, e, 1.0]
         })
         .collect();
-    let map = Readback { width: frame.width, height: frame.height, rgba, display: None };
+    let map = Readback { width: frame.width, height: frame.height, rgba, display: None, half: None };
     let path = std::path::PathBuf::from(format!("{}_error.png", stem.display()));
     crate::output::write_png(&path, &map, ColorMode::Book).map_err(out)
 }

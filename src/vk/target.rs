@@ -61,6 +61,9 @@ pub struct Readback {
     /// The RGBA8 image the PNG holds, when the GPU's display pass made it
     /// (render/display.rs); None: convert `rgba` with `output::display_rgba8`.
     pub display: Option<Vec<u8>>,
+    /// The linear RGBA as f16 bits, when the display pass wrote them (`--exr-half`);
+    /// `rgba` is then empty.
+    pub half: Option<Vec<u16>>,
 }
 
 impl OffscreenTarget {
@@ -126,7 +129,7 @@ impl OffscreenTarget {
             ColorFormat::Rgba32f => bytes.chunks_exact(4).map(|c| f32::from_ne_bytes([c[0], c[1], c[2], c[3]])).collect(),
             ColorFormat::Rgba16f => f16_to_f32(bytes),
         };
-        Ok(Readback { width: self.width(), height: self.height(), rgba, display: None })
+        Ok(Readback { width: self.width(), height: self.height(), rgba, display: None, half: None })
     }
 }
 
