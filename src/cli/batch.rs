@@ -362,24 +362,68 @@ pub fn run(args: &BatchArgs) -> Result<(), Failure> {
     let device_name = std::cell::RefCell::new(String::new());
     let outcomes = with_context(&args.device, |ctx| {
         *device_name.borrow_mut() = ctx.device.info.name.clone();
-        // The frames are judged (encoded, compared, FLIP) on a second thread while the
-        // next scenario renders; results come back in the file's order.
+        // The frames are judged (PNG and EXR encoded, compared, FLIP) on worker threads
+        // while the next scenarios render; at most `workers` frames wait for a worker (the
+        // render loop blocks beyond that, so memory stays bounded); results are printed and
+        // returned in the file's order.
+        let workers = judge_workers();
+        let (send, receive) = std::sync::mpsc::sync_channel::<(usize, Judge)>(workers);
+        let receive = std::sync::Mutex::new(receive);
+        let stop = std::sync::atomic::AtomicBool::new(false);
         std::thread::scope(|scope| {
-            let (send, receive) = std::sync::mpsc::channel::<Judge>();
+            let (done, results) = std::sync::mpsc::channel::<(usize, Result<Outcome, Failure>)>();
             let goldens = &goldens;
-            let worker = scope.spawn(move || -> Result<Vec<Outcome>, Failure> {
-                let mut outcomes = Vec::new();
-                for job in receive {
-                    let o = match job {
-                        Judge::Done(o) => o,
-                        Judge::Frame { scenario, tolerance, frame, color, render_s } => judge(args, goldens, scenario, tolerance, &frame, color, render_s)?,
+            for _ in 0..workers {
+                let (receive, done) = (&receive, done.clone());
+                scope.spawn(move || loop {
+                    // The lock is held only while taking a job, not while judging it.
+                    let job = match receive.lock() {
+                        Ok(r) => r.recv(),
+                        Err(_) => return,
                     };
-                    println!("{}", summary_line(&o));
-                    outcomes.push(o);
+                    let Ok((i, job)) = job else { return };
+                    let o = match job {
+                        Judge::Done(o) => Ok(o),
+                        Judge::Frame { scenario, tolerance, frame, color, render_s } => judge(args, goldens, scenario, tolerance, &frame, color, render_s),
+                    };
+                    if done.send((i, o)).is_err() {
+                        return;
+                    }
+                });
+            }
+            drop(done);
+            let stop_ref = &stop;
+            let collector = scope.spawn(move || -> Result<Vec<Outcome>, Failure> {
+                let mut slots: Vec<Option<Outcome>> = Vec::new();
+                let mut printed = 0;
+                let mut first_error = None;
+                for (i, o) in results {
+                    match o {
+                        Ok(o) => {
+                            if slots.len() <= i {
+                                slots.resize_with(i + 1, || None);
+                            }
+                            slots[i] = Some(o);
+                            while let Some(Some(o)) = slots.get(printed) {
+                                println!("{}", summary_line(o));
+                                printed += 1;
+                            }
+                        }
+                        Err(f) => {
+                            stop_ref.store(true, std::sync::atomic::Ordering::Relaxed);
+                            first_error.get_or_insert(f);
+                        }
+                    }
                 }
-                Ok(outcomes)
+                match first_error {
+                    Some(f) => Err(f),
+                    None => Ok(slots.into_iter().flatten().collect()),
+                }
             });
-            for (s, tolerance, ra) in &jobs {
+            for (index, (s, tolerance, ra)) in jobs.iter().enumerate() {
+                if stop.load(std::sync::atomic::Ordering::Relaxed) {
+                    break; // a worker failed: its error is returned below
+                }
                 let t0 = Instant::now();
                 // A model the loader refuses, or settings the device lacks, fail this
                 // scenario (an error in the reports, exit 2 at the end); the suite goes on.
@@ -391,7 +435,7 @@ pub fn run(args: &BatchArgs) -> Result<(), Failure> {
                         o.error = true;
                         o.note = Some(f.message);
                         o.seconds = t0.elapsed().as_secs_f64();
-                        let _ = send.send(Judge::Done(o));
+                        let _ = send.send((index, Judge::Done(o)));
                         continue;
                     }
                     Err(f) => return Err(f),
@@ -401,12 +445,12 @@ pub fn run(args: &BatchArgs) -> Result<(), Failure> {
                 let (frame, stats) = render::render_offscreen(ctx, &scene, &settings)?;
                 super::render::print_warnings(&stats.upload.warnings);
                 let job = Judge::Frame { scenario: s, tolerance: *tolerance, frame, color: settings.color, render_s: t0.elapsed().as_secs_f64() };
-                if send.send(job).is_err() {
-                    break; // the worker stopped on an error: it is returned below
+                if send.send((index, job)).is_err() {
+                    break; // the workers stopped: the error is returned below
                 }
             }
             drop(send);
-            worker.join().map_err(|_| Failure::other("the comparison thread panicked"))?
+            collector.join().map_err(|_| Failure::other("the comparison thread panicked"))?
         })
     })?;
     let total = t_start.elapsed().as_secs_f64();
@@ -450,6 +494,12 @@ fn metrics_text(m: &Metrics) -> String {
         m.fidelity_db,
         m.flip_mean
     )
+}
+
+/// Threads that judge frames: the host's cores less the one that renders (a CPU driver
+/// renders on the rest), at least 1, at most 4.
+fn judge_workers() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get().saturating_sub(1)).clamp(1, 4)
 }
 
 fn summary_line(o: &Outcome) -> String {
