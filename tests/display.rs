@@ -285,3 +285,67 @@ fn exr_half_holds_the_f16_frame_exactly() {
     assert_eq!(std::fs::read(p("h.png")).unwrap(), std::fs::read(p("f.png")).unwrap());
     assert!(std::fs::metadata(p("h.exr")).unwrap().len() < std::fs::metadata(p("f.exr")).unwrap().len());
 }
+
+/// display.glsl's div_exact, line for line, with its hardware guess moved by `miss` (the
+/// shader's guess is within 3 of the answer where division is 2.5 ULP off; lavapipe divides
+/// exactly, so the GPU test never exercises the correction).
+fn div_exact_mirror(a: f32, b: f32, miss: i32) -> f32 {
+    let (ba, bb) = (a.to_bits(), b.to_bits());
+    let mut e = (ba >> 23) as i32 - (bb >> 23) as i32;
+    let mut ma = (ba & 0x7f_ffff) | 0x80_0000;
+    let mb = (bb & 0x7f_ffff) | 0x80_0000;
+    if ma < mb {
+        ma <<= 1;
+        e -= 1;
+    }
+    let mut q = ((ma as f32 / mb as f32 * 8_388_608.0) as u32).wrapping_add_signed(miss);
+    let mut r = (ma.wrapping_mul(8_388_608)).wrapping_sub(q.wrapping_mul(mb)) as i32;
+    while r < 0 {
+        q -= 1;
+        r += mb as i32;
+    }
+    while r >= mb as i32 {
+        q += 1;
+        r -= mb as i32;
+    }
+    let twice = 2 * r as u32;
+    if twice > mb || (twice == mb && q & 1 != 0) {
+        q += 1;
+        if q == 0x100_0000 {
+            q = 0x80_0000;
+            e += 1;
+        }
+    }
+    let biased = e + 127;
+    if biased <= 0 {
+        return 0.0;
+    }
+    if biased >= 255 {
+        return f32::INFINITY;
+    }
+    f32::from_bits(((biased as u32) << 23) | (q & 0x7f_ffff))
+}
+
+/// The correction gives the correctly rounded quotient (the CPU's `/`) from any guess within
+/// 3 of it, on the tonemap's operand ranges and on random normal operands.
+#[test]
+fn div_exact_corrects_a_guess_within_three() {
+    let mut rng = Rng::new(0x5eed_d1f0);
+    let mut unit = || (rng.next_u64() >> 40) as f32 / (1u64 << 24) as f32;
+    for i in 0..200_000 {
+        let (a, b) = match i % 3 {
+            // the tonemap's: d^2 / (peak + d - start), new_peak / peak, 1 / (...)
+            0 => (0.0576, 0.24 + unit() * 1.0e3),
+            1 => (0.76 + unit() * 0.24, 0.76 + unit() * 50.0),
+            _ => (f32::from_bits(0x0080_0000 + (unit() * 2.0e9) as u32), f32::from_bits(0x0080_0000 + (unit() * 2.0e9) as u32)),
+        };
+        let want = a / b;
+        if !want.is_normal() {
+            continue;
+        }
+        for miss in -3..=3 {
+            let got = div_exact_mirror(a, b, miss);
+            assert_eq!(got.to_bits(), want.to_bits(), "{a:e} / {b:e} with the guess {miss:+} off: {got:e}, want {want:e}");
+        }
+    }
+}

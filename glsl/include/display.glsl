@@ -7,15 +7,16 @@
 // * Every add, subtract and multiply is `precise` (no contraction into FMA, no
 //   reassociation) and in the order the CPU writes it; Vulkan requires these to be
 //   correctly rounded in fp32, so they give the CPU's bits.
-// * Division, which Vulkan lets be 2.5 ULP off, is done in integers (div_exact): correctly
-//   rounded to nearest even, as the CPU's is.
+// * Division, which Vulkan lets be 2.5 ULP off, is corrected in integers (div_exact):
+//   correctly rounded to nearest even, as the CPU's is.
 // * min/max follow Rust's f32::min/max (NaN loses) rather than GLSL's (undefined on NaN).
 // * The tonemap's constants come from Rust through push constants, so they are the CPU's
 //   f32 values bit for bit (glslang folds constant expressions in double).
-// * pow and the rounding to 8 bits only guess: the 8-bit value of a channel is a monotone
-//   step function of its display input (the clamped value, or the tonemapped value before
-//   sRGB encoding), so it is the number of the function's 255 steps at or below the input,
-//   which quantize() finds from the guess. The steps are computed on the CPU from output.rs's own functions
+// * Rounding to 8 bits: in book colour the CPU's formula, exact under Vulkan's rounding
+//   rules. In linear colour the 8-bit value is a monotone step function of the tonemapped
+//   value (before the sRGB encode), so it is the number of the function's 255 steps at or
+//   below it; the GPU's pow only guesses, and quantize() checks any guess near a step
+//   against the step table. The steps are computed on the CPU from output.rs's own functions
 //   (display::display_steps, its test checks every f32 in [0, 1]); comparing floats is exact
 //   on every device.
 // * Denormals, which a device may flush: the tonemap never divides by or into one, and a
@@ -41,6 +42,10 @@ layout(set = 0, binding = 3, std430) readonly buffer Steps { float steps[]; };
 #define DISPLAY_WRITE_LINEAR 2u
 #define DISPLAY_ALPHA_COVERAGE 4u
 #define DISPLAY_LINEAR_HALF 8u
+
+// The colour mode (COLOR_MODE_*), fixed per pipeline so that book colour carries no
+// tonemap code at all.
+layout(constant_id = 0) const uint DISPLAY_COLOR_MODE = 0u;
 
 layout(push_constant) uniform DisplayPc {
     uint width;
@@ -77,19 +82,23 @@ float div_exact(float a, float b) {
         ma <<= 1;
         e -= 1;
     }
-    // ma / mb in [1, 2): 24 quotient bits by long division, then guard and sticky bits.
-    uint q = 0u, r = ma;
-    for (int i = 0; i < 24; i++) {
-        q <<= 1;
-        if (r >= mb) {
-            r -= mb;
-            q |= 1u;
-        }
-        r <<= 1;
+    // ma / mb in [1, 2). q = floor(ma 2^23 / mb), 24 bits: guessed with the hardware's
+    // division (within 2.5 ULP, so within 3 of q), then corrected with the exact remainder.
+    // The remainder is computed mod 2^32 (uint arithmetic wraps), which is exact because the
+    // true remainder is below 4 mb < 2^27 in magnitude.
+    uint q = uint(float(ma) / float(mb) * 8388608.0);
+    int r = int(ma * 8388608u - q * mb);
+    while (r < 0) {
+        q -= 1u;
+        r += int(mb);
     }
-    bool guard = r >= mb;
-    bool sticky = (guard ? r - mb : r) != 0u;
-    if (guard && (sticky || (q & 1u) != 0u)) {
+    while (r >= int(mb)) {
+        q += 1u;
+        r -= int(mb);
+    }
+    // Round to nearest even on the remainder: above half, or exactly half with q odd.
+    uint twice = 2u * uint(r);
+    if (twice > mb || (twice == mb && (q & 1u) != 0u)) {
         q += 1u;
         if (q == 0x1000000u) {
             q = 0x800000u;
@@ -158,15 +167,30 @@ vec3 pbr_neutral_exact(vec3 c) {
     return outc;
 }
 
+// How close to a rounding step (in units of 1/255 of the display value) the formula's guess
+// must come before quantize() checks it against the step table. Vulkan bounds pow's error
+// (exp2(y log2 x): log2 within 3 ULP, exp2 within 3 + 2|y log2 x| ULP) so that on [0.0031, 1]
+// the encoded value times 255 moves by less than 6e-4; the band is 25 times that.
+const float QUANTIZE_GUARD = 1.0 / 64.0;
+
 // The 8-bit value of display input `v` in table `mode`: the number of steps at or below v.
-// A first guess comes from the formula (exact in book colour; in linear colour the GPU's pow
-// may put it a step off), then the two loops move it to the exact count: they stop only
-// where steps[n] <= v < steps[n + 1], whatever the guess, so the guess decides the speed
-// alone (two table reads instead of a binary search's eight). A NaN passes no step: 0.
+// Book colour: the CPU's to_u8 (clamp, multiply, add 0.5, truncate), whose multiply and add
+// Vulkan requires to be correctly rounded (precise: no FMA), so the formula is exact.
+// Linear colour: the formula with the GPU's pow is the answer unless it lands within
+// QUANTIZE_GUARD of a step; there the two loops move it to the exact count, stopping only
+// where steps[n] <= v < steps[n + 1] (whatever the guess). A NaN passes no step: 0.
 uint quantize(float v, uint mode) {
+    if (mode != COLOR_MODE_LINEAR) {
+        precise float e = saturate_nan0(v) * 255.0 + 0.5;
+        return uint(e);
+    }
+    precise float e = saturate_nan0(srgb_encode(v)) * 255.0 + 0.5;
+    uint n = uint(e);
+    precise float f = e - float(n);
+    if (f > QUANTIZE_GUARD && f < 1.0 - QUANTIZE_GUARD) {
+        return n;
+    }
     uint base = mode * 256u;
-    float e = mode == COLOR_MODE_LINEAR ? srgb_encode(v) : v;
-    uint n = uint(saturate_nan0(e) * 255.0 + 0.5);
     while (n > 0u && !(v >= steps[base + n])) {
         n--;
     }
@@ -196,9 +220,12 @@ void main() {
         }
     }
     if ((pc.flags & DISPLAY_WRITE_RGBA8) != 0u) {
-        vec3 t = pc.colorMode == COLOR_MODE_LINEAR ? pbr_neutral_exact(c.rgb) : c.rgb;
+        vec3 t = c.rgb;
+        if (DISPLAY_COLOR_MODE == COLOR_MODE_LINEAR) {
+            t = pbr_neutral_exact(c.rgb);
+        }
         uint a = ((pc.flags & DISPLAY_ALPHA_COVERAGE) != 0u && !(c.a > 0.0)) ? 0u : 255u;
-        rgba8[i] = quantize(t.r, pc.colorMode) | (quantize(t.g, pc.colorMode) << 8) | (quantize(t.b, pc.colorMode) << 16) | (a << 24);
+        rgba8[i] = quantize(t.r, DISPLAY_COLOR_MODE) | (quantize(t.g, DISPLAY_COLOR_MODE) << 8) | (quantize(t.b, DISPLAY_COLOR_MODE) << 16) | (a << 24);
     }
 }
 

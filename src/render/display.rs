@@ -117,7 +117,8 @@ impl DisplayPass {
             ],
         )?;
         let layout = PipelineLayout::new(device, &[&set_layout], std::mem::size_of::<DisplayPc>() as u32, cs)?;
-        let pipeline = ComputePipeline::new(device, &module, &SpecConstants::default(), &layout)?;
+        // display.glsl's DISPLAY_COLOR_MODE (constant_id 0).
+        let pipeline = ComputePipeline::new(device, &module, &SpecConstants(vec![(0, super::present::color_mode_id(color))]), &layout)?;
         // Table `color_mode_id(c)` at [id * 256].
         let mut steps = Vec::with_capacity(512);
         for c in [ColorMode::Book, ColorMode::Linear] {
