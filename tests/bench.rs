@@ -44,3 +44,32 @@ fn bench_lights_and_tessellation_change_the_scene() {
     // 25 spheres of 16 segments × 8 rings (2·16·7 triangles each) and a 2-triangle floor.
     assert_eq!(report["triangles"], 25 * 2 * 16 * 7 + 2);
 }
+
+/// A ring of frames in flight under synchronization validation (run_ok fails on any
+/// message), each read back as PNG, RGBA8 or linear: every stage reported, the PNGs
+/// written with --write decode to the frame size, and the frames are identical.
+#[test]
+fn bench_ring_reports_each_stage_and_writes_the_frames() {
+    let dir = common::scratch("bench-ring");
+    let d = dir.to_str().unwrap();
+    let out = run_ok(&["bench", "sphere", "--size", "48x32", "--frames", "6", "--warmup", "1", "--ring", "3", "--readback", "png", "--write", d, "--json"]);
+    let report: Value = serde_json::from_slice(&out.stdout).expect("stdout is one JSON object");
+    assert_eq!(report["ring"], 3);
+    assert_eq!(report["readback"], "png");
+    for key in ["frame_ms", "encode_ms", "gpu_copy_ms", "convert_ms"] {
+        summary(&report, key);
+    }
+    assert!(report["wait_ms"]["median"].as_f64().is_some_and(|w| w >= 0.0));
+    positive(&report["png_bytes"], "png_bytes");
+    let frames: Vec<_> = (0..7).map(|i| image::open(dir.join(format!("frame-{i}.png"))).expect("frame PNG written").to_rgba8()).collect();
+    assert_eq!(frames[0].dimensions(), (48, 32));
+    assert!(frames.iter().all(|f| f.as_raw() == frames[0].as_raw()), "the same scene gave different frames across the ring");
+    assert!(frames[0].pixels().any(|p| p.0[0] > 0), "the frame is not empty");
+    for readback in ["rgba8", "linear"] {
+        let out = run_ok(&["bench", "sphere", "--size", "48x32", "--frames", "3", "--warmup", "0", "--ring", "2", "--readback", readback, "--json"]);
+        let report: Value = serde_json::from_slice(&out.stdout).expect("stdout is one JSON object");
+        assert_eq!(report["readback"], readback);
+        assert!(report["encode_ms"].is_null(), "{readback}: nothing is encoded");
+        summary(&report, "frame_ms");
+    }
+}

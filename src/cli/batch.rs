@@ -420,6 +420,9 @@ pub fn run(args: &BatchArgs) -> Result<(), Failure> {
                     None => Ok(slots.into_iter().flatten().collect()),
                 }
             });
+            // The renderer of the last scenario, reused by the next one when the two differ
+            // in their camera alone (pipelines, uploads, environment and targets paid once).
+            let mut cached: Option<(String, render::Offscreen)> = None;
             for (index, (s, tolerance, ra)) in jobs.iter().enumerate() {
                 if stop.load(std::sync::atomic::Ordering::Relaxed) {
                     break; // a worker failed: its error is returned below
@@ -442,8 +445,15 @@ pub fn run(args: &BatchArgs) -> Result<(), Failure> {
                 };
                 // The PNG's RGBA8 (coverage alpha) and the EXR's f32 come from the GPU.
                 settings.outputs = Some(render::display::Outputs { rgba8: Some(render::display::Alpha::Coverage), linear: true, half: false });
-                let (frame, stats) = render::render_offscreen(ctx, &scene, &settings)?;
-                super::render::print_warnings(&stats.upload.warnings);
+                let key = reuse_key(ra, &settings);
+                if cached.as_ref().map(|(k, _)| k) != Some(&key) {
+                    cached = None; // the old renderer's memory goes first
+                    let off = render::Offscreen::new(ctx, &scene, &settings)?;
+                    super::render::print_warnings(&off.stats.upload.warnings);
+                    cached = Some((key, off));
+                }
+                let Some((_, off)) = cached.as_mut() else { unreachable!("set just above") };
+                let (frame, ..) = off.draw(&scene)?;
                 let job = Judge::Frame { scenario: s, tolerance: *tolerance, frame, color: settings.color, render_s: t0.elapsed().as_secs_f64() };
                 if send.send((index, job)).is_err() {
                     break; // the workers stopped: the error is returned below
@@ -494,6 +504,15 @@ fn metrics_text(m: &Metrics) -> String {
         m.fidelity_db,
         m.flip_mean
     )
+}
+
+/// What decides whether a scenario can reuse the previous one's renderer: its render
+/// arguments less the camera (which `Offscreen::draw` may change between frames) and
+/// less the output paths, and the resolved frame settings.
+fn reuse_key(ra: &RenderArgs, settings: &render::FrameSettings) -> String {
+    let mut r = ra.clone();
+    (r.camera, r.fov, r.orbit, r.look_at, r.camera_index, r.out, r.exr) = (None, None, None, None, None, None, None);
+    format!("{r:?} {settings:?}")
 }
 
 /// Threads that judge frames: the host's cores less the one that renders (a CPU driver

@@ -37,6 +37,10 @@ pub struct BenchArgs {
     /// a frame dump less the disk), rgba8 (not encoded), linear (f32, as `report` does).
     #[arg(long, default_value = "png", value_parser = ["png", "rgba8", "linear"])]
     pub readback: String,
+    /// With --readback png: also write each frame's PNG into DIR (frame-N.png, an existing
+    /// folder), as a frame dump to disk does; the write is counted in the encode time.
+    #[arg(long, value_name = "DIR")]
+    pub write: Option<std::path::PathBuf>,
     /// Time the environment's precompute instead of frames: N runs (after one warm-up
     /// run) of the cube, mip chain, prefilter and SH passes with the cache off, GPU time
     /// from timestamps and wall time, median/min/max. Needs an environment (--env).
@@ -200,7 +204,14 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
         "linear" => bench::BenchOutput::Linear,
         _ => bench::BenchOutput::Png,
     };
-    let cfg = BenchConfig { warmup: args.warmup, frames: args.frames, ring: args.ring as usize, output };
+    if let Some(dir) = &args.write {
+        if output != bench::BenchOutput::Png || !dir.is_dir() {
+            return Err(Failure::bad_input(format!("--write {}: needs --readback png and an existing folder", dir.display())));
+        }
+    }
+    // Lives for the process (the benchmark's config is Copy).
+    let write_dir: Option<&'static std::path::Path> = args.write.clone().map(|d| &*Box::leak(d.into_boxed_path()));
+    let cfg = BenchConfig { warmup: args.warmup, frames: args.frames, ring: args.ring as usize, output, write_dir };
     with_context(&args.render.device, |ctx| {
         super::render::check_device(ctx, &settings)?;
         let result = bench::run(ctx, &scene, &settings, cfg)?;

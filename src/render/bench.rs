@@ -82,12 +82,15 @@ pub struct BenchConfig {
     /// encodes) frame N; 1 submits, waits and reads each frame in turn.
     pub ring: usize,
     pub output: BenchOutput,
+    /// BenchOutput::Png: write each frame's PNG into this folder too (frame-N.png, the
+    /// write counted in the encode time).
+    pub write_dir: Option<&'static std::path::Path>,
 }
 
 impl BenchConfig {
     /// One frame at a time, read back linear (what `kagami report` measures).
     pub fn linear(warmup: u32, frames: u32) -> BenchConfig {
-        BenchConfig { warmup, frames, ring: 1, output: BenchOutput::Linear }
+        BenchConfig { warmup, frames, ring: 1, output: BenchOutput::Linear, write_dir: None }
     }
 }
 
@@ -193,7 +196,8 @@ struct Collected {
 }
 
 /// Waits for the frame in `slot`, reads its output and (BenchOutput::Png) encodes it.
-fn collect(submitter: &mut vk::Submitter, pool: Option<&vk::TimestampPool>, display: &DisplayPass, slot: usize, settings: &FrameSettings, output: BenchOutput) -> Result<Collected> {
+fn collect(submitter: &mut vk::Submitter, pool: Option<&vk::TimestampPool>, display: &DisplayPass, slot: usize, settings: &FrameSettings, cfg: &BenchConfig, index: usize) -> Result<Collected> {
+    let output = cfg.output;
     let t0 = Instant::now();
     submitter.wait()?;
     let t1 = Instant::now();
@@ -206,6 +210,10 @@ fn collect(submitter: &mut vk::Submitter, pool: Option<&vk::TimestampPool>, disp
         (Some(px), BenchOutput::Png) => {
             let mut buf = Vec::new();
             crate::output::encode_png(&mut buf, settings.width, settings.height, px, crate::output::PNG_COMPRESSION).map_err(super::Error::Unsupported)?;
+            if let Some(dir) = cfg.write_dir {
+                let path = dir.join(format!("frame-{index}.png"));
+                std::fs::write(&path, &buf).map_err(|e| super::Error::Input(format!("{}: {e}", path.display())))?;
+            }
             Some((ms(t2, Instant::now()), buf.len()))
         }
         _ => None,
@@ -292,7 +300,7 @@ pub fn run(ctx: &Context, scene: &Scene, settings: &FrameSettings, cfg: BenchCon
         let slot = i % ring;
         if i >= ring {
             // The slot's previous frame: read before its buffers are written again.
-            let c = collect(&mut submitters[slot], pools[slot].as_ref(), &display, slot, settings, cfg.output)?;
+            let c = collect(&mut submitters[slot], pools[slot].as_ref(), &display, slot, settings, &cfg, i - ring)?;
             record(i - ring, &mut out, c, &mut last_done);
         }
         let ts = &pools[slot];
@@ -330,7 +338,7 @@ pub fn run(ctx: &Context, scene: &Scene, settings: &FrameSettings, cfg: BenchCon
     }
     for i in total.saturating_sub(ring)..total {
         let slot = i % ring;
-        let c = collect(&mut submitters[slot], pools[slot].as_ref(), &display, slot, settings, cfg.output)?;
+        let c = collect(&mut submitters[slot], pools[slot].as_ref(), &display, slot, settings, &cfg, i)?;
         record(i, &mut out, c, &mut last_done);
     }
     Ok(out)
