@@ -134,3 +134,24 @@ fn a_shipped_suite_runs_by_name() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("builtin, book, gltf-samples"));
 }
+
+/// Scenarios that differ in their camera alone share one renderer: their frames equal the
+/// frames of the same scenarios each rendered by a batch of its own (a fresh renderer), and
+/// the same camera twice gives the same bytes.
+#[test]
+fn a_reused_renderer_draws_what_a_fresh_one_draws() {
+    let dir = scratch("batch-reuse");
+    let scenario = |name: &str, theta: u32| format!(r#"{{"name": "{name}", "model": "spheres", "dimensions": {{"width": 96, "height": 64}}, "orbit": {{"theta": {theta}}}}}"#);
+    let all = write(&dir.join("all.json"), &format!(r#"{{"scenarios": [{}, {}, {}]}}"#, scenario("a", 0), scenario("b", 70), scenario("a2", 0)));
+    let one = write(&dir.join("one.json"), &format!(r#"{{"scenarios": [{}]}}"#, scenario("b", 70)));
+    let (d_all, d_one) = (dir.join("all"), dir.join("one"));
+    for (file, out) in [(&all, &d_all), (&one, &d_one)] {
+        run_ok(&["batch", file, "--update", "--goldens", dir.join("goldens").to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    }
+    let png = |d: &std::path::Path, n: &str| image::open(d.join(format!("{n}.png"))).unwrap().to_rgba8().into_raw();
+    let exr = |d: &std::path::Path, n: &str| std::fs::read(d.join(format!("{n}.exr"))).unwrap();
+    assert_ne!(png(&d_all, "a"), png(&d_all, "b"), "the orbit changed nothing");
+    assert_eq!(png(&d_all, "a"), png(&d_all, "a2"));
+    assert_eq!(png(&d_all, "b"), png(&d_one, "b"), "the reused renderer's frame differs from a fresh one's");
+    assert_eq!(exr(&d_all, "b"), exr(&d_one, "b"));
+}

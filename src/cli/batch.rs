@@ -447,7 +447,7 @@ pub fn run(args: &BatchArgs) -> Result<(), Failure> {
                 settings.outputs = Some(render::display::Outputs { rgba8: Some(render::display::Alpha::Coverage), linear: true, half: false });
                 let key = reuse_key(ra, &settings);
                 if cached.as_ref().map(|(k, _)| k) != Some(&key) {
-                    cached = None; // the old renderer's memory goes first
+                    drop(cached.take()); // the old renderer's memory goes first
                     let off = render::Offscreen::new(ctx, &scene, &settings)?;
                     super::render::print_warnings(&off.stats.upload.warnings);
                     cached = Some((key, off));
