@@ -106,6 +106,10 @@ cat >"$TMP/compare.py" <<'EOF'
 import json, math, os, statistics, struct, subprocess, sys, time
 
 kagami, suzanne, tmp, py = sys.argv[1:5]
+# What kagami's steady frame reads back: the RGBA8 frame, one frame at a time, as filly's
+# loop (render, then read the 8-bit target) does. KAGAMI_BENCH_FLAGS overrides it (e.g.
+# "--ring 2" to let the next frame render while the last is read).
+BENCH_FLAGS = os.environ.get("KAGAMI_BENCH_FLAGS", "--readback rgba8 --ring 1").split()
 runs, frames, rounds = int(os.environ["RUNS"]), int(os.environ["FRAMES"]), int(os.environ["ROUNDS"])
 SIZE, WARMUP = 512, 5
 LIGHT = ["--light", "dir=-1,-1,-1"]
@@ -166,7 +170,7 @@ for i in range(rounds):
         r = subprocess.run([py, f"{tmp}/filly_steady.py", suzanne, str(SIZE), str(WARMUP), str(frames)], capture_output=True, text=True, check=True)
         steady["filly"].append(statistics.median(json.loads(r.stdout.splitlines()[-1])["frame_ms"]))
     def run_kagami():
-        r = subprocess.run([kagami, "bench", *scene, "--size", size, *LIGHT, "--frames", str(frames), "--warmup", str(WARMUP), "--json"], capture_output=True, text=True, check=True)
+        r = subprocess.run([kagami, "bench", *scene, "--size", size, *LIGHT, "--frames", str(frames), "--warmup", str(WARMUP), *BENCH_FLAGS, "--json"], capture_output=True, text=True, check=True)
         steady["kagami"].append(json.loads(r.stdout)["frame_ms"]["median"])
     for f in ((run_filly, run_kagami) if i % 2 == 0 else (run_kagami, run_filly)):
         f()

@@ -286,10 +286,11 @@ fn exr_half_holds_the_f16_frame_exactly() {
     assert!(std::fs::metadata(p("h.exr")).unwrap().len() < std::fs::metadata(p("f.exr")).unwrap().len());
 }
 
-/// display.glsl's div_exact, line for line, with its hardware guess moved by `miss` (the
+/// display.glsl's div_exact, line for line, with its hardware guess moved by `miss` and its
+/// remainder count by `count_miss` (the
 /// shader's guess is within 3 of the answer where division is 2.5 ULP off; lavapipe divides
 /// exactly, so the GPU test never exercises the correction).
-fn div_exact_mirror(a: f32, b: f32, miss: i32) -> f32 {
+fn div_exact_mirror(a: f32, b: f32, miss: i32, count_miss: i32) -> f32 {
     let (ba, bb) = (a.to_bits(), b.to_bits());
     let mut e = (ba >> 23) as i32 - (bb >> 23) as i32;
     let mut ma = (ba & 0x7f_ffff) | 0x80_0000;
@@ -300,11 +301,13 @@ fn div_exact_mirror(a: f32, b: f32, miss: i32) -> f32 {
     }
     let mut q = ((ma as f32 / mb as f32 * 8_388_608.0) as u32).wrapping_add_signed(miss);
     let mut r = (ma.wrapping_mul(8_388_608)).wrapping_sub(q.wrapping_mul(mb)) as i32;
-    while r < 0 {
+    let k = (r as f32 / mb as f32).floor() as i32 + count_miss;
+    q = (q as i32 + k) as u32;
+    r -= k * mb as i32;
+    if r < 0 {
         q -= 1;
         r += mb as i32;
-    }
-    while r >= mb as i32 {
+    } else if r >= mb as i32 {
         q += 1;
         r -= mb as i32;
     }
@@ -327,7 +330,8 @@ fn div_exact_mirror(a: f32, b: f32, miss: i32) -> f32 {
 }
 
 /// The correction gives the correctly rounded quotient (the CPU's `/`) from any guess within
-/// 3 of it, on the tonemap's operand ranges and on random normal operands.
+/// 3 of it (the mirror's second division is the CPU's, exact; the shader's may be 2.5 ULP off,
+/// which the final compare-and-step covers), on the tonemap's operand ranges and on random normal operands.
 #[test]
 fn div_exact_corrects_a_guess_within_three() {
     let mut rng = Rng::new(0x5eed_d1f0);
@@ -344,8 +348,11 @@ fn div_exact_corrects_a_guess_within_three() {
             continue;
         }
         for miss in -3..=3 {
-            let got = div_exact_mirror(a, b, miss);
-            assert_eq!(got.to_bits(), want.to_bits(), "{a:e} / {b:e} with the guess {miss:+} off: {got:e}, want {want:e}");
+            // The second division's count one off either way, as a 2.5-ULP division may make it.
+            for count_miss in -1..=1 {
+                let got = div_exact_mirror(a, b, miss, count_miss);
+                assert_eq!(got.to_bits(), want.to_bits(), "{a:e} / {b:e} with the guess {miss:+} and the count {count_miss:+} off: {got:e}, want {want:e}");
+            }
         }
     }
 }

@@ -88,11 +88,17 @@ float div_exact(float a, float b) {
     // true remainder is below 4 mb < 2^27 in magnitude.
     uint q = uint(float(ma) / float(mb) * 8388608.0);
     int r = int(ma * 8388608u - q * mb);
-    while (r < 0) {
+    // r lies within 4 mb of [0, mb). A second division counts how many mb it is off: float(r)
+    // is within 4 of r and the quotient within 3e-7 relative, so the count is exact unless r
+    // is within 2e-6 mb of a multiple of mb, where it is one off; one compare-and-step settles
+    // that (no loops: a CPU driver runs a loop as long as its slowest lane).
+    int k = int(floor(float(r) / float(mb)));
+    q = uint(int(q) + k);
+    r -= k * int(mb);
+    if (r < 0) {
         q -= 1u;
         r += int(mb);
-    }
-    while (r >= int(mb)) {
+    } else if (r >= int(mb)) {
         q += 1u;
         r -= int(mb);
     }
