@@ -202,7 +202,10 @@ fn collect(submitter: &mut vk::Submitter, pool: Option<&vk::TimestampPool>, disp
     submitter.wait()?;
     let t1 = Instant::now();
     let (rgba, rgba8) = match output {
-        BenchOutput::Linear => (display.read_linear(slot)?.unwrap_or_default(), None),
+        BenchOutput::Linear => match display.read_linear_half(slot)? {
+            Some(bits) => (crate::vk::target::f16_bits_to_f32(&bits), None),
+            None => (display.read_linear(slot)?.unwrap_or_default(), None),
+        },
         BenchOutput::Rgba8 | BenchOutput::Png => (Vec::new(), display.read_rgba8(slot)?),
     };
     let t2 = Instant::now();
@@ -249,7 +252,8 @@ pub fn run(ctx: &Context, scene: &Scene, settings: &FrameSettings, cfg: BenchCon
     out.ibl = off.stats.ibl.clone();
     let ring = cfg.ring.max(1);
     let outputs = match cfg.output {
-        BenchOutput::Linear => Outputs { rgba8: None, linear: true, half: false },
+        // The frame's own texels copied (f16 widened on the host, as `report` always did).
+        BenchOutput::Linear => Outputs { rgba8: None, linear: true, half: settings.target == vk::ColorFormat::Rgba16f },
         BenchOutput::Rgba8 | BenchOutput::Png => Outputs { rgba8: Some(Alpha::Opaque), linear: false, half: false },
     };
     let display = DisplayPass::new(device, &off.target.color, settings.target, settings.color, outputs, ring)?;

@@ -74,6 +74,10 @@ struct Slot {
     set: raw::DescriptorSet,
     rgba8: Buffer,
     linear: Buffer,
+    /// What the shader's linear binding points at when the linear output is a copy: the
+    /// shader never writes it, but synchronization validation counts every writable
+    /// binding as written, which must not be the copy's destination.
+    _stand_in: Option<Buffer>,
 }
 
 pub struct DisplayPass {
@@ -85,6 +89,10 @@ pub struct DisplayPass {
     slots: Vec<Slot>,
     pc: DisplayPc,
     outputs: Outputs,
+    /// The linear output is the frame's own texels (f32 from an RGBA32F frame, f16 from an
+    /// RGBA16F one): a copy, which on a CPU driver costs a memcpy where a shader costs tens
+    /// of milliseconds, rather than the shader's conversion.
+    linear_by_copy: bool,
 }
 
 /// Bytes a pixel costs in host memory for `outputs`.
@@ -127,6 +135,7 @@ impl DisplayPass {
         }
         let steps = Buffer::with_data(device, "display steps", raw::BufferUsageFlags::STORAGE_BUFFER, bytemuck::cast_slice(&steps))?;
         let slots = slots.max(1);
+        let linear_by_copy = outputs.linear && (format == ColorFormat::Rgba16f) == outputs.half;
         let pool = DescriptorPool::new(device, slots as u32, 3 * slots as u32)?;
         let pixels = frame.desc.width as u64 * frame.desc.height as u64;
         let mut made = Vec::with_capacity(slots);
@@ -134,15 +143,19 @@ impl DisplayPass {
             let set = pool.allocate(&set_layout)?;
             // An output not asked for gets a 16-byte stand-in the shader never writes.
             let rgba8 = Buffer::new(device, "display rgba8", outputs.rgba8.map_or(16, |_| pixels * 4), raw::BufferUsageFlags::STORAGE_BUFFER, MemoryLocation::GpuToCpu)?;
-            let linear = Buffer::new(device, "display linear", if outputs.linear { pixels * outputs.linear_bytes() } else { 16 }, raw::BufferUsageFlags::STORAGE_BUFFER, MemoryLocation::GpuToCpu)?;
+            let usage = raw::BufferUsageFlags::STORAGE_BUFFER | raw::BufferUsageFlags::TRANSFER_DST;
+            let linear = Buffer::new(device, "display linear", if outputs.linear { pixels * outputs.linear_bytes() } else { 16 }, usage, MemoryLocation::GpuToCpu)?;
             pool.write_storage_image(set, BINDING_FRAME, frame);
             pool.write_buffer(set, BINDING_RGBA8, sb, &rgba8, rgba8.size);
-            pool.write_buffer(set, BINDING_LINEAR, sb, &linear, linear.size);
+            let stand_in = if linear_by_copy { Some(Buffer::new(device, "display linear stand-in", 16, raw::BufferUsageFlags::STORAGE_BUFFER, MemoryLocation::GpuToCpu)?) } else { None };
+            let bound = stand_in.as_ref().unwrap_or(&linear);
+            pool.write_buffer(set, BINDING_LINEAR, sb, bound, bound.size);
             pool.write_buffer(set, BINDING_STEPS, sb, &steps, steps.size);
-            made.push(Slot { set, rgba8, linear });
+            made.push(Slot { set, rgba8, linear, _stand_in: stand_in });
         }
-        let flags = outputs.rgba8.map_or(0, |a| FLAG_WRITE_RGBA8 | if a == Alpha::Coverage { FLAG_ALPHA_COVERAGE } else { 0 }) | if outputs.linear { FLAG_WRITE_LINEAR } else { 0 }
-            | if outputs.linear && outputs.half { FLAG_LINEAR_HALF } else { 0 };
+        let linear_by_shader = outputs.linear && !linear_by_copy;
+        let flags = outputs.rgba8.map_or(0, |a| FLAG_WRITE_RGBA8 | if a == Alpha::Coverage { FLAG_ALPHA_COVERAGE } else { 0 }) | if linear_by_shader { FLAG_WRITE_LINEAR } else { 0 }
+            | if linear_by_shader && outputs.half { FLAG_LINEAR_HALF } else { 0 };
         let pc = DisplayPc {
             width: frame.desc.width,
             height: frame.desc.height,
@@ -154,7 +167,7 @@ impl DisplayPass {
             toe_scale: crate::output::PBR_NEUTRAL_TOE_SCALE,
             max_offset: crate::output::PBR_NEUTRAL_MAX_OFFSET,
         };
-        Ok(DisplayPass { _set_layout: set_layout, layout, pipeline, _pool: pool, _steps: steps, slots: made, pc, outputs })
+        Ok(DisplayPass { _set_layout: set_layout, layout, pipeline, _pool: pool, _steps: steps, slots: made, pc, outputs, linear_by_copy })
     }
 
     fn pixels(&self) -> usize {
@@ -173,14 +186,23 @@ impl DisplayPass {
     /// buffers, made visible to the host.
     pub fn pass<'a>(&'a self, graph: &mut Frame<'a>, frame: &'a Image, slot: usize) {
         let s = &self.slots[slot % self.slots.len()];
-        graph.pass("display", vec![ImageUse::keep(frame, Access::ComputeStorageRead)], move |rec| {
-            rec.bind_compute_pipeline(&self.pipeline);
-            rec.bind_descriptor_set(raw::PipelineBindPoint::COMPUTE, &self.layout, 0, s.set, &[]);
-            rec.push_constants(&self.layout, raw::ShaderStageFlags::COMPUTE, bytemuck::bytes_of(&self.pc));
-            rec.dispatch(self.pc.width.div_ceil(gpu::SHADE_GROUP_SIZE), self.pc.height.div_ceil(gpu::SHADE_GROUP_SIZE), 1);
-            rec.memory(MemoryAccess::COMPUTE_WRITE, MemoryAccess::HOST_READ);
-            Ok(())
-        });
+        if self.pc.flags != 0 {
+            graph.pass("display", vec![ImageUse::keep(frame, Access::ComputeStorageRead)], move |rec| {
+                rec.bind_compute_pipeline(&self.pipeline);
+                rec.bind_descriptor_set(raw::PipelineBindPoint::COMPUTE, &self.layout, 0, s.set, &[]);
+                rec.push_constants(&self.layout, raw::ShaderStageFlags::COMPUTE, bytemuck::bytes_of(&self.pc));
+                rec.dispatch(self.pc.width.div_ceil(gpu::SHADE_GROUP_SIZE), self.pc.height.div_ceil(gpu::SHADE_GROUP_SIZE), 1);
+                rec.memory(MemoryAccess::COMPUTE_WRITE, MemoryAccess::HOST_READ);
+                Ok(())
+            });
+        }
+        if self.linear_by_copy {
+            graph.pass("display copy", vec![ImageUse::keep(frame, Access::TransferSrc)], move |rec| {
+                rec.copy_image_to_buffer(frame, &s.linear);
+                rec.memory(MemoryAccess::TRANSFER_WRITE, MemoryAccess::HOST_READ);
+                Ok(())
+            });
+        }
     }
 
     /// Slot `slot`'s RGBA8 image (after the submission that wrote it completed).

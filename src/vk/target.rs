@@ -147,6 +147,14 @@ fn readback_buffer(device: &Arc<Device>, width: u32, height: u32, format: ColorF
     Buffer::new(device, "readback", bytes, vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu)
 }
 
+/// Converts f16 bits to f32 (as `f16_to_f32`).
+pub fn f16_bits_to_f32(bits: &[u16]) -> Vec<f32> {
+    use half::slice::{HalfBitsSliceExt, HalfFloatSliceExt};
+    let mut out = vec![0f32; bits.len()];
+    bits.reinterpret_cast::<half::f16>().convert_to_f32_slice(&mut out);
+    out
+}
+
 /// Converts native-endian f16 bytes to f32. Through `half`'s slice conversion, which
 /// uses F16C where the CPU has it: per value, the conversion cost a 512×512 frame about
 /// 1.8 ms on lavapipe's host, a quarter of the whole frame (`kagami bench`).
