@@ -375,9 +375,14 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
         crate::output::write_png(&out, &frame, color)?;
         if let Some(exr) = &args.exr {
             phase(&format!("writing {}", exr.display()));
-            match &frame.half {
-                Some(h) => crate::output::write_exr_half(exr, frame.width, frame.height, h)?,
-                None => crate::output::write_exr(exr, &frame)?,
+            match (&frame.half, args.exr_half) {
+                (Some(h), _) => crate::output::write_exr_half(exr, frame.width, frame.height, h)?,
+                // --ibl reference averages on the host: its frame is f32, rounded here.
+                (None, true) => {
+                    let bits: Vec<u16> = frame.rgba.iter().map(|v| half::f16::from_f32(*v).to_bits()).collect();
+                    crate::output::write_exr_half(exr, frame.width, frame.height, &bits)?
+                }
+                (None, false) => crate::output::write_exr(exr, &frame)?,
             }
         }
         let encode_ms = render::ms(t_encode, Instant::now());
