@@ -307,7 +307,8 @@ fn save_screenshot(path: &Path, bytes: &[u8], width: u32, height: u32, format: r
     }
     let io = |e: String| Error::Io { path: path.display().to_string(), msg: e };
     let tmp = path.with_extension("partial");
-    image::save_buffer_with_format(&tmp, &rgba, width, height, image::ColorType::Rgba8, image::ImageFormat::Png).map_err(|e| io(e.to_string()))?;
+    // The fast deflate every PNG of kagami's uses (output::PNG_COMPRESSION).
+    crate::output::write_png_rgba8(&tmp, width, height, &rgba).map_err(|e| io(e.to_string()))?;
     std::fs::rename(&tmp, path).map_err(|e| io(e.to_string()))?;
     Ok(())
 }
