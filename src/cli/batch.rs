@@ -254,12 +254,16 @@ struct Files {
 }
 
 fn save(path: &Path, w: u32, h: u32, rgba: &[u8]) -> Result<(), Failure> {
-    image::save_buffer(path, rgba, w, h, image::ColorType::Rgba8).map_err(|e| Failure::other(format!("{}: {e}", path.display())))
+    crate::output::write_png_rgba8(path, w, h, rgba).map_err(|e| Failure::other(e.to_string()))
 }
 
 /// The frame as the PNG shows it, alpha = coverage (0 where the background shows), so a
 /// golden written by `--update` carries the fidelity metric's domain.
 fn display_with_coverage(frame: &crate::vk::Readback, color: render::ColorMode) -> Vec<u8> {
+    // The GPU's display pass made it already (with render::display::Alpha::Coverage).
+    if let Some(rgba) = &frame.display {
+        return rgba.clone();
+    }
     let mut rgba = crate::output::display_rgba8(frame, color);
     for (px, src) in rgba.chunks_exact_mut(4).zip(frame.rgba.chunks_exact(4)) {
         px[3] = if src[3] > 0.0 { 255 } else { 0 };
@@ -358,49 +362,105 @@ pub fn run(args: &BatchArgs) -> Result<(), Failure> {
     let device_name = std::cell::RefCell::new(String::new());
     let outcomes = with_context(&args.device, |ctx| {
         *device_name.borrow_mut() = ctx.device.info.name.clone();
-        // The frames are judged (encoded, compared, FLIP) on a second thread while the
-        // next scenario renders; results come back in the file's order.
+        // The frames are judged (PNG and EXR encoded, compared, FLIP) on worker threads
+        // while the next scenarios render; at most `workers` frames wait for a worker (the
+        // render loop blocks beyond that, so memory stays bounded); results are printed and
+        // returned in the file's order.
+        let workers = judge_workers();
+        let (send, receive) = std::sync::mpsc::sync_channel::<(usize, Judge)>(workers);
+        let receive = std::sync::Mutex::new(receive);
+        let stop = std::sync::atomic::AtomicBool::new(false);
         std::thread::scope(|scope| {
-            let (send, receive) = std::sync::mpsc::channel::<Judge>();
+            let (done, results) = std::sync::mpsc::channel::<(usize, Result<Outcome, Failure>)>();
             let goldens = &goldens;
-            let worker = scope.spawn(move || -> Result<Vec<Outcome>, Failure> {
-                let mut outcomes = Vec::new();
-                for job in receive {
-                    let o = match job {
-                        Judge::Done(o) => o,
-                        Judge::Frame { scenario, tolerance, frame, color, render_s } => judge(args, goldens, scenario, tolerance, &frame, color, render_s)?,
+            for _ in 0..workers {
+                let (receive, done) = (&receive, done.clone());
+                scope.spawn(move || loop {
+                    // The lock is held only while taking a job, not while judging it.
+                    let job = match receive.lock() {
+                        Ok(r) => r.recv(),
+                        Err(_) => return,
                     };
-                    println!("{}", summary_line(&o));
-                    outcomes.push(o);
+                    let Ok((i, job)) = job else { return };
+                    let o = match job {
+                        Judge::Done(o) => Ok(o),
+                        Judge::Frame { scenario, tolerance, frame, color, render_s } => judge(args, goldens, scenario, tolerance, &frame, color, render_s),
+                    };
+                    if done.send((i, o)).is_err() {
+                        return;
+                    }
+                });
+            }
+            drop(done);
+            let stop_ref = &stop;
+            let collector = scope.spawn(move || -> Result<Vec<Outcome>, Failure> {
+                let mut slots: Vec<Option<Outcome>> = Vec::new();
+                let mut printed = 0;
+                let mut first_error = None;
+                for (i, o) in results {
+                    match o {
+                        Ok(o) => {
+                            if slots.len() <= i {
+                                slots.resize_with(i + 1, || None);
+                            }
+                            slots[i] = Some(o);
+                            while let Some(Some(o)) = slots.get(printed) {
+                                println!("{}", summary_line(o));
+                                printed += 1;
+                            }
+                        }
+                        Err(f) => {
+                            stop_ref.store(true, std::sync::atomic::Ordering::Relaxed);
+                            first_error.get_or_insert(f);
+                        }
+                    }
                 }
-                Ok(outcomes)
+                match first_error {
+                    Some(f) => Err(f),
+                    None => Ok(slots.into_iter().flatten().collect()),
+                }
             });
-            for (s, tolerance, ra) in &jobs {
+            // The renderer of the last scenario, reused by the next one when the two differ
+            // in their camera alone (pipelines, uploads, environment and targets paid once).
+            let mut cached: Option<(String, render::Offscreen)> = None;
+            for (index, (s, tolerance, ra)) in jobs.iter().enumerate() {
+                if stop.load(std::sync::atomic::Ordering::Relaxed) {
+                    break; // a worker failed: its error is returned below
+                }
                 let t0 = Instant::now();
                 // A model the loader refuses, or settings the device lacks, fail this
                 // scenario (an error in the reports, exit 2 at the end); the suite goes on.
                 let resolved = resolve(ra).and_then(|r| check_device(ctx, &r.settings).map(|_| r));
-                let Resolved { scene, settings } = match resolved {
+                let Resolved { scene, mut settings } = match resolved {
                     Ok(r) => r,
                     Err(f) if f.code == super::EXIT_BAD_INPUT => {
                         let mut o = Outcome::new(s, *tolerance);
                         o.error = true;
                         o.note = Some(f.message);
                         o.seconds = t0.elapsed().as_secs_f64();
-                        let _ = send.send(Judge::Done(o));
+                        let _ = send.send((index, Judge::Done(o)));
                         continue;
                     }
                     Err(f) => return Err(f),
                 };
-                let (frame, stats) = render::render_offscreen(ctx, &scene, &settings)?;
-                super::render::print_warnings(&stats.upload.warnings);
+                // The PNG's RGBA8 (coverage alpha) and the EXR's f32 come from the GPU.
+                settings.outputs = Some(render::display::Outputs { rgba8: Some(render::display::Alpha::Coverage), linear: true, half: false });
+                let key = reuse_key(ra, &settings);
+                if cached.as_ref().map(|(k, _)| k) != Some(&key) {
+                    drop(cached.take()); // the old renderer's memory goes first
+                    let off = render::Offscreen::new(ctx, &scene, &settings)?;
+                    super::render::print_warnings(&off.stats.upload.warnings);
+                    cached = Some((key, off));
+                }
+                let Some((_, off)) = cached.as_mut() else { unreachable!("set just above") };
+                let (frame, ..) = off.draw(&scene)?;
                 let job = Judge::Frame { scenario: s, tolerance: *tolerance, frame, color: settings.color, render_s: t0.elapsed().as_secs_f64() };
-                if send.send(job).is_err() {
-                    break; // the worker stopped on an error: it is returned below
+                if send.send((index, job)).is_err() {
+                    break; // the workers stopped: the error is returned below
                 }
             }
             drop(send);
-            worker.join().map_err(|_| Failure::other("the comparison thread panicked"))?
+            collector.join().map_err(|_| Failure::other("the comparison thread panicked"))?
         })
     })?;
     let total = t_start.elapsed().as_secs_f64();
@@ -444,6 +504,21 @@ fn metrics_text(m: &Metrics) -> String {
         m.fidelity_db,
         m.flip_mean
     )
+}
+
+/// What decides whether a scenario can reuse the previous one's renderer: its render
+/// arguments less the camera (which `Offscreen::draw` may change between frames) and
+/// less the output paths, and the resolved frame settings.
+fn reuse_key(ra: &RenderArgs, settings: &render::FrameSettings) -> String {
+    let mut r = ra.clone();
+    (r.camera, r.fov, r.orbit, r.look_at, r.camera_index, r.out, r.exr) = (None, None, None, None, None, None, None);
+    format!("{r:?} {settings:?}")
+}
+
+/// Threads that judge frames: the host's cores less the one that renders (a CPU driver
+/// renders on the rest), at least 1, at most 4.
+fn judge_workers() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get().saturating_sub(1)).clamp(1, 4)
 }
 
 fn summary_line(o: &Outcome) -> String {

@@ -345,7 +345,9 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
     if let Some(exr) = &args.exr {
         check_output_path(exr, "exr", "--exr")?;
     }
-    let Resolved { scene, settings } = resolve(args)?;
+    let Resolved { scene, mut settings } = resolve(args)?;
+    // The PNG's RGBA8 comes from the GPU's display pass; the linear frame only for --exr.
+    settings.outputs = Some(render::display::Outputs { rgba8: Some(render::display::Alpha::Opaque), linear: args.exr.is_some(), half: args.exr_half });
     // A frame this large takes tens of seconds on a CPU driver: say so, and say which
     // phase it is in (nothing else on stderr moves meanwhile).
     let large = memory_note(&settings);
@@ -382,7 +384,15 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
         crate::output::write_png(&out, &frame, color)?;
         if let Some(exr) = &args.exr {
             phase(&format!("writing {}", exr.display()));
-            crate::output::write_exr(exr, &frame)?;
+            match (&frame.half, args.exr_half) {
+                (Some(h), _) => crate::output::write_exr_half(exr, frame.width, frame.height, h)?,
+                // --ibl reference averages on the host: its frame is f32, rounded here.
+                (None, true) => {
+                    let bits: Vec<u16> = frame.rgba.iter().map(|v| half::f16::from_f32(*v).to_bits()).collect();
+                    crate::output::write_exr_half(exr, frame.width, frame.height, &bits)?
+                }
+                (None, false) => crate::output::write_exr(exr, &frame)?,
+            }
         }
         let encode_ms = render::ms(t_encode, Instant::now());
         if args.stats {

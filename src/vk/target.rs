@@ -56,7 +56,14 @@ pub struct OffscreenTarget {
 pub struct Readback {
     pub width: u32,
     pub height: u32,
+    /// Linear RGBA, f32 (empty when the frame was drawn for its RGBA8 alone).
     pub rgba: Vec<f32>,
+    /// The RGBA8 image the PNG holds, when the GPU's display pass made it
+    /// (render/display.rs); None: convert `rgba` with `output::display_rgba8`.
+    pub display: Option<Vec<u8>>,
+    /// The linear RGBA as f16 bits, when the display pass wrote them (`--exr-half`);
+    /// `rgba` is then empty.
+    pub half: Option<Vec<u16>>,
 }
 
 impl OffscreenTarget {
@@ -122,7 +129,7 @@ impl OffscreenTarget {
             ColorFormat::Rgba32f => bytes.chunks_exact(4).map(|c| f32::from_ne_bytes([c[0], c[1], c[2], c[3]])).collect(),
             ColorFormat::Rgba16f => f16_to_f32(bytes),
         };
-        Ok(Readback { width: self.width(), height: self.height(), rgba })
+        Ok(Readback { width: self.width(), height: self.height(), rgba, display: None, half: None })
     }
 }
 
@@ -138,6 +145,14 @@ fn check_size(device: &Device, width: u32, height: u32) -> Result<()> {
 fn readback_buffer(device: &Arc<Device>, width: u32, height: u32, format: ColorFormat) -> Result<Buffer> {
     let bytes = width as u64 * height as u64 * format.texel_bytes();
     Buffer::new(device, "readback", bytes, vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu)
+}
+
+/// Converts f16 bits to f32 (as `f16_to_f32`).
+pub fn f16_bits_to_f32(bits: &[u16]) -> Vec<f32> {
+    use half::slice::{HalfBitsSliceExt, HalfFloatSliceExt};
+    let mut out = vec![0f32; bits.len()];
+    bits.reinterpret_cast::<half::f16>().convert_to_f32_slice(&mut out);
+    out
 }
 
 /// Converts native-endian f16 bytes to f32. Through `half`'s slice conversion, which

@@ -1,0 +1,238 @@
+#ifndef KAGAMI_DISPLAY_GLSL
+#define KAGAMI_DISPLAY_GLSL
+// The display pass (src/render/display.rs): the frame's linear colour turned into exactly
+// what the PNG and EXR writers store, so that only that is read back.
+//
+// Exactness against the CPU conversion (src/output.rs, display_rgba8):
+// * Every add, subtract and multiply is `precise` (no contraction into FMA, no
+//   reassociation) and in the order the CPU writes it; Vulkan requires these to be
+//   correctly rounded in fp32, so they give the CPU's bits.
+// * Division, which Vulkan lets be 2.5 ULP off, is corrected in integers (div_exact):
+//   correctly rounded to nearest even, as the CPU's is.
+// * min/max follow Rust's f32::min/max (NaN loses) rather than GLSL's (undefined on NaN).
+// * The tonemap's constants come from Rust through push constants, so they are the CPU's
+//   f32 values bit for bit (glslang folds constant expressions in double).
+// * Rounding to 8 bits: in book colour the CPU's formula, exact under Vulkan's rounding
+//   rules. In linear colour the 8-bit value is a monotone step function of the tonemapped
+//   value (before the sRGB encode), so it is the number of the function's 255 steps at or
+//   below it; the GPU's pow only guesses, and quantize() checks any guess near a step
+//   against the step table. The steps are computed on the CPU from output.rs's own functions
+//   (display::display_steps, its test checks every f32 in [0, 1]); comparing floats is exact
+//   on every device.
+// * Denormals, which a device may flush: the tonemap never divides by or into one, and a
+//   flushed operand (below 2^-126) cannot move a result that lands near one of the steps
+//   (the lowest is above 1e-4) by an ulp.
+
+#include "tonemap.glsl"
+
+layout(local_size_x = 8, local_size_y = 8) in;
+
+layout(set = 0, binding = 0, DISPLAY_FORMAT) uniform readonly image2D frameImage;
+// RGBA8 per pixel, R in the low byte (the PNG's byte order on a little-endian host).
+layout(set = 0, binding = 1, std430) writeonly buffer DisplayOut { uint rgba8[]; };
+// The linear value (EXR): four f32 words per pixel, or (DISPLAY_LINEAR_HALF) two words of
+// f16 pairs, R in the low half.
+layout(set = 0, binding = 2, std430) writeonly buffer LinearOut { uint linearWords[]; };
+// Two tables of 256 steps: [mode * 256 + k] is the least input whose 8-bit value is >= k
+// (k = 1..255; entry 0 unused).
+layout(set = 0, binding = 3, std430) readonly buffer Steps { float steps[]; };
+
+// Flags of DisplayPc.flags (display.rs's FLAG_*).
+#define DISPLAY_WRITE_RGBA8 1u
+#define DISPLAY_WRITE_LINEAR 2u
+#define DISPLAY_ALPHA_COVERAGE 4u
+#define DISPLAY_LINEAR_HALF 8u
+
+// The colour mode (COLOR_MODE_*), fixed per pipeline so that book colour carries no
+// tonemap code at all.
+layout(constant_id = 0) const uint DISPLAY_COLOR_MODE = 0u;
+
+layout(push_constant) uniform DisplayPc {
+    uint width;
+    uint height;
+    uint colorMode;
+    uint flags;
+    // output.rs's PBR Neutral constants, as f32.
+    float startCompression;
+    float desaturation;
+    float toeEnd;
+    float toeScale;
+    float maxOffset;
+} pc;
+
+// Rust's f32::min / f32::max: a NaN operand loses.
+float min_rs(float a, float b) { return isnan(a) ? b : (isnan(b) ? a : (b < a ? b : a)); }
+float max_rs(float a, float b) { return isnan(a) ? b : (isnan(b) ? a : (b > a ? b : a)); }
+
+// a / b correctly rounded to nearest even, for a and b positive normal, infinite or NaN (the
+// tonemap's divisions: numerators 0.0576, 1 or the new peak >= 0.76, denominators >= 0.24).
+// A quotient below the normal range is returned as 0: there the CPU's denormal quotient only
+// ever scales a term that is then multiplied by 1 - g == 0, or is subtracted from 1.
+float div_exact(float a, float b) {
+    if (isnan(a) || isnan(b) || (isinf(a) && isinf(b))) {
+        return uintBitsToFloat(0x7fc00000u);
+    }
+    if (isinf(a)) return a;
+    if (isinf(b)) return 0.0;
+    uint ba = floatBitsToUint(a), bb = floatBitsToUint(b);
+    int e = int(ba >> 23) - int(bb >> 23);
+    uint ma = (ba & 0x7fffffu) | 0x800000u;
+    uint mb = (bb & 0x7fffffu) | 0x800000u;
+    if (ma < mb) {
+        ma <<= 1;
+        e -= 1;
+    }
+    // ma / mb in [1, 2). q = floor(ma 2^23 / mb), 24 bits: guessed with the hardware's
+    // division (within 2.5 ULP, so within 3 of q), then corrected with the exact remainder.
+    // The remainder is computed mod 2^32 (uint arithmetic wraps), which is exact because the
+    // true remainder is below 4 mb < 2^27 in magnitude.
+    uint q = uint(float(ma) / float(mb) * 8388608.0);
+    int r = int(ma * 8388608u - q * mb);
+    // r lies within 4 mb of [0, mb). A second division counts how many mb it is off: float(r)
+    // is within 4 of r and the quotient within 3e-7 relative, so the count is exact unless r
+    // is within 2e-6 mb of a multiple of mb, where it is one off; one compare-and-step settles
+    // that (no loops: a CPU driver runs a loop as long as its slowest lane).
+    int k = int(floor(float(r) / float(mb)));
+    q = uint(int(q) + k);
+    r -= k * int(mb);
+    if (r < 0) {
+        q -= 1u;
+        r += int(mb);
+    } else if (r >= int(mb)) {
+        q += 1u;
+        r -= int(mb);
+    }
+    // Round to nearest even on the remainder: above half, or exactly half with q odd.
+    uint twice = 2u * uint(r);
+    if (twice > mb || (twice == mb && (q & 1u) != 0u)) {
+        q += 1u;
+        if (q == 0x1000000u) {
+            q = 0x800000u;
+            e += 1;
+        }
+    }
+    int biased = e + 127;
+    if (biased <= 0) return 0.0;
+    if (biased >= 255) return uintBitsToFloat(0x7f800000u);
+    return uintBitsToFloat((uint(biased) << 23) | (q & 0x7fffffu));
+}
+
+// f32 -> f16 bits, rounded to nearest even (IEEE 754, as half::f16::from_f32), in integers:
+// packHalf2x16 leaves the rounding to the implementation. NaN stays a (quiet) NaN.
+uint f32_to_f16_rne(float f) {
+    uint x = floatBitsToUint(f);
+    uint sign = (x >> 16) & 0x8000u;
+    uint e = (x >> 23) & 0xffu;
+    uint m = x & 0x7fffffu;
+    if (e == 0xffu) {
+        return sign | 0x7c00u | (m != 0u ? (0x200u | (m >> 13)) : 0u);
+    }
+    int ex = int(e) - 127 + 15;
+    if (ex >= 31) {
+        return sign | 0x7c00u;
+    }
+    if (ex >= 1) {
+        uint h = (uint(ex) << 10) | (m >> 13);
+        uint rem = m & 0x1fffu;
+        // A carry out of the mantissa moves to the next exponent (or to infinity), as it should.
+        if (rem > 0x1000u || (rem == 0x1000u && (h & 1u) != 0u)) {
+            h += 1u;
+        }
+        return sign | h;
+    }
+    // Subnormal (or zero) result: the full significand shifted down, rounded.
+    int shift = 14 - ex;
+    if (shift > 24) {
+        return sign;
+    }
+    uint full = m | (e != 0u ? 0x800000u : 0u);
+    uint h = full >> uint(shift);
+    uint rem = full & ((1u << uint(shift)) - 1u);
+    uint half_ = 1u << uint(shift - 1);
+    if (rem > half_ || (rem == half_ && (h & 1u) != 0u)) {
+        h += 1u;
+    }
+    return sign | h;
+}
+
+// output.rs's pbr_neutral, operation for operation.
+vec3 pbr_neutral_exact(vec3 c) {
+    precise float x = min_rs(min_rs(c.r, c.g), c.b);
+    precise float offset = x < pc.toeEnd ? x - pc.toeScale * x * x : pc.maxOffset;
+    precise vec3 col = c - vec3(offset);
+    precise float peak = max_rs(max_rs(col.r, col.g), col.b);
+    if (peak < pc.startCompression) {
+        return col;
+    }
+    precise float d = 1.0 - pc.startCompression;
+    precise float newPeak = 1.0 - div_exact(d * d, peak + d - pc.startCompression);
+    precise float scale = div_exact(newPeak, peak);
+    col = col * scale;
+    precise float g = 1.0 - div_exact(1.0, pc.desaturation * (peak - newPeak) + 1.0);
+    precise vec3 outc = col * (1.0 - g) + vec3(newPeak * g);
+    return outc;
+}
+
+// How close to a rounding step (in units of 1/255 of the display value) the formula's guess
+// must come before quantize() checks it against the step table. Vulkan bounds pow's error
+// (exp2(y log2 x): log2 within 3 ULP, exp2 within 3 + 2|y log2 x| ULP) so that on [0.0031, 1]
+// the encoded value times 255 moves by less than 6e-4; the band is 25 times that.
+const float QUANTIZE_GUARD = 1.0 / 64.0;
+
+// The 8-bit value of display input `v` in table `mode`: the number of steps at or below v.
+// Book colour: the CPU's to_u8 (clamp, multiply, add 0.5, truncate), whose multiply and add
+// Vulkan requires to be correctly rounded (precise: no FMA), so the formula is exact.
+// Linear colour: the formula with the GPU's pow is the answer unless it lands within
+// QUANTIZE_GUARD of a step; there the two loops move it to the exact count, stopping only
+// where steps[n] <= v < steps[n + 1] (whatever the guess). A NaN passes no step: 0.
+uint quantize(float v, uint mode) {
+    if (mode != COLOR_MODE_LINEAR) {
+        precise float e = saturate_nan0(v) * 255.0 + 0.5;
+        return uint(e);
+    }
+    precise float e = saturate_nan0(srgb_encode(v)) * 255.0 + 0.5;
+    uint n = uint(e);
+    precise float f = e - float(n);
+    if (f > QUANTIZE_GUARD && f < 1.0 - QUANTIZE_GUARD) {
+        return n;
+    }
+    uint base = mode * 256u;
+    while (n > 0u && !(v >= steps[base + n])) {
+        n--;
+    }
+    while (n < 255u && v >= steps[base + n + 1u]) {
+        n++;
+    }
+    return n;
+}
+
+void main() {
+    uvec2 p = gl_GlobalInvocationID.xy;
+    if (p.x >= pc.width || p.y >= pc.height) {
+        return;
+    }
+    vec4 c = imageLoad(frameImage, ivec2(p));
+    uint i = p.y * pc.width + p.x;
+    if ((pc.flags & DISPLAY_WRITE_LINEAR) != 0u) {
+        if ((pc.flags & DISPLAY_LINEAR_HALF) != 0u) {
+            linearWords[2u * i] = f32_to_f16_rne(c.r) | (f32_to_f16_rne(c.g) << 16);
+            linearWords[2u * i + 1u] = f32_to_f16_rne(c.b) | (f32_to_f16_rne(c.a) << 16);
+        } else {
+            uvec4 w = floatBitsToUint(c);
+            linearWords[4u * i] = w.r;
+            linearWords[4u * i + 1u] = w.g;
+            linearWords[4u * i + 2u] = w.b;
+            linearWords[4u * i + 3u] = w.a;
+        }
+    }
+    if ((pc.flags & DISPLAY_WRITE_RGBA8) != 0u) {
+        vec3 t = c.rgb;
+        if (DISPLAY_COLOR_MODE == COLOR_MODE_LINEAR) {
+            t = pbr_neutral_exact(c.rgb);
+        }
+        uint a = ((pc.flags & DISPLAY_ALPHA_COVERAGE) != 0u && !(c.a > 0.0)) ? 0u : 255u;
+        rgba8[i] = quantize(t.r, DISPLAY_COLOR_MODE) | (quantize(t.g, DISPLAY_COLOR_MODE) << 8) | (quantize(t.b, DISPLAY_COLOR_MODE) << 16) | (a << 24);
+    }
+}
+
+#endif
