@@ -155,3 +155,32 @@ fn a_reused_renderer_draws_what_a_fresh_one_draws() {
     assert_eq!(png(&d_all, "b"), png(&d_one, "b"), "the reused renderer's frame differs from a fresh one's");
     assert_eq!(exr(&d_all, "b"), exr(&d_one, "b"));
 }
+
+/// Scenarios that share a model but differ in more than the camera share the renderer's
+/// pipelines and the uploaded textures: the second uploads none and builds no pipeline
+/// the first built, and each frame equals what a batch of that scenario alone renders.
+#[test]
+fn scenarios_share_pipelines_and_textures_and_draw_what_they_draw_alone() {
+    let dir = scratch("batch-share");
+    let paths = kagami::scene::gltf::testgen::write_test_scenes(&dir).expect("test scenes written");
+    let model = paths[0].to_str().unwrap().replace('\\', "/");
+    let scenario = |name: &str, size: &str| format!(r#"{{"name": "{name}", "model": "{model}", "dimensions": {size}, "lighting": "none"}}"#);
+    let (small, large) = (r#"{"width": 64, "height": 48}"#, r#"{"width": 96, "height": 64}"#);
+    let both = write(&dir.join("both.json"), &format!(r#"{{"tolerance": "exact", "scenarios": [{}, {}]}}"#, scenario("first", small), scenario("second", large)));
+    let goldens = dir.join("goldens");
+    let (g, o) = (goldens.to_str().unwrap(), dir.join("out").to_str().unwrap().to_string());
+    let out = run_ok(&["batch", &both, "--goldens", g, "--out", &o, "--update"]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let line = stdout.lines().find(|l| l.starts_with("shared across scenarios")).unwrap_or_else(|| panic!("no sharing line: {stdout}"));
+    // Two renderers, the second finding every pipeline and texture of the first.
+    assert!(line.contains("2 renderer(s)"), "{line}");
+    let reused: usize = line.split(", ").find_map(|p| p.strip_suffix(" reused from earlier scenarios")).and_then(|p| p.split_whitespace().next()).and_then(|n| n.parse().ok()).expect("a reuse count");
+    assert!(reused > 0, "nothing reused: {line}");
+    // Each scenario alone, a fresh renderer and upload: the same frame, bit for bit.
+    for (name, size) in [("first", small), ("second", large)] {
+        let alone = write(&dir.join(format!("{name}.json")), &format!(r#"{{"tolerance": "exact", "scenarios": [{}]}}"#, scenario(name, size)));
+        let out = run_ok(&["batch", &alone, "--goldens", g, "--out", &o]);
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        assert!(stdout.contains(&format!("{name}: ok")), "{name} alone differs from {name} after sharing: {stdout}");
+    }
+}

@@ -360,7 +360,9 @@ pub fn run(args: &BatchArgs) -> Result<(), Failure> {
         std::fs::create_dir_all(&goldens).map_err(|e| Failure::other(format!("{}: {e}", goldens.display())))?;
     }
     let device_name = std::cell::RefCell::new(String::new());
+    let mut shared = Shared::default();
     let outcomes = with_context(&args.device, |ctx| {
+        let shared = &mut shared;
         *device_name.borrow_mut() = ctx.device.info.name.clone();
         // The frames are judged (PNG and EXR encoded, compared, FLIP) on worker threads
         // while the next scenarios render; at most `workers` frames wait for a worker (the
@@ -423,6 +425,10 @@ pub fn run(args: &BatchArgs) -> Result<(), Failure> {
             // The renderer of the last scenario, reused by the next one when the two differ
             // in their camera alone (pipelines, uploads, environment and targets paid once).
             let mut cached: Option<(String, render::Offscreen)> = None;
+            // Otherwise the next renderer starts from the last one's pipelines and from
+            // every texture uploaded so far (matched by content).
+            let mut renderer: Option<render::Renderer> = None;
+            let mut textures = render::TextureCache::new();
             for (index, (s, tolerance, ra)) in jobs.iter().enumerate() {
                 if stop.load(std::sync::atomic::Ordering::Relaxed) {
                     break; // a worker failed: its error is returned below
@@ -447,9 +453,15 @@ pub fn run(args: &BatchArgs) -> Result<(), Failure> {
                 settings.outputs = Some(render::display::Outputs { rgba8: Some(render::display::Alpha::Coverage), linear: true, half: false });
                 let key = reuse_key(ra, &settings);
                 if cached.as_ref().map(|(k, _)| k) != Some(&key) {
-                    drop(cached.take()); // the old renderer's memory goes first
-                    let off = render::Offscreen::new(ctx, &scene, &settings)?;
+                    // The old frame's memory goes first; its pipelines stay.
+                    if let Some((_, old)) = cached.take() {
+                        renderer = Some(old.into_renderer());
+                    }
+                    let off = render::Offscreen::with_shared(ctx, &scene, &settings, renderer.take(), Some(&mut textures))?;
                     super::render::print_warnings(&off.stats.upload.warnings);
+                    shared.pipelines_built += off.stats.pipelines_built.len();
+                    shared.textures_uploaded += off.stats.upload.textures;
+                    shared.renderers += 1;
                     cached = Some((key, off));
                 }
                 let Some((_, off)) = cached.as_mut() else { unreachable!("set just above") };
@@ -460,6 +472,7 @@ pub fn run(args: &BatchArgs) -> Result<(), Failure> {
                 }
             }
             drop(send);
+            shared.textures_reused = textures.reused;
             collector.join().map_err(|_| Failure::other("the comparison thread panicked"))?
         })
     })?;
@@ -472,6 +485,10 @@ pub fn run(args: &BatchArgs) -> Result<(), Failure> {
         write_junit(j, &outcomes, total)?;
     }
     println!("{} scenario(s), {} passed, {failed} failed, {total:.2} s on {device}; report {}", outcomes.len(), outcomes.len() - failed, args.out.join("report.html").display());
+    println!(
+        "shared across scenarios: {} renderer(s) built {} pipeline(s) in all; {} texture(s) uploaded, {} reused from earlier scenarios",
+        shared.renderers, shared.pipelines_built, shared.textures_uploaded, shared.textures_reused
+    );
     let errors = outcomes.iter().filter(|o| o.error).count();
     if errors > 0 {
         let why: Vec<String> = outcomes.iter().filter(|o| o.error).map(|o| format!("scenario '{}': {}", o.name, o.note.as_deref().unwrap_or(""))).collect();
@@ -504,6 +521,18 @@ fn metrics_text(m: &Metrics) -> String {
         m.fidelity_db,
         m.flip_mean
     )
+}
+
+/// What one batch process shared between its scenarios, for the summary.
+#[derive(Default)]
+struct Shared {
+    /// Renderers set up (scenarios that differ in more than the camera).
+    renderers: usize,
+    /// Pipelines built, over all of them (the rest were found in the kept renderer).
+    pipelines_built: usize,
+    textures_uploaded: usize,
+    /// Textures a scenario found already on the GPU (the same texels, from any file).
+    textures_reused: usize,
 }
 
 /// What decides whether a scenario can reuse the previous one's renderer: its render

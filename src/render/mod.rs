@@ -13,7 +13,7 @@ pub mod present;
 mod resources;
 mod variant;
 
-pub use resources::{ColorMode, SceneResources, UploadStats};
+pub use resources::{ColorMode, SceneResources, TextureCache, UploadStats};
 pub use variant::{IblMode, MaterialVariant, PipelineKey, Precision, RenderPath, VariantKey};
 pub use graph::ImageUse;
 
@@ -710,17 +710,35 @@ impl Offscreen {
     /// `new` with a timestamp pool of `slots` queries (the benchmark writes more than
     /// `draw` does; `draw` needs exactly DRAW_TIMESTAMPS, as it reads every slot).
     pub(crate) fn with_timestamp_slots(ctx: &Context, scene: &Scene, settings: &FrameSettings, slots: u32) -> Result<Offscreen> {
+        Offscreen::build(ctx, scene, settings, slots, None, None)
+    }
+
+    /// `new` with the pipelines of an earlier renderer (`into_renderer`) and textures from
+    /// `textures` (`kagami batch`: scenes of one list share what they have in common).
+    pub fn with_shared(ctx: &Context, scene: &Scene, settings: &FrameSettings, renderer: Option<Renderer>, textures: Option<&mut TextureCache>) -> Result<Offscreen> {
+        Offscreen::build(ctx, scene, settings, DRAW_TIMESTAMPS, renderer, textures)
+    }
+
+    /// The renderer (layouts and every pipeline built so far), for the next scene.
+    pub fn into_renderer(self) -> Renderer {
+        self.renderer
+    }
+
+    fn build(ctx: &Context, scene: &Scene, settings: &FrameSettings, slots: u32, renderer: Option<Renderer>, textures: Option<&mut TextureCache>) -> Result<Offscreen> {
         let device = &ctx.device;
         let mut stats = FrameStats::default();
         let t0 = Instant::now();
-        let mut renderer = Renderer::new(device)?;
+        let mut renderer = match renderer {
+            Some(r) => r,
+            None => Renderer::new(device)?,
+        };
         let key = VariantKey::of(settings);
         for pk in renderer.prepare_scene(key, scene, settings.specialize)? {
             stats.pipelines_built.push(pk.describe());
         }
         let t1 = Instant::now();
         let mut submitter = Submitter::new(device)?;
-        let res = SceneResources::upload(device, &mut submitter, scene, renderer.material_layout(), settings.color)?;
+        let res = SceneResources::upload_cached(device, &mut submitter, scene, renderer.material_layout(), settings.color, textures)?;
         stats.upload = res.stats.clone();
         let frame = FrameData::new(device, &renderer, scene.instances.len())?;
         let env = environment(device, &mut submitter, &renderer, scene, settings)?;

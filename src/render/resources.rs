@@ -56,7 +56,7 @@ pub struct UploadStats {
 pub struct SceneResources {
     pub meshes: Vec<GpuMesh>,
     pub material_sets: Vec<raw::DescriptorSet>,
-    _images: Vec<Image>,
+    _images: Vec<Arc<Image>>,
     _samplers: Vec<Sampler>,
     _material_ubs: Vec<Buffer>,
     _pool: DescriptorPool,
@@ -114,12 +114,65 @@ impl Staging {
 }
 
 struct PendingImage {
-    image: Image,
+    image: Arc<Image>,
     level_offsets: Vec<u64>,
+    /// Already on the GPU (from a TextureCache): nothing to copy.
+    cached: bool,
+}
+
+/// Textures kept on the GPU across scenes (`kagami batch`): a scene whose texture has
+/// the same texels, size, mips and format as one uploaded before uses that image. Keyed
+/// by content, so two loads of one file (or the shared defaults) match whatever their
+/// names.
+#[derive(Default)]
+pub struct TextureCache {
+    images: HashMap<(u64, raw::Format), Arc<Image>>,
+    /// Textures a scene took from the cache instead of uploading, over the cache's life.
+    pub reused: usize,
+}
+
+impl TextureCache {
+    pub fn new() -> TextureCache {
+        TextureCache::default()
+    }
+
+    /// Images held.
+    pub fn len(&self) -> usize {
+        self.images.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.images.is_empty()
+    }
+}
+
+/// The cache key's content part: size, level count and every byte of the levels.
+fn texture_hash(w: u32, h: u32, levels: &[Vec<u8>]) -> u64 {
+    let mut f = crate::scene::env::Fnv::new();
+    f.write(&w.to_le_bytes());
+    f.write(&h.to_le_bytes());
+    f.write(&(levels.len() as u32).to_le_bytes());
+    for l in levels {
+        f.write(&(l.len() as u64).to_le_bytes());
+        f.write(l);
+    }
+    f.finish()
 }
 
 impl SceneResources {
     pub fn upload(device: &Arc<Device>, submitter: &mut Submitter, scene: &Scene, material_layout: &DescriptorSetLayout, color: ColorMode) -> Result<SceneResources> {
+        SceneResources::upload_cached(device, submitter, scene, material_layout, color, None)
+    }
+
+    /// `upload`, taking textures from `cache` where it has them and adding the new ones.
+    pub fn upload_cached(
+        device: &Arc<Device>,
+        submitter: &mut Submitter,
+        scene: &Scene,
+        material_layout: &DescriptorSetLayout,
+        color: ColorMode,
+        mut cache: Option<&mut TextureCache>,
+    ) -> Result<SceneResources> {
         let mut staging = Staging::default();
         let mut stats = UploadStats::default();
 
@@ -216,13 +269,28 @@ impl SceneResources {
                 }
                 let (w, h) = ((tex.width >> skip).max(1), (tex.height >> skip).max(1));
                 let levels = &tex.levels[skip..];
-                let image = Image::new(device, &tex.name, ImageDesc::texture(w, h, format, levels.len() as u32))?;
+                let cache_key = cache.as_ref().map(|_| (texture_hash(w, h, levels), format));
+                let hit = match (&cache, cache_key) {
+                    (Some(c), Some(k)) => c.images.get(&k).cloned(),
+                    _ => None,
+                };
+                index_of.insert(key, pending.len());
+                ids[k] = pending.len();
+                if let Some(image) = hit {
+                    if let Some(c) = cache.as_mut() {
+                        c.reused += 1;
+                    }
+                    pending.push(PendingImage { image, level_offsets: Vec::new(), cached: true });
+                    continue;
+                }
+                let image = Arc::new(Image::new(device, &tex.name, ImageDesc::texture(w, h, format, levels.len() as u32))?);
                 let level_offsets = levels.iter().map(|l| staging.push(l)).collect();
                 stats.textures += 1;
                 stats.texture_bytes += levels.iter().map(|l| l.len() as u64).sum::<u64>();
-                index_of.insert(key, pending.len());
-                ids[k] = pending.len();
-                pending.push(PendingImage { image, level_offsets });
+                if let (Some(c), Some(k)) = (cache.as_mut(), cache_key) {
+                    c.images.insert(k, image.clone());
+                }
+                pending.push(PendingImage { image, level_offsets, cached: false });
             }
             slot_images.push(ids);
         }
@@ -259,7 +327,7 @@ impl SceneResources {
                     rec.copy_buffer(&staging_buffer, *off, buf, *cb);
                 }
             }
-            for p in &pending {
+            for p in pending.iter().filter(|p| !p.cached) {
                 rec.access_discard(&p.image, vk::Access::TransferDst);
                 rec.copy_buffer_to_image_levels(&staging_buffer, &p.image, &p.level_offsets);
                 rec.access(&p.image, vk::Access::AnyShaderSampled);
