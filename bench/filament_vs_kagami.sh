@@ -112,7 +112,9 @@ kagami, suzanne, tmp, py = sys.argv[1:5]
 BENCH_FLAGS = os.environ.get("KAGAMI_BENCH_FLAGS", "--readback rgba8 --ring 1").split()
 runs, frames, rounds = int(os.environ["RUNS"]), int(os.environ["FRAMES"]), int(os.environ["ROUNDS"])
 SIZE, WARMUP = 512, 5
-LIGHT = ["--light", "dir=-1,-1,-1"]
+# filly's scene has this one directional light and no image-based light: kagami renders
+# the same (no environment, nothing drawn behind), so both do the same work.
+LIGHT = ["--light", "dir=-1,-1,-1", "--env", "none", "--background", "transparent"]
 
 def glb_triangles(path):
     """Triangles of every indexed triangle primitive in a GLB (its JSON chunk only)."""
