@@ -5,7 +5,7 @@
 //! The last tests feed the checks wrong input to prove that they can fail.
 
 use ash::vk;
-use kagami::render::gpu::{self, GpuLight, LightCb, MaterialPc, MaterialUb, ModelCb};
+use kagami::render::gpu::{self, GpuLight, LightCb, MaterialPc, MaterialUb, ModelCb, PunctualLights};
 use std::collections::HashMap;
 use std::mem::{offset_of, size_of};
 
@@ -407,14 +407,23 @@ fn modules() -> Vec<(&'static str, Module)> {
 /// The uniform block at (set, binding) in every shader that keeps it (the optimizer drops
 /// unused ones); all of them must agree. Panics if no shader declares it.
 fn uniform_block(mods: &[(&str, Module)], set: u32, binding: u32) -> (usize, Block) {
+    buffer_block(mods, set, binding, storage::UNIFORM)
+}
+
+/// The same for a storage buffer (StorageBuffer storage, Block).
+fn storage_block(mods: &[(&str, Module)], set: u32, binding: u32) -> (usize, Block) {
+    buffer_block(mods, set, binding, storage::STORAGE_BUFFER)
+}
+
+fn buffer_block(mods: &[(&str, Module)], set: u32, binding: u32, class: u32) -> (usize, Block) {
     let mut found: Vec<(usize, Block)> = Vec::new();
     for (i, (name, m)) in mods.iter().enumerate() {
         let Some(v) = m.descriptor(set, binding) else { continue };
-        assert_eq!(v.storage, storage::UNIFORM, "{name}: set {set} binding {binding} is not in Uniform storage");
+        assert_eq!(v.storage, class, "{name}: set {set} binding {binding} is not in storage class {class}");
         assert!(m.has_decoration(v.pointee, deco::BLOCK), "{name}: set {set} binding {binding} is not a Block");
         found.push((i, m.block(v.pointee).unwrap_or_else(|e| panic!("{name}: {e}"))));
     }
-    assert!(!found.is_empty(), "no shader declares a uniform block at set {set} binding {binding}");
+    assert!(!found.is_empty(), "no shader declares a buffer block at set {set} binding {binding}");
     // Type ids are local to a module: compare what the layout is made of.
     let layout = |b: &Block| (b.name.clone(), b.size, b.members.iter().map(|m| (m.name.clone(), m.offset, m.size, m.matrix_stride, m.row_major)).collect::<Vec<_>>());
     for (i, b) in &found[1..] {
@@ -455,6 +464,26 @@ fn light_cb_matches_gpu_rs() {
     let Ok(Type::Array { elem, length }) = m.ty(lights.ty) else { panic!("LightCb.lights is not an array") };
     assert_eq!(m.constants.get(length).copied(), Some(gpu::MAX_LIGHTS as u32), "MAX_LIGHTS");
     assert_eq!(m.decoration(lights.ty, deco::ARRAY_STRIDE), Some(size_of::<GpuLight>() as u32), "lights stride");
+    let light = m.block(*elem).unwrap();
+    assert_eq!(light.name, "Light");
+    let rust = fields!(GpuLight { direction, color, position, kind, range, spot_scale, spot_offset, pad });
+    assert_agree(compare_block(m, &light, "GpuLight", size_of::<GpuLight>(), &rust));
+}
+
+#[test]
+fn punctual_lights_match_gpu_rs() {
+    let mods = modules();
+    let (i, block) = storage_block(&mods, gpu::SET_FRAME, gpu::BINDING_PUNCTUAL_LIGHTS);
+    let m = &mods[i].1;
+    assert_eq!(block.name, "PunctualLights");
+    let rust = fields!(PunctualLights { count, pad0, pad1, pad2, lights });
+    assert_agree(compare_block(m, &block, "PunctualLights", size_of::<PunctualLights>(), &rust));
+    assert_eq!(block.members[4].offset as usize, gpu::PUNCTUAL_LIGHTS_HEADER, "where the upload puts the first light");
+
+    let lights = &block.members[4];
+    let Ok(Type::Array { elem, length }) = m.ty(lights.ty) else { panic!("PunctualLights.lights is not an array") };
+    assert_eq!(m.constants.get(length).copied(), Some(gpu::MAX_PUNCTUAL_LIGHTS as u32), "MAX_PUNCTUAL_LIGHTS");
+    assert_eq!(m.decoration(lights.ty, deco::ARRAY_STRIDE), Some(size_of::<GpuLight>() as u32), "std430 lights stride");
     let light = m.block(*elem).unwrap();
     assert_eq!(light.name, "Light");
     let rust = fields!(GpuLight { direction, color, position, kind, range, spot_scale, spot_offset, pad });

@@ -8,6 +8,8 @@
 #define SET_FRAME 0
 #define BINDING_MODEL_CB 0
 #define BINDING_LIGHT_CB 1
+// The point and spot lights (PunctualLights, a storage buffer beside LightCb).
+#define BINDING_PUNCTUAL_LIGHTS 2
 #define SET_MATERIAL 1
 #define BINDING_ALBEDO 0
 #define BINDING_NORMAL 1
@@ -51,6 +53,9 @@
 // Upper bound of lights in LightCb. The book uses 4; the scaling
 // benchmarks go to 64. The loop runs numLights times, not MAX_LIGHTS.
 #define MAX_LIGHTS 64
+// Upper bound of point and spot lights in PunctualLights: 16384 x 64 B = 1 MiB, what
+// `kagami bench --point-lights` goes to (10,000 in the issue's benchmarks) with room.
+#define MAX_PUNCTUAL_LIGHTS 16384
 
 // The compute path (gbuffer.frag writes, shade.glsl reads): one RGBA32F image per
 // G-buffer target, so the shading pass sees exactly the fp32 values mesh.frag shades.
@@ -113,13 +118,23 @@ layout(std140, set = SET_FRAME, binding = BINDING_MODEL_CB) uniform ModelCb {
     mat4 viewToClip;
 } modelCb;
 
-// b1: lights, eye and ambient.
+// b1: the directional lights, eye and ambient (point and spot lights: PunctualLights).
 layout(std140, set = SET_FRAME, binding = BINDING_LIGHT_CB) uniform LightCb {
     Light lights[MAX_LIGHTS];
     vec4 eyePosition; // xyz: world-space eye
     vec4 ambient;     // rgb: ambient light
     uint numLights;
 } lightCb;
+
+// The point and spot lights, std430: a 16-byte header (the count, then padding up to
+// Light's 16-byte alignment), then the lights in scene order. Read-only to shading.
+layout(std430, set = SET_FRAME, binding = BINDING_PUNCTUAL_LIGHTS) readonly buffer PunctualLights {
+    uint count;
+    uint pad0;
+    uint pad1;
+    uint pad2;
+    Light lights[MAX_PUNCTUAL_LIGHTS];
+} punctualLights;
 
 // MaterialPc.flags bits.
 // The material has a normal map: without one the interpolated normal is used as is

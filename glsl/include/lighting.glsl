@@ -108,7 +108,23 @@ vec3 env_split_sum(Surface s, Dielectric dielectric) {
     return ibl_standard(vec3(s.albedo), float(s.metallic), diffuseLight, specLight, dfg, MULTISCATTER);
 }
 
-// Radiance toward the eye: every light of LightCb, then the emission, then the ambient
+// One light's reflected radiance (`L` toward it, `color` its illuminance at the point),
+// with the multi-scatter extra of standard when `compensate` (see shade_lit).
+vec3 shade_light(Surface s, vec3 L, vec3 color, Dielectric dielectric, bool compensate, vec3 f0d, float f90d, float ess) {
+    // KHR_materials_ior / _specular (forward only) replace standard's dielectric;
+    // the plain call stays as it was, so that without them both paths shade alike.
+    vec3 radiance = light_radiance(SHADING_MODEL, s, L, color);
+    if (HAS_DIELECTRIC_PARAMS && SHADING_MODEL == SHADING_STANDARD) {
+        radiance = light_radiance_dielectric(s, L, color, dielectric.ior, dielectric.specularColor, dielectric.specularWeight);
+    }
+    if (compensate) {
+        radiance += standard_ms_extra(s, L, f0d, f90d, ess) * color;
+    }
+    return radiance;
+}
+
+// Radiance toward the eye: every directional light of LightCb, then (with
+// HAS_PUNCTUAL_LIGHTS) every point and spot light of PunctualLights, then the emission, then the ambient
 // term (or with HAS_ENV the environment's light) darkened by `occlusion` (see
 // ShadingInputs in surface.glsl), NaN removed and clamped to what the colour target
 // holds. `worldPos` is the shaded point, read only for point and spot lights
@@ -136,21 +152,15 @@ vec3 shade_lit(Surface s, vec3 worldPos, vec3 emissive, float occlusion, Dielect
         }
     }
     for (uint i = 0u; i < n; ++i) {
-        vec3 L = -lightCb.lights[i].direction.xyz;
-        vec3 color = lightCb.lights[i].color.rgb;
-        if (HAS_PUNCTUAL_LIGHTS && lightCb.lights[i].kind != LIGHT_DIRECTIONAL) {
-            punctual_light(lightCb.lights[i], worldPos, L, color);
+        lig += shade_light(s, -lightCb.lights[i].direction.xyz, lightCb.lights[i].color.rgb, dielectric, compensate, f0d, f90d, ess);
+    }
+    if (HAS_PUNCTUAL_LIGHTS) {
+        uint np = min(punctualLights.count, uint(MAX_PUNCTUAL_LIGHTS));
+        for (uint i = 0u; i < np; ++i) {
+            vec3 L, color;
+            punctual_light(punctualLights.lights[i], worldPos, L, color);
+            lig += shade_light(s, L, color, dielectric, compensate, f0d, f90d, ess);
         }
-        // KHR_materials_ior / _specular (forward only) replace standard's dielectric;
-        // the plain call stays as it was, so that without them both paths shade alike.
-        vec3 radiance = light_radiance(SHADING_MODEL, s, L, color);
-        if (HAS_DIELECTRIC_PARAMS && SHADING_MODEL == SHADING_STANDARD) {
-            radiance = light_radiance_dielectric(s, L, color, dielectric.ior, dielectric.specularColor, dielectric.specularWeight);
-        }
-        if (compensate) {
-            radiance += standard_ms_extra(s, L, f0d, f90d, ess) * color;
-        }
-        lig += radiance;
     }
     vec3 ambient;
     if (HAS_ENV) {
@@ -209,6 +219,20 @@ float sheen_albedo(float NoV, float alpha) {
 // (a smoother sheen is a delta at grazing angles that no pixel resolves).
 const float MIN_SHEEN_ROUGHNESS = 0.0316;
 
+// One light's sheen lobe: sheenColor D V E N.L (0 below the horizon).
+vec3 sheen_light(vec3 N, vec3 V, vec3 L, vec3 color, vec3 sheenColor, float NoV, float alpha) {
+    float NoLraw = dot(N, L);
+    if (!(NoLraw > 0.0)) {
+        return vec3(0.0);
+    }
+    float NoL = max(NoLraw, float(MIN_N_DOT_V));
+    vec3 hv = L + V;
+    float h2 = dot(hv, hv);
+    vec3 H = h2 > float(BRDF_MIN_DIVISOR) ? hv * inversesqrt(h2) : N;
+    float NoH = clamp(dot(N, H), 0.0, 1.0);
+    return sheenColor * (D_Charlie(NoH, alpha) * V_Charlie(NoV, NoL, alpha)) * color * NoLraw;
+}
+
 // KHR_materials_sheen over the lit base `base` (emission `emissive` kept out of the
 // scaling): base scaled by 1 - max(sheenColor) E(N.V), plus the sum over the lights of
 // sheenColor D V E N.L, plus with an environment its light on the sheen lobe,
@@ -225,21 +249,15 @@ vec3 apply_sheen(vec3 base, vec3 emissive, vec3 N, vec3 V, vec3 worldPos, vec3 s
     vec3 sheen = vec3(0.0);
     uint n = LIGHT_COUNT >= 0 ? uint(LIGHT_COUNT) : min(lightCb.numLights, uint(MAX_LIGHTS));
     for (uint i = 0u; i < n; ++i) {
-        vec3 L = -lightCb.lights[i].direction.xyz;
-        vec3 color = lightCb.lights[i].color.rgb;
-        if (HAS_PUNCTUAL_LIGHTS && lightCb.lights[i].kind != LIGHT_DIRECTIONAL) {
-            punctual_light(lightCb.lights[i], worldPos, L, color);
+        sheen += sheen_light(N, V, -lightCb.lights[i].direction.xyz, lightCb.lights[i].color.rgb, sheenColor, NoV, alpha);
+    }
+    if (HAS_PUNCTUAL_LIGHTS) {
+        uint np = min(punctualLights.count, uint(MAX_PUNCTUAL_LIGHTS));
+        for (uint i = 0u; i < np; ++i) {
+            vec3 L, color;
+            punctual_light(punctualLights.lights[i], worldPos, L, color);
+            sheen += sheen_light(N, V, L, color, sheenColor, NoV, alpha);
         }
-        float NoLraw = dot(N, L);
-        if (!(NoLraw > 0.0)) {
-            continue;
-        }
-        float NoL = max(NoLraw, float(MIN_N_DOT_V));
-        vec3 hv = L + V;
-        float h2 = dot(hv, hv);
-        vec3 H = h2 > float(BRDF_MIN_DIVISOR) ? hv * inversesqrt(h2) : N;
-        float NoH = clamp(dot(N, H), 0.0, 1.0);
-        sheen += sheenColor * (D_Charlie(NoH, alpha) * V_Charlie(NoV, NoL, alpha)) * color * NoLraw;
     }
     if (HAS_ENV) {
         sheen += sheenColor * sheen_albedo(NoV, alpha) * sh_irradiance(N) * (1.0 / IBL_PI);
@@ -248,6 +266,25 @@ vec3 apply_sheen(vec3 base, vec3 emissive, vec3 N, vec3 V, vec3 worldPos, vec3 s
     bvec3 bad = isnan(lig);
     lig = vec3(bad.x ? 0.0 : lig.x, bad.y ? 0.0 : lig.y, bad.z ? 0.0 : lig.z);
     return clamp(lig, vec3(0.0), vec3(OUTPUT_MAX));
+}
+
+// One light on the coat: specular_brdf(alpha_c) F(V.H) E N_c.L (0 below the horizon).
+vec3 clearcoat_light(vec3 Nc, vec3 V, vec3 L, vec3 color, float NoV, float a, float f0) {
+    float NoLraw = dot(Nc, L);
+    if (!(NoLraw > 0.0)) {
+        return vec3(0.0);
+    }
+    float NoL = max(NoLraw, float(MIN_N_DOT_V));
+    // L = -V (no half vector): the normal's, whose lobe value is then finite and tiny.
+    vec3 hv = L + V;
+    float h2 = dot(hv, hv);
+    vec3 H = h2 > float(BRDF_MIN_DIVISOR) ? hv * inversesqrt(h2) : Nc;
+    float NoH = clamp(dot(Nc, H), 0.0, 1.0);
+    float VoH = clamp(dot(V, H), 0.0, 1.0);
+    vec3 NxH = cross(Nc, H);
+    float DV = specular_brdf(real(NoH), real(dot(NxH, NxH)), real(NoV), real(NoL), real(a));
+    float F = f0 + (1.0 - f0) * float(pow5(real(1.0 - VoH)));
+    return DV * F * color * NoLraw;
 }
 
 // KHR_materials_clearcoat over the base radiance `base`: the coat, a dielectric of IOR
@@ -269,26 +306,15 @@ vec3 apply_clearcoat(vec3 base, vec3 Nc, vec3 V, vec3 worldPos, float c, float r
     vec3 coat = vec3(0.0);
     uint n = LIGHT_COUNT >= 0 ? uint(LIGHT_COUNT) : min(lightCb.numLights, uint(MAX_LIGHTS));
     for (uint i = 0u; i < n; ++i) {
-        vec3 L = -lightCb.lights[i].direction.xyz;
-        vec3 color = lightCb.lights[i].color.rgb;
-        if (HAS_PUNCTUAL_LIGHTS && lightCb.lights[i].kind != LIGHT_DIRECTIONAL) {
-            punctual_light(lightCb.lights[i], worldPos, L, color);
+        coat += clearcoat_light(Nc, V, -lightCb.lights[i].direction.xyz, lightCb.lights[i].color.rgb, NoV, a, f0);
+    }
+    if (HAS_PUNCTUAL_LIGHTS) {
+        uint np = min(punctualLights.count, uint(MAX_PUNCTUAL_LIGHTS));
+        for (uint i = 0u; i < np; ++i) {
+            vec3 L, color;
+            punctual_light(punctualLights.lights[i], worldPos, L, color);
+            coat += clearcoat_light(Nc, V, L, color, NoV, a, f0);
         }
-        float NoLraw = dot(Nc, L);
-        if (!(NoLraw > 0.0)) {
-            continue;
-        }
-        float NoL = max(NoLraw, float(MIN_N_DOT_V));
-        // L = -V (no half vector): the normal's, whose lobe value is then finite and tiny.
-        vec3 hv = L + V;
-        float h2 = dot(hv, hv);
-        vec3 H = h2 > float(BRDF_MIN_DIVISOR) ? hv * inversesqrt(h2) : Nc;
-        float NoH = clamp(dot(Nc, H), 0.0, 1.0);
-        float VoH = clamp(dot(V, H), 0.0, 1.0);
-        vec3 NxH = cross(Nc, H);
-        float DV = specular_brdf(real(NoH), real(dot(NxH, NxH)), real(NoV), real(NoL), real(a));
-        float F = f0 + (1.0 - f0) * float(pow5(real(1.0 - VoH)));
-        coat += DV * F * color * NoLraw;
     }
     if (HAS_ENV) {
         coat += prefiltered_radiance(reflect(-V, Nc), r) * ibl_fss_ess(vec3(f0), 1.0, dfg_lookup(NoV, r));

@@ -4,7 +4,7 @@ use super::args::RenderArgs;
 use super::render::{resolve, Resolved};
 use super::{with_context, Failure};
 use crate::render::bench::{self, BenchConfig, BenchResult, Startup, Summary};
-use crate::render::{gpu::MAX_LIGHTS, ms, FrameSettings};
+use crate::render::{gpu::{MAX_LIGHTS, MAX_PUNCTUAL_LIGHTS}, ms, FrameSettings};
 use crate::scene::Scene;
 use clap::Args;
 use std::time::Instant;
@@ -26,6 +26,15 @@ pub struct BenchArgs {
     /// hemisphere (the same N gives the same lights; total intensity stays 3).
     #[arg(long = "lights", value_name = "N", value_parser = clap::value_parser!(u32).range(1..=MAX_LIGHTS as i64))]
     pub light_count: Option<u32>,
+    /// Replace the scene's point and spot lights with N point lights at random positions
+    /// inside the scene's bounds, with random ranges (2-15 % of the bounds' diagonal) and
+    /// colours; the directional lights (the scene's or --lights') stay. Deterministic for
+    /// a --seed.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=MAX_PUNCTUAL_LIGHTS as i64))]
+    pub point_lights: Option<u32>,
+    /// The random stream of --point-lights [default: 1].
+    #[arg(long, value_name = "S", requires = "point_lights")]
+    pub seed: Option<u64>,
     /// Print one JSON object instead of the table.
     #[arg(long)]
     pub json: bool,
@@ -126,7 +135,10 @@ struct Report {
     frames: usize,
     warmup: u32,
     triangles: u64,
+    /// Directional lights (LightCb's loop).
     lights: usize,
+    /// Point and spot lights (PunctualLights).
+    point_lights: usize,
     /// Timestamps around the frame's passes (forward: the forward pass; compute: the
     /// G-buffer and shading passes); null on a device without timestamps.
     gpu_ms: Option<Summary>,
@@ -198,6 +210,11 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
     if let Some(n) = args.light_count {
         scene.lights = bench::hemisphere_lights(n as usize);
     }
+    if let Some(n) = args.point_lights {
+        let bounds = crate::scene::load::bounds(&scene).ok_or_else(|| Failure::bad_input(format!("bench --point-lights: scene {name} has no geometry to place lights in")))?;
+        scene.lights.retain(|l| !l.is_punctual());
+        scene.lights.extend(bench::random_point_lights(n as usize, args.seed.unwrap_or(1), bounds));
+    }
     let scene_ms = ms(t_start, Instant::now());
     let output = match args.readback.as_str() {
         "rgba8" => bench::BenchOutput::Rgba8,
@@ -241,7 +258,8 @@ fn report(ctx: &crate::render::Context, name: &str, scene: &Scene, settings: &Fr
         frames: r.frame_ms.len(),
         warmup: args.warmup,
         triangles: r.triangles,
-        lights: scene.lights.len().min(MAX_LIGHTS),
+        lights: crate::render::gpu::directional_count(&scene.lights),
+        point_lights: scene.lights.iter().filter(|l| l.is_punctual()).count().min(MAX_PUNCTUAL_LIGHTS),
         gpu_ms: Summary::of(&r.gpu_ms),
         gpu_gbuffer_ms: Summary::of(&r.gpu_gbuffer_ms),
         gpu_shade_ms: Summary::of(&r.gpu_shade_ms),
@@ -267,7 +285,7 @@ fn load_average() -> Option<[f64; 3]> {
 
 fn print_table(r: &Report) {
     println!("device:   {} ({})", r.device, r.device_kind);
-    println!("scene:    {}, {}x{}, {} shading ({}), {} triangles, {} lights", r.scene, r.size.width, r.size.height, r.shading, r.precision, r.triangles, r.lights);
+    println!("scene:    {}, {}x{}, {} shading ({}), {} triangles, {} lights, {} point lights", r.scene, r.size.width, r.size.height, r.shading, r.precision, r.triangles, r.lights, r.point_lights);
     println!("path:     {}", r.path);
     println!("frames:   {} measured after {} warm-up, {} in flight, read back as {}", r.frames, r.warmup, r.ring, r.readback);
     let s = &r.startup_ms;

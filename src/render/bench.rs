@@ -137,6 +137,42 @@ pub fn drawn_triangles(scene: &Scene) -> u64 {
     scene.instances.iter().filter_map(|i| scene.meshes.get(i.mesh)).map(|m| m.indices.len() as u64 / 3).sum()
 }
 
+/// The shortest and longest range of `random_point_lights`, as fractions of the scene
+/// bounds' diagonal: lights that each touch a small part of the scene (what clustering
+/// is for), the longest still reaching across a few of the default scene's spheres.
+pub const POINT_LIGHT_RANGE_MIN: f32 = 0.02;
+pub const POINT_LIGHT_RANGE_MAX: f32 = 0.15;
+/// Illuminance (lux) a light gives at half its range, before dividing by how many lights
+/// overlap a point on average: the frame's exposure stays about that of the default
+/// lights (total 3) whatever `n`.
+pub const POINT_LIGHT_ILLUMINANCE: f32 = 3.0;
+
+/// `n` point lights with positions uniform in the box `bounds` (lo, hi) and ranges
+/// uniform in [POINT_LIGHT_RANGE_MIN, POINT_LIGHT_RANGE_MAX] × the box's diagonal,
+/// coloured from the stream too; the same `n` and `seed` give the same lights.
+pub fn random_point_lights(n: usize, seed: u64, bounds: (Vec3, Vec3)) -> Vec<Light> {
+    use crate::scene::LightKind;
+    let (lo, hi) = bounds;
+    let size = hi - lo;
+    let diagonal = size.length().max(f32::MIN_POSITIVE);
+    let mut rng = crate::rng::XorShift64Star::new(seed);
+    let mut u = || rng.next_f64() as f32;
+    // Mean overlap: n times a mean sphere's share of the box (at least one light).
+    let mean_r = 0.5 * (POINT_LIGHT_RANGE_MIN + POINT_LIGHT_RANGE_MAX) * diagonal;
+    let volume = size.x.max(mean_r) * size.y.max(mean_r) * size.z.max(mean_r);
+    let overlap = (n as f32 * 4.0 / 3.0 * std::f32::consts::PI * mean_r.powi(3) / volume).max(1.0);
+    (0..n)
+        .map(|_| {
+            let position = lo + size * Vec3::new(u(), u(), u());
+            let range = diagonal * (POINT_LIGHT_RANGE_MIN + (POINT_LIGHT_RANGE_MAX - POINT_LIGHT_RANGE_MIN) * u());
+            // Half range: d^2 = r^2 / 4, so intensity = E r^2 / 4.
+            let colour = Vec3::new(0.25 + 0.75 * u(), 0.25 + 0.75 * u(), 0.25 + 0.75 * u());
+            let intensity = POINT_LIGHT_ILLUMINANCE * range * range / 4.0 / overlap;
+            Light { kind: LightKind::Point, direction: Vec3::NEG_Y, color: colour * intensity, position, range: Some(range) }
+        })
+        .collect()
+}
+
 /// `n` white directional lights from the upper hemisphere (+Y up), on a Fibonacci spiral
 /// so that any count spreads evenly and the same `n` always gives the same lights. The
 /// total intensity stays 3 whatever `n`, so the frame's exposure does not change.
@@ -357,6 +393,21 @@ mod tests {
         assert_eq!(Summary::of(&[3.0, 1.0, 2.0]), Some(Summary { median: 2.0, min: 1.0, max: 3.0 }));
         assert_eq!(Summary::of(&[4.0, 1.0, 2.0, 3.0]), Some(Summary { median: 2.5, min: 1.0, max: 4.0 }));
         assert_eq!(Summary::of(&[]), None);
+    }
+
+    #[test]
+    fn random_point_lights_are_deterministic_inside_the_bounds_and_in_range() {
+        let bounds = (Vec3::new(-2.0, 0.0, -1.0), Vec3::new(3.0, 1.0, 4.0));
+        let diagonal = (bounds.1 - bounds.0).length();
+        let a = random_point_lights(500, 7, bounds);
+        assert_eq!(a, random_point_lights(500, 7, bounds));
+        assert_ne!(a, random_point_lights(500, 8, bounds));
+        for l in &a {
+            assert!(l.is_punctual());
+            assert!(l.position.cmpge(bounds.0).all() && l.position.cmple(bounds.1).all(), "{l:?} outside the bounds");
+            let r = l.range.unwrap() / diagonal;
+            assert!((POINT_LIGHT_RANGE_MIN..=POINT_LIGHT_RANGE_MAX).contains(&r), "range {r} of the diagonal");
+        }
     }
 
     #[test]

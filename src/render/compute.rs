@@ -90,7 +90,7 @@ impl ComputePass {
     /// scene's light count (LIGHT_COUNT), or the loop over LightCb.numLights when
     /// `specialize` is off. Returns its description when it had to be built.
     pub fn prepare(&mut self, key: VariantKey, scene: &Scene, specialize: bool) -> Result<Option<String>> {
-        let lights = specialize.then(|| scene.lights.len().min(gpu::MAX_LIGHTS) as u32);
+        let lights = specialize.then(|| gpu::directional_count(&scene.lights) as u32);
         // The material maps do not reach this pass; ALL leaves their constants at the
         // shader's defaults and keys the pipeline by frame and light count alone.
         let pk = PipelineKey { frame: key, material: super::MaterialVariant::ALL, lights, punctual: !specialize || scene.has_punctual_lights() };

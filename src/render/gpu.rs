@@ -10,6 +10,8 @@ use glam::{Mat4, Vec3};
 pub const SET_FRAME: u32 = 0;
 pub const BINDING_MODEL_CB: u32 = 0;
 pub const BINDING_LIGHT_CB: u32 = 1;
+/// The point and spot lights (PunctualLights, a storage buffer).
+pub const BINDING_PUNCTUAL_LIGHTS: u32 = 2;
 pub const SET_MATERIAL: u32 = 1;
 pub const BINDING_ALBEDO: u32 = 0;
 pub const BINDING_NORMAL: u32 = 1;
@@ -61,6 +63,8 @@ pub const MATERIAL_SAMPLER_BINDINGS: [u32; 10] = [
     BINDING_SHEEN_ROUGHNESS_SAMPLER,
 ];
 pub const MAX_LIGHTS: usize = 64;
+/// Point and spot lights PunctualLights holds (bindings.glsl MAX_PUNCTUAL_LIGHTS).
+pub const MAX_PUNCTUAL_LIGHTS: usize = 16384;
 
 /// The compute path's G-buffer: each number is the G-buffer pass's output location and
 /// the shading pass's storage-image binding in SET_GBUFFER (bindings.glsl says what each
@@ -241,28 +245,47 @@ pub struct LightCb {
     pub _pad: [u32; 3],
 }
 
+impl GpuLight {
+    /// A scene light as the shaders read it (directions normalized here, as the book's
+    /// C++ did before upload).
+    pub fn new(l: &crate::scene::Light) -> GpuLight {
+        use crate::scene::LightKind;
+        let mut dst = GpuLight::zeroed();
+        let d = l.direction.normalize_or_zero();
+        dst.direction = [d.x, d.y, d.z, 0.0];
+        dst.color = [l.color.x, l.color.y, l.color.z, 0.0];
+        dst.position = l.position.to_array();
+        dst.range = l.range.unwrap_or(0.0);
+        dst.kind = match l.kind {
+            LightKind::Directional => LIGHT_DIRECTIONAL,
+            LightKind::Point => LIGHT_POINT,
+            LightKind::Spot { inner_cone, outer_cone } => {
+                let (ci, co) = (inner_cone.cos(), outer_cone.cos());
+                dst.spot_scale = 1.0 / (ci - co).max(SPOT_MIN_COS_DIFFERENCE);
+                dst.spot_offset = -co * dst.spot_scale;
+                LIGHT_SPOT
+            }
+        };
+        dst
+    }
+}
+
+/// How many of `lights` LightCb holds: the directional ones, at most MAX_LIGHTS (the
+/// light count the forward loop is specialized to).
+pub fn directional_count(lights: &[crate::scene::Light]) -> usize {
+    lights.iter().filter(|l| !l.is_punctual()).count().min(MAX_LIGHTS)
+}
+
 impl LightCb {
-    /// Directions are normalized here, as the book's C++ did before upload.
+    /// The directional lights of `lights` (the first MAX_LIGHTS of them, in scene order);
+    /// point and spot lights go to PunctualLights.
     pub fn new(lights: &[crate::scene::Light], eye: Vec3, ambient: Vec3) -> LightCb {
         let mut cb = LightCb::zeroed();
-        let n = lights.len().min(MAX_LIGHTS);
-        for (dst, l) in cb.lights.iter_mut().zip(&lights[..n]) {
-            use crate::scene::LightKind;
-            let d = l.direction.normalize_or_zero();
-            dst.direction = [d.x, d.y, d.z, 0.0];
-            dst.color = [l.color.x, l.color.y, l.color.z, 0.0];
-            dst.position = l.position.to_array();
-            dst.range = l.range.unwrap_or(0.0);
-            dst.kind = match l.kind {
-                LightKind::Directional => LIGHT_DIRECTIONAL,
-                LightKind::Point => LIGHT_POINT,
-                LightKind::Spot { inner_cone, outer_cone } => {
-                    let (ci, co) = (inner_cone.cos(), outer_cone.cos());
-                    dst.spot_scale = 1.0 / (ci - co).max(SPOT_MIN_COS_DIFFERENCE);
-                    dst.spot_offset = -co * dst.spot_scale;
-                    LIGHT_SPOT
-                }
-            };
+        let directional = lights.iter().filter(|l| !l.is_punctual()).take(MAX_LIGHTS);
+        let mut n = 0;
+        for (dst, l) in cb.lights.iter_mut().zip(directional) {
+            *dst = GpuLight::new(l);
+            n += 1;
         }
         cb.num_lights = n as u32;
         cb.eye_position = [eye.x, eye.y, eye.z, 1.0];
@@ -270,6 +293,31 @@ impl LightCb {
         cb
     }
 }
+
+/// b2, the point and spot lights (std430): a 16-byte header, then the lights. Uploaded as
+/// the header and the first `count` lights (`punctual_lights`), not as a whole, so this
+/// struct gives the layout only (its size and offsets, which the reflection test checks).
+#[repr(C)]
+pub struct PunctualLights {
+    pub count: u32,
+    pub pad0: u32,
+    pub pad1: u32,
+    pub pad2: u32,
+    pub lights: [GpuLight; MAX_PUNCTUAL_LIGHTS],
+}
+
+/// The bytes of PunctualLights that matter for `lights`: the header with the count, then
+/// each point and spot light in scene order (at most MAX_PUNCTUAL_LIGHTS).
+pub fn punctual_lights(lights: &[crate::scene::Light]) -> Vec<u8> {
+    let list: Vec<GpuLight> = lights.iter().filter(|l| l.is_punctual()).take(MAX_PUNCTUAL_LIGHTS).map(GpuLight::new).collect();
+    let mut bytes = Vec::with_capacity(PUNCTUAL_LIGHTS_HEADER + list.len() * std::mem::size_of::<GpuLight>());
+    bytes.extend_from_slice(bytemuck::bytes_of(&[list.len() as u32, 0, 0, 0]));
+    bytes.extend_from_slice(bytemuck::cast_slice(&list));
+    bytes
+}
+
+/// Bytes before PunctualLights.lights.
+pub const PUNCTUAL_LIGHTS_HEADER: usize = std::mem::offset_of!(PunctualLights, lights);
 
 /// MaterialPc.flags: the material has a normal map (bindings.glsl).
 pub const MATERIAL_HAS_NORMAL_MAP: u32 = 1;
@@ -309,5 +357,7 @@ const _: () = assert!(std::mem::size_of::<ModelCb>() == 256);
 const _: () = assert!(std::mem::size_of::<GpuLight>() == 64);
 const _: () = assert!(std::mem::size_of::<LightCb>() == MAX_LIGHTS * 64 + 48);
 const _: () = assert!(std::mem::size_of::<MaterialPc>() == 64);
+const _: () = assert!(PUNCTUAL_LIGHTS_HEADER == 16);
+const _: () = assert!(std::mem::size_of::<PunctualLights>() == 16 + MAX_PUNCTUAL_LIGHTS * 64);
 const _: () = assert!(std::mem::size_of::<MaterialUb>() == 400);
 const _: () = assert!(std::mem::size_of::<Vertex>() == 56);

@@ -251,6 +251,8 @@ impl Renderer {
                 LayoutBinding { binding: gpu::BINDING_MODEL_CB, ty: raw::DescriptorType::UNIFORM_BUFFER_DYNAMIC, stages: vf },
                 // The compute path's shading pass reads the lights too.
                 LayoutBinding { binding: gpu::BINDING_LIGHT_CB, ty: raw::DescriptorType::UNIFORM_BUFFER, stages: vf | raw::ShaderStageFlags::COMPUTE },
+                // Point and spot lights: the forward pass's and the shading pass's loops.
+                LayoutBinding { binding: gpu::BINDING_PUNCTUAL_LIGHTS, ty: raw::DescriptorType::STORAGE_BUFFER, stages: raw::ShaderStageFlags::FRAGMENT | raw::ShaderStageFlags::COMPUTE },
             ],
         )?;
         let fs = raw::ShaderStageFlags::FRAGMENT;
@@ -336,7 +338,7 @@ impl Renderer {
     pub fn specialized_key(key: VariantKey, scene: &Scene, inst: &crate::scene::Instance) -> Option<PipelineKey> {
         let material = scene.materials.get(inst.material)?;
         let lights = match key.path {
-            RenderPath::Forward => Some(scene.lights.len().min(gpu::MAX_LIGHTS) as u32),
+            RenderPath::Forward => Some(gpu::directional_count(&scene.lights) as u32),
             RenderPath::Compute => None,
         };
         let variant = MaterialVariant { state: variant::MaterialState::of_instance(scene, inst), ..MaterialVariant::of(material, scene.meshes.get(inst.mesh)) };
@@ -458,6 +460,7 @@ impl Renderer {
 pub struct FrameData {
     model_cb: Buffer,
     light_cb: Buffer,
+    punctual: Buffer,
     stride: u64,
     _pool: DescriptorPool,
     set: raw::DescriptorSet,
@@ -469,11 +472,14 @@ impl FrameData {
         let stride = (std::mem::size_of::<gpu::ModelCb>() as u64).next_multiple_of(align);
         let model_cb = Buffer::new(device, "ModelCb", stride * instances.max(1) as u64, raw::BufferUsageFlags::UNIFORM_BUFFER, MemoryLocation::CpuToGpu)?;
         let light_cb = Buffer::new(device, "LightCb", std::mem::size_of::<gpu::LightCb>() as u64, raw::BufferUsageFlags::UNIFORM_BUFFER, MemoryLocation::CpuToGpu)?;
+        let punctual_size = std::mem::size_of::<gpu::PunctualLights>() as u64;
+        let punctual = Buffer::new(device, "PunctualLights", punctual_size, raw::BufferUsageFlags::STORAGE_BUFFER, MemoryLocation::CpuToGpu)?;
         let pool = DescriptorPool::new(device, 1, 2)?;
         let set = pool.allocate(&renderer.frame_layout)?;
+        pool.write_buffer(set, gpu::BINDING_PUNCTUAL_LIGHTS, raw::DescriptorType::STORAGE_BUFFER, &punctual, punctual_size);
         pool.write_buffer(set, gpu::BINDING_MODEL_CB, raw::DescriptorType::UNIFORM_BUFFER_DYNAMIC, &model_cb, std::mem::size_of::<gpu::ModelCb>() as u64);
         pool.write_buffer(set, gpu::BINDING_LIGHT_CB, raw::DescriptorType::UNIFORM_BUFFER, &light_cb, std::mem::size_of::<gpu::LightCb>() as u64);
-        Ok(FrameData { model_cb, light_cb, stride, _pool: pool, set })
+        Ok(FrameData { model_cb, light_cb, punctual, stride, _pool: pool, set })
     }
 
     /// Writes the scene's transforms, lights and camera for a `width`×`height` frame.
@@ -487,6 +493,7 @@ impl FrameData {
         }
         let lights = gpu::LightCb::new(&scene.lights, scene.camera.eye, scene.ambient);
         self.light_cb.write(0, bytemuck::bytes_of(&lights))?;
+        self.punctual.write(0, &gpu::punctual_lights(&scene.lights))?;
         Ok(())
     }
 }
