@@ -23,10 +23,10 @@ void main() {
     }
     vec3 radiance = UNLIT ? unlit_radiance(si.s) : shade_lit(si.s, inWorldPos, si.emissive, si.occlusion, dielectric, uvec2(gl_FragCoord.xy));
     if (HAS_SHEEN && !UNLIT) {
-        radiance = apply_sheen(radiance, si.emissive, vec3(si.s.N), vec3(si.s.V), inWorldPos, si.sheenColor, si.sheenRoughness);
+        radiance = apply_sheen(radiance, si.emissive, vec3(si.s.N), vec3(si.s.V), inWorldPos, si.sheenColor, si.sheenRoughness, uvec2(gl_FragCoord.xy));
     }
     if (HAS_CLEARCOAT && !UNLIT) {
-        radiance = apply_clearcoat(radiance, si.clearcoatN, vec3(si.s.V), inWorldPos, si.clearcoat, si.clearcoatRoughness);
+        radiance = apply_clearcoat(radiance, si.clearcoatN, vec3(si.s.V), inWorldPos, si.clearcoat, si.clearcoatRoughness, uvec2(gl_FragCoord.xy));
     }
     // alphaMode BLEND: premultiplied, for the pipeline's ONE, ONE_MINUS_SRC_ALPHA blend
     // (the EXR's alpha then holds coverage x alpha).

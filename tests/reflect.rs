@@ -476,11 +476,11 @@ fn punctual_lights_match_gpu_rs() {
     let (i, block) = storage_block(&mods, gpu::SET_FRAME, gpu::BINDING_PUNCTUAL_LIGHTS);
     let m = &mods[i].1;
     assert_eq!(block.name, "PunctualLights");
-    let rust = fields!(PunctualLights { count, pad0, pad1, pad2, lights });
+    let rust = fields!(PunctualLights { count, clustered, pad0, pad1, world_to_view, cluster_projection, cluster_frame, lights });
     assert_agree(compare_block(m, &block, "PunctualLights", size_of::<PunctualLights>(), &rust));
-    assert_eq!(block.members[4].offset as usize, gpu::PUNCTUAL_LIGHTS_HEADER, "where the upload puts the first light");
+    assert_eq!(block.members[7].offset as usize, gpu::PUNCTUAL_LIGHTS_HEADER, "where the upload puts the first light");
 
-    let lights = &block.members[4];
+    let lights = &block.members[7];
     let Ok(Type::Array { elem, length }) = m.ty(lights.ty) else { panic!("PunctualLights.lights is not an array") };
     assert_eq!(m.constants.get(length).copied(), Some(gpu::MAX_PUNCTUAL_LIGHTS as u32), "MAX_PUNCTUAL_LIGHTS");
     assert_eq!(m.decoration(lights.ty, deco::ARRAY_STRIDE), Some(size_of::<GpuLight>() as u32), "std430 lights stride");

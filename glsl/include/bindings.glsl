@@ -10,6 +10,8 @@
 #define BINDING_LIGHT_CB 1
 // The point and spot lights (PunctualLights, a storage buffer beside LightCb).
 #define BINDING_PUNCTUAL_LIGHTS 2
+// Per-cluster light lists (Clusters), written by cluster_bin.comp, read by shading.
+#define BINDING_CLUSTERS 3
 #define SET_MATERIAL 1
 #define BINDING_ALBEDO 0
 #define BINDING_NORMAL 1
@@ -56,6 +58,21 @@
 // Upper bound of point and spot lights in PunctualLights: 16384 x 64 B = 1 MiB, what
 // `kagami bench --point-lights` goes to (10,000 in the issue's benchmarks) with room.
 #define MAX_PUNCTUAL_LIGHTS 16384
+
+// Clustered shading: the view frustum cut into CLUSTER_X x CLUSTER_Y screen tiles (16:9,
+// the common frame shape, so tiles are near square) and CLUSTER_Z depth slices spaced
+// exponentially between the camera's near and far planes (each slice as deep, relative
+// to its distance, as the others: near slices are thin where the frame is dense).
+#define CLUSTER_X 16u
+#define CLUSTER_Y 9u
+#define CLUSTER_Z 24u
+#define CLUSTER_COUNT (CLUSTER_X * CLUSTER_Y * CLUSTER_Z)
+// Indices a cluster's list holds. A cluster that more lights overlap keeps its true
+// count and its pixels run the plain loop over every light (slower, never wrong).
+// 1024 x 4 B x 3456 clusters = 13.5 MiB.
+#define CLUSTER_MAX_LIGHTS 1024u
+// Invocations of cluster_bin.comp's workgroups, one cluster each.
+#define CLUSTER_GROUP_SIZE 64
 
 // The compute path (gbuffer.frag writes, shade.glsl reads): one RGBA32F image per
 // G-buffer target, so the shading pass sees exactly the fp32 values mesh.frag shades.
@@ -126,15 +143,30 @@ layout(std140, set = SET_FRAME, binding = BINDING_LIGHT_CB) uniform LightCb {
     uint numLights;
 } lightCb;
 
-// The point and spot lights, std430: a 16-byte header (the count, then padding up to
-// Light's 16-byte alignment), then the lights in scene order. Read-only to shading.
+// The point and spot lights, std430: a 112-byte header (the count, whether shading reads
+// the cluster lists, and the camera the clusters are cut from), then the lights in scene
+// order. Written by the host only.
 layout(std430, set = SET_FRAME, binding = BINDING_PUNCTUAL_LIGHTS) readonly buffer PunctualLights {
     uint count;
+    uint clustered;          // 1: shading loops over its cluster's list; 0: over every light
     uint pad0;
     uint pad1;
-    uint pad2;
+    mat4 worldToView;        // the camera's (view space looks down -z)
+    vec4 clusterProjection;  // x: viewToClip[0][0], y: viewToClip[1][1], z: near, w: far
+    vec4 clusterFrame;       // x: width, y: height (pixels), z: CLUSTER_Z / log(far / near), w unused
     Light lights[MAX_PUNCTUAL_LIGHTS];
 } punctualLights;
+
+// Cluster c's lights: lightCount[c] of them (possibly more than CLUSTER_MAX_LIGHTS: an
+// overflow), their indices into punctualLights.lights ascending in
+// lightIndex[c * CLUSTER_MAX_LIGHTS ...]. cluster_bin.comp defines CLUSTERS_ACCESS writeonly.
+#ifndef CLUSTERS_ACCESS
+#define CLUSTERS_ACCESS readonly
+#endif
+layout(std430, set = SET_FRAME, binding = BINDING_CLUSTERS) CLUSTERS_ACCESS buffer Clusters {
+    uint lightCount[CLUSTER_COUNT];
+    uint lightIndex[CLUSTER_COUNT * CLUSTER_MAX_LIGHTS];
+} clusters;
 
 // MaterialPc.flags bits.
 // The material has a normal map: without one the interpolated normal is used as is

@@ -108,6 +108,40 @@ vec3 env_split_sum(Surface s, Dielectric dielectric) {
     return ibl_standard(vec3(s.albedo), float(s.metallic), diffuseLight, specLight, dfg, MULTISCATTER);
 }
 
+// The cluster of the shaded point `worldPos` in pixel `pixel` (bindings.glsl, Clusters):
+// its screen tile from the pixel, its slice from the view depth. Returns how many point
+// and spot lights to loop over and sets `first` to where its list starts in
+// clusters.lightIndex, or `first` = CLUSTER_NONE for the plain loop over every light
+// (clustering off, or the cluster's list overflowed).
+const uint CLUSTER_NONE = 0xffffffffu;
+uint punctual_loop(vec3 worldPos, uvec2 pixel, out uint first) {
+    uint all = min(punctualLights.count, uint(MAX_PUNCTUAL_LIGHTS));
+    first = CLUSTER_NONE;
+    if (punctualLights.clustered == 0u) {
+        return all;
+    }
+    uvec2 size = uvec2(punctualLights.clusterFrame.xy);
+    uint tx = min(pixel.x * CLUSTER_X / max(size.x, 1u), CLUSTER_X - 1u);
+    uint ty = min(pixel.y * CLUSTER_Y / max(size.y, 1u), CLUSTER_Y - 1u);
+    float depth = -(punctualLights.worldToView * vec4(worldPos, 1.0)).z;
+    float near = punctualLights.clusterProjection.z;
+    // log of a depth at or before the near plane (or NaN) lands in slice 0.
+    float slice = floor(log(max(depth, near) / near) * punctualLights.clusterFrame.z);
+    uint tz = uint(clamp(slice, 0.0, float(CLUSTER_Z - 1u)));
+    uint c = (tz * CLUSTER_Y + ty) * CLUSTER_X + tx;
+    uint n = clusters.lightCount[c];
+    if (n > CLUSTER_MAX_LIGHTS) {
+        return all;
+    }
+    first = c * CLUSTER_MAX_LIGHTS;
+    return n;
+}
+
+// The j-th light of the loop punctual_loop set up.
+uint punctual_index(uint first, uint j) {
+    return first == CLUSTER_NONE ? j : clusters.lightIndex[first + j];
+}
+
 // One light's reflected radiance (`L` toward it, `color` its illuminance at the point),
 // with the multi-scatter extra of standard when `compensate` (see shade_lit).
 vec3 shade_light(Surface s, vec3 L, vec3 color, Dielectric dielectric, bool compensate, vec3 f0d, float f90d, float ess) {
@@ -155,10 +189,11 @@ vec3 shade_lit(Surface s, vec3 worldPos, vec3 emissive, float occlusion, Dielect
         lig += shade_light(s, -lightCb.lights[i].direction.xyz, lightCb.lights[i].color.rgb, dielectric, compensate, f0d, f90d, ess);
     }
     if (HAS_PUNCTUAL_LIGHTS) {
-        uint np = min(punctualLights.count, uint(MAX_PUNCTUAL_LIGHTS));
-        for (uint i = 0u; i < np; ++i) {
+        uint first;
+        uint np = punctual_loop(worldPos, pixel, first);
+        for (uint j = 0u; j < np; ++j) {
             vec3 L, color;
-            punctual_light(punctualLights.lights[i], worldPos, L, color);
+            punctual_light(punctualLights.lights[punctual_index(first, j)], worldPos, L, color);
             lig += shade_light(s, L, color, dielectric, compensate, f0d, f90d, ess);
         }
     }
@@ -238,7 +273,7 @@ vec3 sheen_light(vec3 N, vec3 V, vec3 L, vec3 color, vec3 sheenColor, float NoV,
 // sheenColor D V E N.L, plus with an environment its light on the sheen lobe,
 // approximated as sheenColor E_sheen(N.V) times the irradiance E(n)/pi: the Charlie lobe
 // is broad, and a Charlie-prefiltered cube (what the Khronos renderer uses) is not made.
-vec3 apply_sheen(vec3 base, vec3 emissive, vec3 N, vec3 V, vec3 worldPos, vec3 sheenColor, float roughness) {
+vec3 apply_sheen(vec3 base, vec3 emissive, vec3 N, vec3 V, vec3 worldPos, vec3 sheenColor, float roughness, uvec2 pixel) {
     float peak = max(sheenColor.r, max(sheenColor.g, sheenColor.b));
     if (!(peak > 0.0)) {
         return base;
@@ -252,10 +287,11 @@ vec3 apply_sheen(vec3 base, vec3 emissive, vec3 N, vec3 V, vec3 worldPos, vec3 s
         sheen += sheen_light(N, V, -lightCb.lights[i].direction.xyz, lightCb.lights[i].color.rgb, sheenColor, NoV, alpha);
     }
     if (HAS_PUNCTUAL_LIGHTS) {
-        uint np = min(punctualLights.count, uint(MAX_PUNCTUAL_LIGHTS));
-        for (uint i = 0u; i < np; ++i) {
+        uint first;
+        uint np = punctual_loop(worldPos, pixel, first);
+        for (uint j = 0u; j < np; ++j) {
             vec3 L, color;
-            punctual_light(punctualLights.lights[i], worldPos, L, color);
+            punctual_light(punctualLights.lights[punctual_index(first, j)], worldPos, L, color);
             sheen += sheen_light(N, V, L, color, sheenColor, NoV, alpha);
         }
     }
@@ -295,7 +331,7 @@ vec3 clearcoat_light(vec3 Nc, vec3 V, vec3 L, vec3 color, float NoV, float a, fl
 // reflects it by the split sum: the prefiltered radiance along the coat's reflection at
 // its roughness, times its single-scatter albedo f0 x + y from the DFG table (the
 // reference mode integrates the base alone and keeps this split-sum coat).
-vec3 apply_clearcoat(vec3 base, vec3 Nc, vec3 V, vec3 worldPos, float c, float roughness) {
+vec3 apply_clearcoat(vec3 base, vec3 Nc, vec3 V, vec3 worldPos, float c, float roughness, uvec2 pixel) {
     if (!(c > 0.0)) {
         return base;
     }
@@ -309,10 +345,11 @@ vec3 apply_clearcoat(vec3 base, vec3 Nc, vec3 V, vec3 worldPos, float c, float r
         coat += clearcoat_light(Nc, V, -lightCb.lights[i].direction.xyz, lightCb.lights[i].color.rgb, NoV, a, f0);
     }
     if (HAS_PUNCTUAL_LIGHTS) {
-        uint np = min(punctualLights.count, uint(MAX_PUNCTUAL_LIGHTS));
-        for (uint i = 0u; i < np; ++i) {
+        uint first;
+        uint np = punctual_loop(worldPos, pixel, first);
+        for (uint j = 0u; j < np; ++j) {
             vec3 L, color;
-            punctual_light(punctualLights.lights[i], worldPos, L, color);
+            punctual_light(punctualLights.lights[punctual_index(first, j)], worldPos, L, color);
             coat += clearcoat_light(Nc, V, L, color, NoV, a, f0);
         }
     }

@@ -182,6 +182,20 @@ pub struct RenderArgs {
     /// shader; single-sample, so not with --msaa; `kagami view` is forward only).
     #[arg(long, default_value = "forward", value_name = "forward|compute", value_parser = parse_path)]
     pub path: crate::render::RenderPath,
+    /// Point and spot lights: on (a compute pass bins them into 16x9x24 view-space
+    /// clusters each frame and each pixel loops over its cluster's list), off (each pixel
+    /// loops over every light), or auto (on from 32 point and spot lights).
+    #[arg(long, default_value = "auto", value_name = "auto|on|off", value_parser = parse_clusters)]
+    pub clusters: crate::render::Clustering,
+    /// Replace the scene's point and spot lights with N point lights at random positions
+    /// inside the scene's bounds, with random ranges (2-15 % of the bounds' diagonal) and
+    /// colours; the directional lights (the scene's or --lights') stay. Deterministic for
+    /// a --seed.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=crate::render::gpu::MAX_PUNCTUAL_LIGHTS as i64))]
+    pub point_lights: Option<u32>,
+    /// The random stream of --point-lights [default: 1].
+    #[arg(long, value_name = "S", requires = "point_lights")]
+    pub seed: Option<u64>,
     #[command(flatten)]
     pub env: EnvArgs,
 }
@@ -369,6 +383,10 @@ fn parse_msaa(s: &str) -> Result<u32, String> {
         Ok(n @ (1 | 2 | 4 | 8)) => Ok(n),
         _ => Err(format!("'{s}' is not 1, 2, 4 or 8")),
     }
+}
+
+fn parse_clusters(s: &str) -> Result<crate::render::Clustering, String> {
+    s.parse()
 }
 
 fn parse_path(s: &str) -> Result<crate::render::RenderPath, String> {

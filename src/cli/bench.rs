@@ -26,15 +26,6 @@ pub struct BenchArgs {
     /// hemisphere (the same N gives the same lights; total intensity stays 3).
     #[arg(long = "lights", value_name = "N", value_parser = clap::value_parser!(u32).range(1..=MAX_LIGHTS as i64))]
     pub light_count: Option<u32>,
-    /// Replace the scene's point and spot lights with N point lights at random positions
-    /// inside the scene's bounds, with random ranges (2-15 % of the bounds' diagonal) and
-    /// colours; the directional lights (the scene's or --lights') stay. Deterministic for
-    /// a --seed.
-    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=MAX_PUNCTUAL_LIGHTS as i64))]
-    pub point_lights: Option<u32>,
-    /// The random stream of --point-lights [default: 1].
-    #[arg(long, value_name = "S", requires = "point_lights")]
-    pub seed: Option<u64>,
     /// Print one JSON object instead of the table.
     #[arg(long)]
     pub json: bool,
@@ -208,12 +199,9 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
     let Resolved { mut scene, settings } = resolve(&args.render)?;
     let name = args.render.scene.clone().unwrap_or_else(|| "spheres".into());
     if let Some(n) = args.light_count {
-        scene.lights = bench::hemisphere_lights(n as usize);
-    }
-    if let Some(n) = args.point_lights {
-        let bounds = crate::scene::load::bounds(&scene).ok_or_else(|| Failure::bad_input(format!("bench --point-lights: scene {name} has no geometry to place lights in")))?;
-        scene.lights.retain(|l| !l.is_punctual());
-        scene.lights.extend(bench::random_point_lights(n as usize, args.seed.unwrap_or(1), bounds));
+        // The directional lights only: --point-lights' stay.
+        scene.lights.retain(|l| l.is_punctual());
+        scene.lights.extend(bench::hemisphere_lights(n as usize));
     }
     let scene_ms = ms(t_start, Instant::now());
     let output = match args.readback.as_str() {

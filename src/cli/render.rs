@@ -99,6 +99,7 @@ pub fn resolve(args: &RenderArgs) -> Result<Resolved, Failure> {
             specialize: !args.no_specialize,
             samples,
             path: args.path,
+            clusters: args.clusters,
             precision: args.precision,
             ibl,
             multiscatter: args.env.multiscatter,
@@ -170,6 +171,11 @@ pub fn build_scene(args: &RenderArgs) -> Result<Scene, Failure> {
     }
     if let Some(a) = args.ambient {
         scene.ambient = a;
+    }
+    if let Some(n) = args.point_lights {
+        let bounds = crate::scene::load::bounds(&scene).ok_or_else(|| Failure::bad_input(format!("--point-lights: scene {name} has no geometry to place lights in")))?;
+        scene.lights.retain(|l| !l.is_punctual());
+        scene.lights.extend(render::bench::random_point_lights(n as usize, args.seed.unwrap_or(1), bounds));
     }
     place_camera(&mut scene, args.camera, args.look_at, args.orbit)?;
     if let Some(k) = args.tessellation {

@@ -12,6 +12,17 @@ pub const BINDING_MODEL_CB: u32 = 0;
 pub const BINDING_LIGHT_CB: u32 = 1;
 /// The point and spot lights (PunctualLights, a storage buffer).
 pub const BINDING_PUNCTUAL_LIGHTS: u32 = 2;
+/// The per-cluster light lists (Clusters, a storage buffer cluster_bin.comp writes).
+pub const BINDING_CLUSTERS: u32 = 3;
+/// The cluster grid (bindings.glsl CLUSTER_*): tiles across, down, depth slices.
+pub const CLUSTER_X: u32 = 16;
+pub const CLUSTER_Y: u32 = 9;
+pub const CLUSTER_Z: u32 = 24;
+pub const CLUSTER_COUNT: u32 = CLUSTER_X * CLUSTER_Y * CLUSTER_Z;
+pub const CLUSTER_MAX_LIGHTS: u32 = 1024;
+pub const CLUSTER_GROUP_SIZE: u32 = 64;
+/// Bytes of Clusters: the counts, then the index lists.
+pub const CLUSTERS_BYTES: u64 = (CLUSTER_COUNT as u64 + CLUSTER_COUNT as u64 * CLUSTER_MAX_LIGHTS as u64) * 4;
 pub const SET_MATERIAL: u32 = 1;
 pub const BINDING_ALBEDO: u32 = 0;
 pub const BINDING_NORMAL: u32 = 1;
@@ -300,18 +311,42 @@ impl LightCb {
 #[repr(C)]
 pub struct PunctualLights {
     pub count: u32,
+    /// 1: shading loops over its cluster's list; 0: over every light.
+    pub clustered: u32,
     pub pad0: u32,
     pub pad1: u32,
-    pub pad2: u32,
+    /// The camera's world-to-view matrix (column-major).
+    pub world_to_view: [[f32; 4]; 4],
+    /// x: viewToClip[0][0], y: viewToClip[1][1], z: near, w: far.
+    pub cluster_projection: [f32; 4],
+    /// x: width, y: height, z: CLUSTER_Z / ln(far / near), w unused.
+    pub cluster_frame: [f32; 4],
     pub lights: [GpuLight; MAX_PUNCTUAL_LIGHTS],
+}
+
+/// The camera and frame the clusters are cut from, and whether shading reads them.
+#[derive(Clone, Copy, Debug)]
+pub struct ClusterView {
+    pub clustered: bool,
+    pub world_to_view: Mat4,
+    pub view_to_clip: Mat4,
+    pub near: f32,
+    pub far: f32,
+    pub width: u32,
+    pub height: u32,
 }
 
 /// The bytes of PunctualLights that matter for `lights`: the header with the count, then
 /// each point and spot light in scene order (at most MAX_PUNCTUAL_LIGHTS).
-pub fn punctual_lights(lights: &[crate::scene::Light]) -> Vec<u8> {
+pub fn punctual_lights(lights: &[crate::scene::Light], view: &ClusterView) -> Vec<u8> {
     let list: Vec<GpuLight> = lights.iter().filter(|l| l.is_punctual()).take(MAX_PUNCTUAL_LIGHTS).map(GpuLight::new).collect();
     let mut bytes = Vec::with_capacity(PUNCTUAL_LIGHTS_HEADER + list.len() * std::mem::size_of::<GpuLight>());
-    bytes.extend_from_slice(bytemuck::bytes_of(&[list.len() as u32, 0, 0, 0]));
+    bytes.extend_from_slice(bytemuck::bytes_of(&[list.len() as u32, view.clustered as u32, 0, 0]));
+    bytes.extend_from_slice(bytemuck::bytes_of(&view.world_to_view.to_cols_array()));
+    let p = view.view_to_clip;
+    bytes.extend_from_slice(bytemuck::bytes_of(&[p.x_axis.x, p.y_axis.y, view.near, view.far]));
+    let slices = CLUSTER_Z as f32 / (view.far / view.near).ln();
+    bytes.extend_from_slice(bytemuck::bytes_of(&[view.width as f32, view.height as f32, slices, 0.0]));
     bytes.extend_from_slice(bytemuck::cast_slice(&list));
     bytes
 }
@@ -357,7 +392,7 @@ const _: () = assert!(std::mem::size_of::<ModelCb>() == 256);
 const _: () = assert!(std::mem::size_of::<GpuLight>() == 64);
 const _: () = assert!(std::mem::size_of::<LightCb>() == MAX_LIGHTS * 64 + 48);
 const _: () = assert!(std::mem::size_of::<MaterialPc>() == 64);
-const _: () = assert!(PUNCTUAL_LIGHTS_HEADER == 16);
-const _: () = assert!(std::mem::size_of::<PunctualLights>() == 16 + MAX_PUNCTUAL_LIGHTS * 64);
+const _: () = assert!(PUNCTUAL_LIGHTS_HEADER == 112);
+const _: () = assert!(std::mem::size_of::<PunctualLights>() == 112 + MAX_PUNCTUAL_LIGHTS * 64);
 const _: () = assert!(std::mem::size_of::<MaterialUb>() == 400);
 const _: () = assert!(std::mem::size_of::<Vertex>() == 56);

@@ -104,6 +104,45 @@ pub struct FrameSettings {
     /// What the frame is read back as: None, the linear colour image copied as it is
     /// (converted on the CPU); Some, what the GPU's display pass writes (render/display.rs).
     pub outputs: Option<display::Outputs>,
+    /// Whether point and spot lights are shaded through the cluster lists (`--clusters`).
+    pub clusters: Clustering,
+}
+
+/// Clustered shading of point and spot lights: on, off (every pixel loops over every
+/// light), or auto (on from CLUSTER_MIN_LIGHTS lights).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Clustering {
+    #[default]
+    Auto,
+    On,
+    Off,
+}
+
+/// Point and spot lights from which `Clustering::Auto` bins them. Below, the binning pass
+/// costs more than the lights it saves (measured on lavapipe, docs in the commit).
+pub const CLUSTER_MIN_LIGHTS: usize = 32;
+
+impl Clustering {
+    /// Whether a frame with `punctual` point and spot lights shades through clusters.
+    pub fn enabled(self, punctual: usize) -> bool {
+        match self {
+            Clustering::On => punctual > 0,
+            Clustering::Off => false,
+            Clustering::Auto => punctual >= CLUSTER_MIN_LIGHTS,
+        }
+    }
+}
+
+impl std::str::FromStr for Clustering {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Clustering, String> {
+        match s {
+            "auto" => Ok(Clustering::Auto),
+            "on" => Ok(Clustering::On),
+            "off" => Ok(Clustering::Off),
+            _ => Err(format!("'{s}' is not auto, on or off")),
+        }
+    }
 }
 
 impl FrameSettings {
@@ -126,6 +165,7 @@ impl FrameSettings {
             ibl_params: ibl::IblParams::default(),
             reference_samples: DEFAULT_REFERENCE_SAMPLES,
             outputs: None,
+            clusters: Clustering::Auto,
         }
     }
 }
@@ -222,6 +262,9 @@ pub fn environment(device: &Arc<Device>, submitter: &mut Submitter, renderer: &R
 pub struct Renderer {
     device: Arc<Device>,
     frame_layout: DescriptorSetLayout,
+    /// cluster_bin.comp: bins the point and spot lights into the cluster lists (set 0 only).
+    cluster_layout: PipelineLayout,
+    cluster_pipeline: vk::ComputePipeline,
     material_layout: DescriptorSetLayout,
     /// The environment's set (ibl.rs), set SET_ENV of the scene and shading layouts.
     env_layout: DescriptorSetLayout,
@@ -253,8 +296,13 @@ impl Renderer {
                 LayoutBinding { binding: gpu::BINDING_LIGHT_CB, ty: raw::DescriptorType::UNIFORM_BUFFER, stages: vf | raw::ShaderStageFlags::COMPUTE },
                 // Point and spot lights: the forward pass's and the shading pass's loops.
                 LayoutBinding { binding: gpu::BINDING_PUNCTUAL_LIGHTS, ty: raw::DescriptorType::STORAGE_BUFFER, stages: raw::ShaderStageFlags::FRAGMENT | raw::ShaderStageFlags::COMPUTE },
+                // The cluster lists: written by the binning pass, read by both loops.
+                LayoutBinding { binding: gpu::BINDING_CLUSTERS, ty: raw::DescriptorType::STORAGE_BUFFER, stages: raw::ShaderStageFlags::FRAGMENT | raw::ShaderStageFlags::COMPUTE },
             ],
         )?;
+        let cluster_layout = PipelineLayout::new(device, &[&frame_layout], 0, raw::ShaderStageFlags::COMPUTE)?;
+        let cluster_module = shader(device, "cluster_bin.comp")?;
+        let cluster_pipeline = vk::ComputePipeline::new(device, &cluster_module, &vk::SpecConstants(Vec::new()), &cluster_layout)?;
         let fs = raw::ShaderStageFlags::FRAGMENT;
         let material_layout = DescriptorSetLayout::new(
             device,
@@ -291,6 +339,8 @@ impl Renderer {
         )?;
         Ok(Renderer {
             device: device.clone(),
+            cluster_layout,
+            cluster_pipeline,
             vertex: shader(device, "mesh.vert")?,
             fragment: shader(device, "mesh.frag")?,
             fragment_fp16: None,
@@ -461,6 +511,12 @@ pub struct FrameData {
     model_cb: Buffer,
     light_cb: Buffer,
     punctual: Buffer,
+    /// Kept for the descriptor set: the GPU writes and reads it, the host never.
+    _clusters: Buffer,
+    /// Whether point and spot lights are binned (FrameSettings::clusters).
+    pub clustering: Clustering,
+    /// Whether the last update turned clustering on: the frame then has the binning pass.
+    clustered: bool,
     stride: u64,
     _pool: DescriptorPool,
     set: raw::DescriptorSet,
@@ -477,9 +533,11 @@ impl FrameData {
         let pool = DescriptorPool::new(device, 1, 2)?;
         let set = pool.allocate(&renderer.frame_layout)?;
         pool.write_buffer(set, gpu::BINDING_PUNCTUAL_LIGHTS, raw::DescriptorType::STORAGE_BUFFER, &punctual, punctual_size);
+        let clusters = Buffer::new(device, "Clusters", gpu::CLUSTERS_BYTES, raw::BufferUsageFlags::STORAGE_BUFFER, MemoryLocation::GpuOnly)?;
+        pool.write_buffer(set, gpu::BINDING_CLUSTERS, raw::DescriptorType::STORAGE_BUFFER, &clusters, gpu::CLUSTERS_BYTES);
         pool.write_buffer(set, gpu::BINDING_MODEL_CB, raw::DescriptorType::UNIFORM_BUFFER_DYNAMIC, &model_cb, std::mem::size_of::<gpu::ModelCb>() as u64);
         pool.write_buffer(set, gpu::BINDING_LIGHT_CB, raw::DescriptorType::UNIFORM_BUFFER, &light_cb, std::mem::size_of::<gpu::LightCb>() as u64);
-        Ok(FrameData { model_cb, light_cb, punctual, stride, _pool: pool, set })
+        Ok(FrameData { model_cb, light_cb, punctual, _clusters: clusters, clustering: Clustering::Auto, clustered: false, stride, _pool: pool, set })
     }
 
     /// Writes the scene's transforms, lights and camera for a `width`×`height` frame.
@@ -493,7 +551,11 @@ impl FrameData {
         }
         let lights = gpu::LightCb::new(&scene.lights, scene.camera.eye, scene.ambient);
         self.light_cb.write(0, bytemuck::bytes_of(&lights))?;
-        self.punctual.write(0, &gpu::punctual_lights(&scene.lights))?;
+        let punctual = scene.lights.iter().filter(|l| l.is_punctual()).count().min(gpu::MAX_PUNCTUAL_LIGHTS);
+        self.clustered = self.clustering.enabled(punctual);
+        let c = &scene.camera;
+        let view_info = gpu::ClusterView { clustered: self.clustered, world_to_view: view, view_to_clip: proj, near: c.near, far: c.far, width, height };
+        self.punctual.write(0, &gpu::punctual_lights(&scene.lights, &view_info))?;
         Ok(())
     }
 }
@@ -632,6 +694,18 @@ pub struct FrameInputs<'a> {
 /// or the G-buffer pass, `between` (a timestamp, say; not called on the forward path) and
 /// the compute shading pass.
 pub fn scene_passes<'a>(graph: &mut graph::Frame<'a>, inp: FrameInputs<'a>, targets: TargetImages<'a>, between: impl FnOnce(&mut vk::CommandRecorder) + 'a) {
+    if inp.frame.clustered {
+        graph.pass("clusters", Vec::new(), move |rec| {
+            // The last frame's shading read the lists this pass overwrites.
+            rec.memory(vk::MemoryAccess::SHADER_READ, vk::MemoryAccess::COMPUTE_WRITE);
+            rec.bind_compute_pipeline(&inp.renderer.cluster_pipeline);
+            // ModelCb's dynamic offset: any in-range value, the pass does not read it.
+            rec.bind_descriptor_set(raw::PipelineBindPoint::COMPUTE, &inp.renderer.cluster_layout, gpu::SET_FRAME, inp.frame.set, &[0]);
+            rec.dispatch(gpu::CLUSTER_COUNT.div_ceil(gpu::CLUSTER_GROUP_SIZE), 1, 1);
+            rec.memory(vk::MemoryAccess::COMPUTE_WRITE, vk::MemoryAccess::SHADER_READ);
+            Ok(())
+        });
+    }
     match inp.compute {
         None => {
             let mut uses = vec![ImageUse::overwrite(targets.depth, vk::Access::DepthAttachment), ImageUse::overwrite(targets.color, vk::Access::ColorAttachment)];
@@ -747,7 +821,8 @@ impl Offscreen {
         let mut submitter = Submitter::new(device)?;
         let res = SceneResources::upload_cached(device, &mut submitter, scene, renderer.material_layout(), settings.color, textures)?;
         stats.upload = res.stats.clone();
-        let frame = FrameData::new(device, &renderer, scene.instances.len())?;
+        let mut frame = FrameData::new(device, &renderer, scene.instances.len())?;
+        frame.clustering = settings.clusters;
         let env = environment(device, &mut submitter, &renderer, scene, settings)?;
         stats.ibl = Some(env.stats.clone());
         let (target, mut compute) = offscreen_target(device, &renderer, settings)?;
