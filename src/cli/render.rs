@@ -405,6 +405,13 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
             println!("device:    {} ({}, {})", ctx.device.info.name, ctx.device.info.kind, ctx.device_reason);
             println!("frame:     {}x{} {:?} shading, {:?} colour, {:?} target", settings.width, settings.height, settings.shading, color, target);
             println!("path:      {}", path_description(settings.path));
+            let punctual = scene.lights.iter().filter(|l| l.is_punctual()).count().min(render::gpu::MAX_PUNCTUAL_LIGHTS);
+            let clusters = if settings.clusters.enabled(punctual) {
+                format!("clustered ({}x{}x{} clusters, at most {} lights each)", render::gpu::CLUSTER_X, render::gpu::CLUSTER_Y, render::gpu::CLUSTER_Z, render::gpu::CLUSTER_MAX_LIGHTS)
+            } else {
+                "plain loop".to_string()
+            };
+            println!("lights:    {} directional, {punctual} point/spot, {clusters}; camera near {:e} far {:e}", render::gpu::directional_count(&scene.lights), scene.camera.near, scene.camera.far);
             println!("instance:  {:8.2} ms", ctx.instance_ms);
             println!("device:    {:8.2} ms", ctx.device_ms);
             println!("pipelines: {:8.2} ms  built: {}", stats.pipelines_ms, stats.pipelines_built.join(", "));
