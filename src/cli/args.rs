@@ -184,7 +184,7 @@ pub struct RenderArgs {
     pub path: crate::render::RenderPath,
     /// Point and spot lights: on (a compute pass bins them into 16x9x24 view-space
     /// clusters each frame and each pixel loops over its cluster's list), off (each pixel
-    /// loops over every light), or auto (on from 32 point and spot lights).
+    /// loops over every light), or auto (on from 16 point and spot lights).
     #[arg(long, default_value = "auto", value_name = "auto|on|off", value_parser = parse_clusters)]
     pub clusters: crate::render::Clustering,
     /// Replace the scene's point and spot lights with N point lights at random positions

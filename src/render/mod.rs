@@ -119,8 +119,9 @@ pub enum Clustering {
 }
 
 /// Point and spot lights from which `Clustering::Auto` bins them. Below, the binning pass
-/// costs more than the lights it saves (measured on lavapipe, docs in the commit).
-pub const CLUSTER_MIN_LIGHTS: usize = 32;
+/// costs about what the lights it saves do: on lavapipe at 320x180 (spheres, forward)
+/// 8 lights took 21.5 ms plain, 22.0 clustered; 16: 25.6 and 23.7; 32: 38.9 and 18.0.
+pub const CLUSTER_MIN_LIGHTS: usize = 16;
 
 impl Clustering {
     /// Whether a frame with `punctual` point and spot lights shades through clusters.
