@@ -84,7 +84,7 @@ impl WindowGpu {
         let mut slots = Vec::new();
         for _ in 0..FRAMES_IN_FLIGHT {
             let timestamps = if device.info.timestamps { Some(TimestampPool::new(&device, 2)?) } else { None };
-            slots.push(Slot { frame: FrameSlot::new(&device)?, data: FrameData::new(&device, &renderer, 1)?, target: None, background: None, timestamps, timestamps_written: false });
+            slots.push(Slot { frame: FrameSlot::new(&device)?, data: FrameData::new(&device, &renderer, 1, false)?, target: None, background: None, timestamps, timestamps_written: false });
         }
         let size = window.inner_size();
         Ok(WindowGpu {
@@ -137,7 +137,7 @@ impl WindowGpu {
         self.env = Some(render::environment(&self.ctx.device, &mut self.submitter, &self.renderer, scene, &settings)?);
         for slot in &mut self.slots {
             slot.frame.wait()?;
-            slot.data = FrameData::new(&self.ctx.device, &self.renderer, scene.instances.len())?;
+            slot.data = FrameData::new(&self.ctx.device, &self.renderer, scene.instances.len(), crate::render::Clustering::Auto.enabled(scene.lights.iter().filter(|l| l.is_punctual()).count()))?;
         }
         self.resources = Some(res);
         // The background pass binds the target and depends on the environment: rebuild.

@@ -507,6 +507,9 @@ impl Renderer {
     }
 }
 
+/// Bytes of the Clusters stand-in of a frame made without room for the lists.
+const CLUSTERS_STAND_IN_BYTES: u64 = 4096;
+
 /// Per-frame uniform data: every instance's ModelCb (dynamic offsets) and the LightCb.
 pub struct FrameData {
     model_cb: Buffer,
@@ -516,6 +519,8 @@ pub struct FrameData {
     _clusters: Buffer,
     /// Whether point and spot lights are binned (FrameSettings::clusters).
     pub clustering: Clustering,
+    /// Whether the cluster lists have room (FrameData::new's `clusters`).
+    has_clusters: bool,
     /// Whether the last update turned clustering on: the frame then has the binning pass.
     clustered: bool,
     stride: u64,
@@ -524,7 +529,9 @@ pub struct FrameData {
 }
 
 impl FrameData {
-    pub fn new(device: &Arc<Device>, renderer: &Renderer, instances: usize) -> Result<FrameData> {
+    /// `clusters`: make room for the cluster lists (13.5 MiB); without it a stand-in is
+    /// bound and every frame takes the plain loop, whatever `clustering` says.
+    pub fn new(device: &Arc<Device>, renderer: &Renderer, instances: usize, clusters: bool) -> Result<FrameData> {
         let align = device.info.min_uniform_buffer_offset_alignment.max(1);
         let stride = (std::mem::size_of::<gpu::ModelCb>() as u64).next_multiple_of(align);
         let model_cb = Buffer::new(device, "ModelCb", stride * instances.max(1) as u64, raw::BufferUsageFlags::UNIFORM_BUFFER, MemoryLocation::CpuToGpu)?;
@@ -534,11 +541,14 @@ impl FrameData {
         let pool = DescriptorPool::new(device, 1, 2)?;
         let set = pool.allocate(&renderer.frame_layout)?;
         pool.write_buffer(set, gpu::BINDING_PUNCTUAL_LIGHTS, raw::DescriptorType::STORAGE_BUFFER, &punctual, punctual_size);
-        let clusters = Buffer::new(device, "Clusters", gpu::CLUSTERS_BYTES, raw::BufferUsageFlags::STORAGE_BUFFER, MemoryLocation::GpuOnly)?;
-        pool.write_buffer(set, gpu::BINDING_CLUSTERS, raw::DescriptorType::STORAGE_BUFFER, &clusters, gpu::CLUSTERS_BYTES);
+        let has_clusters = clusters;
+        // The stand-in is never read: shading reads the lists only when `clustered` is set.
+        let cluster_bytes = if has_clusters { gpu::CLUSTERS_BYTES } else { CLUSTERS_STAND_IN_BYTES };
+        let clusters = Buffer::new(device, "Clusters", cluster_bytes, raw::BufferUsageFlags::STORAGE_BUFFER, MemoryLocation::GpuOnly)?;
+        pool.write_buffer(set, gpu::BINDING_CLUSTERS, raw::DescriptorType::STORAGE_BUFFER, &clusters, cluster_bytes);
         pool.write_buffer(set, gpu::BINDING_MODEL_CB, raw::DescriptorType::UNIFORM_BUFFER_DYNAMIC, &model_cb, std::mem::size_of::<gpu::ModelCb>() as u64);
         pool.write_buffer(set, gpu::BINDING_LIGHT_CB, raw::DescriptorType::UNIFORM_BUFFER, &light_cb, std::mem::size_of::<gpu::LightCb>() as u64);
-        Ok(FrameData { model_cb, light_cb, punctual, _clusters: clusters, clustering: Clustering::Auto, clustered: false, stride, _pool: pool, set })
+        Ok(FrameData { model_cb, light_cb, punctual, _clusters: clusters, has_clusters, clustering: Clustering::Auto, clustered: false, stride, _pool: pool, set })
     }
 
     /// Writes the scene's transforms, lights and camera for a `width`×`height` frame.
@@ -553,7 +563,7 @@ impl FrameData {
         let lights = gpu::LightCb::new(&scene.lights, scene.camera.eye, scene.ambient);
         self.light_cb.write(0, bytemuck::bytes_of(&lights))?;
         let punctual = scene.lights.iter().filter(|l| l.is_punctual()).count().min(gpu::MAX_PUNCTUAL_LIGHTS);
-        self.clustered = self.clustering.enabled(punctual);
+        self.clustered = self.has_clusters && self.clustering.enabled(punctual);
         let c = &scene.camera;
         let view_info = gpu::ClusterView { clustered: self.clustered, world_to_view: view, view_to_clip: proj, near: c.near, far: c.far, width, height };
         self.punctual.write(0, &gpu::punctual_lights(&scene.lights, &view_info))?;
@@ -822,7 +832,8 @@ impl Offscreen {
         let mut submitter = Submitter::new(device)?;
         let res = SceneResources::upload_cached(device, &mut submitter, scene, renderer.material_layout(), settings.color, textures)?;
         stats.upload = res.stats.clone();
-        let mut frame = FrameData::new(device, &renderer, scene.instances.len())?;
+        let punctual = scene.lights.iter().filter(|l| l.is_punctual()).count();
+        let mut frame = FrameData::new(device, &renderer, scene.instances.len(), settings.clusters.enabled(punctual))?;
         frame.clustering = settings.clusters;
         let env = environment(device, &mut submitter, &renderer, scene, settings)?;
         stats.ibl = Some(env.stats.clone());
