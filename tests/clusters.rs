@@ -45,6 +45,13 @@ fn differing(a: &Frame, b: &Frame) -> usize {
     a.rgba.iter().zip(&b.rgba).filter(|(x, y)| x.to_bits() != y.to_bits()).count()
 }
 
+/// `--stats`' cluster line: the busiest cluster's light count and the overflowed clusters.
+fn cluster_line(stats: &str) -> (u32, u32) {
+    let line = stats.lines().find(|l| l.starts_with("clusters:")).unwrap_or_else(|| panic!("no clusters: line in\n{stats}"));
+    let words: Vec<&str> = line.split_whitespace().collect();
+    (words[2].parse().unwrap(), words[4].parse().unwrap())
+}
+
 /// `--stats`' camera near and far planes.
 fn near_far(stats: &str) -> (f64, f64) {
     let line = stats.lines().find(|l| l.starts_with("lights:")).expect("a lights: line in --stats");
@@ -61,6 +68,8 @@ fn clustered_shading_equals_the_plain_loop_on_both_paths() {
         let (clustered, stats_on) = render(&dir, &format!("{path}-on"), &[&lights[..], &["--clusters", "on"]].concat());
         assert!(stats_off.contains("400 point/spot, plain loop"), "{stats_off}");
         assert!(stats_on.contains("400 point/spot, clustered"), "{stats_on}");
+        let busiest = cluster_line(&stats_on);
+        assert!(busiest.0 > 0 && busiest.0 <= 400 && busiest.1 == 0, "{path}: {busiest:?}");
         // The point lights light the frame: equality is not that of two unlit frames.
         let (unlit, _) = render(&dir, &format!("{path}-none"), &["--path", path]);
         let lit = differing(&plain, &unlit);
@@ -145,4 +154,17 @@ fn lights_on_cluster_boundaries_and_behind_the_camera_shade_as_the_plain_loop() 
         assert!(lit > (W * H) as usize / 4, "{path}: the boundary lights change only {lit} values");
         assert_equal(&frames[0], &frames[1], lavapipe, &format!("{path}, boundary and behind-camera lights"));
     }
+}
+
+/// More lights over one cluster than its list holds: the overflow is counted (read back
+/// from the GPU's lists), and those pixels' plain loop keeps the frame equal.
+#[test]
+fn overflowing_clusters_are_counted_and_still_shade_as_the_plain_loop() {
+    let dir = scratch("clusters-overflow");
+    let lights = ["--point-lights", "10000", "--seed", "2"];
+    let (plain, _) = render(&dir, "off", &[&lights[..], &["--clusters", "off"]].concat());
+    let (clustered, stats) = render(&dir, "on", &[&lights[..], &["--clusters", "on"]].concat());
+    let (busiest, over) = cluster_line(&stats);
+    assert!(busiest > 1024 && over > 0, "10000 lights: busiest cluster {busiest}, {over} overflowed");
+    assert_equal(&plain, &clustered, ran_on_lavapipe(&stats), "10000 point lights, overflowing clusters");
 }

@@ -225,6 +225,10 @@ pub struct FrameStats {
     pub gpu_draw_ms: Option<f64>,
     pub readback_ms: f64,
     pub pipelines_built: Vec<String>,
+    /// Of the last clustered frame, read back from the GPU's lists: the most point and
+    /// spot lights one cluster overlaps, and how many clusters overflowed
+    /// (CLUSTER_MAX_LIGHTS: their pixels ran the plain loop). None: not clustered.
+    pub clusters: Option<(u32, u32)>,
     /// Device memory in live allocations and in the allocator's blocks once the scene,
     /// the target and the uniforms exist.
     pub gpu_memory: (u64, u64),
@@ -509,6 +513,8 @@ impl Renderer {
 
 /// Bytes of the Clusters stand-in of a frame made without room for the lists.
 const CLUSTERS_STAND_IN_BYTES: u64 = 4096;
+/// Bytes of the lists' counts (Clusters.lightCount, at the buffer's start).
+const CLUSTER_COUNTS_BYTES: u64 = gpu::CLUSTER_COUNT as u64 * 4;
 
 /// Per-frame uniform data: every instance's ModelCb (dynamic offsets) and the LightCb.
 pub struct FrameData {
@@ -516,7 +522,9 @@ pub struct FrameData {
     light_cb: Buffer,
     punctual: Buffer,
     /// Kept for the descriptor set: the GPU writes and reads it, the host never.
-    _clusters: Buffer,
+    clusters: Buffer,
+    /// Host-readable copy of the lists' counts (present with `has_clusters`).
+    cluster_counts: Option<Buffer>,
     /// Whether point and spot lights are binned (FrameSettings::clusters).
     pub clustering: Clustering,
     /// Whether the cluster lists have room (FrameData::new's `clusters`).
@@ -544,14 +552,36 @@ impl FrameData {
         let has_clusters = clusters;
         // The stand-in is never read: shading reads the lists only when `clustered` is set.
         let cluster_bytes = if has_clusters { gpu::CLUSTERS_BYTES } else { CLUSTERS_STAND_IN_BYTES };
-        let clusters = Buffer::new(device, "Clusters", cluster_bytes, raw::BufferUsageFlags::STORAGE_BUFFER, MemoryLocation::GpuOnly)?;
+        let clusters = Buffer::new(device, "Clusters", cluster_bytes, raw::BufferUsageFlags::STORAGE_BUFFER | raw::BufferUsageFlags::TRANSFER_SRC, MemoryLocation::GpuOnly)?;
+        let cluster_counts = if has_clusters { Some(Buffer::new(device, "Cluster counts", CLUSTER_COUNTS_BYTES, raw::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu)?) } else { None };
         pool.write_buffer(set, gpu::BINDING_CLUSTERS, raw::DescriptorType::STORAGE_BUFFER, &clusters, cluster_bytes);
         pool.write_buffer(set, gpu::BINDING_MODEL_CB, raw::DescriptorType::UNIFORM_BUFFER_DYNAMIC, &model_cb, std::mem::size_of::<gpu::ModelCb>() as u64);
         pool.write_buffer(set, gpu::BINDING_LIGHT_CB, raw::DescriptorType::UNIFORM_BUFFER, &light_cb, std::mem::size_of::<gpu::LightCb>() as u64);
-        Ok(FrameData { model_cb, light_cb, punctual, _clusters: clusters, has_clusters, clustering: Clustering::Auto, clustered: false, stride, _pool: pool, set })
+        Ok(FrameData { model_cb, light_cb, punctual, clusters, cluster_counts, has_clusters, clustering: Clustering::Auto, clustered: false, stride, _pool: pool, set })
     }
 
     /// Writes the scene's transforms, lights and camera for a `width`×`height` frame.
+    /// Records the copy of this frame's cluster counts to host memory (after the
+    /// binning pass and the shading that read them); nothing when not clustered.
+    pub fn record_cluster_counts(&self, rec: &mut vk::CommandRecorder) {
+        if let (true, Some(dst)) = (self.clustered, &self.cluster_counts) {
+            rec.memory(vk::MemoryAccess::COMPUTE_WRITE, vk::MemoryAccess::TRANSFER_READ);
+            rec.copy_buffer(&self.clusters, 0, dst, CLUSTER_COUNTS_BYTES);
+            rec.memory(vk::MemoryAccess::TRANSFER_WRITE, vk::MemoryAccess::HOST_READ);
+        }
+    }
+
+    /// After a frame with `record_cluster_counts` has finished: the largest count and
+    /// the number of clusters over CLUSTER_MAX_LIGHTS.
+    pub fn cluster_counts(&self) -> Result<Option<(u32, u32)>> {
+        let (true, Some(b)) = (self.clustered, &self.cluster_counts) else { return Ok(None) };
+        let bytes = b.mapped()?;
+        let counts: Vec<u32> = bytes[..CLUSTER_COUNTS_BYTES as usize].chunks_exact(4).map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect();
+        let max = counts.iter().copied().max().unwrap_or(0);
+        let over = counts.iter().filter(|&&n| n > gpu::CLUSTER_MAX_LIGHTS).count() as u32;
+        Ok(Some((max, over)))
+    }
+
     pub fn update(&mut self, scene: &Scene, width: u32, height: u32) -> Result<()> {
         let aspect = width as f32 / height.max(1) as f32;
         let view = scene.camera.world_to_view();
@@ -918,7 +948,7 @@ impl Offscreen {
             env: &self.env,
             background: self.background.as_ref(),
         };
-        let (target, timestamps, display) = (&self.target, &self.timestamps, self.display.as_ref());
+        let (target, timestamps, display, frame) = (&self.target, &self.timestamps, self.display.as_ref(), &self.frame);
         self.submitter.run(|rec| {
             if let Some(q) = timestamps {
                 rec.reset_queries(q);
@@ -929,12 +959,16 @@ impl Offscreen {
                 None => readback_pass(g, target),
             })
             .map_err(|e| vk::Error::Other(e.to_string()))?;
+            frame.record_cluster_counts(rec);
             if let Some(q) = timestamps {
                 rec.write_timestamp(q, raw::PipelineStageFlags2::ALL_COMMANDS, 1);
             }
             Ok(())
         })?;
         let t1 = Instant::now();
+        if let Some(c) = self.frame.cluster_counts()? {
+            self.stats.clusters = Some(c);
+        }
         let gpu = match &self.timestamps {
             Some(q) => {
                 let ticks = q.read()?;
