@@ -108,7 +108,57 @@ vec3 env_split_sum(Surface s, Dielectric dielectric) {
     return ibl_standard(vec3(s.albedo), float(s.metallic), diffuseLight, specLight, dfg, MULTISCATTER);
 }
 
-// Radiance toward the eye: every light of LightCb, then the emission, then the ambient
+// The cluster of the shaded point `worldPos` in pixel `pixel` (bindings.glsl, Clusters):
+// its screen tile from the pixel, its slice from the view depth. Returns how many point
+// and spot lights to loop over and sets `first` to where its list starts in
+// clusters.lightIndex, or `first` = CLUSTER_NONE for the plain loop over every light
+// (clustering off, or the cluster's list overflowed).
+const uint CLUSTER_NONE = 0xffffffffu;
+uint punctual_loop(vec3 worldPos, uvec2 pixel, out uint first) {
+    uint all = min(punctualLights.count, uint(MAX_PUNCTUAL_LIGHTS));
+    first = CLUSTER_NONE;
+    if (punctualLights.clustered == 0u) {
+        return all;
+    }
+    uvec2 size = uvec2(punctualLights.clusterFrame.xy);
+    uint tx = min(pixel.x * CLUSTER_X / max(size.x, 1u), CLUSTER_X - 1u);
+    uint ty = min(pixel.y * CLUSTER_Y / max(size.y, 1u), CLUSTER_Y - 1u);
+    float depth = -(punctualLights.worldToView * vec4(worldPos, 1.0)).z;
+    float near = punctualLights.clusterProjection.z;
+    // log of a depth at or before the near plane (or NaN) lands in slice 0.
+    float slice = floor(log(max(depth, near) / near) * punctualLights.clusterFrame.z);
+    uint tz = uint(clamp(slice, 0.0, float(CLUSTER_Z - 1u)));
+    uint c = (tz * CLUSTER_Y + ty) * CLUSTER_X + tx;
+    uint n = clusters.lightCount[c];
+    if (n > CLUSTER_MAX_LIGHTS) {
+        return all;
+    }
+    first = c * CLUSTER_MAX_LIGHTS;
+    return n;
+}
+
+// The j-th light of the loop punctual_loop set up.
+uint punctual_index(uint first, uint j) {
+    return first == CLUSTER_NONE ? j : clusters.lightIndex[first + j];
+}
+
+// One light's reflected radiance (`L` toward it, `color` its illuminance at the point),
+// with the multi-scatter extra of standard when `compensate` (see shade_lit).
+vec3 shade_light(Surface s, vec3 L, vec3 color, Dielectric dielectric, bool compensate, vec3 f0d, float f90d, float ess) {
+    // KHR_materials_ior / _specular (forward only) replace standard's dielectric;
+    // the plain call stays as it was, so that without them both paths shade alike.
+    vec3 radiance = light_radiance(SHADING_MODEL, s, L, color);
+    if (HAS_DIELECTRIC_PARAMS && SHADING_MODEL == SHADING_STANDARD) {
+        radiance = light_radiance_dielectric(s, L, color, dielectric.ior, dielectric.specularColor, dielectric.specularWeight);
+    }
+    if (compensate) {
+        radiance += standard_ms_extra(s, L, f0d, f90d, ess) * color;
+    }
+    return radiance;
+}
+
+// Radiance toward the eye: every directional light of LightCb, then (with
+// HAS_PUNCTUAL_LIGHTS) every point and spot light of PunctualLights, then the emission, then the ambient
 // term (or with HAS_ENV the environment's light) darkened by `occlusion` (see
 // ShadingInputs in surface.glsl), NaN removed and clamped to what the colour target
 // holds. `worldPos` is the shaded point, read only for point and spot lights
@@ -136,21 +186,16 @@ vec3 shade_lit(Surface s, vec3 worldPos, vec3 emissive, float occlusion, Dielect
         }
     }
     for (uint i = 0u; i < n; ++i) {
-        vec3 L = -lightCb.lights[i].direction.xyz;
-        vec3 color = lightCb.lights[i].color.rgb;
-        if (HAS_PUNCTUAL_LIGHTS && lightCb.lights[i].kind != LIGHT_DIRECTIONAL) {
-            punctual_light(lightCb.lights[i], worldPos, L, color);
+        lig += shade_light(s, -lightCb.lights[i].direction.xyz, lightCb.lights[i].color.rgb, dielectric, compensate, f0d, f90d, ess);
+    }
+    if (HAS_PUNCTUAL_LIGHTS) {
+        uint first;
+        uint np = punctual_loop(worldPos, pixel, first);
+        for (uint j = 0u; j < np; ++j) {
+            vec3 L, color;
+            punctual_light(punctualLights.lights[punctual_index(first, j)], worldPos, L, color);
+            lig += shade_light(s, L, color, dielectric, compensate, f0d, f90d, ess);
         }
-        // KHR_materials_ior / _specular (forward only) replace standard's dielectric;
-        // the plain call stays as it was, so that without them both paths shade alike.
-        vec3 radiance = light_radiance(SHADING_MODEL, s, L, color);
-        if (HAS_DIELECTRIC_PARAMS && SHADING_MODEL == SHADING_STANDARD) {
-            radiance = light_radiance_dielectric(s, L, color, dielectric.ior, dielectric.specularColor, dielectric.specularWeight);
-        }
-        if (compensate) {
-            radiance += standard_ms_extra(s, L, f0d, f90d, ess) * color;
-        }
-        lig += radiance;
     }
     vec3 ambient;
     if (HAS_ENV) {
@@ -209,12 +254,26 @@ float sheen_albedo(float NoV, float alpha) {
 // (a smoother sheen is a delta at grazing angles that no pixel resolves).
 const float MIN_SHEEN_ROUGHNESS = 0.0316;
 
+// One light's sheen lobe: sheenColor D V E N.L (0 below the horizon).
+vec3 sheen_light(vec3 N, vec3 V, vec3 L, vec3 color, vec3 sheenColor, float NoV, float alpha) {
+    float NoLraw = dot(N, L);
+    if (!(NoLraw > 0.0)) {
+        return vec3(0.0);
+    }
+    float NoL = max(NoLraw, float(MIN_N_DOT_V));
+    vec3 hv = L + V;
+    float h2 = dot(hv, hv);
+    vec3 H = h2 > float(BRDF_MIN_DIVISOR) ? hv * inversesqrt(h2) : N;
+    float NoH = clamp(dot(N, H), 0.0, 1.0);
+    return sheenColor * (D_Charlie(NoH, alpha) * V_Charlie(NoV, NoL, alpha)) * color * NoLraw;
+}
+
 // KHR_materials_sheen over the lit base `base` (emission `emissive` kept out of the
 // scaling): base scaled by 1 - max(sheenColor) E(N.V), plus the sum over the lights of
 // sheenColor D V E N.L, plus with an environment its light on the sheen lobe,
 // approximated as sheenColor E_sheen(N.V) times the irradiance E(n)/pi: the Charlie lobe
 // is broad, and a Charlie-prefiltered cube (what the Khronos renderer uses) is not made.
-vec3 apply_sheen(vec3 base, vec3 emissive, vec3 N, vec3 V, vec3 worldPos, vec3 sheenColor, float roughness) {
+vec3 apply_sheen(vec3 base, vec3 emissive, vec3 N, vec3 V, vec3 worldPos, vec3 sheenColor, float roughness, uvec2 pixel) {
     float peak = max(sheenColor.r, max(sheenColor.g, sheenColor.b));
     if (!(peak > 0.0)) {
         return base;
@@ -225,21 +284,16 @@ vec3 apply_sheen(vec3 base, vec3 emissive, vec3 N, vec3 V, vec3 worldPos, vec3 s
     vec3 sheen = vec3(0.0);
     uint n = LIGHT_COUNT >= 0 ? uint(LIGHT_COUNT) : min(lightCb.numLights, uint(MAX_LIGHTS));
     for (uint i = 0u; i < n; ++i) {
-        vec3 L = -lightCb.lights[i].direction.xyz;
-        vec3 color = lightCb.lights[i].color.rgb;
-        if (HAS_PUNCTUAL_LIGHTS && lightCb.lights[i].kind != LIGHT_DIRECTIONAL) {
-            punctual_light(lightCb.lights[i], worldPos, L, color);
+        sheen += sheen_light(N, V, -lightCb.lights[i].direction.xyz, lightCb.lights[i].color.rgb, sheenColor, NoV, alpha);
+    }
+    if (HAS_PUNCTUAL_LIGHTS) {
+        uint first;
+        uint np = punctual_loop(worldPos, pixel, first);
+        for (uint j = 0u; j < np; ++j) {
+            vec3 L, color;
+            punctual_light(punctualLights.lights[punctual_index(first, j)], worldPos, L, color);
+            sheen += sheen_light(N, V, L, color, sheenColor, NoV, alpha);
         }
-        float NoLraw = dot(N, L);
-        if (!(NoLraw > 0.0)) {
-            continue;
-        }
-        float NoL = max(NoLraw, float(MIN_N_DOT_V));
-        vec3 hv = L + V;
-        float h2 = dot(hv, hv);
-        vec3 H = h2 > float(BRDF_MIN_DIVISOR) ? hv * inversesqrt(h2) : N;
-        float NoH = clamp(dot(N, H), 0.0, 1.0);
-        sheen += sheenColor * (D_Charlie(NoH, alpha) * V_Charlie(NoV, NoL, alpha)) * color * NoLraw;
     }
     if (HAS_ENV) {
         sheen += sheenColor * sheen_albedo(NoV, alpha) * sh_irradiance(N) * (1.0 / IBL_PI);
@@ -250,6 +304,25 @@ vec3 apply_sheen(vec3 base, vec3 emissive, vec3 N, vec3 V, vec3 worldPos, vec3 s
     return clamp(lig, vec3(0.0), vec3(OUTPUT_MAX));
 }
 
+// One light on the coat: specular_brdf(alpha_c) F(V.H) E N_c.L (0 below the horizon).
+vec3 clearcoat_light(vec3 Nc, vec3 V, vec3 L, vec3 color, float NoV, float a, float f0) {
+    float NoLraw = dot(Nc, L);
+    if (!(NoLraw > 0.0)) {
+        return vec3(0.0);
+    }
+    float NoL = max(NoLraw, float(MIN_N_DOT_V));
+    // L = -V (no half vector): the normal's, whose lobe value is then finite and tiny.
+    vec3 hv = L + V;
+    float h2 = dot(hv, hv);
+    vec3 H = h2 > float(BRDF_MIN_DIVISOR) ? hv * inversesqrt(h2) : Nc;
+    float NoH = clamp(dot(Nc, H), 0.0, 1.0);
+    float VoH = clamp(dot(V, H), 0.0, 1.0);
+    vec3 NxH = cross(Nc, H);
+    float DV = specular_brdf(real(NoH), real(dot(NxH, NxH)), real(NoV), real(NoL), real(a));
+    float F = f0 + (1.0 - f0) * float(pow5(real(1.0 - VoH)));
+    return DV * F * color * NoLraw;
+}
+
 // KHR_materials_clearcoat over the base radiance `base`: the coat, a dielectric of IOR
 // 1.5 (f0 4%) with its own normal `Nc` and roughness, reflects
 // c * sum over the lights of specular_brdf(alpha_c) F(V.H) E N_c.L, and lets through
@@ -258,7 +331,7 @@ vec3 apply_sheen(vec3 base, vec3 emissive, vec3 N, vec3 V, vec3 worldPos, vec3 s
 // reflects it by the split sum: the prefiltered radiance along the coat's reflection at
 // its roughness, times its single-scatter albedo f0 x + y from the DFG table (the
 // reference mode integrates the base alone and keeps this split-sum coat).
-vec3 apply_clearcoat(vec3 base, vec3 Nc, vec3 V, vec3 worldPos, float c, float roughness) {
+vec3 apply_clearcoat(vec3 base, vec3 Nc, vec3 V, vec3 worldPos, float c, float roughness, uvec2 pixel) {
     if (!(c > 0.0)) {
         return base;
     }
@@ -269,26 +342,16 @@ vec3 apply_clearcoat(vec3 base, vec3 Nc, vec3 V, vec3 worldPos, float c, float r
     vec3 coat = vec3(0.0);
     uint n = LIGHT_COUNT >= 0 ? uint(LIGHT_COUNT) : min(lightCb.numLights, uint(MAX_LIGHTS));
     for (uint i = 0u; i < n; ++i) {
-        vec3 L = -lightCb.lights[i].direction.xyz;
-        vec3 color = lightCb.lights[i].color.rgb;
-        if (HAS_PUNCTUAL_LIGHTS && lightCb.lights[i].kind != LIGHT_DIRECTIONAL) {
-            punctual_light(lightCb.lights[i], worldPos, L, color);
+        coat += clearcoat_light(Nc, V, -lightCb.lights[i].direction.xyz, lightCb.lights[i].color.rgb, NoV, a, f0);
+    }
+    if (HAS_PUNCTUAL_LIGHTS) {
+        uint first;
+        uint np = punctual_loop(worldPos, pixel, first);
+        for (uint j = 0u; j < np; ++j) {
+            vec3 L, color;
+            punctual_light(punctualLights.lights[punctual_index(first, j)], worldPos, L, color);
+            coat += clearcoat_light(Nc, V, L, color, NoV, a, f0);
         }
-        float NoLraw = dot(Nc, L);
-        if (!(NoLraw > 0.0)) {
-            continue;
-        }
-        float NoL = max(NoLraw, float(MIN_N_DOT_V));
-        // L = -V (no half vector): the normal's, whose lobe value is then finite and tiny.
-        vec3 hv = L + V;
-        float h2 = dot(hv, hv);
-        vec3 H = h2 > float(BRDF_MIN_DIVISOR) ? hv * inversesqrt(h2) : Nc;
-        float NoH = clamp(dot(Nc, H), 0.0, 1.0);
-        float VoH = clamp(dot(V, H), 0.0, 1.0);
-        vec3 NxH = cross(Nc, H);
-        float DV = specular_brdf(real(NoH), real(dot(NxH, NxH)), real(NoV), real(NoL), real(a));
-        float F = f0 + (1.0 - f0) * float(pow5(real(1.0 - VoH)));
-        coat += DV * F * color * NoLraw;
     }
     if (HAS_ENV) {
         coat += prefiltered_radiance(reflect(-V, Nc), r) * ibl_fss_ess(vec3(f0), 1.0, dfg_lookup(NoV, r));

@@ -4,7 +4,7 @@ use super::args::RenderArgs;
 use super::render::{resolve, Resolved};
 use super::{with_context, Failure};
 use crate::render::bench::{self, BenchConfig, BenchResult, Startup, Summary};
-use crate::render::{gpu::MAX_LIGHTS, ms, FrameSettings};
+use crate::render::{gpu::{MAX_LIGHTS, MAX_PUNCTUAL_LIGHTS}, ms, FrameSettings};
 use crate::scene::Scene;
 use clap::Args;
 use std::time::Instant;
@@ -126,7 +126,10 @@ struct Report {
     frames: usize,
     warmup: u32,
     triangles: u64,
+    /// Directional lights (LightCb's loop).
     lights: usize,
+    /// Point and spot lights (PunctualLights).
+    point_lights: usize,
     /// Timestamps around the frame's passes (forward: the forward pass; compute: the
     /// G-buffer and shading passes); null on a device without timestamps.
     gpu_ms: Option<Summary>,
@@ -196,7 +199,9 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
     let Resolved { mut scene, settings } = resolve(&args.render)?;
     let name = args.render.scene.clone().unwrap_or_else(|| "spheres".into());
     if let Some(n) = args.light_count {
-        scene.lights = bench::hemisphere_lights(n as usize);
+        // The directional lights only: --point-lights' stay.
+        scene.lights.retain(|l| l.is_punctual());
+        scene.lights.extend(bench::hemisphere_lights(n as usize));
     }
     let scene_ms = ms(t_start, Instant::now());
     let output = match args.readback.as_str() {
@@ -241,7 +246,8 @@ fn report(ctx: &crate::render::Context, name: &str, scene: &Scene, settings: &Fr
         frames: r.frame_ms.len(),
         warmup: args.warmup,
         triangles: r.triangles,
-        lights: scene.lights.len().min(MAX_LIGHTS),
+        lights: crate::render::gpu::directional_count(&scene.lights),
+        point_lights: scene.lights.iter().filter(|l| l.is_punctual()).count().min(MAX_PUNCTUAL_LIGHTS),
         gpu_ms: Summary::of(&r.gpu_ms),
         gpu_gbuffer_ms: Summary::of(&r.gpu_gbuffer_ms),
         gpu_shade_ms: Summary::of(&r.gpu_shade_ms),
@@ -267,7 +273,7 @@ fn load_average() -> Option<[f64; 3]> {
 
 fn print_table(r: &Report) {
     println!("device:   {} ({})", r.device, r.device_kind);
-    println!("scene:    {}, {}x{}, {} shading ({}), {} triangles, {} lights", r.scene, r.size.width, r.size.height, r.shading, r.precision, r.triangles, r.lights);
+    println!("scene:    {}, {}x{}, {} shading ({}), {} triangles, {} lights, {} point lights", r.scene, r.size.width, r.size.height, r.shading, r.precision, r.triangles, r.lights, r.point_lights);
     println!("path:     {}", r.path);
     println!("frames:   {} measured after {} warm-up, {} in flight, read back as {}", r.frames, r.warmup, r.ring, r.readback);
     let s = &r.startup_ms;

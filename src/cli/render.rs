@@ -99,6 +99,7 @@ pub fn resolve(args: &RenderArgs) -> Result<Resolved, Failure> {
             specialize: !args.no_specialize,
             samples,
             path: args.path,
+            clusters: args.clusters,
             precision: args.precision,
             ibl,
             multiscatter: args.env.multiscatter,
@@ -170,6 +171,11 @@ pub fn build_scene(args: &RenderArgs) -> Result<Scene, Failure> {
     }
     if let Some(a) = args.ambient {
         scene.ambient = a;
+    }
+    if let Some(n) = args.point_lights {
+        let bounds = crate::scene::load::bounds(&scene).ok_or_else(|| Failure::bad_input(format!("--point-lights: scene {name} has no geometry to place lights in")))?;
+        scene.lights.retain(|l| !l.is_punctual());
+        scene.lights.extend(render::bench::random_point_lights(n as usize, args.seed.unwrap_or(1), bounds));
     }
     place_camera(&mut scene, args.camera, args.look_at, args.orbit)?;
     if let Some(k) = args.tessellation {
@@ -399,6 +405,16 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
             println!("device:    {} ({}, {})", ctx.device.info.name, ctx.device.info.kind, ctx.device_reason);
             println!("frame:     {}x{} {:?} shading, {:?} colour, {:?} target", settings.width, settings.height, settings.shading, color, target);
             println!("path:      {}", path_description(settings.path));
+            let punctual = scene.lights.iter().filter(|l| l.is_punctual()).count().min(render::gpu::MAX_PUNCTUAL_LIGHTS);
+            let clusters = if settings.clusters.enabled(punctual) {
+                format!("clustered ({}x{}x{} clusters, at most {} lights each)", render::gpu::CLUSTER_X, render::gpu::CLUSTER_Y, render::gpu::CLUSTER_Z, render::gpu::CLUSTER_MAX_LIGHTS)
+            } else {
+                "plain loop".to_string()
+            };
+            println!("lights:    {} directional, {punctual} point/spot, {clusters}; camera near {:e} far {:e}", render::gpu::directional_count(&scene.lights), scene.camera.near, scene.camera.far);
+            if let Some((max, over)) = stats.clusters {
+                println!("clusters:  busiest {max} lights, {over} overflowed (over {} lights: plain loop there)", render::gpu::CLUSTER_MAX_LIGHTS);
+            }
             println!("instance:  {:8.2} ms", ctx.instance_ms);
             println!("device:    {:8.2} ms", ctx.device_ms);
             println!("pipelines: {:8.2} ms  built: {}", stats.pipelines_ms, stats.pipelines_built.join(", "));

@@ -104,6 +104,46 @@ pub struct FrameSettings {
     /// What the frame is read back as: None, the linear colour image copied as it is
     /// (converted on the CPU); Some, what the GPU's display pass writes (render/display.rs).
     pub outputs: Option<display::Outputs>,
+    /// Whether point and spot lights are shaded through the cluster lists (`--clusters`).
+    pub clusters: Clustering,
+}
+
+/// Clustered shading of point and spot lights: on, off (every pixel loops over every
+/// light), or auto (on from CLUSTER_MIN_LIGHTS lights).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Clustering {
+    #[default]
+    Auto,
+    On,
+    Off,
+}
+
+/// Point and spot lights from which `Clustering::Auto` bins them. Below, the binning pass
+/// costs about what the lights it saves do: on lavapipe at 320x180 (spheres, forward)
+/// 8 lights took 21.5 ms plain, 22.0 clustered; 16: 25.6 and 23.7; 32: 38.9 and 18.0.
+pub const CLUSTER_MIN_LIGHTS: usize = 16;
+
+impl Clustering {
+    /// Whether a frame with `punctual` point and spot lights shades through clusters.
+    pub fn enabled(self, punctual: usize) -> bool {
+        match self {
+            Clustering::On => punctual > 0,
+            Clustering::Off => false,
+            Clustering::Auto => punctual >= CLUSTER_MIN_LIGHTS,
+        }
+    }
+}
+
+impl std::str::FromStr for Clustering {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Clustering, String> {
+        match s {
+            "auto" => Ok(Clustering::Auto),
+            "on" => Ok(Clustering::On),
+            "off" => Ok(Clustering::Off),
+            _ => Err(format!("'{s}' is not auto, on or off")),
+        }
+    }
 }
 
 impl FrameSettings {
@@ -126,6 +166,7 @@ impl FrameSettings {
             ibl_params: ibl::IblParams::default(),
             reference_samples: DEFAULT_REFERENCE_SAMPLES,
             outputs: None,
+            clusters: Clustering::Auto,
         }
     }
 }
@@ -184,6 +225,10 @@ pub struct FrameStats {
     pub gpu_draw_ms: Option<f64>,
     pub readback_ms: f64,
     pub pipelines_built: Vec<String>,
+    /// Of the last clustered frame, read back from the GPU's lists: the most point and
+    /// spot lights one cluster overlaps, and how many clusters overflowed
+    /// (CLUSTER_MAX_LIGHTS: their pixels ran the plain loop). None: not clustered.
+    pub clusters: Option<(u32, u32)>,
     /// Device memory in live allocations and in the allocator's blocks once the scene,
     /// the target and the uniforms exist.
     pub gpu_memory: (u64, u64),
@@ -222,6 +267,9 @@ pub fn environment(device: &Arc<Device>, submitter: &mut Submitter, renderer: &R
 pub struct Renderer {
     device: Arc<Device>,
     frame_layout: DescriptorSetLayout,
+    /// cluster_bin.comp: bins the point and spot lights into the cluster lists (set 0 only).
+    cluster_layout: PipelineLayout,
+    cluster_pipeline: vk::ComputePipeline,
     material_layout: DescriptorSetLayout,
     /// The environment's set (ibl.rs), set SET_ENV of the scene and shading layouts.
     env_layout: DescriptorSetLayout,
@@ -251,8 +299,15 @@ impl Renderer {
                 LayoutBinding { binding: gpu::BINDING_MODEL_CB, ty: raw::DescriptorType::UNIFORM_BUFFER_DYNAMIC, stages: vf },
                 // The compute path's shading pass reads the lights too.
                 LayoutBinding { binding: gpu::BINDING_LIGHT_CB, ty: raw::DescriptorType::UNIFORM_BUFFER, stages: vf | raw::ShaderStageFlags::COMPUTE },
+                // Point and spot lights: the forward pass's and the shading pass's loops.
+                LayoutBinding { binding: gpu::BINDING_PUNCTUAL_LIGHTS, ty: raw::DescriptorType::STORAGE_BUFFER, stages: raw::ShaderStageFlags::FRAGMENT | raw::ShaderStageFlags::COMPUTE },
+                // The cluster lists: written by the binning pass, read by both loops.
+                LayoutBinding { binding: gpu::BINDING_CLUSTERS, ty: raw::DescriptorType::STORAGE_BUFFER, stages: raw::ShaderStageFlags::FRAGMENT | raw::ShaderStageFlags::COMPUTE },
             ],
         )?;
+        let cluster_layout = PipelineLayout::new(device, &[&frame_layout], 0, raw::ShaderStageFlags::COMPUTE)?;
+        let cluster_module = shader(device, "cluster_bin.comp")?;
+        let cluster_pipeline = vk::ComputePipeline::new(device, &cluster_module, &vk::SpecConstants(Vec::new()), &cluster_layout)?;
         let fs = raw::ShaderStageFlags::FRAGMENT;
         let material_layout = DescriptorSetLayout::new(
             device,
@@ -289,6 +344,8 @@ impl Renderer {
         )?;
         Ok(Renderer {
             device: device.clone(),
+            cluster_layout,
+            cluster_pipeline,
             vertex: shader(device, "mesh.vert")?,
             fragment: shader(device, "mesh.frag")?,
             fragment_fp16: None,
@@ -336,7 +393,7 @@ impl Renderer {
     pub fn specialized_key(key: VariantKey, scene: &Scene, inst: &crate::scene::Instance) -> Option<PipelineKey> {
         let material = scene.materials.get(inst.material)?;
         let lights = match key.path {
-            RenderPath::Forward => Some(scene.lights.len().min(gpu::MAX_LIGHTS) as u32),
+            RenderPath::Forward => Some(gpu::directional_count(&scene.lights) as u32),
             RenderPath::Compute => None,
         };
         let variant = MaterialVariant { state: variant::MaterialState::of_instance(scene, inst), ..MaterialVariant::of(material, scene.meshes.get(inst.mesh)) };
@@ -454,29 +511,77 @@ impl Renderer {
     }
 }
 
+/// Bytes of the Clusters stand-in of a frame made without room for the lists.
+const CLUSTERS_STAND_IN_BYTES: u64 = 4096;
+/// Bytes of the lists' counts (Clusters.lightCount, at the buffer's start).
+const CLUSTER_COUNTS_BYTES: u64 = gpu::CLUSTER_COUNT as u64 * 4;
+
 /// Per-frame uniform data: every instance's ModelCb (dynamic offsets) and the LightCb.
 pub struct FrameData {
     model_cb: Buffer,
     light_cb: Buffer,
+    punctual: Buffer,
+    /// Kept for the descriptor set: the GPU writes and reads it, the host never.
+    clusters: Buffer,
+    /// Host-readable copy of the lists' counts (present with `has_clusters`).
+    cluster_counts: Option<Buffer>,
+    /// Whether point and spot lights are binned (FrameSettings::clusters).
+    pub clustering: Clustering,
+    /// Whether the cluster lists have room (FrameData::new's `clusters`).
+    has_clusters: bool,
+    /// Whether the last update turned clustering on: the frame then has the binning pass.
+    clustered: bool,
     stride: u64,
     _pool: DescriptorPool,
     set: raw::DescriptorSet,
 }
 
 impl FrameData {
-    pub fn new(device: &Arc<Device>, renderer: &Renderer, instances: usize) -> Result<FrameData> {
+    /// `clusters`: make room for the cluster lists (13.5 MiB); without it a stand-in is
+    /// bound and every frame takes the plain loop, whatever `clustering` says.
+    pub fn new(device: &Arc<Device>, renderer: &Renderer, instances: usize, clusters: bool) -> Result<FrameData> {
         let align = device.info.min_uniform_buffer_offset_alignment.max(1);
         let stride = (std::mem::size_of::<gpu::ModelCb>() as u64).next_multiple_of(align);
         let model_cb = Buffer::new(device, "ModelCb", stride * instances.max(1) as u64, raw::BufferUsageFlags::UNIFORM_BUFFER, MemoryLocation::CpuToGpu)?;
         let light_cb = Buffer::new(device, "LightCb", std::mem::size_of::<gpu::LightCb>() as u64, raw::BufferUsageFlags::UNIFORM_BUFFER, MemoryLocation::CpuToGpu)?;
+        let punctual_size = std::mem::size_of::<gpu::PunctualLights>() as u64;
+        let punctual = Buffer::new(device, "PunctualLights", punctual_size, raw::BufferUsageFlags::STORAGE_BUFFER, MemoryLocation::CpuToGpu)?;
         let pool = DescriptorPool::new(device, 1, 2)?;
         let set = pool.allocate(&renderer.frame_layout)?;
+        pool.write_buffer(set, gpu::BINDING_PUNCTUAL_LIGHTS, raw::DescriptorType::STORAGE_BUFFER, &punctual, punctual_size);
+        let has_clusters = clusters;
+        // The stand-in is never read: shading reads the lists only when `clustered` is set.
+        let cluster_bytes = if has_clusters { gpu::CLUSTERS_BYTES } else { CLUSTERS_STAND_IN_BYTES };
+        let clusters = Buffer::new(device, "Clusters", cluster_bytes, raw::BufferUsageFlags::STORAGE_BUFFER | raw::BufferUsageFlags::TRANSFER_SRC, MemoryLocation::GpuOnly)?;
+        let cluster_counts = if has_clusters { Some(Buffer::new(device, "Cluster counts", CLUSTER_COUNTS_BYTES, raw::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu)?) } else { None };
+        pool.write_buffer(set, gpu::BINDING_CLUSTERS, raw::DescriptorType::STORAGE_BUFFER, &clusters, cluster_bytes);
         pool.write_buffer(set, gpu::BINDING_MODEL_CB, raw::DescriptorType::UNIFORM_BUFFER_DYNAMIC, &model_cb, std::mem::size_of::<gpu::ModelCb>() as u64);
         pool.write_buffer(set, gpu::BINDING_LIGHT_CB, raw::DescriptorType::UNIFORM_BUFFER, &light_cb, std::mem::size_of::<gpu::LightCb>() as u64);
-        Ok(FrameData { model_cb, light_cb, stride, _pool: pool, set })
+        Ok(FrameData { model_cb, light_cb, punctual, clusters, cluster_counts, has_clusters, clustering: Clustering::Auto, clustered: false, stride, _pool: pool, set })
     }
 
     /// Writes the scene's transforms, lights and camera for a `width`×`height` frame.
+    /// Records the copy of this frame's cluster counts to host memory (after the
+    /// binning pass and the shading that read them); nothing when not clustered.
+    pub fn record_cluster_counts(&self, rec: &mut vk::CommandRecorder) {
+        if let (true, Some(dst)) = (self.clustered, &self.cluster_counts) {
+            rec.memory(vk::MemoryAccess::COMPUTE_WRITE, vk::MemoryAccess::TRANSFER_READ);
+            rec.copy_buffer(&self.clusters, 0, dst, CLUSTER_COUNTS_BYTES);
+            rec.memory(vk::MemoryAccess::TRANSFER_WRITE, vk::MemoryAccess::HOST_READ);
+        }
+    }
+
+    /// After a frame with `record_cluster_counts` has finished: the largest count and
+    /// the number of clusters over CLUSTER_MAX_LIGHTS.
+    pub fn cluster_counts(&self) -> Result<Option<(u32, u32)>> {
+        let (true, Some(b)) = (self.clustered, &self.cluster_counts) else { return Ok(None) };
+        let bytes = b.mapped()?;
+        let counts: Vec<u32> = bytes[..CLUSTER_COUNTS_BYTES as usize].chunks_exact(4).map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect();
+        let max = counts.iter().copied().max().unwrap_or(0);
+        let over = counts.iter().filter(|&&n| n > gpu::CLUSTER_MAX_LIGHTS).count() as u32;
+        Ok(Some((max, over)))
+    }
+
     pub fn update(&mut self, scene: &Scene, width: u32, height: u32) -> Result<()> {
         let aspect = width as f32 / height.max(1) as f32;
         let view = scene.camera.world_to_view();
@@ -487,6 +592,11 @@ impl FrameData {
         }
         let lights = gpu::LightCb::new(&scene.lights, scene.camera.eye, scene.ambient);
         self.light_cb.write(0, bytemuck::bytes_of(&lights))?;
+        let punctual = scene.lights.iter().filter(|l| l.is_punctual()).count().min(gpu::MAX_PUNCTUAL_LIGHTS);
+        self.clustered = self.has_clusters && self.clustering.enabled(punctual);
+        let c = &scene.camera;
+        let view_info = gpu::ClusterView { clustered: self.clustered, world_to_view: view, view_to_clip: proj, near: c.near, far: c.far, width, height };
+        self.punctual.write(0, &gpu::punctual_lights(&scene.lights, &view_info))?;
         Ok(())
     }
 }
@@ -625,6 +735,18 @@ pub struct FrameInputs<'a> {
 /// or the G-buffer pass, `between` (a timestamp, say; not called on the forward path) and
 /// the compute shading pass.
 pub fn scene_passes<'a>(graph: &mut graph::Frame<'a>, inp: FrameInputs<'a>, targets: TargetImages<'a>, between: impl FnOnce(&mut vk::CommandRecorder) + 'a) {
+    if inp.frame.clustered {
+        graph.pass("clusters", Vec::new(), move |rec| {
+            // The last frame's shading read the lists this pass overwrites.
+            rec.memory(vk::MemoryAccess::SHADER_READ, vk::MemoryAccess::COMPUTE_WRITE);
+            rec.bind_compute_pipeline(&inp.renderer.cluster_pipeline);
+            // ModelCb's dynamic offset: any in-range value, the pass does not read it.
+            rec.bind_descriptor_set(raw::PipelineBindPoint::COMPUTE, &inp.renderer.cluster_layout, gpu::SET_FRAME, inp.frame.set, &[0]);
+            rec.dispatch(gpu::CLUSTER_COUNT.div_ceil(gpu::CLUSTER_GROUP_SIZE), 1, 1);
+            rec.memory(vk::MemoryAccess::COMPUTE_WRITE, vk::MemoryAccess::SHADER_READ);
+            Ok(())
+        });
+    }
     match inp.compute {
         None => {
             let mut uses = vec![ImageUse::overwrite(targets.depth, vk::Access::DepthAttachment), ImageUse::overwrite(targets.color, vk::Access::ColorAttachment)];
@@ -740,7 +862,9 @@ impl Offscreen {
         let mut submitter = Submitter::new(device)?;
         let res = SceneResources::upload_cached(device, &mut submitter, scene, renderer.material_layout(), settings.color, textures)?;
         stats.upload = res.stats.clone();
-        let frame = FrameData::new(device, &renderer, scene.instances.len())?;
+        let punctual = scene.lights.iter().filter(|l| l.is_punctual()).count();
+        let mut frame = FrameData::new(device, &renderer, scene.instances.len(), settings.clusters.enabled(punctual))?;
+        frame.clustering = settings.clusters;
         let env = environment(device, &mut submitter, &renderer, scene, settings)?;
         stats.ibl = Some(env.stats.clone());
         let (target, mut compute) = offscreen_target(device, &renderer, settings)?;
@@ -824,7 +948,7 @@ impl Offscreen {
             env: &self.env,
             background: self.background.as_ref(),
         };
-        let (target, timestamps, display) = (&self.target, &self.timestamps, self.display.as_ref());
+        let (target, timestamps, display, frame) = (&self.target, &self.timestamps, self.display.as_ref(), &self.frame);
         self.submitter.run(|rec| {
             if let Some(q) = timestamps {
                 rec.reset_queries(q);
@@ -835,12 +959,16 @@ impl Offscreen {
                 None => readback_pass(g, target),
             })
             .map_err(|e| vk::Error::Other(e.to_string()))?;
+            frame.record_cluster_counts(rec);
             if let Some(q) = timestamps {
                 rec.write_timestamp(q, raw::PipelineStageFlags2::ALL_COMMANDS, 1);
             }
             Ok(())
         })?;
         let t1 = Instant::now();
+        if let Some(c) = self.frame.cluster_counts()? {
+            self.stats.clusters = Some(c);
+        }
         let gpu = match &self.timestamps {
             Some(q) => {
                 let ticks = q.read()?;
