@@ -65,22 +65,29 @@ fn furnace_render(name: &str, extra: &[&str]) -> Frame {
     read_exr(&exr)
 }
 
-#[test]
-fn furnace_lambert_white_reads_one_everywhere() {
-    let f = furnace_render("ibl-furnace-lambert", &["--shading", "lambert", "--albedo", "1"]);
+/// The largest |channel - 1| over the covered pixels outside the silhouette band, and
+/// how many pixels that was.
+fn worst_deviation_from_one(f: &Frame) -> (f64, usize) {
     let (mut n, mut worst) = (0, 0.0f64);
-    for (x, y, cos_view, _) in sphere_pixels(&f) {
+    for (x, y, cos_view, _) in sphere_pixels(f) {
         if cos_view < MIN_COS_VIEW {
             continue;
         }
         let p = f.px(x, y);
-        for c in 0..3 {
-            worst = worst.max((p[c] as f64 - 1.0).abs());
-            assert!((p[c] as f64 - 1.0).abs() < 1e-3, "lambert furnace pixel ({x},{y}) = {p:?}");
+        for c in &p[..3] {
+            worst = worst.max((*c as f64 - 1.0).abs());
         }
         n += 1;
     }
+    (worst, n)
+}
+
+#[test]
+fn furnace_lambert_white_reads_one_everywhere() {
+    let f = furnace_render("ibl-furnace-lambert", &["--shading", "lambert", "--albedo", "1"]);
+    let (worst, n) = worst_deviation_from_one(&f);
     eprintln!("lambert furnace: worst |pixel - 1| = {worst:.2e} over {n} pixels");
+    assert!(worst < 1e-3, "a lambert furnace pixel is {worst} from 1");
     assert!(n > 2000, "{n} pixels checked");
 }
 
@@ -88,16 +95,8 @@ fn furnace_lambert_white_reads_one_everywhere() {
 fn furnace_white_metal_with_compensation_reads_one() {
     for s in ["1", "0.75", "0.5", "0.25", "0"] {
         let f = furnace_render(&format!("ibl-furnace-metal-{s}"), &["--shading", "standard", "--albedo", "1", "--metallic", "1", "--smoothness", s]);
-        let mut worst = 0.0f64;
-        for (x, y, cos_view, _) in sphere_pixels(&f) {
-            if cos_view < MIN_COS_VIEW {
-                continue;
-            }
-            let p = f.px(x, y);
-            for c in 0..3 {
-                worst = worst.max((p[c] as f64 - 1.0).abs());
-            }
-        }
+        let (worst, n) = worst_deviation_from_one(&f);
+        assert!(n > 2000, "{n} pixels checked");
         eprintln!("smoothness {s}: worst |pixel - 1| = {worst:.2e}");
         assert!(worst < 0.01, "white metal at smoothness {s} is not 1 within 1%: worst deviation {worst}");
     }
