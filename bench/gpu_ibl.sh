@@ -5,20 +5,10 @@
 # time (bench --precompute) and the frame cost with and without an environment.
 set -uo pipefail
 cd "$(dirname "$0")/.."
-for f in .gl/*.deb; do dpkg -x "$f" /; done
-ldconfig
-export KAGAMI_BIN=$PWD/.gpu/kagami KAGAMI_TEST_TMP=/tmp/kt KAGAMI_TEST_DEVICE=gpu
-OUT=${OUT:-/tmp/out}
-mkdir -p /tmp/kt "$OUT"
+# shellcheck source=bench/gpu_env.sh
+. bench/gpu_env.sh
 K=.gpu/kagami
-$K devices >/dev/null 2>&1 || export VK_DRIVER_FILES=/usr/local/nvidia/share/vulkan/icd.d/nvidia_icd.json
-for t in ${TESTS:-ibl compute_path golden punctual_lights gltf_features gltf_shading stability analytic probe furnace variants reflect}; do
-    [ -x ".gpu/$t" ] || continue
-    echo "== $t"
-    timeout 300 ".gpu/$t" --test-threads=8 >"/tmp/kt/$t.log" 2>&1
-    echo "rc=$?"
-    grep -E "^test result|FAILED|panicked|SKIPPED" "/tmp/kt/$t.log" | head -8
-done >"$OUT/tests.txt" 2>&1
+for t in ${TESTS:-ibl compute_path golden punctual_lights gltf_features gltf_shading stability analytic probe furnace variants reflect}; do gpu_test "$t" 300; done >"$OUT/tests.txt" 2>&1
 {
     for s in 1024 256; do
         $K bench --device gpu --env .gpu/sky.hdr --ibl-size 256 --ibl-levels 5 --ibl-samples $s --precompute 20

@@ -24,38 +24,28 @@ prepare)
     (cd .gl && apt-get $o download libvulkan1 vulkan-validationlayers libegl1 libglvnd0 >/dev/null)
     # shellcheck disable=SC2086
     (cd .gpu/jq && apt-get $o download jq libjq1 libonig5 >/dev/null)
+    cargo build --release
     cargo test --release --no-run
+    mkdir -p /tmp/gpu-tests && rm -f /tmp/gpu-tests/*
     for t in tests/*.rs; do
         name=$(basename "$t" .rs)
         [ "$name" = window ] && continue   # needs a display; the GPU machine has none
-        cp "$(ls -t target/release/deps/"$name"-* | grep -v '\.d$' | head -1)" ".gpu/$name"
+        cp "$(ls -t target/release/deps/"$name"-* | grep -v '\.d$' | head -1)" "/tmp/gpu-tests/$name"
     done
+    strip /tmp/gpu-tests/* 2>/dev/null || true
+    # The test binaries share most of their code: xz packs 60 MB of them into about 4 MB.
+    tar cf - -C /tmp/gpu-tests . | xz -9 -T2 >.gpu/tests.tar.xz
     cp target/release/kagami .gpu/
-    strip .gpu/kagami .gpu/[a-z]*[a-z] 2>/dev/null || true
+    strip .gpu/kagami 2>/dev/null || true
     [ -d ../shared/book-assets ] && cp -r ../shared/book-assets .gpu/book-assets
+    [ -d ../shared/gltf-samples ] && cp -r ../shared/gltf-samples .gpu/gltf-samples
+    cp ../shared/environments/*.hdr .gpu/sky.hdr 2>/dev/null || true
     du -sh .gl .gpu   # with the tree, at most 64 MiB travel
     ;;
 run)
-    for f in .gl/*.deb; do dpkg -x "$f" /; done
-    ldconfig
-    mkdir -p /tmp/jq /tmp/kt /tmp/report
-    for f in .gpu/jq/*.deb; do dpkg -x "$f" /tmp/jq; done
-    export PATH=/tmp/jq/usr/bin:$PATH LD_LIBRARY_PATH=/tmp/jq/usr/lib/x86_64-linux-gnu
-    export KAGAMI_BIN=$PWD/.gpu/kagami KAGAMI_TEST_TMP=/tmp/kt KAGAMI_TEST_DEVICE=gpu KAGAMI_BOOK_ASSETS=$PWD/.gpu/book-assets
-    # The plot's font: matplotlib's copy of DejaVu Sans (the machine has no fonts package).
-    KAGAMI_FONT=$(python3 -c "import matplotlib,os;print(os.path.join(matplotlib.get_data_path(),'fonts/ttf/DejaVuSans.ttf'))")
-    export KAGAMI_FONT
-    .gpu/kagami devices >/dev/null 2>&1 || export VK_DRIVER_FILES=/usr/local/nvidia/share/vulkan/icd.d/nvidia_icd.json
-    OUT=${OUT:-/tmp/out}
-    mkdir -p "$OUT"
-    for t in tests/*.rs; do
-        name=$(basename "$t" .rs)
-        [ -x ".gpu/$name" ] || continue
-        echo "== $name"
-        timeout 200 ".gpu/$name" --test-threads=8 >"/tmp/kt/$name.log" 2>&1
-        echo "rc=$?"
-        grep -E "^test result|FAILED|panicked" "/tmp/kt/$name.log" | head -5
-    done >"$OUT/tests.txt" 2>&1
+    # shellcheck source=bench/gpu_env.sh
+    . bench/gpu_env.sh
+    for t in /tmp/ktests/*; do gpu_test "$(basename "$t")"; done >"$OUT/tests.txt" 2>&1
     .gpu/kagami report --device gpu --out /tmp/report >/tmp/kt/report_cmd.log 2>&1 && cp /tmp/report/report.md /tmp/report/report.png "$OUT/"
     for m in lambert simple disney standard; do .gpu/kagami furnace --shading $m --smoothness 0.5 --metallic 0 --albedo 1 --device gpu; done >"$OUT/furnace.txt" 2>&1
     export KAGAMI=.gpu/kagami KAGAMI_BENCH_FLAGS="--device gpu"

@@ -36,10 +36,10 @@ batch)
         done
         echo ']}'
     } >"$tmp/batch.json"
-    start=$(date +%s.%N)
+    start=$(date +%s%N)
     "$K" batch "$tmp/batch.json" --device "$D" --out "$tmp/out" --update --goldens "$tmp/goldens" | tail -2
-    end=$(date +%s.%N)
-    echo "20 frames at ${w}x${h}: $(echo "($end - $start) * 1000 / 20" | bc -l | cut -c1-7) ms per frame (process total, start-up included)"
+    end=$(date +%s%N)
+    echo "20 frames at ${w}x${h}: $(((end - start) / 20000000)) ms per frame (process total, start-up included)"
     du -sh "$tmp/out"
     rm -rf "$tmp"
     ;;

@@ -1,0 +1,49 @@
+#!/usr/bin/env bash
+# Issue 12's measurements and the GPU test suite on the lent NVIDIA machine, as two device
+# calls (each must fit the 10-minute limit), after `bench/gpu_machine.sh prepare` here:
+#   bash bench/gpu_issue12.sh bench   # benchmarks: bench/*.json + bench.txt in $OUT
+#   bash bench/gpu_issue12.sh tests   # every test binary under validation: tests.txt
+# Steps write their results as they finish, so a call cut off by the limit still returns them.
+set -uo pipefail
+cd "$(dirname "$0")/.."
+# shellcheck source=bench/gpu_env.sh
+. bench/gpu_env.sh
+K=$PWD/.gpu/kagami
+export KAGAMI=$K DEVICE=gpu
+mkdir -p "$OUT/bench"
+step() { # step NAME TIMEOUT COMMAND...: output to $OUT/bench/NAME.txt, a line in bench.txt
+    local name=$1 t=$2
+    shift 2
+    local s rc
+    s=$(date +%s%N)
+    timeout "$t" "$@" >"$OUT/bench/$name.txt" 2>&1
+    rc=$?
+    echo "$name rc=$rc $((($(date +%s%N) - s) / 1000000)) ms" >>"$OUT/bench.txt"
+}
+case "${1:-}" in
+bench)
+    nvidia-smi --query-gpu=name,driver_version,clocks.sm,clocks.max.sm --format=csv >"$OUT/bench.txt" 2>&1
+    $K devices >>"$OUT/bench.txt" 2>&1
+    # The issue's 4K dump (render + display pass + PNG on disk per frame), as bench and as batch.
+    step dump 120 bash bench/gpu_output.sh dump
+    step batch 120 bash bench/gpu_output.sh batch
+    # Compute path against forward at 2 and 64 lights, 1080p and 4K.
+    step paths 150 bash bench/gpu_output.sh paths
+    # 1,000 and 10,000 random point lights at 1080p, clustered and (1,000 only) plain.
+    step lights 120 bash -c "for n in 1000 10000; do $K bench spheres --device gpu --size 1920x1080 --point-lights \$n --clusters on --frames 30 --readback rgba8 --json; done; $K bench spheres --device gpu --size 1920x1080 --point-lights 1000 --clusters off --frames 10 --readback rgba8 --json"
+    step ring 90 bash bench/gpu_output.sh ring
+    # Issue 11's: the environment precompute and the frame with and without it.
+    step precompute 60 bash -c "$K bench --device gpu --env .gpu/sky.hdr --ibl-size 256 --ibl-levels 5 --ibl-samples 1024 --precompute 20; $K bench --device gpu --env studio --precompute 20"
+    step envframe 60 bash -c "for e in none studio; do $K bench spheres --device gpu --size 1920x1080 --env \$e --frames 100 --json; done"
+    cat "$OUT/bench.txt"
+    ;;
+tests)
+    for t in ${TESTS:-$(ls /tmp/ktests)}; do gpu_test "$t" 200; done >"$OUT/tests.txt" 2>&1
+    tar czf "$OUT/logs.tgz" -C /tmp/kt .
+    cat "$OUT/tests.txt"
+    ;;
+*)
+    echo "usage: $0 bench|tests" >&2
+    exit 2
+    ;;
+esac
