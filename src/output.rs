@@ -132,6 +132,53 @@ pub fn quantize_by_steps(t: f32, steps: &[f32; 256]) -> u8 {
     steps[1..].iter().filter(|s| t >= **s).count() as u8
 }
 
+/// `step_buckets`' first bucket starts at 2^-14, below every colour mode's first step
+/// (book 1/510, linear about 1.5e-4), so that every t between the first and last step
+/// falls in a bucket.
+pub const STEP_BUCKET_LOW_BITS: u32 = 0x3880_0000;
+/// Buckets are 2^14 f32 bit patterns wide: 512 to an octave, so a bucket spans at most
+/// 2^-9 of its start, less than the relative gap between any two steps of either mode
+/// (book: 1/254.5 at the top; linear: about 0.9% at the top, far more below). The builder
+/// checks that no bucket holds two steps, whatever the steps.
+pub const STEP_BUCKET_SHIFT: u32 = 14;
+/// Buckets from 2^-14 to 1: 14 octaves.
+pub const STEP_BUCKETS: usize = 14 << (23 - STEP_BUCKET_SHIFT);
+
+/// The number of steps at or below each bucket's first value, for `quantize_by_buckets`:
+/// the step function reads in one table load and one compare instead of a search (the
+/// GPU display pass's fast path). An error if some bucket holds more than one step, or
+/// the steps leave the range the buckets cover.
+pub fn step_buckets(steps: &[f32; 256]) -> Result<Vec<u8>, String> {
+    if !(steps[1] >= f32::from_bits(STEP_BUCKET_LOW_BITS) && steps[255] <= 1.0) {
+        return Err(format!("steps [{:e}, {:e}] leave the buckets' range [2^-14, 1]", steps[1], steps[255]));
+    }
+    let mut table = Vec::with_capacity(STEP_BUCKETS);
+    for b in 0..STEP_BUCKETS as u32 {
+        let start = f32::from_bits(STEP_BUCKET_LOW_BITS + (b << STEP_BUCKET_SHIFT));
+        let end = f32::from_bits(STEP_BUCKET_LOW_BITS + ((b + 1) << STEP_BUCKET_SHIFT));
+        let inside = steps[1..].iter().filter(|s| **s > start && **s < end).count();
+        if inside > 1 {
+            return Err(format!("bucket [{start:e}, {end:e}) holds {inside} steps"));
+        }
+        table.push(quantize_by_steps(start, steps));
+    }
+    Ok(table)
+}
+
+/// `quantize_by_steps` through `step_buckets`' table: below the first step 0 (NaN
+/// included), at or above the last 255, else the bucket's count plus one if t reaches the
+/// next step (at most one step lies inside a bucket, so that is every step it can pass).
+pub fn quantize_by_buckets(t: f32, steps: &[f32; 256], buckets: &[u8]) -> u8 {
+    if !(t >= steps[1]) {
+        return 0;
+    }
+    if t >= steps[255] {
+        return 255;
+    }
+    let n = buckets[((t.to_bits() - STEP_BUCKET_LOW_BITS) >> STEP_BUCKET_SHIFT) as usize];
+    n + (t >= steps[n as usize + 1]) as u8
+}
+
 /// The 8-bit image a person sees.
 pub fn display_rgba8(frame: &Readback, color: ColorMode) -> Vec<u8> {
     let mut out = Vec::with_capacity(frame.rgba.len());
@@ -224,6 +271,7 @@ mod tests {
         for color in [ColorMode::Book, ColorMode::Linear] {
             let steps = display_steps(color);
             assert!(steps[1..].windows(2).all(|w| w[0] <= w[1]), "{color:?}: steps ascend");
+            let buckets = step_buckets(&steps).unwrap();
             let mut n = 0usize;
             for bits in 0..=1.0f32.to_bits() {
                 let t = f32::from_bits(bits);
@@ -232,10 +280,24 @@ mod tests {
                 }
                 let want = display_channel_u8(t, color);
                 assert_eq!(n, want as usize, "{color:?}: t = {t:e} ({bits:#x})");
+                assert_eq!(quantize_by_buckets(t, &steps, &buckets), want, "{color:?}: buckets at t = {t:e} ({bits:#x})");
             }
             for t in [-0.0, -1e-30, -1.0, -f32::MAX, f32::NEG_INFINITY, 1.0 + f32::EPSILON, 2.0, 65504.0, f32::MAX, f32::INFINITY, f32::NAN] {
                 assert_eq!(quantize_by_steps(t, &steps), display_channel_u8(t, color), "{color:?}: t = {t:e}");
+                assert_eq!(quantize_by_buckets(t, &steps, &buckets), display_channel_u8(t, color), "{color:?}: buckets at t = {t:e}");
             }
         }
+    }
+
+    #[test]
+    fn step_buckets_refuse_two_steps_in_a_bucket() {
+        // The guard that makes the one-compare lookup exact must be able to fail: squeeze
+        // two of the linear steps into one bucket.
+        let mut steps = display_steps(ColorMode::Linear);
+        steps[200] = f32::from_bits(steps[201].to_bits() - 1);
+        assert!(step_buckets(&steps).unwrap_err().contains("holds 2 steps"));
+        let mut low = display_steps(ColorMode::Book);
+        low[1] = 1e-6;
+        assert!(step_buckets(&low).is_err());
     }
 }

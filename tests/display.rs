@@ -13,6 +13,10 @@ use half::f16;
 mod common;
 
 const WIDTH: u32 = 512;
+/// A second frame width, odd: rows are not a multiple of the pass's four pixels an
+/// invocation (an invocation's pixels wrap into the next row), nor is the frame (the last
+/// invocation runs past it, into the buffers' padding).
+const ODD_WIDTH: u32 = 509;
 
 use kagami::rng::XorShift64Star as Rng;
 
@@ -114,10 +118,15 @@ fn bytes_of(format: ColorFormat, px: &[[f32; 4]]) -> Vec<u8> {
 
 /// `px` through a display pass with `outputs` (run to completion; its buffers hold the result).
 fn run_pass(ctx: &Context, format: ColorFormat, color: ColorMode, outputs: Outputs, px: &[[f32; 4]]) -> DisplayPass {
-    let height = (px.len() as u32).div_ceil(WIDTH);
+    run_pass_width(ctx, WIDTH, format, color, outputs, px)
+}
+
+/// `run_pass` on a frame `width` pixels wide.
+fn run_pass_width(ctx: &Context, width: u32, format: ColorFormat, color: ColorMode, outputs: Outputs, px: &[[f32; 4]]) -> DisplayPass {
+    let height = (px.len() as u32).div_ceil(width);
     let mut padded = px.to_vec();
-    padded.resize((WIDTH * height) as usize, [0.0; 4]);
-    let mut desc = ImageDesc::storage_target(WIDTH, height, format.vk());
+    padded.resize((width * height) as usize, [0.0; 4]);
+    let mut desc = ImageDesc::storage_target(width, height, format.vk());
     desc.usage |= ash::vk::ImageUsageFlags::TRANSFER_DST;
     let image = Image::new(&ctx.device, "display test frame", desc).unwrap();
     let staging = Buffer::with_data(&ctx.device, "display test staging", ash::vk::BufferUsageFlags::TRANSFER_SRC, &bytes_of(format, &padded)).unwrap();
@@ -138,8 +147,8 @@ fn run_pass(ctx: &Context, format: ColorFormat, color: ColorMode, outputs: Outpu
 }
 
 /// The GPU's RGBA8 and linear output for `px` through the display pass.
-fn gpu_display(ctx: &Context, format: ColorFormat, color: ColorMode, alpha: Alpha, px: &[[f32; 4]]) -> (Vec<u8>, Vec<f32>) {
-    let pass = run_pass(ctx, format, color, Outputs { rgba8: Some(alpha), linear: true, half: false }, px);
+fn gpu_display(ctx: &Context, width: u32, format: ColorFormat, color: ColorMode, alpha: Alpha, px: &[[f32; 4]]) -> (Vec<u8>, Vec<f32>) {
+    let pass = run_pass_width(ctx, width, format, color, Outputs { rgba8: Some(alpha), linear: true, half: false }, px);
     let n = px.len();
     let rgba8 = pass.read_rgba8(0).unwrap().unwrap();
     let linear = pass.read_linear(0).unwrap().unwrap();
@@ -164,19 +173,19 @@ fn gpu_display_pass_equals_the_cpu_conversion_bit_for_bit() {
     for format in [ColorFormat::Rgba16f, ColorFormat::Rgba32f] {
         let px = pixels(format);
         for color in [ColorMode::Book, ColorMode::Linear] {
-            for alpha in [Alpha::Opaque, Alpha::Coverage] {
-                let (gpu, linear) = gpu_display(&ctx, format, color, alpha, &px);
+            for (alpha, width) in [(Alpha::Opaque, WIDTH), (Alpha::Coverage, WIDTH), (Alpha::Opaque, ODD_WIDTH)] {
+                let (gpu, linear) = gpu_display(&ctx, width, format, color, alpha, &px);
                 let cpu = cpu_display(color, alpha, &px);
                 let bad: Vec<String> = (0..px.len())
                     .filter(|&i| gpu[4 * i..4 * i + 4] != cpu[4 * i..4 * i + 4])
                     .take(8)
                     .map(|i| format!("{:?} ({:x?}): GPU {:?}, CPU {:?}", px[i], px[i].map(f32::to_bits), &gpu[4 * i..4 * i + 4], &cpu[4 * i..4 * i + 4]))
                     .collect();
-                assert!(bad.is_empty(), "{format:?} {color:?} {alpha:?}: {} pixels, first differences:\n{}", px.len(), bad.join("\n"));
+                assert!(bad.is_empty(), "{format:?} {color:?} {alpha:?}, {width} wide: {} pixels, first differences:\n{}", px.len(), bad.join("\n"));
                 // The linear output is the frame's value, exactly (f16 widens exactly).
                 let want: Vec<f32> = px.iter().flatten().copied().collect();
                 assert!(linear.iter().zip(&want).all(|(a, b)| a.to_bits() == b.to_bits() || (*a == 0.0 && *b == 0.0)), "{format:?}: linear output differs");
-                eprintln!("{format:?} {color:?} {alpha:?}: {} pixels equal", px.len());
+                eprintln!("{format:?} {color:?} {alpha:?}, {width} wide: {} pixels equal", px.len());
             }
         }
     }

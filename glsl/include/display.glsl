@@ -15,27 +15,35 @@
 // * Rounding to 8 bits: in book colour the CPU's formula, exact under Vulkan's rounding
 //   rules. In linear colour the 8-bit value is a monotone step function of the tonemapped
 //   value (before the sRGB encode), so it is the number of the function's 255 steps at or
-//   below it; the GPU's pow only guesses, and quantize() checks any guess near a step
-//   against the step table. The steps are computed on the CPU from output.rs's own functions
-//   (display::display_steps, its test checks every f32 in [0, 1]); comparing floats is exact
-//   on every device.
+//   below it, found through a bucket table by the value's bits (no pow at all). The steps
+//   and buckets are computed on the CPU from output.rs's own functions (display_steps and
+//   step_buckets; its test checks every f32 in [0, 1]); comparing floats is exact on every
+//   device.
 // * Denormals, which a device may flush: the tonemap never divides by or into one, and a
 //   flushed operand (below 2^-126) cannot move a result that lands near one of the steps
 //   (the lowest is above 1e-4) by an ulp.
 
 #include "tonemap.glsl"
 
-layout(local_size_x = 8, local_size_y = 8) in;
+// Each invocation converts DISPLAY_PIXELS_PER_INVOCATION consecutive pixels (in row-major
+// order, so rows need not be a multiple of it) and stores each output as whole 16-byte
+// vectors. A CPU driver pays per invocation and per scattered store far more than for the
+// arithmetic (lavapipe, 512x512: a pass storing one word per pixel cost 1.3 ms, one uvec4
+// per four pixels 0.5 ms); a GPU coalesces either. The buffers are padded to a multiple of
+// four pixels; what lands past the frame is never read.
+#define DISPLAY_PIXELS_PER_INVOCATION 4u
+layout(local_size_x = 64, local_size_y = 1) in;
 
 layout(set = 0, binding = 0, DISPLAY_FORMAT) uniform readonly image2D frameImage;
-// RGBA8 per pixel, R in the low byte (the PNG's byte order on a little-endian host).
-layout(set = 0, binding = 1, std430) writeonly buffer DisplayOut { uint rgba8[]; };
-// The linear value (EXR): four f32 words per pixel, or (DISPLAY_LINEAR_HALF) two words of
-// f16 pairs, R in the low half.
-layout(set = 0, binding = 2, std430) writeonly buffer LinearOut { uint linearWords[]; };
-// Two tables of 256 steps: [mode * 256 + k] is the least input whose 8-bit value is >= k
-// (k = 1..255; entry 0 unused).
-layout(set = 0, binding = 3, std430) readonly buffer Steps { float steps[]; };
+// RGBA8 per pixel, R in the low byte (the PNG's byte order on a little-endian host): four
+// pixels a vector.
+layout(set = 0, binding = 1, std430) writeonly buffer DisplayOut { uvec4 rgba8[]; };
+// The linear value (EXR): four f32 words per pixel (one vector), or (DISPLAY_LINEAR_HALF)
+// two words of f16 pairs, R in the low half (two pixels a vector).
+layout(set = 0, binding = 2, std430) writeonly buffer LinearOut { uvec4 linearWords[]; };
+// Linear colour's step table through output.rs's step_buckets: per bucket the number of
+// steps at or below its first value, and the next step's bits.
+layout(set = 0, binding = 3, std430) readonly buffer Steps { uvec2 buckets[]; };
 
 // Flags of DisplayPc.flags (display.rs's FLAG_*).
 #define DISPLAY_WRITE_RGBA8 1u
@@ -58,6 +66,12 @@ layout(push_constant) uniform DisplayPc {
     float toeEnd;
     float toeScale;
     float maxOffset;
+    // output.rs's STEP_BUCKET_LOW_BITS and STEP_BUCKET_SHIFT, and the linear table's first
+    // and last steps (display_steps(Linear)[1] and [255]).
+    uint bucketLowBits;
+    uint bucketShift;
+    float firstStep;
+    float lastStep;
 } pc;
 
 // Rust's f32::min / f32::max: a NaN operand loses.
@@ -173,65 +187,72 @@ vec3 pbr_neutral_exact(vec3 c) {
     return outc;
 }
 
-// How close to a rounding step (in units of 1/255 of the display value) the formula's guess
-// must come before quantize() checks it against the step table. Vulkan bounds pow's error
-// (exp2(y log2 x): log2 within 3 ULP, exp2 within 3 + 2|y log2 x| ULP) so that on [0.0031, 1]
-// the encoded value times 255 moves by less than 6e-4; the band is 25 times that.
-const float QUANTIZE_GUARD = 1.0 / 64.0;
-
 // The 8-bit value of display input `v` in table `mode`: the number of steps at or below v.
 // Book colour: the CPU's to_u8 (clamp, multiply, add 0.5, truncate), whose multiply and add
 // Vulkan requires to be correctly rounded (precise: no FMA), so the formula is exact.
-// Linear colour: the formula with the GPU's pow is the answer unless it lands within
-// QUANTIZE_GUARD of a step; there the two loops move it to the exact count, stopping only
-// where steps[n] <= v < steps[n + 1] (whatever the guess). A NaN passes no step: 0.
+// Linear colour (after the sRGB encode, whose pow Vulkan does not round exactly): the step
+// table read through output.rs's step_buckets, no pow and no search. v's bit pattern picks a
+// bucket holding the count of steps below it; at most one step lies inside a bucket (the
+// builder checks), so one compare with the next step finishes the count. Comparing floats is
+// exact on every device. A NaN passes no step: 0.
 uint quantize(float v, uint mode) {
     if (mode != COLOR_MODE_LINEAR) {
         precise float e = saturate_nan0(v) * 255.0 + 0.5;
         return uint(e);
     }
-    precise float e = saturate_nan0(srgb_encode(v)) * 255.0 + 0.5;
-    uint n = uint(e);
-    precise float f = e - float(n);
-    if (f > QUANTIZE_GUARD && f < 1.0 - QUANTIZE_GUARD) {
-        return n;
+    if (!(v >= pc.firstStep)) {
+        return 0u;
     }
-    uint base = mode * 256u;
-    while (n > 0u && !(v >= steps[base + n])) {
-        n--;
+    if (v >= pc.lastStep) {
+        return 255u;
     }
-    while (n < 255u && v >= steps[base + n + 1u]) {
-        n++;
+    uvec2 b = buckets[(floatBitsToUint(v) - pc.bucketLowBits) >> pc.bucketShift];
+    return b.x + uint(v >= uintBitsToFloat(b.y));
+}
+
+uint rgba8_of(vec4 c) {
+    vec3 t = c.rgb;
+    if (DISPLAY_COLOR_MODE == COLOR_MODE_LINEAR) {
+        t = pbr_neutral_exact(c.rgb);
     }
-    return n;
+    uint a = ((pc.flags & DISPLAY_ALPHA_COVERAGE) != 0u && !(c.a > 0.0)) ? 0u : 255u;
+    return quantize(t.r, DISPLAY_COLOR_MODE) | (quantize(t.g, DISPLAY_COLOR_MODE) << 8) | (quantize(t.b, DISPLAY_COLOR_MODE) << 16) | (a << 24);
+}
+
+uvec2 half4(vec4 c) {
+    return uvec2(f32_to_f16_rne(c.r) | (f32_to_f16_rne(c.g) << 16), f32_to_f16_rne(c.b) | (f32_to_f16_rne(c.a) << 16));
 }
 
 void main() {
-    uvec2 p = gl_GlobalInvocationID.xy;
-    if (p.x >= pc.width || p.y >= pc.height) {
+    // The dispatch is 2D only because one dimension's group count is limited (65535).
+    uint group = gl_GlobalInvocationID.y * gl_NumWorkGroups.x * gl_WorkGroupSize.x + gl_GlobalInvocationID.x;
+    uint first = group * DISPLAY_PIXELS_PER_INVOCATION;
+    uint pixels = pc.width * pc.height;
+    if (first >= pixels) {
         return;
     }
-    vec4 c = imageLoad(frameImage, ivec2(p));
-    uint i = p.y * pc.width + p.x;
+    vec4 c[DISPLAY_PIXELS_PER_INVOCATION];
+    uvec2 p = uvec2(first % pc.width, first / pc.width);
+    for (uint k = 0u; k < DISPLAY_PIXELS_PER_INVOCATION; k++) {
+        // Past the frame's last pixel (its padding): a copy of the last one, never read.
+        c[k] = imageLoad(frameImage, ivec2(min(p, uvec2(pc.width - 1u, pc.height - 1u))));
+        p.x += 1u;
+        if (p.x == pc.width) {
+            p = uvec2(0u, p.y + 1u);
+        }
+    }
     if ((pc.flags & DISPLAY_WRITE_LINEAR) != 0u) {
         if ((pc.flags & DISPLAY_LINEAR_HALF) != 0u) {
-            linearWords[2u * i] = f32_to_f16_rne(c.r) | (f32_to_f16_rne(c.g) << 16);
-            linearWords[2u * i + 1u] = f32_to_f16_rne(c.b) | (f32_to_f16_rne(c.a) << 16);
+            linearWords[2u * group] = uvec4(half4(c[0]), half4(c[1]));
+            linearWords[2u * group + 1u] = uvec4(half4(c[2]), half4(c[3]));
         } else {
-            uvec4 w = floatBitsToUint(c);
-            linearWords[4u * i] = w.r;
-            linearWords[4u * i + 1u] = w.g;
-            linearWords[4u * i + 2u] = w.b;
-            linearWords[4u * i + 3u] = w.a;
+            for (uint k = 0u; k < DISPLAY_PIXELS_PER_INVOCATION; k++) {
+                linearWords[DISPLAY_PIXELS_PER_INVOCATION * group + k] = floatBitsToUint(c[k]);
+            }
         }
     }
     if ((pc.flags & DISPLAY_WRITE_RGBA8) != 0u) {
-        vec3 t = c.rgb;
-        if (DISPLAY_COLOR_MODE == COLOR_MODE_LINEAR) {
-            t = pbr_neutral_exact(c.rgb);
-        }
-        uint a = ((pc.flags & DISPLAY_ALPHA_COVERAGE) != 0u && !(c.a > 0.0)) ? 0u : 255u;
-        rgba8[i] = quantize(t.r, DISPLAY_COLOR_MODE) | (quantize(t.g, DISPLAY_COLOR_MODE) << 8) | (quantize(t.b, DISPLAY_COLOR_MODE) << 16) | (a << 24);
+        rgba8[group] = uvec4(rgba8_of(c[0]), rgba8_of(c[1]), rgba8_of(c[2]), rgba8_of(c[3]));
     }
 }
 

@@ -5,7 +5,7 @@
 //! sets of output buffers so that a frame can be drawn into one while another is read.
 
 use super::graph::{Frame, ImageUse};
-use super::{gpu, ColorMode, Error, Result};
+use super::{ColorMode, Error, Result};
 use crate::vk::{Access, Buffer, ColorFormat, ComputePipeline, DescriptorPool, DescriptorSetLayout, Device, Image, LayoutBinding, MemoryAccess, PipelineLayout, ShaderModule, SpecConstants};
 use ash::vk as raw;
 use gpu_allocator::MemoryLocation;
@@ -16,6 +16,20 @@ pub const BINDING_FRAME: u32 = 0;
 pub const BINDING_RGBA8: u32 = 1;
 pub const BINDING_LINEAR: u32 = 2;
 pub const BINDING_STEPS: u32 = 3;
+
+/// display.glsl's DISPLAY_PIXELS_PER_INVOCATION and workgroup width.
+const PIXELS_PER_INVOCATION: u64 = 4;
+const GROUP_WIDTH: u64 = 64;
+/// The most workgroups a dispatch may have along x (the least maxComputeWorkGroupCount
+/// Vulkan allows is 65535); the groups wrap into rows of this many.
+const GROUPS_PER_ROW: u64 = 1024;
+
+/// The dispatch covering `width` x `height` pixels, four an invocation, 64 invocations a
+/// group, in rows of GROUPS_PER_ROW groups.
+fn dispatch_size(width: u32, height: u32) -> (u32, u32) {
+    let groups = (width as u64 * height as u64).div_ceil(PIXELS_PER_INVOCATION * GROUP_WIDTH);
+    (groups.min(GROUPS_PER_ROW) as u32, groups.div_ceil(GROUPS_PER_ROW) as u32)
+}
 
 /// display.glsl's DISPLAY_* flags.
 const FLAG_WRITE_RGBA8: u32 = 1;
@@ -36,6 +50,10 @@ pub struct DisplayPc {
     pub toe_end: f32,
     pub toe_scale: f32,
     pub max_offset: f32,
+    pub bucket_low_bits: u32,
+    pub bucket_shift: u32,
+    pub first_step: f32,
+    pub last_step: f32,
 }
 
 /// The alpha the RGBA8 image carries.
@@ -127,17 +145,17 @@ impl DisplayPass {
         let layout = PipelineLayout::new(device, &[&set_layout], std::mem::size_of::<DisplayPc>() as u32, cs)?;
         // display.glsl's DISPLAY_COLOR_MODE (constant_id 0).
         let pipeline = ComputePipeline::new(device, &module, &SpecConstants(vec![(0, super::present::color_mode_id(color))]), &layout)?;
-        // Table `color_mode_id(c)` at [id * 256].
-        let mut steps = Vec::with_capacity(512);
-        for c in [ColorMode::Book, ColorMode::Linear] {
-            debug_assert_eq!(steps.len(), super::present::color_mode_id(c) as usize * 256);
-            steps.extend(crate::output::display_steps(c));
-        }
+        // Linear colour's step table, by bucket: the count below the bucket and the next
+        // step's bits (book colour quantizes by its formula and never reads it).
+        let linear_steps = crate::output::display_steps(ColorMode::Linear);
+        let counts = crate::output::step_buckets(&linear_steps).map_err(|e| Error::Unsupported(format!("the display pass's step table: {e}")))?;
+        let steps: Vec<[u32; 2]> = counts.iter().map(|&n| [n as u32, linear_steps[(n as usize + 1).min(255)].to_bits()]).collect();
         let steps = Buffer::with_data(device, "display steps", raw::BufferUsageFlags::STORAGE_BUFFER, bytemuck::cast_slice(&steps))?;
         let slots = slots.max(1);
         let linear_by_copy = outputs.linear && (format == ColorFormat::Rgba16f) == outputs.half;
         let pool = DescriptorPool::new(device, slots as u32, 3 * slots as u32)?;
-        let pixels = frame.desc.width as u64 * frame.desc.height as u64;
+        // Padded to whole invocations (display.glsl stores four pixels at a time).
+        let pixels = (frame.desc.width as u64 * frame.desc.height as u64).next_multiple_of(PIXELS_PER_INVOCATION);
         let mut made = Vec::with_capacity(slots);
         for _ in 0..slots {
             let set = pool.allocate(&set_layout)?;
@@ -166,6 +184,10 @@ impl DisplayPass {
             toe_end: crate::output::PBR_NEUTRAL_TOE_END,
             toe_scale: crate::output::PBR_NEUTRAL_TOE_SCALE,
             max_offset: crate::output::PBR_NEUTRAL_MAX_OFFSET,
+            bucket_low_bits: crate::output::STEP_BUCKET_LOW_BITS,
+            bucket_shift: crate::output::STEP_BUCKET_SHIFT,
+            first_step: linear_steps[1],
+            last_step: linear_steps[255],
         };
         Ok(DisplayPass { _set_layout: set_layout, layout, pipeline, _pool: pool, _steps: steps, slots: made, pc, outputs, linear_by_copy })
     }
@@ -191,7 +213,8 @@ impl DisplayPass {
                 rec.bind_compute_pipeline(&self.pipeline);
                 rec.bind_descriptor_set(raw::PipelineBindPoint::COMPUTE, &self.layout, 0, s.set, &[]);
                 rec.push_constants(&self.layout, raw::ShaderStageFlags::COMPUTE, bytemuck::bytes_of(&self.pc));
-                rec.dispatch(self.pc.width.div_ceil(gpu::SHADE_GROUP_SIZE), self.pc.height.div_ceil(gpu::SHADE_GROUP_SIZE), 1);
+                let (x, y) = dispatch_size(self.pc.width, self.pc.height);
+                rec.dispatch(x, y, 1);
                 rec.memory(MemoryAccess::COMPUTE_WRITE, MemoryAccess::HOST_READ);
                 Ok(())
             });
