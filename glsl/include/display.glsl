@@ -1,5 +1,6 @@
 #ifndef KAGAMI_DISPLAY_GLSL
 #define KAGAMI_DISPLAY_GLSL
+#extension GL_EXT_control_flow_attributes : require
 // The display pass (src/render/display.rs): the frame's linear colour turned into exactly
 // what the PNG and EXR writers store, so that only that is read back.
 //
@@ -45,7 +46,7 @@ layout(set = 0, binding = 2, std430) writeonly buffer LinearOut { uvec4 linearWo
 // steps at or below its first value, and the next step's bits.
 layout(set = 0, binding = 3, std430) readonly buffer Steps { uvec2 buckets[]; };
 
-// Flags of DisplayPc.flags (display.rs's FLAG_*).
+// The flags of DISPLAY_FLAGS (display.rs's FLAG_*).
 #define DISPLAY_WRITE_RGBA8 1u
 #define DISPLAY_WRITE_LINEAR 2u
 #define DISPLAY_ALPHA_COVERAGE 4u
@@ -54,6 +55,9 @@ layout(set = 0, binding = 3, std430) readonly buffer Steps { uvec2 buckets[]; };
 // The colour mode (COLOR_MODE_*), fixed per pipeline so that book colour carries no
 // tonemap code at all.
 layout(constant_id = 0) const uint DISPLAY_COLOR_MODE = 0u;
+// The DISPLAY_* flags, fixed per pipeline too: what a pass does not write it does not carry
+// (on a CPU driver every line of a pipeline costs JIT time at start-up).
+layout(constant_id = 1) const uint DISPLAY_FLAGS = 0u;
 
 layout(push_constant) uniform DisplayPc {
     uint width;
@@ -215,44 +219,46 @@ uint rgba8_of(vec4 c) {
     if (DISPLAY_COLOR_MODE == COLOR_MODE_LINEAR) {
         t = pbr_neutral_exact(c.rgb);
     }
-    uint a = ((pc.flags & DISPLAY_ALPHA_COVERAGE) != 0u && !(c.a > 0.0)) ? 0u : 255u;
+    uint a = ((DISPLAY_FLAGS & DISPLAY_ALPHA_COVERAGE) != 0u && !(c.a > 0.0)) ? 0u : 255u;
     return quantize(t.r, DISPLAY_COLOR_MODE) | (quantize(t.g, DISPLAY_COLOR_MODE) << 8) | (quantize(t.b, DISPLAY_COLOR_MODE) << 16) | (a << 24);
-}
-
-uvec2 half4(vec4 c) {
-    return uvec2(f32_to_f16_rne(c.r) | (f32_to_f16_rne(c.g) << 16), f32_to_f16_rne(c.b) | (f32_to_f16_rne(c.a) << 16));
 }
 
 void main() {
     // The dispatch is 2D only because one dimension's group count is limited (65535).
     uint group = gl_GlobalInvocationID.y * gl_NumWorkGroups.x * gl_WorkGroupSize.x + gl_GlobalInvocationID.x;
     uint first = group * DISPLAY_PIXELS_PER_INVOCATION;
-    uint pixels = pc.width * pc.height;
-    if (first >= pixels) {
+    if (first >= pc.width * pc.height) {
         return;
     }
-    vec4 c[DISPLAY_PIXELS_PER_INVOCATION];
     uvec2 p = uvec2(first % pc.width, first / pc.width);
-    for (uint k = 0u; k < DISPLAY_PIXELS_PER_INVOCATION; k++) {
+    uint rgba[DISPLAY_PIXELS_PER_INVOCATION];
+    uint halves[2u * DISPLAY_PIXELS_PER_INVOCATION];
+    // Not unrolled: one copy of the conversion keeps a CPU driver's JIT time down.
+    [[dont_unroll]] for (uint k = 0u; k < DISPLAY_PIXELS_PER_INVOCATION; k++) {
         // Past the frame's last pixel (its padding): a copy of the last one, never read.
-        c[k] = imageLoad(frameImage, ivec2(min(p, uvec2(pc.width - 1u, pc.height - 1u))));
+        vec4 c = imageLoad(frameImage, ivec2(min(p, uvec2(pc.width - 1u, pc.height - 1u))));
         p.x += 1u;
         if (p.x == pc.width) {
             p = uvec2(0u, p.y + 1u);
         }
-    }
-    if ((pc.flags & DISPLAY_WRITE_LINEAR) != 0u) {
-        if ((pc.flags & DISPLAY_LINEAR_HALF) != 0u) {
-            linearWords[2u * group] = uvec4(half4(c[0]), half4(c[1]));
-            linearWords[2u * group + 1u] = uvec4(half4(c[2]), half4(c[3]));
-        } else {
-            for (uint k = 0u; k < DISPLAY_PIXELS_PER_INVOCATION; k++) {
-                linearWords[DISPLAY_PIXELS_PER_INVOCATION * group + k] = floatBitsToUint(c[k]);
+        if ((DISPLAY_FLAGS & DISPLAY_WRITE_LINEAR) != 0u) {
+            if ((DISPLAY_FLAGS & DISPLAY_LINEAR_HALF) != 0u) {
+                halves[2u * k] = f32_to_f16_rne(c.r) | (f32_to_f16_rne(c.g) << 16);
+                halves[2u * k + 1u] = f32_to_f16_rne(c.b) | (f32_to_f16_rne(c.a) << 16);
+            } else {
+                linearWords[DISPLAY_PIXELS_PER_INVOCATION * group + k] = floatBitsToUint(c);
             }
         }
+        if ((DISPLAY_FLAGS & DISPLAY_WRITE_RGBA8) != 0u) {
+            rgba[k] = rgba8_of(c);
+        }
     }
-    if ((pc.flags & DISPLAY_WRITE_RGBA8) != 0u) {
-        rgba8[group] = uvec4(rgba8_of(c[0]), rgba8_of(c[1]), rgba8_of(c[2]), rgba8_of(c[3]));
+    if ((DISPLAY_FLAGS & DISPLAY_WRITE_LINEAR) != 0u && (DISPLAY_FLAGS & DISPLAY_LINEAR_HALF) != 0u) {
+        linearWords[2u * group] = uvec4(halves[0], halves[1], halves[2], halves[3]);
+        linearWords[2u * group + 1u] = uvec4(halves[4], halves[5], halves[6], halves[7]);
+    }
+    if ((DISPLAY_FLAGS & DISPLAY_WRITE_RGBA8) != 0u) {
+        rgba8[group] = uvec4(rgba[0], rgba[1], rgba[2], rgba[3]);
     }
 }
 

@@ -143,8 +143,6 @@ impl DisplayPass {
             ],
         )?;
         let layout = PipelineLayout::new(device, &[&set_layout], std::mem::size_of::<DisplayPc>() as u32, cs)?;
-        // display.glsl's DISPLAY_COLOR_MODE (constant_id 0).
-        let pipeline = ComputePipeline::new(device, &module, &SpecConstants(vec![(0, super::present::color_mode_id(color))]), &layout)?;
         // Linear colour's step table, by bucket: the count below the bucket and the next
         // step's bits (book colour quantizes by its formula and never reads it).
         let linear_steps = crate::output::display_steps(ColorMode::Linear);
@@ -174,6 +172,8 @@ impl DisplayPass {
         let linear_by_shader = outputs.linear && !linear_by_copy;
         let flags = outputs.rgba8.map_or(0, |a| FLAG_WRITE_RGBA8 | if a == Alpha::Coverage { FLAG_ALPHA_COVERAGE } else { 0 }) | if linear_by_shader { FLAG_WRITE_LINEAR } else { 0 }
             | if linear_by_shader && outputs.half { FLAG_LINEAR_HALF } else { 0 };
+        // display.glsl's DISPLAY_COLOR_MODE (constant_id 0) and DISPLAY_FLAGS (1).
+        let pipeline = ComputePipeline::new(device, &module, &SpecConstants(vec![(0, super::present::color_mode_id(color)), (1, flags)]), &layout)?;
         let pc = DisplayPc {
             width: frame.desc.width,
             height: frame.desc.height,
