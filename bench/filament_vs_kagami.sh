@@ -9,6 +9,8 @@
 # If kagami cannot load suzanne.glb yet, the kagami side renders the built-in `sphere`
 # at a tessellation with about suzanne's triangle count, and the table says so.
 #
+# (c) a batch: the conformance models at 512x512, one filly process per model against one
+#     `kagami batch` run.
 # Usage: bench/filament_vs_kagami.sh      (env: RUNS=10 FRAMES=50 ROUNDS=3 KAGAMI=path;
 #        STAND_IN=1 uses the sphere stand-in even where kagami reads suzanne.glb)
 set -euo pipefail
@@ -188,10 +190,36 @@ print(f"load average at the end: {load}")
 print()
 print("| measure | Filament (filly) median ms | kagami median ms | kagami / Filament | target |")
 print("|---|---|---|---|---|")
-for what, d, target in (("start to PNG (process wall)", start, 0.33), ("steady frame, render + readback", steady, 0.5)):
+# Issue 12's targets.
+for what, d, target in (("start to PNG (process wall)", start, 0.15), ("steady frame, render + readback", steady, 0.25)):
     f, k = med(d["filly"]), med(d["kagami"])
     verdict = "met" if k / f <= target else "NOT met"
     print(f"| {what} | {f:.1f} (min {min(d['filly']):.1f}, max {max(d['filly']):.1f}) | {k:.1f} (min {min(d['kagami']):.1f}, max {max(d['kagami']):.1f}) | {k / f:.3f} | <= {target} ({verdict}) |")
+
+# The conformance models (assets/scenarios/gltf-samples.json's, ../shared/gltf-samples) at
+# 512x512: one filly process per model, against one `kagami batch` run over all of them
+# (which also writes each frame's EXR and the reports), both lit as above.
+scen_file = os.path.join(os.environ["REPO"], "assets/scenarios/gltf-samples.json")
+with open(scen_file) as f:
+    scen = json.load(f)
+models = [os.path.normpath(os.path.join(os.path.dirname(scen_file), s["model"])) for s in scen["scenarios"]]
+if not all(os.path.exists(m) for m in models):
+    print("\nbatch: SKIPPED (the conformance models are not at ../shared/gltf-samples)")
+    sys.exit(0)
+batch = {"scenarios": [{"name": os.path.basename(m).split(".")[0], "model": m, "dimensions": {"width": SIZE, "height": SIZE}, "lighting": "none", "renderSkybox": False,
+                        "lights": [{"direction": [-1, -1, -1], "color": [1, 1, 1]}]} for m in models]}
+with open(f"{tmp}/batch.json", "w") as f:
+    json.dump(batch, f)
+totals = {"filly": [], "kagami": []}
+for i in range(rounds):
+    def run_filly():
+        totals["filly"].append(sum(wall([py, f"{tmp}/filly_png.py", m, f"{tmp}/filly-{j}.png", str(SIZE)]) for j, m in enumerate(models)))
+    def run_kagami():
+        totals["kagami"].append(wall([kagami, "batch", f"{tmp}/batch.json", "--update", "--goldens", f"{tmp}/goldens", "--out", f"{tmp}/batch-out"]))
+    for f in ((run_filly, run_kagami) if i % 2 == 0 else (run_kagami, run_filly)):
+        f()
+f, k = med(totals["filly"]), med(totals["kagami"])
+print(f"| {len(models)} conformance models at {SIZE}x{SIZE}: {len(models)} filly processes against one kagami batch ({rounds} alternating rounds) | {f:.0f} | {k:.0f} | {k / f:.3f} | <= 0.25 ({'met' if k / f <= 0.25 else 'NOT met'}) |")
 EOF
 
-RUNS=$RUNS FRAMES=$FRAMES ROUNDS=$ROUNDS "$PY" "$TMP/compare.py" "$KAGAMI" "$SUZANNE" "$TMP" "$PY"
+REPO=$PWD RUNS=$RUNS FRAMES=$FRAMES ROUNDS=$ROUNDS "$PY" "$TMP/compare.py" "$KAGAMI" "$SUZANNE" "$TMP" "$PY"
