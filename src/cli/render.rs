@@ -296,8 +296,9 @@ pub fn check_output_path(path: &std::path::Path, ext: &str, flag: &str) -> Resul
 }
 
 /// Memory a frame of `settings` needs, in bytes, device and host together: the colour
-/// target (and its multisampled twin), depth, the G-buffer on the compute path, the
-/// readback buffer, the host's f32 copy and the 8-bit PNG rows.
+/// target (and its multisampled twin), depth, the G-buffer on the compute path, and what
+/// the frame is read back through (the display pass's outputs, or the readback buffer)
+/// with its copies in host memory.
 pub fn frame_memory_bytes(settings: &FrameSettings) -> u64 {
     let pixels = settings.width as u64 * settings.height as u64;
     let texel = match settings.target {
@@ -308,7 +309,12 @@ pub fn frame_memory_bytes(settings: &FrameSettings) -> u64 {
     let msaa_colour = if samples > 1 { texel * samples } else { 0 };
     let gbuffer = if settings.path == RenderPath::Compute { render::compute::GBUFFER_BYTES_PER_PIXEL as u64 } else { 0 };
     let depth = 4 * samples;
-    let host = texel + 16 + 4;
+    // Read through the display pass: its host-visible outputs and their copies in host
+    // memory. Else the readback buffer (a texel), the f32 copy and the 8-bit rows.
+    let host = match settings.outputs {
+        Some(o) => 2 * render::display::host_bytes_per_pixel(o),
+        None => texel + 16 + 4,
+    };
     pixels * (texel + msaa_colour + depth + gbuffer + host)
 }
 

@@ -794,7 +794,7 @@ pub fn record_frame<'a>(
 /// The readback pass of an offscreen target: its colour image copied to host memory.
 pub fn readback_pass<'a>(graph: &mut graph::Frame<'a>, target: &'a OffscreenTarget) {
     graph.pass("readback", vec![ImageUse::keep(&target.color, vk::Access::TransferSrc)], move |rec| {
-        target.copy_to_host(rec);
+        target.copy_to_host(rec)?;
         Ok(())
     });
 }

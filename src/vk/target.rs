@@ -5,7 +5,7 @@ use super::sync::MemoryAccess;
 use super::{Buffer, CommandRecorder, Device, Error, Image, ImageDesc, Result};
 use ash::vk;
 use gpu_allocator::MemoryLocation;
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 
 /// Colour target precision. RGBA16F is what a display path needs; RGBA32F keeps the
 /// fragment shader's fp32 value exactly, which error measurements (EXR) require.
@@ -46,7 +46,11 @@ pub struct OffscreenTarget {
     /// Under MSAA: the multisampled colour image drawn into (`depth` then has as many samples).
     pub color_ms: Option<Image>,
     pub depth: Image,
-    readback: Buffer,
+    /// The host-visible buffer the colour image is copied into, made at the first copy:
+    /// frames read through the display pass (render/display.rs) never need it (66 MB at
+    /// 3840x2160 in f16).
+    readback: OnceLock<Buffer>,
+    device: Arc<Device>,
     pub format: ColorFormat,
     pub writer: ColorWriter,
 }
@@ -88,8 +92,7 @@ impl OffscreenTarget {
             n => Some(Image::new(device, "multisampled colour target", ImageDesc::color_target_ms(width, height, format.vk(), n))?),
         };
         let depth = Image::new(device, "depth target", ImageDesc::depth_target_ms(width, height, DEPTH_FORMAT, samples))?;
-        let readback = readback_buffer(device, width, height, format)?;
-        Ok(OffscreenTarget { color, color_ms, depth, readback, format, writer: ColorWriter::Attachment })
+        Ok(OffscreenTarget { color, color_ms, depth, readback: OnceLock::new(), device: device.clone(), format, writer: ColorWriter::Attachment })
     }
 
     /// A single-sample target whose colour image a compute shader writes (a storage image,
@@ -98,8 +101,7 @@ impl OffscreenTarget {
         check_size(device, width, height)?;
         let color = Image::new(device, "colour target (storage)", ImageDesc::storage_target(width, height, format.vk()))?;
         let depth = Image::new(device, "depth target", ImageDesc::depth_target(width, height, DEPTH_FORMAT))?;
-        let readback = readback_buffer(device, width, height, format)?;
-        Ok(OffscreenTarget { color, color_ms: None, depth, readback, format, writer: ColorWriter::Compute })
+        Ok(OffscreenTarget { color, color_ms: None, depth, readback: OnceLock::new(), device: device.clone(), format, writer: ColorWriter::Compute })
     }
 
     /// Samples per pixel of the pass.
@@ -117,14 +119,26 @@ impl OffscreenTarget {
 
     /// Records the copy of the rendered colour image (declared TransferSrc by the pass that
     /// calls this: render::readback_pass) into the readback buffer.
-    pub fn copy_to_host(&self, rec: &mut CommandRecorder) {
-        rec.copy_image_to_buffer(&self.color, &self.readback);
+    pub fn copy_to_host(&self, rec: &mut CommandRecorder) -> Result<()> {
+        if self.readback.get().is_none() {
+            let buffer = readback_buffer(&self.device, self.width(), self.height(), self.format)?;
+            // Only this thread records into the target, so the cell is still empty.
+            let _ = self.readback.set(buffer);
+        }
+        let buffer = self.readback.get().ok_or_else(|| Error::Other("the readback buffer could not be kept".into()))?;
+        rec.copy_image_to_buffer(&self.color, buffer);
         rec.memory(MemoryAccess::TRANSFER_WRITE, MemoryAccess::HOST_READ);
+        Ok(())
+    }
+
+    /// Bytes of the readback buffer, once a copy made it (0 before).
+    pub fn readback_bytes(&self) -> u64 {
+        self.readback.get().map_or(0, |b| b.size)
     }
 
     /// Converts the readback buffer's contents (after the copy's submission completed).
     pub fn read(&self) -> Result<Readback> {
-        let bytes = self.readback.mapped()?;
+        let bytes = self.readback.get().ok_or_else(|| Error::Other("the frame was not copied to the host before it was read".into()))?.mapped()?;
         let rgba = match self.format {
             ColorFormat::Rgba32f => bytes.chunks_exact(4).map(|c| f32::from_ne_bytes([c[0], c[1], c[2], c[3]])).collect(),
             ColorFormat::Rgba16f => f16_to_f32(bytes),
