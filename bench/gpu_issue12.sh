@@ -35,6 +35,10 @@ bench)
     # Issue 11's: the environment precompute and the frame with and without it.
     step precompute 60 bash -c "$K bench --device gpu --env .gpu/sky.hdr --ibl-size 256 --ibl-levels 5 --ibl-samples 1024 --precompute 20; $K bench --device gpu --env studio --precompute 20"
     step envframe 60 bash -c "for e in none studio; do $K bench spheres --device gpu --size 1920x1080 --env \$e --frames 100 --json; done"
+    # The scaling tables (pixels, lights, triangles) for both paths.
+    for path in forward compute; do
+        BG=.gpu/book-assets/bg/bg.tkm step "scaling-$path" 150 bash bench/scaling.sh 20 2 --device gpu --path "$path"
+    done
     cat "$OUT/bench.txt"
     ;;
 tests)
