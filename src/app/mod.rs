@@ -346,6 +346,9 @@ impl App {
         let key = VariantKey::new(self.shading, HDR_FORMAT);
         let (Some(gpu), Some(scene)) = (&mut self.gpu, &self.scene) else { return Ok(()) };
         let drawn = gpu.draw(scene, key, self.color, self.pending_shot.as_deref())?;
+        for p in gpu.finished_screenshots(false)? {
+            eprintln!("kagami view: screenshot {}", p.display());
+        }
         match drawn {
             window::Drawn::Presented { gpu_ms, cpu_ms } => {
                 push_sample(&mut self.times.cpu_ms, cpu_ms);
@@ -356,9 +359,7 @@ impl App {
                 }
                 self.times.title_frames += 1;
                 self.drawn += 1;
-                if let Some(p) = self.pending_shot.take() {
-                    eprintln!("kagami view: screenshot {}", p.display());
-                }
+                self.pending_shot = None;
                 if self.quitting {
                     el.exit();
                 }
@@ -531,11 +532,16 @@ pub fn run(opts: ViewOptions, loader: SceneLoader) -> Result<ViewReport> {
     };
     let ran = event_loop.run_app(&mut app);
     let swapchains = app.gpu.as_ref().map_or(0, |g| g.recreations);
+    // The screenshots still being copied or encoded reach the disk first.
+    let written = app.gpu.as_mut().map(|g| g.finished_screenshots(true));
     // Destroy every Vulkan object (device idle first) before the window goes.
     app.gpu = None;
     app.window = None;
     if let Some(e) = app.error.take() {
         return Err(e);
+    }
+    for p in written.transpose()?.unwrap_or_default() {
+        eprintln!("kagami view: screenshot {}", p.display());
     }
     ran.map_err(|e| Error::Window(format!("the event loop failed: {e}")))?;
     if let Some(p) = &app.pending_shot {

@@ -9,7 +9,7 @@ use crate::scene::Scene;
 use crate::vk::{self, Acquired, Buffer, Device, FrameSlot, Instance, InstanceDesc, PresentMode, Submitter, Surface, Swapchain, TimestampPool, Access};
 use ash::vk as raw;
 use gpu_allocator::MemoryLocation;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Instant;
 use winit::window::Window;
@@ -62,6 +62,29 @@ pub struct WindowGpu {
     frame_index: u64,
     /// Swapchain (re)creations, for the closing report.
     pub recreations: u32,
+    /// Screenshots not yet on disk: the window keeps drawing while they are copied out
+    /// and encoded (`finished_screenshots`).
+    shots: Vec<Shot>,
+}
+
+/// A screenshot on its way to disk.
+enum Shot {
+    /// The frame's copy into `buffer` was submitted in frame slot `slot`; it is complete
+    /// once that slot's fence is (the next time the slot is waited for).
+    Copying { buffer: Buffer, slot: usize, path: PathBuf, width: u32, height: u32, format: raw::Format },
+    /// The pixels are out of the buffer; a thread encodes and writes the PNG.
+    Encoding { path: PathBuf, handle: std::thread::JoinHandle<Result<()>> },
+}
+
+impl Shot {
+    /// Starts the encoding of a copied screenshot (its slot's fence has signalled).
+    fn encode(buffer: &Buffer, path: PathBuf, width: u32, height: u32, format: raw::Format) -> Result<Shot> {
+        let n = width as usize * height as usize * 4;
+        let bytes = buffer.mapped()?.get(..n).ok_or_else(|| Error::Window("screenshot buffer too small".into()))?.to_vec();
+        let target = path.clone();
+        let handle = std::thread::spawn(move || save_screenshot(&target, bytes, width, height, format));
+        Ok(Shot::Encoding { path, handle })
+    }
 }
 
 impl WindowGpu {
@@ -105,6 +128,7 @@ impl WindowGpu {
             needs_recreate: true,
             frame_index: 0,
             recreations: 0,
+            shots: Vec::new(),
         })
     }
 
@@ -201,8 +225,9 @@ impl WindowGpu {
         Ok(())
     }
 
-    /// Draws and presents one frame of `scene`; with `screenshot`, also writes the
-    /// presented image there as PNG.
+    /// Draws and presents one frame of `scene`; with `screenshot`, also copies the
+    /// presented image out, to be written there as PNG on a thread once the frame is done
+    /// (`finished_screenshots` says when).
     pub fn draw(&mut self, scene: &Scene, key: VariantKey, color: ColorMode, screenshot: Option<&Path>) -> Result<Drawn> {
         if self.minimized() {
             return Ok(Drawn::Skipped);
@@ -217,8 +242,17 @@ impl WindowGpu {
         let mut key = key;
         key.ibl = if env.present { render::IblMode::SplitSum } else { render::IblMode::Off };
         key.multiscatter = self.multiscatter;
-        let slot = &mut self.slots[(self.frame_index % FRAMES_IN_FLIGHT as u64) as usize];
+        let slot_index = (self.frame_index % FRAMES_IN_FLIGHT as u64) as usize;
+        let slot = &mut self.slots[slot_index];
         slot.frame.wait()?;
+        // The screenshots this slot's last frame copied are complete now.
+        for shot in &mut self.shots {
+            if let Shot::Copying { buffer, slot, path, width, height, format } = shot {
+                if *slot == slot_index {
+                    *shot = Shot::encode(buffer, std::mem::take(path), *width, *height, *format)?;
+                }
+            }
+        }
         let mut gpu_ms = None;
         if let (Some(q), true) = (&slot.timestamps, slot.timestamps_written) {
             let ticks = q.read()?;
@@ -278,13 +312,40 @@ impl WindowGpu {
         // Before present: lavapipe's present waits for the frame and copies it on the CPU.
         let cpu_ms = render::ms(t_cpu, Instant::now());
         let recreate = sc.present(index)? || suboptimal;
-        if let (Some(path), Some(buf)) = (screenshot, &shot_buffer) {
-            slot.frame.wait()?;
-            save_screenshot(path, buf.mapped()?, sc.width, sc.height, sc.format)?;
+        if let (Some(path), Some(buffer)) = (screenshot, shot_buffer) {
+            self.shots.push(Shot::Copying { buffer, slot: slot_index, path: path.to_path_buf(), width: sc.width, height: sc.height, format: sc.format });
         }
         self.needs_recreate |= recreate;
         self.frame_index += 1;
         Ok(Drawn::Presented { gpu_ms, cpu_ms })
+    }
+}
+
+impl WindowGpu {
+    /// The screenshots written since the last call, in the order asked for; with `wait`,
+    /// all of them (their frames waited for, their encoding joined). The first that failed
+    /// is the error.
+    pub fn finished_screenshots(&mut self, wait: bool) -> Result<Vec<PathBuf>> {
+        let mut done = Vec::new();
+        let mut keep = Vec::new();
+        for shot in std::mem::take(&mut self.shots) {
+            let shot = match shot {
+                Shot::Copying { buffer, slot, path, width, height, format } if wait => {
+                    self.slots[slot].frame.wait()?;
+                    Shot::encode(&buffer, path, width, height, format)?
+                }
+                other => other,
+            };
+            match shot {
+                Shot::Encoding { path, handle } if wait || handle.is_finished() => {
+                    handle.join().map_err(|_| Error::Window(format!("{}: the thread writing it panicked", path.display())))??;
+                    done.push(path);
+                }
+                other => keep.push(other),
+            }
+        }
+        self.shots = keep;
+        Ok(done)
     }
 }
 
@@ -297,9 +358,7 @@ fn key_is_hdr(key: VariantKey) -> Result<()> {
 
 /// Writes a swapchain image's bytes as an RGBA PNG; written beside and renamed, so that
 /// a reader never sees half a file.
-fn save_screenshot(path: &Path, bytes: &[u8], width: u32, height: u32, format: raw::Format) -> Result<()> {
-    let n = width as usize * height as usize * 4;
-    let mut rgba = bytes.get(..n).ok_or_else(|| Error::Window("screenshot buffer too small".into()))?.to_vec();
+fn save_screenshot(path: &Path, mut rgba: Vec<u8>, width: u32, height: u32, format: raw::Format) -> Result<()> {
     if matches!(format, raw::Format::B8G8R8A8_UNORM | raw::Format::B8G8R8A8_SRGB) {
         for px in rgba.chunks_exact_mut(4) {
             px.swap(0, 2);
