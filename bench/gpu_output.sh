@@ -27,7 +27,8 @@ batch)
     tmp=$(mktemp -d)
     size=${SIZE:-3840x2160}
     w=${size%x*} h=${size#*x}
-    # 20 scenarios of the spheres frame (orbit steps), PNG + EXR of each written to disk.
+    # 20 scenarios of the spheres frame (orbit steps), the PNG of each written to disk, and
+    # the EXR as none, half and f32.
     {
         echo '{"scenarios": ['
         for i in $(seq 0 19); do
@@ -36,11 +37,14 @@ batch)
         done
         echo ']}'
     } >"$tmp/batch.json"
-    start=$(date +%s%N)
-    "$K" batch "$tmp/batch.json" --device "$D" --out "$tmp/out" --update --goldens "$tmp/goldens" | tail -2
-    end=$(date +%s%N)
-    echo "20 frames at ${w}x${h}: $(((end - start) / 20000000)) ms per frame (process total, start-up included)"
-    du -sh "$tmp/out"
+    for exr in none half f32; do
+        rm -rf "$tmp/out"
+        start=$(date +%s%N)
+        "$K" batch "$tmp/batch.json" --device "$D" --out "$tmp/out" --update --goldens "$tmp/goldens" --exr "$exr" | tail -2
+        end=$(date +%s%N)
+        echo "--exr $exr: 20 frames at ${w}x${h}: $(((end - start) / 20000000)) ms per frame (process total, start-up included)"
+        du -sh "$tmp/out"
+    done
     rm -rf "$tmp"
     ;;
 paths)

@@ -184,3 +184,33 @@ fn scenarios_share_pipelines_and_textures_and_draw_what_they_draw_alone() {
         assert!(stdout.contains(&format!("{name}: ok")), "{name} alone differs from {name} after sharing: {stdout}");
     }
 }
+
+/// `batch --exr`: f32 writes the frame's values as 32-bit floats, half as 16-bit floats
+/// (batch renders into an f16 target, so the values are the same), none no EXR at all; the
+/// PNGs are the same bytes in all three.
+#[test]
+fn batch_exr_f32_half_or_none() {
+    let dir = scratch("batch-exr");
+    let file = write(&dir.join("s.json"), r#"{"scenarios": [{"name": "s", "model": "spheres", "dimensions": {"width": 96, "height": 64}}]}"#);
+    let mut pngs = Vec::new();
+    for mode in ["f32", "half", "none"] {
+        let out = dir.join(mode);
+        run_ok(&["batch", &file, "--update", "--exr", mode, "--goldens", dir.join(format!("goldens-{mode}")).to_str().unwrap(), "--out", out.to_str().unwrap()]);
+        pngs.push(std::fs::read(out.join("s.png")).unwrap());
+        assert_eq!(out.join("s.exr").is_file(), mode != "none", "--exr {mode}");
+    }
+    assert!(pngs.windows(2).all(|w| w[0] == w[1]), "the PNG depends on --exr");
+    let channel_types = |mode: &str| {
+        let meta = exr::meta::MetaData::read_from_file(dir.join(mode).join("s.exr"), false).unwrap();
+        meta.headers[0].channels.list.iter().map(|c| c.sample_type).collect::<Vec<_>>()
+    };
+    assert!(channel_types("f32").iter().all(|t| *t == exr::meta::attribute::SampleType::F32));
+    assert!(channel_types("half").iter().all(|t| *t == exr::meta::attribute::SampleType::F16));
+    let full = read_exr(&dir.join("f32").join("s.exr"));
+    let half = read_exr(&dir.join("half").join("s.exr"));
+    assert!(full.rgba.iter().any(|v| *v > 0.0), "a black frame");
+    assert!(full.rgba.iter().zip(&half.rgba).all(|(f, h)| f.to_bits() == h.to_bits()), "the half EXR's values differ from the f16 frame's");
+    let err = run(&["batch", &file, "--exr", "f64", "--out", dir.join("x").to_str().unwrap()]);
+    assert_eq!(err.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&err.stderr).contains("'f64' is not f32, half or none"), "{}", String::from_utf8_lossy(&err.stderr));
+}

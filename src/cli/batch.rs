@@ -38,8 +38,30 @@ pub struct BatchArgs {
     /// Only scenarios whose name contains this.
     #[arg(long)]
     pub filter: Option<String>,
+    /// Each frame's EXR beside its PNG: f32 (the linear frame as the shader wrote it),
+    /// half (16-bit floats rounded to nearest even on the GPU, half the bytes to read back
+    /// and write), or none (the PNG only; the judging reads only the PNG).
+    #[arg(long, value_name = "f32|half|none", default_value = "f32", value_parser = parse_exr)]
+    pub exr: BatchExr,
     #[command(flatten)]
     pub device: DeviceArgs,
+}
+
+/// `batch --exr`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BatchExr {
+    F32,
+    Half,
+    None,
+}
+
+fn parse_exr(s: &str) -> Result<BatchExr, String> {
+    match s {
+        "f32" => Ok(BatchExr::F32),
+        "half" => Ok(BatchExr::Half),
+        "none" => Ok(BatchExr::None),
+        _ => Err(format!("'{s}' is not f32, half or none")),
+    }
 }
 
 /// The scenario files kagami ships (assets/scenarios/), embedded so that `kagami batch
@@ -293,7 +315,12 @@ fn judge(args: &BatchArgs, goldens: &Path, s: &Scenario, tolerance: Tolerance, f
     let (w, h) = (frame.width, frame.height);
     let actual = args.out.join(format!("{}.png", s.name));
     save(&actual, w, h, &rgba)?;
-    crate::output::write_exr(&args.out.join(format!("{}.exr", s.name)), frame)?;
+    let exr = args.out.join(format!("{}.exr", s.name));
+    match (&frame.half, args.exr) {
+        (_, BatchExr::None) => {}
+        (Some(half), _) => crate::output::write_exr_half(&exr, w, h, half)?,
+        (None, _) => crate::output::write_exr(&exr, frame)?,
+    }
     let golden_name = s.golden.clone().unwrap_or_else(|| s.name.clone());
     let golden_path = goldens.join(format!("{golden_name}.png"));
     o.files.actual = Some(actual);
@@ -449,8 +476,8 @@ pub fn run(args: &BatchArgs) -> Result<(), Failure> {
                     }
                     Err(f) => return Err(f),
                 };
-                // The PNG's RGBA8 (coverage alpha) and the EXR's f32 come from the GPU.
-                settings.outputs = Some(render::display::Outputs { rgba8: Some(render::display::Alpha::Coverage), linear: true, half: false });
+                // The PNG's RGBA8 (coverage alpha) and the EXR's values (--exr) come from the GPU.
+                settings.outputs = Some(render::display::Outputs { rgba8: Some(render::display::Alpha::Coverage), linear: args.exr != BatchExr::None, half: args.exr == BatchExr::Half });
                 let key = reuse_key(ra, &settings);
                 if cached.as_ref().map(|(k, _)| k) != Some(&key) {
                     // The old frame's memory goes first; its pipelines stay.
