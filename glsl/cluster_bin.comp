@@ -4,7 +4,8 @@
 // bounding box and writes the indices of those that reach it, ascending, so that a
 // pixel's loop over its list adds the same lights in the same order as the plain loop
 // over all of them (the others add exactly 0 there: the range falloff is 0 past the range).
-// Spot lights are binned by their range sphere, which holds their cone.
+// A spot light must also reach the cluster with its cone (outside it the light adds
+// exactly 0 too: its angular attenuation clamps to 0).
 
 #define CLUSTERS_ACCESS writeonly
 #include "bindings.glsl"
@@ -17,6 +18,34 @@ layout(local_size_x = CLUSTER_GROUP_SIZE, local_size_y = 1, local_size_z = 1) in
 // given either neighbour; growing the box keeps every light that reaches the point in
 // both lists. A light that is listed but does not reach a point adds exactly 0 there.
 const float CLUSTER_BOX_MARGIN = 0.01;
+
+// How much wider than its outer cone (radians) a spot light's cone is taken when culling:
+// the shading's angular attenuation clamp(cos * scale + offset, 0, 1) rounds at about an
+// ulp of the cosine (1e-7), so a point a hair outside the cone may still get light; this
+// margin is 10^4 times that at any cone angle above 0.01 rad.
+const float SPOT_CULL_MARGIN = 1e-3;
+
+// Whether the cone of a spot light (apex, unit axis, outer half-angle, range; no range:
+// 0) may reach the sphere (centre, radius), all in view space: false only when the sphere
+// lies wholly outside the cone, beyond its range or behind its apex.
+bool spot_cone_reaches(vec3 apex, vec3 axis, float cosOuter, float range, vec3 centre, float radius) {
+    float angle = min(acos(clamp(cosOuter, -1.0, 1.0)) + SPOT_CULL_MARGIN, 3.14159265);
+    if (angle >= 1.57079633) {
+        // A cone of half a turn or wider holds everything in front of a plane and more:
+        // the range sphere decides.
+        return true;
+    }
+    vec3 v = centre - apex;
+    float along = dot(v, axis);
+    float distSq = dot(v, v);
+    // Distance from the centre to the cone's surface (positive outside), as the
+    // perpendicular distance rotated into the cone's frame.
+    float across = sqrt(max(distSq - along * along, 0.0));
+    float outside = cos(angle) * across - along * sin(angle);
+    bool beyond = range > 0.0 && along > range + radius;
+    bool behind = along < -radius;
+    return !(outside > radius || beyond || behind);
+}
 
 void main() {
     uint c = gl_GlobalInvocationID.x;
@@ -66,6 +95,18 @@ void main() {
             vec3 p = vec3(v.xy, -v.z);
             vec3 q = clamp(p, boxLo, boxHi) - p;
             reaches = dot(q, q) <= r * r;
+        }
+        if (reaches && punctualLights.lights[i].kind == LIGHT_SPOT && punctualLights.lights[i].spotScale > 0.0) {
+            Light l = punctualLights.lights[i];
+            // The spot's apex and axis in the clusters' frame (x, y as view space, z the
+            // distance along -z), and the box's bounding sphere.
+            vec3 v = (punctualLights.worldToView * vec4(l.position, 1.0)).xyz;
+            vec3 axis = mat3(punctualLights.worldToView) * l.direction.xyz;
+            vec3 apex = vec3(v.xy, -v.z);
+            vec3 dir = normalize(vec3(axis.xy, -axis.z));
+            vec3 centre = 0.5 * (boxLo + boxHi);
+            float radius = 0.5 * length(boxHi - boxLo);
+            reaches = spot_cone_reaches(apex, dir, -l.spotOffset / l.spotScale, l.range, centre, radius);
         }
         if (reaches) {
             if (count < CLUSTER_MAX_LIGHTS) {

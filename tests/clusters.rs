@@ -168,3 +168,68 @@ fn overflowing_clusters_are_counted_and_still_shade_as_the_plain_loop() {
     assert!(busiest > 1024 && over > 0, "10000 lights: busiest cluster {busiest}, {over} overflowed");
     assert_equal(&plain, &clustered, ran_on_lavapipe(&stats), "10000 point lights, overflowing clusters");
 }
+
+/// `--stats`' count of light-cluster pairs listed.
+fn listed_pairs(stats: &str) -> u64 {
+    let line = stats.lines().find(|l| l.starts_with("clusters:")).unwrap_or_else(|| panic!("no clusters: line in\n{stats}"));
+    line.split(", ").find_map(|p| p.strip_suffix(" light-cluster pairs listed")).and_then(|n| n.trim().parse().ok()).unwrap_or_else(|| panic!("no pair count in {line}"))
+}
+
+/// Spot lights are binned by their cone as well as their range: clusters outside the
+/// cone do not list them, and the frame still equals the plain loop's (a point outside
+/// the outer cone gets exactly 0 from the light). The cone culling must do something:
+/// the same lights as point lights (same positions and ranges) list far more pairs.
+#[test]
+fn spot_lights_are_binned_by_their_cone_and_shade_as_the_plain_loop() {
+    let dir = scratch("clusters-spots");
+    let gltf = dir.join("plane.gltf");
+    let mut g = common::gltf_builder::Gltf::default();
+    let m = g.material(serde_json::json!({"pbrMetallicRoughness": {"metallicFactor": 0.0, "roughnessFactor": 0.4}}));
+    g.quad((-4.0, -4.0, 4.0, 4.0), 0.0, m, &[]);
+    g.write(&gltf);
+    let base = ["render", gltf.to_str().unwrap(), "--camera", "eye=0,-4,3,target=0,0,0,up=0,0,1", "--fov", "60", "--env", "none", "--ambient", "0"];
+    // A fixed stream (numerical recipes' LCG): positions over the plane, axes in every
+    // direction (down onto it, sideways, up away from it), cones of 3 to 70 degrees.
+    let mut state = 12345u32;
+    let mut next = move || {
+        state = state.wrapping_mul(1664525).wrapping_add(1013904223);
+        (state >> 8) as f32 / 16_777_216.0
+    };
+    let (mut spots, mut points) = (Vec::new(), Vec::new());
+    for _ in 0..60 {
+        let p = [next() * 6.0 - 3.0, next() * 6.0 - 3.0, 0.2 + next() * 1.8];
+        let d = glam::Vec3::new(next() * 2.0 - 1.0, next() * 2.0 - 1.0, next() * 2.0 - 1.4).normalize_or(glam::Vec3::NEG_Z);
+        let outer = 3.0 + next() * 67.0;
+        let range = 1.0 + next() * 3.0;
+        spots.push(format!("spot={},{},{},dir={},{},{},color=6,inner={},outer={outer},range={range}", p[0], p[1], p[2], d.x, d.y, d.z, outer * 0.6));
+        points.push(format!("point={},{},{},color=6,range={range}", p[0], p[1], p[2]));
+    }
+    let args = |lights: &[String]| -> Vec<String> { lights.iter().flat_map(|l| ["--light".to_string(), l.clone()]).collect() };
+    let (spot_args, point_args) = (args(&spots), args(&points));
+    let (f_png, p_png) = (dir.join("f.png"), dir.join("p.png"));
+    for path in ["forward", "compute"] {
+        let mut frames = Vec::new();
+        let mut stats_on = String::new();
+        for mode in ["off", "on"] {
+            let exr = dir.join(format!("{path}-{mode}.exr"));
+            let mut a: Vec<&str> = base.to_vec();
+            a.extend_from_slice(&["--size", "160x90", "--path", path, "--clusters", mode, "--exr", exr.to_str().unwrap(), "--out", f_png.to_str().unwrap(), "--stats"]);
+            a.extend(spot_args.iter().map(String::as_str));
+            let out = run_ok(&a);
+            stats_on = String::from_utf8_lossy(&out.stdout).into_owned();
+            frames.push(read_exr(&exr));
+        }
+        let lit = frames[0].rgba.chunks_exact(4).filter(|p| p[0] > 0.0).count();
+        assert!(lit > (W * H) as usize / 4, "{path}: the spot lights light only {lit} pixels");
+        assert_equal(&frames[0], &frames[1], ran_on_lavapipe(&stats_on), &format!("{path}, 60 spot lights"));
+        if path == "forward" {
+            let mut a: Vec<&str> = base.to_vec();
+            a.extend_from_slice(&["--size", "160x90", "--clusters", "on", "--out", p_png.to_str().unwrap(), "--stats"]);
+            a.extend(point_args.iter().map(String::as_str));
+            let points_stats = String::from_utf8_lossy(&run_ok(&a).stdout).into_owned();
+            let (s, p) = (listed_pairs(&stats_on), listed_pairs(&points_stats));
+            eprintln!("light-cluster pairs: 60 spot lights {s}, the same as point lights {p}");
+            assert!(s > 0 && (s as f64) < 0.6 * p as f64, "cone culling listed {s} pairs against {p} for the range spheres alone");
+        }
+    }
+}

@@ -418,8 +418,8 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
                 "plain loop".to_string()
             };
             println!("lights:    {} directional, {punctual} point/spot, {clusters}; camera near {:e} far {:e}", render::gpu::directional_count(&scene.lights), scene.camera.near, scene.camera.far);
-            if let Some((max, over)) = stats.clusters {
-                println!("clusters:  busiest {max} lights, {over} overflowed (over {} lights: plain loop there)", render::gpu::CLUSTER_MAX_LIGHTS);
+            if let Some((max, over, total)) = stats.clusters {
+                println!("clusters:  busiest {max} lights, {over} overflowed (over {} lights: plain loop there), {total} light-cluster pairs listed", render::gpu::CLUSTER_MAX_LIGHTS);
             }
             println!("instance:  {:8.2} ms", ctx.instance_ms);
             println!("device:    {:8.2} ms", ctx.device_ms);

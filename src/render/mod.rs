@@ -227,8 +227,9 @@ pub struct FrameStats {
     pub pipelines_built: Vec<String>,
     /// Of the last clustered frame, read back from the GPU's lists: the most point and
     /// spot lights one cluster overlaps, and how many clusters overflowed
-    /// (CLUSTER_MAX_LIGHTS: their pixels ran the plain loop). None: not clustered.
-    pub clusters: Option<(u32, u32)>,
+    /// (CLUSTER_MAX_LIGHTS: their pixels ran the plain loop), and the light-cluster pairs
+    /// listed in all (the lists' total length, overflow counted). None: not clustered.
+    pub clusters: Option<(u32, u32, u64)>,
     /// Device memory in live allocations and in the allocator's blocks once the scene,
     /// the target and the uniforms exist.
     pub gpu_memory: (u64, u64),
@@ -573,13 +574,14 @@ impl FrameData {
 
     /// After a frame with `record_cluster_counts` has finished: the largest count and
     /// the number of clusters over CLUSTER_MAX_LIGHTS.
-    pub fn cluster_counts(&self) -> Result<Option<(u32, u32)>> {
+    pub fn cluster_counts(&self) -> Result<Option<(u32, u32, u64)>> {
         let (true, Some(b)) = (self.clustered, &self.cluster_counts) else { return Ok(None) };
         let bytes = b.mapped()?;
         let counts: Vec<u32> = bytes[..CLUSTER_COUNTS_BYTES as usize].chunks_exact(4).map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect();
         let max = counts.iter().copied().max().unwrap_or(0);
         let over = counts.iter().filter(|&&n| n > gpu::CLUSTER_MAX_LIGHTS).count() as u32;
-        Ok(Some((max, over)))
+        let total = counts.iter().map(|&n| n as u64).sum();
+        Ok(Some((max, over, total)))
     }
 
     pub fn update(&mut self, scene: &Scene, width: u32, height: u32) -> Result<()> {
