@@ -95,10 +95,12 @@ pub(super) fn load_all(data: &Data, doc: &gltf::Document) -> (Vec<Material>, Vec
     let mut set = ImageSet {
         data,
         images: HashMap::new(),
+        predecoded: HashMap::new(),
         textures: HashMap::new(),
         baked: HashMap::new(),
         warnings: Vec::new(),
     };
+    set.predecode(doc);
     let (mut materials, mut extras) = (Vec::new(), Vec::new());
     for m in doc.materials() {
         let (material, extra) = set.material(&m);
@@ -166,6 +168,9 @@ struct ImageSet<'a> {
     data: &'a Data<'a>,
     /// Image index → decoded pixels, `None` once it failed (and was warned about).
     images: HashMap<usize, Option<Arc<image::RgbaImage>>>,
+    /// Images decoded ahead on worker threads (`predecode`), taken by `pixels` when a
+    /// material first asks for them (a failure is warned about only then, as before).
+    predecoded: HashMap<usize, Result<image::RgbaImage, String>>,
     textures: HashMap<(usize, TextureUsage), Arc<Texture>>,
     /// (MR image, metallic factor bits, roughness factor bits) → metallic-smooth texture.
     baked: HashMap<(Option<usize>, u32, u32), Arc<Texture>>,
@@ -331,11 +336,43 @@ impl ImageSet<'_> {
         (material, extra)
     }
 
+    /// Decodes every image a texture of the file names, on as many threads as the machine
+    /// has cores (PNG and JPEG decoding is most of a textured model's load).
+    fn predecode(&mut self, doc: &gltf::Document) {
+        let mut wanted: Vec<usize> = doc.textures().map(|t| t.source().index()).collect();
+        wanted.sort_unstable();
+        wanted.dedup();
+        let threads = std::thread::available_parallelism().map_or(1, |n| n.get()).min(wanted.len());
+        if threads < 2 {
+            return;
+        }
+        let next = std::sync::atomic::AtomicUsize::new(0);
+        let this = &*self;
+        let done: Vec<(usize, Result<image::RgbaImage, String>)> = std::thread::scope(|scope| {
+            let workers: Vec<_> = (0..threads)
+                .map(|_| {
+                    scope.spawn(|| {
+                        let mut out = Vec::new();
+                        loop {
+                            let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                            let Some(&image) = wanted.get(k) else { break };
+                            out.push((image, this.decode(image)));
+                        }
+                        out
+                    })
+                })
+                .collect();
+            // A worker that panicked leaves its images to `pixels`, which decodes them again.
+            workers.into_iter().filter_map(|w| w.join().ok()).flatten().collect()
+        });
+        self.predecoded.extend(done);
+    }
+
     fn pixels(&mut self, image: usize) -> Option<Arc<image::RgbaImage>> {
         if let Some(done) = self.images.get(&image) {
             return done.clone();
         }
-        let decoded = self.decode(image).map(Arc::new);
+        let decoded = self.predecoded.remove(&image).unwrap_or_else(|| self.decode(image)).map(Arc::new);
         if let Err(why) = &decoded {
             self.warn(format!("image {image} {why}; the slots using it are left empty (renderer defaults)"));
         }

@@ -139,6 +139,7 @@ fn byte_mean(q: [u8; 4]) -> u8 {
     ((q.iter().map(|&b| b as u32).sum::<u32>() + 2) / 4) as u8
 }
 
+
 /// sRGB's decoding (IEC 61966-2-1) of every byte value.
 pub fn srgb_decode_table() -> [f32; 256] {
     let mut t = [0.0f32; 256];
@@ -154,6 +155,45 @@ pub fn srgb_encode_u8(linear: f32) -> u8 {
     let l = linear.clamp(0.0, 1.0) as f64;
     let c = if l <= 0.0031308 { l * 12.92 } else { 1.055 * l.powf(1.0 / 2.4) - 0.055 };
     (c * 255.0).round().clamp(0.0, 255.0) as u8
+}
+
+/// The steps of `srgb_encode_u8` (entry k, 1..=255: the least f32 whose byte is at least
+/// k) and their bucket table (`output::step_buckets`), found once by bisection over the
+/// f32s of [0, 1]: the function is a monotone step function of its input, so the byte of
+/// any value is the number of steps at or below it.
+fn srgb_u8_steps() -> &'static ([f32; 256], Vec<u8>) {
+    static STEPS: std::sync::OnceLock<([f32; 256], Vec<u8>)> = std::sync::OnceLock::new();
+    STEPS.get_or_init(|| {
+        let mut steps = [f32::NEG_INFINITY; 256];
+        for (k, step) in steps.iter_mut().enumerate().skip(1) {
+            let (mut lo, mut hi) = (0u32, 1.0f32.to_bits());
+            while hi - lo > 1 {
+                let mid = lo + (hi - lo) / 2;
+                if srgb_encode_u8(f32::from_bits(mid)) as usize >= k {
+                    hi = mid;
+                } else {
+                    lo = mid;
+                }
+            }
+            *step = f32::from_bits(hi);
+        }
+        // The sRGB steps are spaced as the display's (the first at 1.5e-4, the top ones
+        // 0.9% apart), which the buckets are sized for; a failure here is a bug, and
+        // the per-value formula stays correct.
+        let buckets = crate::output::step_buckets(&steps).unwrap_or_default();
+        (steps, buckets)
+    })
+}
+
+/// `srgb_encode_u8` without its f64 `pow`: the step table read through its buckets, the
+/// same byte for every f32 (tested around every step and across [0, 1]). Mip generation
+/// encodes a byte per channel per texel, where the `pow` cost 60-80 ms a 1024² texture.
+pub fn srgb_encode_u8_fast(linear: f32) -> u8 {
+    let (steps, buckets) = srgb_u8_steps();
+    if buckets.is_empty() {
+        return srgb_encode_u8(linear);
+    }
+    crate::output::quantize_by_buckets(linear, steps, buckets)
 }
 
 impl Texture {
@@ -186,7 +226,7 @@ impl Texture {
             if alpha {
                 byte_mean(quad)
             } else {
-                srgb_encode_u8(quad.iter().map(|&b| lut[b as usize]).sum::<f32>() * 0.25)
+                srgb_encode_u8_fast(quad.iter().map(|&b| lut[b as usize]).sum::<f32>() * 0.25)
             }
         });
         Some(Texture { levels, ..self.clone() })
@@ -488,6 +528,53 @@ mod mip_tests {
         }
         // Round trip: every byte encodes back to itself.
         assert!((0..=255u8).all(|b| srgb_encode_u8(lut[b as usize]) == b));
+    }
+
+    /// The table-driven encode gives `srgb_encode_u8`'s byte for every f32 within 256
+    /// ulps of each step (where a rounding difference could show), for every 61st f32 of
+    /// [0, 1] between them, and outside [0, 1] (negative, NaN, above 1).
+    #[test]
+    fn fast_srgb_encode_equals_the_formula() {
+        let (steps, buckets) = srgb_u8_steps();
+        assert_eq!(buckets.len(), crate::output::STEP_BUCKETS, "the step buckets were refused");
+        for k in 1..256 {
+            let b = steps[k].to_bits();
+            for bits in b.saturating_sub(256)..=(b + 256).min(1.0f32.to_bits()) {
+                let x = f32::from_bits(bits);
+                assert_eq!(srgb_encode_u8_fast(x), srgb_encode_u8(x), "step {k}, x = {x:e}");
+            }
+        }
+        for bits in (0..=1.0f32.to_bits()).step_by(61) {
+            let x = f32::from_bits(bits);
+            assert_eq!(srgb_encode_u8_fast(x), srgb_encode_u8(x), "x = {x:e}");
+        }
+        for x in [-0.0, -1e-30, -1.0, f32::NEG_INFINITY, 1.0, 1.0 + f32::EPSILON, 2.0, f32::INFINITY, f32::NAN] {
+            assert_eq!(srgb_encode_u8_fast(x), srgb_encode_u8(x), "x = {x:e}");
+        }
+    }
+
+    #[test]
+    #[ignore = "a timing, not a check: cargo test --release --lib mip_timing -- --ignored --nocapture"]
+    fn mip_timing() {
+        let n = 1024u32;
+        let px: Vec<u8> = (0..n * n * 4).map(|i| (i * 2654435761u32 >> 24) as u8).collect();
+        let t = std::time::Instant::now();
+        let tex = Texture::from_rgba8("t", n, n, TextureUsage::Color, px);
+        let t1 = t.elapsed();
+        let _ = tex.with_linear_mips();
+        let t2 = t.elapsed();
+        let lut = srgb_decode_table();
+        let mut c = 0usize;
+        let _ = box_mips(tex.levels[0].clone(), n, n, |quad| {
+            c += 1;
+            if c % 4 == 0 {
+                byte_mean(quad)
+            } else {
+                srgb_encode_u8(quad.iter().map(|&b| lut[b as usize]).sum::<f32>() * 0.25)
+            }
+        });
+        let t3 = t.elapsed();
+        eprintln!("1024^2: byte mips {t1:?}, linear mips {:?} (by the f64 formula: {:?})", t2 - t1, t3 - t2);
     }
 
     #[test]
