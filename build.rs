@@ -15,13 +15,13 @@ fn kind_of(path: &Path) -> Option<shaderc::ShaderKind> {
 }
 
 /// Shaders also built with KAGAMI_FP16 (fp16 shading arithmetic).
-const FP16_VARIANTS: &[&str] = &["mesh.frag", "brdf_probe.comp", "shade_rgba16f.comp", "shade_rgba32f.comp"];
+const FP16_VARIANTS: &[&str] = &["mesh.frag", "brdf_probe.comp", "shade_rgba16f.comp", "shade_rgba32f.comp", "visbuf_rgba16f.comp", "visbuf_rgba32f.comp"];
 /// Shaders also built with KAGAMI_VERTEX_COLOR (glTF COLOR_0: one more vertex input and
 /// interpolant, which meshes without colours do not pay for), as `NAME.vcolor.EXT`.
-const VERTEX_COLOR_VARIANTS: &[&str] = &["mesh.vert", "mesh.frag", "gbuffer.frag"];
+const VERTEX_COLOR_VARIANTS: &[&str] = &["mesh.vert", "mesh.frag", "gbuffer.frag", "vis.frag"];
 /// Shaders also built with KAGAMI_TEXCOORD1 (glTF TEXCOORD_1, for textures whose texCoord
 /// is 1), as `NAME.uv1.EXT`.
-const TEXCOORD1_VARIANTS: &[&str] = &["mesh.vert", "mesh.frag", "gbuffer.frag"];
+const TEXCOORD1_VARIANTS: &[&str] = &["mesh.vert", "mesh.frag", "gbuffer.frag", "vis.frag"];
 
 fn main() {
     let root = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").expect("cargo sets CARGO_MANIFEST_DIR"));

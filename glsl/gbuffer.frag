@@ -1,5 +1,5 @@
 #version 450
-// The compute path's G-buffer pass, fragment stage: everything mesh.frag computes before
+// The G-buffer path's (--path gbuffer) G-buffer pass, fragment stage: everything mesh.frag computes before
 // its light loop (surface.glsl), stored at fp32 for the compute shading pass
 // (shade.glsl), which runs the loop. Same vertex stage, rasterization and depth test as
 // the forward pass, so the same fragment lands in each pixel.
@@ -11,10 +11,10 @@ layout(location = GBUFFER_ALBEDO) out vec4 outAlbedo;
 layout(location = GBUFFER_EMISSIVE) out vec4 outEmissive;
 
 void main() {
-    ShadingInputs si = shading_inputs();
+    ShadingInputs si = shading_inputs(fragment_interpolants());
     // alphaMode MASK: below the cutoff the fragment does not exist. (BLEND is drawn
     // opaque on this path: a G-buffer holds one surface per pixel.)
-    if (ALPHA_MODE == ALPHA_MASK && si.alpha < materialPc.alphaParams.x) {
+    if (ALPHA_MODE == ALPHA_MASK && si.alpha < materialPc.alphaCutoff) {
         discard;
     }
     // With point or spot lights the shading pass needs the position: the eye distance.

@@ -516,7 +516,7 @@ fn material_push_constants_match_gpu_rs() {
             assert!(gpu::PUSH_STAGES.contains(stage), "{name} reads push constants but PUSH_STAGES = {:?}", gpu::PUSH_STAGES);
             let block = m.block(v.pointee).unwrap();
             assert_eq!(block.name, "MaterialPc", "{name}");
-            let rust = fields!(MaterialPc { albedo_factor, emissive_occlusion, metallic_factor, smoothness_factor, normal_scale, flags, alpha_params });
+            let rust = fields!(MaterialPc { albedo_factor, emissive_occlusion, metallic_factor, smoothness_factor, normal_scale, flags, alpha_cutoff, triangle_base, material_index, pad0 });
             assert_agree(compare_block(m, &block, "MaterialPc", size_of::<MaterialPc>(), &rust));
             assert_eq!(block.size as usize, size_of::<MaterialPc>());
             // maxPushConstantsSize is at least 128 on every Vulkan device.

@@ -98,6 +98,31 @@
 // Pixels per side of the shading pass's square workgroups (see shade.glsl).
 #define SHADE_GROUP_SIZE 8
 
+// The visibility buffer (--path compute; render/visbuf.rs, visbuf.glsl): the visibility
+// pass writes each pixel's triangle id (0: none, else the global triangle index + 1) into
+// an R32_UINT image; the classification and shading passes read it with the draw table,
+// the per-material tile lists and their indirect dispatch arguments, and the colour
+// target the shading writes, all in SET_VISBUF
+// (after the frame, material and environment sets of the shading layout).
+#define SET_VISBUF 3
+#define VISBUF_IDS 0
+#define VISBUF_DRAWS 1
+#define VISBUF_TILES 2
+#define VISBUF_ARGS 3
+#define VISBUF_OUTPUT 4
+// VisDraw.flags bits: the transform mirrors (front faces wind clockwise); the mesh has a
+// COLOR_0 stream; it has a TEXCOORD_1 stream.
+#define VISDRAW_MIRRORED 1u
+#define VISDRAW_COLORS 2u
+#define VISDRAW_UV1 4u
+// Floats of one vertex (scene::Vertex, 56 bytes) and where each attribute starts.
+#define VERTEX_FLOATS 14u
+#define VERTEX_POSITION 0u
+#define VERTEX_NORMAL 3u
+#define VERTEX_UV 6u
+#define VERTEX_TANGENT 8u
+#define VERTEX_BINORMAL 11u
+
 // Vertex input locations (src/scene/mod.rs, Vertex).
 #define LOC_POSITION 0
 #define LOC_NORMAL 1
@@ -193,7 +218,12 @@ layout(push_constant, std430) uniform MaterialPc {
     float smoothnessFactor;
     float normalScale;
     uint flags;
-    vec4 alphaParams; // x: alphaCutoff (alphaMode MASK); yzw unused
+    float alphaCutoff;  // alphaMode MASK
+    // The visibility pass: the draw's first triangle's global id (VisDraw.triangleBase).
+    uint triangleBase;
+    // The visibility buffer's shading pass: the material whose tiles a dispatch shades.
+    uint materialIndex;
+    uint pad0;
 } materialPc;
 
 #endif

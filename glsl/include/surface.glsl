@@ -31,6 +31,7 @@ layout(set = SET_MATERIAL, binding = BINDING_SHEEN_ROUGHNESS) uniform texture2D 
 layout(set = SET_MATERIAL, binding = BINDING_SHEEN_COLOR_SAMPLER) uniform sampler g_sheenColorSampler;
 layout(set = SET_MATERIAL, binding = BINDING_SHEEN_ROUGHNESS_SAMPLER) uniform sampler g_sheenRoughnessSampler;
 
+#ifndef KAGAMI_SURFACE_COMPUTE
 // centroid: under MSAA a pixel on a silhouette is shaded once, at its centre even when
 // only other samples are covered; centroid moves that point inside the triangle, so the
 // normal is not extrapolated past the silhouette (grazing N·V < 0). Without MSAA the
@@ -45,6 +46,67 @@ layout(location = 5) centroid in vec4 inColor;
 #endif
 #ifdef KAGAMI_TEXCOORD1
 layout(location = 6) centroid in vec2 inUv1;
+#endif
+#endif
+
+// What mesh.vert hands on, at the shaded point: the rasterizer's interpolants in a
+// fragment stage (fragment_interpolants), or the visibility buffer's reconstruction
+// from the triangle's vertices in its compute shading pass (visbuf.glsl), which defines
+// KAGAMI_SURFACE_COMPUTE and fills the UV derivatives that a compute stage has no
+// implicit form of.
+struct Interpolants {
+    vec3 worldPos;
+    vec3 normal;
+    vec2 uv;
+    vec3 tangent;
+    vec3 binormal;
+    // glTF COLOR_0 (read only where the mesh has one: the .vcolor shaders, or the
+    // visibility buffer's draws with a colour stream; else white).
+    vec4 color;
+    // TEXCOORD_1 (the .uv1 shaders, or the visibility buffer's draws with the stream;
+    // else TEXCOORD_0, which a texture of texCoord 1 then reads as forward's uv does).
+    vec2 uv1;
+    bool frontFacing;
+#ifdef KAGAMI_SURFACE_COMPUTE
+    // d/dx and d/dy (one pixel) of uv and uv1: textureGrad's arguments.
+    vec2 uvDx;
+    vec2 uvDy;
+    vec2 uv1Dx;
+    vec2 uv1Dy;
+#endif
+};
+
+// Whether shading reads Interpolants.color and .uv1: always in the compute pass (their
+// stand-ins white and TEXCOORD_0 leave the result exactly as without), in a fragment
+// stage only in the variants that have the interpolant.
+#if defined(KAGAMI_VERTEX_COLOR) || defined(KAGAMI_SURFACE_COMPUTE)
+#define SURFACE_HAS_COLOR 1
+#endif
+#if defined(KAGAMI_TEXCOORD1) || defined(KAGAMI_SURFACE_COMPUTE)
+#define SURFACE_HAS_UV1 1
+#endif
+
+#ifndef KAGAMI_SURFACE_COMPUTE
+Interpolants fragment_interpolants() {
+    Interpolants v;
+    v.worldPos = inWorldPos;
+    v.normal = inNormal;
+    v.uv = inUv;
+    v.tangent = inTangent;
+    v.binormal = inBinormal;
+#ifdef KAGAMI_VERTEX_COLOR
+    v.color = inColor;
+#else
+    v.color = vec4(1.0);
+#endif
+#ifdef KAGAMI_TEXCOORD1
+    v.uv1 = inUv1;
+#else
+    v.uv1 = inUv;
+#endif
+    v.frontFacing = gl_FrontFacing;
+    return v;
+}
 #endif
 
 // Squared length under which a vector counts as zero and cannot be normalized: far
@@ -77,14 +139,21 @@ struct ShadingInputs {
     float sheenRoughness;
 };
 
-// The UV texture `k` (TEX_*) is read at: its texCoord set, through its transform.
-vec2 tex_uv(int k) {
-    vec2 uv = inUv;
-#ifdef KAGAMI_TEXCOORD1
-    if ((materialUb.texCoord.x & (1u << uint(k))) != 0u) {
-        uv = inUv1;
-    }
+// Whether texture `k` (TEX_*) reads TEXCOORD_1.
+bool tex_reads_uv1(int k) {
+#ifdef SURFACE_HAS_UV1
+    return (materialUb.texCoord.x & (1u << uint(k))) != 0u;
+#else
+    return false;
 #endif
+}
+
+// The UV texture `k` is read at: its texCoord set, through its transform.
+vec2 tex_uv(int k, Interpolants v) {
+    vec2 uv = v.uv;
+    if (tex_reads_uv1(k)) {
+        uv = v.uv1;
+    }
     if (HAS_TEXTURE_TRANSFORM) {
         vec3 h = vec3(uv, 1.0);
         uv = vec2(dot(materialUb.uvTransform[2 * k].xyz, h), dot(materialUb.uvTransform[2 * k + 1].xyz, h));
@@ -92,24 +161,41 @@ vec2 tex_uv(int k) {
     return uv;
 }
 
-ShadingInputs shading_inputs() {
-    vec3 geomN = safe_normalize(inNormal, vec3(0.0, 0.0, 1.0));
-    vec3 tangent = inTangent;
-    vec3 binormal = inBinormal;
+#ifdef KAGAMI_SURFACE_COMPUTE
+// tex_uv's derivative along x (`alongX`) or y: the UV set's, through the transform's
+// linear part (its offset does not move with the pixel).
+vec2 tex_duv(int k, Interpolants v, bool alongX) {
+    vec2 d = tex_reads_uv1(k) ? (alongX ? v.uv1Dx : v.uv1Dy) : (alongX ? v.uvDx : v.uvDy);
+    if (HAS_TEXTURE_TRANSFORM) {
+        d = vec2(dot(materialUb.uvTransform[2 * k].xy, d), dot(materialUb.uvTransform[2 * k + 1].xy, d));
+    }
+    return d;
+}
+// Texture `k` through `t` and `s` at Interpolants `v` (in scope where it is used): with
+// the analytic derivatives in the compute pass, the implicit ones in a fragment stage.
+#define SAMPLE_MAP(t, s, k) textureGrad(sampler2D(t, s), tex_uv(k, v), tex_duv(k, v, true), tex_duv(k, v, false))
+#else
+#define SAMPLE_MAP(t, s, k) texture(sampler2D(t, s), tex_uv(k, v))
+#endif
+
+ShadingInputs shading_inputs(Interpolants v) {
+    vec3 geomN = safe_normalize(v.normal, vec3(0.0, 0.0, 1.0));
+    vec3 tangent = v.tangent;
+    vec3 binormal = v.binormal;
     // glTF doubleSided: a back face is shaded as the front of a surface facing the other
     // way, its whole normal frame flipped (so a normal map bumps the same way on both).
-    if (DOUBLE_SIDED && !gl_FrontFacing) {
+    if (DOUBLE_SIDED && !v.frontFacing) {
         geomN = -geomN;
         tangent = -tangent;
         binormal = -binormal;
     }
     vec4 albedo = materialPc.albedoFactor;
     if (HAS_ALBEDO_MAP) {
-        albedo *= texture(sampler2D(g_albedo, g_sampler), tex_uv(TEX_ALBEDO));
+        albedo *= SAMPLE_MAP(g_albedo, g_sampler, TEX_ALBEDO);
     }
-#ifdef KAGAMI_VERTEX_COLOR
+#ifdef SURFACE_HAS_COLOR
     // glTF COLOR_0 multiplies the base colour (and its alpha).
-    albedo *= inColor;
+    albedo *= v.color;
 #endif
 
     vec3 N = geomN;
@@ -118,13 +204,13 @@ ShadingInputs shading_inputs() {
     if (SHADING_MODEL != SHADING_LAMBERT) {
         // The samples' tangent-space normal map: (tex - 0.5) * 2 in the tangent frame.
         if (HAS_NORMAL_MAP && (materialPc.flags & MATERIAL_HAS_NORMAL_MAP) != 0u) {
-            vec3 t = texture(sampler2D(g_normalMap, g_normalSampler), tex_uv(TEX_NORMAL)).xyz;
+            vec3 t = SAMPLE_MAP(g_normalMap, g_normalSampler, TEX_NORMAL).xyz;
             vec3 local = (t - 0.5) * 2.0;
             local.xy *= materialPc.normalScale;
             N = safe_normalize(tangent * local.x + binormal * local.y + geomN * local.z, geomN);
         }
         if (HAS_METALLIC_SMOOTH_MAP) {
-            vec4 ms = texture(sampler2D(g_metallicSmoothMap, g_metallicSmoothSampler), tex_uv(TEX_METALLIC_SMOOTH));
+            vec4 ms = SAMPLE_MAP(g_metallicSmoothMap, g_metallicSmoothSampler, TEX_METALLIC_SMOOTH);
             metallic = ms.r * materialPc.metallicFactor;
             smoothness = ms.a * materialPc.smoothnessFactor;
         }
@@ -133,7 +219,7 @@ ShadingInputs shading_inputs() {
     ShadingInputs si;
     // real3/real: the shading precision's types (brdf.glsl); a no-op in fp32.
     si.s.N = real3(N);
-    si.s.V = real3(safe_normalize(lightCb.eyePosition.xyz - inWorldPos, N));
+    si.s.V = real3(safe_normalize(lightCb.eyePosition.xyz - v.worldPos, N));
     si.s.albedo = real3(albedo.rgb);
     si.s.metallic = real(metallic);
     si.s.smoothness = real(smoothness);
@@ -146,14 +232,14 @@ ShadingInputs shading_inputs() {
     si.sheenColor = vec3(0.0);
     si.sheenRoughness = 0.0;
     if (HAS_SHEEN) {
-        si.sheenColor = materialUb.sheen.rgb * texture(sampler2D(g_sheenColorMap, g_sheenColorSampler), tex_uv(TEX_SHEEN_COLOR)).rgb;
-        si.sheenRoughness = materialUb.sheen.a * texture(sampler2D(g_sheenRoughnessMap, g_sheenRoughnessSampler), tex_uv(TEX_SHEEN_ROUGHNESS)).a;
+        si.sheenColor = materialUb.sheen.rgb * SAMPLE_MAP(g_sheenColorMap, g_sheenColorSampler, TEX_SHEEN_COLOR).rgb;
+        si.sheenRoughness = materialUb.sheen.a * SAMPLE_MAP(g_sheenRoughnessMap, g_sheenRoughnessSampler, TEX_SHEEN_ROUGHNESS).a;
     }
     if (HAS_CLEARCOAT) {
-        si.clearcoat = materialUb.clearcoat.x * texture(sampler2D(g_clearcoatMap, g_clearcoatSampler), tex_uv(TEX_CLEARCOAT)).r;
-        si.clearcoatRoughness = materialUb.clearcoat.y * texture(sampler2D(g_clearcoatRoughnessMap, g_clearcoatRoughnessSampler), tex_uv(TEX_CLEARCOAT_ROUGHNESS)).g;
+        si.clearcoat = materialUb.clearcoat.x * SAMPLE_MAP(g_clearcoatMap, g_clearcoatSampler, TEX_CLEARCOAT).r;
+        si.clearcoatRoughness = materialUb.clearcoat.y * SAMPLE_MAP(g_clearcoatRoughnessMap, g_clearcoatRoughnessSampler, TEX_CLEARCOAT_ROUGHNESS).g;
         if (materialUb.clearcoat.w > 0.0) {
-            vec3 local = (texture(sampler2D(g_clearcoatNormalMap, g_clearcoatNormalSampler), tex_uv(TEX_CLEARCOAT_NORMAL)).xyz - 0.5) * 2.0;
+            vec3 local = (SAMPLE_MAP(g_clearcoatNormalMap, g_clearcoatNormalSampler, TEX_CLEARCOAT_NORMAL).xyz - 0.5) * 2.0;
             local.xy *= materialUb.clearcoat.z;
             si.clearcoatN = safe_normalize(tangent * local.x + binormal * local.y + geomN * local.z, geomN);
         }
@@ -163,12 +249,12 @@ ShadingInputs shading_inputs() {
         // emission is added as is. The book's models have neither.
         float strength = materialPc.emissiveOcclusion.a;
         if (HAS_OCCLUSION_MAP) {
-            float ao = texture(sampler2D(g_occlusionMap, g_occlusionSampler), tex_uv(TEX_OCCLUSION)).r;
+            float ao = SAMPLE_MAP(g_occlusionMap, g_occlusionSampler, TEX_OCCLUSION).r;
             si.occlusion = 1.0 + strength * (ao - 1.0);
         }
         si.emissive = materialPc.emissiveOcclusion.rgb;
         if (HAS_EMISSIVE_MAP) {
-            si.emissive *= texture(sampler2D(g_emissiveMap, g_emissiveSampler), tex_uv(TEX_EMISSIVE)).rgb;
+            si.emissive *= SAMPLE_MAP(g_emissiveMap, g_emissiveSampler, TEX_EMISSIVE).rgb;
         }
     }
     return si;

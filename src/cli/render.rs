@@ -72,9 +72,10 @@ pub fn resolve(args: &RenderArgs) -> Result<Resolved, Failure> {
     let (width, height) = args.size.unwrap_or(scene::presets::BOOK_SIZE);
     let target = args.target.unwrap_or(if args.exr.is_some() { ColorFormat::Rgba32f } else { ColorFormat::Rgba16f });
     let samples = args.msaa.unwrap_or(1);
-    if args.path == RenderPath::Compute && samples > 1 {
+    if args.path.is_compute() && samples > 1 {
+        let p = args.path.name();
         return Err(Failure::bad_input(format!(
-            "--path compute shades one sample per pixel and cannot be combined with --msaa {samples}: use --path forward --msaa {samples}, or --path compute without --msaa"
+            "--path {p} shades one sample per pixel and cannot be combined with --msaa {samples}: use --path forward --msaa {samples}, or --path {p} without --msaa"
         )));
     }
     let mut scene = scene;
@@ -306,7 +307,12 @@ pub fn frame_memory_bytes(settings: &FrameSettings) -> u64 {
     };
     let samples = settings.samples as u64;
     let msaa_colour = if samples > 1 { texel * samples } else { 0 };
-    let gbuffer = if settings.path == RenderPath::Compute { render::compute::GBUFFER_BYTES_PER_PIXEL as u64 } else { 0 };
+    let gbuffer = match settings.path {
+        RenderPath::Forward => 0,
+        // The id image (the depth is counted below).
+        RenderPath::Compute => render::visbuf::VISBUF_BYTES_PER_PIXEL - 4,
+        RenderPath::Gbuffer => render::compute::GBUFFER_BYTES_PER_PIXEL,
+    };
     let depth = 4 * samples;
     let host = texel + 16 + 4;
     pixels * (texel + msaa_colour + depth + gbuffer + host)
@@ -366,18 +372,22 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
         eprintln!("kagami: note: {note}");
     }
     let (color, target) = (settings.color, settings.target);
-    if settings.path == RenderPath::Compute {
+    if settings.path.is_compute() {
         for m in scene.materials.iter().filter(|m| m.alpha_mode == scene::AlphaMode::Blend) {
-            eprintln!("kagami: warning: material '{}': alphaMode BLEND is drawn opaque on --path compute (its G-buffer holds one surface per pixel); use --path forward", m.name);
+            eprintln!("kagami: warning: material '{}': alphaMode BLEND is drawn opaque on --path {} (it holds one surface per pixel); use --path forward", m.name, settings.path.name());
         }
+    }
+    // The visibility buffer shades every KHR_materials_* layer the forward pass does; the
+    // G-buffer has no room for them.
+    if settings.path == RenderPath::Gbuffer {
         for m in scene.materials.iter().filter(|m| m.has_sheen()) {
-            eprintln!("kagami: warning: material '{}': KHR_materials_sheen is shaded on the forward path only; --path compute draws the base alone", m.name);
+            eprintln!("kagami: warning: material '{}': KHR_materials_sheen is shaded on the forward and visibility-buffer paths only; --path gbuffer draws the base alone", m.name);
         }
         for m in scene.materials.iter().filter(|m| m.has_clearcoat()) {
-            eprintln!("kagami: warning: material '{}': KHR_materials_clearcoat is shaded on the forward path only; --path compute draws the base alone", m.name);
+            eprintln!("kagami: warning: material '{}': KHR_materials_clearcoat is shaded on the forward and visibility-buffer paths only; --path gbuffer draws the base alone", m.name);
         }
         for m in scene.materials.iter().filter(|m| m.has_dielectric_params()) {
-            eprintln!("kagami: warning: material '{}': KHR_materials_ior/_specular are shaded on the forward path only; --path compute uses IOR 1.5", m.name);
+            eprintln!("kagami: warning: material '{}': KHR_materials_ior/_specular are shaded on the forward and visibility-buffer paths only; --path gbuffer uses IOR 1.5", m.name);
         }
     }
     with_context(&args.device, |ctx| {
@@ -451,8 +461,14 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
             println!("readback:  {:8.2} ms", stats.readback_ms);
             let (allocated, reserved) = stats.gpu_memory;
             println!("memory:    {allocated} bytes allocated on the device, in {reserved} bytes of memory blocks (target, textures, meshes, uniforms)");
-            if settings.path == RenderPath::Compute {
-                println!("           of which G-buffer: {} bytes ({} bytes per pixel)", stats.gbuffer_bytes, render::compute::GBUFFER_BYTES_PER_PIXEL);
+            match settings.path {
+                RenderPath::Forward => {}
+                RenderPath::Compute => println!(
+                    "           of which visibility buffer: {} bytes of triangle ids ({} bytes per pixel with the depth)",
+                    stats.gbuffer_bytes,
+                    render::visbuf::VISBUF_BYTES_PER_PIXEL
+                ),
+                RenderPath::Gbuffer => println!("           of which G-buffer: {} bytes ({} bytes per pixel)", stats.gbuffer_bytes, render::compute::GBUFFER_BYTES_PER_PIXEL),
             }
             println!("encode:    {encode_ms:8.2} ms");
             println!("total:     {:8.2} ms", render::ms(t_start, Instant::now()));
@@ -478,7 +494,12 @@ fn path_description(path: RenderPath) -> String {
     match path {
         RenderPath::Forward => "forward (one pass: mesh.frag samples the material and runs the light loop)".into(),
         RenderPath::Compute => format!(
-            "compute (G-buffer pass: gbuffer.frag into {} RGBA32F targets, {} bytes per pixel; then the light loop in a compute pass, shade.glsl, {g}x{g} workgroups)",
+            "compute (visibility buffer: vis.frag writes triangle ids, {} bytes per pixel with the depth; a classification pass lists each material's {g}x{g} tiles; one indirect dispatch per material rebuilds the interpolants and shades, visbuf_shade.glsl)",
+            render::visbuf::VISBUF_BYTES_PER_PIXEL,
+            g = render::gpu::SHADE_GROUP_SIZE
+        ),
+        RenderPath::Gbuffer => format!(
+            "gbuffer (G-buffer pass: gbuffer.frag into {} RGBA32F targets, {} bytes per pixel; then the light loop in a compute pass, shade.glsl, {g}x{g} workgroups)",
             render::gpu::GBUFFER_TARGETS,
             render::compute::GBUFFER_BYTES_PER_PIXEL,
             g = render::gpu::SHADE_GROUP_SIZE

@@ -201,7 +201,7 @@ const TS_GBUFFER_END: u32 = 3;
 fn timestamp_count(path: RenderPath) -> u32 {
     match path {
         RenderPath::Forward => 3,
-        RenderPath::Compute => 4,
+        RenderPath::Compute | RenderPath::Gbuffer => 4,
     }
 }
 
@@ -210,7 +210,7 @@ fn timestamp_count(path: RenderPath) -> u32 {
 fn pass_end_stage(path: RenderPath) -> raw::PipelineStageFlags2 {
     match path {
         RenderPath::Forward => raw::PipelineStageFlags2::ALL_GRAPHICS,
-        RenderPath::Compute => raw::PipelineStageFlags2::COMPUTE_SHADER,
+        RenderPath::Compute | RenderPath::Gbuffer => raw::PipelineStageFlags2::COMPUTE_SHADER,
     }
 }
 
@@ -261,7 +261,7 @@ fn collect(submitter: &mut vk::Submitter, pool: Option<&vk::TimestampPool>, disp
         Some(q) => {
             let ticks = q.read()?;
             let t = |a: u32, b: u32| q.elapsed_ms(&ticks, a as usize, b as usize);
-            let split = (settings.path == RenderPath::Compute).then(|| (t(TS_BEGIN, TS_GBUFFER_END), t(TS_GBUFFER_END, TS_PASS_END)));
+            let split = settings.path.is_compute().then(|| (t(TS_BEGIN, TS_GBUFFER_END), t(TS_GBUFFER_END, TS_PASS_END)));
             Some(GpuTimes { pass: t(TS_BEGIN, TS_PASS_END), copy: t(TS_PASS_END, TS_COPY_END), split })
         }
         None => None,

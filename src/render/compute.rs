@@ -1,4 +1,7 @@
-//! The compute-shaded path. A G-buffer pass draws the scene with the forward pass's vertex
+//! The compute-shaded paths: the visibility buffer (`--path compute`, visbuf.rs) and the
+//! G-buffer path it replaced (`--path gbuffer`, here), behind one `ComputePass`.
+//!
+//! The G-buffer path. A G-buffer pass draws the scene with the forward pass's vertex
 //! stage, rasterization and depth test, and a fragment stage (gbuffer.frag) that stores
 //! each pixel's shading inputs in RGBA32F targets instead of shading them; its pipelines,
 //! one per material variant, are built by `Renderer` like the forward ones. Then a compute
@@ -25,14 +28,51 @@ pub const GBUFFER_BYTES_PER_PIXEL: u64 = gpu::GBUFFER_TARGETS as u64 * 16;
 pub fn check_samples(samples: u32) -> Result<()> {
     if samples > 1 {
         return Err(Error::Unsupported(format!(
-            "the compute path (--path compute) shades one sample per pixel; --msaa {samples} needs --path forward"
+            "the compute paths (--path compute, --path gbuffer) shade one sample per pixel; --msaa {samples} needs --path forward"
         )));
     }
     Ok(())
 }
 
+/// The compute-shaded frame of one target: the visibility buffer or the G-buffer path.
+pub enum ComputePass {
+    Visbuf(super::visbuf::VisPass),
+    Gbuffer(GbufferPass),
+}
+
+impl ComputePass {
+    /// Device memory of what the geometry pass writes besides the depth: the visibility
+    /// image or the G-buffer images.
+    pub fn gbuffer_bytes(&self) -> u64 {
+        match self {
+            ComputePass::Visbuf(v) => v.visbuf_bytes(),
+            ComputePass::Gbuffer(g) => g.gbuffer_bytes(),
+        }
+    }
+
+    /// Makes the shading pipelines of `scene` current (and, for the visibility buffer,
+    /// writes its draw table). Returns the descriptions of those it had to build.
+    pub fn prepare(&mut self, key: VariantKey, scene: &Scene, res: &super::SceneResources, specialize: bool) -> Result<Vec<String>> {
+        match self {
+            ComputePass::Visbuf(v) => {
+                let (w, h) = v.size();
+                v.prepare(key, scene, res, specialize, w, h)
+            }
+            ComputePass::Gbuffer(g) => Ok(g.prepare(key, scene, specialize)?.into_iter().collect()),
+        }
+    }
+
+    /// Appends the geometry pass, `between` (a timestamp, say) and the shading passes.
+    pub fn passes<'a>(&'a self, graph: &mut super::graph::Frame<'a>, inp: super::FrameInputs<'a>, targets: super::TargetImages<'a>, between: impl FnOnce(&mut CommandRecorder) + 'a) {
+        match self {
+            ComputePass::Visbuf(v) => v.passes(graph, inp, targets, between),
+            ComputePass::Gbuffer(g) => g.passes(graph, inp, targets, between),
+        }
+    }
+}
+
 /// The shading pass and the G-buffer it reads, for one target.
-pub struct ComputePass {
+pub struct GbufferPass {
     device: Arc<Device>,
     module: vk::ShaderModule,
     _set_layout: DescriptorSetLayout,
@@ -47,11 +87,11 @@ pub struct ComputePass {
     height: u32,
 }
 
-impl ComputePass {
+impl GbufferPass {
     /// The shading pass's shader and layout for `target`'s format, and a G-buffer of its
     /// size, bound with the target's colour image in the pass's descriptor set.
     /// `precision` picks the shading pass's arithmetic (the G-buffer is fp32 either way).
-    pub fn new(device: &Arc<Device>, renderer: &Renderer, target: &OffscreenTarget, precision: super::Precision) -> Result<ComputePass> {
+    pub fn new(device: &Arc<Device>, renderer: &Renderer, target: &OffscreenTarget, precision: super::Precision) -> Result<GbufferPass> {
         check_samples(target.samples())?;
         if target.writer != vk::ColorWriter::Compute {
             return Err(Error::Unsupported("the compute path needs a target made with OffscreenTarget::for_compute".into()));
@@ -78,7 +118,7 @@ impl ComputePass {
             pool.write_storage_image(set, binding, image);
         }
         pool.write_storage_image(set, gpu::BINDING_SHADE_OUTPUT, &target.color);
-        Ok(ComputePass { device: device.clone(), module, _set_layout: set_layout, layout, pipelines: HashMap::new(), current: None, gbuffer, _pool: pool, set, width, height })
+        Ok(GbufferPass { device: device.clone(), module, _set_layout: set_layout, layout, pipelines: HashMap::new(), current: None, gbuffer, _pool: pool, set, width, height })
     }
 
     /// Device memory of the G-buffer images.

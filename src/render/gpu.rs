@@ -94,6 +94,48 @@ pub const BINDING_SHADE_OUTPUT: u32 = 4;
 /// Pixels per side of the shading pass's workgroups (local_size_x and _y).
 pub const SHADE_GROUP_SIZE: u32 = 8;
 
+/// The visibility buffer's set and bindings (bindings.glsl SET_VISBUF, VISBUF_*).
+pub const SET_VISBUF: u32 = 3;
+pub const VISBUF_IDS: u32 = 0;
+pub const VISBUF_DRAWS: u32 = 1;
+pub const VISBUF_TILES: u32 = 2;
+pub const VISBUF_ARGS: u32 = 3;
+pub const VISBUF_OUTPUT: u32 = 4;
+/// VisDraw::flags (bindings.glsl VISDRAW_*).
+pub const VISDRAW_MIRRORED: u32 = 1;
+pub const VISDRAW_COLORS: u32 = 2;
+pub const VISDRAW_UV1: u32 = 4;
+
+/// The visibility buffer's draw table header (visbuf.glsl VisDraws, std430).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct VisDrawsHeader {
+    pub world_to_view: [[f32; 4]; 4],
+    pub view_to_clip: [[f32; 4]; 4],
+    pub draw_count: u32,
+    pub tiles_x: u32,
+    pub tile_count: u32,
+    pub pad: u32,
+}
+
+/// One draw of the visibility pass (visbuf.glsl VisDraw, std430): its ModelCb's model
+/// matrices, its mesh streams' device addresses (0: the mesh has none), the global id of
+/// its first triangle, its material and VISDRAW_* flags.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct VisDraw {
+    pub model_to_world: [[f32; 4]; 4],
+    pub normal_to_world: [[f32; 4]; 4],
+    pub vertices: u64,
+    pub indices: u64,
+    pub colors: u64,
+    pub uv1: u64,
+    pub triangle_base: u32,
+    pub material: u32,
+    pub flags: u32,
+    pub pad: u32,
+}
+
 /// The environment's set (ibl.glsl): bound with every scene pipeline (a black stand-in
 /// without an environment). The compute shading pass binds it at the same number.
 pub const SET_ENV: u32 = 2;
@@ -368,8 +410,13 @@ pub struct MaterialPc {
     pub smoothness_factor: f32,
     pub normal_scale: f32,
     pub flags: u32,
-    /// x: alphaCutoff (alphaMode MASK); yzw unused.
-    pub alpha_params: [f32; 4],
+    /// alphaMode MASK's cutoff.
+    pub alpha_cutoff: f32,
+    /// The visibility pass: the draw's first triangle's global id (VisDraw::triangle_base).
+    pub triangle_base: u32,
+    /// The visibility buffer's shading pass: the material whose tiles a dispatch shades.
+    pub material_index: u32,
+    pub pad0: u32,
 }
 
 pub const PUSH_STAGES: vk::ShaderStageFlags = vk::ShaderStageFlags::FRAGMENT;
@@ -396,3 +443,8 @@ const _: () = assert!(PUNCTUAL_LIGHTS_HEADER == 112);
 const _: () = assert!(std::mem::size_of::<PunctualLights>() == 112 + MAX_PUNCTUAL_LIGHTS * 64);
 const _: () = assert!(std::mem::size_of::<MaterialUb>() == 400);
 const _: () = assert!(std::mem::size_of::<Vertex>() == 56);
+const _: () = assert!(std::mem::size_of::<VisDrawsHeader>() == 144);
+const _: () = assert!(std::mem::size_of::<VisDraw>() == 176);
+// visbuf.glsl reads a vertex as VERTEX_FLOATS floats with each attribute at VERTEX_*.
+const _: () = assert!(std::mem::offset_of!(Vertex, normal) == 3 * 4 && std::mem::offset_of!(Vertex, uv) == 6 * 4);
+const _: () = assert!(std::mem::offset_of!(Vertex, tangent) == 8 * 4 && std::mem::offset_of!(Vertex, binormal) == 11 * 4);

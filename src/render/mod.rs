@@ -12,6 +12,7 @@ pub mod ibl;
 pub mod present;
 mod resources;
 mod variant;
+pub mod visbuf;
 
 pub use resources::{ColorMode, SceneResources, TextureCache, UploadStats};
 pub use variant::{IblMode, MaterialVariant, PipelineKey, Precision, RenderPath, VariantKey};
@@ -278,8 +279,10 @@ pub struct Renderer {
     fragment: ShaderModule,
     /// The fp16 fragment shader, created when a pipeline first needs it.
     fragment_fp16: Option<ShaderModule>,
-    /// The compute path's G-buffer fragment stage, loaded when a compute key is first built.
+    /// The G-buffer path's fragment stage, loaded when a gbuffer key is first built.
     gbuffer_fragment: Option<ShaderModule>,
+    /// The visibility pass's fragment stage, loaded when a compute key is first built.
+    vis_fragment: Option<ShaderModule>,
     /// The `.vcolor` shader variants (glTF COLOR_0), loaded when a pipeline first needs one.
     vertex_color_modules: HashMap<String, ShaderModule>,
     pipelines: HashMap<PipelineKey, GraphicsPipeline>,
@@ -308,7 +311,8 @@ impl Renderer {
         let cluster_layout = PipelineLayout::new(device, &[&frame_layout], 0, raw::ShaderStageFlags::COMPUTE)?;
         let cluster_module = shader(device, "cluster_bin.comp")?;
         let cluster_pipeline = vk::ComputePipeline::new(device, &cluster_module, &vk::SpecConstants(Vec::new()), &cluster_layout)?;
-        let fs = raw::ShaderStageFlags::FRAGMENT;
+        // The visibility buffer's shading pass binds the material's set too.
+        let fs = raw::ShaderStageFlags::FRAGMENT | raw::ShaderStageFlags::COMPUTE;
         let material_layout = DescriptorSetLayout::new(
             device,
             &[
@@ -350,6 +354,7 @@ impl Renderer {
             fragment: shader(device, "mesh.frag")?,
             fragment_fp16: None,
             gbuffer_fragment: None,
+            vis_fragment: None,
             vertex_color_modules: HashMap::new(),
             frame_layout,
             material_layout,
@@ -388,13 +393,13 @@ impl Renderer {
     }
 
     /// The specialized pipeline an instance of `material` in `scene` is drawn with. The
-    /// compute path's G-buffer pass has no light loop: one pipeline per material whatever
-    /// the light count.
+    /// G-buffer and visibility passes have no light loop: one pipeline per material
+    /// whatever the light count.
     pub fn specialized_key(key: VariantKey, scene: &Scene, inst: &crate::scene::Instance) -> Option<PipelineKey> {
         let material = scene.materials.get(inst.material)?;
         let lights = match key.path {
             RenderPath::Forward => Some(gpu::directional_count(&scene.lights) as u32),
-            RenderPath::Compute => None,
+            RenderPath::Compute | RenderPath::Gbuffer => None,
         };
         let variant = MaterialVariant { state: variant::MaterialState::of_instance(scene, inst), ..MaterialVariant::of(material, scene.meshes.get(inst.mesh)) };
         Some(PipelineKey { frame: key, material: variant, lights, punctual: scene.has_punctual_lights() })
@@ -435,11 +440,14 @@ impl Renderer {
         if self.pipelines.contains_key(&key) {
             return Ok(false);
         }
-        if key.frame.path == RenderPath::Compute {
+        if key.frame.path.is_compute() {
             compute::check_samples(key.frame.samples)?;
-            if self.gbuffer_fragment.is_none() {
-                self.gbuffer_fragment = Some(shader(&self.device, "gbuffer.frag")?);
-            }
+        }
+        if key.frame.path == RenderPath::Gbuffer && self.gbuffer_fragment.is_none() {
+            self.gbuffer_fragment = Some(shader(&self.device, "gbuffer.frag")?);
+        }
+        if key.frame.path == RenderPath::Compute && self.vis_fragment.is_none() {
+            self.vis_fragment = Some(shader(&self.device, "vis.frag")?);
         }
         key.frame.precision.check(&self.device.info)?;
         if key.frame.path == RenderPath::Forward && key.frame.precision == Precision::F16 && self.fragment_fp16.is_none() {
@@ -450,7 +458,8 @@ impl Renderer {
         let tags: String = [(state.vertex_color, ".vcolor"), (state.uv1, ".uv1")].iter().filter(|t| t.0).map(|t| t.1).collect();
         let variant_names = (!tags.is_empty()).then(|| {
             let fragment = match (key.frame.path, key.frame.precision) {
-                (RenderPath::Compute, _) => format!("gbuffer{tags}.frag"),
+                (RenderPath::Gbuffer, _) => format!("gbuffer{tags}.frag"),
+                (RenderPath::Compute, _) => format!("vis{tags}.frag"),
                 (RenderPath::Forward, p) => p.shader_name(&format!("mesh{tags}.frag")),
             };
             (format!("mesh{tags}.vert"), fragment)
@@ -465,10 +474,12 @@ impl Renderer {
         }
         let target = [key.frame.target.vk()];
         let gbuffer = [gpu::GBUFFER_FORMAT; gpu::GBUFFER_TARGETS];
+        let ids = [visbuf::VISBUF_FORMAT];
         // The G-buffer pass computes no BRDF, so it is the same at either precision; the
         // compute shading pass picks its precision (compute.rs).
         let (mut fragment, color_formats): (&ShaderModule, &[raw::Format]) = match (key.frame.path, key.frame.precision) {
-            (RenderPath::Compute, _) => (self.gbuffer_fragment.as_ref().expect("created above"), &gbuffer),
+            (RenderPath::Gbuffer, _) => (self.gbuffer_fragment.as_ref().expect("created above"), &gbuffer),
+            (RenderPath::Compute, _) => (self.vis_fragment.as_ref().expect("created above"), &ids),
             (RenderPath::Forward, Precision::F32) => (&self.fragment, &target),
             (RenderPath::Forward, Precision::F16) => (self.fragment_fp16.as_ref().expect("created above"), &target),
         };
@@ -601,15 +612,20 @@ impl FrameData {
     }
 }
 
-/// Records the forward pass of `scene` into the current rendering scope. Each instance is
-/// drawn with its specialized pipeline when one was prepared, else the all-features one.
-pub fn record_draws(rec: &mut vk::CommandRecorder, renderer: &Renderer, key: VariantKey, frame: &FrameData, scene: &Scene, res: &SceneResources, env: &ibl::GpuEnvironment) -> Result<()> {
-    // Opaque and masked instances in scene order, then blended ones (glTF alphaMode
-    // BLEND) back to front: by the view depth of their bounding box centre, farthest
-    // first, the usual per-object approximation of the order "over" needs.
+/// The instances a frame draws, in the order drawn: opaque and masked ones in scene order,
+/// then blended ones (glTF alphaMode BLEND) back to front: by the view depth of their
+/// bounding box centre, farthest first, the usual per-object approximation of the order
+/// "over" needs. Instances without a mesh, material or triangles are left out. The
+/// visibility buffer's draw table (render/visbuf.rs) lists the same draws in this order.
+pub fn draw_order(key: VariantKey, scene: &Scene, res: &SceneResources) -> Vec<usize> {
     let blends = |inst: &crate::scene::Instance| scene.materials.get(inst.material).is_some_and(|m| variant::MaterialState::of(m, None).blends(key.path));
-    let mut order: Vec<usize> = (0..scene.instances.len()).filter(|&i| !blends(&scene.instances[i])).collect();
+    let drawn = |i: &usize| {
+        let inst = &scene.instances[*i];
+        res.meshes.get(inst.mesh).is_some_and(|m| m.index_count > 0) && res.material_sets.get(inst.material).is_some() && scene.materials.get(inst.material).is_some()
+    };
+    let mut order: Vec<usize> = (0..scene.instances.len()).filter(drawn).filter(|&i| !blends(&scene.instances[i])).collect();
     let mut blended: Vec<(f32, usize)> = (0..scene.instances.len())
+        .filter(drawn)
         .filter(|&i| blends(&scene.instances[i]))
         .map(|i| {
             let inst = &scene.instances[i];
@@ -621,9 +637,18 @@ pub fn record_draws(rec: &mut vk::CommandRecorder, renderer: &Renderer, key: Var
         .collect();
     blended.sort_by(|a, b| a.0.total_cmp(&b.0));
     order.extend(blended.into_iter().map(|(_, i)| i));
+    order
+}
 
+/// Records the forward pass of `scene` into the current rendering scope (or the
+/// G-buffer or visibility pass: the same draws). Each instance is drawn with its
+/// specialized pipeline when one was prepared, else the all-features one.
+pub fn record_draws(rec: &mut vk::CommandRecorder, renderer: &Renderer, key: VariantKey, frame: &FrameData, scene: &Scene, res: &SceneResources, env: &ibl::GpuEnvironment) -> Result<()> {
+    let order = draw_order(key, scene, res);
     rec.bind_descriptor_set(raw::PipelineBindPoint::GRAPHICS, &renderer.pipeline_layout, gpu::SET_ENV, env.set, &[]);
     let mut bound: Option<PipelineKey> = None;
+    // Global triangle ids: each draw's first is the triangles of the draws before it.
+    let mut triangle_base = 0u32;
     for i in order {
         let inst = &scene.instances[i];
         let (Some(mesh), Some(&set), Some(m)) = (res.meshes.get(inst.mesh), res.material_sets.get(inst.material), scene.materials.get(inst.material)) else {
@@ -644,20 +669,8 @@ pub fn record_draws(rec: &mut vk::CommandRecorder, renderer: &Renderer, key: Var
             rec.bind_graphics_pipeline(pipeline);
             bound = Some(pk);
         }
-        let e = m.emissive_factor;
-        let cutoff = match m.alpha_mode {
-            crate::scene::AlphaMode::Mask { cutoff } => cutoff,
-            _ => 0.0,
-        };
-        let pc = gpu::MaterialPc {
-            albedo_factor: m.albedo_factor,
-            emissive_occlusion: [e[0], e[1], e[2], m.occlusion_strength],
-            metallic_factor: m.metallic_factor,
-            smoothness_factor: m.smoothness_factor,
-            normal_scale: m.normal_scale,
-            flags: if m.normal.is_some() { gpu::MATERIAL_HAS_NORMAL_MAP } else { 0 },
-            alpha_params: [cutoff, 0.0, 0.0, 0.0],
-        };
+        let pc = gpu::MaterialPc { triangle_base, material_index: inst.material as u32, ..material_pc(m) };
+        triangle_base = triangle_base.wrapping_add(mesh.index_count / 3);
         let offset = (i as u64 * frame.stride) as u32;
         rec.bind_descriptor_set(raw::PipelineBindPoint::GRAPHICS, &renderer.pipeline_layout, gpu::SET_FRAME, frame.set, &[offset]);
         rec.bind_descriptor_set(raw::PipelineBindPoint::GRAPHICS, &renderer.pipeline_layout, gpu::SET_MATERIAL, set, &[]);
@@ -679,6 +692,28 @@ pub fn record_draws(rec: &mut vk::CommandRecorder, renderer: &Renderer, key: Var
     Ok(())
 }
 
+/// The push constants of material `m` (the draw's triangle base and the material's index
+/// left 0 for the caller).
+pub fn material_pc(m: &crate::scene::Material) -> gpu::MaterialPc {
+    let e = m.emissive_factor;
+    let cutoff = match m.alpha_mode {
+        crate::scene::AlphaMode::Mask { cutoff } => cutoff,
+        _ => 0.0,
+    };
+    gpu::MaterialPc {
+        albedo_factor: m.albedo_factor,
+        emissive_occlusion: [e[0], e[1], e[2], m.occlusion_strength],
+        metallic_factor: m.metallic_factor,
+        smoothness_factor: m.smoothness_factor,
+        normal_scale: m.normal_scale,
+        flags: if m.normal.is_some() { gpu::MATERIAL_HAS_NORMAL_MAP } else { 0 },
+        alpha_cutoff: cutoff,
+        triangle_base: 0,
+        material_index: 0,
+        pad0: 0,
+    }
+}
+
 /// Background colour of every frame (linear, alpha 0 marks uncovered pixels).
 pub const CLEAR_COLOR: [f32; 4] = [0.0, 0.0, 0.0, 0.0];
 
@@ -688,10 +723,13 @@ pub const CLEAR_COLOR: [f32; 4] = [0.0, 0.0, 0.0, 0.0];
 pub fn offscreen_target(device: &Arc<Device>, renderer: &Renderer, settings: &FrameSettings) -> Result<(OffscreenTarget, Option<compute::ComputePass>)> {
     match settings.path {
         RenderPath::Forward => Ok((OffscreenTarget::with_samples(device, settings.width, settings.height, settings.target, settings.samples)?, None)),
-        RenderPath::Compute => {
+        RenderPath::Compute | RenderPath::Gbuffer => {
             compute::check_samples(settings.samples)?;
             let target = OffscreenTarget::for_compute(device, settings.width, settings.height, settings.target)?;
-            let pass = compute::ComputePass::new(device, renderer, &target, settings.precision)?;
+            let pass = match settings.path {
+                RenderPath::Gbuffer => compute::ComputePass::Gbuffer(compute::GbufferPass::new(device, renderer, &target, settings.precision)?),
+                _ => compute::ComputePass::Visbuf(visbuf::VisPass::new(device, renderer, &target, settings.precision)?),
+            };
             Ok((target, Some(pass)))
         }
     }
@@ -877,7 +915,7 @@ impl Offscreen {
         let timestamps = if device.info.timestamps { Some(TimestampPool::new(device, slots)?) } else { None };
         let t2 = Instant::now();
         if let Some(pass) = &mut compute {
-            stats.pipelines_built.extend(pass.prepare(key, scene, settings.specialize)?);
+            stats.pipelines_built.extend(pass.prepare(key, scene, &res, settings.specialize)?);
             stats.gbuffer_bytes = pass.gbuffer_bytes();
         }
         stats.pipelines_ms = ms(t0, t1) + ms(t2, Instant::now());
@@ -935,7 +973,7 @@ impl Offscreen {
             self.stats.pipelines_built.push(pk.describe());
         }
         if let Some(pass) = &mut self.compute {
-            self.stats.pipelines_built.extend(pass.prepare(self.key, scene, self.settings.specialize)?);
+            self.stats.pipelines_built.extend(pass.prepare(self.key, scene, &self.res, self.settings.specialize)?);
         }
         self.frame.update(scene, self.settings.width, self.settings.height)?;
         let inp = FrameInputs {

@@ -10,6 +10,11 @@ use gpu_allocator::MemoryLocation;
 use std::collections::HashMap;
 use std::sync::Arc;
 
+/// What every mesh stream (vertices, indices, colours, TEXCOORD_1) is created with beyond
+/// its vertex-input use: the visibility buffer's shading pass (render/visbuf.rs) reads a
+/// pixel's triangle through the buffers' device addresses.
+const MESH_STREAM_USAGE: raw::BufferUsageFlags = raw::BufferUsageFlags::SHADER_DEVICE_ADDRESS;
+
 /// How colour textures are read: `Book` as UNORM (the samples' gamma-naive reading),
 /// `Linear` decoded from sRGB by the sampler.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -300,16 +305,16 @@ impl SceneResources {
         for (((mesh, &(v, i)), &c), &u) in scene.meshes.iter().zip(&mesh_offsets).zip(&color_offsets).zip(&uv1_offsets) {
             let vb_size = (mesh.vertices.len() * std::mem::size_of::<crate::scene::Vertex>()) as u64;
             let ib_size = (mesh.indices.len() * 4) as u64;
-            let vertices = Buffer::new(device, &format!("{} vertices", mesh.name), vb_size, raw::BufferUsageFlags::VERTEX_BUFFER | raw::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuOnly)?;
-            let indices = Buffer::new(device, &format!("{} indices", mesh.name), ib_size, raw::BufferUsageFlags::INDEX_BUFFER | raw::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuOnly)?;
+            let vertices = Buffer::new(device, &format!("{} vertices", mesh.name), vb_size, raw::BufferUsageFlags::VERTEX_BUFFER | raw::BufferUsageFlags::TRANSFER_DST | MESH_STREAM_USAGE, MemoryLocation::GpuOnly)?;
+            let indices = Buffer::new(device, &format!("{} indices", mesh.name), ib_size, raw::BufferUsageFlags::INDEX_BUFFER | raw::BufferUsageFlags::TRANSFER_DST | MESH_STREAM_USAGE, MemoryLocation::GpuOnly)?;
             let cb_size = (mesh.vertices.len() * 16) as u64;
             let colors = match (c, &mesh.colors) {
-                (Some(_), Some(_)) if cb_size > 0 => Some(Buffer::new(device, &format!("{} colours", mesh.name), cb_size, raw::BufferUsageFlags::VERTEX_BUFFER | raw::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuOnly)?),
+                (Some(_), Some(_)) if cb_size > 0 => Some(Buffer::new(device, &format!("{} colours", mesh.name), cb_size, raw::BufferUsageFlags::VERTEX_BUFFER | raw::BufferUsageFlags::TRANSFER_DST | MESH_STREAM_USAGE, MemoryLocation::GpuOnly)?),
                 _ => None,
             };
             let ub_size = (mesh.vertices.len() * 8) as u64;
             let uv1 = match (u, &mesh.uv1) {
-                (Some(_), Some(_)) if ub_size > 0 => Some(Buffer::new(device, &format!("{} texcoord1", mesh.name), ub_size, raw::BufferUsageFlags::VERTEX_BUFFER | raw::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuOnly)?),
+                (Some(_), Some(_)) if ub_size > 0 => Some(Buffer::new(device, &format!("{} texcoord1", mesh.name), ub_size, raw::BufferUsageFlags::VERTEX_BUFFER | raw::BufferUsageFlags::TRANSFER_DST | MESH_STREAM_USAGE, MemoryLocation::GpuOnly)?),
                 _ => None,
             };
             let (lo, hi) = mesh.vertices.iter().fold((glam::Vec3::splat(f32::INFINITY), glam::Vec3::splat(f32::NEG_INFINITY)), |(lo, hi), v| (lo.min(v.position), hi.max(v.position)));

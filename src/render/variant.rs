@@ -59,9 +59,15 @@ pub enum RenderPath {
     /// One pass: the fragment shader samples the material and runs the light loop.
     #[default]
     Forward,
-    /// A G-buffer pass (the fragment shader stores the shading inputs) and a compute pass
-    /// that runs the light loop once per pixel (`compute`). Single-sample, offscreen.
+    /// The visibility buffer (`visbuf`): a pass rasterizes depth and each pixel's triangle
+    /// id, then compute passes rebuild the triangle's interpolants per pixel and shade
+    /// them, one indirect dispatch per material over the tiles it covers. Single-sample,
+    /// offscreen.
     Compute,
+    /// The G-buffer path it replaced (`compute`): the fragment shader stores the shading
+    /// inputs in four RGBA32F targets, a compute pass runs the light loop. Kept until a
+    /// measurement on NVIDIA says whether it still wins anywhere.
+    Gbuffer,
 }
 
 impl RenderPath {
@@ -69,7 +75,13 @@ impl RenderPath {
         match self {
             RenderPath::Forward => "forward",
             RenderPath::Compute => "compute",
+            RenderPath::Gbuffer => "gbuffer",
         }
+    }
+
+    /// Whether the frame is shaded by a compute pass into a storage image (single-sample).
+    pub fn is_compute(self) -> bool {
+        self != RenderPath::Forward
     }
 }
 
@@ -79,7 +91,8 @@ impl std::str::FromStr for RenderPath {
         match s {
             "forward" => Ok(RenderPath::Forward),
             "compute" => Ok(RenderPath::Compute),
-            _ => Err(format!("'{s}' is not forward or compute")),
+            "gbuffer" => Ok(RenderPath::Gbuffer),
+            _ => Err(format!("'{s}' is not forward, compute or gbuffer")),
         }
     }
 }
@@ -115,7 +128,8 @@ pub struct VariantKey {
     pub samples: u32,
     /// Shading arithmetic precision.
     pub precision: Precision,
-    /// Forward: the key's graphics pipelines shade. Compute: they fill the G-buffer.
+    /// Forward: the key's graphics pipelines shade. Compute: they fill the visibility
+    /// buffer. Gbuffer: they fill the G-buffer.
     pub path: RenderPath,
     /// Environment lighting.
     pub ibl: IblMode,
@@ -301,7 +315,9 @@ impl PipelineKey {
         ])
     }
 
-    pub fn describe(&self) -> String {
+    /// A shading pipeline's description: model, target, maps, lights and glTF state (the
+    /// forward pass's, and the visibility buffer's per-material shading pipelines').
+    pub fn describe_forward(&self) -> String {
         let m = self.material;
         let maps: Vec<&str> = [(m.albedo_map, "t0"), (m.normal_map, "t1"), (m.metallic_smooth_map, "t2"), (m.occlusion_map, "t3"), (m.emissive_map, "t4")].iter().filter(|(on, _)| *on).map(|(_, n)| *n).collect();
         let mut lights = self.lights.map_or("n lights (loop)".to_string(), |n| format!("{n} lights"));
@@ -309,6 +325,15 @@ impl PipelineKey {
             lights += " (point/spot)";
         }
         let msaa = if self.frame.samples > 1 { format!(" msaa {}", self.frame.samples) } else { String::new() };
+        let (tags, gltf) = self.describe_tags();
+        // (The glTF state twice, as the forward pipelines were always listed.)
+        let fp16 = format!("{tags}{gltf}");
+        format!("{}/{:?}{msaa}{fp16} maps [{}] {lights}{gltf}", self.frame.shading.name(), self.frame.target, maps.join(" "))
+    }
+
+    /// The precision, environment and glTF parts of a description.
+    fn describe_tags(&self) -> (String, String) {
+        let m = self.material;
         let fp16 = if self.frame.precision == Precision::F16 { " fp16" } else { "" };
         let st = m.state;
         let mut gltf: String = [(st.double_sided, " double-sided"), (st.alpha_mode == gpu::ALPHA_MASK, " mask"), (st.alpha_mode == gpu::ALPHA_BLEND, " blend"), (st.unlit, " unlit"), (st.vertex_color, " vertex-colour"), (st.uv1, " texcoord1"), (st.mirrored, " mirrored"), (m.texture_transform && self.lights.is_some(), " uv-transform"), (st.dielectric, " ior/specular"), (st.clearcoat, " clearcoat"), (st.sheen, " sheen")]
@@ -323,11 +348,19 @@ impl PipelineKey {
             IblMode::Off => String::new(),
             m => format!(" ibl {}", m.name()),
         };
-        let fp16 = format!("{fp16}{ibl}{}{gltf}", if self.frame.multiscatter { "" } else { " no-multiscatter" });
+        (format!("{fp16}{ibl}{}", if self.frame.multiscatter { "" } else { " no-multiscatter" }), gltf)
+    }
+
+    pub fn describe(&self) -> String {
+        let m = self.material;
+        let maps: Vec<&str> = [(m.albedo_map, "t0"), (m.normal_map, "t1"), (m.metallic_smooth_map, "t2"), (m.occlusion_map, "t3"), (m.emissive_map, "t4")].iter().filter(|(on, _)| *on).map(|(_, n)| *n).collect();
+        let (_, gltf) = self.describe_tags();
         match self.frame.path {
-            RenderPath::Forward => format!("{}/{:?}{msaa}{fp16} maps [{}] {lights}{gltf}", self.frame.shading.name(), self.frame.target, maps.join(" ")),
+            RenderPath::Forward => self.describe_forward(),
+            // The visibility pass writes triangle ids (its maps: alphaMode MASK's albedo).
+            RenderPath::Compute => format!("visibility {} maps [{}]{gltf}", self.frame.shading.name(), maps.join(" ")),
             // The G-buffer pass has no light loop and does not write the target.
-            RenderPath::Compute => format!("gbuffer {} maps [{}]{}{gltf}", self.frame.shading.name(), maps.join(" "), if self.punctual { " (eye distance)" } else { "" }),
+            RenderPath::Gbuffer => format!("gbuffer {} maps [{}]{}{gltf}", self.frame.shading.name(), maps.join(" "), if self.punctual { " (eye distance)" } else { "" }),
         }
     }
 }

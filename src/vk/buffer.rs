@@ -77,6 +77,15 @@ impl Buffer {
     pub fn raw(&self) -> vk::Buffer {
         self.raw
     }
+
+    /// The buffer's device address (shaders read it through GL_EXT_buffer_reference). The
+    /// buffer must have been created with SHADER_DEVICE_ADDRESS usage.
+    pub fn device_address(&self) -> u64 {
+        let info = vk::BufferDeviceAddressInfo::default().buffer(self.raw);
+        // SAFETY: the buffer is alive; bufferDeviceAddress is enabled on every device
+        // (device.rs) and the allocator binds memory allocated with DEVICE_ADDRESS.
+        unsafe { self.device.raw.get_buffer_device_address(&info) }
+    }
 }
 
 impl Drop for Buffer {

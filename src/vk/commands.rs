@@ -413,6 +413,19 @@ impl CommandRecorder<'_> {
         unsafe { self.device.raw.cmd_draw(self.cmd, vertex_count, 1, 0, 0) };
     }
 
+    /// Fills `size` bytes of `dst` from its start with the 4-byte `value`.
+    pub fn fill_buffer(&mut self, dst: &Buffer, size: u64, value: u32) {
+        // SAFETY: recording; the range lies within the buffer (sized by the caller) and is a multiple of 4.
+        unsafe { self.device.raw.cmd_fill_buffer(self.cmd, dst.raw, 0, size, value) };
+    }
+
+    /// A dispatch whose group counts (three u32) are read from `args` at `offset` when it runs.
+    pub fn dispatch_indirect(&mut self, args: &Buffer, offset: u64) {
+        // SAFETY: recording with a bound compute pipeline; `args` has INDIRECT_BUFFER usage
+        // and holds a VkDispatchIndirectCommand at `offset`.
+        unsafe { self.device.raw.cmd_dispatch_indirect(self.cmd, args.raw, offset) };
+    }
+
     pub fn dispatch(&mut self, x: u32, y: u32, z: u32) {
         // SAFETY: recording with a bound compute pipeline.
         unsafe { self.device.raw.cmd_dispatch(self.cmd, x, y, z) };

@@ -104,6 +104,9 @@ pub struct DeviceInfo {
     pub framebuffer_sample_counts: u32,
     /// The Vulkan 1.2 shaderFloat16 feature (fp16 arithmetic in shaders).
     pub shader_float16: bool,
+    /// The geometryShader feature, enabled when present: the visibility pass's fragment
+    /// stage reads gl_PrimitiveID, which SPIR-V's Geometry capability covers.
+    pub geometry_shader: bool,
 }
 
 impl DeviceInfo {
@@ -266,11 +269,15 @@ impl Device {
             .texture_compression_bc(base.texture_compression_bc == vk::TRUE)
             .shader_float64(base.shader_float64 == vk::TRUE)
             .sampler_anisotropy(base.sampler_anisotropy == vk::TRUE)
-            .fill_mode_non_solid(base.fill_mode_non_solid == vk::TRUE);
+            .fill_mode_non_solid(base.fill_mode_non_solid == vk::TRUE)
+            .geometry_shader(base.geometry_shader == vk::TRUE);
         // shaderFloat16 when the device has it: the fp16 shading variant (`--precision f16`).
         let mut enable12 = vk::PhysicalDeviceVulkan12Features::default()
             .host_query_reset(f12.host_query_reset == vk::TRUE)
-            .shader_float16(f12.shader_float16 == vk::TRUE);
+            .shader_float16(f12.shader_float16 == vk::TRUE)
+            // Vulkan 1.3 requires bufferDeviceAddress: the visibility buffer's shading pass
+            // reads each mesh's vertices and indices through their addresses.
+            .buffer_device_address(true);
         // maintenance4 is required by Vulkan 1.3; shaderc's SPIR-V for 1.3 declares workgroup
         // sizes with LocalSizeId, which needs it enabled.
         let mut enable13 = vk::PhysicalDeviceVulkan13Features::default()
@@ -292,7 +299,7 @@ impl Device {
             device: raw.clone(),
             physical_device: pd,
             debug_settings: Default::default(),
-            buffer_device_address: false,
+            buffer_device_address: true,
             allocation_sizes: Default::default(),
         });
         let allocator = match allocator {
@@ -315,6 +322,7 @@ impl Device {
             shader_float64: base.shader_float64 == vk::TRUE,
             framebuffer_sample_counts: (props.limits.framebuffer_color_sample_counts & props.limits.framebuffer_depth_sample_counts).as_raw(),
             shader_float16: f12.shader_float16 == vk::TRUE,
+            geometry_shader: base.geometry_shader == vk::TRUE,
         };
         let device = Device { instance, physical: pd, raw, queue, queue_family, allocator: ManuallyDrop::new(Mutex::new(allocator)), pipeline_cache: Mutex::new(vk::PipelineCache::null()), info };
         Ok((Arc::new(device), why))

@@ -122,12 +122,21 @@ pub struct MemoryAccess {
 
 impl MemoryAccess {
     pub const COMPUTE_WRITE: MemoryAccess = MemoryAccess { stages: vk::PipelineStageFlags2::COMPUTE_SHADER, access: vk::AccessFlags2::SHADER_STORAGE_WRITE };
+    pub const COMPUTE_READ_WRITE: MemoryAccess = MemoryAccess {
+        stages: vk::PipelineStageFlags2::COMPUTE_SHADER,
+        access: vk::AccessFlags2::from_raw(vk::AccessFlags2::SHADER_STORAGE_READ.as_raw() | vk::AccessFlags2::SHADER_STORAGE_WRITE.as_raw()),
+    };
     pub const COMPUTE_READ: MemoryAccess = MemoryAccess { stages: vk::PipelineStageFlags2::COMPUTE_SHADER, access: vk::AccessFlags2::SHADER_STORAGE_READ };
     pub const TRANSFER_WRITE: MemoryAccess = MemoryAccess { stages: vk::PipelineStageFlags2::COPY, access: vk::AccessFlags2::TRANSFER_WRITE };
     pub const TRANSFER_READ: MemoryAccess = MemoryAccess { stages: vk::PipelineStageFlags2::COPY, access: vk::AccessFlags2::TRANSFER_READ };
     pub const HOST_READ: MemoryAccess = MemoryAccess { stages: vk::PipelineStageFlags2::HOST, access: vk::AccessFlags2::HOST_READ };
     pub const VERTEX_INPUT: MemoryAccess =
         MemoryAccess { stages: vk::PipelineStageFlags2::VERTEX_INPUT, access: vk::AccessFlags2::from_raw(vk::AccessFlags2::VERTEX_ATTRIBUTE_READ.as_raw() | vk::AccessFlags2::INDEX_READ.as_raw()) };
+    /// A compute-written buffer read as indirect dispatch arguments and by compute shaders.
+    pub const INDIRECT_AND_COMPUTE_READ: MemoryAccess = MemoryAccess {
+        stages: vk::PipelineStageFlags2::from_raw(vk::PipelineStageFlags2::DRAW_INDIRECT.as_raw() | vk::PipelineStageFlags2::COMPUTE_SHADER.as_raw()),
+        access: vk::AccessFlags2::from_raw(vk::AccessFlags2::INDIRECT_COMMAND_READ.as_raw() | vk::AccessFlags2::SHADER_STORAGE_READ.as_raw()),
+    };
     /// Uniform or storage reads by any shader that shades (fragment, compute).
     pub const SHADER_READ: MemoryAccess = MemoryAccess {
         stages: vk::PipelineStageFlags2::from_raw(vk::PipelineStageFlags2::FRAGMENT_SHADER.as_raw() | vk::PipelineStageFlags2::COMPUTE_SHADER.as_raw()),

@@ -1,0 +1,27 @@
+// A surface's radiance from its ShadingInputs: the light loop, then the KHR_materials
+// layers over it. What mesh.frag shades per fragment, and the visibility buffer's compute
+// pass (visbuf.glsl) per pixel, from the same code.
+#ifndef KAGAMI_SURFACE_SHADE_GLSL
+#define KAGAMI_SURFACE_SHADE_GLSL
+
+#include "surface.glsl"
+#include "lighting.glsl"
+
+vec3 surface_radiance(ShadingInputs si, vec3 worldPos, uvec2 pixel) {
+    Dielectric dielectric = dielectric_default();
+    if (HAS_DIELECTRIC_PARAMS) {
+        dielectric.ior = materialUb.dielectric.x;
+        dielectric.specularColor = materialUb.specular.rgb;
+        dielectric.specularWeight = materialUb.specular.a;
+    }
+    vec3 radiance = UNLIT ? unlit_radiance(si.s) : shade_lit(si.s, worldPos, si.emissive, si.occlusion, dielectric, pixel);
+    if (HAS_SHEEN && !UNLIT) {
+        radiance = apply_sheen(radiance, si.emissive, vec3(si.s.N), vec3(si.s.V), worldPos, si.sheenColor, si.sheenRoughness, pixel);
+    }
+    if (HAS_CLEARCOAT && !UNLIT) {
+        radiance = apply_clearcoat(radiance, si.clearcoatN, vec3(si.s.V), worldPos, si.clearcoat, si.clearcoatRoughness, pixel);
+    }
+    return radiance;
+}
+
+#endif
