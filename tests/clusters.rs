@@ -1,6 +1,6 @@
 //! Clustered point and spot lights (cluster_bin.comp, lighting.glsl punctual_loop): a
 //! frame shaded through the cluster lists equals the frame of the plain loop over every
-//! light, on both paths, for random lights, for lights whose range sphere ends exactly on
+//! light, on every path, for random lights, for lights whose range sphere ends exactly on
 //! a cluster boundary and for lights behind the camera.
 //!
 //! The bound is bitwise equality, not a rounding tolerance: each cluster's list holds its
@@ -60,9 +60,9 @@ fn near_far(stats: &str) -> (f64, f64) {
 }
 
 #[test]
-fn clustered_shading_equals_the_plain_loop_on_both_paths() {
+fn clustered_shading_equals_the_plain_loop_on_every_path() {
     let dir = scratch("clusters-random");
-    for path in ["forward", "compute"] {
+    for path in ["forward", "compute", "gbuffer"] {
         let lights = ["--point-lights", "400", "--seed", "5", "--path", path];
         let (plain, stats_off) = render(&dir, &format!("{path}-off"), &[&lights[..], &["--clusters", "off"]].concat());
         let (clustered, stats_on) = render(&dir, &format!("{path}-on"), &[&lights[..], &["--clusters", "on"]].concat());
@@ -138,7 +138,7 @@ fn lights_on_cluster_boundaries_and_behind_the_camera_shade_as_the_plain_loop() 
     }
     assert!(lights.len() >= 12, "{lights:?}");
     let light_args: Vec<&str> = lights.iter().flat_map(|l| ["--light", l.as_str()]).collect();
-    for path in ["forward", "compute"] {
+    for path in ["forward", "compute", "gbuffer"] {
         let mut frames = Vec::new();
         let mut lavapipe = true;
         for mode in ["off", "on"] {

@@ -112,7 +112,7 @@ fn a_double_sided_back_face_is_drawn_and_lit_with_its_normal_flipped() {
     g.quad_facing((0.0, -1.0, 1.0, 1.0), 0.0, one, &[], true);
     let path = dir.join("double-sided.gltf");
     g.write(&path);
-    for p in ["forward", "compute"] {
+    for p in ["forward", "compute", "gbuffer"] {
         let f = render_square(&dir, &path, 16, &["--shading", "lambert", "--color", "linear", "--light", UNIT_LAMBERT_LIGHT, "--path", p]);
         let (left, right) = (f.px(4, 8), f.px(12, 8));
         assert!(left[3] == 1.0 && near(left[0], 0.6) && near(left[1], 0.4) && near(left[2], 0.2), "{p}: double-sided back face {left:?}");
@@ -132,7 +132,7 @@ fn alpha_mask_cuts_at_the_cutoff() {
     g.quad((-1.0, -1.0, 1.0, 1.0), 0.0, m, &[]);
     let path = dir.join("mask.gltf");
     g.write(&path);
-    for p in ["forward", "compute"] {
+    for p in ["forward", "compute", "gbuffer"] {
         let f = render_square(&dir, &path, 16, &["--shading", "lambert", "--color", "linear", "--light", UNIT_LAMBERT_LIGHT, "--path", p]);
         for x in 0..16 {
             let v = f.px(x, 8);
@@ -192,7 +192,7 @@ fn vertex_colours_multiply_the_base_colour_in_every_encoding() {
     let path = dir.join("color0.gltf");
     g.write(&path);
     let want = [[0.5, 0.4, 0.2], [0.5, 0.2, 0.8], [0.125, 0.75, 1.0]];
-    for p in ["forward", "compute"] {
+    for p in ["forward", "compute", "gbuffer"] {
         let f = render_square(&dir, &path, 20, &["--shading", "lambert", "--color", "linear", "--light", UNIT_LAMBERT_LIGHT, "--path", p, "--stats"]);
         for (x, w) in [(3u32, want[0]), (10, want[1]), (17, want[2])] {
             let v = f.px(x, 10);
@@ -213,7 +213,7 @@ fn unlit_and_emissive_strength_give_their_colour_whatever_the_light() {
     g.extensions_used = vec!["KHR_materials_unlit".into(), "KHR_materials_emissive_strength".into()];
     let path = dir.join("unlit.gltf");
     g.write(&path);
-    for p in ["forward", "compute"] {
+    for p in ["forward", "compute", "gbuffer"] {
         // A strong light and ambient: unlit ignores both. The emissive quad is black with
         // no light (its dielectric specular would add to the emission).
         let f = render_square(&dir, &path, 16, &["--shading", "standard", "--light", "dir=0.3,0.2,-1,color=5", "--ambient", "0.5", "--path", p]);
@@ -277,7 +277,7 @@ fn texture_transforms_map_known_texels() {
             let cell = |c: f64| ((c * 4.0).floor() as i64).clamp(0, 3) as u32;
             (cell(t[0]), cell(t[1]))
         };
-        for p in ["forward", "compute"] {
+        for p in ["forward", "compute", "gbuffer"] {
             let f = render_square(&dir, &path, 4, &["--shading", "lambert", "--color", "book", "--light", UNIT_LAMBERT_LIGHT, "--path", p]);
             assert_texels(&format!("{name} {p}"), &f, texel);
         }
@@ -295,7 +295,7 @@ fn a_texture_can_read_texcoord_1() {
     g.quad((-1.0, -1.0, 1.0, 1.0), 0.0, m, &[("TEXCOORD_1", uv1)]);
     let path = dir.join("texcoord1.gltf");
     g.write(&path);
-    for p in ["forward", "compute"] {
+    for p in ["forward", "compute", "gbuffer"] {
         let f = render_square(&dir, &path, 4, &["--shading", "lambert", "--color", "book", "--light", UNIT_LAMBERT_LIGHT, "--path", p]);
         assert_texels(&format!("texcoord1 {p}"), &f, |x, y| (3 - x, y));
     }

@@ -2,8 +2,8 @@
 //! by a point light at distance d has radiance I·cos θ/(π·d²)·albedo (times the range
 //! falloff clamp(1 − (d/r)⁴, 0, 1) when the light has a range), and a spot light adds
 //! saturate((cos α − cos outer)/(cos inner − cos outer))², α the angle off its axis.
-//! Forward and compute paths; the compute path rebuilds the position from the eye
-//! distance it stores in the G-buffer.
+//! Every path: the visibility buffer (`--path compute`) interpolates the position from
+//! the triangle's vertices, the G-buffer path rebuilds it from the eye distance it stores.
 
 mod common;
 use common::gltf_builder::Gltf;
@@ -91,7 +91,7 @@ fn lambert_point(p: DVec3, pos: DVec3, i: f64) -> f64 {
 fn a_point_light_over_a_lambert_plane_follows_the_inverse_square_law() {
     let dir = scratch("punctual-point");
     let pos = DVec3::new(0.3, -0.2, 0.5);
-    for path in ["forward", "compute"] {
+    for path in ["forward", "compute", "gbuffer"] {
         let (f, stats) = render(&dir, "point", "point=0.3,-0.2,0.5,color=2", path);
         assert!(stats.contains("(point/spot)") || stats.contains("(eye distance)"), "{path}: the pipelines should handle point lights:\n{stats}");
         let (lit, _) = check(&format!("point {path}"), &f, |p| lambert_point(p, pos, 2.0));
@@ -103,7 +103,7 @@ fn a_point_light_over_a_lambert_plane_follows_the_inverse_square_law() {
 fn a_point_lights_range_falls_off_to_zero() {
     let dir = scratch("punctual-range");
     let (pos, range) = (DVec3::new(0.3, -0.2, 0.5), 1.2);
-    for path in ["forward", "compute"] {
+    for path in ["forward", "compute", "gbuffer"] {
         let (f, _) = render(&dir, "range", "point=0.3,-0.2,0.5,color=2,range=1.2", path);
         let (lit, dark) = check(&format!("range {path}"), &f, |p| {
             let d = (pos - p).length();
@@ -125,7 +125,7 @@ fn a_spot_lights_cone_is_full_inside_zero_outside_and_smooth_between() {
         let a = ((cd - co) / (ci - co)).clamp(0.0, 1.0);
         lambert_point(p, pos, 3.0) * a * a
     };
-    for path in ["forward", "compute"] {
+    for path in ["forward", "compute", "gbuffer"] {
         let (f, _) = render(&dir, "spot", "spot=0,0,1,dir=0.2,0,-1,color=3,inner=30,outer=50", path);
         let (lit, dark) = check(&format!("spot {path}"), &f, want);
         // Inside the inner cone (the full inverse square) and outside the outer one.
@@ -142,6 +142,9 @@ fn directional_scenes_build_no_punctual_code() {
     let stats = String::from_utf8_lossy(&out.stdout);
     assert!(stats.contains("2 lights") && !stats.contains("(point/spot)"), "{stats}");
     let out = run_ok(&["render", "spheres", "--size", "32x32", "--path", "compute", "--out", dir.join("f.png").to_str().unwrap(), "--stats"]);
+    let stats = String::from_utf8_lossy(&out.stdout);
+    assert!(stats.contains("2 lights (visibility-buffer shading") && !stats.contains("(point/spot)"), "{stats}");
+    let out = run_ok(&["render", "spheres", "--size", "32x32", "--path", "gbuffer", "--out", dir.join("f.png").to_str().unwrap(), "--stats"]);
     assert!(!String::from_utf8_lossy(&out.stdout).contains("(eye distance)"));
 }
 

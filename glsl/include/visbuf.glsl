@@ -93,9 +93,9 @@ vec3 vis_barycentrics(vec3 e0, vec3 e1, vec3 e2, vec2 ndc) {
 // The interpolants of pixel `pixel` (of a `size` frame) on triangle `local` of draw `d`:
 // each vertex transformed as mesh.vert does (same matrices, same order of operations),
 // then interpolated at the pixel centre as the rasterizer does for a single sample. The
-// UV derivatives are the change of the interpolated UV from this pixel's centre to the
-// next one's along x and along y, on the triangle's plane (Burns and Hunt 2013's
-// analytic derivatives: no neighbouring pixel needs to be on the triangle).
+// UV derivatives are the change of the interpolated UV between neighbouring pixel
+// centres along x and along y, on the triangle's plane (Burns and Hunt 2013's analytic
+// derivatives: no neighbouring pixel needs to be on the triangle).
 Interpolants vis_interpolants(uint d, uint local, ivec2 pixel, vec2 size) {
     VisDraw dr = visDraws.draws[d];
     vec3 pos[3];
@@ -119,8 +119,18 @@ Interpolants vis_interpolants(uint d, uint local, ivec2 pixel, vec2 size) {
     vec2 step = 2.0 / size;
     vec2 ndc = (vec2(pixel) + 0.5) * step - 1.0;
     vec3 b = vis_barycentrics(e0, e1, e2, ndc);
-    vec3 bx = vis_barycentrics(e0, e1, e2, ndc + vec2(step.x, 0.0));
-    vec3 by = vis_barycentrics(e0, e1, e2, ndc + vec2(0.0, step.y));
+    // The derivatives as a rasterizer's 2x2 quad takes them, from the quad's first pixel
+    // to its neighbours along x and y (all three on this triangle's plane, extrapolated
+    // where the quad leaves the triangle, as helper invocations are): the quad's pixels
+    // then choose the texture level the forward pass's implicit derivatives choose, up to
+    // rounding. (The pixel's own forward difference differs from the quad's by the
+    // perspective's second derivative, which at grazing angles moves the level visibly:
+    // measured on lavapipe, textured spheres, standard: 4002 pixels more than 1e-3 apart
+    // with it, 22 with the quad's.)
+    vec2 quad = (vec2(pixel & ~1) + 0.5) * step - 1.0;
+    vec3 bq = vis_barycentrics(e0, e1, e2, quad);
+    vec3 bx = vis_barycentrics(e0, e1, e2, quad + vec2(step.x, 0.0)) - bq;
+    vec3 by = vis_barycentrics(e0, e1, e2, quad + vec2(0.0, step.y)) - bq;
 
     Interpolants v;
     v.worldPos = VIS_LERP(b, pos[0], pos[1], pos[2]);
@@ -139,8 +149,8 @@ Interpolants vis_interpolants(uint d, uint local, ivec2 pixel, vec2 size) {
     v.tangent = VIS_LERP(b, t[0], t[1], t[2]);
     v.binormal = VIS_LERP(b, bn[0], bn[1], bn[2]);
     v.uv = VIS_LERP(b, uv[0], uv[1], uv[2]);
-    v.uvDx = VIS_LERP(bx - b, uv[0], uv[1], uv[2]);
-    v.uvDy = VIS_LERP(by - b, uv[0], uv[1], uv[2]);
+    v.uvDx = VIS_LERP(bx, uv[0], uv[1], uv[2]);
+    v.uvDy = VIS_LERP(by, uv[0], uv[1], uv[2]);
     v.color = vec4(1.0);
     if ((dr.flags & VISDRAW_COLORS) != 0u) {
         v.color = VIS_LERP(b, dr.colors.c[idx[0]], dr.colors.c[idx[1]], dr.colors.c[idx[2]]);
@@ -153,8 +163,8 @@ Interpolants vis_interpolants(uint d, uint local, ivec2 pixel, vec2 size) {
         vec2 u1 = dr.uv1.t[idx[1]];
         vec2 u2 = dr.uv1.t[idx[2]];
         v.uv1 = VIS_LERP(b, u0, u1, u2);
-        v.uv1Dx = VIS_LERP(bx - b, u0, u1, u2);
-        v.uv1Dy = VIS_LERP(by - b, u0, u1, u2);
+        v.uv1Dx = VIS_LERP(bx, u0, u1, u2);
+        v.uv1Dy = VIS_LERP(by, u0, u1, u2);
     }
     // gl_FrontFacing: det M = dot(c0, e0) has the sign of the triangle's signed area in
     // framebuffer coordinates (times w0 w1 w2, positive where it is drawn). Vulkan's area

@@ -121,7 +121,8 @@ struct Report {
     shading: String,
     /// Shading arithmetic: "f32" or "f16" (`--precision`).
     precision: String,
-    /// forward, or compute (G-buffer pass + compute shading pass).
+    /// forward, compute (visibility pass + classification + per-material shading
+    /// dispatches) or gbuffer (G-buffer pass + compute shading pass).
     path: String,
     frames: usize,
     warmup: u32,
@@ -133,8 +134,9 @@ struct Report {
     /// Timestamps around the frame's passes (forward: the forward pass; compute: the
     /// G-buffer and shading passes); null on a device without timestamps.
     gpu_ms: Option<Summary>,
-    /// The compute path's parts of gpu_ms: the G-buffer pass, and the shading pass with
-    /// its barriers; null on the forward path.
+    /// The compute paths' parts of gpu_ms: the visibility (or G-buffer) pass, and the
+    /// shading passes with their barriers; null on the forward path. (The names predate
+    /// the visibility buffer; scripts read them.)
     gpu_gbuffer_ms: Option<Summary>,
     gpu_shade_ms: Option<Summary>,
     /// Timestamps around the display pass, which writes the output into host memory.
@@ -290,8 +292,10 @@ fn print_table(r: &Report) {
         (Some(g), Some(c)) => {
             row("GPU pass (timestamps)", g);
             if let (Some(gb), Some(sh)) = (&r.gpu_gbuffer_ms, &r.gpu_shade_ms) {
-                row("  G-buffer pass", gb);
-                row("  compute shading pass", sh);
+                // The visibility buffer's geometry pass writes ids, then classifies and shades.
+                let (geometry, shading) = if r.path == "compute" { ("  visibility pass", "  classify + shading") } else { ("  G-buffer pass", "  compute shading pass") };
+                row(geometry, gb);
+                row(shading, sh);
             }
             row("GPU display pass", c);
         }

@@ -107,3 +107,83 @@ pub fn assert_paths_agree(forward: &Frame, compute: &Frame, lavapipe: bool, what
     }
     worst
 }
+
+/// How far, in pixels, the point the visibility buffer (`--path compute`) shades may lie
+/// from the one the rasterizer's interpolants describe. The visibility buffer intersects
+/// the pixel centre's ray with the triangle in fp32 (visbuf.glsl); the rasterizer
+/// evaluates its own plane equations, on lavapipe and NVIDIA from vertices snapped to a
+/// 1/256-pixel grid (DESIGN.md). Either way the shaded point moves by a fraction of that
+/// grid step, and the shaded value by that distance times the frame's own gradient there
+/// (the attribute's gradient carried through the shading): at a silhouette, where a
+/// triangle is seen edge-on, that gradient is large, inside a flat area it is small.
+/// Measured on lavapipe (untextured `sphere`, every model, 321x179): at most 0.0035 px.
+pub const VISBUF_SHIFT_PX: f32 = 1.0 / 256.0;
+/// The share of a frame's pixels that may exceed the VISBUF_SHIFT_PX bound when the
+/// frame samples minified textures: the shading pass picks the level from analytic UV
+/// derivatives (taken over the pixel's 2x2 quad, as the rasterizer's are, but from the
+/// exact triangle), the forward pass from the quad's interpolants, and where the two
+/// levels differ the trilinear blend moves by the difference times the distance between
+/// two mip levels' texels, which no pixel gradient bounds. Filament renderdiff's share
+/// (0.1%); measured on lavapipe (spheres, textured, 321x179): at most 13 of 57,459
+/// pixels (0.023%), none on untextured frames.
+pub const VISBUF_LOD_PIXEL_FRACTION: f64 = 0.001;
+
+/// What `visbuf_differences` found: the values beyond the bound, the pixels they are in,
+/// the largest |forward − compute| and the largest shift in pixels the difference means.
+#[derive(Debug)]
+pub struct VisbufDiff {
+    pub values_beyond: usize,
+    pub pixels_beyond: usize,
+    pub worst_abs: f32,
+    pub worst_shift_px: f32,
+}
+
+/// Compares a visibility-buffer frame with the forward frame value by value: each may
+/// differ by COMPUTE_PATH_REL (the shading's own arithmetic, as on the G-buffer path)
+/// plus VISBUF_SHIFT_PX times the local gradient (the largest change to a 4-neighbour in
+/// either frame, same channel).
+pub fn visbuf_differences(forward: &Frame, compute: &Frame) -> VisbufDiff {
+    assert_eq!((forward.width, forward.height), (compute.width, compute.height), "sizes differ");
+    let (w, h) = (forward.width as i64, forward.height as i64);
+    let mut out = VisbufDiff { values_beyond: 0, pixels_beyond: 0, worst_abs: 0.0, worst_shift_px: 0.0 };
+    let mut last_pixel = usize::MAX;
+    for (i, (f, c)) in forward.rgba.iter().zip(&compute.rgba).enumerate() {
+        let d = (f - c).abs();
+        out.worst_abs = out.worst_abs.max(d);
+        let arithmetic = COMPUTE_PATH_REL * f.abs().max(c.abs()) + COMPUTE_PATH_ABS;
+        if d <= arithmetic {
+            continue;
+        }
+        let (p, ch) = ((i / 4) as i64, i % 4);
+        let (x, y) = (p % w, p / w);
+        let mut gradient = 0.0f32;
+        for (dx, dy) in [(-1i64, 0i64), (1, 0), (0, -1), (0, 1)] {
+            let (nx, ny) = (x + dx, y + dy);
+            if nx >= 0 && ny >= 0 && nx < w && ny < h {
+                let j = ((ny * w + nx) * 4) as usize + ch;
+                gradient = gradient.max((forward.rgba[j] - f).abs()).max((compute.rgba[j] - c).abs());
+            }
+        }
+        let shift = if gradient > 0.0 { (d - arithmetic) / gradient } else { f32::INFINITY };
+        out.worst_shift_px = out.worst_shift_px.max(shift);
+        if shift > VISBUF_SHIFT_PX {
+            out.values_beyond += 1;
+            if i / 4 != last_pixel {
+                out.pixels_beyond += 1;
+                last_pixel = i / 4;
+            }
+        }
+    }
+    out
+}
+
+/// Asserts a visibility-buffer frame equals the forward frame within VISBUF_SHIFT_PX
+/// everywhere (`textured`: false) or on all but VISBUF_LOD_PIXEL_FRACTION of its pixels
+/// (minified textures). Returns what it measured.
+pub fn assert_visbuf_agrees(forward: &Frame, compute: &Frame, textured: bool, what: &str) -> VisbufDiff {
+    let d = visbuf_differences(forward, compute);
+    let pixels = (forward.width * forward.height) as f64;
+    let allowed = if textured { (VISBUF_LOD_PIXEL_FRACTION * pixels) as usize } else { 0 };
+    assert!(d.pixels_beyond <= allowed, "{what}: {} pixels ({} values) differ by more than a {VISBUF_SHIFT_PX} px shift (allowed: {allowed}); {d:?}", d.pixels_beyond, d.values_beyond);
+    d
+}
