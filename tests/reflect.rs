@@ -5,7 +5,7 @@
 //! The last tests feed the checks wrong input to prove that they can fail.
 
 use ash::vk;
-use kagami::render::gpu::{self, GpuLight, LightCb, MaterialPc, MaterialUb, ModelCb, PunctualLights};
+use kagami::render::gpu::{self, GpuLight, LightCb, MaterialPc, MaterialUb, ModelCb, PunctualLights, VisDraw, VisDrawsHeader};
 use std::collections::HashMap;
 use std::mem::{offset_of, size_of};
 
@@ -32,6 +32,7 @@ mod op {
     pub const TYPE_IMAGE: u32 = 25;
     pub const TYPE_SAMPLER: u32 = 26;
     pub const TYPE_ARRAY: u32 = 28;
+    pub const TYPE_RUNTIME_ARRAY: u32 = 29;
     pub const TYPE_STRUCT: u32 = 30;
     pub const TYPE_POINTER: u32 = 32;
     pub const CONSTANT: u32 = 43;
@@ -70,6 +71,7 @@ mod storage {
     pub const OUTPUT: u32 = 3;
     pub const PUSH_CONSTANT: u32 = 9;
     pub const STORAGE_BUFFER: u32 = 12;
+    pub const PHYSICAL_STORAGE_BUFFER: u32 = 5349;
 }
 
 const DIM_2D: u32 = 1;
@@ -94,6 +96,7 @@ enum Type {
     Vector { elem: u32, count: u32 },
     Matrix { column: u32, columns: u32 },
     Array { elem: u32, length: u32 }, // length: id of an OpConstant
+    RuntimeArray { elem: u32 },
     Struct { members: Vec<u32> },
     Image { dim: u32, depth: u32, arrayed: u32, ms: u32, sampled: u32, format: u32 },
     Sampler,
@@ -174,6 +177,7 @@ impl Module {
                 }
                 op::TYPE_SAMPLER => { need(1)?; m.types.insert(o[0], Type::Sampler); }
                 op::TYPE_ARRAY => { need(3)?; m.types.insert(o[0], Type::Array { elem: o[1], length: o[2] }); }
+                op::TYPE_RUNTIME_ARRAY => { need(2)?; m.types.insert(o[0], Type::RuntimeArray { elem: o[1] }); }
                 op::TYPE_STRUCT => { need(1)?; m.types.insert(o[0], Type::Struct { members: o[1..].to_vec() }); }
                 op::TYPE_POINTER => { need(3)?; m.types.insert(o[0], Type::Pointer { storage: o[1], pointee: o[2] }); }
                 op::CONSTANT | op::SPEC_CONSTANT => {
@@ -239,6 +243,10 @@ impl Module {
                 n * stride
             }
             Type::Struct { .. } => self.block(ty)?.size,
+            // A runtime array takes the rest of its buffer: nothing of the block's header.
+            Type::RuntimeArray { .. } => 0,
+            // GL_EXT_buffer_reference's pointers are 64-bit device addresses.
+            Type::Pointer { storage: storage::PHYSICAL_STORAGE_BUFFER, .. } => 8,
             t => return Err(format!("{t:?} has no size")),
         })
     }
@@ -662,6 +670,67 @@ fn shading_pass_images_and_workgroup_match_gpu_rs() {
             _ => None,
         });
         assert_eq!(local, Some(vec![g, g, 1]), "{shader}: workgroup size against SHADE_GROUP_SIZE (the dispatch divides by it)");
+    }
+}
+
+/// The visibility buffer's compute shaders: its shading passes (by target format) and its
+/// classification passes.
+const VISBUF_SHADERS: [(&str, u32); 4] =
+    [("visbuf_rgba16f.comp", FORMAT_RGBA16F), ("visbuf_rgba32f.comp", FORMAT_RGBA32F), ("vis_classify_rgba16f.comp", FORMAT_RGBA16F), ("vis_classify_rgba32f.comp", FORMAT_RGBA32F)];
+
+#[test]
+fn visibility_buffer_draw_table_images_and_push_constants_match_gpu_rs() {
+    let mods: Vec<(&str, Module)> = VISBUF_SHADERS.iter().map(|&(n, _)| (n, module(n))).collect();
+    // The draw table: the header as VisDrawsHeader, then VisDraw per draw (std430 stride).
+    let (i, block) = storage_block(&mods, gpu::SET_VISBUF, gpu::VISBUF_DRAWS);
+    let m = &mods[i].1;
+    assert_eq!(block.name, "VisDraws");
+    let draws = block.members.last().expect("VisDraws has members");
+    assert_eq!(draws.name, "draws");
+    assert_eq!(draws.offset as usize, size_of::<VisDrawsHeader>(), "where the first draw starts");
+    let Ok(Type::RuntimeArray { elem }) = m.ty(draws.ty) else { panic!("VisDraws.draws is not a runtime array") };
+    assert_eq!(m.decoration(draws.ty, deco::ARRAY_STRIDE), Some(size_of::<VisDraw>() as u32), "VisDraw stride");
+    let header = Block { name: block.name.clone(), size: draws.offset, members: block.members[..block.members.len() - 1].to_vec() };
+    let rust = fields!(VisDrawsHeader { world_to_view, view_to_clip, draw_count, tiles_x, tile_count, pad });
+    assert_agree(compare_block(m, &header, "VisDrawsHeader", size_of::<VisDrawsHeader>(), &rust));
+    let draw = m.block(*elem).unwrap();
+    assert_eq!(draw.name, "VisDraw");
+    let rust = fields!(VisDraw { model_to_world, normal_to_world, vertices, indices, colors, uv1, triangle_base, material, flags, pad });
+    assert_agree(compare_block(m, &draw, "VisDraw", size_of::<VisDraw>(), &rust));
+    // The id image (R32UI) and the colour target at their bindings, 8x8 workgroups.
+    const FORMAT_R32UI: u32 = 33;
+    for (name, target_format) in VISBUF_SHADERS {
+        let m = module(name);
+        for (binding, format) in [(gpu::VISBUF_IDS, FORMAT_R32UI), (gpu::VISBUF_OUTPUT, target_format)] {
+            let v = m.descriptor(gpu::SET_VISBUF, binding).unwrap_or_else(|| panic!("{name}: nothing at set {} binding {binding}", gpu::SET_VISBUF));
+            match m.ty(v.pointee).unwrap() {
+                Type::Image { dim: DIM_2D, sampled: SAMPLED_STORAGE, format: f, .. } if *f == format => {}
+                t => panic!("{name}: binding {binding} is {t:?}, not a 2D storage image of format {format}"),
+            }
+        }
+        for v in &m.variables {
+            if m.decoration(v.id, deco::DESCRIPTOR_SET) == Some(gpu::SET_VISBUF) {
+                let b = m.decoration(v.id, deco::BINDING).unwrap();
+                assert!([gpu::VISBUF_IDS, gpu::VISBUF_DRAWS, gpu::VISBUF_TILES, gpu::VISBUF_ARGS, gpu::VISBUF_OUTPUT].contains(&b), "{name}: {} at set {} binding {b} is unknown to gpu.rs", m.name(v.id), gpu::SET_VISBUF);
+            }
+        }
+        let g = gpu::SHADE_GROUP_SIZE;
+        let local = m.execution_modes.iter().find_map(|(mode, l)| match *mode {
+            MODE_LOCAL_SIZE => Some(l.clone()),
+            MODE_LOCAL_SIZE_ID => Some(l.iter().map(|id| m.constants.get(id).copied().unwrap_or(0)).collect()),
+            _ => None,
+        });
+        assert_eq!(local, Some(vec![g, g, 1]), "{name}: workgroup size against SHADE_GROUP_SIZE (tiles are that size)");
+    }
+    // The shading passes read the material's push constants (their layout's range is
+    // COMPUTE, render/visbuf.rs) and its set as mesh.frag does.
+    for name in ["visbuf_rgba16f.comp", "visbuf_rgba32f.comp"] {
+        let m = module(name);
+        let v = m.variables.iter().find(|v| v.storage == storage::PUSH_CONSTANT).unwrap_or_else(|| panic!("{name} has no push constants"));
+        let block = m.block(v.pointee).unwrap();
+        let rust = fields!(MaterialPc { albedo_factor, emissive_occlusion, metallic_factor, smoothness_factor, normal_scale, flags, alpha_cutoff, triangle_base, material_index, pad0 });
+        assert_agree(compare_block(&m, &block, "MaterialPc", size_of::<MaterialPc>(), &rust));
+        assert!(m.descriptor(gpu::SET_MATERIAL, gpu::BINDING_ALBEDO).is_some(), "{name} does not sample the albedo map");
     }
 }
 
