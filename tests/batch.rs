@@ -129,7 +129,9 @@ fn a_shipped_suite_runs_by_name() {
     let out = scratch("batch-named");
     let o = run_ok(&["batch", "builtin", "--filter", "lambert", "--goldens", repo_path("tests/golden").to_str().unwrap(), "--out", out.to_str().unwrap()]);
     let stdout = String::from_utf8_lossy(&o.stdout);
-    assert_eq!(stdout.lines().filter(|l| l.starts_with("spheres-lambert") && l.contains(": ok: max 0/255")).count(), 2, "{stdout}");
+    // The forward case bitwise; the visibility buffer's (`-compute`) within its tolerance.
+    assert_eq!(stdout.lines().filter(|l| l.starts_with("spheres-lambert") && l.contains(": ok: max 0/255")).count(), 1, "{stdout}");
+    assert_eq!(stdout.lines().filter(|l| l.starts_with("spheres-lambert-compute") && l.contains(": ok: max")).count(), 1, "{stdout}");
     let o = run(&["batch", "no-such-suite"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("builtin, book, gltf-samples"));

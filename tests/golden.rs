@@ -72,7 +72,9 @@ fn golden_comparison_detects_a_change() {
 }
 
 /// A case with `"golden"` compares with that case's PNG: it passes when it draws the same
-/// frame (the compute path), fails when it does not, and `--update` leaves the PNG alone.
+/// frame (the G-buffer path, bitwise the forward frame on lavapipe: at 32x32 the
+/// visibility buffer's silhouette slivers differ by a few 1/255 on a few of the 1024
+/// pixels, more than the 0.1% the mechanism is tested with), fails when it does not, and `--update` leaves the PNG alone.
 #[test]
 fn a_case_compares_with_the_golden_it_names() {
     let out_dir = scratch("golden-named");
@@ -84,7 +86,7 @@ fn a_case_compares_with_the_golden_it_names() {
     run_ok(&["golden", "--manifest", m, "--out", o, "--update"]);
     let golden = std::fs::read(out_dir.join("tiny.png")).unwrap();
 
-    let same = r#"{"name": "tiny-compute", "golden": "tiny", "args": ["sphere", "--shading", "lambert", "--size", "32x32", "--path", "compute"], "max_channel_diff": 5, "max_differing_fraction": 0.001}"#;
+    let same = r#"{"name": "tiny-compute", "golden": "tiny", "args": ["sphere", "--shading", "lambert", "--size", "32x32", "--path", "gbuffer"], "max_channel_diff": 5, "max_differing_fraction": 0.001}"#;
     std::fs::write(&manifest, format!("[{same}]")).unwrap();
     let out = run_ok(&["golden", "--manifest", m, "--out", o, "--update"]);
     assert!(String::from_utf8_lossy(&out.stdout).contains("tiny-compute (against tiny.png): ok"), "{}", String::from_utf8_lossy(&out.stdout));

@@ -78,11 +78,15 @@ fn report_on_the_sphere_measures_every_model_and_setting() {
         let d = |s| value(m, s, "display_rmse");
         assert!(d("ssaa4x4") < d("ssaa2x2") && d("ssaa2x2") < d("msaa1"), "{m}: display RMSE does not fall with supersampling");
     }
-    // The compute path draws msaa1's frame: the same error, to within what its values may
-    // differ by (common::COMPUTE_PATH_REL; 0 on lavapipe, where the frames are bitwise equal).
+    // The compute path (the visibility buffer) draws msaa1's frame up to a sub-pixel shift
+    // of its shading points (common::VISBUF_SHIFT_PX): by the triangle inequality the two
+    // RMSEs differ by at most the RMS of the frames' difference, which on this untextured
+    // sphere tests/compute_path.rs bounds by the shift times the frame's gradient. Against
+    // the RMSE itself that is the shift's share of a pixel (1/256) at most; measured on
+    // lavapipe: 1.1e-5 relative.
     for m in MODELS {
         let (forward, compute) = (value(m, "msaa1", "rmse"), value(m, "compute", "rmse"));
-        assert!((forward - compute).abs() <= common::COMPUTE_PATH_REL as f64 * forward, "{m}: RMSE forward {forward}, compute {compute}");
+        assert!((forward - compute).abs() <= common::VISBUF_SHIFT_PX as f64 * forward, "{m}: RMSE forward {forward}, compute {compute}");
     }
 
     let png = image::open(dir.join("report.png")).expect("report.png is a PNG");
