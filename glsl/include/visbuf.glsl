@@ -134,20 +134,23 @@ Interpolants vis_interpolants(uint d, uint local, ivec2 pixel, vec2 size) {
 
     Interpolants v;
     v.worldPos = VIS_LERP(b, pos[0], pos[1], pos[2]);
+    // The normal frame is interpolated in the model's space and transformed once: the
+    // transform is linear, so this is mesh.vert's per-vertex transform and the
+    // rasterizer's interpolation up to rounding, for a third of the matrix products.
     vec3 n[3];
     vec3 t[3];
     vec3 bn[3];
     vec2 uv[3];
     for (int k = 0; k < 3; k++) {
         uint at = idx[k] * VERTEX_FLOATS;
-        n[k] = mat3(dr.normalToWorld) * vis_vec3(dr.vertices, at + VERTEX_NORMAL);
-        t[k] = mat3(dr.modelToWorld) * vis_vec3(dr.vertices, at + VERTEX_TANGENT);
-        bn[k] = mat3(dr.modelToWorld) * vis_vec3(dr.vertices, at + VERTEX_BINORMAL);
+        n[k] = vis_vec3(dr.vertices, at + VERTEX_NORMAL);
+        t[k] = vis_vec3(dr.vertices, at + VERTEX_TANGENT);
+        bn[k] = vis_vec3(dr.vertices, at + VERTEX_BINORMAL);
         uv[k] = vec2(dr.vertices.f[at + VERTEX_UV], dr.vertices.f[at + VERTEX_UV + 1u]);
     }
-    v.normal = VIS_LERP(b, n[0], n[1], n[2]);
-    v.tangent = VIS_LERP(b, t[0], t[1], t[2]);
-    v.binormal = VIS_LERP(b, bn[0], bn[1], bn[2]);
+    v.normal = mat3(dr.normalToWorld) * VIS_LERP(b, n[0], n[1], n[2]);
+    v.tangent = mat3(dr.modelToWorld) * VIS_LERP(b, t[0], t[1], t[2]);
+    v.binormal = mat3(dr.modelToWorld) * VIS_LERP(b, bn[0], bn[1], bn[2]);
     v.uv = VIS_LERP(b, uv[0], uv[1], uv[2]);
     v.uvDx = VIS_LERP(bx, uv[0], uv[1], uv[2]);
     v.uvDy = VIS_LERP(by, uv[0], uv[1], uv[2]);
