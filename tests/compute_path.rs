@@ -160,6 +160,44 @@ fn magnified_textures_back_faces_and_mirrored_instances_match_the_forward_frame(
     }
 }
 
+/// KHR_materials_ior/_specular, _clearcoat and _sheen: the visibility buffer shades them
+/// as the forward pass does (the G-buffer path has no room for them and draws the base).
+#[test]
+fn the_visibility_buffer_shades_the_khr_materials_layers_as_forward_does() {
+    let dir = scratch("compute-path-layers");
+    let mut g = Gltf::default();
+    let base = |ext: Value| json!({"pbrMetallicRoughness": {"baseColorFactor": [0.5, 0.3, 0.2, 1], "metallicFactor": 0.0, "roughnessFactor": 0.6}, "extensions": ext});
+    let ior = g.material(base(json!({"KHR_materials_ior": {"ior": 2.0}, "KHR_materials_specular": {"specularFactor": 0.7, "specularColorFactor": [1.0, 0.6, 0.3]}})));
+    let coat = g.material(base(json!({"KHR_materials_clearcoat": {"clearcoatFactor": 0.8, "clearcoatRoughnessFactor": 0.2}})));
+    let sheen = g.material(base(json!({"KHR_materials_sheen": {"sheenColorFactor": [1.0, 0.5, 0.25], "sheenRoughnessFactor": 0.5}})));
+    g.quad((-1.0, -1.0, -0.34, 1.0), 0.0, ior, &[]);
+    g.quad((-0.33, -1.0, 0.33, 1.0), 0.0, coat, &[]);
+    g.quad((0.34, -1.0, 1.0, 1.0), 0.0, sheen, &[]);
+    g.extensions_used = ["KHR_materials_ior", "KHR_materials_specular", "KHR_materials_clearcoat", "KHR_materials_sheen"].map(String::from).to_vec();
+    let path = dir.join("layers.gltf");
+    g.write(&path);
+    let draw = |p: &str| {
+        let e = dir.join(format!("{p}.exr"));
+        let png = dir.join("f.png");
+        run_ok(&[
+            "render", path.to_str().unwrap(), "--shading", "standard", "--size", "48x48", "--camera", "eye=0.05,0.05,1,target=0,0,0,up=0,1,0", "--fov", "90",
+            "--light", "dir=-0.2,-0.3,-1,color=3", "--env", "none", "--path", p, "--exr", e.to_str().unwrap(), "--out", png.to_str().unwrap(),
+        ]);
+        read_exr(&e)
+    };
+    let (forward, compute, gbuffer) = (draw("forward"), draw("compute"), draw("gbuffer"));
+    let d = assert_visbuf_agrees(&forward, &compute, false, "KHR_materials layers");
+    eprintln!("KHR_materials layers: largest shift {:.5} px, largest |forward - compute| {:e}", d.worst_shift_px, d.worst_abs);
+    // Each layer changes its quad: the G-buffer path, which drops them, is visibly off at
+    // each quad's centre (more than 1% in some channel), and beyond the bound on many pixels.
+    for x in [8, 24, 40] {
+        let (f, b) = (forward.px(x, 24), gbuffer.px(x, 24));
+        assert!(f[3] == 1.0 && (0..3).any(|k| (f[k] - b[k]).abs() > 0.01 * f[k].abs()), "column {x}: forward {f:?}, gbuffer {b:?}");
+    }
+    let dropped = visbuf_differences(&forward, &gbuffer);
+    eprintln!("the G-buffer path without the layers: {} of {} pixels beyond the bound", dropped.pixels_beyond, 48 * 48);
+}
+
 /// The first number in `line` after `after`.
 fn number_after(text: &str, after: &str) -> u64 {
     let at = text.find(after).unwrap_or_else(|| panic!("no '{after}' in {text}")) + after.len();

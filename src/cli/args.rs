@@ -177,10 +177,13 @@ pub struct RenderArgs {
     /// needs the device's shaderFloat16 feature; a device without it is an error).
     #[arg(long, default_value = "f32")]
     pub precision: crate::render::Precision,
-    /// Shading path: forward (one pass; the fragment shader runs the light loop) or
-    /// compute (a G-buffer pass of RGBA32F targets, then the light loop in a compute
-    /// shader; single-sample, so not with --msaa; `kagami view` is forward only).
-    #[arg(long, default_value = "forward", value_name = "forward|compute", value_parser = parse_path)]
+    /// Shading path: forward (one pass; the fragment shader runs the light loop),
+    /// compute (the visibility buffer: triangle ids and depth, 8 bytes a pixel, then
+    /// per-material compute shading that rebuilds the interpolants) or gbuffer (the
+    /// G-buffer path it replaced: RGBA32F targets, then the light loop in a compute
+    /// shader). The compute paths are single-sample, so not with --msaa; `kagami view`
+    /// is forward only.
+    #[arg(long, default_value = "forward", value_name = "forward|compute|gbuffer", value_parser = parse_path)]
     pub path: crate::render::RenderPath,
     /// Point and spot lights: on (a compute pass bins them into 16x9x24 view-space
     /// clusters each frame and each pixel loops over its cluster's list), off (each pixel

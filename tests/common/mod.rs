@@ -124,8 +124,8 @@ pub const VISBUF_SHIFT_PX: f32 = 1.0 / 256.0;
 /// exact triangle), the forward pass from the quad's interpolants, and where the two
 /// levels differ the trilinear blend moves by the difference times the distance between
 /// two mip levels' texels, which no pixel gradient bounds. Filament renderdiff's share
-/// (0.1%); measured on lavapipe (spheres, textured, 321x179): at most 13 of 57,459
-/// pixels (0.023%), none on untextured frames.
+/// (0.1%); measured on lavapipe (spheres, textured, 321x179, the five models): 8 to 20
+/// of 57,459 pixels (at most 0.035%), none on untextured frames.
 pub const VISBUF_LOD_PIXEL_FRACTION: f64 = 0.001;
 
 /// What `visbuf_differences` found: the values beyond the bound, the pixels they are in,
