@@ -83,3 +83,27 @@ fn conformance_models_render_with_no_unexpected_warning_and_no_error_mark() {
         }
     }
 }
+
+/// The visibility buffer (`--path compute`) draws each model as the forward pass does,
+/// within common::VISBUF_SHIFT_PX but for the VISBUF_LOD_PIXEL_FRACTION of pixels where a
+/// minified texture's level differs (measured on lavapipe at 320x240: at most 20 pixels,
+/// SheenCloth; most models none). Left out: the models with alphaMode BLEND materials
+/// (AlphaBlendModeTest, ClearCoatTest's "partial coating" overlay), which that path draws
+/// opaque, with a warning, by design.
+#[test]
+fn the_visibility_buffer_draws_each_conformance_model_as_forward_does() {
+    let Some(dir) = samples() else { return };
+    let out_dir = scratch("conformance-visbuf");
+    for m in MODELS.iter().filter(|m| !["AlphaBlendModeTest", "ClearCoatTest"].contains(&m.name)) {
+        let file = dir.join(m.name).join(m.file);
+        let mut frames = Vec::new();
+        for path in ["forward", "compute"] {
+            let exr = out_dir.join(format!("{}-{path}.exr", m.name));
+            let png = out_dir.join(format!("{}-{path}.png", m.name));
+            run_ok(&["render", file.to_str().unwrap(), "--size", "320x240", "--path", path, "--exr", exr.to_str().unwrap(), "--out", png.to_str().unwrap()]);
+            frames.push(read_exr(&exr));
+        }
+        let d = assert_visbuf_agrees(&frames[0], &frames[1], true, m.name);
+        eprintln!("{}: {} pixels beyond a {VISBUF_SHIFT_PX} px shift, largest |forward - compute| {:e}", m.name, d.pixels_beyond, d.worst_abs);
+    }
+}
