@@ -1,7 +1,8 @@
 //! glTF occlusion and emission as the corrected model shades them: emission adds the
-//! factor; occlusion scales the ambient term only, blended by its strength. The compute
-//! path (which stores both in its G-buffer) must shade every frame here as the forward
-//! pass does.
+//! factor; occlusion scales the ambient term only, blended by its strength. Both compute
+//! paths must shade every frame here as the forward pass does: the G-buffer path (which
+//! stores both in its G-buffer) bitwise on lavapipe, the visibility buffer within its
+//! shift bound (common::assert_visbuf_agrees; these quads' textures are magnified).
 
 mod common;
 use common::*;
@@ -47,12 +48,12 @@ fn quad_gltf(dir: &std::path::Path, name: &str, material: &str) -> std::path::Pa
     path
 }
 
-/// The centre pixel of the forward frame, after checking that the compute path draws the
-/// same frame (common::assert_paths_agree).
+/// The centre pixel of the forward frame, after checking that both compute paths draw the
+/// same frame.
 fn centre(dir: &std::path::Path, gltf: &std::path::Path, extra: &[&str]) -> [f32; 4] {
     let mut frames = Vec::new();
     let mut lavapipe = false;
-    for path in ["forward", "compute"] {
+    for path in ["forward", "gbuffer", "compute"] {
         let exr = dir.join(format!("c-{path}.exr"));
         let png = dir.join("c.png");
         let mut args = vec!["render", gltf.to_str().unwrap(), "--shading", "standard", "--size", "16x16", "--exr", exr.to_str().unwrap(), "--out", png.to_str().unwrap(), "--path", path, "--stats"];
@@ -61,6 +62,7 @@ fn centre(dir: &std::path::Path, gltf: &std::path::Path, extra: &[&str]) -> [f32
         frames.push(read_exr(&exr));
     }
     assert_paths_agree(&frames[0], &frames[1], lavapipe, &gltf.display().to_string());
+    assert_visbuf_agrees(&frames[0], &frames[2], false, &gltf.display().to_string());
     frames[0].px(8, 8)
 }
 
