@@ -664,13 +664,17 @@ fn shading_pass_images_and_workgroup_match_gpu_rs() {
             }
         }
         let g = gpu::SHADE_GROUP_SIZE;
-        let local = m.execution_modes.iter().find_map(|(mode, l)| match *mode {
-            MODE_LOCAL_SIZE => Some(l.clone()),
-            MODE_LOCAL_SIZE_ID => Some(l.iter().map(|id| m.constants.get(id).copied().unwrap_or(0)).collect()),
-            _ => None,
-        });
-        assert_eq!(local, Some(vec![g, g, 1]), "{shader}: workgroup size against SHADE_GROUP_SIZE (the dispatch divides by it)");
+        assert_eq!(workgroup_size(&m), Some(vec![g, g, 1]), "{shader}: workgroup size against SHADE_GROUP_SIZE (the dispatch divides by it)");
     }
+}
+
+/// A compute shader's local size (LocalSize, or LocalSizeId with constant operands).
+fn workgroup_size(m: &Module) -> Option<Vec<u32>> {
+    m.execution_modes.iter().find_map(|(mode, l)| match *mode {
+        MODE_LOCAL_SIZE => Some(l.clone()),
+        MODE_LOCAL_SIZE_ID => Some(l.iter().map(|id| m.constants.get(id).copied().unwrap_or(0)).collect()),
+        _ => None,
+    })
 }
 
 /// The visibility buffer's compute shaders: its shading passes (by target format) and its
@@ -715,12 +719,7 @@ fn visibility_buffer_draw_table_images_and_push_constants_match_gpu_rs() {
             }
         }
         let g = gpu::SHADE_GROUP_SIZE;
-        let local = m.execution_modes.iter().find_map(|(mode, l)| match *mode {
-            MODE_LOCAL_SIZE => Some(l.clone()),
-            MODE_LOCAL_SIZE_ID => Some(l.iter().map(|id| m.constants.get(id).copied().unwrap_or(0)).collect()),
-            _ => None,
-        });
-        assert_eq!(local, Some(vec![g, g, 1]), "{name}: workgroup size against SHADE_GROUP_SIZE (tiles are that size)");
+        assert_eq!(workgroup_size(&m), Some(vec![g, g, 1]), "{name}: workgroup size against SHADE_GROUP_SIZE (tiles are that size)");
     }
     // The shading passes read the material's push constants (their layout's range is
     // COMPUTE, render/visbuf.rs) and its set as mesh.frag does.

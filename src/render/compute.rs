@@ -34,6 +34,15 @@ pub fn check_samples(samples: u32) -> Result<()> {
     Ok(())
 }
 
+/// A target the compute paths can shade into: single-sample, its colour a storage image.
+pub fn check_target(target: &OffscreenTarget) -> Result<()> {
+    check_samples(target.samples())?;
+    if target.writer != vk::ColorWriter::Compute {
+        return Err(Error::Unsupported("the compute paths need a target made with OffscreenTarget::for_compute".into()));
+    }
+    Ok(())
+}
+
 /// The compute-shaded frame of one target: the visibility buffer or the G-buffer path.
 pub enum ComputePass {
     Visbuf(super::visbuf::VisPass),
@@ -92,10 +101,7 @@ impl GbufferPass {
     /// size, bound with the target's colour image in the pass's descriptor set.
     /// `precision` picks the shading pass's arithmetic (the G-buffer is fp32 either way).
     pub fn new(device: &Arc<Device>, renderer: &Renderer, target: &OffscreenTarget, precision: super::Precision) -> Result<GbufferPass> {
-        check_samples(target.samples())?;
-        if target.writer != vk::ColorWriter::Compute {
-            return Err(Error::Unsupported("the compute path needs a target made with OffscreenTarget::for_compute".into()));
-        }
+        check_target(target)?;
         let name = match target.format {
             vk::ColorFormat::Rgba16f => "shade_rgba16f.comp",
             vk::ColorFormat::Rgba32f => "shade_rgba32f.comp",

@@ -60,10 +60,7 @@ impl VisPass {
     /// The passes' shaders and layouts for `target`'s format, and a visibility image of
     /// its size. The draw table and tile lists are sized by `prepare`.
     pub fn new(device: &Arc<Device>, renderer: &Renderer, target: &OffscreenTarget, precision: super::Precision) -> Result<VisPass> {
-        super::compute::check_samples(target.samples())?;
-        if target.writer != vk::ColorWriter::Compute {
-            return Err(Error::Unsupported("the compute path needs a target made with OffscreenTarget::for_compute".into()));
-        }
+        super::compute::check_target(target)?;
         if !device.info.geometry_shader {
             return Err(Error::Unsupported(format!(
                 "the visibility buffer (--path compute) reads gl_PrimitiveID in its fragment stage, which needs the geometryShader feature that device '{}' lacks; use --path gbuffer",
