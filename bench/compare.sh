@@ -34,7 +34,7 @@ for round in $(seq "$ROUNDS"); do
 done
 echo "scene: \`$BASE\`; device: $(jq -r '.device' <"$TMP/0.jsonl" | head -1); $ROUNDS rounds of $FRAMES frames (after 5 warm-up); load average $(uptime | sed 's/.*load average: //')"
 echo
-echo "| variant | GPU ms (median of round medians) | GPU min | G-buffer / shading ms (compute path) | frame ms (wall, median) | GPU ratio to the first |"
+echo "| variant | GPU ms (median of round medians) | GPU min | geometry / shading ms (compute paths) | frame ms (wall, median) | GPU ratio to the first |"
 echo "|---|---|---|---|---|---|"
 first=""
 for i in "${!VARIANTS[@]}"; do

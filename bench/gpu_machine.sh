@@ -6,7 +6,7 @@
 #   bench/gpu_machine.sh run       # there: the command of a device `run` with carry [".gl", ".gpu"]
 #
 # `run` writes tests.txt (one block per test binary), report.md/.png, furnace.txt and
-# compare.md (forward against compute, fp32 against fp16) into $OUT. Everything renders
+# compare.md (forward against the visibility buffer and the G-buffer path, fp32 against fp16) into $OUT. Everything renders
 # with KAGAMI_TEST_DEVICE=gpu under --validation (the layer travels in .gl/).
 set -uo pipefail
 cd "$(dirname "$0")/.."
@@ -60,7 +60,7 @@ run)
     for m in lambert simple disney standard; do .gpu/kagami furnace --shading $m --smoothness 0.5 --metallic 0 --albedo 1 --device gpu; done >"$OUT/furnace.txt" 2>&1
     export KAGAMI=.gpu/kagami KAGAMI_BENCH_FLAGS="--device gpu"
     for n in 2 64; do
-        bash bench/compare.sh "spheres --size 1920x1080 --lights $n --shading standard" 2 30 -- "--path forward" "--path compute" "--precision f16"
+        bash bench/compare.sh "spheres --size 1920x1080 --lights $n --shading standard" 2 30 -- "--path forward" "--path compute" "--path gbuffer" "--precision f16"
         echo
     done >"$OUT/compare.md" 2>&1
     tar czf "$OUT/logs.tgz" -C /tmp/kt .

@@ -4,7 +4,7 @@
 #   bench/gpu_output.sh dump      # 3840x2160 spheres: render + display pass + PNG per frame
 #   bench/gpu_output.sh batch     # the same as a batch writing PNG + EXR per frame to disk
 #   bench/gpu_output.sh ring      # ring 1 against ring 2 at 4K (what the overlap hides)
-#   bench/gpu_output.sh paths     # compute vs forward at 2 and 64 lights, 1080p and 4K
+#   bench/gpu_output.sh paths     # forward, compute (visibility buffer) and gbuffer at 2 and 64 lights, 1080p and 4K
 set -euo pipefail
 cd "$(dirname "$0")/.."
 K=${KAGAMI:-target/release/kagami}
@@ -46,7 +46,7 @@ batch)
 paths)
     for size in 1920x1080 3840x2160; do
         for lights in 2 64; do
-            for path in forward compute; do
+            for path in forward compute gbuffer; do
                 "$K" bench spheres --device "$D" --size "$size" --lights "$lights" --path "$path" --frames 50 --readback rgba8 --json
             done
         done
