@@ -115,6 +115,21 @@ fn the_visibility_buffer_draws_the_forward_frame_with_the_all_features_pipelines
     eprintln!("a 2% brighter second light: {} of {} pixels beyond the bound", d.pixels_beyond, 321 * 179);
 }
 
+/// Point lights through the cluster lists: the shading pass interpolates the world
+/// position from the triangle's vertices (no eye distance stored, as the G-buffer did).
+#[test]
+fn the_visibility_buffer_draws_point_lit_frames_as_forward_does() {
+    let dir = scratch("compute-path-point");
+    let lights = ["--point-lights", "200", "--seed", "3", "--clusters", "on"];
+    let (forward, _) = render(&dir, "forward", &lights);
+    let (compute, stats) = render(&dir, "compute", &[&lights[..], &["--path", "compute"]].concat());
+    assert!(stats.contains("200 point/spot, clustered") && stats.contains("(point/spot) (visibility-buffer shading"), "{stats}");
+    let (unlit, _) = render(&dir, "unlit", &["--path", "compute"]);
+    assert!(visbuf_differences(&unlit, &compute).pixels_beyond > 321 * 179 / 10, "the point lights barely light the frame");
+    let d = assert_visbuf_agrees(&forward, &compute, true, "200 clustered point lights");
+    eprintln!("200 clustered point lights: {} pixels beyond, largest shift {:.4} px, largest |forward - compute| {:e}", d.pixels_beyond, d.worst_shift_px, d.worst_abs);
+}
+
 /// A 4×4-texel checkerboard, linear-filtered, over a quad that fills a 64×64 frame:
 /// each texel covers 16 pixels (magnified: level 0 whatever the derivatives), so the
 /// textured frame must meet the untextured bound. Also seen from behind (doubleSided:
