@@ -297,7 +297,7 @@ pub fn check_output_path(path: &std::path::Path, ext: &str, flag: &str) -> Resul
 }
 
 /// Memory a frame of `settings` needs, in bytes, device and host together: the colour
-/// target (and its multisampled twin), depth, the visibility buffer's ids or the G-buffer, the
+/// target (and its multisampled twin), depth, the G-buffer on the compute path, the
 /// readback buffer, the host's f32 copy and the 8-bit PNG rows.
 pub fn frame_memory_bytes(settings: &FrameSettings) -> u64 {
     let pixels = settings.width as u64 * settings.height as u64;
