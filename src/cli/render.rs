@@ -297,8 +297,9 @@ pub fn check_output_path(path: &std::path::Path, ext: &str, flag: &str) -> Resul
 }
 
 /// Memory a frame of `settings` needs, in bytes, device and host together: the colour
-/// target (and its multisampled twin), depth, the G-buffer on the compute path, the
-/// readback buffer, the host's f32 copy and the 8-bit PNG rows.
+/// target (and its multisampled twin), depth, the G-buffer on the compute path, and what
+/// the frame is read back through (the display pass's outputs, or the readback buffer)
+/// with its copies in host memory.
 pub fn frame_memory_bytes(settings: &FrameSettings) -> u64 {
     let pixels = settings.width as u64 * settings.height as u64;
     let texel = match settings.target {
@@ -314,7 +315,12 @@ pub fn frame_memory_bytes(settings: &FrameSettings) -> u64 {
         RenderPath::Gbuffer => render::compute::GBUFFER_BYTES_PER_PIXEL,
     };
     let depth = 4 * samples;
-    let host = texel + 16 + 4;
+    // Read through the display pass: its host-visible outputs and their copies in host
+    // memory. Else the readback buffer (a texel), the f32 copy and the 8-bit rows.
+    let host = match settings.outputs {
+        Some(o) => 2 * render::display::host_bytes_per_pixel(o),
+        None => texel + 16 + 4,
+    };
     pixels * (texel + msaa_colour + depth + gbuffer + host)
 }
 
@@ -422,8 +428,8 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
                 "plain loop".to_string()
             };
             println!("lights:    {} directional, {punctual} point/spot, {clusters}; camera near {:e} far {:e}", render::gpu::directional_count(&scene.lights), scene.camera.near, scene.camera.far);
-            if let Some((max, over)) = stats.clusters {
-                println!("clusters:  busiest {max} lights, {over} overflowed (over {} lights: plain loop there)", render::gpu::CLUSTER_MAX_LIGHTS);
+            if let Some((max, over, total)) = stats.clusters {
+                println!("clusters:  busiest {max} lights, {over} overflowed (over {} lights: plain loop there), {total} light-cluster pairs listed", render::gpu::CLUSTER_MAX_LIGHTS);
             }
             println!("instance:  {:8.2} ms", ctx.instance_ms);
             println!("device:    {:8.2} ms", ctx.device_ms);
