@@ -5,6 +5,7 @@ pub mod app;
 pub mod brdf;
 pub mod cli;
 pub mod output;
+pub mod par;
 pub mod furnace;
 pub mod parse;
 pub mod probe;

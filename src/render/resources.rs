@@ -218,22 +218,24 @@ impl SceneResources {
             Arc::new(Texture::solid("default white sheen colour", TextureUsage::Color, [255, 255, 255, 255])),
             Arc::new(Texture::solid("default white sheen roughness", TextureUsage::Data, [255, 255, 255, 255])),
         ];
+        // Textures read through an sRGB view get their generated mips averaged in linear
+        // space: all of them at once, on the machine's cores.
+        let mut srgb: Vec<&Arc<Texture>> = Vec::new();
+        let mut seen: std::collections::HashSet<*const Texture> = std::collections::HashSet::new();
+        for material in &scene.materials {
+            for tex in material.textures().into_iter().flatten() {
+                if vk_format(tex.format, tex.usage, color) == raw::Format::R8G8B8A8_SRGB && seen.insert(Arc::as_ptr(tex)) {
+                    srgb.push(tex);
+                }
+            }
+        }
+        let relinearized: HashMap<*const Texture, Texture> =
+            srgb.iter().zip(crate::par::map(&srgb, |t| t.with_linear_mips())).filter_map(|(t, l)| Some((Arc::as_ptr(t), l?))).collect();
         let mut index_of: HashMap<*const Texture, usize> = HashMap::new();
         let mut pending: Vec<PendingImage> = Vec::new();
         let mut slot_images: Vec<[usize; crate::scene::MATERIAL_TEXTURES]> = Vec::new();
         for material in &scene.materials {
-            let slots = [
-                &material.albedo,
-                &material.normal,
-                &material.metallic_smooth,
-                &material.occlusion,
-                &material.emissive,
-                &material.clearcoat,
-                &material.clearcoat_roughness,
-                &material.clearcoat_normal,
-                &material.sheen_color,
-                &material.sheen_roughness,
-            ];
+            let slots = material.textures();
             let mut ids = [0usize; crate::scene::MATERIAL_TEXTURES];
             for (k, slot) in slots.iter().enumerate() {
                 let tex = slot.as_ref().unwrap_or(&defaults[k]);
@@ -244,15 +246,8 @@ impl SceneResources {
                 }
                 let mut format = vk_format(tex.format, tex.usage, color);
                 let decoded;
-                let relinearized;
-                let mut tex: &Texture = tex;
                 // Read through an sRGB view: generated mips averaged in linear space.
-                if format == raw::Format::R8G8B8A8_SRGB {
-                    if let Some(t) = tex.with_linear_mips() {
-                        relinearized = t;
-                        tex = &relinearized;
-                    }
-                }
+                let mut tex: &Texture = relinearized.get(&key).unwrap_or(tex);
                 if !device.supports_sampled(format) && tex.format != TextureFormat::Rgba8 {
                     // No block-compression support: decode on the CPU, all mip levels.
                     decoded = crate::scene::dds::decode_to_rgba8(tex).map_err(|e| Error::Unsupported(e.to_string()))?;

@@ -342,29 +342,8 @@ impl ImageSet<'_> {
         let mut wanted: Vec<usize> = doc.textures().map(|t| t.source().index()).collect();
         wanted.sort_unstable();
         wanted.dedup();
-        let threads = std::thread::available_parallelism().map_or(1, |n| n.get()).min(wanted.len());
-        if threads < 2 {
-            return;
-        }
-        let next = std::sync::atomic::AtomicUsize::new(0);
         let this = &*self;
-        let done: Vec<(usize, Result<image::RgbaImage, String>)> = std::thread::scope(|scope| {
-            let workers: Vec<_> = (0..threads)
-                .map(|_| {
-                    scope.spawn(|| {
-                        let mut out = Vec::new();
-                        loop {
-                            let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                            let Some(&image) = wanted.get(k) else { break };
-                            out.push((image, this.decode(image)));
-                        }
-                        out
-                    })
-                })
-                .collect();
-            // A worker that panicked leaves its images to `pixels`, which decodes them again.
-            workers.into_iter().filter_map(|w| w.join().ok()).flatten().collect()
-        });
+        let done = crate::par::map(&wanted, |&image| (image, this.decode(image)));
         self.predecoded.extend(done);
     }
 

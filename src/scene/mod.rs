@@ -325,6 +325,24 @@ pub struct Material {
 }
 
 impl Material {
+    /// The texture slots, in the order of the material descriptor set's texture bindings
+    /// (TEX_* in bindings.glsl: albedo, normal, metallic-smooth, occlusion, emissive,
+    /// clearcoat, its roughness and normal, sheen colour and roughness).
+    pub fn textures(&self) -> [&Option<Arc<Texture>>; MATERIAL_TEXTURES] {
+        [
+            &self.albedo,
+            &self.normal,
+            &self.metallic_smooth,
+            &self.occlusion,
+            &self.emissive,
+            &self.clearcoat,
+            &self.clearcoat_roughness,
+            &self.clearcoat_normal,
+            &self.sheen_color,
+            &self.sheen_roughness,
+        ]
+    }
+
     /// Whether the material has a KHR_materials_sheen layer.
     pub fn has_sheen(&self) -> bool {
         self.sheen_color_factor.iter().any(|&c| c > 0.0)
