@@ -179,6 +179,70 @@ pub fn quantize_by_buckets(t: f32, steps: &[f32; 256], buckets: &[u8]) -> u8 {
     n + (t >= steps[n as usize + 1]) as u8
 }
 
+/// Linear colour's steps and their buckets, made once (a few milliseconds).
+pub fn linear_step_table() -> &'static ([f32; 256], Vec<u8>) {
+    static TABLE: std::sync::OnceLock<([f32; 256], Vec<u8>)> = std::sync::OnceLock::new();
+    TABLE.get_or_init(|| {
+        let steps = display_steps(ColorMode::Linear);
+        // An empty table (never, for these steps) falls back to the formula.
+        let buckets = step_buckets(&steps).unwrap_or_default();
+        (steps, buckets)
+    })
+}
+
+/// `display_rgba8` for a frame's raw texels, fast: linear colour quantized through the
+/// step tables' buckets (no `powf`), a pixel equal to the one before it copied, rows spread
+/// over the machine's cores. The same bytes as `display_rgba8` for every input (its
+/// quantization is `quantize_by_buckets`, checked against every f32 in [0, 1]); alpha 255,
+/// or with `coverage` 255 where the frame's alpha is above 0 and 0 elsewhere. `texels` is
+/// the frame's texel bytes (RGBA f16 when `half`, else RGBA f32, native byte order).
+/// For CPU drivers, where a compute pass over the frame costs several times this
+/// (render/display.rs).
+pub fn display_rgba8_texels(texels: &[u8], half: bool, width: u32, height: u32, color: ColorMode, coverage: bool) -> Vec<u8> {
+    let (steps, buckets) = linear_step_table();
+    let texel = if half { 8 } else { 16 };
+    let row_bytes = width as usize * texel;
+    let rows: Vec<&[u8]> = texels.chunks(row_bytes).take(height as usize).collect();
+    let read = |t: &[u8]| -> [f32; 4] {
+        let mut c = [0f32; 4];
+        for (k, v) in c.iter_mut().enumerate() {
+            *v = if half { half::f16::from_ne_bytes([t[2 * k], t[2 * k + 1]]).to_f32() } else { f32::from_ne_bytes([t[4 * k], t[4 * k + 1], t[4 * k + 2], t[4 * k + 3]]) };
+        }
+        c
+    };
+    let channel = |v: f32| -> u8 {
+        match color {
+            ColorMode::Book => to_u8(v),
+            ColorMode::Linear if !buckets.is_empty() => quantize_by_buckets(v, steps, buckets),
+            ColorMode::Linear => display_channel_u8(v, ColorMode::Linear),
+        }
+    };
+    // Bands of rows, a few per core, so that the cores' shares stay even.
+    let bands: Vec<&[&[u8]]> = rows.chunks(rows.len().div_ceil(16).max(1)).collect();
+    let done = crate::par::map(&bands, |band| {
+        let mut out = Vec::with_capacity(band.len() * width as usize * 4);
+        let mut last: Option<(&[u8], [u8; 4])> = None;
+        for row in band.iter() {
+            for t in row.chunks_exact(texel) {
+                if let Some((prev, px)) = last {
+                    if prev == t {
+                        out.extend_from_slice(&px);
+                        continue;
+                    }
+                }
+                let c = read(t);
+                let rgb = if color == ColorMode::Linear { pbr_neutral([c[0], c[1], c[2]]) } else { [c[0], c[1], c[2]] };
+                let a = if coverage && !(c[3] > 0.0) { 0 } else { 255 };
+                let px = [channel(rgb[0]), channel(rgb[1]), channel(rgb[2]), a];
+                out.extend_from_slice(&px);
+                last = Some((t, px));
+            }
+        }
+        out
+    });
+    done.concat()
+}
+
 /// The 8-bit image a person sees.
 pub fn display_rgba8(frame: &Readback, color: ColorMode) -> Vec<u8> {
     let mut out = Vec::with_capacity(frame.rgba.len());

@@ -73,3 +73,19 @@ fn bench_ring_reports_each_stage_and_writes_the_frames() {
         summary(&report, "frame_ms");
     }
 }
+
+/// `bench --convert`: the RGBA8 made by the display pass and by the host from the copied
+/// frame are the same PNG bytes, across a ring of frames in flight; the JSON says which.
+#[test]
+fn bench_convert_gpu_and_host_write_the_same_frames() {
+    let mut pngs = Vec::new();
+    for convert in ["gpu", "host"] {
+        let dir = common::scratch(&format!("bench-convert-{convert}"));
+        let out = run_ok(&["bench", "spheres", "--size", "61x37", "--frames", "3", "--warmup", "1", "--ring", "2", "--readback", "png", "--convert", convert, "--write", dir.to_str().unwrap(), "--json"]);
+        let report: Value = serde_json::from_slice(&out.stdout).expect("stdout is one JSON object");
+        assert_eq!(report["rgba8_made_on"], convert);
+        pngs.push((0..4).map(|i| image::open(dir.join(format!("frame-{i}.png"))).expect("frame PNG written").to_rgba8().into_raw()).collect::<Vec<_>>());
+    }
+    assert!(pngs[0][0].chunks_exact(4).any(|p| p[0] > 0), "the frame is black");
+    assert_eq!(pngs[0], pngs[1], "the host's RGBA8 differs from the display pass's");
+}

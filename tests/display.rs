@@ -4,7 +4,7 @@
 //! values outside [0, 1], extremes, the tonemap's branch points and inputs on either side
 //! of every 8-bit rounding step. Under validation.
 
-use kagami::render::display::{Alpha, DisplayPass, Outputs};
+use kagami::render::display::{Alpha, Convert, DisplayPass, Outputs};
 use kagami::render::graph::{Frame, ImageUse};
 use kagami::render::{ColorMode, Context};
 use kagami::vk::{Access, Buffer, ColorFormat, DeviceChoice, Image, ImageDesc, Readback, Submitter};
@@ -118,11 +118,11 @@ fn bytes_of(format: ColorFormat, px: &[[f32; 4]]) -> Vec<u8> {
 
 /// `px` through a display pass with `outputs` (run to completion; its buffers hold the result).
 fn run_pass(ctx: &Context, format: ColorFormat, color: ColorMode, outputs: Outputs, px: &[[f32; 4]]) -> DisplayPass {
-    run_pass_width(ctx, WIDTH, format, color, outputs, px)
+    run_pass_width(ctx, WIDTH, format, color, outputs, px, Convert::Gpu)
 }
 
-/// `run_pass` on a frame `width` pixels wide.
-fn run_pass_width(ctx: &Context, width: u32, format: ColorFormat, color: ColorMode, outputs: Outputs, px: &[[f32; 4]]) -> DisplayPass {
+/// `run_pass` on a frame `width` pixels wide, the RGBA8 made where `convert` says.
+fn run_pass_width(ctx: &Context, width: u32, format: ColorFormat, color: ColorMode, outputs: Outputs, px: &[[f32; 4]], convert: Convert) -> DisplayPass {
     let height = (px.len() as u32).div_ceil(width);
     let mut padded = px.to_vec();
     padded.resize((width * height) as usize, [0.0; 4]);
@@ -130,7 +130,7 @@ fn run_pass_width(ctx: &Context, width: u32, format: ColorFormat, color: ColorMo
     desc.usage |= ash::vk::ImageUsageFlags::TRANSFER_DST;
     let image = Image::new(&ctx.device, "display test frame", desc).unwrap();
     let staging = Buffer::with_data(&ctx.device, "display test staging", ash::vk::BufferUsageFlags::TRANSFER_SRC, &bytes_of(format, &padded)).unwrap();
-    let pass = DisplayPass::new(&ctx.device, &image, format, color, outputs, 1).unwrap();
+    let pass = DisplayPass::with_convert(&ctx.device, &image, format, color, outputs, 1, convert).unwrap();
     let mut submitter = Submitter::new(&ctx.device).unwrap();
     submitter
         .run(|rec| {
@@ -147,11 +147,18 @@ fn run_pass_width(ctx: &Context, width: u32, format: ColorFormat, color: ColorMo
 }
 
 /// The GPU's RGBA8 and linear output for `px` through the display pass.
-fn gpu_display(ctx: &Context, width: u32, format: ColorFormat, color: ColorMode, alpha: Alpha, px: &[[f32; 4]]) -> (Vec<u8>, Vec<f32>) {
-    let pass = run_pass_width(ctx, width, format, color, Outputs { rgba8: Some(alpha), linear: true, half: false }, px);
+fn gpu_display(ctx: &Context, width: u32, format: ColorFormat, color: ColorMode, alpha: Alpha, px: &[[f32; 4]], convert: Convert) -> (Vec<u8>, Vec<f32>) {
+    // The host conversion reads the frame's own texels: the linear output then is them
+    // (f16 for an f16 frame), so that the host is not refused.
+    let half = convert == Convert::Host && format == ColorFormat::Rgba16f;
+    let pass = run_pass_width(ctx, width, format, color, Outputs { rgba8: Some(alpha), linear: true, half }, px, convert);
+    assert_eq!(pass.converts_on_host(), convert == Convert::Host, "{convert:?} {format:?}");
     let n = px.len();
     let rgba8 = pass.read_rgba8(0).unwrap().unwrap();
-    let linear = pass.read_linear(0).unwrap().unwrap();
+    let linear = match half {
+        true => pass.read_linear_half(0).unwrap().unwrap().iter().map(|b| f16::from_bits(*b).to_f32()).collect(),
+        false => pass.read_linear(0).unwrap().unwrap(),
+    };
     (rgba8[..n * 4].to_vec(), linear[..n * 4].to_vec())
 }
 
@@ -173,19 +180,19 @@ fn gpu_display_pass_equals_the_cpu_conversion_bit_for_bit() {
     for format in [ColorFormat::Rgba16f, ColorFormat::Rgba32f] {
         let px = pixels(format);
         for color in [ColorMode::Book, ColorMode::Linear] {
-            for (alpha, width) in [(Alpha::Opaque, WIDTH), (Alpha::Coverage, WIDTH), (Alpha::Opaque, ODD_WIDTH)] {
-                let (gpu, linear) = gpu_display(&ctx, width, format, color, alpha, &px);
+            for (alpha, width, convert) in [(Alpha::Opaque, WIDTH, Convert::Gpu), (Alpha::Coverage, WIDTH, Convert::Gpu), (Alpha::Opaque, ODD_WIDTH, Convert::Gpu), (Alpha::Opaque, ODD_WIDTH, Convert::Host), (Alpha::Coverage, WIDTH, Convert::Host)] {
+                let (gpu, linear) = gpu_display(&ctx, width, format, color, alpha, &px, convert);
                 let cpu = cpu_display(color, alpha, &px);
                 let bad: Vec<String> = (0..px.len())
                     .filter(|&i| gpu[4 * i..4 * i + 4] != cpu[4 * i..4 * i + 4])
                     .take(8)
                     .map(|i| format!("{:?} ({:x?}): GPU {:?}, CPU {:?}", px[i], px[i].map(f32::to_bits), &gpu[4 * i..4 * i + 4], &cpu[4 * i..4 * i + 4]))
                     .collect();
-                assert!(bad.is_empty(), "{format:?} {color:?} {alpha:?}, {width} wide: {} pixels, first differences:\n{}", px.len(), bad.join("\n"));
+                assert!(bad.is_empty(), "{format:?} {color:?} {alpha:?}, {width} wide, {convert:?}: {} pixels, first differences:\n{}", px.len(), bad.join("\n"));
                 // The linear output is the frame's value, exactly (f16 widens exactly).
                 let want: Vec<f32> = px.iter().flatten().copied().collect();
                 assert!(linear.iter().zip(&want).all(|(a, b)| a.to_bits() == b.to_bits() || (*a == 0.0 && *b == 0.0)), "{format:?}: linear output differs");
-                eprintln!("{format:?} {color:?} {alpha:?}, {width} wide: {} pixels equal", px.len());
+                eprintln!("{format:?} {color:?} {alpha:?}, {width} wide, {convert:?}: {} pixels equal", px.len());
             }
         }
     }

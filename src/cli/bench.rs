@@ -41,6 +41,10 @@ pub struct BenchArgs {
     /// folder), as a frame dump to disk does; the write is counted in the encode time.
     #[arg(long, value_name = "DIR")]
     pub write: Option<std::path::PathBuf>,
+    /// Where the RGBA8 is made: gpu (the display pass), host (from the copied frame, on
+    /// the CPU's cores), auto (host on a CPU driver, where it is faster; else gpu).
+    #[arg(long, default_value = "auto", value_parser = ["auto", "gpu", "host"])]
+    pub convert: String,
     /// Time the environment's precompute instead of frames: N runs (after one warm-up
     /// run) of the cube, mip chain, prefilter and SH passes with the cache off, GPU time
     /// from timestamps and wall time, median/min/max. Needs an environment (--env).
@@ -152,6 +156,8 @@ struct Report {
     wait_ms: Summary,
     /// The host copying the output out of mapped memory (no per-pixel conversion).
     convert_ms: Summary,
+    /// "gpu" (the display pass) or "host" (from the copied frame: bench --convert).
+    rgba8_made_on: &'static str,
     /// PNG encoding in memory (--readback png), and the PNG's size.
     encode_ms: Option<Summary>,
     png_bytes: Option<usize>,
@@ -218,7 +224,12 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
     }
     // Lives for the process (the benchmark's config is Copy).
     let write_dir: Option<&'static std::path::Path> = args.write.clone().map(|d| &*Box::leak(d.into_boxed_path()));
-    let cfg = BenchConfig { warmup: args.warmup, frames: args.frames, ring: args.ring as usize, output, write_dir };
+    let convert = match args.convert.as_str() {
+        "gpu" => crate::render::display::Convert::Gpu,
+        "host" => crate::render::display::Convert::Host,
+        _ => crate::render::display::Convert::Auto,
+    };
+    let cfg = BenchConfig { warmup: args.warmup, frames: args.frames, ring: args.ring as usize, output, write_dir, convert };
     with_context(&args.render.device, |ctx| {
         super::render::check_device(ctx, &settings)?;
         let result = bench::run(ctx, &scene, &settings, cfg)?;
@@ -259,6 +270,7 @@ fn report(ctx: &crate::render::Context, name: &str, scene: &Scene, settings: &Fr
         frame_ms,
         wait_ms: Summary::of(&r.wait_ms).unwrap_or_default(),
         convert_ms: Summary::of(&r.convert_ms).unwrap_or_default(),
+        rgba8_made_on: if r.rgba8_on_host { "host" } else { "gpu" },
         encode_ms: Summary::of(&r.encode_ms),
         png_bytes: r.png_bytes,
         startup_ms: startup,
@@ -302,7 +314,7 @@ fn print_table(r: &Report) {
         _ => println!("GPU: the device has no timestamps"),
     }
     row("  host: wait for fence", &r.wait_ms);
-    row("  host: read output", &r.convert_ms);
+    row(if r.rgba8_made_on == "host" { "  host: read + RGBA8" } else { "  host: read output" }, &r.convert_ms);
     if let Some(e) = &r.encode_ms {
         row("  host: PNG encode", e);
     }

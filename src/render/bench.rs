@@ -85,12 +85,14 @@ pub struct BenchConfig {
     /// BenchOutput::Png: write each frame's PNG into this folder too (frame-N.png, the
     /// write counted in the encode time).
     pub write_dir: Option<&'static std::path::Path>,
+    /// Where the RGBA8 is made (render/display.rs).
+    pub convert: super::display::Convert,
 }
 
 impl BenchConfig {
     /// One frame at a time, read back linear (what `kagami report` measures).
     pub fn linear(warmup: u32, frames: u32) -> BenchConfig {
-        BenchConfig { warmup, frames, ring: 1, output: BenchOutput::Linear, write_dir: None }
+        BenchConfig { warmup, frames, ring: 1, output: BenchOutput::Linear, write_dir: None, convert: super::display::Convert::Auto }
     }
 }
 
@@ -113,7 +115,8 @@ pub struct BenchResult {
     pub frame_ms: Vec<f64>,
     /// The host waiting for the frame's fence.
     pub wait_ms: Vec<f64>,
-    /// The host copying the frame's output out of mapped memory.
+    /// The host copying the frame's output out of mapped memory (and making the RGBA8
+    /// from it, when `rgba8_on_host`).
     pub convert_ms: Vec<f64>,
     /// PNG encoding (BenchOutput::Png).
     pub encode_ms: Vec<f64>,
@@ -130,6 +133,9 @@ pub struct BenchResult {
     pub last_frame: Option<vk::Readback>,
     /// The environment's precompute (or cache load), when the scene has one.
     pub ibl: Option<super::ibl::IblStats>,
+    /// The RGBA8 was made on the host from the copied frame (display::Convert), its time
+    /// in `convert_ms`.
+    pub rgba8_on_host: bool,
 }
 
 /// Triangles one frame draws: each instance's mesh, counted per instance.
@@ -292,7 +298,8 @@ pub fn run(ctx: &Context, scene: &Scene, settings: &FrameSettings, cfg: BenchCon
         BenchOutput::Linear => Outputs { rgba8: None, linear: true, half: settings.target == vk::ColorFormat::Rgba16f },
         BenchOutput::Rgba8 | BenchOutput::Png => Outputs { rgba8: Some(Alpha::Opaque), linear: false, half: false },
     };
-    let display = DisplayPass::new(device, &off.target.color, settings.target, settings.color, outputs, ring)?;
+    let display = DisplayPass::with_convert(device, &off.target.color, settings.target, settings.color, outputs, ring, cfg.convert)?;
+    out.rgba8_on_host = display.converts_on_host();
     let Offscreen { renderer, submitter, res, mut frame, target, compute, timestamps, key, env, background, .. } = off;
     let mut submitters = vec![submitter];
     let mut pools = vec![timestamps];

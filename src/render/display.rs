@@ -111,6 +111,25 @@ pub struct DisplayPass {
     /// RGBA16F one): a copy, which on a CPU driver costs a memcpy where a shader costs tens
     /// of milliseconds, rather than the shader's conversion.
     linear_by_copy: bool,
+    /// The RGBA8 is made on the host from the copied texels (`Convert::Host`).
+    host_rgba8: bool,
+    format: ColorFormat,
+    color: ColorMode,
+}
+
+/// Where the PNG's RGBA8 is made.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Convert {
+    /// By the compute pass on a GPU; on a CPU driver (lavapipe) by the host from the
+    /// copied frame when the linear output allows (none asked for, or the frame's own
+    /// texels): there the "GPU" is the same cores, and a compute pass, which runs both
+    /// sides of every branch for a whole SIMD group, cost 3.7 ms at 512x512 where the host
+    /// conversion cost about 1 ms (suzanne.glb, linear colour).
+    Auto,
+    /// Always the compute pass.
+    Gpu,
+    /// The host, from the copied frame (where the linear output allows; else the pass).
+    Host,
 }
 
 /// Bytes a pixel costs in host memory for `outputs`.
@@ -122,6 +141,11 @@ impl DisplayPass {
     /// The pass over `frame` (a single-sample colour image of `format` with storage usage),
     /// with `slots` sets of output buffers.
     pub fn new(device: &Arc<Device>, frame: &Image, format: ColorFormat, color: ColorMode, outputs: Outputs, slots: usize) -> Result<DisplayPass> {
+        DisplayPass::with_convert(device, frame, format, color, outputs, slots, Convert::Auto)
+    }
+
+    /// `new`, with the RGBA8 made where `convert` says.
+    pub fn with_convert(device: &Arc<Device>, frame: &Image, format: ColorFormat, color: ColorMode, outputs: Outputs, slots: usize, convert: Convert) -> Result<DisplayPass> {
         if !frame.desc.usage.contains(raw::ImageUsageFlags::STORAGE) || frame.desc.samples != 1 {
             return Err(Error::Unsupported("the display pass needs a single-sample colour image with storage usage".into()));
         }
@@ -150,7 +174,16 @@ impl DisplayPass {
         let steps: Vec<[u32; 2]> = counts.iter().map(|&n| [n as u32, linear_steps[(n as usize + 1).min(255)].to_bits()]).collect();
         let steps = Buffer::with_data(device, "display steps", raw::BufferUsageFlags::STORAGE_BUFFER, bytemuck::cast_slice(&steps))?;
         let slots = slots.max(1);
-        let linear_by_copy = outputs.linear && (format == ColorFormat::Rgba16f) == outputs.half;
+        let texels_copied = (format == ColorFormat::Rgba16f) == outputs.half;
+        let host_rgba8 = outputs.rgba8.is_some()
+            && (!outputs.linear || texels_copied)
+            && match convert {
+                Convert::Auto => device.info.kind == "CPU",
+                Convert::Gpu => false,
+                Convert::Host => true,
+            };
+        // The host conversion reads the frame's texels from the linear buffer.
+        let linear_by_copy = (outputs.linear && texels_copied) || host_rgba8;
         let pool = DescriptorPool::new(device, slots as u32, 3 * slots as u32)?;
         // Padded to whole invocations (display.glsl stores four pixels at a time).
         let pixels = (frame.desc.width as u64 * frame.desc.height as u64).next_multiple_of(PIXELS_PER_INVOCATION);
@@ -160,7 +193,8 @@ impl DisplayPass {
             // An output not asked for gets a 16-byte stand-in the shader never writes.
             let rgba8 = Buffer::new(device, "display rgba8", outputs.rgba8.map_or(16, |_| pixels * 4), raw::BufferUsageFlags::STORAGE_BUFFER, MemoryLocation::GpuToCpu)?;
             let usage = raw::BufferUsageFlags::STORAGE_BUFFER | raw::BufferUsageFlags::TRANSFER_DST;
-            let linear = Buffer::new(device, "display linear", if outputs.linear { pixels * outputs.linear_bytes() } else { 16 }, usage, MemoryLocation::GpuToCpu)?;
+            let linear_bytes = if host_rgba8 { pixels * format.texel_bytes() } else if outputs.linear { pixels * outputs.linear_bytes() } else { 16 };
+            let linear = Buffer::new(device, "display linear", linear_bytes, usage, MemoryLocation::GpuToCpu)?;
             pool.write_storage_image(set, BINDING_FRAME, frame);
             pool.write_buffer(set, BINDING_RGBA8, sb, &rgba8, rgba8.size);
             let stand_in = if linear_by_copy { Some(Buffer::new(device, "display linear stand-in", 16, raw::BufferUsageFlags::STORAGE_BUFFER, MemoryLocation::GpuToCpu)?) } else { None };
@@ -170,7 +204,7 @@ impl DisplayPass {
             made.push(Slot { set, rgba8, linear, _stand_in: stand_in });
         }
         let linear_by_shader = outputs.linear && !linear_by_copy;
-        let flags = outputs.rgba8.map_or(0, |a| FLAG_WRITE_RGBA8 | if a == Alpha::Coverage { FLAG_ALPHA_COVERAGE } else { 0 }) | if linear_by_shader { FLAG_WRITE_LINEAR } else { 0 }
+        let flags = outputs.rgba8.filter(|_| !host_rgba8).map_or(0, |a| FLAG_WRITE_RGBA8 | if a == Alpha::Coverage { FLAG_ALPHA_COVERAGE } else { 0 }) | if linear_by_shader { FLAG_WRITE_LINEAR } else { 0 }
             | if linear_by_shader && outputs.half { FLAG_LINEAR_HALF } else { 0 };
         // display.glsl's DISPLAY_COLOR_MODE (constant_id 0) and DISPLAY_FLAGS (1).
         let pipeline = ComputePipeline::new(device, &module, &SpecConstants(vec![(0, super::present::color_mode_id(color)), (1, flags)]), &layout)?;
@@ -189,7 +223,7 @@ impl DisplayPass {
             first_step: linear_steps[1],
             last_step: linear_steps[255],
         };
-        Ok(DisplayPass { _set_layout: set_layout, layout, pipeline, _pool: pool, _steps: steps, slots: made, pc, outputs, linear_by_copy })
+        Ok(DisplayPass { _set_layout: set_layout, layout, pipeline, _pool: pool, _steps: steps, slots: made, pc, outputs, linear_by_copy, host_rgba8, format, color })
     }
 
     fn pixels(&self) -> usize {
@@ -198,6 +232,11 @@ impl DisplayPass {
 
     pub fn outputs(&self) -> Outputs {
         self.outputs
+    }
+
+    /// Whether the RGBA8 is made on the host (Convert).
+    pub fn converts_on_host(&self) -> bool {
+        self.host_rgba8
     }
 
     pub fn slots(&self) -> usize {
@@ -230,8 +269,13 @@ impl DisplayPass {
 
     /// Slot `slot`'s RGBA8 image (after the submission that wrote it completed).
     pub fn read_rgba8(&self, slot: usize) -> Result<Option<Vec<u8>>> {
-        if self.outputs.rgba8.is_none() {
-            return Ok(None);
+        let Some(alpha) = self.outputs.rgba8 else { return Ok(None) };
+        if self.host_rgba8 {
+            let n = self.pixels() * self.format.texel_bytes() as usize;
+            let bytes = self.slots[slot % self.slots.len()].linear.mapped()?;
+            let texels = bytes.get(..n).ok_or_else(|| Error::Unsupported("display buffer smaller than the frame".into()))?;
+            let half = self.format == ColorFormat::Rgba16f;
+            return Ok(Some(crate::output::display_rgba8_texels(texels, half, self.pc.width, self.pc.height, self.color, alpha == Alpha::Coverage)));
         }
         let n = self.pixels() * 4;
         let bytes = self.slots[slot % self.slots.len()].rgba8.mapped()?;

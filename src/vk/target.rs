@@ -22,7 +22,7 @@ impl ColorFormat {
             ColorFormat::Rgba32f => vk::Format::R32G32B32A32_SFLOAT,
         }
     }
-    fn texel_bytes(self) -> u64 {
+    pub fn texel_bytes(self) -> u64 {
         match self {
             ColorFormat::Rgba16f => 8,
             ColorFormat::Rgba32f => 16,
