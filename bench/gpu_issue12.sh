@@ -4,6 +4,7 @@
 #   bash bench/gpu_issue12.sh bench   # paths, lights, 4K dump/batch/ring: bench/*.txt + bench.txt in $OUT
 #   bash bench/gpu_issue12.sh tests   # every test binary under validation: tests.txt
 #   bash bench/gpu_issue12.sh more    # precompute, environment frame, scaling tables
+#   bash bench/gpu_issue12.sh core    # the first two in short: paths, lights, dump, three test binaries
 # Steps write their results as they finish, so a call cut off by the limit still returns them.
 set -uo pipefail
 cd "$(dirname "$0")/.."
@@ -36,6 +37,17 @@ bench)
     step ring 80 bash bench/gpu_output.sh ring
     cat "$OUT/bench.txt"
     ;;
+core)
+    # What matters most when device time is short: the paths, the lights, the 4K dump, and
+    # the tests of the display pass, the compute paths and the clusters.
+    nvidia-smi --query-gpu=name,driver_version,clocks.sm,clocks.max.sm --format=csv >"$OUT/bench.txt" 2>&1
+    step paths 150 bash bench/gpu_output.sh paths
+    step lights 100 bash -c "for n in 1000 10000; do $K bench spheres --device gpu --size 1920x1080 --point-lights \$n --clusters on --frames 30 --readback rgba8 --json; done; $K bench spheres --device gpu --size 1920x1080 --point-lights 1000 --clusters off --frames 10 --readback rgba8 --json"
+    step dump 90 bash bench/gpu_output.sh dump
+    for t in display compute_path clusters; do gpu_test "$t" 120; done >"$OUT/tests.txt" 2>&1
+    tar czf "$OUT/logs.tgz" -C /tmp/kt .
+    cat "$OUT/bench.txt" "$OUT/tests.txt"
+    ;;
 more)
     $K devices >"$OUT/bench.txt" 2>&1
     # Issue 11's: the environment precompute and the frame with and without it.
@@ -53,7 +65,7 @@ tests)
     cat "$OUT/tests.txt"
     ;;
 *)
-    echo "usage: $0 bench|more|tests" >&2
+    echo "usage: $0 bench|tests|more|core" >&2
     exit 2
     ;;
 esac
