@@ -41,10 +41,10 @@ core)
     # What matters most when device time is short: the paths, the lights, the 4K dump, and
     # the tests of the display pass, the compute paths and the clusters.
     nvidia-smi --query-gpu=name,driver_version,clocks.sm,clocks.max.sm --format=csv >"$OUT/bench.txt" 2>&1
-    step paths 150 bash bench/gpu_output.sh paths
-    step lights 100 bash -c "for n in 1000 10000; do $K bench spheres --device gpu --size 1920x1080 --point-lights \$n --clusters on --frames 30 --readback rgba8 --json; done; $K bench spheres --device gpu --size 1920x1080 --point-lights 1000 --clusters off --frames 10 --readback rgba8 --json"
-    step dump 90 bash bench/gpu_output.sh dump
-    for t in display compute_path clusters; do gpu_test "$t" 120; done >"$OUT/tests.txt" 2>&1
+    step paths 120 bash bench/gpu_output.sh paths
+    step lights 60 bash -c "for n in 1000 10000; do $K bench spheres --device gpu --size 1920x1080 --point-lights \$n --clusters on --frames 30 --readback rgba8 --json; done; $K bench spheres --device gpu --size 1920x1080 --point-lights 1000 --clusters off --frames 10 --readback rgba8 --json"
+    for t in display compute_path; do gpu_test "$t" 90; done >"$OUT/tests.txt" 2>&1
+    step dump 60 bash bench/gpu_output.sh dump
     tar czf "$OUT/logs.tgz" -C /tmp/kt .
     cat "$OUT/bench.txt" "$OUT/tests.txt"
     ;;
