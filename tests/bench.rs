@@ -89,3 +89,25 @@ fn bench_convert_gpu_and_host_write_the_same_frames() {
     assert!(pngs[0][0].chunks_exact(4).any(|p| p[0] > 0), "the frame is black");
     assert_eq!(pngs[0], pngs[1], "the host's RGBA8 differs from the display pass's");
 }
+
+/// `bench --json`'s `clusters`: the last frame's counts, as `render --stats` reads them for
+/// the same scene; null without clustering.
+#[test]
+fn bench_reports_the_cluster_counts_render_reports() {
+    let lights = ["--point-lights", "400", "--seed", "3", "--size", "96x64"];
+    let json = |clusters: &str| -> Value {
+        let out = run_ok(&[&["bench", "spheres", "--frames", "2", "--warmup", "1", "--clusters", clusters, "--json"][..], &lights[..]].concat());
+        serde_json::from_slice(&out.stdout).expect("stdout is one JSON object")
+    };
+    let on = json("on");
+    assert!(json("off")["clusters"].is_null());
+    let dir = common::scratch("bench-clusters");
+    let png = dir.join("f.png");
+    let stats = run_ok(&[&["render", "spheres", "--clusters", "on", "--stats", "--out", png.to_str().unwrap()][..], &lights[..]].concat());
+    let stats = String::from_utf8_lossy(&stats.stdout).into_owned();
+    let line = stats.lines().find(|l| l.starts_with("clusters:")).unwrap_or_else(|| panic!("no clusters line in {stats}"));
+    let c = &on["clusters"];
+    let busiest = c["busiest"].as_u64().unwrap();
+    assert!(busiest > 0 && c["pairs"].as_u64().unwrap() >= busiest, "{c}");
+    assert!(line.contains(&format!("busiest {busiest} lights, {} overflowed", c["overflowed"])) && line.contains(&format!("{} light-cluster pairs", c["pairs"])), "bench {c} against render's {line}");
+}

@@ -158,12 +158,25 @@ struct Report {
     convert_ms: Summary,
     /// "gpu" (the display pass) or "host" (from the copied frame: bench --convert).
     rgba8_made_on: &'static str,
+    /// The last frame's clusters (null when its lights were not clustered).
+    clusters: Option<ClusterCounts>,
     /// PNG encoding in memory (--readback png), and the PNG's size.
     encode_ms: Option<Summary>,
     png_bytes: Option<usize>,
     startup_ms: StartupMs,
     /// 1, 5 and 15 minute load averages when the command ran (CPU drivers share the CPU).
     load_average: Option<[f64; 3]>,
+}
+
+/// `--json`'s `clusters`: as `render --stats`' clusters line.
+#[derive(serde::Serialize)]
+struct ClusterCounts {
+    /// The most point and spot lights one cluster lists.
+    busiest: u32,
+    /// Clusters over CLUSTER_MAX_LIGHTS (their pixels ran the plain loop).
+    overflowed: u32,
+    /// Light-cluster pairs listed in all.
+    pairs: u64,
 }
 
 #[derive(serde::Serialize)]
@@ -271,6 +284,7 @@ fn report(ctx: &crate::render::Context, name: &str, scene: &Scene, settings: &Fr
         wait_ms: Summary::of(&r.wait_ms).unwrap_or_default(),
         convert_ms: Summary::of(&r.convert_ms).unwrap_or_default(),
         rgba8_made_on: if r.rgba8_on_host { "host" } else { "gpu" },
+        clusters: r.clusters.map(|(busiest, overflowed, pairs)| ClusterCounts { busiest, overflowed, pairs }),
         encode_ms: Summary::of(&r.encode_ms),
         png_bytes: r.png_bytes,
         startup_ms: startup,

@@ -136,6 +136,9 @@ pub struct BenchResult {
     /// The RGBA8 was made on the host from the copied frame (display::Convert), its time
     /// in `convert_ms`.
     pub rgba8_on_host: bool,
+    /// Of the last frame, when its point and spot lights were clustered: the busiest
+    /// cluster's light count, the clusters over CLUSTER_MAX_LIGHTS, the pairs listed.
+    pub clusters: Option<(u32, u32, u64)>,
 }
 
 /// Triangles one frame draws: each instance's mesh, counted per instance.
@@ -380,6 +383,10 @@ pub fn run(ctx: &Context, scene: &Scene, settings: &FrameSettings, cfg: BenchCon
                 });
             })
             .map_err(|e| vk::Error::Other(e.to_string()))?;
+            // The last frame's cluster counts, read once every frame is done.
+            if i + 1 == total {
+                frame.record_cluster_counts(rec);
+            }
             Ok(())
         })?;
     }
@@ -388,6 +395,7 @@ pub fn run(ctx: &Context, scene: &Scene, settings: &FrameSettings, cfg: BenchCon
         let c = collect(&mut submitters[slot], pools[slot].as_ref(), &display, slot, settings, &cfg, i)?;
         record(i, &mut out, c, &mut last_done);
     }
+    out.clusters = frame.cluster_counts()?;
     Ok(out)
 }
 
