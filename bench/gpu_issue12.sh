@@ -48,6 +48,14 @@ core)
     tar czf "$OUT/logs.tgz" -C /tmp/kt .
     cat "$OUT/bench.txt" "$OUT/tests.txt"
     ;;
+tiny)
+    # The least: the paths, 10,000 lights, the display pass's bit-identity.
+    nvidia-smi --query-gpu=name,driver_version --format=csv >"$OUT/bench.txt" 2>&1
+    gpu_test display 60 >"$OUT/tests.txt" 2>&1
+    step paths 120 bash bench/gpu_output.sh paths
+    step lights 40 $K bench spheres --device gpu --size 1920x1080 --point-lights 10000 --clusters on --frames 30 --readback rgba8 --json
+    cat "$OUT/bench.txt" "$OUT/tests.txt"
+    ;;
 more)
     $K devices >"$OUT/bench.txt" 2>&1
     # Issue 11's: the environment precompute and the frame with and without it.
@@ -65,7 +73,7 @@ tests)
     cat "$OUT/tests.txt"
     ;;
 *)
-    echo "usage: $0 bench|tests|more|core" >&2
+    echo "usage: $0 bench|tests|more|core|tiny" >&2
     exit 2
     ;;
 esac
