@@ -216,3 +216,33 @@ fn batch_exr_f32_half_or_none() {
     assert_eq!(err.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&err.stderr).contains("'f64' is not f32, half or none"), "{}", String::from_utf8_lossy(&err.stderr));
 }
+
+/// The render loop draws the next scenario into the other display slot while the workers
+/// read the last one out: eight scenarios sharing one renderer (orbit steps) give the
+/// frames that the same scenarios give each in a renderer of its own (a scenario of
+/// another scene between each pair forces a new one), PNG and EXR byte for byte.
+#[test]
+fn frames_read_while_the_next_renders_equal_frames_drawn_alone() {
+    let dir = scratch("batch-slots");
+    let scenario = |name: String, model: &str, theta: u32| format!(r#"{{"name": "{name}", "model": "{model}", "dimensions": {{"width": 64, "height": 48}}, "orbit": {{"theta": {theta}}}}}"#);
+    let shared: Vec<String> = (0..8).map(|i| scenario(format!("s{i}"), "spheres", 45 * i)).collect();
+    let mut alone = Vec::new();
+    for i in 0..8 {
+        alone.push(scenario(format!("s{i}"), "spheres", 45 * i));
+        alone.push(scenario(format!("x{i}"), "sphere", 0));
+    }
+    let files = [("shared", shared), ("alone", alone)].map(|(name, list)| (name, write(&dir.join(format!("{name}.json")), &format!(r#"{{"scenarios": [{}]}}"#, list.join(", ")))));
+    for (name, file) in &files {
+        let stdout = run_ok(&["batch", file, "--update", "--goldens", dir.join(format!("goldens-{name}")).to_str().unwrap(), "--out", dir.join(name).to_str().unwrap()]).stdout;
+        if *name == "shared" {
+            assert!(String::from_utf8_lossy(&stdout).contains("1 renderer(s)"), "the eight scenarios did not share one renderer: {}", String::from_utf8_lossy(&stdout));
+        }
+    }
+    let read = |d: &str, n: &str, ext: &str| std::fs::read(dir.join(d).join(format!("{n}.{ext}"))).unwrap();
+    for i in 0..8 {
+        let n = format!("s{i}");
+        assert_eq!(read("shared", &n, "png"), read("alone", &n, "png"), "{n}: PNG");
+        assert_eq!(read("shared", &n, "exr"), read("alone", &n, "exr"), "{n}: EXR");
+    }
+    assert_ne!(read("shared", "s0", "png"), read("shared", "s1", "png"), "the orbit changed nothing");
+}

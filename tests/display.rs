@@ -372,3 +372,29 @@ fn div_exact_corrects_a_guess_within_three() {
         }
     }
 }
+
+/// A slot's outputs handed to a reader (batch's workers) are not drawn into again until the
+/// reader lets go: `wait_unshared` returns only after the last holder dropped them, and at
+/// once for a slot nobody holds.
+#[test]
+fn a_slot_is_not_reused_while_a_reader_holds_it() {
+    let ctx = Context::new(true, DeviceChoice::Auto).expect("a Vulkan device");
+    let image = Image::new(&ctx.device, "slots test frame", ImageDesc::storage_target(8, 8, ColorFormat::Rgba16f.vk())).unwrap();
+    let mut pass = DisplayPass::new(&ctx.device, &image, ColorFormat::Rgba16f, ColorMode::Linear, Outputs { rgba8: Some(Alpha::Opaque), linear: false, half: false }, 2).unwrap();
+    assert_eq!(pass.slots(), 2);
+    let held = pass.output(0);
+    let released = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let flag = released.clone();
+    let reader = std::thread::spawn(move || {
+        std::thread::sleep(std::time::Duration::from_millis(200));
+        flag.store(true, std::sync::atomic::Ordering::SeqCst);
+        drop(held);
+    });
+    let t = std::time::Instant::now();
+    pass.wait_unshared(1);
+    assert!(t.elapsed() < std::time::Duration::from_millis(150), "slot 1 is held by nobody");
+    pass.wait_unshared(0);
+    assert!(released.load(std::sync::atomic::Ordering::SeqCst), "slot 0 was given back before its reader let go");
+    reader.join().unwrap();
+    assert_eq!(ctx.validation_messages(), 0);
+}

@@ -297,7 +297,9 @@ fn display_with_coverage(frame: &crate::vk::Readback, color: render::ColorMode) 
 enum Judge<'a> {
     /// A scenario already decided (it could not be rendered).
     Done(Outcome),
-    Frame { scenario: &'a Scenario, tolerance: Tolerance, frame: crate::vk::Readback, color: render::ColorMode, render_s: f64 },
+    /// A drawn frame, still in its display slot: the worker reads it out (on lavapipe,
+    /// makes its RGBA8 too) while the render loop draws the next scenario into the other.
+    Frame { scenario: &'a Scenario, tolerance: Tolerance, frame: render::DeferredFrame, color: render::ColorMode, render_s: f64 },
 }
 
 impl Outcome {
@@ -413,7 +415,10 @@ pub fn run(args: &BatchArgs) -> Result<(), Failure> {
                     let Ok((i, job)) = job else { return };
                     let o = match job {
                         Judge::Done(o) => Ok(o),
-                        Judge::Frame { scenario, tolerance, frame, color, render_s } => judge(args, goldens, scenario, tolerance, &frame, color, render_s),
+                        Judge::Frame { scenario, tolerance, frame, color, render_s } => match frame.read() {
+                            Ok(frame) => judge(args, goldens, scenario, tolerance, &frame, color, render_s),
+                            Err(e) => Err(e.into()),
+                        },
                     };
                     if done.send((i, o)).is_err() {
                         return;
@@ -492,7 +497,7 @@ pub fn run(args: &BatchArgs) -> Result<(), Failure> {
                     cached = Some((key, off));
                 }
                 let Some((_, off)) = cached.as_mut() else { unreachable!("set just above") };
-                let (frame, ..) = off.draw(&scene)?;
+                let (frame, ..) = off.draw_deferred(&scene)?;
                 let job = Judge::Frame { scenario: s, tolerance: *tolerance, frame, color: settings.color, render_s: t0.elapsed().as_secs_f64() };
                 if send.send((index, job)).is_err() {
                     break; // the workers stopped: the error is returned below

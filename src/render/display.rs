@@ -6,7 +6,7 @@
 
 use super::graph::{Frame, ImageUse};
 use super::{ColorMode, Error, Result};
-use crate::vk::{Access, Buffer, ColorFormat, ComputePipeline, DescriptorPool, DescriptorSetLayout, Device, Image, LayoutBinding, MemoryAccess, PipelineLayout, ShaderModule, SpecConstants};
+use crate::vk::{Access, Buffer, ColorFormat, Readback, ComputePipeline, DescriptorPool, DescriptorSetLayout, Device, Image, LayoutBinding, MemoryAccess, PipelineLayout, ShaderModule, SpecConstants};
 use ash::vk as raw;
 use gpu_allocator::MemoryLocation;
 use std::sync::Arc;
@@ -90,12 +90,80 @@ impl Outputs {
 /// One frame's output buffers and the set that points at them.
 struct Slot {
     set: raw::DescriptorSet,
-    rgba8: Buffer,
-    linear: Buffer,
+    /// Shared with whoever reads the frame (`DisplayPass::output`) until they are done.
+    out: Arc<SlotOutput>,
     /// What the shader's linear binding points at when the linear output is a copy: the
     /// shader never writes it, but synchronization validation counts every writable
     /// binding as written, which must not be the copy's destination.
     _stand_in: Option<Buffer>,
+}
+
+/// One slot's output buffers and how to read them: a frame that another thread can turn
+/// into a `Readback` while the GPU draws the next one into another slot.
+pub struct SlotOutput {
+    rgba8: Buffer,
+    linear: Buffer,
+    width: u32,
+    height: u32,
+    outputs: Outputs,
+    host_rgba8: bool,
+    format: ColorFormat,
+    color: ColorMode,
+}
+
+impl SlotOutput {
+    fn pixels(&self) -> usize {
+        self.width as usize * self.height as usize
+    }
+
+    /// The frame as `Offscreen::draw` returns it (after the submission that wrote it
+    /// completed): the RGBA8 and the linear output that were asked for.
+    pub fn read(&self) -> Result<Readback> {
+        Ok(Readback { width: self.width, height: self.height, rgba: self.read_linear()?.unwrap_or_default(), display: self.read_rgba8()?, half: self.read_linear_half()? })
+    }
+
+    /// The RGBA8 image.
+    pub fn read_rgba8(&self) -> Result<Option<Vec<u8>>> {
+        let Some(alpha) = self.outputs.rgba8 else { return Ok(None) };
+        if self.host_rgba8 {
+            let n = self.pixels() * self.format.texel_bytes() as usize;
+            let bytes = self.linear.mapped()?;
+            let texels = bytes.get(..n).ok_or_else(|| Error::Unsupported("display buffer smaller than the frame".into()))?;
+            let half = self.format == ColorFormat::Rgba16f;
+            return Ok(Some(crate::output::display_rgba8_texels(texels, half, self.width, self.height, self.color, alpha == Alpha::Coverage)));
+        }
+        let n = self.pixels() * 4;
+        let bytes = self.rgba8.mapped()?;
+        Ok(Some(bytes.get(..n).ok_or_else(|| Error::Unsupported("display buffer smaller than the frame".into()))?.to_vec()))
+    }
+
+    /// The linear RGBA as f16 bits (`Outputs::half`).
+    pub fn read_linear_half(&self) -> Result<Option<Vec<u16>>> {
+        if !(self.outputs.linear && self.outputs.half) {
+            return Ok(None);
+        }
+        let n = self.pixels() * 8;
+        let bytes = self.linear.mapped()?;
+        let bytes = bytes.get(..n).ok_or_else(|| Error::Unsupported("linear buffer smaller than the frame".into()))?;
+        Ok(Some(match bytemuck::try_cast_slice::<u8, u16>(bytes) {
+            Ok(v) => v.to_vec(),
+            Err(_) => bytes.chunks_exact(2).map(|c| u16::from_ne_bytes([c[0], c[1]])).collect(),
+        }))
+    }
+
+    /// The linear RGBA (f32).
+    pub fn read_linear(&self) -> Result<Option<Vec<f32>>> {
+        if !self.outputs.linear || self.outputs.half {
+            return Ok(None);
+        }
+        let n = self.pixels() * 16;
+        let bytes = self.linear.mapped()?;
+        let bytes = bytes.get(..n).ok_or_else(|| Error::Unsupported("linear buffer smaller than the frame".into()))?;
+        Ok(Some(match bytemuck::try_cast_slice::<u8, f32>(bytes) {
+            Ok(v) => v.to_vec(),
+            Err(_) => bytes.chunks_exact(4).map(|c| f32::from_ne_bytes([c[0], c[1], c[2], c[3]])).collect(),
+        }))
+    }
 }
 
 pub struct DisplayPass {
@@ -113,8 +181,6 @@ pub struct DisplayPass {
     linear_by_copy: bool,
     /// The RGBA8 is made on the host from the copied texels (`Convert::Host`).
     host_rgba8: bool,
-    format: ColorFormat,
-    color: ColorMode,
 }
 
 /// Where the PNG's RGBA8 is made.
@@ -201,7 +267,7 @@ impl DisplayPass {
             let bound = stand_in.as_ref().unwrap_or(&linear);
             pool.write_buffer(set, BINDING_LINEAR, sb, bound, bound.size);
             pool.write_buffer(set, BINDING_STEPS, sb, &steps, steps.size);
-            made.push(Slot { set, rgba8, linear, _stand_in: stand_in });
+            made.push(Slot { set, out: Arc::new(SlotOutput { rgba8, linear, width: frame.desc.width, height: frame.desc.height, outputs, host_rgba8, format, color }), _stand_in: stand_in });
         }
         let linear_by_shader = outputs.linear && !linear_by_copy;
         let flags = outputs.rgba8.filter(|_| !host_rgba8).map_or(0, |a| FLAG_WRITE_RGBA8 | if a == Alpha::Coverage { FLAG_ALPHA_COVERAGE } else { 0 }) | if linear_by_shader { FLAG_WRITE_LINEAR } else { 0 }
@@ -223,12 +289,9 @@ impl DisplayPass {
             first_step: linear_steps[1],
             last_step: linear_steps[255],
         };
-        Ok(DisplayPass { _set_layout: set_layout, layout, pipeline, _pool: pool, _steps: steps, slots: made, pc, outputs, linear_by_copy, host_rgba8, format, color })
+        Ok(DisplayPass { _set_layout: set_layout, layout, pipeline, _pool: pool, _steps: steps, slots: made, pc, outputs, linear_by_copy, host_rgba8 })
     }
 
-    fn pixels(&self) -> usize {
-        self.pc.width as usize * self.pc.height as usize
-    }
 
     pub fn outputs(&self) -> Outputs {
         self.outputs
@@ -260,7 +323,7 @@ impl DisplayPass {
         }
         if self.linear_by_copy {
             graph.pass("display copy", vec![ImageUse::keep(frame, Access::TransferSrc)], move |rec| {
-                rec.copy_image_to_buffer(frame, &s.linear);
+                rec.copy_image_to_buffer(frame, &s.out.linear);
                 rec.memory(MemoryAccess::TRANSFER_WRITE, MemoryAccess::HOST_READ);
                 Ok(())
             });
@@ -269,44 +332,34 @@ impl DisplayPass {
 
     /// Slot `slot`'s RGBA8 image (after the submission that wrote it completed).
     pub fn read_rgba8(&self, slot: usize) -> Result<Option<Vec<u8>>> {
-        let Some(alpha) = self.outputs.rgba8 else { return Ok(None) };
-        if self.host_rgba8 {
-            let n = self.pixels() * self.format.texel_bytes() as usize;
-            let bytes = self.slots[slot % self.slots.len()].linear.mapped()?;
-            let texels = bytes.get(..n).ok_or_else(|| Error::Unsupported("display buffer smaller than the frame".into()))?;
-            let half = self.format == ColorFormat::Rgba16f;
-            return Ok(Some(crate::output::display_rgba8_texels(texels, half, self.pc.width, self.pc.height, self.color, alpha == Alpha::Coverage)));
-        }
-        let n = self.pixels() * 4;
-        let bytes = self.slots[slot % self.slots.len()].rgba8.mapped()?;
-        Ok(Some(bytes.get(..n).ok_or_else(|| Error::Unsupported("display buffer smaller than the frame".into()))?.to_vec()))
+        self.slots[slot % self.slots.len()].out.read_rgba8()
     }
 
     /// Slot `slot`'s linear RGBA as f16 bits (`Outputs::half`).
     pub fn read_linear_half(&self, slot: usize) -> Result<Option<Vec<u16>>> {
-        if !(self.outputs.linear && self.outputs.half) {
-            return Ok(None);
-        }
-        let n = self.pixels() * 8;
-        let bytes = self.slots[slot % self.slots.len()].linear.mapped()?;
-        let bytes = bytes.get(..n).ok_or_else(|| Error::Unsupported("linear buffer smaller than the frame".into()))?;
-        Ok(Some(match bytemuck::try_cast_slice::<u8, u16>(bytes) {
-            Ok(v) => v.to_vec(),
-            Err(_) => bytes.chunks_exact(2).map(|c| u16::from_ne_bytes([c[0], c[1]])).collect(),
-        }))
+        self.slots[slot % self.slots.len()].out.read_linear_half()
     }
 
     /// Slot `slot`'s linear RGBA (after the submission that wrote it completed).
     pub fn read_linear(&self, slot: usize) -> Result<Option<Vec<f32>>> {
-        if !self.outputs.linear || self.outputs.half {
-            return Ok(None);
+        self.slots[slot % self.slots.len()].out.read_linear()
+    }
+
+    /// Slot `slot`'s outputs, to be read on another thread once the submission that wrote
+    /// them completed. Before the slot is drawn into again, `wait_unshared` waits until
+    /// every such reader has let go of them.
+    pub fn output(&self, slot: usize) -> Arc<SlotOutput> {
+        self.slots[slot % self.slots.len()].out.clone()
+    }
+
+    /// Waits until nothing but this pass holds slot `slot`'s outputs (their readers are
+    /// done), so that the GPU may write them again.
+    pub fn wait_unshared(&mut self, slot: usize) {
+        let n = self.slots.len();
+        // Arc::get_mut succeeds only when the count is 1, with the ordering that makes the
+        // readers' last accesses happen before the next write.
+        while Arc::get_mut(&mut self.slots[slot % n].out).is_none() {
+            std::thread::sleep(std::time::Duration::from_micros(100));
         }
-        let n = self.pixels() * 16;
-        let bytes = self.slots[slot % self.slots.len()].linear.mapped()?;
-        let bytes = bytes.get(..n).ok_or_else(|| Error::Unsupported("linear buffer smaller than the frame".into()))?;
-        Ok(Some(match bytemuck::try_cast_slice::<u8, f32>(bytes) {
-            Ok(v) => v.to_vec(),
-            Err(_) => bytes.chunks_exact(4).map(|c| f32::from_ne_bytes([c[0], c[1], c[2], c[3]])).collect(),
-        }))
     }
 }

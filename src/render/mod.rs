@@ -856,10 +856,33 @@ pub struct Offscreen {
     pub(crate) background: Option<background::BackgroundPass>,
     /// The display pass, when `settings.outputs` asks for one (it replaces the readback).
     pub(crate) display: Option<display::DisplayPass>,
+    /// The display slot the next frame is drawn into (`draw_deferred` alternates them).
+    next_slot: usize,
     settings: FrameSettings,
     /// Set-up timings and what was built, for `--stats`.
     pub stats: FrameStats,
 }
+
+/// A frame drawn by `Offscreen::draw_deferred`: already read back, or waiting in a display
+/// slot for `read` (on any thread) while the next frame is drawn into the other slot.
+pub enum DeferredFrame {
+    Ready(Readback),
+    Slot(Arc<display::SlotOutput>),
+}
+
+impl DeferredFrame {
+    /// The frame in host memory.
+    pub fn read(self) -> Result<Readback> {
+        match self {
+            DeferredFrame::Ready(r) => Ok(r),
+            DeferredFrame::Slot(s) => s.read(),
+        }
+    }
+}
+
+/// Display slots of an Offscreen made for a batch (`with_shared`): one frame read out by
+/// the batch's workers while the next is drawn.
+const SHARED_DISPLAY_SLOTS: usize = 2;
 
 /// Timestamp slots `Offscreen::draw` writes: before the frame and after its copy.
 const DRAW_TIMESTAMPS: u32 = 2;
@@ -872,13 +895,13 @@ impl Offscreen {
     /// `new` with a timestamp pool of `slots` queries (the benchmark writes more than
     /// `draw` does; `draw` needs exactly DRAW_TIMESTAMPS, as it reads every slot).
     pub(crate) fn with_timestamp_slots(ctx: &Context, scene: &Scene, settings: &FrameSettings, slots: u32) -> Result<Offscreen> {
-        Offscreen::build(ctx, scene, settings, slots, None, None)
+        Offscreen::build(ctx, scene, settings, slots, 1, None, None)
     }
 
     /// `new` with the pipelines of an earlier renderer (`into_renderer`) and textures from
     /// `textures` (`kagami batch`: scenes of one list share what they have in common).
     pub fn with_shared(ctx: &Context, scene: &Scene, settings: &FrameSettings, renderer: Option<Renderer>, textures: Option<&mut TextureCache>) -> Result<Offscreen> {
-        Offscreen::build(ctx, scene, settings, DRAW_TIMESTAMPS, renderer, textures)
+        Offscreen::build(ctx, scene, settings, DRAW_TIMESTAMPS, SHARED_DISPLAY_SLOTS, renderer, textures)
     }
 
     /// The renderer (layouts and every pipeline built so far), for the next scene.
@@ -886,7 +909,7 @@ impl Offscreen {
         self.renderer
     }
 
-    fn build(ctx: &Context, scene: &Scene, settings: &FrameSettings, slots: u32, renderer: Option<Renderer>, textures: Option<&mut TextureCache>) -> Result<Offscreen> {
+    fn build(ctx: &Context, scene: &Scene, settings: &FrameSettings, slots: u32, display_slots: usize, renderer: Option<Renderer>, textures: Option<&mut TextureCache>) -> Result<Offscreen> {
         let device = &ctx.device;
         let mut stats = FrameStats::default();
         let t0 = Instant::now();
@@ -911,7 +934,7 @@ impl Offscreen {
         let background = background::BackgroundPass::new(device, renderer.env_layout(), &target.color, settings.target, settings.background)?;
         // The reference accumulates linear frames on the CPU: it reads them back as they are.
         let display = match settings.outputs.filter(|_| settings.ibl != IblMode::Reference) {
-            Some(o) => Some(display::DisplayPass::new(device, &target.color, settings.target, settings.color, o, 1)?),
+            Some(o) => Some(display::DisplayPass::new(device, &target.color, settings.target, settings.color, o, display_slots)?),
             None => None,
         };
         let timestamps = if device.info.timestamps { Some(TimestampPool::new(device, slots)?) } else { None };
@@ -923,7 +946,7 @@ impl Offscreen {
         stats.pipelines_ms = ms(t0, t1) + ms(t2, Instant::now());
         stats.upload_ms = ms(t1, t2);
         stats.gpu_memory = device.memory_in_use();
-        Ok(Offscreen { renderer, submitter, res, frame, target, compute, timestamps, key, env, background, display, settings: *settings, stats })
+        Ok(Offscreen { renderer, submitter, res, frame, target, compute, timestamps, key, env, background, display, next_slot: 0, settings: *settings, stats })
     }
 
     /// Draws `scene` (the one given to `new`, possibly with other lights or camera) and
@@ -970,6 +993,43 @@ impl Offscreen {
 
     fn draw_once(&mut self, scene: &Scene) -> Result<(Readback, Option<f64>, f64, f64)> {
         let t0 = Instant::now();
+        if let Some(d) = &mut self.display {
+            d.wait_unshared(0);
+        }
+        let gpu = self.submit_and_wait(scene, 0)?;
+        let t1 = Instant::now();
+        let image = match &self.display {
+            Some(d) => d.output(0).read()?,
+            None => self.target.read()?,
+        };
+        Ok((image, gpu, ms(t0, t1), ms(t1, Instant::now())))
+    }
+
+    /// Draws `scene` as `draw` does, but leaves the frame in a display slot for
+    /// `DeferredFrame::read`, which may run on another thread while the next frame is
+    /// drawn into the other slot (made with `with_shared`: two slots). Before a slot is
+    /// drawn into again this waits until its last frame's readers let go of it. Without a
+    /// display pass, or for the IBL reference, the frame is read here. Returns the frame,
+    /// the GPU time and the wall time of the draw.
+    pub fn draw_deferred(&mut self, scene: &Scene) -> Result<(DeferredFrame, Option<f64>, f64)> {
+        if self.display.is_none() || self.settings.ibl == IblMode::Reference {
+            let (image, gpu, draw_ms, _) = self.draw(scene)?;
+            return Ok((DeferredFrame::Ready(image), gpu, draw_ms));
+        }
+        let t0 = Instant::now();
+        let slot = self.next_slot;
+        if let Some(d) = &mut self.display {
+            self.next_slot = (slot + 1) % d.slots();
+            d.wait_unshared(slot);
+        }
+        let gpu = self.submit_and_wait(scene, slot)?;
+        let out = self.display.as_ref().map(|d| d.output(slot)).ok_or_else(|| Error::Unsupported("no display pass".into()))?;
+        Ok((DeferredFrame::Slot(out), gpu, ms(t0, Instant::now())))
+    }
+
+    /// Records, submits and waits for one frame of `scene` into display slot `slot` (or
+    /// the readback buffer); returns the GPU time.
+    fn submit_and_wait(&mut self, scene: &Scene, slot: usize) -> Result<Option<f64>> {
         // A changed light count needs its own specialized pipeline (built once).
         for pk in self.renderer.prepare_scene(self.key, scene, self.settings.specialize)? {
             self.stats.pipelines_built.push(pk.describe());
@@ -995,7 +1055,7 @@ impl Offscreen {
                 rec.write_timestamp(q, raw::PipelineStageFlags2::TOP_OF_PIPE, 0);
             }
             record_frame(rec, inp, TargetImages::of(target), |_| {}, |g| match display {
-                Some(d) => d.pass(g, &target.color, 0),
+                Some(d) => d.pass(g, &target.color, slot),
                 None => readback_pass(g, target),
             })
             .map_err(|e| vk::Error::Other(e.to_string()))?;
@@ -1005,7 +1065,6 @@ impl Offscreen {
             }
             Ok(())
         })?;
-        let t1 = Instant::now();
         if let Some(c) = self.frame.cluster_counts()? {
             self.stats.clusters = Some(c);
         }
@@ -1016,17 +1075,7 @@ impl Offscreen {
             }
             None => None,
         };
-        let image = match &self.display {
-            Some(d) => Readback {
-                width: self.target.width(),
-                height: self.target.height(),
-                rgba: d.read_linear(0)?.unwrap_or_default(),
-                display: d.read_rgba8(0)?,
-                half: d.read_linear_half(0)?,
-            },
-            None => self.target.read()?,
-        };
-        Ok((image, gpu, ms(t0, t1), ms(t1, Instant::now())))
+        Ok(gpu)
     }
 
     /// The environment this renderer lights with.
