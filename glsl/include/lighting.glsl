@@ -157,6 +157,31 @@ vec3 shade_light(Surface s, vec3 L, vec3 color, Dielectric dielectric, bool comp
     return radiance;
 }
 
+// ACC += TERM over every light that reaches `WORLD_POS`, in the one order all three loops
+// (the base, the sheen, the coat) share: LightCb's directional lights (the pipeline's
+// LIGHT_COUNT of them, or numLights in the all-features pipeline), then with
+// HAS_PUNCTUAL_LIGHTS the point and spot lights of the pixel's cluster (or all of them),
+// ascending. TERM reads `L`, the unit direction toward the light, and `color`, its
+// colour as it arrives at the point.
+#define ADD_OVER_LIGHTS(ACC, WORLD_POS, PIXEL, TERM) \
+    { \
+        uint lightCount_ = LIGHT_COUNT >= 0 ? uint(LIGHT_COUNT) : min(lightCb.numLights, uint(MAX_LIGHTS)); \
+        for (uint i_ = 0u; i_ < lightCount_; ++i_) { \
+            vec3 L = -lightCb.lights[i_].direction.xyz; \
+            vec3 color = lightCb.lights[i_].color.rgb; \
+            ACC += TERM; \
+        } \
+        if (HAS_PUNCTUAL_LIGHTS) { \
+            uint first_; \
+            uint np_ = punctual_loop(WORLD_POS, PIXEL, first_); \
+            for (uint j_ = 0u; j_ < np_; ++j_) { \
+                vec3 L, color; \
+                punctual_light(punctualLights.lights[punctual_index(first_, j_)], WORLD_POS, L, color); \
+                ACC += TERM; \
+            } \
+        } \
+    }
+
 // Radiance toward the eye: every directional light of LightCb, then (with
 // HAS_PUNCTUAL_LIGHTS) every point and spot light of PunctualLights, then the emission, then the ambient
 // term (or with HAS_ENV the environment's light) darkened by `occlusion` (see
@@ -166,7 +191,6 @@ vec3 shade_light(Surface s, vec3 L, vec3 color, Dielectric dielectric, bool comp
 // `pixel` seeds the reference's random streams.
 vec3 shade_lit(Surface s, vec3 worldPos, vec3 emissive, float occlusion, Dielectric dielectric, uvec2 pixel) {
     vec3 lig = vec3(0.0);
-    uint n = LIGHT_COUNT >= 0 ? uint(LIGHT_COUNT) : min(lightCb.numLights, uint(MAX_LIGHTS));
     // Multi-scatter compensation of standard's punctual lights (standard_ms_extra): the
     // white conductor's single-scatter albedo at this pixel's N.V and roughness, read
     // once from the DFG table, and the dielectric's Fresnel.
@@ -185,18 +209,7 @@ vec3 shade_lit(Surface s, vec3 worldPos, vec3 emissive, float occlusion, Dielect
             f90d = dielectric.specularWeight;
         }
     }
-    for (uint i = 0u; i < n; ++i) {
-        lig += shade_light(s, -lightCb.lights[i].direction.xyz, lightCb.lights[i].color.rgb, dielectric, compensate, f0d, f90d, ess);
-    }
-    if (HAS_PUNCTUAL_LIGHTS) {
-        uint first;
-        uint np = punctual_loop(worldPos, pixel, first);
-        for (uint j = 0u; j < np; ++j) {
-            vec3 L, color;
-            punctual_light(punctualLights.lights[punctual_index(first, j)], worldPos, L, color);
-            lig += shade_light(s, L, color, dielectric, compensate, f0d, f90d, ess);
-        }
-    }
+    ADD_OVER_LIGHTS(lig, worldPos, pixel, shade_light(s, L, color, dielectric, compensate, f0d, f90d, ess))
     vec3 ambient;
     if (HAS_ENV) {
         ambient = IBL_REFERENCE ? env_reference(s, pixel) : env_split_sum(s, dielectric);
@@ -282,19 +295,7 @@ vec3 apply_sheen(vec3 base, vec3 emissive, vec3 N, vec3 V, vec3 worldPos, vec3 s
     float alpha = r * r;
     float NoV = max(clamp(dot(N, V), 0.0, 1.0), float(MIN_N_DOT_V));
     vec3 sheen = vec3(0.0);
-    uint n = LIGHT_COUNT >= 0 ? uint(LIGHT_COUNT) : min(lightCb.numLights, uint(MAX_LIGHTS));
-    for (uint i = 0u; i < n; ++i) {
-        sheen += sheen_light(N, V, -lightCb.lights[i].direction.xyz, lightCb.lights[i].color.rgb, sheenColor, NoV, alpha);
-    }
-    if (HAS_PUNCTUAL_LIGHTS) {
-        uint first;
-        uint np = punctual_loop(worldPos, pixel, first);
-        for (uint j = 0u; j < np; ++j) {
-            vec3 L, color;
-            punctual_light(punctualLights.lights[punctual_index(first, j)], worldPos, L, color);
-            sheen += sheen_light(N, V, L, color, sheenColor, NoV, alpha);
-        }
-    }
+    ADD_OVER_LIGHTS(sheen, worldPos, pixel, sheen_light(N, V, L, color, sheenColor, NoV, alpha))
     if (HAS_ENV) {
         sheen += sheenColor * sheen_albedo(NoV, alpha) * sh_irradiance(N) * (1.0 / IBL_PI);
     }
@@ -340,19 +341,7 @@ vec3 apply_clearcoat(vec3 base, vec3 Nc, vec3 V, vec3 worldPos, float c, float r
     float NoV = max(clamp(dot(Nc, V), 0.0, 1.0), float(MIN_N_DOT_V));
     float f0 = float(f0_from_ior(DIELECTRIC_IOR));
     vec3 coat = vec3(0.0);
-    uint n = LIGHT_COUNT >= 0 ? uint(LIGHT_COUNT) : min(lightCb.numLights, uint(MAX_LIGHTS));
-    for (uint i = 0u; i < n; ++i) {
-        coat += clearcoat_light(Nc, V, -lightCb.lights[i].direction.xyz, lightCb.lights[i].color.rgb, NoV, a, f0);
-    }
-    if (HAS_PUNCTUAL_LIGHTS) {
-        uint first;
-        uint np = punctual_loop(worldPos, pixel, first);
-        for (uint j = 0u; j < np; ++j) {
-            vec3 L, color;
-            punctual_light(punctualLights.lights[punctual_index(first, j)], worldPos, L, color);
-            coat += clearcoat_light(Nc, V, L, color, NoV, a, f0);
-        }
-    }
+    ADD_OVER_LIGHTS(coat, worldPos, pixel, clearcoat_light(Nc, V, L, color, NoV, a, f0))
     if (HAS_ENV) {
         coat += prefiltered_radiance(reflect(-V, Nc), r) * ibl_fss_ess(vec3(f0), 1.0, dfg_lookup(NoV, r));
     }

@@ -479,10 +479,10 @@ impl Renderer {
         // The G-buffer pass computes no BRDF, so it is the same at either precision; the
         // compute shading pass picks its precision (compute.rs).
         let (mut fragment, color_formats): (&ShaderModule, &[raw::Format]) = match (key.frame.path, key.frame.precision) {
-            (RenderPath::Gbuffer, _) => (self.gbuffer_fragment.as_ref().expect("created above"), &gbuffer),
-            (RenderPath::Compute, _) => (self.vis_fragment.as_ref().expect("created above"), &ids),
+            (RenderPath::Gbuffer, _) => (self.gbuffer_fragment.as_ref().ok_or_else(|| Error::MissingShader("gbuffer.frag".into()))?, &gbuffer),
+            (RenderPath::Compute, _) => (self.vis_fragment.as_ref().ok_or_else(|| Error::MissingShader("vis.frag".into()))?, &ids),
             (RenderPath::Forward, Precision::F32) => (&self.fragment, &target),
-            (RenderPath::Forward, Precision::F16) => (self.fragment_fp16.as_ref().expect("created above"), &target),
+            (RenderPath::Forward, Precision::F16) => (self.fragment_fp16.as_ref().ok_or_else(|| Error::MissingShader("mesh.fp16.frag".into()))?, &target),
         };
         let mut vertex = &self.vertex;
         let mut extra_streams = Vec::new();
@@ -493,8 +493,8 @@ impl Renderer {
             extra_streams.push((gpu::LOC_UV1, gpu::UV1_BINDING, raw::Format::R32G32_SFLOAT, gpu::UV1_STRIDE));
         }
         if let Some((v, f)) = &variant_names {
-            vertex = self.vertex_color_modules.get(v).expect("loaded above");
-            fragment = self.vertex_color_modules.get(f).expect("loaded above");
+            vertex = self.vertex_color_modules.get(v).ok_or_else(|| Error::MissingShader(v.clone()))?;
+            fragment = self.vertex_color_modules.get(f).ok_or_else(|| Error::MissingShader(f.clone()))?;
         }
         let extra_streams = extra_streams.as_slice();
         let spec = key.spec_constants();
