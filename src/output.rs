@@ -110,13 +110,19 @@ pub fn display_channel_u8(t: f32, color: ColorMode) -> u8 {
 /// so the 8-bit value of any t is the number of steps at or below it: what the GPU's display
 /// pass computes, with no pow or rounding of its own.
 pub fn display_steps(color: ColorMode) -> [f32; 256] {
+    steps_of(|t| display_channel_u8(t, color))
+}
+
+/// The steps of a monotone map from [0, 1] to bytes with f(0) = 0 and f(1) = 255: entry k
+/// (1..=255) is the least f32 whose byte is at least k, found by bisection over the f32
+/// bits (non-negative floats order as their bits); entry 0 is unused (-inf).
+pub fn steps_of(f: impl Fn(f32) -> u8) -> [f32; 256] {
     let mut steps = [f32::NEG_INFINITY; 256];
     for (k, step) in steps.iter_mut().enumerate().skip(1) {
-        // Non-negative floats order as their bits; f(0) = 0 < k <= 255 = f(1).
         let (mut lo, mut hi) = (0u32, 1.0f32.to_bits());
         while hi - lo > 1 {
             let mid = lo + (hi - lo) / 2;
-            if (display_channel_u8(f32::from_bits(mid), color) as usize) >= k {
+            if f(f32::from_bits(mid)) as usize >= k {
                 hi = mid;
             } else {
                 lo = mid;

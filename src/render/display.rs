@@ -235,8 +235,11 @@ impl DisplayPass {
         let layout = PipelineLayout::new(device, &[&set_layout], std::mem::size_of::<DisplayPc>() as u32, cs)?;
         // Linear colour's step table, by bucket: the count below the bucket and the next
         // step's bits (book colour quantizes by its formula and never reads it).
-        let linear_steps = crate::output::display_steps(ColorMode::Linear);
-        let counts = crate::output::step_buckets(&linear_steps).map_err(|e| Error::Unsupported(format!("the display pass's step table: {e}")))?;
+        // Made once a process (output::linear_step_table), not once a pass.
+        let (linear_steps, counts) = crate::output::linear_step_table();
+        if counts.is_empty() {
+            return Err(Error::Unsupported("the display pass's step table: a bucket holds two steps".into()));
+        }
         let steps: Vec<[u32; 2]> = counts.iter().map(|&n| [n as u32, linear_steps[(n as usize + 1).min(255)].to_bits()]).collect();
         let steps = Buffer::with_data(device, "display steps", raw::BufferUsageFlags::STORAGE_BUFFER, bytemuck::cast_slice(&steps))?;
         let slots = slots.max(1);

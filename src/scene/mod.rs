@@ -164,19 +164,7 @@ pub fn srgb_encode_u8(linear: f32) -> u8 {
 fn srgb_u8_steps() -> &'static ([f32; 256], Vec<u8>) {
     static STEPS: std::sync::OnceLock<([f32; 256], Vec<u8>)> = std::sync::OnceLock::new();
     STEPS.get_or_init(|| {
-        let mut steps = [f32::NEG_INFINITY; 256];
-        for (k, step) in steps.iter_mut().enumerate().skip(1) {
-            let (mut lo, mut hi) = (0u32, 1.0f32.to_bits());
-            while hi - lo > 1 {
-                let mid = lo + (hi - lo) / 2;
-                if srgb_encode_u8(f32::from_bits(mid)) as usize >= k {
-                    hi = mid;
-                } else {
-                    lo = mid;
-                }
-            }
-            *step = f32::from_bits(hi);
-        }
+        let steps = crate::output::steps_of(srgb_encode_u8);
         // The sRGB steps are spaced as the display's (the first at 1.5e-4, the top ones
         // 0.9% apart), which the buckets are sized for; a failure here is a bug, and
         // the per-value formula stays correct.
