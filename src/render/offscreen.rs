@@ -1,0 +1,266 @@
+//! The offscreen renderer: one scene's pipelines, uploads, per-frame data and target, drawn
+//! and read back frame after frame (`render`, `batch`, `report`, the furnace), and the
+//! frames `batch` reads out on its workers while the next one draws (`DeferredFrame`).
+
+use super::*;
+
+/// An offscreen renderer for one scene: pipelines, uploaded resources, per-frame data and
+/// the target, kept so that several frames (a benchmark, the furnace's light batches)
+/// pay the set-up once. Lights, camera and transforms may change between frames;
+/// meshes and materials may not.
+pub struct Offscreen {
+    pub(crate) renderer: Renderer,
+    pub(crate) submitter: Submitter,
+    pub(crate) res: SceneResources,
+    pub(crate) frame: FrameData,
+    pub(crate) target: OffscreenTarget,
+    pub(crate) compute: Option<compute::ComputePass>,
+    pub(crate) timestamps: Option<TimestampPool>,
+    pub(crate) key: VariantKey,
+    pub(crate) env: ibl::GpuEnvironment,
+    pub(crate) background: Option<background::BackgroundPass>,
+    /// The display pass, when `settings.outputs` asks for one (it replaces the readback).
+    pub(crate) display: Option<display::DisplayPass>,
+    /// The display slot the next frame is drawn into (`draw_deferred` alternates them).
+    next_slot: usize,
+    settings: FrameSettings,
+    /// Set-up timings and what was built, for `--stats`.
+    pub stats: FrameStats,
+}
+
+/// A frame drawn by `Offscreen::draw_deferred`: already read back, or waiting in a display
+/// slot for `read` (on any thread) while the next frame is drawn into the other slot.
+pub enum DeferredFrame {
+    Ready(Readback),
+    Slot(Arc<display::SlotOutput>),
+}
+
+impl DeferredFrame {
+    /// The frame in host memory.
+    pub fn read(self) -> Result<Readback> {
+        match self {
+            DeferredFrame::Ready(r) => Ok(r),
+            DeferredFrame::Slot(s) => s.read(),
+        }
+    }
+}
+
+/// Display slots of an Offscreen made for a batch (`with_shared`): one frame read out by
+/// the batch's workers while the next is drawn.
+const SHARED_DISPLAY_SLOTS: usize = 2;
+
+/// Timestamp slots `Offscreen::draw` writes: before the frame and after its copy.
+const DRAW_TIMESTAMPS: u32 = 2;
+
+impl Offscreen {
+    pub fn new(ctx: &Context, scene: &Scene, settings: &FrameSettings) -> Result<Offscreen> {
+        Offscreen::with_timestamp_slots(ctx, scene, settings, DRAW_TIMESTAMPS)
+    }
+
+    /// `new` with a timestamp pool of `slots` queries (the benchmark writes more than
+    /// `draw` does; `draw` needs exactly DRAW_TIMESTAMPS, as it reads every slot).
+    pub(crate) fn with_timestamp_slots(ctx: &Context, scene: &Scene, settings: &FrameSettings, slots: u32) -> Result<Offscreen> {
+        Offscreen::build(ctx, scene, settings, slots, 1, None, None)
+    }
+
+    /// `new` with the pipelines of an earlier renderer (`into_renderer`) and textures from
+    /// `textures` (`kagami batch`: scenes of one list share what they have in common).
+    pub fn with_shared(ctx: &Context, scene: &Scene, settings: &FrameSettings, renderer: Option<Renderer>, textures: Option<&mut TextureCache>) -> Result<Offscreen> {
+        Offscreen::build(ctx, scene, settings, DRAW_TIMESTAMPS, SHARED_DISPLAY_SLOTS, renderer, textures)
+    }
+
+    /// The renderer (layouts and every pipeline built so far), for the next scene.
+    pub fn into_renderer(self) -> Renderer {
+        self.renderer
+    }
+
+    fn build(ctx: &Context, scene: &Scene, settings: &FrameSettings, slots: u32, display_slots: usize, renderer: Option<Renderer>, textures: Option<&mut TextureCache>) -> Result<Offscreen> {
+        let device = &ctx.device;
+        let mut stats = FrameStats::default();
+        let t0 = Instant::now();
+        let mut renderer = match renderer {
+            Some(r) => r,
+            None => Renderer::new(device)?,
+        };
+        let key = VariantKey::of(settings);
+        for pk in renderer.prepare_scene(key, scene, settings.specialize)? {
+            stats.pipelines_built.push(pk.describe());
+        }
+        let t1 = Instant::now();
+        let mut submitter = Submitter::new(device)?;
+        let res = SceneResources::upload_cached(device, &mut submitter, scene, renderer.material_layout(), settings.color, textures)?;
+        stats.upload = res.stats.clone();
+        let punctual = scene.lights.iter().filter(|l| l.is_punctual()).count();
+        let mut frame = FrameData::new(device, &renderer, scene.instances.len(), settings.clusters.enabled(punctual))?;
+        frame.clustering = settings.clusters;
+        let env = environment(device, &mut submitter, &renderer, scene, settings)?;
+        stats.ibl = Some(env.stats.clone());
+        let (target, mut compute) = offscreen_target(device, &renderer, settings)?;
+        let background = background::BackgroundPass::new(device, renderer.env_layout(), &target.color, settings.target, settings.background)?;
+        // The reference accumulates linear frames on the CPU: it reads them back as they are.
+        let display = match settings.outputs.filter(|_| settings.ibl != IblMode::Reference) {
+            Some(o) => Some(display::DisplayPass::new(device, &target.color, settings.target, settings.color, o, display_slots)?),
+            None => None,
+        };
+        let timestamps = if device.info.timestamps { Some(TimestampPool::new(device, slots)?) } else { None };
+        let t2 = Instant::now();
+        if let Some(pass) = &mut compute {
+            stats.pipelines_built.extend(pass.prepare(key, scene, &res, settings.specialize)?);
+            stats.gbuffer_bytes = pass.gbuffer_bytes();
+        }
+        stats.pipelines_ms = ms(t0, t1) + ms(t2, Instant::now());
+        stats.upload_ms = ms(t1, t2);
+        stats.gpu_memory = device.memory_in_use();
+        Ok(Offscreen { renderer, submitter, res, frame, target, compute, timestamps, key, env, background, display, next_slot: 0, settings: *settings, stats })
+    }
+
+    /// Draws `scene` (the one given to `new`, possibly with other lights or camera) and
+    /// reads the frame back. Returns the frame, the GPU time of the pass if the device
+    /// has timestamps, and the wall times of draw (record + submit + wait) and readback.
+    pub fn draw(&mut self, scene: &Scene) -> Result<(Readback, Option<f64>, f64, f64)> {
+        if self.settings.ibl != IblMode::Reference {
+            return self.draw_once(scene);
+        }
+        // The reference: frames of REFERENCE_SAMPLES_PER_FRAME samples each, averaged.
+        let total = self.settings.reference_samples.max(1);
+        let per = REFERENCE_SAMPLES_PER_FRAME.min(total);
+        let frames = total.div_ceil(per);
+        let mut sum: Vec<f64> = Vec::new();
+        let (mut gpu_sum, mut draw_sum, mut read_sum) = (None::<f64>, 0.0, 0.0);
+        let mut last = None;
+        for f in 0..frames {
+            let n = per.min(total - f * per);
+            self.env.set_sampling(f * per, n)?;
+            let (img, gpu, d, r) = self.draw_once(scene)?;
+            if sum.is_empty() {
+                sum = vec![0.0; img.rgba.len()];
+            }
+            // Weighted by the frame's sample count (the last frame may take fewer).
+            for (acc, v) in sum.iter_mut().zip(&img.rgba) {
+                *acc += *v as f64 * n as f64;
+            }
+            gpu_sum = match (gpu_sum, gpu) {
+                (Some(a), Some(b)) => Some(a + b),
+                (None, Some(b)) if f == 0 => Some(b),
+                _ => None,
+            };
+            draw_sum += d;
+            read_sum += r;
+            last = Some(img);
+        }
+        self.stats.reference_frames = frames;
+        let mut img = last.ok_or_else(|| Error::Unsupported("no reference frame was drawn".into()))?;
+        for (dst, acc) in img.rgba.iter_mut().zip(&sum) {
+            *dst = (*acc / total as f64) as f32;
+        }
+        Ok((img, gpu_sum, draw_sum, read_sum))
+    }
+
+    fn draw_once(&mut self, scene: &Scene) -> Result<(Readback, Option<f64>, f64, f64)> {
+        let t0 = Instant::now();
+        if let Some(d) = &mut self.display {
+            d.wait_unshared(0);
+        }
+        let gpu = self.submit_and_wait(scene, 0)?;
+        let t1 = Instant::now();
+        let image = match &self.display {
+            Some(d) => d.output(0).read()?,
+            None => self.target.read()?,
+        };
+        Ok((image, gpu, ms(t0, t1), ms(t1, Instant::now())))
+    }
+
+    /// Draws `scene` as `draw` does, but leaves the frame in a display slot for
+    /// `DeferredFrame::read`, which may run on another thread while the next frame is
+    /// drawn into the other slot (made with `with_shared`: two slots). Before a slot is
+    /// drawn into again this waits until its last frame's readers let go of it. Without a
+    /// display pass, or for the IBL reference, the frame is read here. Returns the frame,
+    /// the GPU time and the wall time of the draw.
+    pub fn draw_deferred(&mut self, scene: &Scene) -> Result<(DeferredFrame, Option<f64>, f64)> {
+        if self.display.is_none() || self.settings.ibl == IblMode::Reference {
+            let (image, gpu, draw_ms, _) = self.draw(scene)?;
+            return Ok((DeferredFrame::Ready(image), gpu, draw_ms));
+        }
+        let t0 = Instant::now();
+        let slot = self.next_slot;
+        if let Some(d) = &mut self.display {
+            self.next_slot = (slot + 1) % d.slots();
+            d.wait_unshared(slot);
+        }
+        let gpu = self.submit_and_wait(scene, slot)?;
+        let out = self.display.as_ref().map(|d| d.output(slot)).ok_or_else(|| Error::Unsupported("no display pass".into()))?;
+        Ok((DeferredFrame::Slot(out), gpu, ms(t0, Instant::now())))
+    }
+
+    /// Records, submits and waits for one frame of `scene` into display slot `slot` (or
+    /// the readback buffer); returns the GPU time.
+    fn submit_and_wait(&mut self, scene: &Scene, slot: usize) -> Result<Option<f64>> {
+        // A changed light count needs its own specialized pipeline (built once).
+        for pk in self.renderer.prepare_scene(self.key, scene, self.settings.specialize)? {
+            self.stats.pipelines_built.push(pk.describe());
+        }
+        if let Some(pass) = &mut self.compute {
+            self.stats.pipelines_built.extend(pass.prepare(self.key, scene, &self.res, self.settings.specialize)?);
+        }
+        self.frame.update(scene, self.settings.width, self.settings.height)?;
+        let inp = FrameInputs {
+            renderer: &self.renderer,
+            compute: self.compute.as_ref(),
+            key: self.key,
+            frame: &self.frame,
+            scene,
+            res: &self.res,
+            env: &self.env,
+            background: self.background.as_ref(),
+        };
+        let (target, timestamps, display, frame) = (&self.target, &self.timestamps, self.display.as_ref(), &self.frame);
+        self.submitter.run(|rec| {
+            if let Some(q) = timestamps {
+                rec.reset_queries(q);
+                rec.write_timestamp(q, raw::PipelineStageFlags2::TOP_OF_PIPE, 0);
+            }
+            record_frame(rec, inp, TargetImages::of(target), |_| {}, |g| match display {
+                Some(d) => d.pass(g, &target.color, slot),
+                None => readback_pass(g, target),
+            })
+            .map_err(|e| vk::Error::Other(e.to_string()))?;
+            frame.record_cluster_counts(rec);
+            if let Some(q) = timestamps {
+                rec.write_timestamp(q, raw::PipelineStageFlags2::ALL_COMMANDS, 1);
+            }
+            Ok(())
+        })?;
+        if let Some(c) = self.frame.cluster_counts()? {
+            self.stats.clusters = Some(c);
+        }
+        let gpu = match &self.timestamps {
+            Some(q) => {
+                let ticks = q.read()?;
+                Some(q.elapsed_ms(&ticks, 0, 1))
+            }
+            None => None,
+        };
+        Ok(gpu)
+    }
+
+    /// The environment this renderer lights with.
+    pub fn environment(&self) -> &ibl::GpuEnvironment {
+        &self.env
+    }
+
+    /// The device and submitter (reading the environment back, in tests).
+    pub fn read_environment(&mut self, device: &Arc<Device>) -> Result<(Vec<Vec<f32>>, Vec<f32>)> {
+        self.env.read_back(device, &mut self.submitter)
+    }
+}
+
+/// Renders one frame of `scene` offscreen and reads it back.
+pub fn render_offscreen(ctx: &Context, scene: &Scene, settings: &FrameSettings) -> Result<(Readback, FrameStats)> {
+    let mut off = Offscreen::new(ctx, scene, settings)?;
+    let (image, gpu, draw_ms, readback_ms) = off.draw(scene)?;
+    let mut stats = off.stats.clone();
+    stats.gpu_draw_ms = gpu;
+    stats.draw_ms = draw_ms;
+    stats.readback_ms = readback_ms;
+    Ok((image, stats))
+}

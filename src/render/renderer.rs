@@ -1,0 +1,262 @@
+//! The renderer proper: the layouts every pass shares and the forward pass's pipelines,
+//! one per scene variant (material maps, light count, path, precision), built on first use.
+
+use super::*;
+
+/// Layouts and pipelines of the forward pass.
+pub struct Renderer {
+    pub(super) device: Arc<Device>,
+    pub(super) frame_layout: DescriptorSetLayout,
+    /// cluster_bin.comp: bins the point and spot lights into the cluster lists (set 0 only).
+    pub(super) cluster_layout: PipelineLayout,
+    pub(super) cluster_pipeline: vk::ComputePipeline,
+    pub(super) material_layout: DescriptorSetLayout,
+    /// The environment's set (ibl.rs), set SET_ENV of the scene and shading layouts.
+    pub(super) env_layout: DescriptorSetLayout,
+    pub(super) pipeline_layout: PipelineLayout,
+    pub(super) vertex: ShaderModule,
+    pub(super) fragment: ShaderModule,
+    /// The fp16 fragment shader, created when a pipeline first needs it.
+    pub(super) fragment_fp16: Option<ShaderModule>,
+    /// The G-buffer path's fragment stage, loaded when a gbuffer key is first built.
+    pub(super) gbuffer_fragment: Option<ShaderModule>,
+    /// The visibility pass's fragment stage, loaded when a compute key is first built.
+    pub(super) vis_fragment: Option<ShaderModule>,
+    /// The `.vcolor` shader variants (glTF COLOR_0), loaded when a pipeline first needs one.
+    pub(super) vertex_color_modules: HashMap<String, ShaderModule>,
+    pub(super) pipelines: HashMap<PipelineKey, GraphicsPipeline>,
+}
+
+pub(super) fn shader(device: &Arc<Device>, name: &str) -> Result<ShaderModule> {
+    let spv = crate::shaders::get(name).ok_or_else(|| Error::MissingShader(name.into()))?;
+    Ok(ShaderModule::new(device, name, spv)?)
+}
+
+impl Renderer {
+    pub fn new(device: &Arc<Device>) -> Result<Renderer> {
+        let vf = raw::ShaderStageFlags::VERTEX | raw::ShaderStageFlags::FRAGMENT;
+        let frame_layout = DescriptorSetLayout::new(
+            device,
+            &[
+                LayoutBinding { binding: gpu::BINDING_MODEL_CB, ty: raw::DescriptorType::UNIFORM_BUFFER_DYNAMIC, stages: vf },
+                // The compute path's shading pass reads the lights too.
+                LayoutBinding { binding: gpu::BINDING_LIGHT_CB, ty: raw::DescriptorType::UNIFORM_BUFFER, stages: vf | raw::ShaderStageFlags::COMPUTE },
+                // Point and spot lights: the forward pass's and the shading pass's loops.
+                LayoutBinding { binding: gpu::BINDING_PUNCTUAL_LIGHTS, ty: raw::DescriptorType::STORAGE_BUFFER, stages: raw::ShaderStageFlags::FRAGMENT | raw::ShaderStageFlags::COMPUTE },
+                // The cluster lists: written by the binning pass, read by both loops.
+                LayoutBinding { binding: gpu::BINDING_CLUSTERS, ty: raw::DescriptorType::STORAGE_BUFFER, stages: raw::ShaderStageFlags::FRAGMENT | raw::ShaderStageFlags::COMPUTE },
+            ],
+        )?;
+        let cluster_layout = PipelineLayout::new(device, &[&frame_layout], 0, raw::ShaderStageFlags::COMPUTE)?;
+        let cluster_module = shader(device, "cluster_bin.comp")?;
+        let cluster_pipeline = vk::ComputePipeline::new(device, &cluster_module, &vk::SpecConstants(Vec::new()), &cluster_layout)?;
+        // The visibility buffer's shading pass binds the material's set too.
+        let fs = raw::ShaderStageFlags::FRAGMENT | raw::ShaderStageFlags::COMPUTE;
+        let material_layout = DescriptorSetLayout::new(
+            device,
+            &[
+                LayoutBinding { binding: gpu::BINDING_ALBEDO, ty: raw::DescriptorType::SAMPLED_IMAGE, stages: fs },
+                LayoutBinding { binding: gpu::BINDING_NORMAL, ty: raw::DescriptorType::SAMPLED_IMAGE, stages: fs },
+                LayoutBinding { binding: gpu::BINDING_METALLIC_SMOOTH, ty: raw::DescriptorType::SAMPLED_IMAGE, stages: fs },
+                LayoutBinding { binding: gpu::BINDING_SAMPLER, ty: raw::DescriptorType::SAMPLER, stages: fs },
+                LayoutBinding { binding: gpu::BINDING_OCCLUSION, ty: raw::DescriptorType::SAMPLED_IMAGE, stages: fs },
+                LayoutBinding { binding: gpu::BINDING_EMISSIVE, ty: raw::DescriptorType::SAMPLED_IMAGE, stages: fs },
+                LayoutBinding { binding: gpu::BINDING_NORMAL_SAMPLER, ty: raw::DescriptorType::SAMPLER, stages: fs },
+                LayoutBinding { binding: gpu::BINDING_METALLIC_SMOOTH_SAMPLER, ty: raw::DescriptorType::SAMPLER, stages: fs },
+                LayoutBinding { binding: gpu::BINDING_OCCLUSION_SAMPLER, ty: raw::DescriptorType::SAMPLER, stages: fs },
+                LayoutBinding { binding: gpu::BINDING_EMISSIVE_SAMPLER, ty: raw::DescriptorType::SAMPLER, stages: fs },
+                LayoutBinding { binding: gpu::BINDING_MATERIAL_UB, ty: raw::DescriptorType::UNIFORM_BUFFER, stages: fs },
+                LayoutBinding { binding: gpu::BINDING_CLEARCOAT, ty: raw::DescriptorType::SAMPLED_IMAGE, stages: fs },
+                LayoutBinding { binding: gpu::BINDING_CLEARCOAT_ROUGHNESS, ty: raw::DescriptorType::SAMPLED_IMAGE, stages: fs },
+                LayoutBinding { binding: gpu::BINDING_CLEARCOAT_NORMAL, ty: raw::DescriptorType::SAMPLED_IMAGE, stages: fs },
+                LayoutBinding { binding: gpu::BINDING_CLEARCOAT_SAMPLER, ty: raw::DescriptorType::SAMPLER, stages: fs },
+                LayoutBinding { binding: gpu::BINDING_CLEARCOAT_ROUGHNESS_SAMPLER, ty: raw::DescriptorType::SAMPLER, stages: fs },
+                LayoutBinding { binding: gpu::BINDING_CLEARCOAT_NORMAL_SAMPLER, ty: raw::DescriptorType::SAMPLER, stages: fs },
+                LayoutBinding { binding: gpu::BINDING_SHEEN_COLOR, ty: raw::DescriptorType::SAMPLED_IMAGE, stages: fs },
+                LayoutBinding { binding: gpu::BINDING_SHEEN_ROUGHNESS, ty: raw::DescriptorType::SAMPLED_IMAGE, stages: fs },
+                LayoutBinding { binding: gpu::BINDING_SHEEN_COLOR_SAMPLER, ty: raw::DescriptorType::SAMPLER, stages: fs },
+                LayoutBinding { binding: gpu::BINDING_SHEEN_ROUGHNESS_SAMPLER, ty: raw::DescriptorType::SAMPLER, stages: fs },
+            ],
+        )?;
+        let env_layout = ibl::env_set_layout(device)?;
+        let pipeline_layout = PipelineLayout::new(
+            device,
+            &[&frame_layout, &material_layout, &env_layout],
+            std::mem::size_of::<gpu::MaterialPc>() as u32,
+            gpu::PUSH_STAGES,
+        )?;
+        Ok(Renderer {
+            device: device.clone(),
+            cluster_layout,
+            cluster_pipeline,
+            vertex: shader(device, "mesh.vert")?,
+            fragment: shader(device, "mesh.frag")?,
+            fragment_fp16: None,
+            gbuffer_fragment: None,
+            vis_fragment: None,
+            vertex_color_modules: HashMap::new(),
+            frame_layout,
+            material_layout,
+            env_layout,
+            pipeline_layout,
+            pipelines: HashMap::new(),
+        })
+    }
+
+    pub fn material_layout(&self) -> &DescriptorSetLayout {
+        &self.material_layout
+    }
+
+    pub fn env_layout(&self) -> &DescriptorSetLayout {
+        &self.env_layout
+    }
+
+    /// Swaps in new forward-pass shader code (hot reload) and drops every pipeline; the
+    /// next `prepare` rebuilds them. On error the old modules and pipelines stay. The
+    /// caller makes sure no submitted frame still uses the old pipelines.
+    pub fn replace_shaders(&mut self, vertex_spv: &[u8], fragment_spv: &[u8]) -> Result<()> {
+        let vertex = ShaderModule::new(&self.device, "mesh.vert", vertex_spv)?;
+        let fragment = ShaderModule::new(&self.device, "mesh.frag", fragment_spv)?;
+        self.pipelines.clear();
+        self.vertex = vertex;
+        self.fragment = fragment;
+        self.fragment_fp16 = None;
+        self.vertex_color_modules.clear();
+        Ok(())
+    }
+
+    /// Builds the all-features pipeline of `key` unless it exists (every scene can be drawn
+    /// with it). Returns whether it was built.
+    pub fn prepare(&mut self, key: VariantKey) -> Result<bool> {
+        self.build(PipelineKey::generic(key))
+    }
+
+    /// The specialized pipeline an instance of `material` in `scene` is drawn with. The
+    /// G-buffer and visibility passes have no light loop: one pipeline per material
+    /// whatever the light count.
+    pub fn specialized_key(key: VariantKey, scene: &Scene, inst: &crate::scene::Instance) -> Option<PipelineKey> {
+        let material = scene.materials.get(inst.material)?;
+        let lights = match key.path {
+            RenderPath::Forward => Some(gpu::directional_count(&scene.lights) as u32),
+            RenderPath::Compute | RenderPath::Gbuffer => None,
+        };
+        let variant = MaterialVariant { state: variant::MaterialState::of_instance(scene, inst), ..MaterialVariant::of(material, scene.meshes.get(inst.mesh)) };
+        Some(PipelineKey { frame: key, material: variant, lights, punctual: scene.has_punctual_lights() })
+    }
+
+    /// The all-features pipeline an instance falls back to: every map, the loop over
+    /// LightCb, and the instance's material state (culling, blending, shader variant).
+    pub fn generic_key(key: VariantKey, scene: &Scene, inst: &crate::scene::Instance) -> PipelineKey {
+        PipelineKey::generic_with(key, variant::MaterialState::of_instance(scene, inst))
+    }
+
+    /// Builds the pipelines `scene` uses: one per distinct specialized key of its
+    /// instances, or the all-features one when `specialize` is off. Returns the ones built.
+    pub fn prepare_scene(&mut self, key: VariantKey, scene: &Scene, specialize: bool) -> Result<Vec<PipelineKey>> {
+        let mut built = Vec::new();
+        if !specialize {
+            if self.prepare(key)? {
+                built.push(PipelineKey::generic(key));
+            }
+            for inst in &scene.instances {
+                let pk = Renderer::generic_key(key, scene, inst);
+                if self.build(pk)? {
+                    built.push(pk);
+                }
+            }
+            return Ok(built);
+        }
+        for inst in &scene.instances {
+            let Some(pk) = Renderer::specialized_key(key, scene, inst) else { continue };
+            if self.build(pk)? {
+                built.push(pk);
+            }
+        }
+        Ok(built)
+    }
+
+    fn build(&mut self, key: PipelineKey) -> Result<bool> {
+        if self.pipelines.contains_key(&key) {
+            return Ok(false);
+        }
+        if key.frame.path.is_compute() {
+            compute::check_samples(key.frame.samples)?;
+        }
+        if key.frame.path == RenderPath::Gbuffer && self.gbuffer_fragment.is_none() {
+            self.gbuffer_fragment = Some(shader(&self.device, "gbuffer.frag")?);
+        }
+        if key.frame.path == RenderPath::Compute && self.vis_fragment.is_none() {
+            self.vis_fragment = Some(shader(&self.device, "vis.frag")?);
+        }
+        key.frame.precision.check(&self.device.info)?;
+        if key.frame.path == RenderPath::Forward && key.frame.precision == Precision::F16 && self.fragment_fp16.is_none() {
+            self.fragment_fp16 = Some(shader(&self.device, &Precision::F16.shader_name("mesh.frag"))?);
+        }
+        let state = key.material.state;
+        // The vertex-stream variants (build.rs): NAME.vcolor.uv1(.fp16).EXT and subsets.
+        let tags: String = [(state.vertex_color, ".vcolor"), (state.uv1, ".uv1")].iter().filter(|t| t.0).map(|t| t.1).collect();
+        let variant_names = (!tags.is_empty()).then(|| {
+            let fragment = match (key.frame.path, key.frame.precision) {
+                (RenderPath::Gbuffer, _) => format!("gbuffer{tags}.frag"),
+                (RenderPath::Compute, _) => format!("vis{tags}.frag"),
+                (RenderPath::Forward, p) => p.shader_name(&format!("mesh{tags}.frag")),
+            };
+            (format!("mesh{tags}.vert"), fragment)
+        });
+        if let Some((v, f)) = &variant_names {
+            for name in [v, f] {
+                if !self.vertex_color_modules.contains_key(name) {
+                    let m = shader(&self.device, name)?;
+                    self.vertex_color_modules.insert(name.clone(), m);
+                }
+            }
+        }
+        let target = [key.frame.target.vk()];
+        let gbuffer = [gpu::GBUFFER_FORMAT; gpu::GBUFFER_TARGETS];
+        let ids = [visbuf::VISBUF_FORMAT];
+        // The G-buffer pass computes no BRDF, so it is the same at either precision; the
+        // compute shading pass picks its precision (compute.rs).
+        let (mut fragment, color_formats): (&ShaderModule, &[raw::Format]) = match (key.frame.path, key.frame.precision) {
+            (RenderPath::Gbuffer, _) => (self.gbuffer_fragment.as_ref().ok_or_else(|| Error::MissingShader("gbuffer.frag".into()))?, &gbuffer),
+            (RenderPath::Compute, _) => (self.vis_fragment.as_ref().ok_or_else(|| Error::MissingShader("vis.frag".into()))?, &ids),
+            (RenderPath::Forward, Precision::F32) => (&self.fragment, &target),
+            (RenderPath::Forward, Precision::F16) => (self.fragment_fp16.as_ref().ok_or_else(|| Error::MissingShader("mesh.fp16.frag".into()))?, &target),
+        };
+        let mut vertex = &self.vertex;
+        let mut extra_streams = Vec::new();
+        if state.vertex_color {
+            extra_streams.push((gpu::LOC_COLOR, gpu::VERTEX_COLOR_BINDING, raw::Format::R32G32B32A32_SFLOAT, gpu::VERTEX_COLOR_STRIDE));
+        }
+        if state.uv1 {
+            extra_streams.push((gpu::LOC_UV1, gpu::UV1_BINDING, raw::Format::R32G32_SFLOAT, gpu::UV1_STRIDE));
+        }
+        if let Some((v, f)) = &variant_names {
+            vertex = self.vertex_color_modules.get(v).ok_or_else(|| Error::MissingShader(v.clone()))?;
+            fragment = self.vertex_color_modules.get(f).ok_or_else(|| Error::MissingShader(f.clone()))?;
+        }
+        let extra_streams = extra_streams.as_slice();
+        let spec = key.spec_constants();
+        let attributes = gpu::vertex_attributes();
+        let p = GraphicsPipeline::new(
+            &self.device,
+            &GraphicsPipelineDesc {
+                vertex,
+                fragment,
+                spec: &spec,
+                layout: &self.pipeline_layout,
+                vertex_stride: gpu::VERTEX_STRIDE,
+                attributes: &attributes,
+                color_formats,
+                depth_format: Some(vk::target::DEPTH_FORMAT),
+                // glTF doubleSided: both faces drawn.
+                cull: if state.double_sided { raw::CullModeFlags::NONE } else { raw::CullModeFlags::BACK },
+                samples: key.frame.samples,
+                blend_over: state.blends(key.frame.path),
+                extra_streams,
+                front_face_clockwise: state.mirrored,
+            },
+        )?;
+        self.pipelines.insert(key, p);
+        Ok(true)
+    }
+}
