@@ -2,6 +2,7 @@
 
 pub mod args;
 pub mod batch;
+mod scenario;
 mod bench;
 pub mod furnace;
 pub mod golden;
