@@ -123,7 +123,7 @@ impl SlotOutput {
     }
 
     /// The RGBA8 image.
-    pub fn read_rgba8(&self) -> Result<Option<Vec<u8>>> {
+    fn read_rgba8(&self) -> Result<Option<Vec<u8>>> {
         let Some(alpha) = self.outputs.rgba8 else { return Ok(None) };
         if self.host_rgba8 {
             let n = self.pixels() * self.format.texel_bytes() as usize;
@@ -138,7 +138,7 @@ impl SlotOutput {
     }
 
     /// The linear RGBA as f16 bits (`Outputs::half`).
-    pub fn read_linear_half(&self) -> Result<Option<Vec<u16>>> {
+    fn read_linear_half(&self) -> Result<Option<Vec<u16>>> {
         if !(self.outputs.linear && self.outputs.half) {
             return Ok(None);
         }
@@ -152,7 +152,7 @@ impl SlotOutput {
     }
 
     /// The linear RGBA (f32).
-    pub fn read_linear(&self) -> Result<Option<Vec<f32>>> {
+    fn read_linear(&self) -> Result<Option<Vec<f32>>> {
         if !self.outputs.linear || self.outputs.half {
             return Ok(None);
         }
@@ -174,7 +174,6 @@ pub struct DisplayPass {
     _steps: Buffer,
     slots: Vec<Slot>,
     pc: DisplayPc,
-    outputs: Outputs,
     /// The linear output is the frame's own texels (f32 from an RGBA32F frame, f16 from an
     /// RGBA16F one): a copy, which on a CPU driver costs a memcpy where a shader costs tens
     /// of milliseconds, rather than the shader's conversion.
@@ -292,12 +291,7 @@ impl DisplayPass {
             first_step: linear_steps[1],
             last_step: linear_steps[255],
         };
-        Ok(DisplayPass { _set_layout: set_layout, layout, pipeline, _pool: pool, _steps: steps, slots: made, pc, outputs, linear_by_copy, host_rgba8 })
-    }
-
-
-    pub fn outputs(&self) -> Outputs {
-        self.outputs
+        Ok(DisplayPass { _set_layout: set_layout, layout, pipeline, _pool: pool, _steps: steps, slots: made, pc, linear_by_copy, host_rgba8 })
     }
 
     /// Whether the RGBA8 is made on the host (Convert).
