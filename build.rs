@@ -22,6 +22,32 @@ const VERTEX_COLOR_VARIANTS: &[&str] = &["mesh.vert", "mesh.frag", "gbuffer.frag
 /// Shaders also built with KAGAMI_TEXCOORD1 (glTF TEXCOORD_1, for textures whose texCoord
 /// is 1), as `NAME.uv1.EXT`.
 const TEXCOORD1_VARIANTS: &[&str] = &["mesh.vert", "mesh.frag", "gbuffer.frag", "vis.frag"];
+/// Shaders also built "lean", as `NAME.lean-MODEL[-env].EXT`: the shading model and
+/// whether an environment lights the scene are baked in as constants, and the features
+/// whose code is largest (the Monte Carlo IBL reference, KHR_materials_ior/specular,
+/// clearcoat, sheen) are baked off (specialization.glsl's BAKED_*). Specialization
+/// constants fold the same code away when a pipeline is built, but a driver that compiles
+/// at pipeline creation (lavapipe: SPIR-V to NIR to LLVM) first reads and inlines all of
+/// it: the lean SPIR-V is a fifth of the size and builds in a third of the time.
+const LEAN_VARIANTS: &[&str] = &["mesh.frag"];
+/// The shading models of brdf.glsl, as the lean variants name them.
+const LEAN_MODELS: [(&str, &str); 5] = [("lambert", "SHADING_LAMBERT"), ("simple", "SHADING_SIMPLE"), ("disney", "SHADING_DISNEY"), ("standard", "SHADING_STANDARD"), ("frostbite", "SHADING_FROSTBITE")];
+
+/// Every lean variant: its tag and its BAKED_* definitions.
+fn lean_variants() -> Vec<(String, Vec<(String, String)>)> {
+    let mut out = Vec::new();
+    for (model, constant) in LEAN_MODELS {
+        for env in [false, true] {
+            let tag = format!("lean-{model}{}", if env { "-env" } else { "" });
+            let mut defines = vec![("BAKED_SHADING_MODEL".to_string(), constant.to_string()), ("BAKED_HAS_ENV".to_string(), env.to_string())];
+            for off in ["BAKED_IBL_REFERENCE", "BAKED_HAS_DIELECTRIC_PARAMS", "BAKED_HAS_CLEARCOAT", "BAKED_HAS_SHEEN"] {
+                defines.push((off.to_string(), "false".to_string()));
+            }
+            out.push((tag, defines));
+        }
+    }
+    out
+}
 
 fn main() {
     let root = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").expect("cargo sets CARGO_MANIFEST_DIR"));
@@ -45,7 +71,7 @@ fn main() {
     let mut failed = false;
     // Every shader once as written, and the shading shaders a second time in fp16
     // (brdf.glsl's KAGAMI_FP16), embedded as `NAME.fp16.EXT`.
-    let mut jobs: Vec<(&PathBuf, String, Vec<&str>)> = Vec::new();
+    let mut jobs: Vec<(&PathBuf, String, Vec<(String, String)>)> = Vec::new();
     // Every subset of the variants a shader has, in this order (fp16 last, so that
     // Precision::shader_name can append it): NAME.vcolor.uv1.fp16.EXT and the rest.
     let variants: [(&str, &str, &[&str]); 3] = [
@@ -57,17 +83,31 @@ fn main() {
         let name = path.file_name().and_then(|n| n.to_str()).expect("utf-8 shader name").to_string();
         let (stem, ext) = name.rsplit_once('.').expect("shader names have an extension");
         let own: Vec<(&str, &str)> = variants.iter().filter(|v| v.2.contains(&name.as_str())).map(|v| (v.0, v.1)).collect();
-        for mask in 0..(1u32 << own.len()) {
-            let chosen: Vec<(&str, &str)> = own.iter().enumerate().filter(|(k, _)| mask & (1 << k) != 0).map(|(_, v)| *v).collect();
-            let full = if chosen.is_empty() { name.clone() } else { format!("{stem}.{}.{ext}", chosen.iter().map(|c| c.0).collect::<Vec<_>>().join(".")) };
-            jobs.push((path, full, chosen.iter().map(|c| c.1).collect()));
+        // The baked forms (none, then LEAN_VARIANTS' for mesh.frag), each with every subset
+        // of the stream variants; a baked form has no fp16 variant.
+        let mut bakes: Vec<(String, Vec<(String, String)>)> = vec![(String::new(), Vec::new())];
+        if LEAN_VARIANTS.contains(&name.as_str()) {
+            bakes.extend(lean_variants());
+        }
+        for (bake_tag, bake_defines) in &bakes {
+            for mask in 0..(1u32 << own.len()) {
+                let chosen: Vec<(&str, &str)> = own.iter().enumerate().filter(|(k, _)| mask & (1 << k) != 0).map(|(_, v)| *v).collect();
+                if !bake_tag.is_empty() && chosen.iter().any(|c| c.0 == "fp16") {
+                    continue;
+                }
+                let tags: Vec<&str> = std::iter::once(bake_tag.as_str()).filter(|t| !t.is_empty()).chain(chosen.iter().map(|c| c.0)).collect();
+                let full = if tags.is_empty() { name.clone() } else { format!("{stem}.{}.{ext}", tags.join(".")) };
+                let mut defines = bake_defines.clone();
+                defines.extend(chosen.iter().map(|c| (c.1.to_string(), "1".to_string())));
+                jobs.push((path, full, defines));
+            }
         }
     }
     for (path, name, defines) in jobs {
         let source = fs::read_to_string(path).expect("shader readable");
         let mut options = shaderc::CompileOptions::new().expect("shaderc options");
-        for d in &defines {
-            options.add_macro_definition(d, Some("1"));
+        for (d, value) in &defines {
+            options.add_macro_definition(d, Some(value));
         }
         options.set_target_env(shaderc::TargetEnv::Vulkan, shaderc::EnvVersion::Vulkan1_3 as u32);
         options.set_optimization_level(shaderc::OptimizationLevel::Performance);
@@ -81,7 +121,7 @@ fn main() {
                 .map_err(|e| format!("{}: {e}", p.display()))
         });
         let display = match defines.is_empty() {
-            false => format!("glsl/{} (with {})", path.file_name().and_then(|n| n.to_str()).unwrap_or("?"), defines.join(", ")),
+            false => format!("glsl/{} (with {})", path.file_name().and_then(|n| n.to_str()).unwrap_or("?"), defines.iter().map(|(d, v)| format!("{d}={v}")).collect::<Vec<_>>().join(", ")),
             true => format!("glsl/{name}"),
         };
         match compiler.compile_into_spirv(&source, kind_of(path).expect("filtered"), &display, "main", Some(&options)) {

@@ -90,6 +90,46 @@ fn conformance_models_render_with_no_unexpected_warning_and_no_error_mark() {
 /// SheenCloth; most models none). Left out: the models with alphaMode BLEND materials
 /// (AlphaBlendModeTest, ClearCoatTest's "partial coating" overlay), which that path draws
 /// opaque, with a warning, by design.
+/// Materials with clearcoat, sheen or ior/specular are drawn from the full mesh.frag
+/// (the lean variants bake those features off), the others of the same model from a lean
+/// variant (with its vertex streams: VertexColorTest's COLOR_0); either way the frame is
+/// the one the full shader draws, bit for bit.
+#[test]
+fn lean_variants_are_taken_only_where_they_fit_and_draw_the_same() {
+    let Some(dir) = samples() else { return };
+    let out_dir = scratch("conformance-lean");
+    for (model, file) in [("ClearCoatTest", "glTF-Binary/ClearCoatTest.glb"), ("SheenCloth", "glTF/SheenCloth.gltf"), ("VertexColorTest", "glTF-Binary/VertexColorTest.glb")] {
+        let path = dir.join(model).join(file);
+        let mut frames = Vec::new();
+        for full in [false, true] {
+            let exr = out_dir.join(format!("{model}-{full}.exr"));
+            let png = out_dir.join(format!("{model}-{full}.png"));
+            let mut args = vec!["render", path.to_str().unwrap(), "--size", "160x120", "--exr", exr.to_str().unwrap(), "--out", png.to_str().unwrap(), "--stats"];
+            if full {
+                args.push("--full-shaders");
+            }
+            let stats = String::from_utf8_lossy(&run_ok(&args).stdout).into_owned();
+            let built = stats.lines().find(|l| l.starts_with("pipelines:")).unwrap_or_else(|| panic!("{model}: no pipelines line: {stats}")).to_string();
+            let pipelines: Vec<&str> = built.split_once("built: ").map_or(vec![], |(_, b)| b.split(", ").collect());
+            assert!(!pipelines.is_empty(), "{model}: {built}");
+            for p in &pipelines {
+                let baked_off = ["clearcoat", "sheen", "ior/specular"].iter().any(|f| p.contains(f));
+                assert_eq!(p.contains("(mesh.lean-"), !full && !baked_off, "{model}, full {full}: {p}");
+                if model == "VertexColorTest" && p.contains(" vertex-colour") && !full {
+                    assert!(p.contains(".vcolor.frag)"), "{model}: {p}");
+                }
+            }
+            // SheenCloth's one material has sheen; the others have plain materials too.
+            if !full && model != "SheenCloth" {
+                assert!(pipelines.iter().any(|p| p.contains("(mesh.lean-")), "{model}: no lean pipeline in {built}");
+            }
+            frames.push((std::fs::read(&exr).unwrap(), std::fs::read(&png).unwrap()));
+        }
+        assert!(frames[0].0 == frames[1].0, "{model}: EXR differs between the lean and the full shaders");
+        assert!(frames[0].1 == frames[1].1, "{model}: PNG differs between the lean and the full shaders");
+    }
+}
+
 #[test]
 fn the_visibility_buffer_draws_each_conformance_model_as_forward_does() {
     let Some(dir) = samples() else { return };

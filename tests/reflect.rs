@@ -640,6 +640,52 @@ fn specialization_ids_match_gpu_rs() {
     }
 }
 
+/// The lean mesh.frag variants (build.rs's LEAN_VARIANTS): one for every model, with and
+/// without the environment, and every vertex-stream subset, as renderer.rs names them;
+/// in each, the baked constants are no longer specialization constants, and every other
+/// constant keeps mesh.frag's SpecId. (That the frames are the same is tests/variants.rs.)
+#[test]
+fn lean_variants_exist_and_bake_only_their_constants() {
+    let baked = [gpu::SPEC_SHADING_MODEL, gpu::SPEC_HAS_ENV, gpu::SPEC_IBL_REFERENCE, gpu::SPEC_HAS_DIELECTRIC_PARAMS, gpu::SPEC_HAS_CLEARCOAT, gpu::SPEC_HAS_SHEEN];
+    let full = module("mesh.frag");
+    let kept: Vec<(u32, &String)> = full
+        .names
+        .iter()
+        .filter_map(|(&id, n)| full.decoration(id, deco::SPEC_ID).map(|s| (s, n)))
+        .filter(|(s, _)| !baked.contains(s))
+        .collect();
+    assert!(kept.len() >= 10, "mesh.frag keeps {} specialization constants", kept.len());
+    let mut checked = 0;
+    for model in 0..kagami::render::LEAN_MODELS.len() as u32 {
+        for env in [0, 1] {
+            let spec = kagami::vk::SpecConstants(vec![(gpu::SPEC_SHADING_MODEL, model), (gpu::SPEC_HAS_ENV, env), (gpu::SPEC_IBL_REFERENCE, 0), (gpu::SPEC_HAS_DIELECTRIC_PARAMS, 0), (gpu::SPEC_HAS_CLEARCOAT, 0), (gpu::SPEC_HAS_SHEEN, 0)]);
+            let tag = kagami::render::lean_tag(&spec).expect("a lean variant for every model and environment");
+            for streams in ["", ".vcolor", ".uv1", ".vcolor.uv1"] {
+                let name = format!("mesh.{tag}{streams}.frag");
+                let m = module(&name);
+                let ids: Vec<(u32, String)> = m.names.iter().filter_map(|(&id, n)| m.decoration(id, deco::SPEC_ID).map(|s| (s, n.clone()))).collect();
+                for (s, n) in &ids {
+                    assert!(!baked.contains(s), "{name}: {n} (SpecId {s}) should be baked in");
+                }
+                for (s, n) in &kept {
+                    // The optimizer may drop a constant the baked code no longer reads.
+                    if let Some((found, _)) = ids.iter().find(|(_, other)| other == *n) {
+                        assert_eq!(found, s, "{name}: SpecId of {n}");
+                    }
+                }
+                checked += 1;
+            }
+        }
+        // A baked-off feature on: no lean variant.
+        for id in [gpu::SPEC_IBL_REFERENCE, gpu::SPEC_HAS_DIELECTRIC_PARAMS, gpu::SPEC_HAS_CLEARCOAT, gpu::SPEC_HAS_SHEEN] {
+            let mut spec = vec![(gpu::SPEC_SHADING_MODEL, model), (gpu::SPEC_HAS_ENV, 1), (gpu::SPEC_IBL_REFERENCE, 0), (gpu::SPEC_HAS_DIELECTRIC_PARAMS, 0), (gpu::SPEC_HAS_CLEARCOAT, 0), (gpu::SPEC_HAS_SHEEN, 0)];
+            spec.iter_mut().find(|(i, _)| *i == id).unwrap().1 = 1;
+            assert_eq!(kagami::render::lean_tag(&kagami::vk::SpecConstants(spec)), None, "feature {id} on");
+        }
+    }
+    assert_eq!(checked, 40);
+}
+
 #[test]
 fn shading_pass_images_and_workgroup_match_gpu_rs() {
     let gbuffer = [gpu::GBUFFER_NORMAL, gpu::GBUFFER_VIEW, gpu::GBUFFER_ALBEDO, gpu::GBUFFER_EMISSIVE];

@@ -77,3 +77,33 @@ fn fp16_shading_matches_fp32_within_display_rounding() {
         assert!(diffs.iter().any(|&d| d > 0), "{model}: fp16 and fp32 frames are identical: is the fp16 variant built?");
     }
 }
+
+/// The lean mesh.frag variants (model and environment baked in, the largest features
+/// baked off: build.rs) draw bit for bit what the full shader draws with the same
+/// specialization constants, for every model, with and without the environment; and
+/// `--stats` names the lean shader the pipelines were built from.
+#[test]
+fn lean_variants_draw_what_the_full_shader_draws_bit_for_bit() {
+    let dir = scratch("lean-variants");
+    for shading in ["lambert", "simple", "disney", "standard", "frostbite"] {
+        for env in ["none", "studio"] {
+            let mut frames = Vec::new();
+            for full in [false, true] {
+                let exr = dir.join(format!("{shading}-{env}-{full}.exr"));
+                let png = dir.join(format!("{shading}-{env}-{full}.png"));
+                let mut args = vec!["render", "spheres", "--shading", shading, "--env", env, "--size", "96x64", "--exr", exr.to_str().unwrap(), "--out", png.to_str().unwrap(), "--stats"];
+                if full {
+                    args.push("--full-shaders");
+                }
+                let stats = String::from_utf8_lossy(&run_ok(&args).stdout).into_owned();
+                let lean = format!("(mesh.lean-{shading}{}.frag)", if env == "none" { "" } else { "-env" });
+                let built = stats.lines().find(|l| l.starts_with("pipelines:")).unwrap_or_else(|| panic!("no pipelines line: {stats}")).to_string();
+                assert_eq!(built.contains(&lean), !full, "{shading}, env {env}, full {full}: {built}");
+                assert_eq!(built.contains("mesh.lean-"), !full, "{built}");
+                frames.push((std::fs::read(&exr).unwrap(), std::fs::read(&png).unwrap()));
+            }
+            assert!(frames[0].0 == frames[1].0, "{shading}, env {env}: the lean variant's EXR differs from the full shader's");
+            assert!(frames[0].1 == frames[1].1, "{shading}, env {env}: the lean variant's PNG differs from the full shader's");
+        }
+    }
+}

@@ -10,7 +10,11 @@
 
 // Which model shades: SHADING_LAMBERT, SHADING_SIMPLE, SHADING_DISNEY, SHADING_STANDARD or
 // SHADING_FROSTBITE.
+#ifdef BAKED_SHADING_MODEL
+const uint SHADING_MODEL = BAKED_SHADING_MODEL;
+#else
 layout(constant_id = 0) const uint SHADING_MODEL = SHADING_LAMBERT;
+#endif
 // Largest value written to the colour target: 65504 (the fp16 maximum) for an RGBA16F
 // target, so that overflow saturates instead of becoming +Inf; 3.4e38 for RGBA32F.
 layout(constant_id = 1) const float OUTPUT_MAX = 65504.0;
@@ -37,12 +41,20 @@ layout(constant_id = 10) const float CLEAR_BLUE = 0.0;
 layout(constant_id = 11) const float CLEAR_ALPHA = 0.0;
 // Image-based light (ibl.glsl, SET_ENV): the environment lights the scene. Off: the
 // constant ambient of LightCb, as before environments existed, and no IBL code runs.
+#ifdef BAKED_HAS_ENV
+const bool HAS_ENV = BAKED_HAS_ENV;
+#else
 layout(constant_id = 12) const bool HAS_ENV = false;
+#endif
 // Multi-scatter energy compensation of the corrected model's specular (Fdez-Aguera 2019).
 layout(constant_id = 13) const bool MULTISCATTER = true;
 // With HAS_ENV: instead of the split sum, per-pixel Monte Carlo integration of the
 // unfiltered environment with the model's own BRDF (`--ibl reference`).
+#ifdef BAKED_IBL_REFERENCE
+const bool IBL_REFERENCE = BAKED_IBL_REFERENCE;
+#else
 layout(constant_id = 14) const bool IBL_REFERENCE = false;
+#endif
 // Ids 15-19 are free; the glTF features start at 20.
 // Whether any light is a point or spot light. False: the loop treats every light as
 // directional and needs no surface position, today's code exactly. True (and the
@@ -64,10 +76,22 @@ layout(constant_id = 24) const bool HAS_TEXTURE_TRANSFORM = true;
 // KHR_materials_ior / KHR_materials_specular: standard's dielectric Fresnel from
 // MaterialUb's ior and specular colour and weight (false: IOR 1.5, white, weight 1, the
 // plain fresnel_mix). Forward pass only: the G-buffer has no room for them.
+#ifdef BAKED_HAS_DIELECTRIC_PARAMS
+const bool HAS_DIELECTRIC_PARAMS = BAKED_HAS_DIELECTRIC_PARAMS;
+#else
 layout(constant_id = 25) const bool HAS_DIELECTRIC_PARAMS = false;
+#endif
 // KHR_materials_clearcoat: a second GGX lobe over the base (forward pass only).
+#ifdef BAKED_HAS_CLEARCOAT
+const bool HAS_CLEARCOAT = BAKED_HAS_CLEARCOAT;
+#else
 layout(constant_id = 26) const bool HAS_CLEARCOAT = false;
+#endif
 // KHR_materials_sheen: the Charlie sheen lobe over the albedo-scaled base (forward only).
+#ifdef BAKED_HAS_SHEEN
+const bool HAS_SHEEN = BAKED_HAS_SHEEN;
+#else
 layout(constant_id = 27) const bool HAS_SHEEN = false;
+#endif
 
 #endif

@@ -165,6 +165,13 @@ pub struct RenderArgs {
     /// LightCb.numLights) instead of one specialized to each material and the light count.
     #[arg(long)]
     pub no_specialize: bool,
+    /// Build the forward pipelines from the full mesh.frag, every feature behind
+    /// specialization constants, instead of the lean variant baked for the frame's model
+    /// and environment (when the scene's materials use no clearcoat, sheen or
+    /// ior/specular). The frames are the same bit for bit; the lean SPIR-V builds faster
+    /// on drivers that compile at pipeline creation (lavapipe: 29 against 12 ms).
+    #[arg(long)]
+    pub full_shaders: bool,
     /// Segments around each sphere of the built-in scenes (rings: half as many); each
     /// sphere then has K·(K−2) triangles. Defaults: 64 (spheres), 256 (sphere).
     #[arg(long, value_name = "K", value_parser = clap::value_parser!(u32).range(4..=4096))]

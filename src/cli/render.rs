@@ -98,6 +98,7 @@ pub fn resolve(args: &RenderArgs) -> Result<Resolved, Failure> {
         scene,
         settings: FrameSettings {
             specialize: !args.no_specialize,
+            lean_shaders: !args.full_shaders,
             samples,
             path: args.path,
             clusters: args.clusters,

@@ -20,7 +20,7 @@ pub use resources::{ColorMode, SceneResources, TextureCache, UploadStats};
 pub use variant::{IblMode, MaterialVariant, PipelineKey, Precision, RenderPath, VariantKey};
 pub use graph::ImageUse;
 pub use offscreen::{render_offscreen, DeferredFrame, Offscreen};
-pub use renderer::Renderer;
+pub use renderer::{lean_tag, Renderer, LEAN_MODELS};
 use renderer::shader;
 
 use crate::brdf::ShadingModel;
@@ -91,6 +91,9 @@ pub struct FrameSettings {
     /// Build pipelines specialized to each material's maps and the light count (the
     /// default), or only the all-features one (`--no-specialize`).
     pub specialize: bool,
+    /// Forward pipelines from the lean mesh.frag variants where one fits (build.rs's
+    /// LEAN_VARIANTS), or always from the full shader (`--full-shaders`).
+    pub lean_shaders: bool,
     /// MSAA samples per pixel: 1 (off), 2, 4 or 8, as the device supports.
     pub samples: u32,
     /// Shading arithmetic precision (`--precision`).
@@ -163,6 +166,7 @@ impl FrameSettings {
             height,
             target,
             specialize: true,
+            lean_shaders: true,
             samples: 1,
             precision: Precision::F32,
             path: RenderPath::Forward,

@@ -84,7 +84,7 @@ impl Offscreen {
         };
         let key = VariantKey::of(settings);
         for pk in renderer.prepare_scene(key, scene, settings.specialize)? {
-            stats.pipelines_built.push(pk.describe());
+            stats.pipelines_built.push(renderer.describe(&pk));
         }
         let t1 = Instant::now();
         let mut submitter = Submitter::new(device)?;
@@ -197,7 +197,7 @@ impl Offscreen {
     fn submit_and_wait(&mut self, scene: &Scene, slot: usize) -> Result<Option<f64>> {
         // A changed light count needs its own specialized pipeline (built once).
         for pk in self.renderer.prepare_scene(self.key, scene, self.settings.specialize)? {
-            self.stats.pipelines_built.push(pk.describe());
+            self.stats.pipelines_built.push(self.renderer.describe(&pk));
         }
         if let Some(pass) = &mut self.compute {
             self.stats.pipelines_built.extend(pass.prepare(self.key, scene, &self.res, self.settings.specialize)?);

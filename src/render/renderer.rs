@@ -2,6 +2,7 @@
 //! one per scene variant (material maps, light count, path, precision), built on first use.
 
 use super::*;
+use crate::vk::SpecConstants;
 
 /// Layouts and pipelines of the forward pass.
 pub struct Renderer {
@@ -14,22 +15,37 @@ pub struct Renderer {
     /// The environment's set (ibl.rs), set SET_ENV of the scene and shading layouts.
     pub(super) env_layout: DescriptorSetLayout,
     pub(super) pipeline_layout: PipelineLayout,
-    pub(super) vertex: ShaderModule,
-    pub(super) fragment: ShaderModule,
-    /// The fp16 fragment shader, created when a pipeline first needs it.
-    pub(super) fragment_fp16: Option<ShaderModule>,
-    /// The G-buffer path's fragment stage, loaded when a gbuffer key is first built.
-    pub(super) gbuffer_fragment: Option<ShaderModule>,
-    /// The visibility pass's fragment stage, loaded when a compute key is first built.
-    pub(super) vis_fragment: Option<ShaderModule>,
-    /// The `.vcolor` shader variants (glTF COLOR_0), loaded when a pipeline first needs one.
-    pub(super) vertex_color_modules: HashMap<String, ShaderModule>,
+    /// The embedded shader modules the pipelines use (mesh.vert, the fragment stages and
+    /// their variants: build.rs), each loaded when a pipeline first needs it.
+    pub(super) modules: HashMap<String, ShaderModule>,
+    /// Hot reload's mesh.vert and mesh.frag, which replace the embedded ones; while they
+    /// are in use the lean variants (baked from the embedded GLSL) are not.
+    pub(super) reloaded: Option<(ShaderModule, ShaderModule)>,
     pub(super) pipelines: HashMap<PipelineKey, GraphicsPipeline>,
 }
 
 pub(super) fn shader(device: &Arc<Device>, name: &str) -> Result<ShaderModule> {
     let spv = crate::shaders::get(name).ok_or_else(|| Error::MissingShader(name.into()))?;
     Ok(ShaderModule::new(device, name, spv)?)
+}
+
+/// The shading models' names in the lean variants (build.rs's LEAN_MODELS), indexed by
+/// the SHADING_MODEL constant's value (brdf.glsl's SHADING_*).
+pub const LEAN_MODELS: [&str; 5] = ["lambert", "simple", "disney", "standard", "frostbite"];
+
+/// The tag of the lean mesh.frag whose baked constants have the values in `spec`
+/// (`lean-MODEL` or `lean-MODEL-env`), or None when a baked-off feature is on.
+pub fn lean_tag(spec: &SpecConstants) -> Option<String> {
+    let value = |id: u32| spec.0.iter().find(|(i, _)| *i == id).map(|(_, v)| *v);
+    let model = LEAN_MODELS.get(value(gpu::SPEC_SHADING_MODEL)? as usize)?;
+    let env = match value(gpu::SPEC_HAS_ENV)? {
+        0 => "",
+        1 => "-env",
+        _ => return None,
+    };
+    // Baked off: the Monte Carlo reference, KHR_materials_ior/specular, clearcoat, sheen.
+    let off = [gpu::SPEC_IBL_REFERENCE, gpu::SPEC_HAS_DIELECTRIC_PARAMS, gpu::SPEC_HAS_CLEARCOAT, gpu::SPEC_HAS_SHEEN];
+    off.iter().all(|&id| value(id) == Some(0)).then(|| format!("lean-{model}{env}"))
 }
 
 impl Renderer {
@@ -89,12 +105,8 @@ impl Renderer {
             device: device.clone(),
             cluster_layout,
             cluster_pipeline,
-            vertex: shader(device, "mesh.vert")?,
-            fragment: shader(device, "mesh.frag")?,
-            fragment_fp16: None,
-            gbuffer_fragment: None,
-            vis_fragment: None,
-            vertex_color_modules: HashMap::new(),
+            modules: HashMap::new(),
+            reloaded: None,
             frame_layout,
             material_layout,
             env_layout,
@@ -118,10 +130,7 @@ impl Renderer {
         let vertex = ShaderModule::new(&self.device, "mesh.vert", vertex_spv)?;
         let fragment = ShaderModule::new(&self.device, "mesh.frag", fragment_spv)?;
         self.pipelines.clear();
-        self.vertex = vertex;
-        self.fragment = fragment;
-        self.fragment_fp16 = None;
-        self.vertex_color_modules.clear();
+        self.reloaded = Some((vertex, fragment));
         Ok(())
     }
 
@@ -175,6 +184,35 @@ impl Renderer {
         Ok(built)
     }
 
+    /// The embedded names of `key`'s vertex and fragment stages (build.rs's variants):
+    /// NAME.vcolor.uv1(.fp16).EXT and subsets for the vertex streams; for the forward pass
+    /// at f32, the lean variant whose baked constants (specialization.glsl's BAKED_*) have
+    /// the values `spec` gives them, so the pipeline is the one the full shader would give.
+    fn stage_names(&self, key: &PipelineKey, spec: &SpecConstants) -> (String, String) {
+        let state = key.material.state;
+        let tags: String = [(state.vertex_color, ".vcolor"), (state.uv1, ".uv1")].iter().filter(|t| t.0).map(|t| t.1).collect();
+        let fragment = match (key.frame.path, key.frame.precision) {
+            (RenderPath::Gbuffer, _) => format!("gbuffer{tags}.frag"),
+            (RenderPath::Compute, _) => format!("vis{tags}.frag"),
+            (RenderPath::Forward, Precision::F32) if key.frame.lean && self.reloaded.is_none() => match lean_tag(spec) {
+                Some(lean) => format!("mesh.{lean}{tags}.frag"),
+                None => format!("mesh{tags}.frag"),
+            },
+            (RenderPath::Forward, p) => p.shader_name(&format!("mesh{tags}.frag")),
+        };
+        (format!("mesh{tags}.vert"), fragment)
+    }
+
+    /// What `--stats` lists for a built pipeline: the key's description and, where the
+    /// forward pass takes a lean variant, its fragment shader.
+    pub fn describe(&self, key: &PipelineKey) -> String {
+        let fragment = self.stage_names(key, &key.spec_constants()).1;
+        match fragment.starts_with("mesh.lean-") {
+            true => format!("{} ({fragment})", key.describe()),
+            false => key.describe(),
+        }
+    }
+
     fn build(&mut self, key: PipelineKey) -> Result<bool> {
         if self.pipelines.contains_key(&key) {
             return Ok(false);
@@ -182,47 +220,34 @@ impl Renderer {
         if key.frame.path.is_compute() {
             compute::check_samples(key.frame.samples)?;
         }
-        if key.frame.path == RenderPath::Gbuffer && self.gbuffer_fragment.is_none() {
-            self.gbuffer_fragment = Some(shader(&self.device, "gbuffer.frag")?);
-        }
-        if key.frame.path == RenderPath::Compute && self.vis_fragment.is_none() {
-            self.vis_fragment = Some(shader(&self.device, "vis.frag")?);
-        }
         key.frame.precision.check(&self.device.info)?;
-        if key.frame.path == RenderPath::Forward && key.frame.precision == Precision::F16 && self.fragment_fp16.is_none() {
-            self.fragment_fp16 = Some(shader(&self.device, &Precision::F16.shader_name("mesh.frag"))?);
-        }
         let state = key.material.state;
-        // The vertex-stream variants (build.rs): NAME.vcolor.uv1(.fp16).EXT and subsets.
-        let tags: String = [(state.vertex_color, ".vcolor"), (state.uv1, ".uv1")].iter().filter(|t| t.0).map(|t| t.1).collect();
-        let variant_names = (!tags.is_empty()).then(|| {
-            let fragment = match (key.frame.path, key.frame.precision) {
-                (RenderPath::Gbuffer, _) => format!("gbuffer{tags}.frag"),
-                (RenderPath::Compute, _) => format!("vis{tags}.frag"),
-                (RenderPath::Forward, p) => p.shader_name(&format!("mesh{tags}.frag")),
-            };
-            (format!("mesh{tags}.vert"), fragment)
-        });
-        if let Some((v, f)) = &variant_names {
-            for name in [v, f] {
-                if !self.vertex_color_modules.contains_key(name) {
-                    let m = shader(&self.device, name)?;
-                    self.vertex_color_modules.insert(name.clone(), m);
-                }
+        let spec = key.spec_constants();
+        let (vertex_name, fragment_name) = self.stage_names(&key, &spec);
+        for name in [&vertex_name, &fragment_name] {
+            if !self.modules.contains_key(name) {
+                let m = shader(&self.device, name)?;
+                self.modules.insert(name.clone(), m);
             }
         }
         let target = [key.frame.target.vk()];
         let gbuffer = [gpu::GBUFFER_FORMAT; gpu::GBUFFER_TARGETS];
         let ids = [visbuf::VISBUF_FORMAT];
-        // The G-buffer pass computes no BRDF, so it is the same at either precision; the
-        // compute shading pass picks its precision (compute.rs).
-        let (mut fragment, color_formats): (&ShaderModule, &[raw::Format]) = match (key.frame.path, key.frame.precision) {
-            (RenderPath::Gbuffer, _) => (self.gbuffer_fragment.as_ref().ok_or_else(|| Error::MissingShader("gbuffer.frag".into()))?, &gbuffer),
-            (RenderPath::Compute, _) => (self.vis_fragment.as_ref().ok_or_else(|| Error::MissingShader("vis.frag".into()))?, &ids),
-            (RenderPath::Forward, Precision::F32) => (&self.fragment, &target),
-            (RenderPath::Forward, Precision::F16) => (self.fragment_fp16.as_ref().ok_or_else(|| Error::MissingShader("mesh.fp16.frag".into()))?, &target),
+        let color_formats: &[raw::Format] = match key.frame.path {
+            RenderPath::Gbuffer => &gbuffer,
+            RenderPath::Compute => &ids,
+            RenderPath::Forward => &target,
         };
-        let mut vertex = &self.vertex;
+        let module = |name: &String| self.modules.get(name).ok_or_else(|| Error::MissingShader(name.clone()));
+        let (mut vertex, mut fragment) = (module(&vertex_name)?, module(&fragment_name)?);
+        if let Some((v, f)) = &self.reloaded {
+            if vertex_name == "mesh.vert" {
+                vertex = v;
+            }
+            if fragment_name == "mesh.frag" {
+                fragment = f;
+            }
+        }
         let mut extra_streams = Vec::new();
         if state.vertex_color {
             extra_streams.push((gpu::LOC_COLOR, gpu::VERTEX_COLOR_BINDING, raw::Format::R32G32B32A32_SFLOAT, gpu::VERTEX_COLOR_STRIDE));
@@ -230,12 +255,7 @@ impl Renderer {
         if state.uv1 {
             extra_streams.push((gpu::LOC_UV1, gpu::UV1_BINDING, raw::Format::R32G32_SFLOAT, gpu::UV1_STRIDE));
         }
-        if let Some((v, f)) = &variant_names {
-            vertex = self.vertex_color_modules.get(v).ok_or_else(|| Error::MissingShader(v.clone()))?;
-            fragment = self.vertex_color_modules.get(f).ok_or_else(|| Error::MissingShader(f.clone()))?;
-        }
         let extra_streams = extra_streams.as_slice();
-        let spec = key.spec_constants();
         let attributes = gpu::vertex_attributes();
         let p = GraphicsPipeline::new(
             &self.device,

@@ -135,12 +135,15 @@ pub struct VariantKey {
     pub ibl: IblMode,
     /// Multi-scatter energy compensation.
     pub multiscatter: bool,
+    /// The forward pass's fragment stage from a lean variant where one fits (the same
+    /// frame; a faster pipeline build), or from the full shader.
+    pub lean: bool,
 }
 
 impl VariantKey {
     /// A single-sample fp32 forward key.
     pub fn new(shading: ShadingModel, target: ColorFormat) -> VariantKey {
-        VariantKey { shading, target, samples: 1, precision: Precision::F32, path: RenderPath::Forward, ibl: IblMode::Off, multiscatter: true }
+        VariantKey { shading, target, samples: 1, precision: Precision::F32, path: RenderPath::Forward, ibl: IblMode::Off, multiscatter: true, lean: true }
     }
 
     /// The key a frame with `settings` is drawn with.
@@ -153,6 +156,7 @@ impl VariantKey {
             path: settings.path,
             ibl: settings.ibl,
             multiscatter: settings.multiscatter,
+            lean: settings.lean_shaders,
         }
     }
 }
