@@ -209,13 +209,6 @@ pub fn display_rgba8_texels(texels: &[u8], half: bool, width: u32, height: u32, 
     let texel = if half { 8 } else { 16 };
     let row_bytes = width as usize * texel;
     let rows: Vec<&[u8]> = texels.chunks(row_bytes).take(height as usize).collect();
-    let read = |t: &[u8]| -> [f32; 4] {
-        let mut c = [0f32; 4];
-        for (k, v) in c.iter_mut().enumerate() {
-            *v = if half { half::f16::from_ne_bytes([t[2 * k], t[2 * k + 1]]).to_f32() } else { f32::from_ne_bytes([t[4 * k], t[4 * k + 1], t[4 * k + 2], t[4 * k + 3]]) };
-        }
-        c
-    };
     let channel = |v: f32| -> u8 {
         match color {
             ColorMode::Book => to_u8(v),
@@ -227,21 +220,42 @@ pub fn display_rgba8_texels(texels: &[u8], half: bool, width: u32, height: u32, 
     let bands: Vec<&[&[u8]]> = rows.chunks(rows.len().div_ceil(16).max(1)).collect();
     let done = crate::par::map(&bands, |band| {
         let mut out = Vec::with_capacity(band.len() * width as usize * 4);
-        let mut last: Option<(&[u8], [u8; 4])> = None;
+        // A row's values as f32 (f16 rows converted a row at a time, F16C where the CPU
+        // has it) and, per texel, its raw bits, which decide whether it equals the last.
+        let mut values = vec![0f32; width as usize * 4];
+        let mut halves = vec![0u16; width as usize * 4];
+        let mut last: Option<(u128, [u8; 4])> = None;
         for row in band.iter() {
-            for t in row.chunks_exact(texel) {
-                if let Some((prev, px)) = last {
-                    if prev == t {
+            let row = &row[..row.len().min(row_bytes)];
+            let n = row.len() / texel;
+            if half {
+                use half::slice::{HalfBitsSliceExt, HalfFloatSliceExt};
+                for (h, b) in halves.iter_mut().zip(row.chunks_exact(2)) {
+                    *h = u16::from_ne_bytes([b[0], b[1]]);
+                }
+                halves[..n * 4].reinterpret_cast::<half::f16>().convert_to_f32_slice(&mut values[..n * 4]);
+            } else {
+                for (v, b) in values.iter_mut().zip(row.chunks_exact(4)) {
+                    *v = f32::from_ne_bytes([b[0], b[1], b[2], b[3]]);
+                }
+            }
+            for (x, t) in row.chunks_exact(texel).enumerate() {
+                let key = match half {
+                    true => u64::from_ne_bytes(t.try_into().expect("8-byte texel")) as u128,
+                    false => u128::from_ne_bytes(t.try_into().expect("16-byte texel")),
+                };
+                if let Some((k, px)) = last {
+                    if k == key {
                         out.extend_from_slice(&px);
                         continue;
                     }
                 }
-                let c = read(t);
+                let c = &values[4 * x..4 * x + 4];
                 let rgb = if color == ColorMode::Linear { pbr_neutral([c[0], c[1], c[2]]) } else { [c[0], c[1], c[2]] };
                 let a = if coverage && !(c[3] > 0.0) { 0 } else { 255 };
                 let px = [channel(rgb[0]), channel(rgb[1]), channel(rgb[2]), a];
                 out.extend_from_slice(&px);
-                last = Some((t, px));
+                last = Some((key, px));
             }
         }
         out
