@@ -127,7 +127,15 @@ pub fn with_context<T>(device: &args::DeviceArgs, body: impl FnOnce(&crate::rend
             eprintln!("kagami: warning: the pipeline cache was not saved: {e}");
         }
     }
-    drop(ctx);
+    if device.validation {
+        drop(ctx);
+    } else {
+        // Nothing is checked at destruction without the layer: the command is over, and
+        // the process's exit frees what the driver holds, as a compiler leaves its heap.
+        // Saves the driver's teardown (lavapipe: joining its threads, freeing its memory;
+        // 5-6 ms of a 512x512 render on the 2-core machine).
+        std::mem::forget(ctx);
+    }
     let n = counts.validation_total();
     if device.validation && n > 0 {
         return Err(Failure { code: EXIT_VALIDATION, message: format!("{n} validation message(s) reported (see above)") });

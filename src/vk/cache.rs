@@ -54,7 +54,8 @@ impl Device {
         Ok(used)
     }
 
-    /// Writes the cache's data to `path` (creating its folder). Returns the bytes written.
+    /// Writes the cache's data to `path` (creating its folder) unless the file already
+    /// holds it. Returns the bytes written.
     pub fn save_pipeline_cache(&self, path: &Path) -> std::result::Result<usize, String> {
         let cache = self.pipeline_cache();
         if cache == vk::PipelineCache::null() {
@@ -62,6 +63,10 @@ impl Device {
         }
         // SAFETY: the cache is alive; no pipeline is being created on another thread.
         let data = unsafe { self.raw.get_pipeline_cache_data(cache) }.map_err(|e| format!("reading the pipeline cache: {e}"))?;
+        // Nothing new compiled (or a driver whose cache holds nothing): the file stays.
+        if std::fs::read(path).is_ok_and(|old| old == data) {
+            return Ok(0);
+        }
         if let Some(dir) = path.parent() {
             // A file where a folder of the path should be: say which (the OS says only
             // "File exists" or "Not a directory").
