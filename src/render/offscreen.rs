@@ -83,12 +83,27 @@ impl Offscreen {
             None => Renderer::new(device)?,
         };
         let key = VariantKey::of(settings);
-        for pk in renderer.prepare_scene(key, scene, settings.specialize)? {
+        // The pipelines are built while the scene uploads on another thread: a driver
+        // that compiles at pipeline creation (lavapipe: LLVM) keeps one core busy, and
+        // the upload's host work (staging, mips) and its copies take the others.
+        let material_layout = renderer.material_layout_shared();
+        let (built, uploaded) = std::thread::scope(|s| {
+            let upload = s.spawn(move || -> Result<(Submitter, SceneResources, f64)> {
+                let t = Instant::now();
+                let mut submitter = Submitter::new(device)?;
+                let res = SceneResources::upload_cached(device, &mut submitter, scene, &material_layout, settings.color, textures)?;
+                Ok((submitter, res, ms(t, Instant::now())))
+            });
+            let built = renderer.prepare_scene(key, scene, settings.specialize);
+            let t = Instant::now();
+            (built.map(|b| (b, ms(t0, t))), upload.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
+        });
+        let (built, pipelines_ms) = built?;
+        let (mut submitter, res, upload_ms) = uploaded?;
+        for pk in built {
             stats.pipelines_built.push(renderer.describe(&pk));
         }
         let t1 = Instant::now();
-        let mut submitter = Submitter::new(device)?;
-        let res = SceneResources::upload_cached(device, &mut submitter, scene, renderer.material_layout(), settings.color, textures)?;
         stats.upload = res.stats.clone();
         let punctual = scene.lights.iter().filter(|l| l.is_punctual()).count();
         let mut frame = FrameData::new(device, &renderer, scene.instances.len(), settings.clusters.enabled(punctual))?;
@@ -108,8 +123,10 @@ impl Offscreen {
             stats.pipelines_built.extend(pass.prepare(key, scene, &res, settings.specialize)?);
             stats.gbuffer_bytes = pass.gbuffer_bytes();
         }
-        stats.pipelines_ms = ms(t0, t1) + ms(t2, Instant::now());
-        stats.upload_ms = ms(t1, t2);
+        stats.pipelines_ms = pipelines_ms + ms(t2, Instant::now());
+        // The upload's own time (it ran beside the pipelines' build) and what followed it
+        // before the compute pass's pipelines (frame data, environment, target, passes).
+        stats.upload_ms = upload_ms + ms(t1, t2);
         stats.gpu_memory = device.memory_in_use();
         Ok(Offscreen { renderer, submitter, res, frame, target, compute, timestamps, key, env, background, display, next_slot: 0, settings: *settings, stats })
     }

@@ -11,7 +11,9 @@ pub struct Renderer {
     /// cluster_bin.comp: bins the point and spot lights into the cluster lists (set 0 only).
     pub(super) cluster_layout: PipelineLayout,
     pub(super) cluster_pipeline: vk::ComputePipeline,
-    pub(super) material_layout: DescriptorSetLayout,
+    /// Shared with the scene's upload, which may run on another thread while the
+    /// pipelines are built (Offscreen::build).
+    pub(super) material_layout: Arc<DescriptorSetLayout>,
     /// The environment's set (ibl.rs), set SET_ENV of the scene and shading layouts.
     pub(super) env_layout: DescriptorSetLayout,
     pub(super) pipeline_layout: PipelineLayout,
@@ -108,7 +110,7 @@ impl Renderer {
             modules: HashMap::new(),
             reloaded: None,
             frame_layout,
-            material_layout,
+            material_layout: Arc::new(material_layout),
             env_layout,
             pipeline_layout,
             pipelines: HashMap::new(),
@@ -117,6 +119,11 @@ impl Renderer {
 
     pub fn material_layout(&self) -> &DescriptorSetLayout {
         &self.material_layout
+    }
+
+    /// The material set's layout, to hand to another thread.
+    pub fn material_layout_shared(&self) -> Arc<DescriptorSetLayout> {
+        self.material_layout.clone()
     }
 
     pub fn env_layout(&self) -> &DescriptorSetLayout {
