@@ -240,9 +240,10 @@ pub fn display_rgba8_texels(texels: &[u8], half: bool, width: u32, height: u32, 
                 }
             }
             for (x, t) in row.chunks_exact(texel).enumerate() {
+                // The texel's bits as one integer (chunks_exact: always 8 or 16 bytes).
                 let key = match half {
-                    true => u64::from_ne_bytes(t.try_into().expect("8-byte texel")) as u128,
-                    false => u128::from_ne_bytes(t.try_into().expect("16-byte texel")),
+                    true => t.try_into().map_or(0, |b| u64::from_ne_bytes(b) as u128),
+                    false => t.try_into().map_or(0, u128::from_ne_bytes),
                 };
                 if let Some((k, px)) = last {
                     if k == key {
