@@ -6,10 +6,9 @@
 
 use crate::brdf::{self, quadrature, ShadingModel, Surface};
 use crate::render::{gpu::MAX_LIGHTS, ColorMode, Context, FrameSettings, Offscreen};
-use crate::scene::{builtin, Camera, Light, Instance, Material, Scene, Texture, TextureUsage};
+use crate::scene::{builtin, Camera, Light, Instance, Material, Scene};
 use crate::vk::ColorFormat;
 use glam::{DVec3, Mat4, Vec3};
-use std::sync::Arc;
 
 /// The view cosines the chapter's claims are checked at.
 pub const MUS: [f64; 5] = [1.0, 0.7, 0.3, 0.1, 0.01];
@@ -73,15 +72,13 @@ const FURNACE_PLANE_SIZE: f32 = 1.0;
 
 fn furnace_scene(m: FurnaceMaterial, mu: f64) -> Scene {
     let v = to_world(DVec3::new((1.0 - mu * mu).max(0.0).sqrt(), 0.0, mu));
-    // Overridden channels are constants: white textures times the factors.
-    let white = Arc::new(Texture::solid("furnace metallic-smooth", TextureUsage::Data, [255, 0, 0, 255]));
     let a = m.albedo as f32;
     Scene {
         name: "furnace".into(),
         meshes: vec![builtin::floor_quad("furnace plane", FURNACE_PLANE_SIZE, 1.0)],
         materials: vec![Material {
             name: "furnace".into(),
-            metallic_smooth: Some(white),
+            // No map: the factors are the values.
             albedo_factor: [a, a, a, 1.0],
             metallic_factor: m.metallic as f32,
             smoothness_factor: m.smoothness as f32,

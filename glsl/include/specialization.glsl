@@ -19,7 +19,7 @@ layout(constant_id = 0) const uint SHADING_MODEL = SHADING_LAMBERT;
 // target, so that overflow saturates instead of becoming +Inf; 3.4e38 for RGBA32F.
 layout(constant_id = 1) const float OUTPUT_MAX = 65504.0;
 // Which of t0–t4 the material has. A map that is absent is not sampled; its constant is
-// used (albedo: the factor; normal: the interpolated normal; metallic-smooth: zero;
+// used (albedo: the factor; normal: the interpolated normal; metallic-smooth: the factors;
 // occlusion: none; emissive: the factor), the values the shared default textures give,
 // so the all-features pipeline (all true, absent maps bound to the defaults) draws the
 // same image.

@@ -213,6 +213,11 @@ ShadingInputs shading_inputs(Interpolants v) {
             vec4 ms = SAMPLE_MAP(g_metallicSmoothMap, g_metallicSmoothSampler, TEX_METALLIC_SMOOTH);
             metallic = ms.r * materialPc.metallicFactor;
             smoothness = ms.a * materialPc.smoothnessFactor;
+        } else {
+            // No map: the factors are the values (glTF's factors without a texture,
+            // exactly; 0 and 0 for a book material without a specular map).
+            metallic = materialPc.metallicFactor;
+            smoothness = materialPc.smoothnessFactor;
         }
     }
 

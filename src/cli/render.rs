@@ -3,7 +3,7 @@
 use super::args::{ConvertArgs, DevicesArgs, InspectArgs, RenderArgs};
 use super::{with_context, Failure};
 use crate::render::{self, gpu::MAX_LIGHTS, FrameSettings, RenderPath};
-use crate::scene::{self, Scene, Texture, TextureUsage};
+use crate::scene::{self, Scene, Texture};
 use crate::vk::ColorFormat;
 use std::sync::Arc;
 use std::time::Instant;
@@ -195,15 +195,14 @@ pub fn build_scene(args: &RenderArgs) -> Result<Scene, Failure> {
     }
     if args.albedo.is_some() || args.metallic.is_some() || args.smoothness.is_some() {
         // An overridden channel is a constant: the material's texture for it is dropped and
-        // the factor carries the value (the shared default texture is white / one).
-        let white = Arc::new(Texture::solid("override white", TextureUsage::Data, [255, 0, 0, 255]));
+        // the factor carries the value.
         for m in &mut scene.materials {
             if let Some(a) = args.albedo {
                 m.albedo = None;
                 m.albedo_factor = [a.x, a.y, a.z, 1.0];
             }
             if args.metallic.is_some() || args.smoothness.is_some() {
-                m.metallic_smooth = Some(white.clone());
+                m.metallic_smooth = None;
                 m.metallic_factor = args.metallic.unwrap_or(0.0);
                 m.smoothness_factor = args.smoothness.unwrap_or(0.0);
             }

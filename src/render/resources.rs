@@ -206,7 +206,8 @@ impl SceneResources {
         let defaults = [
             Arc::new(Texture::solid("default white albedo", TextureUsage::Color, [255, 255, 255, 255])),
             Arc::new(Texture::solid("default flat normal", TextureUsage::Data, [128, 128, 255, 255])),
-            Arc::new(Texture::solid("default zero metallic-smooth", TextureUsage::Data, [0, 0, 0, 0])),
+            // White: the metallic and smoothness factors alone (R and A).
+            Arc::new(Texture::solid("default white metallic-smooth", TextureUsage::Data, [255, 255, 255, 255])),
             Arc::new(Texture::solid("default white occlusion", TextureUsage::Data, [255, 255, 255, 255])),
             // White: the emissive factor alone then gives the emission.
             Arc::new(Texture::solid("default white emissive", TextureUsage::Color, [255, 255, 255, 255])),

@@ -114,6 +114,8 @@ pub fn spheres_with(segments: u32, rings: u32) -> Scene {
                 name: format!("sphere m{metallic:.2} s{smoothness:.2}"),
                 albedo: Some(sphere_albedo.clone()),
                 metallic_smooth: Some(Arc::new(Texture::from_rgba8(&format!("metallic-smooth m{metallic:.2} s{smoothness:.2}"), 4, 4, TextureUsage::Data, ms.repeat(16)))),
+                metallic_factor: 1.0,
+                smoothness_factor: 1.0,
                 ..Default::default()
             });
             let x = (i as f32 - (GRID - 1) as f32 / 2.0) * 1.0;
@@ -127,6 +129,8 @@ pub fn spheres_with(segments: u32, rings: u32) -> Scene {
         albedo: Some(Arc::new(albedo)),
         normal: Some(Arc::new(normal)),
         metallic_smooth: Some(Arc::new(ms)),
+        metallic_factor: 1.0,
+        smoothness_factor: 1.0,
         ..Default::default()
     });
     instances.push(Instance { mesh: 1, material: materials.len() - 1, model_to_world: Mat4::from_translation(Vec3::new(0.0, -0.05, 0.0)) });

@@ -6,7 +6,9 @@
 //!   once into an RGBA8 metallic-smooth texture, R = G = B = B·metallicFactor,
 //!   A = 1 − G·roughnessFactor. Smoothness is not a product of a texture and a factor
 //!   (1 − g·f ≠ (1 − g)·f'), so the factors cannot stay separate: `metallic_factor` and
-//!   `smoothness_factor` are 1. Without a texture a 1×1 texture holds the factors.
+//!   `smoothness_factor` are 1. Without a texture there is no map: `metallic_factor` is
+//!   metallicFactor and `smoothness_factor` 1 − roughnessFactor, exactly (not rounded to
+//!   8 bits), and the shader reads no texture for them.
 //! * occlusion, emissive, samplers: `MaterialExtras`, not shaded yet.
 //!
 //! An image that is missing or cannot be decoded gives one warning and leaves every
@@ -109,7 +111,9 @@ pub(super) fn load_all(data: &Data, doc: &gltf::Document) -> (Vec<Material>, Vec
     }
     materials.push(Material {
         name: "glTF default material".into(),
-        metallic_smooth: Some(set.baked(None, 1.0, 1.0)),
+        // The spec's defaults: metallic 1, roughness 1.
+        metallic_factor: 1.0,
+        smoothness_factor: 0.0,
         ..Material::default()
     });
     extras.push(MaterialExtras::default());
@@ -173,7 +177,7 @@ struct ImageSet<'a> {
     predecoded: HashMap<usize, Result<image::RgbaImage, String>>,
     textures: HashMap<(usize, TextureUsage), Arc<Texture>>,
     /// (MR image, metallic factor bits, roughness factor bits) → metallic-smooth texture.
-    baked: HashMap<(Option<usize>, u32, u32), Arc<Texture>>,
+    baked: HashMap<(usize, u32, u32), Arc<Texture>>,
     warnings: Vec<String>,
 }
 
@@ -289,14 +293,21 @@ impl ImageSet<'_> {
         extra.emissive_factor = m.emissive_factor().map(|c| c * strength);
         // A file whose MR texture failed to load falls back to its factors alone.
         let mr_source = mr_image.map(|(image, _)| image);
+        let (metallic, roughness) = (pbr.metallic_factor(), pbr.roughness_factor());
+        let metallic_smooth = mr_source.and_then(|image| self.baked(image, metallic, roughness));
+        let (metallic_factor, smoothness_factor) = match metallic_smooth {
+            Some(_) => (1.0, 1.0),
+            // Clamped as the baked texels are: the spec's range, whatever the file says.
+            None => (metallic.clamp(0.0, 1.0), 1.0 - roughness.clamp(0.0, 1.0)),
+        };
         let material = Material {
             name,
             albedo: albedo.map(|(_, t)| t),
             normal: normal.map(|(_, t)| t),
-            metallic_smooth: Some(self.baked(mr_source, pbr.metallic_factor(), pbr.roughness_factor())),
+            metallic_smooth,
             albedo_factor: pbr.base_color_factor(),
-            metallic_factor: 1.0,
-            smoothness_factor: 1.0,
+            metallic_factor,
+            smoothness_factor,
             normal_scale: extra.normal_scale,
             occlusion: extra.occlusion.clone(),
             occlusion_strength: extra.occlusion_strength,
@@ -420,17 +431,15 @@ impl ImageSet<'_> {
         Some(t)
     }
 
-    /// The metallic-smooth texture for an MR image (or none) and the two factors.
-    fn baked(&mut self, mr: Option<usize>, metallic: f32, roughness: f32) -> Arc<Texture> {
+    /// The metallic-smooth texture for an MR image and the two factors; none when the
+    /// image cannot be decoded (the factors alone then give the values).
+    fn baked(&mut self, mr: usize, metallic: f32, roughness: f32) -> Option<Arc<Texture>> {
         let key = (mr, metallic.to_bits(), roughness.to_bits());
         if let Some(t) = self.baked.get(&key) {
-            return t.clone();
+            return Some(t.clone());
         }
-        let px = mr.and_then(|i| self.pixels(i));
-        let (w, h, src) = match &px {
-            Some(p) => (p.width(), p.height(), p.as_raw().as_slice()),
-            None => (1, 1, &[255u8, 255, 255, 255][..]),
-        };
+        let px = self.pixels(mr)?;
+        let (w, h, src) = (px.width(), px.height(), px.as_raw().as_slice());
         let to8 = |v: f32| (v.clamp(0.0, 1.0) * 255.0).round() as u8;
         let mut out = Vec::with_capacity(src.len());
         for p in src.chunks_exact(4) {
@@ -438,13 +447,10 @@ impl ImageSet<'_> {
             let s = to8(1.0 - p[1] as f32 / 255.0 * roughness);
             out.extend_from_slice(&[m, m, m, s]);
         }
-        let name = match mr {
-            Some(i) => format!("metallic-smooth of image {i} (metallic ×{metallic}, roughness ×{roughness})"),
-            None => format!("metallic-smooth {metallic}, roughness {roughness}"),
-        };
+        let name = format!("metallic-smooth of image {mr} (metallic ×{metallic}, roughness ×{roughness})");
         let t = Arc::new(Texture::from_rgba8(&name, w, h, TextureUsage::Data, out));
         self.baked.insert(key, t.clone());
-        t
+        Some(t)
     }
 }
 

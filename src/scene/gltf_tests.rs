@@ -142,11 +142,15 @@ fn cube_has_flat_normals_and_several_materials() {
     let materials: Vec<usize> = s.instances.iter().map(|i| i.material).collect();
     assert_eq!(materials, vec![0, 1, 2, 3]);
     assert_eq!(s.materials[3].name, "glTF default material");
-    let default_ms = s.materials[3].metallic_smooth.as_ref().unwrap();
-    assert_eq!(default_ms.levels[0], vec![255, 255, 255, 0], "glTF default: metallic 1, roughness 1");
+    // Without a metallicRoughnessTexture there is no map: the factors are the values,
+    // exactly as the file (or the spec's defaults) gives them.
+    let default = &s.materials[3];
+    assert!(default.metallic_smooth.is_none());
+    assert_eq!((default.metallic_factor, default.smoothness_factor), (1.0, 0.0), "glTF default: metallic 1, roughness 1");
     let red = &s.materials[1];
     assert_eq!(red.albedo_factor, [0.9, 0.1, 0.1, 1.0]);
-    assert_eq!(red.metallic_smooth.as_ref().unwrap().levels[0], vec![0, 0, 0, 191]);
+    assert!(red.metallic_smooth.is_none());
+    assert_eq!((red.metallic_factor, red.smoothness_factor), (0.0, 0.75), "testgen's red: metallic 0, roughness 0.25");
     assert!(s.extras[2].occlusion.is_some() && s.extras[2].emissive_factor == [0.1, 0.2, 0.3]);
     assert_eq!(s.extras[2].occlusion_strength, 0.7);
     // The albedo image is shared by two materials: decoded and uploaded once.

@@ -61,8 +61,10 @@ pub struct Mesh {
 /// A material in the book's convention: t0 albedo, t1 tangent-space normal map,
 /// t2 metallic-smooth map (R metallic, A smoothness), plus what glTF adds and the
 /// corrected model shades: t3 occlusion (R) and t4 emissive. Absent textures use the
-/// renderer's shared defaults (white, flat normal, zero, white, white). Factors multiply
-/// the texture values; the book's models have all factors 1 and no emission.
+/// renderer's shared defaults (white, flat normal, white, white, white). Factors multiply
+/// the texture values, so without a texture the factor is the value. The book's models
+/// have all factors 1 and no emission; a book material without a metallic-smooth map is
+/// metallic 0, smoothness 0, which `Material::default()`'s factors give.
 #[derive(Clone, Debug)]
 pub struct Material {
     pub name: String,
@@ -190,8 +192,9 @@ impl Default for Material {
             normal: None,
             metallic_smooth: None,
             albedo_factor: [1.0; 4],
-            metallic_factor: 1.0,
-            smoothness_factor: 1.0,
+            // No metallic-smooth map: a rough dielectric (the book's black default map).
+            metallic_factor: 0.0,
+            smoothness_factor: 0.0,
             normal_scale: 1.0,
             occlusion: None,
             occlusion_strength: 1.0,

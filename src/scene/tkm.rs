@@ -348,11 +348,17 @@ pub fn load_tkm(path: &Path) -> Result<TkmModel> {
             }
             t
         };
+        let metallic_smooth = slot(&raw_mat.specular, "metallic-smooth", "specular (metallic-smooth) map", TextureUsage::Data);
+        // The book's factors are 1: the map gives the values. Without a map the book's
+        // black default map gave metallic 0, smoothness 0, which the factors now carry.
+        let (metallic_factor, smoothness_factor) = if metallic_smooth.is_some() { (1.0, 1.0) } else { (0.0, 0.0) };
         materials.push(Material {
             name: format!("{model} part {p} material {m}"),
             albedo: slot(&raw_mat.albedo, "albedo", "albedo", TextureUsage::Color),
             normal: slot(&raw_mat.normal, "normal", "normal map", TextureUsage::Data),
-            metallic_smooth: slot(&raw_mat.specular, "metallic-smooth", "specular (metallic-smooth) map", TextureUsage::Data),
+            metallic_smooth,
+            metallic_factor,
+            smoothness_factor,
             ..Material::default()
         });
     }
