@@ -275,21 +275,38 @@ pub fn run(args: &BatchArgs) -> Result<(), Failure> {
             // every texture uploaded so far (matched by content).
             let mut renderer: Option<render::Renderer> = None;
             let mut textures = render::TextureCache::new();
+            // The next scenario's model is loaded (files read, images decoded, mips made)
+            // on a thread of its own while this one renders; at most one loaded scenario
+            // waits, so memory stays bounded. Dropping `loaded` stops the loader.
+            let (load_send, loaded) = std::sync::mpsc::sync_channel::<(Result<Resolved, Failure>, f64)>(1);
+            let jobs_ref = &jobs;
+            scope.spawn(move || {
+                for (_, _, ra) in jobs_ref {
+                    let t = Instant::now();
+                    let r = resolve(ra);
+                    if load_send.send((r, t.elapsed().as_secs_f64())).is_err() {
+                        return;
+                    }
+                }
+            });
             for (index, (s, tolerance, ra)) in jobs.iter().enumerate() {
                 if stop.load(std::sync::atomic::Ordering::Relaxed) {
                     break; // a worker failed: its error is returned below
                 }
+                let Ok((resolved, load_s)) = loaded.recv() else {
+                    return Err(Failure::other("the model loading thread stopped"));
+                };
                 let t0 = Instant::now();
                 // A model the loader refuses, or settings the device lacks, fail this
                 // scenario (an error in the reports, exit 2 at the end); the suite goes on.
-                let resolved = resolve(ra).and_then(|r| check_device(ctx, &r.settings).map(|_| r));
+                let resolved = resolved.and_then(|r| check_device(ctx, &r.settings).map(|_| r));
                 let Resolved { scene, mut settings } = match resolved {
                     Ok(r) => r,
                     Err(f) if f.code == super::EXIT_BAD_INPUT => {
                         let mut o = Outcome::new(s, *tolerance);
                         o.error = true;
                         o.note = Some(f.message);
-                        o.seconds = t0.elapsed().as_secs_f64();
+                        o.seconds = load_s + t0.elapsed().as_secs_f64();
                         let _ = send.send((index, Judge::Done(o)));
                         continue;
                     }
@@ -312,7 +329,7 @@ pub fn run(args: &BatchArgs) -> Result<(), Failure> {
                 }
                 let Some((_, off)) = cached.as_mut() else { unreachable!("set just above") };
                 let (frame, ..) = off.draw_deferred(&scene)?;
-                let job = Judge::Frame { scenario: s, tolerance: *tolerance, frame, color: settings.color, render_s: t0.elapsed().as_secs_f64() };
+                let job = Judge::Frame { scenario: s, tolerance: *tolerance, frame, color: settings.color, render_s: load_s + t0.elapsed().as_secs_f64() };
                 if send.send((index, job)).is_err() {
                     break; // the workers stopped: the error is returned below
                 }

@@ -102,19 +102,30 @@ fn sampler_desc(s: &crate::scene::TextureSampler) -> SamplerDesc {
     }
 }
 
-/// Staging: every byte to upload, with the copies to record once it is on the GPU.
+/// Staging: every byte to upload. What goes into the staging buffer: the pieces are placed first and copied once, straight
+/// into the mapped buffer (no host-side buffer in between).
 #[derive(Default)]
-struct Staging {
-    bytes: Vec<u8>,
+struct Staging<'a> {
+    pieces: Vec<(usize, &'a [u8])>,
+    len: usize,
 }
 
-impl Staging {
-    /// Appends `data` at an offset aligned to 16 bytes (a multiple of every texel block size).
-    fn push(&mut self, data: &[u8]) -> u64 {
-        let offset = self.bytes.len().next_multiple_of(16);
-        self.bytes.resize(offset, 0);
-        self.bytes.extend_from_slice(data);
+impl<'a> Staging<'a> {
+    /// Places `data` at an offset aligned to 16 bytes (a multiple of every texel block size).
+    fn push(&mut self, data: &'a [u8]) -> u64 {
+        let offset = self.len.next_multiple_of(16);
+        self.pieces.push((offset, data));
+        self.len = offset + data.len();
         offset as u64
+    }
+
+    /// The host-visible buffer holding every piece at its offset.
+    fn buffer(&self, device: &Arc<Device>) -> Result<Buffer> {
+        let mut buffer = Buffer::new(device, "staging", self.len.max(1) as u64, raw::BufferUsageFlags::TRANSFER_SRC, MemoryLocation::CpuToGpu)?;
+        for &(offset, data) in &self.pieces {
+            buffer.write(offset, data)?;
+        }
+        Ok(buffer)
     }
 }
 
@@ -153,15 +164,18 @@ impl TextureCache {
 
 /// The cache key's content part: size, level count and every byte of the levels.
 fn texture_hash(w: u32, h: u32, levels: &[Vec<u8>]) -> u64 {
-    let mut f = crate::scene::env::Fnv::new();
-    f.write(&w.to_le_bytes());
-    f.write(&h.to_le_bytes());
-    f.write(&(levels.len() as u32).to_le_bytes());
+    // XXH3: a 64-bit hash at memory speed (FNV-1a, a byte at a time, took 7 % of a batch
+    // of the conformance models). The cache lives in one process, so the hash is never
+    // stored.
+    let mut f = xxhash_rust::xxh3::Xxh3::new();
+    f.update(&w.to_le_bytes());
+    f.update(&h.to_le_bytes());
+    f.update(&(levels.len() as u32).to_le_bytes());
     for l in levels {
-        f.write(&(l.len() as u64).to_le_bytes());
-        f.write(l);
+        f.update(&(l.len() as u64).to_le_bytes());
+        f.update(l);
     }
-    f.finish()
+    f.digest()
 }
 
 impl SceneResources {
@@ -232,6 +246,19 @@ impl SceneResources {
         }
         let relinearized: HashMap<*const Texture, Texture> =
             srgb.iter().zip(crate::par::map(&srgb, |t| t.with_linear_mips())).filter_map(|(t, l)| Some((Arc::as_ptr(t), l?))).collect();
+        // Block-compressed textures the device cannot sample: decoded on the CPU, all mip
+        // levels (before the staging buffer borrows the texels).
+        let mut decoded: HashMap<*const Texture, Texture> = HashMap::new();
+        for material in &scene.materials {
+            for tex in material.textures().into_iter().flatten() {
+                let format = vk_format(tex.format, tex.usage, color);
+                if !device.supports_sampled(format) && tex.format != TextureFormat::Rgba8 && !decoded.contains_key(&Arc::as_ptr(tex)) {
+                    let d = crate::scene::dds::decode_to_rgba8(tex).map_err(|e| Error::Unsupported(e.to_string()))?;
+                    stats.warnings.push(format!("texture '{}': device cannot sample {format:?}; decoded to RGBA8 on the CPU", tex.name));
+                    decoded.insert(Arc::as_ptr(tex), d);
+                }
+            }
+        }
         let mut index_of: HashMap<*const Texture, usize> = HashMap::new();
         let mut pending: Vec<PendingImage> = Vec::new();
         let mut slot_images: Vec<[usize; crate::scene::MATERIAL_TEXTURES]> = Vec::new();
@@ -245,17 +272,10 @@ impl SceneResources {
                     ids[k] = i;
                     continue;
                 }
-                let mut format = vk_format(tex.format, tex.usage, color);
-                let decoded;
-                // Read through an sRGB view: generated mips averaged in linear space.
-                let mut tex: &Texture = relinearized.get(&key).unwrap_or(tex);
-                if !device.supports_sampled(format) && tex.format != TextureFormat::Rgba8 {
-                    // No block-compression support: decode on the CPU, all mip levels.
-                    decoded = crate::scene::dds::decode_to_rgba8(tex).map_err(|e| Error::Unsupported(e.to_string()))?;
-                    stats.warnings.push(format!("texture '{}': device cannot sample {format:?}; decoded to RGBA8 on the CPU", tex.name));
-                    tex = &decoded;
-                    format = vk_format(tex.format, tex.usage, color);
-                }
+                // Read through an sRGB view: generated mips averaged in linear space. A
+                // format the device cannot sample: its RGBA8 decode.
+                let tex: &Texture = relinearized.get(&key).or_else(|| decoded.get(&key)).unwrap_or(tex);
+                let format = vk_format(tex.format, tex.usage, color);
                 if !device.supports_sampled(format) {
                     return Err(Error::Unsupported(format!("texture '{}': device '{}' cannot sample {format:?}", tex.name, device.info.name)));
                 }
@@ -296,7 +316,7 @@ impl SceneResources {
             slot_images.push(ids);
         }
 
-        let staging_buffer = Buffer::with_data(device, "staging", raw::BufferUsageFlags::TRANSFER_SRC, &staging.bytes)?;
+        let staging_buffer = staging.buffer(device)?;
         let mut meshes = Vec::new();
         for (((mesh, &(v, i)), &c), &u) in scene.meshes.iter().zip(&mesh_offsets).zip(&color_offsets).zip(&uv1_offsets) {
             let vb_size = (mesh.vertices.len() * std::mem::size_of::<crate::scene::Vertex>()) as u64;

@@ -52,25 +52,49 @@ pub struct Texture {
 }
 
 /// The full mip chain of an RGBA8 image, level 0 first: each level's texel is `average`
-/// of the 2×2 texels above it (clamped at odd edges), channel by channel in RGBA order.
-fn box_mips(level0: Vec<u8>, width: u32, height: u32, mut average: impl FnMut([u8; 4]) -> u8) -> Vec<Vec<u8>> {
+/// of the 2×2 texels above it (clamped at odd edges), channel by channel in RGBA order;
+/// `average` gets the channel (0–3) and the four bytes in the order (0,0), (1,0), (0,1),
+/// (1,1). Rows are made a band at a time on the machine's cores when a level is large.
+fn box_mips(level0: Vec<u8>, width: u32, height: u32, average: impl Fn(usize, [u8; 4]) -> u8 + Sync) -> Vec<Vec<u8>> {
     let mut levels = vec![level0];
-    let (mut w, mut h) = (width, height);
+    let (mut w, mut h) = (width as usize, height as usize);
     while w > 1 || h > 1 {
         let (nw, nh) = ((w / 2).max(1), (h / 2).max(1));
         let src = levels.last().map(|l| l.as_slice()).unwrap_or(&[]);
-        let mut dst = vec![0u8; nw as usize * nh as usize * 4];
-        for y in 0..nh {
-            for x in 0..nw {
-                for c in 0..4 {
-                    let mut quad = [0u8; 4];
-                    for (k, (dx, dy)) in [(0, 0), (1, 0), (0, 1), (1, 1)].into_iter().enumerate() {
-                        let sx = (2 * x + dx).min(w - 1);
-                        let sy = (2 * y + dy).min(h - 1);
-                        quad[k] = src[((sy * w + sx) * 4 + c) as usize];
+        let row = |y: usize, out: &mut [u8]| {
+            let a = &src[2 * y * w * 4..][..w * 4];
+            let b = &src[(2 * y + 1).min(h - 1) * w * 4..][..w * 4];
+            if w >= 2 {
+                // Every output texel has two source columns: 8 bytes of each row.
+                for ((o, a), b) in out.chunks_exact_mut(4).zip(a.chunks_exact(8)).zip(b.chunks_exact(8)) {
+                    for c in 0..4 {
+                        o[c] = average(c, [a[c], a[4 + c], b[c], b[4 + c]]);
                     }
-                    dst[((y * nw + x) * 4 + c) as usize] = average(quad);
                 }
+            } else {
+                for c in 0..4 {
+                    out[c] = average(c, [a[c], a[c], b[c], b[c]]);
+                }
+            }
+        };
+        let mut dst = vec![0u8; nw * nh * 4];
+        // Bands of rows, a few per core, once a level is big enough to be worth a thread.
+        const PARALLEL_TEXELS: usize = 256 * 256;
+        if nw * nh >= PARALLEL_TEXELS {
+            let band_rows = nh.div_ceil(16);
+            let bands: Vec<(usize, &mut [u8])> = dst.chunks_mut(band_rows * nw * 4).enumerate().collect();
+            let bands: Vec<std::sync::Mutex<(usize, &mut [u8])>> = bands.into_iter().map(std::sync::Mutex::new).collect();
+            crate::par::map(&bands, |band| {
+                if let Ok(mut guard) = band.lock() {
+                    let (k, out) = &mut *guard;
+                    for (i, r) in out.chunks_exact_mut(nw * 4).enumerate() {
+                        row(*k * band_rows + i, r);
+                    }
+                }
+            });
+        } else {
+            for (y, r) in dst.chunks_exact_mut(nw * 4).enumerate() {
+                row(y, r);
             }
         }
         levels.push(dst);
@@ -81,8 +105,8 @@ fn box_mips(level0: Vec<u8>, width: u32, height: u32, mut average: impl FnMut([u
 }
 
 /// The rounded mean of four bytes.
-fn byte_mean(q: [u8; 4]) -> u8 {
-    ((q.iter().map(|&b| b as u32).sum::<u32>() + 2) / 4) as u8
+fn byte_mean(_channel: usize, q: [u8; 4]) -> u8 {
+    ((q[0] as u32 + q[1] as u32 + q[2] as u32 + q[3] as u32 + 2) / 4) as u8
 }
 
 
@@ -152,18 +176,21 @@ impl Texture {
             return None;
         }
         let lut = srgb_decode_table();
-        let mut c = 0usize;
-        // box_mips visits the four texels of one channel at a time, in RGBA order.
-        let levels = box_mips(self.levels[0].clone(), self.width, self.height, |quad| {
-            let alpha = c % 4 == 3;
-            c += 1;
-            if alpha {
-                byte_mean(quad)
+        let (steps, buckets) = srgb_u8_steps();
+        let levels = box_mips(self.levels[0].clone(), self.width, self.height, |c, quad| {
+            if c == 3 {
+                byte_mean(c, quad)
             } else {
-                srgb_encode_u8_fast(quad.iter().map(|&b| lut[b as usize]).sum::<f32>() * 0.25)
+                // Summed in the quad's order: the same f32 as before, whatever the order of work.
+                let mean = (lut[quad[0] as usize] + lut[quad[1] as usize] + lut[quad[2] as usize] + lut[quad[3] as usize]) * 0.25;
+                if buckets.is_empty() {
+                    srgb_encode_u8(mean)
+                } else {
+                    crate::output::quantize_by_buckets(mean, steps, buckets)
+                }
             }
         });
-        Some(Texture { levels, ..self.clone() })
+        Some(Texture { name: self.name.clone(), width: self.width, height: self.height, format: self.format, usage: self.usage, levels, mips_generated: true })
     }
 
     /// A 1×1 texture of one RGBA8 value.
@@ -261,17 +288,57 @@ mod mip_tests {
         let _ = tex.with_linear_mips();
         let t2 = t.elapsed();
         let lut = srgb_decode_table();
-        let mut c = 0usize;
-        let _ = box_mips(tex.levels[0].clone(), n, n, |quad| {
-            c += 1;
-            if c % 4 == 0 {
-                byte_mean(quad)
+        let _ = box_mips(tex.levels[0].clone(), n, n, |c, quad| {
+            if c == 3 {
+                byte_mean(c, quad)
             } else {
                 srgb_encode_u8(quad.iter().map(|&b| lut[b as usize]).sum::<f32>() * 0.25)
             }
         });
         let t3 = t.elapsed();
         eprintln!("1024^2: byte mips {t1:?}, linear mips {:?} (by the f64 formula: {:?})", t2 - t1, t3 - t2);
+    }
+
+    /// The mip chain by the definition, one texel and channel at a time: each texel the
+    /// mean of the 2×2 above it, coordinates clamped to the level's last row and column.
+    fn mips_by_definition(level0: &[u8], width: u32, height: u32, average: impl Fn(usize, [u8; 4]) -> u8) -> Vec<Vec<u8>> {
+        let mut levels = vec![level0.to_vec()];
+        let (mut w, mut h) = (width, height);
+        while w > 1 || h > 1 {
+            let (nw, nh) = ((w / 2).max(1), (h / 2).max(1));
+            let src = &levels[levels.len() - 1];
+            let mut dst = vec![0u8; (nw * nh * 4) as usize];
+            for y in 0..nh {
+                for x in 0..nw {
+                    for c in 0..4 {
+                        let at = |dx: u32, dy: u32| src[((((2 * y + dy).min(h - 1)) * w + (2 * x + dx).min(w - 1)) * 4 + c) as usize];
+                        dst[((y * nw + x) * 4 + c) as usize] = average(c as usize, [at(0, 0), at(1, 0), at(0, 1), at(1, 1)]);
+                    }
+                }
+            }
+            levels.push(dst);
+            (w, h) = (nw, nh);
+        }
+        levels
+    }
+
+    /// The row-wise (and, for big levels, banded) chain is the definition's, byte for byte,
+    /// for byte means and linear-space means, at odd, even, one-wide and one-high sizes and
+    /// at one big enough to be made on several threads.
+    #[test]
+    fn mip_chains_equal_the_definition() {
+        let lut = srgb_decode_table();
+        let linear = |c: usize, q: [u8; 4]| if c == 3 { byte_mean(c, q) } else { srgb_encode_u8(q.iter().map(|&b| lut[b as usize]).sum::<f32>() * 0.25) };
+        for (w, h) in [(1, 1), (1, 7), (9, 1), (5, 3), (2, 2), (7, 7), (64, 33), (600, 515)] {
+            let px: Vec<u8> = (0..w * h * 4).map(|i: u32| (i.wrapping_mul(2654435761) >> 24) as u8).collect();
+            let bytes = Texture::from_rgba8("t", w, h, TextureUsage::Color, px.clone());
+            assert_eq!(bytes.levels, mips_by_definition(&px, w, h, byte_mean), "{w}x{h} byte means");
+            let want = mips_by_definition(&px, w, h, linear);
+            match bytes.with_linear_mips() {
+                Some(lin) => assert_eq!(lin.levels, want, "{w}x{h} linear means"),
+                None => assert_eq!(want.len(), 1, "{w}x{h}: only a 1x1 has no mips to redo"),
+            }
+        }
     }
 
     #[test]
