@@ -193,7 +193,9 @@ impl ImageSet<'_> {
         let mut extra = MaterialExtras { double_sided: m.double_sided(), ..MaterialExtras::default() };
         let mut coords = [0u32; crate::scene::MATERIAL_TEXTURES];
         let mut transforms: [Option<[[f32; 3]; 2]>; crate::scene::MATERIAL_TEXTURES] = [None; crate::scene::MATERIAL_TEXTURES];
-        let mut slot = |set: &mut Self, info: Option<(gltf::Texture, u32, Option<serde_json::Value>)>, what: &str, k: usize, usage| {
+        // A texture slot's image (its coordinates, transform and sampler recorded); the
+        // caller makes the texture, except for the MR image, which is only baked.
+        let mut slot = |set: &mut Self, info: Option<(gltf::Texture, u32, Option<serde_json::Value>)>, what: &str, k: usize| {
             let (tex, mut coord, transform) = info?;
             if let Some(t) = transform {
                 let (rows, tex_coord) = texture_transform(&t);
@@ -207,31 +209,29 @@ impl ImageSet<'_> {
             }
             coords[k] = coord;
             extra.samplers[k] = sampler(&tex.sampler());
-            let image = tex.source().index();
-            set.texture(image, usage).map(|t| (image, t))
+            Some(tex.source().index())
         };
         let albedo = slot(
             self,
             pbr.base_color_texture().map(|i| (i.texture(), i.tex_coord(), info_transform(&i))),
             "baseColorTexture",
             0,
-            TextureUsage::Color,
-        );
+        )
+        .and_then(|i| self.texture(i, TextureUsage::Color));
         let normal_info = m.normal_texture();
         let normal = slot(
             self,
             normal_info.as_ref().map(|i| (i.texture(), i.tex_coord(), i.extension_value(TEXTURE_TRANSFORM).cloned())),
             "normalTexture",
             1,
-            TextureUsage::Data,
-        );
+        )
+        .and_then(|i| self.texture(i, TextureUsage::Data));
         let mr = pbr.metallic_roughness_texture();
         let mr_image = slot(
             self,
             mr.as_ref().map(|i| (i.texture(), i.tex_coord(), info_transform(i))),
             "metallicRoughnessTexture",
             2,
-            TextureUsage::Data,
         );
         let occlusion_info = m.occlusion_texture();
         let occlusion = slot(
@@ -239,15 +239,15 @@ impl ImageSet<'_> {
             occlusion_info.as_ref().map(|i| (i.texture(), i.tex_coord(), i.extension_value(TEXTURE_TRANSFORM).cloned())),
             "occlusionTexture",
             3,
-            TextureUsage::Data,
-        );
+        )
+        .and_then(|i| self.texture(i, TextureUsage::Data));
         let emissive = slot(
             self,
             m.emissive_texture().map(|i| (i.texture(), i.tex_coord(), info_transform(&i))),
             "emissiveTexture",
             4,
-            TextureUsage::Color,
-        );
+        )
+        .and_then(|i| self.texture(i, TextureUsage::Color));
         // KHR_materials_clearcoat (no typed accessor in the crate: read from the JSON).
         let cc = m.extension_value("KHR_materials_clearcoat").cloned();
         let cc_info = |key: &str| -> Option<(gltf::Texture, u32, Option<serde_json::Value>)> {
@@ -279,20 +279,20 @@ impl ImageSet<'_> {
             .map(|a| [0, 1, 2].map(|k| a[k].as_f64().filter(|x| x.is_finite()).unwrap_or(0.0).clamp(0.0, 1.0) as f32))
             .unwrap_or([0.0; 3]);
         let sh_rough = sh.as_ref().and_then(|s| s.get("sheenRoughnessFactor")).and_then(|v| v.as_f64()).filter(|v| v.is_finite()).unwrap_or(0.0).clamp(0.0, 1.0) as f32;
-        let sheen_maps = [slot(self, sh_color_tex, "sheenColorTexture", 8, TextureUsage::Color), slot(self, sh_rough_tex, "sheenRoughnessTexture", 9, TextureUsage::Data)];
+        let sheen_maps = [slot(self, sh_color_tex, "sheenColorTexture", 8).and_then(|i| self.texture(i, TextureUsage::Color)), slot(self, sh_rough_tex, "sheenRoughnessTexture", 9).and_then(|i| self.texture(i, TextureUsage::Data))];
         let clearcoat_maps = [
-            slot(self, cc_tex, "clearcoatTexture", 5, TextureUsage::Data),
-            slot(self, cc_rough_tex, "clearcoatRoughnessTexture", 6, TextureUsage::Data),
-            slot(self, cc_normal_tex, "clearcoatNormalTexture", 7, TextureUsage::Data),
+            slot(self, cc_tex, "clearcoatTexture", 5).and_then(|i| self.texture(i, TextureUsage::Data)),
+            slot(self, cc_rough_tex, "clearcoatRoughnessTexture", 6).and_then(|i| self.texture(i, TextureUsage::Data)),
+            slot(self, cc_normal_tex, "clearcoatNormalTexture", 7).and_then(|i| self.texture(i, TextureUsage::Data)),
         ];
         extra.normal_scale = normal_info.as_ref().map_or(1.0, |n| n.scale());
-        extra.occlusion = occlusion.map(|(_, t)| t);
+        extra.occlusion = occlusion;
         extra.occlusion_strength = occlusion_info.as_ref().map_or(1.0, |o| o.strength());
-        extra.emissive = emissive.map(|(_, t)| t);
+        extra.emissive = emissive;
         let strength = m.emissive_strength().unwrap_or(1.0);
         extra.emissive_factor = m.emissive_factor().map(|c| c * strength);
         // A file whose MR texture failed to load falls back to its factors alone.
-        let mr_source = mr_image.map(|(image, _)| image);
+        let mr_source = mr_image;
         let (metallic, roughness) = (pbr.metallic_factor(), pbr.roughness_factor());
         let metallic_smooth = mr_source.and_then(|image| self.baked(image, metallic, roughness));
         let (metallic_factor, smoothness_factor) = match metallic_smooth {
@@ -302,8 +302,8 @@ impl ImageSet<'_> {
         };
         let material = Material {
             name,
-            albedo: albedo.map(|(_, t)| t),
-            normal: normal.map(|(_, t)| t),
+            albedo: albedo,
+            normal: normal,
             metallic_smooth,
             albedo_factor: pbr.base_color_factor(),
             metallic_factor,
@@ -328,14 +328,14 @@ impl ImageSet<'_> {
             ior: m.ior().filter(|i| i.is_finite() && (*i == 0.0 || *i >= 1.0)).unwrap_or(1.5),
             specular_color: m.specular().map_or([1.0; 3], |s| s.specular_color_factor()),
             specular_weight: m.specular().map_or(1.0, |s| s.specular_factor()),
-            clearcoat: clearcoat_maps[0].clone().map(|(_, t)| t),
-            clearcoat_roughness: clearcoat_maps[1].clone().map(|(_, t)| t),
-            clearcoat_normal: clearcoat_maps[2].clone().map(|(_, t)| t),
+            clearcoat: clearcoat_maps[0].clone(),
+            clearcoat_roughness: clearcoat_maps[1].clone(),
+            clearcoat_normal: clearcoat_maps[2].clone(),
             clearcoat_factor: cc_factor,
             clearcoat_roughness_factor: cc_rough,
             clearcoat_normal_scale: cc_normal_scale,
-            sheen_color: sheen_maps[0].clone().map(|(_, t)| t),
-            sheen_roughness: sheen_maps[1].clone().map(|(_, t)| t),
+            sheen_color: sheen_maps[0].clone(),
+            sheen_roughness: sheen_maps[1].clone(),
             sheen_color_factor: sh_color,
             sheen_roughness_factor: sh_rough,
         };
@@ -441,11 +441,13 @@ impl ImageSet<'_> {
         let px = self.pixels(mr)?;
         let (w, h, src) = (px.width(), px.height(), px.as_raw().as_slice());
         let to8 = |v: f32| (v.clamp(0.0, 1.0) * 255.0).round() as u8;
-        let mut out = Vec::with_capacity(src.len());
-        for p in src.chunks_exact(4) {
-            let m = to8(p[2] as f32 / 255.0 * metallic);
-            let s = to8(1.0 - p[1] as f32 / 255.0 * roughness);
-            out.extend_from_slice(&[m, m, m, s]);
+        // Every byte's baked value, once: a texel is then two table reads.
+        let metal: [u8; 256] = std::array::from_fn(|b| to8(b as f32 / 255.0 * metallic));
+        let smooth: [u8; 256] = std::array::from_fn(|g| to8(1.0 - g as f32 / 255.0 * roughness));
+        let mut out = vec![0u8; src.len()];
+        for (o, p) in out.chunks_exact_mut(4).zip(src.chunks_exact(4)) {
+            let m = metal[p[2] as usize];
+            o.copy_from_slice(&[m, m, m, smooth[p[1] as usize]]);
         }
         let name = format!("metallic-smooth of image {mr} (metallic ×{metallic}, roughness ×{roughness})");
         let t = Arc::new(Texture::from_rgba8(&name, w, h, TextureUsage::Data, out));
