@@ -1,6 +1,7 @@
 //! The command line: argument parsing, the offscreen job, device listing, goldens.
 
 pub mod args;
+mod values;
 pub mod batch;
 mod scenario;
 mod bench;
