@@ -10,19 +10,21 @@
 //! All of it is deterministic (Hammersley points, fixed reduction order), and the
 //! results are cached on disk keyed by the image's content hash, the parameters, the
 //! shaders' SPIR-V and the device (`--ibl-cache`), so a second render of the same
-//! environment uploads them instead. A scene without an environment binds a 1x1 black
+//! environment uploads them instead (the cache: ibl_cache.rs). A scene without an environment binds a 1x1 black
 //! stand-in (its pipelines are specialized with HAS_ENV false and read none of it).
 
 use super::graph::{Frame, ImageUse};
 use super::{gpu, Error, Result};
-use crate::scene::env::{EnvImage, EnvTransform, Fnv};
+use super::ibl_cache::{cache_key, read_cache, write_cache};
+pub use super::ibl_cache::{cache_dir, default_cache_dir, set_cache_dir};
+use crate::scene::env::{EnvImage, EnvTransform};
 use crate::vk::{
     self, Access, Buffer, ComputePipeline, DescriptorPool, DescriptorSetLayout, Device, Image, ImageDesc, LayoutBinding, MemoryAccess, PipelineLayout,
     Sampler, SamplerDesc, ShaderModule, SpecConstants, Submitter, TimestampPool,
 };
 use ash::vk as raw;
 use gpu_allocator::MemoryLocation;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -143,36 +145,6 @@ pub struct GpuEnvironment {
     pub stats: IblStats,
 }
 
-/// The cache folder every environment of this process uses (`--ibl-cache`): unset, the
-/// default folder; Some(None): no cache.
-static CACHE_DIR: std::sync::Mutex<Option<Option<PathBuf>>> = std::sync::Mutex::new(None);
-
-/// Sets the process's IBL cache folder (None: no cache).
-pub fn set_cache_dir(dir: Option<PathBuf>) {
-    *CACHE_DIR.lock().unwrap_or_else(|p| p.into_inner()) = Some(dir);
-}
-
-/// The process's IBL cache folder.
-pub fn cache_dir() -> Option<PathBuf> {
-    match CACHE_DIR.lock().unwrap_or_else(|p| p.into_inner()).clone() {
-        Some(set) => set,
-        None => default_cache_dir(),
-    }
-}
-
-/// Where the IBL cache lives: `--ibl-cache PATH` (a folder), `none`, or the default
-/// $XDG_CACHE_HOME/kagami/ibl (~/.cache/kagami/ibl).
-pub fn default_cache_dir() -> Option<PathBuf> {
-    let base = std::env::var_os("XDG_CACHE_HOME").map(PathBuf::from).or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".cache")))?;
-    Some(base.join("kagami").join("ibl"))
-}
-
-/// The shaders whose SPIR-V the cached results depend on.
-const PRECOMPUTE_SHADERS: [&str; 4] = ["ibl_cube.comp", "ibl_prefilter.comp", "ibl_sh.comp", "ibl_dfg.comp"];
-
-/// Bumped when the cache file layout changes.
-const CACHE_MAGIC: &[u8; 8] = b"KGMIBL01";
-
 fn shader(device: &Arc<Device>, name: &str) -> Result<ShaderModule> {
     let spv = crate::shaders::get(name).ok_or_else(|| Error::MissingShader(name.into()))?;
     Ok(ShaderModule::new(device, name, spv)?)
@@ -219,46 +191,6 @@ fn push_words(words: &[u32]) -> Vec<u8> {
     let mut v: Vec<u8> = words.iter().flat_map(|w| w.to_ne_bytes()).collect();
     v.resize(PRECOMPUTE_PUSH_BYTES as usize, 0);
     v
-}
-
-/// Cache key of the environment results: content, parameters, shader code, device.
-fn cache_key(device: &Device, content: u64, params: &IblParams, what: &str) -> u64 {
-    let mut h = Fnv::new();
-    h.write(CACHE_MAGIC);
-    h.write(what.as_bytes());
-    h.write(&content.to_le_bytes());
-    for v in [params.size, params.levels, params.samples, params.mip_bias.to_bits(), params.dfg_size, params.dfg_samples] {
-        h.write(&v.to_le_bytes());
-    }
-    for name in PRECOMPUTE_SHADERS {
-        h.write(crate::shaders::get(name).unwrap_or_default());
-    }
-    h.write(device.info.name.as_bytes());
-    h.write(device.info.driver.as_bytes());
-    h.finish()
-}
-
-fn read_cache(path: &Path, expect: usize) -> Option<Vec<u8>> {
-    let data = std::fs::read(path).ok()?;
-    (data.len() == expect + CACHE_MAGIC.len() && &data[..CACHE_MAGIC.len()] == CACHE_MAGIC).then(|| data[CACHE_MAGIC.len()..].to_vec())
-}
-
-/// Writes beside and renames, so a reader never sees half a file. Failure only warns:
-/// the cache is an optimization.
-fn write_cache(path: &Path, payload: &[u8]) {
-    let result = (|| -> std::io::Result<()> {
-        if let Some(dir) = path.parent() {
-            std::fs::create_dir_all(dir)?;
-        }
-        let tmp = path.with_extension(format!("partial{}", std::process::id()));
-        let mut data = CACHE_MAGIC.to_vec();
-        data.extend_from_slice(payload);
-        std::fs::write(&tmp, &data)?;
-        std::fs::rename(&tmp, path)
-    })();
-    if let Err(e) = result {
-        eprintln!("kagami: warning: the IBL cache file {} could not be written ({e}); the environment will be prefiltered again next time", path.display());
-    }
 }
 
 /// Bytes of mips 0..levels of a cube of `face` texels at `texel` bytes, and each mip's offset.

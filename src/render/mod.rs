@@ -9,6 +9,7 @@ pub mod background;
 pub mod display;
 pub mod graph;
 pub mod ibl;
+mod ibl_cache;
 mod offscreen;
 mod renderer;
 pub mod present;
