@@ -216,30 +216,55 @@ pub fn display_rgba8_texels(texels: &[u8], half: bool, width: u32, height: u32, 
             ColorMode::Linear => display_channel_u8(v, ColorMode::Linear),
         }
     };
-    // Bands of rows, a few per core, so that the cores' shares stay even.
-    let bands: Vec<&[&[u8]]> = rows.chunks(rows.len().div_ceil(16).max(1)).collect();
-    let done = crate::par::map(&bands, |band| {
-        let mut out = Vec::with_capacity(band.len() * width as usize * 4);
+    // Bands of rows, a few per core, so that the cores' shares stay even; each band
+    // writes its rows of the one output in place.
+    let w = width as usize;
+    let mut out = vec![0u8; rows.len() * w * 4];
+    let band_rows = rows.len().div_ceil(16).max(1);
+    crate::par::for_each_chunk_mut(&mut out, band_rows * w * 4, |k, out_band| {
+        let band = &rows[k * band_rows..((k + 1) * band_rows).min(rows.len())];
         // A row's values as f32 (f16 rows converted a row at a time, F16C where the CPU
         // has it) and, per texel, its raw bits, which decide whether it equals the last.
-        let mut values = vec![0f32; width as usize * 4];
-        let mut halves = vec![0u16; width as usize * 4];
+        let mut values = vec![0f32; w * 4];
+        let mut halves = vec![0u16; w * 4];
         let mut last: Option<(u128, [u8; 4])> = None;
-        for row in band.iter() {
+        for (row, out_row) in band.iter().zip(out_band.chunks_mut(w * 4)) {
             let row = &row[..row.len().min(row_bytes)];
             let n = row.len() / texel;
+            let out_row = &mut out_row[..n * 4];
+            // A row whose every texel equals the last one converted (a background row)
+            // is copies only: its values are not needed.
+            if let Some((k, px)) = last {
+                let same = match half {
+                    true => row.chunks_exact(8).all(|t| t.try_into().map_or(false, |b| u64::from_ne_bytes(b) as u128 == k)),
+                    false => row.chunks_exact(16).all(|t| t.try_into().map_or(false, |b| u128::from_ne_bytes(b) == k)),
+                };
+                if same {
+                    for o in out_row.chunks_exact_mut(4) {
+                        o.copy_from_slice(&px);
+                    }
+                    continue;
+                }
+            }
             if half {
                 use half::slice::{HalfBitsSliceExt, HalfFloatSliceExt};
-                for (h, b) in halves.iter_mut().zip(row.chunks_exact(2)) {
-                    *h = u16::from_ne_bytes([b[0], b[1]]);
-                }
-                halves[..n * 4].reinterpret_cast::<half::f16>().convert_to_f32_slice(&mut values[..n * 4]);
+                // The mapped bytes are 2-aligned in practice: read them as u16 in place.
+                let bits: &[u16] = match bytemuck::try_cast_slice(&row[..n * 8]) {
+                    Ok(b) => b,
+                    Err(_) => {
+                        for (h, b) in halves.iter_mut().zip(row.chunks_exact(2)) {
+                            *h = u16::from_ne_bytes([b[0], b[1]]);
+                        }
+                        &halves[..n * 4]
+                    }
+                };
+                bits.reinterpret_cast::<half::f16>().convert_to_f32_slice(&mut values[..n * 4]);
             } else {
                 for (v, b) in values.iter_mut().zip(row.chunks_exact(4)) {
                     *v = f32::from_ne_bytes([b[0], b[1], b[2], b[3]]);
                 }
             }
-            for (x, t) in row.chunks_exact(texel).enumerate() {
+            for ((x, t), o) in row.chunks_exact(texel).enumerate().zip(out_row.chunks_exact_mut(4)) {
                 // The texel's bits as one integer (chunks_exact: always 8 or 16 bytes).
                 let key = match half {
                     true => t.try_into().map_or(0, |b| u64::from_ne_bytes(b) as u128),
@@ -247,7 +272,7 @@ pub fn display_rgba8_texels(texels: &[u8], half: bool, width: u32, height: u32, 
                 };
                 if let Some((k, px)) = last {
                     if k == key {
-                        out.extend_from_slice(&px);
+                        o.copy_from_slice(&px);
                         continue;
                     }
                 }
@@ -255,13 +280,12 @@ pub fn display_rgba8_texels(texels: &[u8], half: bool, width: u32, height: u32, 
                 let rgb = if color == ColorMode::Linear { pbr_neutral([c[0], c[1], c[2]]) } else { [c[0], c[1], c[2]] };
                 let a = if coverage && !(c[3] > 0.0) { 0 } else { 255 };
                 let px = [channel(rgb[0]), channel(rgb[1]), channel(rgb[2]), a];
-                out.extend_from_slice(&px);
+                o.copy_from_slice(&px);
                 last = Some((key, px));
             }
         }
-        out
     });
-    done.concat()
+    out
 }
 
 /// The 8-bit image a person sees.
@@ -347,6 +371,44 @@ pub fn read_exr(path: &Path) -> Result<Readback> {
 
 #[cfg(test)]
 mod tests {
+    /// The host conversion's time on a 512² f16 frame like suzanne's (a disk of varied
+    /// colour over 12 % of it, transparent black around).
+    #[test]
+    #[ignore = "a timing, not a check: cargo test --release --lib conversion_timing -- --ignored --nocapture"]
+    fn conversion_timing() {
+        let n = 512usize;
+        let mut texels = vec![0u8; n * n * 8];
+        for y in 0..n {
+            for x in 0..n {
+                let (dx, dy) = (x as f32 - 256.0, y as f32 - 256.0);
+                if dx * dx + dy * dy < 0.12 * (n * n) as f32 / std::f32::consts::PI {
+                    let v = [0.2 + x as f32 / 1024.0, 0.3 + y as f32 / 1024.0, 0.1, 1.0].map(|c| half::f16::from_f32(c).to_bits().to_ne_bytes());
+                    texels[(y * n + x) * 8..][..8].copy_from_slice(&v.concat());
+                }
+            }
+        }
+        let _ = super::display_rgba8_texels(&texels, true, n as u32, n as u32, super::ColorMode::Linear, true);
+        let mut times: Vec<f64> = (0..100)
+            .map(|_| {
+                let t = std::time::Instant::now();
+                std::hint::black_box(super::display_rgba8_texels(&texels, true, n as u32, n as u32, super::ColorMode::Linear, true));
+                t.elapsed().as_secs_f64() * 1e3
+            })
+            .collect();
+        times.sort_by(f64::total_cmp);
+        eprintln!("512^2 f16, 12 % covered: median {:.3} ms, min {:.3} ms", times[50], times[0]);
+        let zeros = vec![0u8; n * n * 8];
+        let mut times: Vec<f64> = (0..100)
+            .map(|_| {
+                let t = std::time::Instant::now();
+                std::hint::black_box(super::display_rgba8_texels(&zeros, true, n as u32, n as u32, super::ColorMode::Linear, true));
+                t.elapsed().as_secs_f64() * 1e3
+            })
+            .collect();
+        times.sort_by(f64::total_cmp);
+        eprintln!("512^2 f16, empty: median {:.3} ms, min {:.3} ms", times[50], times[0]);
+    }
+
     use super::*;
 
     /// The step tables give display_channel_u8's value for every f32 in [0, 1] (walked in

@@ -82,14 +82,9 @@ fn box_mips(level0: Vec<u8>, width: u32, height: u32, average: impl Fn(usize, [u
         const PARALLEL_TEXELS: usize = 256 * 256;
         if nw * nh >= PARALLEL_TEXELS {
             let band_rows = nh.div_ceil(16);
-            let bands: Vec<(usize, &mut [u8])> = dst.chunks_mut(band_rows * nw * 4).enumerate().collect();
-            let bands: Vec<std::sync::Mutex<(usize, &mut [u8])>> = bands.into_iter().map(std::sync::Mutex::new).collect();
-            crate::par::map(&bands, |band| {
-                if let Ok(mut guard) = band.lock() {
-                    let (k, out) = &mut *guard;
-                    for (i, r) in out.chunks_exact_mut(nw * 4).enumerate() {
-                        row(*k * band_rows + i, r);
-                    }
+            crate::par::for_each_chunk_mut(&mut dst, band_rows * nw * 4, |k, out| {
+                for (i, r) in out.chunks_exact_mut(nw * 4).enumerate() {
+                    row(k * band_rows + i, r);
                 }
             });
         } else {
