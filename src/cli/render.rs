@@ -363,9 +363,49 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
     if let Some(exr) = &args.exr {
         check_output_path(exr, "exr", "--exr")?;
     }
-    let Resolved { scene, mut settings } = resolve(args)?;
-    // The PNG's RGBA8 comes from the GPU's display pass; the linear frame only for --exr.
-    settings.outputs = Some(render::display::Outputs { rgba8: Some(render::display::Alpha::Opaque), linear: args.exr.is_some(), half: args.exr_half });
+    // The model loads (files read, images decoded, mips made) on a thread of its own
+    // while the Vulkan instance and device are made.
+    std::thread::scope(|scope| {
+        let mut loading = Some(scope.spawn(|| {
+            resolve(args).map(|mut r| {
+                // The PNG's RGBA8 comes from the GPU's display pass; the linear frame only for --exr.
+                r.settings.outputs = Some(render::display::Outputs { rgba8: Some(render::display::Alpha::Opaque), linear: args.exr.is_some(), half: args.exr_half });
+                r
+            })
+        }));
+        let result = with_context(&args.device, |ctx| {
+            let resolved = loaded(loading.take())?;
+            draw_and_write(args, ctx, resolved, &out, t_start)
+        });
+        match (result, loading) {
+            // No device: a model that could not be loaded is still the error to report,
+            // as when the model was loaded first; and a frame too large for memory says
+            // so even then.
+            (Err(f), Some(handle)) => {
+                let resolved = loaded(Some(handle))?;
+                if let Some(note) = memory_note(&resolved.settings) {
+                    eprintln!("kagami: note: {note}");
+                }
+                Err(f)
+            }
+            (result, _) => result,
+        }
+    })
+}
+
+/// The loading thread's model and settings.
+fn loaded(handle: Option<std::thread::ScopedJoinHandle<'_, Result<Resolved, Failure>>>) -> Result<Resolved, Failure> {
+    match handle.map(|h| h.join()) {
+        Some(Ok(r)) => r,
+        Some(Err(_)) => Err(Failure::other("the model loading thread panicked")),
+        None => Err(Failure::other("the model was already taken")),
+    }
+}
+
+/// `render` once the model is loaded and the device made: the frame, its PNG (and EXR),
+/// the statistics.
+fn draw_and_write(args: &RenderArgs, ctx: &render::Context, resolved: Resolved, out: &std::path::Path, t_start: Instant) -> Result<(), Failure> {
+    let Resolved { scene, settings } = resolved;
     // A frame this large takes tens of seconds on a CPU driver: say so, and say which
     // phase it is in (nothing else on stderr moves meanwhile).
     let large = memory_note(&settings);
@@ -396,103 +436,101 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
             eprintln!("kagami: warning: material '{}': KHR_materials_ior/_specular are shaded on the forward and visibility-buffer paths only; --path gbuffer uses IOR 1.5", m.name);
         }
     }
-    with_context(&args.device, |ctx| {
-        check_device(ctx, &settings)?;
-        phase("rendering and reading back the frame");
-        let (frame, stats) = render::render_offscreen(ctx, &scene, &settings)?;
-        print_warnings(&stats.upload.warnings);
-        let t_encode = Instant::now();
-        phase(&format!("writing {}", out.display()));
-        crate::output::write_png(&out, &frame, color)?;
-        if let Some(exr) = &args.exr {
-            phase(&format!("writing {}", exr.display()));
-            match (&frame.half, args.exr_half) {
-                (Some(h), _) => crate::output::write_exr_half(exr, frame.width, frame.height, h)?,
-                // --ibl reference averages on the host: its frame is f32, rounded here.
-                (None, true) => {
-                    let bits: Vec<u16> = frame.rgba.iter().map(|v| half::f16::from_f32(*v).to_bits()).collect();
-                    crate::output::write_exr_half(exr, frame.width, frame.height, &bits)?
-                }
-                (None, false) => crate::output::write_exr(exr, &frame)?,
+    check_device(ctx, &settings)?;
+    phase("rendering and reading back the frame");
+    let (frame, stats) = render::render_offscreen(ctx, &scene, &settings)?;
+    print_warnings(&stats.upload.warnings);
+    let t_encode = Instant::now();
+    phase(&format!("writing {}", out.display()));
+    crate::output::write_png(&out, &frame, color)?;
+    if let Some(exr) = &args.exr {
+        phase(&format!("writing {}", exr.display()));
+        match (&frame.half, args.exr_half) {
+            (Some(h), _) => crate::output::write_exr_half(exr, frame.width, frame.height, h)?,
+            // --ibl reference averages on the host: its frame is f32, rounded here.
+            (None, true) => {
+                let bits: Vec<u16> = frame.rgba.iter().map(|v| half::f16::from_f32(*v).to_bits()).collect();
+                crate::output::write_exr_half(exr, frame.width, frame.height, &bits)?
             }
+            (None, false) => crate::output::write_exr(exr, &frame)?,
         }
-        let encode_ms = render::ms(t_encode, Instant::now());
-        if args.stats {
-            println!("device:    {} ({}, {})", ctx.device.info.name, ctx.device.info.kind, ctx.device_reason);
-            println!("frame:     {}x{} {:?} shading, {:?} colour, {:?} target", settings.width, settings.height, settings.shading, color, target);
-            println!("path:      {}", path_description(settings.path));
-            let punctual = scene.lights.iter().filter(|l| l.is_punctual()).count().min(render::gpu::MAX_PUNCTUAL_LIGHTS);
-            let clusters = if settings.clusters.enabled(punctual) {
-                format!("clustered ({}x{}x{} clusters, at most {} lights each)", render::gpu::CLUSTER_X, render::gpu::CLUSTER_Y, render::gpu::CLUSTER_Z, render::gpu::CLUSTER_MAX_LIGHTS)
-            } else {
-                "plain loop".to_string()
-            };
-            println!("lights:    {} directional, {punctual} point/spot, {clusters}; camera near {:e} far {:e}", render::gpu::directional_count(&scene.lights), scene.camera.near, scene.camera.far);
-            if let Some((max, over, total)) = stats.clusters {
-                println!("clusters:  busiest {max} lights, {over} overflowed (over {} lights: plain loop there), {total} light-cluster pairs listed", render::gpu::CLUSTER_MAX_LIGHTS);
-            }
-            println!("instance:  {:8.2} ms", ctx.instance_ms);
-            println!("device:    {:8.2} ms", ctx.device_ms);
-            println!("pipelines: {:8.2} ms  built: {}", stats.pipelines_ms, stats.pipelines_built.join(", "));
-            println!("           {}", super::PIPELINE_CACHE_NOTE.with(|n| n.borrow().clone()));
-            println!(
-                "upload:    {:8.2} ms  {} textures ({} bytes), {} mesh bytes, {} triangles",
-                stats.upload_ms, stats.upload.textures, stats.upload.texture_bytes, stats.upload.mesh_bytes, stats.upload.triangles
-            );
-            match stats.gpu_draw_ms {
-                Some(g) => println!("draw:      {:8.2} ms  (GPU {g:.3} ms from timestamps)", stats.draw_ms),
-                None => println!("draw:      {:8.2} ms", stats.draw_ms),
-            }
-            if let Some(i) = &stats.ibl {
-                match i.cache {
-                    "none" => println!("ibl:       none (constant ambient); DFG table cache {}", i.dfg_cache),
-                    c => {
-                        let gpu = i.gpu_ms.map_or(String::new(), |g| format!(", GPU {g:.3} ms"));
-                        println!(
-                            "ibl:       {:8.2} ms  {} lighting; source cube {}², prefiltered {}² x {} levels, {} samples/texel; cache {c}{gpu}; DFG table cache {}",
-                            i.precompute_ms,
-                            settings.ibl.name(),
-                            i.source_face,
-                            i.prefiltered_face,
-                            i.levels,
-                            i.samples,
-                            i.dfg_cache
-                        );
-                    }
+    }
+    let encode_ms = render::ms(t_encode, Instant::now());
+    if args.stats {
+        println!("device:    {} ({}, {})", ctx.device.info.name, ctx.device.info.kind, ctx.device_reason);
+        println!("frame:     {}x{} {:?} shading, {:?} colour, {:?} target", settings.width, settings.height, settings.shading, color, target);
+        println!("path:      {}", path_description(settings.path));
+        let punctual = scene.lights.iter().filter(|l| l.is_punctual()).count().min(render::gpu::MAX_PUNCTUAL_LIGHTS);
+        let clusters = if settings.clusters.enabled(punctual) {
+            format!("clustered ({}x{}x{} clusters, at most {} lights each)", render::gpu::CLUSTER_X, render::gpu::CLUSTER_Y, render::gpu::CLUSTER_Z, render::gpu::CLUSTER_MAX_LIGHTS)
+        } else {
+            "plain loop".to_string()
+        };
+        println!("lights:    {} directional, {punctual} point/spot, {clusters}; camera near {:e} far {:e}", render::gpu::directional_count(&scene.lights), scene.camera.near, scene.camera.far);
+        if let Some((max, over, total)) = stats.clusters {
+            println!("clusters:  busiest {max} lights, {over} overflowed (over {} lights: plain loop there), {total} light-cluster pairs listed", render::gpu::CLUSTER_MAX_LIGHTS);
+        }
+        println!("instance:  {:8.2} ms", ctx.instance_ms);
+        println!("device:    {:8.2} ms", ctx.device_ms);
+        println!("pipelines: {:8.2} ms  built: {}", stats.pipelines_ms, stats.pipelines_built.join(", "));
+        println!("           {}", super::PIPELINE_CACHE_NOTE.with(|n| n.borrow().clone()));
+        println!(
+            "upload:    {:8.2} ms  {} textures ({} bytes), {} mesh bytes, {} triangles",
+            stats.upload_ms, stats.upload.textures, stats.upload.texture_bytes, stats.upload.mesh_bytes, stats.upload.triangles
+        );
+        match stats.gpu_draw_ms {
+            Some(g) => println!("draw:      {:8.2} ms  (GPU {g:.3} ms from timestamps)", stats.draw_ms),
+            None => println!("draw:      {:8.2} ms", stats.draw_ms),
+        }
+        if let Some(i) = &stats.ibl {
+            match i.cache {
+                "none" => println!("ibl:       none (constant ambient); DFG table cache {}", i.dfg_cache),
+                c => {
+                    let gpu = i.gpu_ms.map_or(String::new(), |g| format!(", GPU {g:.3} ms"));
+                    println!(
+                        "ibl:       {:8.2} ms  {} lighting; source cube {}², prefiltered {}² x {} levels, {} samples/texel; cache {c}{gpu}; DFG table cache {}",
+                        i.precompute_ms,
+                        settings.ibl.name(),
+                        i.source_face,
+                        i.prefiltered_face,
+                        i.levels,
+                        i.samples,
+                        i.dfg_cache
+                    );
                 }
             }
-            if stats.reference_frames > 0 {
-                println!("reference: {} samples per pixel in {} frames", settings.reference_samples, stats.reference_frames);
-            }
-            println!("readback:  {:8.2} ms", stats.readback_ms);
-            let (allocated, reserved) = stats.gpu_memory;
-            println!("memory:    {allocated} bytes allocated on the device, in {reserved} bytes of memory blocks (target, textures, meshes, uniforms)");
-            match settings.path {
-                RenderPath::Forward => {}
-                RenderPath::Compute => println!(
-                    "           of which visibility buffer: {} bytes of triangle ids ({} bytes per pixel with the depth)",
-                    stats.gbuffer_bytes,
-                    render::visbuf::VISBUF_BYTES_PER_PIXEL
-                ),
-                RenderPath::Gbuffer => println!("           of which G-buffer: {} bytes ({} bytes per pixel)", stats.gbuffer_bytes, render::compute::GBUFFER_BYTES_PER_PIXEL),
-            }
-            println!("encode:    {encode_ms:8.2} ms");
-            println!("total:     {:8.2} ms", render::ms(t_start, Instant::now()));
         }
-        if !args.quiet {
-            let exr = args.exr.as_ref().map(|p| format!(" and {}", p.display())).unwrap_or_default();
-            println!(
-                "wrote {}{exr} {}x{}, {}, {}, {:.0} ms",
-                out.display(),
-                settings.width,
-                settings.height,
-                settings.shading.name(),
-                ctx.device.info.name,
-                render::ms(t_start, Instant::now())
-            );
+        if stats.reference_frames > 0 {
+            println!("reference: {} samples per pixel in {} frames", settings.reference_samples, stats.reference_frames);
         }
-        Ok(())
-    })
+        println!("readback:  {:8.2} ms", stats.readback_ms);
+        let (allocated, reserved) = stats.gpu_memory;
+        println!("memory:    {allocated} bytes allocated on the device, in {reserved} bytes of memory blocks (target, textures, meshes, uniforms)");
+        match settings.path {
+            RenderPath::Forward => {}
+            RenderPath::Compute => println!(
+                "           of which visibility buffer: {} bytes of triangle ids ({} bytes per pixel with the depth)",
+                stats.gbuffer_bytes,
+                render::visbuf::VISBUF_BYTES_PER_PIXEL
+            ),
+            RenderPath::Gbuffer => println!("           of which G-buffer: {} bytes ({} bytes per pixel)", stats.gbuffer_bytes, render::compute::GBUFFER_BYTES_PER_PIXEL),
+        }
+        println!("encode:    {encode_ms:8.2} ms");
+        println!("total:     {:8.2} ms", render::ms(t_start, Instant::now()));
+    }
+    if !args.quiet {
+        let exr = args.exr.as_ref().map(|p| format!(" and {}", p.display())).unwrap_or_default();
+        println!(
+            "wrote {}{exr} {}x{}, {}, {}, {:.0} ms",
+            out.display(),
+            settings.width,
+            settings.height,
+            settings.shading.name(),
+            ctx.device.info.name,
+            render::ms(t_start, Instant::now())
+        );
+    }
+    Ok(())
 }
 
 /// What `--stats` says of the path's passes.
