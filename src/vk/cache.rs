@@ -51,11 +51,12 @@ impl Device {
             unsafe { self.raw.destroy_pipeline_cache(*slot, None) };
         }
         *slot = cache;
+        *self.pipeline_cache_loaded.lock().unwrap_or_else(|p| p.into_inner()) = bytes;
         Ok(used)
     }
 
-    /// Writes the cache's data to `path` (creating its folder) unless the file already
-    /// holds it. Returns the bytes written.
+    /// Writes the cache's data to `path` (creating its folder) unless it is what
+    /// `load_pipeline_cache` read from the file. Returns the bytes written.
     pub fn save_pipeline_cache(&self, path: &Path) -> std::result::Result<usize, String> {
         let cache = self.pipeline_cache();
         if cache == vk::PipelineCache::null() {
@@ -63,8 +64,9 @@ impl Device {
         }
         // SAFETY: the cache is alive; no pipeline is being created on another thread.
         let data = unsafe { self.raw.get_pipeline_cache_data(cache) }.map_err(|e| format!("reading the pipeline cache: {e}"))?;
-        // Nothing new compiled (or a driver whose cache holds nothing): the file stays.
-        if std::fs::read(path).is_ok_and(|old| old == data) {
+        // Nothing new compiled since the file was read (or a driver whose cache holds
+        // nothing): the file stays.
+        if *self.pipeline_cache_loaded.lock().unwrap_or_else(|p| p.into_inner()) == data {
             return Ok(0);
         }
         if let Some(dir) = path.parent() {

@@ -129,6 +129,9 @@ pub struct Device {
     pub(crate) queue_family: u32,
     pub(crate) allocator: ManuallyDrop<Mutex<Allocator>>,
     pub(crate) pipeline_cache: Mutex<vk::PipelineCache>,
+    /// The bytes `load_pipeline_cache` read from the cache file (empty: none), which
+    /// `save_pipeline_cache` compares with instead of reading the file again.
+    pub(crate) pipeline_cache_loaded: Mutex<Vec<u8>>,
     pub info: DeviceInfo,
 }
 
@@ -324,7 +327,7 @@ impl Device {
             shader_float16: f12.shader_float16 == vk::TRUE,
             geometry_shader: base.geometry_shader == vk::TRUE,
         };
-        let device = Device { instance, physical: pd, raw, queue, queue_family, allocator: ManuallyDrop::new(Mutex::new(allocator)), pipeline_cache: Mutex::new(vk::PipelineCache::null()), info };
+        let device = Device { instance, physical: pd, raw, queue, queue_family, allocator: ManuallyDrop::new(Mutex::new(allocator)), pipeline_cache: Mutex::new(vk::PipelineCache::null()), pipeline_cache_loaded: Mutex::new(Vec::new()), info };
         Ok((Arc::new(device), why))
     }
 
