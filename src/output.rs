@@ -387,26 +387,20 @@ mod tests {
                 }
             }
         }
-        let _ = super::display_rgba8_texels(&texels, true, n as u32, n as u32, super::ColorMode::Linear, true);
-        let mut times: Vec<f64> = (0..100)
-            .map(|_| {
-                let t = std::time::Instant::now();
-                std::hint::black_box(super::display_rgba8_texels(&texels, true, n as u32, n as u32, super::ColorMode::Linear, true));
-                t.elapsed().as_secs_f64() * 1e3
-            })
-            .collect();
-        times.sort_by(f64::total_cmp);
-        eprintln!("512^2 f16, 12 % covered: median {:.3} ms, min {:.3} ms", times[50], times[0]);
-        let zeros = vec![0u8; n * n * 8];
-        let mut times: Vec<f64> = (0..100)
-            .map(|_| {
-                let t = std::time::Instant::now();
-                std::hint::black_box(super::display_rgba8_texels(&zeros, true, n as u32, n as u32, super::ColorMode::Linear, true));
-                t.elapsed().as_secs_f64() * 1e3
-            })
-            .collect();
-        times.sort_by(f64::total_cmp);
-        eprintln!("512^2 f16, empty: median {:.3} ms, min {:.3} ms", times[50], times[0]);
+        let time = |what: &str, frame: &[u8]| {
+            let _ = super::display_rgba8_texels(frame, true, n as u32, n as u32, super::ColorMode::Linear, true);
+            let mut times: Vec<f64> = (0..100)
+                .map(|_| {
+                    let t = std::time::Instant::now();
+                    std::hint::black_box(super::display_rgba8_texels(frame, true, n as u32, n as u32, super::ColorMode::Linear, true));
+                    t.elapsed().as_secs_f64() * 1e3
+                })
+                .collect();
+            times.sort_by(f64::total_cmp);
+            eprintln!("512^2 f16, {what}: median {:.3} ms, min {:.3} ms", times[50], times[0]);
+        };
+        time("12 % covered", &texels);
+        time("empty", &vec![0u8; n * n * 8]);
     }
 
     use super::*;
