@@ -102,8 +102,8 @@ fn sampler_desc(s: &crate::scene::TextureSampler) -> SamplerDesc {
     }
 }
 
-/// Staging: every byte to upload. What goes into the staging buffer: the pieces are placed first and copied once, straight
-/// into the mapped buffer (no host-side buffer in between).
+/// Staging: every byte to upload, placed first (borrowed, with its offset) and copied
+/// once, straight into the mapped staging buffer (no host-side buffer in between).
 #[derive(Default)]
 struct Staging<'a> {
     pieces: Vec<(usize, &'a [u8])>,
