@@ -201,3 +201,38 @@ fn internal_names_stay_out_of_messages() {
     let ok = ok.to_str().unwrap();
     expect_failure(&["convert", ok, ok, "--from", "gltf-mr", "--to", "unity-ms", "-o", dir.join("o.png").to_str().unwrap()], &[], 2, "workflow gltf-mr takes 1");
 }
+
+/// Without a GPU device node, `render` gives the Vulkan loader lavapipe alone and says so;
+/// with a GPU node, or with the loader's own VK_DRIVER_FILES set, it does not. The frame is
+/// the same either way.
+#[test]
+fn without_a_gpu_node_the_loader_gets_lavapipe_alone() {
+    let dir = scratch("cpu-driver-only");
+    let render = |env: &[(&str, &str)], name: &str| {
+        let png = dir.join(name);
+        let mut cmd = kagami();
+        cmd.args(["render", "sphere", "--size", "16x16", "--stats", "--pipeline-cache", "none", "--out", png.to_str().unwrap()]);
+        for (k, v) in env {
+            cmd.env(k, v);
+        }
+        let out = cmd.output().expect("kagami runs");
+        assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+        let device = String::from_utf8_lossy(&out.stdout).lines().find(|l| l.starts_with("device:")).unwrap_or_default().to_string();
+        (device, std::fs::read(&png).expect("the PNG was written"))
+    };
+    let (device, frame) = render(&[], "auto.png");
+    let limited = device.contains("the loader was given lavapipe alone");
+    if kagami::vk::drivers::has_gpu_device_node(std::path::Path::new("/dev")) {
+        assert!(!limited, "a GPU node is present: every driver is loaded: {device}");
+        return;
+    }
+    assert!(limited, "no GPU node here (CI): {device}");
+    // The loader's own variable decides: the manifests kagami would have chosen, set by hand.
+    let folders = ["/usr/share/vulkan/icd.d", "/etc/vulkan/icd.d"].map(std::path::PathBuf::from);
+    let manifests = kagami::vk::drivers::lavapipe_manifests(&folders);
+    let joined = std::env::join_paths(&manifests).expect("manifest paths join");
+    let (by_hand, by_hand_frame) = render(&[("VK_DRIVER_FILES", joined.to_str().unwrap())], "by-hand.png");
+    assert!(!by_hand.contains("the loader was given lavapipe alone"), "{by_hand}");
+    assert!(by_hand.contains("llvmpipe"), "{by_hand}");
+    assert_eq!(frame, by_hand_frame, "the same driver draws the same frame");
+}

@@ -54,6 +54,25 @@ pub enum Command {
     Batch(super::batch::BatchArgs),
 }
 
+impl Command {
+    /// The device the command renders on (`--device`); none for the commands that render
+    /// nothing or list every device.
+    pub fn device_choice(&self) -> Option<DeviceChoice> {
+        let d = match self {
+            Command::Render(a) => &a.device,
+            Command::Golden(a) => &a.device,
+            Command::Probe(a) => &a.device,
+            Command::Furnace(a) => &a.device,
+            Command::View(a) => &a.device,
+            Command::Bench(a) => &a.render.device,
+            Command::Report(a) => &a.device,
+            Command::Batch(a) => &a.device,
+            Command::Devices(_) | Command::Inspect(_) | Command::Convert(_) => return None,
+        };
+        Some(d.device.0)
+    }
+}
+
 pub use super::view::ViewArgs;
 pub use super::bench::BenchArgs;
 

@@ -77,6 +77,11 @@ pub fn main() -> ExitCode {
             return ExitCode::from(code);
         }
     };
+    // First, while the process has one thread: on a machine without a GPU (and for
+    // --device cpu) the Vulkan loader is given lavapipe alone (vk/drivers.rs).
+    if let Some(choice) = cli.command.device_choice() {
+        crate::vk::drivers::limit_to_cpu_driver(choice);
+    }
     let result = match cli.command {
         Command::Render(a) => render::run(&a),
         Command::Devices(a) => render::devices(&a),

@@ -566,6 +566,12 @@ pub fn devices(args: &DevicesArgs) -> Result<(), Failure> {
         Ok((i, why)) => println!("--device {} picks {}: {} ({why})", args.device.0, i, devices[i].1.name),
         Err(e) => return Err(Failure::from(e)),
     }
+    if !crate::vk::drivers::has_gpu_device_node(std::path::Path::new("/dev")) {
+        println!(
+            "no GPU device node in /dev ({}): the rendering commands give the Vulkan loader lavapipe alone with --device auto (as with --device cpu), unless VK_DRIVER_FILES or another loader variable is set",
+            crate::vk::drivers::GPU_DEVICE_NODES.join(", ")
+        );
+    }
     Ok(())
 }
 

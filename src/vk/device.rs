@@ -230,6 +230,7 @@ pub fn choose(devices: &[(vk::PhysicalDevice, PhysicalDeviceSummary)], choice: D
                 return Ok((i, format!("auto prefers a real GPU; this is the best usable one ({})", devices[i].1.kind_name())));
             }
             match pick(&is_cpu, "CPU") {
+                Ok(i) if super::drivers::limited() => Ok((i, format!("auto: no GPU device node in /dev ({}), so the loader was given lavapipe alone", super::drivers::GPU_DEVICE_NODES.join(", ")))),
                 Ok(i) => Ok((i, "auto found no usable GPU and fell back to the CPU driver".into())),
                 Err(_) => {
                     let reasons: Vec<String> = devices

@@ -7,6 +7,7 @@ pub mod cache;
 pub mod commands;
 mod descriptor;
 pub mod device;
+pub mod drivers;
 mod image;
 mod instance;
 mod pipeline;
