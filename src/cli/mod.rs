@@ -8,6 +8,7 @@ mod bench;
 pub mod furnace;
 pub mod golden;
 mod probe;
+mod info;
 mod render;
 mod report;
 mod view;
@@ -84,12 +85,12 @@ pub fn main() -> ExitCode {
     }
     let result = match cli.command {
         Command::Render(a) => render::run(&a),
-        Command::Devices(a) => render::devices(&a),
+        Command::Devices(a) => info::devices(&a),
         Command::Golden(a) => golden::run(&a),
         Command::Probe(a) => probe::run(&a),
         Command::Furnace(a) => furnace::run(&a),
-        Command::Inspect(a) => render::inspect(&a),
-        Command::Convert(a) => render::convert(&a),
+        Command::Inspect(a) => info::inspect(&a),
+        Command::Convert(a) => info::convert(&a),
         Command::View(a) => view::run(&a),
         Command::Bench(a) => bench::run(&a),
         Command::Report(a) => report::run(&a),
