@@ -236,3 +236,18 @@ fn without_a_gpu_node_the_loader_gets_lavapipe_alone() {
     assert!(by_hand.contains("llvmpipe"), "{by_hand}");
     assert_eq!(frame, by_hand_frame, "the same driver draws the same frame");
 }
+
+/// Output into a pipe whose reader is gone (`kagami devices | head -0`) ends the process
+/// quietly, as the default SIGPIPE action does for any command-line tool: no panic.
+#[cfg(unix)]
+#[test]
+fn a_closed_pipe_ends_quietly() {
+    use std::os::unix::process::ExitStatusExt;
+    let mut child = kagami().arg("devices").stdout(std::process::Stdio::piped()).stderr(std::process::Stdio::piped()).spawn().expect("kagami starts");
+    // The reader goes before kagami has listed anything (it looks for devices first).
+    drop(child.stdout.take());
+    let out = child.wait_with_output().expect("kagami ends");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert!(out.status.success() || out.status.signal() == Some(13), "ended by {:?}: {stderr}", out.status);
+}

@@ -70,6 +70,13 @@ impl From<crate::output::Error> for Failure {
 /// Parses the process arguments and runs the command.
 pub fn main() -> ExitCode {
     use clap::Parser;
+    // Rust ignores SIGPIPE, so a print into a closed pipe (`kagami devices | head -1`)
+    // panics. Like any command-line tool, end quietly instead: the default action.
+    #[cfg(unix)]
+    // SAFETY: setting a signal's disposition to its default, before any thread starts.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) => {
