@@ -76,3 +76,14 @@ pub fn gltf_samples_or_skip(test: &str) -> Option<PathBuf> {
     }
     found
 }
+
+/// An empty folder of its own for a test, `kagami-TAG-PID` in the system's temporary
+/// folder (emptied first if a run before left it). Panics if it cannot be made: tests only.
+pub fn scratch_dir(tag: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("kagami-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    if let Err(e) = std::fs::create_dir_all(&dir) {
+        panic!("cannot make the scratch folder {}: {e}", dir.display());
+    }
+    dir
+}

@@ -153,10 +153,7 @@ mod tests {
     use super::*;
 
     fn temp_dir(name: &str) -> PathBuf {
-        let dir = std::env::temp_dir().join(format!("kagami-convert-{name}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).unwrap();
-        dir
+        crate::testdata::scratch_dir(&format!("convert-{name}"))
     }
 
     /// Every (metallic, roughness) byte pair appears once: 256 × 256 texels.

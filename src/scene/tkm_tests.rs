@@ -78,10 +78,7 @@ fn close(a: Vec3, b: Vec3) -> bool {
 }
 
 fn temp_dir(test: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("kagami-tkm-{test}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    crate::testdata::scratch_dir(&format!("tkm-{test}"))
 }
 
 #[test]
