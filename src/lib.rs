@@ -4,6 +4,7 @@
 pub mod app;
 pub mod brdf;
 pub mod cli;
+pub mod diag;
 pub mod output;
 pub mod par;
 pub mod furnace;

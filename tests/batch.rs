@@ -33,12 +33,9 @@ fn the_builtin_suite_matches_the_goldens_in_one_process() {
 #[test]
 fn the_book_suite_matches_the_goldens() {
     let Some(assets) = kagami::testdata::book_assets_or_skip("the_book_suite_matches_the_goldens") else { return };
-    // The shipped file names ../shared relative to itself; point a copy at wherever the
-    // assets are.
+    // The shipped suite by name, its models wherever the assets are, its goldens built in.
     let out = scratch("batch-book");
-    let text = std::fs::read_to_string(repo_path("assets/scenarios/book.json")).unwrap().replace("../../../shared/book-assets", assets.to_str().unwrap());
-    let suite = write(&out.join("book.json"), &text);
-    let o = run_ok(&["batch", &suite, "--goldens", repo_path("tests/golden").to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    let o = run_ok(&["batch", "book", "--models", assets.to_str().unwrap(), "--out", out.to_str().unwrap()]);
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert_eq!(stdout.lines().filter(|l| l.contains(": ok: ")).count(), 10, "{stdout}");
 }
@@ -47,12 +44,11 @@ fn the_book_suite_matches_the_goldens() {
 fn the_conformance_suite_renders_and_compares_with_itself() {
     let Some(samples) = kagami::testdata::gltf_samples_or_skip("the_conformance_suite_renders_and_compares_with_itself") else { return };
     let out = scratch("batch-gltf");
-    let text = std::fs::read_to_string(repo_path("assets/scenarios/gltf-samples.json")).unwrap().replace("../../../shared/gltf-samples", samples.to_str().unwrap());
-    let suite = write(&out.join("s.json"), &text);
+    let suite = repo_path("assets/scenarios/gltf-samples.json");
     let goldens = out.join("goldens");
-    let (s, g, o) = (suite.as_str(), goldens.to_str().unwrap(), out.to_str().unwrap());
-    run_ok(&["batch", s, "--goldens", g, "--out", o, "--update"]);
-    let again = run_ok(&["batch", s, "--goldens", g, "--out", o]);
+    let (s, m, g, o) = (suite.to_str().unwrap(), samples.to_str().unwrap(), goldens.to_str().unwrap(), out.to_str().unwrap());
+    run_ok(&["batch", s, "--models", m, "--goldens", g, "--out", o, "--update"]);
+    let again = run_ok(&["batch", s, "--models", m, "--goldens", g, "--out", o]);
     let stdout = String::from_utf8_lossy(&again.stdout);
     assert_eq!(stdout.lines().filter(|l| l.contains(": ok: max 0/255")).count(), 14, "{stdout}");
 }

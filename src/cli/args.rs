@@ -52,6 +52,10 @@ pub enum Command {
     /// process and judge each against its golden by a tolerance preset; writes the frames,
     /// report.md, report.html and JUnit XML. Exit 0 all passed, 4 some failed, 2 bad input.
     Batch(super::batch::BatchArgs),
+    /// Join the results of several `kagami batch` runs (the shards of one suite, each a
+    /// CI job with `--shard K/N`) into one report.html, report.md and JUnit file. Exit 0
+    /// all passed, 4 some failed, 2 some could not be rendered or bad input.
+    BatchReport(super::batch_report::BatchReportArgs),
 }
 
 impl Command {
@@ -67,7 +71,7 @@ impl Command {
             Command::Bench(a) => &a.render.device,
             Command::Report(a) => &a.device,
             Command::Batch(a) => &a.device,
-            Command::Devices(_) | Command::Inspect(_) | Command::Convert(_) => return None,
+            Command::Devices(_) | Command::Inspect(_) | Command::Convert(_) | Command::BatchReport(_) => return None,
         };
         Some(d.device.0)
     }
@@ -145,33 +149,33 @@ pub struct RenderArgs {
     /// Replace the scene's lights (repeatable): dir=x,y,z,color=r,g,b (directional, from the
     /// light into the scene), point=x,y,z,color=..[,range=r], or
     /// spot=x,y,z,dir=x,y,z,color=..[,inner=deg][,outer=deg][,range=r] (candela).
-    #[arg(long = "light", value_parser = parse_light)]
+    #[arg(long = "light", value_parser = parse_light, allow_hyphen_values = true)]
     pub lights: Vec<crate::scene::Light>,
     /// Ambient light r,g,b (or one grey value), each at least 0.
-    #[arg(long, value_parser = parse_rgb)]
+    #[arg(long, value_parser = parse_rgb, allow_hyphen_values = true)]
     pub ambient: Option<Vec3>,
     /// Override every material's albedo with r,g,b (or one grey value), each in [0, 1].
-    #[arg(long, value_parser = parse_albedo)]
+    #[arg(long, value_parser = parse_albedo, allow_hyphen_values = true)]
     pub albedo: Option<Vec3>,
     /// Override every material's metallic value (0 to 1).
-    #[arg(long, value_parser = parse_unit)]
+    #[arg(long, value_parser = parse_unit, allow_hyphen_values = true)]
     pub metallic: Option<f32>,
     /// Override every material's smoothness value (0 to 1).
-    #[arg(long, value_parser = parse_unit)]
+    #[arg(long, value_parser = parse_unit, allow_hyphen_values = true)]
     pub smoothness: Option<f32>,
     /// Camera: eye=x,y,z,target=x,y,z[,up=x,y,z].
-    #[arg(long, value_parser = parse_camera)]
+    #[arg(long, value_parser = parse_camera, allow_hyphen_values = true)]
     pub camera: Option<CameraArg>,
     /// Vertical field of view in degrees, in (0, 180).
-    #[arg(long, value_parser = parse_fov)]
+    #[arg(long, value_parser = parse_fov, allow_hyphen_values = true)]
     pub fov: Option<f32>,
     /// Orbit camera (the Khronos render-fidelity convention): theta degrees about +Y from
     /// +Z, phi degrees from +Y, radius from the target; replaces --camera's eye.
-    #[arg(long, value_name = "THETA,PHI,RADIUS", value_parser = parse_orbit)]
+    #[arg(long, value_name = "THETA,PHI,RADIUS", value_parser = parse_orbit, allow_hyphen_values = true)]
     pub orbit: Option<Orbit>,
     /// The point the camera looks at (with --orbit, the orbit's centre) [default: the
     /// scene's target]. (The scenario files' `target`; `--target` is the colour target.)
-    #[arg(long, value_name = "X,Y,Z", value_parser = parse_point)]
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_point, allow_hyphen_values = true)]
     pub look_at: Option<Vec3>,
     /// Use the glTF file's camera N instead of the automatic framing.
     #[arg(long)]
@@ -179,6 +183,11 @@ pub struct RenderArgs {
     /// Print the time of each phase and what was built and uploaded.
     #[arg(long)]
     pub stats: bool,
+    /// Treat every warning (a missing or unreadable texture, an unsupported extension, a
+    /// cleaned environment texel...) as a failure: the frame is still written, and the
+    /// command exits 2 with the warnings. For CI, where a fallback is a regression.
+    #[arg(long)]
+    pub strict: bool,
     /// Print nothing on success (no "wrote ..." line).
     #[arg(long, short = 'q')]
     pub quiet: bool,
@@ -244,10 +253,10 @@ pub struct EnvArgs {
     #[arg(long, value_name = "PATH|studio|uniform=R,G,B|none")]
     pub env: Option<String>,
     /// Multiplies the environment's radiance.
-    #[arg(long, default_value_t = 1.0, value_name = "K")]
+    #[arg(long, default_value_t = 1.0, value_name = "K", allow_hyphen_values = true)]
     pub env_intensity: f32,
     /// Turns the environment about +Y by this many degrees.
-    #[arg(long, default_value_t = 0.0, value_name = "DEG")]
+    #[arg(long, default_value_t = 0.0, value_name = "DEG", allow_hyphen_values = true)]
     pub env_rotation: f32,
     /// What is drawn behind the scene, in a pass of its own: env (the environment), blur
     /// (its prefiltered radiance at roughness 0.5), color=R,G,B, or transparent (alpha 0).
@@ -365,13 +374,13 @@ pub struct FurnaceArgs {
     #[arg(long, value_parser = parse_shading)]
     pub shading: Option<ShadingModel>,
     /// Smoothness, 0 to 1.
-    #[arg(long, default_value_t = 0.5, value_parser = parse_unit_f64)]
+    #[arg(long, default_value_t = 0.5, value_parser = parse_unit_f64, allow_hyphen_values = true)]
     pub smoothness: f64,
     /// Metallic, 0 to 1.
-    #[arg(long, default_value_t = 0.0, value_parser = parse_unit_f64)]
+    #[arg(long, default_value_t = 0.0, value_parser = parse_unit_f64, allow_hyphen_values = true)]
     pub metallic: f64,
     /// Grey albedo, 0 to 1.
-    #[arg(long, default_value_t = 1.0, value_parser = parse_unit_f64)]
+    #[arg(long, default_value_t = 1.0, value_parser = parse_unit_f64, allow_hyphen_values = true)]
     pub albedo: f64,
     /// Quadrature nodes THETAxPHI (Gauss-Legendre in cos theta x midpoint in phi); the
     /// GPU renders one light per node.

@@ -2,12 +2,13 @@
 //! shape of the Khronos glTF Render Fidelity configuration; each scenario becomes the
 //! argument vector `kagami render` parses (so every render flag works here), is rendered
 //! with one shared Vulkan context and pipeline cache, and is judged against its golden
-//! by a tolerance preset (report/compare.rs). Writes each frame (PNG, EXR), report.md,
-//! a self-contained report.html and, with --junit, JUnit XML.
+//! by a tolerance preset (report/compare.rs). Writes each frame (PNG, EXR) and the
+//! reports (batch_report.rs).
 
 use super::args::{DeviceArgs, RenderArgs};
-use super::scenario::{load, render_args, to_argv, Scenario};
+use super::batch_report::{Measures, Record, Results};
 use super::render::{check_device, resolve, Resolved};
+use super::scenario::{load, render_args, to_argv, Goldens, Scenario};
 use super::{with_context, Failure};
 use crate::render;
 use crate::report::compare::{self, Metrics, Tolerance};
@@ -15,21 +16,27 @@ use clap::Args;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-/// Exit status when some scenario failed its tolerance (0: all passed, 2: bad input).
-pub const EXIT_SOME_FAILED: u8 = 4;
+pub use super::batch_report::EXIT_SOME_FAILED;
 
 #[derive(Args, Debug, Clone)]
 pub struct BatchArgs {
     /// The scenario file (`{"scenarios": [...]}`), or the name of one kagami ships:
     /// builtin (the built-in scenes), book (the chapter's samples), gltf-samples.
     pub scenarios: String,
-    /// Where the frames, difference images and reports go.
+    /// The folder where the frames, difference images and reports go (created if needed).
     #[arg(long, default_value = "out/batch")]
     pub out: PathBuf,
-    /// The golden PNGs, NAME.png [default: goldens/ beside the scenario file].
+    /// The golden PNGs, NAME.png [default: goldens/ beside the scenario file; a shipped
+    /// suite's are built into kagami]. `--update` writes here, and only here.
     #[arg(long)]
     pub goldens: Option<PathBuf>,
-    /// Write every scenario's frame as its golden and exit 0.
+    /// The folder the scenarios' relative model and lighting paths resolve against
+    /// [default: the scenario file's folder; for a shipped suite, its models' folder
+    /// beside the checkout kagami was built from].
+    #[arg(long, value_name = "DIR")]
+    pub models: Option<PathBuf>,
+    /// Write every scenario's frame as its golden (into --goldens, which must be given)
+    /// and exit 0.
     #[arg(long)]
     pub update: bool,
     /// Also write JUnit XML here (one testcase per scenario).
@@ -38,6 +45,15 @@ pub struct BatchArgs {
     /// Only scenarios whose name contains this.
     #[arg(long)]
     pub filter: Option<String>,
+    /// Run one shard of the suite, for suites split across CI jobs: the scenarios whose
+    /// index in name order, i, has i mod N = K - 1 (Playwright's and Jest's convention).
+    /// `kagami batch-report DIR...` joins the shards' reports.
+    #[arg(long, value_name = "K/N", value_parser = parse_shard)]
+    pub shard: Option<(usize, usize)>,
+    /// Every warning (a missing texture, an unsupported extension...) fails its scenario,
+    /// unless the scenario file (or the scenario) sets "strict": false.
+    #[arg(long)]
+    pub strict: bool,
     /// Each frame's EXR beside its PNG: f32 (the linear frame as the shader wrote it),
     /// half (16-bit floats rounded to nearest even on the GPU, half the bytes to read back
     /// and write), or none (the PNG only; the judging reads only the PNG).
@@ -45,6 +61,24 @@ pub struct BatchArgs {
     pub exr: BatchExr,
     #[command(flatten)]
     pub device: DeviceArgs,
+}
+
+fn parse_shard(s: &str) -> Result<(usize, usize), String> {
+    let bad = || format!("'{s}' is not K/N with 1 <= K <= N (e.g. 2/4: the second of four shards)");
+    let (k, n) = s.split_once('/').ok_or_else(bad)?;
+    let (k, n): (usize, usize) = (k.trim().parse().map_err(|_| bad())?, n.trim().parse().map_err(|_| bad())?);
+    if k == 0 || k > n {
+        return Err(bad());
+    }
+    Ok((k, n))
+}
+
+/// Whether the scenario named `name`, of the suite's `names`, is in shard K of N: its
+/// index in name order, i, has i mod N = K − 1. Independent of the file's order.
+pub(super) fn in_shard(name: &str, names: &[&str], (k, n): (usize, usize)) -> bool {
+    let mut sorted: Vec<&str> = names.to_vec();
+    sorted.sort_unstable();
+    sorted.iter().position(|x| *x == name).is_some_and(|i| i % n == k - 1)
 }
 
 /// `batch --exr`.
@@ -64,45 +98,33 @@ fn parse_exr(s: &str) -> Result<BatchExr, String> {
     }
 }
 
-/// One scenario's result, for the reports.
-struct Outcome {
-    name: String,
-    tolerance: Tolerance,
-    metrics: Option<Metrics>,
-    passed: bool,
-    /// The scenario could not be rendered (its model or settings were refused): bad input.
-    error: bool,
-    /// Why it failed without metrics (no golden, wrong size), or a note.
-    note: Option<String>,
-    /// Load, set-up, draw and readback of the frame.
-    render_s: f64,
-    /// render_s plus writing and judging it.
-    seconds: f64,
-    files: Files,
-}
-
-#[derive(Default)]
-struct Files {
-    actual: Option<PathBuf>,
-    golden: Option<PathBuf>,
-    heat: Option<PathBuf>,
-    flip: Option<PathBuf>,
-}
-
 fn save(path: &Path, w: u32, h: u32, rgba: &[u8]) -> Result<(), Failure> {
     crate::output::write_png_rgba8(path, w, h, rgba).map_err(|e| Failure::other(e.to_string()))
 }
 
-/// The frame as the PNG shows it, alpha = coverage (0 where the background shows), so a
-/// golden written by `--update` carries the fidelity metric's domain.
-fn display_with_coverage(frame: &crate::vk::Readback, color: render::ColorMode) -> Vec<u8> {
-    // The GPU's display pass made it already (with render::display::Alpha::Coverage).
+/// The alpha of a scenario's PNG: coverage (0 where the background shows) when nothing is
+/// drawn behind the scene, so that a golden carries the fidelity metric's domain; 1 where
+/// a background (the sky of `renderSkybox`, a colour) is drawn, which is then part of the
+/// picture and of the comparison.
+fn png_alpha(background: render::Background) -> render::display::Alpha {
+    match background {
+        render::Background::Transparent => render::display::Alpha::Coverage,
+        _ => render::display::Alpha::Opaque,
+    }
+}
+
+/// The frame as the PNG shows it, with `alpha`.
+fn display_rgba8(frame: &crate::vk::Readback, color: render::ColorMode, alpha: render::display::Alpha) -> Vec<u8> {
+    // The GPU's display pass made it already.
     if let Some(rgba) = &frame.display {
         return rgba.clone();
     }
     let mut rgba = crate::output::display_rgba8(frame, color);
     for (px, src) in rgba.chunks_exact_mut(4).zip(frame.rgba.chunks_exact(4)) {
-        px[3] = if src[3] > 0.0 { 255 } else { 0 };
+        px[3] = match alpha {
+            render::display::Alpha::Coverage if src[3] <= 0.0 => 0,
+            _ => 255,
+        };
     }
     rgba
 }
@@ -110,66 +132,104 @@ fn display_with_coverage(frame: &crate::vk::Readback, color: render::ColorMode) 
 /// What the rendering loop hands the judging thread.
 enum Judge<'a> {
     /// A scenario already decided (it could not be rendered).
-    Done(Outcome),
+    Done(Record),
     /// A drawn frame, still in its display slot: the worker reads it out (on lavapipe,
     /// makes its RGBA8 too) while the render loop draws the next scenario into the other.
-    Frame { scenario: &'a Scenario, tolerance: Tolerance, frame: render::DeferredFrame, color: render::ColorMode, render_s: f64 },
+    Frame { job: &'a Job<'a>, frame: render::DeferredFrame, color: render::ColorMode, alpha: render::display::Alpha, render_s: f64, warnings: Vec<String> },
 }
 
-impl Outcome {
-    fn new(s: &Scenario, tolerance: Tolerance) -> Outcome {
-        Outcome { name: s.name.clone(), tolerance, metrics: None, passed: false, error: false, note: None, render_s: 0.0, seconds: 0.0, files: Files::default() }
+/// A scenario ready to render: its render arguments and how it is judged.
+struct Job<'a> {
+    scenario: &'a Scenario,
+    tolerance: Tolerance,
+    strict: bool,
+    args: RenderArgs,
+}
+
+impl Job<'_> {
+    fn record(&self) -> Record {
+        Record { name: self.scenario.name.clone(), tolerance: self.tolerance.describe(), strict: self.strict, ..Default::default() }
     }
+}
+
+fn measures(m: &Metrics) -> Measures {
+    Measures {
+        max_channel_diff: m.max_channel_diff,
+        over_renderdiff_fraction: m.pixels_over(compare::RENDERDIFF_CHANNEL) as f64 / m.pixels.max(1) as f64,
+        mean_max_diff: m.mean_max_diff,
+        fidelity_db: m.fidelity_db.is_finite().then_some(m.fidelity_db),
+        flip_mean: m.flip_mean,
+    }
+}
+
+/// Where the judging writes and reads.
+struct Places<'a> {
+    out: &'a Path,
+    goldens: &'a Goldens,
+    update: bool,
+    exr: BatchExr,
 }
 
 /// Writes a scenario's frame (PNG, EXR) and judges it against its golden, or with
 /// `--update` writes the golden.
-fn judge(args: &BatchArgs, goldens: &Path, s: &Scenario, tolerance: Tolerance, frame: &crate::vk::Readback, color: render::ColorMode, render_s: f64) -> Result<Outcome, Failure> {
+fn judge(at: &Places, job: &Job, frame: &crate::vk::Readback, color: render::ColorMode, alpha: render::display::Alpha, render_s: f64, warnings: Vec<String>) -> Result<Record, Failure> {
     let t0 = Instant::now();
-    let mut o = Outcome::new(s, tolerance);
-    let rgba = display_with_coverage(frame, color);
+    let s = job.scenario;
+    let mut o = job.record();
+    let rgba = display_rgba8(frame, color, alpha);
     let (w, h) = (frame.width, frame.height);
-    let actual = args.out.join(format!("{}.png", s.name));
-    save(&actual, w, h, &rgba)?;
-    let exr = args.out.join(format!("{}.exr", s.name));
-    match (&frame.half, args.exr) {
+    let file = |suffix: &str| PathBuf::from(format!("{}{suffix}.png", s.name));
+    save(&at.out.join(file("")), w, h, &rgba)?;
+    let exr = at.out.join(format!("{}.exr", s.name));
+    match (&frame.half, at.exr) {
         (_, BatchExr::None) => {}
         (Some(half), _) => crate::output::write_exr_half(&exr, w, h, half)?,
         (None, _) => crate::output::write_exr(&exr, frame)?,
     }
     let golden_name = s.golden.clone().unwrap_or_else(|| s.name.clone());
-    let golden_path = goldens.join(format!("{golden_name}.png"));
-    o.files.actual = Some(actual);
-    if args.update {
+    o.actual = Some(file(""));
+    if at.update {
+        let Goldens::Dir(dir) = at.goldens else { unreachable!("run refuses --update without --goldens") };
         if s.golden.is_none() {
-            save(&golden_path, w, h, &rgba)?;
-            o.note = Some(format!("golden written to {}", golden_path.display()));
+            let path = dir.join(format!("{golden_name}.png"));
+            save(&path, w, h, &rgba)?;
+            o.note = Some(format!("golden written to {}", path.display()));
         } else {
             o.note = Some(format!("compares with {golden_name}.png, not written"));
         }
         o.passed = true;
     } else {
-        match image::open(&golden_path) {
-            Err(e) => o.note = Some(format!("no golden {}: {e} (run with --update to create it)", golden_path.display())),
+        match at.goldens.read(&golden_name).and_then(|bytes| image::load_from_memory(&bytes).map_err(|e| format!("golden '{golden_name}' ({}): {e}", at.goldens.describe()))) {
+            Err(e) => o.note = Some(e),
             Ok(g) => {
                 let g = g.to_rgba8();
                 if g.dimensions() != (w, h) {
-                    o.note = Some(format!("golden {} is {}x{}, frame is {w}x{h}", golden_path.display(), g.width(), g.height()));
+                    o.note = Some(format!("golden '{golden_name}' ({}) is {}x{}, frame is {w}x{h}", at.goldens.describe(), g.width(), g.height()));
                 } else {
                     let (m, flip_map) = compare::measure_with_flip_map(&rgba, g.as_raw(), w, h);
-                    let heat = args.out.join(format!("{}-diff.png", s.name));
-                    save(&heat, w, h, &compare::heat_map(&rgba, g.as_raw()))?;
-                    let flip = args.out.join(format!("{}-flip.png", s.name));
-                    save(&flip, w, h, &flip_map)?;
-                    o.passed = m.passes(&tolerance);
-                    o.metrics = Some(m);
-                    o.files.golden = Some(golden_path.clone());
-                    o.files.heat = Some(heat);
-                    o.files.flip = Some(flip);
+                    save(&at.out.join(file("-diff")), w, h, &compare::heat_map(&rgba, g.as_raw()))?;
+                    save(&at.out.join(file("-flip")), w, h, &flip_map)?;
+                    o.golden = Some(match at.goldens {
+                        Goldens::Dir(d) => std::fs::canonicalize(d.join(format!("{golden_name}.png"))).unwrap_or_else(|_| d.join(format!("{golden_name}.png"))),
+                        // Built in: a copy beside the frame, for the report and the user.
+                        Goldens::Shipped(_) => {
+                            save(&at.out.join(file("-golden")), w, h, g.as_raw())?;
+                            file("-golden")
+                        }
+                    });
+                    o.passed = m.passes(&job.tolerance);
+                    o.measures_text = Some(metrics_text(&m));
+                    o.measures = Some(measures(&m));
+                    o.heat = Some(file("-diff"));
+                    o.flip = Some(file("-flip"));
                 }
             }
         }
     }
+    if job.strict && !warnings.is_empty() {
+        o.passed = false;
+    }
+    o.warnings = warnings;
     o.render_s = render_s;
     o.seconds = render_s + t0.elapsed().as_secs_f64();
     Ok(o)
@@ -177,36 +237,66 @@ fn judge(args: &BatchArgs, goldens: &Path, s: &Scenario, tolerance: Tolerance, f
 
 pub fn run(args: &BatchArgs) -> Result<(), Failure> {
     let t_start = Instant::now();
-    let (file, dir, shown) = load(&args.scenarios)?;
+    if args.out.is_file() {
+        return Err(Failure::bad_input(format!("--out {} is a file: batch writes a folder (the frames, their differences and the reports); give a folder", args.out.display())));
+    }
+    if args.update && args.goldens.is_none() {
+        return Err(Failure::bad_input("--update writes goldens only where --goldens DIR says (a shipped suite's are built into kagami; a suite's checkout is not written to)"));
+    }
+    let suite = load(&args.scenarios, args.models.as_deref())?;
+    let file = &suite.file;
+    let shown = suite.shown.as_str();
     let default_tolerance = match &file.tolerance {
         Some(v) => Tolerance::from_json(v).map_err(|e| Failure::bad_input(format!("{shown}: {e}")))?,
         None => Tolerance::preset("renderdiff").map_err(Failure::bad_input)?,
     };
-    let goldens = args.goldens.clone().unwrap_or_else(|| dir.join("goldens"));
-    // Every scenario is turned into render arguments and resolved before the device
-    // starts: a bad field fails the run with exit 2 before any frame.
+    let goldens = args.goldens.clone().map(Goldens::Dir).unwrap_or_else(|| suite.goldens.clone());
+    // Every scenario is turned into render arguments before the device starts: a bad
+    // field fails the run with exit 2 before any frame.
+    let names: Vec<&str> = file.scenarios.iter().map(|s| s.name.as_str()).collect();
     let mut jobs = Vec::new();
-    for s in file.scenarios.iter().filter(|s| args.filter.as_ref().is_none_or(|f| s.name.contains(f.as_str()))) {
+    for s in &file.scenarios {
+        if args.shard.is_some_and(|k| !in_shard(&s.name, &names, k)) || args.filter.as_ref().is_some_and(|f| !s.name.contains(f.as_str())) {
+            continue;
+        }
         let tolerance = match &s.tolerance {
             Some(v) => Tolerance::from_json(v).map_err(|e| Failure::bad_input(format!("{shown}: scenario '{}': {e}", s.name)))?,
             None => default_tolerance,
         };
-        let argv = to_argv(s, &dir);
-        let ra = render_args(s, &argv, &shown)?;
-        jobs.push((s, tolerance, ra));
+        let argv = to_argv(s, &suite.models);
+        let ra = render_args(s, &argv, shown)?;
+        jobs.push(Job { scenario: s, tolerance, strict: s.strict.or(file.strict).unwrap_or(args.strict), args: ra });
     }
     if jobs.is_empty() {
-        return Err(Failure::bad_input(format!("{shown}: no scenario to run")));
+        let why = match args.shard {
+            Some((k, n)) => format!(" in shard {k}/{n}"),
+            None => String::new(),
+        };
+        return Err(Failure::bad_input(format!("{shown}: no scenario to run{why}")));
     }
-    std::fs::create_dir_all(&args.out).map_err(|e| Failure::other(format!("{}: {e}", args.out.display())))?;
-    if args.update {
-        std::fs::create_dir_all(&goldens).map_err(|e| Failure::other(format!("{}: {e}", goldens.display())))?;
+    std::fs::create_dir_all(&args.out).map_err(|e| Failure::other(format!("--out {}: {e}", args.out.display())))?;
+    if let Goldens::Dir(d) = &goldens {
+        if args.update {
+            std::fs::create_dir_all(d).map_err(|e| Failure::other(format!("--goldens {}: {e}", d.display())))?;
+        }
     }
     let device_name = std::cell::RefCell::new(String::new());
     let mut shared = Shared::default();
-    let outcomes = with_context(&args.device, |ctx| {
+    let records = with_context(&args.device, |ctx| {
         let shared = &mut shared;
         *device_name.borrow_mut() = ctx.device.info.name.clone();
+        // The shipped goldens are lavapipe's: another device is judged by `kagami
+        // golden`'s cross-device criterion (cli/golden.rs), as `kagami golden` does.
+        let cross_device = matches!(goldens, Goldens::Shipped(_)) && !ctx.device.info.name.contains(super::golden::GOLDEN_DEVICE);
+        if cross_device {
+            eprintln!("kagami: note: the built-in goldens were made on lavapipe; on {} every scenario is judged by the cross-device tolerance", ctx.device.info.name);
+            for j in &mut jobs {
+                j.tolerance = Tolerance::CrossDevice;
+            }
+        }
+        let jobs = &jobs;
+        let places = Places { out: &args.out, goldens: &goldens, update: args.update, exr: args.exr };
+        let places = &places;
         // The frames are judged (PNG and EXR encoded, compared, FLIP) on worker threads
         // while the next scenarios render; at most `workers` frames wait for a worker (the
         // render loop blocks beyond that, so memory stays bounded); results are printed and
@@ -216,8 +306,7 @@ pub fn run(args: &BatchArgs) -> Result<(), Failure> {
         let receive = std::sync::Mutex::new(receive);
         let stop = std::sync::atomic::AtomicBool::new(false);
         std::thread::scope(|scope| {
-            let (done, results) = std::sync::mpsc::channel::<(usize, Result<Outcome, Failure>)>();
-            let goldens = &goldens;
+            let (done, results) = std::sync::mpsc::channel::<(usize, Result<Record, Failure>)>();
             for _ in 0..workers {
                 let (receive, done) = (&receive, done.clone());
                 scope.spawn(move || loop {
@@ -229,8 +318,8 @@ pub fn run(args: &BatchArgs) -> Result<(), Failure> {
                     let Ok((i, job)) = job else { return };
                     let o = match job {
                         Judge::Done(o) => Ok(o),
-                        Judge::Frame { scenario, tolerance, frame, color, render_s } => match frame.read() {
-                            Ok(frame) => judge(args, goldens, scenario, tolerance, &frame, color, render_s),
+                        Judge::Frame { job, frame, color, alpha, render_s, warnings } => match frame.read() {
+                            Ok(frame) => judge(places, job, &frame, color, alpha, render_s, warnings),
                             Err(e) => Err(e.into()),
                         },
                     };
@@ -241,8 +330,8 @@ pub fn run(args: &BatchArgs) -> Result<(), Failure> {
             }
             drop(done);
             let stop_ref = &stop;
-            let collector = scope.spawn(move || -> Result<Vec<Outcome>, Failure> {
-                let mut slots: Vec<Option<Outcome>> = Vec::new();
+            let collector = scope.spawn(move || -> Result<Vec<Record>, Failure> {
+                let mut slots: Vec<Option<Record>> = Vec::new();
                 let mut printed = 0;
                 let mut first_error = None;
                 for (i, o) in results {
@@ -253,7 +342,7 @@ pub fn run(args: &BatchArgs) -> Result<(), Failure> {
                             }
                             slots[i] = Some(o);
                             while let Some(Some(o)) = slots.get(printed) {
-                                println!("{}", summary_line(o));
+                                println!("{}", o.summary_line());
                                 printed += 1;
                             }
                         }
@@ -277,23 +366,24 @@ pub fn run(args: &BatchArgs) -> Result<(), Failure> {
             let mut textures = render::TextureCache::new();
             // The next scenario's model is loaded (files read, images decoded, mips made)
             // on a thread of its own while this one renders; at most one loaded scenario
-            // waits, so memory stays bounded. Dropping `loaded` stops the loader.
-            let (load_send, loaded) = std::sync::mpsc::sync_channel::<(Result<Resolved, Failure>, f64)>(1);
-            let jobs_ref = &jobs;
+            // waits, so memory stays bounded. Dropping `loaded` stops the loader. Its
+            // warnings come with it.
+            type Loaded = (Result<Resolved, Failure>, f64, Vec<String>);
+            let (load_send, loaded) = std::sync::mpsc::sync_channel::<Loaded>(1);
             scope.spawn(move || {
-                for (_, _, ra) in jobs_ref {
+                for job in jobs {
                     let t = Instant::now();
-                    let r = resolve(ra);
-                    if load_send.send((r, t.elapsed().as_secs_f64())).is_err() {
+                    let (r, warnings) = crate::diag::capture(|| resolve(&job.args));
+                    if load_send.send((r, t.elapsed().as_secs_f64(), warnings)).is_err() {
                         return;
                     }
                 }
             });
-            for (index, (s, tolerance, ra)) in jobs.iter().enumerate() {
+            for (index, job) in jobs.iter().enumerate() {
                 if stop.load(std::sync::atomic::Ordering::Relaxed) {
                     break; // a worker failed: its error is returned below
                 }
-                let Ok((resolved, load_s)) = loaded.recv() else {
+                let Ok((resolved, load_s, mut warnings)) = loaded.recv() else {
                     return Err(Failure::other("the model loading thread stopped"));
                 };
                 let t0 = Instant::now();
@@ -303,25 +393,32 @@ pub fn run(args: &BatchArgs) -> Result<(), Failure> {
                 let Resolved { scene, mut settings } = match resolved {
                     Ok(r) => r,
                     Err(f) if f.code == super::EXIT_BAD_INPUT => {
-                        let mut o = Outcome::new(s, *tolerance);
+                        let mut o = job.record();
                         o.error = true;
                         o.note = Some(f.message);
+                        o.warnings = warnings;
                         o.seconds = load_s + t0.elapsed().as_secs_f64();
                         let _ = send.send((index, Judge::Done(o)));
                         continue;
                     }
                     Err(f) => return Err(f),
                 };
-                // The PNG's RGBA8 (coverage alpha) and the EXR's values (--exr) come from the GPU.
-                settings.outputs = Some(render::display::Outputs { rgba8: Some(render::display::Alpha::Coverage), linear: args.exr != BatchExr::None, half: args.exr == BatchExr::Half });
-                let key = reuse_key(ra, &settings);
+                // The PNG's RGBA8 and the EXR's values (--exr) come from the GPU.
+                let alpha = png_alpha(settings.background);
+                settings.outputs = Some(render::display::Outputs { rgba8: Some(alpha), linear: args.exr != BatchExr::None, half: args.exr == BatchExr::Half });
+                let key = reuse_key(&job.args, &settings);
                 if cached.as_ref().map(|(k, _)| k) != Some(&key) {
                     // The old frame's memory goes first; its pipelines stay.
                     if let Some((_, old)) = cached.take() {
                         renderer = Some(old.into_renderer());
                     }
-                    let off = render::Offscreen::with_shared(ctx, &scene, &settings, renderer.take(), Some(&mut textures))?;
-                    super::render::print_warnings(&off.stats.upload.warnings);
+                    let (off, set_up) = crate::diag::capture(|| -> Result<render::Offscreen, Failure> {
+                        let off = render::Offscreen::with_shared(ctx, &scene, &settings, renderer.take(), Some(&mut textures))?;
+                        super::render::print_warnings(&off.stats.upload.warnings);
+                        Ok(off)
+                    });
+                    let off = off?;
+                    warnings.extend(set_up);
                     shared.pipelines_built += off.stats.pipelines_built.len();
                     shared.textures_uploaded += off.stats.upload.textures;
                     shared.renderers += 1;
@@ -329,8 +426,8 @@ pub fn run(args: &BatchArgs) -> Result<(), Failure> {
                 }
                 let Some((_, off)) = cached.as_mut() else { unreachable!("set just above") };
                 let (frame, ..) = off.draw_deferred(&scene)?;
-                let job = Judge::Frame { scenario: s, tolerance: *tolerance, frame, color: settings.color, render_s: load_s + t0.elapsed().as_secs_f64() };
-                if send.send((index, job)).is_err() {
+                let judged = Judge::Frame { job, frame, color: settings.color, alpha, render_s: load_s + t0.elapsed().as_secs_f64(), warnings };
+                if send.send((index, judged)).is_err() {
                     break; // the workers stopped: the error is returned below
                 }
             }
@@ -340,38 +437,22 @@ pub fn run(args: &BatchArgs) -> Result<(), Failure> {
         })
     })?;
     let total = t_start.elapsed().as_secs_f64();
-    let device = device_name.into_inner();
-    let failed = outcomes.iter().filter(|o| !o.passed).count();
-    write_markdown(&args.out.join("report.md"), &outcomes, &shown, &device, total)?;
-    write_html(&args.out.join("report.html"), &outcomes, &shown, &device, total)?;
-    if let Some(j) = &args.junit {
-        write_junit(j, &outcomes, total)?;
-    }
-    println!("{} scenario(s), {} passed, {failed} failed, {total:.2} s on {device}; report {}", outcomes.len(), outcomes.len() - failed, args.out.join("report.html").display());
+    let results = Results {
+        suite: shown.to_string(),
+        device: device_name.into_inner(),
+        total_s: total,
+        shard: args.shard.map(|(k, n)| format!("{k}/{n}")),
+        scenarios: records,
+    };
+    results.write(&args.out, args.junit.as_deref())?;
+    let n = results.scenarios.len();
+    let shard = results.shard.as_ref().map(|s| format!(" (shard {s})")).unwrap_or_default();
+    println!("{n} scenario(s){shard}, {} passed, {} failed, {total:.2} s on {}; report {}", n - results.failed(), results.failed(), results.device, args.out.join("report.html").display());
     println!(
         "shared across scenarios: {} renderer(s) built {} pipeline(s) in all; {} texture(s) uploaded, {} reused from earlier scenarios",
         shared.renderers, shared.pipelines_built, shared.textures_uploaded, shared.textures_reused
     );
-    let errors = outcomes.iter().filter(|o| o.error).count();
-    if errors > 0 {
-        let why: Vec<String> = outcomes.iter().filter(|o| o.error).map(|o| format!("scenario '{}': {}", o.name, o.note.as_deref().unwrap_or(""))).collect();
-        Err(Failure::bad_input(format!("{errors} scenario(s) could not be rendered:\n  {}", why.join("\n  "))))
-    } else if failed == 0 {
-        Ok(())
-    } else {
-        let names: Vec<&str> = outcomes.iter().filter(|o| !o.passed).map(|o| o.name.as_str()).collect();
-        Err(Failure { code: EXIT_SOME_FAILED, message: format!("{failed} scenario(s) failed: {}", names.join(", ")) })
-    }
-}
-
-fn verdict(o: &Outcome) -> &'static str {
-    if o.error {
-        "ERROR"
-    } else if o.passed {
-        "ok"
-    } else {
-        "FAILED"
-    }
+    results.exit()
 }
 
 fn metrics_text(m: &Metrics) -> String {
@@ -413,120 +494,22 @@ fn judge_workers() -> usize {
     std::thread::available_parallelism().map_or(1, |n| n.get().saturating_sub(1)).clamp(1, 4)
 }
 
-fn summary_line(o: &Outcome) -> String {
-    let detail = match (&o.metrics, &o.note) {
-        (Some(m), _) => format!("{} [{}]", metrics_text(m), o.tolerance.describe()),
-        (None, Some(n)) => n.clone(),
-        (None, None) => String::new(),
-    };
-    format!("{}: {}: {detail} ({:.2} s, of which rendering {:.2} s)", o.name, verdict(o), o.seconds, o.render_s)
-}
-
-fn write_text(path: &Path, text: &str) -> Result<(), Failure> {
-    std::fs::write(path, text).map_err(|e| Failure::other(format!("{}: {e}", path.display())))
-}
-
-fn write_markdown(path: &Path, outcomes: &[Outcome], shown: &str, device: &str, total: f64) -> Result<(), Failure> {
-    let mut md = format!("# kagami batch {shown}\n\nDevice: {device}. {} scenario(s) in {total:.2} s.\n\n", outcomes.len());
-    md.push_str("| scenario | result | tolerance | measures |\n|---|---|---|---|\n");
-    for o in outcomes {
-        let m = o.metrics.as_ref().map(metrics_text).or(o.note.clone()).unwrap_or_default();
-        md.push_str(&format!("| {} | {} | {} | {m} |\n", o.name, verdict(o), o.tolerance.describe()));
-    }
-    md.push_str("\nfidelity: 10 log10(mean pixelmatch YIQ delta / 35215) over the pixels covered in the frame or the golden (the RMS YIQ distance relative to its maximum, in dB).\n");
-    write_text(path, &md)
-}
-
-/// Standard base64 (RFC 4648), for images embedded in report.html.
-fn base64(bytes: &[u8]) -> String {
-    const A: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-    let mut out = String::with_capacity(bytes.len().div_ceil(3) * 4);
-    for c in bytes.chunks(3) {
-        let n = (c[0] as u32) << 16 | (*c.get(1).unwrap_or(&0) as u32) << 8 | *c.get(2).unwrap_or(&0) as u32;
-        for i in 0..4 {
-            if i <= c.len() {
-                out.push(A[(n >> (18 - 6 * i) & 63) as usize] as char);
-            } else {
-                out.push('=');
-            }
-        }
-    }
-    out
-}
-
-fn escape(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
-}
-
-fn img_tag(path: &Option<PathBuf>, alt: &str) -> String {
-    match path.as_ref().and_then(|p| std::fs::read(p).ok()) {
-        Some(bytes) => format!("<img alt=\"{alt}\" title=\"{alt}\" src=\"data:image/png;base64,{}\">", base64(&bytes)),
-        None => format!("<span class=\"none\">no {alt}</span>"),
-    }
-}
-
-fn write_html(path: &Path, outcomes: &[Outcome], shown: &str, device: &str, total: f64) -> Result<(), Failure> {
-    let failed = outcomes.iter().filter(|o| !o.passed).count();
-    let mut h = format!(
-        "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>kagami batch {t}</title><style>\
-         body{{font-family:sans-serif;margin:1em}} td{{vertical-align:top;padding:4px}} img{{max-width:320px;image-rendering:pixelated;background:#000}}\
-         .ok{{color:#070}} .FAILED{{color:#b00;font-weight:bold}} .none{{color:#888}}</style></head><body>\
-         <h1>kagami batch {t}</h1><p>Device: {d}. {n} scenario(s), {failed} failed, {total:.2} s.</p>\
-         <table><tr><th>scenario</th><th>actual</th><th>golden</th><th>difference (full scale {fs}/255)</th><th>FLIP</th></tr>\n",
-        t = escape(shown),
-        d = escape(device),
-        n = outcomes.len(),
-        fs = compare::HEAT_FULL_SCALE
-    );
-    for o in outcomes {
-        let m = o.metrics.as_ref().map(metrics_text).or(o.note.clone()).unwrap_or_default();
-        h.push_str(&format!(
-            "<tr><td><b>{}</b><br><span class=\"{v}\">{v}</span><br>{}<br><small>{}</small></td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
-            escape(&o.name),
-            escape(&m),
-            escape(&o.tolerance.describe()),
-            img_tag(&o.files.actual, "actual"),
-            img_tag(&o.files.golden, "golden"),
-            img_tag(&o.files.heat, "difference"),
-            img_tag(&o.files.flip, "FLIP map"),
-            v = verdict(o)
-        ));
-    }
-    h.push_str("</table></body></html>\n");
-    write_text(path, &h)
-}
-
-fn write_junit(path: &Path, outcomes: &[Outcome], total: f64) -> Result<(), Failure> {
-    let failed = outcomes.iter().filter(|o| !o.passed).count();
-    let errors = outcomes.iter().filter(|o| o.error).count();
-    let mut x = format!(
-        "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<testsuites><testsuite name=\"kagami batch\" tests=\"{}\" failures=\"{}\" errors=\"{errors}\" time=\"{total:.3}\">\n",
-        outcomes.len(),
-        failed - errors
-    );
-    for o in outcomes {
-        x.push_str(&format!("  <testcase classname=\"kagami.batch\" name=\"{}\" time=\"{:.3}\"", escape(&o.name), o.seconds));
-        if o.passed {
-            x.push_str("/>\n");
-        } else if o.error {
-            x.push_str(&format!(">\n    <error message=\"{}\"/>\n  </testcase>\n", escape(&summary_line(o))));
-        } else {
-            x.push_str(&format!(">\n    <failure message=\"{}\"/>\n  </testcase>\n", escape(&summary_line(o))));
-        }
-    }
-    x.push_str("</testsuite></testsuites>\n");
-    write_text(path, &x)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
 
     #[test]
-    fn base64_matches_rfc_4648_examples() {
-        for (i, o) in [("", ""), ("f", "Zg=="), ("fo", "Zm8="), ("foo", "Zm9v"), ("foob", "Zm9vYg=="), ("fooba", "Zm9vYmE="), ("foobar", "Zm9vYmFy")] {
-            assert_eq!(base64(i.as_bytes()), o);
+    fn shards_split_a_suite_by_name_whatever_its_order() {
+        let names = ["d", "a", "c", "b", "e"];
+        let shard = |k| names.iter().copied().filter(|n| in_shard(n, &names, (k, 2))).collect::<Vec<_>>();
+        // Name order a b c d e: indices 0, 2, 4 in shard 1/2; 1, 3 in 2/2.
+        assert_eq!(shard(1), ["a", "c", "e"]);
+        assert_eq!(shard(2), ["d", "b"]);
+        let reordered = ["e", "b", "a", "d", "c"];
+        assert!(reordered.iter().all(|n| in_shard(n, &reordered, (1, 2)) == shard(1).contains(n)));
+        assert_eq!(parse_shard("2/4"), Ok((2, 4)));
+        for bad in ["0/4", "5/4", "2", "a/b", "1/0"] {
+            assert!(parse_shard(bad).is_err(), "{bad}");
         }
     }
-
 }

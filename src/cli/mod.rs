@@ -3,6 +3,7 @@
 pub mod args;
 mod values;
 pub mod batch;
+pub mod batch_report;
 mod scenario;
 mod bench;
 pub mod furnace;
@@ -102,6 +103,7 @@ pub fn main() -> ExitCode {
         Command::Bench(a) => bench::run(&a),
         Command::Report(a) => report::run(&a),
         Command::Batch(a) => batch::run(&a),
+        Command::BatchReport(a) => batch_report::merge(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -138,7 +140,7 @@ pub fn with_context<T>(device: &args::DeviceArgs, body: impl FnOnce(&crate::rend
     let value = body(&ctx);
     if let Some(p) = &cache_path {
         if let Err(e) = ctx.device.save_pipeline_cache(p) {
-            eprintln!("kagami: warning: the pipeline cache was not saved: {e}");
+            crate::diag::warn(format!("the pipeline cache was not saved: {e}"));
         }
     }
     if device.validation {

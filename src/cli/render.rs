@@ -7,11 +7,9 @@ use crate::scene::{self, Scene};
 use crate::vk::ColorFormat;
 use std::time::Instant;
 
-/// Prints loader warnings, each once.
+/// Reports loader warnings (each printed once per process; see `diag`).
 pub fn print_warnings(warnings: &[String]) {
-    for w in warnings {
-        eprintln!("kagami: warning: {w}");
-    }
+    crate::diag::warn_all(warnings);
 }
 
 /// A scene by name: a built-in scene (`spheres`, `sphere`), else a model file, with the
@@ -226,6 +224,12 @@ pub fn place_camera(scene: &mut Scene, camera: Option<super::args::CameraArg>, l
         scene.camera.target = t;
     }
     if let Some(o) = orbit {
+        // The Khronos render-fidelity convention: an orbit turns about +Y with +Y up,
+        // whatever up the automatic framing chose (a model framed from above has up −Z,
+        // and a turntable would show it on its side); an explicit `--camera up=` stays.
+        if camera.and_then(|c| c.up).is_none() {
+            scene.camera.up = glam::Vec3::Y;
+        }
         scene.camera.eye = o.eye(scene.camera.target, scene.camera.eye);
         let (lo, hi) = scene::load::bounds(scene).unwrap_or((glam::Vec3::splat(-1.0), glam::Vec3::splat(1.0)));
         let (centre, radius) = ((lo + hi) * 0.5, (hi - lo).length() * 0.5);
@@ -362,11 +366,18 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
     if let Some(exr) = &args.exr {
         check_output_path(exr, "exr", "--exr")?;
     }
+    // The warnings of the loading thread (the model's) and of this one (the device's,
+    // the upload's, the environment's), for --strict.
+    let load_warnings = std::sync::Mutex::new(Vec::new());
     // The model loads (files read, images decoded, mips made) on a thread of its own
     // while the Vulkan instance and device are made.
-    std::thread::scope(|scope| {
+    let (result, warnings) = crate::diag::capture(|| std::thread::scope(|scope| {
         let mut loading = Some(scope.spawn(|| {
-            resolve(args).map(|mut r| {
+            let (r, w) = crate::diag::capture(|| resolve(args));
+            if let Ok(mut l) = load_warnings.lock() {
+                *l = w;
+            }
+            r.map(|mut r| {
                 // The PNG's RGBA8 comes from the GPU's display pass; the linear frame only for --exr.
                 r.settings.outputs = Some(render::display::Outputs { rgba8: Some(render::display::Alpha::Opaque), linear: args.exr.is_some(), half: args.exr_half });
                 r
@@ -389,7 +400,19 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
             }
             (result, _) => result,
         }
-    })
+    }));
+    result?;
+    let mut all = load_warnings.into_inner().unwrap_or_default();
+    all.extend(warnings);
+    strict_check(args.strict, &all)
+}
+
+/// `--strict`: any warning is a failure (exit 2), its messages repeated in the error.
+pub fn strict_check(strict: bool, warnings: &[String]) -> Result<(), Failure> {
+    if !strict || warnings.is_empty() {
+        return Ok(());
+    }
+    Err(Failure::bad_input(format!("--strict: {} warning(s), each a failure:\n  {}", warnings.len(), warnings.join("\n  "))))
 }
 
 /// The loading thread's model and settings.
@@ -419,20 +442,20 @@ fn draw_and_write(args: &RenderArgs, ctx: &render::Context, resolved: Resolved, 
     let (color, target) = (settings.color, settings.target);
     if settings.path.is_compute() {
         for m in scene.materials.iter().filter(|m| m.alpha_mode == scene::AlphaMode::Blend) {
-            eprintln!("kagami: warning: material '{}': alphaMode BLEND is drawn opaque on --path {} (it holds one surface per pixel); use --path forward", m.name, settings.path.name());
+            crate::diag::warn(format!("material '{}': alphaMode BLEND is drawn opaque on --path {} (it holds one surface per pixel); use --path forward", m.name, settings.path.name()));
         }
     }
     // The visibility buffer shades every KHR_materials_* layer the forward pass does; the
     // G-buffer has no room for them.
     if settings.path == RenderPath::Gbuffer {
         for m in scene.materials.iter().filter(|m| m.has_sheen()) {
-            eprintln!("kagami: warning: material '{}': KHR_materials_sheen is shaded on the forward and visibility-buffer paths only; --path gbuffer draws the base alone", m.name);
+            crate::diag::warn(format!("material '{}': KHR_materials_sheen is shaded on the forward and visibility-buffer paths only; --path gbuffer draws the base alone", m.name));
         }
         for m in scene.materials.iter().filter(|m| m.has_clearcoat()) {
-            eprintln!("kagami: warning: material '{}': KHR_materials_clearcoat is shaded on the forward and visibility-buffer paths only; --path gbuffer draws the base alone", m.name);
+            crate::diag::warn(format!("material '{}': KHR_materials_clearcoat is shaded on the forward and visibility-buffer paths only; --path gbuffer draws the base alone", m.name));
         }
         for m in scene.materials.iter().filter(|m| m.has_dielectric_params()) {
-            eprintln!("kagami: warning: material '{}': KHR_materials_ior/_specular are shaded on the forward and visibility-buffer paths only; --path gbuffer uses IOR 1.5", m.name);
+            crate::diag::warn(format!("material '{}': KHR_materials_ior/_specular are shaded on the forward and visibility-buffer paths only; --path gbuffer uses IOR 1.5", m.name));
         }
     }
     check_device(ctx, &settings)?;

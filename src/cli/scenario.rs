@@ -7,15 +7,77 @@ use clap::Parser;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
-/// The scenario files kagami ships (assets/scenarios/), embedded so that `kagami batch
-/// builtin` works without the source tree. Relative model paths in them resolve against
-/// assets/scenarios/ of the checkout (the book's and the conformance models live in
-/// ../shared beside it).
-pub(super) const SHIPPED: [(&str, &str); 3] = [
-    ("builtin", include_str!("../../assets/scenarios/builtin.json")),
-    ("book", include_str!("../../assets/scenarios/book.json")),
-    ("gltf-samples", include_str!("../../assets/scenarios/gltf-samples.json")),
+/// A suite kagami ships (assets/scenarios/), embedded so that `kagami batch NAME` works
+/// without the source tree, with its goldens (build.rs embeds them) and the folder its
+/// relative model paths resolve against unless `--models` says otherwise.
+pub(super) struct Shipped {
+    pub(super) name: &'static str,
+    pub(super) text: &'static str,
+    /// The folder of its models, relative to the checkout the binary was built from
+    /// (`../shared/...`: the project does not copy them); None: built-in scenes only.
+    pub(super) models: Option<&'static str>,
+    /// Its goldens' folder in the checkout (build.rs's GOLDEN_DIRS).
+    pub(super) goldens: &'static str,
+}
+
+pub(super) const SHIPPED: [Shipped; 3] = [
+    Shipped { name: "builtin", text: include_str!("../../assets/scenarios/builtin.json"), models: None, goldens: "tests/golden" },
+    Shipped { name: "book", text: include_str!("../../assets/scenarios/book.json"), models: Some("../shared/book-assets"), goldens: "tests/golden" },
+    Shipped {
+        name: "gltf-samples",
+        text: include_str!("../../assets/scenarios/gltf-samples.json"),
+        models: Some("../shared/gltf-samples"),
+        goldens: "assets/scenarios/goldens/gltf-samples",
+    },
 ];
+
+mod embedded {
+    include!(concat!(env!("OUT_DIR"), "/goldens.rs"));
+}
+
+/// Where a suite's goldens are read from.
+#[derive(Clone, Debug)]
+pub(super) enum Goldens {
+    /// NAME.png in a folder.
+    Dir(PathBuf),
+    /// Built into the binary: a shipped suite's, made on lavapipe.
+    Shipped(&'static str),
+}
+
+impl Goldens {
+    /// The PNG bytes of golden `name`, or why there are none.
+    pub(super) fn read(&self, name: &str) -> Result<Vec<u8>, String> {
+        match self {
+            Goldens::Dir(d) => {
+                let p = d.join(format!("{name}.png"));
+                std::fs::read(&p).map_err(|e| format!("no golden {}: {e} (run with --update --goldens DIR to create it)", p.display()))
+            }
+            Goldens::Shipped(dir) => embedded::SHIPPED_GOLDENS
+                .iter()
+                .find(|(d, n, _)| d == dir && *n == name)
+                .map(|(_, _, b)| b.to_vec())
+                .ok_or_else(|| format!("no golden '{name}' among the ones built into kagami ({dir}); give --goldens DIR")),
+        }
+    }
+
+    pub(super) fn describe(&self) -> String {
+        match self {
+            Goldens::Dir(d) => d.display().to_string(),
+            Goldens::Shipped(dir) => format!("built into kagami (from {dir}, made on lavapipe)"),
+        }
+    }
+}
+
+/// A loaded suite: its scenarios and where their files are.
+pub(super) struct Suite {
+    pub(super) file: ScenarioFile,
+    /// What relative model and lighting paths resolve against.
+    pub(super) models: PathBuf,
+    /// The goldens read when `--goldens` is not given.
+    pub(super) goldens: Goldens,
+    /// The suite as the reports name it.
+    pub(super) shown: String,
+}
 
 #[derive(Deserialize, Debug, Clone, Copy)]
 #[serde(deny_unknown_fields)]
@@ -87,6 +149,9 @@ pub(super) struct Scenario {
     pub(super) msaa: Option<u32>,
     #[serde(default)]
     pub(super) tolerance: Option<serde_json::Value>,
+    /// Warnings fail this scenario (`--strict`), whatever the file or the command line say.
+    #[serde(default)]
+    pub(super) strict: Option<bool>,
     /// Another scenario's golden to compare with (the compute path against the forward
     /// pass); `--update` does not write it.
     #[serde(default)]
@@ -99,22 +164,26 @@ pub(super) struct ScenarioFile {
     /// The tolerance of every scenario that names none [default: renderdiff].
     #[serde(default)]
     pub(super) tolerance: Option<serde_json::Value>,
+    /// Warnings fail every scenario that does not say otherwise [default: `--strict`].
+    #[serde(default)]
+    pub(super) strict: Option<bool>,
     pub(super) scenarios: Vec<Scenario>,
 }
 
-/// Reads a scenario file (or a shipped one by name); returns it and the folder its
-/// relative paths resolve against.
-pub(super) fn load(arg: &str) -> Result<(ScenarioFile, PathBuf, String), Failure> {
+/// Reads a scenario file (or a shipped suite by name). Relative model paths resolve
+/// against `models` when given, else the file's folder (a shipped suite: its models'
+/// folder beside the checkout the binary was built from, if it is there).
+pub(super) fn load(arg: &str, models: Option<&Path>) -> Result<Suite, Failure> {
     let path = Path::new(arg);
-    let (text, dir, shown) = if path.is_file() {
+    let (text, base, goldens, shown) = if path.is_file() {
         let text = std::fs::read_to_string(path).map_err(|e| Failure::bad_input(format!("{arg}: {e}")))?;
-        (text, path.parent().map(Path::to_path_buf).unwrap_or_default(), arg.to_string())
-    } else if let Some((_, text)) = SHIPPED.iter().find(|(n, _)| *n == arg) {
-        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios");
-        let dir = if dir.is_dir() { dir } else { PathBuf::from("assets/scenarios") };
-        (text.to_string(), dir, format!("assets/scenarios/{arg}.json"))
+        let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+        (text, Some(dir.clone()), Goldens::Dir(dir.join("goldens")), arg.to_string())
+    } else if let Some(s) = SHIPPED.iter().find(|s| s.name == arg) {
+        let base = s.models.map(|m| Path::new(env!("CARGO_MANIFEST_DIR")).join(m)).filter(|d| d.is_dir());
+        (s.text.to_string(), base, Goldens::Shipped(s.goldens), format!("{arg} (shipped)"))
     } else {
-        let names: Vec<&str> = SHIPPED.iter().map(|(n, _)| *n).collect();
+        let names: Vec<&str> = SHIPPED.iter().map(|s| s.name).collect();
         return Err(Failure::bad_input(format!("{arg}: no such scenario file (or shipped suite: {})", names.join(", "))));
     };
     let file: ScenarioFile = serde_json::from_str(&text).map_err(|e| Failure::bad_input(format!("{shown}: {e}")))?;
@@ -124,7 +193,29 @@ pub(super) fn load(arg: &str) -> Result<(ScenarioFile, PathBuf, String), Failure
             return Err(Failure::bad_input(format!("{shown}: two scenarios are named '{}'", s.name)));
         }
     }
-    Ok((file, dir, shown))
+    let models = match (models, base) {
+        (Some(m), _) => {
+            if !m.is_dir() {
+                return Err(Failure::bad_input(format!("--models {}: not a folder", m.display())));
+            }
+            m.to_path_buf()
+        }
+        (None, Some(b)) => b,
+        (None, None) => {
+            // A shipped suite whose models are not beside this binary's checkout: fine if
+            // it names none (the built-in scenes), else say where to point.
+            let needs = file.scenarios.iter().any(|s| !crate::scene::builtin::NAMES.contains(&s.model.as_str()) && !Path::new(&s.model).is_absolute());
+            if needs {
+                let folder = SHIPPED.iter().find(|s| s.name == arg).and_then(|s| s.models).unwrap_or("");
+                return Err(Failure::bad_input(format!(
+                    "{shown}: its models are not where this binary was built ({folder} beside {}): give --models DIR, the folder that holds them",
+                    env!("CARGO_MANIFEST_DIR")
+                )));
+            }
+            PathBuf::new()
+        }
+    };
+    Ok(Suite { file, models, goldens, shown })
 }
 
 /// The `kagami render` arguments a scenario stands for (without the program name).
@@ -134,11 +225,11 @@ pub(super) fn to_argv(s: &Scenario, dir: &Path) -> Vec<String> {
     } else {
         dir.join(&s.model).to_string_lossy().into_owned()
     };
-    let mut a: Vec<String> = vec![model];
-    let mut flag = |f: &str, v: String| {
-        a.push(format!("--{f}"));
-        a.push(v);
-    };
+    // Each flag and its value as one `--flag=value` word, so that a value starting with
+    // '-' (a negative angle or coordinate) is never taken for a flag; the model comes
+    // last, after `--`, for the same reason.
+    let mut a: Vec<String> = Vec::new();
+    let mut flag = |f: &str, v: String| a.push(format!("--{f}={v}"));
     if let Some(l) = &s.lighting {
         let p = Path::new(l);
         flag("env", if p.is_absolute() || l == "studio" || l == "none" { l.clone() } else { dir.join(p).to_string_lossy().into_owned() });
@@ -176,6 +267,8 @@ pub(super) fn to_argv(s: &Scenario, dir: &Path) -> Vec<String> {
         let [r, g, b] = l.color.unwrap_or([1.0; 3]);
         flag("light", format!("dir={x},{y},{z},color={r},{g},{b}"));
     }
+    a.push("--".into());
+    a.push(model);
     a
 }
 
@@ -206,12 +299,21 @@ mod tests {
         }))
         .unwrap();
         let argv = to_argv(&s, Path::new("/d"));
-        assert_eq!(
-            argv,
-            ["/d/m.glb", "--size", "64x32", "--look-at", "0,1,0", "--orbit", "30,60,4", "--fov", "45", "--msaa", "4", "--light", "dir=0,-1,0,color=2,2,2"]
-        );
+        assert_eq!(argv, ["--size=64x32", "--look-at=0,1,0", "--orbit=30,60,4", "--fov=45", "--msaa=4", "--light=dir=0,-1,0,color=2,2,2", "--", "/d/m.glb"]);
         let partial: Scenario = serde_json::from_value(serde_json::json!({"name": "n", "model": "sphere", "orbit": {"theta": 30}})).unwrap();
-        assert_eq!(to_argv(&partial, Path::new("/d")), ["sphere", "--orbit", "30,,"]);
+        assert_eq!(to_argv(&partial, Path::new("/d")), ["--orbit=30,,", "--", "sphere"]);
+        // Negative values (issue 24: `"theta": -30` aborted the whole batch) parse as values.
+        let negative: Scenario = serde_json::from_value(serde_json::json!({
+            "name": "n", "model": "sphere", "orbit": {"theta": -30, "phi": 70}, "target": {"x": -0.5, "y": 0, "z": -1e-3},
+            "lights": [{"direction": [-1, -1, -0.25]}]
+        }))
+        .unwrap();
+        let ra = render_args(&negative, &to_argv(&negative, Path::new("/d")), "t.json").unwrap();
+        let o = ra.orbit.unwrap();
+        assert_eq!((o.theta_deg, o.phi_deg, o.radius), (Some(-30.0), Some(70.0), None));
+        assert_eq!(ra.look_at, Some(glam::Vec3::new(-0.5, 0.0, -1e-3)));
+        assert_eq!(ra.lights[0].direction, glam::Vec3::new(-1.0, -1.0, -0.25));
+        assert_eq!(ra.scene.as_deref(), Some("sphere"));
         let e = serde_json::from_value::<Scenario>(serde_json::json!({"name": "n", "model": "m", "fov": 3})).unwrap_err();
         assert!(e.to_string().contains("unknown field `fov`"), "{e}");
     }

@@ -48,10 +48,10 @@ pub struct ViewArgs {
     pub shader_dir: Option<PathBuf>,
     /// Start the camera on an orbit: theta degrees about +Y from +Z, phi degrees from +Y,
     /// radius from the target (as `kagami render --orbit`; R resets to it).
-    #[arg(long, value_name = "THETA,PHI,RADIUS", value_parser = super::args::parse_orbit)]
+    #[arg(long, value_name = "THETA,PHI,RADIUS", value_parser = super::args::parse_orbit, allow_hyphen_values = true)]
     pub orbit: Option<super::args::Orbit>,
     /// The point the camera looks at [default: the scene's target].
-    #[arg(long, value_name = "X,Y,Z", value_parser = super::args::parse_point)]
+    #[arg(long, value_name = "X,Y,Z", value_parser = super::args::parse_point, allow_hyphen_values = true)]
     pub look_at: Option<glam::Vec3>,
     /// Draw this many frames (at least 1), then exit with status 0.
     #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]

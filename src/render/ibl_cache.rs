@@ -73,6 +73,6 @@ pub(super) fn write_cache(path: &Path, payload: &[u8]) {
         std::fs::rename(&tmp, path)
     })();
     if let Err(e) = result {
-        eprintln!("kagami: warning: the IBL cache file {} could not be written ({e}); the environment will be prefiltered again next time", path.display());
+        crate::diag::warn(format!("the IBL cache file {} could not be written ({e}); the environment will be prefiltered again next time", path.display()));
     }
 }

@@ -268,7 +268,7 @@ pub fn environment(device: &Arc<Device>, submitter: &mut Submitter, renderer: &R
         Some(e) => {
             let img = crate::scene::env::EnvImage::load(&e.source, device.info.max_image_dimension_2d).map_err(|err| Error::Input(err.to_string()))?;
             for w in &img.warnings {
-                eprintln!("kagami: warning: environment {}: {w}", img.name);
+                crate::diag::warn(format!("environment {}: {w}", img.name));
             }
             ibl::GpuEnvironment::new(device, submitter, renderer.env_layout(), Some(&img), e.transform, settings.ibl_params, cache.as_deref())
         }
