@@ -279,9 +279,9 @@ pub struct EnvArgs {
     /// $XDG_CACHE_HOME/kagami/ibl or ~/.cache/kagami/ibl.
     #[arg(long, value_name = "DIR|none")]
     pub ibl_cache: Option<PathBuf>,
-    /// Face size of the prefiltered cube's first mip (a power of two; default: the
-    /// source's face size, at most 256).
-    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=4096))]
+    /// Face size of the prefiltered cube's first mip: a power of two, at most 1024
+    /// [default: the source's face size, at most 256].
+    #[arg(long, value_name = "N", value_parser = parse_ibl_size)]
     pub ibl_size: Option<u32>,
     /// Mips (roughness levels) of the prefiltered cube [default: 5].
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=16))]

@@ -296,7 +296,17 @@ pub fn check_output_path(path: &std::path::Path, ext: &str, flag: &str) -> Resul
     if !parent.is_dir() {
         return Err(Failure::other(format!("{flag} {shown}: the folder {} does not exist", parent.display())));
     }
-    Ok(())
+    check_writable(path).map_err(|e| Failure::other(format!("{flag} {shown}: cannot be written ({e})")))
+}
+
+/// Whether `path` can be written, found out before any rendering by doing it: an existing
+/// file is opened for appending (its bytes untouched), a new one created and removed.
+fn check_writable(path: &std::path::Path) -> std::io::Result<()> {
+    if path.exists() {
+        return std::fs::OpenOptions::new().append(true).open(path).map(drop);
+    }
+    std::fs::OpenOptions::new().write(true).create_new(true).open(path)?;
+    std::fs::remove_file(path)
 }
 
 /// Memory a frame of `settings` needs, in bytes, device and host together: the colour

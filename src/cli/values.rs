@@ -150,6 +150,26 @@ pub fn parse_orbit(s: &str) -> Result<Orbit, String> {
     Ok(Orbit { theta_deg: part(t, "orbit theta", -360.0, 360.0)?, phi_deg: part(p, "orbit phi", 0.0, 180.0)?, radius })
 }
 
+/// `--ibl-size`: a power of two up to the cap, each refusal with the memory it would take.
+pub fn parse_ibl_size(s: &str) -> Result<u32, String> {
+    use crate::render::ibl::{prefiltered_bytes, MAX_PREFILTER_FACE};
+    let n = number_in(s, "--ibl-size", 1.0, f64::INFINITY)?;
+    if n > MAX_PREFILTER_FACE as f64 {
+        // Past 65536² the estimate alone is enough to say no.
+        let mb = |size: f64| prefiltered_bytes(size.min(65536.0) as u32) as f64 / 1e6;
+        return Err(format!(
+            "--ibl-size {s}: at most {MAX_PREFILTER_FACE} (a {s}² prefiltered cube needs {:.0} MB on the device and in the cache, and minutes of prefiltering on a CPU driver; {MAX_PREFILTER_FACE}² needs {:.0} MB)",
+            mb(n),
+            mb(MAX_PREFILTER_FACE as f64)
+        ));
+    }
+    if n.fract() != 0.0 || !(n as u64).is_power_of_two() {
+        let up = (n.ceil() as u64).next_power_of_two();
+        return Err(format!("--ibl-size {s} is not a power of two (the cube's mips halve it): use {} or {up}", up / 2));
+    }
+    Ok(n as u32)
+}
+
 pub fn parse_vec3(s: &str, what: &str) -> Result<Vec3, String> {
     match parse_numbers(s, what)?.as_slice() {
         [x, y, z] => Ok(Vec3::new(*x, *y, *z)),

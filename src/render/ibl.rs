@@ -47,6 +47,16 @@ pub const SH_BAND_FACTOR: [f64; 3] = [std::f64::consts::PI, 2.0 * std::f64::cons
 /// Band of each of the 9 coefficients (order Y00, Y1-1, Y10, Y11, Y2-2, Y2-1, Y20, Y21, Y22).
 pub const SH_BAND: [usize; 9] = [0, 1, 1, 1, 2, 2, 2, 2, 2];
 
+/// Largest `--ibl-size`: a 1024² prefiltered cube is 6·1024²·8 bytes·4/3 (its mips) =
+/// 67 MB on the device and in the cache file, and minutes of prefiltering on a CPU driver;
+/// a mirror-like reflection of a 1k environment needs no more (its source face is 256²).
+pub const MAX_PREFILTER_FACE: u32 = 1024;
+
+/// Bytes of a prefiltered cube of face `size` with its full mip chain (RGBA16F).
+pub fn prefiltered_bytes(size: u32) -> u64 {
+    6 * size as u64 * size as u64 * 8 * 4 / 3
+}
+
 /// Precompute parameters (`--ibl-size`, `--ibl-levels`, `--ibl-samples`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct IblParams {

@@ -266,6 +266,8 @@ pub fn environment(device: &Arc<Device>, submitter: &mut Submitter, renderer: &R
     match source {
         None => ibl::GpuEnvironment::new(device, submitter, renderer.env_layout(), None, Default::default(), settings.ibl_params, cache.as_deref()),
         Some(e) => {
+            // A large HDR's decode and a cold prefilter take seconds on a CPU driver.
+            let _progress = crate::diag::Activity::start(format!("loading and prefiltering the environment {}", e.source.describe()));
             let img = crate::scene::env::EnvImage::load(&e.source, device.info.max_image_dimension_2d).map_err(|err| Error::Input(err.to_string()))?;
             for w in &img.warnings {
                 crate::diag::warn(format!("environment {}: {w}", img.name));
