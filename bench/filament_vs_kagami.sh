@@ -202,7 +202,8 @@ for what, d, target in (("start to PNG (process wall)", start, 0.15), ("steady f
 scen_file = os.path.join(os.environ["REPO"], "assets/scenarios/gltf-samples.json")
 with open(scen_file) as f:
     scen = json.load(f)
-models = [os.path.normpath(os.path.join(os.path.dirname(scen_file), s["model"])) for s in scen["scenarios"]]
+# The shipped suite's model paths are relative to its models' folder (kagami batch --models).
+models = [os.path.normpath(os.path.join(os.environ["REPO"], "../shared/gltf-samples", s["model"])) for s in scen["scenarios"]]
 if not all(os.path.exists(m) for m in models):
     print("\nbatch: SKIPPED (the conformance models are not at ../shared/gltf-samples)")
     sys.exit(0)
