@@ -248,12 +248,22 @@ pub fn measure_with_flip_map(actual: &[u8], golden: &[u8], width: u32, height: u
     }
     m.mean_max_diff = sum_max as f64 / m.pixels.max(1) as f64;
     m.fidelity_db = if m.covered_pixels == 0 { f64::NEG_INFINITY } else { 10.0 * (sum_yiq / m.covered_pixels as f64 / YIQ_MAX_DELTA).log10() };
+    let lut = nv_flip::magma_lut();
+    if m.differing_pixels == 0 {
+        // Equal colours (what a passing regression suite sees for most frames): FLIP's
+        // colour and feature differences are both zero, so its mean is 0 and its map
+        // the colour scale's first entry, without running it.
+        m.flip_mean = 0.0;
+        let zero = nv_flip::FlipImageFloat::with_data(1, 1, &[0.0]).apply_color_lut(&lut).to_vec();
+        let c = [zero[0], zero[1], zero[2], 255];
+        return (m, std::iter::repeat_n(c, m.pixels).flatten().collect());
+    }
     let rgb = |img: &[u8]| -> Vec<u8> { img.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect() };
     let r = nv_flip::FlipImageRgb8::with_data(width, height, &rgb(golden));
     let t = nv_flip::FlipImageRgb8::with_data(width, height, &rgb(actual));
     let flip = nv_flip::flip(r, t, super::metrics::PIXELS_PER_DEGREE);
     m.flip_mean = nv_flip::FlipPool::from_image(&flip).mean() as f64;
-    let map = flip.apply_color_lut(&nv_flip::magma_lut()).to_vec().chunks_exact(3).flat_map(|p| [p[0], p[1], p[2], 255]).collect();
+    let map = flip.apply_color_lut(&lut).to_vec().chunks_exact(3).flat_map(|p| [p[0], p[1], p[2], 255]).collect();
     (m, map)
 }
 
@@ -355,6 +365,19 @@ mod tests {
         let e = Tolerance::from_json(&serde_json::json!({"preset": "fidelity", "treshold": 1})).unwrap_err();
         assert!(e.contains("treshold"), "{e}");
         assert!(Tolerance::from_json(&serde_json::json!("psnr")).unwrap_err().contains("psnr"));
+    }
+
+    /// Equal frames skip FLIP: the shortcut's mean and map are what FLIP itself gives.
+    #[test]
+    fn equal_frames_get_flips_own_zero() {
+        let (w, h) = (16u32, 8u32);
+        let img: Vec<u8> = (0..w * h).flat_map(|i| [(i * 7) as u8, (i * 13) as u8, (i * 29) as u8, 255]).collect();
+        let (m, map) = measure_with_flip_map(&img, &img, w, h);
+        let rgb: Vec<u8> = img.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect();
+        let flip = nv_flip::flip(nv_flip::FlipImageRgb8::with_data(w, h, &rgb), nv_flip::FlipImageRgb8::with_data(w, h, &rgb), super::super::metrics::PIXELS_PER_DEGREE);
+        assert_eq!(m.flip_mean, nv_flip::FlipPool::from_image(&flip).mean() as f64);
+        let full: Vec<u8> = flip.apply_color_lut(&nv_flip::magma_lut()).to_vec().chunks_exact(3).flat_map(|p| [p[0], p[1], p[2], 255]).collect();
+        assert_eq!(map, full);
     }
 
     #[test]
