@@ -120,7 +120,7 @@ mod tests {
 
     #[test]
     fn captures_nest_and_see_repeated_warnings() {
-        let ((inner, ()), outer) = capture(|| {
+        let (((), inner), outer) = capture(|| {
             warn("diag test: a");
             let r = capture(|| warn("diag test: b"));
             // Printed once already: still recorded.
