@@ -180,6 +180,16 @@ pub struct RenderArgs {
     /// Use the glTF file's camera N instead of the automatic framing.
     #[arg(long)]
     pub camera_index: Option<usize>,
+    /// Draw the glTF file's scene N instead of its default scene.
+    #[arg(long = "scene", id = "gltf_scene", value_name = "N")]
+    pub gltf_scene: Option<usize>,
+    /// Pose a glTF file's animations at this time, in seconds (times outside an
+    /// animation's keyframes clamp to its ends); without it, the file's static pose.
+    #[arg(long, value_name = "SECONDS", value_parser = parse_time, allow_hyphen_values = true)]
+    pub time: Option<f32>,
+    /// Which animations --time plays: an index, a name, or all [default: all].
+    #[arg(long, value_name = "N|NAME|all")]
+    pub animation: Option<crate::scene::gltf::AnimationChoice>,
     /// Print the time of each phase and what was built and uploaded.
     #[arg(long)]
     pub stats: bool,

@@ -17,11 +17,19 @@ pub fn print_warnings(warnings: &[String]) {
 /// printed, so that a caller loading a file twice (`view`) can print them once.
 /// Used by `render`, `bench`, `golden`, `batch`, `report` and `view`.
 pub fn load_scene(name: &str, camera_index: Option<usize>) -> Result<(Scene, Vec<String>), Failure> {
+    load_scene_with(name, camera_index, &scene::gltf::LoadOptions::default())
+}
+
+/// `load_scene` with a glTF file's scene and pose.
+pub fn load_scene_with(name: &str, camera_index: Option<usize>, opts: &scene::gltf::LoadOptions) -> Result<(Scene, Vec<String>), Failure> {
     let path = std::path::Path::new(name);
     let builtin = scene::builtin::NAMES.contains(&name) || (path.extension().is_none() && !path.exists());
     if builtin {
         if camera_index.is_some() {
             return Err(Failure::bad_input(format!("--camera-index: '{name}' is not a glTF file")));
+        }
+        if *opts != scene::gltf::LoadOptions::default() {
+            return Err(Failure::bad_input(format!("--scene, --time and --animation: '{name}' is a built-in scene, not a glTF file")));
         }
         // An unknown name without an extension: the error names the built-in scenes.
         return Ok((scene::builtin::by_name(name)?, Vec::new()));
@@ -29,7 +37,7 @@ pub fn load_scene(name: &str, camera_index: Option<usize>) -> Result<(Scene, Vec
     if path.is_dir() {
         return Err(Failure::bad_input(format!("{name} is a folder, not a model file (kagami reads .tkm, .gltf and .glb)")));
     }
-    let loaded = scene::load::load_model(path)?;
+    let loaded = scene::load::load_model_with(path, opts)?;
     let mut scene = loaded.scene;
     if let Some(i) = camera_index {
         let cam = loaded.cameras.get(i).ok_or_else(|| {
@@ -43,7 +51,12 @@ pub fn load_scene(name: &str, camera_index: Option<usize>) -> Result<(Scene, Vec
 /// `load_scene` with the preset applied (its note printed), as `render` and `view`
 /// start from.
 pub fn load_with_preset(name: &str, camera_index: Option<usize>, preset: Option<scene::presets::Preset>) -> Result<(Scene, Vec<String>), Failure> {
-    let (mut scene, warnings) = load_scene(name, camera_index)?;
+    load_with_preset_and(name, camera_index, preset, &scene::gltf::LoadOptions::default())
+}
+
+/// `load_with_preset` with a glTF file's scene and pose.
+pub fn load_with_preset_and(name: &str, camera_index: Option<usize>, preset: Option<scene::presets::Preset>, opts: &scene::gltf::LoadOptions) -> Result<(Scene, Vec<String>), Failure> {
+    let (mut scene, warnings) = load_scene_with(name, camera_index, opts)?;
     if let Some(p) = preset {
         if let Some(note) = p.apply(&mut scene) {
             eprintln!("kagami: note: {note}");
@@ -160,7 +173,11 @@ pub fn apply_env(e: &super::args::EnvArgs, preset: Option<crate::scene::presets:
 /// Builds the scene that `args` describe, preset and overrides applied.
 pub fn build_scene(args: &RenderArgs) -> Result<Scene, Failure> {
     let name = args.scene.as_deref().unwrap_or("spheres");
-    let (mut scene, warnings) = load_with_preset(name, args.camera_index, args.preset)?;
+    let opts = scene::gltf::LoadOptions { scene: args.gltf_scene, pose: scene::gltf::PoseOptions { time: args.time, animation: args.animation.clone().unwrap_or_default() } };
+    if args.animation.is_some() && args.time.is_none() {
+        return Err(Failure::bad_input("--animation picks what --time plays: give --time SECONDS too"));
+    }
+    let (mut scene, warnings) = load_with_preset_and(name, args.camera_index, args.preset, &opts)?;
     print_warnings(&warnings);
     if args.lights.len() > MAX_LIGHTS {
         return Err(Failure::bad_input(format!("{} --light flags: kagami draws at most {MAX_LIGHTS} lights", args.lights.len())));

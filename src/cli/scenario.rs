@@ -147,6 +147,12 @@ pub(super) struct Scenario {
     pub(super) path: Option<String>,
     #[serde(default)]
     pub(super) msaa: Option<u32>,
+    /// `--time`: seconds into the model's animations.
+    #[serde(default)]
+    pub(super) time: Option<f32>,
+    /// `--animation`: an index or a name (or "all").
+    #[serde(default)]
+    pub(super) animation: Option<serde_json::Value>,
     #[serde(default)]
     pub(super) tolerance: Option<serde_json::Value>,
     /// Warnings fail this scenario (`--strict`), whatever the file or the command line say.
@@ -261,6 +267,14 @@ pub(super) fn to_argv(s: &Scenario, dir: &Path) -> Vec<String> {
     }
     if let Some(n) = s.msaa {
         flag("msaa", n.to_string());
+    }
+    if let Some(t) = s.time {
+        flag("time", t.to_string());
+    }
+    match &s.animation {
+        Some(serde_json::Value::String(a)) => flag("animation", a.clone()),
+        Some(v) => flag("animation", v.to_string()),
+        None => {}
     }
     for l in s.lights.iter().flatten() {
         let [x, y, z] = l.direction;

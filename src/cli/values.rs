@@ -150,6 +150,12 @@ pub fn parse_orbit(s: &str) -> Result<Orbit, String> {
     Ok(Orbit { theta_deg: part(t, "orbit theta", -360.0, 360.0)?, phi_deg: part(p, "orbit phi", 0.0, 180.0)?, radius })
 }
 
+/// `--time`: seconds, finite (negative clamps to each animation's start, as the spec's
+/// sampling does).
+pub fn parse_time(s: &str) -> Result<f32, String> {
+    number_in(s, "--time", f64::NEG_INFINITY, f64::INFINITY).map(|v| v as f32)
+}
+
 /// `--ibl-size`: a power of two up to the cap, each refusal with the memory it would take.
 pub fn parse_ibl_size(s: &str) -> Result<u32, String> {
     use crate::render::ibl::{prefiltered_bytes, MAX_PREFILTER_FACE};

@@ -23,15 +23,43 @@ use std::path::{Path, PathBuf};
 mod material;
 #[path = "gltf_mesh.rs"]
 mod mesh;
+#[path = "gltf_pose.rs"]
+mod pose;
 #[doc(hidden)]
 #[path = "gltf_testgen.rs"]
 pub mod testgen;
 
 pub use material::{Filter, MaterialExtras, SamplerDesc, Wrap};
+pub use pose::{AnimationChoice, PoseOptions};
+
+/// How a file is loaded: which of its scenes, in which pose.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct LoadOptions {
+    /// `--scene N`; None: the default scene, else scene 0.
+    pub scene: Option<usize>,
+    pub pose: PoseOptions,
+}
 
 /// Extensions a file may list in `extensionsRequired`. Any other one there is an error:
 /// the file says it cannot be drawn right without it.
-pub const SUPPORTED_REQUIRED_EXTENSIONS: &[&str] = &["KHR_lights_punctual", "KHR_materials_emissive_strength", "KHR_materials_unlit", "KHR_texture_transform", "KHR_materials_ior", "KHR_materials_specular", "KHR_materials_clearcoat", "KHR_materials_sheen"];
+pub const SUPPORTED_REQUIRED_EXTENSIONS: &[&str] = &[
+    "KHR_lights_punctual",
+    "KHR_materials_emissive_strength",
+    "KHR_materials_unlit",
+    "KHR_texture_transform",
+    "KHR_materials_ior",
+    "KHR_materials_specular",
+    "KHR_materials_clearcoat",
+    "KHR_materials_sheen",
+    // Integer and normalized attribute types (Data::floats reads them); the node
+    // transforms that dequantize positions apply as any other.
+    "KHR_mesh_quantization",
+    // Each instance a node transform of its own (Walk::instancing).
+    "EXT_mesh_gpu_instancing",
+];
+
+/// Required extensions that kagami implements without the `gltf` crate's support.
+const HANDLED_HERE: &[&str] = &["KHR_mesh_quantization", "EXT_mesh_gpu_instancing"];
 
 /// An accessor without a buffer view reads as zeros; past this many elements it is
 /// refused, since nothing in the file bounds the allocation it asks for.
@@ -47,6 +75,8 @@ pub struct GltfScene {
     /// `extras[i]` is what `materials[i]` does not hold yet.
     pub extras: Vec<MaterialExtras>,
     pub instances: Vec<Instance>,
+    /// The glTF node each instance was made for.
+    pub instance_nodes: Vec<usize>,
     pub cameras: Vec<Camera>,
     pub lights: Vec<Light>,
     pub warnings: Vec<String>,
@@ -56,22 +86,35 @@ pub struct GltfScene {
 
 /// Reads and loads a `.gltf` or `.glb` file; relative URIs resolve against its folder.
 pub fn load_gltf(path: &Path) -> Result<GltfScene> {
+    load_gltf_with(path, &LoadOptions::default())
+}
+
+/// `load_gltf` with a scene and a pose (`--scene`, `--time`, `--animation`).
+pub fn load_gltf_with(path: &Path, opts: &LoadOptions) -> Result<GltfScene> {
     let bytes = std::fs::read(path).map_err(|source| Error::Io { path: path.to_path_buf(), source })?;
     let base = path.parent().unwrap_or(Path::new(""));
-    load_gltf_slice(&bytes, base, path)
+    load_gltf_slice_with(&bytes, base, path, opts)
 }
 
 /// Loads glTF JSON or GLB bytes. Relative URIs resolve against `base`;
 /// `path_for_messages` names the file in errors and warnings.
 pub fn load_gltf_slice(bytes: &[u8], base: &Path, path_for_messages: &Path) -> Result<GltfScene> {
+    load_gltf_slice_with(bytes, base, path_for_messages, &LoadOptions::default())
+}
+
+/// `load_gltf_slice` with a scene and a pose.
+pub fn load_gltf_slice_with(bytes: &[u8], base: &Path, path_for_messages: &Path, opts: &LoadOptions) -> Result<GltfScene> {
     let cx = Cx {
         path: path_for_messages.to_path_buf(),
         base: base.to_path_buf(),
         model: path_for_messages.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default(),
     };
     let parsed = gltf::Gltf::from_slice_without_validation(bytes).map_err(|e| cx.invalid(parse_message(&e)))?;
-    let json = parsed.document.into_json();
+    let mut json = parsed.document.into_json();
     check_extensions(&cx, &json)?;
+    // Extensions kagami reads itself but the crate's validation does not know: checked
+    // above, so the crate need not see them required.
+    json.extensions_required.retain(|e| !HANDLED_HERE.contains(&e.as_str()));
     check_crate_assumptions(&cx, &json)?;
     let doc = gltf::Document::from_json(json).map_err(|e| cx.invalid(parse_message(&e)))?;
     let buffers = load_buffers(&cx, &doc, parsed.blob)?;
@@ -84,24 +127,30 @@ pub fn load_gltf_slice(bytes: &[u8], base: &Path, path_for_messages: &Path) -> R
     let data = Data { cx: &cx, doc: &doc, buffers: &buffers };
     let (materials, extras, material_warnings) = material::load_all(&data, &doc);
     warnings.extend(material_warnings);
+    let pose = pose::Pose::new(&data, &opts.pose, &mut |w| warnings.push(w))?;
+    let globals = pose.globals(&doc);
     let mut walk = Walk {
         data: &data,
+        pose,
+        globals,
         materials_with_normal_maps: doc.materials().map(|m| m.normal_texture().is_some()).collect(),
         default_material: materials.len() - 1,
         meshes: Vec::new(),
         primitive_meshes: HashMap::new(),
         instances: Vec::new(),
+        instance_nodes: Vec::new(),
         cameras: Vec::new(),
         lights: Vec::new(),
         warnings,
     };
-    walk.scene(&doc)?;
+    walk.scene(&doc, opts.scene)?;
     let bounds = world_bounds(&walk.meshes, &walk.instances);
     Ok(GltfScene {
         meshes: walk.meshes,
         materials,
         extras,
         instances: walk.instances,
+        instance_nodes: walk.instance_nodes,
         cameras: walk.cameras,
         lights: walk.lights,
         warnings: walk.warnings,
@@ -413,12 +462,18 @@ fn component_f32(c: &[u8], ty: DataType, normalized: bool) -> f32 {
 /// The scene graph walk: instances, cameras and lights with world transforms.
 struct Walk<'a> {
     data: &'a Data<'a>,
+    /// Each node's local transform and morph weights (the static pose or the one at --time).
+    pose: pose::Pose,
+    /// Each node's world transform in that pose (for the skins' joints).
+    globals: Vec<Mat4>,
     materials_with_normal_maps: Vec<bool>,
     default_material: usize,
     meshes: Vec<Mesh>,
-    /// (glTF mesh, primitive) → kagami mesh; `None` when the primitive was skipped.
-    primitive_meshes: HashMap<(usize, usize), Option<usize>>,
+    /// (glTF mesh, primitive, the node when its pose deforms the mesh) → kagami mesh;
+    /// `None` when the primitive was skipped.
+    primitive_meshes: HashMap<(usize, usize, Option<usize>), Option<usize>>,
     instances: Vec<Instance>,
+    instance_nodes: Vec<usize>,
     cameras: Vec<Camera>,
     lights: Vec<Light>,
     warnings: Vec<String>,
@@ -429,9 +484,14 @@ impl Walk<'_> {
         self.warnings.push(format!("{}: {msg}", self.data.cx.model));
     }
 
-    /// The default scene, else scene 0, else every node that is no node's child.
-    fn scene(&mut self, doc: &gltf::Document) -> Result<()> {
-        let roots: Vec<gltf::Node> = match doc.default_scene().or_else(|| doc.scenes().next()) {
+    /// Scene `index` (`--scene`), else the default scene, else scene 0, else every node
+    /// that is no node's child.
+    fn scene(&mut self, doc: &gltf::Document, index: Option<usize>) -> Result<()> {
+        let chosen = match index {
+            Some(i) => Some(doc.scenes().nth(i).ok_or_else(|| self.data.cx.invalid(format!("--scene {i}: the file has {} scene(s)", doc.scenes().len())))?),
+            None => doc.default_scene().or_else(|| doc.scenes().next()),
+        };
+        let roots: Vec<gltf::Node> = match chosen {
             Some(scene) => scene.nodes().collect(),
             None => {
                 let mut child = vec![false; doc.nodes().len()];
@@ -451,7 +511,7 @@ impl Walk<'_> {
                 ));
                 continue;
             }
-            let world = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
+            let world = parent * self.pose.locals[i];
             if !world.is_finite() {
                 self.warn(format!("node {i}: world transform is not finite; node and children skipped"));
                 continue;
@@ -466,14 +526,27 @@ impl Walk<'_> {
     fn node(&mut self, node: &gltf::Node, world: Mat4) -> Result<()> {
         let i = node.index();
         if let Some(gmesh) = node.mesh() {
+            // A skin places the vertices in world space by its joints (the node's own
+            // transform is not applied); morph weights make the mesh this node's own.
+            let joints = match node.skin() {
+                Some(skin) => Some(pose::joint_matrices(self.data, &skin, &self.globals)?),
+                None => None,
+            };
+            let weights = self.pose.weights[i].clone();
+            let deformed = joints.is_some() || weights.iter().any(|w| *w != 0.0);
+            let placements = match &joints {
+                Some(_) => vec![Mat4::IDENTITY],
+                None => self.instancing(node, world)?,
+            };
             for prim in gmesh.primitives() {
-                let key = (gmesh.index(), prim.index());
+                let key = (gmesh.index(), prim.index(), deformed.then_some(i));
                 let material = prim.material().index();
                 let mesh = match self.primitive_meshes.get(&key) {
                     Some(&m) => m,
                     None => {
                         let normal_mapped = material.is_some_and(|m| self.materials_with_normal_maps[m]);
-                        let built = mesh::build(self.data, &prim, gmesh.index(), gmesh.name(), normal_mapped)?;
+                        let deform = mesh::Deform { weights: &weights, joints: joints.as_deref() };
+                        let built = mesh::build(self.data, &prim, gmesh.index(), gmesh.name(), normal_mapped, deform)?;
                         self.warnings.extend(built.warnings);
                         let index = built.mesh.map(|m| {
                             self.meshes.push(m);
@@ -485,7 +558,10 @@ impl Walk<'_> {
                 };
                 if let Some(mesh) = mesh {
                     let material = material.unwrap_or(self.default_material);
-                    self.instances.push(Instance { mesh, material, model_to_world: world });
+                    for &model_to_world in &placements {
+                        self.instances.push(Instance { mesh, material, model_to_world });
+                        self.instance_nodes.push(i);
+                    }
                 }
             }
         }
@@ -556,6 +632,50 @@ impl Walk<'_> {
             }
         }
         Ok(())
+    }
+}
+
+impl Walk<'_> {
+    /// Where a node's mesh is drawn: at `world`, or with EXT_mesh_gpu_instancing at
+    /// world × (T · R · S) of each instance (its TRANSLATION, ROTATION and SCALE
+    /// accessors, each optional, all of one count).
+    fn instancing(&mut self, node: &gltf::Node, world: Mat4) -> Result<Vec<Mat4>> {
+        let Some(ext) = node.extension_value("EXT_mesh_gpu_instancing") else { return Ok(vec![world]) };
+        let who = format!("node {} EXT_mesh_gpu_instancing", node.index());
+        let attrs = ext.get("attributes").and_then(|a| a.as_object()).ok_or_else(|| self.data.cx.invalid(format!("{who}: has no attributes")))?;
+        let read = |name: &str, dims: Dimensions| -> Result<Option<Vec<f32>>> {
+            let Some(index) = attrs.get(name) else { return Ok(None) };
+            let acc = index
+                .as_u64()
+                .and_then(|i| self.data.doc.accessors().nth(i as usize))
+                .ok_or_else(|| self.data.cx.invalid(format!("{who}: {name} names no accessor ({index})")))?;
+            self.data.floats(&acc, dims, &format!("{who} {name} (accessor {})", acc.index())).map(Some)
+        };
+        let t = read("TRANSLATION", Dimensions::Vec3)?;
+        let r = read("ROTATION", Dimensions::Vec4)?;
+        let s = read("SCALE", Dimensions::Vec3)?;
+        let counts: Vec<usize> = [(&t, 3), (&r, 4), (&s, 3)].iter().filter_map(|(v, k)| v.as_ref().map(|v| v.len() / k)).collect();
+        let Some(&count) = counts.first() else { return Ok(vec![world]) };
+        if counts.iter().any(|&c| c != count) {
+            return Err(self.data.cx.invalid(format!("{who}: its attributes have different counts ({counts:?})")));
+        }
+        let mut out = Vec::with_capacity(count);
+        let mut skipped = 0;
+        for k in 0..count {
+            let tr = t.as_ref().map_or(Vec3::ZERO, |v| Vec3::from_slice(&v[3 * k..]));
+            let ro = r.as_ref().map_or(glam::Quat::IDENTITY, |v| glam::Quat::from_slice(&v[4 * k..]));
+            let sc = s.as_ref().map_or(Vec3::ONE, |v| Vec3::from_slice(&v[3 * k..]));
+            let m = world * Mat4::from_scale_rotation_translation(sc, ro.normalize(), tr);
+            if m.is_finite() {
+                out.push(m);
+            } else {
+                skipped += 1;
+            }
+        }
+        if skipped > 0 {
+            self.warn(format!("{who}: {skipped} instance(s) with a non-finite transform skipped"));
+        }
+        Ok(out)
     }
 }
 

@@ -18,6 +18,17 @@ use gltf::accessor::Dimensions;
 use gltf::mesh::{Mode, Semantic};
 use std::collections::HashMap;
 
+/// What poses a primitive's vertices (gltf_pose.rs): its node's morph weights, and the
+/// joint matrices of its node's skin.
+#[derive(Clone, Copy, Default)]
+pub(super) struct Deform<'a> {
+    /// One weight per morph target (missing ones are 0).
+    pub weights: &'a [f32],
+    /// World(joint) × inverse bind matrix, per joint, when the node is skinned: the
+    /// vertices come out in world space.
+    pub joints: Option<&'a [glam::Mat4]>,
+}
+
 pub(super) struct Built {
     pub mesh: Option<Mesh>,
     pub warnings: Vec<String>,
@@ -32,6 +43,7 @@ pub(super) fn build(
     mesh_index: usize,
     mesh_name: Option<&str>,
     normal_mapped: bool,
+    deform: Deform,
 ) -> Result<Built> {
     let who = format!("mesh {mesh_index} primitive {}", prim.index());
     let mut warnings = Vec::new();
@@ -61,11 +73,11 @@ pub(super) fn build(
         }
         Err(data.cx.invalid(format!("{who}: {name} has {len} elements but POSITION has {n}")))
     };
-    let normals = attr(Semantic::Normals, Dimensions::Vec3, "NORMAL")?
+    let mut normals = attr(Semantic::Normals, Dimensions::Vec3, "NORMAL")?
         .map(|v| v.chunks_exact(3).map(Vec3::from_slice).collect::<Vec<_>>());
     let mut uvs = attr(Semantic::TexCoords(0), Dimensions::Vec2, "TEXCOORD_0")?
         .map(|v| v.chunks_exact(2).map(Vec2::from_slice).collect::<Vec<_>>());
-    let tangents = attr(Semantic::Tangents, Dimensions::Vec4, "TANGENT")?
+    let mut tangents = attr(Semantic::Tangents, Dimensions::Vec4, "TANGENT")?
         .map(|v| v.chunks_exact(4).map(Vec4::from_slice).collect::<Vec<_>>());
     // COLOR_0: vec3 or vec4 of float or normalized u8/u16 (floats() scales those), RGB
     // read with alpha 1; non-finite values become white (no tint).
@@ -86,6 +98,14 @@ pub(super) fn build(
     normals.as_ref().map_or(Ok(()), |v| count_check(v.len(), "NORMAL"))?;
     uvs.as_ref().map_or(Ok(()), |v| count_check(v.len(), "TEXCOORD_0"))?;
     tangents.as_ref().map_or(Ok(()), |v| count_check(v.len(), "TANGENT"))?;
+    let mut positions = positions;
+    morph(data, prim, &who, deform.weights, &mut positions, normals.as_mut(), tangents.as_mut())?;
+    if let Some(joints) = deform.joints {
+        let skinned = skin(data, prim, &who, joints, &mut positions, normals.as_mut(), tangents.as_mut())?;
+        if let Some(w) = skinned {
+            warn(w);
+        }
+    }
     if let Some(uvs) = uvs.as_mut() {
         let bad = uvs.iter_mut().filter(|uv| !uv.is_finite()).map(|uv| *uv = Vec2::ZERO).count();
         if bad > 0 {
@@ -293,4 +313,91 @@ fn mikktspace(vertices: &mut Vec<Vertex>, indices: &mut [u32], mut colors: Optio
         }
     }
     frames
+}
+
+/// Adds each morph target's POSITION, NORMAL and TANGENT displacements times its weight
+/// (the spec's morphing; normals and tangents are renormalized later).
+fn morph(data: &Data, prim: &gltf::Primitive, who: &str, weights: &[f32], positions: &mut [Vec3], mut normals: Option<&mut Vec<Vec3>>, mut tangents: Option<&mut Vec<Vec4>>) -> Result<()> {
+    let n = positions.len();
+    for (k, target) in prim.morph_targets().enumerate() {
+        let w = weights.get(k).copied().unwrap_or(0.0);
+        if w == 0.0 || !w.is_finite() {
+            continue;
+        }
+        let read = |acc: Option<gltf::Accessor>, name: &str| -> Result<Option<Vec<Vec3>>> {
+            let Some(acc) = acc else { return Ok(None) };
+            let what = format!("{who} morph target {k} {name} (accessor {})", acc.index());
+            let v: Vec<Vec3> = data.floats(&acc, Dimensions::Vec3, &what)?.chunks_exact(3).map(Vec3::from_slice).collect();
+            if v.len() != n {
+                return Err(data.cx.invalid(format!("{what}: {} elements but POSITION has {n}", v.len())));
+            }
+            Ok(Some(v.into_iter().map(|d| if d.is_finite() { d } else { Vec3::ZERO }).collect()))
+        };
+        if let Some(d) = read(target.positions(), "POSITION")? {
+            positions.iter_mut().zip(d).for_each(|(p, d)| *p += w * d);
+        }
+        if let (Some(d), Some(ns)) = (read(target.normals(), "NORMAL")?, normals.as_deref_mut()) {
+            ns.iter_mut().zip(d).for_each(|(v, d)| *v += w * d);
+        }
+        if let (Some(d), Some(ts)) = (read(target.tangents(), "TANGENT")?, tangents.as_deref_mut()) {
+            ts.iter_mut().zip(d).for_each(|(t, d)| *t += (w * d).extend(0.0));
+        }
+    }
+    Ok(())
+}
+
+/// Linear blend skinning of the attributes by JOINTS_n/WEIGHTS_n (n = 0, 1) and the
+/// joint matrices: positions by Σ wᵢ Jᵢ, normals by its inverse transpose, tangents by
+/// it. Returns a warning when weights had to be renormalized.
+fn skin(data: &Data, prim: &gltf::Primitive, who: &str, joints: &[glam::Mat4], positions: &mut [Vec3], normals: Option<&mut Vec<Vec3>>, tangents: Option<&mut Vec<Vec4>>) -> Result<Option<String>> {
+    let n = positions.len();
+    let mut influences: Vec<Vec<(usize, f32)>> = vec![Vec::new(); n];
+    for set in 0..2 {
+        let (Some(ja), Some(wa)) = (prim.get(&Semantic::Joints(set)), prim.get(&Semantic::Weights(set))) else { continue };
+        let jw = format!("{who} JOINTS_{set} (accessor {})", ja.index());
+        let ww = format!("{who} WEIGHTS_{set} (accessor {})", wa.index());
+        let (j, w) = (data.floats(&ja, Dimensions::Vec4, &jw)?, data.floats(&wa, Dimensions::Vec4, &ww)?);
+        if j.len() != n * 4 || w.len() != n * 4 {
+            return Err(data.cx.invalid(format!("{jw} / {ww}: {} and {} elements but POSITION has {n}", j.len() / 4, w.len() / 4)));
+        }
+        for (v, (jv, wv)) in influences.iter_mut().zip(j.chunks_exact(4).zip(w.chunks_exact(4))) {
+            for (&joint, &weight) in jv.iter().zip(wv) {
+                if weight == 0.0 {
+                    continue;
+                }
+                if !(joint >= 0.0 && (joint as usize) < joints.len()) || !weight.is_finite() {
+                    return Err(data.cx.invalid(format!("{jw}: joint index {joint} with weight {weight}, but the skin has {} joints", joints.len())));
+                }
+                v.push((joint as usize, weight));
+            }
+        }
+    }
+    let mut renormalized = 0;
+    let mut normals = normals;
+    let mut tangents = tangents;
+    for (i, inf) in influences.iter().enumerate() {
+        let sum: f32 = inf.iter().map(|(_, w)| w).sum();
+        // The spec asks for weights summing to 1; exporters round to 8 or 16 bits.
+        const WEIGHT_SUM_SLACK: f32 = 2e-3;
+        let m = if sum <= 0.0 {
+            renormalized += 1;
+            joints.first().copied().unwrap_or(glam::Mat4::IDENTITY)
+        } else {
+            if (sum - 1.0).abs() > WEIGHT_SUM_SLACK {
+                renormalized += 1;
+            }
+            inf.iter().fold(glam::Mat4::ZERO, |acc, &(j, w)| acc + joints[j] * (w / sum))
+        };
+        positions[i] = m.transform_point3(positions[i]);
+        let linear = glam::Mat3::from_mat4(m);
+        if let Some(ns) = normals.as_deref_mut() {
+            let inv_t = linear.inverse().transpose();
+            let v = inv_t * ns[i];
+            ns[i] = if v.is_finite() { v } else { Vec3::ZERO };
+        }
+        if let Some(ts) = tangents.as_deref_mut() {
+            ts[i] = (linear * ts[i].truncate()).extend(ts[i].w);
+        }
+    }
+    Ok((renormalized > 0).then(|| format!("{renormalized} skinned vertices had weights not summing to 1 (or none); renormalized (no weight: the first joint)")))
 }

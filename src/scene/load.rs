@@ -144,16 +144,25 @@ mod framing_tests {
 
 /// Loads a model file: `.tkm` (the book's format), `.gltf` or `.glb`.
 pub fn load_model(path: &Path) -> Result<Loaded> {
+    load_model_with(path, &super::gltf::LoadOptions::default())
+}
+
+/// `load_model` with a glTF file's scene and pose (`--scene`, `--time`, `--animation`);
+/// a TKM model has neither (asking for them is an error).
+pub fn load_model_with(path: &Path, opts: &super::gltf::LoadOptions) -> Result<Loaded> {
     let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).unwrap_or_default();
     match ext.as_str() {
+        "tkm" if *opts != super::gltf::LoadOptions::default() => {
+            Err(Error::Invalid { path: path.to_path_buf(), msg: "--scene, --time and --animation apply to glTF files; a TKM model has one static pose".into() })
+        }
         "tkm" => load_tkm_scene(path),
-        "gltf" | "glb" => load_gltf_scene(path),
+        "gltf" | "glb" => load_gltf_scene(path, opts),
         _ => Err(Error::Invalid { path: path.to_path_buf(), msg: format!("unsupported model format '.{ext}' (kagami reads .tkm, .gltf and .glb)") }),
     }
 }
 
-fn load_gltf_scene(path: &Path) -> Result<Loaded> {
-    let g = super::gltf::load_gltf(path)?;
+fn load_gltf_scene(path: &Path, opts: &super::gltf::LoadOptions) -> Result<Loaded> {
+    let g = super::gltf::load_gltf_with(path, opts)?;
     let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
     let mut scene = Scene {
         name,

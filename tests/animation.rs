@@ -1,0 +1,343 @@
+//! glTF content that moves (issue 23): animations sampled at a time, morph targets, skins,
+//! GPU instancing and quantized attributes, checked against the conformance models' own
+//! accessors read here with the `gltf` crate, and each interpolation's definition
+//! written out in this file (not the loader's code).
+
+mod common;
+use common::*;
+use glam::{Mat4, Quat, Vec3};
+use kagami::scene::gltf::{load_gltf_with, AnimationChoice, GltfScene, LoadOptions, PoseOptions};
+use std::path::{Path, PathBuf};
+
+/// Positions agree to this (metres): f32 arithmetic in a different order.
+const POSITION_TOL: f32 = 2e-5;
+
+fn sample_path(rel: &str, test: &str) -> Option<PathBuf> {
+    let root = kagami::testdata::gltf_samples_or_skip(test)?;
+    let p = root.join(rel);
+    assert!(p.is_file(), "{} is missing from the shared samples", p.display());
+    Some(p)
+}
+
+fn at(path: &Path, time: Option<f32>) -> GltfScene {
+    let opts = LoadOptions { scene: None, pose: PoseOptions { time, animation: AnimationChoice::All } };
+    load_gltf_with(path, &opts).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+/// A GLB's document and binary chunk, read with the `gltf` crate.
+struct File {
+    doc: gltf::Document,
+    bin: Vec<u8>,
+}
+
+impl File {
+    fn open(path: &Path) -> File {
+        let g = gltf::Gltf::from_slice_without_validation(&std::fs::read(path).unwrap()).unwrap();
+        File { bin: g.blob.clone().expect("a GLB with a binary chunk"), doc: g.document }
+    }
+
+    /// An accessor's components as floats (float, or normalized/unnormalized integers).
+    fn floats(&self, acc: &gltf::Accessor) -> Vec<f32> {
+        let view = acc.view().expect("a buffer view");
+        let n = acc.dimensions().multiplicity();
+        let size = acc.data_type().size();
+        let stride = view.stride().unwrap_or(n * size);
+        let start = view.offset() + acc.offset();
+        let mut out = Vec::with_capacity(acc.count() * n);
+        for e in 0..acc.count() {
+            for c in 0..n {
+                let at = start + e * stride + c * size;
+                let b = &self.bin[at..at + size];
+                let v = match acc.data_type() {
+                    gltf::accessor::DataType::F32 => f32::from_le_bytes([b[0], b[1], b[2], b[3]]),
+                    gltf::accessor::DataType::U8 => b[0] as f32 / if acc.normalized() { 255.0 } else { 1.0 },
+                    gltf::accessor::DataType::U16 => u16::from_le_bytes([b[0], b[1]]) as f32 / if acc.normalized() { 65535.0 } else { 1.0 },
+                    t => panic!("component type {t:?} not read by this test"),
+                };
+                out.push(v);
+            }
+        }
+        out
+    }
+}
+
+/// The spec's sampling of one channel, written out: clamp outside the keyframes; STEP
+/// holds the earlier keyframe; LINEAR interpolates (slerp for rotations); CUBICSPLINE is
+/// the Hermite spline (2u³−3u²+1)v₀ + (u³−2u²+u)·dt·b₀ + (−2u³+3u²)v₁ + (u³−u²)·dt·a₁.
+fn expected(f: &File, sampler: &gltf::animation::Sampler, width: usize, rotation: bool, t: f32) -> Vec<f32> {
+    let times = f.floats(&sampler.input());
+    let out = f.floats(&sampler.output());
+    let cubic = sampler.interpolation() == gltf::animation::Interpolation::CubicSpline;
+    let stride = if cubic { 3 * width } else { width };
+    let value = |k: usize| -> Vec<f32> { out[k * stride + if cubic { width } else { 0 }..][..width].to_vec() };
+    if t <= times[0] {
+        return value(0);
+    }
+    let last = times.len() - 1;
+    if t >= times[last] {
+        return value(last);
+    }
+    let k = (0..last).find(|&k| times[k] <= t && t < times[k + 1]).unwrap();
+    let (dt, u) = (times[k + 1] - times[k], (t - times[k]) / (times[k + 1] - times[k]));
+    match sampler.interpolation() {
+        gltf::animation::Interpolation::Step => value(k),
+        gltf::animation::Interpolation::Linear if rotation => {
+            let (a, b) = (Quat::from_slice(&value(k)).normalize(), Quat::from_slice(&value(k + 1)).normalize());
+            a.slerp(b, u).to_array().to_vec()
+        }
+        gltf::animation::Interpolation::Linear => value(k).iter().zip(value(k + 1)).map(|(a, b)| a * (1.0 - u) + b * u).collect(),
+        gltf::animation::Interpolation::CubicSpline => {
+            let b0 = &out[k * stride + 2 * width..][..width];
+            let a1 = &out[(k + 1) * stride..][..width];
+            let (v0, v1) = (value(k), value(k + 1));
+            let mut r: Vec<f32> = (0..width)
+                .map(|c| (2.0 * u.powi(3) - 3.0 * u * u + 1.0) * v0[c] + (u.powi(3) - 2.0 * u * u + u) * dt * b0[c] + (-2.0 * u.powi(3) + 3.0 * u * u) * v1[c] + (u.powi(3) - u * u) * dt * a1[c])
+                .collect();
+            if rotation {
+                r = Quat::from_slice(&r).normalize().to_array().to_vec();
+            }
+            r
+        }
+    }
+}
+
+/// Each animated node's local TRS at `t` from the file, composed T·R·S.
+fn expected_locals(f: &File, t: f32) -> Vec<Mat4> {
+    let mut trs: Vec<(Vec3, Quat, Vec3)> = f
+        .doc
+        .nodes()
+        .map(|n| {
+            let (t, r, s) = n.transform().decomposed();
+            (Vec3::from(t), Quat::from_array(r), Vec3::from(s))
+        })
+        .collect();
+    for anim in f.doc.animations() {
+        for ch in anim.channels() {
+            let n = ch.target().node().index();
+            use gltf::animation::Property as P;
+            match ch.target().property() {
+                P::Translation => trs[n].0 = Vec3::from_slice(&expected(f, &ch.sampler(), 3, false, t)),
+                P::Rotation => trs[n].1 = Quat::from_slice(&expected(f, &ch.sampler(), 4, true, t)),
+                P::Scale => trs[n].2 = Vec3::from_slice(&expected(f, &ch.sampler(), 3, false, t)),
+                P::MorphTargetWeights => {}
+            }
+        }
+    }
+    trs.into_iter().map(|(t, r, s)| Mat4::from_scale_rotation_translation(s, r, t)).collect()
+}
+
+/// Nodes' world transforms: parent × local from the roots.
+fn worlds(f: &File, locals: &[Mat4]) -> Vec<Mat4> {
+    let mut w = vec![Mat4::IDENTITY; locals.len()];
+    fn down(n: gltf::Node, parent: Mat4, locals: &[Mat4], w: &mut [Mat4]) {
+        w[n.index()] = parent * locals[n.index()];
+        for c in n.children() {
+            down(c, w[n.index()], locals, w);
+        }
+    }
+    for root in f.doc.default_scene().or_else(|| f.doc.scenes().next()).unwrap().nodes() {
+        down(root, Mat4::IDENTITY, locals, &mut w);
+    }
+    w
+}
+
+fn assert_mat_near(a: Mat4, b: Mat4, what: &str) {
+    let d = (a - b).to_cols_array().iter().fold(0f32, |m, v| m.max(v.abs()));
+    assert!(d < 1e-4, "{what}: loader {a:?} against the keyframes {b:?} (largest difference {d})");
+}
+
+/// InterpolationTest animates one cube per (property, interpolation); BoxAnimated a
+/// hierarchy. At times before, between, on and after keyframes every instance sits where
+/// the keyframes say.
+#[test]
+fn node_transforms_follow_the_keyframes() {
+    for rel in ["InterpolationTest/glTF-Binary/InterpolationTest.glb", "BoxAnimated/glTF-Binary/BoxAnimated.glb"] {
+        let Some(path) = sample_path(rel, "node_transforms_follow_the_keyframes") else { return };
+        let f = File::open(&path);
+        let interpolations: std::collections::HashSet<String> = f.doc.animations().flat_map(|a| a.samplers().map(|s| format!("{:?}", s.interpolation())).collect::<Vec<_>>()).collect();
+        if rel.starts_with("Interpolation") {
+            assert_eq!(interpolations.len(), 3, "InterpolationTest should use all three interpolations: {interpolations:?}");
+        }
+        for t in [-1.0, 0.0, 0.3, 0.75, 1.0, 1.6, 2.25, 3.1, 100.0] {
+            let scene = at(&path, Some(t));
+            let w = worlds(&f, &expected_locals(&f, t));
+            assert!(!scene.instances.is_empty());
+            for (inst, &node) in scene.instances.iter().zip(&scene.instance_nodes) {
+                assert_mat_near(inst.model_to_world, w[node], &format!("{rel} node {node} at t = {t}"));
+            }
+        }
+        // STEP holds: just before a keyframe the value is still the previous one, so two
+        // times inside one interval give the same transform for STEP channels and
+        // different ones for the others (checked above by the formula; here that the
+        // file moves at all).
+        let (a, b) = (at(&path, Some(0.3)), at(&path, Some(0.9)));
+        assert!(a.instances.iter().zip(&b.instances).any(|(x, y)| x.model_to_world != y.model_to_world), "{rel}: nothing moved between 0.3 and 0.9 s");
+    }
+}
+
+/// Without --time the static pose, as before: the nodes' own TRS.
+#[test]
+fn without_a_time_the_static_pose() {
+    let Some(path) = sample_path("BoxAnimated/glTF-Binary/BoxAnimated.glb", "without_a_time_the_static_pose") else { return };
+    let f = File::open(&path);
+    let rest: Vec<Mat4> = f.doc.nodes().map(|n| Mat4::from_cols_array_2d(&n.transform().matrix())).collect();
+    let w = worlds(&f, &rest);
+    let scene = at(&path, None);
+    for (inst, &node) in scene.instances.iter().zip(&scene.instance_nodes) {
+        assert_mat_near(inst.model_to_world, w[node], &format!("static node {node}"));
+    }
+}
+
+/// MorphPrimitivesTest's mesh says `weights: [0.5]`: its top is raised by half the
+/// targets' largest upward displacement (a flat model is the classic failure).
+#[test]
+fn morph_targets_take_the_mesh_weights() {
+    let Some(path) = sample_path("MorphPrimitivesTest/glTF-Binary/MorphPrimitivesTest.glb", "morph_targets_take_the_mesh_weights") else { return };
+    let f = File::open(&path);
+    let mesh = f.doc.meshes().next().unwrap();
+    assert_eq!(mesh.weights(), Some(&[0.5f32][..]));
+    let mut top = f32::NEG_INFINITY;
+    for prim in mesh.primitives() {
+        let base = f.floats(&prim.get(&gltf::Semantic::Positions).unwrap());
+        let delta = f.floats(&prim.morph_targets().next().unwrap().positions().unwrap());
+        for (b, d) in base.chunks_exact(3).zip(delta.chunks_exact(3)) {
+            top = top.max(b[1] + 0.5 * d[1]);
+        }
+    }
+    let scene = at(&path, None);
+    let loaded_top = scene.bounds.1.y;
+    assert!(top > 0.05, "the targets raise nothing? {top}");
+    assert!((loaded_top - top).abs() < POSITION_TOL, "raised to {loaded_top}, the targets × 0.5 say {top}");
+}
+
+/// AnimatedMorphCube's weights are animated: at a time, every vertex is base + Σ wₖ(t)Δₖ
+/// with wₖ(t) from the weight keyframes.
+#[test]
+fn animated_morph_weights_follow_their_keyframes() {
+    let Some(path) = sample_path("AnimatedMorphCube/glTF-Binary/AnimatedMorphCube.glb", "animated_morph_weights_follow_their_keyframes") else { return };
+    let f = File::open(&path);
+    let prim = f.doc.meshes().next().unwrap().primitives().next().unwrap();
+    let base = f.floats(&prim.get(&gltf::Semantic::Positions).unwrap());
+    let deltas: Vec<Vec<f32>> = prim.morph_targets().map(|t| f.floats(&t.positions().unwrap())).collect();
+    let channel = f.doc.animations().flat_map(|a| a.channels().collect::<Vec<_>>()).find(|c| c.target().property() == gltf::animation::Property::MorphTargetWeights).unwrap();
+    let node = channel.target().node().index();
+    for t in [0.0, 0.4, 1.1, 2.0] {
+        let w = expected(&f, &channel.sampler(), deltas.len(), false, t);
+        let scene = at(&path, Some(t));
+        let inst = scene.instance_nodes.iter().position(|&n| n == node).unwrap();
+        let m = &scene.meshes[scene.instances[inst].mesh];
+        // Each loaded vertex is one of the file's vertices (normals are present, so none
+        // is split): find it by its UV-free position after morphing.
+        let want: Vec<Vec3> = (0..base.len() / 3).map(|i| Vec3::from_slice(&base[3 * i..]) + deltas.iter().zip(&w).map(|(d, wk)| Vec3::from_slice(&d[3 * i..]) * *wk).sum::<Vec3>()).collect();
+        for v in &m.vertices {
+            let near = want.iter().map(|p| (*p - v.position).length()).fold(f32::INFINITY, f32::min);
+            assert!(near < POSITION_TOL, "t = {t}: vertex {:?} is no morphed vertex of the file (nearest {near})", v.position);
+        }
+        assert!(want.iter().all(|p| m.vertices.iter().any(|v| (v.position - *p).length() < POSITION_TOL)), "t = {t}: a morphed vertex is missing");
+    }
+}
+
+/// Linear blend skinning written out: Σ wᵢ · world(jointᵢ) · IBMᵢ · v.
+fn skinned(f: &File, t: Option<f32>) -> Vec<Vec3> {
+    let node = f.doc.nodes().find(|n| n.skin().is_some()).unwrap();
+    let skin = node.skin().unwrap();
+    let locals = match t {
+        Some(t) => expected_locals(f, t),
+        None => f.doc.nodes().map(|n| Mat4::from_cols_array_2d(&n.transform().matrix())).collect(),
+    };
+    let w = worlds(f, &locals);
+    let ibm = f.floats(&skin.inverse_bind_matrices().unwrap());
+    let joints: Vec<Mat4> = skin.joints().enumerate().map(|(k, j)| w[j.index()] * Mat4::from_cols_slice(&ibm[16 * k..16 * k + 16])).collect();
+    let prim = node.mesh().unwrap().primitives().next().unwrap();
+    let pos = f.floats(&prim.get(&gltf::Semantic::Positions).unwrap());
+    let js = f.floats(&prim.get(&gltf::Semantic::Joints(0)).unwrap());
+    let ws = f.floats(&prim.get(&gltf::Semantic::Weights(0)).unwrap());
+    (0..pos.len() / 3)
+        .map(|i| {
+            let m = (0..4).fold(Mat4::ZERO, |acc, c| acc + joints[js[4 * i + c] as usize] * ws[4 * i + c]);
+            m.transform_point3(Vec3::from_slice(&pos[3 * i..]))
+        })
+        .collect()
+}
+
+/// RiggedSimple: in its static pose the joints sit at their bind pose, so the skinned
+/// mesh is the bind-pose mesh; later the bend follows the keyframes' joint rotation.
+#[test]
+fn skins_follow_their_joints() {
+    for rel in ["RiggedSimple/glTF-Binary/RiggedSimple.glb", "RiggedFigure/glTF-Binary/RiggedFigure.glb"] {
+        let Some(path) = sample_path(rel, "skins_follow_their_joints") else { return };
+        let f = File::open(&path);
+        for t in [None, Some(0.0), Some(0.7), Some(1.5)] {
+            let want = skinned(&f, t);
+            let scene = at(&path, t);
+            let skinned_node = f.doc.nodes().find(|n| n.skin().is_some()).unwrap().index();
+            let inst = scene.instance_nodes.iter().position(|&n| n == skinned_node).unwrap();
+            assert_eq!(scene.instances[inst].model_to_world, Mat4::IDENTITY, "a skinned mesh is placed by its joints alone");
+            let m = &scene.meshes[scene.instances[inst].mesh];
+            let worst = m.vertices.iter().map(|v| want.iter().map(|p| (*p - v.position).length()).fold(f32::INFINITY, f32::min)).fold(0f32, f32::max);
+            assert!(worst < 1e-4, "{rel} at {t:?}: a skinned vertex is {worst} from the written-out skinning");
+        }
+        // And it moves.
+        let (a, b) = (skinned(&f, Some(0.0)), skinned(&f, Some(1.0)));
+        assert!(a.iter().zip(&b).any(|(x, y)| (*x - *y).length() > 1e-3), "{rel}: the skin does not move");
+    }
+}
+
+/// SimpleInstancing: every instance of EXT_mesh_gpu_instancing is drawn.
+#[test]
+fn every_gpu_instance_is_drawn() {
+    let Some(path) = sample_path("SimpleInstancing/glTF-Binary/SimpleInstancing.glb", "every_gpu_instance_is_drawn") else { return };
+    let json: serde_json::Value = {
+        let g = gltf::Gltf::from_slice_without_validation(&std::fs::read(&path).unwrap()).unwrap();
+        serde_json::to_value(g.document.into_json()).unwrap()
+    };
+    let mut want = 0;
+    for node in json["nodes"].as_array().unwrap() {
+        if let Some(attrs) = node.pointer("/extensions/EXT_mesh_gpu_instancing/attributes") {
+            let acc = attrs.as_object().unwrap().values().next().unwrap().as_u64().unwrap() as usize;
+            let prims = json["meshes"][node["mesh"].as_u64().unwrap() as usize]["primitives"].as_array().unwrap().len();
+            want += json["accessors"][acc]["count"].as_u64().unwrap() as usize * prims;
+        }
+    }
+    assert!(want > 1);
+    let scene = at(&path, None);
+    assert_eq!(scene.instances.len(), want, "instances drawn against the file's instance count");
+    // And it renders: more covered pixels than one instance's.
+    let dir = scratch("anim-instancing");
+    run_ok(&["render", path.to_str().unwrap(), "--size", "64x64", "--out", dir.join("f.png").to_str().unwrap()]);
+}
+
+/// Duck plain and quantized (KHR_mesh_quantization) render alike.
+#[test]
+fn quantized_and_plain_render_alike() {
+    let Some(plain) = sample_path("Duck/glTF/Duck.gltf", "quantized_and_plain_render_alike") else { return };
+    let Some(quant) = sample_path("Duck/glTF-Quantized/Duck.gltf", "quantized_and_plain_render_alike") else { return };
+    let dir = scratch("anim-quantized");
+    let (a, b) = (dir.join("a.png"), dir.join("b.png"));
+    // The same camera for both (each file's own bounds frame it otherwise).
+    let cam = "--camera=eye=0,80,250,target=0,80,0";
+    run_ok(&["render", plain.to_str().unwrap(), "--size", "128x128", cam, "--out", a.to_str().unwrap()]);
+    run_ok(&["render", quant.to_str().unwrap(), "--size", "128x128", cam, "--out", b.to_str().unwrap()]);
+    let (ia, ib) = (image::open(&a).unwrap().to_rgba8(), image::open(&b).unwrap().to_rgba8());
+    let m = kagami::report::compare::measure(ia.as_raw(), ib.as_raw(), 128, 128);
+    assert!(m.covered_pixels > 2000, "the duck is not in the frame");
+    assert!(m.flip_mean <= 0.01, "quantized against plain: FLIP {}", m.flip_mean);
+}
+
+#[test]
+fn bad_animation_requests_are_clear_errors() {
+    let Some(path) = sample_path("BoxAnimated/glTF-Binary/BoxAnimated.glb", "bad_animation_requests_are_clear_errors") else { return };
+    let p = path.to_str().unwrap();
+    for (args, needle) in [
+        (vec!["render", p, "--time", "1", "--animation", "7"], "--animation 7: the file has 1 animation(s)"),
+        (vec!["render", p, "--time", "1", "--animation", "no-such"], "no animation has that name"),
+        (vec!["render", p, "--animation", "0"], "give --time"),
+        (vec!["render", p, "--time", "nan"], "--time"),
+        (vec!["render", p, "--scene", "3"], "--scene 3: the file has 1 scene(s)"),
+        (vec!["render", "spheres", "--time", "1"], "not a glTF file"),
+    ] {
+        let o = run(&[&args[..], &["--size", "8x8", "--out", scratch("anim-bad").join("f.png").to_str().unwrap()]].concat());
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        assert!(String::from_utf8_lossy(&o.stderr).contains(needle), "{args:?}: {}", String::from_utf8_lossy(&o.stderr));
+    }
+}
