@@ -307,21 +307,167 @@ fn every_gpu_instance_is_drawn() {
     run_ok(&["render", path.to_str().unwrap(), "--size", "64x64", "--out", dir.join("f.png").to_str().unwrap()]);
 }
 
+/// A render's PNG with its alpha made the EXR's coverage (the PNG of `render` is opaque),
+/// so that the comparison's covered pixels are the model's.
+fn covered_frame(model: &Path, dir: &Path, tag: &str, extra: &[&str]) -> image::RgbaImage {
+    let (png, exr) = (dir.join(format!("{tag}.png")), dir.join(format!("{tag}.exr")));
+    run_ok(&[&["render", model.to_str().unwrap(), "--size", "128x128", "--env", "none", "--out", png.to_str().unwrap(), "--exr", exr.to_str().unwrap()][..], extra].concat());
+    let mut img = image::open(&png).unwrap().to_rgba8();
+    let cover = read_exr(&exr);
+    for (p, c) in img.pixels_mut().zip(cover.rgba.chunks_exact(4)) {
+        p[3] = if c[3] > 0.0 { 255 } else { 0 };
+    }
+    img
+}
+
+fn assert_alike(a: &image::RgbaImage, b: &image::RgbaImage, what: &str) {
+    let m = kagami::report::compare::measure(a.as_raw(), b.as_raw(), a.width(), a.height());
+    assert!(m.covered_pixels > 1500, "{what}: the model covers {} pixels", m.covered_pixels);
+    assert!(m.flip_mean <= 0.01, "{what}: FLIP {}", m.flip_mean);
+}
+
 /// Duck plain and quantized (KHR_mesh_quantization) render alike.
 #[test]
 fn quantized_and_plain_render_alike() {
     let Some(plain) = sample_path("Duck/glTF/Duck.gltf", "quantized_and_plain_render_alike") else { return };
     let Some(quant) = sample_path("Duck/glTF-Quantized/Duck.gltf", "quantized_and_plain_render_alike") else { return };
     let dir = scratch("anim-quantized");
-    let (a, b) = (dir.join("a.png"), dir.join("b.png"));
-    // The same camera for both (each file's own bounds frame it otherwise).
-    let cam = "--camera=eye=0,80,250,target=0,80,0";
-    run_ok(&["render", plain.to_str().unwrap(), "--size", "128x128", cam, "--out", a.to_str().unwrap()]);
-    run_ok(&["render", quant.to_str().unwrap(), "--size", "128x128", cam, "--out", b.to_str().unwrap()]);
-    let (ia, ib) = (image::open(&a).unwrap().to_rgba8(), image::open(&b).unwrap().to_rgba8());
-    let m = kagami::report::compare::measure(ia.as_raw(), ib.as_raw(), 128, 128);
-    assert!(m.covered_pixels > 2000, "the duck is not in the frame");
-    assert!(m.flip_mean <= 0.01, "quantized against plain: FLIP {}", m.flip_mean);
+    // Both frame the same world bounds, so the automatic cameras agree.
+    assert_alike(&covered_frame(&plain, &dir, "plain", &[]), &covered_frame(&quant, &dir, "quant", &[]), "quantized against plain");
+}
+
+/// A GLB of one mesh (a UV sphere: positions, normals, UVs, u16 triangles), written
+/// plain, or with EXT_meshopt_compression: every view encoded by meshoptimizer's encoder
+/// into buffer 0, buffer 1 a fallback without bytes, the normals as octahedral i8
+/// (KHR_mesh_quantization) through the OCTAHEDRAL filter.
+fn sphere_glb(meshopt: bool) -> Vec<u8> {
+    let (seg, rings) = (32u32, 16u32);
+    let (mut pos, mut nrm, mut uv, mut idx) = (Vec::new(), Vec::new(), Vec::new(), Vec::<u16>::new());
+    for r in 0..=rings {
+        for k in 0..=seg {
+            let (th, ph) = (std::f32::consts::PI * r as f32 / rings as f32, 2.0 * std::f32::consts::PI * k as f32 / seg as f32);
+            let n = [th.sin() * ph.cos(), th.cos(), th.sin() * ph.sin()];
+            pos.push(n);
+            nrm.push([n[0], n[1], n[2], 0.0f32]);
+            uv.push([k as f32 / seg as f32, r as f32 / rings as f32]);
+        }
+    }
+    for r in 0..rings {
+        for k in 0..seg {
+            let (a, b) = ((r * (seg + 1) + k) as u16, ((r + 1) * (seg + 1) + k) as u16);
+            idx.extend([a, a + 1, b, b, a + 1, b + 1]);
+        }
+    }
+    let n = pos.len();
+    let mut bin: Vec<u8> = Vec::new();
+    let mut views = Vec::new();
+    let push = |bytes: &[u8], bin: &mut Vec<u8>| -> (usize, usize) {
+        while bin.len() % 4 != 0 {
+            bin.push(0);
+        }
+        let at = bin.len();
+        bin.extend_from_slice(bytes);
+        (at, bytes.len())
+    };
+    let oct: Vec<[i8; 4]> = meshopt::encoding::encode_filter_oct(&nrm, 8);
+    let nrm_f: Vec<[f32; 3]> = nrm.iter().map(|v| [v[0], v[1], v[2]]).collect();
+    // (raw bytes, stride, count, mode, filter)
+    let streams: Vec<(Vec<u8>, usize, usize, &str, &str)> = vec![
+        (bytemuck::cast_slice(&pos).to_vec(), 12, n, "ATTRIBUTES", "NONE"),
+        (if meshopt { bytemuck::cast_slice(&oct).to_vec() } else { bytemuck::cast_slice(&nrm_f).to_vec() }, if meshopt { 4 } else { 12 }, n, "ATTRIBUTES", "OCTAHEDRAL"),
+        (bytemuck::cast_slice(&uv).to_vec(), 8, n, "ATTRIBUTES", "NONE"),
+        (bytemuck::cast_slice(&idx).to_vec(), 2, idx.len(), "TRIANGLES", "NONE"),
+    ];
+    let mut fallback_len = 0;
+    for (raw, stride, count, mode, filter) in &streams {
+        if meshopt {
+            let encoded = match *mode {
+                "TRIANGLES" => meshopt::encoding::encode_index_buffer(&idx.iter().map(|&i| i as u32).collect::<Vec<_>>(), n).unwrap(),
+                _ => match stride {
+                    4 => meshopt::encoding::encode_vertex_buffer(bytemuck::cast_slice::<u8, [u8; 4]>(raw)).unwrap(),
+                    8 => meshopt::encoding::encode_vertex_buffer(bytemuck::cast_slice::<u8, [u8; 8]>(raw)).unwrap(),
+                    _ => meshopt::encoding::encode_vertex_buffer(bytemuck::cast_slice::<u8, [u8; 12]>(raw)).unwrap(),
+                },
+            };
+            let (at, len) = push(&encoded, &mut bin);
+            let mut ext = serde_json::json!({"buffer": 0, "byteOffset": at, "byteLength": len, "byteStride": stride, "count": count, "mode": mode});
+            if *filter != "NONE" {
+                ext["filter"] = serde_json::json!(filter);
+            }
+            let mut v = serde_json::json!({"buffer": 1, "byteOffset": fallback_len, "byteLength": raw.len(), "extensions": {"EXT_meshopt_compression": ext}});
+            if *mode == "ATTRIBUTES" {
+                v["byteStride"] = serde_json::json!(stride);
+            }
+            fallback_len += raw.len().div_ceil(4) * 4;
+            views.push(v);
+        } else {
+            let (at, len) = push(raw, &mut bin);
+            views.push(serde_json::json!({"buffer": 0, "byteOffset": at, "byteLength": len}));
+        }
+    }
+    while bin.len() % 4 != 0 {
+        bin.push(0);
+    }
+    let normal_acc = if meshopt { serde_json::json!({"bufferView": 1, "componentType": 5120, "normalized": true, "count": n, "type": "VEC3"}) } else { serde_json::json!({"bufferView": 1, "componentType": 5126, "count": n, "type": "VEC3"}) };
+    let mut doc = serde_json::json!({
+        "asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 0, "NORMAL": 1, "TEXCOORD_0": 2}, "indices": 3}]}],
+        "accessors": [
+            {"bufferView": 0, "componentType": 5126, "count": n, "type": "VEC3", "min": [-1, -1, -1], "max": [1, 1, 1]},
+            normal_acc,
+            {"bufferView": 2, "componentType": 5126, "count": n, "type": "VEC2"},
+            {"bufferView": 3, "componentType": 5123, "count": idx.len(), "type": "SCALAR"}
+        ],
+        "bufferViews": views,
+        "buffers": [{"byteLength": bin.len()}],
+    });
+    if meshopt {
+        doc["buffers"].as_array_mut().unwrap().push(serde_json::json!({"byteLength": fallback_len, "extensions": {"EXT_meshopt_compression": {"fallback": true}}}));
+        doc["extensionsUsed"] = serde_json::json!(["EXT_meshopt_compression", "KHR_mesh_quantization"]);
+        doc["extensionsRequired"] = serde_json::json!(["EXT_meshopt_compression", "KHR_mesh_quantization"]);
+    }
+    kagami::scene::gltf::testgen::glb(&doc, &bin)
+}
+
+/// EXT_meshopt_compression: a file encoded by meshoptimizer's own encoder loads to the
+/// same positions and triangles as the plain file (the vertex codec is lossless) and
+/// renders alike (the normals went through 8-bit octahedral encoding); a truncated
+/// encoded view is an error naming it, not a panic.
+#[test]
+fn meshopt_compressed_and_plain_load_and_render_alike() {
+    let dir = scratch("anim-meshopt");
+    let (plain, packed) = (dir.join("plain.glb"), dir.join("meshopt.glb"));
+    std::fs::write(&plain, sphere_glb(false)).unwrap();
+    std::fs::write(&packed, sphere_glb(true)).unwrap();
+    let (a, b) = (at(&plain, None), at(&packed, None));
+    // The index codec may rotate a triangle's corners (keeping its winding): compare
+    // each triangle turned to start at its smallest index.
+    let canonical = |idx: &[u32]| -> Vec<[u32; 3]> {
+        idx.chunks_exact(3)
+            .map(|t| {
+                let k = (0..3).min_by_key(|&k| t[k]).unwrap();
+                [t[k], t[(k + 1) % 3], t[(k + 2) % 3]]
+            })
+            .collect()
+    };
+    let (ta, tb) = (canonical(&a.meshes[0].indices), canonical(&b.meshes[0].indices));
+    assert!(ta.len() == tb.len() && ta == tb, "the meshopt triangles differ from the plain ones ({} against {})", tb.len(), ta.len());
+    assert!(a.meshes[0].vertices.iter().zip(&b.meshes[0].vertices).all(|(x, y)| x.position == y.position && x.uv == y.uv));
+    let worst = a.meshes[0].vertices.iter().zip(&b.meshes[0].vertices).map(|(x, y)| x.normal.dot(y.normal)).fold(1f32, f32::min);
+    assert!(worst > 0.99, "an octahedral normal is off by more than 8 bits allow: cos {worst}");
+    assert_alike(&covered_frame(&plain, &dir, "plain", &[]), &covered_frame(&packed, &dir, "packed", &[]), "meshopt against plain");
+    // Truncated: the last encoded view's bytes cut short.
+    let mut bytes = sphere_glb(true);
+    let json_len = u32::from_le_bytes([bytes[12], bytes[13], bytes[14], bytes[15]]) as usize;
+    let mut doc: serde_json::Value = serde_json::from_slice(&bytes[20..20 + json_len]).unwrap();
+    let bin = bytes.split_off(20 + json_len + 8);
+    doc["bufferViews"][0]["extensions"]["EXT_meshopt_compression"]["byteLength"] = serde_json::json!(8);
+    let bad = dir.join("truncated.glb");
+    std::fs::write(&bad, kagami::scene::gltf::testgen::glb(&doc, &bin)).unwrap();
+    let o = run(&["render", bad.to_str().unwrap(), "--size", "8x8", "--out", dir.join("x.png").to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("buffer view 0 (EXT_meshopt_compression)") && !err.contains("panicked"), "{err}");
 }
 
 #[test]

@@ -25,6 +25,8 @@ mod material;
 mod mesh;
 #[path = "gltf_pose.rs"]
 mod pose;
+#[path = "gltf_meshopt.rs"]
+mod meshopt_views;
 #[doc(hidden)]
 #[path = "gltf_testgen.rs"]
 pub mod testgen;
@@ -56,10 +58,12 @@ pub const SUPPORTED_REQUIRED_EXTENSIONS: &[&str] = &[
     "KHR_mesh_quantization",
     // Each instance a node transform of its own (Walk::instancing).
     "EXT_mesh_gpu_instancing",
+    // Buffer views decoded by meshoptimizer's decoders (gltf_meshopt.rs).
+    "EXT_meshopt_compression",
 ];
 
 /// Required extensions that kagami implements without the `gltf` crate's support.
-const HANDLED_HERE: &[&str] = &["KHR_mesh_quantization", "EXT_mesh_gpu_instancing"];
+const HANDLED_HERE: &[&str] = &["KHR_mesh_quantization", "EXT_mesh_gpu_instancing", "EXT_meshopt_compression"];
 
 /// An accessor without a buffer view reads as zeros; past this many elements it is
 /// refused, since nothing in the file bounds the allocation it asks for.
@@ -118,13 +122,14 @@ pub fn load_gltf_slice_with(bytes: &[u8], base: &Path, path_for_messages: &Path,
     check_crate_assumptions(&cx, &json)?;
     let doc = gltf::Document::from_json(json).map_err(|e| cx.invalid(parse_message(&e)))?;
     let buffers = load_buffers(&cx, &doc, parsed.blob)?;
+    let decoded = meshopt_views::decode_views(&cx, &doc, &buffers)?;
     let mut warnings = Vec::new();
     for ext in doc.extensions_used() {
         if !SUPPORTED_REQUIRED_EXTENSIONS.contains(&ext) {
             warnings.push(format!("{}: extension {ext} is used but not supported; ignored", cx.model));
         }
     }
-    let data = Data { cx: &cx, doc: &doc, buffers: &buffers };
+    let data = Data { cx: &cx, doc: &doc, buffers: &buffers, decoded: &decoded };
     let (materials, extras, material_warnings) = material::load_all(&data, &doc);
     warnings.extend(material_warnings);
     let pose = pose::Pose::new(&data, &opts.pose, &mut |w| warnings.push(w))?;
@@ -234,6 +239,11 @@ fn load_buffers(cx: &Cx, doc: &gltf::Document, mut blob: Option<Vec<u8>>) -> Res
     let mut out = Vec::with_capacity(doc.buffers().len());
     for buffer in doc.buffers() {
         let i = buffer.index();
+        if meshopt_views::is_fallback(&buffer) {
+            // No bytes of its own: EXT_meshopt_compression decodes every view into it.
+            out.push(Vec::new());
+            continue;
+        }
         let (bytes, name) = match buffer.source() {
             gltf::buffer::Source::Bin => match blob.take() {
                 Some(b) => (b, "the GLB binary chunk".to_string()),
@@ -325,10 +335,15 @@ struct Data<'a> {
     cx: &'a Cx,
     doc: &'a gltf::Document,
     buffers: &'a [Vec<u8>],
+    /// The bytes of EXT_meshopt_compression views, decoded, by view index.
+    decoded: &'a HashMap<usize, Vec<u8>>,
 }
 
 impl Data<'_> {
     fn view_bytes(&self, view: &gltf::buffer::View, what: &str) -> Result<&[u8]> {
+        if let Some(d) = self.decoded.get(&view.index()) {
+            return Ok(&d[..view.length().min(d.len())]);
+        }
         let data = &self.buffers[view.buffer().index()];
         match view.offset().checked_add(view.length()) {
             Some(end) if end <= data.len() => Ok(&data[view.offset()..end]),
