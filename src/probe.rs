@@ -236,11 +236,12 @@ pub fn run_gpu(ctx: &Context, inputs: &[ProbeIn], precision: crate::render::Prec
     let mut submitter = Submitter::new(device)?;
     let count = inputs.len() as u32;
     submitter.run(|rec| {
+        rec.access_buffer(&output, crate::vk::Access::ComputeStorageWrite);
         rec.bind_compute_pipeline(&pipeline);
         rec.bind_descriptor_set(raw::PipelineBindPoint::COMPUTE, &layout, 0, set, &[]);
         rec.push_constants(&layout, cs, &count.to_ne_bytes());
         rec.dispatch(count.div_ceil(WORKGROUP), 1, 1);
-        rec.memory(crate::vk::MemoryAccess::COMPUTE_WRITE, crate::vk::MemoryAccess::HOST_READ);
+        rec.access_buffer(&output, crate::vk::Access::HostRead);
         Ok(())
     })?;
     let bytes = output.mapped()?;

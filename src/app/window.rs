@@ -288,7 +288,9 @@ impl WindowGpu {
             render::record_frame(rec, inp, images, |_| {}, |g| {
                 // The present pass samples the HDR frame and draws into the swapchain image
                 // (which the swapchain tracks itself: it is not one of our images).
-                g.pass("present", vec![render::ImageUse::keep(&target.color, Access::FragmentSampled)], move |rec| {
+                let mut uses = vec![render::Use::keep(&target.color, Access::FragmentSampled)];
+                uses.extend(shot.map(|b| render::Use::to_host(b, Access::TransferDst)));
+                g.pass("present", uses, move |rec| {
                     sc.access(rec, index, Access::ColorAttachment);
                     sc.begin_rendering(rec, index);
                     present.record(rec, target, color, srgb)?;
@@ -300,6 +302,7 @@ impl WindowGpu {
                     sc.access(rec, index, Access::Present);
                     Ok(())
                 });
+                Ok(())
             })
             .map_err(|e| vk::Error::Other(e.to_string()))?;
             if let Some(q) = timestamps {

@@ -2,7 +2,7 @@
 //! shader adds the environment (unfiltered or blurred) or a colour behind the scene,
 //! weighted by 1 - coverage, in the frame's own colour image; alpha keeps the coverage.
 
-use super::graph::{Frame, ImageUse};
+use super::graph::{Frame, Use};
 use super::{gpu, Background, Error, FrameInputs, Result};
 use crate::vk::{Access, ColorFormat, ComputePipeline, DescriptorPool, DescriptorSetLayout, Device, Image, LayoutBinding, PipelineLayout, ShaderModule, SpecConstants};
 use ash::vk as raw;
@@ -99,8 +99,8 @@ impl BackgroundPass {
             blur_roughness: BLUR_ROUGHNESS,
             _pad: [0; 2],
         };
-        let mut uses = vec![ImageUse::keep(color, Access::ComputeStorageReadWrite)];
-        uses.extend(inp.env.images().map(|i| ImageUse::keep(i, Access::ComputeSampled)));
+        let mut uses = vec![Use::keep(color, Access::ComputeStorageReadWrite)];
+        uses.extend(inp.env.images().map(|i| Use::keep(i, Access::ComputeSampled)));
         graph.pass("background", uses, move |rec| {
             rec.bind_compute_pipeline(&self.pipeline);
             rec.bind_descriptor_set(raw::PipelineBindPoint::COMPUTE, &self.layout, 0, self.set, &[]);

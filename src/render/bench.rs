@@ -381,12 +381,13 @@ pub fn run(ctx: &Context, scene: &Scene, settings: &FrameSettings, cfg: BenchCon
                     }
                     Ok(())
                 });
+                // The last frame's cluster counts, read once every frame is done.
+                if i + 1 == total {
+                    frame.cluster_counts_pass(g);
+                }
+                Ok(())
             })
             .map_err(|e| vk::Error::Other(e.to_string()))?;
-            // The last frame's cluster counts, read once every frame is done.
-            if i + 1 == total {
-                frame.record_cluster_counts(rec);
-            }
             Ok(())
         })?;
     }

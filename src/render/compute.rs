@@ -9,7 +9,7 @@
 //! per pixel and writes the colour target as a storage image. Both stages share their
 //! GLSL with mesh.frag (surface.glsl, lighting.glsl), so the frame equals the forward one.
 
-use super::{gpu, record_draws, Error, ImageUse, PipelineKey, Renderer, Result, VariantKey};
+use super::{gpu, record_draws, Error, Use, PipelineKey, Renderer, Result, VariantKey};
 use crate::scene::Scene;
 use crate::vk::{self, CommandRecorder, ComputePipeline, DescriptorPool, DescriptorSetLayout, Device, Image, ImageDesc, LayoutBinding, OffscreenTarget, PipelineLayout, Access};
 use ash::vk as raw;
@@ -152,9 +152,9 @@ impl GbufferPass {
     /// Appends the G-buffer pass (into the G-buffer and the target's depth), `between`
     /// (a timestamp, say) and the shading pass (into the target's colour image).
     pub fn passes<'a>(&'a self, graph: &mut super::graph::Frame<'a>, inp: super::FrameInputs<'a>, targets: super::TargetImages<'a>, between: impl FnOnce(&mut CommandRecorder) + 'a) {
-        let mut uses: Vec<ImageUse> = self.gbuffer.iter().map(|i| ImageUse::overwrite(i, Access::ColorAttachment)).collect();
-        uses.push(ImageUse::overwrite(targets.depth, Access::DepthAttachment));
-        uses.extend(inp.env.images().map(|i| ImageUse::keep(i, Access::FragmentSampled)));
+        let mut uses: Vec<Use> = self.gbuffer.iter().map(|i| Use::overwrite(i, Access::ColorAttachment)).collect();
+        uses.push(Use::overwrite(targets.depth, Access::DepthAttachment));
+        uses.extend(inp.env.images().map(|i| Use::keep(i, Access::FragmentSampled)));
         graph.pass("gbuffer", uses, move |rec| {
             let colors: Vec<&Image> = self.gbuffer.iter().collect();
             rec.begin_rendering_targets(&colors, GBUFFER_CLEAR, Some(targets.depth));
@@ -163,9 +163,10 @@ impl GbufferPass {
             between(rec);
             Ok(())
         });
-        let mut uses: Vec<ImageUse> = self.gbuffer.iter().map(|i| ImageUse::keep(i, Access::ComputeStorageRead)).collect();
-        uses.push(ImageUse::overwrite(targets.color, Access::ComputeStorageWrite));
-        uses.extend(inp.env.images().map(|i| ImageUse::keep(i, Access::ComputeSampled)));
+        let mut uses: Vec<Use> = self.gbuffer.iter().map(|i| Use::keep(i, Access::ComputeStorageRead)).collect();
+        uses.push(Use::overwrite(targets.color, Access::ComputeStorageWrite));
+        uses.extend(inp.env.images().map(|i| Use::keep(i, Access::ComputeSampled)));
+        uses.extend(inp.frame.clusters_read(Access::ComputeStorageRead));
         graph.pass("shade", uses, move |rec| {
             let pipeline = self.current.and_then(|k| self.pipelines.get(&k)).ok_or_else(|| Error::Unsupported("the compute path's shading pipeline was not prepared".into()))?;
             rec.bind_compute_pipeline(pipeline);

@@ -4,9 +4,9 @@
 //! host-visible buffers, so a frame is read back already converted. It keeps `SLOTS`
 //! sets of output buffers so that a frame can be drawn into one while another is read.
 
-use super::graph::{Frame, ImageUse};
+use super::graph::{Frame, Use};
 use super::{ColorMode, Error, Result};
-use crate::vk::{Access, Buffer, ColorFormat, Readback, ComputePipeline, DescriptorPool, DescriptorSetLayout, Device, Image, LayoutBinding, MemoryAccess, PipelineLayout, ShaderModule, SpecConstants};
+use crate::vk::{Access, Buffer, ColorFormat, Readback, ComputePipeline, DescriptorPool, DescriptorSetLayout, Device, Image, LayoutBinding, PipelineLayout, ShaderModule, SpecConstants};
 use ash::vk as raw;
 use gpu_allocator::MemoryLocation;
 use std::sync::Arc;
@@ -95,7 +95,7 @@ struct Slot {
     /// What the shader's linear binding points at when the linear output is a copy: the
     /// shader never writes it, but synchronization validation counts every writable
     /// binding as written, which must not be the copy's destination.
-    _stand_in: Option<Buffer>,
+    stand_in: Option<Buffer>,
 }
 
 /// One slot's output buffers and how to read them: a frame that another thread can turn
@@ -269,7 +269,7 @@ impl DisplayPass {
             let bound = stand_in.as_ref().unwrap_or(&linear);
             pool.write_buffer(set, BINDING_LINEAR, sb, bound, bound.size);
             pool.write_buffer(set, BINDING_STEPS, sb, &steps, steps.size);
-            made.push(Slot { set, out: Arc::new(SlotOutput { rgba8, linear, width: frame.desc.width, height: frame.desc.height, outputs, host_rgba8, format, color }), _stand_in: stand_in });
+            made.push(Slot { set, out: Arc::new(SlotOutput { rgba8, linear, width: frame.desc.width, height: frame.desc.height, outputs, host_rgba8, format, color }), stand_in: stand_in });
         }
         let linear_by_shader = outputs.linear && !linear_by_copy;
         let flags = outputs.rgba8.filter(|_| !host_rgba8).map_or(0, |a| FLAG_WRITE_RGBA8 | if a == Alpha::Coverage { FLAG_ALPHA_COVERAGE } else { 0 }) | if linear_by_shader { FLAG_WRITE_LINEAR } else { 0 }
@@ -308,20 +308,22 @@ impl DisplayPass {
     pub fn pass<'a>(&'a self, graph: &mut Frame<'a>, frame: &'a Image, slot: usize) {
         let s = &self.slots[slot % self.slots.len()];
         if self.pc.flags != 0 {
-            graph.pass("display", vec![ImageUse::keep(frame, Access::ComputeStorageRead)], move |rec| {
+            // Synchronization validation counts every writable binding as written: the
+            // linear binding (or its stand-in) is declared written with the RGBA8.
+            let linear = s.stand_in.as_ref().unwrap_or(&s.out.linear);
+            let uses = vec![Use::keep(frame, Access::ComputeStorageRead), Use::to_host(&s.out.rgba8, Access::ComputeStorageWrite), Use::to_host(linear, Access::ComputeStorageWrite)];
+            graph.pass("display", uses, move |rec| {
                 rec.bind_compute_pipeline(&self.pipeline);
                 rec.bind_descriptor_set(raw::PipelineBindPoint::COMPUTE, &self.layout, 0, s.set, &[]);
                 rec.push_constants(&self.layout, raw::ShaderStageFlags::COMPUTE, bytemuck::bytes_of(&self.pc));
                 let (x, y) = dispatch_size(self.pc.width, self.pc.height);
                 rec.dispatch(x, y, 1);
-                rec.memory(MemoryAccess::COMPUTE_WRITE, MemoryAccess::HOST_READ);
                 Ok(())
             });
         }
         if self.linear_by_copy {
-            graph.pass("display copy", vec![ImageUse::keep(frame, Access::TransferSrc)], move |rec| {
+            graph.pass("display copy", vec![Use::keep(frame, Access::TransferSrc), Use::to_host(&s.out.linear, Access::TransferDst)], move |rec| {
                 rec.copy_image_to_buffer(frame, &s.out.linear);
-                rec.memory(MemoryAccess::TRANSFER_WRITE, MemoryAccess::HOST_READ);
                 Ok(())
             });
         }

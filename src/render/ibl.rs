@@ -13,13 +13,13 @@
 //! environment uploads them instead (the cache: ibl_cache.rs). A scene without an environment binds a 1x1 black
 //! stand-in (its pipelines are specialized with HAS_ENV false and read none of it).
 
-use super::graph::{Frame, ImageUse};
+use super::graph::{Frame, Use};
 use super::{gpu, Error, Result};
 use super::ibl_cache::{cache_key, read_cache, write_cache};
 pub use super::ibl_cache::{cache_dir, default_cache_dir, set_cache_dir};
 use crate::scene::env::{EnvImage, EnvTransform};
 use crate::vk::{
-    self, Access, Buffer, ComputePipeline, DescriptorPool, DescriptorSetLayout, Device, Image, ImageDesc, LayoutBinding, MemoryAccess, PipelineLayout,
+    self, Access, Buffer, ComputePipeline, DescriptorPool, DescriptorSetLayout, Device, Image, ImageDesc, LayoutBinding, PipelineLayout,
     Sampler, SamplerDesc, ShaderModule, SpecConstants, Submitter, TimestampPool,
 };
 use ash::vk as raw;
@@ -321,12 +321,13 @@ impl GpuEnvironment {
         let dbuf = Buffer::new(device, "DFG readback", n * n * 16, raw::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu)?;
         submitter.run(|rec| {
             rec.access(&self.prefiltered, Access::TransferSrc);
+            rec.access_buffers(&[(&buf, Access::TransferDst), (&dbuf, Access::TransferDst)]);
             rec.copy_image_levels_to_buffer(&self.prefiltered, &buf, &offsets);
             rec.access(&self.prefiltered, Access::AnyShaderSampled);
             rec.access(&self.dfg, Access::TransferSrc);
             rec.copy_image_levels_to_buffer(&self.dfg, &dbuf, &[0]);
             rec.access(&self.dfg, Access::AnyShaderSampled);
-            rec.memory(MemoryAccess::TRANSFER_WRITE, MemoryAccess::HOST_READ);
+            rec.access_buffers(&[(&buf, Access::HostRead), (&dbuf, Access::HostRead)]);
             Ok(())
         })?;
         let raw16 = buf.mapped()?;
@@ -368,19 +369,18 @@ fn make_dfg(device: &Arc<Device>, submitter: &mut Submitter, pre: &Precompute, p
             rec.write_timestamp(q, raw::PipelineStageFlags2::TOP_OF_PIPE, 0);
         }
         let mut g = Frame::new();
-        g.pass("dfg table", vec![ImageUse::overwrite(&image, Access::ComputeStorageWrite)], |rec| {
+        g.pass("dfg table", vec![Use::overwrite(&image, Access::ComputeStorageWrite)], |rec| {
             rec.bind_compute_pipeline(&pipeline);
             rec.bind_descriptor_set(raw::PipelineBindPoint::COMPUTE, layout, 0, set, &[]);
             rec.push_constants(layout, raw::ShaderStageFlags::COMPUTE, &push_words(&[n, params.dfg_samples]));
             rec.dispatch(n.div_ceil(GROUP), n.div_ceil(GROUP), 1);
             Ok(())
         });
-        g.pass("dfg readback", vec![ImageUse::keep(&image, Access::TransferSrc)], |rec| {
+        g.pass("dfg readback", vec![Use::keep(&image, Access::TransferSrc), Use::to_host(&readback, Access::TransferDst)], |rec| {
             rec.copy_image_levels_to_buffer(&image, &readback, &[0]);
-            rec.memory(MemoryAccess::TRANSFER_WRITE, MemoryAccess::HOST_READ);
             Ok(())
         });
-        g.pass("dfg ready", vec![ImageUse::keep(&image, Access::AnyShaderSampled)], |_| Ok(()));
+        g.pass("dfg ready", vec![Use::keep(&image, Access::AnyShaderSampled)], |_| Ok(()));
         g.record(rec).map_err(|e| vk::Error::Other(e.to_string()))?;
         if let Some(q) = &ts {
             rec.write_timestamp(q, raw::PipelineStageFlags2::ALL_COMMANDS, 1);
@@ -473,11 +473,11 @@ fn prefilter(device: &Arc<Device>, submitter: &mut Submitter, pre: &Precompute, 
         }
         let staging = Buffer::with_data(device, "environment staging", raw::BufferUsageFlags::TRANSFER_SRC, texels)?;
         let mut g = Frame::new();
-        g.pass("environment upload", vec![ImageUse::overwrite(&equirect, Access::TransferDst)], |rec| {
+        g.pass("environment upload", vec![Use::overwrite(&equirect, Access::TransferDst)], |rec| {
             rec.copy_buffer_to_image_levels(&staging, &equirect, &[0]);
             Ok(())
         });
-        g.pass("equirect to cube", vec![ImageUse::keep(&equirect, Access::ComputeSampled), ImageUse::overwrite_mip(&source, 0, Access::ComputeStorageWrite)], |rec| {
+        g.pass("equirect to cube", vec![Use::keep(&equirect, Access::ComputeSampled), Use::overwrite_mip(&source, 0, Access::ComputeStorageWrite)], |rec| {
             rec.bind_compute_pipeline(cube_p);
             rec.bind_descriptor_set(raw::PipelineBindPoint::COMPUTE, layout, 0, cube_set, &[]);
             rec.push_constants(layout, cs, &push_words(&[face]));
@@ -486,7 +486,7 @@ fn prefilter(device: &Arc<Device>, submitter: &mut Submitter, pre: &Precompute, 
         });
         for level in 1..src_mips {
             let src = &source;
-            g.pass("cube mip", vec![ImageUse::mip(src, level - 1, Access::TransferSrc), ImageUse::overwrite_mip(src, level, Access::TransferDst)], move |rec| {
+            g.pass("cube mip", vec![Use::mip(src, level - 1, Access::TransferSrc), Use::overwrite_mip(src, level, Access::TransferDst)], move |rec| {
                 rec.blit_down(src, level);
                 Ok(())
             });
@@ -496,7 +496,7 @@ fn prefilter(device: &Arc<Device>, submitter: &mut Submitter, pre: &Precompute, 
             let size = (out_face >> l).max(1);
             let roughness = if levels > 1 { l as f32 / (levels - 1) as f32 } else { 0.0 };
             let words = [size, params.samples, roughness.to_bits(), (face as f32).to_bits(), ((src_mips - 1) as f32).to_bits(), params.mip_bias.to_bits()];
-            g.pass("prefilter", vec![ImageUse::keep(&source, Access::ComputeSampled), ImageUse::overwrite_mip(&prefiltered, l, Access::ComputeStorageWrite)], move |rec| {
+            g.pass("prefilter", vec![Use::keep(&source, Access::ComputeSampled), Use::overwrite_mip(&prefiltered, l, Access::ComputeStorageWrite)], move |rec| {
                 rec.bind_compute_pipeline(prefilter_p);
                 rec.bind_descriptor_set(raw::PipelineBindPoint::COMPUTE, layout, 0, set, &[]);
                 rec.push_constants(layout, cs, &push_words(&words));
@@ -505,28 +505,26 @@ fn prefilter(device: &Arc<Device>, submitter: &mut Submitter, pre: &Precompute, 
             });
         }
         let (w, h) = (img.width, img.height);
-        g.pass("sh rows", vec![ImageUse::keep(&equirect, Access::ComputeSampled)], |rec| {
+        // One buffer: the per-row sums, then the total (read by the host).
+        g.pass("sh rows", vec![Use::keep(&equirect, Access::ComputeSampled), Use::buffer(&sh_buffer, Access::ComputeStorageWrite)], |rec| {
             rec.bind_compute_pipeline(sh_p);
             rec.bind_descriptor_set(raw::PipelineBindPoint::COMPUTE, reduce_layout, 0, sh_set, &[]);
             rec.push_constants(reduce_layout, cs, &push_words(&[0, w, h]));
             rec.dispatch(h, 1, 1);
             Ok(())
         });
-        g.pass("sh sum", vec![], |rec| {
-            rec.memory(MemoryAccess::COMPUTE_WRITE, MemoryAccess::COMPUTE_READ);
+        g.pass("sh sum", vec![Use::to_host(&sh_buffer, Access::ComputeStorageReadWrite)], |rec| {
             rec.push_constants(reduce_layout, cs, &push_words(&[1, w, h]));
             rec.dispatch(1, 1, 1);
-            rec.memory(MemoryAccess::COMPUTE_WRITE, MemoryAccess::HOST_READ);
             Ok(())
         });
         if let Some(buf) = &readback {
-            g.pass("cache readback", vec![ImageUse::keep(&prefiltered, Access::TransferSrc)], |rec| {
+            g.pass("cache readback", vec![Use::keep(&prefiltered, Access::TransferSrc), Use::to_host(buf, Access::TransferDst)], |rec| {
                 rec.copy_image_levels_to_buffer(&prefiltered, buf, &offsets);
-                rec.memory(MemoryAccess::TRANSFER_WRITE, MemoryAccess::HOST_READ);
                 Ok(())
             });
         }
-        g.pass("environment ready", vec![ImageUse::keep(&prefiltered, Access::AnyShaderSampled), ImageUse::keep(&equirect, Access::AnyShaderSampled)], |_| Ok(()));
+        g.pass("environment ready", vec![Use::keep(&prefiltered, Access::AnyShaderSampled), Use::keep(&equirect, Access::AnyShaderSampled)], |_| Ok(()));
         g.record(rec).map_err(|e| vk::Error::Other(e.to_string()))?;
         if let Some(q) = &ts {
             rec.write_timestamp(q, raw::PipelineStageFlags2::ALL_COMMANDS, 1);

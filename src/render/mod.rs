@@ -19,7 +19,7 @@ pub mod visbuf;
 
 pub use resources::{ColorMode, SceneResources, TextureCache, UploadStats};
 pub use variant::{IblMode, MaterialVariant, PipelineKey, Precision, RenderPath, VariantKey};
-pub use graph::ImageUse;
+pub use graph::{ImageUse, Use};
 pub use offscreen::{render_offscreen, DeferredFrame, Offscreen};
 pub use renderer::{lean_tag, Renderer, LEAN_MODELS};
 use renderer::shader;
@@ -324,18 +324,24 @@ impl FrameData {
         Ok(FrameData { model_cb, light_cb, punctual, clusters, cluster_counts, has_clusters, clustering: Clustering::Auto, clustered: false, stride, _pool: pool, set })
     }
 
-    /// Writes the scene's transforms, lights and camera for a `width`×`height` frame.
-    /// Records the copy of this frame's cluster counts to host memory (after the
-    /// binning pass and the shading that read them); nothing when not clustered.
-    pub fn record_cluster_counts(&self, rec: &mut vk::CommandRecorder) {
+    /// The cluster lists read with `access` (by the passes that shade point and spot
+    /// lights), when this frame bins them.
+    pub fn clusters_read(&self, access: vk::Access) -> Option<Use<'_>> {
+        self.clustered.then(|| Use::buffer(&self.clusters, access))
+    }
+
+    /// Appends the copy of this frame's cluster counts to host memory (after the binning
+    /// pass and the shading that read them); nothing when not clustered.
+    pub fn cluster_counts_pass<'a>(&'a self, graph: &mut graph::Frame<'a>) {
         if let (true, Some(dst)) = (self.clustered, &self.cluster_counts) {
-            rec.memory(vk::MemoryAccess::COMPUTE_WRITE, vk::MemoryAccess::TRANSFER_READ);
-            rec.copy_buffer(&self.clusters, 0, dst, CLUSTER_COUNTS_BYTES);
-            rec.memory(vk::MemoryAccess::TRANSFER_WRITE, vk::MemoryAccess::HOST_READ);
+            graph.pass("cluster counts", vec![Use::buffer(&self.clusters, vk::Access::TransferSrc), Use::to_host(dst, vk::Access::TransferDst)], move |rec| {
+                rec.copy_buffer(&self.clusters, 0, dst, CLUSTER_COUNTS_BYTES);
+                Ok(())
+            });
         }
     }
 
-    /// After a frame with `record_cluster_counts` has finished: the largest count and
+    /// After a frame with `cluster_counts_pass` has finished: the largest count and
     /// the number of clusters over CLUSTER_MAX_LIGHTS.
     pub fn cluster_counts(&self) -> Result<Option<(u32, u32, u64)>> {
         let (true, Some(b)) = (self.clustered, &self.cluster_counts) else { return Ok(None) };
@@ -347,6 +353,7 @@ impl FrameData {
         Ok(Some((max, over, total)))
     }
 
+    /// Writes the scene's transforms, lights and camera for a `width`×`height` frame.
     pub fn update(&mut self, scene: &Scene, width: u32, height: u32) -> Result<()> {
         let aspect = width as f32 / height.max(1) as f32;
         let view = scene.camera.world_to_view();
@@ -528,24 +535,24 @@ pub struct FrameInputs<'a> {
 /// the compute shading pass.
 pub fn scene_passes<'a>(graph: &mut graph::Frame<'a>, inp: FrameInputs<'a>, targets: TargetImages<'a>, between: impl FnOnce(&mut vk::CommandRecorder) + 'a) {
     if inp.frame.clustered {
-        graph.pass("clusters", Vec::new(), move |rec| {
-            // The last frame's shading read the lists this pass overwrites.
-            rec.memory(vk::MemoryAccess::SHADER_READ, vk::MemoryAccess::COMPUTE_WRITE);
+        // The last frame's shading read the lists this pass overwrites; this frame's
+        // shading passes declare their reads (FrameData::clusters_read).
+        graph.pass("clusters", vec![Use::buffer(&inp.frame.clusters, vk::Access::ComputeStorageWrite)], move |rec| {
             rec.bind_compute_pipeline(&inp.renderer.cluster_pipeline);
             // ModelCb's dynamic offset: any in-range value, the pass does not read it.
             rec.bind_descriptor_set(raw::PipelineBindPoint::COMPUTE, &inp.renderer.cluster_layout, gpu::SET_FRAME, inp.frame.set, &[0]);
             rec.dispatch(gpu::CLUSTER_COUNT.div_ceil(gpu::CLUSTER_GROUP_SIZE), 1, 1);
-            rec.memory(vk::MemoryAccess::COMPUTE_WRITE, vk::MemoryAccess::SHADER_READ);
             Ok(())
         });
     }
     match inp.compute {
         None => {
-            let mut uses = vec![ImageUse::overwrite(targets.depth, vk::Access::DepthAttachment), ImageUse::overwrite(targets.color, vk::Access::ColorAttachment)];
+            let mut uses = vec![Use::overwrite(targets.depth, vk::Access::DepthAttachment), Use::overwrite(targets.color, vk::Access::ColorAttachment)];
             if let Some(ms) = targets.color_ms {
-                uses.push(ImageUse::overwrite(ms, vk::Access::ColorAttachment));
+                uses.push(Use::overwrite(ms, vk::Access::ColorAttachment));
             }
-            uses.extend(inp.env.images().map(|i| ImageUse::keep(i, vk::Access::FragmentSampled)));
+            uses.extend(inp.env.images().map(|i| Use::keep(i, vk::Access::FragmentSampled)));
+            uses.extend(inp.frame.clusters_read(vk::Access::FragmentStorageRead));
             graph.pass("forward", uses, move |rec| {
                 match targets.color_ms {
                     None => rec.begin_rendering(targets.color, CLEAR_COLOR, Some(targets.depth)),
@@ -575,18 +582,20 @@ pub fn record_frame<'a>(
     inp: FrameInputs<'a>,
     targets: TargetImages<'a>,
     between: impl FnOnce(&mut vk::CommandRecorder) + 'a,
-    output: impl FnOnce(&mut graph::Frame<'a>),
+    output: impl FnOnce(&mut graph::Frame<'a>) -> Result<()>,
 ) -> Result<()> {
     let mut g = graph::Frame::new();
     scene_passes(&mut g, inp, targets, between);
-    output(&mut g);
+    output(&mut g)?;
     g.record(rec)
 }
 
 /// The readback pass of an offscreen target: its colour image copied to host memory.
-pub fn readback_pass<'a>(graph: &mut graph::Frame<'a>, target: &'a OffscreenTarget) {
-    graph.pass("readback", vec![ImageUse::keep(&target.color, vk::Access::TransferSrc)], move |rec| {
-        target.copy_to_host(rec)?;
+pub fn readback_pass<'a>(graph: &mut graph::Frame<'a>, target: &'a OffscreenTarget) -> Result<()> {
+    let buffer = target.readback_buffer()?;
+    graph.pass("readback", vec![Use::keep(&target.color, vk::Access::TransferSrc), Use::to_host(buffer, vk::Access::TransferDst)], move |rec| {
+        rec.copy_image_to_buffer(&target.color, buffer);
         Ok(())
     });
+    Ok(())
 }

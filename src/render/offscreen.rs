@@ -236,12 +236,15 @@ impl Offscreen {
                 rec.reset_queries(q);
                 rec.write_timestamp(q, raw::PipelineStageFlags2::TOP_OF_PIPE, 0);
             }
-            record_frame(rec, inp, TargetImages::of(target), |_| {}, |g| match display {
-                Some(d) => d.pass(g, &target.color, slot),
-                None => readback_pass(g, target),
+            record_frame(rec, inp, TargetImages::of(target), |_| {}, |g| {
+                match display {
+                    Some(d) => d.pass(g, &target.color, slot),
+                    None => readback_pass(g, target)?,
+                }
+                frame.cluster_counts_pass(g);
+                Ok(())
             })
             .map_err(|e| vk::Error::Other(e.to_string()))?;
-            frame.record_cluster_counts(rec);
             if let Some(q) = timestamps {
                 rec.write_timestamp(q, raw::PipelineStageFlags2::ALL_COMMANDS, 1);
             }

@@ -337,7 +337,15 @@ impl SceneResources {
             let centre = if lo.x <= hi.x { (lo + hi) * 0.5 } else { glam::Vec3::ZERO };
             meshes.push((GpuMesh { vertices, indices, index_count: mesh.indices.len() as u32, colors, uv1, centre }, v, i, vb_size, ib_size, c, cb_size, u, ub_size));
         }
+        // Every mesh stream: written by the copies, then read as vertex input and (the
+        // visibility buffer, through device addresses) by compute shaders.
+        let streams: Vec<&Buffer> = meshes.iter().flat_map(|(m, ..)| [Some(&m.vertices), Some(&m.indices), m.colors.as_ref(), m.uv1.as_ref()]).flatten().collect();
+        let declare = |rec: &mut vk::CommandRecorder, accesses: &[vk::Access]| {
+            let uses: Vec<(&Buffer, vk::Access)> = streams.iter().flat_map(|&b| accesses.iter().map(move |&a| (b, a))).collect();
+            rec.access_buffers(&uses);
+        };
         submitter.run(|rec| {
+            declare(rec, &[vk::Access::TransferDst]);
             for (m, v, i, vb, ib, c, cb, u, ub) in &meshes {
                 if let (Some(buf), Some(off)) = (&m.uv1, u) {
                     rec.copy_buffer(&staging_buffer, *off, buf, *ub);
@@ -353,7 +361,7 @@ impl SceneResources {
                 rec.copy_buffer_to_image_levels(&staging_buffer, &p.image, &p.level_offsets);
                 rec.access(&p.image, vk::Access::AnyShaderSampled);
             }
-            rec.memory(vk::MemoryAccess::TRANSFER_WRITE, vk::MemoryAccess::VERTEX_INPUT);
+            declare(rec, &[vk::Access::VertexInput, vk::Access::ComputeStorageRead]);
             Ok(())
         })?;
         drop(staging_buffer);

@@ -9,9 +9,9 @@
 //! interpolants from its triangle's vertices (read through the meshes' device addresses
 //! and the draw table) and runs the forward fragment stage's own shading code on them.
 
-use super::{draw_order, gpu, material_pc, Error, ImageUse, MaterialVariant, PipelineKey, Renderer, Result, SceneResources, VariantKey, CLEAR_COLOR};
+use super::{draw_order, gpu, material_pc, Error, Use, MaterialVariant, PipelineKey, Renderer, Result, SceneResources, VariantKey, CLEAR_COLOR};
 use crate::scene::Scene;
-use crate::vk::{self, Access, Buffer, CommandRecorder, ComputePipeline, DescriptorPool, DescriptorSetLayout, Device, Image, ImageDesc, LayoutBinding, MemoryAccess, OffscreenTarget, PipelineLayout, SpecConstants};
+use crate::vk::{self, Access, Buffer, CommandRecorder, ComputePipeline, DescriptorPool, DescriptorSetLayout, Device, Image, ImageDesc, LayoutBinding, OffscreenTarget, PipelineLayout, SpecConstants};
 use ash::vk as raw;
 use gpu_allocator::MemoryLocation;
 use std::collections::HashMap;
@@ -236,12 +236,13 @@ impl VisPass {
     }
 
     /// Appends the visibility pass (into the id image and the target's depth), `between`
-    /// (a timestamp, say), the classification pass and the shading dispatches (into the
-    /// target's colour image).
+    /// (a timestamp, say), the reset of the dispatch arguments, the classification pass
+    /// (tile lists and arguments) and the shading dispatches (into the target's colour
+    /// image).
     pub fn passes<'a>(&'a self, graph: &mut super::graph::Frame<'a>, inp: super::FrameInputs<'a>, targets: super::TargetImages<'a>, between: impl FnOnce(&mut CommandRecorder) + 'a) {
         debug_assert_eq!(targets.color.view, self.target_color, "the pass was made for another target");
-        let mut uses = vec![ImageUse::overwrite(&self.ids, Access::ColorAttachment), ImageUse::overwrite(targets.depth, Access::DepthAttachment)];
-        uses.extend(inp.env.images().map(|i| ImageUse::keep(i, Access::FragmentSampled)));
+        let mut uses = vec![Use::overwrite(&self.ids, Access::ColorAttachment), Use::overwrite(targets.depth, Access::DepthAttachment)];
+        uses.extend(inp.env.images().map(|i| Use::keep(i, Access::FragmentSampled)));
         graph.pass("visibility", uses, move |rec| {
             rec.begin_rendering_targets(&[&self.ids], VISBUF_CLEAR, Some(targets.depth));
             super::record_draws(rec, inp.renderer, inp.key, inp.frame, inp.scene, inp.res, inp.env)?;
@@ -249,20 +250,34 @@ impl VisPass {
             between(rec);
             Ok(())
         });
-        let uses = vec![ImageUse::keep(&self.ids, Access::ComputeStorageRead), ImageUse::overwrite(targets.color, Access::ComputeStorageWrite)];
+        // The dispatch arguments back to (0, 1, 1) each, after the last frame's dispatches
+        // read them.
+        let reset = self.materials as u64 * DISPATCH_ARGS_BYTES;
+        graph.pass("classify reset", vec![Use::buffer(&self.args_reset, Access::TransferSrc), Use::buffer(&self.args, Access::TransferDst)], move |rec| {
+            rec.copy_buffer(&self.args_reset, 0, &self.args, reset);
+            Ok(())
+        });
+        let uses = vec![
+            Use::keep(&self.ids, Access::ComputeStorageRead),
+            Use::overwrite(targets.color, Access::ComputeStorageWrite),
+            Use::buffer(&self.args, Access::ComputeStorageReadWrite),
+            Use::buffer(&self.tiles, Access::ComputeStorageWrite),
+        ];
         graph.pass("classify", uses, move |rec| {
-            // The last frame's dispatches read the arguments and tiles rewritten here.
-            rec.memory(MemoryAccess::INDIRECT_AND_COMPUTE_READ, MemoryAccess::TRANSFER_WRITE);
-            rec.copy_buffer(&self.args_reset, 0, &self.args, self.materials as u64 * DISPATCH_ARGS_BYTES);
-            rec.memory(MemoryAccess::TRANSFER_WRITE, MemoryAccess::COMPUTE_READ_WRITE);
             rec.bind_compute_pipeline(&self.classify);
             rec.bind_descriptor_set(raw::PipelineBindPoint::COMPUTE, &self.layout, gpu::SET_VISBUF, self.set, &[]);
             rec.dispatch(self.tiles_x, self.tiles_y, 1);
-            rec.memory(MemoryAccess::COMPUTE_WRITE, MemoryAccess::INDIRECT_AND_COMPUTE_READ);
             Ok(())
         });
-        let mut uses = vec![ImageUse::keep(&self.ids, Access::ComputeStorageRead), ImageUse::keep(targets.color, Access::ComputeStorageWrite)];
-        uses.extend(inp.env.images().map(|i| ImageUse::keep(i, Access::ComputeSampled)));
+        let mut uses = vec![
+            Use::keep(&self.ids, Access::ComputeStorageRead),
+            Use::keep(targets.color, Access::ComputeStorageWrite),
+            Use::buffer(&self.args, Access::IndirectRead),
+            Use::buffer(&self.args, Access::ComputeStorageRead),
+            Use::buffer(&self.tiles, Access::ComputeStorageRead),
+        ];
+        uses.extend(inp.env.images().map(|i| Use::keep(i, Access::ComputeSampled)));
+        uses.extend(inp.frame.clusters_read(Access::ComputeStorageRead));
         graph.pass("shade", uses, move |rec| {
             // ModelCb's dynamic offset: any in-range value, the shading pass does not read it.
             rec.bind_descriptor_set(raw::PipelineBindPoint::COMPUTE, &self.layout, gpu::SET_FRAME, inp.frame.set, &[0]);

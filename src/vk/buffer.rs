@@ -11,6 +11,8 @@ pub struct Buffer {
     pub(crate) raw: vk::Buffer,
     allocation: Option<Allocation>,
     pub size: u64,
+    /// The uses recorded so far (vk/sync.rs): what the next declared access waits for.
+    pub(crate) state: std::sync::Mutex<super::sync::BufferState>,
 }
 
 impl Buffer {
@@ -39,7 +41,7 @@ impl Buffer {
         };
         // SAFETY: the allocation satisfies `requirements` of this buffer and is not bound elsewhere.
         let bound = unsafe { device.raw.bind_buffer_memory(raw, allocation.memory(), allocation.offset()) };
-        let buffer = Buffer { device: device.clone(), raw, allocation: Some(allocation), size };
+        let buffer = Buffer { device: device.clone(), raw, allocation: Some(allocation), size, state: Default::default() };
         bound.ctx("binding buffer memory")?;
         Ok(buffer)
     }

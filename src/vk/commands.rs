@@ -1,7 +1,7 @@
 //! Command recording and submission. `CommandRecorder` is the only way code above
 //! `vk/` records GPU work; its methods are thin, checked wrappers.
 
-use super::sync::{image_barrier, Access, MemoryAccess};
+use super::sync::{buffer_barrier, image_barrier, Access};
 use super::{Buffer, Device, GraphicsPipeline, Image, PipelineLayout, Result, TimestampPool, VkContext, ComputePipeline};
 use ash::vk;
 use std::sync::Arc;
@@ -203,20 +203,39 @@ impl CommandRecorder<'_> {
         unsafe { self.device.raw.cmd_pipeline_barrier2(self.cmd, &dep) };
     }
 
-    /// A global memory barrier from `src` to `dst` (buffer writes made visible).
-    pub fn memory(&mut self, src: MemoryAccess, dst: MemoryAccess) {
-        self.memory_barrier(src.stages, src.access, dst.stages, dst.access);
+    /// Declares that the commands recorded next use `buffer` with `next`: records the
+    /// barrier from the buffer's recorded uses, if one is needed (vk/sync.rs).
+    pub fn access_buffer(&mut self, buffer: &Buffer, next: Access) {
+        self.access_buffers(&[(buffer, next)]);
     }
 
-    /// A global memory barrier (buffer writes made visible to later stages).
-    fn memory_barrier(&mut self, src_stage: vk::PipelineStageFlags2, src_access: vk::AccessFlags2, dst_stage: vk::PipelineStageFlags2, dst_access: vk::AccessFlags2) {
-        let barrier = [vk::MemoryBarrier2::default()
-            .src_stage_mask(src_stage)
-            .src_access_mask(src_access)
-            .dst_stage_mask(dst_stage)
-            .dst_access_mask(dst_access)];
-        let dep = vk::DependencyInfo::default().memory_barriers(&barrier);
-        // SAFETY: the command buffer is recording.
+    /// As `access_buffer` for several buffers (or several accesses of one), in one
+    /// barrier command.
+    pub fn access_buffers(&mut self, uses: &[(&Buffer, Access)]) {
+        let mut barriers = Vec::new();
+        for &(buffer, next) in uses {
+            let mut state = buffer.state.lock().unwrap_or_else(|p| p.into_inner());
+            if let Some((src, dst)) = buffer_barrier(&mut state, next) {
+                barriers.push(
+                    vk::BufferMemoryBarrier2::default()
+                        .src_stage_mask(src.stages)
+                        .src_access_mask(src.access)
+                        .dst_stage_mask(dst.stages)
+                        .dst_access_mask(dst.access)
+                        .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+                        .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+                        .buffer(buffer.raw)
+                        .offset(0)
+                        .size(vk::WHOLE_SIZE),
+                );
+            }
+        }
+        if barriers.is_empty() {
+            return;
+        }
+        let dep = vk::DependencyInfo::default().buffer_memory_barriers(&barriers);
+        // SAFETY: the command buffer is recording; callers keep the buffers alive until the
+        // submission completes.
         unsafe { self.device.raw.cmd_pipeline_barrier2(self.cmd, &dep) };
     }
 

@@ -20,7 +20,7 @@ pub mod sync;
 
 pub use buffer::Buffer;
 pub use commands::{CommandRecorder, Submitter};
-pub use sync::{Access, MemoryAccess};
+pub use sync::Access;
 pub use descriptor::{DescriptorPool, DescriptorSetLayout, LayoutBinding};
 pub use device::{DeviceChoice, DeviceInfo, Device, PhysicalDeviceSummary};
 pub use image::{Image, ImageDesc, Sampler, SamplerDesc};

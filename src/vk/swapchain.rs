@@ -246,8 +246,8 @@ impl Swapchain {
         }
     }
 
-    /// Copies image `index` (in TRANSFER_SRC_OPTIMAL) into `dst`, tightly packed; then makes
-    /// the copy visible to the host.
+    /// Copies image `index` (in TRANSFER_SRC_OPTIMAL) into `dst`, tightly packed (the pass
+    /// that calls this declares `dst`, for the host).
     pub fn copy_to_buffer(&self, rec: &mut CommandRecorder, index: u32, dst: &Buffer) -> Result<()> {
         if !self.transfer_src {
             return Err(Error::Other("this window's swapchain images cannot be copied (no TRANSFER_SRC usage): screenshots are unavailable".into()));
@@ -260,7 +260,6 @@ impl Swapchain {
             .image_extent(vk::Extent3D { width: self.width, height: self.height, depth: 1 })];
         // SAFETY: recording; the buffer holds the whole image (checked above).
         unsafe { self.device.raw.cmd_copy_image_to_buffer(rec.raw(), self.images[index as usize], vk::ImageLayout::TRANSFER_SRC_OPTIMAL, dst.raw, &region) };
-        rec.memory(super::MemoryAccess::TRANSFER_WRITE, super::MemoryAccess::HOST_READ);
         Ok(())
     }
 }

@@ -3,7 +3,9 @@
 //! memory accesses and the layout the image must be in. Each `Image` remembers, per mip
 //! level, the access it was last used with; declaring the next access
 //! (`CommandRecorder::access`) emits the one barrier that orders the two, and nothing
-//! when both are reads in the same layout. No pass writes a barrier by hand.
+//! when both are reads in the same layout. Buffers are tracked the same way, whole
+//! (`BufferState`, `buffer_barrier`): each remembers its last write and the reads since.
+//! No pass writes a barrier by hand.
 //!
 //! The state is what was *recorded*, so it is right as long as command buffers execute
 //! in the order they were recorded, which holds on kagami's single queue: every
@@ -12,7 +14,8 @@
 
 use ash::vk;
 
-/// One way of using an image (or a whole resource, for `Nothing`).
+/// One way of using an image or a buffer (or a whole resource, for `Nothing`). The
+/// storage and transfer accesses serve both; a buffer's access ignores the layout.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Access {
     /// Not used yet: contents undefined, no earlier work to wait for.
@@ -42,6 +45,14 @@ pub enum Access {
     TransferDst,
     /// Handed to the presentation engine.
     Present,
+    /// A buffer read as a storage buffer by fragment shaders (the cluster lists).
+    FragmentStorageRead,
+    /// A buffer read as indirect dispatch or draw arguments.
+    IndirectRead,
+    /// A buffer read as vertex attributes or indices.
+    VertexInput,
+    /// A host-visible buffer read by the host once the submission completed.
+    HostRead,
 }
 
 /// What an access means to Vulkan.
@@ -75,6 +86,11 @@ impl Access {
             Access::TransferSrc => (S::COPY | S::BLIT, A::TRANSFER_READ, L::TRANSFER_SRC_OPTIMAL),
             Access::TransferDst => (S::COPY | S::BLIT, A::TRANSFER_WRITE, L::TRANSFER_DST_OPTIMAL),
             Access::Present => (S::NONE, A::NONE, L::PRESENT_SRC_KHR),
+            // Buffers have no layout: UNDEFINED is never used for them.
+            Access::FragmentStorageRead => (S::FRAGMENT_SHADER, A::SHADER_STORAGE_READ, L::UNDEFINED),
+            Access::IndirectRead => (S::DRAW_INDIRECT, A::INDIRECT_COMMAND_READ, L::UNDEFINED),
+            Access::VertexInput => (S::VERTEX_INPUT, A::VERTEX_ATTRIBUTE_READ | A::INDEX_READ, L::UNDEFINED),
+            Access::HostRead => (S::HOST, A::HOST_READ, L::UNDEFINED),
         };
         AccessInfo { stages, access, layout }
     }
@@ -113,40 +129,118 @@ pub fn image_barrier(prev: Access, next: Access, discard: bool) -> Option<(Acces
     Some((src, n, old))
 }
 
-/// The barrier between two buffer (or global memory) accesses by stage and access mask.
-#[derive(Clone, Copy, Debug)]
-pub struct MemoryAccess {
+/// Stages and memory accesses: one side of a buffer barrier.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Scope {
     pub stages: vk::PipelineStageFlags2,
     pub access: vk::AccessFlags2,
 }
 
-impl MemoryAccess {
-    pub const COMPUTE_WRITE: MemoryAccess = MemoryAccess { stages: vk::PipelineStageFlags2::COMPUTE_SHADER, access: vk::AccessFlags2::SHADER_STORAGE_WRITE };
-    pub const COMPUTE_READ_WRITE: MemoryAccess = MemoryAccess {
-        stages: vk::PipelineStageFlags2::COMPUTE_SHADER,
-        access: vk::AccessFlags2::from_raw(vk::AccessFlags2::SHADER_STORAGE_READ.as_raw() | vk::AccessFlags2::SHADER_STORAGE_WRITE.as_raw()),
-    };
-    pub const COMPUTE_READ: MemoryAccess = MemoryAccess { stages: vk::PipelineStageFlags2::COMPUTE_SHADER, access: vk::AccessFlags2::SHADER_STORAGE_READ };
-    pub const TRANSFER_WRITE: MemoryAccess = MemoryAccess { stages: vk::PipelineStageFlags2::COPY, access: vk::AccessFlags2::TRANSFER_WRITE };
-    pub const TRANSFER_READ: MemoryAccess = MemoryAccess { stages: vk::PipelineStageFlags2::COPY, access: vk::AccessFlags2::TRANSFER_READ };
-    pub const HOST_READ: MemoryAccess = MemoryAccess { stages: vk::PipelineStageFlags2::HOST, access: vk::AccessFlags2::HOST_READ };
-    pub const VERTEX_INPUT: MemoryAccess =
-        MemoryAccess { stages: vk::PipelineStageFlags2::VERTEX_INPUT, access: vk::AccessFlags2::from_raw(vk::AccessFlags2::VERTEX_ATTRIBUTE_READ.as_raw() | vk::AccessFlags2::INDEX_READ.as_raw()) };
-    /// A compute-written buffer read as indirect dispatch arguments and by compute shaders.
-    pub const INDIRECT_AND_COMPUTE_READ: MemoryAccess = MemoryAccess {
-        stages: vk::PipelineStageFlags2::from_raw(vk::PipelineStageFlags2::DRAW_INDIRECT.as_raw() | vk::PipelineStageFlags2::COMPUTE_SHADER.as_raw()),
-        access: vk::AccessFlags2::from_raw(vk::AccessFlags2::INDIRECT_COMMAND_READ.as_raw() | vk::AccessFlags2::SHADER_STORAGE_READ.as_raw()),
-    };
-    /// Uniform or storage reads by any shader that shades (fragment, compute).
-    pub const SHADER_READ: MemoryAccess = MemoryAccess {
-        stages: vk::PipelineStageFlags2::from_raw(vk::PipelineStageFlags2::FRAGMENT_SHADER.as_raw() | vk::PipelineStageFlags2::COMPUTE_SHADER.as_raw()),
-        access: vk::AccessFlags2::from_raw(vk::AccessFlags2::SHADER_STORAGE_READ.as_raw() | vk::AccessFlags2::UNIFORM_READ.as_raw()),
-    };
+/// What a buffer was used for since it was made, as far as the next access must know:
+/// its last device write, and the accesses that read it since (each one already made
+/// that write visible to itself, or found nothing to make visible). Buffers have no
+/// layouts and are tracked whole (range-free).
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct BufferState {
+    write: Option<Access>,
+    reads: Vec<Access>,
+}
+
+/// The buffer barrier that orders `next` after the uses `state` records (None when none
+/// is needed), with `state` updated to include `next`:
+/// - a write waits for the last write (its memory made available: write-after-write)
+///   and for every device read since (execution only: write-after-read);
+/// - a read waits for the last write, unless an earlier read since that write was
+///   already made visible at the stages and accesses this one uses;
+/// - a read after reads alone (or the first use) needs nothing.
+///
+/// Host reads (`Access::HostRead`) happen after the host waited for the submission, so
+/// a later device write needs no dependency on them.
+pub fn buffer_barrier(state: &mut BufferState, next: Access) -> Option<(Scope, Scope)> {
+    let n = next.info();
+    let dst = Scope { stages: n.stages, access: n.access };
+    let written = state.write.map(|w| w.info());
+    if next.writes() {
+        let mut src = written.map_or(Scope { stages: vk::PipelineStageFlags2::NONE, access: vk::AccessFlags2::NONE }, |w| Scope { stages: w.stages, access: w.access & WRITE_ACCESSES });
+        for r in state.reads.iter().filter(|r| **r != Access::HostRead) {
+            src.stages |= r.info().stages;
+        }
+        *state = BufferState { write: Some(next), reads: Vec::new() };
+        return (!src.stages.is_empty()).then_some((src, dst));
+    }
+    let covered = state.reads.iter().any(|r| {
+        let i = r.info();
+        i.stages.contains(n.stages) && i.access.contains(n.access)
+    });
+    if !state.reads.contains(&next) {
+        state.reads.push(next);
+    }
+    match written {
+        Some(w) if !covered => Some((Scope { stages: w.stages, access: w.access & WRITE_ACCESSES }, dst)),
+        _ => None,
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use vk::AccessFlags2 as A;
+    use vk::PipelineStageFlags2 as S;
+
+    #[test]
+    fn a_buffer_read_waits_for_the_write_before_it() {
+        let mut st = BufferState::default();
+        // The first use of a buffer has nothing to wait for.
+        assert_eq!(buffer_barrier(&mut st, Access::ComputeStorageWrite), None);
+        let (src, dst) = buffer_barrier(&mut st, Access::FragmentStorageRead).unwrap();
+        assert_eq!(src, Scope { stages: S::COMPUTE_SHADER, access: A::SHADER_STORAGE_WRITE });
+        assert_eq!(dst, Scope { stages: S::FRAGMENT_SHADER, access: A::SHADER_STORAGE_READ });
+        // The same read again: the write is visible there already.
+        assert_eq!(buffer_barrier(&mut st, Access::FragmentStorageRead), None);
+        // Another stage was not covered by the first barrier.
+        let (src, dst) = buffer_barrier(&mut st, Access::IndirectRead).unwrap();
+        assert_eq!(src.access, A::SHADER_STORAGE_WRITE);
+        assert_eq!(dst, Scope { stages: S::DRAW_INDIRECT, access: A::INDIRECT_COMMAND_READ });
+    }
+
+    #[test]
+    fn buffer_reads_alone_need_no_barrier() {
+        let mut st = BufferState::default();
+        assert_eq!(buffer_barrier(&mut st, Access::TransferSrc), None);
+        assert_eq!(buffer_barrier(&mut st, Access::ComputeStorageRead), None);
+        assert_eq!(buffer_barrier(&mut st, Access::VertexInput), None);
+    }
+
+    #[test]
+    fn a_buffer_write_waits_for_the_reads_and_the_write_before_it() {
+        let mut st = BufferState::default();
+        buffer_barrier(&mut st, Access::ComputeStorageReadWrite);
+        buffer_barrier(&mut st, Access::IndirectRead);
+        buffer_barrier(&mut st, Access::ComputeStorageRead);
+        let (src, dst) = buffer_barrier(&mut st, Access::TransferDst).unwrap();
+        // Execution on every reader, memory on the write only (read bits are not made available).
+        assert_eq!(src.stages, S::COMPUTE_SHADER | S::DRAW_INDIRECT);
+        assert_eq!(src.access, A::SHADER_STORAGE_WRITE);
+        assert_eq!(dst.access, A::TRANSFER_WRITE);
+        // Write after reads with no write before them: an execution dependency only.
+        let mut st = BufferState::default();
+        buffer_barrier(&mut st, Access::FragmentStorageRead);
+        let (src, _) = buffer_barrier(&mut st, Access::ComputeStorageWrite).unwrap();
+        assert_eq!(src, Scope { stages: S::FRAGMENT_SHADER, access: A::NONE });
+    }
+
+    #[test]
+    fn a_host_read_is_made_visible_and_not_waited_for() {
+        let mut st = BufferState::default();
+        buffer_barrier(&mut st, Access::TransferDst);
+        let (src, dst) = buffer_barrier(&mut st, Access::HostRead).unwrap();
+        assert_eq!(src.access, A::TRANSFER_WRITE);
+        assert_eq!(dst, Scope { stages: S::HOST, access: A::HOST_READ });
+        // The next frame's copy waits for the last copy, not for the host.
+        let (src, _) = buffer_barrier(&mut st, Access::TransferDst).unwrap();
+        assert!(!src.stages.contains(S::HOST));
+        assert_eq!(src.access, A::TRANSFER_WRITE);
+    }
 
     #[test]
     fn read_after_read_in_one_layout_needs_no_barrier() {

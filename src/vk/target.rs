@@ -1,8 +1,7 @@
 //! The offscreen render target: an HDR colour image, a depth image, and a host buffer
 //! that the colour image is copied into for readback.
 
-use super::sync::MemoryAccess;
-use super::{Buffer, CommandRecorder, Device, Error, Image, ImageDesc, Result};
+use super::{Buffer, Device, Error, Image, ImageDesc, Result};
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 use std::sync::{Arc, OnceLock};
@@ -117,18 +116,15 @@ impl OffscreenTarget {
         self.color.desc.height
     }
 
-    /// Records the copy of the rendered colour image (declared TransferSrc by the pass that
-    /// calls this: render::readback_pass) into the readback buffer.
-    pub fn copy_to_host(&self, rec: &mut CommandRecorder) -> Result<()> {
+    /// The host-visible buffer the colour image is copied into (made on first use): the
+    /// readback pass (render::readback_pass) declares it and records the copy.
+    pub fn readback_buffer(&self) -> Result<&Buffer> {
         if self.readback.get().is_none() {
             let buffer = readback_buffer(&self.device, self.width(), self.height(), self.format)?;
             // Only this thread records into the target, so the cell is still empty.
             let _ = self.readback.set(buffer);
         }
-        let buffer = self.readback.get().ok_or_else(|| Error::Other("the readback buffer could not be kept".into()))?;
-        rec.copy_image_to_buffer(&self.color, buffer);
-        rec.memory(MemoryAccess::TRANSFER_WRITE, MemoryAccess::HOST_READ);
-        Ok(())
+        self.readback.get().ok_or_else(|| Error::Other("the readback buffer could not be kept".into()))
     }
 
     /// Bytes of the readback buffer, once a copy made it (0 before).
