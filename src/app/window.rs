@@ -1,10 +1,10 @@
 //! The window's GPU side: surface, swapchain, two frames in flight, and per frame the
-//! same Renderer, FrameData and HDR target kind the offscreen path uses, then the
+//! same Renderer, FrameResources and HDR target kind the offscreen path uses, then the
 //! present pass into the swapchain image.
 
 use super::{Error, Result};
 use crate::render::present::{HdrTarget, PresentPass, HDR_FORMAT};
-use crate::render::{self, ColorMode, Context, FrameData, Renderer, SceneResources, VariantKey};
+use crate::render::{self, ColorMode, Context, FrameResources, Renderer, SceneResources, VariantKey};
 use crate::scene::Scene;
 use crate::vk::{self, Acquired, Buffer, Device, FrameSlot, Instance, InstanceDesc, PresentMode, Submitter, Surface, Swapchain, TimestampPool, Access};
 use ash::vk as raw;
@@ -19,10 +19,9 @@ pub const FRAMES_IN_FLIGHT: usize = 2;
 
 struct Slot {
     frame: FrameSlot,
-    data: FrameData,
+    /// The slot's uniforms, cluster lists and background pass (over `target`'s colour).
+    own: FrameResources,
     target: Option<HdrTarget>,
-    /// The background pass over `target`'s colour image (None: transparent).
-    background: Option<render::background::BackgroundPass>,
     timestamps: Option<TimestampPool>,
     timestamps_written: bool,
 }
@@ -107,7 +106,7 @@ impl WindowGpu {
         let mut slots = Vec::new();
         for _ in 0..FRAMES_IN_FLIGHT {
             let timestamps = if device.info.timestamps { Some(TimestampPool::new(&device, 2)?) } else { None };
-            slots.push(Slot { frame: FrameSlot::new(&device)?, data: FrameData::new(&device, &renderer, 1, false)?, target: None, background: None, timestamps, timestamps_written: false });
+            slots.push(Slot { frame: FrameSlot::new(&device)?, own: FrameResources::empty(&device, &renderer)?, target: None, timestamps, timestamps_written: false });
         }
         let size = window.inner_size();
         Ok(WindowGpu {
@@ -161,7 +160,7 @@ impl WindowGpu {
         self.env = Some(render::environment(&self.ctx.device, &mut self.submitter, &self.renderer, scene, &settings)?);
         for slot in &mut self.slots {
             slot.frame.wait()?;
-            slot.data = FrameData::new(&self.ctx.device, &self.renderer, scene.instances.len(), crate::render::Clustering::Auto.enabled(scene.lights.iter().filter(|l| l.is_punctual()).count()))?;
+            slot.own.set_scene(&self.ctx.device, &self.renderer, scene, render::Clustering::Auto)?;
         }
         self.resources = Some(res);
         // The background pass binds the target and depends on the environment: rebuild.
@@ -211,9 +210,8 @@ impl WindowGpu {
             return Ok(()); // zero extent: stay without a swapchain, try again next frame
         };
         for slot in &mut self.slots {
-            slot.background = None;
             let target = HdrTarget::new(&device, &self.present, sc.width, sc.height)?;
-            slot.background = render::background::BackgroundPass::new(&device, self.renderer.env_layout(), &target.color, HDR_FORMAT, self.scene_background)?;
+            slot.own.set_background(&device, &self.renderer, &target.color, HDR_FORMAT, self.scene_background)?;
             slot.target = Some(target);
         }
         if sc.present_mode != self.present_mode && self.recreations == 0 {
@@ -269,20 +267,20 @@ impl WindowGpu {
         key_is_hdr(key)?;
         self.renderer.prepare_scene(key, scene, false)?;
         self.present.prepare(sc.format)?;
-        slot.data.update(scene, sc.width, sc.height)?;
+        slot.own.data.update(scene, sc.width, sc.height)?;
         let shot_buffer = match screenshot {
             Some(_) => Some(Buffer::new(&device, "screenshot", sc.width as u64 * sc.height as u64 * 4, raw::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu)?),
             None => None,
         };
         let target = slot.target.as_ref().ok_or_else(|| Error::Window("no HDR target for the swapchain".into()))?;
-        let (renderer, present, data, timestamps, slot_bg) = (&self.renderer, &self.present, &slot.data, &slot.timestamps, slot.background.as_ref());
+        let (renderer, present, own, timestamps) = (&self.renderer, &self.present, &slot.own, &slot.timestamps);
         let srgb = vk::swapchain::is_srgb(sc.format);
         slot.frame.record(|rec| {
             if let Some(q) = timestamps {
                 rec.reset_queries(q);
                 rec.write_timestamp(q, raw::PipelineStageFlags2::TOP_OF_PIPE, 0);
             }
-            let inp = render::FrameInputs { renderer, compute: None, key, frame: data, scene, res, env, background: slot_bg };
+            let inp = own.inputs(renderer, key, scene, res, env);
             let images = render::TargetImages { color: &target.color, color_ms: None, depth: &target.depth };
             let shot = shot_buffer.as_ref();
             render::record_frame(rec, inp, images, |_| {}, |g| {

@@ -9,7 +9,7 @@
 //! timestamp between them.
 
 use super::display::{Alpha, DisplayPass, Outputs};
-use super::{ms, record_frame, Context, FrameInputs, FrameSettings, Offscreen, RenderPath, Result, TargetImages};
+use super::{ms, record_frame, Context, FrameSettings, Offscreen, RenderPath, Result, TargetImages};
 use crate::scene::{Light, Scene};
 use crate::vk;
 use ash::vk as raw;
@@ -303,7 +303,7 @@ pub fn run(ctx: &Context, scene: &Scene, settings: &FrameSettings, cfg: BenchCon
     };
     let display = DisplayPass::with_convert(device, &off.target.color, settings.target, settings.color, outputs, ring, cfg.convert)?;
     out.rgba8_on_host = display.converts_on_host();
-    let Offscreen { renderer, submitter, res, mut frame, target, compute, timestamps, key, env, background, .. } = off;
+    let Offscreen { renderer, submitter, res, frame: mut own, target, timestamps, key, env, .. } = off;
     let mut submitters = vec![submitter];
     let mut pools = vec![timestamps];
     for _ in 1..ring {
@@ -312,7 +312,8 @@ pub fn run(ctx: &Context, scene: &Scene, settings: &FrameSettings, cfg: BenchCon
     }
     // The uniforms do not change between frames: written once, before any frame is in
     // flight (the host never writes memory a pending frame reads).
-    frame.update(scene, settings.width, settings.height)?;
+    own.data.update(scene, settings.width, settings.height)?;
+    let frame = &own.data;
 
     let total = (cfg.warmup + cfg.frames) as usize;
     let mut last_done = Instant::now();
@@ -354,7 +355,7 @@ pub fn run(ctx: &Context, scene: &Scene, settings: &FrameSettings, cfg: BenchCon
             record(i - ring, &mut out, c, &mut last_done);
         }
         let ts = &pools[slot];
-        let inp = FrameInputs { renderer: &renderer, compute: compute.as_ref(), key, frame: &frame, scene, res: &res, env: &env, background: background.as_ref() };
+        let inp = own.inputs(&renderer, key, scene, &res, &env);
         let (tgt, disp) = (&target, &display);
         submitters[slot].submit(|rec| {
             if let Some(q) = ts {

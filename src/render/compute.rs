@@ -158,7 +158,7 @@ impl GbufferPass {
         graph.pass("gbuffer", uses, move |rec| {
             let colors: Vec<&Image> = self.gbuffer.iter().collect();
             rec.begin_rendering_targets(&colors, GBUFFER_CLEAR, Some(targets.depth));
-            record_draws(rec, inp.renderer, inp.key, inp.frame, inp.scene, inp.res, inp.env)?;
+            record_draws(rec, inp.renderer, inp.key, &inp.frame.data, inp.scene, inp.res, inp.env)?;
             rec.end_rendering();
             between(rec);
             Ok(())
@@ -166,12 +166,12 @@ impl GbufferPass {
         let mut uses: Vec<Use> = self.gbuffer.iter().map(|i| Use::keep(i, Access::ComputeStorageRead)).collect();
         uses.push(Use::overwrite(targets.color, Access::ComputeStorageWrite));
         uses.extend(inp.env.images().map(|i| Use::keep(i, Access::ComputeSampled)));
-        uses.extend(inp.frame.clusters_read(Access::ComputeStorageRead));
+        uses.extend(inp.frame.data.clusters_read(Access::ComputeStorageRead));
         graph.pass("shade", uses, move |rec| {
             let pipeline = self.current.and_then(|k| self.pipelines.get(&k)).ok_or_else(|| Error::Unsupported("the compute path's shading pipeline was not prepared".into()))?;
             rec.bind_compute_pipeline(pipeline);
             // ModelCb's dynamic offset: any in-range value, the shading pass does not read it.
-            rec.bind_descriptor_set(raw::PipelineBindPoint::COMPUTE, &self.layout, gpu::SET_FRAME, inp.frame.set, &[0]);
+            rec.bind_descriptor_set(raw::PipelineBindPoint::COMPUTE, &self.layout, gpu::SET_FRAME, inp.frame.data.set, &[0]);
             rec.bind_descriptor_set(raw::PipelineBindPoint::COMPUTE, &self.layout, gpu::SET_GBUFFER, self.set, &[]);
             rec.bind_descriptor_set(raw::PipelineBindPoint::COMPUTE, &self.layout, gpu::SET_ENV, inp.env.set, &[]);
             rec.dispatch(self.width.div_ceil(gpu::SHADE_GROUP_SIZE), self.height.div_ceil(gpu::SHADE_GROUP_SIZE), 1);

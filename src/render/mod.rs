@@ -479,20 +479,74 @@ pub fn material_pc(m: &crate::scene::Material) -> gpu::MaterialPc {
 pub const CLEAR_COLOR: [f32; 4] = [0.0, 0.0, 0.0, 0.0];
 
 /// The target a frame with `settings` draws into: a colour attachment for the forward
-/// pass, a storage image for the compute path (with the path's G-buffer and shading
-/// pass, whose pipeline the caller prepares).
-pub fn offscreen_target(device: &Arc<Device>, renderer: &Renderer, settings: &FrameSettings) -> Result<(OffscreenTarget, Option<compute::ComputePass>)> {
+/// pass, a storage image for the compute paths.
+pub fn offscreen_target(device: &Arc<Device>, settings: &FrameSettings) -> Result<OffscreenTarget> {
     match settings.path {
-        RenderPath::Forward => Ok((OffscreenTarget::with_samples(device, settings.width, settings.height, settings.target, settings.samples)?, None)),
+        RenderPath::Forward => Ok(OffscreenTarget::with_samples(device, settings.width, settings.height, settings.target, settings.samples)?),
         RenderPath::Compute | RenderPath::Gbuffer => {
             compute::check_samples(settings.samples)?;
-            let target = OffscreenTarget::for_compute(device, settings.width, settings.height, settings.target)?;
-            let pass = match settings.path {
-                RenderPath::Gbuffer => compute::ComputePass::Gbuffer(compute::GbufferPass::new(device, renderer, &target, settings.precision)?),
-                _ => compute::ComputePass::Visbuf(visbuf::VisPass::new(device, renderer, &target, settings.precision)?),
-            };
-            Ok((target, Some(pass)))
+            Ok(OffscreenTarget::for_compute(device, settings.width, settings.height, settings.target)?)
         }
+    }
+}
+
+/// What one target's frames own: the per-frame uniforms and cluster lists, the compute
+/// path's passes and the background pass. The offscreen renderer and the benchmark own
+/// one, the window one per frame slot; `inputs` lends it, with what every frame of the
+/// scene shares, to a frame's passes (`FrameInputs`), so that a pass with resources of
+/// its own (a shadow map) keeps them here: a field built by `new`, and a line in
+/// `scene_passes`.
+pub struct FrameResources {
+    pub data: FrameData,
+    /// The compute path's G-buffer and shading passes (None: forward).
+    pub compute: Option<compute::ComputePass>,
+    /// The background pass, when the frame has one.
+    pub background: Option<background::BackgroundPass>,
+}
+
+impl FrameResources {
+    /// The resources of `target`'s frames of `scene` under `settings`: uniforms for its
+    /// instances, cluster lists when `settings.clusters` bins its lights, the compute
+    /// path's passes (their pipelines made by `ComputePass::prepare`), the background.
+    pub fn new(device: &Arc<Device>, renderer: &Renderer, scene: &Scene, settings: &FrameSettings, target: &OffscreenTarget) -> Result<FrameResources> {
+        let mut own = FrameResources::empty(device, renderer)?;
+        own.set_scene(device, renderer, scene, settings.clusters)?;
+        own.compute = match settings.path {
+            RenderPath::Forward => None,
+            RenderPath::Gbuffer => Some(compute::ComputePass::Gbuffer(compute::GbufferPass::new(device, renderer, target, settings.precision)?)),
+            RenderPath::Compute => Some(compute::ComputePass::Visbuf(visbuf::VisPass::new(device, renderer, target, settings.precision)?)),
+        };
+        own.set_background(device, renderer, &target.color, settings.target, settings.background)?;
+        Ok(own)
+    }
+
+    /// Forward frames of no scene yet (the window's slots before `set_scene`): uniforms
+    /// for one instance, no cluster lists, no background.
+    pub fn empty(device: &Arc<Device>, renderer: &Renderer) -> Result<FrameResources> {
+        Ok(FrameResources { data: FrameData::new(device, renderer, 1, false)?, compute: None, background: None })
+    }
+
+    /// Uniforms sized for `scene`'s instances, with cluster lists when `clustering` bins
+    /// its point and spot lights (the GPU must be done with the old ones).
+    pub fn set_scene(&mut self, device: &Arc<Device>, renderer: &Renderer, scene: &Scene, clustering: Clustering) -> Result<()> {
+        let punctual = scene.lights.iter().filter(|l| l.is_punctual()).count();
+        self.data = FrameData::new(device, renderer, scene.instances.len(), clustering.enabled(punctual))?;
+        self.data.clustering = clustering;
+        Ok(())
+    }
+
+    /// The background pass over `color` (of `format`), for `background` (the GPU must be
+    /// done with the old one).
+    pub fn set_background(&mut self, device: &Arc<Device>, renderer: &Renderer, color: &vk::Image, format: ColorFormat, background: Background) -> Result<()> {
+        self.background = None;
+        self.background = background::BackgroundPass::new(device, renderer.env_layout(), color, format, background)?;
+        Ok(())
+    }
+
+    /// What the passes of a frame of `scene` read: these resources and what every frame
+    /// of the scene shares.
+    pub fn inputs<'a>(&'a self, renderer: &'a Renderer, key: VariantKey, scene: &'a Scene, res: &'a SceneResources, env: &'a ibl::GpuEnvironment) -> FrameInputs<'a> {
+        FrameInputs { renderer, key, scene, res, env, frame: self }
     }
 }
 
@@ -514,52 +568,50 @@ impl<'a> TargetImages<'a> {
     }
 }
 
-/// What the scene passes of a frame read.
+/// What the scene passes of a frame read (made by `FrameResources::inputs`).
 #[derive(Clone, Copy)]
 pub struct FrameInputs<'a> {
     pub renderer: &'a Renderer,
-    /// The compute path's G-buffer and shading pass (None: forward).
-    pub compute: Option<&'a compute::ComputePass>,
     pub key: VariantKey,
-    pub frame: &'a FrameData,
     pub scene: &'a Scene,
     pub res: &'a SceneResources,
     /// The environment (the black stand-in without one).
     pub env: &'a ibl::GpuEnvironment,
-    /// The background pass, when the frame has one.
-    pub background: Option<&'a background::BackgroundPass>,
+    /// The target's own: uniforms, cluster lists, compute and background passes.
+    pub frame: &'a FrameResources,
 }
 
 /// Appends the passes that leave the finished frame in `targets.color`: the forward pass,
 /// or the G-buffer pass, `between` (a timestamp, say; not called on the forward path) and
 /// the compute shading pass.
 pub fn scene_passes<'a>(graph: &mut graph::Frame<'a>, inp: FrameInputs<'a>, targets: TargetImages<'a>, between: impl FnOnce(&mut vk::CommandRecorder) + 'a) {
-    if inp.frame.clustered {
+    let data = &inp.frame.data;
+    if data.clustered {
         // The last frame's shading read the lists this pass overwrites; this frame's
         // shading passes declare their reads (FrameData::clusters_read).
-        graph.pass("clusters", vec![Use::buffer(&inp.frame.clusters, vk::Access::ComputeStorageWrite)], move |rec| {
+        graph.pass("clusters", vec![Use::buffer(&data.clusters, vk::Access::ComputeStorageWrite)], move |rec| {
             rec.bind_compute_pipeline(&inp.renderer.cluster_pipeline);
             // ModelCb's dynamic offset: any in-range value, the pass does not read it.
-            rec.bind_descriptor_set(raw::PipelineBindPoint::COMPUTE, &inp.renderer.cluster_layout, gpu::SET_FRAME, inp.frame.set, &[0]);
+            rec.bind_descriptor_set(raw::PipelineBindPoint::COMPUTE, &inp.renderer.cluster_layout, gpu::SET_FRAME, data.set, &[0]);
             rec.dispatch(gpu::CLUSTER_COUNT.div_ceil(gpu::CLUSTER_GROUP_SIZE), 1, 1);
             Ok(())
         });
     }
-    match inp.compute {
+    match &inp.frame.compute {
         None => {
             let mut uses = vec![Use::overwrite(targets.depth, vk::Access::DepthAttachment), Use::overwrite(targets.color, vk::Access::ColorAttachment)];
             if let Some(ms) = targets.color_ms {
                 uses.push(Use::overwrite(ms, vk::Access::ColorAttachment));
             }
             uses.extend(inp.env.images().map(|i| Use::keep(i, vk::Access::FragmentSampled)));
-            uses.extend(inp.frame.clusters_read(vk::Access::FragmentStorageRead));
+            uses.extend(data.clusters_read(vk::Access::FragmentStorageRead));
             graph.pass("forward", uses, move |rec| {
                 match targets.color_ms {
                     None => rec.begin_rendering(targets.color, CLEAR_COLOR, Some(targets.depth)),
                     // The resolve writes `color` at COLOR_ATTACHMENT_OUTPUT, as a plain pass would.
                     Some(ms) => rec.begin_rendering_resolved(ms, Some(targets.color), CLEAR_COLOR, Some(targets.depth)),
                 }
-                record_draws(rec, inp.renderer, inp.key, inp.frame, inp.scene, inp.res, inp.env)?;
+                record_draws(rec, inp.renderer, inp.key, &inp.frame.data, inp.scene, inp.res, inp.env)?;
                 rec.end_rendering();
                 Ok(())
             });
@@ -568,7 +620,7 @@ pub fn scene_passes<'a>(graph: &mut graph::Frame<'a>, inp: FrameInputs<'a>, targ
         }
         Some(pass) => pass.passes(graph, inp, targets, between),
     }
-    if let Some(bg) = inp.background {
+    if let Some(bg) = &inp.frame.background {
         bg.pass(graph, inp, targets.color);
     }
 }

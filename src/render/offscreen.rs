@@ -12,13 +12,12 @@ pub struct Offscreen {
     pub(crate) renderer: Renderer,
     pub(crate) submitter: Submitter,
     pub(crate) res: SceneResources,
-    pub(crate) frame: FrameData,
+    /// The target's uniforms, cluster lists, compute and background passes.
+    pub(crate) frame: FrameResources,
     pub(crate) target: OffscreenTarget,
-    pub(crate) compute: Option<compute::ComputePass>,
     pub(crate) timestamps: Option<TimestampPool>,
     pub(crate) key: VariantKey,
     pub(crate) env: ibl::GpuEnvironment,
-    pub(crate) background: Option<background::BackgroundPass>,
     /// The display pass, when `settings.outputs` asks for one (it replaces the readback).
     pub(crate) display: Option<display::DisplayPass>,
     /// The display slot the next frame is drawn into (`draw_deferred` alternates them).
@@ -105,13 +104,10 @@ impl Offscreen {
         }
         let t1 = Instant::now();
         stats.upload = res.stats.clone();
-        let punctual = scene.lights.iter().filter(|l| l.is_punctual()).count();
-        let mut frame = FrameData::new(device, &renderer, scene.instances.len(), settings.clusters.enabled(punctual))?;
-        frame.clustering = settings.clusters;
         let env = environment(device, &mut submitter, &renderer, scene, settings)?;
         stats.ibl = Some(env.stats.clone());
-        let (target, mut compute) = offscreen_target(device, &renderer, settings)?;
-        let background = background::BackgroundPass::new(device, renderer.env_layout(), &target.color, settings.target, settings.background)?;
+        let target = offscreen_target(device, settings)?;
+        let mut frame = FrameResources::new(device, &renderer, scene, settings, &target)?;
         // The reference accumulates linear frames on the CPU: it reads them back as they are.
         let display = match settings.outputs.filter(|_| settings.ibl != IblMode::Reference) {
             Some(o) => Some(display::DisplayPass::new(device, &target.color, settings.target, settings.color, o, display_slots)?),
@@ -119,7 +115,7 @@ impl Offscreen {
         };
         let timestamps = if device.info.timestamps { Some(TimestampPool::new(device, slots)?) } else { None };
         let t2 = Instant::now();
-        if let Some(pass) = &mut compute {
+        if let Some(pass) = &mut frame.compute {
             stats.pipelines_built.extend(pass.prepare(key, scene, &res, settings.specialize)?);
             stats.gbuffer_bytes = pass.gbuffer_bytes();
         }
@@ -128,7 +124,7 @@ impl Offscreen {
         // before the compute pass's pipelines (frame data, environment, target, passes).
         stats.upload_ms = upload_ms + ms(t1, t2);
         stats.gpu_memory = device.memory_in_use();
-        Ok(Offscreen { renderer, submitter, res, frame, target, compute, timestamps, key, env, background, display, next_slot: 0, settings: *settings, stats })
+        Ok(Offscreen { renderer, submitter, res, frame, target, timestamps, key, env, display, next_slot: 0, settings: *settings, stats })
     }
 
     /// Draws `scene` (the one given to `new`, possibly with other lights or camera) and
@@ -216,21 +212,12 @@ impl Offscreen {
         for pk in self.renderer.prepare_scene(self.key, scene, self.settings.specialize)? {
             self.stats.pipelines_built.push(self.renderer.describe(&pk));
         }
-        if let Some(pass) = &mut self.compute {
+        if let Some(pass) = &mut self.frame.compute {
             self.stats.pipelines_built.extend(pass.prepare(self.key, scene, &self.res, self.settings.specialize)?);
         }
-        self.frame.update(scene, self.settings.width, self.settings.height)?;
-        let inp = FrameInputs {
-            renderer: &self.renderer,
-            compute: self.compute.as_ref(),
-            key: self.key,
-            frame: &self.frame,
-            scene,
-            res: &self.res,
-            env: &self.env,
-            background: self.background.as_ref(),
-        };
-        let (target, timestamps, display, frame) = (&self.target, &self.timestamps, self.display.as_ref(), &self.frame);
+        self.frame.data.update(scene, self.settings.width, self.settings.height)?;
+        let inp = self.frame.inputs(&self.renderer, self.key, scene, &self.res, &self.env);
+        let (target, timestamps, display, frame) = (&self.target, &self.timestamps, self.display.as_ref(), &self.frame.data);
         self.submitter.run(|rec| {
             if let Some(q) = timestamps {
                 rec.reset_queries(q);
@@ -250,7 +237,7 @@ impl Offscreen {
             }
             Ok(())
         })?;
-        if let Some(c) = self.frame.cluster_counts()? {
+        if let Some(c) = self.frame.data.cluster_counts()? {
             self.stats.clusters = Some(c);
         }
         let gpu = match &self.timestamps {

@@ -245,7 +245,7 @@ impl VisPass {
         uses.extend(inp.env.images().map(|i| Use::keep(i, Access::FragmentSampled)));
         graph.pass("visibility", uses, move |rec| {
             rec.begin_rendering_targets(&[&self.ids], VISBUF_CLEAR, Some(targets.depth));
-            super::record_draws(rec, inp.renderer, inp.key, inp.frame, inp.scene, inp.res, inp.env)?;
+            super::record_draws(rec, inp.renderer, inp.key, &inp.frame.data, inp.scene, inp.res, inp.env)?;
             rec.end_rendering();
             between(rec);
             Ok(())
@@ -277,10 +277,10 @@ impl VisPass {
             Use::buffer(&self.tiles, Access::ComputeStorageRead),
         ];
         uses.extend(inp.env.images().map(|i| Use::keep(i, Access::ComputeSampled)));
-        uses.extend(inp.frame.clusters_read(Access::ComputeStorageRead));
+        uses.extend(inp.frame.data.clusters_read(Access::ComputeStorageRead));
         graph.pass("shade", uses, move |rec| {
             // ModelCb's dynamic offset: any in-range value, the shading pass does not read it.
-            rec.bind_descriptor_set(raw::PipelineBindPoint::COMPUTE, &self.layout, gpu::SET_FRAME, inp.frame.set, &[0]);
+            rec.bind_descriptor_set(raw::PipelineBindPoint::COMPUTE, &self.layout, gpu::SET_FRAME, inp.frame.data.set, &[0]);
             rec.bind_descriptor_set(raw::PipelineBindPoint::COMPUTE, &self.layout, gpu::SET_ENV, inp.env.set, &[]);
             rec.bind_descriptor_set(raw::PipelineBindPoint::COMPUTE, &self.layout, gpu::SET_VISBUF, self.set, &[]);
             for &(m, pk) in &self.bins {
