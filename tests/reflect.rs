@@ -768,7 +768,7 @@ fn visibility_buffer_draw_table_images_and_push_constants_match_gpu_rs() {
         assert_eq!(workgroup_size(&m), Some(vec![g, g, 1]), "{name}: workgroup size against SHADE_GROUP_SIZE (tiles are that size)");
     }
     // The shading passes read the material's push constants (their layout's range is
-    // COMPUTE, render/visbuf.rs) and its set as mesh.frag does.
+    // COMPUTE, render/compute/visbuf.rs) and its set as mesh.frag does.
     for name in ["visbuf_rgba16f.comp", "visbuf_rgba32f.comp"] {
         let m = module(name);
         let v = m.variables.iter().find(|v| v.storage == storage::PUSH_CONSTANT).unwrap_or_else(|| panic!("{name} has no push constants"));

@@ -11,7 +11,7 @@ use std::collections::HashMap;
 use std::sync::Arc;
 
 /// What every mesh stream (vertices, indices, colours, TEXCOORD_1) is created with beyond
-/// its vertex-input use: the visibility buffer's shading pass (render/visbuf.rs) reads a
+/// its vertex-input use: the visibility buffer's shading pass (render/compute/visbuf.rs) reads a
 /// pixel's triangle through the buffers' device addresses.
 const MESH_STREAM_USAGE: raw::BufferUsageFlags = raw::BufferUsageFlags::SHADER_DEVICE_ADDRESS;
 

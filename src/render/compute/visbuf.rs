@@ -9,7 +9,8 @@
 //! interpolants from its triangle's vertices (read through the meshes' device addresses
 //! and the draw table) and runs the forward fragment stage's own shading code on them.
 
-use super::{draw_order, gpu, material_pc, Error, Use, MaterialVariant, PipelineKey, Renderer, Result, SceneResources, VariantKey, CLEAR_COLOR};
+use super::check_target;
+use crate::render::{draw_order, gpu, graph, material_pc, record_draws, shader, variant, Error, FrameInputs, MaterialVariant, PipelineKey, Precision, Renderer, Result, SceneResources, TargetImages, Use, VariantKey, CLEAR_COLOR};
 use crate::scene::Scene;
 use crate::vk::{self, Access, Buffer, CommandRecorder, ComputePipeline, DescriptorPool, DescriptorSetLayout, Device, Image, ImageDesc, LayoutBinding, OffscreenTarget, PipelineLayout, SpecConstants};
 use ash::vk as raw;
@@ -59,8 +60,8 @@ pub struct VisPass {
 impl VisPass {
     /// The passes' shaders and layouts for `target`'s format, and a visibility image of
     /// its size. The draw table and tile lists are sized by `prepare`.
-    pub fn new(device: &Arc<Device>, renderer: &Renderer, target: &OffscreenTarget, precision: super::Precision) -> Result<VisPass> {
-        super::compute::check_target(target)?;
+    pub fn new(device: &Arc<Device>, renderer: &Renderer, target: &OffscreenTarget, precision: Precision) -> Result<VisPass> {
+        check_target(target)?;
         if !device.info.geometry_shader {
             return Err(Error::Unsupported(format!(
                 "the visibility buffer (--path compute) reads gl_PrimitiveID in its fragment stage, which needs the geometryShader feature that device '{}' lacks; use --path gbuffer",
@@ -72,8 +73,8 @@ impl VisPass {
             vk::ColorFormat::Rgba16f => ("visbuf_rgba16f.comp", "vis_classify_rgba16f.comp"),
             vk::ColorFormat::Rgba32f => ("visbuf_rgba32f.comp", "vis_classify_rgba32f.comp"),
         };
-        let shade_module = super::shader(device, &precision.shader_name(shade))?;
-        let classify_module = super::shader(device, classify)?;
+        let shade_module = shader(device, &precision.shader_name(shade))?;
+        let classify_module = shader(device, classify)?;
         let cs = raw::ShaderStageFlags::COMPUTE;
         let binding = |binding, ty| LayoutBinding { binding, ty, stages: cs };
         let bindings = [
@@ -166,7 +167,7 @@ impl VisPass {
     /// KHR_materials_* layers, light count), less what is per draw here (vertex streams
     /// and handedness, read from the draw table), or the all-features one.
     fn key_of(key: VariantKey, scene: &Scene, material: &crate::scene::Material, specialize: bool) -> PipelineKey {
-        let state = super::variant::MaterialState::of(material, None);
+        let state = variant::MaterialState::of(material, None);
         if !specialize {
             return PipelineKey::generic_with(key, state);
         }
@@ -239,13 +240,13 @@ impl VisPass {
     /// (a timestamp, say), the reset of the dispatch arguments, the classification pass
     /// (tile lists and arguments) and the shading dispatches (into the target's colour
     /// image).
-    pub fn passes<'a>(&'a self, graph: &mut super::graph::Frame<'a>, inp: super::FrameInputs<'a>, targets: super::TargetImages<'a>, between: impl FnOnce(&mut CommandRecorder) + 'a) {
+    pub fn passes<'a>(&'a self, graph: &mut graph::Frame<'a>, inp: FrameInputs<'a>, targets: TargetImages<'a>, between: impl FnOnce(&mut CommandRecorder) + 'a) {
         debug_assert_eq!(targets.color.view, self.target_color, "the pass was made for another target");
         let mut uses = vec![Use::overwrite(&self.ids, Access::ColorAttachment), Use::overwrite(targets.depth, Access::DepthAttachment)];
         uses.extend(inp.env.images().map(|i| Use::keep(i, Access::FragmentSampled)));
         graph.pass("visibility", uses, move |rec| {
             rec.begin_rendering_targets(&[&self.ids], VISBUF_CLEAR, Some(targets.depth));
-            super::record_draws(rec, inp.renderer, inp.key, &inp.frame.data, inp.scene, inp.res, inp.env)?;
+            record_draws(rec, inp.renderer, inp.key, &inp.frame.data, inp.scene, inp.res, inp.env)?;
             rec.end_rendering();
             between(rec);
             Ok(())

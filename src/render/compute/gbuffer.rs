@@ -1,7 +1,4 @@
-//! The compute-shaded paths: the visibility buffer (`--path compute`, visbuf.rs) and the
-//! G-buffer path it replaced (`--path gbuffer`, here), behind one `ComputePass`.
-//!
-//! The G-buffer path. A G-buffer pass draws the scene with the forward pass's vertex
+//! The G-buffer path (`--path gbuffer`). A G-buffer pass draws the scene with the forward pass's vertex
 //! stage, rasterization and depth test, and a fragment stage (gbuffer.frag) that stores
 //! each pixel's shading inputs in RGBA32F targets instead of shading them; its pipelines,
 //! one per material variant, are built by `Renderer` like the forward ones. Then a compute
@@ -9,7 +6,8 @@
 //! per pixel and writes the colour target as a storage image. Both stages share their
 //! GLSL with mesh.frag (surface.glsl, lighting.glsl), so the frame equals the forward one.
 
-use super::{gpu, record_draws, Error, Use, PipelineKey, Renderer, Result, VariantKey};
+use super::check_target;
+use crate::render::{gpu, graph, record_draws, shader, Error, FrameInputs, MaterialVariant, PipelineKey, Precision, Renderer, Result, TargetImages, Use, VariantKey};
 use crate::scene::Scene;
 use crate::vk::{self, CommandRecorder, ComputePipeline, DescriptorPool, DescriptorSetLayout, Device, Image, ImageDesc, LayoutBinding, OffscreenTarget, PipelineLayout, Access};
 use ash::vk as raw;
@@ -22,63 +20,6 @@ const GBUFFER_CLEAR: [f32; 4] = [0.0; 4];
 
 /// Bytes of G-buffer per pixel: four RGBA32F texels.
 pub const GBUFFER_BYTES_PER_PIXEL: u64 = gpu::GBUFFER_TARGETS as u64 * 16;
-
-/// The compute path shades one sample per pixel: MSAA would need the G-buffer per sample
-/// and a resolve after shading, which this path does not have.
-pub fn check_samples(samples: u32) -> Result<()> {
-    if samples > 1 {
-        return Err(Error::Unsupported(format!(
-            "the compute paths (--path compute, --path gbuffer) shade one sample per pixel; --msaa {samples} needs --path forward"
-        )));
-    }
-    Ok(())
-}
-
-/// A target the compute paths can shade into: single-sample, its colour a storage image.
-pub fn check_target(target: &OffscreenTarget) -> Result<()> {
-    check_samples(target.samples())?;
-    if target.writer != vk::ColorWriter::Compute {
-        return Err(Error::Unsupported("the compute paths need a target made with OffscreenTarget::for_compute".into()));
-    }
-    Ok(())
-}
-
-/// The compute-shaded frame of one target: the visibility buffer or the G-buffer path.
-pub enum ComputePass {
-    Visbuf(super::visbuf::VisPass),
-    Gbuffer(GbufferPass),
-}
-
-impl ComputePass {
-    /// Device memory of what the geometry pass writes besides the depth: the visibility
-    /// image or the G-buffer images.
-    pub fn gbuffer_bytes(&self) -> u64 {
-        match self {
-            ComputePass::Visbuf(v) => v.visbuf_bytes(),
-            ComputePass::Gbuffer(g) => g.gbuffer_bytes(),
-        }
-    }
-
-    /// Makes the shading pipelines of `scene` current (and, for the visibility buffer,
-    /// writes its draw table). Returns the descriptions of those it had to build.
-    pub fn prepare(&mut self, key: VariantKey, scene: &Scene, res: &super::SceneResources, specialize: bool) -> Result<Vec<String>> {
-        match self {
-            ComputePass::Visbuf(v) => {
-                let (w, h) = v.size();
-                v.prepare(key, scene, res, specialize, w, h)
-            }
-            ComputePass::Gbuffer(g) => Ok(g.prepare(key, scene, specialize)?.into_iter().collect()),
-        }
-    }
-
-    /// Appends the geometry pass, `between` (a timestamp, say) and the shading passes.
-    pub fn passes<'a>(&'a self, graph: &mut super::graph::Frame<'a>, inp: super::FrameInputs<'a>, targets: super::TargetImages<'a>, between: impl FnOnce(&mut CommandRecorder) + 'a) {
-        match self {
-            ComputePass::Visbuf(v) => v.passes(graph, inp, targets, between),
-            ComputePass::Gbuffer(g) => g.passes(graph, inp, targets, between),
-        }
-    }
-}
 
 /// The shading pass and the G-buffer it reads, for one target.
 pub struct GbufferPass {
@@ -100,14 +41,14 @@ impl GbufferPass {
     /// The shading pass's shader and layout for `target`'s format, and a G-buffer of its
     /// size, bound with the target's colour image in the pass's descriptor set.
     /// `precision` picks the shading pass's arithmetic (the G-buffer is fp32 either way).
-    pub fn new(device: &Arc<Device>, renderer: &Renderer, target: &OffscreenTarget, precision: super::Precision) -> Result<GbufferPass> {
+    pub fn new(device: &Arc<Device>, renderer: &Renderer, target: &OffscreenTarget, precision: Precision) -> Result<GbufferPass> {
         check_target(target)?;
         let name = match target.format {
             vk::ColorFormat::Rgba16f => "shade_rgba16f.comp",
             vk::ColorFormat::Rgba32f => "shade_rgba32f.comp",
         };
         precision.check(&device.info)?;
-        let module = super::shader(device, &precision.shader_name(name))?;
+        let module = shader(device, &precision.shader_name(name))?;
         let cs = raw::ShaderStageFlags::COMPUTE;
         let storage = |binding| LayoutBinding { binding, ty: raw::DescriptorType::STORAGE_IMAGE, stages: cs };
         let bindings = [storage(gpu::GBUFFER_NORMAL), storage(gpu::GBUFFER_VIEW), storage(gpu::GBUFFER_ALBEDO), storage(gpu::GBUFFER_EMISSIVE), storage(gpu::BINDING_SHADE_OUTPUT)];
@@ -139,7 +80,7 @@ impl GbufferPass {
         let lights = specialize.then(|| gpu::directional_count(&scene.lights) as u32);
         // The material maps do not reach this pass; ALL leaves their constants at the
         // shader's defaults and keys the pipeline by frame and light count alone.
-        let pk = PipelineKey { frame: key, material: super::MaterialVariant::ALL, lights, punctual: !specialize || scene.has_punctual_lights() };
+        let pk = PipelineKey { frame: key, material: MaterialVariant::ALL, lights, punctual: !specialize || scene.has_punctual_lights() };
         self.current = Some(pk);
         if self.pipelines.contains_key(&pk) {
             return Ok(None);
@@ -151,7 +92,7 @@ impl GbufferPass {
 
     /// Appends the G-buffer pass (into the G-buffer and the target's depth), `between`
     /// (a timestamp, say) and the shading pass (into the target's colour image).
-    pub fn passes<'a>(&'a self, graph: &mut super::graph::Frame<'a>, inp: super::FrameInputs<'a>, targets: super::TargetImages<'a>, between: impl FnOnce(&mut CommandRecorder) + 'a) {
+    pub fn passes<'a>(&'a self, graph: &mut graph::Frame<'a>, inp: FrameInputs<'a>, targets: TargetImages<'a>, between: impl FnOnce(&mut CommandRecorder) + 'a) {
         let mut uses: Vec<Use> = self.gbuffer.iter().map(|i| Use::overwrite(i, Access::ColorAttachment)).collect();
         uses.push(Use::overwrite(targets.depth, Access::DepthAttachment));
         uses.extend(inp.env.images().map(|i| Use::keep(i, Access::FragmentSampled)));
@@ -184,6 +125,6 @@ impl GbufferPass {
 fn describe(key: &PipelineKey) -> String {
     let lights = key.lights.map_or("n lights (loop)".to_string(), |n| format!("{n} lights"));
     let g = gpu::SHADE_GROUP_SIZE;
-    let fp16 = if key.frame.precision == super::Precision::F16 { " fp16" } else { "" };
+    let fp16 = if key.frame.precision == Precision::F16 { " fp16" } else { "" };
     format!("shade {}/{:?}{fp16} {lights} (compute, {g}x{g} groups)", key.frame.shading.name(), key.frame.target)
 }

@@ -1,0 +1,271 @@
+//! One frame: its per-frame uniforms and cluster lists (`FrameData`), what a target's
+//! frames own (`FrameResources`) and lend to the passes (`FrameInputs`), and the pass
+//! list every path records through (`scene_passes`, `record_frame`).
+
+use super::clusters::{CLUSTERS_STAND_IN_BYTES, CLUSTER_COUNTS_BYTES};
+use super::{background, clusters, compute, forward, gpu, graph, ibl, Background, Clustering, Error, FrameSettings, IblMode, RenderPath, Renderer, Result, SceneResources, Use, UploadStats, VariantKey};
+use crate::scene::Scene;
+use crate::vk::{self, Buffer, ColorFormat, DescriptorPool, Device, OffscreenTarget, Submitter};
+use ash::vk as raw;
+use gpu_allocator::MemoryLocation;
+use std::sync::Arc;
+
+/// Timings of a rendered frame, for `--stats`.
+#[derive(Clone, Debug, Default)]
+pub struct FrameStats {
+    pub pipelines_ms: f64,
+    pub upload_ms: f64,
+    pub draw_ms: f64,
+    pub gpu_draw_ms: Option<f64>,
+    pub readback_ms: f64,
+    pub pipelines_built: Vec<String>,
+    /// Of the last clustered frame, read back from the GPU's lists: the most point and
+    /// spot lights one cluster overlaps, and how many clusters overflowed
+    /// (CLUSTER_MAX_LIGHTS: their pixels ran the plain loop), and the light-cluster pairs
+    /// listed in all (the lists' total length, overflow counted). None: not clustered.
+    pub clusters: Option<(u32, u32, u64)>,
+    /// Device memory in live allocations and in the allocator's blocks once the scene,
+    /// the target and the uniforms exist.
+    pub gpu_memory: (u64, u64),
+    /// Of that, the compute path's G-buffer images (0 on the forward path).
+    pub gbuffer_bytes: u64,
+    pub upload: UploadStats,
+    /// The environment's precompute (or cache load).
+    pub ibl: Option<ibl::IblStats>,
+    /// `--ibl reference`: the frames accumulated.
+    pub reference_frames: u32,
+}
+
+/// The GPU environment of `scene` under `settings`: its prefiltered maps when the frame
+/// has environment lighting or an environment background, else the black stand-in.
+pub fn environment(device: &Arc<Device>, submitter: &mut Submitter, renderer: &Renderer, scene: &Scene, settings: &FrameSettings) -> Result<ibl::GpuEnvironment> {
+    let needs = settings.ibl != IblMode::Off || matches!(settings.background, Background::Env | Background::Blur);
+    let cache = ibl::cache_dir();
+    let source = match (&scene.environment, needs) {
+        (Some(e), true) => Some(e),
+        (None, true) => return Err(Error::Unsupported("environment lighting or an environment background was asked for, but the scene has no environment (--env)".into())),
+        (_, false) => None,
+    };
+    match source {
+        None => ibl::GpuEnvironment::new(device, submitter, renderer.env_layout(), None, Default::default(), settings.ibl_params, cache.as_deref()),
+        Some(e) => {
+            let img = crate::scene::env::EnvImage::load(&e.source, device.info.max_image_dimension_2d).map_err(|err| Error::Input(err.to_string()))?;
+            for w in &img.warnings {
+                eprintln!("kagami: warning: environment {}: {w}", img.name);
+            }
+            ibl::GpuEnvironment::new(device, submitter, renderer.env_layout(), Some(&img), e.transform, settings.ibl_params, cache.as_deref())
+        }
+    }
+}
+
+/// Per-frame uniform data: every instance's ModelCb (dynamic offsets) and the LightCb.
+pub struct FrameData {
+    pub(super) model_cb: Buffer,
+    pub(super) light_cb: Buffer,
+    pub(super) punctual: Buffer,
+    /// Kept for the descriptor set: the GPU writes and reads it, the host never.
+    pub(super) clusters: Buffer,
+    /// Host-readable copy of the lists' counts (present with `has_clusters`).
+    pub(super) cluster_counts: Option<Buffer>,
+    /// Whether point and spot lights are binned (FrameSettings::clusters).
+    pub clustering: Clustering,
+    /// Whether the cluster lists have room (FrameData::new's `clusters`).
+    pub(super) has_clusters: bool,
+    /// Whether the last update turned clustering on: the frame then has the binning pass.
+    pub(super) clustered: bool,
+    pub(super) stride: u64,
+    pub(super) _pool: DescriptorPool,
+    pub(super) set: raw::DescriptorSet,
+}
+
+impl FrameData {
+    /// `clusters`: make room for the cluster lists (13.5 MiB); without it a stand-in is
+    /// bound and every frame takes the plain loop, whatever `clustering` says.
+    pub fn new(device: &Arc<Device>, renderer: &Renderer, instances: usize, clusters: bool) -> Result<FrameData> {
+        let align = device.info.min_uniform_buffer_offset_alignment.max(1);
+        let stride = (std::mem::size_of::<gpu::ModelCb>() as u64).next_multiple_of(align);
+        let model_cb = Buffer::new(device, "ModelCb", stride * instances.max(1) as u64, raw::BufferUsageFlags::UNIFORM_BUFFER, MemoryLocation::CpuToGpu)?;
+        let light_cb = Buffer::new(device, "LightCb", std::mem::size_of::<gpu::LightCb>() as u64, raw::BufferUsageFlags::UNIFORM_BUFFER, MemoryLocation::CpuToGpu)?;
+        let punctual_size = std::mem::size_of::<gpu::PunctualLights>() as u64;
+        let punctual = Buffer::new(device, "PunctualLights", punctual_size, raw::BufferUsageFlags::STORAGE_BUFFER, MemoryLocation::CpuToGpu)?;
+        let pool = DescriptorPool::new(device, 1, 2)?;
+        let set = pool.allocate(&renderer.frame_layout)?;
+        pool.write_buffer(set, gpu::BINDING_PUNCTUAL_LIGHTS, raw::DescriptorType::STORAGE_BUFFER, &punctual, punctual_size);
+        let has_clusters = clusters;
+        // The stand-in is never read: shading reads the lists only when `clustered` is set.
+        let cluster_bytes = if has_clusters { gpu::CLUSTERS_BYTES } else { CLUSTERS_STAND_IN_BYTES };
+        let clusters = Buffer::new(device, "Clusters", cluster_bytes, raw::BufferUsageFlags::STORAGE_BUFFER | raw::BufferUsageFlags::TRANSFER_SRC, MemoryLocation::GpuOnly)?;
+        let cluster_counts = if has_clusters { Some(Buffer::new(device, "Cluster counts", CLUSTER_COUNTS_BYTES, raw::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu)?) } else { None };
+        pool.write_buffer(set, gpu::BINDING_CLUSTERS, raw::DescriptorType::STORAGE_BUFFER, &clusters, cluster_bytes);
+        pool.write_buffer(set, gpu::BINDING_MODEL_CB, raw::DescriptorType::UNIFORM_BUFFER_DYNAMIC, &model_cb, std::mem::size_of::<gpu::ModelCb>() as u64);
+        pool.write_buffer(set, gpu::BINDING_LIGHT_CB, raw::DescriptorType::UNIFORM_BUFFER, &light_cb, std::mem::size_of::<gpu::LightCb>() as u64);
+        Ok(FrameData { model_cb, light_cb, punctual, clusters, cluster_counts, has_clusters, clustering: Clustering::Auto, clustered: false, stride, _pool: pool, set })
+    }
+
+    /// Writes the scene's transforms, lights and camera for a `width`×`height` frame.
+    pub fn update(&mut self, scene: &Scene, width: u32, height: u32) -> Result<()> {
+        let aspect = width as f32 / height.max(1) as f32;
+        let view = scene.camera.world_to_view();
+        let proj = scene.camera.view_to_clip(aspect);
+        for (i, inst) in scene.instances.iter().enumerate() {
+            let cb = gpu::ModelCb::new(inst.model_to_world, view, proj);
+            self.model_cb.write(i * self.stride as usize, bytemuck::bytes_of(&cb))?;
+        }
+        let lights = gpu::LightCb::new(&scene.lights, scene.camera.eye, scene.ambient);
+        self.light_cb.write(0, bytemuck::bytes_of(&lights))?;
+        let punctual = scene.lights.iter().filter(|l| l.is_punctual()).count().min(gpu::MAX_PUNCTUAL_LIGHTS);
+        self.clustered = self.has_clusters && self.clustering.enabled(punctual);
+        let c = &scene.camera;
+        let view_info = gpu::ClusterView { clustered: self.clustered, world_to_view: view, view_to_clip: proj, near: c.near, far: c.far, width, height };
+        self.punctual.write(0, &gpu::punctual_lights(&scene.lights, &view_info))?;
+        Ok(())
+    }
+}
+
+/// The target a frame with `settings` draws into: a colour attachment for the forward
+/// pass, a storage image for the compute paths.
+pub fn offscreen_target(device: &Arc<Device>, settings: &FrameSettings) -> Result<OffscreenTarget> {
+    match settings.path {
+        RenderPath::Forward => Ok(OffscreenTarget::with_samples(device, settings.width, settings.height, settings.target, settings.samples)?),
+        RenderPath::Compute | RenderPath::Gbuffer => {
+            compute::check_samples(settings.samples)?;
+            Ok(OffscreenTarget::for_compute(device, settings.width, settings.height, settings.target)?)
+        }
+    }
+}
+
+/// What one target's frames own: the per-frame uniforms and cluster lists, the compute
+/// path's passes and the background pass. The offscreen renderer and the benchmark own
+/// one, the window one per frame slot; `inputs` lends it, with what every frame of the
+/// scene shares, to a frame's passes (`FrameInputs`), so that a pass with resources of
+/// its own (a shadow map) keeps them here: a field built by `new`, and a line in
+/// `scene_passes`.
+pub struct FrameResources {
+    pub data: FrameData,
+    /// The compute path's G-buffer and shading passes (None: forward).
+    pub compute: Option<compute::ComputePass>,
+    /// The background pass, when the frame has one.
+    pub background: Option<background::BackgroundPass>,
+}
+
+impl FrameResources {
+    /// The resources of `target`'s frames of `scene` under `settings`: uniforms for its
+    /// instances, cluster lists when `settings.clusters` bins its lights, the compute
+    /// path's passes (their pipelines made by `ComputePass::prepare`), the background.
+    pub fn new(device: &Arc<Device>, renderer: &Renderer, scene: &Scene, settings: &FrameSettings, target: &OffscreenTarget) -> Result<FrameResources> {
+        let mut own = FrameResources::empty(device, renderer)?;
+        own.set_scene(device, renderer, scene, settings.clusters)?;
+        own.compute = match settings.path {
+            RenderPath::Forward => None,
+            RenderPath::Gbuffer => Some(compute::ComputePass::Gbuffer(compute::GbufferPass::new(device, renderer, target, settings.precision)?)),
+            RenderPath::Compute => Some(compute::ComputePass::Visbuf(compute::VisPass::new(device, renderer, target, settings.precision)?)),
+        };
+        own.set_background(device, renderer, &target.color, settings.target, settings.background)?;
+        Ok(own)
+    }
+
+    /// Forward frames of no scene yet (the window's slots before `set_scene`): uniforms
+    /// for one instance, no cluster lists, no background.
+    pub fn empty(device: &Arc<Device>, renderer: &Renderer) -> Result<FrameResources> {
+        Ok(FrameResources { data: FrameData::new(device, renderer, 1, false)?, compute: None, background: None })
+    }
+
+    /// Uniforms sized for `scene`'s instances, with cluster lists when `clustering` bins
+    /// its point and spot lights (the GPU must be done with the old ones).
+    pub fn set_scene(&mut self, device: &Arc<Device>, renderer: &Renderer, scene: &Scene, clustering: Clustering) -> Result<()> {
+        let punctual = scene.lights.iter().filter(|l| l.is_punctual()).count();
+        self.data = FrameData::new(device, renderer, scene.instances.len(), clustering.enabled(punctual))?;
+        self.data.clustering = clustering;
+        Ok(())
+    }
+
+    /// The background pass over `color` (of `format`), for `background` (the GPU must be
+    /// done with the old one).
+    pub fn set_background(&mut self, device: &Arc<Device>, renderer: &Renderer, color: &vk::Image, format: ColorFormat, background: Background) -> Result<()> {
+        self.background = None;
+        self.background = background::BackgroundPass::new(device, renderer.env_layout(), color, format, background)?;
+        Ok(())
+    }
+
+    /// What the passes of a frame of `scene` read: these resources and what every frame
+    /// of the scene shares.
+    pub fn inputs<'a>(&'a self, renderer: &'a Renderer, key: VariantKey, scene: &'a Scene, res: &'a SceneResources, env: &'a ibl::GpuEnvironment) -> FrameInputs<'a> {
+        FrameInputs { renderer, key, scene, res, env, frame: self }
+    }
+}
+
+/// The images a frame draws into, whichever target owns them (the offscreen target, the
+/// window's HDR target).
+#[derive(Clone, Copy)]
+pub struct TargetImages<'a> {
+    /// The single-sample colour image the frame ends in (the resolve target under MSAA,
+    /// the storage image on the compute path).
+    pub color: &'a vk::Image,
+    /// Under MSAA, the multisampled image drawn into.
+    pub color_ms: Option<&'a vk::Image>,
+    pub depth: &'a vk::Image,
+}
+
+impl<'a> TargetImages<'a> {
+    pub fn of(target: &'a OffscreenTarget) -> TargetImages<'a> {
+        TargetImages { color: &target.color, color_ms: target.color_ms.as_ref(), depth: &target.depth }
+    }
+}
+
+/// What the scene passes of a frame read (made by `FrameResources::inputs`).
+#[derive(Clone, Copy)]
+pub struct FrameInputs<'a> {
+    pub renderer: &'a Renderer,
+    pub key: VariantKey,
+    pub scene: &'a Scene,
+    pub res: &'a SceneResources,
+    /// The environment (the black stand-in without one).
+    pub env: &'a ibl::GpuEnvironment,
+    /// The target's own: uniforms, cluster lists, compute and background passes.
+    pub frame: &'a FrameResources,
+}
+
+/// Appends the passes that leave the finished frame in `targets.color`: the forward pass,
+/// or the G-buffer pass, `between` (a timestamp, say; not called on the forward path) and
+/// the compute shading pass.
+pub fn scene_passes<'a>(graph: &mut graph::Frame<'a>, inp: FrameInputs<'a>, targets: TargetImages<'a>, between: impl FnOnce(&mut vk::CommandRecorder) + 'a) {
+    clusters::pass(graph, inp);
+    match &inp.frame.compute {
+        None => {
+            forward::pass(graph, inp, targets);
+            // `between` marks the G-buffer/shading boundary, which the forward path lacks.
+            drop(between);
+        }
+        Some(pass) => pass.passes(graph, inp, targets, between),
+    }
+    if let Some(bg) = &inp.frame.background {
+        bg.pass(graph, inp, targets.color);
+    }
+}
+
+/// Records a whole frame: the scene passes, then what `output` appends (the readback of
+/// an offscreen target, the window's present pass), with every barrier derived from the
+/// passes' declared accesses. The offscreen, benchmark, window and compute paths all
+/// record through here.
+pub fn record_frame<'a>(
+    rec: &mut vk::CommandRecorder,
+    inp: FrameInputs<'a>,
+    targets: TargetImages<'a>,
+    between: impl FnOnce(&mut vk::CommandRecorder) + 'a,
+    output: impl FnOnce(&mut graph::Frame<'a>) -> Result<()>,
+) -> Result<()> {
+    let mut g = graph::Frame::new();
+    scene_passes(&mut g, inp, targets, between);
+    output(&mut g)?;
+    g.record(rec)
+}
+
+/// The readback pass of an offscreen target: its colour image copied to host memory.
+pub fn readback_pass<'a>(graph: &mut graph::Frame<'a>, target: &'a OffscreenTarget) -> Result<()> {
+    let buffer = target.readback_buffer()?;
+    graph.pass("readback", vec![Use::keep(&target.color, vk::Access::TransferSrc), Use::to_host(buffer, vk::Access::TransferDst)], move |rec| {
+        rec.copy_image_to_buffer(&target.color, buffer);
+        Ok(())
+    });
+    Ok(())
+}
