@@ -309,9 +309,13 @@ impl DisplayPass {
         let s = &self.slots[slot % self.slots.len()];
         if self.pc.flags != 0 {
             // Synchronization validation counts every writable binding as written: the
-            // linear binding (or its stand-in) is declared written with the RGBA8.
-            let linear = s.stand_in.as_ref().unwrap_or(&s.out.linear);
-            let uses = vec![Use::keep(frame, Access::ComputeStorageRead), Use::to_host(&s.out.rgba8, Access::ComputeStorageWrite), Use::to_host(linear, Access::ComputeStorageWrite)];
+            // linear binding is declared written with the RGBA8 (its stand-in, which the
+            // host never reads, as a plain write).
+            let linear = match &s.stand_in {
+                Some(b) => Use::buffer(b, Access::ComputeStorageWrite),
+                None => Use::to_host(&s.out.linear, Access::ComputeStorageWrite),
+            };
+            let uses = vec![Use::keep(frame, Access::ComputeStorageRead), Use::to_host(&s.out.rgba8, Access::ComputeStorageWrite), linear];
             graph.pass("display", uses, move |rec| {
                 rec.bind_compute_pipeline(&self.pipeline);
                 rec.bind_descriptor_set(raw::PipelineBindPoint::COMPUTE, &self.layout, 0, s.set, &[]);
