@@ -269,7 +269,7 @@ impl DisplayPass {
             let bound = stand_in.as_ref().unwrap_or(&linear);
             pool.write_buffer(set, BINDING_LINEAR, sb, bound, bound.size);
             pool.write_buffer(set, BINDING_STEPS, sb, &steps, steps.size);
-            made.push(Slot { set, out: Arc::new(SlotOutput { rgba8, linear, width: frame.desc.width, height: frame.desc.height, outputs, host_rgba8, format, color }), stand_in: stand_in });
+            made.push(Slot { set, out: Arc::new(SlotOutput { rgba8, linear, width: frame.desc.width, height: frame.desc.height, outputs, host_rgba8, format, color }), stand_in });
         }
         let linear_by_shader = outputs.linear && !linear_by_copy;
         let flags = outputs.rgba8.filter(|_| !host_rgba8).map_or(0, |a| FLAG_WRITE_RGBA8 | if a == Alpha::Coverage { FLAG_ALPHA_COVERAGE } else { 0 }) | if linear_by_shader { FLAG_WRITE_LINEAR } else { 0 }
