@@ -280,6 +280,13 @@ pub struct EnvArgs {
     /// fixed seeds; default N = 1024).
     #[arg(long, value_name = "split-sum|reference[=N]", value_parser = parse_ibl)]
     pub ibl: Option<(crate::render::IblMode, Option<u32>)>,
+    /// The environment's sun: auto moves a compact region that carries at least a fifth of
+    /// the map's light (the shared sky's sun: 79%) into a directional light of the same
+    /// irradiance and direction, fills its texels from around it and prefilters the rest
+    /// (the split-sum lighting of standard and frostbite; not with --ibl reference); off
+    /// prefilters the map as it is.
+    #[arg(long, default_value = "auto", value_name = "auto|off", value_parser = parse_env_sun, action = clap::ArgAction::Set)]
+    pub env_sun: bool,
     /// Multi-scatter energy compensation of the corrected model's environment specular
     /// (Fdez-Aguera 2019): on (default) or off.
     #[arg(long, default_value = "on", value_name = "on|off", value_parser = parse_on_off, action = clap::ArgAction::Set)]
@@ -299,6 +306,14 @@ pub struct EnvArgs {
     /// Importance samples per prefiltered texel [default: 1024].
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=65536))]
     pub ibl_samples: Option<u32>,
+}
+
+fn parse_env_sun(s: &str) -> Result<bool, String> {
+    match s {
+        "auto" => Ok(true),
+        "off" => Ok(false),
+        _ => Err(format!("'{s}' is not auto or off")),
+    }
 }
 
 fn parse_on_off(s: &str) -> Result<bool, String> {

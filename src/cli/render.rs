@@ -90,6 +90,7 @@ pub fn resolve(args: &RenderArgs) -> Result<Resolved, Failure> {
     }
     let mut scene = scene;
     let (ibl, reference_samples) = apply_env(&args.env, args.preset, args.scene.as_deref().unwrap_or("spheres"), &mut scene)?;
+    split_env_sun(&args.env, shading, ibl, &mut scene)?;
     let background = args.env.background.unwrap_or(if scene.environment.is_some() { render::Background::Env } else { render::Background::Transparent });
     if matches!(background, render::Background::Env | render::Background::Blur) && scene.environment.is_none() {
         return Err(Failure::bad_input("--background env and blur draw the environment, but there is none (--env none, or a scene without a default one): give --env".to_string()));
@@ -159,7 +160,7 @@ pub fn apply_env(e: &super::args::EnvArgs, preset: Option<crate::scene::presets:
         }
     }
     let transform = scene::env::EnvTransform { intensity: e.env_intensity, rotation_deg: e.env_rotation };
-    scene.environment = source.map(|source| scene::env::SceneEnvironment { source, transform });
+    scene.environment = source.map(|source| scene::env::SceneEnvironment { source, transform, split: None });
     let (mode, n) = e.ibl.unwrap_or((render::IblMode::SplitSum, None));
     if scene.environment.is_none() {
         if mode == render::IblMode::Reference {
@@ -168,6 +169,52 @@ pub fn apply_env(e: &super::args::EnvArgs, preset: Option<crate::scene::presets:
         return Ok((render::IblMode::Off, None));
     }
     Ok((mode, n))
+}
+
+/// The largest map loaded at resolve to split its sun: larger ones are halved as the
+/// device's limit would (Vulkan guarantees 4096; lavapipe and NVIDIA allow 16384+).
+const SUN_SPLIT_MAX_DIMENSION: u32 = 16384;
+
+/// `--env-sun auto`: a file environment's sun becomes a directional light of the scene
+/// and the environment lights without it (scene/env_sun.rs). Only for the split-sum
+/// lighting of the corrected models: the book's models keep their constant ambient, and
+/// `--ibl reference` integrates the map as it is.
+fn split_env_sun(e: &super::args::EnvArgs, shading: crate::brdf::ShadingModel, ibl: render::IblMode, scene: &mut Scene) -> Result<(), Failure> {
+    use crate::brdf::ShadingModel as M;
+    if !e.env_sun || ibl != render::IblMode::SplitSum || !matches!(shading, M::Standard | M::Frostbite) {
+        return Ok(());
+    }
+    let Some(env) = scene.environment.as_mut() else { return Ok(()) };
+    // The built-in environments have no sun (the studio's boxes are large: env_sun's tests).
+    if !matches!(env.source, scene::env::EnvSource::File(_)) {
+        return Ok(());
+    }
+    let _progress = crate::diag::Activity::start(format!("loading the environment {} to find its sun", env.source.describe()));
+    // Full range: a sun brighter than RGBA16F's 65504 (the shared sky's is 1.06e5) keeps
+    // all its light in the directional light; only what is uploaded is clamped.
+    let img = scene::env::EnvImage::load_full_range(&env.source, SUN_SPLIT_MAX_DIMENSION).map_err(|err| Failure::bad_input(err.to_string()))?;
+    // Without a split the map is loaded again, clamped, and its warnings said then.
+    let Some(mut split) = scene::env_sun::split_sun(&img, scene::env_sun::SUN_MIN_SHARE) else { return Ok(()) };
+    for w in &img.warnings {
+        crate::diag::warn(format!("environment {}: {w}", img.name));
+    }
+    let clamped = split.remainder.clamp_to_half();
+    if clamped > 0 {
+        crate::diag::warn(format!("environment {}: {clamped} texel channel(s) of the map without its sun above {} clamped", img.name, scene::env::ENV_MAX));
+    }
+    // The background's sun, clamped for the RGBA16F-free equirect upload as before: it is
+    // seen, not lit by.
+    split.original.clamp_to_half();
+    if scene.lights.iter().filter(|l| !l.is_punctual()).count() >= MAX_LIGHTS {
+        crate::diag::warn(format!("environment {}: its sun is not split out: the scene already has {MAX_LIGHTS} directional lights", img.name));
+        return Ok(());
+    }
+    // World from the map's frame: the map is turned by +rotation about +Y.
+    let to_sun = glam::Mat3::from_rotation_y(env.transform.rotation_deg.to_radians()) * split.sun.direction;
+    let colour = glam::Vec3::from(split.sun.irradiance) * env.transform.intensity;
+    scene.lights.push(scene::Light::directional(-to_sun, colour));
+    env.split = Some(std::sync::Arc::new(split));
+    Ok(())
 }
 
 /// Builds the scene that `args` describe, preset and overrides applied.
@@ -548,6 +595,13 @@ fn draw_and_write(args: &RenderArgs, ctx: &render::Context, resolved: Resolved, 
                     );
                 }
             }
+        }
+        if let Some(split) = scene.environment.as_ref().and_then(|e| e.split.as_deref()) {
+            let s = &split.sun;
+            println!(
+                "env sun:   split out into a directional light: {} texels ({:.2e} sr), {:.1}% of the map's light, irradiance {:.4} {:.4} {:.4}, toward {:.4} {:.4} {:.4} in the map's frame",
+                s.texels, s.solid_angle, s.share * 100.0, s.irradiance[0], s.irradiance[1], s.irradiance[2], s.direction.x, s.direction.y, s.direction.z
+            );
         }
         if stats.reference_frames > 0 {
             println!("reference: {} samples per pixel in {} frames", settings.reference_samples, stats.reference_frames);

@@ -51,7 +51,19 @@ pub fn environment(device: &Arc<Device>, submitter: &mut Submitter, renderer: &R
         Some(e) => {
             // A large HDR's decode and a cold prefilter take seconds on a CPU driver.
             let _progress = crate::diag::Activity::start(format!("loading and prefiltering the environment {}", e.source.describe()));
-            let img = crate::scene::env::EnvImage::load(&e.source, device.info.max_image_dimension_2d).map_err(|err| Error::Input(err.to_string()))?;
+            let max = device.info.max_image_dimension_2d;
+            // Split at load (cli/render.rs: its sun is a light of the scene): lit by the
+            // map without it, showing the map as loaded.
+            if let Some(split) = e.split.as_deref() {
+                if split.original.width > max || split.original.height > max {
+                    return Err(Error::Unsupported(format!(
+                        "environment {} is {}x{}, larger than device '{}' allows ({max}) with its sun split out: use --env-sun off (the map is then downsampled)",
+                        split.original.name, split.original.width, split.original.height, device.info.name
+                    )));
+                }
+                return ibl::GpuEnvironment::with_background(device, submitter, renderer.env_layout(), Some(&split.remainder), Some(&split.original), e.transform, settings.ibl_params, cache.as_deref());
+            }
+            let img = crate::scene::env::EnvImage::load(&e.source, max).map_err(|err| Error::Input(err.to_string()))?;
             for w in &img.warnings {
                 crate::diag::warn(format!("environment {}: {w}", img.name));
             }

@@ -229,6 +229,23 @@ impl GpuEnvironment {
     /// The environment of `source` (None: the black stand-in), with the DFG table.
     /// `cache`: the cache folder, or None for no cache.
     pub fn new(device: &Arc<Device>, submitter: &mut Submitter, layout: &DescriptorSetLayout, source: Option<&EnvImage>, transform: EnvTransform, params: IblParams, cache: Option<&Path>) -> Result<GpuEnvironment> {
+        Self::with_background(device, submitter, layout, source, None, transform, params, cache)
+    }
+
+    /// `new`, lit by `source` but showing `background` (same size) where the
+    /// environment is drawn: the map with its sun split out lights, the map as loaded is
+    /// seen (scene/env_sun.rs).
+    #[allow(clippy::too_many_arguments)]
+    pub fn with_background(
+        device: &Arc<Device>,
+        submitter: &mut Submitter,
+        layout: &DescriptorSetLayout,
+        source: Option<&EnvImage>,
+        background: Option<&EnvImage>,
+        transform: EnvTransform,
+        params: IblParams,
+        cache: Option<&Path>,
+    ) -> Result<GpuEnvironment> {
         if params.levels == 0 || params.levels > 16 || params.dfg_size < 2 || params.dfg_samples == 0 {
             return Err(Error::Unsupported(format!("IBL parameters out of range: {params:?}")));
         }
@@ -256,7 +273,15 @@ impl GpuEnvironment {
                 if img.width > max || img.height > max {
                     return Err(Error::Unsupported(format!("environment {} is {}x{}, larger than device '{}' allows ({max})", img.name, img.width, img.height, device.info.name)));
                 }
-                prefilter(device, submitter, &pre, img, &params, cache, &mut stats)?
+                let made = prefilter(device, submitter, &pre, img, &params, cache, &mut stats)?;
+                if let Some(b) = background {
+                    if (b.width, b.height) != (img.width, img.height) {
+                        return Err(Error::Unsupported(format!("environment background {} is {}x{}, its lighting {}x{}", b.name, b.width, b.height, img.width, img.height)));
+                    }
+                    // What the background pass (and nothing that lights) samples.
+                    submitter.run(|rec| upload(rec, device, &made.0, bytemuck::cast_slice(&b.rgba), &[0]))?;
+                }
+                made
             }
         };
 

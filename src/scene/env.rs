@@ -75,11 +75,15 @@ impl Default for EnvTransform {
 pub struct SceneEnvironment {
     pub source: EnvSource,
     pub transform: EnvTransform,
+    /// With `--env-sun auto` and a sun found: the image as loaded (what the background
+    /// shows) and without its sun (what lights the scene, beside the sun's directional
+    /// light). None: the source lights as it is.
+    pub split: Option<std::sync::Arc<super::env_sun::SunSplit>>,
 }
 
 /// An equirectangular environment ready for upload: linear RGBA f32 (alpha 1), rows top
 /// to bottom, every texel finite, >= 0 and <= ENV_MAX.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct EnvImage {
     pub name: String,
     pub width: u32,
@@ -112,12 +116,22 @@ impl EnvImage {
     /// Loads or generates `source`, downsampled (by 2x2 averaging) until neither side
     /// exceeds `max_dimension`.
     pub fn load(source: &EnvSource, max_dimension: u32) -> Result<EnvImage, EnvError> {
+        Self::load_up_to(source, max_dimension, ENV_MAX)
+    }
+
+    /// `load` keeping every finite radiance (a sun brighter than RGBA16F holds), for the
+    /// sun split (env_sun.rs): what is uploaded is clamped after it (`clamp_to_half`).
+    pub fn load_full_range(source: &EnvSource, max_dimension: u32) -> Result<EnvImage, EnvError> {
+        Self::load_up_to(source, max_dimension, f32::MAX)
+    }
+
+    fn load_up_to(source: &EnvSource, max_dimension: u32, max: f32) -> Result<EnvImage, EnvError> {
         let mut img = match source {
             EnvSource::Studio => studio(),
             EnvSource::Uniform(c) => uniform(*c),
             EnvSource::File(p) => read_file(p)?,
         };
-        img.sanitize();
+        img.sanitize(max);
         while img.width > max_dimension.max(1) || img.height > max_dimension.max(1) {
             let (w, h) = (img.width, img.height);
             img = img.half();
@@ -130,13 +144,28 @@ impl EnvImage {
     pub fn from_rgba(name: &str, width: u32, height: u32, rgba: Vec<f32>) -> Result<EnvImage, EnvError> {
         check_shape(name, width, height, rgba.len())?;
         let mut img = EnvImage { name: name.to_string(), width, height, rgba, warnings: Vec::new() };
-        img.sanitize();
+        img.sanitize(ENV_MAX);
         Ok(img)
     }
 
     /// Replaces NaN and negative texels by 0 and clamps the rest to ENV_MAX, counting
     /// each kind; alpha becomes 1. Warns about a shape that is not 2:1.
-    fn sanitize(&mut self) {
+    /// Clamps every channel to ENV_MAX (the RGBA16F cube's largest value); returns how
+    /// many were above it.
+    pub fn clamp_to_half(&mut self) -> usize {
+        let mut n = 0;
+        for c in self.rgba.chunks_exact_mut(4).flat_map(|p| p[..3].iter_mut()) {
+            if *c > ENV_MAX {
+                *c = ENV_MAX;
+                n += 1;
+            }
+        }
+        n
+    }
+
+    /// Replaces NaN and negative texels by 0, +Inf by ENV_MAX and clamps the rest to
+    /// `max`, counting each kind; alpha becomes 1. Warns about a shape that is not 2:1.
+    fn sanitize(&mut self, max: f32) {
         let (mut nan, mut neg, mut big) = (0usize, 0usize, 0usize);
         for px in self.rgba.chunks_exact_mut(4) {
             for c in &mut px[..3] {
@@ -146,9 +175,12 @@ impl EnvImage {
                 } else if *c < 0.0 {
                     neg += 1;
                     *c = 0.0;
-                } else if *c > ENV_MAX {
+                } else if c.is_infinite() {
                     big += 1;
                     *c = ENV_MAX;
+                } else if *c > max {
+                    big += 1;
+                    *c = max;
                 }
             }
             px[3] = 1.0;

@@ -4,6 +4,7 @@ pub mod builtin;
 pub mod convert;
 pub mod dds;
 pub mod env;
+pub mod env_sun;
 pub mod gltf;
 pub mod load;
 pub mod presets;
