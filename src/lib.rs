@@ -14,6 +14,7 @@ pub mod report;
 pub mod rng;
 pub mod scene;
 pub mod testdata;
+pub mod trace;
 pub mod vk;
 
 /// SPIR-V of every shader under `glsl/`, compiled by build.rs.
