@@ -13,6 +13,7 @@
 //! drawn by several nodes (SimpleInstancing) is stored once per instance.
 
 pub mod bvh;
+pub mod gpu;
 pub mod intersect;
 #[doc(hidden)]
 pub mod testgen;

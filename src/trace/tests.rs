@@ -312,3 +312,11 @@ fn a_test_that_is_not_watertight_leaks_on_the_same_rays() {
     eprintln!("f32 Möller-Trumbore: {leaks} of {} edge rays slipped through", rays.len());
     assert!(leaks > 0, "the edge rays never found a crack: they do not test watertightness");
 }
+
+#[test]
+fn the_box_scale_is_five_ulps_of_one_as_trace_glsl_writes_it() {
+    assert_eq!(super::intersect::BOX_FAR_SCALE, 1.0 + 5.0 * f32::EPSILON);
+    assert_eq!(std::mem::size_of::<super::BvhNode>(), 64);
+    assert_eq!(std::mem::size_of::<super::TraceTriangle>(), 48);
+    assert_eq!(std::mem::size_of::<Ray>(), 32);
+}

@@ -1,0 +1,115 @@
+//! The BVH on the GPU: its two arrays in device-local storage buffers, bound at
+//! trace.glsl's SET_TRACE bindings, and the traversal test (glsl/trace_test.comp) that
+//! traces a buffer of rays and reads back what each hit. The only file of `trace` that
+//! touches Vulkan, through crate::vk's wrappers.
+
+use super::{Bvh, Error, Ray, Result};
+use crate::vk::{Buffer, ComputePipeline, DescriptorPool, DescriptorSetLayout, Device, LayoutBinding, MemoryAccess, PipelineLayout, ShaderModule, SpecConstants, Submitter};
+use ash::vk as raw;
+use gpu_allocator::MemoryLocation;
+use std::sync::Arc;
+
+/// trace.glsl's set and bindings (SET_TRACE's default, BINDING_BVH_*), and
+/// trace_test.comp's (BINDING_TRACE_*).
+pub const SET_TRACE: u32 = 0;
+pub const BINDING_BVH_NODES: u32 = 0;
+pub const BINDING_BVH_TRIANGLES: u32 = 1;
+pub const BINDING_TRACE_RAYS: u32 = 2;
+pub const BINDING_TRACE_HITS: u32 = 3;
+/// trace_test.comp's workgroup size.
+const TRACE_TEST_GROUP: u32 = 64;
+/// GpuHit::triangle of a ray that hit nothing (trace.glsl TRACE_NO_HIT).
+pub const TRACE_NO_HIT: u32 = u32::MAX;
+
+/// What trace_test.comp writes per ray (TraceTestHit): the closest hit and whether the
+/// any-hit query found something.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct GpuHit {
+    pub t: f32,
+    pub triangle: u32,
+    pub b1: f32,
+    pub b2: f32,
+    pub any_hit: u32,
+    pub pad: [u32; 3],
+}
+
+/// The node and triangle arrays in device-local storage buffers.
+pub struct GpuBvh {
+    pub nodes: Buffer,
+    pub triangles: Buffer,
+}
+
+/// A device-local storage buffer holding `bytes`, copied there through a staging buffer.
+fn upload(device: &Arc<Device>, submitter: &mut Submitter, name: &str, bytes: &[u8]) -> Result<Buffer> {
+    let usage = raw::BufferUsageFlags::STORAGE_BUFFER | raw::BufferUsageFlags::TRANSFER_DST;
+    let buffer = Buffer::new(device, name, bytes.len() as u64, usage, MemoryLocation::GpuOnly)?;
+    if bytes.is_empty() {
+        // Nothing to copy (an empty scene's triangles); the 4-byte buffer is never read.
+        return Ok(buffer);
+    }
+    let staging = Buffer::with_data(device, &format!("{name} (staging)"), raw::BufferUsageFlags::TRANSFER_SRC, bytes)?;
+    submitter.run(|rec| {
+        rec.copy_buffer(&staging, 0, &buffer, bytes.len() as u64);
+        rec.memory(MemoryAccess::TRANSFER_WRITE, MemoryAccess::COMPUTE_READ);
+        Ok(())
+    })?;
+    Ok(buffer)
+}
+
+impl GpuBvh {
+    /// Uploads `bvh`'s arrays; waits for the copies.
+    pub fn new(device: &Arc<Device>, submitter: &mut Submitter, bvh: &Bvh) -> Result<GpuBvh> {
+        let nodes = upload(device, submitter, "BVH nodes", bytemuck::cast_slice(&bvh.nodes))?;
+        let triangles = upload(device, submitter, "BVH triangles", bytemuck::cast_slice(&bvh.triangles))?;
+        Ok(GpuBvh { nodes, triangles })
+    }
+
+    /// The layout bindings of the two arrays (to put in a set layout with the caller's own).
+    pub fn layout_bindings(stages: raw::ShaderStageFlags) -> [LayoutBinding; 2] {
+        let storage = |binding| LayoutBinding { binding, ty: raw::DescriptorType::STORAGE_BUFFER, stages };
+        [storage(BINDING_BVH_NODES), storage(BINDING_BVH_TRIANGLES)]
+    }
+
+    /// Points the set's BVH bindings at the two arrays.
+    pub fn write(&self, pool: &DescriptorPool, set: raw::DescriptorSet) {
+        pool.write_buffer(set, BINDING_BVH_NODES, raw::DescriptorType::STORAGE_BUFFER, &self.nodes, self.nodes.size);
+        pool.write_buffer(set, BINDING_BVH_TRIANGLES, raw::DescriptorType::STORAGE_BUFFER, &self.triangles, self.triangles.size);
+    }
+}
+
+/// Traces `rays` through `bvh` with trace_test.comp: each ray's closest hit and any-hit
+/// answer, in order.
+pub fn trace_test(device: &Arc<Device>, submitter: &mut Submitter, bvh: &GpuBvh, rays: &[Ray]) -> Result<Vec<GpuHit>> {
+    let name = "trace_test.comp";
+    let spv = crate::shaders::get(name).ok_or_else(|| Error::MissingShader(name.into()))?;
+    let module = ShaderModule::new(device, name, spv)?;
+    let cs = raw::ShaderStageFlags::COMPUTE;
+    let mut bindings = GpuBvh::layout_bindings(cs).to_vec();
+    bindings.push(LayoutBinding { binding: BINDING_TRACE_RAYS, ty: raw::DescriptorType::STORAGE_BUFFER, stages: cs });
+    bindings.push(LayoutBinding { binding: BINDING_TRACE_HITS, ty: raw::DescriptorType::STORAGE_BUFFER, stages: cs });
+    let set_layout = DescriptorSetLayout::new(device, &bindings)?;
+    let layout = PipelineLayout::new(device, &[&set_layout], 4, cs)?;
+    let pipeline = ComputePipeline::new(device, &module, &SpecConstants::default(), &layout)?;
+    let ray_buffer = Buffer::with_data(device, "trace test rays", raw::BufferUsageFlags::STORAGE_BUFFER, bytemuck::cast_slice(rays))?;
+    let hit_bytes = (std::mem::size_of::<GpuHit>() * rays.len()) as u64;
+    let hits = Buffer::new(device, "trace test hits", hit_bytes, raw::BufferUsageFlags::STORAGE_BUFFER, MemoryLocation::GpuToCpu)?;
+    let pool = DescriptorPool::new(device, 1, bindings.len() as u32)?;
+    let set = pool.allocate(&set_layout)?;
+    bvh.write(&pool, set);
+    pool.write_buffer(set, BINDING_TRACE_RAYS, raw::DescriptorType::STORAGE_BUFFER, &ray_buffer, ray_buffer.size);
+    pool.write_buffer(set, BINDING_TRACE_HITS, raw::DescriptorType::STORAGE_BUFFER, &hits, hits.size);
+    let count = rays.len() as u32;
+    if count > 0 {
+        submitter.run(|rec| {
+            rec.bind_compute_pipeline(&pipeline);
+            rec.bind_descriptor_set(raw::PipelineBindPoint::COMPUTE, &layout, SET_TRACE, set, &[]);
+            rec.push_constants(&layout, cs, &count.to_ne_bytes());
+            rec.dispatch(count.div_ceil(TRACE_TEST_GROUP), 1, 1);
+            rec.memory(MemoryAccess::COMPUTE_WRITE, MemoryAccess::HOST_READ);
+            Ok(())
+        })?;
+    }
+    let bytes = hits.mapped()?;
+    Ok(bytemuck::pod_collect_to_vec(&bytes[..hit_bytes as usize]))
+}

@@ -1,0 +1,207 @@
+//! GPU traversal (glsl/include/trace.glsl through glsl/trace_test.comp) against the CPU
+//! reference (src/trace/traverse.rs), under validation: the built-in `spheres` scene, the
+//! Duck, and a closed tessellated ball hit through its edges and vertices. Both sides run
+//! the same fp32 operations (trace.glsl is `precise`), but Vulkan lets a shader's
+//! division be 2.5 ULP off, so distances agree within T_REL_TOL, and where two triangles
+//! are hit at one distance (a shared edge) or a ray grazes a triangle's border, either
+//! answer may come out; those cases are counted and bounded.
+
+use glam::Vec3;
+use kagami::rng::XorShift64Star;
+use kagami::scene::Scene;
+use kagami::trace::gpu::{self, GpuBvh, GpuHit, TRACE_NO_HIT};
+use kagami::trace::intersect::{ray_triangle, RayPre};
+use kagami::trace::testgen::{closed_ball, edge_rays, rand_dir};
+use kagami::trace::{Bvh, Ray};
+
+/// Relative distance agreement: the GPU's reciprocals and divisions (the shear 1/d_z,
+/// d_x/d_z, d_y/d_z, then T/det) may each be 2.5 ULP off (Vulkan's bound) where the CPU's
+/// are exact, and the edge functions amplify the shear's error where they cancel: 1e-5
+/// is about 80 ULP.
+const T_REL_TOL: f32 = 1e-5;
+/// A hit whose smallest barycentric weight is below this lies on the triangle's border,
+/// where the shear's few-ULP difference can move the ray to the other side.
+const BORDER: f32 = 1e-4;
+/// Of rays not aimed at edges, at most this fraction may be border cases or ties.
+const MAX_BORDER_FRACTION: f64 = 0.005;
+
+struct Tally {
+    rays: usize,
+    hits: usize,
+    ties: usize,
+    border: usize,
+    worst_rel: f32,
+}
+
+fn min_weight(b1: f32, b2: f32) -> f32 {
+    b1.min(b2).min(1.0 - b1 - b2)
+}
+
+/// Compares every GPU answer with the CPU's; panics on a difference that is neither a tie
+/// nor a border case.
+fn compare(what: &str, bvh: &Bvh, rays: &[Ray], gpu: &[GpuHit]) -> Tally {
+    assert_eq!(rays.len(), gpu.len());
+    let mut tally = Tally { rays: rays.len(), hits: 0, ties: 0, border: 0, worst_rel: 0.0 };
+    for (k, (ray, g)) in rays.iter().zip(gpu).enumerate() {
+        let cpu = bvh.closest_hit(ray);
+        let gpu_hit = (g.triangle != TRACE_NO_HIT).then_some(g);
+        match (cpu, gpu_hit) {
+            (None, None) => {}
+            (Some(c), Some(h)) if c.triangle == h.triangle => {
+                tally.hits += 1;
+                let rel = (c.t - h.t).abs() / c.t.abs().max(f32::MIN_POSITIVE);
+                tally.worst_rel = tally.worst_rel.max(rel);
+                assert!(rel <= T_REL_TOL, "{what}, ray {k} {ray:?}: t {} on the CPU, {} on the GPU", c.t, h.t);
+                assert!((c.b1 - h.b1).abs() <= BORDER && (c.b2 - h.b2).abs() <= BORDER, "{what}, ray {k}: barycentrics {c:?} vs {h:?}");
+            }
+            (Some(c), Some(h)) => {
+                // A tie: the GPU's triangle is hit (by the CPU's own test) as near as the CPU's.
+                let tri = bvh.triangles[h.triangle as usize].positions();
+                let other = ray_triangle(&RayPre::new(ray.origin, ray.direction), tri[0], tri[1], tri[2], ray.tmin, ray.tmax);
+                let near = |t: f32| (t - c.t).abs() <= T_REL_TOL * c.t;
+                let border = min_weight(c.b1, c.b2) < BORDER || min_weight(h.b1, h.b2) < BORDER;
+                assert!(near(h.t) && (other.is_some_and(|o| near(o.t)) || border), "{what}, ray {k} {ray:?}: CPU {c:?}, GPU {h:?} (CPU test of the GPU's triangle: {other:?})");
+                tally.ties += 1;
+            }
+            (Some(c), None) => {
+                assert!(min_weight(c.b1, c.b2) < BORDER, "{what}, ray {k} {ray:?}: the CPU hits {c:?}, the GPU nothing");
+                tally.border += 1;
+            }
+            (None, Some(h)) => {
+                assert!(min_weight(h.b1, h.b2) < BORDER, "{what}, ray {k} {ray:?}: the GPU hits {h:?}, the CPU nothing");
+                tally.border += 1;
+            }
+        }
+        let any = bvh.any_hit(ray);
+        if any != (g.any_hit == 1) {
+            // Only where the closest answers themselves were a border case.
+            assert!(cpu.is_none() != gpu_hit.is_none(), "{what}, ray {k} {ray:?}: any hit {any} on the CPU, {} on the GPU", g.any_hit);
+        }
+    }
+    eprintln!("{what}: {} rays, {} hits equal (worst relative t difference {:e}), {} ties, {} border cases", tally.rays, tally.hits, tally.worst_rel, tally.ties, tally.border);
+    tally
+}
+
+/// A `n` x `n` grid of rays through the camera's pixels.
+fn camera_rays(scene: &Scene, n: u32) -> Vec<Ray> {
+    let c = &scene.camera;
+    let forward = (c.target - c.eye).normalize();
+    let right = forward.cross(c.up).normalize();
+    let up = right.cross(forward);
+    let tan = (c.fov_y_deg.to_radians() / 2.0).tan();
+    let mut out = Vec::new();
+    for y in 0..n {
+        for x in 0..n {
+            let sx = ((x as f32 + 0.5) / n as f32 * 2.0 - 1.0) * tan;
+            let sy = (1.0 - (y as f32 + 0.5) / n as f32 * 2.0) * tan;
+            out.push(Ray::new(c.eye, forward + right * sx + up * sy));
+        }
+    }
+    out
+}
+
+/// Rays from random points of the scene's bounds in random directions, half of them with
+/// a finite interval (shadow rays' kind).
+fn random_rays(lo: Vec3, hi: Vec3, seed: u64, n: usize) -> Vec<Ray> {
+    let mut r = XorShift64Star::new(seed);
+    (0..n)
+        .map(|k| {
+            let f = Vec3::new(r.next_f64() as f32, r.next_f64() as f32, r.next_f64() as f32);
+            let mut ray = Ray::new(lo + (hi - lo) * f, rand_dir(&mut r));
+            if k % 2 == 0 {
+                ray.tmax = (hi - lo).length() * r.next_f64() as f32;
+            }
+            ray
+        })
+        .collect()
+}
+
+/// Rays from the eye toward points on random triangles' edges and corners.
+fn eye_to_edge_rays(scene: &Scene, bvh: &Bvh, seed: u64, n: usize) -> Vec<Ray> {
+    let mut r = XorShift64Star::new(seed);
+    (0..n)
+        .map(|k| {
+            let t = bvh.triangles[r.below(bvh.triangles.len())].positions();
+            let e = r.below(3);
+            let q = if k % 4 == 0 { t[e] } else { t[e] + (t[(e + 1) % 3] - t[e]) * r.next_f64() as f32 };
+            Ray::new(scene.camera.eye, q - scene.camera.eye)
+        })
+        .collect()
+}
+
+struct Gpu {
+    ctx: kagami::render::Context,
+    submitter: kagami::vk::Submitter,
+}
+
+impl Gpu {
+    fn new() -> Gpu {
+        let ctx = kagami::render::Context::new(true, kagami::vk::DeviceChoice::Auto).expect("a Vulkan device");
+        let submitter = kagami::vk::Submitter::new(&ctx.device).expect("a command buffer");
+        Gpu { ctx, submitter }
+    }
+    fn trace(&mut self, bvh: &Bvh, rays: &[Ray]) -> Vec<GpuHit> {
+        let gpu_bvh = GpuBvh::new(&self.ctx.device, &mut self.submitter, bvh).expect("BVH upload");
+        let hits = gpu::trace_test(&self.ctx.device, &mut self.submitter, &gpu_bvh, rays).expect("trace_test.comp runs");
+        assert_eq!(self.ctx.validation_messages(), 0, "validation messages (printed above)");
+        hits
+    }
+}
+
+fn scene_rays(scene: &Scene, bvh: &Bvh, seed: u64) -> Vec<Ray> {
+    let (lo, hi) = kagami::scene::load::bounds(scene).expect("the scene draws something");
+    let margin = (hi - lo) * 0.1;
+    let mut rays = camera_rays(scene, 64);
+    rays.extend(random_rays(lo - margin, hi + margin, seed, 4096));
+    rays.extend(eye_to_edge_rays(scene, bvh, seed + 1, 2048));
+    rays
+}
+
+fn check_scene(gpu: &mut Gpu, what: &str, scene: &Scene) {
+    let bvh = Bvh::build(scene).unwrap();
+    assert_eq!(bvh.stats.skipped(), 0, "{what}: {:?}", bvh.stats);
+    let rays = scene_rays(scene, &bvh, 5);
+    let hits = gpu.trace(&bvh, &rays);
+    let tally = compare(what, &bvh, &rays, &hits);
+    assert!(tally.hits > rays.len() / 5, "{what}: only {} of {} rays hit: the comparison would say little", tally.hits, rays.len());
+    let odd = (tally.ties + tally.border) as f64 / tally.rays as f64;
+    assert!(odd <= MAX_BORDER_FRACTION, "{what}: {} ties and {} border cases in {} rays", tally.ties, tally.border, tally.rays);
+}
+
+#[test]
+fn gpu_hits_equal_the_cpu_reference_on_the_spheres_scene() {
+    let mut gpu = Gpu::new();
+    check_scene(&mut gpu, "spheres", &kagami::scene::builtin::spheres());
+}
+
+#[test]
+fn gpu_hits_equal_the_cpu_reference_on_the_duck() {
+    let Some(samples) = kagami::testdata::gltf_samples_or_skip("gpu_hits_equal_the_cpu_reference_on_the_duck") else { return };
+    let loaded = kagami::scene::load::load_model(&samples.join("Duck/glTF/Duck.gltf")).expect("the Duck loads");
+    let mut gpu = Gpu::new();
+    check_scene(&mut gpu, "Duck", &loaded.scene);
+}
+
+/// The GPU is watertight too: every ray through the closed ball's edges and vertices
+/// (from inside, or from outside toward the surface) hits.
+#[test]
+fn gpu_rays_through_shared_edges_and_vertices_never_slip_through() {
+    let tris = closed_ball(16);
+    let bvh = Bvh::from_triangles(&tris).unwrap();
+    let rays = edge_rays(&tris, 77, 20_000);
+    let mut gpu = Gpu::new();
+    let hits = gpu.trace(&bvh, &rays);
+    let misses = hits.iter().filter(|h| h.triangle == TRACE_NO_HIT).count();
+    let unoccluded = hits.iter().filter(|h| h.any_hit == 0).count();
+    assert_eq!((misses, unoccluded), (0, 0), "GPU rays through edges and vertices that found no triangle");
+    compare("closed ball edges", &bvh, &rays, &hits);
+}
+
+#[test]
+fn an_empty_bvh_on_the_gpu_hits_nothing() {
+    let bvh = Bvh::from_triangles(&[]).unwrap();
+    let rays = random_rays(Vec3::splat(-1.0), Vec3::ONE, 3, 256);
+    let mut gpu = Gpu::new();
+    let hits = gpu.trace(&bvh, &rays);
+    assert!(hits.iter().all(|h| h.triangle == TRACE_NO_HIT && h.any_hit == 0));
+}
