@@ -13,12 +13,15 @@
 //! drawn by several nodes (SimpleInstancing) is stored once per instance.
 
 pub mod bvh;
+pub mod env_sampling;
 pub mod gpu;
 pub mod intersect;
 #[doc(hidden)]
 pub mod testgen;
 pub mod traverse;
 
+#[cfg(test)]
+mod env_sampling_tests;
 #[cfg(test)]
 mod tests;
 
