@@ -164,10 +164,13 @@ impl Aabb {
     }
 }
 
-/// A triangle during the build: its box and centroid.
+/// A triangle during the build: its box, centroid and index in the input. The build
+/// reorders these in place (no index indirection on its hot loops).
+#[derive(Clone, Copy)]
 struct Prim {
     bounds: Aabb,
     centroid: Vec3,
+    index: u32,
 }
 
 /// Whether the triangle has zero area, judged in f64 (where the cross product of f32
@@ -226,23 +229,24 @@ impl Bvh {
         }
         let prims: Vec<Prim> = kept
             .iter()
-            .map(|t| {
+            .enumerate()
+            .map(|(i, t)| {
                 let mut bounds = Aabb::EMPTY;
                 for p in t.positions() {
                     bounds.grow_point(p);
                 }
-                Prim { bounds, centroid: (bounds.lo + bounds.hi) * 0.5 }
+                Prim { bounds, centroid: (bounds.lo + bounds.hi) * 0.5, index: i as u32 }
             })
             .collect();
-        let mut builder = Builder { prims: &prims, order: (0..prims.len() as u32).collect(), nodes: Vec::new(), stats: &mut stats };
         let n = prims.len();
+        let mut builder = Builder { prims, nodes: Vec::new(), stats: &mut stats };
         let root = builder.child(0, n, 0);
         if !matches!(root.1, Child::Inner(_)) {
             let empty = (Aabb::EMPTY, Child::Empty);
             builder.nodes.push(node_of(root, empty));
         }
-        let (order, nodes) = (builder.order, builder.nodes);
-        let triangles: Vec<TraceTriangle> = order.iter().map(|&i| kept[i as usize]).collect();
+        let (prims, nodes) = (builder.prims, builder.nodes);
+        let triangles: Vec<TraceTriangle> = prims.iter().map(|p| kept[p.index as usize]).collect();
         stats.triangles = triangles.len();
         stats.nodes = nodes.len();
         stats.bytes = std::mem::size_of_val(nodes.as_slice()) + std::mem::size_of_val(triangles.as_slice());
@@ -304,9 +308,8 @@ fn node_of(a: (Aabb, Child), b: (Aabb, Child)) -> BvhNode {
 }
 
 struct Builder<'a> {
-    prims: &'a [Prim],
-    /// Prim indices; every range the build hands out is a contiguous slice of it.
-    order: Vec<u32>,
+    /// Every range the build hands out is a contiguous slice of these.
+    prims: Vec<Prim>,
     nodes: Vec<BvhNode>,
     stats: &'a mut BvhStats,
 }
@@ -324,9 +327,9 @@ impl Builder<'_> {
     fn child(&mut self, first: usize, count: usize, depth: u32) -> (Aabb, Child) {
         let mut bounds = Aabb::EMPTY;
         let mut centroids = Aabb::EMPTY;
-        for &i in &self.order[first..first + count] {
-            bounds.grow(&self.prims[i as usize].bounds);
-            centroids.grow_point(self.prims[i as usize].centroid);
+        for p in &self.prims[first..first + count] {
+            bounds.grow(&p.bounds);
+            centroids.grow_point(p.centroid);
         }
         if count == 0 {
             return (bounds, Child::Empty);
@@ -364,22 +367,23 @@ impl Builder<'_> {
         k.min(SAH_BINS - 1)
     }
 
-    /// The cheapest binned split over the three axes (None when the centroids coincide).
+    /// The cheapest binned split over the three axes (None when the centroids coincide),
+    /// every axis binned in one pass over the range.
     fn best_split(&self, first: usize, count: usize, bounds: &Aabb, centroids: &Aabb) -> Option<Split> {
         let parent = bounds.half_area();
-        let mut best: Option<Split> = None;
-        for axis in 0..3 {
-            if centroids.hi[axis] - centroids.lo[axis] <= 0.0 {
-                continue;
-            }
-            let mut boxes = [Aabb::EMPTY; SAH_BINS];
-            let mut counts = [0usize; SAH_BINS];
-            for &i in &self.order[first..first + count] {
-                let p = &self.prims[i as usize];
+        let axes: Vec<usize> = (0..3).filter(|&a| centroids.hi[a] - centroids.lo[a] > 0.0).collect();
+        let mut boxes = [[Aabb::EMPTY; SAH_BINS]; 3];
+        let mut counts = [[0usize; SAH_BINS]; 3];
+        for p in &self.prims[first..first + count] {
+            for &axis in &axes {
                 let k = Self::bin(centroids, axis, p.centroid);
-                boxes[k].grow(&p.bounds);
-                counts[k] += 1;
+                boxes[axis][k].grow(&p.bounds);
+                counts[axis][k] += 1;
             }
+        }
+        let mut best: Option<Split> = None;
+        for &axis in &axes {
+            let (boxes, counts) = (&boxes[axis], &counts[axis]);
             // right[k]: area and count of bins k.. (the right side of a split before bin k).
             let mut right = [(0f32, 0usize); SAH_BINS];
             let (mut acc, mut n) = (Aabb::EMPTY, 0);
@@ -408,11 +412,10 @@ impl Builder<'_> {
     /// Moves the range's prims whose bin is below `bin` to its front; returns where the
     /// rest begins.
     fn partition(&mut self, first: usize, count: usize, centroids: &Aabb, axis: usize, bin: usize) -> usize {
-        let prims = self.prims;
-        let slice = &mut self.order[first..first + count];
+        let slice = &mut self.prims[first..first + count];
         let mut left = 0;
         for k in 0..slice.len() {
-            if Self::bin(centroids, axis, prims[slice[k] as usize].centroid) < bin {
+            if Self::bin(centroids, axis, slice[k].centroid) < bin {
                 slice.swap(left, k);
                 left += 1;
             }
