@@ -107,7 +107,7 @@ pub struct BvhStats {
     pub degenerate: usize,
     /// Skipped: a corner with a NaN or infinite coordinate (after the transform).
     pub non_finite: usize,
-    /// Skipped: an index past the mesh's vertices, or an instance of a missing mesh.
+    /// Skipped: an index past the mesh's vertices (an instance of a missing mesh counts once).
     pub bad_index: usize,
     pub nodes: usize,
     pub leaves: usize,
@@ -189,6 +189,9 @@ impl Bvh {
         let mut tris = Vec::new();
         for (i, inst) in scene.instances.iter().enumerate() {
             let Some(mesh) = scene.meshes.get(inst.mesh) else {
+                // Its triangle count is unknown: the instance counts as one.
+                stats.input_triangles += 1;
+                stats.bad_index += 1;
                 continue;
             };
             stats.input_triangles += mesh.indices.len() / 3;
