@@ -205,3 +205,65 @@ fn an_empty_bvh_on_the_gpu_hits_nothing() {
     let hits = gpu.trace(&bvh, &rays);
     assert!(hits.iter().all(|h| h.triangle == TRACE_NO_HIT && h.any_hit == 0));
 }
+
+/// Directions within a rounding of a texel's border, where the GPU's sin, cos, atan
+/// and acos (a few ULP off, as Vulkan allows) and the CPU's may name neighbouring texels.
+fn near_texel_edge(d: Vec3, w: u32, h: u32) -> bool {
+    let (u, v) = kagami::scene::env::dir_to_equirect(d.as_dvec3().into());
+    let edge = |f: f64| f.min(1.0 - f) < 1e-4;
+    edge((u * w as f64).fract()) || edge((v * h as f64).fract())
+}
+
+/// The sampled direction's agreement: Vulkan bounds a shader's sin and cos only by 2^-11
+/// absolute over [-pi, pi] (lavapipe's measured 1.9e-7 here); 1e-3 covers the bound.
+const DIR_TOL: f32 = 1e-3;
+/// The densities' agreement away from texel borders: sin θ in the denominator carries
+/// the same error, relative 1e-3 in all but the polar rows under Vulkan's bound
+/// (lavapipe: 3e-7). The texel look-up uses env_sampling.glsl's own atan, not GLSL's.
+const PDF_REL_TOL: f32 = 1e-3;
+
+/// env_sampling.glsl's envSample and envPdf on the GPU against env_sampling.rs on the
+/// CPU, for the shared sky turned by 30°.
+#[test]
+fn gpu_environment_sampling_equals_the_cpu_distribution() {
+    use kagami::trace::env_sampling::EnvDistribution;
+    use kagami::trace::gpu::EnvTestIn;
+    let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/environments/qwantani_afternoon_puresky_1k.hdr");
+    if !p.is_file() {
+        kagami::testdata::skip("gpu_environment_sampling_equals_the_cpu_distribution", "the shared sky is absent (../shared/environments)");
+        return;
+    }
+    let img = kagami::scene::env::EnvImage::load(&kagami::scene::env::EnvSource::File(p), 16384).unwrap();
+    let dist = EnvDistribution::new(&img, 30.0).unwrap();
+    let mut r = XorShift64Star::new(41);
+    let inputs: Vec<EnvTestIn> = (0..8192)
+        .map(|_| {
+            let d = rand_dir(&mut r);
+            EnvTestIn { u: [r.next_f64() as f32, r.next_f64() as f32, 0.0, 0.0], dir: [d.x, d.y, d.z, 0.0] }
+        })
+        .collect();
+    let mut gpu = Gpu::new();
+    let out = gpu::env_sampling_test(&gpu.ctx.device, &mut gpu.submitter, &dist, &inputs).expect("env_sampling_test.comp runs");
+    assert_eq!(gpu.ctx.validation_messages(), 0);
+    let (mut border, mut worst_dir, mut worst_pdf) = (0, 0.0f32, 0.0f32);
+    for (i, o) in inputs.iter().zip(&out) {
+        let (dir, pdf) = dist.sample(i.u[0], i.u[1]);
+        let g = Vec3::new(o.sampled[0], o.sampled[1], o.sampled[2]);
+        let unturned = |d: Vec3| dist.env_to_world.transpose() * d;
+        worst_dir = worst_dir.max((g - dir).length());
+        assert!((g - dir).length() <= DIR_TOL, "u {:?}: GPU {g:?}, CPU {dir:?}", i.u);
+        let rel = (o.sampled[3] - pdf).abs() / pdf.max(f32::MIN_POSITIVE);
+        let q = Vec3::new(i.dir[0], i.dir[1], i.dir[2]);
+        let (want, got) = (dist.pdf(q), o.pdf_of_dir[0]);
+        let rel_q = (got - want).abs() / want.max(f32::MIN_POSITIVE);
+        if near_texel_edge(unturned(dir), dist.width, dist.height) || near_texel_edge(unturned(q), dist.width, dist.height) {
+            border += 1;
+            continue;
+        }
+        worst_pdf = worst_pdf.max(rel).max(rel_q);
+        assert!(rel <= PDF_REL_TOL, "u {:?}: pdf {} on the GPU, {pdf} on the CPU", i.u, o.sampled[3]);
+        assert!(rel_q <= PDF_REL_TOL, "pdf of {q:?}: {got} on the GPU, {want} on the CPU");
+    }
+    eprintln!("environment sampling: {} records, worst direction difference {worst_dir:e}, worst pdf relative {worst_pdf:e}, {border} near texel borders", inputs.len());
+    assert!(border < inputs.len() / 50, "{border} records near texel borders");
+}

@@ -133,7 +133,9 @@ impl EnvDistribution {
             return 0.0;
         }
         let u = (d.x.atan2(-d.z) / (2.0 * PI) + 0.5).rem_euclid(1.0);
-        let v = d.y.clamp(-1.0, 1.0).acos() / PI;
+        // θ from atan2 rather than acos: exact for a direction of any length, and what
+        // env_sampling.glsl computes (with its own atan, GLSL's being too coarse).
+        let v = sin_theta.atan2(d.y) / PI;
         let x = ((u * self.width as f32) as usize).min(self.width as usize - 1);
         let y = ((v * self.height as f32) as usize).min(self.height as usize - 1);
         self.func[y * self.width as usize + x] / self.integral / (2.0 * PI * PI * sin_theta)
@@ -142,5 +144,26 @@ impl EnvDistribution {
     /// Bytes of the four arrays as f32 (what a GPU upload stores).
     pub fn bytes(&self) -> usize {
         4 * (self.func.len() + self.conditional_cdf.len() + self.row_integral.len() + self.marginal_cdf.len())
+    }
+}
+
+/// Words of the GPU layout's header (env_sampling.glsl's EnvDistribution block):
+/// width, height, integral, a pad word, then the rows of env_to_world as three vec4.
+pub const GPU_HEADER_WORDS: usize = 16;
+
+impl EnvDistribution {
+    /// The distribution as env_sampling.glsl reads it, in 32-bit words: the header, then
+    /// func, the conditional CDFs, the row integrals and the marginal CDF as f32.
+    pub fn gpu_words(&self) -> Vec<u32> {
+        let mut out = Vec::with_capacity(GPU_HEADER_WORDS + self.bytes() / 4);
+        out.extend_from_slice(&[self.width, self.height, self.integral.to_bits(), 0]);
+        for row in 0..3 {
+            let r = self.env_to_world.row(row);
+            out.extend_from_slice(&[r.x.to_bits(), r.y.to_bits(), r.z.to_bits(), 0]);
+        }
+        for a in [&self.func, &self.conditional_cdf, &self.row_integral, &self.marginal_cdf] {
+            out.extend(a.iter().map(|v| v.to_bits()));
+        }
+        out
     }
 }

@@ -294,3 +294,20 @@ fn importance_sampling_the_sky_beats_cosine_sampling_tenfold() {
     }
     assert!(ratio >= 10.0, "variance ratio {ratio:.2}: importance sampling should be at least 10x better");
 }
+
+/// The GPU layout: the header env_sampling.glsl declares, then the four arrays in order.
+#[test]
+fn gpu_words_lay_out_the_header_and_the_arrays() {
+    use super::env_sampling::GPU_HEADER_WORDS;
+    let d = EnvDistribution::new(&synthetic(16, 8), 90.0).unwrap();
+    let words = d.gpu_words();
+    let (w, h) = (16usize, 8usize);
+    assert_eq!(words.len(), GPU_HEADER_WORDS + w * h + h * (w + 1) + h + (h + 1));
+    assert_eq!((words[0], words[1], f32::from_bits(words[2])), (16, 8, d.integral));
+    // Row 0 of a +90° turn about +Y: (cos, 0, sin) = (0, 0, 1).
+    let row0: Vec<f32> = words[4..7].iter().map(|&b| f32::from_bits(b)).collect();
+    assert!((row0[0]).abs() < 1e-6 && row0[1] == 0.0 && (row0[2] - 1.0).abs() < 1e-6, "{row0:?}");
+    let data = &words[GPU_HEADER_WORDS..];
+    assert_eq!(f32::from_bits(data[w * h + w]), 1.0, "row 0's CDF ends at 1");
+    assert_eq!(f32::from_bits(*data.last().unwrap()), 1.0, "the marginal CDF ends at 1");
+}

@@ -113,3 +113,64 @@ pub fn trace_test(device: &Arc<Device>, submitter: &mut Submitter, bvh: &GpuBvh,
     let bytes = hits.mapped()?;
     Ok(bytemuck::pod_collect_to_vec(&bytes[..hit_bytes as usize]))
 }
+
+/// env_sampling.glsl's binding (its default, in SET_TRACE's set) and
+/// env_sampling_test.comp's (BINDING_ENV_TEST_*).
+pub const BINDING_ENV_DISTRIBUTION: u32 = 4;
+pub const BINDING_ENV_TEST_INPUTS: u32 = 5;
+pub const BINDING_ENV_TEST_OUTPUTS: u32 = 6;
+
+/// env_sampling_test.comp's record: `u.xy` the uniform numbers for envSample, `dir.xyz`
+/// a direction for envPdf.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct EnvTestIn {
+    pub u: [f32; 4],
+    pub dir: [f32; 4],
+}
+
+/// What env_sampling_test.comp writes: the sampled direction (xyz) and its pdf (w), and
+/// envPdf of the record's direction (x).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct EnvTestOut {
+    pub sampled: [f32; 4],
+    pub pdf_of_dir: [f32; 4],
+}
+
+/// Runs env_sampling_test.comp over `inputs` with `dist` uploaded as env_sampling.glsl
+/// reads it.
+pub fn env_sampling_test(device: &Arc<Device>, submitter: &mut Submitter, dist: &super::env_sampling::EnvDistribution, inputs: &[EnvTestIn]) -> Result<Vec<EnvTestOut>> {
+    let name = "env_sampling_test.comp";
+    let spv = crate::shaders::get(name).ok_or_else(|| Error::MissingShader(name.into()))?;
+    let module = ShaderModule::new(device, name, spv)?;
+    let cs = raw::ShaderStageFlags::COMPUTE;
+    let storage = |binding| LayoutBinding { binding, ty: raw::DescriptorType::STORAGE_BUFFER, stages: cs };
+    let bindings = [storage(BINDING_ENV_DISTRIBUTION), storage(BINDING_ENV_TEST_INPUTS), storage(BINDING_ENV_TEST_OUTPUTS)];
+    let set_layout = DescriptorSetLayout::new(device, &bindings)?;
+    let layout = PipelineLayout::new(device, &[&set_layout], 4, cs)?;
+    let pipeline = ComputePipeline::new(device, &module, &SpecConstants::default(), &layout)?;
+    let words = dist.gpu_words();
+    let distribution = upload(device, submitter, "environment distribution", bytemuck::cast_slice(&words))?;
+    let input = Buffer::with_data(device, "env sampling test inputs", raw::BufferUsageFlags::STORAGE_BUFFER, bytemuck::cast_slice(inputs))?;
+    let out_bytes = (std::mem::size_of::<EnvTestOut>() * inputs.len()) as u64;
+    let output = Buffer::new(device, "env sampling test outputs", out_bytes, raw::BufferUsageFlags::STORAGE_BUFFER, MemoryLocation::GpuToCpu)?;
+    let pool = DescriptorPool::new(device, 1, bindings.len() as u32)?;
+    let set = pool.allocate(&set_layout)?;
+    pool.write_buffer(set, BINDING_ENV_DISTRIBUTION, raw::DescriptorType::STORAGE_BUFFER, &distribution, distribution.size);
+    pool.write_buffer(set, BINDING_ENV_TEST_INPUTS, raw::DescriptorType::STORAGE_BUFFER, &input, input.size);
+    pool.write_buffer(set, BINDING_ENV_TEST_OUTPUTS, raw::DescriptorType::STORAGE_BUFFER, &output, output.size);
+    let count = inputs.len() as u32;
+    if count > 0 {
+        submitter.run(|rec| {
+            rec.bind_compute_pipeline(&pipeline);
+            rec.bind_descriptor_set(raw::PipelineBindPoint::COMPUTE, &layout, SET_TRACE, set, &[]);
+            rec.push_constants(&layout, cs, &count.to_ne_bytes());
+            rec.dispatch(count.div_ceil(TRACE_TEST_GROUP), 1, 1);
+            rec.memory(MemoryAccess::COMPUTE_WRITE, MemoryAccess::HOST_READ);
+            Ok(())
+        })?;
+    }
+    let bytes = output.mapped()?;
+    Ok(bytemuck::pod_collect_to_vec(&bytes[..out_bytes as usize]))
+}

@@ -2,7 +2,8 @@
 //! world-space triangles built on the CPU (bvh.rs), traversed by a Rust reference
 //! (traverse.rs, with the watertight ray-triangle test of intersect.rs) and by the same
 //! algorithm in GLSL (glsl/include/trace.glsl; gpu.rs uploads the BVH and runs the test
-//! shader), and the environment's importance-sampling distribution (env_sampling.rs).
+//! shader), and the environment's importance-sampling distribution (env_sampling.rs,
+//! mirrored by glsl/include/env_sampling.glsl).
 //!
 //! Only gpu.rs touches Vulkan (through crate::vk's wrappers); the rest is plain Rust.
 //!
