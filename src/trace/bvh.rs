@@ -204,7 +204,7 @@ impl Bvh {
                 tris.push(([p0, p1, p2], i as u32, t as u32));
             }
         }
-        Self::from_tagged(tris, stats, t0)
+        Self::from_tagged(tris, stats, t0, BVH_MAX_DEPTH)
     }
 
     /// The BVH of a triangle soup; each triangle's `instance` is 0 and `triangle` its
@@ -212,10 +212,17 @@ impl Bvh {
     pub fn from_triangles(tris: &[[Vec3; 3]]) -> Result<Bvh> {
         let t0 = Instant::now();
         let stats = BvhStats { input_triangles: tris.len(), ..Default::default() };
-        Self::from_tagged(tris.iter().enumerate().map(|(i, p)| (*p, 0, i as u32)).collect(), stats, t0)
+        Self::from_tagged(tris.iter().enumerate().map(|(i, p)| (*p, 0, i as u32)).collect(), stats, t0, BVH_MAX_DEPTH)
     }
 
-    fn from_tagged(input: Vec<([Vec3; 3], u32, u32)>, mut stats: BvhStats, t0: Instant) -> Result<Bvh> {
+    /// As `from_triangles`, with inner nodes only above `max_depth` (tests of the limit,
+    /// which real input hardly reaches).
+    pub(crate) fn from_triangles_max_depth(tris: &[[Vec3; 3]], max_depth: u32) -> Result<Bvh> {
+        let stats = BvhStats { input_triangles: tris.len(), ..Default::default() };
+        Self::from_tagged(tris.iter().enumerate().map(|(i, p)| (*p, 0, i as u32)).collect(), stats, Instant::now(), max_depth.min(BVH_MAX_DEPTH))
+    }
+
+    fn from_tagged(input: Vec<([Vec3; 3], u32, u32)>, mut stats: BvhStats, t0: Instant, max_depth: u32) -> Result<Bvh> {
         let mut kept = Vec::with_capacity(input.len());
         for (p, instance, triangle) in input {
             if !p.iter().all(|v| v.is_finite()) {
@@ -242,7 +249,7 @@ impl Bvh {
             })
             .collect();
         let n = prims.len();
-        let mut builder = Builder { prims, nodes: Vec::new(), stats: &mut stats };
+        let mut builder = Builder { prims, nodes: Vec::new(), stats: &mut stats, max_depth };
         let root = builder.child(0, n, 0);
         if !matches!(root.1, Child::Inner(_)) {
             let empty = (Aabb::EMPTY, Child::Empty);
@@ -315,6 +322,8 @@ struct Builder<'a> {
     prims: Vec<Prim>,
     nodes: Vec<BvhNode>,
     stats: &'a mut BvhStats,
+    /// Ranges at this depth become leaves (BVH_MAX_DEPTH but in tests).
+    max_depth: u32,
 }
 
 /// A candidate split: the axis, the first bin of the right side and the SAH cost.
@@ -340,7 +349,7 @@ impl Builder<'_> {
         let leaf_cost = count as f32 * TRIANGLE_COST;
         let split = self.best_split(first, count, &bounds, &centroids);
         let wants_leaf = count <= MAX_LEAF_TRIANGLES && split.as_ref().is_none_or(|s| s.cost >= leaf_cost);
-        if wants_leaf || depth >= BVH_MAX_DEPTH || count == 1 {
+        if wants_leaf || depth >= self.max_depth || count == 1 {
             return (bounds, self.leaf(first, count));
         }
         let mid = match split {

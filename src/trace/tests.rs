@@ -44,6 +44,10 @@ fn same_hit(got: Option<super::Hit>, want: Option<super::Hit>) -> bool {
 /// Every triangle index lies in exactly one leaf, every child box holds what is below
 /// it, and the depth and leaf sizes keep to the build's limits.
 fn check_structure(bvh: &Bvh) {
+    check_structure_to(bvh, BVH_MAX_DEPTH)
+}
+
+fn check_structure_to(bvh: &Bvh, max_depth: u32) {
     let mut seen = vec![0u32; bvh.triangles.len()];
     let mut stack = vec![(0u32, 0u32)];
     let mut depth_max = 0;
@@ -61,7 +65,7 @@ fn check_structure(bvh: &Bvh) {
                     stack.push((n, depth + 1));
                 }
                 Child::Leaf { first, count } => {
-                    assert!(count as usize <= MAX_LEAF_TRIANGLES || depth + 1 >= BVH_MAX_DEPTH || bvh.stats.max_leaf_triangles == count as usize);
+                    assert!(count as usize <= MAX_LEAF_TRIANGLES || depth + 1 >= max_depth, "a leaf of {count} above the depth limit");
                     for i in first..first + count {
                         seen[i as usize] += 1;
                         for p in bvh.triangles[i as usize].positions() {
@@ -73,7 +77,8 @@ fn check_structure(bvh: &Bvh) {
         }
     }
     assert!(seen.iter().all(|&s| s == 1), "every triangle in exactly one leaf");
-    assert!(depth_max <= BVH_MAX_DEPTH, "depth {depth_max}");
+    assert!(depth_max < max_depth, "inner node at depth {depth_max}");
+    assert_eq!(bvh.stats.max_depth, if bvh.nodes.len() > 1 || matches!(bvh.nodes[0].children()[0].kind, Child::Inner(_)) { depth_max } else { 0 });
     assert_eq!(bvh.stats.nodes, bvh.nodes.len());
     assert_eq!(bvh.stats.bytes, bvh.nodes.len() * 64 + bvh.triangles.len() * 48);
 }
@@ -253,8 +258,8 @@ fn degenerate_and_non_finite_triangles_are_skipped_and_counted() {
 
 #[test]
 fn pathological_spacing_stays_within_the_depth_limit() {
-    // Triangles at x = 2^-k: every SAH split peels a few off the end, the depth a binned
-    // build would reach is about the count.
+    // Triangles at x = 2^-k: every SAH split peels a few off the end, a deep and thin
+    // tree (about 30 levels), which traversal handles like any other.
     let tris: Vec<[Vec3; 3]> = (0..120).map(|k| {
         let x = 0.5f32.powi(k);
         [Vec3::new(x, 0.0, 0.0), Vec3::new(x, 1.0, 0.0), Vec3::new(x, 0.0, 1.0)]
@@ -267,6 +272,21 @@ fn pathological_spacing_stays_within_the_depth_limit() {
         let ray = Ray::new(Vec3::new(-1.0, 0.3 * r.next_f64() as f32, 0.3 * r.next_f64() as f32), Vec3::new(1.0, 0.01, 0.01) + rand_vec(&mut r, -0.01, 0.01));
         let (got, want) = (bvh.closest_hit(&ray), bvh.brute_force_closest(&ray));
         assert!(same_hit(got, want), "{got:?} vs {want:?}");
+    }
+}
+
+#[test]
+fn the_depth_limit_makes_leaves_and_traversal_still_finds_every_hit() {
+    let tris = soup(31, 3000, 0.1);
+    for limit in [1u32, 3, 6] {
+        let bvh = Bvh::from_triangles_max_depth(&tris, limit).unwrap();
+        check_structure_to(&bvh, limit);
+        assert!(bvh.stats.max_leaf_triangles > MAX_LEAF_TRIANGLES, "limit {limit}: the limit did not bind");
+        for ray in rays(32, 2000) {
+            let (got, want) = (bvh.closest_hit(&ray), bvh.brute_force_closest(&ray));
+            assert!(same_hit(got, want), "limit {limit}: {got:?} vs {want:?}");
+            assert_eq!(bvh.any_hit(&ray), want.is_some());
+        }
     }
 }
 
