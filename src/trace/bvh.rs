@@ -217,6 +217,7 @@ impl Bvh {
 
     /// As `from_triangles`, with inner nodes only above `max_depth` (tests of the limit,
     /// which real input hardly reaches).
+    #[cfg(test)]
     pub(crate) fn from_triangles_max_depth(tris: &[[Vec3; 3]], max_depth: u32) -> Result<Bvh> {
         let stats = BvhStats { input_triangles: tris.len(), ..Default::default() };
         Self::from_tagged(tris.iter().enumerate().map(|(i, p)| (*p, 0, i as u32)).collect(), stats, Instant::now(), max_depth.min(BVH_MAX_DEPTH))
