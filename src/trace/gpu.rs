@@ -4,7 +4,7 @@
 //! touches Vulkan, through crate::vk's wrappers.
 
 use super::{Bvh, Error, Ray, Result};
-use crate::vk::{Buffer, ComputePipeline, DescriptorPool, DescriptorSetLayout, Device, LayoutBinding, MemoryAccess, PipelineLayout, ShaderModule, SpecConstants, Submitter};
+use crate::vk::{Access, Buffer, ComputePipeline, DescriptorPool, DescriptorSetLayout, Device, LayoutBinding, PipelineLayout, ShaderModule, SpecConstants, Submitter};
 use ash::vk as raw;
 use gpu_allocator::MemoryLocation;
 use std::sync::Arc;
@@ -50,8 +50,9 @@ fn upload(device: &Arc<Device>, submitter: &mut Submitter, name: &str, bytes: &[
     }
     let staging = Buffer::with_data(device, &format!("{name} (staging)"), raw::BufferUsageFlags::TRANSFER_SRC, bytes)?;
     submitter.run(|rec| {
+        rec.access_buffers(&[(&staging, Access::TransferSrc), (&buffer, Access::TransferDst)]);
         rec.copy_buffer(&staging, 0, &buffer, bytes.len() as u64);
-        rec.memory(MemoryAccess::TRANSFER_WRITE, MemoryAccess::COMPUTE_READ);
+        rec.access_buffer(&buffer, Access::ComputeStorageRead);
         Ok(())
     })?;
     Ok(buffer)
@@ -105,8 +106,9 @@ pub fn trace_test(device: &Arc<Device>, submitter: &mut Submitter, bvh: &GpuBvh,
             rec.bind_compute_pipeline(&pipeline);
             rec.bind_descriptor_set(raw::PipelineBindPoint::COMPUTE, &layout, SET_TRACE, set, &[]);
             rec.push_constants(&layout, cs, &count.to_ne_bytes());
+            rec.access_buffers(&[(&bvh.nodes, Access::ComputeStorageRead), (&bvh.triangles, Access::ComputeStorageRead), (&ray_buffer, Access::ComputeStorageRead), (&hits, Access::ComputeStorageWrite)]);
             rec.dispatch(count.div_ceil(TRACE_TEST_GROUP), 1, 1);
-            rec.memory(MemoryAccess::COMPUTE_WRITE, MemoryAccess::HOST_READ);
+            rec.access_buffer(&hits, Access::HostRead);
             Ok(())
         })?;
     }
@@ -166,8 +168,9 @@ pub fn env_sampling_test(device: &Arc<Device>, submitter: &mut Submitter, dist: 
             rec.bind_compute_pipeline(&pipeline);
             rec.bind_descriptor_set(raw::PipelineBindPoint::COMPUTE, &layout, SET_TRACE, set, &[]);
             rec.push_constants(&layout, cs, &count.to_ne_bytes());
+            rec.access_buffers(&[(&distribution, Access::ComputeStorageRead), (&input, Access::ComputeStorageRead), (&output, Access::ComputeStorageWrite)]);
             rec.dispatch(count.div_ceil(TRACE_TEST_GROUP), 1, 1);
-            rec.memory(MemoryAccess::COMPUTE_WRITE, MemoryAccess::HOST_READ);
+            rec.access_buffer(&output, Access::HostRead);
             Ok(())
         })?;
     }
