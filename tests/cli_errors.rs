@@ -251,3 +251,49 @@ fn a_closed_pipe_ends_quietly() {
     assert!(!stderr.contains("panicked"), "{stderr}");
     assert!(out.status.success() || out.status.signal() == Some(13), "ended by {:?}: {stderr}", out.status);
 }
+
+/// A glTF that draws nothing is refused (exit 2, the file and the reason named) instead
+/// of giving a background frame and "wrote ...".
+#[test]
+fn a_gltf_that_draws_nothing_is_bad_input() {
+    use kagami::scene::gltf::testgen::{self, Form};
+    let dir = scratch("draws-nothing");
+    let write = |name: &str, doc: &serde_json::Value| {
+        let p = dir.join(name);
+        std::fs::write(&p, doc.to_string()).unwrap();
+        p.to_str().unwrap().to_string()
+    };
+    let (full, _) = testgen::build(Form::Embedded);
+    let mut no_nodes = full.clone();
+    for key in ["nodes", "scenes", "scene"] {
+        no_nodes.as_object_mut().unwrap().remove(key);
+    }
+    let mut empty_scene = full.clone();
+    empty_scene["scenes"] = serde_json::json!([{"nodes": []}]);
+    // No scene at all: kagami draws the root nodes (glTF leaves the choice to the
+    // viewer), and these hold only a camera and a light.
+    let mut no_scene = full.clone();
+    no_scene.as_object_mut().unwrap().remove("scene");
+    no_scene.as_object_mut().unwrap().remove("scenes");
+    no_scene["nodes"] = serde_json::json!([{"camera": 0}, {"extensions": {"KHR_lights_punctual": {"light": 0}}}]);
+    // One triangle whose corners lie on a line.
+    let collinear: Vec<u8> = [0.0f32, 0.0, 0.0, 1.0, 1.0, 1.0, 2.0, 2.0, 2.0].iter().flat_map(|f| f.to_le_bytes()).collect();
+    let degenerate = serde_json::json!({
+        "asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 0}}]}],
+        "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0.0, 0.0, 0.0], "max": [2.0, 2.0, 2.0]}],
+        "bufferViews": [{"buffer": 0, "byteLength": 36}],
+        "buffers": [{"byteLength": 36, "uri": format!("data:application/octet-stream;base64,{}", testgen::base64(&collinear))}]
+    });
+    let out = dir.join("f.png");
+    for (name, doc, why) in [
+        ("no-nodes.gltf", &no_nodes, "nothing to draw: the file has no nodes"),
+        ("empty-scene.gltf", &empty_scene, "nothing to draw: scene 0 (the one drawn) has no nodes"),
+        ("no-scene.gltf", &no_scene, "nothing to draw: the file has no scene, and none of its root nodes has a mesh that kagami draws"),
+        ("degenerate.gltf", &degenerate, "nothing to draw: every triangle of the 1 drawn primitive(s) has zero area"),
+    ] {
+        let file = write(name, doc);
+        expect_failure(&["render", &file, "--size", "8x8", "--out", out.to_str().unwrap()], &[], 2, &format!("{file}: {why}"));
+        assert!(!out.exists(), "{name}: a frame was written");
+    }
+}

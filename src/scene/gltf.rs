@@ -23,6 +23,9 @@ use std::path::{Path, PathBuf};
 mod material;
 #[path = "gltf_mesh.rs"]
 mod mesh;
+#[path = "gltf_uri.rs"]
+mod uri;
+use uri::{decode_data_uri, resolve_uri};
 #[doc(hidden)]
 #[path = "gltf_testgen.rs"]
 pub mod testgen;
@@ -61,6 +64,24 @@ pub fn load_gltf(path: &Path) -> Result<GltfScene> {
     load_gltf_slice(&bytes, base, path)
 }
 
+/// A `.gltf`'s JSON or a `.glb`'s JSON chunk, as the file writes it (for `inspect`).
+pub fn document_json(path: &Path) -> Result<serde_json::Value> {
+    let bytes = std::fs::read(path).map_err(|source| Error::Io { path: path.to_path_buf(), source })?;
+    let invalid = |msg: String| Error::Invalid { path: path.to_path_buf(), msg };
+    let json = match bytes.strip_prefix(b"glTF") {
+        Some(_) => {
+            let word = |at: usize| bytes.get(at..at + 4).map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize);
+            let len = word(12).ok_or_else(|| invalid("GLB header is truncated".into()))?;
+            if bytes.get(16..20) != Some(b"JSON") {
+                return Err(invalid("GLB's first chunk is not JSON".into()));
+            }
+            bytes.get(20..20usize.saturating_add(len)).ok_or_else(|| invalid("GLB's JSON chunk is truncated".into()))?
+        }
+        None => &bytes[..],
+    };
+    serde_json::from_slice(json).map_err(|e| invalid(format!("malformed glTF JSON: {e}")))
+}
+
 /// Loads glTF JSON or GLB bytes. Relative URIs resolve against `base`;
 /// `path_for_messages` names the file in errors and warnings.
 pub fn load_gltf_slice(bytes: &[u8], base: &Path, path_for_messages: &Path) -> Result<GltfScene> {
@@ -96,6 +117,9 @@ pub fn load_gltf_slice(bytes: &[u8], base: &Path, path_for_messages: &Path) -> R
         warnings,
     };
     walk.scene(&doc)?;
+    if !super::load::has_visible_triangle(&walk.meshes, &walk.instances) {
+        return Err(cx.invalid(nothing_drawn(&doc, &walk)));
+    }
     let bounds = world_bounds(&walk.meshes, &walk.instances);
     Ok(GltfScene {
         meshes: walk.meshes,
@@ -107,6 +131,25 @@ pub fn load_gltf_slice(bytes: &[u8], base: &Path, path_for_messages: &Path) -> R
         warnings: walk.warnings,
         bounds,
     })
+}
+
+/// Why a file that loaded draws nothing: no nodes, a scene without nodes, no node with
+/// a drawn mesh (with the warnings that say why primitives were skipped), or only
+/// zero-area triangles. Rendering it would give a background frame and exit 0.
+fn nothing_drawn(doc: &gltf::Document, walk: &Walk) -> String {
+    let why = if doc.nodes().len() == 0 {
+        "the file has no nodes".to_string()
+    } else if let Some(scene) = doc.default_scene().or_else(|| doc.scenes().next()).filter(|s| s.nodes().len() == 0) {
+        format!("scene {} (the one drawn) has no nodes", scene.index())
+    } else if walk.instances.is_empty() {
+        let which = if doc.scenes().len() == 0 { "the file has no scene, and none of its root nodes" } else { "no node of the scene" };
+        let skipped: Vec<&str> = walk.warnings.iter().map(String::as_str).take(3).collect();
+        let skipped = if skipped.is_empty() { String::new() } else { format!(" ({})", skipped.join("; ")) };
+        format!("{which} has a mesh that kagami draws{skipped}")
+    } else {
+        format!("every triangle of the {} drawn primitive(s) has zero area", walk.instances.len())
+    };
+    format!("nothing to draw: {why}")
 }
 
 /// The file being loaded, for messages and relative URIs.
@@ -214,59 +257,6 @@ fn load_buffers(cx: &Cx, doc: &gltf::Document, mut blob: Option<Vec<u8>>) -> Res
             )));
         }
         out.push(bytes);
-    }
-    Ok(out)
-}
-
-/// The file a relative URI names: percent-decoded, relative to `base`.
-fn resolve_uri(base: &Path, uri: &str) -> PathBuf {
-    base.join(String::from_utf8_lossy(&percent_decode(uri)).as_ref())
-}
-
-fn percent_decode(s: &str) -> Vec<u8> {
-    let bytes = s.as_bytes();
-    let mut out = Vec::with_capacity(bytes.len());
-    let mut i = 0;
-    while i < bytes.len() {
-        let hex = |k: usize| bytes.get(k).and_then(|&b| (b as char).to_digit(16));
-        match (bytes[i], hex(i + 1), hex(i + 2)) {
-            (b'%', Some(h), Some(l)) => {
-                out.push((h * 16 + l) as u8);
-                i += 3;
-            }
-            (b, _, _) => {
-                out.push(b);
-                i += 1;
-            }
-        }
-    }
-    out
-}
-
-/// The bytes of a `data:` URI (the part after `data:`), base64 or percent-encoded.
-fn decode_data_uri(data: &str) -> std::result::Result<Vec<u8>, String> {
-    let (header, payload) = data.split_once(',').ok_or("has no ',' before its data")?;
-    if !header.ends_with(";base64") {
-        return Ok(percent_decode(payload));
-    }
-    let mut out = Vec::with_capacity(payload.len() / 4 * 3);
-    let (mut acc, mut bits) = (0u32, 0u32);
-    for (k, c) in payload.bytes().enumerate() {
-        let v = match c {
-            b'A'..=b'Z' => c - b'A',
-            b'a'..=b'z' => c - b'a' + 26,
-            b'0'..=b'9' => c - b'0' + 52,
-            b'+' | b'-' => 62,
-            b'/' | b'_' => 63,
-            b'=' => break,
-            _ => return Err(format!("has the byte {c:#04x} at {k}, which is not base64")),
-        };
-        acc = (acc << 6) | v as u32;
-        bits += 6;
-        if bits >= 8 {
-            bits -= 8;
-            out.push((acc >> bits) as u8);
-        }
     }
     Ok(out)
 }

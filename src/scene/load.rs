@@ -42,6 +42,21 @@ pub fn bounds(scene: &Scene) -> Option<(Vec3, Vec3)> {
     (lo.x <= hi.x).then_some((lo, hi))
 }
 
+/// Whether any instance has a triangle of non-zero area in world space (a zero scale
+/// flattens a mesh as surely as repeated indices do). Stops at the first one found.
+pub fn has_visible_triangle(meshes: &[super::Mesh], instances: &[Instance]) -> bool {
+    instances.iter().any(|inst| {
+        let Some(mesh) = meshes.get(inst.mesh) else { return false };
+        mesh.indices.chunks_exact(3).any(|t| {
+            let p = |k: usize| mesh.vertices.get(t[k] as usize).map(|v| inst.model_to_world.transform_point3(v.position));
+            match (p(0), p(1), p(2)) {
+                (Some(a), Some(b), Some(c)) => (b - a).cross(c - a) != glam::Vec3::ZERO,
+                _ => false,
+            }
+        })
+    })
+}
+
 /// Below this ratio of the front face's area to the bounds' largest face, the automatic
 /// framing looks at the largest face instead: a model that is mostly flat seen from its
 /// front (the book's cave, bg/bg.tkm: 10,000 wide, 670 high, 7,090 deep) would show as an
@@ -173,7 +188,10 @@ fn load_gltf_scene(path: &Path) -> Result<Loaded> {
 
 fn load_tkm_scene(path: &Path) -> Result<Loaded> {
     let model = tkm::load_tkm(path)?;
-    let instances = model.parts.iter().map(|&(mesh, material)| Instance { mesh, material, model_to_world: Mat4::IDENTITY }).collect();
+    let instances: Vec<Instance> = model.parts.iter().map(|&(mesh, material)| Instance { mesh, material, model_to_world: Mat4::IDENTITY }).collect();
+    if !has_visible_triangle(&model.meshes, &instances) {
+        return Err(Error::Invalid { path: path.to_path_buf(), msg: "nothing to draw: the model has no triangle of non-zero area".into() });
+    }
     let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
     let mut scene = Scene {
         name,
