@@ -33,8 +33,8 @@ pub enum Command {
     /// textures found and missing, bounds.
     Inspect(InspectArgs),
     /// Repack material textures between workflows: gltf-mr (G roughness, B metallic),
-    /// unity-ms (R metallic, A smoothness), separate (a metallic and a roughness image),
-    /// with roughness = 1 - smoothness. Writes PNG.
+    /// unity-ms (R metallic, A smoothness), separate (a metallic and a roughness image, and
+    /// optionally an occlusion one: gltf-mr's R), with roughness = 1 - smoothness. Writes PNG.
     Convert(ConvertArgs),
     /// Open an interactive window: orbit, rotate the lights, switch model and shading,
     /// hot-reload shaders (controls: `kagami view --help`). Forward path only: the compute
@@ -339,7 +339,8 @@ pub struct GoldenArgs {
 
 #[derive(Args, Debug, Clone)]
 pub struct ConvertArgs {
-    /// Input image(s): one for gltf-mr and unity-ms, metallic then roughness for separate.
+    /// Input image(s): one for gltf-mr and unity-ms; metallic, roughness and optionally
+    /// occlusion for separate.
     #[arg(required = true)]
     pub inputs: Vec<PathBuf>,
     /// The inputs' workflow: gltf-mr, unity-ms or separate.
@@ -348,7 +349,8 @@ pub struct ConvertArgs {
     /// The outputs' workflow: gltf-mr, unity-ms or separate.
     #[arg(long)]
     pub to: String,
-    /// Output PNG(s), as many as the target workflow has images (repeatable).
+    /// Output PNG(s), as many as the target workflow has images (repeatable); a third for
+    /// separate writes the occlusion (gltf-mr's R).
     #[arg(long = "out", short = 'o', required = true)]
     pub outputs: Vec<PathBuf>,
 }

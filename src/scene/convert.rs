@@ -4,12 +4,17 @@
 //! |------------|--------|----------------------------------------------|
 //! | `gltf-mr`  | 1      | G roughness, B metallic (R: occlusion in ORM) |
 //! | `unity-ms` | 1      | R metallic, A smoothness = 1 − roughness      |
-//! | `separate` | 2      | metallic, roughness (greyscale; R is read)    |
+//! | `separate` | 2 or 3 | metallic, roughness, occlusion (optional) (greyscale; R is read) |
 //!
 //! Eight-bit values convert exactly (smoothness = 255 − roughness), so any chain of
 //! conversions that ends where it started gives back the metallic and roughness bytes.
-//! What a workflow does not carry is written as: gltf-mr R = 255 (no occlusion), A = 255;
-//! unity-ms G = B = metallic (a grey preview, as kagami's loader bakes it).
+//! Occlusion (glTF's ORM packing: R) is carried by gltf-mr and by `separate`'s optional
+//! third image, so gltf-mr → separate (three outputs) → gltf-mr gives back all three
+//! channels. What a workflow does not carry is written as: gltf-mr R = 255 (no occlusion)
+//! when the source had none, A = 255; unity-ms G = B = metallic (a grey preview, as
+//! kagami's loader bakes it). An occlusion channel that is not all 255 and that the
+//! outputs cannot carry (unity-ms, or `separate` with two outputs) is dropped with a
+//! warning.
 
 use super::{Error, Result};
 use std::path::{Path, PathBuf};
@@ -38,11 +43,11 @@ impl Workflow {
         }
     }
 
-    /// How many images the workflow takes or writes.
-    pub fn images(self) -> usize {
+    /// How many images the workflow takes or writes: the least and the most.
+    pub fn images(self) -> (usize, usize) {
         match self {
-            Workflow::Separate => 2,
-            Workflow::GltfMr | Workflow::UnityMs => 1,
+            Workflow::Separate => (2, 3),
+            Workflow::GltfMr | Workflow::UnityMs => (1, 1),
         }
     }
 }
@@ -59,33 +64,52 @@ impl FromStr for Workflow {
     }
 }
 
-/// Metallic and roughness planes, one byte per texel.
+/// Metallic and roughness planes, one byte per texel, and occlusion where the source
+/// has it.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Planes {
     pub width: u32,
     pub height: u32,
     pub metallic: Vec<u8>,
     pub roughness: Vec<u8>,
+    /// gltf-mr's R, or `separate`'s third image; `None` where the source has no channel
+    /// for it (unity-ms, `separate` with two images).
+    pub occlusion: Option<Vec<u8>>,
 }
 
 /// Reads `inputs` in the `from` workflow and writes `outputs` in the `to` workflow.
-pub fn convert(inputs: &[PathBuf], from: Workflow, to: Workflow, outputs: &[PathBuf]) -> Result<()> {
+/// Returns warnings (occlusion the outputs cannot carry).
+pub fn convert(inputs: &[PathBuf], from: Workflow, to: Workflow, outputs: &[PathBuf]) -> Result<Vec<String>> {
     check_count(inputs, from, "input")?;
     check_count(outputs, to, "output")?;
     let images = inputs.iter().map(|p| read_rgba(p)).collect::<Result<Vec<_>>>()?;
     let planes = unpack(from, &images, inputs)?;
-    for (image, path) in pack(to, &planes).into_iter().zip(outputs) {
+    let packed = pack(to, &planes, outputs.len());
+    let mut warnings = Vec::new();
+    let carried = to == Workflow::GltfMr || packed.len() > 2;
+    if let (Some(ao), false) = (&planes.occlusion, carried) {
+        if ao.iter().any(|&v| v != 255) {
+            let source = inputs.get(if from == Workflow::Separate { 2 } else { 0 }).map_or(String::new(), |p| p.display().to_string());
+            let fix = if to == Workflow::Separate { "; give a third -o for it" } else { "" };
+            warnings.push(format!("{source}: its occlusion (not all 255) is dropped: {} has no channel for it{fix}", to.name()));
+        }
+    }
+    for (image, path) in packed.into_iter().zip(outputs) {
         write_png(&image, path)?;
     }
-    Ok(())
+    Ok(warnings)
 }
 
 fn check_count(paths: &[PathBuf], w: Workflow, what: &str) -> Result<()> {
-    if paths.len() == w.images() {
+    let (lo, hi) = w.images();
+    if (lo..=hi).contains(&paths.len()) {
         return Ok(());
     }
-    let which = if w == Workflow::Separate { " (metallic, then roughness)" } else { "" };
-    Err(Error::Unknown(format!("workflow {} takes {} {what} image(s){which}, got {}", w.name(), w.images(), paths.len())))
+    let (count, which) = match w {
+        Workflow::Separate => (format!("{lo} or {hi}"), " (metallic, roughness, then optionally occlusion)"),
+        _ => (lo.to_string(), ""),
+    };
+    Err(Error::Unknown(format!("workflow {} takes {count} {what} image(s){which}, got {}", w.name(), paths.len())))
 }
 
 fn read_rgba(path: &Path) -> Result<image::RgbaImage> {
@@ -102,35 +126,59 @@ pub fn unpack(from: Workflow, images: &[image::RgbaImage], paths: &[PathBuf]) ->
     let channel = |img: &image::RgbaImage, c: usize| img.as_raw().chunks_exact(4).map(|p| p[c]).collect::<Vec<u8>>();
     let (w, h) = images.first().map_or((0, 0), |i| i.dimensions());
     match from {
-        Workflow::GltfMr => {
-            Ok(Planes { width: w, height: h, metallic: channel(&images[0], 2), roughness: channel(&images[0], 1) })
-        }
+        Workflow::GltfMr => Ok(Planes {
+            width: w,
+            height: h,
+            metallic: channel(&images[0], 2),
+            roughness: channel(&images[0], 1),
+            occlusion: Some(channel(&images[0], 0)),
+        }),
         Workflow::UnityMs => {
             let roughness = channel(&images[0], 3).into_iter().map(|s| 255 - s).collect();
-            Ok(Planes { width: w, height: h, metallic: channel(&images[0], 0), roughness })
+            Ok(Planes { width: w, height: h, metallic: channel(&images[0], 0), roughness, occlusion: None })
         }
         Workflow::Separate => {
-            if images[1].dimensions() != (w, h) {
-                let (w2, h2) = images[1].dimensions();
-                let path = paths.get(1).cloned().unwrap_or_default();
-                let msg = format!("roughness image is {w2}×{h2} but the metallic image is {w}×{h}; they must match");
-                return Err(Error::Invalid { path, msg });
+            for (k, what) in [(1, "roughness"), (2, "occlusion")] {
+                let Some(img) = images.get(k) else { continue };
+                if img.dimensions() != (w, h) {
+                    let (w2, h2) = img.dimensions();
+                    let path = paths.get(k).cloned().unwrap_or_default();
+                    let msg = format!("{what} image is {w2}×{h2} but the metallic image is {w}×{h}; they must match");
+                    return Err(Error::Invalid { path, msg });
+                }
             }
-            Ok(Planes { width: w, height: h, metallic: channel(&images[0], 0), roughness: channel(&images[1], 0) })
+            Ok(Planes {
+                width: w,
+                height: h,
+                metallic: channel(&images[0], 0),
+                roughness: channel(&images[1], 0),
+                occlusion: images.get(2).map(|i| channel(i, 0)),
+            })
         }
     }
 }
 
 /// Encodes planes as the `to` workflow's images (RGBA8; `separate` as greyscale in RGBA).
-pub fn pack(to: Workflow, p: &Planes) -> Vec<image::RgbaImage> {
-    let make = |f: &dyn Fn(u8, u8) -> [u8; 4]| {
-        let px: Vec<u8> = p.metallic.iter().zip(&p.roughness).flat_map(|(&m, &r)| f(m, r)).collect();
+/// `separate` writes the occlusion image when `images` is 3 (white where the source had
+/// none).
+pub fn pack(to: Workflow, p: &Planes, images: usize) -> Vec<image::RgbaImage> {
+    let n = p.metallic.len();
+    let white = vec![255u8; n];
+    let ao = p.occlusion.as_deref().filter(|a| a.len() == n).unwrap_or(&white);
+    let make = |f: &dyn Fn(u8, u8, u8) -> [u8; 4]| {
+        let px: Vec<u8> = (0..n).flat_map(|i| f(p.metallic[i], p.roughness[i], ao[i])).collect();
         image::RgbaImage::from_raw(p.width, p.height, px).unwrap_or_default()
     };
     match to {
-        Workflow::GltfMr => vec![make(&|m, r| [255, r, m, 255])],
-        Workflow::UnityMs => vec![make(&|m, r| [m, m, m, 255 - r])],
-        Workflow::Separate => vec![make(&|m, _| [m, m, m, 255]), make(&|_, r| [r, r, r, 255])],
+        Workflow::GltfMr => vec![make(&|m, r, o| [o, r, m, 255])],
+        Workflow::UnityMs => vec![make(&|m, r, _| [m, m, m, 255 - r])],
+        Workflow::Separate => {
+            let mut out = vec![make(&|m, _, _| [m, m, m, 255]), make(&|_, r, _| [r, r, r, 255])];
+            if images > 2 {
+                out.push(make(&|_, _, o| [o, o, o, 255]));
+            }
+            out
+        }
     }
 }
 
@@ -180,11 +228,40 @@ mod tests {
         let _ = std::fs::remove_dir_all(&dir);
     }
 
+    /// An ORM texture: occlusion in R varies independently of G and B.
+    fn orm() -> image::RgbaImage {
+        image::RgbaImage::from_fn(64, 32, |x, y| image::Rgba([(x * 4 + y) as u8 ^ 0x5a, (y * 8) as u8, (x * 3) as u8, 255]))
+    }
+
+    #[test]
+    fn occlusion_survives_gltf_mr_to_separate_and_back() {
+        let dir = temp_dir("orm");
+        let src = dir.join("orm.png");
+        orm().save(&src).unwrap();
+        let (m, r, o, back) = (dir.join("m.png"), dir.join("r.png"), dir.join("o.png"), dir.join("back.png"));
+        let w = convert(std::slice::from_ref(&src), Workflow::GltfMr, Workflow::Separate, &[m.clone(), r.clone(), o.clone()]).unwrap();
+        assert!(w.is_empty(), "{w:?}");
+        let ao = image::open(&o).unwrap().to_luma8();
+        assert_eq!(ao.get_pixel(5, 3).0, [(5 * 4 + 3) as u8 ^ 0x5a], "the third image is R");
+        convert(&[m.clone(), r.clone(), o], Workflow::Separate, Workflow::GltfMr, std::slice::from_ref(&back)).unwrap();
+        assert_eq!(read_rgba(&back).unwrap(), orm(), "R, G and B all back");
+        // Two outputs: the occlusion has nowhere to go, and the user is told.
+        let w = convert(std::slice::from_ref(&src), Workflow::GltfMr, Workflow::Separate, &[m.clone(), r.clone()]).unwrap();
+        assert!(w.len() == 1 && w[0].contains("orm.png: its occlusion (not all 255) is dropped") && w[0].contains("third -o"), "{w:?}");
+        // Without occlusion in the source, separate → gltf-mr writes R = 255.
+        convert(&[m, r], Workflow::Separate, Workflow::GltfMr, std::slice::from_ref(&back)).unwrap();
+        assert!(read_rgba(&back).unwrap().pixels().all(|p| p.0[0] == 255));
+        // A source whose R is all 255 (no occlusion) is not warned about.
+        let w = convert(std::slice::from_ref(&back), Workflow::GltfMr, Workflow::UnityMs, &[dir.join("ms.png")]).unwrap();
+        assert!(w.is_empty(), "{w:?}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
     #[test]
     fn bad_arguments_and_files_are_named() {
         let dir = temp_dir("bad");
         let e = convert(&[dir.join("a.png")], Workflow::Separate, Workflow::GltfMr, &[dir.join("o.png")]).unwrap_err();
-        assert_eq!(e.to_string(), "workflow separate takes 2 input image(s) (metallic, then roughness), got 1");
+        assert_eq!(e.to_string(), "workflow separate takes 2 or 3 input image(s) (metallic, roughness, then optionally occlusion), got 1");
         let e =
             convert(&[dir.join("missing.png")], Workflow::GltfMr, Workflow::UnityMs, &[dir.join("o.png")]).unwrap_err();
         assert!(matches!(&e, Error::Io { path, .. } if path.ends_with("missing.png")), "{e}");
