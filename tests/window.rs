@@ -235,3 +235,23 @@ fn view_help_tells_the_truth_about_the_gamepad() {
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(text.contains("in the default build") && !text.contains("builds with `--features gamepad`"), "{text}");
 }
+
+/// `view --help` names a shading model for every number key the window maps, the one it
+/// maps (key_action), and every shading model has a key.
+#[test]
+fn view_help_lists_the_shading_keys_the_window_maps() {
+    use kagami::app::input::key_action;
+    use kagami::app::Action;
+    use winit::keyboard::KeyCode;
+    let out = Command::new(env!("CARGO_BIN_EXE_kagami")).args(["view", "--help"]).output().unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    let digits = [KeyCode::Digit1, KeyCode::Digit2, KeyCode::Digit3, KeyCode::Digit4, KeyCode::Digit5, KeyCode::Digit6, KeyCode::Digit7, KeyCode::Digit8, KeyCode::Digit9];
+    let mapped: Vec<kagami::brdf::ShadingModel> = digits.iter().map_while(|&k| match key_action(k) { Some(Action::Shading(m)) => Some(m), _ => None }).collect();
+    assert_eq!(mapped.len(), kagami::brdf::ShadingModel::ALL.len(), "a shading model without a key: {mapped:?}");
+    let numbers: Vec<String> = (1..=mapped.len()).map(|n| n.to_string()).collect();
+    let names: Vec<&str> = mapped.iter().map(|m| m.name()).collect();
+    let line = text.lines().find(|l| l.trim_start().starts_with(&numbers.join(" "))).unwrap_or_else(|| panic!("no line for keys {}:\n{text}", numbers.join(" ")));
+    assert!(line.ends_with(&format!("shading: {}", names.join(", "))), "{line}");
+    let script: Vec<String> = names.iter().enumerate().map(|(i, n)| format!("{} {n}", i + 1)).collect();
+    assert!(text.contains(&format!("shading N|NAME      {}", script.join(", "))), "{text}");
+}

@@ -63,15 +63,28 @@ pub fn rotate_lights(lights: &mut [Light], deg: f32) {
     }
 }
 
+/// The shading model of each number key: key 1 is the first (the window, `view --help`
+/// and the script's `shading N` all read this table).
+pub const SHADING_KEYS: [ShadingModel; 5] = [ShadingModel::Lambert, ShadingModel::Simple, ShadingModel::Disney, ShadingModel::Standard, ShadingModel::Frostbite];
+
+/// The shading model of number key `n` (1-based), if it has one.
+pub fn shading_key(n: usize) -> Option<ShadingModel> {
+    n.checked_sub(1).and_then(|i| SHADING_KEYS.get(i)).copied()
+}
+
 /// What a key press does (held keys are handled per frame by `held_light_rate`).
 pub fn key_action(code: KeyCode) -> Option<Action> {
     Some(match code {
         KeyCode::Space | KeyCode::Tab => Action::NextModel,
-        KeyCode::Digit1 | KeyCode::Numpad1 => Action::Shading(ShadingModel::Lambert),
-        KeyCode::Digit2 | KeyCode::Numpad2 => Action::Shading(ShadingModel::Simple),
-        KeyCode::Digit3 | KeyCode::Numpad3 => Action::Shading(ShadingModel::Disney),
-        KeyCode::Digit4 | KeyCode::Numpad4 => Action::Shading(ShadingModel::Standard),
-        KeyCode::Digit5 | KeyCode::Numpad5 => Action::Shading(ShadingModel::Frostbite),
+        KeyCode::Digit1 | KeyCode::Numpad1 => Action::Shading(shading_key(1)?),
+        KeyCode::Digit2 | KeyCode::Numpad2 => Action::Shading(shading_key(2)?),
+        KeyCode::Digit3 | KeyCode::Numpad3 => Action::Shading(shading_key(3)?),
+        KeyCode::Digit4 | KeyCode::Numpad4 => Action::Shading(shading_key(4)?),
+        KeyCode::Digit5 | KeyCode::Numpad5 => Action::Shading(shading_key(5)?),
+        KeyCode::Digit6 | KeyCode::Numpad6 => Action::Shading(shading_key(6)?),
+        KeyCode::Digit7 | KeyCode::Numpad7 => Action::Shading(shading_key(7)?),
+        KeyCode::Digit8 | KeyCode::Numpad8 => Action::Shading(shading_key(8)?),
+        KeyCode::Digit9 | KeyCode::Numpad9 => Action::Shading(shading_key(9)?),
         KeyCode::KeyC => Action::ToggleColor,
         KeyCode::KeyR => Action::ResetCamera,
         KeyCode::KeyP | KeyCode::F12 => Action::Screenshot(None),

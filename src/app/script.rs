@@ -58,14 +58,11 @@ fn parse_step(cmd: &str, args: &[&str]) -> std::result::Result<Step, String> {
         "lights" => act(Action::RotateLights(num(0)?)),
         "next-model" => act(Action::NextModel),
         "shading" => {
-            let a = args.first().ok_or("shading needs 1-5 or a model name")?;
-            let model = match *a {
-                "1" => ShadingModel::Lambert,
-                "2" => ShadingModel::Simple,
-                "3" => ShadingModel::Disney,
-                "4" => ShadingModel::Standard,
-                "5" => ShadingModel::Frostbite,
-                name => name.parse()?,
+            let keys = crate::app::input::SHADING_KEYS.len();
+            let a = args.first().ok_or_else(|| format!("shading needs 1-{keys} or a model name"))?;
+            let model = match a.parse::<usize>() {
+                Ok(n) => crate::app::input::shading_key(n).ok_or_else(|| format!("shading {n}: the keys are 1-{keys}"))?,
+                Err(_) => a.parse::<ShadingModel>()?,
             };
             act(Action::Shading(model))
         }
