@@ -139,3 +139,58 @@ fn inspect_lists_only_used_materials() {
     assert!(stdout.lines().next().unwrap().contains(&format!(", {listed} materials,")), "{stdout}");
     assert!(listed > 0);
 }
+
+/// Mean display byte (RGB of the PNG) over the pixels the model covers (the EXR's
+/// alpha), and how many it covers.
+fn covered_mean(args: &[&str], dir: &std::path::Path, tag: &str) -> (f64, usize) {
+    let (png, exr) = (dir.join(format!("{tag}.png")), dir.join(format!("{tag}.exr")));
+    let mut full = args.to_vec();
+    full.extend(["--out", png.to_str().unwrap(), "--exr", exr.to_str().unwrap()]);
+    run_ok(&full);
+    let f = read_exr(&exr);
+    let img = image::open(&png).unwrap().to_rgb8();
+    let (mut sum, mut n) = (0.0f64, 0usize);
+    for y in 0..f.height {
+        for x in 0..f.width {
+            if f.px(x, y)[3] > 0.0 {
+                sum += img.get_pixel(x, y).0.iter().map(|&c| c as f64).sum::<f64>() / 3.0;
+                n += 1;
+            }
+        }
+    }
+    (sum / n.max(1) as f64, n)
+}
+
+/// Mean display byte over covered pixels at 320x180 before TKM files got the book's
+/// shading by default (glTF's standard BRDF, linear colour, the samples' lights: metals lit
+/// by two directional lights and no environment come out nearly black), measured on
+/// lavapipe: the lantern 15.25/255 (3040 pixels), the shield 25.98/255 (7668). After:
+/// 41.9 and 74.7; `--preset 07_03` (the sample, its own camera) gives the lantern 44.1.
+const LANTERN_MEAN_BEFORE: f64 = 15.25;
+const SHIELD_MEAN_BEFORE: f64 = 25.98;
+/// At least this multiple of the old mean: a black or near-black frame fails.
+const BRIGHTER_BY: f64 = 2.5;
+/// And at least this fraction of the sample's own render of the lantern (`--preset
+/// 07_03`): the default looks like the book, not merely brighter than before.
+const OF_THE_SAMPLE: f64 = 0.85;
+
+/// TKM files without --preset or --shading get the samples' shading (disney, book colour)
+/// under the samples' lights; before, the book's lights were shaded with glTF's standard
+/// BRDF and the lantern came out nearly black. The shield is no sample's model: the
+/// same default shows it.
+#[test]
+fn a_book_model_without_a_preset_is_lit() {
+    let Some(assets) = kagami::testdata::book_assets_or_skip("a_book_model_without_a_preset_is_lit") else { return };
+    let dir = scratch("tkm-default-light");
+    let lantern = assets.join("lantern.tkm");
+    let (mean, covered) = covered_mean(&["render", lantern.to_str().unwrap(), "--size", "320x180"], &dir, "default");
+    let (sample, _) = covered_mean(&["render", lantern.to_str().unwrap(), "--size", "320x180", "--preset", "07_03"], &dir, "sample");
+    eprintln!("lantern without a preset: mean {mean:.2}/255 over {covered} covered pixels; --preset 07_03: {sample:.2}");
+    assert!(covered > 320 * 180 / 40, "the lantern covers {covered} pixels");
+    assert!(mean >= LANTERN_MEAN_BEFORE * BRIGHTER_BY, "mean {mean:.2}/255: not well above the {LANTERN_MEAN_BEFORE}/255 of before");
+    assert!(mean >= sample * OF_THE_SAMPLE, "mean {mean:.2}/255, the sample's {sample:.2}/255");
+    let shield = assets.join("Shield.tkm");
+    let (mean, covered) = covered_mean(&["render", shield.to_str().unwrap(), "--size", "320x180"], &dir, "shield");
+    eprintln!("shield without a preset: mean {mean:.2}/255 over {covered} covered pixels");
+    assert!(covered > 320 * 180 / 40 && mean >= SHIELD_MEAN_BEFORE * BRIGHTER_BY, "shield: mean {mean:.2}/255 over {covered} pixels");
+}

@@ -66,7 +66,7 @@ pub struct Resolved {
 /// the preset, the preset over the defaults.
 pub fn resolve(args: &RenderArgs) -> Result<Resolved, Failure> {
     let scene = build_scene(args)?;
-    let shading = args.shading.or(args.preset.map(|p| p.shading())).unwrap_or(crate::brdf::ShadingModel::Standard);
+    let shading = args.shading.or(args.preset.map(|p| p.shading())).unwrap_or_else(|| scene::presets::default_shading(args.scene.as_deref().unwrap_or("")));
     let color = args.color.unwrap_or(default_color(args.preset.is_some(), shading));
     let (width, height) = args.size.unwrap_or(scene::presets::BOOK_SIZE);
     let target = args.target.unwrap_or(if args.exr.is_some() { ColorFormat::Rgba32f } else { ColorFormat::Rgba16f });

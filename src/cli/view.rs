@@ -10,13 +10,14 @@ use clap::Args;
 use std::path::PathBuf;
 
 #[derive(Args, Debug, Clone)]
-#[command(after_long_help = HELP_TEXT)]
+#[command(after_long_help = help_text())]
 pub struct ViewArgs {
     /// Models to cycle through with Space/Tab: built-in scenes (spheres, sphere) or
     /// model files. Default: spheres.
     pub scenes: Vec<String>,
-    /// Shading model at start: lambert, simple, disney, standard, frostbite (keys 1-5). Default:
-    /// standard, or the preset's.
+    /// Shading model at start: lambert, simple, disney, standard, frostbite (keys 1-5, as
+    /// listed below). Default: the preset's, else disney for a first model that is .tkm
+    /// (the book's), else standard.
     #[arg(long, value_parser = parse_shading)]
     pub shading: Option<ShadingModel>,
     /// Colour handling at start: book or linear (key C). Default: linear for standard,
@@ -75,7 +76,7 @@ const HELP_TEXT: &str = concat!(
     "                       pan\n",
     "  Left / Right         rotate every light about Y (90°/s while held)\n",
     "  Space, Tab           next model (the SCENE list); the camera resets to its own\n",
-    "  1 2 3 4              shading: lambert, simple, disney, standard\n",
+    "  SHADING_KEYS\n",
     "  C                    toggle book / linear colour\n",
     "  R                    reset the camera\n",
     "  P, F12               write a screenshot PNG (kagami-PID-FRAME.png)\n",
@@ -96,7 +97,7 @@ const HELP_TEXT: &str = concat!(
     "  pan DX DY           pan by DX, DY pixels\n",
     "  lights DEGREES      rotate every light about Y\n",
     "  next-model          switch to the next SCENE (camera reset)\n",
-    "  shading N|NAME      1 lambert, 2 simple, 3 disney, 4 standard\n",
+    "  shading N|NAME      SHADING_NUMBERS\n",
     "  color               toggle book/linear colour\n",
     "  reset-camera        the scene's own camera\n",
     "  resize WxH          resize the window\n",
@@ -106,6 +107,17 @@ const HELP_TEXT: &str = concat!(
     "  wait-reload         hold until the shader watcher finished its next reload\n",
     "  quit                exit (status 0)\n",
 );
+
+/// HELP_TEXT with the number keys' shading models filled in from the window's own table
+/// (`app::input::SHADING_KEYS`), so that the help says what the keys do.
+fn help_text() -> String {
+    let keys = app::input::SHADING_KEYS;
+    let numbers: Vec<String> = (1..=keys.len()).map(|n| n.to_string()).collect();
+    let names: Vec<&str> = keys.iter().map(|m| m.name()).collect();
+    let key_line = format!("{:<21}shading: {}", numbers.join(" "), names.join(", "));
+    let script: Vec<String> = names.iter().enumerate().map(|(i, n)| format!("{} {n}", i + 1)).collect();
+    HELP_TEXT.replace("SHADING_KEYS", &key_line).replace("SHADING_NUMBERS", &script.join(", "))
+}
 
 fn parse_shading(s: &str) -> Result<ShadingModel, String> {
     s.parse()
@@ -158,9 +170,11 @@ pub fn run(args: &ViewArgs) -> Result<(), Failure> {
         Some(p) => Some(Script::load(p).map_err(|e| Failure::bad_input(e.to_string()))?),
         None => None,
     };
+    let first = models.first().cloned().unwrap_or_default();
     let opts = ViewOptions {
         models,
-        shading: args.shading.or(preset.map(|p| p.shading())).unwrap_or(ShadingModel::Standard),
+        // Without --shading or --preset, the first model's default (disney for the book's).
+        shading: args.shading.or(preset.map(|p| p.shading())).unwrap_or_else(|| crate::scene::presets::default_shading(&first)),
         color: args.color.or(preset.map(|_| ColorMode::Book)),
         size: args.size,
         device: args.device.device.0,

@@ -25,6 +25,21 @@ impl std::str::FromStr for Preset {
     }
 }
 
+/// The shading model a model file is drawn with when neither --shading nor --preset
+/// says: the book's models (`.tkm`) the samples' final one (Sample_07_03's, disney; with
+/// book colour, as `output::default_color` gives it), under the samples' lights and
+/// ambient that the loader gives them (load.rs), as the book's engine drew them: glTF's
+/// standard BRDF under those lights, with no environment, leaves a metal such as the
+/// lantern nearly black (mean 15/255 over its pixels, the sample 44). glTF files and the
+/// built-in scenes: standard.
+pub fn default_shading(scene_name: &str) -> ShadingModel {
+    let ext = std::path::Path::new(scene_name).extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+    match ext.as_deref() {
+        Some("tkm") => ShadingModel::Disney,
+        _ => ShadingModel::Standard,
+    }
+}
+
 /// The book's frame size.
 pub const BOOK_SIZE: (u32, u32) = (1280, 720);
 /// Sample_07_01 draws its model scaled by 9.
