@@ -194,3 +194,62 @@ fn a_book_model_without_a_preset_is_lit() {
     eprintln!("shield without a preset: mean {mean:.2}/255 over {covered} covered pixels");
     assert!(covered > 320 * 180 / 40 && mean >= SHIELD_MEAN_BEFORE * BRIGHTER_BY, "shield: mean {mean:.2}/255 over {covered} pixels");
 }
+
+/// The lines of `inspect FILE` for material `name` (its header to the next material).
+fn material_block(stdout: &str, name: &str) -> String {
+    let at = stdout.find(&format!(" '{name}':\n")).unwrap_or_else(|| panic!("no material '{name}':\n{stdout}"));
+    let start = stdout[..at].rfind("  material ").unwrap_or(at);
+    let rest = &stdout[start + 2..];
+    let end = rest.find("\n  material ").or_else(|| rest.find("\n  extensions")).unwrap_or(rest.len());
+    rest[..end].to_string()
+}
+
+/// inspect lists every texture slot kagami reads with the image it names and what was
+/// loaded, every factor as the file writes it (values from the files' own JSON), the
+/// extensions with what kagami does with each, and a texture that cannot be loaded as
+/// MISSING.
+#[test]
+fn inspect_lists_slots_factors_and_extensions() {
+    let Some(samples) = kagami::testdata::gltf_samples_or_skip("inspect_lists_slots_factors_and_extensions") else { return };
+    let inspect = |rel: &str| {
+        let o = run(&["inspect", samples.join(rel).to_str().unwrap()]);
+        (o.status.code(), String::from_utf8_lossy(&o.stdout).to_string(), String::from_utf8_lossy(&o.stderr).to_string())
+    };
+    let (code, out, err) = inspect("ClearCoatTest/glTF-Binary/ClearCoatTest.glb");
+    assert_eq!(code, Some(0), "{err}");
+    // Simple_Coated: baseColorFactor [0.5, 0.02, 0.01, 1], roughness 0.44, clearcoat 1 / 0.03.
+    let coated = material_block(&out, "Simple_Coated");
+    for line in ["base colour factor:", "[0.5, 0.02, 0.01, 1]", "roughness factor:           0.44", "clearcoat factor:           1", "clearcoat roughness factor: 0.03", "alpha mode:                 OPAQUE", "ior:                        1.5 (default)"] {
+        assert!(coated.contains(line), "no '{line}' in:\n{coated}");
+    }
+    for slot in ["base colour:", "metallic-roughness:", "normal:", "occlusion:", "emissive:", "clearcoat:", "clearcoat roughness:", "clearcoat normal:", "sheen colour:", "sheen roughness:", "specular:", "specular colour:"] {
+        assert!(coated.lines().any(|l| l.trim_start().starts_with(slot)), "slot {slot} not listed:\n{coated}");
+    }
+    assert!(material_block(&out, "CoatNorm_Coated").contains("clearcoat normal:           image 4 'PlasticWrap_normals' (in the file): 1024x1024"), "{out}");
+    assert!(out.contains("KHR_materials_clearcoat (used): supported"), "{out}");
+    // Sheen: textures from files beside the .gltf; KHR_texture_transform is required.
+    let (code, out, err) = inspect("SheenCloth/glTF/SheenCloth.gltf");
+    assert_eq!(code, Some(0), "{err}");
+    let cloth = material_block(&out, "SheenClothMat");
+    assert!(cloth.contains("sheen colour:           image 3 (technicalFabricSmall_sheen_256.png): 256x256"), "{cloth}");
+    assert!(cloth.contains("occlusion:              image 1 (technicalFabricSmall_orm_256.png)") && cloth.contains("double-sided:           yes"), "{cloth}");
+    assert!(out.contains("KHR_texture_transform (required): supported"), "{out}");
+    // An extension kagami does not read is ignored with a warning; one a file requires is refused.
+    let (code, out, _) = inspect("TransmissionTest/glTF-Binary/TransmissionTest.glb");
+    assert_eq!(code, Some(0));
+    assert!(out.contains("KHR_materials_transmission (used): ignored with a warning"), "{out}");
+    let (code, out, err) = inspect("Duck/glTF-Draco/Duck.gltf");
+    assert_eq!(code, Some(2), "{err}");
+    assert!(out.contains("KHR_draco_mesh_compression (required): refused"), "{out}");
+    // A generated scene whose albedo file is gone: MISSING, with the file's URI.
+    let dir = scratch("inspect-missing");
+    let paths = kagami::scene::gltf::testgen::write_test_scenes(&dir).expect("test scenes written");
+    std::fs::remove_file(dir.join("albedo.png")).unwrap();
+    let o = run(&["inspect", paths[0].to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0));
+    let out = String::from_utf8_lossy(&o.stdout).to_string();
+    let quad = material_block(&out, "quad");
+    assert!(quad.contains("base colour:         MISSING image 0 (albedo.png)"), "{quad}");
+    assert!(quad.contains("normal:              image 1 (normal%20map.png): 4x4 Rgba8, 3 mips") && quad.contains("normal scale:        0.5"), "{quad}");
+    assert!(quad.contains("metallic factor:     0.8") && quad.contains("roughness factor:    0.5"), "{quad}");
+}

@@ -9,6 +9,7 @@ pub mod furnace;
 pub mod golden;
 mod probe;
 mod info;
+mod inspect;
 mod render;
 mod report;
 mod view;
@@ -96,7 +97,7 @@ pub fn main() -> ExitCode {
         Command::Golden(a) => golden::run(&a),
         Command::Probe(a) => probe::run(&a),
         Command::Furnace(a) => furnace::run(&a),
-        Command::Inspect(a) => info::inspect(&a),
+        Command::Inspect(a) => inspect::run(&a),
         Command::Convert(a) => info::convert(&a),
         Command::View(a) => view::run(&a),
         Command::Bench(a) => bench::run(&a),
