@@ -270,6 +270,11 @@ pub struct EnvArgs {
     /// $XDG_CACHE_HOME/kagami/ibl or ~/.cache/kagami/ibl.
     #[arg(long, value_name = "DIR|none")]
     pub ibl_cache: Option<PathBuf>,
+    /// Folder of the decoded-texture cache (a glTF's PNG/JPEG images decoded and mipped,
+    /// keyed by the file's content hash, the mip rule and a version), or `none`. Default:
+    /// $XDG_CACHE_HOME/kagami/textures or ~/.cache/kagami/textures.
+    #[arg(long, value_name = "DIR|none")]
+    pub texture_cache: Option<PathBuf>,
     /// Face size of the prefiltered cube's first mip (a power of two; default: the
     /// source's face size, at most 256).
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=4096))]

@@ -91,6 +91,10 @@ pub fn main() -> ExitCode {
     if let Some(choice) = cli.command.device_choice() {
         crate::vk::drivers::limit_to_cpu_driver(choice);
     }
+    // Before any model loads (render loads on a thread of its own from the start).
+    if let Some(dir) = texture_cache_flag(&cli.command) {
+        crate::scene::texture_cache::set_cache_dir((dir.as_os_str() != "none").then(|| dir.clone()));
+    }
     let result = match cli.command {
         Command::Render(a) => render::run(&a),
         Command::Devices(a) => info::devices(&a),
@@ -110,6 +114,16 @@ pub fn main() -> ExitCode {
             eprintln!("kagami: {}", f.message);
             ExitCode::from(f.code)
         }
+    }
+}
+
+/// `--texture-cache` of the commands that take it (those with the environment flags).
+fn texture_cache_flag(command: &Command) -> Option<&std::path::PathBuf> {
+    match command {
+        Command::Render(a) => a.env.texture_cache.as_ref(),
+        Command::View(a) => a.env.texture_cache.as_ref(),
+        Command::Bench(a) => a.render.env.texture_cache.as_ref(),
+        _ => None,
     }
 }
 

@@ -147,7 +147,7 @@ pub fn parse_dds(bytes: &[u8], path: &Path, usage: TextureUsage) -> Result<Textu
         offset = end;
     }
     let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    Ok(Texture { name, width, height, format, usage, levels, mips_generated: false })
+    Ok(Texture { name, width, height, format, usage, levels, mips_generated: false, source_hash: None })
 }
 
 fn level_dim(size: u32, level: u32) -> u32 {

@@ -15,6 +15,7 @@
 //! slot that uses it empty (the renderer's defaults).
 
 use super::Data;
+use crate::scene::texture_cache::{self as cache, Key, MipRule};
 use crate::scene::{Material, Texture, TextureUsage};
 use std::collections::HashMap;
 use std::sync::Arc;
@@ -168,13 +169,22 @@ fn to_scene_sampler(s: SamplerDesc) -> crate::scene::TextureSampler {
     }
 }
 
+/// An image's full mip chain (byte box, `Texture::from_rgba8`'s), decoded or from the
+/// texture cache, and the content hash of its file.
+struct Decoded {
+    width: u32,
+    height: u32,
+    levels: Vec<Vec<u8>>,
+    source_hash: u128,
+}
+
 struct ImageSet<'a> {
     data: &'a Data<'a>,
     /// Image index → decoded pixels, `None` once it failed (and was warned about).
-    images: HashMap<usize, Option<Arc<image::RgbaImage>>>,
+    images: HashMap<usize, Option<Arc<Decoded>>>,
     /// Images decoded ahead on worker threads (`predecode`), taken by `pixels` when a
     /// material first asks for them (a failure is warned about only then, as before).
-    predecoded: HashMap<usize, Result<image::RgbaImage, String>>,
+    predecoded: HashMap<usize, Result<Decoded, String>>,
     textures: HashMap<(usize, TextureUsage), Arc<Texture>>,
     /// (MR image, metallic factor bits, roughness factor bits) → metallic-smooth texture.
     baked: HashMap<(usize, u32, u32), Arc<Texture>>,
@@ -358,7 +368,7 @@ impl ImageSet<'_> {
         self.predecoded.extend(done);
     }
 
-    fn pixels(&mut self, image: usize) -> Option<Arc<image::RgbaImage>> {
+    fn pixels(&mut self, image: usize) -> Option<Arc<Decoded>> {
         if let Some(done) = self.images.get(&image) {
             return done.clone();
         }
@@ -371,7 +381,25 @@ impl ImageSet<'_> {
         decoded
     }
 
-    fn decode(&self, index: usize) -> Result<image::RgbaImage, String> {
+    /// The image's mip chain: from the texture cache when it has this file's, else
+    /// decoded, mipped and stored there.
+    fn decode(&self, index: usize) -> Result<Decoded, String> {
+        let (bytes, mime, file) = self.source(index)?;
+        let source_hash = xxhash_rust::xxh3::xxh3_128(&bytes);
+        let key = Key::derive(source_hash, "image", MipRule::ByteBox);
+        if let Some((width, height, levels)) = cache::load(key) {
+            return Ok(Decoded { width, height, levels, source_hash });
+        }
+        let img = self.decode_bytes(bytes, mime, file)?;
+        let (width, height) = img.dimensions();
+        let levels = crate::scene::byte_box_mips(img.into_raw(), width, height);
+        cache::store(key, width, height, &levels);
+        Ok(Decoded { width, height, levels, source_hash })
+    }
+
+    /// The image's encoded bytes, its MIME type if known, and its file if it has one.
+    #[allow(clippy::type_complexity)]
+    fn source(&self, index: usize) -> Result<(Vec<u8>, Option<String>, Option<std::path::PathBuf>), String> {
         let doc_image = self.doc_image(index).ok_or("does not exist")?;
         let (bytes, mime, file) = match doc_image.source() {
             gltf::image::Source::View { view, mime_type } => {
@@ -395,6 +423,10 @@ impl ImageSet<'_> {
                 }
             },
         };
+        Ok((bytes, mime, file))
+    }
+
+    fn decode_bytes(&self, bytes: Vec<u8>, mime: Option<String>, file: Option<std::path::PathBuf>) -> Result<image::RgbaImage, String> {
         let hint = mime
             .as_deref()
             .and_then(image::ImageFormat::from_mime_type)
@@ -426,7 +458,7 @@ impl ImageSet<'_> {
             .doc_image(image)
             .and_then(|i| i.name().map(str::to_string))
             .unwrap_or_else(|| format!("image {image}"));
-        let t = Arc::new(Texture::from_rgba8(&name, px.width(), px.height(), usage, px.as_raw().clone()));
+        let t = Arc::new(Texture::from_levels(&name, px.width, px.height, usage, px.levels.clone(), Some(px.source_hash)));
         self.textures.insert((image, usage), t.clone());
         Some(t)
     }
@@ -439,7 +471,14 @@ impl ImageSet<'_> {
             return Some(t.clone());
         }
         let px = self.pixels(mr)?;
-        let (w, h, src) = (px.width(), px.height(), px.as_raw().as_slice());
+        let name = format!("metallic-smooth of image {mr} (metallic ×{metallic}, roughness ×{roughness})");
+        let cache_key = Key::derive(px.source_hash, &format!("metallic-smooth {:08x} {:08x}", metallic.to_bits(), roughness.to_bits()), MipRule::ByteBox);
+        if let Some((w, h, levels)) = cache::load(cache_key) {
+            let t = Arc::new(Texture::from_levels(&name, w, h, TextureUsage::Data, levels, None));
+            self.baked.insert(key, t.clone());
+            return Some(t);
+        }
+        let (w, h, src) = (px.width, px.height, px.levels[0].as_slice());
         let to8 = |v: f32| (v.clamp(0.0, 1.0) * 255.0).round() as u8;
         // Every byte's baked value, once: a texel is then two table reads.
         let metal: [u8; 256] = std::array::from_fn(|b| to8(b as f32 / 255.0 * metallic));
@@ -449,8 +488,8 @@ impl ImageSet<'_> {
             let m = metal[p[2] as usize];
             o.copy_from_slice(&[m, m, m, smooth[p[1] as usize]]);
         }
-        let name = format!("metallic-smooth of image {mr} (metallic ×{metallic}, roughness ×{roughness})");
         let t = Arc::new(Texture::from_rgba8(&name, w, h, TextureUsage::Data, out));
+        cache::store(cache_key, w, h, &t.levels);
         self.baked.insert(key, t.clone());
         Some(t)
     }

@@ -7,6 +7,7 @@ pub mod env;
 pub mod gltf;
 pub mod load;
 pub mod presets;
+pub mod texture_cache;
 pub mod tkm;
 mod texture;
 

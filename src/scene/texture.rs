@@ -49,6 +49,9 @@ pub struct Texture {
     /// Whether levels 1.. were generated from level 0 (by `from_rgba8`), and may be
     /// generated again for another colour space; false for a file's own levels.
     pub mips_generated: bool,
+    /// The content hash of the image file level 0 was decoded from, when it came from
+    /// one: the texture cache's key for the other mip rules (`with_linear_mips`).
+    pub source_hash: Option<u128>,
 }
 
 /// The full mip chain of an RGBA8 image, level 0 first: each level's texel is `average`
@@ -97,6 +100,11 @@ fn box_mips(level0: Vec<u8>, width: u32, height: u32, average: impl Fn(usize, [u
         h = nh;
     }
     levels
+}
+
+/// `from_rgba8`'s mip chain of RGBA8 level-0 pixels: each level a 2x2 box of the bytes.
+pub fn byte_box_mips(level0: Vec<u8>, width: u32, height: u32) -> Vec<Vec<u8>> {
+    box_mips(level0, width, height, byte_mean)
 }
 
 /// The rounded mean of four bytes.
@@ -156,8 +164,14 @@ impl Texture {
     /// in linear space instead at upload (`with_linear_mips`).
     pub fn from_rgba8(name: &str, width: u32, height: u32, usage: TextureUsage, pixels: Vec<u8>) -> Texture {
         debug_assert_eq!(pixels.len(), width as usize * height as usize * 4);
-        let levels = box_mips(pixels, width, height, byte_mean);
-        Texture { name: name.to_string(), width, height, format: TextureFormat::Rgba8, usage, levels, mips_generated: true }
+        Texture::from_levels(name, width, height, usage, byte_box_mips(pixels, width, height), None)
+    }
+
+    /// An RGBA8 texture from a full mip chain made by `byte_box_mips` (as `from_rgba8`
+    /// makes it, or as the texture cache kept it), decoded from a file of content hash
+    /// `source_hash`.
+    pub fn from_levels(name: &str, width: u32, height: u32, usage: TextureUsage, levels: Vec<Vec<u8>>, source_hash: Option<u128>) -> Texture {
+        Texture { name: name.to_string(), width, height, format: TextureFormat::Rgba8, usage, levels, mips_generated: true, source_hash }
     }
 
     /// This texture with its mip levels regenerated from level 0 averaged in linear
@@ -169,6 +183,11 @@ impl Texture {
     pub fn with_linear_mips(&self) -> Option<Texture> {
         if self.format != TextureFormat::Rgba8 || !self.mips_generated || self.levels.len() < 2 {
             return None;
+        }
+        use super::texture_cache::{self as cache, Key, MipRule};
+        let key = self.source_hash.map(|h| Key::derive(h, "image", MipRule::SrgbLinear));
+        if let Some((_, _, levels)) = key.and_then(cache::load).filter(|(w, h, _)| (*w, *h) == (self.width, self.height)) {
+            return Some(Texture { name: self.name.clone(), levels, ..*self });
         }
         let lut = srgb_decode_table();
         let (steps, buckets) = srgb_u8_steps();
@@ -185,7 +204,10 @@ impl Texture {
                 }
             }
         });
-        Some(Texture { name: self.name.clone(), width: self.width, height: self.height, format: self.format, usage: self.usage, levels, mips_generated: true })
+        if let Some(key) = key {
+            cache::store(key, self.width, self.height, &levels);
+        }
+        Some(Texture { name: self.name.clone(), width: self.width, height: self.height, format: self.format, usage: self.usage, levels, mips_generated: true, source_hash: self.source_hash })
     }
 
     /// A 1×1 texture of one RGBA8 value.
