@@ -132,6 +132,8 @@ fn mutate(rng: &mut Rng, s: &Seeds) -> Vec<u8> {
 }
 
 fn run(inputs: usize, seed: u64) {
+    // Every mutated image would be a new entry of the texture cache: none for the fuzzer.
+    kagami::scene::texture_cache::set_cache_dir(None);
     let inputs = std::env::var("KAGAMI_FUZZ_INPUTS").ok().and_then(|v| v.parse().ok()).unwrap_or(inputs);
     let (json, bin) = testgen::build(testgen::Form::Glb);
     let mut ptrs = Vec::new();

@@ -13,6 +13,9 @@
 //!
 //! An image that is missing or cannot be decoded gives one warning and leaves every
 //! slot that uses it empty (the renderer's defaults).
+//!
+//! Decoded images (with their mip chains) and baked metallic-smooth textures are kept in
+//! the texture disk cache (`texture_cache.rs`), keyed by the image file's bytes.
 
 use super::Data;
 use crate::scene::texture_cache::{self as cache, Key, MipRule};
