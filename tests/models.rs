@@ -139,3 +139,117 @@ fn inspect_lists_only_used_materials() {
     assert!(stdout.lines().next().unwrap().contains(&format!(", {listed} materials,")), "{stdout}");
     assert!(listed > 0);
 }
+
+/// Mean display byte (RGB of the PNG) over the pixels the model covers (the EXR's
+/// alpha), and how many it covers.
+fn covered_mean(args: &[&str], dir: &std::path::Path, tag: &str) -> (f64, usize) {
+    let (png, exr) = (dir.join(format!("{tag}.png")), dir.join(format!("{tag}.exr")));
+    let mut full = args.to_vec();
+    full.extend(["--out", png.to_str().unwrap(), "--exr", exr.to_str().unwrap()]);
+    run_ok(&full);
+    let f = read_exr(&exr);
+    let img = image::open(&png).unwrap().to_rgb8();
+    let (mut sum, mut n) = (0.0f64, 0usize);
+    for y in 0..f.height {
+        for x in 0..f.width {
+            if f.px(x, y)[3] > 0.0 {
+                sum += img.get_pixel(x, y).0.iter().map(|&c| c as f64).sum::<f64>() / 3.0;
+                n += 1;
+            }
+        }
+    }
+    (sum / n.max(1) as f64, n)
+}
+
+/// Mean display byte over covered pixels at 320x180 before TKM files got the book's
+/// shading by default (glTF's standard BRDF, linear colour, the samples' lights: metals lit
+/// by two directional lights and no environment come out nearly black), measured on
+/// lavapipe: the lantern 15.25/255 (3040 pixels), the shield 25.98/255 (7668). After:
+/// 41.9 and 74.7; `--preset 07_03` (the sample, its own camera) gives the lantern 44.1.
+const LANTERN_MEAN_BEFORE: f64 = 15.25;
+const SHIELD_MEAN_BEFORE: f64 = 25.98;
+/// At least this multiple of the old mean: a black or near-black frame fails.
+const BRIGHTER_BY: f64 = 2.5;
+/// And at least this fraction of the sample's own render of the lantern (`--preset
+/// 07_03`): the default looks like the book, not merely brighter than before.
+const OF_THE_SAMPLE: f64 = 0.85;
+
+/// TKM files without --preset or --shading get the samples' shading (disney, book colour)
+/// under the samples' lights; before, the book's lights were shaded with glTF's standard
+/// BRDF and the lantern came out nearly black. The shield is no sample's model: the
+/// same default shows it.
+#[test]
+fn a_book_model_without_a_preset_is_lit() {
+    let Some(assets) = kagami::testdata::book_assets_or_skip("a_book_model_without_a_preset_is_lit") else { return };
+    let dir = scratch("tkm-default-light");
+    let lantern = assets.join("lantern.tkm");
+    let (mean, covered) = covered_mean(&["render", lantern.to_str().unwrap(), "--size", "320x180"], &dir, "default");
+    let (sample, _) = covered_mean(&["render", lantern.to_str().unwrap(), "--size", "320x180", "--preset", "07_03"], &dir, "sample");
+    eprintln!("lantern without a preset: mean {mean:.2}/255 over {covered} covered pixels; --preset 07_03: {sample:.2}");
+    assert!(covered > 320 * 180 / 40, "the lantern covers {covered} pixels");
+    assert!(mean >= LANTERN_MEAN_BEFORE * BRIGHTER_BY, "mean {mean:.2}/255: not well above the {LANTERN_MEAN_BEFORE}/255 of before");
+    assert!(mean >= sample * OF_THE_SAMPLE, "mean {mean:.2}/255, the sample's {sample:.2}/255");
+    let shield = assets.join("Shield.tkm");
+    let (mean, covered) = covered_mean(&["render", shield.to_str().unwrap(), "--size", "320x180"], &dir, "shield");
+    eprintln!("shield without a preset: mean {mean:.2}/255 over {covered} covered pixels");
+    assert!(covered > 320 * 180 / 40 && mean >= SHIELD_MEAN_BEFORE * BRIGHTER_BY, "shield: mean {mean:.2}/255 over {covered} pixels");
+}
+
+/// The lines of `inspect FILE` for material `name` (its header to the next material).
+fn material_block(stdout: &str, name: &str) -> String {
+    let at = stdout.find(&format!(" '{name}':\n")).unwrap_or_else(|| panic!("no material '{name}':\n{stdout}"));
+    let start = stdout[..at].rfind("  material ").unwrap_or(at);
+    let rest = &stdout[start + 2..];
+    let end = rest.find("\n  material ").or_else(|| rest.find("\n  extensions")).unwrap_or(rest.len());
+    rest[..end].to_string()
+}
+
+/// inspect lists every texture slot kagami reads with the image it names and what was
+/// loaded, every factor as the file writes it (values from the files' own JSON), the
+/// extensions with what kagami does with each, and a texture that cannot be loaded as
+/// MISSING.
+#[test]
+fn inspect_lists_slots_factors_and_extensions() {
+    let Some(samples) = kagami::testdata::gltf_samples_or_skip("inspect_lists_slots_factors_and_extensions") else { return };
+    let inspect = |rel: &str| {
+        let o = run(&["inspect", samples.join(rel).to_str().unwrap()]);
+        (o.status.code(), String::from_utf8_lossy(&o.stdout).to_string(), String::from_utf8_lossy(&o.stderr).to_string())
+    };
+    let (code, out, err) = inspect("ClearCoatTest/glTF-Binary/ClearCoatTest.glb");
+    assert_eq!(code, Some(0), "{err}");
+    // Simple_Coated: baseColorFactor [0.5, 0.02, 0.01, 1], roughness 0.44, clearcoat 1 / 0.03.
+    let coated = material_block(&out, "Simple_Coated");
+    for line in ["base colour factor:", "[0.5, 0.02, 0.01, 1]", "roughness factor:           0.44", "clearcoat factor:           1", "clearcoat roughness factor: 0.03", "alpha mode:                 OPAQUE", "ior:                        1.5 (default)"] {
+        assert!(coated.contains(line), "no '{line}' in:\n{coated}");
+    }
+    for slot in ["base colour:", "metallic-roughness:", "normal:", "occlusion:", "emissive:", "clearcoat:", "clearcoat roughness:", "clearcoat normal:", "sheen colour:", "sheen roughness:", "specular:", "specular colour:"] {
+        assert!(coated.lines().any(|l| l.trim_start().starts_with(slot)), "slot {slot} not listed:\n{coated}");
+    }
+    assert!(material_block(&out, "CoatNorm_Coated").contains("clearcoat normal:           image 4 'PlasticWrap_normals' (in the file): 1024x1024"), "{out}");
+    assert!(out.contains("KHR_materials_clearcoat (used): supported"), "{out}");
+    // Sheen: textures from files beside the .gltf; KHR_texture_transform is required.
+    let (code, out, err) = inspect("SheenCloth/glTF/SheenCloth.gltf");
+    assert_eq!(code, Some(0), "{err}");
+    let cloth = material_block(&out, "SheenClothMat");
+    assert!(cloth.contains("sheen colour:           image 3 (technicalFabricSmall_sheen_256.png): 256x256"), "{cloth}");
+    assert!(cloth.contains("occlusion:              image 1 (technicalFabricSmall_orm_256.png)") && cloth.contains("double-sided:           yes"), "{cloth}");
+    assert!(out.contains("KHR_texture_transform (required): supported"), "{out}");
+    // An extension kagami does not read is ignored with a warning; one a file requires is refused.
+    let (code, out, _) = inspect("TransmissionTest/glTF-Binary/TransmissionTest.glb");
+    assert_eq!(code, Some(0));
+    assert!(out.contains("KHR_materials_transmission (used): ignored with a warning"), "{out}");
+    let (code, out, err) = inspect("Duck/glTF-Draco/Duck.gltf");
+    assert_eq!(code, Some(2), "{err}");
+    assert!(out.contains("KHR_draco_mesh_compression (required): refused"), "{out}");
+    // A generated scene whose albedo file is gone: MISSING, with the file's URI.
+    let dir = scratch("inspect-missing");
+    let paths = kagami::scene::gltf::testgen::write_test_scenes(&dir).expect("test scenes written");
+    std::fs::remove_file(dir.join("albedo.png")).unwrap();
+    let o = run(&["inspect", paths[0].to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0));
+    let out = String::from_utf8_lossy(&o.stdout).to_string();
+    let quad = material_block(&out, "quad");
+    assert!(quad.contains("base colour:         MISSING image 0 (albedo.png)"), "{quad}");
+    assert!(quad.contains("normal:              image 1 (normal%20map.png): 4x4 Rgba8, 3 mips") && quad.contains("normal scale:        0.5"), "{quad}");
+    assert!(quad.contains("metallic factor:     0.8") && quad.contains("roughness factor:    0.5"), "{quad}");
+}

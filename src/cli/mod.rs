@@ -10,6 +10,7 @@ pub mod furnace;
 pub mod golden;
 mod probe;
 mod info;
+mod inspect;
 mod render;
 mod report;
 mod view;
@@ -91,13 +92,17 @@ pub fn main() -> ExitCode {
     if let Some(choice) = cli.command.device_choice() {
         crate::vk::drivers::limit_to_cpu_driver(choice);
     }
+    // Before any model loads (render loads on a thread of its own from the start).
+    if let Some(dir) = texture_cache_flag(&cli.command) {
+        crate::scene::texture_cache::set_cache_dir((dir.as_os_str() != "none").then(|| dir.clone()));
+    }
     let result = match cli.command {
         Command::Render(a) => render::run(&a),
         Command::Devices(a) => info::devices(&a),
         Command::Golden(a) => golden::run(&a),
         Command::Probe(a) => probe::run(&a),
         Command::Furnace(a) => furnace::run(&a),
-        Command::Inspect(a) => info::inspect(&a),
+        Command::Inspect(a) => inspect::run(&a),
         Command::Convert(a) => info::convert(&a),
         Command::View(a) => view::run(&a),
         Command::Bench(a) => bench::run(&a),
@@ -111,6 +116,16 @@ pub fn main() -> ExitCode {
             eprintln!("kagami: {}", f.message);
             ExitCode::from(f.code)
         }
+    }
+}
+
+/// `--texture-cache` of the commands that take it (those with the environment flags).
+fn texture_cache_flag(command: &Command) -> Option<&std::path::PathBuf> {
+    match command {
+        Command::Render(a) => a.env.texture_cache.as_ref(),
+        Command::View(a) => a.env.texture_cache.as_ref(),
+        Command::Bench(a) => a.render.env.texture_cache.as_ref(),
+        _ => None,
     }
 }
 

@@ -8,6 +8,7 @@ pub mod env_sun;
 pub mod gltf;
 pub mod load;
 pub mod presets;
+pub mod texture_cache;
 pub mod tkm;
 mod texture;
 
