@@ -54,6 +54,11 @@ pub struct BatchArgs {
     /// unless the scenario file (or the scenario) sets "strict": false.
     #[arg(long)]
     pub strict: bool,
+    /// Folder of the decoded-texture cache for every scenario (as `render
+    /// --texture-cache`), or `none` [default: $XDG_CACHE_HOME/kagami/textures or
+    /// ~/.cache/kagami/textures].
+    #[arg(long, value_name = "DIR|none")]
+    pub texture_cache: Option<PathBuf>,
     /// Each frame's EXR beside its PNG: f32 (the linear frame as the shader wrote it),
     /// half (16-bit floats rounded to nearest even on the GPU, half the bytes to read back
     /// and write), or none (the PNG only; the judging reads only the PNG).

@@ -125,6 +125,7 @@ fn texture_cache_flag(command: &Command) -> Option<&std::path::PathBuf> {
         Command::Render(a) => a.env.texture_cache.as_ref(),
         Command::View(a) => a.env.texture_cache.as_ref(),
         Command::Bench(a) => a.render.env.texture_cache.as_ref(),
+        Command::Batch(a) => a.texture_cache.as_ref(),
         _ => None,
     }
 }
