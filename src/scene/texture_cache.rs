@@ -123,14 +123,11 @@ fn level_sizes(w: u32, h: u32) -> Vec<usize> {
 /// The mip chain stored for `key`, `(width, height, levels)`, if the cache has a sound one.
 pub fn load(key: Key) -> Option<(u32, u32, Vec<Vec<u8>>)> {
     let dir = cache_dir()?;
-    let data = match std::fs::read(path_of(&dir, key)) {
-        Ok(d) => d,
-        Err(_) => {
-            MISSES.fetch_add(1, Ordering::Relaxed);
-            return None;
-        }
+    let Ok(file) = std::fs::File::open(path_of(&dir, key)) else {
+        MISSES.fetch_add(1, Ordering::Relaxed);
+        return None;
     };
-    match parse(&data) {
+    match read_chain(file) {
         Some(found) => {
             HITS.fetch_add(1, Ordering::Relaxed);
             Some(found)
@@ -143,31 +140,42 @@ pub fn load(key: Key) -> Option<(u32, u32, Vec<Vec<u8>>)> {
 }
 
 /// A file's mip chain, or `None` unless every size, the version and the checksum agree.
-fn parse(data: &[u8]) -> Option<(u32, u32, Vec<Vec<u8>>)> {
-    let body_len = data.len().checked_sub(8)?;
-    let (body, sum) = data.split_at(body_len);
-    if body.len() < HEADER || &body[..8] != MAGIC || u64::from_le_bytes(sum.try_into().ok()?) != xxhash_rust::xxh3::xxh3_64(body) {
-        return None;
-    }
-    let word = |k: usize| u32::from_le_bytes([body[8 + 4 * k], body[9 + 4 * k], body[10 + 4 * k], body[11 + 4 * k]]);
+/// Each level is read straight into its own buffer and hashed on the way (a 2048²
+/// texture's 22 MB are copied once, not read whole and then split).
+fn read_chain(mut r: impl std::io::Read) -> Option<(u32, u32, Vec<Vec<u8>>)> {
+    let mut header = [0u8; HEADER];
+    r.read_exact(&mut header).ok()?;
+    let word = |k: usize| u32::from_le_bytes([header[8 + 4 * k], header[9 + 4 * k], header[10 + 4 * k], header[11 + 4 * k]]);
     let (version, w, h, count) = (word(0), word(1), word(2), word(3) as usize);
-    if version != VERSION || w == 0 || h == 0 || w > MAX_SIDE || h > MAX_SIDE {
+    if &header[..8] != MAGIC || version != VERSION || w == 0 || h == 0 || w > MAX_SIDE || h > MAX_SIDE {
         return None;
     }
     let sizes = level_sizes(w, h);
-    if count != sizes.len() || body.len() != HEADER + sizes.iter().sum::<usize>() {
+    if count != sizes.len() {
         return None;
     }
-    let mut at = HEADER;
-    let levels = sizes
-        .iter()
-        .map(|&n| {
-            let level = body[at..at + n].to_vec();
-            at += n;
-            level
-        })
-        .collect();
+    let mut hasher = xxhash_rust::xxh3::Xxh3::new();
+    hasher.update(&header);
+    let mut levels = Vec::with_capacity(sizes.len());
+    for n in sizes {
+        let mut level = vec![0u8; n];
+        r.read_exact(&mut level).ok()?;
+        hasher.update(&level);
+        levels.push(level);
+    }
+    let mut sum = [0u8; 8];
+    r.read_exact(&mut sum).ok()?;
+    // Nothing may follow the checksum (a file of another layout that happens to match).
+    if r.read(&mut [0u8; 1]).ok()? != 0 || u64::from_le_bytes(sum) != hasher.digest() {
+        return None;
+    }
     Some((w, h, levels))
+}
+
+/// `read_chain` of bytes in memory.
+#[cfg(test)]
+fn parse(data: &[u8]) -> Option<(u32, u32, Vec<Vec<u8>>)> {
+    read_chain(data)
 }
 
 /// Stores a full RGBA8 mip chain for `key` (nothing without a folder, or for a chain
