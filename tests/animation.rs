@@ -487,3 +487,27 @@ fn bad_animation_requests_are_clear_errors() {
         assert!(String::from_utf8_lossy(&o.stderr).contains(needle), "{args:?}: {}", String::from_utf8_lossy(&o.stderr));
     }
 }
+
+/// `inspect` lists what `--time` and `--animation` choose among.
+#[test]
+fn inspect_lists_animations_skins_and_morph_targets() {
+    let Some(interp) = sample_path("InterpolationTest/glTF-Binary/InterpolationTest.glb", "inspect_lists_animations_skins_and_morph_targets") else { return };
+    let o = run(&["inspect", interp.to_str().unwrap()]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    let f = File::open(&interp);
+    assert!(out.contains(&format!("animations: {}", f.doc.animations().len())), "{out}");
+    for a in f.doc.animations() {
+        let name = a.name().unwrap();
+        let line = out.lines().find(|l| l.contains(&format!("'{name}'"))).unwrap_or_else(|| panic!("animation '{name}' not listed: {out}"));
+        let interp = format!("{:?}", a.samplers().next().unwrap().interpolation()).to_uppercase();
+        assert!(line.contains(&interp), "{line} lacks {interp}");
+    }
+    if let Some(rigged) = sample_path("RiggedSimple/glTF-Binary/RiggedSimple.glb", "inspect_lists_animations_skins_and_morph_targets") {
+        let out = String::from_utf8_lossy(&run(&["inspect", rigged.to_str().unwrap()]).stdout).into_owned();
+        assert!(out.contains("skin 0: 2 joints"), "{out}");
+    }
+    if let Some(morph) = sample_path("MorphPrimitivesTest/glTF-Binary/MorphPrimitivesTest.glb", "inspect_lists_animations_skins_and_morph_targets") {
+        let out = String::from_utf8_lossy(&run(&["inspect", morph.to_str().unwrap()]).stdout).into_owned();
+        assert!(out.contains("1 morph target(s), default weights [0.5]"), "{out}");
+    }
+}

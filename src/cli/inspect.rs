@@ -50,6 +50,7 @@ pub fn run(args: &InspectArgs) -> Result<(), Failure> {
     }
     if let Some(j) = &json {
         print_extensions(j);
+        print_moving_parts(j);
     }
     if let Some((lo, hi)) = scene::load::bounds(s) {
         println!("  bounds: min {lo:?} max {hi:?} (kagami's right-handed world)");
@@ -229,5 +230,55 @@ mod tests {
         assert_eq!(extension_status("KHR_materials_clearcoat", true), "supported");
         assert_eq!(extension_status("KHR_materials_transmission", false), "ignored with a warning");
         assert!(extension_status("KHR_draco_mesh_compression", true).starts_with("refused"));
+    }
+}
+
+/// What `--time`, `--animation` and `--scene` choose among: the scenes, each animation
+/// with its time range (the spec requires min and max on every sampler input) and
+/// channels, the skins and the morph targets with their default weights.
+fn print_moving_parts(doc: &Value) {
+    let list = |k: &str| doc.get(k).and_then(Value::as_array).map(Vec::as_slice).unwrap_or(&[]);
+    let scenes = list("scenes");
+    if scenes.len() > 1 {
+        let default = doc.get("scene").and_then(Value::as_u64).map_or("none (scene 0 is drawn)".to_string(), |d| d.to_string());
+        println!("  scenes: {} (default {default}; --scene N draws another)", scenes.len());
+    }
+    let accessors = list("accessors");
+    let animations = list("animations");
+    if !animations.is_empty() {
+        println!("  animations: {} (--time SECONDS poses them; --animation N|NAME picks one)", animations.len());
+    }
+    for (i, a) in animations.iter().enumerate() {
+        let name = a.get("name").and_then(Value::as_str).map(|n| format!(" '{n}'")).unwrap_or_default();
+        let samplers = a.get("samplers").and_then(Value::as_array).map(Vec::as_slice).unwrap_or(&[]);
+        let bound = |s: &Value, k: &str| s.get("input").and_then(Value::as_u64).and_then(|acc| accessors.get(acc as usize)).and_then(|acc| acc.get(k)).and_then(|m| m.get(0)).and_then(Value::as_f64);
+        let start = samplers.iter().filter_map(|s| bound(s, "min")).fold(f64::INFINITY, f64::min);
+        let end = samplers.iter().filter_map(|s| bound(s, "max")).fold(f64::NEG_INFINITY, f64::max);
+        let range = if start <= end { format!("{start:.3} .. {end:.3} s") } else { "no time range (input min/max missing)".to_string() };
+        let channels: Vec<String> = a
+            .get("channels")
+            .and_then(Value::as_array)
+            .map(Vec::as_slice)
+            .unwrap_or(&[])
+            .iter()
+            .map(|c| {
+                let node = c.pointer("/target/node").and_then(Value::as_u64).map_or("?".into(), |n| n.to_string());
+                let path = c.pointer("/target/path").and_then(Value::as_str).unwrap_or("?");
+                let interp = c.get("sampler").and_then(Value::as_u64).and_then(|k| samplers.get(k as usize)).and_then(|s| s.get("interpolation")).and_then(Value::as_str).unwrap_or("LINEAR");
+                format!("node {node} {path} ({interp})")
+            })
+            .collect();
+        println!("    animation {i}{name}: {range}, {} channel(s): {}", channels.len(), channels.join(", "));
+    }
+    for (i, skin) in list("skins").iter().enumerate() {
+        let joints = skin.get("joints").and_then(Value::as_array).map_or(0, Vec::len);
+        println!("  skin {i}: {joints} joints (applied at load; the posed mesh is drawn)");
+    }
+    for (m, mesh) in list("meshes").iter().enumerate() {
+        let targets = mesh.get("primitives").and_then(Value::as_array).map_or(0, |p| p.iter().map(|p| p.get("targets").and_then(Value::as_array).map_or(0, Vec::len)).max().unwrap_or(0));
+        if targets > 0 {
+            let weights = mesh.get("weights").map_or("none (all 0)".to_string(), |w| w.to_string());
+            println!("  mesh {m}: {targets} morph target(s), default weights {weights}");
+        }
     }
 }
