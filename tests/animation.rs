@@ -1,5 +1,5 @@
-//! glTF content that moves (issue 23): animations sampled at a time, morph targets, skins,
-//! GPU instancing and quantized attributes, checked against the conformance models' own
+//! glTF content that moves or is compressed (issue 23): animations sampled at a time,
+//! morph targets, skins, GPU instancing, quantized attributes, meshopt and WebP, checked against the conformance models' own
 //! accessors read here with the `gltf` crate, and each interpolation's definition
 //! written out in this file (not the loader's code).
 
@@ -510,4 +510,33 @@ fn inspect_lists_animations_skins_and_morph_targets() {
         let out = String::from_utf8_lossy(&run(&["inspect", morph.to_str().unwrap()]).stdout).into_owned();
         assert!(out.contains("1 morph target(s), default weights [0.5]"), "{out}");
     }
+}
+
+/// EXT_texture_webp: the WebP source is drawn, not the texture's PNG fallback (here a
+/// different colour, so a renderer that ignores the extension is seen at once).
+#[test]
+fn webp_textures_are_drawn_instead_of_their_fallback() {
+    let dir = scratch("anim-webp");
+    let encode = |rgb: [u8; 3], format: image::ImageFormat| {
+        let img = image::RgbaImage::from_pixel(8, 8, image::Rgba([rgb[0], rgb[1], rgb[2], 255]));
+        let mut out = std::io::Cursor::new(Vec::new());
+        img.write_to(&mut out, format).unwrap();
+        kagami::scene::gltf::testgen::base64(&out.into_inner())
+    };
+    let mut g = common::gltf_builder::Gltf::default();
+    g.images.push(serde_json::json!({"uri": format!("data:image/png;base64,{}", encode([255, 0, 0], image::ImageFormat::Png))}));
+    g.images.push(serde_json::json!({"uri": format!("data:image/webp;base64,{}", encode([0, 255, 0], image::ImageFormat::WebP))}));
+    g.textures.push(serde_json::json!({"source": 0, "extensions": {"EXT_texture_webp": {"source": 1}}}));
+    let m = g.material(serde_json::json!({"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}, "extensions": {"KHR_materials_unlit": {}}}));
+    g.quad((-1.0, -1.0, 1.0, 1.0), 0.0, m, &[]);
+    g.extensions_used = vec!["EXT_texture_webp".into(), "KHR_materials_unlit".into()];
+    g.extensions_required = vec!["EXT_texture_webp".into()];
+    let path = dir.join("webp.gltf");
+    g.write(&path);
+    let png = dir.join("f.png");
+    let o = run_ok(&["render", path.to_str().unwrap(), "--size", "32x32", "--env", "none", "--out", png.to_str().unwrap()]);
+    assert!(!String::from_utf8_lossy(&o.stderr).contains("warning"), "{}", String::from_utf8_lossy(&o.stderr));
+    let c = image::open(&png).unwrap().to_rgba8().get_pixel(16, 16).0;
+    // Tonemapped (PBR Neutral): the green WebP reads about (33, 241, 33), the red fallback (241, 33, 33).
+    assert!(c[1] > 200 && c[0] < 80, "the quad shows {c:?}: not the WebP's green");
 }

@@ -63,10 +63,12 @@ pub const SUPPORTED_REQUIRED_EXTENSIONS: &[&str] = &[
     "EXT_mesh_gpu_instancing",
     // Buffer views decoded by meshoptimizer's decoders (gltf_meshopt.rs).
     "EXT_meshopt_compression",
+    // WebP images, decoded by the `image` crate (gltf_material.rs texture_image).
+    "EXT_texture_webp",
 ];
 
 /// Required extensions that kagami implements without the `gltf` crate's support.
-const HANDLED_HERE: &[&str] = &["KHR_mesh_quantization", "EXT_mesh_gpu_instancing", "EXT_meshopt_compression"];
+const HANDLED_HERE: &[&str] = &["KHR_mesh_quantization", "EXT_mesh_gpu_instancing", "EXT_meshopt_compression", "EXT_texture_webp"];
 
 /// An accessor without a buffer view reads as zeros; past this many elements it is
 /// refused, since nothing in the file bounds the allocation it asks for.

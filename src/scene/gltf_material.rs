@@ -222,7 +222,7 @@ impl ImageSet<'_> {
             }
             coords[k] = coord;
             extra.samplers[k] = sampler(&tex.sampler());
-            Some(tex.source().index())
+            Some(texture_image(set.data.doc, &tex))
         };
         let albedo = slot(
             self,
@@ -363,7 +363,7 @@ impl ImageSet<'_> {
     /// Decodes every image a texture of the file names, on as many threads as the machine
     /// has cores (PNG and JPEG decoding is most of a textured model's load).
     fn predecode(&mut self, doc: &gltf::Document) {
-        let mut wanted: Vec<usize> = doc.textures().map(|t| t.source().index()).collect();
+        let mut wanted: Vec<usize> = doc.textures().map(|t| texture_image(doc, &t)).collect();
         wanted.sort_unstable();
         wanted.dedup();
         let this = &*self;
@@ -518,4 +518,17 @@ fn sampler(s: &gltf::texture::Sampler) -> SamplerDesc {
         _ => Filter::Linear,
     };
     SamplerDesc { mag, min, mipmap, wrap_u: wrap(s.wrap_s()), wrap_v: wrap(s.wrap_t()) }
+}
+
+/// The image a texture shows: EXT_texture_webp's source when the texture has one that
+/// names an image (WebP is decoded by the `image` crate), else its own `source` (the
+/// fallback such files carry for viewers without WebP).
+fn texture_image(doc: &gltf::Document, tex: &gltf::Texture) -> usize {
+    let images = doc.images().len();
+    tex.extension_value("EXT_texture_webp")
+        .and_then(|e| e.get("source"))
+        .and_then(|s| s.as_u64())
+        .map(|s| s as usize)
+        .filter(|&s| s < images)
+        .unwrap_or_else(|| tex.source().index())
 }
