@@ -3,6 +3,7 @@
 
 pub mod app;
 pub mod brdf;
+pub mod cache_folder;
 pub mod cli;
 pub mod diag;
 pub mod output;

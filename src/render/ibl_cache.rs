@@ -7,28 +7,23 @@ use crate::scene::env::Fnv;
 use crate::vk::Device;
 use std::path::{Path, PathBuf};
 
-/// The cache folder every environment of this process uses (`--ibl-cache`): unset, the
-/// default folder; Some(None): no cache.
-static CACHE_DIR: std::sync::Mutex<Option<Option<PathBuf>>> = std::sync::Mutex::new(None);
+/// The cache folder every environment of this process uses (`--ibl-cache`).
+static FOLDER: crate::cache_folder::CacheFolder = crate::cache_folder::CacheFolder::new("ibl");
 
 /// Sets the process's IBL cache folder (None: no cache).
 pub fn set_cache_dir(dir: Option<PathBuf>) {
-    *CACHE_DIR.lock().unwrap_or_else(|p| p.into_inner()) = Some(dir);
+    FOLDER.set(dir);
 }
 
 /// The process's IBL cache folder.
 pub fn cache_dir() -> Option<PathBuf> {
-    match CACHE_DIR.lock().unwrap_or_else(|p| p.into_inner()).clone() {
-        Some(set) => set,
-        None => default_cache_dir(),
-    }
+    FOLDER.get()
 }
 
 /// Where the IBL cache lives: `--ibl-cache PATH` (a folder), `none`, or the default
 /// $XDG_CACHE_HOME/kagami/ibl (~/.cache/kagami/ibl).
 pub fn default_cache_dir() -> Option<PathBuf> {
-    let base = std::env::var_os("XDG_CACHE_HOME").map(PathBuf::from).or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".cache")))?;
-    Some(base.join("kagami").join("ibl"))
+    FOLDER.default_dir()
 }
 
 /// The shaders whose SPIR-V the cached results depend on.

@@ -14,7 +14,6 @@
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::Mutex;
 
 /// Bumped when what is cached changes meaning (the decoder's output, a mip rule): every
 /// older file then misses.
@@ -58,26 +57,22 @@ impl Key {
     }
 }
 
-/// The folder every texture of this process uses: unset, the default; Some(None): off.
-static CACHE_DIR: Mutex<Option<Option<PathBuf>>> = Mutex::new(None);
+/// The folder every texture of this process uses (`--texture-cache`).
+static FOLDER: crate::cache_folder::CacheFolder = crate::cache_folder::CacheFolder::new("textures");
 
 /// Sets the process's texture cache folder (None: no cache).
 pub fn set_cache_dir(dir: Option<PathBuf>) {
-    *CACHE_DIR.lock().unwrap_or_else(|p| p.into_inner()) = Some(dir);
+    FOLDER.set(dir);
 }
 
 /// The process's texture cache folder, if any.
 pub fn cache_dir() -> Option<PathBuf> {
-    match CACHE_DIR.lock().unwrap_or_else(|p| p.into_inner()).clone() {
-        Some(set) => set,
-        None => default_cache_dir(),
-    }
+    FOLDER.get()
 }
 
 /// $XDG_CACHE_HOME/kagami/textures, else ~/.cache/kagami/textures.
 pub fn default_cache_dir() -> Option<PathBuf> {
-    let base = std::env::var_os("XDG_CACHE_HOME").map(PathBuf::from).or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".cache")))?;
-    Some(base.join("kagami").join("textures"))
+    FOLDER.default_dir()
 }
 
 /// What the cache did in this process.
