@@ -365,9 +365,10 @@ pub fn run(args: &BatchArgs) -> Result<(), Failure> {
             // The renderer of the last scenario, reused by the next one when the two differ
             // in their camera alone (pipelines, uploads, environment and targets paid once).
             let mut cached: Option<(String, render::Offscreen)> = None;
-            // Otherwise the next renderer starts from the last one's pipelines and from
-            // every texture uploaded so far (matched by content).
-            let mut renderer: Option<render::Renderer> = None;
+            // Otherwise the next renderer starts from the last one's pipelines (and its
+            // environment, when it is the same) and from every texture uploaded so far
+            // (matched by content).
+            let mut renderer: Option<render::Shared> = None;
             let mut textures = render::TextureCache::new();
             // The next scenario's model is loaded (files read, images decoded, mips made)
             // on a thread of its own while this one renders; at most one loaded scenario
@@ -415,7 +416,7 @@ pub fn run(args: &BatchArgs) -> Result<(), Failure> {
                 if cached.as_ref().map(|(k, _)| k) != Some(&key) {
                     // The old frame's memory goes first; its pipelines stay.
                     if let Some((_, old)) = cached.take() {
-                        renderer = Some(old.into_renderer());
+                        renderer = Some(old.into_shared());
                     }
                     let (off, set_up) = crate::diag::capture(|| -> Result<render::Offscreen, Failure> {
                         let off = render::Offscreen::with_shared(ctx, &scene, &settings, renderer.take(), Some(&mut textures))?;

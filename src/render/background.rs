@@ -30,28 +30,18 @@ pub struct BackgroundPc {
     pub _pad: [u32; 2],
 }
 
-pub struct BackgroundPass {
-    _set_layout: DescriptorSetLayout,
+/// The background shader's layouts and pipeline for one target format: built once per
+/// renderer (`Renderer::background_pipeline`) and shared by every target it draws into
+/// (a driver that compiles at pipeline creation, lavapipe, pays it once per batch).
+pub struct BackgroundPipeline {
+    set_layout: DescriptorSetLayout,
     _empty: DescriptorSetLayout,
     layout: PipelineLayout,
     pipeline: ComputePipeline,
-    _pool: DescriptorPool,
-    set: raw::DescriptorSet,
-    background: Background,
-    width: u32,
-    height: u32,
 }
 
-impl BackgroundPass {
-    /// The pass for `target` (a colour image with STORAGE usage, of `format`); None for
-    /// `Background::Transparent`, which needs no pass.
-    pub fn new(device: &Arc<Device>, env_layout: &DescriptorSetLayout, target: &Image, format: ColorFormat, background: Background) -> Result<Option<BackgroundPass>> {
-        if background == Background::Transparent {
-            return Ok(None);
-        }
-        if !target.desc.usage.contains(raw::ImageUsageFlags::STORAGE) || target.desc.samples != 1 {
-            return Err(Error::Unsupported("the background pass needs a single-sample colour image with storage usage".into()));
-        }
+impl BackgroundPipeline {
+    pub fn new(device: &Arc<Device>, env_layout: &DescriptorSetLayout, format: ColorFormat) -> Result<BackgroundPipeline> {
         let name = match format {
             ColorFormat::Rgba16f => "background_rgba16f.comp",
             ColorFormat::Rgba32f => "background_rgba32f.comp",
@@ -64,14 +54,35 @@ impl BackgroundPass {
         let empty = DescriptorSetLayout::new(device, &[])?;
         let layout = PipelineLayout::new(device, &[&set_layout, &empty, env_layout], std::mem::size_of::<BackgroundPc>() as u32, cs)?;
         let pipeline = ComputePipeline::new(device, &module, &SpecConstants::default(), &layout)?;
+        Ok(BackgroundPipeline { set_layout, _empty: empty, layout, pipeline })
+    }
+}
+
+pub struct BackgroundPass {
+    shared: Arc<BackgroundPipeline>,
+    _pool: DescriptorPool,
+    set: raw::DescriptorSet,
+    background: Background,
+    width: u32,
+    height: u32,
+}
+
+impl BackgroundPass {
+    /// The pass for `target` (a colour image with STORAGE usage, of `format`); None for
+    /// `Background::Transparent`, which needs no pass.
+    pub fn new(device: &Arc<Device>, renderer: &super::Renderer, target: &Image, format: ColorFormat, background: Background) -> Result<Option<BackgroundPass>> {
+        if background == Background::Transparent {
+            return Ok(None);
+        }
+        if !target.desc.usage.contains(raw::ImageUsageFlags::STORAGE) || target.desc.samples != 1 {
+            return Err(Error::Unsupported("the background pass needs a single-sample colour image with storage usage".into()));
+        }
+        let shared = renderer.background_pipeline(format)?;
         let pool = DescriptorPool::new(device, 1, 1)?;
-        let set = pool.allocate(&set_layout)?;
+        let set = pool.allocate(&shared.set_layout)?;
         pool.write_storage_image(set, 0, target);
         Ok(Some(BackgroundPass {
-            _set_layout: set_layout,
-            _empty: empty,
-            layout,
-            pipeline,
+            shared,
             _pool: pool,
             set,
             background,
@@ -102,10 +113,11 @@ impl BackgroundPass {
         let mut uses = vec![Use::keep(color, Access::ComputeStorageReadWrite)];
         uses.extend(inp.env.images().map(|i| Use::keep(i, Access::ComputeSampled)));
         graph.pass("background", uses, move |rec| {
-            rec.bind_compute_pipeline(&self.pipeline);
-            rec.bind_descriptor_set(raw::PipelineBindPoint::COMPUTE, &self.layout, 0, self.set, &[]);
-            rec.bind_descriptor_set(raw::PipelineBindPoint::COMPUTE, &self.layout, gpu::SET_ENV, inp.env.set, &[]);
-            rec.push_constants(&self.layout, raw::ShaderStageFlags::COMPUTE, bytemuck::bytes_of(&pc));
+            let s = &self.shared;
+            rec.bind_compute_pipeline(&s.pipeline);
+            rec.bind_descriptor_set(raw::PipelineBindPoint::COMPUTE, &s.layout, 0, self.set, &[]);
+            rec.bind_descriptor_set(raw::PipelineBindPoint::COMPUTE, &s.layout, gpu::SET_ENV, inp.env.set, &[]);
+            rec.push_constants(&s.layout, raw::ShaderStageFlags::COMPUTE, bytemuck::bytes_of(&pc));
             rec.dispatch(self.width.div_ceil(gpu::SHADE_GROUP_SIZE), self.height.div_ceil(gpu::SHADE_GROUP_SIZE), 1);
             Ok(())
         });

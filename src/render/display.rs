@@ -169,7 +169,9 @@ impl SlotOutput {
 pub struct DisplayPass {
     _set_layout: DescriptorSetLayout,
     layout: PipelineLayout,
-    pipeline: ComputePipeline,
+    /// None when the shader has nothing to do (the RGBA8 made on the host, the linear
+    /// output a copy): a driver that compiles at pipeline creation is spared it.
+    pipeline: Option<ComputePipeline>,
     _pool: DescriptorPool,
     _steps: Buffer,
     slots: Vec<Slot>,
@@ -275,7 +277,10 @@ impl DisplayPass {
         let flags = outputs.rgba8.filter(|_| !host_rgba8).map_or(0, |a| FLAG_WRITE_RGBA8 | if a == Alpha::Coverage { FLAG_ALPHA_COVERAGE } else { 0 }) | if linear_by_shader { FLAG_WRITE_LINEAR } else { 0 }
             | if linear_by_shader && outputs.half { FLAG_LINEAR_HALF } else { 0 };
         // display.glsl's DISPLAY_COLOR_MODE (constant_id 0) and DISPLAY_FLAGS (1).
-        let pipeline = ComputePipeline::new(device, &module, &SpecConstants(vec![(0, super::present::color_mode_id(color)), (1, flags)]), &layout)?;
+        let pipeline = match flags {
+            0 => None,
+            _ => Some(ComputePipeline::new(device, &module, &SpecConstants(vec![(0, super::present::color_mode_id(color)), (1, flags)]), &layout)?),
+        };
         let pc = DisplayPc {
             width: frame.desc.width,
             height: frame.desc.height,
@@ -307,7 +312,7 @@ impl DisplayPass {
     /// buffers, made visible to the host.
     pub fn pass<'a>(&'a self, graph: &mut Frame<'a>, frame: &'a Image, slot: usize) {
         let s = &self.slots[slot % self.slots.len()];
-        if self.pc.flags != 0 {
+        if let Some(pipeline) = self.pipeline.as_ref().filter(|_| self.pc.flags != 0) {
             // Synchronization validation counts every writable binding as written: the
             // linear binding is declared written with the RGBA8 (its stand-in, which the
             // host never reads, as a plain write).
@@ -317,7 +322,7 @@ impl DisplayPass {
             };
             let uses = vec![Use::keep(frame, Access::ComputeStorageRead), Use::to_host(&s.out.rgba8, Access::ComputeStorageWrite), linear];
             graph.pass("display", uses, move |rec| {
-                rec.bind_compute_pipeline(&self.pipeline);
+                rec.bind_compute_pipeline(pipeline);
                 rec.bind_descriptor_set(raw::PipelineBindPoint::COMPUTE, &self.layout, 0, s.set, &[]);
                 rec.push_constants(&self.layout, raw::ShaderStageFlags::COMPUTE, bytemuck::bytes_of(&self.pc));
                 let (x, y) = dispatch_size(self.pc.width, self.pc.height);

@@ -197,7 +197,7 @@ impl FrameResources {
     /// done with the old one).
     pub fn set_background(&mut self, device: &Arc<Device>, renderer: &Renderer, color: &vk::Image, format: ColorFormat, background: Background) -> Result<()> {
         self.background = None;
-        self.background = background::BackgroundPass::new(device, renderer.env_layout(), color, format, background)?;
+        self.background = background::BackgroundPass::new(device, renderer, color, format, background)?;
         Ok(())
     }
 

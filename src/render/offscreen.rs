@@ -17,7 +17,9 @@ pub struct Offscreen {
     pub(crate) target: OffscreenTarget,
     pub(crate) timestamps: Option<TimestampPool>,
     pub(crate) key: VariantKey,
-    pub(crate) env: ibl::GpuEnvironment,
+    pub(crate) env: Arc<ibl::GpuEnvironment>,
+    /// What `env` was made from (`env_key`), to share it with the next scene.
+    env_key: String,
     /// The display pass, when `settings.outputs` asks for one (it replaces the readback).
     pub(crate) display: Option<display::DisplayPass>,
     /// The display slot the next frame is drawn into (`draw_deferred` alternates them).
@@ -62,21 +64,29 @@ impl Offscreen {
         Offscreen::build(ctx, scene, settings, slots, 1, None, None)
     }
 
-    /// `new` with the pipelines of an earlier renderer (`into_renderer`) and textures from
+    /// `new` with the pipelines of an earlier renderer and textures from
     /// `textures` (`kagami batch`: scenes of one list share what they have in common).
-    pub fn with_shared(ctx: &Context, scene: &Scene, settings: &FrameSettings, renderer: Option<Renderer>, textures: Option<&mut TextureCache>) -> Result<Offscreen> {
-        Offscreen::build(ctx, scene, settings, DRAW_TIMESTAMPS, SHARED_DISPLAY_SLOTS, renderer, textures)
+    /// `shared` (from `into_shared`) gives the renderer and, when the environment is the
+    /// one this frame needs (same source, split, transform and precompute), the GPU
+    /// environment too: a suite of one sky pays its load, prefilter or cache read once.
+    pub fn with_shared(ctx: &Context, scene: &Scene, settings: &FrameSettings, shared: Option<Shared>, textures: Option<&mut TextureCache>) -> Result<Offscreen> {
+        Offscreen::build(ctx, scene, settings, DRAW_TIMESTAMPS, SHARED_DISPLAY_SLOTS, shared, textures)
     }
 
-    /// The renderer (layouts and every pipeline built so far), for the next scene.
-    pub fn into_renderer(self) -> Renderer {
-        self.renderer
+    /// The renderer (layouts and every pipeline built so far) and the environment, for
+    /// the next scene.
+    pub fn into_shared(self) -> Shared {
+        Shared { renderer: self.renderer, env: Some((self.env_key, self.env)) }
     }
 
-    fn build(ctx: &Context, scene: &Scene, settings: &FrameSettings, slots: u32, display_slots: usize, renderer: Option<Renderer>, textures: Option<&mut TextureCache>) -> Result<Offscreen> {
+    fn build(ctx: &Context, scene: &Scene, settings: &FrameSettings, slots: u32, display_slots: usize, shared: Option<Shared>, textures: Option<&mut TextureCache>) -> Result<Offscreen> {
         let device = &ctx.device;
         let mut stats = FrameStats::default();
         let t0 = Instant::now();
+        let (renderer, shared_env) = match shared {
+            Some(s) => (Some(s.renderer), s.env),
+            None => (None, None),
+        };
         let mut renderer = match renderer {
             Some(r) => r,
             None => Renderer::new(device)?,
@@ -104,7 +114,13 @@ impl Offscreen {
         }
         let t1 = Instant::now();
         stats.upload = res.stats.clone();
-        let env = environment(device, &mut submitter, &renderer, scene, settings)?;
+        let env_key = env_key(scene, settings);
+        let env = match shared_env {
+            // The reference writes its sampling range into the environment each frame: its
+            // own, never shared.
+            Some((k, e)) if k == env_key && settings.ibl != IblMode::Reference => e,
+            _ => Arc::new(environment(device, &mut submitter, &renderer, scene, settings)?),
+        };
         stats.ibl = Some(env.stats.clone());
         let target = offscreen_target(device, settings)?;
         let mut frame = FrameResources::new(device, &renderer, scene, settings, &target)?;
@@ -124,7 +140,7 @@ impl Offscreen {
         // before the compute pass's pipelines (frame data, environment, target, passes).
         stats.upload_ms = upload_ms + ms(t1, t2);
         stats.gpu_memory = device.memory_in_use();
-        Ok(Offscreen { renderer, submitter, res, frame, target, timestamps, key, env, display, next_slot: 0, settings: *settings, stats })
+        Ok(Offscreen { renderer, submitter, res, frame, target, timestamps, key, env, env_key, display, next_slot: 0, settings: *settings, stats })
     }
 
     /// Draws `scene` (the one given to `new`, possibly with other lights or camera) and
@@ -143,7 +159,7 @@ impl Offscreen {
         let mut last = None;
         for f in 0..frames {
             let n = per.min(total - f * per);
-            self.env.set_sampling(f * per, n)?;
+            Arc::get_mut(&mut self.env).ok_or_else(|| Error::Unsupported("the reference's environment is shared".into()))?.set_sampling(f * per, n)?;
             let (img, gpu, d, r) = self.draw_once(scene)?;
             if sum.is_empty() {
                 sum = vec![0.0; img.rgba.len()];
@@ -270,4 +286,26 @@ pub fn render_offscreen(ctx: &Context, scene: &Scene, settings: &FrameSettings) 
     stats.draw_ms = draw_ms;
     stats.readback_ms = readback_ms;
     Ok((image, stats))
+}
+
+/// What a renderer passes to the next (`Offscreen::into_shared`): its pipelines, and its
+/// environment with the key it was made for.
+pub struct Shared {
+    pub renderer: Renderer,
+    env: Option<(String, Arc<ibl::GpuEnvironment>)>,
+}
+
+impl From<Renderer> for Shared {
+    fn from(renderer: Renderer) -> Shared {
+        Shared { renderer, env: None }
+    }
+}
+
+/// What the GPU environment of `scene` under `settings` is made from: whether one is
+/// needed, its source, transform and sun split (by the sun found: the same source gives
+/// the same), and the precompute parameters.
+fn env_key(scene: &Scene, settings: &FrameSettings) -> String {
+    let needs = settings.ibl != IblMode::Off || matches!(settings.background, super::Background::Env | super::Background::Blur);
+    let env = scene.environment.as_ref().map(|e| (&e.source, e.transform, e.split.as_ref().map(|s| &s.sun)));
+    format!("{needs} {env:?} {:?}", settings.ibl_params)
 }

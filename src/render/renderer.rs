@@ -24,6 +24,8 @@ pub struct Renderer {
     /// are in use the lean variants (baked from the embedded GLSL) are not.
     pub(super) reloaded: Option<(ShaderModule, ShaderModule)>,
     pub(super) pipelines: HashMap<PipelineKey, GraphicsPipeline>,
+    /// The background pass's pipeline per target format, built when first drawn into.
+    pub(super) backgrounds: std::sync::Mutex<HashMap<vk::ColorFormat, Arc<super::background::BackgroundPipeline>>>,
 }
 
 pub(super) fn shader(device: &Arc<Device>, name: &str) -> Result<ShaderModule> {
@@ -114,6 +116,7 @@ impl Renderer {
             env_layout,
             pipeline_layout,
             pipelines: HashMap::new(),
+            backgrounds: Default::default(),
         })
     }
 
@@ -128,6 +131,17 @@ impl Renderer {
 
     pub fn env_layout(&self) -> &DescriptorSetLayout {
         &self.env_layout
+    }
+
+    /// The background pass's pipeline for targets of `format` (built once).
+    pub fn background_pipeline(&self, format: vk::ColorFormat) -> Result<Arc<super::background::BackgroundPipeline>> {
+        let mut cache = self.backgrounds.lock().unwrap_or_else(|p| p.into_inner());
+        if let Some(p) = cache.get(&format) {
+            return Ok(p.clone());
+        }
+        let p = Arc::new(super::background::BackgroundPipeline::new(&self.device, &self.env_layout, format)?);
+        cache.insert(format, p.clone());
+        Ok(p)
     }
 
     /// Swaps in new forward-pass shader code (hot reload) and drops every pipeline; the
