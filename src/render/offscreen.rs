@@ -20,6 +20,9 @@ pub struct Offscreen {
     pub(crate) env: Arc<ibl::GpuEnvironment>,
     /// What `env` was made from (`env_key`), to share it with the next scene.
     env_key: String,
+    /// The environments of earlier renderers this one was given and did not use, kept for
+    /// the next (a suite that alternates two skies makes each once).
+    other_envs: Vec<(String, Arc<ibl::GpuEnvironment>)>,
     /// The display pass, when `settings.outputs` asks for one (it replaces the readback).
     pub(crate) display: Option<display::DisplayPass>,
     /// The display slot the next frame is drawn into (`draw_deferred` alternates them).
@@ -76,16 +79,21 @@ impl Offscreen {
     /// The renderer (layouts and every pipeline built so far) and the environment, for
     /// the next scene.
     pub fn into_shared(self) -> Shared {
-        Shared { renderer: self.renderer, env: Some((self.env_key, self.env)) }
+        let mut envs = self.other_envs;
+        envs.push((self.env_key, self.env));
+        // The most recent few: a suite's skies, without holding every one it ever used.
+        let excess = envs.len().saturating_sub(KEPT_ENVIRONMENTS);
+        envs.drain(..excess);
+        Shared { renderer: self.renderer, envs }
     }
 
     fn build(ctx: &Context, scene: &Scene, settings: &FrameSettings, slots: u32, display_slots: usize, shared: Option<Shared>, textures: Option<&mut TextureCache>) -> Result<Offscreen> {
         let device = &ctx.device;
         let mut stats = FrameStats::default();
         let t0 = Instant::now();
-        let (renderer, shared_env) = match shared {
-            Some(s) => (Some(s.renderer), s.env),
-            None => (None, None),
+        let (renderer, mut envs) = match shared {
+            Some(s) => (Some(s.renderer), s.envs),
+            None => (None, Vec::new()),
         };
         let mut renderer = match renderer {
             Some(r) => r,
@@ -115,11 +123,12 @@ impl Offscreen {
         let t1 = Instant::now();
         stats.upload = res.stats.clone();
         let env_key = env_key(scene, settings);
-        let env = match shared_env {
-            // The reference writes its sampling range into the environment each frame: its
-            // own, never shared.
-            Some((k, e)) if k == env_key && settings.ibl != IblMode::Reference => e,
-            _ => Arc::new(environment(device, &mut submitter, &renderer, scene, settings)?),
+        // The reference writes its sampling range into the environment each frame: its
+        // own, never shared.
+        let kept = envs.iter().position(|(k, _)| *k == env_key).filter(|_| settings.ibl != IblMode::Reference);
+        let env = match kept {
+            Some(i) => envs.remove(i).1,
+            None => Arc::new(environment(device, &mut submitter, &renderer, scene, settings)?),
         };
         stats.ibl = Some(env.stats.clone());
         let target = offscreen_target(device, settings)?;
@@ -140,7 +149,7 @@ impl Offscreen {
         // before the compute pass's pipelines (frame data, environment, target, passes).
         stats.upload_ms = upload_ms + ms(t1, t2);
         stats.gpu_memory = device.memory_in_use();
-        Ok(Offscreen { renderer, submitter, res, frame, target, timestamps, key, env, env_key, display, next_slot: 0, settings: *settings, stats })
+        Ok(Offscreen { renderer, submitter, res, frame, target, timestamps, key, env, env_key, other_envs: envs, display, next_slot: 0, settings: *settings, stats })
     }
 
     /// Draws `scene` (the one given to `new`, possibly with other lights or camera) and
@@ -292,12 +301,15 @@ pub fn render_offscreen(ctx: &Context, scene: &Scene, settings: &FrameSettings) 
 /// environment with the key it was made for.
 pub struct Shared {
     pub renderer: Renderer,
-    env: Option<(String, Arc<ibl::GpuEnvironment>)>,
+    envs: Vec<(String, Arc<ibl::GpuEnvironment>)>,
 }
+
+/// Environments a batch keeps for later scenarios (each a few MB of cubes on the device).
+const KEPT_ENVIRONMENTS: usize = 4;
 
 impl From<Renderer> for Shared {
     fn from(renderer: Renderer) -> Shared {
-        Shared { renderer, env: None }
+        Shared { renderer, envs: Vec::new() }
     }
 }
 
