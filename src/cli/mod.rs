@@ -9,6 +9,7 @@ mod bench;
 pub mod furnace;
 pub mod golden;
 mod probe;
+mod environment;
 mod info;
 mod inspect;
 mod render;
