@@ -4,22 +4,24 @@
 # alternating the order so that the machine's drift spreads over both. The batch judges
 # against goldens it made in a first, unmeasured run (what a CI run does), with --exr none
 # (render writes no EXR either). Prints each round and the medians' ratio.
-# Usage: bench/batch_vs_render.sh [ROUNDS] (default 5); KAGAMI=path/to/kagami.
+# Usage: bench/batch_vs_render.sh [ROUNDS] (default 5); KAGAMI=path/to/kagami; SIZE=N for
+# N×N frames (default 256).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ROUNDS=${1:-5}
+SIZE=${SIZE:-256}
 KAGAMI=${KAGAMI:-target/release/kagami}
 SAMPLES=${KAGAMI_GLTF_SAMPLES:-../shared/gltf-samples}
 TMP=$(mktemp -d)
 trap 'rm -rf "$TMP"' EXIT
 # name | render arguments (the model first)
 SCENARIOS=(
-  "spheres|spheres --size 256x256"
-  "sphere-simple|sphere --shading simple --size 256x256"
-  "spheres-orbit|spheres --size 256x256 --orbit=-40,70,"
-  "duck|$SAMPLES/Duck/glTF/Duck.gltf --size 256x256"
-  "sheen|$SAMPLES/SheenCloth/glTF/SheenCloth.gltf --size 256x256"
-  "texture-settings|$SAMPLES/TextureSettingsTest/glTF-Binary/TextureSettingsTest.glb --size 256x256"
+  "spheres|spheres --size ${SIZE}x${SIZE}"
+  "sphere-simple|sphere --shading simple --size ${SIZE}x${SIZE}"
+  "spheres-orbit|spheres --size ${SIZE}x${SIZE} --orbit=-40,70,"
+  "duck|$SAMPLES/Duck/glTF/Duck.gltf --size ${SIZE}x${SIZE}"
+  "sheen|$SAMPLES/SheenCloth/glTF/SheenCloth.gltf --size ${SIZE}x${SIZE}"
+  "texture-settings|$SAMPLES/TextureSettingsTest/glTF-Binary/TextureSettingsTest.glb --size ${SIZE}x${SIZE}"
 )
 python3 - "$TMP/suite.json" "${SCENARIOS[@]}" <<'EOF'
 import json, sys, shlex
@@ -28,7 +30,8 @@ scen = []
 for row in rows:
     name, args = row.split("|", 1)
     a = shlex.split(args)
-    s = {"name": name, "model": __import__("os").path.abspath(a[0]) if "/" in a[0] else a[0], "dimensions": {"width": 256, "height": 256}}
+    w, h = (int(v) for v in a[a.index("--size") + 1].split("x"))
+    s = {"name": name, "model": __import__("os").path.abspath(a[0]) if "/" in a[0] else a[0], "dimensions": {"width": w, "height": h}}
     if "--shading" in a: s["shading"] = a[a.index("--shading") + 1]
     for x in a:
         if x.startswith("--orbit="):
