@@ -51,6 +51,15 @@ struct BvhNode {
     uint bCount;
 };
 
+// Child k (0: a, 1: b) of a node: its box, and its first node or triangle and triangle
+// count (0: an inner node). Shared by the closest-hit and any-hit traversals.
+void bvhChild(BvhNode node, int k, out vec3 lo, out vec3 hi, out uint index, out uint count) {
+    lo = k == 0 ? node.aLo : node.bLo;
+    hi = k == 0 ? node.aHi : node.bHi;
+    index = k == 0 ? node.aIndex : node.bIndex;
+    count = k == 0 ? node.aCount : node.bCount;
+}
+
 // bvh.rs TraceTriangle: world-space corners, the scene instance and the triangle of its
 // mesh (indices 3t .. 3t + 3) it came from.
 struct TraceTriangle {
@@ -221,10 +230,9 @@ TraceHit traceClosest(vec3 origin, vec3 dir, float tmin, float tmax) {
         float innerEnter[2];
         int count = 0;
         for (int k = 0; k < 2; k++) {
-            vec3 lo = k == 0 ? node.aLo : node.bLo;
-            vec3 hi = k == 0 ? node.aHi : node.bHi;
-            uint index = k == 0 ? node.aIndex : node.bIndex;
-            uint n = k == 0 ? node.aCount : node.bCount;
+            vec3 lo, hi;
+            uint index, n;
+            bvhChild(node, k, lo, hi, index, n);
             float enter;
             if (!traceBox(r, lo, hi, tmin, best.t, enter)) {
                 continue;
@@ -279,10 +287,9 @@ bool traceAny(vec3 origin, vec3 dir, float tmin, float tmax) {
         top--;
         BvhNode node = bvhNodes[stackNode[top]];
         for (int k = 0; k < 2; k++) {
-            vec3 lo = k == 0 ? node.aLo : node.bLo;
-            vec3 hi = k == 0 ? node.aHi : node.bHi;
-            uint index = k == 0 ? node.aIndex : node.bIndex;
-            uint n = k == 0 ? node.aCount : node.bCount;
+            vec3 lo, hi;
+            uint index, n;
+            bvhChild(node, k, lo, hi, index, n);
             float enter;
             if (!traceBox(r, lo, hi, tmin, tmax, enter)) {
                 continue;
