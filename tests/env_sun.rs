@@ -109,3 +109,27 @@ fn the_shared_sky_s_sun_is_split_with_its_full_energy() {
     let clamped_split = kagami::scene::env_sun::split_sun(&clamped, kagami::scene::env_sun::SUN_MIN_SHARE).unwrap();
     assert!(split.sun.irradiance[1] > 1.15 * clamped_split.sun.irradiance[1], "{:?} against {:?}", split.sun.irradiance, clamped_split.sun.irradiance);
 }
+
+/// A sky without a sun is not split, and the image read to look for one is what the frame
+/// uploads (not read a second time): the same frame as `--env-sun off`, which reads the
+/// file in the renderer, bit for bit; the clamp of a too-bright texel is warned about in
+/// both.
+#[test]
+fn a_sky_without_a_sun_draws_as_with_the_split_off() {
+    let dir = scratch("env-sun-none");
+    let sky = dir.join("sky.exr");
+    // A dim sun that carries too little of the light, and one texel above RGBA16F's range
+    // at the zenith row (1e-6 sr: 1% of the light, no sun either).
+    write_sky(&sky, [0.0, 1.0, 0.0], 3.0);
+    let mut img = image::open(&sky).unwrap().to_rgb32f();
+    img.put_pixel(5, 0, image::Rgb([7e4, 7e4, 7e4]));
+    image::DynamicImage::ImageRgb32F(img).save_with_format(&sky, image::ImageFormat::OpenExr).unwrap();
+    let (auto, stats) = render(&dir, &sky, "auto", &[]);
+    assert!(!stats.contains("env sun:"), "a dim sun was split: {stats}");
+    let (off, _) = render(&dir, &sky, "off", &["--env-sun", "off"]);
+    assert!(auto.rgba.iter().zip(&off.rgba).all(|(a, b)| a.to_bits() == b.to_bits()), "the preloaded map draws differently from the one the renderer reads");
+    for args in [vec![], vec!["--env-sun", "off"]] {
+        let o = run(&[&["render", "sphere", "--env", sky.to_str().unwrap(), "--size", "16x16", "--out", dir.join("w.png").to_str().unwrap()][..], &args].concat());
+        assert!(String::from_utf8_lossy(&o.stderr).contains("clamped to 65504"), "{args:?}: {}", String::from_utf8_lossy(&o.stderr));
+    }
+}

@@ -42,7 +42,7 @@ pub fn apply_env(e: &super::args::EnvArgs, preset: Option<crate::scene::presets:
         }
     }
     let transform = scene::env::EnvTransform { intensity: e.env_intensity, rotation_deg: e.env_rotation };
-    scene.environment = source.map(|source| scene::env::SceneEnvironment { source, transform, split: None });
+    scene.environment = source.map(|source| scene::env::SceneEnvironment { source, transform, split: None, loaded: None });
     let (mode, n) = e.ibl.unwrap_or((render::IblMode::SplitSum, None));
     if scene.environment.is_none() {
         if mode == render::IblMode::Reference {
@@ -75,11 +75,28 @@ pub fn split_env_sun(e: &super::args::EnvArgs, shading: crate::brdf::ShadingMode
     // Full range: a sun brighter than RGBA16F's 65504 (the shared sky's is 1.06e5) keeps
     // all its light in the directional light; only what is uploaded is clamped.
     let img = scene::env::EnvImage::load_full_range(&env.source, SUN_SPLIT_MAX_DIMENSION).map_err(|err| Failure::bad_input(err.to_string()))?;
-    // Without a split the map is loaded again, clamped, and its warnings said then.
-    let Some(mut split) = scene::env_sun::split_sun(&img, scene::env_sun::SUN_MIN_SHARE) else { return Ok(()) };
-    for w in &img.warnings {
-        crate::diag::warn(format!("environment {}: {w}", img.name));
+    let warn_all = |img: &scene::env::EnvImage| {
+        for w in &img.warnings {
+            crate::diag::warn(format!("environment {}: {w}", img.name));
+        }
+    };
+    // Without a split the map, clamped as `load` would, is what the frame uploads: a large
+    // HDR is decoded once.
+    let keep_unsplit = |env: &mut scene::env::SceneEnvironment, mut img: scene::env::EnvImage| {
+        img.clamp_to_half_warned();
+        warn_all(&img);
+        env.loaded = Some(std::sync::Arc::new(img));
+    };
+    let Some(mut split) = scene::env_sun::split_sun(&img, scene::env_sun::SUN_MIN_SHARE) else {
+        keep_unsplit(env, img);
+        return Ok(());
+    };
+    if scene.lights.iter().filter(|l| !l.is_punctual()).count() >= MAX_LIGHTS {
+        crate::diag::warn(format!("environment {}: its sun is not split out: the scene already has {MAX_LIGHTS} directional lights", img.name));
+        keep_unsplit(env, img);
+        return Ok(());
     }
+    warn_all(&img);
     let clamped = split.remainder.clamp_to_half();
     if clamped > 0 {
         crate::diag::warn(format!("environment {}: {clamped} texel channel(s) of the map without its sun above {} clamped", img.name, scene::env::ENV_MAX));
@@ -87,10 +104,6 @@ pub fn split_env_sun(e: &super::args::EnvArgs, shading: crate::brdf::ShadingMode
     // The background's sun, clamped for the RGBA16F-free equirect upload as before: it is
     // seen, not lit by.
     split.original.clamp_to_half();
-    if scene.lights.iter().filter(|l| !l.is_punctual()).count() >= MAX_LIGHTS {
-        crate::diag::warn(format!("environment {}: its sun is not split out: the scene already has {MAX_LIGHTS} directional lights", img.name));
-        return Ok(());
-    }
     // World from the map's frame: the map is turned by +rotation about +Y.
     let to_sun = glam::Mat3::from_rotation_y(env.transform.rotation_deg.to_radians()) * split.sun.direction;
     let colour = glam::Vec3::from(split.sun.irradiance) * env.transform.intensity;

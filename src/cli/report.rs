@@ -95,7 +95,7 @@ pub fn run(args: &ReportArgs) -> Result<(), Failure> {
                     return Err(Failure::bad_input(format!("--env {}: no such file", p.display())));
                 }
             }
-            Some((crate::scene::env::SceneEnvironment { source, transform: Default::default(), split: None }, args.env_reference_samples))
+            Some((crate::scene::env::SceneEnvironment { source, transform: Default::default(), split: None, loaded: None }, args.env_reference_samples))
         }
     };
     let cfg = ReportConfig { width, height, bench: BenchConfig::linear(args.warmup, args.frames), target: args.target, images: None, env };

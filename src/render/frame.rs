@@ -63,6 +63,10 @@ pub fn environment(device: &Arc<Device>, submitter: &mut Submitter, renderer: &R
                 }
                 return ibl::GpuEnvironment::with_background(device, submitter, renderer.env_layout(), Some(&split.remainder), Some(&split.original), e.transform, settings.ibl_params, cache.as_deref());
             }
+            // Read already at load (its warnings said then), if the device takes its size.
+            if let Some(img) = e.loaded.as_deref().filter(|i| i.width <= max && i.height <= max) {
+                return ibl::GpuEnvironment::new(device, submitter, renderer.env_layout(), Some(img), e.transform, settings.ibl_params, cache.as_deref());
+            }
             let img = crate::scene::env::EnvImage::load(&e.source, max).map_err(|err| Error::Input(err.to_string()))?;
             for w in &img.warnings {
                 crate::diag::warn(format!("environment {}: {w}", img.name));

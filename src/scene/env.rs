@@ -79,6 +79,9 @@ pub struct SceneEnvironment {
     /// shows) and without its sun (what lights the scene, beside the sun's directional
     /// light). None: the source lights as it is.
     pub split: Option<std::sync::Arc<super::env_sun::SunSplit>>,
+    /// The image as loaded and cleaned, when it was read already (to look for a sun and
+    /// none was split out): the frame uploads it instead of reading the file again.
+    pub loaded: Option<std::sync::Arc<EnvImage>>,
 }
 
 /// An equirectangular environment ready for upload: linear RGBA f32 (alpha 1), rows top
@@ -150,6 +153,15 @@ impl EnvImage {
 
     /// Replaces NaN and negative texels by 0 and clamps the rest to ENV_MAX, counting
     /// each kind; alpha becomes 1. Warns about a shape that is not 2:1.
+    /// `clamp_to_half` with `load`'s warning for the channels clamped: the image is then
+    /// what `load` would have given.
+    pub fn clamp_to_half_warned(&mut self) {
+        let n = self.clamp_to_half();
+        if n > 0 {
+            self.warnings.push(clamp_warning(n));
+        }
+    }
+
     /// Clamps every channel to ENV_MAX (the RGBA16F cube's largest value); returns how
     /// many were above it.
     pub fn clamp_to_half(&mut self) -> usize {
@@ -192,7 +204,7 @@ impl EnvImage {
             self.warnings.push(format!("{neg} negative texel channel(s) replaced by 0"));
         }
         if big > 0 {
-            self.warnings.push(format!("{big} texel channel(s) above {ENV_MAX} (or +Inf) clamped to {ENV_MAX}, the largest RGBA16F value"));
+            self.warnings.push(clamp_warning(big));
         }
         if self.width != 2 * self.height {
             self.warnings.push(format!("{}x{} is not 2:1; an equirectangular image is read as if it were (the picture is stretched)", self.width, self.height));
@@ -285,6 +297,10 @@ pub fn dir_to_equirect(d: [f64; 3]) -> (f64, f64) {
     let u = phi / (2.0 * PI) + 0.5;
     let v = d[1].clamp(-1.0, 1.0).acos() / PI;
     (u.rem_euclid(1.0), v)
+}
+
+fn clamp_warning(n: usize) -> String {
+    format!("{n} texel channel(s) above {ENV_MAX} (or +Inf) clamped to {ENV_MAX}, the largest RGBA16F value")
 }
 
 fn check_shape(name: &str, width: u32, height: u32, len: usize) -> Result<(), EnvError> {
