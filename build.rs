@@ -5,6 +5,9 @@
 use std::fs;
 use std::path::{Path, PathBuf};
 
+/// One shader to compile: its source, the name of its SPIR-V, and its defines.
+type Job<'a> = (&'a PathBuf, String, Vec<(String, String)>);
+
 fn kind_of(path: &Path) -> Option<shaderc::ShaderKind> {
     match path.extension()?.to_str()? {
         "vert" => Some(shaderc::ShaderKind::Vertex),
@@ -71,7 +74,7 @@ fn main() {
     let mut failed = false;
     // Every shader once as written, and the shading shaders a second time in fp16
     // (brdf.glsl's KAGAMI_FP16), embedded as `NAME.fp16.EXT`.
-    let mut jobs: Vec<(&PathBuf, String, Vec<(String, String)>)> = Vec::new();
+    let mut jobs: Vec<Job> = Vec::new();
     // Every subset of the variants a shader has, in this order (fp16 last, so that
     // Precision::shader_name can append it): NAME.vcolor.uv1.fp16.EXT and the rest.
     let variants: [(&str, &str, &[&str]); 3] = [

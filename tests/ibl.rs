@@ -10,44 +10,6 @@ use glam::DVec3;
 use kagami::render::ibl::{self, GpuEnvironment, IblParams, SH_BAND, SH_BAND_FACTOR};
 use kagami::scene::env::{self as envmod, EnvImage, EnvTransform};
 use std::f64::consts::PI;
-use std::path::PathBuf;
-
-/// The shared sample sky, or None (SKIPPED, printed; a failure under CI=true).
-fn sample_sky() -> Option<PathBuf> {
-    let p = repo_path("../shared/environments/qwantani_afternoon_puresky_1k.hdr");
-    if p.exists() {
-        return Some(p);
-    }
-    let msg = format!("SKIPPED: {} is absent (the shared environments folder)", p.display());
-    assert!(std::env::var("CI").as_deref() != Ok("true"), "{msg}: CI=true needs it");
-    eprintln!("{msg}");
-    println!("{msg}");
-    None
-}
-
-/// The unit sphere scene, lit by the environment alone: covered pixels, each with its
-/// exact N·V (from the ray through the pixel centre), for a `size`² frame.
-fn sphere_pixels(f: &Frame) -> Vec<(u32, u32, f64, DVec3)> {
-    let eye = DVec3::new(0.0, 0.0, 3.0);
-    let tan_half = (45f64.to_radians() / 2.0).tan();
-    let (w, h) = (f.width as f64, f.height as f64);
-    let mut out = Vec::new();
-    for y in 0..f.height {
-        for x in 0..f.width {
-            let ndc_x = (x as f64 + 0.5) / w * 2.0 - 1.0;
-            let ndc_y = 1.0 - (y as f64 + 0.5) / h * 2.0;
-            let d = DVec3::new(ndc_x * tan_half * (w / h), ndc_y * tan_half, -1.0).normalize();
-            let b = eye.dot(d);
-            let disc = b * b - (eye.length_squared() - 1.0);
-            if disc < 0.0 {
-                continue;
-            }
-            let n = (eye + d * (-b - disc.sqrt())).normalize();
-            out.push((x, y, n.dot(-d), n));
-        }
-    }
-    out
-}
 
 /// Pixels with N·V below this are the silhouette band (coverage follows the facets).
 const MIN_COS_VIEW: f64 = 0.2;

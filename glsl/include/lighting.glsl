@@ -10,26 +10,11 @@
 #define KAGAMI_IBL_SHADING
 #include "ibl.glsl"
 #include "punctual.glsl"
+#include "layers.glsl"
 
 // Alpha of a covered pixel: opaque. The EXR keeps it (1 covered, the clear colour's 0
 // elsewhere), so a reader can tell geometry from background.
 const float COVERED_ALPHA = 1.0;
-
-// KHR_materials_ior / _specular parameters of standard's dielectric.
-struct Dielectric {
-    float ior;
-    vec3 specularColor;
-    float specularWeight;
-};
-
-// glTF's defaults: IOR 1.5, white, weight 1 (shade_lit then shades as fresnel_mix does).
-Dielectric dielectric_default() {
-    Dielectric d;
-    d.ior = float(DIELECTRIC_IOR);
-    d.specularColor = vec3(1.0);
-    d.specularWeight = 1.0;
-    return d;
-}
 
 // Pixels' Monte Carlo streams (--ibl reference): the hash of pixel and sample index.
 uint sample_seed(uvec2 pixel, uint i) {
@@ -229,58 +214,6 @@ vec3 shade_lit(Surface s, vec3 worldPos, vec3 emissive, float occlusion, Dielect
     return min(lig, vec3(OUTPUT_MAX));
 }
 
-// KHR_materials_sheen (the extension's README, "Theory"): the Charlie distribution of
-// Estevez & Kulla 2017, D = (2 + 1/alpha) sin(theta_h)^(1/alpha) / (2 pi), alpha =
-// roughness^2 ...
-float D_Charlie(float NoH, float alpha) {
-    float invAlpha = 1.0 / alpha;
-    float sin2h = max(1.0 - NoH * NoH, 0.0);
-    return (2.0 + invAlpha) * pow(sin2h, 0.5 * invAlpha) / (2.0 * float(BRDF_PI));
-}
-
-// ... their visibility through the curve fit of Lambda, V = 1 / ((1 + Lambda(N.V) +
-// Lambda(N.L)) 4 N.V N.L), the fit's coefficients interpolated by (1 - alpha)^2 ...
-float sheen_L(float x, float alpha) {
-    float t = (1.0 - alpha) * (1.0 - alpha);
-    float a = mix(21.5473, 25.3245, t);
-    float b = mix(3.82987, 3.32435, t);
-    float c = mix(0.19823, 0.16801, t);
-    float d = mix(-1.97760, -1.27393, t);
-    float e = mix(-4.32054, -4.85967, t);
-    return a / (1.0 + b * pow(x, c)) + d * x + e;
-}
-float sheen_lambda(float cosTheta, float alpha) {
-    return cosTheta < 0.5 ? exp(sheen_L(cosTheta, alpha)) : exp(2.0 * sheen_L(0.5, alpha) - sheen_L(1.0 - cosTheta, alpha));
-}
-float V_Charlie(float NoV, float NoL, float alpha) {
-    return 1.0 / ((1.0 + sheen_lambda(NoV, alpha) + sheen_lambda(NoL, alpha)) * (4.0 * NoV * NoL));
-}
-
-// ... and the README's fit of the sheen lobe's directional albedo, which scales the base
-// down by 1 - max(sheen colour) E(N.V) (the albedo-scaling layer).
-float sheen_albedo(float NoV, float alpha) {
-    float c = 1.0 - NoV;
-    return 0.65584461 * c * c * c + 1.0 / (4.16526551 + exp(-7.97291361 * sqrt(alpha) + 6.33516894));
-}
-
-// The smallest sheen roughness: alpha = 1e-3 keeps 1/alpha and the pow exponent finite
-// (a smoother sheen is a delta at grazing angles that no pixel resolves).
-const float MIN_SHEEN_ROUGHNESS = 0.0316;
-
-// One light's sheen lobe: sheenColor D V E N.L (0 below the horizon).
-vec3 sheen_light(vec3 N, vec3 V, vec3 L, vec3 color, vec3 sheenColor, float NoV, float alpha) {
-    float NoLraw = dot(N, L);
-    if (!(NoLraw > 0.0)) {
-        return vec3(0.0);
-    }
-    float NoL = max(NoLraw, float(MIN_N_DOT_V));
-    vec3 hv = L + V;
-    float h2 = dot(hv, hv);
-    vec3 H = h2 > float(BRDF_MIN_DIVISOR) ? hv * inversesqrt(h2) : N;
-    float NoH = clamp(dot(N, H), 0.0, 1.0);
-    return sheenColor * (D_Charlie(NoH, alpha) * V_Charlie(NoV, NoL, alpha)) * color * NoLraw;
-}
-
 // KHR_materials_sheen over the lit base `base` (emission `emissive` kept out of the
 // scaling): base scaled by 1 - max(sheenColor) E(N.V), plus the sum over the lights of
 // sheenColor D V E N.L, plus with an environment its light on the sheen lobe,
@@ -303,25 +236,6 @@ vec3 apply_sheen(vec3 base, vec3 emissive, vec3 N, vec3 V, vec3 worldPos, vec3 s
     bvec3 bad = isnan(lig);
     lig = vec3(bad.x ? 0.0 : lig.x, bad.y ? 0.0 : lig.y, bad.z ? 0.0 : lig.z);
     return clamp(lig, vec3(0.0), vec3(OUTPUT_MAX));
-}
-
-// One light on the coat: specular_brdf(alpha_c) F(V.H) E N_c.L (0 below the horizon).
-vec3 clearcoat_light(vec3 Nc, vec3 V, vec3 L, vec3 color, float NoV, float a, float f0) {
-    float NoLraw = dot(Nc, L);
-    if (!(NoLraw > 0.0)) {
-        return vec3(0.0);
-    }
-    float NoL = max(NoLraw, float(MIN_N_DOT_V));
-    // L = -V (no half vector): the normal's, whose lobe value is then finite and tiny.
-    vec3 hv = L + V;
-    float h2 = dot(hv, hv);
-    vec3 H = h2 > float(BRDF_MIN_DIVISOR) ? hv * inversesqrt(h2) : Nc;
-    float NoH = clamp(dot(Nc, H), 0.0, 1.0);
-    float VoH = clamp(dot(V, H), 0.0, 1.0);
-    vec3 NxH = cross(Nc, H);
-    float DV = specular_brdf(real(NoH), real(dot(NxH, NxH)), real(NoV), real(NoL), real(a));
-    float F = f0 + (1.0 - f0) * float(pow5(real(1.0 - VoH)));
-    return DV * F * color * NoLraw;
 }
 
 // KHR_materials_clearcoat over the base radiance `base`: the coat, a dielectric of IOR

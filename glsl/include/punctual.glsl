@@ -6,7 +6,7 @@
 #ifndef KAGAMI_PUNCTUAL_GLSL
 #define KAGAMI_PUNCTUAL_GLSL
 
-#include "bindings.glsl"
+#include "light.glsl"
 
 // The squared distance below which the inverse square law is held constant: 1/d^2
 // stays <= 1e8, and times an intensity of 1e6 far below fp32's max; a light closer than

@@ -243,11 +243,117 @@ pub struct RenderArgs {
     /// a --seed.
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=crate::render::gpu::MAX_PUNCTUAL_LIGHTS as i64))]
     pub point_lights: Option<u32>,
-    /// The random stream of --point-lights [default: 1].
-    #[arg(long, value_name = "S", requires = "point_lights")]
+    /// The random stream of --point-lights [default: 1] and of --integrator path's
+    /// samples [default: 0]; the same seed gives the same frame bit for bit on one device.
+    #[arg(long, value_name = "S")]
     pub seed: Option<u64>,
     #[command(flatten)]
     pub env: EnvArgs,
+    #[command(flatten)]
+    pub trace: PathArgs,
+}
+
+/// `--integrator path`: the path tracer and its samples.
+#[derive(Args, Debug, Clone)]
+pub struct PathArgs {
+    /// raster (the default: the forward or compute path's frame) or path (the path
+    /// tracer: the same scene, materials, lights and environment with shadows, bounces
+    /// and importance-sampled light; the reference raster frames are judged against).
+    #[arg(long, default_value = "raster", value_name = "raster|path", value_parser = parse_integrator)]
+    pub integrator: Integrator,
+    /// Path tracer: samples per pixel [default: 256].
+    #[arg(long, value_name = "N", allow_hyphen_values = true, value_parser = parse_spp)]
+    pub spp: Option<u32>,
+    /// Path tracer: surface interactions per path, 1 = direct light only [default: 12].
+    #[arg(long, value_name = "N", allow_hyphen_values = true, value_parser = parse_bounces)]
+    pub max_bounces: Option<u32>,
+    /// Path tracer: off (the default, unbiased) or V, the largest value a sample's
+    /// channel may bring (fewer fireflies, biased dark).
+    #[arg(long, value_name = "off|V", allow_hyphen_values = true, value_parser = parse_clamp)]
+    pub clamp: Option<Clamp>,
+    /// Path tracer: also write each pixel's estimated noise (the standard error of its
+    /// mean, per channel, linear) to this EXR.
+    #[arg(long, value_name = "FILE.exr")]
+    pub noise_exr: Option<std::path::PathBuf>,
+    /// Path tracer: importance-sample the environment (on, the default) or only follow
+    /// BSDF samples to it (off; for measuring what the sampling gains).
+    #[arg(long, default_value = "on", value_name = "on|off", value_parser = parse_on_off, action = clap::ArgAction::Set, hide = true)]
+    pub env_sampling: bool,
+}
+
+impl Default for PathArgs {
+    fn default() -> PathArgs {
+        PathArgs {
+            integrator: Integrator::Raster,
+            spp: None,
+            max_bounces: None,
+            clamp: None,
+            noise_exr: None,
+            env_sampling: true,
+        }
+    }
+}
+
+impl PathArgs {
+    /// Whether any path tracer option was given (they mean nothing to the raster).
+    pub fn path_options_given(&self) -> bool {
+        self.spp.is_some()
+            || self.max_bounces.is_some()
+            || self.clamp.is_some()
+            || self.noise_exr.is_some()
+            || !self.env_sampling
+    }
+}
+
+/// `--integrator`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Integrator {
+    #[default]
+    Raster,
+    Path,
+}
+
+/// `--clamp`'s value: none, or the largest channel a sample may bring.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Clamp(pub Option<f32>);
+
+fn parse_integrator(s: &str) -> Result<Integrator, String> {
+    match s {
+        "raster" => Ok(Integrator::Raster),
+        "path" => Ok(Integrator::Path),
+        _ => Err(format!("'{s}' is not raster or path")),
+    }
+}
+
+fn parse_spp(s: &str) -> Result<u32, String> {
+    match s.parse::<i64>() {
+        Ok(n) if n >= 1 && n <= u32::MAX as i64 => Ok(n as u32),
+        Ok(n) => Err(format!(
+            "{n}: a path-traced frame needs at least one sample per pixel (1 to {})",
+            u32::MAX
+        )),
+        Err(_) => Err(format!("'{s}' is not a whole number of samples per pixel")),
+    }
+}
+
+fn parse_bounces(s: &str) -> Result<u32, String> {
+    match s.parse::<i64>() {
+        Ok(n) if (1..=1024).contains(&n) => Ok(n as u32),
+        Ok(n) => Err(format!(
+            "{n}: a path needs 1 to 1024 bounces (1 = direct light only)"
+        )),
+        Err(_) => Err(format!("'{s}' is not a whole number of bounces")),
+    }
+}
+
+fn parse_clamp(s: &str) -> Result<Clamp, String> {
+    if s == "off" {
+        return Ok(Clamp(None));
+    }
+    match s.parse::<f32>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(Clamp(Some(v))),
+        _ => Err(format!("'{s}' is not off or a positive finite value")),
+    }
 }
 
 /// Image-based light: the environment, how it is drawn, and its precompute.

@@ -12,6 +12,7 @@ mod probe;
 mod environment;
 mod info;
 mod inspect;
+mod path;
 mod render;
 mod report;
 mod view;

@@ -77,6 +77,7 @@ pub struct Resolved {
 /// Builds the scene and frame settings that `args` describe: explicit flags win over
 /// the preset, the preset over the defaults.
 pub fn resolve(args: &RenderArgs) -> Result<Resolved, Failure> {
+    super::path::check_args(args)?;
     let scene = build_scene(args)?;
     let shading = args.shading.or(args.preset.map(|p| p.shading())).unwrap_or_else(|| scene::presets::default_shading(args.scene.as_deref().unwrap_or("")));
     let color = args.color.unwrap_or(default_color(args.preset.is_some(), shading));
@@ -91,7 +92,10 @@ pub fn resolve(args: &RenderArgs) -> Result<Resolved, Failure> {
     }
     let mut scene = scene;
     let (ibl, reference_samples) = apply_env(&args.env, args.preset, args.scene.as_deref().unwrap_or("spheres"), &mut scene)?;
-    split_env_sun(&args.env, shading, ibl, &mut scene)?;
+    // The path tracer samples the environment at its full range, sun and all.
+    if args.trace.integrator == super::args::Integrator::Raster {
+        split_env_sun(&args.env, shading, ibl, &mut scene)?;
+    }
     let background = args.env.background.unwrap_or(if scene.environment.is_some() { render::Background::Env } else { render::Background::Transparent });
     if matches!(background, render::Background::Env | render::Background::Blur) && scene.environment.is_none() {
         return Err(Failure::bad_input("--background env and blur draw the environment, but there is none (--env none, or a scene without a default one): give --env".to_string()));
@@ -348,6 +352,9 @@ pub fn run(args: &RenderArgs) -> Result<(), Failure> {
     if let Some(exr) = &args.exr {
         check_output_path(exr, "exr", "--exr")?;
     }
+    if let Some(exr) = &args.trace.noise_exr {
+        check_output_path(exr, "exr", "--noise-exr")?;
+    }
     // The warnings of the loading thread (the model's) and of this one (the device's,
     // the upload's, the environment's), for --strict.
     let load_warnings = std::sync::Mutex::new(Vec::new());
@@ -441,6 +448,9 @@ fn draw_and_write(args: &RenderArgs, ctx: &render::Context, resolved: Resolved, 
         }
     }
     check_device(ctx, &settings)?;
+    if args.trace.integrator == super::args::Integrator::Path {
+        return super::path::draw_and_write(args, ctx, &scene, &settings, out, t_start);
+    }
     phase("rendering and reading back the frame");
     let (frame, stats) = render::render_offscreen(ctx, &scene, &settings)?;
     print_warnings(&stats.upload.warnings);

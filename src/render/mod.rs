@@ -17,6 +17,7 @@ pub mod graph;
 pub mod ibl;
 mod ibl_cache;
 mod offscreen;
+pub mod path;
 pub mod present;
 mod renderer;
 mod resources;

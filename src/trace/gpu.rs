@@ -41,7 +41,7 @@ pub struct GpuBvh {
 }
 
 /// A device-local storage buffer holding `bytes`, copied there through a staging buffer.
-fn upload(device: &Arc<Device>, submitter: &mut Submitter, name: &str, bytes: &[u8]) -> Result<Buffer> {
+pub fn upload(device: &Arc<Device>, submitter: &mut Submitter, name: &str, bytes: &[u8]) -> Result<Buffer> {
     let usage = raw::BufferUsageFlags::STORAGE_BUFFER | raw::BufferUsageFlags::TRANSFER_DST;
     let buffer = Buffer::new(device, name, bytes.len() as u64, usage, MemoryLocation::GpuOnly)?;
     if bytes.is_empty() {

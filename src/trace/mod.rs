@@ -17,6 +17,7 @@ pub mod bvh;
 pub mod env_sampling;
 pub mod gpu;
 pub mod intersect;
+pub mod scene_data;
 #[doc(hidden)]
 pub mod testgen;
 pub mod traverse;

@@ -97,6 +97,8 @@ pub struct DeviceInfo {
     pub timestamp_period_ns: f64,
     pub timestamps: bool,
     pub max_image_dimension_2d: u32,
+    /// The largest storage buffer range a descriptor may bind (the path tracer's arrays).
+    pub max_storage_buffer_range: u32,
     pub min_uniform_buffer_offset_alignment: u64,
     pub bc_textures: bool,
     pub shader_float64: bool,
@@ -321,6 +323,7 @@ impl Device {
             timestamp_period_ns: props.limits.timestamp_period as f64,
             timestamps: families[queue_family as usize].timestamp_valid_bits > 0,
             max_image_dimension_2d: props.limits.max_image_dimension2_d,
+            max_storage_buffer_range: props.limits.max_storage_buffer_range,
             min_uniform_buffer_offset_alignment: props.limits.min_uniform_buffer_offset_alignment,
             bc_textures: base.texture_compression_bc == vk::TRUE,
             shader_float64: base.shader_float64 == vk::TRUE,

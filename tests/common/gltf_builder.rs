@@ -85,6 +85,66 @@ impl Gltf {
         self.meshes.len() - 1
     }
 
+    /// A mesh of one primitive from positions, normals, UVs and indices, drawn by a node of
+    /// its own (returned: the node, for transforms).
+    pub fn mesh(
+        &mut self,
+        pos: &[f32],
+        nrm: &[f32],
+        uv: &[f32],
+        idx: &[u32],
+        material: usize,
+    ) -> usize {
+        let (p, n, t) = (
+            self.floats(pos, "VEC3", 3),
+            self.floats(nrm, "VEC3", 3),
+            self.floats(uv, "VEC2", 2),
+        );
+        let i = self.indices(idx);
+        self.meshes.push(json!({"primitives": [{"attributes": {"POSITION": p, "NORMAL": n, "TEXCOORD_0": t}, "indices": i, "material": material}]}));
+        self.nodes.push(json!({"mesh": self.meshes.len() - 1}));
+        self.nodes.len() - 1
+    }
+
+    /// A UV sphere of `radius` at `centre` (`segments` around, `rings` pole to pole),
+    /// normals outward, counter-clockwise seen from outside.
+    pub fn sphere(
+        &mut self,
+        centre: [f32; 3],
+        radius: f32,
+        segments: u32,
+        rings: u32,
+        material: usize,
+    ) -> usize {
+        let (mut pos, mut nrm, mut uv, mut idx) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        for r in 0..=rings {
+            let theta = std::f32::consts::PI * r as f32 / rings as f32;
+            for s in 0..=segments {
+                let phi = 2.0 * std::f32::consts::PI * s as f32 / segments as f32;
+                let n = [
+                    theta.sin() * phi.cos(),
+                    theta.cos(),
+                    -theta.sin() * phi.sin(),
+                ];
+                pos.extend_from_slice(&[
+                    centre[0] + radius * n[0],
+                    centre[1] + radius * n[1],
+                    centre[2] + radius * n[2],
+                ]);
+                nrm.extend_from_slice(&n);
+                uv.extend_from_slice(&[s as f32 / segments as f32, r as f32 / rings as f32]);
+            }
+        }
+        let row = segments + 1;
+        for r in 0..rings {
+            for s in 0..segments {
+                let (a, b) = (r * row + s, (r + 1) * row + s);
+                idx.extend_from_slice(&[a, b, a + 1, a + 1, b, b + 1]);
+            }
+        }
+        self.mesh(&pos, &nrm, &uv, &idx, material)
+    }
+
     /// A PNG image from RGBA8 pixels, and a texture of it with `sampler` (a glTF sampler
     /// object, added as its own sampler).
     pub fn texture(&mut self, width: u32, height: u32, rgba: Vec<u8>, sampler: Value) -> usize {

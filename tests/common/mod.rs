@@ -187,3 +187,47 @@ pub fn assert_visbuf_agrees(forward: &Frame, compute: &Frame, textured: bool, wh
     assert!(d.pixels_beyond <= allowed, "{what}: {} pixels ({} values) differ by more than a {VISBUF_SHIFT_PX} px shift (allowed: {allowed}); {d:?}", d.pixels_beyond, d.values_beyond);
     d
 }
+
+/// The unit sphere scene, lit by the environment alone: covered pixels, each with its
+/// exact N·V (from the ray through the pixel centre), for a `size`² frame.
+pub fn sphere_pixels(f: &Frame) -> Vec<(u32, u32, f64, glam::DVec3)> {
+    let eye = glam::DVec3::new(0.0, 0.0, 3.0);
+    let tan_half = (45f64.to_radians() / 2.0).tan();
+    let (w, h) = (f.width as f64, f.height as f64);
+    let mut out = Vec::new();
+    for y in 0..f.height {
+        for x in 0..f.width {
+            let ndc_x = (x as f64 + 0.5) / w * 2.0 - 1.0;
+            let ndc_y = 1.0 - (y as f64 + 0.5) / h * 2.0;
+            let d =
+                glam::DVec3::new(ndc_x * tan_half * (w / h), ndc_y * tan_half, -1.0).normalize();
+            let b = eye.dot(d);
+            let disc = b * b - (eye.length_squared() - 1.0);
+            if disc < 0.0 {
+                continue;
+            }
+            let n = (eye + d * (-b - disc.sqrt())).normalize();
+            out.push((x, y, n.dot(-d), n));
+        }
+    }
+    out
+}
+
+/// The shared sample sky, or None (SKIPPED, printed; a failure under CI=true).
+pub fn sample_sky() -> Option<std::path::PathBuf> {
+    let p = repo_path("../shared/environments/qwantani_afternoon_puresky_1k.hdr");
+    if p.exists() {
+        return Some(p);
+    }
+    let msg = format!(
+        "SKIPPED: {} is absent (the shared environments folder)",
+        p.display()
+    );
+    assert!(
+        std::env::var("CI").as_deref() != Ok("true"),
+        "{msg}: CI=true needs it"
+    );
+    eprintln!("{msg}");
+    println!("{msg}");
+    None
+}

@@ -1,0 +1,785 @@
+//! `--integrator path`: the path tracer's frame (glsl/path_trace.comp). The scene is
+//! packed (trace/scene_data.rs) and its BVH built (trace/bvh.rs) on the CPU, uploaded
+//! once, and traced one sample per pixel per dispatch into two accumulation halves (even
+//! and odd samples). The mean of both is the frame; half their difference estimates the
+//! noise of that mean, per pixel and for the frame (`PathFrame::noise_rmse`).
+//!
+//! What it reads of the scene: the same meshes, materials, textures (level 0), lights and
+//! environment the raster path draws, the environment at its full range (no clamp to
+//! RGBA16F, no sun split: importance sampling finds a sun by itself).
+
+use super::{Background, Error, FrameSettings, Result};
+use crate::brdf::ShadingModel;
+use crate::scene::env::EnvImage;
+use crate::scene::Scene;
+use crate::trace::env_sampling::EnvDistribution;
+use crate::trace::gpu::{upload, GpuBvh};
+use crate::trace::scene_data::{PackOptions, PathScene};
+use crate::trace::Bvh;
+use crate::vk::{
+    Access, Buffer, ComputePipeline, DescriptorPool, DescriptorSetLayout, Device, LayoutBinding,
+    PipelineLayout, Readback, ShaderModule, SpecConstants, Submitter, TimestampPool,
+};
+use ash::vk as raw;
+use gpu_allocator::MemoryLocation;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::Instant;
+
+/// path_trace.comp's bindings (beside trace.glsl's 0, 1 and env_sampling.glsl's 4).
+pub const BINDING_PATH_FRAME: u32 = 2;
+pub const BINDING_PATH_INSTANCES: u32 = 3;
+pub const BINDING_ENV_DISTRIBUTION: u32 = 4;
+pub const BINDING_PATH_ENV_RADIANCE: u32 = 5;
+pub const BINDING_PATH_MATERIALS: u32 = 6;
+pub const BINDING_PATH_TEXTURES: u32 = 7;
+pub const BINDING_PATH_TEXELS: u32 = 8;
+pub const BINDING_PATH_VERTICES: u32 = 9;
+pub const BINDING_PATH_INDICES: u32 = 10;
+pub const BINDING_PATH_COLORS: u32 = 11;
+pub const BINDING_PATH_UV1: u32 = 12;
+pub const BINDING_PATH_LIGHTS: u32 = 13;
+pub const BINDING_PATH_ESS: u32 = 14;
+pub const BINDING_PATH_ACCUM: u32 = 15;
+pub const BINDING_PATH_COUNTERS: u32 = 16;
+const BINDINGS: [u32; 17] = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16];
+/// Pixels per side of a workgroup (path_trace.comp PATH_GROUP).
+const PATH_GROUP: u32 = 8;
+
+/// PathFrame.options.y bits (path_trace.comp FRAME_*).
+const FRAME_ENV: u32 = 1;
+const FRAME_ENV_NEE: u32 = 2;
+const FRAME_MULTISCATTER: u32 = 4;
+const FRAME_BACKGROUND_ENV: u32 = 8;
+const FRAME_BACKGROUND_COLOR: u32 = 16;
+const FRAME_CUTOUTS: u32 = 32;
+
+/// The E_ss table's nodes per side and VNDF samples per node (the raster's DFG table
+/// takes 128 and 1024 on the GPU; this one is made on the CPU each run: 64 nodes keep
+/// the bilinear error below 1e-3 where E_ss bends most, at grazing N.V).
+pub const ESS_SIZE: usize = 64;
+pub const ESS_SAMPLES: u32 = 512;
+/// Samples a submission holds at most, and the GPU time one should take: long enough that
+/// submission overhead is small, short enough that progress and Ctrl-C answer quickly
+/// and a desktop driver's watchdog never fires.
+const MAX_SAMPLES_PER_SUBMIT: u32 = 64;
+const TARGET_SUBMIT_MS: f64 = 250.0;
+/// The uniform environment that stands for the scene's ambient: every texel alike, so a
+/// few suffice (the distribution is then uniform over the sphere).
+const AMBIENT_ENV_WIDTH: u32 = 16;
+const AMBIENT_ENV_HEIGHT: u32 = 8;
+/// The largest environment side the path tracer reads (the raster's limit too).
+const MAX_ENV_DIMENSION: u32 = 8192;
+
+/// What `--integrator path` is asked for.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PathSettings {
+    /// Samples per pixel in all.
+    pub spp: u32,
+    /// Surface interactions a path may have (1: direct light only).
+    pub max_bounces: u32,
+    pub seed: u32,
+    /// The largest channel a sample may bring (None: unbiased).
+    pub clamp: Option<f32>,
+    /// Environment next-event estimation (off: BSDF sampling alone, the variance test's
+    /// baseline).
+    pub env_sampling: bool,
+}
+
+impl Default for PathSettings {
+    fn default() -> PathSettings {
+        PathSettings {
+            spp: DEFAULT_SPP,
+            max_bounces: DEFAULT_MAX_BOUNCES,
+            seed: 0,
+            clamp: None,
+            env_sampling: true,
+        }
+    }
+}
+
+/// `--spp` and `--max-bounces` defaults (the issue's).
+pub const DEFAULT_SPP: u32 = 256;
+pub const DEFAULT_MAX_BOUNCES: u32 = 12;
+
+/// What the path tracer measured and built, for `--stats` and the sidecar.
+#[derive(Clone, Debug, Default)]
+pub struct PathStats {
+    pub bvh: crate::trace::BvhStats,
+    pub pack_ms: f64,
+    pub upload_ms: f64,
+    pub pipeline_ms: f64,
+    pub scene_bytes: usize,
+    pub env_texels: u64,
+    pub samples: u32,
+    pub trace_ms: f64,
+    /// GPU time of all sample dispatches (timestamps), when the device has them.
+    pub gpu_ms: Option<f64>,
+    /// Rays traced (camera, bounce and shadow rays, each query once).
+    pub rays: u64,
+    /// Stopped by Ctrl-C before the samples asked for.
+    pub interrupted: bool,
+    pub warnings: Vec<String>,
+}
+
+/// A finished path-traced frame.
+pub struct PathFrame {
+    /// The mean (linear RGB, alpha the camera rays' coverage), as the raster's readback.
+    pub image: Readback,
+    /// Per pixel, the estimated standard error of the mean per channel (RGBA, alpha 1),
+    /// from the two halves.
+    pub noise: Vec<f32>,
+    /// The frame's noise: the root mean square over pixels and RGB channels of the
+    /// estimated error of the mean (half the halves' difference for equal halves).
+    pub noise_rmse: f64,
+    pub stats: PathStats,
+}
+
+/// E_ss of a white conductor on an `n`×`n` grid (N.V = i/(n−1), perceptual roughness
+/// j/(n−1), row-major by roughness), each node from `samples` Hammersley points drawn
+/// from GGX's visible normals: E_ss = mean of G2/G1(V) (ibl_dfg.comp's x + y, in f64).
+pub fn ess_table(n: usize, samples: u32) -> Vec<f32> {
+    use crate::brdf::MIN_PERCEPTUAL_ROUGHNESS;
+    let min_nov = 1e-4;
+    let rows: Vec<usize> = (0..n).collect();
+    let per_row = crate::par::map(&rows, |&j| {
+        let mut row = vec![0f32; n];
+        for (i, out) in row.iter_mut().enumerate() {
+            let nov = (i as f64 / (n - 1) as f64).max(min_nov);
+            let rough = (j as f64 / (n - 1) as f64).max(MIN_PERCEPTUAL_ROUGHNESS);
+            let a = rough * rough;
+            let v = glam::DVec3::new((1.0 - nov * nov).max(0.0).sqrt(), 0.0, nov);
+            let g1v = 2.0 * nov / (nov + (a * a + (1.0 - a * a) * nov * nov).sqrt());
+            let mut sum = 0.0;
+            for s in 0..samples {
+                let u1 = (s as f64 + 0.5) / samples as f64;
+                let u2 = (s.reverse_bits() as f64) / 4294967296.0;
+                let h = vndf(u1, u2, v, a);
+                let voh = v.dot(h);
+                let l = 2.0 * voh * h - v;
+                if l.z <= 0.0 || voh <= 0.0 {
+                    continue;
+                }
+                let vis = crate::brdf::V_SmithGGXCorrelated(nov, l.z, a);
+                sum += 4.0 * vis * l.z * nov / g1v;
+            }
+            *out = (sum / samples as f64) as f32;
+        }
+        row
+    });
+    per_row.into_iter().flatten().collect()
+}
+
+/// Heitz 2018's visible-normal sample (isotropic), the tangent frame's normal +Z.
+fn vndf(u1: f64, u2: f64, v: glam::DVec3, alpha: f64) -> glam::DVec3 {
+    use glam::DVec3;
+    let vh = DVec3::new(alpha * v.x, alpha * v.y, v.z).normalize();
+    let lensq = vh.x * vh.x + vh.y * vh.y;
+    let t1 = if lensq > 0.0 {
+        DVec3::new(-vh.y, vh.x, 0.0) / lensq.sqrt()
+    } else {
+        DVec3::X
+    };
+    let t2 = vh.cross(t1);
+    let r = u1.sqrt();
+    let phi = 2.0 * std::f64::consts::PI * u2;
+    let p1 = r * phi.cos();
+    let s = 0.5 * (1.0 + vh.z);
+    let p2 = (1.0 - s) * (1.0 - p1 * p1).max(0.0).sqrt() + s * r * phi.sin();
+    let nh = p1 * t1 + p2 * t2 + (1.0 - p1 * p1 - p2 * p2).max(0.0).sqrt() * vh;
+    DVec3::new(alpha * nh.x, alpha * nh.y, nh.z.max(0.0)).normalize()
+}
+
+/// path_trace.comp PathFrame.
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct GpuPathFrame {
+    eye: [f32; 4],
+    forward: [f32; 4],
+    right: [f32; 4],
+    up: [f32; 4],
+    size: [u32; 4],
+    options: [u32; 4],
+    background: [f32; 4],
+    env: [f32; 4],
+}
+
+/// Set by the SIGINT handler while a path-traced frame accumulates.
+static STOP: AtomicBool = AtomicBool::new(false);
+
+extern "C" fn on_sigint(_: libc::c_int) {
+    STOP.store(true, Ordering::SeqCst);
+}
+
+/// Ctrl-C stops the accumulation (the frame so far is written) while this lives; a
+/// second Ctrl-C ends the process as usual.
+struct InterruptGuard {
+    previous: libc::sighandler_t,
+}
+
+impl InterruptGuard {
+    fn install() -> InterruptGuard {
+        STOP.store(false, Ordering::SeqCst);
+        // SAFETY: the handler only stores to an atomic, which is async-signal-safe.
+        let previous = unsafe {
+            libc::signal(
+                libc::SIGINT,
+                on_sigint as extern "C" fn(libc::c_int) as libc::sighandler_t,
+            )
+        };
+        InterruptGuard { previous }
+    }
+    fn stopped(&self) -> bool {
+        if STOP.load(Ordering::SeqCst) {
+            // The next Ctrl-C is the default's again.
+            // SAFETY: restoring the handler that was installed before.
+            unsafe { libc::signal(libc::SIGINT, self.previous) };
+            return true;
+        }
+        false
+    }
+}
+
+impl Drop for InterruptGuard {
+    fn drop(&mut self) {
+        // SAFETY: as in `stopped`.
+        unsafe { libc::signal(libc::SIGINT, self.previous) };
+    }
+}
+
+fn storage(
+    device: &Arc<Device>,
+    submitter: &mut Submitter,
+    name: &str,
+    bytes: &[u8],
+) -> Result<Buffer> {
+    // An empty array still needs a buffer to bind (4 bytes, never read).
+    let zero = [0u8; 16];
+    upload(
+        device,
+        submitter,
+        name,
+        if bytes.is_empty() { &zero } else { bytes },
+    )
+    .map_err(trace_err)
+}
+
+fn trace_err(e: crate::trace::Error) -> Error {
+    match e {
+        crate::trace::Error::Vk(v) => Error::Vk(v),
+        other => Error::Unsupported(other.to_string()),
+    }
+}
+
+/// The environment the path tracer lights with: the source at full range, and its
+/// sampling distribution.
+fn environment(scene: &Scene) -> Result<Option<(EnvImage, EnvDistribution, f32)>> {
+    let Some(env) = &scene.environment else {
+        // The raster's constant ambient is the light of a uniform environment of that
+        // radiance (a white Lambert surface under it reflects the ambient): the path
+        // tracer lights with that environment, shadowed and bounced.
+        let a = scene.ambient;
+        if a.max_element().is_nan() || a.max_element() <= 0.0 {
+            return Ok(None);
+        }
+        let (w, h) = (AMBIENT_ENV_WIDTH, AMBIENT_ENV_HEIGHT);
+        let rgba = [a.x, a.y, a.z, 1.0].repeat((w * h) as usize);
+        let img = EnvImage::from_rgba("the scene's ambient", w, h, rgba)
+            .map_err(|e| Error::Unsupported(e.to_string()))?;
+        let dist = EnvDistribution::new(&img, 0.0).map_err(trace_err)?;
+        return Ok(Some((img, dist, 1.0)));
+    };
+    let img = match &env.split {
+        Some(split) => split.original.clone(),
+        None => EnvImage::load_full_range(&env.source, MAX_ENV_DIMENSION)
+            .map_err(|e| Error::Unsupported(e.to_string()))?,
+    };
+    for w in &img.warnings {
+        crate::diag::warn(format!("environment '{}': {w}", img.name));
+    }
+    let dist = EnvDistribution::new(&img, env.transform.rotation_deg).map_err(trace_err)?;
+    Ok(Some((img, dist, env.transform.intensity)))
+}
+
+/// Path-traces `scene` with `settings`' frame (size, shading, colour mode, background,
+/// multi-scatter) and `path`'s samples. `progress` is told after each submission: samples
+/// done, samples asked for, seconds so far.
+pub fn render_path(
+    device: &Arc<Device>,
+    scene: &Scene,
+    settings: &FrameSettings,
+    path: &PathSettings,
+    progress: &mut dyn FnMut(u32, u32, f64),
+) -> Result<PathFrame> {
+    if path.spp == 0 {
+        return Err(Error::Unsupported(
+            "--spp 0: a path-traced frame needs at least one sample per pixel".into(),
+        ));
+    }
+    if scene.instances.is_empty() {
+        return Err(Error::Unsupported(format!(
+            "scene '{}' has nothing to draw: the path tracer needs at least one mesh instance",
+            scene.name
+        )));
+    }
+    let mut stats = PathStats::default();
+    let t0 = Instant::now();
+    let bvh = Bvh::build(scene).map_err(trace_err)?;
+    stats.bvh = bvh.stats.clone();
+    if bvh.stats.skipped() > 0 {
+        let s = &bvh.stats;
+        stats.warnings.push(format!(
+            "path tracer: {} of {} triangles skipped ({} degenerate, {} with a NaN or infinite corner, {} with an index past the mesh)",
+            s.skipped(),
+            s.input_triangles,
+            s.degenerate,
+            s.non_finite,
+            s.bad_index
+        ));
+    }
+    if bvh.triangles.is_empty() {
+        return Err(Error::Unsupported(format!(
+            "scene '{}': none of its {} triangles can be traced (all degenerate or non-finite)",
+            scene.name, bvh.stats.input_triangles
+        )));
+    }
+    let limit = device.info.max_storage_buffer_range as u64;
+    let packed = PathScene::pack(
+        scene,
+        &PackOptions {
+            srgb_color: settings.color == super::ColorMode::Linear,
+            max_texel_bytes: limit,
+        },
+    )
+    .map_err(Error::Unsupported)?;
+    stats.warnings.extend(packed.warnings.iter().cloned());
+    let env = environment(scene)?;
+    let ess = ess_table(ESS_SIZE, ESS_SAMPLES);
+    stats.pack_ms = super::ms(t0, Instant::now());
+    for (what, bytes) in [
+        ("BVH nodes", bvh.nodes.len() * 64),
+        ("BVH triangles", bvh.triangles.len() * 48),
+        ("vertices", packed.vertices.len() * 4),
+        ("textures", packed.texels.len() * 4),
+    ] {
+        if bytes as u64 > limit {
+            return Err(Error::Unsupported(format!("the path tracer's {what} take {bytes} bytes, more than device '{}' binds in one storage buffer ({limit})", device.info.name)));
+        }
+    }
+
+    let t1 = Instant::now();
+    let mut submitter = Submitter::new(device)?;
+    let gpu_bvh = GpuBvh::new(device, &mut submitter, &bvh).map_err(trace_err)?;
+    let (w, h) = (settings.width, settings.height);
+    let camera = &scene.camera;
+    let forward = (camera.target - camera.eye).normalize_or_zero();
+    let right = forward.cross(camera.up).normalize_or_zero();
+    let up = right.cross(forward);
+    let mut flags = 0;
+    if env.is_some() {
+        flags |= FRAME_ENV;
+        if path.env_sampling {
+            flags |= FRAME_ENV_NEE;
+        }
+    }
+    if settings.multiscatter {
+        flags |= FRAME_MULTISCATTER;
+    }
+    let mut background = [0.0f32; 4];
+    match settings.background {
+        Background::Env | Background::Blur => flags |= FRAME_BACKGROUND_ENV,
+        Background::Color(c) => {
+            flags |= FRAME_BACKGROUND_COLOR;
+            background[..3].copy_from_slice(&c);
+        }
+        Background::Transparent => {}
+    }
+    if packed.cutouts {
+        flags |= FRAME_CUTOUTS;
+    }
+    background[3] = path.clamp.unwrap_or(0.0);
+    let model = match settings.shading {
+        ShadingModel::Lambert => 0,
+        ShadingModel::Simple => 1,
+        ShadingModel::Disney => 2,
+        ShadingModel::Standard => 3,
+        ShadingModel::Frostbite => 4,
+    };
+    let lights: Vec<super::gpu::GpuLight> =
+        scene.lights.iter().map(super::gpu::GpuLight::new).collect();
+    let (env_w, env_h, intensity) = env
+        .as_ref()
+        .map_or((1, 1, 0.0), |(img, _, i)| (img.width, img.height, *i));
+    let frame = GpuPathFrame {
+        eye: [
+            camera.eye.x,
+            camera.eye.y,
+            camera.eye.z,
+            (camera.fov_y_deg.to_radians() * 0.5).tan(),
+        ],
+        forward: [forward.x, forward.y, forward.z, w as f32 / h as f32],
+        right: [right.x, right.y, right.z, 0.0],
+        up: [up.x, up.y, up.z, 0.0],
+        size: [w, h, path.max_bounces, lights.len() as u32],
+        options: [path.seed, flags, model, ESS_SIZE as u32],
+        background,
+        env: [intensity, env_w as f32, env_h as f32, 0.0],
+    };
+    let env_words = env
+        .as_ref()
+        .map(|(_, d, _)| d.gpu_words())
+        .unwrap_or_else(|| vec![0u32; 16]);
+    let env_rgba: &[f32] = env.as_ref().map_or(&[0.0; 4], |(img, ..)| &img.rgba);
+    stats.env_texels = env
+        .as_ref()
+        .map_or(0, |(img, ..)| img.width as u64 * img.height as u64);
+    let buffers = [
+        (
+            BINDING_PATH_FRAME,
+            storage(
+                device,
+                &mut submitter,
+                "path frame",
+                bytemuck::bytes_of(&frame),
+            )?,
+        ),
+        (
+            BINDING_PATH_INSTANCES,
+            storage(
+                device,
+                &mut submitter,
+                "path instances",
+                bytemuck::cast_slice(&packed.instances),
+            )?,
+        ),
+        (
+            BINDING_ENV_DISTRIBUTION,
+            storage(
+                device,
+                &mut submitter,
+                "environment distribution",
+                bytemuck::cast_slice(&env_words),
+            )?,
+        ),
+        (
+            BINDING_PATH_ENV_RADIANCE,
+            storage(
+                device,
+                &mut submitter,
+                "environment radiance",
+                bytemuck::cast_slice(env_rgba),
+            )?,
+        ),
+        (
+            BINDING_PATH_MATERIALS,
+            storage(
+                device,
+                &mut submitter,
+                "path materials",
+                bytemuck::cast_slice(&packed.materials),
+            )?,
+        ),
+        (
+            BINDING_PATH_TEXTURES,
+            storage(
+                device,
+                &mut submitter,
+                "path textures",
+                bytemuck::cast_slice(&packed.textures),
+            )?,
+        ),
+        (
+            BINDING_PATH_TEXELS,
+            storage(
+                device,
+                &mut submitter,
+                "path texels",
+                bytemuck::cast_slice(&packed.texels),
+            )?,
+        ),
+        (
+            BINDING_PATH_VERTICES,
+            storage(
+                device,
+                &mut submitter,
+                "path vertices",
+                bytemuck::cast_slice(&packed.vertices),
+            )?,
+        ),
+        (
+            BINDING_PATH_INDICES,
+            storage(
+                device,
+                &mut submitter,
+                "path indices",
+                bytemuck::cast_slice(&packed.indices),
+            )?,
+        ),
+        (
+            BINDING_PATH_COLORS,
+            storage(
+                device,
+                &mut submitter,
+                "path colours",
+                bytemuck::cast_slice(&packed.colors),
+            )?,
+        ),
+        (
+            BINDING_PATH_UV1,
+            storage(
+                device,
+                &mut submitter,
+                "path texcoord1",
+                bytemuck::cast_slice(&packed.uv1),
+            )?,
+        ),
+        (
+            BINDING_PATH_LIGHTS,
+            storage(
+                device,
+                &mut submitter,
+                "path lights",
+                bytemuck::cast_slice(&lights),
+            )?,
+        ),
+        (
+            BINDING_PATH_ESS,
+            storage(
+                device,
+                &mut submitter,
+                "E_ss table",
+                bytemuck::cast_slice(&ess),
+            )?,
+        ),
+    ];
+    stats.scene_bytes = packed.bytes() + bvh.stats.bytes;
+    let pixels = w as u64 * h as u64;
+    let accum_bytes = pixels * 2 * 16;
+    let usage = raw::BufferUsageFlags::STORAGE_BUFFER
+        | raw::BufferUsageFlags::TRANSFER_DST
+        | raw::BufferUsageFlags::TRANSFER_SRC;
+    let accum = Buffer::new(
+        device,
+        "path accumulation",
+        accum_bytes,
+        usage,
+        MemoryLocation::GpuOnly,
+    )?;
+    let counters = Buffer::new(
+        device,
+        "path ray counter",
+        16,
+        usage,
+        MemoryLocation::GpuOnly,
+    )?;
+    let readback = Buffer::new(
+        device,
+        "path readback",
+        accum_bytes,
+        raw::BufferUsageFlags::TRANSFER_DST,
+        MemoryLocation::GpuToCpu,
+    )?;
+    let counter_readback = Buffer::new(
+        device,
+        "path ray counter readback",
+        16,
+        raw::BufferUsageFlags::TRANSFER_DST,
+        MemoryLocation::GpuToCpu,
+    )?;
+    stats.upload_ms = super::ms(t1, Instant::now());
+
+    let t2 = Instant::now();
+    let name = "path_trace.comp";
+    let spv = crate::shaders::get(name)
+        .ok_or_else(|| Error::Unsupported(format!("shader {name} is not embedded")))?;
+    let module = ShaderModule::new(device, name, spv)?;
+    let cs = raw::ShaderStageFlags::COMPUTE;
+    let bindings: Vec<LayoutBinding> = BINDINGS
+        .iter()
+        .map(|&binding| LayoutBinding {
+            binding,
+            ty: raw::DescriptorType::STORAGE_BUFFER,
+            stages: cs,
+        })
+        .collect();
+    let set_layout = DescriptorSetLayout::new(device, &bindings)?;
+    let layout = PipelineLayout::new(device, &[&set_layout], 4, cs)?;
+    let pipeline = ComputePipeline::new(device, &module, &SpecConstants::default(), &layout)?;
+    let pool = DescriptorPool::new(device, 1, bindings.len() as u32)?;
+    let set = pool.allocate(&set_layout)?;
+    gpu_bvh.write(&pool, set);
+    for (binding, b) in &buffers {
+        pool.write_buffer(
+            set,
+            *binding,
+            raw::DescriptorType::STORAGE_BUFFER,
+            b,
+            b.size,
+        );
+    }
+    pool.write_buffer(
+        set,
+        BINDING_PATH_ACCUM,
+        raw::DescriptorType::STORAGE_BUFFER,
+        &accum,
+        accum.size,
+    );
+    pool.write_buffer(
+        set,
+        BINDING_PATH_COUNTERS,
+        raw::DescriptorType::STORAGE_BUFFER,
+        &counters,
+        counters.size,
+    );
+    stats.pipeline_ms = super::ms(t2, Instant::now());
+
+    let timestamps = if device.info.timestamps {
+        Some(TimestampPool::new(device, 2)?)
+    } else {
+        None
+    };
+    let guard = InterruptGuard::install();
+    let t3 = Instant::now();
+    let mut done = 0u32;
+    let mut per_submit = 1u32;
+    let mut gpu_total = timestamps.as_ref().map(|_| 0.0);
+    let storage_bufs: Vec<&Buffer> = buffers
+        .iter()
+        .map(|(_, b)| b)
+        .chain([&gpu_bvh.nodes, &gpu_bvh.triangles])
+        .collect();
+    while done < path.spp {
+        let n = per_submit.min(path.spp - done);
+        let first = done;
+        let ts = Instant::now();
+        submitter.run(|rec| {
+            if let Some(q) = &timestamps {
+                rec.reset_queries(q);
+            }
+            if first == 0 {
+                rec.access_buffers(&[
+                    (&accum, Access::TransferDst),
+                    (&counters, Access::TransferDst),
+                ]);
+                rec.fill_buffer(&accum, accum_bytes, 0);
+                rec.fill_buffer(&counters, 16, 0);
+            }
+            let reads: Vec<(&Buffer, Access)> = storage_bufs
+                .iter()
+                .map(|&b| (b, Access::ComputeStorageRead))
+                .collect();
+            rec.access_buffers(&reads);
+            rec.bind_compute_pipeline(&pipeline);
+            rec.bind_descriptor_set(raw::PipelineBindPoint::COMPUTE, &layout, 0, set, &[]);
+            if let Some(q) = &timestamps {
+                rec.write_timestamp(q, raw::PipelineStageFlags2::TOP_OF_PIPE, 0);
+            }
+            for k in 0..n {
+                rec.access_buffers(&[
+                    (&accum, Access::ComputeStorageReadWrite),
+                    (&counters, Access::ComputeStorageReadWrite),
+                ]);
+                rec.push_constants(&layout, cs, &(first + k).to_ne_bytes());
+                rec.dispatch(w.div_ceil(PATH_GROUP), h.div_ceil(PATH_GROUP), 1);
+            }
+            if let Some(q) = &timestamps {
+                rec.write_timestamp(q, raw::PipelineStageFlags2::ALL_COMMANDS, 1);
+            }
+            Ok(())
+        })?;
+        if let (Some(q), Some(total)) = (&timestamps, gpu_total.as_mut()) {
+            let ticks = q.read()?;
+            *total += q.elapsed_ms(&ticks, 0, 1);
+        }
+        done += n;
+        let took = super::ms(ts, Instant::now()).max(1e-3);
+        // Aim the next submission at TARGET_SUBMIT_MS.
+        let per_sample = took / n as f64;
+        per_submit = ((TARGET_SUBMIT_MS / per_sample) as u32).clamp(1, MAX_SAMPLES_PER_SUBMIT);
+        progress(done, path.spp, t3.elapsed().as_secs_f64());
+        if guard.stopped() {
+            stats.interrupted = done < path.spp;
+            break;
+        }
+    }
+    drop(guard);
+    stats.trace_ms = super::ms(t3, Instant::now());
+    stats.gpu_ms = gpu_total;
+    stats.samples = done;
+    submitter.run(|rec| {
+        rec.access_buffers(&[
+            (&accum, Access::TransferSrc),
+            (&counters, Access::TransferSrc),
+            (&readback, Access::TransferDst),
+            (&counter_readback, Access::TransferDst),
+        ]);
+        rec.copy_buffer(&accum, 0, &readback, accum_bytes);
+        rec.copy_buffer(&counters, 0, &counter_readback, 16);
+        rec.access_buffers(&[
+            (&readback, Access::HostRead),
+            (&counter_readback, Access::HostRead),
+        ]);
+        Ok(())
+    })?;
+    let bytes = readback.mapped()?;
+    let sums: Vec<f32> = bytemuck::pod_collect_to_vec(&bytes[..accum_bytes as usize]);
+    let counter: [u32; 2] = bytemuck::pod_read_unaligned(&counter_readback.mapped()?[..8]);
+    stats.rays = counter[0] as u64 | (counter[1] as u64) << 32;
+    let (image, noise, noise_rmse) = resolve(&sums, w, h, done);
+    Ok(PathFrame {
+        image,
+        noise,
+        noise_rmse,
+        stats,
+    })
+}
+
+/// The frame from the two halves' sums after `samples` samples (even indices in the
+/// first half): the mean, and the noise estimate per pixel (RGB, alpha 1) and for the frame.
+pub fn resolve(sums: &[f32], w: u32, h: u32, samples: u32) -> (Readback, Vec<f32>, f64) {
+    let n_even = samples.div_ceil(2) as f64;
+    let n_odd = (samples / 2) as f64;
+    let n = samples.max(1) as f64;
+    let pixels = (w * h) as usize;
+    let mut rgba = Vec::with_capacity(pixels * 4);
+    let mut noise = Vec::with_capacity(pixels * 4);
+    let mut sq = 0.0f64;
+    // Var(mean) = E[(mean_even - mean_odd)^2] n_even n_odd / n^2 for independent halves.
+    // One sample has no second half: no estimate (NaN).
+    let scale = if n_odd > 0.0 {
+        n_even * n_odd / (n * n)
+    } else {
+        f64::NAN
+    };
+    for p in 0..pixels {
+        let a = &sums[p * 8..p * 8 + 4];
+        let b = &sums[p * 8 + 4..p * 8 + 8];
+        for c in 0..4 {
+            rgba.push(((a[c] as f64 + b[c] as f64) / n) as f32);
+        }
+        for c in 0..3 {
+            let d = a[c] as f64 / n_even
+                - if n_odd > 0.0 {
+                    b[c] as f64 / n_odd
+                } else {
+                    0.0
+                };
+            let var = d * d * scale;
+            sq += var;
+            noise.push(var.sqrt() as f32);
+        }
+        noise.push(1.0);
+    }
+    let rmse = (sq / (pixels as f64 * 3.0)).sqrt();
+    (
+        Readback {
+            width: w,
+            height: h,
+            rgba,
+            display: None,
+            half: None,
+        },
+        noise,
+        rmse,
+    )
+}
