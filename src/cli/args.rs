@@ -301,6 +301,12 @@ pub struct EnvArgs {
     /// $XDG_CACHE_HOME/kagami/textures or ~/.cache/kagami/textures.
     #[arg(long, value_name = "DIR|none")]
     pub texture_cache: Option<PathBuf>,
+    /// What KTX2 textures' Basis Universal payloads (KHR_texture_basisu) are transcoded
+    /// to: bc7 (kept compressed; decoded on the CPU for a device that cannot sample BC7),
+    /// rgba8, or auto: rgba8 on the CPU driver (lavapipe decodes a BC7 block at every
+    /// texel fetch), else bc7 [default: auto].
+    #[arg(long, value_name = "auto|bc7|rgba8", value_enum)]
+    pub basis_target: Option<BasisTargetArg>,
     /// Face size of the prefiltered cube's first mip: a power of two, at most 1024
     /// [default: the source's face size, at most 256].
     #[arg(long, value_name = "N", value_parser = parse_ibl_size)]
@@ -441,4 +447,27 @@ pub struct ProbeArgs {
     pub precision: crate::render::Precision,
     #[command(flatten)]
     pub device: DeviceArgs,
+}
+
+/// `--basis-target`: a transcode target, or `auto` (resolved by `BasisTargetArg::resolve`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum BasisTargetArg {
+    Auto,
+    Bc7,
+    Rgba8,
+}
+
+impl BasisTargetArg {
+    /// The target: `auto` is RGBA8 when the process's Vulkan loader was given the CPU
+    /// driver alone (Duck at 256², BC7 textures: 337 ms of GPU time a frame on lavapipe,
+    /// RGBA8: 10 ms), else BC7.
+    pub fn resolve(arg: Option<BasisTargetArg>, cpu_driver_only: bool) -> crate::scene::ktx2_texture::BasisTarget {
+        use crate::scene::ktx2_texture::BasisTarget;
+        match arg.unwrap_or(BasisTargetArg::Auto) {
+            BasisTargetArg::Bc7 => BasisTarget::Bc7,
+            BasisTargetArg::Rgba8 => BasisTarget::Rgba8,
+            BasisTargetArg::Auto if cpu_driver_only => BasisTarget::Rgba8,
+            BasisTargetArg::Auto => BasisTarget::Bc7,
+        }
+    }
 }

@@ -59,6 +59,10 @@ pub struct BatchArgs {
     /// ~/.cache/kagami/textures].
     #[arg(long, value_name = "DIR|none")]
     pub texture_cache: Option<PathBuf>,
+    /// What KTX2 textures' Basis Universal payloads are transcoded to (as `render
+    /// --basis-target`) [default: auto].
+    #[arg(long, value_name = "auto|bc7|rgba8", value_enum)]
+    pub basis_target: Option<super::args::BasisTargetArg>,
     /// Each frame's EXR beside its PNG: f32 (the linear frame as the shader wrote it),
     /// half (16-bit floats rounded to nearest even on the GPU, half the bytes to read back
     /// and write), or none (the PNG only; the judging reads only the PNG).
@@ -396,7 +400,7 @@ pub fn run(args: &BatchArgs) -> Result<(), Failure> {
                 // A model the loader refuses, or settings the device lacks, fail this
                 // scenario (an error in the reports, exit 2 at the end); the suite goes on.
                 let resolved = resolved.and_then(|r| check_device(ctx, &r.settings).map(|_| r));
-                let Resolved { scene, mut settings } = match resolved {
+                let Resolved { scene, mut settings, .. } = match resolved {
                     Ok(r) => r,
                     Err(f) if f.code == super::EXIT_BAD_INPUT => {
                         let mut o = job.record();

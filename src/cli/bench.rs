@@ -67,7 +67,7 @@ struct PrecomputeReport {
 }
 
 fn run_precompute(args: &BenchArgs, runs: u32) -> Result<(), Failure> {
-    let Resolved { scene, settings } = resolve(&args.render)?;
+    let Resolved { scene, settings, .. } = resolve(&args.render)?;
     let env = scene.environment.clone().ok_or_else(|| Failure::bad_input("bench --precompute times an environment's precompute: give --env".to_string()))?;
     with_context(&args.render.device, |ctx| {
         let device = &ctx.device;
@@ -217,7 +217,7 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
     }
     refuse_output_flags(&args.render)?;
     let t_start = Instant::now();
-    let Resolved { mut scene, settings } = resolve(&args.render)?;
+    let Resolved { mut scene, settings, .. } = resolve(&args.render)?;
     let name = args.render.scene.clone().unwrap_or_else(|| "spheres".into());
     if let Some(n) = args.light_count {
         // The directional lights only: --point-lights' stay.

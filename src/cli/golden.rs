@@ -201,7 +201,7 @@ pub fn run(args: &GoldenArgs) -> Result<(), Failure> {
                 }
             };
             let ra = render_args(case, &assets_dir, args.env.as_deref())?;
-            let Resolved { scene, settings } = resolve(&ra)?;
+            let Resolved { scene, settings, .. } = resolve(&ra)?;
             let color = settings.color;
             let (frame, _) = render::render_offscreen(ctx, &scene, &settings)?;
             let rgba = crate::output::display_rgba8(&frame, color);

@@ -97,6 +97,8 @@ pub fn main() -> ExitCode {
     if let Some(dir) = texture_cache_flag(&cli.command) {
         crate::scene::texture_cache::set_cache_dir((dir.as_os_str() != "none").then(|| dir.clone()));
     }
+    let basis_target = args::BasisTargetArg::resolve(basis_target_flag(&cli.command), crate::vk::drivers::limited());
+    crate::scene::ktx2_texture::set_basis_target(basis_target);
     let result = match cli.command {
         Command::Render(a) => render::run(&a),
         Command::Devices(a) => info::devices(&a),
@@ -127,6 +129,17 @@ fn texture_cache_flag(command: &Command) -> Option<&std::path::PathBuf> {
         Command::View(a) => a.env.texture_cache.as_ref(),
         Command::Bench(a) => a.render.env.texture_cache.as_ref(),
         Command::Batch(a) => a.texture_cache.as_ref(),
+        _ => None,
+    }
+}
+
+/// `--basis-target` of the commands that take it (those that take `--texture-cache`).
+fn basis_target_flag(command: &Command) -> Option<args::BasisTargetArg> {
+    match command {
+        Command::Render(a) => a.env.basis_target,
+        Command::View(a) => a.env.basis_target,
+        Command::Bench(a) => a.render.env.basis_target,
+        Command::Batch(a) => a.basis_target,
         _ => None,
     }
 }

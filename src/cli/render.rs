@@ -72,12 +72,16 @@ pub use super::environment::{apply_env, split_env_sun};
 pub struct Resolved {
     pub scene: Scene,
     pub settings: FrameSettings,
+    /// Milliseconds the scene took to build (files read, decoded, posed): `--stats`' load.
+    pub load_ms: f64,
 }
 
 /// Builds the scene and frame settings that `args` describe: explicit flags win over
 /// the preset, the preset over the defaults.
 pub fn resolve(args: &RenderArgs) -> Result<Resolved, Failure> {
+    let t_load = Instant::now();
     let scene = build_scene(args)?;
+    let load_ms = render::ms(t_load, Instant::now());
     let shading = args.shading.or(args.preset.map(|p| p.shading())).unwrap_or_else(|| scene::presets::default_shading(args.scene.as_deref().unwrap_or("")));
     let color = args.color.unwrap_or(default_color(args.preset.is_some(), shading));
     let (width, height) = args.size.unwrap_or(scene::presets::BOOK_SIZE);
@@ -108,6 +112,7 @@ pub fn resolve(args: &RenderArgs) -> Result<Resolved, Failure> {
     }
     Ok(Resolved {
         scene,
+        load_ms,
         settings: FrameSettings {
             specialize: !args.no_specialize,
             lean_shaders: !args.full_shaders,
@@ -409,7 +414,7 @@ fn loaded(handle: Option<std::thread::ScopedJoinHandle<'_, Result<Resolved, Fail
 /// `render` once the model is loaded and the device made: the frame, its PNG (and EXR),
 /// the statistics.
 fn draw_and_write(args: &RenderArgs, ctx: &render::Context, resolved: Resolved, out: &std::path::Path, t_start: Instant) -> Result<(), Failure> {
-    let Resolved { scene, settings } = resolved;
+    let Resolved { scene, settings, load_ms } = resolved;
     // A frame this large takes tens of seconds on a CPU driver: say so, and say which
     // phase it is in (nothing else on stderr moves meanwhile).
     let large = memory_note(&settings);
@@ -474,6 +479,7 @@ fn draw_and_write(args: &RenderArgs, ctx: &render::Context, resolved: Resolved, 
         if let Some((max, over, total)) = stats.clusters {
             println!("clusters:  busiest {max} lights, {over} overflowed (over {} lights: plain loop there), {total} light-cluster pairs listed", render::gpu::CLUSTER_MAX_LIGHTS);
         }
+        println!("load:      {load_ms:8.2} ms  the model read, decoded and posed (on a thread of its own, beside instance and device)");
         println!("instance:  {:8.2} ms", ctx.instance_ms);
         println!("device:    {:8.2} ms", ctx.device_ms);
         println!("pipelines: {:8.2} ms  built: {}", stats.pipelines_ms, stats.pipelines_built.join(", "));

@@ -27,6 +27,8 @@ mod mesh;
 mod pose;
 #[path = "gltf_meshopt.rs"]
 mod meshopt_views;
+#[path = "gltf_draco.rs"]
+mod draco;
 #[path = "gltf_uri.rs"]
 mod uri;
 #[path = "gltf_walk.rs"]
@@ -38,7 +40,7 @@ use uri::{decode_data_uri, resolve_uri};
 #[path = "gltf_testgen.rs"]
 pub mod testgen;
 
-pub use material::{Filter, MaterialExtras, SamplerDesc, Wrap};
+pub use material::{Filter, MaterialExtras, SamplerDesc, Wrap, MAX_IMAGE_SIDE};
 pub use pose::{AnimationChoice, PoseOptions};
 
 /// How a file is loaded: which of its scenes, in which pose.
@@ -69,10 +71,21 @@ pub const SUPPORTED_REQUIRED_EXTENSIONS: &[&str] = &[
     "EXT_meshopt_compression",
     // WebP images, decoded by the `image` crate (gltf_material.rs texture_image).
     "EXT_texture_webp",
+    // Draco-compressed primitives, decoded into their accessors (gltf_draco.rs).
+    "KHR_draco_mesh_compression",
+    // KTX2 images with Basis Universal payloads, transcoded to BC7 or RGBA8 (ktx2_texture.rs).
+    "KHR_texture_basisu",
 ];
 
 /// Required extensions that kagami implements without the `gltf` crate's support.
-const HANDLED_HERE: &[&str] = &["KHR_mesh_quantization", "EXT_mesh_gpu_instancing", "EXT_meshopt_compression", "EXT_texture_webp"];
+const HANDLED_HERE: &[&str] = &[
+    "KHR_mesh_quantization",
+    "EXT_mesh_gpu_instancing",
+    "EXT_meshopt_compression",
+    "EXT_texture_webp",
+    "KHR_draco_mesh_compression",
+    "KHR_texture_basisu",
+];
 
 /// An accessor without a buffer view reads as zeros; past this many elements it is
 /// refused, since nothing in the file bounds the allocation it asks for.
@@ -147,16 +160,17 @@ pub fn load_gltf_slice_with(bytes: &[u8], base: &Path, path_for_messages: &Path,
     // above, so the crate need not see them required.
     json.extensions_required.retain(|e| !HANDLED_HERE.contains(&e.as_str()));
     check_crate_assumptions(&cx, &json)?;
-    let doc = gltf::Document::from_json(json).map_err(|e| cx.invalid(parse_message(&e)))?;
+    let doc = validated(json).map_err(|e| cx.invalid(parse_message(&e)))?;
     let buffers = load_buffers(&cx, &doc, parsed.blob)?;
     let decoded = meshopt_views::decode_views(&cx, &doc, &buffers)?;
+    let draco = draco::decode_primitives(&cx, &doc, &buffers)?;
     let mut warnings = Vec::new();
     for ext in doc.extensions_used() {
         if !SUPPORTED_REQUIRED_EXTENSIONS.contains(&ext) {
             warnings.push(format!("{}: extension {ext} is used but not supported; ignored", cx.model));
         }
     }
-    let data = Data { cx: &cx, doc: &doc, buffers: &buffers, decoded: &decoded };
+    let data = Data { cx: &cx, doc: &doc, buffers: &buffers, decoded: &decoded, draco: &draco };
     let (materials, extras, material_warnings) = material::load_all(&data, &doc);
     warnings.extend(material_warnings);
     let pose = pose::Pose::new(&data, &opts.pose, &mut |w| warnings.push(w))?;
@@ -255,6 +269,32 @@ fn check_extensions(cx: &Cx, json: &gltf::json::Root) -> Result<()> {
     )))
 }
 
+/// `gltf::Document::from_json`, less one rule the crate applies without knowing
+/// KHR_draco_mesh_compression: an accessor a Draco primitive names has neither a buffer
+/// view nor sparse data, since its values are in the Draco stream (gltf_draco.rs).
+fn validated(json: gltf::json::Root) -> std::result::Result<gltf::Document, gltf::Error> {
+    use gltf::json::validation::{Error as Problem, Validate};
+    let mut excused = std::collections::HashSet::new();
+    for prim in json.meshes.iter().flat_map(|m| &m.primitives) {
+        if prim.extensions.as_ref().is_some_and(|e| e.others.contains_key(draco::EXT)) {
+            excused.extend(prim.attributes.values().map(|a| format!("accessors[{}].bufferView", a.value())));
+            excused.extend(prim.indices.map(|a| format!("accessors[{}].bufferView", a.value())));
+        }
+    }
+    let mut problems = Vec::new();
+    json.validate(&json, gltf::json::Path::new, &mut |path, error| {
+        let path = path();
+        if !(matches!(error, Problem::Missing) && excused.contains(path.as_str())) {
+            problems.push((path, error));
+        }
+    });
+    if problems.is_empty() {
+        Ok(gltf::Document::from_json_without_validation(json))
+    } else {
+        Err(gltf::Error::Validation(problems))
+    }
+}
+
 /// What the `gltf` crate (1.4) indexes or unwraps without checking first; each was
 /// found by the fuzzer (`tests/gltf_fuzz.rs`) as a panic inside the crate.
 fn check_crate_assumptions(cx: &Cx, json: &gltf::json::Root) -> Result<()> {
@@ -333,6 +373,8 @@ struct Data<'a> {
     buffers: &'a [Vec<u8>],
     /// The bytes of EXT_meshopt_compression views, decoded, by view index.
     decoded: &'a HashMap<usize, Vec<u8>>,
+    /// The accessors KHR_draco_mesh_compression primitives name, decoded, by accessor index.
+    draco: &'a HashMap<usize, Vec<u8>>,
 }
 
 impl Data<'_> {
@@ -385,6 +427,9 @@ impl Data<'_> {
 
     /// An accessor's elements, tightly packed, sparse substitution applied.
     fn packed(&self, acc: &gltf::Accessor, what: &str) -> Result<Vec<u8>> {
+        if let Some(d) = self.draco.get(&acc.index()) {
+            return Ok(d.clone());
+        }
         let (elem, count) = (acc.size(), acc.count());
         let mut out = match acc.view() {
             None if count > MAX_ELEMENTS_WITHOUT_DATA => {

@@ -19,7 +19,8 @@
 
 use super::Data;
 use crate::scene::texture_cache::{self as cache, Key, MipRule};
-use crate::scene::{Material, Texture, TextureUsage};
+use crate::scene::ktx2_texture;
+use crate::scene::{Material, Texture, TextureFormat, TextureUsage};
 use std::collections::HashMap;
 use std::sync::Arc;
 
@@ -177,8 +178,14 @@ fn to_scene_sampler(s: SamplerDesc) -> crate::scene::TextureSampler {
 struct Decoded {
     width: u32,
     height: u32,
+    /// RGBA8 for PNG, JPEG and WebP; a KTX2 image's own or transcoded format.
+    format: TextureFormat,
     levels: Vec<Vec<u8>>,
+    /// Whether levels 1.. were made here (false: a KTX2 file's own levels).
+    mips_generated: bool,
     source_hash: u128,
+    /// A KTX2 file's transfer function: Some(true) sRGB, Some(false) linear.
+    file_srgb: Option<bool>,
 }
 
 struct ImageSet<'a> {
@@ -222,7 +229,11 @@ impl ImageSet<'_> {
             }
             coords[k] = coord;
             extra.samplers[k] = sampler(&tex.sampler());
-            Some(texture_image(set.data.doc, &tex))
+            let image = texture_image(set.data.doc, &tex);
+            if image.is_none() {
+                set.warn(format!("material '{name}' {what}: texture {} names no image (no source, and no extension source that exists); slot left empty", tex.index()));
+            }
+            image
         };
         let albedo = slot(
             self,
@@ -363,7 +374,7 @@ impl ImageSet<'_> {
     /// Decodes every image a texture of the file names, on as many threads as the machine
     /// has cores (PNG and JPEG decoding is most of a textured model's load).
     fn predecode(&mut self, doc: &gltf::Document) {
-        let mut wanted: Vec<usize> = doc.textures().map(|t| texture_image(doc, &t)).collect();
+        let mut wanted: Vec<usize> = doc.textures().filter_map(|t| texture_image(doc, &t)).collect();
         wanted.sort_unstable();
         wanted.dedup();
         let this = &*self;
@@ -388,16 +399,33 @@ impl ImageSet<'_> {
     /// decoded, mipped and stored there.
     fn decode(&self, index: usize) -> Result<Decoded, String> {
         let (bytes, mime, file) = self.source(index)?;
+        if mime.as_deref() == Some("image/ktx2") || ktx2_texture::is_ktx2(&bytes) {
+            return Self::decode_ktx2(&bytes, file);
+        }
         let source_hash = xxhash_rust::xxh3::xxh3_128(&bytes);
         let key = Key::derive(source_hash, "image", MipRule::ByteBox);
         if let Some((width, height, levels)) = cache::load(key) {
-            return Ok(Decoded { width, height, levels, source_hash });
+            return Ok(Decoded { width, height, format: TextureFormat::Rgba8, levels, mips_generated: true, source_hash, file_srgb: None });
         }
         let img = self.decode_bytes(bytes, mime, file)?;
         let (width, height) = img.dimensions();
         let levels = crate::scene::byte_box_mips(img.into_raw(), width, height);
         cache::store(key, width, height, &levels);
-        Ok(Decoded { width, height, levels, source_hash })
+        Ok(Decoded { width, height, format: TextureFormat::Rgba8, levels, mips_generated: true, source_hash, file_srgb: None })
+    }
+
+    /// A KTX2 image (KHR_texture_basisu), its Basis payload transcoded to the process's
+    /// target. Not kept in the texture cache: transcoding is the fast part.
+    fn decode_ktx2(bytes: &[u8], file: Option<std::path::PathBuf>) -> Result<Decoded, String> {
+        let target = ktx2_texture::basis_target();
+        let where_ = file.map_or(String::new(), |f| format!("(KTX2 file {}) ", f.display()));
+        let img = ktx2_texture::decode(bytes, target).map_err(|why| format!("{where_}{why}"))?;
+        // The target is part of what the texels are (and so of what is baked from them).
+        let mut hash = xxhash_rust::xxh3::Xxh3::new();
+        hash.update(bytes);
+        hash.update(format!("KTX2 as {target:?}").as_bytes());
+        let source_hash = hash.digest128();
+        Ok(Decoded { width: img.width, height: img.height, format: img.format, levels: img.levels, mips_generated: img.mips_generated, source_hash, file_srgb: img.srgb })
     }
 
     /// The image's encoded bytes, its MIME type if known, and its file if it has one.
@@ -461,7 +489,14 @@ impl ImageSet<'_> {
             .doc_image(image)
             .and_then(|i| i.name().map(str::to_string))
             .unwrap_or_else(|| format!("image {image}"));
-        let t = Arc::new(Texture::from_levels(&name, px.width, px.height, usage, px.levels.clone(), Some(px.source_hash)));
+        if let Some(srgb) = px.file_srgb.filter(|&srgb| srgb != (usage == TextureUsage::Color)) {
+            let (file, used) = if srgb { ("sRGB", "data (linear)") } else { ("linear", "colour (sRGB)") };
+            self.warn(format!("image {image}: its KTX2 file says {file} but a material uses it as {used}; read as glTF's use says"));
+        }
+        let mut t = Texture::from_levels(&name, px.width, px.height, usage, px.levels.clone(), Some(px.source_hash));
+        t.format = px.format;
+        t.mips_generated = px.mips_generated;
+        let t = Arc::new(t);
         self.textures.insert((image, usage), t.clone());
         Some(t)
     }
@@ -481,7 +516,17 @@ impl ImageSet<'_> {
             self.baked.insert(key, t.clone());
             return Some(t);
         }
-        let (w, h, src) = (px.width, px.height, px.levels[0].as_slice());
+        let rgba8;
+        let src = match px.format {
+            TextureFormat::Rgba8 => px.levels[0].as_slice(),
+            format => {
+                // A KTX2 image of blocks: its level 0 decoded to bake from.
+                let level0 = Texture { name: name.clone(), width: px.width, height: px.height, format, usage: TextureUsage::Data, levels: vec![px.levels[0].clone()], mips_generated: false, source_hash: None };
+                rgba8 = crate::scene::dds::decode_to_rgba8(&level0).ok()?;
+                rgba8.levels[0].as_slice()
+            }
+        };
+        let (w, h) = (px.width, px.height);
         let to8 = |v: f32| (v.clamp(0.0, 1.0) * 255.0).round() as u8;
         // Every byte's baked value, once: a texel is then two table reads.
         let metal: [u8; 256] = std::array::from_fn(|b| to8(b as f32 / 255.0 * metallic));
@@ -520,15 +565,13 @@ fn sampler(s: &gltf::texture::Sampler) -> SamplerDesc {
     SamplerDesc { mag, min, mipmap, wrap_u: wrap(s.wrap_s()), wrap_v: wrap(s.wrap_t()) }
 }
 
-/// The image a texture shows: EXT_texture_webp's source when the texture has one that
-/// names an image (WebP is decoded by the `image` crate), else its own `source` (the
-/// fallback such files carry for viewers without WebP).
-fn texture_image(doc: &gltf::Document, tex: &gltf::Texture) -> usize {
+/// The image a texture shows: KHR_texture_basisu's KTX2 source, else EXT_texture_webp's
+/// (WebP is decoded by the `image` crate), when the texture has one that names an image;
+/// else its own `source` (the PNG or JPEG fallback such files may carry for viewers
+/// without the extension). None when it names no image at all (a texture whose only
+/// source was in an extension that named none).
+fn texture_image(doc: &gltf::Document, tex: &gltf::Texture) -> Option<usize> {
     let images = doc.images().len();
-    tex.extension_value("EXT_texture_webp")
-        .and_then(|e| e.get("source"))
-        .and_then(|s| s.as_u64())
-        .map(|s| s as usize)
-        .filter(|&s| s < images)
-        .unwrap_or_else(|| tex.source().index())
+    let from = |ext: &str| tex.extension_value(ext).and_then(|e| e.get("source")).and_then(|s| s.as_u64()).map(|s| s as usize).filter(|&s| s < images);
+    from(ktx2_texture::EXT).or_else(|| from("EXT_texture_webp")).or_else(|| tex.source().map(|i| i.index()))
 }

@@ -6,6 +6,7 @@ pub mod dds;
 pub mod env;
 pub mod env_sun;
 pub mod gltf;
+pub mod ktx2_texture;
 pub mod load;
 pub mod presets;
 pub mod texture_cache;
