@@ -307,25 +307,6 @@ fn every_gpu_instance_is_drawn() {
     run_ok(&["render", path.to_str().unwrap(), "--size", "64x64", "--out", dir.join("f.png").to_str().unwrap()]);
 }
 
-/// A render's PNG with its alpha made the EXR's coverage (the PNG of `render` is opaque),
-/// so that the comparison's covered pixels are the model's.
-fn covered_frame(model: &Path, dir: &Path, tag: &str, extra: &[&str]) -> image::RgbaImage {
-    let (png, exr) = (dir.join(format!("{tag}.png")), dir.join(format!("{tag}.exr")));
-    run_ok(&[&["render", model.to_str().unwrap(), "--size", "128x128", "--env", "none", "--out", png.to_str().unwrap(), "--exr", exr.to_str().unwrap()][..], extra].concat());
-    let mut img = image::open(&png).unwrap().to_rgba8();
-    let cover = read_exr(&exr);
-    for (p, c) in img.pixels_mut().zip(cover.rgba.chunks_exact(4)) {
-        p[3] = if c[3] > 0.0 { 255 } else { 0 };
-    }
-    img
-}
-
-fn assert_alike(a: &image::RgbaImage, b: &image::RgbaImage, what: &str) {
-    let m = kagami::report::compare::measure(a.as_raw(), b.as_raw(), a.width(), a.height());
-    assert!(m.covered_pixels > 1500, "{what}: the model covers {} pixels", m.covered_pixels);
-    assert!(m.flip_mean <= 0.01, "{what}: FLIP {}", m.flip_mean);
-}
-
 /// Duck plain and quantized (KHR_mesh_quantization) render alike.
 #[test]
 fn quantized_and_plain_render_alike() {

@@ -187,3 +187,31 @@ pub fn assert_visbuf_agrees(forward: &Frame, compute: &Frame, textured: bool, wh
     assert!(d.pixels_beyond <= allowed, "{what}: {} pixels ({} values) differ by more than a {VISBUF_SHIFT_PX} px shift (allowed: {allowed}); {d:?}", d.pixels_beyond, d.values_beyond);
     d
 }
+
+/// A render's PNG with its alpha made the EXR's coverage (the PNG of `render` is opaque),
+/// so that the comparison's covered pixels are the model's.
+pub fn covered_frame(model: &Path, dir: &Path, tag: &str, extra: &[&str]) -> image::RgbaImage {
+    let (png, exr) = (dir.join(format!("{tag}.png")), dir.join(format!("{tag}.exr")));
+    run_ok(&[&["render", model.to_str().unwrap(), "--size", "128x128", "--env", "none", "--out", png.to_str().unwrap(), "--exr", exr.to_str().unwrap()][..], extra].concat());
+    let mut img = image::open(&png).unwrap().to_rgba8();
+    let cover = read_exr(&exr);
+    for (p, c) in img.pixels_mut().zip(cover.rgba.chunks_exact(4)) {
+        p[3] = if c[3] > 0.0 { 255 } else { 0 };
+    }
+    img
+}
+
+/// Two renders of one model alike: mean FLIP over the covered pixels at most 0.01 (the
+/// issue's bound for two encodings of the same model).
+pub fn assert_alike(a: &image::RgbaImage, b: &image::RgbaImage, what: &str) {
+    assert_alike_within(a, b, 0.01, what);
+}
+
+/// `assert_alike` with another FLIP bound; returns the FLIP measured (printed too).
+pub fn assert_alike_within(a: &image::RgbaImage, b: &image::RgbaImage, max_flip: f64, what: &str) -> f64 {
+    let m = kagami::report::compare::measure(a.as_raw(), b.as_raw(), a.width(), a.height());
+    assert!(m.covered_pixels > 1500, "{what}: the model covers {} pixels", m.covered_pixels);
+    eprintln!("{what}: FLIP {} over {} covered pixels", m.flip_mean, m.covered_pixels);
+    assert!(m.flip_mean <= max_flip, "{what}: FLIP {} (at most {max_flip})", m.flip_mean);
+    m.flip_mean
+}
