@@ -238,9 +238,11 @@ fn inspect_lists_slots_factors_and_extensions() {
     let (code, out, _) = inspect("TransmissionTest/glTF-Binary/TransmissionTest.glb");
     assert_eq!(code, Some(0));
     assert!(out.contains("KHR_materials_transmission (used): ignored with a warning"), "{out}");
+    // Draco, once refused, is read (a required extension kagami lacks is refused: the
+    // unit test of inspect's extension_status).
     let (code, out, err) = inspect("Duck/glTF-Draco/Duck.gltf");
-    assert_eq!(code, Some(2), "{err}");
-    assert!(out.contains("KHR_draco_mesh_compression (required): refused"), "{out}");
+    assert_eq!(code, Some(0), "{err}");
+    assert!(out.contains("KHR_draco_mesh_compression (required): supported"), "{out}");
     // A generated scene whose albedo file is gone: MISSING, with the file's URI.
     let dir = scratch("inspect-missing");
     let paths = kagami::scene::gltf::testgen::write_test_scenes(&dir).expect("test scenes written");

@@ -105,10 +105,13 @@ fn at<'v>(v: &'v Value, path: &[&str]) -> Option<&'v Value> {
     path.iter().try_fold(v, |v, k| v.get(k))
 }
 
-/// The image a texture info names: "image N 'name' (uri)" as far as the file says.
+/// The image a texture info names: "image N 'name' (uri)" as far as the file says; the
+/// source of KHR_texture_basisu or EXT_texture_webp first, as the loader takes them.
 fn image_of(doc: &Value, info: &Value) -> String {
     let texture = info.get("index").and_then(Value::as_u64).and_then(|t| doc.get("textures")?.get(t as usize));
-    let Some(source) = texture.and_then(|t| t.get("source")).and_then(Value::as_u64) else {
+    let from = |ext: &str| texture.and_then(|t| at(t, &["extensions", ext, "source"])).and_then(Value::as_u64);
+    let source = from("KHR_texture_basisu").or_else(|| from("EXT_texture_webp")).or_else(|| texture.and_then(|t| t.get("source")).and_then(Value::as_u64));
+    let Some(source) = source else {
         return "a texture without an image".to_string();
     };
     let image = doc.get("images").and_then(|i| i.get(source as usize));
@@ -229,7 +232,9 @@ mod tests {
     fn extension_status_follows_the_loader() {
         assert_eq!(extension_status("KHR_materials_clearcoat", true), "supported");
         assert_eq!(extension_status("KHR_materials_transmission", false), "ignored with a warning");
-        assert!(extension_status("KHR_draco_mesh_compression", true).starts_with("refused"));
+        assert_eq!(extension_status("KHR_draco_mesh_compression", true), "supported");
+        assert_eq!(extension_status("KHR_texture_basisu", true), "supported");
+        assert!(extension_status("KHR_materials_transmission", true).starts_with("refused"));
     }
 }
 
