@@ -52,7 +52,8 @@ layout(local_size_x = PATH_GROUP, local_size_y = PATH_GROUP, local_size_z = 1) i
 #define FRAME_MULTISCATTER 4u   // standard's multi-scatter compensation
 #define FRAME_BACKGROUND_ENV 8u // camera rays that miss see the environment
 #define FRAME_BACKGROUND_COLOR 16u // ... or PathFrame.background.rgb
-#define FRAME_CUTOUTS 32u       // some material is MASK, BLEND or single-sided
+#define FRAME_CUTOUTS 32u       // some material is MASK or BLEND (shadow rays test alpha)
+#define FRAME_PASS_THROUGH 64u  // ... or single-sided (camera and bounce rays test each hit)
 // scene_data.rs PMAT_* (PathMaterial.flags) and PTEX_* (PathTexture.flags).
 #define PMAT_DOUBLE_SIDED 1u
 #define PMAT_UNLIT 2u
@@ -443,7 +444,7 @@ TraceHit trace_surface(inout vec3 origin, vec3 dir, out Hit h) {
             return th;
         }
         h = surface_at(th, dir);
-        if ((frame.options.y & FRAME_CUTOUTS) == 0u || !passes_through(h)) {
+        if ((frame.options.y & FRAME_PASS_THROUGH) == 0u || !passes_through(h)) {
             return th;
         }
         // Beyond the surface, on the far side of its face.

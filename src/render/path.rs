@@ -53,6 +53,7 @@ const FRAME_MULTISCATTER: u32 = 4;
 const FRAME_BACKGROUND_ENV: u32 = 8;
 const FRAME_BACKGROUND_COLOR: u32 = 16;
 const FRAME_CUTOUTS: u32 = 32;
+const FRAME_PASS_THROUGH: u32 = 64;
 
 /// The E_ss table's nodes per side and VNDF samples per node (the raster's DFG table
 /// takes 128 and 1024 on the GPU; this one is made on the CPU each run: 64 nodes keep
@@ -396,6 +397,9 @@ pub fn render_path(
     }
     if packed.cutouts {
         flags |= FRAME_CUTOUTS;
+    }
+    if packed.one_sided || packed.cutouts {
+        flags |= FRAME_PASS_THROUGH;
     }
     background[3] = path.clamp.unwrap_or(0.0);
     let model = match settings.shading {

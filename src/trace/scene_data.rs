@@ -116,9 +116,12 @@ pub struct PathScene {
     pub materials: Vec<PathMaterial>,
     pub textures: Vec<PathTexture>,
     pub texels: Vec<u32>,
-    /// Whether any material is MASK or BLEND, or single-sided (rays then test each hit's
-    /// material before taking it; without, shadow rays take the first hit).
+    /// Whether any material is MASK or BLEND (shadow rays then test each hit's alpha;
+    /// without, they stop at the first hit, the any-hit query).
     pub cutouts: bool,
+    /// Whether any material is single-sided (camera and bounce rays then pass through its
+    /// back faces, as the raster culls them).
+    pub one_sided: bool,
     /// What packing changed, for the user (textures decoded or reduced).
     pub warnings: Vec<String>,
 }
@@ -288,7 +291,8 @@ impl PathScene {
             );
         }
         for (m, ids) in scene.materials.iter().zip(&slots) {
-            out.cutouts |= !m.double_sided || m.alpha_mode != AlphaMode::Opaque;
+            out.cutouts |= m.alpha_mode != AlphaMode::Opaque;
+            out.one_sided |= !m.double_sided;
             out.materials.push(material(m, ids));
         }
         Ok(out)
