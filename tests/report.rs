@@ -117,3 +117,28 @@ fn the_reported_error_falls_with_quality_on_the_spheres() {
     let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
     assert!(md.contains("display RMSE") && md.contains("it falls as quality rises"), "report.md does not say which error it reports");
 }
+
+/// `--reference path=SPP`: every row is scored against the path tracer's frame, whose
+/// noise floor report.md names per model; no row's linear RMSE can be below it (the
+/// error against a noisy reference carries the reference's own noise).
+#[test]
+fn report_against_the_path_tracer_names_its_noise_floor() {
+    let dir = common::scratch("report_path_reference");
+    common::run_ok(&["report", "sphere", "--size", "32x18", "--frames", "1", "--warmup", "0", "--reference", "path=16", "--out", dir.to_str().unwrap()]);
+    let md = std::fs::read_to_string(dir.join("report.md")).expect("report.md");
+    assert!(md.contains("Errors are against the path tracer's frame (16 spp"), "report.md does not say what it scores against:\n{md}");
+    let csv = std::fs::read_to_string(dir.join("report.csv")).expect("report.csv");
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().expect("header").split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap_or_else(|| panic!("no column {name} in {header:?}"));
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    for model in MODELS {
+        let note = md.lines().find(|l| l.starts_with(&format!("- sphere/{model}: the reference is path-traced, 16 spp"))).unwrap_or_else(|| panic!("no noise note for {model}:\n{md}"));
+        let floor: f64 = note.rsplit("is ").next().and_then(|t| t.split(',').next()).and_then(|v| v.trim().parse().ok()).unwrap_or_else(|| panic!("no noise value in '{note}'"));
+        assert!(floor > 0.0 && floor.is_finite(), "{model}: noise floor {floor}");
+        for r in rows.iter().filter(|r| r[col("model")] == model) {
+            let rmse: f64 = r[col("rmse")].parse().expect("rmse");
+            assert!(rmse >= 0.8 * floor, "{model}/{}: linear RMSE {rmse} is below the reference's own noise {floor}", r[col("setting")]);
+        }
+    }
+}

@@ -43,6 +43,11 @@ pub struct ReportArgs {
     /// and Monte Carlo at fewer samples, each against the Monte Carlo reference.
     #[arg(long, value_name = "PATH|studio")]
     pub env: Option<String>,
+    /// What every setting is scored against: ss (the 8x8 supersampled fp32 raster frame,
+    /// the default) or path[=SPP] (the path tracer's frame, 256 spp by default: shadows,
+    /// bounces and the unclamped environment, the truth the raster approximates).
+    #[arg(long, default_value = "ss", value_name = "ss|path[=SPP]", value_parser = parse_reference)]
+    pub reference: ReferenceArg,
     /// Samples per pixel of the environment rows' Monte Carlo reference.
     #[arg(long, default_value_t = 1024, value_parser = clap::value_parser!(u32).range(16..=1_048_576))]
     pub env_reference_samples: u32,
@@ -98,7 +103,7 @@ pub fn run(args: &ReportArgs) -> Result<(), Failure> {
             Some((crate::scene::env::SceneEnvironment { source, transform: Default::default(), split: None, loaded: None }, args.env_reference_samples))
         }
     };
-    let cfg = ReportConfig { width, height, bench: BenchConfig::linear(args.warmup, args.frames), target: args.target, images: None, env };
+    let cfg = ReportConfig { width, height, bench: BenchConfig::linear(args.warmup, args.frames), target: args.target, images: None, env, path_reference: args.reference.0 };
     let mut cfg = cfg;
     let dir = if args.images { args.out.join("images") } else { args.out.clone() };
     std::fs::create_dir_all(&dir).map_err(|e| Failure::other(format!("{}: {e}", dir.display())))?;
@@ -117,7 +122,11 @@ pub fn run(args: &ReportArgs) -> Result<(), Failure> {
         if let Some(load) = load_average() {
             notes.push(format!("load average when the report finished (1, 5, 15 min): {load}"));
         }
-        let header = report::write::Header { device: &device, command: &command, target: if args.target == ColorFormat::Rgba32f { "RGBA32F" } else { "RGBA16F" }, notes: &notes };
+        let reference = match args.reference.0 {
+            None => "an 8×8 supersampled render to an RGBA32F target".to_string(),
+            Some(spp) => format!("the path tracer's frame ({spp} spp, at most {} bounces; shadows, interreflection and the unclamped environment, which no raster setting has: the rows' error includes what the raster leaves out)", crate::render::path::DEFAULT_MAX_BOUNCES),
+        };
+        let header = report::write::Header { device: &device, command: &command, target: if args.target == ColorFormat::Rgba32f { "RGBA32F" } else { "RGBA16F" }, notes: &notes, reference: &reference };
         let (md, csv, png) = (args.out.join("report.md"), args.out.join("report.csv"), args.out.join("report.png"));
         report::write_markdown(&md, &rows, &header)?;
         report::write_csv(&csv, &rows)?;
@@ -127,6 +136,21 @@ pub fn run(args: &ReportArgs) -> Result<(), Failure> {
         }
         Ok(())
     })
+}
+
+/// `--reference`: None for the supersampled raster, Some(spp) for the path tracer.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ReferenceArg(pub Option<u32>);
+
+fn parse_reference(s: &str) -> Result<ReferenceArg, String> {
+    match s {
+        "ss" => Ok(ReferenceArg(None)),
+        "path" => Ok(ReferenceArg(Some(crate::render::path::DEFAULT_SPP))),
+        _ => match s.strip_prefix("path=").map(str::parse::<u32>) {
+            Some(Ok(n)) if n >= 1 => Ok(ReferenceArg(Some(n))),
+            _ => Err(format!("'{s}' is not ss, path or path=SPP (SPP at least 1)")),
+        },
+    }
 }
 
 /// /proc/loadavg's three load averages (CPU drivers share the CPU with everything else).

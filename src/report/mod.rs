@@ -115,6 +115,10 @@ pub struct ReportConfig {
     pub images: Option<std::path::PathBuf>,
     /// Environment rows: the environment, and the reference's samples per pixel.
     pub env: Option<(crate::scene::env::SceneEnvironment, u32)>,
+    /// `--reference path=SPP`: every setting is scored against the path tracer's frame
+    /// of this many samples per pixel (shadows, bounces and all) instead of the 8×8
+    /// supersampled raster frame.
+    pub path_reference: Option<u32>,
 }
 
 /// One row of the report: a (scene, model, setting).
@@ -197,10 +201,13 @@ pub fn run(ctx: &Context, scenes: &[(String, Scene)], cfg: &ReportConfig, progre
     for (name, scene) in scenes {
         for (i, &(model, arith32)) in arithmetic.iter().enumerate() {
             let color = default_color(model);
-            let reference = reference(ctx, scene, model, color, cfg)?;
+            let reference = match cfg.path_reference {
+                Some(spp) => path_reference(ctx, scene, model, color, cfg, spp, name, progress)?,
+                None => reference(ctx, scene, model, color, cfg)?,
+            };
             let reference_rgb = metrics::display_rgb8(&reference, color);
             let reference_display = crate::output::display_rgb_f32(&reference, color);
-            progress.step(&format!("{name}/{}: 8x8 fp32 reference", model.name()));
+            progress.step(&format!("{name}/{}: {} reference", model.name(), if cfg.path_reference.is_some() { "path-traced" } else { "8x8 fp32" }));
             for setting in Setting::ALL {
                 if setting == Setting::Fp16 && !fp16 {
                     progress.step(&format!("{name}/{}/fp16: skipped", model.name()));
@@ -254,6 +261,24 @@ fn reference(ctx: &Context, scene: &Scene, model: ShadingModel, color: ColorMode
     let mut off = Offscreen::new(ctx, scene, &s)?;
     let (frame, ..) = off.draw(scene)?;
     Ok(metrics::downsample(&frame, k))
+}
+
+/// The path tracer's frame of `scene` with `model` (`--reference path`), its noise floor
+/// noted for report.md: the error no raster setting can be measured below.
+#[allow(clippy::too_many_arguments)]
+fn path_reference(ctx: &Context, scene: &Scene, model: ShadingModel, color: ColorMode, cfg: &ReportConfig, spp: u32, name: &str, progress: &mut dyn Progress) -> Result<Readback> {
+    let s = settings(model, color, cfg.width, cfg.height, ColorFormat::Rgba32f, 1, RenderPath::Forward, Precision::F32);
+    let path = crate::render::path::PathSettings { spp, ..Default::default() };
+    let frame = crate::render::path::render_path(&ctx.device, scene, &s, &path, &mut |_, _, _| {})?;
+    progress.note(&format!(
+        "{name}/{}: the reference is path-traced, {} spp, {} bounces at most, in {:.1} s; its own noise (RMSE of the mean, linear) is {:.2e}, the floor under every row's linear RMSE",
+        model.name(),
+        frame.stats.samples,
+        path.max_bounces,
+        frame.stats.trace_ms / 1e3,
+        frame.noise_rmse
+    ));
+    Ok(frame.image)
 }
 
 /// Times `setting` (warm-up, then measured frames) and returns its last frame at the

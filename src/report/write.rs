@@ -67,6 +67,9 @@ pub struct Header<'a> {
     /// The settings' colour target, as `--target` names it.
     pub target: &'a str,
     pub notes: &'a [String],
+    /// What the errors are against, in words ("an 8×8 supersampled render to an RGBA32F
+    /// target", or the path tracer's frame).
+    pub reference: &'a str,
 }
 
 /// The markdown table, one row per (scene, model, setting), with the device and notes.
@@ -75,7 +78,7 @@ pub fn write_markdown(path: &Path, rows: &[Row], header: &Header) -> Result<()> 
     let _ = writeln!(s, "# kagami report\n\nDevice: {}\n\nCommand: `{}`\n", header.device, header.command);
     let _ = writeln!(
         s,
-        "Errors are against an 8×8 supersampled render to an RGBA32F target; the settings render to the {} target. \
+        "Errors are against {}; the settings render to the {} target. \
 Display RMSE, the error this report leads with and plots, is over R, G, B of the displayed image (what the PNG shows: \
 book colour clamped, linear colour tonemapped and sRGB-encoded; before 8-bit rounding), in units of full scale: it falls as quality rises. \
 Linear RMSE, max abs and silhouette RMSE (pixels the reference covers partly) are over the linear R, G, B the shader computed, \
@@ -84,6 +87,7 @@ them and make them rise with quality. FLIP (mean, LDR) is on the displayed 8-bit
 supersampling's CPU box filter is listed apart. Arithmetic max / median rel: shade_light of the model on the GPU against \
 the f64 mirror over the probe grid, at the setting's precision (fp32 for all but `fp16`, the fp16 shading variant \
 at one sample per pixel).\n",
+        header.reference,
         header.target
     );
     for n in header.notes {
