@@ -4,6 +4,11 @@
 # the driver but no Vulkan loader, no validation layer, no Rust and no jq: this unpacks
 # them, unpacks the test binaries, and exports what the tests and benchmarks read.
 for f in .gl/*.deb; do dpkg -x "$f" /; done
+# The kagami binary may travel xz-packed (over 27 MB stripped, it would not fit the 64 MiB
+# beside the tests and the samples): python's lzma unpacks it.
+if [ -f .gpu/kagami.xz ] && [ ! -x .gpu/kagami ]; then
+    python3 -c "import lzma,shutil; shutil.copyfileobj(lzma.open('.gpu/kagami.xz'), open('.gpu/kagami','wb'))" && chmod +x .gpu/kagami
+fi
 ldconfig
 mkdir -p /tmp/jq /tmp/kt /tmp/report /tmp/ktests
 for f in .gpu/jq/*.deb; do dpkg -x "$f" /tmp/jq; done

@@ -242,3 +242,26 @@ fn frames_read_while_the_next_renders_equal_frames_drawn_alone() {
     }
     assert_ne!(read("shared", "s0", "png"), read("shared", "s1", "png"), "the orbit changed nothing");
 }
+
+/// A scenario with `"integrator": "path"` is path-traced (its `spp`, `maxBounces` and `seed`
+/// as `render`'s flags): the frame `render --integrator path` makes with the same flags,
+/// bit for bit, judged against its golden like any other.
+#[test]
+fn a_path_traced_scenario_renders_what_render_does() {
+    let dir = scratch("batch-path");
+    let scenario = r#"{"name": "traced", "model": "sphere", "dimensions": {"width": 32, "height": 32}, "integrator": "path", "spp": 4, "maxBounces": 3, "seed": 5}"#;
+    let file = write(&dir.join("p.json"), &format!(r#"{{"tolerance": "exact", "scenarios": [{scenario}]}}"#));
+    let goldens = dir.join("goldens");
+    let (g, o) = (goldens.to_str().unwrap(), dir.join("out").to_str().unwrap().to_string());
+    run_ok(&["batch", &file, "--goldens", g, "--out", &o, "--update"]);
+    let alone = dir.join("alone.png");
+    run_ok(&["render", "sphere", "--size", "32x32", "--integrator", "path", "--spp", "4", "--max-bounces", "3", "--seed", "5", "--out", alone.to_str().unwrap()]);
+    let golden = image::open(goldens.join("traced.png")).expect("the golden batch wrote").to_rgba8();
+    let rendered = image::open(&alone).expect("render's PNG").to_rgba8();
+    // RGB: render's PNG is opaque, batch's keeps the coverage in alpha on a transparent background.
+    let rgb = |img: &image::RgbaImage| img.pixels().flat_map(|p| [p[0], p[1], p[2]]).collect::<Vec<u8>>();
+    assert!(rgb(&golden) == rgb(&rendered), "batch's path-traced frame differs from render's");
+    // A second run is judged against that golden: the same seed, the same frame.
+    let out = run_ok(&["batch", &file, "--goldens", g, "--out", &o]);
+    assert!(String::from_utf8_lossy(&out.stdout).contains("traced: ok"), "the path-traced scenario does not match its golden");
+}

@@ -416,6 +416,20 @@ pub fn run(args: &BatchArgs) -> Result<(), Failure> {
                 // The PNG's RGBA8 and the EXR's values (--exr) come from the GPU.
                 let alpha = png_alpha(settings.background);
                 settings.outputs = Some(render::display::Outputs { rgba8: Some(alpha), linear: args.exr != BatchExr::None, half: args.exr == BatchExr::Half });
+                if job.args.trace.integrator == super::args::Integrator::Path {
+                    // The path tracer: its own upload and BVH, no renderer to share.
+                    let path = super::path::path_settings(&job.args);
+                    let (traced, set_up) = crate::diag::capture(|| render::path::render_path(&ctx.device, &scene, &settings, &path, &mut |_, _, _| {}));
+                    warnings.extend(set_up);
+                    let traced = traced?;
+                    warnings.extend(traced.stats.warnings.iter().cloned());
+                    let frame = render::DeferredFrame::Ready(traced.image);
+                    let judged = Judge::Frame { job, frame, color: settings.color, alpha, render_s: load_s + t0.elapsed().as_secs_f64(), warnings };
+                    if send.send((index, judged)).is_err() {
+                        break;
+                    }
+                    continue;
+                }
                 let key = reuse_key(&job.args, &settings);
                 if cached.as_ref().map(|(k, _)| k) != Some(&key) {
                     // The old frame's memory goes first; its pipelines stay.

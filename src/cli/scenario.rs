@@ -153,6 +153,15 @@ pub(super) struct Scenario {
     /// `--animation`: an index or a name (or "all").
     #[serde(default)]
     pub(super) animation: Option<serde_json::Value>,
+    /// `--integrator`: "raster" or "path", with the path tracer's `spp`, `maxBounces` and `seed`.
+    #[serde(default)]
+    pub(super) integrator: Option<String>,
+    #[serde(default)]
+    pub(super) spp: Option<u32>,
+    #[serde(default, rename = "maxBounces")]
+    pub(super) max_bounces: Option<u32>,
+    #[serde(default)]
+    pub(super) seed: Option<u64>,
     #[serde(default)]
     pub(super) tolerance: Option<serde_json::Value>,
     /// Warnings fail this scenario (`--strict`), whatever the file or the command line say.
@@ -270,6 +279,14 @@ pub(super) fn to_argv(s: &Scenario, dir: &Path) -> Vec<String> {
     }
     if let Some(t) = s.time {
         flag("time", t.to_string());
+    }
+    if let Some(i) = &s.integrator {
+        flag("integrator", i.clone());
+    }
+    for (f, v) in [("spp", s.spp.map(u64::from)), ("max-bounces", s.max_bounces.map(u64::from)), ("seed", s.seed)] {
+        if let Some(v) = v {
+            flag(f, v.to_string());
+        }
     }
     match &s.animation {
         Some(serde_json::Value::String(a)) => flag("animation", a.clone()),
