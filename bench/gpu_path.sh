@@ -23,16 +23,18 @@ step() { # step NAME TIMEOUT COMMAND...: output to $OUT/path/NAME.txt, a line in
     timeout "$t" "$@" >"$OUT/path/$name.txt" 2>&1
     rc=$?
     echo "$name rc=$rc $((($(date +%s%N) - s) / 1000000)) ms" >>"$OUT/bench.txt"
-    grep -E "^(trace|bvh|noise|total):" "$OUT/path/$name.txt" >>"$OUT/bench.txt"
+    grep -E "^(trace|bvh|noise|total|pass GPU|rays|wall):" "$OUT/path/$name.txt" >>"$OUT/bench.txt"
 }
 duck=.gpu/gltf-samples/Duck/glTF-Binary/Duck.glb
 [ -f "$duck" ] || duck=$(ls .gpu/gltf-samples/Duck/glTF*/Duck.gl* | head -1)
 tt=.gpu/gltf-samples/TransmissionTest/glTF-Binary/TransmissionTest.glb
-# Mrays/s: 1080p, 1 spp per pass (the integrator's dispatch), 12 bounces; 32 passes.
-step spheres_1080p 120 $K render spheres --device gpu --integrator path --size 1920x1080 --spp 32 --stats --out /tmp/kt/s1080.png
-step duck_1080p 120 $K render "$duck" --device gpu --integrator path --size 1920x1080 --spp 32 --stats --out /tmp/kt/d1080.png
-step transmission_1080p 120 $K render "$tt" --device gpu --integrator path --size 1920x1080 --spp 32 --stats --out /tmp/kt/t1080.png
-step spheres_sky_1080p 120 $K render spheres --device gpu --integrator path --size 1920x1080 --spp 32 --env .gpu/sky.hdr --stats --out /tmp/kt/k1080.png
+# Mrays/s: 1080p, 1 spp per pass (the integrator's dispatch), 12 bounces; the median
+# pass of 30 after 3 warm-up, from `bench --integrator path` (timestamps per pass).
+step spheres_1080p 120 $K bench spheres --device gpu --integrator path --size 1920x1080 --frames 30 --warmup 3
+step duck_1080p 120 $K bench "$duck" --device gpu --integrator path --size 1920x1080 --frames 30 --warmup 3
+step transmission_1080p 120 $K bench "$tt" --device gpu --integrator path --size 1920x1080 --frames 30 --warmup 3
+step spheres_sky_1080p 120 $K bench spheres --device gpu --integrator path --size 1920x1080 --frames 30 --warmup 3 --env .gpu/sky.hdr
+step spheres_1080p_render 120 $K render spheres --device gpu --integrator path --size 1920x1080 --spp 32 --stats --out /tmp/kt/s1080.png
 # The lavapipe goal's frame on the GPU: 256², 64 spp.
 step spheres_256 60 $K render spheres --device gpu --integrator path --size 256x256 --spp 64 --stats --out /tmp/kt/s256.png
 step transmission_256 60 $K render "$tt" --device gpu --integrator path --size 256x256 --spp 64 --stats --out /tmp/kt/t256.png

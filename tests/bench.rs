@@ -111,3 +111,19 @@ fn bench_reports_the_cluster_counts_render_reports() {
     assert!(busiest > 0 && c["pairs"].as_u64().unwrap() >= busiest, "{c}");
     assert!(line.contains(&format!("busiest {busiest} lights, {} overflowed", c["overflowed"])) && line.contains(&format!("{} light-cluster pairs", c["pairs"])), "bench {c} against render's {line}");
 }
+
+/// `bench --integrator path --json`: per-pass GPU times (timestamps) and rays per second,
+/// finite, with as many passes as asked.
+#[test]
+fn bench_of_the_path_tracer_times_its_passes() {
+    let out = common::run_ok(&["bench", "sphere", "--integrator", "path", "--size", "32x32", "--frames", "4", "--warmup", "1", "--json"]);
+    let line = String::from_utf8_lossy(&out.stdout).lines().last().unwrap_or_default().to_string();
+    let j: serde_json::Value = serde_json::from_str(&line).unwrap_or_else(|e| panic!("not JSON ({e}): {line}"));
+    assert_eq!(j["integrator"], "path");
+    assert_eq!(j["frames"], 4);
+    assert!(j["rays"].as_u64().unwrap_or(0) > 32 * 32 * 5, "fewer rays than camera rays: {j}");
+    if let Some(m) = j["pass_gpu_ms_median"].as_f64() {
+        assert!(m > 0.0 && m.is_finite(), "{j}");
+        assert!(j["mrays_per_s"].as_f64().is_some_and(|r| r > 0.0 && r.is_finite()), "{j}");
+    }
+}

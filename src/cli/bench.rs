@@ -225,6 +225,9 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
         scene.lights.extend(bench::hemisphere_lights(n as usize));
     }
     let scene_ms = ms(t_start, Instant::now());
+    if args.render.trace.integrator == super::args::Integrator::Path {
+        return run_path(args, &name, &scene, &settings);
+    }
     let output = match args.readback.as_str() {
         "rgba8" => bench::BenchOutput::Rgba8,
         "linear" => bench::BenchOutput::Linear,
@@ -336,4 +339,46 @@ fn print_table(r: &Report) {
     if let Some(b) = r.png_bytes {
         println!("PNG:      {b} bytes");
     }
+}
+
+/// `bench --integrator path`: --warmup + --frames passes of one sample per pixel (the
+/// integrator's dispatch), each between its own timestamps; the median pass time of the
+/// measured ones, and rays per second from the rays all passes traced over their GPU time.
+fn run_path(args: &BenchArgs, name: &str, scene: &Scene, settings: &FrameSettings) -> Result<(), Failure> {
+    let mut path = super::path::path_settings(&args.render);
+    path.spp = args.warmup + args.frames;
+    with_context(&args.render.device, |ctx| {
+        let frame = crate::render::path::render_path(&ctx.device, scene, settings, &path, &mut |_, _, _| {})?;
+        let s = &frame.stats;
+        let measured = s.pass_gpu_ms.get(args.warmup as usize..).unwrap_or(&[]);
+        let summary = Summary::of(measured);
+        let gpu_all: f64 = s.pass_gpu_ms.iter().sum();
+        let mrays = (gpu_all > 0.0).then(|| s.rays as f64 / (gpu_all * 1e3));
+        let rays_per_pass = s.rays as f64 / s.samples.max(1) as f64;
+        let device = &ctx.device.info.name;
+        if args.json {
+            let j = serde_json::json!({
+                "scene": name, "device": device, "integrator": "path", "width": settings.width, "height": settings.height,
+                "max_bounces": path.max_bounces, "warmup": args.warmup, "frames": args.frames,
+                "pass_gpu_ms_median": summary.map(|m| m.median), "pass_gpu_ms_min": summary.map(|m| m.min), "pass_gpu_ms_max": summary.map(|m| m.max),
+                "rays": s.rays, "rays_per_pass": rays_per_pass, "mrays_per_s": mrays,
+                "samples_per_s_wall": s.samples as f64 / (s.trace_ms / 1e3).max(1e-9),
+                "bvh_build_ms": s.bvh.build_ms, "bvh_triangles": s.bvh.triangles, "bvh_nodes": s.bvh.nodes, "bvh_bytes": s.bvh.bytes,
+                "noise_rmse": frame.noise_rmse,
+            });
+            println!("{j}");
+            return Ok(());
+        }
+        println!("scene:     {name}, {}x{}, path traced, at most {} bounces, on {device}", settings.width, settings.height, path.max_bounces);
+        println!("bvh:       {:.2} ms to build, {} triangles, {} nodes, {} bytes", s.bvh.build_ms, s.bvh.triangles, s.bvh.nodes, s.bvh.bytes);
+        match summary {
+            Some(m) => println!("pass GPU:  median {:.3} ms (min {:.3}, max {:.3}) over {} passes of 1 spp after {} warm-up", m.median, m.min, m.max, measured.len(), args.warmup),
+            None => println!("pass GPU:  no timestamps on this device"),
+        }
+        if let Some(r) = mrays {
+            println!("rays:      {:.0} per pass (camera, bounce and shadow rays), {r:.1} Mrays/s over all passes' GPU time", rays_per_pass);
+        }
+        println!("wall:      {:.2} samples/s ({:.0} ms for {} passes)", s.samples as f64 / (s.trace_ms / 1e3).max(1e-9), s.trace_ms, s.samples);
+        Ok(())
+    })
 }

@@ -116,6 +116,8 @@ pub struct PathStats {
     pub trace_ms: f64,
     /// GPU time of all sample dispatches (timestamps), when the device has them.
     pub gpu_ms: Option<f64>,
+    /// GPU time of each pass (one sample per pixel), in order.
+    pub pass_gpu_ms: Vec<f64>,
     /// Rays traced (camera, bounce and shadow rays, each query once).
     pub rays: u64,
     /// Stopped by Ctrl-C before the samples asked for.
@@ -638,7 +640,7 @@ pub fn render_path(
     stats.pipeline_ms = super::ms(t2, Instant::now());
 
     let timestamps = if device.info.timestamps {
-        Some(TimestampPool::new(device, 2)?)
+        Some(TimestampPool::new(device, 2 * MAX_SAMPLES_PER_SUBMIT)?)
     } else {
         None
     };
@@ -675,25 +677,30 @@ pub fn render_path(
             rec.access_buffers(&reads);
             rec.bind_compute_pipeline(&pipeline);
             rec.bind_descriptor_set(raw::PipelineBindPoint::COMPUTE, &layout, 0, set, &[]);
-            if let Some(q) = &timestamps {
-                rec.write_timestamp(q, raw::PipelineStageFlags2::TOP_OF_PIPE, 0);
-            }
             for k in 0..n {
                 rec.access_buffers(&[
                     (&accum, Access::ComputeStorageReadWrite),
                     (&counters, Access::ComputeStorageReadWrite),
                 ]);
                 rec.push_constants(&layout, cs, &(first + k).to_ne_bytes());
+                // Each pass (one sample per pixel) between its own two timestamps.
+                if let Some(q) = &timestamps {
+                    rec.write_timestamp(q, raw::PipelineStageFlags2::TOP_OF_PIPE, 2 * k);
+                }
                 rec.dispatch(w.div_ceil(PATH_GROUP), h.div_ceil(PATH_GROUP), 1);
-            }
-            if let Some(q) = &timestamps {
-                rec.write_timestamp(q, raw::PipelineStageFlags2::ALL_COMMANDS, 1);
+                if let Some(q) = &timestamps {
+                    rec.write_timestamp(q, raw::PipelineStageFlags2::ALL_COMMANDS, 2 * k + 1);
+                }
             }
             Ok(())
         })?;
         if let (Some(q), Some(total)) = (&timestamps, gpu_total.as_mut()) {
-            let ticks = q.read()?;
-            *total += q.elapsed_ms(&ticks, 0, 1);
+            let ticks = q.read_first(2 * n)?;
+            for k in 0..n as usize {
+                let pass = q.elapsed_ms(&ticks, 2 * k, 2 * k + 1);
+                *total += pass;
+                stats.pass_gpu_ms.push(pass);
+            }
         }
         done += n;
         let took = super::ms(ts, Instant::now()).max(1e-3);

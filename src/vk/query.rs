@@ -20,7 +20,13 @@ impl TimestampPool {
 
     /// Reads every query (waiting for results) and returns ticks.
     pub fn read(&self) -> Result<Vec<u64>> {
-        let mut data = vec![0u64; self.count as usize];
+        self.read_first(self.count)
+    }
+
+    /// Reads the first `n` queries (the ones a submission wrote; waiting on one never
+    /// written would not return) and returns ticks.
+    pub fn read_first(&self, n: u32) -> Result<Vec<u64>> {
+        let mut data = vec![0u64; n.min(self.count) as usize];
         // SAFETY: the queries were written by a submission the caller waited for.
         unsafe {
             self.device
