@@ -5,6 +5,7 @@
 
 mod common;
 use common::*;
+use serde_json::Value;
 
 fn write(path: &std::path::Path, text: &str) -> String {
     std::fs::write(path, text).unwrap();
@@ -264,4 +265,39 @@ fn a_path_traced_scenario_renders_what_render_does() {
     // A second run is judged against that golden: the same seed, the same frame.
     let out = run_ok(&["batch", &file, "--goldens", g, "--out", &o]);
     assert!(String::from_utf8_lossy(&out.stdout).contains("traced: ok"), "the path-traced scenario does not match its golden");
+}
+
+/// `batch --reference path=SPP`: each raster scenario is also path-traced (cached by
+/// content), and its "raster vs path" FLIP and fidelity reach report.md, results.json and
+/// the JUnit properties; information only, unless the scenario sets "pathTolerance".
+#[test]
+fn batch_reports_raster_against_the_path_tracer() {
+    let dir = scratch("batch-vs-path");
+    let one = |name: &str, extra: &str| format!(r#"{{"name": "{name}", "model": "sphere", "dimensions": {{"width": 32, "height": 32}}{extra}}}"#);
+    let file = write(&dir.join("s.json"), &format!(r#"{{"scenarios": [{}, {}]}}"#, one("info", ""), one("strict", r#", "pathTolerance": 0.0"#)));
+    let goldens = dir.join("goldens");
+    let (g, o) = (goldens.to_str().unwrap(), dir.join("out"));
+    let junit = dir.join("junit.xml");
+    run_ok(&["batch", &file, "--goldens", g, "--out", o.to_str().unwrap(), "--update"]);
+    let args = ["batch", &file, "--goldens", g, "--out", o.to_str().unwrap(), "--reference", "path=4", "--junit", junit.to_str().unwrap()];
+    let first = run(&args);
+    assert_eq!(first.status.code(), Some(kagami::cli::batch_report::EXIT_SOME_FAILED as i32), "the scenario with pathTolerance 0 must fail: {}", String::from_utf8_lossy(&first.stdout));
+    let md = std::fs::read_to_string(o.join("report.md")).expect("report.md");
+    assert!(md.contains("raster vs path (4 spp"), "report.md has no raster-vs-path measure:\n{md}");
+    let xml = std::fs::read_to_string(&junit).expect("junit");
+    assert!(xml.contains("raster_vs_path_flip"), "no JUnit property:\n{xml}");
+    let results: Value = serde_json::from_str(&std::fs::read_to_string(o.join("results.json")).expect("results.json")).expect("JSON");
+    let rec = |name: &str| results["scenarios"].as_array().unwrap().iter().find(|r| r["name"] == name).cloned().expect("scenario");
+    let info = rec("info");
+    assert_eq!(info["passed"], true, "a scenario without pathTolerance passes: {info}");
+    let flip = info["vs_path"]["flip_mean"].as_f64().expect("flip");
+    assert!(flip > 0.0 && flip < 0.5, "raster against path FLIP {flip}");
+    assert_eq!(info["vs_path"]["cached"], false);
+    assert_eq!(rec("strict")["passed"], false);
+    // Again: the path-traced frames come from the cache.
+    let _ = run(&args);
+    let results: Value = serde_json::from_str(&std::fs::read_to_string(o.join("results.json")).expect("results.json")).expect("JSON");
+    let again = results["scenarios"].as_array().unwrap().iter().find(|r| r["name"] == "info").cloned().expect("info");
+    assert_eq!(again["vs_path"]["cached"], true, "the second run traced again: {again}");
+    assert_eq!(again["vs_path"]["flip_mean"].as_f64(), Some(flip), "the cached reference gives another measure");
 }

@@ -68,6 +68,13 @@ pub struct BatchArgs {
     /// and write), or none (the PNG only; the judging reads only the PNG).
     #[arg(long, value_name = "f32|half|none", default_value = "f32", value_parser = parse_exr)]
     pub exr: BatchExr,
+    /// Also path-trace every raster scenario at SPP samples per pixel (path: 256) and
+    /// report the raster frame against it ("raster vs path" FLIP and fidelity, with the
+    /// reference's noise) in report.md, report.html, results.json and the JUnit properties:
+    /// information, a failure only where a scenario sets "pathTolerance" (the largest mean
+    /// FLIP). The path-traced frames are cached by content in OUT/path-references.
+    #[arg(long, default_value = "ss", value_name = "path[=SPP]", value_parser = super::report::parse_reference, hide_default_value = true)]
+    pub reference: super::report::ReferenceArg,
     #[command(flatten)]
     pub device: DeviceArgs,
 }
@@ -144,7 +151,47 @@ enum Judge<'a> {
     Done(Record),
     /// A drawn frame, still in its display slot: the worker reads it out (on lavapipe,
     /// makes its RGBA8 too) while the render loop draws the next scenario into the other.
-    Frame { job: &'a Job<'a>, frame: render::DeferredFrame, color: render::ColorMode, alpha: render::display::Alpha, render_s: f64, warnings: Vec<String> },
+    /// With `--reference path`, the path-traced frame to report it against.
+    Frame { job: &'a Job<'a>, frame: render::DeferredFrame, color: render::ColorMode, alpha: render::display::Alpha, render_s: f64, warnings: Vec<String>, path: Option<PathReference> },
+}
+
+/// `--reference path`: a scenario's path-traced frame and its noise.
+struct PathReference {
+    frame: crate::vk::Readback,
+    spp: u32,
+    noise_rmse: f64,
+    cached: bool,
+}
+
+/// The path-traced frame of a scenario (`--reference path=SPP`), from the cache in
+/// OUT/path-references when its key (the scenario's render words, the spp, the model
+/// file's bytes, kagami's version) was traced before.
+fn path_reference(ctx: &render::Context, out: &std::path::Path, job: &Job, scene: &crate::scene::Scene, settings: &render::FrameSettings, spp: u32) -> Result<PathReference, Failure> {
+    let mut words = super::scenario::to_argv(job.scenario, &std::path::PathBuf::new()).join(" ");
+    words.push_str(&format!(" spp={spp} v={}", env!("CARGO_PKG_VERSION")));
+    let mut h = xxhash_rust::xxh3::Xxh3::new();
+    h.update(words.as_bytes());
+    if let Some(model) = job.args.scene.as_deref().filter(|m| std::path::Path::new(m).is_file()) {
+        if let Ok(bytes) = std::fs::read(model) {
+            h.update(&bytes);
+        }
+    }
+    let dir = out.join("path-references");
+    let key = format!("{:032x}", h.digest128());
+    let (exr, side) = (dir.join(format!("{key}.exr")), dir.join(format!("{key}.json")));
+    if let (Ok(frame), Ok(text)) = (crate::output::read_exr(&exr), std::fs::read_to_string(&side)) {
+        let noise = serde_json::from_str::<serde_json::Value>(&text).ok().and_then(|v| v["noise_rmse"].as_f64());
+        if let Some(noise_rmse) = noise.filter(|_| frame.width == settings.width && frame.height == settings.height) {
+            let frame = crate::vk::Readback { width: frame.width, height: frame.height, rgba: frame.rgba, display: None, half: None };
+            return Ok(PathReference { frame, spp, noise_rmse, cached: true });
+        }
+    }
+    let path = render::path::PathSettings { spp, ..super::path::path_settings(&job.args) };
+    let traced = render::path::render_path(&ctx.device, scene, settings, &path, &mut |_, _, _| {})?;
+    std::fs::create_dir_all(&dir).map_err(|e| Failure::other(format!("{}: {e}", dir.display())))?;
+    crate::output::write_exr(&exr, &traced.image)?;
+    let _ = std::fs::write(&side, serde_json::json!({"noise_rmse": traced.noise_rmse, "spp": spp, "words": words}).to_string());
+    Ok(PathReference { frame: traced.image, spp, noise_rmse: traced.noise_rmse, cached: false })
 }
 
 /// A scenario ready to render: its render arguments and how it is judged.
@@ -181,6 +228,24 @@ struct Places<'a> {
 
 /// Writes a scenario's frame (PNG, EXR) and judges it against its golden, or with
 /// `--update` writes the golden.
+/// `--reference path`: the raster frame's display against the path-traced frame's
+/// (the same conversion and alpha), into the record; a failure only under the
+/// scenario's "pathTolerance".
+fn against_path(o: &mut Record, job: &Job, frame: &crate::vk::Readback, p: &PathReference, color: render::ColorMode, alpha: render::display::Alpha) {
+    if (frame.width, frame.height) != (p.frame.width, p.frame.height) {
+        return;
+    }
+    let raster = display_rgba8(frame, color, alpha);
+    let traced = display_rgba8(&p.frame, color, alpha);
+    let m = compare::measure(&raster, &traced, frame.width, frame.height);
+    let max = job.scenario.path_tolerance;
+    let passed = max.is_none_or(|t| m.flip_mean <= t);
+    if !passed {
+        o.passed = false;
+    }
+    o.vs_path = Some(super::batch_report::VsPath { spp: p.spp, noise_rmse: p.noise_rmse, flip_mean: m.flip_mean, fidelity_db: m.fidelity_db.is_finite().then_some(m.fidelity_db), max_flip: max, cached: p.cached });
+}
+
 fn judge(at: &Places, job: &Job, frame: &crate::vk::Readback, color: render::ColorMode, alpha: render::display::Alpha, render_s: f64, warnings: Vec<String>) -> Result<Record, Failure> {
     let t0 = Instant::now();
     let s = job.scenario;
@@ -327,8 +392,13 @@ pub fn run(args: &BatchArgs) -> Result<(), Failure> {
                     let Ok((i, job)) = job else { return };
                     let o = match job {
                         Judge::Done(o) => Ok(o),
-                        Judge::Frame { job, frame, color, alpha, render_s, warnings } => match frame.read() {
-                            Ok(frame) => judge(places, job, &frame, color, alpha, render_s, warnings),
+                        Judge::Frame { job, frame, color, alpha, render_s, warnings, path } => match frame.read() {
+                            Ok(frame) => judge(places, job, &frame, color, alpha, render_s, warnings).map(|mut o| {
+                                if let Some(p) = path {
+                                    against_path(&mut o, job, &frame, &p, color, alpha);
+                                }
+                                o
+                            }),
                             Err(e) => Err(e.into()),
                         },
                     };
@@ -424,7 +494,7 @@ pub fn run(args: &BatchArgs) -> Result<(), Failure> {
                     let traced = traced?;
                     warnings.extend(traced.stats.warnings.iter().cloned());
                     let frame = render::DeferredFrame::Ready(traced.image);
-                    let judged = Judge::Frame { job, frame, color: settings.color, alpha, render_s: load_s + t0.elapsed().as_secs_f64(), warnings };
+                    let judged = Judge::Frame { job, frame, color: settings.color, alpha, render_s: load_s + t0.elapsed().as_secs_f64(), warnings, path: None };
                     if send.send((index, judged)).is_err() {
                         break;
                     }
@@ -450,7 +520,12 @@ pub fn run(args: &BatchArgs) -> Result<(), Failure> {
                 }
                 let Some((_, off)) = cached.as_mut() else { unreachable!("set just above") };
                 let (frame, ..) = off.draw_deferred(&scene)?;
-                let judged = Judge::Frame { job, frame, color: settings.color, alpha, render_s: load_s + t0.elapsed().as_secs_f64(), warnings };
+                let render_s = load_s + t0.elapsed().as_secs_f64();
+                let path = match args.reference.0 {
+                    Some(spp) => Some(path_reference(ctx, &args.out, job, &scene, &settings, spp)?),
+                    None => None,
+                };
+                let judged = Judge::Frame { job, frame, color: settings.color, alpha, render_s, warnings, path };
                 if send.send((index, judged)).is_err() {
                     break; // the workers stopped: the error is returned below
                 }

@@ -24,6 +24,20 @@ pub struct Measures {
     pub flip_mean: f64,
 }
 
+/// `batch --reference path`: the raster frame against the path-traced one.
+#[derive(Serialize, Deserialize, Clone, Debug, Default)]
+pub struct VsPath {
+    pub spp: u32,
+    /// The path-traced frame's own noise (RMSE of the mean, linear).
+    pub noise_rmse: f64,
+    pub flip_mean: f64,
+    pub fidelity_db: Option<f64>,
+    /// The scenario's "pathTolerance", if it sets one.
+    pub max_flip: Option<f64>,
+    /// Read from OUT/path-references instead of traced.
+    pub cached: bool,
+}
+
 /// One scenario's result.
 #[derive(Serialize, Deserialize, Clone, Debug, Default)]
 pub struct Record {
@@ -50,6 +64,9 @@ pub struct Record {
     pub golden: Option<PathBuf>,
     pub heat: Option<PathBuf>,
     pub flip: Option<PathBuf>,
+    /// `--reference path`: the frame against the path tracer's.
+    #[serde(default)]
+    pub vs_path: Option<VsPath>,
 }
 
 impl Record {
@@ -71,6 +88,11 @@ impl Record {
             (None, Some(n)) => n.clone(),
             (None, None) => String::new(),
         };
+        if let Some(p) = &self.vs_path {
+            let db = p.fidelity_db.map_or("-inf".to_string(), |d| format!("{d:.1}"));
+            let limit = p.max_flip.map_or(String::new(), |t| format!(", at most {t}"));
+            d.push_str(&format!("; raster vs path ({} spp, its noise {:.2e}): FLIP {:.4}{limit}, fidelity {db} dB", p.spp, p.noise_rmse, p.flip_mean));
+        }
         if !self.warnings.is_empty() {
             let what = if self.strict { "warning(s), failures under strict" } else { "warning(s)" };
             d.push_str(&format!("; {} {what}: {}", self.warnings.len(), self.warnings.join("; ")));
@@ -184,10 +206,18 @@ impl Results {
             x.push_str(&format!("  <testcase classname=\"kagami.batch\" name=\"{}\" time=\"{:.3}\"", escape(&o.name), o.seconds));
             let tag = if o.passed { None } else if o.error { Some("error") } else { Some("failure") };
             let warnings = (!o.warnings.is_empty()).then(|| format!("    <system-err>{}</system-err>\n", escape(&o.warnings.join("\n"))));
-            match (tag, warnings) {
-                (None, None) => x.push_str("/>\n"),
-                (tag, w) => {
+            let props = o.vs_path.as_ref().map(|p| {
+                let db = p.fidelity_db.map_or("-inf".to_string(), |d| format!("{d:.2}"));
+                format!(
+                    "    <properties><property name=\"raster_vs_path_flip\" value=\"{:.5}\"/><property name=\"raster_vs_path_fidelity_db\" value=\"{db}\"/><property name=\"path_spp\" value=\"{}\"/><property name=\"path_noise_rmse\" value=\"{:.3e}\"/></properties>\n",
+                    p.flip_mean, p.spp, p.noise_rmse
+                )
+            });
+            match (tag, warnings, props) {
+                (None, None, None) => x.push_str("/>\n"),
+                (tag, w, props) => {
                     x.push_str(">\n");
+                    x.push_str(&props.unwrap_or_default());
                     if let Some(t) = tag {
                         x.push_str(&format!("    <{t} message=\"{}\"/>\n", escape(&o.summary_line())));
                     }

@@ -142,7 +142,7 @@ pub fn run(args: &ReportArgs) -> Result<(), Failure> {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ReferenceArg(pub Option<u32>);
 
-fn parse_reference(s: &str) -> Result<ReferenceArg, String> {
+pub(super) fn parse_reference(s: &str) -> Result<ReferenceArg, String> {
     match s {
         "ss" => Ok(ReferenceArg(None)),
         "path" => Ok(ReferenceArg(Some(crate::render::path::DEFAULT_SPP))),

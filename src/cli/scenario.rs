@@ -162,6 +162,10 @@ pub(super) struct Scenario {
     pub(super) max_bounces: Option<u32>,
     #[serde(default)]
     pub(super) seed: Option<u64>,
+    /// With `batch --reference path`: the largest mean FLIP of the raster frame against the
+    /// path-traced one before the scenario fails (absent: reported, never failed).
+    #[serde(default, rename = "pathTolerance")]
+    pub(super) path_tolerance: Option<f64>,
     #[serde(default)]
     pub(super) tolerance: Option<serde_json::Value>,
     /// Warnings fail this scenario (`--strict`), whatever the file or the command line say.
