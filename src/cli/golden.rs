@@ -203,7 +203,11 @@ pub fn run(args: &GoldenArgs) -> Result<(), Failure> {
             let ra = render_args(case, &assets_dir, args.env.as_deref())?;
             let Resolved { scene, settings, .. } = resolve(&ra)?;
             let color = settings.color;
-            let (frame, _) = render::render_offscreen(ctx, &scene, &settings)?;
+            let frame = if ra.trace.integrator == super::args::Integrator::Path {
+                render::path::render_path(&ctx.device, &scene, &settings, &super::path::path_settings(&ra), &mut |_, _, _| {})?.image
+            } else {
+                render::render_offscreen(ctx, &scene, &settings)?.0
+            };
             let rgba = crate::output::display_rgba8(&frame, color);
             let golden_path = dir.join(format!("{}.png", case.golden_name()));
             save(&args.out.join(format!("{}-actual.png", case.name)), frame.width, frame.height, &rgba)?;
