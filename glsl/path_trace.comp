@@ -54,6 +54,7 @@ layout(local_size_x = PATH_GROUP, local_size_y = PATH_GROUP, local_size_z = 1) i
 #define FRAME_BACKGROUND_COLOR 16u // ... or PathFrame.background.rgb
 #define FRAME_CUTOUTS 32u       // some material is MASK or BLEND (shadow rays test alpha)
 #define FRAME_PASS_THROUGH 64u  // ... or single-sided (camera and bounce rays test each hit)
+#define FRAME_THIN_TRANSMISSION 128u // some material is thin-walled transmissive (shadow rays pass it, dimmed)
 // scene_data.rs PMAT_* (PathMaterial.flags) and PTEX_* (PathTexture.flags).
 #define PMAT_DOUBLE_SIDED 1u
 #define PMAT_UNLIT 2u
@@ -64,6 +65,8 @@ layout(local_size_x = PATH_GROUP, local_size_y = PATH_GROUP, local_size_z = 1) i
 #define PMAT_BLEND 64u
 #define PMAT_NORMAL_MAP 128u
 #define PMAT_CLEARCOAT_NORMAL 256u
+#define PMAT_TRANSMISSION 512u  // KHR_materials_transmission
+#define PMAT_VOLUME 1024u       // ... with KHR_materials_volume (else thin-walled)
 #define PTEX_SRGB 1u
 #define PTEX_LINEAR 2u
 #define PTEX_WRAP_U_SHIFT 2u
@@ -80,6 +83,9 @@ layout(local_size_x = PATH_GROUP, local_size_y = PATH_GROUP, local_size_z = 1) i
 #define PTEX_SHEEN_ROUGHNESS 9
 #define PMAT_FLAGS_WORD 10
 #define PMAT_TEXCOORD_WORD 11
+#define PMAT_TRANSMISSION_WORD 12
+// The transmission texture's UV slot (its transform rows and TEXCOORD_1 bit).
+#define PTEX_TRANSMISSION 10
 
 // Floats of one vertex (scene::Vertex) and where each attribute starts (bindings.glsl's
 // VERTEX_*, repeated: that file's blocks are not this shader's).
@@ -141,8 +147,10 @@ struct PathMaterial {
     vec4 dielectric;    // ior, specular weight, clearcoat factor, clearcoat roughness
     vec4 specularColor; // rgb
     vec4 sheen;         // rgb colour, a roughness
-    uint textures[12];  // per slot (PATH_NONE: none), then flags, TEXCOORD_1 bits
-    vec4 uvTransform[20];
+    vec4 transmission;  // x: KHR_materials_transmission factor; y: attenuation distance (0: none)
+    vec4 attenuation;   // rgb: KHR_materials_volume attenuation colour
+    uint textures[16];  // per slot (PATH_NONE: none), then flags, TEXCOORD_1 bits, transmission texture
+    vec4 uvTransform[22];
 };
 
 struct PathTexture {
@@ -289,6 +297,8 @@ struct Hit {
     vec3 sheenColor;
     float sheenRoughness;
     bool passThrough; // a single-sided back face: the ray goes on as if nothing was there
+    bool front;       // the ray met the face's front (enters a volume) or back (leaves it)
+    float transmission; // KHR_materials_transmission at the point (0: none)
 };
 
 vec3 pvec3(uint at) {
@@ -333,7 +343,10 @@ Hit surface_at(TraceHit th, vec3 dir) {
     faceN = path_normalize(faceN, -dir);
     bool front = dot(faceN, dir) < 0.0;
     bool doubleSided = (h.flags & PMAT_DOUBLE_SIDED) != 0u;
-    h.passThrough = !front && !doubleSided;
+    // A volume's back faces are its inside's boundary, met by rays leaving it.
+    bool volume = (h.flags & PMAT_VOLUME) != 0u;
+    h.passThrough = !front && !doubleSided && !volume;
+    h.front = front;
     uint idx[3];
     for (int k = 0; k < 3; k++) {
         idx[k] = indices[inst.indexBase + 3u * tri.triangleIndex + uint(k)];
@@ -361,7 +374,7 @@ Hit surface_at(TraceHit th, vec3 dir) {
     vec3 tangent = mat3(inst.modelToWorld) * t;
     vec3 binormal = mat3(inst.modelToWorld) * bn;
     // glTF doubleSided: a back face is the front of a surface facing the other way.
-    if (doubleSided && !front) {
+    if ((doubleSided || volume) && !front) {
         geomN = -geomN;
         tangent = -tangent;
         binormal = -binormal;
@@ -395,6 +408,12 @@ Hit surface_at(TraceHit th, vec3 dir) {
             local.xy *= m.params.w;
             h.clearcoatN = path_normalize(tangent * local.x + binormal * local.y + geomN * local.z, geomN);
         }
+    }
+    h.transmission = 0.0;
+    if ((h.flags & PMAT_TRANSMISSION) != 0u) {
+        uint tid = m.textures[PMAT_TRANSMISSION_WORD];
+        float tex = tid == PATH_NONE ? 1.0 : tex_sample(tid, slot_uv(m, PTEX_TRANSMISSION, uv, uv1)).r;
+        h.transmission = clamp(m.transmission.x * tex, 0.0, 1.0);
     }
     h.sheenColor = vec3(0.0);
     h.sheenRoughness = 0.0;
@@ -458,35 +477,65 @@ TraceHit trace_surface(inout vec3 origin, vec3 dir, out Hit h) {
     return none;
 }
 
-// Whether nothing blocks the segment from `origin` along `dir` up to `tmax`. With
-// cut-outs, surfaces the ray passes through are skipped (alpha MASK and BLEND, the
-// latter stochastically); single-sided back faces block (a closed object's shadow).
-bool visible(vec3 origin, vec3 dir, float tmax) {
-    if ((frame.options.y & FRAME_CUTOUTS) == 0u) {
+// The dielectric's Fresnel (KHR_materials_ior / _specular as fresnel_mix_specular) at a
+// cosine `c`, per channel.
+vec3 dielectric_fresnel(vec3 f0d, float f90d, float c) {
+    return f0d + (vec3(f90d) - f0d) * float(pow5(real(1.0 - clamp(c, 0.0, 1.0))));
+}
+
+// What a thin-walled transmissive surface lets through along a straight line at cosine
+// `c` to its normal: the transmission weight of glTF's dielectric, (1 - metallic) t
+// (1 - F) base colour (a smooth sheet: no refraction, no blur).
+vec3 thin_transmittance(Hit h, float c) {
+    PathMaterial m = materials[h.material];
+    vec3 f0d = vec3(float(f0_from_ior(DIELECTRIC_IOR)));
+    float f90d = 1.0;
+    if ((h.flags & PMAT_DIELECTRIC) != 0u) {
+        f0d = min(vec3(float(f0_from_ior(m.dielectric.x))) * m.specularColor.rgb, vec3(1.0)) * m.dielectric.y;
+        f90d = m.dielectric.y;
+    }
+    float metal = clamp(float(h.s.metallic), 0.0, 1.0);
+    return (1.0 - metal) * h.transmission * (vec3(1.0) - dielectric_fresnel(f0d, f90d, c)) * clamp(vec3(h.s.albedo), 0.0, 1.0);
+}
+
+// What reaches `origin` along `dir` from `tmax` away: 1 where nothing is in between, 0
+// where something opaque is. With cut-outs, surfaces the ray passes through are skipped
+// (alpha MASK and BLEND, the latter stochastically); thin-walled transmissive surfaces
+// dim it by their transmission; single-sided back faces and volumes block (a closed
+// object's shadow; refraction cannot be followed by a straight shadow ray).
+vec3 transmittance(vec3 origin, vec3 dir, float tmax) {
+    if ((frame.options.y & (FRAME_CUTOUTS | FRAME_THIN_TRANSMISSION)) == 0u) {
         raysTraced++;
-        return !traceAny(origin, dir, 0.0, tmax);
+        return traceAny(origin, dir, 0.0, tmax) ? vec3(0.0) : vec3(1.0);
     }
     vec3 o = origin;
     float left = tmax;
+    vec3 T = vec3(1.0);
     for (int i = 0; i < PATH_MAX_PASS_THROUGH; i++) {
         TraceHit th = traceClosest(o, dir, 0.0, left);
         raysTraced++;
         if (th.triangle == TRACE_NO_HIT) {
-            return true;
+            return T;
         }
         Hit h = surface_at(th, dir);
         h.passThrough = false;
         if (!passes_through(h)) {
-            return false;
+            if ((h.flags & (PMAT_TRANSMISSION | PMAT_VOLUME)) != PMAT_TRANSMISSION || h.transmission <= 0.0) {
+                return vec3(0.0);
+            }
+            T *= thin_transmittance(h, abs(dot(vec3(h.s.N), dir)));
+            if (!(max(T.r, max(T.g, T.b)) > 0.0)) {
+                return vec3(0.0);
+            }
         }
         vec3 next = offset_ray(h.pos, -h.ng);
         left -= length(next - o);
         o = next;
         if (left <= 0.0) {
-            return true;
+            return T;
         }
     }
-    return false;
+    return vec3(0.0);
 }
 
 // ---------------------------------------------------------------- the BSDF
@@ -519,6 +568,7 @@ struct Lobes {
     float pDiffuse;   // lobe selection probabilities
     float pSpecular;
     float pCoat;
+    float pTransmit;
 };
 
 Lobes lobes_of(Hit h) {
@@ -557,26 +607,34 @@ Lobes lobes_of(Hit h) {
     float wd = dot(PATH_LUMINANCE, base * (1.0 - metal) * (1.0 - dot(PATH_LUMINANCE, spec))) + o.sheenPeak;
     float ws = dot(PATH_LUMINANCE, spec);
     float wc = h.clearcoat * fv;
+    // KHR_materials_transmission: that share of the diffuse base transmits instead.
+    float wt = wd * h.transmission;
+    wd *= 1.0 - h.transmission;
     if (frame.options.z == SHADING_LAMBERT) {
         ws = 0.0;
         wc = 0.0;
+        wt = 0.0;
         wd = 1.0;
     }
     wd *= o.coatScale;
     ws *= o.coatScale;
-    float total = wd + ws + wc;
+    wt *= o.coatScale;
+    float total = wd + ws + wc + wt;
     o.pDiffuse = total > 0.0 ? wd / total : 1.0;
     o.pSpecular = total > 0.0 ? ws / total : 0.0;
     o.pCoat = total > 0.0 ? wc / total : 0.0;
+    o.pTransmit = total > 0.0 ? wt / total : 0.0;
     if (frame.options.z != SHADING_LAMBERT) {
         // Every lobe that has weight keeps a floor of probability.
-        o.pDiffuse = max(o.pDiffuse, PATH_MIN_LOBE);
+        o.pDiffuse = h.transmission < 1.0 ? max(o.pDiffuse, PATH_MIN_LOBE) : 0.0;
         o.pSpecular = max(o.pSpecular, PATH_MIN_LOBE);
         o.pCoat = h.clearcoat > 0.0 ? max(o.pCoat, PATH_MIN_LOBE) : 0.0;
-        float s = o.pDiffuse + o.pSpecular + o.pCoat;
+        o.pTransmit = h.transmission > 0.0 && metal < 1.0 ? max(o.pTransmit, PATH_MIN_LOBE) : 0.0;
+        float s = o.pDiffuse + o.pSpecular + o.pCoat + o.pTransmit;
         o.pDiffuse /= s;
         o.pSpecular /= s;
         o.pCoat /= s;
+        o.pTransmit /= s;
     }
     return o;
 }
@@ -591,6 +649,17 @@ vec3 bsdf_fcos(Hit h, Lobes o, vec3 L) {
     }
     if ((frame.options.y & FRAME_MULTISCATTER) != 0u && model == SHADING_STANDARD) {
         f += standard_ms_extra(h.s, L, o.f0d, o.f90d, o.ess);
+    }
+    if (h.transmission > 0.0 && SHADING_IS_GLTF(model)) {
+        // glTF's dielectric base is mix(diffuse, specular_btdf, transmission): the
+        // transmitted share of the diffuse reflection, (1 - F(V.H)) base / pi N.L, is not
+        // reflected (the transmission lobe, sampled apart, carries it through).
+        vec3 n = vec3(h.s.N);
+        float NoL = max(dot(n, L), 0.0);
+        vec3 H = path_normalize(L + vec3(h.s.V), n);
+        float metal = clamp(float(h.s.metallic), 0.0, 1.0);
+        vec3 diffuse = (1.0 - metal) * (vec3(1.0) - dielectric_fresnel(o.f0d, o.f90d, dot(vec3(h.s.V), H))) * clamp(vec3(h.s.albedo), 0.0, 1.0) / IBL_PI * NoL;
+        f -= h.transmission * diffuse;
     }
     if (o.sheenPeak > 0.0) {
         f = f * o.sheenScale + sheen_light(vec3(h.s.N), vec3(h.s.V), L, vec3(1.0), h.sheenColor, o.NoV, o.sheenAlpha);
@@ -647,11 +716,12 @@ vec3 sample_vndf_dir(vec3 n, vec3 V, float alpha, vec2 xi) {
     return reflect(-V, hw);
 }
 
-// A direction from the mixture (zero when the chosen lobe gave none).
-vec3 bsdf_sample(Hit h, Lobes o) {
+// A reflected direction from the mixture for the lobe choice `u` in [pTransmit, 1) (zero
+// when the chosen lobe gave none).
+vec3 bsdf_sample(Hit h, Lobes o, float u) {
     vec3 N = vec3(h.s.N);
     vec3 V = vec3(h.s.V);
-    float u = rnd();
+    u -= o.pTransmit;
     vec2 xi = vec2(rnd(), rnd());
     if (u < o.pDiffuse) {
         vec3 t, b;
@@ -681,6 +751,8 @@ vec3 trace_path(vec3 origin, vec3 dir, out bool covered) {
     vec3 L = vec3(0.0);
     vec3 throughput = vec3(1.0);
     float prevPdf = 0.0;   // the BSDF density of the last bounce (0: the camera ray)
+    bool prevDelta = true; // the last direction came from no density NEE could match (the camera, a transmission)
+    uint medium = PATH_NONE; // the volume material the path is inside, if any
     uint maxBounces = frame.size.z;
     bool hasEnv = (frame.options.y & FRAME_ENV) != 0u;
     bool envNee = hasEnv && (frame.options.y & FRAME_ENV_NEE) != 0u;
@@ -695,13 +767,20 @@ vec3 trace_path(vec3 origin, vec3 dir, out bool covered) {
                     L += frame.background.rgb;
                 }
             } else if (hasEnv) {
-                float w = envNee ? power_heuristic(prevPdf, envPdf(dir)) : 1.0;
+                float w = envNee && !prevDelta ? power_heuristic(prevPdf, envPdf(dir)) : 1.0;
                 L += throughput * env_radiance_at(dir) * w;
             }
             break;
         }
         if (depth == 0u) {
             covered = true;
+        }
+        // Inside a KHR_materials_volume medium: Beer–Lambert over the distance travelled.
+        if (medium != PATH_NONE) {
+            PathMaterial mm = materials[medium];
+            if (mm.transmission.y > 0.0) {
+                throughput *= pow(max(mm.attenuation.rgb, vec3(1e-30)), vec3(length(h.pos - origin) / mm.transmission.y));
+            }
         }
         // Emission reaches the eye as it is (the raster adds it as is; emissive
         // triangles are found by BSDF sampling alone, so no MIS weight). Whatever the
@@ -743,9 +822,7 @@ vec3 trace_path(vec3 origin, vec3 dir, out bool covered) {
             if (!(dot(fc, fc) > 0.0)) {
                 continue;
             }
-            if (visible(p, Ld, dist)) {
-                L += throughput * fc * color;
-            }
+            L += throughput * fc * color * transmittance(p, Ld, dist);
         }
         // Next-event estimation of the environment, weighted against BSDF sampling.
         if (envNee) {
@@ -753,14 +830,79 @@ vec3 trace_path(vec3 origin, vec3 dir, out bool covered) {
             vec3 Le = envSample(rnd(), rnd(), pdfL);
             if (pdfL > 0.0 && dot(Le, ng) > 0.0) {
                 vec3 fc = bsdf_fcos(h, o, Le);
-                if (dot(fc, fc) > 0.0 && visible(p, Le, 3.0e38)) {
+                if (dot(fc, fc) > 0.0) {
+                    vec3 T = transmittance(p, Le, 3.0e38);
                     float w = power_heuristic(pdfL, bsdf_pdf(h, o, Le));
-                    L += throughput * fc * env_radiance_at(Le) * (w / pdfL);
+                    L += throughput * fc * env_radiance_at(Le) * T * (w / pdfL);
                 }
             }
         }
         // The next direction.
-        vec3 nd = bsdf_sample(h, o);
+        float lobe = rnd();
+        if (lobe < o.pTransmit) {
+            // KHR_materials_transmission: through the surface, by a GGX visible normal m.
+            // Thin-walled: the reflection about m mirrored to the far side (no bending);
+            // a volume: refracted by the IOR (total internal reflection where it must).
+            vec3 N = vec3(h.s.N);
+            vec3 m = sample_vndf_dir(N, V, o.alpha, vec2(rnd(), rnd()));
+            m = path_normalize(m + V, N);
+            float VoM = dot(V, m);
+            vec3 F = dielectric_fresnel(o.f0d, o.f90d, VoM);
+            float metal = clamp(float(h.s.metallic), 0.0, 1.0);
+            vec3 weight = (1.0 - metal) * h.transmission * o.coatScale * (vec3(1.0) - F) / o.pTransmit;
+            bool volume = (h.flags & PMAT_VOLUME) != 0u;
+            vec3 nd;
+            bool crossed = true;
+            if (volume) {
+                float ior = (h.flags & PMAT_DIELECTRIC) != 0u ? materials[h.material].dielectric.x : float(DIELECTRIC_IOR);
+                float eta = h.front ? 1.0 / max(ior, 1e-4) : max(ior, 1e-4);
+                nd = refract(-V, m, eta);
+                if (!(dot(nd, nd) > 0.0)) {
+                    // Total internal reflection: all of it reflects.
+                    nd = reflect(-V, m);
+                    weight = (1.0 - metal) * h.transmission * o.coatScale * vec3(1.0) / o.pTransmit;
+                    crossed = false;
+                }
+            } else {
+                nd = reflect(-V, m);
+                nd -= 2.0 * dot(nd, N) * N;
+            }
+            nd = path_normalize(nd, -N);
+            // Smith G1 of the outgoing direction (the visible-normal sample's remaining
+            // masking), about the macro-normal on the side the ray leaves by.
+            float cl = abs(dot(N, nd));
+            float a2 = o.alpha * o.alpha;
+            weight *= 2.0 * cl / (cl + sqrt(a2 + (1.0 - a2) * cl * cl));
+            // The base colour tints what crosses the surface: a thin wall each time, a
+            // volume where light enters it.
+            if (crossed && (!volume || h.front)) {
+                weight *= clamp(vec3(h.s.albedo), 0.0, 1.0);
+            }
+            bool farSide = dot(nd, ng) < 0.0;
+            if (crossed != farSide) {
+                break;
+            }
+            throughput *= weight;
+            if (crossed && volume) {
+                medium = h.front ? h.material : PATH_NONE;
+            }
+            prevPdf = 0.0;
+            prevDelta = true;
+            origin = offset_ray(h.pos, farSide ? -ng : ng);
+            dir = nd;
+            if (depth + 1u >= PATH_RR_DEPTH) {
+                float keep = clamp(max(throughput.r, max(throughput.g, throughput.b)), PATH_RR_MIN_KEEP, 1.0);
+                if (rnd() >= keep) {
+                    break;
+                }
+                throughput /= keep;
+            }
+            if (!(dot(throughput, throughput) > 0.0)) {
+                break;
+            }
+            continue;
+        }
+        vec3 nd = bsdf_sample(h, o, lobe);
         if (!(dot(nd, nd) > 0.0) || dot(nd, ng) <= 0.0) {
             break;
         }
@@ -771,6 +913,7 @@ vec3 trace_path(vec3 origin, vec3 dir, out bool covered) {
         }
         throughput *= bsdf_fcos(h, o, nd) / pdf;
         prevPdf = pdf;
+        prevDelta = false;
         if (depth + 1u >= PATH_RR_DEPTH) {
             float keep = clamp(max(throughput.r, max(throughput.g, throughput.b)), PATH_RR_MIN_KEEP, 1.0);
             if (rnd() >= keep) {

@@ -747,3 +747,75 @@ fn a_degenerate_triangle_beside_real_ones_is_warned_and_skipped() {
     );
     assert!(png.exists());
 }
+
+/// A camera looking at -Z through `layers` (z, facing -Z?, material) in front of a
+/// uniform emitter of radiance 1 at z = -1: the centre pixels' mean and its standard
+/// error (from the noise estimate; the pixels are independent).
+fn through_layers(dir: &Path, tag: &str, materials: &[serde_json::Value], layers: &[(f32, bool, usize)]) -> (f64, f64) {
+    let mut g = Gltf::default();
+    let ids: Vec<usize> = materials.iter().map(|m| g.material(m.clone())).collect();
+    let emitter = g.material(json!({"pbrMetallicRoughness": {"baseColorFactor": [0.0, 0.0, 0.0, 1.0], "metallicFactor": 0.0, "roughnessFactor": 1.0}, "emissiveFactor": [1.0, 1.0, 1.0]}));
+    g.quad((-20.0, -20.0, 20.0, 20.0), -1.0, emitter, &[]);
+    for &(z, back, m) in layers {
+        g.quad_facing((-20.0, -20.0, 20.0, 20.0), z, ids[m], &[], back);
+    }
+    g.extensions_used = vec!["KHR_materials_transmission".into(), "KHR_materials_volume".into()];
+    let file = dir.join(format!("{tag}.gltf"));
+    g.write(&file);
+    let t = trace(dir, tag, &[file.to_str().unwrap(), "--size", "16x16", "--camera", "eye=0,0,3,target=0,0,0", "--fov", "20", "--env", "none", "--ambient", "0", "--light", "dir=0,-1,0,color=0", "--spp", "1024", "--max-bounces", "8", "--multiscatter", "off"]);
+    let (mean, noise, n) = mean_over(&t, |x, y| (4..12).contains(&x) && (4..12).contains(&y));
+    (mean, noise / (n as f64).sqrt())
+}
+
+/// KHR_materials_transmission, thin-walled: a smooth transmissive sheet of factor t lets
+/// through t (1 − F) of what is behind it (F = 0.04 at normal incidence, IOR 1.5).
+#[test]
+fn a_thin_transmissive_sheet_lets_through_t_times_one_minus_f() {
+    let dir = scratch("path-thin-transmission");
+    for t in [0.6f64, 1.0] {
+        let sheet = json!({"pbrMetallicRoughness": {"baseColorFactor": [1.0, 1.0, 1.0, 1.0], "metallicFactor": 0.0, "roughnessFactor": 0.0}, "extensions": {"KHR_materials_transmission": {"transmissionFactor": t}}});
+        let (got, se) = through_layers(&dir, &format!("t{t}"), &[sheet], &[(0.0, false, 0)]);
+        let want = t * (1.0 - 0.04);
+        eprintln!("thin sheet, transmission {t}: {got:.4} ± {se:.4} against t(1 - F) = {want:.4}");
+        assert!(se < 0.005 * want, "the estimate is too noisy to judge: standard error {se}");
+        assert!((got - want).abs() < 4.0 * se + 1e-3 * want, "a thin sheet of transmission {t} lets through {got}, not t(1 - F) = {want}");
+    }
+}
+
+/// KHR_materials_volume: a slab of thickness d between two smooth interfaces, attenuation
+/// distance a and colour c, lets through (1 − F)² c^(d/a) (Beer–Lambert inside, Fresnel at
+/// both faces; the light reflected inside and out again adds F² of that, below 0.2%).
+#[test]
+fn a_slab_attenuates_as_the_colour_to_the_thickness_over_the_distance() {
+    let dir = scratch("path-volume");
+    let (d, a, c) = (0.5f64, 1.0f64, [0.5f64, 0.8, 0.25]);
+    let slab = json!({"pbrMetallicRoughness": {"baseColorFactor": [1.0, 1.0, 1.0, 1.0], "metallicFactor": 0.0, "roughnessFactor": 0.0},
+        "extensions": {"KHR_materials_transmission": {"transmissionFactor": 1.0}, "KHR_materials_volume": {"thicknessFactor": d, "attenuationDistance": a, "attenuationColor": c}}});
+    // Two faces of one closed slab: the front at z = 0 facing +Z, the back at z = -d facing -Z.
+    let mut g = Gltf::default();
+    let m = g.material(slab);
+    let emitter = g.material(json!({"pbrMetallicRoughness": {"baseColorFactor": [0.0, 0.0, 0.0, 1.0], "metallicFactor": 0.0, "roughnessFactor": 1.0}, "emissiveFactor": [1.0, 1.0, 1.0]}));
+    g.quad((-20.0, -20.0, 20.0, 20.0), -1.0, emitter, &[]);
+    g.quad_facing((-20.0, -20.0, 20.0, 20.0), 0.0, m, &[], false);
+    g.quad_facing((-20.0, -20.0, 20.0, 20.0), -d as f32, m, &[], true);
+    g.extensions_used = vec!["KHR_materials_transmission".into(), "KHR_materials_volume".into()];
+    let file = dir.join("slab.gltf");
+    g.write(&file);
+    let t = trace(&dir, "slab", &[file.to_str().unwrap(), "--size", "16x16", "--camera", "eye=0,0,3,target=0,0,0", "--fov", "20", "--env", "none", "--ambient", "0", "--light", "dir=0,-1,0,color=0", "--spp", "256", "--max-bounces", "8", "--multiscatter", "off"]);
+    for (ch, cc) in c.iter().enumerate() {
+        let (mut sum, mut sq, mut n) = (0.0, 0.0, 0);
+        for y in 4..12 {
+            for x in 4..12 {
+                sum += t.frame.px(x, y)[ch] as f64;
+                sq += (t.noise.px(x, y)[ch] as f64).powi(2);
+                n += 1;
+            }
+        }
+        let (got, se) = (sum / n as f64, sq.sqrt() / n as f64);
+        let want = (1.0 - 0.04f64).powi(2) * cc.powf(d / a);
+        eprintln!("slab channel {ch}: {got:.4} ± {se:.4} against (1 - F)^2 c^(d/a) = {want:.4}");
+        assert!(se < 0.005 * want, "the estimate is too noisy to judge: standard error {se}");
+        // 2e-3: the light reflected inside and out again, (1 - F)^2 F^2 c^(3d/a), at most 0.16%.
+        assert!((got - want).abs() < 4.0 * se + 2e-3 * want, "slab channel {ch}: {got} against {want}");
+    }
+}

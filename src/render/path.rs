@@ -54,6 +54,7 @@ const FRAME_BACKGROUND_ENV: u32 = 8;
 const FRAME_BACKGROUND_COLOR: u32 = 16;
 const FRAME_CUTOUTS: u32 = 32;
 const FRAME_PASS_THROUGH: u32 = 64;
+const FRAME_THIN_TRANSMISSION: u32 = 128;
 
 /// The E_ss table's nodes per side and VNDF samples per node (the raster's DFG table
 /// takes 128 and 1024 on the GPU; this one is made on the CPU each run: 64 nodes keep
@@ -399,6 +400,9 @@ pub fn render_path(
     }
     if packed.cutouts {
         flags |= FRAME_CUTOUTS;
+    }
+    if packed.thin_transmission {
+        flags |= FRAME_THIN_TRANSMISSION;
     }
     if packed.one_sided || packed.cutouts {
         flags |= FRAME_PASS_THROUGH;

@@ -51,6 +51,10 @@ pub struct LoadOptions {
     pub pose: PoseOptions,
 }
 
+/// Extensions read, and shaded by the path tracer only (the raster warns and draws the
+/// surfaces opaque); a file that requires them is still refused.
+pub const PATH_TRACED_EXTENSIONS: &[&str] = &["KHR_materials_transmission", "KHR_materials_volume"];
+
 /// Extensions a file may list in `extensionsRequired`. Any other one there is an error:
 /// the file says it cannot be drawn right without it.
 pub const SUPPORTED_REQUIRED_EXTENSIONS: &[&str] = &[
@@ -166,7 +170,9 @@ pub fn load_gltf_slice_with(bytes: &[u8], base: &Path, path_for_messages: &Path,
     let draco = draco::decode_primitives(&cx, &doc, &buffers)?;
     let mut warnings = Vec::new();
     for ext in doc.extensions_used() {
-        if !SUPPORTED_REQUIRED_EXTENSIONS.contains(&ext) {
+        if PATH_TRACED_EXTENSIONS.contains(&ext) {
+            warnings.push(format!("{}: extension {ext}: the raster draws its surfaces opaque; `--integrator path` transmits and refracts them", cx.model));
+        } else if !SUPPORTED_REQUIRED_EXTENSIONS.contains(&ext) {
             warnings.push(format!("{}: extension {ext} is used but not supported; ignored", cx.model));
         }
     }

@@ -362,6 +362,7 @@ impl ImageSet<'_> {
             sheen_roughness: sheen_maps[1].clone(),
             sheen_color_factor: sh_color,
             sheen_roughness_factor: sh_rough,
+            transmission: self.transmission(m),
         };
         if let Some(s) = m.specular() {
             if s.specular_texture().is_some() || s.specular_color_texture().is_some() {
@@ -369,6 +370,41 @@ impl ImageSet<'_> {
             }
         }
         (material, extra)
+    }
+
+    /// KHR_materials_transmission (factor, texture) and KHR_materials_volume, read from the
+    /// JSON (the path tracer shades them; the raster warns and draws the surface opaque).
+    fn transmission(&mut self, m: &gltf::Material) -> crate::scene::Transmission {
+        let Some(t) = m.extension_value("KHR_materials_transmission").cloned() else {
+            return crate::scene::Transmission::default();
+        };
+        let finite = |v: Option<&serde_json::Value>, default: f64| v.and_then(|x| x.as_f64()).filter(|x| x.is_finite()).unwrap_or(default);
+        let factor = finite(t.get("transmissionFactor"), 0.0).clamp(0.0, 1.0) as f32;
+        let texture = t.get("transmissionTexture").and_then(|info| {
+            let index = info.get("index")?.as_u64()? as usize;
+            let tex = self.data.doc.textures().nth(index)?;
+            let mut coord = info.get("texCoord").and_then(|c| c.as_u64()).unwrap_or(0) as u32;
+            let mut uv_transform = None;
+            if let Some(tt) = info.get("extensions").and_then(|e| e.get(TEXTURE_TRANSFORM)) {
+                let (rows, c) = texture_transform(tt);
+                uv_transform = Some(rows);
+                coord = c.unwrap_or(coord);
+            }
+            let sampler = to_scene_sampler(sampler(&tex.sampler()));
+            let image = texture_image(self.data.doc, &tex)?;
+            let texture = self.texture(image, TextureUsage::Data)?;
+            Some(crate::scene::PathTexture { texture, sampler, tex_coord: coord.min(1), uv_transform })
+        });
+        let volume = m.extension_value("KHR_materials_volume").cloned().and_then(|v| {
+            let thickness = finite(v.get("thicknessFactor"), 0.0).max(0.0) as f32;
+            // The spec: thickness 0 is thin-walled (no volume).
+            (thickness > 0.0).then(|| {
+                let distance = finite(v.get("attenuationDistance"), f64::INFINITY);
+                let color = v.get("attenuationColor").and_then(|c| c.as_array()).filter(|a| a.len() == 3).map(|a| [0, 1, 2].map(|k| a[k].as_f64().filter(|x| x.is_finite()).unwrap_or(1.0).clamp(0.0, 1.0) as f32)).unwrap_or([1.0; 3]);
+                crate::scene::Volume { thickness_factor: thickness, attenuation_distance: if distance > 0.0 { distance as f32 } else { f32::INFINITY }, attenuation_color: color }
+            })
+        });
+        crate::scene::Transmission { factor, texture, volume }
     }
 
     /// Decodes every image a texture of the file names, on as many threads as the machine

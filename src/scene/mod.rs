@@ -121,6 +121,39 @@ pub struct Material {
     /// without it): f0 scaled by the colour, f0 and f90 by the weight.
     pub specular_color: [f32; 3],
     pub specular_weight: f32,
+    /// KHR_materials_transmission and KHR_materials_volume, which only the path tracer
+    /// shades (the raster draws the surface opaque, warned): the transmission factor (0:
+    /// none) and texture (R), and the volume (None: thin-walled).
+    pub transmission: Transmission,
+}
+
+/// KHR_materials_transmission's factor and texture, KHR_materials_volume's medium.
+#[derive(Clone, Debug, Default)]
+pub struct Transmission {
+    pub factor: f32,
+    pub texture: Option<PathTexture>,
+    pub volume: Option<Volume>,
+}
+
+/// A texture only the path tracer reads (not one of the raster's material slots): the
+/// texture, its sampler, UV set and KHR_texture_transform rows.
+#[derive(Clone, Debug)]
+pub struct PathTexture {
+    pub texture: Arc<Texture>,
+    pub sampler: TextureSampler,
+    pub tex_coord: u32,
+    pub uv_transform: Option<[[f32; 3]; 2]>,
+}
+
+/// KHR_materials_volume: the medium behind a transmissive surface (the mesh's inside),
+/// its light falling as attenuation_color^(distance / attenuation_distance) (Beer–Lambert).
+/// thickness_factor is the raster's hint of the mesh's thickness (a path tracer measures
+/// the distance itself).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Volume {
+    pub thickness_factor: f32,
+    pub attenuation_distance: f32,
+    pub attenuation_color: [f32; 3],
 }
 
 impl Material {
@@ -222,6 +255,7 @@ impl Default for Material {
             ior: 1.5,
             specular_color: [1.0; 3],
             specular_weight: 1.0,
+            transmission: Transmission::default(),
         }
     }
 }

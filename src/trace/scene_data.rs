@@ -39,6 +39,8 @@ pub const PMAT_MASK: u32 = 32;
 pub const PMAT_BLEND: u32 = 64;
 pub const PMAT_NORMAL_MAP: u32 = 128;
 pub const PMAT_CLEARCOAT_NORMAL: u32 = 256;
+pub const PMAT_TRANSMISSION: u32 = 512;
+pub const PMAT_VOLUME: u32 = 1024;
 
 /// PathTexture.flags bits: sRGB-encoded colour (decoded before filtering, as an sRGB
 /// view does); linear magnification (else nearest); the two wrap modes (2 bits each:
@@ -82,16 +84,28 @@ pub struct PathMaterial {
     pub specular_color: [f32; 4],
     /// KHR_materials_sheen: rgb colour factor, a roughness factor.
     pub sheen: [f32; 4],
-    /// Texture indices in Material::textures order (PATH_NONE: none), then flags and the
-    /// TEXCOORD_1 bits.
-    pub textures: [u32; 12],
-    /// KHR_texture_transform rows per texture (identity without one), as MaterialUb.
-    pub uv_transform: [[f32; 4]; 2 * MATERIAL_TEXTURES],
+    /// KHR_materials_transmission / _volume: x the transmission factor, y the attenuation
+    /// distance (0: none), zw unused.
+    pub transmission: [f32; 4],
+    /// rgb: KHR_materials_volume's attenuation colour; a unused.
+    pub attenuation: [f32; 4],
+    /// Texture indices in Material::textures order (PATH_NONE: none), then flags, the
+    /// TEXCOORD_1 bits, the transmission texture, and padding.
+    pub textures: [u32; 16],
+    /// KHR_texture_transform rows per texture (identity without one), as MaterialUb, then
+    /// the transmission texture's.
+    pub uv_transform: [[f32; 4]; 2 * PATH_SLOTS],
 }
+
+/// Texture slots of a PathMaterial: the raster's ten, then the transmission texture.
+pub const PATH_SLOTS: usize = MATERIAL_TEXTURES + 1;
+/// The transmission texture's slot (path_trace.comp PTEX_TRANSMISSION).
+pub const PTEX_TRANSMISSION: usize = MATERIAL_TEXTURES;
 
 /// Where PathMaterial.textures holds its flags and TEXCOORD_1 bits.
 pub const PMAT_FLAGS_WORD: usize = 10;
 pub const PMAT_TEXCOORD_WORD: usize = 11;
+pub const PMAT_TRANSMISSION_WORD: usize = 12;
 
 /// One texture's top level in the texel array (path_trace.comp PathTexture).
 #[repr(C)]
@@ -122,6 +136,9 @@ pub struct PathScene {
     /// Whether any material is single-sided (camera and bounce rays then pass through its
     /// back faces, as the raster culls them).
     pub one_sided: bool,
+    /// Whether any material is thin-walled transmissive (shadow rays then pass through
+    /// it, dimmed by its transmission).
+    pub thin_transmission: bool,
     /// What packing changed, for the user (textures decoded or reduced).
     pub warnings: Vec<String>,
 }
@@ -230,13 +247,15 @@ impl PathScene {
         let mut index_of: HashMap<(*const Texture, TextureSampler, bool), u32> = HashMap::new();
         let mut slots = Vec::with_capacity(scene.materials.len());
         for m in &scene.materials {
-            let mut ids = [PATH_NONE; MATERIAL_TEXTURES];
-            for (k, tex) in m.textures().into_iter().enumerate() {
-                let Some(tex) = tex else { continue };
+            let mut ids = [PATH_NONE; PATH_SLOTS];
+            let transmission = m.transmission.texture.as_ref().map(|t| (&t.texture, t.sampler));
+            let all = m.textures().into_iter().enumerate().map(|(k, t)| (k, t.as_ref().map(|t| (t, m.samplers[k])))).chain([(PTEX_TRANSMISSION, transmission)]);
+            for (k, tex) in all {
+                let Some((tex, sampler)) = tex else { continue };
                 let srgb = tex.usage == TextureUsage::Color && opts.srgb_color;
-                let key = (Arc::as_ptr(tex), m.samplers[k], srgb);
+                let key = (Arc::as_ptr(tex), sampler, srgb);
                 let id = *index_of.entry(key).or_insert_with(|| {
-                    chosen.push((tex.clone(), m.samplers[k], srgb));
+                    chosen.push((tex.clone(), sampler, srgb));
                     (chosen.len() - 1) as u32
                 });
                 ids[k] = id;
@@ -293,6 +312,7 @@ impl PathScene {
         for (m, ids) in scene.materials.iter().zip(&slots) {
             out.cutouts |= m.alpha_mode != AlphaMode::Opaque;
             out.one_sided |= !m.double_sided;
+            out.thin_transmission |= m.transmission.factor > 0.0 && m.transmission.volume.is_none();
             out.materials.push(material(m, ids));
         }
         Ok(out)
@@ -311,7 +331,7 @@ impl PathScene {
     }
 }
 
-fn material(m: &Material, ids: &[u32; MATERIAL_TEXTURES]) -> PathMaterial {
+fn material(m: &Material, ids: &[u32; PATH_SLOTS]) -> PathMaterial {
     let mut flags = 0;
     if m.double_sided {
         flags |= PMAT_DOUBLE_SIDED;
@@ -334,6 +354,13 @@ fn material(m: &Material, ids: &[u32; MATERIAL_TEXTURES]) -> PathMaterial {
     if m.normal.is_some() {
         flags |= PMAT_NORMAL_MAP;
     }
+    let t = &m.transmission;
+    if t.factor > 0.0 {
+        flags |= PMAT_TRANSMISSION;
+        if t.volume.is_some() {
+            flags |= PMAT_VOLUME;
+        }
+    }
     let cutoff = match m.alpha_mode {
         AlphaMode::Mask { cutoff } => {
             flags |= PMAT_MASK;
@@ -345,18 +372,16 @@ fn material(m: &Material, ids: &[u32; MATERIAL_TEXTURES]) -> PathMaterial {
         }
         AlphaMode::Opaque => 0.0,
     };
-    let mut textures = [0u32; 12];
-    textures[..MATERIAL_TEXTURES].copy_from_slice(ids);
+    let mut textures = [0u32; 16];
+    textures[..MATERIAL_TEXTURES].copy_from_slice(&ids[..MATERIAL_TEXTURES]);
     textures[PMAT_FLAGS_WORD] = flags;
-    textures[PMAT_TEXCOORD_WORD] = m
-        .tex_coords
-        .iter()
-        .enumerate()
-        .filter(|(_, &c)| c == 1)
-        .fold(0, |acc, (k, _)| acc | (1 << k));
-    let mut uv_transform = [[0.0f32; 4]; 2 * MATERIAL_TEXTURES];
-    for k in 0..MATERIAL_TEXTURES {
-        let rows = m.uv_transforms[k].unwrap_or([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]);
+    let tex_coords = m.tex_coords.iter().copied().chain([t.texture.as_ref().map_or(0, |x| x.tex_coord)]);
+    textures[PMAT_TEXCOORD_WORD] = tex_coords.enumerate().filter(|&(_, c)| c == 1).fold(0, |acc, (k, _)| acc | (1 << k));
+    textures[PMAT_TRANSMISSION_WORD] = ids[PTEX_TRANSMISSION];
+    let mut uv_transform = [[0.0f32; 4]; 2 * PATH_SLOTS];
+    let transforms = m.uv_transforms.iter().copied().chain([t.texture.as_ref().and_then(|x| x.uv_transform)]);
+    for (k, rows) in transforms.enumerate() {
+        let rows = rows.unwrap_or([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]);
         uv_transform[2 * k] = [rows[0][0], rows[0][1], rows[0][2], 0.0];
         uv_transform[2 * k + 1] = [rows[1][0], rows[1][1], rows[1][2], 0.0];
     }
@@ -392,6 +417,8 @@ fn material(m: &Material, ids: &[u32; MATERIAL_TEXTURES]) -> PathMaterial {
             m.sheen_color_factor[2],
             m.sheen_roughness_factor,
         ],
+        transmission: [t.factor, t.volume.map_or(0.0, |v| if v.attenuation_distance.is_finite() { v.attenuation_distance } else { 0.0 }), 0.0, 0.0],
+        attenuation: t.volume.map_or([1.0; 4], |v| [v.attenuation_color[0], v.attenuation_color[1], v.attenuation_color[2], 1.0]),
         textures,
         uv_transform,
     }
@@ -412,7 +439,7 @@ mod tests {
     fn records_have_the_shader_layouts_sizes() {
         // std430: PathInstance two mat4 + 8 words; PathMaterial 6 vec4 + 12 words + 20 vec4.
         assert_eq!(std::mem::size_of::<PathInstance>(), 160);
-        assert_eq!(std::mem::size_of::<PathMaterial>(), 6 * 16 + 48 + 20 * 16);
+        assert_eq!(std::mem::size_of::<PathMaterial>(), 8 * 16 + 64 + 22 * 16);
         assert_eq!(std::mem::size_of::<PathTexture>(), 16);
     }
 }
