@@ -197,6 +197,9 @@ fn gltf_factors(jm: &Value) -> Vec<(&'static str, String)> {
 /// What kagami does with an extension a file lists: `required` says whether it is in
 /// extensionsRequired.
 pub fn extension_status(name: &str, required: bool) -> &'static str {
+    if crate::scene::gltf::PATH_TRACED_EXTENSIONS.contains(&name) {
+        return if required { "refused: the file requires it and the raster draws it opaque" } else { "path tracer only (--integrator path); the raster draws it opaque, with a warning" };
+    }
     match (SUPPORTED_REQUIRED_EXTENSIONS.contains(&name), required) {
         (true, _) if name == "KHR_materials_specular" => "supported (its factors; its textures are ignored with a warning)",
         (true, _) => "supported",
@@ -231,7 +234,8 @@ mod tests {
     #[test]
     fn extension_status_follows_the_loader() {
         assert_eq!(extension_status("KHR_materials_clearcoat", true), "supported");
-        assert_eq!(extension_status("KHR_materials_transmission", false), "ignored with a warning");
+        assert!(extension_status("KHR_materials_transmission", false).starts_with("path tracer only"));
+        assert_eq!(extension_status("KHR_materials_iridescence", false), "ignored with a warning");
         assert_eq!(extension_status("KHR_draco_mesh_compression", true), "supported");
         assert_eq!(extension_status("KHR_texture_basisu", true), "supported");
         assert!(extension_status("KHR_materials_transmission", true).starts_with("refused"));
