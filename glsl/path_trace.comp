@@ -39,6 +39,7 @@
 #define BINDING_PATH_ESS 14
 #define BINDING_PATH_ACCUM 15
 #define BINDING_PATH_COUNTERS 16
+#define BINDING_PATH_EMITTERS 17
 
 // 8x8 pixels a workgroup: neighbouring rays share BVH nodes.
 #define PATH_GROUP 8
@@ -55,6 +56,10 @@ layout(local_size_x = PATH_GROUP, local_size_y = PATH_GROUP, local_size_z = 1) i
 #define FRAME_CUTOUTS 32u       // some material is MASK or BLEND (shadow rays test alpha)
 #define FRAME_PASS_THROUGH 64u  // ... or single-sided (camera and bounce rays test each hit)
 #define FRAME_THIN_TRANSMISSION 128u // some material is thin-walled transmissive (shadow rays pass it, dimmed)
+#define FRAME_EMITTERS 256u     // emissive triangles are sampled as lights (Emitters)
+// A shadow ray toward a point on an emitter stops this fraction short of it (the
+// emitter's own surface must not count as the blocker).
+#define PATH_SHADOW_SHORTEN (1.0 - 1e-4)
 // scene_data.rs PMAT_* (PathMaterial.flags) and PTEX_* (PathTexture.flags).
 #define PMAT_DOUBLE_SIDED 1u
 #define PMAT_UNLIT 2u
@@ -124,7 +129,7 @@ struct PathFrame {
     uvec4 size;      // width, height, max bounces, light count
     uvec4 options;   // x: seed, y: FRAME_*, z: shading model, w: Ess table size
     vec4 background; // rgb: FRAME_BACKGROUND_COLOR's; a: the sample clamp (0: off)
-    vec4 env;        // x: intensity; y, z: the radiance map's width, height
+    vec4 env;        // x: intensity; y, z: the radiance map's width, height; w: the emitters' total weight
 };
 
 struct PathInstance {
@@ -176,6 +181,16 @@ layout(std430, set = SET_TRACE, binding = BINDING_PATH_LIGHTS) readonly buffer L
 layout(std430, set = SET_TRACE, binding = BINDING_PATH_ESS) readonly buffer Ess { float ess[]; };
 // Per pixel two sums (even, odd sample indices) of (radiance, coverage).
 layout(std430, set = SET_TRACE, binding = BINDING_PATH_ACCUM) buffer Accum { vec4 accum[]; };
+
+// The emissive triangles (path.rs emitters): their count, their BVH triangle indices,
+// then count + 1 CDF values (float bits) over area x emissive luminance.
+layout(std430, set = SET_TRACE, binding = BINDING_PATH_EMITTERS) readonly buffer Emitters {
+    uint emitterCount;
+    uint emitterPad0;
+    uint emitterPad1;
+    uint emitterPad2;
+    uint emitterData[];
+};
 
 // Rays traced: a 64-bit count as two words (low, high), one atomic add per invocation.
 layout(std430, set = SET_TRACE, binding = BINDING_PATH_COUNTERS) buffer Counters { uint rayCount[2]; };
@@ -736,6 +751,47 @@ vec3 bsdf_sample(Hit h, Lobes o, float u) {
     return sample_vndf_dir(h.clearcoatN, V, o.coatAlpha, xi);
 }
 
+// An emitter's sampling weight, as path.rs computes it: area x luminance of the factor.
+float emitter_weight(uint tri) {
+    TraceTriangle t = bvhTriangles[tri];
+    PathMaterial m = materials[instances[t.instanceIndex].material];
+    if ((m.textures[PMAT_FLAGS_WORD] & PMAT_UNLIT) != 0u) {
+        return 0.0;
+    }
+    float lum = dot(PATH_LUMINANCE, max(m.emissive.rgb, vec3(0.0)));
+    return 0.5 * length(cross(t.p1 - t.p0, t.p2 - t.p0)) * lum;
+}
+
+// An emitter drawn by its CDF for u in [0, 1): its BVH triangle and its probability.
+uint emitter_pick(float u, out float prob) {
+    uint n = emitterCount;
+    uint lo = 0u;
+    uint hi = n - 1u;
+    // The last i with cdf[i] <= u.
+    while (lo < hi) {
+        uint mid = (lo + hi + 1u) >> 1u;
+        if (uintBitsToFloat(emitterData[n + mid]) <= u) {
+            lo = mid;
+        } else {
+            hi = mid - 1u;
+        }
+    }
+    prob = uintBitsToFloat(emitterData[n + lo + 1u]) - uintBitsToFloat(emitterData[n + lo]);
+    return emitterData[lo];
+}
+
+// The density over solid angle with which emitter sampling picks the point at distance
+// `dist` on triangle `tri`, seen at cosine `cosE` from its surface.
+float emitter_pdf(uint tri, float dist, float cosE) {
+    float total = frame.env.w;
+    TraceTriangle t = bvhTriangles[tri];
+    float area = 0.5 * length(cross(t.p1 - t.p0, t.p2 - t.p0));
+    if (!(total > 0.0) || !(area > 0.0) || !(cosE > 0.0)) {
+        return 0.0;
+    }
+    return (emitter_weight(tri) / total) / area * dist * dist / cosE;
+}
+
 float power_heuristic(float a, float b) {
     float a2 = a * a;
     float b2 = b * b;
@@ -792,7 +848,13 @@ vec3 trace_path(vec3 origin, vec3 dir, out bool covered) {
             L += throughput * max(vec3(h.s.albedo), vec3(0.0));
             break;
         }
-        L += throughput * h.emissive;
+        float emitW = 1.0;
+        if ((frame.options.y & FRAME_EMITTERS) != 0u && !prevDelta && dot(h.emissive, h.emissive) > 0.0) {
+            // Emitter sampling could have drawn this point too: weigh against it.
+            float dist = length(h.pos - origin);
+            emitW = power_heuristic(prevPdf, emitter_pdf(th.triangle, dist, abs(dot(h.ng, dir))));
+        }
+        L += throughput * h.emissive * emitW;
         if (depth >= maxBounces) {
             break;
         }
@@ -823,6 +885,36 @@ vec3 trace_path(vec3 origin, vec3 dir, out bool covered) {
                 continue;
             }
             L += throughput * fc * color * transmittance(p, Ld, dist);
+        }
+        // Next-event estimation of the emissive triangles, weighted against BSDF sampling.
+        if ((frame.options.y & FRAME_EMITTERS) != 0u) {
+            float pSel;
+            uint tri = emitter_pick(rnd(), pSel);
+            float s1 = sqrt(rnd());
+            float u2 = rnd();
+            TraceHit eh;
+            eh.triangle = tri;
+            eh.b1 = 1.0 - s1;
+            eh.b2 = u2 * s1;
+            TraceTriangle et = bvhTriangles[tri];
+            vec3 q = (1.0 - eh.b1 - eh.b2) * et.p0 + eh.b1 * et.p1 + eh.b2 * et.p2;
+            vec3 toQ = q - p;
+            float dist = length(toQ);
+            vec3 Lq = toQ / max(dist, 1e-30);
+            eh.t = dist;
+            if (dist > 0.0 && dot(Lq, ng) > 0.0 && pSel > 0.0) {
+                Hit e = surface_at(eh, Lq);
+                vec3 fc = bsdf_fcos(h, o, Lq);
+                float cosE = abs(dot(e.ng, Lq));
+                if (!e.passThrough && dot(e.emissive, e.emissive) > 0.0 && dot(fc, fc) > 0.0) {
+                    float pdfW = emitter_pdf(tri, dist, cosE);
+                    if (pdfW > 0.0) {
+                        vec3 T = transmittance(p, Lq, dist * PATH_SHADOW_SHORTEN);
+                        float w = power_heuristic(pdfW, bsdf_pdf(h, o, Lq));
+                        L += throughput * fc * e.emissive * T * (w / pdfW);
+                    }
+                }
+            }
         }
         // Next-event estimation of the environment, weighted against BSDF sampling.
         if (envNee) {

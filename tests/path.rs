@@ -202,7 +202,9 @@ fn white_metal_furnace_reads_one_with_multiscatter_and_the_mirrors_loss_without(
 #[test]
 fn an_emitting_enclosure_reads_le_over_one_minus_albedo() {
     let dir = scratch("path-enclosure");
-    for a in [0.5f32, 0.9] {
+    // With emitter sampling (every triangle emits: light sampling and BSDF hits weighed by
+    // MIS) and without (BSDF sampling alone): the same closed form.
+    for (a, es, size) in [(0.5f32, "on", "24x24"), (0.5, "off", "24x24"), (0.9, "on", "16x16")] {
         let mut g = Gltf::default();
         let m = g.material(json!({"pbrMetallicRoughness": {"baseColorFactor": [a, a, a, 1.0], "metallicFactor": 0.0}, "emissiveFactor": [1.0, 1.0, 1.0], "doubleSided": true}));
         g.sphere([0.0, 0.0, 0.0], 2.0, 48, 24, m);
@@ -210,13 +212,15 @@ fn an_emitting_enclosure_reads_le_over_one_minus_albedo() {
         g.write(&file);
         let t = trace(
             &dir,
-            &format!("a{a}"),
+            &format!("a{a}{es}"),
             &[
                 file.to_str().unwrap(),
                 "--shading",
                 "lambert",
                 "--size",
-                "24x24",
+                size,
+                "--emitter-sampling",
+                es,
                 "--camera",
                 "eye=0.3,0.2,0.1,target=1,0.5,-2",
                 "--env",
@@ -817,5 +821,44 @@ fn a_slab_attenuates_as_the_colour_to_the_thickness_over_the_distance() {
         assert!(se < 0.005 * want, "the estimate is too noisy to judge: standard error {se}");
         // 2e-3: the light reflected inside and out again, (1 - F)^2 F^2 c^(3d/a), at most 0.16%.
         assert!((got - want).abs() < 4.0 * se + 2e-3 * want, "slab channel {ch}: {got} against {want}");
+    }
+}
+
+/// A small emissive quad over a floor: sampling the emitter as a light lowers the floor's
+/// squared error against a converged frame at least tenfold at equal samples, and both
+/// estimates agree with that frame (unbiased either way).
+#[test]
+fn emitter_sampling_lowers_the_error_tenfold() {
+    let dir = scratch("path-emitter-sampling");
+    let mut g = Gltf::default();
+    let floor = g.material(json!({"pbrMetallicRoughness": {"baseColorFactor": [0.8, 0.8, 0.8, 1.0], "metallicFactor": 0.0, "roughnessFactor": 1.0}}));
+    let lamp = g.material(json!({"pbrMetallicRoughness": {"baseColorFactor": [0.0, 0.0, 0.0, 1.0], "metallicFactor": 0.0}, "emissiveFactor": [1.0, 1.0, 1.0], "doubleSided": true}));
+    g.quad((-3.0, -3.0, 3.0, 3.0), 0.0, floor, &[]);
+    // The lamp: 0.4 x 0.4 at height 1.5 over the floor (the floor is z = 0 facing +Z).
+    g.quad((-0.2, -0.2, 0.2, 0.2), 1.5, lamp, &[]);
+    let file = dir.join("lamp.gltf");
+    g.write(&file);
+    let f = file.to_str().unwrap().to_string();
+    let args = |es: &str, spp: &str, seed: &str| -> Vec<String> {
+        [f.as_str(), "--size", "24x24", "--camera", "eye=0,-2.5,2.5,target=0,0,0", "--env", "none", "--ambient", "0", "--light", "dir=0,-1,0,color=0", "--max-bounces", "2", "--emitter-sampling", es, "--spp", spp, "--seed", seed]
+            .iter()
+            .map(|s| s.to_string())
+            .collect()
+    };
+    let go = |tag: &str, a: Vec<String>| trace(&dir, tag, &a.iter().map(String::as_str).collect::<Vec<_>>());
+    let reference = go("ref", args("on", "512", "3"));
+    let on = go("on", args("on", "16", "1"));
+    let off = go("off", args("off", "16", "1"));
+    // Over the floor: the pixels that see the lamp itself (radiance 1, their noise the
+    // pixel filter's at its edge) are alike in both and not what light sampling is for.
+    let sq = |t: &Traced| t.frame.rgba.chunks(4).zip(reference.frame.rgba.chunks(4)).filter(|(_, r)| r[0] < 0.5).map(|(p, r)| (p[0] as f64 - r[0] as f64).powi(2)).sum::<f64>();
+    let (e_on, e_off) = (sq(&on), sq(&off));
+    let mean = |t: &Traced| t.frame.rgba.chunks(4).map(|p| p[0] as f64).sum::<f64>() / (t.frame.rgba.len() / 4) as f64;
+    eprintln!("squared error against 512 spp: {e_off:.4e} by BSDF sampling alone, {e_on:.4e} with emitter sampling (ratio {:.1}); means {:.5} / {:.5} / reference {:.5}", e_off / e_on, mean(&off), mean(&on), mean(&reference));
+    assert!(e_off / e_on >= 10.0, "emitter sampling lowers the error {}x, not 10x", e_off / e_on);
+    let se_ref = reference.side["noise_rmse"].as_f64().unwrap() / 24.0;
+    for (what, t) in [("emitter sampling", &on), ("BSDF sampling", &off)] {
+        let se = t.side["noise_rmse"].as_f64().unwrap() / 24.0;
+        assert!((mean(t) - mean(&reference)).abs() < 4.0 * (se * se + se_ref * se_ref).sqrt() + 1e-4, "{what}: frame mean {} against the reference's {}", mean(t), mean(&reference));
     }
 }

@@ -279,6 +279,10 @@ pub struct PathArgs {
     /// BSDF samples to it (off; for measuring what the sampling gains).
     #[arg(long, default_value = "on", value_name = "on|off", value_parser = parse_on_off, action = clap::ArgAction::Set, hide = true)]
     pub env_sampling: bool,
+    /// Path tracer: sample emissive triangles as lights (on, the default) or only follow
+    /// BSDF samples to them (off; for measuring what the sampling gains).
+    #[arg(long, default_value = "on", value_name = "on|off", value_parser = parse_on_off, action = clap::ArgAction::Set, hide = true)]
+    pub emitter_sampling: bool,
 }
 
 impl Default for PathArgs {
@@ -290,6 +294,7 @@ impl Default for PathArgs {
             clamp: None,
             noise_exr: None,
             env_sampling: true,
+            emitter_sampling: true,
         }
     }
 }
@@ -302,6 +307,7 @@ impl PathArgs {
             || self.clamp.is_some()
             || self.noise_exr.is_some()
             || !self.env_sampling
+            || !self.emitter_sampling
     }
 }
 

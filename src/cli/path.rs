@@ -40,6 +40,7 @@ pub fn path_settings(args: &RenderArgs) -> PathSettings {
         seed: args.seed.unwrap_or(0) as u32,
         clamp: t.clamp.and_then(|c| c.0),
         env_sampling: t.env_sampling,
+        emitter_sampling: t.emitter_sampling,
     }
 }
 
@@ -69,6 +70,7 @@ pub fn sidecar(
         "seed": path.seed,
         "clamp": path.clamp,
         "env_sampling": path.env_sampling,
+        "emitter_sampling": path.emitter_sampling,
         "multiscatter": settings.multiscatter,
         "noise_rmse": frame.noise_rmse,
         "noise_note": "root mean square over pixels and RGB of the estimated standard error of the mean (linear radiance), from the even and odd samples' difference",

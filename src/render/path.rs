@@ -42,7 +42,8 @@ pub const BINDING_PATH_LIGHTS: u32 = 13;
 pub const BINDING_PATH_ESS: u32 = 14;
 pub const BINDING_PATH_ACCUM: u32 = 15;
 pub const BINDING_PATH_COUNTERS: u32 = 16;
-const BINDINGS: [u32; 17] = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16];
+pub const BINDING_PATH_EMITTERS: u32 = 17;
+const BINDINGS: [u32; 18] = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17];
 /// Pixels per side of a workgroup (path_trace.comp PATH_GROUP).
 const PATH_GROUP: u32 = 8;
 
@@ -55,6 +56,45 @@ const FRAME_BACKGROUND_COLOR: u32 = 16;
 const FRAME_CUTOUTS: u32 = 32;
 const FRAME_PASS_THROUGH: u32 = 64;
 const FRAME_THIN_TRANSMISSION: u32 = 128;
+const FRAME_EMITTERS: u32 = 256;
+
+/// Rec. 709 luminance (path_trace.comp PATH_LUMINANCE), the emitters' sampling weight.
+const LUMINANCE: [f32; 3] = [0.2126, 0.7152, 0.0722];
+
+/// The emissive triangles for next-event estimation, as path_trace.comp reads them: a
+/// 4-word header (count), the triangles' BVH indices, then count + 1 CDF values (f32
+/// bits) over weight = area × luminance of the emissive factor (the texture modulates
+/// what a sample brings, not how often it is drawn); and the weights' sum. Unlit
+/// materials are not lights (their colour is what they show, not what they shed).
+fn emitters(bvh: &Bvh, scene: &Scene) -> (Vec<u32>, f32) {
+    let mut tris = Vec::new();
+    let mut weights = Vec::new();
+    for (i, t) in bvh.triangles.iter().enumerate() {
+        let Some(inst) = scene.instances.get(t.instance as usize) else { continue };
+        let Some(m) = scene.materials.get(inst.material) else { continue };
+        if m.unlit {
+            continue;
+        }
+        let lum: f32 = (0..3).map(|k| LUMINANCE[k] * m.emissive_factor[k].max(0.0)).sum();
+        let [p0, p1, p2] = t.positions();
+        let w = 0.5 * (p1 - p0).cross(p2 - p0).length() * lum;
+        if w > 0.0 && w.is_finite() {
+            tris.push(i as u32);
+            weights.push(w as f64);
+        }
+    }
+    let total: f64 = weights.iter().sum();
+    let mut words = vec![tris.len() as u32, 0, 0, 0];
+    words.extend_from_slice(&tris);
+    let mut acc = 0.0f64;
+    words.push(0f32.to_bits());
+    for (k, w) in weights.iter().enumerate() {
+        acc += w;
+        let c = if k + 1 == weights.len() { 1.0 } else { (acc / total) as f32 };
+        words.push(c.to_bits());
+    }
+    (words, total as f32)
+}
 
 /// The E_ss table's nodes per side and VNDF samples per node (the raster's DFG table
 /// takes 128 and 1024 on the GPU; this one is made on the CPU each run: 64 nodes keep
@@ -86,6 +126,8 @@ pub struct PathSettings {
     /// Environment next-event estimation (off: BSDF sampling alone, the variance test's
     /// baseline).
     pub env_sampling: bool,
+    /// Next-event estimation of emissive triangles (off: BSDF sampling finds them alone).
+    pub emitter_sampling: bool,
 }
 
 impl Default for PathSettings {
@@ -96,6 +138,7 @@ impl Default for PathSettings {
             seed: 0,
             clamp: None,
             env_sampling: true,
+            emitter_sampling: true,
         }
     }
 }
@@ -415,6 +458,10 @@ pub fn render_path(
         ShadingModel::Standard => 3,
         ShadingModel::Frostbite => 4,
     };
+    let (emitter_words, emitter_total) = emitters(&bvh, scene);
+    if emitter_words[0] > 0 && path.emitter_sampling {
+        flags |= FRAME_EMITTERS;
+    }
     let lights: Vec<super::gpu::GpuLight> =
         scene.lights.iter().map(super::gpu::GpuLight::new).collect();
     let (env_w, env_h, intensity) = env
@@ -433,7 +480,7 @@ pub fn render_path(
         size: [w, h, path.max_bounces, lights.len() as u32],
         options: [path.seed, flags, model, ESS_SIZE as u32],
         background,
-        env: [intensity, env_w as f32, env_h as f32, 0.0],
+        env: [intensity, env_w as f32, env_h as f32, emitter_total],
     };
     let env_words = env
         .as_ref()
@@ -444,6 +491,10 @@ pub fn render_path(
         .as_ref()
         .map_or(0, |(img, ..)| img.width as u64 * img.height as u64);
     let buffers = [
+        (
+            BINDING_PATH_EMITTERS,
+            storage(device, &mut submitter, "path emitters", bytemuck::cast_slice(&emitter_words))?,
+        ),
         (
             BINDING_PATH_FRAME,
             storage(
