@@ -57,6 +57,24 @@ layout(local_size_x = PATH_GROUP, local_size_y = PATH_GROUP, local_size_z = 1) i
 #define FRAME_PASS_THROUGH 64u  // ... or single-sided (camera and bounce rays test each hit)
 #define FRAME_THIN_TRANSMISSION 128u // some material is thin-walled transmissive (shadow rays pass it, dimmed)
 #define FRAME_EMITTERS 256u     // emissive triangles are sampled as lights (Emitters)
+// What some material of the scene has (none: its code is compiled out).
+#define FRAME_ANY_TRANSMISSION 512u
+#define FRAME_ANY_CLEARCOAT 1024u
+#define FRAME_ANY_SHEEN 2048u
+#define FRAME_ANY_DIELECTRIC 4096u
+#define FRAME_ANY_TEXTURE 8192u
+
+// The frame's FRAME_* bits and the shading model, as specialization constants (path.rs
+// sets them when it builds the pipeline): a driver folds every test of them, so the code
+// of a feature the scene does not use is not compiled (on lavapipe an unused transmission
+// lobe and emitter sampling cost 40% of the pass).
+layout(constant_id = 0) const uint PT_FLAGS = 0xffffffffu;
+layout(constant_id = 1) const uint PT_MODEL = SHADING_STANDARD;
+const bool PT_TRANSMISSION = (PT_FLAGS & FRAME_ANY_TRANSMISSION) != 0u;
+const bool PT_CLEARCOAT = (PT_FLAGS & FRAME_ANY_CLEARCOAT) != 0u;
+const bool PT_SHEEN = (PT_FLAGS & FRAME_ANY_SHEEN) != 0u;
+const bool PT_DIELECTRIC = (PT_FLAGS & FRAME_ANY_DIELECTRIC) != 0u;
+const bool PT_TEXTURES = (PT_FLAGS & FRAME_ANY_TEXTURE) != 0u;
 // A shadow ray toward a point on an emitter stops this fraction short of it (the
 // emitter's own surface must not count as the blocker).
 #define PATH_SHADOW_SHORTEN (1.0 - 1e-4)
@@ -331,7 +349,7 @@ vec2 slot_uv(PathMaterial m, int k, vec2 uv0, vec2 uv1) {
 // default textures are white, and the factor alone is then the value).
 vec4 slot_sample(PathMaterial m, int k, vec2 uv0, vec2 uv1) {
     uint id = m.textures[k];
-    return id == PATH_NONE ? vec4(1.0) : tex_sample(id, slot_uv(m, k, uv0, uv1));
+    return (!PT_TEXTURES || id == PATH_NONE) ? vec4(1.0) : tex_sample(id, slot_uv(m, k, uv0, uv1));
 }
 
 vec3 path_normalize(vec3 v, vec3 fallback) {
@@ -415,7 +433,7 @@ Hit surface_at(TraceHit th, vec3 dir) {
     h.clearcoat = 0.0;
     h.clearcoatRoughness = 0.0;
     h.clearcoatN = geomN;
-    if ((h.flags & PMAT_CLEARCOAT) != 0u) {
+    if (PT_CLEARCOAT && (h.flags & PMAT_CLEARCOAT) != 0u) {
         h.clearcoat = m.dielectric.z * slot_sample(m, PTEX_CLEARCOAT, uv, uv1).r;
         h.clearcoatRoughness = m.dielectric.w * slot_sample(m, PTEX_CLEARCOAT_ROUGHNESS, uv, uv1).g;
         if ((h.flags & PMAT_CLEARCOAT_NORMAL) != 0u) {
@@ -425,14 +443,14 @@ Hit surface_at(TraceHit th, vec3 dir) {
         }
     }
     h.transmission = 0.0;
-    if ((h.flags & PMAT_TRANSMISSION) != 0u) {
+    if (PT_TRANSMISSION && (h.flags & PMAT_TRANSMISSION) != 0u) {
         uint tid = m.textures[PMAT_TRANSMISSION_WORD];
         float tex = tid == PATH_NONE ? 1.0 : tex_sample(tid, slot_uv(m, PTEX_TRANSMISSION, uv, uv1)).r;
         h.transmission = clamp(m.transmission.x * tex, 0.0, 1.0);
     }
     h.sheenColor = vec3(0.0);
     h.sheenRoughness = 0.0;
-    if ((h.flags & PMAT_SHEEN) != 0u) {
+    if (PT_SHEEN && (h.flags & PMAT_SHEEN) != 0u) {
         h.sheenColor = m.sheen.rgb * slot_sample(m, PTEX_SHEEN_COLOR, uv, uv1).rgb;
         h.sheenRoughness = m.sheen.a * slot_sample(m, PTEX_SHEEN_ROUGHNESS, uv, uv1).a;
     }
@@ -478,7 +496,7 @@ TraceHit trace_surface(inout vec3 origin, vec3 dir, out Hit h) {
             return th;
         }
         h = surface_at(th, dir);
-        if ((frame.options.y & FRAME_PASS_THROUGH) == 0u || !passes_through(h)) {
+        if ((PT_FLAGS & FRAME_PASS_THROUGH) == 0u || !passes_through(h)) {
             return th;
         }
         // Beyond the surface, on the far side of its face.
@@ -505,7 +523,7 @@ vec3 thin_transmittance(Hit h, float c) {
     PathMaterial m = materials[h.material];
     vec3 f0d = vec3(float(f0_from_ior(DIELECTRIC_IOR)));
     float f90d = 1.0;
-    if ((h.flags & PMAT_DIELECTRIC) != 0u) {
+    if (PT_DIELECTRIC && (h.flags & PMAT_DIELECTRIC) != 0u) {
         f0d = min(vec3(float(f0_from_ior(m.dielectric.x))) * m.specularColor.rgb, vec3(1.0)) * m.dielectric.y;
         f90d = m.dielectric.y;
     }
@@ -519,7 +537,7 @@ vec3 thin_transmittance(Hit h, float c) {
 // dim it by their transmission; single-sided back faces and volumes block (a closed
 // object's shadow; refraction cannot be followed by a straight shadow ray).
 vec3 transmittance(vec3 origin, vec3 dir, float tmax) {
-    if ((frame.options.y & (FRAME_CUTOUTS | FRAME_THIN_TRANSMISSION)) == 0u) {
+    if ((PT_FLAGS & (FRAME_CUTOUTS | FRAME_THIN_TRANSMISSION)) == 0u) {
         raysTraced++;
         return traceAny(origin, dir, 0.0, tmax) ? vec3(0.0) : vec3(1.0);
     }
@@ -597,11 +615,11 @@ Lobes lobes_of(Hit h) {
     o.f0d = vec3(float(f0_from_ior(DIELECTRIC_IOR)));
     o.f90d = 1.0;
     PathMaterial m = materials[h.material];
-    if ((h.flags & PMAT_DIELECTRIC) != 0u) {
+    if (PT_DIELECTRIC && (h.flags & PMAT_DIELECTRIC) != 0u) {
         o.f0d = min(vec3(float(f0_from_ior(m.dielectric.x))) * m.specularColor.rgb, vec3(1.0)) * m.dielectric.y;
         o.f90d = m.dielectric.y;
     }
-    if ((frame.options.y & FRAME_MULTISCATTER) != 0u && frame.options.z == SHADING_STANDARD) {
+    if ((PT_FLAGS & FRAME_MULTISCATTER) != 0u && PT_MODEL == SHADING_STANDARD) {
         o.ess = ess_lookup(o.NoV, o.rough);
     }
     o.sheenPeak = max(h.sheenColor.r, max(h.sheenColor.g, h.sheenColor.b));
@@ -625,7 +643,7 @@ Lobes lobes_of(Hit h) {
     // KHR_materials_transmission: that share of the diffuse base transmits instead.
     float wt = wd * h.transmission;
     wd *= 1.0 - h.transmission;
-    if (frame.options.z == SHADING_LAMBERT) {
+    if (PT_MODEL == SHADING_LAMBERT) {
         ws = 0.0;
         wc = 0.0;
         wt = 0.0;
@@ -639,7 +657,7 @@ Lobes lobes_of(Hit h) {
     o.pSpecular = total > 0.0 ? ws / total : 0.0;
     o.pCoat = total > 0.0 ? wc / total : 0.0;
     o.pTransmit = total > 0.0 ? wt / total : 0.0;
-    if (frame.options.z != SHADING_LAMBERT) {
+    if (PT_MODEL != SHADING_LAMBERT) {
         // Every lobe that has weight keeps a floor of probability.
         o.pDiffuse = h.transmission < 1.0 ? max(o.pDiffuse, PATH_MIN_LOBE) : 0.0;
         o.pSpecular = max(o.pSpecular, PATH_MIN_LOBE);
@@ -656,16 +674,16 @@ Lobes lobes_of(Hit h) {
 
 // f(l, v) cos(theta_l) toward unit L: the raster's per-light response for a unit light.
 vec3 bsdf_fcos(Hit h, Lobes o, vec3 L) {
-    uint model = frame.options.z;
+    uint model = PT_MODEL;
     vec3 f = light_radiance(model, h.s, L, vec3(1.0));
-    if ((h.flags & PMAT_DIELECTRIC) != 0u && model == SHADING_STANDARD) {
+    if (PT_DIELECTRIC && (h.flags & PMAT_DIELECTRIC) != 0u && model == SHADING_STANDARD) {
         PathMaterial m = materials[h.material];
         f = light_radiance_dielectric(h.s, L, vec3(1.0), m.dielectric.x, m.specularColor.rgb, m.dielectric.y);
     }
-    if ((frame.options.y & FRAME_MULTISCATTER) != 0u && model == SHADING_STANDARD) {
+    if ((PT_FLAGS & FRAME_MULTISCATTER) != 0u && model == SHADING_STANDARD) {
         f += standard_ms_extra(h.s, L, o.f0d, o.f90d, o.ess);
     }
-    if (h.transmission > 0.0 && SHADING_IS_GLTF(model)) {
+    if (PT_TRANSMISSION && h.transmission > 0.0 && SHADING_IS_GLTF(model)) {
         // glTF's dielectric base is mix(diffuse, specular_btdf, transmission): the
         // transmitted share of the diffuse reflection, (1 - F(V.H)) base / pi N.L, is not
         // reflected (the transmission lobe, sampled apart, carries it through).
@@ -676,10 +694,10 @@ vec3 bsdf_fcos(Hit h, Lobes o, vec3 L) {
         vec3 diffuse = (1.0 - metal) * (vec3(1.0) - dielectric_fresnel(o.f0d, o.f90d, dot(vec3(h.s.V), H))) * clamp(vec3(h.s.albedo), 0.0, 1.0) / IBL_PI * NoL;
         f -= h.transmission * diffuse;
     }
-    if (o.sheenPeak > 0.0) {
+    if (PT_SHEEN && o.sheenPeak > 0.0) {
         f = f * o.sheenScale + sheen_light(vec3(h.s.N), vec3(h.s.V), L, vec3(1.0), h.sheenColor, o.NoV, o.sheenAlpha);
     }
-    if (h.clearcoat > 0.0) {
+    if (PT_CLEARCOAT && h.clearcoat > 0.0) {
         f = f * o.coatScale + h.clearcoat * clearcoat_light(h.clearcoatN, vec3(h.s.V), L, vec3(1.0), o.coatNoV, o.coatAlpha, float(f0_from_ior(DIELECTRIC_IOR)));
     }
     bvec3 bad = isnan(f);
@@ -810,16 +828,16 @@ vec3 trace_path(vec3 origin, vec3 dir, out bool covered) {
     bool prevDelta = true; // the last direction came from no density NEE could match (the camera, a transmission)
     uint medium = PATH_NONE; // the volume material the path is inside, if any
     uint maxBounces = frame.size.z;
-    bool hasEnv = (frame.options.y & FRAME_ENV) != 0u;
-    bool envNee = hasEnv && (frame.options.y & FRAME_ENV_NEE) != 0u;
+    bool hasEnv = (PT_FLAGS & FRAME_ENV) != 0u;
+    bool envNee = hasEnv && (PT_FLAGS & FRAME_ENV_NEE) != 0u;
     for (uint depth = 0u;; depth++) {
         Hit h;
         TraceHit th = trace_surface(origin, dir, h);
         if (th.triangle == TRACE_NO_HIT) {
             if (depth == 0u) {
-                if ((frame.options.y & FRAME_BACKGROUND_ENV) != 0u && hasEnv) {
+                if ((PT_FLAGS & FRAME_BACKGROUND_ENV) != 0u && hasEnv) {
                     L += env_radiance_at(dir);
-                } else if ((frame.options.y & FRAME_BACKGROUND_COLOR) != 0u) {
+                } else if ((PT_FLAGS & FRAME_BACKGROUND_COLOR) != 0u) {
                     L += frame.background.rgb;
                 }
             } else if (hasEnv) {
@@ -849,7 +867,7 @@ vec3 trace_path(vec3 origin, vec3 dir, out bool covered) {
             break;
         }
         float emitW = 1.0;
-        if ((frame.options.y & FRAME_EMITTERS) != 0u && !prevDelta && dot(h.emissive, h.emissive) > 0.0) {
+        if ((PT_FLAGS & FRAME_EMITTERS) != 0u && !prevDelta && dot(h.emissive, h.emissive) > 0.0) {
             // Emitter sampling could have drawn this point too: weigh against it.
             float dist = length(h.pos - origin);
             emitW = power_heuristic(prevPdf, emitter_pdf(th.triangle, dist, abs(dot(h.ng, dir))));
@@ -887,7 +905,7 @@ vec3 trace_path(vec3 origin, vec3 dir, out bool covered) {
             L += throughput * fc * color * transmittance(p, Ld, dist);
         }
         // Next-event estimation of the emissive triangles, weighted against BSDF sampling.
-        if ((frame.options.y & FRAME_EMITTERS) != 0u) {
+        if ((PT_FLAGS & FRAME_EMITTERS) != 0u) {
             float pSel;
             uint tri = emitter_pick(rnd(), pSel);
             float s1 = sqrt(rnd());
@@ -931,7 +949,7 @@ vec3 trace_path(vec3 origin, vec3 dir, out bool covered) {
         }
         // The next direction.
         float lobe = rnd();
-        if (lobe < o.pTransmit) {
+        if (PT_TRANSMISSION && lobe < o.pTransmit) {
             // KHR_materials_transmission: through the surface, by a GGX visible normal m.
             // Thin-walled: the reflection about m mirrored to the far side (no bending);
             // a volume: refracted by the IOR (total internal reflection where it must).

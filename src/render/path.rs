@@ -57,6 +57,14 @@ const FRAME_CUTOUTS: u32 = 32;
 const FRAME_PASS_THROUGH: u32 = 64;
 const FRAME_THIN_TRANSMISSION: u32 = 128;
 const FRAME_EMITTERS: u32 = 256;
+const FRAME_ANY_TRANSMISSION: u32 = 512;
+const FRAME_ANY_CLEARCOAT: u32 = 1024;
+const FRAME_ANY_SHEEN: u32 = 2048;
+const FRAME_ANY_DIELECTRIC: u32 = 4096;
+const FRAME_ANY_TEXTURE: u32 = 8192;
+/// path_trace.comp's specialization constants: the FRAME_* bits and the shading model.
+const SPEC_PT_FLAGS: u32 = 0;
+const SPEC_PT_MODEL: u32 = 1;
 
 /// Rec. 709 luminance (path_trace.comp PATH_LUMINANCE), the emitters' sampling weight.
 const LUMINANCE: [f32; 3] = [0.2126, 0.7152, 0.0722];
@@ -444,6 +452,23 @@ pub fn render_path(
     if packed.cutouts {
         flags |= FRAME_CUTOUTS;
     }
+    for m in &scene.materials {
+        if m.transmission.factor > 0.0 {
+            flags |= FRAME_ANY_TRANSMISSION;
+        }
+        if m.has_clearcoat() {
+            flags |= FRAME_ANY_CLEARCOAT;
+        }
+        if m.has_sheen() {
+            flags |= FRAME_ANY_SHEEN;
+        }
+        if m.has_dielectric_params() {
+            flags |= FRAME_ANY_DIELECTRIC;
+        }
+    }
+    if !packed.textures.is_empty() {
+        flags |= FRAME_ANY_TEXTURE;
+    }
     if packed.thin_transmission {
         flags |= FRAME_THIN_TRANSMISSION;
     }
@@ -665,7 +690,8 @@ pub fn render_path(
         .collect();
     let set_layout = DescriptorSetLayout::new(device, &bindings)?;
     let layout = PipelineLayout::new(device, &[&set_layout], 4, cs)?;
-    let pipeline = ComputePipeline::new(device, &module, &SpecConstants::default(), &layout)?;
+    let spec = SpecConstants(vec![(SPEC_PT_FLAGS, flags), (SPEC_PT_MODEL, model)]);
+    let pipeline = ComputePipeline::new(device, &module, &spec, &layout)?;
     let pool = DescriptorPool::new(device, 1, bindings.len() as u32)?;
     let set = pool.allocate(&set_layout)?;
     gpu_bvh.write(&pool, set);
