@@ -255,3 +255,33 @@ fn view_help_lists_the_shading_keys_the_window_maps() {
     let script: Vec<String> = names.iter().enumerate().map(|(i, n)| format!("{} {n}", i + 1)).collect();
     assert!(text.contains(&format!("shading N|NAME      {}", script.join(", "))), "{text}");
 }
+
+/// `view --integrator path`: one sample per pixel per frame added in the window until
+/// --spp; the frame after 12 frames at --spp 8 is what `render --integrator path --spp 8`
+/// makes (the same seeds and samples; the window's resolve in RGBA16F and the present
+/// pass against the CPU's conversion: at most 1/255 apart).
+#[test]
+fn window_path_tracer_accumulates_what_render_traces() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|p| p.into_inner());
+    let dir = scratch("window-path");
+    let (shot, png) = (dir.join("view.png"), dir.join("render.png"));
+    run_view(&["view", "sphere", "--size", "160x120", "--integrator", "path", "--spp", "8", "--frames", "12", "--screenshot", s(&shot)]);
+    common::run_ok(&["render", "sphere", "--size", "160x120", "--integrator", "path", "--spp", "8", "--out", s(&png)]);
+    let (_, _, view) = rgba(&shot);
+    let (_, _, render) = rgba(&png);
+    let worst = view.chunks(4).zip(render.chunks(4)).map(|(a, b)| (0..3).map(|c| a[c].abs_diff(b[c])).max().unwrap_or(0)).max().unwrap_or(0);
+    eprintln!("window path tracer against render: worst channel difference {worst}/255");
+    assert!(worst <= 1, "the window's path-traced frame is {worst}/255 from render's");
+}
+
+/// A session that orbits, resizes and changes the model and the shading under the path
+/// tracer (each rebuilds or restarts the accumulation): no validation message, all frames drawn.
+#[test]
+fn window_path_tracer_survives_camera_size_model_and_shading_changes() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|p| p.into_inner());
+    let dir = scratch("window-path-session");
+    let script = dir.join("s.txt");
+    std::fs::write(&script, "at 2 orbit 30 5\nat 4 resize 96x72\nat 6 next-model\nat 8 shading 1\nat 10 dolly 0.9\n").unwrap();
+    let stderr = run_view(&["view", "sphere", "spheres", "--size", "128x96", "--integrator", "path", "--max-bounces", "2", "--frames", "12", "--script", s(&script)]);
+    assert!(stderr.contains("12 frames"), "{stderr}");
+}

@@ -82,6 +82,8 @@ pub struct ViewOptions {
     pub frames: Option<u64>,
     pub screenshot: Option<PathBuf>,
     pub script: Option<script::Script>,
+    /// `--integrator path`: the path tracer's settings (spp: where accumulation stops).
+    pub path: Option<crate::render::path::PathSettings>,
 }
 
 /// In `--frames` mode resident memory is printed every this many frames (frames 100
@@ -174,6 +176,7 @@ impl App {
         let mut gpu = window::WindowGpu::new(window.clone(), self.opts.validation, self.opts.device, self.opts.present_mode)?;
         gpu.background = self.opts.background;
         gpu.multiscatter = self.opts.multiscatter;
+        gpu.path_settings = self.opts.path;
         self.counts = Some(gpu.ctx.instance.message_counts());
         eprintln!("kagami view: device {} ({}, {})", gpu.ctx.device.info.name, gpu.ctx.device.info.kind, gpu.ctx.device_reason);
         self.gpu = Some(gpu);

@@ -64,6 +64,22 @@ pub struct WindowGpu {
     /// Screenshots not yet on disk: the window keeps drawing while they are copied out
     /// and encoded (`finished_screenshots`).
     shots: Vec<Shot>,
+    /// `--integrator path`: the path tracer's settings, and its state for the scene shown.
+    pub path_settings: Option<render::path::PathSettings>,
+    path: Option<PathView>,
+    /// Bumped by each set_scene: a path tracer made for an older scene is rebuilt.
+    scene_generation: u64,
+}
+
+/// The path tracer of the scene in the window, and what it was made for: a change of any
+/// rebuilds it; a moved camera restarts its accumulation.
+struct PathView {
+    tracer: render::path::PathTracer,
+    generation: u64,
+    size: (u32, u32),
+    shading: crate::brdf::ShadingModel,
+    color: ColorMode,
+    camera: crate::scene::Camera,
 }
 
 /// A screenshot on its way to disk.
@@ -128,6 +144,9 @@ impl WindowGpu {
             frame_index: 0,
             recreations: 0,
             shots: Vec::new(),
+            path_settings: None,
+            path: None,
+            scene_generation: 0,
         })
     }
 
@@ -149,6 +168,8 @@ impl WindowGpu {
     pub fn set_scene(&mut self, scene: &Scene, color: ColorMode) -> Result<()> {
         self.ctx.device.wait_idle()?;
         self.resources = None;
+        self.path = None;
+        self.scene_generation += 1;
         let res = SceneResources::upload(&self.ctx.device, &mut self.submitter, scene, self.renderer.material_layout(), color)?;
         let had_env = self.env.as_ref().map(|e| e.present);
         let settings = render::FrameSettings {
@@ -264,6 +285,25 @@ impl WindowGpu {
             }
         };
         let t_cpu = Instant::now();
+        // The path tracer for this scene, size, model and colour mode; restarted where the
+        // camera moved. Its buffers are read by frames in flight: changed only when idle.
+        if let Some(ps) = self.path_settings {
+            let stale = self.path.as_ref().is_none_or(|p| p.generation != self.scene_generation || p.size != (sc.width, sc.height) || p.shading != key.shading || p.color != color);
+            if stale {
+                device.wait_idle()?;
+                self.path = None;
+                let settings = render::FrameSettings { background: self.scene_background, multiscatter: self.multiscatter, ..render::FrameSettings::new(key.shading, color, sc.width, sc.height, HDR_FORMAT) };
+                let tracer = render::path::PathTracer::new(&device, scene, &settings, &ps)?;
+                for w in &tracer.stats.warnings {
+                    crate::diag::warn(w.clone());
+                }
+                self.path = Some(PathView { tracer, generation: self.scene_generation, size: (sc.width, sc.height), shading: key.shading, color, camera: scene.camera });
+            } else if let Some(p) = self.path.as_mut().filter(|p| p.camera != scene.camera) {
+                device.wait_idle()?;
+                p.tracer.set_camera(&scene.camera)?;
+                p.camera = scene.camera;
+            }
+        }
         key_is_hdr(key)?;
         self.renderer.prepare_scene(key, scene, false)?;
         self.present.prepare(sc.format)?;
@@ -275,10 +315,40 @@ impl WindowGpu {
         let target = slot.target.as_ref().ok_or_else(|| Error::Window("no HDR target for the swapchain".into()))?;
         let (renderer, present, own, timestamps) = (&self.renderer, &self.present, &slot.own, &slot.timestamps);
         let srgb = vk::swapchain::is_srgb(sc.format);
+        let spp_cap = self.path_settings.map_or(0, |p| p.spp);
+        let mut path = self.path.as_mut();
         slot.frame.record(|rec| {
             if let Some(q) = timestamps {
                 rec.reset_queries(q);
                 rec.write_timestamp(q, raw::PipelineStageFlags2::TOP_OF_PIPE, 0);
+            }
+            if let Some(p) = path.as_mut() {
+                // One more sample per pixel (until --spp), the mean so far into the HDR
+                // target, then the present pass as the raster's frames have it.
+                let n = u32::from(p.tracer.done < spp_cap);
+                p.tracer.record(rec, n, None);
+                p.tracer.record_resolve(rec, &target.color).map_err(|e| vk::Error::Other(e.to_string()))?;
+                let shot = shot_buffer.as_ref();
+                let mut g = render::graph::Frame::new();
+                let mut uses = vec![render::Use::keep(&target.color, Access::FragmentSampled)];
+                uses.extend(shot.map(|b| render::Use::to_host(b, Access::TransferDst)));
+                g.pass("present", uses, move |rec| {
+                    sc.access(rec, index, Access::ColorAttachment);
+                    sc.begin_rendering(rec, index);
+                    present.record(rec, target, color, srgb)?;
+                    rec.end_rendering();
+                    if let Some(buf) = shot {
+                        sc.access(rec, index, Access::TransferSrc);
+                        sc.copy_to_buffer(rec, index, buf)?;
+                    }
+                    sc.access(rec, index, Access::Present);
+                    Ok(())
+                });
+                g.record(rec).map_err(|e| vk::Error::Other(e.to_string()))?;
+                if let Some(q) = timestamps {
+                    rec.write_timestamp(q, raw::PipelineStageFlags2::ALL_COMMANDS, 1);
+                }
+                return Ok(());
             }
             let inp = own.inputs(renderer, key, scene, res, env);
             let images = render::TargetImages { color: &target.color, color_ms: None, depth: &target.depth };

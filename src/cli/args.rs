@@ -323,7 +323,7 @@ pub enum Integrator {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Clamp(pub Option<f32>);
 
-fn parse_integrator(s: &str) -> Result<Integrator, String> {
+pub fn parse_integrator(s: &str) -> Result<Integrator, String> {
     match s {
         "raster" => Ok(Integrator::Raster),
         "path" => Ok(Integrator::Path),

@@ -1,6 +1,6 @@
 //! `kagami view`: the interactive window (src/app/), its flags and controls.
 
-use super::args::{parse_size, DeviceArgs};
+use super::args::{parse_integrator as parse_integrator_arg, parse_size, DeviceArgs};
 use super::{Failure, EXIT_VALIDATION};
 use crate::app::{self, script::Script, ViewOptions};
 use crate::brdf::ShadingModel;
@@ -65,6 +65,16 @@ pub struct ViewArgs {
     pub script: Option<PathBuf>,
     #[command(flatten)]
     pub env: super::args::EnvArgs,
+    /// raster (the default) or path: the path tracer, one sample per pixel per frame
+    /// added to what the window shows, restarted when the camera, model or window moves.
+    #[arg(long, default_value = "raster", value_name = "raster|path", value_parser = parse_integrator_arg)]
+    pub integrator: super::args::Integrator,
+    /// With --integrator path: stop adding samples at N per pixel [default: no limit].
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
+    pub spp: Option<u32>,
+    /// With --integrator path: surface interactions per path [default: 12].
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=1024))]
+    pub max_bounces: Option<u32>,
 }
 
 /// The controls and the script commands (`kagami view --help`).
@@ -186,6 +196,11 @@ pub fn run(args: &ViewArgs) -> Result<(), Failure> {
         script,
         background: args.env.background,
         multiscatter: args.env.multiscatter,
+        path: (args.integrator == super::args::Integrator::Path).then(|| crate::render::path::PathSettings {
+            spp: args.spp.unwrap_or(u32::MAX),
+            max_bounces: args.max_bounces.unwrap_or(crate::render::path::DEFAULT_MAX_BOUNCES),
+            ..Default::default()
+        }),
     };
     let loader: app::SceneLoader = Box::new(move |name| load(name).map_err(|f| f.message));
     let report = app::run(opts, loader).map_err(|e| match e {

@@ -111,7 +111,13 @@ impl GraphicsPipeline {
             vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::VERTEX).module(desc.vertex.raw).name(c"main").specialization_info(&spec),
             vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::FRAGMENT).module(desc.fragment.raw).name(c"main").specialization_info(&spec),
         ];
-        let mut bindings = vec![vk::VertexInputBindingDescription { binding: 0, stride: desc.vertex_stride, input_rate: vk::VertexInputRate::VERTEX }];
+        // A pass with no vertex input (a full-screen triangle from gl_VertexIndex) declares
+        // no binding: a declared one must have a buffer bound at every draw.
+        let mut bindings = if desc.attributes.is_empty() && desc.vertex_stride == 0 {
+            Vec::new()
+        } else {
+            vec![vk::VertexInputBindingDescription { binding: 0, stride: desc.vertex_stride, input_rate: vk::VertexInputRate::VERTEX }]
+        };
         let mut attributes: Vec<_> = desc
             .attributes
             .iter()
