@@ -753,9 +753,9 @@ fn a_degenerate_triangle_beside_real_ones_is_warned_and_skipped() {
 }
 
 /// A camera looking at -Z through `layers` (z, facing -Z?, material) in front of a
-/// uniform emitter of radiance 1 at z = -1: the centre pixels' mean and its standard
-/// error (from the noise estimate; the pixels are independent).
-fn through_layers(dir: &Path, tag: &str, materials: &[serde_json::Value], layers: &[(f32, bool, usize)]) -> (f64, f64) {
+/// uniform emitter of radiance 1 at z = -1, at `spp`: per channel, the centre pixels' mean
+/// and its standard error (from the noise estimate; the pixels are independent).
+fn through_layers(dir: &Path, tag: &str, materials: &[serde_json::Value], layers: &[(f32, bool, usize)], spp: &str) -> [(f64, f64); 3] {
     let mut g = Gltf::default();
     let ids: Vec<usize> = materials.iter().map(|m| g.material(m.clone())).collect();
     let emitter = g.material(json!({"pbrMetallicRoughness": {"baseColorFactor": [0.0, 0.0, 0.0, 1.0], "metallicFactor": 0.0, "roughnessFactor": 1.0}, "emissiveFactor": [1.0, 1.0, 1.0]}));
@@ -766,9 +766,18 @@ fn through_layers(dir: &Path, tag: &str, materials: &[serde_json::Value], layers
     g.extensions_used = vec!["KHR_materials_transmission".into(), "KHR_materials_volume".into()];
     let file = dir.join(format!("{tag}.gltf"));
     g.write(&file);
-    let t = trace(dir, tag, &[file.to_str().unwrap(), "--size", "16x16", "--camera", "eye=0,0,3,target=0,0,0", "--fov", "20", "--env", "none", "--ambient", "0", "--light", "dir=0,-1,0,color=0", "--spp", "1024", "--max-bounces", "8", "--multiscatter", "off"]);
-    let (mean, noise, n) = mean_over(&t, |x, y| (4..12).contains(&x) && (4..12).contains(&y));
-    (mean, noise / (n as f64).sqrt())
+    let t = trace(dir, tag, &[file.to_str().unwrap(), "--size", "16x16", "--camera", "eye=0,0,3,target=0,0,0", "--fov", "20", "--env", "none", "--ambient", "0", "--light", "dir=0,-1,0,color=0", "--spp", spp, "--max-bounces", "8", "--multiscatter", "off"]);
+    [0, 1, 2].map(|ch| {
+        let (mut sum, mut sq, mut n) = (0.0, 0.0, 0);
+        for y in 4..12 {
+            for x in 4..12 {
+                sum += t.frame.px(x, y)[ch] as f64;
+                sq += (t.noise.px(x, y)[ch] as f64).powi(2);
+                n += 1;
+            }
+        }
+        (sum / n as f64, sq.sqrt() / n as f64)
+    })
 }
 
 /// KHR_materials_transmission, thin-walled: a smooth transmissive sheet of factor t lets
@@ -778,7 +787,7 @@ fn a_thin_transmissive_sheet_lets_through_t_times_one_minus_f() {
     let dir = scratch("path-thin-transmission");
     for t in [0.6f64, 1.0] {
         let sheet = json!({"pbrMetallicRoughness": {"baseColorFactor": [1.0, 1.0, 1.0, 1.0], "metallicFactor": 0.0, "roughnessFactor": 0.0}, "extensions": {"KHR_materials_transmission": {"transmissionFactor": t}}});
-        let (got, se) = through_layers(&dir, &format!("t{t}"), &[sheet], &[(0.0, false, 0)]);
+        let (got, se) = through_layers(&dir, &format!("t{t}"), &[sheet], &[(0.0, false, 0)], "1024")[0];
         let want = t * (1.0 - 0.04);
         eprintln!("thin sheet, transmission {t}: {got:.4} ± {se:.4} against t(1 - F) = {want:.4}");
         assert!(se < 0.005 * want, "the estimate is too noisy to judge: standard error {se}");
@@ -796,26 +805,8 @@ fn a_slab_attenuates_as_the_colour_to_the_thickness_over_the_distance() {
     let slab = json!({"pbrMetallicRoughness": {"baseColorFactor": [1.0, 1.0, 1.0, 1.0], "metallicFactor": 0.0, "roughnessFactor": 0.0},
         "extensions": {"KHR_materials_transmission": {"transmissionFactor": 1.0}, "KHR_materials_volume": {"thicknessFactor": d, "attenuationDistance": a, "attenuationColor": c}}});
     // Two faces of one closed slab: the front at z = 0 facing +Z, the back at z = -d facing -Z.
-    let mut g = Gltf::default();
-    let m = g.material(slab);
-    let emitter = g.material(json!({"pbrMetallicRoughness": {"baseColorFactor": [0.0, 0.0, 0.0, 1.0], "metallicFactor": 0.0, "roughnessFactor": 1.0}, "emissiveFactor": [1.0, 1.0, 1.0]}));
-    g.quad((-20.0, -20.0, 20.0, 20.0), -1.0, emitter, &[]);
-    g.quad_facing((-20.0, -20.0, 20.0, 20.0), 0.0, m, &[], false);
-    g.quad_facing((-20.0, -20.0, 20.0, 20.0), -d as f32, m, &[], true);
-    g.extensions_used = vec!["KHR_materials_transmission".into(), "KHR_materials_volume".into()];
-    let file = dir.join("slab.gltf");
-    g.write(&file);
-    let t = trace(&dir, "slab", &[file.to_str().unwrap(), "--size", "16x16", "--camera", "eye=0,0,3,target=0,0,0", "--fov", "20", "--env", "none", "--ambient", "0", "--light", "dir=0,-1,0,color=0", "--spp", "256", "--max-bounces", "8", "--multiscatter", "off"]);
-    for (ch, cc) in c.iter().enumerate() {
-        let (mut sum, mut sq, mut n) = (0.0, 0.0, 0);
-        for y in 4..12 {
-            for x in 4..12 {
-                sum += t.frame.px(x, y)[ch] as f64;
-                sq += (t.noise.px(x, y)[ch] as f64).powi(2);
-                n += 1;
-            }
-        }
-        let (got, se) = (sum / n as f64, sq.sqrt() / n as f64);
+    let channels = through_layers(&dir, "slab", &[slab], &[(0.0, false, 0), (-d as f32, true, 0)], "256");
+    for (ch, (cc, (got, se))) in c.iter().zip(channels).enumerate() {
         let want = (1.0 - 0.04f64).powi(2) * cc.powf(d / a);
         eprintln!("slab channel {ch}: {got:.4} ± {se:.4} against (1 - F)^2 c^(d/a) = {want:.4}");
         assert!(se < 0.005 * want, "the estimate is too noisy to judge: standard error {se}");

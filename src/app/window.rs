@@ -328,22 +328,8 @@ impl WindowGpu {
                 let n = u32::from(p.tracer.done < spp_cap);
                 p.tracer.record(rec, n, None);
                 p.tracer.record_resolve(rec, &target.color).map_err(|e| vk::Error::Other(e.to_string()))?;
-                let shot = shot_buffer.as_ref();
                 let mut g = render::graph::Frame::new();
-                let mut uses = vec![render::Use::keep(&target.color, Access::FragmentSampled)];
-                uses.extend(shot.map(|b| render::Use::to_host(b, Access::TransferDst)));
-                g.pass("present", uses, move |rec| {
-                    sc.access(rec, index, Access::ColorAttachment);
-                    sc.begin_rendering(rec, index);
-                    present.record(rec, target, color, srgb)?;
-                    rec.end_rendering();
-                    if let Some(buf) = shot {
-                        sc.access(rec, index, Access::TransferSrc);
-                        sc.copy_to_buffer(rec, index, buf)?;
-                    }
-                    sc.access(rec, index, Access::Present);
-                    Ok(())
-                });
+                present_pass(&mut g, sc, index, present, target, color, srgb, shot_buffer.as_ref());
                 g.record(rec).map_err(|e| vk::Error::Other(e.to_string()))?;
                 if let Some(q) = timestamps {
                     rec.write_timestamp(q, raw::PipelineStageFlags2::ALL_COMMANDS, 1);
@@ -354,22 +340,7 @@ impl WindowGpu {
             let images = render::TargetImages { color: &target.color, color_ms: None, depth: &target.depth };
             let shot = shot_buffer.as_ref();
             render::record_frame(rec, inp, images, |_| {}, |g| {
-                // The present pass samples the HDR frame and draws into the swapchain image
-                // (which the swapchain tracks itself: it is not one of our images).
-                let mut uses = vec![render::Use::keep(&target.color, Access::FragmentSampled)];
-                uses.extend(shot.map(|b| render::Use::to_host(b, Access::TransferDst)));
-                g.pass("present", uses, move |rec| {
-                    sc.access(rec, index, Access::ColorAttachment);
-                    sc.begin_rendering(rec, index);
-                    present.record(rec, target, color, srgb)?;
-                    rec.end_rendering();
-                    if let Some(buf) = shot {
-                        sc.access(rec, index, Access::TransferSrc);
-                        sc.copy_to_buffer(rec, index, buf)?;
-                    }
-                    sc.access(rec, index, Access::Present);
-                    Ok(())
-                });
+                present_pass(g, sc, index, present, target, color, srgb, shot);
                 Ok(())
             })
             .map_err(|e| vk::Error::Other(e.to_string()))?;
@@ -390,6 +361,26 @@ impl WindowGpu {
         self.frame_index += 1;
         Ok(Drawn::Presented { gpu_ms, cpu_ms })
     }
+}
+
+/// The present pass: samples the HDR frame and draws into swapchain image `index` (which
+/// the swapchain tracks itself: it is not one of our images), copying it to `shot` too.
+#[allow(clippy::too_many_arguments)]
+fn present_pass<'a>(g: &mut render::graph::Frame<'a>, sc: &'a Swapchain, index: u32, present: &'a PresentPass, target: &'a HdrTarget, color: ColorMode, srgb: bool, shot: Option<&'a Buffer>) {
+    let mut uses = vec![render::Use::keep(&target.color, Access::FragmentSampled)];
+    uses.extend(shot.map(|b| render::Use::to_host(b, Access::TransferDst)));
+    g.pass("present", uses, move |rec| {
+        sc.access(rec, index, Access::ColorAttachment);
+        sc.begin_rendering(rec, index);
+        present.record(rec, target, color, srgb)?;
+        rec.end_rendering();
+        if let Some(buf) = shot {
+            sc.access(rec, index, Access::TransferSrc);
+            sc.copy_to_buffer(rec, index, buf)?;
+        }
+        sc.access(rec, index, Access::Present);
+        Ok(())
+    });
 }
 
 impl WindowGpu {
