@@ -1,6 +1,6 @@
 #version 450
 // The path tracer's frame so far into an image (`kagami view --integrator path`): per pixel
-// the mean of the even and odd halves' sums (src/render/path.rs PathTracer::record_resolve).
+// the mean of the even and odd halves' sums (src/render/path/image.rs PathTracer::record_resolve).
 #extension GL_GOOGLE_include_directive : require
 
 // path_trace.comp's PATH_GROUP.

@@ -4,6 +4,7 @@ pub mod args;
 mod values;
 pub mod batch;
 pub mod batch_report;
+mod batch_path;
 mod scenario;
 mod bench;
 pub mod furnace;

@@ -18,6 +18,7 @@ pub mod env_sampling;
 pub mod gpu;
 pub mod intersect;
 pub mod scene_data;
+pub mod tables;
 #[doc(hidden)]
 pub mod testgen;
 pub mod traverse;

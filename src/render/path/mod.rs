@@ -18,13 +18,20 @@ use crate::trace::scene_data::{PackOptions, PathScene};
 use crate::trace::Bvh;
 use crate::vk::{
     Access, Buffer, ComputePipeline, DescriptorPool, DescriptorSetLayout, Device, LayoutBinding,
-    PipelineLayout, Readback, ShaderModule, SpecConstants, Submitter, TimestampPool,
+    PipelineLayout, ShaderModule, SpecConstants, Submitter, TimestampPool,
 };
 use ash::vk as raw;
 use gpu_allocator::MemoryLocation;
-use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
+
+mod image;
+mod interrupt;
+mod settings;
+
+use crate::trace::tables::{emitters, ESS_SIZE};
+use interrupt::InterruptGuard;
+pub use settings::{resolve, PathFrame, PathSettings, PathStats, DEFAULT_MAX_BOUNCES, DEFAULT_SPP};
 
 /// path_trace.comp's bindings (beside trace.glsl's 0, 1 and env_sampling.glsl's 4).
 pub const BINDING_PATH_FRAME: u32 = 2;
@@ -66,49 +73,6 @@ const FRAME_ANY_TEXTURE: u32 = 8192;
 const SPEC_PT_FLAGS: u32 = 0;
 const SPEC_PT_MODEL: u32 = 1;
 
-/// Rec. 709 luminance (path_trace.comp PATH_LUMINANCE), the emitters' sampling weight.
-const LUMINANCE: [f32; 3] = [0.2126, 0.7152, 0.0722];
-
-/// The emissive triangles for next-event estimation, as path_trace.comp reads them: a
-/// 4-word header (count), the triangles' BVH indices, then count + 1 CDF values (f32
-/// bits) over weight = area × luminance of the emissive factor (the texture modulates
-/// what a sample brings, not how often it is drawn); and the weights' sum. Unlit
-/// materials are not lights (their colour is what they show, not what they shed).
-fn emitters(bvh: &Bvh, scene: &Scene) -> (Vec<u32>, f32) {
-    let mut tris = Vec::new();
-    let mut weights = Vec::new();
-    for (i, t) in bvh.triangles.iter().enumerate() {
-        let Some(inst) = scene.instances.get(t.instance as usize) else { continue };
-        let Some(m) = scene.materials.get(inst.material) else { continue };
-        if m.unlit {
-            continue;
-        }
-        let lum: f32 = (0..3).map(|k| LUMINANCE[k] * m.emissive_factor[k].max(0.0)).sum();
-        let [p0, p1, p2] = t.positions();
-        let w = 0.5 * (p1 - p0).cross(p2 - p0).length() * lum;
-        if w > 0.0 && w.is_finite() {
-            tris.push(i as u32);
-            weights.push(w as f64);
-        }
-    }
-    let total: f64 = weights.iter().sum();
-    let mut words = vec![tris.len() as u32, 0, 0, 0];
-    words.extend_from_slice(&tris);
-    let mut acc = 0.0f64;
-    words.push(0f32.to_bits());
-    for (k, w) in weights.iter().enumerate() {
-        acc += w;
-        let c = if k + 1 == weights.len() { 1.0 } else { (acc / total) as f32 };
-        words.push(c.to_bits());
-    }
-    (words, total as f32)
-}
-
-/// The E_ss table's nodes per side and VNDF samples per node (the raster's DFG table
-/// takes 128 and 1024 on the GPU; this one is made on the CPU each run: 64 nodes keep
-/// the bilinear error below 1e-3 where E_ss bends most, at grazing N.V).
-pub const ESS_SIZE: usize = 64;
-pub const ESS_SAMPLES: u32 = 512;
 /// Samples a submission holds at most, and the GPU time one should take: long enough that
 /// submission overhead is small, short enough that progress and Ctrl-C answer quickly
 /// and a desktop driver's watchdog never fires.
@@ -120,130 +84,6 @@ const AMBIENT_ENV_WIDTH: u32 = 16;
 const AMBIENT_ENV_HEIGHT: u32 = 8;
 /// The largest environment side the path tracer reads (the raster's limit too).
 const MAX_ENV_DIMENSION: u32 = 8192;
-
-/// What `--integrator path` is asked for.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct PathSettings {
-    /// Samples per pixel in all.
-    pub spp: u32,
-    /// Surface interactions a path may have (1: direct light only).
-    pub max_bounces: u32,
-    pub seed: u32,
-    /// The largest channel a sample may bring (None: unbiased).
-    pub clamp: Option<f32>,
-    /// Environment next-event estimation (off: BSDF sampling alone, the variance test's
-    /// baseline).
-    pub env_sampling: bool,
-    /// Next-event estimation of emissive triangles (off: BSDF sampling finds them alone).
-    pub emitter_sampling: bool,
-}
-
-impl Default for PathSettings {
-    fn default() -> PathSettings {
-        PathSettings {
-            spp: DEFAULT_SPP,
-            max_bounces: DEFAULT_MAX_BOUNCES,
-            seed: 0,
-            clamp: None,
-            env_sampling: true,
-            emitter_sampling: true,
-        }
-    }
-}
-
-/// `--spp` and `--max-bounces` defaults (the issue's).
-pub const DEFAULT_SPP: u32 = 256;
-pub const DEFAULT_MAX_BOUNCES: u32 = 12;
-
-/// What the path tracer measured and built, for `--stats` and the sidecar.
-#[derive(Clone, Debug, Default)]
-pub struct PathStats {
-    pub bvh: crate::trace::BvhStats,
-    pub pack_ms: f64,
-    pub upload_ms: f64,
-    pub pipeline_ms: f64,
-    pub scene_bytes: usize,
-    pub env_texels: u64,
-    pub samples: u32,
-    pub trace_ms: f64,
-    /// GPU time of all sample dispatches (timestamps), when the device has them.
-    pub gpu_ms: Option<f64>,
-    /// GPU time of each pass (one sample per pixel), in order.
-    pub pass_gpu_ms: Vec<f64>,
-    /// Rays traced (camera, bounce and shadow rays, each query once).
-    pub rays: u64,
-    /// Stopped by Ctrl-C before the samples asked for.
-    pub interrupted: bool,
-    pub warnings: Vec<String>,
-}
-
-/// A finished path-traced frame.
-pub struct PathFrame {
-    /// The mean (linear RGB, alpha the camera rays' coverage), as the raster's readback.
-    pub image: Readback,
-    /// Per pixel, the estimated standard error of the mean per channel (RGBA, alpha 1),
-    /// from the two halves.
-    pub noise: Vec<f32>,
-    /// The frame's noise: the root mean square over pixels and RGB channels of the
-    /// estimated error of the mean (half the halves' difference for equal halves).
-    pub noise_rmse: f64,
-    pub stats: PathStats,
-}
-
-/// E_ss of a white conductor on an `n`×`n` grid (N.V = i/(n−1), perceptual roughness
-/// j/(n−1), row-major by roughness), each node from `samples` Hammersley points drawn
-/// from GGX's visible normals: E_ss = mean of G2/G1(V) (ibl_dfg.comp's x + y, in f64).
-pub fn ess_table(n: usize, samples: u32) -> Vec<f32> {
-    use crate::brdf::MIN_PERCEPTUAL_ROUGHNESS;
-    let min_nov = 1e-4;
-    let rows: Vec<usize> = (0..n).collect();
-    let per_row = crate::par::map(&rows, |&j| {
-        let mut row = vec![0f32; n];
-        for (i, out) in row.iter_mut().enumerate() {
-            let nov = (i as f64 / (n - 1) as f64).max(min_nov);
-            let rough = (j as f64 / (n - 1) as f64).max(MIN_PERCEPTUAL_ROUGHNESS);
-            let a = rough * rough;
-            let v = glam::DVec3::new((1.0 - nov * nov).max(0.0).sqrt(), 0.0, nov);
-            let g1v = 2.0 * nov / (nov + (a * a + (1.0 - a * a) * nov * nov).sqrt());
-            let mut sum = 0.0;
-            for s in 0..samples {
-                let u1 = (s as f64 + 0.5) / samples as f64;
-                let u2 = (s.reverse_bits() as f64) / 4294967296.0;
-                let h = vndf(u1, u2, v, a);
-                let voh = v.dot(h);
-                let l = 2.0 * voh * h - v;
-                if l.z <= 0.0 || voh <= 0.0 {
-                    continue;
-                }
-                let vis = crate::brdf::V_SmithGGXCorrelated(nov, l.z, a);
-                sum += 4.0 * vis * l.z * nov / g1v;
-            }
-            *out = (sum / samples as f64) as f32;
-        }
-        row
-    });
-    per_row.into_iter().flatten().collect()
-}
-
-/// Heitz 2018's visible-normal sample (isotropic), the tangent frame's normal +Z.
-fn vndf(u1: f64, u2: f64, v: glam::DVec3, alpha: f64) -> glam::DVec3 {
-    use glam::DVec3;
-    let vh = DVec3::new(alpha * v.x, alpha * v.y, v.z).normalize();
-    let lensq = vh.x * vh.x + vh.y * vh.y;
-    let t1 = if lensq > 0.0 {
-        DVec3::new(-vh.y, vh.x, 0.0) / lensq.sqrt()
-    } else {
-        DVec3::X
-    };
-    let t2 = vh.cross(t1);
-    let r = u1.sqrt();
-    let phi = 2.0 * std::f64::consts::PI * u2;
-    let p1 = r * phi.cos();
-    let s = 0.5 * (1.0 + vh.z);
-    let p2 = (1.0 - s) * (1.0 - p1 * p1).max(0.0).sqrt() + s * r * phi.sin();
-    let nh = p1 * t1 + p2 * t2 + (1.0 - p1 * p1 - p2 * p2).max(0.0).sqrt() * vh;
-    DVec3::new(alpha * nh.x, alpha * nh.y, nh.z.max(0.0)).normalize()
-}
 
 /// path_trace.comp PathFrame.
 #[repr(C)]
@@ -257,49 +97,6 @@ struct GpuPathFrame {
     options: [u32; 4],
     background: [f32; 4],
     env: [f32; 4],
-}
-
-/// Set by the SIGINT handler while a path-traced frame accumulates.
-static STOP: AtomicBool = AtomicBool::new(false);
-
-extern "C" fn on_sigint(_: libc::c_int) {
-    STOP.store(true, Ordering::SeqCst);
-}
-
-/// Ctrl-C stops the accumulation (the frame so far is written) while this lives; a
-/// second Ctrl-C ends the process as usual.
-struct InterruptGuard {
-    previous: libc::sighandler_t,
-}
-
-impl InterruptGuard {
-    fn install() -> InterruptGuard {
-        STOP.store(false, Ordering::SeqCst);
-        // SAFETY: the handler only stores to an atomic, which is async-signal-safe.
-        let previous = unsafe {
-            libc::signal(
-                libc::SIGINT,
-                on_sigint as extern "C" fn(libc::c_int) as libc::sighandler_t,
-            )
-        };
-        InterruptGuard { previous }
-    }
-    fn stopped(&self) -> bool {
-        if STOP.load(Ordering::SeqCst) {
-            // The next Ctrl-C is the default's again.
-            // SAFETY: restoring the handler that was installed before.
-            unsafe { libc::signal(libc::SIGINT, self.previous) };
-            return true;
-        }
-        false
-    }
-}
-
-impl Drop for InterruptGuard {
-    fn drop(&mut self) {
-        // SAFETY: as in `stopped`.
-        unsafe { libc::signal(libc::SIGINT, self.previous) };
-    }
 }
 
 fn storage(
@@ -361,7 +158,9 @@ fn environment(scene: &Scene) -> Result<Option<(EnvImage, EnvDistribution, f32)>
 /// restarting where the camera moves.
 pub struct PathTracer {
     device: Arc<Device>,
-    submitter: Submitter,
+    /// Its own submissions (uploads, camera moves, readback); `render_path` borrows it for
+    /// the sample loop (None meanwhile).
+    submitter: Option<Submitter>,
     pipeline: ComputePipeline,
     layout: PipelineLayout,
     set: raw::DescriptorSet,
@@ -382,18 +181,7 @@ pub struct PathTracer {
     pub stats: PathStats,
     /// One per image resolved into (a window has a target per frame in flight); kept
     /// until the tracer goes, as frames in flight use them.
-    resolves: Vec<Resolve>,
-}
-
-/// path_resolve.comp: the mean of the two halves into a storage image.
-struct Resolve {
-    pipeline: ComputePipeline,
-    layout: PipelineLayout,
-    set: raw::DescriptorSet,
-    image: raw::ImageView,
-    _pool: DescriptorPool,
-    _set_layout: DescriptorSetLayout,
-    _module: ShaderModule,
+    resolves: Vec<image::Resolve>,
 }
 
 impl PathTracer {
@@ -443,7 +231,7 @@ impl PathTracer {
         .map_err(Error::Unsupported)?;
         stats.warnings.extend(packed.warnings.iter().cloned());
         let env = environment(scene)?;
-        let ess = ess_table(ESS_SIZE, ESS_SAMPLES);
+        let ess = crate::trace::tables::ess();
         stats.pack_ms = super::ms(t0, Instant::now());
         for (what, bytes) in [
             ("BVH nodes", bvh.nodes.len() * 64),
@@ -549,129 +337,24 @@ impl PathTracer {
         stats.env_texels = env
             .as_ref()
             .map_or(0, |(img, ..)| img.width as u64 * img.height as u64);
-        let buffers = [
-            (
-                BINDING_PATH_EMITTERS,
-                storage(device, &mut submitter, "path emitters", bytemuck::cast_slice(&emitter_words))?,
-            ),
-            (
-                BINDING_PATH_FRAME,
-                storage(
-                    device,
-                    &mut submitter,
-                    "path frame",
-                    bytemuck::bytes_of(&frame),
-                )?,
-            ),
-            (
-                BINDING_PATH_INSTANCES,
-                storage(
-                    device,
-                    &mut submitter,
-                    "path instances",
-                    bytemuck::cast_slice(&packed.instances),
-                )?,
-            ),
-            (
-                BINDING_ENV_DISTRIBUTION,
-                storage(
-                    device,
-                    &mut submitter,
-                    "environment distribution",
-                    bytemuck::cast_slice(&env_words),
-                )?,
-            ),
-            (
-                BINDING_PATH_ENV_RADIANCE,
-                storage(
-                    device,
-                    &mut submitter,
-                    "environment radiance",
-                    bytemuck::cast_slice(env_rgba),
-                )?,
-            ),
-            (
-                BINDING_PATH_MATERIALS,
-                storage(
-                    device,
-                    &mut submitter,
-                    "path materials",
-                    bytemuck::cast_slice(&packed.materials),
-                )?,
-            ),
-            (
-                BINDING_PATH_TEXTURES,
-                storage(
-                    device,
-                    &mut submitter,
-                    "path textures",
-                    bytemuck::cast_slice(&packed.textures),
-                )?,
-            ),
-            (
-                BINDING_PATH_TEXELS,
-                storage(
-                    device,
-                    &mut submitter,
-                    "path texels",
-                    bytemuck::cast_slice(&packed.texels),
-                )?,
-            ),
-            (
-                BINDING_PATH_VERTICES,
-                storage(
-                    device,
-                    &mut submitter,
-                    "path vertices",
-                    bytemuck::cast_slice(&packed.vertices),
-                )?,
-            ),
-            (
-                BINDING_PATH_INDICES,
-                storage(
-                    device,
-                    &mut submitter,
-                    "path indices",
-                    bytemuck::cast_slice(&packed.indices),
-                )?,
-            ),
-            (
-                BINDING_PATH_COLORS,
-                storage(
-                    device,
-                    &mut submitter,
-                    "path colours",
-                    bytemuck::cast_slice(&packed.colors),
-                )?,
-            ),
-            (
-                BINDING_PATH_UV1,
-                storage(
-                    device,
-                    &mut submitter,
-                    "path texcoord1",
-                    bytemuck::cast_slice(&packed.uv1),
-                )?,
-            ),
-            (
-                BINDING_PATH_LIGHTS,
-                storage(
-                    device,
-                    &mut submitter,
-                    "path lights",
-                    bytemuck::cast_slice(&lights),
-                )?,
-            ),
-            (
-                BINDING_PATH_ESS,
-                storage(
-                    device,
-                    &mut submitter,
-                    "E_ss table",
-                    bytemuck::cast_slice(&ess),
-                )?,
-            ),
+        // Every array the shader reads, uploaded once to device-local memory.
+        let arrays: [(u32, &str, &[u8]); 14] = [
+            (BINDING_PATH_EMITTERS, "path emitters", bytemuck::cast_slice(&emitter_words)),
+            (BINDING_PATH_FRAME, "path frame", bytemuck::bytes_of(&frame)),
+            (BINDING_PATH_INSTANCES, "path instances", bytemuck::cast_slice(&packed.instances)),
+            (BINDING_ENV_DISTRIBUTION, "environment distribution", bytemuck::cast_slice(&env_words)),
+            (BINDING_PATH_ENV_RADIANCE, "environment radiance", bytemuck::cast_slice(env_rgba)),
+            (BINDING_PATH_MATERIALS, "path materials", bytemuck::cast_slice(&packed.materials)),
+            (BINDING_PATH_TEXTURES, "path textures", bytemuck::cast_slice(&packed.textures)),
+            (BINDING_PATH_TEXELS, "path texels", bytemuck::cast_slice(&packed.texels)),
+            (BINDING_PATH_VERTICES, "path vertices", bytemuck::cast_slice(&packed.vertices)),
+            (BINDING_PATH_INDICES, "path indices", bytemuck::cast_slice(&packed.indices)),
+            (BINDING_PATH_COLORS, "path colours", bytemuck::cast_slice(&packed.colors)),
+            (BINDING_PATH_UV1, "path texcoord1", bytemuck::cast_slice(&packed.uv1)),
+            (BINDING_PATH_LIGHTS, "path lights", bytemuck::cast_slice(&lights)),
+            (BINDING_PATH_ESS, "E_ss table", bytemuck::cast_slice(ess)),
         ];
+        let buffers = arrays.into_iter().map(|(binding, name, bytes)| Ok((binding, storage(device, &mut submitter, name, bytes)?))).collect::<Result<Vec<(u32, Buffer)>>>()?;
         stats.scene_bytes = packed.bytes() + bvh.stats.bytes;
         let pixels = w as u64 * h as u64;
         let accum_bytes = pixels * 2 * 16;
@@ -741,14 +424,14 @@ impl PathTracer {
         stats.pipeline_ms = super::ms(t2, Instant::now());
         Ok(PathTracer {
             device: device.clone(),
-            submitter,
+            submitter: Some(submitter),
             pipeline,
             layout,
             set,
             _pool: pool,
             _set_layout: set_layout,
             _module: module,
-            buffers: buffers.into_iter().collect(),
+            buffers,
             gpu_bvh,
             accum,
             counters,
@@ -803,7 +486,8 @@ impl PathTracer {
         let Some((_, dst)) = self.buffers.iter().find(|(b, _)| *b == BINDING_PATH_FRAME) else {
             return Err(Error::Unsupported("the path tracer has no frame buffer".into()));
         };
-        self.submitter.run(|rec| {
+        let submitter = self.submitter.as_mut().ok_or_else(|| Error::Unsupported("the path tracer's submitter is in use".into()))?;
+        submitter.run(|rec| {
             rec.access_buffers(&[(&staging, Access::TransferSrc), (dst, Access::TransferDst)]);
             rec.copy_buffer(&staging, 0, dst, std::mem::size_of::<GpuPathFrame>() as u64);
             rec.access_buffer(dst, Access::ComputeStorageRead);
@@ -813,47 +497,13 @@ impl PathTracer {
         Ok(())
     }
 
-    /// Records the mean of the samples so far into `image` (a storage image of the frame's
-    /// size, HDR_FORMAT), after the passes recorded before.
-    pub fn record_resolve(&mut self, rec: &mut crate::vk::CommandRecorder, image: &crate::vk::Image) -> Result<()> {
-        if !self.resolves.iter().any(|r| r.image == image.view) {
-            let r = self.make_resolve(image)?;
-            self.resolves.push(r);
-        }
-        let Some(r) = self.resolves.iter().find(|r| r.image == image.view) else { unreachable!("made above") };
-        rec.access_buffer(&self.accum, Access::ComputeStorageRead);
-        rec.access_discard(image, Access::ComputeStorageWrite);
-        rec.bind_compute_pipeline(&r.pipeline);
-        rec.bind_descriptor_set(raw::PipelineBindPoint::COMPUTE, &r.layout, 0, r.set, &[]);
-        let pc = [self.width, self.height, self.done];
-        rec.push_constants(&r.layout, raw::ShaderStageFlags::COMPUTE, bytemuck::cast_slice(&pc));
-        rec.dispatch(self.width.div_ceil(PATH_GROUP), self.height.div_ceil(PATH_GROUP), 1);
-        Ok(())
-    }
-
-    fn make_resolve(&self, image: &crate::vk::Image) -> Result<Resolve> {
-        let device = &self.device;
-        let name = "path_resolve.comp";
-        let spv = crate::shaders::get(name).ok_or_else(|| Error::Unsupported(format!("shader {name} is not embedded")))?;
-        let module = ShaderModule::new(device, name, spv)?;
-        let cs = raw::ShaderStageFlags::COMPUTE;
-        let bindings = [LayoutBinding { binding: 0, ty: raw::DescriptorType::STORAGE_BUFFER, stages: cs }, LayoutBinding { binding: 1, ty: raw::DescriptorType::STORAGE_IMAGE, stages: cs }];
-        let set_layout = DescriptorSetLayout::new(device, &bindings)?;
-        let layout = PipelineLayout::new(device, &[&set_layout], 12, cs)?;
-        let pipeline = ComputePipeline::new(device, &module, &SpecConstants::default(), &layout)?;
-        let pool = DescriptorPool::new(device, 1, 2)?;
-        let set = pool.allocate(&set_layout)?;
-        pool.write_buffer(set, 0, raw::DescriptorType::STORAGE_BUFFER, &self.accum, self.accum.size);
-        pool.write_storage_image(set, 1, image);
-        Ok(Resolve { pipeline, layout, set, image: image.view, _pool: pool, _set_layout: set_layout, _module: module })
-    }
-
     /// The two halves' sums and the ray count, read back.
     fn read_sums(&mut self) -> Result<(Vec<f32>, u64)> {
         let readback = Buffer::new(&self.device, "path readback", self.accum_bytes, raw::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu)?;
         let counter_readback = Buffer::new(&self.device, "path ray counter readback", 16, raw::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu)?;
         let (accum, counters, bytes) = (&self.accum, &self.counters, self.accum_bytes);
-        self.submitter.run(|rec| {
+        let submitter = self.submitter.as_mut().ok_or_else(|| Error::Unsupported("the path tracer's submitter is in use".into()))?;
+        submitter.run(|rec| {
             rec.access_buffers(&[(accum, Access::TransferSrc), (counters, Access::TransferSrc), (&readback, Access::TransferDst), (&counter_readback, Access::TransferDst)]);
             rec.copy_buffer(accum, 0, &readback, bytes);
             rec.copy_buffer(counters, 0, &counter_readback, 16);
@@ -878,10 +528,11 @@ pub fn render_path(device: &Arc<Device>, scene: &Scene, settings: &FrameSettings
     let mut gpu_total = timestamps.as_ref().map(|_| 0.0);
     let mut pass_ms = Vec::new();
     let mut interrupted = false;
+    // The tracer's submitter, lent to the loop (its command pool made once).
+    let mut sub = tracer.submitter.take().ok_or_else(|| Error::Unsupported("the path tracer's submitter is in use".into()))?;
     while tracer.done < path.spp {
         let n = per_submit.min(path.spp - tracer.done);
         let ts = Instant::now();
-        let mut sub = std::mem::replace(&mut tracer.submitter, Submitter::new(device)?);
         let result = sub.run(|rec| {
             if let Some(q) = &timestamps {
                 rec.reset_queries(q);
@@ -889,8 +540,10 @@ pub fn render_path(device: &Arc<Device>, scene: &Scene, settings: &FrameSettings
             tracer.record(rec, n, timestamps.as_ref());
             Ok(())
         });
-        tracer.submitter = sub;
-        result?;
+        if let Err(e) = result {
+            tracer.submitter = Some(sub);
+            return Err(e.into());
+        }
         if let (Some(q), Some(total)) = (&timestamps, gpu_total.as_mut()) {
             let ticks = q.read_first(2 * n)?;
             for k in 0..n as usize {
@@ -910,6 +563,7 @@ pub fn render_path(device: &Arc<Device>, scene: &Scene, settings: &FrameSettings
         }
     }
     drop(guard);
+    tracer.submitter = Some(sub);
     let (sums, rays) = tracer.read_sums()?;
     let done = tracer.done;
     let mut stats = std::mem::take(&mut tracer.stats);
@@ -923,52 +577,3 @@ pub fn render_path(device: &Arc<Device>, scene: &Scene, settings: &FrameSettings
     Ok(PathFrame { image, noise, noise_rmse, stats })
 }
 
-/// The frame from the two halves' sums after `samples` samples (even indices in the
-/// first half): the mean, and the noise estimate per pixel (RGB, alpha 1) and for the frame.
-pub fn resolve(sums: &[f32], w: u32, h: u32, samples: u32) -> (Readback, Vec<f32>, f64) {
-    let n_even = samples.div_ceil(2) as f64;
-    let n_odd = (samples / 2) as f64;
-    let n = samples.max(1) as f64;
-    let pixels = (w * h) as usize;
-    let mut rgba = Vec::with_capacity(pixels * 4);
-    let mut noise = Vec::with_capacity(pixels * 4);
-    let mut sq = 0.0f64;
-    // Var(mean) = E[(mean_even - mean_odd)^2] n_even n_odd / n^2 for independent halves.
-    // One sample has no second half: no estimate (NaN).
-    let scale = if n_odd > 0.0 {
-        n_even * n_odd / (n * n)
-    } else {
-        f64::NAN
-    };
-    for p in 0..pixels {
-        let a = &sums[p * 8..p * 8 + 4];
-        let b = &sums[p * 8 + 4..p * 8 + 8];
-        for c in 0..4 {
-            rgba.push(((a[c] as f64 + b[c] as f64) / n) as f32);
-        }
-        for c in 0..3 {
-            let d = a[c] as f64 / n_even
-                - if n_odd > 0.0 {
-                    b[c] as f64 / n_odd
-                } else {
-                    0.0
-                };
-            let var = d * d * scale;
-            sq += var;
-            noise.push(var.sqrt() as f32);
-        }
-        noise.push(1.0);
-    }
-    let rmse = (sq / (pixels as f64 * 3.0)).sqrt();
-    (
-        Readback {
-            width: w,
-            height: h,
-            rgba,
-            display: None,
-            half: None,
-        },
-        noise,
-        rmse,
-    )
-}
