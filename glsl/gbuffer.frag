@@ -17,8 +17,8 @@ void main() {
     if (ALPHA_MODE == ALPHA_MASK && si.alpha < materialPc.alphaCutoff) {
         discard;
     }
-    // With point or spot lights the shading pass needs the position: the eye distance.
-    float w = HAS_PUNCTUAL_LIGHTS ? max(length(lightCb.eyePosition.xyz - inWorldPos), GBUFFER_MIN_DISTANCE) : GBUFFER_COVERED;
+    // With point or spot lights, or shadow maps, the shading pass needs the position: the eye distance.
+    float w = (HAS_PUNCTUAL_LIGHTS || HAS_SHADOWS) ? max(length(lightCb.eyePosition.xyz - inWorldPos), GBUFFER_MIN_DISTANCE) : GBUFFER_COVERED;
     if (UNLIT) {
         // KHR_materials_unlit: a zero normal and black albedo make every light and the
         // ambient term 0 (the models' zero-normal guards), and the base colour goes in

@@ -12,6 +12,10 @@
 #define BINDING_PUNCTUAL_LIGHTS 2
 // Per-cluster light lists (Clusters), written by cluster_bin.comp, read by shading.
 #define BINDING_CLUSTERS 3
+// The shadow maps (render/shadow.rs): each layer's matrix (Shadows) and the layers
+// themselves (a sampler2DArrayShadow).
+#define BINDING_SHADOWS 4
+#define BINDING_SHADOW_MAP 5
 #define SET_MATERIAL 1
 #define BINDING_ALBEDO 0
 #define BINDING_NORMAL 1
@@ -179,6 +183,32 @@ layout(std430, set = SET_FRAME, binding = BINDING_CLUSTERS) CLUSTERS_ACCESS buff
     uint lightIndex[CLUSTER_COUNT * CLUSTER_MAX_LIGHTS];
 } clusters;
 
+// Upper bound of shadow map layers (src/render/gpu.rs MAX_SHADOW_LAYERS).
+#define MAX_SHADOW_LAYERS 32
+
+// One shadow map layer: the light's view and projection, and what shading needs to
+// offset and pick it.
+struct ShadowLayer {
+    mat4 worldToClip; // world to the layer's clip space (depth 0..1)
+    vec4 params;      // x: a texel's world size (orthographic) or its size per unit of distance along the
+                      // light's axis (perspective); y: a cascade's farthest view depth; z: 1 perspective,
+                      // 0 orthographic; w unused
+};
+
+// The frame's shadow layers, std430, written by the host: a directional light's
+// cascades are `cascades` consecutive layers from its Light.shadow, a spot light's one
+// layer, a point light's six (the faces +x, -x, +y, -y, +z, -z).
+layout(std430, set = SET_FRAME, binding = BINDING_SHADOWS) readonly buffer Shadows {
+    vec4 viewAxis;   // xyz: the camera's forward axis, w: -dot(axis, eye): a point's view depth is dot(axis, p) + w
+    uint cascades;   // layers per directional light
+    uint mapSize;    // texels per side of every layer
+    uint pad0;
+    uint pad1;
+    ShadowLayer layers[MAX_SHADOW_LAYERS];
+} shadows;
+
+layout(set = SET_FRAME, binding = BINDING_SHADOW_MAP) uniform sampler2DArrayShadow shadowMap;
+
 // MaterialPc.flags bits.
 // The material has a normal map: without one the interpolated normal is used as is
 // (an 8-bit "flat" texel, 128/255, would decode to 0.0039, not 0, and tilt it).
@@ -209,7 +239,8 @@ layout(push_constant, std430) uniform MaterialPc {
     uint triangleBase;
     // The visibility buffer's shading pass: the material whose tiles a dispatch shades.
     uint materialIndex;
-    uint pad0;
+    // The shadow pass: the shadow map layer drawn (shadows.layers' index).
+    uint shadowLayer;
 } materialPc;
 
 #endif

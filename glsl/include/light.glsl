@@ -8,6 +8,8 @@
 #define LIGHT_DIRECTIONAL 0u
 #define LIGHT_POINT 1u
 #define LIGHT_SPOT 2u
+// Light.shadow of a light that casts no shadow (src/render/gpu.rs SHADOW_NONE).
+#define SHADOW_NONE 0xffffffffu
 
 struct Light {
     vec4 direction;    // xyz: from the light into the scene (the book's convention; spot: its axis); w unused
@@ -17,7 +19,7 @@ struct Light {
     float range;       // where the range falloff reaches 0; 0: none
     float spotScale;   // spot: 1 / (cos inner - cos outer)
     float spotOffset;  // spot: -cos outer * spotScale
-    float pad;         // unused (the struct is 64 bytes either way)
+    uint shadow;       // the first shadow map layer (its cascades, its cube's faces); SHADOW_NONE: unshadowed
 };
 
 #endif

@@ -11,6 +11,7 @@
 #include "ibl.glsl"
 #include "punctual.glsl"
 #include "layers.glsl"
+#include "shadow.glsl"
 
 // Alpha of a covered pixel: opaque. The EXR keeps it (1 covered, the clear colour's 0
 // elsewhere), so a reader can tell geometry from background.
@@ -147,13 +148,17 @@ vec3 shade_light(Surface s, vec3 L, vec3 color, Dielectric dielectric, bool comp
 // LIGHT_COUNT of them, or numLights in the all-features pipeline), then with
 // HAS_PUNCTUAL_LIGHTS the point and spot lights of the pixel's cluster (or all of them),
 // ascending. TERM reads `L`, the unit direction toward the light, and `color`, its
-// colour as it arrives at the point.
-#define ADD_OVER_LIGHTS(ACC, WORLD_POS, PIXEL, TERM) \
+// colour as it arrives at the point: with HAS_SHADOWS, times the fraction of the light
+// its shadow map lets through (`SHADOW_N`, the surface's unit normal, offsets the lookup).
+#define ADD_OVER_LIGHTS(ACC, WORLD_POS, SHADOW_N, PIXEL, TERM) \
     { \
         uint lightCount_ = LIGHT_COUNT >= 0 ? uint(LIGHT_COUNT) : min(lightCb.numLights, uint(MAX_LIGHTS)); \
         for (uint i_ = 0u; i_ < lightCount_; ++i_) { \
             vec3 L = -lightCb.lights[i_].direction.xyz; \
             vec3 color = lightCb.lights[i_].color.rgb; \
+            if (HAS_SHADOWS && lightCb.lights[i_].shadow != SHADOW_NONE) { \
+                color *= light_shadow(lightCb.lights[i_], WORLD_POS, SHADOW_N, L); \
+            } \
             ACC += TERM; \
         } \
         if (HAS_PUNCTUAL_LIGHTS) { \
@@ -161,7 +166,11 @@ vec3 shade_light(Surface s, vec3 L, vec3 color, Dielectric dielectric, bool comp
             uint np_ = punctual_loop(WORLD_POS, PIXEL, first_); \
             for (uint j_ = 0u; j_ < np_; ++j_) { \
                 vec3 L, color; \
-                punctual_light(punctualLights.lights[punctual_index(first_, j_)], WORLD_POS, L, color); \
+                uint k_ = punctual_index(first_, j_); \
+                punctual_light(punctualLights.lights[k_], WORLD_POS, L, color); \
+                if (HAS_SHADOWS && punctualLights.lights[k_].shadow != SHADOW_NONE) { \
+                    color *= light_shadow(punctualLights.lights[k_], WORLD_POS, SHADOW_N, L); \
+                } \
                 ACC += TERM; \
             } \
         } \
@@ -194,7 +203,8 @@ vec3 shade_lit(Surface s, vec3 worldPos, vec3 emissive, float occlusion, Dielect
             f90d = dielectric.specularWeight;
         }
     }
-    ADD_OVER_LIGHTS(lig, worldPos, pixel, shade_light(s, L, color, dielectric, compensate, f0d, f90d, ess))
+    vec3 shadowN = vec3(brdf_safe_normalize(s.N));
+    ADD_OVER_LIGHTS(lig, worldPos, shadowN, pixel, shade_light(s, L, color, dielectric, compensate, f0d, f90d, ess))
     vec3 ambient;
     if (HAS_ENV) {
         ambient = IBL_REFERENCE ? env_reference(s, pixel) : env_split_sum(s, dielectric);
@@ -228,7 +238,7 @@ vec3 apply_sheen(vec3 base, vec3 emissive, vec3 N, vec3 V, vec3 worldPos, vec3 s
     float alpha = r * r;
     float NoV = max(clamp(dot(N, V), 0.0, 1.0), float(MIN_N_DOT_V));
     vec3 sheen = vec3(0.0);
-    ADD_OVER_LIGHTS(sheen, worldPos, pixel, sheen_light(N, V, L, color, sheenColor, NoV, alpha))
+    ADD_OVER_LIGHTS(sheen, worldPos, N, pixel, sheen_light(N, V, L, color, sheenColor, NoV, alpha))
     if (HAS_ENV) {
         sheen += sheenColor * sheen_albedo(NoV, alpha) * sh_irradiance(N) * (1.0 / IBL_PI);
     }
@@ -255,7 +265,7 @@ vec3 apply_clearcoat(vec3 base, vec3 Nc, vec3 V, vec3 worldPos, float c, float r
     float NoV = max(clamp(dot(Nc, V), 0.0, 1.0), float(MIN_N_DOT_V));
     float f0 = float(f0_from_ior(DIELECTRIC_IOR));
     vec3 coat = vec3(0.0);
-    ADD_OVER_LIGHTS(coat, worldPos, pixel, clearcoat_light(Nc, V, L, color, NoV, a, f0))
+    ADD_OVER_LIGHTS(coat, worldPos, Nc, pixel, clearcoat_light(Nc, V, L, color, NoV, a, f0))
     if (HAS_ENV) {
         coat += prefiltered_radiance(reflect(-V, Nc), r) * ibl_fss_ess(vec3(f0), 1.0, dfg_lookup(NoV, r));
     }

@@ -55,7 +55,10 @@ const bool IBL_REFERENCE = BAKED_IBL_REFERENCE;
 #else
 layout(constant_id = 14) const bool IBL_REFERENCE = false;
 #endif
-// Ids 15-19 are free; the glTF features start at 20.
+// Shadow maps (render/shadow.rs): a light whose Light.shadow names a layer is
+// shadowed. Off: no shadow code at all (the book's presets stay the book's frames).
+layout(constant_id = 15) const bool HAS_SHADOWS = false;
+// Ids 16-19 are free; the glTF features start at 20.
 // Whether any light is a point or spot light. False: the loop treats every light as
 // directional and needs no surface position, today's code exactly. True (and the
 // all-features default): it branches on Light.kind.

@@ -70,6 +70,10 @@ pub struct ViewOptions {
     pub background: Option<crate::render::Background>,
     /// `--multiscatter`.
     pub multiscatter: bool,
+    /// `--shadows` (None: the shading model's default, render::shadows_by_default).
+    pub shadows: Option<bool>,
+    /// `--shadow-map-size` and `--shadow-cascades` (their `enabled` unused).
+    pub shadow_settings: crate::render::ShadowSettings,
     pub shading: ShadingModel,
     /// None: the shading model's default (linear for standard, book otherwise).
     pub color: Option<ColorMode>,
@@ -176,6 +180,8 @@ impl App {
         let mut gpu = window::WindowGpu::new(window.clone(), self.opts.validation, self.opts.device, self.opts.present_mode)?;
         gpu.background = self.opts.background;
         gpu.multiscatter = self.opts.multiscatter;
+        gpu.shadows = self.opts.shadows;
+        gpu.shadow_settings = self.opts.shadow_settings;
         gpu.path_settings = self.opts.path;
         self.counts = Some(gpu.ctx.instance.message_counts());
         eprintln!("kagami view: device {} ({}, {})", gpu.ctx.device.info.name, gpu.ctx.device.info.kind, gpu.ctx.device_reason);

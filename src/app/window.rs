@@ -47,6 +47,9 @@ pub struct WindowGpu {
     pub background: Option<render::Background>,
     /// `--multiscatter`.
     pub multiscatter: bool,
+    /// `--shadows` (None: the shading model's default) and the maps' size and cascades.
+    pub shadows: Option<bool>,
+    pub shadow_settings: render::ShadowSettings,
     /// The background of the current scene.
     scene_background: render::Background,
     slots: Vec<Slot>,
@@ -132,6 +135,8 @@ impl WindowGpu {
             env: None,
             background: None,
             multiscatter: true,
+            shadows: None,
+            shadow_settings: render::ShadowSettings::ON,
             scene_background: render::Background::Transparent,
             slots,
             submitter: Submitter::new(&device)?,
@@ -181,7 +186,8 @@ impl WindowGpu {
         self.env = Some(render::environment(&self.ctx.device, &mut self.submitter, &self.renderer, scene, &settings)?);
         for slot in &mut self.slots {
             slot.frame.wait()?;
-            slot.own.set_scene(&self.ctx.device, &self.renderer, scene, render::Clustering::Auto)?;
+            // Bounds for the shadow maps whichever shading is chosen later (draw enables them).
+            slot.own.set_scene(&self.ctx.device, &self.renderer, scene, render::Clustering::Auto, render::ShadowSettings { enabled: true, ..self.shadow_settings })?;
         }
         self.resources = Some(res);
         // The background pass binds the target and depends on the environment: rebuild.
@@ -261,6 +267,7 @@ impl WindowGpu {
         let mut key = key;
         key.ibl = if env.present { render::IblMode::SplitSum } else { render::IblMode::Off };
         key.multiscatter = self.multiscatter;
+        key.shadows = self.shadows.unwrap_or(render::shadows_by_default(key.shading));
         let slot_index = (self.frame_index % FRAMES_IN_FLIGHT as u64) as usize;
         let slot = &mut self.slots[slot_index];
         slot.frame.wait()?;
@@ -307,6 +314,7 @@ impl WindowGpu {
         key_is_hdr(key)?;
         self.renderer.prepare_scene(key, scene, false)?;
         self.present.prepare(sc.format)?;
+        slot.own.data.shadow_settings = render::ShadowSettings { enabled: key.shadows, ..self.shadow_settings };
         slot.own.data.update(scene, sc.width, sc.height)?;
         let shot_buffer = match screenshot {
             Some(_) => Some(Buffer::new(&device, "screenshot", sc.width as u64 * sc.height as u64 * 4, raw::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu)?),

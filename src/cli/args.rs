@@ -399,6 +399,19 @@ pub struct EnvArgs {
     /// prefilters the map as it is.
     #[arg(long, default_value = "auto", value_name = "auto|off", value_parser = parse_env_sun, action = clap::ArgAction::Set)]
     pub env_sun: bool,
+    /// Shadow maps for the lights that cast shadows (every light unless its --light says
+    /// shadows=off): cascades for directional lights, one map per spot light, six faces
+    /// per point light, hard-edged as glTF's punctual lights are. Default: on for
+    /// standard and frostbite, off for the book's models (their frames stay the book's).
+    #[arg(long, value_name = "on|off", value_parser = parse_on_off)]
+    pub shadows: Option<bool>,
+    /// Texels per side of every shadow map layer: a power of two from 64 to 8192.
+    #[arg(long, default_value_t = crate::render::shadow::DEFAULT_MAP_SIZE, value_name = "N", value_parser = parse_shadow_map_size)]
+    pub shadow_map_size: u32,
+    /// Cascades of a directional light's shadow map, 1 to 4, split between the frame's
+    /// nearest and farthest visible geometry (half logarithmic, half uniform).
+    #[arg(long, default_value_t = crate::render::shadow::DEFAULT_CASCADES, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=4))]
+    pub shadow_cascades: u32,
     /// Multi-scatter energy compensation of the corrected model's environment specular
     /// (Fdez-Aguera 2019): on (default) or off.
     #[arg(long, default_value = "on", value_name = "on|off", value_parser = parse_on_off, action = clap::ArgAction::Set)]
@@ -444,6 +457,22 @@ fn parse_on_off(s: &str) -> Result<bool, String> {
         "on" => Ok(true),
         "off" => Ok(false),
         _ => Err(format!("'{s}' is not on or off")),
+    }
+}
+
+fn parse_shadow_map_size(s: &str) -> Result<u32, String> {
+    use crate::render::shadow::{MAX_MAP_SIZE, MIN_MAP_SIZE};
+    let n: u32 = s.parse().map_err(|_| format!("'{s}' is not a whole number"))?;
+    if !(MIN_MAP_SIZE..=MAX_MAP_SIZE).contains(&n) || !n.is_power_of_two() {
+        return Err(format!("{n}: a shadow map's side is a power of two from {MIN_MAP_SIZE} to {MAX_MAP_SIZE}"));
+    }
+    Ok(n)
+}
+
+impl EnvArgs {
+    /// The shadow settings these flags give frames of `shading`.
+    pub fn shadow_settings(&self, shading: crate::brdf::ShadingModel) -> crate::render::ShadowSettings {
+        crate::render::ShadowSettings { enabled: self.shadows.unwrap_or(crate::render::shadows_by_default(shading)), map_size: self.shadow_map_size, cascades: self.shadow_cascades }
     }
 }
 

@@ -126,6 +126,7 @@ pub fn resolve(args: &RenderArgs) -> Result<Resolved, Failure> {
             precision: args.precision,
             ibl,
             multiscatter: args.env.multiscatter,
+            shadows: args.env.shadow_settings(shading),
             background,
             ibl_params,
             reference_samples: reference_samples.unwrap_or(render::DEFAULT_REFERENCE_SAMPLES),
@@ -486,6 +487,9 @@ fn draw_and_write(args: &RenderArgs, ctx: &render::Context, resolved: Resolved, 
             "plain loop".to_string()
         };
         println!("lights:    {} directional, {punctual} point/spot, {clusters}; camera near {:e} far {:e}", render::gpu::directional_count(&scene.lights), scene.camera.near, scene.camera.far);
+        if let Some(s) = &stats.shadows {
+            println!("shadows:   {s}");
+        }
         if let Some((max, over, total)) = stats.clusters {
             println!("clusters:  busiest {max} lights, {over} overflowed (over {} lights: plain loop there), {total} light-cluster pairs listed", render::gpu::CLUSTER_MAX_LIGHTS);
         }

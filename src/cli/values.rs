@@ -205,12 +205,14 @@ const SPOT_DEFAULT_OUTER_DEG: f32 = 45.0;
 /// `--light`: `dir=x,y,z` (directional, from the light into the scene),
 /// `point=x,y,z` (a point light there) or `spot=x,y,z,dir=x,y,z` (a spot light there,
 /// shining along dir), each with `color=r,g,b` (or one grey value; candela for point and
-/// spot lights), and for point and spot `range=r`, for spot `inner=deg` and `outer=deg`.
+/// spot lights), and for point and spot `range=r`, for spot `inner=deg` and `outer=deg`;
+/// any of them `shadows=on|off` (on: the light casts shadows where the frame has them).
 pub fn parse_light(s: &str) -> Result<crate::scene::Light, String> {
     use crate::scene::{Light, LightKind};
     let (mut dir, mut point, mut spot) = (None, None, None);
     let (mut range, mut inner, mut outer) = (None, None, None);
     let mut color = Vec3::ONE;
+    let mut shadows = true;
     let degrees = |v: &str, what: &str| -> Result<f32, String> {
         match parse_numbers(v, what)?.as_slice() {
             [d] if d.is_finite() => Ok(*d),
@@ -229,7 +231,14 @@ pub fn parse_light(s: &str) -> Result<crate::scene::Light, String> {
             },
             "inner" => inner = Some(degrees(&v, "spot inner cone")?),
             "outer" => outer = Some(degrees(&v, "spot outer cone")?),
-            _ => return Err(format!("unknown light key '{k}' (use dir=, point= or spot=, color=, range=, inner=, outer=)")),
+            "shadows" | "shadow" => {
+                shadows = match v.as_str() {
+                    "on" => true,
+                    "off" => false,
+                    _ => return Err(format!("light shadows: '{v}' is not on or off")),
+                }
+            }
+            _ => return Err(format!("unknown light key '{k}' (use dir=, point= or spot=, color=, range=, inner=, outer=, shadows=)")),
         }
     }
     let nonzero = |d: Vec3| if d.length_squared() == 0.0 { Err("light direction must not be zero".to_string()) } else { Ok(d) };
@@ -239,13 +248,13 @@ pub fn parse_light(s: &str) -> Result<crate::scene::Light, String> {
             if range.is_some() || inner.is_some() || outer.is_some() {
                 return Err("range=, inner= and outer= belong to point= and spot= lights".into());
             }
-            Ok(Light::directional(nonzero(dir.ok_or("a light needs dir=x,y,z, point=x,y,z or spot=x,y,z")?)?, color))
+            Ok(Light { shadows, ..Light::directional(nonzero(dir.ok_or("a light needs dir=x,y,z, point=x,y,z or spot=x,y,z")?)?, color) })
         }
         (Some(position), None) => {
             if dir.is_some() || inner.is_some() || outer.is_some() {
                 return Err("a point light has no dir=, inner= or outer=".into());
             }
-            Ok(Light { kind: LightKind::Point, direction: Vec3::ZERO, color, position, range })
+            Ok(Light { kind: LightKind::Point, direction: Vec3::ZERO, color, position, range, shadows })
         }
         (None, Some(position)) => {
             let direction = nonzero(dir.ok_or("a spot light needs dir=x,y,z (where it shines)")?)?;
@@ -254,7 +263,7 @@ pub fn parse_light(s: &str) -> Result<crate::scene::Light, String> {
             if !(0.0 <= i && i < o && o <= 90.0) {
                 return Err(format!("spot cone inner={i} outer={o}: needs 0 <= inner < outer <= 90 degrees"));
             }
-            Ok(Light { kind: LightKind::Spot { inner_cone: i.to_radians(), outer_cone: o.to_radians() }, direction, color, position, range })
+            Ok(Light { kind: LightKind::Spot { inner_cone: i.to_radians(), outer_cone: o.to_radians() }, direction, color, position, range, shadows })
         }
     }
 }

@@ -177,7 +177,7 @@ pub fn random_point_lights(n: usize, seed: u64, bounds: (Vec3, Vec3)) -> Vec<Lig
             // Half range: d^2 = r^2 / 4, so intensity = E r^2 / 4.
             let colour = Vec3::new(0.25 + 0.75 * u(), 0.25 + 0.75 * u(), 0.25 + 0.75 * u());
             let intensity = POINT_LIGHT_ILLUMINANCE * range * range / 4.0 / overlap;
-            Light { kind: LightKind::Point, direction: Vec3::NEG_Y, color: colour * intensity, position, range: Some(range) }
+            Light { kind: LightKind::Point, direction: Vec3::NEG_Y, color: colour * intensity, position, range: Some(range), shadows: true }
         })
         .collect()
 }

@@ -105,7 +105,7 @@ pub fn material_pc(m: &crate::scene::Material) -> gpu::MaterialPc {
         alpha_cutoff: cutoff,
         triangle_base: 0,
         material_index: 0,
-        pad0: 0,
+        shadow_layer: 0,
     }
 }
 
@@ -120,6 +120,7 @@ pub fn pass<'a>(graph: &mut graph::Frame<'a>, inp: FrameInputs<'a>, targets: Tar
     }
     uses.extend(inp.env.images().map(|i| Use::keep(i, vk::Access::FragmentSampled)));
     uses.extend(inp.frame.data.clusters_read(vk::Access::FragmentStorageRead));
+    uses.extend(inp.frame.data.shadows.read(vk::Access::FragmentSampled));
     graph.pass("forward", uses, move |rec| {
         match targets.color_ms {
             None => rec.begin_rendering(targets.color, CLEAR_COLOR, Some(targets.depth)),

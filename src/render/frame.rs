@@ -3,6 +3,7 @@
 //! list every path records through (`scene_passes`, `record_frame`).
 
 use super::clusters::{CLUSTERS_STAND_IN_BYTES, CLUSTER_COUNTS_BYTES};
+use super::shadow::{self, ShadowMaps, ShadowSettings};
 use super::{background, clusters, compute, forward, gpu, graph, ibl, Background, Clustering, Error, FrameSettings, IblMode, RenderPath, Renderer, Result, SceneResources, Use, UploadStats, VariantKey};
 use crate::scene::Scene;
 use crate::vk::{self, Buffer, ColorFormat, DescriptorPool, Device, OffscreenTarget, Submitter};
@@ -24,6 +25,8 @@ pub struct FrameStats {
     /// (CLUSTER_MAX_LIGHTS: their pixels ran the plain loop), and the light-cluster pairs
     /// listed in all (the lists' total length, overflow counted). None: not clustered.
     pub clusters: Option<(u32, u32, u64)>,
+    /// The shadow maps of the last frame (ShadowMaps::describe).
+    pub shadows: Option<String>,
     /// Device memory in live allocations and in the allocator's blocks once the scene,
     /// the target and the uniforms exist.
     pub gpu_memory: (u64, u64),
@@ -92,6 +95,13 @@ pub struct FrameData {
     /// Whether the last update turned clustering on: the frame then has the binning pass.
     pub(super) clustered: bool,
     pub(super) stride: u64,
+    /// The shadow maps the frame's lights are shadowed by (the stand-in without).
+    pub shadows: ShadowMaps,
+    /// How they are made (FrameSettings::shadows).
+    pub shadow_settings: ShadowSettings,
+    /// The scene's world bounds, which the light projections fit (None: no geometry).
+    pub(super) bounds: Option<(glam::Vec3, glam::Vec3)>,
+    device: Arc<Device>,
     pub(super) _pool: DescriptorPool,
     pub(super) set: raw::DescriptorSet,
 }
@@ -106,7 +116,7 @@ impl FrameData {
         let light_cb = Buffer::new(device, "LightCb", std::mem::size_of::<gpu::LightCb>() as u64, raw::BufferUsageFlags::UNIFORM_BUFFER, MemoryLocation::CpuToGpu)?;
         let punctual_size = std::mem::size_of::<gpu::PunctualLights>() as u64;
         let punctual = Buffer::new(device, "PunctualLights", punctual_size, raw::BufferUsageFlags::STORAGE_BUFFER, MemoryLocation::CpuToGpu)?;
-        let pool = DescriptorPool::new(device, 1, 2)?;
+        let pool = DescriptorPool::new(device, 1, 3)?;
         let set = pool.allocate(&renderer.frame_layout)?;
         pool.write_buffer(set, gpu::BINDING_PUNCTUAL_LIGHTS, raw::DescriptorType::STORAGE_BUFFER, &punctual, punctual_size);
         let has_clusters = clusters;
@@ -117,7 +127,37 @@ impl FrameData {
         pool.write_buffer(set, gpu::BINDING_CLUSTERS, raw::DescriptorType::STORAGE_BUFFER, &clusters, cluster_bytes);
         pool.write_buffer(set, gpu::BINDING_MODEL_CB, raw::DescriptorType::UNIFORM_BUFFER_DYNAMIC, &model_cb, std::mem::size_of::<gpu::ModelCb>() as u64);
         pool.write_buffer(set, gpu::BINDING_LIGHT_CB, raw::DescriptorType::UNIFORM_BUFFER, &light_cb, std::mem::size_of::<gpu::LightCb>() as u64);
-        Ok(FrameData { model_cb, light_cb, punctual, clusters, cluster_counts, has_clusters, clustering: Clustering::Auto, clustered: false, stride, _pool: pool, set })
+        let shadows = ShadowMaps::new(device, 1, 0)?;
+        let data = FrameData {
+            model_cb,
+            light_cb,
+            punctual,
+            clusters,
+            cluster_counts,
+            has_clusters,
+            clustering: Clustering::Auto,
+            clustered: false,
+            stride,
+            shadows,
+            shadow_settings: ShadowSettings::OFF,
+            bounds: None,
+            device: device.clone(),
+            _pool: pool,
+            set,
+        };
+        data.write_shadow_descriptors();
+        Ok(data)
+    }
+
+    fn write_shadow_descriptors(&self) {
+        self._pool.write_buffer(self.set, gpu::BINDING_SHADOWS, raw::DescriptorType::STORAGE_BUFFER, &self.shadows.buffer, shadow::SHADOWS_BYTES);
+        self._pool.write_combined(self.set, gpu::BINDING_SHADOW_MAP, &self.shadows.image, &self.shadows.sampler);
+    }
+
+    /// The shadow maps' settings, and the scene bounds their projections fit.
+    pub fn set_shadows(&mut self, settings: ShadowSettings, scene: &Scene) {
+        self.shadow_settings = settings;
+        self.bounds = if settings.enabled { crate::scene::load::bounds(scene) } else { None };
     }
 
     /// Writes the scene's transforms, lights and camera for a `width`×`height` frame.
@@ -129,13 +169,31 @@ impl FrameData {
             let cb = gpu::ModelCb::new(inst.model_to_world, view, proj);
             self.model_cb.write(i * self.stride as usize, bytemuck::bytes_of(&cb))?;
         }
-        let lights = gpu::LightCb::new(&scene.lights, scene.camera.eye, scene.ambient);
+        // The lights' shadow layers: new maps when they outgrow these (the GPU is done with
+        // this frame's resources whenever they are updated).
+        let plan = shadow::plan(&scene.lights, &self.shadow_settings);
+        if plan.left_out > 0 {
+            crate::diag::warn(format!(
+                "{} of the scene's lights cast no shadow: shadow maps hold {} directional lights and {} layers in all (a directional light takes --shadow-cascades, a spot light 1, a point light 6)",
+                plan.left_out,
+                shadow::MAX_SHADOWED_DIRECTIONAL,
+                gpu::MAX_SHADOW_LAYERS
+            ));
+        }
+        let size = self.shadow_settings.map_size;
+        if !self.shadows.fits(&plan, size) {
+            self.shadows = ShadowMaps::new(&self.device, size, plan.layers)?;
+            self.write_shadow_descriptors();
+        }
+        let first = plan.first.clone();
+        self.shadows.update(scene, plan, aspect, self.bounds, &self.shadow_settings)?;
+        let lights = gpu::LightCb::new(&scene.lights, &first, scene.camera.eye, scene.ambient);
         self.light_cb.write(0, bytemuck::bytes_of(&lights))?;
         let punctual = scene.lights.iter().filter(|l| l.is_punctual()).count().min(gpu::MAX_PUNCTUAL_LIGHTS);
         self.clustered = self.has_clusters && self.clustering.enabled(punctual);
         let c = &scene.camera;
         let view_info = gpu::ClusterView { clustered: self.clustered, world_to_view: view, view_to_clip: proj, near: c.near, far: c.far, width, height };
-        self.punctual.write(0, &gpu::punctual_lights(&scene.lights, &view_info))?;
+        self.punctual.write(0, &gpu::punctual_lights(&scene.lights, &first, &view_info))?;
         Ok(())
     }
 }
@@ -172,7 +230,7 @@ impl FrameResources {
     /// path's passes (their pipelines made by `ComputePass::prepare`), the background.
     pub fn new(device: &Arc<Device>, renderer: &Renderer, scene: &Scene, settings: &FrameSettings, target: &OffscreenTarget) -> Result<FrameResources> {
         let mut own = FrameResources::empty(device, renderer)?;
-        own.set_scene(device, renderer, scene, settings.clusters)?;
+        own.set_scene(device, renderer, scene, settings.clusters, settings.shadows)?;
         own.compute = match settings.path {
             RenderPath::Forward => None,
             RenderPath::Gbuffer => Some(compute::ComputePass::Gbuffer(compute::GbufferPass::new(device, renderer, target, settings.precision)?)),
@@ -189,11 +247,13 @@ impl FrameResources {
     }
 
     /// Uniforms sized for `scene`'s instances, with cluster lists when `clustering` bins
-    /// its point and spot lights (the GPU must be done with the old ones).
-    pub fn set_scene(&mut self, device: &Arc<Device>, renderer: &Renderer, scene: &Scene, clustering: Clustering) -> Result<()> {
+    /// its point and spot lights and shadow maps by `shadows` (the GPU must be done with
+    /// the old ones).
+    pub fn set_scene(&mut self, device: &Arc<Device>, renderer: &Renderer, scene: &Scene, clustering: Clustering, shadows: ShadowSettings) -> Result<()> {
         let punctual = scene.lights.iter().filter(|l| l.is_punctual()).count();
         self.data = FrameData::new(device, renderer, scene.instances.len(), clustering.enabled(punctual))?;
         self.data.clustering = clustering;
+        self.data.set_shadows(shadows, scene);
         Ok(())
     }
 
@@ -248,6 +308,7 @@ pub struct FrameInputs<'a> {
 /// the compute shading pass.
 pub fn scene_passes<'a>(graph: &mut graph::Frame<'a>, inp: FrameInputs<'a>, targets: TargetImages<'a>, between: impl FnOnce(&mut vk::CommandRecorder) + 'a) {
     clusters::pass(graph, inp);
+    shadow::pass(graph, inp);
     match &inp.frame.compute {
         None => {
             forward::pass(graph, inp, targets);

@@ -14,6 +14,15 @@ pub const BINDING_LIGHT_CB: u32 = 1;
 pub const BINDING_PUNCTUAL_LIGHTS: u32 = 2;
 /// The per-cluster light lists (Clusters, a storage buffer cluster_bin.comp writes).
 pub const BINDING_CLUSTERS: u32 = 3;
+/// The shadow maps' matrices (Shadows, a storage buffer the host writes: render/shadow.rs).
+pub const BINDING_SHADOWS: u32 = 4;
+/// The shadow map array (a sampler2DArrayShadow).
+pub const BINDING_SHADOW_MAP: u32 = 5;
+/// Light.shadow of a light that casts no shadow.
+pub const SHADOW_NONE: u32 = u32::MAX;
+/// Upper bound of shadow map layers (bindings.glsl MAX_SHADOW_LAYERS): four directional
+/// lights of four cascades, or one sun and eight spots and a point light, say.
+pub const MAX_SHADOW_LAYERS: usize = 32;
 /// The cluster grid (bindings.glsl CLUSTER_*): tiles across, down, depth slices.
 pub const CLUSTER_X: u32 = 16;
 pub const CLUSTER_Y: u32 = 9;
@@ -161,7 +170,9 @@ pub const SPEC_HAS_ENV: u32 = 12;
 pub const SPEC_MULTISCATTER: u32 = 13;
 /// `--ibl reference`: Monte Carlo integration of the unfiltered environment.
 pub const SPEC_IBL_REFERENCE: u32 = 14;
-/// Ids 15-19 are free; glTF features start at 20.
+/// Shadow maps: lights whose Light.shadow names a layer are shadowed (render/shadow.rs).
+pub const SPEC_HAS_SHADOWS: u32 = 15;
+/// Ids 16-19 are free; glTF features start at 20.
 /// Whether any light is a point or spot light: without, the loop is the directional one.
 pub const SPEC_HAS_PUNCTUAL_LIGHTS: u32 = 20;
 /// glTF doubleSided (back faces flip their normal frame; the pipeline culls nothing).
@@ -257,8 +268,9 @@ pub struct GpuLight {
     /// scale = 1 / (cos inner − cos outer) and offset = −cos outer · scale.
     pub spot_scale: f32,
     pub spot_offset: f32,
-    /// Unused (bindings.glsl's `pad`).
-    pub pad: f32,
+    /// The first shadow map layer of the light (its cascades, its cube's faces), or
+    /// SHADOW_NONE: unshadowed.
+    pub shadow: u32,
 }
 
 /// b0. std140: four column-major mat4, 64 bytes each.
@@ -304,6 +316,7 @@ impl GpuLight {
     pub fn new(l: &crate::scene::Light) -> GpuLight {
         use crate::scene::LightKind;
         let mut dst = GpuLight::zeroed();
+        dst.shadow = SHADOW_NONE;
         let d = l.direction.normalize_or_zero();
         dst.direction = [d.x, d.y, d.z, 0.0];
         dst.color = [l.color.x, l.color.y, l.color.z, 0.0];
@@ -332,12 +345,14 @@ pub fn directional_count(lights: &[crate::scene::Light]) -> usize {
 impl LightCb {
     /// The directional lights of `lights` (the first MAX_LIGHTS of them, in scene order);
     /// point and spot lights go to PunctualLights.
-    pub fn new(lights: &[crate::scene::Light], eye: Vec3, ambient: Vec3) -> LightCb {
+    /// `shadows[i]`: scene light i's first shadow layer (SHADOW_NONE or absent: none).
+    pub fn new(lights: &[crate::scene::Light], shadows: &[u32], eye: Vec3, ambient: Vec3) -> LightCb {
         let mut cb = LightCb::zeroed();
-        let directional = lights.iter().filter(|l| !l.is_punctual()).take(MAX_LIGHTS);
+        let directional = lights.iter().enumerate().filter(|(_, l)| !l.is_punctual()).take(MAX_LIGHTS);
         let mut n = 0;
-        for (dst, l) in cb.lights.iter_mut().zip(directional) {
+        for (dst, (i, l)) in cb.lights.iter_mut().zip(directional) {
             *dst = GpuLight::new(l);
+            dst.shadow = shadows.get(i).copied().unwrap_or(SHADOW_NONE);
             n += 1;
         }
         cb.num_lights = n as u32;
@@ -380,8 +395,9 @@ pub struct ClusterView {
 
 /// The bytes of PunctualLights that matter for `lights`: the header with the count, then
 /// each point and spot light in scene order (at most MAX_PUNCTUAL_LIGHTS).
-pub fn punctual_lights(lights: &[crate::scene::Light], view: &ClusterView) -> Vec<u8> {
-    let list: Vec<GpuLight> = lights.iter().filter(|l| l.is_punctual()).take(MAX_PUNCTUAL_LIGHTS).map(GpuLight::new).collect();
+pub fn punctual_lights(lights: &[crate::scene::Light], shadows: &[u32], view: &ClusterView) -> Vec<u8> {
+    let with_shadow = |(i, l): (usize, &crate::scene::Light)| GpuLight { shadow: shadows.get(i).copied().unwrap_or(SHADOW_NONE), ..GpuLight::new(l) };
+    let list: Vec<GpuLight> = lights.iter().enumerate().filter(|(_, l)| l.is_punctual()).take(MAX_PUNCTUAL_LIGHTS).map(with_shadow).collect();
     let mut bytes = Vec::with_capacity(PUNCTUAL_LIGHTS_HEADER + list.len() * std::mem::size_of::<GpuLight>());
     bytes.extend_from_slice(bytemuck::bytes_of(&[list.len() as u32, view.clustered as u32, 0, 0]));
     bytes.extend_from_slice(bytemuck::bytes_of(&view.world_to_view.to_cols_array()));
@@ -416,7 +432,8 @@ pub struct MaterialPc {
     pub triangle_base: u32,
     /// The visibility buffer's shading pass: the material whose tiles a dispatch shades.
     pub material_index: u32,
-    pub pad0: u32,
+    /// The shadow pass: the shadow map layer drawn (Shadows.layers' index).
+    pub shadow_layer: u32,
 }
 
 pub const PUSH_STAGES: vk::ShaderStageFlags = vk::ShaderStageFlags::FRAGMENT;

@@ -22,6 +22,7 @@ pub mod present;
 mod renderer;
 mod resources;
 mod settings;
+pub mod shadow;
 mod variant;
 
 pub use resources::{ColorMode, SceneResources, TextureCache, UploadStats};
@@ -34,7 +35,8 @@ pub use compute::visbuf;
 pub use error::{Error, Result};
 pub use forward::{draw_order, material_pc, record_draws, CLEAR_COLOR};
 pub use frame::{environment, offscreen_target, readback_pass, record_frame, scene_passes, FrameData, FrameInputs, FrameResources, FrameStats, TargetImages};
-pub use settings::{Background, FrameSettings, DEFAULT_REFERENCE_SAMPLES, REFERENCE_SAMPLES_PER_FRAME};
+pub use settings::{shadows_by_default, Background, FrameSettings, DEFAULT_REFERENCE_SAMPLES, REFERENCE_SAMPLES_PER_FRAME};
+pub use shadow::ShadowSettings;
 use renderer::shader;
 
 // Also what renderer.rs and offscreen.rs take through `use super::*`.

@@ -110,6 +110,7 @@ impl PresentPass {
                 blend_over: false,
                 extra_streams: &[],
                 front_face_clockwise: false,
+                depth_bias: None,
             },
         )?;
         self.pipeline = Some((format, p));

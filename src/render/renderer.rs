@@ -24,6 +24,10 @@ pub struct Renderer {
     /// are in use the lean variants (baked from the embedded GLSL) are not.
     pub(super) reloaded: Option<(ShaderModule, ShaderModule)>,
     pub(super) pipelines: HashMap<PipelineKey, GraphicsPipeline>,
+    /// The shadow pass's layout (the frame's and the material's sets, MaterialPc in both
+    /// stages) and its pipelines, one per kind of caster (render/shadow.rs).
+    pub(super) shadow_layout: PipelineLayout,
+    pub(super) shadow_pipelines: HashMap<shadow::CasterKey, GraphicsPipeline>,
     /// The background pass's pipeline per target format, built when first drawn into.
     pub(super) backgrounds: std::sync::Mutex<HashMap<vk::ColorFormat, Arc<super::background::BackgroundPipeline>>>,
 }
@@ -65,6 +69,9 @@ impl Renderer {
                 LayoutBinding { binding: gpu::BINDING_PUNCTUAL_LIGHTS, ty: raw::DescriptorType::STORAGE_BUFFER, stages: raw::ShaderStageFlags::FRAGMENT | raw::ShaderStageFlags::COMPUTE },
                 // The cluster lists: written by the binning pass, read by both loops.
                 LayoutBinding { binding: gpu::BINDING_CLUSTERS, ty: raw::DescriptorType::STORAGE_BUFFER, stages: raw::ShaderStageFlags::FRAGMENT | raw::ShaderStageFlags::COMPUTE },
+                // The shadow layers: the shadow pass's vertex stage, both shading loops.
+                LayoutBinding { binding: gpu::BINDING_SHADOWS, ty: raw::DescriptorType::STORAGE_BUFFER, stages: vf | raw::ShaderStageFlags::COMPUTE },
+                LayoutBinding { binding: gpu::BINDING_SHADOW_MAP, ty: raw::DescriptorType::COMBINED_IMAGE_SAMPLER, stages: raw::ShaderStageFlags::FRAGMENT | raw::ShaderStageFlags::COMPUTE },
             ],
         )?;
         let cluster_layout = PipelineLayout::new(device, &[&frame_layout], 0, raw::ShaderStageFlags::COMPUTE)?;
@@ -105,8 +112,11 @@ impl Renderer {
             std::mem::size_of::<gpu::MaterialPc>() as u32,
             gpu::PUSH_STAGES,
         )?;
+        let shadow_layout = PipelineLayout::new(device, &[&frame_layout, &material_layout], std::mem::size_of::<gpu::MaterialPc>() as u32, shadow::SHADOW_PUSH_STAGES)?;
         Ok(Renderer {
             device: device.clone(),
+            shadow_layout,
+            shadow_pipelines: HashMap::new(),
             cluster_layout,
             cluster_pipeline,
             modules: HashMap::new(),
@@ -183,6 +193,11 @@ impl Renderer {
     /// Builds the pipelines `scene` uses: one per distinct specialized key of its
     /// instances, or the all-features one when `specialize` is off. Returns the ones built.
     pub fn prepare_scene(&mut self, key: VariantKey, scene: &Scene, specialize: bool) -> Result<Vec<PipelineKey>> {
+        if key.shadows && scene.lights.iter().any(|l| l.shadows) {
+            for inst in &scene.instances {
+                self.build_caster(shadow::CasterKey::of(scene, inst))?;
+            }
+        }
         let mut built = Vec::new();
         if !specialize {
             if self.prepare(key)? {
@@ -232,6 +247,43 @@ impl Renderer {
             true => format!("{} ({fragment})", key.describe()),
             false => key.describe(),
         }
+    }
+
+    /// The shadow pass's pipeline for casters of `key`, unless it exists.
+    fn build_caster(&mut self, key: shadow::CasterKey) -> Result<()> {
+        if self.shadow_pipelines.contains_key(&key) {
+            return Ok(());
+        }
+        let fragment_name = if key.cutout { "shadow_mask.frag" } else { "shadow.frag" };
+        for name in ["shadow.vert", fragment_name] {
+            if !self.modules.contains_key(name) {
+                let m = shader(&self.device, name)?;
+                self.modules.insert(name.to_string(), m);
+            }
+        }
+        // LOC_POSITION (0) and LOC_UV (2): the cut-out reads the base colour at the UV.
+        let attributes: Vec<_> = gpu::vertex_attributes().into_iter().filter(|a| a.0 == 0 || a.0 == 2).collect();
+        let p = GraphicsPipeline::new(
+            &self.device,
+            &GraphicsPipelineDesc {
+                vertex: &self.modules["shadow.vert"],
+                fragment: &self.modules[fragment_name],
+                spec: &SpecConstants::default(),
+                layout: &self.shadow_layout,
+                vertex_stride: gpu::VERTEX_STRIDE,
+                attributes: &attributes,
+                color_formats: &[],
+                depth_format: Some(shadow::SHADOW_FORMAT),
+                cull: if key.double_sided { raw::CullModeFlags::NONE } else { raw::CullModeFlags::BACK },
+                samples: 1,
+                blend_over: false,
+                extra_streams: &[],
+                front_face_clockwise: key.mirrored,
+                depth_bias: Some(shadow::SHADOW_DEPTH_BIAS),
+            },
+        )?;
+        self.shadow_pipelines.insert(key, p);
+        Ok(())
     }
 
     fn build(&mut self, key: PipelineKey) -> Result<bool> {
@@ -295,6 +347,7 @@ impl Renderer {
                 blend_over: state.blends(key.frame.path),
                 extra_streams,
                 front_face_clockwise: state.mirrored,
+                depth_bias: None,
             },
         )?;
         self.pipelines.insert(key, p);

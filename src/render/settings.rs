@@ -1,6 +1,7 @@
 //! What one frame is drawn with (`FrameSettings`) and the settings parsed from the
 //! command line's words (`--background`).
 
+use super::shadow::ShadowSettings;
 use super::{display, ibl, Clustering, ColorMode, IblMode, Precision, RenderPath};
 use crate::brdf::ShadingModel;
 use crate::vk::ColorFormat;
@@ -40,6 +41,8 @@ pub struct FrameSettings {
     pub outputs: Option<display::Outputs>,
     /// Whether point and spot lights are shaded through the cluster lists (`--clusters`).
     pub clusters: Clustering,
+    /// Shadow maps (`--shadows`, `--shadow-map-size`, `--shadow-cascades`).
+    pub shadows: ShadowSettings,
 }
 
 impl FrameSettings {
@@ -64,8 +67,15 @@ impl FrameSettings {
             reference_samples: DEFAULT_REFERENCE_SAMPLES,
             outputs: None,
             clusters: Clustering::Auto,
+            shadows: ShadowSettings { enabled: shadows_by_default(shading), ..ShadowSettings::ON },
         }
     }
+}
+
+/// Whether `shading` draws shadows unless told: the corrected models (standard,
+/// frostbite) do; the book's models do not, so that the chapter's frames stay its own.
+pub fn shadows_by_default(shading: ShadingModel) -> bool {
+    matches!(shading, ShadingModel::Standard | ShadingModel::Frostbite)
 }
 
 /// `--ibl reference` without a count: 1024 samples per pixel (two directions each, GGX

@@ -131,6 +131,8 @@ pub struct VariantKey {
     /// Forward: the key's graphics pipelines shade. Compute: they fill the visibility
     /// buffer. Gbuffer: they fill the G-buffer.
     pub path: RenderPath,
+    /// Shadow maps: lights with a layer are shadowed (spec constant HAS_SHADOWS).
+    pub shadows: bool,
     /// Environment lighting.
     pub ibl: IblMode,
     /// Multi-scatter energy compensation.
@@ -143,7 +145,7 @@ pub struct VariantKey {
 impl VariantKey {
     /// A single-sample fp32 forward key.
     pub fn new(shading: ShadingModel, target: ColorFormat) -> VariantKey {
-        VariantKey { shading, target, samples: 1, precision: Precision::F32, path: RenderPath::Forward, ibl: IblMode::Off, multiscatter: true, lean: true }
+        VariantKey { shading, target, samples: 1, precision: Precision::F32, path: RenderPath::Forward, shadows: false, ibl: IblMode::Off, multiscatter: true, lean: true }
     }
 
     /// The key a frame with `settings` is drawn with.
@@ -154,6 +156,7 @@ impl VariantKey {
             samples: settings.samples,
             precision: settings.precision,
             path: settings.path,
+            shadows: settings.shadows.enabled,
             ibl: settings.ibl,
             multiscatter: settings.multiscatter,
             lean: settings.lean_shaders,
@@ -308,6 +311,7 @@ impl PipelineKey {
             (gpu::SPEC_HAS_ENV, (self.frame.ibl != IblMode::Off) as u32),
             (gpu::SPEC_MULTISCATTER, self.frame.multiscatter as u32),
             (gpu::SPEC_IBL_REFERENCE, (self.frame.ibl == IblMode::Reference) as u32),
+            (gpu::SPEC_HAS_SHADOWS, self.frame.shadows as u32),
             (gpu::SPEC_HAS_PUNCTUAL_LIGHTS, self.punctual as u32),
             (gpu::SPEC_DOUBLE_SIDED, m.state.double_sided as u32),
             (gpu::SPEC_ALPHA_MODE, m.state.alpha_mode),

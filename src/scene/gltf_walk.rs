@@ -170,7 +170,7 @@ impl Walk<'_> {
                             light.index()
                         ));
                     } else {
-                        self.lights.push(Light { kind, direction, color, position, range });
+                        self.lights.push(Light { kind, direction, color, position, range, shadows: true });
                     }
                 }
             }

@@ -291,12 +291,15 @@ pub struct Light {
     pub color: Vec3,
     pub position: Vec3,
     pub range: Option<f32>,
+    /// Whether the light casts shadows (where the frame has shadow maps: `--shadows`);
+    /// `shadows=off` in `--light` and a scenario light's `"shadows": false` clear it.
+    pub shadows: bool,
 }
 
 impl Light {
     /// A directional light, the book's kind.
     pub fn directional(direction: Vec3, color: Vec3) -> Light {
-        Light { kind: LightKind::Directional, direction, color, position: Vec3::ZERO, range: None }
+        Light { kind: LightKind::Directional, direction, color, position: Vec3::ZERO, range: None, shadows: true }
     }
 
     /// Whether the light has a position (point, spot): its light falls off with distance.

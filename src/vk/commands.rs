@@ -352,6 +352,28 @@ impl CommandRecorder<'_> {
         }
     }
 
+    /// Begins depth-only rendering into layer `layer` of a shadow map array (cleared to 1,
+    /// stored), with viewport and scissor over the layer.
+    pub fn begin_rendering_depth_layer(&mut self, image: &Image, layer: u32) {
+        let view = image.layer_views.get(layer as usize).copied().unwrap_or(image.view);
+        let depth_att = vk::RenderingAttachmentInfo::default()
+            .image_view(view)
+            .image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
+            .load_op(vk::AttachmentLoadOp::CLEAR)
+            .store_op(vk::AttachmentStoreOp::STORE)
+            .clear_value(vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 1.0, stencil: 0 } });
+        let extent = vk::Extent2D { width: image.desc.width, height: image.desc.height };
+        let info = vk::RenderingInfo::default().render_area(vk::Rect2D { offset: vk::Offset2D::default(), extent }).layer_count(1).depth_attachment(&depth_att);
+        let viewport = [vk::Viewport { x: 0.0, y: 0.0, width: extent.width as f32, height: extent.height as f32, min_depth: 0.0, max_depth: 1.0 }];
+        let scissor = [vk::Rect2D { offset: vk::Offset2D::default(), extent }];
+        // SAFETY: recording; the image is in DEPTH_ATTACHMENT_OPTIMAL (the pass declared it).
+        unsafe {
+            self.device.raw.cmd_begin_rendering(self.cmd, &info);
+            self.device.raw.cmd_set_viewport(self.cmd, 0, &viewport);
+            self.device.raw.cmd_set_scissor(self.cmd, 0, &scissor);
+        }
+    }
+
     /// Begins rendering over the whole of `sized` (whose size every attachment shares),
     /// with viewport and scissor set to it.
     fn begin_rendering_attachments(&mut self, color_att: &[vk::RenderingAttachmentInfo], sized: &Image, depth: Option<&Image>) {

@@ -93,6 +93,16 @@ impl ImageDesc {
             cube: false,
         }
     }
+    /// A shadow map array: `layers` square depth layers of `size`² in `format`, each drawn
+    /// as a depth attachment through a view of its own, sampled all together as a 2D
+    /// array with depth comparison (sampler2DArrayShadow, even with one layer).
+    pub fn shadow_array(size: u32, layers: u32, format: vk::Format) -> ImageDesc {
+        ImageDesc {
+            usage: vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT | vk::ImageUsageFlags::SAMPLED,
+            layers: layers.max(1),
+            ..ImageDesc::depth_target(size, size, format)
+        }
+    }
     /// A multisampled colour attachment: rendered into, then resolved into a
     /// single-sample `color_target` at the end of the pass, never read otherwise.
     pub fn color_target_ms(width: u32, height: u32, format: vk::Format, samples: u32) -> ImageDesc {
@@ -128,6 +138,9 @@ pub struct Image {
     /// compute shader writes one level of a storage image through. Empty for images with
     /// one mip and one layer, or without STORAGE usage.
     pub(crate) mip_views: Vec<vk::ImageView>,
+    /// Per layer, a 2D view of that layer alone: what a layered depth attachment (a
+    /// shadow map array) is drawn into. Empty otherwise.
+    pub(crate) layer_views: Vec<vk::ImageView>,
     allocation: Option<Allocation>,
     pub desc: ImageDesc,
     /// Bytes of device memory the image occupies.
@@ -174,6 +187,7 @@ impl Image {
             raw,
             view: vk::ImageView::null(),
             mip_views: Vec::new(),
+            layer_views: Vec::new(),
             allocation: None,
             desc,
             bytes: requirements.size,
@@ -183,9 +197,11 @@ impl Image {
         let bound = unsafe { device.raw.bind_image_memory(raw, allocation.memory(), allocation.offset()) };
         image.allocation = Some(allocation);
         bound.ctx("binding image memory")?;
+        // A sampled depth image is a shadow map array: a 2D array view even of one layer.
+        let shadow_array = desc.aspect == vk::ImageAspectFlags::DEPTH && desc.usage.contains(vk::ImageUsageFlags::SAMPLED);
         let whole = match (desc.cube, desc.layers) {
             (true, _) => vk::ImageViewType::CUBE,
-            (false, 1) => vk::ImageViewType::TYPE_2D,
+            (false, 1) if !shadow_array => vk::ImageViewType::TYPE_2D,
             (false, _) => vk::ImageViewType::TYPE_2D_ARRAY,
         };
         image.view = image.make_view(whole, desc.full_range())?;
@@ -194,6 +210,13 @@ impl Image {
             for level in 0..desc.mip_levels {
                 let v = image.make_view(per_mip, desc.mip_range(level, 1))?;
                 image.mip_views.push(v);
+            }
+        }
+        if shadow_array {
+            for layer in 0..desc.layers {
+                let range = vk::ImageSubresourceRange { base_array_layer: layer, layer_count: 1, ..desc.full_range() };
+                let v = image.make_view(vk::ImageViewType::TYPE_2D, range)?;
+                image.layer_views.push(v);
             }
         }
         Ok(image)
@@ -225,7 +248,7 @@ impl Drop for Image {
         // SAFETY: GPU work using the image has completed (owners wait on fences first);
         // the view goes before the image, the memory after it.
         unsafe {
-            for &v in &self.mip_views {
+            for &v in self.mip_views.iter().chain(&self.layer_views) {
                 self.device.raw.destroy_image_view(v, None);
             }
             if self.view != vk::ImageView::null() {
@@ -294,6 +317,28 @@ impl Sampler {
             .max_lod(if desc.mipmaps { vk::LOD_CLAMP_NONE } else { 0.0 });
         // SAFETY: the device is alive; no anisotropy or compare is enabled.
         let raw = unsafe { device.raw.create_sampler(&info, None) }.ctx("creating a sampler")?;
+        Ok(Sampler { device: device.clone(), raw, desc })
+    }
+
+    /// The shadow maps' sampler: bilinear depth comparison (a texel passes where the
+    /// reference depth is at most its stored depth; the four nearest are weighted, the
+    /// hardware's 2x2 PCF), clamped to an opaque white border, so that a point outside a
+    /// map is lit.
+    pub fn shadow_compare(device: &Arc<Device>) -> Result<Sampler> {
+        let info = vk::SamplerCreateInfo::default()
+            .mag_filter(vk::Filter::LINEAR)
+            .min_filter(vk::Filter::LINEAR)
+            .mipmap_mode(vk::SamplerMipmapMode::NEAREST)
+            .address_mode_u(vk::SamplerAddressMode::CLAMP_TO_BORDER)
+            .address_mode_v(vk::SamplerAddressMode::CLAMP_TO_BORDER)
+            .address_mode_w(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+            .border_color(vk::BorderColor::FLOAT_OPAQUE_WHITE)
+            .compare_enable(true)
+            .compare_op(vk::CompareOp::LESS_OR_EQUAL)
+            .max_lod(0.0);
+        // SAFETY: the device is alive; the compare state is core Vulkan 1.0.
+        let raw = unsafe { device.raw.create_sampler(&info, None) }.ctx("creating the shadow sampler")?;
+        let desc = SamplerDesc { mipmaps: false, ..SamplerDesc::linear_clamp() };
         Ok(Sampler { device: device.clone(), raw, desc })
     }
 

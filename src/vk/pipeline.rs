@@ -96,6 +96,9 @@ pub struct GraphicsPipelineDesc<'a> {
     pub extra_streams: &'a [(u32, u32, vk::Format, u32)],
     /// Front faces wind clockwise (a mirroring model transform); else counter-clockwise.
     pub front_face_clockwise: bool,
+    /// Depth bias (constant factor, slope factor) added to every fragment's depth: the
+    /// shadow maps' (render/shadow.rs). None: no bias.
+    pub depth_bias: Option<(f32, f32)>,
 }
 
 pub struct GraphicsPipeline {
@@ -134,6 +137,9 @@ impl GraphicsPipeline {
             .polygon_mode(vk::PolygonMode::FILL)
             .cull_mode(desc.cull)
             .front_face(if desc.front_face_clockwise { vk::FrontFace::CLOCKWISE } else { vk::FrontFace::COUNTER_CLOCKWISE })
+            .depth_bias_enable(desc.depth_bias.is_some())
+            .depth_bias_constant_factor(desc.depth_bias.map_or(0.0, |b| b.0))
+            .depth_bias_slope_factor(desc.depth_bias.map_or(0.0, |b| b.1))
             .line_width(1.0);
         let multisample = vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(super::image::sample_count_flag(desc.samples));
         let depth = vk::PipelineDepthStencilStateCreateInfo::default()

@@ -1,0 +1,86 @@
+// Shadow maps (render/shadow.rs draws them): the fraction of a light that reaches a
+// shaded point, from the layer the light's Light.shadow names. Hard shadows, as glTF's
+// punctual lights cast: a 3x3-texel tent (four bilinear depth comparisons a texel apart)
+// hides the texels without widening the penumbra beyond them.
+#ifndef KAGAMI_SHADOW_GLSL
+#define KAGAMI_SHADOW_GLSL
+
+#include "bindings.glsl"
+
+// How far the shaded point moves along its normal before the lookup, in texels of the
+// layer at that point, times the sine of the angle between normal and light: a surface
+// the light grazes samples the map past its own texels' depth slope (normal-offset
+// shadows), one lit face-on needs no offset. The rasterizer's slope-scaled depth bias
+// (render/shadow.rs SHADOW_DEPTH_BIAS) does the rest. Both measured by tests/shadows.rs's
+// acne and contact cases.
+const float SHADOW_NORMAL_OFFSET_TEXELS = 1.5;
+
+// The tent's four bilinear taps, in texels from the point.
+const float SHADOW_TAP_OFFSET = 0.5;
+
+// The fraction of layer `layer`'s light that reaches world point `p`: 1 outside the
+// layer (its border is lit) and behind its projection.
+float shadow_layer_visibility(uint layer, vec3 p) {
+    vec4 clip = shadows.layers[layer].worldToClip * vec4(p, 1.0);
+    if (!(clip.w > 0.0)) {
+        return 1.0;
+    }
+    vec3 ndc = clip.xyz / clip.w;
+    if (!(ndc.z <= 1.0)) {
+        return 1.0;
+    }
+    vec2 uv = ndc.xy * 0.5 + 0.5;
+    float texel = 1.0 / float(max(shadows.mapSize, 1u));
+    float lit = 0.0;
+    for (int k = 0; k < 4; ++k) {
+        vec2 o = vec2((k & 1) == 0 ? -SHADOW_TAP_OFFSET : SHADOW_TAP_OFFSET, (k & 2) == 0 ? -SHADOW_TAP_OFFSET : SHADOW_TAP_OFFSET);
+        lit += texture(shadowMap, vec4(uv + o * texel, float(layer), ndc.z));
+    }
+    return lit * 0.25;
+}
+
+// `p` moved along the unit normal `n` by SHADOW_NORMAL_OFFSET_TEXELS texels of world
+// size `texel`, scaled by the sine of the angle between `n` and the light's direction `L`.
+vec3 shadow_offset(vec3 p, vec3 n, vec3 L, float texel) {
+    float c = clamp(dot(n, L), 0.0, 1.0);
+    return p + n * (texel * SHADOW_NORMAL_OFFSET_TEXELS * sqrt(1.0 - c * c));
+}
+
+// The shadow of `light` (Light.shadow not SHADOW_NONE) at world point `p` with unit
+// normal `n`, `L` toward the light: a directional light's cascade from the point's view
+// depth (1 past the last), a spot light's one layer, a point light's cube face from the
+// direction's largest axis.
+float light_shadow(Light light, vec3 p, vec3 n, vec3 L) {
+    uint first = light.shadow;
+    if (light.kind == LIGHT_DIRECTIONAL) {
+        float depth = dot(shadows.viewAxis.xyz, p) + shadows.viewAxis.w;
+        for (uint c = 0u; c < shadows.cascades; ++c) {
+            vec4 params = shadows.layers[first + c].params;
+            if (depth <= params.y) {
+                return shadow_layer_visibility(first + c, shadow_offset(p, n, L, params.x));
+            }
+        }
+        return 1.0;
+    }
+    vec3 d = p - light.position;
+    uint layer = first;
+    float along;
+    if (light.kind == LIGHT_POINT) {
+        vec3 a = abs(d);
+        if (a.x >= a.y && a.x >= a.z) {
+            layer += d.x >= 0.0 ? 0u : 1u;
+            along = a.x;
+        } else if (a.y >= a.z) {
+            layer += d.y >= 0.0 ? 2u : 3u;
+            along = a.y;
+        } else {
+            layer += d.z >= 0.0 ? 4u : 5u;
+            along = a.z;
+        }
+    } else {
+        along = max(dot(d, light.direction.xyz), 0.0);
+    }
+    return shadow_layer_visibility(layer, shadow_offset(p, n, L, shadows.layers[layer].params.x * along));
+}
+
+#endif

@@ -1,0 +1,520 @@
+//! Shadow maps for the scene's punctual lights: which lights get layers (`plan`), each
+//! layer's view and projection (`layers`: cascades fitted to the frame for directional
+//! lights, one perspective map per spot light, six faces per point light), the layers'
+//! images and uniforms (`ShadowMaps`, owned by the frame's `FrameData`) and the depth-only
+//! pass that draws the casters into them (`pass`). Shading samples them in
+//! glsl/include/shadow.glsl.
+
+use super::{forward, gpu, graph, variant, FrameInputs, Result, Use};
+use crate::scene::{Camera, Light, LightKind, Scene};
+use crate::vk::{self, Buffer, Device, Image, ImageDesc, Sampler};
+use ash::vk as raw;
+use bytemuck::{Pod, Zeroable};
+use glam::{Mat4, Vec3, Vec4};
+use gpu_allocator::MemoryLocation;
+use std::sync::Arc;
+
+/// Depth format of the layers: fp32, so that a perspective map's far end keeps its
+/// precision (a spot light's near plane is 1/SPOT_NEAR_RATIO of its far one).
+pub const SHADOW_FORMAT: raw::Format = raw::Format::D32_SFLOAT;
+/// `--shadow-map-size` default: texels per side of every layer.
+pub const DEFAULT_MAP_SIZE: u32 = 2048;
+/// `--shadow-map-size` bounds.
+pub const MIN_MAP_SIZE: u32 = 64;
+pub const MAX_MAP_SIZE: u32 = 8192;
+/// `--shadow-cascades` default and bound: a directional light's layers.
+pub const DEFAULT_CASCADES: u32 = 4;
+pub const MAX_CASCADES: u32 = 4;
+/// Directional lights that get cascades (the rest are unshadowed, with a warning).
+pub const MAX_SHADOWED_DIRECTIONAL: usize = 4;
+/// The practical split's weight of the logarithmic split against the uniform one
+/// (Zhang et al. 2006): 0.5, the usual middle, keeps the first cascade from being
+/// either a sliver (logarithmic) or most of the frame (uniform).
+pub const CASCADE_LOG_WEIGHT: f32 = 0.5;
+/// The rasterizer's depth bias of the casters: (constant, slope) factors, Vulkan's
+/// depthBiasConstantFactor (units of the format's resolution at the depth) and
+/// depthBiasSlopeFactor (times the triangle's depth slope per texel). The slope term
+/// covers the 3x3-texel tent's reach (1.5 texels) with a margin; the normal offset in
+/// shadow.glsl covers grazing angles. Measured by tests/shadows.rs (acne and contact).
+pub const SHADOW_DEPTH_BIAS: (f32, f32) = (4.0, 2.0);
+/// BLEND casters cast where their alpha is at least this (shadow_mask.frag).
+pub const SHADOW_BLEND_CUTOFF: f32 = 0.5;
+/// A spot light's near plane, as a fraction of its far plane.
+const SPOT_NEAR_RATIO: f32 = 1.0 / 1024.0;
+/// A spot light's map covers its outer cone plus this many texels on each side (the
+/// tent's reach and the normal offset), and at most this field of view: a wider cone's
+/// rim is not shadowed.
+const SPOT_MARGIN_TEXELS: f32 = 4.0;
+const SPOT_MAX_FOV: f32 = 170.0f32 * std::f32::consts::PI / 180.0;
+/// A point light's faces reach this many texels past 90 degrees on each side, so that a
+/// lookup near a face's edge stays inside that face.
+const POINT_MARGIN_TEXELS: f32 = 4.0;
+/// A cascade's bounding sphere's radius is rounded up to the next power of 2^(1/8): the
+/// texel size then changes in steps, not with every move of the camera (which would
+/// make the shadow's edges crawl), as the snapped centre does not with its translation.
+const RADIUS_STEPS_PER_OCTAVE: f32 = 8.0;
+/// The light-space depth range reaches this fraction of the scene's extent past its
+/// bounds, so that no caster lies on a clip plane.
+const DEPTH_MARGIN: f32 = 0.01;
+
+/// How the frame's lights are shadowed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ShadowSettings {
+    /// `--shadows on|off`: whether lights that cast shadows get maps.
+    pub enabled: bool,
+    /// `--shadow-map-size`.
+    pub map_size: u32,
+    /// `--shadow-cascades`.
+    pub cascades: u32,
+}
+
+impl ShadowSettings {
+    pub const OFF: ShadowSettings = ShadowSettings { enabled: false, map_size: DEFAULT_MAP_SIZE, cascades: DEFAULT_CASCADES };
+    pub const ON: ShadowSettings = ShadowSettings { enabled: true, ..ShadowSettings::OFF };
+}
+
+/// Which layers each light has.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ShadowPlan {
+    /// Per scene light: its first layer, or gpu::SHADOW_NONE.
+    pub first: Vec<u32>,
+    /// Layers in all.
+    pub layers: u32,
+    /// Lights that cast shadows but found no room (MAX_SHADOWED_DIRECTIONAL,
+    /// gpu::MAX_SHADOW_LAYERS).
+    pub left_out: usize,
+}
+
+/// The layers of `lights` under `settings`: directional lights first (their cascades),
+/// then spot lights (one each), then point lights (six each), in scene order within a
+/// kind, while gpu::MAX_SHADOW_LAYERS lasts. Lights with `shadows` off get none.
+pub fn plan(lights: &[Light], settings: &ShadowSettings) -> ShadowPlan {
+    let mut p = ShadowPlan { first: vec![gpu::SHADOW_NONE; lights.len()], layers: 0, left_out: 0 };
+    if !settings.enabled {
+        return p;
+    }
+    let cascades = settings.cascades.clamp(1, MAX_CASCADES);
+    let mut directional = 0;
+    for pass in 0..3 {
+        for (i, l) in lights.iter().enumerate() {
+            let (kind_pass, need) = match l.kind {
+                LightKind::Directional => (0, cascades),
+                LightKind::Spot { .. } => (1, 1),
+                LightKind::Point => (2, 6),
+            };
+            if kind_pass != pass || !l.shadows {
+                continue;
+            }
+            let directional_full = kind_pass == 0 && directional >= MAX_SHADOWED_DIRECTIONAL;
+            // LightCb holds MAX_LIGHTS directional lights: one past them is never shaded.
+            if directional_full || p.layers + need > gpu::MAX_SHADOW_LAYERS as u32 {
+                p.left_out += 1;
+                continue;
+            }
+            if kind_pass == 0 {
+                directional += 1;
+            }
+            p.first[i] = p.layers;
+            p.layers += need;
+        }
+    }
+    p
+}
+
+/// One layer as the shaders read it (bindings.glsl ShadowLayer, std430).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct ShadowLayer {
+    pub world_to_clip: [[f32; 4]; 4],
+    /// x: a texel's world size (orthographic) or its size per unit of distance along the
+    /// light's axis (perspective); y: a cascade's farthest view depth; z: 1 perspective.
+    pub params: [f32; 4],
+}
+
+/// The header of Shadows (bindings.glsl), std430.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct ShadowsHeader {
+    /// xyz: the camera's forward axis; w: −dot(axis, eye).
+    pub view_axis: [f32; 4],
+    pub cascades: u32,
+    pub map_size: u32,
+    pub pad0: u32,
+    pub pad1: u32,
+}
+
+/// Bytes of the Shadows buffer: the header and MAX_SHADOW_LAYERS layers.
+pub const SHADOWS_BYTES: u64 = (std::mem::size_of::<ShadowsHeader>() + gpu::MAX_SHADOW_LAYERS * std::mem::size_of::<ShadowLayer>()) as u64;
+
+/// Vulkan's framebuffer Y points down: every light projection flips Y as the camera's
+/// does (Camera::view_to_clip), so that the casters' front faces wind as in the frame.
+fn flip_y(mut m: Mat4) -> Mat4 {
+    m.y_axis.y = -m.y_axis.y;
+    m.x_axis.y = -m.x_axis.y;
+    m.z_axis.y = -m.z_axis.y;
+    m.w_axis.y = -m.w_axis.y;
+    m
+}
+
+/// A rotation looking along `dir`, with an up vector not parallel to it.
+fn look_along(eye: Vec3, dir: Vec3) -> Mat4 {
+    let dir = dir.normalize_or(Vec3::NEG_Y);
+    let up = if dir.y.abs() > 0.99 { Vec3::Z } else { Vec3::Y };
+    Mat4::look_to_rh(eye, dir, up)
+}
+
+fn corners(lo: Vec3, hi: Vec3) -> [Vec3; 8] {
+    std::array::from_fn(|i| Vec3::new(if i & 1 == 0 { lo.x } else { hi.x }, if i & 2 == 0 { lo.y } else { hi.y }, if i & 4 == 0 { lo.z } else { hi.z }))
+}
+
+/// The view depths `near = d_0 < d_1 < … < d_n = far` of `n` cascades by the practical
+/// split: CASCADE_LOG_WEIGHT of the logarithmic split plus the rest of the uniform one.
+pub fn cascade_splits(near: f32, far: f32, n: u32) -> Vec<f32> {
+    let n = n.max(1);
+    (0..=n)
+        .map(|i| {
+            let t = i as f32 / n as f32;
+            let log = near * (far / near).powf(t);
+            let uniform = near + (far - near) * t;
+            CASCADE_LOG_WEIGHT * log + (1.0 - CASCADE_LOG_WEIGHT) * uniform
+        })
+        .collect()
+}
+
+/// The view depth range of the frame that holds scene geometry: the camera's near and
+/// far planes clipped to the depths of the scene's bounds.
+fn visible_depths(camera: &Camera, bounds: (Vec3, Vec3)) -> (f32, f32) {
+    let view = camera.world_to_view();
+    let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
+    for c in corners(bounds.0, bounds.1) {
+        let d = -view.transform_point3(c).z;
+        lo = lo.min(d);
+        hi = hi.max(d);
+    }
+    let near = lo.max(camera.near);
+    let far = hi.min(camera.far);
+    if far > near {
+        (near, far)
+    } else {
+        (camera.near, camera.far.max(camera.near * 2.0))
+    }
+}
+
+/// The layers of a directional light shining along `dir` (into the scene): one per
+/// cascade of the frame seen by `camera` at `aspect`, each an orthographic map of the
+/// cascade's bounding sphere, its centre snapped to whole texels in light space, its
+/// depth range the scene's `bounds`.
+pub fn directional_layers(dir: Vec3, camera: &Camera, aspect: f32, bounds: (Vec3, Vec3), settings: &ShadowSettings) -> Vec<ShadowLayer> {
+    let size = settings.map_size.max(1) as f32;
+    let (near, far) = visible_depths(camera, bounds);
+    let splits = cascade_splits(near, far, settings.cascades.clamp(1, MAX_CASCADES));
+    let view_to_world = camera.world_to_view().inverse();
+    let tan_y = (camera.fov_y_deg.to_radians() * 0.5).tan();
+    let tan_x = tan_y * aspect;
+    let rot = look_along(Vec3::ZERO, dir);
+    // The scene's depth range along the light.
+    let (mut zlo, mut zhi) = (f32::INFINITY, f32::NEG_INFINITY);
+    for c in corners(bounds.0, bounds.1) {
+        let d = -rot.transform_point3(c).z;
+        zlo = zlo.min(d);
+        zhi = zhi.max(d);
+    }
+    let margin = DEPTH_MARGIN * (bounds.1 - bounds.0).length().max(1e-3);
+    let (zlo, zhi) = (zlo - margin, zhi + margin);
+    splits
+        .windows(2)
+        .map(|w| {
+            let slice: Vec<Vec3> = [w[0], w[1]]
+                .iter()
+                .flat_map(|&d| [(-1.0f32, -1.0f32), (1.0, -1.0), (-1.0, 1.0), (1.0, 1.0)].map(move |(sx, sy)| Vec3::new(sx * tan_x * d, sy * tan_y * d, -d)))
+                .map(|p| view_to_world.transform_point3(p))
+                .collect();
+            let centre = slice.iter().copied().sum::<Vec3>() / slice.len() as f32;
+            let radius = slice.iter().map(|p| p.distance(centre)).fold(0.0f32, f32::max).max(1e-4);
+            let radius = 2f32.powf((radius.log2() * RADIUS_STEPS_PER_OCTAVE).ceil() / RADIUS_STEPS_PER_OCTAVE);
+            let texel = 2.0 * radius / size;
+            let c = rot.transform_point3(centre);
+            let (cx, cy) = ((c.x / texel).round() * texel, (c.y / texel).round() * texel);
+            let proj = Mat4::orthographic_rh(cx - radius, cx + radius, cy - radius, cy + radius, zlo, zhi);
+            ShadowLayer { world_to_clip: (flip_y(proj) * rot).to_cols_array_2d(), params: [texel, w[1], 0.0, 0.0] }
+        })
+        .collect()
+}
+
+/// The nearest and farthest distance from `p` to the box `bounds` (0 inside).
+fn box_distances(p: Vec3, bounds: (Vec3, Vec3)) -> (f32, f32) {
+    let nearest = p.clamp(bounds.0, bounds.1).distance(p);
+    let farthest = corners(bounds.0, bounds.1).iter().map(|c| c.distance(p)).fold(0.0f32, f32::max);
+    (nearest, farthest)
+}
+
+/// The perspective layer of a spot light at `pos` along `axis` with outer cone `outer`
+/// (radians) and `range` (None: none), over the scene's `bounds`.
+pub fn spot_layer(pos: Vec3, axis: Vec3, outer: f32, range: Option<f32>, bounds: (Vec3, Vec3), settings: &ShadowSettings) -> ShadowLayer {
+    let size = settings.map_size.max(1) as f32;
+    let (_, farthest) = box_distances(pos, bounds);
+    let far = range.map_or(farthest, |r| r.min(farthest)).max(1e-3) * (1.0 + DEPTH_MARGIN);
+    let near = far * SPOT_NEAR_RATIO;
+    let half = outer.clamp(1e-3, std::f32::consts::FRAC_PI_2);
+    let tan_half = half.tan() * (1.0 + 2.0 * SPOT_MARGIN_TEXELS / size);
+    let fov = (2.0 * tan_half.atan()).min(SPOT_MAX_FOV);
+    let tan_half = (fov * 0.5).tan();
+    let proj = Mat4::perspective_rh(fov, 1.0, near, far);
+    let view = look_along(pos, axis);
+    ShadowLayer { world_to_clip: (flip_y(proj) * view).to_cols_array_2d(), params: [2.0 * tan_half / size, 0.0, 1.0, 0.0] }
+}
+
+/// The six layers of a point light at `pos` (+x, −x, +y, −y, +z, −z, the order
+/// shadow.glsl picks them in), each a little wider than 90 degrees.
+pub fn point_layers(pos: Vec3, range: Option<f32>, bounds: (Vec3, Vec3), settings: &ShadowSettings) -> Vec<ShadowLayer> {
+    let size = settings.map_size.max(1) as f32;
+    let (_, farthest) = box_distances(pos, bounds);
+    let far = range.map_or(farthest, |r| r.min(farthest)).max(1e-3) * (1.0 + DEPTH_MARGIN);
+    let near = far * SPOT_NEAR_RATIO;
+    let tan_half = 1.0 + 2.0 * POINT_MARGIN_TEXELS / size;
+    let proj = flip_y(Mat4::perspective_rh(2.0 * tan_half.atan(), 1.0, near, far));
+    [Vec3::X, Vec3::NEG_X, Vec3::Y, Vec3::NEG_Y, Vec3::Z, Vec3::NEG_Z]
+        .iter()
+        .map(|&axis| ShadowLayer { world_to_clip: (proj * look_along(pos, axis)).to_cols_array_2d(), params: [2.0 * tan_half / size, 0.0, 1.0, 0.0] })
+        .collect()
+}
+
+/// Every layer of `plan` for `scene`'s lights seen by its camera at `aspect`, in layer
+/// order.
+pub fn layers(scene: &Scene, plan: &ShadowPlan, aspect: f32, bounds: (Vec3, Vec3), settings: &ShadowSettings) -> Vec<ShadowLayer> {
+    let mut out = vec![ShadowLayer::zeroed(); plan.layers as usize];
+    for (l, &first) in scene.lights.iter().zip(&plan.first) {
+        if first == gpu::SHADOW_NONE {
+            continue;
+        }
+        let these = match l.kind {
+            LightKind::Directional => directional_layers(l.direction, &scene.camera, aspect, bounds, settings),
+            LightKind::Spot { outer_cone, .. } => vec![spot_layer(l.position, l.direction, outer_cone, l.range, bounds, settings)],
+            LightKind::Point => point_layers(l.position, l.range, bounds, settings),
+        };
+        for (k, layer) in these.into_iter().enumerate() {
+            if let Some(dst) = out.get_mut(first as usize + k) {
+                *dst = layer;
+            }
+        }
+    }
+    out
+}
+
+/// A frame's shadow maps: the layer array (a one-texel stand-in when no light is
+/// shadowed, so that the frame's descriptor set is always complete), its sampler and
+/// the Shadows buffer.
+pub struct ShadowMaps {
+    pub image: Image,
+    pub sampler: Sampler,
+    pub buffer: Buffer,
+    /// The lights' layers as last updated.
+    pub plan: ShadowPlan,
+    /// The first shadowed directional light's cascades' farthest view depths.
+    pub cascade_depths: Vec<f32>,
+}
+
+impl ShadowMaps {
+    /// Room for `layers` layers of `size`² (none: the stand-in).
+    pub fn new(device: &Arc<Device>, size: u32, layers: u32) -> Result<ShadowMaps> {
+        let (size, n) = if layers == 0 { (1, 1) } else { (size, layers) };
+        let image = Image::new(device, "Shadow maps", ImageDesc::shadow_array(size, n, SHADOW_FORMAT))?;
+        let sampler = Sampler::shadow_compare(device)?;
+        let buffer = Buffer::new(device, "Shadows", SHADOWS_BYTES, raw::BufferUsageFlags::STORAGE_BUFFER, MemoryLocation::CpuToGpu)?;
+        Ok(ShadowMaps { image, sampler, buffer, plan: ShadowPlan::default(), cascade_depths: Vec::new() })
+    }
+
+    /// Whether the maps have room for `plan` at `size`.
+    pub fn fits(&self, plan: &ShadowPlan, size: u32) -> bool {
+        plan.layers == 0 || (self.image.desc.width == size && self.image.desc.layers >= plan.layers)
+    }
+
+    /// Writes the layers of `plan` for `scene` seen at `aspect`.
+    pub fn update(&mut self, scene: &Scene, plan: ShadowPlan, aspect: f32, bounds: Option<(Vec3, Vec3)>, settings: &ShadowSettings) -> Result<()> {
+        let c = &scene.camera;
+        let axis = (c.target - c.eye).normalize_or(Vec3::NEG_Z);
+        let header = ShadowsHeader { view_axis: Vec4::from((axis, -axis.dot(c.eye))).to_array(), cascades: settings.cascades.clamp(1, MAX_CASCADES), map_size: self.image.desc.width, pad0: 0, pad1: 0 };
+        let list = match bounds {
+            Some(b) if plan.layers > 0 => layers(scene, &plan, aspect, b, settings),
+            _ => Vec::new(),
+        };
+        self.buffer.write(0, bytemuck::bytes_of(&header))?;
+        self.buffer.write(std::mem::size_of::<ShadowsHeader>(), bytemuck::cast_slice(&list))?;
+        // The first shadowed directional light's cascades, for --stats.
+        let first_directional = scene.lights.iter().zip(&plan.first).find(|(l, f)| !l.is_punctual() && **f != gpu::SHADOW_NONE).map(|(_, f)| *f as usize);
+        self.cascade_depths = first_directional.map_or(Vec::new(), |f| list[f..f + header.cascades as usize].iter().map(|l| l.params[1]).collect());
+        self.plan = plan;
+        Ok(())
+    }
+
+    /// What `--stats` says of the maps: the layers, their memory, the lights shadowed and
+    /// the first directional light's cascade ends (view depths). None: no shadows.
+    pub fn describe(&self) -> Option<String> {
+        if self.plan.layers == 0 {
+            return None;
+        }
+        let lit = self.plan.first.iter().filter(|&&f| f != gpu::SHADOW_NONE).count();
+        let size = self.image.desc.width;
+        let mut s = format!("{} layers of {size}x{size} ({} bytes), {lit} lights shadowed", self.plan.layers, self.image.bytes);
+        if self.plan.left_out > 0 {
+            s += &format!(", {} left out", self.plan.left_out);
+        }
+        if !self.cascade_depths.is_empty() {
+            let ends: Vec<String> = self.cascade_depths.iter().map(|d| format!("{d:.4}")).collect();
+            s += &format!("; cascades end at view depths {}", ends.join(" "));
+        }
+        Some(s)
+    }
+
+    /// How the shading pass reads the maps (with `access`): declared even for the
+    /// stand-in, which the descriptor set names (the layer wants it in a shader-read
+    /// layout whether or not a light samples it).
+    pub fn read(&self, access: vk::Access) -> Option<Use<'_>> {
+        Some(Use::keep(&self.image, access))
+    }
+}
+
+/// The instances that cast shadows: every drawn one (opaque, masked, and blended ones
+/// where their alpha reaches SHADOW_BLEND_CUTOFF), in draw order.
+fn casters(inp: &FrameInputs) -> Vec<usize> {
+    forward::draw_order(inp.key, inp.scene, inp.res)
+}
+
+/// What decides a caster's pipeline: its alpha cut-out, its culling and winding.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct CasterKey {
+    /// MASK or BLEND: the fragment stage tests the base colour's alpha.
+    pub cutout: bool,
+    /// glTF doubleSided: both faces cast; else only the faces toward the light do, as
+    /// the path tracer's rays pass single-sided back faces.
+    pub double_sided: bool,
+    pub mirrored: bool,
+}
+
+impl CasterKey {
+    pub fn of(scene: &Scene, inst: &crate::scene::Instance) -> CasterKey {
+        let state = variant::MaterialState::of_instance(scene, inst);
+        CasterKey { cutout: state.alpha_mode != gpu::ALPHA_OPAQUE, double_sided: state.double_sided, mirrored: state.mirrored }
+    }
+}
+
+/// Appends the shadow pass: every caster drawn into every layer of the frame's maps.
+pub fn pass<'a>(g: &mut graph::Frame<'a>, inp: FrameInputs<'a>) {
+    let maps = &inp.frame.data.shadows;
+    if maps.plan.layers == 0 {
+        return;
+    }
+    let order = casters(&inp);
+    g.pass("shadows", vec![Use::overwrite(&maps.image, vk::Access::DepthAttachment)], move |rec| {
+        let r = inp.renderer;
+        let frame = &inp.frame.data;
+        for layer in 0..maps.plan.layers {
+            rec.begin_rendering_depth_layer(&maps.image, layer);
+            let mut bound: Option<CasterKey> = None;
+            for &i in &order {
+                let inst = &inp.scene.instances[i];
+                let (Some(mesh), Some(&set), Some(m)) = (inp.res.meshes.get(inst.mesh), inp.res.material_sets.get(inst.material), inp.scene.materials.get(inst.material)) else {
+                    continue;
+                };
+                let key = CasterKey::of(inp.scene, inst);
+                let Some(pipeline) = r.shadow_pipelines.get(&key) else { continue };
+                if bound != Some(key) {
+                    rec.bind_graphics_pipeline(pipeline);
+                    bound = Some(key);
+                }
+                let mut pc = gpu::MaterialPc { shadow_layer: layer, ..forward::material_pc(m) };
+                if variant::MaterialState::of(m, None).alpha_mode == gpu::ALPHA_BLEND {
+                    pc.alpha_cutoff = SHADOW_BLEND_CUTOFF;
+                }
+                let offset = (i as u64 * frame.stride) as u32;
+                rec.bind_descriptor_set(raw::PipelineBindPoint::GRAPHICS, &r.shadow_layout, gpu::SET_FRAME, frame.set, &[offset]);
+                if key.cutout {
+                    rec.bind_descriptor_set(raw::PipelineBindPoint::GRAPHICS, &r.shadow_layout, gpu::SET_MATERIAL, set, &[]);
+                }
+                rec.push_constants(&r.shadow_layout, SHADOW_PUSH_STAGES, bytemuck::bytes_of(&pc));
+                rec.bind_vertex_buffer(&mesh.vertices);
+                rec.bind_index_buffer(&mesh.indices);
+                rec.draw_indexed(mesh.index_count, 0);
+            }
+            rec.end_rendering();
+        }
+        Ok(())
+    });
+}
+
+/// The shadow pass's push constants (MaterialPc) reach both stages: the layer the
+/// vertex stage projects into, the cutoff the fragment stage tests.
+pub const SHADOW_PUSH_STAGES: raw::ShaderStageFlags = raw::ShaderStageFlags::from_raw(raw::ShaderStageFlags::VERTEX.as_raw() | raw::ShaderStageFlags::FRAGMENT.as_raw());
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn light(kind: LightKind, shadows: bool) -> Light {
+        Light { kind, direction: Vec3::NEG_Y, color: Vec3::ONE, position: Vec3::Y, range: None, shadows }
+    }
+
+    #[test]
+    fn plan_orders_kinds_and_respects_the_budget() {
+        let lights = vec![light(LightKind::Point, true), light(LightKind::Directional, true), light(LightKind::Spot { inner_cone: 0.1, outer_cone: 0.5 }, true), light(LightKind::Directional, false)];
+        let p = plan(&lights, &ShadowSettings::ON);
+        assert_eq!(p.first, vec![5, 0, 4, gpu::SHADOW_NONE]);
+        assert_eq!((p.layers, p.left_out), (11, 0));
+        assert_eq!(plan(&lights, &ShadowSettings::OFF).layers, 0);
+        let many: Vec<Light> = (0..8).map(|_| light(LightKind::Point, true)).collect();
+        let p = plan(&many, &ShadowSettings::ON);
+        assert_eq!((p.layers, p.left_out), (30, 3));
+    }
+
+    #[test]
+    fn splits_run_from_near_to_far_between_log_and_uniform() {
+        let s = cascade_splits(0.1, 100.0, 4);
+        assert_eq!(s.len(), 5);
+        assert!((s[0] - 0.1).abs() < 1e-6 && (s[4] - 100.0).abs() < 1e-3);
+        // The first split: half of 0.1 * 1000^(1/4) = 0.562 and half of 25.075.
+        assert!((s[1] - 0.5 * (0.1 * 1000f32.powf(0.25) + 25.075)).abs() < 1e-3, "{}", s[1]);
+        assert!(s.windows(2).all(|w| w[1] > w[0]));
+    }
+
+    #[test]
+    fn a_cascade_holds_its_slice_and_snaps_to_texels() {
+        let camera = Camera { eye: Vec3::new(0.0, 2.0, 6.0), target: Vec3::ZERO, up: Vec3::Y, fov_y_deg: 45.0, near: 0.1, far: 50.0 };
+        let bounds = (Vec3::splat(-3.0), Vec3::splat(3.0));
+        let s = ShadowSettings { map_size: 1024, ..ShadowSettings::ON };
+        let dir = Vec3::new(-1.0, -1.0, 0.2).normalize();
+        let layers = directional_layers(dir, &camera, 1.5, bounds, &s);
+        assert_eq!(layers.len(), 4);
+        // Every corner of the scene's bounds projects inside the last cascade's depth range.
+        for l in &layers {
+            let m = Mat4::from_cols_array_2d(&l.world_to_clip);
+            for c in corners(bounds.0, bounds.1) {
+                let z = m.project_point3(c).z;
+                assert!((0.0..=1.0).contains(&z), "{z}");
+            }
+        }
+        // A tiny camera move leaves the texel grid where it was: the origin's texel
+        // coordinate changes by a whole number of texels.
+        let moved = Camera { eye: camera.eye + Vec3::new(1e-3, 0.0, 0.0), ..camera };
+        let again = directional_layers(dir, &moved, 1.5, bounds, &s);
+        for (a, b) in layers.iter().zip(&again) {
+            assert_eq!(a.params[0], b.params[0]);
+            let pa = Mat4::from_cols_array_2d(&a.world_to_clip).project_point3(Vec3::ZERO);
+            let pb = Mat4::from_cols_array_2d(&b.world_to_clip).project_point3(Vec3::ZERO);
+            let texels = (pa.x - pb.x) * 0.5 * 1024.0;
+            assert!((texels - texels.round()).abs() < 1e-2, "{texels}");
+        }
+    }
+
+    #[test]
+    fn a_point_lights_faces_cover_every_direction() {
+        let s = ShadowSettings { map_size: 512, ..ShadowSettings::ON };
+        let pos = Vec3::new(0.5, 2.0, -0.3);
+        let faces = point_layers(pos, None, (Vec3::splat(-4.0), Vec3::splat(4.0)), &s);
+        for d in [Vec3::X, Vec3::NEG_Y, Vec3::new(0.3, 0.9, -0.2), Vec3::new(-0.7, 0.1, 0.7)] {
+            let a = d.abs();
+            let face = if a.x >= a.y && a.x >= a.z { if d.x >= 0.0 { 0 } else { 1 } } else if a.y >= a.z { if d.y >= 0.0 { 2 } else { 3 } } else if d.z >= 0.0 { 4 } else { 5 };
+            let p = Mat4::from_cols_array_2d(&faces[face].world_to_clip).project_point3(pos + d.normalize() * 1.5);
+            assert!(p.x.abs() <= 1.0 && p.y.abs() <= 1.0 && (0.0..=1.0).contains(&p.z), "{d} -> {p}");
+        }
+    }
+}
