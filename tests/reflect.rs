@@ -474,8 +474,27 @@ fn light_cb_matches_gpu_rs() {
     assert_eq!(m.decoration(lights.ty, deco::ARRAY_STRIDE), Some(size_of::<GpuLight>() as u32), "lights stride");
     let light = m.block(*elem).unwrap();
     assert_eq!(light.name, "Light");
-    let rust = fields!(GpuLight { direction, color, position, kind, range, spot_scale, spot_offset, pad });
+    let rust = fields!(GpuLight { direction, color, position, kind, range, spot_scale, spot_offset, shadow });
     assert_agree(compare_block(m, &light, "GpuLight", size_of::<GpuLight>(), &rust));
+}
+
+#[test]
+fn shadows_match_shadow_rs() {
+    use kagami::render::shadow::{ShadowLayer, Shadows, SHADOWS_HEADER};
+    let mods = modules();
+    let (i, block) = storage_block(&mods, gpu::SET_FRAME, gpu::BINDING_SHADOWS);
+    let m = &mods[i].1;
+    assert_eq!(block.name, "Shadows");
+    let rust = fields!(Shadows { view_axis, cascades, map_size, pad0, pad1, layers });
+    assert_agree(compare_block(m, &block, "Shadows", size_of::<Shadows>(), &rust));
+    assert_eq!(block.members[5].offset as usize, SHADOWS_HEADER, "where the upload puts the first layer");
+    let layers = &block.members[5];
+    let Ok(Type::Array { elem, length }) = m.ty(layers.ty) else { panic!("Shadows.layers is not an array") };
+    assert_eq!(m.constants.get(length).copied(), Some(gpu::MAX_SHADOW_LAYERS as u32), "MAX_SHADOW_LAYERS");
+    let layer = m.block(*elem).unwrap();
+    assert_eq!(layer.name, "ShadowLayer");
+    let rust = fields!(ShadowLayer { world_to_clip, params });
+    assert_agree(compare_block(m, &layer, "ShadowLayer", size_of::<ShadowLayer>(), &rust));
 }
 
 #[test]
@@ -494,7 +513,7 @@ fn punctual_lights_match_gpu_rs() {
     assert_eq!(m.decoration(lights.ty, deco::ARRAY_STRIDE), Some(size_of::<GpuLight>() as u32), "std430 lights stride");
     let light = m.block(*elem).unwrap();
     assert_eq!(light.name, "Light");
-    let rust = fields!(GpuLight { direction, color, position, kind, range, spot_scale, spot_offset, pad });
+    let rust = fields!(GpuLight { direction, color, position, kind, range, spot_scale, spot_offset, shadow });
     assert_agree(compare_block(m, &light, "GpuLight", size_of::<GpuLight>(), &rust));
 }
 
@@ -524,7 +543,7 @@ fn material_push_constants_match_gpu_rs() {
             assert!(gpu::PUSH_STAGES.contains(stage), "{name} reads push constants but PUSH_STAGES = {:?}", gpu::PUSH_STAGES);
             let block = m.block(v.pointee).unwrap();
             assert_eq!(block.name, "MaterialPc", "{name}");
-            let rust = fields!(MaterialPc { albedo_factor, emissive_occlusion, metallic_factor, smoothness_factor, normal_scale, flags, alpha_cutoff, triangle_base, material_index, pad0 });
+            let rust = fields!(MaterialPc { albedo_factor, emissive_occlusion, metallic_factor, smoothness_factor, normal_scale, flags, alpha_cutoff, triangle_base, material_index, shadow_layer });
             assert_agree(compare_block(m, &block, "MaterialPc", size_of::<MaterialPc>(), &rust));
             assert_eq!(block.size as usize, size_of::<MaterialPc>());
             // maxPushConstantsSize is at least 128 on every Vulkan device.
@@ -773,7 +792,7 @@ fn visibility_buffer_draw_table_images_and_push_constants_match_gpu_rs() {
         let m = module(name);
         let v = m.variables.iter().find(|v| v.storage == storage::PUSH_CONSTANT).unwrap_or_else(|| panic!("{name} has no push constants"));
         let block = m.block(v.pointee).unwrap();
-        let rust = fields!(MaterialPc { albedo_factor, emissive_occlusion, metallic_factor, smoothness_factor, normal_scale, flags, alpha_cutoff, triangle_base, material_index, pad0 });
+        let rust = fields!(MaterialPc { albedo_factor, emissive_occlusion, metallic_factor, smoothness_factor, normal_scale, flags, alpha_cutoff, triangle_base, material_index, shadow_layer });
         assert_agree(compare_block(&m, &block, "MaterialPc", size_of::<MaterialPc>(), &rust));
         assert!(m.descriptor(gpu::SET_MATERIAL, gpu::BINDING_ALBEDO).is_some(), "{name} does not sample the albedo map");
     }

@@ -149,14 +149,15 @@ vec3 shade_light(Surface s, vec3 L, vec3 color, Dielectric dielectric, bool comp
 // HAS_PUNCTUAL_LIGHTS the point and spot lights of the pixel's cluster (or all of them),
 // ascending. TERM reads `L`, the unit direction toward the light, and `color`, its
 // colour as it arrives at the point: with HAS_SHADOWS, times the fraction of the light
-// its shadow map lets through (`SHADOW_N`, the surface's unit normal, offsets the lookup).
+// its shadow map lets through (`SHADOW_N`, the surface's unit normal, offsets the lookup;
+// a light behind it is not looked up: every TERM is 0 there, its cosine clamped).
 #define ADD_OVER_LIGHTS(ACC, WORLD_POS, SHADOW_N, PIXEL, TERM) \
     { \
         uint lightCount_ = LIGHT_COUNT >= 0 ? uint(LIGHT_COUNT) : min(lightCb.numLights, uint(MAX_LIGHTS)); \
         for (uint i_ = 0u; i_ < lightCount_; ++i_) { \
             vec3 L = -lightCb.lights[i_].direction.xyz; \
             vec3 color = lightCb.lights[i_].color.rgb; \
-            if (HAS_SHADOWS && lightCb.lights[i_].shadow != SHADOW_NONE) { \
+            if (HAS_SHADOWS && lightCb.lights[i_].shadow != SHADOW_NONE && dot(SHADOW_N, L) > 0.0) { \
                 color *= light_shadow(lightCb.lights[i_], WORLD_POS, SHADOW_N, L); \
             } \
             ACC += TERM; \
@@ -168,7 +169,7 @@ vec3 shade_light(Surface s, vec3 L, vec3 color, Dielectric dielectric, bool comp
                 vec3 L, color; \
                 uint k_ = punctual_index(first_, j_); \
                 punctual_light(punctualLights.lights[k_], WORLD_POS, L, color); \
-                if (HAS_SHADOWS && punctualLights.lights[k_].shadow != SHADOW_NONE) { \
+                if (HAS_SHADOWS && punctualLights.lights[k_].shadow != SHADOW_NONE && dot(SHADOW_N, L) > 0.0) { \
                     color *= light_shadow(punctualLights.lights[k_], WORLD_POS, SHADOW_N, L); \
                 } \
                 ACC += TERM; \

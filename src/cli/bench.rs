@@ -145,6 +145,10 @@ struct Report {
     gpu_shade_ms: Option<Summary>,
     /// Timestamps around the display pass, which writes the output into host memory.
     gpu_copy_ms: Option<Summary>,
+    /// The shadow pass's part of gpu_ms; null without shadow maps.
+    gpu_shadow_ms: Option<Summary>,
+    /// The shadow maps: layers, size, memory, lights (null without).
+    shadows: Option<String>,
     /// Frames in flight (--ring).
     ring: usize,
     /// What was read back: png, rgba8 or linear (--readback).
@@ -281,6 +285,8 @@ fn report(ctx: &crate::render::Context, name: &str, scene: &Scene, settings: &Fr
         gpu_gbuffer_ms: Summary::of(&r.gpu_gbuffer_ms),
         gpu_shade_ms: Summary::of(&r.gpu_shade_ms),
         gpu_copy_ms: Summary::of(&r.gpu_copy_ms),
+        gpu_shadow_ms: Summary::of(&r.gpu_shadow_ms),
+        shadows: r.shadows.clone(),
         ring: args.ring as usize,
         readback: args.readback.clone(),
         frame_ms,
@@ -320,6 +326,9 @@ fn print_table(r: &Report) {
     match (&r.gpu_ms, &r.gpu_copy_ms) {
         (Some(g), Some(c)) => {
             row("GPU pass (timestamps)", g);
+            if let Some(sh) = &r.gpu_shadow_ms {
+                row("  shadow pass", sh);
+            }
             if let (Some(gb), Some(sh)) = (&r.gpu_gbuffer_ms, &r.gpu_shade_ms) {
                 // The visibility buffer's geometry pass writes ids, then classifies and shades.
                 let (geometry, shading) = if r.path == "compute" { ("  visibility pass", "  classify + shading") } else { ("  G-buffer pass", "  compute shading pass") };

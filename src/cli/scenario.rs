@@ -112,6 +112,9 @@ pub(super) struct Light {
     pub(super) direction: [f32; 3],
     #[serde(default)]
     pub(super) color: Option<[f32; 3]>,
+    /// Whether the light casts shadows (default true, where the frame has them).
+    #[serde(default)]
+    pub(super) shadows: Option<bool>,
 }
 
 /// One scenario: the Khronos configuration's fields, then kagami's.
@@ -147,6 +150,9 @@ pub(super) struct Scenario {
     pub(super) path: Option<String>,
     #[serde(default)]
     pub(super) msaa: Option<u32>,
+    /// `--shadows` (default: the shading model's).
+    #[serde(default)]
+    pub(super) shadows: Option<bool>,
     /// `--time`: seconds into the model's animations.
     #[serde(default)]
     pub(super) time: Option<f32>,
@@ -281,6 +287,9 @@ pub(super) fn to_argv(s: &Scenario, dir: &Path) -> Vec<String> {
     if let Some(n) = s.msaa {
         flag("msaa", n.to_string());
     }
+    if let Some(on) = s.shadows {
+        flag("shadows", if on { "on" } else { "off" }.to_string());
+    }
     if let Some(t) = s.time {
         flag("time", t.to_string());
     }
@@ -300,7 +309,11 @@ pub(super) fn to_argv(s: &Scenario, dir: &Path) -> Vec<String> {
     for l in s.lights.iter().flatten() {
         let [x, y, z] = l.direction;
         let [r, g, b] = l.color.unwrap_or([1.0; 3]);
-        flag("light", format!("dir={x},{y},{z},color={r},{g},{b}"));
+        let shadows = match l.shadows {
+            Some(false) => ",shadows=off",
+            _ => "",
+        };
+        flag("light", format!("dir={x},{y},{z},color={r},{g},{b}{shadows}"));
     }
     a.push("--".into());
     a.push(model);

@@ -9,7 +9,7 @@
 //! timestamp between them.
 
 use super::display::{Alpha, DisplayPass, Outputs};
-use super::{ms, record_frame, Context, FrameSettings, Offscreen, RenderPath, Result, TargetImages};
+use super::{graph, ms, record_frame, Context, FrameInputs, FrameSettings, Offscreen, RenderPath, Result, TargetImages};
 use crate::scene::{Light, Scene};
 use crate::vk;
 use ash::vk as raw;
@@ -109,6 +109,10 @@ pub struct BenchResult {
     pub gpu_shade_ms: Vec<f64>,
     /// Timestamp delta of the display pass, which writes the output into host-visible memory.
     pub gpu_copy_ms: Vec<f64>,
+    /// The shadow pass's part of `gpu_ms` (empty without shadow maps).
+    pub gpu_shadow_ms: Vec<f64>,
+    /// The shadow maps (ShadowMaps::describe).
+    pub shadows: Option<String>,
     /// Wall time per frame in the steady state: from one frame's output being in host
     /// memory (and encoded) to the next's. With a ring of 1 this is the whole frame
     /// (uniforms, recording, submit, wait, read, encode).
@@ -204,13 +208,18 @@ pub fn hemisphere_lights(n: usize) -> Vec<Light> {
 const TS_BEGIN: u32 = 0;
 const TS_PASS_END: u32 = 1;
 const TS_COPY_END: u32 = 2;
-const TS_GBUFFER_END: u32 = 3;
+const TS_GBUFFER_END: u32 = 4;
+/// After the shadow pass, which then runs first (its time is the frame pass's share);
+/// written every frame, with or without maps.
+const TS_SHADOWS_END: u32 = 3;
 
 /// Timestamps a frame on `path` writes.
 fn timestamp_count(path: RenderPath) -> u32 {
+    // Begin, pass end, copy end, the shadows' end, and the G-buffer's end on the compute
+    // paths: every slot read is written.
     match path {
-        RenderPath::Forward => 3,
-        RenderPath::Compute | RenderPath::Gbuffer => 4,
+        RenderPath::Forward => 4,
+        RenderPath::Compute | RenderPath::Gbuffer => 5,
     }
 }
 
@@ -229,6 +238,8 @@ struct GpuTimes {
     pass: f64,
     copy: f64,
     split: Option<(f64, f64)>,
+    /// The shadow pass (from the frame's start), when the frame has shadow maps.
+    shadows: Option<f64>,
 }
 
 /// One frame's host-side timings, as `collect` measured them.
@@ -271,7 +282,9 @@ fn collect(submitter: &mut vk::Submitter, pool: Option<&vk::TimestampPool>, disp
             let ticks = q.read()?;
             let t = |a: u32, b: u32| q.elapsed_ms(&ticks, a as usize, b as usize);
             let split = settings.path.is_compute().then(|| (t(TS_BEGIN, TS_GBUFFER_END), t(TS_GBUFFER_END, TS_PASS_END)));
-            Some(GpuTimes { pass: t(TS_BEGIN, TS_PASS_END), copy: t(TS_PASS_END, TS_COPY_END), split })
+            // Written every frame; the caller keeps it when the frame has shadow maps.
+            let shadows = Some(t(TS_BEGIN, TS_SHADOWS_END));
+            Some(GpuTimes { pass: t(TS_BEGIN, TS_PASS_END), copy: t(TS_PASS_END, TS_COPY_END), split, shadows })
         }
         None => None,
     };
@@ -313,6 +326,8 @@ pub fn run(ctx: &Context, scene: &Scene, settings: &FrameSettings, cfg: BenchCon
     // The uniforms do not change between frames: written once, before any frame is in
     // flight (the host never writes memory a pending frame reads).
     own.data.update(scene, settings.width, settings.height)?;
+    out.shadows = own.data.shadows.describe();
+    let shadowed = own.data.shadows.plan.layers > 0;
     let frame = &own.data;
 
     let total = (cfg.warmup + cfg.frames) as usize;
@@ -334,6 +349,9 @@ pub fn run(ctx: &Context, scene: &Scene, settings: &FrameSettings, cfg: BenchCon
         if let Some(g) = c.gpu {
             out.gpu_ms.push(g.pass);
             out.gpu_copy_ms.push(g.copy);
+            if let Some(sh) = g.shadows.filter(|_| shadowed) {
+                out.gpu_shadow_ms.push(sh);
+            }
             if let Some((gbuffer, shade)) = g.split {
                 out.gpu_gbuffer_ms.push(gbuffer);
                 out.gpu_shade_ms.push(shade);
@@ -368,6 +386,17 @@ pub fn run(ctx: &Context, scene: &Scene, settings: &FrameSettings, cfg: BenchCon
                     rec.write_timestamp(q, raw::PipelineStageFlags2::ALL_GRAPHICS, TS_GBUFFER_END);
                 }
             };
+            // The shadow pass first, timed on its own; the frame's passes then skip it.
+            let mut g = graph::Frame::new();
+            super::shadow::pass(&mut g, inp);
+            g.pass("timestamp", vec![], move |rec| {
+                if let Some(q) = ts {
+                    rec.write_timestamp(q, raw::PipelineStageFlags2::ALL_GRAPHICS, TS_SHADOWS_END);
+                }
+                Ok(())
+            });
+            g.record(rec).map_err(|e| vk::Error::Other(e.to_string()))?;
+            let inp = FrameInputs { shadows_recorded: true, ..inp };
             record_frame(rec, inp, TargetImages::of(tgt), between, |g| {
                 g.pass("timestamp", vec![], move |rec| {
                     if let Some(q) = ts {

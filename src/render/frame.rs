@@ -101,6 +101,8 @@ pub struct FrameData {
     pub shadow_settings: ShadowSettings,
     /// The scene's world bounds, which the light projections fit (None: no geometry).
     pub(super) bounds: Option<(glam::Vec3, glam::Vec3)>,
+    /// Each instance's world bounds, against which the shadow pass culls casters.
+    pub(super) instance_bounds: Vec<Option<(glam::Vec3, glam::Vec3)>>,
     device: Arc<Device>,
     pub(super) _pool: DescriptorPool,
     pub(super) set: raw::DescriptorSet,
@@ -141,6 +143,7 @@ impl FrameData {
             shadows,
             shadow_settings: ShadowSettings::OFF,
             bounds: None,
+            instance_bounds: Vec::new(),
             device: device.clone(),
             _pool: pool,
             set,
@@ -157,7 +160,8 @@ impl FrameData {
     /// The shadow maps' settings, and the scene bounds their projections fit.
     pub fn set_shadows(&mut self, settings: ShadowSettings, scene: &Scene) {
         self.shadow_settings = settings;
-        self.bounds = if settings.enabled { crate::scene::load::bounds(scene) } else { None };
+        self.instance_bounds = if settings.enabled { shadow::instance_bounds(scene) } else { Vec::new() };
+        self.bounds = self.instance_bounds.iter().flatten().copied().reduce(|a, b| (a.0.min(b.0), a.1.max(b.1)));
     }
 
     /// Writes the scene's transforms, lights and camera for a `width`×`height` frame.
@@ -268,7 +272,7 @@ impl FrameResources {
     /// What the passes of a frame of `scene` read: these resources and what every frame
     /// of the scene shares.
     pub fn inputs<'a>(&'a self, renderer: &'a Renderer, key: VariantKey, scene: &'a Scene, res: &'a SceneResources, env: &'a ibl::GpuEnvironment) -> FrameInputs<'a> {
-        FrameInputs { renderer, key, scene, res, env, frame: self }
+        FrameInputs { renderer, key, scene, res, env, frame: self, shadows_recorded: false }
     }
 }
 
@@ -301,6 +305,8 @@ pub struct FrameInputs<'a> {
     pub env: &'a ibl::GpuEnvironment,
     /// The target's own: uniforms, cluster lists, compute and background passes.
     pub frame: &'a FrameResources,
+    /// The shadow pass was recorded already (the benchmark times it on its own).
+    pub shadows_recorded: bool,
 }
 
 /// Appends the passes that leave the finished frame in `targets.color`: the forward pass,
@@ -308,7 +314,9 @@ pub struct FrameInputs<'a> {
 /// the compute shading pass.
 pub fn scene_passes<'a>(graph: &mut graph::Frame<'a>, inp: FrameInputs<'a>, targets: TargetImages<'a>, between: impl FnOnce(&mut vk::CommandRecorder) + 'a) {
     clusters::pass(graph, inp);
-    shadow::pass(graph, inp);
+    if !inp.shadows_recorded {
+        shadow::pass(graph, inp);
+    }
     match &inp.frame.compute {
         None => {
             forward::pass(graph, inp, targets);

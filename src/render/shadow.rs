@@ -131,20 +131,25 @@ pub struct ShadowLayer {
     pub params: [f32; 4],
 }
 
-/// The header of Shadows (bindings.glsl), std430.
+/// Shadows (bindings.glsl), std430: a 32-byte header, then the layers. Uploaded as the
+/// header and the frame's layers (`ShadowMaps::update`); this struct gives the layout
+/// (which tests/reflect.rs checks against the SPIR-V).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
-pub struct ShadowsHeader {
+pub struct Shadows {
     /// xyz: the camera's forward axis; w: −dot(axis, eye).
     pub view_axis: [f32; 4],
     pub cascades: u32,
     pub map_size: u32,
     pub pad0: u32,
     pub pad1: u32,
+    pub layers: [ShadowLayer; gpu::MAX_SHADOW_LAYERS],
 }
 
-/// Bytes of the Shadows buffer: the header and MAX_SHADOW_LAYERS layers.
-pub const SHADOWS_BYTES: u64 = (std::mem::size_of::<ShadowsHeader>() + gpu::MAX_SHADOW_LAYERS * std::mem::size_of::<ShadowLayer>()) as u64;
+/// Bytes before Shadows.layers.
+pub const SHADOWS_HEADER: usize = std::mem::offset_of!(Shadows, layers);
+/// Bytes of the Shadows buffer.
+pub const SHADOWS_BYTES: u64 = std::mem::size_of::<Shadows>() as u64;
 
 /// Vulkan's framebuffer Y points down: every light projection flips Y as the camera's
 /// does (Camera::view_to_clip), so that the casters' front faces wind as in the frame.
@@ -312,6 +317,8 @@ pub struct ShadowMaps {
     pub plan: ShadowPlan,
     /// The first shadowed directional light's cascades' farthest view depths.
     pub cascade_depths: Vec<f32>,
+    /// The layers as last written (the pass culls casters against them).
+    pub layers: Vec<ShadowLayer>,
 }
 
 impl ShadowMaps {
@@ -321,7 +328,7 @@ impl ShadowMaps {
         let image = Image::new(device, "Shadow maps", ImageDesc::shadow_array(size, n, SHADOW_FORMAT))?;
         let sampler = Sampler::shadow_compare(device)?;
         let buffer = Buffer::new(device, "Shadows", SHADOWS_BYTES, raw::BufferUsageFlags::STORAGE_BUFFER, MemoryLocation::CpuToGpu)?;
-        Ok(ShadowMaps { image, sampler, buffer, plan: ShadowPlan::default(), cascade_depths: Vec::new() })
+        Ok(ShadowMaps { image, sampler, buffer, plan: ShadowPlan::default(), cascade_depths: Vec::new(), layers: Vec::new() })
     }
 
     /// Whether the maps have room for `plan` at `size`.
@@ -333,17 +340,19 @@ impl ShadowMaps {
     pub fn update(&mut self, scene: &Scene, plan: ShadowPlan, aspect: f32, bounds: Option<(Vec3, Vec3)>, settings: &ShadowSettings) -> Result<()> {
         let c = &scene.camera;
         let axis = (c.target - c.eye).normalize_or(Vec3::NEG_Z);
-        let header = ShadowsHeader { view_axis: Vec4::from((axis, -axis.dot(c.eye))).to_array(), cascades: settings.cascades.clamp(1, MAX_CASCADES), map_size: self.image.desc.width, pad0: 0, pad1: 0 };
+        let cascades = settings.cascades.clamp(1, MAX_CASCADES);
+        let header = [Vec4::from((axis, -axis.dot(c.eye))).to_array().map(f32::to_bits), [cascades, self.image.desc.width, 0, 0]];
         let list = match bounds {
             Some(b) if plan.layers > 0 => layers(scene, &plan, aspect, b, settings),
             _ => Vec::new(),
         };
         self.buffer.write(0, bytemuck::bytes_of(&header))?;
-        self.buffer.write(std::mem::size_of::<ShadowsHeader>(), bytemuck::cast_slice(&list))?;
+        self.buffer.write(SHADOWS_HEADER, bytemuck::cast_slice(&list))?;
         // The first shadowed directional light's cascades, for --stats.
         let first_directional = scene.lights.iter().zip(&plan.first).find(|(l, f)| !l.is_punctual() && **f != gpu::SHADOW_NONE).map(|(_, f)| *f as usize);
-        self.cascade_depths = first_directional.map_or(Vec::new(), |f| list[f..f + header.cascades as usize].iter().map(|l| l.params[1]).collect());
+        self.cascade_depths = first_directional.map_or(Vec::new(), |f| list[f..f + cascades as usize].iter().map(|l| l.params[1]).collect());
         self.plan = plan;
+        self.layers = list;
         Ok(())
     }
 
@@ -380,6 +389,34 @@ fn casters(inp: &FrameInputs) -> Vec<usize> {
     forward::draw_order(inp.key, inp.scene, inp.res)
 }
 
+/// Whether the box `bounds` (world space) may reach layer `layer`'s view: false when all
+/// eight corners lie beyond one of its clip volume's planes (left, right, bottom, top,
+/// far; the near side is the light's, whose casters all count).
+pub fn box_reaches(layer: &ShadowLayer, bounds: (Vec3, Vec3)) -> bool {
+    let m = Mat4::from_cols_array_2d(&layer.world_to_clip);
+    let clip: Vec<Vec4> = corners(bounds.0, bounds.1).iter().map(|c| m * c.extend(1.0)).collect();
+    let outside = |f: &dyn Fn(&Vec4) -> bool| clip.iter().all(f);
+    !(outside(&|c| c.x > c.w) || outside(&|c| c.x < -c.w) || outside(&|c| c.y > c.w) || outside(&|c| c.y < -c.w) || outside(&|c| c.z > c.w) || outside(&|c| c.w <= 0.0))
+}
+
+/// Each instance's world-space bounds (None: no vertices), for culling casters.
+pub fn instance_bounds(scene: &Scene) -> Vec<Option<(Vec3, Vec3)>> {
+    scene
+        .instances
+        .iter()
+        .map(|inst| {
+            let mesh = scene.meshes.get(inst.mesh)?;
+            let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
+            for v in &mesh.vertices {
+                let p = inst.model_to_world.transform_point3(v.position);
+                lo = lo.min(p);
+                hi = hi.max(p);
+            }
+            (lo.x <= hi.x).then_some((lo, hi))
+        })
+        .collect()
+}
+
 /// What decides a caster's pipeline: its alpha cut-out, its culling and winding.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct CasterKey {
@@ -411,8 +448,15 @@ pub fn pass<'a>(g: &mut graph::Frame<'a>, inp: FrameInputs<'a>) {
         for layer in 0..maps.plan.layers {
             rec.begin_rendering_depth_layer(&maps.image, layer);
             let mut bound: Option<CasterKey> = None;
+            let culling = maps.layers.get(layer as usize);
             for &i in &order {
                 let inst = &inp.scene.instances[i];
+                let bounds = frame.instance_bounds.get(i).copied().flatten();
+                if let (Some(l), Some(b)) = (culling, bounds) {
+                    if !box_reaches(l, b) {
+                        continue;
+                    }
+                }
                 let (Some(mesh), Some(&set), Some(m)) = (inp.res.meshes.get(inst.mesh), inp.res.material_sets.get(inst.material), inp.scene.materials.get(inst.material)) else {
                     continue;
                 };
