@@ -180,6 +180,10 @@ fn check_model(model: ShadingModel, albedo: [f64; 3], metallic: f64, smoothness:
         // The mirror integrates the BRDF as it is; the multi-scatter compensation reads the
         // DFG table and is checked by tests/ibl.rs against the furnace.
         "--multiscatter", "off",
+        // The mirror has no visibility: a convex sphere casts nothing on itself, but its
+        // shadow map's lookups near a terminator reach the facets' depths (a few 1e-4 here,
+        // under 1/255: tests/shadows.rs checks the frame).
+        "--shadows", "off",
     ];
     for l in &light_args {
         args.extend(["--light", l.as_str()]);

@@ -23,6 +23,13 @@ fn render_scene(dir: &std::path::Path, scene: &str, name: &str, args: &[&str]) -
     if !args.contains(&"--env") {
         full.extend_from_slice(&["--env", "none"]);
     }
+    // Nor shadows: the G-buffer path rebuilds the shaded point from the eye distance and
+    // the visibility buffer from the exact triangle, a few ulps from the rasterizer's,
+    // and a lookup at a shadow's edge turns that into a visible step. tests/shadows.rs
+    // checks the shadows of all three paths against the closed form.
+    if !args.contains(&"--shadows") {
+        full.extend_from_slice(&["--shadows", "off"]);
+    }
     full.extend_from_slice(args);
     let out = run_ok(&full);
     (read_exr(&exr), String::from_utf8_lossy(&out.stdout).into_owned())

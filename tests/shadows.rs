@@ -321,6 +321,28 @@ fn point_and_spot_lights_cast_their_closed_form_shadows() {
     }
 }
 
+/// A convex object casts nothing on itself: the built-in sphere under two lights, one
+/// from behind and to the side (a terminator across the frame), with shadows on equals
+/// it without within 1/255 at every pixel of the PNG, for a rough and a smooth surface.
+#[test]
+fn a_convex_sphere_does_not_shadow_itself() {
+    let dir = scratch("shadows-convex");
+    for (m, s) in [("0", "0.3"), ("1", "0.8")] {
+        let mut frames = Vec::new();
+        for on in ["on", "off"] {
+            let png = dir.join(format!("{m}-{on}.png"));
+            run_ok(&[
+                "render", "sphere", "--shading", "standard", "--size", "256x256", "--albedo", "0.8,0.6,0.4", "--metallic", m, "--smoothness", s, "--ambient", "0.1",
+                "--light", "dir=0.3,-0.4,-1,color=1,0.9,0.8", "--light", "dir=-1,0.2,-0.3,color=0.3,0.4,0.9", "--shadows", on, "--out", png.to_str().unwrap(),
+            ]);
+            frames.push(image::open(&png).unwrap().to_rgba8());
+        }
+        let worst = frames[0].pixels().zip(frames[1].pixels()).map(|(a, b)| (0..3).map(|c| (a[c] as i32 - b[c] as i32).abs()).max().unwrap()).max().unwrap();
+        eprintln!("sphere metallic {m} smoothness {s}: largest difference with shadows {worst}/255");
+        assert!(worst <= 1, "the sphere shadows itself: {worst}/255");
+    }
+}
+
 /// The flags' bad input: a clear message and exit 2.
 #[test]
 fn bad_shadow_flags_are_refused() {

@@ -405,8 +405,9 @@ pub struct EnvArgs {
     /// standard and frostbite, off for the book's models (their frames stay the book's).
     #[arg(long, value_name = "on|off", value_parser = parse_on_off)]
     pub shadows: Option<bool>,
-    /// Texels per side of every shadow map layer: a power of two from 64 to 8192.
-    #[arg(long, default_value_t = crate::render::shadow::DEFAULT_MAP_SIZE, value_name = "N", value_parser = parse_shadow_map_size)]
+    /// Texels per side of every shadow map layer: a power of two from 64 to 8192, or auto:
+    /// 2048 on a GPU, 1024 on a CPU driver (lavapipe rasterizes every texel on the CPU).
+    #[arg(long, default_value = "auto", value_name = "auto|N", value_parser = parse_shadow_map_size)]
     pub shadow_map_size: u32,
     /// Cascades of a directional light's shadow map, 1 to 4, split between the frame's
     /// nearest and farthest visible geometry (half logarithmic, half uniform).
@@ -462,7 +463,10 @@ fn parse_on_off(s: &str) -> Result<bool, String> {
 
 fn parse_shadow_map_size(s: &str) -> Result<u32, String> {
     use crate::render::shadow::{MAX_MAP_SIZE, MIN_MAP_SIZE};
-    let n: u32 = s.parse().map_err(|_| format!("'{s}' is not a whole number"))?;
+    if s == "auto" {
+        return Ok(0);
+    }
+    let n: u32 = s.parse().map_err(|_| format!("'{s}' is neither auto nor a whole number"))?;
     if !(MIN_MAP_SIZE..=MAX_MAP_SIZE).contains(&n) || !n.is_power_of_two() {
         return Err(format!("{n}: a shadow map's side is a power of two from {MIN_MAP_SIZE} to {MAX_MAP_SIZE}"));
     }

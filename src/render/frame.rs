@@ -184,13 +184,14 @@ impl FrameData {
                 gpu::MAX_SHADOW_LAYERS
             ));
         }
-        let size = self.shadow_settings.map_size;
+        let size = self.shadow_settings.map_size_on(self.device.info.kind);
         if !self.shadows.fits(&plan, size) {
             self.shadows = ShadowMaps::new(&self.device, size, plan.layers)?;
             self.write_shadow_descriptors();
         }
         let first = plan.first.clone();
-        self.shadows.update(scene, plan, aspect, self.bounds, &self.shadow_settings)?;
+        let settings = ShadowSettings { map_size: size, ..self.shadow_settings };
+        self.shadows.update(scene, plan, aspect, self.bounds, &settings)?;
         let lights = gpu::LightCb::new(&scene.lights, &first, scene.camera.eye, scene.ambient);
         self.light_cb.write(0, bytemuck::bytes_of(&lights))?;
         let punctual = scene.lights.iter().filter(|l| l.is_punctual()).count().min(gpu::MAX_PUNCTUAL_LIGHTS);

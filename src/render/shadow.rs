@@ -17,8 +17,12 @@ use std::sync::Arc;
 /// Depth format of the layers: fp32, so that a perspective map's far end keeps its
 /// precision (a spot light's near plane is 1/SPOT_NEAR_RATIO of its far one).
 pub const SHADOW_FORMAT: raw::Format = raw::Format::D32_SFLOAT;
-/// `--shadow-map-size` default: texels per side of every layer.
+/// `--shadow-map-size auto`: texels per side of every layer on a GPU.
 pub const DEFAULT_MAP_SIZE: u32 = 2048;
+/// `--shadow-map-size auto` on a CPU driver (lavapipe), which clears and rasterizes every
+/// layer texel by texel: a quarter of the texels (measured on the default scene, 1280x720:
+/// the shadow pass 124 ms at 2048², see docs/performance.md).
+pub const CPU_MAP_SIZE: u32 = 1024;
 /// `--shadow-map-size` bounds.
 pub const MIN_MAP_SIZE: u32 = 64;
 pub const MAX_MAP_SIZE: u32 = 8192;
@@ -62,15 +66,24 @@ const DEPTH_MARGIN: f32 = 0.01;
 pub struct ShadowSettings {
     /// `--shadows on|off`: whether lights that cast shadows get maps.
     pub enabled: bool,
-    /// `--shadow-map-size`.
+    /// `--shadow-map-size` (0: auto, DEFAULT_MAP_SIZE or on a CPU driver CPU_MAP_SIZE).
     pub map_size: u32,
     /// `--shadow-cascades`.
     pub cascades: u32,
 }
 
 impl ShadowSettings {
-    pub const OFF: ShadowSettings = ShadowSettings { enabled: false, map_size: DEFAULT_MAP_SIZE, cascades: DEFAULT_CASCADES };
+    pub const OFF: ShadowSettings = ShadowSettings { enabled: false, map_size: 0, cascades: DEFAULT_CASCADES };
     pub const ON: ShadowSettings = ShadowSettings { enabled: true, ..ShadowSettings::OFF };
+
+    /// The map size on a device of `kind` (DeviceInfo::kind).
+    pub fn map_size_on(&self, kind: &str) -> u32 {
+        match self.map_size {
+            0 if kind == "CPU" => CPU_MAP_SIZE,
+            0 => DEFAULT_MAP_SIZE,
+            n => n,
+        }
+    }
 }
 
 /// Which layers each light has.
