@@ -98,7 +98,7 @@ impl PresentPass {
             &self.device,
             &GraphicsPipelineDesc {
                 vertex: &self.vertex,
-                fragment: &self.fragment,
+                fragment: Some(&self.fragment),
                 spec: &spec,
                 layout: &self.layout,
                 vertex_stride: 0,

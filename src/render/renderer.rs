@@ -254,8 +254,9 @@ impl Renderer {
         if self.shadow_pipelines.contains_key(&key) {
             return Ok(());
         }
-        let fragment_name = if key.cutout { "shadow_mask.frag" } else { "shadow.frag" };
-        for name in ["shadow.vert", fragment_name] {
+        let fragment_name = "shadow_mask.frag";
+        let names: &[&str] = if key.cutout { &["shadow.vert", "shadow_mask.frag"] } else { &["shadow.vert"] };
+        for &name in names {
             if !self.modules.contains_key(name) {
                 let m = shader(&self.device, name)?;
                 self.modules.insert(name.to_string(), m);
@@ -267,7 +268,8 @@ impl Renderer {
             &self.device,
             &GraphicsPipelineDesc {
                 vertex: &self.modules["shadow.vert"],
-                fragment: &self.modules[fragment_name],
+                // Opaque casters: no fragment stage at all (depth only).
+                fragment: key.cutout.then(|| &self.modules[fragment_name]),
                 spec: &SpecConstants::default(),
                 layout: &self.shadow_layout,
                 vertex_stride: gpu::VERTEX_STRIDE,
@@ -334,7 +336,7 @@ impl Renderer {
             &self.device,
             &GraphicsPipelineDesc {
                 vertex,
-                fragment,
+                fragment: Some(fragment),
                 spec: &spec,
                 layout: &self.pipeline_layout,
                 vertex_stride: gpu::VERTEX_STRIDE,

@@ -77,7 +77,9 @@ pub type VertexAttribute = (u32, vk::Format, u32);
 /// Everything that decides a graphics pipeline.
 pub struct GraphicsPipelineDesc<'a> {
     pub vertex: &'a ShaderModule,
-    pub fragment: &'a ShaderModule,
+    /// None: no fragment stage (a depth-only pass: the rasterizer writes depth alone,
+    /// which a CPU driver does far faster than running an empty shader per fragment).
+    pub fragment: Option<&'a ShaderModule>,
     pub spec: &'a SpecConstants,
     pub layout: &'a PipelineLayout,
     pub vertex_stride: u32,
@@ -110,10 +112,10 @@ impl GraphicsPipeline {
     pub fn new(device: &Arc<Device>, desc: &GraphicsPipelineDesc) -> Result<GraphicsPipeline> {
         let (entries, data) = desc.spec.entries_and_data();
         let spec = vk::SpecializationInfo::default().map_entries(&entries).data(&data);
-        let stages = [
-            vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::VERTEX).module(desc.vertex.raw).name(c"main").specialization_info(&spec),
-            vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::FRAGMENT).module(desc.fragment.raw).name(c"main").specialization_info(&spec),
-        ];
+        let mut stages = vec![vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::VERTEX).module(desc.vertex.raw).name(c"main").specialization_info(&spec)];
+        if let Some(f) = desc.fragment {
+            stages.push(vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::FRAGMENT).module(f.raw).name(c"main").specialization_info(&spec));
+        }
         // A pass with no vertex input (a full-screen triangle from gl_VertexIndex) declares
         // no binding: a declared one must have a buffer bound at every draw.
         let mut bindings = if desc.attributes.is_empty() && desc.vertex_stride == 0 {
