@@ -474,7 +474,7 @@ fn light_cb_matches_gpu_rs() {
     assert_eq!(m.decoration(lights.ty, deco::ARRAY_STRIDE), Some(size_of::<GpuLight>() as u32), "lights stride");
     let light = m.block(*elem).unwrap();
     assert_eq!(light.name, "Light");
-    let rust = fields!(GpuLight { direction, color, position, kind, range, spot_scale, spot_offset, pad });
+    let rust = fields!(GpuLight { direction, color, position, kind, range, spot_scale, spot_offset, shadow });
     assert_agree(compare_block(m, &light, "GpuLight", size_of::<GpuLight>(), &rust));
 }
 
@@ -494,7 +494,7 @@ fn punctual_lights_match_gpu_rs() {
     assert_eq!(m.decoration(lights.ty, deco::ARRAY_STRIDE), Some(size_of::<GpuLight>() as u32), "std430 lights stride");
     let light = m.block(*elem).unwrap();
     assert_eq!(light.name, "Light");
-    let rust = fields!(GpuLight { direction, color, position, kind, range, spot_scale, spot_offset, pad });
+    let rust = fields!(GpuLight { direction, color, position, kind, range, spot_scale, spot_offset, shadow });
     assert_agree(compare_block(m, &light, "GpuLight", size_of::<GpuLight>(), &rust));
 }
 
@@ -524,7 +524,7 @@ fn material_push_constants_match_gpu_rs() {
             assert!(gpu::PUSH_STAGES.contains(stage), "{name} reads push constants but PUSH_STAGES = {:?}", gpu::PUSH_STAGES);
             let block = m.block(v.pointee).unwrap();
             assert_eq!(block.name, "MaterialPc", "{name}");
-            let rust = fields!(MaterialPc { albedo_factor, emissive_occlusion, metallic_factor, smoothness_factor, normal_scale, flags, alpha_cutoff, triangle_base, material_index, pad0 });
+            let rust = fields!(MaterialPc { albedo_factor, emissive_occlusion, metallic_factor, smoothness_factor, normal_scale, flags, alpha_cutoff, triangle_base, material_index, shadow_layer });
             assert_agree(compare_block(m, &block, "MaterialPc", size_of::<MaterialPc>(), &rust));
             assert_eq!(block.size as usize, size_of::<MaterialPc>());
             // maxPushConstantsSize is at least 128 on every Vulkan device.
@@ -773,7 +773,7 @@ fn visibility_buffer_draw_table_images_and_push_constants_match_gpu_rs() {
         let m = module(name);
         let v = m.variables.iter().find(|v| v.storage == storage::PUSH_CONSTANT).unwrap_or_else(|| panic!("{name} has no push constants"));
         let block = m.block(v.pointee).unwrap();
-        let rust = fields!(MaterialPc { albedo_factor, emissive_occlusion, metallic_factor, smoothness_factor, normal_scale, flags, alpha_cutoff, triangle_base, material_index, pad0 });
+        let rust = fields!(MaterialPc { albedo_factor, emissive_occlusion, metallic_factor, smoothness_factor, normal_scale, flags, alpha_cutoff, triangle_base, material_index, shadow_layer });
         assert_agree(compare_block(&m, &block, "MaterialPc", size_of::<MaterialPc>(), &rust));
         assert!(m.descriptor(gpu::SET_MATERIAL, gpu::BINDING_ALBEDO).is_some(), "{name} does not sample the albedo map");
     }
@@ -1002,5 +1002,19 @@ fn probe_bindings_match_probe_rs() {
         }
         let bindings: Vec<u32> = set_members(&m, 0).into_iter().map(|(b, _)| b).collect();
         assert_eq!(bindings, [BINDING_PROBE_INPUTS, BINDING_PROBE_OUTPUTS], "{name}: set 0 against probe.rs");
+    }
+}
+
+#[test]
+fn ao_push_constants_match_ao_rs() {
+    use kagami::render::ao::{AoPc, AO_GROUP_SIZE};
+    for name in ["ao.comp", "ao_denoise.comp"] {
+        let m = module(name);
+        let v = m.variables.iter().find(|v| v.storage == storage::PUSH_CONSTANT).unwrap_or_else(|| panic!("{name} has no push constants"));
+        let block = m.block(v.pointee).unwrap();
+        assert_eq!(block.name, "AoPc", "{name}");
+        let rust = fields!(AoPc { ray_origin, ray_step, size, radius, pixels_per_unit });
+        assert_agree(compare_block(&m, &block, "AoPc", size_of::<AoPc>(), &rust));
+        assert_eq!(workgroup_size(&m), Some(vec![AO_GROUP_SIZE, AO_GROUP_SIZE, 1]), "{name}: workgroup size against AO_GROUP_SIZE");
     }
 }

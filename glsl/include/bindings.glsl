@@ -16,6 +16,9 @@
 // themselves (a sampler2DArrayShadow).
 #define BINDING_SHADOWS 4
 #define BINDING_SHADOW_MAP 5
+// The frame's ambient occlusion (render/ao.rs): GTAO's cosine-weighted visibility per
+// pixel (R32F, 1: unoccluded), read with texelFetch at the shaded pixel.
+#define BINDING_AO 6
 #define SET_MATERIAL 1
 #define BINDING_ALBEDO 0
 #define BINDING_NORMAL 1
@@ -208,6 +211,8 @@ layout(std430, set = SET_FRAME, binding = BINDING_SHADOWS) readonly buffer Shado
 } shadows;
 
 layout(set = SET_FRAME, binding = BINDING_SHADOW_MAP) uniform sampler2DArrayShadow shadowMap;
+
+layout(set = SET_FRAME, binding = BINDING_AO) uniform sampler2D aoMap;
 
 // MaterialPc.flags bits.
 // The material has a normal map: without one the interpolated normal is used as is

@@ -12,6 +12,7 @@
 #include "punctual.glsl"
 #include "layers.glsl"
 #include "shadow.glsl"
+#include "ao.glsl"
 
 // Alpha of a covered pixel: opaque. The EXR keeps it (1 covered, the clear colour's 0
 // elsewhere), so a reader can tell geometry from background.
@@ -88,6 +89,24 @@ vec3 env_split_sum(Surface s, Dielectric dielectric) {
     vec2 dfg = dfg_lookup(NoV, rough);
     if (HAS_DIELECTRIC_PARAMS && SHADING_MODEL == SHADING_STANDARD) {
         // KHR_materials_ior / _specular, as fresnel_mix_specular builds the dielectric.
+        vec3 f0 = min(vec3(float(f0_from_ior(real(dielectric.ior)))) * dielectric.specularColor, vec3(1.0)) * dielectric.specularWeight;
+        return ibl_standard_dielectric(vec3(s.albedo), float(s.metallic), f0, dielectric.specularWeight, diffuseLight, specLight, dfg, MULTISCATTER);
+    }
+    return ibl_standard(vec3(s.albedo), float(s.metallic), diffuseLight, specLight, dfg, MULTISCATTER);
+}
+
+// env_split_sum with its diffuse light darkened by `diffuseOcc` (per channel) and its
+// prefiltered specular light by `specularOcc` (ao.glsl, indirect_occlusion), each
+// before the split sum weighs it: the diffuse and specular lobes are occluded apart.
+vec3 env_split_sum_occluded(Surface s, Dielectric dielectric, vec3 diffuseOcc, float specularOcc) {
+    vec3 n = vec3(brdf_safe_normalize(s.N));
+    vec3 diffuseLight = sh_irradiance(n) * (1.0 / IBL_PI) * diffuseOcc;
+    vec3 v = vec3(brdf_safe_normalize(s.V));
+    float rough = max(1.0 - clamp(float(s.smoothness), 0.0, 1.0), float(MIN_PERCEPTUAL_ROUGHNESS));
+    float NoV = max(clamp(dot(n, v), 0.0, 1.0), float(MIN_N_DOT_V));
+    vec3 specLight = prefiltered_radiance(reflect(-v, n), rough) * specularOcc;
+    vec2 dfg = dfg_lookup(NoV, rough);
+    if (HAS_DIELECTRIC_PARAMS && SHADING_MODEL == SHADING_STANDARD) {
         vec3 f0 = min(vec3(float(f0_from_ior(real(dielectric.ior)))) * dielectric.specularColor, vec3(1.0)) * dielectric.specularWeight;
         return ibl_standard_dielectric(vec3(s.albedo), float(s.metallic), f0, dielectric.specularWeight, diffuseLight, specLight, dfg, MULTISCATTER);
     }
@@ -206,14 +225,45 @@ vec3 shade_lit(Surface s, vec3 worldPos, vec3 emissive, float occlusion, Dielect
     vec3 shadowN = vec3(brdf_safe_normalize(s.N));
     ADD_OVER_LIGHTS(lig, worldPos, shadowN, pixel, shade_light(s, L, color, dielectric, compensate, f0d, f90d, ess))
     vec3 ambient;
-    if (HAS_ENV) {
-        ambient = IBL_REFERENCE ? env_reference(s, pixel) : env_split_sum(s, dielectric);
-    } else {
-        ambient = ambient_radiance(SHADING_MODEL, s, lightCb.ambient.rgb);
+    // GTAO (HAS_AO, the glTF models only; not on blended surfaces, which the
+    // occlusion image does not see): min-combined with the occlusion texture, on the
+    // indirect light alone.
+    // (Nested: glslang's optimizer fails on one && of a baked and a specialized constant.)
+    bool occluded = false;
+    if (HAS_AO) {
+        if (SHADING_IS_GLTF(SHADING_MODEL)) {
+            occluded = ALPHA_MODE != ALPHA_BLEND;
+        }
     }
-    if (SHADING_IS_GLTF(SHADING_MODEL)) {
-        ambient *= occlusion;
+    if (occluded) {
+        vec3 n = vec3(brdf_safe_normalize(s.N));
+        float NoV = max(clamp(dot(n, vec3(brdf_safe_normalize(s.V))), 0.0, 1.0), float(MIN_N_DOT_V));
+        float rough = max(1.0 - clamp(float(s.smoothness), 0.0, 1.0), float(MIN_PERCEPTUAL_ROUGHNESS));
+        float metal = clamp(float(s.metallic), 0.0, 1.0);
+        vec3 diffuseOcc;
+        float specularOcc;
+        indirect_occlusion(pixel, occlusion, vec3(s.albedo) * (1.0 - metal), NoV, rough * rough, diffuseOcc, specularOcc);
+        if (AO_SHOW) {
+            return vec3(ao_visibility(pixel));
+        }
+        if (HAS_ENV && !IBL_REFERENCE) {
+            ambient = env_split_sum_occluded(s, dielectric, diffuseOcc, specularOcc);
+        } else {
+            // The reference and the constant ambient are not split into lobes: the
+            // diffuse occlusion darkens all of it.
+            ambient = (HAS_ENV ? env_reference(s, pixel) : ambient_radiance(SHADING_MODEL, s, lightCb.ambient.rgb)) * diffuseOcc;
+        }
         lig += emissive;
+    } else {
+        if (HAS_ENV) {
+            ambient = IBL_REFERENCE ? env_reference(s, pixel) : env_split_sum(s, dielectric);
+        } else {
+            ambient = ambient_radiance(SHADING_MODEL, s, lightCb.ambient.rgb);
+        }
+        if (SHADING_IS_GLTF(SHADING_MODEL)) {
+            ambient *= occlusion;
+            lig += emissive;
+        }
     }
     lig += ambient;
 

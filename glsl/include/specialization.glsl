@@ -58,7 +58,13 @@ layout(constant_id = 14) const bool IBL_REFERENCE = false;
 // Shadow maps (render/shadow.rs): a light whose Light.shadow names a layer is
 // shadowed. Off: no shadow code at all (the book's presets stay the book's frames).
 layout(constant_id = 15) const bool HAS_SHADOWS = false;
-// Ids 16-19 are free; the glTF features start at 20.
+// Ambient and specular occlusion (render/ao.rs, glsl/include/ao.glsl): the environment's
+// (or the constant ambient's) light is darkened by the frame's GTAO, min-combined with
+// the occlusion texture. Off: no occlusion code at all (the book's frames stay its own).
+layout(constant_id = 16) const bool HAS_AO = false;
+// `--ao show`: the frame is GTAO's raw visibility as grey (a debug view; with HAS_AO).
+layout(constant_id = 17) const bool AO_SHOW = false;
+// Ids 18-19 are free; the glTF features start at 20.
 // Whether any light is a point or spot light. False: the loop treats every light as
 // directional and needs no surface position, today's code exactly. True (and the
 // all-features default): it branches on Light.kind.

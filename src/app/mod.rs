@@ -74,6 +74,10 @@ pub struct ViewOptions {
     pub shadows: Option<bool>,
     /// `--shadow-map-size` and `--shadow-cascades` (their `enabled` unused).
     pub shadow_settings: crate::render::ShadowSettings,
+    /// `--ao` (None: the shading model's default, render::ao_by_default).
+    pub ao: Option<crate::render::AoMode>,
+    /// `--ao-radius` (its `mode` unused).
+    pub ao_settings: crate::render::AoSettings,
     pub shading: ShadingModel,
     /// None: the shading model's default (linear for standard, book otherwise).
     pub color: Option<ColorMode>,
@@ -182,6 +186,8 @@ impl App {
         gpu.multiscatter = self.opts.multiscatter;
         gpu.shadows = self.opts.shadows;
         gpu.shadow_settings = self.opts.shadow_settings;
+        gpu.ao = self.opts.ao;
+        gpu.ao_settings = self.opts.ao_settings;
         gpu.path_settings = self.opts.path;
         self.counts = Some(gpu.ctx.instance.message_counts());
         eprintln!("kagami view: device {} ({}, {})", gpu.ctx.device.info.name, gpu.ctx.device.info.kind, gpu.ctx.device_reason);

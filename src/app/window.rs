@@ -50,6 +50,9 @@ pub struct WindowGpu {
     /// `--shadows` (None: the shading model's default) and the maps' size and cascades.
     pub shadows: Option<bool>,
     pub shadow_settings: render::ShadowSettings,
+    /// `--ao` (None: the shading model's default) and the radius.
+    pub ao: Option<render::AoMode>,
+    pub ao_settings: render::AoSettings,
     /// The background of the current scene.
     scene_background: render::Background,
     slots: Vec<Slot>,
@@ -137,6 +140,8 @@ impl WindowGpu {
             multiscatter: true,
             shadows: None,
             shadow_settings: render::ShadowSettings::ON,
+            ao: None,
+            ao_settings: render::AoSettings::ON,
             scene_background: render::Background::Transparent,
             slots,
             submitter: Submitter::new(&device)?,
@@ -268,6 +273,7 @@ impl WindowGpu {
         key.ibl = if env.present { render::IblMode::SplitSum } else { render::IblMode::Off };
         key.multiscatter = self.multiscatter;
         key.shadows = self.shadows.unwrap_or(render::shadows_by_default(key.shading));
+        key.ao = self.ao.unwrap_or(if render::ao_by_default(key.shading) { render::AoMode::Gtao } else { render::AoMode::Off });
         let slot_index = (self.frame_index % FRAMES_IN_FLIGHT as u64) as usize;
         let slot = &mut self.slots[slot_index];
         slot.frame.wait()?;
@@ -315,6 +321,7 @@ impl WindowGpu {
         self.renderer.prepare_scene(key, scene, false)?;
         self.present.prepare(sc.format)?;
         slot.own.data.shadow_settings = render::ShadowSettings { enabled: key.shadows, ..self.shadow_settings };
+        slot.own.data.ao_settings = render::AoSettings { mode: key.ao, ..self.ao_settings };
         slot.own.data.update(scene, sc.width, sc.height)?;
         let shot_buffer = match screenshot {
             Some(_) => Some(Buffer::new(&device, "screenshot", sc.width as u64 * sc.height as u64 * 4, raw::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu)?),

@@ -412,6 +412,17 @@ pub struct EnvArgs {
     /// nearest and farthest visible geometry (half logarithmic, half uniform).
     #[arg(long, default_value_t = crate::render::shadow::DEFAULT_CASCADES, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=4))]
     pub shadow_cascades: u32,
+    /// Ambient and specular occlusion of the indirect light (environment or ambient,
+    /// never punctual lights): `gtao` (Jimenez et al. 2016, with its multi-bounce fit and
+    /// Lagarde's specular occlusion, min-combined with a glTF occlusion texture), `off`,
+    /// or `show` (a debug view: the frame is GTAO's raw visibility as grey). Default:
+    /// gtao for standard and frostbite, off for the book's models.
+    #[arg(long, value_name = "gtao|off|show")]
+    pub ao: Option<crate::render::AoMode>,
+    /// GTAO's radius in world units (metres for glTF): surfaces farther than this from a
+    /// point do not occlude it.
+    #[arg(long, default_value_t = crate::render::ao::DEFAULT_AO_RADIUS, value_name = "R", value_parser = parse_ao_radius)]
+    pub ao_radius: f32,
     /// Multi-scatter energy compensation of the corrected model's environment specular
     /// (Fdez-Aguera 2019): on (default) or off.
     #[arg(long, default_value = "on", value_name = "on|off", value_parser = parse_on_off, action = clap::ArgAction::Set)]
@@ -469,7 +480,19 @@ fn parse_shadow_map_size(s: &str) -> Result<u32, String> {
     Ok(n)
 }
 
+fn parse_ao_radius(s: &str) -> Result<f32, String> {
+    match s.parse::<f32>() {
+        Ok(r) if r.is_finite() && r > 0.0 => Ok(r),
+        _ => Err(format!("'{s}': the occlusion radius is a world-space distance, finite and > 0")),
+    }
+}
+
 impl EnvArgs {
+    /// The occlusion settings these flags give frames of `shading`.
+    pub fn ao_settings(&self, shading: crate::brdf::ShadingModel) -> crate::render::AoSettings {
+        let default = if crate::render::ao_by_default(shading) { crate::render::AoMode::Gtao } else { crate::render::AoMode::Off };
+        crate::render::AoSettings { mode: self.ao.unwrap_or(default), radius: self.ao_radius }
+    }
     /// The shadow settings these flags give frames of `shading`.
     pub fn shadow_settings(&self, shading: crate::brdf::ShadingModel) -> crate::render::ShadowSettings {
         crate::render::ShadowSettings { enabled: self.shadows.unwrap_or(crate::render::shadows_by_default(shading)), map_size: self.shadow_map_size, cascades: self.shadow_cascades }

@@ -127,6 +127,7 @@ pub fn resolve(args: &RenderArgs) -> Result<Resolved, Failure> {
             ibl,
             multiscatter: args.env.multiscatter,
             shadows: args.env.shadow_settings(shading),
+            ao: args.env.ao_settings(shading),
             background,
             ibl_params,
             reference_samples: reference_samples.unwrap_or(render::DEFAULT_REFERENCE_SAMPLES),

@@ -145,6 +145,9 @@ pub(super) struct Scenario {
     pub(super) precision: Option<String>,
     #[serde(default)]
     pub(super) path: Option<String>,
+    /// `--ao`: gtao, off or show.
+    #[serde(default)]
+    pub(super) ao: Option<String>,
     #[serde(default)]
     pub(super) msaa: Option<u32>,
     /// `--time`: seconds into the model's animations.
@@ -273,7 +276,7 @@ pub(super) fn to_argv(s: &Scenario, dir: &Path) -> Vec<String> {
         Some(false) => flag("background", "transparent".into()),
         None => {}
     }
-    for (f, v) in [("preset", &s.preset), ("shading", &s.shading), ("color", &s.color), ("precision", &s.precision), ("path", &s.path)] {
+    for (f, v) in [("preset", &s.preset), ("shading", &s.shading), ("color", &s.color), ("precision", &s.precision), ("path", &s.path), ("ao", &s.ao)] {
         if let Some(v) = v {
             flag(f, v.clone());
         }

@@ -198,6 +198,8 @@ pub fn run(args: &ViewArgs) -> Result<(), Failure> {
         multiscatter: args.env.multiscatter,
         shadows: args.env.shadows,
         shadow_settings: args.env.shadow_settings(crate::brdf::ShadingModel::Standard),
+        ao: args.env.ao,
+        ao_settings: args.env.ao_settings(crate::brdf::ShadingModel::Standard),
         path: (args.integrator == super::args::Integrator::Path).then(|| crate::render::path::PathSettings {
             spp: args.spp.unwrap_or(u32::MAX),
             max_bounces: args.max_bounces.unwrap_or(crate::render::path::DEFAULT_MAX_BOUNCES),

@@ -3,6 +3,7 @@
 //! list every path records through (`scene_passes`, `record_frame`).
 
 use super::clusters::{CLUSTERS_STAND_IN_BYTES, CLUSTER_COUNTS_BYTES};
+use super::ao::{self, AoImages, AoPipelines, AoSettings};
 use super::shadow::{self, ShadowMaps, ShadowSettings};
 use super::{background, clusters, compute, forward, gpu, graph, ibl, Background, Clustering, Error, FrameSettings, IblMode, RenderPath, Renderer, Result, SceneResources, Use, UploadStats, VariantKey};
 use crate::scene::Scene;
@@ -99,6 +100,12 @@ pub struct FrameData {
     pub shadows: ShadowMaps,
     /// How they are made (FrameSettings::shadows).
     pub shadow_settings: ShadowSettings,
+    /// The frame's ambient occlusion (the stand-in without).
+    pub ao: AoImages,
+    /// How it is made (FrameSettings::ao).
+    pub ao_settings: AoSettings,
+    /// The occlusion passes' pipelines, built when occlusion is first turned on.
+    ao_pipelines: Option<Arc<AoPipelines>>,
     /// The scene's world bounds, which the light projections fit (None: no geometry).
     pub(super) bounds: Option<(glam::Vec3, glam::Vec3)>,
     device: Arc<Device>,
@@ -128,6 +135,7 @@ impl FrameData {
         pool.write_buffer(set, gpu::BINDING_MODEL_CB, raw::DescriptorType::UNIFORM_BUFFER_DYNAMIC, &model_cb, std::mem::size_of::<gpu::ModelCb>() as u64);
         pool.write_buffer(set, gpu::BINDING_LIGHT_CB, raw::DescriptorType::UNIFORM_BUFFER, &light_cb, std::mem::size_of::<gpu::LightCb>() as u64);
         let shadows = ShadowMaps::new(device, 1, 0)?;
+        let ao = AoImages::stand_in(device)?;
         let data = FrameData {
             model_cb,
             light_cb,
@@ -140,13 +148,48 @@ impl FrameData {
             stride,
             shadows,
             shadow_settings: ShadowSettings::OFF,
+            ao,
+            ao_settings: AoSettings::OFF,
+            ao_pipelines: None,
             bounds: None,
             device: device.clone(),
             _pool: pool,
             set,
         };
         data.write_shadow_descriptors();
+        data.write_ao_descriptor();
         Ok(data)
+    }
+
+    fn write_ao_descriptor(&self) {
+        self._pool.write_combined(self.set, gpu::BINDING_AO, &self.ao.image, &self.ao.sampler);
+    }
+
+    /// The frame's occlusion for a `width`x`height` frame of `scene`: new images when the
+    /// size changed or occlusion was turned on, the stand-in when it was turned off (the
+    /// GPU is done with this frame's resources whenever they are updated).
+    fn update_ao(&mut self, scene: &Scene, width: u32, height: u32) -> Result<()> {
+        if !self.ao_settings.mode.enabled() {
+            if self.ao.active() {
+                self.ao = AoImages::stand_in(&self.device)?;
+                self.write_ao_descriptor();
+            }
+            return Ok(());
+        }
+        if !self.ao.fits(width, height) {
+            let pipelines = match &self.ao_pipelines {
+                Some(p) => p.clone(),
+                None => {
+                    let p = Arc::new(AoPipelines::new(&self.device)?);
+                    self.ao_pipelines = Some(p.clone());
+                    p
+                }
+            };
+            self.ao = AoImages::new(&self.device, pipelines, width, height)?;
+            self.write_ao_descriptor();
+        }
+        self.ao.update(scene, self.ao_settings.radius);
+        Ok(())
     }
 
     fn write_shadow_descriptors(&self) {
@@ -187,6 +230,7 @@ impl FrameData {
         }
         let first = plan.first.clone();
         self.shadows.update(scene, plan, aspect, self.bounds, &self.shadow_settings)?;
+        self.update_ao(scene, width, height)?;
         let lights = gpu::LightCb::new(&scene.lights, &first, scene.camera.eye, scene.ambient);
         self.light_cb.write(0, bytemuck::bytes_of(&lights))?;
         let punctual = scene.lights.iter().filter(|l| l.is_punctual()).count().min(gpu::MAX_PUNCTUAL_LIGHTS);
@@ -231,6 +275,7 @@ impl FrameResources {
     pub fn new(device: &Arc<Device>, renderer: &Renderer, scene: &Scene, settings: &FrameSettings, target: &OffscreenTarget) -> Result<FrameResources> {
         let mut own = FrameResources::empty(device, renderer)?;
         own.set_scene(device, renderer, scene, settings.clusters, settings.shadows)?;
+        own.data.ao_settings = settings.ao;
         own.compute = match settings.path {
             RenderPath::Forward => None,
             RenderPath::Gbuffer => Some(compute::ComputePass::Gbuffer(compute::GbufferPass::new(device, renderer, target, settings.precision)?)),
@@ -309,6 +354,7 @@ pub struct FrameInputs<'a> {
 pub fn scene_passes<'a>(graph: &mut graph::Frame<'a>, inp: FrameInputs<'a>, targets: TargetImages<'a>, between: impl FnOnce(&mut vk::CommandRecorder) + 'a) {
     clusters::pass(graph, inp);
     shadow::pass(graph, inp);
+    ao::pass(graph, inp);
     match &inp.frame.compute {
         None => {
             forward::pass(graph, inp, targets);

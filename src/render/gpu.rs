@@ -18,6 +18,8 @@ pub const BINDING_CLUSTERS: u32 = 3;
 pub const BINDING_SHADOWS: u32 = 4;
 /// The shadow map array (a sampler2DArrayShadow).
 pub const BINDING_SHADOW_MAP: u32 = 5;
+/// The frame's ambient occlusion (a sampler2D read with texelFetch: render/ao.rs).
+pub const BINDING_AO: u32 = 6;
 /// Light.shadow of a light that casts no shadow.
 pub const SHADOW_NONE: u32 = u32::MAX;
 /// Upper bound of shadow map layers (bindings.glsl MAX_SHADOW_LAYERS): four directional
@@ -172,7 +174,11 @@ pub const SPEC_MULTISCATTER: u32 = 13;
 pub const SPEC_IBL_REFERENCE: u32 = 14;
 /// Shadow maps: lights whose Light.shadow names a layer are shadowed (render/shadow.rs).
 pub const SPEC_HAS_SHADOWS: u32 = 15;
-/// Ids 16-19 are free; glTF features start at 20.
+/// GTAO darkens the indirect light (render/ao.rs, glsl/include/ao.glsl).
+pub const SPEC_HAS_AO: u32 = 16;
+/// `--ao show`: the frame is GTAO's raw visibility.
+pub const SPEC_AO_SHOW: u32 = 17;
+/// Ids 18-19 are free; glTF features start at 20.
 /// Whether any light is a point or spot light: without, the loop is the directional one.
 pub const SPEC_HAS_PUNCTUAL_LIGHTS: u32 = 20;
 /// glTF doubleSided (back faces flip their normal frame; the pipeline culls nothing).

@@ -4,6 +4,7 @@
 //! per-frame resources and the pass list), forward.rs, clusters.rs, compute/ (the
 //! G-buffer and visibility-buffer paths), graph.rs (passes and their declared uses).
 
+pub mod ao;
 pub mod background;
 pub mod bench;
 mod clusters;
@@ -35,8 +36,9 @@ pub use compute::visbuf;
 pub use error::{Error, Result};
 pub use forward::{draw_order, material_pc, record_draws, CLEAR_COLOR};
 pub use frame::{environment, offscreen_target, readback_pass, record_frame, scene_passes, FrameData, FrameInputs, FrameResources, FrameStats, TargetImages};
-pub use settings::{shadows_by_default, Background, FrameSettings, DEFAULT_REFERENCE_SAMPLES, REFERENCE_SAMPLES_PER_FRAME};
+pub use settings::{ao_by_default, shadows_by_default, Background, FrameSettings, DEFAULT_REFERENCE_SAMPLES, REFERENCE_SAMPLES_PER_FRAME};
 pub use shadow::ShadowSettings;
+pub use ao::{AoMode, AoSettings};
 use renderer::shader;
 
 // Also what renderer.rs and offscreen.rs take through `use super::*`.

@@ -28,6 +28,9 @@ pub struct Renderer {
     /// stages) and its pipelines, one per kind of caster (render/shadow.rs).
     pub(super) shadow_layout: PipelineLayout,
     pub(super) shadow_pipelines: HashMap<shadow::CasterKey, GraphicsPipeline>,
+    /// The occlusion prepass's pipelines, one per kind of surface (render/ao.rs), in
+    /// the shadow pass's layout.
+    pub(super) ao_pipelines: HashMap<shadow::CasterKey, GraphicsPipeline>,
     /// The background pass's pipeline per target format, built when first drawn into.
     pub(super) backgrounds: std::sync::Mutex<HashMap<vk::ColorFormat, Arc<super::background::BackgroundPipeline>>>,
 }
@@ -72,6 +75,8 @@ impl Renderer {
                 // The shadow layers: the shadow pass's vertex stage, both shading loops.
                 LayoutBinding { binding: gpu::BINDING_SHADOWS, ty: raw::DescriptorType::STORAGE_BUFFER, stages: vf | raw::ShaderStageFlags::COMPUTE },
                 LayoutBinding { binding: gpu::BINDING_SHADOW_MAP, ty: raw::DescriptorType::COMBINED_IMAGE_SAMPLER, stages: raw::ShaderStageFlags::FRAGMENT | raw::ShaderStageFlags::COMPUTE },
+                // The occlusion: both shading loops.
+                LayoutBinding { binding: gpu::BINDING_AO, ty: raw::DescriptorType::COMBINED_IMAGE_SAMPLER, stages: raw::ShaderStageFlags::FRAGMENT | raw::ShaderStageFlags::COMPUTE },
             ],
         )?;
         let cluster_layout = PipelineLayout::new(device, &[&frame_layout], 0, raw::ShaderStageFlags::COMPUTE)?;
@@ -117,6 +122,7 @@ impl Renderer {
             device: device.clone(),
             shadow_layout,
             shadow_pipelines: HashMap::new(),
+            ao_pipelines: HashMap::new(),
             cluster_layout,
             cluster_pipeline,
             modules: HashMap::new(),
@@ -196,6 +202,11 @@ impl Renderer {
         if key.shadows && scene.lights.iter().any(|l| l.shadows) {
             for inst in &scene.instances {
                 self.build_caster(shadow::CasterKey::of(scene, inst))?;
+            }
+        }
+        if key.ao.enabled() {
+            for inst in &scene.instances {
+                self.build_ao_prepass(shadow::CasterKey::of(scene, inst))?;
             }
         }
         let mut built = Vec::new();
@@ -283,6 +294,44 @@ impl Renderer {
             },
         )?;
         self.shadow_pipelines.insert(key, p);
+        Ok(())
+    }
+
+    /// The occlusion prepass's pipeline for surfaces of `key`, unless it exists: culled
+    /// and wound as the forward pass draws them, masked ones cut out.
+    fn build_ao_prepass(&mut self, key: shadow::CasterKey) -> Result<()> {
+        if self.ao_pipelines.contains_key(&key) {
+            return Ok(());
+        }
+        let fragment_name = if key.cutout { "ao_prepass_mask.frag" } else { "ao_prepass.frag" };
+        for name in ["ao_prepass.vert", fragment_name] {
+            if !self.modules.contains_key(name) {
+                let m = shader(&self.device, name)?;
+                self.modules.insert(name.to_string(), m);
+            }
+        }
+        // LOC_POSITION (0), LOC_NORMAL (1) and LOC_UV (2).
+        let attributes: Vec<_> = gpu::vertex_attributes().into_iter().filter(|a| a.0 <= 2).collect();
+        let p = GraphicsPipeline::new(
+            &self.device,
+            &GraphicsPipelineDesc {
+                vertex: &self.modules["ao_prepass.vert"],
+                fragment: &self.modules[fragment_name],
+                spec: &SpecConstants::default(),
+                layout: &self.shadow_layout,
+                vertex_stride: gpu::VERTEX_STRIDE,
+                attributes: &attributes,
+                color_formats: &[ao::NORMAL_DEPTH_FORMAT],
+                depth_format: Some(ao::PREPASS_DEPTH_FORMAT),
+                cull: if key.double_sided { raw::CullModeFlags::NONE } else { raw::CullModeFlags::BACK },
+                samples: 1,
+                blend_over: false,
+                extra_streams: &[],
+                front_face_clockwise: key.mirrored,
+                depth_bias: None,
+            },
+        )?;
+        self.ao_pipelines.insert(key, p);
         Ok(())
     }
 

@@ -1,6 +1,7 @@
 //! What one frame is drawn with (`FrameSettings`) and the settings parsed from the
 //! command line's words (`--background`).
 
+use super::ao::{AoMode, AoSettings};
 use super::shadow::ShadowSettings;
 use super::{display, ibl, Clustering, ColorMode, IblMode, Precision, RenderPath};
 use crate::brdf::ShadingModel;
@@ -43,6 +44,8 @@ pub struct FrameSettings {
     pub clusters: Clustering,
     /// Shadow maps (`--shadows`, `--shadow-map-size`, `--shadow-cascades`).
     pub shadows: ShadowSettings,
+    /// Ambient occlusion (`--ao`, `--ao-radius`).
+    pub ao: AoSettings,
 }
 
 impl FrameSettings {
@@ -68,6 +71,7 @@ impl FrameSettings {
             outputs: None,
             clusters: Clustering::Auto,
             shadows: ShadowSettings { enabled: shadows_by_default(shading), ..ShadowSettings::ON },
+            ao: AoSettings { mode: if ao_by_default(shading) { AoMode::Gtao } else { AoMode::Off }, ..AoSettings::ON },
         }
     }
 }
@@ -75,6 +79,12 @@ impl FrameSettings {
 /// Whether `shading` draws shadows unless told: the corrected models (standard,
 /// frostbite) do; the book's models do not, so that the chapter's frames stay its own.
 pub fn shadows_by_default(shading: ShadingModel) -> bool {
+    matches!(shading, ShadingModel::Standard | ShadingModel::Frostbite)
+}
+
+/// Whether `shading` has ambient occlusion unless told: the corrected models (standard,
+/// frostbite) do; the book's models do not, so that the chapter's frames stay its own.
+pub fn ao_by_default(shading: ShadingModel) -> bool {
     matches!(shading, ShadingModel::Standard | ShadingModel::Frostbite)
 }
 

@@ -2,7 +2,7 @@
 //! the material's maps and the light count, and how a key becomes specialization
 //! constants.
 
-use super::{gpu, Error, FrameSettings, Result, CLEAR_COLOR};
+use super::{gpu, AoMode, Error, FrameSettings, Result, CLEAR_COLOR};
 use crate::brdf::ShadingModel;
 use crate::vk::{self, ColorFormat, SpecConstants};
 
@@ -133,6 +133,8 @@ pub struct VariantKey {
     pub path: RenderPath,
     /// Shadow maps: lights with a layer are shadowed (spec constant HAS_SHADOWS).
     pub shadows: bool,
+    /// Ambient occlusion of the indirect light (spec constants HAS_AO, AO_SHOW).
+    pub ao: AoMode,
     /// Environment lighting.
     pub ibl: IblMode,
     /// Multi-scatter energy compensation.
@@ -145,7 +147,7 @@ pub struct VariantKey {
 impl VariantKey {
     /// A single-sample fp32 forward key.
     pub fn new(shading: ShadingModel, target: ColorFormat) -> VariantKey {
-        VariantKey { shading, target, samples: 1, precision: Precision::F32, path: RenderPath::Forward, shadows: false, ibl: IblMode::Off, multiscatter: true, lean: true }
+        VariantKey { shading, target, samples: 1, precision: Precision::F32, path: RenderPath::Forward, shadows: false, ao: AoMode::Off, ibl: IblMode::Off, multiscatter: true, lean: true }
     }
 
     /// The key a frame with `settings` is drawn with.
@@ -157,6 +159,7 @@ impl VariantKey {
             precision: settings.precision,
             path: settings.path,
             shadows: settings.shadows.enabled,
+            ao: settings.ao.mode,
             ibl: settings.ibl,
             multiscatter: settings.multiscatter,
             lean: settings.lean_shaders,
@@ -312,6 +315,8 @@ impl PipelineKey {
             (gpu::SPEC_MULTISCATTER, self.frame.multiscatter as u32),
             (gpu::SPEC_IBL_REFERENCE, (self.frame.ibl == IblMode::Reference) as u32),
             (gpu::SPEC_HAS_SHADOWS, self.frame.shadows as u32),
+            (gpu::SPEC_HAS_AO, self.frame.ao.enabled() as u32),
+            (gpu::SPEC_AO_SHOW, (self.frame.ao == AoMode::Show) as u32),
             (gpu::SPEC_HAS_PUNCTUAL_LIGHTS, self.punctual as u32),
             (gpu::SPEC_DOUBLE_SIDED, m.state.double_sided as u32),
             (gpu::SPEC_ALPHA_MODE, m.state.alpha_mode),

@@ -1,0 +1,37 @@
+// What the occlusion passes share (ao.comp, ao_denoise.comp; render/ao.rs AoPc): the
+// push constants, the prepass image, and positions reconstructed from it.
+#ifndef KAGAMI_GTAO_GLSL
+#define KAGAMI_GTAO_GLSL
+
+// Square tiles of the occlusion passes (render/ao.rs AO_GROUP_SIZE).
+#define AO_GROUP_SIZE 8
+// The fixed pattern: each pixel of a PATTERN x PATTERN tile turns its slices and shifts
+// its steps by its own amount; the denoise averages the tile, so every pixel ends with
+// PATTERN^2 times the slices of one (render/ao.rs AO_PATTERN).
+#define AO_PATTERN 4
+
+layout(set = 0, binding = 0, rgba32f) uniform readonly image2D normalDepth;
+
+layout(push_constant, std430) uniform AoPc {
+    // The view-space ray through pixel coordinate p (pixel centres at +0.5) at view depth
+    // 1 is (rayOrigin + rayStep * p, -1).
+    vec2 rayOrigin;
+    vec2 rayStep;
+    // The frame's size in pixels.
+    ivec2 size;
+    // The world-space radius within which surfaces occlude (--ao-radius).
+    float radius;
+    // The screen-space length in pixels of a unit at view depth 1.
+    float pixelsPerUnit;
+} aoPc;
+
+vec3 view_position(vec2 p, float depth) {
+    return vec3(aoPc.rayOrigin + aoPc.rayStep * p, -1.0) * depth;
+}
+
+// The position of pixel `q` from its prepass depth (its centre).
+vec3 pixel_position(ivec2 q, float depth) {
+    return view_position(vec2(q) + 0.5, depth);
+}
+
+#endif

@@ -1,0 +1,283 @@
+//! Ambient occlusion: GTAO (Jimenez, Wu, Pesce, Jarabo 2016) at full resolution, made
+//! before shading on every path. A prepass draws the opaque and masked surfaces' view
+//! normals and depths (single-sample, also under MSAA: the occlusion is a per-pixel
+//! quantity, as the shading reads it); glsl/ao.comp integrates each pixel's occluded
+//! cosine-weighted arc over AO_SLICES slices turned by a fixed 4x4 pattern, and
+//! glsl/ao_denoise.comp averages the pattern's tile, edge-aware: deterministic, no
+//! temporal accumulation. Shading (glsl/include/ao.glsl) applies the multi-bounce fit to
+//! the diffuse indirect light and Lagarde's specular occlusion to the prefiltered
+//! specular, each min-combined with the glTF occlusion texture, on indirect light only.
+//! `AoImages` (owned by the frame's `FrameData`, a one-texel stand-in without occlusion)
+//! holds the images; `pass` appends the three passes.
+
+use super::{forward, gpu, graph, variant, FrameInputs, Result, Use};
+use crate::scene::{Camera, Scene};
+use crate::vk::{Access, ComputePipeline, DescriptorPool, DescriptorSetLayout, Device, Image, ImageDesc, LayoutBinding, PipelineLayout, Sampler, SamplerDesc, SpecConstants};
+use ash::vk as raw;
+use bytemuck::{Pod, Zeroable};
+use glam::{Vec2, Vec4};
+use std::sync::Arc;
+
+/// `--ao-radius` default: the world-space distance within which surfaces occlude, in the
+/// scene's units (metres for glTF). One metre: the scale of a room's creases and of the
+/// space under furniture, where ambient light is lost. Measured against the path tracer
+/// (tests/ao.rs, a 1 m sphere resting on a floor under a uniform sky): the raster's
+/// occlusion error falls by 19 % at 0.5, 50 % at 1, 71 % at 2 and 62 % at 4 (the steps
+/// spread too thin); a longer radius also darkens more across depth edges, which a
+/// screen-space method cannot see behind.
+pub const DEFAULT_AO_RADIUS: f32 = 1.0;
+/// The prepass's normal-and-depth format: fp32 depth keeps the reconstructed positions'
+/// differences exact enough at any distance (fp16 would step by 1/1024 of the depth).
+pub const NORMAL_DEPTH_FORMAT: raw::Format = raw::Format::R32G32B32A32_SFLOAT;
+/// The prepass's own depth buffer.
+pub const PREPASS_DEPTH_FORMAT: raw::Format = raw::Format::D32_SFLOAT;
+/// The occlusion images' format: one fp32 channel, a storage format every device has.
+pub const AO_FORMAT: raw::Format = raw::Format::R32_SFLOAT;
+/// glsl/include/gtao.glsl AO_GROUP_SIZE: square tiles of the occlusion passes.
+pub const AO_GROUP_SIZE: u32 = 8;
+
+/// `--ao`: what the frame's indirect light is occluded by.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum AoMode {
+    /// None: the occlusion texture alone, as before.
+    #[default]
+    Off,
+    /// GTAO, min-combined with the occlusion texture.
+    Gtao,
+    /// A debug view: the frame is GTAO's raw visibility as grey.
+    Show,
+}
+
+impl AoMode {
+    pub fn enabled(self) -> bool {
+        self != AoMode::Off
+    }
+}
+
+impl std::str::FromStr for AoMode {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        match s {
+            "gtao" | "on" => Ok(AoMode::Gtao),
+            "off" => Ok(AoMode::Off),
+            "show" => Ok(AoMode::Show),
+            _ => Err(format!("'{s}' is not gtao, off or show")),
+        }
+    }
+}
+
+/// How the frame's occlusion is made.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AoSettings {
+    pub mode: AoMode,
+    /// `--ao-radius`, world units.
+    pub radius: f32,
+}
+
+impl AoSettings {
+    pub const OFF: AoSettings = AoSettings { mode: AoMode::Off, radius: DEFAULT_AO_RADIUS };
+    pub const ON: AoSettings = AoSettings { mode: AoMode::Gtao, ..AoSettings::OFF };
+}
+
+/// glsl/include/gtao.glsl's push constants.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]
+pub struct AoPc {
+    pub ray_origin: [f32; 2],
+    pub ray_step: [f32; 2],
+    pub size: [i32; 2],
+    pub radius: f32,
+    pub pixels_per_unit: f32,
+}
+
+impl AoPc {
+    /// The constants of a `width`x`height` frame seen by `camera` with `radius`: the view
+    /// rays through the pixels from the inverse projection (whichever way it flips Y).
+    pub fn new(camera: &Camera, width: u32, height: u32, radius: f32) -> AoPc {
+        let aspect = width as f32 / height.max(1) as f32;
+        let clip_to_view = camera.view_to_clip(aspect).inverse();
+        // The ray at view depth 1 through framebuffer coordinate p.
+        let ray = |p: Vec2| {
+            let ndc = Vec2::new(2.0 * p.x / width.max(1) as f32 - 1.0, 2.0 * p.y / height.max(1) as f32 - 1.0);
+            let v = clip_to_view * Vec4::new(ndc.x, ndc.y, 0.5, 1.0);
+            let v = v.truncate() / v.w;
+            Vec2::new(v.x, v.y) / -v.z
+        };
+        let origin = ray(Vec2::ZERO);
+        let far = ray(Vec2::new(width as f32, height as f32));
+        let step = (far - origin) / Vec2::new(width.max(1) as f32, height.max(1) as f32);
+        AoPc { ray_origin: origin.to_array(), ray_step: step.to_array(), size: [width as i32, height as i32], radius, pixels_per_unit: 1.0 / step.x.abs().max(f32::MIN_POSITIVE) }
+    }
+}
+
+/// The occlusion passes' compute pipelines and their set's layout (set 0: the prepass
+/// image, the raw and the denoised occlusion, as storage images).
+pub struct AoPipelines {
+    set_layout: DescriptorSetLayout,
+    layout: PipelineLayout,
+    gtao: ComputePipeline,
+    denoise: ComputePipeline,
+}
+
+impl AoPipelines {
+    pub fn new(device: &Arc<Device>) -> Result<AoPipelines> {
+        let cs = raw::ShaderStageFlags::COMPUTE;
+        let binding = |b| LayoutBinding { binding: b, ty: raw::DescriptorType::STORAGE_IMAGE, stages: cs };
+        let set_layout = DescriptorSetLayout::new(device, &[binding(0), binding(1), binding(2)])?;
+        let layout = PipelineLayout::new(device, &[&set_layout], std::mem::size_of::<AoPc>() as u32, cs)?;
+        let gtao = ComputePipeline::new(device, &super::shader(device, "ao.comp")?, &SpecConstants::default(), &layout)?;
+        let denoise = ComputePipeline::new(device, &super::shader(device, "ao_denoise.comp")?, &SpecConstants::default(), &layout)?;
+        Ok(AoPipelines { set_layout, layout, gtao, denoise })
+    }
+}
+
+/// What the occlusion passes of a `width`x`height` frame draw into and read.
+struct AoTargets {
+    depth: Image,
+    normal_depth: Image,
+    raw: Image,
+    pipelines: Arc<AoPipelines>,
+    _pool: DescriptorPool,
+    set: raw::DescriptorSet,
+}
+
+/// The frame's occlusion: the image shading reads (BINDING_AO), and with occlusion on the
+/// prepass's and the raw pass's images.
+pub struct AoImages {
+    /// The denoised visibility (a never-written texel for the stand-in, which no
+    /// shader reads: HAS_AO is off wherever it is bound).
+    pub image: Image,
+    pub sampler: Sampler,
+    targets: Option<AoTargets>,
+    /// The push constants of the frame last updated.
+    pc: AoPc,
+}
+
+impl AoImages {
+    /// The stand-in: one texel, no passes.
+    pub fn stand_in(device: &Arc<Device>) -> Result<AoImages> {
+        Ok(AoImages { image: Image::new(device, "AO stand-in", ImageDesc::storage_texture(1, 1, AO_FORMAT))?, sampler: Sampler::new(device, SamplerDesc::linear_clamp())?, targets: None, pc: AoPc::zeroed() })
+    }
+
+    /// The images of a `width`x`height` frame, whose passes run `pipelines`.
+    pub fn new(device: &Arc<Device>, pipelines: Arc<AoPipelines>, width: u32, height: u32) -> Result<AoImages> {
+        let image = Image::new(device, "AO", ImageDesc::storage_texture(width, height, AO_FORMAT))?;
+        let raw_ao = Image::new(device, "AO raw", ImageDesc::storage_texture(width, height, AO_FORMAT))?;
+        let normal_depth = Image::new(device, "AO normal and depth", ImageDesc::gbuffer_target(width, height, NORMAL_DEPTH_FORMAT))?;
+        let depth = Image::new(device, "AO prepass depth", ImageDesc::depth_target(width, height, PREPASS_DEPTH_FORMAT))?;
+        let pool = DescriptorPool::new(device, 1, 3)?;
+        let set = pool.allocate(&pipelines.set_layout)?;
+        pool.write_storage_image(set, 0, &normal_depth);
+        pool.write_storage_image(set, 1, &raw_ao);
+        pool.write_storage_image(set, 2, &image);
+        let targets = AoTargets { depth, normal_depth, raw: raw_ao, pipelines, _pool: pool, set };
+        Ok(AoImages { image, sampler: Sampler::new(device, SamplerDesc::linear_clamp())?, targets: Some(targets), pc: AoPc::zeroed() })
+    }
+
+    /// Whether these are the images of a `width`x`height` frame with occlusion.
+    pub fn fits(&self, width: u32, height: u32) -> bool {
+        self.targets.is_some() && self.image.desc.width == width && self.image.desc.height == height
+    }
+
+    /// Whether the frame has occlusion passes.
+    pub fn active(&self) -> bool {
+        self.targets.is_some()
+    }
+
+    /// Sets the push constants of a frame of `scene` with `radius`.
+    pub fn update(&mut self, scene: &Scene, radius: f32) {
+        self.pc = AoPc::new(&scene.camera, self.image.desc.width, self.image.desc.height, radius);
+    }
+
+    /// How a shading pass reads the occlusion (with `access`): declared even for the
+    /// stand-in, which the frame's descriptor set names.
+    pub fn read(&self, access: Access) -> Option<Use<'_>> {
+        Some(Use::keep(&self.image, access))
+    }
+
+    /// Bytes of the occlusion's images (0 for the stand-in), for `--stats`.
+    pub fn bytes(&self) -> u64 {
+        self.targets.as_ref().map_or(0, |t| self.image.bytes + t.raw.bytes + t.normal_depth.bytes + t.depth.bytes)
+    }
+}
+
+/// Appends the occlusion passes (nothing without occlusion): the prepass of every opaque
+/// and masked instance (blended ones neither occlude nor receive), GTAO, the denoise.
+pub fn pass<'a>(g: &mut graph::Frame<'a>, inp: FrameInputs<'a>) {
+    let ao = &inp.frame.data.ao;
+    let Some(t) = &ao.targets else { return };
+    let order: Vec<usize> = forward::draw_order(inp.key, inp.scene, inp.res)
+        .into_iter()
+        .filter(|&i| inp.scene.materials.get(inp.scene.instances[i].material).is_some_and(|m| variant::MaterialState::of(m, None).alpha_mode != gpu::ALPHA_BLEND))
+        .collect();
+    g.pass("ao prepass", vec![Use::overwrite(&t.depth, Access::DepthAttachment), Use::overwrite(&t.normal_depth, Access::ColorAttachment)], move |rec| {
+        let r = inp.renderer;
+        let frame = &inp.frame.data;
+        rec.begin_rendering_targets(&[&t.normal_depth], [0.0; 4], Some(&t.depth));
+        let mut bound: Option<super::shadow::CasterKey> = None;
+        for &i in &order {
+            let inst = &inp.scene.instances[i];
+            let (Some(mesh), Some(&set), Some(m)) = (inp.res.meshes.get(inst.mesh), inp.res.material_sets.get(inst.material), inp.scene.materials.get(inst.material)) else {
+                continue;
+            };
+            let key = super::shadow::CasterKey::of(inp.scene, inst);
+            let Some(pipeline) = r.ao_pipelines.get(&key) else { continue };
+            if bound != Some(key) {
+                rec.bind_graphics_pipeline(pipeline);
+                bound = Some(key);
+            }
+            let pc = forward::material_pc(m);
+            let offset = (i as u64 * frame.stride) as u32;
+            rec.bind_descriptor_set(raw::PipelineBindPoint::GRAPHICS, &r.shadow_layout, gpu::SET_FRAME, frame.set, &[offset]);
+            if key.cutout {
+                rec.bind_descriptor_set(raw::PipelineBindPoint::GRAPHICS, &r.shadow_layout, gpu::SET_MATERIAL, set, &[]);
+            }
+            rec.push_constants(&r.shadow_layout, super::shadow::SHADOW_PUSH_STAGES, bytemuck::bytes_of(&pc));
+            rec.bind_vertex_buffer(&mesh.vertices);
+            rec.bind_index_buffer(&mesh.indices);
+            rec.draw_indexed(mesh.index_count, 0);
+        }
+        rec.end_rendering();
+        Ok(())
+    });
+    let pc = ao.pc;
+    let groups = (pc.size[0].max(0) as u32).div_ceil(AO_GROUP_SIZE);
+    let rows = (pc.size[1].max(0) as u32).div_ceil(AO_GROUP_SIZE);
+    g.pass("gtao", vec![Use::keep(&t.normal_depth, Access::ComputeStorageRead), Use::overwrite(&t.raw, Access::ComputeStorageWrite)], move |rec| {
+        let p = &t.pipelines;
+        rec.bind_compute_pipeline(&p.gtao);
+        rec.bind_descriptor_set(raw::PipelineBindPoint::COMPUTE, &p.layout, 0, t.set, &[]);
+        rec.push_constants(&p.layout, raw::ShaderStageFlags::COMPUTE, bytemuck::bytes_of(&pc));
+        rec.dispatch(groups, rows, 1);
+        Ok(())
+    });
+    g.pass(
+        "ao denoise",
+        vec![Use::keep(&t.normal_depth, Access::ComputeStorageRead), Use::keep(&t.raw, Access::ComputeStorageRead), Use::overwrite(&ao.image, Access::ComputeStorageWrite)],
+        move |rec| {
+            let p = &t.pipelines;
+            rec.bind_compute_pipeline(&p.denoise);
+            rec.bind_descriptor_set(raw::PipelineBindPoint::COMPUTE, &p.layout, 0, t.set, &[]);
+            rec.push_constants(&p.layout, raw::ShaderStageFlags::COMPUTE, bytemuck::bytes_of(&pc));
+            rec.dispatch(groups, rows, 1);
+            Ok(())
+        },
+    );
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rays_span_the_field_of_view() {
+        let camera = Camera { eye: glam::Vec3::new(0.0, 2.0, 6.0), target: glam::Vec3::ZERO, up: glam::Vec3::Y, fov_y_deg: 45.0, near: 0.1, far: 50.0 };
+        let pc = AoPc::new(&camera, 200, 100, 1.0);
+        let half = (camera.fov_y_deg.to_radians() / 2.0).tan();
+        // The top edge's ray reaches tan(fov/2) up (+Y view), the bottom's down.
+        assert!((pc.ray_origin[1] - half).abs() < 1e-4, "{:?} {half}", pc.ray_origin);
+        assert!((pc.ray_origin[1] + pc.ray_step[1] * 100.0 + half).abs() < 1e-4);
+        assert!((pc.ray_origin[0] + 2.0 * half).abs() < 1e-4);
+        assert!((pc.pixels_per_unit - 50.0 / half).abs() < 1e-2 * pc.pixels_per_unit);
+    }
+}
