@@ -293,7 +293,8 @@ fn check_writable(path: &std::path::Path) -> std::io::Result<()> {
 }
 
 /// Memory a frame of `settings` needs, in bytes, device and host together: the colour
-/// target (and its multisampled twin), depth, the G-buffer on the compute path, and what
+/// target (and its multisampled twin), depth, the G-buffer on the compute path, the
+/// occlusion's images, and what
 /// the frame is read back through (the display pass's outputs, or the readback buffer)
 /// with its copies in host memory.
 pub fn frame_memory_bytes(settings: &FrameSettings) -> u64 {
@@ -311,13 +312,14 @@ pub fn frame_memory_bytes(settings: &FrameSettings) -> u64 {
         RenderPath::Gbuffer => render::compute::GBUFFER_BYTES_PER_PIXEL,
     };
     let depth = 4 * samples;
+    let ao = if settings.ao.mode.enabled() { render::ao::AO_BYTES_PER_PIXEL } else { 0 };
     // Read through the display pass: its host-visible outputs and their copies in host
     // memory. Else the readback buffer (a texel), the f32 copy and the 8-bit rows.
     let host = match settings.outputs {
         Some(o) => 2 * render::display::host_bytes_per_pixel(o),
         None => texel + 16 + 4,
     };
-    pixels * (texel + msaa_colour + depth + gbuffer + host)
+    pixels * (texel + msaa_colour + depth + gbuffer + ao + host)
 }
 
 /// Above this, `render` says how much memory the frame needs before starting (1 GiB).

@@ -33,6 +33,9 @@ pub const NORMAL_DEPTH_FORMAT: raw::Format = raw::Format::R32G32B32A32_SFLOAT;
 pub const PREPASS_DEPTH_FORMAT: raw::Format = raw::Format::D32_SFLOAT;
 /// The occlusion images' format: one fp32 channel, a storage format every device has.
 pub const AO_FORMAT: raw::Format = raw::Format::R32_SFLOAT;
+/// Bytes per pixel of the occlusion's images: the prepass's normal and depth (16) and
+/// depth buffer (4), the raw and the denoised visibility (4 each).
+pub const AO_BYTES_PER_PIXEL: u64 = 16 + 4 + 4 + 4;
 /// glsl/include/gtao.glsl AO_GROUP_SIZE: square tiles of the occlusion passes.
 pub const AO_GROUP_SIZE: u32 = 8;
 
