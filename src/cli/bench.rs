@@ -147,6 +147,8 @@ struct Report {
     gpu_copy_ms: Option<Summary>,
     /// The shadow pass's part of gpu_ms; null without shadow maps.
     gpu_shadow_ms: Option<Summary>,
+    /// The occlusion passes' part of gpu_ms (prepass, GTAO, denoise); null without --ao.
+    gpu_ao_ms: Option<Summary>,
     /// The shadow maps: layers, size, memory, lights (null without).
     shadows: Option<String>,
     /// Frames in flight (--ring).
@@ -286,6 +288,7 @@ fn report(ctx: &crate::render::Context, name: &str, scene: &Scene, settings: &Fr
         gpu_shade_ms: Summary::of(&r.gpu_shade_ms),
         gpu_copy_ms: Summary::of(&r.gpu_copy_ms),
         gpu_shadow_ms: Summary::of(&r.gpu_shadow_ms),
+        gpu_ao_ms: Summary::of(&r.gpu_ao_ms),
         shadows: r.shadows.clone(),
         ring: args.ring as usize,
         readback: args.readback.clone(),
@@ -328,6 +331,9 @@ fn print_table(r: &Report) {
             row("GPU pass (timestamps)", g);
             if let Some(sh) = &r.gpu_shadow_ms {
                 row("  shadow pass", sh);
+            }
+            if let Some(a) = &r.gpu_ao_ms {
+                row("  occlusion passes", a);
             }
             if let (Some(gb), Some(sh)) = (&r.gpu_gbuffer_ms, &r.gpu_shade_ms) {
                 // The visibility buffer's geometry pass writes ids, then classifies and shades.

@@ -111,6 +111,8 @@ pub struct BenchResult {
     pub gpu_copy_ms: Vec<f64>,
     /// The shadow pass's part of `gpu_ms` (empty without shadow maps).
     pub gpu_shadow_ms: Vec<f64>,
+    /// The occlusion passes' part of `gpu_ms` (empty without `--ao`).
+    pub gpu_ao_ms: Vec<f64>,
     /// The shadow maps (ShadowMaps::describe).
     pub shadows: Option<String>,
     /// Wall time per frame in the steady state: from one frame's output being in host
@@ -208,7 +210,9 @@ pub fn hemisphere_lights(n: usize) -> Vec<Light> {
 const TS_BEGIN: u32 = 0;
 const TS_PASS_END: u32 = 1;
 const TS_COPY_END: u32 = 2;
-const TS_GBUFFER_END: u32 = 4;
+const TS_GBUFFER_END: u32 = 5;
+/// After the occlusion passes (prepass, GTAO, denoise), which run after the shadows.
+const TS_AO_END: u32 = 4;
 /// After the shadow pass, which then runs first (its time is the frame pass's share);
 /// written every frame, with or without maps.
 const TS_SHADOWS_END: u32 = 3;
@@ -218,8 +222,8 @@ fn timestamp_count(path: RenderPath) -> u32 {
     // Begin, pass end, copy end, the shadows' end, and the G-buffer's end on the compute
     // paths: every slot read is written.
     match path {
-        RenderPath::Forward => 4,
-        RenderPath::Compute | RenderPath::Gbuffer => 5,
+        RenderPath::Forward => 5,
+        RenderPath::Compute | RenderPath::Gbuffer => 6,
     }
 }
 
@@ -240,6 +244,8 @@ struct GpuTimes {
     split: Option<(f64, f64)>,
     /// The shadow pass (from the frame's start), when the frame has shadow maps.
     shadows: Option<f64>,
+    /// The occlusion passes (after the shadows).
+    ao: Option<f64>,
 }
 
 /// One frame's host-side timings, as `collect` measured them.
@@ -284,7 +290,8 @@ fn collect(submitter: &mut vk::Submitter, pool: Option<&vk::TimestampPool>, disp
             let split = settings.path.is_compute().then(|| (t(TS_BEGIN, TS_GBUFFER_END), t(TS_GBUFFER_END, TS_PASS_END)));
             // Written every frame; the caller keeps it when the frame has shadow maps.
             let shadows = Some(t(TS_BEGIN, TS_SHADOWS_END));
-            Some(GpuTimes { pass: t(TS_BEGIN, TS_PASS_END), copy: t(TS_PASS_END, TS_COPY_END), split, shadows })
+            let ao = Some(t(TS_SHADOWS_END, TS_AO_END));
+            Some(GpuTimes { pass: t(TS_BEGIN, TS_PASS_END), copy: t(TS_PASS_END, TS_COPY_END), split, shadows, ao })
         }
         None => None,
     };
@@ -328,6 +335,7 @@ pub fn run(ctx: &Context, scene: &Scene, settings: &FrameSettings, cfg: BenchCon
     own.data.update(scene, settings.width, settings.height)?;
     out.shadows = own.data.shadows.describe();
     let shadowed = own.data.shadows.plan.layers > 0;
+    let occluded = key.ao != super::ao::AoMode::Off;
     let frame = &own.data;
 
     let total = (cfg.warmup + cfg.frames) as usize;
@@ -351,6 +359,9 @@ pub fn run(ctx: &Context, scene: &Scene, settings: &FrameSettings, cfg: BenchCon
             out.gpu_copy_ms.push(g.copy);
             if let Some(sh) = g.shadows.filter(|_| shadowed) {
                 out.gpu_shadow_ms.push(sh);
+            }
+            if let Some(a) = g.ao.filter(|_| occluded) {
+                out.gpu_ao_ms.push(a);
             }
             if let Some((gbuffer, shade)) = g.split {
                 out.gpu_gbuffer_ms.push(gbuffer);
@@ -392,6 +403,13 @@ pub fn run(ctx: &Context, scene: &Scene, settings: &FrameSettings, cfg: BenchCon
             g.pass("timestamp", vec![], move |rec| {
                 if let Some(q) = ts {
                     rec.write_timestamp(q, raw::PipelineStageFlags2::ALL_GRAPHICS, TS_SHADOWS_END);
+                }
+                Ok(())
+            });
+            super::ao::pass(&mut g, inp);
+            g.pass("timestamp", vec![], move |rec| {
+                if let Some(q) = ts {
+                    rec.write_timestamp(q, raw::PipelineStageFlags2::ALL_COMMANDS, TS_AO_END);
                 }
                 Ok(())
             });
