@@ -19,10 +19,10 @@ pub(super) struct PathReference {
 /// OUT/path-references when its key (the scenario's render words, the spp, the model
 /// file's bytes, kagami's version) was traced before.
 pub(super) fn path_reference(ctx: &render::Context, out: &std::path::Path, job: &Job, scene: &crate::scene::Scene, settings: &render::FrameSettings, spp: u32) -> Result<PathReference, Failure> {
-    // The raster's own settings (its shadow maps, its path, MSAA, precision) do not change
+    // The raster's own settings (its shadow maps, occlusion, path, MSAA, precision) do not change
     // the traced frame: left out of the key, so that scenarios differing only there
     // share one reference.
-    let raster_only = ["--shadows=", "--shadow-map-size=", "--shadow-cascades=", "--path=", "--msaa=", "--precision="];
+    let raster_only = ["--shadows=", "--shadow-map-size=", "--shadow-cascades=", "--ao=", "--ao-radius=", "--path=", "--msaa=", "--precision="];
     let argv = super::scenario::to_argv(job.scenario, &std::path::PathBuf::new());
     let mut words = argv.iter().filter(|w| !raster_only.iter().any(|p| w.starts_with(p))).map(|w| w.replace(",shadows=off", "")).collect::<Vec<_>>().join(" ");
     words.push_str(&format!(" spp={spp} v={}", env!("CARGO_PKG_VERSION")));
