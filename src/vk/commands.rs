@@ -364,11 +364,17 @@ impl CommandRecorder<'_> {
             .clear_value(vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 1.0, stencil: 0 } });
         let extent = vk::Extent2D { width: image.desc.width, height: image.desc.height };
         let info = vk::RenderingInfo::default().render_area(vk::Rect2D { offset: vk::Offset2D::default(), extent }).layer_count(1).depth_attachment(&depth_att);
+        // The image is in DEPTH_ATTACHMENT_OPTIMAL: the pass declared it.
+        self.begin_rendering_info(&info, extent);
+    }
+
+    /// Begins dynamic rendering with `info`, viewport and scissor over `extent`.
+    fn begin_rendering_info(&mut self, info: &vk::RenderingInfo, extent: vk::Extent2D) {
         let viewport = [vk::Viewport { x: 0.0, y: 0.0, width: extent.width as f32, height: extent.height as f32, min_depth: 0.0, max_depth: 1.0 }];
         let scissor = [vk::Rect2D { offset: vk::Offset2D::default(), extent }];
-        // SAFETY: recording; the image is in DEPTH_ATTACHMENT_OPTIMAL (the pass declared it).
+        // SAFETY: recording; the attachments are in the layouts `info` names (callers declare them first).
         unsafe {
-            self.device.raw.cmd_begin_rendering(self.cmd, &info);
+            self.device.raw.cmd_begin_rendering(self.cmd, info);
             self.device.raw.cmd_set_viewport(self.cmd, 0, &viewport);
             self.device.raw.cmd_set_scissor(self.cmd, 0, &scissor);
         }
@@ -393,14 +399,7 @@ impl CommandRecorder<'_> {
         if let Some(d) = depth_att.as_ref() {
             info = info.depth_attachment(d);
         }
-        let viewport = [vk::Viewport { x: 0.0, y: 0.0, width: extent.width as f32, height: extent.height as f32, min_depth: 0.0, max_depth: 1.0 }];
-        let scissor = [vk::Rect2D { offset: vk::Offset2D::default(), extent }];
-        // SAFETY: recording; the attachments are in the layouts named above (callers transition first).
-        unsafe {
-            self.device.raw.cmd_begin_rendering(self.cmd, &info);
-            self.device.raw.cmd_set_viewport(self.cmd, 0, &viewport);
-            self.device.raw.cmd_set_scissor(self.cmd, 0, &scissor);
-        }
+        self.begin_rendering_info(&info, extent);
     }
 
     pub fn end_rendering(&mut self) {
