@@ -182,8 +182,9 @@ fn check_model(model: ShadingModel, albedo: [f64; 3], metallic: f64, smoothness:
         "--multiscatter", "off",
         // The mirror has no visibility: a convex sphere casts nothing on itself, but its
         // shadow map's lookups near a terminator reach the facets' depths (a few 1e-4 here,
-        // under 1/255: tests/shadows.rs checks the frame).
-        "--shadows", "off",
+        // under 1/255: tests/shadows.rs checks the frame), and GTAO reads a sphere's
+        // screen-space horizons a little below 1 (tests/ao.rs checks it against closed forms).
+        "--shadows", "off", "--ao", "off",
     ];
     for l in &light_args {
         args.extend(["--light", l.as_str()]);

@@ -141,10 +141,11 @@ fn a_camera_without_an_image_orientation_is_refused() {
 #[test]
 fn a_huge_frame_says_how_much_memory_it_needs_first() {
     // 16384x16384 with the f16 target: colour 8 + depth 4 + the display pass's RGBA8 in
-    // host-visible memory and its copy 2 x 4 = 20 bytes per pixel = 5.4 GB (the readback
-    // buffer and the f32 copy are gone since the display pass); the note is printed even
-    // when no device is found.
-    expect_failure(&["render", "--size", "16384x16384"], &NO_DRIVER, 1, "needs about 5.4 GB");
+    // host-visible memory and its copy 2 x 4 = 20 bytes per pixel, plus GTAO's images (on
+    // by default for the spheres' standard shading: the prepass's normal-depth RGBA32F 16
+    // and its depth 4, the raw and the denoised occlusion 4 + 4) = 48 bytes per pixel =
+    // 12.9 GB; the note is printed even when no device is found.
+    expect_failure(&["render", "--size", "16384x16384"], &NO_DRIVER, 1, "needs about 12.9 GB");
 }
 
 #[test]

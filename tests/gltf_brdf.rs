@@ -18,6 +18,9 @@ fn render(dir: &std::path::Path, model: &str, metallic: f64) -> Frame {
     run_ok(&[
         "render", "sphere", "--shading", model, "--size", "96x96", "--albedo", "0.9,0.5,0.2", "--smoothness=0.6", &m, "--light", "dir=-0.4,-0.5,-1,color=3",
         "--ambient", "0.1,0.1,0.1", "--exr", exr.to_str().unwrap(), "--out", dir.join("f.png").to_str().unwrap(),
+        // The BRDF alone: GTAO's multi-bounce fit scales the ambient term by a cubic in
+        // the diffuse albedo, which metallic changes, so with it the mix is not linear.
+        "--ao", "off",
     ]);
     read_exr(&exr)
 }
