@@ -5,15 +5,10 @@
 // draws it.
 #include "bindings.glsl"
 #include "ao_prepass.glsl"
-
-layout(set = SET_MATERIAL, binding = BINDING_ALBEDO) uniform texture2D g_albedo;
-layout(set = SET_MATERIAL, binding = BINDING_SAMPLER) uniform sampler g_sampler;
+#include "cutout.glsl"
 
 void main() {
-    vec3 h = vec3(inUv, 1.0);
-    vec2 uv = vec2(dot(materialUb.uvTransform[2 * TEX_ALBEDO].xyz, h), dot(materialUb.uvTransform[2 * TEX_ALBEDO + 1].xyz, h));
-    float alpha = materialPc.albedoFactor.a * texture(sampler2D(g_albedo, g_sampler), uv).a;
-    if (alpha < materialPc.alphaCutoff) {
+    if (cut_out(inUv)) {
         discard;
     }
     write_normal_depth();

@@ -111,17 +111,17 @@ fn floor_pixels(eye: DVec3, target: DVec3, c: DVec3, r: f64, rect: (f64, f64, f6
     out
 }
 
-/// Of the floor pixels, how well the dark ones (below half the lit floor's value, the
-/// floor lit by one light and nothing else) match `shadowed`: the share of the shadowed
-/// pixels that are dark, dark unshadowed pixels as a share of the shadowed ones, and the
-/// shadowed count. `ambiguous` pixels (at the shadow's edge) are left out.
-fn coverage(f: &Frame, floor: &[(u32, u32, DVec3)], lit_level: f64, shadowed: impl Fn(DVec3) -> bool, ambiguous: impl Fn(DVec3) -> bool) -> (f64, f64, usize) {
+/// Of the floor pixels, how well the dark ones (below half of `lit(x, y)`, the pixel's
+/// value with nothing in the way) match `shadowed`: the share of the shadowed pixels that
+/// are dark, dark unshadowed pixels as a share of the shadowed ones, and the shadowed
+/// count. `ambiguous` pixels (at the shadow's edge) are left out.
+fn coverage(f: &Frame, floor: &[(u32, u32, DVec3)], lit: impl Fn(u32, u32) -> f64, shadowed: impl Fn(DVec3) -> bool, ambiguous: impl Fn(u32, u32, DVec3) -> bool) -> (f64, f64, usize) {
     let (mut inside, mut dark_inside, mut dark_outside) = (0usize, 0usize, 0usize);
     for &(x, y, p) in floor {
-        if ambiguous(p) {
+        if ambiguous(x, y, p) {
             continue;
         }
-        let dark = (f.px(x, y)[0] as f64) < 0.5 * lit_level;
+        let dark = (f.px(x, y)[0] as f64) < 0.5 * lit(x, y);
         if shadowed(p) {
             inside += 1;
             dark_inside += dark as usize;
@@ -193,7 +193,7 @@ fn a_sphere_casts_the_elliptic_shadow_at_every_cascade_boundary() {
         let lit = median_of(&shot.frame, &floor, |p| e(p) > 4.0);
         // The pixels the ellipse's edge crosses (their footprint here is under 0.06 units,
         // some 6% of the semi-axes) may read either way.
-        let (cover, outside, n) = coverage(&shot.frame, &floor, lit, |p| e(p) < 1.0, |p| (e(p).sqrt() - 1.0).abs() < 0.06);
+        let (cover, outside, n) = coverage(&shot.frame, &floor, |_, _| lit, |p| e(p) < 1.0, |_, _, p| (e(p).sqrt() - 1.0).abs() < 0.06);
         eprintln!("{tag}: view depth {depth:.3}, {n} pixels in the ellipse, {:.2}% dark, {:.2}% dark outside; lit floor {lit:.4}", cover * 100.0, outside * 100.0);
         assert!(n > 120, "{tag}: only {n} pixels of the ellipse are seen");
         assert!(cover >= 0.97, "{tag}: the dark pixels cover {:.2}% of the ellipse (at least 97%)", cover * 100.0);
@@ -261,7 +261,7 @@ fn a_resting_sphere_shadows_its_contact() {
     let leaks: Vec<_> = near.iter().filter(|&&&(x, y, _)| shot.frame.px(x, y)[0] as f64 >= 0.5 * lit).collect();
     eprintln!("contact: {} pixels within 0.35 of the contact, {} lit; lit floor {lit:.4}", near.len(), leaks.len());
     assert!(leaks.is_empty(), "light leaks at the contact: {} of {} pixels lit, e.g. {:?}", leaks.len(), near.len(), leaks.first().map(|p| p.2));
-    let (cover, outside, n) = coverage(&shot.frame, &floor, lit, |p| e(p) < 1.0, |p| (e(p).sqrt() - 1.0).abs() < 0.08);
+    let (cover, outside, n) = coverage(&shot.frame, &floor, |_, _| lit, |p| e(p) < 1.0, |_, _, p| (e(p).sqrt() - 1.0).abs() < 0.08);
     eprintln!("contact: {n} pixels in the shadow, {:.2}% dark, {:.2}% dark outside", cover * 100.0, outside * 100.0);
     assert!(cover >= 0.97 && outside <= 0.03, "the resting sphere's shadow: {:.2}% covered, {:.2}% outside", cover * 100.0, outside * 100.0);
 }
@@ -295,25 +295,10 @@ fn point_and_spot_lights_cast_their_closed_form_shadows() {
             let t = (sphere - p).dot(d).clamp(0.0, (light_pos - p).length());
             (p + d * t - sphere).length()
         };
-        let (mut inside, mut dark_in, mut dark_out) = (0usize, 0usize, 0usize);
-        for &(x, y, p) in &floor {
-            let m = miss(p);
-            if (m - 0.5).abs() < 0.02 {
-                continue;
-            }
-            let base = off.frame.px(x, y)[0] as f64;
-            if base < 1e-3 {
-                continue;
-            }
-            let dark = (on.frame.px(x, y)[0] as f64) < 0.5 * base;
-            if m < 0.5 {
-                inside += 1;
-                dark_in += dark as usize;
-            } else {
-                dark_out += dark as usize;
-            }
-        }
-        let (cover, outside) = (dark_in as f64 / inside.max(1) as f64, dark_out as f64 / inside.max(1) as f64);
+        // The lit level of each pixel: its value without shadows; pixels the light does
+        // not reach (outside the spot's cone) are left out with the edge's.
+        let base = |x: u32, y: u32| off.frame.px(x, y)[0] as f64;
+        let (cover, outside, inside) = coverage(&on.frame, &floor, base, |p| miss(p) < 0.5, |x, y, p| (miss(p) - 0.5).abs() < 0.02 || base(x, y) < 1e-3);
         eprintln!("{tag}: {inside} pixels in the shadow, {:.2}% dark, {:.2}% dark outside", cover * 100.0, outside * 100.0);
         assert!(inside > 300, "{tag}: only {inside} shadow pixels seen");
         assert!(cover >= 0.97, "{tag}: the dark pixels cover {:.2}% of the shadow", cover * 100.0);

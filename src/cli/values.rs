@@ -284,3 +284,71 @@ pub fn parse_camera(s: &str) -> Result<CameraArg, String> {
     }
     Ok(CameraArg { eye, target, up })
 }
+
+pub fn parse_spp(s: &str) -> Result<u32, String> {
+    match s.parse::<i64>() {
+        Ok(n) if n >= 1 && n <= u32::MAX as i64 => Ok(n as u32),
+        Ok(n) => Err(format!(
+            "{n}: a path-traced frame needs at least one sample per pixel (1 to {})",
+            u32::MAX
+        )),
+        Err(_) => Err(format!("'{s}' is not a whole number of samples per pixel")),
+    }
+}
+
+pub fn parse_bounces(s: &str) -> Result<u32, String> {
+    match s.parse::<i64>() {
+        Ok(n) if (1..=1024).contains(&n) => Ok(n as u32),
+        Ok(n) => Err(format!(
+            "{n}: a path needs 1 to 1024 bounces (1 = direct light only)"
+        )),
+        Err(_) => Err(format!("'{s}' is not a whole number of bounces")),
+    }
+}
+
+pub fn parse_env_sun(s: &str) -> Result<bool, String> {
+    match s {
+        "auto" => Ok(true),
+        "off" => Ok(false),
+        _ => Err(format!("'{s}' is not auto or off")),
+    }
+}
+
+pub fn parse_on_off(s: &str) -> Result<bool, String> {
+    match s {
+        "on" => Ok(true),
+        "off" => Ok(false),
+        _ => Err(format!("'{s}' is not on or off")),
+    }
+}
+
+pub fn parse_shadow_map_size(s: &str) -> Result<u32, String> {
+    use crate::render::shadow::{MAX_MAP_SIZE, MIN_MAP_SIZE};
+    if s == "auto" {
+        return Ok(0);
+    }
+    let n: u32 = s.parse().map_err(|_| format!("'{s}' is neither auto nor a whole number"))?;
+    if !(MIN_MAP_SIZE..=MAX_MAP_SIZE).contains(&n) || !n.is_power_of_two() {
+        return Err(format!("{n}: a shadow map's side is a power of two from {MIN_MAP_SIZE} to {MAX_MAP_SIZE}"));
+    }
+    Ok(n)
+}
+
+pub fn parse_ao_radius(s: &str) -> Result<f32, String> {
+    match s.parse::<f32>() {
+        Ok(r) if r.is_finite() && r > 0.0 => Ok(r),
+        _ => Err(format!("'{s}': the occlusion radius is a world-space distance, finite and > 0")),
+    }
+}
+
+pub fn parse_ibl(s: &str) -> Result<(crate::render::IblMode, Option<u32>), String> {
+    use crate::render::IblMode;
+    match s {
+        "split-sum" => Ok((IblMode::SplitSum, None)),
+        "reference" => Ok((IblMode::Reference, None)),
+        _ => match s.strip_prefix("reference=").map(|n| n.parse::<u32>()) {
+            Some(Ok(n)) if (1..=1 << 20).contains(&n) => Ok((IblMode::Reference, Some(n))),
+            _ => Err(format!("'{s}' is not split-sum, reference or reference=N (N from 1 to 1048576 samples per pixel)")),
+        },
+    }
+}

@@ -194,8 +194,8 @@ impl AoImages {
 
     /// How a shading pass reads the occlusion (with `access`): declared even for the
     /// stand-in, which the frame's descriptor set names.
-    pub fn read(&self, access: Access) -> Option<Use<'_>> {
-        Some(Use::keep(&self.image, access))
+    pub fn read(&self, access: Access) -> Use<'_> {
+        Use::keep(&self.image, access)
     }
 
     /// Bytes of the occlusion's images (0 for the stand-in), for `--stats`.

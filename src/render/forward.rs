@@ -120,8 +120,8 @@ pub fn pass<'a>(graph: &mut graph::Frame<'a>, inp: FrameInputs<'a>, targets: Tar
     }
     uses.extend(inp.env.images().map(|i| Use::keep(i, vk::Access::FragmentSampled)));
     uses.extend(inp.frame.data.clusters_read(vk::Access::FragmentStorageRead));
-    uses.extend(inp.frame.data.shadows.read(vk::Access::FragmentSampled));
-    uses.extend(inp.frame.data.ao.read(vk::Access::FragmentSampled));
+    uses.push(inp.frame.data.shadows.read(vk::Access::FragmentSampled));
+    uses.push(inp.frame.data.ao.read(vk::Access::FragmentSampled));
     graph.pass("forward", uses, move |rec| {
         match targets.color_ms {
             None => rec.begin_rendering(targets.color, CLEAR_COLOR, Some(targets.depth)),

@@ -260,81 +260,66 @@ impl Renderer {
         }
     }
 
-    /// The shadow pass's pipeline for casters of `key`, unless it exists.
+    /// The shadow pass's pipeline for casters of `key`, unless it exists: opaque casters
+    /// with no fragment stage at all (depth only), masked ones cut out; the vertex
+    /// stage reads LOC_POSITION (0) and LOC_UV (2), the cut-out's base colour UV.
     fn build_caster(&mut self, key: shadow::CasterKey) -> Result<()> {
         if self.shadow_pipelines.contains_key(&key) {
             return Ok(());
         }
-        let fragment_name = "shadow_mask.frag";
-        let names: &[&str] = if key.cutout { &["shadow.vert", "shadow_mask.frag"] } else { &["shadow.vert"] };
-        for &name in names {
-            if !self.modules.contains_key(name) {
-                let m = shader(&self.device, name)?;
-                self.modules.insert(name.to_string(), m);
-            }
-        }
-        // LOC_POSITION (0) and LOC_UV (2): the cut-out reads the base colour at the UV.
-        let attributes: Vec<_> = gpu::vertex_attributes().into_iter().filter(|a| a.0 == 0 || a.0 == 2).collect();
-        let p = GraphicsPipeline::new(
-            &self.device,
-            &GraphicsPipelineDesc {
-                vertex: &self.modules["shadow.vert"],
-                // Opaque casters: no fragment stage at all (depth only).
-                fragment: key.cutout.then(|| &self.modules[fragment_name]),
-                spec: &SpecConstants::default(),
-                layout: &self.shadow_layout,
-                vertex_stride: gpu::VERTEX_STRIDE,
-                attributes: &attributes,
-                color_formats: &[],
-                depth_format: Some(shadow::SHADOW_FORMAT),
-                cull: if key.double_sided { raw::CullModeFlags::NONE } else { raw::CullModeFlags::BACK },
-                samples: 1,
-                blend_over: false,
-                extra_streams: &[],
-                front_face_clockwise: key.mirrored,
-                depth_bias: Some(shadow::SHADOW_DEPTH_BIAS),
-            },
-        )?;
+        let fragment = key.cutout.then_some("shadow_mask.frag");
+        let p = self.depth_pass_pipeline(key, "shadow.vert", fragment, &[0, 2], &[], shadow::SHADOW_FORMAT, Some(shadow::SHADOW_DEPTH_BIAS))?;
         self.shadow_pipelines.insert(key, p);
         Ok(())
     }
 
     /// The occlusion prepass's pipeline for surfaces of `key`, unless it exists: culled
-    /// and wound as the forward pass draws them, masked ones cut out.
+    /// and wound as the forward pass draws them, masked ones cut out; the vertex stage
+    /// reads LOC_POSITION, LOC_NORMAL and LOC_UV (0-2).
     fn build_ao_prepass(&mut self, key: shadow::CasterKey) -> Result<()> {
         if self.ao_pipelines.contains_key(&key) {
             return Ok(());
         }
-        let fragment_name = if key.cutout { "ao_prepass_mask.frag" } else { "ao_prepass.frag" };
-        for name in ["ao_prepass.vert", fragment_name] {
+        let fragment = if key.cutout { "ao_prepass_mask.frag" } else { "ao_prepass.frag" };
+        let p = self.depth_pass_pipeline(key, "ao_prepass.vert", Some(fragment), &[0, 1, 2], &[ao::NORMAL_DEPTH_FORMAT], ao::PREPASS_DEPTH_FORMAT, None)?;
+        self.ao_pipelines.insert(key, p);
+        Ok(())
+    }
+
+    /// A pipeline of the passes that draw the scene's surfaces into depth (and
+    /// `color_formats`) before shading, in the shadow layout: `vertex` and `fragment`
+    /// (None: no fragment stage) with the vertex attributes at `locations`, culled and
+    /// wound as `key` says, single-sample.
+    #[allow(clippy::too_many_arguments)]
+    fn depth_pass_pipeline(&mut self, key: shadow::CasterKey, vertex: &str, fragment: Option<&str>, locations: &[u32], color_formats: &[raw::Format], depth_format: raw::Format, depth_bias: Option<(f32, f32)>) -> Result<GraphicsPipeline> {
+        for name in std::iter::once(vertex).chain(fragment) {
             if !self.modules.contains_key(name) {
                 let m = shader(&self.device, name)?;
                 self.modules.insert(name.to_string(), m);
             }
         }
-        // LOC_POSITION (0), LOC_NORMAL (1) and LOC_UV (2).
-        let attributes: Vec<_> = gpu::vertex_attributes().into_iter().filter(|a| a.0 <= 2).collect();
-        let p = GraphicsPipeline::new(
+        let module = |name: &str| self.modules.get(name).ok_or_else(|| Error::MissingShader(name.to_string()));
+        let fragment = fragment.map(module).transpose()?;
+        let attributes: Vec<_> = gpu::vertex_attributes().into_iter().filter(|a| locations.contains(&a.0)).collect();
+        Ok(GraphicsPipeline::new(
             &self.device,
             &GraphicsPipelineDesc {
-                vertex: &self.modules["ao_prepass.vert"],
-                fragment: Some(&self.modules[fragment_name]),
+                vertex: module(vertex)?,
+                fragment,
                 spec: &SpecConstants::default(),
                 layout: &self.shadow_layout,
                 vertex_stride: gpu::VERTEX_STRIDE,
                 attributes: &attributes,
-                color_formats: &[ao::NORMAL_DEPTH_FORMAT],
-                depth_format: Some(ao::PREPASS_DEPTH_FORMAT),
+                color_formats,
+                depth_format: Some(depth_format),
                 cull: if key.double_sided { raw::CullModeFlags::NONE } else { raw::CullModeFlags::BACK },
                 samples: 1,
                 blend_over: false,
                 extra_streams: &[],
                 front_face_clockwise: key.mirrored,
-                depth_bias: None,
+                depth_bias,
             },
-        )?;
-        self.ao_pipelines.insert(key, p);
-        Ok(())
+        )?)
     }
 
     fn build(&mut self, key: PipelineKey) -> Result<bool> {

@@ -391,8 +391,8 @@ impl ShadowMaps {
     /// How the shading pass reads the maps (with `access`): declared even for the
     /// stand-in, which the descriptor set names (the layer wants it in a shader-read
     /// layout whether or not a light samples it).
-    pub fn read(&self, access: vk::Access) -> Option<Use<'_>> {
-        Some(Use::keep(&self.image, access))
+    pub fn read(&self, access: vk::Access) -> Use<'_> {
+        Use::keep(&self.image, access)
     }
 }
 

@@ -278,8 +278,8 @@ impl VisPass {
             Use::buffer(&self.tiles, Access::ComputeStorageRead),
         ];
         uses.extend(inp.env.images().map(|i| Use::keep(i, Access::ComputeSampled)));
-        uses.extend(inp.frame.data.shadows.read(Access::ComputeSampled));
-        uses.extend(inp.frame.data.ao.read(Access::ComputeSampled));
+        uses.push(inp.frame.data.shadows.read(Access::ComputeSampled));
+        uses.push(inp.frame.data.ao.read(Access::ComputeSampled));
         uses.extend(inp.frame.data.clusters_read(Access::ComputeStorageRead));
         graph.pass("shade", uses, move |rec| {
             // ModelCb's dynamic offset: any in-range value, the shading pass does not read it.
