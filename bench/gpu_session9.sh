@@ -26,7 +26,7 @@ step() { # step NAME TIMEOUT COMMAND...: output to $OUT/s9/NAME.txt, its summary
     timeout "$t" "$@" >"$OUT/s9/$name.txt" 2>&1
     rc=$?
     echo "== $name rc=$rc $((($(date +%s%N) - s) / 1000000)) ms" >>"$OUT/bench.txt"
-    grep -E "GPU pass|shadow pass|visibility pass|classify|GPU display|Mrays|rays/s|noise|wall|total:|^shadows:" "$OUT/s9/$name.txt" >>"$OUT/bench.txt"
+    grep -E "GPU pass|shadow pass|occlusion|visibility pass|classify|GPU display|Mrays|rays/s|noise|wall|total:|^shadows:" "$OUT/s9/$name.txt" >>"$OUT/bench.txt"
 }
 sky=.gpu/sky.hdr
 B="bench spheres --device gpu --size 1920x1080 --frames 60 --warmup 5 --env $sky"
@@ -35,6 +35,9 @@ for round in 1 2; do
     step "shadows_on_$round" 60 $K $B
     step "shadows_off_$round" 60 $K $B --shadows off
 done
+step ao_only 60 $K $B --shadows off
+step shadows_only 60 $K $B --ao off
+step none 60 $K $B --shadows off --ao off
 step shadows_compute_on 60 $K $B --path compute
 step shadows_compute_off 60 $K $B --path compute --shadows off
 step shadows_4096 60 $K $B --shadow-map-size 4096
@@ -54,6 +57,9 @@ for s in 1 2; do
 done
 # A frame to look at: the default scene with shadows on the sky, and the ellipse test's.
 $K render spheres --device gpu --size 1280x720 --env $sky --out "$OUT/s9/spheres_sky.png" >>"$OUT/s9/frames.txt" 2>&1
+# The environment prefilter (issue 12's owed <= 10 ms), as bench/gpu_ibl.sh times it.
+step precompute_sky 60 $K bench --device gpu --env $sky --ibl-size 256 --ibl-levels 5 --ibl-samples 1024 --precompute 20
+grep -E "ms|prefilter|irradiance|total" "$OUT/s9/precompute_sky.txt" | head -12 >>"$OUT/bench.txt"
 cat "$OUT/bench.txt"
 # Its own $OUT (it writes a bench.txt of its own).
 mkdir -p "$OUT/owed"

@@ -7,6 +7,7 @@
 // integrated in closed form (the paper's eq. 10, weighted by the projected normal's
 // length as eq. 3 prescribes). Its slices and steps turn and shift by a fixed 4x4 pattern
 // (no temporal accumulation: the same frame every run), which ao_denoise.comp averages.
+// At half resolution (the default) one cell of 2x2 pixels marches, from its first pixel.
 // Laid out as in Intel's XeGTAO (MIT), the paper's first author's reference.
 #include "gtao.glsl"
 
@@ -45,22 +46,25 @@ const float AO_PLANE_TOLERANCE_PIXELS = 0.25;
 const float COS_LIMIT = 1.0;
 
 void main() {
-    ivec2 pixel = ivec2(gl_GlobalInvocationID.xy);
-    if (any(greaterThanEqual(pixel, aoPc.size))) {
+    // One cell of the occlusion's grid (a pixel at full resolution, a 2x2 block's first
+    // pixel at half), marching over the full-resolution depths.
+    ivec2 cell = ivec2(gl_GlobalInvocationID.xy);
+    if (any(greaterThanEqual(cell, aoPc.outSize))) {
         return;
     }
+    ivec2 pixel = cell_pixel(cell);
     vec4 nd = imageLoad(normalDepth, pixel);
     float depth = nd.w;
     // An empty pixel (depth 0) or a radius that covers too few pixels: unoccluded.
     if (!(depth > 0.0) || aoPc.radius * aoPc.pixelsPerUnit < AO_MIN_RADIUS_PIXELS * depth) {
-        imageStore(aoRaw, pixel, vec4(1.0));
+        imageStore(aoRaw, cell, vec4(1.0));
         return;
     }
     float radiusPixels = aoPc.radius * aoPc.pixelsPerUnit / depth;
     vec3 P = pixel_position(pixel, depth);
     vec3 V = normalize(-P);
     vec3 N = nd.xyz;
-    int k = BAYER4[(pixel.y % AO_PATTERN) * AO_PATTERN + pixel.x % AO_PATTERN];
+    int k = BAYER4[(cell.y % AO_PATTERN) * AO_PATTERN + cell.x % AO_PATTERN];
     float sliceOffset = (float(k) + 0.5) / float(AO_PATTERN * AO_PATTERN);
     float stepOffset = (float((k * STEP_STRIDE) % (AO_PATTERN * AO_PATTERN)) + 0.5) / float(AO_PATTERN * AO_PATTERN);
     float falloffRange = AO_FALLOFF * aoPc.radius;
@@ -137,5 +141,5 @@ void main() {
         visibility += projLen * (arc0 + arc1);
     }
     visibility /= float(AO_SLICES);
-    imageStore(aoRaw, pixel, vec4(clamp(visibility, 0.0, 1.0)));
+    imageStore(aoRaw, cell, vec4(clamp(visibility, 0.0, 1.0)));
 }

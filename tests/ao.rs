@@ -127,9 +127,11 @@ const CLOSED_FORM_BELOW: f64 = 0.005;
 #[test]
 fn gtao_matches_the_closed_form_beside_a_wall_and_in_a_groove() {
     let dir = scratch("ao_closed_form");
-    for beta in [90.0, 120.0] {
+    // At half resolution (the default) and full: the cells march from their first pixel,
+    // and the upsample brings them back to every pixel.
+    for (beta, res) in [(90.0, "half"), (120.0, "half"), (90.0, "full"), (120.0, "full")] {
         let file = groove(&dir, &format!("groove{beta}"), beta, white(0.8), white(0.8), |_| {});
-        let f = shoot(&dir, &format!("show{beta}"), &file, &["--ao", "show", "--ao-radius", "8", "--env", "uniform=1"]);
+        let f = shoot(&dir, &format!("show{beta}{res}"), &file, &["--ao", "show", "--ao-radius", "8", "--env", "uniform=1", "--ao-resolution", res]);
         let expected = groove_visibility(beta);
         let mut last = f64::INFINITY;
         for x in [0.2, 0.1, 0.05] {
@@ -139,7 +141,7 @@ fn gtao_matches_the_closed_form_beside_a_wall_and_in_a_groove() {
             }).collect();
             let m = mean(&values);
             let spread = values.iter().map(|v| (v - m).abs()).fold(0.0, f64::max);
-            eprintln!("groove {beta}°, x = {x}: GTAO {m:.4} (spread {spread:.4}), closed form {expected:.4}");
+            eprintln!("groove {beta}° ({res}), x = {x}: GTAO {m:.4} (spread {spread:.4}), closed form {expected:.4}");
             // A finite radius only misses occluders: never darker than the closed form,
             // and nearer it the nearer the crease (x / radius -> 0).
             assert!(m > expected - CLOSED_FORM_BELOW && m < last, "groove {beta}° at x = {x}: GTAO {m}, closed form {expected}, {last} farther out");
@@ -149,7 +151,7 @@ fn gtao_matches_the_closed_form_beside_a_wall_and_in_a_groove() {
         }
         assert!((last - expected).abs() < CLOSED_FORM_TOLERANCE, "groove {beta}° at x = 0.05: GTAO {last}, closed form {expected}");
         // Far from any occluder (and the radius): unoccluded, exactly.
-        let open = shoot(&dir, &format!("open{beta}"), &file, &["--ao", "show", "--ao-radius", "0.2", "--env", "uniform=1"]);
+        let open = shoot(&dir, &format!("open{beta}{res}"), &file, &["--ao", "show", "--ao-radius", "0.2", "--env", "uniform=1", "--ao-resolution", res]);
         let (px, py) = pixel_of(DVec3::new(2.0, 0.0, 0.0));
         assert!((open.px(px, py)[0] - 1.0).abs() < OPEN_TOLERANCE, "groove {beta}°: an open floor point reads {}", open.px(px, py)[0]);
     }
@@ -343,7 +345,7 @@ fn the_books_models_and_ao_off_are_untouched() {
 
 #[test]
 fn bad_ao_flags_are_refused() {
-    for args in [&["render", "--ao", "ssao"][..], &["render", "--ao-radius", "0"], &["render", "--ao-radius=-1"], &["render", "--ao-radius", "inf"]] {
+    for args in [&["render", "--ao", "ssao"][..], &["render", "--ao-radius", "0"], &["render", "--ao-radius=-1"], &["render", "--ao-radius", "inf"], &["render", "--ao-resolution", "quarter"]] {
         let out = run(args);
         assert_eq!(out.status.code(), Some(2), "kagami {} was accepted", args.join(" "));
     }

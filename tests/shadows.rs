@@ -144,7 +144,8 @@ fn median_of(f: &Frame, floor: &[(u32, u32, DVec3)], keep: impl Fn(DVec3) -> boo
 fn cascade_ends(stdout: &str) -> Vec<f64> {
     let line = stdout.lines().find(|l| l.starts_with("shadows:")).unwrap_or_else(|| panic!("no shadows line in --stats:\n{stdout}"));
     let ends = line.split("view depths").nth(1).unwrap_or_else(|| panic!("no cascades in '{line}'"));
-    ends.split_whitespace().map(|w| w.parse().expect("a depth")).collect()
+    // Up to the next field ("; casters per layer ...").
+    ends.split(';').next().unwrap_or("").split_whitespace().map(|w| w.parse().expect("a depth")).collect()
 }
 
 /// The ellipse test of the issue: a sphere of radius 0.5 centred 2 above a white floor,

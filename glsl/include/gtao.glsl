@@ -23,7 +23,23 @@ layout(push_constant, std430) uniform AoPc {
     float radius;
     // The screen-space length in pixels of a unit at view depth 1.
     float pixelsPerUnit;
+    // The occlusion's own grid (render/ao.rs AoResolution): `scale` full-resolution
+    // pixels a side per cell (1 or 2), `outSize` cells; cell c stands for pixel c*scale.
+    ivec2 outSize;
+    int scale;
 } aoPc;
+
+// A neighbour's weight in the denoise and the upsample falls to 0 at this distance from
+// the pixel's tangent plane, as a fraction of the pixel's view depth: 2 % passes a floor
+// seen at a grazing 10 degrees at 720p (a pixel steps 0.16 % of the depth there, 0.9 %
+// off the plane over 2 pixels) and stops at any edge of more than a few centimetres at a
+// metre.
+const float AO_PLANE_TOLERANCE = 0.02;
+
+// The full-resolution pixel that cell `c` of the occlusion's grid stands for.
+ivec2 cell_pixel(ivec2 c) {
+    return min(c * aoPc.scale, aoPc.size - 1);
+}
 
 vec3 view_position(vec2 p, float depth) {
     return vec3(aoPc.rayOrigin + aoPc.rayStep * p, -1.0) * depth;

@@ -403,6 +403,10 @@ pub struct EnvArgs {
     /// point do not occlude it.
     #[arg(long, default_value_t = crate::render::ao::DEFAULT_AO_RADIUS, value_name = "R", value_parser = parse_ao_radius)]
     pub ao_radius: f32,
+    /// The grid GTAO marches on: `half` (one cell of 2x2 pixels, upsampled depth-aware;
+    /// the default) or `full` (every pixel).
+    #[arg(long, default_value = "half", value_name = "half|full")]
+    pub ao_resolution: crate::render::ao::AoResolution,
     /// Multi-scatter energy compensation of the corrected model's environment specular
     /// (Fdez-Aguera 2019): on (default) or off.
     #[arg(long, default_value = "on", value_name = "on|off", value_parser = parse_on_off, action = clap::ArgAction::Set)]
@@ -439,7 +443,7 @@ impl EnvArgs {
     /// The occlusion settings these flags give frames of `shading`.
     pub fn ao_settings(&self, shading: crate::brdf::ShadingModel) -> crate::render::AoSettings {
         let default = if crate::render::ao_by_default(shading) { crate::render::AoMode::Gtao } else { crate::render::AoMode::Off };
-        crate::render::AoSettings { mode: self.ao.unwrap_or(default), radius: self.ao_radius }
+        crate::render::AoSettings { mode: self.ao.unwrap_or(default), radius: self.ao_radius, resolution: self.ao_resolution }
     }
     /// The shadow settings these flags give frames of `shading`.
     pub fn shadow_settings(&self, shading: crate::brdf::ShadingModel) -> crate::render::ShadowSettings {

@@ -312,7 +312,11 @@ pub fn frame_memory_bytes(settings: &FrameSettings) -> u64 {
         RenderPath::Gbuffer => render::compute::GBUFFER_BYTES_PER_PIXEL,
     };
     let depth = 4 * samples;
-    let ao = if settings.ao.mode.enabled() { render::ao::AO_BYTES_PER_PIXEL } else { 0 };
+    let ao = match (settings.ao.mode.enabled(), settings.ao.resolution) {
+        (false, _) => 0,
+        (true, render::ao::AoResolution::Half) => render::ao::AO_HALF_BYTES_PER_PIXEL,
+        (true, render::ao::AoResolution::Full) => render::ao::AO_BYTES_PER_PIXEL,
+    };
     // Read through the display pass: its host-visible outputs and their copies in host
     // memory. Else the readback buffer (a texel), the f32 copy and the 8-bit rows.
     let host = match settings.outputs {

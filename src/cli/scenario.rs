@@ -151,6 +151,9 @@ pub(super) struct Scenario {
     /// `--ao`: gtao, off or show.
     #[serde(default)]
     pub(super) ao: Option<String>,
+    /// `--ao-resolution`: half or full.
+    #[serde(default)]
+    pub(super) ao_resolution: Option<String>,
     #[serde(default)]
     pub(super) msaa: Option<u32>,
     /// `--shadows` (default: the shading model's).
@@ -282,7 +285,7 @@ pub(super) fn to_argv(s: &Scenario, dir: &Path) -> Vec<String> {
         Some(false) => flag("background", "transparent".into()),
         None => {}
     }
-    for (f, v) in [("preset", &s.preset), ("shading", &s.shading), ("color", &s.color), ("precision", &s.precision), ("path", &s.path), ("ao", &s.ao)] {
+    for (f, v) in [("preset", &s.preset), ("shading", &s.shading), ("color", &s.color), ("precision", &s.precision), ("path", &s.path), ("ao", &s.ao), ("ao-resolution", &s.ao_resolution)] {
         if let Some(v) = v {
             flag(f, v.clone());
         }

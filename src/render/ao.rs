@@ -1,10 +1,12 @@
-//! Ambient occlusion: GTAO (Jimenez, Wu, Pesce, Jarabo 2016) at full resolution, made
-//! before shading on every path. A prepass draws the opaque and masked surfaces' view
+//! Ambient occlusion: GTAO (Jimenez, Wu, Pesce, Jarabo 2016) at half resolution (or
+//! full, `--ao-resolution`), made before shading on every path. A prepass draws the opaque and masked surfaces' view
 //! normals and depths (single-sample, also under MSAA: the occlusion is a per-pixel
 //! quantity, as the shading reads it); glsl/ao.comp integrates each pixel's occluded
 //! cosine-weighted arc over AO_SLICES slices turned by a fixed 4x4 pattern, and
 //! glsl/ao_denoise.comp averages the pattern's tile, edge-aware: deterministic, no
-//! temporal accumulation. Shading (glsl/include/ao.glsl) applies the multi-bounce fit to
+//! temporal accumulation. At half resolution one cell of 2x2 pixels marches (from its
+//! first pixel, over the full-resolution depths) and glsl/ao_upsample.comp brings the
+//! denoised cells back to every pixel, depth-aware. Shading (glsl/include/ao.glsl) applies the multi-bounce fit to
 //! the diffuse indirect light and Lagarde's specular occlusion to the prefiltered
 //! specular, each min-combined with the glTF occlusion texture, on indirect light only.
 //! `AoImages` (owned by the frame's `FrameData`, a one-texel stand-in without occlusion)
@@ -33,9 +35,12 @@ pub const NORMAL_DEPTH_FORMAT: raw::Format = raw::Format::R32G32B32A32_SFLOAT;
 pub const PREPASS_DEPTH_FORMAT: raw::Format = raw::Format::D32_SFLOAT;
 /// The occlusion images' format: one fp32 channel, a storage format every device has.
 pub const AO_FORMAT: raw::Format = raw::Format::R32_SFLOAT;
-/// Bytes per pixel of the occlusion's images: the prepass's normal and depth (16) and
-/// depth buffer (4), the raw and the denoised visibility (4 each).
+/// Bytes per pixel of the occlusion's images at full resolution: the prepass's normal and
+/// depth (16) and depth buffer (4), the raw and the denoised visibility (4 each).
 pub const AO_BYTES_PER_PIXEL: u64 = 16 + 4 + 4 + 4;
+/// The same at half resolution: the prepass (16 + 4) and the upsampled visibility (4) a
+/// pixel, the raw and the denoised cells (4 each) a quarter pixel.
+pub const AO_HALF_BYTES_PER_PIXEL: u64 = 16 + 4 + 4 + (4 + 4) / 4;
 /// glsl/include/gtao.glsl AO_GROUP_SIZE: square tiles of the occlusion passes.
 pub const AO_GROUP_SIZE: u32 = 8;
 
@@ -69,16 +74,52 @@ impl std::str::FromStr for AoMode {
     }
 }
 
+/// `--ao-resolution`: the grid GTAO marches on.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum AoResolution {
+    /// One cell of 2x2 pixels, upsampled depth-aware (the default, as Filament's SSAO):
+    /// a quarter of the marching. Measured on lavapipe at 1280x720 (docs/performance.md,
+    /// session 10) the occlusion passes cost about a third of full resolution's; the
+    /// closed forms of tests/ao.rs hold at both.
+    #[default]
+    Half,
+    /// Every pixel marches.
+    Full,
+}
+
+impl AoResolution {
+    /// Full-resolution pixels a side per cell.
+    pub fn scale(self) -> u32 {
+        match self {
+            AoResolution::Half => 2,
+            AoResolution::Full => 1,
+        }
+    }
+}
+
+impl std::str::FromStr for AoResolution {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        match s {
+            "half" => Ok(AoResolution::Half),
+            "full" => Ok(AoResolution::Full),
+            _ => Err(format!("'{s}' is not half or full")),
+        }
+    }
+}
+
 /// How the frame's occlusion is made.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct AoSettings {
     pub mode: AoMode,
     /// `--ao-radius`, world units.
     pub radius: f32,
+    /// `--ao-resolution`.
+    pub resolution: AoResolution,
 }
 
 impl AoSettings {
-    pub const OFF: AoSettings = AoSettings { mode: AoMode::Off, radius: DEFAULT_AO_RADIUS };
+    pub const OFF: AoSettings = AoSettings { mode: AoMode::Off, radius: DEFAULT_AO_RADIUS, resolution: AoResolution::Half };
     pub const ON: AoSettings = AoSettings { mode: AoMode::Gtao, ..AoSettings::OFF };
 }
 
@@ -91,12 +132,15 @@ pub struct AoPc {
     pub size: [i32; 2],
     pub radius: f32,
     pub pixels_per_unit: f32,
+    pub out_size: [i32; 2],
+    pub scale: i32,
 }
 
 impl AoPc {
-    /// The constants of a `width`x`height` frame seen by `camera` with `radius`: the view
-    /// rays through the pixels from the inverse projection (whichever way it flips Y).
-    pub fn new(camera: &Camera, width: u32, height: u32, radius: f32) -> AoPc {
+    /// The constants of a `width`x`height` frame seen by `camera` with `radius`, its
+    /// occlusion on a grid of `scale`-pixel cells: the view rays through the pixels from
+    /// the inverse projection (whichever way it flips Y).
+    pub fn new(camera: &Camera, width: u32, height: u32, radius: f32, scale: u32) -> AoPc {
         let aspect = width as f32 / height.max(1) as f32;
         let clip_to_view = camera.view_to_clip(aspect).inverse();
         // The ray at view depth 1 through framebuffer coordinate p.
@@ -109,17 +153,27 @@ impl AoPc {
         let origin = ray(Vec2::ZERO);
         let far = ray(Vec2::new(width as f32, height as f32));
         let step = (far - origin) / Vec2::new(width.max(1) as f32, height.max(1) as f32);
-        AoPc { ray_origin: origin.to_array(), ray_step: step.to_array(), size: [width as i32, height as i32], radius, pixels_per_unit: 1.0 / step.x.abs().max(f32::MIN_POSITIVE) }
+        let scale = scale.max(1);
+        AoPc {
+            ray_origin: origin.to_array(),
+            ray_step: step.to_array(),
+            size: [width as i32, height as i32],
+            radius,
+            pixels_per_unit: 1.0 / step.x.abs().max(f32::MIN_POSITIVE),
+            out_size: [width.div_ceil(scale) as i32, height.div_ceil(scale) as i32],
+            scale: scale as i32,
+        }
     }
 }
 
 /// The occlusion passes' compute pipelines and their set's layout (set 0: the prepass
-/// image, the raw and the denoised occlusion, as storage images).
+/// image, a pass's input and its output occlusion, as storage images).
 pub struct AoPipelines {
     set_layout: DescriptorSetLayout,
     layout: PipelineLayout,
     gtao: ComputePipeline,
     denoise: ComputePipeline,
+    upsample: ComputePipeline,
 }
 
 impl AoPipelines {
@@ -130,7 +184,8 @@ impl AoPipelines {
         let layout = PipelineLayout::new(device, &[&set_layout], std::mem::size_of::<AoPc>() as u32, cs)?;
         let gtao = ComputePipeline::new(device, &super::shader(device, "ao.comp")?, &SpecConstants::default(), &layout)?;
         let denoise = ComputePipeline::new(device, &super::shader(device, "ao_denoise.comp")?, &SpecConstants::default(), &layout)?;
-        Ok(AoPipelines { set_layout, layout, gtao, denoise })
+        let upsample = ComputePipeline::new(device, &super::shader(device, "ao_upsample.comp")?, &SpecConstants::default(), &layout)?;
+        Ok(AoPipelines { set_layout, layout, gtao, denoise, upsample })
     }
 }
 
@@ -138,10 +193,16 @@ impl AoPipelines {
 struct AoTargets {
     depth: Image,
     normal_depth: Image,
+    /// GTAO's visibility on the occlusion's grid.
     raw: Image,
+    /// At half resolution, the denoised cells (None: the denoise writes `AoImages::image`).
+    half: Option<Image>,
     pipelines: Arc<AoPipelines>,
     _pool: DescriptorPool,
+    /// GTAO's and the denoise's set (raw in binding 1; the half cells or the image in 2).
     set: raw::DescriptorSet,
+    /// The upsample's set (the half cells in binding 1, the image in 2).
+    upsample_set: Option<raw::DescriptorSet>,
 }
 
 /// The frame's occlusion: the image shading reads (BINDING_AO), and with occlusion on the
@@ -162,24 +223,40 @@ impl AoImages {
         Ok(AoImages { image: Image::new(device, "AO stand-in", ImageDesc::storage_texture(1, 1, AO_FORMAT))?, sampler: Sampler::new(device, SamplerDesc::linear_clamp())?, targets: None, pc: AoPc::zeroed() })
     }
 
-    /// The images of a `width`x`height` frame, whose passes run `pipelines`.
-    pub fn new(device: &Arc<Device>, pipelines: Arc<AoPipelines>, width: u32, height: u32) -> Result<AoImages> {
+    /// The images of a `width`x`height` frame at `resolution`, whose passes run `pipelines`.
+    pub fn new(device: &Arc<Device>, pipelines: Arc<AoPipelines>, width: u32, height: u32, resolution: AoResolution) -> Result<AoImages> {
+        let scale = resolution.scale();
+        let (cw, ch) = (width.div_ceil(scale), height.div_ceil(scale));
         let image = Image::new(device, "AO", ImageDesc::storage_texture(width, height, AO_FORMAT))?;
-        let raw_ao = Image::new(device, "AO raw", ImageDesc::storage_texture(width, height, AO_FORMAT))?;
+        let raw_ao = Image::new(device, "AO raw", ImageDesc::storage_texture(cw, ch, AO_FORMAT))?;
+        let half = match resolution {
+            AoResolution::Half => Some(Image::new(device, "AO half", ImageDesc::storage_texture(cw, ch, AO_FORMAT))?),
+            AoResolution::Full => None,
+        };
         let normal_depth = Image::new(device, "AO normal and depth", ImageDesc::gbuffer_target(width, height, NORMAL_DEPTH_FORMAT))?;
         let depth = Image::new(device, "AO prepass depth", ImageDesc::depth_target(width, height, PREPASS_DEPTH_FORMAT))?;
-        let pool = DescriptorPool::new(device, 1, 3)?;
+        let pool = DescriptorPool::new(device, 2, 6)?;
         let set = pool.allocate(&pipelines.set_layout)?;
         pool.write_storage_image(set, 0, &normal_depth);
         pool.write_storage_image(set, 1, &raw_ao);
-        pool.write_storage_image(set, 2, &image);
-        let targets = AoTargets { depth, normal_depth, raw: raw_ao, pipelines, _pool: pool, set };
+        pool.write_storage_image(set, 2, half.as_ref().unwrap_or(&image));
+        let upsample_set = match &half {
+            Some(h) => {
+                let s = pool.allocate(&pipelines.set_layout)?;
+                pool.write_storage_image(s, 0, &normal_depth);
+                pool.write_storage_image(s, 1, h);
+                pool.write_storage_image(s, 2, &image);
+                Some(s)
+            }
+            None => None,
+        };
+        let targets = AoTargets { depth, normal_depth, raw: raw_ao, half, pipelines, _pool: pool, set, upsample_set };
         Ok(AoImages { image, sampler: Sampler::new(device, SamplerDesc::linear_clamp())?, targets: Some(targets), pc: AoPc::zeroed() })
     }
 
-    /// Whether these are the images of a `width`x`height` frame with occlusion.
-    pub fn fits(&self, width: u32, height: u32) -> bool {
-        self.targets.is_some() && self.image.desc.width == width && self.image.desc.height == height
+    /// Whether these are the images of a `width`x`height` frame with occlusion at `resolution`.
+    pub fn fits(&self, width: u32, height: u32, resolution: AoResolution) -> bool {
+        self.targets.as_ref().is_some_and(|t| t.half.is_some() == (resolution == AoResolution::Half)) && self.image.desc.width == width && self.image.desc.height == height
     }
 
     /// Whether the frame has occlusion passes.
@@ -189,7 +266,8 @@ impl AoImages {
 
     /// Sets the push constants of a frame of `scene` with `radius`.
     pub fn update(&mut self, scene: &Scene, radius: f32) {
-        self.pc = AoPc::new(&scene.camera, self.image.desc.width, self.image.desc.height, radius);
+        let scale = self.targets.as_ref().map_or(1, |t| if t.half.is_some() { 2 } else { 1 });
+        self.pc = AoPc::new(&scene.camera, self.image.desc.width, self.image.desc.height, radius, scale);
     }
 
     /// How a shading pass reads the occlusion (with `access`): declared even for the
@@ -200,12 +278,13 @@ impl AoImages {
 
     /// Bytes of the occlusion's images (0 for the stand-in), for `--stats`.
     pub fn bytes(&self) -> u64 {
-        self.targets.as_ref().map_or(0, |t| self.image.bytes + t.raw.bytes + t.normal_depth.bytes + t.depth.bytes)
+        self.targets.as_ref().map_or(0, |t| self.image.bytes + t.raw.bytes + t.half.as_ref().map_or(0, |h| h.bytes) + t.normal_depth.bytes + t.depth.bytes)
     }
 }
 
 /// Appends the occlusion passes (nothing without occlusion): the prepass of every opaque
-/// and masked instance (blended ones neither occlude nor receive), GTAO, the denoise.
+/// and masked instance (blended ones neither occlude nor receive), GTAO, the denoise and
+/// at half resolution the upsample.
 pub fn pass<'a>(g: &mut graph::Frame<'a>, inp: FrameInputs<'a>) {
     let ao = &inp.frame.data.ao;
     let Some(t) = &ao.targets else { return };
@@ -244,8 +323,8 @@ pub fn pass<'a>(g: &mut graph::Frame<'a>, inp: FrameInputs<'a>) {
         Ok(())
     });
     let pc = ao.pc;
-    let groups = (pc.size[0].max(0) as u32).div_ceil(AO_GROUP_SIZE);
-    let rows = (pc.size[1].max(0) as u32).div_ceil(AO_GROUP_SIZE);
+    let groups = (pc.out_size[0].max(0) as u32).div_ceil(AO_GROUP_SIZE);
+    let rows = (pc.out_size[1].max(0) as u32).div_ceil(AO_GROUP_SIZE);
     g.pass("gtao", vec![Use::keep(&t.normal_depth, Access::ComputeStorageRead), Use::overwrite(&t.raw, Access::ComputeStorageWrite)], move |rec| {
         let p = &t.pipelines;
         rec.bind_compute_pipeline(&p.gtao);
@@ -254,13 +333,28 @@ pub fn pass<'a>(g: &mut graph::Frame<'a>, inp: FrameInputs<'a>) {
         rec.dispatch(groups, rows, 1);
         Ok(())
     });
+    let denoised = t.half.as_ref().unwrap_or(&ao.image);
     g.pass(
         "ao denoise",
-        vec![Use::keep(&t.normal_depth, Access::ComputeStorageRead), Use::keep(&t.raw, Access::ComputeStorageRead), Use::overwrite(&ao.image, Access::ComputeStorageWrite)],
+        vec![Use::keep(&t.normal_depth, Access::ComputeStorageRead), Use::keep(&t.raw, Access::ComputeStorageRead), Use::overwrite(denoised, Access::ComputeStorageWrite)],
         move |rec| {
             let p = &t.pipelines;
             rec.bind_compute_pipeline(&p.denoise);
             rec.bind_descriptor_set(raw::PipelineBindPoint::COMPUTE, &p.layout, 0, t.set, &[]);
+            rec.push_constants(&p.layout, raw::ShaderStageFlags::COMPUTE, bytemuck::bytes_of(&pc));
+            rec.dispatch(groups, rows, 1);
+            Ok(())
+        },
+    );
+    let (Some(half), Some(set)) = (&t.half, t.upsample_set) else { return };
+    let (groups, rows) = ((pc.size[0].max(0) as u32).div_ceil(AO_GROUP_SIZE), (pc.size[1].max(0) as u32).div_ceil(AO_GROUP_SIZE));
+    g.pass(
+        "ao upsample",
+        vec![Use::keep(&t.normal_depth, Access::ComputeStorageRead), Use::keep(half, Access::ComputeStorageRead), Use::overwrite(&ao.image, Access::ComputeStorageWrite)],
+        move |rec| {
+            let p = &t.pipelines;
+            rec.bind_compute_pipeline(&p.upsample);
+            rec.bind_descriptor_set(raw::PipelineBindPoint::COMPUTE, &p.layout, 0, set, &[]);
             rec.push_constants(&p.layout, raw::ShaderStageFlags::COMPUTE, bytemuck::bytes_of(&pc));
             rec.dispatch(groups, rows, 1);
             Ok(())
@@ -275,7 +369,9 @@ mod tests {
     #[test]
     fn rays_span_the_field_of_view() {
         let camera = Camera { eye: glam::Vec3::new(0.0, 2.0, 6.0), target: glam::Vec3::ZERO, up: glam::Vec3::Y, fov_y_deg: 45.0, near: 0.1, far: 50.0 };
-        let pc = AoPc::new(&camera, 200, 100, 1.0);
+        let pc = AoPc::new(&camera, 200, 100, 1.0, 2);
+        assert_eq!((pc.out_size, pc.scale), ([100, 50], 2));
+        assert_eq!(AoPc::new(&camera, 201, 99, 1.0, 2).out_size, [101, 50]);
         let half = (camera.fov_y_deg.to_radians() / 2.0).tan();
         // The top edge's ray reaches tan(fov/2) up (+Y view), the bottom's down.
         assert!((pc.ray_origin[1] - half).abs() < 1e-4, "{:?} {half}", pc.ray_origin);

@@ -333,7 +333,7 @@ pub fn run(ctx: &Context, scene: &Scene, settings: &FrameSettings, cfg: BenchCon
     // The uniforms do not change between frames: written once, before any frame is in
     // flight (the host never writes memory a pending frame reads).
     own.data.update(scene, settings.width, settings.height)?;
-    out.shadows = own.data.shadows.describe();
+    out.shadows = own.data.shadows.describe(&own.data.instance_bounds);
     let shadowed = own.data.shadows.plan.layers > 0;
     let occluded = key.ao != super::ao::AoMode::Off;
     let frame = &own.data;

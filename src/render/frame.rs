@@ -179,7 +179,7 @@ impl FrameData {
             }
             return Ok(());
         }
-        if !self.ao.fits(width, height) {
+        if !self.ao.fits(width, height, self.ao_settings.resolution) {
             let pipelines = match &self.ao_pipelines {
                 Some(p) => p.clone(),
                 None => {
@@ -188,7 +188,7 @@ impl FrameData {
                     p
                 }
             };
-            self.ao = AoImages::new(&self.device, pipelines, width, height)?;
+            self.ao = AoImages::new(&self.device, pipelines, width, height, self.ao_settings.resolution)?;
             self.write_ao_descriptor();
         }
         self.ao.update(scene, self.ao_settings.radius);

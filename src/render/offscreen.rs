@@ -265,7 +265,7 @@ impl Offscreen {
         if let Some(c) = self.frame.data.cluster_counts()? {
             self.stats.clusters = Some(c);
         }
-        self.stats.shadows = self.frame.data.shadows.describe();
+        self.stats.shadows = self.frame.data.shadows.describe(&self.frame.data.instance_bounds);
         let gpu = match &self.timestamps {
             Some(q) => {
                 let ticks = q.read()?;

@@ -60,6 +60,10 @@ const RADIUS_STEPS_PER_OCTAVE: f32 = 8.0;
 /// The light-space depth range reaches this fraction of the scene's extent past its
 /// bounds, so that no caster lies on a clip plane.
 const DEPTH_MARGIN: f32 = 0.01;
+/// How far past a cascade's slice (in its texels) a caster still counts when the pass
+/// culls against the slice: the normal offset moves a lookup 1.5 texels and the 3x3
+/// filter reaches 1.5 more; 4 leaves room for both.
+const REACH_MARGIN_TEXELS: f32 = 4.0;
 
 /// How the frame's lights are shadowed.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -144,6 +148,53 @@ pub struct ShadowLayer {
     pub params: [f32; 4],
 }
 
+/// The part of a layer's clip volume that holds what the layer is read for (CPU side:
+/// the pass culls the casters that lie wholly outside it, which can darken nothing the
+/// layer serves). A cascade's map covers its slice's bounding sphere for a stable texel
+/// grid, but its slice fills only part of that square and ends nearer the light than the
+/// scene does: casters beside it or beyond it from the light are not drawn.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Reach {
+    /// Clip-space x, y and z bounds (homogeneous: compared against w).
+    pub lo: Vec3,
+    pub hi: Vec3,
+    /// World-space planes (xyz: outward unit normal, w: offset; inside where
+    /// dot(n, p) + w <= 0) that the slice swept toward the light stays inside: the
+    /// slice's own planes that face away from the light. Zero planes cull nothing.
+    pub planes: [Vec4; 6],
+}
+
+impl Reach {
+    /// The whole clip volume (the perspective layers: what their frustum sees is read).
+    pub const ALL: Reach = Reach { lo: Vec3::new(-1.0, -1.0, 0.0), hi: Vec3::new(1.0, 1.0, 1.0), planes: [Vec4::ZERO; 6] };
+}
+
+/// The planes of the view-space slice between view depths `d0` and `d1` of a frustum
+/// with half-angle tangents `tan_x`, `tan_y`, in world space (`view_to_world`), each
+/// pushed out by `margin`, keeping those whose outward normal does not face `to_light`:
+/// a half-space whose plane faces away from the light holds the slice swept toward it.
+fn swept_slice_planes(view_to_world: Mat4, d0: f32, d1: f32, tan_x: f32, tan_y: f32, to_light: Vec3, margin: f32) -> [Vec4; 6] {
+    let view = [
+        Vec4::new(0.0, 0.0, 1.0, d0),
+        Vec4::new(0.0, 0.0, -1.0, -d1),
+        Vec4::new(1.0, 0.0, tan_x, 0.0),
+        Vec4::new(-1.0, 0.0, tan_x, 0.0),
+        Vec4::new(0.0, 1.0, tan_y, 0.0),
+        Vec4::new(0.0, -1.0, tan_y, 0.0),
+    ];
+    let eye = view_to_world.transform_point3(Vec3::ZERO);
+    view.map(|p| {
+        let len = p.truncate().length();
+        let n = view_to_world.transform_vector3(p.truncate() / len).normalize();
+        let w = p.w / len - n.dot(eye) - margin;
+        if n.dot(to_light) <= 0.0 {
+            n.extend(w)
+        } else {
+            Vec4::ZERO
+        }
+    })
+}
+
 /// Shadows (bindings.glsl), std430: a 32-byte header, then the layers. Uploaded as the
 /// header and the frame's layers (`ShadowMaps::update`); this struct gives the layout
 /// (which tests/reflect.rs checks against the SPIR-V).
@@ -221,8 +272,8 @@ fn visible_depths(camera: &Camera, bounds: (Vec3, Vec3)) -> (f32, f32) {
 /// The layers of a directional light shining along `dir` (into the scene): one per
 /// cascade of the frame seen by `camera` at `aspect`, each an orthographic map of the
 /// cascade's bounding sphere, its centre snapped to whole texels in light space, its
-/// depth range the scene's `bounds`.
-pub fn directional_layers(dir: Vec3, camera: &Camera, aspect: f32, bounds: (Vec3, Vec3), settings: &ShadowSettings) -> Vec<ShadowLayer> {
+/// depth range the scene's `bounds`; with each, the clip box of its slice (its reach).
+pub fn directional_layers(dir: Vec3, camera: &Camera, aspect: f32, bounds: (Vec3, Vec3), settings: &ShadowSettings) -> Vec<(ShadowLayer, Reach)> {
     let size = settings.map_size.max(1) as f32;
     let (near, far) = visible_depths(camera, bounds);
     let splits = cascade_splits(near, far, settings.cascades.clamp(1, MAX_CASCADES));
@@ -254,7 +305,19 @@ pub fn directional_layers(dir: Vec3, camera: &Camera, aspect: f32, bounds: (Vec3
             let c = rot.transform_point3(centre);
             let (cx, cy) = ((c.x / texel).round() * texel, (c.y / texel).round() * texel);
             let proj = Mat4::orthographic_rh(cx - radius, cx + radius, cy - radius, cy + radius, zlo, zhi);
-            ShadowLayer { world_to_clip: (flip_y(proj) * rot).to_cols_array_2d(), params: [texel, w[1], 0.0, 0.0] }
+            let world_to_clip = flip_y(proj) * rot;
+            // The slice's clip box, widened by the filter's and the offset's reach; the
+            // near side open (casters between the light and the slice all count).
+            let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
+            for p in &slice {
+                let q = world_to_clip.project_point3(*p);
+                lo = lo.min(q);
+                hi = hi.max(q);
+            }
+            let margin = Vec3::new(2.0, 2.0, 0.0) * (REACH_MARGIN_TEXELS / size) + Vec3::Z * (REACH_MARGIN_TEXELS * texel / (zhi - zlo));
+            let planes = swept_slice_planes(view_to_world, w[0], w[1], tan_x, tan_y, -dir, REACH_MARGIN_TEXELS * texel);
+            let reach = Reach { lo: Vec3::new(lo.x, lo.y, 0.0) - margin, hi: hi + margin, planes };
+            (ShadowLayer { world_to_clip: world_to_clip.to_cols_array_2d(), params: [texel, w[1], 0.0, 0.0] }, reach)
         })
         .collect()
 }
@@ -298,17 +361,17 @@ pub fn point_layers(pos: Vec3, range: Option<f32>, bounds: (Vec3, Vec3), setting
 }
 
 /// Every layer of `plan` for `scene`'s lights seen by its camera at `aspect`, in layer
-/// order.
-pub fn layers(scene: &Scene, plan: &ShadowPlan, aspect: f32, bounds: (Vec3, Vec3), settings: &ShadowSettings) -> Vec<ShadowLayer> {
-    let mut out = vec![ShadowLayer::zeroed(); plan.layers as usize];
+/// order, each with its reach.
+pub fn layers(scene: &Scene, plan: &ShadowPlan, aspect: f32, bounds: (Vec3, Vec3), settings: &ShadowSettings) -> Vec<(ShadowLayer, Reach)> {
+    let mut out = vec![(ShadowLayer::zeroed(), Reach::ALL); plan.layers as usize];
     for (l, &first) in scene.lights.iter().zip(&plan.first) {
         if first == gpu::SHADOW_NONE {
             continue;
         }
         let these = match l.kind {
             LightKind::Directional => directional_layers(l.direction, &scene.camera, aspect, bounds, settings),
-            LightKind::Spot { outer_cone, .. } => vec![spot_layer(l.position, l.direction, outer_cone, l.range, bounds, settings)],
-            LightKind::Point => point_layers(l.position, l.range, bounds, settings),
+            LightKind::Spot { outer_cone, .. } => vec![(spot_layer(l.position, l.direction, outer_cone, l.range, bounds, settings), Reach::ALL)],
+            LightKind::Point => point_layers(l.position, l.range, bounds, settings).into_iter().map(|l| (l, Reach::ALL)).collect(),
         };
         for (k, layer) in these.into_iter().enumerate() {
             if let Some(dst) = out.get_mut(first as usize + k) {
@@ -330,8 +393,8 @@ pub struct ShadowMaps {
     pub plan: ShadowPlan,
     /// The first shadowed directional light's cascades' farthest view depths.
     pub cascade_depths: Vec<f32>,
-    /// The layers as last written (the pass culls casters against them).
-    pub layers: Vec<ShadowLayer>,
+    /// The layers as last written, with their reach (the pass culls casters against them).
+    pub layers: Vec<(ShadowLayer, Reach)>,
 }
 
 impl ShadowMaps {
@@ -360,18 +423,20 @@ impl ShadowMaps {
             _ => Vec::new(),
         };
         self.buffer.write(0, bytemuck::bytes_of(&header))?;
-        self.buffer.write(SHADOWS_HEADER, bytemuck::cast_slice(&list))?;
+        let gpu_list: Vec<ShadowLayer> = list.iter().map(|l| l.0).collect();
+        self.buffer.write(SHADOWS_HEADER, bytemuck::cast_slice(&gpu_list))?;
         // The first shadowed directional light's cascades, for --stats.
         let first_directional = scene.lights.iter().zip(&plan.first).find(|(l, f)| !l.is_punctual() && **f != gpu::SHADOW_NONE).map(|(_, f)| *f as usize);
-        self.cascade_depths = first_directional.map_or(Vec::new(), |f| list[f..f + cascades as usize].iter().map(|l| l.params[1]).collect());
+        self.cascade_depths = first_directional.map_or(Vec::new(), |f| list[f..f + cascades as usize].iter().map(|l| l.0.params[1]).collect());
         self.plan = plan;
         self.layers = list;
         Ok(())
     }
 
     /// What `--stats` says of the maps: the layers, their memory, the lights shadowed and
-    /// the first directional light's cascade ends (view depths). None: no shadows.
-    pub fn describe(&self) -> Option<String> {
+    /// the first directional light's cascade ends (view depths), and how many of the
+    /// instances (of `instance_bounds`) each layer draws. None: no shadows.
+    pub fn describe(&self, instance_bounds: &[Option<(Vec3, Vec3)>]) -> Option<String> {
         if self.plan.layers == 0 {
             return None;
         }
@@ -385,6 +450,8 @@ impl ShadowMaps {
             let ends: Vec<String> = self.cascade_depths.iter().map(|d| format!("{d:.4}")).collect();
             s += &format!("; cascades end at view depths {}", ends.join(" "));
         }
+        let drawn: Vec<String> = self.layers.iter().map(|(l, r)| instance_bounds.iter().flatten().filter(|b| box_reaches(l, r, **b)).count().to_string()).collect();
+        s += &format!("; casters per layer {}", drawn.join(" "));
         Some(s)
     }
 
@@ -402,14 +469,19 @@ fn casters(inp: &FrameInputs) -> Vec<usize> {
     forward::draw_order(inp.key, inp.scene, inp.res)
 }
 
-/// Whether the box `bounds` (world space) may reach layer `layer`'s view: false when all
-/// eight corners lie beyond one of its clip volume's planes (left, right, bottom, top,
-/// far; the near side is the light's, whose casters all count).
-pub fn box_reaches(layer: &ShadowLayer, bounds: (Vec3, Vec3)) -> bool {
+/// Whether the box `bounds` (world space) may reach what layer `layer` is read for: false
+/// when all eight corners lie beyond one side of its `reach` (left, right, bottom, top,
+/// far; the near side is the light's, whose casters all count) or behind the light.
+pub fn box_reaches(layer: &ShadowLayer, reach: &Reach, bounds: (Vec3, Vec3)) -> bool {
     let m = Mat4::from_cols_array_2d(&layer.world_to_clip);
     let clip: Vec<Vec4> = corners(bounds.0, bounds.1).iter().map(|c| m * c.extend(1.0)).collect();
     let outside = |f: &dyn Fn(&Vec4) -> bool| clip.iter().all(f);
-    !(outside(&|c| c.x > c.w) || outside(&|c| c.x < -c.w) || outside(&|c| c.y > c.w) || outside(&|c| c.y < -c.w) || outside(&|c| c.z > c.w) || outside(&|c| c.w <= 0.0))
+    let (lo, hi) = (reach.lo, reach.hi);
+    let beyond = |p: &Vec4| corners(bounds.0, bounds.1).iter().all(|c| p.truncate().dot(*c) + p.w > 0.0);
+    if reach.planes.iter().any(beyond) {
+        return false;
+    }
+    !(outside(&|c| c.x > hi.x * c.w) || outside(&|c| c.x < lo.x * c.w) || outside(&|c| c.y > hi.y * c.w) || outside(&|c| c.y < lo.y * c.w) || outside(&|c| c.z > hi.z * c.w) || outside(&|c| c.w <= 0.0))
 }
 
 /// Each instance's world-space bounds (None: no vertices), for culling casters.
@@ -465,8 +537,8 @@ pub fn pass<'a>(g: &mut graph::Frame<'a>, inp: FrameInputs<'a>) {
             for &i in &order {
                 let inst = &inp.scene.instances[i];
                 let bounds = frame.instance_bounds.get(i).copied().flatten();
-                if let (Some(l), Some(b)) = (culling, bounds) {
-                    if !box_reaches(l, b) {
+                if let (Some((l, reach)), Some(b)) = (culling, bounds) {
+                    if !box_reaches(l, reach, b) {
                         continue;
                     }
                 }
@@ -539,8 +611,23 @@ mod tests {
         let bounds = (Vec3::splat(-3.0), Vec3::splat(3.0));
         let s = ShadowSettings { map_size: 1024, ..ShadowSettings::ON };
         let dir = Vec3::new(-1.0, -1.0, 0.2).normalize();
-        let layers = directional_layers(dir, &camera, 1.5, bounds, &s);
+        let (layers, reaches): (Vec<ShadowLayer>, Vec<Reach>) = directional_layers(dir, &camera, 1.5, bounds, &s).into_iter().unzip();
         assert_eq!(layers.len(), 4);
+        // Each reach holds its slice's corners and lies inside the map.
+        let view_to_world = camera.world_to_view().inverse();
+        let splits = cascade_splits(visible_depths(&camera, bounds).0, visible_depths(&camera, bounds).1, 4);
+        let tan_y = (camera.fov_y_deg.to_radians() * 0.5).tan();
+        for (k, (l, r)) in layers.iter().zip(&reaches).enumerate() {
+            let m = Mat4::from_cols_array_2d(&l.world_to_clip);
+            for d in [splits[k], splits[k + 1]] {
+                for (sx, sy) in [(-1.0f32, -1.0f32), (1.0, -1.0), (-1.0, 1.0), (1.0, 1.0)] {
+                    let q = m.project_point3(view_to_world.transform_point3(Vec3::new(sx * tan_y * 1.5 * d, sy * tan_y * d, -d)));
+                    // The near side (toward the light) is open: only x, y and the far depth bound.
+                    assert!(q.x >= r.lo.x && q.y >= r.lo.y && q.cmple(r.hi).all(), "cascade {k}: {q} outside {r:?}");
+                }
+            }
+            assert!(r.lo.x >= -1.1 && r.hi.x <= 1.1 && r.hi.z <= 1.1, "cascade {k}: {r:?}");
+        }
         // Every corner of the scene's bounds projects inside the last cascade's depth range.
         for l in &layers {
             let m = Mat4::from_cols_array_2d(&l.world_to_clip);
@@ -552,7 +639,7 @@ mod tests {
         // A tiny camera move leaves the texel grid where it was: the origin's texel
         // coordinate changes by a whole number of texels.
         let moved = Camera { eye: camera.eye + Vec3::new(1e-3, 0.0, 0.0), ..camera };
-        let again = directional_layers(dir, &moved, 1.5, bounds, &s);
+        let again: Vec<ShadowLayer> = directional_layers(dir, &moved, 1.5, bounds, &s).into_iter().map(|l| l.0).collect();
         for (a, b) in layers.iter().zip(&again) {
             assert_eq!(a.params[0], b.params[0]);
             let pa = Mat4::from_cols_array_2d(&a.world_to_clip).project_point3(Vec3::ZERO);
@@ -560,6 +647,35 @@ mod tests {
             let texels = (pa.x - pb.x) * 0.5 * 1024.0;
             assert!((texels - texels.round()).abs() < 1e-2, "{texels}");
         }
+    }
+
+    #[test]
+    fn casters_beyond_a_cascades_slice_from_the_light_are_culled() {
+        // The eye at z = 6 looks at the origin; the light shines down and along -z, so it
+        // comes from above and behind the eye: the first cascade's slice (just before the
+        // eye) can be shadowed only by what lies above it or nearer the light (z > its).
+        let camera = Camera { eye: Vec3::new(0.0, 2.0, 6.0), target: Vec3::ZERO, up: Vec3::Y, fov_y_deg: 45.0, near: 0.1, far: 50.0 };
+        let bounds = (Vec3::new(-4.0, 0.0, -4.0), Vec3::new(4.0, 6.0, 9.0));
+        let s = ShadowSettings { map_size: 1024, ..ShadowSettings::ON };
+        let dir = Vec3::new(0.0, -1.0, -1.0).normalize();
+        let layers = directional_layers(dir, &camera, 1.5, bounds, &s);
+        let (l, r) = &layers[0];
+        let cube = |c: Vec3| (c - Vec3::splat(0.25), c + Vec3::splat(0.25));
+        // Far side of the scene from the light, behind the slice: culled.
+        assert!(!box_reaches(l, r, cube(Vec3::new(0.0, 0.5, -3.0))));
+        // Above the slice toward the light (up and nearer +z): kept, as the slice itself.
+        assert!(box_reaches(l, r, cube(Vec3::new(0.0, 4.0, 8.0))));
+        assert!(box_reaches(l, r, cube(camera.eye + (camera.target - camera.eye).normalize() * 0.5)));
+        // Every point of the slice's shadow ray (towards the light) is kept: a caster there
+        // could darken it.
+        let p = camera.eye + (camera.target - camera.eye).normalize() * 0.3;
+        for t in [0.5, 1.0, 2.0] {
+            assert!(box_reaches(l, r, cube(p - dir * t)), "a caster {t} toward the light from the slice was culled");
+        }
+        // Perspective layers reach their whole frustum.
+        let spot = spot_layer(Vec3::new(0.0, 5.0, 0.0), Vec3::NEG_Y, 0.5, None, bounds, &s);
+        assert!(box_reaches(&spot, &Reach::ALL, cube(Vec3::new(0.0, 0.5, 0.0))));
+        assert!(!box_reaches(&spot, &Reach::ALL, cube(Vec3::new(0.0, 8.0, 0.0))), "behind the spot light");
     }
 
     #[test]
