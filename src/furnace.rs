@@ -5,7 +5,8 @@
 //! MAX_LIGHTS frames, summed in f64.
 
 use crate::brdf::{self, quadrature, ShadingModel, Surface};
-use crate::render::{gpu::MAX_LIGHTS, ColorMode, Context, FrameSettings, Offscreen};
+use crate::output::ColorMode;
+use crate::render::{gpu::MAX_LIGHTS, Context, FrameSettings, Offscreen};
 use crate::scene::{builtin, Camera, Light, Instance, Material, Scene};
 use crate::vk::ColorFormat;
 use glam::{DVec3, Mat4, Vec3};

@@ -1,9 +1,27 @@
 //! Writing frames: EXR holds the linear value the shader wrote; PNG what a person sees
 //! (book colour: the clamped UNORM value; linear colour: tonemapped, sRGB-encoded).
 
-use crate::render::ColorMode;
 use crate::vk::Readback;
 use std::path::Path;
+
+/// How colour textures are read: `Book` as UNORM (the samples' gamma-naive reading),
+/// `Linear` decoded from sRGB by the sampler.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum ColorMode {
+    Book,
+    Linear,
+}
+
+impl std::str::FromStr for ColorMode {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        match s {
+            "book" => Ok(ColorMode::Book),
+            "linear" => Ok(ColorMode::Linear),
+            _ => Err(format!("'{s}' is not book or linear")),
+        }
+    }
+}
 
 #[derive(Debug, thiserror::Error)]
 pub enum Error {

@@ -6,7 +6,8 @@
 
 use kagami::render::display::{Alpha, Convert, DisplayPass, Outputs};
 use kagami::render::graph::{Frame, ImageUse};
-use kagami::render::{ColorMode, Context};
+use kagami::output::ColorMode;
+use kagami::render::Context;
 use kagami::vk::{Access, Buffer, ColorFormat, DeviceChoice, Image, ImageDesc, Readback, Submitter};
 use half::f16;
 

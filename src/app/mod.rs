@@ -9,7 +9,8 @@ pub mod window;
 
 use crate::brdf::ShadingModel;
 use crate::render::present::HDR_FORMAT;
-use crate::render::{ColorMode, VariantKey};
+use crate::output::ColorMode;
+use crate::render::VariantKey;
 use crate::scene::Scene;
 use crate::vk::{DeviceChoice, MessageCounts, PresentMode};
 use std::path::PathBuf;

@@ -4,7 +4,8 @@
 
 use super::{Error, Result};
 use crate::render::present::{HdrTarget, PresentPass, HDR_FORMAT};
-use crate::render::{self, ColorMode, Context, FrameResources, Renderer, SceneResources, VariantKey};
+use crate::output::ColorMode;
+use crate::render::{self, Context, FrameResources, Renderer, SceneResources, VariantKey};
 use crate::scene::Scene;
 use crate::vk::{self, Acquired, Buffer, Device, FrameSlot, Instance, InstanceDesc, PresentMode, Submitter, Surface, Swapchain, TimestampPool, Access};
 use ash::vk as raw;

@@ -5,7 +5,7 @@
 //! by a tolerance preset (report/compare.rs). Writes each frame (PNG, EXR) and the
 //! reports (batch_report.rs).
 
-use super::args::{DeviceArgs, RenderArgs};
+use super::args::{BatchArgs, BatchExr, RenderArgs};
 use super::batch_report::{Measures, Record, Results};
 use super::render::{check_device, resolve, Resolved};
 use super::batch_path::{against_path, path_reference, PathReference};
@@ -13,82 +13,10 @@ use super::scenario::{load, render_args, to_argv, Goldens, Scenario};
 use super::{with_context, Failure};
 use crate::render;
 use crate::report::compare::{self, Metrics, Tolerance};
-use clap::Args;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 pub use super::batch_report::EXIT_SOME_FAILED;
-
-#[derive(Args, Debug, Clone)]
-pub struct BatchArgs {
-    /// The scenario file (`{"scenarios": [...]}`), or the name of one kagami ships:
-    /// builtin (the built-in scenes), book (the chapter's samples), gltf-samples.
-    pub scenarios: String,
-    /// The folder where the frames, difference images and reports go (created if needed).
-    #[arg(long, default_value = "out/batch")]
-    pub out: PathBuf,
-    /// The golden PNGs, NAME.png [default: goldens/ beside the scenario file; a shipped
-    /// suite's are built into kagami]. `--update` writes here, and only here.
-    #[arg(long)]
-    pub goldens: Option<PathBuf>,
-    /// The folder the scenarios' relative model and lighting paths resolve against
-    /// [default: the scenario file's folder; for a shipped suite, its models' folder
-    /// beside the checkout kagami was built from].
-    #[arg(long, value_name = "DIR")]
-    pub models: Option<PathBuf>,
-    /// Write every scenario's frame as its golden (into --goldens, which must be given)
-    /// and exit 0.
-    #[arg(long)]
-    pub update: bool,
-    /// Also write JUnit XML here (one testcase per scenario).
-    #[arg(long, value_name = "FILE")]
-    pub junit: Option<PathBuf>,
-    /// Only scenarios whose name contains this.
-    #[arg(long)]
-    pub filter: Option<String>,
-    /// Run one shard of the suite, for suites split across CI jobs: the scenarios whose
-    /// index in name order, i, has i mod N = K - 1 (Playwright's and Jest's convention).
-    /// `kagami batch-report DIR...` joins the shards' reports.
-    #[arg(long, value_name = "K/N", value_parser = parse_shard)]
-    pub shard: Option<(usize, usize)>,
-    /// Every warning (a missing texture, an unsupported extension...) fails its scenario,
-    /// unless the scenario file (or the scenario) sets "strict": false.
-    #[arg(long)]
-    pub strict: bool,
-    /// Folder of the decoded-texture cache for every scenario (as `render
-    /// --texture-cache`), or `none` [default: $XDG_CACHE_HOME/kagami/textures or
-    /// ~/.cache/kagami/textures].
-    #[arg(long, value_name = "DIR|none")]
-    pub texture_cache: Option<PathBuf>,
-    /// What KTX2 textures' Basis Universal payloads are transcoded to (as `render
-    /// --basis-target`) [default: auto].
-    #[arg(long, value_name = "auto|bc7|rgba8", value_enum)]
-    pub basis_target: Option<super::args::BasisTargetArg>,
-    /// Each frame's EXR beside its PNG: f32 (the linear frame as the shader wrote it),
-    /// half (16-bit floats rounded to nearest even on the GPU, half the bytes to read back
-    /// and write), or none (the PNG only; the judging reads only the PNG).
-    #[arg(long, value_name = "f32|half|none", default_value = "f32", value_parser = parse_exr)]
-    pub exr: BatchExr,
-    /// Also path-trace every raster scenario at SPP samples per pixel (path: 256) and
-    /// report the raster frame against it ("raster vs path" FLIP and fidelity, with the
-    /// reference's noise) in report.md, report.html, results.json and the JUnit properties:
-    /// information, a failure only where a scenario sets "pathTolerance" (the largest mean
-    /// FLIP). The path-traced frames are cached by content in OUT/path-references.
-    #[arg(long, default_value = "ss", value_name = "path[=SPP]", value_parser = super::report::parse_reference, hide_default_value = true)]
-    pub reference: super::report::ReferenceArg,
-    #[command(flatten)]
-    pub device: DeviceArgs,
-}
-
-fn parse_shard(s: &str) -> Result<(usize, usize), String> {
-    let bad = || format!("'{s}' is not K/N with 1 <= K <= N (e.g. 2/4: the second of four shards)");
-    let (k, n) = s.split_once('/').ok_or_else(bad)?;
-    let (k, n): (usize, usize) = (k.trim().parse().map_err(|_| bad())?, n.trim().parse().map_err(|_| bad())?);
-    if k == 0 || k > n {
-        return Err(bad());
-    }
-    Ok((k, n))
-}
 
 /// Whether the scenario named `name`, of the suite's `names`, is in shard K of N: its
 /// index in name order, i, has i mod N = K − 1. Independent of the file's order.
@@ -96,23 +24,6 @@ pub(super) fn in_shard(name: &str, names: &[&str], (k, n): (usize, usize)) -> bo
     let mut sorted: Vec<&str> = names.to_vec();
     sorted.sort_unstable();
     sorted.iter().position(|x| *x == name).is_some_and(|i| i % n == k - 1)
-}
-
-/// `batch --exr`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum BatchExr {
-    F32,
-    Half,
-    None,
-}
-
-fn parse_exr(s: &str) -> Result<BatchExr, String> {
-    match s {
-        "f32" => Ok(BatchExr::F32),
-        "half" => Ok(BatchExr::Half),
-        "none" => Ok(BatchExr::None),
-        _ => Err(format!("'{s}' is not f32, half or none")),
-    }
 }
 
 fn save(path: &Path, w: u32, h: u32, rgba: &[u8]) -> Result<(), Failure> {
@@ -131,7 +42,7 @@ fn png_alpha(background: render::Background) -> render::display::Alpha {
 }
 
 /// The frame as the PNG shows it, with `alpha`.
-pub(super) fn display_rgba8(frame: &crate::vk::Readback, color: render::ColorMode, alpha: render::display::Alpha) -> Vec<u8> {
+pub(super) fn display_rgba8(frame: &crate::vk::Readback, color: crate::output::ColorMode, alpha: render::display::Alpha) -> Vec<u8> {
     // The GPU's display pass made it already.
     if let Some(rgba) = &frame.display {
         return rgba.clone();
@@ -153,7 +64,7 @@ enum Judge<'a> {
     /// A drawn frame, still in its display slot: the worker reads it out (on lavapipe,
     /// makes its RGBA8 too) while the render loop draws the next scenario into the other.
     /// With `--reference path`, the path-traced frame to report it against.
-    Frame { job: &'a Job<'a>, frame: render::DeferredFrame, color: render::ColorMode, alpha: render::display::Alpha, render_s: f64, warnings: Vec<String>, path: Option<PathReference> },
+    Frame { job: &'a Job<'a>, frame: render::DeferredFrame, color: crate::output::ColorMode, alpha: render::display::Alpha, render_s: f64, warnings: Vec<String>, path: Option<PathReference> },
 }
 
 /// A scenario ready to render: its render arguments and how it is judged.
@@ -190,7 +101,7 @@ struct Places<'a> {
 
 /// Writes a scenario's frame (PNG, EXR) and judges it against its golden, or with
 /// `--update` writes the golden.
-fn judge(at: &Places, job: &Job, frame: &crate::vk::Readback, color: render::ColorMode, alpha: render::display::Alpha, render_s: f64, warnings: Vec<String>) -> Result<Record, Failure> {
+fn judge(at: &Places, job: &Job, frame: &crate::vk::Readback, color: crate::output::ColorMode, alpha: render::display::Alpha, render_s: f64, warnings: Vec<String>) -> Result<Record, Failure> {
     let t0 = Instant::now();
     let s = job.scenario;
     let mut o = job.record();
@@ -540,6 +451,7 @@ fn judge_workers() -> usize {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::cli::args::parse_shard;
 
     #[test]
     fn shards_split_a_suite_by_name_whatever_its_order() {

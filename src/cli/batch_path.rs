@@ -54,7 +54,7 @@ pub(super) fn path_reference(ctx: &render::Context, out: &std::path::Path, job: 
 /// `--reference path`: the raster frame's display against the path-traced frame's
 /// (the same conversion and alpha), into the record; a failure only under the
 /// scenario's "pathTolerance".
-pub(super) fn against_path(o: &mut Record, job: &Job, frame: &crate::vk::Readback, p: &PathReference, color: render::ColorMode, alpha: render::display::Alpha) {
+pub(super) fn against_path(o: &mut Record, job: &Job, frame: &crate::vk::Readback, p: &PathReference, color: crate::output::ColorMode, alpha: render::display::Alpha) {
     if (frame.width, frame.height) != (p.frame.width, p.frame.height) {
         return;
     }

@@ -2,8 +2,8 @@
 //! (what `kagami batch-report` joins across shards), report.md, a self-contained
 //! report.html and JUnit XML.
 
+use super::args::BatchReportArgs;
 use super::Failure;
-use clap::Args;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -261,20 +261,6 @@ fn img_tag(dir: &Path, path: &Option<PathBuf>, alt: &str) -> String {
         Some(bytes) => format!("<img alt=\"{alt}\" title=\"{alt}\" src=\"data:image/png;base64,{}\">", base64(&bytes)),
         None => format!("<span class=\"none\">no {alt}</span>"),
     }
-}
-
-#[derive(Args, Debug, Clone)]
-pub struct BatchReportArgs {
-    /// The `--out` folders of the batch runs to join (each holds results.json), e.g. one
-    /// per `--shard K/N` CI job.
-    #[arg(required = true)]
-    pub dirs: Vec<PathBuf>,
-    /// Where the joined report.md, report.html and results.json go.
-    #[arg(long, default_value = "out/batch")]
-    pub out: PathBuf,
-    /// Also write the joined JUnit XML here.
-    #[arg(long, value_name = "FILE")]
-    pub junit: Option<PathBuf>,
 }
 
 /// `kagami batch-report DIR...`: joins the results of several batch runs (the shards of

@@ -1,56 +1,12 @@
 //! `kagami bench`: GPU and wall time per frame, and the start-up phases, for one scene.
 
-use super::args::RenderArgs;
+use super::args::{BenchArgs, RenderArgs};
 use super::render::{resolve, Resolved};
 use super::{with_context, Failure};
 use crate::render::bench::{self, BenchConfig, BenchResult, Startup, Summary};
-use crate::render::{gpu::{MAX_LIGHTS, MAX_PUNCTUAL_LIGHTS}, ms, FrameSettings};
+use crate::render::{gpu::MAX_PUNCTUAL_LIGHTS, ms, FrameSettings};
 use crate::scene::Scene;
-use clap::Args;
 use std::time::Instant;
-
-#[derive(Args, Debug, Clone)]
-pub struct BenchArgs {
-    /// The scene and frame, as for `kagami render` (its output flags --out, --exr,
-    /// --stats and -q are refused: bench writes no image; --target f32 selects the
-    /// f32 target).
-    #[command(flatten)]
-    pub render: RenderArgs,
-    /// Measured frames.
-    #[arg(long, default_value_t = 50, value_parser = clap::value_parser!(u32).range(1..=100_000))]
-    pub frames: u32,
-    /// Unmeasured frames before them (the first one compiles what the driver compiles lazily).
-    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(0..=100_000))]
-    pub warmup: u32,
-    /// Replace the scene's lights with N white directional lights spread over the upper
-    /// hemisphere (the same N gives the same lights; total intensity stays 3).
-    #[arg(long = "lights", value_name = "N", value_parser = clap::value_parser!(u32).range(1..=MAX_LIGHTS as i64))]
-    pub light_count: Option<u32>,
-    /// Print one JSON object instead of the table.
-    #[arg(long)]
-    pub json: bool,
-    /// Frames in flight: with 2 or more the GPU draws the next frame while the host reads
-    /// and encodes the last one; 1 runs each frame to the end before the next.
-    #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u32).range(1..=8))]
-    pub ring: u32,
-    /// What each frame reads back: png (the display pass's RGBA8, PNG-encoded in memory:
-    /// a frame dump less the disk), rgba8 (not encoded), linear (f32, as `report` does).
-    #[arg(long, default_value = "png", value_parser = ["png", "rgba8", "linear"])]
-    pub readback: String,
-    /// With --readback png: also write each frame's PNG into DIR (frame-N.png, an existing
-    /// folder), as a frame dump to disk does; the write is counted in the encode time.
-    #[arg(long, value_name = "DIR")]
-    pub write: Option<std::path::PathBuf>,
-    /// Where the RGBA8 is made: gpu (the display pass), host (from the copied frame, on
-    /// the CPU's cores), auto (host on a CPU driver, where it is faster; else gpu).
-    #[arg(long, default_value = "auto", value_parser = ["auto", "gpu", "host"])]
-    pub convert: String,
-    /// Time the environment's precompute instead of frames: N runs (after one warm-up
-    /// run) of the cube, mip chain, prefilter and SH passes with the cache off, GPU time
-    /// from timestamps and wall time, median/min/max. Needs an environment (--env).
-    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=10_000))]
-    pub precompute: Option<u32>,
-}
 
 /// `bench --precompute`: what one object of --json holds.
 #[derive(serde::Serialize)]

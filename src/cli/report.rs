@@ -1,57 +1,12 @@
 //! `kagami report`: error against run time for every shading model and quality setting.
 
-use super::args::DeviceArgs;
-use crate::parse::{parse_size, parse_target};
+use super::args::ReportArgs;
 use crate::vk::ColorFormat;
 use super::render::load_scene;
 use super::{with_context, Failure};
 use crate::render::bench::BenchConfig;
 use crate::report::{self, ReportConfig};
-use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use std::path::PathBuf;
-
-#[derive(Args, Debug, Clone)]
-pub struct ReportArgs {
-    /// Scenes to measure: built-in names (spheres, sphere) or model files [default: spheres].
-    pub scenes: Vec<String>,
-    /// Frame size of every setting (supersampling renders k times larger in each direction;
-    /// the reference 8 times).
-    #[arg(long, default_value = "320x180", value_parser = parse_size)]
-    pub size: (u32, u32),
-    /// Measured frames per (model, setting); the GPU time is their median.
-    #[arg(long, default_value_t = 20, value_parser = clap::value_parser!(u32).range(1..=100_000))]
-    pub frames: u32,
-    /// Unmeasured frames before them.
-    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(0..=100_000))]
-    pub warmup: u32,
-    /// Colour target of the measured settings: f16 (the renderer's default) or f32; the
-    /// reference is always f32.
-    #[arg(long, default_value = "f16", value_parser = parse_target)]
-    pub target: ColorFormat,
-    /// Also write each setting's frame (PNG, as displayed) and its error map against the
-    /// reference (white: 0.05 or more, linear) into OUT/images.
-    #[arg(long)]
-    pub images: bool,
-    /// Where report.md, report.csv and report.png go (created if missing).
-    #[arg(long, default_value = "out/report")]
-    pub out: PathBuf,
-    #[command(flatten)]
-    pub device: DeviceArgs,
-    /// Also measure environment light: the corrected model under this environment (a
-    /// .hdr/.exr file or `studio`), split sum at several prefilter sizes and sample counts
-    /// and Monte Carlo at fewer samples, each against the Monte Carlo reference.
-    #[arg(long, value_name = "PATH|studio")]
-    pub env: Option<String>,
-    /// What every setting is scored against: ss (the 8x8 supersampled fp32 raster frame,
-    /// the default) or path[=SPP] (the path tracer's frame, 256 spp by default: shadows,
-    /// bounces and the unclamped environment, the truth the raster approximates).
-    #[arg(long, default_value = "ss", value_name = "ss|path[=SPP]", value_parser = parse_reference)]
-    pub reference: ReferenceArg,
-    /// Samples per pixel of the environment rows' Monte Carlo reference.
-    #[arg(long, default_value_t = 1024, value_parser = clap::value_parser!(u32).range(16..=1_048_576))]
-    pub env_reference_samples: u32,
-}
 
 impl From<report::Error> for Failure {
     fn from(e: report::Error) -> Self {
@@ -136,21 +91,6 @@ pub fn run(args: &ReportArgs) -> Result<(), Failure> {
         }
         Ok(())
     })
-}
-
-/// `--reference`: None for the supersampled raster, Some(spp) for the path tracer.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ReferenceArg(pub Option<u32>);
-
-pub(super) fn parse_reference(s: &str) -> Result<ReferenceArg, String> {
-    match s {
-        "ss" => Ok(ReferenceArg(None)),
-        "path" => Ok(ReferenceArg(Some(crate::render::path::DEFAULT_SPP))),
-        _ => match s.strip_prefix("path=").map(str::parse::<u32>) {
-            Some(Ok(n)) if n >= 1 => Ok(ReferenceArg(Some(n))),
-            _ => Err(format!("'{s}' is not ss, path or path=SPP (SPP at least 1)")),
-        },
-    }
 }
 
 /// /proc/loadavg's three load averages (CPU drivers share the CPU with everything else).

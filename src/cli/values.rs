@@ -3,7 +3,7 @@
 //! error that names the flag's value and what it should be.
 
 use crate::brdf::ShadingModel;
-use crate::render::ColorMode;
+use crate::output::ColorMode;
 use glam::Vec3;
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -350,5 +350,51 @@ pub fn parse_ibl(s: &str) -> Result<(crate::render::IblMode, Option<u32>), Strin
             Some(Ok(n)) if (1..=1 << 20).contains(&n) => Ok((IblMode::Reference, Some(n))),
             _ => Err(format!("'{s}' is not split-sum, reference or reference=N (N from 1 to 1048576 samples per pixel)")),
         },
+    }
+}
+
+pub fn parse_present_mode(s: &str) -> Result<crate::vk::PresentMode, String> {
+    s.parse()
+}
+
+/// `--reference`: None for the supersampled raster, Some(spp) for the path tracer.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ReferenceArg(pub Option<u32>);
+
+pub fn parse_reference(s: &str) -> Result<ReferenceArg, String> {
+    match s {
+        "ss" => Ok(ReferenceArg(None)),
+        "path" => Ok(ReferenceArg(Some(crate::render::path::DEFAULT_SPP))),
+        _ => match s.strip_prefix("path=").map(str::parse::<u32>) {
+            Some(Ok(n)) if n >= 1 => Ok(ReferenceArg(Some(n))),
+            _ => Err(format!("'{s}' is not ss, path or path=SPP (SPP at least 1)")),
+        },
+    }
+}
+
+pub fn parse_shard(s: &str) -> Result<(usize, usize), String> {
+    let bad = || format!("'{s}' is not K/N with 1 <= K <= N (e.g. 2/4: the second of four shards)");
+    let (k, n) = s.split_once('/').ok_or_else(bad)?;
+    let (k, n): (usize, usize) = (k.trim().parse().map_err(|_| bad())?, n.trim().parse().map_err(|_| bad())?);
+    if k == 0 || k > n {
+        return Err(bad());
+    }
+    Ok((k, n))
+}
+
+/// `batch --exr`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BatchExr {
+    F32,
+    Half,
+    None,
+}
+
+pub fn parse_exr(s: &str) -> Result<BatchExr, String> {
+    match s {
+        "f32" => Ok(BatchExr::F32),
+        "half" => Ok(BatchExr::Half),
+        "none" => Ok(BatchExr::None),
+        _ => Err(format!("'{s}' is not f32, half or none")),
     }
 }

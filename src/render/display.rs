@@ -5,7 +5,8 @@
 //! sets of output buffers so that a frame can be drawn into one while another is read.
 
 use super::graph::{Frame, Use};
-use super::{ColorMode, Error, Result};
+use super::{Error, Result};
+use crate::output::ColorMode;
 use crate::vk::{Access, Buffer, ColorFormat, Readback, ComputePipeline, DescriptorPool, DescriptorSetLayout, Device, Image, LayoutBinding, PipelineLayout, ShaderModule, SpecConstants};
 use ash::vk as raw;
 use gpu_allocator::MemoryLocation;

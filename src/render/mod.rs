@@ -26,7 +26,7 @@ mod settings;
 pub mod shadow;
 mod variant;
 
-pub use resources::{ColorMode, SceneResources, TextureCache, UploadStats};
+pub use resources::{SceneResources, TextureCache, UploadStats};
 pub use variant::{IblMode, MaterialVariant, PipelineKey, Precision, RenderPath, VariantKey};
 pub use graph::{ImageUse, Use};
 pub use offscreen::{render_offscreen, DeferredFrame, Offscreen, Shared};

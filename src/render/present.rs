@@ -2,7 +2,8 @@
 //! into, and the present pass that converts them for display (glsl/present.frag, the
 //! GPU twin of `output::display_rgba8`).
 
-use super::{Error, Result, ColorMode};
+use super::{Error, Result};
+use crate::output::ColorMode;
 use crate::vk::{
     self, ColorFormat, CommandRecorder, DescriptorPool, DescriptorSetLayout, Device, GraphicsPipeline, GraphicsPipelineDesc, Image, ImageDesc,
     LayoutBinding, PipelineLayout, Sampler, SamplerDesc, ShaderModule, SpecConstants,

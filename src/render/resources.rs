@@ -3,6 +3,7 @@
 
 use super::gpu;
 use super::{Error, Result};
+use crate::output::ColorMode;
 use crate::scene::{Scene, Texture, TextureFormat, TextureUsage};
 use crate::vk::{self, Buffer, DescriptorPool, DescriptorSetLayout, Device, Image, ImageDesc, Sampler, SamplerDesc, Submitter};
 use ash::vk as raw;
@@ -14,25 +15,6 @@ use std::sync::Arc;
 /// its vertex-input use: the visibility buffer's shading pass (render/compute/visbuf.rs) reads a
 /// pixel's triangle through the buffers' device addresses.
 const MESH_STREAM_USAGE: raw::BufferUsageFlags = raw::BufferUsageFlags::SHADER_DEVICE_ADDRESS;
-
-/// How colour textures are read: `Book` as UNORM (the samples' gamma-naive reading),
-/// `Linear` decoded from sRGB by the sampler.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum ColorMode {
-    Book,
-    Linear,
-}
-
-impl std::str::FromStr for ColorMode {
-    type Err = String;
-    fn from_str(s: &str) -> std::result::Result<Self, String> {
-        match s {
-            "book" => Ok(ColorMode::Book),
-            "linear" => Ok(ColorMode::Linear),
-            _ => Err(format!("'{s}' is not book or linear")),
-        }
-    }
-}
 
 pub struct GpuMesh {
     pub vertices: Buffer,

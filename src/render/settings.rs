@@ -3,8 +3,9 @@
 
 use super::ao::{AoMode, AoSettings};
 use super::shadow::ShadowSettings;
-use super::{display, ibl, Clustering, ColorMode, IblMode, Precision, RenderPath};
+use super::{display, ibl, Clustering, IblMode, Precision, RenderPath};
 use crate::brdf::ShadingModel;
+use crate::output::ColorMode;
 use crate::vk::ColorFormat;
 
 /// Settings of one frame.

@@ -8,7 +8,8 @@
 use super::{metrics, Arithmetic, Progress, ReportConfig, Result, Row, Setting};
 use crate::brdf::ShadingModel;
 use crate::render::bench::{self, Summary};
-use crate::render::{Background, ColorMode, Context, FrameSettings, IblMode, Offscreen};
+use crate::output::ColorMode;
+use crate::render::{Background, Context, FrameSettings, IblMode, Offscreen};
 use crate::scene::Scene;
 use crate::vk::ColorFormat;
 

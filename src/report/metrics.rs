@@ -2,7 +2,7 @@
 //! frame into pixels, RMSE and maximum error on the linear frame, and FLIP on the
 //! displayed one.
 
-use crate::render::ColorMode;
+use crate::output::ColorMode;
 use crate::vk::Readback;
 
 /// Averages each `k`×`k` block of `frame` into one pixel (all four channels, linear

@@ -13,7 +13,8 @@ pub use write::{write_csv, write_markdown};
 
 use crate::brdf::ShadingModel;
 use crate::render::bench::{self, BenchConfig, Summary};
-use crate::render::{ColorMode, Context, FrameSettings, Offscreen, Precision, RenderPath};
+use crate::output::ColorMode;
+use crate::render::{Context, FrameSettings, Offscreen, Precision, RenderPath};
 use crate::scene::Scene;
 use crate::vk::{ColorFormat, Readback};
 use std::time::Instant;

@@ -224,7 +224,7 @@ impl PathTracer {
         let packed = PathScene::pack(
             scene,
             &PackOptions {
-                srgb_color: settings.color == super::ColorMode::Linear,
+                srgb_color: settings.color == crate::output::ColorMode::Linear,
                 max_texel_bytes: limit,
             },
         )

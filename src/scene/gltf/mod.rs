@@ -9,7 +9,7 @@
 //! own convention, so nothing is converted. UV (0, 0) is the image's top-left corner in
 //! both.
 //!
-//! Materials map onto the t0–t2 convention (see `gltf_material.rs`); what kagami does
+//! Materials map onto the t0–t2 convention (see `material.rs`); what kagami does
 //! not shade yet (occlusion, emissive, samplers, normal scale) is kept in
 //! `GltfScene::extras`, one entry per material.
 
@@ -19,25 +19,17 @@ use gltf::accessor::{DataType, Dimensions};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
-#[path = "gltf_material.rs"]
 mod material;
-#[path = "gltf_mesh.rs"]
 mod mesh;
-#[path = "gltf_pose.rs"]
 mod pose;
-#[path = "gltf_meshopt.rs"]
-mod meshopt_views;
-#[path = "gltf_draco.rs"]
+mod meshopt;
 mod draco;
-#[path = "gltf_uri.rs"]
 mod uri;
-#[path = "gltf_walk.rs"]
 mod walk;
 use walk::Walk;
 pub use walk::FAR_OVER_NEAR_WHEN_INFINITE;
 use uri::{decode_data_uri, resolve_uri};
 #[doc(hidden)]
-#[path = "gltf_testgen.rs"]
 pub mod testgen;
 
 pub use material::{Filter, MaterialExtras, SamplerDesc, Wrap, MAX_IMAGE_SIDE};
@@ -71,13 +63,13 @@ pub const SUPPORTED_REQUIRED_EXTENSIONS: &[&str] = &[
     "KHR_mesh_quantization",
     // Each instance a node transform of its own (Walk::instancing).
     "EXT_mesh_gpu_instancing",
-    // Buffer views decoded by meshoptimizer's decoders (gltf_meshopt.rs).
+    // Buffer views decoded by meshoptimizer's decoders (meshopt.rs).
     "EXT_meshopt_compression",
-    // WebP images, decoded by the `image` crate (gltf_material.rs texture_image).
+    // WebP images, decoded by the `image` crate (material.rs texture_image).
     "EXT_texture_webp",
-    // Draco-compressed primitives, decoded into their accessors (gltf_draco.rs).
+    // Draco-compressed primitives, decoded into their accessors (draco.rs).
     "KHR_draco_mesh_compression",
-    // KTX2 images with Basis Universal payloads, transcoded to BC7 or RGBA8 (ktx2_texture.rs).
+    // KTX2 images with Basis Universal payloads, transcoded to BC7 or RGBA8 (scene/ktx2_texture/).
     "KHR_texture_basisu",
 ];
 
@@ -166,7 +158,7 @@ pub fn load_gltf_slice_with(bytes: &[u8], base: &Path, path_for_messages: &Path,
     check_crate_assumptions(&cx, &json)?;
     let doc = validated(json).map_err(|e| cx.invalid(parse_message(&e)))?;
     let buffers = load_buffers(&cx, &doc, parsed.blob)?;
-    let decoded = meshopt_views::decode_views(&cx, &doc, &buffers)?;
+    let decoded = meshopt::decode_views(&cx, &doc, &buffers)?;
     let draco = draco::decode_primitives(&cx, &doc, &buffers)?;
     let mut warnings = Vec::new();
     for ext in doc.extensions_used() {
@@ -277,7 +269,7 @@ fn check_extensions(cx: &Cx, json: &gltf::json::Root) -> Result<()> {
 
 /// `gltf::Document::from_json`, less one rule the crate applies without knowing
 /// KHR_draco_mesh_compression: an accessor a Draco primitive names has neither a buffer
-/// view nor sparse data, since its values are in the Draco stream (gltf_draco.rs).
+/// view nor sparse data, since its values are in the Draco stream (draco.rs).
 fn validated(json: gltf::json::Root) -> std::result::Result<gltf::Document, gltf::Error> {
     use gltf::json::validation::{Error as Problem, Validate};
     let mut excused = std::collections::HashSet::new();
@@ -334,7 +326,7 @@ fn load_buffers(cx: &Cx, doc: &gltf::Document, mut blob: Option<Vec<u8>>) -> Res
     let mut out = Vec::with_capacity(doc.buffers().len());
     for buffer in doc.buffers() {
         let i = buffer.index();
-        if meshopt_views::is_fallback(&buffer) {
+        if meshopt::is_fallback(&buffer) {
             // No bytes of its own: EXT_meshopt_compression decodes every view into it.
             out.push(Vec::new());
             continue;
@@ -538,5 +530,4 @@ fn world_bounds(meshes: &[Mesh], instances: &[Instance]) -> (Vec3, Vec3) {
 }
 
 #[cfg(test)]
-#[path = "gltf_tests.rs"]
 mod tests;

@@ -289,5 +289,4 @@ pub fn decode_block(block: &[u8; 16]) -> [[u8; 4]; 16] {
 }
 
 #[cfg(test)]
-#[path = "bc7_tests.rs"]
 mod tests;

@@ -5,7 +5,7 @@
 //! matrices. Without a time the file's static pose (the nodes' TRS, `node.weights` over
 //! `mesh.weights`) is used, as before.
 //!
-//! Morph targets and skins are applied on the CPU at load (gltf_mesh.rs), so the frame,
+//! Morph targets and skins are applied on the CPU at load (mesh.rs), so the frame,
 //! its bounds and everything built from the scene see the posed geometry.
 
 use super::Data;

@@ -18,7 +18,7 @@ use gltf::accessor::Dimensions;
 use gltf::mesh::{Mode, Semantic};
 use std::collections::HashMap;
 
-/// What poses a primitive's vertices (gltf_pose.rs): its node's morph weights, and the
+/// What poses a primitive's vertices (pose.rs): its node's morph weights, and the
 /// joint matrices of its node's skin.
 #[derive(Clone, Copy, Default)]
 pub(super) struct Deform<'a> {

@@ -26,7 +26,6 @@ use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-#[path = "tangents.rs"]
 pub mod tangents;
 
 pub const TKM_VERSION: u8 = 100;
@@ -460,9 +459,7 @@ impl TextureSet {
 }
 
 #[cfg(test)]
-#[path = "tkm_tests.rs"]
 mod tests;
 
 #[cfg(test)]
-#[path = "fuzz_tests.rs"]
 mod fuzz_tests;

@@ -1,8 +1,9 @@
-//! Command-line definitions: the commands and their flags (the values' parsers are in
-//! `values.rs`).
+//! Command-line definitions: the commands and their flags; the flags of view (`view.rs`)
+//! and of bench, report, batch and batch-report (`measure.rs`) in child modules, the
+//! values' parsers in `values.rs`.
 
 use crate::brdf::ShadingModel;
-use crate::render::ColorMode;
+use crate::output::ColorMode;
 use crate::vk::DeviceChoice;
 use clap::{Args, Parser, Subcommand};
 use glam::Vec3;
@@ -47,15 +48,15 @@ pub enum Command {
     /// supersampling 2x2-4x4), GPU time per frame and error against an 8x8 supersampled
     /// fp32 reference (RMSE, max, FLIP) and of the shading arithmetic against the f64
     /// mirror; writes report.md, report.csv and report.png.
-    Report(super::report::ReportArgs),
+    Report(ReportArgs),
     /// Render a suite of scenarios (a JSON file in the Khronos render-fidelity shape) in one
     /// process and judge each against its golden by a tolerance preset; writes the frames,
     /// report.md, report.html and JUnit XML. Exit 0 all passed, 4 some failed, 2 bad input.
-    Batch(super::batch::BatchArgs),
+    Batch(BatchArgs),
     /// Join the results of several `kagami batch` runs (the shards of one suite, each a
     /// CI job with `--shard K/N`) into one report.html, report.md and JUnit file. Exit 0
     /// all passed, 4 some failed, 2 some could not be rendered or bad input.
-    BatchReport(super::batch_report::BatchReportArgs),
+    BatchReport(BatchReportArgs),
 }
 
 impl Command {
@@ -77,8 +78,10 @@ impl Command {
     }
 }
 
-pub use super::view::ViewArgs;
-pub use super::bench::BenchArgs;
+mod measure;
+mod view;
+pub use measure::{BatchArgs, BatchReportArgs, BenchArgs, ReportArgs};
+pub use view::ViewArgs;
 
 #[derive(Args, Debug, Clone, Default)]
 pub struct DeviceArgs {

@@ -9,7 +9,6 @@
 use super::{Error, Result, Texture, TextureFormat, TextureUsage};
 use std::path::Path;
 
-#[path = "bc7.rs"]
 pub mod bc7;
 
 /// Largest width or height accepted: the Vulkan limit most devices report for 2D images.
@@ -374,5 +373,4 @@ fn decode_bc4(b: &[u8]) -> [u8; 16] {
 }
 
 #[cfg(test)]
-#[path = "dds_tests.rs"]
 pub(crate) mod tests;

@@ -179,5 +179,4 @@ fn basis_error(e: &basisu::Error) -> String {
 }
 
 #[cfg(test)]
-#[path = "ktx2_texture_tests.rs"]
 mod tests;

@@ -12,8 +12,8 @@ fn not_ktx2_and_truncated_headers_are_errors() {
     }
 }
 
-const UASTC: &[u8] = include_bytes!("../../tests/data/ktx2/duck_uastc.ktx2");
-const ETC1S: &[u8] = include_bytes!("../../tests/data/ktx2/duck_etc1s.ktx2");
+const UASTC: &[u8] = include_bytes!("../../../tests/data/ktx2/duck_uastc.ktx2");
+const ETC1S: &[u8] = include_bytes!("../../../tests/data/ktx2/duck_etc1s.ktx2");
 
 /// The encoder's files read back as what they are: 512², the full chain of ten levels,
 /// sRGB, each level the size of its format.
