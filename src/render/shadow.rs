@@ -626,7 +626,8 @@ mod tests {
                     assert!(q.x >= r.lo.x && q.y >= r.lo.y && q.cmple(r.hi).all(), "cascade {k}: {q} outside {r:?}");
                 }
             }
-            assert!(r.lo.x >= -1.1 && r.hi.x <= 1.1 && r.hi.z <= 1.1, "cascade {k}: {r:?}");
+            // Inside the map's square (which holds the slice's bounding sphere), but for the margin.
+            assert!(r.lo.x >= -1.01 && r.hi.x <= 1.01 && r.lo.y >= -1.01 && r.hi.y <= 1.01, "cascade {k}: {r:?}");
         }
         // Every corner of the scene's bounds projects inside the last cascade's depth range.
         for l in &layers {
