@@ -5,6 +5,13 @@
 use std::fs;
 use std::path::{Path, PathBuf};
 
+/// The table of material features (the crate's own src/features.rs): its GLSL defines
+/// and the features the lean variants bake off.
+#[allow(dead_code)]
+mod features {
+    include!("src/features.rs");
+}
+
 /// One shader to compile: its source, the name of its SPIR-V, and its defines.
 type Job<'a> = (&'a PathBuf, String, Vec<(String, String)>);
 
@@ -43,8 +50,10 @@ fn lean_variants() -> Vec<(String, Vec<(String, String)>)> {
         for env in [false, true] {
             let tag = format!("lean-{model}{}", if env { "-env" } else { "" });
             let mut defines = vec![("BAKED_SHADING_MODEL".to_string(), constant.to_string()), ("BAKED_HAS_ENV".to_string(), env.to_string())];
-            for off in ["BAKED_IBL_REFERENCE", "BAKED_HAS_DIELECTRIC_PARAMS", "BAKED_HAS_CLEARCOAT", "BAKED_HAS_SHEEN"] {
-                defines.push((off.to_string(), "false".to_string()));
+            defines.push(("BAKED_IBL_REFERENCE".to_string(), "false".to_string()));
+            for f in features::FEATURES.iter().filter(|f| f.lean_off) {
+                let (name, _) = f.spec.expect("a feature lean variants bake off has a constant");
+                defines.push((format!("BAKED_{name}"), "false".to_string()));
             }
             out.push((tag, defines));
         }
@@ -58,6 +67,11 @@ fn main() {
     let include = glsl.join("include");
     let out = PathBuf::from(std::env::var("OUT_DIR").expect("cargo sets OUT_DIR"));
     println!("cargo:rerun-if-changed=glsl");
+    println!("cargo:rerun-if-changed=src/features.rs");
+    // The table's defines, where the include callback finds them before glsl/include.
+    let generated = out.join("glsl");
+    fs::create_dir_all(&generated).expect("OUT_DIR writable");
+    fs::write(generated.join("material_features.glsl"), features::glsl_defines()).expect("OUT_DIR writable");
 
     let mut files: Vec<PathBuf> = fs::read_dir(&glsl)
         .expect("glsl/ exists")
@@ -117,8 +131,10 @@ fn main() {
         options.set_generate_debug_info();
         options.set_warnings_as_errors();
         let include_dir = include.clone();
+        let generated_dir = generated.clone();
         options.set_include_callback(move |requested, _ty, _from, _depth| {
-            let p = include_dir.join(requested);
+            let own = generated_dir.join(requested);
+            let p = if own.is_file() { own } else { include_dir.join(requested) };
             fs::read_to_string(&p)
                 .map(|content| shaderc::ResolvedInclude { resolved_name: p.display().to_string(), content })
                 .map_err(|e| format!("{}: {e}", p.display()))

@@ -6,6 +6,25 @@ pub mod brdf;
 pub mod cache_folder;
 pub mod cli;
 pub mod diag;
+/// The one table of material features (issue 22): each texture slot of the material
+/// descriptor set and each feature's specialization constant are defined here, once.
+/// What follows from it:
+/// - the material set's descriptor layout (render/renderer.rs) and its writes
+///   (render/resources.rs), through `gpu::MATERIAL_TEXTURE_BINDINGS` and
+///   `gpu::MATERIAL_SAMPLER_BINDINGS`;
+/// - the default texel of an absent slot (render/resources.rs) and its colour space;
+/// - `scene::MATERIAL_TEXTURES`, the length of every per-slot array of a material;
+/// - the GLSL defines: build.rs includes this file and writes
+///   `OUT_DIR/glsl/material_features.glsl` (BINDING_* of every slot, SPEC_ID_* of every
+///   constant), which `bindings.glsl` and `specialization.glsl` include;
+/// - the features the lean variants bake off (build.rs's BAKED_* list and
+///   render/renderer.rs's `lean_tag`).
+///
+/// Plain data with no imports: build.rs compiles it into the build script as well.
+/// tests/reflect.rs checks every entry against the reflected SPIR-V.
+///
+/// (Its doc lives here: build.rs includes the file itself, where an inner doc comment cannot stand.)
+pub mod features;
 pub mod output;
 pub mod par;
 pub mod furnace;

@@ -565,37 +565,26 @@ fn material_textures_and_sampler_match_gpu_rs() {
 
 fn material_textures_and_sampler_of(shader: &str) {
     let m = module(shader);
-    for (binding, what) in [
-        (gpu::BINDING_ALBEDO, "albedo"),
-        (gpu::BINDING_NORMAL, "normal"),
-        (gpu::BINDING_METALLIC_SMOOTH, "metallic/smoothness"),
-        (gpu::BINDING_OCCLUSION, "occlusion"),
-        (gpu::BINDING_EMISSIVE, "emissive"),
-        (gpu::BINDING_CLEARCOAT, "clearcoat"),
-        (gpu::BINDING_CLEARCOAT_ROUGHNESS, "clearcoat roughness"),
-        (gpu::BINDING_CLEARCOAT_NORMAL, "clearcoat normal"),
-        (gpu::BINDING_SHEEN_COLOR, "sheen colour"),
-        (gpu::BINDING_SHEEN_ROUGHNESS, "sheen roughness"),
-    ] {
-        // The G-buffer pass stores no clearcoat or sheen (forward only): their reads are dead there.
-        let clearcoat = [gpu::BINDING_CLEARCOAT, gpu::BINDING_CLEARCOAT_ROUGHNESS, gpu::BINDING_CLEARCOAT_NORMAL, gpu::BINDING_SHEEN_COLOR, gpu::BINDING_SHEEN_ROUGHNESS].contains(&binding);
-        if clearcoat && shader.starts_with("gbuffer") {
-            assert!(m.descriptor(gpu::SET_MATERIAL, binding).is_none(), "{shader}: reads the {what} map it cannot store");
+    // Every slot of the table of material features (src/features.rs): its image and its
+    // sampler where the table says, except on the G-buffer path for the features it does
+    // not shade (their reads are dead there).
+    for slot in kagami::features::SLOTS {
+        let feature = kagami::features::feature(slot.feature).unwrap_or_else(|| panic!("slot {} names no feature", slot.label));
+        let what = slot.label;
+        if !feature.gbuffer && shader.starts_with("gbuffer") {
+            assert!(m.descriptor(gpu::SET_MATERIAL, slot.texture_binding).is_none(), "{shader}: reads the {what} map it cannot store");
+            assert!(m.descriptor(gpu::SET_MATERIAL, slot.sampler_binding).is_none(), "{shader}: reads the {what} sampler");
             continue;
         }
+        let binding = slot.texture_binding;
         let v = m.descriptor(gpu::SET_MATERIAL, binding).unwrap_or_else(|| panic!("{shader}: no {what} texture at set 1 binding {binding}"));
         assert_eq!(v.storage, storage::UNIFORM_CONSTANT, "{shader}: {what}");
         match m.ty(v.pointee).unwrap() {
             Type::Image { dim: DIM_2D, depth: 0, arrayed: 0, ms: 0, sampled: SAMPLED_WITH_SAMPLER, .. } => {}
             t => panic!("{shader}: {what} (binding {binding}, {}) is {t:?}, not a sampled 2D image", m.name(v.id)),
         }
-    }
-    for binding in gpu::MATERIAL_SAMPLER_BINDINGS {
-        let clearcoat = [gpu::BINDING_CLEARCOAT_SAMPLER, gpu::BINDING_CLEARCOAT_ROUGHNESS_SAMPLER, gpu::BINDING_CLEARCOAT_NORMAL_SAMPLER, gpu::BINDING_SHEEN_COLOR_SAMPLER, gpu::BINDING_SHEEN_ROUGHNESS_SAMPLER].contains(&binding);
-        if clearcoat && shader.starts_with("gbuffer") {
-            continue;
-        }
-        let v = m.descriptor(gpu::SET_MATERIAL, binding).unwrap_or_else(|| panic!("{shader}: no sampler at set 1 binding {binding}"));
+        let binding = slot.sampler_binding;
+        let v = m.descriptor(gpu::SET_MATERIAL, binding).unwrap_or_else(|| panic!("{shader}: no {what} sampler at set 1 binding {binding}"));
         assert_eq!(v.storage, storage::UNIFORM_CONSTANT);
         assert_eq!(m.ty(v.pointee).unwrap(), &Type::Sampler, "{} is not a sampler", m.name(v.id));
     }
@@ -622,14 +611,10 @@ fn specialization_ids_match_gpu_rs() {
     let shading = ("SHADING_MODEL", gpu::SPEC_SHADING_MODEL, Scalar::UInt);
     let output_max = ("OUTPUT_MAX", gpu::SPEC_OUTPUT_MAX, Scalar::Float);
     let light_count = ("LIGHT_COUNT", gpu::SPEC_LIGHT_COUNT, Scalar::SInt);
-    // The boolean map switches (OpSpecConstantTrue).
-    let maps = [
-        ("HAS_ALBEDO_MAP", gpu::SPEC_HAS_ALBEDO_MAP, Scalar::Bool),
-        ("HAS_NORMAL_MAP", gpu::SPEC_HAS_NORMAL_MAP, Scalar::Bool),
-        ("HAS_METALLIC_SMOOTH_MAP", gpu::SPEC_HAS_METALLIC_SMOOTH_MAP, Scalar::Bool),
-        ("HAS_OCCLUSION_MAP", gpu::SPEC_HAS_OCCLUSION_MAP, Scalar::Bool),
-        ("HAS_EMISSIVE_MAP", gpu::SPEC_HAS_EMISSIVE_MAP, Scalar::Bool),
-    ];
+    // The boolean map switches (OpSpecConstantTrue) and the material features' switches,
+    // from the table of material features (src/features.rs).
+    let maps: Vec<_> = kagami::features::SLOTS.iter().filter_map(|s| s.has_map).map(|(n, id)| (n, id, Scalar::Bool)).collect();
+    let features: Vec<_> = kagami::features::FEATURES.iter().filter_map(|f| f.spec).map(|(n, id)| (n, id, Scalar::Bool)).collect();
     let punctual = ("HAS_PUNCTUAL_LIGHTS", gpu::SPEC_HAS_PUNCTUAL_LIGHTS, Scalar::Bool);
     let gltf = [
         ("DOUBLE_SIDED", gpu::SPEC_DOUBLE_SIDED, Scalar::Bool),
@@ -637,14 +622,11 @@ fn specialization_ids_match_gpu_rs() {
         ("UNLIT", gpu::SPEC_UNLIT, Scalar::Bool),
         ("HAS_TEXTURE_TRANSFORM", gpu::SPEC_HAS_TEXTURE_TRANSFORM, Scalar::Bool),
     ];
-    let dielectric = ("HAS_DIELECTRIC_PARAMS", gpu::SPEC_HAS_DIELECTRIC_PARAMS, Scalar::Bool);
-    let clearcoat = ("HAS_CLEARCOAT", gpu::SPEC_HAS_CLEARCOAT, Scalar::Bool);
-    let sheen = ("HAS_SHEEN", gpu::SPEC_HAS_SHEEN, Scalar::Bool);
     let clear = ["CLEAR_RED", "CLEAR_GREEN", "CLEAR_BLUE", "CLEAR_ALPHA"].into_iter().zip(gpu::SPEC_CLEAR_COLOR).map(|(n, id)| (n, id, Scalar::Float));
     // What each shader must be specialized by: mesh.frag everything but the clear
     // colour; the G-buffer pass the model and the maps; the shading pass the model, the
     // clamp, the loop and the clear colour (it writes uncovered pixels itself).
-    let forward: Vec<_> = [shading, output_max, light_count, punctual, dielectric, clearcoat, sheen].into_iter().chain(maps).chain(gltf).collect();
+    let forward: Vec<_> = [shading, output_max, light_count, punctual].into_iter().chain(maps.clone()).chain(features).chain(gltf).collect();
     let gbuffer: Vec<_> = [shading, punctual].into_iter().chain(maps).chain(gltf).collect();
     let shade: Vec<_> = [shading, output_max, light_count, punctual].into_iter().chain(clear).collect();
     let mut expected = vec![("mesh.frag", forward), ("gbuffer.frag", gbuffer)];

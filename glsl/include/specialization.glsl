@@ -7,6 +7,8 @@
 #define KAGAMI_SPECIALIZATION_GLSL
 
 #include "brdf.glsl"
+// SPEC_ID_* of the material features (generated from src/features.rs).
+#include "material_features.glsl"
 
 // Which model shades: SHADING_LAMBERT, SHADING_SIMPLE, SHADING_DISNEY, SHADING_STANDARD or
 // SHADING_FROSTBITE.
@@ -23,11 +25,11 @@ layout(constant_id = 1) const float OUTPUT_MAX = 65504.0;
 // occlusion: none; emissive: the factor), the values the shared default textures give,
 // so the all-features pipeline (all true, absent maps bound to the defaults) draws the
 // same image.
-layout(constant_id = 2) const bool HAS_ALBEDO_MAP = true;
-layout(constant_id = 3) const bool HAS_NORMAL_MAP = true;
-layout(constant_id = 4) const bool HAS_METALLIC_SMOOTH_MAP = true;
-layout(constant_id = 6) const bool HAS_OCCLUSION_MAP = true;
-layout(constant_id = 7) const bool HAS_EMISSIVE_MAP = true;
+layout(constant_id = SPEC_ID_HAS_ALBEDO_MAP) const bool HAS_ALBEDO_MAP = true;
+layout(constant_id = SPEC_ID_HAS_NORMAL_MAP) const bool HAS_NORMAL_MAP = true;
+layout(constant_id = SPEC_ID_HAS_METALLIC_SMOOTH_MAP) const bool HAS_METALLIC_SMOOTH_MAP = true;
+layout(constant_id = SPEC_ID_HAS_OCCLUSION_MAP) const bool HAS_OCCLUSION_MAP = true;
+layout(constant_id = SPEC_ID_HAS_EMISSIVE_MAP) const bool HAS_EMISSIVE_MAP = true;
 // The number of lights the loop runs, known when the pipeline is built; -1: the
 // all-features loop over LightCb.numLights.
 layout(constant_id = 5) const int LIGHT_COUNT = -1;
@@ -88,19 +90,19 @@ layout(constant_id = 24) const bool HAS_TEXTURE_TRANSFORM = true;
 #ifdef BAKED_HAS_DIELECTRIC_PARAMS
 const bool HAS_DIELECTRIC_PARAMS = BAKED_HAS_DIELECTRIC_PARAMS;
 #else
-layout(constant_id = 25) const bool HAS_DIELECTRIC_PARAMS = false;
+layout(constant_id = SPEC_ID_HAS_DIELECTRIC_PARAMS) const bool HAS_DIELECTRIC_PARAMS = false;
 #endif
 // KHR_materials_clearcoat: a second GGX lobe over the base (forward pass only).
 #ifdef BAKED_HAS_CLEARCOAT
 const bool HAS_CLEARCOAT = BAKED_HAS_CLEARCOAT;
 #else
-layout(constant_id = 26) const bool HAS_CLEARCOAT = false;
+layout(constant_id = SPEC_ID_HAS_CLEARCOAT) const bool HAS_CLEARCOAT = false;
 #endif
 // KHR_materials_sheen: the Charlie sheen lobe over the albedo-scaled base (forward only).
 #ifdef BAKED_HAS_SHEEN
 const bool HAS_SHEEN = BAKED_HAS_SHEEN;
 #else
-layout(constant_id = 27) const bool HAS_SHEEN = false;
+layout(constant_id = SPEC_ID_HAS_SHEEN) const bool HAS_SHEEN = false;
 #endif
 
 #endif

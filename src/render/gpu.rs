@@ -2,6 +2,7 @@
 //! std140 layout, push constants and the vertex layout. Defined once here; a test
 //! reflects the SPIR-V and checks both sides agree.
 
+use crate::features;
 use crate::scene::Vertex;
 use ash::vk;
 use bytemuck::{Pod, Zeroable};
@@ -35,55 +36,21 @@ pub const CLUSTER_GROUP_SIZE: u32 = 64;
 /// Bytes of Clusters: the counts, then the index lists.
 pub const CLUSTERS_BYTES: u64 = (CLUSTER_COUNT as u64 + CLUSTER_COUNT as u64 * CLUSTER_MAX_LIGHTS as u64) * 4;
 pub const SET_MATERIAL: u32 = 1;
-pub const BINDING_ALBEDO: u32 = 0;
-pub const BINDING_NORMAL: u32 = 1;
-pub const BINDING_METALLIC_SMOOTH: u32 = 2;
-pub const BINDING_SAMPLER: u32 = 3;
-pub const BINDING_OCCLUSION: u32 = 4;
-pub const BINDING_EMISSIVE: u32 = 5;
-/// The samplers of t1-t4 (t0's is BINDING_SAMPLER): one per texture.
-pub const BINDING_NORMAL_SAMPLER: u32 = 6;
-pub const BINDING_METALLIC_SMOOTH_SAMPLER: u32 = 7;
-pub const BINDING_OCCLUSION_SAMPLER: u32 = 8;
-pub const BINDING_EMISSIVE_SAMPLER: u32 = 9;
-/// KHR_materials_clearcoat's textures (intensity R, roughness G, normal) and samplers.
-pub const BINDING_CLEARCOAT: u32 = 11;
-pub const BINDING_CLEARCOAT_ROUGHNESS: u32 = 12;
-pub const BINDING_CLEARCOAT_NORMAL: u32 = 13;
-pub const BINDING_CLEARCOAT_SAMPLER: u32 = 14;
-pub const BINDING_CLEARCOAT_ROUGHNESS_SAMPLER: u32 = 15;
-pub const BINDING_CLEARCOAT_NORMAL_SAMPLER: u32 = 16;
-/// KHR_materials_sheen's textures (colour RGB, roughness A) and samplers.
-pub const BINDING_SHEEN_COLOR: u32 = 17;
-pub const BINDING_SHEEN_ROUGHNESS: u32 = 18;
-pub const BINDING_SHEEN_COLOR_SAMPLER: u32 = 19;
-pub const BINDING_SHEEN_ROUGHNESS_SAMPLER: u32 = 20;
-/// Texture and sampler bindings in scene::MATERIAL_TEXTURES order (albedo, normal,
-/// metallic-smooth, occlusion, emissive, clearcoat, clearcoat roughness, clearcoat normal).
-pub const MATERIAL_TEXTURE_BINDINGS: [u32; 10] = [
-    BINDING_ALBEDO,
-    BINDING_NORMAL,
-    BINDING_METALLIC_SMOOTH,
-    BINDING_OCCLUSION,
-    BINDING_EMISSIVE,
-    BINDING_CLEARCOAT,
-    BINDING_CLEARCOAT_ROUGHNESS,
-    BINDING_CLEARCOAT_NORMAL,
-    BINDING_SHEEN_COLOR,
-    BINDING_SHEEN_ROUGHNESS,
-];
-pub const MATERIAL_SAMPLER_BINDINGS: [u32; 10] = [
-    BINDING_SAMPLER,
-    BINDING_NORMAL_SAMPLER,
-    BINDING_METALLIC_SMOOTH_SAMPLER,
-    BINDING_OCCLUSION_SAMPLER,
-    BINDING_EMISSIVE_SAMPLER,
-    BINDING_CLEARCOAT_SAMPLER,
-    BINDING_CLEARCOAT_ROUGHNESS_SAMPLER,
-    BINDING_CLEARCOAT_NORMAL_SAMPLER,
-    BINDING_SHEEN_COLOR_SAMPLER,
-    BINDING_SHEEN_ROUGHNESS_SAMPLER,
-];
+// The material set's textures and samplers: defined in src/features.rs (the table of
+// material features), named here for the code that binds one of them by name.
+pub const BINDING_ALBEDO: u32 = features::slot("BINDING_ALBEDO").texture_binding;
+pub const BINDING_NORMAL: u32 = features::slot("BINDING_NORMAL").texture_binding;
+pub const BINDING_METALLIC_SMOOTH: u32 = features::slot("BINDING_METALLIC_SMOOTH").texture_binding;
+pub const BINDING_SAMPLER: u32 = features::slot("BINDING_ALBEDO").sampler_binding;
+pub const BINDING_OCCLUSION: u32 = features::slot("BINDING_OCCLUSION").texture_binding;
+pub const BINDING_EMISSIVE: u32 = features::slot("BINDING_EMISSIVE").texture_binding;
+pub const BINDING_NORMAL_SAMPLER: u32 = features::slot("BINDING_NORMAL").sampler_binding;
+pub const BINDING_METALLIC_SMOOTH_SAMPLER: u32 = features::slot("BINDING_METALLIC_SMOOTH").sampler_binding;
+pub const BINDING_OCCLUSION_SAMPLER: u32 = features::slot("BINDING_OCCLUSION").sampler_binding;
+pub const BINDING_EMISSIVE_SAMPLER: u32 = features::slot("BINDING_EMISSIVE").sampler_binding;
+/// Texture and sampler bindings in scene::MATERIAL_TEXTURES order (features::SLOTS).
+pub const MATERIAL_TEXTURE_BINDINGS: [u32; features::SLOTS.len()] = features::slot_bindings(true);
+pub const MATERIAL_SAMPLER_BINDINGS: [u32; features::SLOTS.len()] = features::slot_bindings(false);
 pub const MAX_LIGHTS: usize = 64;
 /// Point and spot lights PunctualLights holds (bindings.glsl MAX_PUNCTUAL_LIGHTS).
 pub const MAX_PUNCTUAL_LIGHTS: usize = 16384;
@@ -158,12 +125,12 @@ pub const BINDING_ENV_MAP: u32 = 3;
 /// Specialization constant ids (specialization.glsl).
 pub const SPEC_SHADING_MODEL: u32 = 0;
 pub const SPEC_OUTPUT_MAX: u32 = 1;
-pub const SPEC_HAS_ALBEDO_MAP: u32 = 2;
-pub const SPEC_HAS_NORMAL_MAP: u32 = 3;
-pub const SPEC_HAS_METALLIC_SMOOTH_MAP: u32 = 4;
+pub const SPEC_HAS_ALBEDO_MAP: u32 = features::has_map_id("BINDING_ALBEDO");
+pub const SPEC_HAS_NORMAL_MAP: u32 = features::has_map_id("BINDING_NORMAL");
+pub const SPEC_HAS_METALLIC_SMOOTH_MAP: u32 = features::has_map_id("BINDING_METALLIC_SMOOTH");
 pub const SPEC_LIGHT_COUNT: u32 = 5;
-pub const SPEC_HAS_OCCLUSION_MAP: u32 = 6;
-pub const SPEC_HAS_EMISSIVE_MAP: u32 = 7;
+pub const SPEC_HAS_OCCLUSION_MAP: u32 = features::has_map_id("BINDING_OCCLUSION");
+pub const SPEC_HAS_EMISSIVE_MAP: u32 = features::has_map_id("BINDING_EMISSIVE");
 /// The clear colour, r g b a (CLEAR_COLOR), which the shading pass writes where nothing was drawn.
 pub const SPEC_CLEAR_COLOR: [u32; 4] = [8, 9, 10, 11];
 /// The environment lights the scene (split sum, or the Monte Carlo reference).
@@ -190,11 +157,11 @@ pub const SPEC_UNLIT: u32 = 23;
 /// KHR_texture_transform (MaterialUb's rows applied to the UVs).
 pub const SPEC_HAS_TEXTURE_TRANSFORM: u32 = 24;
 /// KHR_materials_ior / KHR_materials_specular (forward pass, standard).
-pub const SPEC_HAS_DIELECTRIC_PARAMS: u32 = 25;
+pub const SPEC_HAS_DIELECTRIC_PARAMS: u32 = features::spec_id("dielectric");
 /// KHR_materials_clearcoat (forward pass).
-pub const SPEC_HAS_CLEARCOAT: u32 = 26;
+pub const SPEC_HAS_CLEARCOAT: u32 = features::spec_id("clearcoat");
 /// KHR_materials_sheen (forward pass).
-pub const SPEC_HAS_SHEEN: u32 = 27;
+pub const SPEC_HAS_SHEEN: u32 = features::spec_id("sheen");
 pub const ALPHA_OPAQUE: u32 = 0;
 pub const ALPHA_MASK: u32 = 1;
 pub const ALPHA_BLEND: u32 = 2;

@@ -54,9 +54,10 @@ pub fn lean_tag(spec: &SpecConstants) -> Option<String> {
         1 => "-env",
         _ => return None,
     };
-    // Baked off: the Monte Carlo reference, KHR_materials_ior/specular, clearcoat, sheen.
-    let off = [gpu::SPEC_IBL_REFERENCE, gpu::SPEC_HAS_DIELECTRIC_PARAMS, gpu::SPEC_HAS_CLEARCOAT, gpu::SPEC_HAS_SHEEN];
-    off.iter().all(|&id| value(id) == Some(0)).then(|| format!("lean-{model}{env}"))
+    // Baked off: the Monte Carlo reference and the table's lean_off features.
+    let off = std::iter::once(gpu::SPEC_IBL_REFERENCE).chain(crate::features::FEATURES.iter().filter(|f| f.lean_off).filter_map(|f| f.spec.map(|s| s.1)));
+    let mut off = off;
+    off.all(|id| value(id) == Some(0)).then(|| format!("lean-{model}{env}"))
 }
 
 impl Renderer {
@@ -84,32 +85,14 @@ impl Renderer {
         let cluster_pipeline = vk::ComputePipeline::new(device, &cluster_module, &vk::SpecConstants(Vec::new()), &cluster_layout)?;
         // The visibility buffer's shading pass binds the material's set too.
         let fs = raw::ShaderStageFlags::FRAGMENT | raw::ShaderStageFlags::COMPUTE;
-        let material_layout = DescriptorSetLayout::new(
-            device,
-            &[
-                LayoutBinding { binding: gpu::BINDING_ALBEDO, ty: raw::DescriptorType::SAMPLED_IMAGE, stages: fs },
-                LayoutBinding { binding: gpu::BINDING_NORMAL, ty: raw::DescriptorType::SAMPLED_IMAGE, stages: fs },
-                LayoutBinding { binding: gpu::BINDING_METALLIC_SMOOTH, ty: raw::DescriptorType::SAMPLED_IMAGE, stages: fs },
-                LayoutBinding { binding: gpu::BINDING_SAMPLER, ty: raw::DescriptorType::SAMPLER, stages: fs },
-                LayoutBinding { binding: gpu::BINDING_OCCLUSION, ty: raw::DescriptorType::SAMPLED_IMAGE, stages: fs },
-                LayoutBinding { binding: gpu::BINDING_EMISSIVE, ty: raw::DescriptorType::SAMPLED_IMAGE, stages: fs },
-                LayoutBinding { binding: gpu::BINDING_NORMAL_SAMPLER, ty: raw::DescriptorType::SAMPLER, stages: fs },
-                LayoutBinding { binding: gpu::BINDING_METALLIC_SMOOTH_SAMPLER, ty: raw::DescriptorType::SAMPLER, stages: fs },
-                LayoutBinding { binding: gpu::BINDING_OCCLUSION_SAMPLER, ty: raw::DescriptorType::SAMPLER, stages: fs },
-                LayoutBinding { binding: gpu::BINDING_EMISSIVE_SAMPLER, ty: raw::DescriptorType::SAMPLER, stages: fs },
-                LayoutBinding { binding: gpu::BINDING_MATERIAL_UB, ty: raw::DescriptorType::UNIFORM_BUFFER, stages: fs },
-                LayoutBinding { binding: gpu::BINDING_CLEARCOAT, ty: raw::DescriptorType::SAMPLED_IMAGE, stages: fs },
-                LayoutBinding { binding: gpu::BINDING_CLEARCOAT_ROUGHNESS, ty: raw::DescriptorType::SAMPLED_IMAGE, stages: fs },
-                LayoutBinding { binding: gpu::BINDING_CLEARCOAT_NORMAL, ty: raw::DescriptorType::SAMPLED_IMAGE, stages: fs },
-                LayoutBinding { binding: gpu::BINDING_CLEARCOAT_SAMPLER, ty: raw::DescriptorType::SAMPLER, stages: fs },
-                LayoutBinding { binding: gpu::BINDING_CLEARCOAT_ROUGHNESS_SAMPLER, ty: raw::DescriptorType::SAMPLER, stages: fs },
-                LayoutBinding { binding: gpu::BINDING_CLEARCOAT_NORMAL_SAMPLER, ty: raw::DescriptorType::SAMPLER, stages: fs },
-                LayoutBinding { binding: gpu::BINDING_SHEEN_COLOR, ty: raw::DescriptorType::SAMPLED_IMAGE, stages: fs },
-                LayoutBinding { binding: gpu::BINDING_SHEEN_ROUGHNESS, ty: raw::DescriptorType::SAMPLED_IMAGE, stages: fs },
-                LayoutBinding { binding: gpu::BINDING_SHEEN_COLOR_SAMPLER, ty: raw::DescriptorType::SAMPLER, stages: fs },
-                LayoutBinding { binding: gpu::BINDING_SHEEN_ROUGHNESS_SAMPLER, ty: raw::DescriptorType::SAMPLER, stages: fs },
-            ],
-        )?;
+        // Every slot of the table of material features (src/features.rs): its image and
+        // its sampler; then the material's factors.
+        let mut material_bindings: Vec<LayoutBinding> = crate::features::SLOTS
+            .iter()
+            .flat_map(|slot| [LayoutBinding { binding: slot.texture_binding, ty: raw::DescriptorType::SAMPLED_IMAGE, stages: fs }, LayoutBinding { binding: slot.sampler_binding, ty: raw::DescriptorType::SAMPLER, stages: fs }])
+            .collect();
+        material_bindings.push(LayoutBinding { binding: gpu::BINDING_MATERIAL_UB, ty: raw::DescriptorType::UNIFORM_BUFFER, stages: fs });
+        let material_layout = DescriptorSetLayout::new(device, &material_bindings)?;
         let env_layout = ibl::env_set_layout(device)?;
         let pipeline_layout = PipelineLayout::new(
             device,

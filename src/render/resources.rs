@@ -199,22 +199,10 @@ impl SceneResources {
 
         // Textures: each distinct one once (materials share them through Arc), plus
         // the shared defaults for absent slots.
-        let defaults = [
-            Arc::new(Texture::solid("default white albedo", TextureUsage::Color, [255, 255, 255, 255])),
-            Arc::new(Texture::solid("default flat normal", TextureUsage::Data, [128, 128, 255, 255])),
-            // White: the metallic and smoothness factors alone (R and A).
-            Arc::new(Texture::solid("default white metallic-smooth", TextureUsage::Data, [255, 255, 255, 255])),
-            Arc::new(Texture::solid("default white occlusion", TextureUsage::Data, [255, 255, 255, 255])),
-            // White: the emissive factor alone then gives the emission.
-            Arc::new(Texture::solid("default white emissive", TextureUsage::Color, [255, 255, 255, 255])),
-            // White: the clearcoat factors alone (intensity in R, roughness in G).
-            Arc::new(Texture::solid("default white clearcoat", TextureUsage::Data, [255, 255, 255, 255])),
-            Arc::new(Texture::solid("default white clearcoat roughness", TextureUsage::Data, [255, 255, 255, 255])),
-            Arc::new(Texture::solid("default flat clearcoat normal", TextureUsage::Data, [128, 128, 255, 255])),
-            // White: the sheen factors alone.
-            Arc::new(Texture::solid("default white sheen colour", TextureUsage::Color, [255, 255, 255, 255])),
-            Arc::new(Texture::solid("default white sheen roughness", TextureUsage::Data, [255, 255, 255, 255])),
-        ];
+        let defaults: Vec<Arc<Texture>> = crate::features::SLOTS
+            .iter()
+            .map(|slot| Arc::new(Texture::solid(&format!("default {}", slot.label), if slot.srgb { TextureUsage::Color } else { TextureUsage::Data }, slot.default_texel)))
+            .collect();
         // Textures read through an sRGB view get their generated mips averaged in linear
         // space: all of them at once, on the machine's cores.
         let mut srgb: Vec<&Arc<Texture>> = Vec::new();

@@ -205,7 +205,7 @@ pub fn uv_transform_rows(offset: [f32; 2], rotation: f32, scale: [f32; 2]) -> [[
 /// Texture slots of a material: albedo, normal, metallic-smooth, occlusion, emissive,
 /// clearcoat, clearcoat roughness, clearcoat normal, sheen colour, sheen roughness
 /// (bindings.glsl TEX_*).
-pub const MATERIAL_TEXTURES: usize = 10;
+pub const MATERIAL_TEXTURES: usize = crate::features::SLOTS.len();
 
 /// glTF's alphaMode.
 #[derive(Clone, Copy, Debug, PartialEq, Default)]

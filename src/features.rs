@@ -1,0 +1,181 @@
+/// One texture of the material descriptor set: a sampled image and its sampler.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct TextureSlot {
+    /// Its name in messages and in its default texture's name.
+    pub label: &'static str,
+    /// The feature it belongs to (`MaterialFeature::name`).
+    pub feature: &'static str,
+    /// The GLSL define of the image's binding, and its number.
+    pub texture_define: &'static str,
+    pub texture_binding: u32,
+    /// The GLSL define of the sampler's binding, and its number.
+    pub sampler_define: &'static str,
+    pub sampler_binding: u32,
+    /// What a material without this texture samples (RGBA8): the factors alone then
+    /// give the value (white), or the unperturbed normal.
+    pub default_texel: [u8; 4],
+    /// Colour (read through an sRGB view) or data (linear).
+    pub srgb: bool,
+    /// The specialization constant that says whether the material has this texture
+    /// (GLSL name, id), where there is one.
+    pub has_map: Option<(&'static str, u32)>,
+}
+
+/// A material feature: a glTF extension or part of the core material.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct MaterialFeature {
+    pub name: &'static str,
+    /// The glTF extension that brings it (None: the core material).
+    pub extension: Option<&'static str>,
+    /// Its specialization constant (GLSL name, id): off compiles its code out.
+    pub spec: Option<(&'static str, u32)>,
+    /// Whether the lean mesh.frag variants (build.rs) bake it off.
+    pub lean_off: bool,
+    /// Whether the G-buffer path shades it (false: forward and visibility buffer only;
+    /// the G-buffer has no room for it, and its textures are not read there).
+    pub gbuffer: bool,
+}
+
+/// A white texel: the factors alone.
+const WHITE: [u8; 4] = [255, 255, 255, 255];
+/// A tangent-space normal map's unperturbed normal (0, 0, 1).
+const FLAT_NORMAL: [u8; 4] = [128, 128, 255, 255];
+
+/// Every texture slot, in the material's slot order (`Material::textures`, the
+/// per-slot samplers, texture coordinates and transforms of `scene::Material`).
+pub const SLOTS: [TextureSlot; 10] = [
+    TextureSlot { label: "albedo", feature: "core", texture_define: "BINDING_ALBEDO", texture_binding: 0, sampler_define: "BINDING_SAMPLER", sampler_binding: 3, default_texel: WHITE, srgb: true, has_map: Some(("HAS_ALBEDO_MAP", 2)) },
+    TextureSlot { label: "normal", feature: "core", texture_define: "BINDING_NORMAL", texture_binding: 1, sampler_define: "BINDING_NORMAL_SAMPLER", sampler_binding: 6, default_texel: FLAT_NORMAL, srgb: false, has_map: Some(("HAS_NORMAL_MAP", 3)) },
+    // White: the metallic and smoothness factors alone (R and A).
+    TextureSlot { label: "metallic-smooth", feature: "core", texture_define: "BINDING_METALLIC_SMOOTH", texture_binding: 2, sampler_define: "BINDING_METALLIC_SMOOTH_SAMPLER", sampler_binding: 7, default_texel: WHITE, srgb: false, has_map: Some(("HAS_METALLIC_SMOOTH_MAP", 4)) },
+    TextureSlot { label: "occlusion", feature: "core", texture_define: "BINDING_OCCLUSION", texture_binding: 4, sampler_define: "BINDING_OCCLUSION_SAMPLER", sampler_binding: 8, default_texel: WHITE, srgb: false, has_map: Some(("HAS_OCCLUSION_MAP", 6)) },
+    // White: the emissive factor alone then gives the emission.
+    TextureSlot { label: "emissive", feature: "core", texture_define: "BINDING_EMISSIVE", texture_binding: 5, sampler_define: "BINDING_EMISSIVE_SAMPLER", sampler_binding: 9, default_texel: WHITE, srgb: true, has_map: Some(("HAS_EMISSIVE_MAP", 7)) },
+    // White: the clearcoat factors alone (intensity in R, roughness in G).
+    TextureSlot { label: "clearcoat", feature: "clearcoat", texture_define: "BINDING_CLEARCOAT", texture_binding: 11, sampler_define: "BINDING_CLEARCOAT_SAMPLER", sampler_binding: 14, default_texel: WHITE, srgb: false, has_map: None },
+    TextureSlot { label: "clearcoat roughness", feature: "clearcoat", texture_define: "BINDING_CLEARCOAT_ROUGHNESS", texture_binding: 12, sampler_define: "BINDING_CLEARCOAT_ROUGHNESS_SAMPLER", sampler_binding: 15, default_texel: WHITE, srgb: false, has_map: None },
+    TextureSlot { label: "clearcoat normal", feature: "clearcoat", texture_define: "BINDING_CLEARCOAT_NORMAL", texture_binding: 13, sampler_define: "BINDING_CLEARCOAT_NORMAL_SAMPLER", sampler_binding: 16, default_texel: FLAT_NORMAL, srgb: false, has_map: None },
+    // White: the sheen factors alone.
+    TextureSlot { label: "sheen colour", feature: "sheen", texture_define: "BINDING_SHEEN_COLOR", texture_binding: 17, sampler_define: "BINDING_SHEEN_COLOR_SAMPLER", sampler_binding: 19, default_texel: WHITE, srgb: true, has_map: None },
+    TextureSlot { label: "sheen roughness", feature: "sheen", texture_define: "BINDING_SHEEN_ROUGHNESS", texture_binding: 18, sampler_define: "BINDING_SHEEN_ROUGHNESS_SAMPLER", sampler_binding: 20, default_texel: WHITE, srgb: false, has_map: None },
+];
+
+/// Every material feature.
+pub const FEATURES: [MaterialFeature; 4] = [
+    MaterialFeature { name: "core", extension: None, spec: None, lean_off: false, gbuffer: true },
+    // KHR_materials_ior and KHR_materials_specular: standard's dielectric Fresnel.
+    MaterialFeature { name: "dielectric", extension: Some("KHR_materials_ior KHR_materials_specular"), spec: Some(("HAS_DIELECTRIC_PARAMS", 25)), lean_off: true, gbuffer: false },
+    MaterialFeature { name: "clearcoat", extension: Some("KHR_materials_clearcoat"), spec: Some(("HAS_CLEARCOAT", 26)), lean_off: true, gbuffer: false },
+    MaterialFeature { name: "sheen", extension: Some("KHR_materials_sheen"), spec: Some(("HAS_SHEEN", 27)), lean_off: true, gbuffer: false },
+];
+
+/// The feature named `name`.
+pub fn feature(name: &str) -> Option<&'static MaterialFeature> {
+    FEATURES.iter().find(|f| f.name == name)
+}
+
+/// The slot whose texture binding is defined as `define` (for the gpu.rs constants).
+pub const fn slot(define: &str) -> TextureSlot {
+    let mut i = 0;
+    while i < SLOTS.len() {
+        if str_eq(SLOTS[i].texture_define, define) {
+            return SLOTS[i];
+        }
+        i += 1;
+    }
+    panic!("no texture slot of that name");
+}
+
+/// The specialization constant id of feature `name`.
+pub const fn spec_id(name: &str) -> u32 {
+    let mut i = 0;
+    while i < FEATURES.len() {
+        if str_eq(FEATURES[i].name, name) {
+            if let Some((_, id)) = FEATURES[i].spec {
+                return id;
+            }
+        }
+        i += 1;
+    }
+    panic!("no feature of that name with a specialization constant");
+}
+
+/// The has-map specialization constant id of the slot whose texture binding is `define`.
+pub const fn has_map_id(define: &str) -> u32 {
+    match slot(define).has_map {
+        Some((_, id)) => id,
+        None => panic!("the slot has no has-map constant"),
+    }
+}
+
+/// The image bindings (`images: true`) or the sampler bindings of every slot, in slot order.
+pub const fn slot_bindings(images: bool) -> [u32; SLOTS.len()] {
+    let mut out = [0u32; SLOTS.len()];
+    let mut i = 0;
+    while i < SLOTS.len() {
+        out[i] = if images { SLOTS[i].texture_binding } else { SLOTS[i].sampler_binding };
+        i += 1;
+    }
+    out
+}
+
+const fn str_eq(a: &str, b: &str) -> bool {
+    let (a, b) = (a.as_bytes(), b.as_bytes());
+    if a.len() != b.len() {
+        return false;
+    }
+    let mut i = 0;
+    while i < a.len() {
+        if a[i] != b[i] {
+            return false;
+        }
+        i += 1;
+    }
+    true
+}
+
+/// The GLSL that build.rs writes to OUT_DIR/glsl/material_features.glsl: a binding
+/// define for every slot's image and sampler, a SPEC_ID_ define for every constant.
+pub fn glsl_defines() -> String {
+    let mut s = String::from("// Generated by build.rs from src/features.rs (the table of material features): do not edit.\n");
+    s += "#ifndef KAGAMI_MATERIAL_FEATURES_GLSL\n#define KAGAMI_MATERIAL_FEATURES_GLSL\n";
+    s += &format!("#define MATERIAL_TEXTURES {}\n", SLOTS.len());
+    for (k, slot) in SLOTS.iter().enumerate() {
+        s += &format!("#define {} {}\n#define {} {}\n", slot.texture_define, slot.texture_binding, slot.sampler_define, slot.sampler_binding);
+        s += &format!("#define TEX_{} {k}\n", slot.texture_define.trim_start_matches("BINDING_"));
+        if let Some((name, id)) = slot.has_map {
+            s += &format!("#define SPEC_ID_{name} {id}\n");
+        }
+    }
+    for f in &FEATURES {
+        if let Some((name, id)) = f.spec {
+            s += &format!("#define SPEC_ID_{name} {id}\n");
+        }
+    }
+    s += "#endif\n";
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bindings_and_constants_are_distinct_and_features_exist() {
+        let mut bindings: Vec<u32> = SLOTS.iter().flat_map(|s| [s.texture_binding, s.sampler_binding]).collect();
+        bindings.sort();
+        let n = bindings.len();
+        bindings.dedup();
+        assert_eq!(bindings.len(), n, "two slots share a binding");
+        let mut ids: Vec<u32> = SLOTS.iter().filter_map(|s| s.has_map.map(|h| h.1)).chain(FEATURES.iter().filter_map(|f| f.spec.map(|s| s.1))).collect();
+        ids.sort();
+        let n = ids.len();
+        ids.dedup();
+        assert_eq!(ids.len(), n, "two constants share an id");
+        for s in &SLOTS {
+            assert!(FEATURES.iter().any(|f| f.name == s.feature), "slot {} names no feature", s.label);
+        }
+        let glsl = glsl_defines();
+        assert!(glsl.contains("#define BINDING_SHEEN_ROUGHNESS_SAMPLER 20\n") && glsl.contains("#define SPEC_ID_HAS_CLEARCOAT 26\n"), "{glsl}");
+    }
+}
