@@ -34,6 +34,8 @@ pub struct MaterialFeature {
     /// Whether the G-buffer path shades it (false: forward and visibility buffer only;
     /// the G-buffer has no room for it, and its textures are not read there).
     pub gbuffer: bool,
+    /// Its word in a pipeline's description (`--stats`, messages).
+    pub tag: &'static str,
 }
 
 /// A white texel: the factors alone.
@@ -62,11 +64,11 @@ pub const SLOTS: [TextureSlot; 10] = [
 
 /// Every material feature.
 pub const FEATURES: [MaterialFeature; 4] = [
-    MaterialFeature { name: "core", extension: None, spec: None, lean_off: false, gbuffer: true },
+    MaterialFeature { name: "core", extension: None, spec: None, lean_off: false, gbuffer: true, tag: "" },
     // KHR_materials_ior and KHR_materials_specular: standard's dielectric Fresnel.
-    MaterialFeature { name: "dielectric", extension: Some("KHR_materials_ior KHR_materials_specular"), spec: Some(("HAS_DIELECTRIC_PARAMS", 25)), lean_off: true, gbuffer: false },
-    MaterialFeature { name: "clearcoat", extension: Some("KHR_materials_clearcoat"), spec: Some(("HAS_CLEARCOAT", 26)), lean_off: true, gbuffer: false },
-    MaterialFeature { name: "sheen", extension: Some("KHR_materials_sheen"), spec: Some(("HAS_SHEEN", 27)), lean_off: true, gbuffer: false },
+    MaterialFeature { name: "dielectric", extension: Some("KHR_materials_ior KHR_materials_specular"), spec: Some(("HAS_DIELECTRIC_PARAMS", 25)), lean_off: true, gbuffer: false, tag: "ior/specular" },
+    MaterialFeature { name: "clearcoat", extension: Some("KHR_materials_clearcoat"), spec: Some(("HAS_CLEARCOAT", 26)), lean_off: true, gbuffer: false, tag: "clearcoat" },
+    MaterialFeature { name: "sheen", extension: Some("KHR_materials_sheen"), spec: Some(("HAS_SHEEN", 27)), lean_off: true, gbuffer: false, tag: "sheen" },
 ];
 
 /// The feature named `name`.

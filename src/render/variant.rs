@@ -183,14 +183,12 @@ pub struct MaterialState {
     /// The instance's transform mirrors (negative determinant): its triangles wind
     /// clockwise on screen, so the pipeline's front face is clockwise.
     pub mirrored: bool,
-    /// KHR_materials_ior / _specular differ from glTF's defaults (forward, standard). A
-    /// state rather than a map switch: the all-features pipeline of default materials
-    /// keeps the plain fresnel_mix, and so the compute path's exact frame.
-    pub dielectric: bool,
-    /// KHR_materials_clearcoat (forward).
-    pub clearcoat: bool,
-    /// KHR_materials_sheen (forward).
-    pub sheen: bool,
+    /// The material features of the table (src/features.rs) that are on, as bits in
+    /// `features::FEATURES` order (`Material::feature_bits`): KHR_materials_ior /
+    /// _specular where they differ from glTF's defaults, clearcoat, sheen. A state rather
+    /// than a map switch: the all-features pipeline of default materials keeps them off,
+    /// and so the plain fresnel_mix and the compute path's exact frame.
+    pub features: u32,
 }
 
 impl MaterialState {
@@ -214,9 +212,7 @@ impl MaterialState {
             vertex_color: mesh.is_some_and(|m| m.colors.is_some()),
             uv1: mesh.is_some_and(|m| m.uv1.is_some()) && m.tex_coords.contains(&1),
             mirrored: false,
-            dielectric: m.has_dielectric_params(),
-            clearcoat: m.has_clearcoat(),
-            sheen: m.has_sheen(),
+            features: m.feature_bits(),
         }
     }
 
@@ -246,7 +242,7 @@ impl MaterialVariant {
     /// The all-features variant: every map sampled (absent ones bound to the defaults),
     /// opaque, single-sided, lit, no vertex colours.
     pub const ALL: MaterialVariant =
-        MaterialVariant { albedo_map: true, normal_map: true, metallic_smooth_map: true, occlusion_map: true, emissive_map: true, state: MaterialState { double_sided: false, alpha_mode: gpu::ALPHA_OPAQUE, unlit: false, vertex_color: false, uv1: false, mirrored: false, dielectric: false, clearcoat: false, sheen: false }, texture_transform: true };
+        MaterialVariant { albedo_map: true, normal_map: true, metallic_smooth_map: true, occlusion_map: true, emissive_map: true, state: MaterialState { double_sided: false, alpha_mode: gpu::ALPHA_OPAQUE, unlit: false, vertex_color: false, uv1: false, mirrored: false, features: 0 }, texture_transform: true };
 
     pub fn of(m: &crate::scene::Material, mesh: Option<&crate::scene::Mesh>) -> MaterialVariant {
         MaterialVariant {
@@ -298,7 +294,7 @@ impl PipelineKey {
         let m = self.material;
         // -1: loop over LightCb.numLights (mesh.frag, LIGHT_COUNT).
         let lights = self.lights.map_or(-1i32, |n| n.min(gpu::MAX_LIGHTS as u32) as i32);
-        SpecConstants(vec![
+        let mut spec = vec![
             (gpu::SPEC_SHADING_MODEL, self.frame.shading.id()),
             (gpu::SPEC_OUTPUT_MAX, output_max.to_bits()),
             (gpu::SPEC_HAS_ALBEDO_MAP, m.albedo_map as u32),
@@ -322,10 +318,14 @@ impl PipelineKey {
             (gpu::SPEC_ALPHA_MODE, m.state.alpha_mode),
             (gpu::SPEC_UNLIT, m.state.unlit as u32),
             (gpu::SPEC_HAS_TEXTURE_TRANSFORM, m.texture_transform as u32),
-            (gpu::SPEC_HAS_DIELECTRIC_PARAMS, m.state.dielectric as u32),
-            (gpu::SPEC_HAS_CLEARCOAT, m.state.clearcoat as u32),
-            (gpu::SPEC_HAS_SHEEN, m.state.sheen as u32),
-        ])
+        ];
+        // Every switch of the table of material features (src/features.rs).
+        for (k, f) in crate::features::FEATURES.iter().enumerate() {
+            if let Some((_, id)) = f.spec {
+                spec.push((id, (m.state.features >> k) & 1));
+            }
+        }
+        SpecConstants(spec)
     }
 
     /// A shading pipeline's description: model, target, maps, lights and glTF state (the
@@ -349,11 +349,16 @@ impl PipelineKey {
         let m = self.material;
         let fp16 = if self.frame.precision == Precision::F16 { " fp16" } else { "" };
         let st = m.state;
-        let mut gltf: String = [(st.double_sided, " double-sided"), (st.alpha_mode == gpu::ALPHA_MASK, " mask"), (st.alpha_mode == gpu::ALPHA_BLEND, " blend"), (st.unlit, " unlit"), (st.vertex_color, " vertex-colour"), (st.uv1, " texcoord1"), (st.mirrored, " mirrored"), (m.texture_transform && self.lights.is_some(), " uv-transform"), (st.dielectric, " ior/specular"), (st.clearcoat, " clearcoat"), (st.sheen, " sheen")]
+        let mut gltf: String = [(st.double_sided, " double-sided"), (st.alpha_mode == gpu::ALPHA_MASK, " mask"), (st.alpha_mode == gpu::ALPHA_BLEND, " blend"), (st.unlit, " unlit"), (st.vertex_color, " vertex-colour"), (st.uv1, " texcoord1"), (st.mirrored, " mirrored"), (m.texture_transform && self.lights.is_some(), " uv-transform")]
             .iter()
             .filter(|(on, _)| *on)
             .map(|(_, n)| *n)
             .collect();
+        for (k, f) in crate::features::FEATURES.iter().enumerate() {
+            if st.features & (1 << k) != 0 {
+                gltf += &format!(" {}", f.tag);
+            }
+        }
         if !gltf.is_empty() {
             gltf = format!(" [{}]", gltf.trim());
         }

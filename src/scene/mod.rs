@@ -175,6 +175,22 @@ impl Material {
         ]
     }
 
+    /// Whether the material uses feature `name` of the table of material features
+    /// (src/features.rs): its switch is then on in the material's pipeline.
+    pub fn has_feature(&self, name: &str) -> bool {
+        match name {
+            "dielectric" => self.has_dielectric_params(),
+            "clearcoat" => self.has_clearcoat(),
+            "sheen" => self.has_sheen(),
+            _ => false,
+        }
+    }
+
+    /// The features the material uses, as bits in `features::FEATURES` order.
+    pub fn feature_bits(&self) -> u32 {
+        crate::features::FEATURES.iter().enumerate().filter(|(_, f)| f.spec.is_some() && self.has_feature(f.name)).fold(0, |bits, (k, _)| bits | 1 << k)
+    }
+
     /// Whether the material has a KHR_materials_sheen layer.
     pub fn has_sheen(&self) -> bool {
         self.sheen_color_factor.iter().any(|&c| c > 0.0)
