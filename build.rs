@@ -71,7 +71,7 @@ fn main() {
     // The table's defines, where the include callback finds them before glsl/include.
     let generated = out.join("glsl");
     fs::create_dir_all(&generated).expect("OUT_DIR writable");
-    fs::write(generated.join("material_features.glsl"), features::glsl_defines()).expect("OUT_DIR writable");
+    fs::write(generated.join(features::GLSL_FILE), features::glsl_defines()).expect("OUT_DIR writable");
 
     let mut files: Vec<PathBuf> = fs::read_dir(&glsl)
         .expect("glsl/ exists")

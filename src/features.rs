@@ -136,6 +136,10 @@ const fn str_eq(a: &str, b: &str) -> bool {
     true
 }
 
+/// The name the shaders include the table's defines by (build.rs writes the file into
+/// OUT_DIR/glsl; the window's shader hot reload serves it from `glsl_defines`).
+pub const GLSL_FILE: &str = "material_features.glsl";
+
 /// The GLSL that build.rs writes to OUT_DIR/glsl/material_features.glsl: a binding
 /// define for every slot's image and sampler, a SPEC_ID_ define for every constant.
 pub fn glsl_defines() -> String {

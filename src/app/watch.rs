@@ -106,6 +106,11 @@ impl Watcher {
         options.set_warnings_as_errors();
         let include_dir = self.dir.join("include");
         options.set_include_callback(move |requested, _ty, _from, _depth| {
+            // The table of material features' defines, which build.rs generates (not a
+            // file of the shader folder): from the table this binary was built with.
+            if requested == crate::features::GLSL_FILE {
+                return Ok(shaderc::ResolvedInclude { resolved_name: format!("{requested} (generated from src/features.rs)"), content: crate::features::glsl_defines() });
+            }
             let p = include_dir.join(requested);
             std::fs::read_to_string(&p)
                 .map(|content| shaderc::ResolvedInclude { resolved_name: p.display().to_string(), content })
