@@ -72,6 +72,7 @@ fn main() {
     let generated = out.join("glsl");
     fs::create_dir_all(&generated).expect("OUT_DIR writable");
     fs::write(generated.join(features::GLSL_FILE), features::glsl_defines()).expect("OUT_DIR writable");
+    fs::write(generated.join(features::GLSL_TEXTURES_FILE), features::glsl_textures()).expect("OUT_DIR writable");
 
     let mut files: Vec<PathBuf> = fs::read_dir(&glsl)
         .expect("glsl/ exists")

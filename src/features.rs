@@ -7,6 +7,9 @@ pub struct TextureSlot {
     pub feature: &'static str,
     /// The GLSL define of the image's binding, and its number.
     pub texture_define: &'static str,
+    /// The GLSL names of the image and of its sampler (declared in the generated file).
+    pub texture_glsl: &'static str,
+    pub sampler_glsl: &'static str,
     pub texture_binding: u32,
     /// The GLSL define of the sampler's binding, and its number.
     pub sampler_define: &'static str,
@@ -46,20 +49,20 @@ const FLAT_NORMAL: [u8; 4] = [128, 128, 255, 255];
 /// Every texture slot, in the material's slot order (`Material::textures`, the
 /// per-slot samplers, texture coordinates and transforms of `scene::Material`).
 pub const SLOTS: [TextureSlot; 10] = [
-    TextureSlot { label: "albedo", feature: "core", texture_define: "BINDING_ALBEDO", texture_binding: 0, sampler_define: "BINDING_SAMPLER", sampler_binding: 3, default_texel: WHITE, srgb: true, has_map: Some(("HAS_ALBEDO_MAP", 2)) },
-    TextureSlot { label: "normal", feature: "core", texture_define: "BINDING_NORMAL", texture_binding: 1, sampler_define: "BINDING_NORMAL_SAMPLER", sampler_binding: 6, default_texel: FLAT_NORMAL, srgb: false, has_map: Some(("HAS_NORMAL_MAP", 3)) },
+    TextureSlot { label: "albedo", feature: "core", texture_define: "BINDING_ALBEDO", texture_glsl: "g_albedo", sampler_glsl: "g_sampler", texture_binding: 0, sampler_define: "BINDING_SAMPLER", sampler_binding: 3, default_texel: WHITE, srgb: true, has_map: Some(("HAS_ALBEDO_MAP", 2)) },
+    TextureSlot { label: "normal", feature: "core", texture_define: "BINDING_NORMAL", texture_glsl: "g_normalMap", sampler_glsl: "g_normalSampler", texture_binding: 1, sampler_define: "BINDING_NORMAL_SAMPLER", sampler_binding: 6, default_texel: FLAT_NORMAL, srgb: false, has_map: Some(("HAS_NORMAL_MAP", 3)) },
     // White: the metallic and smoothness factors alone (R and A).
-    TextureSlot { label: "metallic-smooth", feature: "core", texture_define: "BINDING_METALLIC_SMOOTH", texture_binding: 2, sampler_define: "BINDING_METALLIC_SMOOTH_SAMPLER", sampler_binding: 7, default_texel: WHITE, srgb: false, has_map: Some(("HAS_METALLIC_SMOOTH_MAP", 4)) },
-    TextureSlot { label: "occlusion", feature: "core", texture_define: "BINDING_OCCLUSION", texture_binding: 4, sampler_define: "BINDING_OCCLUSION_SAMPLER", sampler_binding: 8, default_texel: WHITE, srgb: false, has_map: Some(("HAS_OCCLUSION_MAP", 6)) },
+    TextureSlot { label: "metallic-smooth", feature: "core", texture_define: "BINDING_METALLIC_SMOOTH", texture_glsl: "g_metallicSmoothMap", sampler_glsl: "g_metallicSmoothSampler", texture_binding: 2, sampler_define: "BINDING_METALLIC_SMOOTH_SAMPLER", sampler_binding: 7, default_texel: WHITE, srgb: false, has_map: Some(("HAS_METALLIC_SMOOTH_MAP", 4)) },
+    TextureSlot { label: "occlusion", feature: "core", texture_define: "BINDING_OCCLUSION", texture_glsl: "g_occlusionMap", sampler_glsl: "g_occlusionSampler", texture_binding: 4, sampler_define: "BINDING_OCCLUSION_SAMPLER", sampler_binding: 8, default_texel: WHITE, srgb: false, has_map: Some(("HAS_OCCLUSION_MAP", 6)) },
     // White: the emissive factor alone then gives the emission.
-    TextureSlot { label: "emissive", feature: "core", texture_define: "BINDING_EMISSIVE", texture_binding: 5, sampler_define: "BINDING_EMISSIVE_SAMPLER", sampler_binding: 9, default_texel: WHITE, srgb: true, has_map: Some(("HAS_EMISSIVE_MAP", 7)) },
+    TextureSlot { label: "emissive", feature: "core", texture_define: "BINDING_EMISSIVE", texture_glsl: "g_emissiveMap", sampler_glsl: "g_emissiveSampler", texture_binding: 5, sampler_define: "BINDING_EMISSIVE_SAMPLER", sampler_binding: 9, default_texel: WHITE, srgb: true, has_map: Some(("HAS_EMISSIVE_MAP", 7)) },
     // White: the clearcoat factors alone (intensity in R, roughness in G).
-    TextureSlot { label: "clearcoat", feature: "clearcoat", texture_define: "BINDING_CLEARCOAT", texture_binding: 11, sampler_define: "BINDING_CLEARCOAT_SAMPLER", sampler_binding: 14, default_texel: WHITE, srgb: false, has_map: None },
-    TextureSlot { label: "clearcoat roughness", feature: "clearcoat", texture_define: "BINDING_CLEARCOAT_ROUGHNESS", texture_binding: 12, sampler_define: "BINDING_CLEARCOAT_ROUGHNESS_SAMPLER", sampler_binding: 15, default_texel: WHITE, srgb: false, has_map: None },
-    TextureSlot { label: "clearcoat normal", feature: "clearcoat", texture_define: "BINDING_CLEARCOAT_NORMAL", texture_binding: 13, sampler_define: "BINDING_CLEARCOAT_NORMAL_SAMPLER", sampler_binding: 16, default_texel: FLAT_NORMAL, srgb: false, has_map: None },
+    TextureSlot { label: "clearcoat", feature: "clearcoat", texture_define: "BINDING_CLEARCOAT", texture_glsl: "g_clearcoatMap", sampler_glsl: "g_clearcoatSampler", texture_binding: 11, sampler_define: "BINDING_CLEARCOAT_SAMPLER", sampler_binding: 14, default_texel: WHITE, srgb: false, has_map: None },
+    TextureSlot { label: "clearcoat roughness", feature: "clearcoat", texture_define: "BINDING_CLEARCOAT_ROUGHNESS", texture_glsl: "g_clearcoatRoughnessMap", sampler_glsl: "g_clearcoatRoughnessSampler", texture_binding: 12, sampler_define: "BINDING_CLEARCOAT_ROUGHNESS_SAMPLER", sampler_binding: 15, default_texel: WHITE, srgb: false, has_map: None },
+    TextureSlot { label: "clearcoat normal", feature: "clearcoat", texture_define: "BINDING_CLEARCOAT_NORMAL", texture_glsl: "g_clearcoatNormalMap", sampler_glsl: "g_clearcoatNormalSampler", texture_binding: 13, sampler_define: "BINDING_CLEARCOAT_NORMAL_SAMPLER", sampler_binding: 16, default_texel: FLAT_NORMAL, srgb: false, has_map: None },
     // White: the sheen factors alone.
-    TextureSlot { label: "sheen colour", feature: "sheen", texture_define: "BINDING_SHEEN_COLOR", texture_binding: 17, sampler_define: "BINDING_SHEEN_COLOR_SAMPLER", sampler_binding: 19, default_texel: WHITE, srgb: true, has_map: None },
-    TextureSlot { label: "sheen roughness", feature: "sheen", texture_define: "BINDING_SHEEN_ROUGHNESS", texture_binding: 18, sampler_define: "BINDING_SHEEN_ROUGHNESS_SAMPLER", sampler_binding: 20, default_texel: WHITE, srgb: false, has_map: None },
+    TextureSlot { label: "sheen colour", feature: "sheen", texture_define: "BINDING_SHEEN_COLOR", texture_glsl: "g_sheenColorMap", sampler_glsl: "g_sheenColorSampler", texture_binding: 17, sampler_define: "BINDING_SHEEN_COLOR_SAMPLER", sampler_binding: 19, default_texel: WHITE, srgb: true, has_map: None },
+    TextureSlot { label: "sheen roughness", feature: "sheen", texture_define: "BINDING_SHEEN_ROUGHNESS", texture_glsl: "g_sheenRoughnessMap", sampler_glsl: "g_sheenRoughnessSampler", texture_binding: 18, sampler_define: "BINDING_SHEEN_ROUGHNESS_SAMPLER", sampler_binding: 20, default_texel: WHITE, srgb: false, has_map: None },
 ];
 
 /// Every material feature.
@@ -139,6 +142,23 @@ const fn str_eq(a: &str, b: &str) -> bool {
 /// The name the shaders include the table's defines by (build.rs writes the file into
 /// OUT_DIR/glsl; the window's shader hot reload serves it from `glsl_defines`).
 pub const GLSL_FILE: &str = "material_features.glsl";
+
+/// The file of the material's texture and sampler declarations (generated as the defines).
+pub const GLSL_TEXTURES_FILE: &str = "material_textures.glsl";
+
+/// Every slot's image and sampler declared in the material set (what build.rs writes
+/// to OUT_DIR/glsl/material_textures.glsl): a shader that reads none of them keeps none
+/// (the optimizer drops unread declarations).
+pub fn glsl_textures() -> String {
+    let mut s = String::from("// Generated by build.rs from src/features.rs (the table of material features): do not edit.\n");
+    s += "#ifndef KAGAMI_MATERIAL_TEXTURES_GLSL\n#define KAGAMI_MATERIAL_TEXTURES_GLSL\n#include \"bindings.glsl\"\n";
+    for slot in &SLOTS {
+        s += &format!("layout(set = SET_MATERIAL, binding = {}) uniform texture2D {};\n", slot.texture_define, slot.texture_glsl);
+        s += &format!("layout(set = SET_MATERIAL, binding = {}) uniform sampler {};\n", slot.sampler_define, slot.sampler_glsl);
+    }
+    s += "#endif\n";
+    s
+}
 
 /// The GLSL that build.rs writes to OUT_DIR/glsl/material_features.glsl: a binding
 /// define for every slot's image and sampler, a SPEC_ID_ define for every constant.

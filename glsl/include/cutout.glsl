@@ -7,8 +7,8 @@
 
 #include "bindings.glsl"
 
-layout(set = SET_MATERIAL, binding = BINDING_ALBEDO) uniform texture2D g_albedo;
-layout(set = SET_MATERIAL, binding = BINDING_SAMPLER) uniform sampler g_sampler;
+// g_albedo and g_sampler (with the material's other textures, which it does not read).
+#include "material_textures.glsl"
 
 // Whether the surface at UV `uv0` is a hole (alpha below the cutoff).
 bool cut_out(vec2 uv0) {

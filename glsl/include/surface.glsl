@@ -10,26 +10,9 @@
 #include "brdf.glsl"
 #include "specialization.glsl"
 
-layout(set = SET_MATERIAL, binding = BINDING_ALBEDO) uniform texture2D g_albedo;
-layout(set = SET_MATERIAL, binding = BINDING_NORMAL) uniform texture2D g_normalMap;
-layout(set = SET_MATERIAL, binding = BINDING_METALLIC_SMOOTH) uniform texture2D g_metallicSmoothMap;
-layout(set = SET_MATERIAL, binding = BINDING_SAMPLER) uniform sampler g_sampler;
-layout(set = SET_MATERIAL, binding = BINDING_OCCLUSION) uniform texture2D g_occlusionMap;
-layout(set = SET_MATERIAL, binding = BINDING_EMISSIVE) uniform texture2D g_emissiveMap;
-layout(set = SET_MATERIAL, binding = BINDING_NORMAL_SAMPLER) uniform sampler g_normalSampler;
-layout(set = SET_MATERIAL, binding = BINDING_METALLIC_SMOOTH_SAMPLER) uniform sampler g_metallicSmoothSampler;
-layout(set = SET_MATERIAL, binding = BINDING_OCCLUSION_SAMPLER) uniform sampler g_occlusionSampler;
-layout(set = SET_MATERIAL, binding = BINDING_EMISSIVE_SAMPLER) uniform sampler g_emissiveSampler;
-layout(set = SET_MATERIAL, binding = BINDING_CLEARCOAT) uniform texture2D g_clearcoatMap;
-layout(set = SET_MATERIAL, binding = BINDING_CLEARCOAT_ROUGHNESS) uniform texture2D g_clearcoatRoughnessMap;
-layout(set = SET_MATERIAL, binding = BINDING_CLEARCOAT_NORMAL) uniform texture2D g_clearcoatNormalMap;
-layout(set = SET_MATERIAL, binding = BINDING_CLEARCOAT_SAMPLER) uniform sampler g_clearcoatSampler;
-layout(set = SET_MATERIAL, binding = BINDING_CLEARCOAT_ROUGHNESS_SAMPLER) uniform sampler g_clearcoatRoughnessSampler;
-layout(set = SET_MATERIAL, binding = BINDING_CLEARCOAT_NORMAL_SAMPLER) uniform sampler g_clearcoatNormalSampler;
-layout(set = SET_MATERIAL, binding = BINDING_SHEEN_COLOR) uniform texture2D g_sheenColorMap;
-layout(set = SET_MATERIAL, binding = BINDING_SHEEN_ROUGHNESS) uniform texture2D g_sheenRoughnessMap;
-layout(set = SET_MATERIAL, binding = BINDING_SHEEN_COLOR_SAMPLER) uniform sampler g_sheenColorSampler;
-layout(set = SET_MATERIAL, binding = BINDING_SHEEN_ROUGHNESS_SAMPLER) uniform sampler g_sheenRoughnessSampler;
+// Every texture and sampler of the material set (g_albedo with g_sampler, g_normalMap
+// with g_normalSampler, ...), declared from the table of material features.
+#include "material_textures.glsl"
 
 #ifndef KAGAMI_SURFACE_COMPUTE
 // centroid: under MSAA a pixel on a silhouette is shaded once, at its centre even when

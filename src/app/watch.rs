@@ -108,8 +108,13 @@ impl Watcher {
         options.set_include_callback(move |requested, _ty, _from, _depth| {
             // The table of material features' defines, which build.rs generates (not a
             // file of the shader folder): from the table this binary was built with.
-            if requested == crate::features::GLSL_FILE {
-                return Ok(shaderc::ResolvedInclude { resolved_name: format!("{requested} (generated from src/features.rs)"), content: crate::features::glsl_defines() });
+            let generated = match requested {
+                crate::features::GLSL_FILE => Some(crate::features::glsl_defines()),
+                crate::features::GLSL_TEXTURES_FILE => Some(crate::features::glsl_textures()),
+                _ => None,
+            };
+            if let Some(content) = generated {
+                return Ok(shaderc::ResolvedInclude { resolved_name: format!("{requested} (generated from src/features.rs)"), content });
             }
             let p = include_dir.join(requested);
             std::fs::read_to_string(&p)
