@@ -39,6 +39,10 @@ pub struct MaterialFeature {
     pub gbuffer: bool,
     /// Its word in a pipeline's description (`--stats`, messages).
     pub tag: &'static str,
+    /// Its factors in MaterialUb's `params` (one vec4 each, in this order, after the
+    /// features before it): the GLSL define that names each (`Material::feature_params`
+    /// gives their values).
+    pub params: &'static [&'static str],
 }
 
 /// A white texel: the factors alone.
@@ -67,12 +71,23 @@ pub const SLOTS: [TextureSlot; 10] = [
 
 /// Every material feature.
 pub const FEATURES: [MaterialFeature; 4] = [
-    MaterialFeature { name: "core", extension: None, spec: None, lean_off: false, gbuffer: true, tag: "" },
+    MaterialFeature { name: "core", extension: None, spec: None, lean_off: false, gbuffer: true, tag: "", params: &[] },
     // KHR_materials_ior and KHR_materials_specular: standard's dielectric Fresnel.
-    MaterialFeature { name: "dielectric", extension: Some("KHR_materials_ior KHR_materials_specular"), spec: Some(("HAS_DIELECTRIC_PARAMS", 25)), lean_off: true, gbuffer: false, tag: "ior/specular" },
-    MaterialFeature { name: "clearcoat", extension: Some("KHR_materials_clearcoat"), spec: Some(("HAS_CLEARCOAT", 26)), lean_off: true, gbuffer: false, tag: "clearcoat" },
-    MaterialFeature { name: "sheen", extension: Some("KHR_materials_sheen"), spec: Some(("HAS_SHEEN", 27)), lean_off: true, gbuffer: false, tag: "sheen" },
+    MaterialFeature { name: "dielectric", extension: Some("KHR_materials_ior KHR_materials_specular"), spec: Some(("HAS_DIELECTRIC_PARAMS", 25)), lean_off: true, gbuffer: false, tag: "ior/specular", params: &["MATERIAL_SPECULAR", "MATERIAL_DIELECTRIC"] },
+    MaterialFeature { name: "clearcoat", extension: Some("KHR_materials_clearcoat"), spec: Some(("HAS_CLEARCOAT", 26)), lean_off: true, gbuffer: false, tag: "clearcoat", params: &["MATERIAL_CLEARCOAT"] },
+    MaterialFeature { name: "sheen", extension: Some("KHR_materials_sheen"), spec: Some(("HAS_SHEEN", 27)), lean_off: true, gbuffer: false, tag: "sheen", params: &["MATERIAL_SHEEN"] },
 ];
+
+/// The vec4s of every feature's factors in MaterialUb's `params`.
+pub const PARAMS: usize = {
+    let mut n = 0;
+    let mut i = 0;
+    while i < FEATURES.len() {
+        n += FEATURES[i].params.len();
+        i += 1;
+    }
+    n
+};
 
 /// The feature named `name`.
 pub fn feature(name: &str) -> Option<&'static MaterialFeature> {
@@ -177,6 +192,11 @@ pub fn glsl_defines() -> String {
         if let Some((name, id)) = f.spec {
             s += &format!("#define SPEC_ID_{name} {id}\n");
         }
+    }
+    // MaterialUb's params: how many, and each feature's by name.
+    s += &format!("#define MATERIAL_PARAMS {}\n", PARAMS.max(1));
+    for (k, name) in FEATURES.iter().flat_map(|f| f.params.iter()).enumerate() {
+        s += &format!("#define {name} materialUb.params[{k}]\n");
     }
     s += "#endif\n";
     s

@@ -523,7 +523,7 @@ fn material_ub_matches_gpu_rs() {
     let (i, block) = uniform_block(&mods, gpu::SET_MATERIAL, gpu::BINDING_MATERIAL_UB);
     let m = &mods[i].1;
     assert_eq!(block.name, "MaterialUb");
-    let rust = fields!(MaterialUb { uv_transform, tex_coord, specular, dielectric, clearcoat, sheen });
+    let rust = fields!(MaterialUb { uv_transform, tex_coord, params });
     assert_agree(compare_block(m, &block, "MaterialUb", size_of::<MaterialUb>(), &rust));
     assert_eq!(block.size as usize, size_of::<MaterialUb>());
 }

@@ -195,10 +195,11 @@ layout(set = SET_FRAME, binding = BINDING_AO) uniform sampler2D aoMap;
 layout(std140, set = SET_MATERIAL, binding = BINDING_MATERIAL_UB) uniform MaterialUb {
     vec4 uvTransform[2 * MATERIAL_TEXTURES];
     uvec4 texCoord;
-    vec4 specular;    // rgb: KHR_materials_specular colour; a: its weight (specularFactor)
-    vec4 dielectric;  // x: KHR_materials_ior's ior; yzw unused
-    vec4 clearcoat;   // KHR_materials_clearcoat: x factor, y roughness, z normal scale, w 1 with a coat normal map
-    vec4 sheen;       // KHR_materials_sheen: rgb colour factor, a roughness factor
+    // The material features' factors (src/features.rs: each feature's vec4s in the
+    // table's order, named by its MATERIAL_* defines: MATERIAL_SPECULAR rgb colour and a
+    // weight, MATERIAL_DIELECTRIC x ior, MATERIAL_CLEARCOAT factor, roughness, normal
+    // scale and 1 with a coat normal map, MATERIAL_SHEEN rgb colour and a roughness).
+    vec4 params[MATERIAL_PARAMS];
 } materialUb;
 
 // Per-draw material constants (push constants).

@@ -220,15 +220,15 @@ ShadingInputs shading_inputs(Interpolants v) {
     si.sheenColor = vec3(0.0);
     si.sheenRoughness = 0.0;
     if (HAS_SHEEN) {
-        si.sheenColor = materialUb.sheen.rgb * SAMPLE_MAP(g_sheenColorMap, g_sheenColorSampler, TEX_SHEEN_COLOR).rgb;
-        si.sheenRoughness = materialUb.sheen.a * SAMPLE_MAP(g_sheenRoughnessMap, g_sheenRoughnessSampler, TEX_SHEEN_ROUGHNESS).a;
+        si.sheenColor = MATERIAL_SHEEN.rgb * SAMPLE_MAP(g_sheenColorMap, g_sheenColorSampler, TEX_SHEEN_COLOR).rgb;
+        si.sheenRoughness = MATERIAL_SHEEN.a * SAMPLE_MAP(g_sheenRoughnessMap, g_sheenRoughnessSampler, TEX_SHEEN_ROUGHNESS).a;
     }
     if (HAS_CLEARCOAT) {
-        si.clearcoat = materialUb.clearcoat.x * SAMPLE_MAP(g_clearcoatMap, g_clearcoatSampler, TEX_CLEARCOAT).r;
-        si.clearcoatRoughness = materialUb.clearcoat.y * SAMPLE_MAP(g_clearcoatRoughnessMap, g_clearcoatRoughnessSampler, TEX_CLEARCOAT_ROUGHNESS).g;
-        if (materialUb.clearcoat.w > 0.0) {
+        si.clearcoat = MATERIAL_CLEARCOAT.x * SAMPLE_MAP(g_clearcoatMap, g_clearcoatSampler, TEX_CLEARCOAT).r;
+        si.clearcoatRoughness = MATERIAL_CLEARCOAT.y * SAMPLE_MAP(g_clearcoatRoughnessMap, g_clearcoatRoughnessSampler, TEX_CLEARCOAT_ROUGHNESS).g;
+        if (MATERIAL_CLEARCOAT.w > 0.0) {
             vec3 local = (SAMPLE_MAP(g_clearcoatNormalMap, g_clearcoatNormalSampler, TEX_CLEARCOAT_NORMAL).xyz - 0.5) * 2.0;
-            local.xy *= materialUb.clearcoat.z;
+            local.xy *= MATERIAL_CLEARCOAT.z;
             si.clearcoatN = safe_normalize(tangent * local.x + binormal * local.y + geomN * local.z, geomN);
         }
     }

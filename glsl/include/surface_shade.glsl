@@ -10,9 +10,9 @@
 vec3 surface_radiance(ShadingInputs si, vec3 worldPos, uvec2 pixel) {
     Dielectric dielectric = dielectric_default();
     if (HAS_DIELECTRIC_PARAMS) {
-        dielectric.ior = materialUb.dielectric.x;
-        dielectric.specularColor = materialUb.specular.rgb;
-        dielectric.specularWeight = materialUb.specular.a;
+        dielectric.ior = MATERIAL_DIELECTRIC.x;
+        dielectric.specularColor = MATERIAL_SPECULAR.rgb;
+        dielectric.specularWeight = MATERIAL_SPECULAR.a;
     }
     vec3 radiance = UNLIT ? unlit_radiance(si.s) : shade_lit(si.s, worldPos, si.emissive, si.occlusion, dielectric, pixel);
     if (HAS_SHEEN && !UNLIT) {

@@ -182,27 +182,27 @@ pub const BINDING_MATERIAL_UB: u32 = 10;
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
 pub struct MaterialUb {
-    pub uv_transform: [[f32; 4]; 20],
+    pub uv_transform: [[f32; 4]; 2 * crate::scene::MATERIAL_TEXTURES],
     pub tex_coord: [u32; 4],
-    /// rgb: KHR_materials_specular colour; a: its weight.
-    pub specular: [f32; 4],
-    /// x: KHR_materials_ior's ior.
-    pub dielectric: [f32; 4],
-    /// KHR_materials_clearcoat: x factor, y roughness, z normal scale, w 1 with a coat normal map.
-    pub clearcoat: [f32; 4],
-    /// KHR_materials_sheen: rgb colour factor, a roughness factor.
-    pub sheen: [f32; 4],
+    /// The material features' factors, each feature's vec4s in features::FEATURES order
+    /// (`MaterialFeature::params`: KHR_materials_specular's colour and weight, the ior,
+    /// clearcoat's factor, roughness, normal scale and coat-normal flag, sheen's colour
+    /// and roughness).
+    pub params: [[f32; 4]; features::PARAMS],
 }
 
 impl MaterialUb {
     pub fn new(m: &crate::scene::Material) -> MaterialUb {
         let mut ub = MaterialUb::zeroed();
-        let c = m.specular_color;
-        ub.specular = [c[0], c[1], c[2], m.specular_weight];
-        ub.dielectric = [m.ior, 0.0, 0.0, 0.0];
-        ub.clearcoat = [m.clearcoat_factor, m.clearcoat_roughness_factor, m.clearcoat_normal_scale, if m.clearcoat_normal.is_some() { 1.0 } else { 0.0 }];
-        let s = m.sheen_color_factor;
-        ub.sheen = [s[0], s[1], s[2], m.sheen_roughness_factor];
+        let mut k = 0;
+        for f in &features::FEATURES {
+            let values = m.feature_params(f.name);
+            debug_assert_eq!(values.len(), f.params.len(), "{}: Material::feature_params gives {} vec4s, the table names {}", f.name, values.len(), f.params.len());
+            for (dst, v) in ub.params[k..k + f.params.len()].iter_mut().zip(values) {
+                *dst = v;
+            }
+            k += f.params.len();
+        }
         for k in 0..crate::scene::MATERIAL_TEXTURES {
             let rows = m.uv_transforms[k].unwrap_or([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]);
             ub.uv_transform[2 * k] = [rows[0][0], rows[0][1], rows[0][2], 0.0];

@@ -186,6 +186,23 @@ impl Material {
         }
     }
 
+    /// The factors of feature `name` as MaterialUb holds them (one vec4 for each of the
+    /// table's `params` names).
+    pub fn feature_params(&self, name: &str) -> Vec<[f32; 4]> {
+        match name {
+            "dielectric" => {
+                let c = self.specular_color;
+                vec![[c[0], c[1], c[2], self.specular_weight], [self.ior, 0.0, 0.0, 0.0]]
+            }
+            "clearcoat" => vec![[self.clearcoat_factor, self.clearcoat_roughness_factor, self.clearcoat_normal_scale, if self.clearcoat_normal.is_some() { 1.0 } else { 0.0 }]],
+            "sheen" => {
+                let s = self.sheen_color_factor;
+                vec![[s[0], s[1], s[2], self.sheen_roughness_factor]]
+            }
+            _ => Vec::new(),
+        }
+    }
+
     /// The features the material uses, as bits in `features::FEATURES` order.
     pub fn feature_bits(&self) -> u32 {
         crate::features::FEATURES.iter().enumerate().filter(|(_, f)| f.spec.is_some() && self.has_feature(f.name)).fold(0, |bits, (k, _)| bits | 1 << k)
