@@ -1,5 +1,5 @@
 #version 450
-// The shadow pass (render/shadow.rs), vertex stage: a caster's vertices into the shadow
+// The shadow pass (render/shadow/mod.rs), vertex stage: a caster's vertices into the shadow
 // map layer MaterialPc.shadowLayer names, and its UV for the masked casters' cutout.
 #include "bindings.glsl"
 

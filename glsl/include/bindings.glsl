@@ -12,7 +12,7 @@
 #define BINDING_PUNCTUAL_LIGHTS 2
 // Per-cluster light lists (Clusters), written by cluster_bin.comp, read by shading.
 #define BINDING_CLUSTERS 3
-// The shadow maps (render/shadow.rs): each layer's matrix (Shadows) and the layers
+// The shadow maps (render/shadow/mod.rs): each layer's matrix (Shadows) and the layers
 // themselves (a sampler2DArrayShadow).
 #define BINDING_SHADOWS 4
 #define BINDING_SHADOW_MAP 5

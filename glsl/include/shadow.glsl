@@ -1,4 +1,4 @@
-// Shadow maps (render/shadow.rs draws them): the fraction of a light that reaches a
+// Shadow maps (render/shadow/mod.rs draws them): the fraction of a light that reaches a
 // shaded point, from the layer the light's Light.shadow names. Hard shadows, as glTF's
 // punctual lights cast: a 3x3-texel tent (four bilinear depth comparisons a texel apart)
 // hides the texels without widening the penumbra beyond them.
@@ -11,7 +11,7 @@
 // layer at that point, times the sine of the angle between normal and light: a surface
 // the light grazes samples the map past its own texels' depth slope (normal-offset
 // shadows), one lit face-on needs no offset. The rasterizer's slope-scaled depth bias
-// (render/shadow.rs SHADOW_DEPTH_BIAS) does the rest. Both measured by tests/shadows.rs's
+// (render/shadow/mod.rs SHADOW_DEPTH_BIAS) does the rest. Both measured by tests/shadows.rs's
 // acne and contact cases.
 const float SHADOW_NORMAL_OFFSET_TEXELS = 1.5;
 

@@ -57,7 +57,7 @@ const bool IBL_REFERENCE = BAKED_IBL_REFERENCE;
 #else
 layout(constant_id = 14) const bool IBL_REFERENCE = false;
 #endif
-// Shadow maps (render/shadow.rs): a light whose Light.shadow names a layer is
+// Shadow maps (render/shadow/mod.rs): a light whose Light.shadow names a layer is
 // shadowed. Off: no shadow code at all (the book's presets stay the book's frames).
 layout(constant_id = 15) const bool HAS_SHADOWS = false;
 // Ambient and specular occlusion (render/ao.rs, glsl/include/ao.glsl): the environment's

@@ -15,7 +15,7 @@ pub const BINDING_LIGHT_CB: u32 = 1;
 pub const BINDING_PUNCTUAL_LIGHTS: u32 = 2;
 /// The per-cluster light lists (Clusters, a storage buffer cluster_bin.comp writes).
 pub const BINDING_CLUSTERS: u32 = 3;
-/// The shadow maps' matrices (Shadows, a storage buffer the host writes: render/shadow.rs).
+/// The shadow maps' matrices (Shadows, a storage buffer the host writes: render/shadow/mod.rs).
 pub const BINDING_SHADOWS: u32 = 4;
 /// The shadow map array (a sampler2DArrayShadow).
 pub const BINDING_SHADOW_MAP: u32 = 5;
@@ -139,7 +139,7 @@ pub const SPEC_HAS_ENV: u32 = 12;
 pub const SPEC_MULTISCATTER: u32 = 13;
 /// `--ibl reference`: Monte Carlo integration of the unfiltered environment.
 pub const SPEC_IBL_REFERENCE: u32 = 14;
-/// Shadow maps: lights whose Light.shadow names a layer are shadowed (render/shadow.rs).
+/// Shadow maps: lights whose Light.shadow names a layer are shadowed (render/shadow/mod.rs).
 pub const SPEC_HAS_SHADOWS: u32 = 15;
 /// GTAO darkens the indirect light (render/ao.rs, glsl/include/ao.glsl).
 pub const SPEC_HAS_AO: u32 = 16;

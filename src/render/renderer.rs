@@ -25,7 +25,7 @@ pub struct Renderer {
     pub(super) reloaded: Option<(ShaderModule, ShaderModule)>,
     pub(super) pipelines: HashMap<PipelineKey, GraphicsPipeline>,
     /// The shadow pass's layout (the frame's and the material's sets, MaterialPc in both
-    /// stages) and its pipelines, one per kind of caster (render/shadow.rs).
+    /// stages) and its pipelines, one per kind of caster (render/shadow/mod.rs).
     pub(super) shadow_layout: PipelineLayout,
     pub(super) shadow_pipelines: HashMap<shadow::CasterKey, GraphicsPipeline>,
     /// The occlusion prepass's pipelines, one per kind of surface (render/ao.rs), in

@@ -99,7 +99,7 @@ pub struct GraphicsPipelineDesc<'a> {
     /// Front faces wind clockwise (a mirroring model transform); else counter-clockwise.
     pub front_face_clockwise: bool,
     /// Depth bias (constant factor, slope factor) added to every fragment's depth: the
-    /// shadow maps' (render/shadow.rs). None: no bias.
+    /// shadow maps' (render/shadow/mod.rs). None: no bias.
     pub depth_bias: Option<(f32, f32)>,
 }
 
