@@ -55,8 +55,7 @@ pub fn lean_tag(spec: &SpecConstants) -> Option<String> {
         _ => return None,
     };
     // Baked off: the Monte Carlo reference and the table's lean_off features.
-    let off = std::iter::once(gpu::SPEC_IBL_REFERENCE).chain(crate::features::FEATURES.iter().filter(|f| f.lean_off).filter_map(|f| f.spec.map(|s| s.1)));
-    let mut off = off;
+    let mut off = std::iter::once(gpu::SPEC_IBL_REFERENCE).chain(crate::features::FEATURES.iter().filter(|f| f.lean_off).filter_map(|f| f.spec.map(|s| s.1)));
     off.all(|id| value(id) == Some(0)).then(|| format!("lean-{model}{env}"))
 }
 

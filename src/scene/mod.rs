@@ -422,3 +422,23 @@ mod image_error_tests {
         assert!(!words.contains('{') && words.contains("PNG data is damaged"), "{words}");
     }
 }
+
+#[cfg(test)]
+mod feature_table_tests {
+    /// Every feature of the table (src/features.rs) that has a switch is known to
+    /// Material by name, and gives as many MaterialUb vec4s as the table names: a name
+    /// the match in `has_feature` or `feature_params` misses would silently turn the
+    /// feature off or leave its factors zero.
+    #[test]
+    fn material_knows_every_feature_of_the_table() {
+        let mut m = super::Material::default();
+        m.ior = 1.4;
+        m.clearcoat_factor = 0.5;
+        m.sheen_color_factor = [0.5; 3];
+        for f in crate::features::FEATURES.iter().filter(|f| f.spec.is_some()) {
+            assert!(m.has_feature(f.name), "Material::has_feature does not know '{}'", f.name);
+            assert_eq!(m.feature_params(f.name).len(), f.params.len(), "Material::feature_params of '{}'", f.name);
+        }
+        assert_eq!(super::Material::default().feature_bits(), 0, "a default material uses no feature");
+    }
+}

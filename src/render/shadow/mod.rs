@@ -474,10 +474,11 @@ fn casters(inp: &FrameInputs) -> Vec<usize> {
 /// far; the near side is the light's, whose casters all count) or behind the light.
 pub fn box_reaches(layer: &ShadowLayer, reach: &Reach, bounds: (Vec3, Vec3)) -> bool {
     let m = Mat4::from_cols_array_2d(&layer.world_to_clip);
-    let clip: Vec<Vec4> = corners(bounds.0, bounds.1).iter().map(|c| m * c.extend(1.0)).collect();
+    let world = corners(bounds.0, bounds.1);
+    let clip = world.map(|c| m * c.extend(1.0));
     let outside = |f: &dyn Fn(&Vec4) -> bool| clip.iter().all(f);
     let (lo, hi) = (reach.lo, reach.hi);
-    let beyond = |p: &Vec4| corners(bounds.0, bounds.1).iter().all(|c| p.truncate().dot(*c) + p.w > 0.0);
+    let beyond = |p: &Vec4| world.iter().all(|c| p.truncate().dot(*c) + p.w > 0.0);
     if reach.planes.iter().any(beyond) {
         return false;
     }
