@@ -4,6 +4,8 @@
 #endif
 // Forward pass, fragment stage: the chapter's shading models over the scene's lights
 // (Sample_07_01..07_03 as ports, and the corrected models), with glTF's alpha modes.
+// Transmissive surfaces draw after the opaque frame's copy is made (render/transmission.rs).
+#define KAGAMI_FORWARD_TRANSMISSION
 #include "surface_shade.glsl"
 
 layout(location = 0) out vec4 outColor;

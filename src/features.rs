@@ -52,7 +52,7 @@ const FLAT_NORMAL: [u8; 4] = [128, 128, 255, 255];
 
 /// Every texture slot, in the material's slot order (`Material::textures`, the
 /// per-slot samplers, texture coordinates and transforms of `scene::Material`).
-pub const SLOTS: [TextureSlot; 10] = [
+pub const SLOTS: [TextureSlot; 12] = [
     TextureSlot { label: "albedo", feature: "core", texture_define: "BINDING_ALBEDO", texture_glsl: "g_albedo", sampler_glsl: "g_sampler", texture_binding: 0, sampler_define: "BINDING_SAMPLER", sampler_binding: 3, default_texel: WHITE, srgb: true, has_map: Some(("HAS_ALBEDO_MAP", 2)) },
     TextureSlot { label: "normal", feature: "core", texture_define: "BINDING_NORMAL", texture_glsl: "g_normalMap", sampler_glsl: "g_normalSampler", texture_binding: 1, sampler_define: "BINDING_NORMAL_SAMPLER", sampler_binding: 6, default_texel: FLAT_NORMAL, srgb: false, has_map: Some(("HAS_NORMAL_MAP", 3)) },
     // White: the metallic and smoothness factors alone (R and A).
@@ -67,15 +67,32 @@ pub const SLOTS: [TextureSlot; 10] = [
     // White: the sheen factors alone.
     TextureSlot { label: "sheen colour", feature: "sheen", texture_define: "BINDING_SHEEN_COLOR", texture_glsl: "g_sheenColorMap", sampler_glsl: "g_sheenColorSampler", texture_binding: 17, sampler_define: "BINDING_SHEEN_COLOR_SAMPLER", sampler_binding: 19, default_texel: WHITE, srgb: true, has_map: None },
     TextureSlot { label: "sheen roughness", feature: "sheen", texture_define: "BINDING_SHEEN_ROUGHNESS", texture_glsl: "g_sheenRoughnessMap", sampler_glsl: "g_sheenRoughnessSampler", texture_binding: 18, sampler_define: "BINDING_SHEEN_ROUGHNESS_SAMPLER", sampler_binding: 20, default_texel: WHITE, srgb: false, has_map: None },
+    // White: the transmission factor alone (R). Slot 10 is also the path tracer's
+    // transmission slot (trace/scene_data.rs PTEX_TRANSMISSION).
+    TextureSlot { label: "transmission", feature: "transmission", texture_define: "BINDING_TRANSMISSION", texture_glsl: "g_transmissionMap", sampler_glsl: "g_transmissionSampler", texture_binding: 21, sampler_define: "BINDING_TRANSMISSION_SAMPLER", sampler_binding: 23, default_texel: WHITE, srgb: false, has_map: None },
+    // White: KHR_materials_volume's thickness factor alone (G).
+    TextureSlot { label: "thickness", feature: "transmission", texture_define: "BINDING_THICKNESS", texture_glsl: "g_thicknessMap", sampler_glsl: "g_thicknessSampler", texture_binding: 22, sampler_define: "BINDING_THICKNESS_SAMPLER", sampler_binding: 24, default_texel: WHITE, srgb: false, has_map: None },
 ];
 
 /// Every material feature.
-pub const FEATURES: [MaterialFeature; 4] = [
+pub const FEATURES: [MaterialFeature; 5] = [
     MaterialFeature { name: "core", extension: None, spec: None, lean_off: false, gbuffer: true, tag: "", params: &[] },
     // KHR_materials_ior and KHR_materials_specular: standard's dielectric Fresnel.
     MaterialFeature { name: "dielectric", extension: Some("KHR_materials_ior KHR_materials_specular"), spec: Some(("HAS_DIELECTRIC_PARAMS", 25)), lean_off: true, gbuffer: false, tag: "ior/specular", params: &["MATERIAL_SPECULAR", "MATERIAL_DIELECTRIC"] },
     MaterialFeature { name: "clearcoat", extension: Some("KHR_materials_clearcoat"), spec: Some(("HAS_CLEARCOAT", 26)), lean_off: true, gbuffer: false, tag: "clearcoat", params: &["MATERIAL_CLEARCOAT"] },
     MaterialFeature { name: "sheen", extension: Some("KHR_materials_sheen"), spec: Some(("HAS_SHEEN", 27)), lean_off: true, gbuffer: false, tag: "sheen", params: &["MATERIAL_SHEEN"] },
+    // KHR_materials_transmission with _volume and _dispersion: the forward pass only (it
+    // reads the opaque frame's copy, render/transmission.rs); the compute paths draw
+    // the surfaces opaque, warned.
+    MaterialFeature {
+        name: "transmission",
+        extension: Some("KHR_materials_transmission KHR_materials_volume KHR_materials_dispersion"),
+        spec: Some(("HAS_TRANSMISSION", 28)),
+        lean_off: true,
+        gbuffer: false,
+        tag: "transmission",
+        params: &["MATERIAL_TRANSMISSION", "MATERIAL_VOLUME"],
+    },
 ];
 
 /// The vec4s of every feature's factors in MaterialUb's `params`.
@@ -128,6 +145,19 @@ pub const fn has_map_id(define: &str) -> u32 {
     }
 }
 
+/// The bit of feature `name` in a material's feature bits (`Material::feature_bits`,
+/// `MaterialState::features`).
+pub const fn feature_bit(name: &str) -> u32 {
+    let mut i = 0;
+    while i < FEATURES.len() {
+        if str_eq(FEATURES[i].name, name) {
+            return 1 << i;
+        }
+        i += 1;
+    }
+    panic!("no feature of that name");
+}
+
 /// The image bindings (`images: true`) or the sampler bindings of every slot, in slot order.
 pub const fn slot_bindings(images: bool) -> [u32; SLOTS.len()] {
     let mut out = [0u32; SLOTS.len()];
@@ -139,7 +169,7 @@ pub const fn slot_bindings(images: bool) -> [u32; SLOTS.len()] {
     out
 }
 
-const fn str_eq(a: &str, b: &str) -> bool {
+pub const fn str_eq(a: &str, b: &str) -> bool {
     let (a, b) = (a.as_bytes(), b.as_bytes());
     if a.len() != b.len() {
         return false;

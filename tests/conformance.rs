@@ -23,7 +23,7 @@ const MODELS: &[Model] = &[
     Model { name: "AlphaBlendModeTest", file: "glTF-Binary/AlphaBlendModeTest.glb", known_gaps: &[], no_red: false },
     Model { name: "ClearCoatTest", file: "glTF-Binary/ClearCoatTest.glb", known_gaps: &[], no_red: false },
     Model { name: "EmissiveStrengthTest", file: "glTF-Binary/EmissiveStrengthTest.glb", known_gaps: &[], no_red: false },
-    Model { name: "LightsPunctualLamp", file: "glTF/LightsPunctualLamp.gltf", known_gaps: &["KHR_materials_transmission: the raster draws its surfaces opaque"], no_red: false },
+    Model { name: "LightsPunctualLamp", file: "glTF/LightsPunctualLamp.gltf", known_gaps: &[], no_red: false },
     Model { name: "MultiUVTest", file: "glTF-Binary/MultiUVTest.glb", known_gaps: &[], no_red: false },
     Model { name: "NegativeScaleTest", file: "glTF-Binary/NegativeScaleTest.glb", known_gaps: &[], no_red: true },
     Model { name: "OrientationTest", file: "glTF-Binary/OrientationTest.glb", known_gaps: &[], no_red: false },

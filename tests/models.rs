@@ -237,7 +237,7 @@ fn inspect_lists_slots_factors_and_extensions() {
     // An extension kagami does not read is ignored with a warning; one a file requires is refused.
     let (code, out, _) = inspect("TransmissionTest/glTF-Binary/TransmissionTest.glb");
     assert_eq!(code, Some(0));
-    assert!(out.contains("KHR_materials_transmission (used): path tracer only"), "{out}");
+    assert!(out.contains("KHR_materials_transmission (used): supported (the forward path"), "{out}");
     // Draco, once refused, is read (a required extension kagami lacks is refused: the
     // unit test of inspect's extension_status).
     let (code, out, err) = inspect("Duck/glTF-Draco/Duck.gltf");

@@ -19,6 +19,10 @@
 // The frame's ambient occlusion (render/ao.rs): GTAO's cosine-weighted visibility per
 // pixel (R32F, 1: unoccluded), read with texelFetch at the shaded pixel.
 #define BINDING_AO 6
+// KHR_materials_transmission (render/transmission.rs): the opaque frame's copy with its
+// mip chain, which transmissive surfaces drawn after it look through (a 1x1 stand-in
+// when nothing transmits).
+#define BINDING_SCREEN 7
 #define SET_MATERIAL 1
 // The material's textures and samplers (BINDING_*: t_k and its own sampler, as glTF
 // gives each texture its own; the albedo's is BINDING_SAMPLER, the book's one sampler),
@@ -183,6 +187,7 @@ layout(std430, set = SET_FRAME, binding = BINDING_SHADOWS) readonly buffer Shado
 layout(set = SET_FRAME, binding = BINDING_SHADOW_MAP) uniform sampler2DArrayShadow shadowMap;
 
 layout(set = SET_FRAME, binding = BINDING_AO) uniform sampler2D aoMap;
+layout(set = SET_FRAME, binding = BINDING_SCREEN) uniform sampler2D screenColor;
 
 // MaterialPc.flags bits.
 // The material has a normal map: without one the interpolated normal is used as is
@@ -198,7 +203,9 @@ layout(std140, set = SET_MATERIAL, binding = BINDING_MATERIAL_UB) uniform Materi
     // The material features' factors (src/features.rs: each feature's vec4s in the
     // table's order, named by its MATERIAL_* defines: MATERIAL_SPECULAR rgb colour and a
     // weight, MATERIAL_DIELECTRIC x ior, MATERIAL_CLEARCOAT factor, roughness, normal
-    // scale and 1 with a coat normal map, MATERIAL_SHEEN rgb colour and a roughness).
+    // scale and 1 with a coat normal map, MATERIAL_SHEEN rgb colour and a roughness,
+    // MATERIAL_TRANSMISSION factor, thickness factor (0: thin-walled), attenuation
+    // distance (0: none) and dispersion, MATERIAL_VOLUME rgb attenuation colour).
     vec4 params[MATERIAL_PARAMS];
 } materialUb;
 

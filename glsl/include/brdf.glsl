@@ -466,11 +466,11 @@ vec3 light_radiance(uint model, Surface s, vec3 L, vec3 lightColor) {
 
 // One light's radiance under standard with KHR_materials_ior / _specular (colours fp32 as
 // in light_radiance).
-vec3 light_radiance_dielectric(Surface s, vec3 L, vec3 lightColor, float ior, vec3 specularColor, float specularWeight) {
+vec3 light_radiance_dielectric(Surface s, vec3 L, vec3 lightColor, float ior, vec3 specularColor, float specularWeight, float diffuseWeight) {
 #ifdef KAGAMI_FP16
-    return vec3(shade_standard_dielectric(s, real3(L), real3(1.0), real(ior), real3(specularColor), real(specularWeight))) * lightColor;
+    return vec3(shade_standard_dielectric(s, real3(L), real3(1.0), real(ior), real3(specularColor), real(specularWeight), real(diffuseWeight))) * lightColor;
 #else
-    return shade_standard_dielectric(s, L, lightColor, ior, specularColor, specularWeight);
+    return shade_standard_dielectric(s, L, lightColor, ior, specularColor, specularWeight, diffuseWeight);
 #endif
 }
 

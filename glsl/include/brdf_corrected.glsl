@@ -106,23 +106,24 @@ GgxGeometry ggx_geometry(real3 n, real3 l, real3 v, real3 albedo, real metallic,
 }
 
 // standard with KHR_materials_ior / _specular: BRDF_Standard with its dielectric built by
-// fresnel_mix_specular.
-real3 BRDF_Standard_dielectric(real3 n, real3 l, real3 v, real3 albedo, real metallic, real smoothness, real ior, real3 specularColor, real specularWeight) {
+// fresnel_mix_specular; its diffuse lobe weighted by `diffuseWeight` (1, or with
+// KHR_materials_transmission 1 - transmission: the rest transmits, transmission.glsl).
+real3 BRDF_Standard_dielectric(real3 n, real3 l, real3 v, real3 albedo, real metallic, real smoothness, real ior, real3 specularColor, real specularWeight, real diffuseWeight) {
     GgxGeometry g = ggx_geometry(n, l, v, albedo, metallic, smoothness);
     real3 specular = real3(real(specular_brdf(g.NoH, g.oneMinusNoHSquared, g.NoV, g.NoL, g.a)));
-    real3 dielectric = fresnel_mix_specular(ior, specularColor, specularWeight, diffuse_brdf(g.baseColor), specular, g.VoH);
+    real3 dielectric = fresnel_mix_specular(ior, specularColor, specularWeight, diffuse_brdf(g.baseColor) * diffuseWeight, specular, g.VoH);
     real3 metalBrdf = conductor_fresnel(g.baseColor, specular, g.VoH);
     return mix(dielectric, metalBrdf, g.metal);
 }
 
 // shade_standard with the dielectric parameters.
-real3 shade_standard_dielectric(Surface s, real3 L, real3 lightColor, real ior, real3 specularColor, real specularWeight) {
+real3 shade_standard_dielectric(Surface s, real3 L, real3 lightColor, real ior, real3 specularColor, real specularWeight, real diffuseWeight) {
     real3 n = brdf_safe_normalize(s.N);
     real3 l = brdf_safe_normalize(L);
     real3 v = brdf_safe_normalize(s.V);
     real NoL = brdf_saturate(dot(n, l));
     if (!(NoL > R(0.0))) return real3(0.0);
-    return BRDF_Standard_dielectric(n, l, v, s.albedo, s.metallic, s.smoothness, ior, specularColor, specularWeight) * lightColor * NoL;
+    return BRDF_Standard_dielectric(n, l, v, s.albedo, s.metallic, s.smoothness, ior, specularColor, specularWeight, diffuseWeight) * lightColor * NoL;
 }
 
 // standard: the glTF 2.0 BRDF f(l, v) (no cosine) for unit n, l, v with N.L > 0, the

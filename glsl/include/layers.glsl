@@ -7,11 +7,13 @@
 
 #include "brdf.glsl"
 
-// KHR_materials_ior / _specular parameters of standard's dielectric.
+// KHR_materials_ior / _specular parameters of standard's dielectric, and the weight of
+// its diffuse lobe (1 - KHR_materials_transmission's factor: the rest transmits).
 struct Dielectric {
     float ior;
     vec3 specularColor;
     float specularWeight;
+    float diffuseWeight;
 };
 
 // glTF's defaults: IOR 1.5, white, weight 1 (shade_lit then shades as fresnel_mix does).
@@ -20,6 +22,7 @@ Dielectric dielectric_default() {
     d.ior = float(DIELECTRIC_IOR);
     d.specularColor = vec3(1.0);
     d.specularWeight = 1.0;
+    d.diffuseWeight = 1.0;
     return d;
 }
 

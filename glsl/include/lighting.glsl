@@ -88,9 +88,10 @@ vec3 env_split_sum(Surface s, Dielectric dielectric) {
     vec3 specLight = prefiltered_radiance(reflect(-v, n), rough);
     vec2 dfg = dfg_lookup(NoV, rough);
     if (HAS_DIELECTRIC_PARAMS && SHADING_MODEL == SHADING_STANDARD) {
-        // KHR_materials_ior / _specular, as fresnel_mix_specular builds the dielectric.
+        // KHR_materials_ior / _specular, as fresnel_mix_specular builds the dielectric;
+        // KHR_materials_transmission's share of the diffuse transmits instead.
         vec3 f0 = min(vec3(float(f0_from_ior(real(dielectric.ior)))) * dielectric.specularColor, vec3(1.0)) * dielectric.specularWeight;
-        return ibl_standard_dielectric(vec3(s.albedo), float(s.metallic), f0, dielectric.specularWeight, diffuseLight, specLight, dfg, MULTISCATTER);
+        return ibl_standard_dielectric(vec3(s.albedo), float(s.metallic), f0, dielectric.specularWeight, diffuseLight * dielectric.diffuseWeight, specLight, dfg, MULTISCATTER);
     }
     return ibl_standard(vec3(s.albedo), float(s.metallic), diffuseLight, specLight, dfg, MULTISCATTER);
 }
@@ -108,7 +109,7 @@ vec3 env_split_sum_occluded(Surface s, Dielectric dielectric, vec3 diffuseOcc, f
     vec2 dfg = dfg_lookup(NoV, rough);
     if (HAS_DIELECTRIC_PARAMS && SHADING_MODEL == SHADING_STANDARD) {
         vec3 f0 = min(vec3(float(f0_from_ior(real(dielectric.ior)))) * dielectric.specularColor, vec3(1.0)) * dielectric.specularWeight;
-        return ibl_standard_dielectric(vec3(s.albedo), float(s.metallic), f0, dielectric.specularWeight, diffuseLight, specLight, dfg, MULTISCATTER);
+        return ibl_standard_dielectric(vec3(s.albedo), float(s.metallic), f0, dielectric.specularWeight, diffuseLight * dielectric.diffuseWeight, specLight, dfg, MULTISCATTER);
     }
     return ibl_standard(vec3(s.albedo), float(s.metallic), diffuseLight, specLight, dfg, MULTISCATTER);
 }
@@ -154,7 +155,7 @@ vec3 shade_light(Surface s, vec3 L, vec3 color, Dielectric dielectric, bool comp
     // the plain call stays as it was, so that without them both paths shade alike.
     vec3 radiance = light_radiance(SHADING_MODEL, s, L, color);
     if (HAS_DIELECTRIC_PARAMS && SHADING_MODEL == SHADING_STANDARD) {
-        radiance = light_radiance_dielectric(s, L, color, dielectric.ior, dielectric.specularColor, dielectric.specularWeight);
+        radiance = light_radiance_dielectric(s, L, color, dielectric.ior, dielectric.specularColor, dielectric.specularWeight, dielectric.diffuseWeight);
     }
     if (compensate) {
         radiance += standard_ms_extra(s, L, f0d, f90d, ess) * color;
@@ -234,6 +235,13 @@ vec3 shade_lit(Surface s, vec3 worldPos, vec3 emissive, float occlusion, Dielect
     if (HAS_AO) {
         if (SHADING_IS_GLTF(SHADING_MODEL)) {
             occluded = ALPHA_MODE != ALPHA_BLEND;
+#ifdef KAGAMI_FORWARD_TRANSMISSION
+            // Transmissive surfaces draw after the occlusion image was made (its pixels
+            // hold what lies behind them).
+            if (HAS_TRANSMISSION) {
+                occluded = false;
+            }
+#endif
         }
     }
     if (occluded) {
@@ -252,14 +260,16 @@ vec3 shade_lit(Surface s, vec3 worldPos, vec3 emissive, float occlusion, Dielect
         } else {
             // The reference and the constant ambient are not split into lobes: the
             // diffuse occlusion darkens all of it.
-            ambient = (HAS_ENV ? env_reference(s, pixel) : ambient_radiance(SHADING_MODEL, s, lightCb.ambient.rgb)) * diffuseOcc;
+            ambient = (HAS_ENV ? env_reference(s, pixel) : ambient_radiance(SHADING_MODEL, s, lightCb.ambient.rgb) * dielectric.diffuseWeight) * diffuseOcc;
         }
         lig += emissive;
     } else {
         if (HAS_ENV) {
             ambient = IBL_REFERENCE ? env_reference(s, pixel) : env_split_sum(s, dielectric);
         } else {
-            ambient = ambient_radiance(SHADING_MODEL, s, lightCb.ambient.rgb);
+            // (standard's constant ambient is its diffuse term alone: transmission's share
+            // of it transmits instead.)
+            ambient = ambient_radiance(SHADING_MODEL, s, lightCb.ambient.rgb) * dielectric.diffuseWeight;
         }
         if (SHADING_IS_GLTF(SHADING_MODEL)) {
             ambient *= occlusion;

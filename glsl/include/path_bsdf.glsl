@@ -112,7 +112,7 @@ vec3 bsdf_fcos(Hit h, Lobes o, vec3 L) {
     vec3 f = light_radiance(model, h.s, L, vec3(1.0));
     if (PT_DIELECTRIC && (h.flags & PMAT_DIELECTRIC) != 0u && model == SHADING_STANDARD) {
         PathMaterial m = materials[h.material];
-        f = light_radiance_dielectric(h.s, L, vec3(1.0), m.dielectric.x, m.specularColor.rgb, m.dielectric.y);
+        f = light_radiance_dielectric(h.s, L, vec3(1.0), m.dielectric.x, m.specularColor.rgb, m.dielectric.y, 1.0);
     }
     if ((PT_FLAGS & FRAME_MULTISCATTER) != 0u && model == SHADING_STANDARD) {
         f += standard_ms_extra(h.s, L, o.f0d, o.f90d, o.ess);

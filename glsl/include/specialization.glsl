@@ -104,5 +104,12 @@ const bool HAS_SHEEN = BAKED_HAS_SHEEN;
 #else
 layout(constant_id = SPEC_ID_HAS_SHEEN) const bool HAS_SHEEN = false;
 #endif
+// KHR_materials_transmission (with _volume, _dispersion): the diffuse share transmits,
+// through the opaque frame's copy (forward pass only: transmission.glsl).
+#ifdef BAKED_HAS_TRANSMISSION
+const bool HAS_TRANSMISSION = BAKED_HAS_TRANSMISSION;
+#else
+layout(constant_id = SPEC_ID_HAS_TRANSMISSION) const bool HAS_TRANSMISSION = false;
+#endif
 
 #endif

@@ -120,6 +120,11 @@ struct ShadingInputs {
     // KHR_materials_sheen (HAS_SHEEN): colour and perceptual roughness.
     vec3 sheenColor;
     float sheenRoughness;
+    // KHR_materials_transmission (HAS_TRANSMISSION): the factor times the texture's R;
+    // KHR_materials_volume's thickness, its factor times the texture's G (model units;
+    // 0: thin-walled).
+    float transmission;
+    float thickness;
 };
 
 // Whether texture `k` (TEX_*) reads TEXCOORD_1.
@@ -222,6 +227,12 @@ ShadingInputs shading_inputs(Interpolants v) {
     if (HAS_SHEEN) {
         si.sheenColor = MATERIAL_SHEEN.rgb * SAMPLE_MAP(g_sheenColorMap, g_sheenColorSampler, TEX_SHEEN_COLOR).rgb;
         si.sheenRoughness = MATERIAL_SHEEN.a * SAMPLE_MAP(g_sheenRoughnessMap, g_sheenRoughnessSampler, TEX_SHEEN_ROUGHNESS).a;
+    }
+    si.transmission = 0.0;
+    si.thickness = 0.0;
+    if (HAS_TRANSMISSION) {
+        si.transmission = clamp(MATERIAL_TRANSMISSION.x * SAMPLE_MAP(g_transmissionMap, g_transmissionSampler, TEX_TRANSMISSION).r, 0.0, 1.0);
+        si.thickness = MATERIAL_TRANSMISSION.y * SAMPLE_MAP(g_thicknessMap, g_thicknessSampler, TEX_THICKNESS).g;
     }
     if (HAS_CLEARCOAT) {
         si.clearcoat = MATERIAL_CLEARCOAT.x * SAMPLE_MAP(g_clearcoatMap, g_clearcoatSampler, TEX_CLEARCOAT).r;

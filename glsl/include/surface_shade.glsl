@@ -1,11 +1,15 @@
 // A surface's radiance from its ShadingInputs: the light loop, then the KHR_materials
-// layers over it. What mesh.frag shades per fragment, and the visibility buffer's compute
+// layers over it (transmission in the forward pass only, which defines
+// KAGAMI_FORWARD_TRANSMISSION: it reads the opaque frame's copy). What mesh.frag shades per fragment, and the visibility buffer's compute
 // pass (visbuf.glsl) per pixel, from the same code.
 #ifndef KAGAMI_SURFACE_SHADE_GLSL
 #define KAGAMI_SURFACE_SHADE_GLSL
 
 #include "surface.glsl"
 #include "lighting.glsl"
+#ifdef KAGAMI_FORWARD_TRANSMISSION
+#include "transmission.glsl"
+#endif
 
 vec3 surface_radiance(ShadingInputs si, vec3 worldPos, uvec2 pixel) {
     Dielectric dielectric = dielectric_default();
@@ -14,7 +18,18 @@ vec3 surface_radiance(ShadingInputs si, vec3 worldPos, uvec2 pixel) {
         dielectric.specularColor = MATERIAL_SPECULAR.rgb;
         dielectric.specularWeight = MATERIAL_SPECULAR.a;
     }
+#ifdef KAGAMI_FORWARD_TRANSMISSION
+    if (HAS_TRANSMISSION) {
+        dielectric.diffuseWeight = 1.0 - si.transmission;
+    }
+#endif
     vec3 radiance = UNLIT ? unlit_radiance(si.s) : shade_lit(si.s, worldPos, si.emissive, si.occlusion, dielectric, pixel);
+#ifdef KAGAMI_FORWARD_TRANSMISSION
+    // Under the coat and the sheen, which layer over the whole base.
+    if (HAS_TRANSMISSION && !UNLIT) {
+        radiance = apply_transmission(radiance, si.s, worldPos, si.transmission, si.thickness, dielectric, pixel);
+    }
+#endif
     if (HAS_SHEEN && !UNLIT) {
         radiance = apply_sheen(radiance, si.emissive, vec3(si.s.N), vec3(si.s.V), worldPos, si.sheenColor, si.sheenRoughness, pixel);
     }

@@ -96,6 +96,8 @@ fn gltf_slots(m: &Material) -> Vec<Slot<'_>> {
         ("clearcoat normal", &["extensions", "KHR_materials_clearcoat", "clearcoatNormalTexture"], Some(&m.clearcoat_normal)),
         ("sheen colour", &["extensions", "KHR_materials_sheen", "sheenColorTexture"], Some(&m.sheen_color)),
         ("sheen roughness", &["extensions", "KHR_materials_sheen", "sheenRoughnessTexture"], Some(&m.sheen_roughness)),
+        ("transmission", &["extensions", "KHR_materials_transmission", "transmissionTexture"], Some(&m.transmission_map)),
+        ("thickness", &["extensions", "KHR_materials_volume", "thicknessTexture"], Some(&m.thickness_map)),
         ("specular", &["extensions", "KHR_materials_specular", "specularTexture"], None),
         ("specular colour", &["extensions", "KHR_materials_specular", "specularColorTexture"], None),
     ]
@@ -197,8 +199,8 @@ fn gltf_factors(jm: &Value) -> Vec<(&'static str, String)> {
 /// What kagami does with an extension a file lists: `required` says whether it is in
 /// extensionsRequired.
 pub fn extension_status(name: &str, required: bool) -> &'static str {
-    if crate::scene::gltf::PATH_TRACED_EXTENSIONS.contains(&name) {
-        return if required { "refused: the file requires it and the raster draws it opaque" } else { "path tracer only (--integrator path); the raster draws it opaque, with a warning" };
+    if crate::scene::gltf::FORWARD_ONLY_EXTENSIONS.contains(&name) {
+        return "supported (the forward path and the path tracer; --path compute and gbuffer draw it opaque, with a warning)";
     }
     match (SUPPORTED_REQUIRED_EXTENSIONS.contains(&name), required) {
         (true, _) if name == "KHR_materials_specular" => "supported (its factors; its textures are ignored with a warning)",
@@ -234,11 +236,12 @@ mod tests {
     #[test]
     fn extension_status_follows_the_loader() {
         assert_eq!(extension_status("KHR_materials_clearcoat", true), "supported");
-        assert!(extension_status("KHR_materials_transmission", false).starts_with("path tracer only"));
+        assert!(extension_status("KHR_materials_transmission", false).starts_with("supported (the forward path"));
         assert_eq!(extension_status("KHR_materials_iridescence", false), "ignored with a warning");
         assert_eq!(extension_status("KHR_draco_mesh_compression", true), "supported");
         assert_eq!(extension_status("KHR_texture_basisu", true), "supported");
-        assert!(extension_status("KHR_materials_transmission", true).starts_with("refused"));
+        assert!(extension_status("KHR_materials_volume", true).starts_with("supported"));
+        assert!(extension_status("KHR_materials_iridescence", true).starts_with("refused"));
     }
 }
 

@@ -283,14 +283,21 @@ impl AoImages {
 }
 
 /// Appends the occlusion passes (nothing without occlusion): the prepass of every opaque
-/// and masked instance (blended ones neither occlude nor receive), GTAO, the denoise and
+/// and masked instance (blended ones, and on the forward path transmissive ones, neither
+/// occlude nor receive), GTAO, the denoise and
 /// at half resolution the upsample.
 pub fn pass<'a>(g: &mut graph::Frame<'a>, inp: FrameInputs<'a>) {
     let ao = &inp.frame.data.ao;
     let Some(t) = &ao.targets else { return };
     let order: Vec<usize> = forward::draw_order(inp.key, inp.scene, inp.res)
         .into_iter()
-        .filter(|&i| inp.scene.materials.get(inp.scene.instances[i].material).is_some_and(|m| variant::MaterialState::of(m, None).alpha_mode != gpu::ALPHA_BLEND))
+        .filter(|&i| {
+            inp.scene.materials.get(inp.scene.instances[i].material).is_some_and(|m| {
+                let state = variant::MaterialState::of(m, None);
+                // Transmissive surfaces draw after the forward pass's copy, over what it saw.
+                state.alpha_mode != gpu::ALPHA_BLEND && !state.late(inp.key.path)
+            })
+        })
         .collect();
     g.pass("ao prepass", vec![Use::overwrite(&t.depth, Access::DepthAttachment), Use::overwrite(&t.normal_depth, Access::ColorAttachment)], move |rec| {
         let r = inp.renderer;

@@ -5,6 +5,7 @@
 use super::clusters::{CLUSTERS_STAND_IN_BYTES, CLUSTER_COUNTS_BYTES};
 use super::ao::{self, AoImages, AoPipelines, AoSettings};
 use super::shadow::{self, ShadowMaps, ShadowSettings};
+use super::transmission::{self, ScreenCopy};
 use super::{background, clusters, compute, forward, gpu, graph, ibl, Background, Clustering, Error, FrameSettings, IblMode, RenderPath, Renderer, Result, SceneResources, Use, UploadStats, VariantKey};
 use crate::scene::Scene;
 use crate::vk::{self, Buffer, ColorFormat, DescriptorPool, Device, OffscreenTarget, Submitter};
@@ -106,6 +107,11 @@ pub struct FrameData {
     pub ao_settings: AoSettings,
     /// The occlusion passes' pipelines, built when occlusion is first turned on.
     ao_pipelines: Option<Arc<AoPipelines>>,
+    /// The opaque frame's copy that transmissive surfaces look through (the stand-in
+    /// unless `transmits`).
+    pub screen: ScreenCopy,
+    /// The frames draw transmissive surfaces on the forward path: they make the copy.
+    pub transmits: bool,
     /// The scene's world bounds, which the light projections fit (None: no geometry).
     pub(super) bounds: Option<(glam::Vec3, glam::Vec3)>,
     /// Each instance's world bounds, against which the shadow pass culls casters.
@@ -138,6 +144,7 @@ impl FrameData {
         pool.write_buffer(set, gpu::BINDING_LIGHT_CB, raw::DescriptorType::UNIFORM_BUFFER, &light_cb, std::mem::size_of::<gpu::LightCb>() as u64);
         let shadows = ShadowMaps::new(device, 1, 0)?;
         let ao = AoImages::stand_in(device)?;
+        let screen = ScreenCopy::stand_in(device)?;
         let data = FrameData {
             model_cb,
             light_cb,
@@ -153,6 +160,8 @@ impl FrameData {
             ao,
             ao_settings: AoSettings::OFF,
             ao_pipelines: None,
+            screen,
+            transmits: false,
             bounds: None,
             instance_bounds: Vec::new(),
             device: device.clone(),
@@ -161,7 +170,30 @@ impl FrameData {
         };
         data.write_shadow_descriptors();
         data.write_ao_descriptor();
+        data.write_screen_descriptor();
         Ok(data)
+    }
+
+    fn write_screen_descriptor(&self) {
+        self._pool.write_combined(self.set, gpu::BINDING_SCREEN, &self.screen.image, &self.screen.sampler);
+    }
+
+    /// The opaque frame's copy for a `width`x`height` frame: made (or remade at a new
+    /// size) when the frames transmit, the stand-in when they no longer do (the GPU is
+    /// done with this frame's resources whenever they are updated).
+    fn update_screen(&mut self, width: u32, height: u32) -> Result<()> {
+        if !self.transmits {
+            if self.screen.active() {
+                self.screen = ScreenCopy::stand_in(&self.device)?;
+                self.write_screen_descriptor();
+            }
+            return Ok(());
+        }
+        if !self.screen.fits(width, height) {
+            self.screen = ScreenCopy::new(&self.device, width, height)?;
+            self.write_screen_descriptor();
+        }
+        Ok(())
     }
 
     fn write_ao_descriptor(&self) {
@@ -236,6 +268,7 @@ impl FrameData {
         let settings = ShadowSettings { map_size: size, ..self.shadow_settings };
         self.shadows.update(scene, plan, aspect, self.bounds, &settings)?;
         self.update_ao(scene, width, height)?;
+        self.update_screen(width, height)?;
         let lights = gpu::LightCb::new(&scene.lights, &first, scene.camera.eye, scene.ambient);
         self.light_cb.write(0, bytemuck::bytes_of(&lights))?;
         let punctual = scene.lights.iter().filter(|l| l.is_punctual()).count().min(gpu::MAX_PUNCTUAL_LIGHTS);
@@ -281,6 +314,10 @@ impl FrameResources {
         let mut own = FrameResources::empty(device, renderer)?;
         own.set_scene(device, renderer, scene, settings.clusters, settings.shadows)?;
         own.data.ao_settings = settings.ao;
+        own.data.transmits &= settings.path == RenderPath::Forward;
+        if let Some(w) = transmission::compute_warning(scene, settings.path) {
+            crate::diag::warn(w);
+        }
         own.compute = match settings.path {
             RenderPath::Forward => None,
             RenderPath::Gbuffer => Some(compute::ComputePass::Gbuffer(compute::GbufferPass::new(device, renderer, target, settings.precision)?)),
@@ -304,6 +341,7 @@ impl FrameResources {
         self.data = FrameData::new(device, renderer, scene.instances.len(), clustering.enabled(punctual))?;
         self.data.clustering = clustering;
         self.data.set_shadows(shadows, scene);
+        self.data.transmits = transmission::scene_transmits(scene);
         Ok(())
     }
 

@@ -21,6 +21,8 @@ pub const BINDING_SHADOWS: u32 = 4;
 pub const BINDING_SHADOW_MAP: u32 = 5;
 /// The frame's ambient occlusion (a sampler2D read with texelFetch: render/ao.rs).
 pub const BINDING_AO: u32 = 6;
+/// The opaque frame's copy that transmissive surfaces read (render/transmission.rs).
+pub const BINDING_SCREEN: u32 = 7;
 /// Light.shadow of a light that casts no shadow.
 pub const SHADOW_NONE: u32 = u32::MAX;
 /// Upper bound of shadow map layers (bindings.glsl MAX_SHADOW_LAYERS): four directional
@@ -431,7 +433,8 @@ const _: () = assert!(std::mem::size_of::<LightCb>() == MAX_LIGHTS * 64 + 48);
 const _: () = assert!(std::mem::size_of::<MaterialPc>() == 64);
 const _: () = assert!(PUNCTUAL_LIGHTS_HEADER == 112);
 const _: () = assert!(std::mem::size_of::<PunctualLights>() == 112 + MAX_PUNCTUAL_LIGHTS * 64);
-const _: () = assert!(std::mem::size_of::<MaterialUb>() == 400);
+// std140: two vec4 rows per texture slot, the texCoord uvec4, the features' vec4s.
+const _: () = assert!(std::mem::size_of::<MaterialUb>() == (2 * crate::scene::MATERIAL_TEXTURES + 1 + crate::features::PARAMS) * 16);
 const _: () = assert!(std::mem::size_of::<Vertex>() == 56);
 const _: () = assert!(std::mem::size_of::<VisDrawsHeader>() == 144);
 const _: () = assert!(std::mem::size_of::<VisDraw>() == 176);

@@ -24,6 +24,7 @@ mod renderer;
 mod resources;
 mod settings;
 pub mod shadow;
+pub mod transmission;
 mod variant;
 
 pub use resources::{SceneResources, TextureCache, UploadStats};
@@ -34,7 +35,7 @@ pub use renderer::{lean_tag, Renderer, LEAN_MODELS};
 pub use clusters::{Clustering, CLUSTER_MIN_LIGHTS};
 pub use compute::visbuf;
 pub use error::{Error, Result};
-pub use forward::{draw_order, material_pc, record_draws, CLEAR_COLOR};
+pub use forward::{draw_lists, draw_order, material_pc, record_draw_list, record_draws, CLEAR_COLOR};
 pub use frame::{environment, offscreen_target, readback_pass, record_frame, scene_passes, FrameData, FrameInputs, FrameResources, FrameStats, TargetImages};
 pub use settings::{ao_by_default, shadows_by_default, Background, FrameSettings, DEFAULT_REFERENCE_SAMPLES, REFERENCE_SAMPLES_PER_FRAME};
 pub use shadow::ShadowSettings;

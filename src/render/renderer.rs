@@ -77,6 +77,8 @@ impl Renderer {
                 LayoutBinding { binding: gpu::BINDING_SHADOW_MAP, ty: raw::DescriptorType::COMBINED_IMAGE_SAMPLER, stages: raw::ShaderStageFlags::FRAGMENT | raw::ShaderStageFlags::COMPUTE },
                 // The occlusion: both shading loops.
                 LayoutBinding { binding: gpu::BINDING_AO, ty: raw::DescriptorType::COMBINED_IMAGE_SAMPLER, stages: raw::ShaderStageFlags::FRAGMENT | raw::ShaderStageFlags::COMPUTE },
+                // The opaque frame's copy: the forward pass's transmissive draws.
+                LayoutBinding { binding: gpu::BINDING_SCREEN, ty: raw::DescriptorType::COMBINED_IMAGE_SAMPLER, stages: raw::ShaderStageFlags::FRAGMENT | raw::ShaderStageFlags::COMPUTE },
             ],
         )?;
         let cluster_layout = PipelineLayout::new(device, &[&frame_layout], 0, raw::ShaderStageFlags::COMPUTE)?;

@@ -221,6 +221,17 @@ impl MaterialState {
     pub fn blends(&self, path: RenderPath) -> bool {
         self.alpha_mode == gpu::ALPHA_BLEND && path == RenderPath::Forward
     }
+
+    /// KHR_materials_transmission is on (whichever path: the compute paths draw it opaque).
+    pub fn transmits(&self) -> bool {
+        self.features & crate::features::feature_bit("transmission") != 0
+    }
+
+    /// Drawn after the opaque geometry, back to front: blended, or transmissive (on the
+    /// forward path, which copies the opaque frame for it: render/transmission.rs).
+    pub fn late(&self, path: RenderPath) -> bool {
+        self.blends(path) || (self.transmits() && path == RenderPath::Forward)
+    }
 }
 
 /// Which of t0–t2 a material has: a specialized pipeline samples only those and uses the

@@ -121,28 +121,24 @@ pub struct Material {
     /// without it): f0 scaled by the colour, f0 and f90 by the weight.
     pub specular_color: [f32; 3],
     pub specular_weight: f32,
-    /// KHR_materials_transmission and KHR_materials_volume, which only the path tracer
-    /// shades (the raster draws the surface opaque, warned): the transmission factor (0:
-    /// none) and texture (R), and the volume (None: thin-walled).
+    /// KHR_materials_transmission's texture (R, times the factor) and KHR_materials_volume's
+    /// thickness texture (G, times its factor), slots "transmission" and "thickness".
+    pub transmission_map: Option<Arc<Texture>>,
+    pub thickness_map: Option<Arc<Texture>>,
+    /// KHR_materials_transmission, _volume and _dispersion: the transmission factor (0:
+    /// none) and the volume (None: thin-walled).
     pub transmission: Transmission,
 }
 
-/// KHR_materials_transmission's factor and texture, KHR_materials_volume's medium.
+/// KHR_materials_transmission's factor, KHR_materials_volume's medium,
+/// KHR_materials_dispersion's spread.
 #[derive(Clone, Debug, Default)]
 pub struct Transmission {
     pub factor: f32,
-    pub texture: Option<PathTexture>,
     pub volume: Option<Volume>,
-}
-
-/// A texture only the path tracer reads (not one of the raster's material slots): the
-/// texture, its sampler, UV set and KHR_texture_transform rows.
-#[derive(Clone, Debug)]
-pub struct PathTexture {
-    pub texture: Arc<Texture>,
-    pub sampler: TextureSampler,
-    pub tex_coord: u32,
-    pub uv_transform: Option<[[f32; 3]; 2]>,
+    /// KHR_materials_dispersion: 20 / Abbe number (0: none), the spread of the IOR over
+    /// the visible range (the raster's per-channel IORs; the path tracer ignores it).
+    pub dispersion: f32,
 }
 
 /// KHR_materials_volume: the medium behind a transmissive surface (the mesh's inside),
@@ -159,7 +155,7 @@ pub struct Volume {
 impl Material {
     /// The texture slots, in the order of the material descriptor set's texture bindings
     /// (TEX_* in bindings.glsl: albedo, normal, metallic-smooth, occlusion, emissive,
-    /// clearcoat, its roughness and normal, sheen colour and roughness).
+    /// clearcoat, its roughness and normal, sheen colour and roughness, transmission, thickness).
     pub fn textures(&self) -> [&Option<Arc<Texture>>; MATERIAL_TEXTURES] {
         [
             &self.albedo,
@@ -172,6 +168,8 @@ impl Material {
             &self.clearcoat_normal,
             &self.sheen_color,
             &self.sheen_roughness,
+            &self.transmission_map,
+            &self.thickness_map,
         ]
     }
 
@@ -179,9 +177,12 @@ impl Material {
     /// (src/features.rs): its switch is then on in the material's pipeline.
     pub fn has_feature(&self, name: &str) -> bool {
         match name {
-            "dielectric" => self.has_dielectric_params(),
+            // A transmissive material shades its dielectric by the same code (its diffuse
+            // share is what transmission scales).
+            "dielectric" => self.has_dielectric_params() || self.has_transmission(),
             "clearcoat" => self.has_clearcoat(),
             "sheen" => self.has_sheen(),
+            "transmission" => self.has_transmission(),
             _ => false,
         }
     }
@@ -199,6 +200,13 @@ impl Material {
                 let s = self.sheen_color_factor;
                 vec![[s[0], s[1], s[2], self.sheen_roughness_factor]]
             }
+            // MATERIAL_TRANSMISSION: factor, thickness factor (0: thin-walled), attenuation
+            // distance (0: none), dispersion; MATERIAL_VOLUME: attenuation colour.
+            "transmission" => {
+                let t = &self.transmission;
+                let (thickness, distance, color) = t.volume.map_or((0.0, 0.0, [1.0; 3]), |v| (v.thickness_factor, if v.attenuation_distance.is_finite() { v.attenuation_distance } else { 0.0 }, v.attenuation_color));
+                vec![[t.factor, thickness, distance, t.dispersion], [color[0], color[1], color[2], 0.0]]
+            }
             _ => Vec::new(),
         }
     }
@@ -206,6 +214,11 @@ impl Material {
     /// The features the material uses, as bits in `features::FEATURES` order.
     pub fn feature_bits(&self) -> u32 {
         crate::features::FEATURES.iter().enumerate().filter(|(_, f)| f.spec.is_some() && self.has_feature(f.name)).fold(0, |bits, (k, _)| bits | 1 << k)
+    }
+
+    /// Whether the material transmits (KHR_materials_transmission with a factor above 0).
+    pub fn has_transmission(&self) -> bool {
+        self.transmission.factor > 0.0
     }
 
     /// Whether the material has a KHR_materials_sheen layer.
@@ -288,6 +301,8 @@ impl Default for Material {
             ior: 1.5,
             specular_color: [1.0; 3],
             specular_weight: 1.0,
+            transmission_map: None,
+            thickness_map: None,
             transmission: Transmission::default(),
         }
     }

@@ -97,10 +97,16 @@ pub struct PathMaterial {
     pub uv_transform: [[f32; 4]; 2 * PATH_SLOTS],
 }
 
-/// Texture slots of a PathMaterial: the raster's ten, then the transmission texture.
-pub const PATH_SLOTS: usize = MATERIAL_TEXTURES + 1;
-/// The transmission texture's slot (path_trace.comp PTEX_TRANSMISSION).
-pub const PTEX_TRANSMISSION: usize = MATERIAL_TEXTURES;
+/// Texture slots of a PathMaterial: the material's first eleven (albedo to sheen
+/// roughness, then transmission); the volume's thickness texture is the raster's hint of
+/// a distance the path tracer measures, and is not read.
+pub const PATH_SLOTS: usize = PTEX_TRANSMISSION + 1;
+/// The transmission texture's slot, in the material's order and in path_trace.comp
+/// (PTEX_TRANSMISSION): the table's slot "transmission".
+pub const PTEX_TRANSMISSION: usize = 10;
+/// The slots whose ids fill PathMaterial.textures' first words (before the flags).
+const PATH_LEADING_SLOTS: usize = PMAT_FLAGS_WORD;
+const _: () = assert!(crate::features::str_eq(crate::features::SLOTS[PTEX_TRANSMISSION].label, "transmission") && PATH_LEADING_SLOTS == PTEX_TRANSMISSION && PATH_SLOTS <= MATERIAL_TEXTURES);
 
 /// Where PathMaterial.textures holds its flags and TEXCOORD_1 bits.
 pub const PMAT_FLAGS_WORD: usize = 10;
@@ -248,8 +254,7 @@ impl PathScene {
         let mut slots = Vec::with_capacity(scene.materials.len());
         for m in &scene.materials {
             let mut ids = [PATH_NONE; PATH_SLOTS];
-            let transmission = m.transmission.texture.as_ref().map(|t| (&t.texture, t.sampler));
-            let all = m.textures().into_iter().enumerate().map(|(k, t)| (k, t.as_ref().map(|t| (t, m.samplers[k])))).chain([(PTEX_TRANSMISSION, transmission)]);
+            let all = m.textures().into_iter().enumerate().take(PATH_SLOTS).map(|(k, t)| (k, t.as_ref().map(|t| (t, m.samplers[k]))));
             for (k, tex) in all {
                 let Some((tex, sampler)) = tex else { continue };
                 let srgb = tex.usage == TextureUsage::Color && opts.srgb_color;
@@ -373,13 +378,13 @@ fn material(m: &Material, ids: &[u32; PATH_SLOTS]) -> PathMaterial {
         AlphaMode::Opaque => 0.0,
     };
     let mut textures = [0u32; 16];
-    textures[..MATERIAL_TEXTURES].copy_from_slice(&ids[..MATERIAL_TEXTURES]);
+    textures[..PATH_LEADING_SLOTS].copy_from_slice(&ids[..PATH_LEADING_SLOTS]);
     textures[PMAT_FLAGS_WORD] = flags;
-    let tex_coords = m.tex_coords.iter().copied().chain([t.texture.as_ref().map_or(0, |x| x.tex_coord)]);
+    let tex_coords = m.tex_coords.iter().copied().take(PATH_SLOTS);
     textures[PMAT_TEXCOORD_WORD] = tex_coords.enumerate().filter(|&(_, c)| c == 1).fold(0, |acc, (k, _)| acc | (1 << k));
     textures[PMAT_TRANSMISSION_WORD] = ids[PTEX_TRANSMISSION];
     let mut uv_transform = [[0.0f32; 4]; 2 * PATH_SLOTS];
-    let transforms = m.uv_transforms.iter().copied().chain([t.texture.as_ref().and_then(|x| x.uv_transform)]);
+    let transforms = m.uv_transforms.iter().copied().take(PATH_SLOTS);
     for (k, rows) in transforms.enumerate() {
         let rows = rows.unwrap_or([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]);
         uv_transform[2 * k] = [rows[0][0], rows[0][1], rows[0][2], 0.0];

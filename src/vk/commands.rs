@@ -314,6 +314,25 @@ impl CommandRecorder<'_> {
         unsafe { self.device.raw.cmd_blit_image2(self.cmd, &info) };
     }
 
+    /// Copies mip 0 of `src` (in TRANSFER_SRC_OPTIMAL) into mip 0 of `dst` (in
+    /// TRANSFER_DST_OPTIMAL), of the same size, converting the format (a blit: both
+    /// formats must support blits; a nearest one, texel for texel).
+    pub fn blit_image(&mut self, src: &Image, dst: &Image) {
+        let layers = |image: &Image| vk::ImageSubresourceLayers::default().aspect_mask(image.desc.aspect).layer_count(1);
+        let size = vk::Offset3D { x: src.desc.width.min(dst.desc.width) as i32, y: src.desc.height.min(dst.desc.height) as i32, z: 1 };
+        let region = [vk::ImageBlit2::default().src_subresource(layers(src)).src_offsets([vk::Offset3D::default(), size]).dst_subresource(layers(dst)).dst_offsets([vk::Offset3D::default(), size])];
+        let info = vk::BlitImageInfo2::default()
+            .src_image(src.raw)
+            .src_image_layout(vk::ImageLayout::TRANSFER_SRC_OPTIMAL)
+            .dst_image(dst.raw)
+            .dst_image_layout(vk::ImageLayout::TRANSFER_DST_OPTIMAL)
+            .regions(&region)
+            .filter(vk::Filter::NEAREST);
+        // SAFETY: recording; both images are in the layouts named (callers declare the
+        // accesses first) and single-sample colour images.
+        unsafe { self.device.raw.cmd_blit_image2(self.cmd, &info) };
+    }
+
     /// Copies mip 0 of `src` (in TRANSFER_SRC_OPTIMAL) into `dst`, tightly packed.
     pub fn copy_image_to_buffer(&mut self, src: &Image, dst: &Buffer) {
         let region = [vk::BufferImageCopy::default()
@@ -341,6 +360,30 @@ impl CommandRecorder<'_> {
                 .resolve_image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL);
         }
         self.begin_rendering_attachments(&[att], color, depth);
+    }
+
+    /// One half of a forward pass cut in two (KHR_materials_transmission draws after a
+    /// copy of the opaque half): as `begin_rendering_resolved`, but the first half
+    /// (`first`) clears colour and depth and stores both (the multisampled colour too),
+    /// and the second loads them; only the second lets depth (and the samples) go. Under
+    /// MSAA both halves resolve into `resolve`: the copy reads the first's.
+    pub fn begin_rendering_part(&mut self, color: &Image, resolve: Option<&Image>, clear: [f32; 4], depth: &Image, first: bool) {
+        let load = if first { vk::AttachmentLoadOp::CLEAR } else { vk::AttachmentLoadOp::LOAD };
+        let keep = if first { vk::AttachmentStoreOp::STORE } else { vk::AttachmentStoreOp::DONT_CARE };
+        let mut att = color_attachment(color, clear).load_op(load);
+        if let Some(r) = resolve {
+            att = att.store_op(keep).resolve_mode(vk::ResolveModeFlags::AVERAGE).resolve_image_view(r.view).resolve_image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL);
+        }
+        let depth_att = vk::RenderingAttachmentInfo::default()
+            .image_view(depth.view)
+            .image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
+            .load_op(load)
+            .store_op(keep)
+            .clear_value(vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 1.0, stencil: 0 } });
+        let extent = vk::Extent2D { width: color.desc.width, height: color.desc.height };
+        let atts = [att];
+        let info = vk::RenderingInfo::default().render_area(vk::Rect2D { offset: vk::Offset2D::default(), extent }).layer_count(1).color_attachments(&atts).depth_attachment(&depth_att);
+        self.begin_rendering_info(&info, extent);
     }
 
     /// Begins dynamic rendering into several single-sample colour images of one size (a

@@ -304,6 +304,16 @@ impl ImageSet<'_> {
             .unwrap_or([0.0; 3]);
         let sh_rough = sh.as_ref().and_then(|s| s.get("sheenRoughnessFactor")).and_then(|v| v.as_f64()).filter(|v| v.is_finite()).unwrap_or(0.0).clamp(0.0, 1.0) as f32;
         let sheen_maps = [slot(self, sh_color_tex, "sheenColorTexture", 8).and_then(|i| self.texture(i, TextureUsage::Color)), slot(self, sh_rough_tex, "sheenRoughnessTexture", 9).and_then(|i| self.texture(i, TextureUsage::Data))];
+        // KHR_materials_transmission's and KHR_materials_volume's textures (JSON too).
+        let ext_info = |ext: &str, key: &str| -> Option<(gltf::Texture, u32, Option<serde_json::Value>)> {
+            let info = m.extension_value(ext)?.get(key)?;
+            let index = info.get("index")?.as_u64()? as usize;
+            let tex = self.data.doc.textures().nth(index)?;
+            let coord = info.get("texCoord").and_then(|c| c.as_u64()).unwrap_or(0) as u32;
+            Some((tex, coord, info.get("extensions").and_then(|e| e.get(TEXTURE_TRANSFORM)).cloned()))
+        };
+        let (tr_tex, th_tex) = (ext_info("KHR_materials_transmission", "transmissionTexture"), ext_info("KHR_materials_volume", "thicknessTexture"));
+        let transmission_maps = [slot(self, tr_tex, "transmissionTexture", 10).and_then(|i| self.texture(i, TextureUsage::Data)), slot(self, th_tex, "thicknessTexture", 11).and_then(|i| self.texture(i, TextureUsage::Data))];
         let clearcoat_maps = [
             slot(self, cc_tex, "clearcoatTexture", 5).and_then(|i| self.texture(i, TextureUsage::Data)),
             slot(self, cc_rough_tex, "clearcoatRoughnessTexture", 6).and_then(|i| self.texture(i, TextureUsage::Data)),
@@ -362,6 +372,8 @@ impl ImageSet<'_> {
             sheen_roughness: sheen_maps[1].clone(),
             sheen_color_factor: sh_color,
             sheen_roughness_factor: sh_rough,
+            transmission_map: transmission_maps[0].clone(),
+            thickness_map: transmission_maps[1].clone(),
             transmission: self.transmission(m),
         };
         if let Some(s) = m.specular() {
@@ -372,29 +384,15 @@ impl ImageSet<'_> {
         (material, extra)
     }
 
-    /// KHR_materials_transmission (factor, texture) and KHR_materials_volume, read from the
-    /// JSON (the path tracer shades them; the raster warns and draws the surface opaque).
+    /// KHR_materials_transmission's factor, KHR_materials_volume and
+    /// KHR_materials_dispersion, read from the JSON (their textures are slots, read by
+    /// `material`).
     fn transmission(&mut self, m: &gltf::Material) -> crate::scene::Transmission {
         let Some(t) = m.extension_value("KHR_materials_transmission").cloned() else {
             return crate::scene::Transmission::default();
         };
         let finite = |v: Option<&serde_json::Value>, default: f64| v.and_then(|x| x.as_f64()).filter(|x| x.is_finite()).unwrap_or(default);
         let factor = finite(t.get("transmissionFactor"), 0.0).clamp(0.0, 1.0) as f32;
-        let texture = t.get("transmissionTexture").and_then(|info| {
-            let index = info.get("index")?.as_u64()? as usize;
-            let tex = self.data.doc.textures().nth(index)?;
-            let mut coord = info.get("texCoord").and_then(|c| c.as_u64()).unwrap_or(0) as u32;
-            let mut uv_transform = None;
-            if let Some(tt) = info.get("extensions").and_then(|e| e.get(TEXTURE_TRANSFORM)) {
-                let (rows, c) = texture_transform(tt);
-                uv_transform = Some(rows);
-                coord = c.unwrap_or(coord);
-            }
-            let sampler = to_scene_sampler(sampler(&tex.sampler()));
-            let image = texture_image(self.data.doc, &tex)?;
-            let texture = self.texture(image, TextureUsage::Data)?;
-            Some(crate::scene::PathTexture { texture, sampler, tex_coord: coord.min(1), uv_transform })
-        });
         let volume = m.extension_value("KHR_materials_volume").cloned().and_then(|v| {
             let thickness = finite(v.get("thicknessFactor"), 0.0).max(0.0) as f32;
             // The spec: thickness 0 is thin-walled (no volume).
@@ -404,7 +402,10 @@ impl ImageSet<'_> {
                 crate::scene::Volume { thickness_factor: thickness, attenuation_distance: if distance > 0.0 { distance as f32 } else { f32::INFINITY }, attenuation_color: color }
             })
         });
-        crate::scene::Transmission { factor, texture, volume }
+        // KHR_materials_dispersion's dispersion is 20 / Abbe number; the spec applies it to
+        // volumes only (a thin wall does not refract).
+        let dispersion = m.extension_value("KHR_materials_dispersion").map_or(0.0, |d| finite(d.get("dispersion"), 0.0).max(0.0) as f32);
+        crate::scene::Transmission { factor, volume, dispersion: if volume.is_some() { dispersion } else { 0.0 } }
     }
 
     /// Decodes every image a texture of the file names, on as many threads as the machine

@@ -43,9 +43,9 @@ pub struct LoadOptions {
     pub pose: PoseOptions,
 }
 
-/// Extensions read, and shaded by the path tracer only (the raster warns and draws the
-/// surfaces opaque); a file that requires them is still refused.
-pub const PATH_TRACED_EXTENSIONS: &[&str] = &["KHR_materials_transmission", "KHR_materials_volume"];
+/// Extensions the forward pass and the path tracer shade, and the compute paths draw
+/// opaque (warned when such a frame is made: render/transmission.rs).
+pub const FORWARD_ONLY_EXTENSIONS: &[&str] = &["KHR_materials_transmission", "KHR_materials_volume", "KHR_materials_dispersion"];
 
 /// Extensions a file may list in `extensionsRequired`. Any other one there is an error:
 /// the file says it cannot be drawn right without it.
@@ -58,6 +58,9 @@ pub const SUPPORTED_REQUIRED_EXTENSIONS: &[&str] = &[
     "KHR_materials_specular",
     "KHR_materials_clearcoat",
     "KHR_materials_sheen",
+    "KHR_materials_transmission",
+    "KHR_materials_volume",
+    "KHR_materials_dispersion",
     // Integer and normalized attribute types (Data::floats reads them); the node
     // transforms that dequantize positions apply as any other.
     "KHR_mesh_quantization",
@@ -162,9 +165,7 @@ pub fn load_gltf_slice_with(bytes: &[u8], base: &Path, path_for_messages: &Path,
     let draco = draco::decode_primitives(&cx, &doc, &buffers)?;
     let mut warnings = Vec::new();
     for ext in doc.extensions_used() {
-        if PATH_TRACED_EXTENSIONS.contains(&ext) {
-            warnings.push(format!("{}: extension {ext}: the raster draws its surfaces opaque; `--integrator path` transmits and refracts them", cx.model));
-        } else if !SUPPORTED_REQUIRED_EXTENSIONS.contains(&ext) {
+        if !SUPPORTED_REQUIRED_EXTENSIONS.contains(&ext) {
             warnings.push(format!("{}: extension {ext} is used but not supported; ignored", cx.model));
         }
     }

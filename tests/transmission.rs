@@ -1,0 +1,241 @@
+//! KHR_materials_transmission, _volume and _dispersion in the forward pass (render/
+//! transmission.rs, glsl/include/transmission.glsl), checked against closed forms on
+//! scenes built in code and against the AttenuationTest model's own answer key.
+
+mod common;
+use common::gltf_builder::Gltf;
+use common::*;
+use serde_json::json;
+
+/// The emissive backdrop's colour (KHR_materials_unlit: its radiance).
+const BEHIND: [f64; 3] = [0.8, 0.5, 0.2];
+/// glTF's dielectric at IOR 1.5: f0 = ((1.5 - 1) / (1.5 + 1))^2.
+const F0: f64 = 0.04;
+/// How far the split sum's specular albedo of a mirror-smooth dielectric seen head on
+/// may be from f0 (the DFG table at N.V = 1 and the smallest roughness), relative to
+/// 1 - f0: the table is sampled, not exact.
+const SPLIT_SUM_SLACK: f64 = 4e-3;
+
+/// A transmissive quad (z = 0, white, smooth, `ext` its material extensions) in front
+/// of an unlit backdrop of colour BEHIND (z = -2), seen head on from z = 2 through a
+/// narrow view: returns the frame's centre pixel (linear RGB). `ambient` is the constant
+/// ambient (no environment, no lights, no shadows or occlusion: the closed forms' terms
+/// alone).
+fn centre_through(name: &str, ext: serde_json::Value, ambient: f64, extra: &[&str]) -> [f64; 3] {
+    let dir = scratch(&format!("transmission-{name}"));
+    let mut g = Gltf::default();
+    let backdrop = g.material(json!({"pbrMetallicRoughness": {"baseColorFactor": [BEHIND[0], BEHIND[1], BEHIND[2], 1.0]}, "extensions": {"KHR_materials_unlit": {}}}));
+    let glass = g.material(json!({"pbrMetallicRoughness": {"baseColorFactor": [1, 1, 1, 1], "metallicFactor": 0.0, "roughnessFactor": 0.0}, "extensions": ext}));
+    g.quad((-4.0, -4.0, 4.0, 4.0), -2.0, backdrop, &[]);
+    g.quad((-1.0, -1.0, 1.0, 1.0), 0.0, glass, &[]);
+    g.extensions_used = vec!["KHR_materials_unlit".into(), "KHR_materials_transmission".into(), "KHR_materials_volume".into()];
+    let path = dir.join("scene.gltf");
+    g.write(&path);
+    let exr = dir.join("f.exr");
+    let amb = format!("{ambient}");
+    let mut args = vec![
+        "render", path.to_str().unwrap(), "--size", "9x9", "--camera", "eye=0,0,2,target=0,0,0,up=0,1,0", "--fov", "4", "--ambient", &amb, "--env", "none", "--light", "dir=0,0,-1,color=0",
+        "--shadows", "off", "--ao", "off", "--multiscatter", "off", "--exr", exr.to_str().unwrap(), "--out",
+    ];
+    let png = dir.join("f.png");
+    args.push(png.to_str().unwrap());
+    args.extend_from_slice(extra);
+    let out = run_ok(&args);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!stderr.contains("warning"), "{name}: {stderr}");
+    let p = read_exr(&exr).px(4, 4);
+    [p[0] as f64, p[1] as f64, p[2] as f64]
+}
+
+fn assert_near(got: [f64; 3], want: [f64; 3], rel: f64, what: &str) {
+    for c in 0..3 {
+        assert!((got[c] - want[c]).abs() <= rel * want[c].abs().max(1e-3), "{what} channel {c}: {} vs the closed form's {} (all: {got:?} vs {want:?})", got[c], want[c]);
+    }
+}
+
+#[test]
+fn a_thin_transmissive_plane_transmits_t_times_one_minus_fresnel_and_keeps_the_rest_diffuse() {
+    // glTF's dielectric base is mix(diffuse, btdf, t): head on and mirror smooth, the
+    // plane lets through t (1 - F0) of what lies behind it (tinted by its white base),
+    // and its constant ambient, a diffuse term, is weighed by 1 - t.
+    let ambient = 0.3;
+    for t in [0.0, 0.25, 1.0] {
+        let got = centre_through(&format!("thin-{t}"), json!({"KHR_materials_transmission": {"transmissionFactor": t}}), ambient, &[]);
+        let want = [0, 1, 2].map(|c| (1.0 - t) * ambient + t * (1.0 - F0) * BEHIND[c]);
+        assert_near(got, want, SPLIT_SUM_SLACK + 2e-3, &format!("transmission {t}"));
+    }
+}
+
+#[test]
+fn a_slab_transmits_the_attenuation_colour_to_the_power_of_thickness_over_distance() {
+    // KHR_materials_volume, head on: the refracted ray runs straight through the
+    // thickness d, and Beer-Lambert leaves c^(d / a) of the light (the spec's
+    // attenuation formula); the plane's node scale of 2 doubles d (thickness is in
+    // model units).
+    let c = [0.5, 0.8, 1.0];
+    for (name, d, a, scale) in [("slab", 0.5, 0.25, 1.0), ("scaled", 0.25, 0.25, 2.0), ("far", 0.5, 2.0, 1.0)] {
+        let ext = json!({"KHR_materials_transmission": {"transmissionFactor": 1.0}, "KHR_materials_volume": {"thicknessFactor": d, "attenuationDistance": a, "attenuationColor": c}});
+        let got = if scale == 1.0 {
+            centre_through(name, ext, 0.0, &[])
+        } else {
+            scaled_slab(name, ext, scale)
+        };
+        let want = [0, 1, 2].map(|k| (1.0 - F0) * BEHIND[k] * f64::powf(c[k], d * scale / a));
+        assert_near(got, want, SPLIT_SUM_SLACK + 3e-3, name);
+    }
+}
+
+/// `centre_through`'s scene with the glass quad's node scaled by `scale` about its
+/// centre (kept at z = 0).
+fn scaled_slab(name: &str, ext: serde_json::Value, scale: f64) -> [f64; 3] {
+    let dir = scratch(&format!("transmission-{name}"));
+    let mut g = Gltf::default();
+    let backdrop = g.material(json!({"pbrMetallicRoughness": {"baseColorFactor": [BEHIND[0], BEHIND[1], BEHIND[2], 1.0]}, "extensions": {"KHR_materials_unlit": {}}}));
+    let glass = g.material(json!({"pbrMetallicRoughness": {"baseColorFactor": [1, 1, 1, 1], "metallicFactor": 0.0, "roughnessFactor": 0.0}, "extensions": ext}));
+    g.quad((-4.0, -4.0, 4.0, 4.0), -2.0, backdrop, &[]);
+    let node = g.quad((-0.5, -0.5, 0.5, 0.5), 0.0, glass, &[]);
+    g.nodes[node]["scale"] = json!([scale, scale, scale]);
+    g.extensions_used = vec!["KHR_materials_unlit".into(), "KHR_materials_transmission".into(), "KHR_materials_volume".into()];
+    let path = dir.join("scene.gltf");
+    g.write(&path);
+    let exr = dir.join("f.exr");
+    run_ok(&[
+        "render", path.to_str().unwrap(), "--size", "9x9", "--camera", "eye=0,0,2,target=0,0,0,up=0,1,0", "--fov", "4", "--ambient", "0", "--env", "none", "--light", "dir=0,0,-1,color=0", "--shadows", "off",
+        "--ao", "off", "--multiscatter", "off", "--exr", exr.to_str().unwrap(), "--out", dir.join("f.png").to_str().unwrap(),
+    ]);
+    let p = read_exr(&exr).px(4, 4);
+    [p[0] as f64, p[1] as f64, p[2] as f64]
+}
+
+#[test]
+fn a_metallic_or_absent_transmission_keeps_the_surface_opaque() {
+    // The transmitted share is (1 - metallic) t: a metal lets nothing through, and a
+    // black one with no light reflects nothing either.
+    let got = centre_through("metal", json!({"KHR_materials_transmission": {"transmissionFactor": 1.0}}), 0.0, &[]);
+    assert!(got[0] > 0.5, "the dielectric transmits: {got:?}");
+    let dir = scratch("transmission-metal-1");
+    let mut g = Gltf::default();
+    let backdrop = g.material(json!({"pbrMetallicRoughness": {"baseColorFactor": [BEHIND[0], BEHIND[1], BEHIND[2], 1.0]}, "extensions": {"KHR_materials_unlit": {}}}));
+    let glass = g.material(json!({"pbrMetallicRoughness": {"baseColorFactor": [1, 1, 1, 1], "metallicFactor": 1.0, "roughnessFactor": 0.0}, "extensions": {"KHR_materials_transmission": {"transmissionFactor": 1.0}}}));
+    g.quad((-4.0, -4.0, 4.0, 4.0), -2.0, backdrop, &[]);
+    g.quad((-1.0, -1.0, 1.0, 1.0), 0.0, glass, &[]);
+    g.extensions_used = vec!["KHR_materials_unlit".into(), "KHR_materials_transmission".into()];
+    let path = dir.join("scene.gltf");
+    g.write(&path);
+    let exr = dir.join("f.exr");
+    run_ok(&[
+        "render", path.to_str().unwrap(), "--size", "9x9", "--camera", "eye=0,0,2,target=0,0,0,up=0,1,0", "--fov", "4", "--ambient", "0", "--env", "none", "--light", "dir=0,0,-1,color=0", "--shadows", "off",
+        "--ao", "off", "--exr", exr.to_str().unwrap(), "--out", dir.join("f.png").to_str().unwrap(),
+    ]);
+    let p = read_exr(&exr).px(4, 4);
+    assert!(p[0].abs() < 1e-6 && p[1].abs() < 1e-6 && p[2].abs() < 1e-6, "a metal transmits nothing: {p:?}");
+}
+
+#[test]
+fn the_compute_path_draws_transmission_opaque_and_says_so() {
+    let dir = scratch("transmission-compute");
+    let mut g = Gltf::default();
+    let m = g.material(json!({"pbrMetallicRoughness": {"metallicFactor": 0.0}, "extensions": {"KHR_materials_transmission": {"transmissionFactor": 1.0}}}));
+    g.quad((-1.0, -1.0, 1.0, 1.0), 0.0, m, &[]);
+    g.extensions_used = vec!["KHR_materials_transmission".into()];
+    let path = dir.join("scene.gltf");
+    g.write(&path);
+    let out = run_ok(&["render", path.to_str().unwrap(), "--size", "16x16", "--path", "compute", "--out", dir.join("f.png").to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("KHR_materials_transmission, which --path compute draws opaque"), "{stderr}");
+    // The forward path transmits, and shows its two halves and the copy in --stats.
+    let out = run_ok(&["render", path.to_str().unwrap(), "--size", "16x16", "--stats", "--out", dir.join("g.png").to_str().unwrap()]);
+    let text = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    assert!(!text.contains("draws opaque"), "{text}");
+    assert!(text.contains("transmission"), "{text}");
+}
+
+fn samples() -> Option<std::path::PathBuf> {
+    let dir = repo_path("../shared/gltf-samples");
+    if dir.join("README.md").is_file() {
+        return Some(dir);
+    }
+    let msg = format!("SKIPPED: the Khronos conformance models are not at {} (../shared/gltf-samples)", dir.display());
+    if std::env::var("CI").as_deref() == Ok("true") {
+        panic!("{msg}; CI=true requires them");
+    }
+    eprintln!("{msg}");
+    println!("{msg}");
+    None
+}
+
+#[test]
+fn attenuation_test_columns_match_their_sample_colour() {
+    // The model's README: row 1 ("Sample Color") is the answer key, thin-walled cubes
+    // whose base colours are the attenuation formula's results; each of the four volume
+    // rows (thickness factor, thickness texture, node scale, attenuation distance) must
+    // show the same shade in each column, and the shade deepens with the column's
+    // thickness. Seen face on (as the README asks), in a uniform environment (a light's
+    // mirror highlight on the smooth faces near the view axis, or the studio's sky above
+    // and floor below reflected in the upper and lower rows, would cover the shade),
+    // shadows and occlusion off so that the backdrop behind every cube is lit alike.
+    let Some(dir) = samples() else { return };
+    let file = dir.join("AttenuationTest/glTF-Binary/AttenuationTest.glb");
+    let out_dir = scratch("transmission-attenuation");
+    let exr = out_dir.join("f.exr");
+    let (w, h) = (640u32, 640u32);
+    let fov = 30.0f64;
+    let (eye_x, eye_y, eye_z) = (1.25f64, 0.0f64, 32.0f64);
+    let camera = format!("eye={eye_x},{eye_y},{eye_z},target={eye_x},{eye_y},0,up=0,1,0");
+    let out = run_ok(&[
+        "render", file.to_str().unwrap(), "--size", &format!("{w}x{h}"), "--camera", &camera, "--fov", &format!("{fov}"), "--shadows", "off", "--ao", "off", "--light", "dir=0,0,-1,color=0", "--env", "uniform=1,1,1",
+        "--exr", exr.to_str().unwrap(),
+        "--out", out_dir.join("f.png").to_str().unwrap(),
+    ]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!stderr.contains("KHR_materials_transmission") && !stderr.contains("KHR_materials_volume"), "{stderr}");
+    let f = read_exr(&exr);
+    // The cubes' centres (the nodes' translations), projected by the camera above.
+    let columns = [-3.5f64, -2.0, 0.0, 2.5, 6.0];
+    let rows = [6.0f64, 3.0, 0.0, -3.0, -6.0];
+    let focal = (h as f64 / 2.0) / (fov.to_radians() / 2.0).tan();
+    // The median of the central fifth of the cube's face (the backdrop's grid lines seen
+    // through it shift under refraction; the median looks past them).
+    let sizes = [0.25f64, 0.5, 1.0, 1.5, 2.0];
+    let patch = |x: f64, y: f64, size: f64| -> [f64; 3] {
+        let px = w as f64 / 2.0 + (x - eye_x) * focal / eye_z;
+        let py = h as f64 / 2.0 - (y - eye_y) * focal / eye_z;
+        let r = (0.2 * size * focal / eye_z).round().max(1.0) as i32;
+        let mut per = [Vec::new(), Vec::new(), Vec::new()];
+        for dy in -r..=r {
+            for dx in -r..=r {
+                let p = f.px((px.round() as i32 + dx) as u32, (py.round() as i32 + dy) as u32);
+                for c in 0..3 {
+                    per[c].push(p[c] as f64);
+                }
+            }
+        }
+        per.map(|mut v| {
+            v.sort_by(f64::total_cmp);
+            v[v.len() / 2]
+        })
+    };
+    let mut table = String::new();
+    let mut worst: f64 = 0.0;
+    for (ci, &x) in columns.iter().enumerate() {
+        let key = patch(x, rows[0], sizes[ci]);
+        for (ri, &y) in rows.iter().enumerate().skip(1) {
+            // The last row's cubes are all of unit size.
+            let got = patch(x, y, if ri == 4 { 1.0 } else { sizes[ci] });
+            // Relative difference of the red channel (the most attenuated: 0.1^d) and the green.
+            for c in 0..2 {
+                let rel = (got[c] - key[c]).abs() / key[c].max(1e-3);
+                worst = worst.max(rel);
+                table += &format!("column {ci} row {ri} channel {c}: {:.4} vs key {:.4} ({:.1} %)\n", got[c], key[c], 100.0 * rel);
+            }
+        }
+    }
+    println!("{table}");
+    // The thickness texture's row reads its thickness from 8-bit texels, filtered (5 %
+    // here); one column to the next differs by 20 % or more in red.
+    assert!(worst < 0.08, "a row differs from its column's sample colour by {:.1} %:\n{table}", 100.0 * worst);
+    for (ri, &y) in rows.iter().enumerate() {
+        let reds: Vec<f64> = columns.iter().enumerate().map(|(ci, &x)| patch(x, y, if ri == 4 { 1.0 } else { sizes[ci] })[0]).collect();
+        assert!(reds.windows(2).all(|p| p[1] < p[0] * 0.85), "row {ri}: red must fall with each thicker column: {reds:?}");
+    }
+}
