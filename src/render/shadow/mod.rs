@@ -464,9 +464,13 @@ impl ShadowMaps {
 }
 
 /// The instances that cast shadows: every drawn one (opaque, masked, and blended ones
-/// where their alpha reaches SHADOW_BLEND_CUTOFF), in draw order.
+/// where their alpha reaches SHADOW_BLEND_CUTOFF), in draw order, except transmissive
+/// ones (KHR_materials_transmission): light passes through glass, and a depth map can
+/// only block it wholly; a clear pane or a glass cube casting a black shadow is further
+/// from what it casts (a lighter, focused one: the path tracer's reference) than none.
 fn casters(inp: &FrameInputs) -> Vec<usize> {
-    forward::draw_order(inp.key, inp.scene, inp.res)
+    let transmits = |i: usize| inp.scene.materials.get(inp.scene.instances[i].material).is_some_and(|m| m.has_transmission());
+    forward::draw_order(inp.key, inp.scene, inp.res).into_iter().filter(|&i| !transmits(i)).collect()
 }
 
 /// Whether the box `bounds` (world space) may reach what layer `layer` is read for: false
