@@ -474,6 +474,11 @@ vec3 light_radiance_dielectric(Surface s, vec3 L, vec3 lightColor, float ior, ve
 #endif
 }
 
+// standard's light with an anisotropic specular lobe (fp32 in both precisions).
+vec3 light_radiance_anisotropic(Surface s, vec3 L, vec3 lightColor, float ior, vec3 specularColor, float specularWeight, float diffuseWeight, vec3 t, float strength) {
+    return shade_standard_anisotropic(s, L, lightColor, ior, specularColor, specularWeight, diffuseWeight, t, strength);
+}
+
 vec3 ambient_radiance(uint model, Surface s, vec3 ambient) {
 #ifdef KAGAMI_FP16
     return vec3(shade_ambient(model, s, real3(1.0))) * ambient;

@@ -116,6 +116,69 @@ real3 BRDF_Standard_dielectric(real3 n, real3 l, real3 v, real3 albedo, real met
     return mix(dielectric, metalBrdf, g.metal);
 }
 
+// KHR_materials_anisotropy: GGX with roughness at along the direction T and ab along
+// B = N x T (the extension: at = mix(a, 1, strength^2), ab = a; Burley 2012's
+// anisotropic GGX), D = 1 / (pi at ab ((T.H/at)^2 + (B.H/ab)^2 + (N.H)^2)^2) written as
+// a2 w2^2 / pi with a2 = at ab and w2 = a2 / |(ab T.H, at B.H, a2 N.H)|^2, which at
+// at = ab = a is D_GGX exactly.
+float D_GGX_anisotropic(float NoH, float ToH, float BoH, float at, float ab) {
+    float a2 = at * ab;
+    vec3 f = vec3(ab * ToH, at * BoH, a2 * NoH);
+    float w2 = a2 / max(dot(f, f), 1e-30);
+    return a2 * w2 * w2 / float(BRDF_PI);
+}
+
+// Its height-correlated Smith visibility (Heitz 2014, anisotropic Lambda):
+// 1 / (2 (N.L |(at T.V, ab B.V, N.V)| + N.V |(at T.L, ab B.L, N.L)|)).
+float V_GGX_anisotropic(float NoL, float NoV, float ToV, float BoV, float ToL, float BoL, float at, float ab) {
+    float lv = NoL * length(vec3(at * ToV, ab * BoV, NoV));
+    float ll = NoV * length(vec3(at * ToL, ab * BoL, NoL));
+    return 0.5 / max(lv + ll, float(BRDF_MIN_DIVISOR));
+}
+
+// Standard's BRDF (with the dielectric parameters) whose specular lobe is the
+// anisotropic one: the spec's material with specular_brdf replaced, nothing else.
+vec3 BRDF_Standard_anisotropic(vec3 n, vec3 l, vec3 v, vec3 t, float strength, vec3 albedo, float metallic, float smoothness, float ior, vec3 specularColor, float specularWeight, float diffuseWeight) {
+    GgxGeometry g = ggx_geometry(real3(n), real3(l), real3(v), real3(albedo), real(metallic), real(smoothness));
+    vec3 h = normalize(l + v);
+    vec3 b = cross(n, t);
+    float a = float(g.a);
+    float at = mix(a, 1.0, strength * strength);
+    float ab = a;
+    float NoL = float(g.NoL);
+    float NoV = float(g.NoV);
+    float spec = D_GGX_anisotropic(clamp(dot(n, h), 0.0, 1.0), dot(t, h), dot(b, h), at, ab) * V_GGX_anisotropic(NoL, NoV, dot(t, v), dot(b, v), dot(t, l), dot(b, l), at, ab);
+    real3 specular = real3(real(min(spec, float(REAL_MAX))));
+    real3 dielectric = fresnel_mix_specular(real(ior), real3(specularColor), real(specularWeight), diffuse_brdf(g.baseColor) * real(diffuseWeight), specular, g.VoH);
+    real3 metalBrdf = conductor_fresnel(g.baseColor, specular, g.VoH);
+    return vec3(mix(dielectric, metalBrdf, g.metal));
+}
+
+// The anisotropic lobe's light from direction L (unit), lightColor its illuminance.
+vec3 shade_standard_anisotropic(Surface s, vec3 L, vec3 lightColor, float ior, vec3 specularColor, float specularWeight, float diffuseWeight, vec3 t, float strength) {
+    vec3 n = vec3(brdf_safe_normalize(s.N));
+    vec3 l = vec3(brdf_safe_normalize(real3(L)));
+    vec3 v = vec3(brdf_safe_normalize(s.V));
+    float NoL = clamp(dot(n, l), 0.0, 1.0);
+    if (!(NoL > 0.0)) return vec3(0.0);
+    return BRDF_Standard_anisotropic(n, l, v, t, strength, vec3(s.albedo), float(s.metallic), float(s.smoothness), ior, specularColor, specularWeight, diffuseWeight) * lightColor * NoL;
+}
+
+// The direction the environment's specular light is looked up along for an
+// anisotropic lobe: the reflection about a normal bent toward the plane the lobe
+// stretches in, the more the stronger and smoother (Filament's and the Khronos
+// renderer's approximation of the anisotropic prefilter).
+vec3 anisotropic_reflection(vec3 n, vec3 v, vec3 t, float strength, float roughness) {
+    vec3 b = cross(n, t);
+    vec3 tangentOfV = cross(b, v);
+    vec3 normalOfV = cross(tangentOfV, b);
+    float bend = 1.0 - strength * (1.0 - roughness);
+    float bend2 = bend * bend;
+    vec3 bent = mix(normalOfV, n, bend2 * bend2);
+    // (v along b: no plane to bend toward; the plain reflection.)
+    return dot(bent, bent) > 1e-12 ? reflect(-v, normalize(bent)) : reflect(-v, n);
+}
+
 // shade_standard with the dielectric parameters.
 real3 shade_standard_dielectric(Surface s, real3 L, real3 lightColor, real ior, real3 specularColor, real specularWeight, real diffuseWeight) {
     real3 n = brdf_safe_normalize(s.N);

@@ -9,11 +9,15 @@
 
 // KHR_materials_ior / _specular parameters of standard's dielectric, and the weight of
 // its diffuse lobe (1 - KHR_materials_transmission's factor: the rest transmits).
+// With KHR_materials_anisotropy the specular lobe's shape too: its strength (0:
+// isotropic) and the unit direction it stretches along.
 struct Dielectric {
     float ior;
     vec3 specularColor;
     float specularWeight;
     float diffuseWeight;
+    float anisotropy;
+    vec3 anisotropyT;
 };
 
 // glTF's defaults: IOR 1.5, white, weight 1 (shade_lit then shades as fresnel_mix does).
@@ -23,6 +27,8 @@ Dielectric dielectric_default() {
     d.specularColor = vec3(1.0);
     d.specularWeight = 1.0;
     d.diffuseWeight = 1.0;
+    d.anisotropy = 0.0;
+    d.anisotropyT = vec3(1.0, 0.0, 0.0);
     return d;
 }
 

@@ -72,6 +72,17 @@ vec3 env_reference(Surface s, uvec2 pixel) {
     return SHADING_IS_GLTF(SHADING_MODEL) ? mean : vec3(s.albedo) * mean;
 }
 
+// The direction the split sum reads the prefiltered environment along: the reflection,
+// or with KHR_materials_anisotropy about the bent normal (anisotropic_reflection).
+vec3 specular_direction(vec3 n, vec3 v, float rough, Dielectric dielectric) {
+    if (HAS_ANISOTROPY) {
+        if (dielectric.anisotropy > 0.0) {
+            return anisotropic_reflection(n, v, dielectric.anisotropyT, dielectric.anisotropy, rough);
+        }
+    }
+    return reflect(-v, n);
+}
+
 // The environment's light by the split sum and SH irradiance. The book models read
 // the irradiance as their ambient (ambient x albedo with ambient = E/pi; lambert, which
 // has no ambient in 07_01, gets albedo E/pi so a white furnace reads 1); the corrected
@@ -85,7 +96,7 @@ vec3 env_split_sum(Surface s, Dielectric dielectric) {
     vec3 v = vec3(brdf_safe_normalize(s.V));
     float rough = max(1.0 - clamp(float(s.smoothness), 0.0, 1.0), float(MIN_PERCEPTUAL_ROUGHNESS));
     float NoV = max(clamp(dot(n, v), 0.0, 1.0), float(MIN_N_DOT_V));
-    vec3 specLight = prefiltered_radiance(reflect(-v, n), rough);
+    vec3 specLight = prefiltered_radiance(specular_direction(n, v, rough, dielectric), rough);
     vec2 dfg = dfg_lookup(NoV, rough);
     if (HAS_DIELECTRIC_PARAMS && SHADING_MODEL == SHADING_STANDARD) {
         // KHR_materials_ior / _specular, as fresnel_mix_specular builds the dielectric;
@@ -105,7 +116,7 @@ vec3 env_split_sum_occluded(Surface s, Dielectric dielectric, vec3 diffuseOcc, f
     vec3 v = vec3(brdf_safe_normalize(s.V));
     float rough = max(1.0 - clamp(float(s.smoothness), 0.0, 1.0), float(MIN_PERCEPTUAL_ROUGHNESS));
     float NoV = max(clamp(dot(n, v), 0.0, 1.0), float(MIN_N_DOT_V));
-    vec3 specLight = prefiltered_radiance(reflect(-v, n), rough) * specularOcc;
+    vec3 specLight = prefiltered_radiance(specular_direction(n, v, rough, dielectric), rough) * specularOcc;
     vec2 dfg = dfg_lookup(NoV, rough);
     if (HAS_DIELECTRIC_PARAMS && SHADING_MODEL == SHADING_STANDARD) {
         vec3 f0 = min(vec3(float(f0_from_ior(real(dielectric.ior)))) * dielectric.specularColor, vec3(1.0)) * dielectric.specularWeight;
@@ -156,6 +167,13 @@ vec3 shade_light(Surface s, vec3 L, vec3 color, Dielectric dielectric, bool comp
     vec3 radiance = light_radiance(SHADING_MODEL, s, L, color);
     if (HAS_DIELECTRIC_PARAMS && SHADING_MODEL == SHADING_STANDARD) {
         radiance = light_radiance_dielectric(s, L, color, dielectric.ior, dielectric.specularColor, dielectric.specularWeight, dielectric.diffuseWeight);
+    }
+    // KHR_materials_anisotropy: the same material with the stretched lobe (its
+    // multi-scatter extra below stays the isotropic lobe's).
+    if (HAS_ANISOTROPY) {
+        if (SHADING_MODEL == SHADING_STANDARD && dielectric.anisotropy > 0.0) {
+            radiance = light_radiance_anisotropic(s, L, color, dielectric.ior, dielectric.specularColor, dielectric.specularWeight, dielectric.diffuseWeight, dielectric.anisotropyT, dielectric.anisotropy);
+        }
     }
     if (compensate) {
         radiance += standard_ms_extra(s, L, f0d, f90d, ess) * color;

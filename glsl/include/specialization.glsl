@@ -111,5 +111,12 @@ const bool HAS_TRANSMISSION = BAKED_HAS_TRANSMISSION;
 #else
 layout(constant_id = SPEC_ID_HAS_TRANSMISSION) const bool HAS_TRANSMISSION = false;
 #endif
+// KHR_materials_anisotropy: the base's GGX lobe stretched along a tangent direction
+// (forward and visibility-buffer paths).
+#ifdef BAKED_HAS_ANISOTROPY
+const bool HAS_ANISOTROPY = BAKED_HAS_ANISOTROPY;
+#else
+layout(constant_id = SPEC_ID_HAS_ANISOTROPY) const bool HAS_ANISOTROPY = false;
+#endif
 
 #endif

@@ -125,6 +125,10 @@ struct ShadingInputs {
     // 0: thin-walled).
     float transmission;
     float thickness;
+    // KHR_materials_anisotropy (HAS_ANISOTROPY): the strength (0: isotropic) and the unit
+    // direction the lobe stretches along, in the plane of N.
+    float anisotropy;
+    vec3 anisotropyT;
 };
 
 // Whether texture `k` (TEX_*) reads TEXCOORD_1.
@@ -227,6 +231,26 @@ ShadingInputs shading_inputs(Interpolants v) {
     if (HAS_SHEEN) {
         si.sheenColor = MATERIAL_SHEEN.rgb * SAMPLE_MAP(g_sheenColorMap, g_sheenColorSampler, TEX_SHEEN_COLOR).rgb;
         si.sheenRoughness = MATERIAL_SHEEN.a * SAMPLE_MAP(g_sheenRoughnessMap, g_sheenRoughnessSampler, TEX_SHEEN_ROUGHNESS).a;
+    }
+    si.anisotropy = 0.0;
+    si.anisotropyT = tangent;
+    if (HAS_ANISOTROPY) {
+        // The direction: the texture's RG in the tangent frame (else the tangent), turned
+        // by anisotropyRotation (counter-clockwise); the strength times the texture's B.
+        vec2 dir = vec2(1.0, 0.0);
+        float strength = MATERIAL_ANISOTROPY.x;
+        if (MATERIAL_ANISOTROPY.w > 0.0) {
+            vec3 t = SAMPLE_MAP(g_anisotropyMap, g_anisotropySampler, TEX_ANISOTROPY).rgb;
+            dir = safe_normalize(vec3(t.rg * 2.0 - 1.0, 0.0), vec3(1.0, 0.0, 0.0)).xy;
+            strength *= t.b;
+        }
+        float c = MATERIAL_ANISOTROPY.y;
+        float sn = MATERIAL_ANISOTROPY.z;
+        dir = vec2(c * dir.x - sn * dir.y, sn * dir.x + c * dir.y);
+        vec3 T = tangent * dir.x + binormal * dir.y;
+        // Into the plane of the shading normal (a normal map tilts it).
+        si.anisotropyT = safe_normalize(T - N * dot(N, T), safe_normalize(tangent - N * dot(N, tangent), vec3(1.0, 0.0, 0.0)));
+        si.anisotropy = clamp(strength, 0.0, 1.0);
     }
     si.transmission = 0.0;
     si.thickness = 0.0;

@@ -18,6 +18,10 @@ vec3 surface_radiance(ShadingInputs si, vec3 worldPos, uvec2 pixel) {
         dielectric.specularColor = MATERIAL_SPECULAR.rgb;
         dielectric.specularWeight = MATERIAL_SPECULAR.a;
     }
+    if (HAS_ANISOTROPY) {
+        dielectric.anisotropy = si.anisotropy;
+        dielectric.anisotropyT = si.anisotropyT;
+    }
 #ifdef KAGAMI_FORWARD_TRANSMISSION
     if (HAS_TRANSMISSION) {
         dielectric.diffuseWeight = 1.0 - si.transmission;

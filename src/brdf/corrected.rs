@@ -233,3 +233,88 @@ pub fn shade_frostbite(s: &Surface, L: DVec3, lightColor: DVec3) -> DVec3 {
     let f = BRDF_Frostbite(n, l, v, s.albedo, s.metallic, s.smoothness);
     f * lightColor * NoL
 }
+
+// ------------------------------------------------------------------ KHR_materials_anisotropy
+// brdf_corrected.glsl's anisotropic lobe, function for function.
+
+/// GGX with roughness `at` along T and `ab` along B: a2 w2^2 / pi, a2 = at ab,
+/// w2 = a2 / |(ab T.H, at B.H, a2 N.H)|^2.
+pub fn D_GGX_anisotropic(NoH: f64, ToH: f64, BoH: f64, at: f64, ab: f64) -> f64 {
+    let a2 = at * ab;
+    let f = DVec3::new(ab * ToH, at * BoH, a2 * NoH);
+    let w2 = a2 / f.length_squared().max(1e-30);
+    a2 * w2 * w2 / BRDF_PI
+}
+
+/// Its height-correlated Smith visibility: 1 / (2 (N.L |(at T.V, ab B.V, N.V)| + N.V |(at T.L, ab B.L, N.L)|)).
+#[allow(clippy::too_many_arguments)] // the GLSL's signature
+pub fn V_GGX_anisotropic(NoL: f64, NoV: f64, ToV: f64, BoV: f64, ToL: f64, BoL: f64, at: f64, ab: f64) -> f64 {
+    let lv = NoL * DVec3::new(at * ToV, ab * BoV, NoV).length();
+    let ll = NoV * DVec3::new(at * ToL, ab * BoL, NoL).length();
+    0.5 / (lv + ll).max(BRDF_MIN_DIVISOR)
+}
+
+/// The anisotropic specular lobe D V for unit n, l, v, direction t (in the plane of
+/// n), strength and perceptual roughness (clamped as the models clamp it): at =
+/// mix(a, 1, strength^2), ab = a.
+pub fn anisotropic_specular(n: DVec3, l: DVec3, v: DVec3, t: DVec3, strength: f64, roughness: f64) -> f64 {
+    let r = roughness.clamp(MIN_PERCEPTUAL_ROUGHNESS, 1.0);
+    let a = r * r;
+    let at = a + (1.0 - a) * strength * strength;
+    let b = n.cross(t);
+    let h = brdf_safe_normalize(l + v);
+    let NoL = brdf_saturate(n.dot(l)).max(MIN_N_DOT_V);
+    let NoV = brdf_saturate(n.dot(v)).max(MIN_N_DOT_V);
+    D_GGX_anisotropic(brdf_saturate(n.dot(h)), t.dot(h), b.dot(h), at, a) * V_GGX_anisotropic(NoL, NoV, t.dot(v), b.dot(v), t.dot(l), b.dot(l), at, a)
+}
+
+#[cfg(test)]
+mod anisotropy_tests {
+    use super::*;
+    use crate::brdf::quadrature::hemisphere_quadrature;
+
+    #[test]
+    fn anisotropic_ggx_is_the_isotropic_one_at_equal_roughnesses() {
+        let n = DVec3::Z;
+        let t = DVec3::X;
+        for a in [0.002f64, 0.1, 0.5, 1.0] {
+            for &(hx, hy) in &[(0.0, 0.0), (0.3, 0.1), (-0.5, 0.6), (0.9, -0.2)] {
+                let h = DVec3::new(hx, hy, (1.0f64 - hx * hx - hy * hy).max(0.0).sqrt()).normalize();
+                let iso = D_GGX(h.z, 1.0 - h.z * h.z, a);
+                let an = D_GGX_anisotropic(h.z, t.dot(h), n.cross(t).dot(h), a, a);
+                assert!((an - iso).abs() <= 1e-9 * iso.max(1.0), "a {a} h {h}: {an} vs {iso}");
+            }
+            for (nol, nov) in [(0.2f64, 0.9f64), (0.7, 0.7), (1.0, 0.05)] {
+                let (sl, sv) = ((1.0 - nol * nol).sqrt(), (1.0 - nov * nov).sqrt());
+                // Any split of each sine between T and B: the isotropic lobe has no axis.
+                let an = V_GGX_anisotropic(nol, nov, sv * 0.6, sv * 0.8, sl, 0.0, a, a);
+                let iso = V_SmithGGXCorrelated(nov, nol, a);
+                assert!((an - iso).abs() <= 1e-9 * iso, "a {a}: {an} vs {iso}");
+            }
+        }
+    }
+
+    #[test]
+    fn anisotropic_ggx_is_a_distribution_of_normals_and_its_lobe_loses_energy_not_gains() {
+        // The projected normal density integrates to 1 over the hemisphere of H, for
+        // every pair of roughnesses; and the white lobe D V N.L over L reflects at most 1,
+        // between what the isotropic lobes at the two roughnesses reflect.
+        let quad = hemisphere_quadrature(256, 512);
+        for (at, ab) in [(0.3f64, 0.3f64), (0.6, 0.2), (1.0, 0.1), (0.25, 0.05)] {
+            let total: f64 = quad.iter().map(|&(h, w)| D_GGX_anisotropic(h.z, h.x, h.y, at, ab) * h.z * w).sum();
+            assert!((total - 1.0).abs() < 2e-3, "at {at} ab {ab}: the distribution integrates to {total}");
+        }
+        let n = DVec3::Z;
+        let v = DVec3::new(0.6, 0.0, 0.8);
+        let energy = |strength: f64, roughness: f64, t: DVec3| -> f64 { quad.iter().map(|&(l, w)| anisotropic_specular(n, l, v, t, strength, roughness) * l.z * w).sum() };
+        for r in [0.3f64, 0.6] {
+            let iso = energy(0.0, r, DVec3::X);
+            let full_rough = energy(0.0, 1.0, DVec3::X);
+            for t in [DVec3::X, DVec3::Y] {
+                let e = energy(0.7, r, t);
+                assert!(e <= 1.0 + 1e-3, "roughness {r}: the lobe reflects {e}");
+                assert!(e <= iso + 1e-3 && e >= full_rough - 1e-3, "roughness {r} t {t}: {e} outside [{full_rough}, {iso}]");
+            }
+        }
+    }
+}

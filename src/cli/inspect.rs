@@ -98,6 +98,7 @@ fn gltf_slots(m: &Material) -> Vec<Slot<'_>> {
         ("sheen roughness", &["extensions", "KHR_materials_sheen", "sheenRoughnessTexture"], Some(&m.sheen_roughness)),
         ("transmission", &["extensions", "KHR_materials_transmission", "transmissionTexture"], Some(&m.transmission_map)),
         ("thickness", &["extensions", "KHR_materials_volume", "thicknessTexture"], Some(&m.thickness_map)),
+        ("anisotropy", &["extensions", "KHR_materials_anisotropy", "anisotropyTexture"], Some(&m.anisotropy_map)),
         ("specular", &["extensions", "KHR_materials_specular", "specularTexture"], None),
         ("specular colour", &["extensions", "KHR_materials_specular", "specularColorTexture"], None),
     ]

@@ -135,6 +135,10 @@ pub fn pass<'a>(graph: &mut graph::Frame<'a>, inp: FrameInputs<'a>, targets: Tar
         uses.extend(inp.frame.data.clusters_read(vk::Access::FragmentStorageRead));
         uses.push(inp.frame.data.shadows.read(vk::Access::FragmentSampled));
         uses.push(inp.frame.data.ao.read(vk::Access::FragmentSampled));
+        // mesh.frag names the copy whether or not a pipeline transmits (the validation
+        // layer asks for its layout at every draw): the stand-in, or in the opaque half the
+        // last frame's copy, is declared read too.
+        uses.push(inp.frame.data.screen.read(vk::Access::FragmentSampled));
     };
     let mut uses = vec![Use::overwrite(targets.depth, vk::Access::DepthAttachment), Use::overwrite(targets.color, vk::Access::ColorAttachment)];
     if let Some(ms) = targets.color_ms {
@@ -173,7 +177,6 @@ pub fn pass<'a>(graph: &mut graph::Frame<'a>, inp: FrameInputs<'a>, targets: Tar
         uses.push(Use::keep(ms, vk::Access::ColorAttachment));
     }
     reads(&mut uses);
-    uses.push(screen.read(vk::Access::FragmentSampled));
     graph.pass("forward transmissive", uses, move |rec| {
         rec.begin_rendering_part(attachment, resolve, CLEAR_COLOR, targets.depth, false);
         record_draw_list(rec, inp.renderer, inp.key, &inp.frame.data, inp.scene, inp.res, inp.env, &late)?;

@@ -128,6 +128,12 @@ pub struct Material {
     /// KHR_materials_transmission, _volume and _dispersion: the transmission factor (0:
     /// none) and the volume (None: thin-walled).
     pub transmission: Transmission,
+    /// KHR_materials_anisotropy: its texture (RG direction in tangent space, B strength),
+    /// strength (0: none) and the direction's rotation from the tangent (radians,
+    /// counter-clockwise).
+    pub anisotropy_map: Option<Arc<Texture>>,
+    pub anisotropy_strength: f32,
+    pub anisotropy_rotation: f32,
 }
 
 /// KHR_materials_transmission's factor, KHR_materials_volume's medium,
@@ -155,7 +161,7 @@ pub struct Volume {
 impl Material {
     /// The texture slots, in the order of the material descriptor set's texture bindings
     /// (TEX_* in bindings.glsl: albedo, normal, metallic-smooth, occlusion, emissive,
-    /// clearcoat, its roughness and normal, sheen colour and roughness, transmission, thickness).
+    /// clearcoat, its roughness and normal, sheen colour and roughness, transmission, thickness, anisotropy).
     pub fn textures(&self) -> [&Option<Arc<Texture>>; MATERIAL_TEXTURES] {
         [
             &self.albedo,
@@ -170,6 +176,7 @@ impl Material {
             &self.sheen_roughness,
             &self.transmission_map,
             &self.thickness_map,
+            &self.anisotropy_map,
         ]
     }
 
@@ -183,6 +190,7 @@ impl Material {
             "clearcoat" => self.has_clearcoat(),
             "sheen" => self.has_sheen(),
             "transmission" => self.has_transmission(),
+            "anisotropy" => self.anisotropy_strength > 0.0,
             _ => false,
         }
     }
@@ -207,6 +215,8 @@ impl Material {
                 let (thickness, distance, color) = t.volume.map_or((0.0, 0.0, [1.0; 3]), |v| (v.thickness_factor, if v.attenuation_distance.is_finite() { v.attenuation_distance } else { 0.0 }, v.attenuation_color));
                 vec![[t.factor, thickness, distance, t.dispersion], [color[0], color[1], color[2], 0.0]]
             }
+            // MATERIAL_ANISOTROPY: strength, the rotation's cosine and sine, 1 with a texture.
+            "anisotropy" => vec![[self.anisotropy_strength, self.anisotropy_rotation.cos(), self.anisotropy_rotation.sin(), if self.anisotropy_map.is_some() { 1.0 } else { 0.0 }]],
             _ => Vec::new(),
         }
     }
@@ -304,6 +314,9 @@ impl Default for Material {
             transmission_map: None,
             thickness_map: None,
             transmission: Transmission::default(),
+            anisotropy_map: None,
+            anisotropy_strength: 0.0,
+            anisotropy_rotation: 0.0,
         }
     }
 }

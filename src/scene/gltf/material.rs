@@ -313,7 +313,12 @@ impl ImageSet<'_> {
             Some((tex, coord, info.get("extensions").and_then(|e| e.get(TEXTURE_TRANSFORM)).cloned()))
         };
         let (tr_tex, th_tex) = (ext_info("KHR_materials_transmission", "transmissionTexture"), ext_info("KHR_materials_volume", "thicknessTexture"));
+        let an_tex = ext_info("KHR_materials_anisotropy", "anisotropyTexture");
+        let anisotropy = m.extension_value("KHR_materials_anisotropy").cloned();
+        let an_factor = |key: &str| anisotropy.as_ref().and_then(|a| a.get(key)).and_then(|v| v.as_f64()).filter(|v| v.is_finite()).unwrap_or(0.0);
+        let (an_strength, an_rotation) = (an_factor("anisotropyStrength").clamp(0.0, 1.0) as f32, an_factor("anisotropyRotation") as f32);
         let transmission_maps = [slot(self, tr_tex, "transmissionTexture", 10).and_then(|i| self.texture(i, TextureUsage::Data)), slot(self, th_tex, "thicknessTexture", 11).and_then(|i| self.texture(i, TextureUsage::Data))];
+        let anisotropy_map = slot(self, an_tex, "anisotropyTexture", 12).and_then(|i| self.texture(i, TextureUsage::Data));
         let clearcoat_maps = [
             slot(self, cc_tex, "clearcoatTexture", 5).and_then(|i| self.texture(i, TextureUsage::Data)),
             slot(self, cc_rough_tex, "clearcoatRoughnessTexture", 6).and_then(|i| self.texture(i, TextureUsage::Data)),
@@ -375,6 +380,9 @@ impl ImageSet<'_> {
             transmission_map: transmission_maps[0].clone(),
             thickness_map: transmission_maps[1].clone(),
             transmission: self.transmission(m),
+            anisotropy_map,
+            anisotropy_strength: an_strength,
+            anisotropy_rotation: an_rotation,
         };
         if let Some(s) = m.specular() {
             if s.specular_texture().is_some() || s.specular_color_texture().is_some() {

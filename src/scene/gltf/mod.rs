@@ -61,6 +61,7 @@ pub const SUPPORTED_REQUIRED_EXTENSIONS: &[&str] = &[
     "KHR_materials_transmission",
     "KHR_materials_volume",
     "KHR_materials_dispersion",
+    "KHR_materials_anisotropy",
     // Integer and normalized attribute types (Data::floats reads them); the node
     // transforms that dequantize positions apply as any other.
     "KHR_mesh_quantization",
@@ -178,7 +179,16 @@ pub fn load_gltf_slice_with(bytes: &[u8], base: &Path, path_for_messages: &Path,
         data: &data,
         pose,
         globals,
-        materials_with_normal_maps: doc.materials().map(|m| m.normal_texture().is_some()).collect(),
+        // Those that need the tangent frame of their UVs: a normal map, a clearcoat normal
+        // map, or KHR_materials_anisotropy (its direction is given in the tangent frame).
+        materials_needing_tangents: doc
+            .materials()
+            .map(|m| {
+                m.normal_texture().is_some()
+                    || m.extension_value("KHR_materials_clearcoat").is_some_and(|c| c.get("clearcoatNormalTexture").is_some())
+                    || m.extension_value("KHR_materials_anisotropy").is_some()
+            })
+            .collect(),
         default_material: materials.len() - 1,
         meshes: Vec::new(),
         primitive_meshes: HashMap::new(),

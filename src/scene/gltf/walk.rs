@@ -10,7 +10,7 @@ pub(super) struct Walk<'a> {
     pub(super) pose: pose::Pose,
     /// Each node's world transform in that pose (for the skins' joints).
     pub(super) globals: Vec<Mat4>,
-    pub(super) materials_with_normal_maps: Vec<bool>,
+    pub(super) materials_needing_tangents: Vec<bool>,
     pub(super) default_material: usize,
     pub(super) meshes: Vec<Mesh>,
     /// (glTF mesh, primitive, the node when its pose deforms the mesh) → kagami mesh;
@@ -88,7 +88,7 @@ impl Walk<'_> {
                 let mesh = match self.primitive_meshes.get(&key) {
                     Some(&m) => m,
                     None => {
-                        let normal_mapped = material.is_some_and(|m| self.materials_with_normal_maps[m]);
+                        let normal_mapped = material.is_some_and(|m| self.materials_needing_tangents[m]);
                         let deform = mesh::Deform { weights: &weights, joints: joints.as_deref() };
                         let built = mesh::build(self.data, &prim, gmesh.index(), gmesh.name(), normal_mapped, deform)?;
                         self.warnings.extend(built.warnings);
