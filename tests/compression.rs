@@ -17,7 +17,7 @@ fn sample_path(rel: &str, test: &str) -> Option<PathBuf> {
 }
 
 fn load(path: &Path, time: Option<f32>) -> GltfScene {
-    let opts = LoadOptions { scene: None, pose: PoseOptions { time, animation: AnimationChoice::All } };
+    let opts = LoadOptions { scene: None, pose: PoseOptions { time, animation: AnimationChoice::All }, ..Default::default() };
     load_gltf_with(path, &opts).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
 }
 

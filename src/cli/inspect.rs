@@ -50,6 +50,7 @@ pub fn run(args: &InspectArgs) -> Result<(), Failure> {
     }
     if let Some(j) = &json {
         print_extensions(j);
+        print_variants(j);
         print_moving_parts(j);
     }
     if let Some((lo, hi)) = scene::load::bounds(s) {
@@ -243,6 +244,26 @@ mod tests {
         assert_eq!(extension_status("KHR_texture_basisu", true), "supported");
         assert!(extension_status("KHR_materials_volume", true).starts_with("supported"));
         assert!(extension_status("KHR_materials_iridescence", true).starts_with("refused"));
+    }
+}
+
+/// KHR_materials_variants: each variant `--variant` picks, with how many primitives it
+/// changes (those without a mapping for it keep their own material).
+fn print_variants(doc: &Value) {
+    let Some(variants) = doc.pointer("/extensions/KHR_materials_variants/variants").and_then(Value::as_array) else { return };
+    println!("  material variants: {} (--variant NAME|INDEX; without it each primitive's own material)", variants.len());
+    let prims: Vec<&Value> = doc.get("meshes").and_then(Value::as_array).into_iter().flatten().filter_map(|m| m.get("primitives").and_then(Value::as_array)).flatten().collect();
+    for (i, v) in variants.iter().enumerate() {
+        let name = v.get("name").and_then(Value::as_str).unwrap_or("(unnamed)");
+        let changed = prims
+            .iter()
+            .filter(|p| {
+                p.pointer("/extensions/KHR_materials_variants/mappings").and_then(Value::as_array).is_some_and(|maps| {
+                    maps.iter().any(|m| m.get("variants").and_then(Value::as_array).is_some_and(|vs| vs.iter().any(|x| x.as_u64() == Some(i as u64))))
+                })
+            })
+            .count();
+        println!("    {i} '{name}': {changed} primitive(s) mapped");
     }
 }
 

@@ -29,7 +29,7 @@ pub fn load_scene_with(name: &str, camera_index: Option<usize>, opts: &scene::gl
             return Err(Failure::bad_input(format!("--camera-index: '{name}' is not a glTF file")));
         }
         if *opts != scene::gltf::LoadOptions::default() {
-            return Err(Failure::bad_input(format!("--scene, --time and --animation: '{name}' is a built-in scene, not a glTF file")));
+            return Err(Failure::bad_input(format!("--scene, --variant, --time and --animation: '{name}' is a built-in scene, not a glTF file")));
         }
         // An unknown name without an extension: the error names the built-in scenes.
         return Ok((scene::builtin::by_name(name)?, Vec::new()));
@@ -139,7 +139,7 @@ pub fn resolve(args: &RenderArgs) -> Result<Resolved, Failure> {
 /// Builds the scene that `args` describe, preset and overrides applied.
 pub fn build_scene(args: &RenderArgs) -> Result<Scene, Failure> {
     let name = args.scene.as_deref().unwrap_or("spheres");
-    let opts = scene::gltf::LoadOptions { scene: args.gltf_scene, pose: scene::gltf::PoseOptions { time: args.time, animation: args.animation.clone().unwrap_or_default() } };
+    let opts = scene::gltf::LoadOptions { scene: args.gltf_scene, variant: args.variant.clone(), pose: scene::gltf::PoseOptions { time: args.time, animation: args.animation.clone().unwrap_or_default() } };
     if args.animation.is_some() && args.time.is_none() {
         return Err(Failure::bad_input("--animation picks what --time plays: give --time SECONDS too"));
     }

@@ -165,6 +165,9 @@ pub(super) struct Scenario {
     /// `--animation`: an index or a name (or "all").
     #[serde(default)]
     pub(super) animation: Option<serde_json::Value>,
+    /// `--variant`: a KHR_materials_variants name or index.
+    #[serde(default)]
+    pub(super) variant: Option<serde_json::Value>,
     /// `--integrator`: "raster" or "path", with the path tracer's `spp`, `maxBounces` and `seed`.
     #[serde(default)]
     pub(super) integrator: Option<String>,
@@ -310,6 +313,11 @@ pub(super) fn to_argv(s: &Scenario, dir: &Path) -> Vec<String> {
     match &s.animation {
         Some(serde_json::Value::String(a)) => flag("animation", a.clone()),
         Some(v) => flag("animation", v.to_string()),
+        None => {}
+    }
+    match &s.variant {
+        Some(serde_json::Value::String(a)) => flag("variant", a.clone()),
+        Some(v) => flag("variant", v.to_string()),
         None => {}
     }
     for l in s.lights.iter().flatten() {

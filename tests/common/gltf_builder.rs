@@ -157,6 +157,12 @@ impl Gltf {
         self.textures.len() - 1
     }
 
+    /// Sets extension `name` of the first primitive of node `node`'s mesh to `value`.
+    pub fn primitive_extension(&mut self, node: usize, name: &str, value: Value) {
+        let mesh = self.nodes[node]["mesh"].as_u64().expect("a mesh node") as usize;
+        self.meshes[mesh]["primitives"][0]["extensions"][name] = value;
+    }
+
     pub fn material(&mut self, m: Value) -> usize {
         self.materials.push(m);
         self.materials.len() - 1

@@ -186,6 +186,10 @@ pub struct RenderArgs {
     /// Draw the glTF file's scene N instead of its default scene.
     #[arg(long = "scene", id = "gltf_scene", value_name = "N")]
     pub gltf_scene: Option<usize>,
+    /// Draw a glTF file's material variant (KHR_materials_variants), by name or index
+    /// [default: each primitive's own material]; `inspect` lists them.
+    #[arg(long, value_name = "NAME|INDEX")]
+    pub variant: Option<String>,
     /// Pose a glTF file's animations at this time, in seconds (times outside an
     /// animation's keyframes clamp to its ends); without it, the file's static pose.
     #[arg(long, value_name = "SECONDS", value_parser = parse_time, allow_hyphen_values = true)]

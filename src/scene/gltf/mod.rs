@@ -25,7 +25,9 @@ mod pose;
 mod meshopt;
 mod draco;
 mod uri;
+mod variants;
 mod walk;
+pub use variants::names as variant_names;
 use walk::Walk;
 pub use walk::FAR_OVER_NEAR_WHEN_INFINITE;
 use uri::{decode_data_uri, resolve_uri};
@@ -40,6 +42,8 @@ pub use pose::{AnimationChoice, PoseOptions};
 pub struct LoadOptions {
     /// `--scene N`; None: the default scene, else scene 0.
     pub scene: Option<usize>,
+    /// `--variant NAME|INDEX` (KHR_materials_variants); None: each primitive's own material.
+    pub variant: Option<String>,
     pub pose: PoseOptions,
 }
 
@@ -62,6 +66,8 @@ pub const SUPPORTED_REQUIRED_EXTENSIONS: &[&str] = &[
     "KHR_materials_volume",
     "KHR_materials_dispersion",
     "KHR_materials_anisotropy",
+    // Each primitive's material for the variant --variant names (variants.rs).
+    "KHR_materials_variants",
     // Integer and normalized attribute types (Data::floats reads them); the node
     // transforms that dequantize positions apply as any other.
     "KHR_mesh_quantization",
@@ -175,7 +181,10 @@ pub fn load_gltf_slice_with(bytes: &[u8], base: &Path, path_for_messages: &Path,
     warnings.extend(material_warnings);
     let pose = pose::Pose::new(&data, &opts.pose, &mut |w| warnings.push(w))?;
     let globals = pose.globals(&doc);
+    let variant = variants::resolve(&cx, &doc, opts.variant.as_deref())?;
+    warnings.extend(variants::check(&doc).into_iter().map(|w| format!("{}: {w}", cx.model)));
     let mut walk = Walk {
+        variant,
         data: &data,
         pose,
         globals,

@@ -11,6 +11,8 @@ pub(super) struct Walk<'a> {
     /// Each node's world transform in that pose (for the skins' joints).
     pub(super) globals: Vec<Mat4>,
     pub(super) materials_needing_tangents: Vec<bool>,
+    /// KHR_materials_variants: the variant drawn (None: each primitive's own material).
+    pub(super) variant: Option<usize>,
     pub(super) default_material: usize,
     pub(super) meshes: Vec<Mesh>,
     /// (glTF mesh, primitive, the node when its pose deforms the mesh) → kagami mesh;
@@ -84,7 +86,7 @@ impl Walk<'_> {
             };
             for prim in gmesh.primitives() {
                 let key = (gmesh.index(), prim.index(), deformed.then_some(i));
-                let material = prim.material().index();
+                let material = super::variants::material(&prim, self.variant, self.materials_needing_tangents.len());
                 let mesh = match self.primitive_meshes.get(&key) {
                     Some(&m) => m,
                     None => {
