@@ -54,7 +54,7 @@ const ANISOTROPY_ALONG_TANGENT: [u8; 4] = [255, 128, 255, 255];
 
 /// Every texture slot, in the material's slot order (`Material::textures`, the
 /// per-slot samplers, texture coordinates and transforms of `scene::Material`).
-pub const SLOTS: [TextureSlot; 13] = [
+pub const SLOTS: [TextureSlot; 15] = [
     TextureSlot { label: "albedo", feature: "core", texture_define: "BINDING_ALBEDO", texture_glsl: "g_albedo", sampler_glsl: "g_sampler", texture_binding: 0, sampler_define: "BINDING_SAMPLER", sampler_binding: 3, default_texel: WHITE, srgb: true, has_map: Some(("HAS_ALBEDO_MAP", 2)) },
     TextureSlot { label: "normal", feature: "core", texture_define: "BINDING_NORMAL", texture_glsl: "g_normalMap", sampler_glsl: "g_normalSampler", texture_binding: 1, sampler_define: "BINDING_NORMAL_SAMPLER", sampler_binding: 6, default_texel: FLAT_NORMAL, srgb: false, has_map: Some(("HAS_NORMAL_MAP", 3)) },
     // White: the metallic and smoothness factors alone (R and A).
@@ -77,10 +77,13 @@ pub const SLOTS: [TextureSlot; 13] = [
     // KHR_materials_anisotropy's direction (RG, tangent space, [0,1] for [-1,1]) and
     // strength (B): the default is +X at full strength, the factors alone.
     TextureSlot { label: "anisotropy", feature: "anisotropy", texture_define: "BINDING_ANISOTROPY", texture_glsl: "g_anisotropyMap", sampler_glsl: "g_anisotropySampler", texture_binding: 25, sampler_define: "BINDING_ANISOTROPY_SAMPLER", sampler_binding: 26, default_texel: ANISOTROPY_ALONG_TANGENT, srgb: false, has_map: None },
+    // White: KHR_materials_iridescence's factor alone (R), and the thickness maximum (G).
+    TextureSlot { label: "iridescence", feature: "iridescence", texture_define: "BINDING_IRIDESCENCE", texture_glsl: "g_iridescenceMap", sampler_glsl: "g_iridescenceSampler", texture_binding: 27, sampler_define: "BINDING_IRIDESCENCE_SAMPLER", sampler_binding: 29, default_texel: WHITE, srgb: false, has_map: None },
+    TextureSlot { label: "iridescence thickness", feature: "iridescence", texture_define: "BINDING_IRIDESCENCE_THICKNESS", texture_glsl: "g_iridescenceThicknessMap", sampler_glsl: "g_iridescenceThicknessSampler", texture_binding: 28, sampler_define: "BINDING_IRIDESCENCE_THICKNESS_SAMPLER", sampler_binding: 30, default_texel: WHITE, srgb: false, has_map: None },
 ];
 
 /// Every material feature.
-pub const FEATURES: [MaterialFeature; 6] = [
+pub const FEATURES: [MaterialFeature; 7] = [
     MaterialFeature { name: "core", extension: None, spec: None, lean_off: false, gbuffer: true, tag: "", params: &[] },
     // KHR_materials_ior and KHR_materials_specular: standard's dielectric Fresnel.
     MaterialFeature { name: "dielectric", extension: Some("KHR_materials_ior KHR_materials_specular"), spec: Some(("HAS_DIELECTRIC_PARAMS", 25)), lean_off: true, gbuffer: false, tag: "ior/specular", params: &["MATERIAL_SPECULAR", "MATERIAL_DIELECTRIC"] },
@@ -99,6 +102,8 @@ pub const FEATURES: [MaterialFeature; 6] = [
         params: &["MATERIAL_TRANSMISSION", "MATERIAL_VOLUME"],
     },
     // KHR_materials_anisotropy: the base's GGX lobe stretched along a direction.
+    // KHR_materials_iridescence: a thin film over the base, in every Fresnel of the base.
+    MaterialFeature { name: "iridescence", extension: Some("KHR_materials_iridescence"), spec: Some(("HAS_IRIDESCENCE", 30)), lean_off: true, gbuffer: false, tag: "iridescence", params: &["MATERIAL_IRIDESCENCE"] },
     MaterialFeature { name: "anisotropy", extension: Some("KHR_materials_anisotropy"), spec: Some(("HAS_ANISOTROPY", 29)), lean_off: true, gbuffer: false, tag: "anisotropy", params: &["MATERIAL_ANISOTROPY"] },
 ];
 

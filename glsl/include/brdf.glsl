@@ -386,11 +386,19 @@ vec3 ibl_fms_ems(vec3 f0, float f90, vec2 dfg) {
 // KHR_materials_ior / _specular change them as fresnel_mix_specular does).
 // diffuseLight = E(n)/pi (irradiance as radiance), specLight the prefiltered radiance
 // along the reflection. Inputs clamped like BRDF_Standard's.
+vec3 ibl_standard_layered(vec3 albedo, vec3 metalF0, float metallic, vec3 f0d, float f90d, vec3 diffuseLight, vec3 specLight, vec2 dfg, bool multiscatter);
 vec3 ibl_standard_dielectric(vec3 albedo, float metallic, vec3 f0d, float f90d, vec3 diffuseLight, vec3 specLight, vec2 dfg, bool multiscatter) {
+    return ibl_standard_layered(albedo, albedo, metallic, f0d, f90d, diffuseLight, specLight, dfg, multiscatter);
+}
+
+// ibl_standard_dielectric with the metal's f0 apart from its base colour (`metalF0`:
+// KHR_materials_iridescence moves it toward the thin film's).
+vec3 ibl_standard_layered(vec3 albedo, vec3 metalF0, float metallic, vec3 f0d, float f90d, vec3 diffuseLight, vec3 specLight, vec2 dfg, bool multiscatter) {
     vec3 base = clamp(albedo, vec3(0.0), vec3(1.0));
+    vec3 mf0 = clamp(metalF0, vec3(0.0), vec3(1.0));
     float metal = clamp(metallic, 0.0, 1.0);
     vec3 kd = ibl_fss_ess(f0d, f90d, dfg) + (multiscatter ? ibl_fms_ems(f0d, f90d, dfg) : vec3(0.0));
-    vec3 km = ibl_fss_ess(base, 1.0, dfg) + (multiscatter ? ibl_fms_ems(base, 1.0, dfg) : vec3(0.0));
+    vec3 km = ibl_fss_ess(mf0, 1.0, dfg) + (multiscatter ? ibl_fms_ems(mf0, 1.0, dfg) : vec3(0.0));
     vec3 dielectric = diffuseLight * base * (vec3(1.0) - kd) + specLight * kd;
     vec3 metalLight = specLight * km;
     return dielectric + metal * (metalLight - dielectric);
@@ -472,11 +480,6 @@ vec3 light_radiance_dielectric(Surface s, vec3 L, vec3 lightColor, float ior, ve
 #else
     return shade_standard_dielectric(s, L, lightColor, ior, specularColor, specularWeight, diffuseWeight);
 #endif
-}
-
-// standard's light with an anisotropic specular lobe (fp32 in both precisions).
-vec3 light_radiance_anisotropic(Surface s, vec3 L, vec3 lightColor, float ior, vec3 specularColor, float specularWeight, float diffuseWeight, vec3 t, float strength) {
-    return shade_standard_anisotropic(s, L, lightColor, ior, specularColor, specularWeight, diffuseWeight, t, strength);
 }
 
 vec3 ambient_radiance(uint model, Surface s, vec3 ambient) {

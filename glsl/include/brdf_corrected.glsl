@@ -136,32 +136,45 @@ float V_GGX_anisotropic(float NoL, float NoV, float ToV, float BoV, float ToL, f
     return 0.5 / max(lv + ll, float(BRDF_MIN_DIVISOR));
 }
 
-// Standard's BRDF (with the dielectric parameters) whose specular lobe is the
-// anisotropic one: the spec's material with specular_brdf replaced, nothing else.
-vec3 BRDF_Standard_anisotropic(vec3 n, vec3 l, vec3 v, vec3 t, float strength, vec3 albedo, float metallic, float smoothness, float ior, vec3 specularColor, float specularWeight, float diffuseWeight) {
-    GgxGeometry g = ggx_geometry(real3(n), real3(l), real3(v), real3(albedo), real(metallic), real(smoothness));
+// Standard's BRDF (with the dielectric parameters), extended: with
+// KHR_materials_anisotropy (strength > 0) the stretched lobe replaces specular_brdf;
+// with KHR_materials_iridescence (iridescence > 0) each Fresnel is mixed toward the thin
+// film's reflectance at N.V (irD over the dielectric's f0, irM over the metal's base
+// colour: iridescence.glsl), as the extension mixes them. Nothing else changes: with
+// both off it is BRDF_Standard_dielectric.
+vec3 BRDF_Standard_layered(vec3 n, vec3 l, vec3 v, Surface s, float ior, vec3 specularColor, float specularWeight, float diffuseWeight, vec3 t, float strength, float iridescence, vec3 irD, vec3 irM) {
+    GgxGeometry g = ggx_geometry(real3(n), real3(l), real3(v), s.albedo, s.metallic, s.smoothness);
     vec3 h = normalize(l + v);
-    vec3 b = cross(n, t);
     float a = float(g.a);
-    float at = mix(a, 1.0, strength * strength);
-    float ab = a;
     float NoL = float(g.NoL);
     float NoV = float(g.NoV);
-    float spec = D_GGX_anisotropic(clamp(dot(n, h), 0.0, 1.0), dot(t, h), dot(b, h), at, ab) * V_GGX_anisotropic(NoL, NoV, dot(t, v), dot(b, v), dot(t, l), dot(b, l), at, ab);
-    real3 specular = real3(real(min(spec, float(REAL_MAX))));
-    real3 dielectric = fresnel_mix_specular(real(ior), real3(specularColor), real(specularWeight), diffuse_brdf(g.baseColor) * real(diffuseWeight), specular, g.VoH);
-    real3 metalBrdf = conductor_fresnel(g.baseColor, specular, g.VoH);
-    return vec3(mix(dielectric, metalBrdf, g.metal));
+    float VoH = float(g.VoH);
+    float spec;
+    if (strength > 0.0) {
+        vec3 b = cross(n, t);
+        float at = mix(a, 1.0, strength * strength);
+        spec = D_GGX_anisotropic(clamp(dot(n, h), 0.0, 1.0), dot(t, h), dot(b, h), at, a) * V_GGX_anisotropic(NoL, NoV, dot(t, v), dot(b, v), dot(t, l), dot(b, l), at, a);
+    } else {
+        spec = specular_brdf(g.NoH, g.oneMinusNoHSquared, g.NoV, g.NoL, g.a);
+    }
+    spec = min(spec, float(REAL_MAX));
+    vec3 base = vec3(g.baseColor);
+    float fc = float(pow5(real(1.0 - VoH)));
+    vec3 f0 = min(vec3(float(f0_from_ior(real(ior)))) * specularColor, vec3(1.0)) * specularWeight;
+    vec3 frD = mix(f0 + (vec3(specularWeight) - f0) * fc, irD, iridescence);
+    vec3 frM = mix(base + (vec3(1.0) - base) * fc, irM, iridescence);
+    vec3 dielectric = mix(base * float(Fd_Lambert()) * diffuseWeight, vec3(spec), frD);
+    return mix(dielectric, spec * frM, float(g.metal));
 }
 
-// The anisotropic lobe's light from direction L (unit), lightColor its illuminance.
-vec3 shade_standard_anisotropic(Surface s, vec3 L, vec3 lightColor, float ior, vec3 specularColor, float specularWeight, float diffuseWeight, vec3 t, float strength) {
+// BRDF_Standard_layered's light from direction L (unit), lightColor its illuminance.
+vec3 shade_standard_layered(Surface s, vec3 L, vec3 lightColor, float ior, vec3 specularColor, float specularWeight, float diffuseWeight, vec3 t, float strength, float iridescence, vec3 irD, vec3 irM) {
     vec3 n = vec3(brdf_safe_normalize(s.N));
     vec3 l = vec3(brdf_safe_normalize(real3(L)));
     vec3 v = vec3(brdf_safe_normalize(s.V));
     float NoL = clamp(dot(n, l), 0.0, 1.0);
     if (!(NoL > 0.0)) return vec3(0.0);
-    return BRDF_Standard_anisotropic(n, l, v, t, strength, vec3(s.albedo), float(s.metallic), float(s.smoothness), ior, specularColor, specularWeight, diffuseWeight) * lightColor * NoL;
+    return BRDF_Standard_layered(n, l, v, s, ior, specularColor, specularWeight, diffuseWeight, t, strength, iridescence, irD, irM) * lightColor * NoL;
 }
 
 // The direction the environment's specular light is looked up along for an

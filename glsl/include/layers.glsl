@@ -18,6 +18,11 @@ struct Dielectric {
     float diffuseWeight;
     float anisotropy;
     vec3 anisotropyT;
+    // KHR_materials_iridescence: the film's weight (0: none) and its Fresnel at N.V over
+    // the dielectric's f0 (irD) and over the metal's base colour (irM).
+    float iridescence;
+    vec3 irD;
+    vec3 irM;
 };
 
 // glTF's defaults: IOR 1.5, white, weight 1 (shade_lit then shades as fresnel_mix does).
@@ -29,6 +34,9 @@ Dielectric dielectric_default() {
     d.diffuseWeight = 1.0;
     d.anisotropy = 0.0;
     d.anisotropyT = vec3(1.0, 0.0, 0.0);
+    d.iridescence = 0.0;
+    d.irD = vec3(0.0);
+    d.irM = vec3(0.0);
     return d;
 }
 

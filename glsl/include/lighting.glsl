@@ -11,6 +11,7 @@
 #include "ibl.glsl"
 #include "punctual.glsl"
 #include "layers.glsl"
+#include "iridescence.glsl"
 #include "shadow.glsl"
 #include "ao.glsl"
 
@@ -72,6 +73,21 @@ vec3 env_reference(Surface s, uvec2 pixel) {
     return SHADING_IS_GLTF(SHADING_MODEL) ? mean : vec3(s.albedo) * mean;
 }
 
+// standard's split sum with the dielectric parameters (f0 its f0): ibl_standard_dielectric,
+// with KHR_materials_iridescence each f0 moved toward the one whose Schlick Fresnel at
+// N.V is the film's there (schlick_f0_of: a film of thickness 0 leaves them as they are).
+vec3 env_standard(Surface s, Dielectric dielectric, vec3 f0, float NoV, vec3 diffuseLight, vec3 specLight, vec2 dfg) {
+    vec3 base = clamp(vec3(s.albedo), vec3(0.0), vec3(1.0));
+    vec3 metalF0 = base;
+    if (HAS_IRIDESCENCE) {
+        if (dielectric.iridescence > 0.0) {
+            f0 = mix(f0, schlick_f0_of(dielectric.irD, NoV, dielectric.specularWeight), dielectric.iridescence);
+            metalF0 = mix(base, schlick_f0_of(dielectric.irM, NoV, 1.0), dielectric.iridescence);
+        }
+    }
+    return ibl_standard_layered(base, metalF0, float(s.metallic), f0, dielectric.specularWeight, diffuseLight, specLight, dfg, MULTISCATTER);
+}
+
 // The direction the split sum reads the prefiltered environment along: the reflection,
 // or with KHR_materials_anisotropy about the bent normal (anisotropic_reflection).
 vec3 specular_direction(vec3 n, vec3 v, float rough, Dielectric dielectric) {
@@ -102,7 +118,7 @@ vec3 env_split_sum(Surface s, Dielectric dielectric) {
         // KHR_materials_ior / _specular, as fresnel_mix_specular builds the dielectric;
         // KHR_materials_transmission's share of the diffuse transmits instead.
         vec3 f0 = min(vec3(float(f0_from_ior(real(dielectric.ior)))) * dielectric.specularColor, vec3(1.0)) * dielectric.specularWeight;
-        return ibl_standard_dielectric(vec3(s.albedo), float(s.metallic), f0, dielectric.specularWeight, diffuseLight * dielectric.diffuseWeight, specLight, dfg, MULTISCATTER);
+        return env_standard(s, dielectric, f0, NoV, diffuseLight * dielectric.diffuseWeight, specLight, dfg);
     }
     return ibl_standard(vec3(s.albedo), float(s.metallic), diffuseLight, specLight, dfg, MULTISCATTER);
 }
@@ -120,7 +136,7 @@ vec3 env_split_sum_occluded(Surface s, Dielectric dielectric, vec3 diffuseOcc, f
     vec2 dfg = dfg_lookup(NoV, rough);
     if (HAS_DIELECTRIC_PARAMS && SHADING_MODEL == SHADING_STANDARD) {
         vec3 f0 = min(vec3(float(f0_from_ior(real(dielectric.ior)))) * dielectric.specularColor, vec3(1.0)) * dielectric.specularWeight;
-        return ibl_standard_dielectric(vec3(s.albedo), float(s.metallic), f0, dielectric.specularWeight, diffuseLight * dielectric.diffuseWeight, specLight, dfg, MULTISCATTER);
+        return env_standard(s, dielectric, f0, NoV, diffuseLight * dielectric.diffuseWeight, specLight, dfg);
     }
     return ibl_standard(vec3(s.albedo), float(s.metallic), diffuseLight, specLight, dfg, MULTISCATTER);
 }
@@ -168,12 +184,18 @@ vec3 shade_light(Surface s, vec3 L, vec3 color, Dielectric dielectric, bool comp
     if (HAS_DIELECTRIC_PARAMS && SHADING_MODEL == SHADING_STANDARD) {
         radiance = light_radiance_dielectric(s, L, color, dielectric.ior, dielectric.specularColor, dielectric.specularWeight, dielectric.diffuseWeight);
     }
-    // KHR_materials_anisotropy: the same material with the stretched lobe (its
-    // multi-scatter extra below stays the isotropic lobe's).
+    // KHR_materials_anisotropy and _iridescence: the same material with the stretched
+    // lobe and the thin film's Fresnel (the multi-scatter extra below stays the plain
+    // lobe's).
+    bool layered = false;
     if (HAS_ANISOTROPY) {
-        if (SHADING_MODEL == SHADING_STANDARD && dielectric.anisotropy > 0.0) {
-            radiance = light_radiance_anisotropic(s, L, color, dielectric.ior, dielectric.specularColor, dielectric.specularWeight, dielectric.diffuseWeight, dielectric.anisotropyT, dielectric.anisotropy);
-        }
+        layered = dielectric.anisotropy > 0.0;
+    }
+    if (HAS_IRIDESCENCE) {
+        layered = layered || dielectric.iridescence > 0.0;
+    }
+    if (layered && SHADING_MODEL == SHADING_STANDARD) {
+        radiance = shade_standard_layered(s, L, color, dielectric.ior, dielectric.specularColor, dielectric.specularWeight, dielectric.diffuseWeight, dielectric.anisotropyT, dielectric.anisotropy, dielectric.iridescence, dielectric.irD, dielectric.irM);
     }
     if (compensate) {
         radiance += standard_ms_extra(s, L, f0d, f90d, ess) * color;

@@ -111,6 +111,13 @@ const bool HAS_TRANSMISSION = BAKED_HAS_TRANSMISSION;
 #else
 layout(constant_id = SPEC_ID_HAS_TRANSMISSION) const bool HAS_TRANSMISSION = false;
 #endif
+// KHR_materials_iridescence: a thin film's Fresnel mixed into the base's (forward and
+// visibility-buffer paths).
+#ifdef BAKED_HAS_IRIDESCENCE
+const bool HAS_IRIDESCENCE = BAKED_HAS_IRIDESCENCE;
+#else
+layout(constant_id = SPEC_ID_HAS_IRIDESCENCE) const bool HAS_IRIDESCENCE = false;
+#endif
 // KHR_materials_anisotropy: the base's GGX lobe stretched along a tangent direction
 // (forward and visibility-buffer paths).
 #ifdef BAKED_HAS_ANISOTROPY

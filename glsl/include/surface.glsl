@@ -129,6 +129,9 @@ struct ShadingInputs {
     // direction the lobe stretches along, in the plane of N.
     float anisotropy;
     vec3 anisotropyT;
+    // KHR_materials_iridescence (HAS_IRIDESCENCE): the film's weight and thickness (nm).
+    float iridescence;
+    float iridescenceThickness;
 };
 
 // Whether texture `k` (TEX_*) reads TEXCOORD_1.
@@ -251,6 +254,17 @@ ShadingInputs shading_inputs(Interpolants v) {
         // Into the plane of the shading normal (a normal map tilts it).
         si.anisotropyT = safe_normalize(T - N * dot(N, T), safe_normalize(tangent - N * dot(N, tangent), vec3(1.0, 0.0, 0.0)));
         si.anisotropy = clamp(strength, 0.0, 1.0);
+    }
+    si.iridescence = 0.0;
+    si.iridescenceThickness = 0.0;
+    if (HAS_IRIDESCENCE) {
+        si.iridescence = clamp(MATERIAL_IRIDESCENCE.x * SAMPLE_MAP(g_iridescenceMap, g_iridescenceSampler, TEX_IRIDESCENCE).r, 0.0, 1.0);
+        // A negative maximum: no thickness texture, the maximum is the thickness.
+        float hi = abs(MATERIAL_IRIDESCENCE.w);
+        si.iridescenceThickness = hi;
+        if (MATERIAL_IRIDESCENCE.w > 0.0) {
+            si.iridescenceThickness = mix(MATERIAL_IRIDESCENCE.z, hi, SAMPLE_MAP(g_iridescenceThicknessMap, g_iridescenceThicknessSampler, TEX_IRIDESCENCE_THICKNESS).g);
+        }
     }
     si.transmission = 0.0;
     si.thickness = 0.0;

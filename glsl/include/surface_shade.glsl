@@ -22,6 +22,16 @@ vec3 surface_radiance(ShadingInputs si, vec3 worldPos, uvec2 pixel) {
         dielectric.anisotropy = si.anisotropy;
         dielectric.anisotropyT = si.anisotropyT;
     }
+    if (HAS_IRIDESCENCE) {
+        // The film's Fresnel at N.V, once per pixel (the extension evaluates it there).
+        dielectric.iridescence = si.iridescence;
+        if (si.iridescence > 0.0) {
+            float NoV = max(clamp(dot(vec3(si.s.N), vec3(si.s.V)), 0.0, 1.0), float(MIN_N_DOT_V));
+            vec3 f0 = min(vec3(float(f0_from_ior(real(dielectric.ior)))) * dielectric.specularColor, vec3(1.0)) * dielectric.specularWeight;
+            dielectric.irD = thin_film_fresnel(MATERIAL_IRIDESCENCE.y, si.iridescenceThickness, NoV, f0);
+            dielectric.irM = thin_film_fresnel(MATERIAL_IRIDESCENCE.y, si.iridescenceThickness, NoV, clamp(vec3(si.s.albedo), vec3(0.0), vec3(1.0)));
+        }
+    }
 #ifdef KAGAMI_FORWARD_TRANSMISSION
     if (HAS_TRANSMISSION) {
         dielectric.diffuseWeight = 1.0 - si.transmission;

@@ -100,6 +100,8 @@ fn gltf_slots(m: &Material) -> Vec<Slot<'_>> {
         ("transmission", &["extensions", "KHR_materials_transmission", "transmissionTexture"], Some(&m.transmission_map)),
         ("thickness", &["extensions", "KHR_materials_volume", "thicknessTexture"], Some(&m.thickness_map)),
         ("anisotropy", &["extensions", "KHR_materials_anisotropy", "anisotropyTexture"], Some(&m.anisotropy_map)),
+        ("iridescence", &["extensions", "KHR_materials_iridescence", "iridescenceTexture"], Some(&m.iridescence_map)),
+        ("iridescence thickness", &["extensions", "KHR_materials_iridescence", "iridescenceThicknessTexture"], Some(&m.iridescence_thickness_map)),
         ("specular", &["extensions", "KHR_materials_specular", "specularTexture"], None),
         ("specular colour", &["extensions", "KHR_materials_specular", "specularColorTexture"], None),
     ]
@@ -239,11 +241,12 @@ mod tests {
     fn extension_status_follows_the_loader() {
         assert_eq!(extension_status("KHR_materials_clearcoat", true), "supported");
         assert!(extension_status("KHR_materials_transmission", false).starts_with("supported (the forward path"));
-        assert_eq!(extension_status("KHR_materials_iridescence", false), "ignored with a warning");
+        assert_eq!(extension_status("KHR_materials_iridescence", false), "supported");
+        assert_eq!(extension_status("KHR_materials_diffuse_transmission", false), "ignored with a warning");
         assert_eq!(extension_status("KHR_draco_mesh_compression", true), "supported");
         assert_eq!(extension_status("KHR_texture_basisu", true), "supported");
         assert!(extension_status("KHR_materials_volume", true).starts_with("supported"));
-        assert!(extension_status("KHR_materials_iridescence", true).starts_with("refused"));
+        assert!(extension_status("KHR_materials_diffuse_transmission", true).starts_with("refused"));
     }
 }
 

@@ -134,6 +134,28 @@ pub struct Material {
     pub anisotropy_map: Option<Arc<Texture>>,
     pub anisotropy_strength: f32,
     pub anisotropy_rotation: f32,
+    /// KHR_materials_iridescence: its textures (factor in R; the thickness in G, between
+    /// the minimum and maximum) and factors.
+    pub iridescence_map: Option<Arc<Texture>>,
+    pub iridescence_thickness_map: Option<Arc<Texture>>,
+    pub iridescence: Iridescence,
+}
+
+/// KHR_materials_iridescence's factors: the film's weight (0: none), IOR and thickness
+/// range in nanometres (without a thickness texture, the maximum).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Iridescence {
+    pub factor: f32,
+    pub ior: f32,
+    pub thickness_min: f32,
+    pub thickness_max: f32,
+}
+
+impl Default for Iridescence {
+    /// The extension's defaults: no film, IOR 1.3, 100 to 400 nm.
+    fn default() -> Iridescence {
+        Iridescence { factor: 0.0, ior: 1.3, thickness_min: 100.0, thickness_max: 400.0 }
+    }
 }
 
 /// KHR_materials_transmission's factor, KHR_materials_volume's medium,
@@ -161,7 +183,7 @@ pub struct Volume {
 impl Material {
     /// The texture slots, in the order of the material descriptor set's texture bindings
     /// (TEX_* in bindings.glsl: albedo, normal, metallic-smooth, occlusion, emissive,
-    /// clearcoat, its roughness and normal, sheen colour and roughness, transmission, thickness, anisotropy).
+    /// clearcoat, its roughness and normal, sheen colour and roughness, transmission, thickness, anisotropy, iridescence and its thickness).
     pub fn textures(&self) -> [&Option<Arc<Texture>>; MATERIAL_TEXTURES] {
         [
             &self.albedo,
@@ -177,6 +199,8 @@ impl Material {
             &self.transmission_map,
             &self.thickness_map,
             &self.anisotropy_map,
+            &self.iridescence_map,
+            &self.iridescence_thickness_map,
         ]
     }
 
@@ -184,13 +208,14 @@ impl Material {
     /// (src/features.rs): its switch is then on in the material's pipeline.
     pub fn has_feature(&self, name: &str) -> bool {
         match name {
-            // A transmissive material shades its dielectric by the same code (its diffuse
-            // share is what transmission scales).
-            "dielectric" => self.has_dielectric_params() || self.has_transmission(),
+            // A transmissive or iridescent material shades its dielectric by the same code
+            // (its diffuse share is what transmission scales, its f0s what the film moves).
+            "dielectric" => self.has_dielectric_params() || self.has_transmission() || self.iridescence.factor > 0.0,
             "clearcoat" => self.has_clearcoat(),
             "sheen" => self.has_sheen(),
             "transmission" => self.has_transmission(),
             "anisotropy" => self.anisotropy_strength > 0.0,
+            "iridescence" => self.iridescence.factor > 0.0,
             _ => false,
         }
     }
@@ -216,6 +241,12 @@ impl Material {
                 vec![[t.factor, thickness, distance, t.dispersion], [color[0], color[1], color[2], 0.0]]
             }
             // MATERIAL_ANISOTROPY: strength, the rotation's cosine and sine, 1 with a texture.
+            // MATERIAL_IRIDESCENCE: factor, the film's IOR, thickness minimum and maximum (nm;
+            // negated without a thickness texture: the maximum is then the thickness).
+            "iridescence" => {
+                let i = self.iridescence;
+                vec![[i.factor, i.ior, i.thickness_min, if self.iridescence_thickness_map.is_some() { i.thickness_max } else { -i.thickness_max }]]
+            }
             "anisotropy" => vec![[self.anisotropy_strength, self.anisotropy_rotation.cos(), self.anisotropy_rotation.sin(), if self.anisotropy_map.is_some() { 1.0 } else { 0.0 }]],
             _ => Vec::new(),
         }
@@ -317,6 +348,9 @@ impl Default for Material {
             anisotropy_map: None,
             anisotropy_strength: 0.0,
             anisotropy_rotation: 0.0,
+            iridescence_map: None,
+            iridescence_thickness_map: None,
+            iridescence: Iridescence::default(),
         }
     }
 }
@@ -463,6 +497,9 @@ mod feature_table_tests {
         m.ior = 1.4;
         m.clearcoat_factor = 0.5;
         m.sheen_color_factor = [0.5; 3];
+        m.transmission.factor = 0.5;
+        m.anisotropy_strength = 0.5;
+        m.iridescence.factor = 0.5;
         for f in crate::features::FEATURES.iter().filter(|f| f.spec.is_some()) {
             assert!(m.has_feature(f.name), "Material::has_feature does not know '{}'", f.name);
             assert_eq!(m.feature_params(f.name).len(), f.params.len(), "Material::feature_params of '{}'", f.name);

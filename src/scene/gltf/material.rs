@@ -319,6 +319,18 @@ impl ImageSet<'_> {
         let (an_strength, an_rotation) = (an_factor("anisotropyStrength").clamp(0.0, 1.0) as f32, an_factor("anisotropyRotation") as f32);
         let transmission_maps = [slot(self, tr_tex, "transmissionTexture", 10).and_then(|i| self.texture(i, TextureUsage::Data)), slot(self, th_tex, "thicknessTexture", 11).and_then(|i| self.texture(i, TextureUsage::Data))];
         let anisotropy_map = slot(self, an_tex, "anisotropyTexture", 12).and_then(|i| self.texture(i, TextureUsage::Data));
+        let (ir_tex, ir_th_tex) = (ext_info("KHR_materials_iridescence", "iridescenceTexture"), ext_info("KHR_materials_iridescence", "iridescenceThicknessTexture"));
+        let iridescence_maps = [slot(self, ir_tex, "iridescenceTexture", 13).and_then(|i| self.texture(i, TextureUsage::Data)), slot(self, ir_th_tex, "iridescenceThicknessTexture", 14).and_then(|i| self.texture(i, TextureUsage::Data))];
+        let iridescence = m.extension_value("KHR_materials_iridescence").map_or_else(crate::scene::Iridescence::default, |e| {
+            let d = crate::scene::Iridescence::default();
+            let get = |key: &str, default: f32| e.get(key).and_then(|v| v.as_f64()).filter(|v| v.is_finite()).map_or(default, |v| v as f32);
+            crate::scene::Iridescence {
+                factor: get("iridescenceFactor", 0.0).clamp(0.0, 1.0),
+                ior: get("iridescenceIor", d.ior).max(1.0),
+                thickness_min: get("iridescenceThicknessMinimum", d.thickness_min).max(0.0),
+                thickness_max: get("iridescenceThicknessMaximum", d.thickness_max).max(0.0),
+            }
+        });
         let clearcoat_maps = [
             slot(self, cc_tex, "clearcoatTexture", 5).and_then(|i| self.texture(i, TextureUsage::Data)),
             slot(self, cc_rough_tex, "clearcoatRoughnessTexture", 6).and_then(|i| self.texture(i, TextureUsage::Data)),
@@ -383,6 +395,9 @@ impl ImageSet<'_> {
             anisotropy_map,
             anisotropy_strength: an_strength,
             anisotropy_rotation: an_rotation,
+            iridescence_map: iridescence_maps[0].clone(),
+            iridescence_thickness_map: iridescence_maps[1].clone(),
+            iridescence,
         };
         if let Some(s) = m.specular() {
             if s.specular_texture().is_some() || s.specular_color_texture().is_some() {

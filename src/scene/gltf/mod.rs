@@ -66,6 +66,7 @@ pub const SUPPORTED_REQUIRED_EXTENSIONS: &[&str] = &[
     "KHR_materials_volume",
     "KHR_materials_dispersion",
     "KHR_materials_anisotropy",
+    "KHR_materials_iridescence",
     // Each primitive's material for the variant --variant names (variants.rs).
     "KHR_materials_variants",
     // Integer and normalized attribute types (Data::floats reads them); the node
@@ -91,6 +92,16 @@ const HANDLED_HERE: &[&str] = &[
     "EXT_texture_webp",
     "KHR_draco_mesh_compression",
     "KHR_texture_basisu",
+    // Material extensions read from the JSON (material.rs, variants.rs), which the
+    // crate's features leave out.
+    "KHR_materials_clearcoat",
+    "KHR_materials_sheen",
+    "KHR_materials_transmission",
+    "KHR_materials_volume",
+    "KHR_materials_dispersion",
+    "KHR_materials_anisotropy",
+    "KHR_materials_iridescence",
+    "KHR_materials_variants",
 ];
 
 /// An accessor without a buffer view reads as zeros; past this many elements it is

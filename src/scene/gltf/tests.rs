@@ -287,10 +287,10 @@ fn missing_and_short_buffers() {
 #[test]
 fn unsupported_required_extension() {
     let msg = invalid_msg(load_glb_edited(|j, _| {
-        j["extensionsUsed"] = json!(["KHR_materials_iridescence"]);
-        j["extensionsRequired"] = json!(["KHR_materials_iridescence"]);
+        j["extensionsUsed"] = json!(["KHR_materials_diffuse_transmission"]);
+        j["extensionsRequired"] = json!(["KHR_materials_diffuse_transmission"]);
     }));
-    assert!(msg.starts_with("requires extension KHR_materials_iridescence, which kagami does not support"), "{msg}");
+    assert!(msg.starts_with("requires extension KHR_materials_diffuse_transmission, which kagami does not support"), "{msg}");
 }
 
 #[test]

@@ -1,0 +1,63 @@
+//! KHR_materials_iridescence in the raster paths: a film of thickness 0 leaves the base's
+//! Fresnel as it is (the extension's rule), a real film colours the reflection, and the
+//! model that tests it renders with no warning.
+
+mod common;
+use common::gltf_builder::Gltf;
+use common::*;
+use serde_json::json;
+
+/// The centre pixel of a black dielectric quad (only its specular reflects) seen and lit
+/// head on, in the studio environment too (the split sum's Fresnel and the light's).
+fn centre(name: &str, ext: serde_json::Value, path: &str) -> [f64; 3] {
+    let dir = scratch(&format!("iridescence-{name}"));
+    let mut g = Gltf::default();
+    let m = g.material(json!({"pbrMetallicRoughness": {"baseColorFactor": [0, 0, 0, 1], "metallicFactor": 0.0, "roughnessFactor": 0.3}, "extensions": ext}));
+    g.quad((-1.0, -1.0, 1.0, 1.0), 0.0, m, &[]);
+    g.extensions_used = vec!["KHR_materials_iridescence".into()];
+    let file = dir.join("scene.gltf");
+    g.write(&file);
+    let exr = dir.join("f.exr");
+    let out = run_ok(&[
+        "render", file.to_str().unwrap(), "--size", "9x9", "--camera", "eye=0,0,2,target=0,0,0,up=0,1,0", "--fov", "1", "--light", "dir=0,0,-1,color=1", "--env", "studio", "--shadows", "off",
+        "--ao", "off", "--path", path, "--exr", exr.to_str().unwrap(), "--out", dir.join("f.png").to_str().unwrap(),
+    ]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!stderr.contains("iridescence"), "{name}: {stderr}");
+    let p = read_exr(&exr).px(4, 4);
+    [p[0] as f64, p[1] as f64, p[2] as f64]
+}
+
+#[test]
+fn a_film_of_thickness_zero_is_the_base_fresnel_and_a_real_film_colours_the_reflection() {
+    for path in ["forward", "compute"] {
+        let plain = centre(&format!("plain-{path}"), json!({}), path);
+        let zero = centre(&format!("zero-{path}"), json!({"KHR_materials_iridescence": {"iridescenceFactor": 1.0, "iridescenceThicknessMaximum": 0.0}}), path);
+        for c in 0..3 {
+            assert!(plain[c] > 1e-3, "{path}: no reflection to compare ({plain:?})");
+            assert!((zero[c] / plain[c] - 1.0).abs() < 1e-4, "{path} channel {c}: thickness 0 gives {} against the base's {}", zero[c], plain[c]);
+        }
+        // A 300 nm film of IOR 1.3 on glass: the interference's colour (channels apart
+        // by more than a tenth), and more reflection than the bare glass's 4 %.
+        let film = centre(&format!("film-{path}"), json!({"KHR_materials_iridescence": {"iridescenceFactor": 1.0, "iridescenceThicknessMaximum": 300.0}}), path);
+        let (lo, hi) = film.iter().fold((f64::MAX, 0.0f64), |(lo, hi), &v| (lo.min(v), hi.max(v)));
+        assert!(hi > 1.1 * lo, "{path}: a 300 nm film leaves the reflection grey: {film:?}");
+    }
+}
+
+#[test]
+fn iridescence_suzanne_renders_with_no_warning() {
+    let dir = repo_path("../shared/gltf-samples");
+    if !dir.join("README.md").is_file() {
+        let msg = format!("SKIPPED: the Khronos conformance models are not at {}", dir.display());
+        assert!(std::env::var("CI").as_deref() != Ok("true"), "{msg}; CI=true requires them");
+        println!("{msg}");
+        eprintln!("{msg}");
+        return;
+    }
+    let file = dir.join("IridescenceSuzanne/glTF-Binary/IridescenceSuzanne.glb");
+    let out_dir = scratch("iridescence-suzanne");
+    let out = run_ok(&["render", file.to_str().unwrap(), "--size", "128x96", "--out", out_dir.join("f.png").to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!stderr.contains("KHR_materials_iridescence"), "{stderr}");
+}
