@@ -113,7 +113,8 @@ fn lean_variants_are_taken_only_where_they_fit_and_draw_the_same() {
             let pipelines: Vec<&str> = built.split_once("built: ").map_or(vec![], |(_, b)| b.split(", ").collect());
             assert!(!pipelines.is_empty(), "{model}: {built}");
             for p in &pipelines {
-                let baked_off = ["clearcoat", "sheen", "ior/specular"].iter().any(|f| p.contains(f));
+                // The table's features that lean variants bake off (src/features.rs).
+                let baked_off = kagami::features::FEATURES.iter().filter(|f| f.lean_off).any(|f| p.contains(f.tag));
                 assert_eq!(p.contains("(mesh.lean-"), !full && !baked_off, "{model}, full {full}: {p}");
                 if model == "VertexColorTest" && p.contains(" vertex-colour") && !full {
                     assert!(p.contains(".vcolor.frag)"), "{model}: {p}");
@@ -134,7 +135,9 @@ fn lean_variants_are_taken_only_where_they_fit_and_draw_the_same() {
 fn the_visibility_buffer_draws_each_conformance_model_as_forward_does() {
     let Some(dir) = samples() else { return };
     let out_dir = scratch("conformance-visbuf");
-    for m in MODELS.iter().filter(|m| !["AlphaBlendModeTest", "ClearCoatTest"].contains(&m.name)) {
+    // (LightsPunctualLamp's glass shade transmits on the forward path only: the compute
+    // path draws it opaque, warned.)
+    for m in MODELS.iter().filter(|m| !["AlphaBlendModeTest", "ClearCoatTest", "LightsPunctualLamp"].contains(&m.name)) {
         let file = dir.join(m.name).join(m.file);
         let mut frames = Vec::new();
         for path in ["forward", "compute"] {

@@ -201,7 +201,16 @@ fn material_block(stdout: &str, name: &str) -> String {
     let start = stdout[..at].rfind("  material ").unwrap_or(at);
     let rest = &stdout[start + 2..];
     let end = rest.find("\n  material ").or_else(|| rest.find("\n  extensions")).unwrap_or(rest.len());
-    rest[..end].to_string()
+    // One space after each label's colon (inspect pads the labels to the longest one,
+    // which a new slot changes).
+    rest[..end]
+        .lines()
+        .map(|l| match l.split_once(": ") {
+            Some((k, v)) => format!("{k}: {}", v.trim_start()),
+            None => l.to_string(),
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
 }
 
 /// inspect lists every texture slot kagami reads with the image it names and what was
@@ -219,20 +228,20 @@ fn inspect_lists_slots_factors_and_extensions() {
     assert_eq!(code, Some(0), "{err}");
     // Simple_Coated: baseColorFactor [0.5, 0.02, 0.01, 1], roughness 0.44, clearcoat 1 / 0.03.
     let coated = material_block(&out, "Simple_Coated");
-    for line in ["base colour factor:", "[0.5, 0.02, 0.01, 1]", "roughness factor:           0.44", "clearcoat factor:           1", "clearcoat roughness factor: 0.03", "alpha mode:                 OPAQUE", "ior:                        1.5 (default)"] {
+    for line in ["base colour factor:", "[0.5, 0.02, 0.01, 1]", "roughness factor: 0.44", "clearcoat factor: 1", "clearcoat roughness factor: 0.03", "alpha mode: OPAQUE", "ior: 1.5 (default)"] {
         assert!(coated.contains(line), "no '{line}' in:\n{coated}");
     }
     for slot in ["base colour:", "metallic-roughness:", "normal:", "occlusion:", "emissive:", "clearcoat:", "clearcoat roughness:", "clearcoat normal:", "sheen colour:", "sheen roughness:", "specular:", "specular colour:"] {
         assert!(coated.lines().any(|l| l.trim_start().starts_with(slot)), "slot {slot} not listed:\n{coated}");
     }
-    assert!(material_block(&out, "CoatNorm_Coated").contains("clearcoat normal:           image 4 'PlasticWrap_normals' (in the file): 1024x1024"), "{out}");
+    assert!(material_block(&out, "CoatNorm_Coated").contains("clearcoat normal: image 4 'PlasticWrap_normals' (in the file): 1024x1024"), "{out}");
     assert!(out.contains("KHR_materials_clearcoat (used): supported"), "{out}");
     // Sheen: textures from files beside the .gltf; KHR_texture_transform is required.
     let (code, out, err) = inspect("SheenCloth/glTF/SheenCloth.gltf");
     assert_eq!(code, Some(0), "{err}");
     let cloth = material_block(&out, "SheenClothMat");
-    assert!(cloth.contains("sheen colour:           image 3 (technicalFabricSmall_sheen_256.png): 256x256"), "{cloth}");
-    assert!(cloth.contains("occlusion:              image 1 (technicalFabricSmall_orm_256.png)") && cloth.contains("double-sided:           yes"), "{cloth}");
+    assert!(cloth.contains("sheen colour: image 3 (technicalFabricSmall_sheen_256.png): 256x256"), "{cloth}");
+    assert!(cloth.contains("occlusion: image 1 (technicalFabricSmall_orm_256.png)") && cloth.contains("double-sided: yes"), "{cloth}");
     assert!(out.contains("KHR_texture_transform (required): supported"), "{out}");
     // An extension kagami does not read is ignored with a warning; one a file requires is refused.
     let (code, out, _) = inspect("TransmissionTest/glTF-Binary/TransmissionTest.glb");
@@ -251,7 +260,7 @@ fn inspect_lists_slots_factors_and_extensions() {
     assert_eq!(o.status.code(), Some(0));
     let out = String::from_utf8_lossy(&o.stdout).to_string();
     let quad = material_block(&out, "quad");
-    assert!(quad.contains("base colour:         MISSING image 0 (albedo.png)"), "{quad}");
-    assert!(quad.contains("normal:              image 1 (normal%20map.png): 4x4 Rgba8, 3 mips") && quad.contains("normal scale:        0.5"), "{quad}");
-    assert!(quad.contains("metallic factor:     0.8") && quad.contains("roughness factor:    0.5"), "{quad}");
+    assert!(quad.contains("base colour: MISSING image 0 (albedo.png)"), "{quad}");
+    assert!(quad.contains("normal: image 1 (normal%20map.png): 4x4 Rgba8, 3 mips") && quad.contains("normal scale: 0.5"), "{quad}");
+    assert!(quad.contains("metallic factor: 0.8") && quad.contains("roughness factor: 0.5"), "{quad}");
 }

@@ -647,7 +647,9 @@ fn specialization_ids_match_gpu_rs() {
 /// constant keeps mesh.frag's SpecId. (That the frames are the same is tests/variants.rs.)
 #[test]
 fn lean_variants_exist_and_bake_only_their_constants() {
-    let baked = [gpu::SPEC_SHADING_MODEL, gpu::SPEC_HAS_ENV, gpu::SPEC_IBL_REFERENCE, gpu::SPEC_HAS_DIELECTRIC_PARAMS, gpu::SPEC_HAS_CLEARCOAT, gpu::SPEC_HAS_SHEEN];
+    // The model, the environment, the Monte Carlo reference and the table's lean_off features.
+    let table_off: Vec<u32> = kagami::features::FEATURES.iter().filter(|f| f.lean_off).filter_map(|f| f.spec.map(|s| s.1)).collect();
+    let baked: Vec<u32> = [gpu::SPEC_SHADING_MODEL, gpu::SPEC_HAS_ENV, gpu::SPEC_IBL_REFERENCE].into_iter().chain(table_off.iter().copied()).collect();
     let full = module("mesh.frag");
     let kept: Vec<(u32, &String)> = full
         .names
@@ -659,7 +661,7 @@ fn lean_variants_exist_and_bake_only_their_constants() {
     let mut checked = 0;
     for model in 0..kagami::render::LEAN_MODELS.len() as u32 {
         for env in [0, 1] {
-            let spec = kagami::vk::SpecConstants(vec![(gpu::SPEC_SHADING_MODEL, model), (gpu::SPEC_HAS_ENV, env), (gpu::SPEC_IBL_REFERENCE, 0), (gpu::SPEC_HAS_DIELECTRIC_PARAMS, 0), (gpu::SPEC_HAS_CLEARCOAT, 0), (gpu::SPEC_HAS_SHEEN, 0)]);
+            let spec = kagami::vk::SpecConstants([(gpu::SPEC_SHADING_MODEL, model), (gpu::SPEC_HAS_ENV, env), (gpu::SPEC_IBL_REFERENCE, 0)].into_iter().chain(table_off.iter().map(|&id| (id, 0))).collect());
             let tag = kagami::render::lean_tag(&spec).expect("a lean variant for every model and environment");
             for streams in ["", ".vcolor", ".uv1", ".vcolor.uv1"] {
                 let name = format!("mesh.{tag}{streams}.frag");
@@ -678,8 +680,10 @@ fn lean_variants_exist_and_bake_only_their_constants() {
             }
         }
         // A baked-off feature on: no lean variant.
-        for id in [gpu::SPEC_IBL_REFERENCE, gpu::SPEC_HAS_DIELECTRIC_PARAMS, gpu::SPEC_HAS_CLEARCOAT, gpu::SPEC_HAS_SHEEN] {
-            let mut spec = vec![(gpu::SPEC_SHADING_MODEL, model), (gpu::SPEC_HAS_ENV, 1), (gpu::SPEC_IBL_REFERENCE, 0), (gpu::SPEC_HAS_DIELECTRIC_PARAMS, 0), (gpu::SPEC_HAS_CLEARCOAT, 0), (gpu::SPEC_HAS_SHEEN, 0)];
+        let all_off: Vec<(u32, u32)> = [(gpu::SPEC_SHADING_MODEL, model), (gpu::SPEC_HAS_ENV, 1), (gpu::SPEC_IBL_REFERENCE, 0)].into_iter().chain(table_off.iter().map(|&id| (id, 0))).collect();
+        assert!(kagami::render::lean_tag(&kagami::vk::SpecConstants(all_off.clone())).is_some(), "model {model}: every feature off has a lean variant");
+        for &id in std::iter::once(&gpu::SPEC_IBL_REFERENCE).chain(table_off.iter()) {
+            let mut spec = all_off.clone();
             spec.iter_mut().find(|(i, _)| *i == id).unwrap().1 = 1;
             assert_eq!(kagami::render::lean_tag(&kagami::vk::SpecConstants(spec)), None, "feature {id} on");
         }

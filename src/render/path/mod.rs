@@ -184,6 +184,22 @@ pub struct PathTracer {
     resolves: Vec<image::Resolve>,
 }
 
+/// The material extensions the raster paths shade and the path tracer does not (it
+/// draws those surfaces without them), as a warning; None when the scene has none.
+pub fn ignored_features(scene: &Scene) -> Option<String> {
+    let uses = |f: &dyn Fn(&crate::scene::Material) -> bool| scene.materials.iter().any(f);
+    let ignored: Vec<&str> = [
+        (uses(&|m| m.anisotropy_strength > 0.0), "KHR_materials_anisotropy (shaded isotropic)"),
+        (uses(&|m| m.iridescence.factor > 0.0), "KHR_materials_iridescence (no film)"),
+        (uses(&|m| m.transmission.dispersion > 0.0), "KHR_materials_dispersion (one IOR for every channel)"),
+    ]
+    .into_iter()
+    .filter(|(on, _)| *on)
+    .map(|(_, what)| what)
+    .collect();
+    (!ignored.is_empty()).then(|| format!("the path tracer does not shade {}; the raster paths do", ignored.join(", ")))
+}
+
 impl PathTracer {
     /// Sets up the path tracer of `scene` with `settings`' frame (size, shading, colour
     /// mode, background, multi-scatter) and `path`'s bounces, seed and clamp.
@@ -192,6 +208,9 @@ impl PathTracer {
             return Err(Error::Unsupported(
                 "--spp 0: a path-traced frame needs at least one sample per pixel".into(),
             ));
+        }
+        if let Some(w) = ignored_features(scene) {
+            crate::diag::warn(w);
         }
         if scene.instances.is_empty() {
             return Err(Error::Unsupported(format!(
