@@ -295,6 +295,11 @@ vec3 thin_transmittance(Hit h, float c) {
     return (1.0 - metal) * h.transmission * (vec3(1.0) - dielectric_fresnel(f0d, f90d, c)) * clamp(vec3(h.s.albedo), 0.0, 1.0);
 }
 
+// Whether `h` is a thin-walled transmissive surface (no volume behind it).
+bool thin_transmits(Hit h) {
+    return (h.flags & (PMAT_TRANSMISSION | PMAT_VOLUME)) == PMAT_TRANSMISSION && h.transmission > 0.0;
+}
+
 // What reaches `origin` along `dir` from `tmax` away: 1 where nothing is in between, 0
 // where something opaque is. With cut-outs, surfaces the ray passes through are skipped
 // (alpha MASK and BLEND, the latter stochastically); thin-walled transmissive surfaces
@@ -336,6 +341,26 @@ vec3 transmittance(vec3 origin, vec3 dir, float tmax) {
 }
 
 #include "path_bsdf.glsl"
+
+// The thin-walled transmission lobe times the cosine, for a light behind the surface in
+// direction `Ld` seen from `V`: glTF's (1 - metallic) t (1 - F) base colour times the GGX
+// reflection lobe about the far side's mirror of Ld (D and the height-correlated
+// visibility, as the raster's transmission_light), under the coat's attenuation.
+vec3 thin_btdf_fcos(Hit h, Lobes o, vec3 V, vec3 Ld) {
+    vec3 N = vec3(h.s.N);
+    vec3 lm = Ld - 2.0 * dot(N, Ld) * N;
+    float NoL = dot(N, lm);
+    float NoV = max(dot(N, V), float(MIN_N_DOT_V));
+    if (!(NoL > 0.0) || !(dot(N, V) > 0.0)) {
+        return vec3(0.0);
+    }
+    vec3 m = path_normalize(lm + V, N);
+    vec3 F = dielectric_fresnel(o.f0d, o.f90d, clamp(dot(V, m), 0.0, 1.0));
+    float metal = clamp(float(h.s.metallic), 0.0, 1.0);
+    float lobe = ggx_d(clamp(dot(N, m), 0.0, 1.0), o.alpha) * V_SmithGGXCorrelated(NoV, NoL, o.alpha) * NoL;
+    return (1.0 - metal) * h.transmission * o.coatScale * (vec3(1.0) - F) * clamp(vec3(h.s.albedo), 0.0, 1.0) * lobe;
+}
+
 
 // ---------------------------------------------------------------- the integrator
 
@@ -416,14 +441,26 @@ vec3 trace_path(vec3 origin, vec3 dir, out bool covered) {
                 punctual_light(li, h.pos, Ld, color);
                 dist = length(li.position - p);
             }
-            if (dot(Ld, ng) <= 0.0 || !(dot(color, color) > 0.0)) {
+            if (!(dot(color, color) > 0.0)) {
                 continue;
             }
-            vec3 fc = bsdf_fcos(h, o, Ld);
+            vec3 fc;
+            vec3 from = p;
+            if (dot(Ld, ng) > 0.0) {
+                fc = bsdf_fcos(h, o, Ld);
+            } else if (PT_TRANSMISSION && thin_transmits(h)) {
+                // A light behind a thin-walled transmissive surface shines through its
+                // transmission lobe (the one the sampling below draws): a directional or
+                // punctual light is reached by this estimate alone.
+                fc = thin_btdf_fcos(h, o, V, Ld);
+                from = offset_ray(h.pos, -ng);
+            } else {
+                continue;
+            }
             if (!(dot(fc, fc) > 0.0)) {
                 continue;
             }
-            L += throughput * fc * color * transmittance(p, Ld, dist);
+            L += throughput * fc * color * transmittance(from, Ld, dist);
         }
         // Next-event estimation of the emissive triangles, weighted against BSDF sampling.
         if ((PT_FLAGS & FRAME_EMITTERS) != 0u) {

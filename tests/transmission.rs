@@ -239,3 +239,42 @@ fn attenuation_test_columns_match_their_sample_colour() {
         assert!(reds.windows(2).all(|p| p[1] < p[0] * 0.85), "row {ri}: red must fall with each thicker column: {reds:?}");
     }
 }
+
+#[test]
+fn a_light_behind_a_thin_rough_pane_shines_through_it_alike_in_the_raster_and_the_path_tracer() {
+    // A thin-walled rough pane (t = 1, white, roughness 0.5) lit from behind at 20
+    // degrees off the view axis, nothing else in the scene: what the eye sees is the
+    // transmission lobe of the light alone, which the raster evaluates per light and the
+    // path tracer by next-event estimation through the pane (a directional light is
+    // reached no other way); both evaluate (1 - F) base D V N.L about the mirrored light.
+    let dir = scratch("transmission-backlit");
+    let mut g = Gltf::default();
+    let glass = g.material(json!({"pbrMetallicRoughness": {"baseColorFactor": [1, 1, 1, 1], "metallicFactor": 0.0, "roughnessFactor": 0.5}, "extensions": {"KHR_materials_transmission": {"transmissionFactor": 1.0}}}));
+    g.quad((-1.0, -1.0, 1.0, 1.0), 0.0, glass, &[]);
+    g.extensions_used = vec!["KHR_materials_transmission".into()];
+    let path = dir.join("scene.gltf");
+    g.write(&path);
+    let (s, c) = 20f64.to_radians().sin_cos();
+    // The light travels toward +Z (from behind the pane toward the eye), tilted along X.
+    let light = format!("dir={},0,{},color=2", -s, c);
+    let mut centre = Vec::new();
+    for integrator in ["raster", "path"] {
+        let exr = dir.join(format!("{integrator}.exr"));
+        let mut args = vec![
+            "render", path.to_str().unwrap(), "--size", "9x9", "--camera", "eye=0,0,2,target=0,0,0,up=0,1,0", "--fov", "2", "--light", &light, "--ambient", "0", "--env", "none", "--shadows", "off",
+            "--ao", "off", "--multiscatter", "off", "--integrator", integrator, "--exr", exr.to_str().unwrap(), "--out",
+        ];
+        let png = dir.join(format!("{integrator}.png"));
+        args.push(png.to_str().unwrap());
+        if integrator == "path" {
+            args.extend(["--spp", "64", "--max-bounces", "1"]);
+        }
+        run_ok(&args);
+        let f = read_exr(&exr);
+        centre.push((0..3).map(|k| f.px(4, 4)[k] as f64).collect::<Vec<f64>>());
+    }
+    for k in 0..3 {
+        assert!(centre[0][k] > 0.01, "the raster lets the light through: {:?}", centre[0]);
+        assert!((centre[1][k] / centre[0][k] - 1.0).abs() < 0.02, "channel {k}: path {} vs raster {}", centre[1][k], centre[0][k]);
+    }
+}
