@@ -399,12 +399,61 @@ impl ImageSet<'_> {
             iridescence_thickness_map: iridescence_maps[1].clone(),
             iridescence,
         };
+        let mut material = material;
+        if let Some(sg) = m.extension_value("KHR_materials_pbrSpecularGlossiness").cloned() {
+            self.spec_gloss(&mut material, &sg);
+        }
         if let Some(s) = m.specular() {
             if s.specular_texture().is_some() || s.specular_color_texture().is_some() {
                 self.warn(format!("material '{}': KHR_materials_specular textures are not read (its factors are)", material.name));
             }
         }
         (material, extra)
+    }
+
+    /// KHR_materials_pbrSpecularGlossiness, converted at load (the extension's guidance:
+    /// glTF's dielectric with f0 = the specular colour represents it): metallic 0, the
+    /// diffuse colour (factor and texture) as the base colour, KHR_materials_specular's
+    /// colour = specular / 0.04 (so that f0 = specularFactor per channel), roughness =
+    /// 1 - glossiness. The specular-glossiness texture's alpha (glossiness) is read as
+    /// the metallic-smooth slot's smoothness, its metallic factor 0; its RGB specular
+    /// colour is not read (warned: the factor alone sets f0).
+    fn spec_gloss(&mut self, material: &mut Material, sg: &serde_json::Value) {
+        let finite = |v: Option<&serde_json::Value>| v.and_then(|x| x.as_f64()).filter(|x| x.is_finite());
+        let diffuse = sg.get("diffuseFactor").and_then(|c| c.as_array()).filter(|a| a.len() == 4).map(|a| [0, 1, 2, 3].map(|k| finite(a.get(k)).unwrap_or(1.0).clamp(0.0, 1.0) as f32)).unwrap_or([1.0; 4]);
+        let specular = sg.get("specularFactor").and_then(|c| c.as_array()).filter(|a| a.len() == 3).map(|a| [0, 1, 2].map(|k| finite(a.get(k)).unwrap_or(1.0).clamp(0.0, 1.0) as f32)).unwrap_or([1.0; 3]);
+        let gloss = finite(sg.get("glossinessFactor")).unwrap_or(1.0).clamp(0.0, 1.0) as f32;
+        material.albedo_factor = diffuse;
+        material.metallic_factor = 0.0;
+        material.smoothness_factor = gloss;
+        material.ior = 1.5;
+        // f0 = min(0.04 colour, 1) weight (fresnel_mix_specular): colour = specular / 0.04.
+        let f0_ior = 0.04f32;
+        material.specular_color = specular.map(|c| c / f0_ior);
+        material.specular_weight = 1.0;
+        material.metallic_smooth = None;
+        // A texture info: its texture, sampler, UV set and transform, in slot `k`.
+        let mut read = |set: &mut Self, key: &str, k: usize, usage: TextureUsage| -> Option<Arc<Texture>> {
+            let info = sg.get(key)?;
+            let index = info.get("index")?.as_u64()? as usize;
+            let tex = set.data.doc.textures().nth(index)?;
+            let mut coord = info.get("texCoord").and_then(|c| c.as_u64()).unwrap_or(0) as u32;
+            material.uv_transforms[k] = None;
+            if let Some(t) = info.get("extensions").and_then(|e| e.get(TEXTURE_TRANSFORM)) {
+                let (rows, c) = texture_transform(t);
+                material.uv_transforms[k] = Some(rows);
+                coord = c.unwrap_or(coord);
+            }
+            material.tex_coords[k] = coord.min(1);
+            material.samplers[k] = to_scene_sampler(sampler(&tex.sampler()));
+            let image = texture_image(set.data.doc, &tex)?;
+            set.texture(image, usage)
+        };
+        material.albedo = read(self, "diffuseTexture", 0, TextureUsage::Color);
+        material.metallic_smooth = read(self, "specularGlossinessTexture", 2, TextureUsage::Data);
+        if material.metallic_smooth.is_some() {
+            self.warn(format!("material '{}': KHR_materials_pbrSpecularGlossiness: its specular-glossiness texture's specular colour is not read (its glossiness is; the specular factor sets f0)", material.name));
+        }
     }
 
     /// KHR_materials_transmission's factor, KHR_materials_volume and

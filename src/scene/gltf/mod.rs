@@ -67,6 +67,8 @@ pub const SUPPORTED_REQUIRED_EXTENSIONS: &[&str] = &[
     "KHR_materials_dispersion",
     "KHR_materials_anisotropy",
     "KHR_materials_iridescence",
+    // Converted to metallic-roughness with KHR_materials_specular's f0 (material.rs).
+    "KHR_materials_pbrSpecularGlossiness",
     // Each primitive's material for the variant --variant names (variants.rs).
     "KHR_materials_variants",
     // Integer and normalized attribute types (Data::floats reads them); the node
@@ -102,6 +104,7 @@ const HANDLED_HERE: &[&str] = &[
     "KHR_materials_anisotropy",
     "KHR_materials_iridescence",
     "KHR_materials_variants",
+    "KHR_materials_pbrSpecularGlossiness",
 ];
 
 /// An accessor without a buffer view reads as zeros; past this many elements it is
