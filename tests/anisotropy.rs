@@ -84,14 +84,7 @@ fn a_vanishing_strength_shades_as_the_isotropic_lobe() {
 
 #[test]
 fn the_anisotropy_models_render_with_no_warning() {
-    let dir = repo_path("../shared/gltf-samples");
-    if !dir.join("README.md").is_file() {
-        let msg = format!("SKIPPED: the Khronos conformance models are not at {}", dir.display());
-        assert!(std::env::var("CI").as_deref() != Ok("true"), "{msg}; CI=true requires them");
-        println!("{msg}");
-        eprintln!("{msg}");
-        return;
-    }
+    let Some(dir) = kagami::testdata::gltf_samples_or_skip("the_anisotropy_models_render_with_no_warning") else { return };
     for m in ["AnisotropyStrengthTest", "AnisotropyRotationTest"] {
         let file = dir.join(m).join(format!("glTF-Binary/{m}.glb"));
         let out_dir = scratch(&format!("anisotropy-{m}"));

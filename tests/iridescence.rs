@@ -47,14 +47,7 @@ fn a_film_of_thickness_zero_is_the_base_fresnel_and_a_real_film_colours_the_refl
 
 #[test]
 fn iridescence_suzanne_renders_with_no_warning() {
-    let dir = repo_path("../shared/gltf-samples");
-    if !dir.join("README.md").is_file() {
-        let msg = format!("SKIPPED: the Khronos conformance models are not at {}", dir.display());
-        assert!(std::env::var("CI").as_deref() != Ok("true"), "{msg}; CI=true requires them");
-        println!("{msg}");
-        eprintln!("{msg}");
-        return;
-    }
+    let Some(dir) = kagami::testdata::gltf_samples_or_skip("iridescence_suzanne_renders_with_no_warning") else { return };
     let file = dir.join("IridescenceSuzanne/glTF-Binary/IridescenceSuzanne.glb");
     let out_dir = scratch("iridescence-suzanne");
     let out = run_ok(&["render", file.to_str().unwrap(), "--size", "128x96", "--out", out_dir.join("f.png").to_str().unwrap()]);

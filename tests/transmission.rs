@@ -150,20 +150,6 @@ fn the_compute_path_draws_transmission_opaque_and_says_so() {
     assert!(text.contains("transmission"), "{text}");
 }
 
-fn samples() -> Option<std::path::PathBuf> {
-    let dir = repo_path("../shared/gltf-samples");
-    if dir.join("README.md").is_file() {
-        return Some(dir);
-    }
-    let msg = format!("SKIPPED: the Khronos conformance models are not at {} (../shared/gltf-samples)", dir.display());
-    if std::env::var("CI").as_deref() == Ok("true") {
-        panic!("{msg}; CI=true requires them");
-    }
-    eprintln!("{msg}");
-    println!("{msg}");
-    None
-}
-
 #[test]
 fn attenuation_test_columns_match_their_sample_colour() {
     // The model's README: row 1 ("Sample Color") is the answer key, thin-walled cubes
@@ -174,7 +160,7 @@ fn attenuation_test_columns_match_their_sample_colour() {
     // mirror highlight on the smooth faces near the view axis, or the studio's sky above
     // and floor below reflected in the upper and lower rows, would cover the shade),
     // shadows and occlusion off so that the backdrop behind every cube is lit alike.
-    let Some(dir) = samples() else { return };
+    let Some(dir) = kagami::testdata::gltf_samples_or_skip("attenuation_test_columns_match_their_sample_colour") else { return };
     let file = dir.join("AttenuationTest/glTF-Binary/AttenuationTest.glb");
     let out_dir = scratch("transmission-attenuation");
     let exr = out_dir.join("f.exr");
