@@ -92,6 +92,8 @@ fn furnace_scene(m: FurnaceMaterial, mu: f64) -> Scene {
         lights: Vec::new(),
         ambient: Vec3::ZERO,
         environment: None,
+        animation: None,
+        poses: Vec::new(),
     }
 }
 

@@ -139,12 +139,18 @@ pub fn resolve(args: &RenderArgs) -> Result<Resolved, Failure> {
 /// Builds the scene that `args` describe, preset and overrides applied.
 pub fn build_scene(args: &RenderArgs) -> Result<Scene, Failure> {
     let name = args.scene.as_deref().unwrap_or("spheres");
-    let opts = scene::gltf::LoadOptions { scene: args.gltf_scene, variant: args.variant.clone(), pose: scene::gltf::PoseOptions { time: args.time, animation: args.animation.clone().unwrap_or_default() } };
+    let opts = scene::gltf::LoadOptions { scene: args.gltf_scene, variant: args.variant.clone(), pose: scene::gltf::PoseOptions { time: args.time, animation: args.animation.clone().unwrap_or_default() }, animate: args.skinning == super::args::Skinning::Gpu };
     if args.animation.is_some() && args.time.is_none() {
         return Err(Failure::bad_input("--animation picks what --time plays: give --time SECONDS too"));
     }
+    if opts.animate && args.time.is_none() {
+        return Err(Failure::bad_input("--skinning gpu poses what --time plays: give --time SECONDS too"));
+    }
     let (mut scene, warnings) = load_with_preset_and(name, args.camera_index, args.preset, &opts)?;
     print_warnings(&warnings);
+    if let (Some(animator), Some(t)) = (scene.animation.clone(), args.time) {
+        play(&mut scene, &animator, t).map_err(|e| Failure::bad_input(e.to_string()))?;
+    }
     if args.lights.len() > MAX_LIGHTS {
         return Err(Failure::bad_input(format!("{} --light flags: kagami draws at most {MAX_LIGHTS} lights", args.lights.len())));
     }
@@ -587,4 +593,15 @@ fn path_description(path: RenderPath) -> String {
             g = render::gpu::SHADE_GROUP_SIZE
         ),
     }
+}
+
+/// Poses a played scene at `time`: its instances' transforms, and the meshes the
+/// skinning pass poses (render/skin.rs).
+pub fn play(scene: &mut Scene, animator: &scene::gltf::Animator, time: f32) -> crate::scene::Result<()> {
+    let posed = animator.pose(time)?;
+    for (inst, m) in scene.instances.iter_mut().zip(posed.instances) {
+        inst.model_to_world = m;
+    }
+    scene.poses = posed.meshes;
+    Ok(())
 }

@@ -299,7 +299,9 @@ pub fn pass<'a>(g: &mut graph::Frame<'a>, inp: FrameInputs<'a>) {
             })
         })
         .collect();
-    g.pass("ao prepass", vec![Use::overwrite(&t.depth, Access::DepthAttachment), Use::overwrite(&t.normal_depth, Access::ColorAttachment)], move |rec| {
+    let mut uses = vec![Use::overwrite(&t.depth, Access::DepthAttachment), Use::overwrite(&t.normal_depth, Access::ColorAttachment)];
+    uses.extend(inp.posed(Access::VertexInput));
+    g.pass("ao prepass", uses, move |rec| {
         let r = inp.renderer;
         let frame = &inp.frame.data;
         rec.begin_rendering_targets(&[&t.normal_depth], [0.0; 4], Some(&t.depth));

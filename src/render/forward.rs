@@ -145,6 +145,7 @@ pub fn pass<'a>(graph: &mut graph::Frame<'a>, inp: FrameInputs<'a>, targets: Tar
         uses.push(Use::overwrite(ms, vk::Access::ColorAttachment));
     }
     reads(&mut uses);
+    uses.extend(inp.posed(vk::Access::VertexInput));
     let screen = &inp.frame.data.screen;
     let (opaque, late) = draw_lists(inp.key, inp.scene, inp.res);
     let transmits = |&i: &usize| inp.scene.materials.get(inp.scene.instances[i].material).is_some_and(|m| m.has_transmission());
@@ -177,6 +178,7 @@ pub fn pass<'a>(graph: &mut graph::Frame<'a>, inp: FrameInputs<'a>, targets: Tar
         uses.push(Use::keep(ms, vk::Access::ColorAttachment));
     }
     reads(&mut uses);
+    uses.extend(inp.posed(vk::Access::VertexInput));
     graph.pass("forward transmissive", uses, move |rec| {
         rec.begin_rendering_part(attachment, resolve, CLEAR_COLOR, targets.depth, false);
         record_draw_list(rec, inp.renderer, inp.key, &inp.frame.data, inp.scene, inp.res, inp.env, &late)?;

@@ -112,6 +112,8 @@ pub struct FrameData {
     pub screen: ScreenCopy,
     /// The frames draw transmissive surfaces on the forward path: they make the copy.
     pub transmits: bool,
+    /// The played scene's joint matrices and morph weights this frame (render/skin.rs).
+    pub poses: super::skin::PoseBuffer,
     /// The scene's world bounds, which the light projections fit (None: no geometry).
     pub(super) bounds: Option<(glam::Vec3, glam::Vec3)>,
     /// Each instance's world bounds, against which the shadow pass culls casters.
@@ -162,6 +164,7 @@ impl FrameData {
             ao_pipelines: None,
             screen,
             transmits: false,
+            poses: super::skin::PoseBuffer::empty(),
             bounds: None,
             instance_bounds: Vec::new(),
             device: device.clone(),
@@ -269,6 +272,7 @@ impl FrameData {
         self.shadows.update(scene, plan, aspect, self.bounds, &settings)?;
         self.update_ao(scene, width, height)?;
         self.update_screen(width, height)?;
+        self.poses.write(&self.device, &scene.poses)?;
         let lights = gpu::LightCb::new(&scene.lights, &first, scene.camera.eye, scene.ambient);
         self.light_cb.write(0, bytemuck::bytes_of(&lights))?;
         let punctual = scene.lights.iter().filter(|l| l.is_punctual()).count().min(gpu::MAX_PUNCTUAL_LIGHTS);
@@ -398,6 +402,7 @@ pub struct FrameInputs<'a> {
 /// or the G-buffer pass, `between` (a timestamp, say; not called on the forward path) and
 /// the compute shading pass.
 pub fn scene_passes<'a>(graph: &mut graph::Frame<'a>, inp: FrameInputs<'a>, targets: TargetImages<'a>, between: impl FnOnce(&mut vk::CommandRecorder) + 'a) {
+    super::skin::pass(graph, inp);
     clusters::pass(graph, inp);
     if !inp.shadows_recorded {
         shadow::pass(graph, inp);

@@ -24,6 +24,7 @@ mod renderer;
 mod resources;
 mod settings;
 pub mod shadow;
+pub mod skin;
 pub mod transmission;
 mod variant;
 

@@ -11,6 +11,8 @@ pub struct Renderer {
     /// cluster_bin.comp: bins the point and spot lights into the cluster lists (set 0 only).
     pub(super) cluster_layout: PipelineLayout,
     pub(super) cluster_pipeline: vk::ComputePipeline,
+    /// skin.comp: poses the played scene's skinned and morphed meshes (render/skin.rs).
+    pub(super) skin_pipeline: super::skin::SkinPipeline,
     /// Shared with the scene's upload, which may run on another thread while the
     /// pipelines are built (Offscreen::build).
     pub(super) material_layout: Arc<DescriptorSetLayout>,
@@ -109,6 +111,7 @@ impl Renderer {
             ao_pipelines: HashMap::new(),
             cluster_layout,
             cluster_pipeline,
+            skin_pipeline: super::skin::SkinPipeline::new(device)?,
             modules: HashMap::new(),
             reloaded: None,
             frame_layout,

@@ -27,6 +27,8 @@ pub struct GpuMesh {
     /// Centre of the mesh's bounding box (model space): blended instances are sorted
     /// back to front by it.
     pub centre: glam::Vec3,
+    /// What the skinning pass poses `vertices` from, for a mesh of a played scene.
+    pub deform: Option<super::skin::GpuDeform>,
 }
 
 /// Upload statistics for `--stats`.
@@ -181,7 +183,11 @@ impl SceneResources {
         let mut mesh_offsets = Vec::new();
         let mut color_offsets = Vec::new();
         let mut uv1_offsets = Vec::new();
-        for mesh in &scene.meshes {
+        // Played meshes: their rest vertices, influences and morph targets (flattened
+        // target-major, kept here until the staging buffer is written).
+        let mut deform_offsets = Vec::new();
+        let flats: Vec<Vec<crate::scene::MorphDelta>> = scene.meshes.iter().map(|m| m.deform.as_ref().map_or(Vec::new(), |d| d.targets.iter().flatten().copied().collect())).collect();
+        for (mesh, flat) in scene.meshes.iter().zip(&flats) {
             let v = staging.push(bytemuck::cast_slice(&mesh.vertices));
             let i = staging.push(bytemuck::cast_slice(&mesh.indices));
             color_offsets.push(mesh.colors.as_ref().map(|c| {
@@ -195,6 +201,14 @@ impl SceneResources {
             stats.mesh_bytes += (mesh.vertices.len() * std::mem::size_of::<crate::scene::Vertex>() + mesh.indices.len() * 4) as u64;
             stats.triangles += mesh.indices.len() as u64 / 3;
             mesh_offsets.push((v, i));
+            deform_offsets.push(mesh.deform.as_ref().map(|d| {
+                let sizes = [std::mem::size_of_val(d.rest.as_slice()), std::mem::size_of_val(d.influences.as_slice()), std::mem::size_of_val(flat.as_slice())];
+                stats.mesh_bytes += sizes.iter().sum::<usize>() as u64;
+                let rest = staging.push(bytemuck::cast_slice(&d.rest));
+                let influences = (!d.influences.is_empty()).then(|| staging.push(bytemuck::cast_slice(&d.influences)));
+                let targets = (!flat.is_empty()).then(|| staging.push(bytemuck::cast_slice(flat)));
+                (rest, influences, targets, sizes)
+            }));
         }
 
         // Textures: each distinct one once (materials share them through Arc), plus
@@ -288,10 +302,41 @@ impl SceneResources {
 
         let staging_buffer = staging.buffer(device)?;
         let mut meshes = Vec::new();
+        let mut deform_copies: Vec<(&Buffer, u64, u64)> = Vec::new();
+        let mut deforms: Vec<Option<super::skin::GpuDeform>> = Vec::new();
+        for (mesh, offsets) in scene.meshes.iter().zip(&deform_offsets) {
+            let (Some(d), Some((_, influences, targets, sizes))) = (&mesh.deform, offsets) else {
+                deforms.push(None);
+                continue;
+            };
+            let usage = raw::BufferUsageFlags::STORAGE_BUFFER | raw::BufferUsageFlags::TRANSFER_DST | raw::BufferUsageFlags::SHADER_DEVICE_ADDRESS;
+            let make = |what: &str, size: usize| Buffer::new(device, &format!("{} {what}", mesh.name), size as u64, usage, MemoryLocation::GpuOnly);
+            deforms.push(Some(super::skin::GpuDeform {
+                rest: make("rest vertices", sizes[0])?,
+                influences: influences.map(|_| make("influences", sizes[1])).transpose()?,
+                targets: targets.map(|_| make("morph targets", sizes[2])).transpose()?,
+                vertex_count: d.rest.len() as u32,
+                target_count: d.targets.len() as u32,
+                joint_count: d.joint_count as u32,
+            }));
+        }
+        for (d, offsets) in deforms.iter().zip(&deform_offsets) {
+            if let (Some(d), Some((rest, influences, targets, sizes))) = (d, offsets) {
+                deform_copies.push((&d.rest, *rest, sizes[0] as u64));
+                if let (Some(b), Some(o)) = (&d.influences, influences) {
+                    deform_copies.push((b, *o, sizes[1] as u64));
+                }
+                if let (Some(b), Some(o)) = (&d.targets, targets) {
+                    deform_copies.push((b, *o, sizes[2] as u64));
+                }
+            }
+        }
         for (((mesh, &(v, i)), &c), &u) in scene.meshes.iter().zip(&mesh_offsets).zip(&color_offsets).zip(&uv1_offsets) {
             let vb_size = (mesh.vertices.len() * std::mem::size_of::<crate::scene::Vertex>()) as u64;
             let ib_size = (mesh.indices.len() * 4) as u64;
-            let vertices = Buffer::new(device, &format!("{} vertices", mesh.name), vb_size, raw::BufferUsageFlags::VERTEX_BUFFER | raw::BufferUsageFlags::TRANSFER_DST | MESH_STREAM_USAGE, MemoryLocation::GpuOnly)?;
+            // A played mesh's vertices are written by the skinning pass too.
+            let posed = if mesh.deform.is_some() { raw::BufferUsageFlags::STORAGE_BUFFER } else { raw::BufferUsageFlags::empty() };
+            let vertices = Buffer::new(device, &format!("{} vertices", mesh.name), vb_size, raw::BufferUsageFlags::VERTEX_BUFFER | raw::BufferUsageFlags::TRANSFER_DST | MESH_STREAM_USAGE | posed, MemoryLocation::GpuOnly)?;
             let indices = Buffer::new(device, &format!("{} indices", mesh.name), ib_size, raw::BufferUsageFlags::INDEX_BUFFER | raw::BufferUsageFlags::TRANSFER_DST | MESH_STREAM_USAGE, MemoryLocation::GpuOnly)?;
             let cb_size = (mesh.vertices.len() * 16) as u64;
             let colors = match (c, &mesh.colors) {
@@ -305,11 +350,12 @@ impl SceneResources {
             };
             let (lo, hi) = mesh.vertices.iter().fold((glam::Vec3::splat(f32::INFINITY), glam::Vec3::splat(f32::NEG_INFINITY)), |(lo, hi), v| (lo.min(v.position), hi.max(v.position)));
             let centre = if lo.x <= hi.x { (lo + hi) * 0.5 } else { glam::Vec3::ZERO };
-            meshes.push((GpuMesh { vertices, indices, index_count: mesh.indices.len() as u32, colors, uv1, centre }, v, i, vb_size, ib_size, c, cb_size, u, ub_size));
+            meshes.push((GpuMesh { vertices, indices, index_count: mesh.indices.len() as u32, colors, uv1, centre, deform: None }, v, i, vb_size, ib_size, c, cb_size, u, ub_size));
         }
         // Every mesh stream: written by the copies, then read as vertex input and (the
         // visibility buffer, through device addresses) by compute shaders.
-        let streams: Vec<&Buffer> = meshes.iter().flat_map(|(m, ..)| [Some(&m.vertices), Some(&m.indices), m.colors.as_ref(), m.uv1.as_ref()]).flatten().collect();
+        let mut streams: Vec<&Buffer> = meshes.iter().flat_map(|(m, ..)| [Some(&m.vertices), Some(&m.indices), m.colors.as_ref(), m.uv1.as_ref()]).flatten().collect();
+        streams.extend(deform_copies.iter().map(|&(b, ..)| b));
         let declare = |rec: &mut vk::CommandRecorder, accesses: &[vk::Access]| {
             let uses: Vec<(&Buffer, vk::Access)> = streams.iter().flat_map(|&b| accesses.iter().map(move |&a| (b, a))).collect();
             rec.access_buffers(&uses);
@@ -325,6 +371,9 @@ impl SceneResources {
                 if let (Some(buf), Some(off)) = (&m.colors, c) {
                     rec.copy_buffer(&staging_buffer, *off, buf, *cb);
                 }
+            }
+            for &(buf, off, size) in &deform_copies {
+                rec.copy_buffer(&staging_buffer, off, buf, size);
             }
             for p in pending.iter().filter(|p| !p.cached) {
                 rec.access_discard(&p.image, vk::Access::TransferDst);
@@ -365,8 +414,12 @@ impl SceneResources {
             }
             material_sets.push(set);
         }
+        drop(deform_copies);
         Ok(SceneResources {
-            meshes: meshes.into_iter().map(|(m, ..)| m).collect(),
+            meshes: meshes.into_iter().zip(deforms).map(|((mut m, ..), d)| {
+                m.deform = d;
+                m
+            }).collect(),
             material_sets,
             _images: pending.into_iter().map(|p| p.image).collect(),
             _samplers: samplers.into_values().collect(),

@@ -53,7 +53,7 @@ pub fn uv_sphere(name: &str, radius: f32, segments: u32, rings: u32) -> Mesh {
             }
         }
     }
-    Mesh { name: name.into(), vertices, indices, colors: None, uv1: None }
+    Mesh { name: name.into(), vertices, indices, colors: None, uv1: None, deform: None }
 }
 
 /// A square in the XZ plane facing +Y, `size` wide, UVs repeating `uv_repeat` times.
@@ -71,7 +71,7 @@ pub fn floor_quad(name: &str, size: f32, uv_repeat: f32) -> Mesh {
         })
         .collect();
     // Counter-clockwise seen from above (+Y).
-    Mesh { name: name.into(), vertices, indices: vec![0, 2, 1, 0, 3, 2], colors: None, uv1: None }
+    Mesh { name: name.into(), vertices, indices: vec![0, 2, 1, 0, 3, 2], colors: None, uv1: None, deform: None }
 }
 
 /// The analytic probe: a unit sphere, white, one light straight from the camera.
@@ -86,6 +86,8 @@ pub fn sphere() -> Scene {
         lights: vec![Light::directional(Vec3::new(0.0, 0.0, -1.0), Vec3::ONE)],
         ambient: Vec3::ZERO,
         environment: None,
+        animation: None,
+        poses: Vec::new(),
     }
 }
 
@@ -148,6 +150,8 @@ pub fn spheres_with(segments: u32, rings: u32) -> Scene {
         lights,
         ambient: Vec3::splat(0.4),
         environment: None,
+        animation: None,
+        poses: Vec::new(),
     }
 }
 

@@ -189,6 +189,8 @@ fn load_gltf_scene(path: &Path, opts: &super::gltf::LoadOptions) -> Result<Loade
         lights: if g.lights.is_empty() { book_07_02_lights() } else { g.lights },
         ambient: Vec3::splat(0.1),
         environment: None,
+        animation: g.animator,
+        poses: Vec::new(),
     };
     // glTF's front is +Z (the asset's forward faces the default camera looking down -Z).
     scene.camera = frame_camera(&scene, Vec3::Z, 45.0);
@@ -211,6 +213,8 @@ fn load_tkm_scene(path: &Path) -> Result<Loaded> {
         lights: book_07_02_lights(),
         ambient: Vec3::splat(0.4),
         environment: None,
+        animation: None,
+        poses: Vec::new(),
     };
     // The book's models face the book's camera at +Z of its left-handed world: -Z here.
     scene.camera = frame_camera(&scene, Vec3::NEG_Z, BOOK_FOV_Y_DEG);

@@ -59,6 +59,96 @@ pub struct Mesh {
     pub colors: Option<Vec<[f32; 4]>>,
     /// glTF TEXCOORD_1, for textures whose texCoord is 1; a separate vertex stream too.
     pub uv1: Option<Vec<Vec2>>,
+    /// What poses the vertices each frame when the scene is played (`view`, `--skinning
+    /// gpu`): its rest vertices, skin influences and morph targets (render/skin.rs).
+    pub deform: Option<Arc<MeshDeform>>,
+}
+
+/// A skinned or morphed mesh's rest state, vertex for vertex with `Mesh::vertices`.
+#[derive(Clone, Debug, Default)]
+pub struct MeshDeform {
+    /// The vertices before morphing and skinning, in the mesh's own space.
+    pub rest: Vec<Vertex>,
+    /// Per vertex: up to eight joints (JOINTS_0, JOINTS_1) with weights summing to 1;
+    /// empty when the mesh is not skinned.
+    pub influences: Vec<Influence>,
+    /// How many joint matrices the influences index.
+    pub joint_count: usize,
+    /// Per morph target, per vertex: its displacements.
+    pub targets: Vec<Vec<MorphDelta>>,
+}
+
+/// Eight (joint, weight) pairs; unused ones have weight 0.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct Influence {
+    pub joints: [u32; 8],
+    pub weights: [f32; 8],
+}
+
+/// One vertex's displacement by one morph target (std430 vec4s: xyz used).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct MorphDelta {
+    pub position: [f32; 4],
+    pub normal: [f32; 4],
+    pub tangent: [f32; 4],
+    /// TEXCOORD_0 in xy.
+    pub uv: [f32; 4],
+}
+
+/// The pose of one deformed mesh for this frame: what the GPU skins it with.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct MeshPose {
+    pub mesh: usize,
+    /// World(joint) × inverse bind matrix per joint (empty when not skinned).
+    pub joints: Vec<Mat4>,
+    /// One weight per morph target.
+    pub weights: Vec<f32>,
+}
+
+impl MeshDeform {
+    /// The vertices in a pose, on the CPU: the mirror of glsl/skin.comp (morph, then
+    /// linear blend skinning; normals by the inverse transpose, renormalized; the
+    /// binormal rebuilt from the normal and tangent with its handedness kept).
+    pub fn pose(&self, joints: &[Mat4], weights: &[f32]) -> Vec<Vertex> {
+        let mut out = Vec::with_capacity(self.rest.len());
+        for (i, r) in self.rest.iter().enumerate() {
+            let (mut p, mut n, mut t, mut uv) = (r.position, r.normal, r.tangent, r.uv);
+            for (k, target) in self.targets.iter().enumerate() {
+                let w = weights.get(k).copied().unwrap_or(0.0);
+                if w != 0.0 && w.is_finite() {
+                    let d = &target[i];
+                    p += w * Vec3::from_slice(&d.position[..3]);
+                    n += w * Vec3::from_slice(&d.normal[..3]);
+                    t += w * Vec3::from_slice(&d.tangent[..3]);
+                    uv += w * Vec2::from_slice(&d.uv[..2]);
+                }
+            }
+            let handed = if r.normal.cross(r.tangent).dot(r.binormal) < 0.0 { -1.0 } else { 1.0 };
+            if let Some(inf) = self.influences.get(i) {
+                let m = inf.joints.iter().zip(inf.weights).filter(|(_, w)| *w != 0.0).fold(Mat4::ZERO, |acc, (&j, w)| {
+                    acc + joints.get(j as usize).copied().unwrap_or(Mat4::IDENTITY) * w
+                });
+                p = m.transform_point3(p);
+                let linear = glam::Mat3::from_mat4(m);
+                // det < 0 (a mirroring joint): the cofactor is det × inverse transpose.
+                n = cofactor(linear) * n * linear.determinant().signum();
+                t = linear * t;
+            }
+            let n = n.normalize_or(r.normal);
+            let t = (t - n * t.dot(n)).normalize_or(n.any_orthonormal_vector());
+            out.push(Vertex { position: p, normal: n, uv, tangent: t, binormal: n.cross(t) * handed });
+        }
+        out
+    }
+}
+
+/// The cofactor matrix: the inverse transpose times the determinant, which takes normals
+/// as the inverse transpose does (up to a length the normalization removes) and stays
+/// finite where the matrix is singular.
+pub fn cofactor(m: glam::Mat3) -> glam::Mat3 {
+    glam::Mat3::from_cols(m.y_axis.cross(m.z_axis), m.z_axis.cross(m.x_axis), m.x_axis.cross(m.y_axis))
 }
 
 /// A material in the book's convention: t0 albedo, t1 tangent-space normal map,
@@ -441,6 +531,11 @@ pub struct Scene {
     pub ambient: Vec3,
     /// The HDR environment that lights the scene (None: the constant ambient alone).
     pub environment: Option<env::SceneEnvironment>,
+    /// The file's animations, when it was loaded to be played (`view`, `--skinning gpu`).
+    pub animation: Option<Arc<gltf::Animator>>,
+    /// The deformed meshes' pose this frame (what the skinning pass applies); empty: the
+    /// vertices stay as uploaded.
+    pub poses: Vec<MeshPose>,
 }
 
 impl Scene {

@@ -197,6 +197,10 @@ pub struct RenderArgs {
     /// Which animations --time plays: an index, a name, or all [default: all].
     #[arg(long, value_name = "N|NAME|all")]
     pub animation: Option<crate::scene::gltf::AnimationChoice>,
+    /// Where --time's skins and morph targets are applied: cpu (at load, once) or gpu
+    /// (the skinning pass, each frame, as `view` plays them; `bench` times it).
+    #[arg(long, default_value = "cpu", value_name = "cpu|gpu")]
+    pub skinning: Skinning,
     /// Print the time of each phase and what was built and uploaded.
     #[arg(long)]
     pub stats: bool,
@@ -581,4 +585,14 @@ impl BasisTargetArg {
             BasisTargetArg::Auto => BasisTarget::Bc7,
         }
     }
+}
+
+/// `--skinning`: where skins and morph targets are applied.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum Skinning {
+    /// On the CPU, once at load (scene/gltf/mesh.rs).
+    #[default]
+    Cpu,
+    /// By the skinning pass on the GPU, each frame (render/skin.rs).
+    Gpu,
 }

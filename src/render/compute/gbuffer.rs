@@ -96,6 +96,7 @@ impl GbufferPass {
         let mut uses: Vec<Use> = self.gbuffer.iter().map(|i| Use::overwrite(i, Access::ColorAttachment)).collect();
         uses.push(Use::overwrite(targets.depth, Access::DepthAttachment));
         uses.extend(inp.env.images().map(|i| Use::keep(i, Access::FragmentSampled)));
+        uses.extend(inp.posed(Access::VertexInput));
         graph.pass("gbuffer", uses, move |rec| {
             let colors: Vec<&Image> = self.gbuffer.iter().collect();
             rec.begin_rendering_targets(&colors, GBUFFER_CLEAR, Some(targets.depth));

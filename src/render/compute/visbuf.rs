@@ -244,6 +244,7 @@ impl VisPass {
         debug_assert_eq!(targets.color.view, self.target_color, "the pass was made for another target");
         let mut uses = vec![Use::overwrite(&self.ids, Access::ColorAttachment), Use::overwrite(targets.depth, Access::DepthAttachment)];
         uses.extend(inp.env.images().map(|i| Use::keep(i, Access::FragmentSampled)));
+        uses.extend(inp.posed(Access::VertexInput));
         graph.pass("visibility", uses, move |rec| {
             rec.begin_rendering_targets(&[&self.ids], VISBUF_CLEAR, Some(targets.depth));
             record_draws(rec, inp.renderer, inp.key, &inp.frame.data, inp.scene, inp.res, inp.env)?;
@@ -281,6 +282,8 @@ impl VisPass {
         uses.push(inp.frame.data.shadows.read(Access::ComputeSampled));
         uses.push(inp.frame.data.ao.read(Access::ComputeSampled));
         uses.extend(inp.frame.data.clusters_read(Access::ComputeStorageRead));
+        // The pixels' triangles are read through the vertex buffers' device addresses.
+        uses.extend(inp.posed(Access::ComputeStorageRead));
         graph.pass("shade", uses, move |rec| {
             // ModelCb's dynamic offset: any in-range value, the shading pass does not read it.
             rec.bind_descriptor_set(raw::PipelineBindPoint::COMPUTE, &self.layout, gpu::SET_FRAME, inp.frame.data.set, &[0]);

@@ -532,7 +532,9 @@ pub fn pass<'a>(g: &mut graph::Frame<'a>, inp: FrameInputs<'a>) {
         return;
     }
     let order = casters(&inp);
-    g.pass("shadows", vec![Use::overwrite(&maps.image, vk::Access::DepthAttachment)], move |rec| {
+    let mut uses = vec![Use::overwrite(&maps.image, vk::Access::DepthAttachment)];
+    uses.extend(inp.posed(vk::Access::VertexInput));
+    g.pass("shadows", uses, move |rec| {
         let r = inp.renderer;
         let frame = &inp.frame.data;
         for layer in 0..maps.plan.layers {

@@ -31,6 +31,9 @@ pub(super) struct Deform<'a> {
 
 pub(super) struct Built {
     pub mesh: Option<Mesh>,
+    /// For each of the mesh's vertices, the glTF vertex it was made from (flat shading
+    /// and tangent seams copy vertices): what the deformation data is gathered by.
+    pub source: Vec<u32>,
     pub warnings: Vec<String>,
 }
 
@@ -50,7 +53,7 @@ pub(super) fn build(
     let mut warn = |msg: String| warnings.push(format!("{}: {who}: {msg}", data.cx.model));
     if prim.mode() != Mode::Triangles {
         warn(format!("mode {:?} is not supported (triangles only); skipped", prim.mode()));
-        return Ok(Built { mesh: None, warnings });
+        return Ok(Built { mesh: None, source: Vec::new(), warnings });
     }
     let attr = |sem: Semantic, dims: Dimensions, name: &str| -> Result<Option<Vec<f32>>> {
         prim.get(&sem)
@@ -59,13 +62,13 @@ pub(super) fn build(
     };
     let Some(positions) = attr(Semantic::Positions, Dimensions::Vec3, "POSITION")? else {
         warn("has no POSITION; skipped".into());
-        return Ok(Built { mesh: None, warnings });
+        return Ok(Built { mesh: None, source: Vec::new(), warnings });
     };
     let positions: Vec<Vec3> = positions.chunks_exact(3).map(Vec3::from_slice).collect();
     let n = positions.len();
     if let Some(bad) = positions.iter().position(|p| !p.is_finite()) {
         warn(format!("vertex {bad} has a non-finite position {}; primitive skipped", positions[bad]));
-        return Ok(Built { mesh: None, warnings });
+        return Ok(Built { mesh: None, source: Vec::new(), warnings });
     }
     let count_check = |len: usize, name: &str| -> Result<()> {
         if len == n {
@@ -130,7 +133,7 @@ pub(super) fn build(
     }
     if indices.is_empty() {
         warn("has no triangles; skipped".into());
-        return Ok(Built { mesh: None, warnings });
+        return Ok(Built { mesh: None, source: Vec::new(), warnings });
     }
 
     let mut uv1 = attr(Semantic::TexCoords(1), Dimensions::Vec2, "TEXCOORD_1")?
@@ -139,12 +142,14 @@ pub(super) fn build(
     let uv = |i: usize| uvs.as_ref().map_or(Vec2::ZERO, |u| u[i]);
     let mut colors = colors;
     let mut vertices: Vec<Vertex>;
+    let mut source: Vec<u32>;
     let stored_tangents: Option<Vec<Vec4>>;
     match &normals {
         Some(normals) => {
             vertices = (0..n)
                 .map(|i| Vertex { position: positions[i], normal: normals[i], uv: uv(i), ..Vertex::default() })
                 .collect();
+            source = (0..n as u32).collect();
             let fixed = repair_normals(&mut vertices, &indices);
             if fixed > 0 {
                 warn(format!("{fixed} zero-length or non-finite normals replaced by the surrounding face normals"));
@@ -169,13 +174,14 @@ pub(super) fn build(
             stored_tangents = tangents.map(|t| indices.iter().map(|&i| t[i as usize]).collect());
             colors = colors.map(|c| indices.iter().map(|&i| c[i as usize]).collect());
             uv1 = uv1.map(|c| indices.iter().map(|&i| c[i as usize]).collect());
+            source = indices.clone();
             indices = (0..vertices.len() as u32).collect();
         }
     }
 
     let mut frames: Vec<Option<Vec4>> = match stored_tangents {
         Some(t) => t.into_iter().map(Some).collect(),
-        None if normal_mapped && uvs.is_some() => mikktspace(&mut vertices, &mut indices, colors.as_mut(), uv1.as_mut()),
+        None if normal_mapped && uvs.is_some() => mikktspace(&mut vertices, &mut indices, &mut source, colors.as_mut(), uv1.as_mut()),
         None if normal_mapped => {
             warn("has a normal map but no TEXCOORD_0; the normal map cannot be oriented".into());
             vec![None; vertices.len()]
@@ -204,7 +210,7 @@ pub(super) fn build(
         Some(name) => format!("{name} primitive {}", prim.index()),
         None => who.clone(),
     };
-    Ok(Built { mesh: Some(Mesh { name, vertices, indices, colors, uv1 }), warnings })
+    Ok(Built { mesh: Some(Mesh { name, vertices, indices, colors, uv1, deform: None }), source, warnings })
 }
 
 fn face_normal(a: Vec3, b: Vec3, c: Vec3) -> Option<Vec3> {
@@ -281,7 +287,7 @@ impl bevy_mikktspace::Geometry for Mikk<'_> {
 /// vertex whose corners disagree (a UV seam or mirror) is split into copies.
 /// Tangents by MikkTSpace; a vertex whose corners need different tangents is copied (with
 /// its colour, when the mesh has colours).
-fn mikktspace(vertices: &mut Vec<Vertex>, indices: &mut [u32], mut colors: Option<&mut Vec<[f32; 4]>>, mut uv1: Option<&mut Vec<Vec2>>) -> Vec<Option<Vec4>> {
+fn mikktspace(vertices: &mut Vec<Vertex>, indices: &mut [u32], source: &mut Vec<u32>, mut colors: Option<&mut Vec<[f32; 4]>>, mut uv1: Option<&mut Vec<Vec2>>) -> Vec<Option<Vec4>> {
     let corners = {
         let mut m = Mikk { vertices, indices, corners: vec![None; indices.len()] };
         // The crate's error type has no variants: this cannot fail.
@@ -300,6 +306,7 @@ fn mikktspace(vertices: &mut Vec<Vertex>, indices: &mut [u32], mut colors: Optio
                 let key = (indices[c], t.to_array().map(f32::to_bits));
                 indices[c] = *copies.entry(key).or_insert_with(|| {
                     vertices.push(vertices[v]);
+                    source.push(source[v]);
                     if let Some(c) = colors.as_deref_mut() {
                         c.push(c[v]);
                     }
@@ -324,22 +331,14 @@ fn morph(data: &Data, prim: &gltf::Primitive, who: &str, weights: &[f32], positi
         if w == 0.0 || !w.is_finite() {
             continue;
         }
-        let read = |acc: Option<gltf::Accessor>, name: &str| -> Result<Option<Vec<Vec3>>> {
-            let Some(acc) = acc else { return Ok(None) };
-            let what = format!("{who} morph target {k} {name} (accessor {})", acc.index());
-            let v: Vec<Vec3> = data.floats(&acc, Dimensions::Vec3, &what)?.chunks_exact(3).map(Vec3::from_slice).collect();
-            if v.len() != n {
-                return Err(data.cx.invalid(format!("{what}: {} elements but POSITION has {n}", v.len())));
-            }
-            Ok(Some(v.into_iter().map(|d| if d.is_finite() { d } else { Vec3::ZERO }).collect()))
-        };
-        if let Some(d) = read(target.positions(), "POSITION")? {
+        let [dp, dn, dt] = target_deltas(data, who, k, &target, n)?;
+        if let Some(d) = dp {
             positions.iter_mut().zip(d).for_each(|(p, d)| *p += w * d);
         }
-        if let (Some(d), Some(ns)) = (read(target.normals(), "NORMAL")?, normals.as_deref_mut()) {
+        if let (Some(d), Some(ns)) = (dn, normals.as_deref_mut()) {
             ns.iter_mut().zip(d).for_each(|(v, d)| *v += w * d);
         }
-        if let (Some(d), Some(ts)) = (read(target.tangents(), "TANGENT")?, tangents.as_deref_mut()) {
+        if let (Some(d), Some(ts)) = (dt, tangents.as_deref_mut()) {
             ts.iter_mut().zip(d).for_each(|(t, d)| *t += (w * d).extend(0.0));
         }
     }
@@ -350,28 +349,7 @@ fn morph(data: &Data, prim: &gltf::Primitive, who: &str, weights: &[f32], positi
 /// joint matrices: positions by Σ wᵢ Jᵢ, normals by its inverse transpose, tangents by
 /// it. Returns a warning when weights had to be renormalized.
 fn skin(data: &Data, prim: &gltf::Primitive, who: &str, joints: &[glam::Mat4], positions: &mut [Vec3], normals: Option<&mut Vec<Vec3>>, tangents: Option<&mut Vec<Vec4>>) -> Result<Option<String>> {
-    let n = positions.len();
-    let mut influences: Vec<Vec<(usize, f32)>> = vec![Vec::new(); n];
-    for set in 0..2 {
-        let (Some(ja), Some(wa)) = (prim.get(&Semantic::Joints(set)), prim.get(&Semantic::Weights(set))) else { continue };
-        let jw = format!("{who} JOINTS_{set} (accessor {})", ja.index());
-        let ww = format!("{who} WEIGHTS_{set} (accessor {})", wa.index());
-        let (j, w) = (data.floats(&ja, Dimensions::Vec4, &jw)?, data.floats(&wa, Dimensions::Vec4, &ww)?);
-        if j.len() != n * 4 || w.len() != n * 4 {
-            return Err(data.cx.invalid(format!("{jw} / {ww}: {} and {} elements but POSITION has {n}", j.len() / 4, w.len() / 4)));
-        }
-        for (v, (jv, wv)) in influences.iter_mut().zip(j.chunks_exact(4).zip(w.chunks_exact(4))) {
-            for (&joint, &weight) in jv.iter().zip(wv) {
-                if weight == 0.0 {
-                    continue;
-                }
-                if !(joint >= 0.0 && (joint as usize) < joints.len()) || !weight.is_finite() {
-                    return Err(data.cx.invalid(format!("{jw}: joint index {joint} with weight {weight}, but the skin has {} joints", joints.len())));
-                }
-                v.push((joint as usize, weight));
-            }
-        }
-    }
+    let influences = read_influences(data, prim, who, positions.len(), joints.len())?;
     let mut renormalized = 0;
     let mut normals = normals;
     let mut tangents = tangents;
@@ -400,4 +378,82 @@ fn skin(data: &Data, prim: &gltf::Primitive, who: &str, joints: &[glam::Mat4], p
         }
     }
     Ok((renormalized > 0).then(|| format!("{renormalized} skinned vertices had weights not summing to 1 (or none); renormalized (no weight: the first joint)")))
+}
+
+/// JOINTS_n/WEIGHTS_n (n = 0, 1) of each of the `n` vertices: its (joint, weight) pairs
+/// with a weight other than 0, each joint checked against the skin's `joint_count`.
+fn read_influences(data: &Data, prim: &gltf::Primitive, who: &str, n: usize, joint_count: usize) -> Result<Vec<Vec<(usize, f32)>>> {
+    let mut influences: Vec<Vec<(usize, f32)>> = vec![Vec::new(); n];
+    for set in 0..2 {
+        let (Some(ja), Some(wa)) = (prim.get(&Semantic::Joints(set)), prim.get(&Semantic::Weights(set))) else { continue };
+        let jw = format!("{who} JOINTS_{set} (accessor {})", ja.index());
+        let ww = format!("{who} WEIGHTS_{set} (accessor {})", wa.index());
+        let (j, w) = (data.floats(&ja, Dimensions::Vec4, &jw)?, data.floats(&wa, Dimensions::Vec4, &ww)?);
+        if j.len() != n * 4 || w.len() != n * 4 {
+            return Err(data.cx.invalid(format!("{jw} / {ww}: {} and {} elements but POSITION has {n}", j.len() / 4, w.len() / 4)));
+        }
+        for (v, (jv, wv)) in influences.iter_mut().zip(j.chunks_exact(4).zip(w.chunks_exact(4))) {
+            for (&joint, &weight) in jv.iter().zip(wv) {
+                if weight == 0.0 {
+                    continue;
+                }
+                if !(joint >= 0.0 && (joint as usize) < joint_count) || !weight.is_finite() {
+                    return Err(data.cx.invalid(format!("{jw}: joint index {joint} with weight {weight}, but the skin has {joint_count} joints")));
+                }
+                v.push((joint as usize, weight));
+            }
+        }
+    }
+    Ok(influences)
+}
+
+/// What the GPU poses a primitive by (scene::MeshDeform): `rest` (the mesh built
+/// unposed), the skin's influences gathered by `source` and normalized as `skin` does
+/// (no weight: the first joint), and every morph target's displacements.
+pub(super) fn deform_data(data: &Data, prim: &gltf::Primitive, mesh_index: usize, rest: Vec<Vertex>, source: &[u32], joint_count: Option<usize>) -> Result<crate::scene::MeshDeform> {
+    let who = format!("mesh {mesh_index} primitive {}", prim.index());
+    let n = prim.get(&Semantic::Positions).map_or(0, |a| a.count());
+    let mut influences = Vec::new();
+    if let Some(count) = joint_count {
+        let read = read_influences(data, prim, &who, n, count)?;
+        influences = source
+            .iter()
+            .map(|&v| {
+                let inf = &read[v as usize];
+                let sum: f32 = inf.iter().map(|(_, w)| w).sum();
+                let mut out = crate::scene::Influence::default();
+                if sum <= 0.0 {
+                    out.weights[0] = 1.0;
+                } else {
+                    for (k, &(j, w)) in inf.iter().take(8).enumerate() {
+                        out.joints[k] = j as u32;
+                        out.weights[k] = w / sum;
+                    }
+                }
+                out
+            })
+            .collect();
+    }
+    let mut targets = Vec::new();
+    for (k, target) in prim.morph_targets().enumerate() {
+        let [p, nm, t] = target_deltas(data, &who, k, &target, n)?;
+        let at = |d: &Option<Vec<Vec3>>, v: u32| d.as_ref().map_or([0.0; 4], |d| d[v as usize].extend(0.0).to_array());
+        targets.push(source.iter().map(|&v| crate::scene::MorphDelta { position: at(&p, v), normal: at(&nm, v), tangent: at(&t, v), uv: [0.0; 4] }).collect());
+    }
+    Ok(crate::scene::MeshDeform { rest, influences, joint_count: joint_count.unwrap_or(0), targets })
+}
+
+/// Morph target `k`'s POSITION, NORMAL and TANGENT displacements (each optional), `n`
+/// of each, non-finite ones read as 0.
+fn target_deltas(data: &Data, who: &str, k: usize, target: &gltf::mesh::MorphTarget, n: usize) -> Result<[Option<Vec<Vec3>>; 3]> {
+    let read = |acc: Option<gltf::Accessor>, name: &str| -> Result<Option<Vec<Vec3>>> {
+        let Some(acc) = acc else { return Ok(None) };
+        let what = format!("{who} morph target {k} {name} (accessor {})", acc.index());
+        let v: Vec<Vec3> = data.floats(&acc, Dimensions::Vec3, &what)?.chunks_exact(3).map(Vec3::from_slice).collect();
+        if v.len() != n {
+            return Err(data.cx.invalid(format!("{what}: {} elements but POSITION has {n}", v.len())));
+        }
+        Ok(Some(v.into_iter().map(|d| if d.is_finite() { d } else { Vec3::ZERO }).collect()))
+    };
+    Ok([read(target.positions(), "POSITION")?, read(target.normals(), "NORMAL")?, read(target.tangents(), "TANGENT")?])
 }

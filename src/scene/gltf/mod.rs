@@ -19,6 +19,7 @@ use gltf::accessor::{DataType, Dimensions};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
+mod animate;
 mod material;
 mod mesh;
 mod pose;
@@ -35,6 +36,7 @@ use uri::{decode_data_uri, resolve_uri};
 pub mod testgen;
 
 pub use material::{Filter, MaterialExtras, SamplerDesc, Wrap, MAX_IMAGE_SIDE};
+pub use animate::{Animator, Posed};
 pub use pose::{AnimationChoice, PoseOptions};
 
 /// How a file is loaded: which of its scenes, in which pose.
@@ -45,6 +47,9 @@ pub struct LoadOptions {
     /// `--variant NAME|INDEX` (KHR_materials_variants); None: each primitive's own material.
     pub variant: Option<String>,
     pub pose: PoseOptions,
+    /// Load to be played (`view`, `--skinning gpu`): skinned and morphed meshes keep
+    /// their rest state, and `GltfScene::animator` samples the animations per frame.
+    pub animate: bool,
 }
 
 /// Extensions the forward pass and the path tracer shade, and the compute paths draw
@@ -128,6 +133,8 @@ pub struct GltfScene {
     pub warnings: Vec<String>,
     /// World-space (min, max) of every drawn vertex; both zero when nothing is drawn.
     pub bounds: (Vec3, Vec3),
+    /// With LoadOptions::animate: the file's animations and deformations, to be played.
+    pub animator: Option<std::sync::Arc<Animator>>,
 }
 
 /// Reads and loads a `.gltf` or `.glb` file; relative URIs resolve against its folder.
@@ -217,6 +224,9 @@ pub fn load_gltf_slice_with(bytes: &[u8], base: &Path, path_for_messages: &Path,
         primitive_meshes: HashMap::new(),
         instances: Vec::new(),
         instance_nodes: Vec::new(),
+        animate: opts.animate,
+        instance_locals: Vec::new(),
+        deformed: Vec::new(),
         cameras: Vec::new(),
         lights: Vec::new(),
         warnings,
@@ -226,16 +236,30 @@ pub fn load_gltf_slice_with(bytes: &[u8], base: &Path, path_for_messages: &Path,
         return Err(cx.invalid(nothing_drawn(&doc, &walk)));
     }
     let bounds = world_bounds(&walk.meshes, &walk.instances);
+    let Walk { meshes, instances, instance_nodes, instance_locals, deformed, cameras, lights, warnings, .. } = walk;
+    let animator = match opts.animate {
+        false => None,
+        true => Some(std::sync::Arc::new(Animator::new(animate::Parts {
+            cx,
+            doc,
+            buffers,
+            decoded,
+            choice: opts.pose.animation.clone(),
+            instances: instance_nodes.iter().copied().zip(instance_locals).collect(),
+            deformed,
+        })?)),
+    };
     Ok(GltfScene {
-        meshes: walk.meshes,
+        meshes,
         materials,
         extras,
-        instances: walk.instances,
-        instance_nodes: walk.instance_nodes,
-        cameras: walk.cameras,
-        lights: walk.lights,
-        warnings: walk.warnings,
+        instances,
+        instance_nodes,
+        cameras,
+        lights,
+        warnings,
         bounds,
+        animator,
     })
 }
 

@@ -6,7 +6,8 @@
 //! `mesh.weights`) is used, as before.
 //!
 //! Morph targets and skins are applied on the CPU at load (mesh.rs), so the frame,
-//! its bounds and everything built from the scene see the posed geometry.
+//! its bounds and everything built from the scene see the posed geometry; a file loaded
+//! to be played (animate.rs) is posed here each frame and skinned on the GPU.
 
 use super::Data;
 use crate::scene::Result;
@@ -91,20 +92,7 @@ impl Pose {
             })
             .collect();
         if let Some(time) = opts.time {
-            let animations: Vec<gltf::Animation> = match &opts.animation {
-                AnimationChoice::All => doc.animations().collect(),
-                AnimationChoice::Index(i) => vec![doc.animations().nth(*i).ok_or_else(|| {
-                    data.cx.invalid(format!("--animation {i}: the file has {} animation(s) (`kagami inspect` lists them)", doc.animations().len()))
-                })?],
-                AnimationChoice::Name(name) => {
-                    let found: Vec<gltf::Animation> = doc.animations().filter(|a| a.name() == Some(name.as_str())).collect();
-                    if found.is_empty() {
-                        let names: Vec<String> = doc.animations().map(|a| a.name().map_or(format!("{}", a.index()), str::to_string)).collect();
-                        return Err(data.cx.invalid(format!("--animation {name}: no animation has that name (the file's: {})", names.join(", "))));
-                    }
-                    found
-                }
-            };
+            let animations = chosen(data, &opts.animation)?;
             if animations.is_empty() {
                 warn(format!("{}: --time {time}: the file has no animations; its static pose is drawn", data.cx.model));
             }
@@ -169,6 +157,25 @@ impl Pose {
         }
         out.into_iter().map(|m| m.unwrap_or(Mat4::IDENTITY)).collect()
     }
+}
+
+/// The animations `choice` plays; an index or name the file lacks is an error.
+pub(super) fn chosen<'a>(data: &Data<'a>, choice: &AnimationChoice) -> Result<Vec<gltf::Animation<'a>>> {
+    let doc = data.doc;
+    Ok(match choice {
+        AnimationChoice::All => doc.animations().collect(),
+        AnimationChoice::Index(i) => vec![doc.animations().nth(*i).ok_or_else(|| {
+            data.cx.invalid(format!("--animation {i}: the file has {} animation(s) (`kagami inspect` lists them)", doc.animations().len()))
+        })?],
+        AnimationChoice::Name(name) => {
+            let found: Vec<gltf::Animation> = doc.animations().filter(|a| a.name() == Some(name.as_str())).collect();
+            if found.is_empty() {
+                let names: Vec<String> = doc.animations().map(|a| a.name().map_or(format!("{}", a.index()), str::to_string)).collect();
+                return Err(data.cx.invalid(format!("--animation {name}: no animation has that name (the file's: {})", names.join(", "))));
+            }
+            found
+        }
+    })
 }
 
 /// A sampler's value at `time` (`width` floats: 3, 4, or the number of morph targets);

@@ -20,6 +20,14 @@ pub(super) struct Walk<'a> {
     pub(super) primitive_meshes: HashMap<(usize, usize, Option<usize>), Option<usize>>,
     pub(super) instances: Vec<Instance>,
     pub(super) instance_nodes: Vec<usize>,
+    /// Load for playback (LoadOptions::animate): deformable meshes carry their rest
+    /// state, and what the animator needs is kept below.
+    pub(super) animate: bool,
+    /// Per instance: its placement below its node (EXT_mesh_gpu_instancing's TRS, else
+    /// the identity), or None when a skin places it.
+    pub(super) instance_locals: Vec<Option<Mat4>>,
+    /// Per deformable mesh (when animate): (kagami mesh, node, skin).
+    pub(super) deformed: Vec<(usize, usize, Option<usize>)>,
     pub(super) cameras: Vec<Camera>,
     pub(super) lights: Vec<Light>,
     pub(super) warnings: Vec<String>,
@@ -79,10 +87,11 @@ impl Walk<'_> {
                 None => None,
             };
             let weights = self.pose.weights[i].clone();
-            let deformed = joints.is_some() || weights.iter().any(|w| *w != 0.0);
-            let placements = match &joints {
-                Some(_) => vec![Mat4::IDENTITY],
-                None => self.instancing(node, world)?,
+            // Played, a mesh with morph targets is its node's own whatever its weights now.
+            let deformed = joints.is_some() || weights.iter().any(|w| *w != 0.0) || (self.animate && !weights.is_empty());
+            let locals: Vec<Option<Mat4>> = match &joints {
+                Some(_) => vec![None],
+                None => self.instancing(node)?.into_iter().map(Some).collect(),
             };
             for prim in gmesh.primitives() {
                 let key = (gmesh.index(), prim.index(), deformed.then_some(i));
@@ -91,22 +100,36 @@ impl Walk<'_> {
                     Some(&m) => m,
                     None => {
                         let normal_mapped = material.is_some_and(|m| self.materials_needing_tangents[m]);
-                        let deform = mesh::Deform { weights: &weights, joints: joints.as_deref() };
+                        let played = self.animate && deformed;
+                        // Played: built at rest, posed from its deformation data (what the
+                        // GPU poses it by each frame), so both see one vertex order.
+                        let deform = if played { mesh::Deform::default() } else { mesh::Deform { weights: &weights, joints: joints.as_deref() } };
                         let built = mesh::build(self.data, &prim, gmesh.index(), gmesh.name(), normal_mapped, deform)?;
                         self.warnings.extend(built.warnings);
-                        let index = built.mesh.map(|m| {
+                        let mut built_mesh = built.mesh;
+                        if let (true, Some(m)) = (played, built_mesh.as_mut()) {
+                            let d = mesh::deform_data(self.data, &prim, gmesh.index(), std::mem::take(&mut m.vertices), &built.source, joints.as_ref().map(Vec::len))?;
+                            m.vertices = d.pose(joints.as_deref().unwrap_or(&[]), &weights);
+                            m.deform = Some(std::sync::Arc::new(d));
+                        }
+                        let index = built_mesh.map(|m| {
                             self.meshes.push(m);
                             self.meshes.len() - 1
                         });
+                        if let (true, Some(m)) = (played, index) {
+                            self.deformed.push((m, i, node.skin().map(|s| s.index())));
+                        }
                         self.primitive_meshes.insert(key, index);
                         index
                     }
                 };
                 if let Some(mesh) = mesh {
                     let material = material.unwrap_or(self.default_material);
-                    for &model_to_world in &placements {
+                    for &local in &locals {
+                        let model_to_world = local.map_or(Mat4::IDENTITY, |l| world * l);
                         self.instances.push(Instance { mesh, material, model_to_world });
                         self.instance_nodes.push(i);
+                        self.instance_locals.push(local);
                     }
                 }
             }
@@ -182,11 +205,11 @@ impl Walk<'_> {
 }
 
 impl Walk<'_> {
-    /// Where a node's mesh is drawn: at `world`, or with EXT_mesh_gpu_instancing at
-    /// world × (T · R · S) of each instance (its TRANSLATION, ROTATION and SCALE
-    /// accessors, each optional, all of one count).
-    fn instancing(&mut self, node: &gltf::Node, world: Mat4) -> Result<Vec<Mat4>> {
-        let Some(ext) = node.extension_value("EXT_mesh_gpu_instancing") else { return Ok(vec![world]) };
+    /// Where a node's mesh is drawn below the node: at its origin, or with
+    /// EXT_mesh_gpu_instancing at T · R · S of each instance (its TRANSLATION, ROTATION
+    /// and SCALE accessors, each optional, all of one count).
+    fn instancing(&mut self, node: &gltf::Node) -> Result<Vec<Mat4>> {
+        let Some(ext) = node.extension_value("EXT_mesh_gpu_instancing") else { return Ok(vec![Mat4::IDENTITY]) };
         let who = format!("node {} EXT_mesh_gpu_instancing", node.index());
         let attrs = ext.get("attributes").and_then(|a| a.as_object()).ok_or_else(|| self.data.cx.invalid(format!("{who}: has no attributes")))?;
         let read = |name: &str, dims: Dimensions| -> Result<Option<Vec<f32>>> {
@@ -201,7 +224,7 @@ impl Walk<'_> {
         let r = read("ROTATION", Dimensions::Vec4)?;
         let s = read("SCALE", Dimensions::Vec3)?;
         let counts: Vec<usize> = [(&t, 3), (&r, 4), (&s, 3)].iter().filter_map(|(v, k)| v.as_ref().map(|v| v.len() / k)).collect();
-        let Some(&count) = counts.first() else { return Ok(vec![world]) };
+        let Some(&count) = counts.first() else { return Ok(vec![Mat4::IDENTITY]) };
         if counts.iter().any(|&c| c != count) {
             return Err(self.data.cx.invalid(format!("{who}: its attributes have different counts ({counts:?})")));
         }
@@ -211,7 +234,7 @@ impl Walk<'_> {
             let tr = t.as_ref().map_or(Vec3::ZERO, |v| Vec3::from_slice(&v[3 * k..]));
             let ro = r.as_ref().map_or(glam::Quat::IDENTITY, |v| glam::Quat::from_slice(&v[4 * k..]));
             let sc = s.as_ref().map_or(Vec3::ONE, |v| Vec3::from_slice(&v[3 * k..]));
-            let m = world * Mat4::from_scale_rotation_translation(sc, ro.normalize(), tr);
+            let m = Mat4::from_scale_rotation_translation(sc, ro.normalize(), tr);
             if m.is_finite() {
                 out.push(m);
             } else {

@@ -298,7 +298,7 @@ pub fn build_meshes(raw: &RawTkm, model: &str) -> (Vec<Mesh>, Vec<(usize, usize)
             }
             let name = format!("{model} part {p} material {m}");
             let mesh = if reversed.len() == 1 {
-                Mesh { name, vertices: vertices.clone(), indices: list.iter().flatten().copied().collect(), colors: None, uv1: None }
+                Mesh { name, vertices: vertices.clone(), indices: list.iter().flatten().copied().collect(), colors: None, uv1: None, deform: None }
             } else {
                 compact(name, &vertices, list)
             };
@@ -311,7 +311,7 @@ pub fn build_meshes(raw: &RawTkm, model: &str) -> (Vec<Mesh>, Vec<(usize, usize)
 
 fn compact(name: String, vertices: &[Vertex], triangles: &[[u32; 3]]) -> Mesh {
     let mut remap: HashMap<u32, u32> = HashMap::new();
-    let mut mesh = Mesh { name, vertices: Vec::new(), indices: Vec::with_capacity(triangles.len() * 3), colors: None, uv1: None };
+    let mut mesh = Mesh { name, vertices: Vec::new(), indices: Vec::with_capacity(triangles.len() * 3), colors: None, uv1: None, deform: None };
     for &i in triangles.iter().flatten() {
         let next = mesh.vertices.len() as u32;
         let j = *remap.entry(i).or_insert_with(|| {
