@@ -290,3 +290,47 @@ fn window_path_tracer_survives_camera_size_model_and_shading_changes() {
     let stderr = run_view(&["view", "sphere", "spheres", "--size", "128x96", "--integrator", "path", "--max-bounces", "2", "--frames", "12", "--script", s(&script)]);
     assert!(stderr.contains("12 frames"), "{stderr}");
 }
+
+/// The window plays a glTF file's animations: skins and morph targets posed by the GPU
+/// skinning pass each frame (render/skin.rs), which `render --time` poses on the CPU at
+/// load (scene/gltf/mesh.rs, code the window never runs). Paused at --time, sought, then
+/// played at --frames mode's fixed 1/60 s a frame and looped: each screenshot is what
+/// `render --time` draws at that time, within the golden tolerance, and the poses differ.
+#[test]
+fn window_plays_animations_as_render_poses_them() {
+    let _one = ONE_AT_A_TIME.lock().unwrap_or_else(|p| p.into_inner());
+    let Some(samples) = kagami::testdata::gltf_samples_or_skip("window_plays_animations_as_render_poses_them") else { return };
+    // RiggedFigure: a skin of 19 joints (1.25 s); AnimatedMorphCube: two morph targets (4.2 s).
+    let models = [("RiggedFigure/glTF-Binary/RiggedFigure.glb", "--orbit=20,80,3", "--look-at=0,0.75,0", 1.25f32), ("AnimatedMorphCube/glTF-Binary/AnimatedMorphCube.glb", "--orbit=30,70,5", "--look-at=0,0,0", 4.2)];
+    for (model, orbit, look_at, duration) in models {
+        let file = samples.join(model);
+        let name = model.split('/').next().unwrap_or("model");
+        let dir = scratch(&format!("play-{name}"));
+        let shots: Vec<PathBuf> = ["a", "b", "c"].iter().map(|k| dir.join(format!("{k}.png"))).collect();
+        // Frame 6 starts playing; frames 6..=40 each advance 1/60 s, so frame 40 shows 1.0 + 35/60 s, wrapped.
+        let script = dir.join("play.script");
+        let text = format!("at 2 screenshot {}\nat 3 seek 1.0\nat 5 screenshot {}\nat 6 play\nat 40 screenshot {}\n", s(&shots[0]), s(&shots[1]), s(&shots[2]));
+        std::fs::write(&script, text).unwrap();
+        let camera = ["--size", "160x120", orbit, look_at];
+        let mut view = vec!["view", s(&file), "--time", "0.3", "--paused", "--frames", "42", "--script", s(&script)];
+        view.extend(camera);
+        run_view(&view);
+        let times = [0.3f32, 1.0, (1.0 + 35.0 / 60.0f32).rem_euclid(duration)];
+        let mut frames = Vec::new();
+        for (shot, t) in shots.iter().zip(times) {
+            let png = dir.join(format!("render-{t}.png"));
+            let t = t.to_string();
+            let mut render = vec!["render", s(&file), "--time", &t, "--out", s(&png)];
+            render.extend(camera);
+            common::run_ok(&render);
+            let (_, _, seen) = rgba(shot);
+            let (_, _, posed) = rgba(&png);
+            let (cmp, _) = kagami::cli::golden::compare(&seen, &posed);
+            eprintln!("{name} at {t} s: window against render: max channel diff {}, {} of {} pixels differ", cmp.max_channel_diff, cmp.differing_pixels, cmp.pixels);
+            assert!(cmp.max_channel_diff <= MAX_CHANNEL_DIFF && cmp.differing_fraction() <= MAX_DIFFERING_FRACTION, "{name} at {t} s: {cmp:?}");
+            frames.push(seen);
+        }
+        let (moved, _) = kagami::cli::golden::compare(&frames[0], &frames[1]);
+        assert!(moved.differing_fraction() > 0.01, "{name}: the frames at 0.3 s and 1.0 s hardly differ ({moved:?}): nothing was posed");
+    }
+}

@@ -88,6 +88,14 @@ pub fn key_action(code: KeyCode) -> Option<Action> {
         KeyCode::KeyC => Action::ToggleColor,
         KeyCode::KeyR => Action::ResetCamera,
         KeyCode::KeyP | KeyCode::F12 => Action::Screenshot(None),
+        // Playback, as video players have it: K plays or pauses, J and L jump a second
+        // back and on, comma and period one frame of PLAYBACK_STEP_S, Home to the start.
+        KeyCode::KeyK => Action::TogglePlay,
+        KeyCode::KeyJ => Action::SeekBy(-1.0),
+        KeyCode::KeyL => Action::SeekBy(1.0),
+        KeyCode::Comma => Action::SeekBy(-super::PLAYBACK_STEP_S),
+        KeyCode::Period => Action::SeekBy(super::PLAYBACK_STEP_S),
+        KeyCode::Home => Action::SeekTo(0.0),
         KeyCode::Escape => Action::Quit,
         _ => return None,
     })

@@ -57,7 +57,40 @@ pub enum Action {
     Resize(u32, u32),
     Minimize,
     Restore,
+    /// Play (true) or pause the model's animations.
+    Play(bool),
+    TogglePlay,
+    /// Move the animation time by this many seconds (wrapping around the duration).
+    SeekBy(f32),
+    /// Set the animation time, in seconds.
+    SeekTo(f32),
     Quit,
+}
+
+/// Seconds one comma/period press moves the animation: a frame at 30 frames a second.
+pub const PLAYBACK_STEP_S: f32 = 1.0 / 30.0;
+/// Seconds a frame advances playing animations in `--frames` mode: a fixed step, so that
+/// a scripted session shows the same pose at the same frame on any machine.
+pub const FRAMES_MODE_STEP_S: f32 = 1.0 / 60.0;
+
+/// The animation clock of the model shown.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Playback {
+    pub time: f32,
+    pub playing: bool,
+    /// The time last posed (None: not posed since the model was loaded).
+    posed: Option<f32>,
+}
+
+impl Playback {
+    pub fn new(time: f32, playing: bool) -> Playback {
+        Playback { time, playing, posed: None }
+    }
+
+    /// `time` moved by `dt`, wrapped into [0, duration) (an animation loops).
+    pub fn advance(&mut self, dt: f32, duration: f32) {
+        self.time = if duration > 0.0 { (self.time + dt).rem_euclid(duration) } else { 0.0 };
+    }
 }
 
 /// Loads a SCENE argument (a built-in name or a model file).
@@ -93,6 +126,8 @@ pub struct ViewOptions {
     pub script: Option<script::Script>,
     /// `--integrator path`: the path tracer's settings (spp: where accumulation stops).
     pub path: Option<crate::render::path::PathSettings>,
+    /// `--time` (where playback starts) and `--paused`.
+    pub playback: Playback,
 }
 
 /// In `--frames` mode resident memory is printed every this many frames (frames 100
@@ -161,6 +196,7 @@ struct App {
     drawn: u64,
     pending_shot: Option<PathBuf>,
     times: Timings,
+    playback: Playback,
     error: Option<Error>,
     quitting: bool,
 }
@@ -174,8 +210,28 @@ impl App {
         }
         self.model = index;
         self.home_camera = Some(scene.camera);
+        self.playback = Playback { posed: None, ..self.opts.playback };
+        if scene.animation.as_ref().is_some_and(|a| a.duration() > 0.0) && self.opts.path.is_some() {
+            eprintln!("kagami view: note: the path tracer draws {} as loaded; its animations play with --integrator raster", scene.name);
+            self.playback.playing = false;
+        }
         self.scene = Some(scene);
         Ok(())
+    }
+
+    /// Poses the model at the playback time, when it has animations and the time moved.
+    fn pose(&mut self) -> Result<()> {
+        let Some(scene) = &mut self.scene else { return Ok(()) };
+        if scene.animation.is_none() || self.opts.path.is_some() || self.playback.posed == Some(self.playback.time) {
+            return Ok(());
+        }
+        scene.play(self.playback.time).map_err(|e| Error::Scene(e.to_string()))?;
+        self.playback.posed = Some(self.playback.time);
+        Ok(())
+    }
+
+    fn duration(&self) -> f32 {
+        self.scene.as_ref().and_then(|s| s.animation.as_ref()).map_or(0.0, |a| a.duration())
     }
 
     fn start(&mut self, el: &ActiveEventLoop) -> Result<()> {
@@ -272,6 +328,17 @@ impl App {
                     self.resized(s.width, s.height);
                 }
             }
+            Action::Play(on) => self.playback.playing = on,
+            Action::TogglePlay => self.playback.playing = !self.playback.playing,
+            Action::SeekBy(dt) => {
+                let d = self.duration();
+                self.playback.advance(dt, d);
+            }
+            Action::SeekTo(t) => {
+                let d = self.duration();
+                self.playback.time = 0.0;
+                self.playback.advance(t, d);
+            }
             Action::Quit => self.quit(el),
         }
         Ok(())
@@ -359,6 +426,12 @@ impl App {
                 self.pending_shot = Some(p.clone());
             }
         }
+        if self.playback.playing && self.opts.path.is_none() {
+            let step = if self.opts.frames.is_some() { FRAMES_MODE_STEP_S } else { dt };
+            let d = self.duration();
+            self.playback.advance(step, d);
+        }
+        self.pose()?;
         let key = VariantKey::new(self.shading, HDR_FORMAT);
         let (Some(gpu), Some(scene)) = (&mut self.gpu, &self.scene) else { return Ok(()) };
         let drawn = gpu.draw(scene, key, self.color, self.pending_shot.as_deref())?;
@@ -396,6 +469,7 @@ impl App {
     }
 
     fn update_title(&mut self, now: Instant) {
+        let d = self.duration();
         let t = &mut self.times;
         let since = *t.title_at.get_or_insert(now);
         let elapsed = now - since;
@@ -405,12 +479,13 @@ impl App {
         let fps = t.title_frames as f64 / elapsed.as_secs_f64();
         let gpu = if t.title_gpu_n > 0 { format!("GPU {:.2} ms", t.title_gpu / t.title_gpu_n as f64) } else { "GPU -".into() };
         let model = self.scene.as_ref().map_or("", |s| s.name.as_str());
+        let clock = if d > 0.0 { format!(" — {:.2}/{d:.2} s{}", self.playback.time, if self.playback.playing { "" } else { " (paused)" }) } else { String::new() };
         let color = match self.color {
             ColorMode::Book => "book",
             ColorMode::Linear => "linear",
         };
         if let Some(w) = &self.window {
-            w.set_title(&format!("kagami — {model} — {} ({color}) — {gpu} — {fps:.1} fps", self.shading.name()));
+            w.set_title(&format!("kagami — {model}{clock} — {} ({color}) — {gpu} — {fps:.1} fps", self.shading.name()));
         }
         t.title_at = Some(now);
         t.title_frames = 0;
@@ -522,6 +597,7 @@ pub fn run(opts: ViewOptions, loader: SceneLoader) -> Result<ViewReport> {
     event_loop.set_control_flow(ControlFlow::Poll);
     // A preset sets `opts.color` (book) itself; else the shared rule.
     let color = opts.color.unwrap_or(crate::output::default_color(false, opts.shading));
+    let playback = opts.playback;
     let mut app = App {
         shading: opts.shading,
         color,
@@ -543,6 +619,7 @@ pub fn run(opts: ViewOptions, loader: SceneLoader) -> Result<ViewReport> {
         drawn: 0,
         pending_shot: None,
         times: Timings::default(),
+        playback,
         error: None,
         quitting: false,
     };

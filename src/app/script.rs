@@ -77,6 +77,10 @@ fn parse_step(cmd: &str, args: &[&str]) -> std::result::Result<Step, String> {
         "screenshot" => act(Action::Screenshot(Some(path()?))),
         "wait-file" => Step::WaitFile(path()?),
         "wait-reload" => Step::WaitReload,
+        "play" => act(Action::Play(true)),
+        "pause" => act(Action::Play(false)),
+        "seek" => act(Action::SeekTo(num(0)?)),
+        "advance" => act(Action::SeekBy(num(0)?)),
         "quit" => act(Action::Quit),
         _ => return Err(format!("unknown command '{cmd}'")),
     })
@@ -139,13 +143,22 @@ mod tests {
     #[test]
     fn parses_every_command_and_reports_bad_lines() {
         let text = "# demo\nat 10 orbit 30 -5\nat 5 resize 640x480\nat 20 minimize\nat 30 restore\nat 40 next-model\n\
-                    at 50 shading 2\nat 51 shading disney\nat 60 color\nat 70 lights 45\nat 80 screenshot a.png\nat 81 wait-file f\nat 82 wait-reload\n";
+                    at 50 shading 2\nat 51 shading disney\nat 60 color\nat 70 lights 45\nat 80 screenshot a.png\nat 81 wait-file f\nat 82 wait-reload\n\
+                    at 83 pause\nat 84 seek 1.5\nat 85 advance -0.25\nat 86 play\n";
         let mut s = Script::parse(text, Path::new("t.script")).unwrap();
         assert_eq!(s.peek(4), None);
         assert_eq!(s.peek(5), Some(&Step::Act(Action::Resize(640, 480))));
         s.advance();
         assert_eq!(s.peek(10), Some(&Step::Act(Action::Orbit { yaw_deg: 30.0, pitch_deg: -5.0 })));
-        assert_eq!(s.last_frame(), Some(82));
+        assert_eq!(s.last_frame(), Some(86));
+        let steps: Vec<Step> = std::iter::from_fn(|| {
+            let step = s.peek(u64::MAX).cloned();
+            s.advance();
+            step
+        })
+        .collect();
+        let tail = &steps[steps.len() - 4..];
+        assert_eq!(tail, [Action::Play(false), Action::SeekTo(1.5), Action::SeekBy(-0.25), Action::Play(true)].map(Step::Act));
         let e = Script::parse("at 1 orbit 1 0\nat x orbit\n", Path::new("t.script")).unwrap_err();
         assert_eq!(e.to_string(), "t.script:2: 'x' is not a frame number");
         let e = Script::parse("at 3 fly\n", Path::new("t.script")).unwrap_err();

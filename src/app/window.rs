@@ -321,6 +321,10 @@ impl WindowGpu {
         key_is_hdr(key)?;
         self.renderer.prepare_scene(key, scene, false)?;
         self.present.prepare(sc.format)?;
+        if scene.animation.is_some() {
+            // Played: the shadow maps fit this frame's pose (casters' bounds, the scene's).
+            slot.own.data.set_shadows(render::ShadowSettings { enabled: true, ..self.shadow_settings }, scene);
+        }
         slot.own.data.shadow_settings = render::ShadowSettings { enabled: key.shadows, ..self.shadow_settings };
         slot.own.data.ao_settings = render::AoSettings { mode: key.ao, ..self.ao_settings };
         slot.own.data.update(scene, sc.width, sc.height)?;

@@ -48,13 +48,8 @@ pub fn load_scene_with(name: &str, camera_index: Option<usize>, opts: &scene::gl
     Ok((scene, loaded.warnings))
 }
 
-/// `load_scene` with the preset applied (its note printed), as `render` and `view`
-/// start from.
-pub fn load_with_preset(name: &str, camera_index: Option<usize>, preset: Option<scene::presets::Preset>) -> Result<(Scene, Vec<String>), Failure> {
-    load_with_preset_and(name, camera_index, preset, &scene::gltf::LoadOptions::default())
-}
-
-/// `load_with_preset` with a glTF file's scene and pose.
+/// `load_scene` with a glTF file's scene and pose and the preset applied (its note
+/// printed), as `render` and `view` start from.
 pub fn load_with_preset_and(name: &str, camera_index: Option<usize>, preset: Option<scene::presets::Preset>, opts: &scene::gltf::LoadOptions) -> Result<(Scene, Vec<String>), Failure> {
     let (mut scene, warnings) = load_scene_with(name, camera_index, opts)?;
     if let Some(p) = preset {
@@ -148,8 +143,8 @@ pub fn build_scene(args: &RenderArgs) -> Result<Scene, Failure> {
     }
     let (mut scene, warnings) = load_with_preset_and(name, args.camera_index, args.preset, &opts)?;
     print_warnings(&warnings);
-    if let (Some(animator), Some(t)) = (scene.animation.clone(), args.time) {
-        play(&mut scene, &animator, t).map_err(|e| Failure::bad_input(e.to_string()))?;
+    if let (true, Some(t)) = (scene.animation.is_some(), args.time) {
+        scene.play(t).map_err(|e| Failure::bad_input(e.to_string()))?;
     }
     if args.lights.len() > MAX_LIGHTS {
         return Err(Failure::bad_input(format!("{} --light flags: kagami draws at most {MAX_LIGHTS} lights", args.lights.len())));
@@ -595,13 +590,3 @@ fn path_description(path: RenderPath) -> String {
     }
 }
 
-/// Poses a played scene at `time`: its instances' transforms, and the meshes the
-/// skinning pass poses (render/skin.rs).
-pub fn play(scene: &mut Scene, animator: &scene::gltf::Animator, time: f32) -> crate::scene::Result<()> {
-    let posed = animator.pose(time)?;
-    for (inst, m) in scene.instances.iter_mut().zip(posed.instances) {
-        inst.model_to_world = m;
-    }
-    scene.poses = posed.meshes;
-    Ok(())
-}

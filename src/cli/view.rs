@@ -24,10 +24,19 @@ pub fn run(args: &ViewArgs) -> Result<(), Failure> {
     }
     let env_args = args.env.clone();
     let (orbit, look_at) = (args.orbit, args.look_at);
+    // glTF models are loaded to be played: skins and morph targets keep their rest state
+    // for the skinning pass, starting from the pose at --time.
+    let pose_opts = crate::scene::gltf::LoadOptions {
+        pose: crate::scene::gltf::PoseOptions { time: args.time, animation: args.animation.clone().unwrap_or_default() },
+        animate: true,
+        ..Default::default()
+    };
     // The window loads a model again when it is switched to: each warning is printed once.
     let printed = std::cell::RefCell::new(std::collections::HashSet::<String>::new());
     let load = move |name: &str| -> Result<crate::scene::Scene, Failure> {
-        let (mut scene, warnings) = super::render::load_with_preset(name, None, preset)?;
+        let is_gltf = [".gltf", ".glb"].iter().any(|e| name.to_ascii_lowercase().ends_with(e));
+        let opts = if is_gltf { pose_opts.clone() } else { Default::default() };
+        let (mut scene, warnings) = super::render::load_with_preset_and(name, None, preset, &opts)?;
         super::render::place_camera(&mut scene, None, look_at, orbit)?;
         let fresh: Vec<String> = warnings.into_iter().filter(|w| printed.borrow_mut().insert(w.clone())).collect();
         super::render::print_warnings(&fresh);
@@ -67,6 +76,7 @@ pub fn run(args: &ViewArgs) -> Result<(), Failure> {
             max_bounces: args.max_bounces.unwrap_or(crate::render::path::DEFAULT_MAX_BOUNCES),
             ..Default::default()
         }),
+        playback: app::Playback::new(args.time.unwrap_or(0.0), !args.paused),
     };
     let loader: app::SceneLoader = Box::new(move |name| load(name).map_err(|f| f.message));
     let report = app::run(opts, loader).map_err(|e| match e {

@@ -144,6 +144,35 @@ impl MeshDeform {
     }
 }
 
+impl MeshDeform {
+    /// A box holding every vertex in a pose (the mesh's space; world space when
+    /// skinned), without posing them: the rest box grown by each morph target's
+    /// weighted extent, then, when skinned, the union of its corners under every joint
+    /// matrix (a skinned vertex is a convex blend of its joints' images, so it lies in
+    /// that union's box). None for a mesh without vertices.
+    pub fn bounds(&self, joints: &[Mat4], weights: &[f32]) -> Option<(Vec3, Vec3)> {
+        let fold = |it: &mut dyn Iterator<Item = Vec3>| it.fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), p| (lo.min(p), hi.max(p)));
+        let (mut lo, mut hi) = fold(&mut self.rest.iter().map(|v| v.position));
+        if lo.x > hi.x {
+            return None;
+        }
+        for (k, target) in self.targets.iter().enumerate() {
+            let w = weights.get(k).copied().unwrap_or(0.0);
+            if w != 0.0 && w.is_finite() {
+                let (dlo, dhi) = fold(&mut target.iter().map(|d| Vec3::from_slice(&d.position[..3])));
+                lo += (w * dlo).min(w * dhi);
+                hi += (w * dlo).max(w * dhi);
+            }
+        }
+        if self.influences.is_empty() {
+            return Some((lo, hi));
+        }
+        let corners: Vec<Vec3> = (0..8).map(|i| Vec3::new(if i & 1 == 0 { lo.x } else { hi.x }, if i & 2 == 0 { lo.y } else { hi.y }, if i & 4 == 0 { lo.z } else { hi.z })).collect();
+        let (lo, hi) = fold(&mut joints.iter().flat_map(|m| corners.iter().map(move |&c| m.transform_point3(c))));
+        (lo.x <= hi.x && lo.is_finite() && hi.is_finite()).then_some((lo, hi))
+    }
+}
+
 /// The cofactor matrix: the inverse transpose times the determinant, which takes normals
 /// as the inverse transpose does (up to a length the normalization removes) and stays
 /// finite where the matrix is singular.
@@ -543,6 +572,18 @@ impl Scene {
     /// point's position; specialized pipelines without them compile none of it).
     pub fn has_punctual_lights(&self) -> bool {
         self.lights.iter().any(Light::is_punctual)
+    }
+
+    /// Poses a played scene (`animation`) at `time`: its instances' transforms, and the
+    /// meshes the skinning pass poses (render/skin.rs). Nothing without an animation.
+    pub fn play(&mut self, time: f32) -> Result<()> {
+        let Some(animator) = self.animation.clone() else { return Ok(()) };
+        let posed = animator.pose(time)?;
+        for (inst, m) in self.instances.iter_mut().zip(posed.instances) {
+            inst.model_to_world = m;
+        }
+        self.poses = posed.meshes;
+        Ok(())
     }
 }
 

@@ -71,6 +71,15 @@ pub struct ViewArgs {
     /// With --integrator path: stop adding samples at N per pixel [default: no limit].
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
     pub spp: Option<u32>,
+    /// Where a glTF model's animations start playing, in seconds [default: 0].
+    #[arg(long, value_name = "SECONDS", value_parser = super::parse_time, allow_hyphen_values = true)]
+    pub time: Option<f32>,
+    /// Which animations play: an index, a name, or all [default: all].
+    #[arg(long, value_name = "N|NAME|all")]
+    pub animation: Option<crate::scene::gltf::AnimationChoice>,
+    /// Start with the animations paused (K plays them).
+    #[arg(long)]
+    pub paused: bool,
     /// With --integrator path: surface interactions per path [default: 12].
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=1024))]
     pub max_bounces: Option<u32>,
@@ -89,6 +98,10 @@ const HELP_TEXT: &str = concat!(
     "  C                    toggle book / linear colour\n",
     "  R                    reset the camera\n",
     "  P, F12               write a screenshot PNG (kagami-PID-FRAME.png)\n",
+    "  K                    play / pause a glTF model's animations (skinned and morphed\n",
+    "                       meshes posed on the GPU each frame)\n",
+    "  J / L                one second back / on; comma / period one frame (1/30 s)\n",
+    "  Home                 back to the start\n",
     "  Esc                  quit\n",
     "Gamepad (gilrs, in the default build; `--no-default-features` leaves it out): left\nstick orbits and pitches, D-pad ",
     "Left/Right rotates the lights, A switches model.\n\n",
@@ -98,6 +111,9 @@ const HELP_TEXT: &str = concat!(
     "presented frame; --script FILE replays input at given frames. In --frames mode the\n",
     "resident memory (VmRSS) is printed every 100 frames, and frame-time medians at\n",
     "exit. With --validation any validation message makes the exit status 3.\n\n",
+    "Animations loop, advancing by the wall-clock time (in --frames mode by 1/60 s per\n",
+    "frame, so that a script sees the same pose at the same frame anywhere); the title\n",
+    "shows the time.\n\n",
     "The window draws with the forward pass only; the compute-shaded path (--path compute)\n",
     "is offered by `kagami render` and `kagami bench`.\n\n",
     "Script commands (one per line: `at FRAME COMMAND`, # starts a comment):\n",
@@ -114,6 +130,9 @@ const HELP_TEXT: &str = concat!(
     "  screenshot PATH     write the frame drawn at this frame as PNG\n",
     "  wait-file PATH      hold the frame count until PATH exists (30 s at most)\n",
     "  wait-reload         hold until the shader watcher finished its next reload\n",
+    "  play | pause        play or pause the animations\n",
+    "  seek SECONDS        set the animation time\n",
+    "  advance SECONDS     move the animation time (negative: back)\n",
     "  quit                exit (status 0)\n",
 );
 

@@ -496,6 +496,12 @@ pub fn instance_bounds(scene: &Scene) -> Vec<Option<(Vec3, Vec3)>> {
         .iter()
         .map(|inst| {
             let mesh = scene.meshes.get(inst.mesh)?;
+            // A mesh the skinning pass poses this frame: its pose's bounds.
+            if let (Some(d), Some(p)) = (&mesh.deform, scene.poses.iter().find(|p| p.mesh == inst.mesh)) {
+                let (lo, hi) = d.bounds(&p.joints, &p.weights)?;
+                let corners = (0..8).map(|i| Vec3::new(if i & 1 == 0 { lo.x } else { hi.x }, if i & 2 == 0 { lo.y } else { hi.y }, if i & 4 == 0 { lo.z } else { hi.z }));
+                return corners.map(|c| inst.model_to_world.transform_point3(c)).fold(None, |acc: Option<(Vec3, Vec3)>, p| Some(acc.map_or((p, p), |(l, h)| (l.min(p), h.max(p)))));
+            }
             let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
             for v in &mesh.vertices {
                 let p = inst.model_to_world.transform_point3(v.position);
