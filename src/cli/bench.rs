@@ -105,6 +105,8 @@ struct Report {
     gpu_shadow_ms: Option<Summary>,
     /// The occlusion passes' part of gpu_ms (prepass, GTAO, denoise); null without --ao.
     gpu_ao_ms: Option<Summary>,
+    /// The skinning pass's part of gpu_ms (`--skinning gpu`); null when nothing is posed.
+    gpu_skin_ms: Option<Summary>,
     /// The shadow maps: layers, size, memory, lights (null without).
     shadows: Option<String>,
     /// Frames in flight (--ring).
@@ -245,6 +247,7 @@ fn report(ctx: &crate::render::Context, name: &str, scene: &Scene, settings: &Fr
         gpu_copy_ms: Summary::of(&r.gpu_copy_ms),
         gpu_shadow_ms: Summary::of(&r.gpu_shadow_ms),
         gpu_ao_ms: Summary::of(&r.gpu_ao_ms),
+        gpu_skin_ms: Summary::of(&r.gpu_skin_ms),
         shadows: r.shadows.clone(),
         ring: args.ring as usize,
         readback: args.readback.clone(),
@@ -285,6 +288,9 @@ fn print_table(r: &Report) {
     match (&r.gpu_ms, &r.gpu_copy_ms) {
         (Some(g), Some(c)) => {
             row("GPU pass (timestamps)", g);
+            if let Some(sk) = &r.gpu_skin_ms {
+                row("  skinning pass", sk);
+            }
             if let Some(sh) = &r.gpu_shadow_ms {
                 row("  shadow pass", sh);
             }

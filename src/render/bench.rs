@@ -113,6 +113,8 @@ pub struct BenchResult {
     pub gpu_shadow_ms: Vec<f64>,
     /// The occlusion passes' part of `gpu_ms` (empty without `--ao`).
     pub gpu_ao_ms: Vec<f64>,
+    /// The skinning pass's part of gpu_ms (empty when nothing is posed: `--skinning gpu`).
+    pub gpu_skin_ms: Vec<f64>,
     /// The shadow maps (ShadowMaps::describe).
     pub shadows: Option<String>,
     /// Wall time per frame in the steady state: from one frame's output being in host
@@ -210,20 +212,23 @@ pub fn hemisphere_lights(n: usize) -> Vec<Light> {
 const TS_BEGIN: u32 = 0;
 const TS_PASS_END: u32 = 1;
 const TS_COPY_END: u32 = 2;
-const TS_GBUFFER_END: u32 = 5;
+const TS_GBUFFER_END: u32 = 6;
+/// After the skinning pass, which runs first of all (written every frame, with or
+/// without posed meshes).
+const TS_SKIN_END: u32 = 5;
 /// After the occlusion passes (prepass, GTAO, denoise), which run after the shadows.
 const TS_AO_END: u32 = 4;
-/// After the shadow pass, which then runs first (its time is the frame pass's share);
-/// written every frame, with or without maps.
+/// After the shadow pass, which runs after the skinning (its time is the frame pass's
+/// share); written every frame, with or without maps.
 const TS_SHADOWS_END: u32 = 3;
 
 /// Timestamps a frame on `path` writes.
 fn timestamp_count(path: RenderPath) -> u32 {
-    // Begin, pass end, copy end, the shadows' end, and the G-buffer's end on the compute
-    // paths: every slot read is written.
+    // Begin, pass end, copy end, the shadows' and occlusion's ends, the skinning's end,
+    // and the G-buffer's end on the compute paths: every slot read is written.
     match path {
-        RenderPath::Forward => 5,
-        RenderPath::Compute | RenderPath::Gbuffer => 6,
+        RenderPath::Forward => 6,
+        RenderPath::Compute | RenderPath::Gbuffer => 7,
     }
 }
 
@@ -246,6 +251,8 @@ struct GpuTimes {
     shadows: Option<f64>,
     /// The occlusion passes (after the shadows).
     ao: Option<f64>,
+    /// The skinning pass (from the frame's start).
+    skin: f64,
 }
 
 /// One frame's host-side timings, as `collect` measured them.
@@ -289,9 +296,9 @@ fn collect(submitter: &mut vk::Submitter, pool: Option<&vk::TimestampPool>, disp
             let t = |a: u32, b: u32| q.elapsed_ms(&ticks, a as usize, b as usize);
             let split = settings.path.is_compute().then(|| (t(TS_BEGIN, TS_GBUFFER_END), t(TS_GBUFFER_END, TS_PASS_END)));
             // Written every frame; the caller keeps it when the frame has shadow maps.
-            let shadows = Some(t(TS_BEGIN, TS_SHADOWS_END));
+            let shadows = Some(t(TS_SKIN_END, TS_SHADOWS_END));
             let ao = Some(t(TS_SHADOWS_END, TS_AO_END));
-            Some(GpuTimes { pass: t(TS_BEGIN, TS_PASS_END), copy: t(TS_PASS_END, TS_COPY_END), split, shadows, ao })
+            Some(GpuTimes { pass: t(TS_BEGIN, TS_PASS_END), copy: t(TS_PASS_END, TS_COPY_END), split, shadows, ao, skin: t(TS_BEGIN, TS_SKIN_END) })
         }
         None => None,
     };
@@ -336,6 +343,7 @@ pub fn run(ctx: &Context, scene: &Scene, settings: &FrameSettings, cfg: BenchCon
     out.shadows = own.data.shadows.describe(&own.data.instance_bounds);
     let shadowed = own.data.shadows.plan.layers > 0;
     let occluded = key.ao != super::ao::AoMode::Off;
+    let posed = super::skin::active(scene);
     let frame = &own.data;
 
     let total = (cfg.warmup + cfg.frames) as usize;
@@ -362,6 +370,9 @@ pub fn run(ctx: &Context, scene: &Scene, settings: &FrameSettings, cfg: BenchCon
             }
             if let Some(a) = g.ao.filter(|_| occluded) {
                 out.gpu_ao_ms.push(a);
+            }
+            if posed {
+                out.gpu_skin_ms.push(g.skin);
             }
             if let Some((gbuffer, shade)) = g.split {
                 out.gpu_gbuffer_ms.push(gbuffer);
@@ -397,8 +408,16 @@ pub fn run(ctx: &Context, scene: &Scene, settings: &FrameSettings, cfg: BenchCon
                     rec.write_timestamp(q, raw::PipelineStageFlags2::ALL_GRAPHICS, TS_GBUFFER_END);
                 }
             };
-            // The shadow pass first, timed on its own; the frame's passes then skip it.
+            // The skinning, shadow and occlusion passes first, each timed on its own; the
+            // frame's passes then skip them.
             let mut g = graph::Frame::new();
+            super::skin::pass(&mut g, inp);
+            g.pass("timestamp", vec![], move |rec| {
+                if let Some(q) = ts {
+                    rec.write_timestamp(q, raw::PipelineStageFlags2::ALL_COMMANDS, TS_SKIN_END);
+                }
+                Ok(())
+            });
             super::shadow::pass(&mut g, inp);
             g.pass("timestamp", vec![], move |rec| {
                 if let Some(q) = ts {

@@ -393,8 +393,8 @@ pub struct FrameInputs<'a> {
     pub env: &'a ibl::GpuEnvironment,
     /// The target's own: uniforms, cluster lists, compute and background passes.
     pub frame: &'a FrameResources,
-    /// The shadow and occlusion passes were recorded already (the benchmark times them
-    /// on their own).
+    /// The skinning, shadow and occlusion passes were recorded already (the benchmark
+    /// times them on their own).
     pub shadows_recorded: bool,
 }
 
@@ -402,9 +402,9 @@ pub struct FrameInputs<'a> {
 /// or the G-buffer pass, `between` (a timestamp, say; not called on the forward path) and
 /// the compute shading pass.
 pub fn scene_passes<'a>(graph: &mut graph::Frame<'a>, inp: FrameInputs<'a>, targets: TargetImages<'a>, between: impl FnOnce(&mut vk::CommandRecorder) + 'a) {
-    super::skin::pass(graph, inp);
     clusters::pass(graph, inp);
     if !inp.shadows_recorded {
+        super::skin::pass(graph, inp);
         shadow::pass(graph, inp);
         ao::pass(graph, inp);
     }
