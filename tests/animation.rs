@@ -521,3 +521,76 @@ fn webp_textures_are_drawn_instead_of_their_fallback() {
     // Tonemapped (PBR Neutral): the green WebP reads about (33, 241, 33), the red fallback (241, 33, 33).
     assert!(c[1] > 200 && c[0] < 80, "the quad shows {c:?}: not the WebP's green");
 }
+
+/// A quad whose one morph target moves TEXCOORD_0 by (0.5, 0.25) and COLOR_0 by
+/// (0, -1, -1, 0) (white to red), at `weights`; NORMAL, indices and no material.
+fn extra_target_quad(weights: &[f32]) -> Vec<u8> {
+    let mut bin: Vec<u8> = Vec::new();
+    let mut push = |v: &[f32]| {
+        let at = bin.len();
+        bin.extend(v.iter().flat_map(|f| f.to_le_bytes()));
+        (at, v.len() * 4)
+    };
+    let views = [
+        push(&[0., 0., 0., 1., 0., 0., 1., 1., 0., 0., 1., 0.]),
+        push(&[0., 0., 1., 0., 0., 1., 0., 0., 1., 0., 0., 1.]),
+        push(&[0., 0., 1., 0., 1., 1., 0., 1.]),
+        push(&[1., 1., 1., 1., 1., 1., 1., 1., 1., 1., 1., 1., 1., 1., 1., 1.]),
+        push(&[0.5, 0.25, 0.5, 0.25, 0.5, 0.25, 0.5, 0.25]),
+        push(&[0., -1., -1., 0., 0., -1., -1., 0., 0., -1., -1., 0., 0., -1., -1., 0.]),
+        push(&[0., 0., 0., 0., 0., 0., 0., 0., 0., 0., 0., 0.]),
+    ];
+    let idx: Vec<u8> = [0u32, 1, 2, 0, 2, 3].iter().flat_map(|i| i.to_le_bytes()).collect();
+    let idx_at = bin.len();
+    bin.extend(&idx);
+    let acc = |v: usize, ty: &str| serde_json::json!({"bufferView": v, "componentType": 5126, "count": 4, "type": ty});
+    let mut accessors: Vec<serde_json::Value> = vec![acc(0, "VEC3"), acc(1, "VEC3"), acc(2, "VEC2"), acc(3, "VEC4"), acc(4, "VEC2"), acc(5, "VEC4"), acc(6, "VEC3")];
+    accessors[0]["min"] = serde_json::json!([0, 0, 0]);
+    accessors[0]["max"] = serde_json::json!([1, 1, 0]);
+    accessors.push(serde_json::json!({"bufferView": 7, "componentType": 5125, "count": 6, "type": "SCALAR"}));
+    let mut buffer_views: Vec<serde_json::Value> = views.iter().map(|&(o, l)| serde_json::json!({"buffer": 0, "byteOffset": o, "byteLength": l})).collect();
+    buffer_views.push(serde_json::json!({"buffer": 0, "byteOffset": idx_at, "byteLength": idx.len()}));
+    let json = serde_json::json!({
+        "asset": {"version": "2.0"},
+        "scenes": [{"nodes": [0]}],
+        "nodes": [{"mesh": 0}],
+        "meshes": [{"weights": weights, "primitives": [{
+            "attributes": {"POSITION": 0, "NORMAL": 1, "TEXCOORD_0": 2, "COLOR_0": 3},
+            "indices": 7,
+            "targets": [{"POSITION": 6, "TEXCOORD_0": 4, "COLOR_0": 5}]
+        }]}],
+        "buffers": [{"byteLength": bin.len(), "uri": format!("data:application/octet-stream;base64,{}", kagami::scene::gltf::testgen::base64(&bin))}],
+        "bufferViews": buffer_views,
+        "accessors": accessors,
+    });
+    serde_json::to_vec(&json).unwrap()
+}
+
+/// TEXCOORD_0 and COLOR_0 morph targets (which the `gltf` crate's targets do not carry)
+/// move the texture coordinates and colours by weight × displacement, at load and in
+/// the played mesh's deformation data (what the skinning pass poses TEXCOORD_0 from).
+#[test]
+fn texcoord_and_color_morph_targets_are_applied() {
+    for w in [0.0f32, 0.5, 1.0] {
+        let bytes = extra_target_quad(&[w]);
+        let s = kagami::scene::gltf::load_gltf_slice(&bytes, Path::new(""), Path::new("targets.gltf")).unwrap();
+        let mesh = &s.meshes[0];
+        let base_uv = [[0.0f32, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]];
+        for (v, uv) in mesh.vertices.iter().zip(base_uv) {
+            assert_eq!([v.uv.x, v.uv.y], [uv[0] + 0.5 * w, uv[1] + 0.25 * w], "weight {w}");
+        }
+        let colors = mesh.colors.as_ref().expect("COLOR_0 kept");
+        assert!(colors.iter().all(|c| *c == [1.0, 1.0 - w, 1.0 - w, 1.0]), "weight {w}: {colors:?}");
+        let played = LoadOptions { animate: true, ..Default::default() };
+        let p = kagami::scene::gltf::load_gltf_slice_with(&bytes, Path::new(""), Path::new("targets.gltf"), &played).unwrap();
+        let d = p.meshes[0].deform.as_ref().expect("a played morphed mesh keeps its deformation data");
+        assert_eq!(d.targets.len(), 1);
+        assert!(d.targets[0].iter().all(|t| t.uv[..2] == [0.5, 0.25]), "{:?}", d.targets[0]);
+        let posed = d.pose(&[], &[w]);
+        for (v, uv) in posed.iter().zip(base_uv) {
+            assert_eq!([v.uv.x, v.uv.y], [uv[0] + 0.5 * w, uv[1] + 0.25 * w], "played, weight {w}");
+        }
+        let warned = p.warnings.iter().any(|x| x.contains("COLOR_0 morph targets are not played"));
+        assert!(warned, "a played mesh's colour targets are not posed, and it says so: {:?}", p.warnings);
+    }
+}

@@ -70,8 +70,9 @@ impl Animator {
     }
 
     fn data<'a>(&'a self, draco: &'a HashMap<usize, Vec<u8>>) -> Data<'a> {
-        // Animation accessors are never Draco-compressed: no decoded Draco data is kept.
-        Data { cx: &self.cx, doc: &self.doc, buffers: &self.buffers, decoded: &self.decoded, draco }
+        // Animation accessors are never Draco-compressed, nor morph targets' texture
+        // coordinates: neither is kept.
+        Data { cx: &self.cx, doc: &self.doc, buffers: &self.buffers, decoded: &self.decoded, draco, extra_targets: no_extra_targets() }
     }
 
     /// Seconds from 0 to the last keyframe of the animations played.
@@ -102,4 +103,10 @@ impl Animator {
         }
         Ok(Posed { instances, meshes })
     }
+}
+
+/// An empty map of extra morph target attributes, for the animator's Data.
+fn no_extra_targets() -> &'static HashMap<(usize, usize), Vec<[Option<usize>; 2]>> {
+    static EMPTY: std::sync::OnceLock<HashMap<(usize, usize), Vec<[Option<usize>; 2]>>> = std::sync::OnceLock::new();
+    EMPTY.get_or_init(HashMap::new)
 }

@@ -103,6 +103,19 @@ pub(super) fn build(
     tangents.as_ref().map_or(Ok(()), |v| count_check(v.len(), "TANGENT"))?;
     let mut positions = positions;
     morph(data, prim, &who, deform.weights, &mut positions, normals.as_mut(), tangents.as_mut())?;
+    let mut colors = colors;
+    for (k, [uv_target, color_target]) in extra_target_deltas(data, prim, mesh_index, &who, n)?.into_iter().enumerate() {
+        let w = deform.weights.get(k).copied().unwrap_or(0.0);
+        if w == 0.0 || !w.is_finite() {
+            continue;
+        }
+        if let (Some(d), Some(uvs)) = (uv_target, uvs.as_mut()) {
+            uvs.iter_mut().zip(d).for_each(|(uv, d)| *uv += w * d.truncate().truncate());
+        }
+        if let (Some(d), Some(cs)) = (color_target, colors.as_mut()) {
+            cs.iter_mut().zip(d).for_each(|(c, d)| *c = (Vec4::from(*c) + w * d).to_array());
+        }
+    }
     if let Some(joints) = deform.joints {
         let skinned = skin(data, prim, &who, joints, &mut positions, normals.as_mut(), tangents.as_mut())?;
         if let Some(w) = skinned {
@@ -140,7 +153,6 @@ pub(super) fn build(
         .map(|v| v.chunks_exact(2).map(|c| { let p = Vec2::from_slice(c); if p.is_finite() { p } else { Vec2::ZERO } }).collect::<Vec<_>>());
     uv1.as_ref().map_or(Ok(()), |v| count_check(v.len(), "TEXCOORD_1"))?;
     let uv = |i: usize| uvs.as_ref().map_or(Vec2::ZERO, |u| u[i]);
-    let mut colors = colors;
     let mut vertices: Vec<Vertex>;
     let mut source: Vec<u32>;
     let stored_tangents: Option<Vec<Vec4>>;
@@ -435,10 +447,13 @@ pub(super) fn deform_data(data: &Data, prim: &gltf::Primitive, mesh_index: usize
             .collect();
     }
     let mut targets = Vec::new();
+    let extra = extra_target_deltas(data, prim, mesh_index, &who, n)?;
     for (k, target) in prim.morph_targets().enumerate() {
         let [p, nm, t] = target_deltas(data, &who, k, &target, n)?;
+        let uv = extra.get(k).and_then(|[uv, _]| uv.as_ref());
         let at = |d: &Option<Vec<Vec3>>, v: u32| d.as_ref().map_or([0.0; 4], |d| d[v as usize].extend(0.0).to_array());
-        targets.push(source.iter().map(|&v| crate::scene::MorphDelta { position: at(&p, v), normal: at(&nm, v), tangent: at(&t, v), uv: [0.0; 4] }).collect());
+        let uv_at = |v: u32| uv.map_or([0.0; 4], |d| d[v as usize].to_array());
+        targets.push(source.iter().map(|&v| crate::scene::MorphDelta { position: at(&p, v), normal: at(&nm, v), tangent: at(&t, v), uv: uv_at(v) }).collect());
     }
     Ok(crate::scene::MeshDeform { rest, influences, joint_count: joint_count.unwrap_or(0), targets })
 }
@@ -456,4 +471,36 @@ fn target_deltas(data: &Data, who: &str, k: usize, target: &gltf::mesh::MorphTar
         Ok(Some(v.into_iter().map(|d| if d.is_finite() { d } else { Vec3::ZERO }).collect()))
     };
     Ok([read(target.positions(), "POSITION")?, read(target.normals(), "NORMAL")?, read(target.tangents(), "TANGENT")?])
+}
+
+/// Each morph target's TEXCOORD_0 and COLOR_0 displacements (Data::extra_targets), as
+/// vec4s (TEXCOORD in xy; COLOR's alpha 0 for a vec3), `n` of each, non-finite ones 0.
+fn extra_target_deltas(data: &Data, prim: &gltf::Primitive, mesh_index: usize, who: &str, n: usize) -> Result<Vec<[Option<Vec<Vec4>>; 2]>> {
+    let Some(extra) = data.extra_targets.get(&(mesh_index, prim.index())) else { return Ok(Vec::new()) };
+    let mut out = Vec::new();
+    for (k, accessors) in extra.iter().enumerate() {
+        let mut read = |slot: usize, name: &str| -> Result<Option<Vec<Vec4>>> {
+            let Some(index) = accessors[slot] else { return Ok(None) };
+            let acc = data.doc.accessors().nth(index).ok_or_else(|| data.cx.invalid(format!("{who} morph target {k} {name}: accessor {index} does not exist")))?;
+            let what = format!("{who} morph target {k} {name} (accessor {index})");
+            let (dims, width) = match (slot, acc.dimensions()) {
+                (0, _) => (Dimensions::Vec2, 2),
+                (_, Dimensions::Vec3) => (Dimensions::Vec3, 3),
+                _ => (Dimensions::Vec4, 4),
+            };
+            let v = data.floats(&acc, dims, &what)?;
+            if v.len() != n * width {
+                return Err(data.cx.invalid(format!("{what}: {} elements but POSITION has {n}", v.len() / width)));
+            }
+            let d: Vec<Vec4> = v.chunks_exact(width).map(|c| Vec4::new(c[0], c[1], c.get(2).copied().unwrap_or(0.0), c.get(3).copied().unwrap_or(0.0))).map(|d| if d.is_finite() { d } else { Vec4::ZERO }).collect();
+            Ok(Some(d))
+        };
+        out.push([read(0, "TEXCOORD_0")?, read(1, "COLOR_0")?]);
+    }
+    Ok(out)
+}
+
+/// Whether a primitive has COLOR_0 morph targets, which the skinning pass does not pose.
+pub(super) fn has_color_targets(data: &Data, prim: &gltf::Primitive, mesh_index: usize) -> bool {
+    data.extra_targets.get(&(mesh_index, prim.index())).is_some_and(|t| t.iter().any(|[_, c]| c.is_some()))
 }

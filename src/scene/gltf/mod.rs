@@ -153,18 +153,46 @@ pub fn load_gltf_with(path: &Path, opts: &LoadOptions) -> Result<GltfScene> {
 pub fn document_json(path: &Path) -> Result<serde_json::Value> {
     let bytes = std::fs::read(path).map_err(|source| Error::Io { path: path.to_path_buf(), source })?;
     let invalid = |msg: String| Error::Invalid { path: path.to_path_buf(), msg };
-    let json = match bytes.strip_prefix(b"glTF") {
+    serde_json::from_slice(json_text(&bytes).map_err(invalid)?).map_err(|e| invalid(format!("malformed glTF JSON: {e}")))
+}
+
+/// The JSON of a `.gltf`'s bytes or a `.glb`'s JSON chunk.
+fn json_text(bytes: &[u8]) -> std::result::Result<&[u8], String> {
+    match bytes.strip_prefix(b"glTF") {
         Some(_) => {
             let word = |at: usize| bytes.get(at..at + 4).map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize);
-            let len = word(12).ok_or_else(|| invalid("GLB header is truncated".into()))?;
+            let len = word(12).ok_or("GLB header is truncated")?;
             if bytes.get(16..20) != Some(b"JSON") {
-                return Err(invalid("GLB's first chunk is not JSON".into()));
+                return Err("GLB's first chunk is not JSON".into());
             }
-            bytes.get(20..20usize.saturating_add(len)).ok_or_else(|| invalid("GLB's JSON chunk is truncated".into()))?
+            Ok(bytes.get(20..20usize.saturating_add(len)).ok_or("GLB's JSON chunk is truncated")?)
         }
-        None => &bytes[..],
-    };
-    serde_json::from_slice(json).map_err(|e| invalid(format!("malformed glTF JSON: {e}")))
+        None => Ok(bytes),
+    }
+}
+
+/// Morph targets' TEXCOORD_0 and COLOR_0 accessors, which the `gltf` crate's targets do
+/// not hold: per (mesh, primitive), per target. Empty when no target has them.
+fn extra_targets(bytes: &[u8]) -> HashMap<(usize, usize), Vec<[Option<usize>; 2]>> {
+    let mut out = HashMap::new();
+    let Ok(text) = json_text(bytes) else { return out };
+    // Cheap first: most files have no target with either attribute.
+    if !text.windows(9).any(|w| w == b"\"targets\"") {
+        return out;
+    }
+    let Ok(json) = serde_json::from_slice::<serde_json::Value>(text) else { return out };
+    let meshes = json.get("meshes").and_then(|m| m.as_array()).map_or(&[][..], |v| v.as_slice());
+    for (m, mesh) in meshes.iter().enumerate() {
+        let prims = mesh.get("primitives").and_then(|p| p.as_array()).map_or(&[][..], |v| v.as_slice());
+        for (p, prim) in prims.iter().enumerate() {
+            let targets = prim.get("targets").and_then(|t| t.as_array()).map_or(&[][..], |v| v.as_slice());
+            let extra: Vec<[Option<usize>; 2]> = targets.iter().map(|t| ["TEXCOORD_0", "COLOR_0"].map(|k| t.get(k).and_then(|v| v.as_u64()).map(|v| v as usize))).collect();
+            if extra.iter().flatten().any(Option::is_some) {
+                out.insert((m, p), extra);
+            }
+        }
+    }
+    out
 }
 
 /// Loads glTF JSON or GLB bytes. Relative URIs resolve against `base`;
@@ -197,7 +225,8 @@ pub fn load_gltf_slice_with(bytes: &[u8], base: &Path, path_for_messages: &Path,
             warnings.push(format!("{}: extension {ext} is used but not supported; ignored", cx.model));
         }
     }
-    let data = Data { cx: &cx, doc: &doc, buffers: &buffers, decoded: &decoded, draco: &draco };
+    let extra_targets = extra_targets(bytes);
+    let data = Data { cx: &cx, doc: &doc, buffers: &buffers, decoded: &decoded, draco: &draco, extra_targets: &extra_targets };
     let (materials, extras, material_warnings) = material::load_all(&data, &doc);
     warnings.extend(material_warnings);
     let pose = pose::Pose::new(&data, &opts.pose, &mut |w| warnings.push(w))?;
@@ -431,6 +460,8 @@ struct Data<'a> {
     decoded: &'a HashMap<usize, Vec<u8>>,
     /// The accessors KHR_draco_mesh_compression primitives name, decoded, by accessor index.
     draco: &'a HashMap<usize, Vec<u8>>,
+    /// Morph targets' TEXCOORD_0 and COLOR_0 accessors (extra_targets).
+    extra_targets: &'a HashMap<(usize, usize), Vec<[Option<usize>; 2]>>,
 }
 
 impl Data<'_> {

@@ -111,6 +111,9 @@ impl Walk<'_> {
                             let d = mesh::deform_data(self.data, &prim, gmesh.index(), std::mem::take(&mut m.vertices), &built.source, joints.as_ref().map(Vec::len))?;
                             m.vertices = d.pose(joints.as_deref().unwrap_or(&[]), &weights);
                             m.deform = Some(std::sync::Arc::new(d));
+                            if mesh::has_color_targets(self.data, &prim, gmesh.index()) {
+                                self.warn(format!("mesh {} primitive {}: COLOR_0 morph targets are not played (the skinning pass poses positions, normals, tangents and TEXCOORD_0); its colours stay as at load", gmesh.index(), prim.index()));
+                            }
                         }
                         let index = built_mesh.map(|m| {
                             self.meshes.push(m);
