@@ -73,6 +73,7 @@ fn main() {
     fs::create_dir_all(&generated).expect("OUT_DIR writable");
     fs::write(generated.join(features::GLSL_FILE), features::glsl_defines()).expect("OUT_DIR writable");
     fs::write(generated.join(features::GLSL_TEXTURES_FILE), features::glsl_textures()).expect("OUT_DIR writable");
+    fs::write(generated.join(features::GLSL_SWITCHES_FILE), features::glsl_switches()).expect("OUT_DIR writable");
 
     let mut files: Vec<PathBuf> = fs::read_dir(&glsl)
         .expect("glsl/ exists")

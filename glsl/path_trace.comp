@@ -63,6 +63,7 @@ layout(local_size_x = PATH_GROUP, local_size_y = PATH_GROUP, local_size_z = 1) i
 #define FRAME_ANY_SHEEN 2048u
 #define FRAME_ANY_DIELECTRIC 4096u
 #define FRAME_ANY_TEXTURE 8192u
+#define FRAME_ANY_DIFFUSE_TRANSMISSION 16384u
 
 // The frame's FRAME_* bits and the shading model, as specialization constants (render/path/mod.rs
 // sets them when it builds the pipeline): a driver folds every test of them, so the code
@@ -75,6 +76,7 @@ const bool PT_CLEARCOAT = (PT_FLAGS & FRAME_ANY_CLEARCOAT) != 0u;
 const bool PT_SHEEN = (PT_FLAGS & FRAME_ANY_SHEEN) != 0u;
 const bool PT_DIELECTRIC = (PT_FLAGS & FRAME_ANY_DIELECTRIC) != 0u;
 const bool PT_TEXTURES = (PT_FLAGS & FRAME_ANY_TEXTURE) != 0u;
+const bool PT_DIFFUSE_TRANSMISSION = (PT_FLAGS & FRAME_ANY_DIFFUSE_TRANSMISSION) != 0u;
 // A shadow ray toward a point on an emitter stops this fraction short of it (the
 // emitter's own surface must not count as the blocker).
 #define PATH_SHADOW_SHORTEN (1.0 - 1e-4)
@@ -172,6 +174,7 @@ struct PathMaterial {
     vec4 sheen;         // rgb colour, a roughness
     vec4 transmission;  // x: KHR_materials_transmission factor; y: attenuation distance (0: none)
     vec4 attenuation;   // rgb: KHR_materials_volume attenuation colour
+    vec4 diffuseTransmission; // KHR_materials_diffuse_transmission: x factor, yzw colour
     uint textures[16];  // per slot (PATH_NONE: none), then flags, TEXCOORD_1 bits, transmission texture
     vec4 uvTransform[22];
 };
@@ -427,6 +430,10 @@ vec3 trace_path(vec3 origin, vec3 dir, out bool covered) {
         // The side the path is on: the geometric normal faces the incoming ray.
         vec3 ng = h.ng;
         vec3 p = offset_ray(h.pos, ng);
+        // KHR_materials_diffuse_transmission: light from behind comes through, so the
+        // estimates below look behind too (from the far side's offset).
+        bool backLobe = PT_DIFFUSE_TRANSMISSION && o.pDiffuseT > 0.0;
+        vec3 pBack = offset_ray(h.pos, -ng);
         // Next-event estimation of the punctual and directional lights.
         uint lightCount = frame.size.w;
         for (uint i = 0u; i < lightCount; i++) {
@@ -444,18 +451,22 @@ vec3 trace_path(vec3 origin, vec3 dir, out bool covered) {
             if (!(dot(color, color) > 0.0)) {
                 continue;
             }
-            vec3 fc;
+            vec3 fc = vec3(0.0);
             vec3 from = p;
             if (dot(Ld, ng) > 0.0) {
                 fc = bsdf_fcos(h, o, Ld);
-            } else if (PT_TRANSMISSION && thin_transmits(h)) {
+            } else {
                 // A light behind a thin-walled transmissive surface shines through its
                 // transmission lobe (the one the sampling below draws): a directional or
-                // punctual light is reached by this estimate alone.
-                fc = thin_btdf_fcos(h, o, V, Ld);
-                from = offset_ray(h.pos, -ng);
-            } else {
-                continue;
+                // punctual light is reached by this estimate alone; through a diffusely
+                // transmitting one, by its back lobe.
+                if (PT_TRANSMISSION && thin_transmits(h)) {
+                    fc += thin_btdf_fcos(h, o, V, Ld);
+                }
+                if (backLobe) {
+                    fc += bsdf_fcos(h, o, Ld);
+                }
+                from = pBack;
             }
             if (!(dot(fc, fc) > 0.0)) {
                 continue;
@@ -478,14 +489,15 @@ vec3 trace_path(vec3 origin, vec3 dir, out bool covered) {
             float dist = length(toQ);
             vec3 Lq = toQ / max(dist, 1e-30);
             eh.t = dist;
-            if (dist > 0.0 && dot(Lq, ng) > 0.0 && pSel > 0.0) {
+            bool behindQ = dot(Lq, ng) <= 0.0;
+            if (dist > 0.0 && (!behindQ || backLobe) && pSel > 0.0) {
                 Hit e = surface_at(eh, Lq);
                 vec3 fc = bsdf_fcos(h, o, Lq);
                 float cosE = abs(dot(e.ng, Lq));
                 if (!e.passThrough && dot(e.emissive, e.emissive) > 0.0 && dot(fc, fc) > 0.0) {
                     float pdfW = emitter_pdf(tri, dist, cosE);
                     if (pdfW > 0.0) {
-                        vec3 T = transmittance(p, Lq, dist * PATH_SHADOW_SHORTEN);
+                        vec3 T = transmittance(behindQ ? pBack : p, Lq, dist * PATH_SHADOW_SHORTEN);
                         float w = power_heuristic(pdfW, bsdf_pdf(h, o, Lq));
                         L += throughput * fc * e.emissive * T * (w / pdfW);
                     }
@@ -496,10 +508,11 @@ vec3 trace_path(vec3 origin, vec3 dir, out bool covered) {
         if (envNee) {
             float pdfL;
             vec3 Le = envSample(rnd(), rnd(), pdfL);
-            if (pdfL > 0.0 && dot(Le, ng) > 0.0) {
+            bool behindE = dot(Le, ng) <= 0.0;
+            if (pdfL > 0.0 && (!behindE || backLobe)) {
                 vec3 fc = bsdf_fcos(h, o, Le);
                 if (dot(fc, fc) > 0.0) {
-                    vec3 T = transmittance(p, Le, 3.0e38);
+                    vec3 T = transmittance(behindE ? pBack : p, Le, 3.0e38);
                     float w = power_heuristic(pdfL, bsdf_pdf(h, o, Le));
                     L += throughput * fc * env_radiance_at(Le) * T * (w / pdfL);
                 }
@@ -571,7 +584,10 @@ vec3 trace_path(vec3 origin, vec3 dir, out bool covered) {
             continue;
         }
         vec3 nd = bsdf_sample(h, o, lobe);
-        if (!(dot(nd, nd) > 0.0) || dot(nd, ng) <= 0.0) {
+        // Through the back only by the diffuse transmission's lobe (whose side the shading
+        // normal and the geometric one agree on).
+        bool through = backLobe && dot(nd, ng) < 0.0 && dot(nd, vec3(h.s.N)) < 0.0;
+        if (!(dot(nd, nd) > 0.0) || (dot(nd, ng) <= 0.0 && !through)) {
             break;
         }
         nd = normalize(nd);
@@ -592,7 +608,7 @@ vec3 trace_path(vec3 origin, vec3 dir, out bool covered) {
         if (!(dot(throughput, throughput) > 0.0)) {
             break;
         }
-        origin = p;
+        origin = through ? pBack : p;
         dir = nd;
     }
     bvec3 nan = isnan(L);

@@ -54,7 +54,7 @@ const ANISOTROPY_ALONG_TANGENT: [u8; 4] = [255, 128, 255, 255];
 
 /// Every texture slot, in the material's slot order (`Material::textures`, the
 /// per-slot samplers, texture coordinates and transforms of `scene::Material`).
-pub const SLOTS: [TextureSlot; 15] = [
+pub const SLOTS: [TextureSlot; 17] = [
     TextureSlot { label: "albedo", feature: "core", texture_define: "BINDING_ALBEDO", texture_glsl: "g_albedo", sampler_glsl: "g_sampler", texture_binding: 0, sampler_define: "BINDING_SAMPLER", sampler_binding: 3, default_texel: WHITE, srgb: true, has_map: Some(("HAS_ALBEDO_MAP", 2)) },
     TextureSlot { label: "normal", feature: "core", texture_define: "BINDING_NORMAL", texture_glsl: "g_normalMap", sampler_glsl: "g_normalSampler", texture_binding: 1, sampler_define: "BINDING_NORMAL_SAMPLER", sampler_binding: 6, default_texel: FLAT_NORMAL, srgb: false, has_map: Some(("HAS_NORMAL_MAP", 3)) },
     // White: the metallic and smoothness factors alone (R and A).
@@ -80,10 +80,14 @@ pub const SLOTS: [TextureSlot; 15] = [
     // White: KHR_materials_iridescence's factor alone (R), and the thickness maximum (G).
     TextureSlot { label: "iridescence", feature: "iridescence", texture_define: "BINDING_IRIDESCENCE", texture_glsl: "g_iridescenceMap", sampler_glsl: "g_iridescenceSampler", texture_binding: 27, sampler_define: "BINDING_IRIDESCENCE_SAMPLER", sampler_binding: 29, default_texel: WHITE, srgb: false, has_map: None },
     TextureSlot { label: "iridescence thickness", feature: "iridescence", texture_define: "BINDING_IRIDESCENCE_THICKNESS", texture_glsl: "g_iridescenceThicknessMap", sampler_glsl: "g_iridescenceThicknessSampler", texture_binding: 28, sampler_define: "BINDING_IRIDESCENCE_THICKNESS_SAMPLER", sampler_binding: 30, default_texel: WHITE, srgb: false, has_map: None },
+    // White: KHR_materials_diffuse_transmission's factor alone (A), and its colour factor
+    // alone (sRGB RGB).
+    TextureSlot { label: "diffuse transmission", feature: "diffuse transmission", texture_define: "BINDING_DIFFUSE_TRANSMISSION", texture_glsl: "g_diffuseTransmissionMap", sampler_glsl: "g_diffuseTransmissionSampler", texture_binding: 31, sampler_define: "BINDING_DIFFUSE_TRANSMISSION_SAMPLER", sampler_binding: 33, default_texel: WHITE, srgb: false, has_map: None },
+    TextureSlot { label: "diffuse transmission colour", feature: "diffuse transmission", texture_define: "BINDING_DIFFUSE_TRANSMISSION_COLOR", texture_glsl: "g_diffuseTransmissionColorMap", sampler_glsl: "g_diffuseTransmissionColorSampler", texture_binding: 32, sampler_define: "BINDING_DIFFUSE_TRANSMISSION_COLOR_SAMPLER", sampler_binding: 34, default_texel: WHITE, srgb: true, has_map: None },
 ];
 
 /// Every material feature.
-pub const FEATURES: [MaterialFeature; 7] = [
+pub const FEATURES: [MaterialFeature; 8] = [
     MaterialFeature { name: "core", extension: None, spec: None, lean_off: false, gbuffer: true, tag: "", params: &[] },
     // KHR_materials_ior and KHR_materials_specular: standard's dielectric Fresnel.
     MaterialFeature { name: "dielectric", extension: Some("KHR_materials_ior KHR_materials_specular"), spec: Some(("HAS_DIELECTRIC_PARAMS", 25)), lean_off: true, gbuffer: false, tag: "ior/specular", params: &["MATERIAL_SPECULAR", "MATERIAL_DIELECTRIC"] },
@@ -105,6 +109,18 @@ pub const FEATURES: [MaterialFeature; 7] = [
     // KHR_materials_iridescence: a thin film over the base, in every Fresnel of the base.
     MaterialFeature { name: "iridescence", extension: Some("KHR_materials_iridescence"), spec: Some(("HAS_IRIDESCENCE", 30)), lean_off: true, gbuffer: false, tag: "iridescence", params: &["MATERIAL_IRIDESCENCE"] },
     MaterialFeature { name: "anisotropy", extension: Some("KHR_materials_anisotropy"), spec: Some(("HAS_ANISOTROPY", 29)), lean_off: true, gbuffer: false, tag: "anisotropy", params: &["MATERIAL_ANISOTROPY"] },
+    // KHR_materials_diffuse_transmission: a share of the dielectric's diffuse lobe
+    // leaves through the back face (a Lambertian BTDF of its own colour), and light
+    // from behind comes through it: lights, the environment, the ambient.
+    MaterialFeature {
+        name: "diffuse transmission",
+        extension: Some("KHR_materials_diffuse_transmission"),
+        spec: Some(("HAS_DIFFUSE_TRANSMISSION", 31)),
+        lean_off: true,
+        gbuffer: false,
+        tag: "diffuse-transmission",
+        params: &["MATERIAL_DIFFUSE_TRANSMISSION"],
+    },
 ];
 
 /// The vec4s of every feature's factors in MaterialUb's `params`.
@@ -202,6 +218,26 @@ pub const GLSL_FILE: &str = "material_features.glsl";
 
 /// The file of the material's texture and sampler declarations (generated as the defines).
 pub const GLSL_TEXTURES_FILE: &str = "material_textures.glsl";
+
+/// The file of the features' switches (specialization constants), which
+/// specialization.glsl includes (generated as the defines).
+pub const GLSL_SWITCHES_FILE: &str = "material_switches.glsl";
+
+/// What build.rs writes to OUT_DIR/glsl/material_switches.glsl: for every feature with a
+/// specialization constant, its switch `HAS_...` — a constant of the lean variants'
+/// baking (`BAKED_HAS_...`, build.rs) where one is defined, else the constant, off by
+/// default (the pipeline turns it on for a material that uses the feature).
+pub fn glsl_switches() -> String {
+    let mut s = String::from("// Generated by build.rs from src/features.rs (the table of material features): do not edit.\n");
+    s += "#ifndef KAGAMI_MATERIAL_SWITCHES_GLSL\n#define KAGAMI_MATERIAL_SWITCHES_GLSL\n#include \"material_features.glsl\"\n";
+    for f in &FEATURES {
+        let Some((name, _)) = f.spec else { continue };
+        let what = f.extension.unwrap_or("the core material");
+        s += &format!("// {} ({what}).\n#ifdef BAKED_{name}\nconst bool {name} = BAKED_{name};\n#else\nlayout(constant_id = SPEC_ID_{name}) const bool {name} = false;\n#endif\n", f.name);
+    }
+    s += "#endif\n";
+    s
+}
 
 /// Every slot's image and sampler declared in the material set (what build.rs writes
 /// to OUT_DIR/glsl/material_textures.glsl): a shader that reads none of them keeps none

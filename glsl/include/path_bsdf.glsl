@@ -36,6 +36,7 @@ struct Lobes {
     float pSpecular;
     float pCoat;
     float pTransmit;
+    float pDiffuseT;  // KHR_materials_diffuse_transmission's back lobe
 };
 
 Lobes lobes_of(Hit h) {
@@ -77,33 +78,59 @@ Lobes lobes_of(Hit h) {
     // KHR_materials_transmission: that share of the diffuse base transmits instead.
     float wt = wd * h.transmission;
     wd *= 1.0 - h.transmission;
+    // KHR_materials_diffuse_transmission: that share of the rest leaves through the back.
+    float wdt = wd * h.diffuseTransmission;
+    wd *= 1.0 - h.diffuseTransmission;
     if (PT_MODEL == SHADING_LAMBERT) {
         ws = 0.0;
         wc = 0.0;
         wt = 0.0;
+        wdt = 0.0;
         wd = 1.0;
     }
     wd *= o.coatScale;
     ws *= o.coatScale;
     wt *= o.coatScale;
-    float total = wd + ws + wc + wt;
+    wdt *= o.coatScale;
+    float total = wd + ws + wc + wt + wdt;
     o.pDiffuse = total > 0.0 ? wd / total : 1.0;
     o.pSpecular = total > 0.0 ? ws / total : 0.0;
     o.pCoat = total > 0.0 ? wc / total : 0.0;
     o.pTransmit = total > 0.0 ? wt / total : 0.0;
+    o.pDiffuseT = total > 0.0 ? wdt / total : 0.0;
     if (PT_MODEL != SHADING_LAMBERT) {
         // Every lobe that has weight keeps a floor of probability.
         o.pDiffuse = h.transmission < 1.0 ? max(o.pDiffuse, PATH_MIN_LOBE) : 0.0;
         o.pSpecular = max(o.pSpecular, PATH_MIN_LOBE);
         o.pCoat = h.clearcoat > 0.0 ? max(o.pCoat, PATH_MIN_LOBE) : 0.0;
         o.pTransmit = h.transmission > 0.0 && metal < 1.0 ? max(o.pTransmit, PATH_MIN_LOBE) : 0.0;
-        float s = o.pDiffuse + o.pSpecular + o.pCoat + o.pTransmit;
+        o.pDiffuseT = h.diffuseTransmission > 0.0 && h.transmission < 1.0 && metal < 1.0 ? max(o.pDiffuseT, PATH_MIN_LOBE) : 0.0;
+        float s = o.pDiffuse + o.pSpecular + o.pCoat + o.pTransmit + o.pDiffuseT;
         o.pDiffuse /= s;
         o.pSpecular /= s;
         o.pCoat /= s;
         o.pTransmit /= s;
+        o.pDiffuseT /= s;
     }
     return o;
+}
+
+// KHR_materials_diffuse_transmission's lobe times the cosine toward unit `L` behind the
+// surface: (1 - metallic) (1 - transmission) dt (1 - F(V.H')) c / pi (-N.L), H' the half
+// vector of V and L mirrored through the surface (the raster's
+// diffuse_transmission_light); 0 for L in front.
+vec3 diffuse_btdf_fcos(Hit h, Lobes o, vec3 L) {
+    vec3 n = vec3(h.s.N);
+    vec3 V = vec3(h.s.V);
+    float NoL = -dot(n, L);
+    if (!(NoL > 0.0)) {
+        return vec3(0.0);
+    }
+    vec3 H = path_normalize(L - 2.0 * dot(n, L) * n + V, n);
+    float metal = clamp(float(h.s.metallic), 0.0, 1.0);
+    float t = PT_TRANSMISSION ? h.transmission : 0.0;
+    vec3 F = dielectric_fresnel(o.f0d, o.f90d, clamp(dot(V, H), 0.0, 1.0));
+    return (1.0 - metal) * (1.0 - t) * h.diffuseTransmission * (vec3(1.0) - F) * h.diffuseTransmissionColor / IBL_PI * NoL;
 }
 
 // f(l, v) cos(theta_l) toward unit L: the raster's per-light response for a unit light.
@@ -117,16 +144,23 @@ vec3 bsdf_fcos(Hit h, Lobes o, vec3 L) {
     if ((PT_FLAGS & FRAME_MULTISCATTER) != 0u && model == SHADING_STANDARD) {
         f += standard_ms_extra(h.s, L, o.f0d, o.f90d, o.ess);
     }
-    if (PT_TRANSMISSION && h.transmission > 0.0 && SHADING_IS_GLTF(model)) {
-        // glTF's dielectric base is mix(diffuse, specular_btdf, transmission): the
-        // transmitted share of the diffuse reflection, (1 - F(V.H)) base / pi N.L, is not
-        // reflected (the transmission lobe, sampled apart, carries it through).
+    // glTF's dielectric base is mix(diffuse, specular_btdf, transmission), its diffuse
+    // mix(diffuse_brdf, diffuse_btdf, diffuseTransmission): the share of the diffuse
+    // reflection, (1 - F(V.H)) base / pi N.L, that either transmission takes is not
+    // reflected (the transmission lobe, sampled apart, carries it through; the diffuse
+    // transmission's lobe is added below for a light behind).
+    float away = (PT_TRANSMISSION ? h.transmission : 0.0);
+    away += (1.0 - away) * (PT_DIFFUSE_TRANSMISSION ? h.diffuseTransmission : 0.0);
+    if (away > 0.0 && SHADING_IS_GLTF(model)) {
         vec3 n = vec3(h.s.N);
         float NoL = max(dot(n, L), 0.0);
         vec3 H = path_normalize(L + vec3(h.s.V), n);
         float metal = clamp(float(h.s.metallic), 0.0, 1.0);
         vec3 diffuse = (1.0 - metal) * (vec3(1.0) - dielectric_fresnel(o.f0d, o.f90d, dot(vec3(h.s.V), H))) * clamp(vec3(h.s.albedo), 0.0, 1.0) / IBL_PI * NoL;
-        f -= h.transmission * diffuse;
+        f -= away * diffuse;
+    }
+    if (PT_DIFFUSE_TRANSMISSION && h.diffuseTransmission > 0.0 && SHADING_IS_GLTF(model)) {
+        f += diffuse_btdf_fcos(h, o, L);
     }
     if (PT_SHEEN && o.sheenPeak > 0.0) {
         f = f * o.sheenScale + sheen_light(vec3(h.s.N), vec3(h.s.V), L, vec3(1.0), h.sheenColor, o.NoV, o.sheenAlpha);
@@ -160,7 +194,7 @@ float vndf_pdf(vec3 n, vec3 V, vec3 L, float alpha) {
 float bsdf_pdf(Hit h, Lobes o, vec3 L) {
     vec3 N = vec3(h.s.N);
     vec3 V = vec3(h.s.V);
-    float p = o.pDiffuse * max(dot(N, L), 0.0) / IBL_PI;
+    float p = o.pDiffuse * max(dot(N, L), 0.0) / IBL_PI + o.pDiffuseT * max(-dot(N, L), 0.0) / IBL_PI;
     if (o.pSpecular > 0.0) {
         p += o.pSpecular * vndf_pdf(N, V, L, o.alpha);
     }
@@ -183,13 +217,22 @@ vec3 sample_vndf_dir(vec3 n, vec3 V, float alpha, vec2 xi) {
     return reflect(-V, hw);
 }
 
-// A reflected direction from the mixture for the lobe choice `u` in [pTransmit, 1) (zero
-// when the chosen lobe gave none).
+// A direction from the mixture for the lobe choice `u` in [pTransmit, 1) (zero when the
+// chosen lobe gave none): the diffuse transmission's cosine lobe about -N, then the
+// reflection lobes.
 vec3 bsdf_sample(Hit h, Lobes o, float u) {
     vec3 N = vec3(h.s.N);
     vec3 V = vec3(h.s.V);
     u -= o.pTransmit;
     vec2 xi = vec2(rnd(), rnd());
+    if (u < o.pDiffuseT) {
+        vec3 t, b;
+        basis_of(-N, t, b);
+        float r = sqrt(xi.x);
+        float phi = 2.0 * IBL_PI * xi.y;
+        return t * (r * cos(phi)) + b * (r * sin(phi)) - N * sqrt(max(1.0 - xi.x, 0.0));
+    }
+    u -= o.pDiffuseT;
     if (u < o.pDiffuse) {
         vec3 t, b;
         basis_of(N, t, b);

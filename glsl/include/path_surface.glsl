@@ -102,6 +102,8 @@ struct Hit {
     bool passThrough; // a single-sided back face: the ray goes on as if nothing was there
     bool front;       // the ray met the face's front (enters a volume) or back (leaves it)
     float transmission; // KHR_materials_transmission at the point (0: none)
+    float diffuseTransmission;     // KHR_materials_diffuse_transmission's factor (0: none)
+    vec3 diffuseTransmissionColor; // ... and colour
 };
 
 vec3 pvec3(uint at) {
@@ -217,6 +219,12 @@ Hit surface_at(TraceHit th, vec3 dir) {
         uint tid = m.textures[PMAT_TRANSMISSION_WORD];
         float tex = tid == PATH_NONE ? 1.0 : tex_sample(tid, slot_uv(m, PTEX_TRANSMISSION, uv, uv1)).r;
         h.transmission = clamp(m.transmission.x * tex, 0.0, 1.0);
+    }
+    h.diffuseTransmission = 0.0;
+    h.diffuseTransmissionColor = vec3(1.0);
+    if (PT_DIFFUSE_TRANSMISSION) {
+        h.diffuseTransmission = clamp(m.diffuseTransmission.x, 0.0, 1.0);
+        h.diffuseTransmissionColor = clamp(m.diffuseTransmission.yzw, vec3(0.0), vec3(1.0));
     }
     h.sheenColor = vec3(0.0);
     h.sheenRoughness = 0.0;

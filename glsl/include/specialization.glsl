@@ -84,46 +84,10 @@ layout(constant_id = 23) const bool UNLIT = false;
 // KHR_texture_transform: a texture's UV goes through MaterialUb's transform (false:
 // the UVs are read as they are; the all-features pipeline is true, with identity rows).
 layout(constant_id = 24) const bool HAS_TEXTURE_TRANSFORM = true;
-// KHR_materials_ior / KHR_materials_specular: standard's dielectric Fresnel from
-// MaterialUb's ior and specular colour and weight (false: IOR 1.5, white, weight 1, the
-// plain fresnel_mix). Forward pass only: the G-buffer has no room for them.
-#ifdef BAKED_HAS_DIELECTRIC_PARAMS
-const bool HAS_DIELECTRIC_PARAMS = BAKED_HAS_DIELECTRIC_PARAMS;
-#else
-layout(constant_id = SPEC_ID_HAS_DIELECTRIC_PARAMS) const bool HAS_DIELECTRIC_PARAMS = false;
-#endif
-// KHR_materials_clearcoat: a second GGX lobe over the base (forward pass only).
-#ifdef BAKED_HAS_CLEARCOAT
-const bool HAS_CLEARCOAT = BAKED_HAS_CLEARCOAT;
-#else
-layout(constant_id = SPEC_ID_HAS_CLEARCOAT) const bool HAS_CLEARCOAT = false;
-#endif
-// KHR_materials_sheen: the Charlie sheen lobe over the albedo-scaled base (forward only).
-#ifdef BAKED_HAS_SHEEN
-const bool HAS_SHEEN = BAKED_HAS_SHEEN;
-#else
-layout(constant_id = SPEC_ID_HAS_SHEEN) const bool HAS_SHEEN = false;
-#endif
-// KHR_materials_transmission (with _volume, _dispersion): the diffuse share transmits,
-// through the opaque frame's copy (forward pass only: transmission.glsl).
-#ifdef BAKED_HAS_TRANSMISSION
-const bool HAS_TRANSMISSION = BAKED_HAS_TRANSMISSION;
-#else
-layout(constant_id = SPEC_ID_HAS_TRANSMISSION) const bool HAS_TRANSMISSION = false;
-#endif
-// KHR_materials_iridescence: a thin film's Fresnel mixed into the base's (forward and
-// visibility-buffer paths).
-#ifdef BAKED_HAS_IRIDESCENCE
-const bool HAS_IRIDESCENCE = BAKED_HAS_IRIDESCENCE;
-#else
-layout(constant_id = SPEC_ID_HAS_IRIDESCENCE) const bool HAS_IRIDESCENCE = false;
-#endif
-// KHR_materials_anisotropy: the base's GGX lobe stretched along a tangent direction
-// (forward and visibility-buffer paths).
-#ifdef BAKED_HAS_ANISOTROPY
-const bool HAS_ANISOTROPY = BAKED_HAS_ANISOTROPY;
-#else
-layout(constant_id = SPEC_ID_HAS_ANISOTROPY) const bool HAS_ANISOTROPY = false;
-#endif
+// The material features' switches (KHR_materials_ior/_specular as "dielectric",
+// clearcoat, sheen, transmission, iridescence, anisotropy, diffuse transmission), one
+// per feature of the table (src/features.rs) that has a constant; a switch off compiles
+// its feature's code out. Which paths shade which: the table's comments.
+#include "material_switches.glsl"
 
 #endif

@@ -132,6 +132,10 @@ struct ShadingInputs {
     // KHR_materials_iridescence (HAS_IRIDESCENCE): the film's weight and thickness (nm).
     float iridescence;
     float iridescenceThickness;
+    // KHR_materials_diffuse_transmission (HAS_DIFFUSE_TRANSMISSION): the factor times the
+    // texture's A, and the colour factor times the texture's RGB.
+    float diffuseTransmission;
+    vec3 diffuseTransmissionColor;
 };
 
 // Whether texture `k` (TEX_*) reads TEXCOORD_1.
@@ -265,6 +269,12 @@ ShadingInputs shading_inputs(Interpolants v) {
         if (MATERIAL_IRIDESCENCE.w > 0.0) {
             si.iridescenceThickness = mix(MATERIAL_IRIDESCENCE.z, hi, SAMPLE_MAP(g_iridescenceThicknessMap, g_iridescenceThicknessSampler, TEX_IRIDESCENCE_THICKNESS).g);
         }
+    }
+    si.diffuseTransmission = 0.0;
+    si.diffuseTransmissionColor = vec3(1.0);
+    if (HAS_DIFFUSE_TRANSMISSION) {
+        si.diffuseTransmission = clamp(MATERIAL_DIFFUSE_TRANSMISSION.x * SAMPLE_MAP(g_diffuseTransmissionMap, g_diffuseTransmissionSampler, TEX_DIFFUSE_TRANSMISSION).a, 0.0, 1.0);
+        si.diffuseTransmissionColor = clamp(MATERIAL_DIFFUSE_TRANSMISSION.yzw * SAMPLE_MAP(g_diffuseTransmissionColorMap, g_diffuseTransmissionColorSampler, TEX_DIFFUSE_TRANSMISSION_COLOR).rgb, vec3(0.0), vec3(1.0));
     }
     si.transmission = 0.0;
     si.thickness = 0.0;

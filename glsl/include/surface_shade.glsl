@@ -10,6 +10,7 @@
 #ifdef KAGAMI_FORWARD_TRANSMISSION
 #include "transmission.glsl"
 #endif
+#include "diffuse_transmission.glsl"
 
 vec3 surface_radiance(ShadingInputs si, vec3 worldPos, uvec2 pixel) {
     Dielectric dielectric = dielectric_default();
@@ -32,12 +33,23 @@ vec3 surface_radiance(ShadingInputs si, vec3 worldPos, uvec2 pixel) {
             dielectric.irM = thin_film_fresnel(MATERIAL_IRIDESCENCE.y, si.iridescenceThickness, NoV, clamp(vec3(si.s.albedo), vec3(0.0), vec3(1.0)));
         }
     }
+    // What of the diffuse lobe is not reflected: KHR_materials_transmission's share
+    // (forward only; the compute paths draw it opaque), then of the rest
+    // KHR_materials_diffuse_transmission's.
+    float transmitted = 0.0;
 #ifdef KAGAMI_FORWARD_TRANSMISSION
     if (HAS_TRANSMISSION) {
-        dielectric.diffuseWeight = 1.0 - si.transmission;
+        transmitted = si.transmission;
     }
 #endif
+    dielectric.diffuseWeight = 1.0 - transmitted;
+    if (HAS_DIFFUSE_TRANSMISSION) {
+        dielectric.diffuseWeight *= 1.0 - si.diffuseTransmission;
+    }
     vec3 radiance = UNLIT ? unlit_radiance(si.s) : shade_lit(si.s, worldPos, si.emissive, si.occlusion, dielectric, pixel);
+    if (HAS_DIFFUSE_TRANSMISSION && !UNLIT) {
+        radiance = apply_diffuse_transmission(radiance, si.s, worldPos, si.diffuseTransmission, si.diffuseTransmissionColor, transmitted, si.occlusion, dielectric, pixel);
+    }
 #ifdef KAGAMI_FORWARD_TRANSMISSION
     // Under the coat and the sheen, which layer over the whole base.
     if (HAS_TRANSMISSION && !UNLIT) {

@@ -111,6 +111,7 @@ impl Watcher {
             let generated = match requested {
                 crate::features::GLSL_FILE => Some(crate::features::glsl_defines()),
                 crate::features::GLSL_TEXTURES_FILE => Some(crate::features::glsl_textures()),
+                crate::features::GLSL_SWITCHES_FILE => Some(crate::features::glsl_switches()),
                 _ => None,
             };
             if let Some(content) = generated {

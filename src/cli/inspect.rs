@@ -10,7 +10,7 @@
 use super::args::InspectArgs;
 use super::render::print_warnings;
 use super::Failure;
-use crate::scene::{self, gltf::SUPPORTED_REQUIRED_EXTENSIONS, Material, Texture};
+use crate::scene::{self, Material, Texture};
 use serde_json::Value;
 use std::sync::Arc;
 
@@ -206,7 +206,7 @@ pub fn extension_status(name: &str, required: bool) -> &'static str {
     if crate::scene::gltf::FORWARD_ONLY_EXTENSIONS.contains(&name) {
         return "supported (the forward path and the path tracer; --path compute and gbuffer draw it opaque, with a warning)";
     }
-    match (SUPPORTED_REQUIRED_EXTENSIONS.contains(&name), required) {
+    match (scene::gltf::supported_extensions().contains(&name), required) {
         (true, _) if name == "KHR_materials_specular" => "supported (its factors; its textures are ignored with a warning)",
         (true, _) => "supported",
         (false, false) => "ignored with a warning",
@@ -242,11 +242,12 @@ mod tests {
         assert_eq!(extension_status("KHR_materials_clearcoat", true), "supported");
         assert!(extension_status("KHR_materials_transmission", false).starts_with("supported (the forward path"));
         assert_eq!(extension_status("KHR_materials_iridescence", false), "supported");
-        assert_eq!(extension_status("KHR_materials_diffuse_transmission", false), "ignored with a warning");
+        assert_eq!(extension_status("KHR_materials_diffuse_transmission", false), "supported");
+        assert_eq!(extension_status("EXT_lights_image_based", false), "ignored with a warning");
         assert_eq!(extension_status("KHR_draco_mesh_compression", true), "supported");
         assert_eq!(extension_status("KHR_texture_basisu", true), "supported");
         assert!(extension_status("KHR_materials_volume", true).starts_with("supported"));
-        assert!(extension_status("KHR_materials_diffuse_transmission", true).starts_with("refused"));
+        assert!(extension_status("EXT_lights_image_based", true).starts_with("refused"));
     }
 }
 

@@ -258,6 +258,26 @@ pub struct Material {
     pub iridescence_map: Option<Arc<Texture>>,
     pub iridescence_thickness_map: Option<Arc<Texture>>,
     pub iridescence: Iridescence,
+    /// KHR_materials_diffuse_transmission: its textures (the factor in A; the colour in
+    /// sRGB RGB) and factors.
+    pub diffuse_transmission_map: Option<Arc<Texture>>,
+    pub diffuse_transmission_color_map: Option<Arc<Texture>>,
+    pub diffuse_transmission: DiffuseTransmission,
+}
+
+/// KHR_materials_diffuse_transmission's factors: the share of the dielectric's diffuse
+/// lobe that leaves through the back (0: none) and the colour it takes on the way.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DiffuseTransmission {
+    pub factor: f32,
+    pub color: [f32; 3],
+}
+
+impl Default for DiffuseTransmission {
+    /// The extension's defaults: none, white.
+    fn default() -> DiffuseTransmission {
+        DiffuseTransmission { factor: 0.0, color: [1.0; 3] }
+    }
 }
 
 /// KHR_materials_iridescence's factors: the film's weight (0: none), IOR and thickness
@@ -302,7 +322,8 @@ pub struct Volume {
 impl Material {
     /// The texture slots, in the order of the material descriptor set's texture bindings
     /// (TEX_* in bindings.glsl: albedo, normal, metallic-smooth, occlusion, emissive,
-    /// clearcoat, its roughness and normal, sheen colour and roughness, transmission, thickness, anisotropy, iridescence and its thickness).
+    /// clearcoat, its roughness and normal, sheen colour and roughness, transmission, thickness, anisotropy, iridescence and its thickness, diffuse
+    /// transmission and its colour).
     pub fn textures(&self) -> [&Option<Arc<Texture>>; MATERIAL_TEXTURES] {
         [
             &self.albedo,
@@ -320,6 +341,8 @@ impl Material {
             &self.anisotropy_map,
             &self.iridescence_map,
             &self.iridescence_thickness_map,
+            &self.diffuse_transmission_map,
+            &self.diffuse_transmission_color_map,
         ]
     }
 
@@ -328,13 +351,15 @@ impl Material {
     pub fn has_feature(&self, name: &str) -> bool {
         match name {
             // A transmissive or iridescent material shades its dielectric by the same code
-            // (its diffuse share is what transmission scales, its f0s what the film moves).
-            "dielectric" => self.has_dielectric_params() || self.has_transmission() || self.iridescence.factor > 0.0,
+            // (its diffuse share is what either transmission scales, its f0s what the film
+            // moves).
+            "dielectric" => self.has_dielectric_params() || self.has_transmission() || self.iridescence.factor > 0.0 || self.diffuse_transmission.factor > 0.0,
             "clearcoat" => self.has_clearcoat(),
             "sheen" => self.has_sheen(),
             "transmission" => self.has_transmission(),
             "anisotropy" => self.anisotropy_strength > 0.0,
             "iridescence" => self.iridescence.factor > 0.0,
+            "diffuse transmission" => self.diffuse_transmission.factor > 0.0,
             _ => false,
         }
     }
@@ -367,6 +392,11 @@ impl Material {
                 vec![[i.factor, i.ior, i.thickness_min, if self.iridescence_thickness_map.is_some() { i.thickness_max } else { -i.thickness_max }]]
             }
             "anisotropy" => vec![[self.anisotropy_strength, self.anisotropy_rotation.cos(), self.anisotropy_rotation.sin(), if self.anisotropy_map.is_some() { 1.0 } else { 0.0 }]],
+            // MATERIAL_DIFFUSE_TRANSMISSION: the factor, then the colour.
+            "diffuse transmission" => {
+                let d = self.diffuse_transmission;
+                vec![[d.factor, d.color[0], d.color[1], d.color[2]]]
+            }
             _ => Vec::new(),
         }
     }
@@ -470,6 +500,9 @@ impl Default for Material {
             iridescence_map: None,
             iridescence_thickness_map: None,
             iridescence: Iridescence::default(),
+            diffuse_transmission_map: None,
+            diffuse_transmission_color_map: None,
+            diffuse_transmission: DiffuseTransmission::default(),
         }
     }
 }
@@ -636,6 +669,7 @@ mod feature_table_tests {
         m.transmission.factor = 0.5;
         m.anisotropy_strength = 0.5;
         m.iridescence.factor = 0.5;
+        m.diffuse_transmission.factor = 0.5;
         for f in crate::features::FEATURES.iter().filter(|f| f.spec.is_some()) {
             assert!(m.has_feature(f.name), "Material::has_feature does not know '{}'", f.name);
             assert_eq!(m.feature_params(f.name).len(), f.params.len(), "Material::feature_params of '{}'", f.name);

@@ -89,6 +89,9 @@ pub struct PathMaterial {
     pub transmission: [f32; 4],
     /// rgb: KHR_materials_volume's attenuation colour; a unused.
     pub attenuation: [f32; 4],
+    /// KHR_materials_diffuse_transmission: x the factor, yzw the colour (factors only:
+    /// its textures are not read, warned by render::path::ignored_features).
+    pub diffuse_transmission: [f32; 4],
     /// Texture indices in Material::textures order (PATH_NONE: none), then flags, the
     /// TEXCOORD_1 bits, the transmission texture, and padding.
     pub textures: [u32; 16],
@@ -423,6 +426,10 @@ fn material(m: &Material, ids: &[u32; PATH_SLOTS]) -> PathMaterial {
             m.sheen_roughness_factor,
         ],
         transmission: [t.factor, t.volume.map_or(0.0, |v| if v.attenuation_distance.is_finite() { v.attenuation_distance } else { 0.0 }), 0.0, 0.0],
+        diffuse_transmission: {
+            let d = m.diffuse_transmission;
+            [d.factor, d.color[0], d.color[1], d.color[2]]
+        },
         attenuation: t.volume.map_or([1.0; 4], |v| [v.attenuation_color[0], v.attenuation_color[1], v.attenuation_color[2], 1.0]),
         textures,
         uv_transform,
@@ -442,9 +449,10 @@ mod tests {
 
     #[test]
     fn records_have_the_shader_layouts_sizes() {
-        // std430: PathInstance two mat4 + 8 words; PathMaterial 6 vec4 + 12 words + 20 vec4.
+        // std430: PathInstance two mat4 + 8 words; PathMaterial 9 vec4 + 16 words + 22 vec4
+        // (path_trace.comp's PathMaterial, field for field).
         assert_eq!(std::mem::size_of::<PathInstance>(), 160);
-        assert_eq!(std::mem::size_of::<PathMaterial>(), 8 * 16 + 64 + 22 * 16);
+        assert_eq!(std::mem::size_of::<PathMaterial>(), 9 * 16 + 64 + 22 * 16);
         assert_eq!(std::mem::size_of::<PathTexture>(), 16);
     }
 }

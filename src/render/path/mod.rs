@@ -69,6 +69,7 @@ const FRAME_ANY_CLEARCOAT: u32 = 1024;
 const FRAME_ANY_SHEEN: u32 = 2048;
 const FRAME_ANY_DIELECTRIC: u32 = 4096;
 const FRAME_ANY_TEXTURE: u32 = 8192;
+const FRAME_ANY_DIFFUSE_TRANSMISSION: u32 = 16384;
 /// path_trace.comp's specialization constants: the FRAME_* bits and the shading model.
 const SPEC_PT_FLAGS: u32 = 0;
 const SPEC_PT_MODEL: u32 = 1;
@@ -192,6 +193,7 @@ pub fn ignored_features(scene: &Scene) -> Option<String> {
         (uses(&|m| m.anisotropy_strength > 0.0), "KHR_materials_anisotropy (shaded isotropic)"),
         (uses(&|m| m.iridescence.factor > 0.0), "KHR_materials_iridescence (no film)"),
         (uses(&|m| m.transmission.dispersion > 0.0), "KHR_materials_dispersion (one IOR for every channel)"),
+        (uses(&|m| m.diffuse_transmission.factor > 0.0 && (m.diffuse_transmission_map.is_some() || m.diffuse_transmission_color_map.is_some())), "KHR_materials_diffuse_transmission's textures (its factors alone)"),
     ]
     .into_iter()
     .filter(|(on, _)| *on)
@@ -305,6 +307,9 @@ impl PathTracer {
             }
             if m.has_dielectric_params() {
                 flags |= FRAME_ANY_DIELECTRIC;
+            }
+            if m.diffuse_transmission.factor > 0.0 {
+                flags |= FRAME_ANY_DIFFUSE_TRANSMISSION;
             }
         }
         if !packed.textures.is_empty() {

@@ -139,6 +139,8 @@ fn info_transform(i: &gltf::texture::Info) -> Option<serde_json::Value> {
 }
 
 /// The extension's key in a texture info.
+/// The extension the diffuse transmission of a material comes from.
+const DIFFUSE_TRANSMISSION: &str = "KHR_materials_diffuse_transmission";
 const TEXTURE_TRANSFORM: &str = "KHR_texture_transform";
 
 /// KHR_texture_transform's object: its matrix rows (defaults: offset 0, rotation 0, scale
@@ -331,6 +333,13 @@ impl ImageSet<'_> {
                 thickness_max: get("iridescenceThicknessMaximum", d.thickness_max).max(0.0),
             }
         });
+        let (dt_tex, dt_color_tex) = (ext_info(DIFFUSE_TRANSMISSION, "diffuseTransmissionTexture"), ext_info(DIFFUSE_TRANSMISSION, "diffuseTransmissionColorTexture"));
+        let diffuse_transmission_maps = [slot(self, dt_tex, "diffuseTransmissionTexture", 15).and_then(|i| self.texture(i, TextureUsage::Data)), slot(self, dt_color_tex, "diffuseTransmissionColorTexture", 16).and_then(|i| self.texture(i, TextureUsage::Color))];
+        let diffuse_transmission = m.extension_value(DIFFUSE_TRANSMISSION).map_or_else(crate::scene::DiffuseTransmission::default, |e| {
+            let unit = |v: Option<&serde_json::Value>, default: f64| v.and_then(|x| x.as_f64()).filter(|x| x.is_finite()).unwrap_or(default).clamp(0.0, 1.0) as f32;
+            let color = e.get("diffuseTransmissionColorFactor").and_then(|c| c.as_array()).filter(|a| a.len() == 3).map_or([1.0; 3], |a| [0, 1, 2].map(|k| unit(a.get(k), 1.0)));
+            crate::scene::DiffuseTransmission { factor: unit(e.get("diffuseTransmissionFactor"), 0.0), color }
+        });
         let clearcoat_maps = [
             slot(self, cc_tex, "clearcoatTexture", 5).and_then(|i| self.texture(i, TextureUsage::Data)),
             slot(self, cc_rough_tex, "clearcoatRoughnessTexture", 6).and_then(|i| self.texture(i, TextureUsage::Data)),
@@ -398,6 +407,9 @@ impl ImageSet<'_> {
             iridescence_map: iridescence_maps[0].clone(),
             iridescence_thickness_map: iridescence_maps[1].clone(),
             iridescence,
+            diffuse_transmission_map: diffuse_transmission_maps[0].clone(),
+            diffuse_transmission_color_map: diffuse_transmission_maps[1].clone(),
+            diffuse_transmission,
         };
         let mut material = material;
         if let Some(sg) = m.extension_value("KHR_materials_pbrSpecularGlossiness").cloned() {

@@ -479,7 +479,7 @@ fn extra_target_deltas(data: &Data, prim: &gltf::Primitive, mesh_index: usize, w
     let Some(extra) = data.extra_targets.get(&(mesh_index, prim.index())) else { return Ok(Vec::new()) };
     let mut out = Vec::new();
     for (k, accessors) in extra.iter().enumerate() {
-        let mut read = |slot: usize, name: &str| -> Result<Option<Vec<Vec4>>> {
+        let read = |slot: usize, name: &str| -> Result<Option<Vec<Vec4>>> {
             let Some(index) = accessors[slot] else { return Ok(None) };
             let acc = data.doc.accessors().nth(index).ok_or_else(|| data.cx.invalid(format!("{who} morph target {k} {name}: accessor {index} does not exist")))?;
             let what = format!("{who} morph target {k} {name} (accessor {index})");

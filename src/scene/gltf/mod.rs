@@ -56,22 +56,13 @@ pub struct LoadOptions {
 /// opaque (warned when such a frame is made: render/transmission.rs).
 pub const FORWARD_ONLY_EXTENSIONS: &[&str] = &["KHR_materials_transmission", "KHR_materials_volume", "KHR_materials_dispersion"];
 
-/// Extensions a file may list in `extensionsRequired`. Any other one there is an error:
-/// the file says it cannot be drawn right without it.
-pub const SUPPORTED_REQUIRED_EXTENSIONS: &[&str] = &[
+/// Extensions kagami reads beyond the material features of the table (src/features.rs,
+/// whose extensions `supported_extensions` adds).
+const OTHER_EXTENSIONS: &[&str] = &[
     "KHR_lights_punctual",
     "KHR_materials_emissive_strength",
     "KHR_materials_unlit",
     "KHR_texture_transform",
-    "KHR_materials_ior",
-    "KHR_materials_specular",
-    "KHR_materials_clearcoat",
-    "KHR_materials_sheen",
-    "KHR_materials_transmission",
-    "KHR_materials_volume",
-    "KHR_materials_dispersion",
-    "KHR_materials_anisotropy",
-    "KHR_materials_iridescence",
     // Converted to metallic-roughness with KHR_materials_specular's f0 (material.rs).
     "KHR_materials_pbrSpecularGlossiness",
     // Each primitive's material for the variant --variant names (variants.rs).
@@ -91,26 +82,20 @@ pub const SUPPORTED_REQUIRED_EXTENSIONS: &[&str] = &[
     "KHR_texture_basisu",
 ];
 
-/// Required extensions that kagami implements without the `gltf` crate's support.
-const HANDLED_HERE: &[&str] = &[
-    "KHR_mesh_quantization",
-    "EXT_mesh_gpu_instancing",
-    "EXT_meshopt_compression",
-    "EXT_texture_webp",
-    "KHR_draco_mesh_compression",
-    "KHR_texture_basisu",
-    // Material extensions read from the JSON (material.rs, variants.rs), which the
-    // crate's features leave out.
-    "KHR_materials_clearcoat",
-    "KHR_materials_sheen",
-    "KHR_materials_transmission",
-    "KHR_materials_volume",
-    "KHR_materials_dispersion",
-    "KHR_materials_anisotropy",
-    "KHR_materials_iridescence",
-    "KHR_materials_variants",
-    "KHR_materials_pbrSpecularGlossiness",
-];
+/// Extensions the `gltf` crate itself reads (its features): the others kagami reads
+/// from the JSON, and the crate's validation must not see them required.
+const CRATE_EXTENSIONS: &[&str] = &["KHR_lights_punctual", "KHR_materials_emissive_strength", "KHR_materials_unlit", "KHR_texture_transform", "KHR_materials_ior", "KHR_materials_specular"];
+
+/// Extensions a file may list in `extensionsRequired` (any other one there is an error:
+/// the file says it cannot be drawn right without it): OTHER_EXTENSIONS and every
+/// extension of the table of material features.
+pub fn supported_extensions() -> Vec<&'static str> {
+    let table = crate::features::FEATURES.iter().filter_map(|f| f.extension).flat_map(|e| e.split(' '));
+    let mut out: Vec<&'static str> = OTHER_EXTENSIONS.iter().copied().chain(table).collect();
+    out.sort_unstable();
+    out.dedup();
+    out
+}
 
 /// An accessor without a buffer view reads as zeros; past this many elements it is
 /// refused, since nothing in the file bounds the allocation it asks for.
@@ -211,17 +196,18 @@ pub fn load_gltf_slice_with(bytes: &[u8], base: &Path, path_for_messages: &Path,
     let parsed = gltf::Gltf::from_slice_without_validation(bytes).map_err(|e| cx.invalid(parse_message(&e)))?;
     let mut json = parsed.document.into_json();
     check_extensions(&cx, &json)?;
-    // Extensions kagami reads itself but the crate's validation does not know: checked
-    // above, so the crate need not see them required.
-    json.extensions_required.retain(|e| !HANDLED_HERE.contains(&e.as_str()));
+    // Extensions kagami reads itself, which the crate's validation does not know: checked
+    // above, so the crate sees only its own required.
+    json.extensions_required.retain(|e| CRATE_EXTENSIONS.contains(&e.as_str()));
     check_crate_assumptions(&cx, &json)?;
     let doc = validated(json).map_err(|e| cx.invalid(parse_message(&e)))?;
     let buffers = load_buffers(&cx, &doc, parsed.blob)?;
     let decoded = meshopt::decode_views(&cx, &doc, &buffers)?;
     let draco = draco::decode_primitives(&cx, &doc, &buffers)?;
     let mut warnings = Vec::new();
+    let supported = supported_extensions();
     for ext in doc.extensions_used() {
-        if !SUPPORTED_REQUIRED_EXTENSIONS.contains(&ext) {
+        if !supported.contains(&ext) {
             warnings.push(format!("{}: extension {ext} is used but not supported; ignored", cx.model));
         }
     }
@@ -338,11 +324,12 @@ fn parse_message(e: &gltf::Error) -> String {
 }
 
 fn check_extensions(cx: &Cx, json: &gltf::json::Root) -> Result<()> {
+    let supported = supported_extensions();
     let missing: Vec<&str> = json
         .extensions_required
         .iter()
         .map(String::as_str)
-        .filter(|e| !SUPPORTED_REQUIRED_EXTENSIONS.contains(e))
+        .filter(|e| !supported.contains(e))
         .collect();
     if missing.is_empty() {
         return Ok(());
@@ -350,7 +337,7 @@ fn check_extensions(cx: &Cx, json: &gltf::json::Root) -> Result<()> {
     Err(cx.invalid(format!(
         "requires extension {}, which kagami does not support (supported: {}); re-export the file without it",
         missing.join(", "),
-        SUPPORTED_REQUIRED_EXTENSIONS.join(", ")
+        supported.join(", ")
     )))
 }
 

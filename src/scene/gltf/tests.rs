@@ -287,10 +287,10 @@ fn missing_and_short_buffers() {
 #[test]
 fn unsupported_required_extension() {
     let msg = invalid_msg(load_glb_edited(|j, _| {
-        j["extensionsUsed"] = json!(["KHR_materials_diffuse_transmission"]);
-        j["extensionsRequired"] = json!(["KHR_materials_diffuse_transmission"]);
+        j["extensionsUsed"] = json!(["EXT_lights_image_based"]);
+        j["extensionsRequired"] = json!(["EXT_lights_image_based"]);
     }));
-    assert!(msg.starts_with("requires extension KHR_materials_diffuse_transmission, which kagami does not support"), "{msg}");
+    assert!(msg.starts_with("requires extension EXT_lights_image_based, which kagami does not support"), "{msg}");
 }
 
 #[test]
