@@ -115,8 +115,11 @@ BENCH_FLAGS = os.environ.get("KAGAMI_BENCH_FLAGS", "--readback rgba8 --ring 1").
 runs, frames, rounds = int(os.environ["RUNS"]), int(os.environ["FRAMES"]), int(os.environ["ROUNDS"])
 SIZE, WARMUP = 512, 5
 # filly's scene has this one directional light and no image-based light: kagami renders
-# the same (no environment, nothing drawn behind), so both do the same work.
-LIGHT = ["--light", "dir=-1,-1,-1", "--env", "none", "--background", "transparent"]
+# the same (no environment, nothing drawn behind), so both do the same work. filly's
+# light casts no shadow and its scene has no SSAO (filly 0.2.1: Light.casts_shadows,
+# Scene.shadows and Scene.ssao all False by default), so kagami's shadow maps and GTAO,
+# on by default for standard, are off here too.
+LIGHT = ["--light", "dir=-1,-1,-1", "--env", "none", "--background", "transparent", "--shadows", "off", "--ao", "off"]
 
 def glb_triangles(path):
     """Triangles of every indexed triangle primitive in a GLB (its JSON chunk only)."""
@@ -208,7 +211,7 @@ if not all(os.path.exists(m) for m in models):
     print("\nbatch: SKIPPED (the conformance models are not at ../shared/gltf-samples)")
     sys.exit(0)
 batch = {"scenarios": [{"name": os.path.basename(m).split(".")[0], "model": m, "dimensions": {"width": SIZE, "height": SIZE}, "lighting": "none", "renderSkybox": False,
-                        "lights": [{"direction": [-1, -1, -1], "color": [1, 1, 1]}]} for m in models]}
+                        "lights": [{"direction": [-1, -1, -1], "color": [1, 1, 1]}], "shadows": False, "ao": "off"} for m in models]}
 with open(f"{tmp}/batch.json", "w") as f:
     json.dump(batch, f)
 totals = {"filly": [], "kagami": []}

@@ -142,3 +142,25 @@ fn report_against_the_path_tracer_names_its_noise_floor() {
         }
     }
 }
+
+/// `report FILE --images` writes the frames into OUT/images under the model's name: a
+/// model path used as the name put them beside the model (an absolute path joined onto
+/// OUT/images is that path), and the dots in the name made every setting's frame
+/// overwrite one `MODEL.png` there. `--time` poses the model (a built-in scene has no
+/// animations: an error).
+#[test]
+fn report_images_of_a_model_file_go_into_the_out_folder() {
+    let dir = common::scratch("report-model-images");
+    let models = dir.join("models");
+    std::fs::create_dir_all(&models).unwrap();
+    let model = models.join("test.scene.glb");
+    std::fs::write(&model, kagami::scene::gltf::testgen::glb_bytes()).unwrap();
+    let out = dir.join("out");
+    common::run_ok(&["report", model.to_str().unwrap(), "--size", "16x9", "--frames", "1", "--warmup", "0", "--images", "--out", out.to_str().unwrap()]);
+    let beside: Vec<String> = std::fs::read_dir(&models).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    assert_eq!(beside, ["test.scene.glb"], "the report wrote beside the model");
+    let images: Vec<String> = std::fs::read_dir(out.join("images")).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    assert!(images.iter().any(|n| n == "test_scene_standard_msaa1.png") && images.iter().any(|n| n == "test_scene_standard_msaa1_error.png"), "{images:?}");
+    let bad = common::run(&["report", "spheres", "--time", "1", "--out", out.to_str().unwrap()]);
+    assert_eq!(bad.status.code(), Some(2), "{}", String::from_utf8_lossy(&bad.stderr));
+}

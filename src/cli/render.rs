@@ -13,14 +13,10 @@ pub fn print_warnings(warnings: &[String]) {
 }
 
 /// A scene by name: a built-in scene (`spheres`, `sphere`), else a model file, with the
-/// file's camera `camera_index` when given. The loader's warnings are returned, not
-/// printed, so that a caller loading a file twice (`view`) can print them once.
-/// Used by `render`, `bench`, `golden`, `batch`, `report` and `view`.
-pub fn load_scene(name: &str, camera_index: Option<usize>) -> Result<(Scene, Vec<String>), Failure> {
-    load_scene_with(name, camera_index, &scene::gltf::LoadOptions::default())
-}
-
-/// `load_scene` with a glTF file's scene and pose.
+/// file's camera `camera_index` when given and a glTF file's scene and pose (`opts`).
+/// The loader's warnings are returned, not printed, so that a caller loading a file
+/// twice (`view`) can print them once. Used by `render`, `bench`, `golden`, `batch`,
+/// `report` and `view`.
 pub fn load_scene_with(name: &str, camera_index: Option<usize>, opts: &scene::gltf::LoadOptions) -> Result<(Scene, Vec<String>), Failure> {
     let path = std::path::Path::new(name);
     let builtin = scene::builtin::NAMES.contains(&name) || (path.extension().is_none() && !path.exists());

@@ -2,7 +2,7 @@
 
 use super::args::ReportArgs;
 use crate::vk::ColorFormat;
-use super::render::load_scene;
+use super::render::load_scene_with;
 use super::{with_context, Failure};
 use crate::render::bench::BenchConfig;
 use crate::report::{self, ReportConfig};
@@ -40,7 +40,14 @@ impl report::Progress for Bar {
 pub fn run(args: &ReportArgs) -> Result<(), Failure> {
     let names = if args.scenes.is_empty() { vec!["spheres".to_string()] } else { args.scenes.clone() };
     let load = |n: &String| -> Result<(String, crate::scene::Scene), Failure> {
-        let (scene, warnings) = load_scene(n, None)?;
+        // A glTF model in the pose --time and --animation ask for (built-in scenes have none).
+        let gltf = [".gltf", ".glb"].iter().any(|e| n.to_ascii_lowercase().ends_with(e));
+        let opts = crate::scene::gltf::LoadOptions { pose: crate::scene::gltf::PoseOptions { time: args.time, animation: args.animation.clone().unwrap_or_default() }, ..Default::default() };
+        if !gltf && args.time.is_some() {
+            return Err(Failure::bad_input(format!("--time and --animation pose glTF files; '{n}' is not one")));
+        }
+        let plain = crate::scene::gltf::LoadOptions::default();
+        let (scene, warnings) = load_scene_with(n, None, if gltf { &opts } else { &plain })?;
         super::render::print_warnings(&warnings);
         Ok((n.clone(), scene))
     };

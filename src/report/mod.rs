@@ -225,7 +225,7 @@ pub fn run(ctx: &Context, scenes: &[(String, Scene)], cfg: &ReportConfig, progre
                 let (frame, gpu_ms, downsample_ms) = measure(ctx, scene, model, color, setting, cfg)?;
                 let rgb = metrics::display_rgb8(&frame, color);
                 if let Some(dir) = &cfg.images {
-                    let stem = dir.join(format!("{name}_{}_{}", model.name(), setting.name()));
+                    let stem = dir.join(format!("{}_{}_{}", image_stem(name), model.name(), setting.name()));
                     write_images(&stem, &frame, &reference, color)?;
                 }
                 rows.push(Row {
@@ -303,10 +303,18 @@ fn measure(ctx: &Context, scene: &Scene, model: ShadingModel, color: ColorMode, 
 
 /// Writes `frame` as `STEM.png` (displayed) and `STEM_error.png`: the largest linear colour
 /// difference against `reference` per pixel, ERROR_MAP_FULL_SCALE and above white.
+/// A scene's name as a file name in OUT/images: a model file's stem (not its path: a
+/// path would put the images beside the model), every character but letters, digits,
+/// '-' and '_' made '_'.
+fn image_stem(scene: &str) -> String {
+    let base = std::path::Path::new(scene).file_stem().map_or(scene.to_string(), |s| s.to_string_lossy().into_owned());
+    base.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '_' { c } else { '_' }).collect()
+}
+
 fn write_images(stem: &std::path::Path, frame: &Readback, reference: &Readback, color: ColorMode) -> Result<()> {
     const ERROR_MAP_FULL_SCALE: f32 = 0.05;
     let out = |e: crate::output::Error| Error::Write { path: stem.display().to_string(), msg: e.to_string() };
-    crate::output::write_png(&stem.with_extension("png"), frame, color).map_err(out)?;
+    crate::output::write_png(&std::path::PathBuf::from(format!("{}.png", stem.display())), frame, color).map_err(out)?;
     let rgba: Vec<f32> = frame
         .rgba
         .chunks_exact(4)
@@ -319,4 +327,14 @@ fn write_images(stem: &std::path::Path, frame: &Readback, reference: &Readback, 
     let map = Readback { width: frame.width, height: frame.height, rgba, display: None, half: None };
     let path = std::path::PathBuf::from(format!("{}_error.png", stem.display()));
     crate::output::write_png(&path, &map, ColorMode::Book).map_err(out)
+}
+
+#[cfg(test)]
+mod image_name_tests {
+    #[test]
+    fn a_model_path_becomes_a_file_name_in_the_images_folder() {
+        assert_eq!(super::image_stem("/models/Rigged Figure/glTF/RiggedFigure.glb"), "RiggedFigure");
+        assert_eq!(super::image_stem("spheres"), "spheres");
+        assert_eq!(super::image_stem("a.b.gltf"), "a_b");
+    }
 }

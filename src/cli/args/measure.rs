@@ -54,6 +54,12 @@ pub struct BenchArgs {
 pub struct ReportArgs {
     /// Scenes to measure: built-in names (spheres, sphere) or model files [default: spheres].
     pub scenes: Vec<String>,
+    /// Pose the glTF models' animations at this time, in seconds (as `render --time`).
+    #[arg(long, value_name = "SECONDS", value_parser = crate::cli::values::parse_time, allow_hyphen_values = true)]
+    pub time: Option<f32>,
+    /// Which animations --time plays: an index, a name, or all [default: all].
+    #[arg(long, value_name = "N|NAME|all", requires = "time")]
+    pub animation: Option<crate::scene::gltf::AnimationChoice>,
     /// Frame size of every setting (supersampling renders k times larger in each direction;
     /// the reference 8 times).
     #[arg(long, default_value = "320x180", value_parser = parse_size)]
