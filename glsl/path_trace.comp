@@ -22,6 +22,7 @@
 #include "light.glsl"
 #include "punctual.glsl"
 #include "ibl.glsl"
+#include "iridescence.glsl"
 
 // Bindings of SET_TRACE beside the BVH (0, 1) and the environment distribution (4);
 // src/render/path/mod.rs BINDING_PATH_*.
@@ -64,6 +65,8 @@ layout(local_size_x = PATH_GROUP, local_size_y = PATH_GROUP, local_size_z = 1) i
 #define FRAME_ANY_DIELECTRIC 4096u
 #define FRAME_ANY_TEXTURE 8192u
 #define FRAME_ANY_DIFFUSE_TRANSMISSION 16384u
+#define FRAME_ANY_ANISOTROPY 32768u
+#define FRAME_ANY_IRIDESCENCE 65536u
 
 // The frame's FRAME_* bits and the shading model, as specialization constants (render/path/mod.rs
 // sets them when it builds the pipeline): a driver folds every test of them, so the code
@@ -77,6 +80,8 @@ const bool PT_SHEEN = (PT_FLAGS & FRAME_ANY_SHEEN) != 0u;
 const bool PT_DIELECTRIC = (PT_FLAGS & FRAME_ANY_DIELECTRIC) != 0u;
 const bool PT_TEXTURES = (PT_FLAGS & FRAME_ANY_TEXTURE) != 0u;
 const bool PT_DIFFUSE_TRANSMISSION = (PT_FLAGS & FRAME_ANY_DIFFUSE_TRANSMISSION) != 0u;
+const bool PT_ANISOTROPY = (PT_FLAGS & FRAME_ANY_ANISOTROPY) != 0u;
+const bool PT_IRIDESCENCE = (PT_FLAGS & FRAME_ANY_IRIDESCENCE) != 0u;
 // A shadow ray toward a point on an emitter stops this fraction short of it (the
 // emitter's own surface must not count as the blocker).
 #define PATH_SHADOW_SHORTEN (1.0 - 1e-4)
@@ -175,6 +180,8 @@ struct PathMaterial {
     vec4 transmission;  // x: KHR_materials_transmission factor; y: attenuation distance (0: none)
     vec4 attenuation;   // rgb: KHR_materials_volume attenuation colour
     vec4 diffuseTransmission; // KHR_materials_diffuse_transmission: x factor, yzw colour
+    vec4 anisotropy;    // KHR_materials_anisotropy: strength, rotation's cosine and sine
+    vec4 iridescence;   // KHR_materials_iridescence: factor, film IOR, thickness (nm)
     uint textures[16];  // per slot (PATH_NONE: none), then flags, TEXCOORD_1 bits, transmission texture
     vec4 uvTransform[22];
 };

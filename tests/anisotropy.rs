@@ -1,4 +1,4 @@
-//! KHR_materials_anisotropy in the raster paths, checked against the f64 mirror of the
+//! KHR_materials_anisotropy in the raster paths and the path tracer, checked against the f64 mirror of the
 //! anisotropic lobe (kagami::brdf::anisotropic_specular, itself checked against the
 //! isotropic GGX and for normalization in its unit tests).
 
@@ -16,7 +16,7 @@ const ROUGHNESS: f64 = 0.4;
 /// with `ext` as its material extensions, seen head on and lit by one directional light
 /// from `l` (unit, toward the light): the specular lobe alone (no diffuse, no
 /// environment, no multi-scatter extra), F D V N.L E.
-fn centre(name: &str, ext: serde_json::Value, l: DVec3, path: &str) -> f64 {
+fn centre(name: &str, ext: serde_json::Value, l: DVec3, mode: &[&str]) -> f64 {
     let dir = scratch(&format!("anisotropy-{name}"));
     let mut g = Gltf::default();
     let m = g.material(json!({"pbrMetallicRoughness": {"baseColorFactor": [0, 0, 0, 1], "metallicFactor": 0.0, "roughnessFactor": ROUGHNESS}, "extensions": ext}));
@@ -26,14 +26,20 @@ fn centre(name: &str, ext: serde_json::Value, l: DVec3, path: &str) -> f64 {
     g.write(&file);
     let exr = dir.join("f.exr");
     let light = format!("dir={},{},{},color=1", -l.x, -l.y, -l.z);
-    let out = run_ok(&[
+    let png = dir.join("f.png");
+    let mut args = vec![
         "render", file.to_str().unwrap(), "--size", "9x9", "--camera", "eye=0,0,2,target=0,0,0,up=0,1,0", "--fov", "1", "--light", &light, "--ambient", "0", "--env", "none", "--shadows",
-        "off", "--ao", "off", "--multiscatter", "off", "--path", path, "--exr", exr.to_str().unwrap(), "--out", dir.join("f.png").to_str().unwrap(),
-    ]);
+        "off", "--ao", "off", "--multiscatter", "off", "--exr", exr.to_str().unwrap(), "--out", png.to_str().unwrap(),
+    ];
+    args.extend_from_slice(mode);
+    let out = run_ok(&args);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(!stderr.contains("anisotropy"), "{name}: {stderr}");
     read_exr(&exr).px(4, 4)[0] as f64
 }
+
+/// The raster's two paths and the path tracer.
+const MODES: [&[&str]; 3] = [&["--path", "forward"], &["--path", "compute"], &["--integrator", "path", "--spp", "64", "--max-bounces", "1"]];
 
 fn tilted(along_x: bool) -> DVec3 {
     let (s, c) = TILT_DEG.to_radians().sin_cos();
@@ -57,15 +63,20 @@ fn the_lobe_stretches_along_the_tangent_or_the_rotated_direction_as_the_f64_mirr
     // lobe's D V, which the mirror gives. anisotropyRotation pi/2 turns the direction
     // onto the bitangent and inverts the ratio; strength 0.8 at roughness 0.4 makes it
     // far from 1 (a swapped axis or a missed rotation fails by a factor of several).
+    // The path tracer too: one bounce, so the pixel is its estimate of the light alone
+    // (deterministic for a directional light, but for the jitter inside the pixel: at 4
+    // paths the ratio came 0.25 % off, at 64 within the raster's 0.2 %).
     let strength = 0.8;
-    for path in ["forward", "compute"] {
+    for mode in MODES {
+        let path = mode[1];
         for (name, rotation, t) in [("along-t", 0.0, DVec3::X), ("rotated", std::f64::consts::FRAC_PI_2, DVec3::Y)] {
             let ext = json!({"KHR_materials_anisotropy": {"anisotropyStrength": strength, "anisotropyRotation": rotation}});
-            let x = centre(&format!("{name}-{path}-x"), ext.clone(), tilted(true), path);
-            let y = centre(&format!("{name}-{path}-y"), ext, tilted(false), path);
+            let x = centre(&format!("{name}-{path}-x"), ext.clone(), tilted(true), mode);
+            let y = centre(&format!("{name}-{path}-y"), ext, tilted(false), mode);
             let want = mirror_ratio(strength, t);
             assert!((want - 1.0).abs() > 0.5, "{name}: the mirror's ratio {want} must tell the axes apart");
             assert!(x > 0.0 && y > 0.0, "{name} {path}: no highlight ({x}, {y})");
+            eprintln!("{name} {path}: ratio {} against the mirror's {want}", x / y);
             assert!(((x / y) / want - 1.0).abs() < 2e-3, "{name} {path}: the pixels' ratio {} vs the mirror's {want}", x / y);
         }
     }
@@ -76,8 +87,8 @@ fn a_vanishing_strength_shades_as_the_isotropic_lobe() {
     // The anisotropic code path (the feature on) at strength 1e-4 against the plain
     // isotropic material: at = mix(a, 1, 1e-8) = a to 1e-8.
     for along_x in [true, false] {
-        let an = centre(&format!("faint-{along_x}"), json!({"KHR_materials_anisotropy": {"anisotropyStrength": 1e-4}}), tilted(along_x), "forward");
-        let iso = centre(&format!("iso-{along_x}"), json!({}), tilted(along_x), "forward");
+        let an = centre(&format!("faint-{along_x}"), json!({"KHR_materials_anisotropy": {"anisotropyStrength": 1e-4}}), tilted(along_x), MODES[0]);
+        let iso = centre(&format!("iso-{along_x}"), json!({}), tilted(along_x), MODES[0]);
         assert!(iso > 0.0 && ((an / iso) - 1.0).abs() < 1e-4, "along x {along_x}: {an} vs the isotropic {iso}");
     }
 }

@@ -1,4 +1,4 @@
-//! KHR_materials_iridescence in the raster paths: a film of thickness 0 leaves the base's
+//! KHR_materials_iridescence in the raster paths and the path tracer: a film of thickness 0 leaves the base's
 //! Fresnel as it is (the extension's rule), a real film colours the reflection, and the
 //! model that tests it renders with no warning.
 
@@ -9,7 +9,7 @@ use serde_json::json;
 
 /// The centre pixel of a black dielectric quad (only its specular reflects) seen and lit
 /// head on, in the studio environment too (the split sum's Fresnel and the light's).
-fn centre(name: &str, ext: serde_json::Value, path: &str) -> [f64; 3] {
+fn centre(name: &str, ext: serde_json::Value, mode: &[&str]) -> [f64; 3] {
     let dir = scratch(&format!("iridescence-{name}"));
     let mut g = Gltf::default();
     let m = g.material(json!({"pbrMetallicRoughness": {"baseColorFactor": [0, 0, 0, 1], "metallicFactor": 0.0, "roughnessFactor": 0.3}, "extensions": ext}));
@@ -18,10 +18,13 @@ fn centre(name: &str, ext: serde_json::Value, path: &str) -> [f64; 3] {
     let file = dir.join("scene.gltf");
     g.write(&file);
     let exr = dir.join("f.exr");
-    let out = run_ok(&[
+    let png = dir.join("f.png");
+    let mut args = vec![
         "render", file.to_str().unwrap(), "--size", "9x9", "--camera", "eye=0,0,2,target=0,0,0,up=0,1,0", "--fov", "1", "--light", "dir=0,0,-1,color=1", "--env", "studio", "--shadows", "off",
-        "--ao", "off", "--path", path, "--exr", exr.to_str().unwrap(), "--out", dir.join("f.png").to_str().unwrap(),
-    ]);
+        "--ao", "off", "--exr", exr.to_str().unwrap(), "--out", png.to_str().unwrap(),
+    ];
+    args.extend_from_slice(mode);
+    let out = run_ok(&args);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(!stderr.contains("iridescence"), "{name}: {stderr}");
     let p = read_exr(&exr).px(4, 4);
@@ -30,16 +33,20 @@ fn centre(name: &str, ext: serde_json::Value, path: &str) -> [f64; 3] {
 
 #[test]
 fn a_film_of_thickness_zero_is_the_base_fresnel_and_a_real_film_colours_the_reflection() {
-    for path in ["forward", "compute"] {
-        let plain = centre(&format!("plain-{path}"), json!({}), path);
-        let zero = centre(&format!("zero-{path}"), json!({"KHR_materials_iridescence": {"iridescenceFactor": 1.0, "iridescenceThicknessMaximum": 0.0}}), path);
+    // The raster's two paths, and the path tracer (one seed: the same paths through the
+    // same lobes, the film's Fresnel the only difference).
+    let modes: [&[&str]; 3] = [&["--path", "forward"], &["--path", "compute"], &["--integrator", "path", "--spp", "16", "--max-bounces", "2", "--seed", "7"]];
+    for mode in modes {
+        let path = mode[1];
+        let plain = centre(&format!("plain-{path}"), json!({}), mode);
+        let zero = centre(&format!("zero-{path}"), json!({"KHR_materials_iridescence": {"iridescenceFactor": 1.0, "iridescenceThicknessMaximum": 0.0}}), mode);
         for c in 0..3 {
             assert!(plain[c] > 1e-3, "{path}: no reflection to compare ({plain:?})");
             assert!((zero[c] / plain[c] - 1.0).abs() < 1e-4, "{path} channel {c}: thickness 0 gives {} against the base's {}", zero[c], plain[c]);
         }
         // A 300 nm film of IOR 1.3 on glass: the interference's colour (channels apart
         // by more than a tenth), and more reflection than the bare glass's 4 %.
-        let film = centre(&format!("film-{path}"), json!({"KHR_materials_iridescence": {"iridescenceFactor": 1.0, "iridescenceThicknessMaximum": 300.0}}), path);
+        let film = centre(&format!("film-{path}"), json!({"KHR_materials_iridescence": {"iridescenceFactor": 1.0, "iridescenceThicknessMaximum": 300.0}}), mode);
         let (lo, hi) = film.iter().fold((f64::MAX, 0.0f64), |(lo, hi), &v| (lo.min(v), hi.max(v)));
         assert!(hi > 1.1 * lo, "{path}: a 300 nm film leaves the reflection grey: {film:?}");
     }

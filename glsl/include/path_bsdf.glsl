@@ -37,6 +37,8 @@ struct Lobes {
     float pCoat;
     float pTransmit;
     float pDiffuseT;  // KHR_materials_diffuse_transmission's back lobe
+    vec3 irD;         // KHR_materials_iridescence: the film's Fresnel over the dielectric
+    vec3 irM;         // ... and over the metal, at N.V (as the raster evaluates it)
 };
 
 Lobes lobes_of(Hit h) {
@@ -56,6 +58,12 @@ Lobes lobes_of(Hit h) {
     }
     if ((PT_FLAGS & FRAME_MULTISCATTER) != 0u && PT_MODEL == SHADING_STANDARD) {
         o.ess = ess_lookup(o.NoV, o.rough);
+    }
+    o.irD = vec3(0.0);
+    o.irM = vec3(0.0);
+    if (PT_IRIDESCENCE && h.iridescence > 0.0) {
+        o.irD = thin_film_fresnel(m.iridescence.y, h.iridescenceThickness, o.NoV, o.f0d);
+        o.irM = thin_film_fresnel(m.iridescence.y, h.iridescenceThickness, o.NoV, clamp(vec3(h.s.albedo), vec3(0.0), vec3(1.0)));
     }
     o.sheenPeak = max(h.sheenColor.r, max(h.sheenColor.g, h.sheenColor.b));
     float sr = max(clamp(h.sheenRoughness, 0.0, 1.0), MIN_SHEEN_ROUGHNESS);
@@ -141,6 +149,19 @@ vec3 bsdf_fcos(Hit h, Lobes o, vec3 L) {
         PathMaterial m = materials[h.material];
         f = light_radiance_dielectric(h.s, L, vec3(1.0), m.dielectric.x, m.specularColor.rgb, m.dielectric.y, 1.0);
     }
+    // KHR_materials_anisotropy and _iridescence: the raster's layered lobe (the stretched
+    // GGX, the film's Fresnel), its diffuse share what the transmissions leave.
+    bool layered = (PT_ANISOTROPY && h.anisotropy > 0.0) || (PT_IRIDESCENCE && h.iridescence > 0.0);
+    float away = (PT_TRANSMISSION ? h.transmission : 0.0);
+    away += (1.0 - away) * (PT_DIFFUSE_TRANSMISSION ? h.diffuseTransmission : 0.0);
+    if (layered && model == SHADING_STANDARD) {
+        PathMaterial pm = materials[h.material];
+        bool own = PT_DIELECTRIC && (h.flags & PMAT_DIELECTRIC) != 0u;
+        float ior = own ? pm.dielectric.x : float(DIELECTRIC_IOR);
+        vec3 specColor = own ? pm.specularColor.rgb : vec3(1.0);
+        float specWeight = own ? pm.dielectric.y : 1.0;
+        f = shade_standard_layered(h.s, L, vec3(1.0), ior, specColor, specWeight, 1.0 - away, h.anisotropyT, h.anisotropy, h.iridescence, o.irD, o.irM);
+    }
     if ((PT_FLAGS & FRAME_MULTISCATTER) != 0u && model == SHADING_STANDARD) {
         f += standard_ms_extra(h.s, L, o.f0d, o.f90d, o.ess);
     }
@@ -149,9 +170,7 @@ vec3 bsdf_fcos(Hit h, Lobes o, vec3 L) {
     // reflection, (1 - F(V.H)) base / pi N.L, that either transmission takes is not
     // reflected (the transmission lobe, sampled apart, carries it through; the diffuse
     // transmission's lobe is added below for a light behind).
-    float away = (PT_TRANSMISSION ? h.transmission : 0.0);
-    away += (1.0 - away) * (PT_DIFFUSE_TRANSMISSION ? h.diffuseTransmission : 0.0);
-    if (away > 0.0 && SHADING_IS_GLTF(model)) {
+    if (away > 0.0 && SHADING_IS_GLTF(model) && !(layered && model == SHADING_STANDARD)) {
         vec3 n = vec3(h.s.N);
         float NoL = max(dot(n, L), 0.0);
         vec3 H = path_normalize(L + vec3(h.s.V), n);

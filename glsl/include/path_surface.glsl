@@ -104,6 +104,10 @@ struct Hit {
     float transmission; // KHR_materials_transmission at the point (0: none)
     float diffuseTransmission;     // KHR_materials_diffuse_transmission's factor (0: none)
     vec3 diffuseTransmissionColor; // ... and colour
+    float anisotropy;              // KHR_materials_anisotropy's strength (0: isotropic)
+    vec3 anisotropyT;              // ... and the unit direction it stretches along, in N's plane
+    float iridescence;             // KHR_materials_iridescence's factor (0: none)
+    float iridescenceThickness;    // ... and the film's thickness (nm)
 };
 
 vec3 pvec3(uint at) {
@@ -219,6 +223,21 @@ Hit surface_at(TraceHit th, vec3 dir) {
         uint tid = m.textures[PMAT_TRANSMISSION_WORD];
         float tex = tid == PATH_NONE ? 1.0 : tex_sample(tid, slot_uv(m, PTEX_TRANSMISSION, uv, uv1)).r;
         h.transmission = clamp(m.transmission.x * tex, 0.0, 1.0);
+    }
+    // KHR_materials_anisotropy: the tangent turned by the rotation toward the binormal
+    // (counter-clockwise, as the raster's surface.glsl), in the shading normal's plane.
+    h.anisotropy = 0.0;
+    h.anisotropyT = tangent;
+    if (PT_ANISOTROPY && m.anisotropy.x > 0.0) {
+        vec3 T = tangent * m.anisotropy.y + binormal * m.anisotropy.z;
+        h.anisotropyT = path_normalize(T - N * dot(N, T), path_normalize(tangent - N * dot(N, tangent), vec3(1.0, 0.0, 0.0)));
+        h.anisotropy = clamp(m.anisotropy.x, 0.0, 1.0);
+    }
+    h.iridescence = 0.0;
+    h.iridescenceThickness = 0.0;
+    if (PT_IRIDESCENCE) {
+        h.iridescence = clamp(m.iridescence.x, 0.0, 1.0);
+        h.iridescenceThickness = max(m.iridescence.z, 0.0);
     }
     h.diffuseTransmission = 0.0;
     h.diffuseTransmissionColor = vec3(1.0);

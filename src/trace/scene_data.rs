@@ -92,6 +92,12 @@ pub struct PathMaterial {
     /// KHR_materials_diffuse_transmission: x the factor, yzw the colour (factors only:
     /// its textures are not read, warned by render::path::ignored_features).
     pub diffuse_transmission: [f32; 4],
+    /// KHR_materials_anisotropy: strength (0: none), the rotation's cosine and sine.
+    pub anisotropy: [f32; 4],
+    /// KHR_materials_iridescence: factor (0: none), the film's IOR, and its thickness
+    /// (nm: the maximum, as without a thickness texture). Factors only: the textures of
+    /// both are not read (warned by render::path::ignored_features).
+    pub iridescence: [f32; 4],
     /// Texture indices in Material::textures order (PATH_NONE: none), then flags, the
     /// TEXCOORD_1 bits, the transmission texture, and padding.
     pub textures: [u32; 16],
@@ -430,6 +436,8 @@ fn material(m: &Material, ids: &[u32; PATH_SLOTS]) -> PathMaterial {
             let d = m.diffuse_transmission;
             [d.factor, d.color[0], d.color[1], d.color[2]]
         },
+        anisotropy: [m.anisotropy_strength, m.anisotropy_rotation.cos(), m.anisotropy_rotation.sin(), 0.0],
+        iridescence: [m.iridescence.factor, m.iridescence.ior, m.iridescence.thickness_max, 0.0],
         attenuation: t.volume.map_or([1.0; 4], |v| [v.attenuation_color[0], v.attenuation_color[1], v.attenuation_color[2], 1.0]),
         textures,
         uv_transform,
@@ -449,10 +457,10 @@ mod tests {
 
     #[test]
     fn records_have_the_shader_layouts_sizes() {
-        // std430: PathInstance two mat4 + 8 words; PathMaterial 9 vec4 + 16 words + 22 vec4
+        // std430: PathInstance two mat4 + 8 words; PathMaterial 11 vec4 + 16 words + 22 vec4
         // (path_trace.comp's PathMaterial, field for field).
         assert_eq!(std::mem::size_of::<PathInstance>(), 160);
-        assert_eq!(std::mem::size_of::<PathMaterial>(), 9 * 16 + 64 + 22 * 16);
+        assert_eq!(std::mem::size_of::<PathMaterial>(), 11 * 16 + 64 + 22 * 16);
         assert_eq!(std::mem::size_of::<PathTexture>(), 16);
     }
 }

@@ -70,6 +70,8 @@ const FRAME_ANY_SHEEN: u32 = 2048;
 const FRAME_ANY_DIELECTRIC: u32 = 4096;
 const FRAME_ANY_TEXTURE: u32 = 8192;
 const FRAME_ANY_DIFFUSE_TRANSMISSION: u32 = 16384;
+const FRAME_ANY_ANISOTROPY: u32 = 32768;
+const FRAME_ANY_IRIDESCENCE: u32 = 65536;
 /// path_trace.comp's specialization constants: the FRAME_* bits and the shading model.
 const SPEC_PT_FLAGS: u32 = 0;
 const SPEC_PT_MODEL: u32 = 1;
@@ -190,8 +192,8 @@ pub struct PathTracer {
 pub fn ignored_features(scene: &Scene) -> Option<String> {
     let uses = |f: &dyn Fn(&crate::scene::Material) -> bool| scene.materials.iter().any(f);
     let ignored: Vec<&str> = [
-        (uses(&|m| m.anisotropy_strength > 0.0), "KHR_materials_anisotropy (shaded isotropic)"),
-        (uses(&|m| m.iridescence.factor > 0.0), "KHR_materials_iridescence (no film)"),
+        (uses(&|m| m.anisotropy_strength > 0.0 && m.anisotropy_map.is_some()), "KHR_materials_anisotropy's texture (its strength and rotation alone)"),
+        (uses(&|m| m.iridescence.factor > 0.0 && (m.iridescence_map.is_some() || m.iridescence_thickness_map.is_some())), "KHR_materials_iridescence's textures (its factor and maximum thickness alone)"),
         (uses(&|m| m.transmission.dispersion > 0.0), "KHR_materials_dispersion (one IOR for every channel)"),
         (uses(&|m| m.diffuse_transmission.factor > 0.0 && (m.diffuse_transmission_map.is_some() || m.diffuse_transmission_color_map.is_some())), "KHR_materials_diffuse_transmission's textures (its factors alone)"),
     ]
@@ -310,6 +312,12 @@ impl PathTracer {
             }
             if m.diffuse_transmission.factor > 0.0 {
                 flags |= FRAME_ANY_DIFFUSE_TRANSMISSION;
+            }
+            if m.anisotropy_strength > 0.0 {
+                flags |= FRAME_ANY_ANISOTROPY;
+            }
+            if m.iridescence.factor > 0.0 {
+                flags |= FRAME_ANY_IRIDESCENCE;
             }
         }
         if !packed.textures.is_empty() {
