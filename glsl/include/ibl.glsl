@@ -113,9 +113,11 @@ vec3 sample_ggx_half(vec2 xi, vec3 n, float alpha) {
 }
 
 // A half vector distributed as GGX's visible normals for view v, in the tangent frame
-// where the normal is +Z (Heitz 2018, listing 1, isotropic alpha).
-vec3 sample_ggx_vndf(vec2 xi, vec3 v, float alpha) {
-    vec3 vh = normalize(vec3(alpha * v.x, alpha * v.y, v.z));
+// where the normal is +Z (Heitz 2018, listing 1), with roughness alpha.x along the
+// frame's x and alpha.y along its y (the view stretched, the disc sampled, the normal
+// unstretched); sample_ggx_vndf is the isotropic case.
+vec3 sample_ggx_vndf_aniso(vec2 xi, vec3 v, vec2 alpha) {
+    vec3 vh = normalize(vec3(alpha.x * v.x, alpha.y * v.y, v.z));
     float lensq = vh.x * vh.x + vh.y * vh.y;
     vec3 t1 = lensq > 0.0 ? vec3(-vh.y, vh.x, 0.0) * inversesqrt(lensq) : vec3(1.0, 0.0, 0.0);
     vec3 t2 = cross(vh, t1);
@@ -126,7 +128,11 @@ vec3 sample_ggx_vndf(vec2 xi, vec3 v, float alpha) {
     float s = 0.5 * (1.0 + vh.z);
     p2 = (1.0 - s) * sqrt(max(1.0 - p1 * p1, 0.0)) + s * p2;
     vec3 nh = p1 * t1 + p2 * t2 + sqrt(max(0.0, 1.0 - p1 * p1 - p2 * p2)) * vh;
-    return normalize(vec3(alpha * nh.x, alpha * nh.y, max(0.0, nh.z)));
+    return normalize(vec3(alpha.x * nh.x, alpha.y * nh.y, max(0.0, nh.z)));
+}
+
+vec3 sample_ggx_vndf(vec2 xi, vec3 v, float alpha) {
+    return sample_ggx_vndf_aniso(xi, v, vec2(alpha));
 }
 
 // GGX D, in fp32 for the precompute and the reference (brdf.glsl's D_GGX is in the

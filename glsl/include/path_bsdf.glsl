@@ -209,13 +209,49 @@ float vndf_pdf(vec3 n, vec3 V, vec3 L, float alpha) {
     return g1 * float(D_GGX(real(NoH), real(dot(nxh, nxh)), real(alpha))) / (4.0 * NoV);
 }
 
+// KHR_materials_anisotropy's lobe roughnesses: along the hit's direction T and across.
+vec2 anisotropic_alphas(Hit h, Lobes o) {
+    return vec2(mix(o.alpha, 1.0, h.anisotropy * h.anisotropy), o.alpha);
+}
+
+// The density of the anisotropic GGX visible-normal sample of L (roughness alphas.x
+// along unit t, alphas.y across it, about n): G1(V) D(h) / (4 N.V), both anisotropic.
+float vndf_aniso_pdf(vec3 n, vec3 t, vec3 V, vec3 L, vec2 alphas) {
+    float NoV = dot(n, V);
+    float NoL = dot(n, L);
+    if (!(NoV > 0.0) || !(NoL > 0.0)) {
+        return 0.0;
+    }
+    vec3 b = cross(n, t);
+    vec3 hv = normalize(V + L);
+    float tv = dot(t, V) * alphas.x;
+    float bv = dot(b, V) * alphas.y;
+    float g1 = 2.0 * NoV / (NoV + sqrt(tv * tv + bv * bv + NoV * NoV));
+    float d = D_GGX_anisotropic(max(dot(n, hv), 0.0), dot(t, hv), dot(b, hv), alphas.x, alphas.y);
+    return g1 * d / (4.0 * NoV);
+}
+
+// An anisotropic GGX visible-normal reflection of V about n (see vndf_aniso_pdf).
+vec3 sample_vndf_aniso_dir(vec3 n, vec3 t, vec3 V, vec2 alphas, vec2 xi) {
+    vec3 b = cross(n, t);
+    vec3 vl = vec3(dot(V, t), dot(V, b), dot(V, n));
+    if (vl.z <= 0.0) {
+        return vec3(0.0);
+    }
+    vec3 hl = sample_ggx_vndf_aniso(xi, vl, alphas);
+    return reflect(-V, t * hl.x + b * hl.y + n * hl.z);
+}
+
 // The mixture's density of L.
 float bsdf_pdf(Hit h, Lobes o, vec3 L) {
     vec3 N = vec3(h.s.N);
     vec3 V = vec3(h.s.V);
     float p = o.pDiffuse * max(dot(N, L), 0.0) / IBL_PI + o.pDiffuseT * max(-dot(N, L), 0.0) / IBL_PI;
     if (o.pSpecular > 0.0) {
-        p += o.pSpecular * vndf_pdf(N, V, L, o.alpha);
+        // The stretched lobe is sampled stretched (an isotropic sample of it leaves
+        // fireflies where it is wide and the isotropic lobe narrow).
+        bool aniso = PT_ANISOTROPY && h.anisotropy > 0.0;
+        p += o.pSpecular * (aniso ? vndf_aniso_pdf(N, h.anisotropyT, V, L, anisotropic_alphas(h, o)) : vndf_pdf(N, V, L, o.alpha));
     }
     if (o.pCoat > 0.0) {
         p += o.pCoat * vndf_pdf(h.clearcoatN, V, L, o.coatAlpha);
@@ -260,6 +296,9 @@ vec3 bsdf_sample(Hit h, Lobes o, float u) {
         return t * (r * cos(phi)) + b * (r * sin(phi)) + N * sqrt(max(1.0 - xi.x, 0.0));
     }
     if (u < o.pDiffuse + o.pSpecular) {
+        if (PT_ANISOTROPY && h.anisotropy > 0.0) {
+            return sample_vndf_aniso_dir(N, h.anisotropyT, V, anisotropic_alphas(h, o), xi);
+        }
         return sample_vndf_dir(N, V, o.alpha, xi);
     }
     return sample_vndf_dir(h.clearcoatN, V, o.coatAlpha, xi);
