@@ -136,3 +136,23 @@ fn the_path_tracer_and_the_raster_agree_under_a_uniform_sky() {
         assert!((raster[c] - path[c]).abs() <= SPLIT_SUM_VS_PATH_REL * path[c], "channel {c}: raster {} vs path tracer {} ({raster:?} vs {path:?})", raster[c], path[c]);
     }
 }
+
+#[test]
+fn inspect_lists_the_slots_and_factors() {
+    let dir = scratch("diffuse-transmission-inspect");
+    let mut g = Gltf::default();
+    let m = g.material(json!({"extensions": {"KHR_materials_diffuse_transmission": {"diffuseTransmissionFactor": 0.25, "diffuseTransmissionColorFactor": [0.5, 0.25, 1.0]}}}));
+    g.quad((-1.0, -1.0, 1.0, 1.0), 0.0, m, &[]);
+    g.extensions_used = vec!["KHR_materials_diffuse_transmission".into()];
+    let path = dir.join("scene.gltf");
+    g.write(&path);
+    let out = run(&["inspect", path.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8_lossy(&out.stdout);
+    for want in ["diffuse transmission: ", "diffuse transmission colour: ", "diffuse transmission factor: ", "KHR_materials_diffuse_transmission (used): supported"] {
+        assert!(text.contains(want), "inspect lacks '{want}':\n{text}");
+    }
+    let line = |label: &str| text.lines().find(|l| l.trim_start().starts_with(label)).map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string());
+    assert_eq!(line("diffuse transmission factor").as_deref(), Some("0.25"));
+    assert_eq!(line("diffuse transmission colour factor").as_deref(), Some("[0.5, 0.25, 1]"));
+}

@@ -102,6 +102,8 @@ fn gltf_slots(m: &Material) -> Vec<Slot<'_>> {
         ("anisotropy", &["extensions", "KHR_materials_anisotropy", "anisotropyTexture"], Some(&m.anisotropy_map)),
         ("iridescence", &["extensions", "KHR_materials_iridescence", "iridescenceTexture"], Some(&m.iridescence_map)),
         ("iridescence thickness", &["extensions", "KHR_materials_iridescence", "iridescenceThicknessTexture"], Some(&m.iridescence_thickness_map)),
+        ("diffuse transmission", &["extensions", "KHR_materials_diffuse_transmission", "diffuseTransmissionTexture"], Some(&m.diffuse_transmission_map)),
+        ("diffuse transmission colour", &["extensions", "KHR_materials_diffuse_transmission", "diffuseTransmissionColorTexture"], Some(&m.diffuse_transmission_color_map)),
         ("specular", &["extensions", "KHR_materials_specular", "specularTexture"], None),
         ("specular colour", &["extensions", "KHR_materials_specular", "specularColorTexture"], None),
     ]
@@ -195,6 +197,21 @@ fn gltf_factors(jm: &Value) -> Vec<(&'static str, String)> {
     if ext("KHR_materials_sheen") {
         f.push(("sheen colour factor", num(jm, &["extensions", "KHR_materials_sheen", "sheenColorFactor"], "[0, 0, 0]")));
         f.push(("sheen roughness factor", num(jm, &["extensions", "KHR_materials_sheen", "sheenRoughnessFactor"], "0")));
+    }
+    // The other material extensions' factors, each as the file writes it (or the default).
+    let ext_factors: [(&str, &[(&'static str, &str, &str)]); 5] = [
+        ("KHR_materials_transmission", &[("transmission factor", "transmissionFactor", "0")]),
+        ("KHR_materials_volume", &[("thickness factor", "thicknessFactor", "0"), ("attenuation distance", "attenuationDistance", "infinite"), ("attenuation colour", "attenuationColor", "[1, 1, 1]")]),
+        ("KHR_materials_anisotropy", &[("anisotropy strength", "anisotropyStrength", "0"), ("anisotropy rotation", "anisotropyRotation", "0")]),
+        ("KHR_materials_iridescence", &[("iridescence factor", "iridescenceFactor", "0"), ("iridescence ior", "iridescenceIor", "1.3"), ("iridescence thickness min", "iridescenceThicknessMinimum", "100"), ("iridescence thickness max", "iridescenceThicknessMaximum", "400")]),
+        ("KHR_materials_diffuse_transmission", &[("diffuse transmission factor", "diffuseTransmissionFactor", "0"), ("diffuse transmission colour factor", "diffuseTransmissionColorFactor", "[1, 1, 1]")]),
+    ];
+    for (e, keys) in ext_factors {
+        if ext(e) {
+            for &(label, key, default) in keys {
+                f.push((label, num(jm, &["extensions", e, key], default)));
+            }
+        }
     }
     f.push(("unlit", if ext("KHR_materials_unlit") { "yes (KHR_materials_unlit)" } else { "no" }.to_string()));
     f
