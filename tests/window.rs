@@ -25,7 +25,8 @@ static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
 /// new malloc arena (up to 64 MiB reserved, touched as used) for a thread that finds the
 /// others locked: with the test binary's other tests beside it, the session grew 32 MiB
 /// between frames 100 and 300 in three full runs of the binary out of four, and 0.9-1.6
-/// MiB with the arenas capped at two (MALLOC_ARENA_MAX, set with the threshold), which
+/// MiB with the arenas capped at two; capped at two it still grew 32 MiB in one fresh-clone
+/// run of session 12, so the run now has one arena (MALLOC_ARENA_MAX=1, set with the threshold), which
 /// leaves a leak of live memory as visible as before.
 const RSS_GROWTH_BOUND_KB: u64 = 4 * 1024;
 
@@ -122,7 +123,7 @@ fn scripted_session_resizes_minimizes_and_does_not_leak() {
     let text: String = (0..6).map(|c| cycle(c * 50)).collect();
     std::fs::write(&script, text).unwrap();
     let args = ["view", "spheres", "sphere", "--size", "320x240", "--present-mode", "immediate", "--frames", "320", "--script", s(&script)];
-    let out = xvfb_kagami(&args).env("MALLOC_MMAP_THRESHOLD_", "131072").env("MALLOC_ARENA_MAX", "2").output().expect("xvfb-run runs");
+    let out = xvfb_kagami(&args).env("MALLOC_MMAP_THRESHOLD_", "131072").env("MALLOC_ARENA_MAX", "1").output().expect("xvfb-run runs");
     let stderr = check_ok(&args, &out);
     let (a, b) = (rss_at(&stderr, 100), rss_at(&stderr, 300));
     eprintln!("VmRSS frame 100: {a} kB, frame 300: {b} kB, growth {} kB (bound {RSS_GROWTH_BOUND_KB} kB)", b as i64 - a as i64);
