@@ -102,20 +102,13 @@ const bool PT_IRIDESCENCE = (PT_FLAGS & FRAME_ANY_IRIDESCENCE) != 0u;
 #define PTEX_WRAP_U_SHIFT 2u
 #define PTEX_WRAP_V_SHIFT 4u
 // Texture slots (bindings.glsl TEX_*, Material::textures order).
-#define PTEX_ALBEDO 0
-#define PTEX_NORMAL 1
-#define PTEX_METALLIC_SMOOTH 2
-#define PTEX_EMISSIVE 4
-#define PTEX_CLEARCOAT 5
-#define PTEX_CLEARCOAT_ROUGHNESS 6
-#define PTEX_CLEARCOAT_NORMAL 7
-#define PTEX_SHEEN_COLOR 8
-#define PTEX_SHEEN_ROUGHNESS 9
-#define PMAT_FLAGS_WORD 10
-#define PMAT_TEXCOORD_WORD 11
-#define PMAT_TRANSMISSION_WORD 12
-// The transmission texture's UV slot (its transform rows and TEXCOORD_1 bit).
-#define PTEX_TRANSMISSION 10
+// Texture slots: the table of material features' TEX_* (Material::textures order), one
+// word each in PathMaterial.textures, then its flags and TEXCOORD_1 bits (scene_data.rs
+// PMAT_FLAGS_WORD, PMAT_TEXCOORD_WORD), padded to whole vec4s (PMAT_WORDS).
+#include "material_features.glsl"
+#define PMAT_FLAGS_WORD MATERIAL_TEXTURES
+#define PMAT_TEXCOORD_WORD (MATERIAL_TEXTURES + 1)
+#define PMAT_WORDS (((MATERIAL_TEXTURES + 2 + 3) / 4) * 4)
 
 // Floats of one vertex (scene::Vertex) and where each attribute starts (bindings.glsl's
 // VERTEX_*, repeated: that file's blocks are not this shader's).
@@ -181,9 +174,9 @@ struct PathMaterial {
     vec4 attenuation;   // rgb: KHR_materials_volume attenuation colour
     vec4 diffuseTransmission; // KHR_materials_diffuse_transmission: x factor, yzw colour
     vec4 anisotropy;    // KHR_materials_anisotropy: strength, rotation's cosine and sine
-    vec4 iridescence;   // KHR_materials_iridescence: factor, film IOR, thickness (nm)
-    uint textures[16];  // per slot (PATH_NONE: none), then flags, TEXCOORD_1 bits, transmission texture
-    vec4 uvTransform[22];
+    vec4 iridescence;   // KHR_materials_iridescence: factor, film IOR, thickness maximum and minimum (nm)
+    uint textures[PMAT_WORDS]; // per slot (PATH_NONE: none), then flags, TEXCOORD_1 bits
+    vec4 uvTransform[2 * MATERIAL_TEXTURES];
 };
 
 struct PathTexture {
@@ -383,6 +376,11 @@ vec3 trace_path(vec3 origin, vec3 dir, out bool covered) {
     float prevPdf = 0.0;   // the BSDF density of the last bounce (0: the camera ray)
     bool prevDelta = true; // the last direction came from no density NEE could match (the camera, a transmission)
     uint medium = PATH_NONE; // the volume material the path is inside, if any
+    // KHR_materials_dispersion: the colour channel the path carries after its first
+    // dispersive refraction (-1: all three). One channel, picked uniformly, takes the
+    // whole throughput times 3 (an unbiased estimate of each channel in turn), so that
+    // each refraction can bend by that channel's own IOR.
+    int channel = -1;
     uint maxBounces = frame.size.z;
     bool hasEnv = (PT_FLAGS & FRAME_ENV) != 0u;
     bool envNee = hasEnv && (PT_FLAGS & FRAME_ENV_NEE) != 0u;
@@ -543,6 +541,18 @@ vec3 trace_path(vec3 origin, vec3 dir, out bool covered) {
             bool crossed = true;
             if (volume) {
                 float ior = (h.flags & PMAT_DIELECTRIC) != 0u ? materials[h.material].dielectric.x : float(DIELECTRIC_IOR);
+                float dispersion = materials[h.material].transmission.z;
+                if (dispersion > 0.0) {
+                    if (channel < 0) {
+                        channel = min(int(rnd() * 3.0), 2);
+                        vec3 pick = vec3(0.0);
+                        pick[channel] = 3.0;
+                        throughput *= pick;
+                    }
+                    // The raster's per-channel IORs (transmission.glsl): red and blue
+                    // either side of the d line's IOR, green on it.
+                    ior += float(channel - 1) * (ior - 1.0) * DISPERSION_HALF_SPREAD * dispersion;
+                }
                 float eta = h.front ? 1.0 / max(ior, 1e-4) : max(ior, 1e-4);
                 nd = refract(-V, m, eta);
                 if (!(dot(nd, nd) > 0.0)) {

@@ -68,13 +68,16 @@ pub const BECKMANN_MAX_EXPONENT: f64 = 746.0;
 // ------------------------------------------------------------------ interface
 
 /// Which model shades (a specialization constant on the GPU).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, clap::ValueEnum)]
 pub enum ShadingModel {
     /// Sample_07_01, normalized Lambert.
+    #[value(alias = "07_01")]
     Lambert,
     /// Sample_07_02, quirks kept.
+    #[value(alias = "07_02")]
     Simple,
     /// Sample_07_03, quirks kept.
+    #[value(alias = "07_03")]
     Disney,
     /// The glTF 2.0 reference BRDF (spec Appendix B).
     Standard,
@@ -125,16 +128,7 @@ impl fmt::Display for ShadingModel {
 impl FromStr for ShadingModel {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "lambert" | "07_01" => Ok(Self::Lambert),
-            "simple" | "07_02" => Ok(Self::Simple),
-            "disney" | "07_03" => Ok(Self::Disney),
-            "standard" => Ok(Self::Standard),
-            "frostbite" => Ok(Self::Frostbite),
-            _ => Err(format!(
-                "unknown shading model '{s}': expected lambert (07_01), simple (07_02), disney (07_03), standard or frostbite"
-            )),
-        }
+        crate::parse::value_enum(s)
     }
 }
 

@@ -69,8 +69,7 @@ pub const SLOTS: [TextureSlot; 17] = [
     // White: the sheen factors alone.
     TextureSlot { label: "sheen colour", feature: "sheen", texture_define: "BINDING_SHEEN_COLOR", texture_glsl: "g_sheenColorMap", sampler_glsl: "g_sheenColorSampler", texture_binding: 17, sampler_define: "BINDING_SHEEN_COLOR_SAMPLER", sampler_binding: 19, default_texel: WHITE, srgb: true, has_map: None },
     TextureSlot { label: "sheen roughness", feature: "sheen", texture_define: "BINDING_SHEEN_ROUGHNESS", texture_glsl: "g_sheenRoughnessMap", sampler_glsl: "g_sheenRoughnessSampler", texture_binding: 18, sampler_define: "BINDING_SHEEN_ROUGHNESS_SAMPLER", sampler_binding: 20, default_texel: WHITE, srgb: false, has_map: None },
-    // White: the transmission factor alone (R). Slot 10 is also the path tracer's
-    // transmission slot (trace/scene_data.rs PTEX_TRANSMISSION).
+    // White: the transmission factor alone (R).
     TextureSlot { label: "transmission", feature: "transmission", texture_define: "BINDING_TRANSMISSION", texture_glsl: "g_transmissionMap", sampler_glsl: "g_transmissionSampler", texture_binding: 21, sampler_define: "BINDING_TRANSMISSION_SAMPLER", sampler_binding: 23, default_texel: WHITE, srgb: false, has_map: None },
     // White: KHR_materials_volume's thickness factor alone (G).
     TextureSlot { label: "thickness", feature: "transmission", texture_define: "BINDING_THICKNESS", texture_glsl: "g_thicknessMap", sampler_glsl: "g_thicknessSampler", texture_binding: 22, sampler_define: "BINDING_THICKNESS_SAMPLER", sampler_binding: 24, default_texel: WHITE, srgb: false, has_map: None },

@@ -18,7 +18,7 @@ pub mod diag;
 ///   `OUT_DIR/glsl/material_features.glsl` (BINDING_* of every slot, SPEC_ID_* of every
 ///   constant), which `bindings.glsl` and `specialization.glsl` include;
 /// - the features the lean variants bake off (build.rs's BAKED_* list and
-///   render/renderer.rs's `lean_tag`).
+///   render/renderer.rs's `lean_tag`, through src/shader_variant.rs).
 ///
 /// Plain data with no imports: build.rs compiles it into the build script as well.
 /// tests/reflect.rs checks every entry against the reflected SPIR-V.
@@ -34,6 +34,10 @@ pub mod render;
 pub mod report;
 pub mod rng;
 pub mod scene;
+/// The embedded shader variants (file, vertex streams, precision, baked constants) and
+/// their names: build.rs includes the file to compile them, the renderer builds the same
+/// values to pick them.
+pub mod shader_variant;
 pub mod testdata;
 pub mod trace;
 pub mod vk;

@@ -6,7 +6,7 @@ use std::path::Path;
 
 /// How colour textures are read: `Book` as UNORM (the samples' gamma-naive reading),
 /// `Linear` decoded from sRGB by the sampler.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, clap::ValueEnum)]
 pub enum ColorMode {
     Book,
     Linear,
@@ -15,11 +15,7 @@ pub enum ColorMode {
 impl std::str::FromStr for ColorMode {
     type Err = String;
     fn from_str(s: &str) -> std::result::Result<Self, String> {
-        match s {
-            "book" => Ok(ColorMode::Book),
-            "linear" => Ok(ColorMode::Linear),
-            _ => Err(format!("'{s}' is not book or linear")),
-        }
+        crate::parse::value_enum(s)
     }
 }
 

@@ -15,10 +15,16 @@ const ROUGHNESS: f64 = 0.4;
 /// The centre pixel of a black dielectric quad (facing +Z, its tangent +X from its UVs)
 /// with `ext` as its material extensions, seen head on and lit by one directional light
 /// from `l` (unit, toward the light): the specular lobe alone (no diffuse, no
-/// environment, no multi-scatter extra), F D V N.L E.
-fn centre(name: &str, ext: serde_json::Value, l: DVec3, mode: &[&str]) -> f64 {
+/// environment, no multi-scatter extra), F D V N.L E. `texture`: an RGBA8 texel put in
+/// the extension's anisotropyTexture (2x2, nearest).
+fn centre_textured(name: &str, ext: serde_json::Value, texture: Option<[u8; 4]>, l: DVec3, mode: &[&str]) -> f64 {
     let dir = scratch(&format!("anisotropy-{name}"));
     let mut g = Gltf::default();
+    let mut ext = ext;
+    if let Some(texel) = texture {
+        let t = g.texture(2, 2, texel.repeat(4), json!({"magFilter": 9728, "minFilter": 9728}));
+        ext["KHR_materials_anisotropy"]["anisotropyTexture"] = json!({"index": t});
+    }
     let m = g.material(json!({"pbrMetallicRoughness": {"baseColorFactor": [0, 0, 0, 1], "metallicFactor": 0.0, "roughnessFactor": ROUGHNESS}, "extensions": ext}));
     g.quad((-1.0, -1.0, 1.0, 1.0), 0.0, m, &[]);
     g.extensions_used = vec!["KHR_materials_anisotropy".into()];
@@ -36,6 +42,10 @@ fn centre(name: &str, ext: serde_json::Value, l: DVec3, mode: &[&str]) -> f64 {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(!stderr.contains("anisotropy"), "{name}: {stderr}");
     read_exr(&exr).px(4, 4)[0] as f64
+}
+
+fn centre(name: &str, ext: serde_json::Value, l: DVec3, mode: &[&str]) -> f64 {
+    centre_textured(name, ext, None, l, mode)
 }
 
 /// The raster's two paths and the path tracer.
@@ -79,6 +89,30 @@ fn the_lobe_stretches_along_the_tangent_or_the_rotated_direction_as_the_f64_mirr
             eprintln!("{name} {path}: ratio {} against the mirror's {want}", x / y);
             assert!(((x / y) / want - 1.0).abs() < 2e-3, "{name} {path}: the pixels' ratio {} vs the mirror's {want}", x / y);
         }
+    }
+}
+
+#[test]
+fn the_texture_turns_the_direction_and_scales_the_strength_as_the_f64_mirror_says() {
+    // anisotropyTexture's RG is the direction in the tangent frame ((1, -0.498) for the
+    // texel (255, 64): 26.5 degrees below the tangent), its B the strength's scale (204:
+    // 0.8); rotation 0. Both read exactly from 8 bits: the mirror gets the same numbers.
+    // A path that ignored the texture would give the along-the-tangent ratio at strength
+    // 1 (the mirror's 1/3.6 against 1/1.9 here).
+    let texel = [255u8, 64, 204, 255];
+    let t = DVec3::new(1.0, 2.0 * 64.0 / 255.0 - 1.0, 0.0).normalize();
+    let strength = 204.0 / 255.0;
+    let want = mirror_ratio(strength, t);
+    let ignored = mirror_ratio(1.0, DVec3::X);
+    assert!((want / ignored - 1.0).abs() > 0.2, "the mirror's ratios {want} and {ignored} must tell the texture's use apart");
+    for mode in MODES {
+        let path = mode[1];
+        let ext = json!({"KHR_materials_anisotropy": {"anisotropyStrength": 1.0}});
+        let x = centre_textured(&format!("texture-{path}-x"), ext.clone(), Some(texel), tilted(true), mode);
+        let y = centre_textured(&format!("texture-{path}-y"), ext, Some(texel), tilted(false), mode);
+        assert!(x > 0.0 && y > 0.0, "{path}: no highlight ({x}, {y})");
+        eprintln!("texture {path}: ratio {} against the mirror's {want}", x / y);
+        assert!(((x / y) / want - 1.0).abs() < 2e-3, "{path}: the pixels' ratio {} vs the mirror's {want} (the texture ignored: {ignored})", x / y);
     }
 }
 

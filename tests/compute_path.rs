@@ -300,5 +300,7 @@ fn msaa_with_a_compute_path_is_refused() {
     }
     let out = run(&["render", "--path", "deferred", "--size", "8x8"]);
     assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("'deferred' is not forward, compute or gbuffer"));
+    // clap names the value, the flag and every choice (the enum's own table).
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("invalid value 'deferred' for '--path") && stderr.contains("[possible values: forward, compute, gbuffer]"), "{stderr}");
 }

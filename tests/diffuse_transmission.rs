@@ -97,13 +97,21 @@ const SRGB_DECODE_REL: f64 = 1e-2;
 fn the_textures_multiply_the_factors() {
     // The factor texture's alpha (its RGB unused) and the colour texture's RGB, sRGB:
     // 255 and 0 decode exactly, 128 to 0.2159 (0.502 if it were read as data).
-    let ext = json!({"diffuseTransmissionFactor": 1.0, "diffuseTransmissionColorFactor": [1.0, 1.0, 1.0]});
-    let got = centre("textures", ext, &[("diffuseTransmissionTexture", [0, 0, 0, 128]), ("diffuseTransmissionColorTexture", [255, 128, 0, 255])], &BEHIND);
-    let dt = 128.0 / 255.0;
-    let srgb_128 = ((128.0 / 255.0 + 0.055) / 1.055f64).powf(2.4);
-    let want = [1.0, srgb_128, 0.0].map(|c| (1.0 - F0) * c * dt);
-    assert_near([got[0], 0.0, got[2]], [want[0], 0.0, want[2]], "the textures' exact texels");
-    assert!((got[1] - want[1]).abs() <= SRGB_DECODE_REL * want[1], "the colour texture's 128, read as sRGB: {} vs {}", got[1], want[1]);
+    // On the raster's two paths and the path tracer (which decodes sRGB by the exact
+    // curve itself, filtering texels from a buffer).
+    let modes: [&[&str]; 3] = [&["--path", "forward"], &["--path", "compute"], &["--integrator", "path", "--spp", "4", "--max-bounces", "1"]];
+    for mode in modes {
+        let path = mode[1];
+        let ext = json!({"diffuseTransmissionFactor": 1.0, "diffuseTransmissionColorFactor": [1.0, 1.0, 1.0]});
+        let mut args = BEHIND.to_vec();
+        args.extend(mode);
+        let got = centre(&format!("textures-{path}"), ext, &[("diffuseTransmissionTexture", [0, 0, 0, 128]), ("diffuseTransmissionColorTexture", [255, 128, 0, 255])], &args);
+        let dt = 128.0 / 255.0;
+        let srgb_128 = ((128.0 / 255.0 + 0.055) / 1.055f64).powf(2.4);
+        let want = [1.0, srgb_128, 0.0].map(|c| (1.0 - F0) * c * dt);
+        assert_near([got[0], 0.0, got[2]], [want[0], 0.0, want[2]], &format!("{path}: the textures' exact texels"));
+        assert!((got[1] - want[1]).abs() <= SRGB_DECODE_REL * want[1], "{path}: the colour texture's 128, read as sRGB: {} vs {}", got[1], want[1]);
+    }
 }
 
 #[test]

@@ -659,11 +659,14 @@ fn lean_variants_exist_and_bake_only_their_constants() {
         .collect();
     assert!(kept.len() >= 10, "mesh.frag keeps {} specialization constants", kept.len());
     let mut checked = 0;
-    for model in 0..kagami::render::LEAN_MODELS.len() as u32 {
+    for model in 0..kagami::shader_variant::LEAN_MODELS.len() as u32 {
         for env in [0, 1] {
             let spec = kagami::vk::SpecConstants([(gpu::SPEC_SHADING_MODEL, model), (gpu::SPEC_HAS_ENV, env), (gpu::SPEC_IBL_REFERENCE, 0)].into_iter().chain(table_off.iter().map(|&id| (id, 0))).collect());
-            let tag = kagami::render::lean_tag(&spec).expect("a lean variant for every model and environment");
+            let lean = kagami::render::lean_tag(&spec).expect("a lean variant for every model and environment");
+            assert_eq!(lean, kagami::shader_variant::Baked { model: model as usize, env: env == 1 });
+            let tag = lean.tag();
             for streams in ["", ".vcolor", ".uv1", ".vcolor.uv1"] {
+                // Spelled out here (not by ShaderVariant::name): the names build.rs embeds.
                 let name = format!("mesh.{tag}{streams}.frag");
                 let m = module(&name);
                 let ids: Vec<(u32, String)> = m.names.iter().filter_map(|(&id, n)| m.decoration(id, deco::SPEC_ID).map(|s| (s, n.clone()))).collect();

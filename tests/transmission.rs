@@ -264,3 +264,75 @@ fn a_light_behind_a_thin_rough_pane_shines_through_it_alike_in_the_raster_and_th
         assert!((centre[1][k] / centre[0][k] - 1.0).abs() < 0.02, "channel {k}: path {} vs raster {}", centre[1][k], centre[0][k]);
     }
 }
+
+/// A smooth glass sphere (radius 1, a volume: KHR_materials_volume, no absorption) in
+/// front of an unlit backdrop of black and white vertical stripes (z = -3), seen from
+/// z = 3 by the path tracer: the frame (linear RGB). `glass` is the sphere's extensions.
+fn sphere_over_stripes(name: &str, glass: serde_json::Value, spp: &str) -> Frame {
+    let dir = scratch(&format!("transmission-{name}"));
+    let mut g = Gltf::default();
+    // 32x1 texels, 4 white then 4 black: 4 stripe pairs across the backdrop.
+    let stripes: Vec<u8> = (0..32).flat_map(|i| if (i / 4) % 2 == 0 { [255, 255, 255, 255] } else { [0, 0, 0, 255] }).collect();
+    let t = g.texture(32, 1, stripes, json!({"magFilter": 9728, "minFilter": 9728}));
+    let backdrop = g.material(json!({"pbrMetallicRoughness": {"baseColorTexture": {"index": t}}, "extensions": {"KHR_materials_unlit": {}}}));
+    let m = g.material(json!({"pbrMetallicRoughness": {"baseColorFactor": [1, 1, 1, 1], "metallicFactor": 0.0, "roughnessFactor": 0.0}, "extensions": glass}));
+    g.quad((-4.0, -4.0, 4.0, 4.0), -3.0, backdrop, &[]);
+    g.sphere([0.0, 0.0, 0.0], 1.0, 96, 48, m);
+    g.extensions_used = vec!["KHR_materials_unlit".into(), "KHR_materials_transmission".into(), "KHR_materials_volume".into(), "KHR_materials_ior".into(), "KHR_materials_dispersion".into()];
+    let path = dir.join("scene.gltf");
+    g.write(&path);
+    let (exr, png) = (dir.join("f.exr"), dir.join("f.png"));
+    let args = [
+        "render", path.to_str().unwrap(), "--size", "32x32", "--camera", "eye=0,0,3,target=0,0,0,up=0,1,0", "--fov", "30", "--env", "none", "--light", "dir=0,0,-1,color=0", "--ambient", "0",
+        "--integrator", "path", "--spp", spp, "--max-bounces", "12", "--seed", "3", "--exr", exr.to_str().unwrap(), "--out", png.to_str().unwrap(),
+    ];
+    let out = run_ok(&args);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    // The UV sphere's pole triangles are degenerate (skipped, said); nothing else warns.
+    assert!(!stderr.lines().any(|l| l.contains("warning") && !l.contains("degenerate")), "{name}: {stderr}");
+    read_exr(&exr)
+}
+
+fn glass(ior: f64, dispersion: f64) -> serde_json::Value {
+    json!({"KHR_materials_transmission": {"transmissionFactor": 1.0}, "KHR_materials_volume": {"thicknessFactor": 1.0}, "KHR_materials_ior": {"ior": ior}, "KHR_materials_dispersion": {"dispersion": dispersion}})
+}
+
+/// The sum over the frame of |a's channel ca - b's channel cb|.
+fn channel_distance(a: &Frame, ca: usize, b: &Frame, cb: usize) -> f64 {
+    let mut d = 0.0;
+    for y in 0..a.height {
+        for x in 0..a.width {
+            d += (a.px(x, y)[ca] as f64 - b.px(x, y)[cb] as f64).abs();
+        }
+    }
+    d
+}
+
+#[test]
+fn the_path_tracer_refracts_each_channel_by_its_own_ior_under_dispersion() {
+    // KHR_materials_dispersion 8 on IOR 1.5 spreads the channels' IORs to 1.4 (red), 1.5
+    // and 1.6 (blue): half spread (ior - 1) 0.025 dispersion, as the raster's
+    // transmission.glsl. Seen through the sphere (a lens), the stripes of the dispersive
+    // glass's red channel must be those of a plain glass of IOR 1.4, its blue those of
+    // IOR 1.6 (each up to the noise of a third of the paths, which carry one channel
+    // each); a path tracer with one IOR for all three shows the same stripes in each.
+    let spread = 0.5 * 0.025 * 8.0;
+    let spp = "256";
+    let d = sphere_over_stripes("dispersion-8", glass(1.5, 8.0), spp);
+    let red = sphere_over_stripes("ior-red", glass(1.5 - spread, 0.0), spp);
+    let blue = sphere_over_stripes("ior-blue", glass(1.5 + spread, 0.0), spp);
+    let (r_r, r_b) = (channel_distance(&d, 0, &red, 0), channel_distance(&d, 0, &blue, 0));
+    let (b_b, b_r) = (channel_distance(&d, 2, &blue, 2), channel_distance(&d, 2, &red, 2));
+    let lenses = channel_distance(&red, 0, &blue, 0);
+    eprintln!("red channel: {r_r:.1} from IOR 1.4's, {r_b:.1} from 1.6's; blue: {b_b:.1} from 1.6's, {b_r:.1} from 1.4's; the two lenses {lenses:.1} apart");
+    assert!(lenses > 20.0, "the two IORs' stripes look alike ({lenses}): the scene cannot tell them apart");
+    assert!(r_r < 0.5 * r_b, "the dispersive red is not IOR 1.4's: {r_r} from it, {r_b} from IOR 1.6's");
+    assert!(b_b < 0.5 * b_r, "the dispersive blue is not IOR 1.6's: {b_b} from it, {b_r} from IOR 1.4's");
+    // Each channel keeps its energy: the frame's mean per channel is the plain glass's
+    // (a path carrying one channel weighs it by 3).
+    let mean = |f: &Frame, c: usize| (0..f.height).flat_map(|y| (0..f.width).map(move |x| (x, y))).map(|(x, y)| f.px(x, y)[c] as f64).sum::<f64>() / (f.width * f.height) as f64;
+    for (c, plain) in [(0, &red), (2, &blue)] {
+        let (got, want) = (mean(&d, c), mean(plain, c));
+        assert!((got / want - 1.0).abs() < 0.05, "channel {c}: the dispersive glass's mean {got} vs the plain glass's {want}");
+    }
+}

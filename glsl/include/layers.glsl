@@ -7,6 +7,11 @@
 
 #include "brdf.glsl"
 
+// KHR_materials_dispersion: the half spread of the per-channel IORs (the raster's transmission.glsl and the path tracer) for dispersion 1
+// (20 / Abbe number), as the extension's README relates IOR and Abbe number around the
+// d line: ior_{r,b} = ior -/+ (ior - 1) DISPERSION_HALF_SPREAD dispersion.
+const float DISPERSION_HALF_SPREAD = 0.025;
+
 // KHR_materials_ior / _specular parameters of standard's dielectric, and the weight of
 // its diffuse lobe (1 - KHR_materials_transmission's factor: the rest transmits).
 // With KHR_materials_anisotropy the specular lobe's shape too: its strength (0:

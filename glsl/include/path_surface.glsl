@@ -191,65 +191,79 @@ Hit surface_at(TraceHit th, vec3 dir) {
     }
     // The geometric normal on the side the ray came from.
     h.ng = dot(faceN, dir) < 0.0 ? faceN : -faceN;
-    vec4 albedo = m.baseColor * slot_sample(m, PTEX_ALBEDO, uv, uv1) * color;
+    vec4 albedo = m.baseColor * slot_sample(m, TEX_ALBEDO, uv, uv1) * color;
     vec3 N = geomN;
     if ((h.flags & PMAT_NORMAL_MAP) != 0u) {
-        vec3 local = (slot_sample(m, PTEX_NORMAL, uv, uv1).xyz - 0.5) * 2.0;
+        vec3 local = (slot_sample(m, TEX_NORMAL, uv, uv1).xyz - 0.5) * 2.0;
         local.xy *= m.params.z;
         N = path_normalize(tangent * local.x + binormal * local.y + geomN * local.z, geomN);
     }
-    vec4 ms = slot_sample(m, PTEX_METALLIC_SMOOTH, uv, uv1);
+    vec4 ms = slot_sample(m, TEX_METALLIC_SMOOTH, uv, uv1);
     h.s.N = N;
     h.s.V = -dir;
     h.s.albedo = albedo.rgb;
     h.s.metallic = ms.r * m.params.x;
     h.s.smoothness = ms.a * m.params.y;
     h.alpha = albedo.a;
-    h.emissive = m.emissive.rgb * slot_sample(m, PTEX_EMISSIVE, uv, uv1).rgb;
+    h.emissive = m.emissive.rgb * slot_sample(m, TEX_EMISSIVE, uv, uv1).rgb;
     h.clearcoat = 0.0;
     h.clearcoatRoughness = 0.0;
     h.clearcoatN = geomN;
     if (PT_CLEARCOAT && (h.flags & PMAT_CLEARCOAT) != 0u) {
-        h.clearcoat = m.dielectric.z * slot_sample(m, PTEX_CLEARCOAT, uv, uv1).r;
-        h.clearcoatRoughness = m.dielectric.w * slot_sample(m, PTEX_CLEARCOAT_ROUGHNESS, uv, uv1).g;
+        h.clearcoat = m.dielectric.z * slot_sample(m, TEX_CLEARCOAT, uv, uv1).r;
+        h.clearcoatRoughness = m.dielectric.w * slot_sample(m, TEX_CLEARCOAT_ROUGHNESS, uv, uv1).g;
         if ((h.flags & PMAT_CLEARCOAT_NORMAL) != 0u) {
-            vec3 local = (slot_sample(m, PTEX_CLEARCOAT_NORMAL, uv, uv1).xyz - 0.5) * 2.0;
+            vec3 local = (slot_sample(m, TEX_CLEARCOAT_NORMAL, uv, uv1).xyz - 0.5) * 2.0;
             local.xy *= m.params.w;
             h.clearcoatN = path_normalize(tangent * local.x + binormal * local.y + geomN * local.z, geomN);
         }
     }
     h.transmission = 0.0;
     if (PT_TRANSMISSION && (h.flags & PMAT_TRANSMISSION) != 0u) {
-        uint tid = m.textures[PMAT_TRANSMISSION_WORD];
-        float tex = tid == PATH_NONE ? 1.0 : tex_sample(tid, slot_uv(m, PTEX_TRANSMISSION, uv, uv1)).r;
-        h.transmission = clamp(m.transmission.x * tex, 0.0, 1.0);
+        h.transmission = clamp(m.transmission.x * slot_sample(m, TEX_TRANSMISSION, uv, uv1).r, 0.0, 1.0);
     }
-    // KHR_materials_anisotropy: the tangent turned by the rotation toward the binormal
-    // (counter-clockwise, as the raster's surface.glsl), in the shading normal's plane.
+    // KHR_materials_anisotropy: the direction is the texture's RG in the tangent frame
+    // (else the tangent), turned by the rotation toward the binormal (counter-clockwise),
+    // in the shading normal's plane; the strength times the texture's B (surface.glsl).
     h.anisotropy = 0.0;
     h.anisotropyT = tangent;
     if (PT_ANISOTROPY && m.anisotropy.x > 0.0) {
-        vec3 T = tangent * m.anisotropy.y + binormal * m.anisotropy.z;
+        vec2 d = vec2(1.0, 0.0);
+        float strength = m.anisotropy.x;
+        if (PT_TEXTURES && m.textures[TEX_ANISOTROPY] != PATH_NONE) {
+            vec3 t = tex_sample(m.textures[TEX_ANISOTROPY], slot_uv(m, TEX_ANISOTROPY, uv, uv1)).rgb;
+            d = path_normalize(vec3(t.rg * 2.0 - 1.0, 0.0), vec3(1.0, 0.0, 0.0)).xy;
+            strength *= t.b;
+        }
+        d = vec2(m.anisotropy.y * d.x - m.anisotropy.z * d.y, m.anisotropy.z * d.x + m.anisotropy.y * d.y);
+        vec3 T = tangent * d.x + binormal * d.y;
         h.anisotropyT = path_normalize(T - N * dot(N, T), path_normalize(tangent - N * dot(N, tangent), vec3(1.0, 0.0, 0.0)));
-        h.anisotropy = clamp(m.anisotropy.x, 0.0, 1.0);
+        h.anisotropy = clamp(strength, 0.0, 1.0);
     }
+    // KHR_materials_iridescence: the factor times the texture's R; the thickness from the
+    // minimum to the maximum by the thickness texture's G (the maximum without one).
     h.iridescence = 0.0;
     h.iridescenceThickness = 0.0;
     if (PT_IRIDESCENCE) {
-        h.iridescence = clamp(m.iridescence.x, 0.0, 1.0);
+        h.iridescence = clamp(m.iridescence.x * slot_sample(m, TEX_IRIDESCENCE, uv, uv1).r, 0.0, 1.0);
         h.iridescenceThickness = max(m.iridescence.z, 0.0);
+        if (PT_TEXTURES && m.textures[TEX_IRIDESCENCE_THICKNESS] != PATH_NONE) {
+            h.iridescenceThickness = max(mix(m.iridescence.w, m.iridescence.z, slot_sample(m, TEX_IRIDESCENCE_THICKNESS, uv, uv1).g), 0.0);
+        }
     }
+    // KHR_materials_diffuse_transmission: the factor times the texture's A, the colour
+    // times the colour texture's RGB.
     h.diffuseTransmission = 0.0;
     h.diffuseTransmissionColor = vec3(1.0);
     if (PT_DIFFUSE_TRANSMISSION) {
-        h.diffuseTransmission = clamp(m.diffuseTransmission.x, 0.0, 1.0);
-        h.diffuseTransmissionColor = clamp(m.diffuseTransmission.yzw, vec3(0.0), vec3(1.0));
+        h.diffuseTransmission = clamp(m.diffuseTransmission.x * slot_sample(m, TEX_DIFFUSE_TRANSMISSION, uv, uv1).a, 0.0, 1.0);
+        h.diffuseTransmissionColor = clamp(m.diffuseTransmission.yzw * slot_sample(m, TEX_DIFFUSE_TRANSMISSION_COLOR, uv, uv1).rgb, vec3(0.0), vec3(1.0));
     }
     h.sheenColor = vec3(0.0);
     h.sheenRoughness = 0.0;
     if (PT_SHEEN && (h.flags & PMAT_SHEEN) != 0u) {
-        h.sheenColor = m.sheen.rgb * slot_sample(m, PTEX_SHEEN_COLOR, uv, uv1).rgb;
-        h.sheenRoughness = m.sheen.a * slot_sample(m, PTEX_SHEEN_ROUGHNESS, uv, uv1).a;
+        h.sheenColor = m.sheen.rgb * slot_sample(m, TEX_SHEEN_COLOR, uv, uv1).rgb;
+        h.sheenRoughness = m.sheen.a * slot_sample(m, TEX_SHEEN_ROUGHNESS, uv, uv1).a;
     }
     return h;
 }

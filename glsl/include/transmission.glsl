@@ -17,10 +17,6 @@
 
 #include "lighting.glsl"
 
-// KHR_materials_dispersion: the half spread of the per-channel IORs for dispersion 1
-// (20 / Abbe number), as the extension's README relates IOR and Abbe number around the
-// d line: ior_{r,b} = ior -/+ (ior - 1) DISPERSION_HALF_SPREAD dispersion.
-const float DISPERSION_HALF_SPREAD = 0.025;
 // An attenuation colour channel of 0 absorbs everything; pow() needs it above 0.
 const float MIN_ATTENUATION_COLOR = 1e-6;
 

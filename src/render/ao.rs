@@ -45,12 +45,13 @@ pub const AO_HALF_BYTES_PER_PIXEL: u64 = 16 + 4 + 4 + (4 + 4) / 4;
 pub const AO_GROUP_SIZE: u32 = 8;
 
 /// `--ao`: what the frame's indirect light is occluded by.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, clap::ValueEnum)]
 pub enum AoMode {
     /// None: the occlusion texture alone, as before.
     #[default]
     Off,
     /// GTAO, min-combined with the occlusion texture.
+    #[value(alias = "on")]
     Gtao,
     /// A debug view: the frame is GTAO's raw visibility as grey.
     Show,
@@ -65,17 +66,12 @@ impl AoMode {
 impl std::str::FromStr for AoMode {
     type Err = String;
     fn from_str(s: &str) -> std::result::Result<Self, String> {
-        match s {
-            "gtao" | "on" => Ok(AoMode::Gtao),
-            "off" => Ok(AoMode::Off),
-            "show" => Ok(AoMode::Show),
-            _ => Err(format!("'{s}' is not gtao, off or show")),
-        }
+        crate::parse::value_enum(s)
     }
 }
 
 /// `--ao-resolution`: the grid GTAO marches on.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, clap::ValueEnum)]
 pub enum AoResolution {
     /// One cell of 2x2 pixels, upsampled depth-aware (the default, as Filament's SSAO):
     /// a quarter of the marching. Measured on lavapipe at 1280x720 (docs/performance.md,
@@ -100,11 +96,7 @@ impl AoResolution {
 impl std::str::FromStr for AoResolution {
     type Err = String;
     fn from_str(s: &str) -> std::result::Result<Self, String> {
-        match s {
-            "half" => Ok(AoResolution::Half),
-            "full" => Ok(AoResolution::Full),
-            _ => Err(format!("'{s}' is not half or full")),
-        }
+        crate::parse::value_enum(s)
     }
 }
 

@@ -9,7 +9,7 @@ use ash::vk as raw;
 
 /// Clustered shading of point and spot lights: on, off (every pixel loops over every
 /// light), or auto (on from CLUSTER_MIN_LIGHTS lights).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, clap::ValueEnum)]
 pub enum Clustering {
     #[default]
     Auto,
@@ -36,12 +36,7 @@ impl Clustering {
 impl std::str::FromStr for Clustering {
     type Err = String;
     fn from_str(s: &str) -> std::result::Result<Clustering, String> {
-        match s {
-            "auto" => Ok(Clustering::Auto),
-            "on" => Ok(Clustering::On),
-            "off" => Ok(Clustering::Off),
-            _ => Err(format!("'{s}' is not auto, on or off")),
-        }
+        crate::parse::value_enum(s)
     }
 }
 

@@ -32,7 +32,7 @@ pub use resources::{SceneResources, TextureCache, UploadStats};
 pub use variant::{IblMode, MaterialVariant, PipelineKey, Precision, RenderPath, VariantKey};
 pub use graph::{ImageUse, Use};
 pub use offscreen::{render_offscreen, DeferredFrame, Offscreen, Shared};
-pub use renderer::{lean_tag, Renderer, LEAN_MODELS};
+pub use renderer::{lean_tag, Renderer};
 pub use clusters::{Clustering, CLUSTER_MIN_LIGHTS};
 pub use compute::visbuf;
 pub use error::{Error, Result};

@@ -2,6 +2,7 @@
 //! one per scene variant (material maps, light count, path, precision), built on first use.
 
 use super::*;
+use crate::shader_variant::{Baked, ShaderVariant, LEAN_MODELS};
 use crate::vk::SpecConstants;
 
 /// Layouts and pipelines of the forward pass.
@@ -42,23 +43,22 @@ pub(super) fn shader(device: &Arc<Device>, name: &str) -> Result<ShaderModule> {
     Ok(ShaderModule::new(device, name, spv)?)
 }
 
-/// The shading models' names in the lean variants (build.rs's LEAN_MODELS), indexed by
-/// the SHADING_MODEL constant's value (brdf.glsl's SHADING_*).
-pub const LEAN_MODELS: [&str; 5] = ["lambert", "simple", "disney", "standard", "frostbite"];
-
-/// The tag of the lean mesh.frag whose baked constants have the values in `spec`
-/// (`lean-MODEL` or `lean-MODEL-env`), or None when a baked-off feature is on.
-pub fn lean_tag(spec: &SpecConstants) -> Option<String> {
+/// The lean variant (shader_variant.rs) whose baked constants have the values in
+/// `spec`, or None when a baked-off feature is on.
+pub fn lean_tag(spec: &SpecConstants) -> Option<Baked> {
     let value = |id: u32| spec.0.iter().find(|(i, _)| *i == id).map(|(_, v)| *v);
-    let model = LEAN_MODELS.get(value(gpu::SPEC_SHADING_MODEL)? as usize)?;
+    let model = value(gpu::SPEC_SHADING_MODEL)? as usize;
+    if model >= LEAN_MODELS.len() {
+        return None;
+    }
     let env = match value(gpu::SPEC_HAS_ENV)? {
-        0 => "",
-        1 => "-env",
+        0 => false,
+        1 => true,
         _ => return None,
     };
     // Baked off: the Monte Carlo reference and the table's lean_off features.
     let mut off = std::iter::once(gpu::SPEC_IBL_REFERENCE).chain(crate::features::FEATURES.iter().filter(|f| f.lean_off).filter_map(|f| f.spec.map(|s| s.1)));
-    off.all(|id| value(id) == Some(0)).then(|| format!("lean-{model}{env}"))
+    off.all(|id| value(id) == Some(0)).then_some(Baked { model, env })
 }
 
 impl Renderer {
@@ -224,24 +224,21 @@ impl Renderer {
     /// the values `spec` gives them, so the pipeline is the one the full shader would give.
     fn stage_names(&self, key: &PipelineKey, spec: &SpecConstants) -> (String, String) {
         let state = key.material.state;
-        let tags: String = [(state.vertex_color, ".vcolor"), (state.uv1, ".uv1")].iter().filter(|t| t.0).map(|t| t.1).collect();
+        let streams = |file| ShaderVariant { vertex_color: state.vertex_color, uv1: state.uv1, ..ShaderVariant::plain(file) };
         let fragment = match (key.frame.path, key.frame.precision) {
-            (RenderPath::Gbuffer, _) => format!("gbuffer{tags}.frag"),
-            (RenderPath::Compute, _) => format!("vis{tags}.frag"),
-            (RenderPath::Forward, Precision::F32) if key.frame.lean && self.reloaded.is_none() => match lean_tag(spec) {
-                Some(lean) => format!("mesh.{lean}{tags}.frag"),
-                None => format!("mesh{tags}.frag"),
-            },
-            (RenderPath::Forward, p) => p.shader_name(&format!("mesh{tags}.frag")),
+            (RenderPath::Gbuffer, _) => streams("gbuffer.frag"),
+            (RenderPath::Compute, _) => streams("vis.frag"),
+            (RenderPath::Forward, Precision::F32) if key.frame.lean && self.reloaded.is_none() => ShaderVariant { baked: lean_tag(spec), ..streams("mesh.frag") },
+            (RenderPath::Forward, p) => ShaderVariant { fp16: p == Precision::F16, ..streams("mesh.frag") },
         };
-        (format!("mesh{tags}.vert"), fragment)
+        (streams("mesh.vert").name(), fragment.name())
     }
 
     /// What `--stats` lists for a built pipeline: the key's description and, where the
     /// forward pass takes a lean variant, its fragment shader.
     pub fn describe(&self, key: &PipelineKey) -> String {
         let fragment = self.stage_names(key, &key.spec_constants()).1;
-        match fragment.starts_with("mesh.lean-") {
+        match fragment.contains(".lean-") {
             true => format!("{} ({fragment})", key.describe()),
             false => key.describe(),
         }

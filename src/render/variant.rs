@@ -7,13 +7,15 @@ use crate::brdf::ShadingModel;
 use crate::vk::{self, ColorFormat, SpecConstants};
 
 /// The arithmetic precision of the shading (brdf.glsl's `real`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default, clap::ValueEnum)]
 pub enum Precision {
     /// fp32 throughout (the default; what the mirror checks to 1e-4).
     #[default]
+    #[value(alias = "fp32")]
     F32,
     /// fp16 BRDF arithmetic (`mesh.fp16.frag`), with light colours, the Smith visibility
     /// and D·Vis in fp32; needs the device's shaderFloat16.
+    #[value(alias = "fp16")]
     F16,
 }
 
@@ -27,10 +29,7 @@ impl Precision {
 
     /// The embedded name of `shader` (e.g. "mesh.frag") compiled at this precision.
     pub fn shader_name(self, shader: &str) -> String {
-        match (self, shader.rsplit_once('.')) {
-            (Precision::F16, Some((stem, ext))) => format!("{stem}.fp16.{ext}"),
-            _ => shader.to_string(),
-        }
+        crate::shader_variant::ShaderVariant { fp16: self == Precision::F16, ..crate::shader_variant::ShaderVariant::plain(shader) }.name()
     }
 
     /// Fails on a device that cannot run this precision.
@@ -45,16 +44,12 @@ impl Precision {
 impl std::str::FromStr for Precision {
     type Err = String;
     fn from_str(s: &str) -> std::result::Result<Self, String> {
-        match s {
-            "f32" | "fp32" => Ok(Precision::F32),
-            "f16" | "fp16" => Ok(Precision::F16),
-            _ => Err(format!("'{s}' is not f32 or f16")),
-        }
+        crate::parse::value_enum(s)
     }
 }
 
 /// How a frame is shaded.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, clap::ValueEnum)]
 pub enum RenderPath {
     /// One pass: the fragment shader samples the material and runs the light loop.
     #[default]
@@ -88,12 +83,7 @@ impl RenderPath {
 impl std::str::FromStr for RenderPath {
     type Err = String;
     fn from_str(s: &str) -> std::result::Result<Self, String> {
-        match s {
-            "forward" => Ok(RenderPath::Forward),
-            "compute" => Ok(RenderPath::Compute),
-            "gbuffer" => Ok(RenderPath::Gbuffer),
-            _ => Err(format!("'{s}' is not forward, compute or gbuffer")),
-        }
+        crate::parse::value_enum(s)
     }
 }
 

@@ -6,22 +6,20 @@ use super::{tkm::lh_to_rh, Camera, Light, Scene};
 use crate::brdf::ShadingModel;
 use glam::{Mat4, Vec3};
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum Preset {
+    #[value(name = "07_01", alias = "7_1")]
     S07_01,
+    #[value(name = "07_02", alias = "7_2")]
     S07_02,
+    #[value(name = "07_03", alias = "7_3")]
     S07_03,
 }
 
 impl std::str::FromStr for Preset {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "07_01" | "7_1" => Ok(Preset::S07_01),
-            "07_02" | "7_2" => Ok(Preset::S07_02),
-            "07_03" | "7_3" => Ok(Preset::S07_03),
-            _ => Err(format!("unknown preset '{s}': presets are 07_01, 07_02, 07_03")),
-        }
+        crate::parse::value_enum(s)
     }
 }
 

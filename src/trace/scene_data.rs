@@ -84,43 +84,38 @@ pub struct PathMaterial {
     pub specular_color: [f32; 4],
     /// KHR_materials_sheen: rgb colour factor, a roughness factor.
     pub sheen: [f32; 4],
-    /// KHR_materials_transmission / _volume: x the transmission factor, y the attenuation
-    /// distance (0: none), zw unused.
+    /// KHR_materials_transmission / _volume / _dispersion: x the transmission factor, y
+    /// the attenuation distance (0: none), z the dispersion (20 / Abbe number; 0: none,
+    /// and always 0 on a thin wall, which does not refract), w unused.
     pub transmission: [f32; 4],
     /// rgb: KHR_materials_volume's attenuation colour; a unused.
     pub attenuation: [f32; 4],
-    /// KHR_materials_diffuse_transmission: x the factor, yzw the colour (factors only:
-    /// its textures are not read, warned by render::path::ignored_features).
+    /// KHR_materials_diffuse_transmission: x the factor, yzw the colour.
     pub diffuse_transmission: [f32; 4],
     /// KHR_materials_anisotropy: strength (0: none), the rotation's cosine and sine.
     pub anisotropy: [f32; 4],
     /// KHR_materials_iridescence: factor (0: none), the film's IOR, and its thickness
-    /// (nm: the maximum, as without a thickness texture). Factors only: the textures of
-    /// both are not read (warned by render::path::ignored_features).
+    /// range (nm): the maximum (the thickness without a texture), then the minimum.
     pub iridescence: [f32; 4],
-    /// Texture indices in Material::textures order (PATH_NONE: none), then flags, the
-    /// TEXCOORD_1 bits, the transmission texture, and padding.
-    pub textures: [u32; 16],
-    /// KHR_texture_transform rows per texture (identity without one), as MaterialUb, then
-    /// the transmission texture's.
-    pub uv_transform: [[f32; 4]; 2 * PATH_SLOTS],
+    /// Texture indices, one per slot of the table of material features (src/features.rs,
+    /// Material::textures' order; PATH_NONE: none or not read), then the flags, the
+    /// TEXCOORD_1 bits, and padding to a multiple of four words.
+    pub textures: [u32; PMAT_WORDS],
+    /// KHR_texture_transform rows per slot (identity without one), as MaterialUb.
+    pub uv_transform: [[f32; 4]; 2 * MATERIAL_TEXTURES],
 }
 
-/// Texture slots of a PathMaterial: the material's first eleven (albedo to sheen
-/// roughness, then transmission); the volume's thickness texture is the raster's hint of
-/// a distance the path tracer measures, and is not read.
-pub const PATH_SLOTS: usize = PTEX_TRANSMISSION + 1;
-/// The transmission texture's slot, in the material's order and in path_trace.comp
-/// (PTEX_TRANSMISSION): the table's slot "transmission".
-pub const PTEX_TRANSMISSION: usize = 10;
-/// The slots whose ids fill PathMaterial.textures' first words (before the flags).
-const PATH_LEADING_SLOTS: usize = PMAT_FLAGS_WORD;
-const _: () = assert!(crate::features::str_eq(crate::features::SLOTS[PTEX_TRANSMISSION].label, "transmission") && PATH_LEADING_SLOTS == PTEX_TRANSMISSION && PATH_SLOTS <= MATERIAL_TEXTURES);
+/// The slots the path tracer does not read: occlusion (it traces the occlusion the map
+/// approximates) and the volume's thickness (the raster's hint of a distance the path
+/// tracer measures). Their textures are not uploaded.
+const PATH_UNREAD: [&str; 2] = ["occlusion", "thickness"];
 
-/// Where PathMaterial.textures holds its flags and TEXCOORD_1 bits.
-pub const PMAT_FLAGS_WORD: usize = 10;
-pub const PMAT_TEXCOORD_WORD: usize = 11;
-pub const PMAT_TRANSMISSION_WORD: usize = 12;
+/// Where PathMaterial.textures holds its flags and TEXCOORD_1 bits (path_trace.comp
+/// PMAT_FLAGS_WORD, PMAT_TEXCOORD_WORD), and its length (PMAT_WORDS).
+pub const PMAT_FLAGS_WORD: usize = MATERIAL_TEXTURES;
+pub const PMAT_TEXCOORD_WORD: usize = MATERIAL_TEXTURES + 1;
+pub const PMAT_WORDS: usize = (MATERIAL_TEXTURES + 2).div_ceil(4) * 4;
+const _: () = assert!(MATERIAL_TEXTURES <= 32, "PMAT_TEXCOORD_WORD holds one bit per slot");
 
 /// One texture's top level in the texel array (path_trace.comp PathTexture).
 #[repr(C)]
@@ -262,10 +257,13 @@ impl PathScene {
         let mut index_of: HashMap<(*const Texture, TextureSampler, bool), u32> = HashMap::new();
         let mut slots = Vec::with_capacity(scene.materials.len());
         for m in &scene.materials {
-            let mut ids = [PATH_NONE; PATH_SLOTS];
-            let all = m.textures().into_iter().enumerate().take(PATH_SLOTS).map(|(k, t)| (k, t.as_ref().map(|t| (t, m.samplers[k]))));
+            let mut ids = [PATH_NONE; MATERIAL_TEXTURES];
+            let all = m.textures().into_iter().enumerate().map(|(k, t)| (k, t.as_ref().map(|t| (t, m.samplers[k]))));
             for (k, tex) in all {
                 let Some((tex, sampler)) = tex else { continue };
+                if PATH_UNREAD.contains(&crate::features::SLOTS[k].label) {
+                    continue;
+                }
                 let srgb = tex.usage == TextureUsage::Color && opts.srgb_color;
                 let key = (Arc::as_ptr(tex), sampler, srgb);
                 let id = *index_of.entry(key).or_insert_with(|| {
@@ -345,7 +343,7 @@ impl PathScene {
     }
 }
 
-fn material(m: &Material, ids: &[u32; PATH_SLOTS]) -> PathMaterial {
+fn material(m: &Material, ids: &[u32; MATERIAL_TEXTURES]) -> PathMaterial {
     let mut flags = 0;
     if m.double_sided {
         flags |= PMAT_DOUBLE_SIDED;
@@ -386,14 +384,13 @@ fn material(m: &Material, ids: &[u32; PATH_SLOTS]) -> PathMaterial {
         }
         AlphaMode::Opaque => 0.0,
     };
-    let mut textures = [0u32; 16];
-    textures[..PATH_LEADING_SLOTS].copy_from_slice(&ids[..PATH_LEADING_SLOTS]);
+    let mut textures = [0u32; PMAT_WORDS];
+    textures[..MATERIAL_TEXTURES].copy_from_slice(ids);
     textures[PMAT_FLAGS_WORD] = flags;
-    let tex_coords = m.tex_coords.iter().copied().take(PATH_SLOTS);
+    let tex_coords = m.tex_coords.iter().copied().take(MATERIAL_TEXTURES);
     textures[PMAT_TEXCOORD_WORD] = tex_coords.enumerate().filter(|&(_, c)| c == 1).fold(0, |acc, (k, _)| acc | (1 << k));
-    textures[PMAT_TRANSMISSION_WORD] = ids[PTEX_TRANSMISSION];
-    let mut uv_transform = [[0.0f32; 4]; 2 * PATH_SLOTS];
-    let transforms = m.uv_transforms.iter().copied().take(PATH_SLOTS);
+    let mut uv_transform = [[0.0f32; 4]; 2 * MATERIAL_TEXTURES];
+    let transforms = m.uv_transforms.iter().copied().take(MATERIAL_TEXTURES);
     for (k, rows) in transforms.enumerate() {
         let rows = rows.unwrap_or([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]);
         uv_transform[2 * k] = [rows[0][0], rows[0][1], rows[0][2], 0.0];
@@ -431,13 +428,13 @@ fn material(m: &Material, ids: &[u32; PATH_SLOTS]) -> PathMaterial {
             m.sheen_color_factor[2],
             m.sheen_roughness_factor,
         ],
-        transmission: [t.factor, t.volume.map_or(0.0, |v| if v.attenuation_distance.is_finite() { v.attenuation_distance } else { 0.0 }), 0.0, 0.0],
+        transmission: [t.factor, t.volume.map_or(0.0, |v| if v.attenuation_distance.is_finite() { v.attenuation_distance } else { 0.0 }), if t.volume.is_some() { t.dispersion } else { 0.0 }, 0.0],
         diffuse_transmission: {
             let d = m.diffuse_transmission;
             [d.factor, d.color[0], d.color[1], d.color[2]]
         },
         anisotropy: [m.anisotropy_strength, m.anisotropy_rotation.cos(), m.anisotropy_rotation.sin(), 0.0],
-        iridescence: [m.iridescence.factor, m.iridescence.ior, m.iridescence.thickness_max, 0.0],
+        iridescence: [m.iridescence.factor, m.iridescence.ior, m.iridescence.thickness_max, m.iridescence.thickness_min],
         attenuation: t.volume.map_or([1.0; 4], |v| [v.attenuation_color[0], v.attenuation_color[1], v.attenuation_color[2], 1.0]),
         textures,
         uv_transform,
@@ -457,10 +454,11 @@ mod tests {
 
     #[test]
     fn records_have_the_shader_layouts_sizes() {
-        // std430: PathInstance two mat4 + 8 words; PathMaterial 11 vec4 + 16 words + 22 vec4
-        // (path_trace.comp's PathMaterial, field for field).
+        // std430: PathInstance two mat4 + 8 words; PathMaterial 11 vec4, PMAT_WORDS words,
+        // two vec4 per slot (path_trace.comp's PathMaterial, field for field).
         assert_eq!(std::mem::size_of::<PathInstance>(), 160);
-        assert_eq!(std::mem::size_of::<PathMaterial>(), 11 * 16 + 64 + 22 * 16);
+        assert_eq!(std::mem::size_of::<PathMaterial>(), 11 * 16 + 4 * PMAT_WORDS + 2 * MATERIAL_TEXTURES * 16);
+        assert_eq!(PMAT_WORDS % 4, 0, "the uv rows that follow are vec4-aligned");
         assert_eq!(std::mem::size_of::<PathTexture>(), 16);
     }
 }

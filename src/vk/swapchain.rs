@@ -10,7 +10,7 @@ use ash::vk;
 use std::sync::Arc;
 
 /// How frames are queued for display (`--present-mode`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum PresentMode {
     /// Wait for vertical blank; always supported.
     Fifo,
@@ -40,12 +40,7 @@ impl PresentMode {
 impl std::str::FromStr for PresentMode {
     type Err = String;
     fn from_str(s: &str) -> std::result::Result<Self, String> {
-        match s {
-            "fifo" => Ok(PresentMode::Fifo),
-            "mailbox" => Ok(PresentMode::Mailbox),
-            "immediate" => Ok(PresentMode::Immediate),
-            _ => Err(format!("'{s}' is not fifo, mailbox or immediate")),
-        }
+        crate::parse::value_enum(s)
     }
 }
 

@@ -119,16 +119,16 @@ pub struct RenderArgs {
     /// A sample of the chapter: 07_01, 07_02 or 07_03 sets the shading model, the sample's
     /// lights, ambient and camera for the model (monster, human, lantern), 1280x720 and
     /// book colour. Explicit flags still win.
-    #[arg(long, value_parser = parse_preset)]
+    #[arg(long, value_enum)]
     pub preset: Option<crate::scene::presets::Preset>,
     /// Shading model: lambert (07_01), simple (07_02), disney (07_03), standard (glTF 2.0
     /// reference BRDF), frostbite (the first corrected model, Frostbite diffuse).
     /// Default: standard, or the preset's.
-    #[arg(long, value_parser = parse_shading)]
+    #[arg(long, value_enum)]
     pub shading: Option<ShadingModel>,
     /// Colour handling: book (UNORM in, clamped UNORM out; default for the book's models)
     /// or linear (sRGB textures decoded, PBR Neutral tonemap, sRGB out; default for standard and frostbite).
-    #[arg(long, value_parser = parse_color)]
+    #[arg(long, value_enum)]
     pub color: Option<ColorMode>,
     /// Frame size [default: 1280x720, the book's].
     #[arg(long, value_parser = parse_size)]
@@ -233,7 +233,7 @@ pub struct RenderArgs {
     pub msaa: Option<u32>,
     /// Shading arithmetic: f32 (default) or f16 (the BRDF in fp16, light colours in fp32;
     /// needs the device's shaderFloat16 feature; a device without it is an error).
-    #[arg(long, default_value = "f32")]
+    #[arg(long, default_value = "f32", value_enum)]
     pub precision: crate::render::Precision,
     /// Shading path: forward (one pass; the fragment shader runs the light loop),
     /// compute (the visibility buffer: triangle ids and depth, 8 bytes a pixel, then
@@ -241,12 +241,12 @@ pub struct RenderArgs {
     /// G-buffer path it replaced: RGBA32F targets, then the light loop in a compute
     /// shader). The compute paths are single-sample, so not with --msaa; `kagami view`
     /// is forward only.
-    #[arg(long, default_value = "forward", value_name = "forward|compute|gbuffer", value_parser = parse_path)]
+    #[arg(long, default_value = "forward", value_enum)]
     pub path: crate::render::RenderPath,
     /// Point and spot lights: on (a compute pass bins them into 16x9x24 view-space
     /// clusters each frame and each pixel loops over its cluster's list), off (each pixel
     /// loops over every light), or auto (on from 16 point and spot lights).
-    #[arg(long, default_value = "auto", value_name = "auto|on|off", value_parser = parse_clusters)]
+    #[arg(long, default_value = "auto", value_enum)]
     pub clusters: crate::render::Clustering,
     /// Replace the scene's point and spot lights with N point lights at random positions
     /// inside the scene's bounds, with random ranges (2-15 % of the bounds' diagonal) and
@@ -270,7 +270,7 @@ pub struct PathArgs {
     /// raster (the default: the forward or compute path's frame) or path (the path
     /// tracer: the same scene, materials, lights and environment with shadows, bounces
     /// and importance-sampled light; the reference raster frames are judged against).
-    #[arg(long, default_value = "raster", value_name = "raster|path", value_parser = parse_integrator)]
+    #[arg(long, default_value = "raster", value_enum)]
     pub integrator: Integrator,
     /// Path tracer: samples per pixel [default: 256].
     #[arg(long, value_name = "N", allow_hyphen_values = true, value_parser = parse_spp)]
@@ -323,7 +323,7 @@ impl PathArgs {
 }
 
 /// `--integrator`.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
 pub enum Integrator {
     #[default]
     Raster,
@@ -333,14 +333,6 @@ pub enum Integrator {
 /// `--clamp`'s value: none, or the largest channel a sample may bring.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Clamp(pub Option<f32>);
-
-pub fn parse_integrator(s: &str) -> Result<Integrator, String> {
-    match s {
-        "raster" => Ok(Integrator::Raster),
-        "path" => Ok(Integrator::Path),
-        _ => Err(format!("'{s}' is not raster or path")),
-    }
-}
 
 fn parse_clamp(s: &str) -> Result<Clamp, String> {
     if s == "off" {
@@ -408,7 +400,7 @@ pub struct EnvArgs {
     /// Lagarde's specular occlusion, min-combined with a glTF occlusion texture), `off`,
     /// or `show` (a debug view: the frame is GTAO's raw visibility as grey). Default:
     /// gtao for standard and frostbite, off for the book's models.
-    #[arg(long, value_name = "gtao|off|show")]
+    #[arg(long, value_enum)]
     pub ao: Option<crate::render::AoMode>,
     /// GTAO's radius in world units (metres for glTF): surfaces farther than this from a
     /// point do not occlude it.
@@ -416,7 +408,7 @@ pub struct EnvArgs {
     pub ao_radius: f32,
     /// The grid GTAO marches on: `half` (one cell of 2x2 pixels, upsampled depth-aware;
     /// the default) or `full` (every pixel).
-    #[arg(long, default_value = "half", value_name = "half|full")]
+    #[arg(long, default_value = "half", value_enum)]
     pub ao_resolution: crate::render::ao::AoResolution,
     /// Multi-scatter energy compensation of the corrected model's environment specular
     /// (Fdez-Aguera 2019): on (default) or off.
@@ -524,7 +516,7 @@ pub struct InspectArgs {
 #[derive(Args, Debug, Clone)]
 pub struct FurnaceArgs {
     /// One model (default: all four).
-    #[arg(long, value_parser = parse_shading)]
+    #[arg(long, value_enum)]
     pub shading: Option<ShadingModel>,
     /// Smoothness, 0 to 1.
     #[arg(long, default_value_t = 0.5, value_parser = parse_unit_f64, allow_hyphen_values = true)]
@@ -558,7 +550,7 @@ pub struct ProbeArgs {
     pub json: bool,
     /// The shading arithmetic probed: f32 (judged against the bounds) or f16 (errors
     /// reported; only a NaN or Inf output fails).
-    #[arg(long, default_value = "f32")]
+    #[arg(long, default_value = "f32", value_enum)]
     pub precision: crate::render::Precision,
     #[command(flatten)]
     pub device: DeviceArgs,

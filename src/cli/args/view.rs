@@ -1,6 +1,6 @@
 //! The flags of `kagami view`, and its controls and script commands for `--help`.
 
-use super::{parse_color, parse_integrator, parse_orbit, parse_point, parse_present_mode, parse_preset, parse_shading, parse_size, DeviceArgs, EnvArgs, Integrator, Orbit};
+use super::{parse_orbit, parse_point, parse_size, DeviceArgs, EnvArgs, Integrator, Orbit};
 use crate::app;
 use crate::brdf::ShadingModel;
 use crate::output::ColorMode;
@@ -17,17 +17,17 @@ pub struct ViewArgs {
     /// Shading model at start: lambert, simple, disney, standard, frostbite (keys 1-5, as
     /// listed below). Default: the preset's, else disney for a first model that is .tkm
     /// (the book's), else standard.
-    #[arg(long, value_parser = parse_shading)]
+    #[arg(long, value_enum)]
     pub shading: Option<ShadingModel>,
     /// Colour handling at start: book or linear (key C). Default: linear for standard,
     /// book for the book's models.
-    #[arg(long, value_parser = parse_color)]
+    #[arg(long, value_enum)]
     pub color: Option<ColorMode>,
     /// A sample of the chapter (07_01, 07_02, 07_03): its shading model, book colour, and
     /// for every model of the list the sample's lights, ambient and camera (Space/Tab
     /// resets to it). `kagami view --preset 07_02 monster.tkm human.tkm lantern.tkm` is
     /// Sample_07_02 with its A button.
-    #[arg(long, value_parser = parse_preset)]
+    #[arg(long, value_enum)]
     pub preset: Option<crate::scene::presets::Preset>,
     /// Initial window size (inner, in pixels).
     #[arg(long, default_value = "1280x720", value_parser = parse_size)]
@@ -36,7 +36,7 @@ pub struct ViewArgs {
     pub device: DeviceArgs,
     /// fifo (default, waits for vertical blank), mailbox or immediate; an unsupported
     /// mode falls back to fifo with a note.
-    #[arg(long, default_value = "fifo", value_parser = parse_present_mode)]
+    #[arg(long, default_value = "fifo", value_enum)]
     pub present_mode: PresentMode,
     /// Watch the shader folder and recompile changed shaders while running; a compile
     /// error is printed (file:line: message) and the previous pipelines stay.
@@ -66,7 +66,7 @@ pub struct ViewArgs {
     pub env: EnvArgs,
     /// raster (the default) or path: the path tracer, one sample per pixel per frame
     /// added to what the window shows, restarted when the camera, model or window moves.
-    #[arg(long, default_value = "raster", value_name = "raster|path", value_parser = parse_integrator)]
+    #[arg(long, default_value = "raster", value_enum)]
     pub integrator: Integrator,
     /// With --integrator path: stop adding samples at N per pixel [default: no limit].
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]

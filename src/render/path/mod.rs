@@ -187,23 +187,6 @@ pub struct PathTracer {
     resolves: Vec<image::Resolve>,
 }
 
-/// The material extensions the raster paths shade and the path tracer does not (it
-/// draws those surfaces without them), as a warning; None when the scene has none.
-pub fn ignored_features(scene: &Scene) -> Option<String> {
-    let uses = |f: &dyn Fn(&crate::scene::Material) -> bool| scene.materials.iter().any(f);
-    let ignored: Vec<&str> = [
-        (uses(&|m| m.anisotropy_strength > 0.0 && m.anisotropy_map.is_some()), "KHR_materials_anisotropy's texture (its strength and rotation alone)"),
-        (uses(&|m| m.iridescence.factor > 0.0 && (m.iridescence_map.is_some() || m.iridescence_thickness_map.is_some())), "KHR_materials_iridescence's textures (its factor and maximum thickness alone)"),
-        (uses(&|m| m.transmission.dispersion > 0.0), "KHR_materials_dispersion (one IOR for every channel)"),
-        (uses(&|m| m.diffuse_transmission.factor > 0.0 && (m.diffuse_transmission_map.is_some() || m.diffuse_transmission_color_map.is_some())), "KHR_materials_diffuse_transmission's textures (its factors alone)"),
-    ]
-    .into_iter()
-    .filter(|(on, _)| *on)
-    .map(|(_, what)| what)
-    .collect();
-    (!ignored.is_empty()).then(|| format!("the path tracer does not shade {}; the raster paths do", ignored.join(", ")))
-}
-
 impl PathTracer {
     /// Sets up the path tracer of `scene` with `settings`' frame (size, shading, colour
     /// mode, background, multi-scatter) and `path`'s bounces, seed and clamp.
@@ -212,9 +195,6 @@ impl PathTracer {
             return Err(Error::Unsupported(
                 "--spp 0: a path-traced frame needs at least one sample per pixel".into(),
             ));
-        }
-        if let Some(w) = ignored_features(scene) {
-            crate::diag::warn(w);
         }
         if scene.instances.is_empty() {
             return Err(Error::Unsupported(format!(
