@@ -196,26 +196,29 @@ impl Renderer {
                 self.build_ao_prepass(shadow::CasterKey::of(scene, inst))?;
             }
         }
-        let mut built = Vec::new();
-        if !specialize {
-            if self.prepare(key)? {
-                built.push(PipelineKey::generic(key));
+        // The keys not built yet, each once, in the instances' order; then built on as
+        // many threads as there are cores (a driver that compiles at pipeline creation,
+        // as lavapipe does, takes most of a scenario's set-up there: ClearCoatTest's 7).
+        let mut wanted: Vec<PipelineKey> = Vec::new();
+        let mut want = |pk: PipelineKey, pipelines: &HashMap<PipelineKey, GraphicsPipeline>| {
+            if !pipelines.contains_key(&pk) && !wanted.contains(&pk) {
+                wanted.push(pk);
             }
+        };
+        if !specialize {
+            want(PipelineKey::generic(key), &self.pipelines);
             for inst in &scene.instances {
-                let pk = Renderer::generic_key(key, scene, inst);
-                if self.build(pk)? {
-                    built.push(pk);
+                want(Renderer::generic_key(key, scene, inst), &self.pipelines);
+            }
+        } else {
+            for inst in &scene.instances {
+                if let Some(pk) = Renderer::specialized_key(key, scene, inst) {
+                    want(pk, &self.pipelines);
                 }
             }
-            return Ok(built);
         }
-        for inst in &scene.instances {
-            let Some(pk) = Renderer::specialized_key(key, scene, inst) else { continue };
-            if self.build(pk)? {
-                built.push(pk);
-            }
-        }
-        Ok(built)
+        self.build_all(&wanted)?;
+        Ok(wanted)
     }
 
     /// The embedded names of `key`'s vertex and fragment stages (build.rs's variants):
@@ -310,19 +313,49 @@ impl Renderer {
         if self.pipelines.contains_key(&key) {
             return Ok(false);
         }
-        if key.frame.path.is_compute() {
-            compute::check_samples(key.frame.samples)?;
-        }
-        key.frame.precision.check(&self.device.info)?;
-        let state = key.material.state;
-        let spec = key.spec_constants();
-        let (vertex_name, fragment_name) = self.stage_names(&key, &spec);
-        for name in [&vertex_name, &fragment_name] {
-            if !self.modules.contains_key(name) {
-                let m = shader(&self.device, name)?;
-                self.modules.insert(name.clone(), m);
+        self.build_all(&[key])?;
+        Ok(true)
+    }
+
+    /// Builds the pipelines of `keys` (none built yet, each once): their shader modules
+    /// first, here, then the pipelines on up to as many threads as the machine has cores
+    /// (vkCreateGraphicsPipelines may run concurrently; the pipeline cache synchronizes
+    /// itself). The first error wins; the pipelines built beside it are kept.
+    fn build_all(&mut self, keys: &[PipelineKey]) -> Result<()> {
+        for key in keys {
+            if key.frame.path.is_compute() {
+                compute::check_samples(key.frame.samples)?;
+            }
+            key.frame.precision.check(&self.device.info)?;
+            let (vertex_name, fragment_name) = self.stage_names(key, &key.spec_constants());
+            for name in [vertex_name, fragment_name] {
+                if !self.modules.contains_key(&name) {
+                    let m = shader(&self.device, &name)?;
+                    self.modules.insert(name, m);
+                }
             }
         }
+        let this = &*self;
+        let built = crate::par::map(keys, |key| this.create(key));
+        let mut first_error = None;
+        for (key, p) in keys.iter().zip(built) {
+            match p {
+                Ok(p) => {
+                    self.pipelines.insert(*key, p);
+                }
+                Err(e) => {
+                    first_error.get_or_insert(e);
+                }
+            }
+        }
+        first_error.map_or(Ok(()), Err)
+    }
+
+    /// The pipeline of `key`, its modules loaded (build_all).
+    fn create(&self, key: &PipelineKey) -> Result<GraphicsPipeline> {
+        let state = key.material.state;
+        let spec = key.spec_constants();
+        let (vertex_name, fragment_name) = self.stage_names(key, &spec);
         let target = [key.frame.target.vk()];
         let gbuffer = [gpu::GBUFFER_FORMAT; gpu::GBUFFER_TARGETS];
         let ids = [visbuf::VISBUF_FORMAT];
@@ -350,7 +383,7 @@ impl Renderer {
         }
         let extra_streams = extra_streams.as_slice();
         let attributes = gpu::vertex_attributes();
-        let p = GraphicsPipeline::new(
+        Ok(GraphicsPipeline::new(
             &self.device,
             &GraphicsPipelineDesc {
                 vertex,
@@ -369,8 +402,6 @@ impl Renderer {
                 front_face_clockwise: state.mirrored,
                 depth_bias: None,
             },
-        )?;
-        self.pipelines.insert(key, p);
-        Ok(true)
+        )?)
     }
 }
