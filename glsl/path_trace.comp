@@ -166,15 +166,10 @@ struct PathInstance {
 struct PathMaterial {
     vec4 baseColor;
     vec4 emissive;      // rgb; a: alpha cutoff
-    vec4 params;        // metallic, smoothness, normal scale, clearcoat normal scale
-    vec4 dielectric;    // ior, specular weight, clearcoat factor, clearcoat roughness
-    vec4 specularColor; // rgb
-    vec4 sheen;         // rgb colour, a roughness
-    vec4 transmission;  // x: KHR_materials_transmission factor; y: attenuation distance (0: none)
-    vec4 attenuation;   // rgb: KHR_materials_volume attenuation colour
-    vec4 diffuseTransmission; // KHR_materials_diffuse_transmission: x factor, yzw colour
-    vec4 anisotropy;    // KHR_materials_anisotropy: strength, rotation's cosine and sine
-    vec4 iridescence;   // KHR_materials_iridescence: factor, film IOR, thickness maximum and minimum (nm)
+    vec4 params;        // metallic, smoothness, normal scale
+    // The material features' factors as the raster's MaterialUb.params holds them (the
+    // table's layout: features[PARAM_MATERIAL_SHEEN] is MATERIAL_SHEEN, and so on).
+    vec4 features[MATERIAL_PARAMS];
     uint textures[PMAT_WORDS]; // per slot (PATH_NONE: none), then flags, TEXCOORD_1 bits
     vec4 uvTransform[2 * MATERIAL_TEXTURES];
 };
@@ -291,8 +286,8 @@ vec3 thin_transmittance(Hit h, float c) {
     vec3 f0d = vec3(float(f0_from_ior(DIELECTRIC_IOR)));
     float f90d = 1.0;
     if (PT_DIELECTRIC && (h.flags & PMAT_DIELECTRIC) != 0u) {
-        f0d = min(vec3(float(f0_from_ior(m.dielectric.x))) * m.specularColor.rgb, vec3(1.0)) * m.dielectric.y;
-        f90d = m.dielectric.y;
+        f0d = min(vec3(float(f0_from_ior(m.features[PARAM_MATERIAL_DIELECTRIC].x))) * m.features[PARAM_MATERIAL_SPECULAR].rgb, vec3(1.0)) * m.features[PARAM_MATERIAL_SPECULAR].w;
+        f90d = m.features[PARAM_MATERIAL_SPECULAR].w;
     }
     float metal = clamp(float(h.s.metallic), 0.0, 1.0);
     return (1.0 - metal) * h.transmission * (vec3(1.0) - dielectric_fresnel(f0d, f90d, c)) * clamp(vec3(h.s.albedo), 0.0, 1.0);
@@ -406,8 +401,8 @@ vec3 trace_path(vec3 origin, vec3 dir, out bool covered) {
         // Inside a KHR_materials_volume medium: Beer–Lambert over the distance travelled.
         if (medium != PATH_NONE) {
             PathMaterial mm = materials[medium];
-            if (mm.transmission.y > 0.0) {
-                throughput *= pow(max(mm.attenuation.rgb, vec3(1e-30)), vec3(length(h.pos - origin) / mm.transmission.y));
+            if (mm.features[PARAM_MATERIAL_TRANSMISSION].z > 0.0) {
+                throughput *= pow(max(mm.features[PARAM_MATERIAL_VOLUME].rgb, vec3(1e-30)), vec3(length(h.pos - origin) / mm.features[PARAM_MATERIAL_TRANSMISSION].z));
             }
         }
         // Emission reaches the eye as it is (the raster adds it as is; emissive
@@ -540,8 +535,8 @@ vec3 trace_path(vec3 origin, vec3 dir, out bool covered) {
             vec3 nd;
             bool crossed = true;
             if (volume) {
-                float ior = (h.flags & PMAT_DIELECTRIC) != 0u ? materials[h.material].dielectric.x : float(DIELECTRIC_IOR);
-                float dispersion = materials[h.material].transmission.z;
+                float ior = (h.flags & PMAT_DIELECTRIC) != 0u ? materials[h.material].features[PARAM_MATERIAL_DIELECTRIC].x : float(DIELECTRIC_IOR);
+                float dispersion = materials[h.material].features[PARAM_MATERIAL_TRANSMISSION].w;
                 if (dispersion > 0.0) {
                     if (channel < 0) {
                         channel = min(int(rnd() * 3.0), 2);

@@ -272,8 +272,9 @@ pub fn glsl_defines() -> String {
     }
     // MaterialUb's params: how many, and each feature's by name.
     s += &format!("#define MATERIAL_PARAMS {}\n", PARAMS.max(1));
+    // Each also by its index (PARAM_name: the path tracer's PathMaterial.features).
     for (k, name) in FEATURES.iter().flat_map(|f| f.params.iter()).enumerate() {
-        s += &format!("#define {name} materialUb.params[{k}]\n");
+        s += &format!("#define {name} materialUb.params[{k}]\n#define PARAM_{name} {k}\n");
     }
     s += "#endif\n";
     s

@@ -53,8 +53,8 @@ Lobes lobes_of(Hit h) {
     o.f90d = 1.0;
     PathMaterial m = materials[h.material];
     if (PT_DIELECTRIC && (h.flags & PMAT_DIELECTRIC) != 0u) {
-        o.f0d = min(vec3(float(f0_from_ior(m.dielectric.x))) * m.specularColor.rgb, vec3(1.0)) * m.dielectric.y;
-        o.f90d = m.dielectric.y;
+        o.f0d = min(vec3(float(f0_from_ior(m.features[PARAM_MATERIAL_DIELECTRIC].x))) * m.features[PARAM_MATERIAL_SPECULAR].rgb, vec3(1.0)) * m.features[PARAM_MATERIAL_SPECULAR].w;
+        o.f90d = m.features[PARAM_MATERIAL_SPECULAR].w;
     }
     if ((PT_FLAGS & FRAME_MULTISCATTER) != 0u && PT_MODEL == SHADING_STANDARD) {
         o.ess = ess_lookup(o.NoV, o.rough);
@@ -62,8 +62,8 @@ Lobes lobes_of(Hit h) {
     o.irD = vec3(0.0);
     o.irM = vec3(0.0);
     if (PT_IRIDESCENCE && h.iridescence > 0.0) {
-        o.irD = thin_film_fresnel(m.iridescence.y, h.iridescenceThickness, o.NoV, o.f0d);
-        o.irM = thin_film_fresnel(m.iridescence.y, h.iridescenceThickness, o.NoV, clamp(vec3(h.s.albedo), vec3(0.0), vec3(1.0)));
+        o.irD = thin_film_fresnel(m.features[PARAM_MATERIAL_IRIDESCENCE].y, h.iridescenceThickness, o.NoV, o.f0d);
+        o.irM = thin_film_fresnel(m.features[PARAM_MATERIAL_IRIDESCENCE].y, h.iridescenceThickness, o.NoV, clamp(vec3(h.s.albedo), vec3(0.0), vec3(1.0)));
     }
     o.sheenPeak = max(h.sheenColor.r, max(h.sheenColor.g, h.sheenColor.b));
     float sr = max(clamp(h.sheenRoughness, 0.0, 1.0), MIN_SHEEN_ROUGHNESS);
@@ -147,7 +147,7 @@ vec3 bsdf_fcos(Hit h, Lobes o, vec3 L) {
     vec3 f = light_radiance(model, h.s, L, vec3(1.0));
     if (PT_DIELECTRIC && (h.flags & PMAT_DIELECTRIC) != 0u && model == SHADING_STANDARD) {
         PathMaterial m = materials[h.material];
-        f = light_radiance_dielectric(h.s, L, vec3(1.0), m.dielectric.x, m.specularColor.rgb, m.dielectric.y, 1.0);
+        f = light_radiance_dielectric(h.s, L, vec3(1.0), m.features[PARAM_MATERIAL_DIELECTRIC].x, m.features[PARAM_MATERIAL_SPECULAR].rgb, m.features[PARAM_MATERIAL_SPECULAR].w, 1.0);
     }
     // KHR_materials_anisotropy and _iridescence: the raster's layered lobe (the stretched
     // GGX, the film's Fresnel), its diffuse share what the transmissions leave.
@@ -157,9 +157,9 @@ vec3 bsdf_fcos(Hit h, Lobes o, vec3 L) {
     if (layered && model == SHADING_STANDARD) {
         PathMaterial pm = materials[h.material];
         bool own = PT_DIELECTRIC && (h.flags & PMAT_DIELECTRIC) != 0u;
-        float ior = own ? pm.dielectric.x : float(DIELECTRIC_IOR);
-        vec3 specColor = own ? pm.specularColor.rgb : vec3(1.0);
-        float specWeight = own ? pm.dielectric.y : 1.0;
+        float ior = own ? pm.features[PARAM_MATERIAL_DIELECTRIC].x : float(DIELECTRIC_IOR);
+        vec3 specColor = own ? pm.features[PARAM_MATERIAL_SPECULAR].rgb : vec3(1.0);
+        float specWeight = own ? pm.features[PARAM_MATERIAL_SPECULAR].w : 1.0;
         f = shade_standard_layered(h.s, L, vec3(1.0), ior, specColor, specWeight, 1.0 - away, h.anisotropyT, h.anisotropy, h.iridescence, o.irD, o.irM);
     }
     if ((PT_FLAGS & FRAME_MULTISCATTER) != 0u && model == SHADING_STANDARD) {

@@ -210,32 +210,32 @@ Hit surface_at(TraceHit th, vec3 dir) {
     h.clearcoatRoughness = 0.0;
     h.clearcoatN = geomN;
     if (PT_CLEARCOAT && (h.flags & PMAT_CLEARCOAT) != 0u) {
-        h.clearcoat = m.dielectric.z * slot_sample(m, TEX_CLEARCOAT, uv, uv1).r;
-        h.clearcoatRoughness = m.dielectric.w * slot_sample(m, TEX_CLEARCOAT_ROUGHNESS, uv, uv1).g;
+        h.clearcoat = m.features[PARAM_MATERIAL_CLEARCOAT].x * slot_sample(m, TEX_CLEARCOAT, uv, uv1).r;
+        h.clearcoatRoughness = m.features[PARAM_MATERIAL_CLEARCOAT].y * slot_sample(m, TEX_CLEARCOAT_ROUGHNESS, uv, uv1).g;
         if ((h.flags & PMAT_CLEARCOAT_NORMAL) != 0u) {
             vec3 local = (slot_sample(m, TEX_CLEARCOAT_NORMAL, uv, uv1).xyz - 0.5) * 2.0;
-            local.xy *= m.params.w;
+            local.xy *= m.features[PARAM_MATERIAL_CLEARCOAT].z;
             h.clearcoatN = path_normalize(tangent * local.x + binormal * local.y + geomN * local.z, geomN);
         }
     }
     h.transmission = 0.0;
     if (PT_TRANSMISSION && (h.flags & PMAT_TRANSMISSION) != 0u) {
-        h.transmission = clamp(m.transmission.x * slot_sample(m, TEX_TRANSMISSION, uv, uv1).r, 0.0, 1.0);
+        h.transmission = clamp(m.features[PARAM_MATERIAL_TRANSMISSION].x * slot_sample(m, TEX_TRANSMISSION, uv, uv1).r, 0.0, 1.0);
     }
     // KHR_materials_anisotropy: the direction is the texture's RG in the tangent frame
     // (else the tangent), turned by the rotation toward the binormal (counter-clockwise),
     // in the shading normal's plane; the strength times the texture's B (surface.glsl).
     h.anisotropy = 0.0;
     h.anisotropyT = tangent;
-    if (PT_ANISOTROPY && m.anisotropy.x > 0.0) {
+    if (PT_ANISOTROPY && m.features[PARAM_MATERIAL_ANISOTROPY].x > 0.0) {
         vec2 d = vec2(1.0, 0.0);
-        float strength = m.anisotropy.x;
+        float strength = m.features[PARAM_MATERIAL_ANISOTROPY].x;
         if (PT_TEXTURES && m.textures[TEX_ANISOTROPY] != PATH_NONE) {
             vec3 t = tex_sample(m.textures[TEX_ANISOTROPY], slot_uv(m, TEX_ANISOTROPY, uv, uv1)).rgb;
             d = path_normalize(vec3(t.rg * 2.0 - 1.0, 0.0), vec3(1.0, 0.0, 0.0)).xy;
             strength *= t.b;
         }
-        d = vec2(m.anisotropy.y * d.x - m.anisotropy.z * d.y, m.anisotropy.z * d.x + m.anisotropy.y * d.y);
+        d = vec2(m.features[PARAM_MATERIAL_ANISOTROPY].y * d.x - m.features[PARAM_MATERIAL_ANISOTROPY].z * d.y, m.features[PARAM_MATERIAL_ANISOTROPY].z * d.x + m.features[PARAM_MATERIAL_ANISOTROPY].y * d.y);
         vec3 T = tangent * d.x + binormal * d.y;
         h.anisotropyT = path_normalize(T - N * dot(N, T), path_normalize(tangent - N * dot(N, tangent), vec3(1.0, 0.0, 0.0)));
         h.anisotropy = clamp(strength, 0.0, 1.0);
@@ -245,10 +245,13 @@ Hit surface_at(TraceHit th, vec3 dir) {
     h.iridescence = 0.0;
     h.iridescenceThickness = 0.0;
     if (PT_IRIDESCENCE) {
-        h.iridescence = clamp(m.iridescence.x * slot_sample(m, TEX_IRIDESCENCE, uv, uv1).r, 0.0, 1.0);
-        h.iridescenceThickness = max(m.iridescence.z, 0.0);
+        h.iridescence = clamp(m.features[PARAM_MATERIAL_IRIDESCENCE].x * slot_sample(m, TEX_IRIDESCENCE, uv, uv1).r, 0.0, 1.0);
+        // MATERIAL_IRIDESCENCE's zw: the thickness minimum, and the maximum (negated
+        // without a thickness texture, as the raster reads it).
+        vec4 film = m.features[PARAM_MATERIAL_IRIDESCENCE];
+        h.iridescenceThickness = abs(film.w);
         if (PT_TEXTURES && m.textures[TEX_IRIDESCENCE_THICKNESS] != PATH_NONE) {
-            h.iridescenceThickness = max(mix(m.iridescence.w, m.iridescence.z, slot_sample(m, TEX_IRIDESCENCE_THICKNESS, uv, uv1).g), 0.0);
+            h.iridescenceThickness = max(mix(film.z, abs(film.w), slot_sample(m, TEX_IRIDESCENCE_THICKNESS, uv, uv1).g), 0.0);
         }
     }
     // KHR_materials_diffuse_transmission: the factor times the texture's A, the colour
@@ -256,14 +259,14 @@ Hit surface_at(TraceHit th, vec3 dir) {
     h.diffuseTransmission = 0.0;
     h.diffuseTransmissionColor = vec3(1.0);
     if (PT_DIFFUSE_TRANSMISSION) {
-        h.diffuseTransmission = clamp(m.diffuseTransmission.x * slot_sample(m, TEX_DIFFUSE_TRANSMISSION, uv, uv1).a, 0.0, 1.0);
-        h.diffuseTransmissionColor = clamp(m.diffuseTransmission.yzw * slot_sample(m, TEX_DIFFUSE_TRANSMISSION_COLOR, uv, uv1).rgb, vec3(0.0), vec3(1.0));
+        h.diffuseTransmission = clamp(m.features[PARAM_MATERIAL_DIFFUSE_TRANSMISSION].x * slot_sample(m, TEX_DIFFUSE_TRANSMISSION, uv, uv1).a, 0.0, 1.0);
+        h.diffuseTransmissionColor = clamp(m.features[PARAM_MATERIAL_DIFFUSE_TRANSMISSION].yzw * slot_sample(m, TEX_DIFFUSE_TRANSMISSION_COLOR, uv, uv1).rgb, vec3(0.0), vec3(1.0));
     }
     h.sheenColor = vec3(0.0);
     h.sheenRoughness = 0.0;
     if (PT_SHEEN && (h.flags & PMAT_SHEEN) != 0u) {
-        h.sheenColor = m.sheen.rgb * slot_sample(m, TEX_SHEEN_COLOR, uv, uv1).rgb;
-        h.sheenRoughness = m.sheen.a * slot_sample(m, TEX_SHEEN_ROUGHNESS, uv, uv1).a;
+        h.sheenColor = m.features[PARAM_MATERIAL_SHEEN].rgb * slot_sample(m, TEX_SHEEN_COLOR, uv, uv1).rgb;
+        h.sheenRoughness = m.features[PARAM_MATERIAL_SHEEN].a * slot_sample(m, TEX_SHEEN_ROUGHNESS, uv, uv1).a;
     }
     return h;
 }

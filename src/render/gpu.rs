@@ -196,23 +196,9 @@ pub struct MaterialUb {
 impl MaterialUb {
     pub fn new(m: &crate::scene::Material) -> MaterialUb {
         let mut ub = MaterialUb::zeroed();
-        let mut k = 0;
-        for f in &features::FEATURES {
-            let values = m.feature_params(f.name);
-            debug_assert_eq!(values.len(), f.params.len(), "{}: Material::feature_params gives {} vec4s, the table names {}", f.name, values.len(), f.params.len());
-            for (dst, v) in ub.params[k..k + f.params.len()].iter_mut().zip(values) {
-                *dst = v;
-            }
-            k += f.params.len();
-        }
-        for k in 0..crate::scene::MATERIAL_TEXTURES {
-            let rows = m.uv_transforms[k].unwrap_or([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]);
-            ub.uv_transform[2 * k] = [rows[0][0], rows[0][1], rows[0][2], 0.0];
-            ub.uv_transform[2 * k + 1] = [rows[1][0], rows[1][1], rows[1][2], 0.0];
-            if m.tex_coords[k] == 1 {
-                ub.tex_coord[0] |= 1 << k;
-            }
-        }
+        ub.params = m.packed_params();
+        ub.uv_transform = m.uv_transform_rows();
+        ub.tex_coord[0] = m.texcoord1_bits();
         ub
     }
 }

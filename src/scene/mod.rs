@@ -364,6 +364,39 @@ impl Material {
         }
     }
 
+    /// Every feature's factors in the table's order, one vec4 for each of its `params`
+    /// names: the raster's MaterialUb.params and the path tracer's PathMaterial.features.
+    pub fn packed_params(&self) -> [[f32; 4]; crate::features::PARAMS] {
+        let mut out = [[0.0; 4]; crate::features::PARAMS];
+        let mut k = 0;
+        for f in &crate::features::FEATURES {
+            let values = self.feature_params(f.name);
+            debug_assert_eq!(values.len(), f.params.len(), "{}: Material::feature_params gives {} vec4s, the table names {}", f.name, values.len(), f.params.len());
+            for (dst, v) in out[k..k + f.params.len()].iter_mut().zip(values) {
+                *dst = v;
+            }
+            k += f.params.len();
+        }
+        out
+    }
+
+    /// Each slot's KHR_texture_transform as two rows (identity without one), as MaterialUb
+    /// and PathMaterial hold them.
+    pub fn uv_transform_rows(&self) -> [[f32; 4]; 2 * MATERIAL_TEXTURES] {
+        let mut out = [[0.0; 4]; 2 * MATERIAL_TEXTURES];
+        for (k, t) in self.uv_transforms.iter().enumerate().take(MATERIAL_TEXTURES) {
+            let rows = t.unwrap_or([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]);
+            out[2 * k] = [rows[0][0], rows[0][1], rows[0][2], 0.0];
+            out[2 * k + 1] = [rows[1][0], rows[1][1], rows[1][2], 0.0];
+        }
+        out
+    }
+
+    /// One bit per slot whose texture reads TEXCOORD_1 (MaterialUb.tex_coord, PathMaterial).
+    pub fn texcoord1_bits(&self) -> u32 {
+        self.tex_coords.iter().take(32).enumerate().filter(|&(_, &c)| c == 1).fold(0, |acc, (k, _)| acc | (1 << k))
+    }
+
     /// The factors of feature `name` as MaterialUb holds them (one vec4 for each of the
     /// table's `params` names).
     pub fn feature_params(&self, name: &str) -> Vec<[f32; 4]> {

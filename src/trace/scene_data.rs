@@ -76,32 +76,19 @@ pub struct PathMaterial {
     pub base_color: [f32; 4],
     /// rgb: emissive factor (times KHR_materials_emissive_strength, as loaded); a: alpha cutoff.
     pub emissive: [f32; 4],
-    /// metallic factor, smoothness factor, normal scale, clearcoat normal scale.
+    /// metallic factor, smoothness factor, normal scale, unused.
     pub params: [f32; 4],
-    /// KHR_materials_ior / _specular: ior, specular weight, clearcoat factor, clearcoat roughness.
-    pub dielectric: [f32; 4],
-    /// rgb: specular colour; a unused.
-    pub specular_color: [f32; 4],
-    /// KHR_materials_sheen: rgb colour factor, a roughness factor.
-    pub sheen: [f32; 4],
-    /// KHR_materials_transmission / _volume / _dispersion: x the transmission factor, y
-    /// the attenuation distance (0: none), z the dispersion (20 / Abbe number; 0: none,
-    /// and always 0 on a thin wall, which does not refract), w unused.
-    pub transmission: [f32; 4],
-    /// rgb: KHR_materials_volume's attenuation colour; a unused.
-    pub attenuation: [f32; 4],
-    /// KHR_materials_diffuse_transmission: x the factor, yzw the colour.
-    pub diffuse_transmission: [f32; 4],
-    /// KHR_materials_anisotropy: strength (0: none), the rotation's cosine and sine.
-    pub anisotropy: [f32; 4],
-    /// KHR_materials_iridescence: factor (0: none), the film's IOR, and its thickness
-    /// range (nm): the maximum (the thickness without a texture), then the minimum.
-    pub iridescence: [f32; 4],
+    /// The material features' factors exactly as the raster's MaterialUb.params holds them
+    /// (render::gpu::MaterialUb::new: Material::feature_params in the table's order), so
+    /// that a feature's factors reach the path tracer with no field of their own; the
+    /// shader reads them by the generated PARAM_* indices.
+    pub features: [[f32; 4]; crate::features::PARAMS],
     /// Texture indices, one per slot of the table of material features (src/features.rs,
     /// Material::textures' order; PATH_NONE: none or not read), then the flags, the
     /// TEXCOORD_1 bits, and padding to a multiple of four words.
     pub textures: [u32; PMAT_WORDS],
-    /// KHR_texture_transform rows per slot (identity without one), as MaterialUb.
+    /// KHR_texture_transform rows per slot (identity without one), as MaterialUb
+    /// (Material::uv_transform_rows).
     pub uv_transform: [[f32; 4]; 2 * MATERIAL_TEXTURES],
 }
 
@@ -115,6 +102,7 @@ const PATH_UNREAD: [&str; 2] = ["occlusion", "thickness"];
 pub const PMAT_FLAGS_WORD: usize = MATERIAL_TEXTURES;
 pub const PMAT_TEXCOORD_WORD: usize = MATERIAL_TEXTURES + 1;
 pub const PMAT_WORDS: usize = (MATERIAL_TEXTURES + 2).div_ceil(4) * 4;
+const _: () = assert!(crate::features::PARAMS > 0, "path_trace.comp sizes PathMaterial.features by MATERIAL_PARAMS = max(PARAMS, 1)");
 const _: () = assert!(MATERIAL_TEXTURES <= 32, "PMAT_TEXCOORD_WORD holds one bit per slot");
 
 /// One texture's top level in the texel array (path_trace.comp PathTexture).
@@ -387,15 +375,7 @@ fn material(m: &Material, ids: &[u32; MATERIAL_TEXTURES]) -> PathMaterial {
     let mut textures = [0u32; PMAT_WORDS];
     textures[..MATERIAL_TEXTURES].copy_from_slice(ids);
     textures[PMAT_FLAGS_WORD] = flags;
-    let tex_coords = m.tex_coords.iter().copied().take(MATERIAL_TEXTURES);
-    textures[PMAT_TEXCOORD_WORD] = tex_coords.enumerate().filter(|&(_, c)| c == 1).fold(0, |acc, (k, _)| acc | (1 << k));
-    let mut uv_transform = [[0.0f32; 4]; 2 * MATERIAL_TEXTURES];
-    let transforms = m.uv_transforms.iter().copied().take(MATERIAL_TEXTURES);
-    for (k, rows) in transforms.enumerate() {
-        let rows = rows.unwrap_or([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]);
-        uv_transform[2 * k] = [rows[0][0], rows[0][1], rows[0][2], 0.0];
-        uv_transform[2 * k + 1] = [rows[1][0], rows[1][1], rows[1][2], 0.0];
-    }
+    textures[PMAT_TEXCOORD_WORD] = m.texcoord1_bits();
     PathMaterial {
         base_color: m.albedo_factor,
         emissive: [
@@ -404,40 +384,10 @@ fn material(m: &Material, ids: &[u32; MATERIAL_TEXTURES]) -> PathMaterial {
             m.emissive_factor[2],
             cutoff,
         ],
-        params: [
-            m.metallic_factor,
-            m.smoothness_factor,
-            m.normal_scale,
-            m.clearcoat_normal_scale,
-        ],
-        dielectric: [
-            m.ior,
-            m.specular_weight,
-            m.clearcoat_factor,
-            m.clearcoat_roughness_factor,
-        ],
-        specular_color: [
-            m.specular_color[0],
-            m.specular_color[1],
-            m.specular_color[2],
-            0.0,
-        ],
-        sheen: [
-            m.sheen_color_factor[0],
-            m.sheen_color_factor[1],
-            m.sheen_color_factor[2],
-            m.sheen_roughness_factor,
-        ],
-        transmission: [t.factor, t.volume.map_or(0.0, |v| if v.attenuation_distance.is_finite() { v.attenuation_distance } else { 0.0 }), if t.volume.is_some() { t.dispersion } else { 0.0 }, 0.0],
-        diffuse_transmission: {
-            let d = m.diffuse_transmission;
-            [d.factor, d.color[0], d.color[1], d.color[2]]
-        },
-        anisotropy: [m.anisotropy_strength, m.anisotropy_rotation.cos(), m.anisotropy_rotation.sin(), 0.0],
-        iridescence: [m.iridescence.factor, m.iridescence.ior, m.iridescence.thickness_max, m.iridescence.thickness_min],
-        attenuation: t.volume.map_or([1.0; 4], |v| [v.attenuation_color[0], v.attenuation_color[1], v.attenuation_color[2], 1.0]),
+        params: [m.metallic_factor, m.smoothness_factor, m.normal_scale, 0.0],
+        features: m.packed_params(),
         textures,
-        uv_transform,
+        uv_transform: m.uv_transform_rows(),
     }
 }
 
@@ -454,10 +404,10 @@ mod tests {
 
     #[test]
     fn records_have_the_shader_layouts_sizes() {
-        // std430: PathInstance two mat4 + 8 words; PathMaterial 11 vec4, PMAT_WORDS words,
+        // std430: PathInstance two mat4 + 8 words; PathMaterial 3 + PARAMS vec4, PMAT_WORDS words,
         // two vec4 per slot (path_trace.comp's PathMaterial, field for field).
         assert_eq!(std::mem::size_of::<PathInstance>(), 160);
-        assert_eq!(std::mem::size_of::<PathMaterial>(), 11 * 16 + 4 * PMAT_WORDS + 2 * MATERIAL_TEXTURES * 16);
+        assert_eq!(std::mem::size_of::<PathMaterial>(), (3 + crate::features::PARAMS) * 16 + 4 * PMAT_WORDS + 2 * MATERIAL_TEXTURES * 16);
         assert_eq!(PMAT_WORDS % 4, 0, "the uv rows that follow are vec4-aligned");
         assert_eq!(std::mem::size_of::<PathTexture>(), 16);
     }
