@@ -145,30 +145,26 @@ impl MeshDeform {
 }
 
 impl MeshDeform {
-    /// A box holding every vertex in a pose (the mesh's space; world space when
-    /// skinned), without posing them: the rest box grown by each morph target's
-    /// weighted extent, then, when skinned, the union of its corners under every joint
-    /// matrix (a skinned vertex is a convex blend of its joints' images, so it lies in
-    /// that union's box). None for a mesh without vertices.
+    /// The box of the vertices' positions in a pose (the mesh's space; world space when
+    /// skinned), exactly as `pose` places them but computing the positions alone: what
+    /// the shadow maps fit a played mesh to, the same box a mesh posed at load gets (a
+    /// looser box would fit the cascades to another depth range than `render --time`'s
+    /// frame of the same instant). None for a mesh without vertices.
     pub fn bounds(&self, joints: &[Mat4], weights: &[f32]) -> Option<(Vec3, Vec3)> {
-        let fold = |it: &mut dyn Iterator<Item = Vec3>| it.fold((Vec3::INFINITY, Vec3::NEG_INFINITY), |(lo, hi), p| (lo.min(p), hi.max(p)));
-        let (mut lo, mut hi) = fold(&mut self.rest.iter().map(|v| v.position));
-        if lo.x > hi.x {
-            return None;
-        }
-        for (k, target) in self.targets.iter().enumerate() {
-            let w = weights.get(k).copied().unwrap_or(0.0);
-            if w != 0.0 && w.is_finite() {
-                let (dlo, dhi) = fold(&mut target.iter().map(|d| Vec3::from_slice(&d.position[..3])));
-                lo += (w * dlo).min(w * dhi);
-                hi += (w * dlo).max(w * dhi);
+        let active: Vec<(usize, f32)> = weights.iter().copied().enumerate().take(self.targets.len()).filter(|(_, w)| *w != 0.0 && w.is_finite()).collect();
+        let (mut lo, mut hi) = (Vec3::INFINITY, Vec3::NEG_INFINITY);
+        for (i, r) in self.rest.iter().enumerate() {
+            let mut p = r.position;
+            for &(k, w) in &active {
+                p += w * Vec3::from_slice(&self.targets[k][i].position[..3]);
             }
+            if let Some(inf) = self.influences.get(i) {
+                let m = inf.joints.iter().zip(inf.weights).filter(|(_, w)| *w != 0.0).fold(Mat4::ZERO, |acc, (&j, w)| acc + joints.get(j as usize).copied().unwrap_or(Mat4::IDENTITY) * w);
+                p = m.transform_point3(p);
+            }
+            lo = lo.min(p);
+            hi = hi.max(p);
         }
-        if self.influences.is_empty() {
-            return Some((lo, hi));
-        }
-        let corners: Vec<Vec3> = (0..8).map(|i| Vec3::new(if i & 1 == 0 { lo.x } else { hi.x }, if i & 2 == 0 { lo.y } else { hi.y }, if i & 4 == 0 { lo.z } else { hi.z })).collect();
-        let (lo, hi) = fold(&mut joints.iter().flat_map(|m| corners.iter().map(move |&c| m.transform_point3(c))));
         (lo.x <= hi.x && lo.is_finite() && hi.is_finite()).then_some((lo, hi))
     }
 }
@@ -708,5 +704,32 @@ mod feature_table_tests {
             assert_eq!(m.feature_params(f.name).len(), f.params.len(), "Material::feature_params of '{}'", f.name);
         }
         assert_eq!(super::Material::default().feature_bits(), 0, "a default material uses no feature");
+    }
+}
+
+#[cfg(test)]
+mod deform_tests {
+    use super::*;
+
+    #[test]
+    fn a_poses_bounds_are_the_box_of_its_posed_vertices() {
+        // Two joints (one turned a quarter about Z and moved, one scaled) blending four
+        // vertices unevenly, and a morph target that lifts one of them: the box must be
+        // that of `pose`'s positions exactly, not a conservative one around it.
+        let v = |x: f32, y: f32| Vertex { position: Vec3::new(x, y, 0.0), normal: Vec3::Z, uv: Vec2::ZERO, tangent: Vec3::X, binormal: Vec3::Y };
+        let rest = vec![v(0.0, 0.0), v(1.0, 0.0), v(1.0, 1.0), v(0.0, 1.0)];
+        let inf = |a: f32| Influence { joints: [0, 1, 0, 0, 0, 0, 0, 0], weights: [a, 1.0 - a, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0] };
+        let mut lift = vec![MorphDelta::default(); 4];
+        lift[2].position = [0.0, 0.0, 2.0, 0.0];
+        let d = MeshDeform { rest, influences: vec![inf(1.0), inf(0.25), inf(0.5), inf(0.0)], joint_count: 2, targets: vec![lift] };
+        let joints = [Mat4::from_rotation_translation(glam::Quat::from_rotation_z(std::f32::consts::FRAC_PI_2), Vec3::new(3.0, 0.0, 0.0)), Mat4::from_scale(Vec3::splat(2.0))];
+        let weights = [0.5];
+        let posed = d.pose(&joints, &weights);
+        let lo = posed.iter().fold(Vec3::INFINITY, |a, v| a.min(v.position));
+        let hi = posed.iter().fold(Vec3::NEG_INFINITY, |a, v| a.max(v.position));
+        let (blo, bhi) = d.bounds(&joints, &weights).expect("vertices");
+        assert_eq!((blo, bhi), (lo, hi));
+        assert!(hi.z > 0.5, "the morph target lifts a vertex: {hi}");
+        assert!(MeshDeform::default().bounds(&joints, &weights).is_none());
     }
 }
