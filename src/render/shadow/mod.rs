@@ -35,6 +35,25 @@ pub const MAX_SHADOWED_DIRECTIONAL: usize = 4;
 /// (Zhang et al. 2006): 0.5, the usual middle, keeps the first cascade from being
 /// either a sliver (logarithmic) or most of the frame (uniform).
 pub const CASCADE_LOG_WEIGHT: f32 = 0.5;
+/// The largest ratio of view depths (far / near) one cascade spans before another is
+/// added (up to --shadow-cascades): across one, a shadow texel's footprint on screen
+/// varies by at most about this much. A scene seen over a compact depth range (the
+/// conformance models: 23.6 to 24.7) gets one cascade, whose texels are as fine as four
+/// would give, at a quarter of the shadow raster; one seen over a ratio above 1.5⁴ ≈ 5
+/// gets them all.
+pub const CASCADE_MAX_DEPTH_RATIO: f32 = 1.5;
+/// A layer's Shadows.layers[].params.y (its slice's far view depth) when the frame needs
+/// fewer cascades than the light was given layers: no point selects it (their depths are
+/// positive), and the shadow pass draws nothing into it.
+pub const UNUSED_LAYER_DEPTH: f32 = -1.0;
+
+/// How many of `max` cascades a view depth range [near, far] needs: one per factor of
+/// CASCADE_MAX_DEPTH_RATIO, at least one.
+pub fn cascade_count(near: f32, far: f32, max: u32) -> u32 {
+    let ratio = (far / near.max(f32::MIN_POSITIVE)).max(1.0);
+    let n = (ratio.ln() / CASCADE_MAX_DEPTH_RATIO.ln()).ceil();
+    if n.is_finite() { (n as u32).clamp(1, max.max(1)) } else { max.max(1) }
+}
 /// The rasterizer's depth bias of the casters: (constant, slope) factors, Vulkan's
 /// depthBiasConstantFactor (units of the format's resolution at the depth) and
 /// depthBiasSlopeFactor (times the triangle's depth slope per texel). The slope term
@@ -167,6 +186,8 @@ pub struct Reach {
 impl Reach {
     /// The whole clip volume (the perspective layers: what their frustum sees is read).
     pub const ALL: Reach = Reach { lo: Vec3::new(-1.0, -1.0, 0.0), hi: Vec3::new(1.0, 1.0, 1.0), planes: [Vec4::ZERO; 6] };
+    /// Nothing (an unused cascade's layer: no caster is drawn into it).
+    pub const NONE: Reach = Reach { lo: Vec3::splat(f32::MAX), hi: Vec3::splat(f32::MIN), planes: [Vec4::ZERO; 6] };
 }
 
 /// The planes of the view-space slice between view depths `d0` and `d1` of a frustum
@@ -276,7 +297,8 @@ fn visible_depths(camera: &Camera, bounds: (Vec3, Vec3)) -> (f32, f32) {
 pub fn directional_layers(dir: Vec3, camera: &Camera, aspect: f32, bounds: (Vec3, Vec3), settings: &ShadowSettings) -> Vec<(ShadowLayer, Reach)> {
     let size = settings.map_size.max(1) as f32;
     let (near, far) = visible_depths(camera, bounds);
-    let splits = cascade_splits(near, far, settings.cascades.clamp(1, MAX_CASCADES));
+    let given = settings.cascades.clamp(1, MAX_CASCADES);
+    let splits = cascade_splits(near, far, cascade_count(near, far, given));
     let view_to_world = camera.world_to_view().inverse();
     let tan_y = (camera.fov_y_deg.to_radians() * 0.5).tan();
     let tan_x = tan_y * aspect;
@@ -290,6 +312,7 @@ pub fn directional_layers(dir: Vec3, camera: &Camera, aspect: f32, bounds: (Vec3
     }
     let margin = DEPTH_MARGIN * (bounds.1 - bounds.0).length().max(1e-3);
     let (zlo, zhi) = (zlo - margin, zhi + margin);
+    let unused = (ShadowLayer { world_to_clip: Mat4::IDENTITY.to_cols_array_2d(), params: [0.0, UNUSED_LAYER_DEPTH, 0.0, 0.0] }, Reach::NONE);
     splits
         .windows(2)
         .map(|w| {
@@ -319,6 +342,10 @@ pub fn directional_layers(dir: Vec3, camera: &Camera, aspect: f32, bounds: (Vec3
             let reach = Reach { lo: Vec3::new(lo.x, lo.y, 0.0) - margin, hi: hi + margin, planes };
             (ShadowLayer { world_to_clip: world_to_clip.to_cols_array_2d(), params: [texel, w[1], 0.0, 0.0] }, reach)
         })
+        .collect::<Vec<_>>()
+        .into_iter()
+        .chain(std::iter::repeat_n((), given as usize).map(|_| unused))
+        .take(given as usize)
         .collect()
 }
 
@@ -427,7 +454,7 @@ impl ShadowMaps {
         self.buffer.write(SHADOWS_HEADER, bytemuck::cast_slice(&gpu_list))?;
         // The first shadowed directional light's cascades, for --stats.
         let first_directional = scene.lights.iter().zip(&plan.first).find(|(l, f)| !l.is_punctual() && **f != gpu::SHADOW_NONE).map(|(_, f)| *f as usize);
-        self.cascade_depths = first_directional.map_or(Vec::new(), |f| list[f..f + cascades as usize].iter().map(|l| l.0.params[1]).collect());
+        self.cascade_depths = first_directional.map_or(Vec::new(), |f| list[f..f + cascades as usize].iter().map(|l| l.0.params[1]).filter(|&d| d != UNUSED_LAYER_DEPTH).collect());
         self.plan = plan;
         self.layers = list;
         Ok(())
@@ -544,6 +571,10 @@ pub fn pass<'a>(g: &mut graph::Frame<'a>, inp: FrameInputs<'a>) {
         let r = inp.renderer;
         let frame = &inp.frame.data;
         for layer in 0..maps.plan.layers {
+            // A cascade this frame does not need (cascade_count): never read, not drawn.
+            if maps.layers.get(layer as usize).is_some_and(|(l, _)| l.params[1] == UNUSED_LAYER_DEPTH) {
+                continue;
+            }
             rec.begin_rendering_depth_layer(&maps.image, layer);
             let mut bound: Option<CasterKey> = None;
             let culling = maps.layers.get(layer as usize);

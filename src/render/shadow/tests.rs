@@ -112,3 +112,27 @@ fn a_point_lights_faces_cover_every_direction() {
         assert!(p.x.abs() <= 1.0 && p.y.abs() <= 1.0 && (0.0..=1.0).contains(&p.z), "{d} -> {p}");
     }
 }
+
+#[test]
+fn a_compact_depth_range_gets_one_cascade_and_a_deep_one_all() {
+    assert_eq!(cascade_count(23.6, 24.7, 4), 1);
+    assert_eq!(cascade_count(1.0, 1.5, 4), 1);
+    assert_eq!(cascade_count(1.0, 2.0, 4), 2);
+    assert_eq!(cascade_count(0.1, 50.0, 4), 4);
+    assert_eq!(cascade_count(0.1, 50.0, 2), 2);
+    assert_eq!(cascade_count(5.0, 5.0, 4), 1);
+    // A model seen from 24 units: one real layer holding the whole range, three unused
+    // ones that no depth selects and that cull every caster.
+    let camera = Camera { eye: Vec3::new(0.0, 0.0, 24.0), target: Vec3::ZERO, up: Vec3::Y, fov_y_deg: 30.0, near: 0.1, far: 100.0 };
+    let bounds = (Vec3::splat(-0.5), Vec3::splat(0.5));
+    let s = ShadowSettings { map_size: 1024, ..ShadowSettings::ON };
+    let layers = directional_layers(Vec3::new(-1.0, -1.0, -1.0).normalize(), &camera, 1.0, bounds, &s);
+    assert_eq!(layers.len(), 4, "the light keeps its four layers");
+    let (near, far) = visible_depths(&camera, bounds);
+    assert!((layers[0].0.params[1] - far).abs() < 1e-4 && near > 23.0, "the one cascade ends at the far depth {far}: {:?}", layers[0].0.params);
+    assert!(box_reaches(&layers[0].0, &layers[0].1, bounds));
+    for (l, r) in &layers[1..] {
+        assert_eq!(l.params[1], UNUSED_LAYER_DEPTH);
+        assert!(!box_reaches(l, r, bounds), "an unused layer culls every caster");
+    }
+}
