@@ -422,6 +422,13 @@ pub struct ShadowMaps {
     pub cascade_depths: Vec<f32>,
     /// The layers as last written, with their reach (the pass culls casters against them).
     pub layers: Vec<(ShadowLayer, Reach)>,
+    /// Whether the next pass clears the layers no cascade uses too: true until the first
+    /// pass after the maps are made has recorded it (it takes the flag). Unused layers are never read,
+    /// but a layer first written many frames later (the camera moved, the depth range
+    /// grew) would only then make its memory resident on a driver that allocates lazily
+    /// (lavapipe: a 2048² layer is 16 MB), so a session's memory would creep up as the
+    /// view changed; cleared once, the maps' memory is all resident from the start.
+    pub clear_unused: std::sync::atomic::AtomicBool,
 }
 
 impl ShadowMaps {
@@ -431,7 +438,7 @@ impl ShadowMaps {
         let image = Image::new(device, "Shadow maps", ImageDesc::shadow_array(size, n, SHADOW_FORMAT))?;
         let sampler = Sampler::shadow_compare(device)?;
         let buffer = Buffer::new(device, "Shadows", SHADOWS_BYTES, raw::BufferUsageFlags::STORAGE_BUFFER, MemoryLocation::CpuToGpu)?;
-        Ok(ShadowMaps { image, sampler, buffer, plan: ShadowPlan::default(), cascade_depths: Vec::new(), layers: Vec::new() })
+        Ok(ShadowMaps { image, sampler, buffer, plan: ShadowPlan::default(), cascade_depths: Vec::new(), layers: Vec::new(), clear_unused: std::sync::atomic::AtomicBool::new(true) })
     }
 
     /// Whether the maps have room for `plan` at `size`.
@@ -570,9 +577,15 @@ pub fn pass<'a>(g: &mut graph::Frame<'a>, inp: FrameInputs<'a>) {
     g.pass("shadows", uses, move |rec| {
         let r = inp.renderer;
         let frame = &inp.frame.data;
+        let clear_unused = maps.clear_unused.swap(false, std::sync::atomic::Ordering::Relaxed);
         for layer in 0..maps.plan.layers {
-            // A cascade this frame does not need (cascade_count): never read, not drawn.
+            // A cascade this frame does not need (cascade_count): never read, not drawn
+            // (cleared on the maps' first frame alone: ShadowMaps::clear_unused).
             if maps.layers.get(layer as usize).is_some_and(|(l, _)| l.params[1] == UNUSED_LAYER_DEPTH) {
+                if clear_unused {
+                    rec.begin_rendering_depth_layer(&maps.image, layer);
+                    rec.end_rendering();
+                }
                 continue;
             }
             rec.begin_rendering_depth_layer(&maps.image, layer);
