@@ -342,9 +342,8 @@ pub fn directional_layers(dir: Vec3, camera: &Camera, aspect: f32, bounds: (Vec3
             let reach = Reach { lo: Vec3::new(lo.x, lo.y, 0.0) - margin, hi: hi + margin, planes };
             (ShadowLayer { world_to_clip: world_to_clip.to_cols_array_2d(), params: [texel, w[1], 0.0, 0.0] }, reach)
         })
-        .collect::<Vec<_>>()
-        .into_iter()
-        .chain(std::iter::repeat_n((), given as usize).map(|_| unused))
+        // The layers the frame needs, then unused ones up to the light's `given`.
+        .chain(std::iter::repeat(unused))
         .take(given as usize)
         .collect()
 }
