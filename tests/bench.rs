@@ -127,3 +127,33 @@ fn bench_of_the_path_tracer_times_its_passes() {
         assert!(j["mrays_per_s"].as_f64().is_some_and(|r| r > 0.0 && r.is_finite()), "{j}");
     }
 }
+
+/// `bench --json`'s `passes`: every pass of the frame graph by name, in recording order,
+/// each timed; with shadows and occlusion on, their passes come before the forward pass,
+/// and the passes of the frame sum to no more than the frame's own timestamps bracket.
+#[test]
+fn bench_times_every_pass_of_the_frame() {
+    let out = run_ok(&["bench", "spheres", "--size", "96x64", "--frames", "4", "--warmup", "1", "--shadows", "on", "--ao", "gtao", "--json"]);
+    let report: Value = serde_json::from_slice(&out.stdout).expect("stdout is one JSON object");
+    let passes = report["passes"].as_array().unwrap_or_else(|| panic!("no passes: {report}"));
+    let names: Vec<&str> = passes.iter().map(|p| p["name"].as_str().unwrap_or("")).collect();
+    let at = |n: &str| names.iter().position(|&m| m == n).unwrap_or_else(|| panic!("no pass {n} in {names:?}"));
+    assert!(at("shadows") < at("ao prepass") && at("ao prepass") < at("gtao") && at("gtao") < at("forward"), "order {names:?}");
+    assert!(!names.contains(&"timestamp"), "the benchmark's own markers are not passes: {names:?}");
+    let mut sum = 0.0;
+    for p in passes {
+        let s = &p["gpu_ms"];
+        let (median, min, max) = (s["median"].as_f64().unwrap(), s["min"].as_f64().unwrap(), s["max"].as_f64().unwrap());
+        assert!(min >= 0.0 && min <= median && median <= max, "{p}");
+        if p["name"] != "display copy" {
+            sum += min;
+        }
+    }
+    // The minima of the scene's passes fit inside the slowest frame's pass bracket.
+    let frame_max = report["gpu_ms"]["max"].as_f64().unwrap();
+    assert!(sum <= frame_max * 1.01 + 0.01, "passes' minima sum to {sum} ms, frame at most {frame_max} ms");
+    let without = run_ok(&["bench", "spheres", "--size", "96x64", "--frames", "2", "--warmup", "0", "--shadows", "off", "--ao", "off", "--json"]);
+    let report: Value = serde_json::from_slice(&without.stdout).expect("stdout is one JSON object");
+    let names: Vec<&str> = report["passes"].as_array().unwrap().iter().map(|p| p["name"].as_str().unwrap_or("")).collect();
+    assert!(names.contains(&"forward") && !names.contains(&"shadows") && !names.contains(&"gtao"), "{names:?}");
+}

@@ -51,36 +51,43 @@ vec3 shadow_offset(vec3 p, vec3 n, vec3 L, float texel) {
 // depth (1 past the last), a spot light's one layer, a point light's cube face from the
 // direction's largest axis.
 float light_shadow(Light light, vec3 p, vec3 n, vec3 L) {
-    uint first = light.shadow;
+    uint layer = light.shadow;
+    float texelSize;
     if (light.kind == LIGHT_DIRECTIONAL) {
+        // The first cascade whose slice ends at or beyond the point's view depth; the
+        // lookup itself is done once, after the search (a lookup inside the loop would be
+        // inlined once per cascade, and SIMD lanes in different cascades run them all).
         float depth = dot(shadows.viewAxis.xyz, p) + shadows.viewAxis.w;
-        for (uint c = 0u; c < shadows.cascades; ++c) {
-            vec4 params = shadows.layers[first + c].params;
-            if (depth <= params.y) {
-                return shadow_layer_visibility(first + c, shadow_offset(p, n, L, params.x));
-            }
+        uint c = 0u;
+        while (c < shadows.cascades && !(depth <= shadows.layers[layer + c].params.y)) {
+            ++c;
         }
-        return 1.0;
-    }
-    vec3 d = p - light.position;
-    uint layer = first;
-    float along;
-    if (light.kind == LIGHT_POINT) {
-        vec3 a = abs(d);
-        if (a.x >= a.y && a.x >= a.z) {
-            layer += d.x >= 0.0 ? 0u : 1u;
-            along = a.x;
-        } else if (a.y >= a.z) {
-            layer += d.y >= 0.0 ? 2u : 3u;
-            along = a.y;
-        } else {
-            layer += d.z >= 0.0 ? 4u : 5u;
-            along = a.z;
+        if (c == shadows.cascades) {
+            return 1.0;
         }
+        layer += c;
+        texelSize = shadows.layers[layer].params.x;
     } else {
-        along = max(dot(d, light.direction.xyz), 0.0);
+        vec3 d = p - light.position;
+        float along;
+        if (light.kind == LIGHT_POINT) {
+            vec3 a = abs(d);
+            if (a.x >= a.y && a.x >= a.z) {
+                layer += d.x >= 0.0 ? 0u : 1u;
+                along = a.x;
+            } else if (a.y >= a.z) {
+                layer += d.y >= 0.0 ? 2u : 3u;
+                along = a.y;
+            } else {
+                layer += d.z >= 0.0 ? 4u : 5u;
+                along = a.z;
+            }
+        } else {
+            along = max(dot(d, light.direction.xyz), 0.0);
+        }
+        texelSize = shadows.layers[layer].params.x * along;
     }
-    return shadow_layer_visibility(layer, shadow_offset(p, n, L, shadows.layers[layer].params.x * along));
+    return shadow_layer_visibility(layer, shadow_offset(p, n, L, texelSize));
 }
 
 #endif

@@ -109,6 +109,9 @@ struct Report {
     gpu_skin_ms: Option<Summary>,
     /// The shadow maps: layers, size, memory, lights (null without).
     shadows: Option<String>,
+    /// Every pass by name, in recording order, with its GPU time (barriers and
+    /// commands); empty without timestamps.
+    passes: Vec<PassSummary>,
     /// Frames in flight (--ring).
     ring: usize,
     /// What was read back: png, rgba8 or linear (--readback).
@@ -130,6 +133,13 @@ struct Report {
     startup_ms: StartupMs,
     /// 1, 5 and 15 minute load averages when the command ran (CPU drivers share the CPU).
     load_average: Option<[f64; 3]>,
+}
+
+/// One pass of `--json`'s `passes`.
+#[derive(serde::Serialize)]
+struct PassSummary {
+    name: &'static str,
+    gpu_ms: Summary,
 }
 
 /// `--json`'s `clusters`: as `render --stats`' clusters line.
@@ -221,6 +231,9 @@ pub fn run(args: &BenchArgs) -> Result<(), Failure> {
             println!("{text}");
         } else {
             print_table(&report);
+            if args.passes {
+                print_passes(&report);
+            }
         }
         Ok(())
     })
@@ -249,6 +262,7 @@ fn report(ctx: &crate::render::Context, name: &str, scene: &Scene, settings: &Fr
         gpu_ao_ms: Summary::of(&r.gpu_ao_ms),
         gpu_skin_ms: Summary::of(&r.gpu_skin_ms),
         shadows: r.shadows.clone(),
+        passes: r.passes.iter().filter_map(|(name, t)| Some(PassSummary { name, gpu_ms: Summary::of(t)? })).collect(),
         ring: args.ring as usize,
         readback: args.readback.clone(),
         frame_ms,
@@ -315,6 +329,14 @@ fn print_table(r: &Report) {
     row("frame (wall, steady)", &r.frame_ms);
     if let Some(b) = r.png_bytes {
         println!("PNG:      {b} bytes");
+    }
+}
+
+/// `bench --passes`: each pass's GPU time, in recording order.
+fn print_passes(r: &Report) {
+    println!("{:<24}{:>10}{:>10}{:>10}", "GPU ms per pass", "median", "min", "max");
+    for p in &r.passes {
+        println!("  {:<22}{:>10.3}{:>10.3}{:>10.3}", p.name, p.gpu_ms.median, p.gpu_ms.min, p.gpu_ms.max);
     }
 }
 

@@ -115,6 +115,10 @@ pub struct BenchResult {
     pub gpu_ao_ms: Vec<f64>,
     /// The skinning pass's part of gpu_ms (empty when nothing is posed: `--skinning gpu`).
     pub gpu_skin_ms: Vec<f64>,
+    /// Every pass of the frame by name, in recording order, with its GPU time per
+    /// measured frame (from a timestamp after each pass: its barriers and commands;
+    /// passes of one name summed). Empty on a device without timestamps.
+    pub passes: Vec<(&'static str, Vec<f64>)>,
     /// The shadow maps (ShadowMaps::describe).
     pub shadows: Option<String>,
     /// Wall time per frame in the steady state: from one frame's output being in host
@@ -262,10 +266,43 @@ struct Collected {
     read: f64,
     encode: Option<(f64, usize)>,
     image: vk::Readback,
+    /// Each pass's GPU time (PassTimes), in recording order.
+    passes: Vec<(&'static str, f64)>,
+}
+
+/// Queries of each of a frame's two pass timers (graph::Frame::time_passes): the
+/// benchmark's own graph (skinning, shadows, occlusion) and the frame's.
+const PASS_QUERIES: u32 = 64;
+
+/// One frame slot's pass timers: two pools and the names of the passes they time.
+struct PassTimes {
+    pools: [vk::TimestampPool; 2],
+    names: [Vec<&'static str>; 2],
+}
+
+impl PassTimes {
+    /// Each timed pass's milliseconds: query k to k + 1 of each pool. The "timestamp"
+    /// passes that delimit the benchmark's own timings are left out.
+    fn read(&self) -> Result<Vec<(&'static str, f64)>> {
+        let mut out = Vec::new();
+        for (pool, names) in self.pools.iter().zip(&self.names) {
+            let n = (names.len() as u32 + 1).min(PASS_QUERIES);
+            if n < 2 {
+                continue;
+            }
+            let ticks = pool.read_first(n)?;
+            for (k, &name) in names.iter().enumerate().take(n as usize - 1) {
+                if name != "timestamp" {
+                    out.push((name, pool.elapsed_ms(&ticks, k, k + 1)));
+                }
+            }
+        }
+        Ok(out)
+    }
 }
 
 /// Waits for the frame in `slot`, reads its output and (BenchOutput::Png) encodes it.
-fn collect(submitter: &mut vk::Submitter, pool: Option<&vk::TimestampPool>, display: &DisplayPass, slot: usize, settings: &FrameSettings, cfg: &BenchConfig, index: usize) -> Result<Collected> {
+fn collect(submitter: &mut vk::Submitter, pool: Option<&vk::TimestampPool>, passes: Option<&PassTimes>, display: &DisplayPass, slot: usize, settings: &FrameSettings, cfg: &BenchConfig, index: usize) -> Result<Collected> {
     let output = cfg.output;
     let t0 = Instant::now();
     submitter.wait()?;
@@ -303,7 +340,11 @@ fn collect(submitter: &mut vk::Submitter, pool: Option<&vk::TimestampPool>, disp
         None => None,
     };
     let image = vk::Readback { width: settings.width, height: settings.height, rgba, display: rgba8, half: None };
-    Ok(Collected { gpu, wait: ms(t0, t1), read: ms(t1, t2), encode, image })
+    let passes = match passes {
+        Some(p) => p.read()?,
+        None => Vec::new(),
+    };
+    Ok(Collected { gpu, wait: ms(t0, t1), read: ms(t1, t2), encode, image, passes })
 }
 
 /// Builds everything `scene` needs, then runs `cfg.warmup` unmeasured and `cfg.frames`
@@ -337,6 +378,14 @@ pub fn run(ctx: &Context, scene: &Scene, settings: &FrameSettings, cfg: BenchCon
         submitters.push(vk::Submitter::new(device)?);
         pools.push(if device.info.timestamps { Some(vk::TimestampPool::new(device, timestamp_count(settings.path))?) } else { None });
     }
+    let mut pass_times = Vec::new();
+    for _ in 0..ring {
+        pass_times.push(if device.info.timestamps {
+            Some(PassTimes { pools: [vk::TimestampPool::new(device, PASS_QUERIES)?, vk::TimestampPool::new(device, PASS_QUERIES)?], names: [Vec::new(), Vec::new()] })
+        } else {
+            None
+        });
+    }
     // The uniforms do not change between frames: written once, before any frame is in
     // flight (the host never writes memory a pending frame reads).
     own.data.update(scene, settings.width, settings.height)?;
@@ -361,6 +410,14 @@ pub fn run(ctx: &Context, scene: &Scene, settings: &FrameSettings, cfg: BenchCon
         }
         if i < cfg.warmup as usize {
             return;
+        }
+        for (name, t) in c.passes {
+            // Passes of one name (the readback's parts, say) are summed per frame.
+            match out.passes.iter_mut().find(|(n, _)| *n == name) {
+                Some((_, times)) if times.len() == i - cfg.warmup as usize + 1 => *times.last_mut().unwrap_or(&mut 0.0) += t,
+                Some((_, times)) => times.push(t),
+                None => out.passes.push((name, vec![t])),
+            }
         }
         if let Some(g) = c.gpu {
             out.gpu_ms.push(g.pass);
@@ -391,17 +448,27 @@ pub fn run(ctx: &Context, scene: &Scene, settings: &FrameSettings, cfg: BenchCon
         let slot = i % ring;
         if i >= ring {
             // The slot's previous frame: read before its buffers are written again.
-            let c = collect(&mut submitters[slot], pools[slot].as_ref(), &display, slot, settings, &cfg, i - ring)?;
+            let c = collect(&mut submitters[slot], pools[slot].as_ref(), pass_times[slot].as_ref(), &display, slot, settings, &cfg, i - ring)?;
             record(i - ring, &mut out, c, &mut last_done);
         }
         let ts = &pools[slot];
         let inp = own.inputs(&renderer, key, scene, &res, &env);
         let (tgt, disp) = (&target, &display);
+        let timer = pass_times[slot].as_mut();
         submitters[slot].submit(|rec| {
             if let Some(q) = ts {
                 rec.reset_queries(q);
                 rec.write_timestamp(q, raw::PipelineStageFlags2::TOP_OF_PIPE, TS_BEGIN);
             }
+            let (timer_pools, timer_names) = match timer {
+                Some(t) => {
+                    for p in &t.pools {
+                        rec.reset_queries(p);
+                    }
+                    (Some(&t.pools), Some(&mut t.names))
+                }
+                None => (None, None),
+            };
             let pass_end = pass_end_stage(settings.path);
             let between = move |rec: &mut vk::CommandRecorder| {
                 if let Some(q) = ts {
@@ -432,6 +499,11 @@ pub fn run(ctx: &Context, scene: &Scene, settings: &FrameSettings, cfg: BenchCon
                 }
                 Ok(())
             });
+            let mut timer_names = timer_names;
+            if let (Some(p), Some(n)) = (timer_pools, timer_names.as_deref_mut()) {
+                g.time_passes(&p[0]);
+                n[0] = g.names();
+            }
             g.record(rec).map_err(|e| vk::Error::Other(e.to_string()))?;
             let inp = FrameInputs { shadows_recorded: true, ..inp };
             record_frame(rec, inp, TargetImages::of(tgt), between, |g| {
@@ -452,6 +524,10 @@ pub fn run(ctx: &Context, scene: &Scene, settings: &FrameSettings, cfg: BenchCon
                 if i + 1 == total {
                     frame.cluster_counts_pass(g);
                 }
+                if let (Some(p), Some(n)) = (timer_pools, timer_names) {
+                    g.time_passes(&p[1]);
+                    n[1] = g.names();
+                }
                 Ok(())
             })
             .map_err(|e| vk::Error::Other(e.to_string()))?;
@@ -460,7 +536,7 @@ pub fn run(ctx: &Context, scene: &Scene, settings: &FrameSettings, cfg: BenchCon
     }
     for i in total.saturating_sub(ring)..total {
         let slot = i % ring;
-        let c = collect(&mut submitters[slot], pools[slot].as_ref(), &display, slot, settings, &cfg, i)?;
+        let c = collect(&mut submitters[slot], pools[slot].as_ref(), pass_times[slot].as_ref(), &display, slot, settings, &cfg, i)?;
         record(i, &mut out, c, &mut last_done);
     }
     out.clusters = frame.cluster_counts()?;

@@ -7,7 +7,7 @@
 //! built this way.
 
 use super::Result;
-use crate::vk::{Access, Buffer, CommandRecorder, Image};
+use crate::vk::{Access, Buffer, CommandRecorder, Image, TimestampPool};
 
 /// One image or buffer a pass uses.
 #[derive(Clone, Copy)]
@@ -73,11 +73,21 @@ struct Pass<'a> {
 #[derive(Default)]
 pub struct Frame<'a> {
     passes: Vec<Pass<'a>>,
+    /// `time_passes`: the pool whose query 0 is written before the first pass and query
+    /// k + 1 after pass k.
+    timer: Option<&'a TimestampPool>,
 }
 
 impl<'a> Frame<'a> {
     pub fn new() -> Frame<'a> {
-        Frame { passes: Vec::new() }
+        Frame { passes: Vec::new(), timer: None }
+    }
+
+    /// Times every pass into `pool` (reset by the caller earlier in the same submission):
+    /// query 0 before the first pass, query k + 1 after pass k (passes beyond the pool's
+    /// size are not timed). `bench --passes` reads them.
+    pub fn time_passes(&mut self, pool: &'a TimestampPool) {
+        self.timer = Some(pool);
     }
 
     /// Appends a pass that uses `uses` and records `body`.
@@ -93,7 +103,14 @@ impl<'a> Frame<'a> {
     /// Records every pass: its declared accesses (barriers derived), then its commands,
     /// then the host's reads of what it wrote for the host.
     pub fn record(self, rec: &mut CommandRecorder) -> Result<()> {
-        for pass in self.passes {
+        let timer = self.timer;
+        let stamp = |rec: &mut CommandRecorder, query: u32| {
+            if let Some(pool) = timer.filter(|p| query < p.count) {
+                rec.write_timestamp(pool, ash::vk::PipelineStageFlags2::ALL_COMMANDS, query);
+            }
+        };
+        stamp(rec, 0);
+        for (k, pass) in self.passes.into_iter().enumerate() {
             let mut buffers = Vec::new();
             let mut to_host = Vec::new();
             for u in &pass.uses {
@@ -113,6 +130,7 @@ impl<'a> Frame<'a> {
             rec.access_buffers(&buffers);
             (pass.body)(rec)?;
             rec.access_buffers(&to_host);
+            stamp(rec, k as u32 + 1);
         }
         Ok(())
     }

@@ -27,6 +27,10 @@ pub struct BenchArgs {
     /// Print one JSON object instead of the table.
     #[arg(long)]
     pub json: bool,
+    /// Also print every pass's GPU time (a timestamp after each pass of the frame graph:
+    /// its barriers and commands), median/min/max; --json always has them.
+    #[arg(long)]
+    pub passes: bool,
     /// Frames in flight: with 2 or more the GPU draws the next frame while the host reads
     /// and encodes the last one; 1 runs each frame to the end before the next.
     #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u32).range(1..=8))]
