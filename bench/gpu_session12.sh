@@ -32,14 +32,14 @@ step() { # step NAME TIMEOUT COMMAND...: output to $OUT/s11/NAME.txt, its summar
     timeout "$t" "$@" >"$OUT/s11/$name.txt" 2>&1
     rc=$?
     echo "== $name rc=$rc $((($(date +%s%N) - s) / 1000000)) ms" >>"$OUT/bench.txt"
-    grep -E "GPU pass|skinning pass|shadow pass|occlusion|GPU display|Mrays|rays/s|noise|wall|total:|^shadows:" "$OUT/s11/$name.txt" >>"$OUT/bench.txt"
+    grep -E "GPU pass|skinning pass|shadow pass|occlusion|GPU display|Mrays|rays/s|noise|wall|total:|^shadows:|^  (shadows|ao |gtao|forward|background|skin)" "$OUT/s11/$name.txt" >>"$OUT/bench.txt"
 }
 sky=.gpu/sky.hdr
 for round in 1 2; do
     step "skin_gpu_$round" 60 $K bench /tmp/tube.glb --device gpu --time 1 --skinning gpu --size 1920x1080 --frames 60 --warmup 5
     step "skin_cpu_$round" 60 $K bench /tmp/tube.glb --device gpu --time 1 --skinning cpu --size 1920x1080 --frames 60 --warmup 5
 done
-B="bench spheres --device gpu --size 1920x1080 --frames 60 --warmup 5 --env $sky"
+B="bench spheres --device gpu --size 1920x1080 --frames 60 --warmup 5 --env $sky --passes"
 for round in 1 2; do
     step "both_$round" 60 $K $B
     step "none_$round" 60 $K $B --shadows off --ao off

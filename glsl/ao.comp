@@ -109,7 +109,7 @@ void main() {
                 if (any(lessThan(q, ivec2(0))) || any(greaterThanEqual(q, aoPc.size))) {
                     continue;
                 }
-                float d = imageLoad(normalDepth, q).w;
+                float d = imageLoad(viewDepth, q).r;
                 if (!(d > 0.0)) {
                     continue;
                 }

@@ -33,7 +33,7 @@ void main() {
         for (int x = DENOISE_FIRST; x < DENOISE_FIRST + AO_PATTERN; ++x) {
             ivec2 c = clamp(cell + ivec2(x, y), ivec2(0), aoPc.outSize - 1);
             ivec2 q = cell_pixel(c);
-            float d = imageLoad(normalDepth, q).w;
+            float d = imageLoad(viewDepth, q).r;
             if (!(d > 0.0)) {
                 continue;
             }

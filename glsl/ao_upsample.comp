@@ -37,7 +37,7 @@ void main() {
         for (int x = 0; x <= odd.x; ++x) {
             ivec2 c = min(base + ivec2(x, y), aoPc.outSize - 1);
             ivec2 q = cell_pixel(c);
-            float d = imageLoad(normalDepth, q).w;
+            float d = imageLoad(viewDepth, q).r;
             if (!(d > 0.0)) {
                 continue;
             }

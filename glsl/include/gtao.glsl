@@ -11,6 +11,8 @@
 #define AO_PATTERN 4
 
 layout(set = 0, binding = 0, rgba32f) uniform readonly image2D normalDepth;
+// The prepass's view depth alone (normalDepth's w): the neighbours' reads.
+layout(set = 0, binding = 3, r32f) uniform readonly image2D viewDepth;
 
 layout(push_constant, std430) uniform AoPc {
     // The view-space ray through pixel coordinate p (pixel centres at +0.5) at view depth

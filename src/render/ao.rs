@@ -31,16 +31,21 @@ pub const DEFAULT_AO_RADIUS: f32 = 1.0;
 /// The prepass's normal-and-depth format: fp32 depth keeps the reconstructed positions'
 /// differences exact enough at any distance (fp16 would step by 1/1024 of the depth).
 pub const NORMAL_DEPTH_FORMAT: raw::Format = raw::Format::R32G32B32A32_SFLOAT;
+/// The prepass's second target, the view depth alone: GTAO's marching and the denoise's
+/// and upsample's neighbours read it, 4 bytes a texel against 16 (on lavapipe at
+/// 1280x720 the marching read a quarter of the memory, see docs/performance.md).
+pub const VIEW_DEPTH_FORMAT: raw::Format = raw::Format::R32_SFLOAT;
 /// The prepass's own depth buffer.
 pub const PREPASS_DEPTH_FORMAT: raw::Format = raw::Format::D32_SFLOAT;
 /// The occlusion images' format: one fp32 channel, a storage format every device has.
 pub const AO_FORMAT: raw::Format = raw::Format::R32_SFLOAT;
 /// Bytes per pixel of the occlusion's images at full resolution: the prepass's normal and
-/// depth (16) and depth buffer (4), the raw and the denoised visibility (4 each).
-pub const AO_BYTES_PER_PIXEL: u64 = 16 + 4 + 4 + 4;
-/// The same at half resolution: the prepass (16 + 4) and the upsampled visibility (4) a
-/// pixel, the raw and the denoised cells (4 each) a quarter pixel.
-pub const AO_HALF_BYTES_PER_PIXEL: u64 = 16 + 4 + 4 + (4 + 4) / 4;
+/// depth (16), view depth (4) and depth buffer (4), the raw and the denoised visibility
+/// (4 each).
+pub const AO_BYTES_PER_PIXEL: u64 = 16 + 4 + 4 + 4 + 4;
+/// The same at half resolution: the prepass (16 + 4 + 4) and the upsampled visibility (4)
+/// a pixel, the raw and the denoised cells (4 each) a quarter pixel.
+pub const AO_HALF_BYTES_PER_PIXEL: u64 = 16 + 4 + 4 + 4 + (4 + 4) / 4;
 /// glsl/include/gtao.glsl AO_GROUP_SIZE: square tiles of the occlusion passes.
 pub const AO_GROUP_SIZE: u32 = 8;
 
@@ -172,7 +177,7 @@ impl AoPipelines {
     pub fn new(device: &Arc<Device>) -> Result<AoPipelines> {
         let cs = raw::ShaderStageFlags::COMPUTE;
         let binding = |b| LayoutBinding { binding: b, ty: raw::DescriptorType::STORAGE_IMAGE, stages: cs };
-        let set_layout = DescriptorSetLayout::new(device, &[binding(0), binding(1), binding(2)])?;
+        let set_layout = DescriptorSetLayout::new(device, &[binding(0), binding(1), binding(2), binding(3)])?;
         let layout = PipelineLayout::new(device, &[&set_layout], std::mem::size_of::<AoPc>() as u32, cs)?;
         let gtao = ComputePipeline::new(device, &super::shader(device, "ao.comp")?, &SpecConstants::default(), &layout)?;
         let denoise = ComputePipeline::new(device, &super::shader(device, "ao_denoise.comp")?, &SpecConstants::default(), &layout)?;
@@ -185,6 +190,8 @@ impl AoPipelines {
 struct AoTargets {
     depth: Image,
     normal_depth: Image,
+    /// normal_depth's w alone (VIEW_DEPTH_FORMAT).
+    view_depth: Image,
     /// GTAO's visibility on the occlusion's grid.
     raw: Image,
     /// At half resolution, the denoised cells (None: the denoise writes `AoImages::image`).
@@ -226,23 +233,26 @@ impl AoImages {
             AoResolution::Full => None,
         };
         let normal_depth = Image::new(device, "AO normal and depth", ImageDesc::gbuffer_target(width, height, NORMAL_DEPTH_FORMAT))?;
+        let view_depth = Image::new(device, "AO view depth", ImageDesc::gbuffer_target(width, height, VIEW_DEPTH_FORMAT))?;
         let depth = Image::new(device, "AO prepass depth", ImageDesc::depth_target(width, height, PREPASS_DEPTH_FORMAT))?;
-        let pool = DescriptorPool::new(device, 2, 6)?;
+        let pool = DescriptorPool::new(device, 2, 8)?;
         let set = pool.allocate(&pipelines.set_layout)?;
         pool.write_storage_image(set, 0, &normal_depth);
         pool.write_storage_image(set, 1, &raw_ao);
         pool.write_storage_image(set, 2, half.as_ref().unwrap_or(&image));
+        pool.write_storage_image(set, 3, &view_depth);
         let upsample_set = match &half {
             Some(h) => {
                 let s = pool.allocate(&pipelines.set_layout)?;
                 pool.write_storage_image(s, 0, &normal_depth);
                 pool.write_storage_image(s, 1, h);
                 pool.write_storage_image(s, 2, &image);
+                pool.write_storage_image(s, 3, &view_depth);
                 Some(s)
             }
             None => None,
         };
-        let targets = AoTargets { depth, normal_depth, raw: raw_ao, half, pipelines, _pool: pool, set, upsample_set };
+        let targets = AoTargets { depth, normal_depth, view_depth, raw: raw_ao, half, pipelines, _pool: pool, set, upsample_set };
         Ok(AoImages { image, sampler: Sampler::new(device, SamplerDesc::linear_clamp())?, targets: Some(targets), pc: AoPc::zeroed() })
     }
 
@@ -270,7 +280,7 @@ impl AoImages {
 
     /// Bytes of the occlusion's images (0 for the stand-in), for `--stats`.
     pub fn bytes(&self) -> u64 {
-        self.targets.as_ref().map_or(0, |t| self.image.bytes + t.raw.bytes + t.half.as_ref().map_or(0, |h| h.bytes) + t.normal_depth.bytes + t.depth.bytes)
+        self.targets.as_ref().map_or(0, |t| self.image.bytes + t.raw.bytes + t.half.as_ref().map_or(0, |h| h.bytes) + t.normal_depth.bytes + t.view_depth.bytes + t.depth.bytes)
     }
 }
 
@@ -291,12 +301,12 @@ pub fn pass<'a>(g: &mut graph::Frame<'a>, inp: FrameInputs<'a>) {
             })
         })
         .collect();
-    let mut uses = vec![Use::overwrite(&t.depth, Access::DepthAttachment), Use::overwrite(&t.normal_depth, Access::ColorAttachment)];
+    let mut uses = vec![Use::overwrite(&t.depth, Access::DepthAttachment), Use::overwrite(&t.normal_depth, Access::ColorAttachment), Use::overwrite(&t.view_depth, Access::ColorAttachment)];
     uses.extend(inp.posed(Access::VertexInput));
     g.pass("ao prepass", uses, move |rec| {
         let r = inp.renderer;
         let frame = &inp.frame.data;
-        rec.begin_rendering_targets(&[&t.normal_depth], [0.0; 4], Some(&t.depth));
+        rec.begin_rendering_targets(&[&t.normal_depth, &t.view_depth], [0.0; 4], Some(&t.depth));
         let mut bound: Option<super::shadow::CasterKey> = None;
         for &i in &order {
             let inst = &inp.scene.instances[i];
@@ -326,7 +336,7 @@ pub fn pass<'a>(g: &mut graph::Frame<'a>, inp: FrameInputs<'a>) {
     let pc = ao.pc;
     let groups = (pc.out_size[0].max(0) as u32).div_ceil(AO_GROUP_SIZE);
     let rows = (pc.out_size[1].max(0) as u32).div_ceil(AO_GROUP_SIZE);
-    g.pass("gtao", vec![Use::keep(&t.normal_depth, Access::ComputeStorageRead), Use::overwrite(&t.raw, Access::ComputeStorageWrite)], move |rec| {
+    g.pass("gtao", vec![Use::keep(&t.normal_depth, Access::ComputeStorageRead), Use::keep(&t.view_depth, Access::ComputeStorageRead), Use::overwrite(&t.raw, Access::ComputeStorageWrite)], move |rec| {
         let p = &t.pipelines;
         rec.bind_compute_pipeline(&p.gtao);
         rec.bind_descriptor_set(raw::PipelineBindPoint::COMPUTE, &p.layout, 0, t.set, &[]);
@@ -337,7 +347,7 @@ pub fn pass<'a>(g: &mut graph::Frame<'a>, inp: FrameInputs<'a>) {
     let denoised = t.half.as_ref().unwrap_or(&ao.image);
     g.pass(
         "ao denoise",
-        vec![Use::keep(&t.normal_depth, Access::ComputeStorageRead), Use::keep(&t.raw, Access::ComputeStorageRead), Use::overwrite(denoised, Access::ComputeStorageWrite)],
+        vec![Use::keep(&t.normal_depth, Access::ComputeStorageRead), Use::keep(&t.view_depth, Access::ComputeStorageRead), Use::keep(&t.raw, Access::ComputeStorageRead), Use::overwrite(denoised, Access::ComputeStorageWrite)],
         move |rec| {
             let p = &t.pipelines;
             rec.bind_compute_pipeline(&p.denoise);
@@ -351,7 +361,7 @@ pub fn pass<'a>(g: &mut graph::Frame<'a>, inp: FrameInputs<'a>) {
     let (groups, rows) = ((pc.size[0].max(0) as u32).div_ceil(AO_GROUP_SIZE), (pc.size[1].max(0) as u32).div_ceil(AO_GROUP_SIZE));
     g.pass(
         "ao upsample",
-        vec![Use::keep(&t.normal_depth, Access::ComputeStorageRead), Use::keep(half, Access::ComputeStorageRead), Use::overwrite(&ao.image, Access::ComputeStorageWrite)],
+        vec![Use::keep(&t.normal_depth, Access::ComputeStorageRead), Use::keep(&t.view_depth, Access::ComputeStorageRead), Use::keep(half, Access::ComputeStorageRead), Use::overwrite(&ao.image, Access::ComputeStorageWrite)],
         move |rec| {
             let p = &t.pipelines;
             rec.bind_compute_pipeline(&p.upsample);

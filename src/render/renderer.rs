@@ -268,7 +268,7 @@ impl Renderer {
             return Ok(());
         }
         let fragment = if key.cutout { "ao_prepass_mask.frag" } else { "ao_prepass.frag" };
-        let p = self.depth_pass_pipeline(key, "ao_prepass.vert", Some(fragment), &[0, 1, 2], &[ao::NORMAL_DEPTH_FORMAT], ao::PREPASS_DEPTH_FORMAT, None)?;
+        let p = self.depth_pass_pipeline(key, "ao_prepass.vert", Some(fragment), &[0, 1, 2], &[ao::NORMAL_DEPTH_FORMAT, ao::VIEW_DEPTH_FORMAT], ao::PREPASS_DEPTH_FORMAT, None)?;
         self.ao_pipelines.insert(key, p);
         Ok(())
     }
