@@ -181,7 +181,7 @@ impl WindowGpu {
         self.resources = None;
         self.path = None;
         self.scene_generation += 1;
-        let res = SceneResources::upload(&self.ctx.device, &mut self.submitter, scene, self.renderer.material_layout(), color)?;
+        let res = SceneResources::upload(&self.ctx.device, &mut self.submitter, scene, self.renderer.material_layout(), color, true)?;
         let had_env = self.env.as_ref().map(|e| e.present);
         let settings = render::FrameSettings {
             ibl: if scene.environment.is_some() { render::IblMode::SplitSum } else { render::IblMode::Off },

@@ -108,7 +108,7 @@ impl Offscreen {
             let upload = s.spawn(move || -> Result<(Submitter, SceneResources, f64)> {
                 let t = Instant::now();
                 let mut submitter = Submitter::new(device)?;
-                let res = SceneResources::upload_cached(device, &mut submitter, scene, &material_layout, settings.color, textures)?;
+                let res = SceneResources::upload_cached(device, &mut submitter, scene, &material_layout, settings.color, textures, settings.shadows.enabled)?;
                 Ok((submitter, res, ms(t, Instant::now())))
             });
             let built = renderer.prepare_scene(key, scene, settings.specialize);

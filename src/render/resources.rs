@@ -29,6 +29,11 @@ pub struct GpuMesh {
     pub centre: glam::Vec3,
     /// What the skinning pass poses `vertices` from, for a mesh of a played scene.
     pub deform: Option<super::skin::GpuDeform>,
+    /// The shadow pass's coarser levels (render/shadow/lod.rs): their indices into
+    /// `vertices`, every level concatenated, and the levels (empty: the pass draws the
+    /// mesh itself).
+    pub shadow_indices: Option<Buffer>,
+    pub shadow_lods: Vec<super::shadow::lod::ShadowLod>,
 }
 
 /// Upload statistics for `--stats`.
@@ -163,8 +168,10 @@ fn texture_hash(w: u32, h: u32, levels: &[Vec<u8>]) -> u64 {
 }
 
 impl SceneResources {
-    pub fn upload(device: &Arc<Device>, submitter: &mut Submitter, scene: &Scene, material_layout: &DescriptorSetLayout, color: ColorMode) -> Result<SceneResources> {
-        SceneResources::upload_cached(device, submitter, scene, material_layout, color, None)
+    /// Uploads `scene`; with `shadow_lods`, each static mesh's shadow levels too
+    /// (render/shadow/lod.rs: built only for frames that draw shadow maps).
+    pub fn upload(device: &Arc<Device>, submitter: &mut Submitter, scene: &Scene, material_layout: &DescriptorSetLayout, color: ColorMode, shadow_lods: bool) -> Result<SceneResources> {
+        SceneResources::upload_cached(device, submitter, scene, material_layout, color, None, shadow_lods)
     }
 
     /// `upload`, taking textures from `cache` where it has them and adding the new ones.
@@ -175,9 +182,15 @@ impl SceneResources {
         material_layout: &DescriptorSetLayout,
         color: ColorMode,
         mut cache: Option<&mut TextureCache>,
+        shadow_lods: bool,
     ) -> Result<SceneResources> {
         let mut staging = Staging::default();
         let mut stats = UploadStats::default();
+        // The shadow levels of the meshes that are not played (a posed mesh's shape
+        // changes under its levels), on every core.
+        let lods: Vec<(Vec<u32>, Vec<super::shadow::lod::ShadowLod>)> =
+            if shadow_lods { crate::par::map(&scene.meshes, |m| if m.deform.is_none() { super::shadow::lod::shadow_lods(m) } else { Default::default() }) } else { vec![Default::default(); scene.meshes.len()] };
+        let lod_offsets: Vec<Option<u64>> = lods.iter().map(|(ix, _)| (!ix.is_empty()).then(|| staging.push(bytemuck::cast_slice(ix)))).collect();
 
         // Meshes: vertex and index data go to device-local buffers.
         let mut mesh_offsets = Vec::new();
@@ -331,7 +344,19 @@ impl SceneResources {
                 }
             }
         }
-        for (((mesh, &(v, i)), &c), &u) in scene.meshes.iter().zip(&mesh_offsets).zip(&color_offsets).zip(&uv1_offsets) {
+        let mut lod_buffers = Vec::new();
+        for (k, (mesh, (ix, levels))) in scene.meshes.iter().zip(&lods).enumerate() {
+            if let Some(off) = lod_offsets[k] {
+                let size = (ix.len() * 4) as u64;
+                let b = Buffer::new(device, &format!("{} shadow levels", mesh.name), size, raw::BufferUsageFlags::INDEX_BUFFER | raw::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuOnly)?;
+                stats.mesh_bytes += size;
+                lod_buffers.push((Some(b), levels.clone(), Some((off, size))));
+            } else {
+                lod_buffers.push((None, Vec::new(), None));
+            }
+        }
+        let lod_copies: Vec<Option<(u64, u64)>> = lod_buffers.iter().map(|l| l.2).collect();
+        for ((((mesh, &(v, i)), &c), &u), (shadow_indices, shadow_lods, _)) in scene.meshes.iter().zip(&mesh_offsets).zip(&color_offsets).zip(&uv1_offsets).zip(lod_buffers) {
             let vb_size = (mesh.vertices.len() * std::mem::size_of::<crate::scene::Vertex>()) as u64;
             let ib_size = (mesh.indices.len() * 4) as u64;
             // A played mesh's vertices are written by the skinning pass too.
@@ -350,11 +375,11 @@ impl SceneResources {
             };
             let (lo, hi) = mesh.vertices.iter().fold((glam::Vec3::splat(f32::INFINITY), glam::Vec3::splat(f32::NEG_INFINITY)), |(lo, hi), v| (lo.min(v.position), hi.max(v.position)));
             let centre = if lo.x <= hi.x { (lo + hi) * 0.5 } else { glam::Vec3::ZERO };
-            meshes.push((GpuMesh { vertices, indices, index_count: mesh.indices.len() as u32, colors, uv1, centre, deform: None }, v, i, vb_size, ib_size, c, cb_size, u, ub_size));
+            meshes.push((GpuMesh { vertices, indices, index_count: mesh.indices.len() as u32, colors, uv1, centre, deform: None, shadow_indices, shadow_lods }, v, i, vb_size, ib_size, c, cb_size, u, ub_size));
         }
         // Every mesh stream: written by the copies, then read as vertex input and (the
         // visibility buffer, through device addresses) by compute shaders.
-        let mut streams: Vec<&Buffer> = meshes.iter().flat_map(|(m, ..)| [Some(&m.vertices), Some(&m.indices), m.colors.as_ref(), m.uv1.as_ref()]).flatten().collect();
+        let mut streams: Vec<&Buffer> = meshes.iter().flat_map(|(m, ..)| [Some(&m.vertices), Some(&m.indices), m.colors.as_ref(), m.uv1.as_ref(), m.shadow_indices.as_ref()]).flatten().collect();
         streams.extend(deform_copies.iter().map(|&(b, ..)| b));
         let declare = |rec: &mut vk::CommandRecorder, accesses: &[vk::Access]| {
             let uses: Vec<(&Buffer, vk::Access)> = streams.iter().flat_map(|&b| accesses.iter().map(move |&a| (b, a))).collect();
@@ -362,12 +387,15 @@ impl SceneResources {
         };
         submitter.run(|rec| {
             declare(rec, &[vk::Access::TransferDst]);
-            for (m, v, i, vb, ib, c, cb, u, ub) in &meshes {
+            for (k, (m, v, i, vb, ib, c, cb, u, ub)) in meshes.iter().enumerate() {
                 if let (Some(buf), Some(off)) = (&m.uv1, u) {
                     rec.copy_buffer(&staging_buffer, *off, buf, *ub);
                 }
                 rec.copy_buffer(&staging_buffer, *v, &m.vertices, *vb);
                 rec.copy_buffer(&staging_buffer, *i, &m.indices, *ib);
+                if let (Some(buf), Some((off, size))) = (&m.shadow_indices, lod_copies[k]) {
+                    rec.copy_buffer(&staging_buffer, off, buf, size);
+                }
                 if let (Some(buf), Some(off)) = (&m.colors, c) {
                     rec.copy_buffer(&staging_buffer, *off, buf, *cb);
                 }

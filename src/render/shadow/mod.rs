@@ -618,8 +618,23 @@ pub fn pass<'a>(g: &mut graph::Frame<'a>, inp: FrameInputs<'a>) {
                 }
                 rec.push_constants(&r.shadow_layout, SHADOW_PUSH_STAGES, bytemuck::bytes_of(&pc));
                 rec.bind_vertex_buffer(&mesh.vertices);
-                rec.bind_index_buffer(&mesh.indices);
-                rec.draw_indexed(mesh.index_count, 0);
+                // An orthographic layer (a cascade) of an opaque caster: the coarsest
+                // level within SHADOW_LOD_TEXELS of its texel (a cut-out one needs its
+                // texture coordinates, which the levels' welding drops).
+                let level = match (&mesh.shadow_indices, culling) {
+                    (Some(b), Some((l, _))) if !key.cutout && l.params[2] == 0.0 => lod::choose(&mesh.shadow_lods, l.params[0], max_scale(inst.model_to_world)).map(|lv| (b, lv)),
+                    _ => None,
+                };
+                match level {
+                    Some((b, lv)) => {
+                        rec.bind_index_buffer(b);
+                        rec.draw_indexed(lv.count, lv.first);
+                    }
+                    None => {
+                        rec.bind_index_buffer(&mesh.indices);
+                        rec.draw_indexed(mesh.index_count, 0);
+                    }
+                }
             }
             rec.end_rendering();
         }
@@ -627,9 +642,23 @@ pub fn pass<'a>(g: &mut graph::Frame<'a>, inp: FrameInputs<'a>) {
     });
 }
 
+/// An upper bound of the factor by which `m` stretches a length: its longest column
+/// when the columns are orthogonal (a rotation and scale, as a glTF node's TRS), else
+/// the Frobenius norm (never below the largest singular value).
+fn max_scale(m: Mat4) -> f32 {
+    let (x, y, z) = (m.x_axis.truncate(), m.y_axis.truncate(), m.z_axis.truncate());
+    let (lx, ly, lz) = (x.length(), y.length(), z.length());
+    // Orthogonal within this fraction of the columns' lengths.
+    const ORTHOGONAL: f32 = 1e-4;
+    let orthogonal = x.dot(y).abs() <= ORTHOGONAL * lx * ly && y.dot(z).abs() <= ORTHOGONAL * ly * lz && z.dot(x).abs() <= ORTHOGONAL * lz * lx;
+    if orthogonal { lx.max(ly).max(lz) } else { (lx * lx + ly * ly + lz * lz).sqrt() }
+}
+
 /// The shadow pass's push constants (MaterialPc) reach both stages: the layer the
 /// vertex stage projects into, the cutoff the fragment stage tests.
 pub const SHADOW_PUSH_STAGES: raw::ShaderStageFlags = raw::ShaderStageFlags::from_raw(raw::ShaderStageFlags::VERTEX.as_raw() | raw::ShaderStageFlags::FRAGMENT.as_raw());
+
+pub mod lod;
 
 #[cfg(test)]
 mod tests;
