@@ -13,7 +13,8 @@ export KAGAMI_SKIP_LOG="$PWD/target/skipped-tests.log"
 mkdir -p target && : > "$KAGAMI_SKIP_LOG"
 cargo build --release --locked
 status=0
-cargo test --release --locked -- --test-threads=2 || status=$?
+# --no-fail-fast: every test binary runs, so one red run lists every failure.
+cargo test --release --locked --no-fail-fast -- --test-threads=2 || status=$?
 skipped=$(wc -l < "$KAGAMI_SKIP_LOG")
 if [ "$skipped" -gt 0 ]; then
     echo "ci/test.sh: $skipped test(s) SKIPPED for missing data:"

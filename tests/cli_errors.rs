@@ -143,12 +143,12 @@ fn a_huge_frame_says_how_much_memory_it_needs_first() {
     // 16384x16384 with the f16 target: colour 8 + depth 4 + the display pass's RGBA8 in
     // host-visible memory and its copy 2 x 4 = 20 bytes per pixel, plus GTAO's images (on
     // by default for the spheres' standard shading, at half resolution: the prepass's
-    // normal-depth RGBA32F 16 and its depth 4, the upsampled occlusion 4, the raw and the
-    // denoised cells 4 + 4 a quarter pixel) = 46 bytes per pixel = 12.3 GB; at full
-    // resolution the cells are pixels (48 bytes, 12.9 GB). The note is printed even when
-    // no device is found.
-    expect_failure(&["render", "--size", "16384x16384"], &NO_DRIVER, 1, "needs about 12.3 GB");
-    expect_failure(&["render", "--size", "16384x16384", "--ao-resolution", "full"], &NO_DRIVER, 1, "needs about 12.9 GB");
+    // normal-depth RGBA32F 16, its view depth R32F 4 and its depth buffer 4, the
+    // upsampled occlusion 4, the raw and the denoised cells 4 + 4 a quarter pixel) = 50
+    // bytes per pixel = 13.4 GB; at full resolution the cells are pixels (52 bytes, 14.0
+    // GB). The note is printed even when no device is found.
+    expect_failure(&["render", "--size", "16384x16384"], &NO_DRIVER, 1, "needs about 13.4 GB");
+    expect_failure(&["render", "--size", "16384x16384", "--ao-resolution", "full"], &NO_DRIVER, 1, "needs about 14.0 GB");
 }
 
 #[test]
