@@ -149,6 +149,15 @@ pub struct Image {
     pub(crate) state: std::sync::Mutex<Vec<super::sync::Access>>,
 }
 
+/// Images of at least this many bytes get memory of their own (a dedicated allocation)
+/// instead of a place in the allocator's shared blocks: the shadow maps (32 MiB for the
+/// default scene on lavapipe), large render targets and textures. Their memory is
+/// returned when they are dropped, and re-creating one (a new scene's maps) never has to
+/// find 32 MiB free in a block the small images fragment: a second 256 MiB block that
+/// held such an image for a while made the window's resident memory swing by the image's
+/// size between frames (tests/window.rs, the scripted session), on the old code as well.
+const DEDICATED_IMAGE_BYTES: u64 = 16 << 20;
+
 impl Image {
     pub fn new(device: &Arc<Device>, name: &str, desc: ImageDesc) -> Result<Image> {
         let info = vk::ImageCreateInfo::default()
@@ -172,7 +181,7 @@ impl Image {
             requirements,
             location: MemoryLocation::GpuOnly,
             linear: false,
-            allocation_scheme: AllocationScheme::GpuAllocatorManaged,
+            allocation_scheme: if requirements.size >= DEDICATED_IMAGE_BYTES { AllocationScheme::DedicatedImage(raw) } else { AllocationScheme::GpuAllocatorManaged },
         });
         let allocation = match allocation {
             Ok(a) => a,
