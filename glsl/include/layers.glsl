@@ -12,6 +12,38 @@
 // d line: ior_{r,b} = ior -/+ (ior - 1) DISPERSION_HALF_SPREAD dispersion.
 const float DISPERSION_HALF_SPREAD = 0.025;
 
+// Squared length under which anisotropy_direction's vectors count as zero: far below a
+// unit vector's, far above fp32 denormals (surface.glsl's MIN_LENGTH_SQ).
+const float ANISOTROPY_MIN_LENGTH_SQ = 1e-12;
+
+vec3 anisotropy_normalize(vec3 v, vec3 fallback) {
+    float l2 = dot(v, v);
+    return l2 > ANISOTROPY_MIN_LENGTH_SQ ? v * inversesqrt(l2) : fallback;
+}
+
+// KHR_materials_anisotropy at a surface point, for the raster (surface.glsl) and the
+// path tracer (path_surface.glsl) alike: the strength in [0, 1], returned, and in `T`
+// the unit direction the lobe stretches along. `params`: MATERIAL_ANISOTROPY (the
+// strength, the rotation's cosine and sine). `texel`: where `textured`, the direction
+// texture's RGB: RG the direction in the tangent frame ([0, 1] for [-1, 1]), B a factor
+// of the strength. The direction (the texture's, else the tangent) is turned by the
+// rotation toward the binormal (counter-clockwise), then put into the plane of the unit
+// shading normal `N` (a normal map tilts it), falling back to the tangent's projection.
+float anisotropy_direction(vec4 params, bool textured, vec3 texel, vec3 N, vec3 tangent, vec3 binormal, out vec3 T) {
+    vec2 dir = vec2(1.0, 0.0);
+    float strength = params.x;
+    if (textured) {
+        dir = anisotropy_normalize(vec3(texel.rg * 2.0 - 1.0, 0.0), vec3(1.0, 0.0, 0.0)).xy;
+        strength *= texel.b;
+    }
+    float c = params.y;
+    float sn = params.z;
+    dir = vec2(c * dir.x - sn * dir.y, sn * dir.x + c * dir.y);
+    vec3 t = tangent * dir.x + binormal * dir.y;
+    T = anisotropy_normalize(t - N * dot(N, t), anisotropy_normalize(tangent - N * dot(N, tangent), vec3(1.0, 0.0, 0.0)));
+    return clamp(strength, 0.0, 1.0);
+}
+
 // KHR_materials_ior / _specular parameters of standard's dielectric, and the weight of
 // its diffuse lobe (1 - KHR_materials_transmission's factor: the rest transmits).
 // With KHR_materials_anisotropy the specular lobe's shape too: its strength (0:

@@ -222,23 +222,14 @@ Hit surface_at(TraceHit th, vec3 dir) {
     if (PT_TRANSMISSION && (h.flags & PMAT_TRANSMISSION) != 0u) {
         h.transmission = clamp(m.features[PARAM_MATERIAL_TRANSMISSION].x * slot_sample(m, TEX_TRANSMISSION, uv, uv1).r, 0.0, 1.0);
     }
-    // KHR_materials_anisotropy: the direction is the texture's RG in the tangent frame
-    // (else the tangent), turned by the rotation toward the binormal (counter-clockwise),
-    // in the shading normal's plane; the strength times the texture's B (surface.glsl).
+    // KHR_materials_anisotropy: the raster's direction and strength (layers.glsl
+    // anisotropy_direction), the texture read where the material has one.
     h.anisotropy = 0.0;
     h.anisotropyT = tangent;
     if (PT_ANISOTROPY && m.features[PARAM_MATERIAL_ANISOTROPY].x > 0.0) {
-        vec2 d = vec2(1.0, 0.0);
-        float strength = m.features[PARAM_MATERIAL_ANISOTROPY].x;
-        if (PT_TEXTURES && m.textures[TEX_ANISOTROPY] != PATH_NONE) {
-            vec3 t = tex_sample(m.textures[TEX_ANISOTROPY], slot_uv(m, TEX_ANISOTROPY, uv, uv1)).rgb;
-            d = path_normalize(vec3(t.rg * 2.0 - 1.0, 0.0), vec3(1.0, 0.0, 0.0)).xy;
-            strength *= t.b;
-        }
-        d = vec2(m.features[PARAM_MATERIAL_ANISOTROPY].y * d.x - m.features[PARAM_MATERIAL_ANISOTROPY].z * d.y, m.features[PARAM_MATERIAL_ANISOTROPY].z * d.x + m.features[PARAM_MATERIAL_ANISOTROPY].y * d.y);
-        vec3 T = tangent * d.x + binormal * d.y;
-        h.anisotropyT = path_normalize(T - N * dot(N, T), path_normalize(tangent - N * dot(N, tangent), vec3(1.0, 0.0, 0.0)));
-        h.anisotropy = clamp(strength, 0.0, 1.0);
+        bool textured = PT_TEXTURES && m.textures[TEX_ANISOTROPY] != PATH_NONE;
+        vec3 texel = textured ? tex_sample(m.textures[TEX_ANISOTROPY], slot_uv(m, TEX_ANISOTROPY, uv, uv1)).rgb : vec3(0.0);
+        h.anisotropy = anisotropy_direction(m.features[PARAM_MATERIAL_ANISOTROPY], textured, texel, N, tangent, binormal, h.anisotropyT);
     }
     // KHR_materials_iridescence: the factor times the texture's R; the thickness from the
     // minimum to the maximum by the thickness texture's G (the maximum without one).

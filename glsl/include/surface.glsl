@@ -8,6 +8,7 @@
 
 #include "bindings.glsl"
 #include "brdf.glsl"
+#include "layers.glsl"
 #include "specialization.glsl"
 
 // Every texture and sampler of the material set (g_albedo with g_sampler, g_normalMap
@@ -242,22 +243,14 @@ ShadingInputs shading_inputs(Interpolants v) {
     si.anisotropy = 0.0;
     si.anisotropyT = tangent;
     if (HAS_ANISOTROPY) {
-        // The direction: the texture's RG in the tangent frame (else the tangent), turned
-        // by anisotropyRotation (counter-clockwise); the strength times the texture's B.
-        vec2 dir = vec2(1.0, 0.0);
-        float strength = MATERIAL_ANISOTROPY.x;
-        if (MATERIAL_ANISOTROPY.w > 0.0) {
-            vec3 t = SAMPLE_MAP(g_anisotropyMap, g_anisotropySampler, TEX_ANISOTROPY).rgb;
-            dir = safe_normalize(vec3(t.rg * 2.0 - 1.0, 0.0), vec3(1.0, 0.0, 0.0)).xy;
-            strength *= t.b;
+        // The direction and strength (layers.glsl anisotropy_direction); the texture is
+        // read only when the material has one (MATERIAL_ANISOTROPY.w).
+        bool textured = MATERIAL_ANISOTROPY.w > 0.0;
+        vec3 texel = vec3(0.0);
+        if (textured) {
+            texel = SAMPLE_MAP(g_anisotropyMap, g_anisotropySampler, TEX_ANISOTROPY).rgb;
         }
-        float c = MATERIAL_ANISOTROPY.y;
-        float sn = MATERIAL_ANISOTROPY.z;
-        dir = vec2(c * dir.x - sn * dir.y, sn * dir.x + c * dir.y);
-        vec3 T = tangent * dir.x + binormal * dir.y;
-        // Into the plane of the shading normal (a normal map tilts it).
-        si.anisotropyT = safe_normalize(T - N * dot(N, T), safe_normalize(tangent - N * dot(N, tangent), vec3(1.0, 0.0, 0.0)));
-        si.anisotropy = clamp(strength, 0.0, 1.0);
+        si.anisotropy = anisotropy_direction(MATERIAL_ANISOTROPY, textured, texel, N, tangent, binormal, si.anisotropyT);
     }
     si.iridescence = 0.0;
     si.iridescenceThickness = 0.0;
