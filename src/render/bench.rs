@@ -413,8 +413,9 @@ pub fn run(ctx: &Context, scene: &Scene, settings: &FrameSettings, cfg: BenchCon
         }
         for (name, t) in c.passes {
             // Passes of one name (the readback's parts, say) are summed per frame.
+            let frame = i - cfg.warmup as usize;
             match out.passes.iter_mut().find(|(n, _)| *n == name) {
-                Some((_, times)) if times.len() == i - cfg.warmup as usize + 1 => *times.last_mut().unwrap_or(&mut 0.0) += t,
+                Some((_, times)) if times.len() > frame => times[frame] += t,
                 Some((_, times)) => times.push(t),
                 None => out.passes.push((name, vec![t])),
             }

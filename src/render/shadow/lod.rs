@@ -12,6 +12,7 @@
 //! same vertex input as the mesh.
 
 use crate::scene::Mesh;
+use glam::Mat4;
 use std::collections::HashMap;
 
 /// A level's largest geometric error, in texels of the layer it is drawn into. A
@@ -85,12 +86,26 @@ pub fn shadow_lods(mesh: &Mesh) -> (Vec<u32>, Vec<ShadowLod>) {
 }
 
 /// The level to draw of `lods` (None: the full mesh) for a layer whose texel is `texel`
-/// world units wide, the mesh scaled by at most `scale` into the world: the coarsest
-/// whose error stays within SHADOW_LOD_TEXELS texels.
-pub fn choose(lods: &[ShadowLod], texel: f32, scale: f32) -> Option<ShadowLod> {
+/// world units wide, the mesh placed by `model_to_world`: the coarsest whose error, as
+/// the transform stretches it at most, stays within SHADOW_LOD_TEXELS texels.
+pub fn choose(lods: &[ShadowLod], texel: f32, model_to_world: Mat4) -> Option<ShadowLod> {
     let allowed = SHADOW_LOD_TEXELS * texel;
+    let scale = max_scale(model_to_world);
     lods.iter().rev().find(|l| l.error * scale <= allowed).copied()
 }
+
+/// An upper bound of the factor by which `m` stretches a length: its longest column
+/// when the columns are orthogonal (a rotation and scale, as a glTF node's TRS), else
+/// the Frobenius norm (never below the largest singular value).
+fn max_scale(m: Mat4) -> f32 {
+    let (x, y, z) = (m.x_axis.truncate(), m.y_axis.truncate(), m.z_axis.truncate());
+    let (lx, ly, lz) = (x.length(), y.length(), z.length());
+    // Orthogonal within this fraction of the columns' lengths.
+    const ORTHOGONAL: f32 = 1e-4;
+    let orthogonal = x.dot(y).abs() <= ORTHOGONAL * lx * ly && y.dot(z).abs() <= ORTHOGONAL * ly * lz && z.dot(x).abs() <= ORTHOGONAL * lz * lx;
+    if orthogonal { lx.max(ly).max(lz) } else { (lx * lx + ly * ly + lz * lz).sqrt() }
+}
+
 
 #[cfg(test)]
 mod tests {
@@ -160,11 +175,16 @@ mod tests {
     #[test]
     fn a_sphere_gets_coarser_levels_within_their_error() {
         let lods = check_levels(&crate::scene::builtin::uv_sphere("s", 0.4, 64, 32));
-        assert_eq!(choose(&lods, 1e-9, 1.0), None, "a fine texel takes the full mesh");
-        assert_eq!(choose(&lods, 1e9, 1.0), lods.last().copied(), "a huge texel takes the coarsest");
+        assert_eq!(choose(&lods, 1e-9, Mat4::IDENTITY), None, "a fine texel takes the full mesh");
+        assert_eq!(choose(&lods, 1e9, Mat4::IDENTITY), lods.last().copied(), "a huge texel takes the coarsest");
         let texel = lods[1].error / SHADOW_LOD_TEXELS;
-        assert_eq!(choose(&lods, texel, 1.0), Some(lods[1]));
-        assert!(choose(&lods, texel, 2.0).is_none_or(|l| l.error * 2.0 <= lods[1].error), "the scale counts");
+        assert_eq!(choose(&lods, texel, Mat4::IDENTITY), Some(lods[1]));
+        let doubled = Mat4::from_scale_rotation_translation(glam::Vec3::new(2.0, 1.0, 0.5), glam::Quat::from_rotation_y(0.7), glam::Vec3::ONE);
+        assert!(choose(&lods, texel, doubled).is_none_or(|l| l.error * 2.0 <= lods[1].error), "the scale counts");
+        // A shear (columns x, x + y, z) stretches by the golden ratio, 1.618; its longest
+        // column (1.414) would undercount it, the Frobenius norm (2) does not.
+        let sheared = Mat4::from_cols_array(&[1.0, 0.0, 0.0, 0.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0]);
+        assert!((max_scale(sheared) - 2.0).abs() < 1e-6, "{}", max_scale(sheared));
     }
 
     #[test]

@@ -622,7 +622,7 @@ pub fn pass<'a>(g: &mut graph::Frame<'a>, inp: FrameInputs<'a>) {
                 // level within SHADOW_LOD_TEXELS of its texel (a cut-out one needs its
                 // texture coordinates, which the levels' welding drops).
                 let level = match (&mesh.shadow_indices, culling) {
-                    (Some(b), Some((l, _))) if !key.cutout && l.params[2] == 0.0 => lod::choose(&mesh.shadow_lods, l.params[0], max_scale(inst.model_to_world)).map(|lv| (b, lv)),
+                    (Some(b), Some((l, _))) if !key.cutout && l.params[2] == 0.0 => lod::choose(&mesh.shadow_lods, l.params[0], inst.model_to_world).map(|lv| (b, lv)),
                     _ => None,
                 };
                 match level {
@@ -640,18 +640,6 @@ pub fn pass<'a>(g: &mut graph::Frame<'a>, inp: FrameInputs<'a>) {
         }
         Ok(())
     });
-}
-
-/// An upper bound of the factor by which `m` stretches a length: its longest column
-/// when the columns are orthogonal (a rotation and scale, as a glTF node's TRS), else
-/// the Frobenius norm (never below the largest singular value).
-fn max_scale(m: Mat4) -> f32 {
-    let (x, y, z) = (m.x_axis.truncate(), m.y_axis.truncate(), m.z_axis.truncate());
-    let (lx, ly, lz) = (x.length(), y.length(), z.length());
-    // Orthogonal within this fraction of the columns' lengths.
-    const ORTHOGONAL: f32 = 1e-4;
-    let orthogonal = x.dot(y).abs() <= ORTHOGONAL * lx * ly && y.dot(z).abs() <= ORTHOGONAL * ly * lz && z.dot(x).abs() <= ORTHOGONAL * lz * lx;
-    if orthogonal { lx.max(ly).max(lz) } else { (lx * lx + ly * ly + lz * lz).sqrt() }
 }
 
 /// The shadow pass's push constants (MaterialPc) reach both stages: the layer the
