@@ -12,23 +12,25 @@ use std::time::{Duration, Instant};
 
 static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
 
-/// Allowed growth of resident memory between frame 100 and frame 300 of the scripted
-/// run. Frames 0-99 already went through every operation of the cycle once (each
-/// shading model's pipeline, both models, every window size), so what remains is what
-/// a leak would add. lavapipe's device memory is malloc'd; glibc raises its mmap
-/// threshold after such blocks are freed, and later ones then stay resident in the heap
-/// at random (jumps of up to 5 MiB in one run, none in the next). The run fixes the
-/// threshold (MALLOC_MMAP_THRESHOLD_), and RSS then tracks live memory: growth measured
-/// 0.4-0.7 MiB over five runs. Frames 100..300 recreate the swapchain 12 times; leaking
-/// the two frames' HDR colour + depth targets each time grew it by 41 MiB when tried on
-/// purpose. 4 MiB is several times the noise and a tenth of that leak. glibc also opens a
-/// new malloc arena (up to 64 MiB reserved, touched as used) for a thread that finds the
-/// others locked: with the test binary's other tests beside it, the session grew 32 MiB
-/// between frames 100 and 300 in three full runs of the binary out of four, and 0.9-1.6
-/// MiB with the arenas capped at two; capped at two it still grew 32 MiB in one fresh-clone
-/// run of session 12, so the run now has one arena (MALLOC_ARENA_MAX=1, set with the threshold), which
-/// leaves a leak of live memory as visible as before.
-const RSS_GROWTH_BOUND_KB: u64 = 4 * 1024;
+/// Allowed growth of the heap's live bytes (malloc's chunks in use plus its mmapped
+/// blocks, glibc's mallinfo2) between frame 100 and frame 300 of the scripted run.
+/// Frames 0-99 already went through every operation of the cycle once (each shading
+/// model's pipeline, both models, every window size), so what remains is what a leak
+/// would add. The device memory in use must be the same to the byte.
+///
+/// Why not VmRSS, which this bound applied to until session 15: resident memory also
+/// counts freed heap that glibc cannot return because live chunks sit above it, and with
+/// lavapipe's threads and the validation layer allocating beside ours that fragmentation
+/// differs from run to run. Sampled every 5 frames over 17 runs (MALLOC_ARENA_MAX=1,
+/// MALLOC_MMAP_THRESHOLD_ fixed as below), VmRSS at frame 100 ranged 256-314 MiB and
+/// moved by -15 to +8.6 MiB between frames 100 and 300 (the +8.6 failed a fresh-clone
+/// CI run), while the live bytes grew 0.07-1.1 MiB in every run (the most between
+/// frames 100 and 200, caches filling; 0.03 MiB from 200 to 300). Tried on purpose:
+/// leaking 512 KiB of host memory per swapchain recreation grew the live bytes by
+/// 10.1 MiB (VmRSS fell by 0.7 MiB in that run, so the old bound missed it), and
+/// leaking the frames' HDR targets at each recreation grew them by 65 MiB. VmRSS is
+/// still printed.
+const HEAP_GROWTH_BOUND_KB: u64 = 4 * 1024;
 
 /// The golden tolerance (tests/golden/cases.json, Filament's): at most 5/255 in any
 /// channel on at most 0.1% of the pixels.
@@ -109,10 +111,12 @@ fn cycle(base: u64) -> String {
     steps.iter().map(|(f, cmd)| format!("at {} {cmd}\n", base + f)).collect()
 }
 
-fn rss_at(stderr: &str, frame: u64) -> u64 {
+/// The number after `key` on the memory line `kagami view` prints for `frame`.
+fn memory_at(stderr: &str, frame: u64, key: &str) -> u64 {
     let tag = format!("frame {frame}: VmRSS ");
-    let line = stderr.lines().find(|l| l.contains(&tag)).unwrap_or_else(|| panic!("no VmRSS line for frame {frame}:\n{stderr}"));
-    line.split(&tag).nth(1).and_then(|r| r.split_whitespace().next()).and_then(|n| n.parse().ok()).expect("VmRSS number")
+    let line = stderr.lines().find(|l| l.contains(&tag)).unwrap_or_else(|| panic!("no memory line for frame {frame}:\n{stderr}"));
+    let rest = line.split(key).nth(1).unwrap_or_else(|| panic!("no '{key}' in {line:?}"));
+    rest.split_whitespace().next().and_then(|n| n.parse().ok()).unwrap_or_else(|| panic!("no number after '{key}' in {line:?}"))
 }
 
 #[test]
@@ -125,9 +129,14 @@ fn scripted_session_resizes_minimizes_and_does_not_leak() {
     let args = ["view", "spheres", "sphere", "--size", "320x240", "--present-mode", "immediate", "--frames", "320", "--script", s(&script)];
     let out = xvfb_kagami(&args).env("MALLOC_MMAP_THRESHOLD_", "131072").env("MALLOC_ARENA_MAX", "1").output().expect("xvfb-run runs");
     let stderr = check_ok(&args, &out);
-    let (a, b) = (rss_at(&stderr, 100), rss_at(&stderr, 300));
-    eprintln!("VmRSS frame 100: {a} kB, frame 300: {b} kB, growth {} kB (bound {RSS_GROWTH_BOUND_KB} kB)", b as i64 - a as i64);
-    assert!(b < a + RSS_GROWTH_BOUND_KB, "resident memory grew from {a} kB to {b} kB");
+    let at = |frame, key| memory_at(&stderr, frame, key);
+    let (rss_a, rss_b) = (at(100, "VmRSS "), at(300, "VmRSS "));
+    eprintln!("VmRSS frame 100: {rss_a} kB, frame 300: {rss_b} kB (reported, not bounded: see HEAP_GROWTH_BOUND_KB)");
+    let (a, b) = (at(100, "heap in use "), at(300, "heap in use "));
+    eprintln!("heap in use frame 100: {a} kB, frame 300: {b} kB, growth {} kB (bound {HEAP_GROWTH_BOUND_KB} kB)", b as i64 - a as i64);
+    assert!(b < a + HEAP_GROWTH_BOUND_KB, "the heap's live bytes grew from {a} kB to {b} kB");
+    let (da, db) = (at(100, "device memory "), at(300, "device memory "));
+    assert_eq!(da, db, "device memory in use went from {da} kB at frame 100 to {db} kB at frame 300");
     // Frames 10..15 of each cycle are minimized: counted, not drawn.
     let drawn: u64 = stderr
         .lines()
