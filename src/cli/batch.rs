@@ -193,7 +193,8 @@ pub fn run(args: &BatchArgs) -> Result<(), Failure> {
             None => default_tolerance,
         };
         let argv = to_argv(s, &suite.models);
-        let ra = render_args(s, &argv, shown)?;
+        let mut ra = render_args(s, &argv, shown)?;
+        ra.texture_levels = args.texture_levels;
         jobs.push(Job { scenario: s, tolerance, strict: s.strict.or(file.strict).unwrap_or(args.strict), args: ra });
     }
     if jobs.is_empty() {
@@ -356,7 +357,9 @@ pub fn run(args: &BatchArgs) -> Result<(), Failure> {
                     continue;
                 }
                 let key = reuse_key(&job.args, &settings);
-                if cached.as_ref().map(|(k, _)| k) != Some(&key) {
+                // Another model or settings, or textures uploaded for a view that this
+                // camera sees closer: a new renderer (its pipelines kept).
+                if cached.as_ref().map(|(k, _)| k) != Some(&key) || cached.as_ref().is_some_and(|(_, off)| !off.covers(&scene)) {
                     // The old frame's memory goes first; its pipelines stay.
                     if let Some((_, old)) = cached.take() {
                         renderer = Some(old.into_shared());

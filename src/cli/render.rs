@@ -111,6 +111,7 @@ pub fn resolve(args: &RenderArgs) -> Result<Resolved, Failure> {
         settings: FrameSettings {
             specialize: !args.no_specialize,
             lean_shaders: !args.full_shaders,
+            texture_levels: args.texture_levels,
             samples,
             path: args.path,
             clusters: args.clusters,
@@ -503,8 +504,8 @@ fn draw_and_write(args: &RenderArgs, ctx: &render::Context, resolved: Resolved, 
         println!("pipelines: {:8.2} ms  built: {}", stats.pipelines_ms, stats.pipelines_built.join(", "));
         println!("           {}", super::PIPELINE_CACHE_NOTE.with(|n| n.borrow().clone()));
         println!(
-            "upload:    {:8.2} ms  {} textures ({} bytes), {} mesh bytes, {} triangles",
-            stats.upload_ms, stats.upload.textures, stats.upload.texture_bytes, stats.upload.mesh_bytes, stats.upload.triangles
+            "upload:    {:8.2} ms  {} textures ({} bytes; {} bytes of levels the view cannot reach left out), {} mesh bytes, {} triangles",
+            stats.upload_ms, stats.upload.textures, stats.upload.texture_bytes, stats.upload.texture_bytes_unreached, stats.upload.mesh_bytes, stats.upload.triangles
         );
         match stats.gpu_draw_ms {
             Some(g) => println!("draw:      {:8.2} ms  (GPU {g:.3} ms from timestamps)", stats.draw_ms),

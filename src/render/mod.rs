@@ -23,6 +23,7 @@ pub mod present;
 mod renderer;
 mod resources;
 mod settings;
+pub mod texture_levels;
 pub mod shadow;
 pub mod skin;
 pub mod transmission;
@@ -41,6 +42,7 @@ pub use frame::{environment, offscreen_target, readback_pass, record_frame, scen
 pub use settings::{ao_by_default, shadows_by_default, Background, FrameSettings, DEFAULT_REFERENCE_SAMPLES, REFERENCE_SAMPLES_PER_FRAME};
 pub use shadow::ShadowSettings;
 pub use ao::{AoMode, AoSettings};
+pub use texture_levels::TextureLevels;
 use renderer::shader;
 
 // Also what renderer.rs and offscreen.rs take through `use super::*`.

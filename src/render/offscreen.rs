@@ -28,6 +28,9 @@ pub struct Offscreen {
     /// The display slot the next frame is drawn into (`draw_deferred` alternates them).
     next_slot: usize,
     settings: FrameSettings,
+    /// With `--texture-levels reachable`: the camera the textures' levels were chosen
+    /// for, and the first level requested for each material's slots.
+    levels: Option<(crate::scene::Camera, Vec<[u32; crate::scene::MATERIAL_TEXTURES]>)>,
     /// Set-up timings and what was built, for `--stats`.
     pub stats: FrameStats,
 }
@@ -104,11 +107,17 @@ impl Offscreen {
         // that compiles at pipeline creation (lavapipe: LLVM) keeps one core busy, and
         // the upload's host work (staging, mips) and its copies take the others.
         let material_layout = renderer.material_layout_shared();
+        let first_levels = match settings.texture_levels {
+            super::TextureLevels::Reachable => super::texture_levels::reachable(scene, settings.width, settings.height, settings.shadows.enabled),
+            super::TextureLevels::All => super::texture_levels::FirstLevels::new(),
+        };
+        let levels = (settings.texture_levels == super::TextureLevels::Reachable).then(|| (scene.camera, slot_levels(scene, &first_levels)));
+        let first_levels = &first_levels;
         let (built, uploaded) = std::thread::scope(|s| {
             let upload = s.spawn(move || -> Result<(Submitter, SceneResources, f64)> {
                 let t = Instant::now();
                 let mut submitter = Submitter::new(device)?;
-                let res = SceneResources::upload_cached(device, &mut submitter, scene, &material_layout, settings.color, textures, settings.shadows.enabled)?;
+                let res = SceneResources::upload_cached(device, &mut submitter, scene, &material_layout, settings.color, textures, settings.shadows.enabled, first_levels)?;
                 Ok((submitter, res, ms(t, Instant::now())))
             });
             let built = renderer.prepare_scene(key, scene, settings.specialize);
@@ -149,7 +158,7 @@ impl Offscreen {
         // before the compute pass's pipelines (frame data, environment, target, passes).
         stats.upload_ms = upload_ms + ms(t1, t2);
         stats.gpu_memory = device.memory_in_use();
-        Ok(Offscreen { renderer, submitter, res, frame, target, timestamps, key, env, env_key, other_envs: envs, display, next_slot: 0, settings: *settings, stats })
+        Ok(Offscreen { renderer, submitter, res, frame, target, timestamps, key, env, env_key, other_envs: envs, display, next_slot: 0, settings: *settings, levels, stats })
     }
 
     /// Draws `scene` (the one given to `new`, possibly with other lights or camera) and
@@ -232,7 +241,24 @@ impl Offscreen {
 
     /// Records, submits and waits for one frame of `scene` into display slot `slot` (or
     /// the readback buffer); returns the GPU time.
+    /// Whether the textures as uploaded hold every level `scene`'s camera can reach
+    /// (always, when every level was uploaded): a renderer reused for another view must
+    /// be rebuilt where not.
+    pub fn covers(&self, scene: &Scene) -> bool {
+        let Some((camera, uploaded)) = &self.levels else { return true };
+        if scene.camera == *camera {
+            return true;
+        }
+        let need = slot_levels(scene, &super::texture_levels::reachable(scene, self.settings.width, self.settings.height, self.settings.shadows.enabled));
+        need.len() == uploaded.len() && need.iter().zip(uploaded).all(|(n, u)| n.iter().zip(u).all(|(n, u)| n >= u))
+    }
+
     fn submit_and_wait(&mut self, scene: &Scene, slot: usize) -> Result<Option<f64>> {
+        if !self.covers(scene) {
+            return Err(super::Error::Unsupported(
+                "this renderer's textures were uploaded for another camera and lack levels this one reaches (--texture-levels all keeps every level)".into(),
+            ));
+        }
         // A changed light count needs its own specialized pipeline (built once).
         for pk in self.renderer.prepare_scene(self.key, scene, self.settings.specialize)? {
             self.stats.pipelines_built.push(self.renderer.describe(&pk));
@@ -285,6 +311,11 @@ impl Offscreen {
     pub fn read_environment(&mut self, device: &Arc<Device>) -> Result<(Vec<Vec<f32>>, Vec<f32>)> {
         self.env.read_back(device, &mut self.submitter)
     }
+}
+
+/// The first level `first` gives each slot's texture of each material (0: none given).
+fn slot_levels(scene: &Scene, first: &super::texture_levels::FirstLevels) -> Vec<[u32; crate::scene::MATERIAL_TEXTURES]> {
+    scene.materials.iter().map(|m| m.textures().map(|t| t.as_ref().and_then(|t| first.get(&super::texture_levels::key(t)).copied()).unwrap_or(0))).collect()
 }
 
 /// Renders one frame of `scene` offscreen and reads it back.

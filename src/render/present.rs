@@ -65,6 +65,7 @@ impl PresentPass {
                 wrap_u: raw::SamplerAddressMode::CLAMP_TO_EDGE,
                 wrap_v: raw::SamplerAddressMode::CLAMP_TO_EDGE,
                 mipmaps: false,
+                min_level: 0,
             },
         )?;
         Ok(PresentPass {

@@ -41,6 +41,8 @@ pub struct GpuMesh {
 pub struct UploadStats {
     pub textures: usize,
     pub texture_bytes: u64,
+    /// Bytes of texture levels the view cannot reach, left out (render/texture_levels.rs).
+    pub texture_bytes_unreached: u64,
     pub mesh_bytes: u64,
     pub triangles: u64,
     /// What the upload had to change (CPU decode, downscaling), to tell the user.
@@ -88,6 +90,7 @@ fn sampler_desc(s: &crate::scene::TextureSampler) -> SamplerDesc {
         wrap_u: wrap(s.wrap_u),
         wrap_v: wrap(s.wrap_v),
         mipmaps: s.mipmap_linear.is_some(),
+        min_level: 0,
     }
 }
 
@@ -120,6 +123,9 @@ impl<'a> Staging<'a> {
 
 struct PendingImage {
     image: Arc<Image>,
+    /// The finest level uploaded (its sampler's minLod), and the staged levels' offsets
+    /// from it on.
+    first: u32,
     level_offsets: Vec<u64>,
     /// Already on the GPU (from a TextureCache): nothing to copy.
     cached: bool,
@@ -131,7 +137,8 @@ struct PendingImage {
 /// names.
 #[derive(Default)]
 pub struct TextureCache {
-    images: HashMap<(u64, raw::Format), Arc<Image>>,
+    /// By the hash of the uploaded levels, the format and the first uploaded level.
+    images: HashMap<(u64, raw::Format, u32), Arc<Image>>,
     /// Textures a scene took from the cache instead of uploading, over the cache's life.
     pub reused: usize,
 }
@@ -171,10 +178,13 @@ impl SceneResources {
     /// Uploads `scene`; with `shadow_lods`, each static mesh's shadow levels too
     /// (render/shadow/lod.rs: built only for frames that draw shadow maps).
     pub fn upload(device: &Arc<Device>, submitter: &mut Submitter, scene: &Scene, material_layout: &DescriptorSetLayout, color: ColorMode, shadow_lods: bool) -> Result<SceneResources> {
-        SceneResources::upload_cached(device, submitter, scene, material_layout, color, None, shadow_lods)
+        SceneResources::upload_cached(device, submitter, scene, material_layout, color, None, shadow_lods, &HashMap::new())
     }
 
-    /// `upload`, taking textures from `cache` where it has them and adding the new ones.
+    /// `upload`, taking textures from `cache` where it has them and adding the new ones;
+    /// each texture from the level `first_levels` gives it (render/texture_levels.rs: a
+    /// fixed view's bound; absent: every level).
+    #[allow(clippy::too_many_arguments)] // the upload's whole context
     pub fn upload_cached(
         device: &Arc<Device>,
         submitter: &mut Submitter,
@@ -183,6 +193,7 @@ impl SceneResources {
         color: ColorMode,
         mut cache: Option<&mut TextureCache>,
         shadow_lods: bool,
+        first_levels: &super::texture_levels::FirstLevels,
     ) -> Result<SceneResources> {
         let mut staging = Staging::default();
         let mut stats = UploadStats::default();
@@ -287,7 +298,11 @@ impl SceneResources {
                 }
                 let (w, h) = ((tex.width >> skip).max(1), (tex.height >> skip).max(1));
                 let levels = &tex.levels[skip..];
-                let cache_key = cache.as_ref().map(|_| (texture_hash(w, h, levels), format));
+                // The levels the view reaches (the image keeps the whole chain; only
+                // these are staged and written).
+                let first = first_levels.get(&(key as usize)).map_or(0, |&l| (l as usize).saturating_sub(skip)).min(levels.len().saturating_sub(1));
+                let staged = &levels[first..];
+                let cache_key = cache.as_ref().map(|_| (texture_hash(w, h, staged), format, first as u32));
                 let hit = match (&cache, cache_key) {
                     (Some(c), Some(k)) => c.images.get(&k).cloned(),
                     _ => None,
@@ -298,17 +313,18 @@ impl SceneResources {
                     if let Some(c) = cache.as_mut() {
                         c.reused += 1;
                     }
-                    pending.push(PendingImage { image, level_offsets: Vec::new(), cached: true });
+                    pending.push(PendingImage { image, first: first as u32, level_offsets: Vec::new(), cached: true });
                     continue;
                 }
                 let image = Arc::new(Image::new(device, &tex.name, ImageDesc::texture(w, h, format, levels.len() as u32))?);
-                let level_offsets = levels.iter().map(|l| staging.push(l)).collect();
+                let level_offsets = staged.iter().map(|l| staging.push(l)).collect();
                 stats.textures += 1;
-                stats.texture_bytes += levels.iter().map(|l| l.len() as u64).sum::<u64>();
+                stats.texture_bytes += staged.iter().map(|l| l.len() as u64).sum::<u64>();
+                stats.texture_bytes_unreached += levels[..first].iter().map(|l| l.len() as u64).sum::<u64>();
                 if let (Some(c), Some(k)) = (cache.as_mut(), cache_key) {
                     c.images.insert(k, image.clone());
                 }
-                pending.push(PendingImage { image, level_offsets, cached: false });
+                pending.push(PendingImage { image, first: first as u32, level_offsets, cached: false });
             }
             slot_images.push(ids);
         }
@@ -405,7 +421,7 @@ impl SceneResources {
             }
             for p in pending.iter().filter(|p| !p.cached) {
                 rec.access_discard(&p.image, vk::Access::TransferDst);
-                rec.copy_buffer_to_image_levels(&staging_buffer, &p.image, &p.level_offsets);
+                rec.copy_buffer_to_image_levels_from(&staging_buffer, &p.image, p.first, &p.level_offsets);
                 rec.access(&p.image, vk::Access::AnyShaderSampled);
             }
             declare(rec, &[vk::Access::VertexInput, vk::Access::ComputeStorageRead]);
@@ -413,11 +429,12 @@ impl SceneResources {
         })?;
         drop(staging_buffer);
 
-        // One sampler per distinct sampler state the materials use.
+        // One sampler per distinct sampler state the materials use (with the first level
+        // of the slot's image as its minLod).
         let mut samplers: HashMap<SamplerDesc, Sampler> = HashMap::new();
-        for m in &scene.materials {
-            for s in &m.samplers {
-                let desc = sampler_desc(s);
+        for (ids, m) in slot_images.iter().zip(&scene.materials) {
+            for (s, &id) in m.samplers.iter().zip(ids.iter()) {
+                let desc = SamplerDesc { min_level: pending[id].first, ..sampler_desc(s) };
                 if !samplers.contains_key(&desc) {
                     samplers.insert(desc, Sampler::new(device, desc)?);
                 }
@@ -435,8 +452,8 @@ impl SceneResources {
             let ub = Buffer::with_data(device, &format!("{} MaterialUb", m.name), raw::BufferUsageFlags::UNIFORM_BUFFER, bytemuck::bytes_of(&gpu::MaterialUb::new(m)))?;
             pool.write_buffer(set, gpu::BINDING_MATERIAL_UB, raw::DescriptorType::UNIFORM_BUFFER, &ub, std::mem::size_of::<gpu::MaterialUb>() as u64);
             material_ubs.push(ub);
-            for (binding, s) in gpu::MATERIAL_SAMPLER_BINDINGS.into_iter().zip(&m.samplers) {
-                if let Some(sampler) = samplers.get(&sampler_desc(s)) {
+            for ((binding, s), &id) in gpu::MATERIAL_SAMPLER_BINDINGS.into_iter().zip(&m.samplers).zip(ids.iter()) {
+                if let Some(sampler) = samplers.get(&SamplerDesc { min_level: pending[id].first, ..sampler_desc(s) }) {
                     pool.write_sampler(set, binding, sampler);
                 }
             }

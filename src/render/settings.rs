@@ -47,6 +47,9 @@ pub struct FrameSettings {
     pub shadows: ShadowSettings,
     /// Ambient occlusion (`--ao`, `--ao-radius`).
     pub ao: AoSettings,
+    /// The texture levels uploaded (`--texture-levels`): every one, or those the
+    /// frame's own camera reaches.
+    pub texture_levels: super::TextureLevels,
 }
 
 impl FrameSettings {
@@ -73,6 +76,7 @@ impl FrameSettings {
             clusters: Clustering::Auto,
             shadows: ShadowSettings { enabled: shadows_by_default(shading), ..ShadowSettings::ON },
             ao: AoSettings { mode: if ao_by_default(shading) { AoMode::Gtao } else { AoMode::Off }, ..AoSettings::ON },
+            texture_levels: super::TextureLevels::All,
         }
     }
 }

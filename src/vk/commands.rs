@@ -252,10 +252,16 @@ impl CommandRecorder<'_> {
     /// Copies tightly packed mip levels from `src` (at the given byte offsets) into `dst`,
     /// which must be in TRANSFER_DST_OPTIMAL.
     pub fn copy_buffer_to_image_levels(&mut self, src: &Buffer, dst: &Image, offsets: &[u64]) {
+        self.copy_buffer_to_image_levels_from(src, dst, 0, offsets);
+    }
+
+    /// `copy_buffer_to_image_levels` of levels `first`.. (offsets[0] is level `first`'s).
+    pub fn copy_buffer_to_image_levels_from(&mut self, src: &Buffer, dst: &Image, first: u32, offsets: &[u64]) {
         let regions: Vec<vk::BufferImageCopy> = offsets
             .iter()
             .enumerate()
-            .map(|(level, &offset)| {
+            .map(|(k, &offset)| (k + first as usize, offset))
+            .map(|(level, offset)| {
                 vk::BufferImageCopy::default()
                     .buffer_offset(offset)
                     .image_subresource(vk::ImageSubresourceLayers::default().aspect_mask(vk::ImageAspectFlags::COLOR).mip_level(level as u32).layer_count(dst.desc.layers))

@@ -281,6 +281,9 @@ pub struct SamplerDesc {
     pub wrap_v: vk::SamplerAddressMode,
     /// false: sample mip level 0 only.
     pub mipmaps: bool,
+    /// The finest level sampled (minLod): the levels above it are not needed by the
+    /// view (render/texture_levels.rs) and not uploaded.
+    pub min_level: u32,
 }
 
 impl SamplerDesc {
@@ -293,6 +296,7 @@ impl SamplerDesc {
             wrap_u: vk::SamplerAddressMode::REPEAT,
             wrap_v: vk::SamplerAddressMode::REPEAT,
             mipmaps: true,
+            min_level: 0,
         }
     }
 }
@@ -323,6 +327,7 @@ impl Sampler {
             .address_mode_u(desc.wrap_u)
             .address_mode_v(desc.wrap_v)
             .address_mode_w(vk::SamplerAddressMode::REPEAT)
+            .min_lod(desc.min_level as f32)
             .max_lod(if desc.mipmaps { vk::LOD_CLAMP_NONE } else { 0.0 });
         // SAFETY: the device is alive; no anisotropy or compare is enabled.
         let raw = unsafe { device.raw.create_sampler(&info, None) }.ctx("creating a sampler")?;

@@ -147,6 +147,10 @@ pub struct BatchArgs {
     /// --basis-target`) [default: auto].
     #[arg(long, value_name = "auto|bc7|rgba8", value_enum)]
     pub basis_target: Option<BasisTargetArg>,
+    /// Texture levels uploaded for every scenario (as `render --texture-levels`):
+    /// `reachable` (default), the levels each scenario's camera can reach, or `all`.
+    #[arg(long, value_name = "reachable|all", value_enum, default_value = "reachable")]
+    pub texture_levels: crate::render::TextureLevels,
     /// Each frame's EXR beside its PNG: f32 (the linear frame as the shader wrote it),
     /// half (16-bit floats rounded to nearest even on the GPU, half the bytes to read back
     /// and write), or none (the PNG only; the judging reads only the PNG).

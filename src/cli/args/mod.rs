@@ -223,6 +223,12 @@ pub struct RenderArgs {
     /// on drivers that compile at pipeline creation (lavapipe: 29 against 12 ms).
     #[arg(long)]
     pub full_shaders: bool,
+    /// Texture levels uploaded: `reachable` (default) leaves out the levels finer than
+    /// any pixel of this camera's frame can sample (a bound with a level and a half to
+    /// spare; the frame is the same bit for bit, and a large texture on a small frame
+    /// uploads a fraction of its bytes), `all` uploads every level.
+    #[arg(long, value_name = "reachable|all", value_enum, default_value = "reachable")]
+    pub texture_levels: crate::render::TextureLevels,
     /// Segments around each sphere of the built-in scenes (rings: half as many); each
     /// sphere then has K·(K−2) triangles. Defaults: 64 (spheres), 256 (sphere).
     #[arg(long, value_name = "K", value_parser = clap::value_parser!(u32).range(4..=4096))]
