@@ -56,6 +56,6 @@ step path_transmission_1080p 90 $K bench "$tt" --device gpu --integrator path --
 $K render "$tt" --device gpu --size 1280x720 --validation --out "$OUT/s11/transmission.png" >>"$OUT/s11/frames.txt" 2>&1
 $K render spheres --device gpu --size 1280x720 --env $sky --validation --out "$OUT/s11/spheres_sky.png" >>"$OUT/s11/frames.txt" 2>&1
 cat "$OUT/bench.txt"
-for t in animation transmission anisotropy iridescence material_variants shadows path frame_graph; do gpu_test "$t" 120; done >"$OUT/tests.txt" 2>&1
+for t in texture_levels animation transmission anisotropy iridescence material_variants shadows path frame_graph; do gpu_test "$t" 120; done >"$OUT/tests.txt" 2>&1
 tar czf "$OUT/logs.tgz" -C /tmp/kt --exclude='*.png' --exclude='*.exr' . 2>/dev/null
 cat "$OUT/tests.txt"

@@ -2,6 +2,7 @@
 //! handling, shader hot reload; the GPU side is in `window.rs`.
 
 pub mod gamepad;
+pub mod memory;
 pub mod input;
 pub mod script;
 pub mod watch;
@@ -130,61 +131,12 @@ pub struct ViewOptions {
     pub playback: Playback,
 }
 
-/// In `--frames` mode resident memory is printed every this many frames (frames 100
-/// and 300 are what the leak test compares).
-pub const RSS_EVERY: u64 = 100;
-
-/// `RSS_EVERY`, or the environment's `KAGAMI_RSS_EVERY` (a finer trace for finding
-/// where memory grows).
-fn rss_every() -> u64 {
-    std::env::var("KAGAMI_RSS_EVERY").ok().and_then(|v| v.parse().ok()).filter(|&n| n > 0).unwrap_or(RSS_EVERY)
-}
 /// How often the title bar is refreshed.
 const TITLE_INTERVAL: Duration = Duration::from_millis(250);
 /// How long a script's wait-file / wait-reload may hold the frame counter.
 const SCRIPT_WAIT_LIMIT: Duration = Duration::from_secs(30);
 /// Kept samples for the closing medians (a ring, so a long session stays bounded).
 const MAX_SAMPLES: usize = 4096;
-
-/// Bytes the process's malloc holds live, in kB (glibc's mallinfo2: chunks in use in
-/// the arenas plus mmapped blocks), where available. Unlike VmRSS this does not count
-/// freed memory that the heap keeps because a live chunk sits above it; with a
-/// multithreaded driver that fragmentation differs from run to run by 10-20 MiB.
-pub fn heap_in_use_kb() -> Option<u64> {
-    #[cfg(all(target_os = "linux", target_env = "gnu"))]
-    {
-        /// glibc's `struct mallinfo2` (malloc.h): ten size_t fields.
-        #[repr(C)]
-        #[allow(dead_code)] // filled in by glibc; two of the fields are read
-        struct MallInfo2 {
-            arena: usize,
-            ordblks: usize,
-            smblks: usize,
-            hblks: usize,
-            hblkhd: usize,
-            usmblks: usize,
-            fsmblks: usize,
-            uordblks: usize,
-            fordblks: usize,
-            keepcost: usize,
-        }
-        extern "C" {
-            fn mallinfo2() -> MallInfo2;
-        }
-        // SAFETY: mallinfo2 takes no arguments and returns a plain struct (glibc >= 2.33).
-        let m = unsafe { mallinfo2() };
-        Some(((m.uordblks + m.hblkhd) / 1024) as u64)
-    }
-    #[cfg(not(all(target_os = "linux", target_env = "gnu")))]
-    None
-}
-
-/// The window's resident memory in kB (VmRSS of /proc/self/status), where available.
-pub fn resident_kb() -> Option<u64> {
-    let status = std::fs::read_to_string("/proc/self/status").ok()?;
-    let line = status.lines().find(|l| l.starts_with("VmRSS:"))?;
-    line.split_whitespace().nth(1)?.parse().ok()
-}
 
 /// The median of the finite samples, by the definition the benchmark uses
 /// (`render::bench::Summary`: the mean of the middle two for an even count).
@@ -497,13 +449,13 @@ impl App {
         self.update_title(now);
         if advance {
             self.frame += 1;
-            if self.opts.frames.is_some() && self.frame.is_multiple_of(rss_every()) {
+            if self.opts.frames.is_some() && self.frame.is_multiple_of(memory::rss_every()) {
                 let (used, reserved) = self.gpu.as_ref().map_or((0, 0), |g| g.ctx.device.memory_in_use());
-                let heap = heap_in_use_kb().map_or("n/a".to_string(), |k| k.to_string());
+                let heap = memory::heap_in_use_kb().map_or("n/a".to_string(), |k| k.to_string());
                 eprintln!(
                     "kagami view: frame {}: VmRSS {} kB, heap in use {heap} kB, device memory {} kB in use, {} kB reserved",
                     self.frame,
-                    resident_kb().unwrap_or(0),
+                    memory::resident_kb().unwrap_or(0),
                     used / 1024,
                     reserved / 1024
                 );
