@@ -22,6 +22,12 @@ pub struct TextureSlot {
     /// The specialization constant that says whether the material has this texture
     /// (GLSL name, id), where there is one.
     pub has_map: Option<(&'static str, u32)>,
+    /// Its name in `kagami inspect` and where its texture info sits in a glTF
+    /// material's JSON.
+    pub gltf: (&'static str, &'static [&'static str]),
+    /// Whether a material with this texture needs its mesh's tangent frame (a
+    /// tangent-space normal map).
+    pub tangents: bool,
 }
 
 /// A material feature: a glTF extension or part of the core material.
@@ -43,6 +49,28 @@ pub struct MaterialFeature {
     /// features before it): the GLSL define that names each (`Material::feature_params`
     /// gives their values).
     pub params: &'static [&'static str],
+    /// Its factors as `kagami inspect` lists them from a glTF material's JSON.
+    pub factors: &'static [Factor],
+    /// Whether a material with its extension needs its mesh's tangent frame (a direction
+    /// given in tangent space), texture or not.
+    pub tangents: bool,
+}
+
+/// A factor of a material extension as a glTF file writes it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Factor {
+    /// Its name in `kagami inspect`.
+    pub label: &'static str,
+    /// The extension object it sits in, and its key there.
+    pub extension: &'static str,
+    pub key: &'static [&'static str],
+    /// What the extension's specification gives without it.
+    pub default: &'static str,
+}
+
+/// A `Factor` (the table's entries on one line each).
+const fn factor(label: &'static str, extension: &'static str, key: &'static [&'static str], default: &'static str) -> Factor {
+    Factor { label, extension, key, default }
 }
 
 /// A white texel: the factors alone.
@@ -55,43 +83,77 @@ const ANISOTROPY_ALONG_TANGENT: [u8; 4] = [255, 128, 255, 255];
 /// Every texture slot, in the material's slot order (`Material::textures`, the
 /// per-slot samplers, texture coordinates and transforms of `scene::Material`).
 pub const SLOTS: [TextureSlot; 17] = [
-    TextureSlot { label: "albedo", feature: "core", texture_define: "BINDING_ALBEDO", texture_glsl: "g_albedo", sampler_glsl: "g_sampler", texture_binding: 0, sampler_define: "BINDING_SAMPLER", sampler_binding: 3, default_texel: WHITE, srgb: true, has_map: Some(("HAS_ALBEDO_MAP", 2)) },
-    TextureSlot { label: "normal", feature: "core", texture_define: "BINDING_NORMAL", texture_glsl: "g_normalMap", sampler_glsl: "g_normalSampler", texture_binding: 1, sampler_define: "BINDING_NORMAL_SAMPLER", sampler_binding: 6, default_texel: FLAT_NORMAL, srgb: false, has_map: Some(("HAS_NORMAL_MAP", 3)) },
+    TextureSlot { label: "albedo", feature: "core", texture_define: "BINDING_ALBEDO", texture_glsl: "g_albedo", sampler_glsl: "g_sampler", texture_binding: 0, sampler_define: "BINDING_SAMPLER", sampler_binding: 3, default_texel: WHITE, srgb: true, has_map: Some(("HAS_ALBEDO_MAP", 2)), gltf: ("base colour", &["pbrMetallicRoughness", "baseColorTexture"]), tangents: false },
+    TextureSlot { label: "normal", feature: "core", texture_define: "BINDING_NORMAL", texture_glsl: "g_normalMap", sampler_glsl: "g_normalSampler", texture_binding: 1, sampler_define: "BINDING_NORMAL_SAMPLER", sampler_binding: 6, default_texel: FLAT_NORMAL, srgb: false, has_map: Some(("HAS_NORMAL_MAP", 3)), gltf: ("normal", &["normalTexture"]), tangents: true },
     // White: the metallic and smoothness factors alone (R and A).
-    TextureSlot { label: "metallic-smooth", feature: "core", texture_define: "BINDING_METALLIC_SMOOTH", texture_glsl: "g_metallicSmoothMap", sampler_glsl: "g_metallicSmoothSampler", texture_binding: 2, sampler_define: "BINDING_METALLIC_SMOOTH_SAMPLER", sampler_binding: 7, default_texel: WHITE, srgb: false, has_map: Some(("HAS_METALLIC_SMOOTH_MAP", 4)) },
-    TextureSlot { label: "occlusion", feature: "core", texture_define: "BINDING_OCCLUSION", texture_glsl: "g_occlusionMap", sampler_glsl: "g_occlusionSampler", texture_binding: 4, sampler_define: "BINDING_OCCLUSION_SAMPLER", sampler_binding: 8, default_texel: WHITE, srgb: false, has_map: Some(("HAS_OCCLUSION_MAP", 6)) },
+    TextureSlot { label: "metallic-smooth", feature: "core", texture_define: "BINDING_METALLIC_SMOOTH", texture_glsl: "g_metallicSmoothMap", sampler_glsl: "g_metallicSmoothSampler", texture_binding: 2, sampler_define: "BINDING_METALLIC_SMOOTH_SAMPLER", sampler_binding: 7, default_texel: WHITE, srgb: false, has_map: Some(("HAS_METALLIC_SMOOTH_MAP", 4)), gltf: ("metallic-roughness", &["pbrMetallicRoughness", "metallicRoughnessTexture"]), tangents: false },
+    TextureSlot { label: "occlusion", feature: "core", texture_define: "BINDING_OCCLUSION", texture_glsl: "g_occlusionMap", sampler_glsl: "g_occlusionSampler", texture_binding: 4, sampler_define: "BINDING_OCCLUSION_SAMPLER", sampler_binding: 8, default_texel: WHITE, srgb: false, has_map: Some(("HAS_OCCLUSION_MAP", 6)), gltf: ("occlusion", &["occlusionTexture"]), tangents: false },
     // White: the emissive factor alone then gives the emission.
-    TextureSlot { label: "emissive", feature: "core", texture_define: "BINDING_EMISSIVE", texture_glsl: "g_emissiveMap", sampler_glsl: "g_emissiveSampler", texture_binding: 5, sampler_define: "BINDING_EMISSIVE_SAMPLER", sampler_binding: 9, default_texel: WHITE, srgb: true, has_map: Some(("HAS_EMISSIVE_MAP", 7)) },
+    TextureSlot { label: "emissive", feature: "core", texture_define: "BINDING_EMISSIVE", texture_glsl: "g_emissiveMap", sampler_glsl: "g_emissiveSampler", texture_binding: 5, sampler_define: "BINDING_EMISSIVE_SAMPLER", sampler_binding: 9, default_texel: WHITE, srgb: true, has_map: Some(("HAS_EMISSIVE_MAP", 7)), gltf: ("emissive", &["emissiveTexture"]), tangents: false },
     // White: the clearcoat factors alone (intensity in R, roughness in G).
-    TextureSlot { label: "clearcoat", feature: "clearcoat", texture_define: "BINDING_CLEARCOAT", texture_glsl: "g_clearcoatMap", sampler_glsl: "g_clearcoatSampler", texture_binding: 11, sampler_define: "BINDING_CLEARCOAT_SAMPLER", sampler_binding: 14, default_texel: WHITE, srgb: false, has_map: None },
-    TextureSlot { label: "clearcoat roughness", feature: "clearcoat", texture_define: "BINDING_CLEARCOAT_ROUGHNESS", texture_glsl: "g_clearcoatRoughnessMap", sampler_glsl: "g_clearcoatRoughnessSampler", texture_binding: 12, sampler_define: "BINDING_CLEARCOAT_ROUGHNESS_SAMPLER", sampler_binding: 15, default_texel: WHITE, srgb: false, has_map: None },
-    TextureSlot { label: "clearcoat normal", feature: "clearcoat", texture_define: "BINDING_CLEARCOAT_NORMAL", texture_glsl: "g_clearcoatNormalMap", sampler_glsl: "g_clearcoatNormalSampler", texture_binding: 13, sampler_define: "BINDING_CLEARCOAT_NORMAL_SAMPLER", sampler_binding: 16, default_texel: FLAT_NORMAL, srgb: false, has_map: None },
+    TextureSlot { label: "clearcoat", feature: "clearcoat", texture_define: "BINDING_CLEARCOAT", texture_glsl: "g_clearcoatMap", sampler_glsl: "g_clearcoatSampler", texture_binding: 11, sampler_define: "BINDING_CLEARCOAT_SAMPLER", sampler_binding: 14, default_texel: WHITE, srgb: false, has_map: None, gltf: ("clearcoat", &["extensions", "KHR_materials_clearcoat", "clearcoatTexture"]), tangents: false },
+    TextureSlot { label: "clearcoat roughness", feature: "clearcoat", texture_define: "BINDING_CLEARCOAT_ROUGHNESS", texture_glsl: "g_clearcoatRoughnessMap", sampler_glsl: "g_clearcoatRoughnessSampler", texture_binding: 12, sampler_define: "BINDING_CLEARCOAT_ROUGHNESS_SAMPLER", sampler_binding: 15, default_texel: WHITE, srgb: false, has_map: None, gltf: ("clearcoat roughness", &["extensions", "KHR_materials_clearcoat", "clearcoatRoughnessTexture"]), tangents: false },
+    TextureSlot { label: "clearcoat normal", feature: "clearcoat", texture_define: "BINDING_CLEARCOAT_NORMAL", texture_glsl: "g_clearcoatNormalMap", sampler_glsl: "g_clearcoatNormalSampler", texture_binding: 13, sampler_define: "BINDING_CLEARCOAT_NORMAL_SAMPLER", sampler_binding: 16, default_texel: FLAT_NORMAL, srgb: false, has_map: None, gltf: ("clearcoat normal", &["extensions", "KHR_materials_clearcoat", "clearcoatNormalTexture"]), tangents: true },
     // White: the sheen factors alone.
-    TextureSlot { label: "sheen colour", feature: "sheen", texture_define: "BINDING_SHEEN_COLOR", texture_glsl: "g_sheenColorMap", sampler_glsl: "g_sheenColorSampler", texture_binding: 17, sampler_define: "BINDING_SHEEN_COLOR_SAMPLER", sampler_binding: 19, default_texel: WHITE, srgb: true, has_map: None },
-    TextureSlot { label: "sheen roughness", feature: "sheen", texture_define: "BINDING_SHEEN_ROUGHNESS", texture_glsl: "g_sheenRoughnessMap", sampler_glsl: "g_sheenRoughnessSampler", texture_binding: 18, sampler_define: "BINDING_SHEEN_ROUGHNESS_SAMPLER", sampler_binding: 20, default_texel: WHITE, srgb: false, has_map: None },
+    TextureSlot { label: "sheen colour", feature: "sheen", texture_define: "BINDING_SHEEN_COLOR", texture_glsl: "g_sheenColorMap", sampler_glsl: "g_sheenColorSampler", texture_binding: 17, sampler_define: "BINDING_SHEEN_COLOR_SAMPLER", sampler_binding: 19, default_texel: WHITE, srgb: true, has_map: None, gltf: ("sheen colour", &["extensions", "KHR_materials_sheen", "sheenColorTexture"]), tangents: false },
+    TextureSlot { label: "sheen roughness", feature: "sheen", texture_define: "BINDING_SHEEN_ROUGHNESS", texture_glsl: "g_sheenRoughnessMap", sampler_glsl: "g_sheenRoughnessSampler", texture_binding: 18, sampler_define: "BINDING_SHEEN_ROUGHNESS_SAMPLER", sampler_binding: 20, default_texel: WHITE, srgb: false, has_map: None, gltf: ("sheen roughness", &["extensions", "KHR_materials_sheen", "sheenRoughnessTexture"]), tangents: false },
     // White: the transmission factor alone (R).
-    TextureSlot { label: "transmission", feature: "transmission", texture_define: "BINDING_TRANSMISSION", texture_glsl: "g_transmissionMap", sampler_glsl: "g_transmissionSampler", texture_binding: 21, sampler_define: "BINDING_TRANSMISSION_SAMPLER", sampler_binding: 23, default_texel: WHITE, srgb: false, has_map: None },
+    TextureSlot { label: "transmission", feature: "transmission", texture_define: "BINDING_TRANSMISSION", texture_glsl: "g_transmissionMap", sampler_glsl: "g_transmissionSampler", texture_binding: 21, sampler_define: "BINDING_TRANSMISSION_SAMPLER", sampler_binding: 23, default_texel: WHITE, srgb: false, has_map: None, gltf: ("transmission", &["extensions", "KHR_materials_transmission", "transmissionTexture"]), tangents: false },
     // White: KHR_materials_volume's thickness factor alone (G).
-    TextureSlot { label: "thickness", feature: "transmission", texture_define: "BINDING_THICKNESS", texture_glsl: "g_thicknessMap", sampler_glsl: "g_thicknessSampler", texture_binding: 22, sampler_define: "BINDING_THICKNESS_SAMPLER", sampler_binding: 24, default_texel: WHITE, srgb: false, has_map: None },
+    TextureSlot { label: "thickness", feature: "transmission", texture_define: "BINDING_THICKNESS", texture_glsl: "g_thicknessMap", sampler_glsl: "g_thicknessSampler", texture_binding: 22, sampler_define: "BINDING_THICKNESS_SAMPLER", sampler_binding: 24, default_texel: WHITE, srgb: false, has_map: None, gltf: ("thickness", &["extensions", "KHR_materials_volume", "thicknessTexture"]), tangents: false },
     // KHR_materials_anisotropy's direction (RG, tangent space, [0,1] for [-1,1]) and
     // strength (B): the default is +X at full strength, the factors alone.
-    TextureSlot { label: "anisotropy", feature: "anisotropy", texture_define: "BINDING_ANISOTROPY", texture_glsl: "g_anisotropyMap", sampler_glsl: "g_anisotropySampler", texture_binding: 25, sampler_define: "BINDING_ANISOTROPY_SAMPLER", sampler_binding: 26, default_texel: ANISOTROPY_ALONG_TANGENT, srgb: false, has_map: None },
+    TextureSlot { label: "anisotropy", feature: "anisotropy", texture_define: "BINDING_ANISOTROPY", texture_glsl: "g_anisotropyMap", sampler_glsl: "g_anisotropySampler", texture_binding: 25, sampler_define: "BINDING_ANISOTROPY_SAMPLER", sampler_binding: 26, default_texel: ANISOTROPY_ALONG_TANGENT, srgb: false, has_map: None, gltf: ("anisotropy", &["extensions", "KHR_materials_anisotropy", "anisotropyTexture"]), tangents: false },
     // White: KHR_materials_iridescence's factor alone (R), and the thickness maximum (G).
-    TextureSlot { label: "iridescence", feature: "iridescence", texture_define: "BINDING_IRIDESCENCE", texture_glsl: "g_iridescenceMap", sampler_glsl: "g_iridescenceSampler", texture_binding: 27, sampler_define: "BINDING_IRIDESCENCE_SAMPLER", sampler_binding: 29, default_texel: WHITE, srgb: false, has_map: None },
-    TextureSlot { label: "iridescence thickness", feature: "iridescence", texture_define: "BINDING_IRIDESCENCE_THICKNESS", texture_glsl: "g_iridescenceThicknessMap", sampler_glsl: "g_iridescenceThicknessSampler", texture_binding: 28, sampler_define: "BINDING_IRIDESCENCE_THICKNESS_SAMPLER", sampler_binding: 30, default_texel: WHITE, srgb: false, has_map: None },
+    TextureSlot { label: "iridescence", feature: "iridescence", texture_define: "BINDING_IRIDESCENCE", texture_glsl: "g_iridescenceMap", sampler_glsl: "g_iridescenceSampler", texture_binding: 27, sampler_define: "BINDING_IRIDESCENCE_SAMPLER", sampler_binding: 29, default_texel: WHITE, srgb: false, has_map: None, gltf: ("iridescence", &["extensions", "KHR_materials_iridescence", "iridescenceTexture"]), tangents: false },
+    TextureSlot { label: "iridescence thickness", feature: "iridescence", texture_define: "BINDING_IRIDESCENCE_THICKNESS", texture_glsl: "g_iridescenceThicknessMap", sampler_glsl: "g_iridescenceThicknessSampler", texture_binding: 28, sampler_define: "BINDING_IRIDESCENCE_THICKNESS_SAMPLER", sampler_binding: 30, default_texel: WHITE, srgb: false, has_map: None, gltf: ("iridescence thickness", &["extensions", "KHR_materials_iridescence", "iridescenceThicknessTexture"]), tangents: false },
     // White: KHR_materials_diffuse_transmission's factor alone (A), and its colour factor
     // alone (sRGB RGB).
-    TextureSlot { label: "diffuse transmission", feature: "diffuse transmission", texture_define: "BINDING_DIFFUSE_TRANSMISSION", texture_glsl: "g_diffuseTransmissionMap", sampler_glsl: "g_diffuseTransmissionSampler", texture_binding: 31, sampler_define: "BINDING_DIFFUSE_TRANSMISSION_SAMPLER", sampler_binding: 33, default_texel: WHITE, srgb: false, has_map: None },
-    TextureSlot { label: "diffuse transmission colour", feature: "diffuse transmission", texture_define: "BINDING_DIFFUSE_TRANSMISSION_COLOR", texture_glsl: "g_diffuseTransmissionColorMap", sampler_glsl: "g_diffuseTransmissionColorSampler", texture_binding: 32, sampler_define: "BINDING_DIFFUSE_TRANSMISSION_COLOR_SAMPLER", sampler_binding: 34, default_texel: WHITE, srgb: true, has_map: None },
+    TextureSlot { label: "diffuse transmission", feature: "diffuse transmission", texture_define: "BINDING_DIFFUSE_TRANSMISSION", texture_glsl: "g_diffuseTransmissionMap", sampler_glsl: "g_diffuseTransmissionSampler", texture_binding: 31, sampler_define: "BINDING_DIFFUSE_TRANSMISSION_SAMPLER", sampler_binding: 33, default_texel: WHITE, srgb: false, has_map: None, gltf: ("diffuse transmission", &["extensions", "KHR_materials_diffuse_transmission", "diffuseTransmissionTexture"]), tangents: false },
+    TextureSlot { label: "diffuse transmission colour", feature: "diffuse transmission", texture_define: "BINDING_DIFFUSE_TRANSMISSION_COLOR", texture_glsl: "g_diffuseTransmissionColorMap", sampler_glsl: "g_diffuseTransmissionColorSampler", texture_binding: 32, sampler_define: "BINDING_DIFFUSE_TRANSMISSION_COLOR_SAMPLER", sampler_binding: 34, default_texel: WHITE, srgb: true, has_map: None, gltf: ("diffuse transmission colour", &["extensions", "KHR_materials_diffuse_transmission", "diffuseTransmissionColorTexture"]), tangents: false },
 ];
 
 /// Every material feature.
 pub const FEATURES: [MaterialFeature; 8] = [
-    MaterialFeature { name: "core", extension: None, spec: None, lean_off: false, gbuffer: true, tag: "", params: &[] },
+    MaterialFeature { name: "core", extension: None, spec: None, lean_off: false, gbuffer: true, tag: "", params: &[], factors: &[], tangents: false },
     // KHR_materials_ior and KHR_materials_specular: standard's dielectric Fresnel.
-    MaterialFeature { name: "dielectric", extension: Some("KHR_materials_ior KHR_materials_specular"), spec: Some(("HAS_DIELECTRIC_PARAMS", 25)), lean_off: true, gbuffer: false, tag: "ior/specular", params: &["MATERIAL_SPECULAR", "MATERIAL_DIELECTRIC"] },
-    MaterialFeature { name: "clearcoat", extension: Some("KHR_materials_clearcoat"), spec: Some(("HAS_CLEARCOAT", 26)), lean_off: true, gbuffer: false, tag: "clearcoat", params: &["MATERIAL_CLEARCOAT"] },
-    MaterialFeature { name: "sheen", extension: Some("KHR_materials_sheen"), spec: Some(("HAS_SHEEN", 27)), lean_off: true, gbuffer: false, tag: "sheen", params: &["MATERIAL_SHEEN"] },
+    MaterialFeature {
+        name: "dielectric",
+        extension: Some("KHR_materials_ior KHR_materials_specular"),
+        spec: Some(("HAS_DIELECTRIC_PARAMS", 25)),
+        lean_off: true,
+        gbuffer: false,
+        tag: "ior/specular",
+        params: &["MATERIAL_SPECULAR", "MATERIAL_DIELECTRIC"],
+        factors: &[factor("specular factor", "KHR_materials_specular", &["specularFactor"], "1"), factor("specular colour", "KHR_materials_specular", &["specularColorFactor"], "[1, 1, 1]")],
+        tangents: false,
+    },
+    MaterialFeature {
+        name: "clearcoat",
+        extension: Some("KHR_materials_clearcoat"),
+        spec: Some(("HAS_CLEARCOAT", 26)),
+        lean_off: true,
+        gbuffer: false,
+        tag: "clearcoat",
+        params: &["MATERIAL_CLEARCOAT"],
+        factors: &[
+            factor("clearcoat factor", "KHR_materials_clearcoat", &["clearcoatFactor"], "0"),
+            factor("clearcoat roughness factor", "KHR_materials_clearcoat", &["clearcoatRoughnessFactor"], "0"),
+            factor("clearcoat normal scale", "KHR_materials_clearcoat", &["clearcoatNormalTexture", "scale"], "1"),
+        ],
+        tangents: false,
+    },
+    MaterialFeature {
+        name: "sheen",
+        extension: Some("KHR_materials_sheen"),
+        spec: Some(("HAS_SHEEN", 27)),
+        lean_off: true,
+        gbuffer: false,
+        tag: "sheen",
+        params: &["MATERIAL_SHEEN"],
+        factors: &[factor("sheen colour factor", "KHR_materials_sheen", &["sheenColorFactor"], "[0, 0, 0]"), factor("sheen roughness factor", "KHR_materials_sheen", &["sheenRoughnessFactor"], "0")],
+        tangents: false,
+    },
     // KHR_materials_transmission with _volume and _dispersion: the forward pass only (it
     // reads the opaque frame's copy, render/transmission.rs); the compute paths draw
     // the surfaces opaque, warned.
@@ -103,11 +165,44 @@ pub const FEATURES: [MaterialFeature; 8] = [
         gbuffer: false,
         tag: "transmission",
         params: &["MATERIAL_TRANSMISSION", "MATERIAL_VOLUME"],
+        factors: &[
+            factor("transmission factor", "KHR_materials_transmission", &["transmissionFactor"], "0"),
+            factor("thickness factor", "KHR_materials_volume", &["thicknessFactor"], "0"),
+            factor("attenuation distance", "KHR_materials_volume", &["attenuationDistance"], "infinite"),
+            factor("attenuation colour", "KHR_materials_volume", &["attenuationColor"], "[1, 1, 1]"),
+        ],
+        tangents: false,
     },
     // KHR_materials_anisotropy: the base's GGX lobe stretched along a direction.
     // KHR_materials_iridescence: a thin film over the base, in every Fresnel of the base.
-    MaterialFeature { name: "iridescence", extension: Some("KHR_materials_iridescence"), spec: Some(("HAS_IRIDESCENCE", 30)), lean_off: true, gbuffer: false, tag: "iridescence", params: &["MATERIAL_IRIDESCENCE"] },
-    MaterialFeature { name: "anisotropy", extension: Some("KHR_materials_anisotropy"), spec: Some(("HAS_ANISOTROPY", 29)), lean_off: true, gbuffer: false, tag: "anisotropy", params: &["MATERIAL_ANISOTROPY"] },
+    MaterialFeature {
+        name: "iridescence",
+        extension: Some("KHR_materials_iridescence"),
+        spec: Some(("HAS_IRIDESCENCE", 30)),
+        lean_off: true,
+        gbuffer: false,
+        tag: "iridescence",
+        params: &["MATERIAL_IRIDESCENCE"],
+        factors: &[
+            factor("iridescence factor", "KHR_materials_iridescence", &["iridescenceFactor"], "0"),
+            factor("iridescence ior", "KHR_materials_iridescence", &["iridescenceIor"], "1.3"),
+            factor("iridescence thickness min", "KHR_materials_iridescence", &["iridescenceThicknessMinimum"], "100"),
+            factor("iridescence thickness max", "KHR_materials_iridescence", &["iridescenceThicknessMaximum"], "400"),
+        ],
+        tangents: false,
+    },
+    MaterialFeature {
+        name: "anisotropy",
+        extension: Some("KHR_materials_anisotropy"),
+        spec: Some(("HAS_ANISOTROPY", 29)),
+        lean_off: true,
+        gbuffer: false,
+        tag: "anisotropy",
+        params: &["MATERIAL_ANISOTROPY"],
+        factors: &[factor("anisotropy strength", "KHR_materials_anisotropy", &["anisotropyStrength"], "0"), factor("anisotropy rotation", "KHR_materials_anisotropy", &["anisotropyRotation"], "0")],
+        // Its direction is given in the tangent frame.
+        tangents: true,
+    },
     // KHR_materials_diffuse_transmission: a share of the dielectric's diffuse lobe
     // leaves through the back face (a Lambertian BTDF of its own colour), and light
     // from behind comes through it: lights, the environment, the ambient.
@@ -119,6 +214,11 @@ pub const FEATURES: [MaterialFeature; 8] = [
         gbuffer: false,
         tag: "diffuse-transmission",
         params: &["MATERIAL_DIFFUSE_TRANSMISSION"],
+        factors: &[
+            factor("diffuse transmission factor", "KHR_materials_diffuse_transmission", &["diffuseTransmissionFactor"], "0"),
+            factor("diffuse transmission colour factor", "KHR_materials_diffuse_transmission", &["diffuseTransmissionColorFactor"], "[1, 1, 1]"),
+        ],
+        tangents: false,
     },
 ];
 

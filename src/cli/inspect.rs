@@ -86,27 +86,12 @@ fn tkm_material_lines(i: usize, m: &Material, missing: &[(usize, &'static str, S
 type Slot<'a> = (&'static str, &'static [&'static str], Option<&'a Option<Arc<Texture>>>);
 
 fn gltf_slots(m: &Material) -> Vec<Slot<'_>> {
-    vec![
-        ("base colour", &["pbrMetallicRoughness", "baseColorTexture"], Some(&m.albedo)),
-        ("metallic-roughness", &["pbrMetallicRoughness", "metallicRoughnessTexture"], Some(&m.metallic_smooth)),
-        ("normal", &["normalTexture"], Some(&m.normal)),
-        ("occlusion", &["occlusionTexture"], Some(&m.occlusion)),
-        ("emissive", &["emissiveTexture"], Some(&m.emissive)),
-        ("clearcoat", &["extensions", "KHR_materials_clearcoat", "clearcoatTexture"], Some(&m.clearcoat)),
-        ("clearcoat roughness", &["extensions", "KHR_materials_clearcoat", "clearcoatRoughnessTexture"], Some(&m.clearcoat_roughness)),
-        ("clearcoat normal", &["extensions", "KHR_materials_clearcoat", "clearcoatNormalTexture"], Some(&m.clearcoat_normal)),
-        ("sheen colour", &["extensions", "KHR_materials_sheen", "sheenColorTexture"], Some(&m.sheen_color)),
-        ("sheen roughness", &["extensions", "KHR_materials_sheen", "sheenRoughnessTexture"], Some(&m.sheen_roughness)),
-        ("transmission", &["extensions", "KHR_materials_transmission", "transmissionTexture"], Some(&m.transmission_map)),
-        ("thickness", &["extensions", "KHR_materials_volume", "thicknessTexture"], Some(&m.thickness_map)),
-        ("anisotropy", &["extensions", "KHR_materials_anisotropy", "anisotropyTexture"], Some(&m.anisotropy_map)),
-        ("iridescence", &["extensions", "KHR_materials_iridescence", "iridescenceTexture"], Some(&m.iridescence_map)),
-        ("iridescence thickness", &["extensions", "KHR_materials_iridescence", "iridescenceThicknessTexture"], Some(&m.iridescence_thickness_map)),
-        ("diffuse transmission", &["extensions", "KHR_materials_diffuse_transmission", "diffuseTransmissionTexture"], Some(&m.diffuse_transmission_map)),
-        ("diffuse transmission colour", &["extensions", "KHR_materials_diffuse_transmission", "diffuseTransmissionColorTexture"], Some(&m.diffuse_transmission_color_map)),
-        ("specular", &["extensions", "KHR_materials_specular", "specularTexture"], None),
-        ("specular colour", &["extensions", "KHR_materials_specular", "specularColorTexture"], None),
-    ]
+    // Every slot of the table of material features, with the texture the loader made.
+    let mut slots: Vec<Slot<'_>> = crate::features::SLOTS.iter().zip(m.textures()).map(|(slot, tex)| (slot.gltf.0, slot.gltf.1, Some(tex))).collect();
+    // Slots of extensions kagami reads without their textures.
+    slots.push(("specular", &["extensions", "KHR_materials_specular", "specularTexture"], None));
+    slots.push(("specular colour", &["extensions", "KHR_materials_specular", "specularColorTexture"], None));
+    slots
 }
 
 fn at<'v>(v: &'v Value, path: &[&str]) -> Option<&'v Value> {
@@ -185,32 +170,12 @@ fn gltf_factors(jm: &Value) -> Vec<(&'static str, String)> {
     f.push(("alpha mode", alpha));
     f.push(("double-sided", if jm.get("doubleSided").and_then(Value::as_bool).unwrap_or(false) { "yes" } else { "no" }.to_string()));
     f.push(("ior", num(jm, &["extensions", "KHR_materials_ior", "ior"], "1.5")));
-    if ext("KHR_materials_specular") {
-        f.push(("specular factor", num(jm, &["extensions", "KHR_materials_specular", "specularFactor"], "1")));
-        f.push(("specular colour", num(jm, &["extensions", "KHR_materials_specular", "specularColorFactor"], "[1, 1, 1]")));
-    }
-    if ext("KHR_materials_clearcoat") {
-        f.push(("clearcoat factor", num(jm, &["extensions", "KHR_materials_clearcoat", "clearcoatFactor"], "0")));
-        f.push(("clearcoat roughness factor", num(jm, &["extensions", "KHR_materials_clearcoat", "clearcoatRoughnessFactor"], "0")));
-        f.push(("clearcoat normal scale", num(jm, &["extensions", "KHR_materials_clearcoat", "clearcoatNormalTexture", "scale"], "1")));
-    }
-    if ext("KHR_materials_sheen") {
-        f.push(("sheen colour factor", num(jm, &["extensions", "KHR_materials_sheen", "sheenColorFactor"], "[0, 0, 0]")));
-        f.push(("sheen roughness factor", num(jm, &["extensions", "KHR_materials_sheen", "sheenRoughnessFactor"], "0")));
-    }
-    // The other material extensions' factors, each as the file writes it (or the default).
-    let ext_factors: [(&str, &[(&'static str, &str, &str)]); 5] = [
-        ("KHR_materials_transmission", &[("transmission factor", "transmissionFactor", "0")]),
-        ("KHR_materials_volume", &[("thickness factor", "thicknessFactor", "0"), ("attenuation distance", "attenuationDistance", "infinite"), ("attenuation colour", "attenuationColor", "[1, 1, 1]")]),
-        ("KHR_materials_anisotropy", &[("anisotropy strength", "anisotropyStrength", "0"), ("anisotropy rotation", "anisotropyRotation", "0")]),
-        ("KHR_materials_iridescence", &[("iridescence factor", "iridescenceFactor", "0"), ("iridescence ior", "iridescenceIor", "1.3"), ("iridescence thickness min", "iridescenceThicknessMinimum", "100"), ("iridescence thickness max", "iridescenceThicknessMaximum", "400")]),
-        ("KHR_materials_diffuse_transmission", &[("diffuse transmission factor", "diffuseTransmissionFactor", "0"), ("diffuse transmission colour factor", "diffuseTransmissionColorFactor", "[1, 1, 1]")]),
-    ];
-    for (e, keys) in ext_factors {
-        if ext(e) {
-            for &(label, key, default) in keys {
-                f.push((label, num(jm, &["extensions", e, key], default)));
-            }
+    // Each material extension's factors (the table of material features), as the file
+    // writes them or the default, where the material has the extension.
+    for factor in crate::features::FEATURES.iter().flat_map(|f| f.factors) {
+        if ext(factor.extension) {
+            let path: Vec<&str> = ["extensions", factor.extension].into_iter().chain(factor.key.iter().copied()).collect();
+            f.push((factor.label, num(jm, &path, factor.default)));
         }
     }
     f.push(("unlit", if ext("KHR_materials_unlit") { "yes (KHR_materials_unlit)" } else { "no" }.to_string()));

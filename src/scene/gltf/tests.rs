@@ -487,3 +487,23 @@ fn big_grid_load_time() {
         start.elapsed().as_secs_f64()
     );
 }
+
+/// The tangent frame is made for the materials the table of material features says
+/// need it: a normal map, a clearcoat normal map, KHR_materials_anisotropy with or
+/// without its texture; not for a clearcoat without a normal map or a plain material.
+#[test]
+fn the_table_says_which_materials_need_tangents() {
+    let material = |v: serde_json::Value| -> gltf::json::Material { serde_json::from_value(v).expect("a glTF material") };
+    let cases = [
+        (serde_json::json!({"normalTexture": {"index": 0}}), true),
+        (serde_json::json!({"extensions": {"KHR_materials_clearcoat": {"clearcoatNormalTexture": {"index": 0}}}}), true),
+        (serde_json::json!({"extensions": {"KHR_materials_clearcoat": {"clearcoatFactor": 1.0}}}), false),
+        (serde_json::json!({"extensions": {"KHR_materials_anisotropy": {}}}), true),
+        (serde_json::json!({"extensions": {"KHR_materials_anisotropy": {"anisotropyStrength": 0.5, "anisotropyTexture": {"index": 0}}}}), true),
+        (serde_json::json!({"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}), false),
+        (serde_json::json!({}), false),
+    ];
+    for (json, want) in cases {
+        assert_eq!(super::needs_tangents(&material(json.clone())), want, "{json}");
+    }
+}
