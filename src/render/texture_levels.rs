@@ -112,12 +112,13 @@ pub fn reachable(scene: &Scene, width: u32, height: u32, shadow_cutouts: bool) -
         }
         let mut best: Vec<f32> = vec![f32::INFINITY; live.len()];
         let world: Vec<glam::Vec3> = mesh.vertices.iter().map(|v| inst.model_to_world.transform_point3(v.position)).collect();
+        let in_view: Vec<glam::Vec3> = world.iter().map(|&p| view.transform_point3(p)).collect();
         for tri in mesh.indices.chunks_exact(3) {
             let [a, b, c] = [tri[0] as usize, tri[1] as usize, tri[2] as usize];
             let (Some(&p0), Some(&p1), Some(&p2)) = (world.get(a), world.get(b), world.get(c)) else { continue };
             // The nearest depth of the part of the triangle inside the view's frustum
             // (None: no part is).
-            let Some(w_near) = nearest_visible_depth([view.transform_point3(p0), view.transform_point3(p1), view.transform_point3(p2)], cam.near, tan_x, tan_half_y) else { continue };
+            let Some(w_near) = nearest_visible_depth([in_view[a], in_view[b], in_view[c]], cam.near, tan_x, tan_half_y) else { continue };
             let n = (p1 - p0).cross(p2 - p0);
             let twice_area = n.length();
             if !(twice_area > 0.0) || !twice_area.is_finite() {
@@ -196,29 +197,40 @@ fn plane_to_texel_stretch(e1: glam::Vec3, e2: glam::Vec3, d1: glam::Vec2, d2: gl
 /// triangle clipped by those five planes (Sutherland-Hodgman); depth is linear on it, so
 /// the least is at a corner of the clipped polygon. None where nothing is left.
 fn nearest_visible_depth(tri: [glam::Vec3; 3], near: f32, tan_x: f32, tan_y: f32) -> Option<f32> {
+    // Wholly inside (the common case): its least depth, no clipping.
+    let inside = |p: glam::Vec3| -p.z >= near && -p.z * tan_x >= p.x.abs() && -p.z * tan_y >= p.y.abs();
+    if tri.iter().all(|&p| inside(p)) {
+        return Some(tri.iter().map(|p| -p.z).fold(f32::INFINITY, f32::min));
+    }
     // Each plane as the signed distance of a view-space point (inside: >= 0).
     let planes: [&dyn Fn(glam::Vec3) -> f32; 5] =
         [&|p| -p.z - near, &|p| -p.z * tan_x - p.x, &|p| -p.z * tan_x + p.x, &|p| -p.z * tan_y - p.y, &|p| -p.z * tan_y + p.y];
-    let mut poly: Vec<glam::Vec3> = tri.to_vec();
+    // A triangle clipped by five planes has at most 8 corners.
+    let mut poly = [glam::Vec3::ZERO; 8];
+    poly[..3].copy_from_slice(&tri);
+    let mut n = 3;
     for plane in planes {
-        let mut out = Vec::with_capacity(poly.len() + 1);
-        for (i, &a) in poly.iter().enumerate() {
-            let b = poly[(i + 1) % poly.len()];
+        let mut out = [glam::Vec3::ZERO; 8];
+        let mut m = 0;
+        for i in 0..n {
+            let (a, b) = (poly[i], poly[(i + 1) % n]);
             let (da, db) = (plane(a), plane(b));
             if da >= 0.0 {
-                out.push(a);
+                out[m] = a;
+                m += 1;
             }
             if (da >= 0.0) != (db >= 0.0) {
-                out.push(a + (b - a) * (da / (da - db)));
+                out[m] = a + (b - a) * (da / (da - db));
+                m += 1;
             }
         }
-        poly = out;
-        if poly.is_empty() {
+        (poly, n) = (out, m);
+        if n == 0 {
             return None;
         }
     }
     // The clip's own rounding can leave a corner a hair before the near plane.
-    poly.iter().map(|p| -p.z).reduce(f32::min).map(|w| w.max(near))
+    poly[..n].iter().map(|p| -p.z).reduce(f32::min).map(|w| w.max(near))
 }
 
 #[cfg(test)]
