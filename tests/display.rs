@@ -131,7 +131,7 @@ fn run_pass_width(ctx: &Context, width: u32, format: ColorFormat, color: ColorMo
     desc.usage |= ash::vk::ImageUsageFlags::TRANSFER_DST;
     let image = Image::new(&ctx.device, "display test frame", desc).unwrap();
     let staging = Buffer::with_data(&ctx.device, "display test staging", ash::vk::BufferUsageFlags::TRANSFER_SRC, &bytes_of(format, &padded)).unwrap();
-    let pass = DisplayPass::with_convert(&ctx.device, &image, format, color, outputs, 1, convert).unwrap();
+    let pass = DisplayPass::with_convert(&ctx.device, &image, format, color, outputs, 1, convert, None).unwrap();
     let mut submitter = Submitter::new(&ctx.device).unwrap();
     submitter
         .run(|rec| {
@@ -381,7 +381,7 @@ fn div_exact_corrects_a_guess_within_three() {
 fn a_slot_is_not_reused_while_a_reader_holds_it() {
     let ctx = Context::new(true, DeviceChoice::Auto).expect("a Vulkan device");
     let image = Image::new(&ctx.device, "slots test frame", ImageDesc::storage_target(8, 8, ColorFormat::Rgba16f.vk())).unwrap();
-    let mut pass = DisplayPass::new(&ctx.device, &image, ColorFormat::Rgba16f, ColorMode::Linear, Outputs { rgba8: Some(Alpha::Opaque), linear: false, half: false }, 2).unwrap();
+    let mut pass = DisplayPass::new(&ctx.device, &image, ColorFormat::Rgba16f, ColorMode::Linear, Outputs { rgba8: Some(Alpha::Opaque), linear: false, half: false }, 2, None).unwrap();
     assert_eq!(pass.slots(), 2);
     let held = pass.output(0);
     let released = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));

@@ -369,7 +369,7 @@ pub fn run(ctx: &Context, scene: &Scene, settings: &FrameSettings, cfg: BenchCon
         BenchOutput::Linear => Outputs { rgba8: None, linear: true, half: settings.target == vk::ColorFormat::Rgba16f },
         BenchOutput::Rgba8 | BenchOutput::Png => Outputs { rgba8: Some(Alpha::Opaque), linear: false, half: false },
     };
-    let display = DisplayPass::with_convert(device, &off.target.color, settings.target, settings.color, outputs, ring, cfg.convert)?;
+    let display = DisplayPass::with_convert(device, &off.target.color, settings.target, settings.color, outputs, ring, cfg.convert, Some(&off.renderer.displays))?;
     out.rgba8_on_host = display.converts_on_host();
     let Offscreen { renderer, submitter, res, frame: mut own, target, timestamps, key, env, .. } = off;
     let mut submitters = vec![submitter];

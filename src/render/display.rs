@@ -167,12 +167,23 @@ impl SlotOutput {
     }
 }
 
-pub struct DisplayPass {
-    _set_layout: DescriptorSetLayout,
+/// The display shader's layouts and its pipeline for one frame format, colour mode and
+/// set of outputs: a renderer keeps them (`DisplayPipelines`), so a batch's scenarios
+/// build each once (on lavapipe a compute pipeline is an LLVM compile: 4 % of a batch of
+/// the 14 conformance models when every scenario built its own).
+pub struct DisplayPipeline {
+    set_layout: DescriptorSetLayout,
     layout: PipelineLayout,
     /// None when the shader has nothing to do (the RGBA8 made on the host, the linear
     /// output a copy): a driver that compiles at pipeline creation is spared it.
     pipeline: Option<ComputePipeline>,
+}
+
+/// Display pipelines by (frame format, colour mode id, the shader's flags).
+pub type DisplayPipelines = std::sync::Mutex<std::collections::HashMap<(ColorFormat, u32, u32), Arc<DisplayPipeline>>>;
+
+pub struct DisplayPass {
+    pipeline: Arc<DisplayPipeline>,
     _pool: DescriptorPool,
     _steps: Buffer,
     slots: Vec<Slot>,
@@ -205,24 +216,12 @@ pub fn host_bytes_per_pixel(outputs: Outputs) -> u64 {
     outputs.rgba8.map_or(0, |_| 4) + if outputs.linear { outputs.linear_bytes() } else { 0 }
 }
 
-impl DisplayPass {
-    /// The pass over `frame` (a single-sample colour image of `format` with storage usage),
-    /// with `slots` sets of output buffers.
-    pub fn new(device: &Arc<Device>, frame: &Image, format: ColorFormat, color: ColorMode, outputs: Outputs, slots: usize) -> Result<DisplayPass> {
-        DisplayPass::with_convert(device, frame, format, color, outputs, slots, Convert::Auto)
-    }
-
-    /// `new`, with the RGBA8 made where `convert` says.
-    pub fn with_convert(device: &Arc<Device>, frame: &Image, format: ColorFormat, color: ColorMode, outputs: Outputs, slots: usize, convert: Convert) -> Result<DisplayPass> {
-        if !frame.desc.usage.contains(raw::ImageUsageFlags::STORAGE) || frame.desc.samples != 1 {
-            return Err(Error::Unsupported("the display pass needs a single-sample colour image with storage usage".into()));
-        }
+impl DisplayPipeline {
+    fn new(device: &Arc<Device>, format: ColorFormat, color: ColorMode, flags: u32) -> Result<DisplayPipeline> {
         let name = match format {
             ColorFormat::Rgba16f => "display_rgba16f.comp",
             ColorFormat::Rgba32f => "display_rgba32f.comp",
         };
-        let spv = crate::shaders::get(name).ok_or_else(|| Error::MissingShader(name.into()))?;
-        let module = ShaderModule::new(device, name, spv)?;
         let cs = raw::ShaderStageFlags::COMPUTE;
         let sb = raw::DescriptorType::STORAGE_BUFFER;
         let set_layout = DescriptorSetLayout::new(
@@ -235,6 +234,34 @@ impl DisplayPass {
             ],
         )?;
         let layout = PipelineLayout::new(device, &[&set_layout], std::mem::size_of::<DisplayPc>() as u32, cs)?;
+        // display.glsl's DISPLAY_COLOR_MODE (constant_id 0) and DISPLAY_FLAGS (1).
+        let pipeline = match flags {
+            0 => None,
+            _ => {
+                let spv = crate::shaders::get(name).ok_or_else(|| Error::MissingShader(name.into()))?;
+                let module = ShaderModule::new(device, name, spv)?;
+                Some(ComputePipeline::new(device, &module, &SpecConstants(vec![(0, super::present::color_mode_id(color)), (1, flags)]), &layout)?)
+            }
+        };
+        Ok(DisplayPipeline { set_layout, layout, pipeline })
+    }
+}
+
+impl DisplayPass {
+    /// The pass over `frame` (a single-sample colour image of `format` with storage usage),
+    /// with `slots` sets of output buffers.
+    /// `shared`: the renderer's display pipelines, taken from and added to.
+    pub fn new(device: &Arc<Device>, frame: &Image, format: ColorFormat, color: ColorMode, outputs: Outputs, slots: usize, shared: Option<&DisplayPipelines>) -> Result<DisplayPass> {
+        DisplayPass::with_convert(device, frame, format, color, outputs, slots, Convert::Auto, shared)
+    }
+
+    /// `new`, with the RGBA8 made where `convert` says.
+    #[allow(clippy::too_many_arguments)] // the pass's whole description
+    pub fn with_convert(device: &Arc<Device>, frame: &Image, format: ColorFormat, color: ColorMode, outputs: Outputs, slots: usize, convert: Convert, shared: Option<&DisplayPipelines>) -> Result<DisplayPass> {
+        if !frame.desc.usage.contains(raw::ImageUsageFlags::STORAGE) || frame.desc.samples != 1 {
+            return Err(Error::Unsupported("the display pass needs a single-sample colour image with storage usage".into()));
+        }
+        let sb = raw::DescriptorType::STORAGE_BUFFER;
         // Linear colour's step table, by bucket: the count below the bucket and the next
         // step's bits (book colour quantizes by its formula and never reads it).
         // Made once a process (output::linear_step_table), not once a pass.
@@ -255,12 +282,27 @@ impl DisplayPass {
             };
         // The host conversion reads the frame's texels from the linear buffer.
         let linear_by_copy = (outputs.linear && texels_copied) || host_rgba8;
+        let linear_by_shader = outputs.linear && !linear_by_copy;
+        let flags = outputs.rgba8.filter(|_| !host_rgba8).map_or(0, |a| FLAG_WRITE_RGBA8 | if a == Alpha::Coverage { FLAG_ALPHA_COVERAGE } else { 0 }) | if linear_by_shader { FLAG_WRITE_LINEAR } else { 0 }
+            | if linear_by_shader && outputs.half { FLAG_LINEAR_HALF } else { 0 };
+        let key = (format, super::present::color_mode_id(color), flags);
+        let kept = shared.and_then(|m| m.lock().unwrap_or_else(|p| p.into_inner()).get(&key).cloned());
+        let bundle = match kept {
+            Some(b) => b,
+            None => {
+                let b = Arc::new(DisplayPipeline::new(device, format, color, flags)?);
+                if let Some(m) = shared {
+                    m.lock().unwrap_or_else(|p| p.into_inner()).insert(key, b.clone());
+                }
+                b
+            }
+        };
         let pool = DescriptorPool::new(device, slots as u32, 3 * slots as u32)?;
         // Padded to whole invocations (display.glsl stores four pixels at a time).
         let pixels = (frame.desc.width as u64 * frame.desc.height as u64).next_multiple_of(PIXELS_PER_INVOCATION);
         let mut made = Vec::with_capacity(slots);
         for _ in 0..slots {
-            let set = pool.allocate(&set_layout)?;
+            let set = pool.allocate(&bundle.set_layout)?;
             // An output not asked for gets a 16-byte stand-in the shader never writes.
             let rgba8 = Buffer::new(device, "display rgba8", outputs.rgba8.map_or(16, |_| pixels * 4), raw::BufferUsageFlags::STORAGE_BUFFER, MemoryLocation::GpuToCpu)?;
             let usage = raw::BufferUsageFlags::STORAGE_BUFFER | raw::BufferUsageFlags::TRANSFER_DST;
@@ -274,14 +316,6 @@ impl DisplayPass {
             pool.write_buffer(set, BINDING_STEPS, sb, &steps, steps.size);
             made.push(Slot { set, out: Arc::new(SlotOutput { rgba8, linear, width: frame.desc.width, height: frame.desc.height, outputs, host_rgba8, format, color }), stand_in });
         }
-        let linear_by_shader = outputs.linear && !linear_by_copy;
-        let flags = outputs.rgba8.filter(|_| !host_rgba8).map_or(0, |a| FLAG_WRITE_RGBA8 | if a == Alpha::Coverage { FLAG_ALPHA_COVERAGE } else { 0 }) | if linear_by_shader { FLAG_WRITE_LINEAR } else { 0 }
-            | if linear_by_shader && outputs.half { FLAG_LINEAR_HALF } else { 0 };
-        // display.glsl's DISPLAY_COLOR_MODE (constant_id 0) and DISPLAY_FLAGS (1).
-        let pipeline = match flags {
-            0 => None,
-            _ => Some(ComputePipeline::new(device, &module, &SpecConstants(vec![(0, super::present::color_mode_id(color)), (1, flags)]), &layout)?),
-        };
         let pc = DisplayPc {
             width: frame.desc.width,
             height: frame.desc.height,
@@ -297,7 +331,7 @@ impl DisplayPass {
             first_step: linear_steps[1],
             last_step: linear_steps[255],
         };
-        Ok(DisplayPass { _set_layout: set_layout, layout, pipeline, _pool: pool, _steps: steps, slots: made, pc, linear_by_copy, host_rgba8 })
+        Ok(DisplayPass { pipeline: bundle, _pool: pool, _steps: steps, slots: made, pc, linear_by_copy, host_rgba8 })
     }
 
     /// Whether the RGBA8 is made on the host (Convert).
@@ -313,7 +347,7 @@ impl DisplayPass {
     /// buffers, made visible to the host.
     pub fn pass<'a>(&'a self, graph: &mut Frame<'a>, frame: &'a Image, slot: usize) {
         let s = &self.slots[slot % self.slots.len()];
-        if let Some(pipeline) = self.pipeline.as_ref().filter(|_| self.pc.flags != 0) {
+        if let Some(pipeline) = self.pipeline.pipeline.as_ref().filter(|_| self.pc.flags != 0) {
             // Synchronization validation counts every writable binding as written: the
             // linear binding is declared written with the RGBA8 (its stand-in, which the
             // host never reads, as a plain write).
@@ -324,8 +358,8 @@ impl DisplayPass {
             let uses = vec![Use::keep(frame, Access::ComputeStorageRead), Use::to_host(&s.out.rgba8, Access::ComputeStorageWrite), linear];
             graph.pass("display", uses, move |rec| {
                 rec.bind_compute_pipeline(pipeline);
-                rec.bind_descriptor_set(raw::PipelineBindPoint::COMPUTE, &self.layout, 0, s.set, &[]);
-                rec.push_constants(&self.layout, raw::ShaderStageFlags::COMPUTE, bytemuck::bytes_of(&self.pc));
+                rec.bind_descriptor_set(raw::PipelineBindPoint::COMPUTE, &self.pipeline.layout, 0, s.set, &[]);
+                rec.push_constants(&self.pipeline.layout, raw::ShaderStageFlags::COMPUTE, bytemuck::bytes_of(&self.pc));
                 let (x, y) = dispatch_size(self.pc.width, self.pc.height);
                 rec.dispatch(x, y, 1);
                 Ok(())

@@ -144,7 +144,7 @@ impl Offscreen {
         let mut frame = FrameResources::new(device, &renderer, scene, settings, &target)?;
         // The reference accumulates linear frames on the CPU: it reads them back as they are.
         let display = match settings.outputs.filter(|_| settings.ibl != IblMode::Reference) {
-            Some(o) => Some(display::DisplayPass::new(device, &target.color, settings.target, settings.color, o, display_slots)?),
+            Some(o) => Some(display::DisplayPass::new(device, &target.color, settings.target, settings.color, o, display_slots, Some(&renderer.displays))?),
             None => None,
         };
         let timestamps = if device.info.timestamps { Some(TimestampPool::new(device, slots)?) } else { None };

@@ -36,6 +36,8 @@ pub struct Renderer {
     pub(super) ao_pipelines: HashMap<shadow::CasterKey, GraphicsPipeline>,
     /// The background pass's pipeline per target format, built when first drawn into.
     pub(super) backgrounds: std::sync::Mutex<HashMap<vk::ColorFormat, Arc<super::background::BackgroundPipeline>>>,
+    /// The display pass's pipelines (render/display.rs), built when first used.
+    pub(crate) displays: super::display::DisplayPipelines,
 }
 
 pub(super) fn shader(device: &Arc<Device>, name: &str) -> Result<ShaderModule> {
@@ -120,6 +122,7 @@ impl Renderer {
             pipeline_layout,
             pipelines: HashMap::new(),
             backgrounds: Default::default(),
+            displays: Default::default(),
         })
     }
 
