@@ -359,7 +359,7 @@ pub fn run(args: &BatchArgs) -> Result<(), Failure> {
                 let key = reuse_key(&job.args, &settings);
                 // Another model or settings, or textures uploaded for a view that this
                 // camera sees closer: a new renderer (its pipelines kept).
-                if cached.as_ref().map(|(k, _)| k) != Some(&key) || cached.as_ref().is_some_and(|(_, off)| !off.covers(&scene)) {
+                if cached.as_ref().map(|(k, _)| k) != Some(&key) || cached.as_mut().is_some_and(|(_, off)| !off.covers(&scene)) {
                     // The old frame's memory goes first; its pipelines stay.
                     if let Some((_, old)) = cached.take() {
                         renderer = Some(old.into_shared());

@@ -239,20 +239,25 @@ impl Offscreen {
         Ok((DeferredFrame::Slot(out), gpu, ms(t0, Instant::now())))
     }
 
-    /// Records, submits and waits for one frame of `scene` into display slot `slot` (or
-    /// the readback buffer); returns the GPU time.
     /// Whether the textures as uploaded hold every level `scene`'s camera can reach
     /// (always, when every level was uploaded): a renderer reused for another view must
-    /// be rebuilt where not.
-    pub fn covers(&self, scene: &Scene) -> bool {
-        let Some((camera, uploaded)) = &self.levels else { return true };
+    /// be rebuilt where not. A camera found covered is remembered, so the draw's own
+    /// check of it costs nothing.
+    pub fn covers(&mut self, scene: &Scene) -> bool {
+        let Some((camera, uploaded)) = &mut self.levels else { return true };
         if scene.camera == *camera {
             return true;
         }
         let need = slot_levels(scene, &super::texture_levels::reachable(scene, self.settings.width, self.settings.height, self.settings.shadows.enabled));
-        need.len() == uploaded.len() && need.iter().zip(uploaded).all(|(n, u)| n.iter().zip(u).all(|(n, u)| n >= u))
+        let covered = need.len() == uploaded.len() && need.iter().zip(uploaded.iter()).all(|(n, u)| n.iter().zip(u).all(|(n, u)| n >= u));
+        if covered {
+            *camera = scene.camera;
+        }
+        covered
     }
 
+    /// Records, submits and waits for one frame of `scene` into display slot `slot` (or
+    /// the readback buffer); returns the GPU time.
     fn submit_and_wait(&mut self, scene: &Scene, slot: usize) -> Result<Option<f64>> {
         if !self.covers(scene) {
             return Err(super::Error::Unsupported(

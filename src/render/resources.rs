@@ -300,7 +300,7 @@ impl SceneResources {
                 let levels = &tex.levels[skip..];
                 // The levels the view reaches (the image keeps the whole chain; only
                 // these are staged and written).
-                let first = first_levels.get(&(key as usize)).map_or(0, |&l| (l as usize).saturating_sub(skip)).min(levels.len().saturating_sub(1));
+                let first = first_levels.get(&(key as usize /* texture_levels::key of the scene's texture */)).map_or(0, |&l| (l as usize).saturating_sub(skip)).min(levels.len().saturating_sub(1));
                 let staged = &levels[first..];
                 let cache_key = cache.as_ref().map(|_| (texture_hash(w, h, staged), format, first as u32));
                 let hit = match (&cache, cache_key) {

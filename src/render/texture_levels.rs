@@ -14,8 +14,9 @@
 //! w³/(f²·h) of the plane's area (the solid angle of the pixel, over the cosine at the
 //! plane); the texture's texels per area of the plane is the triangle's texel area over
 //! its world area (the UVs are affine on the triangle). The product is the determinant
-//! of the screen-to-texel Jacobian J, smallest where w is, at the visible part's nearest
-//! point: max(near, the least vertex depth). The device's lod is log2 of ρ = the longer
+//! of the screen-to-texel Jacobian J, smallest where w is, at the nearest point of the
+//! triangle's part inside the frustum (the triangle clipped by the near and side
+//! planes, `nearest_visible_depth`). The device's lod is log2 of ρ = the longer
 //! of J's two columns (Vulkan's scale factor), at least sqrt(det J); implementations may
 //! take the largest component of each column instead (up to √2 shorter, half a level),
 //! and derivatives of a 2x2 quad are finite differences reaching pixels beyond the

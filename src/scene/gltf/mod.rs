@@ -226,7 +226,7 @@ pub fn load_gltf_slice_with(bytes: &[u8], base: &Path, path_for_messages: &Path,
         globals,
         // Those that need the tangent frame of their UVs (the table of material features
         // says which: a normal map, a clearcoat normal map, KHR_materials_anisotropy).
-        materials_needing_tangents: doc.as_json().materials.iter().map(needs_tangents).collect(),
+        materials_needing_tangents: doc.as_json().materials.iter().map(walk::needs_tangents).collect(),
         default_material: materials.len() - 1,
         meshes: Vec::new(),
         primitive_meshes: HashMap::new(),
@@ -600,12 +600,3 @@ fn world_bounds(meshes: &[Mesh], instances: &[Instance]) -> (Vec3, Vec3) {
 
 #[cfg(test)]
 mod tests;
-
-/// Whether a glTF material needs its mesh's tangent frame: a texture of a slot that says
-/// so (src/features.rs `TextureSlot::tangents`), or an extension of a feature that does.
-fn needs_tangents(m: &gltf::json::Material) -> bool {
-    let Ok(json) = serde_json::to_value(m) else { return false };
-    let at = |path: &[&str]| path.iter().try_fold(&json, |v, k| v.get(*k)).is_some();
-    crate::features::SLOTS.iter().any(|slot| slot.tangents && at(slot.gltf.1))
-        || crate::features::FEATURES.iter().filter(|f| f.tangents).flat_map(|f| f.extension.unwrap_or("").split_whitespace()).any(|e| at(&["extensions", e]))
-}

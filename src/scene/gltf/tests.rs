@@ -504,6 +504,6 @@ fn the_table_says_which_materials_need_tangents() {
         (serde_json::json!({}), false),
     ];
     for (json, want) in cases {
-        assert_eq!(super::needs_tangents(&material(json.clone())), want, "{json}");
+        assert_eq!(super::walk::needs_tangents(&material(json.clone())), want, "{json}");
     }
 }

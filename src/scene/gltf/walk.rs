@@ -271,3 +271,11 @@ fn perspective_camera(world: Mat4, yfov: f32, znear: f32, zfar: Option<f32>) -> 
     })
 }
 
+/// Whether a glTF material needs its mesh's tangent frame: a texture of a slot that says
+/// so (src/features.rs `TextureSlot::tangents`), or an extension of a feature that does.
+pub(super) fn needs_tangents(m: &gltf::json::Material) -> bool {
+    let Ok(json) = serde_json::to_value(m) else { return false };
+    let at = |path: &[&str]| path.iter().try_fold(&json, |v, k| v.get(*k)).is_some();
+    crate::features::SLOTS.iter().any(|slot| slot.tangents && at(slot.gltf.1))
+        || crate::features::FEATURES.iter().filter(|f| f.tangents).flat_map(|f| f.extension.unwrap_or("").split_whitespace()).any(|e| at(&["extensions", e]))
+}
