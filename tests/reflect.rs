@@ -485,7 +485,7 @@ fn shadows_match_shadow_rs() {
     let (i, block) = storage_block(&mods, gpu::SET_FRAME, gpu::BINDING_SHADOWS);
     let m = &mods[i].1;
     assert_eq!(block.name, "Shadows");
-    let rust = fields!(Shadows { view_axis, cascades, map_size, pad0, pad1, layers });
+    let rust = fields!(Shadows { view_axis, cascades, map_size, depths_in_buffer, pad1, layers });
     assert_agree(compare_block(m, &block, "Shadows", size_of::<Shadows>(), &rust));
     assert_eq!(block.members[5].offset as usize, SHADOWS_HEADER, "where the upload puts the first layer");
     let layers = &block.members[5];

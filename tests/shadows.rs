@@ -67,7 +67,12 @@ fn shoot(dir: &Path, tag: &str, file: &Path, eye: DVec3, target: DVec3, extra: &
     args.extend(shading);
     args.extend_from_slice(extra);
     let out = run_ok(&args);
-    Shot { frame: read_exr(&exr), stdout: String::from_utf8_lossy(&out.stdout).into_owned() }
+    let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
+    if extra.windows(2).any(|w| w == ["--shadow-raster", "compute"]) {
+        let line = stdout.lines().find(|l| l.starts_with("shadows:")).unwrap_or_else(|| panic!("{tag}: no shadows line:\n{stdout}"));
+        assert!(line.contains("rasterized by compute"), "{tag}: the maps were not rasterized by compute: {line}");
+    }
+    Shot { frame: read_exr(&exr), stdout }
 }
 
 /// The unit ray through pixel (x, y)'s centre, as the renderer builds it (right-handed,
@@ -158,11 +163,22 @@ fn cascade_ends(stdout: &str) -> Vec<f64> {
 /// and at most 3% of its area may lie dark outside it.
 #[test]
 fn a_sphere_casts_the_elliptic_shadow_at_every_cascade_boundary() {
-    let dir = scratch("shadows-ellipse");
+    a_sphere_casts_the_elliptic_shadow_at_every_cascade_boundary_with(&[]);
+}
+
+/// The same, the maps rasterized by compute (`--shadow-raster compute`; on a CPU driver
+/// auto picks the rasterizer).
+#[test]
+fn a_sphere_casts_the_elliptic_shadow_at_every_cascade_boundary_by_compute() {
+    a_sphere_casts_the_elliptic_shadow_at_every_cascade_boundary_with(&["--shadow-raster", "compute"]);
+}
+
+fn a_sphere_casts_the_elliptic_shadow_at_every_cascade_boundary_with(raster: &[&str]) {
+    let dir = scratch(&format!("shadows-ellipse{}", raster.join("")));
     let rect = (-7.0f32, 5.0f32, -5.0f32, 5.0f32);
     let rect64 = (rect.0 as f64, rect.1 as f64, rect.2 as f64, rect.3 as f64);
     let (eye, target) = (DVec3::new(-9.0, 3.0, 0.0), DVec3::new(0.0, 0.0, 0.0));
-    let light = ["--light", "dir=0,-1,1,color=3", "--shadow-map-size", "1024"];
+    let light: Vec<&str> = ["--light", "dir=0,-1,1,color=3", "--shadow-map-size", "1024"].iter().chain(raster).copied().collect();
     // The boundaries, from a first frame.
     let first = scene(&dir, "first", [0.0, 2.0, -1.0], 0.5, rect);
     let ends = cascade_ends(&shoot(&dir, "first", &first, eye, target, &light).stdout);
@@ -207,7 +223,18 @@ fn a_sphere_casts_the_elliptic_shadow_at_every_cascade_boundary() {
 /// floor at 75° from its normal.
 #[test]
 fn a_lit_floor_shows_no_acne() {
-    let dir = scratch("shadows-acne");
+    a_lit_floor_shows_no_acne_with(&[]);
+}
+
+/// The same, the maps rasterized by compute (`--shadow-raster compute`; on a CPU driver
+/// auto picks the rasterizer).
+#[test]
+fn a_lit_floor_shows_no_acne_by_compute() {
+    a_lit_floor_shows_no_acne_with(&["--shadow-raster", "compute"]);
+}
+
+fn a_lit_floor_shows_no_acne_with(raster: &[&str]) {
+    let dir = scratch(&format!("shadows-acne{}", raster.join("")));
     let rect = (-7.0f32, 5.0f32, -5.0f32, 5.0f32);
     let rect64 = (rect.0 as f64, rect.1 as f64, rect.2 as f64, rect.3 as f64);
     let (eye, target) = (DVec3::new(-9.0, 3.0, 0.0), DVec3::new(0.0, 0.0, 0.0));
@@ -216,7 +243,7 @@ fn a_lit_floor_shows_no_acne() {
     for (deg, tag) in [(45f64, "45"), (75.0, "75")] {
         let l = DVec3::new(0.0, -deg.to_radians().cos(), deg.to_radians().sin());
         let light = format!("dir={},{},{},color=3", l.x, l.y, l.z);
-        let on = shoot(&dir, &format!("on{tag}"), &file, eye, target, &["--light", &light, "--shadow-map-size", "1024"]);
+        let on = shoot(&dir, &format!("on{tag}"), &file, eye, target, &[&["--light", &light, "--shadow-map-size", "1024"], raster].concat());
         let _off = shoot(&dir, &format!("off{tag}"), &file, eye, target, &["--light", &light, "--shadows", "off"]);
         assert!(on.stdout.contains("shadows:"), "the frame with shadows has maps:\n{}", on.stdout);
         let (a, b) = (image::open(dir.join(format!("on{tag}.png"))).unwrap().to_rgba8(), image::open(dir.join(format!("off{tag}.png"))).unwrap().to_rgba8());
@@ -246,13 +273,24 @@ fn a_lit_floor_shows_no_acne() {
 /// point (seen from low on the shadow's side, under the sphere): no light leaks in.
 #[test]
 fn a_resting_sphere_shadows_its_contact() {
-    let dir = scratch("shadows-contact");
+    a_resting_sphere_shadows_its_contact_with(&[]);
+}
+
+/// The same, the maps rasterized by compute (`--shadow-raster compute`; on a CPU driver
+/// auto picks the rasterizer).
+#[test]
+fn a_resting_sphere_shadows_its_contact_by_compute() {
+    a_resting_sphere_shadows_its_contact_with(&["--shadow-raster", "compute"]);
+}
+
+fn a_resting_sphere_shadows_its_contact_with(raster: &[&str]) {
+    let dir = scratch(&format!("shadows-contact{}", raster.join("")));
     let rect = (-4.0f32, 4.0f32, -4.0f32, 4.0f32);
     let rect64 = (-4.0, 4.0, -4.0, 4.0);
     let sphere = DVec3::new(0.0, 0.5, 0.0);
     let file = scene(&dir, "contact", sphere.as_vec3().to_array(), 0.5, rect);
     let (eye, target) = (DVec3::new(0.0, 0.3, 3.0), DVec3::new(0.0, 0.05, 0.0));
-    let shot = shoot(&dir, "contact", &file, eye, target, &["--light", "dir=0,-1,1,color=3", "--shadow-map-size", "1024"]);
+    let shot = shoot(&dir, "contact", &file, eye, target, &[&["--light", "dir=0,-1,1,color=3", "--shadow-map-size", "1024"], raster].concat());
     let floor = floor_pixels(eye, target, sphere, 0.5, rect64);
     // The shadow: the ellipse of semi-axes 0.5 (x) and 0.707 (z) centred at z = 0.5.
     let e = |p: DVec3| (p.x / 0.5).powi(2) + ((p.z - 0.5) / 0.70711).powi(2);
@@ -275,7 +313,18 @@ fn a_resting_sphere_shadows_its_contact() {
 /// shadows as the lit level of each pixel.
 #[test]
 fn point_and_spot_lights_cast_their_closed_form_shadows() {
-    let dir = scratch("shadows-local");
+    point_and_spot_lights_cast_their_closed_form_shadows_with(&[]);
+}
+
+/// The same, the maps rasterized by compute (`--shadow-raster compute`; on a CPU driver
+/// auto picks the rasterizer).
+#[test]
+fn point_and_spot_lights_cast_their_closed_form_shadows_by_compute() {
+    point_and_spot_lights_cast_their_closed_form_shadows_with(&["--shadow-raster", "compute"]);
+}
+
+fn point_and_spot_lights_cast_their_closed_form_shadows_with(raster: &[&str]) {
+    let dir = scratch(&format!("shadows-local{}", raster.join("")));
     let rect = (-6.0f32, 6.0f32, -6.0f32, 6.0f32);
     let rect64 = (-6.0, 6.0, -6.0, 6.0);
     let light_pos = DVec3::new(0.0, 4.0, 0.0);
@@ -287,7 +336,7 @@ fn point_and_spot_lights_cast_their_closed_form_shadows() {
     for (tag, sphere, light) in cases {
         let file = scene(&dir, tag, sphere.as_vec3().to_array(), 0.5, rect);
         let (eye, target) = (DVec3::new(sphere.x - 4.0, 7.0, 0.5), DVec3::new(sphere.x + 0.5, 0.0, 0.0));
-        let on = shoot(&dir, &format!("{tag}-on"), &file, eye, target, &["--light", light, "--shadow-map-size", "1024"]);
+        let on = shoot(&dir, &format!("{tag}-on"), &file, eye, target, &[&["--light", light, "--shadow-map-size", "1024"], raster].concat());
         let off = shoot(&dir, &format!("{tag}-off"), &file, eye, target, &["--light", light, "--shadows", "off"]);
         let floor = floor_pixels(eye, target, sphere, 0.5, rect64);
         // How far the segment from p to the light passes from the sphere's centre.
@@ -368,4 +417,47 @@ fn shadows_are_off_for_the_book_and_for_lights_that_say_so() {
     let off = shoot(&dir, "off", &file, eye, target, &["--light", "dir=1,-1,0,color=3", "--shadows", "off"]);
     let darker = on.frame.rgba.chunks(4).zip(off.frame.rgba.chunks(4)).filter(|(a, b)| a[0] < 0.5 * b[0]).count();
     assert!(darker > 100, "shadows on darkened only {darker} pixels");
+}
+
+/// The compute rasterizer (`--shadow-raster compute`) leaves the rasterizer's maps: the
+/// frames of the default scene, of a scene lit by a point and a spot light (cube faces
+/// and a perspective map), of a model with mirrored nodes (the winding) and of one with
+/// MASK and BLEND casters (drawn by the rasterizer over the compute maps) agree with the
+/// rasterizer's (`hw`) within 2/255 at all but 0.1% of their pixels (a texel whose
+/// centre lies on an edge may be covered by either rule: a shadow edge's pixel may move).
+#[test]
+fn the_compute_rasterizer_leaves_the_rasterizers_maps() {
+    let dir = scratch("shadows-raster");
+    let samples = std::env::var_os("KAGAMI_GLTF_SAMPLES").map(PathBuf::from).unwrap_or_else(|| repo_path("../shared/gltf-samples"));
+    let model = |rel: &str| samples.join(rel).to_str().expect("utf-8 path").to_string();
+    let mut cases: Vec<(&str, Vec<String>)> = vec![
+        ("spheres", vec!["spheres".into()]),
+        ("local", ["spheres", "--light", "point=0,3,0,color=30", "--light", "spot=2,3,2,dir=-1,-1,-1,outer=50,color=30"].map(String::from).to_vec()),
+    ];
+    if samples.exists() {
+        cases.push(("negative-scale", vec![model("NegativeScaleTest/glTF-Binary/NegativeScaleTest.glb")]));
+        cases.push(("alpha-modes", vec![model("AlphaBlendModeTest/glTF-Binary/AlphaBlendModeTest.glb")]));
+    } else {
+        let msg = format!("SKIPPED: {} is absent: the glTF models' cases", samples.display());
+        assert!(std::env::var("CI").as_deref() != Ok("true"), "{msg}: CI=true needs it");
+        eprintln!("{msg}");
+        println!("{msg}");
+    }
+    for (tag, scene) in cases {
+        let mut frames = Vec::new();
+        for raster in ["hw", "compute"] {
+            let png = dir.join(format!("{tag}-{raster}.png"));
+            let mut args: Vec<&str> = vec!["render"];
+            args.extend(scene.iter().map(String::as_str));
+            args.extend(["--size", "320x240", "--shadow-raster", raster, "--stats", "--out", png.to_str().unwrap()]);
+            let out = String::from_utf8_lossy(&run_ok(&args).stdout).into_owned();
+            let line = out.lines().find(|l| l.starts_with("shadows:")).unwrap_or_else(|| panic!("{tag}: no shadow maps:\n{out}"));
+            assert_eq!(line.contains("rasterized by compute"), raster == "compute", "{tag} {raster}: {line}");
+            frames.push(image::open(&png).unwrap().to_rgba8());
+        }
+        let d: Vec<i32> = frames[0].pixels().zip(frames[1].pixels()).map(|(a, b)| (0..3).map(|c| (a[c] as i32 - b[c] as i32).abs()).max().unwrap()).collect();
+        let over = d.iter().filter(|&&x| x > 2).count();
+        eprintln!("{tag}: hw against compute: largest difference {}/255, {over} of {} pixels over 2/255", d.iter().max().unwrap(), d.len());
+        assert!(over as f64 <= 0.001 * d.len() as f64, "{tag}: {over} of {} pixels differ by more than 2/255 between the rasterizers", d.len());
+    }
 }

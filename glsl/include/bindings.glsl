@@ -23,6 +23,10 @@
 // mip chain, which transmissive surfaces drawn after it look through (a 1x1 stand-in
 // when nothing transmits).
 #define BINDING_SCREEN 7
+// The shadow maps' depths as the compute rasterizer left them (render/shadow/raster.rs):
+// one uint (a float's bits) per texel, layer-major then row-major; read in place of the
+// array when Shadows.depthsInBuffer is 1 (a one-word stand-in otherwise).
+#define BINDING_SHADOW_DEPTHS 8
 #define SET_MATERIAL 1
 // The material's textures and samplers (BINDING_*: t_k and its own sampler, as glTF
 // gives each texture its own; the albedo's is BINDING_SAMPLER, the book's one sampler),
@@ -179,12 +183,13 @@ layout(std430, set = SET_FRAME, binding = BINDING_SHADOWS) readonly buffer Shado
     vec4 viewAxis;   // xyz: the camera's forward axis, w: -dot(axis, eye): a point's view depth is dot(axis, p) + w
     uint cascades;   // layers per directional light
     uint mapSize;    // texels per side of every layer
-    uint pad0;
+    uint depthsInBuffer; // 1: the layers are read from shadowDepths, not shadowMap
     uint pad1;
     ShadowLayer layers[MAX_SHADOW_LAYERS];
 } shadows;
 
 layout(set = SET_FRAME, binding = BINDING_SHADOW_MAP) uniform sampler2DArrayShadow shadowMap;
+layout(std430, set = SET_FRAME, binding = BINDING_SHADOW_DEPTHS) readonly buffer ShadowDepthTexels { uint d[]; } shadowDepths;
 
 layout(set = SET_FRAME, binding = BINDING_AO) uniform sampler2D aoMap;
 layout(set = SET_FRAME, binding = BINDING_SCREEN) uniform sampler2D screenColor;

@@ -18,6 +18,23 @@ const float SHADOW_NORMAL_OFFSET_TEXELS = 1.5;
 // The tent's four bilinear taps, in texels from the point.
 const float SHADOW_TAP_OFFSET = 0.5;
 
+// The bilinear depth comparison the compare sampler makes (LESS_OR_EQUAL, a white border:
+// lit), of layer `layer` in shadowDepths at `uv` (0..1 across the layer) against `ref`.
+float shadow_buffer_compare(uint layer, vec2 uv, float ref) {
+    int size = int(max(shadows.mapSize, 1u));
+    vec2 c = uv * float(size) - 0.5;
+    ivec2 i = ivec2(floor(c));
+    vec2 f = c - vec2(i);
+    float s[4];
+    for (int k = 0; k < 4; ++k) {
+        ivec2 t = i + ivec2(k & 1, k >> 1);
+        bool inside = all(greaterThanEqual(t, ivec2(0))) && all(lessThan(t, ivec2(size)));
+        float d = inside ? uintBitsToFloat(shadowDepths.d[(int(layer) * size + t.y) * size + t.x]) : 1.0;
+        s[k] = ref <= d ? 1.0 : 0.0;
+    }
+    return mix(mix(s[0], s[1], f.x), mix(s[2], s[3], f.x), f.y);
+}
+
 // The fraction of layer `layer`'s light that reaches world point `p`: 1 outside the
 // layer (its border is lit) and behind its projection.
 float shadow_layer_visibility(uint layer, vec3 p) {
@@ -34,7 +51,11 @@ float shadow_layer_visibility(uint layer, vec3 p) {
     float lit = 0.0;
     for (int k = 0; k < 4; ++k) {
         vec2 o = vec2((k & 1) == 0 ? -SHADOW_TAP_OFFSET : SHADOW_TAP_OFFSET, (k & 2) == 0 ? -SHADOW_TAP_OFFSET : SHADOW_TAP_OFFSET);
-        lit += texture(shadowMap, vec4(uv + o * texel, float(layer), ndc.z));
+        if (shadows.depthsInBuffer != 0u) {
+            lit += shadow_buffer_compare(layer, uv + o * texel, ndc.z);
+        } else {
+            lit += texture(shadowMap, vec4(uv + o * texel, float(layer), ndc.z));
+        }
     }
     return lit * 0.25;
 }

@@ -22,7 +22,7 @@ pub(super) fn path_reference(ctx: &render::Context, out: &std::path::Path, job: 
     // The raster's own settings (its shadow maps, occlusion, path, MSAA, precision) do not change
     // the traced frame: left out of the key, so that scenarios differing only there
     // share one reference.
-    let raster_only = ["--shadows=", "--shadow-map-size=", "--shadow-cascades=", "--ao=", "--ao-radius=", "--ao-resolution=", "--path=", "--msaa=", "--precision="];
+    let raster_only = ["--shadows=", "--shadow-map-size=", "--shadow-cascades=", "--shadow-raster=", "--ao=", "--ao-radius=", "--ao-resolution=", "--path=", "--msaa=", "--precision="];
     let argv = super::scenario::to_argv(job.scenario, &std::path::PathBuf::new());
     let mut words = argv.iter().filter(|w| !raster_only.iter().any(|p| w.starts_with(p))).map(|w| w.replace(",shadows=off", "")).collect::<Vec<_>>().join(" ");
     words.push_str(&format!(" spp={spp} v={}", env!("CARGO_PKG_VERSION")));

@@ -133,7 +133,7 @@ pub fn pass<'a>(graph: &mut graph::Frame<'a>, inp: FrameInputs<'a>, targets: Tar
     let reads = |uses: &mut Vec<Use<'a>>| {
         uses.extend(inp.env.images().map(|i| Use::keep(i, vk::Access::FragmentSampled)));
         uses.extend(inp.frame.data.clusters_read(vk::Access::FragmentStorageRead));
-        uses.push(inp.frame.data.shadows.read(vk::Access::FragmentSampled));
+        uses.extend(inp.frame.data.shadows.read(vk::Access::FragmentSampled));
         uses.push(inp.frame.data.ao.read(vk::Access::FragmentSampled));
         // mesh.frag names the copy whether or not a pipeline transmits (the validation
         // layer asks for its layout at every draw): the stand-in, or in the opaque half the

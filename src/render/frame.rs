@@ -133,7 +133,8 @@ impl FrameData {
         let light_cb = Buffer::new(device, "LightCb", std::mem::size_of::<gpu::LightCb>() as u64, raw::BufferUsageFlags::UNIFORM_BUFFER, MemoryLocation::CpuToGpu)?;
         let punctual_size = std::mem::size_of::<gpu::PunctualLights>() as u64;
         let punctual = Buffer::new(device, "PunctualLights", punctual_size, raw::BufferUsageFlags::STORAGE_BUFFER, MemoryLocation::CpuToGpu)?;
-        let pool = DescriptorPool::new(device, 1, 3)?;
+        // Four storage buffers: the punctual lights, the clusters, the shadow layers and depths.
+        let pool = DescriptorPool::new(device, 1, 4)?;
         let set = pool.allocate(&renderer.frame_layout)?;
         pool.write_buffer(set, gpu::BINDING_PUNCTUAL_LIGHTS, raw::DescriptorType::STORAGE_BUFFER, &punctual, punctual_size);
         let has_clusters = clusters;
@@ -144,7 +145,7 @@ impl FrameData {
         pool.write_buffer(set, gpu::BINDING_CLUSTERS, raw::DescriptorType::STORAGE_BUFFER, &clusters, cluster_bytes);
         pool.write_buffer(set, gpu::BINDING_MODEL_CB, raw::DescriptorType::UNIFORM_BUFFER_DYNAMIC, &model_cb, std::mem::size_of::<gpu::ModelCb>() as u64);
         pool.write_buffer(set, gpu::BINDING_LIGHT_CB, raw::DescriptorType::UNIFORM_BUFFER, &light_cb, std::mem::size_of::<gpu::LightCb>() as u64);
-        let shadows = ShadowMaps::new(device, 1, 0)?;
+        let shadows = ShadowMaps::new(device, 1, 0, false)?;
         let ao = AoImages::stand_in(device)?;
         let screen = ScreenCopy::stand_in(device)?;
         let data = FrameData {
@@ -233,6 +234,10 @@ impl FrameData {
     fn write_shadow_descriptors(&self) {
         self._pool.write_buffer(self.set, gpu::BINDING_SHADOWS, raw::DescriptorType::STORAGE_BUFFER, &self.shadows.buffer, shadow::SHADOWS_BYTES);
         self._pool.write_combined(self.set, gpu::BINDING_SHADOW_MAP, &self.shadows.image, &self.shadows.sampler);
+        // The depths of the compute rasterizer, or the layers' buffer as a stand-in (never
+        // read: Shadows.depthsInBuffer is 0 then).
+        let depths = self.shadows.compute.as_ref().map_or(&self.shadows.buffer, |c| c.depths());
+        self._pool.write_buffer(self.set, gpu::BINDING_SHADOW_DEPTHS, raw::DescriptorType::STORAGE_BUFFER, depths, depths.size);
     }
 
     /// The shadow maps' settings, and the scene bounds their projections fit.
@@ -263,8 +268,9 @@ impl FrameData {
             ));
         }
         let size = self.shadow_settings.map_size_on(self.device.info.kind);
-        if !self.shadows.fits(&plan, size) {
-            self.shadows = ShadowMaps::new(&self.device, size, plan.layers)?;
+        let compute = self.shadow_settings.raster.compute_on(self.device.info.kind);
+        if !self.shadows.fits(&plan, size, compute) {
+            self.shadows = ShadowMaps::new(&self.device, size, plan.layers, compute)?;
             self.write_shadow_descriptors();
         }
         let first = plan.first.clone();

@@ -23,6 +23,9 @@ pub const BINDING_SHADOW_MAP: u32 = 5;
 pub const BINDING_AO: u32 = 6;
 /// The opaque frame's copy that transmissive surfaces read (render/transmission.rs).
 pub const BINDING_SCREEN: u32 = 7;
+/// The shadow maps' depths when the compute rasterizer left them in a buffer (one uint per
+/// texel, render/shadow/raster.rs): read in place of the array when Shadows.depthsInBuffer.
+pub const BINDING_SHADOW_DEPTHS: u32 = 8;
 /// Light.shadow of a light that casts no shadow.
 pub const SHADOW_NONE: u32 = u32::MAX;
 /// Upper bound of shadow map layers (bindings.glsl MAX_SHADOW_LAYERS): four directional

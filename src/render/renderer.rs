@@ -14,6 +14,8 @@ pub struct Renderer {
     pub(super) cluster_pipeline: vk::ComputePipeline,
     /// skin.comp: poses the played scene's skinned and morphed meshes (render/skin.rs).
     pub(super) skin_pipeline: super::skin::SkinPipeline,
+    /// The shadow maps' compute rasterizer (`--shadow-raster compute`).
+    pub(super) shadow_raster: super::shadow::raster::RasterPipelines,
     /// Shared with the scene's upload, which may run on another thread while the
     /// pipelines are built (Offscreen::build).
     pub(super) material_layout: Arc<DescriptorSetLayout>,
@@ -79,6 +81,8 @@ impl Renderer {
                 // The shadow layers: the shadow pass's vertex stage, both shading loops.
                 LayoutBinding { binding: gpu::BINDING_SHADOWS, ty: raw::DescriptorType::STORAGE_BUFFER, stages: vf | raw::ShaderStageFlags::COMPUTE },
                 LayoutBinding { binding: gpu::BINDING_SHADOW_MAP, ty: raw::DescriptorType::COMBINED_IMAGE_SAMPLER, stages: raw::ShaderStageFlags::FRAGMENT | raw::ShaderStageFlags::COMPUTE },
+                // The compute rasterizer's depths, read in place of the array.
+                LayoutBinding { binding: gpu::BINDING_SHADOW_DEPTHS, ty: raw::DescriptorType::STORAGE_BUFFER, stages: raw::ShaderStageFlags::FRAGMENT | raw::ShaderStageFlags::COMPUTE },
                 // The occlusion: both shading loops.
                 LayoutBinding { binding: gpu::BINDING_AO, ty: raw::DescriptorType::COMBINED_IMAGE_SAMPLER, stages: raw::ShaderStageFlags::FRAGMENT | raw::ShaderStageFlags::COMPUTE },
                 // The opaque frame's copy: the forward pass's transmissive draws.
@@ -114,6 +118,7 @@ impl Renderer {
             cluster_layout,
             cluster_pipeline,
             skin_pipeline: super::skin::SkinPipeline::new(device)?,
+            shadow_raster: super::shadow::raster::RasterPipelines::new(device)?,
             modules: HashMap::new(),
             reloaded: None,
             frame_layout,

@@ -364,7 +364,7 @@ impl SceneResources {
         for (k, (mesh, (ix, levels))) in scene.meshes.iter().zip(&lods).enumerate() {
             if let Some(off) = lod_offsets[k] {
                 let size = (ix.len() * 4) as u64;
-                let b = Buffer::new(device, &format!("{} shadow levels", mesh.name), size, raw::BufferUsageFlags::INDEX_BUFFER | raw::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuOnly)?;
+                let b = Buffer::new(device, &format!("{} shadow levels", mesh.name), size, raw::BufferUsageFlags::INDEX_BUFFER | raw::BufferUsageFlags::TRANSFER_DST | MESH_STREAM_USAGE, MemoryLocation::GpuOnly)?;
                 stats.mesh_bytes += size;
                 lod_buffers.push((Some(b), levels.clone(), Some((off, size))));
             } else {

@@ -402,13 +402,13 @@ impl CommandRecorder<'_> {
     }
 
     /// Begins depth-only rendering into layer `layer` of a shadow map array (cleared to 1,
-    /// stored), with viewport and scissor over the layer.
-    pub fn begin_rendering_depth_layer(&mut self, image: &Image, layer: u32) {
+    /// or with `load` kept, and stored), with viewport and scissor over the layer.
+    pub fn begin_rendering_depth_layer(&mut self, image: &Image, layer: u32, load: bool) {
         let view = image.layer_views.get(layer as usize).copied().unwrap_or(image.view);
         let depth_att = vk::RenderingAttachmentInfo::default()
             .image_view(view)
             .image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
-            .load_op(vk::AttachmentLoadOp::CLEAR)
+            .load_op(if load { vk::AttachmentLoadOp::LOAD } else { vk::AttachmentLoadOp::CLEAR })
             .store_op(vk::AttachmentStoreOp::STORE)
             .clear_value(vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 1.0, stencil: 0 } });
         let extent = vk::Extent2D { width: image.desc.width, height: image.desc.height };
@@ -506,6 +506,31 @@ impl CommandRecorder<'_> {
     pub fn fill_buffer(&mut self, dst: &Buffer, size: u64, value: u32) {
         // SAFETY: recording; the range lies within the buffer (sized by the caller) and is a multiple of 4.
         unsafe { self.device.raw.cmd_fill_buffer(self.cmd, dst.raw, 0, size, value) };
+    }
+
+    /// Fills `size` bytes of `dst` from `offset` with `value`.
+    pub fn fill_buffer_range(&mut self, dst: &Buffer, offset: u64, size: u64, value: u32) {
+        // SAFETY: recording; the range lies within the buffer (sized by the caller), both multiples of 4.
+        unsafe { self.device.raw.cmd_fill_buffer(self.cmd, dst.raw, offset, size, value) };
+    }
+
+    /// Copies depth layers of `dst` (in TRANSFER_DST_OPTIMAL, a depth format) from `src`:
+    /// each (byte offset, layer) pair one layer of tightly packed texels.
+    pub fn copy_buffer_to_depth_layers(&mut self, src: &Buffer, dst: &Image, layers: &[(u64, u32)]) {
+        let regions: Vec<vk::BufferImageCopy> = layers
+            .iter()
+            .map(|&(offset, layer)| {
+                vk::BufferImageCopy::default()
+                    .buffer_offset(offset)
+                    .image_subresource(vk::ImageSubresourceLayers::default().aspect_mask(vk::ImageAspectFlags::DEPTH).base_array_layer(layer).layer_count(1))
+                    .image_extent(vk::Extent3D { width: dst.desc.width, height: dst.desc.height, depth: 1 })
+            })
+            .collect();
+        if regions.is_empty() {
+            return;
+        }
+        // SAFETY: recording; each region lies within both resources (the caller sized the buffer by the image).
+        unsafe { self.device.raw.cmd_copy_buffer_to_image(self.cmd, src.raw, dst.raw, vk::ImageLayout::TRANSFER_DST_OPTIMAL, &regions) };
     }
 
     /// A dispatch whose group counts (three u32) are read from `args` at `offset` when it runs.

@@ -98,7 +98,8 @@ impl ImageDesc {
     /// array with depth comparison (sampler2DArrayShadow, even with one layer).
     pub fn shadow_array(size: u32, layers: u32, format: vk::Format) -> ImageDesc {
         ImageDesc {
-            usage: vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT | vk::ImageUsageFlags::SAMPLED,
+            // TRANSFER_DST: the compute rasterizer's depths are copied in (render/shadow/raster.rs).
+            usage: vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT | vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
             layers: layers.max(1),
             ..ImageDesc::depth_target(size, size, format)
         }

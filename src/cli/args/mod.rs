@@ -401,6 +401,12 @@ pub struct EnvArgs {
     /// nearest and farthest visible geometry (half logarithmic, half uniform).
     #[arg(long, default_value_t = crate::render::shadow::DEFAULT_CASCADES, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=4))]
     pub shadow_cascades: u32,
+    /// What rasterizes the casters into the shadow maps: `hw` (the GPU's rasterizer, a
+    /// depth-only pass per layer), `compute` (compute shaders; casters cut out by their
+    /// alpha still go through the rasterizer), or `auto`: hw on a CPU driver, compute on
+    /// a GPU (measured faster on the NVIDIA H200, whose rasterizer is a small GPU's).
+    #[arg(long, default_value = "auto", value_enum)]
+    pub shadow_raster: crate::render::shadow::raster::ShadowRaster,
     /// Ambient and specular occlusion of the indirect light (environment or ambient,
     /// never punctual lights): `gtao` (Jimenez et al. 2016, with its multi-bounce fit and
     /// Lagarde's specular occlusion, min-combined with a glTF occlusion texture), `off`,
@@ -456,7 +462,7 @@ impl EnvArgs {
     }
     /// The shadow settings these flags give frames of `shading`.
     pub fn shadow_settings(&self, shading: crate::brdf::ShadingModel) -> crate::render::ShadowSettings {
-        crate::render::ShadowSettings { enabled: self.shadows.unwrap_or(crate::render::shadows_by_default(shading)), map_size: self.shadow_map_size, cascades: self.shadow_cascades }
+        crate::render::ShadowSettings { enabled: self.shadows.unwrap_or(crate::render::shadows_by_default(shading)), map_size: self.shadow_map_size, cascades: self.shadow_cascades, raster: self.shadow_raster }
     }
 }
 

@@ -108,7 +108,7 @@ impl GbufferPass {
         let mut uses: Vec<Use> = self.gbuffer.iter().map(|i| Use::keep(i, Access::ComputeStorageRead)).collect();
         uses.push(Use::overwrite(targets.color, Access::ComputeStorageWrite));
         uses.extend(inp.env.images().map(|i| Use::keep(i, Access::ComputeSampled)));
-        uses.push(inp.frame.data.shadows.read(Access::ComputeSampled));
+        uses.extend(inp.frame.data.shadows.read(Access::ComputeSampled));
         uses.push(inp.frame.data.ao.read(Access::ComputeSampled));
         uses.extend(inp.frame.data.clusters_read(Access::ComputeStorageRead));
         graph.pass("shade", uses, move |rec| {

@@ -279,7 +279,7 @@ impl VisPass {
             Use::buffer(&self.tiles, Access::ComputeStorageRead),
         ];
         uses.extend(inp.env.images().map(|i| Use::keep(i, Access::ComputeSampled)));
-        uses.push(inp.frame.data.shadows.read(Access::ComputeSampled));
+        uses.extend(inp.frame.data.shadows.read(Access::ComputeSampled));
         uses.push(inp.frame.data.ao.read(Access::ComputeSampled));
         uses.extend(inp.frame.data.clusters_read(Access::ComputeStorageRead));
         // The pixels' triangles are read through the vertex buffers' device addresses.

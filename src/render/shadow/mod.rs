@@ -93,10 +93,12 @@ pub struct ShadowSettings {
     pub map_size: u32,
     /// `--shadow-cascades`.
     pub cascades: u32,
+    /// `--shadow-raster`.
+    pub raster: raster::ShadowRaster,
 }
 
 impl ShadowSettings {
-    pub const OFF: ShadowSettings = ShadowSettings { enabled: false, map_size: 0, cascades: DEFAULT_CASCADES };
+    pub const OFF: ShadowSettings = ShadowSettings { enabled: false, map_size: 0, cascades: DEFAULT_CASCADES, raster: raster::ShadowRaster::Auto };
     pub const ON: ShadowSettings = ShadowSettings { enabled: true, ..ShadowSettings::OFF };
 
     /// The map size on a device of `kind` (DeviceInfo::kind).
@@ -226,7 +228,8 @@ pub struct Shadows {
     pub view_axis: [f32; 4],
     pub cascades: u32,
     pub map_size: u32,
-    pub pad0: u32,
+    /// 1: the shading reads the layers from the compute rasterizer's depths (ShadowMaps::in_buffer).
+    pub depths_in_buffer: u32,
     pub pad1: u32,
     pub layers: [ShadowLayer; gpu::MAX_SHADOW_LAYERS],
 }
@@ -428,21 +431,30 @@ pub struct ShadowMaps {
     /// (lavapipe: a 2048² layer is 16 MB), so a session's memory would creep up as the
     /// view changed; cleared once, the maps' memory is all resident from the start.
     pub clear_unused: std::sync::atomic::AtomicBool,
+    /// The compute rasterizer's buffers, when the maps are rasterized by compute.
+    pub compute: Option<raster::ComputeMaps>,
+    /// Whether the shading reads the layers from the compute rasterizer's depths as they
+    /// are (no caster is cut out: every one is the compute rasterizer's), rather than
+    /// from the array they are copied into (for the rasterizer to draw the cut-out
+    /// casters over them). As last updated.
+    pub in_buffer: bool,
 }
 
 impl ShadowMaps {
-    /// Room for `layers` layers of `size`² (none: the stand-in).
-    pub fn new(device: &Arc<Device>, size: u32, layers: u32) -> Result<ShadowMaps> {
+    /// Room for `layers` layers of `size`² (none: the stand-in), rasterized by compute
+    /// when `compute` is true.
+    pub fn new(device: &Arc<Device>, size: u32, layers: u32, compute: bool) -> Result<ShadowMaps> {
         let (size, n) = if layers == 0 { (1, 1) } else { (size, layers) };
+        let compute = if compute && layers > 0 { Some(raster::ComputeMaps::new(device, size, n)?) } else { None };
         let image = Image::new(device, "Shadow maps", ImageDesc::shadow_array(size, n, SHADOW_FORMAT))?;
         let sampler = Sampler::shadow_compare(device)?;
         let buffer = Buffer::new(device, "Shadows", SHADOWS_BYTES, raw::BufferUsageFlags::STORAGE_BUFFER, MemoryLocation::CpuToGpu)?;
-        Ok(ShadowMaps { image, sampler, buffer, plan: ShadowPlan::default(), cascade_depths: Vec::new(), layers: Vec::new(), clear_unused: std::sync::atomic::AtomicBool::new(true) })
+        Ok(ShadowMaps { image, sampler, buffer, plan: ShadowPlan::default(), cascade_depths: Vec::new(), layers: Vec::new(), clear_unused: std::sync::atomic::AtomicBool::new(true), compute, in_buffer: false })
     }
 
-    /// Whether the maps have room for `plan` at `size`.
-    pub fn fits(&self, plan: &ShadowPlan, size: u32) -> bool {
-        plan.layers == 0 || (self.image.desc.width == size && self.image.desc.layers >= plan.layers)
+    /// Whether the maps have room for `plan` at `size`, rasterized by compute or not.
+    pub fn fits(&self, plan: &ShadowPlan, size: u32, compute: bool) -> bool {
+        plan.layers == 0 || (self.image.desc.width == size && self.image.desc.layers >= plan.layers && self.compute.is_some() == compute)
     }
 
     /// Writes the layers of `plan` for `scene` seen at `aspect`.
@@ -450,7 +462,9 @@ impl ShadowMaps {
         let c = &scene.camera;
         let axis = (c.target - c.eye).normalize_or(Vec3::NEG_Z);
         let cascades = settings.cascades.clamp(1, MAX_CASCADES);
-        let header = [Vec4::from((axis, -axis.dot(c.eye))).to_array().map(f32::to_bits), [cascades, self.image.desc.width, 0, 0]];
+        let cut_out = scene.instances.iter().any(|i| CasterKey::of(scene, i).cutout);
+        self.in_buffer = self.compute.is_some() && !cut_out;
+        let header = [Vec4::from((axis, -axis.dot(c.eye))).to_array().map(f32::to_bits), [cascades, self.image.desc.width, self.in_buffer as u32, 0]];
         let list = match bounds {
             Some(b) if plan.layers > 0 => layers(scene, &plan, aspect, b, settings),
             _ => Vec::new(),
@@ -476,6 +490,10 @@ impl ShadowMaps {
         let lit = self.plan.first.iter().filter(|&&f| f != gpu::SHADOW_NONE).count();
         let size = self.image.desc.width;
         let mut s = format!("{} layers of {size}x{size} ({} bytes), {lit} lights shadowed", self.plan.layers, self.image.bytes);
+        if let Some(cm) = &self.compute {
+            let read = if self.in_buffer { "read where they are" } else { "copied into the array for the cut-out casters" };
+            s += &format!(", rasterized by compute ({} more bytes, {read})", cm.bytes());
+        }
         if self.plan.left_out > 0 {
             s += &format!(", {} left out", self.plan.left_out);
         }
@@ -491,8 +509,15 @@ impl ShadowMaps {
     /// How the shading pass reads the maps (with `access`): declared even for the
     /// stand-in, which the descriptor set names (the layer wants it in a shader-read
     /// layout whether or not a light samples it).
-    pub fn read(&self, access: vk::Access) -> Use<'_> {
-        Use::keep(&self.image, access)
+    /// With the compute rasterizer, its depths too (as a storage buffer read by the same
+    /// stage): the descriptor set names them, whether or not this frame reads them.
+    pub fn read(&self, access: vk::Access) -> Vec<Use<'_>> {
+        let mut uses = vec![Use::keep(&self.image, access)];
+        if let Some(cm) = &self.compute {
+            let buffer_access = if access == vk::Access::FragmentSampled { vk::Access::FragmentStorageRead } else { vk::Access::ComputeStorageRead };
+            uses.push(Use::buffer(cm.depths(), buffer_access));
+        }
+        uses
     }
 }
 
@@ -564,30 +589,47 @@ impl CasterKey {
     }
 }
 
-/// Appends the shadow pass: every caster drawn into every layer of the frame's maps.
+/// Appends the shadow pass: every caster drawn into every layer of the frame's maps, by
+/// the rasterizer or, when the maps are rasterized by compute, the opaque ones by
+/// compute (raster.rs) and the cut-out ones by the rasterizer after them.
 pub fn pass<'a>(g: &mut graph::Frame<'a>, inp: FrameInputs<'a>) {
     let maps = &inp.frame.data.shadows;
     if maps.plan.layers == 0 {
         return;
     }
     let order = casters(&inp);
-    let mut uses = vec![Use::overwrite(&maps.image, vk::Access::DepthAttachment)];
+    let Some(cm) = maps.compute.as_ref() else {
+        draw_casters(g, inp, order, false);
+        return;
+    };
+    let (cut, opaque): (Vec<usize>, Vec<usize>) = order.into_iter().partition(|&i| CasterKey::of(inp.scene, &inp.scene.instances[i]).cutout);
+    raster::passes(g, inp, maps, cm, &opaque);
+    if !cut.is_empty() {
+        draw_casters(g, inp, cut, true);
+    }
+}
+
+/// Appends the rasterizer's pass of the casters `order` into every used layer: cleared
+/// first, or with `load` drawn over what the compute rasterizer left there.
+fn draw_casters<'a>(g: &mut graph::Frame<'a>, inp: FrameInputs<'a>, order: Vec<usize>, load: bool) {
+    let maps = &inp.frame.data.shadows;
+    let mut uses = vec![if load { Use::keep(&maps.image, vk::Access::DepthAttachment) } else { Use::overwrite(&maps.image, vk::Access::DepthAttachment) }];
     uses.extend(inp.posed(vk::Access::VertexInput));
     g.pass("shadows", uses, move |rec| {
         let r = inp.renderer;
         let frame = &inp.frame.data;
-        let clear_unused = maps.clear_unused.swap(false, std::sync::atomic::Ordering::Relaxed);
+        let clear_unused = !load && maps.clear_unused.swap(false, std::sync::atomic::Ordering::Relaxed);
         for layer in 0..maps.plan.layers {
             // A cascade this frame does not need (cascade_count): never read, not drawn
             // (cleared on the maps' first frame alone: ShadowMaps::clear_unused).
             if maps.layers.get(layer as usize).is_some_and(|(l, _)| l.params[1] == UNUSED_LAYER_DEPTH) {
                 if clear_unused {
-                    rec.begin_rendering_depth_layer(&maps.image, layer);
+                    rec.begin_rendering_depth_layer(&maps.image, layer, false);
                     rec.end_rendering();
                 }
                 continue;
             }
-            rec.begin_rendering_depth_layer(&maps.image, layer);
+            rec.begin_rendering_depth_layer(&maps.image, layer, load);
             let mut bound: Option<CasterKey> = None;
             let culling = maps.layers.get(layer as usize);
             for &i in &order {
@@ -647,6 +689,7 @@ pub fn pass<'a>(g: &mut graph::Frame<'a>, inp: FrameInputs<'a>) {
 pub const SHADOW_PUSH_STAGES: raw::ShaderStageFlags = raw::ShaderStageFlags::from_raw(raw::ShaderStageFlags::VERTEX.as_raw() | raw::ShaderStageFlags::FRAGMENT.as_raw());
 
 pub mod lod;
+pub mod raster;
 
 #[cfg(test)]
 mod tests;
