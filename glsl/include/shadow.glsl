@@ -18,21 +18,28 @@ const float SHADOW_NORMAL_OFFSET_TEXELS = 1.5;
 // The tent's four bilinear taps, in texels from the point.
 const float SHADOW_TAP_OFFSET = 0.5;
 
-// The bilinear depth comparison the compare sampler makes (LESS_OR_EQUAL, a white border:
-// lit), of layer `layer` in shadowDepths at `uv` (0..1 across the layer) against `ref`.
-float shadow_buffer_compare(uint layer, vec2 uv, float ref) {
+// The tent's four bilinear depth comparisons (as the compare sampler makes them:
+// LESS_OR_EQUAL, a white border that is lit) of layer `layer` in shadowDepths around
+// `uv` (0..1 across the layer) against `ref`, averaged. Taps a texel apart share their
+// fraction f, so together they weigh the 3x3 texels from the lower tap's first by
+// (1 - f, 1, f) along each axis: nine reads instead of sixteen.
+float shadow_buffer_tent(uint layer, vec2 uv, float ref) {
     int size = int(max(shadows.mapSize, 1u));
-    vec2 c = uv * float(size) - 0.5;
+    vec2 c = uv * float(size) - 0.5 - SHADOW_TAP_OFFSET;
     ivec2 i = ivec2(floor(c));
     vec2 f = c - vec2(i);
-    float s[4];
-    for (int k = 0; k < 4; ++k) {
-        ivec2 t = i + ivec2(k & 1, k >> 1);
-        bool inside = all(greaterThanEqual(t, ivec2(0))) && all(lessThan(t, ivec2(size)));
-        float d = inside ? uintBitsToFloat(shadowDepths.d[(int(layer) * size + t.y) * size + t.x]) : 1.0;
-        s[k] = ref <= d ? 1.0 : 0.0;
+    vec3 wx = vec3(1.0 - f.x, 1.0, f.x);
+    vec3 wy = vec3(1.0 - f.y, 1.0, f.y);
+    float lit = 0.0;
+    for (int y = 0; y < 3; ++y) {
+        for (int x = 0; x < 3; ++x) {
+            ivec2 t = i + ivec2(x, y);
+            bool inside = all(greaterThanEqual(t, ivec2(0))) && all(lessThan(t, ivec2(size)));
+            float d = inside ? uintBitsToFloat(shadowDepths.d[(int(layer) * size + t.y) * size + t.x]) : 1.0;
+            lit += ref <= d ? wx[x] * wy[y] : 0.0;
+        }
     }
-    return mix(mix(s[0], s[1], f.x), mix(s[2], s[3], f.x), f.y);
+    return lit * 0.25;
 }
 
 // The fraction of layer `layer`'s light that reaches world point `p`: 1 outside the
@@ -48,14 +55,13 @@ float shadow_layer_visibility(uint layer, vec3 p) {
     }
     vec2 uv = ndc.xy * 0.5 + 0.5;
     float texel = 1.0 / float(max(shadows.mapSize, 1u));
+    if (shadows.depthsInBuffer != 0u) {
+        return shadow_buffer_tent(layer, uv, ndc.z);
+    }
     float lit = 0.0;
     for (int k = 0; k < 4; ++k) {
         vec2 o = vec2((k & 1) == 0 ? -SHADOW_TAP_OFFSET : SHADOW_TAP_OFFSET, (k & 2) == 0 ? -SHADOW_TAP_OFFSET : SHADOW_TAP_OFFSET);
-        if (shadows.depthsInBuffer != 0u) {
-            lit += shadow_buffer_compare(layer, uv + o * texel, ndc.z);
-        } else {
-            lit += texture(shadowMap, vec4(uv + o * texel, float(layer), ndc.z));
-        }
+        lit += texture(shadowMap, vec4(uv + o * texel, float(layer), ndc.z));
     }
     return lit * 0.25;
 }

@@ -14,8 +14,9 @@ pub struct Renderer {
     pub(super) cluster_pipeline: vk::ComputePipeline,
     /// skin.comp: poses the played scene's skinned and morphed meshes (render/skin.rs).
     pub(super) skin_pipeline: super::skin::SkinPipeline,
-    /// The shadow maps' compute rasterizer (`--shadow-raster compute`).
-    pub(super) shadow_raster: super::shadow::raster::RasterPipelines,
+    /// The shadow maps' compute rasterizer (`--shadow-raster compute`), made by the first
+    /// frame that uses it (a CPU driver's frames never do by default).
+    pub(super) shadow_raster: std::sync::OnceLock<super::shadow::raster::RasterPipelines>,
     /// Shared with the scene's upload, which may run on another thread while the
     /// pipelines are built (Offscreen::build).
     pub(super) material_layout: Arc<DescriptorSetLayout>,
@@ -118,7 +119,7 @@ impl Renderer {
             cluster_layout,
             cluster_pipeline,
             skin_pipeline: super::skin::SkinPipeline::new(device)?,
-            shadow_raster: super::shadow::raster::RasterPipelines::new(device)?,
+            shadow_raster: std::sync::OnceLock::new(),
             modules: HashMap::new(),
             reloaded: None,
             frame_layout,

@@ -126,6 +126,17 @@ impl RasterPipelines {
     }
 }
 
+impl crate::render::renderer::Renderer {
+    /// The compute rasterizer's pipelines, made on first use.
+    fn raster_pipelines(&self) -> Result<&RasterPipelines> {
+        if let Some(p) = self.shadow_raster.get() {
+            return Ok(p);
+        }
+        let made = RasterPipelines::new(&self.device)?;
+        Ok(self.shadow_raster.get_or_init(|| made))
+    }
+}
+
 /// What a frame's maps need to be rasterized by compute: the depths (one u32 per texel
 /// of every layer), the large triangles' lists and their counts, and the draw table
 /// (host-visible, rewritten as each frame is recorded).
@@ -227,7 +238,7 @@ pub fn passes<'a>(g: &mut graph::Frame<'a>, inp: FrameInputs<'a>, maps: &'a Shad
         rec.fill_buffer(&cm.counts, cm.counts.size, 0);
         Ok(())
     });
-    let pipelines = &inp.renderer.shadow_raster;
+    let renderer = inp.renderer;
     let device = &inp.renderer.device;
     let mut uses = vec![
         Use::buffer(&cm.depths, vk::Access::ComputeStorageReadWrite),
@@ -251,6 +262,7 @@ pub fn passes<'a>(g: &mut graph::Frame<'a>, inp: FrameInputs<'a>, maps: &'a Shad
         }
         let Some(draws) = slot.as_mut() else { return Ok(()) };
         draws.write(0, bytes)?;
+        let pipelines = renderer.raster_pipelines()?;
         rec.bind_compute_pipeline(&pipelines.raster);
         let pc = RasterPc {
             draws: draws.device_address(),
@@ -275,6 +287,7 @@ pub fn passes<'a>(g: &mut graph::Frame<'a>, inp: FrameInputs<'a>, maps: &'a Shad
         if draw_count == 0 {
             return Ok(());
         }
+        let pipelines = renderer.raster_pipelines()?;
         rec.bind_compute_pipeline(&pipelines.tiles);
         let pc = TilesPc { depths: cm.depths.device_address(), tris: cm.tris.device_address(), items: cm.items.device_address(), counts: cm.counts.device_address(), size, pad: 0 };
         rec.push_constants(&pipelines.tiles_layout, raw::ShaderStageFlags::COMPUTE, bytemuck::bytes_of(&pc));
