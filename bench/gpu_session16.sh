@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Session 16's one device call (after `bash bench/gpu_machine.sh prepare && xz -9 -T2 -f
 # .gpu/kagami` here; carry [".gl", ".gpu"]):
-#   bash bench/gpu_session16.sh
+#   bash bench/gpu_session16.sh          # the measurements below
+#   bash bench/gpu_session16.sh suite    # every test binary under validation, one bench round
 # 1. the shadow maps by the rasterizer against compute (--shadow-raster hw|compute),
 #    alternated, on the default scene at 1920x1080 on the shared sky (12 layers of 2048²),
 #    with shadows and occlusion off for the frame's ratio, on the forward and the compute
@@ -35,6 +36,31 @@ step() { # step NAME TIMEOUT COMMAND...: output to $W/NAME.txt, its summary line
     grep -E "^shadows:|GPU pass|shadow|occlusion passes|^  (forward|ao prepass|gtao|shade|visibility|gbuffer)|Mrays|error|panick" "$W/$name.txt" >>"$OUT/bench.txt"
 }
 sky=.gpu/sky.hdr
+if [ "${1:-}" = ab ]; then
+    # The binaries that failed on the GPU, by either rasterizer (KAGAMI_SHADOW_RASTER),
+    # with their assertion messages: `bash bench/gpu_session16.sh ab`.
+    for r in hw compute; do
+        for t in ${AB_TESTS:-ao compute_path gltf_shading bench golden harness batch probe trace gltf_features}; do
+            echo "== $t ($r)"
+            KAGAMI_SHADOW_RASTER=$r timeout 200 "/tmp/ktests/$t" --test-threads=8 >"/tmp/kt/$t-$r.log" 2>&1
+            echo "rc=$?"
+            grep -E "^test result|panicked" -A2 "/tmp/kt/$t-$r.log" | grep -v "^note:" | cut -c1-400 | head -16
+        done
+    done >"$OUT/tests.txt" 2>&1
+    cat "$OUT/tests.txt"
+    exit 0
+fi
+if [ "${1:-}" = suite ]; then
+    # Every test binary under validation (the window's needs a display), then one round
+    # of the shadow benchmark: `bash bench/gpu_session16.sh suite`.
+    for t in /tmp/ktests/*; do gpu_test "$(basename "$t")" 240; done >"$OUT/tests.txt" 2>&1
+    B="bench spheres --device gpu --size 1920x1080 --frames 60 --warmup 5 --env $sky --passes"
+    for r in hw compute; do step "suite_$r" 60 $K $B --shadow-raster $r; done
+    step suite_none 60 $K $B --shadows off --ao off
+    tar czf "$OUT/all.tgz" -C /tmp/kt --exclude='*.exr' --exclude='*.png' . 2>/dev/null
+    cat "$OUT/bench.txt" "$OUT/tests.txt"
+    exit 0
+fi
 B="bench spheres --device gpu --size 1920x1080 --frames 60 --warmup 5 --env $sky --passes"
 for round in 1 2; do
     step "hw_$round" 60 $K $B --shadow-raster hw

@@ -137,7 +137,9 @@ fn bench_times_every_pass_of_the_frame() {
     let report: Value = serde_json::from_slice(&out.stdout).expect("stdout is one JSON object");
     let passes = report["passes"].as_array().unwrap_or_else(|| panic!("no passes: {report}"));
     let names: Vec<&str> = passes.iter().map(|p| p["name"].as_str().unwrap_or("")).collect();
-    let at = |n: &str| names.iter().position(|&m| m == n).unwrap_or_else(|| panic!("no pass {n} in {names:?}"));
+    // The shadow pass is "shadows", or by the compute rasterizer (a GPU's default)
+    // "shadows clear", "shadows raster" and "shadows tiles": the first of them counts.
+    let at = |n: &str| names.iter().position(|&m| m == n || (n == "shadows" && m.starts_with("shadows "))).unwrap_or_else(|| panic!("no pass {n} in {names:?}"));
     assert!(at("shadows") < at("ao prepass") && at("ao prepass") < at("gtao") && at("gtao") < at("forward"), "order {names:?}");
     assert!(!names.contains(&"timestamp"), "the benchmark's own markers are not passes: {names:?}");
     let mut sum = 0.0;

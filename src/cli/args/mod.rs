@@ -404,8 +404,9 @@ pub struct EnvArgs {
     /// What rasterizes the casters into the shadow maps: `hw` (the GPU's rasterizer, a
     /// depth-only pass per layer), `compute` (compute shaders; casters cut out by their
     /// alpha still go through the rasterizer), or `auto`: hw on a CPU driver, compute on
-    /// a GPU (measured faster on the NVIDIA H200, whose rasterizer is a small GPU's).
-    #[arg(long, default_value = "auto", value_enum)]
+    /// a GPU (measured faster on the NVIDIA H100 and H200, whose rasterizer is a small
+    /// GPU's). KAGAMI_SHADOW_RASTER sets the default (a CI job's, say).
+    #[arg(long, default_value = "auto", value_enum, env = "KAGAMI_SHADOW_RASTER")]
     pub shadow_raster: crate::render::shadow::raster::ShadowRaster,
     /// Ambient and specular occlusion of the indirect light (environment or ambient,
     /// never punctual lights): `gtao` (Jimenez et al. 2016, with its multi-bounce fit and
