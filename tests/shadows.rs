@@ -461,3 +461,21 @@ fn the_compute_rasterizer_leaves_the_rasterizers_maps() {
         assert!(over as f64 <= 0.001 * d.len() as f64, "{tag}: {over} of {} pixels differ by more than 2/255 between the rasterizers", d.len());
     }
 }
+
+/// Maps whose depths outgrow the device's largest storage buffer (lavapipe's is 128 MiB:
+/// 8 layers of 4096² need 512 MiB) are drawn by the rasterizer, with a warning, when
+/// compute was asked for; the frame is still written.
+#[test]
+fn maps_too_large_for_a_storage_buffer_fall_back_to_the_rasterizer() {
+    let dir = scratch("shadows-raster-limit");
+    let png = dir.join("big.png");
+    let out = run_ok(&["render", "spheres", "--size", "64x48", "--shadow-raster", "compute", "--shadow-map-size", "4096", "--stats", "--out", png.to_str().unwrap()]);
+    let (stdout, stderr) = (String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    let line = stdout.lines().find(|l| l.starts_with("shadows:")).unwrap_or_else(|| panic!("no shadows line:\n{stdout}"));
+    let warned = stderr.contains("more than this device's largest storage buffer");
+    if ran_on_lavapipe(&stdout) {
+        assert!(warned, "lavapipe's 128 MiB limit should send 512 MiB of depths to the rasterizer:\n{stderr}");
+    }
+    assert_eq!(line.contains("rasterized by compute"), !warned, "{line}\n{stderr}");
+    assert!(png.is_file());
+}

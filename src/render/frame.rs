@@ -268,8 +268,18 @@ impl FrameData {
             ));
         }
         let size = self.shadow_settings.map_size_on(self.device.info.kind);
-        let compute = self.shadow_settings.raster.compute_on(self.device.info.kind);
+        // The compute rasterizer's depths are one storage buffer: maps larger than the
+        // device lets a shader address at once are the rasterizer's.
+        let want = self.shadow_settings.raster.compute_on(self.device.info.kind);
+        let depth_bytes = plan.layers as u64 * size as u64 * size as u64 * 4;
+        let compute = want && depth_bytes <= self.device.info.max_storage_buffer_range as u64;
         if !self.shadows.fits(&plan, size, compute) {
+            if want && !compute && self.shadow_settings.raster == shadow::raster::ShadowRaster::Compute {
+                crate::diag::warn(format!(
+                    "--shadow-raster compute: {} layers of {size}² need {depth_bytes} bytes of depths, more than this device's largest storage buffer ({} bytes); the rasterizer draws them",
+                    plan.layers, self.device.info.max_storage_buffer_range
+                ));
+            }
             self.shadows = ShadowMaps::new(&self.device, size, plan.layers, compute)?;
             self.write_shadow_descriptors();
         }
