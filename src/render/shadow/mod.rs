@@ -660,28 +660,29 @@ fn draw_casters<'a>(g: &mut graph::Frame<'a>, inp: FrameInputs<'a>, order: Vec<u
                 }
                 rec.push_constants(&r.shadow_layout, SHADOW_PUSH_STAGES, bytemuck::bytes_of(&pc));
                 rec.bind_vertex_buffer(&mesh.vertices);
-                // An orthographic layer (a cascade) of an opaque caster: the coarsest
-                // level within SHADOW_LOD_TEXELS of its texel (a cut-out one needs its
-                // texture coordinates, which the levels' welding drops).
-                let level = match (&mesh.shadow_indices, culling) {
-                    (Some(b), Some((l, _))) if !key.cutout && l.params[2] == 0.0 => lod::choose(&mesh.shadow_lods, l.params[0], inst.model_to_world).map(|lv| (b, lv)),
-                    _ => None,
-                };
-                match level {
-                    Some((b, lv)) => {
-                        rec.bind_index_buffer(b);
-                        rec.draw_indexed(lv.count, lv.first);
-                    }
-                    None => {
-                        rec.bind_index_buffer(&mesh.indices);
-                        rec.draw_indexed(mesh.index_count, 0);
-                    }
-                }
+                let (indices, first, count) = caster_indices(mesh, culling.map(|(l, _)| l), inst, key);
+                rec.bind_index_buffer(indices);
+                rec.draw_indexed(count, first);
             }
             rec.end_rendering();
         }
         Ok(())
     });
+}
+
+/// The indices a caster of `key` is drawn with into `layer`: (buffer, first, count). An
+/// orthographic layer (a cascade) of an opaque caster takes the coarsest level within
+/// SHADOW_LOD_TEXELS of its texel (a cut-out one needs its texture coordinates, which
+/// the levels' welding drops); anything else the mesh's own triangles.
+pub fn caster_indices<'m>(mesh: &'m super::resources::GpuMesh, layer: Option<&ShadowLayer>, inst: &crate::scene::Instance, key: CasterKey) -> (&'m Buffer, u32, u32) {
+    let level = match (&mesh.shadow_indices, layer) {
+        (Some(b), Some(l)) if !key.cutout && l.params[2] == 0.0 => lod::choose(&mesh.shadow_lods, l.params[0], inst.model_to_world).map(|lv| (b, lv)),
+        _ => None,
+    };
+    match level {
+        Some((b, lv)) => (b, lv.first, lv.count),
+        None => (&mesh.indices, 0, mesh.index_count),
+    }
 }
 
 /// The shadow pass's push constants (MaterialPc) reach both stages: the layer the

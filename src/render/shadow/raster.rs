@@ -12,7 +12,7 @@
 //! shaders decide the same way (glsl/include/shadow_raster.glsl); tests/shadows.rs
 //! compares the two maps texel by texel.
 
-use super::{lod, CasterKey, ShadowMaps, SHADOW_DEPTH_BIAS, UNUSED_LAYER_DEPTH};
+use super::{CasterKey, ShadowMaps, SHADOW_DEPTH_BIAS, UNUSED_LAYER_DEPTH};
 use crate::render::{graph, FrameInputs, Result, Use};
 use crate::vk::{self, Buffer, Device, PipelineLayout};
 use ash::vk as raw;
@@ -193,13 +193,7 @@ fn draws(inp: &FrameInputs, maps: &ShadowMaps, order: &[usize]) -> (Vec<ShadowDr
             }
             let Some(mesh) = inp.res.meshes.get(inst.mesh) else { continue };
             let key = CasterKey::of(inp.scene, inst);
-            let (first, count) = match &mesh.shadow_indices {
-                Some(b) if l.params[2] == 0.0 => match lod::choose(&mesh.shadow_lods, l.params[0], inst.model_to_world) {
-                    Some(lv) => ((b, lv.first), lv.count),
-                    None => ((&mesh.indices, 0), mesh.index_count),
-                },
-                _ => ((&mesh.indices, 0), mesh.index_count),
-            };
+            let (indices, first_index, count) = super::caster_indices(mesh, Some(l), inst, key);
             let triangles = count / 3;
             if triangles == 0 {
                 continue;
@@ -208,8 +202,8 @@ fn draws(inp: &FrameInputs, maps: &ShadowMaps, order: &[usize]) -> (Vec<ShadowDr
             out.push(ShadowDraw {
                 model_to_clip: (world_to_clip * inst.model_to_world).to_cols_array_2d(),
                 vertices: mesh.vertices.device_address(),
-                indices: first.0.device_address(),
-                first_index: first.1,
+                indices: indices.device_address(),
+                first_index,
                 triangle_count: triangles,
                 first_group: groups,
                 layer_flags: layer as u32 | flags << 8,
