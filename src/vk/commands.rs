@@ -504,8 +504,7 @@ impl CommandRecorder<'_> {
 
     /// Fills `size` bytes of `dst` from its start with the 4-byte `value`.
     pub fn fill_buffer(&mut self, dst: &Buffer, size: u64, value: u32) {
-        // SAFETY: recording; the range lies within the buffer (sized by the caller) and is a multiple of 4.
-        unsafe { self.device.raw.cmd_fill_buffer(self.cmd, dst.raw, 0, size, value) };
+        self.fill_buffer_range(dst, 0, size, value);
     }
 
     /// Fills `size` bytes of `dst` from `offset` with `value`.

@@ -179,12 +179,14 @@ fn draws(inp: &FrameInputs, maps: &ShadowMaps, order: &[usize]) -> (Vec<ShadowDr
     let frame = &inp.frame.data;
     let mut out = Vec::new();
     let mut groups = 0u32;
+    // Each caster's culling and winding, once (not once per layer).
+    let keys: Vec<CasterKey> = order.iter().map(|&i| CasterKey::of(inp.scene, &inp.scene.instances[i])).collect();
     for (layer, (l, reach)) in maps.layers.iter().enumerate().take(maps.plan.layers as usize) {
         if l.params[1] == UNUSED_LAYER_DEPTH {
             continue;
         }
         let world_to_clip = Mat4::from_cols_array_2d(&l.world_to_clip);
-        for &i in order {
+        for (&i, &key) in order.iter().zip(&keys) {
             let inst = &inp.scene.instances[i];
             if let Some(b) = frame.instance_bounds.get(i).copied().flatten() {
                 if !super::box_reaches(l, reach, b) {
@@ -192,7 +194,6 @@ fn draws(inp: &FrameInputs, maps: &ShadowMaps, order: &[usize]) -> (Vec<ShadowDr
                 }
             }
             let Some(mesh) = inp.res.meshes.get(inst.mesh) else { continue };
-            let key = CasterKey::of(inp.scene, inst);
             let (indices, first_index, count) = super::caster_indices(mesh, Some(l), inst, key);
             let triangles = count / 3;
             if triangles == 0 {
