@@ -17,5 +17,7 @@ void main() {
     outViewNormal = mat3(modelCb.worldToView) * (mat3(modelCb.normalToWorld) * inNormal);
     outViewPos = view.xyz;
     outUv = inUv;
-    gl_Position = modelCb.viewToClip * view;
+    // `precise`, as mesh.vert's, so that the prepass covers the forward pass's pixels.
+    precise vec4 clip = modelCb.viewToClip * view;
+    gl_Position = clip;
 }

@@ -37,5 +37,12 @@ void main() {
 #ifdef KAGAMI_TEXCOORD1
     outUv1 = inUv1;
 #endif
-    gl_Position = modelCb.viewToClip * (modelCb.worldToView * world);
+    // `precise` (no contraction into fused multiply-adds): every pass that rasterizes
+    // the camera's view (forward, G-buffer, visibility buffer, the occlusion prepass)
+    // must cover the same pixels with the same triangles, and each pipeline's compiler
+    // sees other outputs to keep. Fused in one and not another, silhouette pixels moved
+    // between triangles on NVIDIA. (`invariant gl_Position` would say the same, but
+    // Mesa 22.3 warns on its decoration of gl_PerVertex's member.)
+    precise vec4 clip = modelCb.viewToClip * (modelCb.worldToView * world);
+    gl_Position = clip;
 }

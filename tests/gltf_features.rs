@@ -13,6 +13,9 @@ const BOOK_PI: &str = "3.1415926";
 /// Half a step of 8-bit sRGB near linear 0.5 (bytes 187 and 188 decode to 0.4969 and
 /// 0.5029): how far the nearest byte to a linear mean can be from it.
 const SRGB8_HALF_STEP_AT_HALF: f32 = 0.0031;
+/// The shading's own rounding on top of a decoded texel (fp32 through the light and the
+/// frame's fp32 EXR): far below the 0.006 between two bytes' decodes.
+const SRGB_READ_SLACK: f32 = 1e-5;
 
 /// A `size`-pixel square frame looking down −Z from (0, 0, 1) at 90°: the plane z = 0
 /// from −1 to 1 fills it.
@@ -54,13 +57,28 @@ fn a_minified_srgb_checkerboard_averages_to_the_linear_mean() {
     g.write(&path);
     let light = format!("dir=0,0,-1,color={BOOK_PI}");
     let f = render_square(&dir, &path, 4, &["--shading", "lambert", "--color", "linear", "--light", &light]);
+    // The levels hold the byte nearest the linear mean: 187 or 188. What the device reads
+    // for those bytes, each from a one-texel texture in the same frame: Vulkan does not
+    // fix the precision of the sRGB decode (lavapipe's is exact, 0.4969 and 0.5029;
+    // NVIDIA's read the checker 0.5039).
+    let decoded = |byte: u8| {
+        let mut g = Gltf::default();
+        let tex = g.texture(1, 1, vec![byte, byte, byte, 255], json!({"magFilter": 9729, "minFilter": 9987}));
+        let m = g.material(json!({"pbrMetallicRoughness": {"baseColorTexture": {"index": tex}, "metallicFactor": 0.0}}));
+        g.quad((-2.0, -2.0, 2.0, 2.0), 0.0, m, &[]);
+        let path = dir.join(format!("byte{byte}.gltf"));
+        g.write(&path);
+        render_square(&dir, &path, 4, &["--shading", "lambert", "--color", "linear", "--light", &light]).px(1, 1)[0]
+    };
+    let (lo, hi) = (decoded(187), decoded(188));
+    assert!(lo < hi && (lo - 0.5).abs() <= 2.0 * SRGB8_HALF_STEP_AT_HALF && (hi - 0.5).abs() <= 2.0 * SRGB8_HALF_STEP_AT_HALF, "bytes 187, 188 read {lo}, {hi}");
     for y in 0..4 {
         for x in 0..4 {
             let p = f.px(x, y);
             assert_eq!(p[3], 1.0);
             for c in 0..3 {
                 // The byte average (128) would read 0.216.
-                assert!((p[c] - 0.5).abs() <= SRGB8_HALF_STEP_AT_HALF, "pixel ({x},{y}) channel {c}: {} (linear mean 0.5)", p[c]);
+                assert!(p[c] >= lo - SRGB_READ_SLACK && p[c] <= hi + SRGB_READ_SLACK, "pixel ({x},{y}) channel {c}: {} (bytes 187 and 188 read {lo} and {hi}; the linear mean is 0.5)", p[c]);
             }
         }
     }

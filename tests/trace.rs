@@ -24,6 +24,45 @@ const T_REL_TOL: f32 = 1e-5;
 const BORDER: f32 = 1e-4;
 /// Of rays not aimed at edges, at most this fraction may be border cases or ties.
 const MAX_BORDER_FRACTION: f64 = 0.005;
+/// How far apart one division can come out on the two sides, relative: the CPU's is
+/// correctly rounded (half an ULP), Vulkan lets the GPU's be 2.5 ULP off.
+const DIVISION_REL: f64 = 3.0 * f32::EPSILON as f64;
+/// The margin over the first-order estimate in `barycentric_bounds` (it drops products
+/// of two errors and the products' own roundings, which both sides share).
+const BOUND_SAFETY: f64 = 2.0;
+
+/// How far the GPU's barycentrics may lie from the CPU's for this ray and triangle.
+/// The only operations whose results may differ are the divisions (trace.glsl is
+/// `precise`): the shear sx = d_kx / d_kz, sy = d_ky / d_kz moves each vertex's sheared
+/// coordinates by up to DIVISION_REL · |s| · |p_kz|, and u, v, w (the edge functions,
+/// products of those coordinates) and det = u + v + w carry that to b = v / det, w / det.
+/// A triangle seen at a grazing angle has a small det against large coordinates: there
+/// the same shear error moves the barycentrics far more than face-on.
+fn barycentric_bounds(ray: &Ray, tri: [Vec3; 3], b1: f32, b2: f32) -> (f64, f64) {
+    let pre = RayPre::new(ray.origin, ray.direction);
+    let (sx, sy) = (pre.sx as f64, pre.sy as f64);
+    let sheared = |p: Vec3| {
+        let a = (p - ray.origin).as_dvec3();
+        let (x, y, z) = (a[pre.kx], a[pre.ky], a[pre.kz]);
+        (x - sx * z, y - sy * z, DIVISION_REL * sx.abs().max(sy.abs()) * z.abs())
+    };
+    let (a, b, c) = (sheared(tri[0]), sheared(tri[1]), sheared(tri[2]));
+    let size = |p: (f64, f64, f64)| p.0.abs() + p.1.abs();
+    let edge = |p: (f64, f64, f64), q: (f64, f64, f64)| p.0 * q.1 - p.1 * q.0;
+    // The edge function of (p, q) moves by at most |q| · Δp + |p| · Δq, and its two
+    // products, now of other inputs, round differently: up to an ULP of each.
+    let rounding = |p: (f64, f64, f64), q: (f64, f64, f64)| f32::EPSILON as f64 * ((p.0 * q.1).abs() + (p.1 * q.0).abs());
+    let du = b.2 * size(c) + c.2 * size(b) + rounding(c, b);
+    let dv = c.2 * size(a) + a.2 * size(c) + rounding(a, c);
+    let dw = a.2 * size(b) + b.2 * size(a) + rounding(b, a);
+    let det = (edge(c, b) + edge(a, c) + edge(b, a)).abs();
+    if det == 0.0 {
+        return (f64::INFINITY, f64::INFINITY);
+    }
+    let ddet = du + dv + dw;
+    let bound = |d: f64, w: f32| BOUND_SAFETY * ((d + w.abs() as f64 * ddet) / det + DIVISION_REL * w.abs() as f64);
+    (bound(dv, b1), bound(dw, b2))
+}
 
 struct Tally {
     rays: usize,
@@ -31,17 +70,27 @@ struct Tally {
     ties: usize,
     border: usize,
     worst_rel: f32,
+    /// The largest barycentric difference over its bound (barycentric_bounds).
+    worst_bary_ratio: f64,
 }
 
 fn min_weight(b1: f32, b2: f32) -> f32 {
     b1.min(b2).min(1.0 - b1 - b2)
 }
 
+/// Whether a hit lies so near its triangle's border that the other side may have missed
+/// it: within BORDER, or within what the divisions can move its weights by
+/// (`barycentric_bounds`, the third weight by the sum of the two).
+fn on_border(ray: &Ray, bvh: &Bvh, triangle: u32, b1: f32, b2: f32) -> bool {
+    let (d1, d2) = barycentric_bounds(ray, bvh.triangles[triangle as usize].positions(), b1, b2);
+    (min_weight(b1, b2) as f64) < (BORDER as f64).max(d1 + d2)
+}
+
 /// Compares every GPU answer with the CPU's; panics on a difference that is neither a tie
 /// nor a border case.
 fn compare(what: &str, bvh: &Bvh, rays: &[Ray], gpu: &[GpuHit]) -> Tally {
     assert_eq!(rays.len(), gpu.len());
-    let mut tally = Tally { rays: rays.len(), hits: 0, ties: 0, border: 0, worst_rel: 0.0 };
+    let mut tally = Tally { rays: rays.len(), hits: 0, ties: 0, border: 0, worst_rel: 0.0, worst_bary_ratio: 0.0 };
     for (k, (ray, g)) in rays.iter().zip(gpu).enumerate() {
         let cpu = bvh.closest_hit(ray);
         let gpu_hit = (g.triangle != TRACE_NO_HIT).then_some(g);
@@ -52,7 +101,12 @@ fn compare(what: &str, bvh: &Bvh, rays: &[Ray], gpu: &[GpuHit]) -> Tally {
                 let rel = (c.t - h.t).abs() / c.t.abs().max(f32::MIN_POSITIVE);
                 tally.worst_rel = tally.worst_rel.max(rel);
                 assert!(rel <= T_REL_TOL, "{what}, ray {k} {ray:?}: t {} on the CPU, {} on the GPU", c.t, h.t);
-                assert!((c.b1 - h.b1).abs() <= BORDER && (c.b2 - h.b2).abs() <= BORDER, "{what}, ray {k}: barycentrics {c:?} vs {h:?}");
+                let (db1, db2) = barycentric_bounds(ray, bvh.triangles[c.triangle as usize].positions(), c.b1, c.b2);
+                // Equal values are within any bound, a zero one included.
+                let over = |a: f32, b: f32, bound: f64| if a == b { 0.0 } else { (a - b).abs() as f64 / bound };
+                let ratio = over(c.b1, h.b1, db1).max(over(c.b2, h.b2, db2));
+                tally.worst_bary_ratio = tally.worst_bary_ratio.max(ratio);
+                assert!(ratio <= 1.0, "{what}, ray {k} {ray:?}: barycentrics {c:?} vs {h:?}, beyond the division bounds ({db1:e}, {db2:e})");
             }
             (Some(c), Some(h)) => {
                 // A tie: the GPU's triangle is hit (by the CPU's own test) as near as the CPU's.
@@ -60,15 +114,25 @@ fn compare(what: &str, bvh: &Bvh, rays: &[Ray], gpu: &[GpuHit]) -> Tally {
                 let other = ray_triangle(&RayPre::new(ray.origin, ray.direction), tri[0], tri[1], tri[2], ray.tmin, ray.tmax);
                 let near = |t: f32| (t - c.t).abs() <= T_REL_TOL * c.t;
                 let border = min_weight(c.b1, c.b2) < BORDER || min_weight(h.b1, h.b2) < BORDER;
-                assert!(near(h.t) && (other.is_some_and(|o| near(o.t)) || border), "{what}, ray {k} {ray:?}: CPU {c:?}, GPU {h:?} (CPU test of the GPU's triangle: {other:?})");
-                tally.ties += 1;
+                if near(h.t) {
+                    assert!(other.is_some_and(|o| near(o.t)) || border, "{what}, ray {k} {ray:?}: CPU {c:?}, GPU {h:?} (CPU test of the GPU's triangle: {other:?})");
+                    tally.ties += 1;
+                } else {
+                    // Not a tie: one side slipped past the border of the nearer triangle
+                    // and found the one behind it. The nearer hit must lie on its border,
+                    // and where the GPU's is nearer the CPU's own test must miss it
+                    // (else the CPU would have returned it).
+                    let nearer_on_border = if h.t < c.t { on_border(ray, bvh, h.triangle, h.b1, h.b2) } else { on_border(ray, bvh, c.triangle, c.b1, c.b2) };
+                    assert!(nearer_on_border && (c.t < h.t || other.is_none()), "{what}, ray {k} {ray:?}: CPU {c:?}, GPU {h:?} (CPU test of the GPU's triangle: {other:?})");
+                    tally.border += 1;
+                }
             }
             (Some(c), None) => {
-                assert!(min_weight(c.b1, c.b2) < BORDER, "{what}, ray {k} {ray:?}: the CPU hits {c:?}, the GPU nothing");
+                assert!(on_border(ray, bvh, c.triangle, c.b1, c.b2), "{what}, ray {k} {ray:?}: the CPU hits {c:?}, the GPU nothing");
                 tally.border += 1;
             }
             (None, Some(h)) => {
-                assert!(min_weight(h.b1, h.b2) < BORDER, "{what}, ray {k} {ray:?}: the GPU hits {h:?}, the CPU nothing");
+                assert!(on_border(ray, bvh, h.triangle, h.b1, h.b2), "{what}, ray {k} {ray:?}: the GPU hits {h:?}, the CPU nothing");
                 tally.border += 1;
             }
         }
@@ -78,7 +142,10 @@ fn compare(what: &str, bvh: &Bvh, rays: &[Ray], gpu: &[GpuHit]) -> Tally {
             assert!(cpu.is_none() != gpu_hit.is_none(), "{what}, ray {k} {ray:?}: any hit {any} on the CPU, {} on the GPU", g.any_hit);
         }
     }
-    eprintln!("{what}: {} rays, {} hits equal (worst relative t difference {:e}), {} ties, {} border cases", tally.rays, tally.hits, tally.worst_rel, tally.ties, tally.border);
+    eprintln!(
+        "{what}: {} rays, {} hits equal (worst relative t difference {:e}, worst barycentric difference {:.3} of its bound), {} ties, {} border cases",
+        tally.rays, tally.hits, tally.worst_rel, tally.worst_bary_ratio, tally.ties, tally.border
+    );
     tally
 }
 
@@ -166,6 +233,40 @@ fn check_scene(gpu: &mut Gpu, what: &str, scene: &Scene) {
     assert!(tally.hits > rays.len() / 5, "{what}: only {} of {} rays hit: the comparison would say little", tally.hits, rays.len());
     let odd = (tally.ties + tally.border) as f64 / tally.rays as f64;
     assert!(odd <= MAX_BORDER_FRACTION, "{what}: {} ties and {} border cases in {} rays", tally.ties, tally.border, tally.rays);
+}
+
+/// The bound is checked on the CPU, where the divisions can be moved at will: every hit
+/// of the spheres scene's rays, recomputed with sx and sy each 2.5 ULP off (Vulkan's
+/// allowance, all four sign pairs), stays within `barycentric_bounds`, and comes within
+/// a factor of 100 of it (measured: half of it, the margin BOUND_SAFETY), so the bound
+/// is no blanket. (The bound's median here is 1.3e-4, about the fixed 1e-4 it replaces;
+/// at grazing triangles it is far wider, where NVIDIA's hits were 1.2e-4 apart.)
+#[test]
+fn the_barycentric_bounds_cover_divisions_off_by_their_allowance() {
+    let scene = kagami::scene::builtin::spheres();
+    let bvh = Bvh::build(&scene).unwrap();
+    let rays = scene_rays(&scene, &bvh, 5);
+    let off = 2.5 * f32::EPSILON;
+    let (mut worst, mut bounds) = (0.0f64, Vec::new());
+    for ray in &rays {
+        let Some(c) = bvh.closest_hit(ray) else { continue };
+        let tri = bvh.triangles[c.triangle as usize].positions();
+        let (db1, db2) = barycentric_bounds(ray, tri, c.b1, c.b2);
+        bounds.push(db1.max(db2));
+        for (fx, fy) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)] {
+            let mut pre = RayPre::new(ray.origin, ray.direction);
+            pre.sx *= 1.0 + fx * off;
+            pre.sy *= 1.0 + fy * off;
+            let Some(h) = ray_triangle(&pre, tri[0], tri[1], tri[2], ray.tmin, ray.tmax) else { continue };
+            let ratio = ((c.b1 - h.b1).abs() as f64 / db1).max((c.b2 - h.b2).abs() as f64 / db2);
+            assert!(ratio <= 1.0, "{ray:?}: {c:?} against {h:?} with the shear moved: beyond ({db1:e}, {db2:e})");
+            worst = worst.max(ratio);
+        }
+    }
+    bounds.sort_by(f64::total_cmp);
+    let median = bounds[bounds.len() / 2];
+    eprintln!("{} hits: worst shifted difference {worst:.3} of its bound, median bound {median:e}", bounds.len());
+    assert!(worst > 0.01, "the shifted shear never came near the bound ({worst}): the check would say little");
 }
 
 #[test]
