@@ -51,10 +51,12 @@ fn golden_comparison_detects_a_change() {
     assert_eq!(out.status.code(), Some(1));
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(stdout.contains("FAILED (cross-device)"));
-    // On the goldens' own device the header says why the criterion applies, truthfully.
-    if stdout.contains("llvmpipe") {
-        assert!(stdout.contains("--cross-device was given") && !stdout.contains("is not the goldens' device"), "{stdout}");
-    }
+    // The header says why the criterion applies, truthfully: on the goldens' own device
+    // because it was asked for, elsewhere because the device differs. (Both name
+    // llvmpipe, the goldens' device: the device is told by the second.)
+    let own = stdout.contains("is the goldens' device");
+    assert!(own != stdout.contains("is not the goldens' device"), "{stdout}");
+    assert_eq!(own, stdout.contains("--cross-device was given"), "{stdout}");
     // The manifest's tolerance applies to a case that sets none; a case may override it.
     std::fs::write(
         &manifest,
