@@ -269,6 +269,39 @@ fn a_lit_floor_shows_no_acne_with(raster: &[&str]) {
     }
 }
 
+/// A surface lit face-on has no slope, so neither the slope-scaled bias nor the
+/// sine-scaled normal offset lifts it off its own map texels: only the least offset does
+/// (shadow.glsl SHADOW_MIN_OFFSET_*). Far from the origin the shaded point's rounding is
+/// largest: a quad 2 wide at (500, 300, -400) and at (3000, -2000, 1000), lit along its
+/// normal, must equal itself with shadows off on every path. Without the least offset
+/// the visibility buffer shadowed 48 and 22 of its 400 pixels on lavapipe, and on NVIDIA
+/// the G-buffer path shadowed a face-on quad at the origin.
+#[test]
+fn a_face_on_surface_far_from_the_origin_does_not_shadow_itself() {
+    let dir = scratch("shadows-face-on");
+    for (tag, at) in [("origin", [0.0f32, 0.0, 0.0]), ("far", [500.0, 300.0, -400.0]), ("farther", [3000.0, -2000.0, 1000.0])] {
+        let mut g = Gltf::default();
+        let m = g.material(json!({"pbrMetallicRoughness": {"baseColorFactor": [1, 1, 1, 1], "metallicFactor": 0.0}}));
+        g.quad((at[0] - 1.0, at[1] - 1.0, at[0] + 1.0, at[1] + 1.0), at[2], m, &[]);
+        let file = dir.join(format!("{tag}.gltf"));
+        g.write(&file);
+        for path in ["forward", "gbuffer", "compute"] {
+            let frame = |shadows: &str| {
+                let exr = dir.join(format!("{tag}-{path}-{shadows}.exr"));
+                let png = dir.join("f.png");
+                let args = ["render", file.to_str().unwrap(), "--size", "32x32", "--shading", "standard", "--light", "dir=0,0,-1,color=1", "--ambient", "0", "--env", "none"];
+                run_ok(&[&args[..], &["--path", path, "--shadows", shadows, "--exr", exr.to_str().unwrap(), "--out", png.to_str().unwrap()]].concat());
+                read_exr(&exr)
+            };
+            let (on, off) = (frame("on"), frame("off"));
+            let covered = off.rgba.chunks_exact(4).filter(|p| p[3] > 0.0).count();
+            let dark = on.rgba.chunks_exact(4).zip(off.rgba.chunks_exact(4)).filter(|(a, b)| b[3] > 0.0 && (0..3).any(|c| (a[c] - b[c]).abs() > 1.0 / 255.0)).count();
+            assert!(covered > 100, "{tag}, {path}: only {covered} pixels covered");
+            assert_eq!(dark, 0, "{tag}, {path}: {dark} of {covered} pixels of a face-on quad shadowed by itself");
+        }
+    }
+}
+
 /// Contact: a sphere resting on the floor shadows the floor right beside its contact
 /// point (seen from low on the shadow's side, under the sphere): no light leaks in.
 #[test]

@@ -14,6 +14,17 @@
 // (render/shadow/mod.rs SHADOW_DEPTH_BIAS) does the rest. Both measured by tests/shadows.rs's
 // acne and contact cases.
 const float SHADOW_NORMAL_OFFSET_TEXELS = 1.5;
+// The least offset, at every angle: face-on the sine term is 0, and the depth bias alone
+// (4 steps of the depth's last bit) is thinner than the rounding of the shaded point
+// itself (the G-buffer path rebuilds it from the eye distance, the rasterizer
+// interpolates it, each device rounds its own way: 4 ULP of the eye distance shadowed a
+// face-on quad everywhere). A tenth of a texel (the light leaking that far under a
+// contact is below what a tap resolves), and at least SHADOW_MIN_OFFSET_ULPS of the
+// point's largest coordinate, for points far from the origin in a fine cascade.
+const float SHADOW_MIN_OFFSET_TEXELS = 0.1;
+const float SHADOW_MIN_OFFSET_ULPS = 64.0;
+// fp32's ULP at 1, 2^-23.
+const float SHADOW_FP32_ULP = 1.1920929e-7;
 
 // The tent's four bilinear taps, in texels from the point.
 const float SHADOW_TAP_OFFSET = 0.5;
@@ -67,10 +78,13 @@ float shadow_layer_visibility(uint layer, vec3 p) {
 }
 
 // `p` moved along the unit normal `n` by SHADOW_NORMAL_OFFSET_TEXELS texels of world
-// size `texel`, scaled by the sine of the angle between `n` and the light's direction `L`.
+// size `texel`, scaled by the sine of the angle between `n` and the light's direction `L`,
+// and by no less than the least offset above.
 vec3 shadow_offset(vec3 p, vec3 n, vec3 L, float texel) {
     float c = clamp(dot(n, L), 0.0, 1.0);
-    return p + n * (texel * SHADOW_NORMAL_OFFSET_TEXELS * sqrt(1.0 - c * c));
+    vec3 a = abs(p);
+    float least = max(texel * SHADOW_MIN_OFFSET_TEXELS, SHADOW_MIN_OFFSET_ULPS * SHADOW_FP32_ULP * max(a.x, max(a.y, a.z)));
+    return p + n * max(texel * SHADOW_NORMAL_OFFSET_TEXELS * sqrt(1.0 - c * c), least);
 }
 
 // The shadow of `light` (Light.shadow not SHADOW_NONE) at world point `p` with unit
