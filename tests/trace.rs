@@ -2,9 +2,10 @@
 //! reference (src/trace/traverse.rs), under validation: the built-in `spheres` scene, the
 //! Duck, and a closed tessellated ball hit through its edges and vertices. Both sides run
 //! the same fp32 operations (trace.glsl is `precise`), but Vulkan lets a shader's
-//! division be 2.5 ULP off, so distances agree within T_REL_TOL, and where two triangles
-//! are hit at one distance (a shared edge) or a ray grazes a triangle's border, either
-//! answer may come out; those cases are counted and bounded.
+//! division be 2.5 ULP off, so distances and barycentrics agree within what those
+//! divisions can move them by (`division_bounds`, derived per ray and triangle), and
+//! where two triangles are hit at one distance (a shared edge) or a ray grazes a
+//! triangle's border, either answer may come out; those cases are counted and bounded.
 
 use glam::Vec3;
 use kagami::rng::XorShift64Star;
@@ -14,10 +15,8 @@ use kagami::trace::intersect::{ray_triangle, RayPre};
 use kagami::trace::testgen::{closed_ball, edge_rays, rand_dir};
 use kagami::trace::{Bvh, Ray};
 
-/// Relative distance agreement: the GPU's reciprocals and divisions (the shear 1/d_z,
-/// d_x/d_z, d_y/d_z, then T/det) may each be 2.5 ULP off (Vulkan's bound) where the CPU's
-/// are exact, and the edge functions amplify the shear's error where they cancel: 1e-5
-/// is about 80 ULP.
+/// Two different triangles hit at one distance (a shared edge or vertex) count as a tie
+/// within this relative distance (about 80 ULP) or their own division bounds.
 const T_REL_TOL: f32 = 1e-5;
 /// A hit whose smallest barycentric weight is below this lies on the triangle's border,
 /// where the shear's few-ULP difference can move the ray to the other side.
@@ -27,41 +26,57 @@ const MAX_BORDER_FRACTION: f64 = 0.005;
 /// How far apart one division can come out on the two sides, relative: the CPU's is
 /// correctly rounded (half an ULP), Vulkan lets the GPU's be 2.5 ULP off.
 const DIVISION_REL: f64 = 3.0 * f32::EPSILON as f64;
-/// The margin over the first-order estimate in `barycentric_bounds` (it drops products
+/// The margin over the first-order estimate in `division_bounds` (it drops products
 /// of two errors and the products' own roundings, which both sides share).
 const BOUND_SAFETY: f64 = 2.0;
 
-/// How far the GPU's barycentrics may lie from the CPU's for this ray and triangle.
-/// The only operations whose results may differ are the divisions (trace.glsl is
-/// `precise`): the shear sx = d_kx / d_kz, sy = d_ky / d_kz moves each vertex's sheared
-/// coordinates by up to DIVISION_REL · |s| · |p_kz|, and u, v, w (the edge functions,
-/// products of those coordinates) and det = u + v + w carry that to b = v / det, w / det.
-/// A triangle seen at a grazing angle has a small det against large coordinates: there
-/// the same shear error moves the barycentrics far more than face-on.
-fn barycentric_bounds(ray: &Ray, tri: [Vec3; 3], b1: f32, b2: f32) -> (f64, f64) {
+/// How far the GPU's answer may lie from the CPU's for this ray and triangle.
+struct Bounds {
+    b1: f64,
+    b2: f64,
+    t: f64,
+}
+
+/// The only operations whose results may differ between the two sides are the
+/// divisions (trace.glsl is `precise`): the shear sx = d_kx / d_kz, sy = d_ky / d_kz
+/// moves each vertex's sheared coordinates by up to DIVISION_REL · |s| · |p_kz|, and u,
+/// v, w (the edge functions, products of those coordinates) and det = u + v + w carry
+/// that to b = v / det, w / det; sz = 1 / d_kz scales the vertices' z, which with u, v,
+/// w makes T, and t = T / det. A triangle seen at a grazing angle has a small det
+/// against large coordinates: there the same shear error moves the answer far more
+/// than face-on.
+fn division_bounds(ray: &Ray, tri: [Vec3; 3], b1: f32, b2: f32, t: f32) -> Bounds {
     let pre = RayPre::new(ray.origin, ray.direction);
-    let (sx, sy) = (pre.sx as f64, pre.sy as f64);
+    let (sx, sy, sz) = (pre.sx as f64, pre.sy as f64, pre.sz as f64);
+    let eps = f32::EPSILON as f64;
+    // (x, y, the bound on their movement, z scaled by sz)
     let sheared = |p: Vec3| {
         let a = (p - ray.origin).as_dvec3();
         let (x, y, z) = (a[pre.kx], a[pre.ky], a[pre.kz]);
-        (x - sx * z, y - sy * z, DIVISION_REL * sx.abs().max(sy.abs()) * z.abs())
+        (x - sx * z, y - sy * z, DIVISION_REL * sx.abs().max(sy.abs()) * z.abs(), sz * z)
     };
     let (a, b, c) = (sheared(tri[0]), sheared(tri[1]), sheared(tri[2]));
-    let size = |p: (f64, f64, f64)| p.0.abs() + p.1.abs();
-    let edge = |p: (f64, f64, f64), q: (f64, f64, f64)| p.0 * q.1 - p.1 * q.0;
+    type P = (f64, f64, f64, f64);
+    let size = |p: P| p.0.abs() + p.1.abs();
+    let edge = |p: P, q: P| p.0 * q.1 - p.1 * q.0;
     // The edge function of (p, q) moves by at most |q| · Δp + |p| · Δq, and its two
     // products, now of other inputs, round differently: up to an ULP of each.
-    let rounding = |p: (f64, f64, f64), q: (f64, f64, f64)| f32::EPSILON as f64 * ((p.0 * q.1).abs() + (p.1 * q.0).abs());
+    let rounding = |p: P, q: P| eps * ((p.0 * q.1).abs() + (p.1 * q.0).abs());
     let du = b.2 * size(c) + c.2 * size(b) + rounding(c, b);
     let dv = c.2 * size(a) + a.2 * size(c) + rounding(a, c);
     let dw = a.2 * size(b) + b.2 * size(a) + rounding(b, a);
-    let det = (edge(c, b) + edge(a, c) + edge(b, a)).abs();
+    let (u, v, w) = (edge(c, b), edge(a, c), edge(b, a));
+    let det = (u + v + w).abs();
     if det == 0.0 {
-        return (f64::INFINITY, f64::INFINITY);
+        return Bounds { b1: f64::INFINITY, b2: f64::INFINITY, t: f64::INFINITY };
     }
     let ddet = du + dv + dw;
-    let bound = |d: f64, w: f32| BOUND_SAFETY * ((d + w.abs() as f64 * ddet) / det + DIVISION_REL * w.abs() as f64);
-    (bound(dv, b1), bound(dw, b2))
+    let bound = |d: f64, x: f64| BOUND_SAFETY * ((d + x.abs() * ddet) / det + DIVISION_REL * x.abs());
+    // T = u az + v bz + w cz: each term moves with its edge function and with sz (a
+    // division, so z_i by DIVISION_REL), and its products round differently.
+    let terms = [(u, du, a.3), (v, dv, b.3), (w, dw, c.3)];
+    let dt_sum: f64 = terms.iter().map(|&(e, de, z)| de * z.abs() + e.abs() * (DIVISION_REL + eps) * z.abs() + eps * (e * z).abs()).sum();
+    Bounds { b1: bound(dv, b1 as f64), b2: bound(dw, b2 as f64), t: bound(dt_sum, t as f64) }
 }
 
 struct Tally {
@@ -70,7 +85,7 @@ struct Tally {
     ties: usize,
     border: usize,
     worst_rel: f32,
-    /// The largest barycentric difference over its bound (barycentric_bounds).
+    /// The largest barycentric difference over its bound (division_bounds).
     worst_bary_ratio: f64,
 }
 
@@ -80,10 +95,10 @@ fn min_weight(b1: f32, b2: f32) -> f32 {
 
 /// Whether a hit lies so near its triangle's border that the other side may have missed
 /// it: within BORDER, or within what the divisions can move its weights by
-/// (`barycentric_bounds`, the third weight by the sum of the two).
+/// (`division_bounds`, the third weight by the sum of the two).
 fn on_border(ray: &Ray, bvh: &Bvh, triangle: u32, b1: f32, b2: f32) -> bool {
-    let (d1, d2) = barycentric_bounds(ray, bvh.triangles[triangle as usize].positions(), b1, b2);
-    (min_weight(b1, b2) as f64) < (BORDER as f64).max(d1 + d2)
+    let d = division_bounds(ray, bvh.triangles[triangle as usize].positions(), b1, b2, 1.0);
+    (min_weight(b1, b2) as f64) < (BORDER as f64).max(d.b1 + d.b2)
 }
 
 /// Compares every GPU answer with the CPU's; panics on a difference that is neither a tie
@@ -100,8 +115,9 @@ fn compare(what: &str, bvh: &Bvh, rays: &[Ray], gpu: &[GpuHit]) -> Tally {
                 tally.hits += 1;
                 let rel = (c.t - h.t).abs() / c.t.abs().max(f32::MIN_POSITIVE);
                 tally.worst_rel = tally.worst_rel.max(rel);
-                assert!(rel <= T_REL_TOL, "{what}, ray {k} {ray:?}: t {} on the CPU, {} on the GPU", c.t, h.t);
-                let (db1, db2) = barycentric_bounds(ray, bvh.triangles[c.triangle as usize].positions(), c.b1, c.b2);
+                let d = division_bounds(ray, bvh.triangles[c.triangle as usize].positions(), c.b1, c.b2, c.t);
+                assert!(c.t == h.t || ((c.t - h.t).abs() as f64) <= d.t, "{what}, ray {k} {ray:?}: t {} on the CPU, {} on the GPU (bound {:e})", c.t, h.t, d.t);
+                let (db1, db2) = (d.b1, d.b2);
                 // Equal values are within any bound, a zero one included.
                 let over = |a: f32, b: f32, bound: f64| if a == b { 0.0 } else { (a - b).abs() as f64 / bound };
                 let ratio = over(c.b1, h.b1, db1).max(over(c.b2, h.b2, db2));
@@ -112,7 +128,8 @@ fn compare(what: &str, bvh: &Bvh, rays: &[Ray], gpu: &[GpuHit]) -> Tally {
                 // A tie: the GPU's triangle is hit (by the CPU's own test) as near as the CPU's.
                 let tri = bvh.triangles[h.triangle as usize].positions();
                 let other = ray_triangle(&RayPre::new(ray.origin, ray.direction), tri[0], tri[1], tri[2], ray.tmin, ray.tmax);
-                let near = |t: f32| (t - c.t).abs() <= T_REL_TOL * c.t;
+                let (dc, dh) = (division_bounds(ray, bvh.triangles[c.triangle as usize].positions(), c.b1, c.b2, c.t), division_bounds(ray, tri, h.b1, h.b2, h.t));
+                let near = |t: f32| ((t - c.t).abs() as f64) <= (T_REL_TOL as f64 * c.t as f64).max(dc.t + dh.t);
                 let border = min_weight(c.b1, c.b2) < BORDER || min_weight(h.b1, h.b2) < BORDER;
                 if near(h.t) {
                     assert!(other.is_some_and(|o| near(o.t)) || border, "{what}, ray {k} {ray:?}: CPU {c:?}, GPU {h:?} (CPU test of the GPU's triangle: {other:?})");
@@ -215,58 +232,69 @@ impl Gpu {
     }
 }
 
+/// Camera and random rays, then EDGE_RAYS rays aimed at edges and corners.
 fn scene_rays(scene: &Scene, bvh: &Bvh, seed: u64) -> Vec<Ray> {
     let (lo, hi) = kagami::scene::load::bounds(scene).expect("the scene draws something");
     let margin = (hi - lo) * 0.1;
     let mut rays = camera_rays(scene, 64);
     rays.extend(random_rays(lo - margin, hi + margin, seed, 4096));
-    rays.extend(eye_to_edge_rays(scene, bvh, seed + 1, 2048));
+    rays.extend(eye_to_edge_rays(scene, bvh, seed + 1, EDGE_RAYS));
     rays
 }
+
+/// How many of scene_rays' rays aim at edges (the last ones): ties are their point, so
+/// they are left out of MAX_BORDER_FRACTION.
+const EDGE_RAYS: usize = 2048;
 
 fn check_scene(gpu: &mut Gpu, what: &str, scene: &Scene) {
     let bvh = Bvh::build(scene).unwrap();
     assert_eq!(bvh.stats.skipped(), 0, "{what}: {:?}", bvh.stats);
     let rays = scene_rays(scene, &bvh, 5);
     let hits = gpu.trace(&bvh, &rays);
-    let tally = compare(what, &bvh, &rays, &hits);
-    assert!(tally.hits > rays.len() / 5, "{what}: only {} of {} rays hit: the comparison would say little", tally.hits, rays.len());
+    let plain = rays.len() - EDGE_RAYS;
+    compare(&format!("{what}, aimed at edges"), &bvh, &rays[plain..], &hits[plain..]);
+    let tally = compare(what, &bvh, &rays[..plain], &hits[..plain]);
+    assert!(tally.hits > plain / 5, "{what}: only {} of {} rays hit: the comparison would say little", tally.hits, plain);
     let odd = (tally.ties + tally.border) as f64 / tally.rays as f64;
     assert!(odd <= MAX_BORDER_FRACTION, "{what}: {} ties and {} border cases in {} rays", tally.ties, tally.border, tally.rays);
 }
 
 /// The bound is checked on the CPU, where the divisions can be moved at will: every hit
-/// of the spheres scene's rays, recomputed with sx and sy each 2.5 ULP off (Vulkan's
-/// allowance, all four sign pairs), stays within `barycentric_bounds`, and comes within
+/// of the spheres scene's rays, recomputed with sx, sy and sz each 2.5 ULP off (Vulkan's
+/// allowance, all eight sign triples), stays within `division_bounds`, and comes within
 /// a factor of 100 of it (measured: half of it, the margin BOUND_SAFETY), so the bound
 /// is no blanket. (The bound's median here is 1.3e-4, about the fixed 1e-4 it replaces;
 /// at grazing triangles it is far wider, where NVIDIA's hits were 1.2e-4 apart.)
 #[test]
-fn the_barycentric_bounds_cover_divisions_off_by_their_allowance() {
+fn the_division_bounds_cover_divisions_off_by_their_allowance() {
     let scene = kagami::scene::builtin::spheres();
     let bvh = Bvh::build(&scene).unwrap();
     let rays = scene_rays(&scene, &bvh, 5);
     let off = 2.5 * f32::EPSILON;
-    let (mut worst, mut bounds) = (0.0f64, Vec::new());
+    let (mut worst, mut worst_t, mut bounds) = (0.0f64, 0.0f64, Vec::new());
     for ray in &rays {
         let Some(c) = bvh.closest_hit(ray) else { continue };
         let tri = bvh.triangles[c.triangle as usize].positions();
-        let (db1, db2) = barycentric_bounds(ray, tri, c.b1, c.b2);
-        bounds.push(db1.max(db2));
-        for (fx, fy) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)] {
+        let d = division_bounds(ray, tri, c.b1, c.b2, c.t);
+        bounds.push(d.b1.max(d.b2));
+        for k in 0..8 {
+            let sign = |bit: i32| if k & bit == 0 { 1.0 } else { -1.0 };
             let mut pre = RayPre::new(ray.origin, ray.direction);
-            pre.sx *= 1.0 + fx * off;
-            pre.sy *= 1.0 + fy * off;
+            pre.sx *= 1.0 + sign(1) * off;
+            pre.sy *= 1.0 + sign(2) * off;
+            pre.sz *= 1.0 + sign(4) * off;
             let Some(h) = ray_triangle(&pre, tri[0], tri[1], tri[2], ray.tmin, ray.tmax) else { continue };
-            let ratio = ((c.b1 - h.b1).abs() as f64 / db1).max((c.b2 - h.b2).abs() as f64 / db2);
-            assert!(ratio <= 1.0, "{ray:?}: {c:?} against {h:?} with the shear moved: beyond ({db1:e}, {db2:e})");
+            let ratio = ((c.b1 - h.b1).abs() as f64 / d.b1).max((c.b2 - h.b2).abs() as f64 / d.b2);
+            let ratio_t = (c.t - h.t).abs() as f64 / d.t;
+            assert!(ratio <= 1.0 && ratio_t <= 1.0, "{ray:?}: {c:?} against {h:?} with the divisions moved: beyond ({:e}, {:e}, t {:e})", d.b1, d.b2, d.t);
             worst = worst.max(ratio);
+            worst_t = worst_t.max(ratio_t);
         }
     }
     bounds.sort_by(f64::total_cmp);
     let median = bounds[bounds.len() / 2];
-    eprintln!("{} hits: worst shifted difference {worst:.3} of its bound, median bound {median:e}", bounds.len());
-    assert!(worst > 0.01, "the shifted shear never came near the bound ({worst}): the check would say little");
+    eprintln!("{} hits: worst moved difference {worst:.3} of its bound (t: {worst_t:.3}), median bound {median:e}", bounds.len());
+    assert!(worst > 0.01 && worst_t > 0.01, "the moved divisions never came near the bounds ({worst}, {worst_t}): the check would say little");
 }
 
 #[test]
