@@ -79,6 +79,45 @@ fn a_changed_frame_fails_every_preset() {
     }
 }
 
+/// `--update` records which device made each golden (devices.json in the goldens
+/// folder); a golden made on another device is judged by the cross-device tolerance
+/// (lavapipe's goldens on a GPU), one made on this device by the suite's own. A golden
+/// with 0.5% of its pixels 10/255 off fails renderdiff (at most 0.1% over 5/255) and
+/// passes cross-device (at most 1%, mean at most 1/255): it fails while devices.json
+/// names this device and passes, with a note, once it names another.
+#[test]
+fn goldens_made_on_another_device_are_judged_by_the_cross_device_tolerance() {
+    let dir = scratch("batch-golden-devices");
+    let goldens = dir.join("goldens");
+    let (g, o) = (goldens.to_str().unwrap().to_string(), dir.join("out").to_str().unwrap().to_string());
+    let file = write(&dir.join("s.json"), r#"{"scenarios": [{"name": "tiny", "model": "sphere", "shading": "lambert", "dimensions": {"width": 40, "height": 40}}]}"#);
+    run_ok(&["batch", &file, "--goldens", &g, "--out", &o, "--update"]);
+    let record = goldens.join("devices.json");
+    let devices: serde_json::Map<String, serde_json::Value> = serde_json::from_str(&std::fs::read_to_string(&record).expect("devices.json written")).unwrap();
+    let this = devices["tiny"].as_str().expect("the device's name").to_string();
+    assert!(!this.is_empty());
+    // 8 of 1600 pixels (0.5%) moved by 10/255.
+    let png = goldens.join("tiny.png");
+    let mut img = image::open(&png).unwrap().to_rgba8();
+    for i in 0..8u32 {
+        let p = img.get_pixel_mut(5 + 3 * i, 20);
+        p[0] = if p[0] > 127 { p[0] - 10 } else { p[0] + 10 };
+    }
+    img.save(&png).unwrap();
+    let out = run(&["batch", &file, "--goldens", &g, "--out", &o, "--validation"]);
+    assert_eq!(out.status.code(), Some(4), "the moved golden passed on its own device");
+    std::fs::write(&record, serde_json::json!({"tiny": "Another GPU 9000"}).to_string()).unwrap();
+    let out = run(&["batch", &file, "--goldens", &g, "--out", &o, "--validation"]);
+    assert_eq!(out.status.code(), Some(0), "a golden from another device was not judged cross-device");
+    let (stdout, stderr) = (String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    assert!(stdout.contains("[cross-device:") && stderr.contains("were made on Another GPU 9000"), "{stdout}\n{stderr}");
+    // A record that is not a name-to-device object is bad input, naming the file.
+    std::fs::write(&record, r#"{"tiny": 3}"#).unwrap();
+    let out = run(&["batch", &file, "--goldens", &g, "--out", &o]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("devices.json"));
+}
+
 #[test]
 fn bad_scenario_files_exit_2_naming_the_scenario_and_field() {
     let dir = scratch("batch-bad");

@@ -210,6 +210,7 @@ pub fn run(args: &BatchArgs) -> Result<(), Failure> {
             std::fs::create_dir_all(d).map_err(|e| Failure::other(format!("--goldens {}: {e}", d.display())))?;
         }
     }
+    let golden_devices = goldens.devices().map_err(Failure::bad_input)?;
     let device_name = std::cell::RefCell::new(String::new());
     let mut shared = Shared::default();
     let records = with_context(&args.device, |ctx| {
@@ -222,6 +223,22 @@ pub fn run(args: &BatchArgs) -> Result<(), Failure> {
             eprintln!("kagami: note: the built-in goldens were made on lavapipe; on {} every scenario is judged by the cross-device tolerance", ctx.device.info.name);
             for j in &mut jobs {
                 j.tolerance = Tolerance::CrossDevice;
+            }
+        }
+        // A folder's goldens made on another device (its devices.json says which).
+        if !args.update {
+            let mut others = std::collections::BTreeSet::new();
+            for j in &mut jobs {
+                let name = j.scenario.golden.as_ref().unwrap_or(&j.scenario.name);
+                if let Some(made_on) = golden_devices.get(name).filter(|d| **d != ctx.device.info.name) {
+                    others.insert(made_on.clone());
+                    j.tolerance = Tolerance::CrossDevice;
+                }
+            }
+            if !others.is_empty() {
+                let n = jobs.iter().filter(|j| matches!(j.tolerance, Tolerance::CrossDevice)).count();
+                let on: Vec<&str> = others.iter().map(String::as_str).collect();
+                eprintln!("kagami: note: {n} golden(s) in {} were made on {}; on {} they are judged by the cross-device tolerance", goldens.describe(), on.join(", "), ctx.device.info.name);
             }
         }
         let jobs = &jobs;
@@ -393,6 +410,20 @@ pub fn run(args: &BatchArgs) -> Result<(), Failure> {
             collector.join().map_err(|_| Failure::other("the comparison thread panicked"))?
         })
     })?;
+    // The goldens just written are this device's: devices.json says so for the next run
+    // (on another device they are then judged by the cross-device tolerance).
+    if let (true, Goldens::Dir(d)) = (args.update, &goldens) {
+        let mut devices = golden_devices;
+        let made_on = device_name.borrow().clone();
+        for (j, r) in jobs.iter().zip(&records) {
+            if j.scenario.golden.is_none() && !r.error {
+                devices.insert(j.scenario.name.clone(), made_on.clone());
+            }
+        }
+        let p = d.join(super::scenario::GOLDEN_DEVICES);
+        let text = serde_json::to_string_pretty(&devices).map_err(|e| Failure::other(e.to_string()))? + "\n";
+        std::fs::write(&p, text).map_err(|e| Failure::other(format!("{}: {e}", p.display())))?;
+    }
     let total = t_start.elapsed().as_secs_f64();
     let results = Results {
         suite: shown.to_string(),

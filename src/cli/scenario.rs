@@ -35,6 +35,9 @@ mod embedded {
     include!(concat!(env!("OUT_DIR"), "/goldens.rs"));
 }
 
+/// The file in a goldens folder that names the device each golden was made on.
+pub(super) const GOLDEN_DEVICES: &str = "devices.json";
+
 /// Where a suite's goldens are read from.
 #[derive(Clone, Debug)]
 pub(super) enum Goldens {
@@ -57,6 +60,20 @@ impl Goldens {
                 .find(|(d, n, _)| d == dir && *n == name)
                 .map(|(_, _, b)| b.to_vec())
                 .ok_or_else(|| format!("no golden '{name}' among the ones built into kagami ({dir}); give --goldens DIR")),
+        }
+    }
+
+    /// Which device made each golden of a folder (GOLDEN_DEVICES in it, written by
+    /// `batch --update`): a golden made on another device than the one judging is
+    /// compared by the cross-device tolerance. None for built-in goldens (lavapipe's) and
+    /// for a folder without the file (every golden then counts as this device's).
+    pub(super) fn devices(&self) -> Result<std::collections::BTreeMap<String, String>, String> {
+        let Goldens::Dir(d) = self else { return Ok(Default::default()) };
+        let p = d.join(GOLDEN_DEVICES);
+        match std::fs::read_to_string(&p) {
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(Default::default()),
+            Err(e) => Err(format!("{}: {e}", p.display())),
+            Ok(text) => serde_json::from_str(&text).map_err(|e| format!("{}: not a JSON object of golden name to device name: {e}", p.display())),
         }
     }
 
