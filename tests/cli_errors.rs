@@ -64,8 +64,14 @@ fn devices_lists_lavapipe_and_the_auto_choice() {
     let out = run(&["devices"]);
     assert_eq!(out.status.code(), Some(0));
     let stdout = String::from_utf8_lossy(&out.stdout);
-    // CI has no GPU: lavapipe is listed, usable, and what auto picks there.
-    let lavapipe = stdout.lines().find(|l| l.contains("llvmpipe")).unwrap_or_else(|| panic!("no llvmpipe line: {stdout}"));
+    // CI has no GPU: lavapipe is listed, usable, and what auto picks there. A GPU
+    // machine may have no lavapipe installed (the lent NVIDIA machine has its driver
+    // alone): there this says SKIPPED (and fails under CI=true).
+    let Some(lavapipe) = stdout.lines().find(|l| l.contains("llvmpipe")) else {
+        assert!(stdout.contains("GPU]"), "neither lavapipe nor a GPU listed: {stdout}");
+        kagami::testdata::skip("devices_lists_lavapipe_and_the_auto_choice", "lavapipe is not installed here (a GPU is listed)");
+        return;
+    };
     assert!(lavapipe.contains("(usable"), "{lavapipe}");
     // The MSAA counts that `--msaa --help` sends people to look up (lavapipe: 1 and 4).
     assert!(lavapipe.contains("MSAA 1, 4"), "{lavapipe}");

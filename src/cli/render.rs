@@ -281,13 +281,17 @@ pub fn check_output_path(path: &std::path::Path, ext: &str, flag: &str) -> Resul
 }
 
 /// Whether `path` can be written, found out before any rendering by doing it: an existing
-/// file is opened for appending (its bytes untouched), a new one created and removed.
+/// file is opened for appending (its bytes untouched); for a new one a file of this
+/// process's own name is created beside it and removed. (Creating `path` itself raced
+/// with another kagami writing the same path: its create failed with "File exists".)
 fn check_writable(path: &std::path::Path) -> std::io::Result<()> {
     if path.exists() {
         return std::fs::OpenOptions::new().append(true).open(path).map(drop);
     }
-    std::fs::OpenOptions::new().write(true).create_new(true).open(path)?;
-    std::fs::remove_file(path)
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let probe = path.with_file_name(format!(".{name}.kagami-{}.probe", std::process::id()));
+    std::fs::OpenOptions::new().write(true).create_new(true).open(&probe)?;
+    std::fs::remove_file(&probe)
 }
 
 /// Memory a frame of `settings` needs, in bytes, device and host together: the colour
