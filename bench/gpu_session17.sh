@@ -8,6 +8,8 @@
 #    EXRs of the compute_path cases, the built-in suite's frames and diffs against
 #    lavapipe's goldens, the probe's whole report;
 # 3. the rest of the suite, while the call's time lasts.
+# `bash bench/gpu_session17.sh verify`: the failed binaries again after their fixes, and
+# the shipped conformance suite's frames.
 # Everything goes into $OUT/all.tgz; tests.txt is the summary.
 set -uo pipefail
 cd "$(dirname "$0")/.."
@@ -21,6 +23,22 @@ start=$(date +%s)
     nvidia-smi --query-gpu=name,driver_version --format=csv
     $K devices
 } >"$OUT/tests.txt" 2>&1
+if [ "${1:-}" = verify ]; then
+    # The second call: the binaries that failed, after their fixes, and the shipped
+    # conformance suite's frames and differences (TextureSettingsTest).
+    for t in ${VERIFY_TESTS:-gltf_shading trace golden harness batch cli_errors shadows gltf_features}; do
+        echo "== $t"
+        timeout 200 "/tmp/ktests/$t" --test-threads=8 --nocapture >"/tmp/kt/$t.log" 2>&1
+        echo "rc=$?"
+        grep -E "^test result|panicked|SKIPPED|rays, |hits: " -A2 "/tmp/kt/$t.log" | grep -v "^note:\|stack backtrace\|^--" | cut -c1-500 | head -24
+    done >>"$OUT/tests.txt" 2>&1
+    $K batch gltf-samples --device gpu --models .gpu/gltf-samples --out $W/suite >$W/suite.txt 2>&1
+    echo "suite rc=$?" >>$W/suite.txt
+    cp /tmp/kt/*.log $W/ 2>/dev/null
+    tar czf "$OUT/all.tgz" -C $W --exclude='*.exr' . 2>/dev/null
+    cat "$OUT/tests.txt" $W/suite.txt
+    exit 0
+fi
 first="ao compute_path gltf_shading trace probe gltf_features golden harness batch cli_errors"
 for t in $first; do
     echo "== $t"

@@ -165,8 +165,10 @@ fn a_shipped_suite_runs_by_name() {
     let out = scratch("batch-named");
     let o = run_ok(&["batch", "builtin", "--filter", "lambert", "--goldens", repo_path("tests/golden").to_str().unwrap(), "--out", out.to_str().unwrap()]);
     let stdout = String::from_utf8_lossy(&o.stdout);
-    // The forward case bitwise; the visibility buffer's (`-compute`) within its tolerance.
-    assert_eq!(stdout.lines().filter(|l| l.starts_with("spheres-lambert") && l.contains(": ok: max 0/255")).count(), 1, "{stdout}");
+    // The forward case bitwise on the goldens' device (lavapipe; elsewhere within the
+    // cross-device tolerance); the visibility buffer's (`-compute`) within its tolerance.
+    let exact = if stdout.contains("on llvmpipe") { ": ok: max 0/255" } else { ": ok: max" };
+    assert_eq!(stdout.lines().filter(|l| l.starts_with("spheres-lambert:") && l.contains(exact)).count(), 1, "{stdout}");
     assert_eq!(stdout.lines().filter(|l| l.starts_with("spheres-lambert-compute") && l.contains(": ok: max")).count(), 1, "{stdout}");
     let o = run(&["batch", "no-such-suite"]);
     assert_eq!(o.status.code(), Some(2));

@@ -420,9 +420,7 @@ pub fn run(args: &BatchArgs) -> Result<(), Failure> {
                 devices.insert(j.scenario.name.clone(), made_on.clone());
             }
         }
-        let p = d.join(super::scenario::GOLDEN_DEVICES);
-        let text = serde_json::to_string_pretty(&devices).map_err(|e| Failure::other(e.to_string()))? + "\n";
-        std::fs::write(&p, text).map_err(|e| Failure::other(format!("{}: {e}", p.display())))?;
+        super::scenario::write_golden_devices(d, &devices).map_err(Failure::other)?;
     }
     let total = t_start.elapsed().as_secs_f64();
     let results = Results {

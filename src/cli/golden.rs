@@ -175,13 +175,21 @@ pub fn run(args: &GoldenArgs) -> Result<(), Failure> {
     if selected.is_empty() {
         return Err(Failure::bad_input(format!("{}: no case matches", args.manifest.display())));
     }
+    // Which device made each golden: devices.json beside the manifest (written by
+    // --update); a golden it does not name is lavapipe's (GOLDEN_DEVICE), as every
+    // golden was before the file.
+    let mut recorded = super::scenario::read_golden_devices(&dir).map_err(Failure::bad_input)?;
     with_context(&args.device, |ctx| {
-        let cross_device = args.cross_device || !ctx.device.info.name.contains(GOLDEN_DEVICE);
+        let this = ctx.device.info.name.as_str();
+        let made_on = |case: &Case| recorded.get(case.golden_name()).cloned();
+        let own = |case: &Case| made_on(case).map_or(this.contains(GOLDEN_DEVICE), |d| d == this);
+        let others: std::collections::BTreeSet<String> = selected.iter().filter(|(c, _)| !own(c)).map(|(c, _)| made_on(c).unwrap_or_else(|| GOLDEN_DEVICE.to_string())).collect();
+        let cross_device = args.cross_device || !others.is_empty();
         if cross_device && !args.update {
-            let why = if ctx.device.info.name.contains(GOLDEN_DEVICE) {
-                format!("--cross-device was given ('{}' is the goldens' device, {GOLDEN_DEVICE})", ctx.device.info.name)
+            let why = if others.is_empty() {
+                format!("--cross-device was given ('{this}' is the goldens' device)")
             } else {
-                format!("'{}' is not the goldens' device ({GOLDEN_DEVICE})", ctx.device.info.name)
+                format!("'{this}' is not the goldens' device ({})", others.into_iter().collect::<Vec<_>>().join(", "))
             };
             println!(
                 "cross-device comparison: {why}; a case passes when at most {:.1}% of pixels differ by more than {CROSS_DEVICE_STEP}/255 and the mean difference is at most {CROSS_DEVICE_MAX_MEAN}/255",
@@ -189,6 +197,7 @@ pub fn run(args: &GoldenArgs) -> Result<(), Failure> {
             );
         }
         let mut failed = Vec::new();
+        let mut written = Vec::new();
         let assets = book_assets();
         for (case, tolerance) in selected {
             let needs_assets = case.args.iter().any(|a| a.contains(BOOK_ASSETS_MARKER));
@@ -213,6 +222,7 @@ pub fn run(args: &GoldenArgs) -> Result<(), Failure> {
             save(&args.out.join(format!("{}-actual.png", case.name)), frame.width, frame.height, &rgba)?;
             if args.update && !case.borrows_golden() {
                 save(&golden_path, frame.width, frame.height, &rgba)?;
+                written.push(case.golden_name().to_string());
                 println!("{}: golden written to {}", case.name, golden_path.display());
                 continue;
             }
@@ -226,6 +236,7 @@ pub fn run(args: &GoldenArgs) -> Result<(), Failure> {
             let diff_path = args.out.join(format!("{}-diff.png", case.name));
             save(&diff_path, frame.width, frame.height, &diff)?;
             let against = if case.borrows_golden() { format!(" (against {}.png)", case.golden_name()) } else { String::new() };
+            let cross_device = args.cross_device || !own(case);
             let passed = if cross_device { cmp.passes_cross_device() } else { cmp.passes(tolerance) };
             let verdict = if passed { "ok" } else { "FAILED" };
             if cross_device {
@@ -255,6 +266,12 @@ pub fn run(args: &GoldenArgs) -> Result<(), Failure> {
             if !passed {
                 failed.push(case.name.clone());
             }
+        }
+        if !written.is_empty() {
+            for name in written {
+                recorded.insert(name, this.to_string());
+            }
+            super::scenario::write_golden_devices(&dir, &recorded).map_err(Failure::other)?;
         }
         if failed.is_empty() {
             Ok(())

@@ -38,6 +38,24 @@ mod embedded {
 /// The file in a goldens folder that names the device each golden was made on.
 pub(super) const GOLDEN_DEVICES: &str = "devices.json";
 
+/// A goldens folder's GOLDEN_DEVICES (golden name -> the device that made it); empty
+/// where the folder has none.
+pub(super) fn read_golden_devices(dir: &Path) -> Result<std::collections::BTreeMap<String, String>, String> {
+    let p = dir.join(GOLDEN_DEVICES);
+    match std::fs::read_to_string(&p) {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(Default::default()),
+        Err(e) => Err(format!("{}: {e}", p.display())),
+        Ok(text) => serde_json::from_str(&text).map_err(|e| format!("{}: not a JSON object of golden name to device name: {e}", p.display())),
+    }
+}
+
+/// Writes a goldens folder's GOLDEN_DEVICES.
+pub(super) fn write_golden_devices(dir: &Path, devices: &std::collections::BTreeMap<String, String>) -> Result<(), String> {
+    let p = dir.join(GOLDEN_DEVICES);
+    let text = serde_json::to_string_pretty(devices).map_err(|e| e.to_string())? + "\n";
+    std::fs::write(&p, text).map_err(|e| format!("{}: {e}", p.display()))
+}
+
 /// Where a suite's goldens are read from.
 #[derive(Clone, Debug)]
 pub(super) enum Goldens {
@@ -68,12 +86,9 @@ impl Goldens {
     /// compared by the cross-device tolerance. None for built-in goldens (lavapipe's) and
     /// for a folder without the file (every golden then counts as this device's).
     pub(super) fn devices(&self) -> Result<std::collections::BTreeMap<String, String>, String> {
-        let Goldens::Dir(d) = self else { return Ok(Default::default()) };
-        let p = d.join(GOLDEN_DEVICES);
-        match std::fs::read_to_string(&p) {
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(Default::default()),
-            Err(e) => Err(format!("{}: {e}", p.display())),
-            Ok(text) => serde_json::from_str(&text).map_err(|e| format!("{}: not a JSON object of golden name to device name: {e}", p.display())),
+        match self {
+            Goldens::Dir(d) => read_golden_devices(d),
+            Goldens::Shipped(_) => Ok(Default::default()),
         }
     }
 
