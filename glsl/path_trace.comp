@@ -23,6 +23,9 @@
 #include "punctual.glsl"
 #include "ibl.glsl"
 #include "iridescence.glsl"
+// The table of material features (src/features.rs, generated): texture slots, factors,
+// and the frame bits FRAME_ANY_<feature> with PATH_FEATURE_CONSTANTS.
+#include "material_features.glsl"
 
 // Bindings of SET_TRACE beside the BVH (0, 1) and the environment distribution (4);
 // src/render/path/mod.rs BINDING_PATH_*.
@@ -58,15 +61,10 @@ layout(local_size_x = PATH_GROUP, local_size_y = PATH_GROUP, local_size_z = 1) i
 #define FRAME_PASS_THROUGH 64u  // ... or single-sided (camera and bounce rays test each hit)
 #define FRAME_THIN_TRANSMISSION 128u // some material is thin-walled transmissive (shadow rays pass it, dimmed)
 #define FRAME_EMITTERS 256u     // emissive triangles are sampled as lights (Emitters)
-// What some material of the scene has (none: its code is compiled out).
-#define FRAME_ANY_TRANSMISSION 512u
-#define FRAME_ANY_CLEARCOAT 1024u
-#define FRAME_ANY_SHEEN 2048u
-#define FRAME_ANY_DIELECTRIC 4096u
-#define FRAME_ANY_TEXTURE 8192u
-#define FRAME_ANY_DIFFUSE_TRANSMISSION 16384u
-#define FRAME_ANY_ANISOTROPY 32768u
-#define FRAME_ANY_IRIDESCENCE 65536u
+// Some material of the scene has a texture (none: the reads are compiled out). Which
+// material features some material has: FRAME_ANY_<feature>, one bit each from bit 10
+// up, generated from src/features.rs into the header bindings.glsl includes.
+#define FRAME_ANY_TEXTURE 512u
 
 // The frame's FRAME_* bits and the shading model, as specialization constants (render/path/mod.rs
 // sets them when it builds the pipeline): a driver folds every test of them, so the code
@@ -74,14 +72,9 @@ layout(local_size_x = PATH_GROUP, local_size_y = PATH_GROUP, local_size_z = 1) i
 // lobe and emitter sampling cost 40% of the pass).
 layout(constant_id = 0) const uint PT_FLAGS = 0xffffffffu;
 layout(constant_id = 1) const uint PT_MODEL = SHADING_STANDARD;
-const bool PT_TRANSMISSION = (PT_FLAGS & FRAME_ANY_TRANSMISSION) != 0u;
-const bool PT_CLEARCOAT = (PT_FLAGS & FRAME_ANY_CLEARCOAT) != 0u;
-const bool PT_SHEEN = (PT_FLAGS & FRAME_ANY_SHEEN) != 0u;
-const bool PT_DIELECTRIC = (PT_FLAGS & FRAME_ANY_DIELECTRIC) != 0u;
 const bool PT_TEXTURES = (PT_FLAGS & FRAME_ANY_TEXTURE) != 0u;
-const bool PT_DIFFUSE_TRANSMISSION = (PT_FLAGS & FRAME_ANY_DIFFUSE_TRANSMISSION) != 0u;
-const bool PT_ANISOTROPY = (PT_FLAGS & FRAME_ANY_ANISOTROPY) != 0u;
-const bool PT_IRIDESCENCE = (PT_FLAGS & FRAME_ANY_IRIDESCENCE) != 0u;
+// PT_<feature> for each material feature (PT_CLEARCOAT, PT_TRANSMISSION, ...).
+PATH_FEATURE_CONSTANTS
 // A shadow ray toward a point on an emitter stops this fraction short of it (the
 // emitter's own surface must not count as the blocker).
 #define PATH_SHADOW_SHORTEN (1.0 - 1e-4)
@@ -101,11 +94,9 @@ const bool PT_IRIDESCENCE = (PT_FLAGS & FRAME_ANY_IRIDESCENCE) != 0u;
 #define PTEX_LINEAR 2u
 #define PTEX_WRAP_U_SHIFT 2u
 #define PTEX_WRAP_V_SHIFT 4u
-// Texture slots (bindings.glsl TEX_*, Material::textures order).
 // Texture slots: the table of material features' TEX_* (Material::textures order), one
 // word each in PathMaterial.textures, then its flags and TEXCOORD_1 bits (scene_data.rs
 // PMAT_FLAGS_WORD, PMAT_TEXCOORD_WORD), padded to whole vec4s (PMAT_WORDS).
-#include "material_features.glsl"
 #define PMAT_FLAGS_WORD MATERIAL_TEXTURES
 #define PMAT_TEXCOORD_WORD (MATERIAL_TEXTURES + 1)
 #define PMAT_WORDS (((MATERIAL_TEXTURES + 2 + 3) / 4) * 4)

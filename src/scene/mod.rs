@@ -240,7 +240,17 @@ impl Material {
             // A transmissive or iridescent material shades its dielectric by the same code
             // (its diffuse share is what either transmission scales, its f0s what the film
             // moves).
-            "dielectric" => self.has_dielectric_params() || self.has_transmission() || self.iridescence.factor > 0.0 || self.diffuse_transmission.factor > 0.0,
+            "dielectric" => self.has_own_feature(name) || self.has_transmission() || self.iridescence.factor > 0.0 || self.diffuse_transmission.factor > 0.0,
+            _ => self.has_own_feature(name),
+        }
+    }
+
+    /// Whether the material has feature `name`'s own data (for the dielectric: an IOR or a
+    /// specular other than the default), not counting the features that share its code:
+    /// the path tracer's frame bits (render/path/mod.rs), whose lobes read that data alone.
+    pub fn has_own_feature(&self, name: &str) -> bool {
+        match name {
+            "dielectric" => self.has_dielectric_params(),
             "clearcoat" => self.has_clearcoat(),
             "sheen" => self.has_sheen(),
             "transmission" => self.has_transmission(),

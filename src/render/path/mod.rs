@@ -64,14 +64,9 @@ const FRAME_CUTOUTS: u32 = 32;
 const FRAME_PASS_THROUGH: u32 = 64;
 const FRAME_THIN_TRANSMISSION: u32 = 128;
 const FRAME_EMITTERS: u32 = 256;
-const FRAME_ANY_TRANSMISSION: u32 = 512;
-const FRAME_ANY_CLEARCOAT: u32 = 1024;
-const FRAME_ANY_SHEEN: u32 = 2048;
-const FRAME_ANY_DIELECTRIC: u32 = 4096;
-const FRAME_ANY_TEXTURE: u32 = 8192;
-const FRAME_ANY_DIFFUSE_TRANSMISSION: u32 = 16384;
-const FRAME_ANY_ANISOTROPY: u32 = 32768;
-const FRAME_ANY_IRIDESCENCE: u32 = 65536;
+const FRAME_ANY_TEXTURE: u32 = 512;
+// Bits from 1 << features::PATH_FEATURE_FIRST_BIT up: the material features' (features.rs).
+const _: () = assert!(FRAME_ANY_TEXTURE < 1 << crate::features::PATH_FEATURE_FIRST_BIT);
 /// path_trace.comp's specialization constants: the FRAME_* bits and the shading model.
 const SPEC_PT_FLAGS: u32 = 0;
 const SPEC_PT_MODEL: u32 = 1;
@@ -277,27 +272,10 @@ impl PathTracer {
         if packed.cutouts {
             flags |= FRAME_CUTOUTS;
         }
-        for m in &scene.materials {
-            if m.transmission.factor > 0.0 {
-                flags |= FRAME_ANY_TRANSMISSION;
-            }
-            if m.has_clearcoat() {
-                flags |= FRAME_ANY_CLEARCOAT;
-            }
-            if m.has_sheen() {
-                flags |= FRAME_ANY_SHEEN;
-            }
-            if m.has_dielectric_params() {
-                flags |= FRAME_ANY_DIELECTRIC;
-            }
-            if m.diffuse_transmission.factor > 0.0 {
-                flags |= FRAME_ANY_DIFFUSE_TRANSMISSION;
-            }
-            if m.anisotropy_strength > 0.0 {
-                flags |= FRAME_ANY_ANISOTROPY;
-            }
-            if m.iridescence.factor > 0.0 {
-                flags |= FRAME_ANY_IRIDESCENCE;
+        // Each material feature some material has (its code is compiled out otherwise).
+        for (f, bit) in crate::features::path_feature_bits() {
+            if scene.materials.iter().any(|m| m.has_own_feature(f.name)) {
+                flags |= bit;
             }
         }
         if !packed.textures.is_empty() {
