@@ -227,16 +227,16 @@ pub fn run(args: &BatchArgs) -> Result<(), Failure> {
         }
         // A folder's goldens made on another device (its devices.json says which).
         if !args.update {
-            let mut others = std::collections::BTreeSet::new();
+            let (mut others, mut n) = (std::collections::BTreeSet::new(), 0);
             for j in &mut jobs {
                 let name = j.scenario.golden.as_ref().unwrap_or(&j.scenario.name);
                 if let Some(made_on) = golden_devices.get(name).filter(|d| **d != ctx.device.info.name) {
                     others.insert(made_on.clone());
                     j.tolerance = Tolerance::CrossDevice;
+                    n += 1;
                 }
             }
             if !others.is_empty() {
-                let n = jobs.iter().filter(|j| matches!(j.tolerance, Tolerance::CrossDevice)).count();
                 let on: Vec<&str> = others.iter().map(String::as_str).collect();
                 eprintln!("kagami: note: {n} golden(s) in {} were made on {}; on {} they are judged by the cross-device tolerance", goldens.describe(), on.join(", "), ctx.device.info.name);
             }
