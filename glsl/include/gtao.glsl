@@ -1,5 +1,7 @@
-// What the occlusion passes share (ao.comp, ao_denoise.comp; render/ao.rs AoPc): the
-// push constants, the prepass image, and positions reconstructed from it.
+// What the occlusion passes share (ao_inputs.comp, ao.comp, ao_denoise.comp,
+// ao_upsample.comp; render/ao.rs AoPc): the push constants, the view normals and depths
+// (written by ao_inputs.comp, which defines AO_INPUTS_ACCESS empty; read by the others),
+// and positions reconstructed from them.
 #ifndef KAGAMI_GTAO_GLSL
 #define KAGAMI_GTAO_GLSL
 
@@ -10,9 +12,14 @@
 // PATTERN^2 times the slices of one (render/ao.rs AO_PATTERN).
 #define AO_PATTERN 4
 
-layout(set = 0, binding = 0, rgba32f) uniform readonly image2D normalDepth;
-// The prepass's view depth alone (normalDepth's w): the neighbours' reads.
-layout(set = 0, binding = 3, r32f) uniform readonly image2D viewDepth;
+#ifndef AO_INPUTS_ACCESS
+#define AO_INPUTS_ACCESS readonly
+#endif
+// Per pixel the unit view-space normal (facing the eye) and the view depth (distance
+// along -Z; 0: nothing drawn there).
+layout(set = 0, binding = 0, rgba32f) uniform AO_INPUTS_ACCESS image2D normalDepth;
+// The view depth alone (normalDepth's w): the neighbours' reads.
+layout(set = 0, binding = 3, r32f) uniform AO_INPUTS_ACCESS image2D viewDepth;
 
 layout(push_constant, std430) uniform AoPc {
     // The view-space ray through pixel coordinate p (pixel centres at +0.5) at view depth
@@ -29,6 +36,10 @@ layout(push_constant, std430) uniform AoPc {
     // pixels a side per cell (1 or 2), `outSize` cells; cell c stands for pixel c*scale.
     ivec2 outSize;
     int scale;
+    // The view depth of a depth-buffer value d: depthB / (d + depthA) (the perspective's
+    // z row: d = (depthA * z + depthB) / -z at view z).
+    float depthA;
+    float depthB;
 } aoPc;
 
 // A neighbour's weight in the denoise and the upsample falls to 0 at this distance from
@@ -47,7 +58,7 @@ vec3 view_position(vec2 p, float depth) {
     return vec3(aoPc.rayOrigin + aoPc.rayStep * p, -1.0) * depth;
 }
 
-// The position of pixel `q` from its prepass depth (its centre).
+// The position of pixel `q` from its view depth (its centre).
 vec3 pixel_position(ivec2 q, float depth) {
     return view_position(vec2(q) + 0.5, depth);
 }

@@ -1,7 +1,8 @@
 //! Ambient occlusion: GTAO (Jimenez, Wu, Pesce, Jarabo 2016) at half resolution (or
-//! full, `--ao-resolution`), made before shading on every path. A prepass draws the opaque and masked surfaces' view
-//! normals and depths (single-sample, also under MSAA: the occlusion is a per-pixel
-//! quantity, as the shading reads it); glsl/ao.comp integrates each pixel's occluded
+//! full, `--ao-resolution`), made before shading on every path. A prepass draws the opaque and masked surfaces into
+//! a depth buffer alone (single-sample, also under MSAA: the occlusion is a per-pixel
+//! quantity, as the shading reads it), and glsl/ao_inputs.comp makes each pixel's view
+//! depth and normal from it; glsl/ao.comp integrates each pixel's occluded
 //! cosine-weighted arc over AO_SLICES slices turned by a fixed 4x4 pattern, and
 //! glsl/ao_denoise.comp averages the pattern's tile, edge-aware: deterministic, no
 //! temporal accumulation. At half resolution one cell of 2x2 pixels marches (from its
@@ -10,7 +11,7 @@
 //! the diffuse indirect light and Lagarde's specular occlusion to the prefiltered
 //! specular, each min-combined with the glTF occlusion texture, on indirect light only.
 //! `AoImages` (owned by the frame's `FrameData`, a one-texel stand-in without occlusion)
-//! holds the images; `pass` appends the three passes.
+//! holds the images; `pass` appends the passes.
 
 use super::{forward, gpu, graph, variant, FrameInputs, Result, Use};
 use crate::scene::{Camera, Scene};
@@ -28,24 +29,29 @@ use std::sync::Arc;
 /// spread too thin); a longer radius also darkens more across depth edges, which a
 /// screen-space method cannot see behind.
 pub const DEFAULT_AO_RADIUS: f32 = 1.0;
-/// The prepass's normal-and-depth format: fp32 depth keeps the reconstructed positions'
-/// differences exact enough at any distance (fp16 would step by 1/1024 of the depth).
+/// The view normals' and depths' format (ao_inputs.comp writes it): fp32 depth keeps the
+/// reconstructed positions' differences exact enough at any distance (fp16 would step by
+/// 1/1024 of the depth).
 pub const NORMAL_DEPTH_FORMAT: raw::Format = raw::Format::R32G32B32A32_SFLOAT;
-/// The prepass's second target, the view depth alone: GTAO's marching and the denoise's
-/// and upsample's neighbours read it, 4 bytes a texel against 16 (on lavapipe at
-/// 1280x720 the marching read a quarter of the memory, see docs/performance.md).
+/// The view depth alone: GTAO's marching and the denoise's and upsample's neighbours read
+/// it, 4 bytes a texel against 16 (on lavapipe at 1280x720 the marching read a quarter of
+/// the memory, see docs/performance.md).
 pub const VIEW_DEPTH_FORMAT: raw::Format = raw::Format::R32_SFLOAT;
-/// The prepass's own depth buffer.
+/// The prepass's depth buffer, all it draws: on NVIDIA's H100/H200, whose graphics work
+/// runs on two of its TPCs, the prepass that wrote the normals and depths as colour (24
+/// bytes a pixel) took 1.31 ms at 1080p, against 0.11 ms for GTAO's compute pass.
 pub const PREPASS_DEPTH_FORMAT: raw::Format = raw::Format::D32_SFLOAT;
 /// The occlusion images' format: one fp32 channel, a storage format every device has.
 pub const AO_FORMAT: raw::Format = raw::Format::R32_SFLOAT;
-/// Bytes per pixel of the occlusion's images at full resolution: the prepass's normal and
-/// depth (16), view depth (4) and depth buffer (4), the raw and the denoised visibility
-/// (4 each).
+/// Bytes per pixel of the occlusion's images at full resolution: the view normal and
+/// depth (16), view depth (4) and the prepass's depth buffer (4), the raw and the
+/// denoised visibility (4 each).
 pub const AO_BYTES_PER_PIXEL: u64 = 16 + 4 + 4 + 4 + 4;
-/// The same at half resolution: the prepass (16 + 4 + 4) and the upsampled visibility (4)
+/// The same at half resolution: the inputs (16 + 4 + 4) and the upsampled visibility (4)
 /// a pixel, the raw and the denoised cells (4 each) a quarter pixel.
 pub const AO_HALF_BYTES_PER_PIXEL: u64 = 16 + 4 + 4 + 4 + (4 + 4) / 4;
+/// glsl/ao_inputs.comp's binding of the prepass's depth buffer.
+const AO_DEPTH_BINDING: u32 = 4;
 /// glsl/include/gtao.glsl AO_GROUP_SIZE: square tiles of the occlusion passes.
 pub const AO_GROUP_SIZE: u32 = 8;
 
@@ -131,6 +137,9 @@ pub struct AoPc {
     pub pixels_per_unit: f32,
     pub out_size: [i32; 2],
     pub scale: i32,
+    /// A depth-buffer value d is at view depth depth_b / (d + depth_a).
+    pub depth_a: f32,
+    pub depth_b: f32,
 }
 
 impl AoPc {
@@ -139,7 +148,8 @@ impl AoPc {
     /// the inverse projection (whichever way it flips Y).
     pub fn new(camera: &Camera, width: u32, height: u32, radius: f32, scale: u32) -> AoPc {
         let aspect = width as f32 / height.max(1) as f32;
-        let clip_to_view = camera.view_to_clip(aspect).inverse();
+        let view_to_clip = camera.view_to_clip(aspect);
+        let clip_to_view = view_to_clip.inverse();
         // The ray at view depth 1 through framebuffer coordinate p.
         let ray = |p: Vec2| {
             let ndc = Vec2::new(2.0 * p.x / width.max(1) as f32 - 1.0, 2.0 * p.y / height.max(1) as f32 - 1.0);
@@ -159,15 +169,20 @@ impl AoPc {
             pixels_per_unit: 1.0 / step.x.abs().max(f32::MIN_POSITIVE),
             out_size: [width.div_ceil(scale) as i32, height.div_ceil(scale) as i32],
             scale: scale as i32,
+            // A perspective's z row (its w is -z): d = (a z + b) / -z, so -z = b / (d + a).
+            depth_a: view_to_clip.z_axis.z,
+            depth_b: view_to_clip.w_axis.z,
         }
     }
 }
 
-/// The occlusion passes' compute pipelines and their set's layout (set 0: the prepass
-/// image, a pass's input and its output occlusion, as storage images).
+/// The occlusion passes' compute pipelines and their set's layout (set 0: the view
+/// normals and depths, a pass's input and its output occlusion, as storage images; the
+/// prepass's depth buffer, sampled).
 pub struct AoPipelines {
     set_layout: DescriptorSetLayout,
     layout: PipelineLayout,
+    inputs: ComputePipeline,
     gtao: ComputePipeline,
     denoise: ComputePipeline,
     upsample: ComputePipeline,
@@ -177,18 +192,22 @@ impl AoPipelines {
     pub fn new(device: &Arc<Device>) -> Result<AoPipelines> {
         let cs = raw::ShaderStageFlags::COMPUTE;
         let binding = |b| LayoutBinding { binding: b, ty: raw::DescriptorType::STORAGE_IMAGE, stages: cs };
-        let set_layout = DescriptorSetLayout::new(device, &[binding(0), binding(1), binding(2), binding(3)])?;
+        let depth = LayoutBinding { binding: AO_DEPTH_BINDING, ty: raw::DescriptorType::COMBINED_IMAGE_SAMPLER, stages: cs };
+        let set_layout = DescriptorSetLayout::new(device, &[binding(0), binding(1), binding(2), binding(3), depth])?;
         let layout = PipelineLayout::new(device, &[&set_layout], std::mem::size_of::<AoPc>() as u32, cs)?;
+        let inputs = ComputePipeline::new(device, &super::shader(device, "ao_inputs.comp")?, &SpecConstants::default(), &layout)?;
         let gtao = ComputePipeline::new(device, &super::shader(device, "ao.comp")?, &SpecConstants::default(), &layout)?;
         let denoise = ComputePipeline::new(device, &super::shader(device, "ao_denoise.comp")?, &SpecConstants::default(), &layout)?;
         let upsample = ComputePipeline::new(device, &super::shader(device, "ao_upsample.comp")?, &SpecConstants::default(), &layout)?;
-        Ok(AoPipelines { set_layout, layout, gtao, denoise, upsample })
+        Ok(AoPipelines { set_layout, layout, inputs, gtao, denoise, upsample })
     }
 }
 
 /// What the occlusion passes of a `width`x`height` frame draw into and read.
 struct AoTargets {
     depth: Image,
+    /// How ao_inputs.comp reads `depth` (texel by texel).
+    _depth_sampler: Sampler,
     normal_depth: Image,
     /// normal_depth's w alone (VIEW_DEPTH_FORMAT).
     view_depth: Image,
@@ -234,9 +253,11 @@ impl AoImages {
         };
         let normal_depth = Image::new(device, "AO normal and depth", ImageDesc::gbuffer_target(width, height, NORMAL_DEPTH_FORMAT))?;
         let view_depth = Image::new(device, "AO view depth", ImageDesc::gbuffer_target(width, height, VIEW_DEPTH_FORMAT))?;
-        let depth = Image::new(device, "AO prepass depth", ImageDesc::depth_target(width, height, PREPASS_DEPTH_FORMAT))?;
+        let depth = Image::new(device, "AO prepass depth", ImageDesc::sampled_depth_target(width, height, PREPASS_DEPTH_FORMAT))?;
+        let depth_sampler = Sampler::new(device, SamplerDesc::nearest_clamp())?;
         let pool = DescriptorPool::new(device, 2, 8)?;
         let set = pool.allocate(&pipelines.set_layout)?;
+        pool.write_combined(set, AO_DEPTH_BINDING, &depth, &depth_sampler);
         pool.write_storage_image(set, 0, &normal_depth);
         pool.write_storage_image(set, 1, &raw_ao);
         pool.write_storage_image(set, 2, half.as_ref().unwrap_or(&image));
@@ -248,11 +269,14 @@ impl AoImages {
                 pool.write_storage_image(s, 1, h);
                 pool.write_storage_image(s, 2, &image);
                 pool.write_storage_image(s, 3, &view_depth);
+                // Unread by the upsample, but every binding of a bound set is written:
+                // lavapipe (Mesa 22.3) reads each of them when the set is bound.
+                pool.write_combined(s, AO_DEPTH_BINDING, &depth, &depth_sampler);
                 Some(s)
             }
             None => None,
         };
-        let targets = AoTargets { depth, normal_depth, view_depth, raw: raw_ao, half, pipelines, _pool: pool, set, upsample_set };
+        let targets = AoTargets { depth, _depth_sampler: depth_sampler, normal_depth, view_depth, raw: raw_ao, half, pipelines, _pool: pool, set, upsample_set };
         Ok(AoImages { image, sampler: Sampler::new(device, SamplerDesc::linear_clamp())?, targets: Some(targets), pc: AoPc::zeroed() })
     }
 
@@ -284,10 +308,10 @@ impl AoImages {
     }
 }
 
-/// Appends the occlusion passes (nothing without occlusion): the prepass of every opaque
-/// and masked instance (blended ones, and on the forward path transmissive ones, neither
-/// occlude nor receive), GTAO, the denoise and
-/// at half resolution the upsample.
+/// Appends the occlusion passes (nothing without occlusion): the depth prepass of every
+/// opaque and masked instance (blended ones, and on the forward path transmissive ones,
+/// neither occlude nor receive), the view depths and normals from it, GTAO, the denoise
+/// and at half resolution the upsample.
 pub fn pass<'a>(g: &mut graph::Frame<'a>, inp: FrameInputs<'a>) {
     let ao = &inp.frame.data.ao;
     let Some(t) = &ao.targets else { return };
@@ -301,12 +325,12 @@ pub fn pass<'a>(g: &mut graph::Frame<'a>, inp: FrameInputs<'a>) {
             })
         })
         .collect();
-    let mut uses = vec![Use::overwrite(&t.depth, Access::DepthAttachment), Use::overwrite(&t.normal_depth, Access::ColorAttachment), Use::overwrite(&t.view_depth, Access::ColorAttachment)];
+    let mut uses = vec![Use::overwrite(&t.depth, Access::DepthAttachment)];
     uses.extend(inp.posed(Access::VertexInput));
     g.pass("ao prepass", uses, move |rec| {
         let r = inp.renderer;
         let frame = &inp.frame.data;
-        rec.begin_rendering_targets(&[&t.normal_depth, &t.view_depth], [0.0; 4], Some(&t.depth));
+        rec.begin_rendering_depth_layer(&t.depth, 0, false);
         let mut bound: Option<super::shadow::CasterKey> = None;
         for &i in &order {
             let inst = &inp.scene.instances[i];
@@ -334,6 +358,15 @@ pub fn pass<'a>(g: &mut graph::Frame<'a>, inp: FrameInputs<'a>) {
         Ok(())
     });
     let pc = ao.pc;
+    let (pixels, pixel_rows) = ((pc.size[0].max(0) as u32).div_ceil(AO_GROUP_SIZE), (pc.size[1].max(0) as u32).div_ceil(AO_GROUP_SIZE));
+    g.pass("ao inputs", vec![Use::keep(&t.depth, Access::ComputeSampled), Use::overwrite(&t.normal_depth, Access::ComputeStorageWrite), Use::overwrite(&t.view_depth, Access::ComputeStorageWrite)], move |rec| {
+        let p = &t.pipelines;
+        rec.bind_compute_pipeline(&p.inputs);
+        rec.bind_descriptor_set(raw::PipelineBindPoint::COMPUTE, &p.layout, 0, t.set, &[]);
+        rec.push_constants(&p.layout, raw::ShaderStageFlags::COMPUTE, bytemuck::bytes_of(&pc));
+        rec.dispatch(pixels, pixel_rows, 1);
+        Ok(())
+    });
     let groups = (pc.out_size[0].max(0) as u32).div_ceil(AO_GROUP_SIZE);
     let rows = (pc.out_size[1].max(0) as u32).div_ceil(AO_GROUP_SIZE);
     g.pass("gtao", vec![Use::keep(&t.normal_depth, Access::ComputeStorageRead), Use::keep(&t.view_depth, Access::ComputeStorageRead), Use::overwrite(&t.raw, Access::ComputeStorageWrite)], move |rec| {
@@ -358,7 +391,6 @@ pub fn pass<'a>(g: &mut graph::Frame<'a>, inp: FrameInputs<'a>) {
         },
     );
     let (Some(half), Some(set)) = (&t.half, t.upsample_set) else { return };
-    let (groups, rows) = ((pc.size[0].max(0) as u32).div_ceil(AO_GROUP_SIZE), (pc.size[1].max(0) as u32).div_ceil(AO_GROUP_SIZE));
     g.pass(
         "ao upsample",
         vec![Use::keep(&t.normal_depth, Access::ComputeStorageRead), Use::keep(&t.view_depth, Access::ComputeStorageRead), Use::keep(half, Access::ComputeStorageRead), Use::overwrite(&ao.image, Access::ComputeStorageWrite)],
@@ -367,7 +399,7 @@ pub fn pass<'a>(g: &mut graph::Frame<'a>, inp: FrameInputs<'a>) {
             rec.bind_compute_pipeline(&p.upsample);
             rec.bind_descriptor_set(raw::PipelineBindPoint::COMPUTE, &p.layout, 0, set, &[]);
             rec.push_constants(&p.layout, raw::ShaderStageFlags::COMPUTE, bytemuck::bytes_of(&pc));
-            rec.dispatch(groups, rows, 1);
+            rec.dispatch(pixels, pixel_rows, 1);
             Ok(())
         },
     );

@@ -270,14 +270,14 @@ impl Renderer {
     }
 
     /// The occlusion prepass's pipeline for surfaces of `key`, unless it exists: culled
-    /// and wound as the forward pass draws them, masked ones cut out; the vertex stage
-    /// reads LOC_POSITION, LOC_NORMAL and LOC_UV (0-2).
+    /// and wound as the forward pass draws them, into depth only, masked ones cut out;
+    /// the vertex stage reads LOC_POSITION (0) and LOC_UV (2).
     fn build_ao_prepass(&mut self, key: shadow::CasterKey) -> Result<()> {
         if self.ao_pipelines.contains_key(&key) {
             return Ok(());
         }
-        let fragment = if key.cutout { "ao_prepass_mask.frag" } else { "ao_prepass.frag" };
-        let p = self.depth_pass_pipeline(key, "ao_prepass.vert", Some(fragment), &[0, 1, 2], &[ao::NORMAL_DEPTH_FORMAT, ao::VIEW_DEPTH_FORMAT], ao::PREPASS_DEPTH_FORMAT, None)?;
+        let fragment = key.cutout.then_some("ao_prepass_mask.frag");
+        let p = self.depth_pass_pipeline(key, "ao_prepass.vert", fragment, &[0, 2], &[], ao::PREPASS_DEPTH_FORMAT, None)?;
         self.ao_pipelines.insert(key, p);
         Ok(())
     }

@@ -93,6 +93,10 @@ impl ImageDesc {
             cube: false,
         }
     }
+    /// A depth buffer that compute shaders then read (sampled).
+    pub fn sampled_depth_target(width: u32, height: u32, format: vk::Format) -> ImageDesc {
+        ImageDesc { usage: vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT | vk::ImageUsageFlags::SAMPLED, ..ImageDesc::depth_target(width, height, format) }
+    }
     /// A shadow map array: `layers` square depth layers of `size`² in `format`, each drawn
     /// as a depth attachment through a view of its own, sampled all together as a 2D
     /// array with depth comparison (sampler2DArrayShadow, even with one layer).
@@ -306,6 +310,10 @@ impl SamplerDesc {
     /// Linear filtering and mips, clamped: lookup tables and cube maps.
     pub fn linear_clamp() -> SamplerDesc {
         SamplerDesc { wrap_u: vk::SamplerAddressMode::CLAMP_TO_EDGE, wrap_v: vk::SamplerAddressMode::CLAMP_TO_EDGE, ..SamplerDesc::linear_wrap() }
+    }
+    /// No filtering, level 0, clamped: images read texel by texel (a depth buffer).
+    pub fn nearest_clamp() -> SamplerDesc {
+        SamplerDesc { mag: vk::Filter::NEAREST, min: vk::Filter::NEAREST, mipmap: vk::SamplerMipmapMode::NEAREST, mipmaps: false, ..SamplerDesc::linear_clamp() }
     }
     /// An equirectangular image: longitude wraps, the poles clamp.
     pub fn equirect() -> SamplerDesc {
