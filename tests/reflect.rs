@@ -1016,12 +1016,12 @@ fn probe_bindings_match_probe_rs() {
 #[test]
 fn ao_push_constants_match_ao_rs() {
     use kagami::render::ao::{AoPc, AO_GROUP_SIZE};
-    for name in ["ao.comp", "ao_denoise.comp", "ao_upsample.comp"] {
+    for name in ["ao_inputs.comp", "ao.comp", "ao_denoise.comp", "ao_upsample.comp"] {
         let m = module(name);
         let v = m.variables.iter().find(|v| v.storage == storage::PUSH_CONSTANT).unwrap_or_else(|| panic!("{name} has no push constants"));
         let block = m.block(v.pointee).unwrap();
         assert_eq!(block.name, "AoPc", "{name}");
-        let rust = fields!(AoPc { ray_origin, ray_step, size, radius, pixels_per_unit, out_size, scale });
+        let rust = fields!(AoPc { ray_origin, ray_step, size, radius, pixels_per_unit, out_size, scale, depth_a, depth_b });
         assert_agree(compare_block(&m, &block, "AoPc", size_of::<AoPc>(), &rust));
         assert_eq!(workgroup_size(&m), Some(vec![AO_GROUP_SIZE, AO_GROUP_SIZE, 1]), "{name}: workgroup size against AO_GROUP_SIZE");
     }

@@ -205,8 +205,11 @@ impl AoPipelines {
 
 /// What the occlusion passes of a `width`x`height` frame draw into and read.
 struct AoTargets {
-    depth: Image,
-    /// How ao_inputs.comp reads `depth` (texel by texel).
+    /// The prepass's depth buffer (forward path), or None where the occlusion reads the
+    /// geometry pass's depth (the compute paths: `depth_view`'s, the target's).
+    depth: Option<Image>,
+    depth_view: raw::ImageView,
+    /// How ao_inputs.comp reads the depth (texel by texel).
     _depth_sampler: Sampler,
     normal_depth: Image,
     /// normal_depth's w alone (VIEW_DEPTH_FORMAT).
@@ -241,8 +244,10 @@ impl AoImages {
         Ok(AoImages { image: Image::new(device, "AO stand-in", ImageDesc::storage_texture(1, 1, AO_FORMAT))?, sampler: Sampler::new(device, SamplerDesc::linear_clamp())?, targets: None, pc: AoPc::zeroed() })
     }
 
-    /// The images of a `width`x`height` frame at `resolution`, whose passes run `pipelines`.
-    pub fn new(device: &Arc<Device>, pipelines: Arc<AoPipelines>, width: u32, height: u32, resolution: AoResolution) -> Result<AoImages> {
+    /// The images of a `width`x`height` frame at `resolution`, whose passes run `pipelines`:
+    /// with a prepass of their own, or with `geometry_depth`'s (a sampled depth image of
+    /// the frame's size that the frame's geometry pass draws, and that outlives these).
+    pub fn new(device: &Arc<Device>, pipelines: Arc<AoPipelines>, width: u32, height: u32, resolution: AoResolution, geometry_depth: Option<raw::ImageView>) -> Result<AoImages> {
         let scale = resolution.scale();
         let (cw, ch) = (width.div_ceil(scale), height.div_ceil(scale));
         let image = Image::new(device, "AO", ImageDesc::storage_texture(width, height, AO_FORMAT))?;
@@ -253,11 +258,15 @@ impl AoImages {
         };
         let normal_depth = Image::new(device, "AO normal and depth", ImageDesc::gbuffer_target(width, height, NORMAL_DEPTH_FORMAT))?;
         let view_depth = Image::new(device, "AO view depth", ImageDesc::gbuffer_target(width, height, VIEW_DEPTH_FORMAT))?;
-        let depth = Image::new(device, "AO prepass depth", ImageDesc::sampled_depth_target(width, height, PREPASS_DEPTH_FORMAT))?;
+        let depth = match geometry_depth {
+            Some(_) => None,
+            None => Some(Image::new(device, "AO prepass depth", ImageDesc::sampled_depth_target(width, height, PREPASS_DEPTH_FORMAT))?),
+        };
+        let depth_view = depth.as_ref().map_or_else(|| geometry_depth.unwrap_or_default(), |d| d.view);
         let depth_sampler = Sampler::new(device, SamplerDesc::nearest_clamp())?;
         let pool = DescriptorPool::new(device, 2, 8)?;
         let set = pool.allocate(&pipelines.set_layout)?;
-        pool.write_combined(set, AO_DEPTH_BINDING, &depth, &depth_sampler);
+        pool.write_combined_view(set, AO_DEPTH_BINDING, depth_view, &depth_sampler);
         pool.write_storage_image(set, 0, &normal_depth);
         pool.write_storage_image(set, 1, &raw_ao);
         pool.write_storage_image(set, 2, half.as_ref().unwrap_or(&image));
@@ -271,18 +280,21 @@ impl AoImages {
                 pool.write_storage_image(s, 3, &view_depth);
                 // Unread by the upsample, but every binding of a bound set is written:
                 // lavapipe (Mesa 22.3) reads each of them when the set is bound.
-                pool.write_combined(s, AO_DEPTH_BINDING, &depth, &depth_sampler);
+                pool.write_combined_view(s, AO_DEPTH_BINDING, depth_view, &depth_sampler);
                 Some(s)
             }
             None => None,
         };
-        let targets = AoTargets { depth, _depth_sampler: depth_sampler, normal_depth, view_depth, raw: raw_ao, half, pipelines, _pool: pool, set, upsample_set };
+        let targets = AoTargets { depth, depth_view, _depth_sampler: depth_sampler, normal_depth, view_depth, raw: raw_ao, half, pipelines, _pool: pool, set, upsample_set };
         Ok(AoImages { image, sampler: Sampler::new(device, SamplerDesc::linear_clamp())?, targets: Some(targets), pc: AoPc::zeroed() })
     }
 
-    /// Whether these are the images of a `width`x`height` frame with occlusion at `resolution`.
-    pub fn fits(&self, width: u32, height: u32, resolution: AoResolution) -> bool {
-        self.targets.as_ref().is_some_and(|t| t.half.is_some() == (resolution == AoResolution::Half)) && self.image.desc.width == width && self.image.desc.height == height
+    /// Whether these are the images of a `width`x`height` frame with occlusion at
+    /// `resolution`, reading `geometry_depth` (as `new`'s).
+    pub fn fits(&self, width: u32, height: u32, resolution: AoResolution, geometry_depth: Option<raw::ImageView>) -> bool {
+        self.targets.as_ref().is_some_and(|t| t.half.is_some() == (resolution == AoResolution::Half) && geometry_depth.is_none_or(|v| v == t.depth_view) && t.depth.is_some() == geometry_depth.is_none())
+            && self.image.desc.width == width
+            && self.image.desc.height == height
     }
 
     /// Whether the frame has occlusion passes.
@@ -304,17 +316,18 @@ impl AoImages {
 
     /// Bytes of the occlusion's images (0 for the stand-in), for `--stats`.
     pub fn bytes(&self) -> u64 {
-        self.targets.as_ref().map_or(0, |t| self.image.bytes + t.raw.bytes + t.half.as_ref().map_or(0, |h| h.bytes) + t.normal_depth.bytes + t.view_depth.bytes + t.depth.bytes)
+        self.targets.as_ref().map_or(0, |t| self.image.bytes + t.raw.bytes + t.half.as_ref().map_or(0, |h| h.bytes) + t.normal_depth.bytes + t.view_depth.bytes + t.depth.as_ref().map_or(0, |d| d.bytes))
     }
 }
 
-/// Appends the occlusion passes (nothing without occlusion): the depth prepass of every
-/// opaque and masked instance (blended ones, and on the forward path transmissive ones,
-/// neither occlude nor receive), the view depths and normals from it, GTAO, the denoise
-/// and at half resolution the upsample.
+/// Appends the occlusion passes of a frame with a prepass of its own (the forward path;
+/// nothing without occlusion or on the compute paths, whose geometry pass calls
+/// `from_geometry_depth`): the depth prepass of every opaque and masked instance (blended
+/// and transmissive ones neither occlude nor receive), then `from_depth`'s.
 pub fn pass<'a>(g: &mut graph::Frame<'a>, inp: FrameInputs<'a>) {
     let ao = &inp.frame.data.ao;
     let Some(t) = &ao.targets else { return };
+    let Some(depth) = &t.depth else { return };
     let order: Vec<usize> = forward::draw_order(inp.key, inp.scene, inp.res)
         .into_iter()
         .filter(|&i| {
@@ -325,12 +338,12 @@ pub fn pass<'a>(g: &mut graph::Frame<'a>, inp: FrameInputs<'a>) {
             })
         })
         .collect();
-    let mut uses = vec![Use::overwrite(&t.depth, Access::DepthAttachment)];
+    let mut uses = vec![Use::overwrite(depth, Access::DepthAttachment)];
     uses.extend(inp.posed(Access::VertexInput));
     g.pass("ao prepass", uses, move |rec| {
         let r = inp.renderer;
         let frame = &inp.frame.data;
-        rec.begin_rendering_depth_layer(&t.depth, 0, false);
+        rec.begin_rendering_depth_layer(depth, 0, false);
         let mut bound: Option<super::shadow::CasterKey> = None;
         for &i in &order {
             let inst = &inp.scene.instances[i];
@@ -357,9 +370,30 @@ pub fn pass<'a>(g: &mut graph::Frame<'a>, inp: FrameInputs<'a>) {
         rec.end_rendering();
         Ok(())
     });
+    from_depth(g, inp, depth);
+}
+
+/// On the compute paths, after the geometry pass: the occlusion passes from its depth
+/// buffer `depth` (the target's, which `AoImages::new` was given), where every surface
+/// drawn occludes (blended and transmissive ones are drawn opaque there). Nothing without
+/// occlusion or where the frame has a prepass of its own.
+pub fn from_geometry_depth<'a>(g: &mut graph::Frame<'a>, inp: FrameInputs<'a>, depth: &'a Image) {
+    let Some(t) = &inp.frame.data.ao.targets else { return };
+    if t.depth.is_some() {
+        return;
+    }
+    debug_assert_eq!(depth.view, t.depth_view, "the occlusion was made for another depth");
+    from_depth(g, inp, depth);
+}
+
+/// The occlusion passes from `depth`: the view depths and normals, GTAO, the denoise and
+/// at half resolution the upsample.
+fn from_depth<'a>(g: &mut graph::Frame<'a>, inp: FrameInputs<'a>, depth: &'a Image) {
+    let ao = &inp.frame.data.ao;
+    let Some(t) = &ao.targets else { return };
     let pc = ao.pc;
     let (pixels, pixel_rows) = ((pc.size[0].max(0) as u32).div_ceil(AO_GROUP_SIZE), (pc.size[1].max(0) as u32).div_ceil(AO_GROUP_SIZE));
-    g.pass("ao inputs", vec![Use::keep(&t.depth, Access::ComputeSampled), Use::overwrite(&t.normal_depth, Access::ComputeStorageWrite), Use::overwrite(&t.view_depth, Access::ComputeStorageWrite)], move |rec| {
+    g.pass("ao inputs", vec![Use::keep(depth, Access::ComputeSampled), Use::overwrite(&t.normal_depth, Access::ComputeStorageWrite), Use::overwrite(&t.view_depth, Access::ComputeStorageWrite)], move |rec| {
         let p = &t.pipelines;
         rec.bind_compute_pipeline(&p.inputs);
         rec.bind_descriptor_set(raw::PipelineBindPoint::COMPUTE, &p.layout, 0, t.set, &[]);
@@ -421,5 +455,22 @@ mod tests {
         assert!((pc.ray_origin[1] + pc.ray_step[1] * 100.0 + half).abs() < 1e-4);
         assert!((pc.ray_origin[0] + 2.0 * half).abs() < 1e-4);
         assert!((pc.pixels_per_unit - 50.0 / half).abs() < 1e-2 * pc.pixels_per_unit);
+    }
+
+    #[test]
+    fn depth_buffer_values_undo_to_view_depths() {
+        let camera = Camera { eye: glam::Vec3::ZERO, target: -glam::Vec3::Z, up: glam::Vec3::Y, fov_y_deg: 45.0, near: 0.05, far: 80.0 };
+        let pc = AoPc::new(&camera, 640, 360, 1.0, 2);
+        let clip = camera.view_to_clip(640.0 / 360.0);
+        for depth in [0.05f32, 0.3, 1.0, 7.5, 40.0, 80.0] {
+            // The depth buffer's value of a view point at that depth, off the axis.
+            let p = clip * Vec4::new(0.2 * depth, -0.1 * depth, -depth, 1.0);
+            let d = p.z / p.w;
+            let back = pc.depth_b / (d + pc.depth_a);
+            // A few ULPs of d (below 1: 2^-24 each), which the perspective turns into
+            // depth² / near (d's slope is near / depth²), and of the depth itself.
+            let ulps = 4.0 * f32::EPSILON / 2.0;
+            assert!((back - depth).abs() <= ulps * (depth * depth / camera.near + depth), "{depth}: {back}");
+        }
     }
 }

@@ -107,6 +107,9 @@ pub struct FrameData {
     pub ao_settings: AoSettings,
     /// The occlusion passes' pipelines, built when occlusion is first turned on.
     ao_pipelines: Option<Arc<AoPipelines>>,
+    /// On the compute paths, the target's depth, which the occlusion reads after the
+    /// geometry pass (None: the occlusion draws a prepass of its own).
+    pub(super) ao_geometry_depth: Option<raw::ImageView>,
     /// The opaque frame's copy that transmissive surfaces look through (the stand-in
     /// unless `transmits`).
     pub screen: ScreenCopy,
@@ -163,6 +166,7 @@ impl FrameData {
             ao,
             ao_settings: AoSettings::OFF,
             ao_pipelines: None,
+            ao_geometry_depth: None,
             screen,
             transmits: false,
             poses: super::skin::PoseBuffer::empty(),
@@ -215,7 +219,7 @@ impl FrameData {
             }
             return Ok(());
         }
-        if !self.ao.fits(width, height, self.ao_settings.resolution) {
+        if !self.ao.fits(width, height, self.ao_settings.resolution, self.ao_geometry_depth) {
             let pipelines = match &self.ao_pipelines {
                 Some(p) => p.clone(),
                 None => {
@@ -224,7 +228,7 @@ impl FrameData {
                     p
                 }
             };
-            self.ao = AoImages::new(&self.device, pipelines, width, height, self.ao_settings.resolution)?;
+            self.ao = AoImages::new(&self.device, pipelines, width, height, self.ao_settings.resolution, self.ao_geometry_depth)?;
             self.write_ao_descriptor();
         }
         self.ao.update(scene, self.ao_settings.radius);
@@ -334,6 +338,7 @@ impl FrameResources {
         let mut own = FrameResources::empty(device, renderer)?;
         own.set_scene(device, renderer, scene, settings.clusters, settings.shadows)?;
         own.data.ao_settings = settings.ao;
+        own.data.ao_geometry_depth = (settings.path != RenderPath::Forward).then_some(target.depth.view);
         own.data.transmits &= settings.path == RenderPath::Forward;
         if let Some(w) = transmission::compute_warning(scene, settings.path) {
             crate::diag::warn(w);

@@ -437,7 +437,8 @@ impl CommandRecorder<'_> {
                 .image_view(d.view)
                 .image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
                 .load_op(vk::AttachmentLoadOp::CLEAR)
-                .store_op(vk::AttachmentStoreOp::DONT_CARE)
+                // Kept: on the compute paths the occlusion (render/ao.rs) reads it.
+                .store_op(vk::AttachmentStoreOp::STORE)
                 .clear_value(vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 1.0, stencil: 0 } })
         });
         let extent = vk::Extent2D { width: sized.desc.width, height: sized.desc.height };

@@ -96,6 +96,15 @@ impl DescriptorPool {
         unsafe { self.device.raw.update_descriptor_sets(&write, &[]) };
     }
 
+    /// Points `binding` of `set` at image view `view` (SHADER_READ_ONLY_OPTIMAL) with
+    /// `sampler`, as a combined image sampler: an image another owner keeps alive.
+    pub fn write_combined_view(&self, set: vk::DescriptorSet, binding: u32, view: vk::ImageView, sampler: &Sampler) {
+        let info = [vk::DescriptorImageInfo { sampler: sampler.raw, image_view: view, image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL }];
+        let write = [vk::WriteDescriptorSet::default().dst_set(set).dst_binding(binding).descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER).image_info(&info)];
+        // SAFETY: as in write_buffer; the caller keeps the view alive while the set is used.
+        unsafe { self.device.raw.update_descriptor_sets(&write, &[]) };
+    }
+
     /// Points `binding` of `set` at mip `level` of `image` (every layer) as a storage image.
     pub fn write_storage_mip(&self, set: vk::DescriptorSet, binding: u32, image: &Image, level: u32) {
         let info = [vk::DescriptorImageInfo { sampler: vk::Sampler::null(), image_view: image.mip_view(level), image_layout: vk::ImageLayout::GENERAL }];

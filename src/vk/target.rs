@@ -99,7 +99,8 @@ impl OffscreenTarget {
     pub fn for_compute(device: &Arc<Device>, width: u32, height: u32, format: ColorFormat) -> Result<OffscreenTarget> {
         check_size(device, width, height)?;
         let color = Image::new(device, "colour target (storage)", ImageDesc::storage_target(width, height, format.vk()))?;
-        let depth = Image::new(device, "depth target", ImageDesc::depth_target(width, height, DEPTH_FORMAT))?;
+        // Sampled: the occlusion (render/ao.rs) reads the geometry pass's depth.
+        let depth = Image::new(device, "depth target", ImageDesc::sampled_depth_target(width, height, DEPTH_FORMAT))?;
         Ok(OffscreenTarget { color, color_ms: None, depth, readback: OnceLock::new(), device: device.clone(), format, writer: ColorWriter::Compute })
     }
 

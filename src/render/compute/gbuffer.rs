@@ -105,6 +105,7 @@ impl GbufferPass {
             between(rec);
             Ok(())
         });
+        crate::render::ao::from_geometry_depth(graph, inp, targets.depth);
         let mut uses: Vec<Use> = self.gbuffer.iter().map(|i| Use::keep(i, Access::ComputeStorageRead)).collect();
         uses.push(Use::overwrite(targets.color, Access::ComputeStorageWrite));
         uses.extend(inp.env.images().map(|i| Use::keep(i, Access::ComputeSampled)));

@@ -252,6 +252,7 @@ impl VisPass {
             between(rec);
             Ok(())
         });
+        crate::render::ao::from_geometry_depth(graph, inp, targets.depth);
         // The dispatch arguments back to (0, 1, 1) each, after the last frame's dispatches
         // read them.
         let reset = self.materials as u64 * DISPATCH_ARGS_BYTES;
