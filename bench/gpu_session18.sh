@@ -10,6 +10,7 @@
 #    and by frame size (960x540, 1920x1080).
 # 3. Issue 12's 10,000 clustered point lights on the compute path (only forward had
 #    been measured: 566 ms).
+# 3b. Issue 20: the path tracer's Mrays/s on TransmissionTest and spheres by path length.
 # 4. The test binaries whose shaders changed (ao, compute_path, gltf_shading, shadows,
 #    bench), under validation.
 set -uo pipefail
@@ -56,6 +57,16 @@ for n in 1000 10000; do
     done
 done >>"$R"
 echo "== part 3 done at $(($(date +%s) - start)) s" >>"$R"
+# Issue 20: where TransmissionTest's rays go (155 Mrays/s against 945 on spheres): by
+# path length, and the same model with its textures' mip 0 against the spheres.
+tt=.gpu/gltf-samples/TransmissionTest/glTF-Binary/TransmissionTest.glb
+for mb in 1 4 12; do
+    echo "== path TransmissionTest max-bounces $mb"
+    timeout 60 $K bench "$tt" --device gpu --integrator path --size 1920x1080 --frames 20 --warmup 3 --max-bounces $mb 2>&1 | grep -E "^(trace|bvh|rays|pass GPU)|Mrays|error" | head -6
+    echo "== path spheres max-bounces $mb"
+    timeout 60 $K bench spheres --device gpu --integrator path --size 1920x1080 --frames 20 --warmup 3 --max-bounces $mb 2>&1 | grep -E "^(trace|bvh|rays|pass GPU)|Mrays|error" | head -6
+done >>"$R"
+echo "== part 3b done at $(($(date +%s) - start)) s" >>"$R"
 for t in ao compute_path gltf_shading shadows bench; do
     [ $(($(date +%s) - start)) -gt 500 ] && { echo "== $t not run (time)"; continue; }
     gpu_test "$t" 150
