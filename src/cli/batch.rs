@@ -216,22 +216,18 @@ pub fn run(args: &BatchArgs) -> Result<(), Failure> {
     let records = with_context(&args.device, |ctx| {
         let shared = &mut shared;
         *device_name.borrow_mut() = ctx.device.info.name.clone();
-        // The shipped goldens are lavapipe's: another device is judged by `kagami
-        // golden`'s cross-device criterion (cli/golden.rs), as `kagami golden` does.
-        let cross_device = matches!(goldens, Goldens::Shipped(_)) && !ctx.device.info.name.contains(super::golden::GOLDEN_DEVICE);
-        if cross_device {
-            eprintln!("kagami: note: the built-in goldens were made on lavapipe; on {} every scenario is judged by the cross-device tolerance", ctx.device.info.name);
-            for j in &mut jobs {
-                j.tolerance = Tolerance::CrossDevice;
-            }
-        }
-        // A folder's goldens made on another device (its devices.json says which).
+        // Goldens made on another device (their devices.json says which, the folder's or
+        // the built-in one) are judged by `kagami golden`'s cross-device criterion
+        // (cli/golden.rs), as `kagami golden` judges them.
         if !args.update {
             let (mut others, mut n) = (std::collections::BTreeSet::new(), 0);
+            let this = ctx.device.info.name.as_str();
+            let unnamed_own = goldens.unnamed_own(this);
             for j in &mut jobs {
                 let name = j.scenario.golden.as_ref().unwrap_or(&j.scenario.name);
-                if let Some(made_on) = golden_devices.get(name).filter(|d| **d != ctx.device.info.name) {
-                    others.insert(made_on.clone());
+                let made_on = golden_devices.get(name).map(String::as_str);
+                if !super::scenario::golden_is_own(made_on, this, unnamed_own) {
+                    others.insert(made_on.unwrap_or("lavapipe").to_string());
                     j.tolerance = Tolerance::CrossDevice;
                     n += 1;
                 }

@@ -45,8 +45,20 @@ pub(super) fn read_golden_devices(dir: &Path) -> Result<std::collections::BTreeM
     match std::fs::read_to_string(&p) {
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(Default::default()),
         Err(e) => Err(format!("{}: {e}", p.display())),
-        Ok(text) => serde_json::from_str(&text).map_err(|e| format!("{}: not a JSON object of golden name to device name: {e}", p.display())),
+        Ok(text) => parse_golden_devices(&text, &p.display().to_string()),
     }
+}
+
+/// GOLDEN_DEVICES' text (`what` names it in the error).
+fn parse_golden_devices(text: &str, what: &str) -> Result<std::collections::BTreeMap<String, String>, String> {
+    serde_json::from_str(text).map_err(|e| format!("{what}: not a JSON object of golden name to device name: {e}"))
+}
+
+/// Whether a golden made on `made_on` (None: its folder does not say) is judged as this
+/// device's (`this`), by the same-device tolerance; `unnamed_own`: what a golden whose
+/// device is not recorded counts as. Otherwise it is judged by the cross-device one.
+pub(super) fn golden_is_own(made_on: Option<&str>, this: &str, unnamed_own: bool) -> bool {
+    made_on.map_or(unnamed_own, |d| d == this)
 }
 
 /// Writes a goldens folder's GOLDEN_DEVICES.
@@ -81,14 +93,27 @@ impl Goldens {
         }
     }
 
-    /// Which device made each golden of a folder (GOLDEN_DEVICES in it, written by
-    /// `batch --update`): a golden made on another device than the one judging is
-    /// compared by the cross-device tolerance. None for built-in goldens (lavapipe's) and
-    /// for a folder without the file (every golden then counts as this device's).
+    /// Which device made each golden (GOLDEN_DEVICES in the folder, written by `batch
+    /// --update`; built into kagami with the shipped goldens): a golden made on another
+    /// device than the one judging is compared by the cross-device tolerance. Empty for a
+    /// folder without the file.
     pub(super) fn devices(&self) -> Result<std::collections::BTreeMap<String, String>, String> {
         match self {
             Goldens::Dir(d) => read_golden_devices(d),
-            Goldens::Shipped(_) => Ok(Default::default()),
+            Goldens::Shipped(dir) => match embedded::SHIPPED_GOLDEN_DEVICES.iter().find(|(d, _)| d == dir) {
+                Some((_, text)) => parse_golden_devices(text, &format!("{dir}/{GOLDEN_DEVICES} (built in)")),
+                None => Ok(Default::default()),
+            },
+        }
+    }
+
+    /// What a golden whose device `devices` does not name counts as on device `this`:
+    /// a folder's, this device's (it was made here before devices.json existed, or by
+    /// hand); a built-in one, lavapipe's (every shipped golden is made there).
+    pub(super) fn unnamed_own(&self, this: &str) -> bool {
+        match self {
+            Goldens::Dir(_) => true,
+            Goldens::Shipped(_) => this.contains(super::golden::GOLDEN_DEVICE),
         }
     }
 
@@ -383,6 +408,28 @@ pub(super) fn render_args(s: &Scenario, argv: &[String], shown: &str) -> Result<
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn built_in_goldens_know_their_device_as_folders_do() {
+        // Every shipped golden is named in its folder's devices.json, built in with it:
+        // the same record a folder's goldens are judged by.
+        for s in SHIPPED {
+            let goldens = Goldens::Shipped(s.goldens);
+            let devices = goldens.devices().unwrap();
+            let names: Vec<&str> = embedded::SHIPPED_GOLDENS.iter().filter(|(d, _, _)| *d == s.goldens).map(|(_, n, _)| *n).collect();
+            assert!(!names.is_empty(), "{}: no goldens built in", s.goldens);
+            for n in names {
+                let made_on = devices.get(n).unwrap_or_else(|| panic!("{}: golden {n} has no device in {GOLDEN_DEVICES}", s.goldens));
+                assert!(made_on.contains(crate::cli::golden::GOLDEN_DEVICE), "{n}: made on {made_on}");
+                assert!(golden_is_own(Some(made_on), made_on, false));
+                assert!(!golden_is_own(Some(made_on), "NVIDIA H100 80GB HBM3", true));
+            }
+        }
+        // Unnamed goldens: a folder's count as this device's, built-in ones as lavapipe's.
+        assert!(Goldens::Dir(PathBuf::from("g")).unnamed_own("NVIDIA H200"));
+        assert!(!Goldens::Shipped("tests/golden").unnamed_own("NVIDIA H200"));
+        assert!(Goldens::Shipped("tests/golden").unnamed_own("llvmpipe (LLVM 15.0.6, 256 bits)"));
+    }
 
     #[test]
     fn a_scenario_becomes_render_arguments() {
