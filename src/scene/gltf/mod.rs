@@ -20,6 +20,7 @@ use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 mod animate;
+mod images;
 mod material;
 mod mesh;
 mod pose;
