@@ -5,6 +5,7 @@ pub mod gamepad;
 pub mod memory;
 pub mod input;
 pub mod script;
+mod timings;
 pub mod watch;
 pub mod window;
 
@@ -17,6 +18,7 @@ use crate::vk::{DeviceChoice, MessageCounts, PresentMode};
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
+use timings::{median, push_sample, Timings};
 use winit::application::ApplicationHandler;
 use winit::dpi::PhysicalSize;
 use winit::event::{ElementState, MouseButton, MouseScrollDelta, WindowEvent};
@@ -131,39 +133,8 @@ pub struct ViewOptions {
     pub playback: Playback,
 }
 
-/// How often the title bar is refreshed.
-const TITLE_INTERVAL: Duration = Duration::from_millis(250);
 /// How long a script's wait-file / wait-reload may hold the frame counter.
 const SCRIPT_WAIT_LIMIT: Duration = Duration::from_secs(30);
-/// Kept samples for the closing medians (a ring, so a long session stays bounded).
-const MAX_SAMPLES: usize = 4096;
-
-/// The median of the finite samples, by the definition the benchmark uses
-/// (`render::bench::Summary`: the mean of the middle two for an even count).
-fn median(v: &[f64]) -> Option<f64> {
-    let finite: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
-    crate::render::bench::Summary::of(&finite).map(|s| s.median)
-}
-
-fn push_sample(v: &mut Vec<f64>, x: f64) {
-    if v.len() >= MAX_SAMPLES {
-        v.remove(0);
-    }
-    v.push(x);
-}
-
-#[derive(Default)]
-struct Timings {
-    gpu_ms: Vec<f64>,
-    cpu_ms: Vec<f64>,
-    interval_ms: Vec<f64>,
-    last_frame: Option<Instant>,
-    title_at: Option<Instant>,
-    title_frames: u32,
-    title_gpu: f64,
-    title_gpu_n: u32,
-}
-
 struct App {
     opts: ViewOptions,
     loader: SceneLoader,
@@ -465,31 +436,6 @@ impl App {
             }
         }
         Ok(())
-    }
-
-    fn update_title(&mut self, now: Instant) {
-        let d = self.duration();
-        let t = &mut self.times;
-        let since = *t.title_at.get_or_insert(now);
-        let elapsed = now - since;
-        if elapsed < TITLE_INTERVAL {
-            return;
-        }
-        let fps = t.title_frames as f64 / elapsed.as_secs_f64();
-        let gpu = if t.title_gpu_n > 0 { format!("GPU {:.2} ms", t.title_gpu / t.title_gpu_n as f64) } else { "GPU -".into() };
-        let model = self.scene.as_ref().map_or("", |s| s.name.as_str());
-        let clock = if d > 0.0 { format!(" — {:.2}/{d:.2} s{}", self.playback.time, if self.playback.playing { "" } else { " (paused)" }) } else { String::new() };
-        let color = match self.color {
-            ColorMode::Book => "book",
-            ColorMode::Linear => "linear",
-        };
-        if let Some(w) = &self.window {
-            w.set_title(&format!("kagami — {model}{clock} — {} ({color}) — {gpu} — {fps:.1} fps", self.shading.name()));
-        }
-        t.title_at = Some(now);
-        t.title_frames = 0;
-        t.title_gpu = 0.0;
-        t.title_gpu_n = 0;
     }
 
     fn fail(&mut self, el: &ActiveEventLoop, e: Error) {
