@@ -30,11 +30,18 @@ const DIVISION_REL: f64 = 3.0 * f32::EPSILON as f64;
 /// of two errors and the products' own roundings, which both sides share).
 const BOUND_SAFETY: f64 = 2.0;
 
-/// How far the GPU's answer may lie from the CPU's for this ray and triangle.
+/// How far the GPU's answer may lie from the CPU's for this ray and triangle (t's only
+/// where the hit's distance was given).
 struct Bounds {
     b1: f64,
     b2: f64,
-    t: f64,
+    t: Option<f64>,
+}
+
+impl Bounds {
+    fn t(&self) -> f64 {
+        self.t.expect("division_bounds was given the hit's t")
+    }
 }
 
 /// The only operations whose results may differ between the two sides are the
@@ -45,7 +52,7 @@ struct Bounds {
 /// w makes T, and t = T / det. A triangle seen at a grazing angle has a small det
 /// against large coordinates: there the same shear error moves the answer far more
 /// than face-on.
-fn division_bounds(ray: &Ray, tri: [Vec3; 3], b1: f32, b2: f32, t: f32) -> Bounds {
+fn division_bounds(ray: &Ray, tri: [Vec3; 3], b1: f32, b2: f32, t: Option<f32>) -> Bounds {
     let pre = RayPre::new(ray.origin, ray.direction);
     let (sx, sy, sz) = (pre.sx as f64, pre.sy as f64, pre.sz as f64);
     let eps = f32::EPSILON as f64;
@@ -68,7 +75,7 @@ fn division_bounds(ray: &Ray, tri: [Vec3; 3], b1: f32, b2: f32, t: f32) -> Bound
     let (u, v, w) = (edge(c, b), edge(a, c), edge(b, a));
     let det = (u + v + w).abs();
     if det == 0.0 {
-        return Bounds { b1: f64::INFINITY, b2: f64::INFINITY, t: f64::INFINITY };
+        return Bounds { b1: f64::INFINITY, b2: f64::INFINITY, t: t.map(|_| f64::INFINITY) };
     }
     let ddet = du + dv + dw;
     let bound = |d: f64, x: f64| BOUND_SAFETY * ((d + x.abs() * ddet) / det + DIVISION_REL * x.abs());
@@ -76,7 +83,7 @@ fn division_bounds(ray: &Ray, tri: [Vec3; 3], b1: f32, b2: f32, t: f32) -> Bound
     // division, so z_i by DIVISION_REL), and its products round differently.
     let terms = [(u, du, a.3), (v, dv, b.3), (w, dw, c.3)];
     let dt_sum: f64 = terms.iter().map(|&(e, de, z)| de * z.abs() + e.abs() * (DIVISION_REL + eps) * z.abs() + eps * (e * z).abs()).sum();
-    Bounds { b1: bound(dv, b1 as f64), b2: bound(dw, b2 as f64), t: bound(dt_sum, t as f64) }
+    Bounds { b1: bound(dv, b1 as f64), b2: bound(dw, b2 as f64), t: t.map(|t| bound(dt_sum, t as f64)) }
 }
 
 struct Tally {
@@ -97,7 +104,7 @@ fn min_weight(b1: f32, b2: f32) -> f32 {
 /// it: within BORDER, or within what the divisions can move its weights by
 /// (`division_bounds`, the third weight by the sum of the two).
 fn on_border(ray: &Ray, bvh: &Bvh, triangle: u32, b1: f32, b2: f32) -> bool {
-    let d = division_bounds(ray, bvh.triangles[triangle as usize].positions(), b1, b2, 1.0);
+    let d = division_bounds(ray, bvh.triangles[triangle as usize].positions(), b1, b2, None);
     (min_weight(b1, b2) as f64) < (BORDER as f64).max(d.b1 + d.b2)
 }
 
@@ -115,8 +122,8 @@ fn compare(what: &str, bvh: &Bvh, rays: &[Ray], gpu: &[GpuHit]) -> Tally {
                 tally.hits += 1;
                 let rel = (c.t - h.t).abs() / c.t.abs().max(f32::MIN_POSITIVE);
                 tally.worst_rel = tally.worst_rel.max(rel);
-                let d = division_bounds(ray, bvh.triangles[c.triangle as usize].positions(), c.b1, c.b2, c.t);
-                assert!(c.t == h.t || ((c.t - h.t).abs() as f64) <= d.t, "{what}, ray {k} {ray:?}: t {} on the CPU, {} on the GPU (bound {:e})", c.t, h.t, d.t);
+                let d = division_bounds(ray, bvh.triangles[c.triangle as usize].positions(), c.b1, c.b2, Some(c.t));
+                assert!(c.t == h.t || ((c.t - h.t).abs() as f64) <= d.t(), "{what}, ray {k} {ray:?}: t {} on the CPU, {} on the GPU (bound {:e})", c.t, h.t, d.t());
                 let (db1, db2) = (d.b1, d.b2);
                 // Equal values are within any bound, a zero one included.
                 let over = |a: f32, b: f32, bound: f64| if a == b { 0.0 } else { (a - b).abs() as f64 / bound };
@@ -128,8 +135,8 @@ fn compare(what: &str, bvh: &Bvh, rays: &[Ray], gpu: &[GpuHit]) -> Tally {
                 // A tie: the GPU's triangle is hit (by the CPU's own test) as near as the CPU's.
                 let tri = bvh.triangles[h.triangle as usize].positions();
                 let other = ray_triangle(&RayPre::new(ray.origin, ray.direction), tri[0], tri[1], tri[2], ray.tmin, ray.tmax);
-                let (dc, dh) = (division_bounds(ray, bvh.triangles[c.triangle as usize].positions(), c.b1, c.b2, c.t), division_bounds(ray, tri, h.b1, h.b2, h.t));
-                let near = |t: f32| ((t - c.t).abs() as f64) <= (T_REL_TOL as f64 * c.t as f64).max(dc.t + dh.t);
+                let (dc, dh) = (division_bounds(ray, bvh.triangles[c.triangle as usize].positions(), c.b1, c.b2, Some(c.t)), division_bounds(ray, tri, h.b1, h.b2, Some(h.t)));
+                let near = |t: f32| ((t - c.t).abs() as f64) <= (T_REL_TOL as f64 * c.t as f64).max(dc.t() + dh.t());
                 let border = min_weight(c.b1, c.b2) < BORDER || min_weight(h.b1, h.b2) < BORDER;
                 if near(h.t) {
                     assert!(other.is_some_and(|o| near(o.t)) || border, "{what}, ray {k} {ray:?}: CPU {c:?}, GPU {h:?} (CPU test of the GPU's triangle: {other:?})");
@@ -275,7 +282,7 @@ fn the_division_bounds_cover_divisions_off_by_their_allowance() {
     for ray in &rays {
         let Some(c) = bvh.closest_hit(ray) else { continue };
         let tri = bvh.triangles[c.triangle as usize].positions();
-        let d = division_bounds(ray, tri, c.b1, c.b2, c.t);
+        let d = division_bounds(ray, tri, c.b1, c.b2, Some(c.t));
         bounds.push(d.b1.max(d.b2));
         for k in 0..8 {
             let sign = |bit: i32| if k & bit == 0 { 1.0 } else { -1.0 };
@@ -285,8 +292,8 @@ fn the_division_bounds_cover_divisions_off_by_their_allowance() {
             pre.sz *= 1.0 + sign(4) * off;
             let Some(h) = ray_triangle(&pre, tri[0], tri[1], tri[2], ray.tmin, ray.tmax) else { continue };
             let ratio = ((c.b1 - h.b1).abs() as f64 / d.b1).max((c.b2 - h.b2).abs() as f64 / d.b2);
-            let ratio_t = (c.t - h.t).abs() as f64 / d.t;
-            assert!(ratio <= 1.0 && ratio_t <= 1.0, "{ray:?}: {c:?} against {h:?} with the divisions moved: beyond ({:e}, {:e}, t {:e})", d.b1, d.b2, d.t);
+            let ratio_t = (c.t - h.t).abs() as f64 / d.t();
+            assert!(ratio <= 1.0 && ratio_t <= 1.0, "{ray:?}: {c:?} against {h:?} with the divisions moved: beyond ({:e}, {:e}, t {:e})", d.b1, d.b2, d.t());
             worst = worst.max(ratio);
             worst_t = worst_t.max(ratio_t);
         }
