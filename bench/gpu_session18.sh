@@ -1,7 +1,11 @@
 #!/usr/bin/env bash
-# Session 18's device call (after `bash bench/gpu_machine.sh prepare && xz -9 -T2 -f
-# .gpu/kagami` here, and the previous head's binary stripped and packed as
-# .gpu/kagami-old.xz; carry [".gl", ".gpu"]): `bash bench/gpu_session18.sh`.
+# Session 18's device call: `bash bench/gpu_session18.sh` in a device run with carry
+# [".gl", ".gpu"] (about 58 MB), after, here:
+#   bash bench/gpu_machine.sh prepare && xz -9 -T2 -f .gpu/kagami
+#   git worktree add /tmp/old c045f67 && (cd /tmp/old && cargo build --release)
+#   cp /tmp/old/target/release/kagami .gpu/kagami-old && strip .gpu/kagami-old && xz -9 -T2 -f .gpu/kagami-old
+# (c045f67: the head before the depth-only prepass). Without .gpu/kagami-old.xz the
+# "old" runs are skipped and said so.
 # 1. The occlusion's prepass drawn as depth alone, then ao_inputs.comp (new) against the
 #    prepass that drew normals and depths as colour (old), and the compute paths reading
 #    the geometry pass's depth (no prepass): bench --passes at 1920x1080 on the sky,
@@ -27,6 +31,8 @@ R=$OUT/bench.txt
     nvidia-smi --query-gpu=name,driver_version --format=csv
     $K devices
 } >"$R" 2>&1
+# Without the old binary its runs print their headers and nothing else.
+[ -x "$O" ] || { echo "no .gpu/kagami-old.xz: the old binary's runs are skipped" >>"$R"; O=true; }
 # One bench run's GPU lines: the whole frame and every pass.
 b() {
     local tag=$1
