@@ -227,7 +227,7 @@ pub fn run(args: &BatchArgs) -> Result<(), Failure> {
                 let name = j.scenario.golden.as_ref().unwrap_or(&j.scenario.name);
                 let made_on = golden_devices.get(name).map(String::as_str);
                 if !super::scenario::golden_is_own(made_on, this, unnamed_own) {
-                    others.insert(made_on.unwrap_or("lavapipe").to_string());
+                    others.insert(made_on.unwrap_or(super::golden::GOLDEN_DEVICE).to_string());
                     j.tolerance = Tolerance::CrossDevice;
                     n += 1;
                 }

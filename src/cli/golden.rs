@@ -182,7 +182,7 @@ pub fn run(args: &GoldenArgs) -> Result<(), Failure> {
     with_context(&args.device, |ctx| {
         let this = ctx.device.info.name.as_str();
         let made_on = |case: &Case| recorded.get(case.golden_name()).cloned();
-        let own = |case: &Case| super::scenario::golden_is_own(made_on(case).as_deref(), this, this.contains(GOLDEN_DEVICE));
+        let own = |case: &Case| super::scenario::golden_is_own(made_on(case).as_deref(), this, super::scenario::is_golden_device(this));
         let others: std::collections::BTreeSet<String> = selected.iter().filter(|(c, _)| !own(c)).map(|(c, _)| made_on(c).unwrap_or_else(|| GOLDEN_DEVICE.to_string())).collect();
         let cross_device = args.cross_device || !others.is_empty();
         if cross_device && !args.update {

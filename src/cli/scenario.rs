@@ -61,6 +61,13 @@ pub(super) fn golden_is_own(made_on: Option<&str>, this: &str, unnamed_own: bool
     made_on.map_or(unnamed_own, |d| d == this)
 }
 
+/// Whether `this` is the device the shipped goldens are made on (lavapipe): what a golden
+/// counts as when nothing records its device, in `golden`'s manifest and the built-in
+/// suites.
+pub(super) fn is_golden_device(this: &str) -> bool {
+    this.contains(super::golden::GOLDEN_DEVICE)
+}
+
 /// Writes a goldens folder's GOLDEN_DEVICES.
 pub(super) fn write_golden_devices(dir: &Path, devices: &std::collections::BTreeMap<String, String>) -> Result<(), String> {
     let p = dir.join(GOLDEN_DEVICES);
@@ -113,7 +120,7 @@ impl Goldens {
     pub(super) fn unnamed_own(&self, this: &str) -> bool {
         match self {
             Goldens::Dir(_) => true,
-            Goldens::Shipped(_) => this.contains(super::golden::GOLDEN_DEVICE),
+            Goldens::Shipped(_) => is_golden_device(this),
         }
     }
 

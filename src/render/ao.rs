@@ -15,7 +15,7 @@
 
 use super::{forward, gpu, graph, variant, FrameInputs, Result, Use};
 use crate::scene::{Camera, Scene};
-use crate::vk::{Access, ComputePipeline, DescriptorPool, DescriptorSetLayout, Device, Image, ImageDesc, LayoutBinding, PipelineLayout, Sampler, SamplerDesc, SpecConstants};
+use crate::vk::{Access, CommandRecorder, ComputePipeline, DescriptorPool, DescriptorSetLayout, Device, Image, ImageDesc, LayoutBinding, PipelineLayout, Sampler, SamplerDesc, SpecConstants};
 use ash::vk as raw;
 use bytemuck::{Pod, Zeroable};
 use glam::{Vec2, Vec4};
@@ -201,6 +201,15 @@ impl AoPipelines {
         let upsample = ComputePipeline::new(device, &super::shader(device, "ao_upsample.comp")?, &SpecConstants::default(), &layout)?;
         Ok(AoPipelines { set_layout, layout, inputs, gtao, denoise, upsample })
     }
+
+    /// Records one occlusion pass: `pipeline` (one of these) with `set` and `pc`, over
+    /// `groups` workgroups.
+    fn record(&self, rec: &mut CommandRecorder, pipeline: &ComputePipeline, set: raw::DescriptorSet, pc: &AoPc, groups: (u32, u32)) {
+        rec.bind_compute_pipeline(pipeline);
+        rec.bind_descriptor_set(raw::PipelineBindPoint::COMPUTE, &self.layout, 0, set, &[]);
+        rec.push_constants(&self.layout, raw::ShaderStageFlags::COMPUTE, bytemuck::bytes_of(pc));
+        rec.dispatch(groups.0, groups.1, 1);
+    }
 }
 
 /// What the occlusion passes of a `width`x`height` frame draw into and read.
@@ -292,7 +301,12 @@ impl AoImages {
     /// Whether these are the images of a `width`x`height` frame with occlusion at
     /// `resolution`, reading `geometry_depth` (as `new`'s).
     pub fn fits(&self, width: u32, height: u32, resolution: AoResolution, geometry_depth: Option<raw::ImageView>) -> bool {
-        self.targets.as_ref().is_some_and(|t| t.half.is_some() == (resolution == AoResolution::Half) && geometry_depth.is_none_or(|v| v == t.depth_view) && t.depth.is_some() == geometry_depth.is_none())
+        // Its own prepass depth where none is given, else that very view.
+        let same_depth = |t: &AoTargets| match geometry_depth {
+            Some(v) => t.depth.is_none() && t.depth_view == v,
+            None => t.depth.is_some(),
+        };
+        self.targets.as_ref().is_some_and(|t| t.half.is_some() == (resolution == AoResolution::Half) && same_depth(t))
             && self.image.desc.width == width
             && self.image.desc.height == height
     }
@@ -394,21 +408,13 @@ fn from_depth<'a>(g: &mut graph::Frame<'a>, inp: FrameInputs<'a>, depth: &'a Ima
     let pc = ao.pc;
     let (pixels, pixel_rows) = ((pc.size[0].max(0) as u32).div_ceil(AO_GROUP_SIZE), (pc.size[1].max(0) as u32).div_ceil(AO_GROUP_SIZE));
     g.pass("ao inputs", vec![Use::keep(depth, Access::ComputeSampled), Use::overwrite(&t.normal_depth, Access::ComputeStorageWrite), Use::overwrite(&t.view_depth, Access::ComputeStorageWrite)], move |rec| {
-        let p = &t.pipelines;
-        rec.bind_compute_pipeline(&p.inputs);
-        rec.bind_descriptor_set(raw::PipelineBindPoint::COMPUTE, &p.layout, 0, t.set, &[]);
-        rec.push_constants(&p.layout, raw::ShaderStageFlags::COMPUTE, bytemuck::bytes_of(&pc));
-        rec.dispatch(pixels, pixel_rows, 1);
+        t.pipelines.record(rec, &t.pipelines.inputs, t.set, &pc, (pixels, pixel_rows));
         Ok(())
     });
     let groups = (pc.out_size[0].max(0) as u32).div_ceil(AO_GROUP_SIZE);
     let rows = (pc.out_size[1].max(0) as u32).div_ceil(AO_GROUP_SIZE);
     g.pass("gtao", vec![Use::keep(&t.normal_depth, Access::ComputeStorageRead), Use::keep(&t.view_depth, Access::ComputeStorageRead), Use::overwrite(&t.raw, Access::ComputeStorageWrite)], move |rec| {
-        let p = &t.pipelines;
-        rec.bind_compute_pipeline(&p.gtao);
-        rec.bind_descriptor_set(raw::PipelineBindPoint::COMPUTE, &p.layout, 0, t.set, &[]);
-        rec.push_constants(&p.layout, raw::ShaderStageFlags::COMPUTE, bytemuck::bytes_of(&pc));
-        rec.dispatch(groups, rows, 1);
+        t.pipelines.record(rec, &t.pipelines.gtao, t.set, &pc, (groups, rows));
         Ok(())
     });
     let denoised = t.half.as_ref().unwrap_or(&ao.image);
@@ -416,11 +422,7 @@ fn from_depth<'a>(g: &mut graph::Frame<'a>, inp: FrameInputs<'a>, depth: &'a Ima
         "ao denoise",
         vec![Use::keep(&t.normal_depth, Access::ComputeStorageRead), Use::keep(&t.view_depth, Access::ComputeStorageRead), Use::keep(&t.raw, Access::ComputeStorageRead), Use::overwrite(denoised, Access::ComputeStorageWrite)],
         move |rec| {
-            let p = &t.pipelines;
-            rec.bind_compute_pipeline(&p.denoise);
-            rec.bind_descriptor_set(raw::PipelineBindPoint::COMPUTE, &p.layout, 0, t.set, &[]);
-            rec.push_constants(&p.layout, raw::ShaderStageFlags::COMPUTE, bytemuck::bytes_of(&pc));
-            rec.dispatch(groups, rows, 1);
+            t.pipelines.record(rec, &t.pipelines.denoise, t.set, &pc, (groups, rows));
             Ok(())
         },
     );
@@ -429,11 +431,7 @@ fn from_depth<'a>(g: &mut graph::Frame<'a>, inp: FrameInputs<'a>, depth: &'a Ima
         "ao upsample",
         vec![Use::keep(&t.normal_depth, Access::ComputeStorageRead), Use::keep(&t.view_depth, Access::ComputeStorageRead), Use::keep(half, Access::ComputeStorageRead), Use::overwrite(&ao.image, Access::ComputeStorageWrite)],
         move |rec| {
-            let p = &t.pipelines;
-            rec.bind_compute_pipeline(&p.upsample);
-            rec.bind_descriptor_set(raw::PipelineBindPoint::COMPUTE, &p.layout, 0, set, &[]);
-            rec.push_constants(&p.layout, raw::ShaderStageFlags::COMPUTE, bytemuck::bytes_of(&pc));
-            rec.dispatch(pixels, pixel_rows, 1);
+            t.pipelines.record(rec, &t.pipelines.upsample, set, &pc, (pixels, pixel_rows));
             Ok(())
         },
     );

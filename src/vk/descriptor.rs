@@ -90,10 +90,7 @@ impl DescriptorPool {
     /// Points `binding` of `set` at `image` (whole view, SHADER_READ_ONLY_OPTIMAL) with
     /// `sampler`, as a combined image sampler.
     pub fn write_combined(&self, set: vk::DescriptorSet, binding: u32, image: &Image, sampler: &Sampler) {
-        let info = [vk::DescriptorImageInfo { sampler: sampler.raw, image_view: image.view, image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL }];
-        let write = [vk::WriteDescriptorSet::default().dst_set(set).dst_binding(binding).descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER).image_info(&info)];
-        // SAFETY: as in write_buffer.
-        unsafe { self.device.raw.update_descriptor_sets(&write, &[]) };
+        self.write_combined_view(set, binding, image.view, sampler);
     }
 
     /// Points `binding` of `set` at image view `view` (SHADER_READ_ONLY_OPTIMAL) with
